@@ -1,0 +1,4 @@
+/* main.c: the morpho executable (see morpho/cli.h). */
+#include "morpho/cli.h"
+
+int main(int argc, char **argv) { return mo_cli_main(argc, argv); }

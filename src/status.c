@@ -1,0 +1,47 @@
+/* status.c: status strings and error formatting (see morpho/status.h). */
+#include "morpho/status.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+
+const char *mo_strerror(int status) {
+  switch (status) {
+#define MO_STATUS_CASE(name, text) \
+  case name:                       \
+    return text;
+    MO_STATUS_LIST(MO_STATUS_CASE)
+#undef MO_STATUS_CASE
+  default:
+    return "unknown status";
+  }
+}
+
+const char *mo_status_name(int status) {
+  switch (status) {
+#define MO_STATUS_CASE(name, text) \
+  case name:                       \
+    return #name;
+    MO_STATUS_LIST(MO_STATUS_CASE)
+#undef MO_STATUS_CASE
+  default:
+    return "MO_UNKNOWN";
+  }
+}
+
+int mo_status_is_input(int status) {
+  return status == MO_ESCENE || status == MO_ECURVE || status == MO_EARG;
+}
+
+int mo_fail(mo_error *err, int status, const char *fmt, ...) {
+  if (err) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+    va_end(ap);
+  }
+  return status;
+}
+
+void mo_error_clear(mo_error *err) {
+  if (err) err->msg[0] = '\0';
+}

@@ -1,0 +1,284 @@
+/*
+ * step_cvode.c: CVODES steppers (see morpho/step_cvode.h).
+ *
+ * Equations: y' = f(t, y) of morpho/system.h; quadrature Q' = supply(t, y)
+ * (the flow out of the imposed-pressure nodes).  Method: CVODE BDF with
+ * Newton and a dense or band direct solver (analytic or difference-quotient
+ * Jacobian), or Adams-Moulton with fixed-point iteration.  Tolerances:
+ * scalar rtol, atol scaled per component by mo_system_scale.  Every
+ * SUNDIALS return value is checked; callbacks return >0 on a recoverable
+ * error (non-finite state) so that CVODE retries with a smaller step.
+ */
+#include "morpho/step_cvode.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cvodes/cvodes.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_band.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_band.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include "morpho/method.h"
+#include "morpho/system.h"
+
+typedef struct cv_stepper {
+  mo_stepper base;
+  void *mem;
+  N_Vector y, yq, abstol;
+  SUNMatrix A;
+  SUNLinearSolver LS;
+  SUNNonlinearSolver NLS;
+  int n;
+  int band;
+  mo_stats acc;       /* counters harvested before each re-initialisation */
+  double supplied;    /* quadrature harvested before each re-initialisation */
+} cv_stepper;
+
+static int cv_rhs(realtype t, N_Vector y, N_Vector ydot, void *ud) {
+  mo_data *d = ud;
+  return mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+}
+
+static int cv_quad(realtype t, N_Vector y, N_Vector qdot, void *ud) {
+  mo_data *d = ud;
+  int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), d->ydot);
+  if (r) return r;
+  NV_Ith_S(qdot, 0) = mo_system_supply(d->model, d);
+  return 0;
+}
+
+static void add_dense(void *ctx, int i, int j, double v) {
+  SUNMatrix J = ctx;
+  SM_ELEMENT_D(J, i, j) += v;
+}
+static void add_band(void *ctx, int i, int j, double v) {
+  SUNMatrix J = ctx;
+  SM_ELEMENT_B(J, i, j) += v;
+}
+
+static int cv_jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud, N_Vector t1,
+                  N_Vector t2, N_Vector t3) {
+  (void)fy;
+  (void)t2;
+  (void)t3;
+  mo_data *d = ud;
+  /* refresh the edge slopes at (t, y): fy may come from another point */
+  int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(t1));
+  if (r) return r;
+  if (SUNMatZero(J) != SUNMAT_SUCCESS) return -1;
+  int band = SUNMatGetID(J) == SUNMATRIX_BAND;
+  mo_system_jacobian(d->model, d, t, N_VGetArrayPointer(y), band ? add_band : add_dense, J);
+  return 0;
+}
+
+static int cv_roots(realtype t, N_Vector y, realtype *g, void *ud) {
+  (void)t;
+  mo_data *d = ud;
+  mo_system_roots(d->model, d, N_VGetArrayPointer(y), g);
+  return 0;
+}
+
+static void cv_errh(int code, const char *module, const char *function, char *msg, void *ud) {
+  mo_data *d = ud;
+  snprintf(d->solver_msg, sizeof d->solver_msg, "%s %s (%d): %s", module, function, code, msg);
+}
+
+static void harvest(cv_stepper *s) {
+  long v;
+  if (!s->mem) return;
+  if (CVodeGetNumSteps(s->mem, &v) == CV_SUCCESS) s->acc.steps += v;
+  if (CVodeGetNumRhsEvals(s->mem, &v) == CV_SUCCESS) s->acc.rhs_evals += v;
+  if (CVodeGetNumErrTestFails(s->mem, &v) == CV_SUCCESS) s->acc.err_fails += v;
+  if (CVodeGetNumNonlinSolvIters(s->mem, &v) == CV_SUCCESS) s->acc.nl_iters += v;
+  if (CVodeGetNumNonlinSolvConvFails(s->mem, &v) == CV_SUCCESS) s->acc.nl_fails += v;
+  if (s->LS) {
+    if (CVodeGetNumJacEvals(s->mem, &v) == CV_SUCCESS) s->acc.jac_evals += v;
+    if (CVodeGetNumLinSolvSetups(s->mem, &v) == CV_SUCCESS) s->acc.lin_setups += v;
+    if (CVodeGetNumLinRhsEvals(s->mem, &v) == CV_SUCCESS) s->acc.rhs_evals += v;
+  }
+  if (CVodeGetQuadNumRhsEvals(s->mem, &v) == CV_SUCCESS) s->acc.rhs_evals += v;
+  realtype tq;
+  if (CVodeGetQuad(s->mem, &tq, s->yq) == CV_SUCCESS) s->supplied += NV_Ith_S(s->yq, 0);
+}
+
+static int fail_at(const cv_stepper *s, mo_error *err, int status, const char *what, double t) {
+  return mo_fail(err, status, "method %s: %s at t = %.6g s%s%s", mo_method_name(s->base.method), what, t,
+                 s->base.d->solver_msg[0] ? ": " : "", s->base.d->solver_msg);
+}
+
+static int set_tolerances(cv_stepper *s, mo_error *err) {
+  const mo_model *m = s->base.d->model;
+  for (int i = 0; i < s->n; ++i) NV_Ith_S(s->abstol, i) = m->set.atol * mo_system_scale(m, i);
+  if (CVodeSVtolerances(s->mem, m->set.rtol, s->abstol) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeSVtolerances failed: %s", s->base.d->solver_msg);
+  if (CVodeQuadSStolerances(s->mem, m->set.rtol, m->set.atol * mo_system_scale(m, 0)) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeQuadSStolerances failed: %s", s->base.d->solver_msg);
+  if (CVodeSetMaxNumSteps(s->mem, m->set.max_steps) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeSetMaxNumSteps failed");
+  return MO_OK;
+}
+
+static int cv_create(cv_stepper *s, double t0, mo_error *err) {
+  mo_data *d = s->base.d;
+  const mo_model *m = d->model;
+  int adams = s->base.method == MO_METHOD_CVODE_ADAMS;
+  s->mem = CVodeCreate(adams ? CV_ADAMS : CV_BDF, d->sunctx);
+  if (!s->mem) return mo_fail(err, MO_ENOMEM, "CVodeCreate failed");
+  if (CVodeSetErrHandlerFn(s->mem, cv_errh, d) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeSetErrHandlerFn failed");
+  if (CVodeInit(s->mem, cv_rhs, t0, s->y) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeInit failed: %s", d->solver_msg);
+  if (CVodeSetUserData(s->mem, d) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSetUserData failed");
+  if (CVodeQuadInit(s->mem, cv_quad, s->yq) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeQuadInit failed: %s", d->solver_msg);
+  if (CVodeSetQuadErrCon(s->mem, SUNTRUE) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeSetQuadErrCon failed");
+  int st = set_tolerances(s, err);
+  if (st != MO_OK) return st;
+  if (adams) {
+    s->NLS = SUNNonlinSol_FixedPoint(s->y, 0, d->sunctx);
+    if (!s->NLS) return mo_fail(err, MO_ENOMEM, "SUNNonlinSol_FixedPoint failed");
+    if (CVodeSetNonlinearSolver(s->mem, s->NLS) != CV_SUCCESS)
+      return mo_fail(err, MO_ESOLVER, "CVodeSetNonlinearSolver failed: %s", d->solver_msg);
+  } else {
+    s->band = m->set.use_band;
+    if (s->band) {
+      s->A = SUNBandMatrix(s->n, m->set.mu, m->set.ml, d->sunctx);
+      s->LS = s->A ? SUNLinSol_Band(s->y, s->A, d->sunctx) : NULL;
+    } else {
+      s->A = SUNDenseMatrix(s->n, s->n, d->sunctx);
+      s->LS = s->A ? SUNLinSol_Dense(s->y, s->A, d->sunctx) : NULL;
+    }
+    if (!s->A || !s->LS) return mo_fail(err, MO_ENOMEM, "SUNDIALS matrix or linear solver allocation failed");
+    if (CVodeSetLinearSolver(s->mem, s->LS, s->A) != CVLS_SUCCESS)
+      return mo_fail(err, MO_ESOLVER, "CVodeSetLinearSolver failed: %s", d->solver_msg);
+    if (s->base.method == MO_METHOD_CVODE_BDF && CVodeSetJacFn(s->mem, cv_jac) != CVLS_SUCCESS)
+      return mo_fail(err, MO_ESOLVER, "CVodeSetJacFn failed");
+  }
+  if (m->nroot > 0 && CVodeRootInit(s->mem, m->nroot, cv_roots) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeRootInit failed: %s", d->solver_msg);
+  return MO_OK;
+}
+
+static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err) {
+  cv_stepper *s = (cv_stepper *)base;
+  memcpy(N_VGetArrayPointer(s->y), y0, (size_t)s->n * sizeof *y0);
+  NV_Ith_S(s->yq, 0) = 0.0;
+  base->d->solver_msg[0] = '\0';
+  if (!s->mem) return cv_create(s, t0, err);
+  harvest(s);
+  if (CVodeReInit(s->mem, t0, s->y) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeReInit failed: %s", base->d->solver_msg);
+  NV_Ith_S(s->yq, 0) = 0.0;
+  if (CVodeQuadReInit(s->mem, s->yq) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeQuadReInit failed: %s", base->d->solver_msg);
+  return set_tolerances(s, err);
+}
+
+static int cv_advance(mo_stepper *base, double tout, double tstop, double *y, double *tret,
+                      int *root, mo_error *err) {
+  cv_stepper *s = (cv_stepper *)base;
+  mo_data *d = base->d;
+  *root = 0;
+  if (isfinite(tstop) && CVodeSetStopTime(s->mem, tstop) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeSetStopTime failed");
+  realtype t = 0.0;
+  int flag = CVode(s->mem, tout, s->y, &t, CV_NORMAL);
+  *tret = t;
+  memcpy(y, N_VGetArrayPointer(s->y), (size_t)s->n * sizeof *y);
+  switch (flag) {
+  case CV_SUCCESS:
+  case CV_TSTOP_RETURN:
+    return MO_OK;
+  case CV_ROOT_RETURN:
+    if (CVodeGetRootInfo(s->mem, d->root_flags) != CV_SUCCESS)
+      return mo_fail(err, MO_ESOLVER, "CVodeGetRootInfo failed");
+    *root = 1;
+    return MO_OK;
+  case CV_TOO_MUCH_WORK:
+    return fail_at(s, err, MO_EWORK, "too much work", t);
+  case CV_TOO_CLOSE:
+  case CV_TOO_MUCH_ACC:
+  case CV_ERR_FAILURE:
+  case CV_CONV_FAILURE:
+  case CV_LSETUP_FAIL:
+  case CV_LSOLVE_FAIL:
+  case CV_RHSFUNC_FAIL:
+  case CV_REPTD_RHSFUNC_ERR:
+  case CV_UNREC_RHSFUNC_ERR:
+  case CV_FIRST_RHSFUNC_ERR:
+  case CV_RTFUNC_FAIL:
+  default:
+    return fail_at(s, err, MO_ESOLVER, CVodeGetReturnFlagName(flag), t);
+  }
+}
+
+static void cv_stats(mo_stepper *base, mo_stats *st) {
+  cv_stepper *s = (cv_stepper *)base;
+  mo_stats now = s->acc;
+  double keep = s->supplied;
+  harvest(s); /* adds the live counters to acc; undo after copying */
+  st->steps += s->acc.steps;
+  st->rhs_evals += s->acc.rhs_evals;
+  st->jac_evals += s->acc.jac_evals;
+  st->lin_setups += s->acc.lin_setups;
+  st->err_fails += s->acc.err_fails;
+  st->nl_iters += s->acc.nl_iters;
+  st->nl_fails += s->acc.nl_fails;
+  s->acc = now;
+  s->supplied = keep;
+}
+
+static long cv_steps(mo_stepper *base) {
+  cv_stepper *s = (cv_stepper *)base;
+  long v = 0;
+  if (s->mem && CVodeGetNumSteps(s->mem, &v) != CV_SUCCESS) v = 0;
+  return s->acc.steps + v;
+}
+
+static double cv_supplied(mo_stepper *base) {
+  cv_stepper *s = (cv_stepper *)base;
+  realtype tq;
+  if (!s->mem || CVodeGetQuad(s->mem, &tq, s->yq) != CV_SUCCESS) return NAN;
+  return NV_Ith_S(s->yq, 0);
+}
+
+static void cv_free(mo_stepper *base) {
+  cv_stepper *s = (cv_stepper *)base;
+  if (s->mem) CVodeFree(&s->mem);
+  if (s->LS) SUNLinSolFree(s->LS);
+  if (s->A) SUNMatDestroy(s->A);
+  if (s->NLS) SUNNonlinSolFree(s->NLS);
+  if (s->y) N_VDestroy(s->y);
+  if (s->yq) N_VDestroy(s->yq);
+  if (s->abstol) N_VDestroy(s->abstol);
+  free(s);
+}
+
+static const mo_stepper_ops cv_ops = {cv_start, cv_advance, cv_stats, cv_steps, cv_supplied, cv_free};
+
+int mo_stepper_make_cvode(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err) {
+  *out = NULL;
+  cv_stepper *s = calloc(1, sizeof *s);
+  if (!s) return mo_fail(err, MO_ENOMEM, "out of memory");
+  s->base.ops = &cv_ops;
+  s->base.m = m;
+  s->base.d = d;
+  s->base.method = m->set.method;
+  s->n = m->ndyn;
+  s->y = N_VNew_Serial(s->n, d->sunctx);
+  s->yq = N_VNew_Serial(1, d->sunctx);
+  s->abstol = N_VNew_Serial(s->n, d->sunctx);
+  if (!s->y || !s->yq || !s->abstol) {
+    cv_free(&s->base);
+    return mo_fail(err, MO_ENOMEM, "N_VNew_Serial failed");
+  }
+  *out = &s->base;
+  return MO_OK;
+}

@@ -1,0 +1,56 @@
+/*
+ * testutil.h: minimal assertions for morpho's C tests.
+ *
+ *   CHECK(cond)                      fails (and counts) if cond is false
+ *   CHECK_CLOSE(a, b, rtol, atol)    |a - b| <= atol + rtol |b|
+ *   CHECK_OK(status_expr, err)       status must be MO_OK (prints err.msg)
+ *   TEST_MAIN_END()                  return the failure count from main
+ * Every failure prints file:line and the values, and the test exits non-zero.
+ */
+#ifndef MORPHO_TESTUTIL_H
+#define MORPHO_TESTUTIL_H
+
+#include <gsl/gsl_errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+static int test_failures = 0;
+
+#define CHECK(cond)                                                        \
+  do {                                                                     \
+    if (!(cond)) {                                                         \
+      fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); \
+      test_failures++;                                                     \
+    }                                                                      \
+  } while (0)
+
+#define CHECK_CLOSE(a, b, rtol, atol)                                                  \
+  do {                                                                                 \
+    double ca_ = (a), cb_ = (b);                                                       \
+    if (!(fabs(ca_ - cb_) <= (atol) + (rtol) * fabs(cb_))) {                           \
+      fprintf(stderr, "%s:%d: CHECK_CLOSE failed: %s = %.17g, %s = %.17g (diff %.3g)\n", \
+              __FILE__, __LINE__, #a, ca_, #b, cb_, fabs(ca_ - cb_));                  \
+      test_failures++;                                                                 \
+    }                                                                                  \
+  } while (0)
+
+#define CHECK_OK(expr, err)                                                        \
+  do {                                                                             \
+    int st_ = (expr);                                                              \
+    if (st_ != 0) {                                                                \
+      fprintf(stderr, "%s:%d: %s returned %d: %s\n", __FILE__, __LINE__, #expr, st_, \
+              (err).msg);                                                          \
+      test_failures++;                                                             \
+    }                                                                              \
+  } while (0)
+
+#define TEST_INIT() gsl_set_error_handler_off()
+
+#define TEST_MAIN_END()                                                     \
+  do {                                                                      \
+    if (test_failures) fprintf(stderr, "%d check(s) failed\n", test_failures); \
+    return test_failures ? 1 : 0;                                           \
+  } while (0)
+
+#endif
