@@ -26,6 +26,21 @@ double mo_trace_kappa(const mo_model *m, mo_data *d, int i, int a) {
   return k;
 }
 
+static double node_pressure(const mo_model *m, mo_data *d, int i, int act, int src) {
+  if (act >= 0 && m->act[act].kind == MO_ACT_DYNAMIC) {
+    double p;
+    mo_curve_pressure(m->act[act].curve, d->acc_p[act], d->trace.v[(size_t)i * m->nact + act], &p, NULL);
+    return p;
+  }
+  return d->trace.ps[(size_t)i * m->nsrc + src];
+}
+
+double mo_trace_flow(const mo_model *m, mo_data *d, int i, int e) {
+  const mo_edge *ed = &m->edge[e];
+  double pa = node_pressure(m, d, i, ed->act_a, ed->a.src), pb = node_pressure(m, d, i, ed->act_b, ed->b.src);
+  return mo_flow(&ed->law, pa - pb, NULL);
+}
+
 void mo_trace_tip(const mo_model *m, mo_data *d, int i, double *kbuf, double *x, double *y) {
   const mo_cilium_def *c = &m->cilium;
   for (int s = 0; s < c->nseg; ++s) kbuf[s] = mo_trace_kappa(m, d, i, c->act[s]);
@@ -203,7 +218,7 @@ int mo_analyze(const mo_model *m, mo_data *d, mo_metrics **out, mo_error *err) {
   for (int e = 0; e < m->nedge; ++e) {
     double re = 0.0;
     for (int i = 0; i < n; ++i) {
-      double r = mo_flow_reynolds(&m->edge[e].law, tr->q[(size_t)i * m->nedge + e]);
+      double r = mo_flow_reynolds(&m->edge[e].law, mo_trace_flow(m, d, i, e));
       if (r > re) re = r;
     }
     mt->re_max[e] = re;

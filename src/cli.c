@@ -147,7 +147,7 @@ typedef struct command {
   const char *summary;
 } command;
 
-int mo_cmd_reproduce(int argc, char **argv);
+#include "morpho/reproduce.h"
 
 static const command commands[] = {
     {"simulate", cmd_simulate, "simulate a scene to its periodic steady state"},

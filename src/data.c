@@ -25,8 +25,8 @@ static int qcap_of(const mo_model *m) { return m->npc * (max_branches(m) + 1) + 
 
 static int trace_cap_of(const mo_model *m) {
   long qs = (long)m->ncorner * qcap_of(m);
-  long cap = (long)m->set.analysis_samples + m->set.samples + 8 + qs * (m->set.snap_path_points + 2) +
-             (long)m->nroot * 16 + 64;
+  long cap = (long)m->set.analysis_samples + m->set.samples + (m->ndyn > 0 ? m->set.analysis_fine : 0) + 8 +
+             qs * (m->set.snap_path_points + 2) + (long)m->nroot * 16 + 64;
   return cap > 2000000000L ? 2000000000 : (int)cap;
 }
 
@@ -34,7 +34,6 @@ static void trace_free(mo_trace *tr) {
   free(tr->t);
   free(tr->v);
   free(tr->ps);
-  free(tr->q);
   free(tr->flag);
   memset(tr, 0, sizeof *tr);
 }
@@ -45,9 +44,8 @@ static int trace_alloc(mo_trace *tr, const mo_model *m, int cap) {
   tr->t = malloc(c * sizeof *tr->t);
   tr->v = malloc(c * (size_t)(m->nact > 0 ? m->nact : 1) * sizeof *tr->v);
   tr->ps = malloc(c * (size_t)(m->nsrc > 0 ? m->nsrc : 1) * sizeof *tr->ps);
-  tr->q = malloc(c * (size_t)(m->nedge > 0 ? m->nedge : 1) * sizeof *tr->q);
   tr->flag = malloc(c);
-  if (!tr->t || !tr->v || !tr->ps || !tr->q || !tr->flag) {
+  if (!tr->t || !tr->v || !tr->ps || !tr->flag) {
     trace_free(tr);
     return MO_ENOMEM;
   }

@@ -268,6 +268,8 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   st->periodic_tol = ss->periodic_tol;
   st->samples = ss->samples;
   st->analysis_samples = ss->analysis_samples;
+  st->analysis_substeps = ss->analysis_substeps;
+  st->analysis_fine = ss->analysis_fine;
   st->snap_path_points = ss->snap_path_points;
   st->fixed_step = ss->fixed_step > 0.0 ? ss->fixed_step : m->period / 20000.0;
   st->max_steps = ss->max_steps;

@@ -210,7 +210,7 @@ int mo_write_timeseries(const char *path, const mo_model *m, mo_data *d, mo_erro
       int a = m->array.act[j];
       fprintf(fp, ",%.10g", mo_arc_drop(mo_trace_kappa(m, d, i, a), m->array.segment_length));
     }
-    for (int e = 0; e < m->nedge; ++e) fprintf(fp, ",%.10g", tr->q[(size_t)i * m->nedge + e]);
+    for (int e = 0; e < m->nedge; ++e) fprintf(fp, ",%.10g", mo_trace_flow(m, d, i, e));
     fprintf(fp, "\n");
   }
   if (kb != kbuf) free(kb);

@@ -632,7 +632,9 @@ mo_spec_simulate mo_spec_simulate_default(void) {
   s.rtol = 0.0; /* method default */
   s.atol = 0.0;
   s.samples = 2000;
-  s.analysis_samples = 8192;
+  s.analysis_samples = 2048;
+  s.analysis_substeps = 4;
+  s.analysis_fine = 32768;
   snprintf(s.method, sizeof s.method, "cvode-bdf");
   snprintf(s.linear_solver, sizeof s.linear_solver, "auto");
   s.corner_reinit = 1;
@@ -647,7 +649,7 @@ mo_spec_simulate mo_spec_simulate_default(void) {
 
 static int parse_simulate(ctx *c, const json_t *root) {
   static const char *const keys[] = {"max_cycles", "periodic_tol", "rtol", "atol", "samples",
-                                     "analysis_samples", "method", "linear_solver",
+                                     "analysis_samples", "analysis_substeps", "analysis_fine", "method", "linear_solver",
                                      "corner_reinit", "corner_stop", "snap_path_points", "fixed_step",
                                      "max_steps", NULL};
   mo_spec_simulate *s = &c->spec->sim;
@@ -663,6 +665,8 @@ static int parse_simulate(ctx *c, const json_t *root) {
   if ((st = get_number(c, o, P, "atol", POSITIVE, 0, &s->atol)) != MO_OK) return st;
   if ((st = get_int(c, o, P, "samples", 2, 10000000, &s->samples)) != MO_OK) return st;
   if ((st = get_int(c, o, P, "analysis_samples", 2, 10000000, &s->analysis_samples)) != MO_OK) return st;
+  if ((st = get_int(c, o, P, "analysis_substeps", 1, 64, &s->analysis_substeps)) != MO_OK) return st;
+  if ((st = get_int(c, o, P, "analysis_fine", 2, 10000000, &s->analysis_fine)) != MO_OK) return st;
   if ((st = get_int(c, o, P, "snap_path_points", 0, 100000, &s->snap_path_points)) != MO_OK) return st;
   if ((st = get_int(c, o, P, "max_steps", 1, INT_MAX, &s->max_steps)) != MO_OK) return st;
   if ((st = get_bool(c, o, P, "corner_reinit", &s->corner_reinit)) != MO_OK) return st;

@@ -30,7 +30,7 @@
 typedef struct cv_stepper {
   mo_stepper base;
   void *mem;
-  N_Vector y, yq, abstol;
+  N_Vector y, yq, abstol, yd;
   SUNMatrix A;
   SUNLinearSolver LS;
   SUNNonlinearSolver NLS;
@@ -219,6 +219,33 @@ static int cv_advance(mo_stepper *base, double tout, double tstop, double *y, do
   }
 }
 
+static int cv_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
+  cv_stepper *s = (cv_stepper *)base;
+  mo_data *d = base->d;
+  *root = 0;
+  if (CVodeSetStopTime(s->mem, tstop) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSetStopTime failed");
+  realtype t = 0.0;
+  int flag = CVode(s->mem, tstop, s->y, &t, CV_ONE_STEP);
+  *tret = t;
+  memcpy(y, N_VGetArrayPointer(s->y), (size_t)s->n * sizeof *y);
+  if (flag == CV_SUCCESS || flag == CV_TSTOP_RETURN) return MO_OK;
+  if (flag == CV_ROOT_RETURN) {
+    if (CVodeGetRootInfo(s->mem, d->root_flags) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeGetRootInfo failed");
+    *root = 1;
+    return MO_OK;
+  }
+  if (flag == CV_TOO_MUCH_WORK) return fail_at(s, err, MO_EWORK, "too much work", t);
+  return fail_at(s, err, MO_ESOLVER, CVodeGetReturnFlagName(flag), t);
+}
+
+static int cv_dense(mo_stepper *base, double t, double *y, mo_error *err) {
+  cv_stepper *s = (cv_stepper *)base;
+  int flag = CVodeGetDky(s->mem, t, 0, s->yd);
+  if (flag != CV_SUCCESS) return fail_at(s, err, MO_ESOLVER, "dense output outside the last step", t);
+  memcpy(y, N_VGetArrayPointer(s->yd), (size_t)s->n * sizeof *y);
+  return MO_OK;
+}
+
 static void cv_stats(mo_stepper *base, mo_stats *st) {
   cv_stepper *s = (cv_stepper *)base;
   mo_stats now = s->acc;
@@ -258,10 +285,11 @@ static void cv_free(mo_stepper *base) {
   if (s->y) N_VDestroy(s->y);
   if (s->yq) N_VDestroy(s->yq);
   if (s->abstol) N_VDestroy(s->abstol);
+  if (s->yd) N_VDestroy(s->yd);
   free(s);
 }
 
-static const mo_stepper_ops cv_ops = {cv_start, cv_advance, cv_stats, cv_steps, cv_supplied, cv_free};
+static const mo_stepper_ops cv_ops = {cv_start, cv_advance, cv_step, cv_dense, cv_stats, cv_steps, cv_supplied, cv_free};
 
 int mo_stepper_make_cvode(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err) {
   *out = NULL;
@@ -275,7 +303,8 @@ int mo_stepper_make_cvode(const mo_model *m, mo_data *d, mo_stepper **out, mo_er
   s->y = N_VNew_Serial(s->n, d->sunctx);
   s->yq = N_VNew_Serial(1, d->sunctx);
   s->abstol = N_VNew_Serial(s->n, d->sunctx);
-  if (!s->y || !s->yq || !s->abstol) {
+  s->yd = N_VNew_Serial(s->n, d->sunctx);
+  if (!s->y || !s->yq || !s->abstol || !s->yd) {
     cv_free(&s->base);
     return mo_fail(err, MO_ENOMEM, "N_VNew_Serial failed");
   }

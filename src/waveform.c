@@ -70,7 +70,9 @@ int mo_waveform_trapezoid(const mo_trapezoid_def *d, mo_waveform **out, mo_error
   for (int i = 0; i < 4; ++i) {
     if (!(dur[i] >= 0.0) || !isfinite(dur[i]))
       return mo_fail(err, MO_ESCENE, "phase %d has duration %g s, expected >= 0", i, dur[i]);
-    if (dur[i] == 0.0) continue;
+    /* a zero-length rise or fall is a jump (two corners at one time); a
+     * zero-length hold or rest adds nothing */
+    if (dur[i] == 0.0 && val[i] == p[n - 1]) continue;
     now += dur[i];
     t[n] = now;
     p[n] = val[i];

@@ -76,6 +76,12 @@ double mo_trace_kappa(const mo_model *m, mo_data *d, int i, int a);
 /** Tip position of the cilium at trace sample i (kbuf: nseg doubles of scratch). */
 void mo_trace_tip(const mo_model *m, mo_data *d, int i, double *kbuf, double *x, double *y);
 
+/**
+ * Volumetric flow through active edge e at trace sample i, m^3/s, from the
+ * sample's node pressures (the flow law at the scene's density).
+ */
+double mo_trace_flow(const mo_model *m, mo_data *d, int i, int e);
+
 /** Wrap a delay into (-T/2, T/2]. */
 double mo_wrap_delay(double delay, double T);
 

@@ -23,7 +23,8 @@ enum {
   MO_SAMPLE_ANALYSIS = 1, /**< on the analysis grid */
   MO_SAMPLE_OUTPUT = 2,   /**< on the timeseries grid */
   MO_SAMPLE_SNAP = 4,     /**< traced through a quasi-static snap */
-  MO_SAMPLE_ROOT = 8      /**< at a dynamic actuator's branch boundary */
+  MO_SAMPLE_ROOT = 8,     /**< at a dynamic actuator's branch boundary */
+  MO_SAMPLE_STEP = 16     /**< following the integrator's steps */
 };
 
 /** Recorded samples over one cycle (times relative to the cycle start). */
@@ -34,7 +35,6 @@ typedef struct mo_trace {
   double *t;              /**< time since the cycle start, s */
   double *v;              /**< volumes, n x nact, m^3 */
   double *ps;             /**< source pressures, n x nsrc, Pa */
-  double *q;              /**< active-edge flows, n x nedge, m^3/s */
   unsigned char *flag;    /**< MO_SAMPLE_* bits */
 } mo_trace;
 

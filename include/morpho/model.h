@@ -83,7 +83,9 @@ typedef struct mo_settings {
   int max_cycles;        /**< periodic steady-state cycle limit */
   double periodic_tol;   /**< relative periodic residual tolerance */
   int samples;           /**< timeseries grid points per period */
-  int analysis_samples;  /**< analysis grid points per period */
+  int analysis_samples;  /**< uniform analysis grid points per period */
+  int analysis_substeps; /**< samples per integrator step (dense output) */
+  int analysis_fine;     /**< finest step-following resolution, cells per period */
   int snap_path_points;  /**< points traced through a quasi-static snap */
   double fixed_step;     /**< step of fixed-step methods, s */
   int max_steps;         /**< step limit per cycle */

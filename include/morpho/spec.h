@@ -127,7 +127,9 @@ typedef struct mo_spec_simulate {
   double periodic_tol;   /**< relative tolerance of the periodic residual */
   double rtol, atol;     /**< solver tolerances (atol in m^3); <= 0 = default */
   int samples;           /**< timeseries grid points over one period */
-  int analysis_samples;  /**< analysis grid points over one period */
+  int analysis_samples;  /**< uniform analysis grid points over one period */
+  int analysis_substeps; /**< samples per integrator step */
+  int analysis_fine;     /**< finest step-following resolution per period */
   char method[32];       /**< integration method name */
   char linear_solver[16];/**< "auto", "dense" or "band" */
   int corner_reinit;     /**< restart the integrator at waveform corners */

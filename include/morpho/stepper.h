@@ -27,6 +27,14 @@ typedef struct mo_stepper_ops {
    */
   int (*advance)(mo_stepper *s, double tout, double tstop, double *y, double *tret, int *root,
                  mo_error *err);
+  /**
+   * Take one internal step towards tstop (never past it).  On return y holds
+   * the state at *tret; *root is set if the step ended at a root.  The
+   * interval since the previous return is then covered by dense().
+   */
+  int (*step)(mo_stepper *s, double tstop, double *y, double *tret, int *root, mo_error *err);
+  /** State at t inside the last step (dense output), into y. */
+  int (*dense)(mo_stepper *s, double t, double *y, mo_error *err);
   /** Add this stepper's counters since make into st. */
   void (*stats)(mo_stepper *s, mo_stats *st);
   /** Accepted steps since make (cheap; used for the per-cycle work limit). */

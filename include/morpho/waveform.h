@@ -2,7 +2,8 @@
  * morpho/waveform.h: periodic piecewise-linear pressure signals.
  *
  * A waveform is a list of corners (t_k, p_k), k = 0..n-1, with t_0 = 0 and
- * t_{n-1} = T (the period), linear in between and repeated with period T,
+ * t_{n-1} = T (the period), linear in between and repeated with period T
+ * (two corners at the same time make a jump, as a zero-length rise does),
  * then shifted later in time by `delay`:
  *     P(t) = f((t - delay) mod T),  f piecewise linear through the corners.
  * If p_0 != p_{n-1} the signal jumps at every period boundary; P is taken
@@ -16,7 +17,7 @@
 /** An immutable periodic piecewise-linear signal. */
 typedef struct mo_waveform {
   int n;          /**< number of corners (>= 2) */
-  double *t;      /**< corner times in [0, period], strictly increasing, s */
+  double *t;      /**< corner times in [0, period], non-decreasing, s */
   double *p;      /**< corner values, Pa */
   double period;  /**< T = t[n-1] - t[0], s */
   double delay;   /**< time shift, s */

@@ -1,0 +1,109 @@
+/*
+ * test_regression.c: the paper's scenes against committed answer files.
+ *
+ * Each scene of problems/ that the reproduction runs is simulated with its
+ * own settings and its headline metrics are compared with
+ * tests/answers/<scene>.json.  Tolerance: 1e-4 relative (plus 1e-9 s on
+ * times).  The default solver and analysis settings converge these metrics
+ * to about 1e-5 (test_convergence shows it), so 1e-4 passes under
+ * floating-point differences between compilers and builds (the sanitizer
+ * build is -O0) yet catches any change of the model or of the numerics
+ * that moves a fourth significant digit.
+ * MORPHO_UPDATE_ANSWERS=1 rewrites the answer files instead (after a
+ * deliberate, reviewed change of the engine).
+ */
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "morpho/output.h"
+#include "morpho/run.h"
+#include "testutil.h"
+
+static const char *scenes[] = {"fig3-config1", "fig3-config2", "fig3-config3", "fig3-config4", "fig4-metachrony"};
+
+/* The metrics that are compared, as a flat JSON object. */
+static json_t *metrics_of(const mo_run *r) {
+  json_t *o = json_object();
+  const mo_metrics *mt = r->metrics;
+  const mo_model *m = r->model;
+  json_object_set_new(o, "cycles_simulated", json_integer(r->data->stats.cycles));
+  if (mt->has_cilium) json_object_set_new(o, "swept_area_m2", json_real(mt->area));
+  if (mt->has_array) {
+    json_object_set_new(o, "delay_inflation_s", json_real(mt->delay_inflation));
+    json_object_set_new(o, "delay_deflation_s", json_real(mt->delay_deflation));
+    json_object_set_new(o, "phase_inflation_rad", json_real(mt->phase_inflation));
+    json_object_set_new(o, "phase_deflation_rad", json_real(mt->phase_deflation));
+  }
+  for (int a = 0; a < m->nact; ++a) {
+    char key[128];
+    snprintf(key, sizeof key, "stroke_%s", m->act[a].id);
+    json_object_set_new(o, key, json_real(mt->act[a].stroke));
+    int k = 0;
+    for (int s = 0; s < r->data->nsnap; ++s) {
+      const mo_snap *x = &r->data->snaps[s];
+      if (x->act != a) continue;
+      snprintf(key, sizeof key, "snap_%s_%d_t_s", m->act[a].id, k++);
+      json_object_set_new(o, key, json_real(x->t));
+    }
+  }
+  return o;
+}
+
+int main(void) {
+  TEST_INIT();
+  const char *src = getenv("MORPHO_SOURCE");
+  int update = getenv("MORPHO_UPDATE_ANSWERS") && !strcmp(getenv("MORPHO_UPDATE_ANSWERS"), "1");
+  for (size_t i = 0; i < sizeof scenes / sizeof scenes[0]; ++i) {
+    char path[4096], ans[4096];
+    snprintf(path, sizeof path, "%s/problems/%s.json", src, scenes[i]);
+    snprintf(ans, sizeof ans, "%s/tests/answers/%s.json", src, scenes[i]);
+    mo_run r;
+    mo_error err;
+    mo_run_opts o = mo_run_opts_default();
+    int st = mo_run_load(&r, path, &o, NULL, &err);
+    CHECK_OK(st, err);
+    if (st == MO_OK) CHECK_OK(st = mo_run_exec(&r, &err), err);
+    if (st != MO_OK) {
+      mo_run_free(&r);
+      continue;
+    }
+    json_t *got = metrics_of(&r);
+    if (update) {
+      CHECK_OK(mo_write_json(ans, got, &err), err);
+      printf("wrote %s\n", ans);
+    } else {
+      json_error_t je;
+      json_t *want = json_load_file(ans, 0, &je);
+      CHECK(want != NULL);
+      if (want) {
+        CHECK(json_object_size(want) == json_object_size(got));
+        const char *key;
+        json_t *wv;
+        json_object_foreach(want, key, wv) {
+          json_t *gv = json_object_get(got, key);
+          if (!gv) {
+            fprintf(stderr, "%s: metric %s missing\n", scenes[i], key);
+            test_failures++;
+            continue;
+          }
+          double w = json_number_value(wv), g = json_number_value(gv);
+          int is_time = strstr(key, "_t_s") != NULL;
+          double tol = 1e-4 * fabs(w) + (is_time ? 1e-9 : 0.0);
+          if (!strcmp(key, "cycles_simulated")) tol = 1.0; /* a cycle more or less at the tolerance edge */
+          if (!(fabs(g - w) <= tol)) {
+            fprintf(stderr, "%s: %s = %.10g, answer %.10g (rel diff %.2e)\n", scenes[i], key, g, w,
+                    fabs(g - w) / (fabs(w) > 0 ? fabs(w) : 1.0));
+            test_failures++;
+          }
+        }
+        printf("%s: %zu metrics compared\n", scenes[i], json_object_size(want));
+        json_decref(want);
+      }
+    }
+    json_decref(got);
+    mo_run_free(&r);
+  }
+  TEST_MAIN_END();
+}
