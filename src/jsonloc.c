@@ -119,6 +119,83 @@ static void scan_string(scanner *sc, char **out, size_t *out_len) {
 
 static void scan_value(scanner *sc, mo_loc key);
 
+static int hexval(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+/* Append a JSON string's raw content decoded (escapes, \uXXXX with
+ * surrogate pairs, as UTF-8), so that paths match jansson's keys. */
+static void push_unescaped(scanner *sc, const char *s, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    char c = s[i];
+    if (c != '\\' || i + 1 >= n) {
+      path_push(sc, &c, 1);
+      continue;
+    }
+    char e = s[++i];
+    char out = e;
+    switch (e) {
+    case 'n': out = '\n'; break;
+    case 't': out = '\t'; break;
+    case 'r': out = '\r'; break;
+    case 'b': out = '\b'; break;
+    case 'f': out = '\f'; break;
+    case 'u': {
+      unsigned cp = 0;
+      int ok = i + 4 < n;
+      for (int k = 1; ok && k <= 4; ++k) {
+        int h = hexval(s[i + k]);
+        if (h < 0) ok = 0;
+        else cp = cp * 16 + (unsigned)h;
+      }
+      if (!ok) continue;
+      i += 4;
+      if (cp >= 0xD800 && cp < 0xDC00 && i + 6 < n && s[i + 1] == '\\' && s[i + 2] == 'u') {
+        unsigned lo = 0;
+        int ok2 = 1;
+        for (int k = 3; ok2 && k <= 6; ++k) {
+          int h = hexval(s[i + k]);
+          if (h < 0) ok2 = 0;
+          else lo = lo * 16 + (unsigned)h;
+        }
+        if (ok2 && lo >= 0xDC00 && lo < 0xE000) {
+          cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);
+          i += 6;
+        }
+      }
+      char u[4];
+      size_t ul;
+      if (cp < 0x80) {
+        u[0] = (char)cp;
+        ul = 1;
+      } else if (cp < 0x800) {
+        u[0] = (char)(0xC0 | (cp >> 6));
+        u[1] = (char)(0x80 | (cp & 0x3F));
+        ul = 2;
+      } else if (cp < 0x10000) {
+        u[0] = (char)(0xE0 | (cp >> 12));
+        u[1] = (char)(0x80 | ((cp >> 6) & 0x3F));
+        u[2] = (char)(0x80 | (cp & 0x3F));
+        ul = 3;
+      } else {
+        u[0] = (char)(0xF0 | (cp >> 18));
+        u[1] = (char)(0x80 | ((cp >> 12) & 0x3F));
+        u[2] = (char)(0x80 | ((cp >> 6) & 0x3F));
+        u[3] = (char)(0x80 | (cp & 0x3F));
+        ul = 4;
+      }
+      path_push(sc, u, ul);
+      continue;
+    }
+    default: break;
+    }
+    path_push(sc, &out, 1);
+  }
+}
+
 static void scan_value(scanner *sc, mo_loc key) {
   skip_ws(sc);
   if (sc->s >= sc->end || sc->oom) return;
@@ -144,7 +221,7 @@ static void scan_value(scanner *sc, mo_loc key) {
       size_t nlen = 0;
       scan_string(sc, &name, &nlen);
       if (base > 0) path_push(sc, ".", 1);
-      path_push(sc, name, nlen);
+      push_unescaped(sc, name, nlen);
       skip_ws(sc);
       if (sc->s < sc->end && *sc->s == ':') advance(sc);
       scan_value(sc, kl);

@@ -218,6 +218,24 @@ static int part_fig4(mo_repro *R, mo_error *err) {
   R->narray = m->array.n;
   for (int i = 0; i < m->array.n && i < 16; ++i) R->stroke[i] = mt->act[m->array.act[i]].stroke;
   R->cycles[4] = run.data->stats.cycles;
+  R->nsnapping = 0;
+  mo_waveform_range(m->wf[0], NULL, &R->p_top);
+  for (int i = 0; i < m->array.n; ++i) {
+    int a = m->array.act[i], up = 0;
+    for (int s = 0; s < run.data->nsnap; ++s) up |= run.data->snaps[s].act == a && run.data->snaps[s].dir > 0;
+    R->nsnapping += up;
+  }
+  /* PV slopes right after each snap of the array's curve, at the snap pressures */
+  {
+    const mo_curve *c = m->act[m->array.act[0]].curve;
+    if (c->nbranch >= 2) {
+      R->nm_peak = c->branch[0].p_hi;
+      R->nm_valley = c->branch[1].p_lo;
+      double vi = mo_curve_volume_on_branch(c, NULL, 1, R->nm_peak), vd = mo_curve_volume_on_branch(c, NULL, 0, R->nm_valley);
+      mo_curve_pressure(c, NULL, vi, NULL, &R->slope_after_inf);
+      mo_curve_pressure(c, NULL, vd, NULL, &R->slope_after_def);
+    }
+  }
 
   /* kymograph data: scan lines of tip drop (mm) over time, one per actuator */
   mo_strbuf b = {0};
@@ -356,12 +374,15 @@ static int part_report(mo_repro *R, mo_error *err) {
                100.0 * R->area_traced[3] / R->area_traced[0], R->area_traced[0] * 1e6);
   mo_sb_printf(&b,
                "- **Metachrony.** The inflation wave is %s than the deflation wave (%.1f vs %.1f mm/s; paper 23 vs "
-               "53 mm/s), for the paper's two reasons: after the inflation snap the PV curve of NM-low is less steep "
-               "(a larger capacitance, so a slower RC recovery), and the gap between the peak pressure (215 kPa) and "
-               "the 320 kPa plateau is smaller than between the valley (135 kPa) and 0. Only the first actuator "
-               "passes its peak; the others are fed through more tube resistance and their strokes shrink along the "
-               "chain, as in the paper.\n",
-               R->speed_inf < R->speed_def ? "slower" : "NOT slower", R->speed_inf * 1e3, R->speed_def * 1e3);
+               "53 mm/s). The paper's two reasons hold for these curves: after the inflation snap the NM-low PV curve "
+               "is less steep than after the deflation snap (%.0f vs %.0f kPa/ml at the snap pressures, so a larger "
+               "capacitance and a slower RC recovery on inflation), and the %.0f kPa plateau is %.0f kPa above the "
+               "peak while the valley is %.0f kPa above the 0 kPa plateau. Actuators passing their peak in the "
+               "converged cycle: %d of %d; the strokes shrink along the chain, as in the paper.\n",
+               R->speed_inf < R->speed_def ? "slower" : "NOT slower", R->speed_inf * 1e3, R->speed_def * 1e3,
+               R->slope_after_inf * 1e-9, R->slope_after_def * 1e-9, R->p_top * 1e-3, (R->p_top - R->nm_peak) * 1e-3,
+               R->nm_valley * 1e-3,
+               R->nsnapping, R->narray);
   mo_sb_printf(&b,
                "- **The needle of configuration 4.** The paper gives 2 mm × 10 mm; for air at these flows that bore "
                "drops a negligible pressure under either law, so the scene uses the 0.17 mm bore that reproduces "

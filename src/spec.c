@@ -96,13 +96,15 @@ int mo_find_type_curve(const char *scene_dir, const char *type, char *buf, size_
   dirs[2] = d2;
   for (int i = 0; i < 3; ++i) {
     if (!dirs[i]) continue;
+    int seen = 0;
+    for (int k = 0; k < nt; ++k) seen |= !strcmp(tried[k], dirs[i]);
+    if (seen) continue;
     snprintf(buf, len, "%s/%s.csv", dirs[i], type);
     if (file_exists(buf)) return MO_OK;
     snprintf(tried[nt++], sizeof tried[0], "%s", dirs[i]);
   }
-  return mo_fail(err, MO_ESCENE, "no curve file %s.csv in %s%s%s%s%s", type, tried[0],
-                 nt > 1 ? ", " : "", nt > 1 ? tried[1] : "", nt > 2 ? ", " : "",
-                 nt > 2 ? tried[2] : "");
+  return mo_fail(err, MO_ESCENE, "no %s.csv in %s%s%s%s%s", type, tried[0], nt > 1 ? ", " : "",
+                 nt > 1 ? tried[1] : "", nt > 2 ? ", " : "", nt > 2 ? tried[2] : "");
 }
 
 /* ---- messages --------------------------------------------------------------- */
@@ -453,7 +455,8 @@ static int parse_actuators(ctx *c, const json_t *root) {
         return FAIL(c, field, 0, "'%s' is not a type name, expected a name such as M, NM-low or NM-high", a->type);
       mo_error e2;
       if (mo_find_type_curve(c->spec->dir, a->type, file, sizeof file, &e2) != MO_OK)
-        return FAIL(c, field, 0, "unknown actuator type '%s': %s", a->type, e2.msg);
+        return FAIL(c, field, 0, "unknown actuator type '%s' (%s), expected a shipped type (M, NM-low, NM-high) or \"curve\": \"file.csv\"",
+                    a->type, e2.msg);
     } else {
       join(field, sizeof field, path, "curve");
       if (a->curve_file[0] == '/')

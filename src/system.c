@@ -150,6 +150,20 @@ void mo_system_jacobian(const mo_model *m, mo_data *d, double t, const double *y
   }
 }
 
+void mo_system_dfdt(const mo_model *m, mo_data *d, double t, double *dfdt) {
+  for (int i = 0; i < m->ndyn; ++i) dfdt[i] = 0.0;
+  for (int e = 0; e < m->nedge; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    double dq = 0.0;
+    if (ed->a.dyn < 0)
+      dq += d->ga_edge[e] * (d->global_sources ? mo_waveform_slope(m->wf[ed->a.src], t) : d->seg_slope[ed->a.src]);
+    if (ed->b.dyn < 0)
+      dq += d->gb_edge[e] * (d->global_sources ? mo_waveform_slope(m->wf[ed->b.src], t) : d->seg_slope[ed->b.src]);
+    if (ed->a.dyn >= 0) dfdt[ed->a.dyn] -= dq;
+    if (ed->b.dyn >= 0) dfdt[ed->b.dyn] += dq;
+  }
+}
+
 void mo_system_roots(const mo_model *m, mo_data *d, const double *y, double *g) {
   if (m->set.model_level == 3) {
     for (int k = 0; k < m->nroot; ++k) {

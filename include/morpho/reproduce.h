@@ -28,6 +28,10 @@ typedef struct mo_repro {
   double speed_inf, speed_def, phase_inf, phase_def; /**< array metrics (SI) */
   int narray;              /**< actuators in the array */
   double stroke[16];       /**< their curvature strokes, 1/m */
+  int nsnapping;           /**< array actuators that snap on inflation */
+  double nm_peak, nm_valley;               /**< peak and valley of the array's curve, Pa */
+  double p_top;                            /**< the array's top pressure plateau, Pa */
+  double slope_after_inf, slope_after_def; /**< dp/dv after the inflation / deflation snap, Pa/m^3 */
   int nextra;              /**< extra sections for REPRODUCTION.md */
   mo_strbuf extra[4];
 } mo_repro;

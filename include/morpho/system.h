@@ -50,6 +50,13 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
 void mo_system_jacobian(const mo_model *m, mo_data *d, double t, const double *y,
                         void (*add)(void *ctx, int i, int j, double value), void *ctx);
 
+/**
+ * Partial time derivative df/dt at (t, y) into dfdt (after mo_system_rhs at
+ * the same point): sources ramp, so edges with an imposed-pressure end carry
+ * dq/dp * dP/dt.  Needed by GSL's implicit steppers.
+ */
+void mo_system_dfdt(const mo_model *m, mo_data *d, double t, double *dfdt);
+
 /** Root functions g (model->nroot of them) at y. */
 void mo_system_roots(const mo_model *m, mo_data *d, const double *y, double *g);
 

@@ -1,0 +1,16 @@
+/*
+ * morpho/step_arkode.h: SUNDIALS ARKODE steppers.
+ *
+ * arkode-erk   ERKStep explicit Runge-Kutta, 4th order (ARKODE default table).
+ * arkode-dirk  ARKStep fully implicit (ESDIRK, 4th order), Newton, dense or band
+ *              direct solver with the analytic Jacobian.
+ */
+#ifndef MORPHO_STEP_ARKODE_H
+#define MORPHO_STEP_ARKODE_H
+
+#include "morpho/stepper.h"
+
+/** Make a stepper of this family for the model's method. */
+int mo_stepper_make_arkode(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err);
+
+#endif

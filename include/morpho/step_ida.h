@@ -1,0 +1,17 @@
+/*
+ * morpho/step_ida.h: SUNDIALS IDA on the paper's DAE form.
+ *
+ * Unknowns: the dynamic volumes dv_i and the flows q_e of the active edges.
+ * Residuals: F_i = dv_i' - sum_e s_ie q_e (paper Eq. 2, differential) and
+ * F_e = dp_e(q_e) - (p_a - p_b) (paper Eq. 1, algebraic), solved by BDF with
+ * a dense direct solver and the analytic Jacobian.
+ */
+#ifndef MORPHO_STEP_IDA_H
+#define MORPHO_STEP_IDA_H
+
+#include "morpho/stepper.h"
+
+/** Make a stepper of this family for the model's method. */
+int mo_stepper_make_ida(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err);
+
+#endif

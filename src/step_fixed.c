@@ -1,0 +1,10 @@
+/* step_fixed.c: placeholder until the fixed steppers land (see morpho/step_fixed.h). */
+#include "morpho/step_fixed.h"
+
+#include "morpho/method.h"
+
+int mo_stepper_make_fixed(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err) {
+  (void)d;
+  *out = NULL;
+  return mo_fail(err, MO_EARG, "method %s is not available yet", mo_method_name(m->set.method));
+}
