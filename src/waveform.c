@@ -79,6 +79,8 @@ int mo_waveform_trapezoid(const mo_trapezoid_def *d, mo_waveform **out, mo_error
     ++n;
   }
   if (!(now > 0.0)) return mo_fail(err, MO_ESCENE, "period is 0, expected rise + hold + fall + rest > 0");
+  /* a jump at the very end is the wrap-around jump (p_last != p_0) */
+  if (n >= 3 && t[n - 1] == t[n - 2]) --n;
   return make_raw(n, t, p, d->delay, out, err);
 }
 
@@ -126,6 +128,7 @@ int mo_waveform_corners(const mo_waveform *w, double t_begin, double t_end, doub
     if (base >= t_end) break;
     /* corner n-1 of period k is corner 0 of period k+1: skip it */
     for (int i = 0; i < w->n - 1; ++i) {
+      if (i > 0 && w->t[i] == w->t[i - 1]) continue; /* a jump: one corner */
       double tc = base + w->t[i];
       if (tc >= t_begin && tc < t_end) {
         if (count < cap) out[count] = tc;

@@ -1,0 +1,258 @@
+#!/bin/bash
+# test_bad_input.sh: the command-line tool's bad-input contract.
+#   bash test_bad_input.sh MORPHO_BINARY SOURCE_DIR
+#
+# `morpho simulate SCENE.json --out DIR` on bad input must exit with status
+# 2, print exactly one line on stderr of the form
+#     file:line:col: path: what is wrong, what was expected
+# (right file, line and JSON path), print nothing on stdout and write
+# nothing (DIR must not exist afterwards).  Each case is a one-edit variant
+# of the shipped problems/fig3-config4.json.  Command-line errors must exit
+# 2 and name argv[N] and the option.  --version/--help exit 0, and a valid
+# run writes summary.json and timeseries.csv and no temporary files.
+set -u
+
+MORPHO=${1:?usage: test_bad_input.sh MORPHO SOURCE_DIR}
+SRC=${2:?usage: test_bad_input.sh MORPHO SOURCE_DIR}
+case $MORPHO in /*) ;; *) MORPHO=$PWD/$MORPHO ;; esac
+export MORPHO_ACTUATORS=${MORPHO_ACTUATORS:-$SRC/problems/actuators}
+
+TMP=$(mktemp -d "${TMPDIR:-/tmp}/morpho-bad-input.XXXXXX") || exit 1
+trap 'rm -rf "$TMP"' EXIT
+cd "$TMP" || exit 1
+cp "$SRC/problems/fig3-config4.json" base.json || exit 1
+
+checks=0
+fails=0
+ok() { checks=$((checks + 1)); }
+bad() {
+  checks=$((checks + 1))
+  fails=$((fails + 1))
+  echo "FAIL [$case_name]: $*" >&2
+}
+
+# line number of the first line of FILE containing the fixed string S
+line_of() { grep -n -F -- "$2" "$1" | head -n 1 | cut -d: -f1; }
+
+# make a variant: variant NAME SED-SCRIPT  (writes NAME.json from base.json)
+variant() {
+  sed -e "$2" base.json >"$1.json"
+  if cmp -s base.json "$1.json"; then
+    case_name=$1
+    bad "the edit did not change the scene (sed script '$2')"
+  fi
+}
+
+# run morpho and capture stdout, stderr and the exit status
+run() {
+  "$MORPHO" "$@" >stdout.txt 2>stderr.txt
+  rc=$?
+  nlines=$(wc -l <stderr.txt)
+  msg=$(head -n 1 stderr.txt)
+  if [ -n "${VERBOSE:-}" ]; then echo "[${case_name:-}] exit $rc: $msg"; fi
+}
+
+# column (1-based) of the first occurrence of the fixed string T on line L
+# of FILE (the scenes are ASCII, so bytes are characters)
+col_of() { awk -v l="$2" -v t="$3" 'NR == l { print index($0, t); exit }' "$1"; }
+
+# expect_bad NAME FILE LINE PATH [NEEDLE [COLTEXT]]
+#   Runs `simulate NAME.json --out out-NAME`; the message must start with
+#   FILE:LINE:COL: PATH: (COL a positive integer; if COLTEXT is given, the
+#   column where COLTEXT starts on that line), say ", expected", and contain
+#   NEEDLE if given.
+expect_bad() {
+  case_name=$1
+  local file=$2 line=$3 path=$4 needle=${5:-} coltext=${6:-}
+  if [ -z "$line" ]; then
+    bad "could not find the expected line in the test input"
+    return
+  fi
+  run simulate "$1.json" --out "out-$1"
+  if [ "$rc" -eq 2 ]; then ok; else bad "exit status $rc, expected 2 (stderr: $(cat stderr.txt))"; fi
+  if [ "$nlines" -eq 1 ]; then ok; else bad "$nlines lines on stderr, expected exactly 1: $(cat stderr.txt)"; fi
+  if [ ! -s stdout.txt ]; then ok; else bad "stdout not empty: $(cat stdout.txt)"; fi
+  if [ ! -e "out-$1" ]; then ok; else bad "output folder out-$1 was created"; fi
+  local prefix="$file:$line:"
+  if [[ "$msg" == "$prefix"* ]]; then
+    ok
+    local rest=${msg#"$prefix"}
+    local col=${rest%%:*}
+    if [[ "$col" =~ ^[1-9][0-9]*$ ]]; then ok; else bad "column '$col' is not a positive integer in: $msg"; fi
+    if [ -n "$coltext" ]; then
+      local want
+      want=$(col_of "$file" "$line" "$coltext")
+      if [ "$col" = "$want" ]; then ok; else bad "column $col, expected $want (where '$coltext' starts): $msg"; fi
+    fi
+    rest=${rest#*: }
+    if [[ "$rest" == "$path: "* ]]; then ok; else bad "path '$path' not found after file:line:col: in: $msg"; fi
+  else
+    bad "message does not start with '$prefix': $msg"
+  fi
+  if [[ "$msg" == *", expected "* ]]; then ok; else bad "message does not say ', expected ...': $msg"; fi
+  if [ -n "$needle" ]; then
+    if [[ "$msg" == *"$needle"* ]]; then ok; else bad "message does not mention '$needle': $msg"; fi
+  fi
+}
+
+# expect_arg NAME ARGV-INDEX NEEDLE -- ARGS...
+#   A command-line error: exit 2, one line naming argv[N] and NEEDLE.
+expect_arg() {
+  case_name=$1
+  local idx=$2 needle=$3
+  shift 4
+  run "$@"
+  if [ "$rc" -eq 2 ]; then ok; else bad "exit status $rc, expected 2 (stderr: $(cat stderr.txt))"; fi
+  if [ "$nlines" -eq 1 ]; then ok; else bad "$nlines lines on stderr, expected exactly 1: $(cat stderr.txt)"; fi
+  if [[ "$msg" == *"argv[$idx]"* ]]; then ok; else bad "message does not name argv[$idx]: $msg"; fi
+  if [[ "$msg" == *"$needle"* ]]; then ok; else bad "message does not name '$needle': $msg"; fi
+  if [ ! -e out-arg ]; then ok; else bad "output folder out-arg was created"; rm -rf out-arg; fi
+}
+
+# ---- malformed JSON: jansson's line:col --------------------------------------
+# '@' inserted as line 2, column 11: `  "name": @"fig3-config4",`
+variant json-token 's/"name": "fig3-config4",/"name": @"fig3-config4",/'
+expect_bad json-token json-token.json 2 "(scene)" "invalid token"
+if [[ "$msg" == "json-token.json:2:11: "* ]]; then ok; else bad "expected jansson's position 2:11: $msg"; fi
+# a missing comma after line 2: jansson reports the next token, which ends
+# at line 3 column 15 (`  "description"`)
+variant json-comma 's/"name": "fig3-config4",/"name": "fig3-config4"/'
+expect_bad json-comma json-comma.json 3 "(scene)"
+if [[ "$msg" == "json-comma.json:3:15: "* ]]; then ok; else bad "expected jansson's position 3:15: $msg"; fi
+
+# ---- scene errors -----------------------------------------------------------------
+variant top-key '/"name": "fig3-config4",/a\  "colour": "red",'
+expect_bad top-key top-key.json "$(line_of top-key.json '"colour"')" colour "unknown key" '"colour"'
+
+variant res-key 's/"length": 0.010}/"length": 0.010, "diamter": 1e-4}/'
+expect_bad res-key res-key.json "$(line_of res-key.json '"diamter"')" "restrictors[1].diamter" "unknown key" '"diamter"'
+
+variant wrong-type 's/"length": 0.010/"length": "0.010"/'
+expect_bad wrong-type wrong-type.json "$(line_of wrong-type.json '"0.010"')" "restrictors[1].length" "a string" '"0.010"'
+
+variant to-unknown 's/"to": "tip"/"to": "tipp"/'
+expect_bad to-unknown to-unknown.json "$(line_of to-unknown.json '"tipp"')" "restrictors[1].to" "tipp" '"tipp"'
+
+variant self-loop 's/"from": "base", "to": "tip"/"from": "tip", "to": "tip"/'
+expect_bad self-loop self-loop.json "$(line_of self-loop.json '"from": "tip"')" "restrictors[1].to" "itself" '"tip", "law"'
+
+variant neg-diameter 's/"diameter": 1.7e-4/"diameter": -1.7e-4/'
+expect_bad neg-diameter neg-diameter.json "$(line_of neg-diameter.json '-1.7e-4')" "restrictors[1].diameter" "> 0" '-1.7e-4'
+
+variant zero-length 's/"length": 0.010/"length": 0/'
+expect_bad zero-length zero-length.json "$(line_of zero-length.json '"length": 0}')" "restrictors[1].length" "> 0" '0}'
+
+variant no-high 's/"high": 3.0e5, //'
+expect_bad no-high no-high.json "$(line_of no-high.json '"waveform"')" "sources[0].waveform" "'high'" '{"shape"'
+
+variant bad-law 's/"law": "laminar"/"law": "turbulent"/'
+expect_bad bad-law bad-law.json "$(line_of bad-law.json '"turbulent"')" "restrictors[1].law" "turbulent" '"turbulent"'
+
+variant bad-type 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "type": "NM-medium"}/'
+expect_bad bad-type bad-type.json "$(line_of bad-type.json '"NM-medium"')" "actuators[1].type" "NM-medium" '"NM-medium"'
+
+variant no-curve 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "curve": "nosuch.csv"}/'
+expect_bad no-curve no-curve.json "$(line_of no-curve.json '"nosuch.csv"')" "actuators[1].curve" "nosuch.csv" '"nosuch.csv"'
+
+# a curve file with a bad row: the message names the CSV file and its line
+sed -e 's/^0\.450,170\.0,8\.53$/0.450,17O.0,8.53/' "$SRC/problems/actuators/NM-low.csv" >bad.csv
+csv_line=$(line_of bad.csv '17O.0')
+csv_col=$(col_of bad.csv "$csv_line" '17O.0')
+variant bad-row 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "curve": "bad.csv"}/'
+case_name=bad-row
+run simulate bad-row.json --out out-bad-row
+if [ "$rc" -eq 2 ]; then ok; else bad "exit status $rc, expected 2 (stderr: $(cat stderr.txt))"; fi
+if [ "$nlines" -eq 1 ]; then ok; else bad "$nlines lines on stderr, expected exactly 1: $(cat stderr.txt)"; fi
+if [ -n "$csv_line" ] && [[ "$msg" =~ ^(\./)?bad\.csv:${csv_line}:${csv_col}:\ p\[kPa\]:\ .*,\ expected\  ]]; then ok; else
+  bad "expected 'bad.csv:${csv_line}:${csv_col}: p[kPa]: ..., expected ...': $msg"
+fi
+if [ ! -e out-bad-row ]; then ok; else bad "output folder was created"; fi
+
+variant dup-id 's/{"id": "tip", "type": "NM-low"}/{"id": "base", "type": "NM-low"}/'
+# the duplicate is the second actuator with id "base"
+dup_line=$(grep -n -F '{"id": "base", "type": "NM-low"}' dup-id.json | sed -n 2p | cut -d: -f1)
+expect_bad dup-id dup-id.json "$dup_line" "actuators[1].id" "duplicate" '"base"'
+
+# two sources in one rigid group (law "none")
+variant two-sources '/{"id": "supply", "waveform"/{s/}}$/}},/;p;s/"supply"/"supply2"/;s/},$/}/}
+/"restrictors": \[/a\    {"from": "supply2", "to": "base", "law": "none"},'
+expect_bad two-sources two-sources.json "$(line_of two-sources.json '"supply2", "waveform"')" "sources[1]" "supply2" '{"id": "supply2"'
+
+# an actuator joined rigidly to another actuator, with no source in the group
+variant rigid-nosource 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "type": "NM-low"}, {"id": "extra", "type": "NM-low"}/
+s/"law": "laminar", "diameter": 1.7e-4, "length": 0.010}/&,\n    {"from": "tip", "to": "extra", "law": "none"}/'
+expect_bad rigid-nosource rigid-nosource.json "$(line_of rigid-nosource.json '{"id": "tip"')" "actuators[1]" "no source" '{"id": "tip"'
+
+# an actuator connected to nothing
+variant lonely '/{"id": "tip", "type": "NM-low"}/a\    ,{"id": "lonely", "type": "NM-low"}'
+expect_bad lonely lonely.json "$(line_of lonely.json '"lonely"')" "actuators[2]" "lonely" '{"id": "lonely"'
+
+variant bad-method 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "method": "rk99"}/'
+expect_bad bad-method bad-method.json "$(line_of bad-method.json '"rk99"')" "simulate.method" "rk99" '"rk99"'
+
+# a key written with a JSON escape (\u0072 is 'r'): jansson decodes it to
+# "color"; the message must still locate it (line 2), not say line 0
+variant escaped-key 's/"name": "fig3-config4",/"name": "fig3-config4", "colo\\u0072": 1,/'
+expect_bad escaped-key escaped-key.json 2 color "unknown key" '"colo'
+
+# ---- command-line errors -------------------------------------------------------
+expect_arg opt-unknown 3 --bogus -- simulate base.json --bogus --out out-arg
+expect_arg samples-abc 3 --samples -- simulate base.json --samples abc --out out-arg
+expect_arg samples-eq 3 --samples -- simulate base.json --samples=abc --out out-arg
+expect_arg samples-1 3 --samples -- simulate base.json --samples 1 --out out-arg
+expect_arg samples-none 5 --samples -- simulate base.json --out out-arg --samples
+expect_arg rtol-neg 3 --rtol -- simulate base.json --rtol -1 --out out-arg
+expect_arg method 3 --method -- simulate base.json --method nosuch --out out-arg
+expect_arg no-scene 4 SCENE.json -- simulate --out out-arg
+expect_arg two-scenes 3 base.json -- simulate base.json base.json --out out-arg
+expect_arg command 1 frobnicate -- frobnicate
+
+case_name=missing-scene
+run simulate nosuch.json --out out-arg
+if [ "$rc" -eq 2 ]; then ok; else bad "exit status $rc, expected 2"; fi
+if [ "$nlines" -eq 1 ]; then ok; else bad "$nlines lines on stderr, expected 1: $(cat stderr.txt)"; fi
+if [[ "$msg" == "nosuch.json: "*", expected "* ]]; then ok; else bad "message should name nosuch.json: $msg"; fi
+if [ ! -e out-arg ]; then ok; else bad "output folder was created"; fi
+
+case_name=no-args
+run
+if [ "$rc" -eq 2 ]; then ok; else bad "morpho without arguments: exit status $rc, expected 2"; fi
+
+# ---- help and version ---------------------------------------------------------------
+for args in "--version" "--help" "simulate --help"; do
+  case_name="morpho $args"
+  # shellcheck disable=SC2086
+  run $args
+  if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc, expected 0"; fi
+  if [ -s stdout.txt ]; then ok; else bad "nothing printed on stdout"; fi
+  if [ ! -s stderr.txt ]; then ok; else bad "stderr not empty: $(cat stderr.txt)"; fi
+done
+case_name=version
+run --version
+if grep -Eq '^morpho [0-9]+\.[0-9]+\.[0-9]+' stdout.txt; then ok; else bad "version line: $(cat stdout.txt)"; fi
+
+# ---- a valid run ------------------------------------------------------------------------
+case_name=valid
+run simulate base.json --out good/run --samples 200 --quiet
+if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc, expected 0 (stderr: $(cat stderr.txt))"; fi
+if [ ! -s stderr.txt ]; then ok; else bad "stderr not empty: $(cat stderr.txt)"; fi
+if [ ! -s stdout.txt ]; then ok; else bad "--quiet printed: $(cat stdout.txt)"; fi
+for f in summary.json timeseries.csv; do
+  if [ -s "good/run/$f" ]; then ok; else bad "good/run/$f missing or empty"; fi
+done
+hidden=$(ls -A good/run 2>/dev/null | grep '^\.' || true)
+if [ -z "$hidden" ]; then ok; else bad "temporary files left in the output folder: $hidden"; fi
+others=$(ls -A good/run 2>/dev/null | grep -v -x -e summary.json -e timeseries.csv || true)
+if [ -z "$others" ]; then ok; else bad "unexpected files in the output folder: $others"; fi
+if command -v jq >/dev/null 2>&1; then
+  if jq -e . good/run/summary.json >/dev/null 2>&1; then ok; else bad "summary.json is not valid JSON"; fi
+fi
+# 200 samples over one period: a header and 200 rows (or 201 with the end point)
+rows=$(grep -vc '^#' good/run/timeseries.csv 2>/dev/null || echo 0)
+if [ "$rows" -ge 201 ] && [ "$rows" -le 202 ]; then ok; else bad "timeseries.csv has $rows lines, expected a header and 200 (or 201) samples"; fi
+# the same run without --quiet reports what it wrote on stdout
+run simulate base.json --out good/run2 --samples 200
+if [ "$rc" -eq 0 ] && grep -q 'summary.json' stdout.txt; then ok; else bad "non-quiet run: status $rc, stdout: $(cat stdout.txt)"; fi
+
+echo "$checks checks, $fails failed"
+[ "$fails" -eq 0 ]
