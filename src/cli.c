@@ -63,7 +63,6 @@ static volatile sig_atomic_t *install_sigint(void) {
   return &flag;
 }
 
-volatile sig_atomic_t *mo_cli_interrupt_flag(void);
 volatile sig_atomic_t *mo_cli_interrupt_flag(void) { return install_sigint(); }
 
 static int cmd_simulate(int argc, char **argv) {
@@ -147,10 +146,14 @@ typedef struct command {
   const char *summary;
 } command;
 
+#include "morpho/optimize.h"
 #include "morpho/reproduce.h"
+#include "morpho/sweep.h"
 
 static const command commands[] = {
     {"simulate", cmd_simulate, "simulate a scene to its periodic steady state"},
+    {"optimize", mo_cmd_optimize, "search a scene's design space (NLopt multistart over threads)"},
+    {"sweep", mo_cmd_sweep, "evaluate a scene on a 1-D or 2-D grid of design values"},
     {"reproduce", mo_cmd_reproduce, "regenerate results/ from problems/ (the paper's figures and tables)"},
 };
 

@@ -109,7 +109,11 @@ int mo_plot(const char *png_path, int width, int height, const char *script, mo_
   struct stat sb;
   if (rc != 0 || stat(img.tmp, &sb) != 0 || sb.st_size == 0) {
     mo_afile_abort(&img);
-    return mo_fail(err, MO_EPLOT, "%s: gnuplot failed: %s", png_path, used ? log : "no output");
+    const char *msg = log;
+    while (*msg == '\n' || *msg == ' ') ++msg;
+    for (char *q = log; *q; ++q)
+      if (*q == '\n') *q = ' ';
+    return mo_fail(err, MO_EPLOT, "%s: gnuplot failed: %s", png_path, *msg ? msg : "no output");
   }
   if (used) fprintf(stderr, "gnuplot (%s): %s", base, log);
   if (rename(img.tmp, img.path) != 0) {

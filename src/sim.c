@@ -397,6 +397,17 @@ static int record_segment(run *r, grid *g, double ta, double tb, double tstop) {
   return emit_until(r, g, &iq, t_end, NULL, 0);
 }
 
+/* The left limit at a segment's end: a source may jump at the corner, and
+ * without this sample the jump would be drawn as a ramp from the previous
+ * sample. */
+static int record_left_limit(run *r, double tb) {
+  const double *y;
+  int st = state_at(r, tb, &y);
+  if (st != MO_OK) return st;
+  sample(r, tb, y, MO_SAMPLE_ANALYSIS);
+  return MO_OK;
+}
+
 /* ---- one cycle ------------------------------------------------------------- */
 
 static int run_cycle(run *r, int first) {
@@ -428,6 +439,7 @@ static int run_cycle(run *r, int first) {
     double tstop = m->set.corner_stop ? tb : INFINITY;
     if (r->record) {
       if ((st = record_segment(r, &g, ta, tb, tstop)) != MO_OK) return st;
+      if (j + 1 < m->ncorner && (st = record_left_limit(r, tb)) != MO_OK) return st;
     } else {
       for (int iq = 0; iq < d->nq; ++iq) {
         if ((st = advance_to(r, d->qev[iq].t, tstop)) != MO_OK) return st;

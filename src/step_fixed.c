@@ -1,10 +1,481 @@
-/* step_fixed.c: placeholder until the fixed steppers land (see morpho/step_fixed.h). */
+/*
+ * step_fixed.c: fixed-step steppers (see morpho/step_fixed.h).
+ *
+ * Equations: y' = f(t, y) of morpho/system.h; y is the volume change dv_i
+ * of each dynamic actuator (m^3; gas mass in kg at level 3), t in s.
+ *
+ * Methods, with the step h = settings.fixed_step (s) on the grid
+ * t_k = t0 + k h from the last start(); the step that would pass tstop is
+ * shortened to end exactly on it (tstop = INFINITY: never shortened):
+ *   euler   y+ = y + h f(t, y)                                  order 1
+ *   rk4     y+ = y + h/6 (k1 + 2 k2 + 2 k3 + k4), classical      order 4
+ *   beuler  y+ = y + h f(t + h, y+)                              order 1
+ * Backward Euler solves F(Y) = Y - y - h f(t + h, Y) = 0 by Newton from
+ * Y = y with the analytic Jacobian: (I - h df/dy) dY = -F(Y), dense LU
+ * (gsl_linalg_LU_decomp/solve) refactored every iteration, converged when
+ * |dY_i| <= max(rtol |Y_i| + atol * scale_i, 1e-10 |Y_i|) for every i; as
+ * Newton converges quadratically the remaining error is then far below the
+ * tolerance.  No convergence in 20 iterations (or a singular matrix, which
+ * an unstable branch of a PV curve can make at large h) is an error: a
+ * fixed-step method does not retry with a smaller step.
+ *
+ * Stability: for y' = lambda y explicit Euler is stable for h < 2/|lambda|,
+ * rk4 for h < ~2.785/|lambda|; backward Euler for every h > 0.  An unstable
+ * step grows the state until it is not finite (MO_EDIVERGED here) or leaves
+ * the curves' range (MO_EDIVERGED from the simulator's bound check).
+ *
+ * Dense output: euler and rk4 use the cubic Hermite interpolant of (y, f) at
+ * both ends of the step (f at the end is the next step's first stage, so it
+ * costs nothing).  beuler uses its own collocation polynomial, the straight
+ * line between the step's ends: at the large steps backward Euler is used
+ * for (h >> 1/|lambda|), the derivative at the start of a step is that of
+ * the fast transient the step does not resolve, and a cubic through it
+ * overshoots by many times the step's change (about 3x the jump for
+ * h = 20/|lambda|), which would corrupt the recorded trace; the line is
+ * first-order accurate, like the method, and stays between the end values.
+ * Roots: as in step_gsl.c, sign changes of the branch-boundary functions
+ * between step ends, located by bisection on the interpolant.
+ *
+ * Everything is allocated in make(); start() re-reads h and the tolerances
+ * from the model the data is bound to.
+ */
 #include "morpho/step_fixed.h"
 
+#include <float.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_linalg.h>
+#include <gsl/gsl_matrix.h>
+#include <gsl/gsl_permutation.h>
+#include <gsl/gsl_vector.h>
+
 #include "morpho/method.h"
+#include "morpho/system.h"
+
+#define FX_NEWTON_MAX 20
+
+typedef struct fx_stepper {
+  mo_stepper base;
+  int n, nr;
+  int linear;       /* dense output by the straight line (beuler) */
+  double h;         /* fixed step, s */
+  double t0;        /* time of the last start, s */
+  long k;           /* steps since the last start */
+  double rtol;
+  double *atol;     /* atol * scale_i */
+  /* last internal step [ta, tb]: states and derivatives at both ends */
+  double ta, tb;
+  double *ya, *fa, *yb, *fb;
+  /* roots: tc is the last time returned, gc the root functions there */
+  double tc;
+  double *gc, *gb, *gl, *gh, *gm, *yi;
+  double *k2, *k3, *k4, *ys; /* Runge-Kutta stages and stage state */
+  gsl_matrix *M;             /* Newton matrix I - h J, then its LU */
+  gsl_permutation *perm;
+  gsl_vector *rhs, *dy;
+  long steps, nrhs, njac, nlu, nl_iters, nl_fails;
+} fx_stepper;
+
+/* ---- right-hand side and Jacobian ----------------------------------------------- */
+
+static int fx_rhs(fx_stepper *s, double t, const double *y, double *f) {
+  mo_data *d = s->base.d;
+  s->nrhs++;
+  return mo_system_rhs(d->model, d, t, y, f);
+}
+
+typedef struct newton_ctx {
+  gsl_matrix *M;
+  double mh; /* -h */
+} newton_ctx;
+
+/* M += -h df_i/dy_j */
+static void add_newton(void *ctx, int i, int j, double v) {
+  newton_ctx *c = ctx;
+  double *e = gsl_matrix_ptr(c->M, (size_t)i, (size_t)j);
+  *e += c->mh * v;
+}
+
+/* ---- dense output and roots -------------------------------------------------- */
+
+static void fx_interp(const fx_stepper *s, double t, double *y) {
+  double h = s->tb - s->ta;
+  if (!(h > 0.0)) {
+    memcpy(y, s->yb, (size_t)s->n * sizeof *y);
+    return;
+  }
+  double th = (t - s->ta) / h, u = 1.0 - th;
+  if (s->linear) {
+    for (int i = 0; i < s->n; ++i) y[i] = u * s->ya[i] + th * s->yb[i];
+    return;
+  }
+  double h00 = (1.0 + 2.0 * th) * u * u, h10 = th * u * u;
+  double h01 = th * th * (3.0 - 2.0 * th), h11 = -th * th * u;
+  for (int i = 0; i < s->n; ++i)
+    y[i] = h00 * s->ya[i] + h01 * s->yb[i] + h * (h10 * s->fa[i] + h11 * s->fb[i]);
+}
+
+/* State at t in [ta, tb] into y (exact at both ends). */
+static void fx_state(const fx_stepper *s, double t, double *y) {
+  if (t == s->tb)
+    memcpy(y, s->yb, (size_t)s->n * sizeof *y);
+  else if (t == s->ta)
+    memcpy(y, s->ya, (size_t)s->n * sizeof *y);
+  else
+    fx_interp(s, t, y);
+}
+
+/* g_k changes sign from a to b (a zero at a was reported when it was reached). */
+static int changed(double a, double b) { return (a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0); }
+
+static int any_change(const double *a, const double *b, int nr) {
+  for (int k = 0; k < nr; ++k)
+    if (changed(a[k], b[k])) return 1;
+  return 0;
+}
+
+/* Earliest root on (tlo, thi], s->gc at tlo, ghi at thi (as in step_gsl.c). */
+static int fx_find_root(fx_stepper *s, double tlo, double thi, const double *ghi, double *tr, double *y) {
+  mo_data *d = s->base.d;
+  int nr = s->nr;
+  if (nr == 0 || !any_change(s->gc, ghi, nr)) return 0;
+  memcpy(s->gl, s->gc, (size_t)nr * sizeof *s->gl);
+  memcpy(s->gh, ghi, (size_t)nr * sizeof *s->gh);
+  double lo = tlo, hi = thi;
+  double tol = 1e-12 * (s->tb - s->ta);
+  double floor = 4.0 * DBL_EPSILON * fmax(fabs(lo), fabs(hi));
+  if (tol < floor) tol = floor;
+  for (int it = 0; it < 200 && hi - lo > tol; ++it) {
+    double mid = lo + 0.5 * (hi - lo);
+    if (!(mid > lo && mid < hi)) break;
+    fx_interp(s, mid, s->yi);
+    mo_system_roots(d->model, d, s->yi, s->gm);
+    if (any_change(s->gl, s->gm, nr)) {
+      hi = mid;
+      memcpy(s->gh, s->gm, (size_t)nr * sizeof *s->gh);
+    } else {
+      lo = mid;
+      memcpy(s->gl, s->gm, (size_t)nr * sizeof *s->gl);
+    }
+  }
+  for (int k = 0; k < nr; ++k) d->root_flags[k] = changed(s->gl[k], s->gh[k]) ? (s->gl[k] < 0.0 ? +1 : -1) : 0;
+  *tr = hi;
+  fx_state(s, hi, y);
+  memcpy(s->gc, s->gh, (size_t)nr * sizeof *s->gc);
+  s->tc = hi;
+  return 1;
+}
+
+/* ---- failures ------------------------------------------------------------------- */
+
+static const char *fx_name(const fx_stepper *s) { return mo_method_name(s->base.method); }
+
+static int fx_diverged(const fx_stepper *s, mo_error *err, double t) {
+  return mo_fail(err, MO_EDIVERGED, "method %s: solution diverged at t = %.6g s (state is not finite)", fx_name(s), t);
+}
+
+/* ---- the methods ------------------------------------------------------------------- */
+
+static int fx_rk4(fx_stepper *s, double h, mo_error *err) {
+  int n = s->n;
+  double t = s->ta, tm = s->ta + 0.5 * h;
+  const double *k1 = s->fa;
+  for (int i = 0; i < n; ++i) s->ys[i] = s->ya[i] + 0.5 * h * k1[i];
+  if (fx_rhs(s, tm, s->ys, s->k2)) return fx_diverged(s, err, t);
+  for (int i = 0; i < n; ++i) s->ys[i] = s->ya[i] + 0.5 * h * s->k2[i];
+  if (fx_rhs(s, tm, s->ys, s->k3)) return fx_diverged(s, err, t);
+  for (int i = 0; i < n; ++i) s->ys[i] = s->ya[i] + h * s->k3[i];
+  if (fx_rhs(s, s->tb, s->ys, s->k4)) return fx_diverged(s, err, t);
+  for (int i = 0; i < n; ++i) s->yb[i] = s->ya[i] + h / 6.0 * (k1[i] + 2.0 * (s->k2[i] + s->k3[i]) + s->k4[i]);
+  return MO_OK;
+}
+
+static int fx_newton_fail(fx_stepper *s, mo_error *err, double h, const char *why) {
+  s->nl_fails++;
+  return mo_fail(err, MO_ESOLVER, "method %s: Newton iteration did not converge at t = %.6g s (h = %.6g s)%s", fx_name(s),
+                 s->ta, h, why);
+}
+
+static int fx_beuler(fx_stepper *s, double h, mo_error *err) {
+  mo_data *d = s->base.d;
+  const mo_model *m = d->model;
+  int n = s->n;
+  double t = s->tb;
+  double *Y = s->yb, *f = s->fb;
+  memcpy(Y, s->ya, (size_t)n * sizeof *Y);
+  for (int it = 0; it < FX_NEWTON_MAX; ++it) {
+    if (fx_rhs(s, t, Y, f)) return fx_newton_fail(s, err, h, " (the iterate is not finite)");
+    for (int i = 0; i < n; ++i) gsl_vector_set(s->rhs, (size_t)i, -(Y[i] - s->ya[i] - h * f[i]));
+    gsl_matrix_set_identity(s->M);
+    newton_ctx c = {s->M, -h};
+    mo_system_jacobian(m, d, t, Y, add_newton, &c);
+    s->njac++;
+    int signum = 0;
+    int st = gsl_linalg_LU_decomp(s->M, s->perm, &signum);
+    s->nlu++;
+    if (st == GSL_SUCCESS) st = gsl_linalg_LU_solve(s->M, s->perm, s->rhs, s->dy);
+    if (st != GSL_SUCCESS) {
+      char why[160];
+      snprintf(why, sizeof why, " (Newton matrix: %s)", gsl_strerror(st));
+      return fx_newton_fail(s, err, h, why);
+    }
+    s->nl_iters++;
+    int ok = 1;
+    for (int i = 0; i < n; ++i) {
+      double dyi = gsl_vector_get(s->dy, (size_t)i);
+      Y[i] += dyi;
+      double tol = fmax(s->rtol * fabs(Y[i]) + s->atol[i], 1e-10 * fabs(Y[i]));
+      if (!(fabs(dyi) <= tol)) ok = 0;
+    }
+    if (ok) return MO_OK;
+  }
+  return fx_newton_fail(s, err, h, "");
+}
+
+/* One step from tb towards tstop (ending on it if the next grid point would
+ * pass it); fb is f at the new end. */
+static int fx_step_to(fx_stepper *s, double tstop, mo_error *err) {
+  int n = s->n;
+  double tnext = s->t0 + (double)(s->k + 1) * s->h;
+  if (tnext >= tstop - 1e-9 * s->h) tnext = tstop;
+  double h = tnext - s->tb;
+  s->ta = s->tb;
+  memcpy(s->ya, s->yb, (size_t)n * sizeof *s->ya);
+  memcpy(s->fa, s->fb, (size_t)n * sizeof *s->fa);
+  s->tb = tnext;
+  int st = MO_OK;
+  switch (s->base.method) {
+  case MO_METHOD_EULER:
+    for (int i = 0; i < n; ++i) s->yb[i] = s->ya[i] + h * s->fa[i];
+    break;
+  case MO_METHOD_RK4:
+    st = fx_rk4(s, h, err);
+    break;
+  default:
+    st = fx_beuler(s, h, err);
+    break;
+  }
+  if (st != MO_OK) {
+    /* the step is void: collapse it onto its start */
+    memcpy(s->yb, s->ya, (size_t)n * sizeof *s->yb);
+    memcpy(s->fb, s->fa, (size_t)n * sizeof *s->fb);
+    s->tb = s->ta;
+    return st;
+  }
+  s->k++;
+  s->steps++;
+  for (int i = 0; i < n; ++i)
+    if (!isfinite(s->yb[i])) return fx_diverged(s, err, s->tb);
+  /* f at the end: the next step's first stage (and the interpolant's slope) */
+  if (fx_rhs(s, s->tb, s->yb, s->fb)) return fx_diverged(s, err, s->tb);
+  mo_system_roots(s->base.d->model, s->base.d, s->yb, s->gb);
+  return MO_OK;
+}
+
+/* ---- operations ------------------------------------------------------------------ */
+
+static int fx_start(mo_stepper *base, double t0, const double *y0, mo_error *err) {
+  fx_stepper *s = (fx_stepper *)base;
+  mo_data *d = base->d;
+  const mo_model *m = d->model;
+  int n = s->n;
+  s->h = m->set.fixed_step;
+  if (!(s->h > 0.0) || !isfinite(s->h))
+    return mo_fail(err, MO_EARG, "method %s: the fixed step must be positive, got %g s", fx_name(s), s->h);
+  s->rtol = m->set.rtol;
+  for (int i = 0; i < n; ++i) s->atol[i] = m->set.atol * mo_system_scale(m, i);
+  d->solver_msg[0] = '\0';
+  s->t0 = t0;
+  s->k = 0;
+  memcpy(s->yb, y0, (size_t)n * sizeof *s->yb);
+  memcpy(s->ya, y0, (size_t)n * sizeof *s->ya);
+  s->ta = s->tb = s->tc = t0;
+  if (fx_rhs(s, t0, s->yb, s->fb)) return fx_diverged(s, err, t0);
+  memcpy(s->fa, s->fb, (size_t)n * sizeof *s->fa);
+  mo_system_roots(m, d, s->yb, s->gb);
+  memcpy(s->gc, s->gb, (size_t)s->nr * sizeof *s->gc);
+  return MO_OK;
+}
+
+static int fx_advance(mo_stepper *base, double tout, double tstop, double *y, double *tret, int *root, mo_error *err) {
+  fx_stepper *s = (fx_stepper *)base;
+  mo_data *d = base->d;
+  const mo_model *m = d->model;
+  *root = 0;
+  if (tout > tstop) tout = tstop;
+  if (tout <= s->tc) {
+    double t = tout >= s->ta ? tout : s->tc;
+    fx_state(s, t, y);
+    *tret = t;
+    return MO_OK;
+  }
+  long taken = 0;
+  for (;;) {
+    double tend = s->tb < tout ? s->tb : tout;
+    if (tend > s->tc) {
+      const double *gend = s->gb;
+      if (tend != s->tb) {
+        fx_interp(s, tend, s->yi);
+        mo_system_roots(m, d, s->yi, s->gm);
+        gend = s->gm;
+      }
+      if (fx_find_root(s, s->tc, tend, gend, tret, y)) {
+        *root = 1;
+        return MO_OK;
+      }
+      memcpy(s->gc, gend, (size_t)s->nr * sizeof *s->gc);
+      s->tc = tend;
+    }
+    if (s->tc >= tout) {
+      fx_state(s, s->tc, y);
+      *tret = s->tc;
+      return MO_OK;
+    }
+    if (++taken > m->set.max_steps) {
+      fx_state(s, s->tc, y);
+      *tret = s->tc;
+      return mo_fail(err, MO_EWORK, "method %s: too much work at t = %.6g s (more than %d steps in one call)", fx_name(s),
+                     s->tc, m->set.max_steps);
+    }
+    int st = fx_step_to(s, tstop, err);
+    if (st != MO_OK) {
+      memcpy(y, s->yb, (size_t)s->n * sizeof *y);
+      *tret = s->tb;
+      return st;
+    }
+  }
+}
+
+static int fx_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
+  fx_stepper *s = (fx_stepper *)base;
+  *root = 0;
+  if (s->tc >= s->tb && s->tb < tstop) {
+    int st = fx_step_to(s, tstop, err);
+    if (st != MO_OK) {
+      memcpy(y, s->yb, (size_t)s->n * sizeof *y);
+      *tret = s->tb;
+      return st;
+    }
+  }
+  if (s->tb > s->tc) {
+    if (fx_find_root(s, s->tc, s->tb, s->gb, tret, y)) {
+      *root = 1;
+      return MO_OK;
+    }
+    memcpy(s->gc, s->gb, (size_t)s->nr * sizeof *s->gc);
+    s->tc = s->tb;
+  }
+  memcpy(y, s->yb, (size_t)s->n * sizeof *y);
+  *tret = s->tb;
+  return MO_OK;
+}
+
+static int fx_dense(mo_stepper *base, double t, double *y, mo_error *err) {
+  fx_stepper *s = (fx_stepper *)base;
+  double slack = 1e-9 * (s->tb - s->ta) + 4.0 * DBL_EPSILON * fmax(fabs(s->ta), fabs(s->tb));
+  if (!(t >= s->ta - slack && t <= s->tb + slack))
+    return mo_fail(err, MO_ESOLVER, "method %s: dense output at t = %.9g s outside the last step [%.9g, %.9g] s", fx_name(s), t,
+                   s->ta, s->tb);
+  if (t < s->ta) t = s->ta;
+  if (t > s->tb) t = s->tb;
+  fx_state(s, t, y);
+  return MO_OK;
+}
+
+static void fx_stats(mo_stepper *base, mo_stats *st) {
+  fx_stepper *s = (fx_stepper *)base;
+  st->steps += s->steps;
+  st->rhs_evals += s->nrhs;
+  st->jac_evals += s->njac;
+  st->lin_setups += s->nlu;
+  st->nl_iters += s->nl_iters;
+  st->nl_fails += s->nl_fails;
+}
+
+static long fx_steps(mo_stepper *base) { return ((fx_stepper *)base)->steps; }
+
+static double fx_supplied(mo_stepper *base) {
+  (void)base;
+  return NAN;
+}
+
+static void fx_free(mo_stepper *base) {
+  fx_stepper *s = (fx_stepper *)base;
+  if (!s) return;
+  free(s->atol);
+  free(s->ya);
+  free(s->fa);
+  free(s->yb);
+  free(s->fb);
+  free(s->gc);
+  free(s->gb);
+  free(s->gl);
+  free(s->gh);
+  free(s->gm);
+  free(s->yi);
+  free(s->k2);
+  free(s->k3);
+  free(s->k4);
+  free(s->ys);
+  if (s->M) gsl_matrix_free(s->M);
+  if (s->perm) gsl_permutation_free(s->perm);
+  if (s->rhs) gsl_vector_free(s->rhs);
+  if (s->dy) gsl_vector_free(s->dy);
+  free(s);
+}
+
+static const mo_stepper_ops fx_ops = {fx_start, fx_advance, fx_step, fx_dense, fx_stats, fx_steps, fx_supplied, fx_free};
+
+static double *fx_alloc(int n) { return malloc((size_t)(n > 0 ? n : 1) * sizeof(double)); }
 
 int mo_stepper_make_fixed(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err) {
-  (void)d;
   *out = NULL;
-  return mo_fail(err, MO_EARG, "method %s is not available yet", mo_method_name(m->set.method));
+  int method = m->set.method;
+  if (method != MO_METHOD_EULER && method != MO_METHOD_RK4 && method != MO_METHOD_BEULER)
+    return mo_fail(err, MO_EINTERNAL, "method %s is not a fixed-step method", mo_method_name(method));
+  if (m->ndyn < 1) return mo_fail(err, MO_EINTERNAL, "method %s: no dynamic state to integrate", mo_method_name(method));
+  fx_stepper *s = calloc(1, sizeof *s);
+  if (!s) return mo_fail(err, MO_ENOMEM, "out of memory");
+  s->base.ops = &fx_ops;
+  s->base.m = m;
+  s->base.d = d;
+  s->base.method = method;
+  s->n = m->ndyn;
+  s->nr = m->nroot;
+  s->linear = method == MO_METHOD_BEULER;
+  int n = s->n, nr = s->nr;
+  s->atol = fx_alloc(n);
+  s->ya = fx_alloc(n);
+  s->fa = fx_alloc(n);
+  s->yb = fx_alloc(n);
+  s->fb = fx_alloc(n);
+  s->yi = fx_alloc(n);
+  s->k2 = fx_alloc(n);
+  s->k3 = fx_alloc(n);
+  s->k4 = fx_alloc(n);
+  s->ys = fx_alloc(n);
+  s->gc = fx_alloc(nr);
+  s->gb = fx_alloc(nr);
+  s->gl = fx_alloc(nr);
+  s->gh = fx_alloc(nr);
+  s->gm = fx_alloc(nr);
+  int ok = s->atol && s->ya && s->fa && s->yb && s->fb && s->yi && s->k2 && s->k3 && s->k4 && s->ys && s->gc && s->gb &&
+           s->gl && s->gh && s->gm;
+  if (ok && method == MO_METHOD_BEULER) {
+    s->M = gsl_matrix_alloc((size_t)n, (size_t)n);
+    s->perm = gsl_permutation_alloc((size_t)n);
+    s->rhs = gsl_vector_alloc((size_t)n);
+    s->dy = gsl_vector_alloc((size_t)n);
+    ok = s->M && s->perm && s->rhs && s->dy;
+  }
+  if (!ok) {
+    fx_free(&s->base);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  *out = &s->base;
+  return MO_OK;
 }

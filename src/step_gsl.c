@@ -1,10 +1,537 @@
-/* step_gsl.c: placeholder until the gsl steppers land (see morpho/step_gsl.h). */
+/*
+ * step_gsl.c: GSL odeiv2 steppers (see morpho/step_gsl.h).
+ *
+ * Equations: y' = f(t, y) of morpho/system.h; y is the volume change dv_i
+ * of each dynamic actuator (m^3; gas mass in kg at level 3), t in s.
+ *
+ * Method: gsl_odeiv2_evolve_apply with the GSL step types rkf45 (explicit
+ * Runge-Kutta-Fehlberg 4(5)), rk8pd (explicit Prince-Dormand 8(9)), msbdf
+ * (variable-order BDF, Newton with the analytic Jacobian) and bsimp
+ * (Bader-Deuflhard semi-implicit extrapolation, analytic Jacobian).  The
+ * implicit types get df/dy as a dense row-major array assembled through
+ * mo_system_jacobian and df/dt from mo_system_dfdt.  Error control is GSL's
+ * scaled standard control (a_y = 1, a_dydt = 0): the step is accepted when
+ *     |err_i| <= atol * mo_system_scale(i) + rtol |y_i|   for every i.
+ * The GSL objects live in a gsl_odeiv2_driver (msbdf reads its control
+ * through the driver), but the driver itself is never applied: every step
+ * is one gsl_odeiv2_evolve_apply towards tstop, so that steps end exactly
+ * on tstop and never go past it.
+ *
+ * Dense output: the cubic Hermite interpolant of (y, f) at both ends of the
+ * last internal step, f at the end being the step's exact dydt_out (one
+ * extra RHS evaluation where GSL does not provide it).  GSL controls the
+ * error at step ends only, and the high-order types (rk8pd, bsimp) take
+ * steps far longer than a cubic can follow (bsimp crosses a snap-through
+ * in two steps at rtol 1e-6: 8 % error in the swept area, 6 ms in the snap
+ * time).  So the interpolant's own error is estimated from the defect at
+ * the quarter points (two RHS evaluations, see gs_dense_ratio) and held to
+ * the same tolerance: a step failing it is redone shorter, and the next
+ * step starts no longer than the interpolant allows.
+ *
+ * Roots: the branch-boundary functions g_k are evaluated at every step end;
+ * a sign change between the last returned point and the step end is
+ * located by bisection on the interpolant to 1e-12 of the step; the
+ * earliest root (and every other g_k changing sign within that bracket) is
+ * reported, and the rest of the step is returned by the next call without
+ * integrating again.
+ *
+ * Counters: steps are accepted steps; rhs_evals every RHS call (GSL's, the
+ * Jacobian's refresh of the edge slopes, the interpolant checks);
+ * err_fails the steps GSL rejected plus those redone for the interpolant.
+ * GSL does not expose its Newton iterations (nl_iters stays 0).
+ *
+ * A non-finite state seen by the RHS is a recoverable error for GSL (the
+ * evolve object halves the step); only when no smaller step helps does the
+ * stepper report divergence.  Everything is allocated in make(); start()
+ * re-reads the tolerances from the model the data is bound to.
+ */
 #include "morpho/step_gsl.h"
 
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_odeiv2.h>
+
 #include "morpho/method.h"
+#include "morpho/system.h"
+
+/* status returned by the callbacks for a non-finite state: any code other
+ * than GSL_SUCCESS, GSL_EFAULT and GSL_EBADFUNC makes evolve retry smaller */
+#define GS_NONFINITE GSL_EDOM
+
+typedef struct gs_stepper {
+  mo_stepper base;
+  int n, nr;
+  const gsl_odeiv2_step_type *T;
+  gsl_odeiv2_system sys;
+  gsl_odeiv2_driver *drv; /* owns step, control and evolve */
+  double *scale0;         /* per-component scales the control was made with */
+  double h;               /* step size to try next, s */
+  /* last internal step [ta, tb]: states and derivatives at both ends */
+  double ta, tb;
+  double *ya, *fa, *yb, *fb;
+  /* roots: tc is the last time returned, gc the root functions there */
+  double tc;
+  double *gc, *gb, *gl, *gh, *gm, *yi;
+  double *jf;      /* RHS scratch of the Jacobian callback */
+  double *f1, *f3; /* RHS at the interpolant's quarter points */
+  double eps_abs;  /* absolute tolerance of the control (times scale0) */
+  int cb_failed;   /* the last callback saw a non-finite state */
+  long steps, rhs, jac, fails;
+} gs_stepper;
+
+/* ---- callbacks -------------------------------------------------------------- */
+
+static int gs_rhs(double t, const double y[], double dydt[], void *params) {
+  gs_stepper *s = params;
+  mo_data *d = s->base.d;
+  s->rhs++;
+  s->cb_failed = mo_system_rhs(d->model, d, t, y, dydt) != 0;
+  return s->cb_failed ? GS_NONFINITE : GSL_SUCCESS;
+}
+
+typedef struct rowmajor {
+  double *a;
+  int n;
+} rowmajor;
+
+static void add_rowmajor(void *ctx, int i, int j, double v) {
+  rowmajor *J = ctx;
+  J->a[(size_t)i * (size_t)J->n + (size_t)j] += v;
+}
+
+static int gs_jac(double t, const double y[], double *dfdy, double dfdt[], void *params) {
+  gs_stepper *s = params;
+  mo_data *d = s->base.d;
+  const mo_model *m = d->model;
+  s->jac++;
+  s->rhs++;
+  /* the edge slopes must be those at (t, y) */
+  s->cb_failed = mo_system_rhs(m, d, t, y, s->jf) != 0;
+  if (s->cb_failed) return GS_NONFINITE;
+  memset(dfdy, 0, (size_t)s->n * (size_t)s->n * sizeof *dfdy);
+  rowmajor J = {dfdy, s->n};
+  mo_system_jacobian(m, d, t, y, add_rowmajor, &J);
+  mo_system_dfdt(m, d, t, dfdt);
+  return GSL_SUCCESS;
+}
+
+/* ---- dense output and roots ------------------------------------------------- */
+
+/* Cubic Hermite interpolant on [ta, tb] at t, into y. */
+static void gs_interp(const gs_stepper *s, double t, double *y) {
+  double h = s->tb - s->ta;
+  if (!(h > 0.0)) {
+    memcpy(y, s->yb, (size_t)s->n * sizeof *y);
+    return;
+  }
+  double th = (t - s->ta) / h, u = 1.0 - th;
+  double h00 = (1.0 + 2.0 * th) * u * u, h10 = th * u * u;
+  double h01 = th * th * (3.0 - 2.0 * th), h11 = -th * th * u;
+  for (int i = 0; i < s->n; ++i)
+    y[i] = h00 * s->ya[i] + h01 * s->yb[i] + h * (h10 * s->fa[i] + h11 * s->fb[i]);
+}
+
+/* State at t in [ta, tb] into y (exact at both ends). */
+static void gs_state(const gs_stepper *s, double t, double *y) {
+  if (t == s->tb)
+    memcpy(y, s->yb, (size_t)s->n * sizeof *y);
+  else if (t == s->ta)
+    memcpy(y, s->ya, (size_t)s->n * sizeof *y);
+  else
+    gs_interp(s, t, y);
+}
+
+/* g_k changes sign from a to b (a zero at a was reported when it was reached). */
+static int changed(double a, double b) { return (a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0); }
+
+static int any_change(const double *a, const double *b, int nr) {
+  for (int k = 0; k < nr; ++k)
+    if (changed(a[k], b[k])) return 1;
+  return 0;
+}
+
+/*
+ * Earliest root of the g_k on (tlo, thi] with s->gc at tlo and ghi at thi.
+ * On a root: returns 1, *tr is the end of the final bracket (just past the
+ * root), y the interpolated state there, s->gc the g_k there and
+ * root_flags the direction of every g_k that changed sign in the bracket.
+ */
+static int gs_find_root(gs_stepper *s, double tlo, double thi, const double *ghi, double *tr, double *y) {
+  mo_data *d = s->base.d;
+  int nr = s->nr;
+  if (nr == 0 || !any_change(s->gc, ghi, nr)) return 0;
+  memcpy(s->gl, s->gc, (size_t)nr * sizeof *s->gl);
+  memcpy(s->gh, ghi, (size_t)nr * sizeof *s->gh);
+  double lo = tlo, hi = thi;
+  double tol = 1e-12 * (s->tb - s->ta);
+  double floor = 4.0 * DBL_EPSILON * fmax(fabs(lo), fabs(hi));
+  if (tol < floor) tol = floor;
+  for (int it = 0; it < 200 && hi - lo > tol; ++it) {
+    double mid = lo + 0.5 * (hi - lo);
+    if (!(mid > lo && mid < hi)) break;
+    gs_interp(s, mid, s->yi);
+    mo_system_roots(d->model, d, s->yi, s->gm);
+    if (any_change(s->gl, s->gm, nr)) {
+      hi = mid;
+      memcpy(s->gh, s->gm, (size_t)nr * sizeof *s->gh);
+    } else {
+      lo = mid;
+      memcpy(s->gl, s->gm, (size_t)nr * sizeof *s->gl);
+    }
+  }
+  for (int k = 0; k < nr; ++k) d->root_flags[k] = changed(s->gl[k], s->gh[k]) ? (s->gl[k] < 0.0 ? +1 : -1) : 0;
+  *tr = hi;
+  gs_state(s, hi, y);
+  memcpy(s->gc, s->gh, (size_t)nr * sizeof *s->gc);
+  s->tc = hi;
+  return 1;
+}
+
+/* ---- failures ----------------------------------------------------------------- */
+
+static const char *gs_name(const gs_stepper *s) { return mo_method_name(s->base.method); }
+
+static int gs_diverged(const gs_stepper *s, mo_error *err, double t) {
+  return mo_fail(err, MO_EDIVERGED, "method %s: solution diverged at t = %.6g s (state is not finite)", gs_name(s), t);
+}
+
+/* ---- one internal step ---------------------------------------------------------- */
+
+/*
+ * Interpolation error of the last step relative to the tolerance.  With
+ * e = y - H (H the cubic Hermite interpolant of the exact solution through
+ * the step's ends), e ~ c w(t), w = th^2 (1 - th)^2, and the defect
+ * D = H' - f(t, H) = -e' + J e.  At th = 1/4 and 3/4, w is equal and w' is
+ * opposite, so the J e terms cancel in D(3/4) - D(1/4) = 3 c / (8 h), in
+ * stiff and non-stiff steps alike, and the largest error, at the midpoint,
+ * is c / 16 = h/6 |D(3/4) - D(1/4)|.  Here H'(3/4) - H'(1/4) = (fb - fa)/2.
+ * Two RHS evaluations; a non-finite interpolant counts as infinite error.
+ */
+static double gs_dense_ratio(gs_stepper *s, double eps_abs, double rtol) {
+  double h = s->tb - s->ta;
+  if (!(h > 0.0)) return 0.0;
+  gs_interp(s, s->ta + 0.25 * h, s->yi);
+  if (gs_rhs(s->ta + 0.25 * h, s->yi, s->f1, s) != GSL_SUCCESS) return INFINITY;
+  gs_interp(s, s->ta + 0.75 * h, s->yi);
+  if (gs_rhs(s->ta + 0.75 * h, s->yi, s->f3, s) != GSL_SUCCESS) return INFINITY;
+  double r = 0.0;
+  for (int i = 0; i < s->n; ++i) {
+    double dd = 0.5 * (s->fb[i] - s->fa[i]) - (s->f3[i] - s->f1[i]);
+    double e = h / 6.0 * fabs(dd);
+    double tol = eps_abs * s->scale0[i] + rtol * fmax(fabs(s->ya[i]), fabs(s->yb[i]));
+    double q = e / tol;
+    if (!(q <= r)) r = q; /* NaN propagates as a failure */
+  }
+  return isnan(r) ? INFINITY : r;
+}
+
+/* Step-size factor for an interpolation error ratio (the error ~ h^4);
+ * growth is held to 2x per step because the estimate is noisy where the
+ * solution crosses a knot of a (C1, Steffen) curve. */
+static double gs_dense_factor(double ratio) {
+  if (!(ratio > 0.0)) return 2.0;
+  double f = 0.9 * pow(ratio, -0.25);
+  return f < 0.2 ? 0.2 : f > 2.0 ? 2.0 : f;
+}
+
+/*
+ * One internal step towards tstop.  GSL's evolve makes the step meet the
+ * tolerance at its end; the step is then also required to meet it in the
+ * interior, on the dense output (gs_dense_ratio): otherwise it is redone
+ * from its start with a step sized for the interpolant (msbdf takes a
+ * repeated start time as a rejection and restores its history), and the
+ * next step starts no larger than the interpolant allows.
+ */
+static int gs_take_step(gs_stepper *s, double tstop, mo_error *err) {
+  mo_data *d = s->base.d;
+  const mo_model *m = d->model;
+  int n = s->n;
+  gsl_odeiv2_evolve *e = s->drv->e;
+  s->ta = s->tb;
+  memcpy(s->ya, s->yb, (size_t)n * sizeof *s->ya);
+  memcpy(s->fa, s->fb, (size_t)n * sizeof *s->fa);
+  double ratio = 0.0;
+  for (int attempt = 0;; ++attempt) {
+    double t = s->ta;
+    unsigned long failed0 = e->failed_steps;
+    s->cb_failed = 0;
+    int st = gsl_odeiv2_evolve_apply(e, s->drv->c, s->drv->s, &s->sys, &t, tstop, &s->h, s->yb);
+    s->fails += (long)(e->failed_steps - failed0);
+    if (st != GSL_SUCCESS) {
+      /* keep the stepper consistent: the last step collapses onto its start */
+      int from_cb = s->cb_failed;
+      memcpy(s->yb, s->ya, (size_t)n * sizeof *s->yb);
+      s->tb = s->ta;
+      if (from_cb) return gs_diverged(s, err, s->ta);
+      return mo_fail(err, MO_ESOLVER, "method %s: GSL error at t = %.6g s (h = %.3g s): %s%s", gs_name(s), s->ta, s->h,
+                     gsl_strerror(st), st == GSL_FAILURE ? " (the tolerance cannot be met at any step size)" : "");
+    }
+    s->tb = t;
+    for (int i = 0; i < n; ++i)
+      if (!isfinite(s->yb[i])) return gs_diverged(s, err, t);
+    if (s->T->gives_exact_dydt_out) {
+      memcpy(s->fb, e->dydt_out, (size_t)n * sizeof *s->fb);
+    } else if (gs_rhs(t, s->yb, s->fb, s) != GSL_SUCCESS) {
+      return gs_diverged(s, err, t);
+    }
+    ratio = gs_dense_ratio(s, s->eps_abs, m->set.rtol);
+    double h = s->tb - s->ta;
+    double hnew = h * gs_dense_factor(ratio);
+    /* accept, or give up refining (the step is then as good as GSL's) */
+    if (ratio <= 1.0 || attempt >= 10 || !(hnew < h) || s->ta + hnew == s->ta) break;
+    s->fails++;
+    memcpy(s->yb, s->ya, (size_t)n * sizeof *s->yb);
+    s->tb = s->ta;
+    s->h = hnew;
+  }
+  s->steps++;
+  double hd = (s->tb - s->ta) * gs_dense_factor(ratio);
+  if (s->h > hd) s->h = hd;
+  mo_system_roots(d->model, d, s->yb, s->gb);
+  return MO_OK;
+}
+
+/* ---- operations ------------------------------------------------------------------ */
+
+static int gs_start(mo_stepper *base, double t0, const double *y0, mo_error *err) {
+  gs_stepper *s = (gs_stepper *)base;
+  mo_data *d = base->d;
+  const mo_model *m = d->model;
+  int n = s->n;
+  /* absolute tolerance atol * scale_i: the control holds the scales of
+   * make(); a model of another level rescales them uniformly (eps_abs) */
+  double ratio = mo_system_scale(m, 0) / s->scale0[0];
+  for (int i = 0; i < n; ++i) {
+    double si = mo_system_scale(m, i);
+    if (!(fabs(si - ratio * s->scale0[i]) <= 1e-12 * fabs(si)))
+      return mo_fail(err, MO_EINTERNAL, "method %s: the error scales of the model changed non-uniformly since the stepper was made",
+                     gs_name(s));
+  }
+  double eps_abs = m->set.atol * ratio;
+  s->eps_abs = eps_abs;
+  int st = gsl_odeiv2_control_init(s->drv->c, eps_abs, m->set.rtol, 1.0, 0.0);
+  if (st != GSL_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "method %s: gsl_odeiv2_control_init failed: %s", gs_name(s), gsl_strerror(st));
+  if ((st = gsl_odeiv2_evolve_reset(s->drv->e)) != GSL_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "method %s: gsl_odeiv2_evolve_reset failed: %s", gs_name(s), gsl_strerror(st));
+  if ((st = gsl_odeiv2_step_reset(s->drv->s)) != GSL_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "method %s: gsl_odeiv2_step_reset failed: %s", gs_name(s), gsl_strerror(st));
+  d->solver_msg[0] = '\0';
+  memcpy(s->yb, y0, (size_t)n * sizeof *s->yb);
+  memcpy(s->ya, y0, (size_t)n * sizeof *s->ya);
+  s->ta = s->tb = s->tc = t0;
+  if (gs_rhs(t0, s->yb, s->fb, s) != GSL_SUCCESS) return gs_diverged(s, err, t0);
+  memcpy(s->fa, s->fb, (size_t)n * sizeof *s->fa);
+  mo_system_roots(m, d, s->yb, s->gb);
+  memcpy(s->gc, s->gb, (size_t)s->nr * sizeof *s->gc);
+  /* first step: a change of ~1% of the error weight per unit of |y|/w
+   * (Hairer-Norsett-Wanner's first guess), at most 1e-3 of the period;
+   * the control corrects it within a few steps */
+  double d0 = 0.0, d1 = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double w = eps_abs * s->scale0[i] + m->set.rtol * fabs(y0[i]);
+    if (!(w > 0.0)) w = DBL_MIN;
+    d0 = fmax(d0, fabs(y0[i]) / w);
+    d1 = fmax(d1, fabs(s->fb[i]) / w);
+  }
+  double hmax = 1e-3 * m->period;
+  double h = d1 > 0.0 ? 0.01 * fmax(d0, 1.0) / d1 : hmax;
+  if (!(h <= hmax)) h = hmax;
+  if (!(h >= 1e-14 * m->period)) h = 1e-14 * m->period;
+  s->h = h;
+  return MO_OK;
+}
+
+static int gs_advance(mo_stepper *base, double tout, double tstop, double *y, double *tret, int *root, mo_error *err) {
+  gs_stepper *s = (gs_stepper *)base;
+  mo_data *d = base->d;
+  const mo_model *m = d->model;
+  *root = 0;
+  if (tout > tstop) tout = tstop;
+  if (tout <= s->tc) {
+    /* nothing to integrate: the state at tout if the last step holds it */
+    double t = tout >= s->ta ? tout : s->tc;
+    gs_state(s, t, y);
+    *tret = t;
+    return MO_OK;
+  }
+  long taken = 0;
+  for (;;) {
+    /* the part of the last step not returned yet, up to tout */
+    double tend = s->tb < tout ? s->tb : tout;
+    if (tend > s->tc) {
+      const double *gend = s->gb;
+      if (tend != s->tb) {
+        gs_interp(s, tend, s->yi);
+        mo_system_roots(m, d, s->yi, s->gm);
+        gend = s->gm;
+      }
+      if (gs_find_root(s, s->tc, tend, gend, tret, y)) {
+        *root = 1;
+        return MO_OK;
+      }
+      memcpy(s->gc, gend, (size_t)s->nr * sizeof *s->gc);
+      s->tc = tend;
+    }
+    if (s->tc >= tout) {
+      gs_state(s, s->tc, y);
+      *tret = s->tc;
+      return MO_OK;
+    }
+    if (++taken > m->set.max_steps) {
+      gs_state(s, s->tc, y);
+      *tret = s->tc;
+      return mo_fail(err, MO_EWORK, "method %s: too much work at t = %.6g s (more than %d steps in one call)", gs_name(s),
+                     s->tc, m->set.max_steps);
+    }
+    int st = gs_take_step(s, tstop, err);
+    if (st != MO_OK) {
+      gs_state(s, s->tc < s->tb ? s->tc : s->tb, y);
+      *tret = s->tc < s->tb ? s->tc : s->tb;
+      return st;
+    }
+  }
+}
+
+static int gs_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
+  gs_stepper *s = (gs_stepper *)base;
+  *root = 0;
+  if (s->tc >= s->tb && s->tb < tstop) {
+    int st = gs_take_step(s, tstop, err);
+    if (st != MO_OK) {
+      memcpy(y, s->yb, (size_t)s->n * sizeof *y);
+      *tret = s->tb;
+      return st;
+    }
+  }
+  /* the rest of the last step (all of it after a fresh step) */
+  if (s->tb > s->tc) {
+    if (gs_find_root(s, s->tc, s->tb, s->gb, tret, y)) {
+      *root = 1;
+      return MO_OK;
+    }
+    memcpy(s->gc, s->gb, (size_t)s->nr * sizeof *s->gc);
+    s->tc = s->tb;
+  }
+  memcpy(y, s->yb, (size_t)s->n * sizeof *y);
+  *tret = s->tb;
+  return MO_OK;
+}
+
+static int gs_dense(mo_stepper *base, double t, double *y, mo_error *err) {
+  gs_stepper *s = (gs_stepper *)base;
+  double slack = 1e-9 * (s->tb - s->ta) + 4.0 * DBL_EPSILON * fmax(fabs(s->ta), fabs(s->tb));
+  if (!(t >= s->ta - slack && t <= s->tb + slack))
+    return mo_fail(err, MO_ESOLVER, "method %s: dense output at t = %.9g s outside the last step [%.9g, %.9g] s", gs_name(s), t,
+                   s->ta, s->tb);
+  if (t < s->ta) t = s->ta;
+  if (t > s->tb) t = s->tb;
+  gs_state(s, t, y);
+  return MO_OK;
+}
+
+static void gs_stats(mo_stepper *base, mo_stats *st) {
+  gs_stepper *s = (gs_stepper *)base;
+  st->steps += s->steps;
+  st->rhs_evals += s->rhs;
+  st->jac_evals += s->jac;
+  st->err_fails += s->fails;
+}
+
+static long gs_steps(mo_stepper *base) { return ((gs_stepper *)base)->steps; }
+
+static double gs_supplied(mo_stepper *base) {
+  (void)base;
+  return NAN;
+}
+
+static void gs_free(mo_stepper *base) {
+  gs_stepper *s = (gs_stepper *)base;
+  if (!s) return;
+  if (s->drv) gsl_odeiv2_driver_free(s->drv);
+  free(s->scale0);
+  free(s->ya);
+  free(s->fa);
+  free(s->yb);
+  free(s->fb);
+  free(s->gc);
+  free(s->gb);
+  free(s->gl);
+  free(s->gh);
+  free(s->gm);
+  free(s->yi);
+  free(s->jf);
+  free(s->f1);
+  free(s->f3);
+  free(s);
+}
+
+static const mo_stepper_ops gs_ops = {gs_start, gs_advance, gs_step, gs_dense, gs_stats, gs_steps, gs_supplied, gs_free};
+
+static double *gs_alloc(int n) { return malloc((size_t)(n > 0 ? n : 1) * sizeof(double)); }
 
 int mo_stepper_make_gsl(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err) {
-  (void)d;
   *out = NULL;
-  return mo_fail(err, MO_EARG, "method %s is not available yet", mo_method_name(m->set.method));
+  const gsl_odeiv2_step_type *T;
+  int implicit = 0;
+  switch (m->set.method) {
+  case MO_METHOD_GSL_RKF45: T = gsl_odeiv2_step_rkf45; break;
+  case MO_METHOD_GSL_RK8PD: T = gsl_odeiv2_step_rk8pd; break;
+  case MO_METHOD_GSL_MSBDF: T = gsl_odeiv2_step_msbdf; implicit = 1; break;
+  case MO_METHOD_GSL_BSIMP: T = gsl_odeiv2_step_bsimp; implicit = 1; break;
+  default: return mo_fail(err, MO_EINTERNAL, "method %s is not a GSL method", mo_method_name(m->set.method));
+  }
+  if (m->ndyn < 1) return mo_fail(err, MO_EINTERNAL, "method %s: no dynamic state to integrate", mo_method_name(m->set.method));
+  gs_stepper *s = calloc(1, sizeof *s);
+  if (!s) return mo_fail(err, MO_ENOMEM, "out of memory");
+  s->base.ops = &gs_ops;
+  s->base.m = m;
+  s->base.d = d;
+  s->base.method = m->set.method;
+  s->n = m->ndyn;
+  s->nr = m->nroot;
+  s->T = T;
+  int n = s->n, nr = s->nr;
+  s->scale0 = gs_alloc(n);
+  s->ya = gs_alloc(n);
+  s->fa = gs_alloc(n);
+  s->yb = gs_alloc(n);
+  s->fb = gs_alloc(n);
+  s->yi = gs_alloc(n);
+  s->jf = gs_alloc(n);
+  s->f1 = gs_alloc(n);
+  s->f3 = gs_alloc(n);
+  s->gc = gs_alloc(nr);
+  s->gb = gs_alloc(nr);
+  s->gl = gs_alloc(nr);
+  s->gh = gs_alloc(nr);
+  s->gm = gs_alloc(nr);
+  if (!s->scale0 || !s->ya || !s->fa || !s->yb || !s->fb || !s->yi || !s->jf || !s->f1 || !s->f3 || !s->gc || !s->gb || !s->gl || !s->gh ||
+      !s->gm) {
+    gs_free(&s->base);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  for (int i = 0; i < n; ++i) {
+    s->scale0[i] = mo_system_scale(m, i);
+    if (!(s->scale0[i] > 0.0)) {
+      gs_free(&s->base);
+      return mo_fail(err, MO_EINTERNAL, "method %s: error scale of component %d is not positive", mo_method_name(m->set.method), i);
+    }
+  }
+  s->sys.function = gs_rhs;
+  s->sys.jacobian = implicit ? gs_jac : NULL;
+  s->sys.dimension = (size_t)n;
+  s->sys.params = s;
+  /* hstart is a placeholder: every start() sets the first step */
+  s->drv = gsl_odeiv2_driver_alloc_scaled_new(&s->sys, T, 1e-6, m->set.atol, m->set.rtol, 1.0, 0.0, s->scale0);
+  if (!s->drv) {
+    gs_free(&s->base);
+    return mo_fail(err, MO_ENOMEM, "method %s: gsl_odeiv2_driver_alloc_scaled_new failed", mo_method_name(m->set.method));
+  }
+  *out = &s->base;
+  return MO_OK;
 }

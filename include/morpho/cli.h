@@ -12,7 +12,16 @@
 #ifndef MORPHO_CLI_H
 #define MORPHO_CLI_H
 
+#include <signal.h>
+
 /** Run the tool; returns the process exit status. */
 int mo_cli_main(int argc, char **argv);
+
+/**
+ * Install SIGINT/SIGTERM handlers that set a flag and return it.  A process
+ * signal needs one place to land: this is the tool's only mutable static;
+ * the library only reads the pointer it is handed.
+ */
+volatile sig_atomic_t *mo_cli_interrupt_flag(void);
 
 #endif

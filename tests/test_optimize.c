@@ -1,0 +1,198 @@
+/*
+ * test_optimize.c: the optimiser and sweep machinery.
+ *
+ * 1. Known optimum: tests/data/opt-rc-phase.json is an RC circuit whose
+ *    inflation phase is 2 pi tau ln2 / T with tau = 1 / (G k); the target
+ *    0.02 pi is reached exactly at G* = ln 2 / (0.2 s x 1e11 Pa/m^3).  Each
+ *    local algorithm (BOBYQA, SBPLX, Nelder-Mead, COBYLA) must find a design
+ *    whose conductance pi d^4 / (128 mu L) is within 1e-3 of G* (the phase is
+ *    then right to ~1e-3; the simulation at rtol 1e-9 and the crossing
+ *    interpolation are accurate to ~1e-6, so 1e-3 leaves room for the
+ *    optimisers' own stopping) and whose objective is below 1e-6.
+ * 2. Determinism: the same search with 1 and with 2 threads writes
+ *    byte-identical optimum.json and history.csv (timings left out).
+ * 3. Categorical enumeration: every combination is evaluated exactly once
+ *    when there are no continuous variables, and with continuous ones every
+ *    (combination, start) task runs once.
+ * 4. Sweep grids: endpoints exact, log spacing geometric, 2-D ordering with
+ *    the first variable slowest, and the values really reach the scene.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "morpho/optimize.h"
+#include "morpho/sweep.h"
+#include "testutil.h"
+
+static char path[4096];
+static const char *data(const char *name) {
+  snprintf(path, sizeof path, "%s/tests/data/%s", getenv("MORPHO_SOURCE"), name);
+  return path;
+}
+
+static void known_optimum(void) {
+  const char *algs[] = {"LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD", "LN_COBYLA"};
+  mo_error err;
+  mo_problem *P = NULL;
+  CHECK_OK(mo_problem_load(data("opt-rc-phase.json"), 0, &P, &err), err);
+  if (!P) return;
+  double Gstar = log(2.0) / (0.2 * 1e11);
+  for (int a = 0; a < 4; ++a) {
+    mo_opt_options o = mo_opt_options_default();
+    o.threads = 1;
+    o.algorithm = algs[a];
+    mo_opt_result *R = NULL;
+    CHECK_OK(mo_optimize(P, &o, &R, &err), err);
+    if (!R) continue;
+    CHECK(R->best >= 0);
+    if (R->best >= 0) {
+      const mo_task_result *B = &R->task[R->best];
+      double d = B->x_best[0], L = B->x_best[1];
+      double G = M_PI * pow(d, 4) / (128.0 * 0.1 * L);
+      printf("%-14s G/G* - 1 = %+.2e, f = %.2e, phase %.6f pi, %ld evaluations\n", algs[a], G / Gstar - 1.0,
+             B->f_best, B->best.phase_inf / M_PI, B->evals);
+      CHECK(fabs(G / Gstar - 1.0) < 1e-3);
+      CHECK(B->f_best < 1e-6);
+      CHECK(B->best.ok);
+    }
+    mo_opt_result_free(R);
+  }
+  mo_problem_free(P);
+}
+
+static int same_file(const char *a, const char *b) {
+  FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
+  int same = fa && fb;
+  while (same) {
+    int ca = fgetc(fa), cb = fgetc(fb);
+    if (ca != cb) same = 0;
+    if (ca == EOF || cb == EOF) break;
+  }
+  if (fa) fclose(fa);
+  if (fb) fclose(fb);
+  return same;
+}
+
+static void determinism(void) {
+  mo_error err;
+  mo_problem *P = NULL;
+  CHECK_OK(mo_problem_load(data("opt-small.json"), 0, &P, &err), err);
+  if (!P) return;
+  const char *dirs[2] = {"det-1thread", "det-2threads"};
+  for (int k = 0; k < 2; ++k) {
+    mo_opt_options o = mo_opt_options_default();
+    o.threads = k + 1;
+    mo_opt_result *R = NULL;
+    CHECK_OK(mo_optimize(P, &o, &R, &err), err);
+    if (!R) continue;
+    CHECK(R->threads == k + 1);
+    CHECK(R->evals > 20);
+    CHECK_OK(mo_opt_write(P, R, dirs[k], 0, &err), err);
+    mo_opt_result_free(R);
+  }
+  CHECK(same_file("det-1thread/optimum.json", "det-2threads/optimum.json"));
+  CHECK(same_file("det-1thread/history.csv", "det-2threads/history.csv"));
+  CHECK(same_file("det-1thread/best-scene.json", "det-2threads/best-scene.json"));
+  /* and the files are not trivially equal: a search happened */
+  FILE *f = fopen("det-1thread/history.csv", "r");
+  int lines = 0;
+  for (int c; f && (c = fgetc(f)) != EOF;) lines += c == '\n';
+  if (f) fclose(f);
+  printf("determinism: %d history lines, identical with 1 and 2 threads\n", lines);
+  CHECK(lines > 20);
+  mo_problem_free(P);
+}
+
+static void enumeration(void) {
+  mo_error err;
+  mo_problem *P = NULL;
+  CHECK_OK(mo_problem_load(data("opt-categorical.json"), 0, &P, &err), err);
+  if (P) {
+    CHECK(P->design.ncomb == 6 && P->design.ncont == 0);
+    mo_opt_options o = mo_opt_options_default();
+    mo_opt_result *R = NULL;
+    CHECK_OK(mo_optimize(P, &o, &R, &err), err);
+    if (R) {
+      int seen[6] = {0};
+      CHECK(R->ntask == 6);
+      for (int t = 0; t < R->ntask; ++t) {
+        CHECK(R->task[t].evals == 1);
+        if (R->task[t].comb >= 0 && R->task[t].comb < 6) seen[R->task[t].comb]++;
+      }
+      for (int c = 0; c < 6; ++c) CHECK(seen[c] == 1);
+      /* the combinations are distinct designs: their areas differ */
+      CHECK(R->task[0].best.area != R->task[1].best.area);
+      CHECK(R->evals == 6);
+      mo_opt_result_free(R);
+    }
+    mo_problem_free(P);
+  }
+  P = NULL;
+  CHECK_OK(mo_problem_load(data("opt-small.json"), 0, &P, &err), err);
+  if (P) {
+    mo_opt_options o = mo_opt_options_default();
+    o.max_evals = 3;
+    mo_opt_result *R = NULL;
+    CHECK_OK(mo_optimize(P, &o, &R, &err), err);
+    if (R) {
+      CHECK(R->ntask == 2 * 3);
+      for (int t = 0; t < R->ntask; ++t) {
+        CHECK(R->task[t].comb == t / 3 && R->task[t].start == t % 3);
+        CHECK(R->task[t].ran && R->task[t].evals >= 1 && R->task[t].evals <= 3);
+      }
+      mo_opt_result_free(R);
+    }
+    mo_problem_free(P);
+  }
+}
+
+static void grids(void) {
+  mo_error err;
+  mo_problem *P = NULL;
+  CHECK_OK(mo_problem_load(data("sweep-grid.json"), 1, &P, &err), err);
+  if (!P) return;
+  const mo_var *b = &P->design.var[0], *r = &P->design.var[1];
+  CHECK(mo_sweep_value(b, 0, 4) == 1e-4);
+  CHECK(mo_sweep_value(b, 3, 4) == 1e-3);
+  CHECK(mo_sweep_value(r, 0, 3) == 0.5);
+  CHECK(mo_sweep_value(r, 2, 3) == 2.0);
+  CHECK_CLOSE(mo_sweep_value(r, 1, 3), 1.25, 1e-15, 0.0);
+  double q1 = mo_sweep_value(b, 1, 4) / mo_sweep_value(b, 0, 4), q2 = mo_sweep_value(b, 2, 4) / mo_sweep_value(b, 1, 4);
+  CHECK_CLOSE(q1, pow(10.0, 1.0 / 3.0), 1e-12, 0.0); /* geometric: ratio (1e-3/1e-4)^(1/3) */
+  CHECK_CLOSE(q2, q1, 1e-12, 0.0);
+  mo_sweep_result *R = NULL;
+  CHECK_OK(mo_sweep_run(P, 2, NULL, &R, &err), err);
+  if (R) {
+    CHECK(R->n1 == 4 && R->n2 == 3 && R->npoint == 12);
+    for (int k = 0; k < R->npoint; ++k) {
+      const mo_sweep_point *p = &R->pt[k];
+      CHECK(p->ran && p->eval.ok);
+      CHECK(p->i1 == k / 3 && p->i2 == k % 3);
+      CHECK(p->v1 == mo_sweep_value(b, k / 3, 4));
+      CHECK(p->v2 == mo_sweep_value(r, k % 3, 3));
+    }
+    /* the bore really reaches the scene: a wider restrictor sweeps less here */
+    CHECK(R->pt[0].metric[0] > R->pt[9].metric[0]);
+    CHECK_OK(mo_sweep_write(P, R, "sweep-grid-out", "", &err), err);
+    FILE *f = fopen("sweep-grid-out/sweep.csv", "r");
+    char line[512];
+    int rows = 0;
+    CHECK(f != NULL);
+    if (f && fgets(line, sizeof line, f)) CHECK(strncmp(line, "index,bore,rise,swept_area_m2,cycles", 36) == 0);
+    while (f && fgets(line, sizeof line, f)) ++rows;
+    if (f) fclose(f);
+    CHECK(rows == 12);
+    mo_sweep_result_free(R);
+  }
+  mo_problem_free(P);
+}
+
+int main(void) {
+  TEST_INIT();
+  known_optimum();
+  determinism();
+  enumeration();
+  grids();
+  TEST_MAIN_END();
+}
