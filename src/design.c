@@ -359,10 +359,9 @@ int mo_design_parse(const json_t *vars, const json_t *period, const char *where,
               const char *q = strstr(e2.msg, out->var[i].paths[p]);
               if (q) bad = out->var[i].where;
             }
+          /* drop the "file:line:col: " of the loader's message */
           const char *msg = strstr(e2.msg, ": ");
-          msg = msg ? strstr(msg + 2, ": ") : NULL;
-          msg = msg ? strstr(msg + 2, ": ") : NULL;
-          st = PFAIL(&c, bad ? bad : where, 0, "the scene does not accept this design: %s", msg ? msg + 2 : e2.msg);
+          st = PFAIL(&c, bad ? bad : where, 0, "the scene does not accept this design (%s)", msg ? msg + 2 : e2.msg);
         }
         mo_spec_free(spec);
       }

@@ -1,0 +1,109 @@
+#!/bin/bash
+# test_optimize_cli.sh: `morpho optimize` and `morpho sweep` from the command line.
+#   bash test_optimize_cli.sh MORPHO_BINARY SOURCE_DIR
+#
+# 1. Bad optimize/sweep blocks (unknown path, a path that is not a numeric
+#    field, empty bounds, min > max, unknown objective, constraint metric,
+#    algorithm, a sweep variable without n) exit 2 with one located line
+#    `file:line:col: path: ...` naming the block's element, and write nothing.
+# 2. Ctrl-C: SIGINT sent to a running search stops it cleanly: exit 130 and
+#    a complete optimum.json with "interrupted": true and the best design so
+#    far, plus history.csv and best-scene.json, and no temporary files.
+# 3. A normal search and a sweep write their files.
+set -u
+MORPHO=${1:?usage: test_optimize_cli.sh MORPHO SOURCE_DIR}
+SRC=${2:?usage}
+case $MORPHO in /*) ;; *) MORPHO=$PWD/$MORPHO ;; esac
+export MORPHO_ACTUATORS=${MORPHO_ACTUATORS:-$SRC/problems/actuators}
+TMP=$(mktemp -d "${TMPDIR:-/tmp}/morpho-opt-cli.XXXXXX") || exit 1
+trap 'rm -rf "$TMP"' EXIT
+cd "$TMP" || exit 1
+cp "$SRC/tests/data/opt-small.json" small.json
+cp "$SRC/tests/data/sweep-grid.json" grid.json
+
+checks=0
+fails=0
+bad() { fails=$((fails + 1)); echo "FAIL [$name]: $*" >&2; }
+check() { checks=$((checks + 1)); if ! eval "$1"; then bad "$2"; fi; }
+
+# expect_bad NAME COMMAND FILE EDIT NEEDLE_PATH NEEDLE_TEXT
+expect_bad() {
+  name=$1
+  local cmd=$2 base=$3 edit=$4 path=$5 text=$6
+  sed -e "$edit" "$base" >"$name.json"
+  if cmp -s "$base" "$name.json"; then bad "the edit did not change the scene"; return; fi
+  "$MORPHO" "$cmd" "$name.json" --out "out-$name" --quiet >stdout.txt 2>stderr.txt
+  local rc=$?
+  local msg
+  msg=$(head -n 1 stderr.txt)
+  check "[ $rc -eq 2 ]" "exit status $rc, expected 2 ($msg)"
+  check "[ \$(wc -l <stderr.txt) -eq 1 ]" "stderr has $(wc -l <stderr.txt) lines, expected 1"
+  check "echo \"\$msg\" | grep -Eq '^$name\\.json:[0-9]+:[0-9]+: '" "message does not start with $name.json:line:col: ($msg)"
+  check "echo \"\$msg\" | grep -Fq -- '$path'" "message does not name '$path': $msg"
+  check "echo \"\$msg\" | grep -Fq -- '$text'" "message does not say '$text': $msg"
+  check "echo \"\$msg\" | grep -Eqv ':0:0: '" "message has no location: $msg"
+  check "[ ! -e out-$name ]" "out-$name was written"
+}
+
+expect_bad unknown-path optimize small.json 's/"restrictors\[1\].diameter"/"restrictors[7].diameter"/' \
+  'optimize.variables[2].path' 'unknown path'
+expect_bad unknown-key optimize small.json 's/"restrictors\[1\].diameter"/"restrictors[1].diamter"/' \
+  'optimize.variables[2]' 'diamter'
+expect_bad not-numeric optimize small.json 's/"sources\[0\].waveform.rise"/"actuators[0].id"/' \
+  'optimize.variables[1].path' 'not a number'
+expect_bad empty-bounds optimize small.json 's/"min": 0.2, "max": 4.0/"min": 1.0, "max": 1.0/' \
+  'optimize.variables[1].max' 'min < max'
+expect_bad min-above-max optimize small.json 's/"min": 0.2, "max": 4.0/"min": 5.0, "max": 4.0/' \
+  'optimize.variables[1].max' 'min < max'
+expect_bad log-nonpositive optimize small.json 's/"min": 8e-5, "max": 5e-4, "scale": "log"/"min": 0, "max": 5e-4, "scale": "log"/' \
+  'optimize.variables[2].min' 'min > 0'
+expect_bad objective optimize small.json 's/"objective": "swept_area"/"objective": "area"/' \
+  'optimize.objective' 'unknown objective'
+expect_bad phase-on-cilium optimize small.json 's/"objective": "swept_area"/"objective": "phase"/' \
+  'optimize.objective' 'array'
+expect_bad algorithm optimize small.json 's/"seed": 7/"seed": 7, "algorithm": "LN_FAST"/' \
+  'optimize.algorithm' 'unknown algorithm'
+expect_bad constraint optimize small.json 's/"seed": 7/"seed": 7, "constraints": [{"metric": "beauty", ">=": 1}]/' \
+  'optimize.constraints[0].metric' 'unknown metric'
+expect_bad empty-values optimize small.json 's/"values": \["NM-low", "M"\]/"values": []/' \
+  'optimize.variables[0].values' 'non-empty'
+expect_bad bad-type-value optimize small.json 's/"values": \["NM-low", "M"\]/"values": ["NM-low", "XL"]/' \
+  'optimize.variables[0]' 'XL'
+expect_bad sweep-no-n sweep grid.json 's/"max": 1e-3, "n": 4,/"max": 1e-3,/' \
+  'sweep.variables[0]' 'missing'
+expect_bad sweep-three sweep grid.json 's/"metrics"/"variables2"/' \
+  'sweep.variables2' 'unknown key'
+expect_bad no-block sweep small.json 's/"optimize"/"sweep"/;s/"objective": "swept_area",//' \
+  'sweep' ''
+
+# --- Ctrl-C --------------------------------------------------------------------
+name=sigint
+"$MORPHO" optimize small.json --out out-sigint --quiet --starts 40 --max-evals 100000 --threads 2 >stdout.txt 2>stderr.txt &
+pid=$!
+sleep 2
+kill -INT $pid
+wait $pid
+rc=$?
+check "[ $rc -eq 130 ]" "exit status $rc after SIGINT, expected 130 ($(head -n 2 stderr.txt))"
+check "[ -s out-sigint/optimum.json ]" "no optimum.json after SIGINT"
+check "grep -q '\"interrupted\": true' out-sigint/optimum.json" "optimum.json does not say interrupted"
+check "grep -q '\"best\"' out-sigint/optimum.json" "optimum.json has no best design"
+check "tail -c 2 out-sigint/optimum.json | grep -q '}'" "optimum.json is not complete"
+check "[ -s out-sigint/history.csv ] && [ -s out-sigint/best-scene.json ]" "history.csv or best-scene.json missing"
+check "[ -z \"\$(ls -A out-sigint | grep '^\\.')\" ]" "temporary files left: $(ls -A out-sigint)"
+check "\"$MORPHO\" simulate out-sigint/best-scene.json --out out-best --quiet" "best-scene.json does not simulate"
+
+# --- normal runs ---------------------------------------------------------------
+name=run
+check "\"$MORPHO\" optimize small.json --out out-run --quiet --threads 2" "optimize failed"
+for f in optimum.json history.csv best-scene.json; do
+  check "[ -s out-run/$f ]" "out-run/$f missing"
+done
+check "grep -q '\"interrupted\": false' out-run/optimum.json" "a normal run says interrupted"
+check "\"$MORPHO\" sweep grid.json --out out-grid --quiet" "sweep failed"
+check "[ \$(wc -l <out-grid/sweep.csv) -eq 13 ]" "sweep.csv has $(wc -l <out-grid/sweep.csv) lines, expected 13"
+check "\"$MORPHO\" optimize --help | grep -q 'usage: morpho optimize'" "optimize --help"
+check "\"$MORPHO\" sweep --help | grep -q 'usage: morpho sweep'" "sweep --help"
+
+echo "$((checks - fails)) passed, $fails failed"
+[ $fails -eq 0 ]
