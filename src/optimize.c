@@ -262,6 +262,7 @@ static int w_task(void *user, void *ctx, int task, mo_error *err) {
   t->viol_best = INFINITY;
   if (S->o->interrupt && *S->o->interrupt) return MO_OK; /* not run */
   t->ran = 1;
+  double tstart = now_s();
   if (n == 0) {
     int st = evaluate_u(w, NULL);
     if (st == MO_EINTERRUPTED) {
@@ -285,6 +286,7 @@ static int w_task(void *user, void *ctx, int task, mo_error *err) {
       return mo_fail(err, w->stop_status, "evaluation failed: %s", mo_strerror(w->stop_status));
     }
   }
+  t->wall_s = now_s() - tstart;
   atomic_fetch_add(&S->tasks_done, 1);
   return MO_OK;
 }
@@ -630,6 +632,7 @@ int mo_opt_write(const mo_problem *P, const mo_opt_result *R, const char *dir, i
     json_object_set_new(j, "evaluations", json_integer(T->evals));
     json_object_set_new(j, "failures", json_integer(T->failures));
     json_object_set_new(j, "nlopt_result", json_string(nlopt_code_name(T->nlopt_code)));
+    if (timings) json_object_set_new(j, "wall_s", json_real(T->wall_s));
     json_array_append_new(lo, j);
   }
   json_object_set_new(o, "local_optima", lo);

@@ -19,6 +19,7 @@
 #include "morpho/fsutil.h"
 #include "morpho/kinematics.h"
 #include "morpho/plot.h"
+#include "morpho/repro_opt.h"
 #include "morpho/run.h"
 #include "morpho/strbuf.h"
 
@@ -409,7 +410,8 @@ static const char *reproduce_help =
     "options:\n"
     "  --problems DIR   scenes and actuator curves (default problems)\n"
     "  --results DIR    output folder (default results)\n"
-    "  --only PART      run one part: curves, fig3, fig4 (repeatable)\n"
+    "  --only PART      run one part: curves, fig3, fig4, s5, optimise (repeatable;\n"
+    "                   s5 and optimise need fig3, REPRODUCTION.md needs fig3 and fig4)\n"
     "  --no-plots       skip the figures\n"
     "  --quiet          no progress notes\n"
     "  --help           this text\n";
@@ -423,6 +425,8 @@ static const part parts[] = {
     {"curves", part_curves},
     {"fig3", part_fig3},
     {"fig4", part_fig4},
+    {"s5", mo_repro_s5},
+    {"optimise", mo_repro_optimise},
 };
 
 int mo_cmd_reproduce(int argc, char **argv) {
@@ -458,7 +462,7 @@ int mo_cmd_reproduce(int argc, char **argv) {
       if (st == MO_OK) {
         int ok = 0;
         for (size_t i = 0; i < sizeof parts / sizeof parts[0]; ++i) ok |= !strcmp(parts[i].name, v);
-        if (!ok) st = mo_fail(&err, MO_EARG, "morpho reproduce: argv[%d]: --only: unknown part '%s', expected curves, fig3 or fig4", pos, v);
+        if (!ok) st = mo_fail(&err, MO_EARG, "morpho reproduce: argv[%d]: --only: unknown part '%s', expected curves, fig3, fig4, s5 or optimise", pos, v);
         else if (nonly < 16) only[nonly++] = v;
       }
     } else {
@@ -483,11 +487,24 @@ int mo_cmd_reproduce(int argc, char **argv) {
     mo_repro_note(&R, "notice: gnuplot not found on PATH: figures are skipped (install gnuplot-nox)");
     R.plots = 0;
   }
+  /* a part needs the parts before it that it builds on */
+  int want[sizeof parts / sizeof parts[0]] = {0};
+  size_t npart = sizeof parts / sizeof parts[0];
+  for (size_t i = 0; i < npart; ++i) {
+    want[i] = nonly == 0;
+    for (int k = 0; k < nonly; ++k) want[i] |= !strcmp(only[k], parts[i].name);
+  }
+  for (size_t i = npart; i-- > 0;) {
+    if (!want[i]) continue;
+    for (size_t j = 0; j < npart; ++j) {
+      int needs = (!strcmp(parts[i].name, "optimise") && (!strcmp(parts[j].name, "s5") || !strcmp(parts[j].name, "fig3"))) ||
+                  (!strcmp(parts[i].name, "s5") && !strcmp(parts[j].name, "fig3"));
+      if (needs) want[j] = 1;
+    }
+  }
   int ran_fig = 0;
-  for (size_t i = 0; st == MO_OK && i < sizeof parts / sizeof parts[0]; ++i) {
-    int want = nonly == 0;
-    for (int k = 0; k < nonly; ++k) want |= !strcmp(only[k], parts[i].name);
-    if (!want) continue;
+  for (size_t i = 0; st == MO_OK && i < npart; ++i) {
+    if (!want[i]) continue;
     st = parts[i].fn(&R, &err);
     if (!strcmp(parts[i].name, "fig3") || !strcmp(parts[i].name, "fig4")) ran_fig |= 1 << (parts[i].name[3] - '3');
   }

@@ -5,14 +5,15 @@
  * of each dynamic actuator (m^3; gas mass in kg at level 3), t in s.
  *
  * Methods, with the step h = settings.fixed_step (s) on the grid
- * t_k = t0 + k h from the last start(); the step that would pass tstop is
- * shortened to end exactly on it (tstop = INFINITY: never shortened):
+ * t_k = t0 + k h from the last start() (or the last step ending on tstop);
+ * the step that would pass tstop is shortened to end exactly on it
+ * (tstop = INFINITY: never shortened):
  *   euler   y+ = y + h f(t, y)                                  order 1
  *   rk4     y+ = y + h/6 (k1 + 2 k2 + 2 k3 + k4), classical      order 4
  *   beuler  y+ = y + h f(t + h, y+)                              order 1
  * Backward Euler solves F(Y) = Y - y - h f(t + h, Y) = 0 by Newton from
  * Y = y with the analytic Jacobian: (I - h df/dy) dY = -F(Y), dense LU
- * (gsl_linalg_LU_decomp/solve) refactored every iteration, converged when
+ * with partial pivoting refactored every iteration, converged when
  * |dY_i| <= max(rtol |Y_i| + atol * scale_i, 1e-10 |Y_i|) for every i; as
  * Newton converges quadratically the remaining error is then far below the
  * tolerance.  No convergence in 20 iterations (or a singular matrix, which
@@ -47,11 +48,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <gsl/gsl_errno.h>
-#include <gsl/gsl_linalg.h>
-#include <gsl/gsl_matrix.h>
-#include <gsl/gsl_permutation.h>
-#include <gsl/gsl_vector.h>
 
 #include "morpho/method.h"
 #include "morpho/system.h"
@@ -63,7 +59,7 @@ typedef struct fx_stepper {
   int n, nr;
   int linear;       /* dense output by the straight line (beuler) */
   double h;         /* fixed step, s */
-  double t0;        /* time of the last start, s */
+  double t0;        /* grid origin: the last start or step onto tstop, s */
   long k;           /* steps since the last start */
   double rtol;
   double *atol;     /* atol * scale_i */
@@ -74,9 +70,9 @@ typedef struct fx_stepper {
   double tc;
   double *gc, *gb, *gl, *gh, *gm, *yi;
   double *k2, *k3, *k4, *ys; /* Runge-Kutta stages and stage state */
-  gsl_matrix *M;             /* Newton matrix I - h J, then its LU */
-  gsl_permutation *perm;
-  gsl_vector *rhs, *dy;
+  double *M;                 /* Newton matrix I - h J (row-major), then its LU */
+  int *piv;                  /* row interchanges of the LU */
+  double *dy;                /* Newton right-hand side, then the update */
   long steps, nrhs, njac, nlu, nl_iters, nl_fails;
 } fx_stepper;
 
@@ -89,15 +85,68 @@ static int fx_rhs(fx_stepper *s, double t, const double *y, double *f) {
 }
 
 typedef struct newton_ctx {
-  gsl_matrix *M;
+  double *M;
+  int n;
   double mh; /* -h */
 } newton_ctx;
 
 /* M += -h df_i/dy_j */
 static void add_newton(void *ctx, int i, int j, double v) {
   newton_ctx *c = ctx;
-  double *e = gsl_matrix_ptr(c->M, (size_t)i, (size_t)j);
-  *e += c->mh * v;
+  c->M[(size_t)i * (size_t)c->n + (size_t)j] += c->mh * v;
+}
+
+/*
+ * In-place LU with partial pivoting of the row-major n x n matrix a
+ * (Doolittle, unit lower triangle).  Own code because GSL 2.7's
+ * gsl_linalg_LU_decomp allocates its pivot vector on every call, and the
+ * time-step loop must not allocate.  Returns 0, or -1 if a pivot is zero or
+ * not finite (singular matrix).
+ */
+static int lu_decomp(double *a, int n, int *piv) {
+  for (int k = 0; k < n; ++k) {
+    int p = k;
+    double big = fabs(a[(size_t)k * n + k]);
+    for (int i = k + 1; i < n; ++i) {
+      double v = fabs(a[(size_t)i * n + k]);
+      if (v > big) {
+        big = v;
+        p = i;
+      }
+    }
+    piv[k] = p;
+    if (!(big > 0.0) || !isfinite(big)) return -1;
+    if (p != k)
+      for (int j = 0; j < n; ++j) {
+        double tmp = a[(size_t)k * n + j];
+        a[(size_t)k * n + j] = a[(size_t)p * n + j];
+        a[(size_t)p * n + j] = tmp;
+      }
+    double inv = 1.0 / a[(size_t)k * n + k];
+    for (int i = k + 1; i < n; ++i) {
+      double l = a[(size_t)i * n + k] * inv;
+      a[(size_t)i * n + k] = l;
+      if (l != 0.0)
+        for (int j = k + 1; j < n; ++j) a[(size_t)i * n + j] -= l * a[(size_t)k * n + j];
+    }
+  }
+  return 0;
+}
+
+/* Solve (LU) x = b in place in b, with the interchanges of lu_decomp. */
+static void lu_solve(const double *a, int n, const int *piv, double *b) {
+  for (int k = 0; k < n; ++k) {
+    if (piv[k] != k) {
+      double tmp = b[k];
+      b[k] = b[piv[k]];
+      b[piv[k]] = tmp;
+    }
+    for (int j = 0; j < k; ++j) b[k] -= a[(size_t)k * n + j] * b[j];
+  }
+  for (int k = n - 1; k >= 0; --k) {
+    for (int j = k + 1; j < n; ++j) b[k] -= a[(size_t)k * n + j] * b[j];
+    b[k] /= a[(size_t)k * n + k];
+  }
 }
 
 /* ---- dense output and roots -------------------------------------------------- */
@@ -209,24 +258,19 @@ static int fx_beuler(fx_stepper *s, double h, mo_error *err) {
   memcpy(Y, s->ya, (size_t)n * sizeof *Y);
   for (int it = 0; it < FX_NEWTON_MAX; ++it) {
     if (fx_rhs(s, t, Y, f)) return fx_newton_fail(s, err, h, " (the iterate is not finite)");
-    for (int i = 0; i < n; ++i) gsl_vector_set(s->rhs, (size_t)i, -(Y[i] - s->ya[i] - h * f[i]));
-    gsl_matrix_set_identity(s->M);
-    newton_ctx c = {s->M, -h};
+    for (int i = 0; i < n; ++i) s->dy[i] = -(Y[i] - s->ya[i] - h * f[i]);
+    memset(s->M, 0, (size_t)n * (size_t)n * sizeof *s->M);
+    for (int i = 0; i < n; ++i) s->M[(size_t)i * n + i] = 1.0;
+    newton_ctx c = {s->M, n, -h};
     mo_system_jacobian(m, d, t, Y, add_newton, &c);
     s->njac++;
-    int signum = 0;
-    int st = gsl_linalg_LU_decomp(s->M, s->perm, &signum);
     s->nlu++;
-    if (st == GSL_SUCCESS) st = gsl_linalg_LU_solve(s->M, s->perm, s->rhs, s->dy);
-    if (st != GSL_SUCCESS) {
-      char why[160];
-      snprintf(why, sizeof why, " (Newton matrix: %s)", gsl_strerror(st));
-      return fx_newton_fail(s, err, h, why);
-    }
+    if (lu_decomp(s->M, n, s->piv) != 0) return fx_newton_fail(s, err, h, " (the Newton matrix I - h J is singular)");
+    lu_solve(s->M, n, s->piv, s->dy);
     s->nl_iters++;
     int ok = 1;
     for (int i = 0; i < n; ++i) {
-      double dyi = gsl_vector_get(s->dy, (size_t)i);
+      double dyi = s->dy[i];
       Y[i] += dyi;
       double tol = fmax(s->rtol * fabs(Y[i]) + s->atol[i], 1e-10 * fabs(Y[i]));
       if (!(fabs(dyi) <= tol)) ok = 0;
@@ -241,7 +285,8 @@ static int fx_beuler(fx_stepper *s, double h, mo_error *err) {
 static int fx_step_to(fx_stepper *s, double tstop, mo_error *err) {
   int n = s->n;
   double tnext = s->t0 + (double)(s->k + 1) * s->h;
-  if (tnext >= tstop - 1e-9 * s->h) tnext = tstop;
+  int on_stop = tnext >= tstop - 1e-9 * s->h;
+  if (on_stop) tnext = tstop;
   double h = tnext - s->tb;
   s->ta = s->tb;
   memcpy(s->ya, s->yb, (size_t)n * sizeof *s->ya);
@@ -266,7 +311,14 @@ static int fx_step_to(fx_stepper *s, double tstop, mo_error *err) {
     s->tb = s->ta;
     return st;
   }
-  s->k++;
+  if (on_stop) {
+    /* a (possibly shortened) step onto tstop: the grid restarts there, so
+     * that no later step is longer than h (corner_reinit off) */
+    s->t0 = tstop;
+    s->k = 0;
+  } else {
+    s->k++;
+  }
   s->steps++;
   for (int i = 0; i < n; ++i)
     if (!isfinite(s->yb[i])) return fx_diverged(s, err, s->tb);
@@ -421,10 +473,9 @@ static void fx_free(mo_stepper *base) {
   free(s->k3);
   free(s->k4);
   free(s->ys);
-  if (s->M) gsl_matrix_free(s->M);
-  if (s->perm) gsl_permutation_free(s->perm);
-  if (s->rhs) gsl_vector_free(s->rhs);
-  if (s->dy) gsl_vector_free(s->dy);
+  free(s->M);
+  free(s->piv);
+  free(s->dy);
   free(s);
 }
 
@@ -466,11 +517,10 @@ int mo_stepper_make_fixed(const mo_model *m, mo_data *d, mo_stepper **out, mo_er
   int ok = s->atol && s->ya && s->fa && s->yb && s->fb && s->yi && s->k2 && s->k3 && s->k4 && s->ys && s->gc && s->gb &&
            s->gl && s->gh && s->gm;
   if (ok && method == MO_METHOD_BEULER) {
-    s->M = gsl_matrix_alloc((size_t)n, (size_t)n);
-    s->perm = gsl_permutation_alloc((size_t)n);
-    s->rhs = gsl_vector_alloc((size_t)n);
-    s->dy = gsl_vector_alloc((size_t)n);
-    ok = s->M && s->perm && s->rhs && s->dy;
+    s->M = malloc((size_t)n * (size_t)n * sizeof *s->M);
+    s->piv = malloc((size_t)n * sizeof *s->piv);
+    s->dy = fx_alloc(n);
+    ok = s->M && s->piv && s->dy;
   }
   if (!ok) {
     fx_free(&s->base);

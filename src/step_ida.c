@@ -29,7 +29,10 @@
  * Method: IDA's variable-order BDF (orders 1-5), Newton with a dense direct
  * solver; IDASetId marks the volumes differential and the flows algebraic.
  * Tolerances: scalar rtol; atol = m->set.atol * mo_system_scale for the
- * volumes and m->set.atol / IDA_FLOW_TIME for the flows (see below).
+ * volumes and m->set.atol / IDA_FLOW_TIME for the flows; the local error
+ * test is on the volumes (see IDA_FLOW_TIME below).  A Newton failure where
+ * a Darcy flow reverses is recovered by a consistent re-initialisation
+ * (see ida_solve).
  * Roots: the branch-boundary functions of mo_system_roots on the volume
  * part.  The simulator sees only the volumes (advance, step, dense).
  *
@@ -55,16 +58,27 @@
 #include "morpho/system.h"
 
 /*
- * Time scale of the flows' absolute tolerance, s: atol_q = atol_v / 1 ms.
- * The flows are slaved to the volumes (index 1): a volume error dv moves a
- * flow by dq = g dp/dv dv = dv / tau_e, tau_e = 1 / (g dp/dv) the RC time
- * of the edge.  With atol_q = atol_v / tau the flow part of IDA's error and
- * Newton tests is no stricter than the volume part wherever tau <= tau_e,
- * so the volumes (what the simulator uses) set the steps, while near zero
- * flow, where the relative part rtol |q| vanishes, the flows are still held
- * to a definite scale.  1 ms is below the RC times of the shipped scenes'
- * laminar tubes on the stiffest parts of their curves (config 4's needle:
- * about 2.5 ms; the array's tubes: about 70 ms; the RC tests: 1 s).
+ * Error control and the flows' tolerance.  IDA's local error test is on the
+ * volumes only (IDASetSuppressAlg): they are what the simulator uses, and
+ * it is the error control CVODE applies to the same model, so the
+ * cross-check compares like with like.  The flows are algebraic functions
+ * of the volumes (index 1), solved to IDA's Newton tolerance in every step;
+ * including them in the error test changes nothing the simulator sees but
+ * costs up to ~170x the steps where a Darcy flow reverses (q ~ sgn sqrt|dp|
+ * has a kink at zero flow that BDF polynomials resolve only with tiny
+ * steps, while the volume, its integral, stays smooth): config4-darcy at
+ * rtol 1e-12, 1.47e6 steps with the flows tested, 8.7e3 without, both
+ * within 2e-10 of CVODE's trace.
+ * Their absolute tolerance (used by the Newton test) is atol_q = atol_v /
+ * IDA_FLOW_TIME, 1 ms: a flow error held over 1 ms moves a volume by
+ * atol_v.  The flows are slaved to the volumes: an error dv moves a flow by
+ * dq = g dp/dv dv = dv / tau_e, tau_e = 1 / (g dp/dv) the edge's RC time,
+ * so with tau <= tau_e the flow part of the Newton test is no stricter than
+ * the volume part; 1 ms is below the RC times of the shipped scenes'
+ * laminar tubes on the stiffest parts of their curves (config 4's needle
+ * about 2.5 ms, the array's tubes about 70 ms, the RC tests 1 s), while
+ * near zero flow, where the relative part rtol |q| vanishes, the flows are
+ * still held to a definite scale.
  */
 #define IDA_FLOW_TIME 1e-3
 
@@ -138,23 +152,10 @@ static int ida_res(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *ud) 
     const mo_edge *ed = &m->edge[e];
     double q = Y[n + e];
     if (!isfinite(q)) return 1;
-#ifdef IDA_QFORM
-    F[n + e] = q - mo_flow(&ed->law, end_pressure(s, &ed->a) - end_pressure(s, &ed->b), NULL);
-#else
     F[n + e] = mo_flow_dp(&ed->law, q) - (end_pressure(s, &ed->a) - end_pressure(s, &ed->b));
-#endif
     if (ed->a.dyn >= 0) F[ed->a.dyn] += q; /* out of a */
     if (ed->b.dyn >= 0) F[ed->b.dyn] -= q; /* into b */
   }
-#ifdef IDA_DEBUG_JAC
-  if (t > 1.095 && t < 1.0978) {
-    fprintf(stderr, "res t=%.12g Y:", t);
-    for (int i = 0; i < n + s->ne; ++i) fprintf(stderr, " %.6g", Y[i]);
-    fprintf(stderr, " | F:");
-    for (int i = 0; i < n + s->ne; ++i) fprintf(stderr, " %.3g", F[i]);
-    fprintf(stderr, "\n");
-  }
-#endif
   return 0;
 }
 
@@ -177,15 +178,6 @@ static int ida_jac(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector r
     int r = n + e, ia = ed->a.dyn, ib = ed->b.dyn;
     double q = Y[r];
     if (!isfinite(q)) return 1;
-#ifdef IDA_QFORM
-    double gg;
-    mo_flow(&ed->law, end_pressure(s, &ed->a) - end_pressure(s, &ed->b), &gg);
-    SM_ELEMENT_D(J, r, r) += 1.0;
-    if (ia >= 0) SM_ELEMENT_D(J, r, ia) -= gg * s->dp[ia];
-    if (ib >= 0) SM_ELEMENT_D(J, r, ib) += gg * s->dp[ib];
-    if (ia >= 0) SM_ELEMENT_D(J, ia, r) += 1.0;
-    if (ib >= 0) SM_ELEMENT_D(J, ib, r) -= 1.0;
-#else
     SM_ELEMENT_D(J, r, r) += ddp_dq(&ed->law, q);
     if (ia >= 0) {
       SM_ELEMENT_D(J, ia, r) += 1.0;
@@ -195,36 +187,8 @@ static int ida_jac(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector r
       SM_ELEMENT_D(J, ib, r) -= 1.0;
       SM_ELEMENT_D(J, r, ib) += s->dp[ib];
     }
-#endif
   }
 
-#ifdef IDA_DEBUG_JAC
-  {
-    int N = n + s->ne;
-    N_Vector y2 = N_VClone(yy), r1 = N_VClone(yy), r2 = N_VClone(yy), yp2 = N_VClone(yy);
-    double worst = 0; int wi = -1, wj = -1; double wa = 0, wn = 0;
-    for (int j = 0; j < N; ++j) {
-      N_VScale(1.0, yy, y2);
-      N_VScale(1.0, yp, yp2);
-      double h = 1e-7 * fabs(Y[j]) + (j < n ? 1e-16 : 1e-16);
-      NV_Ith_S(y2, j) += h;
-      NV_Ith_S(yp2, j) += cj * h;
-      ida_res(t, y2, yp2, r2, ud);
-      NV_Ith_S(y2, j) -= 2 * h;
-      NV_Ith_S(yp2, j) -= 2 * cj * h;
-      ida_res(t, y2, yp2, r1, ud);
-      for (int i = 0; i < N; ++i) {
-        double num = (NV_Ith_S(r2, i) - NV_Ith_S(r1, i)) / (2 * h);
-        double an = SM_ELEMENT_D(J, i, j);
-        double e = fabs(num - an) / (fabs(an) + fabs(num) + 1e-300);
-        if (e > worst && fabs(num - an) > 1e-6 * (fabs(an) + 1)) { worst = e; wi = i; wj = j; wa = an; wn = num; }
-      }
-    }
-    pressures(s, t, Y);
-    if (worst > 1e-3) fprintf(stderr, "jac t=%.9g cj=%g worst %g at (%d,%d): an %g num %g\n", t, cj, worst, wi, wj, wa, wn);
-    N_VDestroy(y2); N_VDestroy(r1); N_VDestroy(r2); N_VDestroy(yp2);
-  }
-#endif
   return 0;
 }
 
@@ -328,12 +292,8 @@ static int ida_create(ida_stepper *s, double t0, mo_error *err) {
   double *id = N_VGetArrayPointer(s->id);
   for (int i = 0; i < s->n; ++i) id[i] = 1.0;       /* volumes: differential */
   for (int e = 0; e < s->ne; ++e) id[s->n + e] = 0.0; /* flows: algebraic */
-#ifdef IDA_SUPPRESS
+  /* local error test on the volumes only (see IDA_FLOW_TIME) */
   if (IDASetSuppressAlg(s->mem, SUNTRUE) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetSuppressAlg failed");
-#endif
-#ifdef IDA_EPSNEWT
-  if (IDASetNonlinConvCoef(s->mem, IDA_EPSNEWT) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetNonlinConvCoef failed");
-#endif
   if (IDASetId(s->mem, s->id) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetId failed: %s", d->solver_msg);
   int N = s->n + s->ne;
   s->A = SUNDenseMatrix(N, N, d->sunctx);
@@ -386,10 +346,35 @@ static int finish(ida_stepper *s, int flag, double t, double *y, double *tret, i
   }
 }
 
-static int ida_solve(ida_stepper *s, double tout, double *t, int task) {
+/*
+ * IDASolve with recovery.  The algebraic rows invert the flow law, and the
+ * Darcy law's dp = K q|q| has a slope that varies by orders of magnitude
+ * within a few Pa of zero flow (the 1 Pa laminar core): where a flow
+ * reverses, IDA's polynomial predictor for q can land outside the basin of
+ * its modified Newton iteration, and shrinking h does not help since q's
+ * equation does not involve h (IDA_CONV_FAIL at h ~ 1e-10 s).  Then the
+ * integration is re-initialised at the last successful step from its
+ * volumes with consistent flows (exactly as at a corner) and continued;
+ * each recovery must start later than the previous one, so a persistent
+ * failure is still reported.  Recoveries count as integrator restarts.
+ */
+#define IDA_MAX_RECOVERIES 100
+static int ida_solve(ida_stepper *s, double tout, double tstop, double *t, int task) {
   realtype tr = s->t;
   s->fresh = 0;
   int flag = IDASolve(s->mem, tout, &tr, s->yy, s->yp, task);
+  double t_last = -INFINITY;
+  for (int k = 0; flag == IDA_CONV_FAIL && tr > t_last && k < IDA_MAX_RECOVERIES; ++k) {
+    mo_error e2;
+    t_last = tr;
+    harvest(s);
+    if (consistent(s, tr, N_VGetArrayPointer(s->yy), &e2) != MO_OK) break;
+    if (IDAReInit(s->mem, tr, s->yy, s->yp) != IDA_SUCCESS) break;
+    if (isfinite(tstop) && IDASetStopTime(s->mem, tstop) != IDA_SUCCESS) break;
+    s->base.d->stats.restarts++;
+    s->base.d->solver_msg[0] = '\0';
+    flag = IDASolve(s->mem, tout, &tr, s->yy, s->yp, task);
+  }
   *t = tr;
   return flag;
 }
@@ -401,7 +386,7 @@ static int ida_advance(mo_stepper *base, double tout, double tstop, double *y, d
   if (isfinite(tstop) && IDASetStopTime(s->mem, tstop) != IDA_SUCCESS)
     return fail_at(s, err, MO_ESOLVER, "IDASetStopTime failed", tstop);
   double t = s->t;
-  int flag = ida_solve(s, tout, &t, IDA_NORMAL);
+  int flag = ida_solve(s, tout, tstop, &t, IDA_NORMAL);
   return finish(s, flag, t, y, tret, root, err);
 }
 
@@ -418,7 +403,7 @@ static int ida_step(mo_stepper *base, double tstop, double *y, double *tret, int
     tout = s->t + base->d->model->period;
   }
   double t = s->t;
-  int flag = ida_solve(s, tout, &t, IDA_ONE_STEP);
+  int flag = ida_solve(s, tout, tstop, &t, IDA_ONE_STEP);
   return finish(s, flag, t, y, tret, root, err);
 }
 

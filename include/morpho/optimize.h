@@ -40,6 +40,7 @@ typedef struct mo_task_result {
   double *hf;           /**< objective per evaluation */
   double *hx;           /**< variables per evaluation (nhist x ncont, physical) */
   int ran;              /**< the task ran (not cut off by an interrupt) */
+  double wall_s;        /**< wall time of the task, s */
 } mo_task_result;
 
 /** The whole search. */

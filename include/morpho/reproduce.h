@@ -32,6 +32,17 @@ typedef struct mo_repro {
   double nm_peak, nm_valley;               /**< peak and valley of the array's curve, Pa */
   double p_top;                            /**< the array's top pressure plateau, Pa */
   double slope_after_inf, slope_after_def; /**< dp/dv after the inflation / deflation snap, Pa/m^3 */
+  int s5_n;                /**< bores in the S5 sweep */
+  double s5_best_pct[2];   /**< best % of configuration 1: NM-low pair, M pair */
+  double s5_best_bore[2];  /**< at these bores, m */
+  double s5_best_area;     /**< best S5 area of either pair, m^2 */
+  int s5_nm_above;         /**< bores where NM-low sweeps more than M */
+  double s5_wide_nm, s5_wide_m; /**< mean % for bores >= 0.5 mm */
+  double s5_2d_best, s5_2d_bore, s5_2d_length; /**< best of the bore x length map */
+  int s5_fine_n;           /**< fine scan points */
+  double s5_fine_step;     /**< their relative spacing */
+  double s5_fine_tol;      /**< largest relative difference between rtol 1e-6 and 1e-9 */
+  double s5_jump, s5_jump_bore; /**< largest neighbour step (% points) and where, m */
   int nextra;              /**< extra sections for REPRODUCTION.md */
   mo_strbuf extra[4];
 } mo_repro;
