@@ -146,6 +146,7 @@ typedef struct command {
   const char *summary;
 } command;
 
+#include "morpho/bench.h"
 #include "morpho/optimize.h"
 #include "morpho/reproduce.h"
 #include "morpho/sweep.h"
@@ -154,6 +155,7 @@ static const command commands[] = {
     {"simulate", cmd_simulate, "simulate a scene to its periodic steady state"},
     {"optimize", mo_cmd_optimize, "search a scene's design space (NLopt multistart over threads)"},
     {"sweep", mo_cmd_sweep, "evaluate a scene on a 1-D or 2-D grid of design values"},
+    {"bench", mo_cmd_bench, "timings: paper scenes, optimiser, work-precision charts"},
     {"reproduce", mo_cmd_reproduce, "regenerate results/ from problems/ (the paper's figures and tables)"},
 };
 
