@@ -126,6 +126,7 @@ static int cmd_simulate(int argc, char **argv) {
            r.model->period, r.data->stats.cycles, r.data->stats.cycles == 1 ? "" : "s",
            r.data->stats.residual, r.data->stats.converged ? "" : ", NOT converged",
            r.data->stats.steps, r.data->stats.wall_s);
+    if (r.model_note[0]) printf("  %s\n", r.model_note);
     if (mt->has_cilium) printf("  swept area %.4g mm^2\n", mt->area * 1e6);
     if (mt->has_array)
       printf("  wave speed %.4g mm/s inflation, %.4g mm/s deflation; phase %.4g pi / %.4g pi rad\n",
@@ -147,6 +148,7 @@ typedef struct command {
 } command;
 
 #include "morpho/bench.h"
+#include "morpho/fidelity.h"
 #include "morpho/optimize.h"
 #include "morpho/reproduce.h"
 #include "morpho/sweep.h"
@@ -156,6 +158,7 @@ static const command commands[] = {
     {"optimize", mo_cmd_optimize, "search a scene's design space (NLopt multistart over threads)"},
     {"sweep", mo_cmd_sweep, "evaluate a scene on a 1-D or 2-D grid of design values"},
     {"bench", mo_cmd_bench, "timings: paper scenes, optimiser, work-precision charts"},
+    {"fidelity", mo_cmd_fidelity, "run the model-fidelity ladder (levels 0-3) on a scene"},
     {"reproduce", mo_cmd_reproduce, "regenerate results/ from problems/ (the paper's figures and tables)"},
 };
 

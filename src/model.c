@@ -316,6 +316,7 @@ int mo_model_compile_level(const mo_spec *s, int level, mo_model **out, mo_error
   m->file = strdup(s->file);
   m->fluid = s->fluid;
   m->unpressurised_volume = s->unpressurised_volume;
+  m->auto_tol = s->sim.auto_tol;
   if (!m->name || !m->file) {
     st = mo_fail(err, MO_ENOMEM, "out of memory");
     goto done;
@@ -409,6 +410,7 @@ int mo_model_compile_level(const mo_spec *s, int level, mo_model **out, mo_error
     a->vscale = mo_curve_volume_range(a->curve);
     a->v0 = s->act[i].has_initial ? s->act[i].initial_volume : 0.0;
     a->has_v0 = s->act[i].has_initial;
+    a->V0 = s->act[i].gas_volume > 0.0 ? s->act[i].gas_volume : s->unpressurised_volume;
     int node = s->nsrc + i;
     int g = uf_find(parent, node);
     if (group_src[g] >= 0) {
@@ -492,6 +494,7 @@ int mo_model_compile_level(const mo_spec *s, int level, mo_model **out, mo_error
     ed->act_a = act_a;
     ed->act_b = act_b;
     mo_law law = R->law;
+    /* levels 2 and 3 replace laminar and darcy laws by the regime-aware law */
     if (level >= 2 && (law == MO_LAW_LAMINAR || law == MO_LAW_DARCY)) law = MO_LAW_REGIME;
     ed->law = mo_flow_law_make(law, R->diameter, R->length, &s->fluid, R->dp0);
   }

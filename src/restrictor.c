@@ -48,6 +48,15 @@ mo_flow_law mo_flow_law_make(mo_law law, double d, double L, const mo_fluid *flu
   return r;
 }
 
+mo_flow_law mo_flow_law_at_density(const mo_flow_law *r, double rho) {
+  mo_flow_law t = *r;
+  if (r->law == MO_LAW_NONE || !(rho > 0.0)) return t;
+  t.K = r->K * rho / r->rho;
+  t.rho = rho;
+  t.s0 = t.dp0 > 0.0 ? sqrt(t.dp0 / t.K) / t.dp0 : 0.0;
+  return t;
+}
+
 /* Regime law, friction factor: 64/Re (laminar), Blasius (turbulent), and a
  * smoothstep blend for 2300 < Re < 4000.  At Re -> 0 the laminar branch
  * makes dp linear in q, so the law needs no regularisation. */

@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "morpho/fidelity.h"
 #include "morpho/fsutil.h"
 #include "morpho/output.h"
 #include "morpho/sim.h"
@@ -44,7 +45,21 @@ int mo_run_load(mo_run *r, const char *path, const mo_run_opts *o, mo_curve_cach
 }
 
 int mo_run_exec(mo_run *r, mo_error *err) {
-  int st = mo_simulate(r->model, r->data, err);
+  int st;
+  r->model_note[0] = '\0';
+  if (r->spec->sim.model_level == -1) {
+    mo_fidelity F;
+    if ((st = mo_fidelity_run(r->spec, r->spec->sim.auto_tol, &F, err)) != MO_OK) return st;
+    mo_model *m = NULL;
+    if ((st = mo_model_compile_level(r->spec, F.chosen, &m, err)) != MO_OK) return st;
+    mo_data_free(r->data);
+    r->data = NULL;
+    mo_model_free(r->model);
+    r->model = m;
+    if ((st = mo_data_make(m, &r->data, err)) != MO_OK) return st;
+    snprintf(r->model_note, sizeof r->model_note, "model \"auto\": %s", F.why);
+  }
+  st = mo_simulate(r->model, r->data, err);
   if (st != MO_OK) return st;
   mo_metrics_free(r->metrics);
   r->metrics = NULL;
@@ -57,6 +72,7 @@ int mo_run_write(const mo_run *r, const char *dir, mo_error *err) {
   char path[4096];
   json_t *sum = mo_summary_json(r->model, r->data, r->metrics);
   if (!sum) return mo_fail(err, MO_ENOMEM, "out of memory");
+  if (r->model_note[0]) json_object_set_new(sum, "model_choice", json_string(r->model_note));
   snprintf(path, sizeof path, "%s/summary.json", dir);
   st = mo_write_json(path, sum, err);
   json_decref(sum);

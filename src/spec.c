@@ -416,7 +416,7 @@ static int parse_sources(ctx *c, const json_t *root) {
 }
 
 static int parse_actuators(ctx *c, const json_t *root) {
-  static const char *const keys[] = {"id", "type", "curve", "initial_volume", NULL};
+  static const char *const keys[] = {"id", "type", "curve", "initial_volume", "unpressurised_volume", NULL};
   json_t *arr;
   int st;
   if ((st = get_array(c, root, "", "actuators", 1, &arr)) != MO_OK) return st;
@@ -447,6 +447,7 @@ static int parse_actuators(ctx *c, const json_t *root) {
       if ((st = get_number(c, o, path, "initial_volume", ANY, 0, &a->initial_volume)) != MO_OK) return st;
       a->has_initial = 1;
     }
+    if ((st = get_number(c, o, path, "unpressurised_volume", POSITIVE, 0, &a->gas_volume)) != MO_OK) return st;
     char file[2048];
     char field[128];
     if (a->type) {
@@ -654,7 +655,7 @@ static int parse_simulate(ctx *c, const json_t *root) {
   static const char *const keys[] = {"max_cycles", "periodic_tol", "rtol", "atol", "samples",
                                      "analysis_samples", "analysis_substeps", "analysis_fine", "method", "linear_solver",
                                      "corner_reinit", "corner_stop", "snap_path_points", "fixed_step",
-                                     "max_steps", NULL};
+                                     "max_steps", "model_tol", NULL};
   mo_spec_simulate *s = &c->spec->sim;
   *s = mo_spec_simulate_default();
   json_t *o;
@@ -675,6 +676,7 @@ static int parse_simulate(ctx *c, const json_t *root) {
   if ((st = get_bool(c, o, P, "corner_reinit", &s->corner_reinit)) != MO_OK) return st;
   if ((st = get_bool(c, o, P, "corner_stop", &s->corner_stop)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "fixed_step", POSITIVE, 0, &s->fixed_step)) != MO_OK) return st;
+  if ((st = get_number(c, o, P, "model_tol", POSITIVE, 0, &s->auto_tol)) != MO_OK) return st;
   char *str = NULL;
   if ((st = get_string(c, o, P, "method", 0, &str)) != MO_OK) return st;
   if (str) {

@@ -7,12 +7,15 @@
  *
  * Methods:
  *   arkode-erk   ERKStep, explicit Runge-Kutta of order 4 (ERKStepSetOrder(4):
- *                ARKODE's default 4th-order table with an embedded 3rd-order
- *                error estimate).  No Jacobian; the step is limited by
- *                stability on stiff networks, so it may stop with MO_EWORK.
+ *                ARKODE's default 4th-order table, ARKODE_ZONNEVELD_5_3_4,
+ *                5 stages with an embedded 3rd-order error estimate).  No
+ *                Jacobian; on stiff networks the step is limited by
+ *                stability, and a run may end with MO_EWORK.
  *   arkode-dirk  ARKStep with the implicit part only (fi = f, fe = NULL),
  *                order 4 (ARKStepSetOrder(4): ARKODE's default 4th-order
- *                diagonally implicit table), modified Newton with a dense
+ *                implicit table, ARKODE_SDIRK_5_3_4, an L-stable 5-stage
+ *                SDIRK; every stage is implicit, so it is not an ESDIRK as
+ *                method.h's description says), modified Newton with a dense
  *                or band direct solver and the analytic Jacobian df/dy
  *                assembled by mo_system_jacobian (as cv_jac in step_cvode.c).
  * Tolerances: scalar rtol, atol scaled per component by mo_system_scale

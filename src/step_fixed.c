@@ -37,6 +37,9 @@
  * Roots: as in step_gsl.c, sign changes of the branch-boundary functions
  * between step ends, located by bisection on the interpolant.
  *
+ * Counters: steps, rhs_evals (every RHS call), jac_evals and lin_setups
+ * (one Jacobian and one LU per Newton iteration), nl_iters, nl_fails.
+ *
  * Everything is allocated in make(); start() re-reads h and the tolerances
  * from the model the data is bound to.
  */
@@ -44,10 +47,8 @@
 
 #include <float.h>
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
 
 #include "morpho/method.h"
 #include "morpho/system.h"

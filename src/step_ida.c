@@ -76,9 +76,11 @@
  * so with tau <= tau_e the flow part of the Newton test is no stricter than
  * the volume part; 1 ms is below the RC times of the shipped scenes'
  * laminar tubes on the stiffest parts of their curves (config 4's needle
- * about 2.5 ms, the array's tubes about 70 ms, the RC tests 1 s), while
- * near zero flow, where the relative part rtol |q| vanishes, the flows are
- * still held to a definite scale.
+ * about 2.5 ms, the array's tubes about 70 ms, the RC tests 1 s; only a
+ * Darcy tube's 1 Pa laminar core is faster, ~20 us in network.json, where
+ * its flow is held a little tighter than its volumes need), while near zero
+ * flow, where the relative part rtol |q| vanishes, the flows are still held
+ * to a definite scale.
  */
 #define IDA_FLOW_TIME 1e-3
 
@@ -188,7 +190,6 @@ static int ida_jac(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector r
       SM_ELEMENT_D(J, r, ib) += s->dp[ib];
     }
   }
-
   return 0;
 }
 

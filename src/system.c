@@ -45,7 +45,7 @@ static double volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass
                              double *dmdv) {
   int a = m->dyn_act[dyn];
   const mo_curve *c = m->act[a].curve;
-  double V0 = m->unpressurised_volume;
+  double V0 = m->act[a].V0;
   double v = guess;
   double p, dp;
   for (int it = 0; it < 50; ++it) {
@@ -85,7 +85,7 @@ void mo_system_state(const mo_model *m, mo_data *d, const double *v_dyn, double 
     int a = m->dyn_act[i];
     double p;
     mo_curve_pressure(m->act[a].curve, d->acc_p[a], v_dyn[i], &p, NULL);
-    y[i] = (p + MO_P_ATM) * (m->unpressurised_volume + v_dyn[i]) / RT;
+    y[i] = (p + MO_P_ATM) * (m->act[a].V0 + v_dyn[i]) / RT;
   }
 }
 
@@ -110,15 +110,26 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
     const mo_edge *ed = &m->edge[e];
     double pa = ed->a.dyn >= 0 ? d->p_dyn[ed->a.dyn] : d->p_src[ed->a.src];
     double pb = ed->b.dyn >= 0 ? d->p_dyn[ed->b.dyn] : d->p_src[ed->b.src];
-    double g;
-    double q = mo_flow(&ed->law, pa - pb, &g);
+    double g, q;
     if (compressible) {
-      /* mass flow rho_mean q: d/dp_a = rho_mean g + q/(2RT), d/dp_b = -rho_mean g + q/(2RT) */
+      /* mass flow rho_mean q(dp; rho_mean), rho_mean = (pa + pb + 2 p_atm) / (2RT):
+       * d/dp_a = rho g + (q + rho dq/drho) / (2RT), d/dp_b = -rho g + (q + rho dq/drho) / (2RT);
+       * dq/drho (nonzero for darcy and regime laws) by a central difference */
       double rho = (pa + pb + 2.0 * MO_P_ATM) / (2.0 * RT);
-      d->ga_edge[e] = rho * g + q / (2.0 * RT);
-      d->gb_edge[e] = -rho * g + q / (2.0 * RT);
+      mo_flow_law law = mo_flow_law_at_density(&ed->law, rho);
+      q = mo_flow(&law, pa - pb, &g);
+      double dqdr = 0.0;
+      if (ed->law.law != MO_LAW_LAMINAR) {
+        double h = 1e-6 * rho;
+        mo_flow_law lp = mo_flow_law_at_density(&ed->law, rho + h), lm = mo_flow_law_at_density(&ed->law, rho - h);
+        dqdr = (mo_flow(&lp, pa - pb, NULL) - mo_flow(&lm, pa - pb, NULL)) / (2.0 * h);
+      }
+      double side = (q + rho * dqdr) / (2.0 * RT);
+      d->ga_edge[e] = rho * g + side;
+      d->gb_edge[e] = -rho * g + side;
       q *= rho;
     } else {
+      q = mo_flow(&ed->law, pa - pb, &g);
       d->ga_edge[e] = g;
       d->gb_edge[e] = -g;
     }

@@ -7,7 +7,7 @@
 #     file:line:col: path: what is wrong, what was expected
 # (right file, line and JSON path), print nothing on stdout and write
 # nothing (DIR must not exist afterwards).  Each case is a one-edit variant
-# of the shipped problems/fig3-config4.json.  Command-line errors must exit
+# of tests/data/issue-config4.json (the scene text of the issue).  Command-line errors must exit
 # 2 and name argv[N] and the option.  --version/--help exit 0, and a valid
 # run writes summary.json and timeseries.csv and no temporary files.
 set -u
@@ -20,7 +20,7 @@ export MORPHO_ACTUATORS=${MORPHO_ACTUATORS:-$SRC/problems/actuators}
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/morpho-bad-input.XXXXXX") || exit 1
 trap 'rm -rf "$TMP"' EXIT
 cd "$TMP" || exit 1
-cp "$SRC/problems/fig3-config4.json" base.json || exit 1
+cp "$SRC/tests/data/issue-config4.json" base.json || exit 1
 
 checks=0
 fails=0

@@ -38,6 +38,7 @@ typedef struct mo_actuator {
   double v0;             /**< initial volume change, m^3 */
   int has_v0;            /**< v0 given explicitly */
   double vscale;         /**< volume scale of its curve (table range), m^3 */
+  double V0;             /**< unpressurised inner gas volume (level 3), m^3 */
 } mo_actuator;
 
 /** An end of an active edge: a dynamic actuator or an imposed pressure. */
@@ -121,7 +122,8 @@ typedef struct mo_model {
   mo_cilium_def cilium;
   mo_array_def array;
   mo_settings set;
-  double unpressurised_volume; /**< inner gas volume at dv = 0 (level 3), m^3 */
+  double unpressurised_volume; /**< default inner gas volume at dv = 0 (level 3), m^3 */
+  double auto_tol;             /**< tolerance of "model": "auto" */
   int nwarn;                   /**< compile-time warnings */
   char **warn;
 } mo_model;

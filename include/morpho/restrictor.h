@@ -64,6 +64,13 @@ int mo_law_parse(const char *name, mo_law *law);
 /** Set up a law for a tube of bore d and length L (dp0 used by darcy). */
 mo_flow_law mo_flow_law_make(mo_law law, double d, double L, const mo_fluid *fluid, double dp0);
 
+/**
+ * The same law for a fluid of density rho (the compressible model evaluates
+ * each tube at the mean density of its ends): Darcy's K and the regime law's
+ * Reynolds number scale with rho; the laminar law does not depend on it.
+ */
+mo_flow_law mo_flow_law_at_density(const mo_flow_law *r, double rho);
+
 /** Flow q(dp), m^3/s, and its slope dq/ddp (may be NULL). */
 double mo_flow(const mo_flow_law *r, double dp, double *dq_ddp);
 

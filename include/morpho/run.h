@@ -37,6 +37,7 @@ typedef struct mo_run {
   mo_model *model;       /**< compiled model */
   mo_data *data;         /**< simulation state */
   mo_metrics *metrics;   /**< metrics after mo_run_exec */
+  char model_note[600];  /**< with "model": "auto": the level chosen and why ("" otherwise) */
 } mo_run;
 
 /** Apply overrides to a spec's simulate block. */
@@ -49,7 +50,10 @@ void mo_run_apply(mo_spec *spec, const mo_run_opts *o);
 int mo_run_load(mo_run *r, const char *path, const mo_run_opts *o, mo_curve_cache *cache,
                 mo_error *err);
 
-/** Simulate and analyse. */
+/**
+ * Simulate and analyse.  With "model": "auto" the fidelity ladder
+ * (morpho/fidelity.h) runs first and the run uses the level it chooses.
+ */
 int mo_run_exec(mo_run *r, mo_error *err);
 
 /** Write summary.json and timeseries.csv into dir (created if needed). */

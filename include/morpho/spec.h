@@ -84,6 +84,7 @@ typedef struct mo_spec_actuator {
   const mo_curve *curve; /**< resolved curve (owned by the cache) */
   int has_initial;       /**< initial_volume given */
   double initial_volume; /**< m^3 */
+  double gas_volume;     /**< unpressurised inner gas volume (level 3), m^3; 0: scene default */
 } mo_spec_actuator;
 
 /** A restrictor (edge) between two nodes. */
@@ -138,7 +139,7 @@ typedef struct mo_spec_simulate {
   double fixed_step;     /**< step of fixed-step methods, s (<= 0: default) */
   int max_steps;         /**< step limit per cycle */
   int model_level;       /**< fidelity level 0..3, or -1 for "auto" */
-  double auto_tol;       /**< metric tolerance of "model": "auto" */
+  double auto_tol;       /**< metric tolerance of "model": "auto" (simulate.model_tol) */
 } mo_spec_simulate;
 
 /** The whole scene. */

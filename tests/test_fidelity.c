@@ -1,0 +1,98 @@
+/*
+ * test_fidelity.c: the model-fidelity ladder.
+ *
+ * 1. Level 2 (regime-aware restrictors) equals level 1 exactly when every
+ *    tube stays laminar (the Fig. 4 array: Re < 600 < 2300), because the
+ *    regime law is Hagen-Poiseuille there.
+ * 2. Level 3 (compressible gas) against an analytic case: a linear membrane
+ *    (p = k dv, k = 1e11 Pa/m^3) with 1 ml of gas behind a laminar tube G,
+ *    stepped by 1 kPa, has tau = (1/k + V0/p_atm)/G when linearised about
+ *    atmospheric pressure.  The 63.2 % rise time must match within 2 %: the
+ *    step is 1 % of p_atm, so the neglected density and volume changes are of
+ *    that order.  Its mass balance (quadrature of the mass flow against the
+ *    stored gas mass) holds to the integration tolerance.
+ * 3. "auto": a quasi-static scene (configuration 2) gives the same metrics at
+ *    every level, so level 0 is chosen; the Fig. 4 array changes at level 3,
+ *    so level 3 is chosen, and the reason says so.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "morpho/fidelity.h"
+#include "morpho/run.h"
+#include "morpho/system.h"
+#include "testutil.h"
+
+static char path[4096];
+static const char *scene(const char *dir, const char *name) {
+  snprintf(path, sizeof path, "%s/%s/%s", getenv("MORPHO_SOURCE"), dir, name);
+  return path;
+}
+
+static int ladder(const char *file, mo_fidelity *F) {
+  mo_curve_cache *c = mo_curve_cache_make();
+  mo_spec *s = NULL;
+  mo_jsonloc *L = NULL;
+  mo_error err;
+  int st = mo_spec_load(file, c, &s, &L, &err);
+  CHECK_OK(st, err);
+  if (st == MO_OK) CHECK_OK(st = mo_fidelity_run(s, 0.01, F, &err), err);
+  mo_spec_free(s);
+  mo_jsonloc_free(L);
+  mo_curve_cache_free(c);
+  return st;
+}
+
+int main(void) {
+  TEST_INIT();
+  mo_fidelity F;
+  if (ladder(scene("problems", "fig4-metachrony.json"), &F) == MO_OK) {
+    for (int lv = 0; lv < 4; ++lv) CHECK(F.lv[lv].ok);
+    for (int k = 0; k < F.lv[1].nmetric; ++k) CHECK(F.lv[1].metric[k] == F.lv[2].metric[k]);
+    for (int e = 0; e < F.lv[1].nedge; ++e) CHECK(F.lv[1].re_max[e] < 2300.0);
+    CHECK(mo_fidelity_diff(&F.lv[2], &F.lv[3]) > 0.05); /* compressibility matters here */
+    CHECK(F.chosen == 3);
+    CHECK(strstr(F.why, "level 3, the most detailed") != NULL);
+    printf("array: level 1 = level 2 exactly; level 3 differs by %.3g; chosen %d (%s)\n",
+           mo_fidelity_diff(&F.lv[2], &F.lv[3]), F.chosen, F.why);
+  }
+  if (ladder(scene("problems", "fig3-config2.json"), &F) == MO_OK) {
+    CHECK(F.chosen == 0);
+    CHECK(strstr(F.why, "level 0 is the cheapest") != NULL);
+    for (int lv = 1; lv < 4; ++lv) CHECK(mo_fidelity_diff(&F.lv[0], &F.lv[lv]) == 0.0);
+    printf("configuration 2: chosen %d (%s)\n", F.chosen, F.why);
+  }
+  /* level 3 against the linearised time constant */
+  mo_run r;
+  mo_error err;
+  mo_run_opts o = mo_run_opts_default();
+  int st = mo_run_load(&r, scene("tests/data", "rc-gas.json"), &o, NULL, &err);
+  CHECK_OK(st, err);
+  if (st == MO_OK) CHECK_OK(st = mo_run_exec(&r, &err), err);
+  if (st == MO_OK) {
+    CHECK(r.model->set.model_level == 3);
+    double k = 1e11, V0 = 1e-6, G = r.model->edge[0].law.G;
+    double tau = (1.0 / k + V0 / MO_P_ATM) / G;
+    const mo_trace *tr = &r.data->trace;
+    double vinf = 1e3 / k, t63 = NAN;
+    for (int i = 1; i < tr->n; ++i) {
+      double a = tr->v[i - 1], b = tr->v[i];
+      double target = (1.0 - exp(-1.0)) * vinf;
+      if (a < target && b >= target) {
+        t63 = tr->t[i - 1] + (target - a) / (b - a) * (tr->t[i] - tr->t[i - 1]);
+        break;
+      }
+    }
+    printf("gas RC: tau predicted %.6g s (incompressible %.6g s), 63.2%% rise at %.6g s (rel %.2e)\n", tau, 1.0 / (G * k), t63,
+           t63 / tau - 1.0);
+    CHECK(fabs(t63 / tau - 1.0) < 0.02);
+    CHECK(t63 > 1.5 / (G * k)); /* and clearly slower than the incompressible circuit */
+    CHECK(r.data->stats.mass_balance_ok);
+    double scale = r.model->act[0].vscale * mo_system_scale(r.model, 0);
+    printf("gas RC: mass supplied %.9g, stored %.9g kg\n", r.data->stats.supplied, r.data->stats.stored);
+    CHECK(fabs(r.data->stats.supplied - r.data->stats.stored) < 1e-8 * scale);
+  }
+  mo_run_free(&r);
+  TEST_MAIN_END();
+}
