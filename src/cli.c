@@ -35,7 +35,7 @@ static const char *simulate_help =
     "options:\n"
     "  --out DIR        output folder (default results/<scene name>/)\n"
     "  --samples N      timeseries grid points over one period (default 2000)\n"
-    "  --rtol X         relative tolerance (default 1e-6)\n"
+    "  --rtol X         relative tolerance (default 1e-7)\n"
     "  --atol X         absolute tolerance in m^3 (default rtol x smallest curve volume range)\n"
     "  --method NAME    integration method (morpho bench --methods lists them)\n"
     "  --step H         step of fixed-step methods, s\n"

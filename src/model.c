@@ -264,6 +264,18 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   st->corner_reinit = ss->corner_reinit;
   st->corner_stop = ss->corner_stop;
   if (!st->corner_stop) st->corner_reinit = 0;
+  /* Without stop times an integrator whose step has grown over a hold can
+   * step over a whole ramp it never sampled (a silently wrong answer): the
+   * default then caps the step at the shortest corner-to-corner segment. */
+  st->max_step = INFINITY;
+  if (ss->max_step > 0.0) {
+    st->max_step = ss->max_step;
+  } else if (!st->corner_stop) {
+    for (int j = 0; j < m->ncorner; ++j) {
+      double len = (j + 1 < m->ncorner ? m->corner[j + 1] : m->period) - m->corner[j];
+      if (len > 0.0 && len < st->max_step) st->max_step = len;
+    }
+  }
   st->max_cycles = ss->max_cycles;
   st->periodic_tol = ss->periodic_tol;
   st->samples = ss->samples;

@@ -655,7 +655,7 @@ static int parse_simulate(ctx *c, const json_t *root) {
   static const char *const keys[] = {"max_cycles", "periodic_tol", "rtol", "atol", "samples",
                                      "analysis_samples", "analysis_substeps", "analysis_fine", "method", "linear_solver",
                                      "corner_reinit", "corner_stop", "snap_path_points", "fixed_step",
-                                     "max_steps", "model_tol", NULL};
+                                     "max_steps", "model_tol", "max_step", NULL};
   mo_spec_simulate *s = &c->spec->sim;
   *s = mo_spec_simulate_default();
   json_t *o;
@@ -677,6 +677,7 @@ static int parse_simulate(ctx *c, const json_t *root) {
   if ((st = get_bool(c, o, P, "corner_stop", &s->corner_stop)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "fixed_step", POSITIVE, 0, &s->fixed_step)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "model_tol", POSITIVE, 0, &s->auto_tol)) != MO_OK) return st;
+  if ((st = get_number(c, o, P, "max_step", POSITIVE, 0, &s->max_step)) != MO_OK) return st;
   char *str = NULL;
   if ((st = get_string(c, o, P, "method", 0, &str)) != MO_OK) return st;
   if (str) {

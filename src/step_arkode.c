@@ -166,6 +166,9 @@ static int set_tolerances(ark_stepper *s, mo_error *err) {
     return mo_fail(err, MO_ESOLVER, "%sStepSVtolerances failed: %s", s->erk ? "ERK" : "ARK", s->base.d->solver_msg);
   f = s->erk ? ERKStepSetMaxNumSteps(s->mem, m->set.max_steps) : ARKStepSetMaxNumSteps(s->mem, m->set.max_steps);
   if (f != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "%sStepSetMaxNumSteps failed", s->erk ? "ERK" : "ARK");
+  double hmax = isfinite(m->set.max_step) ? m->set.max_step : 0.0;
+  f = s->erk ? ERKStepSetMaxStep(s->mem, hmax) : ARKStepSetMaxStep(s->mem, hmax);
+  if (f != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "%sStepSetMaxStep failed", s->erk ? "ERK" : "ARK");
   return MO_OK;
 }
 

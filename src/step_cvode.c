@@ -92,7 +92,10 @@ static void cv_errh(int code, const char *module, const char *function, char *ms
 static void harvest(cv_stepper *s) {
   long v;
   if (!s->mem) return;
-  if (CVodeGetNumSteps(s->mem, &v) == CV_SUCCESS) s->acc.steps += v;
+  /* after a ReInit the linear-solver counters stay stale until a step is
+   * taken: nothing happened since the last start, so add nothing */
+  if (CVodeGetNumSteps(s->mem, &v) != CV_SUCCESS || v == 0) return;
+  s->acc.steps += v;
   if (CVodeGetNumRhsEvals(s->mem, &v) == CV_SUCCESS) s->acc.rhs_evals += v;
   if (CVodeGetNumErrTestFails(s->mem, &v) == CV_SUCCESS) s->acc.err_fails += v;
   if (CVodeGetNumNonlinSolvIters(s->mem, &v) == CV_SUCCESS) s->acc.nl_iters += v;
@@ -121,6 +124,8 @@ static int set_tolerances(cv_stepper *s, mo_error *err) {
     return mo_fail(err, MO_ESOLVER, "CVodeQuadSStolerances failed: %s", s->base.d->solver_msg);
   if (CVodeSetMaxNumSteps(s->mem, m->set.max_steps) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeSetMaxNumSteps failed");
+  if (CVodeSetMaxStep(s->mem, isfinite(m->set.max_step) ? m->set.max_step : 0.0) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeSetMaxStep failed");
   return MO_OK;
 }
 

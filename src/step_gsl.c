@@ -21,12 +21,13 @@
  * last internal step, f at the end being the step's exact dydt_out (one
  * extra RHS evaluation where GSL does not provide it).  GSL controls the
  * error at step ends only, and the high-order types (rk8pd, bsimp) take
- * steps far longer than a cubic can follow (bsimp crosses a snap-through
- * in two steps at rtol 1e-6: 8 % error in the swept area, 6 ms in the snap
- * time).  So the interpolant's own error is estimated from the defect at
- * the quarter points (two RHS evaluations, see gs_dense_ratio) and held to
- * the same tolerance: a step failing it is redone shorter, and the next
- * step starts no longer than the interpolant allows.
+ * steps far longer than a cubic can follow (on configuration 4 at rtol
+ * 1e-6 bsimp crosses the 90 ms snap-through in three steps: 8 % error in
+ * the swept area, 6 ms in the snap time).  So the interpolant's own error
+ * is estimated from the defect at the quarter points (two RHS evaluations,
+ * see gs_dense_ratio) and held to the same tolerance: a step failing it is
+ * redone shorter, and the next step starts no longer than the interpolant
+ * allows.
  *
  * Roots: the branch-boundary functions g_k are evaluated at every step end;
  * a sign change between the last returned point and the step end is

@@ -275,6 +275,8 @@ static int set_tolerances(ida_stepper *s, mo_error *err) {
     return mo_fail(err, MO_ESOLVER, "IDASVtolerances failed: %s", s->base.d->solver_msg);
   if (IDASetMaxNumSteps(s->mem, m->set.max_steps) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDASetMaxNumSteps failed");
+  if (IDASetMaxStep(s->mem, isfinite(m->set.max_step) ? m->set.max_step : 0.0) != IDA_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "IDASetMaxStep failed");
   return MO_OK;
 }
 

@@ -1,7 +1,7 @@
 /*
  * test_convergence.c: the default numerics are converged where it matters.
  *
- * 1. Tolerances: at the default settings (rtol 1e-6, analysis 2048 uniform
+ * 1. Tolerances: at the default settings (rtol 1e-7, analysis 2048 uniform
  *    + 4 samples per step, fine grid 32768) the headline metrics of
  *    configuration 4 and of the Fig. 4 array agree with a reference
  *    (rtol 1e-10, 8192 uniform, 16 per step, fine grid 262144) to 1e-4

@@ -15,7 +15,7 @@
   X(MO_METHOD_CVODE_BDF_DQ, "cvode-bdf-dq", 1, "CVODE BDF, Newton, difference-quotient Jacobian") \
   X(MO_METHOD_CVODE_ADAMS, "cvode-adams", 1, "CVODE Adams-Moulton orders 1-12, fixed-point iteration") \
   X(MO_METHOD_ARKODE_ERK, "arkode-erk", 1, "SUNDIALS ARKODE explicit Runge-Kutta (ERKStep, default 4th order)") \
-  X(MO_METHOD_ARKODE_DIRK, "arkode-dirk", 1, "ARKODE diagonally implicit RK (ARKStep, default 4th order ESDIRK), Newton") \
+  X(MO_METHOD_ARKODE_DIRK, "arkode-dirk", 1, "ARKODE diagonally implicit RK (ARKStep, default 4th-order SDIRK 5-3-4), Newton") \
   X(MO_METHOD_IDA, "ida", 1, "SUNDIALS IDA on the DAE form: volumes and restrictor flows as unknowns") \
   X(MO_METHOD_GSL_RKF45, "gsl-rkf45", 1, "GSL odeiv2 Runge-Kutta-Fehlberg 4(5)") \
   X(MO_METHOD_GSL_RK8PD, "gsl-rk8pd", 1, "GSL odeiv2 Runge-Kutta Prince-Dormand 8(9)") \
@@ -45,7 +45,11 @@ int mo_method_adaptive(int method);
 /** Method id of a name, or -1. */
 int mo_method_parse(const char *name);
 
-/** Default relative tolerance of the adaptive methods. */
-#define MO_DEFAULT_RTOL 1e-6
+/**
+ * Default relative tolerance of the adaptive methods: an order below the
+ * default periodic tolerance (1e-6), so that cycle-to-cycle integration
+ * noise cannot pass for a non-periodic state.
+ */
+#define MO_DEFAULT_RTOL 1e-7
 
 #endif

@@ -2,7 +2,8 @@
  * morpho/step_arkode.h: SUNDIALS ARKODE steppers.
  *
  * arkode-erk   ERKStep explicit Runge-Kutta, 4th order (ARKODE default table).
- * arkode-dirk  ARKStep fully implicit (ESDIRK, 4th order), Newton, dense or band
+ * arkode-dirk  ARKStep fully implicit (ARKODE's default 4th-order table, the
+ *              5-stage SDIRK 5-3-4), Newton, dense or band
  *              direct solver with the analytic Jacobian.
  */
 #ifndef MORPHO_STEP_ARKODE_H
