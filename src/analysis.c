@@ -240,6 +240,9 @@ int mo_analyze(const mo_model *m, mo_data *d, mo_metrics **out, mo_error *err) {
     warn(mt, "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle",
          d->stats.cycles, d->stats.cycles == 1 ? "" : "s", d->stats.residual, m->set.periodic_tol);
   if (tr->overflow) warn(mt, "trace full: %d samples were not recorded", tr->overflow);
+  if (d->stats.unstable_steps > 0)
+    warn(mt, "%ld of %ld explicit steps exceeded the linear stability limit (worst h|lambda| %.3g times the limit, at t = %.6g s): the result may be dominated by a numerical oscillation; use a smaller step or an implicit method",
+         d->stats.unstable_steps, d->stats.steps, d->stats.worst_stability, fmod(d->stats.worst_stability_t, m->period));
   if (d->ncross >= d->cross_cap) warn(mt, "too many branch-boundary crossings in one cycle; some dynamic snaps were not recorded");
   for (int i = 0; i < m->nwarn; ++i) warn(mt, "%s", m->warn[i]);
 

@@ -119,7 +119,7 @@ int mo_data_bind(mo_data *d, const mo_model *m, mo_error *err) {
     d->snaps = ns;
     d->snap_cap = scap;
   }
-  if (d->stepper && d->stepper_method != m->set.method) {
+  if (d->stepper && (d->stepper_method != m->set.method || d->stepper_level != m->set.model_level)) {
     mo_stepper_free(d->stepper);
     d->stepper = NULL;
     d->stepper_method = -1;

@@ -1,11 +1,476 @@
-/* precision.c: work-precision charts; the implementation follows. */
+/*
+ * precision.c: work-precision charts (method in morpho/precision.h).
+ */
 #include "morpho/precision.h"
 
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "morpho/analysis.h"
+#include "morpho/args.h"
+#include "morpho/fsutil.h"
+#include "morpho/method.h"
+#include "morpho/model.h"
+#include "morpho/plot.h"
+#include "morpho/sim.h"
+#include "morpho/spec.h"
+#include "morpho/strbuf.h"
+
+mo_wp_options mo_wp_options_default(void) {
+  mo_wp_options o;
+  o.runs = 3;
+  o.budget_s = 20.0;
+  o.max_steps = 2000000;
+  o.quiet = 0;
+  return o;
+}
+
+void mo_wp_free(mo_wp_result *r) {
+  if (!r) return;
+  free(r->pt);
+  free(r);
+}
+
+#define NOUT 2001
+
+/* What a run leaves for comparison. */
+typedef struct snapshot {
+  int nact, n;
+  double *v;        /* n x nact on the output grid */
+  double area, phase_inf, phase_def;
+  double *stroke;   /* nact curvature (or volume) strokes */
+  int nsnap;
+  mo_snap *snaps;
+  int has_cilium, has_array;
+} snapshot;
+
+static void snap_free(snapshot *s) {
+  free(s->v);
+  free(s->stroke);
+  free(s->snaps);
+  memset(s, 0, sizeof *s);
+}
+
+static int take(const mo_model *m, const mo_data *d, const mo_metrics *mt, snapshot *s, mo_error *err) {
+  memset(s, 0, sizeof *s);
+  s->nact = m->nact;
+  s->v = malloc((size_t)NOUT * (size_t)m->nact * sizeof *s->v);
+  s->stroke = malloc((size_t)m->nact * sizeof *s->stroke);
+  s->snaps = malloc((size_t)(d->nsnap > 0 ? d->nsnap : 1) * sizeof *s->snaps);
+  if (!s->v || !s->stroke || !s->snaps) return mo_fail(err, MO_ENOMEM, "out of memory");
+  for (int i = 0; i < d->trace.n; ++i) {
+    if (!(d->trace.flag[i] & MO_SAMPLE_OUTPUT)) continue;
+    if (s->n >= NOUT) break;
+    memcpy(s->v + (size_t)s->n * m->nact, d->trace.v + (size_t)i * m->nact, (size_t)m->nact * sizeof *s->v);
+    s->n++;
+  }
+  if (s->n != NOUT) return mo_fail(err, MO_EINTERNAL, "output grid has %d samples, expected %d", s->n, NOUT);
+  for (int a = 0; a < m->nact; ++a) s->stroke[a] = mt->act[a].stroke_volume;
+  s->has_cilium = mt->has_cilium;
+  s->has_array = mt->has_array;
+  s->area = mt->area;
+  s->phase_inf = mt->phase_inflation;
+  s->phase_def = mt->phase_deflation;
+  s->nsnap = d->nsnap;
+  memcpy(s->snaps, d->snaps, (size_t)d->nsnap * sizeof *d->snaps);
+  return MO_OK;
+}
+
+static double rel(double x, double r) { return fabs(x - r) / fmax(fabs(r), 1e-300); }
+
+static void compare(const snapshot *ref, const snapshot *s, double T, mo_wp_point *p) {
+  p->err_max = p->err_rms = 0.0;
+  for (int a = 0; a < ref->nact; ++a) {
+    double st = ref->stroke[a];
+    if (!(st > 0.0)) continue;
+    double sq = 0.0, mx = 0.0;
+    for (int i = 0; i < NOUT; ++i) {
+      double e = fabs(s->v[(size_t)i * ref->nact + a] - ref->v[(size_t)i * ref->nact + a]) / st;
+      if (e > mx) mx = e;
+      sq += e * e;
+    }
+    if (mx > p->err_max) p->err_max = mx;
+    double rms = sqrt(sq / NOUT);
+    if (rms > p->err_rms) p->err_rms = rms;
+  }
+  if (ref->has_cilium) {
+    p->err_metric = rel(s->area, ref->area);
+  } else if (ref->has_array) {
+    p->err_metric = fmax(rel(s->phase_inf, ref->phase_inf), rel(s->phase_def, ref->phase_def));
+  } else {
+    p->err_metric = 0.0;
+    for (int a = 0; a < ref->nact; ++a)
+      if (ref->stroke[a] > 0.0) p->err_metric = fmax(p->err_metric, rel(s->stroke[a], ref->stroke[a]));
+  }
+  if (!isfinite(p->err_metric)) p->err_metric = INFINITY;
+  /* snaps: the k-th snap of each actuator, direction and kind, in order */
+  p->err_snap = 0.0;
+  for (int i = 0; i < ref->nsnap; ++i) {
+    const mo_snap *r = &ref->snaps[i];
+    int k = 0;
+    for (int j = 0; j < i; ++j) k += ref->snaps[j].act == r->act && ref->snaps[j].dir == r->dir && ref->snaps[j].dynamic == r->dynamic;
+    int found = 0;
+    for (int j = 0, c = 0; j < s->nsnap; ++j) {
+      const mo_snap *x = &s->snaps[j];
+      if (x->act != r->act || x->dir != r->dir || x->dynamic != r->dynamic) continue;
+      if (c++ == k) {
+        p->err_snap = fmax(p->err_snap, fabs(mo_wrap_delay(x->t - r->t, T)));
+        found = 1;
+        break;
+      }
+    }
+    if (!found) p->err_snap = T; /* a missed snap */
+  }
+  int extra = s->nsnap - ref->nsnap;
+  if (extra > 0) p->err_snap = T; /* a spurious one */
+}
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Simulate the spec as configured, `runs` times (minimum wall), and take a snapshot. */
+static int run_spec(const mo_spec *spec, int level, int runs, double *wall, mo_stats *stats, snapshot *snap,
+                    mo_error *err) {
+  mo_model *m = NULL;
+  mo_data *d = NULL;
+  mo_metrics *mt = NULL;
+  int st = mo_model_compile_level(spec, level, &m, err);
+  if (st == MO_OK) st = mo_data_make(m, &d, err);
+  *wall = INFINITY;
+  for (int k = 0; st == MO_OK && k < runs; ++k) {
+    double t0 = now_s();
+    st = mo_simulate(m, d, err);
+    double w = now_s() - t0;
+    if (w < *wall) *wall = w;
+    if (w > 2.0) break; /* slow runs are not repeated */
+  }
+  if (st == MO_OK) st = mo_analyze(m, d, &mt, err);
+  if (st == MO_OK) {
+    *stats = d->stats;
+    st = take(m, d, mt, snap, err);
+  }
+  mo_metrics_free(mt);
+  mo_data_free(d);
+  mo_model_free(m);
+  return st;
+}
+
+static void configure(mo_spec *spec, const mo_spec_simulate *orig, int method, double knob, const double *v0) {
+  spec->sim = *orig;
+  snprintf(spec->sim.method, sizeof spec->sim.method, "%s", mo_method_name(method));
+  if (mo_method_adaptive(method)) {
+    spec->sim.rtol = knob;
+    spec->sim.atol = 0.0; /* the default rule: rtol x the smallest curve volume range */
+  } else {
+    spec->sim.fixed_step = knob;
+  }
+  spec->sim.samples = NOUT;
+  for (int a = 0; v0 && a < spec->nact; ++a) {
+    spec->act[a].has_initial = 1;
+    spec->act[a].initial_volume = v0[a];
+  }
+}
+
+int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_error *err) {
+  *out = NULL;
+  mo_curve_cache *cache = mo_curve_cache_make();
+  mo_spec *spec = NULL;
+  mo_jsonloc *loc = NULL;
+  int st = cache ? mo_spec_load(scene, cache, &spec, &loc, err) : mo_fail(err, MO_ENOMEM, "out of memory");
+  mo_wp_result *R = NULL;
+  snapshot ref, cur;
+  memset(&ref, 0, sizeof ref);
+  memset(&cur, 0, sizeof cur);
+  double *v0 = NULL;
+  if (st != MO_OK) goto done;
+  int level = spec->sim.model_level < 0 ? 1 : spec->sim.model_level;
+  mo_spec_simulate orig = spec->sim;
+  R = calloc(1, sizeof *R);
+  int cap = MO_METHOD_COUNT * 10;
+  if (R) R->pt = calloc((size_t)cap, sizeof *R->pt);
+  if (!R || !R->pt) {
+    st = mo_fail(err, MO_ENOMEM, "out of memory");
+    goto done;
+  }
+  snprintf(R->scene, sizeof R->scene, "%s", spec->name);
+  R->def = -1;
+  R->beaten_by = -1;
+  /* the reference */
+  configure(spec, &orig, MO_METHOD_CVODE_BDF, 1e-12, NULL);
+  spec->sim.analysis_samples = 8192;
+  spec->sim.analysis_substeps = 16;
+  spec->sim.analysis_fine = 262144;
+  spec->sim.periodic_tol = 1e-10;
+  spec->sim.max_cycles = orig.max_cycles > 400 ? orig.max_cycles : 400;
+  spec->sim.max_steps = 50000000;
+  mo_stats stats;
+  double wall;
+  if (!o->quiet) fprintf(stderr, "%s: reference (cvode-bdf, rtol 1e-12) ...\n", spec->name);
+  st = run_spec(spec, level, 1, &wall, &stats, &ref, err);
+  if (st != MO_OK) goto done;
+  R->ref_wall_s = wall;
+  R->period = 0.0;
+  {
+    mo_model *m = NULL;
+    if (mo_model_compile_level(spec, level, &m, err) == MO_OK) {
+      R->period = m->period;
+      R->ndyn = m->ndyn;
+    }
+    mo_model_free(m);
+  }
+  snprintf(R->metric, sizeof R->metric, "%s", ref.has_cilium ? "swept area" : ref.has_array ? "phase shifts" : "strokes");
+  /* the cycle-start state every run starts from */
+  v0 = malloc((size_t)spec->nact * sizeof *v0);
+  if (!v0) {
+    st = mo_fail(err, MO_ENOMEM, "out of memory");
+    goto done;
+  }
+  memcpy(v0, ref.v, (size_t)spec->nact * sizeof *v0);
+  /* the cross-check: another formulation at the same tolerance */
+  {
+    int cm[2] = {MO_METHOD_IDA, MO_METHOD_GSL_BSIMP};
+    for (int k = 0; k < 2; ++k) {
+      configure(spec, &orig, cm[k], 1e-12, v0);
+      spec->sim.analysis_samples = 8192;
+      spec->sim.analysis_substeps = 16;
+      spec->sim.analysis_fine = 262144;
+      spec->sim.max_steps = 50000000;
+      mo_error e2;
+      if (!o->quiet) fprintf(stderr, "%s: cross-check (%s, rtol 1e-12) ...\n", spec->name, mo_method_name(cm[k]));
+      if (run_spec(spec, level, 1, &wall, &stats, &cur, &e2) == MO_OK) {
+        mo_wp_point p;
+        memset(&p, 0, sizeof p);
+        compare(&ref, &cur, R->period, &p);
+        snprintf(R->cross_method, sizeof R->cross_method, "%s", mo_method_name(cm[k]));
+        R->cross_err_max = p.err_max;
+        R->cross_err_metric = p.err_metric;
+        snap_free(&cur);
+        break;
+      }
+      snap_free(&cur);
+    }
+  }
+  /* the ladders */
+  double default_rtol = orig.rtol > 0.0 ? orig.rtol : MO_DEFAULT_RTOL;
+  int default_method = mo_method_parse(orig.method);
+  for (int meth = 0; meth < MO_METHOD_COUNT; ++meth) {
+    int adaptive = mo_method_adaptive(meth);
+    double knobs[10];
+    int nk = 0;
+    if (adaptive)
+      for (int e = 3; e <= 10; ++e) knobs[nk++] = pow(10.0, -e);
+    else
+      for (int e = 8; e <= 18; e += 2) knobs[nk++] = R->period / pow(2.0, e);
+    int stop = 0;
+    char stop_why[256] = "";
+    for (int k = 0; k < nk && R->npt < cap; ++k) {
+      mo_wp_point *p = &R->pt[R->npt++];
+      memset(p, 0, sizeof *p);
+      p->method = meth;
+      p->knob = knobs[k];
+      p->is_default = meth == default_method && adaptive && fabs(knobs[k] / default_rtol - 1.0) < 1e-9;
+      if (p->is_default) R->def = R->npt - 1;
+      if (stop) {
+        p->status = -1;
+        snprintf(p->msg, sizeof p->msg, "%s", stop_why);
+        continue;
+      }
+      configure(spec, &orig, meth, knobs[k], v0);
+      spec->sim.max_steps = o->max_steps;
+      mo_error e2;
+      st = run_spec(spec, level, o->runs, &wall, &stats, &cur, &e2);
+      if (st == MO_ENOMEM) {
+        *err = e2;
+        goto done;
+      }
+      p->status = st;
+      st = MO_OK;
+      if (p->status == MO_OK) {
+        p->wall_s = wall;
+        p->steps = stats.steps;
+        p->rhs_evals = stats.rhs_evals;
+        p->jac_evals = stats.jac_evals;
+        p->cycles = stats.cycles;
+        compare(&ref, &cur, R->period, p);
+        if (!o->quiet)
+          fprintf(stderr, "%s: %-13s %s %-9.3g %8.4f s  err %.2e  metric %.2e\n", spec->name, mo_method_name(meth),
+                  adaptive ? "rtol" : "h   ", knobs[k], wall, p->err_max, p->err_metric);
+        if (wall > o->budget_s) {
+          stop = 1;
+          snprintf(stop_why, sizeof stop_why, "skipped: the previous run of this method took %.1f s (budget %.0f s)", wall, o->budget_s);
+        }
+      } else {
+        snprintf(p->msg, sizeof p->msg, "%s", e2.msg);
+        if (!o->quiet) fprintf(stderr, "%s: %-13s %s %-9.3g failed: %s\n", spec->name, mo_method_name(meth), adaptive ? "rtol" : "h   ", knobs[k], e2.msg);
+        if (adaptive && p->status == MO_EWORK) {
+          stop = 1;
+          snprintf(stop_why, sizeof stop_why, "skipped: a looser tolerance already needed too much work");
+        }
+      }
+      snap_free(&cur);
+    }
+  }
+  /* the Pareto check of the default */
+  R->pareto_ok = 1;
+  if (R->def >= 0 && R->pt[R->def].status == MO_OK) {
+    const mo_wp_point *d = &R->pt[R->def];
+    for (int i = 0; i < R->npt; ++i) {
+      const mo_wp_point *p = &R->pt[i];
+      if (i == R->def || p->status != MO_OK) continue;
+      if (p->err_max <= d->err_max && p->wall_s < 0.5 * d->wall_s) {
+        if (R->beaten_by < 0 || p->wall_s < R->pt[R->beaten_by].wall_s) R->beaten_by = i;
+        R->pareto_ok = 0;
+      }
+    }
+  } else {
+    R->pareto_ok = 0;
+  }
+done:
+  snap_free(&ref);
+  snap_free(&cur);
+  free(v0);
+  mo_spec_free(spec);
+  mo_jsonloc_free(loc);
+  mo_curve_cache_free(cache);
+  if (st != MO_OK) {
+    mo_wp_free(R);
+    return st;
+  }
+  *out = R;
+  return MO_OK;
+}
+
+static const char *status_text(int st) { return st == MO_OK ? "ok" : st < 0 ? "skipped" : mo_status_name(st); }
+
+int mo_wp_write(const mo_wp_result *R, const char *dir, mo_error *err) {
+  int st = mo_mkdirs(dir, err);
+  if (st != MO_OK) return st;
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "scene,method,knob_kind,knob,status,wall_s,steps,rhs_evals,jac_evals,cycles,err_max,err_rms,err_metric,err_snap_s,default,message\n");
+  for (int i = 0; i < R->npt; ++i) {
+    const mo_wp_point *p = &R->pt[i];
+    char msg[MO_ERROR_MAX];
+    snprintf(msg, sizeof msg, "%s", p->msg);
+    for (char *q = msg; *q; ++q)
+      if (*q == ',' || *q == '"' || *q == '\n') *q = ';';
+    int ok = p->status == MO_OK;
+    mo_sb_printf(&b, "%s,%s,%s,%.6g,%s,", R->scene, mo_method_name(p->method), mo_method_adaptive(p->method) ? "rtol" : "h",
+                 p->knob, status_text(p->status));
+    if (ok)
+      mo_sb_printf(&b, "%.6g,%ld,%ld,%ld,%d,%.6g,%.6g,%.6g,%.6g,", p->wall_s, p->steps, p->rhs_evals, p->jac_evals, p->cycles,
+                   p->err_max, p->err_rms, p->err_metric, p->err_snap);
+    else
+      mo_sb_printf(&b, ",,,,,,,,,");
+    mo_sb_printf(&b, "%d,%s\n", p->is_default, msg);
+  }
+  char path[4096];
+  snprintf(path, sizeof path, "%s/work-precision.csv", dir);
+  st = b.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, b.s, b.n, err);
+  mo_sb_free(&b);
+  if (st != MO_OK || !mo_plot_available()) return st;
+  /* the chart: two panels, error against wall time, a line per method */
+  mo_strbuf s = {0};
+  mo_sb_printf(&s,
+               "set datafile separator ','\nset logscale xy\nset grid\nset format x '10^{%%L}'\nset format y '10^{%%L}'\n"
+               "set multiplot layout 1,2 title 'Work-precision: %s (ODE size %d; reference cvode-bdf at rtol 1e-12)' noenhanced\n"
+               "set key outside right top font ',9' noenhanced\n",
+               R->scene, R->ndyn);
+  const char *panels[2][2] = {{"11", "max volume error / stroke"}, {"13", "headline metric: relative error"}};
+  const char *colors[] = {"#08519c", "#6baed6", "#3182bd", "#a63603", "#fd8d3c", "#31a354", "#e31a1c",
+                          "#fb9a99", "#756bb1", "#bcbddc", "#636363", "#fdae6b", "#000000"};
+  for (int pn = 0; pn < 2; ++pn) {
+    mo_sb_printf(&s, "set xlabel '%s'\nset ylabel 'wall time (s)'\n%s", panels[pn][1], pn == 1 ? "unset key\n" : "");
+    mo_sb_printf(&s, "plot ");
+    int first = 1;
+    for (int m = 0; m < MO_METHOD_COUNT; ++m) {
+      int any = 0;
+      for (int i = 0; i < R->npt; ++i) any |= R->pt[i].method == m && R->pt[i].status == MO_OK && R->pt[i].err_max > 0.0;
+      if (!any) continue;
+      mo_sb_printf(&s, "%s'work-precision.csv' skip 1 u (strcol(2) eq '%s' && strcol(5) eq 'ok' ? ($%s > 1e-16 ? $%s : 1e-16) : 1/0):6 w lp lw 2 pt %d ps 0.9 lc rgb '%s' t '%s'",
+                   first ? "" : ", ", mo_method_name(m), panels[pn][0], panels[pn][0], 1 + m % 12, colors[m % 13], mo_method_name(m));
+      first = 0;
+    }
+    if (R->def >= 0 && R->pt[R->def].status == MO_OK)
+      mo_sb_printf(&s, ", '' skip 1 u ($15 == 1 ? ($%s > 1e-16 ? $%s : 1e-16) : 1/0):6 w p pt 6 ps 3 lw 2 lc rgb 'black' t 'default'", panels[pn][0], panels[pn][0]);
+    mo_sb_printf(&s, "\n");
+  }
+  mo_sb_printf(&s, "unset multiplot\n");
+  snprintf(path, sizeof path, "%s/work-precision.png", dir);
+  st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1500, 600, mo_sb_str(&s), err);
+  mo_sb_free(&s);
+  return st;
+}
+
+static const char *precision_help =
+    "usage: morpho bench precision SCENE.json [options]\n"
+    "\n"
+    "Run every method over a ladder of tolerances (fixed-step methods: of step\n"
+    "sizes) against a cvode-bdf reference at rtol 1e-12, and write\n"
+    "work-precision.csv and work-precision.png (error against wall time).\n"
+    "\n"
+    "options:\n"
+    "  --out DIR      output folder (default results/<scene name>/)\n"
+    "  --runs N       repetitions per run, minimum wall time kept (default 3)\n"
+    "  --budget S     stop a method's ladder after a run slower than S seconds (default 20)\n"
+    "  --quiet        no progress\n"
+    "  --help         this text\n";
 
 int mo_cmd_precision(int argc, char **argv) {
-  (void)argc;
-  (void)argv;
-  fprintf(stderr, "morpho bench precision: not yet\n");
-  return 1;
+  mo_args A;
+  mo_args_init(&A, "bench precision", argc, argv);
+  A.offset = 3;
+  mo_wp_options o = mo_wp_options_default();
+  const char *scene = NULL, *out = NULL;
+  mo_error err;
+  int st = MO_OK;
+  while (st == MO_OK && mo_args_more(&A)) {
+    if (mo_args_is(&A, "--help")) {
+      fputs(precision_help, stdout);
+      return 0;
+    } else if (mo_args_is(&A, "--quiet")) {
+      mo_args_skip(&A);
+      o.quiet = 1;
+    } else if (mo_args_is(&A, "--out")) {
+      st = mo_args_string(&A, &out, &err);
+    } else if (mo_args_is(&A, "--runs")) {
+      st = mo_args_int(&A, 1, 100, &o.runs, &err);
+    } else if (mo_args_is(&A, "--budget")) {
+      st = mo_args_double(&A, 1, &o.budget_s, &err);
+    } else {
+      st = mo_args_positional(&A, &scene, &err);
+    }
+  }
+  if (st == MO_OK && !scene) st = mo_args_missing(&A, "SCENE.json", &err);
+  if (st != MO_OK) {
+    fprintf(stderr, "%s\n", err.msg);
+    return 2;
+  }
+  mo_wp_result *R = NULL;
+  st = mo_wp_run(scene, &o, &R, &err);
+  if (st == MO_OK) {
+    char dir[4096];
+    if (out)
+      snprintf(dir, sizeof dir, "%s", out);
+    else
+      snprintf(dir, sizeof dir, "results/%s", R->scene);
+    st = mo_wp_write(R, dir, &err);
+    if (st == MO_OK) {
+      printf("%s: reference %.3f s; cross-check %s differs by %.2e (volumes) and %.2e (%s)\n", R->scene, R->ref_wall_s,
+             R->cross_method, R->cross_err_max, R->cross_err_metric, R->metric);
+      if (R->def >= 0)
+        printf("default %s at rtol %g: %s%s%s\n", mo_method_name(R->pt[R->def].method), R->pt[R->def].knob,
+               R->pareto_ok ? "on the Pareto front" : "NOT on the Pareto front",
+               R->beaten_by >= 0 ? ", beaten by " : "", R->beaten_by >= 0 ? mo_method_name(R->pt[R->beaten_by].method) : "");
+      printf("wrote %s/work-precision.csv, work-precision.png\n", dir);
+    }
+  }
+  if (st != MO_OK) fprintf(stderr, "morpho bench precision: %s\n", err.msg);
+  mo_wp_free(R);
+  return st == MO_OK ? 0 : (mo_status_is_input(st) ? 2 : 1);
 }

@@ -524,6 +524,7 @@ int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
   if (m->ndyn > 0 && !d->stepper) {
     if ((st = mo_stepper_make(m, d, &d->stepper, err)) != MO_OK) return st;
     d->stepper_method = m->set.method;
+    d->stepper_level = m->set.model_level;
   }
   /* initial state */
   for (int i = 0; i < m->nact; ++i) d->v[i] = m->act[i].v0;
@@ -600,6 +601,9 @@ int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
     d->stats.err_fails = s1.err_fails - s0.err_fails;
     d->stats.nl_iters = s1.nl_iters - s0.nl_iters;
     d->stats.nl_fails = s1.nl_fails - s0.nl_fails;
+    d->stats.unstable_steps = s1.unstable_steps - s0.unstable_steps;
+    d->stats.worst_stability = s1.worst_stability;
+    d->stats.worst_stability_t = s1.worst_stability_t;
   }
   if (st == MO_OK) pair_dynamic_snaps(&r);
   free(v_start);

@@ -74,6 +74,9 @@ typedef struct fx_stepper {
   double *M;                 /* Newton matrix I - h J (row-major), then its LU */
   int *piv;                  /* row interchanges of the LU */
   double *dy;                /* Newton right-hand side, then the update */
+  double *ev, *ew;           /* power iteration: dominant eigenvector estimate, scratch */
+  long unstable;             /* explicit steps beyond the linear stability limit */
+  double worst_ratio, worst_t; /* largest h |lambda| / limit since the run's start, and when */
   long steps, nrhs, njac, nlu, nl_iters, nl_fails;
 } fx_stepper;
 
@@ -281,6 +284,47 @@ static int fx_beuler(fx_stepper *s, double h, mo_error *err) {
   return fx_newton_fail(s, err, h, "");
 }
 
+/* Explicit stability: a step is linearly stable when h |lambda| stays inside
+ * the method's stability interval on the negative real axis (2 for Euler,
+ * 2.785 for RK4), lambda the Jacobian's dominant eigenvalue at the step's
+ * start.  1-D: the Jacobian itself; else a few power iterations per step,
+ * warm-started from the previous step's vector (the Jacobian changes
+ * slowly), on J v products from the edge slopes of the last right-hand side
+ * (evaluated at ya).  Steps beyond the limit are counted and reported as a
+ * warning: a nonlinear PV curve or flow law can cap the growing oscillation
+ * into a bounded but meaningless trace (it must not pass silently), while a
+ * law that is stiff only in a tiny region (the Darcy law's laminar core) may
+ * violate the linear limit there without harm.  An oscillation that grows
+ * is caught as divergence by the simulator. */
+static void fx_stability(fx_stepper *s, double h) {
+  const mo_data *d = s->base.d;
+  const mo_model *m = d->model;
+  int n = s->n;
+  double lam = 0.0;
+  if (n == 1) {
+    double one = 1.0;
+    mo_system_jvp(m, d, &one, s->ew);
+    lam = fabs(s->ew[0]);
+  } else {
+    for (int it = 0; it < 4; ++it) {
+      mo_system_jvp(m, d, s->ev, s->ew);
+      double nrm = 0.0;
+      for (int i = 0; i < n; ++i) nrm += s->ew[i] * s->ew[i];
+      nrm = sqrt(nrm);
+      if (!(nrm > 0.0) || !isfinite(nrm)) break;
+      for (int i = 0; i < n; ++i) s->ev[i] = s->ew[i] / nrm;
+      lam = nrm;
+    }
+  }
+  double limit = s->base.method == MO_METHOD_EULER ? 2.0 : 2.785293563405282;
+  double ratio = h * lam / limit;
+  if (ratio > 1.0 + 1e-12) s->unstable++;
+  if (ratio > s->worst_ratio) {
+    s->worst_ratio = ratio;
+    s->worst_t = s->ta;
+  }
+}
+
 /* One step from tb towards tstop (ending on it if the next grid point would
  * pass it); fb is f at the new end. */
 static int fx_step_to(fx_stepper *s, double tstop, mo_error *err) {
@@ -294,6 +338,7 @@ static int fx_step_to(fx_stepper *s, double tstop, mo_error *err) {
   memcpy(s->fa, s->fb, (size_t)n * sizeof *s->fa);
   s->tb = tnext;
   int st = MO_OK;
+  if (s->base.method != MO_METHOD_BEULER) fx_stability(s, h);
   switch (s->base.method) {
   case MO_METHOD_EULER:
     for (int i = 0; i < n; ++i) s->yb[i] = s->ya[i] + h * s->fa[i];
@@ -342,6 +387,12 @@ static int fx_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   s->rtol = m->set.rtol;
   for (int i = 0; i < n; ++i) s->atol[i] = m->set.atol * mo_system_scale(m, i);
   d->solver_msg[0] = '\0';
+  /* every simulation starts at t = 0 (later starts are corner restarts):
+   * the worst stability ratio is per simulation */
+  if (t0 == 0.0) {
+    s->worst_ratio = 0.0;
+    s->worst_t = 0.0;
+  }
   s->t0 = t0;
   s->k = 0;
   memcpy(s->yb, y0, (size_t)n * sizeof *s->yb);
@@ -447,6 +498,11 @@ static void fx_stats(mo_stepper *base, mo_stats *st) {
   st->lin_setups += s->nlu;
   st->nl_iters += s->nl_iters;
   st->nl_fails += s->nl_fails;
+  st->unstable_steps += s->unstable;
+  if (s->worst_ratio > st->worst_stability) {
+    st->worst_stability = s->worst_ratio;
+    st->worst_stability_t = s->worst_t;
+  }
 }
 
 static long fx_steps(mo_stepper *base) { return ((fx_stepper *)base)->steps; }
@@ -474,6 +530,8 @@ static void fx_free(mo_stepper *base) {
   free(s->k3);
   free(s->k4);
   free(s->ys);
+  free(s->ev);
+  free(s->ew);
   free(s->M);
   free(s->piv);
   free(s->dy);
@@ -510,12 +568,15 @@ int mo_stepper_make_fixed(const mo_model *m, mo_data *d, mo_stepper **out, mo_er
   s->k3 = fx_alloc(n);
   s->k4 = fx_alloc(n);
   s->ys = fx_alloc(n);
+  s->ev = fx_alloc(n);
+  s->ew = fx_alloc(n);
+  for (int i = 0; s->ev && i < n; ++i) s->ev[i] = 1.0 / sqrt((double)n);
   s->gc = fx_alloc(nr);
   s->gb = fx_alloc(nr);
   s->gl = fx_alloc(nr);
   s->gh = fx_alloc(nr);
   s->gm = fx_alloc(nr);
-  int ok = s->atol && s->ya && s->fa && s->yb && s->fb && s->yi && s->k2 && s->k3 && s->k4 && s->ys && s->gc && s->gb &&
+  int ok = s->atol && s->ya && s->fa && s->yb && s->fb && s->yi && s->k2 && s->k3 && s->k4 && s->ys && s->ev && s->ew && s->gc && s->gb &&
            s->gl && s->gh && s->gm;
   if (ok && method == MO_METHOD_BEULER) {
     s->M = malloc((size_t)n * (size_t)n * sizeof *s->M);

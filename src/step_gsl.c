@@ -260,6 +260,7 @@ static int gs_take_step(gs_stepper *s, double tstop, mo_error *err) {
     double t = s->ta;
     unsigned long failed0 = e->failed_steps;
     s->cb_failed = 0;
+    if (isfinite(m->set.max_step) && s->h > m->set.max_step) s->h = m->set.max_step;
     int st = gsl_odeiv2_evolve_apply(e, s->drv->c, s->drv->s, &s->sys, &t, tstop, &s->h, s->yb);
     s->fails += (long)(e->failed_steps - failed0);
     if (st != GSL_SUCCESS) {

@@ -175,6 +175,19 @@ void mo_system_dfdt(const mo_model *m, mo_data *d, double t, double *dfdt) {
   }
 }
 
+void mo_system_jvp(const mo_model *m, const mo_data *d, const double *x, double *out) {
+  for (int i = 0; i < m->ndyn; ++i) out[i] = 0.0;
+  for (int e = 0; e < m->nedge; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    int ia = ed->a.dyn, ib = ed->b.dyn;
+    double dq = 0.0;
+    if (ia >= 0) dq += d->ga_edge[e] * d->dp_dyn[ia] * x[ia];
+    if (ib >= 0) dq += d->gb_edge[e] * d->dp_dyn[ib] * x[ib];
+    if (ia >= 0) out[ia] -= dq;
+    if (ib >= 0) out[ib] += dq;
+  }
+}
+
 void mo_system_roots(const mo_model *m, mo_data *d, const double *y, double *g) {
   if (m->set.model_level == 3) {
     for (int k = 0; k < m->nroot; ++k) {

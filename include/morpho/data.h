@@ -76,6 +76,9 @@ typedef struct mo_stats {
   double supplied;     /**< volume supplied by the sources since t = 0, m^3 */
   double stored;       /**< change of the stored volume since t = 0, m^3 */
   int mass_balance_ok; /**< supplied/stored were accumulated (method supports it) */
+  long unstable_steps;   /**< explicit fixed steps beyond the linear stability limit */
+  double worst_stability;   /**< largest h |lambda| / limit of those steps (this run) */
+  double worst_stability_t; /**< and when, s */
 } mo_stats;
 
 typedef struct mo_stepper mo_stepper;
@@ -87,6 +90,7 @@ typedef struct mo_data {
   SUNContext sunctx;        /**< this data's SUNDIALS context */
   mo_stepper *stepper;      /**< integrator memory (created on demand) */
   int stepper_method;       /**< method the stepper was made for (-1: none) */
+  int stepper_level;        /**< model level it was made for */
 
   /* state */
   double t;                 /**< current time, s */

@@ -1,9 +1,78 @@
 /*
  * morpho/precision.h: work-precision charts (`morpho bench precision`).
- * (Declared here so that `morpho bench` can dispatch to it.)
+ *
+ * Reference.  The scene is solved by CVODE BDF at rtol 1e-12 with a fine
+ * analysis and periodic tolerance 1e-10, and cross-checked by an
+ * independent formulation (IDA on the DAE form at rtol 1e-12; GSL bsimp if
+ * IDA cannot run the scene); their disagreement is reported.
+ * Runs.  Every method runs over a ladder of tolerances (rtol 1e-3 ... 1e-10)
+ * or of fixed steps (h = T / 2^k), from the reference's converged
+ * cycle-start state, with the scene's other settings; the wall time is the
+ * minimum over repeated runs.  A failure is kept with its reason; an
+ * adaptive method that ran out of work is not run at tighter tolerances.
+ * Errors, over the whole converged cycle on the uniform output grid:
+ *   err_max    max over actuators and time of |dv - dv_ref| / stroke_ref
+ *   err_rms    max over actuators of the RMS of the same
+ *   err_metric relative error of the headline metric (swept area; for an
+ *              array the worse of the two phase shifts; else the strokes)
+ *   err_snap   largest snap-time error, s (the period if a snap is missing)
+ * Pareto check: the scene's default method and tolerance must not be beaten
+ * by another run that reaches the same err_max in under half the time.
  */
 #ifndef MORPHO_PRECISION_H
 #define MORPHO_PRECISION_H
+
+#include "morpho/status.h"
+
+/** One run of the ladder. */
+typedef struct mo_wp_point {
+  int method;         /**< mo_method id */
+  double knob;        /**< rtol, or the step h in s for fixed-step methods */
+  int status;         /**< MO_OK, or why it failed; -1: skipped */
+  char msg[MO_ERROR_MAX]; /**< failure or skip reason */
+  double wall_s;      /**< minimum wall time of mo_simulate, s */
+  long steps, rhs_evals, jac_evals;
+  int cycles;
+  double err_max, err_rms, err_metric, err_snap;
+  int is_default;     /**< the scene's default method and tolerance */
+} mo_wp_point;
+
+/** A scene's chart. */
+typedef struct mo_wp_result {
+  char scene[128];        /**< scene name */
+  char metric[64];        /**< headline metric name */
+  double period;          /**< s */
+  int ndyn;               /**< ODE size */
+  int npt;
+  mo_wp_point *pt;
+  double ref_wall_s;      /**< reference run wall time */
+  char cross_method[32];  /**< cross-check method */
+  double cross_err_max;   /**< its err_max against the reference */
+  double cross_err_metric;
+  int def;                /**< index of the default run (-1 if none) */
+  int pareto_ok;          /**< the default is on the Pareto front */
+  int beaten_by;          /**< the run that beats it by 2x (-1 if none) */
+} mo_wp_result;
+
+/** Options. */
+typedef struct mo_wp_options {
+  int runs;          /**< repetitions for the minimum wall time (default 3) */
+  double budget_s;   /**< a method's ladder stops after a run slower than this (default 20 s) */
+  int max_steps;     /**< step limit per cycle (default 2e6) */
+  int quiet;         /**< no progress notes */
+} mo_wp_options;
+
+/** Defaults. */
+mo_wp_options mo_wp_options_default(void);
+
+/** Run the ladder of every method on a scene file. */
+int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_error *err);
+
+/** Free a result; NULL is a no-op. */
+void mo_wp_free(mo_wp_result *r);
+
+/** Write DIR/work-precision.csv and DIR/work-precision.png. */
+int mo_wp_write(const mo_wp_result *r, const char *dir, mo_error *err);
 
 /** `morpho bench precision ARGS`; returns the exit status. */
 int mo_cmd_precision(int argc, char **argv);

@@ -48,7 +48,8 @@ typedef struct mo_stepper_ops {
 /** Common header of every stepper. */
 struct mo_stepper {
   const mo_stepper_ops *ops; /**< implementation */
-  const mo_model *m;         /**< model (bound at make; rebinding remakes) */
+  const mo_model *m;         /**< model it is bound to (rebinding to a model of another
+                                  method or fidelity level remakes the stepper) */
   mo_data *d;                /**< data that owns the stepper */
   int method;                /**< mo_method id */
 };

@@ -57,6 +57,12 @@ void mo_system_jacobian(const mo_model *m, mo_data *d, double t, const double *y
  */
 void mo_system_dfdt(const mo_model *m, mo_data *d, double t, double *dfdt);
 
+/**
+ * Jacobian-vector product out = J x at the point of the last
+ * mo_system_rhs call (from its edge slopes), without assembling J.
+ */
+void mo_system_jvp(const mo_model *m, const mo_data *d, const double *x, double *out);
+
 /** Root functions g (model->nroot of them) at y. */
 void mo_system_roots(const mo_model *m, mo_data *d, const double *y, double *g);
 
