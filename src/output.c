@@ -136,7 +136,7 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
     json_object_set_new(c, "tip_drop_max_m", dr);
     json_object_set_new(o, "metachrony", c);
   }
-  if (m->ndyn > 0) {
+  if (d->stats.mass_balance_ok) {
     json_t *mb = json_object();
     setn(mb, "supplied", d->stats.supplied);
     setn(mb, "stored", d->stats.stored);

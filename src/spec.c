@@ -655,7 +655,7 @@ static int parse_simulate(ctx *c, const json_t *root) {
   static const char *const keys[] = {"max_cycles", "periodic_tol", "rtol", "atol", "samples",
                                      "analysis_samples", "analysis_substeps", "analysis_fine", "method", "linear_solver",
                                      "corner_reinit", "corner_stop", "snap_path_points", "fixed_step",
-                                     "max_steps", "model_tol", "max_step", NULL};
+                                     "max_steps", "model_tol", "max_step", "mass_balance", NULL};
   mo_spec_simulate *s = &c->spec->sim;
   *s = mo_spec_simulate_default();
   json_t *o;
@@ -675,6 +675,7 @@ static int parse_simulate(ctx *c, const json_t *root) {
   if ((st = get_int(c, o, P, "max_steps", 1, INT_MAX, &s->max_steps)) != MO_OK) return st;
   if ((st = get_bool(c, o, P, "corner_reinit", &s->corner_reinit)) != MO_OK) return st;
   if ((st = get_bool(c, o, P, "corner_stop", &s->corner_stop)) != MO_OK) return st;
+  if ((st = get_bool(c, o, P, "mass_balance", &s->mass_balance)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "fixed_step", POSITIVE, 0, &s->fixed_step)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "model_tol", POSITIVE, 0, &s->auto_tol)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "max_step", POSITIVE, 0, &s->max_step)) != MO_OK) return st;

@@ -36,6 +36,7 @@ typedef struct cv_stepper {
   SUNNonlinearSolver NLS;
   int n;
   int band;
+  int quad;           /* the supply quadrature (simulate.mass_balance) is on */
   mo_stats acc;       /* counters harvested before each re-initialisation */
   double supplied;    /* quadrature harvested before each re-initialisation */
 } cv_stepper;
@@ -105,9 +106,11 @@ static void harvest(cv_stepper *s) {
     if (CVodeGetNumLinSolvSetups(s->mem, &v) == CV_SUCCESS) s->acc.lin_setups += v;
     if (CVodeGetNumLinRhsEvals(s->mem, &v) == CV_SUCCESS) s->acc.rhs_evals += v;
   }
-  if (CVodeGetQuadNumRhsEvals(s->mem, &v) == CV_SUCCESS) s->acc.rhs_evals += v;
-  realtype tq;
-  if (CVodeGetQuad(s->mem, &tq, s->yq) == CV_SUCCESS) s->supplied += NV_Ith_S(s->yq, 0);
+  if (s->quad) {
+    if (CVodeGetQuadNumRhsEvals(s->mem, &v) == CV_SUCCESS) s->acc.rhs_evals += v;
+    realtype tq;
+    if (CVodeGetQuad(s->mem, &tq, s->yq) == CV_SUCCESS) s->supplied += NV_Ith_S(s->yq, 0);
+  }
 }
 
 static int fail_at(const cv_stepper *s, mo_error *err, int status, const char *what, double t) {
@@ -120,7 +123,7 @@ static int set_tolerances(cv_stepper *s, mo_error *err) {
   for (int i = 0; i < s->n; ++i) NV_Ith_S(s->abstol, i) = m->set.atol * mo_system_scale(m, i);
   if (CVodeSVtolerances(s->mem, m->set.rtol, s->abstol) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeSVtolerances failed: %s", s->base.d->solver_msg);
-  if (CVodeQuadSStolerances(s->mem, m->set.rtol, m->set.atol * mo_system_scale(m, 0)) != CV_SUCCESS)
+  if (s->quad && CVodeQuadSStolerances(s->mem, m->set.rtol, m->set.atol * mo_system_scale(m, 0)) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeQuadSStolerances failed: %s", s->base.d->solver_msg);
   if (CVodeSetMaxNumSteps(s->mem, m->set.max_steps) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeSetMaxNumSteps failed");
@@ -140,10 +143,13 @@ static int cv_create(cv_stepper *s, double t0, mo_error *err) {
   if (CVodeInit(s->mem, cv_rhs, t0, s->y) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeInit failed: %s", d->solver_msg);
   if (CVodeSetUserData(s->mem, d) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSetUserData failed");
-  if (CVodeQuadInit(s->mem, cv_quad, s->yq) != CV_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "CVodeQuadInit failed: %s", d->solver_msg);
-  if (CVodeSetQuadErrCon(s->mem, SUNTRUE) != CV_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "CVodeSetQuadErrCon failed");
+  s->quad = m->set.mass_balance;
+  if (s->quad) {
+    if (CVodeQuadInit(s->mem, cv_quad, s->yq) != CV_SUCCESS)
+      return mo_fail(err, MO_ESOLVER, "CVodeQuadInit failed: %s", d->solver_msg);
+    if (CVodeSetQuadErrCon(s->mem, SUNTRUE) != CV_SUCCESS)
+      return mo_fail(err, MO_ESOLVER, "CVodeSetQuadErrCon failed");
+  }
   int st = set_tolerances(s, err);
   if (st != MO_OK) return st;
   if (adams) {
@@ -181,7 +187,7 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   if (CVodeReInit(s->mem, t0, s->y) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeReInit failed: %s", base->d->solver_msg);
   NV_Ith_S(s->yq, 0) = 0.0;
-  if (CVodeQuadReInit(s->mem, s->yq) != CV_SUCCESS)
+  if (s->quad && CVodeQuadReInit(s->mem, s->yq) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeQuadReInit failed: %s", base->d->solver_msg);
   return set_tolerances(s, err);
 }
@@ -277,7 +283,7 @@ static long cv_steps(mo_stepper *base) {
 static double cv_supplied(mo_stepper *base) {
   cv_stepper *s = (cv_stepper *)base;
   realtype tq;
-  if (!s->mem || CVodeGetQuad(s->mem, &tq, s->yq) != CV_SUCCESS) return NAN;
+  if (!s->mem || !s->quad || CVodeGetQuad(s->mem, &tq, s->yq) != CV_SUCCESS) return NAN;
   return NV_Ith_S(s->yq, 0);
 }
 
@@ -312,6 +318,12 @@ int mo_stepper_make_cvode(const mo_model *m, mo_data *d, mo_stepper **out, mo_er
   if (!s->y || !s->yq || !s->abstol || !s->yd) {
     cv_free(&s->base);
     return mo_fail(err, MO_ENOMEM, "N_VNew_Serial failed");
+  }
+  /* fused vector operations: CVODE then combines several vector updates
+   * into one pass, which matters for the small systems of these scenes */
+  if (N_VEnableFusedOps_Serial(s->y, SUNTRUE) != 0) {
+    cv_free(&s->base);
+    return mo_fail(err, MO_ESOLVER, "N_VEnableFusedOps_Serial failed");
   }
   *out = &s->base;
   return MO_OK;

@@ -82,6 +82,7 @@ typedef struct mo_settings {
   int corner_reinit;     /**< restart the integrator at waveform corners */
   int corner_stop;       /**< stop exactly at corners (else step across them) */
   double max_step;       /**< largest integrator step, s (INFINITY: none) */
+  int mass_balance;      /**< integrate the supplied volume (CVODE methods) */
   int max_cycles;        /**< periodic steady-state cycle limit */
   double periodic_tol;   /**< relative periodic residual tolerance */
   int samples;           /**< timeseries grid points per period */

@@ -136,6 +136,7 @@ typedef struct mo_spec_simulate {
   int corner_reinit;     /**< restart the integrator at waveform corners */
   int corner_stop;       /**< stop exactly at waveform corners */
   double max_step;       /**< largest step, s (0: auto, see model.h) */
+  int mass_balance;      /**< integrate the supplied volume (off by default) */
   int snap_path_points;  /**< points traced through each quasi-static snap */
   double fixed_step;     /**< step of fixed-step methods, s (<= 0: default) */
   int max_steps;         /**< step limit per cycle */

@@ -8,8 +8,9 @@
  * cvode-adams   Adams-Moulton orders 1-12 with fixed-point (functional)
  *               iteration: the classic non-stiff pairing.
  * Roots: CVODE's root finding on the branch-boundary functions.
- * The volume supplied by the sources is a CVODES quadrature
- * (error-controlled, outside the Newton system).
+ * With simulate.mass_balance on, the volume supplied by the sources is a
+ * CVODES quadrature (error-controlled, outside the Newton system); it costs
+ * one more right-hand side per step, so it is off by default.
  */
 #ifndef MORPHO_STEP_CVODE_H
 #define MORPHO_STEP_CVODE_H
