@@ -22,8 +22,8 @@
 mo_wp_options mo_wp_options_default(void) {
   mo_wp_options o;
   o.runs = 3;
-  o.budget_s = 20.0;
-  o.max_steps = 2000000;
+  o.budget_s = 10.0;
+  o.max_steps = 1000000;
   o.quiet = 0;
   return o;
 }
@@ -135,13 +135,14 @@ static double now_s(void) {
 }
 
 /* Simulate the spec as configured, `runs` times (minimum wall), and take a snapshot. */
-static int run_spec(const mo_spec *spec, int level, int runs, double *wall, mo_stats *stats, snapshot *snap,
-                    mo_error *err) {
+static int run_spec(const mo_spec *spec, int level, int runs, double wall_limit, double *wall, mo_stats *stats,
+                    snapshot *snap, mo_error *err) {
   mo_model *m = NULL;
   mo_data *d = NULL;
   mo_metrics *mt = NULL;
   int st = mo_model_compile_level(spec, level, &m, err);
   if (st == MO_OK) st = mo_data_make(m, &d, err);
+  if (d) d->wall_limit = wall_limit;
   *wall = INFINITY;
   for (int k = 0; st == MO_OK && k < runs; ++k) {
     double t0 = now_s();
@@ -212,7 +213,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
   mo_stats stats;
   double wall;
   if (!o->quiet) fprintf(stderr, "%s: reference (cvode-bdf, rtol 1e-12) ...\n", spec->name);
-  st = run_spec(spec, level, 1, &wall, &stats, &ref, err);
+  st = run_spec(spec, level, 1, 0.0, &wall, &stats, &ref, err);
   if (st != MO_OK) goto done;
   R->ref_wall_s = wall;
   R->period = 0.0;
@@ -243,7 +244,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
       spec->sim.max_steps = 50000000;
       mo_error e2;
       if (!o->quiet) fprintf(stderr, "%s: cross-check (%s, rtol 1e-12) ...\n", spec->name, mo_method_name(cm[k]));
-      if (run_spec(spec, level, 1, &wall, &stats, &cur, &e2) == MO_OK) {
+      if (run_spec(spec, level, 1, 0.0, &wall, &stats, &cur, &e2) == MO_OK) {
         mo_wp_point p;
         memset(&p, 0, sizeof p);
         compare(&ref, &cur, R->period, &p);
@@ -283,8 +284,10 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
       }
       configure(spec, &orig, meth, knobs[k], v0);
       spec->sim.max_steps = o->max_steps;
+      /* runs start at the periodic state: a few cycles suffice */
+      spec->sim.max_cycles = orig.max_cycles < 8 ? orig.max_cycles : 8;
       mo_error e2;
-      st = run_spec(spec, level, o->runs, &wall, &stats, &cur, &e2);
+      st = run_spec(spec, level, o->runs, o->budget_s, &wall, &stats, &cur, &e2);
       if (st == MO_ENOMEM) {
         *err = e2;
         goto done;
@@ -308,7 +311,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
       } else {
         snprintf(p->msg, sizeof p->msg, "%s", e2.msg);
         if (!o->quiet) fprintf(stderr, "%s: %-13s %s %-9.3g failed: %s\n", spec->name, mo_method_name(meth), adaptive ? "rtol" : "h   ", knobs[k], e2.msg);
-        if (adaptive && p->status == MO_EWORK) {
+        if (p->status == MO_EWORK && (adaptive || strstr(e2.msg, "wall-time limit"))) {
           stop = 1;
           snprintf(stop_why, sizeof stop_why, "skipped: a looser tolerance already needed too much work");
         }
@@ -417,7 +420,7 @@ static const char *precision_help =
     "options:\n"
     "  --out DIR      output folder (default results/<scene name>/)\n"
     "  --runs N       repetitions per run, minimum wall time kept (default 3)\n"
-    "  --budget S     stop a method's ladder after a run slower than S seconds (default 20)\n"
+    "  --budget S     wall-time limit of one run; the method's ladder stops there (default 10)\n"
     "  --quiet        no progress\n"
     "  --help         this text\n";
 

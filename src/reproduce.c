@@ -19,6 +19,7 @@
 #include "morpho/fsutil.h"
 #include "morpho/kinematics.h"
 #include "morpho/plot.h"
+#include "morpho/repro_num.h"
 #include "morpho/repro_opt.h"
 #include "morpho/run.h"
 #include "morpho/strbuf.h"
@@ -410,7 +411,8 @@ static const char *reproduce_help =
     "options:\n"
     "  --problems DIR   scenes and actuator curves (default problems)\n"
     "  --results DIR    output folder (default results)\n"
-    "  --only PART      run one part: curves, fig3, fig4, s5, optimise (repeatable;\n"
+    "  --only PART      run one part: curves, fig3, fig4, s5, optimise, fidelity,\n"
+    "                   precision (repeatable;\n"
     "                   s5 and optimise need fig3, REPRODUCTION.md needs fig3 and fig4)\n"
     "  --no-plots       skip the figures\n"
     "  --quiet          no progress notes\n"
@@ -427,6 +429,8 @@ static const part parts[] = {
     {"fig4", part_fig4},
     {"s5", mo_repro_s5},
     {"optimise", mo_repro_optimise},
+    {"fidelity", mo_repro_fidelity},
+    {"precision", mo_repro_precision},
 };
 
 int mo_cmd_reproduce(int argc, char **argv) {
@@ -462,7 +466,7 @@ int mo_cmd_reproduce(int argc, char **argv) {
       if (st == MO_OK) {
         int ok = 0;
         for (size_t i = 0; i < sizeof parts / sizeof parts[0]; ++i) ok |= !strcmp(parts[i].name, v);
-        if (!ok) st = mo_fail(&err, MO_EARG, "morpho reproduce: argv[%d]: --only: unknown part '%s', expected curves, fig3, fig4, s5 or optimise", pos, v);
+        if (!ok) st = mo_fail(&err, MO_EARG, "morpho reproduce: argv[%d]: --only: unknown part '%s', expected curves, fig3, fig4, s5, optimise, fidelity or precision", pos, v);
         else if (nonly < 16) only[nonly++] = v;
       }
     } else {

@@ -218,6 +218,9 @@ static int check_work(run *r) {
     return mo_fail(r->err, MO_EWORK, "method %s: too much work at t = %.6g s (more than %d steps in one cycle)",
                    mo_method_name(r->m->set.method), r->t_dyn, r->m->set.max_steps);
   if (d->interrupt && *d->interrupt) return mo_fail(r->err, MO_EINTERRUPTED, "interrupted at t = %.6g s", r->t_dyn);
+  if (d->wall_limit > 0.0 && (used & 255) == 0 && now_s() - d->wall_start > d->wall_limit)
+    return mo_fail(r->err, MO_EWORK, "method %s: too much work at t = %.6g s (more than the %.3g s wall-time limit)",
+                   mo_method_name(r->m->set.method), r->t_dyn, d->wall_limit);
   return MO_OK;
 }
 
@@ -513,6 +516,7 @@ int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
   int st = mo_data_bind(d, m, err);
   if (st != MO_OK) return st;
   double wall0 = now_s();
+  d->wall_start = wall0;
   run r;
   memset(&r, 0, sizeof r);
   r.m = m;

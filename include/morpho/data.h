@@ -130,6 +130,8 @@ typedef struct mo_data {
   mo_stats stats;
   char solver_msg[512];     /**< last message from the integrator */
   volatile sig_atomic_t *interrupt; /**< stop when *interrupt != 0 (may be NULL) */
+  double wall_limit;        /**< give up after this many seconds of one mo_simulate (0: none) */
+  double wall_start;        /**< monotonic start time of the current mo_simulate */
 } mo_data;
 
 /** Make data for a model (allocates everything the run needs). */

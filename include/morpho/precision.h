@@ -7,9 +7,10 @@
  * IDA cannot run the scene); their disagreement is reported.
  * Runs.  Every method runs over a ladder of tolerances (rtol 1e-3 ... 1e-10)
  * or of fixed steps (h = T / 2^k), from the reference's converged
- * cycle-start state, with the scene's other settings; the wall time is the
- * minimum over repeated runs.  A failure is kept with its reason; an
- * adaptive method that ran out of work is not run at tighter tolerances.
+ * cycle-start state (at most 8 cycles), with the scene's other settings;
+ * the wall time is the minimum over repeated runs.  A failure is kept with
+ * its reason; a method that ran out of work (steps per cycle, or the
+ * run's wall-time budget) is not run further down its ladder.
  * Errors, over the whole converged cycle on the uniform output grid:
  *   err_max    max over actuators and time of |dv - dv_ref| / stroke_ref
  *   err_rms    max over actuators of the RMS of the same
@@ -57,8 +58,9 @@ typedef struct mo_wp_result {
 /** Options. */
 typedef struct mo_wp_options {
   int runs;          /**< repetitions for the minimum wall time (default 3) */
-  double budget_s;   /**< a method's ladder stops after a run slower than this (default 20 s) */
-  int max_steps;     /**< step limit per cycle (default 2e6) */
+  double budget_s;   /**< wall-time limit of one run; a method's ladder stops after a run
+                          reaches it (default 10 s) */
+  int max_steps;     /**< step limit per cycle (default 1e6) */
   int quiet;         /**< no progress notes */
 } mo_wp_options;
 
