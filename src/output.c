@@ -30,13 +30,11 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
 
   json_t *sv = json_object();
   sets(sv, "method", m->ndyn > 0 ? mo_method_name(m->set.method) : "quasi-static");
+  /* tolerances are reported even for quasi-static scenes (no integrator ran) */
+  setn(sv, "rtol", m->set.rtol);
+  setn(sv, "atol", m->set.atol);
   if (m->ndyn > 0) {
-    if (mo_method_adaptive(m->set.method)) {
-      setn(sv, "rtol", m->set.rtol);
-      setn(sv, "atol", m->set.atol);
-    } else {
-      setn(sv, "step_s", m->set.fixed_step);
-    }
+    if (!mo_method_adaptive(m->set.method)) setn(sv, "step_s", m->set.fixed_step);
     sets(sv, "linear_solver", m->set.use_band ? "band" : "dense");
   }
   seti(sv, "ode_size", m->ndyn);

@@ -128,6 +128,8 @@ static void compare(const snapshot *ref, const snapshot *s, double T, mo_wp_poin
   if (extra > 0) p->err_snap = T; /* a spurious one */
 }
 
+static const char *label(const mo_wp_point *p) { return p->dense ? "cvode-bdf-dense" : mo_method_name(p->method); }
+
 static double now_s(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -222,6 +224,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
     if (mo_model_compile_level(spec, level, &m, err) == MO_OK) {
       R->period = m->period;
       R->ndyn = m->ndyn;
+      R->band = m->set.use_band;
     }
     mo_model_free(m);
   }
@@ -260,7 +263,11 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
   /* the ladders */
   double default_rtol = orig.rtol > 0.0 ? orig.rtol : MO_DEFAULT_RTOL;
   int default_method = mo_method_parse(orig.method);
-  for (int meth = 0; meth < MO_METHOD_COUNT; ++meth) {
+  for (int mv = 0; mv < MO_METHOD_COUNT + 1; ++mv) {
+    /* the last pass: cvode-bdf with the dense solver, where band is the default */
+    int dense = mv == MO_METHOD_COUNT;
+    if (dense && !R->band) break;
+    int meth = dense ? MO_METHOD_CVODE_BDF : mv;
     int adaptive = mo_method_adaptive(meth);
     double knobs[10];
     int nk = 0;
@@ -274,8 +281,9 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
       mo_wp_point *p = &R->pt[R->npt++];
       memset(p, 0, sizeof *p);
       p->method = meth;
+      p->dense = dense;
       p->knob = knobs[k];
-      p->is_default = meth == default_method && adaptive && fabs(knobs[k] / default_rtol - 1.0) < 1e-9;
+      p->is_default = !dense && meth == default_method && adaptive && fabs(knobs[k] / default_rtol - 1.0) < 1e-9;
       if (p->is_default) R->def = R->npt - 1;
       if (stop) {
         p->status = -1;
@@ -283,6 +291,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
         continue;
       }
       configure(spec, &orig, meth, knobs[k], v0);
+      if (dense) snprintf(spec->sim.linear_solver, sizeof spec->sim.linear_solver, "dense");
       spec->sim.max_steps = o->max_steps;
       /* runs start at the periodic state: a few cycles suffice */
       spec->sim.max_cycles = orig.max_cycles < 8 ? orig.max_cycles : 8;
@@ -302,7 +311,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
         p->cycles = stats.cycles;
         compare(&ref, &cur, R->period, p);
         if (!o->quiet)
-          fprintf(stderr, "%s: %-13s %s %-9.3g %8.4f s  err %.2e  metric %.2e\n", spec->name, mo_method_name(meth),
+          fprintf(stderr, "%s: %-15s %s %-9.3g %8.4f s  err %.2e  metric %.2e\n", spec->name, label(p),
                   adaptive ? "rtol" : "h   ", knobs[k], wall, p->err_max, p->err_metric);
         if (wall > o->budget_s) {
           stop = 1;
@@ -310,7 +319,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
         }
       } else {
         snprintf(p->msg, sizeof p->msg, "%s", e2.msg);
-        if (!o->quiet) fprintf(stderr, "%s: %-13s %s %-9.3g failed: %s\n", spec->name, mo_method_name(meth), adaptive ? "rtol" : "h   ", knobs[k], e2.msg);
+        if (!o->quiet) fprintf(stderr, "%s: %-15s %s %-9.3g failed: %s\n", spec->name, label(p), adaptive ? "rtol" : "h   ", knobs[k], e2.msg);
         if (p->status == MO_EWORK && (adaptive || strstr(e2.msg, "wall-time limit"))) {
           stop = 1;
           snprintf(stop_why, sizeof stop_why, "skipped: a looser tolerance already needed too much work");
@@ -363,7 +372,7 @@ int mo_wp_write(const mo_wp_result *R, const char *dir, mo_error *err) {
     for (char *q = msg; *q; ++q)
       if (*q == ',' || *q == '"' || *q == '\n') *q = ';';
     int ok = p->status == MO_OK;
-    mo_sb_printf(&b, "%s,%s,%s,%.6g,%s,", R->scene, mo_method_name(p->method), mo_method_adaptive(p->method) ? "rtol" : "h",
+    mo_sb_printf(&b, "%s,%s,%s,%.6g,%s,", R->scene, label(p), mo_method_adaptive(p->method) ? "rtol" : "h",
                  p->knob, status_text(p->status));
     if (ok)
       mo_sb_printf(&b, "%.6g,%ld,%ld,%ld,%d,%.6g,%.6g,%.6g,%.6g,", p->wall_s, p->steps, p->rhs_evals, p->jac_evals, p->cycles,
@@ -391,12 +400,21 @@ int mo_wp_write(const mo_wp_result *R, const char *dir, mo_error *err) {
     mo_sb_printf(&s, "set xlabel '%s'\nset ylabel 'wall time (s)'\n%s", panels[pn][1], pn == 1 ? "unset key\n" : "");
     mo_sb_printf(&s, "plot ");
     int first = 1;
-    for (int m = 0; m < MO_METHOD_COUNT; ++m) {
+    for (int m = 0; m < MO_METHOD_COUNT + 1; ++m) {
       int any = 0;
-      for (int i = 0; i < R->npt; ++i) any |= R->pt[i].method == m && R->pt[i].status == MO_OK && R->pt[i].err_max > 0.0;
+      const char *lab = NULL;
+      for (int i = 0; i < R->npt; ++i) {
+        const mo_wp_point *p = &R->pt[i];
+        int mine = m == MO_METHOD_COUNT ? p->dense : (!p->dense && p->method == m);
+        if (mine && p->status == MO_OK && p->err_max > 0.0) {
+          any = 1;
+          lab = label(p);
+        }
+      }
       if (!any) continue;
-      mo_sb_printf(&s, "%s'work-precision.csv' skip 1 u (strcol(2) eq '%s' && strcol(5) eq 'ok' ? ($%s > 1e-16 ? $%s : 1e-16) : 1/0):6 w lp lw 2 pt %d ps 0.9 lc rgb '%s' t '%s'",
-                   first ? "" : ", ", mo_method_name(m), panels[pn][0], panels[pn][0], 1 + m % 12, colors[m % 13], mo_method_name(m));
+      mo_sb_printf(&s, "%s'work-precision.csv' skip 1 u (strcol(2) eq '%s' && strcol(5) eq 'ok' ? ($%s > 1e-16 ? $%s : 1e-16) : 1/0):6 w lp lw 2 pt %d ps 0.9 lc rgb '%s' %st '%s'",
+                   first ? "" : ", ", lab, panels[pn][0], panels[pn][0], 1 + m % 12, m == MO_METHOD_COUNT ? "#08519c" : colors[m % 13],
+                   m == MO_METHOD_COUNT ? "dt 2 " : "", lab);
       first = 0;
     }
     if (R->def >= 0 && R->pt[R->def].status == MO_OK)

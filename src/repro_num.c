@@ -254,7 +254,8 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
         char kn[64];
         if (f >= 0) {
           knob_text(&W->pt[f], kn, sizeof kn);
-          mo_sb_printf(&b, "| %.0e | %s, %s | %.3g ms |\n", targets[t], mo_method_name(W->pt[f].method), kn, W->pt[f].wall_s * 1e3);
+          mo_sb_printf(&b, "| %.0e | %s, %s | %.3g ms |\n", targets[t], W->pt[f].dense ? "cvode-bdf-dense" : mo_method_name(W->pt[f].method),
+                       kn, W->pt[f].wall_s * 1e3);
         } else {
           mo_sb_printf(&b, "| %.0e | none reached it | |\n", targets[t]);
         }
@@ -269,6 +270,18 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
           knob_text(&W->pt[W->beaten_by], kn, sizeof kn);
           mo_sb_printf(&b, "%s at %s reaches error %.1e in %.3g ms.\n\n", mo_method_name(W->pt[W->beaten_by].method), kn,
                        W->pt[W->beaten_by].err_max, W->pt[W->beaten_by].wall_s * 1e3);
+        }
+      }
+      if (W->band && W->def >= 0 && W->pt[W->def].status == MO_OK) {
+        for (int k = 0; k < W->npt; ++k) {
+          const mo_wp_point *q = &W->pt[k];
+          if (!q->dense || q->knob != W->pt[W->def].knob) continue;
+          if (q->status == MO_OK)
+            mo_sb_printf(&b, "The band solver: cvode-bdf at the default tolerance takes %.3g ms with it and %.3g ms with "
+                             "the dense solver (%.1fx), for the same error.\n\n",
+                         W->pt[W->def].wall_s * 1e3, q->wall_s * 1e3, q->wall_s / W->pt[W->def].wall_s);
+          else
+            mo_sb_printf(&b, "The band solver: with the dense solver cvode-bdf at the default tolerance failed: %s\n\n", q->msg);
         }
       }
       /* the failures, by method */
@@ -298,8 +311,8 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
     snprintf(data, sizeof data, "%s/../tests/data", R->problems);
     if (!mo_is_dir(data)) snprintf(data, sizeof data, "%s/tests/data", MORPHO_SOURCE_DIR);
     st = mo_stability_run(R->problems, data, &b, R->quiet, err);
-    mo_sb_printf(&b, "\nEach row is pinned by `tests/test_stability.c` (and the orders and the Euler limit by "
-                     "`tests/test_methods.c`).\n");
+    mo_sb_printf(&b, "\nThe claims of experiments 1, 4, 5, 6 and 7 are pinned by `tests/test_stability.c`, those of 2 and "
+                     "3 by `tests/test_methods.c` (the stability limit and the observed orders).\n");
   }
   if (st == MO_OK) {
     char path[4096];

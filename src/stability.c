@@ -123,21 +123,21 @@ static int exp_explicit_stiff(lab *L) {
   char p[4096];
   path_of(p, sizeof p, L->problems, "stiff-chain.json");
   outcome ref;
-  run_case(p, "cvode-bdf", 1e-6, 0, NULL, NULL, &ref);
+  run_case(p, "cvode-bdf", 1e-7, 0, NULL, NULL, &ref);
   char res[MO_ERROR_MAX + 256];
   snprintf(res, sizeof res, "%ld steps over %d cycles, %.3f s", ref.steps, ref.cycles, ref.wall);
-  row(L, "1. stiff chain (time constants from us to tens of s)", "cvode-bdf, rtol 1e-6", &ref, res);
+  row(L, "1. stiff chain (time constants from us to tens of s)", "cvode-bdf, rtol 1e-7 (the default)", &ref, res);
   const char *ex[] = {"gsl-rkf45", "arkode-erk", "cvode-adams", "gsl-rk8pd"};
   int budget = 1000000;
   for (size_t i = 0; i < sizeof ex / sizeof ex[0]; ++i) {
     outcome o;
-    run_case(p, ex[i], 1e-6, 0, set_max_steps, &budget, &o);
+    run_case(p, ex[i], 1e-7, 0, set_max_steps, &budget, &o);
     if (o.status == MO_OK)
       snprintf(res, sizeof res, "%ld steps (%.0fx cvode-bdf), %.3f s", o.steps, (double)o.steps / ref.steps, o.wall);
     else
       snprintf(res, sizeof res, "%s", o.msg);
     char set[128];
-    snprintf(set, sizeof set, "%s, rtol 1e-6, at most %d steps per cycle", ex[i], budget);
+    snprintf(set, sizeof set, "%s, rtol 1e-7, at most %d steps per cycle", ex[i], budget);
     row(L, "1. stiff chain", set, &o, res);
   }
   return MO_OK;
@@ -233,10 +233,10 @@ static int exp_snaps(lab *L) {
     if (o.status == MO_OK && isfinite(o.snap_t)) {
       double e = fabs(o.snap_t - ref.snap_t);
       if (isfinite(e_prev))
-        snprintf(res, sizeof res, "tip snaps at %.6f s (reference %.6f s): late by %.3g s; order %.2f", o.snap_t, ref.snap_t,
-                 o.snap_t - ref.snap_t, log(e_prev / e) / log(h_prev / h));
+        snprintf(res, sizeof res, "tip snaps at %.6f s (reference %.6f s): error %+.3g s; observed order %.2f", o.snap_t,
+                 ref.snap_t, o.snap_t - ref.snap_t, log(e_prev / e) / log(h_prev / h));
       else
-        snprintf(res, sizeof res, "tip snaps at %.6f s (reference %.6f s): late by %.3g s", o.snap_t, ref.snap_t,
+        snprintf(res, sizeof res, "tip snaps at %.6f s (reference %.6f s): error %+.3g s", o.snap_t, ref.snap_t,
                  o.snap_t - ref.snap_t);
       e_prev = e;
       h_prev = h;

@@ -17,6 +17,8 @@
  *   err_metric relative error of the headline metric (swept area; for an
  *              array the worse of the two phase shifts; else the strokes)
  *   err_snap   largest snap-time error, s (the period if a snap is missing)
+ * Where the default linear solver is band, cvode-bdf also runs with the
+ * dense solver ("cvode-bdf-dense") to show what the band solver buys.
  * Pareto check: the scene's default method and tolerance must not be beaten
  * by another run that reaches the same err_max in under half the time.
  */
@@ -36,6 +38,7 @@ typedef struct mo_wp_point {
   int cycles;
   double err_max, err_rms, err_metric, err_snap;
   int is_default;     /**< the scene's default method and tolerance */
+  int dense;          /**< cvode-bdf forced to the dense solver (scenes whose default is band) */
 } mo_wp_point;
 
 /** A scene's chart. */
@@ -44,6 +47,7 @@ typedef struct mo_wp_result {
   char metric[64];        /**< headline metric name */
   double period;          /**< s */
   int ndyn;               /**< ODE size */
+  int band;               /**< the default linear solver is band */
   int npt;
   mo_wp_point *pt;
   double ref_wall_s;      /**< reference run wall time */
