@@ -123,26 +123,7 @@ typedef struct pctx {
 #define PFAIL(c, path, key, ...) mo_loc_fail((c)->file, (c)->L, (c)->err, MO_ESCENE, path, key, __VA_ARGS__)
 
 static int check_keys(pctx *c, const json_t *o, const char *where, const char *const *allowed) {
-  const char *key;
-  json_t *val;
-  json_object_foreach((json_t *)o, key, val) {
-    int ok = 0;
-    for (const char *const *a = allowed; *a; ++a) ok |= !strcmp(*a, key);
-    if (!ok) {
-      char p[600], list[400];
-      snprintf(p, sizeof p, "%s.%s", where, key);
-      size_t used = 0;
-      list[0] = '\0';
-      for (const char *const *a = allowed; *a && used + 1 < sizeof list; ++a) {
-        int w = snprintf(list + used, sizeof list - used, "%s%s", used ? ", " : "", *a);
-        if (w < 0) break;
-        used += (size_t)w;
-      }
-      return PFAIL(c, p, 1, "unknown key '%s', expected one of: %s", key, list);
-    }
-  }
-  (void)val;
-  return MO_OK;
+  return mo_check_keys(c->file, c->L, c->err, o, where, allowed);
 }
 
 static int parse_var(pctx *c, const json_t *o, const char *where, json_t *scene, int sweep, mo_var *v) {

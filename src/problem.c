@@ -101,26 +101,7 @@ void mo_problem_free(mo_problem *P) {
 }
 
 static int check_keys(mo_problem *P, const json_t *o, const char *where, const char *const *allowed, mo_error *err) {
-  const char *key;
-  json_t *val;
-  json_object_foreach((json_t *)o, key, val) {
-    int ok = 0;
-    for (const char *const *a = allowed; *a; ++a) ok |= !strcmp(*a, key);
-    if (!ok) {
-      char p[600], list[600];
-      snprintf(p, sizeof p, "%s.%s", where, key);
-      size_t used = 0;
-      list[0] = '\0';
-      for (const char *const *a = allowed; *a && used + 1 < sizeof list; ++a) {
-        int w = snprintf(list + used, sizeof list - used, "%s%s", used ? ", " : "", *a);
-        if (w < 0) break;
-        used += (size_t)w;
-      }
-      return PFAIL(P, p, 1, "unknown key '%s', expected one of: %s", key, list);
-    }
-  }
-  (void)val;
-  return MO_OK;
+  return mo_check_keys(P->file, P->loc, err, o, where, allowed);
 }
 
 static int get_num(mo_problem *P, const json_t *o, const char *where, const char *key, double lo, double hi,

@@ -169,29 +169,31 @@ static void join(char *out, size_t len, const char *base, const char *key) {
     snprintf(out, len, "%s", key);
 }
 
-/* Reject keys not in the NULL-terminated list. */
-static int check_keys(ctx *c, const json_t *obj, const char *path, const char *const *allowed) {
+int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const json_t *obj, const char *where,
+                  const char *const *allowed) {
   const char *key;
   json_t *val;
   json_object_foreach((json_t *)obj, key, val) {
     int ok = 0;
-    for (const char *const *a = allowed; *a; ++a)
-      if (strcmp(*a, key) == 0) ok = 1;
-    if (!ok) {
-      char p[512], list[512];
-      join(p, sizeof p, path, key);
-      size_t used = 0;
-      list[0] = '\0';
-      for (const char *const *a = allowed; *a && used + 1 < sizeof list; ++a) {
-        int w = snprintf(list + used, sizeof list - used, "%s%s", used ? ", " : "", *a);
-        if (w < 0) break;
-        used += (size_t)w;
-      }
-      return FAIL(c, p, 1, "unknown key '%s', expected one of: %s", key, list);
+    for (const char *const *a = allowed; *a; ++a) ok |= strcmp(*a, key) == 0;
+    if (ok) continue;
+    char p[600], list[600];
+    join(p, sizeof p, where, key);
+    size_t used = 0;
+    list[0] = '\0';
+    for (const char *const *a = allowed; *a && used + 1 < sizeof list; ++a) {
+      int w = snprintf(list + used, sizeof list - used, "%s%s", used ? ", " : "", *a);
+      if (w < 0) break;
+      used += (size_t)w;
     }
+    return mo_loc_fail(file, L, err, MO_ESCENE, p, 1, "unknown key '%s', expected one of: %s", key, list);
   }
   (void)val;
   return MO_OK;
+}
+
+static int check_keys(ctx *c, const json_t *obj, const char *path, const char *const *allowed) {
+  return mo_check_keys(c->spec->file, c->spec->locator, c->err, obj, path, allowed);
 }
 
 /* Range classes for numbers. */

@@ -43,6 +43,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include "morpho/method.h"
+#include "morpho/sunglue.h"
 #include "morpho/system.h"
 
 /* Order of both methods (the ERK and the DIRK table). */
@@ -63,47 +64,6 @@ typedef struct ark_stepper {
 } ark_stepper;
 
 /* ---- callbacks --------------------------------------------------------------- */
-
-static int ark_rhs(realtype t, N_Vector y, N_Vector ydot, void *ud) {
-  mo_data *d = ud;
-  return mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
-}
-
-static void add_dense(void *ctx, int i, int j, double v) {
-  SUNMatrix J = ctx;
-  SM_ELEMENT_D(J, i, j) += v;
-}
-static void add_band(void *ctx, int i, int j, double v) {
-  SUNMatrix J = ctx;
-  SM_ELEMENT_B(J, i, j) += v;
-}
-
-static int ark_jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud, N_Vector t1,
-                   N_Vector t2, N_Vector t3) {
-  (void)fy;
-  (void)t2;
-  (void)t3;
-  mo_data *d = ud;
-  /* refresh the edge slopes at (t, y): fy may come from another point */
-  int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(t1));
-  if (r) return r;
-  if (SUNMatZero(J) != SUNMAT_SUCCESS) return -1;
-  int band = SUNMatGetID(J) == SUNMATRIX_BAND;
-  mo_system_jacobian(d->model, d, t, N_VGetArrayPointer(y), band ? add_band : add_dense, J);
-  return 0;
-}
-
-static int ark_roots(realtype t, N_Vector y, realtype *g, void *ud) {
-  (void)t;
-  mo_data *d = ud;
-  mo_system_roots(d->model, d, N_VGetArrayPointer(y), g);
-  return 0;
-}
-
-static void ark_errh(int code, const char *module, const char *function, char *msg, void *ud) {
-  mo_data *d = ud;
-  snprintf(d->solver_msg, sizeof d->solver_msg, "%s %s (%d): %s", module, function, code, msg);
-}
 
 /* ---- ERKStep / ARKStep dispatch ------------------------------------------------ */
 
@@ -151,8 +111,7 @@ static void harvest(ark_stepper *s) {
 }
 
 static int fail_at(const ark_stepper *s, mo_error *err, int status, const char *what, double t) {
-  return mo_fail(err, status, "method %s: %s at t = %.6g s%s%s", mo_method_name(s->base.method), what, t,
-                 s->base.d->solver_msg[0] ? ": " : "", s->base.d->solver_msg);
+  return mo_sun_fail(s->base.d, s->base.method, err, status, what, t);
 }
 
 /* ---- set-up -------------------------------------------------------------------- */
@@ -175,16 +134,16 @@ static int set_tolerances(ark_stepper *s, mo_error *err) {
 static int erk_create(ark_stepper *s, double t0, mo_error *err) {
   mo_data *d = s->base.d;
   const mo_model *m = d->model;
-  s->mem = ERKStepCreate(ark_rhs, t0, s->y, d->sunctx);
+  s->mem = ERKStepCreate(mo_sun_rhs, t0, s->y, d->sunctx);
   if (!s->mem) return mo_fail(err, MO_ENOMEM, "ERKStepCreate failed");
-  if (ERKStepSetErrHandlerFn(s->mem, ark_errh, d) != ARK_SUCCESS)
+  if (ERKStepSetErrHandlerFn(s->mem, mo_sun_errh, d) != ARK_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "ERKStepSetErrHandlerFn failed");
   if (ERKStepSetUserData(s->mem, d) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ERKStepSetUserData failed");
   if (ERKStepSetOrder(s->mem, ARK_ORDER) != ARK_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "ERKStepSetOrder failed: %s", d->solver_msg);
   int st = set_tolerances(s, err);
   if (st != MO_OK) return st;
-  if (m->nroot > 0 && ERKStepRootInit(s->mem, m->nroot, ark_roots) != ARK_SUCCESS)
+  if (m->nroot > 0 && ERKStepRootInit(s->mem, m->nroot, mo_sun_roots) != ARK_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "ERKStepRootInit failed: %s", d->solver_msg);
   return MO_OK;
 }
@@ -192,9 +151,9 @@ static int erk_create(ark_stepper *s, double t0, mo_error *err) {
 static int dirk_create(ark_stepper *s, double t0, mo_error *err) {
   mo_data *d = s->base.d;
   const mo_model *m = d->model;
-  s->mem = ARKStepCreate(NULL, ark_rhs, t0, s->y, d->sunctx);
+  s->mem = ARKStepCreate(NULL, mo_sun_rhs, t0, s->y, d->sunctx);
   if (!s->mem) return mo_fail(err, MO_ENOMEM, "ARKStepCreate failed");
-  if (ARKStepSetErrHandlerFn(s->mem, ark_errh, d) != ARK_SUCCESS)
+  if (ARKStepSetErrHandlerFn(s->mem, mo_sun_errh, d) != ARK_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "ARKStepSetErrHandlerFn failed");
   if (ARKStepSetUserData(s->mem, d) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKStepSetUserData failed");
   if (ARKStepSetOrder(s->mem, ARK_ORDER) != ARK_SUCCESS)
@@ -213,8 +172,8 @@ static int dirk_create(ark_stepper *s, double t0, mo_error *err) {
   /* attaching a linear solver selects ARKODE's Newton iteration */
   if (ARKStepSetLinearSolver(s->mem, s->LS, s->A) != ARKLS_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "ARKStepSetLinearSolver failed: %s", d->solver_msg);
-  if (ARKStepSetJacFn(s->mem, ark_jac) != ARKLS_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKStepSetJacFn failed");
-  if (m->nroot > 0 && ARKStepRootInit(s->mem, m->nroot, ark_roots) != ARK_SUCCESS)
+  if (ARKStepSetJacFn(s->mem, mo_sun_jac) != ARKLS_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKStepSetJacFn failed");
+  if (m->nroot > 0 && ARKStepRootInit(s->mem, m->nroot, mo_sun_roots) != ARK_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "ARKStepRootInit failed: %s", d->solver_msg);
   return MO_OK;
 }
@@ -228,7 +187,7 @@ static int ark_start(mo_stepper *base, double t0, const double *y0, mo_error *er
   s->t = t0;
   if (!s->mem) return s->erk ? erk_create(s, t0, err) : dirk_create(s, t0, err);
   harvest(s);
-  int f = s->erk ? ERKStepReInit(s->mem, ark_rhs, t0, s->y) : ARKStepReInit(s->mem, NULL, ark_rhs, t0, s->y);
+  int f = s->erk ? ERKStepReInit(s->mem, mo_sun_rhs, t0, s->y) : ARKStepReInit(s->mem, NULL, mo_sun_rhs, t0, s->y);
   if (f != ARK_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "%sStepReInit failed: %s", s->erk ? "ERK" : "ARK", base->d->solver_msg);
   s->fresh = 1;

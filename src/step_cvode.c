@@ -25,6 +25,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include "morpho/method.h"
+#include "morpho/sunglue.h"
 #include "morpho/system.h"
 
 typedef struct cv_stepper {
@@ -41,53 +42,12 @@ typedef struct cv_stepper {
   double supplied;    /* quadrature harvested before each re-initialisation */
 } cv_stepper;
 
-static int cv_rhs(realtype t, N_Vector y, N_Vector ydot, void *ud) {
-  mo_data *d = ud;
-  return mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
-}
-
 static int cv_quad(realtype t, N_Vector y, N_Vector qdot, void *ud) {
   mo_data *d = ud;
   int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), d->ydot);
   if (r) return r;
   NV_Ith_S(qdot, 0) = mo_system_supply(d->model, d);
   return 0;
-}
-
-static void add_dense(void *ctx, int i, int j, double v) {
-  SUNMatrix J = ctx;
-  SM_ELEMENT_D(J, i, j) += v;
-}
-static void add_band(void *ctx, int i, int j, double v) {
-  SUNMatrix J = ctx;
-  SM_ELEMENT_B(J, i, j) += v;
-}
-
-static int cv_jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud, N_Vector t1,
-                  N_Vector t2, N_Vector t3) {
-  (void)fy;
-  (void)t2;
-  (void)t3;
-  mo_data *d = ud;
-  /* refresh the edge slopes at (t, y): fy may come from another point */
-  int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(t1));
-  if (r) return r;
-  if (SUNMatZero(J) != SUNMAT_SUCCESS) return -1;
-  int band = SUNMatGetID(J) == SUNMATRIX_BAND;
-  mo_system_jacobian(d->model, d, t, N_VGetArrayPointer(y), band ? add_band : add_dense, J);
-  return 0;
-}
-
-static int cv_roots(realtype t, N_Vector y, realtype *g, void *ud) {
-  (void)t;
-  mo_data *d = ud;
-  mo_system_roots(d->model, d, N_VGetArrayPointer(y), g);
-  return 0;
-}
-
-static void cv_errh(int code, const char *module, const char *function, char *msg, void *ud) {
-  mo_data *d = ud;
-  snprintf(d->solver_msg, sizeof d->solver_msg, "%s %s (%d): %s", module, function, code, msg);
 }
 
 static void harvest(cv_stepper *s) {
@@ -114,8 +74,7 @@ static void harvest(cv_stepper *s) {
 }
 
 static int fail_at(const cv_stepper *s, mo_error *err, int status, const char *what, double t) {
-  return mo_fail(err, status, "method %s: %s at t = %.6g s%s%s", mo_method_name(s->base.method), what, t,
-                 s->base.d->solver_msg[0] ? ": " : "", s->base.d->solver_msg);
+  return mo_sun_fail(s->base.d, s->base.method, err, status, what, t);
 }
 
 static int set_tolerances(cv_stepper *s, mo_error *err) {
@@ -138,9 +97,9 @@ static int cv_create(cv_stepper *s, double t0, mo_error *err) {
   int adams = s->base.method == MO_METHOD_CVODE_ADAMS;
   s->mem = CVodeCreate(adams ? CV_ADAMS : CV_BDF, d->sunctx);
   if (!s->mem) return mo_fail(err, MO_ENOMEM, "CVodeCreate failed");
-  if (CVodeSetErrHandlerFn(s->mem, cv_errh, d) != CV_SUCCESS)
+  if (CVodeSetErrHandlerFn(s->mem, mo_sun_errh, d) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeSetErrHandlerFn failed");
-  if (CVodeInit(s->mem, cv_rhs, t0, s->y) != CV_SUCCESS)
+  if (CVodeInit(s->mem, mo_sun_rhs, t0, s->y) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeInit failed: %s", d->solver_msg);
   if (CVodeSetUserData(s->mem, d) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSetUserData failed");
   s->quad = m->set.mass_balance;
@@ -169,10 +128,10 @@ static int cv_create(cv_stepper *s, double t0, mo_error *err) {
     if (!s->A || !s->LS) return mo_fail(err, MO_ENOMEM, "SUNDIALS matrix or linear solver allocation failed");
     if (CVodeSetLinearSolver(s->mem, s->LS, s->A) != CVLS_SUCCESS)
       return mo_fail(err, MO_ESOLVER, "CVodeSetLinearSolver failed: %s", d->solver_msg);
-    if (s->base.method == MO_METHOD_CVODE_BDF && CVodeSetJacFn(s->mem, cv_jac) != CVLS_SUCCESS)
+    if (s->base.method == MO_METHOD_CVODE_BDF && CVodeSetJacFn(s->mem, mo_sun_jac) != CVLS_SUCCESS)
       return mo_fail(err, MO_ESOLVER, "CVodeSetJacFn failed");
   }
-  if (m->nroot > 0 && CVodeRootInit(s->mem, m->nroot, cv_roots) != CV_SUCCESS)
+  if (m->nroot > 0 && CVodeRootInit(s->mem, m->nroot, mo_sun_roots) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeRootInit failed: %s", d->solver_msg);
   return MO_OK;
 }

@@ -51,6 +51,7 @@
 #include <string.h>
 
 #include "morpho/method.h"
+#include "morpho/span.h"
 #include "morpho/system.h"
 
 #define FX_NEWTON_MAX 20
@@ -58,18 +59,12 @@
 typedef struct fx_stepper {
   mo_stepper base;
   int n, nr;
-  int linear;       /* dense output by the straight line (beuler) */
   double h;         /* fixed step, s */
   double t0;        /* grid origin: the last start or step onto tstop, s */
   long k;           /* steps since the last start */
   double rtol;
   double *atol;     /* atol * scale_i */
-  /* last internal step [ta, tb]: states and derivatives at both ends */
-  double ta, tb;
-  double *ya, *fa, *yb, *fb;
-  /* roots: tc is the last time returned, gc the root functions there */
-  double tc;
-  double *gc, *gb, *gl, *gh, *gm, *yi;
+  mo_span sp;       /* the last internal step, its dense output and roots */
   double *k2, *k3, *k4, *ys; /* Runge-Kutta stages and stage state */
   double *M;                 /* Newton matrix I - h J (row-major), then its LU */
   int *piv;                  /* row interchanges of the LU */
@@ -153,76 +148,6 @@ static void lu_solve(const double *a, int n, const int *piv, double *b) {
   }
 }
 
-/* ---- dense output and roots -------------------------------------------------- */
-
-static void fx_interp(const fx_stepper *s, double t, double *y) {
-  double h = s->tb - s->ta;
-  if (!(h > 0.0)) {
-    memcpy(y, s->yb, (size_t)s->n * sizeof *y);
-    return;
-  }
-  double th = (t - s->ta) / h, u = 1.0 - th;
-  if (s->linear) {
-    for (int i = 0; i < s->n; ++i) y[i] = u * s->ya[i] + th * s->yb[i];
-    return;
-  }
-  double h00 = (1.0 + 2.0 * th) * u * u, h10 = th * u * u;
-  double h01 = th * th * (3.0 - 2.0 * th), h11 = -th * th * u;
-  for (int i = 0; i < s->n; ++i)
-    y[i] = h00 * s->ya[i] + h01 * s->yb[i] + h * (h10 * s->fa[i] + h11 * s->fb[i]);
-}
-
-/* State at t in [ta, tb] into y (exact at both ends). */
-static void fx_state(const fx_stepper *s, double t, double *y) {
-  if (t == s->tb)
-    memcpy(y, s->yb, (size_t)s->n * sizeof *y);
-  else if (t == s->ta)
-    memcpy(y, s->ya, (size_t)s->n * sizeof *y);
-  else
-    fx_interp(s, t, y);
-}
-
-/* g_k changes sign from a to b (a zero at a was reported when it was reached). */
-static int changed(double a, double b) { return (a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0); }
-
-static int any_change(const double *a, const double *b, int nr) {
-  for (int k = 0; k < nr; ++k)
-    if (changed(a[k], b[k])) return 1;
-  return 0;
-}
-
-/* Earliest root on (tlo, thi], s->gc at tlo, ghi at thi (as in step_gsl.c). */
-static int fx_find_root(fx_stepper *s, double tlo, double thi, const double *ghi, double *tr, double *y) {
-  mo_data *d = s->base.d;
-  int nr = s->nr;
-  if (nr == 0 || !any_change(s->gc, ghi, nr)) return 0;
-  memcpy(s->gl, s->gc, (size_t)nr * sizeof *s->gl);
-  memcpy(s->gh, ghi, (size_t)nr * sizeof *s->gh);
-  double lo = tlo, hi = thi;
-  double tol = 1e-12 * (s->tb - s->ta);
-  double floor = 4.0 * DBL_EPSILON * fmax(fabs(lo), fabs(hi));
-  if (tol < floor) tol = floor;
-  for (int it = 0; it < 200 && hi - lo > tol; ++it) {
-    double mid = lo + 0.5 * (hi - lo);
-    if (!(mid > lo && mid < hi)) break;
-    fx_interp(s, mid, s->yi);
-    mo_system_roots(d->model, d, s->yi, s->gm);
-    if (any_change(s->gl, s->gm, nr)) {
-      hi = mid;
-      memcpy(s->gh, s->gm, (size_t)nr * sizeof *s->gh);
-    } else {
-      lo = mid;
-      memcpy(s->gl, s->gm, (size_t)nr * sizeof *s->gl);
-    }
-  }
-  for (int k = 0; k < nr; ++k) d->root_flags[k] = changed(s->gl[k], s->gh[k]) ? (s->gl[k] < 0.0 ? +1 : -1) : 0;
-  *tr = hi;
-  fx_state(s, hi, y);
-  memcpy(s->gc, s->gh, (size_t)nr * sizeof *s->gc);
-  s->tc = hi;
-  return 1;
-}
-
 /* ---- failures ------------------------------------------------------------------- */
 
 static const char *fx_name(const fx_stepper *s) { return mo_method_name(s->base.method); }
@@ -235,34 +160,34 @@ static int fx_diverged(const fx_stepper *s, mo_error *err, double t) {
 
 static int fx_rk4(fx_stepper *s, double h, mo_error *err) {
   int n = s->n;
-  double t = s->ta, tm = s->ta + 0.5 * h;
-  const double *k1 = s->fa;
-  for (int i = 0; i < n; ++i) s->ys[i] = s->ya[i] + 0.5 * h * k1[i];
+  double t = s->sp.ta, tm = s->sp.ta + 0.5 * h;
+  const double *k1 = s->sp.fa;
+  for (int i = 0; i < n; ++i) s->ys[i] = s->sp.ya[i] + 0.5 * h * k1[i];
   if (fx_rhs(s, tm, s->ys, s->k2)) return fx_diverged(s, err, t);
-  for (int i = 0; i < n; ++i) s->ys[i] = s->ya[i] + 0.5 * h * s->k2[i];
+  for (int i = 0; i < n; ++i) s->ys[i] = s->sp.ya[i] + 0.5 * h * s->k2[i];
   if (fx_rhs(s, tm, s->ys, s->k3)) return fx_diverged(s, err, t);
-  for (int i = 0; i < n; ++i) s->ys[i] = s->ya[i] + h * s->k3[i];
-  if (fx_rhs(s, s->tb, s->ys, s->k4)) return fx_diverged(s, err, t);
-  for (int i = 0; i < n; ++i) s->yb[i] = s->ya[i] + h / 6.0 * (k1[i] + 2.0 * (s->k2[i] + s->k3[i]) + s->k4[i]);
+  for (int i = 0; i < n; ++i) s->ys[i] = s->sp.ya[i] + h * s->k3[i];
+  if (fx_rhs(s, s->sp.tb, s->ys, s->k4)) return fx_diverged(s, err, t);
+  for (int i = 0; i < n; ++i) s->sp.yb[i] = s->sp.ya[i] + h / 6.0 * (k1[i] + 2.0 * (s->k2[i] + s->k3[i]) + s->k4[i]);
   return MO_OK;
 }
 
 static int fx_newton_fail(fx_stepper *s, mo_error *err, double h, const char *why) {
   s->nl_fails++;
   return mo_fail(err, MO_ESOLVER, "method %s: Newton iteration did not converge at t = %.6g s (h = %.6g s)%s", fx_name(s),
-                 s->ta, h, why);
+                 s->sp.ta, h, why);
 }
 
 static int fx_beuler(fx_stepper *s, double h, mo_error *err) {
   mo_data *d = s->base.d;
   const mo_model *m = d->model;
   int n = s->n;
-  double t = s->tb;
-  double *Y = s->yb, *f = s->fb;
-  memcpy(Y, s->ya, (size_t)n * sizeof *Y);
+  double t = s->sp.tb;
+  double *Y = s->sp.yb, *f = s->sp.fb;
+  memcpy(Y, s->sp.ya, (size_t)n * sizeof *Y);
   for (int it = 0; it < FX_NEWTON_MAX; ++it) {
     if (fx_rhs(s, t, Y, f)) return fx_newton_fail(s, err, h, " (the iterate is not finite)");
-    for (int i = 0; i < n; ++i) s->dy[i] = -(Y[i] - s->ya[i] - h * f[i]);
+    for (int i = 0; i < n; ++i) s->dy[i] = -(Y[i] - s->sp.ya[i] - h * f[i]);
     memset(s->M, 0, (size_t)n * (size_t)n * sizeof *s->M);
     for (int i = 0; i < n; ++i) s->M[(size_t)i * n + i] = 1.0;
     newton_ctx c = {s->M, n, -h};
@@ -321,7 +246,7 @@ static void fx_stability(fx_stepper *s, double h) {
   if (ratio > 1.0 + 1e-12) s->unstable++;
   if (ratio > s->worst_ratio) {
     s->worst_ratio = ratio;
-    s->worst_t = s->ta;
+    s->worst_t = s->sp.ta;
   }
 }
 
@@ -332,16 +257,16 @@ static int fx_step_to(fx_stepper *s, double tstop, mo_error *err) {
   double tnext = s->t0 + (double)(s->k + 1) * s->h;
   int on_stop = tnext >= tstop - 1e-9 * s->h;
   if (on_stop) tnext = tstop;
-  double h = tnext - s->tb;
-  s->ta = s->tb;
-  memcpy(s->ya, s->yb, (size_t)n * sizeof *s->ya);
-  memcpy(s->fa, s->fb, (size_t)n * sizeof *s->fa);
-  s->tb = tnext;
+  double h = tnext - s->sp.tb;
+  s->sp.ta = s->sp.tb;
+  memcpy(s->sp.ya, s->sp.yb, (size_t)n * sizeof *s->sp.ya);
+  memcpy(s->sp.fa, s->sp.fb, (size_t)n * sizeof *s->sp.fa);
+  s->sp.tb = tnext;
   int st = MO_OK;
   if (s->base.method != MO_METHOD_BEULER) fx_stability(s, h);
   switch (s->base.method) {
   case MO_METHOD_EULER:
-    for (int i = 0; i < n; ++i) s->yb[i] = s->ya[i] + h * s->fa[i];
+    for (int i = 0; i < n; ++i) s->sp.yb[i] = s->sp.ya[i] + h * s->sp.fa[i];
     break;
   case MO_METHOD_RK4:
     st = fx_rk4(s, h, err);
@@ -352,9 +277,9 @@ static int fx_step_to(fx_stepper *s, double tstop, mo_error *err) {
   }
   if (st != MO_OK) {
     /* the step is void: collapse it onto its start */
-    memcpy(s->yb, s->ya, (size_t)n * sizeof *s->yb);
-    memcpy(s->fb, s->fa, (size_t)n * sizeof *s->fb);
-    s->tb = s->ta;
+    memcpy(s->sp.yb, s->sp.ya, (size_t)n * sizeof *s->sp.yb);
+    memcpy(s->sp.fb, s->sp.fa, (size_t)n * sizeof *s->sp.fb);
+    s->sp.tb = s->sp.ta;
     return st;
   }
   if (on_stop) {
@@ -367,10 +292,10 @@ static int fx_step_to(fx_stepper *s, double tstop, mo_error *err) {
   }
   s->steps++;
   for (int i = 0; i < n; ++i)
-    if (!isfinite(s->yb[i])) return fx_diverged(s, err, s->tb);
+    if (!isfinite(s->sp.yb[i])) return fx_diverged(s, err, s->sp.tb);
   /* f at the end: the next step's first stage (and the interpolant's slope) */
-  if (fx_rhs(s, s->tb, s->yb, s->fb)) return fx_diverged(s, err, s->tb);
-  mo_system_roots(s->base.d->model, s->base.d, s->yb, s->gb);
+  if (fx_rhs(s, s->sp.tb, s->sp.yb, s->sp.fb)) return fx_diverged(s, err, s->sp.tb);
+  mo_system_roots(s->base.d->model, s->base.d, s->sp.yb, s->sp.gb);
   return MO_OK;
 }
 
@@ -395,13 +320,13 @@ static int fx_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   }
   s->t0 = t0;
   s->k = 0;
-  memcpy(s->yb, y0, (size_t)n * sizeof *s->yb);
-  memcpy(s->ya, y0, (size_t)n * sizeof *s->ya);
-  s->ta = s->tb = s->tc = t0;
-  if (fx_rhs(s, t0, s->yb, s->fb)) return fx_diverged(s, err, t0);
-  memcpy(s->fa, s->fb, (size_t)n * sizeof *s->fa);
-  mo_system_roots(m, d, s->yb, s->gb);
-  memcpy(s->gc, s->gb, (size_t)s->nr * sizeof *s->gc);
+  memcpy(s->sp.yb, y0, (size_t)n * sizeof *s->sp.yb);
+  memcpy(s->sp.ya, y0, (size_t)n * sizeof *s->sp.ya);
+  s->sp.ta = s->sp.tb = s->sp.tc = t0;
+  if (fx_rhs(s, t0, s->sp.yb, s->sp.fb)) return fx_diverged(s, err, t0);
+  memcpy(s->sp.fa, s->sp.fb, (size_t)n * sizeof *s->sp.fa);
+  mo_system_roots(m, d, s->sp.yb, s->sp.gb);
+  memcpy(s->sp.gc, s->sp.gb, (size_t)s->nr * sizeof *s->sp.gc);
   return MO_OK;
 }
 
@@ -411,44 +336,44 @@ static int fx_advance(mo_stepper *base, double tout, double tstop, double *y, do
   const mo_model *m = d->model;
   *root = 0;
   if (tout > tstop) tout = tstop;
-  if (tout <= s->tc) {
-    double t = tout >= s->ta ? tout : s->tc;
-    fx_state(s, t, y);
+  if (tout <= s->sp.tc) {
+    double t = tout >= s->sp.ta ? tout : s->sp.tc;
+    mo_span_state(&s->sp, t, y);
     *tret = t;
     return MO_OK;
   }
   long taken = 0;
   for (;;) {
-    double tend = s->tb < tout ? s->tb : tout;
-    if (tend > s->tc) {
-      const double *gend = s->gb;
-      if (tend != s->tb) {
-        fx_interp(s, tend, s->yi);
-        mo_system_roots(m, d, s->yi, s->gm);
-        gend = s->gm;
+    double tend = s->sp.tb < tout ? s->sp.tb : tout;
+    if (tend > s->sp.tc) {
+      const double *gend = s->sp.gb;
+      if (tend != s->sp.tb) {
+        mo_span_interp(&s->sp, tend, s->sp.yi);
+        mo_system_roots(m, d, s->sp.yi, s->sp.gm);
+        gend = s->sp.gm;
       }
-      if (fx_find_root(s, s->tc, tend, gend, tret, y)) {
+      if (mo_span_find_root(&s->sp, s->base.d, s->sp.tc, tend, gend, tret, y)) {
         *root = 1;
         return MO_OK;
       }
-      memcpy(s->gc, gend, (size_t)s->nr * sizeof *s->gc);
-      s->tc = tend;
+      memcpy(s->sp.gc, gend, (size_t)s->nr * sizeof *s->sp.gc);
+      s->sp.tc = tend;
     }
-    if (s->tc >= tout) {
-      fx_state(s, s->tc, y);
-      *tret = s->tc;
+    if (s->sp.tc >= tout) {
+      mo_span_state(&s->sp, s->sp.tc, y);
+      *tret = s->sp.tc;
       return MO_OK;
     }
     if (++taken > m->set.max_steps) {
-      fx_state(s, s->tc, y);
-      *tret = s->tc;
+      mo_span_state(&s->sp, s->sp.tc, y);
+      *tret = s->sp.tc;
       return mo_fail(err, MO_EWORK, "method %s: too much work at t = %.6g s (more than %d steps in one call)", fx_name(s),
-                     s->tc, m->set.max_steps);
+                     s->sp.tc, m->set.max_steps);
     }
     int st = fx_step_to(s, tstop, err);
     if (st != MO_OK) {
-      memcpy(y, s->yb, (size_t)s->n * sizeof *y);
-      *tret = s->tb;
+      memcpy(y, s->sp.yb, (size_t)s->n * sizeof *y);
+      *tret = s->sp.tb;
       return st;
     }
   }
@@ -457,37 +382,20 @@ static int fx_advance(mo_stepper *base, double tout, double tstop, double *y, do
 static int fx_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
   fx_stepper *s = (fx_stepper *)base;
   *root = 0;
-  if (s->tc >= s->tb && s->tb < tstop) {
+  if (s->sp.tc >= s->sp.tb && s->sp.tb < tstop) {
     int st = fx_step_to(s, tstop, err);
     if (st != MO_OK) {
-      memcpy(y, s->yb, (size_t)s->n * sizeof *y);
-      *tret = s->tb;
+      memcpy(y, s->sp.yb, (size_t)s->n * sizeof *y);
+      *tret = s->sp.tb;
       return st;
     }
   }
-  if (s->tb > s->tc) {
-    if (fx_find_root(s, s->tc, s->tb, s->gb, tret, y)) {
-      *root = 1;
-      return MO_OK;
-    }
-    memcpy(s->gc, s->gb, (size_t)s->nr * sizeof *s->gc);
-    s->tc = s->tb;
-  }
-  memcpy(y, s->yb, (size_t)s->n * sizeof *y);
-  *tret = s->tb;
+  mo_span_return(&s->sp, s->base.d, y, tret, root);
   return MO_OK;
 }
 
 static int fx_dense(mo_stepper *base, double t, double *y, mo_error *err) {
-  fx_stepper *s = (fx_stepper *)base;
-  double slack = 1e-9 * (s->tb - s->ta) + 4.0 * DBL_EPSILON * fmax(fabs(s->ta), fabs(s->tb));
-  if (!(t >= s->ta - slack && t <= s->tb + slack))
-    return mo_fail(err, MO_ESOLVER, "method %s: dense output at t = %.9g s outside the last step [%.9g, %.9g] s", fx_name(s), t,
-                   s->ta, s->tb);
-  if (t < s->ta) t = s->ta;
-  if (t > s->tb) t = s->tb;
-  fx_state(s, t, y);
-  return MO_OK;
+  return mo_span_dense(&((fx_stepper *)base)->sp, base->method, t, y, err);
 }
 
 static void fx_stats(mo_stepper *base, mo_stats *st) {
@@ -516,16 +424,7 @@ static void fx_free(mo_stepper *base) {
   fx_stepper *s = (fx_stepper *)base;
   if (!s) return;
   free(s->atol);
-  free(s->ya);
-  free(s->fa);
-  free(s->yb);
-  free(s->fb);
-  free(s->gc);
-  free(s->gb);
-  free(s->gl);
-  free(s->gh);
-  free(s->gm);
-  free(s->yi);
+  mo_span_free(&s->sp);
   free(s->k2);
   free(s->k3);
   free(s->k4);
@@ -556,14 +455,10 @@ int mo_stepper_make_fixed(const mo_model *m, mo_data *d, mo_stepper **out, mo_er
   s->base.method = method;
   s->n = m->ndyn;
   s->nr = m->nroot;
-  s->linear = method == MO_METHOD_BEULER;
   int n = s->n, nr = s->nr;
   s->atol = fx_alloc(n);
-  s->ya = fx_alloc(n);
-  s->fa = fx_alloc(n);
-  s->yb = fx_alloc(n);
-  s->fb = fx_alloc(n);
-  s->yi = fx_alloc(n);
+  /* backward Euler's dense output is the straight line (see morpho/span.h) */
+  int span_ok = mo_span_alloc(&s->sp, n, nr, method == MO_METHOD_BEULER) == MO_OK;
   s->k2 = fx_alloc(n);
   s->k3 = fx_alloc(n);
   s->k4 = fx_alloc(n);
@@ -571,13 +466,7 @@ int mo_stepper_make_fixed(const mo_model *m, mo_data *d, mo_stepper **out, mo_er
   s->ev = fx_alloc(n);
   s->ew = fx_alloc(n);
   for (int i = 0; s->ev && i < n; ++i) s->ev[i] = 1.0 / sqrt((double)n);
-  s->gc = fx_alloc(nr);
-  s->gb = fx_alloc(nr);
-  s->gl = fx_alloc(nr);
-  s->gh = fx_alloc(nr);
-  s->gm = fx_alloc(nr);
-  int ok = s->atol && s->ya && s->fa && s->yb && s->fb && s->yi && s->k2 && s->k3 && s->k4 && s->ys && s->ev && s->ew && s->gc && s->gb &&
-           s->gl && s->gh && s->gm;
+  int ok = s->atol && span_ok && s->k2 && s->k3 && s->k4 && s->ys && s->ev && s->ew;
   if (ok && method == MO_METHOD_BEULER) {
     s->M = malloc((size_t)n * (size_t)n * sizeof *s->M);
     s->piv = malloc((size_t)n * sizeof *s->piv);

@@ -57,6 +57,7 @@
 #include <gsl/gsl_odeiv2.h>
 
 #include "morpho/method.h"
+#include "morpho/span.h"
 #include "morpho/system.h"
 
 /* status returned by the callbacks for a non-finite state: any code other
@@ -71,12 +72,7 @@ typedef struct gs_stepper {
   gsl_odeiv2_driver *drv; /* owns step, control and evolve */
   double *scale0;         /* per-component scales the control was made with */
   double h;               /* step size to try next, s */
-  /* last internal step [ta, tb]: states and derivatives at both ends */
-  double ta, tb;
-  double *ya, *fa, *yb, *fb;
-  /* roots: tc is the last time returned, gc the root functions there */
-  double tc;
-  double *gc, *gb, *gl, *gh, *gm, *yi;
+  mo_span sp;             /* the last internal step, its dense output and roots */
   double *jf;      /* RHS scratch of the Jacobian callback */
   double *f1, *f3; /* RHS at the interpolant's quarter points */
   double eps_abs;  /* absolute tolerance of the control (times scale0) */
@@ -122,76 +118,6 @@ static int gs_jac(double t, const double y[], double *dfdy, double dfdt[], void 
 
 /* ---- dense output and roots ------------------------------------------------- */
 
-/* Cubic Hermite interpolant on [ta, tb] at t, into y. */
-static void gs_interp(const gs_stepper *s, double t, double *y) {
-  double h = s->tb - s->ta;
-  if (!(h > 0.0)) {
-    memcpy(y, s->yb, (size_t)s->n * sizeof *y);
-    return;
-  }
-  double th = (t - s->ta) / h, u = 1.0 - th;
-  double h00 = (1.0 + 2.0 * th) * u * u, h10 = th * u * u;
-  double h01 = th * th * (3.0 - 2.0 * th), h11 = -th * th * u;
-  for (int i = 0; i < s->n; ++i)
-    y[i] = h00 * s->ya[i] + h01 * s->yb[i] + h * (h10 * s->fa[i] + h11 * s->fb[i]);
-}
-
-/* State at t in [ta, tb] into y (exact at both ends). */
-static void gs_state(const gs_stepper *s, double t, double *y) {
-  if (t == s->tb)
-    memcpy(y, s->yb, (size_t)s->n * sizeof *y);
-  else if (t == s->ta)
-    memcpy(y, s->ya, (size_t)s->n * sizeof *y);
-  else
-    gs_interp(s, t, y);
-}
-
-/* g_k changes sign from a to b (a zero at a was reported when it was reached). */
-static int changed(double a, double b) { return (a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0); }
-
-static int any_change(const double *a, const double *b, int nr) {
-  for (int k = 0; k < nr; ++k)
-    if (changed(a[k], b[k])) return 1;
-  return 0;
-}
-
-/*
- * Earliest root of the g_k on (tlo, thi] with s->gc at tlo and ghi at thi.
- * On a root: returns 1, *tr is the end of the final bracket (just past the
- * root), y the interpolated state there, s->gc the g_k there and
- * root_flags the direction of every g_k that changed sign in the bracket.
- */
-static int gs_find_root(gs_stepper *s, double tlo, double thi, const double *ghi, double *tr, double *y) {
-  mo_data *d = s->base.d;
-  int nr = s->nr;
-  if (nr == 0 || !any_change(s->gc, ghi, nr)) return 0;
-  memcpy(s->gl, s->gc, (size_t)nr * sizeof *s->gl);
-  memcpy(s->gh, ghi, (size_t)nr * sizeof *s->gh);
-  double lo = tlo, hi = thi;
-  double tol = 1e-12 * (s->tb - s->ta);
-  double floor = 4.0 * DBL_EPSILON * fmax(fabs(lo), fabs(hi));
-  if (tol < floor) tol = floor;
-  for (int it = 0; it < 200 && hi - lo > tol; ++it) {
-    double mid = lo + 0.5 * (hi - lo);
-    if (!(mid > lo && mid < hi)) break;
-    gs_interp(s, mid, s->yi);
-    mo_system_roots(d->model, d, s->yi, s->gm);
-    if (any_change(s->gl, s->gm, nr)) {
-      hi = mid;
-      memcpy(s->gh, s->gm, (size_t)nr * sizeof *s->gh);
-    } else {
-      lo = mid;
-      memcpy(s->gl, s->gm, (size_t)nr * sizeof *s->gl);
-    }
-  }
-  for (int k = 0; k < nr; ++k) d->root_flags[k] = changed(s->gl[k], s->gh[k]) ? (s->gl[k] < 0.0 ? +1 : -1) : 0;
-  *tr = hi;
-  gs_state(s, hi, y);
-  memcpy(s->gc, s->gh, (size_t)nr * sizeof *s->gc);
-  s->tc = hi;
-  return 1;
-}
-
 /* ---- failures ----------------------------------------------------------------- */
 
 static const char *gs_name(const gs_stepper *s) { return mo_method_name(s->base.method); }
@@ -213,17 +139,17 @@ static int gs_diverged(const gs_stepper *s, mo_error *err, double t) {
  * Two RHS evaluations; a non-finite interpolant counts as infinite error.
  */
 static double gs_dense_ratio(gs_stepper *s, double eps_abs, double rtol) {
-  double h = s->tb - s->ta;
+  double h = s->sp.tb - s->sp.ta;
   if (!(h > 0.0)) return 0.0;
-  gs_interp(s, s->ta + 0.25 * h, s->yi);
-  if (gs_rhs(s->ta + 0.25 * h, s->yi, s->f1, s) != GSL_SUCCESS) return INFINITY;
-  gs_interp(s, s->ta + 0.75 * h, s->yi);
-  if (gs_rhs(s->ta + 0.75 * h, s->yi, s->f3, s) != GSL_SUCCESS) return INFINITY;
+  mo_span_interp(&s->sp, s->sp.ta + 0.25 * h, s->sp.yi);
+  if (gs_rhs(s->sp.ta + 0.25 * h, s->sp.yi, s->f1, s) != GSL_SUCCESS) return INFINITY;
+  mo_span_interp(&s->sp, s->sp.ta + 0.75 * h, s->sp.yi);
+  if (gs_rhs(s->sp.ta + 0.75 * h, s->sp.yi, s->f3, s) != GSL_SUCCESS) return INFINITY;
   double r = 0.0;
   for (int i = 0; i < s->n; ++i) {
-    double dd = 0.5 * (s->fb[i] - s->fa[i]) - (s->f3[i] - s->f1[i]);
+    double dd = 0.5 * (s->sp.fb[i] - s->sp.fa[i]) - (s->f3[i] - s->f1[i]);
     double e = h / 6.0 * fabs(dd);
-    double tol = eps_abs * s->scale0[i] + rtol * fmax(fabs(s->ya[i]), fabs(s->yb[i]));
+    double tol = eps_abs * s->scale0[i] + rtol * fmax(fabs(s->sp.ya[i]), fabs(s->sp.yb[i]));
     double q = e / tol;
     if (!(q <= r)) r = q; /* NaN propagates as a failure */
   }
@@ -252,48 +178,48 @@ static int gs_take_step(gs_stepper *s, double tstop, mo_error *err) {
   const mo_model *m = d->model;
   int n = s->n;
   gsl_odeiv2_evolve *e = s->drv->e;
-  s->ta = s->tb;
-  memcpy(s->ya, s->yb, (size_t)n * sizeof *s->ya);
-  memcpy(s->fa, s->fb, (size_t)n * sizeof *s->fa);
+  s->sp.ta = s->sp.tb;
+  memcpy(s->sp.ya, s->sp.yb, (size_t)n * sizeof *s->sp.ya);
+  memcpy(s->sp.fa, s->sp.fb, (size_t)n * sizeof *s->sp.fa);
   double ratio = 0.0;
   for (int attempt = 0;; ++attempt) {
-    double t = s->ta;
+    double t = s->sp.ta;
     unsigned long failed0 = e->failed_steps;
     s->cb_failed = 0;
     if (isfinite(m->set.max_step) && s->h > m->set.max_step) s->h = m->set.max_step;
-    int st = gsl_odeiv2_evolve_apply(e, s->drv->c, s->drv->s, &s->sys, &t, tstop, &s->h, s->yb);
+    int st = gsl_odeiv2_evolve_apply(e, s->drv->c, s->drv->s, &s->sys, &t, tstop, &s->h, s->sp.yb);
     s->fails += (long)(e->failed_steps - failed0);
     if (st != GSL_SUCCESS) {
       /* keep the stepper consistent: the last step collapses onto its start */
       int from_cb = s->cb_failed;
-      memcpy(s->yb, s->ya, (size_t)n * sizeof *s->yb);
-      s->tb = s->ta;
-      if (from_cb) return gs_diverged(s, err, s->ta);
-      return mo_fail(err, MO_ESOLVER, "method %s: GSL error at t = %.6g s (h = %.3g s): %s%s", gs_name(s), s->ta, s->h,
+      memcpy(s->sp.yb, s->sp.ya, (size_t)n * sizeof *s->sp.yb);
+      s->sp.tb = s->sp.ta;
+      if (from_cb) return gs_diverged(s, err, s->sp.ta);
+      return mo_fail(err, MO_ESOLVER, "method %s: GSL error at t = %.6g s (h = %.3g s): %s%s", gs_name(s), s->sp.ta, s->h,
                      gsl_strerror(st), st == GSL_FAILURE ? " (the tolerance cannot be met at any step size)" : "");
     }
-    s->tb = t;
+    s->sp.tb = t;
     for (int i = 0; i < n; ++i)
-      if (!isfinite(s->yb[i])) return gs_diverged(s, err, t);
+      if (!isfinite(s->sp.yb[i])) return gs_diverged(s, err, t);
     if (s->T->gives_exact_dydt_out) {
-      memcpy(s->fb, e->dydt_out, (size_t)n * sizeof *s->fb);
-    } else if (gs_rhs(t, s->yb, s->fb, s) != GSL_SUCCESS) {
+      memcpy(s->sp.fb, e->dydt_out, (size_t)n * sizeof *s->sp.fb);
+    } else if (gs_rhs(t, s->sp.yb, s->sp.fb, s) != GSL_SUCCESS) {
       return gs_diverged(s, err, t);
     }
     ratio = gs_dense_ratio(s, s->eps_abs, m->set.rtol);
-    double h = s->tb - s->ta;
+    double h = s->sp.tb - s->sp.ta;
     double hnew = h * gs_dense_factor(ratio);
     /* accept, or give up refining (the step is then as good as GSL's) */
-    if (ratio <= 1.0 || attempt >= 10 || !(hnew < h) || s->ta + hnew == s->ta) break;
+    if (ratio <= 1.0 || attempt >= 10 || !(hnew < h) || s->sp.ta + hnew == s->sp.ta) break;
     s->fails++;
-    memcpy(s->yb, s->ya, (size_t)n * sizeof *s->yb);
-    s->tb = s->ta;
+    memcpy(s->sp.yb, s->sp.ya, (size_t)n * sizeof *s->sp.yb);
+    s->sp.tb = s->sp.ta;
     s->h = hnew;
   }
   s->steps++;
-  double hd = (s->tb - s->ta) * gs_dense_factor(ratio);
+  double hd = (s->sp.tb - s->sp.ta) * gs_dense_factor(ratio);
   if (s->h > hd) s->h = hd;
-  mo_system_roots(d->model, d, s->yb, s->gb);
+  mo_system_roots(d->model, d, s->sp.yb, s->sp.gb);
   return MO_OK;
 }
 
@@ -323,13 +249,13 @@ static int gs_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   if ((st = gsl_odeiv2_step_reset(s->drv->s)) != GSL_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "method %s: gsl_odeiv2_step_reset failed: %s", gs_name(s), gsl_strerror(st));
   d->solver_msg[0] = '\0';
-  memcpy(s->yb, y0, (size_t)n * sizeof *s->yb);
-  memcpy(s->ya, y0, (size_t)n * sizeof *s->ya);
-  s->ta = s->tb = s->tc = t0;
-  if (gs_rhs(t0, s->yb, s->fb, s) != GSL_SUCCESS) return gs_diverged(s, err, t0);
-  memcpy(s->fa, s->fb, (size_t)n * sizeof *s->fa);
-  mo_system_roots(m, d, s->yb, s->gb);
-  memcpy(s->gc, s->gb, (size_t)s->nr * sizeof *s->gc);
+  memcpy(s->sp.yb, y0, (size_t)n * sizeof *s->sp.yb);
+  memcpy(s->sp.ya, y0, (size_t)n * sizeof *s->sp.ya);
+  s->sp.ta = s->sp.tb = s->sp.tc = t0;
+  if (gs_rhs(t0, s->sp.yb, s->sp.fb, s) != GSL_SUCCESS) return gs_diverged(s, err, t0);
+  memcpy(s->sp.fa, s->sp.fb, (size_t)n * sizeof *s->sp.fa);
+  mo_system_roots(m, d, s->sp.yb, s->sp.gb);
+  memcpy(s->sp.gc, s->sp.gb, (size_t)s->nr * sizeof *s->sp.gc);
   /* first step: a change of ~1% of the error weight per unit of |y|/w
    * (Hairer-Norsett-Wanner's first guess), at most 1e-3 of the period;
    * the control corrects it within a few steps */
@@ -338,7 +264,7 @@ static int gs_start(mo_stepper *base, double t0, const double *y0, mo_error *err
     double w = eps_abs * s->scale0[i] + m->set.rtol * fabs(y0[i]);
     if (!(w > 0.0)) w = DBL_MIN;
     d0 = fmax(d0, fabs(y0[i]) / w);
-    d1 = fmax(d1, fabs(s->fb[i]) / w);
+    d1 = fmax(d1, fabs(s->sp.fb[i]) / w);
   }
   double hmax = 1e-3 * m->period;
   double h = d1 > 0.0 ? 0.01 * fmax(d0, 1.0) / d1 : hmax;
@@ -354,46 +280,46 @@ static int gs_advance(mo_stepper *base, double tout, double tstop, double *y, do
   const mo_model *m = d->model;
   *root = 0;
   if (tout > tstop) tout = tstop;
-  if (tout <= s->tc) {
+  if (tout <= s->sp.tc) {
     /* nothing to integrate: the state at tout if the last step holds it */
-    double t = tout >= s->ta ? tout : s->tc;
-    gs_state(s, t, y);
+    double t = tout >= s->sp.ta ? tout : s->sp.tc;
+    mo_span_state(&s->sp, t, y);
     *tret = t;
     return MO_OK;
   }
   long taken = 0;
   for (;;) {
     /* the part of the last step not returned yet, up to tout */
-    double tend = s->tb < tout ? s->tb : tout;
-    if (tend > s->tc) {
-      const double *gend = s->gb;
-      if (tend != s->tb) {
-        gs_interp(s, tend, s->yi);
-        mo_system_roots(m, d, s->yi, s->gm);
-        gend = s->gm;
+    double tend = s->sp.tb < tout ? s->sp.tb : tout;
+    if (tend > s->sp.tc) {
+      const double *gend = s->sp.gb;
+      if (tend != s->sp.tb) {
+        mo_span_interp(&s->sp, tend, s->sp.yi);
+        mo_system_roots(m, d, s->sp.yi, s->sp.gm);
+        gend = s->sp.gm;
       }
-      if (gs_find_root(s, s->tc, tend, gend, tret, y)) {
+      if (mo_span_find_root(&s->sp, s->base.d, s->sp.tc, tend, gend, tret, y)) {
         *root = 1;
         return MO_OK;
       }
-      memcpy(s->gc, gend, (size_t)s->nr * sizeof *s->gc);
-      s->tc = tend;
+      memcpy(s->sp.gc, gend, (size_t)s->nr * sizeof *s->sp.gc);
+      s->sp.tc = tend;
     }
-    if (s->tc >= tout) {
-      gs_state(s, s->tc, y);
-      *tret = s->tc;
+    if (s->sp.tc >= tout) {
+      mo_span_state(&s->sp, s->sp.tc, y);
+      *tret = s->sp.tc;
       return MO_OK;
     }
     if (++taken > m->set.max_steps) {
-      gs_state(s, s->tc, y);
-      *tret = s->tc;
+      mo_span_state(&s->sp, s->sp.tc, y);
+      *tret = s->sp.tc;
       return mo_fail(err, MO_EWORK, "method %s: too much work at t = %.6g s (more than %d steps in one call)", gs_name(s),
-                     s->tc, m->set.max_steps);
+                     s->sp.tc, m->set.max_steps);
     }
     int st = gs_take_step(s, tstop, err);
     if (st != MO_OK) {
-      gs_state(s, s->tc < s->tb ? s->tc : s->tb, y);
-      *tret = s->tc < s->tb ? s->tc : s->tb;
+      mo_span_state(&s->sp, s->sp.tc < s->sp.tb ? s->sp.tc : s->sp.tb, y);
+      *tret = s->sp.tc < s->sp.tb ? s->sp.tc : s->sp.tb;
       return st;
     }
   }
@@ -402,38 +328,21 @@ static int gs_advance(mo_stepper *base, double tout, double tstop, double *y, do
 static int gs_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
   gs_stepper *s = (gs_stepper *)base;
   *root = 0;
-  if (s->tc >= s->tb && s->tb < tstop) {
+  if (s->sp.tc >= s->sp.tb && s->sp.tb < tstop) {
     int st = gs_take_step(s, tstop, err);
     if (st != MO_OK) {
-      memcpy(y, s->yb, (size_t)s->n * sizeof *y);
-      *tret = s->tb;
+      memcpy(y, s->sp.yb, (size_t)s->n * sizeof *y);
+      *tret = s->sp.tb;
       return st;
     }
   }
   /* the rest of the last step (all of it after a fresh step) */
-  if (s->tb > s->tc) {
-    if (gs_find_root(s, s->tc, s->tb, s->gb, tret, y)) {
-      *root = 1;
-      return MO_OK;
-    }
-    memcpy(s->gc, s->gb, (size_t)s->nr * sizeof *s->gc);
-    s->tc = s->tb;
-  }
-  memcpy(y, s->yb, (size_t)s->n * sizeof *y);
-  *tret = s->tb;
+  mo_span_return(&s->sp, s->base.d, y, tret, root);
   return MO_OK;
 }
 
 static int gs_dense(mo_stepper *base, double t, double *y, mo_error *err) {
-  gs_stepper *s = (gs_stepper *)base;
-  double slack = 1e-9 * (s->tb - s->ta) + 4.0 * DBL_EPSILON * fmax(fabs(s->ta), fabs(s->tb));
-  if (!(t >= s->ta - slack && t <= s->tb + slack))
-    return mo_fail(err, MO_ESOLVER, "method %s: dense output at t = %.9g s outside the last step [%.9g, %.9g] s", gs_name(s), t,
-                   s->ta, s->tb);
-  if (t < s->ta) t = s->ta;
-  if (t > s->tb) t = s->tb;
-  gs_state(s, t, y);
-  return MO_OK;
+  return mo_span_dense(&((gs_stepper *)base)->sp, base->method, t, y, err);
 }
 
 static void gs_stats(mo_stepper *base, mo_stats *st) {
@@ -456,16 +365,7 @@ static void gs_free(mo_stepper *base) {
   if (!s) return;
   if (s->drv) gsl_odeiv2_driver_free(s->drv);
   free(s->scale0);
-  free(s->ya);
-  free(s->fa);
-  free(s->yb);
-  free(s->fb);
-  free(s->gc);
-  free(s->gb);
-  free(s->gl);
-  free(s->gh);
-  free(s->gm);
-  free(s->yi);
+  mo_span_free(&s->sp);
   free(s->jf);
   free(s->f1);
   free(s->f3);
@@ -499,21 +399,11 @@ int mo_stepper_make_gsl(const mo_model *m, mo_data *d, mo_stepper **out, mo_erro
   s->T = T;
   int n = s->n, nr = s->nr;
   s->scale0 = gs_alloc(n);
-  s->ya = gs_alloc(n);
-  s->fa = gs_alloc(n);
-  s->yb = gs_alloc(n);
-  s->fb = gs_alloc(n);
-  s->yi = gs_alloc(n);
+  int span_ok = mo_span_alloc(&s->sp, n, nr, 0) == MO_OK;
   s->jf = gs_alloc(n);
   s->f1 = gs_alloc(n);
   s->f3 = gs_alloc(n);
-  s->gc = gs_alloc(nr);
-  s->gb = gs_alloc(nr);
-  s->gl = gs_alloc(nr);
-  s->gh = gs_alloc(nr);
-  s->gm = gs_alloc(nr);
-  if (!s->scale0 || !s->ya || !s->fa || !s->yb || !s->fb || !s->yi || !s->jf || !s->f1 || !s->f3 || !s->gc || !s->gb || !s->gl || !s->gh ||
-      !s->gm) {
+  if (!s->scale0 || !span_ok || !s->jf || !s->f1 || !s->f3) {
     gs_free(&s->base);
     return mo_fail(err, MO_ENOMEM, "out of memory");
   }

@@ -55,6 +55,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include "morpho/method.h"
+#include "morpho/sunglue.h"
 #include "morpho/system.h"
 
 /*
@@ -201,11 +202,6 @@ static int ida_roots(realtype t, N_Vector yy, N_Vector yp, realtype *g, void *ud
   return 0;
 }
 
-static void ida_errh(int code, const char *module, const char *function, char *msg, void *ud) {
-  mo_data *d = ud;
-  snprintf(d->solver_msg, sizeof d->solver_msg, "%s %s (%d): %s", module, function, code, msg);
-}
-
 /* Consistent unknowns and derivatives at (t0, volumes v0) into yy, yp. */
 static int consistent(ida_stepper *s, double t0, const double *v0, mo_error *err) {
   mo_data *d = s->base.d;
@@ -255,8 +251,7 @@ static void harvest(ida_stepper *s) {
 }
 
 static int fail_at(const ida_stepper *s, mo_error *err, int status, const char *what, double t) {
-  return mo_fail(err, status, "method %s: %s at t = %.6g s%s%s", mo_method_name(s->base.method), what, t,
-                 s->base.d->solver_msg[0] ? ": " : "", s->base.d->solver_msg);
+  return mo_sun_fail(s->base.d, s->base.method, err, status, what, t);
 }
 
 static int level_ok(const mo_model *m, mo_error *err) {
@@ -285,7 +280,7 @@ static int ida_create(ida_stepper *s, double t0, mo_error *err) {
   const mo_model *m = d->model;
   s->mem = IDACreate(d->sunctx);
   if (!s->mem) return mo_fail(err, MO_ENOMEM, "IDACreate failed");
-  if (IDASetErrHandlerFn(s->mem, ida_errh, d) != IDA_SUCCESS)
+  if (IDASetErrHandlerFn(s->mem, mo_sun_errh, d) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDASetErrHandlerFn failed");
   if (IDAInit(s->mem, ida_res, t0, s->yy, s->yp) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDAInit failed: %s", d->solver_msg);

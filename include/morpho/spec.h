@@ -194,8 +194,15 @@ int mo_spec_fail(const mo_spec *spec, mo_error *err, int status, const char *pat
                  const char *fmt, ...) __attribute__((format(printf, 6, 7)));
 
 /**
- * Same, for callers that hold only a file name and a locator (the optimiser
- * and sweep blocks).
+ * Reject any key of obj (an object at JSON path `where`) not in the
+ * NULL-terminated list allowed, with a located message listing them.
+ */
+int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const json_t *obj, const char *where,
+                  const char *const *allowed);
+
+/**
+ * Same as mo_spec_fail, for callers that hold only a file name and a
+ * locator (the optimiser and sweep blocks).
  */
 int mo_loc_fail(const char *file, const mo_jsonloc *L, mo_error *err, int status,
                 const char *path, int key, const char *fmt, ...)
