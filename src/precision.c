@@ -136,7 +136,9 @@ static double now_s(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* Simulate the spec as configured, `runs` times (minimum wall), and take a snapshot. */
+/* Simulate the spec as configured, `runs` times (minimum wall), and take a
+ * snapshot.  Runs of a few milliseconds are repeated up to 5 x runs times,
+ * until 0.1 s of them, since their minimum is what the Pareto check compares. */
 static int run_spec(const mo_spec *spec, int level, int runs, double wall_limit, double *wall, mo_stats *stats,
                     snapshot *snap, mo_error *err) {
   mo_model *m = NULL;
@@ -146,10 +148,12 @@ static int run_spec(const mo_spec *spec, int level, int runs, double wall_limit,
   if (st == MO_OK) st = mo_data_make(m, &d, err);
   if (d) d->wall_limit = wall_limit;
   *wall = INFINITY;
-  for (int k = 0; st == MO_OK && k < runs; ++k) {
+  double total = 0.0;
+  for (int k = 0; st == MO_OK && (k < runs || (runs > 1 && k < 5 * runs && total < 0.1)); ++k) {
     double t0 = now_s();
     st = mo_simulate(m, d, err);
     double w = now_s() - t0;
+    total += w;
     if (w < *wall) *wall = w;
     if (w > 2.0) break; /* slow runs are not repeated */
   }
@@ -203,7 +207,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
   }
   snprintf(R->scene, sizeof R->scene, "%s", spec->name);
   R->def = -1;
-  R->beaten_by = -1;
+  R->rival = -1;
   /* the reference */
   configure(spec, &orig, MO_METHOD_CVODE_BDF, 1e-12, NULL);
   spec->sim.analysis_samples = 8192;
@@ -335,11 +339,9 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
     for (int i = 0; i < R->npt; ++i) {
       const mo_wp_point *p = &R->pt[i];
       if (i == R->def || p->status != MO_OK) continue;
-      if (p->err_max <= d->err_max && p->wall_s < 0.5 * d->wall_s) {
-        if (R->beaten_by < 0 || p->wall_s < R->pt[R->beaten_by].wall_s) R->beaten_by = i;
-        R->pareto_ok = 0;
-      }
+      if (p->err_max <= d->err_max && (R->rival < 0 || p->wall_s < R->pt[R->rival].wall_s)) R->rival = i;
     }
+    if (R->rival >= 0 && R->pt[R->rival].wall_s < 0.5 * d->wall_s) R->pareto_ok = 0;
   } else {
     R->pareto_ok = 0;
   }
@@ -437,7 +439,8 @@ static const char *precision_help =
     "\n"
     "options:\n"
     "  --out DIR      output folder (default results/<scene name>/)\n"
-    "  --runs N       repetitions per run, minimum wall time kept (default 3)\n"
+    "  --runs N       repetitions per run, minimum wall time kept (default 3;\n"
+    "                 runs of milliseconds up to 5N, until 0.1 s of them)\n"
     "  --budget S     wall-time limit of one run; the method's ladder stops there (default 10)\n"
     "  --quiet        no progress\n"
     "  --help         this text\n";
@@ -487,7 +490,7 @@ int mo_cmd_precision(int argc, char **argv) {
       if (R->def >= 0)
         printf("default %s at rtol %g: %s%s%s\n", mo_method_name(R->pt[R->def].method), R->pt[R->def].knob,
                R->pareto_ok ? "on the Pareto front" : "NOT on the Pareto front",
-               R->beaten_by >= 0 ? ", beaten by " : "", R->beaten_by >= 0 ? mo_method_name(R->pt[R->beaten_by].method) : "");
+               R->rival >= 0 ? "; fastest rival " : "", R->rival >= 0 ? mo_method_name(R->pt[R->rival].method) : "");
       printf("wrote %s/work-precision.csv, work-precision.png\n", dir);
     }
   }

@@ -263,13 +263,17 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
       if (W->def >= 0 && W->pt[W->def].status == MO_OK) {
         const mo_wp_point *d = &W->pt[W->def];
         mo_sb_printf(&b, "\nDefault (cvode-bdf, rtol %.0e): error %.1e in %.3g ms, %s", d->knob, d->err_max, d->wall_s * 1e3,
-                     W->pareto_ok ? "on the Pareto front: no run reaches its error in under half its time.\n\n"
-                                  : "NOT on the Pareto front: ");
-        if (!W->pareto_ok && W->beaten_by >= 0) {
+                     W->pareto_ok ? "on the Pareto front (no run reaches its error in under half its time)"
+                                  : "NOT on the Pareto front");
+        if (W->rival >= 0) {
+          const mo_wp_point *q = &W->pt[W->rival];
           char kn[64];
-          knob_text(&W->pt[W->beaten_by], kn, sizeof kn);
-          mo_sb_printf(&b, "%s at %s reaches error %.1e in %.3g ms.\n\n", mo_method_name(W->pt[W->beaten_by].method), kn,
-                       W->pt[W->beaten_by].err_max, W->pt[W->beaten_by].wall_s * 1e3);
+          knob_text(q, kn, sizeof kn);
+          mo_sb_printf(&b, ": the fastest run at no larger error, %s at %s, reaches %.1e in %.3g ms (%.0f %% of the "
+                       "default's time).\n\n", mo_method_name(q->method), kn, q->err_max, q->wall_s * 1e3,
+                       100.0 * q->wall_s / d->wall_s);
+        } else {
+          mo_sb_printf(&b, ": no other run reaches its error.\n\n");
         }
       }
       if (W->band && W->def >= 0 && W->pt[W->def].status == MO_OK) {

@@ -125,6 +125,73 @@ void mo_span_return(mo_span *s, mo_data *d, double *y, double *tret, int *root) 
   *tret = s->tb;
 }
 
+int mo_span_advance(mo_span *s, mo_data *d, mo_span_step_fn take, void *stepper, int method, long max_steps,
+                    double tout, double tstop, double *y, double *tret, int *root, mo_error *err) {
+  const mo_model *m = d->model;
+  *root = 0;
+  if (tout > tstop) tout = tstop;
+  if (tout <= s->tc) {
+    /* nothing to integrate: the state at tout if the last step holds it */
+    double t = tout >= s->ta ? tout : s->tc;
+    mo_span_state(s, t, y);
+    *tret = t;
+    return MO_OK;
+  }
+  long taken = 0;
+  for (;;) {
+    /* the part of the last step not returned yet, up to tout */
+    double tend = s->tb < tout ? s->tb : tout;
+    if (tend > s->tc) {
+      const double *gend = s->gb;
+      if (tend != s->tb) {
+        mo_span_interp(s, tend, s->yi);
+        mo_system_roots(m, d, s->yi, s->gm);
+        gend = s->gm;
+      }
+      if (mo_span_find_root(s, d, s->tc, tend, gend, tret, y)) {
+        *root = 1;
+        return MO_OK;
+      }
+      memcpy(s->gc, gend, (size_t)s->nr * sizeof *s->gc);
+      s->tc = tend;
+    }
+    if (s->tc >= tout) {
+      mo_span_state(s, s->tc, y);
+      *tret = s->tc;
+      return MO_OK;
+    }
+    if (++taken > max_steps) {
+      mo_span_state(s, s->tc, y);
+      *tret = s->tc;
+      return mo_fail(err, MO_EWORK, "method %s: too much work at t = %.6g s (more than %ld steps in one call)",
+                     mo_method_name(method), s->tc, max_steps);
+    }
+    int st = take(stepper, tstop, err);
+    if (st != MO_OK) {
+      /* the failed step collapsed onto its start, the last time returned */
+      mo_span_state(s, s->tc, y);
+      *tret = s->tc;
+      return st;
+    }
+  }
+}
+
+int mo_span_step(mo_span *s, mo_data *d, mo_span_step_fn take, void *stepper, double tstop, double *y, double *tret,
+                 int *root, mo_error *err) {
+  *root = 0;
+  if (s->tc >= s->tb && s->tb < tstop) {
+    int st = take(stepper, tstop, err);
+    if (st != MO_OK) {
+      mo_span_state(s, s->tc, y);
+      *tret = s->tc;
+      return st;
+    }
+  }
+  /* the rest of the last step (all of it after a fresh step) */
+  mo_span_return(s, d, y, tret, root);
+  return MO_OK;
+}
+
 int mo_span_dense(const mo_span *s, int method, double t, double *y, mo_error *err) {
   double slack = 1e-9 * (s->tb - s->ta) + 4.0 * DBL_EPSILON * fmax(fabs(s->ta), fabs(s->tb));
   if (!(t >= s->ta - slack && t <= s->tb + slack))

@@ -330,68 +330,16 @@ static int fx_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   return MO_OK;
 }
 
+static int fx_take(void *s, double tstop, mo_error *err) { return fx_step_to((fx_stepper *)s, tstop, err); }
+
 static int fx_advance(mo_stepper *base, double tout, double tstop, double *y, double *tret, int *root, mo_error *err) {
   fx_stepper *s = (fx_stepper *)base;
-  mo_data *d = base->d;
-  const mo_model *m = d->model;
-  *root = 0;
-  if (tout > tstop) tout = tstop;
-  if (tout <= s->sp.tc) {
-    double t = tout >= s->sp.ta ? tout : s->sp.tc;
-    mo_span_state(&s->sp, t, y);
-    *tret = t;
-    return MO_OK;
-  }
-  long taken = 0;
-  for (;;) {
-    double tend = s->sp.tb < tout ? s->sp.tb : tout;
-    if (tend > s->sp.tc) {
-      const double *gend = s->sp.gb;
-      if (tend != s->sp.tb) {
-        mo_span_interp(&s->sp, tend, s->sp.yi);
-        mo_system_roots(m, d, s->sp.yi, s->sp.gm);
-        gend = s->sp.gm;
-      }
-      if (mo_span_find_root(&s->sp, s->base.d, s->sp.tc, tend, gend, tret, y)) {
-        *root = 1;
-        return MO_OK;
-      }
-      memcpy(s->sp.gc, gend, (size_t)s->nr * sizeof *s->sp.gc);
-      s->sp.tc = tend;
-    }
-    if (s->sp.tc >= tout) {
-      mo_span_state(&s->sp, s->sp.tc, y);
-      *tret = s->sp.tc;
-      return MO_OK;
-    }
-    if (++taken > m->set.max_steps) {
-      mo_span_state(&s->sp, s->sp.tc, y);
-      *tret = s->sp.tc;
-      return mo_fail(err, MO_EWORK, "method %s: too much work at t = %.6g s (more than %d steps in one call)", fx_name(s),
-                     s->sp.tc, m->set.max_steps);
-    }
-    int st = fx_step_to(s, tstop, err);
-    if (st != MO_OK) {
-      memcpy(y, s->sp.yb, (size_t)s->n * sizeof *y);
-      *tret = s->sp.tb;
-      return st;
-    }
-  }
+  return mo_span_advance(&s->sp, base->d, fx_take, s, base->method, base->d->model->set.max_steps, tout, tstop, y, tret,
+                         root, err);
 }
 
 static int fx_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
-  fx_stepper *s = (fx_stepper *)base;
-  *root = 0;
-  if (s->sp.tc >= s->sp.tb && s->sp.tb < tstop) {
-    int st = fx_step_to(s, tstop, err);
-    if (st != MO_OK) {
-      memcpy(y, s->sp.yb, (size_t)s->n * sizeof *y);
-      *tret = s->sp.tb;
-      return st;
-    }
-  }
-  mo_span_return(&s->sp, s->base.d, y, tret, root);
-  return MO_OK;
+  return mo_span_step(&((fx_stepper *)base)->sp, base->d, fx_take, base, tstop, y, tret, root, err);
 }
 
 static int fx_dense(mo_stepper *base, double t, double *y, mo_error *err) {

@@ -274,71 +274,16 @@ static int gs_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   return MO_OK;
 }
 
+static int gs_take(void *s, double tstop, mo_error *err) { return gs_take_step((gs_stepper *)s, tstop, err); }
+
 static int gs_advance(mo_stepper *base, double tout, double tstop, double *y, double *tret, int *root, mo_error *err) {
   gs_stepper *s = (gs_stepper *)base;
-  mo_data *d = base->d;
-  const mo_model *m = d->model;
-  *root = 0;
-  if (tout > tstop) tout = tstop;
-  if (tout <= s->sp.tc) {
-    /* nothing to integrate: the state at tout if the last step holds it */
-    double t = tout >= s->sp.ta ? tout : s->sp.tc;
-    mo_span_state(&s->sp, t, y);
-    *tret = t;
-    return MO_OK;
-  }
-  long taken = 0;
-  for (;;) {
-    /* the part of the last step not returned yet, up to tout */
-    double tend = s->sp.tb < tout ? s->sp.tb : tout;
-    if (tend > s->sp.tc) {
-      const double *gend = s->sp.gb;
-      if (tend != s->sp.tb) {
-        mo_span_interp(&s->sp, tend, s->sp.yi);
-        mo_system_roots(m, d, s->sp.yi, s->sp.gm);
-        gend = s->sp.gm;
-      }
-      if (mo_span_find_root(&s->sp, s->base.d, s->sp.tc, tend, gend, tret, y)) {
-        *root = 1;
-        return MO_OK;
-      }
-      memcpy(s->sp.gc, gend, (size_t)s->nr * sizeof *s->sp.gc);
-      s->sp.tc = tend;
-    }
-    if (s->sp.tc >= tout) {
-      mo_span_state(&s->sp, s->sp.tc, y);
-      *tret = s->sp.tc;
-      return MO_OK;
-    }
-    if (++taken > m->set.max_steps) {
-      mo_span_state(&s->sp, s->sp.tc, y);
-      *tret = s->sp.tc;
-      return mo_fail(err, MO_EWORK, "method %s: too much work at t = %.6g s (more than %d steps in one call)", gs_name(s),
-                     s->sp.tc, m->set.max_steps);
-    }
-    int st = gs_take_step(s, tstop, err);
-    if (st != MO_OK) {
-      mo_span_state(&s->sp, s->sp.tc < s->sp.tb ? s->sp.tc : s->sp.tb, y);
-      *tret = s->sp.tc < s->sp.tb ? s->sp.tc : s->sp.tb;
-      return st;
-    }
-  }
+  return mo_span_advance(&s->sp, base->d, gs_take, s, base->method, base->d->model->set.max_steps, tout, tstop, y, tret,
+                         root, err);
 }
 
 static int gs_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
-  gs_stepper *s = (gs_stepper *)base;
-  *root = 0;
-  if (s->sp.tc >= s->sp.tb && s->sp.tb < tstop) {
-    int st = gs_take_step(s, tstop, err);
-    if (st != MO_OK) {
-      memcpy(y, s->sp.yb, (size_t)s->n * sizeof *y);
-      *tret = s->sp.tb;
-      return st;
-    }
-  }
-  /* the rest of the last step (all of it after a fresh step) */
-  mo_span_return(&s->sp, s->base.d, y, tret, root);
-  return MO_OK;
+  return mo_span_step(&((gs_stepper *)base)->sp, base->d, gs_take, base, tstop, y, tret, root, err);
 }
 
 static int gs_dense(mo_stepper *base, double t, double *y, mo_error *err) {

@@ -20,7 +20,9 @@
  * Where the default linear solver is band, cvode-bdf also runs with the
  * dense solver ("cvode-bdf-dense") to show what the band solver buys.
  * Pareto check: the scene's default method and tolerance must not be beaten
- * by another run that reaches the same err_max in under half the time.
+ * by another run that reaches the same err_max in under half the time.  The
+ * fastest such run (the rival) is reported either way, so that the margin
+ * shows: wall times of millisecond runs vary by tens of per cent.
  */
 #ifndef MORPHO_PRECISION_H
 #define MORPHO_PRECISION_H
@@ -56,7 +58,8 @@ typedef struct mo_wp_result {
   double cross_err_metric;
   int def;                /**< index of the default run (-1 if none) */
   int pareto_ok;          /**< the default is on the Pareto front */
-  int beaten_by;          /**< the run that beats it by 2x (-1 if none) */
+  int rival;              /**< the fastest other run at no larger err_max (-1 if none);
+                               the default is beaten if it takes under half the time */
 } mo_wp_result;
 
 /** Options. */

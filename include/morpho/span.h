@@ -56,6 +56,23 @@ int mo_span_find_root(mo_span *s, mo_data *d, double tlo, double thi, const doub
  */
 void mo_span_return(mo_span *s, mo_data *d, double *y, double *tret, int *root);
 
+/** One internal step of the owning stepper from tb towards tstop (never past
+ * it): shifts the span (ta = the old tb) and fills yb, fb and gb at the new
+ * end.  On failure the caller returns the state at ta, where the step began. */
+typedef int (*mo_span_step_fn)(void *stepper, double tstop, mo_error *err);
+
+/**
+ * The stepper op advance() over steps of take: integrate to tout (<= tstop),
+ * stopping early at a root; at most max_steps new steps, else MO_EWORK
+ * naming method.  On failure y is the last good state (at *tret = tc).
+ */
+int mo_span_advance(mo_span *s, mo_data *d, mo_span_step_fn take, void *stepper, int method, long max_steps,
+                    double tout, double tstop, double *y, double *tret, int *root, mo_error *err);
+
+/** The stepper op step() over take: a new step only once the last is all returned. */
+int mo_span_step(mo_span *s, mo_data *d, mo_span_step_fn take, void *stepper, double tstop, double *y, double *tret,
+                 int *root, mo_error *err);
+
 /** Dense output for the stepper op: t must lie in the last step (a tiny slack allowed). */
 int mo_span_dense(const mo_span *s, int method, double t, double *y, mo_error *err);
 
