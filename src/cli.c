@@ -37,7 +37,9 @@ static const char *simulate_help =
     "  --samples N      timeseries grid points over one period (default 2000)\n"
     "  --rtol X         relative tolerance (default 1e-7)\n"
     "  --atol X         absolute tolerance in m^3 (default rtol x smallest curve volume range)\n"
-    "  --method NAME    integration method (morpho bench --methods lists them)\n"
+    "  --method NAME    integration method: cvode-bdf (default), cvode-bdf-dq,\n"
+    "                   cvode-adams, arkode-erk, arkode-dirk, ida, gsl-rkf45,\n"
+    "                   gsl-rk8pd, gsl-msbdf, gsl-bsimp, euler, rk4, beuler\n"
     "  --step H         step of fixed-step methods, s\n"
     "  --quiet          print nothing on success\n"
     "  --help           this text\n";

@@ -184,6 +184,50 @@ static void configure(mo_spec *spec, const mo_spec_simulate *orig, int method, d
   }
 }
 
+/* Configure the spec for ladder point p (runs start at the periodic state:
+ * a few cycles suffice). */
+static void setup_point(mo_spec *spec, const mo_spec_simulate *orig, const mo_wp_point *p, const double *v0,
+                        const mo_wp_options *o) {
+  configure(spec, orig, p->method, p->knob, v0);
+  if (p->dense) snprintf(spec->sim.linear_solver, sizeof spec->sim.linear_solver, "dense");
+  spec->sim.max_steps = o->max_steps;
+  spec->sim.max_cycles = orig->max_cycles < 8 ? orig->max_cycles : 8;
+}
+
+/* The Pareto verdict compares two wall times measured minutes apart, and on
+ * a shared machine the speed drifts by tens of per cent over that time.  So
+ * the default and its rival are timed again, alternately (ABAB...), for at
+ * least 5 pairs and until each has run 0.5 s, at most 40 pairs; the minimum
+ * of each decides. */
+static int retime_pair(mo_spec *spec, const mo_spec_simulate *orig, int level, const double *v0, const mo_wp_options *o,
+                       mo_wp_result *R, mo_error *err) {
+  const mo_wp_point *pp[2] = {&R->pt[R->def], &R->pt[R->rival]};
+  double best[2] = {INFINITY, INFINITY}, total[2] = {0.0, 0.0};
+  int pairs = 0;
+  for (; pairs < 40 && (pairs < 5 || total[0] < 0.5 || total[1] < 0.5); ++pairs) {
+    for (int k = 0; k < 2; ++k) {
+      mo_stats stats;
+      snapshot snap;
+      memset(&snap, 0, sizeof snap);
+      double wall;
+      setup_point(spec, orig, pp[k], v0, o);
+      int st = run_spec(spec, level, 1, o->budget_s, &wall, &stats, &snap, err);
+      snap_free(&snap);
+      if (st != MO_OK) return st;
+      total[k] += wall;
+      if (wall < best[k]) best[k] = wall;
+    }
+    if (best[0] > 2.0 && pairs >= 2) {
+      ++pairs;
+      break; /* slow scenes: three pairs */
+    }
+  }
+  R->pareto_pairs = pairs;
+  R->pareto_def_s = best[0];
+  R->pareto_rival_s = best[1];
+  return MO_OK;
+}
+
 int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_error *err) {
   *out = NULL;
   mo_curve_cache *cache = mo_curve_cache_make();
@@ -294,11 +338,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
         snprintf(p->msg, sizeof p->msg, "%s", stop_why);
         continue;
       }
-      configure(spec, &orig, meth, knobs[k], v0);
-      if (dense) snprintf(spec->sim.linear_solver, sizeof spec->sim.linear_solver, "dense");
-      spec->sim.max_steps = o->max_steps;
-      /* runs start at the periodic state: a few cycles suffice */
-      spec->sim.max_cycles = orig.max_cycles < 8 ? orig.max_cycles : 8;
+      setup_point(spec, &orig, p, v0, o);
       mo_error e2;
       st = run_spec(spec, level, o->runs, o->budget_s, &wall, &stats, &cur, &e2);
       if (st == MO_ENOMEM) {
@@ -341,7 +381,24 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
       if (i == R->def || p->status != MO_OK) continue;
       if (p->err_max <= d->err_max && (R->rival < 0 || p->wall_s < R->pt[R->rival].wall_s)) R->rival = i;
     }
-    if (R->rival >= 0 && R->pt[R->rival].wall_s < 0.5 * d->wall_s) R->pareto_ok = 0;
+    if (R->rival >= 0) {
+      if (!o->quiet)
+        fprintf(stderr, "%s: timing the default and %s alternately ...\n", spec->name, mo_method_name(R->pt[R->rival].method));
+      mo_error e2;
+      int rs = retime_pair(spec, &orig, level, v0, o, R, &e2);
+      if (rs == MO_ENOMEM) {
+        *err = e2;
+        st = rs;
+        goto done;
+      }
+      if (rs != MO_OK) {
+        /* cannot happen for two runs that succeeded before; keep the ladder's times */
+        R->pareto_pairs = 0;
+        R->pareto_def_s = d->wall_s;
+        R->pareto_rival_s = R->pt[R->rival].wall_s;
+      }
+      if (R->pareto_rival_s < 0.5 * R->pareto_def_s) R->pareto_ok = 0;
+    }
   } else {
     R->pareto_ok = 0;
   }
@@ -487,10 +544,15 @@ int mo_cmd_precision(int argc, char **argv) {
     if (st == MO_OK) {
       printf("%s: reference %.3f s; cross-check %s differs by %.2e (volumes) and %.2e (%s)\n", R->scene, R->ref_wall_s,
              R->cross_method, R->cross_err_max, R->cross_err_metric, R->metric);
-      if (R->def >= 0)
-        printf("default %s at rtol %g: %s%s%s\n", mo_method_name(R->pt[R->def].method), R->pt[R->def].knob,
-               R->pareto_ok ? "on the Pareto front" : "NOT on the Pareto front",
-               R->rival >= 0 ? "; fastest rival " : "", R->rival >= 0 ? mo_method_name(R->pt[R->rival].method) : "");
+      if (R->def >= 0) {
+        printf("default %s at rtol %g: %s", mo_method_name(R->pt[R->def].method), R->pt[R->def].knob,
+               R->pareto_ok ? "on the Pareto front" : "NOT on the Pareto front");
+        if (R->rival >= 0)
+          printf("; fastest rival at no larger error %s at %g, %.0f%% of the default's time (%d alternate pairs)",
+                 mo_method_name(R->pt[R->rival].method), R->pt[R->rival].knob, 100.0 * R->pareto_rival_s / R->pareto_def_s,
+                 R->pareto_pairs);
+        printf("\n");
+      }
       printf("wrote %s/work-precision.csv, work-precision.png\n", dir);
     }
   }

@@ -775,6 +775,7 @@ int mo_spec_from_json(json_t *root, const char *file, const mo_jsonloc *locator,
                                      "restrictors", "cilium", "array", "simulate", "model",
                                      "optimize", "sweep", "unpressurised_volume", NULL};
   *out = NULL;
+  if (!cache) return mo_fail(err, MO_EARG, "mo_spec_from_json: no curve cache given, expected one from mo_curve_cache_make");
   mo_spec *s = calloc(1, sizeof *s);
   if (!s) return mo_fail(err, MO_ENOMEM, "out of memory");
   s->file = strdup(file);
@@ -835,6 +836,7 @@ int mo_spec_load(const char *path, mo_curve_cache *cache, mo_spec **out,
                  mo_jsonloc **locator_out, mo_error *err) {
   *out = NULL;
   *locator_out = NULL;
+  if (!cache) return mo_fail(err, MO_EARG, "mo_spec_load: no curve cache given, expected one from mo_curve_cache_make");
   FILE *fp = fopen(path, "rb");
   if (!fp) return mo_fail(err, MO_ESCENE, "%s: cannot open scene file (%s), expected a readable JSON file", path, strerror(errno));
   char *text = NULL;

@@ -22,7 +22,8 @@
  * Pareto check: the scene's default method and tolerance must not be beaten
  * by another run that reaches the same err_max in under half the time.  The
  * fastest such run (the rival) is reported either way, so that the margin
- * shows: wall times of millisecond runs vary by tens of per cent.
+ * shows, and the verdict rests on the two timed again alternately (the
+ * machine's speed drifts between the ladders, which run minutes apart).
  */
 #ifndef MORPHO_PRECISION_H
 #define MORPHO_PRECISION_H
@@ -60,6 +61,9 @@ typedef struct mo_wp_result {
   int pareto_ok;          /**< the default is on the Pareto front */
   int rival;              /**< the fastest other run at no larger err_max (-1 if none);
                                the default is beaten if it takes under half the time */
+  int pareto_pairs;       /**< alternate timings of the default and the rival (0: none) */
+  double pareto_def_s;    /**< their minimum wall times, s, which decide the verdict */
+  double pareto_rival_s;
 } mo_wp_result;
 
 /** Options. */

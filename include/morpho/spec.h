@@ -170,7 +170,8 @@ mo_spec_simulate mo_spec_simulate_default(void);
 
 /**
  * Read a scene file.  *locator_out receives the position index of its text,
- * which the spec borrows: free it after the spec (mo_jsonloc_free).
+ * which the spec borrows: free it after the spec (mo_jsonloc_free).  The
+ * curves come from cache (required; it owns them: free it after the spec).
  */
 int mo_spec_load(const char *path, mo_curve_cache *cache, mo_spec **out,
                  mo_jsonloc **locator_out, mo_error *err);
@@ -178,7 +179,8 @@ int mo_spec_load(const char *path, mo_curve_cache *cache, mo_spec **out,
 /**
  * Build a spec from a parsed JSON scene.  file names the scene for messages
  * and for resolving relative curve paths; locator may be NULL (positions are
- * then reported as 0:0).  The spec takes a new reference to root.
+ * then reported as 0:0).  The spec takes a new reference to root.  cache is
+ * required, as for mo_spec_load.
  */
 int mo_spec_from_json(json_t *root, const char *file, const mo_jsonloc *locator,
                       mo_curve_cache *cache, mo_spec **out, mo_error *err);
