@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "morpho/jsonloc.h"
+#include "morpho/spec.h"
 #include "testutil.h"
 
 /* Lines of the main text (UTF-8 in the source: u-umlaut, e-acute, a right
@@ -209,8 +210,23 @@ static void test_other_texts(void) {
   }
 }
 
+/* The loader's API misuse is a status, not a crash: a spec needs a curve cache. */
+static void test_no_cache(void) {
+  mo_spec *s = (mo_spec *)&s;
+  mo_jsonloc *L = (mo_jsonloc *)&L;
+  mo_error err;
+  CHECK(mo_spec_load("problems/fig3-config4.json", NULL, &s, &L, &err) == MO_EARG);
+  CHECK(s == NULL && L == NULL);
+  CHECK(strstr(err.msg, "curve cache") != NULL);
+  json_t *root = json_object();
+  CHECK(mo_spec_from_json(root, "x.json", NULL, NULL, &s, &err) == MO_EARG);
+  CHECK(s == NULL);
+  json_decref(root);
+}
+
 int main(void) {
   TEST_INIT();
+  test_no_cache();
   test_main_text();
   test_other_texts();
   TEST_MAIN_END();
