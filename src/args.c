@@ -136,3 +136,10 @@ int mo_args_missing(const mo_args *A, const char *what, mo_error *err) {
   return mo_fail(err, MO_EARG, "morpho %s: argv[%d]: missing %s, expected morpho %s %s (see --help)", A->cmd,
                  A->argc + A->offset, what, A->cmd, what);
 }
+
+void mo_args_out_dir(const char *out, const char *name, char *buf, size_t size) {
+  if (out)
+    snprintf(buf, size, "%s", out);
+  else
+    snprintf(buf, size, "results/%s", name ? name : "unnamed");
+}

@@ -111,10 +111,7 @@ static int cmd_simulate(int argc, char **argv) {
   }
   char dir[4096];
   if (st == MO_OK) {
-    if (out)
-      snprintf(dir, sizeof dir, "%s", out);
-    else
-      snprintf(dir, sizeof dir, "results/%s", r.model->name);
+    mo_args_out_dir(out, r.model->name, dir, sizeof dir);
     st = mo_run_write(&r, dir, &err);
   }
   if (st != MO_OK) {

@@ -189,3 +189,13 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   *out = d;
   return MO_OK;
 }
+
+void mo_stats_add_counters(mo_stats *to, const mo_stats *from) {
+  to->steps += from->steps;
+  to->rhs_evals += from->rhs_evals;
+  to->jac_evals += from->jac_evals;
+  to->lin_setups += from->lin_setups;
+  to->err_fails += from->err_fails;
+  to->nl_iters += from->nl_iters;
+  to->nl_fails += from->nl_fails;
+}

@@ -226,10 +226,7 @@ int mo_cmd_fidelity(int argc, char **argv) {
   }
   json_object_set_new(o, "levels", ls);
   char dir[4096], path[4200];
-  if (out)
-    snprintf(dir, sizeof dir, "%s", out);
-  else
-    snprintf(dir, sizeof dir, "results/%s", spec->name);
+  mo_args_out_dir(out, spec->name, dir, sizeof dir);
   st = mo_mkdirs(dir, &err);
   snprintf(path, sizeof path, "%s/fidelity.json", dir);
   if (st == MO_OK) st = mo_write_json(path, o, &err);

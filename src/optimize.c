@@ -500,6 +500,16 @@ static int cmp_rank_ctx_cmp(const mo_opt_result *R, int a, int b) {
   return a - b;
 }
 
+/* The head of a ranked entry of optimum.json: rank and combination. */
+static json_t *ranked_json(const mo_problem *P, const mo_task_result *T, int rank) {
+  json_t *j = json_object();
+  char lab[512];
+  comb_label(P, T->comb, lab, sizeof lab);
+  json_object_set_new(j, "rank", json_integer(rank));
+  json_object_set_new(j, "combination", json_string(lab));
+  return j;
+}
+
 /* insertion sort by rank (stable, deterministic; task counts are small) */
 static void rank_tasks(const mo_opt_result *R, int *order, int n) {
   for (int i = 1; i < n; ++i) {
@@ -615,11 +625,7 @@ int mo_opt_write(const mo_problem *P, const mo_opt_result *R, const char *dir, i
   json_t *lo = json_array();
   for (int i = 0; order && i < nr; ++i) {
     const mo_task_result *T = &R->task[order[i]];
-    json_t *j = json_object();
-    char lab[512];
-    comb_label(P, T->comb, lab, sizeof lab);
-    json_object_set_new(j, "rank", json_integer(i + 1));
-    json_object_set_new(j, "combination", json_string(lab));
+    json_t *j = ranked_json(P, T, i + 1);
     json_object_set_new(j, "start", json_integer(T->start));
     double *x0 = calloc((size_t)(n + 1), sizeof *x0);
     for (int k = 0; x0 && k < n; ++k) x0[k] = mo_var_unscale(&D->var[D->cont[k]], T->u0[k]);
@@ -653,11 +659,7 @@ int mo_opt_write(const mo_problem *P, const mo_opt_result *R, const char *dir, i
     json_t *ca = json_array();
     for (int i = 0; cb && i < ncb; ++i) {
       const mo_task_result *T = &R->task[cb[i]];
-      json_t *j = json_object();
-      char lab[512];
-      comb_label(P, T->comb, lab, sizeof lab);
-      json_object_set_new(j, "rank", json_integer(i + 1));
-      json_object_set_new(j, "combination", json_string(lab));
+      json_t *j = ranked_json(P, T, i + 1);
       json_object_set_new(j, "design", design_json(P, T->comb, T->x_best));
       json_object_set_new(j, "evaluation", eval_json(P, &T->best));
       long ev = 0;
@@ -804,12 +806,7 @@ int mo_cmd_optimize(int argc, char **argv) {
     return mo_status_is_input(st) ? 2 : 1;
   }
   char dir[4096];
-  if (out)
-    snprintf(dir, sizeof dir, "%s", out);
-  else {
-    json_t *nm = json_object_get(P->scene, "name");
-    snprintf(dir, sizeof dir, "results/%s", nm && json_is_string(nm) ? json_string_value(nm) : "optimize");
-  }
+  mo_args_out_dir(out, json_string_value(json_object_get(P->scene, "name")), dir, sizeof dir);
   st = mo_opt_write(P, R, dir, 1, &err);
   if (st != MO_OK) fprintf(stderr, "morpho optimize: %s\n", err.msg);
   if (st == MO_OK && !quiet) {

@@ -194,38 +194,59 @@ static void setup_point(mo_spec *spec, const mo_spec_simulate *orig, const mo_wp
   spec->sim.max_cycles = orig->max_cycles < 8 ? orig->max_cycles : 8;
 }
 
-/* The Pareto verdict compares two wall times measured minutes apart, and on
- * a shared machine the speed drifts by tens of per cent over that time.  So
- * the default and its rival are timed again, alternately (ABAB...), for at
- * least 5 pairs and until each has run 0.5 s, at most 40 pairs; the minimum
- * of each decides. */
-static int retime_pair(mo_spec *spec, const mo_spec_simulate *orig, int level, const double *v0, const mo_wp_options *o,
-                       mo_wp_result *R, mo_error *err) {
-  const mo_wp_point *pp[2] = {&R->pt[R->def], &R->pt[R->rival]};
-  double best[2] = {INFINITY, INFINITY}, total[2] = {0.0, 0.0};
-  int pairs = 0;
-  for (; pairs < 40 && (pairs < 5 || total[0] < 0.5 || total[1] < 0.5); ++pairs) {
-    for (int k = 0; k < 2; ++k) {
+/* The Pareto verdict compares wall times measured minutes apart, and on a
+ * shared machine the speed drifts by tens of per cent over that time.  So
+ * the default and its candidate rivals (cand[0..nc-1]) are timed again in
+ * turn (default, c1, c2, ..., default, c1, ...), for at least 5 rounds and
+ * until each has run 0.5 s, at most 40 rounds (3 once they take 20 s); the
+ * minimum of each decides, and the fastest candidate becomes the rival. */
+static int retime(mo_spec *spec, const mo_spec_simulate *orig, int level, const double *v0, const mo_wp_options *o,
+                  mo_wp_result *R, const int *cand, int nc, mo_error *err) {
+  int n = nc + 1;
+  double *best = malloc((size_t)n * sizeof *best), *total = malloc((size_t)n * sizeof *total);
+  if (!best || !total) {
+    free(best);
+    free(total);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  for (int k = 0; k < n; ++k) {
+    best[k] = INFINITY;
+    total[k] = 0.0;
+  }
+  int st = MO_OK, rounds = 0;
+  for (; st == MO_OK && rounds < 40; ++rounds) {
+    double least = INFINITY, sum = 0.0;
+    for (int k = 0; k < n; ++k) {
+      least = fmin(least, total[k]);
+      sum += total[k];
+    }
+    if (rounds >= 5 && least >= 0.5) break; /* enough */
+    if (rounds >= 3 && sum >= 20.0) break;   /* slow scenes */
+    for (int k = 0; st == MO_OK && k < n; ++k) {
       mo_stats stats;
       snapshot snap;
       memset(&snap, 0, sizeof snap);
       double wall;
-      setup_point(spec, orig, pp[k], v0, o);
-      int st = run_spec(spec, level, 1, o->budget_s, &wall, &stats, &snap, err);
+      setup_point(spec, orig, &R->pt[k == 0 ? R->def : cand[k - 1]], v0, o);
+      st = run_spec(spec, level, 1, o->budget_s, &wall, &stats, &snap, err);
       snap_free(&snap);
-      if (st != MO_OK) return st;
       total[k] += wall;
       if (wall < best[k]) best[k] = wall;
     }
-    if (best[0] > 2.0 && pairs >= 2) {
-      ++pairs;
-      break; /* slow scenes: three pairs */
-    }
   }
-  R->pareto_pairs = pairs;
-  R->pareto_def_s = best[0];
-  R->pareto_rival_s = best[1];
-  return MO_OK;
+  if (st == MO_OK) {
+    int r = 1;
+    for (int k = 2; k < n; ++k)
+      if (best[k] < best[r]) r = k;
+    R->rival = cand[r - 1];
+    R->pareto_rounds = rounds;
+    R->pareto_candidates = nc;
+    R->pareto_def_s = best[0];
+    R->pareto_rival_s = best[r];
+  }
+  free(best);
+  free(total);
+  return st;
 }
 
 int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_error *err) {
@@ -376,29 +397,43 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
   R->pareto_ok = 1;
   if (R->def >= 0 && R->pt[R->def].status == MO_OK) {
     const mo_wp_point *d = &R->pt[R->def];
+    /* candidates: every other run at no larger error that the ladder timed
+     * faster than the default, else the fastest of those at no larger error */
+    int *cand = malloc((size_t)R->npt * sizeof *cand);
+    if (!cand) {
+      st = mo_fail(err, MO_ENOMEM, "out of memory");
+      goto done;
+    }
+    int nc = 0, fastest = -1;
     for (int i = 0; i < R->npt; ++i) {
       const mo_wp_point *p = &R->pt[i];
-      if (i == R->def || p->status != MO_OK) continue;
-      if (p->err_max <= d->err_max && (R->rival < 0 || p->wall_s < R->pt[R->rival].wall_s)) R->rival = i;
+      if (i == R->def || p->status != MO_OK || p->err_max > d->err_max) continue;
+      if (p->wall_s < d->wall_s) cand[nc++] = i;
+      if (fastest < 0 || p->wall_s < R->pt[fastest].wall_s) fastest = i;
     }
-    if (R->rival >= 0) {
-      if (!o->quiet)
-        fprintf(stderr, "%s: timing the default and %s alternately ...\n", spec->name, mo_method_name(R->pt[R->rival].method));
+    if (nc == 0 && fastest >= 0) cand[nc++] = fastest;
+    if (nc > 0) {
+      if (!o->quiet) fprintf(stderr, "%s: timing the default and %d candidate rivals in turn ...\n", spec->name, nc);
       mo_error e2;
-      int rs = retime_pair(spec, &orig, level, v0, o, R, &e2);
+      int rs = retime(spec, &orig, level, v0, o, R, cand, nc, &e2);
       if (rs == MO_ENOMEM) {
+        free(cand);
         *err = e2;
         st = rs;
         goto done;
       }
       if (rs != MO_OK) {
-        /* cannot happen for two runs that succeeded before; keep the ladder's times */
-        R->pareto_pairs = 0;
+        /* a run that succeeded in the ladder failed now (the wall-time
+         * limit on a slowed machine): keep the ladder's times */
+        R->rival = fastest;
+        R->pareto_rounds = 0;
+        R->pareto_candidates = nc;
         R->pareto_def_s = d->wall_s;
-        R->pareto_rival_s = R->pt[R->rival].wall_s;
+        R->pareto_rival_s = R->pt[fastest].wall_s;
       }
       if (R->pareto_rival_s < 0.5 * R->pareto_def_s) R->pareto_ok = 0;
     }
+    free(cand);
   } else {
     R->pareto_ok = 0;
   }
@@ -536,10 +571,7 @@ int mo_cmd_precision(int argc, char **argv) {
   st = mo_wp_run(scene, &o, &R, &err);
   if (st == MO_OK) {
     char dir[4096];
-    if (out)
-      snprintf(dir, sizeof dir, "%s", out);
-    else
-      snprintf(dir, sizeof dir, "results/%s", R->scene);
+    mo_args_out_dir(out, R->scene, dir, sizeof dir);
     st = mo_wp_write(R, dir, &err);
     if (st == MO_OK) {
       printf("%s: reference %.3f s; cross-check %s differs by %.2e (volumes) and %.2e (%s)\n", R->scene, R->ref_wall_s,
@@ -548,9 +580,9 @@ int mo_cmd_precision(int argc, char **argv) {
         printf("default %s at rtol %g: %s", mo_method_name(R->pt[R->def].method), R->pt[R->def].knob,
                R->pareto_ok ? "on the Pareto front" : "NOT on the Pareto front");
         if (R->rival >= 0)
-          printf("; fastest rival at no larger error %s at %g, %.0f%% of the default's time (%d alternate pairs)",
+          printf("; fastest rival at no larger error %s at %g, %.0f%% of the default's time (%d candidates, %d rounds)",
                  mo_method_name(R->pt[R->rival].method), R->pt[R->rival].knob, 100.0 * R->pareto_rival_s / R->pareto_def_s,
-                 R->pareto_pairs);
+                 R->pareto_candidates, R->pareto_rounds);
         printf("\n");
       }
       printf("wrote %s/work-precision.csv, work-precision.png\n", dir);

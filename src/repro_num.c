@@ -269,11 +269,11 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
           const mo_wp_point *q = &W->pt[W->rival];
           char kn[64];
           knob_text(q, kn, sizeof kn);
-          mo_sb_printf(&b, ": the fastest run at no larger error is %s at %s (error %.1e, %.3g ms in the ladder). Timed "
-                       "again alternately with the default (%d pairs, minimum of each): %.3g ms against %.3g ms, "
-                       "%.0f %% of the default's time.\n\n", mo_method_name(q->method), kn, q->err_max, q->wall_s * 1e3,
-                       W->pareto_pairs, W->pareto_rival_s * 1e3, W->pareto_def_s * 1e3,
-                       100.0 * W->pareto_rival_s / W->pareto_def_s);
+          mo_sb_printf(&b, ": the default and %d candidate rival%s at no larger error, timed again in turn (%d rounds, "
+                       "minimum of each), put %s at %s (error %.1e) fastest: %.3g ms against the default's %.3g ms, "
+                       "%.0f %% of its time.\n\n", W->pareto_candidates, W->pareto_candidates == 1 ? "" : "s",
+                       W->pareto_rounds, mo_method_name(q->method), kn, q->err_max, W->pareto_rival_s * 1e3,
+                       W->pareto_def_s * 1e3, 100.0 * W->pareto_rival_s / W->pareto_def_s);
         } else {
           mo_sb_printf(&b, ": no other run reaches its error.\n\n");
         }

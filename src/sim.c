@@ -448,8 +448,8 @@ static int run_cycle(run *r, int first) {
         if ((st = advance_to(r, d->qev[iq].t, tstop)) != MO_OK) return st;
         apply_event(r, &d->qev[iq], d->y);
       }
+      if ((st = advance_to(r, tb, tstop)) != MO_OK) return st;
     }
-    if (!r->record && (st = advance_to(r, tb, tstop)) != MO_OK) return st;
     if (d->interrupt && *d->interrupt) return mo_fail(r->err, MO_EINTERRUPTED, "interrupted at t = %.6g s", tb);
   }
   if (r->record) {

@@ -87,27 +87,27 @@ static const char *ark_flag_name(const ark_stepper *s, int flag) {
   return s->erk ? ERKStepGetReturnFlagName(flag) : ARKStepGetReturnFlagName(flag);
 }
 
-/* Add the live counters to acc.  ReInit zeroes the step and evaluation
+/* Add the live counters to into.  ReInit zeroes the step and evaluation
  * counters at once but the nonlinear and linear solver counters only at
  * the first step after it: between a ReInit and that step the true count
  * since the ReInit is 0, so a fresh memory contributes nothing. */
-static void harvest(ark_stepper *s) {
+static void harvest(ark_stepper *s, mo_stats *into) {
   long v, w;
   if (!s->mem || s->fresh) return;
   if (s->erk) {
-    if (ERKStepGetNumSteps(s->mem, &v) == ARK_SUCCESS) s->acc.steps += v;
-    if (ERKStepGetNumRhsEvals(s->mem, &v) == ARK_SUCCESS) s->acc.rhs_evals += v;
-    if (ERKStepGetNumErrTestFails(s->mem, &v) == ARK_SUCCESS) s->acc.err_fails += v;
+    if (ERKStepGetNumSteps(s->mem, &v) == ARK_SUCCESS) into->steps += v;
+    if (ERKStepGetNumRhsEvals(s->mem, &v) == ARK_SUCCESS) into->rhs_evals += v;
+    if (ERKStepGetNumErrTestFails(s->mem, &v) == ARK_SUCCESS) into->err_fails += v;
     return;
   }
-  if (ARKStepGetNumSteps(s->mem, &v) == ARK_SUCCESS) s->acc.steps += v;
-  if (ARKStepGetNumRhsEvals(s->mem, &v, &w) == ARK_SUCCESS) s->acc.rhs_evals += v + w;
-  if (ARKStepGetNumErrTestFails(s->mem, &v) == ARK_SUCCESS) s->acc.err_fails += v;
-  if (ARKStepGetNumNonlinSolvIters(s->mem, &v) == ARK_SUCCESS) s->acc.nl_iters += v;
-  if (ARKStepGetNumNonlinSolvConvFails(s->mem, &v) == ARK_SUCCESS) s->acc.nl_fails += v;
-  if (ARKStepGetNumJacEvals(s->mem, &v) == ARKLS_SUCCESS) s->acc.jac_evals += v;
-  if (ARKStepGetNumLinSolvSetups(s->mem, &v) == ARK_SUCCESS) s->acc.lin_setups += v;
-  if (ARKStepGetNumLinRhsEvals(s->mem, &v) == ARKLS_SUCCESS) s->acc.rhs_evals += v;
+  if (ARKStepGetNumSteps(s->mem, &v) == ARK_SUCCESS) into->steps += v;
+  if (ARKStepGetNumRhsEvals(s->mem, &v, &w) == ARK_SUCCESS) into->rhs_evals += v + w;
+  if (ARKStepGetNumErrTestFails(s->mem, &v) == ARK_SUCCESS) into->err_fails += v;
+  if (ARKStepGetNumNonlinSolvIters(s->mem, &v) == ARK_SUCCESS) into->nl_iters += v;
+  if (ARKStepGetNumNonlinSolvConvFails(s->mem, &v) == ARK_SUCCESS) into->nl_fails += v;
+  if (ARKStepGetNumJacEvals(s->mem, &v) == ARKLS_SUCCESS) into->jac_evals += v;
+  if (ARKStepGetNumLinSolvSetups(s->mem, &v) == ARK_SUCCESS) into->lin_setups += v;
+  if (ARKStepGetNumLinRhsEvals(s->mem, &v) == ARKLS_SUCCESS) into->rhs_evals += v;
 }
 
 static int fail_at(const ark_stepper *s, mo_error *err, int status, const char *what, double t) {
@@ -186,7 +186,7 @@ static int ark_start(mo_stepper *base, double t0, const double *y0, mo_error *er
   base->d->solver_msg[0] = '\0';
   s->t = t0;
   if (!s->mem) return s->erk ? erk_create(s, t0, err) : dirk_create(s, t0, err);
-  harvest(s);
+  harvest(s, &s->acc);
   int f = s->erk ? ERKStepReInit(s->mem, mo_sun_rhs, t0, s->y) : ARKStepReInit(s->mem, NULL, mo_sun_rhs, t0, s->y);
   if (f != ARK_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "%sStepReInit failed: %s", s->erk ? "ERK" : "ARK", base->d->solver_msg);
@@ -253,16 +253,8 @@ static int ark_dense(mo_stepper *base, double t, double *y, mo_error *err) {
 
 static void ark_stats(mo_stepper *base, mo_stats *st) {
   ark_stepper *s = (ark_stepper *)base;
-  mo_stats now = s->acc;
-  harvest(s); /* adds the live counters to acc; undo after copying */
-  st->steps += s->acc.steps;
-  st->rhs_evals += s->acc.rhs_evals;
-  st->jac_evals += s->acc.jac_evals;
-  st->lin_setups += s->acc.lin_setups;
-  st->err_fails += s->acc.err_fails;
-  st->nl_iters += s->acc.nl_iters;
-  st->nl_fails += s->acc.nl_fails;
-  s->acc = now;
+  mo_stats_add_counters(st, &s->acc);
+  harvest(s, st);
 }
 
 static long ark_steps(mo_stepper *base) {

@@ -39,7 +39,6 @@ typedef struct cv_stepper {
   int band;
   int quad;           /* the supply quadrature (simulate.mass_balance) is on */
   mo_stats acc;       /* counters harvested before each re-initialisation */
-  double supplied;    /* quadrature harvested before each re-initialisation */
 } cv_stepper;
 
 static int cv_quad(realtype t, N_Vector y, N_Vector qdot, void *ud) {
@@ -50,27 +49,24 @@ static int cv_quad(realtype t, N_Vector y, N_Vector qdot, void *ud) {
   return 0;
 }
 
-static void harvest(cv_stepper *s) {
+/* Add the live counters to into. */
+static void harvest(cv_stepper *s, mo_stats *into) {
   long v;
   if (!s->mem) return;
   /* after a ReInit the linear-solver counters stay stale until a step is
    * taken: nothing happened since the last start, so add nothing */
   if (CVodeGetNumSteps(s->mem, &v) != CV_SUCCESS || v == 0) return;
-  s->acc.steps += v;
-  if (CVodeGetNumRhsEvals(s->mem, &v) == CV_SUCCESS) s->acc.rhs_evals += v;
-  if (CVodeGetNumErrTestFails(s->mem, &v) == CV_SUCCESS) s->acc.err_fails += v;
-  if (CVodeGetNumNonlinSolvIters(s->mem, &v) == CV_SUCCESS) s->acc.nl_iters += v;
-  if (CVodeGetNumNonlinSolvConvFails(s->mem, &v) == CV_SUCCESS) s->acc.nl_fails += v;
+  into->steps += v;
+  if (CVodeGetNumRhsEvals(s->mem, &v) == CV_SUCCESS) into->rhs_evals += v;
+  if (CVodeGetNumErrTestFails(s->mem, &v) == CV_SUCCESS) into->err_fails += v;
+  if (CVodeGetNumNonlinSolvIters(s->mem, &v) == CV_SUCCESS) into->nl_iters += v;
+  if (CVodeGetNumNonlinSolvConvFails(s->mem, &v) == CV_SUCCESS) into->nl_fails += v;
   if (s->LS) {
-    if (CVodeGetNumJacEvals(s->mem, &v) == CV_SUCCESS) s->acc.jac_evals += v;
-    if (CVodeGetNumLinSolvSetups(s->mem, &v) == CV_SUCCESS) s->acc.lin_setups += v;
-    if (CVodeGetNumLinRhsEvals(s->mem, &v) == CV_SUCCESS) s->acc.rhs_evals += v;
+    if (CVodeGetNumJacEvals(s->mem, &v) == CV_SUCCESS) into->jac_evals += v;
+    if (CVodeGetNumLinSolvSetups(s->mem, &v) == CV_SUCCESS) into->lin_setups += v;
+    if (CVodeGetNumLinRhsEvals(s->mem, &v) == CV_SUCCESS) into->rhs_evals += v;
   }
-  if (s->quad) {
-    if (CVodeGetQuadNumRhsEvals(s->mem, &v) == CV_SUCCESS) s->acc.rhs_evals += v;
-    realtype tq;
-    if (CVodeGetQuad(s->mem, &tq, s->yq) == CV_SUCCESS) s->supplied += NV_Ith_S(s->yq, 0);
-  }
+  if (s->quad && CVodeGetQuadNumRhsEvals(s->mem, &v) == CV_SUCCESS) into->rhs_evals += v;
 }
 
 static int fail_at(const cv_stepper *s, mo_error *err, int status, const char *what, double t) {
@@ -142,7 +138,7 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   NV_Ith_S(s->yq, 0) = 0.0;
   base->d->solver_msg[0] = '\0';
   if (!s->mem) return cv_create(s, t0, err);
-  harvest(s);
+  harvest(s, &s->acc);
   if (CVodeReInit(s->mem, t0, s->y) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeReInit failed: %s", base->d->solver_msg);
   NV_Ith_S(s->yq, 0) = 0.0;
@@ -218,18 +214,8 @@ static int cv_dense(mo_stepper *base, double t, double *y, mo_error *err) {
 
 static void cv_stats(mo_stepper *base, mo_stats *st) {
   cv_stepper *s = (cv_stepper *)base;
-  mo_stats now = s->acc;
-  double keep = s->supplied;
-  harvest(s); /* adds the live counters to acc; undo after copying */
-  st->steps += s->acc.steps;
-  st->rhs_evals += s->acc.rhs_evals;
-  st->jac_evals += s->acc.jac_evals;
-  st->lin_setups += s->acc.lin_setups;
-  st->err_fails += s->acc.err_fails;
-  st->nl_iters += s->acc.nl_iters;
-  st->nl_fails += s->acc.nl_fails;
-  s->acc = now;
-  s->supplied = keep;
+  mo_stats_add_counters(st, &s->acc);
+  harvest(s, st);
 }
 
 static long cv_steps(mo_stepper *base) {

@@ -235,19 +235,19 @@ static int consistent(ida_stepper *s, double t0, const double *v0, mo_error *err
 
 /* ---- counters and failures ------------------------------------------------------ */
 
-/* Add the live counters to acc (nothing while fresh: IDAReInit zeroes the
+/* Add the live counters to into (nothing while fresh: IDAReInit zeroes the
  * integrator's counters, the linear solver's only at the next solve). */
-static void harvest(ida_stepper *s) {
+static void harvest(ida_stepper *s, mo_stats *into) {
   long v;
   if (!s->mem || s->fresh) return;
-  if (IDAGetNumSteps(s->mem, &v) == IDA_SUCCESS) s->acc.steps += v;
-  if (IDAGetNumResEvals(s->mem, &v) == IDA_SUCCESS) s->acc.rhs_evals += v;
-  if (IDAGetNumErrTestFails(s->mem, &v) == IDA_SUCCESS) s->acc.err_fails += v;
-  if (IDAGetNumNonlinSolvIters(s->mem, &v) == IDA_SUCCESS) s->acc.nl_iters += v;
-  if (IDAGetNumNonlinSolvConvFails(s->mem, &v) == IDA_SUCCESS) s->acc.nl_fails += v;
-  if (IDAGetNumJacEvals(s->mem, &v) == IDALS_SUCCESS) s->acc.jac_evals += v;
-  if (IDAGetNumLinSolvSetups(s->mem, &v) == IDA_SUCCESS) s->acc.lin_setups += v;
-  if (IDAGetNumLinResEvals(s->mem, &v) == IDALS_SUCCESS) s->acc.rhs_evals += v;
+  if (IDAGetNumSteps(s->mem, &v) == IDA_SUCCESS) into->steps += v;
+  if (IDAGetNumResEvals(s->mem, &v) == IDA_SUCCESS) into->rhs_evals += v;
+  if (IDAGetNumErrTestFails(s->mem, &v) == IDA_SUCCESS) into->err_fails += v;
+  if (IDAGetNumNonlinSolvIters(s->mem, &v) == IDA_SUCCESS) into->nl_iters += v;
+  if (IDAGetNumNonlinSolvConvFails(s->mem, &v) == IDA_SUCCESS) into->nl_fails += v;
+  if (IDAGetNumJacEvals(s->mem, &v) == IDALS_SUCCESS) into->jac_evals += v;
+  if (IDAGetNumLinSolvSetups(s->mem, &v) == IDA_SUCCESS) into->lin_setups += v;
+  if (IDAGetNumLinResEvals(s->mem, &v) == IDALS_SUCCESS) into->rhs_evals += v;
 }
 
 static int fail_at(const ida_stepper *s, mo_error *err, int status, const char *what, double t) {
@@ -316,7 +316,7 @@ static int ida_start(mo_stepper *base, double t0, const double *y0, mo_error *er
   s->t = t0;
   if ((st = consistent(s, t0, y0, err)) != MO_OK) return st;
   if (!s->mem) return ida_create(s, t0, err);
-  harvest(s);
+  harvest(s, &s->acc);
   if (IDAReInit(s->mem, t0, s->yy, s->yp) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDAReInit failed: %s", d->solver_msg);
   s->fresh = 1;
@@ -365,7 +365,7 @@ static int ida_solve(ida_stepper *s, double tout, double tstop, double *t, int t
   for (int k = 0; flag == IDA_CONV_FAIL && tr > t_last && k < IDA_MAX_RECOVERIES; ++k) {
     mo_error e2;
     t_last = tr;
-    harvest(s);
+    harvest(s, &s->acc);
     if (consistent(s, tr, N_VGetArrayPointer(s->yy), &e2) != MO_OK) break;
     if (IDAReInit(s->mem, tr, s->yy, s->yp) != IDA_SUCCESS) break;
     if (isfinite(tstop) && IDASetStopTime(s->mem, tstop) != IDA_SUCCESS) break;
@@ -415,16 +415,8 @@ static int ida_dense(mo_stepper *base, double t, double *y, mo_error *err) {
 
 static void ida_stats(mo_stepper *base, mo_stats *st) {
   ida_stepper *s = (ida_stepper *)base;
-  mo_stats now = s->acc;
-  harvest(s); /* adds the live counters to acc; undo after copying */
-  st->steps += s->acc.steps;
-  st->rhs_evals += s->acc.rhs_evals;
-  st->jac_evals += s->acc.jac_evals;
-  st->lin_setups += s->acc.lin_setups;
-  st->err_fails += s->acc.err_fails;
-  st->nl_iters += s->acc.nl_iters;
-  st->nl_fails += s->acc.nl_fails;
-  s->acc = now;
+  mo_stats_add_counters(st, &s->acc);
+  harvest(s, st);
 }
 
 static long ida_steps(mo_stepper *base) {

@@ -289,12 +289,7 @@ int mo_cmd_sweep(int argc, char **argv) {
   st = mo_sweep_run(P, threads, mo_cli_interrupt_flag(), &R, &err);
   char dir[4096];
   if (st == MO_OK) {
-    if (out)
-      snprintf(dir, sizeof dir, "%s", out);
-    else {
-      json_t *nm = json_object_get(P->scene, "name");
-      snprintf(dir, sizeof dir, "results/%s", nm && json_is_string(nm) ? json_string_value(nm) : "sweep");
-    }
+    mo_args_out_dir(out, json_string_value(json_object_get(P->scene, "name")), dir, sizeof dir);
     st = mo_sweep_write(P, R, dir, "", &err);
   }
   if (st != MO_OK) {

@@ -9,6 +9,8 @@
 #ifndef MORPHO_ARGS_H
 #define MORPHO_ARGS_H
 
+#include <stddef.h>
+
 #include "morpho/status.h"
 
 /** Parser state over one command's arguments. */
@@ -46,6 +48,9 @@ int mo_args_method(mo_args *A, const char **out, mo_error *err);
 
 /** Consume a positional argument (only one allowed; options are rejected). */
 int mo_args_positional(mo_args *A, const char **out, mo_error *err);
+
+/** The output folder into buf: out if given (--out), else results/<name>. */
+void mo_args_out_dir(const char *out, const char *name, char *buf, size_t size);
 
 /** Error for a missing positional argument. */
 int mo_args_missing(const mo_args *A, const char *what, mo_error *err);

@@ -81,6 +81,9 @@ typedef struct mo_stats {
   double worst_stability_t; /**< and when, s */
 } mo_stats;
 
+/** Add the solver counters of from (steps to nl_fails) to to; the other fields are left alone. */
+void mo_stats_add_counters(mo_stats *to, const mo_stats *from);
+
 typedef struct mo_stepper mo_stepper;
 
 /** The mutable state of a simulation. */

@@ -22,8 +22,9 @@
  * Pareto check: the scene's default method and tolerance must not be beaten
  * by another run that reaches the same err_max in under half the time.  The
  * fastest such run (the rival) is reported either way, so that the margin
- * shows, and the verdict rests on the two timed again alternately (the
- * machine's speed drifts between the ladders, which run minutes apart).
+ * shows.  The verdict rests on the default and every run that could be its
+ * rival timed again in turn (the machine's speed drifts between the
+ * ladders, which run minutes apart).
  */
 #ifndef MORPHO_PRECISION_H
 #define MORPHO_PRECISION_H
@@ -59,10 +60,13 @@ typedef struct mo_wp_result {
   double cross_err_metric;
   int def;                /**< index of the default run (-1 if none) */
   int pareto_ok;          /**< the default is on the Pareto front */
-  int rival;              /**< the fastest other run at no larger err_max (-1 if none);
-                               the default is beaten if it takes under half the time */
-  int pareto_pairs;       /**< alternate timings of the default and the rival (0: none) */
-  double pareto_def_s;    /**< their minimum wall times, s, which decide the verdict */
+  int rival;              /**< the fastest other run at no larger err_max, as timed again
+                               (-1 if none); the default is beaten if it takes under half
+                               the time */
+  int pareto_candidates;  /**< runs timed again with the default for the verdict */
+  int pareto_rounds;      /**< rounds of those timings (0: the ladder's times were kept) */
+  double pareto_def_s;    /**< minimum wall times of the default and of the rival in those
+                               rounds, s, which decide the verdict */
   double pareto_rival_s;
 } mo_wp_result;
 
