@@ -76,6 +76,9 @@ void mo_data_free(mo_data *d) {
   free(d->v_guess);
   free(d->ydot);
   free(d->ytmp);
+  free(d->v_cycle);
+  free(d->b_cycle);
+  free(d->y_first);
   free(d->qev);
   trace_free(&d->trace);
   free(d->snaps);
@@ -161,6 +164,9 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   d->v_guess = calloc(nd, sizeof *d->v_guess);
   d->ydot = calloc(nd, sizeof *d->ydot);
   d->ytmp = calloc(nd, sizeof *d->ytmp);
+  d->v_cycle = calloc(2 * (na > 0 ? na : 1), sizeof *d->v_cycle);
+  d->b_cycle = calloc(na > 0 ? na : 1, sizeof *d->b_cycle);
+  d->y_first = calloc(nd, sizeof *d->y_first);
   d->acc_p = calloc(na, sizeof *d->acc_p);
   d->acc_k = calloc(na, sizeof *d->acc_k);
   d->qcap = qcap_of(m);
@@ -170,7 +176,7 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   d->root_flags = calloc((size_t)(m->nroot > 0 ? m->nroot : 1), sizeof *d->root_flags);
   int bad = !d->y || !d->v || !d->branch || !d->seg_p0 || !d->seg_slope || !d->p_dyn ||
             !d->dp_dyn || !d->p_src || !d->q_edge || !d->ga_edge || !d->gb_edge || !d->v_guess ||
-            !d->ydot || !d->ytmp || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||
+            !d->ydot || !d->ytmp || !d->v_cycle || !d->b_cycle || !d->y_first || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||
             !d->root_flags;
   for (size_t i = 0; !bad && i < na; ++i) {
     d->acc_p[i] = gsl_interp_accel_alloc();
@@ -190,12 +196,13 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   return MO_OK;
 }
 
-void mo_stats_add_counters(mo_stats *to, const mo_stats *from) {
-  to->steps += from->steps;
-  to->rhs_evals += from->rhs_evals;
-  to->jac_evals += from->jac_evals;
-  to->lin_setups += from->lin_setups;
-  to->err_fails += from->err_fails;
-  to->nl_iters += from->nl_iters;
-  to->nl_fails += from->nl_fails;
+void mo_stats_add_counters(mo_stats *to, const mo_stats *from, long k) {
+  to->steps += k * from->steps;
+  to->rhs_evals += k * from->rhs_evals;
+  to->jac_evals += k * from->jac_evals;
+  to->lin_setups += k * from->lin_setups;
+  to->err_fails += k * from->err_fails;
+  to->nl_iters += k * from->nl_iters;
+  to->nl_fails += k * from->nl_fails;
+  to->unstable_steps += k * from->unstable_steps;
 }

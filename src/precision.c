@@ -128,7 +128,7 @@ static void compare(const snapshot *ref, const snapshot *s, double T, mo_wp_poin
   if (extra > 0) p->err_snap = T; /* a spurious one */
 }
 
-static const char *label(const mo_wp_point *p) { return p->dense ? "cvode-bdf-dense" : mo_method_name(p->method); }
+const char *mo_wp_label(const mo_wp_point *p) { return p->dense ? "cvode-bdf-dense" : mo_method_name(p->method); }
 
 static double now_s(void) {
   struct timespec ts;
@@ -376,7 +376,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
         p->cycles = stats.cycles;
         compare(&ref, &cur, R->period, p);
         if (!o->quiet)
-          fprintf(stderr, "%s: %-15s %s %-9.3g %8.4f s  err %.2e  metric %.2e\n", spec->name, label(p),
+          fprintf(stderr, "%s: %-15s %s %-9.3g %8.4f s  err %.2e  metric %.2e\n", spec->name, mo_wp_label(p),
                   adaptive ? "rtol" : "h   ", knobs[k], wall, p->err_max, p->err_metric);
         if (wall > o->budget_s) {
           stop = 1;
@@ -384,7 +384,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
         }
       } else {
         snprintf(p->msg, sizeof p->msg, "%s", e2.msg);
-        if (!o->quiet) fprintf(stderr, "%s: %-15s %s %-9.3g failed: %s\n", spec->name, label(p), adaptive ? "rtol" : "h   ", knobs[k], e2.msg);
+        if (!o->quiet) fprintf(stderr, "%s: %-15s %s %-9.3g failed: %s\n", spec->name, mo_wp_label(p), adaptive ? "rtol" : "h   ", knobs[k], e2.msg);
         if (p->status == MO_EWORK && (adaptive || strstr(e2.msg, "wall-time limit"))) {
           stop = 1;
           snprintf(stop_why, sizeof stop_why, "skipped: a looser tolerance already needed too much work");
@@ -466,7 +466,7 @@ int mo_wp_write(const mo_wp_result *R, const char *dir, mo_error *err) {
     for (char *q = msg; *q; ++q)
       if (*q == ',' || *q == '"' || *q == '\n') *q = ';';
     int ok = p->status == MO_OK;
-    mo_sb_printf(&b, "%s,%s,%s,%.6g,%s,", R->scene, label(p), mo_method_adaptive(p->method) ? "rtol" : "h",
+    mo_sb_printf(&b, "%s,%s,%s,%.6g,%s,", R->scene, mo_wp_label(p), mo_method_adaptive(p->method) ? "rtol" : "h",
                  p->knob, status_text(p->status));
     if (ok)
       mo_sb_printf(&b, "%.6g,%ld,%ld,%ld,%d,%.6g,%.6g,%.6g,%.6g,", p->wall_s, p->steps, p->rhs_evals, p->jac_evals, p->cycles,
@@ -502,7 +502,7 @@ int mo_wp_write(const mo_wp_result *R, const char *dir, mo_error *err) {
         int mine = m == MO_METHOD_COUNT ? p->dense : (!p->dense && p->method == m);
         if (mine && p->status == MO_OK && p->err_max > 0.0) {
           any = 1;
-          lab = label(p);
+          lab = mo_wp_label(p);
         }
       }
       if (!any) continue;
@@ -581,7 +581,7 @@ int mo_cmd_precision(int argc, char **argv) {
                R->pareto_ok ? "on the Pareto front" : "NOT on the Pareto front");
         if (R->rival >= 0)
           printf("; fastest rival at no larger error %s at %g, %.0f%% of the default's time (%d candidates, %d rounds)",
-                 mo_method_name(R->pt[R->rival].method), R->pt[R->rival].knob, 100.0 * R->pareto_rival_s / R->pareto_def_s,
+                 mo_wp_label(&R->pt[R->rival]), R->pt[R->rival].knob, 100.0 * R->pareto_rival_s / R->pareto_def_s,
                  R->pareto_candidates, R->pareto_rounds);
         printf("\n");
       }

@@ -254,7 +254,7 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
         char kn[64];
         if (f >= 0) {
           knob_text(&W->pt[f], kn, sizeof kn);
-          mo_sb_printf(&b, "| %.0e | %s, %s | %.3g ms |\n", targets[t], W->pt[f].dense ? "cvode-bdf-dense" : mo_method_name(W->pt[f].method),
+          mo_sb_printf(&b, "| %.0e | %s, %s | %.3g ms |\n", targets[t], mo_wp_label(&W->pt[f]),
                        kn, W->pt[f].wall_s * 1e3);
         } else {
           mo_sb_printf(&b, "| %.0e | none reached it | |\n", targets[t]);
@@ -272,7 +272,7 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
           mo_sb_printf(&b, ": the default and %d candidate rival%s at no larger error, timed again in turn (%d rounds, "
                        "minimum of each), put %s at %s (error %.1e) fastest: %.3g ms against the default's %.3g ms, "
                        "%.0f %% of its time.\n\n", W->pareto_candidates, W->pareto_candidates == 1 ? "" : "s",
-                       W->pareto_rounds, mo_method_name(q->method), kn, q->err_max, W->pareto_rival_s * 1e3,
+                       W->pareto_rounds, mo_wp_label(q), kn, q->err_max, W->pareto_rival_s * 1e3,
                        W->pareto_def_s * 1e3, 100.0 * W->pareto_rival_s / W->pareto_def_s);
         } else {
           mo_sb_printf(&b, ": no other run reaches its error.\n\n");

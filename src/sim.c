@@ -549,16 +549,8 @@ int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
     mo_system_state(m, d, d->ydot, d->y);
   }
   size_t na = (size_t)m->nact;
-  double *v_start = malloc(2 * na * sizeof *v_start);
-  int *b_start = malloc(na * sizeof *b_start);
-  double *y_first = malloc((size_t)(m->ndyn > 0 ? m->ndyn : 1) * sizeof *y_first);
-  if (!v_start || !b_start || !y_first) {
-    free(v_start);
-    free(b_start);
-    free(y_first);
-    return mo_fail(err, MO_ENOMEM, "out of memory");
-  }
-  double *v_end = v_start + na;
+  double *v_start = d->v_cycle, *v_end = d->v_cycle + na, *y_first = d->y_first;
+  int *b_start = d->b_cycle;
   memcpy(y_first, d->y, (size_t)m->ndyn * sizeof *d->y);
   mo_stats s0;
   memset(&s0, 0, sizeof s0);
@@ -598,21 +590,14 @@ int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
     mo_stats s1;
     memset(&s1, 0, sizeof s1);
     d->stepper->ops->stats(d->stepper, &s1);
-    d->stats.steps = s1.steps - s0.steps;
-    d->stats.rhs_evals = s1.rhs_evals - s0.rhs_evals;
-    d->stats.jac_evals = s1.jac_evals - s0.jac_evals;
-    d->stats.lin_setups = s1.lin_setups - s0.lin_setups;
-    d->stats.err_fails = s1.err_fails - s0.err_fails;
-    d->stats.nl_iters = s1.nl_iters - s0.nl_iters;
-    d->stats.nl_fails = s1.nl_fails - s0.nl_fails;
-    d->stats.unstable_steps = s1.unstable_steps - s0.unstable_steps;
+    /* this run's counters: the stepper's now less those at the start (the
+     * stepper lives across runs; d->stats was zeroed by mo_data_bind) */
+    mo_stats_add_counters(&d->stats, &s1, 1);
+    mo_stats_add_counters(&d->stats, &s0, -1);
     d->stats.worst_stability = s1.worst_stability;
     d->stats.worst_stability_t = s1.worst_stability_t;
   }
   if (st == MO_OK) pair_dynamic_snaps(&r);
-  free(v_start);
-  free(b_start);
-  free(y_first);
   d->stats.wall_s = now_s() - wall0;
   return st;
 }

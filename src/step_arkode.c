@@ -253,7 +253,7 @@ static int ark_dense(mo_stepper *base, double t, double *y, mo_error *err) {
 
 static void ark_stats(mo_stepper *base, mo_stats *st) {
   ark_stepper *s = (ark_stepper *)base;
-  mo_stats_add_counters(st, &s->acc);
+  mo_stats_add_counters(st, &s->acc, 1);
   harvest(s, st);
 }
 

@@ -214,7 +214,7 @@ static int cv_dense(mo_stepper *base, double t, double *y, mo_error *err) {
 
 static void cv_stats(mo_stepper *base, mo_stats *st) {
   cv_stepper *s = (cv_stepper *)base;
-  mo_stats_add_counters(st, &s->acc);
+  mo_stats_add_counters(st, &s->acc, 1);
   harvest(s, st);
 }
 

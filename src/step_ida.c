@@ -415,7 +415,7 @@ static int ida_dense(mo_stepper *base, double t, double *y, mo_error *err) {
 
 static void ida_stats(mo_stepper *base, mo_stats *st) {
   ida_stepper *s = (ida_stepper *)base;
-  mo_stats_add_counters(st, &s->acc);
+  mo_stats_add_counters(st, &s->acc, 1);
   harvest(s, st);
 }
 

@@ -81,8 +81,9 @@ typedef struct mo_stats {
   double worst_stability_t; /**< and when, s */
 } mo_stats;
 
-/** Add the solver counters of from (steps to nl_fails) to to; the other fields are left alone. */
-void mo_stats_add_counters(mo_stats *to, const mo_stats *from);
+/** to += k * from for the solver counters (steps to nl_fails and
+ * unstable_steps); the other fields are left alone. */
+void mo_stats_add_counters(mo_stats *to, const mo_stats *from, long k);
 
 typedef struct mo_stepper mo_stepper;
 
@@ -115,6 +116,9 @@ typedef struct mo_data {
   double *v_guess;          /**< level 3: last volume found per dynamic actuator */
   double *ydot;             /**< derivative scratch (ndyn) */
   double *ytmp;             /**< state scratch (ndyn) */
+  double *v_cycle;          /**< volumes at the cycle's start and end (2 nact) */
+  int *b_cycle;             /**< branches at the cycle's start (nact) */
+  double *y_first;          /**< ODE state at t = 0, for the mass balance (ndyn) */
   gsl_interp_accel **acc_p; /**< PV accelerators per actuator */
   gsl_interp_accel **acc_k; /**< KV accelerators per actuator */
 

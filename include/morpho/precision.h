@@ -70,6 +70,9 @@ typedef struct mo_wp_result {
   double pareto_rival_s;
 } mo_wp_result;
 
+/** A run's method as charted: its name, or "cvode-bdf-dense" for the dense-solver variant. */
+const char *mo_wp_label(const mo_wp_point *p);
+
 /** Options. */
 typedef struct mo_wp_options {
   int runs;          /**< repetitions for the minimum wall time (default 3) */
