@@ -43,11 +43,11 @@ if(NOT SUNDIALS_VERSION_MAJOR EQUAL 6)
   message(FATAL_ERROR "morpho needs SUNDIALS 6.x, found major version ${SUNDIALS_VERSION_MAJOR}")
 endif()
 
-file(GLOB MORPHO_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
-list(REMOVE_ITEM MORPHO_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/main.c)
+file(GLOB_RECURSE MORPHO_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
+list(REMOVE_ITEM MORPHO_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/cli/main.c)
 add_library(morpho_lib STATIC ${MORPHO_LIB_SOURCES})
 set_target_properties(morpho_lib PROPERTIES OUTPUT_NAME morpho)
-target_include_directories(morpho_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${SUNDIALS_INCLUDE_DIR})
+target_include_directories(morpho_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src ${SUNDIALS_INCLUDE_DIR})
 target_compile_definitions(morpho_lib PUBLIC
   MORPHO_VERSION="${PROJECT_VERSION}"
   MORPHO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
@@ -55,7 +55,7 @@ target_compile_definitions(morpho_lib PUBLIC
 target_link_libraries(morpho_lib PUBLIC PkgConfig::GSL PkgConfig::JANSSON PkgConfig::NLOPT
   ${SUNDIALS_LIBRARIES} Threads::Threads m)
 
-add_executable(morpho src/main.c)
+add_executable(morpho src/cli/main.c)
 target_link_libraries(morpho PRIVATE morpho_lib)
 
 enable_testing()

@@ -19,8 +19,8 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "morpho/restrictor.h"
-#include "morpho/run.h"
+#include "physics/restrictor.h"
+#include "run/run.h"
 #include "testutil.h"
 
 static char path[4096];

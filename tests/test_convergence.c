@@ -18,7 +18,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "morpho/run.h"
+#include "run/run.h"
 #include "testutil.h"
 
 static int run_scene(const char *path, void (*tweak)(mo_spec *), mo_run *r) {

@@ -1,5 +1,5 @@
 /*
- * test_curve.c: actuator curves (morpho/curve.h).
+ * test_curve.c: actuator curves (physics/curve.h).
  *
  *  - Steffen interpolation against an independent implementation of
  *    Steffen's (1990) interior slopes and the cubic Hermite form;
@@ -15,7 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "morpho/curve.h"
+#include "physics/curve.h"
 #include "testutil.h"
 
 static double sgn(double x) { return (x > 0.0) - (x < 0.0); }

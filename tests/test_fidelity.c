@@ -19,9 +19,9 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "morpho/fidelity.h"
-#include "morpho/run.h"
-#include "morpho/system.h"
+#include "lab/fidelity.h"
+#include "run/run.h"
+#include "engine/system.h"
 #include "testutil.h"
 
 static char path[4096];

@@ -1,5 +1,5 @@
 /*
- * test_jsonloc.c: source locations of JSON values (morpho/jsonloc.h).
+ * test_jsonloc.c: source locations of JSON values (base/jsonloc.h).
  * Every expected line:col below was counted by hand from the text (columns
  * in characters, 1-based; a UTF-8 character is one column).
  */
@@ -7,8 +7,8 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "morpho/jsonloc.h"
-#include "morpho/spec.h"
+#include "base/jsonloc.h"
+#include "load/spec.h"
 #include "testutil.h"
 
 /* Lines of the main text (UTF-8 in the source: u-umlaut, e-acute, a right

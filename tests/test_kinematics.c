@@ -1,10 +1,10 @@
 /*
  * test_kinematics.c: constant-curvature arcs, chains and the shoelace area
- * (morpho/kinematics.h).
+ * (physics/kinematics.h).
  */
 #include <stdio.h>
 
-#include "morpho/kinematics.h"
+#include "physics/kinematics.h"
 #include "testutil.h"
 
 /* Closed forms of one arc from heading 0 (pointing +y, bending to +x for

@@ -45,12 +45,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "morpho/method.h"
-#include "morpho/restrictor.h"
-#include "morpho/run.h"
-#include "morpho/sim.h"
-#include "morpho/stepper.h"
-#include "morpho/system.h"
+#include "engine/steppers/method.h"
+#include "physics/restrictor.h"
+#include "run/run.h"
+#include "engine/sim.h"
+#include "engine/steppers/stepper.h"
+#include "engine/system.h"
 #include "testutil.h"
 
 static char path_buf[4096];

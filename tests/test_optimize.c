@@ -21,8 +21,8 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "morpho/optimize.h"
-#include "morpho/sweep.h"
+#include "design/optimize.h"
+#include "design/sweep.h"
 #include "testutil.h"
 
 static char path[4096];

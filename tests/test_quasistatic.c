@@ -13,8 +13,8 @@
 #include <math.h>
 #include <stdio.h>
 
-#include "morpho/run.h"
-#include "morpho/sim.h"
+#include "run/run.h"
+#include "engine/sim.h"
 #include "testutil.h"
 
 static char path[4096];

@@ -17,8 +17,8 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "morpho/output.h"
-#include "morpho/run.h"
+#include "report/output.h"
+#include "run/run.h"
 #include "testutil.h"
 
 static const char *scenes[] = {"fig3-config1", "fig3-config2", "fig3-config3", "fig3-config4", "fig4-metachrony"};

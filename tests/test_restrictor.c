@@ -1,12 +1,12 @@
 /*
- * test_restrictor.c: restrictor flow laws (morpho/restrictor.h): laminar,
+ * test_restrictor.c: restrictor flow laws (physics/restrictor.h): laminar,
  * Darcy with its regularised core, the Reynolds-number regime law, inverses,
  * slopes, Reynolds number, law names and the default fluid.
  */
 #include <stdio.h>
 #include <string.h>
 
-#include "morpho/restrictor.h"
+#include "physics/restrictor.h"
 #include "testutil.h"
 
 /* A needle like the paper's: bore 0.17 mm, length 10 mm, air. */

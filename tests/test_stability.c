@@ -25,7 +25,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "morpho/run.h"
+#include "run/run.h"
 #include "testutil.h"
 
 static char path[4096];

@@ -1,12 +1,12 @@
 /*
  * test_waveform.c: periodic piecewise-linear pressure signals
- * (morpho/waveform.h): trapezoid corners, zero-length phases, delay,
+ * (physics/waveform.h): trapezoid corners, zero-length phases, delay,
  * periodicity, point lists with t0 != 0 and a jump, corner listing and range.
  */
 #include <stdio.h>
 #include <string.h>
 
-#include "morpho/waveform.h"
+#include "physics/waveform.h"
 #include "testutil.h"
 
 /* Values are linear interpolations of corner values of order 3e5 Pa at

@@ -1,0 +1,88 @@
+/*
+ * analysis/analysis.h: metrics of the converged cycle.
+ *
+ * From the recorded trace (engine/data.h):
+ *  - per actuator: volume, pressure and curvature ranges, the curvature
+ *    stroke kappa_max - kappa_min (1/m), snap events, samples outside its
+ *    curve table (linearly extrapolated: counted as a warning);
+ *  - cilium: the tip path (physics/kinematics.h) and its enclosed area by the
+ *    shoelace formula over every sample (grid, snap paths, roots), signed
+ *    (counter-clockwise positive) and absolute, in m^2; the net flow speed
+ *    estimate 0.5 A f / h of the paper (efficiency 0.5, frequency f = 1/T,
+ *    channel height h);
+ *  - array: for each actuator the times its curvature rises through and
+ *    falls back through the middle of its stroke (first up-crossing after
+ *    the curvature minimum, first down-crossing after the maximum, linear
+ *    interpolation between samples); neighbour delays wrapped into
+ *    (-T/2, T/2] and averaged along the array; wave speed = spacing / delay;
+ *    phase shift = 2 pi delay / T; the tips' vertical drop for the kymograph;
+ *  - each restrictor's largest Reynolds number over the cycle;
+ *  - warnings (no periodic convergence, extrapolation, ambiguous crossings,
+ *    mass-balance mismatch, the model's own).
+ */
+#ifndef MORPHO_ANALYSIS_H
+#define MORPHO_ANALYSIS_H
+
+#include "engine/data.h"
+#include "engine/model.h"
+#include "morpho/status.h"
+
+/** Per-actuator metrics. */
+typedef struct mo_act_metrics {
+  double v_min, v_max;         /**< volume range, m^3 */
+  double p_min, p_max;         /**< pressure range, Pa */
+  double kappa_min, kappa_max; /**< curvature range, 1/m */
+  double stroke;               /**< curvature stroke, 1/m */
+  double stroke_volume;        /**< volume stroke, m^3 */
+  int outside;                 /**< samples outside the curve table */
+  double outside_v;            /**< the farthest such volume, m^3 */
+  double drop_max;             /**< largest tip drop as a single arc, m */
+  double t_rise, t_fall;       /**< mid-stroke crossing times, s (NaN if none) */
+  int n_rise, n_fall;          /**< how many such crossings the cycle has */
+  int nsnap;                   /**< snaps in the cycle */
+} mo_act_metrics;
+
+/** All metrics of a run. */
+typedef struct mo_metrics {
+  int nact;
+  mo_act_metrics *act;          /**< per actuator */
+  int has_cilium;
+  double area_signed;           /**< m^2 */
+  double area;                  /**< |area_signed|, m^2 */
+  double flow_speed;            /**< 0.5 A / (T h), m/s */
+  int has_array;
+  double delay_inflation;       /**< mean neighbour delay on inflation, s */
+  double delay_deflation;       /**< ... on deflation, s */
+  double speed_inflation;       /**< spacing / delay, m/s (NaN if delay 0) */
+  double speed_deflation;
+  double phase_inflation;       /**< 2 pi delay / T, rad */
+  double phase_deflation;
+  int nedge;
+  double *re_max;               /**< largest Reynolds number per active edge */
+  double mass_balance_error;    /**< |supplied - stored| / scale (NaN if not tracked) */
+  int nwarn;
+  char **warn;                  /**< warnings, one line each */
+} mo_metrics;
+
+/** Compute the metrics of the run in d (after mo_simulate). */
+int mo_analyze(const mo_model *m, mo_data *d, mo_metrics **out, mo_error *err);
+
+/** Free metrics; NULL is a no-op. */
+void mo_metrics_free(mo_metrics *mt);
+
+/** Curvature of actuator a at trace sample i. */
+double mo_trace_kappa(const mo_model *m, mo_data *d, int i, int a);
+
+/** Tip position of the cilium at trace sample i (kbuf: nseg doubles of scratch). */
+void mo_trace_tip(const mo_model *m, mo_data *d, int i, double *kbuf, double *x, double *y);
+
+/**
+ * Volumetric flow through active edge e at trace sample i, m^3/s, from the
+ * sample's node pressures (the flow law at the scene's density).
+ */
+double mo_trace_flow(const mo_model *m, mo_data *d, int i, int e);
+
+/** Wrap a delay into (-T/2, T/2]. */
+double mo_wrap_delay(double delay, double T);
+
+#endif

@@ -1,0 +1,39 @@
+/*
+ * base/jsonloc.h: source locations of the values in a JSON text.
+ *
+ * jansson parses JSON into values but keeps no positions.  The locator scans
+ * the same (already validated) text once and records, for every value, its
+ * path (`sources[0].waveform.high`, `restrictors[1]`, "" for the root) and
+ * the line and column (1-based; columns count characters, as jansson's do)
+ * of the value and, for object members, of the key.
+ */
+#ifndef MORPHO_JSONLOC_H
+#define MORPHO_JSONLOC_H
+
+#include <stddef.h>
+
+/** A position in a text file (1-based; 0 means unknown). */
+typedef struct mo_loc {
+  int line; /**< line number */
+  int col;  /**< column, in characters */
+} mo_loc;
+
+/** Path-to-position index of one JSON text. */
+typedef struct mo_jsonloc mo_jsonloc;
+
+/**
+ * Index the values of a JSON text of len bytes.  The text must be valid JSON
+ * (parse it with jansson first).  Returns NULL when out of memory.
+ */
+mo_jsonloc *mo_jsonloc_make(const char *text, size_t len);
+
+/** Free a locator; NULL is a no-op. */
+void mo_jsonloc_free(mo_jsonloc *L);
+
+/** Position of the value at path (unknown -> {0,0}); NULL locator allowed. */
+mo_loc mo_jsonloc_value(const mo_jsonloc *L, const char *path);
+
+/** Position of the key of the member at path (the value's if not a member). */
+mo_loc mo_jsonloc_key(const mo_jsonloc *L, const char *path);
+
+#endif

@@ -1,0 +1,108 @@
+/* jsonpath.c: path access into jansson trees (see base/jsonpath.h). */
+#include "base/jsonpath.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Walk to the parent of the last component; returns the parent and fills
+ * the last component (key, or index when *is_index). */
+static json_t *walk(json_t *root, const char *path, char *key, size_t keylen, long *index, int *is_index,
+                    char *why, size_t whylen) {
+  json_t *cur = root;
+  const char *p = path;
+  if (!*p) {
+    snprintf(why, whylen, "empty path");
+    return NULL;
+  }
+  for (;;) {
+    /* one component: key or [index] */
+    char k[256];
+    long idx = -1;
+    int isidx = 0;
+    if (*p == '[') {
+      char *end;
+      idx = strtol(p + 1, &end, 10);
+      if (end == p + 1 || *end != ']' || idx < 0) {
+        snprintf(why, whylen, "bad index at '%s'", p);
+        return NULL;
+      }
+      isidx = 1;
+      p = end + 1;
+    } else {
+      size_t n = strcspn(p, ".[");
+      if (n == 0 || n >= sizeof k) {
+        snprintf(why, whylen, "bad component at '%s'", p);
+        return NULL;
+      }
+      memcpy(k, p, n);
+      k[n] = '\0';
+      p += n;
+    }
+    int last = *p == '\0';
+    if (!last && *p == '.') {
+      ++p;
+      if (!*p) {
+        snprintf(why, whylen, "path ends with '.'");
+        return NULL;
+      }
+    }
+    if (last) {
+      if (isidx) {
+        *is_index = 1;
+        *index = idx;
+      } else {
+        *is_index = 0;
+        snprintf(key, keylen, "%s", k);
+      }
+      return cur;
+    }
+    if (isidx) {
+      if (!json_is_array(cur) || (size_t)idx >= json_array_size(cur)) {
+        snprintf(why, whylen, "no element [%ld]", idx);
+        return NULL;
+      }
+      cur = json_array_get(cur, (size_t)idx);
+    } else {
+      if (!json_is_object(cur) || !(cur = json_object_get(cur, k))) {
+        snprintf(why, whylen, "no '%s'", k);
+        return NULL;
+      }
+    }
+  }
+}
+
+json_t *mo_jsonpath_get(json_t *root, const char *path) {
+  char key[256], why[128];
+  long idx;
+  int isidx;
+  json_t *parent = walk(root, path, key, sizeof key, &idx, &isidx, why, sizeof why);
+  if (!parent) return NULL;
+  if (isidx) return json_is_array(parent) && (size_t)idx < json_array_size(parent) ? json_array_get(parent, (size_t)idx) : NULL;
+  return json_is_object(parent) ? json_object_get(parent, key) : NULL;
+}
+
+int mo_jsonpath_set(json_t *root, const char *path, json_t *value, char *why, size_t whylen) {
+  char key[256];
+  long idx;
+  int isidx;
+  json_t *parent = walk(root, path, key, sizeof key, &idx, &isidx, why, whylen);
+  if (!parent) {
+    json_decref(value);
+    return -1;
+  }
+  if (isidx) {
+    if (!json_is_array(parent) || (size_t)idx >= json_array_size(parent)) {
+      snprintf(why, whylen, "no element [%ld]", idx);
+      json_decref(value);
+      return -1;
+    }
+    return json_array_set_new(parent, (size_t)idx, value) == 0 ? 0 : -1;
+  }
+  if (!json_is_object(parent)) {
+    snprintf(why, whylen, "'%s' is not inside an object", key);
+    json_decref(value);
+    return -1;
+  }
+  return json_object_set_new(parent, key, value) == 0 ? 0 : -1;
+}

@@ -1,0 +1,268 @@
+/*
+ * bench.c: `morpho bench` (see cli/bench.h).  Wall times are measured
+ * with CLOCK_MONOTONIC around the library calls only (no file output).
+ */
+#include "cli/bench.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cli/args.h"
+#include "base/fsutil.h"
+#include "engine/steppers/method.h"
+#include "design/optimize.h"
+#include "lab/precision.h"
+#include "run/run.h"
+#include "engine/sim.h"
+#include "base/strbuf.h"
+#include "design/sweep.h"
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cmp_d(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+double mo_median(const double *x, int n) {
+  double *c = malloc((size_t)n * sizeof *c);
+  if (!c) return NAN;
+  memcpy(c, x, (size_t)n * sizeof *c);
+  qsort(c, (size_t)n, sizeof *c, cmp_d);
+  double m = n % 2 ? c[n / 2] : 0.5 * (c[n / 2 - 1] + c[n / 2]);
+  free(c);
+  return m;
+}
+
+typedef struct bench_ctx {
+  const char *problems, *out;
+  int runs;
+  mo_strbuf md;
+} bench_ctx;
+
+static const char *paper_scenes[] = {"fig3-config1", "fig3-config2", "fig3-config3", "fig3-config4", "fig4-metachrony"};
+
+static int bench_scenes(bench_ctx *B, mo_error *err) {
+  mo_strbuf csv = {0};
+  mo_sb_printf(&csv, "scene,method,rtol,runs,median_wall_s,min_wall_s,cycles,median_wall_per_cycle_s,steps,rhs_evals\n");
+  mo_sb_printf(&B->md, "## Simulating the paper's scenes\n\nMedian of %d runs of `mo_simulate` (load and file output "
+                       "excluded), default settings.\n\n| scene | method | cycles | median wall | per cycle | steps |\n"
+                       "|---|---|---|---|---|---|\n",
+               B->runs);
+  printf("%-18s %-12s %7s %12s %12s %8s\n", "scene", "method", "cycles", "median wall", "per cycle", "steps");
+  for (size_t i = 0; i < sizeof paper_scenes / sizeof paper_scenes[0]; ++i) {
+    char path[4096];
+    snprintf(path, sizeof path, "%s/%s.json", B->problems, paper_scenes[i]);
+    mo_run r;
+    mo_run_opts o = mo_run_opts_default();
+    int st = mo_run_load(&r, path, &o, NULL, err);
+    double *w = calloc((size_t)B->runs, sizeof *w);
+    if (!w) st = mo_fail(err, MO_ENOMEM, "out of memory");
+    for (int k = 0; st == MO_OK && k < B->runs; ++k) {
+      double t0 = now_s();
+      st = mo_simulate(r.model, r.data, err);
+      w[k] = now_s() - t0;
+    }
+    if (st != MO_OK) {
+      free(w);
+      mo_run_free(&r);
+      mo_sb_free(&csv);
+      return st;
+    }
+    double med = mo_median(w, B->runs), mn = w[0];
+    for (int k = 1; k < B->runs; ++k) mn = fmin(mn, w[k]);
+    int cyc = r.data->stats.cycles;
+    const char *meth = r.model->ndyn ? mo_method_name(r.model->set.method) : "quasi-static";
+    printf("%-18s %-12s %7d %10.3f ms %10.3f ms %8ld\n", paper_scenes[i], meth, cyc, med * 1e3, med / cyc * 1e3,
+           r.data->stats.steps);
+    mo_sb_printf(&csv, "%s,%s,%g,%d,%.6g,%.6g,%d,%.6g,%ld,%ld\n", paper_scenes[i], meth, r.model->set.rtol, B->runs, med, mn,
+                 cyc, med / cyc, r.data->stats.steps, r.data->stats.rhs_evals);
+    mo_sb_printf(&B->md, "| %s | %s | %d | %.3f ms | %.3f ms | %ld |\n", paper_scenes[i], meth, cyc, med * 1e3,
+                 med / cyc * 1e3, r.data->stats.steps);
+    free(w);
+    mo_run_free(&r);
+  }
+  mo_sb_printf(&B->md, "\n");
+  char path[4096];
+  snprintf(path, sizeof path, "%s/scenes.csv", B->out);
+  int st = mo_write_file(path, mo_sb_str(&csv), csv.n, err);
+  mo_sb_free(&csv);
+  return st;
+}
+
+static int bench_optimizer(bench_ctx *B, mo_error *err) {
+  char path[4096];
+  mo_strbuf csv = {0};
+  mo_sb_printf(&csv, "quantity,threads,value,unit\n");
+  /* 1. simulations per second on configuration 4, one thread, through the
+   * optimiser's evaluator (spec from JSON, compile, simulate, analyse) */
+  mo_problem *P = NULL;
+  snprintf(path, sizeof path, "%s/opt-waveform-area.json", B->problems);
+  int st = mo_problem_load(path, 0, &P, err);
+  double sims_per_s = NAN;
+  if (st == MO_OK) {
+    mo_evaluator *E = NULL;
+    st = mo_evaluator_make(P, &E, err);
+    /* the scene's own design: NM-low pair, configuration 4's waveform and needle */
+    double x[5] = {1.0, 12.0, 5.0, 1.7e-4, 0.010};
+    int comb = 1 * 3 + 1;
+    mo_eval e;
+    int n = 0;
+    double t0 = now_s(), t1 = t0;
+    while (st == MO_OK && (t1 - t0 < 3.0 || n < 20)) {
+      st = mo_evaluate(E, comb, x, &e);
+      ++n;
+      t1 = now_s();
+    }
+    if (st == MO_OK && !e.ok) st = mo_fail(err, MO_ESOLVER, "configuration 4 failed in the evaluator: %s", e.msg);
+    sims_per_s = n / (t1 - t0);
+    if (st == MO_OK) {
+      printf("configuration 4 through the evaluator: %.1f simulations/s on 1 thread (%d runs, %.1f mm^2)\n", sims_per_s, n,
+             e.area * 1e6);
+      mo_sb_printf(&csv, "config4_simulations_per_second,1,%.6g,1/s\n", sims_per_s);
+    }
+    mo_evaluator_free(E);
+  }
+  /* 2. the S5 sweep on 1 and 2 threads */
+  double sweep_w[2] = {NAN, NAN};
+  mo_problem *S = NULL;
+  if (st == MO_OK) {
+    snprintf(path, sizeof path, "%s/figS5-sweep.json", B->problems);
+    st = mo_problem_load(path, 1, &S, err);
+  }
+  for (int th = 1; st == MO_OK && th <= 2; ++th) {
+    double w[16];
+    int runs = B->runs < 16 ? B->runs : 16;
+    for (int k = 0; st == MO_OK && k < runs; ++k) {
+      mo_sweep_result *R = NULL;
+      double t0 = now_s();
+      st = mo_sweep_run(S, th, NULL, &R, err);
+      w[k] = now_s() - t0;
+      mo_sweep_result_free(R);
+    }
+    if (st == MO_OK) {
+      sweep_w[th - 1] = mo_median(w, runs);
+      printf("Figure S5 sweep (%d points incl. reference): %.3f s on %d thread%s (median of %d)\n", 62, sweep_w[th - 1], th,
+             th == 1 ? "" : "s", runs);
+      mo_sb_printf(&csv, "s5_sweep_wall,%d,%.6g,s\n", th, sweep_w[th - 1]);
+    }
+  }
+  mo_problem_free(S);
+  /* 3. the same multistart with 1 and 2 threads */
+  double ms_w[2] = {NAN, NAN};
+  long ms_evals = 0;
+  for (int th = 1; st == MO_OK && th <= 2; ++th) {
+    mo_opt_options o = mo_opt_options_default();
+    o.threads = th;
+    o.starts = 2;
+    o.max_evals = 40;
+    mo_opt_result *R = NULL;
+    st = mo_optimize(P, &o, &R, err);
+    if (st == MO_OK) {
+      ms_w[th - 1] = R->wall_s;
+      ms_evals = R->evals;
+    }
+    mo_opt_result_free(R);
+  }
+  mo_problem_free(P);
+  if (st == MO_OK) {
+    double sp = ms_w[0] / ms_w[1];
+    printf("multistart (opt-waveform-area, 9 pairings x 2 starts x <= 40 evaluations, %ld evaluations): %.2f s on 1 "
+           "thread, %.2f s on 2 threads, speed-up %.2f\n",
+           ms_evals, ms_w[0], ms_w[1], sp);
+    mo_sb_printf(&csv, "multistart_wall,1,%.6g,s\nmultistart_wall,2,%.6g,s\nmultistart_speedup,2,%.6g,1\n", ms_w[0], ms_w[1], sp);
+    mo_sb_printf(&B->md,
+                 "## Optimiser\n\n| quantity | 1 thread | 2 threads |\n|---|---|---|\n"
+                 "| configuration 4 simulations per second (evaluator: load, compile, simulate, analyse) | %.1f | |\n"
+                 "| Figure S5 sweep, 62 points, wall time (median of %d) | %.3f s | %.3f s (speed-up %.2f) |\n"
+                 "| multistart, opt-waveform-area with 2 starts x <= 40 evaluations (%ld evaluations) | %.2f s | %.2f s (speed-up %.2f) |\n\n",
+                 sims_per_s, B->runs < 16 ? B->runs : 16, sweep_w[0], sweep_w[1], sweep_w[0] / sweep_w[1], ms_evals,
+                 ms_w[0], ms_w[1], sp);
+    snprintf(path, sizeof path, "%s/optimizer.csv", B->out);
+    st = mo_write_file(path, mo_sb_str(&csv), csv.n, err);
+  }
+  mo_sb_free(&csv);
+  return st;
+}
+
+static const char *bench_help =
+    "usage: morpho bench [scenes | optimizer | precision SCENE.json] [options]\n"
+    "\n"
+    "Timings (nothing here is asserted by the tests).  Without a subcommand,\n"
+    "scenes and optimizer.  Writes CSV files and a markdown summary into DIR.\n"
+    "\n"
+    "options:\n"
+    "  --problems DIR   scenes (default problems)\n"
+    "  --out DIR        output folder (default results/bench)\n"
+    "  --runs N         repetitions for medians (default 7)\n"
+    "  --help           this text\n"
+    "precision options: see morpho bench precision --help\n";
+
+int mo_cmd_bench(int argc, char **argv) {
+  if (argc >= 1 && !strcmp(argv[0], "precision")) return mo_cmd_precision(argc - 1, argv + 1);
+  mo_args A;
+  mo_args_init(&A, "bench", argc, argv);
+  bench_ctx B;
+  memset(&B, 0, sizeof B);
+  B.problems = "problems";
+  B.out = "results/bench";
+  B.runs = 7;
+  int do_scenes = 0, do_opt = 0;
+  mo_error err;
+  int st = MO_OK;
+  while (st == MO_OK && mo_args_more(&A)) {
+    if (mo_args_is(&A, "--help")) {
+      fputs(bench_help, stdout);
+      return 0;
+    } else if (mo_args_is(&A, "--problems")) {
+      st = mo_args_string(&A, &B.problems, &err);
+    } else if (mo_args_is(&A, "--out")) {
+      st = mo_args_string(&A, &B.out, &err);
+    } else if (mo_args_is(&A, "--runs")) {
+      st = mo_args_int(&A, 1, 1000, &B.runs, &err);
+    } else if (mo_args_is(&A, "scenes")) {
+      mo_args_skip(&A);
+      do_scenes = 1;
+    } else if (mo_args_is(&A, "optimizer")) {
+      mo_args_skip(&A);
+      do_opt = 1;
+    } else {
+      const char *x = NULL;
+      st = mo_args_positional(&A, &x, &err);
+      if (st == MO_OK)
+        st = mo_fail(&err, MO_EARG, "morpho bench: argv[%d]: unknown benchmark '%s', expected scenes, optimizer or precision",
+                     A.i + A.offset - 1, x);
+    }
+  }
+  if (st != MO_OK) {
+    fprintf(stderr, "%s\n", err.msg);
+    return 2;
+  }
+  if (!do_scenes && !do_opt) do_scenes = do_opt = 1;
+  if ((st = mo_mkdirs(B.out, &err)) != MO_OK) {
+    fprintf(stderr, "morpho bench: %s\n", err.msg);
+    return 1;
+  }
+  mo_sb_printf(&B.md, "# morpho bench\n\nWall times on this machine; they vary between runs and machines.\n\n");
+  if (st == MO_OK && do_scenes) st = bench_scenes(&B, &err);
+  if (st == MO_OK && do_opt) st = bench_optimizer(&B, &err);
+  if (st == MO_OK) {
+    char path[4096];
+    snprintf(path, sizeof path, "%s/%s.md", B.out, do_scenes && do_opt ? "BENCH" : do_scenes ? "scenes" : "optimizer");
+    st = mo_write_file(path, mo_sb_str(&B.md), B.md.n, &err);
+    if (st == MO_OK) printf("wrote %s\n", path);
+  }
+  mo_sb_free(&B.md);
+  if (st != MO_OK) {
+    fprintf(stderr, "morpho bench: %s\n", err.msg);
+    return mo_status_is_input(st) ? 2 : 1;
+  }
+  return 0;
+}

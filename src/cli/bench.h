@@ -1,0 +1,22 @@
+/*
+ * cli/bench.h: `morpho bench`, timings (never asserted in tests).
+ *
+ *   morpho bench scenes     wall time of simulating each paper scene (median
+ *                           of --runs runs) and per simulated cycle
+ *   morpho bench optimizer  simulations per second on configuration 4, wall
+ *                           time of the Figure S5 sweep on 1 and 2 threads,
+ *                           and the speed-up of 2 threads over 1 on one
+ *                           multistart search
+ *   morpho bench precision SCENE.json   work-precision chart (lab/precision.h)
+ * Results go to stdout and to results/bench/ (CSV and a markdown table).
+ */
+#ifndef MORPHO_BENCH_H
+#define MORPHO_BENCH_H
+
+/** `morpho bench ARGS`; returns the exit status. */
+int mo_cmd_bench(int argc, char **argv);
+
+/** Median of n values (sorts a copy; n >= 1). */
+double mo_median(const double *x, int n);
+
+#endif

@@ -1,0 +1,312 @@
+/* sweep.c: grid evaluation (see design/sweep.h) and `morpho sweep`. */
+#include "design/sweep.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "cli/args.h"
+#include "cli/cli.h"
+#include "base/fsutil.h"
+#include "report/plot.h"
+#include "design/pool.h"
+#include "run/run.h"
+#include "base/strbuf.h"
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+double mo_sweep_value(const mo_var *v, int k, int n) {
+  if (k <= 0) return v->lo;
+  if (k >= n - 1) return v->hi;
+  return mo_var_unscale(v, (double)k / (double)(n - 1));
+}
+
+void mo_sweep_result_free(mo_sweep_result *r) {
+  if (!r) return;
+  free(r->pt);
+  free(r);
+}
+
+static int dim_size(const mo_var *v) { return v->categorical ? v->nval : v->n; }
+
+typedef struct sweep_job {
+  const mo_problem *P;
+  mo_sweep_result *R;
+  volatile sig_atomic_t *interrupt;
+} sweep_job;
+
+static int s_init(void *user, int id, void **ctx, mo_error *err) {
+  (void)id;
+  sweep_job *J = user;
+  mo_evaluator *E = NULL;
+  int st = mo_evaluator_make(J->P, &E, err);
+  if (st == MO_OK) E->interrupt = J->interrupt;
+  *ctx = E;
+  return st;
+}
+
+static void s_fini(void *user, void *ctx) {
+  (void)user;
+  mo_evaluator_free(ctx);
+}
+
+static int s_task(void *user, void *ctx, int k, mo_error *err) {
+  sweep_job *J = user;
+  const mo_problem *P = J->P;
+  const mo_design *D = &P->design;
+  mo_evaluator *E = ctx;
+  mo_sweep_point *p = &J->R->pt[k];
+  if (J->interrupt && *J->interrupt) return MO_OK;
+  int n2 = J->R->n2;
+  p->i1 = k / n2;
+  p->i2 = k % n2;
+  p->v1 = p->v2 = NAN;
+  /* continuous values and the categorical combination of this point */
+  double x[2];
+  int nc = 0;
+  int idx[2] = {0, 0}, ncat = 0;
+  for (int d = 0; d < D->nvar; ++d) {
+    const mo_var *v = &D->var[d];
+    int i = d == 0 ? p->i1 : p->i2;
+    if (v->categorical) {
+      idx[ncat++] = i;
+    } else {
+      double val = mo_sweep_value(v, i, v->n);
+      x[nc++] = val;
+      if (d == 0) p->v1 = val;
+      else p->v2 = val;
+    }
+  }
+  int comb = 0;
+  for (int c = 0; c < ncat; ++c) comb = comb * D->var[D->cat[c]].nval + idx[c];
+  p->comb = comb;
+  int st = mo_evaluate(E, comb, x, &p->eval);
+  if (st == MO_EINTERRUPTED) return MO_OK;
+  if (st != MO_OK) return mo_fail(err, st, "sweep point %d: %s", k, mo_strerror(st));
+  for (int m = 0; m < P->nmetrics; ++m)
+    p->metric[m] = p->eval.ok ? mo_metric_value(&P->metric[m], E->model, E->data, E->metrics) : NAN;
+  p->ran = 1;
+  return MO_OK;
+}
+
+int mo_sweep_run(const mo_problem *P, int threads, volatile sig_atomic_t *interrupt, mo_sweep_result **out,
+                 mo_error *err) {
+  *out = NULL;
+  const mo_design *D = &P->design;
+  mo_sweep_result *R = calloc(1, sizeof *R);
+  if (!R) return mo_fail(err, MO_ENOMEM, "out of memory");
+  R->n1 = dim_size(&D->var[0]);
+  R->n2 = D->nvar > 1 ? dim_size(&D->var[1]) : 1;
+  R->npoint = R->n1 * R->n2;
+  R->threads = threads < 1 ? 1 : threads;
+  R->reference = NAN;
+  R->pt = calloc((size_t)R->npoint, sizeof *R->pt);
+  if (!R->pt) {
+    free(R);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  int st = MO_OK;
+  if (P->ref_scene[0]) {
+    mo_run r;
+    mo_run_opts o = mo_run_opts_default();
+    st = mo_run_load(&r, P->ref_scene, &o, NULL, err);
+    if (st == MO_OK) st = mo_run_exec(&r, err);
+    if (st == MO_OK) R->reference = mo_metric_value(&P->ref_ref, r.model, r.data, r.metrics);
+    mo_run_free(&r);
+    if (st != MO_OK) {
+      mo_sweep_result_free(R);
+      return st;
+    }
+  }
+  double t0 = now_s();
+  sweep_job J = {P, R, interrupt};
+  mo_pool_job job = {R->npoint, R->threads, &J, s_init, s_task, s_fini, NULL};
+  st = mo_pool_run(&job, err);
+  R->wall_s = now_s() - t0;
+  R->interrupted = interrupt && *interrupt;
+  if (st != MO_OK) {
+    mo_sweep_result_free(R);
+    return st;
+  }
+  *out = R;
+  return MO_OK;
+}
+
+static void value_label(const mo_var *v, int i, char *buf, size_t len) {
+  if (v->categorical)
+    mo_value_text(v->val[i], buf, len);
+  else
+    snprintf(buf, len, "%.10g", mo_sweep_value(v, i, v->n));
+}
+
+int mo_sweep_write(const mo_problem *P, const mo_sweep_result *R, const char *dir, const char *title,
+                   mo_error *err) {
+  int st = mo_mkdirs(dir, err);
+  if (st != MO_OK) return st;
+  const mo_design *D = &P->design;
+  int has_ref = isfinite(R->reference);
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "index,%s", D->var[0].name);
+  if (D->nvar > 1) mo_sb_printf(&b, ",%s", D->var[1].name);
+  for (int m = 0; m < P->nmetrics; ++m) mo_sb_printf(&b, ",%s", P->metric_name[m]);
+  if (has_ref) mo_sb_printf(&b, ",%s_percent", P->ref_metric);
+  mo_sb_printf(&b, ",cycles,ok,message\n");
+  int ref_col = -1;
+  for (int m = 0; m < P->nmetrics; ++m)
+    if (!strcmp(P->metric_name[m], P->ref_metric)) ref_col = m;
+  for (int k = 0; k < R->npoint; ++k) {
+    const mo_sweep_point *p = &R->pt[k];
+    char a[128], c[128];
+    value_label(&D->var[0], k / R->n2, a, sizeof a);
+    mo_sb_printf(&b, "%d,%s", k, a);
+    if (D->nvar > 1) {
+      value_label(&D->var[1], k % R->n2, c, sizeof c);
+      mo_sb_printf(&b, ",%s", c);
+    }
+    for (int m = 0; m < P->nmetrics; ++m) mo_sb_printf(&b, ",%.10g", p->metric[m]);
+    if (has_ref) {
+      double v = ref_col >= 0 ? p->metric[ref_col] : NAN;
+      mo_sb_printf(&b, ",%.10g", 100.0 * v / R->reference);
+    }
+    /* a message without commas or quotes, so the CSV stays simple */
+    char msg[MO_ERROR_MAX];
+    snprintf(msg, sizeof msg, "%s", p->ran ? (p->eval.ok ? "" : p->eval.msg) : "not run");
+    for (char *q = msg; *q; ++q)
+      if (*q == ',' || *q == '"' || *q == '\n') *q = ';';
+    mo_sb_printf(&b, ",%d,%d,%s\n", p->eval.cycles, p->ran && p->eval.ok, msg);
+  }
+  char path[4096];
+  snprintf(path, sizeof path, "%s/sweep.csv", dir);
+  st = b.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&b), b.n, err);
+  mo_sb_free(&b);
+  if (st != MO_OK || !mo_plot_available()) return st;
+
+  /* the plot: y is the reference-normalised metric if there is one */
+  int ycol = 3 + (D->nvar > 1) + (has_ref ? P->nmetrics : 0); /* 1-based column of y */
+  const char *ylab = has_ref ? "% of reference" : P->metric_name[0];
+  char ylabel[256];
+  if (has_ref)
+    snprintf(ylabel, sizeof ylabel, "%s (%% of the reference scene)", P->ref_metric);
+  else
+    snprintf(ylabel, sizeof ylabel, "%s", ylab);
+  mo_strbuf s = {0};
+  mo_sb_printf(&s, "set datafile separator ','\nset grid\n");
+  if (title && title[0]) mo_sb_printf(&s, "set title '%s' noenhanced\n", title);
+  const mo_var *v1 = &D->var[0], *v2 = D->nvar > 1 ? &D->var[1] : NULL;
+  if (!v2 || v2->categorical || v1->categorical) {
+    const mo_var *xv = v1->categorical && v2 && !v2->categorical ? v2 : v1;
+    const mo_var *cv = xv == v1 ? v2 : v1;
+    int xcol = xv == v1 ? 2 : 3;
+    mo_sb_printf(&s, "set xlabel '%s' noenhanced\nset ylabel '%s' noenhanced\nset key top left noenhanced\n", xv->name, ylabel);
+    if (!xv->categorical && xv->log) mo_sb_printf(&s, "set logscale x\n");
+    if (!xv->categorical) mo_sb_printf(&s, "set xrange [%.10g:%.10g]\n", xv->lo, xv->hi);
+    const char *colors[6] = {"#d95f02", "#1b9e77", "#7570b3", "#e7298a", "#66a61e", "#e6ab02"};
+    mo_sb_printf(&s, "plot ");
+    int ncurve = cv && cv->categorical ? cv->nval : 1;
+    for (int c = 0; c < ncurve; ++c) {
+      char lab[128] = "";
+      if (cv && cv->categorical) mo_value_text(cv->val[c], lab, sizeof lab);
+      /* rows of this category: by grid order, category index = row's index of cv */
+      if (cv && cv->categorical) {
+        if (cv == v2)
+          mo_sb_printf(&s, "%s'sweep.csv' skip 1 u %d:(int($1)%%%d == %d ? $%d : 1/0) w lp lw 2 pt 7 lc rgb '%s' t '%s'", c ? ", " : "",
+                       xcol, R->n2, c, ycol, colors[c % 6], lab);
+        else
+          mo_sb_printf(&s, "%s'sweep.csv' skip 1 u %d:(int($1)/%d == %d ? $%d : 1/0) w lp lw 2 pt 7 lc rgb '%s' t '%s'", c ? ", " : "",
+                       xcol, R->n2, c, ycol, colors[c % 6], lab);
+      } else {
+        mo_sb_printf(&s, "'sweep.csv' skip 1 u %d:%d w lp lw 2 pt 7 lc rgb '%s' notitle", xcol, ycol, colors[0]);
+      }
+    }
+    mo_sb_printf(&s, "\n");
+  } else {
+    /* heat map of two continuous variables: image pixels on log axes need
+     * the axes in log coordinates, so plot the log10 values */
+    mo_sb_printf(&s, "set xlabel '%s%s' noenhanced\nset ylabel '%s%s' noenhanced\nset cblabel '%s' noenhanced\nset palette defined (0 '#440154', 0.25 '#3b528b', 0.5 '#21918c', 0.75 '#5ec962', 1 '#fde725')\nset key off\n",
+                 v1->log ? "log10 " : "", v1->name, v2->log ? "log10 " : "", v2->name, ylabel);
+    mo_sb_printf(&s, "plot 'sweep.csv' skip 1 u (%s):(%s):%d w image\n", v1->log ? "log10($2)" : "$2",
+                 v2->log ? "log10($3)" : "$3", ycol);
+  }
+  snprintf(path, sizeof path, "%s/sweep.png", dir);
+  st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1000, 560, mo_sb_str(&s), err);
+  mo_sb_free(&s);
+  return st;
+}
+
+static const char *sweep_help =
+    "usage: morpho sweep SCENE.json [options]\n"
+    "\n"
+    "Evaluate the scene's \"sweep\" block, a 1-D or 2-D grid of design values,\n"
+    "in parallel, and write sweep.csv and sweep.png into DIR.\n"
+    "\n"
+    "options:\n"
+    "  --out DIR       output folder (default results/<scene name>/)\n"
+    "  --threads N     worker threads (default 2)\n"
+    "  --quiet         print nothing on success\n"
+    "  --help          this text\n";
+
+int mo_cmd_sweep(int argc, char **argv) {
+  mo_args A;
+  mo_args_init(&A, "sweep", argc, argv);
+  const char *scene = NULL, *out = NULL;
+  int threads = 2, quiet = 0;
+  mo_error err;
+  int st = MO_OK;
+  while (st == MO_OK && mo_args_more(&A)) {
+    if (mo_args_is(&A, "--help")) {
+      fputs(sweep_help, stdout);
+      return 0;
+    } else if (mo_args_is(&A, "--quiet")) {
+      mo_args_skip(&A);
+      quiet = 1;
+    } else if (mo_args_is(&A, "--out")) {
+      st = mo_args_string(&A, &out, &err);
+    } else if (mo_args_is(&A, "--threads")) {
+      st = mo_args_int(&A, 1, 64, &threads, &err);
+    } else {
+      st = mo_args_positional(&A, &scene, &err);
+    }
+  }
+  if (st == MO_OK && !scene) st = mo_args_missing(&A, "SCENE.json", &err);
+  if (st != MO_OK) {
+    fprintf(stderr, "%s\n", err.msg);
+    return 2;
+  }
+  mo_problem *P = NULL;
+  st = mo_problem_load(scene, 1, &P, &err);
+  if (st != MO_OK) {
+    fprintf(stderr, "%s\n", err.msg);
+    return mo_status_is_input(st) ? 2 : 1;
+  }
+  mo_sweep_result *R = NULL;
+  st = mo_sweep_run(P, threads, mo_cli_interrupt_flag(), &R, &err);
+  char dir[4096];
+  if (st == MO_OK) {
+    mo_args_out_dir(out, json_string_value(json_object_get(P->scene, "name")), dir, sizeof dir);
+    st = mo_sweep_write(P, R, dir, "", &err);
+  }
+  if (st != MO_OK) {
+    fprintf(stderr, "morpho sweep: %s\n", err.msg);
+    mo_sweep_result_free(R);
+    mo_problem_free(P);
+    return 1;
+  }
+  if (!quiet) {
+    int ok = 0;
+    for (int k = 0; k < R->npoint; ++k) ok += R->pt[k].ran && R->pt[k].eval.ok;
+    printf("%d points (%d x %d), %d ok, %.2f s on %d thread%s%s\nwrote %s/sweep.csv%s\n", R->npoint, R->n1, R->n2, ok,
+           R->wall_s, R->threads, R->threads == 1 ? "" : "s", R->interrupted ? " (interrupted)" : "", dir,
+           mo_plot_available() ? ", sweep.png" : "");
+  }
+  int rc = R->interrupted ? 130 : 0;
+  mo_sweep_result_free(R);
+  mo_problem_free(P);
+  return rc;
+}

@@ -1,0 +1,208 @@
+/*
+ * data.c: allocation of all mutable simulation state (see engine/data.h).
+ * Buffer sizes follow from the model: the trace holds one cycle's analysis
+ * and output grids plus room for every quasi-static snap (with its traced
+ * path) and a bounded number of root crossings.
+ */
+#include "engine/data.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "engine/steppers/stepper.h"
+
+static int max_branches(const mo_model *m) {
+  int b = 1;
+  for (int i = 0; i < m->nact; ++i)
+    if (m->act[i].curve->nbranch > b) b = m->act[i].curve->nbranch;
+  return b;
+}
+
+/* Quasi-static events per segment: every pressure-controlled actuator can
+ * cross each of its branch boundaries once, plus one consistency snap at
+ * the segment's start. */
+static int qcap_of(const mo_model *m) { return m->npc * (max_branches(m) + 1) + 1; }
+
+static int trace_cap_of(const mo_model *m) {
+  long qs = (long)m->ncorner * qcap_of(m);
+  long cap = (long)m->set.analysis_samples + m->set.samples + (m->ndyn > 0 ? m->set.analysis_fine : 0) + 8 +
+             qs * (m->set.snap_path_points + 2) + (long)m->nroot * 16 + 64;
+  return cap > 2000000000L ? 2000000000 : (int)cap;
+}
+
+static void trace_free(mo_trace *tr) {
+  free(tr->t);
+  free(tr->v);
+  free(tr->ps);
+  free(tr->flag);
+  memset(tr, 0, sizeof *tr);
+}
+
+static int trace_alloc(mo_trace *tr, const mo_model *m, int cap) {
+  trace_free(tr);
+  size_t c = (size_t)cap;
+  tr->t = malloc(c * sizeof *tr->t);
+  tr->v = malloc(c * (size_t)(m->nact > 0 ? m->nact : 1) * sizeof *tr->v);
+  tr->ps = malloc(c * (size_t)(m->nsrc > 0 ? m->nsrc : 1) * sizeof *tr->ps);
+  tr->flag = malloc(c);
+  if (!tr->t || !tr->v || !tr->ps || !tr->flag) {
+    trace_free(tr);
+    return MO_ENOMEM;
+  }
+  tr->cap = cap;
+  return MO_OK;
+}
+
+void mo_data_free(mo_data *d) {
+  if (!d) return;
+  mo_stepper_free(d->stepper);
+  if (d->acc_p)
+    for (int i = 0; i < d->nact; ++i) gsl_interp_accel_free(d->acc_p[i]);
+  if (d->acc_k)
+    for (int i = 0; i < d->nact; ++i) gsl_interp_accel_free(d->acc_k[i]);
+  free(d->acc_p);
+  free(d->acc_k);
+  free(d->y);
+  free(d->v);
+  free(d->branch);
+  free(d->seg_p0);
+  free(d->seg_slope);
+  free(d->p_dyn);
+  free(d->dp_dyn);
+  free(d->p_src);
+  free(d->q_edge);
+  free(d->ga_edge);
+  free(d->gb_edge);
+  free(d->v_guess);
+  free(d->ydot);
+  free(d->ytmp);
+  free(d->v_cycle);
+  free(d->b_cycle);
+  free(d->y_first);
+  free(d->qev);
+  trace_free(&d->trace);
+  free(d->snaps);
+  free(d->cross);
+  free(d->root_flags);
+  if (d->sunctx) SUNContext_Free(&d->sunctx);
+  free(d);
+}
+
+int mo_data_compatible(const mo_data *d, const mo_model *m) {
+  return d->nact == m->nact && d->ndyn == m->ndyn && d->nsrc == m->nsrc &&
+         d->nedge == m->nedge && d->npc == m->npc && d->nroot == m->nroot &&
+         d->qcap >= qcap_of(m);
+}
+
+static void reset_state(mo_data *d) {
+  memset(&d->stats, 0, sizeof d->stats);
+  d->trace.n = 0;
+  d->trace.overflow = 0;
+  d->nsnap = 0;
+  d->ncross = 0;
+  d->nq = 0;
+  d->t = 0.0;
+  d->solver_msg[0] = '\0';
+  for (int i = 0; i < d->nact; ++i) {
+    gsl_interp_accel_reset(d->acc_p[i]);
+    gsl_interp_accel_reset(d->acc_k[i]);
+  }
+}
+
+int mo_data_bind(mo_data *d, const mo_model *m, mo_error *err) {
+  if (!mo_data_compatible(d, m))
+    return mo_fail(err, MO_EINTERNAL, "data of another shape cannot be bound to model '%s'", m->name);
+  int cap = trace_cap_of(m);
+  if (cap > d->trace.cap && trace_alloc(&d->trace, m, cap) != MO_OK)
+    return mo_fail(err, MO_ENOMEM, "out of memory for the trace (%d samples)", cap);
+  int scap = m->ncorner * d->qcap + m->nroot * 16 + 16;
+  if (scap > d->snap_cap) {
+    mo_snap *ns = realloc(d->snaps, (size_t)scap * sizeof *ns);
+    if (!ns) return mo_fail(err, MO_ENOMEM, "out of memory");
+    d->snaps = ns;
+    d->snap_cap = scap;
+  }
+  if (d->stepper && (d->stepper_method != m->set.method || d->stepper_level != m->set.model_level)) {
+    mo_stepper_free(d->stepper);
+    d->stepper = NULL;
+    d->stepper_method = -1;
+  }
+  if (d->stepper) d->stepper->m = m;
+  d->model = m;
+  reset_state(d);
+  return MO_OK;
+}
+
+int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
+  *out = NULL;
+  mo_data *d = calloc(1, sizeof *d);
+  if (!d) return mo_fail(err, MO_ENOMEM, "out of memory");
+  d->nact = m->nact;
+  d->ndyn = m->ndyn;
+  d->nsrc = m->nsrc;
+  d->nedge = m->nedge;
+  d->npc = m->npc;
+  d->nroot = m->nroot;
+  d->stepper_method = -1;
+  if (SUNContext_Create(NULL, &d->sunctx) != 0) {
+    free(d);
+    return mo_fail(err, MO_ENOMEM, "SUNContext_Create failed");
+  }
+  size_t nd = (size_t)(m->ndyn > 0 ? m->ndyn : 1), na = (size_t)m->nact, ns = (size_t)m->nsrc;
+  size_t ne = (size_t)(m->nedge > 0 ? m->nedge : 1);
+  d->y = calloc(nd, sizeof *d->y);
+  d->v = calloc(na, sizeof *d->v);
+  d->branch = calloc(na, sizeof *d->branch);
+  d->seg_p0 = calloc(ns, sizeof *d->seg_p0);
+  d->seg_slope = calloc(ns, sizeof *d->seg_slope);
+  d->p_dyn = calloc(nd, sizeof *d->p_dyn);
+  d->dp_dyn = calloc(nd, sizeof *d->dp_dyn);
+  d->p_src = calloc(ns, sizeof *d->p_src);
+  d->q_edge = calloc(ne, sizeof *d->q_edge);
+  d->ga_edge = calloc(ne, sizeof *d->ga_edge);
+  d->gb_edge = calloc(ne, sizeof *d->gb_edge);
+  d->v_guess = calloc(nd, sizeof *d->v_guess);
+  d->ydot = calloc(nd, sizeof *d->ydot);
+  d->ytmp = calloc(nd, sizeof *d->ytmp);
+  d->v_cycle = calloc(2 * (na > 0 ? na : 1), sizeof *d->v_cycle);
+  d->b_cycle = calloc(na > 0 ? na : 1, sizeof *d->b_cycle);
+  d->y_first = calloc(nd, sizeof *d->y_first);
+  d->acc_p = calloc(na, sizeof *d->acc_p);
+  d->acc_k = calloc(na, sizeof *d->acc_k);
+  d->qcap = qcap_of(m);
+  d->qev = calloc((size_t)d->qcap, sizeof *d->qev);
+  d->cross_cap = m->nroot * 16 + 16;
+  d->cross = calloc((size_t)d->cross_cap, sizeof *d->cross);
+  d->root_flags = calloc((size_t)(m->nroot > 0 ? m->nroot : 1), sizeof *d->root_flags);
+  int bad = !d->y || !d->v || !d->branch || !d->seg_p0 || !d->seg_slope || !d->p_dyn ||
+            !d->dp_dyn || !d->p_src || !d->q_edge || !d->ga_edge || !d->gb_edge || !d->v_guess ||
+            !d->ydot || !d->ytmp || !d->v_cycle || !d->b_cycle || !d->y_first || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||
+            !d->root_flags;
+  for (size_t i = 0; !bad && i < na; ++i) {
+    d->acc_p[i] = gsl_interp_accel_alloc();
+    d->acc_k[i] = gsl_interp_accel_alloc();
+    if (!d->acc_p[i] || !d->acc_k[i]) bad = 1;
+  }
+  if (bad) {
+    mo_data_free(d);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  int st = mo_data_bind(d, m, err);
+  if (st != MO_OK) {
+    mo_data_free(d);
+    return st;
+  }
+  *out = d;
+  return MO_OK;
+}
+
+void mo_stats_add_counters(mo_stats *to, const mo_stats *from, long k) {
+  to->steps += k * from->steps;
+  to->rhs_evals += k * from->rhs_evals;
+  to->jac_evals += k * from->jac_evals;
+  to->lin_setups += k * from->lin_setups;
+  to->err_fails += k * from->err_fails;
+  to->nl_iters += k * from->nl_iters;
+  to->nl_fails += k * from->nl_fails;
+  to->unstable_steps += k * from->unstable_steps;
+}

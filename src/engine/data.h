@@ -1,0 +1,159 @@
+/*
+ * engine/data.h: all mutable simulation state, separate from the model.
+ *
+ * One mo_data serves one thread: it owns its SUNDIALS context, the
+ * integrator memory, the GSL interpolation accelerators, the scratch
+ * buffers of the right-hand side and the recorded trace of the converged
+ * cycle.  Everything is sized when the data is made, so neither the
+ * right-hand side nor the time-step loop allocates.  A data made for one
+ * model can be reused for another of the same shape (mo_data_compatible).
+ */
+#ifndef MORPHO_DATA_H
+#define MORPHO_DATA_H
+
+#include <signal.h>
+#include <gsl/gsl_interp.h>
+#include <sundials/sundials_context.h>
+
+#include "engine/model.h"
+#include "morpho/status.h"
+
+/** Sample flags in the trace. */
+enum {
+  MO_SAMPLE_ANALYSIS = 1, /**< on the analysis grid */
+  MO_SAMPLE_OUTPUT = 2,   /**< on the timeseries grid */
+  MO_SAMPLE_SNAP = 4,     /**< traced through a quasi-static snap */
+  MO_SAMPLE_ROOT = 8,     /**< at a dynamic actuator's branch boundary */
+  MO_SAMPLE_STEP = 16     /**< following the integrator's steps */
+};
+
+/** Recorded samples over one cycle (times relative to the cycle start). */
+typedef struct mo_trace {
+  int cap;                /**< capacity in samples */
+  int n;                  /**< samples recorded */
+  int overflow;           /**< samples dropped for lack of room */
+  double *t;              /**< time since the cycle start, s */
+  double *v;              /**< volumes, n x nact, m^3 */
+  double *ps;             /**< source pressures, n x nsrc, Pa */
+  unsigned char *flag;    /**< MO_SAMPLE_* bits */
+} mo_trace;
+
+/** A snap-through event of one actuator. */
+typedef struct mo_snap {
+  double t;        /**< start time in the cycle, s */
+  double t_end;    /**< end time (== t for a quasi-static snap), s */
+  int act;         /**< actuator index */
+  int dir;         /**< +1 inflation (past a peak), -1 deflation (past a valley) */
+  int from, to;    /**< rising branches left and reached */
+  double v_before; /**< volume before, m^3 */
+  double v_after;  /**< volume after, m^3 */
+  double p;        /**< pressure at the snap (quasi-static), Pa */
+  int dynamic;     /**< 1: traversed by the ODE; 0: quasi-static jump */
+} mo_snap;
+
+/** A dynamic actuator crossing a branch boundary (root of the ODE). */
+typedef struct mo_crossing {
+  double t;  /**< time in the cycle, s */
+  int root;  /**< root function index (model->root_*) */
+  int dir;   /**< +1 volume increasing, -1 decreasing */
+} mo_crossing;
+
+/** Solver statistics (summed over the whole run unless noted). */
+typedef struct mo_stats {
+  long steps;          /**< accepted steps */
+  long rhs_evals;      /**< right-hand side evaluations */
+  long jac_evals;      /**< Jacobian evaluations */
+  long lin_setups;     /**< linear solver setups */
+  long err_fails;      /**< error-test failures */
+  long nl_iters;       /**< nonlinear iterations */
+  long nl_fails;       /**< nonlinear convergence failures */
+  long restarts;       /**< integrator (re)starts */
+  long cycle_steps;    /**< accepted steps in the converged cycle */
+  double wall_s;       /**< wall time of the run, s */
+  int cycles;          /**< cycles simulated */
+  int converged;       /**< periodic residual fell below the tolerance */
+  double residual;     /**< periodic residual of the last cycle */
+  double supplied;     /**< volume supplied by the sources since t = 0, m^3 */
+  double stored;       /**< change of the stored volume since t = 0, m^3 */
+  int mass_balance_ok; /**< supplied/stored were accumulated (method supports it) */
+  long unstable_steps;   /**< explicit fixed steps beyond the linear stability limit */
+  double worst_stability;   /**< largest h |lambda| / limit of those steps (this run) */
+  double worst_stability_t; /**< and when, s */
+} mo_stats;
+
+/** to += k * from for the solver counters (steps to nl_fails and
+ * unstable_steps); the other fields are left alone. */
+void mo_stats_add_counters(mo_stats *to, const mo_stats *from, long k);
+
+typedef struct mo_stepper mo_stepper;
+
+/** The mutable state of a simulation. */
+typedef struct mo_data {
+  const mo_model *model;    /**< model it is currently bound to */
+  int nact, ndyn, nsrc, nedge, npc, nroot; /**< shape */
+  SUNContext sunctx;        /**< this data's SUNDIALS context */
+  mo_stepper *stepper;      /**< integrator memory (created on demand) */
+  int stepper_method;       /**< method the stepper was made for (-1: none) */
+  int stepper_level;        /**< model level it was made for */
+
+  /* state */
+  double t;                 /**< current time, s */
+  double *y;                /**< ODE state (ndyn) */
+  double *v;                /**< volume of every actuator, m^3 */
+  int *branch;              /**< rising branch of pressure-controlled actuators */
+
+  /* source pressures on the current corner-to-corner segment:
+   * P_s(t) = seg_p0[s] + seg_slope[s] (t - seg_t0) */
+  double seg_t0;
+  double *seg_p0, *seg_slope;
+  int global_sources;       /**< evaluate waveforms directly (no corner stops) */
+
+  /* right-hand-side scratch */
+  double *p_dyn, *dp_dyn;   /**< pressure and dp/dv of each dynamic actuator */
+  double *p_src;            /**< source pressures at the evaluation time */
+  double *q_edge;           /**< edge flows (m^3/s; kg/s at level 3) */
+  double *ga_edge, *gb_edge;/**< d q_edge / d p at the from and to ends */
+  double *v_guess;          /**< level 3: last volume found per dynamic actuator */
+  double *ydot;             /**< derivative scratch (ndyn) */
+  double *ytmp;             /**< state scratch (ndyn) */
+  double *v_cycle;          /**< volumes at the cycle's start and end (2 nact) */
+  int *b_cycle;             /**< branches at the cycle's start (nact) */
+  double *y_first;          /**< ODE state at t = 0, for the mass balance (ndyn) */
+  gsl_interp_accel **acc_p; /**< PV accelerators per actuator */
+  gsl_interp_accel **acc_k; /**< KV accelerators per actuator */
+
+  /* quasi-static events of the current segment */
+  int qcap, nq;
+  mo_snap *qev;
+
+  /* recorded converged cycle */
+  mo_trace trace;
+  int snap_cap, nsnap;
+  mo_snap *snaps;
+  int cross_cap, ncross;
+  mo_crossing *cross;
+  int *root_flags;          /**< per root function, set by the stepper */
+
+  mo_stats stats;
+  char solver_msg[512];     /**< last message from the integrator */
+  volatile sig_atomic_t *interrupt; /**< stop when *interrupt != 0 (may be NULL) */
+  double wall_limit;        /**< give up after this many seconds of one mo_simulate (0: none) */
+  double wall_start;        /**< monotonic start time of the current mo_simulate */
+} mo_data;
+
+/** Make data for a model (allocates everything the run needs). */
+int mo_data_make(const mo_model *m, mo_data **out, mo_error *err);
+
+/** Free data; NULL is a no-op. */
+void mo_data_free(mo_data *d);
+
+/** True if d has the shape of m (same sizes), so it can be rebound to m. */
+int mo_data_compatible(const mo_data *d, const mo_model *m);
+
+/**
+ * Rebind compatible data to a model of the same shape, growing the trace if
+ * the new model's sampling needs more room.  Resets state and statistics.
+ */
+int mo_data_bind(mo_data *d, const mo_model *m, mo_error *err);
+
+#endif

@@ -1,0 +1,559 @@
+/*
+ * model.c: compile a spec into an immutable model (see engine/model.h).
+ *
+ * Steps: node table and id resolution; rigid groups by union-find over
+ * "none" links; classification of actuators (pressure-controlled if their
+ * rigid group holds a source); active edges (restrictors with a dynamic
+ * end); reachability of every dynamic actuator from an imposed pressure;
+ * waveforms, the scene period and its corners; root functions that mark
+ * the unstable regions of dynamic actuators' PV curves; cilium and array;
+ * resolved solver settings.
+ */
+#include "engine/model.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "engine/steppers/method.h"
+
+static int uf_find(int *parent, int i) {
+  while (parent[i] != i) {
+    parent[i] = parent[parent[i]];
+    i = parent[i];
+  }
+  return i;
+}
+
+static void uf_union(int *parent, int a, int b) {
+  a = uf_find(parent, a);
+  b = uf_find(parent, b);
+  if (a != b) parent[b < a ? a : b] = b < a ? b : a;
+}
+
+static int add_warning(mo_model *m, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static int add_warning(mo_model *m, const char *fmt, ...) {
+  char buf[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  char **nw = realloc(m->warn, (size_t)(m->nwarn + 1) * sizeof *nw);
+  if (!nw) return MO_ENOMEM;
+  m->warn = nw;
+  m->warn[m->nwarn] = strdup(buf);
+  if (!m->warn[m->nwarn]) return MO_ENOMEM;
+  m->nwarn++;
+  return MO_OK;
+}
+
+void mo_model_free(mo_model *m) {
+  if (!m) return;
+  free(m->name);
+  free(m->file);
+  for (int i = 0; i < m->nsrc; ++i) {
+    if (m->src_id) free(m->src_id[i]);
+    if (m->wf) mo_waveform_free(m->wf[i]);
+  }
+  free(m->src_id);
+  free(m->wf);
+  for (int i = 0; i < m->nact; ++i) free((char *)m->act[i].id);
+  free(m->act);
+  free(m->dyn_act);
+  free(m->pc_act);
+  free(m->edge);
+  for (int i = 0; i < m->nres; ++i) free(m->res_id ? m->res_id[i] : NULL);
+  free(m->res_id);
+  free(m->corner);
+  free(m->root_dyn);
+  free(m->root_v);
+  free(m->root_kind);
+  free(m->root_branch);
+  free(m->cilium.act);
+  free(m->cilium.length);
+  free(m->array.act);
+  for (int i = 0; i < m->nwarn; ++i) free(m->warn[i]);
+  free(m->warn);
+  free(m);
+}
+
+int mo_model_actuator(const mo_model *m, const char *id) {
+  for (int i = 0; i < m->nact; ++i)
+    if (strcmp(m->act[i].id, id) == 0) return i;
+  return -1;
+}
+
+int mo_model_source(const mo_model *m, const char *id) {
+  for (int i = 0; i < m->nsrc; ++i)
+    if (strcmp(m->src_id[i], id) == 0) return i;
+  return -1;
+}
+
+static int cmp_double(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+/* Node numbering: sources 0..nsrc-1, then actuators. */
+static int node_of(const mo_spec *s, const char *id) {
+  for (int i = 0; i < s->nsrc; ++i)
+    if (strcmp(s->src[i].id, id) == 0) return i;
+  for (int i = 0; i < s->nact; ++i)
+    if (strcmp(s->act[i].id, id) == 0) return s->nsrc + i;
+  return -1;
+}
+
+static const char *node_id(const mo_spec *s, int node) {
+  return node < s->nsrc ? s->src[node].id : s->act[node - s->nsrc].id;
+}
+
+#define SFAIL(path, key, ...) mo_spec_fail(s, err, MO_ESCENE, path, key, __VA_ARGS__)
+
+static int compile_waveforms(const mo_spec *s, mo_model *m, mo_error *err) {
+  m->src_id = calloc((size_t)s->nsrc, sizeof *m->src_id);
+  m->wf = calloc((size_t)s->nsrc, sizeof *m->wf);
+  if (!m->src_id || !m->wf) return mo_fail(err, MO_ENOMEM, "out of memory");
+  m->nsrc = s->nsrc;
+  double T = 0.0;
+  int longest = 0;
+  for (int i = 0; i < s->nsrc; ++i) {
+    const mo_spec_waveform *w = &s->src[i].wf;
+    m->src_id[i] = strdup(s->src[i].id);
+    if (!m->src_id[i]) return mo_fail(err, MO_ENOMEM, "out of memory");
+    mo_error e2;
+    int st = w->shape == MO_SHAPE_TRAPEZOID
+                 ? mo_waveform_trapezoid(&w->trap, &m->wf[i], &e2)
+                 : mo_waveform_points(w->npoints, w->pt, w->pp, w->delay, &m->wf[i], &e2);
+    char path[64];
+    snprintf(path, sizeof path, "sources[%d].waveform", i);
+    if (st != MO_OK) return SFAIL(path, 0, "%s", e2.msg);
+    if (m->wf[i]->period > T) {
+      T = m->wf[i]->period;
+      longest = i;
+    }
+  }
+  for (int i = 0; i < s->nsrc; ++i) {
+    double r = T / m->wf[i]->period;
+    if (fabs(r - nearbyint(r)) > 1e-9 * r) {
+      char path[64];
+      snprintf(path, sizeof path, "sources[%d].waveform", i);
+      return SFAIL(path, 0,
+                   "period %g s does not divide the scene period %g s (of source '%s'), expected periods that divide the longest one",
+                   m->wf[i]->period, T, s->src[longest].id);
+    }
+  }
+  m->period = T;
+  /* corners of all sources over one scene period, merged */
+  int total = 0;
+  for (int i = 0; i < s->nsrc; ++i) total += mo_waveform_corners(m->wf[i], 0.0, T, NULL, 0);
+  m->corner = malloc((size_t)(total + 1) * sizeof *m->corner);
+  if (!m->corner) return mo_fail(err, MO_ENOMEM, "out of memory");
+  int n = 0;
+  m->corner[n++] = 0.0;
+  for (int i = 0; i < s->nsrc; ++i)
+    n += mo_waveform_corners(m->wf[i], 0.0, T, m->corner + n, total + 1 - n);
+  qsort(m->corner, (size_t)n, sizeof *m->corner, cmp_double);
+  int u = 0;
+  for (int i = 0; i < n; ++i)
+    if (u == 0 || m->corner[i] - m->corner[u - 1] > 1e-12 * T) m->corner[u++] = m->corner[i];
+  m->ncorner = u;
+  return MO_OK;
+}
+
+static int compile_roots(mo_model *m, mo_error *err) {
+  int n = 0;
+  for (int d = 0; d < m->ndyn; ++d) {
+    const mo_curve *c = m->act[m->dyn_act[d]].curve;
+    for (int b = 0; b < c->nbranch; ++b) n += isfinite(c->branch[b].v_lo) + isfinite(c->branch[b].v_hi);
+  }
+  m->nroot = n;
+  if (n == 0) return MO_OK;
+  m->root_dyn = malloc((size_t)n * sizeof *m->root_dyn);
+  m->root_v = malloc((size_t)n * sizeof *m->root_v);
+  m->root_kind = malloc((size_t)n * sizeof *m->root_kind);
+  m->root_branch = malloc((size_t)n * sizeof *m->root_branch);
+  if (!m->root_dyn || !m->root_v || !m->root_kind || !m->root_branch) return mo_fail(err, MO_ENOMEM, "out of memory");
+  int k = 0;
+  for (int d = 0; d < m->ndyn; ++d) {
+    const mo_curve *c = m->act[m->dyn_act[d]].curve;
+    for (int b = 0; b < c->nbranch; ++b) {
+      if (isfinite(c->branch[b].v_lo)) {
+        m->root_dyn[k] = d;
+        m->root_v[k] = c->branch[b].v_lo;
+        m->root_branch[k] = b;
+        m->root_kind[k++] = -1;
+      }
+      if (isfinite(c->branch[b].v_hi)) {
+        m->root_dyn[k] = d;
+        m->root_v[k] = c->branch[b].v_hi;
+        m->root_branch[k] = b;
+        m->root_kind[k++] = +1;
+      }
+    }
+  }
+  return MO_OK;
+}
+
+static int compile_kinematics(const mo_spec *s, mo_model *m, mo_error *err) {
+  const mo_spec_cilium *ci = &s->cilium;
+  if (ci->present) {
+    m->cilium.act = malloc((size_t)ci->nseg * sizeof *m->cilium.act);
+    m->cilium.length = malloc((size_t)ci->nseg * sizeof *m->cilium.length);
+    if (!m->cilium.act || !m->cilium.length) return mo_fail(err, MO_ENOMEM, "out of memory");
+    m->cilium.nseg = ci->nseg;
+    m->cilium.gap = ci->gap;
+    m->cilium.channel_height = ci->channel_height;
+    for (int i = 0; i < ci->nseg; ++i) {
+      char path[64];
+      snprintf(path, sizeof path, "cilium.segments[%d]", i);
+      int a = mo_model_actuator(m, ci->segments[i]);
+      if (a < 0) return SFAIL(path, 0, "unknown actuator '%s', expected an actuator id", ci->segments[i]);
+      for (int j = 0; j < i; ++j)
+        if (m->cilium.act[j] == a) return SFAIL(path, 0, "actuator '%s' is already segment %d, expected each actuator once", ci->segments[i], j);
+      if (!m->act[a].curve->kappa)
+        return SFAIL(path, 0, "actuator '%s' has a curve without a kappa column, expected a curvature-volume curve for a cilium segment", ci->segments[i]);
+      m->cilium.act[i] = a;
+      m->cilium.length[i] = ci->seg_length[i];
+    }
+  }
+  const mo_spec_array *ar = &s->array;
+  if (ar->present) {
+    m->array.act = malloc((size_t)ar->n * sizeof *m->array.act);
+    if (!m->array.act) return mo_fail(err, MO_ENOMEM, "out of memory");
+    m->array.n = ar->n;
+    m->array.spacing = ar->spacing;
+    m->array.segment_length = ar->segment_length;
+    for (int i = 0; i < ar->n; ++i) {
+      char path[64];
+      snprintf(path, sizeof path, "array.actuators[%d]", i);
+      int a = mo_model_actuator(m, ar->actuators[i]);
+      if (a < 0) return SFAIL(path, 0, "unknown actuator '%s', expected an actuator id", ar->actuators[i]);
+      for (int j = 0; j < i; ++j)
+        if (m->array.act[j] == a) return SFAIL(path, 0, "actuator '%s' is already at position %d, expected each actuator once", ar->actuators[i], j);
+      if (!m->act[a].curve->kappa)
+        return SFAIL(path, 0, "actuator '%s' has a curve without a kappa column, expected a curvature-volume curve", ar->actuators[i]);
+      m->array.act[i] = a;
+    }
+  }
+  return MO_OK;
+}
+
+static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *err) {
+  const mo_spec_simulate *ss = &s->sim;
+  mo_settings *st = &m->set;
+  st->method = mo_method_parse(ss->method);
+  if (st->method < 0) {
+    char list[1024];
+    size_t used = 0;
+    for (int i = 0; i < MO_METHOD_COUNT && used + 1 < sizeof list; ++i) {
+      int w = snprintf(list + used, sizeof list - used, "%s%s", i ? ", " : "", mo_method_name(i));
+      if (w < 0) break;
+      used += (size_t)w;
+    }
+    return SFAIL("simulate.method", 0, "unknown method '%s', expected one of %s", ss->method, list);
+  }
+  st->rtol = ss->rtol > 0.0 ? ss->rtol : MO_DEFAULT_RTOL;
+  double vmin = INFINITY;
+  for (int i = 0; i < m->nact; ++i)
+    if (m->act[i].vscale < vmin) vmin = m->act[i].vscale;
+  /* default atol: rtol times the smallest curve volume range, so that error
+   * control is relative to the scale on which actuators move */
+  st->atol = ss->atol > 0.0 ? ss->atol : st->rtol * vmin;
+  st->corner_reinit = ss->corner_reinit;
+  st->corner_stop = ss->corner_stop;
+  st->mass_balance = ss->mass_balance;
+  if (!st->corner_stop) st->corner_reinit = 0;
+  /* Without stop times an integrator whose step has grown over a hold can
+   * step over a whole ramp it never sampled (a silently wrong answer): the
+   * default then caps the step at the shortest corner-to-corner segment. */
+  st->max_step = INFINITY;
+  if (ss->max_step > 0.0) {
+    st->max_step = ss->max_step;
+  } else if (!st->corner_stop) {
+    for (int j = 0; j < m->ncorner; ++j) {
+      double len = (j + 1 < m->ncorner ? m->corner[j + 1] : m->period) - m->corner[j];
+      if (len > 0.0 && len < st->max_step) st->max_step = len;
+    }
+  }
+  st->max_cycles = ss->max_cycles;
+  st->periodic_tol = ss->periodic_tol;
+  st->samples = ss->samples;
+  st->analysis_samples = ss->analysis_samples;
+  st->analysis_substeps = ss->analysis_substeps;
+  st->analysis_fine = ss->analysis_fine;
+  st->snap_path_points = ss->snap_path_points;
+  st->fixed_step = ss->fixed_step > 0.0 ? ss->fixed_step : m->period / 20000.0;
+  st->max_steps = ss->max_steps;
+  st->model_level = level;
+  int bw = 0;
+  for (int e = 0; e < m->nedge; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    if (ed->a.dyn >= 0 && ed->b.dyn >= 0) {
+      int d = abs(ed->a.dyn - ed->b.dyn);
+      if (d > bw) bw = d;
+    }
+  }
+  st->mu = st->ml = bw;
+  if (!strcmp(ss->linear_solver, "band"))
+    st->use_band = 1;
+  else if (!strcmp(ss->linear_solver, "dense"))
+    st->use_band = 0;
+  else /* auto: a band solver pays off once the matrix is large and narrow */
+    st->use_band = m->ndyn >= 16 && 2 * bw + 1 <= m->ndyn / 4;
+  return MO_OK;
+}
+
+int mo_model_compile(const mo_spec *s, mo_model **out, mo_error *err) {
+  int level = s->sim.model_level < 0 ? 1 : s->sim.model_level;
+  return mo_model_compile_level(s, level, out, err);
+}
+
+int mo_model_compile_level(const mo_spec *s, int level, mo_model **out, mo_error *err) {
+  *out = NULL;
+  mo_model *m = calloc(1, sizeof *m);
+  if (!m) return mo_fail(err, MO_ENOMEM, "out of memory");
+  int st = MO_OK;
+  int nn = s->nsrc + s->nact;
+  int *parent = malloc((size_t)nn * sizeof *parent);
+  int *group_src = malloc((size_t)nn * sizeof *group_src);
+  int *group_size = calloc((size_t)nn, sizeof *group_size);
+  int *node_res = malloc((size_t)(s->nres > 0 ? s->nres : 1) * 2 * sizeof *node_res);
+  int *reach = calloc((size_t)nn, sizeof *reach);
+  if (!parent || !group_src || !group_size || !node_res || !reach) {
+    st = mo_fail(err, MO_ENOMEM, "out of memory");
+    goto done;
+  }
+  m->name = strdup(s->name);
+  m->file = strdup(s->file);
+  m->fluid = s->fluid;
+  m->unpressurised_volume = s->unpressurised_volume;
+  m->auto_tol = s->sim.auto_tol;
+  if (!m->name || !m->file) {
+    st = mo_fail(err, MO_ENOMEM, "out of memory");
+    goto done;
+  }
+
+  /* unique ids across sources and actuators */
+  for (int i = 0; i < nn; ++i) {
+    for (int j = 0; j < i; ++j) {
+      if (strcmp(node_id(s, i), node_id(s, j)) == 0) {
+        char path[64];
+        if (i < s->nsrc)
+          snprintf(path, sizeof path, "sources[%d].id", i);
+        else
+          snprintf(path, sizeof path, "actuators[%d].id", i - s->nsrc);
+        st = SFAIL(path, 0, "duplicate id '%s', expected ids unique among sources and actuators", node_id(s, i));
+        goto done;
+      }
+    }
+  }
+  for (int i = 0; i < s->nres; ++i) {
+    for (int j = 0; j < i; ++j) {
+      if (strcmp(s->res[i].id, s->res[j].id) == 0) {
+        char path[64];
+        snprintf(path, sizeof path, "restrictors[%d].id", i);
+        st = SFAIL(path, 0, "duplicate restrictor id '%s', expected unique ids", s->res[i].id);
+        goto done;
+      }
+    }
+  }
+
+  /* resolve restrictor ends */
+  for (int r = 0; r < s->nres; ++r) {
+    const mo_spec_restrictor *R = &s->res[r];
+    char pf[64], pt[64];
+    snprintf(pf, sizeof pf, "restrictors[%d].from", r);
+    snprintf(pt, sizeof pt, "restrictors[%d].to", r);
+    int a = node_of(s, R->from), b = node_of(s, R->to);
+    if (a < 0) {
+      st = SFAIL(pf, 0, "unknown node '%s', expected the id of a source or an actuator", R->from);
+      goto done;
+    }
+    if (b < 0) {
+      st = SFAIL(pt, 0, "unknown node '%s', expected the id of a source or an actuator", R->to);
+      goto done;
+    }
+    if (a == b) {
+      st = SFAIL(pt, 0, "joins '%s' to itself, expected two different nodes", R->to);
+      goto done;
+    }
+    node_res[2 * r] = a;
+    node_res[2 * r + 1] = b;
+  }
+
+  /* rigid groups: level 0 treats every restrictor as rigid */
+  for (int i = 0; i < nn; ++i) parent[i] = i;
+  for (int r = 0; r < s->nres; ++r)
+    if (s->res[r].law == MO_LAW_NONE || level == 0) uf_union(parent, node_res[2 * r], node_res[2 * r + 1]);
+  for (int i = 0; i < nn; ++i) group_src[i] = -1;
+  for (int i = 0; i < nn; ++i) {
+    int g = uf_find(parent, i);
+    group_size[g]++;
+    if (i < s->nsrc) {
+      if (group_src[g] >= 0) {
+        char path[64];
+        snprintf(path, sizeof path, "sources[%d]", i);
+        st = SFAIL(path, 0, "source '%s' is joined rigidly to source '%s'%s, expected at most one source per rigidly connected group",
+                   s->src[i].id, s->src[group_src[g]].id, level == 0 ? " (model level 0 makes every restrictor rigid)" : " (law \"none\")");
+        goto done;
+      }
+      group_src[g] = i;
+    }
+  }
+
+  /* actuators */
+  m->act = calloc((size_t)s->nact, sizeof *m->act);
+  m->dyn_act = malloc((size_t)s->nact * sizeof *m->dyn_act);
+  m->pc_act = malloc((size_t)s->nact * sizeof *m->pc_act);
+  if (!m->act || !m->dyn_act || !m->pc_act) {
+    st = mo_fail(err, MO_ENOMEM, "out of memory");
+    goto done;
+  }
+  m->nact = s->nact;
+  for (int i = 0; i < s->nact; ++i) {
+    mo_actuator *a = &m->act[i];
+    a->id = strdup(s->act[i].id);
+    if (!a->id) {
+      st = mo_fail(err, MO_ENOMEM, "out of memory");
+      goto done;
+    }
+    a->curve = s->act[i].curve;
+    a->vscale = mo_curve_volume_range(a->curve);
+    a->v0 = s->act[i].has_initial ? s->act[i].initial_volume : 0.0;
+    a->has_v0 = s->act[i].has_initial;
+    a->V0 = s->act[i].gas_volume > 0.0 ? s->act[i].gas_volume : s->unpressurised_volume;
+    int node = s->nsrc + i;
+    int g = uf_find(parent, node);
+    if (group_src[g] >= 0) {
+      a->kind = MO_ACT_PRESSURE;
+      a->src = group_src[g];
+      a->dyn = -1;
+      m->pc_act[m->npc++] = i;
+    } else if (group_size[g] > 1) {
+      char path[64];
+      snprintf(path, sizeof path, "actuators[%d]", i);
+      st = SFAIL(path, 0, "'%s' is joined rigidly (law \"none\") to other actuators but to no source, expected a rigid group to contain a pressure source",
+                 a->id);
+      goto done;
+    } else {
+      a->kind = MO_ACT_DYNAMIC;
+      a->src = -1;
+      a->dyn = m->ndyn;
+      m->dyn_act[m->ndyn++] = i;
+    }
+  }
+
+  if ((st = compile_waveforms(s, m, err)) != MO_OK) goto done;
+
+  /* pressure-controlled actuators need a stable branch at every imposed pressure */
+  for (int k = 0; k < m->npc; ++k) {
+    const mo_actuator *a = &m->act[m->pc_act[k]];
+    const mo_curve *c = a->curve;
+    double pmin, pmax;
+    mo_waveform_range(m->wf[a->src], &pmin, &pmax);
+    double top = c->branch[c->nbranch - 1].p_hi, bottom = c->branch[0].p_lo;
+    if (pmax > top || pmin < bottom) {
+      char path[64];
+      snprintf(path, sizeof path, "actuators[%d]", m->pc_act[k]);
+      st = SFAIL(path, 0, "pressure-controlled '%s' has no stable state at %g Pa (its curve %s has rising branches only between %g and %g Pa), expected a PV curve that rises at its ends",
+                 a->id, pmax > top ? pmax : pmin, c->name, bottom, top);
+      goto done;
+    }
+  }
+
+  /* restrictors: ids, active edges, warnings */
+  m->res_id = calloc((size_t)(s->nres > 0 ? s->nres : 1), sizeof *m->res_id);
+  m->edge = calloc((size_t)(s->nres > 0 ? s->nres : 1), sizeof *m->edge);
+  if (!m->res_id || !m->edge) {
+    st = mo_fail(err, MO_ENOMEM, "out of memory");
+    goto done;
+  }
+  m->nres = s->nres;
+  for (int r = 0; r < s->nres; ++r) {
+    m->res_id[r] = strdup(s->res[r].id);
+    if (!m->res_id[r]) {
+      st = mo_fail(err, MO_ENOMEM, "out of memory");
+      goto done;
+    }
+  }
+  for (int r = 0; r < s->nres; ++r) {
+    const mo_spec_restrictor *R = &s->res[r];
+    if (R->law == MO_LAW_NONE || level == 0) continue;
+    int na = node_res[2 * r], nb = node_res[2 * r + 1];
+    mo_end ea, eb;
+    int act_a = na >= s->nsrc ? na - s->nsrc : -1, act_b = nb >= s->nsrc ? nb - s->nsrc : -1;
+    ea.dyn = act_a >= 0 ? m->act[act_a].dyn : -1;
+    ea.src = act_a >= 0 ? m->act[act_a].src : na;
+    eb.dyn = act_b >= 0 ? m->act[act_b].dyn : -1;
+    eb.src = act_b >= 0 ? m->act[act_b].src : nb;
+    if (ea.dyn < 0 && eb.dyn < 0) {
+      int e = add_warning(m, ea.src == eb.src
+                                 ? "restrictor '%s' joins two nodes of one rigid group: it carries no flow"
+                                 : "restrictor '%s' joins two pressure-controlled nodes: its flow does not affect the motion",
+                          R->id);
+      if (e != MO_OK) {
+        st = mo_fail(err, MO_ENOMEM, "out of memory");
+        goto done;
+      }
+      continue;
+    }
+    mo_edge *ed = &m->edge[m->nedge++];
+    ed->res = r;
+    ed->id = m->res_id[r];
+    ed->a = ea;
+    ed->b = eb;
+    ed->act_a = act_a;
+    ed->act_b = act_b;
+    mo_law law = R->law;
+    /* levels 2 and 3 replace laminar and darcy laws by the regime-aware law */
+    if (level >= 2 && (law == MO_LAW_LAMINAR || law == MO_LAW_DARCY)) law = MO_LAW_REGIME;
+    ed->law = mo_flow_law_make(law, R->diameter, R->length, &s->fluid, R->dp0);
+  }
+
+  /* every dynamic actuator must be reachable from an imposed pressure */
+  {
+    int changed = 1;
+    for (int e = 0; e < m->nedge; ++e) {
+      if (m->edge[e].a.dyn < 0 && m->edge[e].b.dyn >= 0) reach[m->edge[e].b.dyn] = 1;
+      if (m->edge[e].b.dyn < 0 && m->edge[e].a.dyn >= 0) reach[m->edge[e].a.dyn] = 1;
+    }
+    while (changed) {
+      changed = 0;
+      for (int e = 0; e < m->nedge; ++e) {
+        int x = m->edge[e].a.dyn, y = m->edge[e].b.dyn;
+        if (x >= 0 && y >= 0 && reach[x] != reach[y]) {
+          reach[x] = reach[y] = 1;
+          changed = 1;
+        }
+      }
+    }
+    for (int d = 0; d < m->ndyn; ++d) {
+      if (!reach[d]) {
+        char path[64];
+        snprintf(path, sizeof path, "actuators[%d]", m->dyn_act[d]);
+        st = SFAIL(path, 0, "'%s' is not connected to any pressure source, expected a path of restrictors from a source",
+                   m->act[m->dyn_act[d]].id);
+        goto done;
+      }
+    }
+  }
+
+  if ((st = compile_roots(m, err)) != MO_OK) goto done;
+  if ((st = compile_kinematics(s, m, err)) != MO_OK) goto done;
+  if ((st = compile_settings(s, m, level, err)) != MO_OK) goto done;
+
+done:
+  free(parent);
+  free(group_src);
+  free(group_size);
+  free(node_res);
+  free(reach);
+  if (st != MO_OK) {
+    mo_model_free(m);
+    return st;
+  }
+  *out = m;
+  return MO_OK;
+}

@@ -1,0 +1,157 @@
+/*
+ * engine/model.h: the compiled, immutable network model.
+ *
+ * Compiling a spec resolves ids, classifies nodes and precomputes what the
+ * simulator needs.  Nodes are sources (imposed pressure P_s(t)) and
+ * actuators.  Restrictors with law "none" join nodes rigidly; every
+ * actuator in a rigid group that contains a source is pressure-controlled
+ * (quasi-static: p = P_s(t), volume from branch tracking on its PV curve,
+ * paper Eq. 5).  The other actuators are dynamic: their volume changes dv_i
+ * are the ODE state, with (paper Eqs. 1-2, on any graph)
+ *     d dv_i/dt = sum_{edges e into i} q_e - sum_{edges e out of i} q_e,
+ *     q_e = law_e(p_from - p_to),   p_i = p_i(dv_i) from the PV curve.
+ * A model is shared read-only between threads; all mutable state is in
+ * mo_data (engine/data.h).
+ */
+#ifndef MORPHO_MODEL_H
+#define MORPHO_MODEL_H
+
+#include "physics/curve.h"
+#include "physics/restrictor.h"
+#include "load/spec.h"
+#include "morpho/status.h"
+#include "physics/waveform.h"
+
+/** Kinds of actuator. */
+typedef enum mo_act_kind {
+  MO_ACT_DYNAMIC = 0, /**< volume is ODE state */
+  MO_ACT_PRESSURE     /**< pressure-controlled, quasi-static */
+} mo_act_kind;
+
+/** A compiled actuator. */
+typedef struct mo_actuator {
+  const char *id;        /**< id (owned by the model's string pool) */
+  const mo_curve *curve; /**< PV/KV curve (owned by the curve cache) */
+  mo_act_kind kind;      /**< dynamic or pressure-controlled */
+  int src;               /**< source index for pressure-controlled, else -1 */
+  int dyn;               /**< index in the ODE state for dynamic, else -1 */
+  double v0;             /**< initial volume change, m^3 */
+  int has_v0;            /**< v0 given explicitly */
+  double vscale;         /**< volume scale of its curve (table range), m^3 */
+  double V0;             /**< unpressurised inner gas volume (level 3), m^3 */
+} mo_actuator;
+
+/** An end of an active edge: a dynamic actuator or an imposed pressure. */
+typedef struct mo_end {
+  int dyn; /**< ODE index, or -1 */
+  int src; /**< source index whose pressure this end has, or -1 */
+} mo_end;
+
+/** A compiled restrictor with at least one dynamic end. */
+typedef struct mo_edge {
+  int res;          /**< index of the restrictor in the scene */
+  const char *id;   /**< restrictor id */
+  mo_end a, b;      /**< from and to; flow positive from a to b */
+  int act_a, act_b; /**< actuator indices of the ends, or -1 for a source */
+  mo_flow_law law;  /**< flow law and coefficients */
+} mo_edge;
+
+/** The cilium, if the scene has one. */
+typedef struct mo_cilium_def {
+  int nseg;           /**< number of segments (0: none) */
+  int *act;           /**< actuator index of each segment, base first */
+  double *length;     /**< segment lengths, m */
+  double gap;         /**< rigid length between segments, m */
+  double channel_height; /**< channel height of the net-flow estimate, m */
+} mo_cilium_def;
+
+/** The metachronal array, if the scene has one. */
+typedef struct mo_array_def {
+  int n;                 /**< number of actuators (0: none) */
+  int *act;              /**< actuator indices in array order */
+  double spacing;        /**< m */
+  double segment_length; /**< m */
+} mo_array_def;
+
+/** Solver and analysis settings, resolved. */
+typedef struct mo_settings {
+  int method;            /**< mo_method id (engine/steppers/method.h) */
+  double rtol, atol;     /**< tolerances (atol in m^3) */
+  int use_band;          /**< band linear solver (else dense) */
+  int mu, ml;            /**< Jacobian bandwidths */
+  int corner_reinit;     /**< restart the integrator at waveform corners */
+  int corner_stop;       /**< stop exactly at corners (else step across them) */
+  double max_step;       /**< largest integrator step, s (INFINITY: none) */
+  int mass_balance;      /**< integrate the supplied volume (CVODE methods) */
+  int max_cycles;        /**< periodic steady-state cycle limit */
+  double periodic_tol;   /**< relative periodic residual tolerance */
+  int samples;           /**< timeseries grid points per period */
+  int analysis_samples;  /**< uniform analysis grid points per period */
+  int analysis_substeps; /**< samples per integrator step (dense output) */
+  int analysis_fine;     /**< finest step-following resolution, cells per period */
+  int snap_path_points;  /**< points traced through a quasi-static snap */
+  double fixed_step;     /**< step of fixed-step methods, s */
+  int max_steps;         /**< step limit per cycle */
+  int model_level;       /**< fidelity level 0..3 (compiled level) */
+} mo_settings;
+
+/** The compiled model. */
+typedef struct mo_model {
+  char *name;                  /**< scene name */
+  char *file;                  /**< scene file */
+  mo_fluid fluid;              /**< fluid */
+  double period;               /**< scene period (longest source period), s */
+  int nsrc;                    /**< sources */
+  char **src_id;               /**< their ids */
+  mo_waveform **wf;            /**< their waveforms */
+  int nact;                    /**< actuators */
+  mo_actuator *act;
+  int ndyn;                    /**< dynamic actuators (ODE size) */
+  int *dyn_act;                /**< actuator index of each ODE component */
+  int npc;                     /**< pressure-controlled actuators */
+  int *pc_act;                 /**< their actuator indices */
+  int nedge;                   /**< active edges */
+  mo_edge *edge;
+  int nres;                    /**< restrictors in the scene (all laws) */
+  char **res_id;               /**< their ids */
+  int ncorner;                 /**< waveform corners in [0, period) */
+  double *corner;              /**< sorted, first is 0 */
+  int nroot;                   /**< root functions (dynamic snap boundaries) */
+  int *root_dyn;               /**< ODE index of each root function */
+  double *root_v;              /**< volume of each boundary, m^3 */
+  int *root_kind;              /**< +1: peak (top of a branch), -1: valley (bottom) */
+  int *root_branch;            /**< branch whose top or bottom the root marks */
+  mo_cilium_def cilium;
+  mo_array_def array;
+  mo_settings set;
+  double unpressurised_volume; /**< default inner gas volume at dv = 0 (level 3), m^3 */
+  double auto_tol;             /**< tolerance of "model": "auto" */
+  int nwarn;                   /**< compile-time warnings */
+  char **warn;
+} mo_model;
+
+/**
+ * Compile a spec into a model at the scene's fidelity level (level 1 for
+ * "auto"; the fidelity module chooses).  Semantic errors (unknown ids,
+ * rigid groups without a source, periods that do not divide) return
+ * MO_ESCENE with a located message.
+ */
+int mo_model_compile(const mo_spec *spec, mo_model **out, mo_error *err);
+
+/**
+ * Compile at a given fidelity level (0: quasi-static, every restrictor rigid;
+ * 1: the scene's laws; 2: regime-aware laws; 3: compressible gas), ignoring
+ * the scene's "model" setting.
+ */
+int mo_model_compile_level(const mo_spec *spec, int level, mo_model **out, mo_error *err);
+
+/** Free a model; NULL is a no-op. */
+void mo_model_free(mo_model *m);
+
+/** Index of the actuator with this id, or -1. */
+int mo_model_actuator(const mo_model *m, const char *id);
+
+/** Index of the source with this id, or -1. */
+int mo_model_source(const mo_model *m, const char *id);
+
+#endif

@@ -1,0 +1,41 @@
+/*
+ * engine/sim.h: simulate a network to its periodic steady state.
+ *
+ * Method.  Time is cut at every waveform corner, so that on each segment
+ * every source pressure is linear in t.  On a segment:
+ *  - pressure-controlled actuators follow their rising branch; the times at
+ *    which the imposed pressure passes a branch's peak (inflating) or valley
+ *    (deflating) are solved exactly from the linear pressure, and the
+ *    actuator snaps to the nearest rising branch at the same pressure
+ *    (paper Eq. 5, Overvelde et al.);
+ *  - the dynamic actuators' ODE (engine/system.h) is integrated by the
+ *    scene's method with the corner as stop time (and, by default, a
+ *    restart there, since dP/dt jumps);
+ *  - samples are recorded on a uniform analysis grid and a uniform output
+ *    grid, at every snap (with points traced through the snap's volumes) and
+ *    at every root of a dynamic actuator's branch-boundary functions.
+ * Whole cycles are repeated until the state at the end of a cycle differs
+ * from its start by less than periodic_tol (max over actuators of
+ * |dv(T) - dv(0)| / volume range of its curve; pressure-controlled
+ * actuators must also be back on the same branch), or max_cycles is hit.
+ * The recorded cycle is then the converged one.
+ */
+#ifndef MORPHO_SIM_H
+#define MORPHO_SIM_H
+
+#include "engine/data.h"
+#include "engine/model.h"
+#include "morpho/status.h"
+
+/**
+ * Simulate m with data d (bound to m first, which resets it).  On success
+ * d->trace, d->snaps and d->stats describe the converged (or last) cycle.
+ * Returns MO_EWORK / MO_ESOLVER / MO_EDIVERGED / MO_ENOSTATE /
+ * MO_EINTERRUPTED with a message on failure.
+ */
+int mo_simulate(const mo_model *m, mo_data *d, mo_error *err);
+
+/** Volume of pressure-controlled actuator a on its current branch at pressure P. */
+double mo_sim_pc_volume(const mo_model *m, mo_data *d, int a, double P);
+
+#endif

@@ -1,0 +1,480 @@
+/*
+ * step_ida.c: SUNDIALS IDA on the paper's DAE form (see engine/steppers/ida.h).
+ *
+ * Unknowns (levels 0-2), n = m->ndyn dynamic actuators, E = m->nedge active
+ * edges:
+ *     Y = [dv_0 .. dv_{n-1}, q_0 .. q_{E-1}]
+ * dv_i the volume change of dynamic actuator i (m^3), q_e the flow through
+ * active edge e (m^3/s, positive from its end a to its end b).
+ * Residuals:
+ *     F_i     = dv_i' - (sum_{e into i} q_e - sum_{e out of i} q_e)    m^3/s
+ *               (paper Eq. 2, differential)
+ *     F_{n+e} = dp_e(q_e) - (p_a - p_b)                                Pa
+ *               (paper Eq. 1, algebraic; dp_e = mo_flow_dp, the inverse of
+ *               the edge's flow law)
+ * with p of a dynamic end from its PV curve, p(dv), and p of an
+ * imposed-pressure end the source pressure P_s(t) of the current segment.
+ * The DAE is semi-explicit of index 1 (d dp_e/d q_e > 0 for every law away
+ * from a core-less Darcy law at zero flow), and the same model as the ODE of
+ * engine/system.h: IDA is an independent cross-check of CVODE.
+ *
+ * Jacobian (dense, analytic): dF/dY + cj dF/dY' with
+ *     dF_i/d dv_i' = 1,  dF_i/dq_e = +1 (e out of i), -1 (e into i),
+ *     dF_{n+e}/dq_e = d dp_e/dq_e,  dF_{n+e}/d dv_a = -dp_a/dv,
+ *     dF_{n+e}/d dv_b = +dp_b/dv.
+ * Initial conditions, consistent at every start(): q_e = law_e(p_a - p_b)
+ * from the volumes, dv' from the flows, and q_e' by the chain rule
+ * q_e' = g_e (dp_a/dt - dp_b/dt), g_e = dq/ddp, dp/dt = dp/dv dv' or dP_s/dt;
+ * so IDACalcIC is not needed (q' only seeds IDA's first predictor).
+ * Method: IDA's variable-order BDF (orders 1-5), Newton with a dense direct
+ * solver; IDASetId marks the volumes differential and the flows algebraic.
+ * Tolerances: scalar rtol; atol = m->set.atol * mo_system_scale for the
+ * volumes and m->set.atol / IDA_FLOW_TIME for the flows; the local error
+ * test is on the volumes (see IDA_FLOW_TIME below).  A Newton failure where
+ * a Darcy flow reverses is recovered by a consistent re-initialisation
+ * (see ida_solve).
+ * Roots: the branch-boundary functions of mo_system_roots on the volume
+ * part.  The simulator sees only the volumes (advance, step, dense).
+ *
+ * Every SUNDIALS return value is checked; callbacks return >0 on a
+ * recoverable error (non-finite unknowns) so that IDA retries with a
+ * smaller step.  The counters are harvested before each re-initialisation.
+ * Level 3 (compressible gas) has a different state and is not supported.
+ */
+#include "engine/steppers/ida.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <ida/ida.h>
+#include <ida/ida_ls.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include "engine/steppers/method.h"
+#include "engine/steppers/sunglue.h"
+#include "engine/system.h"
+
+/*
+ * Error control and the flows' tolerance.  IDA's local error test is on the
+ * volumes only (IDASetSuppressAlg): they are what the simulator uses, and
+ * it is the error control CVODE applies to the same model, so the
+ * cross-check compares like with like.  The flows are algebraic functions
+ * of the volumes (index 1), solved to IDA's Newton tolerance in every step;
+ * including them in the error test changes nothing the simulator sees but
+ * costs up to ~170x the steps where a Darcy flow reverses (q ~ sgn sqrt|dp|
+ * has a kink at zero flow that BDF polynomials resolve only with tiny
+ * steps, while the volume, its integral, stays smooth): config4-darcy at
+ * rtol 1e-12, 1.47e6 steps with the flows tested, 8.7e3 without, both
+ * within 2e-10 of CVODE's trace.
+ * Their absolute tolerance (used by the Newton test) is atol_q = atol_v /
+ * IDA_FLOW_TIME, 1 ms: a flow error held over 1 ms moves a volume by
+ * atol_v.  The flows are slaved to the volumes: an error dv moves a flow by
+ * dq = g dp/dv dv = dv / tau_e, tau_e = 1 / (g dp/dv) the edge's RC time,
+ * so with tau <= tau_e the flow part of the Newton test is no stricter than
+ * the volume part; 1 ms is below the RC times of the shipped scenes'
+ * laminar tubes on the stiffest parts of their curves (config 4's needle
+ * about 2.5 ms, the array's tubes about 70 ms, the RC tests 1 s; only a
+ * Darcy tube's 1 Pa laminar core is faster, ~20 us in network.json, where
+ * its flow is held a little tighter than its volumes need), while near zero
+ * flow, where the relative part rtol |q| vanishes, the flows are still held
+ * to a definite scale.
+ */
+#define IDA_FLOW_TIME 1e-3
+
+typedef struct ida_stepper {
+  mo_stepper base;
+  void *mem;
+  N_Vector yy, yp, id, abstol, yd;
+  SUNMatrix A;
+  SUNLinearSolver LS;
+  int n;            /* dynamic volumes */
+  int ne;           /* active edges (flows) */
+  double *p, *dp;   /* pressure and dp/dv of each dynamic actuator (own scratch) */
+  double *vdot;     /* volume derivatives at a start (own scratch) */
+  double t;         /* time of the last return (or of the start) */
+  int fresh;        /* re-initialised, not solved since: live solver counters are stale */
+  mo_stats acc;     /* counters harvested before each re-initialisation */
+} ida_stepper;
+
+/* ---- the DAE ----------------------------------------------------------------- */
+
+/* d dp/dq of an edge's law at flow q (the inverse of the flow law's slope),
+ * evaluated robustly: in closed form for laminar and darcy, from mo_flow's
+ * slope at dp(q) otherwise, falling back to a central difference of
+ * mo_flow_dp if that slope is not a positive finite number. */
+static double ddp_dq(const mo_flow_law *law, double q) {
+  switch (law->law) {
+  case MO_LAW_LAMINAR:
+    return 1.0 / law->G;
+  case MO_LAW_DARCY: {
+    double a = fabs(q);
+    if (a >= law->s0 * law->dp0) return 2.0 * law->K * a; /* dp = sgn(q) K q^2 */
+    double x = mo_flow_dp(law, q) / law->dp0;            /* inside the core */
+    return 1.0 / (law->s0 * (1.25 - 0.75 * x * x));
+  }
+  default:
+    break;
+  }
+  double g;
+  mo_flow(law, mo_flow_dp(law, q), &g);
+  if (isfinite(g) && g > 0.0) return 1.0 / g;
+  double h = 1e-6 * fabs(q) + 1e-30;
+  return (mo_flow_dp(law, q + h) - mo_flow_dp(law, q - h)) / (2.0 * h);
+}
+
+/* Sources at t and the pressures of the dynamic ends at the volumes v. */
+static int pressures(ida_stepper *s, double t, const double *v) {
+  mo_data *d = s->base.d;
+  const mo_model *m = d->model;
+  mo_system_sources(m, d, t);
+  for (int i = 0; i < s->n; ++i) {
+    if (!isfinite(v[i])) return 1;
+    int a = m->dyn_act[i];
+    mo_curve_pressure(m->act[a].curve, d->acc_p[a], v[i], &s->p[i], &s->dp[i]);
+  }
+  return 0;
+}
+
+static double end_pressure(const ida_stepper *s, const mo_end *e) {
+  return e->dyn >= 0 ? s->p[e->dyn] : s->base.d->p_src[e->src];
+}
+
+static int ida_res(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *ud) {
+  ida_stepper *s = ud;
+  const mo_model *m = s->base.d->model;
+  const double *Y = N_VGetArrayPointer(yy), *Yp = N_VGetArrayPointer(yp);
+  double *F = N_VGetArrayPointer(rr);
+  int n = s->n;
+  if (pressures(s, t, Y)) return 1;
+  for (int i = 0; i < n; ++i) F[i] = Yp[i];
+  for (int e = 0; e < s->ne; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    double q = Y[n + e];
+    if (!isfinite(q)) return 1;
+    F[n + e] = mo_flow_dp(&ed->law, q) - (end_pressure(s, &ed->a) - end_pressure(s, &ed->b));
+    if (ed->a.dyn >= 0) F[ed->a.dyn] += q; /* out of a */
+    if (ed->b.dyn >= 0) F[ed->b.dyn] -= q; /* into b */
+  }
+  return 0;
+}
+
+static int ida_jac(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector rr, SUNMatrix J, void *ud,
+                   N_Vector t1, N_Vector t2, N_Vector t3) {
+  (void)yp;
+  (void)rr;
+  (void)t1;
+  (void)t2;
+  (void)t3;
+  ida_stepper *s = ud;
+  const mo_model *m = s->base.d->model;
+  const double *Y = N_VGetArrayPointer(yy);
+  int n = s->n;
+  if (pressures(s, t, Y)) return 1;
+  if (SUNMatZero(J) != SUNMAT_SUCCESS) return -1;
+  for (int i = 0; i < n; ++i) SM_ELEMENT_D(J, i, i) = cj;
+  for (int e = 0; e < s->ne; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    int r = n + e, ia = ed->a.dyn, ib = ed->b.dyn;
+    double q = Y[r];
+    if (!isfinite(q)) return 1;
+    SM_ELEMENT_D(J, r, r) += ddp_dq(&ed->law, q);
+    if (ia >= 0) {
+      SM_ELEMENT_D(J, ia, r) += 1.0;
+      SM_ELEMENT_D(J, r, ia) -= s->dp[ia];
+    }
+    if (ib >= 0) {
+      SM_ELEMENT_D(J, ib, r) -= 1.0;
+      SM_ELEMENT_D(J, r, ib) += s->dp[ib];
+    }
+  }
+  return 0;
+}
+
+static int ida_roots(realtype t, N_Vector yy, N_Vector yp, realtype *g, void *ud) {
+  (void)t;
+  (void)yp;
+  ida_stepper *s = ud;
+  mo_system_roots(s->base.d->model, s->base.d, N_VGetArrayPointer(yy), g);
+  return 0;
+}
+
+/* Consistent unknowns and derivatives at (t0, volumes v0) into yy, yp. */
+static int consistent(ida_stepper *s, double t0, const double *v0, mo_error *err) {
+  mo_data *d = s->base.d;
+  const mo_model *m = d->model;
+  int n = s->n;
+  double *Y = N_VGetArrayPointer(s->yy), *Yp = N_VGetArrayPointer(s->yp);
+  /* the ODE right-hand side gives dv' and leaves q_e, dq/ddp and dp/dv */
+  if (mo_system_rhs(m, d, t0, v0, s->vdot))
+    return mo_fail(err, MO_ESOLVER, "method ida: state is not finite at t = %.6g s", t0);
+  for (int i = 0; i < n; ++i) {
+    Y[i] = v0[i];
+    Yp[i] = s->vdot[i];
+  }
+  for (int e = 0; e < s->ne; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    double dpa, dpb;
+    if (ed->a.dyn >= 0)
+      dpa = d->dp_dyn[ed->a.dyn] * s->vdot[ed->a.dyn];
+    else
+      dpa = d->global_sources ? mo_waveform_slope(m->wf[ed->a.src], t0) : d->seg_slope[ed->a.src];
+    if (ed->b.dyn >= 0)
+      dpb = d->dp_dyn[ed->b.dyn] * s->vdot[ed->b.dyn];
+    else
+      dpb = d->global_sources ? mo_waveform_slope(m->wf[ed->b.src], t0) : d->seg_slope[ed->b.src];
+    Y[n + e] = d->q_edge[e];
+    /* levels 0-2: gb_edge = -ga_edge = -dq/ddp */
+    Yp[n + e] = d->ga_edge[e] * dpa + d->gb_edge[e] * dpb;
+  }
+  return MO_OK;
+}
+
+/* ---- counters and failures ------------------------------------------------------ */
+
+/* Add the live counters to into (nothing while fresh: IDAReInit zeroes the
+ * integrator's counters, the linear solver's only at the next solve). */
+static void harvest(ida_stepper *s, mo_stats *into) {
+  long v;
+  if (!s->mem || s->fresh) return;
+  if (IDAGetNumSteps(s->mem, &v) == IDA_SUCCESS) into->steps += v;
+  if (IDAGetNumResEvals(s->mem, &v) == IDA_SUCCESS) into->rhs_evals += v;
+  if (IDAGetNumErrTestFails(s->mem, &v) == IDA_SUCCESS) into->err_fails += v;
+  if (IDAGetNumNonlinSolvIters(s->mem, &v) == IDA_SUCCESS) into->nl_iters += v;
+  if (IDAGetNumNonlinSolvConvFails(s->mem, &v) == IDA_SUCCESS) into->nl_fails += v;
+  if (IDAGetNumJacEvals(s->mem, &v) == IDALS_SUCCESS) into->jac_evals += v;
+  if (IDAGetNumLinSolvSetups(s->mem, &v) == IDA_SUCCESS) into->lin_setups += v;
+  if (IDAGetNumLinResEvals(s->mem, &v) == IDALS_SUCCESS) into->rhs_evals += v;
+}
+
+static int fail_at(const ida_stepper *s, mo_error *err, int status, const char *what, double t) {
+  return mo_sun_fail(s->base.d, s->base.method, err, status, what, t);
+}
+
+static int level_ok(const mo_model *m, mo_error *err) {
+  if (m->set.model_level == 3) return mo_fail(err, MO_EARG, "method ida: supports model levels 0-2");
+  return MO_OK;
+}
+
+/* ---- set-up ------------------------------------------------------------------------ */
+
+static int set_tolerances(ida_stepper *s, mo_error *err) {
+  const mo_model *m = s->base.d->model;
+  double *a = N_VGetArrayPointer(s->abstol);
+  for (int i = 0; i < s->n; ++i) a[i] = m->set.atol * mo_system_scale(m, i);
+  for (int e = 0; e < s->ne; ++e) a[s->n + e] = m->set.atol / IDA_FLOW_TIME;
+  if (IDASVtolerances(s->mem, m->set.rtol, s->abstol) != IDA_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "IDASVtolerances failed: %s", s->base.d->solver_msg);
+  if (IDASetMaxNumSteps(s->mem, m->set.max_steps) != IDA_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "IDASetMaxNumSteps failed");
+  if (IDASetMaxStep(s->mem, isfinite(m->set.max_step) ? m->set.max_step : 0.0) != IDA_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "IDASetMaxStep failed");
+  return MO_OK;
+}
+
+static int ida_create(ida_stepper *s, double t0, mo_error *err) {
+  mo_data *d = s->base.d;
+  const mo_model *m = d->model;
+  s->mem = IDACreate(d->sunctx);
+  if (!s->mem) return mo_fail(err, MO_ENOMEM, "IDACreate failed");
+  if (IDASetErrHandlerFn(s->mem, mo_sun_errh, d) != IDA_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "IDASetErrHandlerFn failed");
+  if (IDAInit(s->mem, ida_res, t0, s->yy, s->yp) != IDA_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "IDAInit failed: %s", d->solver_msg);
+  if (IDASetUserData(s->mem, s) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetUserData failed");
+  int st = set_tolerances(s, err);
+  if (st != MO_OK) return st;
+  double *id = N_VGetArrayPointer(s->id);
+  for (int i = 0; i < s->n; ++i) id[i] = 1.0;       /* volumes: differential */
+  for (int e = 0; e < s->ne; ++e) id[s->n + e] = 0.0; /* flows: algebraic */
+  /* local error test on the volumes only (see IDA_FLOW_TIME) */
+  if (IDASetSuppressAlg(s->mem, SUNTRUE) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetSuppressAlg failed");
+  if (IDASetId(s->mem, s->id) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetId failed: %s", d->solver_msg);
+  int N = s->n + s->ne;
+  s->A = SUNDenseMatrix(N, N, d->sunctx);
+  s->LS = s->A ? SUNLinSol_Dense(s->yy, s->A, d->sunctx) : NULL;
+  if (!s->A || !s->LS) return mo_fail(err, MO_ENOMEM, "SUNDIALS matrix or linear solver allocation failed");
+  if (IDASetLinearSolver(s->mem, s->LS, s->A) != IDALS_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "IDASetLinearSolver failed: %s", d->solver_msg);
+  if (IDASetJacFn(s->mem, ida_jac) != IDALS_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetJacFn failed");
+  if (m->nroot > 0 && IDARootInit(s->mem, m->nroot, ida_roots) != IDA_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "IDARootInit failed: %s", d->solver_msg);
+  return MO_OK;
+}
+
+/* ---- operations ---------------------------------------------------------------------- */
+
+static int ida_start(mo_stepper *base, double t0, const double *y0, mo_error *err) {
+  ida_stepper *s = (ida_stepper *)base;
+  mo_data *d = base->d;
+  int st = level_ok(d->model, err);
+  if (st != MO_OK) return st;
+  d->solver_msg[0] = '\0';
+  s->t = t0;
+  if ((st = consistent(s, t0, y0, err)) != MO_OK) return st;
+  if (!s->mem) return ida_create(s, t0, err);
+  harvest(s, &s->acc);
+  if (IDAReInit(s->mem, t0, s->yy, s->yp) != IDA_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "IDAReInit failed: %s", d->solver_msg);
+  s->fresh = 1;
+  return set_tolerances(s, err);
+}
+
+/* Common return handling of advance() and step(). */
+static int finish(ida_stepper *s, int flag, double t, double *y, double *tret, int *root, mo_error *err) {
+  mo_data *d = s->base.d;
+  *tret = t;
+  s->t = t;
+  memcpy(y, N_VGetArrayPointer(s->yy), (size_t)s->n * sizeof *y);
+  switch (flag) {
+  case IDA_SUCCESS:
+  case IDA_TSTOP_RETURN:
+    return MO_OK;
+  case IDA_ROOT_RETURN:
+    if (IDAGetRootInfo(s->mem, d->root_flags) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDAGetRootInfo failed");
+    *root = 1;
+    return MO_OK;
+  case IDA_TOO_MUCH_WORK:
+    return fail_at(s, err, MO_EWORK, "too much work", t);
+  default:
+    return fail_at(s, err, MO_ESOLVER, IDAGetReturnFlagName(flag), t);
+  }
+}
+
+/*
+ * IDASolve with recovery.  The algebraic rows invert the flow law, and the
+ * Darcy law's dp = K q|q| has a slope that varies by orders of magnitude
+ * within a few Pa of zero flow (the 1 Pa laminar core): where a flow
+ * reverses, IDA's polynomial predictor for q can land outside the basin of
+ * its modified Newton iteration, and shrinking h does not help since q's
+ * equation does not involve h (IDA_CONV_FAIL at h ~ 1e-10 s).  Then the
+ * integration is re-initialised at the last successful step from its
+ * volumes with consistent flows (exactly as at a corner) and continued;
+ * each recovery must start later than the previous one, so a persistent
+ * failure is still reported.  Recoveries count as integrator restarts.
+ */
+#define IDA_MAX_RECOVERIES 100
+static int ida_solve(ida_stepper *s, double tout, double tstop, double *t, int task) {
+  realtype tr = s->t;
+  s->fresh = 0;
+  int flag = IDASolve(s->mem, tout, &tr, s->yy, s->yp, task);
+  double t_last = -INFINITY;
+  for (int k = 0; flag == IDA_CONV_FAIL && tr > t_last && k < IDA_MAX_RECOVERIES; ++k) {
+    mo_error e2;
+    t_last = tr;
+    harvest(s, &s->acc);
+    if (consistent(s, tr, N_VGetArrayPointer(s->yy), &e2) != MO_OK) break;
+    if (IDAReInit(s->mem, tr, s->yy, s->yp) != IDA_SUCCESS) break;
+    if (isfinite(tstop) && IDASetStopTime(s->mem, tstop) != IDA_SUCCESS) break;
+    s->base.d->stats.restarts++;
+    s->base.d->solver_msg[0] = '\0';
+    flag = IDASolve(s->mem, tout, &tr, s->yy, s->yp, task);
+  }
+  *t = tr;
+  return flag;
+}
+
+static int ida_advance(mo_stepper *base, double tout, double tstop, double *y, double *tret, int *root,
+                       mo_error *err) {
+  ida_stepper *s = (ida_stepper *)base;
+  *root = 0;
+  if (isfinite(tstop) && IDASetStopTime(s->mem, tstop) != IDA_SUCCESS)
+    return fail_at(s, err, MO_ESOLVER, "IDASetStopTime failed", tstop);
+  double t = s->t;
+  int flag = ida_solve(s, tout, tstop, &t, IDA_NORMAL);
+  return finish(s, flag, t, y, tret, root, err);
+}
+
+static int ida_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
+  ida_stepper *s = (ida_stepper *)base;
+  *root = 0;
+  /* In one-step mode tout only gives the direction and, on the first step
+   * after a (re)start, the scale of the initial step (h0 = tout/1000 at
+   * most): without a stop time use one period ahead, never infinity. */
+  double tout = tstop;
+  if (isfinite(tstop)) {
+    if (IDASetStopTime(s->mem, tstop) != IDA_SUCCESS) return fail_at(s, err, MO_ESOLVER, "IDASetStopTime failed", tstop);
+  } else {
+    tout = s->t + base->d->model->period;
+  }
+  double t = s->t;
+  int flag = ida_solve(s, tout, tstop, &t, IDA_ONE_STEP);
+  return finish(s, flag, t, y, tret, root, err);
+}
+
+static int ida_dense(mo_stepper *base, double t, double *y, mo_error *err) {
+  ida_stepper *s = (ida_stepper *)base;
+  if (IDAGetDky(s->mem, t, 0, s->yd) != IDA_SUCCESS)
+    return fail_at(s, err, MO_ESOLVER, "dense output outside the last step", t);
+  memcpy(y, N_VGetArrayPointer(s->yd), (size_t)s->n * sizeof *y);
+  return MO_OK;
+}
+
+static void ida_stats(mo_stepper *base, mo_stats *st) {
+  ida_stepper *s = (ida_stepper *)base;
+  mo_stats_add_counters(st, &s->acc, 1);
+  harvest(s, st);
+}
+
+static long ida_steps(mo_stepper *base) {
+  ida_stepper *s = (ida_stepper *)base;
+  long v = 0;
+  if (s->mem && !s->fresh && IDAGetNumSteps(s->mem, &v) != IDA_SUCCESS) v = 0;
+  return s->acc.steps + v;
+}
+
+static double ida_supplied(mo_stepper *base) {
+  (void)base;
+  return NAN; /* the supply quadrature is CVODES-only */
+}
+
+static void ida_free(mo_stepper *base) {
+  ida_stepper *s = (ida_stepper *)base;
+  if (s->mem) IDAFree(&s->mem);
+  if (s->LS) SUNLinSolFree(s->LS);
+  if (s->A) SUNMatDestroy(s->A);
+  if (s->yy) N_VDestroy(s->yy);
+  if (s->yp) N_VDestroy(s->yp);
+  if (s->id) N_VDestroy(s->id);
+  if (s->abstol) N_VDestroy(s->abstol);
+  if (s->yd) N_VDestroy(s->yd);
+  free(s->p);
+  free(s);
+}
+
+static const mo_stepper_ops ida_ops = {ida_start, ida_advance, ida_step, ida_dense, ida_stats, ida_steps, ida_supplied, ida_free};
+
+int mo_stepper_make_ida(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err) {
+  *out = NULL;
+  int st = level_ok(m, err);
+  if (st != MO_OK) return st;
+  ida_stepper *s = calloc(1, sizeof *s);
+  if (!s) return mo_fail(err, MO_ENOMEM, "out of memory");
+  s->base.ops = &ida_ops;
+  s->base.m = m;
+  s->base.d = d;
+  s->base.method = m->set.method;
+  s->n = m->ndyn;
+  s->ne = m->nedge;
+  int N = s->n + s->ne;
+  s->yy = N_VNew_Serial(N, d->sunctx);
+  s->yp = N_VNew_Serial(N, d->sunctx);
+  s->id = N_VNew_Serial(N, d->sunctx);
+  s->abstol = N_VNew_Serial(N, d->sunctx);
+  s->yd = N_VNew_Serial(N, d->sunctx);
+  size_t nn = (size_t)(s->n > 0 ? s->n : 1);
+  s->p = malloc(3 * nn * sizeof *s->p);
+  if (!s->yy || !s->yp || !s->id || !s->abstol || !s->yd || !s->p) {
+    ida_free(&s->base);
+    return mo_fail(err, MO_ENOMEM, "out of memory (IDA vectors)");
+  }
+  s->dp = s->p + nn;
+  s->vdot = s->dp + nn;
+  N_VConst(0.0, s->yy);
+  N_VConst(0.0, s->yp);
+  *out = &s->base;
+  return MO_OK;
+}

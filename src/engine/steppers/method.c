@@ -1,0 +1,29 @@
+/* method.c: the method registry (see engine/steppers/method.h). */
+#include "engine/steppers/method.h"
+
+#include <string.h>
+
+typedef struct info {
+  const char *name, *desc;
+  int adaptive;
+} info;
+
+static const info methods[] = {
+#define MO_METHOD_INFO(id, name, adaptive, desc) {name, desc, adaptive},
+    MO_METHOD_LIST(MO_METHOD_INFO)
+#undef MO_METHOD_INFO
+};
+
+const char *mo_method_name(int m) { return m >= 0 && m < MO_METHOD_COUNT ? methods[m].name : "?"; }
+
+const char *mo_method_description(int m) {
+  return m >= 0 && m < MO_METHOD_COUNT ? methods[m].desc : "?";
+}
+
+int mo_method_adaptive(int m) { return m >= 0 && m < MO_METHOD_COUNT && methods[m].adaptive; }
+
+int mo_method_parse(const char *name) {
+  for (int i = 0; i < MO_METHOD_COUNT; ++i)
+    if (strcmp(methods[i].name, name) == 0) return i;
+  return -1;
+}

@@ -1,0 +1,210 @@
+/*
+ * system.c: the network ODE (equations in engine/system.h).
+ *
+ * Hot path: no allocation, no branching on strings; pressures and slopes
+ * of each dynamic actuator are evaluated once per call, then every active
+ * edge adds its flow to its two ends.
+ */
+#include "engine/system.h"
+
+#include <math.h>
+
+static const double RT = MO_R_AIR * MO_T_GAS;
+
+void mo_system_segment(const mo_model *m, mo_data *d, double t0, double t1) {
+  /* Evaluate each source at the segment's midpoint and take its slope
+   * there: exact on the segment (every source is linear between corners)
+   * and immune to the left/right ambiguity at the corners themselves. */
+  double tm = 0.5 * (t0 + t1);
+  d->seg_t0 = t0;
+  for (int s = 0; s < m->nsrc; ++s) {
+    double slope = mo_waveform_slope(m->wf[s], tm);
+    d->seg_slope[s] = slope;
+    d->seg_p0[s] = mo_waveform_eval(m->wf[s], tm) - slope * (tm - t0);
+  }
+}
+
+void mo_system_sources(const mo_model *m, mo_data *d, double t) {
+  if (d->global_sources) {
+    for (int s = 0; s < m->nsrc; ++s) d->p_src[s] = mo_waveform_eval(m->wf[s], t);
+    return;
+  }
+  double dt = t - d->seg_t0;
+  for (int s = 0; s < m->nsrc; ++s) d->p_src[s] = d->seg_p0[s] + d->seg_slope[s] * dt;
+}
+
+double mo_system_scale(const mo_model *m, int dyn) {
+  (void)dyn;
+  if (m->set.model_level == 3) return (MO_P_ATM + 1e5) / RT;
+  return 1.0;
+}
+
+/* Level 3: volume dv with rho(p(dv)) (V0 + dv) = mass, by safeguarded Newton
+ * from the guess; dm/ddv is returned for the chain rule. */
+static double volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass, double guess,
+                             double *dmdv) {
+  int a = m->dyn_act[dyn];
+  const mo_curve *c = m->act[a].curve;
+  double V0 = m->act[a].V0;
+  double v = guess;
+  double p, dp;
+  for (int it = 0; it < 50; ++it) {
+    mo_curve_pressure(c, d->acc_p[a], v, &p, &dp);
+    double F = (p + MO_P_ATM) * (V0 + v) / RT - mass;
+    double Fp = ((p + MO_P_ATM) + (V0 + v) * dp) / RT;
+    if (!(Fp > 0.0)) Fp = (p + MO_P_ATM) / RT; /* gas-spring instability: damped step */
+    double step = F / Fp;
+    double lim = 0.25 * (V0 + fabs(v)) + 1e-12;
+    if (step > lim) step = lim;
+    if (step < -lim) step = -lim;
+    v -= step;
+    if (fabs(step) <= 1e-14 * (V0 + fabs(v))) break;
+  }
+  mo_curve_pressure(c, d->acc_p[a], v, &p, &dp);
+  if (dmdv) *dmdv = ((p + MO_P_ATM) + (V0 + v) * dp) / RT;
+  return v;
+}
+
+void mo_system_volumes(const mo_model *m, mo_data *d, const double *y, double *v_dyn) {
+  if (m->set.model_level != 3) {
+    for (int i = 0; i < m->ndyn; ++i) v_dyn[i] = y[i];
+    return;
+  }
+  for (int i = 0; i < m->ndyn; ++i) {
+    double guess = d->v[m->dyn_act[i]];
+    v_dyn[i] = volume_of_mass(m, d, i, y[i], guess, NULL);
+  }
+}
+
+void mo_system_state(const mo_model *m, mo_data *d, const double *v_dyn, double *y) {
+  if (m->set.model_level != 3) {
+    for (int i = 0; i < m->ndyn; ++i) y[i] = v_dyn[i];
+    return;
+  }
+  for (int i = 0; i < m->ndyn; ++i) {
+    int a = m->dyn_act[i];
+    double p;
+    mo_curve_pressure(m->act[a].curve, d->acc_p[a], v_dyn[i], &p, NULL);
+    y[i] = (p + MO_P_ATM) * (m->act[a].V0 + v_dyn[i]) / RT;
+  }
+}
+
+int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, double *ydot) {
+  int compressible = m->set.model_level == 3;
+  mo_system_sources(m, d, t);
+  for (int i = 0; i < m->ndyn; ++i) {
+    if (!isfinite(y[i])) return 1;
+    int a = m->dyn_act[i];
+    if (compressible) {
+      double dmdv;
+      double v = volume_of_mass(m, d, i, y[i], d->v_guess[i], &dmdv);
+      d->v_guess[i] = v;
+      mo_curve_pressure(m->act[a].curve, d->acc_p[a], v, &d->p_dyn[i], &d->dp_dyn[i]);
+      d->dp_dyn[i] /= dmdv; /* dp/dm */
+    } else {
+      mo_curve_pressure(m->act[a].curve, d->acc_p[a], y[i], &d->p_dyn[i], &d->dp_dyn[i]);
+    }
+    ydot[i] = 0.0;
+  }
+  for (int e = 0; e < m->nedge; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    double pa = ed->a.dyn >= 0 ? d->p_dyn[ed->a.dyn] : d->p_src[ed->a.src];
+    double pb = ed->b.dyn >= 0 ? d->p_dyn[ed->b.dyn] : d->p_src[ed->b.src];
+    double g, q;
+    if (compressible) {
+      /* mass flow rho_mean q(dp; rho_mean), rho_mean = (pa + pb + 2 p_atm) / (2RT):
+       * d/dp_a = rho g + (q + rho dq/drho) / (2RT), d/dp_b = -rho g + (q + rho dq/drho) / (2RT);
+       * dq/drho (nonzero for darcy and regime laws) by a central difference */
+      double rho = (pa + pb + 2.0 * MO_P_ATM) / (2.0 * RT);
+      mo_flow_law law = mo_flow_law_at_density(&ed->law, rho);
+      q = mo_flow(&law, pa - pb, &g);
+      double dqdr = 0.0;
+      if (ed->law.law != MO_LAW_LAMINAR) {
+        double h = 1e-6 * rho;
+        mo_flow_law lp = mo_flow_law_at_density(&ed->law, rho + h), lm = mo_flow_law_at_density(&ed->law, rho - h);
+        dqdr = (mo_flow(&lp, pa - pb, NULL) - mo_flow(&lm, pa - pb, NULL)) / (2.0 * h);
+      }
+      double side = (q + rho * dqdr) / (2.0 * RT);
+      d->ga_edge[e] = rho * g + side;
+      d->gb_edge[e] = -rho * g + side;
+      q *= rho;
+    } else {
+      q = mo_flow(&ed->law, pa - pb, &g);
+      d->ga_edge[e] = g;
+      d->gb_edge[e] = -g;
+    }
+    d->q_edge[e] = q;
+    if (ed->a.dyn >= 0) ydot[ed->a.dyn] -= q;
+    if (ed->b.dyn >= 0) ydot[ed->b.dyn] += q;
+  }
+  return 0;
+}
+
+void mo_system_jacobian(const mo_model *m, mo_data *d, double t, const double *y,
+                        void (*add)(void *ctx, int i, int j, double value), void *ctx) {
+  (void)t;
+  (void)y;
+  for (int e = 0; e < m->nedge; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    int ia = ed->a.dyn, ib = ed->b.dyn;
+    /* dq/dy_a and dq/dy_b through the ends' pressures */
+    if (ia >= 0) {
+      double dq = d->ga_edge[e] * d->dp_dyn[ia];
+      add(ctx, ia, ia, -dq);
+      if (ib >= 0) add(ctx, ib, ia, dq);
+    }
+    if (ib >= 0) {
+      double dq = d->gb_edge[e] * d->dp_dyn[ib];
+      add(ctx, ib, ib, dq);
+      if (ia >= 0) add(ctx, ia, ib, -dq);
+    }
+  }
+}
+
+void mo_system_dfdt(const mo_model *m, mo_data *d, double t, double *dfdt) {
+  for (int i = 0; i < m->ndyn; ++i) dfdt[i] = 0.0;
+  for (int e = 0; e < m->nedge; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    double dq = 0.0;
+    if (ed->a.dyn < 0)
+      dq += d->ga_edge[e] * (d->global_sources ? mo_waveform_slope(m->wf[ed->a.src], t) : d->seg_slope[ed->a.src]);
+    if (ed->b.dyn < 0)
+      dq += d->gb_edge[e] * (d->global_sources ? mo_waveform_slope(m->wf[ed->b.src], t) : d->seg_slope[ed->b.src]);
+    if (ed->a.dyn >= 0) dfdt[ed->a.dyn] -= dq;
+    if (ed->b.dyn >= 0) dfdt[ed->b.dyn] += dq;
+  }
+}
+
+void mo_system_jvp(const mo_model *m, const mo_data *d, const double *x, double *out) {
+  for (int i = 0; i < m->ndyn; ++i) out[i] = 0.0;
+  for (int e = 0; e < m->nedge; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    int ia = ed->a.dyn, ib = ed->b.dyn;
+    double dq = 0.0;
+    if (ia >= 0) dq += d->ga_edge[e] * d->dp_dyn[ia] * x[ia];
+    if (ib >= 0) dq += d->gb_edge[e] * d->dp_dyn[ib] * x[ib];
+    if (ia >= 0) out[ia] -= dq;
+    if (ib >= 0) out[ib] += dq;
+  }
+}
+
+void mo_system_roots(const mo_model *m, mo_data *d, const double *y, double *g) {
+  if (m->set.model_level == 3) {
+    for (int k = 0; k < m->nroot; ++k) {
+      int i = m->root_dyn[k];
+      g[k] = volume_of_mass(m, d, i, y[i], d->v_guess[i], NULL) - m->root_v[k];
+    }
+    return;
+  }
+  for (int k = 0; k < m->nroot; ++k) g[k] = y[m->root_dyn[k]] - m->root_v[k];
+}
+
+double mo_system_supply(const mo_model *m, const mo_data *d) {
+  double s = 0.0;
+  for (int e = 0; e < m->nedge; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    if (ed->a.dyn < 0) s += d->q_edge[e];
+    if (ed->b.dyn < 0) s -= d->q_edge[e];
+  }
+  return s;
+}

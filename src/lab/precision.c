@@ -1,0 +1,594 @@
+/*
+ * precision.c: work-precision charts (method in lab/precision.h).
+ */
+#include "lab/precision.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "analysis/analysis.h"
+#include "cli/args.h"
+#include "base/fsutil.h"
+#include "engine/steppers/method.h"
+#include "engine/model.h"
+#include "report/plot.h"
+#include "engine/sim.h"
+#include "load/spec.h"
+#include "base/strbuf.h"
+
+mo_wp_options mo_wp_options_default(void) {
+  mo_wp_options o;
+  o.runs = 3;
+  o.budget_s = 10.0;
+  o.max_steps = 1000000;
+  o.quiet = 0;
+  return o;
+}
+
+void mo_wp_free(mo_wp_result *r) {
+  if (!r) return;
+  free(r->pt);
+  free(r);
+}
+
+#define NOUT 2001
+
+/* What a run leaves for comparison. */
+typedef struct snapshot {
+  int nact, n;
+  double *v;        /* n x nact on the output grid */
+  double area, phase_inf, phase_def;
+  double *stroke;   /* nact curvature (or volume) strokes */
+  int nsnap;
+  mo_snap *snaps;
+  int has_cilium, has_array;
+} snapshot;
+
+static void snap_free(snapshot *s) {
+  free(s->v);
+  free(s->stroke);
+  free(s->snaps);
+  memset(s, 0, sizeof *s);
+}
+
+static int take(const mo_model *m, const mo_data *d, const mo_metrics *mt, snapshot *s, mo_error *err) {
+  memset(s, 0, sizeof *s);
+  s->nact = m->nact;
+  s->v = malloc((size_t)NOUT * (size_t)m->nact * sizeof *s->v);
+  s->stroke = malloc((size_t)m->nact * sizeof *s->stroke);
+  s->snaps = malloc((size_t)(d->nsnap > 0 ? d->nsnap : 1) * sizeof *s->snaps);
+  if (!s->v || !s->stroke || !s->snaps) return mo_fail(err, MO_ENOMEM, "out of memory");
+  for (int i = 0; i < d->trace.n; ++i) {
+    if (!(d->trace.flag[i] & MO_SAMPLE_OUTPUT)) continue;
+    if (s->n >= NOUT) break;
+    memcpy(s->v + (size_t)s->n * m->nact, d->trace.v + (size_t)i * m->nact, (size_t)m->nact * sizeof *s->v);
+    s->n++;
+  }
+  if (s->n != NOUT) return mo_fail(err, MO_EINTERNAL, "output grid has %d samples, expected %d", s->n, NOUT);
+  for (int a = 0; a < m->nact; ++a) s->stroke[a] = mt->act[a].stroke_volume;
+  s->has_cilium = mt->has_cilium;
+  s->has_array = mt->has_array;
+  s->area = mt->area;
+  s->phase_inf = mt->phase_inflation;
+  s->phase_def = mt->phase_deflation;
+  s->nsnap = d->nsnap;
+  memcpy(s->snaps, d->snaps, (size_t)d->nsnap * sizeof *d->snaps);
+  return MO_OK;
+}
+
+static double rel(double x, double r) { return fabs(x - r) / fmax(fabs(r), 1e-300); }
+
+static void compare(const snapshot *ref, const snapshot *s, double T, mo_wp_point *p) {
+  p->err_max = p->err_rms = 0.0;
+  for (int a = 0; a < ref->nact; ++a) {
+    double st = ref->stroke[a];
+    if (!(st > 0.0)) continue;
+    double sq = 0.0, mx = 0.0;
+    for (int i = 0; i < NOUT; ++i) {
+      double e = fabs(s->v[(size_t)i * ref->nact + a] - ref->v[(size_t)i * ref->nact + a]) / st;
+      if (e > mx) mx = e;
+      sq += e * e;
+    }
+    if (mx > p->err_max) p->err_max = mx;
+    double rms = sqrt(sq / NOUT);
+    if (rms > p->err_rms) p->err_rms = rms;
+  }
+  if (ref->has_cilium) {
+    p->err_metric = rel(s->area, ref->area);
+  } else if (ref->has_array) {
+    p->err_metric = fmax(rel(s->phase_inf, ref->phase_inf), rel(s->phase_def, ref->phase_def));
+  } else {
+    p->err_metric = 0.0;
+    for (int a = 0; a < ref->nact; ++a)
+      if (ref->stroke[a] > 0.0) p->err_metric = fmax(p->err_metric, rel(s->stroke[a], ref->stroke[a]));
+  }
+  if (!isfinite(p->err_metric)) p->err_metric = INFINITY;
+  /* snaps: the k-th snap of each actuator, direction and kind, in order */
+  p->err_snap = 0.0;
+  for (int i = 0; i < ref->nsnap; ++i) {
+    const mo_snap *r = &ref->snaps[i];
+    int k = 0;
+    for (int j = 0; j < i; ++j) k += ref->snaps[j].act == r->act && ref->snaps[j].dir == r->dir && ref->snaps[j].dynamic == r->dynamic;
+    int found = 0;
+    for (int j = 0, c = 0; j < s->nsnap; ++j) {
+      const mo_snap *x = &s->snaps[j];
+      if (x->act != r->act || x->dir != r->dir || x->dynamic != r->dynamic) continue;
+      if (c++ == k) {
+        p->err_snap = fmax(p->err_snap, fabs(mo_wrap_delay(x->t - r->t, T)));
+        found = 1;
+        break;
+      }
+    }
+    if (!found) p->err_snap = T; /* a missed snap */
+  }
+  int extra = s->nsnap - ref->nsnap;
+  if (extra > 0) p->err_snap = T; /* a spurious one */
+}
+
+const char *mo_wp_label(const mo_wp_point *p) { return p->dense ? "cvode-bdf-dense" : mo_method_name(p->method); }
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Simulate the spec as configured, `runs` times (minimum wall), and take a
+ * snapshot.  Runs of a few milliseconds are repeated up to 5 x runs times,
+ * until 0.1 s of them, since their minimum is what the Pareto check compares. */
+static int run_spec(const mo_spec *spec, int level, int runs, double wall_limit, double *wall, mo_stats *stats,
+                    snapshot *snap, mo_error *err) {
+  mo_model *m = NULL;
+  mo_data *d = NULL;
+  mo_metrics *mt = NULL;
+  int st = mo_model_compile_level(spec, level, &m, err);
+  if (st == MO_OK) st = mo_data_make(m, &d, err);
+  if (d) d->wall_limit = wall_limit;
+  *wall = INFINITY;
+  double total = 0.0;
+  for (int k = 0; st == MO_OK && (k < runs || (runs > 1 && k < 5 * runs && total < 0.1)); ++k) {
+    double t0 = now_s();
+    st = mo_simulate(m, d, err);
+    double w = now_s() - t0;
+    total += w;
+    if (w < *wall) *wall = w;
+    if (w > 2.0) break; /* slow runs are not repeated */
+  }
+  if (st == MO_OK) st = mo_analyze(m, d, &mt, err);
+  if (st == MO_OK) {
+    *stats = d->stats;
+    st = take(m, d, mt, snap, err);
+  }
+  mo_metrics_free(mt);
+  mo_data_free(d);
+  mo_model_free(m);
+  return st;
+}
+
+static void configure(mo_spec *spec, const mo_spec_simulate *orig, int method, double knob, const double *v0) {
+  spec->sim = *orig;
+  snprintf(spec->sim.method, sizeof spec->sim.method, "%s", mo_method_name(method));
+  if (mo_method_adaptive(method)) {
+    spec->sim.rtol = knob;
+    spec->sim.atol = 0.0; /* the default rule: rtol x the smallest curve volume range */
+  } else {
+    spec->sim.fixed_step = knob;
+  }
+  spec->sim.samples = NOUT;
+  for (int a = 0; v0 && a < spec->nact; ++a) {
+    spec->act[a].has_initial = 1;
+    spec->act[a].initial_volume = v0[a];
+  }
+}
+
+/* Configure the spec for ladder point p (runs start at the periodic state:
+ * a few cycles suffice). */
+static void setup_point(mo_spec *spec, const mo_spec_simulate *orig, const mo_wp_point *p, const double *v0,
+                        const mo_wp_options *o) {
+  configure(spec, orig, p->method, p->knob, v0);
+  if (p->dense) snprintf(spec->sim.linear_solver, sizeof spec->sim.linear_solver, "dense");
+  spec->sim.max_steps = o->max_steps;
+  spec->sim.max_cycles = orig->max_cycles < 8 ? orig->max_cycles : 8;
+}
+
+/* The Pareto verdict compares wall times measured minutes apart, and on a
+ * shared machine the speed drifts by tens of per cent over that time.  So
+ * the default and its candidate rivals (cand[0..nc-1]) are timed again in
+ * turn (default, c1, c2, ..., default, c1, ...), for at least 5 rounds and
+ * until each has run 0.5 s, at most 40 rounds (3 once they take 20 s); the
+ * minimum of each decides, and the fastest candidate becomes the rival. */
+static int retime(mo_spec *spec, const mo_spec_simulate *orig, int level, const double *v0, const mo_wp_options *o,
+                  mo_wp_result *R, const int *cand, int nc, mo_error *err) {
+  int n = nc + 1;
+  double *best = malloc((size_t)n * sizeof *best), *total = malloc((size_t)n * sizeof *total);
+  if (!best || !total) {
+    free(best);
+    free(total);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  for (int k = 0; k < n; ++k) {
+    best[k] = INFINITY;
+    total[k] = 0.0;
+  }
+  int st = MO_OK, rounds = 0;
+  for (; st == MO_OK && rounds < 40; ++rounds) {
+    double least = INFINITY, sum = 0.0;
+    for (int k = 0; k < n; ++k) {
+      least = fmin(least, total[k]);
+      sum += total[k];
+    }
+    if (rounds >= 5 && least >= 0.5) break; /* enough */
+    if (rounds >= 3 && sum >= 20.0) break;   /* slow scenes */
+    for (int k = 0; st == MO_OK && k < n; ++k) {
+      mo_stats stats;
+      snapshot snap;
+      memset(&snap, 0, sizeof snap);
+      double wall;
+      setup_point(spec, orig, &R->pt[k == 0 ? R->def : cand[k - 1]], v0, o);
+      st = run_spec(spec, level, 1, o->budget_s, &wall, &stats, &snap, err);
+      snap_free(&snap);
+      total[k] += wall;
+      if (wall < best[k]) best[k] = wall;
+    }
+  }
+  if (st == MO_OK) {
+    int r = 1;
+    for (int k = 2; k < n; ++k)
+      if (best[k] < best[r]) r = k;
+    R->rival = cand[r - 1];
+    R->pareto_rounds = rounds;
+    R->pareto_candidates = nc;
+    R->pareto_def_s = best[0];
+    R->pareto_rival_s = best[r];
+  }
+  free(best);
+  free(total);
+  return st;
+}
+
+int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_error *err) {
+  *out = NULL;
+  mo_curve_cache *cache = mo_curve_cache_make();
+  mo_spec *spec = NULL;
+  mo_jsonloc *loc = NULL;
+  int st = cache ? mo_spec_load(scene, cache, &spec, &loc, err) : mo_fail(err, MO_ENOMEM, "out of memory");
+  mo_wp_result *R = NULL;
+  snapshot ref, cur;
+  memset(&ref, 0, sizeof ref);
+  memset(&cur, 0, sizeof cur);
+  double *v0 = NULL;
+  if (st != MO_OK) goto done;
+  int level = spec->sim.model_level < 0 ? 1 : spec->sim.model_level;
+  mo_spec_simulate orig = spec->sim;
+  R = calloc(1, sizeof *R);
+  int cap = MO_METHOD_COUNT * 10;
+  if (R) R->pt = calloc((size_t)cap, sizeof *R->pt);
+  if (!R || !R->pt) {
+    st = mo_fail(err, MO_ENOMEM, "out of memory");
+    goto done;
+  }
+  snprintf(R->scene, sizeof R->scene, "%s", spec->name);
+  R->def = -1;
+  R->rival = -1;
+  /* the reference */
+  configure(spec, &orig, MO_METHOD_CVODE_BDF, 1e-12, NULL);
+  spec->sim.analysis_samples = 8192;
+  spec->sim.analysis_substeps = 16;
+  spec->sim.analysis_fine = 262144;
+  spec->sim.periodic_tol = 1e-10;
+  spec->sim.max_cycles = orig.max_cycles > 400 ? orig.max_cycles : 400;
+  spec->sim.max_steps = 50000000;
+  mo_stats stats;
+  double wall;
+  if (!o->quiet) fprintf(stderr, "%s: reference (cvode-bdf, rtol 1e-12) ...\n", spec->name);
+  st = run_spec(spec, level, 1, 0.0, &wall, &stats, &ref, err);
+  if (st != MO_OK) goto done;
+  R->ref_wall_s = wall;
+  R->period = 0.0;
+  {
+    mo_model *m = NULL;
+    if (mo_model_compile_level(spec, level, &m, err) == MO_OK) {
+      R->period = m->period;
+      R->ndyn = m->ndyn;
+      R->band = m->set.use_band;
+    }
+    mo_model_free(m);
+  }
+  snprintf(R->metric, sizeof R->metric, "%s", ref.has_cilium ? "swept area" : ref.has_array ? "phase shifts" : "strokes");
+  /* the cycle-start state every run starts from */
+  v0 = malloc((size_t)spec->nact * sizeof *v0);
+  if (!v0) {
+    st = mo_fail(err, MO_ENOMEM, "out of memory");
+    goto done;
+  }
+  memcpy(v0, ref.v, (size_t)spec->nact * sizeof *v0);
+  /* the cross-check: another formulation at the same tolerance */
+  {
+    int cm[2] = {MO_METHOD_IDA, MO_METHOD_GSL_BSIMP};
+    for (int k = 0; k < 2; ++k) {
+      configure(spec, &orig, cm[k], 1e-12, v0);
+      spec->sim.analysis_samples = 8192;
+      spec->sim.analysis_substeps = 16;
+      spec->sim.analysis_fine = 262144;
+      spec->sim.max_steps = 50000000;
+      mo_error e2;
+      if (!o->quiet) fprintf(stderr, "%s: cross-check (%s, rtol 1e-12) ...\n", spec->name, mo_method_name(cm[k]));
+      if (run_spec(spec, level, 1, 0.0, &wall, &stats, &cur, &e2) == MO_OK) {
+        mo_wp_point p;
+        memset(&p, 0, sizeof p);
+        compare(&ref, &cur, R->period, &p);
+        snprintf(R->cross_method, sizeof R->cross_method, "%s", mo_method_name(cm[k]));
+        R->cross_err_max = p.err_max;
+        R->cross_err_metric = p.err_metric;
+        snap_free(&cur);
+        break;
+      }
+      snap_free(&cur);
+    }
+  }
+  /* the ladders */
+  double default_rtol = orig.rtol > 0.0 ? orig.rtol : MO_DEFAULT_RTOL;
+  int default_method = mo_method_parse(orig.method);
+  for (int mv = 0; mv < MO_METHOD_COUNT + 1; ++mv) {
+    /* the last pass: cvode-bdf with the dense solver, where band is the default */
+    int dense = mv == MO_METHOD_COUNT;
+    if (dense && !R->band) break;
+    int meth = dense ? MO_METHOD_CVODE_BDF : mv;
+    int adaptive = mo_method_adaptive(meth);
+    double knobs[10];
+    int nk = 0;
+    if (adaptive)
+      for (int e = 3; e <= 10; ++e) knobs[nk++] = pow(10.0, -e);
+    else
+      for (int e = 8; e <= 18; e += 2) knobs[nk++] = R->period / pow(2.0, e);
+    int stop = 0;
+    char stop_why[256] = "";
+    for (int k = 0; k < nk && R->npt < cap; ++k) {
+      mo_wp_point *p = &R->pt[R->npt++];
+      memset(p, 0, sizeof *p);
+      p->method = meth;
+      p->dense = dense;
+      p->knob = knobs[k];
+      p->is_default = !dense && meth == default_method && adaptive && fabs(knobs[k] / default_rtol - 1.0) < 1e-9;
+      if (p->is_default) R->def = R->npt - 1;
+      if (stop) {
+        p->status = -1;
+        snprintf(p->msg, sizeof p->msg, "%s", stop_why);
+        continue;
+      }
+      setup_point(spec, &orig, p, v0, o);
+      mo_error e2;
+      st = run_spec(spec, level, o->runs, o->budget_s, &wall, &stats, &cur, &e2);
+      if (st == MO_ENOMEM) {
+        *err = e2;
+        goto done;
+      }
+      p->status = st;
+      st = MO_OK;
+      if (p->status == MO_OK) {
+        p->wall_s = wall;
+        p->steps = stats.steps;
+        p->rhs_evals = stats.rhs_evals;
+        p->jac_evals = stats.jac_evals;
+        p->cycles = stats.cycles;
+        compare(&ref, &cur, R->period, p);
+        if (!o->quiet)
+          fprintf(stderr, "%s: %-15s %s %-9.3g %8.4f s  err %.2e  metric %.2e\n", spec->name, mo_wp_label(p),
+                  adaptive ? "rtol" : "h   ", knobs[k], wall, p->err_max, p->err_metric);
+        if (wall > o->budget_s) {
+          stop = 1;
+          snprintf(stop_why, sizeof stop_why, "skipped: the previous run of this method took %.1f s (budget %.0f s)", wall, o->budget_s);
+        }
+      } else {
+        snprintf(p->msg, sizeof p->msg, "%s", e2.msg);
+        if (!o->quiet) fprintf(stderr, "%s: %-15s %s %-9.3g failed: %s\n", spec->name, mo_wp_label(p), adaptive ? "rtol" : "h   ", knobs[k], e2.msg);
+        if (p->status == MO_EWORK && (adaptive || strstr(e2.msg, "wall-time limit"))) {
+          stop = 1;
+          snprintf(stop_why, sizeof stop_why, "skipped: a looser tolerance already needed too much work");
+        }
+      }
+      snap_free(&cur);
+    }
+  }
+  /* the Pareto check of the default */
+  R->pareto_ok = 1;
+  if (R->def >= 0 && R->pt[R->def].status == MO_OK) {
+    const mo_wp_point *d = &R->pt[R->def];
+    /* candidates: every other run at no larger error that the ladder timed
+     * faster than the default, else the fastest of those at no larger error */
+    int *cand = malloc((size_t)R->npt * sizeof *cand);
+    if (!cand) {
+      st = mo_fail(err, MO_ENOMEM, "out of memory");
+      goto done;
+    }
+    int nc = 0, fastest = -1;
+    for (int i = 0; i < R->npt; ++i) {
+      const mo_wp_point *p = &R->pt[i];
+      if (i == R->def || p->status != MO_OK || p->err_max > d->err_max) continue;
+      if (p->wall_s < d->wall_s) cand[nc++] = i;
+      if (fastest < 0 || p->wall_s < R->pt[fastest].wall_s) fastest = i;
+    }
+    if (nc == 0 && fastest >= 0) cand[nc++] = fastest;
+    if (nc > 0) {
+      if (!o->quiet) fprintf(stderr, "%s: timing the default and %d candidate rivals in turn ...\n", spec->name, nc);
+      mo_error e2;
+      int rs = retime(spec, &orig, level, v0, o, R, cand, nc, &e2);
+      if (rs == MO_ENOMEM) {
+        free(cand);
+        *err = e2;
+        st = rs;
+        goto done;
+      }
+      if (rs != MO_OK) {
+        /* a run that succeeded in the ladder failed now (the wall-time
+         * limit on a slowed machine): keep the ladder's times */
+        R->rival = fastest;
+        R->pareto_rounds = 0;
+        R->pareto_candidates = nc;
+        R->pareto_def_s = d->wall_s;
+        R->pareto_rival_s = R->pt[fastest].wall_s;
+      }
+      if (R->pareto_rival_s < 0.5 * R->pareto_def_s) R->pareto_ok = 0;
+    }
+    free(cand);
+  } else {
+    R->pareto_ok = 0;
+  }
+done:
+  snap_free(&ref);
+  snap_free(&cur);
+  free(v0);
+  mo_spec_free(spec);
+  mo_jsonloc_free(loc);
+  mo_curve_cache_free(cache);
+  if (st != MO_OK) {
+    mo_wp_free(R);
+    return st;
+  }
+  *out = R;
+  return MO_OK;
+}
+
+static const char *status_text(int st) { return st == MO_OK ? "ok" : st < 0 ? "skipped" : mo_status_name(st); }
+
+int mo_wp_write(const mo_wp_result *R, const char *dir, mo_error *err) {
+  int st = mo_mkdirs(dir, err);
+  if (st != MO_OK) return st;
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "scene,method,knob_kind,knob,status,wall_s,steps,rhs_evals,jac_evals,cycles,err_max,err_rms,err_metric,err_snap_s,default,message\n");
+  for (int i = 0; i < R->npt; ++i) {
+    const mo_wp_point *p = &R->pt[i];
+    char msg[MO_ERROR_MAX];
+    snprintf(msg, sizeof msg, "%s", p->msg);
+    for (char *q = msg; *q; ++q)
+      if (*q == ',' || *q == '"' || *q == '\n') *q = ';';
+    int ok = p->status == MO_OK;
+    mo_sb_printf(&b, "%s,%s,%s,%.6g,%s,", R->scene, mo_wp_label(p), mo_method_adaptive(p->method) ? "rtol" : "h",
+                 p->knob, status_text(p->status));
+    if (ok)
+      mo_sb_printf(&b, "%.6g,%ld,%ld,%ld,%d,%.6g,%.6g,%.6g,%.6g,", p->wall_s, p->steps, p->rhs_evals, p->jac_evals, p->cycles,
+                   p->err_max, p->err_rms, p->err_metric, p->err_snap);
+    else
+      mo_sb_printf(&b, ",,,,,,,,,");
+    mo_sb_printf(&b, "%d,%s\n", p->is_default, msg);
+  }
+  char path[4096];
+  snprintf(path, sizeof path, "%s/work-precision.csv", dir);
+  st = b.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, b.s, b.n, err);
+  mo_sb_free(&b);
+  if (st != MO_OK || !mo_plot_available()) return st;
+  /* the chart: two panels, error against wall time, a line per method */
+  mo_strbuf s = {0};
+  mo_sb_printf(&s,
+               "set datafile separator ','\nset logscale xy\nset grid\nset format x '10^{%%L}'\nset format y '10^{%%L}'\n"
+               "set multiplot layout 1,2 title 'Work-precision: %s (ODE size %d; reference cvode-bdf at rtol 1e-12)' noenhanced\n"
+               "set key outside right top font ',9' noenhanced\n",
+               R->scene, R->ndyn);
+  const char *panels[2][2] = {{"11", "max volume error / stroke"}, {"13", "headline metric: relative error"}};
+  const char *colors[] = {"#08519c", "#6baed6", "#3182bd", "#a63603", "#fd8d3c", "#31a354", "#e31a1c",
+                          "#fb9a99", "#756bb1", "#bcbddc", "#636363", "#fdae6b", "#000000"};
+  for (int pn = 0; pn < 2; ++pn) {
+    mo_sb_printf(&s, "set xlabel '%s'\nset ylabel 'wall time (s)'\n%s", panels[pn][1], pn == 1 ? "unset key\n" : "");
+    mo_sb_printf(&s, "plot ");
+    int first = 1;
+    for (int m = 0; m < MO_METHOD_COUNT + 1; ++m) {
+      int any = 0;
+      const char *lab = NULL;
+      for (int i = 0; i < R->npt; ++i) {
+        const mo_wp_point *p = &R->pt[i];
+        int mine = m == MO_METHOD_COUNT ? p->dense : (!p->dense && p->method == m);
+        if (mine && p->status == MO_OK && p->err_max > 0.0) {
+          any = 1;
+          lab = mo_wp_label(p);
+        }
+      }
+      if (!any) continue;
+      mo_sb_printf(&s, "%s'work-precision.csv' skip 1 u (strcol(2) eq '%s' && strcol(5) eq 'ok' ? ($%s > 1e-16 ? $%s : 1e-16) : 1/0):6 w lp lw 2 pt %d ps 0.9 lc rgb '%s' %st '%s'",
+                   first ? "" : ", ", lab, panels[pn][0], panels[pn][0], 1 + m % 12, m == MO_METHOD_COUNT ? "#08519c" : colors[m % 13],
+                   m == MO_METHOD_COUNT ? "dt 2 " : "", lab);
+      first = 0;
+    }
+    if (R->def >= 0 && R->pt[R->def].status == MO_OK)
+      mo_sb_printf(&s, ", '' skip 1 u ($15 == 1 ? ($%s > 1e-16 ? $%s : 1e-16) : 1/0):6 w p pt 6 ps 3 lw 2 lc rgb 'black' t 'default'", panels[pn][0], panels[pn][0]);
+    mo_sb_printf(&s, "\n");
+  }
+  mo_sb_printf(&s, "unset multiplot\n");
+  snprintf(path, sizeof path, "%s/work-precision.png", dir);
+  st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1500, 600, mo_sb_str(&s), err);
+  mo_sb_free(&s);
+  return st;
+}
+
+static const char *precision_help =
+    "usage: morpho bench precision SCENE.json [options]\n"
+    "\n"
+    "Run every method over a ladder of tolerances (fixed-step methods: of step\n"
+    "sizes) against a cvode-bdf reference at rtol 1e-12, and write\n"
+    "work-precision.csv and work-precision.png (error against wall time).\n"
+    "\n"
+    "options:\n"
+    "  --out DIR      output folder (default results/<scene name>/)\n"
+    "  --runs N       repetitions per run, minimum wall time kept (default 3;\n"
+    "                 runs of milliseconds up to 5N, until 0.1 s of them)\n"
+    "  --budget S     wall-time limit of one run; the method's ladder stops there (default 10)\n"
+    "  --quiet        no progress\n"
+    "  --help         this text\n";
+
+int mo_cmd_precision(int argc, char **argv) {
+  mo_args A;
+  mo_args_init(&A, "bench precision", argc, argv);
+  A.offset = 3;
+  mo_wp_options o = mo_wp_options_default();
+  const char *scene = NULL, *out = NULL;
+  mo_error err;
+  int st = MO_OK;
+  while (st == MO_OK && mo_args_more(&A)) {
+    if (mo_args_is(&A, "--help")) {
+      fputs(precision_help, stdout);
+      return 0;
+    } else if (mo_args_is(&A, "--quiet")) {
+      mo_args_skip(&A);
+      o.quiet = 1;
+    } else if (mo_args_is(&A, "--out")) {
+      st = mo_args_string(&A, &out, &err);
+    } else if (mo_args_is(&A, "--runs")) {
+      st = mo_args_int(&A, 1, 100, &o.runs, &err);
+    } else if (mo_args_is(&A, "--budget")) {
+      st = mo_args_double(&A, 1, &o.budget_s, &err);
+    } else {
+      st = mo_args_positional(&A, &scene, &err);
+    }
+  }
+  if (st == MO_OK && !scene) st = mo_args_missing(&A, "SCENE.json", &err);
+  if (st != MO_OK) {
+    fprintf(stderr, "%s\n", err.msg);
+    return 2;
+  }
+  mo_wp_result *R = NULL;
+  st = mo_wp_run(scene, &o, &R, &err);
+  if (st == MO_OK) {
+    char dir[4096];
+    mo_args_out_dir(out, R->scene, dir, sizeof dir);
+    st = mo_wp_write(R, dir, &err);
+    if (st == MO_OK) {
+      printf("%s: reference %.3f s; cross-check %s differs by %.2e (volumes) and %.2e (%s)\n", R->scene, R->ref_wall_s,
+             R->cross_method, R->cross_err_max, R->cross_err_metric, R->metric);
+      if (R->def >= 0) {
+        printf("default %s at rtol %g: %s", mo_method_name(R->pt[R->def].method), R->pt[R->def].knob,
+               R->pareto_ok ? "on the Pareto front" : "NOT on the Pareto front");
+        if (R->rival >= 0)
+          printf("; fastest rival at no larger error %s at %g, %.0f%% of the default's time (%d candidates, %d rounds)",
+                 mo_wp_label(&R->pt[R->rival]), R->pt[R->rival].knob, 100.0 * R->pareto_rival_s / R->pareto_def_s,
+                 R->pareto_candidates, R->pareto_rounds);
+        printf("\n");
+      }
+      printf("wrote %s/work-precision.csv, work-precision.png\n", dir);
+    }
+  }
+  if (st != MO_OK) fprintf(stderr, "morpho bench precision: %s\n", err.msg);
+  mo_wp_free(R);
+  return st == MO_OK ? 0 : (mo_status_is_input(st) ? 2 : 1);
+}

@@ -1,0 +1,886 @@
+/*
+ * spec.c: scene JSON -> spec, with located error messages.
+ *
+ * Every object's keys are checked against the keys it may have, every value
+ * against its type and range; semantic checks that need the whole scene
+ * (ids, topology, periods) are the compiler's (model.c).
+ */
+#include "load/spec.h"
+
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+/* ---- curve cache ------------------------------------------------------------ */
+
+typedef struct cache_entry {
+  char *path;
+  mo_curve *curve;
+} cache_entry;
+
+struct mo_curve_cache {
+  cache_entry *e;
+  int n, cap;
+  int frozen;
+};
+
+mo_curve_cache *mo_curve_cache_make(void) { return calloc(1, sizeof(mo_curve_cache)); }
+
+void mo_curve_cache_free(mo_curve_cache *c) {
+  if (!c) return;
+  for (int i = 0; i < c->n; ++i) {
+    free(c->e[i].path);
+    mo_curve_free(c->e[i].curve);
+  }
+  free(c->e);
+  free(c);
+}
+
+void mo_curve_cache_freeze(mo_curve_cache *c) {
+  if (c) c->frozen = 1;
+}
+
+int mo_curve_cache_get(mo_curve_cache *c, const char *path, const char *name,
+                       const mo_curve **out, mo_error *err) {
+  for (int i = 0; i < c->n; ++i) {
+    if (strcmp(c->e[i].path, path) == 0) {
+      *out = c->e[i].curve;
+      return MO_OK;
+    }
+  }
+  if (c->frozen)
+    return mo_fail(err, MO_ESCENE, "%s: curve not preloaded, expected every curve to be loaded before the search starts", path);
+  if (c->n == c->cap) {
+    int nc = c->cap ? 2 * c->cap : 8;
+    cache_entry *ne = realloc(c->e, (size_t)nc * sizeof *ne);
+    if (!ne) return mo_fail(err, MO_ENOMEM, "out of memory");
+    c->e = ne;
+    c->cap = nc;
+  }
+  mo_curve *curve = NULL;
+  int st = mo_curve_load(path, name, &curve, err);
+  if (st != MO_OK) return st;
+  char *p = strdup(path);
+  if (!p) {
+    mo_curve_free(curve);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  c->e[c->n].path = p;
+  c->e[c->n].curve = curve;
+  c->n++;
+  *out = curve;
+  return MO_OK;
+}
+
+static int file_exists(const char *path) {
+  struct stat st;
+  return stat(path, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+int mo_find_type_curve(const char *scene_dir, const char *type, char *buf, size_t len,
+                       mo_error *err) {
+  char tried[3][1024];
+  int nt = 0;
+  const char *env = getenv("MORPHO_ACTUATORS");
+  const char *dirs[3];
+  char d0[1024], d2[1024];
+  snprintf(d0, sizeof d0, "%s/actuators", scene_dir);
+  snprintf(d2, sizeof d2, "%s/problems/actuators", MORPHO_SOURCE_DIR);
+  dirs[0] = d0;
+  dirs[1] = (env && *env) ? env : NULL;
+  dirs[2] = d2;
+  for (int i = 0; i < 3; ++i) {
+    if (!dirs[i]) continue;
+    int seen = 0;
+    for (int k = 0; k < nt; ++k) seen |= !strcmp(tried[k], dirs[i]);
+    if (seen) continue;
+    snprintf(buf, len, "%s/%s.csv", dirs[i], type);
+    if (file_exists(buf)) return MO_OK;
+    snprintf(tried[nt++], sizeof tried[0], "%s", dirs[i]);
+  }
+  return mo_fail(err, MO_ESCENE, "no %s.csv in %s%s%s%s%s", type, tried[0], nt > 1 ? ", " : "",
+                 nt > 1 ? tried[1] : "", nt > 2 ? ", " : "", nt > 2 ? tried[2] : "");
+}
+
+/* ---- messages --------------------------------------------------------------- */
+
+static int vloc_fail(const char *file, const mo_jsonloc *L, mo_error *err, int status,
+                     const char *path, int key, const char *fmt, va_list ap) {
+  if (!err) return status;
+  mo_loc loc = key ? mo_jsonloc_key(L, path) : mo_jsonloc_value(L, path);
+  int w = snprintf(err->msg, sizeof err->msg, "%s:%d:%d: %s: ", file, loc.line, loc.col,
+                   path[0] ? path : "(scene)");
+  if (w < 0) w = 0;
+  if ((size_t)w < sizeof err->msg) vsnprintf(err->msg + w, sizeof err->msg - (size_t)w, fmt, ap);
+  return status;
+}
+
+int mo_loc_fail(const char *file, const mo_jsonloc *L, mo_error *err, int status,
+                const char *path, int key, const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  vloc_fail(file, L, err, status, path, key, fmt, ap);
+  va_end(ap);
+  return status;
+}
+
+int mo_spec_fail(const mo_spec *spec, mo_error *err, int status, const char *path, int key,
+                 const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  vloc_fail(spec->file, spec->locator, err, status, path, key, fmt, ap);
+  va_end(ap);
+  return status;
+}
+
+/* ---- typed access --------------------------------------------------------- */
+
+typedef struct ctx {
+  mo_spec *spec;
+  mo_error *err;
+  mo_curve_cache *cache;
+} ctx;
+
+#define FAIL(c, path, key, ...) mo_spec_fail((c)->spec, (c)->err, MO_ESCENE, path, key, __VA_ARGS__)
+
+static const char *json_kind(const json_t *v) {
+  switch (json_typeof(v)) {
+  case JSON_OBJECT: return "an object";
+  case JSON_ARRAY: return "an array";
+  case JSON_STRING: return "a string";
+  case JSON_INTEGER:
+  case JSON_REAL: return "a number";
+  case JSON_TRUE:
+  case JSON_FALSE: return "a boolean";
+  case JSON_NULL: return "null";
+  }
+  return "a value";
+}
+
+static void join(char *out, size_t len, const char *base, const char *key) {
+  if (base[0])
+    snprintf(out, len, "%s.%s", base, key);
+  else
+    snprintf(out, len, "%s", key);
+}
+
+int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const json_t *obj, const char *where,
+                  const char *const *allowed) {
+  const char *key;
+  json_t *val;
+  json_object_foreach((json_t *)obj, key, val) {
+    int ok = 0;
+    for (const char *const *a = allowed; *a; ++a) ok |= strcmp(*a, key) == 0;
+    if (ok) continue;
+    char p[600], list[600];
+    join(p, sizeof p, where, key);
+    size_t used = 0;
+    list[0] = '\0';
+    for (const char *const *a = allowed; *a && used + 1 < sizeof list; ++a) {
+      int w = snprintf(list + used, sizeof list - used, "%s%s", used ? ", " : "", *a);
+      if (w < 0) break;
+      used += (size_t)w;
+    }
+    return mo_loc_fail(file, L, err, MO_ESCENE, p, 1, "unknown key '%s', expected one of: %s", key, list);
+  }
+  (void)val;
+  return MO_OK;
+}
+
+static int check_keys(ctx *c, const json_t *obj, const char *path, const char *const *allowed) {
+  return mo_check_keys(c->spec->file, c->spec->locator, c->err, obj, path, allowed);
+}
+
+/* Range classes for numbers. */
+enum { ANY, POSITIVE, NONNEG };
+
+static int get_number(ctx *c, const json_t *obj, const char *path, const char *key, int range,
+                      int required, double *out) {
+  json_t *v = json_object_get(obj, key);
+  char p[512];
+  join(p, sizeof p, path, key);
+  if (!v) {
+    if (required) return FAIL(c, path, 0, "missing '%s', expected a number", key);
+    return MO_OK;
+  }
+  if (!json_is_number(v)) return FAIL(c, p, 0, "is %s, expected a number", json_kind(v));
+  double x = json_number_value(v);
+  if (!isfinite(x)) return FAIL(c, p, 0, "is not finite, expected a finite number");
+  if (range == POSITIVE && !(x > 0.0)) return FAIL(c, p, 0, "is %g, expected a number > 0", x);
+  if (range == NONNEG && !(x >= 0.0)) return FAIL(c, p, 0, "is %g, expected a number >= 0", x);
+  *out = x;
+  return MO_OK;
+}
+
+static int get_int(ctx *c, const json_t *obj, const char *path, const char *key, int min,
+                   int max, int *out) {
+  json_t *v = json_object_get(obj, key);
+  char p[512];
+  join(p, sizeof p, path, key);
+  if (!v) return MO_OK;
+  if (!json_is_integer(v)) return FAIL(c, p, 0, "is %s, expected an integer", json_kind(v));
+  json_int_t x = json_integer_value(v);
+  if (x < min || x > max) return FAIL(c, p, 0, "is %lld, expected an integer in [%d, %d]", (long long)x, min, max);
+  *out = (int)x;
+  return MO_OK;
+}
+
+static int get_bool(ctx *c, const json_t *obj, const char *path, const char *key, int *out) {
+  json_t *v = json_object_get(obj, key);
+  char p[512];
+  join(p, sizeof p, path, key);
+  if (!v) return MO_OK;
+  if (!json_is_boolean(v)) return FAIL(c, p, 0, "is %s, expected true or false", json_kind(v));
+  *out = json_is_true(v);
+  return MO_OK;
+}
+
+/* A string (required or not); *out is a new copy or stays NULL. */
+static int get_string(ctx *c, const json_t *obj, const char *path, const char *key, int required,
+                      char **out) {
+  json_t *v = json_object_get(obj, key);
+  char p[512];
+  join(p, sizeof p, path, key);
+  if (!v) {
+    if (required) return FAIL(c, path, 0, "missing '%s', expected a string", key);
+    return MO_OK;
+  }
+  if (!json_is_string(v)) return FAIL(c, p, 0, "is %s, expected a string", json_kind(v));
+  char *s = strdup(json_string_value(v));
+  if (!s) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  *out = s;
+  return MO_OK;
+}
+
+static int valid_id(const char *s) {
+  if (!s[0]) return 0;
+  for (const char *q = s; *q; ++q) {
+    char ch = *q;
+    if (!((ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') ||
+          ch == '_' || ch == '-'))
+      return 0;
+  }
+  return 1;
+}
+
+static int get_id(ctx *c, const json_t *obj, const char *path, const char *key, int required,
+                  char **out) {
+  int st = get_string(c, obj, path, key, required, out);
+  if (st != MO_OK || !*out) return st;
+  if (!valid_id(*out)) {
+    char p[512];
+    join(p, sizeof p, path, key);
+    return FAIL(c, p, 0, "'%s' is not a valid id, expected letters, digits, '_' or '-'", *out);
+  }
+  return MO_OK;
+}
+
+static int get_object(ctx *c, const json_t *parent, const char *path, const char *key,
+                      json_t **out) {
+  json_t *v = json_object_get(parent, key);
+  *out = NULL;
+  if (!v) return MO_OK;
+  if (!json_is_object(v)) {
+    char p[512];
+    join(p, sizeof p, path, key);
+    return FAIL(c, p, 0, "is %s, expected an object", json_kind(v));
+  }
+  *out = v;
+  return MO_OK;
+}
+
+static int get_array(ctx *c, const json_t *parent, const char *path, const char *key,
+                     int required, json_t **out) {
+  json_t *v = json_object_get(parent, key);
+  *out = NULL;
+  char p[512];
+  join(p, sizeof p, path, key);
+  if (!v) {
+    if (required) return FAIL(c, path, 0, "missing '%s', expected an array", key);
+    return MO_OK;
+  }
+  if (!json_is_array(v)) return FAIL(c, p, 0, "is %s, expected an array", json_kind(v));
+  *out = v;
+  return MO_OK;
+}
+
+/* ---- elements ----------------------------------------------------------- */
+
+static int parse_waveform(ctx *c, const json_t *wf, const char *path, mo_spec_waveform *out) {
+  static const char *const trap_keys[] = {"shape", "low", "high", "rise", "hold", "fall",
+                                          "rest", "delay", "rise_rate", "fall_rate", NULL};
+  static const char *const pts_keys[] = {"shape", "points", "delay", NULL};
+  int st;
+  out->loc = mo_jsonloc_value(c->spec->locator, path);
+  char *shape = NULL;
+  if ((st = get_string(c, wf, path, "shape", 1, &shape)) != MO_OK) return st;
+  char p[512];
+  join(p, sizeof p, path, "shape");
+  if (strcmp(shape, "trapezoid") == 0) {
+    free(shape);
+    out->shape = MO_SHAPE_TRAPEZOID;
+    if ((st = check_keys(c, wf, path, trap_keys)) != MO_OK) return st;
+    mo_trapezoid_def *d = &out->trap;
+    *d = mo_trapezoid_default();
+    if ((st = get_number(c, wf, path, "low", ANY, 0, &d->low)) != MO_OK) return st;
+    if ((st = get_number(c, wf, path, "high", ANY, 1, &d->high)) != MO_OK) return st;
+    if ((st = get_number(c, wf, path, "hold", NONNEG, 0, &d->hold)) != MO_OK) return st;
+    if ((st = get_number(c, wf, path, "rest", NONNEG, 0, &d->rest)) != MO_OK) return st;
+    if ((st = get_number(c, wf, path, "delay", ANY, 0, &d->delay)) != MO_OK) return st;
+    const char *ph[2] = {"rise", "fall"}, *rt[2] = {"rise_rate", "fall_rate"};
+    double *dur[2] = {&d->rise, &d->fall};
+    for (int i = 0; i < 2; ++i) {
+      int has_d = json_object_get(wf, ph[i]) != NULL, has_r = json_object_get(wf, rt[i]) != NULL;
+      char pr[512];
+      join(pr, sizeof pr, path, rt[i]);
+      if (has_d && has_r)
+        return FAIL(c, pr, 1, "given together with '%s', expected one of %s and %s", ph[i], ph[i], rt[i]);
+      if (has_d) {
+        if ((st = get_number(c, wf, path, ph[i], NONNEG, 0, dur[i])) != MO_OK) return st;
+      } else if (has_r) {
+        double rate = 0.0;
+        if ((st = get_number(c, wf, path, rt[i], POSITIVE, 0, &rate)) != MO_OK) return st;
+        *dur[i] = fabs(d->high - d->low) / rate;
+      }
+    }
+    if (!(d->rise + d->hold + d->fall + d->rest > 0.0))
+      return FAIL(c, path, 0, "period rise + hold + fall + rest is 0, expected a positive period");
+    out->delay = d->delay;
+  } else if (strcmp(shape, "points") == 0) {
+    free(shape);
+    out->shape = MO_SHAPE_POINTS;
+    if ((st = check_keys(c, wf, path, pts_keys)) != MO_OK) return st;
+    json_t *pts;
+    if ((st = get_array(c, wf, path, "points", 1, &pts)) != MO_OK) return st;
+    char pp[512];
+    join(pp, sizeof pp, path, "points");
+    size_t n = json_array_size(pts);
+    if (n < 2) return FAIL(c, pp, 0, "has %zu point%s, expected at least 2 [t, p] pairs", n, n == 1 ? "" : "s");
+    out->pt = malloc(n * sizeof *out->pt);
+    out->pp = malloc(n * sizeof *out->pp);
+    if (!out->pt || !out->pp) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+    out->npoints = (int)n;
+    for (size_t i = 0; i < n; ++i) {
+      json_t *e = json_array_get(pts, i);
+      char pe[600];
+      snprintf(pe, sizeof pe, "%s[%zu]", pp, i);
+      if (!json_is_array(e) || json_array_size(e) != 2 || !json_is_number(json_array_get(e, 0)) ||
+          !json_is_number(json_array_get(e, 1)))
+        return FAIL(c, pe, 0, "is not a pair of numbers, expected [t, p] in s and Pa");
+      out->pt[i] = json_number_value(json_array_get(e, 0));
+      out->pp[i] = json_number_value(json_array_get(e, 1));
+      if (i > 0 && !(out->pt[i] > out->pt[i - 1]))
+        return FAIL(c, pe, 0, "time %g s is not after the previous point's %g s, expected strictly increasing times",
+                    out->pt[i], out->pt[i - 1]);
+    }
+    out->delay = 0.0;
+    if ((st = get_number(c, wf, path, "delay", ANY, 0, &out->delay)) != MO_OK) return st;
+  } else {
+    int r = FAIL(c, p, 0, "unknown shape '%s', expected \"trapezoid\" or \"points\"", shape);
+    free(shape);
+    return r;
+  }
+  return MO_OK;
+}
+
+static int parse_sources(ctx *c, const json_t *root) {
+  static const char *const keys[] = {"id", "waveform", NULL};
+  json_t *arr;
+  int st;
+  if ((st = get_array(c, root, "", "sources", 1, &arr)) != MO_OK) return st;
+  size_t n = json_array_size(arr);
+  if (n == 0) return FAIL(c, "sources", 0, "is empty, expected at least one pressure source");
+  c->spec->src = calloc(n, sizeof *c->spec->src);
+  if (!c->spec->src) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  c->spec->nsrc = (int)n;
+  for (size_t i = 0; i < n; ++i) {
+    json_t *o = json_array_get(arr, i);
+    mo_spec_source *s = &c->spec->src[i];
+    char path[64];
+    snprintf(path, sizeof path, "sources[%zu]", i);
+    s->loc = mo_jsonloc_value(c->spec->locator, path);
+    if (!json_is_object(o)) return FAIL(c, path, 0, "is %s, expected an object", json_kind(o));
+    if ((st = check_keys(c, o, path, keys)) != MO_OK) return st;
+    if ((st = get_id(c, o, path, "id", 1, &s->id)) != MO_OK) return st;
+    json_t *wf;
+    if ((st = get_object(c, o, path, "waveform", &wf)) != MO_OK) return st;
+    if (!wf) return FAIL(c, path, 0, "missing 'waveform', expected an object");
+    char wp[128];
+    join(wp, sizeof wp, path, "waveform");
+    if ((st = parse_waveform(c, wf, wp, &s->wf)) != MO_OK) return st;
+  }
+  return MO_OK;
+}
+
+static int parse_actuators(ctx *c, const json_t *root) {
+  static const char *const keys[] = {"id", "type", "curve", "initial_volume", "unpressurised_volume", NULL};
+  json_t *arr;
+  int st;
+  if ((st = get_array(c, root, "", "actuators", 1, &arr)) != MO_OK) return st;
+  size_t n = json_array_size(arr);
+  if (n == 0) return FAIL(c, "actuators", 0, "is empty, expected at least one actuator");
+  c->spec->act = calloc(n, sizeof *c->spec->act);
+  if (!c->spec->act) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  c->spec->nact = (int)n;
+  for (size_t i = 0; i < n; ++i) {
+    json_t *o = json_array_get(arr, i);
+    mo_spec_actuator *a = &c->spec->act[i];
+    char path[64];
+    snprintf(path, sizeof path, "actuators[%zu]", i);
+    a->loc = mo_jsonloc_value(c->spec->locator, path);
+    if (!json_is_object(o)) return FAIL(c, path, 0, "is %s, expected an object", json_kind(o));
+    if ((st = check_keys(c, o, path, keys)) != MO_OK) return st;
+    if ((st = get_id(c, o, path, "id", 1, &a->id)) != MO_OK) return st;
+    if ((st = get_string(c, o, path, "type", 0, &a->type)) != MO_OK) return st;
+    if ((st = get_string(c, o, path, "curve", 0, &a->curve_file)) != MO_OK) return st;
+    if (a->type && a->curve_file) {
+      char p[128];
+      join(p, sizeof p, path, "curve");
+      return FAIL(c, p, 1, "given together with 'type', expected either a shipped type or a curve file");
+    }
+    if (!a->type && !a->curve_file)
+      return FAIL(c, path, 0, "has neither 'type' nor 'curve', expected a shipped type (M, NM-low, NM-high) or a curve file");
+    if (json_object_get(o, "initial_volume")) {
+      if ((st = get_number(c, o, path, "initial_volume", ANY, 0, &a->initial_volume)) != MO_OK) return st;
+      a->has_initial = 1;
+    }
+    if ((st = get_number(c, o, path, "unpressurised_volume", POSITIVE, 0, &a->gas_volume)) != MO_OK) return st;
+    char file[2048];
+    char field[128];
+    if (a->type) {
+      join(field, sizeof field, path, "type");
+      if (!valid_id(a->type))
+        return FAIL(c, field, 0, "'%s' is not a type name, expected a name such as M, NM-low or NM-high", a->type);
+      mo_error e2;
+      if (mo_find_type_curve(c->spec->dir, a->type, file, sizeof file, &e2) != MO_OK)
+        return FAIL(c, field, 0, "unknown actuator type '%s' (%s), expected a shipped type (M, NM-low, NM-high) or \"curve\": \"file.csv\"",
+                    a->type, e2.msg);
+    } else {
+      join(field, sizeof field, path, "curve");
+      if (a->curve_file[0] == '/')
+        snprintf(file, sizeof file, "%s", a->curve_file);
+      else
+        snprintf(file, sizeof file, "%s/%s", c->spec->dir, a->curve_file);
+      if (!file_exists(file))
+        return FAIL(c, field, 0, "curve file '%s' not found, expected a CSV file (paths are relative to the scene file)", file);
+    }
+    const char *base = strrchr(file, '/');
+    char name[2048];
+    snprintf(name, sizeof name, "%s", a->type ? a->type : (base ? base + 1 : file));
+    st = mo_curve_cache_get(c->cache, file, name, &a->curve, c->err);
+    if (st != MO_OK) return st; /* the curve reader's message names the file and line */
+  }
+  return MO_OK;
+}
+
+static int parse_restrictors(ctx *c, const json_t *root) {
+  static const char *const keys[] = {"id", "from", "to", "law", "diameter", "length",
+                                     "regularization_dp", NULL};
+  json_t *arr;
+  int st;
+  if ((st = get_array(c, root, "", "restrictors", 0, &arr)) != MO_OK) return st;
+  size_t n = arr ? json_array_size(arr) : 0;
+  if (n == 0) return MO_OK;
+  c->spec->res = calloc(n, sizeof *c->spec->res);
+  if (!c->spec->res) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  c->spec->nres = (int)n;
+  for (size_t i = 0; i < n; ++i) {
+    json_t *o = json_array_get(arr, i);
+    mo_spec_restrictor *r = &c->spec->res[i];
+    char path[64];
+    snprintf(path, sizeof path, "restrictors[%zu]", i);
+    r->loc = mo_jsonloc_value(c->spec->locator, path);
+    if (!json_is_object(o)) return FAIL(c, path, 0, "is %s, expected an object", json_kind(o));
+    if ((st = check_keys(c, o, path, keys)) != MO_OK) return st;
+    if ((st = get_id(c, o, path, "id", 0, &r->id)) != MO_OK) return st;
+    if (!r->id) {
+      char buf[32];
+      snprintf(buf, sizeof buf, "r%zu", i);
+      r->id = strdup(buf);
+      if (!r->id) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+    }
+    if ((st = get_id(c, o, path, "from", 1, &r->from)) != MO_OK) return st;
+    if ((st = get_id(c, o, path, "to", 1, &r->to)) != MO_OK) return st;
+    char pf[128], pt[128];
+    join(pf, sizeof pf, path, "from");
+    join(pt, sizeof pt, path, "to");
+    r->from_loc = mo_jsonloc_value(c->spec->locator, pf);
+    r->to_loc = mo_jsonloc_value(c->spec->locator, pt);
+    char *law = NULL;
+    if ((st = get_string(c, o, path, "law", 1, &law)) != MO_OK) return st;
+    int bad = mo_law_parse(law, &r->law);
+    char pl[128];
+    join(pl, sizeof pl, path, "law");
+    if (bad) {
+      int rr = FAIL(c, pl, 0, "unknown law '%s', expected \"laminar\", \"darcy\", \"regime\" or \"none\"", law);
+      free(law);
+      return rr;
+    }
+    free(law);
+    r->dp0 = MO_DARCY_DP0_DEFAULT;
+    if (r->law == MO_LAW_NONE) {
+      const char *unused[] = {"diameter", "length", "regularization_dp"};
+      for (int k = 0; k < 3; ++k) {
+        if (json_object_get(o, unused[k])) {
+          char pu[128];
+          join(pu, sizeof pu, path, unused[k]);
+          return FAIL(c, pu, 1, "has no effect on a rigid link (law \"none\"), expected no '%s'", unused[k]);
+        }
+      }
+    } else {
+      if ((st = get_number(c, o, path, "diameter", POSITIVE, 1, &r->diameter)) != MO_OK) return st;
+      if ((st = get_number(c, o, path, "length", POSITIVE, 1, &r->length)) != MO_OK) return st;
+      if ((st = get_number(c, o, path, "regularization_dp", POSITIVE, 0, &r->dp0)) != MO_OK) return st;
+      if (r->law != MO_LAW_DARCY && json_object_get(o, "regularization_dp")) {
+        char pu[128];
+        join(pu, sizeof pu, path, "regularization_dp");
+        return FAIL(c, pu, 1, "only used by the darcy law, expected no 'regularization_dp' for law \"%s\"",
+                    mo_law_name(r->law));
+      }
+    }
+  }
+  return MO_OK;
+}
+
+/* A list of actuator ids (at least min of them). */
+static int parse_id_list(ctx *c, const json_t *arr, const char *path, int min, int *n_out,
+                         char ***ids, mo_loc **locs) {
+  size_t n = json_array_size(arr);
+  if ((int)n < min) return FAIL(c, path, 0, "has %zu entr%s, expected at least %d actuator ids", n, n == 1 ? "y" : "ies", min);
+  *ids = calloc(n, sizeof **ids);
+  *locs = calloc(n, sizeof **locs);
+  if (!*ids || !*locs) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  *n_out = (int)n;
+  for (size_t i = 0; i < n; ++i) {
+    json_t *e = json_array_get(arr, i);
+    char pe[128];
+    snprintf(pe, sizeof pe, "%s[%zu]", path, i);
+    (*locs)[i] = mo_jsonloc_value(c->spec->locator, pe);
+    if (!json_is_string(e)) return FAIL(c, pe, 0, "is %s, expected an actuator id", json_kind(e));
+    (*ids)[i] = strdup(json_string_value(e));
+    if (!(*ids)[i]) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  }
+  return MO_OK;
+}
+
+static int parse_cilium(ctx *c, const json_t *root) {
+  static const char *const keys[] = {"segments", "segment_length", "gap", "channel_height", NULL};
+  json_t *o;
+  int st;
+  if ((st = get_object(c, root, "", "cilium", &o)) != MO_OK || !o) return st;
+  mo_spec_cilium *ci = &c->spec->cilium;
+  ci->present = 1;
+  ci->loc = mo_jsonloc_value(c->spec->locator, "cilium");
+  if ((st = check_keys(c, o, "cilium", keys)) != MO_OK) return st;
+  json_t *segs;
+  if ((st = get_array(c, o, "cilium", "segments", 1, &segs)) != MO_OK) return st;
+  if ((st = parse_id_list(c, segs, "cilium.segments", 1, &ci->nseg, &ci->segments, &ci->seg_loc)) != MO_OK)
+    return st;
+  ci->seg_length = malloc((size_t)ci->nseg * sizeof *ci->seg_length);
+  if (!ci->seg_length) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  for (int i = 0; i < ci->nseg; ++i) ci->seg_length[i] = 0.040;
+  json_t *sl = json_object_get(o, "segment_length");
+  if (sl && json_is_array(sl)) {
+    if ((int)json_array_size(sl) != ci->nseg)
+      return FAIL(c, "cilium.segment_length", 0, "has %zu lengths, expected one per segment (%d)",
+                  json_array_size(sl), ci->nseg);
+    for (int i = 0; i < ci->nseg; ++i) {
+      json_t *e = json_array_get(sl, (size_t)i);
+      char pe[64];
+      snprintf(pe, sizeof pe, "cilium.segment_length[%d]", i);
+      if (!json_is_number(e) || !(json_number_value(e) > 0.0))
+        return FAIL(c, pe, 0, "is not a positive number, expected a segment length in m");
+      ci->seg_length[i] = json_number_value(e);
+    }
+  } else if (sl) {
+    double L = 0.0;
+    if ((st = get_number(c, o, "cilium", "segment_length", POSITIVE, 0, &L)) != MO_OK) return st;
+    for (int i = 0; i < ci->nseg; ++i) ci->seg_length[i] = L;
+  }
+  ci->gap = 0.0;
+  if ((st = get_number(c, o, "cilium", "gap", NONNEG, 0, &ci->gap)) != MO_OK) return st;
+  ci->channel_height = 0.1;
+  if ((st = get_number(c, o, "cilium", "channel_height", POSITIVE, 0, &ci->channel_height)) != MO_OK) return st;
+  return MO_OK;
+}
+
+static int parse_array(ctx *c, const json_t *root) {
+  static const char *const keys[] = {"actuators", "spacing", "segment_length", NULL};
+  json_t *o;
+  int st;
+  if ((st = get_object(c, root, "", "array", &o)) != MO_OK || !o) return st;
+  mo_spec_array *ar = &c->spec->array;
+  ar->present = 1;
+  ar->loc = mo_jsonloc_value(c->spec->locator, "array");
+  if ((st = check_keys(c, o, "array", keys)) != MO_OK) return st;
+  json_t *ids;
+  if ((st = get_array(c, o, "array", "actuators", 1, &ids)) != MO_OK) return st;
+  if ((st = parse_id_list(c, ids, "array.actuators", 2, &ar->n, &ar->actuators, &ar->act_loc)) != MO_OK)
+    return st;
+  ar->spacing = 0.040;
+  ar->segment_length = 0.040;
+  if ((st = get_number(c, o, "array", "spacing", POSITIVE, 0, &ar->spacing)) != MO_OK) return st;
+  if ((st = get_number(c, o, "array", "segment_length", POSITIVE, 0, &ar->segment_length)) != MO_OK)
+    return st;
+  return MO_OK;
+}
+
+mo_spec_simulate mo_spec_simulate_default(void) {
+  mo_spec_simulate s;
+  memset(&s, 0, sizeof s);
+  s.max_cycles = 50;
+  s.periodic_tol = 1e-6;
+  s.rtol = 0.0; /* method default */
+  s.atol = 0.0;
+  s.samples = 2000;
+  s.analysis_samples = 2048;
+  s.analysis_substeps = 4;
+  s.analysis_fine = 32768;
+  snprintf(s.method, sizeof s.method, "cvode-bdf");
+  snprintf(s.linear_solver, sizeof s.linear_solver, "auto");
+  s.corner_reinit = 1;
+  s.corner_stop = 1;
+  s.snap_path_points = 0;
+  s.fixed_step = 0.0;
+  s.max_steps = 5000000;
+  s.model_level = 1;
+  s.auto_tol = 0.01;
+  return s;
+}
+
+static int parse_simulate(ctx *c, const json_t *root) {
+  static const char *const keys[] = {"max_cycles", "periodic_tol", "rtol", "atol", "samples",
+                                     "analysis_samples", "analysis_substeps", "analysis_fine", "method", "linear_solver",
+                                     "corner_reinit", "corner_stop", "snap_path_points", "fixed_step",
+                                     "max_steps", "model_tol", "max_step", "mass_balance", NULL};
+  mo_spec_simulate *s = &c->spec->sim;
+  *s = mo_spec_simulate_default();
+  json_t *o;
+  int st;
+  if ((st = get_object(c, root, "", "simulate", &o)) != MO_OK || !o) return st;
+  const char *P = "simulate";
+  if ((st = check_keys(c, o, P, keys)) != MO_OK) return st;
+  if ((st = get_int(c, o, P, "max_cycles", 1, 100000, &s->max_cycles)) != MO_OK) return st;
+  if ((st = get_number(c, o, P, "periodic_tol", POSITIVE, 0, &s->periodic_tol)) != MO_OK) return st;
+  if ((st = get_number(c, o, P, "rtol", POSITIVE, 0, &s->rtol)) != MO_OK) return st;
+  if ((st = get_number(c, o, P, "atol", POSITIVE, 0, &s->atol)) != MO_OK) return st;
+  if ((st = get_int(c, o, P, "samples", 2, 10000000, &s->samples)) != MO_OK) return st;
+  if ((st = get_int(c, o, P, "analysis_samples", 2, 10000000, &s->analysis_samples)) != MO_OK) return st;
+  if ((st = get_int(c, o, P, "analysis_substeps", 1, 64, &s->analysis_substeps)) != MO_OK) return st;
+  if ((st = get_int(c, o, P, "analysis_fine", 2, 10000000, &s->analysis_fine)) != MO_OK) return st;
+  if ((st = get_int(c, o, P, "snap_path_points", 0, 100000, &s->snap_path_points)) != MO_OK) return st;
+  if ((st = get_int(c, o, P, "max_steps", 1, INT_MAX, &s->max_steps)) != MO_OK) return st;
+  if ((st = get_bool(c, o, P, "corner_reinit", &s->corner_reinit)) != MO_OK) return st;
+  if ((st = get_bool(c, o, P, "corner_stop", &s->corner_stop)) != MO_OK) return st;
+  if ((st = get_bool(c, o, P, "mass_balance", &s->mass_balance)) != MO_OK) return st;
+  if ((st = get_number(c, o, P, "fixed_step", POSITIVE, 0, &s->fixed_step)) != MO_OK) return st;
+  if ((st = get_number(c, o, P, "model_tol", POSITIVE, 0, &s->auto_tol)) != MO_OK) return st;
+  if ((st = get_number(c, o, P, "max_step", POSITIVE, 0, &s->max_step)) != MO_OK) return st;
+  char *str = NULL;
+  if ((st = get_string(c, o, P, "method", 0, &str)) != MO_OK) return st;
+  if (str) {
+    snprintf(s->method, sizeof s->method, "%s", str);
+    free(str);
+    str = NULL;
+  }
+  if ((st = get_string(c, o, P, "linear_solver", 0, &str)) != MO_OK) return st;
+  if (str) {
+    int ok = !strcmp(str, "auto") || !strcmp(str, "dense") || !strcmp(str, "band");
+    if (!ok) {
+      int r = FAIL(c, "simulate.linear_solver", 0, "unknown linear solver '%s', expected \"auto\", \"dense\" or \"band\"", str);
+      free(str);
+      return r;
+    }
+    snprintf(s->linear_solver, sizeof s->linear_solver, "%s", str);
+    free(str);
+  }
+  return MO_OK;
+}
+
+static int parse_model_level(ctx *c, const json_t *root) {
+  json_t *v = json_object_get(root, "model");
+  mo_spec_simulate *s = &c->spec->sim;
+  if (!v) return MO_OK;
+  if (json_is_string(v) && strcmp(json_string_value(v), "auto") == 0) {
+    s->model_level = -1;
+    return MO_OK;
+  }
+  if (json_is_integer(v) && json_integer_value(v) >= 0 && json_integer_value(v) <= 3) {
+    s->model_level = (int)json_integer_value(v);
+    return MO_OK;
+  }
+  return FAIL(c, "model", 0, "is not a fidelity level, expected 0, 1, 2, 3 or \"auto\"");
+}
+
+static int parse_fluid(ctx *c, const json_t *root) {
+  static const char *const keys[] = {"viscosity", "density", "friction_factor", NULL};
+  c->spec->fluid = mo_fluid_default();
+  json_t *o;
+  int st;
+  if ((st = get_object(c, root, "", "fluid", &o)) != MO_OK || !o) return st;
+  if ((st = check_keys(c, o, "fluid", keys)) != MO_OK) return st;
+  mo_fluid *f = &c->spec->fluid;
+  if ((st = get_number(c, o, "fluid", "viscosity", POSITIVE, 0, &f->viscosity)) != MO_OK) return st;
+  if ((st = get_number(c, o, "fluid", "density", POSITIVE, 0, &f->density)) != MO_OK) return st;
+  if ((st = get_number(c, o, "fluid", "friction_factor", POSITIVE, 0, &f->friction_factor)) != MO_OK)
+    return st;
+  return MO_OK;
+}
+
+/* ---- whole scene --------------------------------------------------------- */
+
+void mo_spec_free(mo_spec *s) {
+  if (!s) return;
+  for (int i = 0; i < s->nsrc; ++i) {
+    free(s->src[i].id);
+    free(s->src[i].wf.pt);
+    free(s->src[i].wf.pp);
+  }
+  free(s->src);
+  for (int i = 0; i < s->nact; ++i) {
+    free(s->act[i].id);
+    free(s->act[i].type);
+    free(s->act[i].curve_file);
+  }
+  free(s->act);
+  for (int i = 0; i < s->nres; ++i) {
+    free(s->res[i].id);
+    free(s->res[i].from);
+    free(s->res[i].to);
+  }
+  free(s->res);
+  for (int i = 0; i < s->cilium.nseg; ++i) free(s->cilium.segments ? s->cilium.segments[i] : NULL);
+  free(s->cilium.segments);
+  free(s->cilium.seg_loc);
+  free(s->cilium.seg_length);
+  for (int i = 0; i < s->array.n; ++i) free(s->array.actuators ? s->array.actuators[i] : NULL);
+  free(s->array.actuators);
+  free(s->array.act_loc);
+  free(s->file);
+  free(s->dir);
+  free(s->name);
+  free(s->description);
+  if (s->root) json_decref(s->root);
+  free(s);
+}
+
+int mo_spec_from_json(json_t *root, const char *file, const mo_jsonloc *locator,
+                      mo_curve_cache *cache, mo_spec **out, mo_error *err) {
+  static const char *const keys[] = {"name", "description", "fluid", "sources", "actuators",
+                                     "restrictors", "cilium", "array", "simulate", "model",
+                                     "optimize", "sweep", "unpressurised_volume", NULL};
+  *out = NULL;
+  if (!cache) return mo_fail(err, MO_EARG, "mo_spec_from_json: no curve cache given, expected one from mo_curve_cache_make");
+  mo_spec *s = calloc(1, sizeof *s);
+  if (!s) return mo_fail(err, MO_ENOMEM, "out of memory");
+  s->file = strdup(file);
+  const char *slash = strrchr(file, '/');
+  s->dir = slash ? strndup(file, (size_t)(slash - file)) : strdup(".");
+  if (slash == file) {
+    free(s->dir);
+    s->dir = strdup("/");
+  }
+  s->locator = locator;
+  s->root = json_incref(root);
+  s->sim = mo_spec_simulate_default();
+  if (!s->file || !s->dir) {
+    mo_spec_free(s);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  ctx c = {s, err, cache};
+  int st = MO_OK;
+  if (!json_is_object(root)) {
+    st = FAIL(&c, "", 0, "is %s, expected a scene object", json_kind(root));
+    goto fail;
+  }
+  if ((st = check_keys(&c, root, "", keys)) != MO_OK) goto fail;
+  if ((st = get_string(&c, root, "", "name", 1, &s->name)) != MO_OK) goto fail;
+  if (!valid_id(s->name)) {
+    st = FAIL(&c, "name", 0, "'%s' is not a valid scene name, expected letters, digits, '_' or '-' (it names the output folder)", s->name);
+    goto fail;
+  }
+  if ((st = get_string(&c, root, "", "description", 0, &s->description)) != MO_OK) goto fail;
+  if (!s->description && !(s->description = strdup(""))) {
+    st = mo_fail(err, MO_ENOMEM, "out of memory");
+    goto fail;
+  }
+  s->unpressurised_volume = 0.5e-6;
+  if ((st = get_number(&c, root, "", "unpressurised_volume", POSITIVE, 0, &s->unpressurised_volume)) != MO_OK)
+    goto fail;
+  if ((st = parse_fluid(&c, root)) != MO_OK) goto fail;
+  if ((st = parse_sources(&c, root)) != MO_OK) goto fail;
+  if ((st = parse_actuators(&c, root)) != MO_OK) goto fail;
+  if ((st = parse_restrictors(&c, root)) != MO_OK) goto fail;
+  if ((st = parse_cilium(&c, root)) != MO_OK) goto fail;
+  if ((st = parse_array(&c, root)) != MO_OK) goto fail;
+  if ((st = parse_simulate(&c, root)) != MO_OK) goto fail;
+  if ((st = parse_model_level(&c, root)) != MO_OK) goto fail;
+  {
+    json_t *o;
+    if ((st = get_object(&c, root, "", "optimize", &o)) != MO_OK) goto fail;
+    if ((st = get_object(&c, root, "", "sweep", &o)) != MO_OK) goto fail;
+  }
+  *out = s;
+  return MO_OK;
+fail:
+  mo_spec_free(s);
+  return st;
+}
+
+int mo_spec_load(const char *path, mo_curve_cache *cache, mo_spec **out,
+                 mo_jsonloc **locator_out, mo_error *err) {
+  *out = NULL;
+  *locator_out = NULL;
+  if (!cache) return mo_fail(err, MO_EARG, "mo_spec_load: no curve cache given, expected one from mo_curve_cache_make");
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return mo_fail(err, MO_ESCENE, "%s: cannot open scene file (%s), expected a readable JSON file", path, strerror(errno));
+  char *text = NULL;
+  size_t len = 0, cap = 0;
+  for (;;) {
+    if (len + 65536 > cap) {
+      size_t nc = cap ? 2 * cap : 65536;
+      char *nt = realloc(text, nc);
+      if (!nt) {
+        free(text);
+        fclose(fp);
+        return mo_fail(err, MO_ENOMEM, "out of memory");
+      }
+      text = nt;
+      cap = nc;
+    }
+    size_t got = fread(text + len, 1, cap - len, fp);
+    len += got;
+    if (got == 0) break;
+  }
+  int rerr = ferror(fp);
+  fclose(fp);
+  if (rerr) {
+    free(text);
+    return mo_fail(err, MO_EIO, "%s: read error", path);
+  }
+  json_error_t je;
+  json_t *root = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
+  if (!root) {
+    free(text);
+    return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", path, je.line, je.column, je.text);
+  }
+  mo_jsonloc *L = mo_jsonloc_make(text, len);
+  free(text);
+  if (!L) {
+    json_decref(root);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  int st = mo_spec_from_json(root, path, L, cache, out, err);
+  json_decref(root);
+  if (st != MO_OK) {
+    mo_jsonloc_free(L);
+    return st;
+  }
+  *locator_out = L;
+  return MO_OK;
+}

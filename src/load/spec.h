@@ -1,0 +1,213 @@
+/*
+ * load/spec.h: the scene specification, as read from a JSON scene file.
+ *
+ * Loading is JSON text -> jansson value tree -> spec -> (compile) -> model.
+ * The spec is the typed, syntax-checked scene: every element remembers the
+ * line and column it came from, so that the compiler's semantic errors can
+ * name the place in the file.  Quantities are SI.  Unknown keys, wrong
+ * types and out-of-range numbers are rejected here with
+ *     file:line:col: path: what is wrong, what was expected
+ * and status MO_ESCENE (MO_ECURVE for a bad curve file).
+ *
+ * Actuator curves are shared through a curve cache: a scene that names a
+ * shipped type ("M", "NM-low", "NM-high") or a file ("curve": "x.csv",
+ * relative to the scene file) reads it once per cache.
+ */
+#ifndef MORPHO_SPEC_H
+#define MORPHO_SPEC_H
+
+#include <jansson.h>
+
+#include "physics/curve.h"
+#include "base/jsonloc.h"
+#include "physics/restrictor.h"
+#include "morpho/status.h"
+#include "physics/waveform.h"
+
+/* ---- curve cache ---------------------------------------------------------- */
+
+/** A set of loaded curves, keyed by file path. */
+typedef struct mo_curve_cache mo_curve_cache;
+
+/** Create an empty cache (NULL when out of memory). */
+mo_curve_cache *mo_curve_cache_make(void);
+
+/** Free the cache and its curves; NULL is a no-op. */
+void mo_curve_cache_free(mo_curve_cache *cache);
+
+/**
+ * Freeze the cache: later lookups never load, so several threads may share
+ * it.  A curve not yet loaded is then an MO_ESCENE error.
+ */
+void mo_curve_cache_freeze(mo_curve_cache *cache);
+
+/** The curve read from path, loading it on first use (unless frozen). */
+int mo_curve_cache_get(mo_curve_cache *cache, const char *path, const char *name,
+                       const mo_curve **out, mo_error *err);
+
+/**
+ * Path of the shipped curve file for an actuator type, looked up in order:
+ * <scene dir>/actuators/, $MORPHO_ACTUATORS/, <source tree>/problems/actuators/.
+ * Returns MO_OK and fills buf, or MO_ESCENE with the places searched.
+ */
+int mo_find_type_curve(const char *scene_dir, const char *type, char *buf, size_t len,
+                       mo_error *err);
+
+/* ---- spec elements ---------------------------------------------------------- */
+
+/** Waveform shapes. */
+typedef enum mo_shape { MO_SHAPE_TRAPEZOID, MO_SHAPE_POINTS } mo_shape;
+
+/** A source's waveform as written. */
+typedef struct mo_spec_waveform {
+  mo_loc loc;            /**< position of the waveform object */
+  mo_shape shape;        /**< trapezoid or points */
+  mo_trapezoid_def trap; /**< trapezoid phases (rise/fall resolved from rates) */
+  int npoints;           /**< points: number of [t, p] pairs */
+  double *pt, *pp;       /**< points: times (s) and pressures (Pa) */
+  double delay;          /**< delay for points, s (trapezoid: trap.delay) */
+} mo_spec_waveform;
+
+/** A pressure source. */
+typedef struct mo_spec_source {
+  char *id;            /**< unique node id */
+  mo_loc loc;          /**< position of the source object */
+  mo_spec_waveform wf; /**< its pressure signal */
+} mo_spec_source;
+
+/** An actuator. */
+typedef struct mo_spec_actuator {
+  char *id;              /**< unique node id */
+  mo_loc loc;            /**< position of the actuator object */
+  char *type;            /**< shipped type name, or NULL */
+  char *curve_file;      /**< curve file as written, or NULL */
+  const mo_curve *curve; /**< resolved curve (owned by the cache) */
+  int has_initial;       /**< initial_volume given */
+  double initial_volume; /**< m^3 */
+  double gas_volume;     /**< unpressurised inner gas volume (level 3), m^3; 0: scene default */
+} mo_spec_actuator;
+
+/** A restrictor (edge) between two nodes. */
+typedef struct mo_spec_restrictor {
+  char *id;          /**< id (default "r<index>") */
+  mo_loc loc;        /**< position of the restrictor object */
+  char *from, *to;   /**< node ids */
+  mo_loc from_loc, to_loc;
+  mo_law law;        /**< flow law */
+  double diameter;   /**< bore, m (0 for none) */
+  double length;     /**< length, m (0 for none) */
+  double dp0;        /**< Darcy core half-width, Pa */
+} mo_spec_restrictor;
+
+/** A cilium: segments from base to tip. */
+typedef struct mo_spec_cilium {
+  int present;         /**< the scene has a "cilium" block */
+  mo_loc loc;          /**< its position */
+  int nseg;            /**< number of segments */
+  char **segments;     /**< actuator ids, base first */
+  mo_loc *seg_loc;     /**< position of each id */
+  double *seg_length;  /**< length of each segment, m */
+  double gap;          /**< rigid length between segments, m */
+  double channel_height; /**< channel height for the net-flow estimate, m */
+} mo_spec_cilium;
+
+/** An array of cilia for metachrony. */
+typedef struct mo_spec_array {
+  int present;           /**< the scene has an "array" block */
+  mo_loc loc;            /**< its position */
+  int n;                 /**< number of actuators */
+  char **actuators;      /**< ids in array order */
+  mo_loc *act_loc;       /**< position of each id */
+  double spacing;        /**< distance between neighbours, m */
+  double segment_length; /**< length of each actuator, m */
+} mo_spec_array;
+
+/** Simulation settings (the "simulate" block). */
+typedef struct mo_spec_simulate {
+  int max_cycles;        /**< cycle limit for the periodic steady state */
+  double periodic_tol;   /**< relative tolerance of the periodic residual */
+  double rtol, atol;     /**< solver tolerances (atol in m^3); <= 0 = default */
+  int samples;           /**< timeseries grid points over one period */
+  int analysis_samples;  /**< uniform analysis grid points over one period */
+  int analysis_substeps; /**< samples per integrator step */
+  int analysis_fine;     /**< finest step-following resolution per period */
+  char method[32];       /**< integration method name */
+  char linear_solver[16];/**< "auto", "dense" or "band" */
+  int corner_reinit;     /**< restart the integrator at waveform corners */
+  int corner_stop;       /**< stop exactly at waveform corners */
+  double max_step;       /**< largest step, s (0: auto, see model.h) */
+  int mass_balance;      /**< integrate the supplied volume (off by default) */
+  int snap_path_points;  /**< points traced through each quasi-static snap */
+  double fixed_step;     /**< step of fixed-step methods, s (<= 0: default) */
+  int max_steps;         /**< step limit per cycle */
+  int model_level;       /**< fidelity level 0..3, or -1 for "auto" */
+  double auto_tol;       /**< metric tolerance of "model": "auto" (simulate.model_tol) */
+} mo_spec_simulate;
+
+/** The whole scene. */
+typedef struct mo_spec {
+  char *file;         /**< scene file as given */
+  char *dir;          /**< its directory */
+  char *name;         /**< scene name */
+  char *description;  /**< free text ("" if none) */
+  mo_fluid fluid;     /**< fluid properties */
+  double unpressurised_volume; /**< default inner volume (fidelity level 3), m^3 */
+  int nsrc;           /**< number of sources */
+  mo_spec_source *src;
+  int nact;           /**< number of actuators */
+  mo_spec_actuator *act;
+  int nres;           /**< number of restrictors */
+  mo_spec_restrictor *res;
+  mo_spec_cilium cilium;
+  mo_spec_array array;
+  mo_spec_simulate sim;
+  json_t *root;              /**< the JSON scene (owned reference) */
+  const mo_jsonloc *locator; /**< positions in the scene text (not owned) */
+} mo_spec;
+
+/** Default simulation settings. */
+mo_spec_simulate mo_spec_simulate_default(void);
+
+/**
+ * Read a scene file.  *locator_out receives the position index of its text,
+ * which the spec borrows: free it after the spec (mo_jsonloc_free).  The
+ * curves come from cache (required; it owns them: free it after the spec).
+ */
+int mo_spec_load(const char *path, mo_curve_cache *cache, mo_spec **out,
+                 mo_jsonloc **locator_out, mo_error *err);
+
+/**
+ * Build a spec from a parsed JSON scene.  file names the scene for messages
+ * and for resolving relative curve paths; locator may be NULL (positions are
+ * then reported as 0:0).  The spec takes a new reference to root.  cache is
+ * required, as for mo_spec_load.
+ */
+int mo_spec_from_json(json_t *root, const char *file, const mo_jsonloc *locator,
+                      mo_curve_cache *cache, mo_spec **out, mo_error *err);
+
+/** Free a spec; NULL is a no-op. */
+void mo_spec_free(mo_spec *spec);
+
+/**
+ * Format a located message: "file:line:col: path: " followed by fmt.
+ * Uses the key position of path when key is nonzero.  Returns status.
+ */
+int mo_spec_fail(const mo_spec *spec, mo_error *err, int status, const char *path, int key,
+                 const char *fmt, ...) __attribute__((format(printf, 6, 7)));
+
+/**
+ * Reject any key of obj (an object at JSON path `where`) not in the
+ * NULL-terminated list allowed, with a located message listing them.
+ */
+int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const json_t *obj, const char *where,
+                  const char *const *allowed);
+
+/**
+ * Same as mo_spec_fail, for callers that hold only a file name and a
+ * locator (the optimiser and sweep blocks).
+ */
+int mo_loc_fail(const char *file, const mo_jsonloc *L, mo_error *err, int status,
+                const char *path, int key, const char *fmt, ...)
+    __attribute__((format(printf, 7, 8)));
+
+#endif

@@ -1,0 +1,108 @@
+/*
+ * physics/curve.h: tabulated actuator curves p(dv) and kappa(dv).
+ *
+ * An actuator is described by its pressure-volume (PV) curve p(dv) and its
+ * curvature-volume (KV) curve kappa(dv), measured at increasing volume
+ * change dv.  Both are interpolated with GSL's Steffen spline, which is C1
+ * and monotone between knots, so every local extremum of p sits exactly at a
+ * knot.  Outside the table both are extended linearly with the end slope of
+ * the spline (C1 continuation); callers count such excursions as warnings.
+ *
+ * Units inside: dv in m^3, p in Pa, kappa in 1/m.  The CSV reader converts
+ * from the units named in the header, e.g. `dv[ml],p[kPa],kappa[1/m]`.
+ *
+ * Branches.  A rising branch is a maximal run of knots over which p strictly
+ * increases.  Between two rising branches lies an unstable region (a falling
+ * or flat part of the PV curve) that a pressure-controlled actuator cannot
+ * occupy: it snaps across it.  The first branch extends to dv -> -inf and the
+ * last to dv -> +inf when the table begins/ends on a rising segment.
+ */
+#ifndef MORPHO_CURVE_H
+#define MORPHO_CURVE_H
+
+#include <gsl/gsl_interp.h>
+
+#include "morpho/status.h"
+
+/** One rising branch of a PV curve. */
+typedef struct mo_branch {
+  int k_lo, k_hi;     /**< first and last knot of the rising run */
+  double v_lo, v_hi;  /**< volume range, m^3 (+-INFINITY if extrapolated) */
+  double p_lo, p_hi;  /**< pressure range, Pa (+-INFINITY if extrapolated) */
+} mo_branch;
+
+/** An immutable actuator curve (build once, share between threads). */
+typedef struct mo_curve {
+  char *name;          /**< type name or file name, for messages */
+  char *path;          /**< file it was read from ("" if built in memory) */
+  int n;               /**< number of knots (>= 3) */
+  double *v;           /**< knot volumes, m^3, strictly increasing */
+  double *p;           /**< knot pressures, Pa */
+  double *kappa;       /**< knot curvatures, 1/m (NULL if no column) */
+  gsl_interp *ip;      /**< Steffen spline of p(v) */
+  gsl_interp *ik;      /**< Steffen spline of kappa(v) (NULL if no kappa) */
+  double dp_lo, dp_hi; /**< dp/dv at the first and last knot, Pa/m^3 */
+  double dk_lo, dk_hi; /**< dkappa/dv at the first and last knot */
+  int nbranch;         /**< number of rising branches */
+  mo_branch *branch;   /**< rising branches in order of volume */
+} mo_curve;
+
+/**
+ * Read a curve from a CSV file.  The header names each column and its unit
+ * in brackets: a volume column (`dv` or `v`; m3, l, ml, cm3, ul, mm3), a
+ * pressure column (`p`; Pa, kPa, MPa, bar, mbar, psi) and optionally a
+ * curvature column (`kappa` or `k`; 1/m, 1/cm, 1/mm).  Lines starting with
+ * '#' and blank lines are ignored.  On error returns MO_ECURVE (or MO_EIO /
+ * MO_ENOMEM) with `file:line:col: column: what is wrong, what was expected`.
+ */
+int mo_curve_load(const char *path, const char *name, mo_curve **out, mo_error *err);
+
+/**
+ * Build a curve from arrays in SI units (kappa may be NULL).  Validation and
+ * messages as for mo_curve_load, with `name` in place of the file name.
+ */
+int mo_curve_make(const char *name, int n, const double *v, const double *p,
+                  const double *kappa, mo_curve **out, mo_error *err);
+
+/** Free a curve; NULL is a no-op. */
+void mo_curve_free(mo_curve *c);
+
+/** p(v) and dp/dv (either output may be NULL).  acc may be NULL. */
+void mo_curve_pressure(const mo_curve *c, gsl_interp_accel *acc, double v, double *p,
+                       double *dpdv);
+
+/** kappa(v) and dkappa/dv (0 when the curve has no curvature column). */
+void mo_curve_kappa(const mo_curve *c, gsl_interp_accel *acc, double v, double *k,
+                    double *dkdv);
+
+/** True if v lies outside the tabulated volume range. */
+int mo_curve_outside(const mo_curve *c, double v);
+
+/** Index of the rising branch containing v, or -1 in an unstable region. */
+int mo_curve_branch_at(const mo_curve *c, double v);
+
+/**
+ * Lowest rising branch whose pressure range contains P (p_lo <= P <= p_hi),
+ * or -1 if none does.  This is the state reached by inflating quasi-statically
+ * from the lowest branch up to P.
+ */
+int mo_curve_branch_for_pressure(const mo_curve *c, double P);
+
+/**
+ * The branch a pressure-controlled actuator snaps to when the pressure P
+ * leaves branch b: dir > 0 (P above the peak) searches b+1, b+2, ... and
+ * dir < 0 (P below the valley) searches b-1, b-2, ... for the nearest branch
+ * whose pressure range contains P.  Returns -1 if there is none.
+ */
+int mo_curve_snap_target(const mo_curve *c, int b, double P, int dir);
+
+/**
+ * Volume on branch b at which p(v) = P (P clamped to the branch's range).
+ * Solved on the Steffen cubic by safeguarded Newton to machine precision.
+ */
+double mo_curve_volume_on_branch(const mo_curve *c, gsl_interp_accel *acc, int b, double P);
+
+/** Tabulated volume range v[n-1] - v[0], m^3 (the curve's volume scale). */
+double mo_curve_volume_range(const mo_curve *c);
+
+#endif

@@ -1,0 +1,125 @@
+/* plot.c: gnuplot rendering (see report/plot.h). */
+#include "report/plot.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "base/fsutil.h"
+
+int mo_plot_available(void) {
+  const char *path = getenv("PATH");
+  if (!path) return 0;
+  char buf[4096];
+  const char *p = path;
+  while (*p) {
+    const char *colon = strchr(p, ':');
+    size_t n = colon ? (size_t)(colon - p) : strlen(p);
+    snprintf(buf, sizeof buf, "%.*s/gnuplot", (int)n, p);
+    if (access(buf, X_OK) == 0) return 1;
+    if (!colon) break;
+    p = colon + 1;
+  }
+  return 0;
+}
+
+int mo_plot(const char *png_path, int width, int height, const char *script, mo_error *err) {
+  if (!mo_plot_available()) return mo_fail(err, MO_EPLOT, "gnuplot not found on PATH: %s skipped", png_path);
+  char dir[4096], base[1024];
+  const char *slash = strrchr(png_path, '/');
+  if (slash) {
+    snprintf(dir, sizeof dir, "%.*s", (int)(slash - png_path), png_path);
+    snprintf(base, sizeof base, "%s", slash + 1);
+  } else {
+    snprintf(dir, sizeof dir, ".");
+    snprintf(base, sizeof base, "%s", png_path);
+  }
+  /* temporary image and script next to the target */
+  mo_afile img;
+  int st = mo_afile_open(&img, png_path, err);
+  if (st != MO_OK) return st;
+  fclose(img.fp);
+  img.fp = NULL;
+  char spath[8192];
+  snprintf(spath, sizeof spath, "%s/.%s.gp.XXXXXX", dir, base);
+  int fd = mkstemp(spath);
+  if (fd < 0) {
+    mo_afile_abort(&img);
+    return mo_fail(err, MO_EIO, "%s: cannot create a temporary script (%s)", png_path, strerror(errno));
+  }
+  FILE *fp = fdopen(fd, "w");
+  if (!fp) {
+    close(fd);
+    unlink(spath);
+    mo_afile_abort(&img);
+    return mo_fail(err, MO_EIO, "%s: cannot write the script", png_path);
+  }
+  const char *tmpbase = strrchr(img.tmp, '/');
+  tmpbase = tmpbase ? tmpbase + 1 : img.tmp;
+  fprintf(fp, "set terminal pngcairo size %d,%d enhanced font 'DejaVu Sans,11'\n", width, height);
+  fprintf(fp, "set output '%s'\n", tmpbase);
+  fputs(script, fp);
+  fprintf(fp, "\nunset output\n");
+  int bad = ferror(fp);
+  if (fclose(fp) != 0) bad = 1;
+  if (bad) {
+    unlink(spath);
+    mo_afile_abort(&img);
+    return mo_fail(err, MO_EIO, "%s: cannot write the script", png_path);
+  }
+  const char *sbase = strrchr(spath, '/') + 1;
+  /* run gnuplot in the figure's directory; its messages go through a pipe */
+  int pfd[2];
+  if (pipe(pfd) != 0) {
+    unlink(spath);
+    mo_afile_abort(&img);
+    return mo_fail(err, MO_EIO, "%s: pipe failed (%s)", png_path, strerror(errno));
+  }
+  pid_t pid = fork();
+  if (pid == 0) {
+    dup2(pfd[1], STDOUT_FILENO);
+    dup2(pfd[1], STDERR_FILENO);
+    close(pfd[0]);
+    close(pfd[1]);
+    if (chdir(dir) != 0) _exit(126);
+    execlp("gnuplot", "gnuplot", sbase, (char *)NULL);
+    _exit(127);
+  }
+  close(pfd[1]);
+  char log[2048] = "";
+  size_t used = 0;
+  char chunk[512];
+  ssize_t got;
+  while ((got = read(pfd[0], chunk, sizeof chunk)) > 0) {
+    size_t take = (size_t)got;
+    if (take > sizeof log - 1 - used) take = sizeof log - 1 - used;
+    memcpy(log + used, chunk, take);
+    used += take;
+  }
+  log[used] = '\0';
+  close(pfd[0]);
+  int wst = 0;
+  int rc = -1;
+  if (pid > 0 && waitpid(pid, &wst, 0) == pid && WIFEXITED(wst)) rc = WEXITSTATUS(wst);
+  unlink(spath);
+  struct stat sb;
+  if (rc != 0 || stat(img.tmp, &sb) != 0 || sb.st_size == 0) {
+    mo_afile_abort(&img);
+    const char *msg = log;
+    while (*msg == '\n' || *msg == ' ') ++msg;
+    for (char *q = log; *q; ++q)
+      if (*q == '\n') *q = ' ';
+    return mo_fail(err, MO_EPLOT, "%s: gnuplot failed: %s", png_path, *msg ? msg : "no output");
+  }
+  if (used) fprintf(stderr, "gnuplot (%s): %s", base, log);
+  if (rename(img.tmp, img.path) != 0) {
+    mo_afile_abort(&img);
+    return mo_fail(err, MO_EIO, "%s: cannot rename into place (%s)", png_path, strerror(errno));
+  }
+  img.tmp[0] = '\0';
+  return MO_OK;
+}
