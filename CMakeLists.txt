@@ -44,7 +44,8 @@ if(NOT SUNDIALS_VERSION_MAJOR EQUAL 6)
 endif()
 
 file(GLOB_RECURSE MORPHO_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
-list(REMOVE_ITEM MORPHO_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/cli/main.c)
+list(FILTER MORPHO_LIB_SOURCES EXCLUDE REGEX "/src/cli/")
+file(GLOB_RECURSE MORPHO_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.c)
 add_library(morpho_lib STATIC ${MORPHO_LIB_SOURCES})
 set_target_properties(morpho_lib PROPERTIES OUTPUT_NAME morpho)
 target_include_directories(morpho_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src ${SUNDIALS_INCLUDE_DIR})
@@ -55,7 +56,7 @@ target_compile_definitions(morpho_lib PUBLIC
 target_link_libraries(morpho_lib PUBLIC PkgConfig::GSL PkgConfig::JANSSON PkgConfig::NLOPT
   ${SUNDIALS_LIBRARIES} Threads::Threads m)
 
-add_executable(morpho src/cli/main.c)
+add_executable(morpho ${MORPHO_CLI_SOURCES})
 target_link_libraries(morpho PRIVATE morpho_lib)
 
 enable_testing()

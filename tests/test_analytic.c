@@ -34,7 +34,7 @@ static void rc(const char *scene, int ramp) {
   mo_run r;
   mo_error err;
   mo_run_opts o = mo_run_opts_default();
-  int st = mo_run_load(&r, data(scene), &o, NULL, &err);
+  int st = mo_run_load(&r, data(scene), &o, &err);
   CHECK_OK(st, err);
   if (st == MO_OK) {
     st = mo_run_exec(&r, &err);
@@ -71,7 +71,7 @@ static void mass_balance(double rtol, double bound) {
   mo_error err;
   mo_run_opts o = mo_run_opts_default();
   o.rtol = rtol;
-  int st = mo_run_load(&r, data("network.json"), &o, NULL, &err);
+  int st = mo_run_load(&r, data("network.json"), &o, &err);
   CHECK_OK(st, err);
   if (st == MO_OK) {
     st = mo_run_exec(&r, &err);

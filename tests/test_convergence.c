@@ -24,14 +24,14 @@
 static int run_scene(const char *path, void (*tweak)(mo_spec *), mo_run *r) {
   mo_error err;
   mo_run_opts o = mo_run_opts_default();
-  int st = mo_run_load(r, path, &o, NULL, &err);
+  int st = mo_run_load(r, path, &o, &err);
   if (st == MO_OK && tweak) {
     mo_model_free(r->model);
     mo_data_free(r->data);
     r->model = NULL;
     r->data = NULL;
     tweak(r->spec);
-    st = mo_model_compile(r->spec, &r->model, &err);
+    st = mo_model_build(r->spec, MO_LEVEL_SCENE, &r->model, &err);
     if (st == MO_OK) st = mo_data_make(r->model, &r->data, &err);
   }
   if (st == MO_OK) st = mo_run_exec(r, &err);

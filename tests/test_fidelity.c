@@ -19,7 +19,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "lab/fidelity.h"
+#include "run/fidelity.h"
 #include "run/run.h"
 #include "engine/system.h"
 #include "testutil.h"
@@ -67,7 +67,7 @@ int main(void) {
   mo_run r;
   mo_error err;
   mo_run_opts o = mo_run_opts_default();
-  int st = mo_run_load(&r, scene("tests/data", "rc-gas.json"), &o, NULL, &err);
+  int st = mo_run_load(&r, scene("tests/data", "rc-gas.json"), &o, &err);
   CHECK_OK(st, err);
   if (st == MO_OK) CHECK_OK(st = mo_run_exec(&r, &err), err);
   if (st == MO_OK) {

@@ -70,7 +70,7 @@ static int run(const char *rel, const char *method, double rtol, double h, mo_ru
   o.method = method;
   o.rtol = rtol;
   o.fixed_step = h;
-  int st = mo_run_load(r, src_path(rel), &o, NULL, err);
+  int st = mo_run_load(r, src_path(rel), &o, err);
   if (st == MO_OK) st = mo_run_exec(r, err);
   return st;
 }
@@ -85,7 +85,7 @@ static int run_tweaked(const char *rel, const char *method, double rtol, double 
   o.method = method;
   o.rtol = rtol;
   o.fixed_step = h;
-  int st = mo_run_load(r, src_path(rel), &o, NULL, err);
+  int st = mo_run_load(r, src_path(rel), &o, err);
   if (st != MO_OK) return st;
   mo_model_free(r->model);
   mo_data_free(r->data);
@@ -94,7 +94,7 @@ static int run_tweaked(const char *rel, const char *method, double rtol, double 
   if (corner_reinit >= 0) r->spec->sim.corner_reinit = corner_reinit;
   if (corner_stop >= 0) r->spec->sim.corner_stop = corner_stop;
   if (max_steps >= 0) r->spec->sim.max_steps = max_steps;
-  st = mo_model_compile(r->spec, &r->model, err);
+  st = mo_model_build(r->spec, MO_LEVEL_SCENE, &r->model, err);
   if (st == MO_OK) st = mo_data_make(r->model, &r->data, err);
   if (st == MO_OK) st = mo_run_exec(r, err);
   return st;
@@ -352,7 +352,7 @@ static void stability(void) {
   /* the limit from the scene itself: lambda = -G k */
   memset(&r, 0, sizeof r);
   mo_run_opts o = mo_run_opts_default();
-  int st = mo_run_load(&r, src_path(scene), &o, NULL, &err);
+  int st = mo_run_load(&r, src_path(scene), &o, &err);
   CHECK_OK(st, err);
   double tau = st == MO_OK ? 1.0 / (r.model->edge[0].law.G * 1e11) : 1e-3;
   mo_run_free(&r);
@@ -448,7 +448,7 @@ static int drive(const char *method, int use_step, rootlog *L) {
   o.method = method;
   o.rtol = 1e-8;
   o.fixed_step = 1e-4;
-  int st = mo_run_load(&r, src_path(CONFIG4), &o, NULL, &err);
+  int st = mo_run_load(&r, src_path(CONFIG4), &o, &err);
   CHECK_OK(st, err);
   if (st != MO_OK) {
     mo_run_free(&r);
@@ -617,11 +617,11 @@ static void rebinding(void) {
       mo_model *mb = NULL;
       mo_metrics *mt = NULL;
       mo_stepper *kept = ra.data->stepper;
-      st = mo_model_compile(ra.spec, &mb, &err);
+      st = mo_model_build(ra.spec, MO_LEVEL_SCENE, &mb, &err);
       CHECK_OK(st, err);
       if (st == MO_OK) st = mo_simulate(mb, ra.data, &err);
       CHECK_OK(st, err);
-      if (st == MO_OK) st = mo_analyze(mb, ra.data, &mt, &err);
+      if (st == MO_OK) st = mo_metrics_compute(mb, ra.data, &mt, &err);
       CHECK_OK(st, err);
       if (st == MO_OK) {
         double rel = fabs(mt->area - rb.metrics->area) / rb.metrics->area;
@@ -657,14 +657,14 @@ static void rebinding(void) {
     o.rtol = rtol;
     o.fixed_step = h;
     o.level = 3;
-    int stb = mo_run_load(&rb, src_path(CONFIG4), &o, NULL, &err);
+    int stb = mo_run_load(&rb, src_path(CONFIG4), &o, &err);
     if (stb == MO_OK) stb = mo_run_exec(&rb, &err);
     CHECK_OK(stb, err);
     if (st == MO_OK && stb == MO_OK) {
       mo_metrics *mt = NULL;
       st = mo_simulate(rb.model, ra.data, &err);
       CHECK_OK(st, err);
-      if (st == MO_OK) st = mo_analyze(rb.model, ra.data, &mt, &err);
+      if (st == MO_OK) st = mo_metrics_compute(rb.model, ra.data, &mt, &err);
       CHECK_OK(st, err);
       if (st == MO_OK) {
         double rel = fabs(mt->area - rb.metrics->area) / rb.metrics->area;

@@ -72,14 +72,14 @@ static int run_with(const char *path, const char *method, double rtol, int level
   o.method = method;
   o.rtol = rtol;
   o.level = level;
-  int st = mo_run_load(r, path, &o, NULL, err);
+  int st = mo_run_load(r, path, &o, err);
   if (st == MO_OK && tweak) {
     mo_model_free(r->model);
     mo_data_free(r->data);
     r->model = NULL;
     r->data = NULL;
     tweak(r->spec);
-    st = mo_model_compile(r->spec, &r->model, err);
+    st = mo_model_build(r->spec, MO_LEVEL_SCENE, &r->model, err);
     if (st == MO_OK) st = mo_data_make(r->model, &r->data, err);
   }
   if (st == MO_OK) st = mo_run_exec(r, err);

@@ -35,11 +35,11 @@ static void known_optimum(void) {
   const char *algs[] = {"LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD", "LN_COBYLA"};
   mo_error err;
   mo_problem *P = NULL;
-  CHECK_OK(mo_problem_load(data("opt-rc-phase.json"), 0, &P, &err), err);
+  CHECK_OK(mo_problem_load(data("opt-rc-phase.json"), MO_PROBLEM_OPTIMIZE, &P, &err), err);
   if (!P) return;
   double Gstar = log(2.0) / (0.2 * 1e11);
   for (int a = 0; a < 4; ++a) {
-    mo_opt_options o = mo_opt_options_default();
+    mo_optimize_options o = mo_default_optimize_options();
     o.threads = 1;
     o.algorithm = algs[a];
     mo_opt_result *R = NULL;
@@ -51,7 +51,7 @@ static void known_optimum(void) {
       double d = B->x_best[0], L = B->x_best[1];
       double G = M_PI * pow(d, 4) / (128.0 * 0.1 * L);
       printf("%-14s G/G* - 1 = %+.2e, f = %.2e, phase %.6f pi, %ld evaluations\n", algs[a], G / Gstar - 1.0,
-             B->f_best, B->best.phase_inf / M_PI, B->evals);
+             B->f_best, B->best.metric[MO_METRIC_phase_inflation_rad] / M_PI, B->evals);
       CHECK(fabs(G / Gstar - 1.0) < 1e-3);
       CHECK(B->f_best < 1e-6);
       CHECK(B->best.ok);
@@ -77,18 +77,18 @@ static int same_file(const char *a, const char *b) {
 static void determinism(void) {
   mo_error err;
   mo_problem *P = NULL;
-  CHECK_OK(mo_problem_load(data("opt-small.json"), 0, &P, &err), err);
+  CHECK_OK(mo_problem_load(data("opt-small.json"), MO_PROBLEM_OPTIMIZE, &P, &err), err);
   if (!P) return;
   const char *dirs[2] = {"det-1thread", "det-2threads"};
   for (int k = 0; k < 2; ++k) {
-    mo_opt_options o = mo_opt_options_default();
+    mo_optimize_options o = mo_default_optimize_options();
     o.threads = k + 1;
     mo_opt_result *R = NULL;
     CHECK_OK(mo_optimize(P, &o, &R, &err), err);
     if (!R) continue;
     CHECK(R->threads == k + 1);
     CHECK(R->evals > 20);
-    CHECK_OK(mo_opt_write(P, R, dirs[k], 0, &err), err);
+    CHECK_OK(mo_opt_write_files(P, R, dirs[k], 0, NULL, &err), err);
     mo_opt_result_free(R);
   }
   CHECK(same_file("det-1thread/optimum.json", "det-2threads/optimum.json"));
@@ -107,10 +107,10 @@ static void determinism(void) {
 static void enumeration(void) {
   mo_error err;
   mo_problem *P = NULL;
-  CHECK_OK(mo_problem_load(data("opt-categorical.json"), 0, &P, &err), err);
+  CHECK_OK(mo_problem_load(data("opt-categorical.json"), MO_PROBLEM_OPTIMIZE, &P, &err), err);
   if (P) {
     CHECK(P->design.ncomb == 6 && P->design.ncont == 0);
-    mo_opt_options o = mo_opt_options_default();
+    mo_optimize_options o = mo_default_optimize_options();
     mo_opt_result *R = NULL;
     CHECK_OK(mo_optimize(P, &o, &R, &err), err);
     if (R) {
@@ -122,16 +122,16 @@ static void enumeration(void) {
       }
       for (int c = 0; c < 6; ++c) CHECK(seen[c] == 1);
       /* the combinations are distinct designs: their areas differ */
-      CHECK(R->task[0].best.area != R->task[1].best.area);
+      CHECK(R->task[0].best.metric[MO_METRIC_swept_area_m2] != R->task[1].best.metric[MO_METRIC_swept_area_m2]);
       CHECK(R->evals == 6);
       mo_opt_result_free(R);
     }
     mo_problem_free(P);
   }
   P = NULL;
-  CHECK_OK(mo_problem_load(data("opt-small.json"), 0, &P, &err), err);
+  CHECK_OK(mo_problem_load(data("opt-small.json"), MO_PROBLEM_OPTIMIZE, &P, &err), err);
   if (P) {
-    mo_opt_options o = mo_opt_options_default();
+    mo_optimize_options o = mo_default_optimize_options();
     o.max_evals = 3;
     mo_opt_result *R = NULL;
     CHECK_OK(mo_optimize(P, &o, &R, &err), err);
@@ -150,7 +150,7 @@ static void enumeration(void) {
 static void grids(void) {
   mo_error err;
   mo_problem *P = NULL;
-  CHECK_OK(mo_problem_load(data("sweep-grid.json"), 1, &P, &err), err);
+  CHECK_OK(mo_problem_load(data("sweep-grid.json"), MO_PROBLEM_SWEEP, &P, &err), err);
   if (!P) return;
   const mo_var *b = &P->design.var[0], *r = &P->design.var[1];
   CHECK(mo_sweep_value(b, 0, 4) == 1e-4);
@@ -162,7 +162,7 @@ static void grids(void) {
   CHECK_CLOSE(q1, pow(10.0, 1.0 / 3.0), 1e-12, 0.0); /* geometric: ratio (1e-3/1e-4)^(1/3) */
   CHECK_CLOSE(q2, q1, 1e-12, 0.0);
   mo_sweep_result *R = NULL;
-  CHECK_OK(mo_sweep_run(P, 2, NULL, &R, &err), err);
+  CHECK_OK(mo_sweep(P, NULL, &R, &err), err);
   if (R) {
     CHECK(R->n1 == 4 && R->n2 == 3 && R->npoint == 12);
     for (int k = 0; k < R->npoint; ++k) {
@@ -174,7 +174,7 @@ static void grids(void) {
     }
     /* the bore really reaches the scene: a wider restrictor sweeps less here */
     CHECK(R->pt[0].metric[0] > R->pt[9].metric[0]);
-    CHECK_OK(mo_sweep_write(P, R, "sweep-grid-out", "", &err), err);
+    CHECK_OK(mo_sweep_write(P, R, "sweep-grid-out", &err), err);
     FILE *f = fopen("sweep-grid-out/sweep.csv", "r");
     char line[512];
     int rows = 0;

@@ -64,7 +64,7 @@ static void triangle(void) {
   mo_run r;
   mo_error err;
   mo_run_opts o = mo_run_opts_default();
-  int st = mo_run_load(&r, data("qs-triangle.json"), &o, NULL, &err);
+  int st = mo_run_load(&r, data("qs-triangle.json"), &o, &err);
   CHECK_OK(st, err);
   if (st == MO_OK) CHECK_OK(st = mo_run_exec(&r, &err), err);
   if (st == MO_OK) {
@@ -88,7 +88,7 @@ static void plateau(void) {
   mo_run r;
   mo_error err;
   mo_run_opts o = mo_run_opts_default();
-  int st = mo_run_load(&r, data("qs-plateau.json"), &o, NULL, &err);
+  int st = mo_run_load(&r, data("qs-plateau.json"), &o, &err);
   CHECK_OK(st, err);
   if (st == MO_OK) CHECK_OK(st = mo_run_exec(&r, &err), err);
   if (st == MO_OK) {

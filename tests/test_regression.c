@@ -17,7 +17,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "report/output.h"
+#include "report/summary.h"
 #include "run/run.h"
 #include "testutil.h"
 
@@ -62,7 +62,7 @@ int main(void) {
     mo_run r;
     mo_error err;
     mo_run_opts o = mo_run_opts_default();
-    int st = mo_run_load(&r, path, &o, NULL, &err);
+    int st = mo_run_load(&r, path, &o, &err);
     CHECK_OK(st, err);
     if (st == MO_OK) CHECK_OK(st = mo_run_exec(&r, &err), err);
     if (st != MO_OK) {

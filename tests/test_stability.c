@@ -57,7 +57,7 @@ static int run(const char *scene, const char *method, double rtol, double h, con
   opts.method = method;
   opts.rtol = rtol;
   opts.fixed_step = h;
-  int st = mo_run_load(&r, src(scene), &opts, NULL, &err);
+  int st = mo_run_load(&r, src(scene), &opts, &err);
   if (st == MO_OK && k) {
     mo_model_free(r.model);
     mo_data_free(r.data);
@@ -72,7 +72,7 @@ static int run(const char *scene, const char *method, double rtol, double h, con
       r.spec->sim.corner_reinit = k->corner_stop;
     }
     if (k->max_step > 0.0) r.spec->sim.max_step = k->max_step;
-    st = mo_model_compile(r.spec, &r.model, &err);
+    st = mo_model_build(r.spec, MO_LEVEL_SCENE, &r.model, &err);
     if (st == MO_OK) st = mo_data_make(r.model, &r.data, &err);
   }
   if (st == MO_OK) st = mo_run_exec(&r, &err);

@@ -42,7 +42,7 @@ double mo_trace_flow(const mo_model *m, mo_data *d, int i, int e) {
 }
 
 void mo_trace_tip(const mo_model *m, mo_data *d, int i, double *kbuf, double *x, double *y) {
-  const mo_cilium_def *c = &m->cilium;
+  const mo_model_cilium *c = &m->cilium;
   for (int s = 0; s < c->nseg; ++s) kbuf[s] = mo_trace_kappa(m, d, i, c->act[s]);
   mo_chain_tip(c->nseg, kbuf, c->length, c->gap, x, y);
 }
@@ -108,7 +108,7 @@ static void crossings(const double *t, const double *k, int n, double T, mo_act_
   (void)T;
 }
 
-int mo_analyze(const mo_model *m, mo_data *d, mo_metrics **out, mo_error *err) {
+int mo_metrics_compute(const mo_model *m, mo_data *d, mo_metrics **out, mo_error *err) {
   *out = NULL;
   const mo_trace *tr = &d->trace;
   int n = tr->n;
@@ -160,7 +160,7 @@ int mo_analyze(const mo_model *m, mo_data *d, mo_metrics **out, mo_error *err) {
     }
     am->stroke = am->kappa_max - am->kappa_min;
     am->stroke_volume = am->v_max - am->v_min;
-    double L = m->array.n > 0 ? m->array.segment_length : 0.040;
+    double L = m->array.n > 0 ? m->array.segment_length : MO_SEGMENT_LENGTH_DEFAULT;
     for (int s = 0; s < m->cilium.nseg; ++s)
       if (m->cilium.act[s] == a) L = m->cilium.length[s];
     am->drop_max = mo_arc_drop(am->kappa_max, L);

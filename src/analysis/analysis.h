@@ -25,7 +25,7 @@
 
 #include "engine/data.h"
 #include "engine/model.h"
-#include "morpho/status.h"
+#include "base/error.h"
 
 /** Per-actuator metrics. */
 typedef struct mo_act_metrics {
@@ -65,7 +65,7 @@ typedef struct mo_metrics {
 } mo_metrics;
 
 /** Compute the metrics of the run in d (after mo_simulate). */
-int mo_analyze(const mo_model *m, mo_data *d, mo_metrics **out, mo_error *err);
+int mo_metrics_compute(const mo_model *m, mo_data *d, mo_metrics **out, mo_error *err);
 
 /** Free metrics; NULL is a no-op. */
 void mo_metrics_free(mo_metrics *mt);

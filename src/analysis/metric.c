@@ -1,4 +1,4 @@
-/* metric.c: the metric registry (see analysis/metric.h). */
+/* analysis/metric.c: the metric registry's getters (see analysis/metric.h). */
 #include "analysis/metric.h"
 
 #include <math.h>
@@ -6,79 +6,162 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum {
-  M_AREA, M_AREA_SIGNED, M_FLOW_SPEED, M_AREA_RATE, M_PHASE_INF, M_PHASE_DEF, M_PHASE_MIN, M_DELAY_INF,
-  M_DELAY_DEF, M_SPEED_INF, M_SPEED_DEF, M_STROKE, M_STROKE_RATIO, M_STROKE_UNIF, M_PERIOD, M_CYCLES, M_COUNT
+#include "morpho/result.h"
+
+typedef double (*metric_getter)(const mo_model *m, const mo_data *d, const mo_metrics *mt, int index);
+
+static double array_stroke(const mo_model *m, const mo_metrics *mt, int i) {
+  if (m->array.n > 0) return i >= 0 && i < m->array.n ? mt->act[m->array.act[i]].stroke : NAN;
+  return i >= 0 && i < m->nact ? mt->act[i].stroke : NAN;
+}
+
+static int array_length(const mo_model *m) { return m->array.n > 0 ? m->array.n : m->nact; }
+
+#define CILIUM(x) (mt->has_cilium ? (x) : NAN)
+#define ARRAY(x) (mt->has_array ? (x) : NAN)
+#define UNUSED (void)m, (void)d, (void)mt, (void)i
+
+static double metric_swept_area_m2(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return CILIUM(mt->area);
+}
+static double metric_swept_area_signed_m2(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return CILIUM(mt->area_signed);
+}
+static double metric_net_flow_speed_m_s(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return CILIUM(mt->flow_speed);
+}
+static double metric_area_rate_m2_s(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return CILIUM(mt->area / m->period);
+}
+static double metric_phase_inflation_rad(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return ARRAY(mt->phase_inflation);
+}
+static double metric_phase_deflation_rad(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return ARRAY(mt->phase_deflation);
+}
+static double metric_phase_min_rad(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return ARRAY(fmin(mt->phase_inflation, mt->phase_deflation));
+}
+static double metric_delay_inflation_s(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return ARRAY(mt->delay_inflation);
+}
+static double metric_delay_deflation_s(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return ARRAY(mt->delay_deflation);
+}
+static double metric_wave_speed_inflation_m_s(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return ARRAY(mt->speed_inflation);
+}
+static double metric_wave_speed_deflation_m_s(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return ARRAY(mt->speed_deflation);
+}
+static double metric_stroke(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  (void)d;
+  return array_stroke(m, mt, i);
+}
+static double metric_stroke_ratio(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  double first = array_stroke(m, mt, 0);
+  return first > 0.0 ? array_stroke(m, mt, array_length(m) - 1) / first : NAN;
+}
+static double metric_stroke_uniformity(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  double lo = INFINITY, hi = 0.0;
+  for (int k = 0; k < array_length(m); ++k) {
+    double s = array_stroke(m, mt, k);
+    if (s < lo) lo = s;
+    if (s > hi) hi = s;
+  }
+  return hi > 0.0 ? lo / hi : NAN;
+}
+static double metric_period_s(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return m->period;
+}
+static double metric_cycles(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return d ? (double)d->stats.cycles : NAN;
+}
+
+#undef CILIUM
+#undef ARRAY
+#undef UNUSED
+
+typedef struct metric_info {
+  const char *name, *suffix, *unit, *desc;
+  metric_getter get;
+} metric_info;
+
+static const metric_info metrics[MO_METRIC_COUNT] = {
+#define MO_METRIC_INFO(name, suffix, unit, desc) {#name, suffix, unit, desc, metric_##name},
+    MO_METRIC_LIST(MO_METRIC_INFO)
+#undef MO_METRIC_INFO
 };
 
-static const char *const names[M_COUNT] = {
-    "swept_area_m2", "swept_area_signed_m2", "net_flow_speed_m_s", "area_rate_m2_s",
-    "phase_inflation_rad", "phase_deflation_rad", "phase_min_rad", "delay_inflation_s",
-    "delay_deflation_s", "wave_speed_inflation_m_s", "wave_speed_deflation_m_s", "stroke[i]",
-    "stroke_ratio", "stroke_uniformity", "period_s", "cycles"};
+static const char metric_name_text[] =
+#define MO_METRIC_TEXT(name, suffix, unit, desc) ", " #name suffix
+    MO_METRIC_LIST(MO_METRIC_TEXT)
+#undef MO_METRIC_TEXT
+    ;
 
-const char *mo_metric_names(void) {
-  return "swept_area_m2, swept_area_signed_m2, net_flow_speed_m_s, area_rate_m2_s, phase_inflation_rad, "
-         "phase_deflation_rad, phase_min_rad, delay_inflation_s, delay_deflation_s, wave_speed_inflation_m_s, "
-         "wave_speed_deflation_m_s, stroke[i], stroke_ratio, stroke_uniformity, period_s, cycles";
-}
+static const char *const metric_full_names[MO_METRIC_COUNT] = {
+#define MO_METRIC_FULL(name, suffix, unit, desc) #name suffix,
+    MO_METRIC_LIST(MO_METRIC_FULL)
+#undef MO_METRIC_FULL
+};
+
+int mo_metric_indexed(int id) { return id >= 0 && id < MO_METRIC_COUNT && metrics[id].suffix[0] != '\0'; }
+
+const char *mo_metric_names(void) { return metric_name_text + 2; }
 
 int mo_metric_parse(const char *name, mo_metric_ref *out) {
   out->index = 0;
-  if (!strncmp(name, "stroke[", 7)) {
-    char *end;
-    long i = strtol(name + 7, &end, 10);
-    if (end == name + 7 || strcmp(end, "]") != 0 || i < 0) return -1;
-    out->id = M_STROKE;
-    out->index = (int)i;
-    return 0;
-  }
-  for (int i = 0; i < M_COUNT; ++i) {
-    if (i == M_STROKE) continue;
-    if (!strcmp(names[i], name)) {
+  for (int i = 0; i < MO_METRIC_COUNT; ++i) {
+    size_t n = strlen(metrics[i].name);
+    if (strncmp(name, metrics[i].name, n) != 0) continue;
+    const char *rest = name + n;
+    if (!mo_metric_indexed(i)) {
+      if (*rest) continue;
       out->id = i;
       return 0;
     }
+    if (*rest != '[') continue;
+    char *end;
+    long k = strtol(rest + 1, &end, 10);
+    if (end == rest + 1 || strcmp(end, "]") != 0 || k < 0 || k > 1000000000L) return -1;
+    out->id = i;
+    out->index = (int)k;
+    return 0;
   }
   return -1;
 }
 
-static double array_stroke(const mo_model *m, const mo_metrics *mt, int i) {
-  if (m->array.n > 0) return i < m->array.n ? mt->act[m->array.act[i]].stroke : NAN;
-  return i < m->nact ? mt->act[i].stroke : NAN;
+double mo_metric_value(const mo_metric_ref *r, const mo_model *m, const mo_data *d, const mo_metrics *mt) {
+  if (r->id < 0 || r->id >= MO_METRIC_COUNT) return NAN;
+  return metrics[r->id].get(m, d, mt, r->index);
 }
 
-double mo_metric_value(const mo_metric_ref *r, const mo_model *m, const mo_data *d, const mo_metrics *mt) {
-  switch (r->id) {
-  case M_AREA: return mt->has_cilium ? mt->area : NAN;
-  case M_AREA_SIGNED: return mt->has_cilium ? mt->area_signed : NAN;
-  case M_FLOW_SPEED: return mt->has_cilium ? mt->flow_speed : NAN;
-  case M_AREA_RATE: return mt->has_cilium ? mt->area / m->period : NAN;
-  case M_PHASE_INF: return mt->has_array ? mt->phase_inflation : NAN;
-  case M_PHASE_DEF: return mt->has_array ? mt->phase_deflation : NAN;
-  case M_PHASE_MIN: return mt->has_array ? fmin(mt->phase_inflation, mt->phase_deflation) : NAN;
-  case M_DELAY_INF: return mt->has_array ? mt->delay_inflation : NAN;
-  case M_DELAY_DEF: return mt->has_array ? mt->delay_deflation : NAN;
-  case M_SPEED_INF: return mt->has_array ? mt->speed_inflation : NAN;
-  case M_SPEED_DEF: return mt->has_array ? mt->speed_deflation : NAN;
-  case M_STROKE: return array_stroke(m, mt, r->index);
-  case M_STROKE_RATIO: {
-    int n = m->array.n > 0 ? m->array.n : m->nact;
-    double a = array_stroke(m, mt, 0);
-    return a > 0.0 ? array_stroke(m, mt, n - 1) / a : NAN;
-  }
-  case M_STROKE_UNIF: {
-    int n = m->array.n > 0 ? m->array.n : m->nact;
-    double lo = INFINITY, hi = 0.0;
-    for (int i = 0; i < n; ++i) {
-      double s = array_stroke(m, mt, i);
-      if (s < lo) lo = s;
-      if (s > hi) hi = s;
-    }
-    return hi > 0.0 ? lo / hi : NAN;
-  }
-  case M_PERIOD: return m->period;
-  case M_CYCLES: return d ? (double)d->stats.cycles : NAN;
-  }
-  return NAN;
+double mo_metric_get(int id, const mo_model *m, const mo_data *d, const mo_metrics *mt) {
+  mo_metric_ref r = {id, 0};
+  return mo_metric_value(&r, m, d, mt);
 }
+
+/* ---- public names (morpho/result.h) ------------------------------------------ */
+
+int mo_metric_count(void) { return MO_METRIC_COUNT; }
+
+const char *mo_metric_name(int i) { return i >= 0 && i < MO_METRIC_COUNT ? metric_full_names[i] : NULL; }
+
+const char *mo_metric_unit(int i) { return i >= 0 && i < MO_METRIC_COUNT ? metrics[i].unit : NULL; }
+
+const char *mo_metric_description(int i) { return i >= 0 && i < MO_METRIC_COUNT ? metrics[i].desc : NULL; }

@@ -81,6 +81,63 @@ int mo_write_file(const char *path, const char *data, size_t len, mo_error *err)
   return mo_afile_commit(&f, err);
 }
 
+int mo_path_join(char *buf, size_t len, const char *dir, const char *name) {
+  int w = snprintf(buf, len, "%s/%s", dir, name);
+  return (w < 0 || (size_t)w >= len) ? -1 : 0;
+}
+
+int mo_read_file(const char *path, long max_bytes, const char *what, int status, char **out, size_t *len,
+                 mo_error *err) {
+  *out = NULL;
+  *len = 0;
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return mo_fail(err, status, "%s: cannot open %s (%s), expected a readable file", path, what, strerror(errno));
+  struct stat st;
+  if (fstat(fileno(fp), &st) != 0 || !S_ISREG(st.st_mode)) {
+    fclose(fp);
+    return mo_fail(err, status, "%s: is not a regular file, expected a %s", path, what);
+  }
+  if (st.st_size > max_bytes) {
+    fclose(fp);
+    return mo_fail(err, status, "%s: %s of %lld bytes, expected at most %ld bytes", path, what, (long long)st.st_size,
+                   max_bytes);
+  }
+  size_t cap = (size_t)st.st_size + 1, n = 0;
+  char *buf = malloc(cap + 1);
+  if (!buf) {
+    fclose(fp);
+    return mo_fail(err, MO_ENOMEM, "%s: out of memory for %zu bytes", path, cap);
+  }
+  for (;;) {
+    size_t got = fread(buf + n, 1, cap - n, fp);
+    n += got;
+    if (n < cap) break; /* end of file (or an error, checked below) */
+    if ((long)n >= max_bytes) { /* the file grew past the limit while being read */
+      free(buf);
+      fclose(fp);
+      return mo_fail(err, status, "%s: %s larger than %ld bytes, expected at most that", path, what, max_bytes);
+    }
+    char *nb = realloc(buf, 2 * cap + 1);
+    if (!nb) {
+      free(buf);
+      fclose(fp);
+      return mo_fail(err, MO_ENOMEM, "%s: out of memory", path);
+    }
+    buf = nb;
+    cap *= 2;
+  }
+  int bad = ferror(fp);
+  fclose(fp);
+  if (bad) {
+    free(buf);
+    return mo_fail(err, MO_EIO, "%s: read error", path);
+  }
+  buf[n] = '\0';
+  *out = buf;
+  *len = n;
+  return MO_OK;
+}
+
 int mo_is_dir(const char *path) {
   struct stat st;
   return stat(path, &st) == 0 && S_ISDIR(st.st_mode);

@@ -10,7 +10,7 @@
 
 #include <stdio.h>
 
-#include "morpho/status.h"
+#include "base/error.h"
 
 /** A file being written atomically. */
 typedef struct mo_afile {
@@ -31,8 +31,20 @@ void mo_afile_abort(mo_afile *f);
 /** Write a whole buffer to path atomically. */
 int mo_write_file(const char *path, const char *data, size_t len, mo_error *err);
 
+/**
+ * Read a whole regular file of at most max_bytes into a new NUL-terminated
+ * buffer (*out, to be freed; *len without the NUL).  A missing, unreadable,
+ * non-regular (a device, a FIFO, a folder) or larger file is refused with
+ * status and a message naming path and `what` ("scene file", "curve file").
+ */
+int mo_read_file(const char *path, long max_bytes, const char *what, int status, char **out, size_t *len,
+                 mo_error *err);
+
 /** Create a directory and its parents (like mkdir -p). */
 int mo_mkdirs(const char *path, mo_error *err);
+
+/** dir + "/" + name into buf; returns 0, or -1 if it does not fit. */
+int mo_path_join(char *buf, size_t len, const char *dir, const char *name);
 
 /** True if path exists and is a directory. */
 int mo_is_dir(const char *path);

@@ -1,6 +1,7 @@
 /* jsonpath.c: path access into jansson trees (see base/jsonpath.h). */
 #include "base/jsonpath.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -105,4 +106,14 @@ int mo_jsonpath_set(json_t *root, const char *path, json_t *value, char *why, si
     return -1;
   }
   return json_object_set_new(parent, key, value) == 0 ? 0 : -1;
+}
+
+json_t *mo_json_num(double x) { return isfinite(x) ? json_real(x) : json_null(); }
+
+void mo_json_set_num(json_t *o, const char *k, double x) { json_object_set_new(o, k, mo_json_num(x)); }
+
+void mo_json_set_int(json_t *o, const char *k, long x) { json_object_set_new(o, k, json_integer(x)); }
+
+void mo_json_set_str(json_t *o, const char *k, const char *s) {
+  if (s) json_object_set_new(o, k, json_string(s));
 }

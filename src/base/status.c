@@ -1,5 +1,5 @@
 /* status.c: status strings and error formatting (see morpho/status.h). */
-#include "morpho/status.h"
+#include "base/error.h"
 
 #include <stdarg.h>
 #include <stdio.h>

@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 void mo_sb_printf(mo_strbuf *b, const char *fmt, ...) {
   if (b->oom) return;
@@ -36,6 +37,17 @@ void mo_sb_printf(mo_strbuf *b, const char *fmt, ...) {
 }
 
 const char *mo_sb_str(const mo_strbuf *b) { return b->s ? b->s : ""; }
+
+size_t mo_text_out(const char *text, char *buf, size_t cap) {
+  if (!text) text = "";
+  size_t n = strlen(text);
+  if (cap > 0 && buf) {
+    size_t k = n < cap - 1 ? n : cap - 1;
+    memcpy(buf, text, k);
+    buf[k] = '\0';
+  }
+  return n;
+}
 
 void mo_sb_free(mo_strbuf *b) {
   free(b->s);

@@ -20,6 +20,13 @@ void mo_sb_printf(mo_strbuf *b, const char *fmt, ...) __attribute__((format(prin
 /** The text so far ("" if empty). */
 const char *mo_sb_str(const mo_strbuf *b);
 
+/**
+ * Copy text into a caller's buffer of cap bytes (NUL-terminated, cut if it
+ * does not fit) and return the text's whole length, so that a call with
+ * cap 0 sizes the buffer (the public *_json and *_csv functions).
+ */
+size_t mo_text_out(const char *text, char *buf, size_t cap);
+
 /** Free the text and reset. */
 void mo_sb_free(mo_strbuf *b);
 

@@ -1,58 +1,70 @@
 /*
- * cli/args.h: command-line option parsing with located messages.
+ * cli/args.h: one option parser for every command, driven by a table.
  *
- * Options are `--name value` or `--name=value`.  Errors name the argument's
- * position and what was expected, e.g.
+ * A command lists its options once, with their kind, target, range and
+ * help line; the same table parses argv, checks values and prints --help.
+ * Options are `--name value` or `--name=value`; -h and --help are always
+ * there.  Errors name the argument's position and what was expected, e.g.
  *   morpho simulate: argv[3]: --samples: 'ten' is not an integer, expected an integer in [2, 10000000]
- * and carry status MO_EARG (exit status 2).
+ * and carry status MO_EARG (exit status 2).  Unknown options and choice
+ * values get a "did you mean" from the table.
  */
-#ifndef MORPHO_ARGS_H
-#define MORPHO_ARGS_H
+#ifndef MORPHO_CLI_ARGS_H
+#define MORPHO_CLI_ARGS_H
 
-#include <stddef.h>
+#include <stdio.h>
 
-#include "morpho/status.h"
+#include "base/error.h"
 
-/** Parser state over one command's arguments. */
-typedef struct mo_args {
-  const char *cmd; /**< command name, for messages */
-  int argc;        /**< arguments after the command name */
-  char **argv;
-  int i;           /**< next argument */
-  int offset;      /**< index of argv[0] in the full command line */
-} mo_args;
+/** Kinds of option value. */
+typedef enum mo_opt_kind {
+  MO_OPT_FLAG,     /**< no value: *(int *)target = 1 */
+  MO_OPT_INT,      /**< *(int *)target, an integer in [min, max] */
+  MO_OPT_NUMBER,   /**< *(double *)target, a finite number */
+  MO_OPT_POSITIVE, /**< *(double *)target, a number > 0 */
+  MO_OPT_STRING,   /**< *(const char **)target, non-empty */
+  MO_OPT_CHOICE,   /**< *(const char **)target, one of choices */
+  MO_OPT_LIST      /**< repeatable choice: ((const char **)target)[(*count)++], at most max */
+} mo_opt_kind;
 
-/** Start parsing argv[0..argc-1] of command cmd (argv[0] is argv[2] of main). */
-void mo_args_init(mo_args *A, const char *cmd, int argc, char **argv);
+/** One option of a command. */
+typedef struct mo_opt {
+  const char *name;            /**< "--samples" */
+  mo_opt_kind kind;
+  void *target;                /**< where the value goes (see the kinds) */
+  const char *metavar;         /**< "N", "DIR", "NAME" (NULL for flags) */
+  const char *help;            /**< one line, with the default */
+  long min, max;               /**< range of an INT; capacity of a LIST (max) */
+  const char *const *choices;  /**< CHOICE and LIST: NULL-terminated names */
+  int *count;                  /**< LIST: entries stored */
+} mo_opt;
 
-/** True while arguments remain. */
-int mo_args_more(const mo_args *A);
+/** A command's syntax. */
+typedef struct mo_command {
+  const char *name;          /**< "simulate", or "bench precision" */
+  const char *positional;    /**< name of the one positional argument ("SCENE.json"), or NULL */
+  int positional_required;   /**< it must be given */
+  const char **pos_target;   /**< where it goes */
+  const char *about;         /**< what the command does (a paragraph, newlines allowed) */
+  const mo_opt *opts;
+  int nopt;
+  int offset;                /**< index in the full command line of the command's first argument */
+} mo_command;
 
-/** True if the next argument is option name (or name=value). */
-int mo_args_is(const mo_args *A, const char *name);
+/** Parse argv; *help is set (and nothing else is checked) when -h or --help is given. */
+int mo_args_parse(const mo_command *c, int argc, char **argv, int *help, mo_error *err);
 
-/** Consume a flag without value (after mo_args_is). */
-void mo_args_skip(mo_args *A);
+/**
+ * Parse argv and deal with what ends the command at once: -h/--help (the
+ * help goes to stdout) and bad arguments (the message goes to stderr).
+ * Returns -1 to go on, else the exit status to return (0 or 2).
+ */
+int mo_args_take(const mo_command *c, int argc, char **argv);
 
-/** Consume an option with a string value. */
-int mo_args_string(mo_args *A, const char **out, mo_error *err);
-
-/** Consume an option with an integer value in [min, max]. */
-int mo_args_int(mo_args *A, long min, long max, int *out, mo_error *err);
-
-/** Consume an option with a finite number > 0 (positive) or any finite number. */
-int mo_args_double(mo_args *A, int positive, double *out, mo_error *err);
-
-/** Consume an option naming an integration method. */
-int mo_args_method(mo_args *A, const char **out, mo_error *err);
-
-/** Consume a positional argument (only one allowed; options are rejected). */
-int mo_args_positional(mo_args *A, const char **out, mo_error *err);
+/** Print the command's usage, about text and option table. */
+void mo_args_help(const mo_command *c, FILE *fp);
 
 /** The output folder into buf: out if given (--out), else results/<name>. */
 void mo_args_out_dir(const char *out, const char *name, char *buf, size_t size);
-
-/** Error for a missing positional argument. */
-int mo_args_missing(const mo_args *A, const char *what, mo_error *err);
 
 #endif

@@ -1,27 +1,26 @@
 /*
- * cli/cli.h: the command-line tool.
+ * cli/cli.h: the morpho command-line tool, on top of the library.
  *
- *   morpho simulate SCENE.json [--out DIR] [--samples N] [--rtol X] [--atol X]
- *                              [--method NAME] [--quiet]
- *   morpho reproduce [--problems DIR] [--results DIR] [--quick]
- *   morpho optimize | sweep | bench | fidelity ...   (see --help)
+ *   morpho simulate | optimize | sweep | fidelity | bench | reproduce ...
  *
+ * Each command parses its options from a table (cli/args.h), talks to the
+ * user through the console hooks (cli/console.h), and calls the library.
  * Exit status: 0 success, 1 failure of a run, 2 bad input (scene, curve
- * file or command line), with one message on stderr that names where.
+ * file or command line, with one message on stderr that names where), 130
+ * interrupted.
  */
-#ifndef MORPHO_CLI_H
-#define MORPHO_CLI_H
-
-#include <signal.h>
+#ifndef MORPHO_CLI_CLI_H
+#define MORPHO_CLI_CLI_H
 
 /** Run the tool; returns the process exit status. */
 int mo_cli_main(int argc, char **argv);
 
-/**
- * Install SIGINT/SIGTERM handlers that set a flag and return it.  A process
- * signal needs one place to land: this is the tool's only mutable static;
- * the library only reads the pointer it is handed.
- */
-volatile sig_atomic_t *mo_cli_interrupt_flag(void);
+/* The commands: each takes the arguments after its name. */
+int mo_cmd_simulate(int argc, char **argv);
+int mo_cmd_optimize(int argc, char **argv);
+int mo_cmd_sweep(int argc, char **argv);
+int mo_cmd_fidelity(int argc, char **argv);
+int mo_cmd_bench(int argc, char **argv);
+int mo_cmd_reproduce(int argc, char **argv);
 
 #endif

@@ -23,7 +23,7 @@
 
 #include "base/jsonloc.h"
 #include "load/spec.h"
-#include "morpho/status.h"
+#include "base/error.h"
 
 /** One design variable. */
 typedef struct mo_var {

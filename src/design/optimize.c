@@ -1,6 +1,6 @@
 /*
- * optimize.c: NLopt multistart over worker threads (method in
- * design/optimize.h), its files, and the `morpho optimize` command.
+ * design/optimize.c: NLopt multistart over worker threads (method in
+ * design/optimize.h) and its files.
  */
 #include "design/optimize.h"
 
@@ -15,24 +15,20 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "cli/args.h"
-#include "cli/cli.h"
+#include "base/clock.h"
 #include "base/fsutil.h"
-#include "report/output.h"
-#include "report/plot.h"
-#include "design/pool.h"
+#include "base/hooks.h"
 #include "base/strbuf.h"
+#include "design/algorithm.h"
+#include "design/pool.h"
+#include "report/plot.h"
+#include "report/summary.h"
 
-static double now_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-mo_opt_options mo_opt_options_default(void) {
-  mo_opt_options o;
+mo_optimize_options mo_default_optimize_options(void) {
+  mo_optimize_options o;
   memset(&o, 0, sizeof o);
   o.threads = 2;
+  o.hooks = mo_default_hooks();
   return o;
 }
 
@@ -54,9 +50,9 @@ void mo_opt_result_free(mo_opt_result *r) {
 
 typedef struct search {
   const mo_problem *P;
-  const mo_opt_options *o;
+  const mo_optimize_options *o;
   mo_opt_result *R;
-  int alg, local, auglag;  /* NLopt ids */
+  int alg, local, auglag;  /* design/algorithm.h ids; auglag: wrap in NLopt's AUGLAG */
   int max_evals;
   double deadline;         /* monotonic time, or INFINITY */
   double t0;
@@ -64,7 +60,7 @@ typedef struct search {
   atomic_int tasks_done;
   _Atomic double best[MAX_WORKERS];
   atomic_int timed_out;
-  int progress_shown;
+  mo_ticker ticker;        /* paces progress calls */
 } search;
 
 typedef struct worker {
@@ -84,17 +80,11 @@ typedef struct worker {
   int stop_status;     /* MO_EINTERRUPTED / internal error seen in a callback */
 } worker;
 
-static double violation(const mo_problem *P, const mo_eval *e) {
-  double v = -INFINITY;
-  for (int k = 0; k < P->obj.ncons; ++k)
-    if (e->c[k] > v) v = e->c[k];
-  return P->obj.ncons ? v : 0.0;
-}
+static double violation(const mo_problem *P, const mo_eval *e) { return mo_constraint_violation(&P->obj, e->c); }
 
 /* Is a better than b: feasible beats infeasible, then lower f (lower violation if both infeasible). */
 static int better(double fa, double va, double fb, double vb) {
-  const double tol = 1e-6;
-  int fa_ok = va <= tol, fb_ok = vb <= tol;
+  int fa_ok = va <= MO_FEASIBILITY_TOL, fb_ok = vb <= MO_FEASIBILITY_TOL;
   if (fa_ok != fb_ok) return fa_ok;
   if (!fa_ok) return va < vb;
   return fa < fb;
@@ -133,18 +123,18 @@ static int evaluate_u(worker *w, const double *u) {
     t->best = w->last;
     if (n > 0) memcpy(t->x_best, w->x, (size_t)n * sizeof *w->x);
     double cur = atomic_load_explicit(&S->best[w->id], memory_order_relaxed);
-    if (v <= 1e-6 && w->last.f < cur) atomic_store_explicit(&S->best[w->id], w->last.f, memory_order_relaxed);
+    if (v <= MO_FEASIBILITY_TOL && w->last.f < cur) atomic_store_explicit(&S->best[w->id], w->last.f, memory_order_relaxed);
   }
   return MO_OK;
 }
 
 static int must_stop(worker *w) {
   search *S = w->S;
-  if (S->o->interrupt && *S->o->interrupt) {
+  if (mo_stop_requested(&S->o->hooks)) {
     w->stop_status = MO_EINTERRUPTED;
     return 1;
   }
-  if (now_s() > S->deadline) {
+  if (mo_now_s() > S->deadline) {
     atomic_store(&S->timed_out, 1);
     return 1;
   }
@@ -189,17 +179,17 @@ static int make_opt(worker *w, mo_error *err) {
   unsigned n = (unsigned)P->design.ncont;
   if (n == 0) return MO_OK;
   const mo_opt_settings *s = &P->set;
-  int outer = S->auglag ? NLOPT_AUGLAG : S->alg;
-  w->opt = nlopt_create((nlopt_algorithm)outer, n);
+  const mo_algorithm *alg = mo_algorithm_get(S->alg);
+  int mlsl = S->alg == MO_ALG_GN_MLSL_LDS;
+  w->opt = nlopt_create(S->auglag ? NLOPT_AUGLAG : alg->nlopt, n);
   if (!w->opt) return mo_fail(err, MO_ENOMEM, "nlopt_create failed");
-  nlopt_opt inner = NULL;
-  if (S->auglag || S->alg == NLOPT_GN_MLSL_LDS) {
-    int ia = S->auglag ? S->alg : S->local;
-    inner = nlopt_create((nlopt_algorithm)ia, n);
+  if (S->auglag || mlsl) {
+    /* AUGLAG runs the chosen algorithm inside; MLSL runs the local one */
+    nlopt_opt inner = nlopt_create(mo_algorithm_get(S->auglag ? S->alg : S->local)->nlopt, n);
     if (!inner) return mo_fail(err, MO_ENOMEM, "nlopt_create failed");
     int bad = nlopt_set_xtol_rel(inner, s->xtol_rel) < 0 || nlopt_set_ftol_rel(inner, s->ftol_rel) < 0 ||
               nlopt_set_initial_step1(inner, s->initial_step) < 0;
-    if (S->alg == NLOPT_GN_MLSL_LDS && nlopt_set_maxeval(inner, S->max_evals / 4 > 10 ? S->max_evals / 4 : 10) < 0) bad = 1;
+    if (mlsl && nlopt_set_maxeval(inner, S->max_evals / 4 > 10 ? S->max_evals / 4 : 10) < 0) bad = 1;
     if (bad || nlopt_set_local_optimizer(w->opt, inner) < 0) {
       nlopt_destroy(inner);
       return mo_fail(err, MO_EINTERNAL, "NLopt rejected the local optimizer settings");
@@ -209,9 +199,7 @@ static int make_opt(worker *w, mo_error *err) {
   int bad = nlopt_set_lower_bounds1(w->opt, 0.0) < 0 || nlopt_set_upper_bounds1(w->opt, 1.0) < 0 ||
             nlopt_set_min_objective(w->opt, nl_obj, w) < 0 || nlopt_set_maxeval(w->opt, S->max_evals) < 0 ||
             nlopt_set_xtol_rel(w->opt, s->xtol_rel) < 0 || nlopt_set_ftol_rel(w->opt, s->ftol_rel) < 0;
-  if (!bad && !(outer == NLOPT_GN_DIRECT_L || outer == NLOPT_GN_CRS2_LM || outer == NLOPT_GN_ISRES ||
-                outer == NLOPT_GN_MLSL_LDS))
-    bad = nlopt_set_initial_step1(w->opt, s->initial_step) < 0;
+  if (!bad && (S->auglag || !alg->global)) bad = nlopt_set_initial_step1(w->opt, s->initial_step) < 0;
   for (int k = 0; !bad && k < P->obj.ncons; ++k) {
     w->cc[k].w = w;
     w->cc[k].k = k;
@@ -234,7 +222,7 @@ static int w_init(void *user, int id, void **ctx, mo_error *err) {
   if (!w->x || !w->ulast) return mo_fail(err, MO_ENOMEM, "out of memory");
   int st = mo_evaluator_make(S->P, &w->E, err);
   if (st != MO_OK) return st;
-  w->E->interrupt = S->o->interrupt;
+  w->E->interrupt = S->o->hooks.interrupt;
   return make_opt(w, err);
 }
 
@@ -260,9 +248,9 @@ static int w_task(void *user, void *ctx, int task, mo_error *err) {
   w->stop_status = MO_OK;
   t->f_best = MO_PENALTY;
   t->viol_best = INFINITY;
-  if (S->o->interrupt && *S->o->interrupt) return MO_OK; /* not run */
+  if (mo_stop_requested(&S->o->hooks)) return MO_OK; /* not run */
   t->ran = 1;
-  double tstart = now_s();
+  double tstart = mo_now_s();
   if (n == 0) {
     int st = evaluate_u(w, NULL);
     if (st == MO_EINTERRUPTED) {
@@ -276,7 +264,7 @@ static int w_task(void *user, void *ctx, int task, mo_error *err) {
     double *u = calloc((size_t)n, sizeof *u);
     if (!u) return mo_fail(err, MO_ENOMEM, "out of memory");
     memcpy(u, t->u0, (size_t)n * sizeof *u);
-    if (isfinite(S->deadline)) nlopt_set_maxtime(w->opt, fmax(S->deadline - now_s(), 1e-3));
+    if (isfinite(S->deadline)) nlopt_set_maxtime(w->opt, fmax(S->deadline - mo_now_s(), 1e-3));
     double fmin = 0.0;
     t->nlopt_code = (int)nlopt_optimize(w->opt, u, &fmin);
     free(u);
@@ -286,81 +274,70 @@ static int w_task(void *user, void *ctx, int task, mo_error *err) {
       return mo_fail(err, w->stop_status, "evaluation failed: %s", mo_strerror(w->stop_status));
     }
   }
-  t->wall_s = now_s() - tstart;
+  t->wall_s = mo_now_s() - tstart;
   atomic_fetch_add(&S->tasks_done, 1);
   return MO_OK;
 }
 
 static void progress(void *user) {
   search *S = user;
-  if (!S->o->progress) return;
   long ev = 0;
   double best = INFINITY;
-  int nw = S->o->threads < MAX_WORKERS ? S->o->threads : MAX_WORKERS;
-  for (int i = 0; i < nw; ++i) {
+  for (int i = 0; i < S->R->threads; ++i) {
     ev += atomic_load_explicit(&S->evals[i], memory_order_relaxed);
     double b = atomic_load_explicit(&S->best[i], memory_order_relaxed);
     if (b < best) best = b;
   }
-  int done = atomic_load(&S->tasks_done);
-  double el = now_s() - S->t0;
-  double eta = done > 0 ? el * (S->R->ntask - done) / done : NAN;
-  char bs[64] = "-";
-  if (isfinite(best)) snprintf(bs, sizeof bs, "%.5g", mo_objective_display(&S->P->obj, best));
-  char es[32] = "?";
-  if (isfinite(eta)) snprintf(es, sizeof es, "%.0f s", eta);
-  fprintf(stderr, "\r  evaluations %ld, best %s, starts done %d/%d, elapsed %.0f s, ETA %s   ", ev, bs, done,
-          S->R->ntask, el, es);
-  S->progress_shown = 1;
+  char detail[256] = "no feasible design yet";
+  if (isfinite(best))
+    snprintf(detail, sizeof detail, "best %s %.5g after %ld evaluations", mo_objective_label(&S->P->obj),
+             mo_objective_display(&S->P->obj, best), ev);
+  char task[300];
+  snprintf(task, sizeof task, "optimize %s (starts)", mo_problem_name(S->P));
+  mo_ticker_report(&S->ticker, &S->o->hooks, 0, task, atomic_load(&S->tasks_done), S->R->ntask, detail);
 }
 
-int mo_optimize(const mo_problem *P, const mo_opt_options *o, mo_opt_result **out, mo_error *err) {
-  *out = NULL;
-  const mo_design *D = &P->design;
-  int n = D->ncont;
-  mo_opt_result *R = calloc(1, sizeof *R);
-  if (!R) return mo_fail(err, MO_ENOMEM, "out of memory");
-  search *S = calloc(1, sizeof *S);
-  if (!S) {
-    free(R);
-    return mo_fail(err, MO_ENOMEM, "out of memory");
-  }
-  S->P = P;
-  S->o = o;
-  S->R = R;
+/* Algorithm, budgets and AUGLAG from the block and the options. */
+static int configure(search *S, mo_error *err) {
+  const mo_problem *P = S->P;
+  const mo_optimize_options *o = S->o;
+  mo_opt_result *R = S->R;
+  int n = P->design.ncont;
   R->ncont = n;
   R->threads = o->threads < 1 ? 1 : (o->threads > MAX_WORKERS ? MAX_WORKERS : o->threads);
   R->seed = o->seed_set ? o->seed : P->set.seed;
   R->starts = n == 0 ? 1 : (o->starts > 0 ? o->starts : P->set.starts);
   S->max_evals = o->max_evals > 0 ? o->max_evals : P->set.max_evals;
-  double max_time = o->max_time > 0 ? o->max_time : P->set.max_time;
-  const char *an = o->algorithm ? o->algorithm : P->set.algorithm;
-  S->alg = mo_algorithm_parse(an);
-  S->local = mo_algorithm_parse(P->set.local);
-  snprintf(R->algorithm, sizeof R->algorithm, "%s", strncmp(an, "NLOPT_", 6) ? an : an + 6);
-  int st = MO_OK;
-  if (S->alg < 0 || S->alg == NLOPT_AUGLAG) st = mo_fail(err, MO_EARG, "unknown algorithm '%s'", an);
-  if (st == MO_OK && S->alg == NLOPT_LN_BOBYQA && n < 2)
-    st = mo_fail(err, MO_EARG, "LN_BOBYQA needs at least 2 continuous variables (this search has %d)", n);
-  int native = S->alg == NLOPT_LN_COBYLA || S->alg == NLOPT_GN_ISRES;
-  if (st == MO_OK && P->obj.ncons > 0 && !native) {
-    if (S->alg == NLOPT_GN_MLSL_LDS)
-      st = mo_fail(err, MO_EARG, "GN_MLSL_LDS does not take constraints, expected LN_COBYLA, GN_ISRES or a local algorithm (run in AUGLAG)");
+  S->alg = o->algorithm ? mo_algorithm_parse(o->algorithm) : P->set.algorithm;
+  S->local = P->set.local;
+  if (S->alg < 0) return mo_fail(err, MO_EARG, "unknown algorithm '%s', expected one of %s", o->algorithm, mo_algorithm_names(0));
+  const mo_algorithm *a = mo_algorithm_get(S->alg);
+  snprintf(R->algorithm, sizeof R->algorithm, "%s", a->name);
+  if (n > 0 && n < a->min_dim)
+    return mo_fail(err, MO_EARG, "%s needs at least %d continuous variables (this search has %d)", a->name, a->min_dim, n);
+  if (P->obj.ncons > 0 && !a->constraints) {
+    if (S->alg == MO_ALG_GN_MLSL_LDS)
+      return mo_fail(err, MO_EARG, "GN_MLSL_LDS does not take constraints, expected LN_COBYLA, GN_ISRES or a local algorithm (run in AUGLAG)");
     S->auglag = 1;
   }
   R->auglag = S->auglag;
-  if (st == MO_OK && n > 40) st = mo_fail(err, MO_EARG, "%d continuous variables: Sobol starts support at most 40", n);
-  R->ntask = D->ncomb * R->starts;
+  if (n > 40) return mo_fail(err, MO_EARG, "%d continuous variables: Sobol starts support at most 40", n);
+  return MO_OK;
+}
+
+/* The (combination, start) tasks, with Sobol starting points (the same for
+ * every combination; the first Sobol point, a corner of the box, skipped). */
+static int make_tasks(search *S, mo_error *err) {
+  mo_opt_result *R = S->R;
+  int n = R->ncont;
+  R->ntask = S->P->design.ncomb * R->starts;
   R->task = calloc((size_t)R->ntask, sizeof *R->task);
-  if (st == MO_OK && !R->task) st = mo_fail(err, MO_ENOMEM, "out of memory");
-  /* Sobol starting points, the same for every combination */
-  gsl_qrng *q = (st == MO_OK && n > 0) ? gsl_qrng_alloc(gsl_qrng_sobol, (unsigned)n) : NULL;
-  if (st == MO_OK && n > 0 && !q) st = mo_fail(err, MO_ENOMEM, "gsl_qrng_alloc failed");
-  double *pts = st == MO_OK ? calloc((size_t)R->starts * (size_t)(n + 1), sizeof *pts) : NULL;
-  if (st == MO_OK && !pts) st = mo_fail(err, MO_ENOMEM, "out of memory");
+  double *pts = calloc((size_t)R->starts * (size_t)(n + 1), sizeof *pts);
+  gsl_qrng *q = n > 0 ? gsl_qrng_alloc(gsl_qrng_sobol, (unsigned)n) : NULL;
+  int st = (!R->task || !pts || (n > 0 && !q)) ? mo_fail(err, MO_ENOMEM, "out of memory") : MO_OK;
   if (st == MO_OK && n > 0) {
     double skip[40];
-    gsl_qrng_get(q, skip); /* the first Sobol point is a corner of the box */
+    gsl_qrng_get(q, skip);
     for (int k = 0; k < R->starts; ++k) gsl_qrng_get(q, pts + (size_t)k * n);
   }
   if (q) gsl_qrng_free(q);
@@ -376,26 +353,32 @@ int mo_optimize(const mo_problem *P, const mo_opt_options *o, mo_opt_result **ou
     T->viol_best = INFINITY;
   }
   free(pts);
-  if (st != MO_OK) {
-    free(S);
-    mo_opt_result_free(R);
-    return st;
-  }
+  return st;
+}
+
+/* Run every task on the worker pool. */
+static int run_tasks(search *S, mo_error *err) {
+  mo_opt_result *R = S->R;
+  double max_time = S->o->max_time > 0 ? S->o->max_time : S->P->set.max_time;
   for (int i = 0; i < MAX_WORKERS; ++i) {
     atomic_init(&S->evals[i], 0);
     atomic_init(&S->best[i], INFINITY);
   }
   atomic_init(&S->tasks_done, 0);
   atomic_init(&S->timed_out, 0);
-  S->t0 = now_s();
+  S->t0 = mo_now_s();
+  mo_ticker_start(&S->ticker);
   S->deadline = max_time > 0 ? S->t0 + max_time : INFINITY;
   mo_pool_job job = {R->ntask, R->threads, S, w_init, w_task, w_fini, progress};
-  st = mo_pool_run(&job, err);
-  if (S->progress_shown) fprintf(stderr, "\n");
-  R->wall_s = now_s() - S->t0;
-  R->interrupted = o->interrupt && *o->interrupt;
+  int st = mo_pool_run(&job, err);
+  R->wall_s = mo_now_s() - S->t0;
+  R->interrupted = mo_stop_requested(&S->o->hooks);
   R->timed_out = atomic_load(&S->timed_out);
-  /* reduce in task order */
+  return st;
+}
+
+/* Totals and the best task, in task order. */
+static void reduce(mo_opt_result *R) {
   R->best = -1;
   for (int t = 0; t < R->ntask; ++t) {
     mo_task_result *T = &R->task[t];
@@ -404,6 +387,27 @@ int mo_optimize(const mo_problem *P, const mo_opt_options *o, mo_opt_result **ou
     if (!T->ran || T->evals == 0) continue;
     if (R->best < 0 || better(T->f_best, T->viol_best, R->task[R->best].f_best, R->task[R->best].viol_best)) R->best = t;
   }
+}
+
+int mo_optimize(const mo_problem *P, const mo_optimize_options *o, mo_opt_result **out, mo_error *err) {
+  *out = NULL;
+  if (!P) return mo_fail(err, MO_EARG, "mo_optimize: no problem given");
+  if (P->is_sweep) return mo_fail(err, MO_EARG, "mo_optimize: the problem was loaded from a sweep block");
+  mo_optimize_options dflt = mo_default_optimize_options();
+  search *S = calloc(1, sizeof *S);
+  mo_opt_result *R = calloc(1, sizeof *R);
+  if (!S || !R) {
+    free(S);
+    free(R);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  S->P = P;
+  S->o = o ? o : &dflt;
+  S->R = R;
+  int st = configure(S, err);
+  if (st == MO_OK) st = make_tasks(S, err);
+  if (st == MO_OK) st = run_tasks(S, err);
+  if (st == MO_OK) reduce(R);
   free(S);
   if (st != MO_OK) {
     mo_opt_result_free(R);
@@ -415,7 +419,7 @@ int mo_optimize(const mo_problem *P, const mo_opt_options *o, mo_opt_result **ou
 
 /* ---- files -------------------------------------------------------------------- */
 
-static void comb_label(const mo_problem *P, int comb, char *buf, size_t len) {
+void mo_opt_comb_label(const mo_problem *P, int comb, char *buf, size_t len) {
   const mo_design *D = &P->design;
   int idx[64];
   mo_design_combination(D, comb, idx);
@@ -447,35 +451,6 @@ static json_t *design_json(const mo_problem *P, int comb, const double *x) {
   return o;
 }
 
-static json_t *eval_json(const mo_problem *P, const mo_eval *e) {
-  json_t *o = json_object();
-  json_object_set_new(o, "ok", json_boolean(e->ok));
-  json_object_set_new(o, "objective", mo_json_num(e->f));
-  json_object_set_new(o, "objective_display", mo_json_num(mo_objective_display(&P->obj, e->f)));
-  json_object_set_new(o, "swept_area_m2", mo_json_num(e->area));
-  json_object_set_new(o, "net_flow_speed_m_s", mo_json_num(e->flow_speed));
-  json_object_set_new(o, "phase_inflation_rad", mo_json_num(e->phase_inf));
-  json_object_set_new(o, "phase_deflation_rad", mo_json_num(e->phase_def));
-  json_object_set_new(o, "stroke_ratio", mo_json_num(e->stroke_ratio));
-  json_object_set_new(o, "stroke_uniformity", mo_json_num(e->uniformity));
-  json_object_set_new(o, "period_s", mo_json_num(e->period));
-  json_object_set_new(o, "cycles", json_integer(e->cycles));
-  if (P->obj.ncons) {
-    json_t *c = json_array();
-    for (int k = 0; k < P->obj.ncons; ++k) {
-      json_t *ck = json_object();
-      json_object_set_new(ck, "metric", json_string(P->obj.cons[k].name));
-      json_object_set_new(ck, P->obj.cons[k].geq ? ">=" : "<=", mo_json_num(P->obj.cons[k].value));
-      json_object_set_new(ck, "value", mo_json_num(e->c[k]));
-      json_object_set_new(ck, "satisfied", json_boolean(e->c[k] <= 1e-6));
-      json_array_append_new(c, ck);
-    }
-    json_object_set_new(o, "constraints", c);
-  }
-  if (!e->ok) json_object_set_new(o, "failure", json_string(e->msg));
-  return o;
-}
-
 static const char *nlopt_code_name(int c) {
   switch (c) {
   case NLOPT_SUCCESS: return "success";
@@ -504,7 +479,7 @@ static int cmp_rank_ctx_cmp(const mo_opt_result *R, int a, int b) {
 static json_t *ranked_json(const mo_problem *P, const mo_task_result *T, int rank) {
   json_t *j = json_object();
   char lab[512];
-  comb_label(P, T->comb, lab, sizeof lab);
+  mo_opt_comb_label(P, T->comb, lab, sizeof lab);
   json_object_set_new(j, "rank", json_integer(rank));
   json_object_set_new(j, "combination", json_string(lab));
   return j;
@@ -522,22 +497,19 @@ static void rank_tasks(const mo_opt_result *R, int *order, int n) {
   }
 }
 
-int mo_opt_write(const mo_problem *P, const mo_opt_result *R, const char *dir, int timings, mo_error *err) {
-  int st = mo_mkdirs(dir, err);
-  if (st != MO_OK) return st;
+/* The head of optimum.json: the search as configured and its totals. */
+static void head_json(const mo_problem *P, const mo_opt_result *R, int timings, json_t *o) {
   const mo_design *D = &P->design;
-  int n = D->ncont;
-  char path[4096];
-  json_t *o = json_object();
   json_object_set_new(o, "scene", json_string(P->file));
   json_t *ob = json_object();
-  json_object_set_new(ob, "kind", json_string(P->obj.kind == MO_OBJ_AREA ? "swept_area" : P->obj.kind == MO_OBJ_FLOW ? "flow_rate" : "phase"));
+  json_object_set_new(ob, "kind", json_string(mo_objective_name(P->obj.kind)));
   json_object_set_new(ob, "minimised", json_string("f (see README: scaled, negative for maximised metrics)"));
   json_object_set_new(ob, "display", json_string(mo_objective_label(&P->obj)));
   json_object_set_new(o, "objective", ob);
   json_object_set_new(o, "algorithm", json_string(R->algorithm));
   json_object_set_new(o, "auglag", json_boolean(R->auglag));
-  if (R->auglag || !strcmp(R->algorithm, "GN_MLSL_LDS")) json_object_set_new(o, "local_algorithm", json_string(R->auglag ? R->algorithm : P->set.local));
+  if (R->auglag || !strcmp(R->algorithm, "GN_MLSL_LDS"))
+    json_object_set_new(o, "local_algorithm", json_string(R->auglag ? R->algorithm : mo_algorithm_get(P->set.local)->name));
   json_object_set_new(o, "starts_per_combination", json_integer(R->starts));
   json_object_set_new(o, "combinations", json_integer(D->ncomb));
   json_object_set_new(o, "seed", json_integer(R->seed));
@@ -549,6 +521,10 @@ int mo_opt_write(const mo_problem *P, const mo_opt_result *R, const char *dir, i
     json_object_set_new(o, "threads", json_integer(R->threads));
     json_object_set_new(o, "wall_s", json_real(R->wall_s));
   }
+}
+
+static json_t *variables_json(const mo_problem *P) {
+  const mo_design *D = &P->design;
   json_t *vars = json_array();
   for (int i = 0; i < D->nvar; ++i) {
     const mo_var *v = &D->var[i];
@@ -568,61 +544,40 @@ int mo_opt_write(const mo_problem *P, const mo_opt_result *R, const char *dir, i
     }
     json_array_append_new(vars, jv);
   }
-  json_object_set_new(o, "variables", vars);
-  if (D->period_on) json_object_set_new(o, "fixed_period_s", json_real(D->period));
-  if (R->best >= 0) {
-    const mo_task_result *B = &R->task[R->best];
-    json_t *b = json_object();
-    json_object_set_new(b, "combination", json_integer(B->comb));
-    json_object_set_new(b, "start", json_integer(B->start));
-    json_object_set_new(b, "design", design_json(P, B->comb, B->x_best));
-    json_object_set_new(b, "evaluation", eval_json(P, &B->best));
-    /* the full summary of the best design, re-simulated */
-    mo_evaluator *E = NULL;
-    mo_eval e;
-    if (mo_evaluator_make(P, &E, err) == MO_OK && mo_evaluate(E, B->comb, B->x_best, &e) == MO_OK && e.ok) {
-      json_t *sum = mo_summary_json(E->model, E->data, E->metrics);
-      if (sum && !timings) {
-        json_t *sv = json_object_get(sum, "solver");
-        if (sv) json_object_del(sv, "wall_s");
-      }
-      json_object_set_new(b, "summary", sum);
-    }
-    mo_evaluator_free(E);
-    json_object_set_new(o, "best", b);
-    /* best-scene.json: the scene with the optimum substituted */
-    json_t *scene = mo_problem_scene_of(P, B->comb, B->x_best);
-    if (scene) {
-      /* curve files are relative to the original scene: make them absolute */
-      json_t *acts = json_object_get(scene, "actuators");
-      for (size_t i = 0; i < json_array_size(acts); ++i) {
-        json_t *cv = json_object_get(json_array_get(acts, i), "curve");
-        if (!cv || !json_is_string(cv) || json_string_value(cv)[0] == '/') continue;
-        const char *slash = strrchr(P->file, '/');
-        char rel[4096], abs[PATH_MAX];
-        snprintf(rel, sizeof rel, "%.*s/%s", slash ? (int)(slash - P->file) : 1, slash ? P->file : ".", json_string_value(cv));
-        if (realpath(rel, abs)) json_object_set_new(json_array_get(acts, i), "curve", json_string(abs));
-      }
-      json_t *nm = json_object_get(scene, "name");
-      char name[256];
-      snprintf(name, sizeof name, "%s-best", nm && json_is_string(nm) ? json_string_value(nm) : "scene");
-      json_object_set_new(scene, "name", json_string(name));
-      snprintf(path, sizeof path, "%s/best-scene.json", dir);
-      st = mo_write_json(path, scene, err);
-      json_decref(scene);
-      if (st != MO_OK) {
-        json_decref(o);
-        return st;
-      }
-    }
+  return vars;
+}
+
+/* The best design with the full summary of its run, simulated again. */
+static json_t *best_json(const mo_problem *P, const mo_opt_result *R, int timings) {
+  const mo_task_result *B = &R->task[R->best];
+  json_t *b = json_object();
+  json_object_set_new(b, "combination", json_integer(B->comb));
+  json_object_set_new(b, "start", json_integer(B->start));
+  json_object_set_new(b, "design", design_json(P, B->comb, B->x_best));
+  json_object_set_new(b, "evaluation", mo_eval_json(P, &B->best));
+  mo_evaluator *E = NULL;
+  mo_eval e;
+  mo_error err;
+  if (mo_evaluator_make(P, &E, &err) == MO_OK && mo_evaluate(E, B->comb, B->x_best, &e) == MO_OK && e.ok) {
+    json_t *sum = mo_summary_json(E->model, E->data, E->metrics);
+    json_t *sv = sum ? json_object_get(sum, "solver") : NULL;
+    if (sv && !timings) json_object_del(sv, "wall_s");
+    json_object_set_new(b, "summary", sum);
   }
-  /* ranked local optima */
+  mo_evaluator_free(E);
+  return b;
+}
+
+/* Every task that ran, ranked best first. */
+static json_t *local_optima_json(const mo_problem *P, const mo_opt_result *R, int timings) {
+  const mo_design *D = &P->design;
+  int n = D->ncont;
+  json_t *lo = json_array();
   int *order = malloc((size_t)(R->ntask > 0 ? R->ntask : 1) * sizeof *order);
   int nr = 0;
   for (int t = 0; order && t < R->ntask; ++t)
     if (R->task[t].ran && R->task[t].evals > 0) order[nr++] = t;
   if (order) rank_tasks(R, order, nr);
-  json_t *lo = json_array();
   for (int i = 0; order && i < nr; ++i) {
     const mo_task_result *T = &R->task[order[i]];
     json_t *j = ranked_json(P, T, i + 1);
@@ -634,196 +589,172 @@ int mo_opt_write(const mo_problem *P, const mo_opt_result *R, const char *dir, i
     json_object_set_new(j, "design", design_json(P, T->comb, T->x_best));
     json_object_set_new(j, "objective", mo_json_num(T->f_best));
     json_object_set_new(j, "objective_display", mo_json_num(mo_objective_display(&P->obj, T->f_best)));
-    json_object_set_new(j, "feasible", json_boolean(T->viol_best <= 1e-6));
+    json_object_set_new(j, "feasible", json_boolean(T->viol_best <= MO_FEASIBILITY_TOL));
     json_object_set_new(j, "evaluations", json_integer(T->evals));
     json_object_set_new(j, "failures", json_integer(T->failures));
     json_object_set_new(j, "nlopt_result", json_string(nlopt_code_name(T->nlopt_code)));
     if (timings) json_object_set_new(j, "wall_s", json_real(T->wall_s));
     json_array_append_new(lo, j);
   }
-  json_object_set_new(o, "local_optima", lo);
-  /* per combination, ranked */
-  if (D->ncat > 0) {
-    int *cb = malloc((size_t)D->ncomb * sizeof *cb);
-    int ncb = 0;
-    for (int c = 0; cb && c < D->ncomb; ++c) {
-      int best = -1;
-      for (int s = 0; s < R->starts; ++s) {
-        int t = c * R->starts + s;
-        if (!R->task[t].ran || !R->task[t].evals) continue;
-        if (best < 0 || better(R->task[t].f_best, R->task[t].viol_best, R->task[best].f_best, R->task[best].viol_best)) best = t;
-      }
-      if (best >= 0) cb[ncb++] = best;
-    }
-    if (cb) rank_tasks(R, cb, ncb);
-    json_t *ca = json_array();
-    for (int i = 0; cb && i < ncb; ++i) {
-      const mo_task_result *T = &R->task[cb[i]];
-      json_t *j = ranked_json(P, T, i + 1);
-      json_object_set_new(j, "design", design_json(P, T->comb, T->x_best));
-      json_object_set_new(j, "evaluation", eval_json(P, &T->best));
-      long ev = 0;
-      for (int s = 0; s < R->starts; ++s) ev += R->task[T->comb * R->starts + s].evals;
-      json_object_set_new(j, "evaluations", json_integer(ev));
-      json_array_append_new(ca, j);
-    }
-    free(cb);
-    json_object_set_new(o, "per_combination", ca);
-  }
   free(order);
-  snprintf(path, sizeof path, "%s/optimum.json", dir);
-  st = mo_write_json(path, o, err);
-  json_decref(o);
-  if (st != MO_OK) return st;
+  return lo;
+}
 
-  /* history.csv in task order */
-  mo_strbuf h = {0};
-  mo_sb_printf(&h, "evaluation,combination,start,objective,objective_display,best_so_far_display");
-  for (int k = 0; k < n; ++k) mo_sb_printf(&h, ",%s", D->var[D->cont[k]].name);
-  mo_sb_printf(&h, "\n");
+/* The best task of each categorical combination, ranked. */
+static json_t *per_combination_json(const mo_problem *P, const mo_opt_result *R) {
+  const mo_design *D = &P->design;
+  json_t *ca = json_array();
+  int *cb = malloc((size_t)D->ncomb * sizeof *cb);
+  int ncb = 0;
+  for (int c = 0; cb && c < D->ncomb; ++c) {
+    int best = -1;
+    for (int s = 0; s < R->starts; ++s) {
+      int t = c * R->starts + s;
+      if (!R->task[t].ran || !R->task[t].evals) continue;
+      if (best < 0 || better(R->task[t].f_best, R->task[t].viol_best, R->task[best].f_best, R->task[best].viol_best)) best = t;
+    }
+    if (best >= 0) cb[ncb++] = best;
+  }
+  if (cb) rank_tasks(R, cb, ncb);
+  for (int i = 0; cb && i < ncb; ++i) {
+    const mo_task_result *T = &R->task[cb[i]];
+    json_t *j = ranked_json(P, T, i + 1);
+    json_object_set_new(j, "design", design_json(P, T->comb, T->x_best));
+    json_object_set_new(j, "evaluation", mo_eval_json(P, &T->best));
+    long ev = 0;
+    for (int s = 0; s < R->starts; ++s) ev += R->task[T->comb * R->starts + s].evals;
+    json_object_set_new(j, "evaluations", json_integer(ev));
+    json_array_append_new(ca, j);
+  }
+  free(cb);
+  return ca;
+}
+
+/* optimum.json's object. */
+static json_t *optimum_json(const mo_problem *P, const mo_opt_result *R, int timings) {
+  json_t *o = json_object();
+  if (!o) return NULL;
+  head_json(P, R, timings, o);
+  json_object_set_new(o, "variables", variables_json(P));
+  if (P->design.period_on) json_object_set_new(o, "fixed_period_s", json_real(P->design.period));
+  if (R->best >= 0) json_object_set_new(o, "best", best_json(P, R, timings));
+  json_object_set_new(o, "local_optima", local_optima_json(P, R, timings));
+  if (P->design.ncat > 0) json_object_set_new(o, "per_combination", per_combination_json(P, R));
+  return o;
+}
+
+/* best-scene.json: the scene with the optimum substituted, its curve files
+ * made absolute (they were relative to the original scene). */
+static int write_best_scene(const mo_problem *P, const mo_opt_result *R, const char *dir, mo_error *err) {
+  if (R->best < 0) return MO_OK;
+  const mo_task_result *B = &R->task[R->best];
+  json_t *scene = mo_problem_scene_of(P, B->comb, B->x_best);
+  if (!scene) return MO_OK;
+  json_t *acts = json_object_get(scene, "actuators");
+  for (size_t i = 0; i < json_array_size(acts); ++i) {
+    json_t *cv = json_object_get(json_array_get(acts, i), "curve");
+    if (!cv || !json_is_string(cv) || json_string_value(cv)[0] == '/') continue;
+    const char *slash = strrchr(P->file, '/');
+    char rel[4096], abs[PATH_MAX];
+    snprintf(rel, sizeof rel, "%.*s/%s", slash ? (int)(slash - P->file) : 1, slash ? P->file : ".", json_string_value(cv));
+    if (realpath(rel, abs)) json_object_set_new(json_array_get(acts, i), "curve", json_string(abs));
+  }
+  json_t *nm = json_object_get(scene, "name");
+  char name[256], path[4096];
+  snprintf(name, sizeof name, "%s-best", nm && json_is_string(nm) ? json_string_value(nm) : "scene");
+  json_object_set_new(scene, "name", json_string(name));
+  int st = mo_path_join(path, sizeof path, dir, "best-scene.json") == 0 ? mo_write_json(path, scene, err)
+                                                                        : mo_fail(err, MO_EIO, "%s: path too long", dir);
+  json_decref(scene);
+  return st;
+}
+
+/* history.csv: every evaluation in task order. */
+static void history_csv(const mo_problem *P, const mo_opt_result *R, mo_strbuf *h) {
+  const mo_design *D = &P->design;
+  int n = D->ncont;
+  mo_sb_printf(h, "evaluation,combination,start,objective,objective_display,best_so_far_display");
+  for (int k = 0; k < n; ++k) mo_sb_printf(h, ",%s", D->var[D->cont[k]].name);
+  mo_sb_printf(h, "\n");
   long ev = 0;
   double bf = INFINITY;
   for (int t = 0; t < R->ntask; ++t) {
     const mo_task_result *T = &R->task[t];
     char lab[512];
-    comb_label(P, T->comb, lab, sizeof lab);
+    mo_opt_comb_label(P, T->comb, lab, sizeof lab);
     for (int i = 0; i < T->nhist; ++i) {
       double f = T->hf[i];
       if (f < bf) bf = f;
-      mo_sb_printf(&h, "%ld,%s,%d,%.10g,%.10g,%.10g", ++ev, lab, T->start, f, mo_objective_display(&P->obj, f),
+      mo_sb_printf(h, "%ld,%s,%d,%.10g,%.10g,%.10g", ++ev, lab, T->start, f, mo_objective_display(&P->obj, f),
                    mo_objective_display(&P->obj, bf));
-      for (int k = 0; k < n; ++k) mo_sb_printf(&h, ",%.10g", T->hx[(size_t)i * n + k]);
-      mo_sb_printf(&h, "\n");
+      for (int k = 0; k < n; ++k) mo_sb_printf(h, ",%.10g", T->hx[(size_t)i * n + k]);
+      mo_sb_printf(h, "\n");
     }
   }
-  snprintf(path, sizeof path, "%s/history.csv", dir);
-  st = h.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&h), h.n, err);
-  mo_sb_free(&h);
-  if (st != MO_OK) return st;
-
-  /* convergence plot */
-  if (mo_plot_available() && ev > 0) {
-    mo_strbuf s = {0};
-    int lsq = P->obj.kind == MO_OBJ_PHASE && (P->obj.has_target_inf || P->obj.has_target_def);
-    mo_sb_printf(&s,
-                 "set datafile separator ','\nset grid\nset key bottom right\n"
-                 "set title 'Convergence: %s (%s, %d start%s x %d combination%s)' noenhanced\n"
-                 "set xlabel 'evaluation (in task order)'\nset ylabel '%s' noenhanced\n%s"
-                 "plot 'history.csv' skip 1 u 1:($4 < %g ? $5 : 1/0) w p pt 7 ps 0.3 lc rgb '#9ecae1' t 'each evaluation', "
-                 "'' skip 1 u 1:6 w l lw 2 lc rgb '#08519c' t 'best so far'\n",
-                 mo_objective_label(&P->obj), R->algorithm, R->starts, R->starts == 1 ? "" : "s", D->ncomb,
-                 D->ncomb == 1 ? "" : "s", mo_objective_label(&P->obj), lsq ? "set logscale y\n" : "", 0.5 * MO_PENALTY);
-    snprintf(path, sizeof path, "%s/convergence.png", dir);
-    st = s.oom ? MO_ENOMEM : mo_plot(path, 1000, 500, mo_sb_str(&s), err);
-    mo_sb_free(&s);
-    if (st != MO_OK) return st;
-  }
-  return MO_OK;
 }
 
-/* ---- the command ------------------------------------------------------------ */
+static int write_convergence_plot(const mo_problem *P, const mo_opt_result *R, const char *dir, const mo_hooks *hooks,
+                                  mo_error *err) {
+  if (!mo_plot_available() || R->evals == 0) return MO_OK;
+  const mo_design *D = &P->design;
+  mo_strbuf s = {0};
+  int lsq = P->obj.kind == MO_OBJ_PHASE && (P->obj.has_target_inf || P->obj.has_target_def);
+  mo_sb_printf(&s,
+               "set datafile separator ','\nset grid\nset key bottom right\n"
+               "set title 'Convergence: %s (%s, %d start%s x %d combination%s)' noenhanced\n"
+               "set xlabel 'evaluation (in task order)'\nset ylabel '%s' noenhanced\n%s"
+               "plot 'history.csv' skip 1 u 1:($4 < %g ? $5 : 1/0) w p pt 7 ps 0.3 lc rgb '#9ecae1' t 'each evaluation', "
+               "'' skip 1 u 1:6 w l lw 2 lc rgb '#08519c' t 'best so far'\n",
+               mo_objective_label(&P->obj), R->algorithm, R->starts, R->starts == 1 ? "" : "s", D->ncomb,
+               D->ncomb == 1 ? "" : "s", mo_objective_label(&P->obj), lsq ? "set logscale y\n" : "", 0.5 * MO_PENALTY);
+  char path[4096];
+  int st = mo_path_join(path, sizeof path, dir, "convergence.png") != 0 ? mo_fail(err, MO_EIO, "%s: path too long", dir)
+           : s.oom                                                      ? mo_fail(err, MO_ENOMEM, "out of memory")
+                                                                        : mo_plot(path, 1000, 500, mo_sb_str(&s), hooks, err);
+  mo_sb_free(&s);
+  return st;
+}
 
-static const char *optimize_help =
-    "usage: morpho optimize SCENE.json [options]\n"
-    "\n"
-    "Search the scene's \"optimize\" block: NLopt multistart (Sobol starts) over\n"
-    "worker threads, every combination of categorical variables searched\n"
-    "separately.  Writes optimum.json, history.csv, best-scene.json and\n"
-    "convergence.png into DIR.  Ctrl-C stops cleanly and still writes the best\n"
-    "design found so far.\n"
-    "\n"
-    "options:\n"
-    "  --out DIR         output folder (default results/<scene name>/)\n"
-    "  --threads N       worker threads (default 2)\n"
-    "  --seed S          random seed (default: the block's, else 1)\n"
-    "  --starts N        Sobol starts per combination\n"
-    "  --max-evals N     evaluations per start\n"
-    "  --max-time S      wall-clock limit of the search, s\n"
-    "  --algorithm NAME  LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD, LN_COBYLA, GN_DIRECT_L,\n"
-    "                    GN_CRS2_LM, GN_ISRES or GN_MLSL_LDS\n"
-    "  --quiet           no progress line\n"
-    "  --help            this text\n";
+size_t mo_opt_json(const mo_problem *P, const mo_opt_result *R, char *buf, size_t cap) {
+  json_t *o = P && R ? optimum_json(P, R, 1) : NULL;
+  char *text = o ? mo_json_text(o) : NULL;
+  json_decref(o);
+  size_t n = mo_text_out(text ? text : "", buf, cap);
+  free(text);
+  return n;
+}
 
-int mo_cmd_optimize(int argc, char **argv) {
-  mo_args A;
-  mo_args_init(&A, "optimize", argc, argv);
-  mo_opt_options o = mo_opt_options_default();
-  const char *scene = NULL, *out = NULL, *alg = NULL;
-  int quiet = 0, seed = -1;
-  mo_error err;
-  int st = MO_OK;
-  while (st == MO_OK && mo_args_more(&A)) {
-    if (mo_args_is(&A, "--help")) {
-      fputs(optimize_help, stdout);
-      return 0;
-    } else if (mo_args_is(&A, "--quiet")) {
-      mo_args_skip(&A);
-      quiet = 1;
-    } else if (mo_args_is(&A, "--out")) {
-      st = mo_args_string(&A, &out, &err);
-    } else if (mo_args_is(&A, "--threads")) {
-      st = mo_args_int(&A, 1, MAX_WORKERS, &o.threads, &err);
-    } else if (mo_args_is(&A, "--seed")) {
-      st = mo_args_int(&A, 0, 2147483647L, &seed, &err);
-    } else if (mo_args_is(&A, "--starts")) {
-      st = mo_args_int(&A, 1, 100000, &o.starts, &err);
-    } else if (mo_args_is(&A, "--max-evals")) {
-      st = mo_args_int(&A, 1, 100000000, &o.max_evals, &err);
-    } else if (mo_args_is(&A, "--max-time")) {
-      st = mo_args_double(&A, 1, &o.max_time, &err);
-    } else if (mo_args_is(&A, "--algorithm")) {
-      int pos = A.i + A.offset;
-      st = mo_args_string(&A, &alg, &err);
-      if (st == MO_OK && (mo_algorithm_parse(alg) < 0 || mo_algorithm_parse(alg) == NLOPT_AUGLAG))
-        st = mo_fail(&err, MO_EARG, "morpho optimize: argv[%d]: --algorithm: unknown algorithm '%s', expected LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD, LN_COBYLA, GN_DIRECT_L, GN_CRS2_LM, GN_ISRES or GN_MLSL_LDS", pos, alg);
-    } else {
-      st = mo_args_positional(&A, &scene, &err);
-    }
-  }
-  if (st == MO_OK && !scene) st = mo_args_missing(&A, "SCENE.json", &err);
-  if (st != MO_OK) {
-    fprintf(stderr, "%s\n", err.msg);
-    return 2;
-  }
-  if (seed >= 0) {
-    o.seed_set = 1;
-    o.seed = (unsigned)seed;
-  }
-  o.algorithm = alg;
-  mo_problem *P = NULL;
-  st = mo_problem_load(scene, 0, &P, &err);
-  if (st != MO_OK) {
-    fprintf(stderr, "%s\n", err.msg);
-    return mo_status_is_input(st) ? 2 : 1;
-  }
-  o.interrupt = mo_cli_interrupt_flag();
-  o.progress = !quiet && isatty(2);
-  mo_opt_result *R = NULL;
-  st = mo_optimize(P, &o, &R, &err);
-  if (st != MO_OK) {
-    fprintf(stderr, "morpho optimize: %s\n", err.msg);
-    mo_problem_free(P);
-    return mo_status_is_input(st) ? 2 : 1;
-  }
-  char dir[4096];
-  mo_args_out_dir(out, json_string_value(json_object_get(P->scene, "name")), dir, sizeof dir);
-  st = mo_opt_write(P, R, dir, 1, &err);
-  if (st != MO_OK) fprintf(stderr, "morpho optimize: %s\n", err.msg);
-  if (st == MO_OK && !quiet) {
-    if (R->best >= 0) {
-      const mo_task_result *B = &R->task[R->best];
-      char lab[512];
-      comb_label(P, B->comb, lab, sizeof lab);
-      printf("best %s = %.6g (combination %s, start %d); %ld evaluations, %ld failed, %.1f s on %d thread%s%s\n",
-             mo_objective_label(&P->obj), mo_objective_display(&P->obj, B->f_best), lab, B->start, R->evals,
-             R->failures, R->wall_s, R->threads, R->threads == 1 ? "" : "s", R->interrupted ? " (interrupted)" : "");
-    } else {
-      printf("no design evaluated%s\n", R->interrupted ? " (interrupted)" : "");
-    }
-    printf("wrote %s/optimum.json, history.csv, best-scene.json%s\n", dir, mo_plot_available() ? ", convergence.png" : "");
-  }
-  int rc = st != MO_OK ? 1 : (R->interrupted ? 130 : 0);
-  mo_opt_result_free(R);
-  mo_problem_free(P);
-  return rc;
+size_t mo_opt_history_csv(const mo_problem *P, const mo_opt_result *R, char *buf, size_t cap) {
+  mo_strbuf h = {0};
+  if (P && R) history_csv(P, R, &h);
+  size_t n = mo_text_out(h.oom ? "" : mo_sb_str(&h), buf, cap);
+  mo_sb_free(&h);
+  return n;
+}
+
+int mo_opt_write_files(const mo_problem *P, const mo_opt_result *R, const char *dir, int timings, const mo_hooks *hooks,
+                       mo_error *err) {
+  int st = mo_mkdirs(dir, err);
+  if (st != MO_OK) return st;
+  char path[4096];
+  if ((st = write_best_scene(P, R, dir, err)) != MO_OK) return st;
+  json_t *o = optimum_json(P, R, timings);
+  if (!o) return mo_fail(err, MO_ENOMEM, "out of memory");
+  st = mo_path_join(path, sizeof path, dir, "optimum.json") == 0 ? mo_write_json(path, o, err)
+                                                                 : mo_fail(err, MO_EIO, "%s: path too long", dir);
+  json_decref(o);
+  if (st != MO_OK) return st;
+  mo_strbuf h = {0};
+  history_csv(P, R, &h);
+  if (h.oom) st = mo_fail(err, MO_ENOMEM, "out of memory");
+  else if (mo_path_join(path, sizeof path, dir, "history.csv") != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
+  else st = mo_write_file(path, mo_sb_str(&h), h.n, err);
+  mo_sb_free(&h);
+  if (st != MO_OK) return st;
+  return write_convergence_plot(P, R, dir, hooks, err);
+}
+
+int mo_opt_write(const mo_problem *P, const mo_opt_result *R, const char *dir, mo_error *err) {
+  if (!P || !R || !dir) return mo_fail(err, MO_EARG, "mo_opt_write: NULL argument");
+  return mo_opt_write_files(P, R, dir, 1, NULL, err);
 }

@@ -18,13 +18,12 @@
  * search, or the interrupt flag (Ctrl-C), which stops every run with
  * nlopt_force_stop and keeps the best design found so far.
  */
-#ifndef MORPHO_OPTIMIZE_H
-#define MORPHO_OPTIMIZE_H
-
-#include <signal.h>
+#ifndef MORPHO_DESIGN_OPTIMIZE_H
+#define MORPHO_DESIGN_OPTIMIZE_H
 
 #include "design/problem.h"
-#include "morpho/status.h"
+#include "base/error.h"
+#include "morpho/search.h"
 
 /** One (combination, start) run. */
 typedef struct mo_task_result {
@@ -44,7 +43,7 @@ typedef struct mo_task_result {
 } mo_task_result;
 
 /** The whole search. */
-typedef struct mo_opt_result {
+struct mo_opt_result {
   int ncont;              /**< continuous variables */
   int ntask;              /**< combinations x starts */
   int starts;             /**< starts per combination */
@@ -58,37 +57,21 @@ typedef struct mo_opt_result {
   char algorithm[32];     /**< algorithm used (after AUGLAG wrapping: the inner one) */
   int auglag;             /**< wrapped in AUGLAG */
   unsigned seed;          /**< seed used */
-} mo_opt_result;
+};
 
-/** Run-time options (command line). */
-typedef struct mo_opt_options {
-  int threads;                      /**< workers (default 2) */
-  int seed_set;                     /**< override the block's seed */
-  unsigned seed;
-  int starts, max_evals;            /**< overrides when > 0 */
-  double max_time;                  /**< override when > 0 */
-  const char *algorithm;            /**< override (NULL: the block's) */
-  int progress;                     /**< print a progress line on stderr */
-  volatile sig_atomic_t *interrupt; /**< Ctrl-C flag (may be NULL) */
-} mo_opt_options;
-
-/** Defaults: 2 threads, no overrides, no progress. */
-mo_opt_options mo_opt_options_default(void);
-
-/** Run the search. */
-int mo_optimize(const mo_problem *P, const mo_opt_options *o, mo_opt_result **out, mo_error *err);
-
-/** Free a result; NULL is a no-op. */
-void mo_opt_result_free(mo_opt_result *r);
+/* mo_optimize, mo_opt_result_free, mo_opt_json, mo_opt_history_csv and
+ * mo_opt_write: morpho/search.h. */
 
 /**
  * Write optimum.json, history.csv, best-scene.json and convergence.png
  * (skipped without gnuplot) into dir.  timings = 0 leaves wall times out of
- * optimum.json (for byte-stable comparisons).
+ * optimum.json (for byte-stable comparisons).  gnuplot's own messages go to
+ * hooks (may be NULL).
  */
-int mo_opt_write(const mo_problem *P, const mo_opt_result *r, const char *dir, int timings, mo_error *err);
+int mo_opt_write_files(const mo_problem *P, const mo_opt_result *R, const char *dir, int timings, const mo_hooks *hooks,
+                       mo_error *err);
 
-/** `morpho optimize ARGS`; returns the exit status. */
-int mo_cmd_optimize(int argc, char **argv);
+/** Label of a combination of categorical values, e.g. "M+NM-high" ("-" without any). */
+void mo_opt_comb_label(const mo_problem *P, int comb, char *buf, size_t len);
 
 #endif

@@ -11,7 +11,7 @@
 #ifndef MORPHO_POOL_H
 #define MORPHO_POOL_H
 
-#include "morpho/status.h"
+#include "base/error.h"
 
 /** A pool job. */
 typedef struct mo_pool_job {

@@ -1,91 +1,21 @@
 /*
- * problem.c: design problems and their evaluation (see design/problem.h).
+ * design/problem.c: design problems and their evaluation (see design/problem.h).
  */
 #include "design/problem.h"
 
 #include <math.h>
-#include <nlopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/suggest.h"
+#include "design/algorithm.h"
 #include "engine/sim.h"
+#include "morpho/init.h"
+#include "morpho/scene.h"
+#include "report/summary.h"
 
 #define PFAIL(P, path, key, ...) mo_loc_fail((P)->file, (P)->loc, err, MO_ESCENE, path, key, __VA_ARGS__)
-
-/* ---- algorithms ---------------------------------------------------------------- */
-
-typedef struct algo {
-  const char *name;
-  int id;
-} algo;
-
-static const algo algos[] = {
-    {"LN_BOBYQA", NLOPT_LN_BOBYQA},     {"LN_SBPLX", NLOPT_LN_SBPLX},     {"LN_NELDERMEAD", NLOPT_LN_NELDERMEAD},
-    {"LN_COBYLA", NLOPT_LN_COBYLA},     {"GN_DIRECT_L", NLOPT_GN_DIRECT_L}, {"GN_CRS2_LM", NLOPT_GN_CRS2_LM},
-    {"GN_ISRES", NLOPT_GN_ISRES},       {"GN_MLSL_LDS", NLOPT_GN_MLSL_LDS}, {"AUGLAG", NLOPT_AUGLAG},
-};
-
-int mo_algorithm_parse(const char *name) {
-  if (!strncmp(name, "NLOPT_", 6)) name += 6;
-  for (size_t i = 0; i < sizeof algos / sizeof algos[0]; ++i)
-    if (!strcmp(algos[i].name, name)) return algos[i].id;
-  return -1;
-}
-
-static const char *algo_list(void) {
-  return "LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD, LN_COBYLA, GN_DIRECT_L, GN_CRS2_LM, GN_ISRES, GN_MLSL_LDS";
-}
-
-/* ---- objective --------------------------------------------------------------- */
-
-double mo_objective_value(const mo_objective *o, const mo_model *m, const mo_data *d, const mo_metrics *mt) {
-  (void)d;
-  double f = NAN;
-  switch (o->kind) {
-  case MO_OBJ_AREA: f = mt->has_cilium ? -mt->area / 1e-4 : NAN; break;
-  case MO_OBJ_FLOW: f = mt->has_cilium ? -mt->flow_speed / (1e-3 / 60.0) : NAN; break;
-  case MO_OBJ_PHASE:
-    if (!mt->has_array) break;
-    if (o->has_target_inf || o->has_target_def) {
-      f = 0.0;
-      if (o->has_target_inf) f += pow((mt->phase_inflation - o->target_inf) / M_PI, 2);
-      if (o->has_target_def) f += pow((mt->phase_deflation - o->target_def) / M_PI, 2);
-    } else {
-      double phi = o->which == MO_PHASE_INFLATION   ? mt->phase_inflation
-                   : o->which == MO_PHASE_DEFLATION ? mt->phase_deflation
-                                                    : fmin(mt->phase_inflation, mt->phase_deflation);
-      f = -phi / M_PI;
-    }
-    break;
-  }
-  if (o->uniformity_weight > 0.0) {
-    mo_metric_ref u;
-    mo_metric_parse("stroke_uniformity", &u);
-    double U = mo_metric_value(&u, m, d, mt);
-    f += o->uniformity_weight * (1.0 - (isfinite(U) ? U : 0.0));
-  }
-  return f;
-}
-
-double mo_objective_display(const mo_objective *o, double f) {
-  switch (o->kind) {
-  case MO_OBJ_AREA: return -f * 100.0;
-  case MO_OBJ_FLOW: return -f;
-  case MO_OBJ_PHASE: return (o->has_target_inf || o->has_target_def) ? f : -f;
-  }
-  return f;
-}
-
-const char *mo_objective_label(const mo_objective *o) {
-  if (o->uniformity_weight > 0.0) return "objective (scaled, with the stroke-uniformity term)";
-  switch (o->kind) {
-  case MO_OBJ_AREA: return "swept area (mm^2)";
-  case MO_OBJ_FLOW: return "net flow speed (mm/min)";
-  case MO_OBJ_PHASE: return (o->has_target_inf || o->has_target_def) ? "phase error sum ((phi - phi*)/pi)^2" : "phase shift (pi rad)";
-  }
-  return "objective";
-}
 
 /* ---- loading ---------------------------------------------------------------- */
 
@@ -140,29 +70,20 @@ static int parse_constraint(mo_problem *P, const json_t *o, const char *where, m
   return MO_OK;
 }
 
-static int parse_optimize(mo_problem *P, mo_error *err) {
-  static const char *const keys[] = {"objective", "phase", "targets", "stroke_uniformity", "constraints", "variables",
-                                     "period", "algorithm", "local_algorithm", "starts", "seed", "max_evals",
-                                     "max_time", "xtol_rel", "ftol_rel", "initial_step", NULL};
-  const char *W = "optimize";
-  json_t *b = P->block;
-  int st = check_keys(P, b, W, keys, err);
-  if (st != MO_OK) return st;
+/* "objective", its scene requirement and "phase" */
+static int parse_objective(mo_problem *P, mo_error *err) {
   mo_objective *o = &P->obj;
-  json_t *obj = json_object_get(b, "objective");
-  if (!obj || !json_is_string(obj))
-    return PFAIL(P, W, 0, "missing 'objective', expected \"swept_area\", \"flow_rate\" or \"phase\"");
+  json_t *obj = json_object_get(P->block, "objective");
+  if (!obj || !json_is_string(obj)) return PFAIL(P, "optimize", 0, "missing 'objective', expected %s", mo_objective_names());
   const char *on = json_string_value(obj);
-  if (!strcmp(on, "swept_area")) o->kind = MO_OBJ_AREA;
-  else if (!strcmp(on, "flow_rate")) o->kind = MO_OBJ_FLOW;
-  else if (!strcmp(on, "phase")) o->kind = MO_OBJ_PHASE;
-  else return PFAIL(P, "optimize.objective", 0, "unknown objective '%s', expected \"swept_area\", \"flow_rate\" or \"phase\"", on);
-  json_t *root = P->scene;
-  if (o->kind != MO_OBJ_PHASE && !json_object_get(root, "cilium"))
-    return PFAIL(P, "optimize.objective", 0, "'%s' needs a \"cilium\" block in the scene, expected a cilium scene", on);
-  if (o->kind == MO_OBJ_PHASE && !json_object_get(root, "array"))
-    return PFAIL(P, "optimize.objective", 0, "'phase' needs an \"array\" block in the scene, expected an array scene");
-  json_t *ph = json_object_get(b, "phase");
+  int kind = mo_objective_parse(on);
+  if (kind < 0) return PFAIL(P, "optimize.objective", 0, "unknown objective '%s', expected %s", on, mo_objective_names());
+  o->kind = (mo_obj_kind)kind;
+  const char *needs = mo_objective_needs(kind);
+  if (!json_object_get(P->scene, needs))
+    return PFAIL(P, "optimize.objective", 0, "'%s' needs a \"%s\" block in the scene, expected a%s %s scene", on, needs,
+                 needs[0] == 'a' ? "n" : "", needs);
+  json_t *ph = json_object_get(P->block, "phase");
   if (ph) {
     const char *v = json_is_string(ph) ? json_string_value(ph) : "";
     if (!strcmp(v, "min")) o->which = MO_PHASE_MIN;
@@ -170,49 +91,74 @@ static int parse_optimize(mo_problem *P, mo_error *err) {
     else if (!strcmp(v, "deflation")) o->which = MO_PHASE_DEFLATION;
     else return PFAIL(P, "optimize.phase", 0, "is not \"inflation\", \"deflation\" or \"min\", expected one of them");
   }
-  json_t *tg = json_object_get(b, "targets");
-  if (tg) {
-    static const char *const tkeys[] = {"phase_inflation_rad", "phase_deflation_rad", NULL};
-    if (!json_is_object(tg)) return PFAIL(P, "optimize.targets", 0, "is not an object, expected {\"phase_inflation_rad\": ..., \"phase_deflation_rad\": ...}");
-    if ((st = check_keys(P, tg, "optimize.targets", tkeys, err)) != MO_OK) return st;
-    json_t *ti = json_object_get(tg, "phase_inflation_rad"), *td = json_object_get(tg, "phase_deflation_rad");
-    if (ti && !json_is_number(ti)) return PFAIL(P, "optimize.targets.phase_inflation_rad", 0, "is not a number, expected a phase in rad");
-    if (td && !json_is_number(td)) return PFAIL(P, "optimize.targets.phase_deflation_rad", 0, "is not a number, expected a phase in rad");
-    if (!ti && !td) return PFAIL(P, "optimize.targets", 0, "is empty, expected a target phase_inflation_rad and/or phase_deflation_rad");
-    if (o->kind != MO_OBJ_PHASE) return PFAIL(P, "optimize.targets", 1, "only applies to the phase objective");
-    o->has_target_inf = ti != NULL;
-    o->has_target_def = td != NULL;
-    o->target_inf = ti ? json_number_value(ti) : 0.0;
-    o->target_def = td ? json_number_value(td) : 0.0;
-  }
-  json_t *su = json_object_get(b, "stroke_uniformity");
-  json_t *cons = json_object_get(b, "constraints");
+  return MO_OK;
+}
+
+/* "targets" of a least-squares phase objective */
+static int parse_targets(mo_problem *P, mo_error *err) {
+  static const char *const tkeys[] = {"phase_inflation_rad", "phase_deflation_rad", NULL};
+  mo_objective *o = &P->obj;
+  json_t *tg = json_object_get(P->block, "targets");
+  if (!tg) return MO_OK;
+  if (!json_is_object(tg)) return PFAIL(P, "optimize.targets", 0, "is not an object, expected {\"phase_inflation_rad\": ..., \"phase_deflation_rad\": ...}");
+  int st = check_keys(P, tg, "optimize.targets", tkeys, err);
+  if (st != MO_OK) return st;
+  json_t *ti = json_object_get(tg, "phase_inflation_rad"), *td = json_object_get(tg, "phase_deflation_rad");
+  if (ti && !json_is_number(ti)) return PFAIL(P, "optimize.targets.phase_inflation_rad", 0, "is not a number, expected a phase in rad");
+  if (td && !json_is_number(td)) return PFAIL(P, "optimize.targets.phase_deflation_rad", 0, "is not a number, expected a phase in rad");
+  if (!ti && !td) return PFAIL(P, "optimize.targets", 0, "is empty, expected a target phase_inflation_rad and/or phase_deflation_rad");
+  if (o->kind != MO_OBJ_PHASE) return PFAIL(P, "optimize.targets", 1, "only applies to the phase objective");
+  o->has_target_inf = ti != NULL;
+  o->has_target_def = td != NULL;
+  o->target_inf = ti ? json_number_value(ti) : 0.0;
+  o->target_def = td ? json_number_value(td) : 0.0;
+  return MO_OK;
+}
+
+/* "constraints" and "stroke_uniformity" (a weight, or a constraint) */
+static int parse_constraints(mo_problem *P, mo_error *err) {
+  mo_objective *o = &P->obj;
+  json_t *su = json_object_get(P->block, "stroke_uniformity");
+  json_t *cons = json_object_get(P->block, "constraints");
   if (cons && !json_is_array(cons)) return PFAIL(P, "optimize.constraints", 0, "is not an array, expected a list of {\"metric\": ..., \">=\": ...}");
   size_t nc = cons ? json_array_size(cons) : 0;
   if (nc + (su ? 1 : 0) > MO_MAX_CONS) return PFAIL(P, "optimize.constraints", 0, "has more than %d constraints", MO_MAX_CONS);
+  int st;
   for (size_t i = 0; i < nc; ++i) {
     char w[64];
     snprintf(w, sizeof w, "optimize.constraints[%zu]", i);
     if ((st = parse_constraint(P, json_array_get(cons, i), w, &o->cons[o->ncons], err)) != MO_OK) return st;
     o->ncons++;
   }
-  if (su) {
-    static const char *const ukeys[] = {"weight", ">=", NULL};
-    if (!json_is_object(su)) return PFAIL(P, "optimize.stroke_uniformity", 0, "is not an object, expected {\"weight\": w} or {\">=\": value}");
-    if ((st = check_keys(P, su, "optimize.stroke_uniformity", ukeys, err)) != MO_OK) return st;
-    if ((st = get_num(P, su, "optimize.stroke_uniformity", "weight", 0.0, 1e6, &o->uniformity_weight, err)) != MO_OK) return st;
-    json_t *ge = json_object_get(su, ">=");
-    if (ge) {
-      if (!json_is_number(ge)) return PFAIL(P, "optimize.stroke_uniformity.>=", 0, "is not a number, expected a bound in [0, 1]");
-      mo_constraint *c = &o->cons[o->ncons++];
-      snprintf(c->name, sizeof c->name, "stroke_uniformity");
-      mo_metric_parse("stroke_uniformity", &c->ref);
-      c->geq = 1;
-      c->value = json_number_value(ge);
-    }
-    if (!json_object_get(root, "array"))
-      return PFAIL(P, "optimize.stroke_uniformity", 1, "needs an \"array\" block in the scene");
+  if (!su) return MO_OK;
+  static const char *const ukeys[] = {"weight", ">=", NULL};
+  if (!json_is_object(su)) return PFAIL(P, "optimize.stroke_uniformity", 0, "is not an object, expected {\"weight\": w} or {\">=\": value}");
+  if ((st = check_keys(P, su, "optimize.stroke_uniformity", ukeys, err)) != MO_OK) return st;
+  if ((st = get_num(P, su, "optimize.stroke_uniformity", "weight", 0.0, 1e6, &o->uniformity_weight, err)) != MO_OK) return st;
+  json_t *ge = json_object_get(su, ">=");
+  if (ge) {
+    if (!json_is_number(ge)) return PFAIL(P, "optimize.stroke_uniformity.>=", 0, "is not a number, expected a bound in [0, 1]");
+    mo_constraint *c = &o->cons[o->ncons++];
+    snprintf(c->name, sizeof c->name, "stroke_uniformity");
+    c->ref.id = MO_METRIC_stroke_uniformity;
+    c->ref.index = 0;
+    c->geq = 1;
+    c->value = json_number_value(ge);
   }
+  if (!json_object_get(P->scene, "array")) return PFAIL(P, "optimize.stroke_uniformity", 1, "needs an \"array\" block in the scene");
+  return MO_OK;
+}
+
+/* An integer setting within [lo, hi]. */
+static int get_count(mo_problem *P, const char *key, double lo, double hi, int *out, mo_error *err) {
+  double v = *out;
+  int st = get_num(P, P->block, "optimize", key, lo, hi, &v, err);
+  *out = (int)v;
+  return st;
+}
+
+/* starts, seed, budgets and tolerances */
+static int parse_settings(mo_problem *P, mo_error *err) {
   mo_opt_settings *s = &P->set;
   s->starts = 4;
   s->seed = 1;
@@ -221,41 +167,65 @@ static int parse_optimize(mo_problem *P, mo_error *err) {
   s->xtol_rel = 1e-4;
   s->ftol_rel = 1e-7;
   s->initial_step = 0.1;
-  double v;
-  v = s->starts;
-  if ((st = get_num(P, b, W, "starts", 1, 10000, &v, err)) != MO_OK) return st;
-  s->starts = (int)v;
-  v = s->seed;
-  if ((st = get_num(P, b, W, "seed", 0, 4294967295.0, &v, err)) != MO_OK) return st;
-  s->seed = (unsigned)v;
-  v = s->max_evals;
-  if ((st = get_num(P, b, W, "max_evals", 1, 1e8, &v, err)) != MO_OK) return st;
-  s->max_evals = (int)v;
-  if ((st = get_num(P, b, W, "max_time", 0, 1e9, &s->max_time, err)) != MO_OK) return st;
-  if ((st = get_num(P, b, W, "xtol_rel", 0, 1, &s->xtol_rel, err)) != MO_OK) return st;
-  if ((st = get_num(P, b, W, "ftol_rel", 0, 1, &s->ftol_rel, err)) != MO_OK) return st;
-  if ((st = get_num(P, b, W, "initial_step", 1e-6, 1, &s->initial_step, err)) != MO_OK) return st;
-  json_t *al = json_object_get(b, "algorithm"), *lo = json_object_get(b, "local_algorithm");
-  int ncont = P->design.ncont;
-  snprintf(s->algorithm, sizeof s->algorithm, "%s", o->ncons ? "LN_COBYLA" : ncont >= 2 ? "LN_BOBYQA" : "LN_SBPLX");
-  snprintf(s->local, sizeof s->local, "%s", ncont >= 2 ? "LN_BOBYQA" : "LN_SBPLX");
-  if (al) {
-    if (!json_is_string(al) || mo_algorithm_parse(json_string_value(al)) < 0 || mo_algorithm_parse(json_string_value(al)) == NLOPT_AUGLAG)
-      return PFAIL(P, "optimize.algorithm", 0, "unknown algorithm, expected one of %s", algo_list());
-    const char *n = json_string_value(al);
-    snprintf(s->algorithm, sizeof s->algorithm, "%s", strncmp(n, "NLOPT_", 6) ? n : n + 6);
+  const char *W = "optimize";
+  int st;
+  if ((st = get_count(P, "starts", 1, 10000, &s->starts, err)) != MO_OK) return st;
+  double seed = s->seed;
+  if ((st = get_num(P, P->block, W, "seed", 0, 4294967295.0, &seed, err)) != MO_OK) return st;
+  s->seed = (unsigned)seed;
+  if ((st = get_count(P, "max_evals", 1, 1e8, &s->max_evals, err)) != MO_OK) return st;
+  if ((st = get_num(P, P->block, W, "max_time", 0, 1e9, &s->max_time, err)) != MO_OK) return st;
+  if ((st = get_num(P, P->block, W, "xtol_rel", 0, 1, &s->xtol_rel, err)) != MO_OK) return st;
+  if ((st = get_num(P, P->block, W, "ftol_rel", 0, 1, &s->ftol_rel, err)) != MO_OK) return st;
+  return get_num(P, P->block, W, "initial_step", 1e-6, 1, &s->initial_step, err);
+}
+
+/* The algorithm at key (an id into *out), or the default already there. */
+static int parse_algorithm_key(mo_problem *P, const char *key, int local_only, int *out, mo_error *err) {
+  json_t *v = json_object_get(P->block, key);
+  if (!v) return MO_OK;
+  char where[64];
+  snprintf(where, sizeof where, "optimize.%s", key);
+  int id = json_is_string(v) ? mo_algorithm_parse(json_string_value(v)) : -1;
+  if (id < 0 || (local_only && mo_algorithm_get(id)->global)) {
+    char msg[MO_ERROR_MAX];
+    snprintf(msg, sizeof msg, "%s '%s', expected one of %s", local_only ? "is not a local derivative-free algorithm" : "unknown algorithm",
+             json_is_string(v) ? json_string_value(v) : "?", mo_algorithm_names(local_only));
+    if (json_is_string(v)) mo_suggest_append(msg, sizeof msg, json_string_value(v), mo_algorithm_name_list(), MO_ALGORITHM_COUNT);
+    return PFAIL(P, where, 0, "%s", msg);
   }
-  if (lo) {
-    int id = json_is_string(lo) ? mo_algorithm_parse(json_string_value(lo)) : -1;
-    if (id < 0 || strncmp(json_is_string(lo) ? json_string_value(lo) + (strncmp(json_string_value(lo), "NLOPT_", 6) ? 0 : 6) : "", "LN_", 3))
-      return PFAIL(P, "optimize.local_algorithm", 0, "is not a local derivative-free algorithm, expected LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD or LN_COBYLA");
-    const char *n = json_string_value(lo);
-    snprintf(s->local, sizeof s->local, "%s", strncmp(n, "NLOPT_", 6) ? n : n + 6);
-  }
-  if (!strcmp(s->algorithm, "LN_BOBYQA") && ncont < 2)
-    return PFAIL(P, al ? "optimize.algorithm" : W, 0, "LN_BOBYQA needs at least 2 continuous variables (have %d), expected LN_SBPLX or LN_COBYLA", ncont);
-  if (!strcmp(s->local, "LN_BOBYQA") && ncont < 2) snprintf(s->local, sizeof s->local, "LN_SBPLX");
+  *out = id;
   return MO_OK;
+}
+
+/* "algorithm" and "local_algorithm", with defaults by the problem's shape */
+static int parse_algorithms(mo_problem *P, mo_error *err) {
+  mo_opt_settings *s = &P->set;
+  int ncont = P->design.ncont;
+  s->algorithm = P->obj.ncons ? MO_ALG_LN_COBYLA : ncont >= 2 ? MO_ALG_LN_BOBYQA : MO_ALG_LN_SBPLX;
+  s->local = ncont >= 2 ? MO_ALG_LN_BOBYQA : MO_ALG_LN_SBPLX;
+  int st = parse_algorithm_key(P, "algorithm", 0, &s->algorithm, err);
+  if (st == MO_OK) st = parse_algorithm_key(P, "local_algorithm", 1, &s->local, err);
+  if (st != MO_OK) return st;
+  const mo_algorithm *a = mo_algorithm_get(s->algorithm);
+  if (ncont > 0 && ncont < a->min_dim)
+    return PFAIL(P, json_object_get(P->block, "algorithm") ? "optimize.algorithm" : "optimize", 0,
+                 "%s needs at least %d continuous variables (have %d), expected LN_SBPLX or LN_COBYLA", a->name, a->min_dim, ncont);
+  if (ncont < mo_algorithm_get(s->local)->min_dim) s->local = MO_ALG_LN_SBPLX;
+  return MO_OK;
+}
+
+static int parse_optimize(mo_problem *P, mo_error *err) {
+  static const char *const keys[] = {"objective", "phase", "targets", "stroke_uniformity", "constraints", "variables",
+                                     "period", "algorithm", "local_algorithm", "starts", "seed", "max_evals",
+                                     "max_time", "xtol_rel", "ftol_rel", "initial_step", NULL};
+  int st = check_keys(P, P->block, "optimize", keys, err);
+  if (st == MO_OK) st = parse_objective(P, err);
+  if (st == MO_OK) st = parse_targets(P, err);
+  if (st == MO_OK) st = parse_constraints(P, err);
+  if (st == MO_OK) st = parse_settings(P, err);
+  if (st == MO_OK) st = parse_algorithms(P, err);
+  return st;
 }
 
 static int parse_sweep(mo_problem *P, mo_error *err) {
@@ -266,8 +236,9 @@ static int parse_sweep(mo_problem *P, mo_error *err) {
   if (P->design.nvar > 2) return PFAIL(P, "sweep.variables", 0, "has %d variables, expected one or two (a line or a grid)", P->design.nvar);
   json_t *ms = json_object_get(b, "metrics");
   if (ms) {
-    if (!json_is_array(ms) || json_array_size(ms) == 0 || json_array_size(ms) > 16)
-      return PFAIL(P, "sweep.metrics", 0, "is not a list of 1 to 16 metric names, expected e.g. [\"swept_area_m2\"]");
+    if (!json_is_array(ms) || json_array_size(ms) == 0 || json_array_size(ms) > MO_MAX_SWEEP_METRICS)
+      return PFAIL(P, "sweep.metrics", 0, "is not a list of 1 to %d metric names, expected e.g. [\"swept_area_m2\"]",
+                   MO_MAX_SWEEP_METRICS);
     for (size_t i = 0; i < json_array_size(ms); ++i) {
       json_t *e = json_array_get(ms, i);
       char w[64];
@@ -312,51 +283,83 @@ static int parse_sweep(mo_problem *P, mo_error *err) {
   return MO_OK;
 }
 
-int mo_problem_load(const char *path, int sweep, mo_problem **out, mo_error *err) {
-  *out = NULL;
+/* The scene (checked, which loads its curves), the block, the variables. */
+static int problem_from_tree(mo_problem *P, json_t *root, mo_error *err) {
+  mo_spec *spec = NULL;
+  int st = mo_spec_from_json(root, P->file, P->loc, P->cache, &spec, err);
+  mo_spec_free(spec);
+  if (st != MO_OK) return st;
+  const char *bname = P->is_sweep ? "sweep" : "optimize";
+  json_t *block = json_object_get(root, bname);
+  if (!block)
+    return mo_loc_fail(P->file, P->loc, err, MO_ESCENE, "", 0, "has no \"%s\" block, expected one for morpho %s", bname, bname);
+  if (!json_is_object(block)) return PFAIL(P, bname, 0, "is not an object, expected the %s block", bname);
+  P->block = json_incref(block);
+  P->scene = json_deep_copy(root);
+  if (!P->scene) return mo_fail(err, MO_ENOMEM, "out of memory");
+  json_object_del(P->scene, "optimize");
+  json_object_del(P->scene, "sweep");
+  char where[64];
+  snprintf(where, sizeof where, "%s.variables", bname);
+  json_t *vars = json_object_get(P->block, "variables");
+  if (!vars) return PFAIL(P, bname, 0, "missing 'variables', expected a list of design variables");
+  if (!json_is_array(vars)) return PFAIL(P, where, 0, "is not an array, expected a list of design variables");
+  st = mo_design_parse(vars, json_object_get(P->block, "period"), where, P->file, P->loc, P->scene, P->is_sweep, P->cache,
+                       &P->design, err);
+  if (st != MO_OK) return st;
+  st = P->is_sweep ? parse_sweep(P, err) : parse_optimize(P, err);
+  if (st == MO_OK) mo_curve_cache_freeze(P->cache);
+  return st;
+}
+
+static mo_problem *problem_alloc(const char *file, mo_problem_kind kind) {
+  mo_init();
   mo_problem *P = calloc(1, sizeof *P);
-  if (!P) return mo_fail(err, MO_ENOMEM, "out of memory");
-  P->is_sweep = sweep;
-  P->file = strdup(path);
+  if (!P) return NULL;
+  P->is_sweep = kind == MO_PROBLEM_SWEEP;
+  P->file = strdup(file);
   P->cache = mo_curve_cache_make();
   if (!P->file || !P->cache) {
     mo_problem_free(P);
-    return mo_fail(err, MO_ENOMEM, "out of memory");
+    return NULL;
   }
-  mo_spec *spec = NULL;
-  int st = mo_spec_load(path, P->cache, &spec, &P->loc, err);
+  return P;
+}
+
+/* Parse text or a file (text NULL) into a problem. */
+static int problem_make(const char *text, size_t len, const char *file, mo_problem_kind kind, mo_problem **out,
+                        mo_error *err) {
+  *out = NULL;
+  if (kind != MO_PROBLEM_OPTIMIZE && kind != MO_PROBLEM_SWEEP) return mo_fail(err, MO_EARG, "unknown problem kind %d", (int)kind);
+  mo_problem *P = problem_alloc(file, kind);
+  if (!P) return mo_fail(err, MO_ENOMEM, "out of memory");
+  json_t *root = NULL;
+  int st = text ? mo_json_parse_text(text, len, file, &root, &P->loc, err) : mo_json_load_file(file, &root, &P->loc, err);
+  if (st == MO_OK) st = problem_from_tree(P, root, err);
+  if (root) json_decref(root);
   if (st != MO_OK) {
     mo_problem_free(P);
     return st;
   }
-  const char *bname = sweep ? "sweep" : "optimize";
-  json_t *block = json_object_get(spec->root, bname);
-  if (!block) {
-    st = mo_loc_fail(path, P->loc, err, MO_ESCENE, "", 0, "has no \"%s\" block, expected one for morpho %s", bname, bname);
-  } else {
-    P->block = json_incref(block);
-    P->scene = json_deep_copy(spec->root);
-    if (!P->scene) st = mo_fail(err, MO_ENOMEM, "out of memory");
-  }
-  mo_spec_free(spec);
-  if (st == MO_OK) {
-    json_object_del(P->scene, "optimize");
-    json_object_del(P->scene, "sweep");
-    char where[64];
-    snprintf(where, sizeof where, "%s.variables", bname);
-    json_t *vars = json_object_get(P->block, "variables");
-    if (!vars) st = mo_loc_fail(path, P->loc, err, MO_ESCENE, bname, 0, "missing 'variables', expected a list of design variables");
-    else if (!json_is_array(vars)) st = mo_loc_fail(path, P->loc, err, MO_ESCENE, where, 0, "is not an array, expected a list of design variables");
-    else st = mo_design_parse(vars, json_object_get(P->block, "period"), where, path, P->loc, P->scene, sweep, P->cache, &P->design, err);
-  }
-  if (st == MO_OK) st = sweep ? parse_sweep(P, err) : parse_optimize(P, err);
-  if (st != MO_OK) {
-    mo_problem_free(P);
-    return st;
-  }
-  mo_curve_cache_freeze(P->cache);
   *out = P;
   return MO_OK;
+}
+
+int mo_problem_load(const char *path, mo_problem_kind kind, mo_problem **out, mo_error *err) {
+  if (!path) return mo_fail(err, MO_EARG, "mo_problem_load: no path given");
+  return problem_make(NULL, 0, path, kind, out, err);
+}
+
+int mo_problem_parse(const char *json, size_t len, const char *origin, mo_problem_kind kind, mo_problem **out,
+                     mo_error *err) {
+  if (!json) return mo_fail(err, MO_EARG, "mo_problem_parse: no text given");
+  if (len > (size_t)MO_MAX_INPUT_BYTES) return mo_fail(err, MO_ESCENE, "problem text of %zu bytes, expected at most %ld", len, MO_MAX_INPUT_BYTES);
+  return problem_make(json, len, origin ? origin : "<string>", kind, out, err);
+}
+
+const char *mo_problem_name(const mo_problem *P) {
+  json_t *n = P ? json_object_get(P->scene, "name") : NULL;
+  return n && json_is_string(n) ? json_string_value(n) : "";
 }
 
 /* ---- evaluation ----------------------------------------------------------------- */
@@ -402,85 +405,111 @@ static void fail_eval(const mo_problem *P, mo_eval *out, const char *msg) {
   snprintf(out->msg, sizeof out->msg, "%s", msg);
 }
 
-int mo_evaluate(mo_evaluator *E, int comb, const double *x, mo_eval *out) {
+/* The design's spec and model, or a failed evaluation in out (MO_OK) when the
+ * scene rejects the design (a value out of a field's range, say). */
+static int build_design(mo_evaluator *E, int comb, const double *x, mo_spec **spec, mo_model **model, mo_eval *out) {
   const mo_problem *P = E->P;
-  memset(out, 0, sizeof *out);
-  out->area = out->flow_speed = out->phase_inf = out->phase_def = out->stroke_ratio = out->uniformity = NAN;
-  E->evals++;
   json_t *scene = mo_problem_scene_of(P, comb, x);
   if (!scene) return MO_ENOMEM;
   mo_error err;
-  mo_spec *spec = NULL;
-  int st = mo_spec_from_json(scene, P->file, P->loc, P->cache, &spec, &err);
+  int st = mo_spec_from_json(scene, P->file, P->loc, P->cache, spec, &err);
   json_decref(scene);
-  mo_model *model = NULL;
-  if (st == MO_OK) st = mo_model_compile(spec, &model, &err);
-  if (st != MO_OK) {
-    /* a design the scene rejects (e.g. a value out of a field's range) */
-    mo_spec_free(spec);
-    E->failures++;
-    fail_eval(P, out, err.msg);
-    return st == MO_ENOMEM ? st : MO_OK;
-  }
+  if (st == MO_OK) st = mo_model_build(*spec, MO_LEVEL_SCENE, model, &err);
+  if (st == MO_OK) return MO_OK;
+  mo_spec_free(*spec);
+  *spec = NULL;
+  E->failures++;
+  fail_eval(P, out, err.msg);
+  return st == MO_ENOMEM ? st : MO_OK;
+}
+
+/* Make the evaluator's data fit the model, then make the model its own. */
+static int adopt_model(mo_evaluator *E, mo_spec *spec, mo_model *model) {
+  mo_error err;
   if (E->data && !mo_data_compatible(E->data, model)) {
     mo_data_free(E->data);
     E->data = NULL;
   }
-  if (!E->data && (st = mo_data_make(model, &E->data, &err)) != MO_OK) {
+  if (!E->data && mo_data_make(model, &E->data, &err) != MO_OK) {
     mo_model_free(model);
     mo_spec_free(spec);
-    return st;
+    return MO_ENOMEM;
   }
-  /* the new model replaces the old one; mo_simulate rebinds the data */
-  mo_model_free(E->model);
+  mo_model_free(E->model); /* mo_simulate rebinds the data to the new model */
   mo_spec_free(E->spec);
   E->model = model;
   E->spec = spec;
-  E->data->interrupt = E->interrupt;
+  mo_hooks h = mo_default_hooks(); /* workers only watch the interrupt flag */
+  h.interrupt = E->interrupt;
+  mo_data_set_hooks(E->data, &h);
+  return MO_OK;
+}
+
+/* Objective and constraints of a successful run. */
+static void score(mo_evaluator *E, mo_eval *out) {
+  const mo_problem *P = E->P;
+  double f = mo_objective_value(&P->obj, E->model, E->data, E->metrics);
+  if (!isfinite(f)) {
+    E->failures++;
+    fail_eval(P, out, "the objective is undefined for this design (e.g. no metachronal delay)");
+    return;
+  }
+  out->f = f;
+  mo_constraint_values(&P->obj, E->model, E->data, E->metrics, out->c);
+}
+
+int mo_evaluate(mo_evaluator *E, int comb, const double *x, mo_eval *out) {
+  const mo_problem *P = E->P;
+  memset(out, 0, sizeof *out);
+  for (int k = 0; k < MO_METRIC_COUNT; ++k) out->metric[k] = NAN;
+  E->evals++;
+  mo_spec *spec = NULL;
+  mo_model *model = NULL;
+  int st = build_design(E, comb, x, &spec, &model, out);
+  if (st != MO_OK || !model) return st;
+  if ((st = adopt_model(E, spec, model)) != MO_OK) return st;
+  mo_error err;
   st = mo_simulate(model, E->data, &err);
   if (st == MO_EINTERRUPTED) return st;
   if (st == MO_OK) {
     mo_metrics_free(E->metrics);
     E->metrics = NULL;
-    st = mo_analyze(model, E->data, &E->metrics, &err);
+    st = mo_metrics_compute(model, E->data, &E->metrics, &err);
   }
   if (st != MO_OK) {
     E->failures++;
     fail_eval(P, out, err.msg);
     return st == MO_ENOMEM ? st : MO_OK;
   }
-  const mo_metrics *mt = E->metrics;
   out->ok = 1;
   out->cycles = E->data->stats.cycles;
-  out->period = model->period;
-  if (mt->has_cilium) {
-    out->area = mt->area;
-    out->flow_speed = mt->flow_speed;
-  }
-  if (mt->has_array) {
-    out->phase_inf = mt->phase_inflation;
-    out->phase_def = mt->phase_deflation;
-    mo_metric_ref r;
-    mo_metric_parse("stroke_ratio", &r);
-    out->stroke_ratio = mo_metric_value(&r, model, E->data, mt);
-    mo_metric_parse("stroke_uniformity", &r);
-    out->uniformity = mo_metric_value(&r, model, E->data, mt);
-  }
-  if (!P->is_sweep) {
-    double f = mo_objective_value(&P->obj, model, E->data, mt);
-    if (!isfinite(f)) {
-      E->failures++;
-      fail_eval(P, out, "the objective is undefined for this design (e.g. no metachronal delay)");
-      out->ok = 0;
-      return MO_OK;
-    }
-    out->f = f;
-    for (int k = 0; k < P->obj.ncons; ++k) {
-      const mo_constraint *c = &P->obj.cons[k];
-      double v = mo_metric_value(&c->ref, model, E->data, mt);
-      double s = fabs(c->value) > 1e-300 ? fabs(c->value) : 1.0;
-      out->c[k] = isfinite(v) ? (c->geq ? (c->value - v) / s : (v - c->value) / s) : MO_PENALTY;
-    }
-  }
+  for (int k = 0; k < MO_METRIC_COUNT; ++k) out->metric[k] = mo_metric_get(k, model, E->data, E->metrics);
+  if (!P->is_sweep) score(E, out);
   return MO_OK;
+}
+
+json_t *mo_eval_json(const mo_problem *P, const mo_eval *e) {
+  json_t *o = json_object();
+  json_object_set_new(o, "ok", json_boolean(e->ok));
+  json_object_set_new(o, "objective", mo_json_num(e->f));
+  json_object_set_new(o, "objective_display", mo_json_num(mo_objective_display(&P->obj, e->f)));
+  for (int k = 0; k < MO_METRIC_COUNT; ++k) {
+    if (mo_metric_indexed(k) || k == MO_METRIC_cycles) continue;
+    json_object_set_new(o, mo_metric_name(k), mo_json_num(e->metric[k]));
+  }
+  json_object_set_new(o, "cycles", json_integer(e->cycles));
+  if (P->obj.ncons) {
+    json_t *c = json_array();
+    for (int k = 0; k < P->obj.ncons; ++k) {
+      json_t *ck = json_object();
+      json_object_set_new(ck, "metric", json_string(P->obj.cons[k].name));
+      json_object_set_new(ck, P->obj.cons[k].geq ? ">=" : "<=", mo_json_num(P->obj.cons[k].value));
+      json_object_set_new(ck, "value", mo_json_num(e->c[k]));
+      json_object_set_new(ck, "satisfied", json_boolean(e->c[k] <= MO_FEASIBILITY_TOL));
+      json_array_append_new(c, ck);
+    }
+    json_object_set_new(o, "constraints", c);
+  }
+  if (!e->ok) json_object_set_new(o, "failure", json_string(e->msg));
+  return o;
 }

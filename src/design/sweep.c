@@ -1,4 +1,4 @@
-/* sweep.c: grid evaluation (see design/sweep.h) and `morpho sweep`. */
+/* design/sweep.c: grid evaluation (see design/sweep.h). */
 #include "design/sweep.h"
 
 #include <math.h>
@@ -8,19 +8,14 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "cli/args.h"
-#include "cli/cli.h"
+#include "base/clock.h"
 #include "base/fsutil.h"
-#include "report/plot.h"
-#include "design/pool.h"
-#include "run/run.h"
+#include "base/hooks.h"
 #include "base/strbuf.h"
-
-static double now_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+#include "design/pool.h"
+#include "report/plot.h"
+#include "run/run.h"
+#include <stdatomic.h>
 
 double mo_sweep_value(const mo_var *v, int k, int n) {
   if (k <= 0) return v->lo;
@@ -39,7 +34,9 @@ static int dim_size(const mo_var *v) { return v->categorical ? v->nval : v->n; }
 typedef struct sweep_job {
   const mo_problem *P;
   mo_sweep_result *R;
-  volatile sig_atomic_t *interrupt;
+  const mo_hooks *hooks;
+  atomic_long done;  /* points evaluated */
+  mo_ticker ticker;  /* paces progress calls */
 } sweep_job;
 
 static int s_init(void *user, int id, void **ctx, mo_error *err) {
@@ -47,7 +44,7 @@ static int s_init(void *user, int id, void **ctx, mo_error *err) {
   sweep_job *J = user;
   mo_evaluator *E = NULL;
   int st = mo_evaluator_make(J->P, &E, err);
-  if (st == MO_OK) E->interrupt = J->interrupt;
+  if (st == MO_OK) E->interrupt = J->hooks->interrupt;
   *ctx = E;
   return st;
 }
@@ -63,7 +60,7 @@ static int s_task(void *user, void *ctx, int k, mo_error *err) {
   const mo_design *D = &P->design;
   mo_evaluator *E = ctx;
   mo_sweep_point *p = &J->R->pt[k];
-  if (J->interrupt && *J->interrupt) return MO_OK;
+  if (mo_stop_requested(J->hooks)) return MO_OK;
   int n2 = J->R->n2;
   p->i1 = k / n2;
   p->i2 = k % n2;
@@ -93,12 +90,33 @@ static int s_task(void *user, void *ctx, int k, mo_error *err) {
   for (int m = 0; m < P->nmetrics; ++m)
     p->metric[m] = p->eval.ok ? mo_metric_value(&P->metric[m], E->model, E->data, E->metrics) : NAN;
   p->ran = 1;
+  atomic_fetch_add(&J->done, 1);
   return MO_OK;
 }
 
-int mo_sweep_run(const mo_problem *P, int threads, volatile sig_atomic_t *interrupt, mo_sweep_result **out,
-                 mo_error *err) {
+static void s_progress(void *user) {
+  sweep_job *J = user;
+  char task[300];
+  snprintf(task, sizeof task, "sweep %s (points)", mo_problem_name(J->P));
+  mo_ticker_report(&J->ticker, J->hooks, 0, task, atomic_load(&J->done), J->R->npoint, "");
+}
+
+mo_sweep_options mo_default_sweep_options(void) {
+  mo_sweep_options o;
+  o.threads = 2;
+  o.hooks = mo_default_hooks();
+  return o;
+}
+
+int mo_sweep_point_count(const mo_sweep_result *r) { return r ? r->npoint : 0; }
+
+int mo_sweep(const mo_problem *P, const mo_sweep_options *o, mo_sweep_result **out, mo_error *err) {
   *out = NULL;
+  if (!P) return mo_fail(err, MO_EARG, "mo_sweep: no problem given");
+  if (!P->is_sweep) return mo_fail(err, MO_EARG, "mo_sweep: the problem was loaded from an optimize block");
+  mo_sweep_options dflt = mo_default_sweep_options();
+  if (!o) o = &dflt;
+  int threads = o->threads;
   const mo_design *D = &P->design;
   mo_sweep_result *R = calloc(1, sizeof *R);
   if (!R) return mo_fail(err, MO_ENOMEM, "out of memory");
@@ -115,8 +133,8 @@ int mo_sweep_run(const mo_problem *P, int threads, volatile sig_atomic_t *interr
   int st = MO_OK;
   if (P->ref_scene[0]) {
     mo_run r;
-    mo_run_opts o = mo_run_opts_default();
-    st = mo_run_load(&r, P->ref_scene, &o, NULL, err);
+    mo_run_opts ro = mo_run_opts_default();
+    st = mo_run_load(&r, P->ref_scene, &ro, err);
     if (st == MO_OK) st = mo_run_exec(&r, err);
     if (st == MO_OK) R->reference = mo_metric_value(&P->ref_ref, r.model, r.data, r.metrics);
     mo_run_free(&r);
@@ -125,12 +143,17 @@ int mo_sweep_run(const mo_problem *P, int threads, volatile sig_atomic_t *interr
       return st;
     }
   }
-  double t0 = now_s();
-  sweep_job J = {P, R, interrupt};
-  mo_pool_job job = {R->npoint, R->threads, &J, s_init, s_task, s_fini, NULL};
+  double t0 = mo_now_s();
+  sweep_job J;
+  J.P = P;
+  J.R = R;
+  J.hooks = &o->hooks;
+  atomic_init(&J.done, 0);
+  mo_ticker_start(&J.ticker);
+  mo_pool_job job = {R->npoint, R->threads, &J, s_init, s_task, s_fini, s_progress};
   st = mo_pool_run(&job, err);
-  R->wall_s = now_s() - t0;
-  R->interrupted = interrupt && *interrupt;
+  R->wall_s = mo_now_s() - t0;
+  R->interrupted = mo_stop_requested(&o->hooks);
   if (st != MO_OK) {
     mo_sweep_result_free(R);
     return st;
@@ -146,18 +169,15 @@ static void value_label(const mo_var *v, int i, char *buf, size_t len) {
     snprintf(buf, len, "%.10g", mo_sweep_value(v, i, v->n));
 }
 
-int mo_sweep_write(const mo_problem *P, const mo_sweep_result *R, const char *dir, const char *title,
-                   mo_error *err) {
-  int st = mo_mkdirs(dir, err);
-  if (st != MO_OK) return st;
+/* sweep.csv's text. */
+static void sweep_csv(const mo_problem *P, const mo_sweep_result *R, mo_strbuf *b) {
   const mo_design *D = &P->design;
   int has_ref = isfinite(R->reference);
-  mo_strbuf b = {0};
-  mo_sb_printf(&b, "index,%s", D->var[0].name);
-  if (D->nvar > 1) mo_sb_printf(&b, ",%s", D->var[1].name);
-  for (int m = 0; m < P->nmetrics; ++m) mo_sb_printf(&b, ",%s", P->metric_name[m]);
-  if (has_ref) mo_sb_printf(&b, ",%s_percent", P->ref_metric);
-  mo_sb_printf(&b, ",cycles,ok,message\n");
+  mo_sb_printf(b, "index,%s", D->var[0].name);
+  if (D->nvar > 1) mo_sb_printf(b, ",%s", D->var[1].name);
+  for (int m = 0; m < P->nmetrics; ++m) mo_sb_printf(b, ",%s", P->metric_name[m]);
+  if (has_ref) mo_sb_printf(b, ",%s_percent", P->ref_metric);
+  mo_sb_printf(b, ",cycles,ok,message\n");
   int ref_col = -1;
   for (int m = 0; m < P->nmetrics; ++m)
     if (!strcmp(P->metric_name[m], P->ref_metric)) ref_col = m;
@@ -165,26 +185,49 @@ int mo_sweep_write(const mo_problem *P, const mo_sweep_result *R, const char *di
     const mo_sweep_point *p = &R->pt[k];
     char a[128], c[128];
     value_label(&D->var[0], k / R->n2, a, sizeof a);
-    mo_sb_printf(&b, "%d,%s", k, a);
+    mo_sb_printf(b, "%d,%s", k, a);
     if (D->nvar > 1) {
       value_label(&D->var[1], k % R->n2, c, sizeof c);
-      mo_sb_printf(&b, ",%s", c);
+      mo_sb_printf(b, ",%s", c);
     }
-    for (int m = 0; m < P->nmetrics; ++m) mo_sb_printf(&b, ",%.10g", p->metric[m]);
+    for (int m = 0; m < P->nmetrics; ++m) mo_sb_printf(b, ",%.10g", p->metric[m]);
     if (has_ref) {
       double v = ref_col >= 0 ? p->metric[ref_col] : NAN;
-      mo_sb_printf(&b, ",%.10g", 100.0 * v / R->reference);
+      mo_sb_printf(b, ",%.10g", 100.0 * v / R->reference);
     }
     /* a message without commas or quotes, so the CSV stays simple */
     char msg[MO_ERROR_MAX];
     snprintf(msg, sizeof msg, "%s", p->ran ? (p->eval.ok ? "" : p->eval.msg) : "not run");
     for (char *q = msg; *q; ++q)
       if (*q == ',' || *q == '"' || *q == '\n') *q = ';';
-    mo_sb_printf(&b, ",%d,%d,%s\n", p->eval.cycles, p->ran && p->eval.ok, msg);
+    mo_sb_printf(b, ",%d,%d,%s\n", p->eval.cycles, p->ran && p->eval.ok, msg);
   }
+}
+
+size_t mo_sweep_csv(const mo_problem *P, const mo_sweep_result *R, char *buf, size_t cap) {
+  mo_strbuf b = {0};
+  if (P && R) sweep_csv(P, R, &b);
+  size_t n = mo_text_out(b.oom ? "" : mo_sb_str(&b), buf, cap);
+  mo_sb_free(&b);
+  return n;
+}
+
+int mo_sweep_write(const mo_problem *P, const mo_sweep_result *R, const char *dir, mo_error *err) {
+  if (!P || !R || !dir) return mo_fail(err, MO_EARG, "mo_sweep_write: NULL argument");
+  return mo_sweep_write_files(P, R, dir, "", NULL, err);
+}
+
+int mo_sweep_write_files(const mo_problem *P, const mo_sweep_result *R, const char *dir, const char *title,
+                         const mo_hooks *hooks, mo_error *err) {
+  int st = mo_mkdirs(dir, err);
+  if (st != MO_OK) return st;
+  const mo_design *D = &P->design;
+  int has_ref = isfinite(R->reference);
+  mo_strbuf b = {0};
+  sweep_csv(P, R, &b);
   char path[4096];
-  snprintf(path, sizeof path, "%s/sweep.csv", dir);
-  st = b.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&b), b.n, err);
+  if (mo_path_join(path, sizeof path, dir, "sweep.csv") != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
+  else st = b.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&b), b.n, err);
   mo_sb_free(&b);
   if (st != MO_OK || !mo_plot_available()) return st;
 
@@ -234,79 +277,8 @@ int mo_sweep_write(const mo_problem *P, const mo_sweep_result *R, const char *di
     mo_sb_printf(&s, "plot 'sweep.csv' skip 1 u (%s):(%s):%d w image\n", v1->log ? "log10($2)" : "$2",
                  v2->log ? "log10($3)" : "$3", ycol);
   }
-  snprintf(path, sizeof path, "%s/sweep.png", dir);
-  st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1000, 560, mo_sb_str(&s), err);
+  if (mo_path_join(path, sizeof path, dir, "sweep.png") != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
+  else st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1000, 560, mo_sb_str(&s), hooks, err);
   mo_sb_free(&s);
   return st;
-}
-
-static const char *sweep_help =
-    "usage: morpho sweep SCENE.json [options]\n"
-    "\n"
-    "Evaluate the scene's \"sweep\" block, a 1-D or 2-D grid of design values,\n"
-    "in parallel, and write sweep.csv and sweep.png into DIR.\n"
-    "\n"
-    "options:\n"
-    "  --out DIR       output folder (default results/<scene name>/)\n"
-    "  --threads N     worker threads (default 2)\n"
-    "  --quiet         print nothing on success\n"
-    "  --help          this text\n";
-
-int mo_cmd_sweep(int argc, char **argv) {
-  mo_args A;
-  mo_args_init(&A, "sweep", argc, argv);
-  const char *scene = NULL, *out = NULL;
-  int threads = 2, quiet = 0;
-  mo_error err;
-  int st = MO_OK;
-  while (st == MO_OK && mo_args_more(&A)) {
-    if (mo_args_is(&A, "--help")) {
-      fputs(sweep_help, stdout);
-      return 0;
-    } else if (mo_args_is(&A, "--quiet")) {
-      mo_args_skip(&A);
-      quiet = 1;
-    } else if (mo_args_is(&A, "--out")) {
-      st = mo_args_string(&A, &out, &err);
-    } else if (mo_args_is(&A, "--threads")) {
-      st = mo_args_int(&A, 1, 64, &threads, &err);
-    } else {
-      st = mo_args_positional(&A, &scene, &err);
-    }
-  }
-  if (st == MO_OK && !scene) st = mo_args_missing(&A, "SCENE.json", &err);
-  if (st != MO_OK) {
-    fprintf(stderr, "%s\n", err.msg);
-    return 2;
-  }
-  mo_problem *P = NULL;
-  st = mo_problem_load(scene, 1, &P, &err);
-  if (st != MO_OK) {
-    fprintf(stderr, "%s\n", err.msg);
-    return mo_status_is_input(st) ? 2 : 1;
-  }
-  mo_sweep_result *R = NULL;
-  st = mo_sweep_run(P, threads, mo_cli_interrupt_flag(), &R, &err);
-  char dir[4096];
-  if (st == MO_OK) {
-    mo_args_out_dir(out, json_string_value(json_object_get(P->scene, "name")), dir, sizeof dir);
-    st = mo_sweep_write(P, R, dir, "", &err);
-  }
-  if (st != MO_OK) {
-    fprintf(stderr, "morpho sweep: %s\n", err.msg);
-    mo_sweep_result_free(R);
-    mo_problem_free(P);
-    return 1;
-  }
-  if (!quiet) {
-    int ok = 0;
-    for (int k = 0; k < R->npoint; ++k) ok += R->pt[k].ran && R->pt[k].eval.ok;
-    printf("%d points (%d x %d), %d ok, %.2f s on %d thread%s%s\nwrote %s/sweep.csv%s\n", R->npoint, R->n1, R->n2, ok,
-           R->wall_s, R->threads, R->threads == 1 ? "" : "s", R->interrupted ? " (interrupted)" : "", dir,
-           mo_plot_available() ? ", sweep.png" : "");
-  }
-  int rc = R->interrupted ? 130 : 0;
-  mo_sweep_result_free(R);
-  mo_problem_free(P);
-  return rc;
 }

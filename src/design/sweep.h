@@ -10,13 +10,12 @@
  * reference scene is simulated once and a column NAME_percent = 100 x
  * value / reference is added (the paper's "% of configuration 1").
  */
-#ifndef MORPHO_SWEEP_H
-#define MORPHO_SWEEP_H
-
-#include <signal.h>
+#ifndef MORPHO_DESIGN_SWEEP_H
+#define MORPHO_DESIGN_SWEEP_H
 
 #include "design/problem.h"
-#include "morpho/status.h"
+#include "base/error.h"
+#include "morpho/search.h"
 
 /** One grid point. */
 typedef struct mo_sweep_point {
@@ -24,12 +23,12 @@ typedef struct mo_sweep_point {
   double v1, v2;        /**< continuous values (NaN for categorical) */
   int comb;             /**< categorical combination */
   mo_eval eval;         /**< the evaluation */
-  double metric[16];    /**< the block's metrics */
+  double metric[MO_MAX_SWEEP_METRICS]; /**< the block's metrics */
   int ran;              /**< evaluated */
 } mo_sweep_point;
 
 /** A finished sweep. */
-typedef struct mo_sweep_result {
+struct mo_sweep_result {
   int n1, n2;               /**< grid sizes (n2 = 1 for 1-D) */
   int npoint;
   mo_sweep_point *pt;       /**< by index */
@@ -37,27 +36,20 @@ typedef struct mo_sweep_result {
   double wall_s;            /**< wall time of the grid */
   int threads;
   int interrupted;
-} mo_sweep_result;
+};
 
 /** Grid value k of n of a continuous variable (endpoints exact). */
 double mo_sweep_value(const mo_var *v, int k, int n);
 
-/** Run the grid on `threads` workers. */
-int mo_sweep_run(const mo_problem *P, int threads, volatile sig_atomic_t *interrupt, mo_sweep_result **out,
-                 mo_error *err);
-
-/** Free a result; NULL is a no-op. */
-void mo_sweep_result_free(mo_sweep_result *r);
+/* mo_sweep, mo_sweep_result_free, mo_sweep_point_count, mo_sweep_csv and
+ * mo_sweep_write: morpho/search.h. */
 
 /**
  * Write sweep.csv and sweep.png (a line per category for 1-D or
  * continuous x categorical grids, a heat map for 2-D continuous ones).
- * title names the plot ("" for a default).
+ * title names the plot ("" for none); gnuplot's messages go to hooks.
  */
-int mo_sweep_write(const mo_problem *P, const mo_sweep_result *r, const char *dir, const char *title,
-                   mo_error *err);
-
-/** `morpho sweep ARGS`; returns the exit status. */
-int mo_cmd_sweep(int argc, char **argv);
+int mo_sweep_write_files(const mo_problem *P, const mo_sweep_result *R, const char *dir, const char *title,
+                         const mo_hooks *hooks, mo_error *err);
 
 #endif

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "engine/steppers/stepper.h"
+#include "morpho/init.h"
 
 static int max_branches(const mo_model *m) {
   int b = 1;
@@ -144,6 +145,8 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   d->npc = m->npc;
   d->nroot = m->nroot;
   d->stepper_method = -1;
+  d->hooks = mo_default_hooks();
+  mo_init();
   if (SUNContext_Create(NULL, &d->sunctx) != 0) {
     free(d);
     return mo_fail(err, MO_ENOMEM, "SUNContext_Create failed");
@@ -194,6 +197,10 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   }
   *out = d;
   return MO_OK;
+}
+
+void mo_data_set_hooks(mo_data *d, const mo_hooks *hooks) {
+  if (d) d->hooks = hooks ? *hooks : mo_default_hooks();
 }
 
 void mo_stats_add_counters(mo_stats *to, const mo_stats *from, long k) {

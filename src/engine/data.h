@@ -11,12 +11,13 @@
 #ifndef MORPHO_DATA_H
 #define MORPHO_DATA_H
 
-#include <signal.h>
 #include <gsl/gsl_interp.h>
 #include <sundials/sundials_context.h>
 
 #include "engine/model.h"
-#include "morpho/status.h"
+#include "morpho/hooks.h"
+#include "morpho/simulate.h"
+#include "base/error.h"
 
 /** Sample flags in the trace. */
 enum {
@@ -136,16 +137,13 @@ typedef struct mo_data {
 
   mo_stats stats;
   char solver_msg[512];     /**< last message from the integrator */
-  volatile sig_atomic_t *interrupt; /**< stop when *interrupt != 0 (may be NULL) */
+  mo_hooks hooks;           /**< the caller's callbacks and interrupt flag (morpho/hooks.h) */
   double wall_limit;        /**< give up after this many seconds of one mo_simulate (0: none) */
   double wall_start;        /**< monotonic start time of the current mo_simulate */
 } mo_data;
 
-/** Make data for a model (allocates everything the run needs). */
-int mo_data_make(const mo_model *m, mo_data **out, mo_error *err);
-
-/** Free data; NULL is a no-op. */
-void mo_data_free(mo_data *d);
+/* mo_data_make, mo_data_free and mo_data_set_hooks: morpho/simulate.h.  Make
+ * allocates everything a run needs. */
 
 /** True if d has the shape of m (same sizes), so it can be rebound to m. */
 int mo_data_compatible(const mo_data *d, const mo_model *m);

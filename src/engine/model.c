@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "engine/steppers/method.h"
+#include "load/scene.h"
 
 static int uf_find(int *parent, int i) {
   while (parent[i] != i) {
@@ -59,7 +60,10 @@ void mo_model_free(mo_model *m) {
   }
   free(m->src_id);
   free(m->wf);
-  for (int i = 0; i < m->nact; ++i) free((char *)m->act[i].id);
+  for (int i = 0; m->act && i < m->nact; ++i) {
+    free((char *)m->act[i].id);
+    mo_curve_free(m->act[i].curve);
+  }
   free(m->act);
   free(m->dyn_act);
   free(m->pc_act);
@@ -305,12 +309,9 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   return MO_OK;
 }
 
-int mo_model_compile(const mo_spec *s, mo_model **out, mo_error *err) {
-  int level = s->sim.model_level < 0 ? 1 : s->sim.model_level;
-  return mo_model_compile_level(s, level, out, err);
-}
-
-int mo_model_compile_level(const mo_spec *s, int level, mo_model **out, mo_error *err) {
+int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
+  if (level == MO_LEVEL_SCENE) level = s->sim.model_level < 0 ? 1 : s->sim.model_level;
+  if (level < 0 || level > 3) return mo_fail(err, MO_EARG, "fidelity level %d, expected 0, 1, 2, 3 or MO_LEVEL_SCENE", level);
   *out = NULL;
   mo_model *m = calloc(1, sizeof *m);
   if (!m) return mo_fail(err, MO_ENOMEM, "out of memory");
@@ -419,7 +420,7 @@ int mo_model_compile_level(const mo_spec *s, int level, mo_model **out, mo_error
       st = mo_fail(err, MO_ENOMEM, "out of memory");
       goto done;
     }
-    a->curve = s->act[i].curve;
+    a->curve = mo_curve_retain(s->act[i].curve);
     a->vscale = mo_curve_volume_range(a->curve);
     a->v0 = s->act[i].has_initial ? s->act[i].initial_volume : 0.0;
     a->has_v0 = s->act[i].has_initial;
@@ -557,3 +558,24 @@ done:
   *out = m;
   return MO_OK;
 }
+
+/* ---- public API (morpho/simulate.h) ------------------------------------------ */
+
+int mo_model_compile(mo_scene *scene, int level, mo_model **out, mo_error *err) {
+  *out = NULL;
+  if (!scene) return mo_fail(err, MO_EARG, "mo_model_compile: no scene given");
+  mo_spec *spec = NULL;
+  int st = mo_scene_spec(scene, &spec, err);
+  if (st != MO_OK) return st;
+  return mo_model_build(spec, level, out, err);
+}
+
+double mo_model_period(const mo_model *m) { return m ? m->period : NAN; }
+
+int mo_model_level(const mo_model *m) { return m ? m->set.model_level : -1; }
+
+int mo_model_actuator_count(const mo_model *m) { return m ? m->nact : 0; }
+
+const char *mo_model_actuator_id(const mo_model *m, int i) { return m && i >= 0 && i < m->nact ? m->act[i].id : NULL; }
+
+int mo_model_state_size(const mo_model *m) { return m ? m->ndyn : 0; }

@@ -19,7 +19,8 @@
 #include "physics/curve.h"
 #include "physics/restrictor.h"
 #include "load/spec.h"
-#include "morpho/status.h"
+#include "morpho/simulate.h"
+#include "base/error.h"
 #include "physics/waveform.h"
 
 /** Kinds of actuator. */
@@ -57,21 +58,21 @@ typedef struct mo_edge {
 } mo_edge;
 
 /** The cilium, if the scene has one. */
-typedef struct mo_cilium_def {
+typedef struct mo_model_cilium {
   int nseg;           /**< number of segments (0: none) */
   int *act;           /**< actuator index of each segment, base first */
   double *length;     /**< segment lengths, m */
   double gap;         /**< rigid length between segments, m */
   double channel_height; /**< channel height of the net-flow estimate, m */
-} mo_cilium_def;
+} mo_model_cilium;
 
 /** The metachronal array, if the scene has one. */
-typedef struct mo_array_def {
+typedef struct mo_model_array {
   int n;                 /**< number of actuators (0: none) */
   int *act;              /**< actuator indices in array order */
   double spacing;        /**< m */
   double segment_length; /**< m */
-} mo_array_def;
+} mo_model_array;
 
 /** Solver and analysis settings, resolved. */
 typedef struct mo_settings {
@@ -121,8 +122,8 @@ typedef struct mo_model {
   double *root_v;              /**< volume of each boundary, m^3 */
   int *root_kind;              /**< +1: peak (top of a branch), -1: valley (bottom) */
   int *root_branch;            /**< branch whose top or bottom the root marks */
-  mo_cilium_def cilium;
-  mo_array_def array;
+  mo_model_cilium cilium;
+  mo_model_array array;
   mo_settings set;
   double unpressurised_volume; /**< default inner gas volume at dv = 0 (level 3), m^3 */
   double auto_tol;             /**< tolerance of "model": "auto" */
@@ -131,22 +132,16 @@ typedef struct mo_model {
 } mo_model;
 
 /**
- * Compile a spec into a model at the scene's fidelity level (level 1 for
- * "auto"; the fidelity module chooses).  Semantic errors (unknown ids,
+ * Compile a spec into a model at a fidelity level (0: quasi-static, every
+ * restrictor rigid; 1: the scene's laws; 2: regime-aware laws; 3:
+ * compressible gas), or at the scene's own level with MO_LEVEL_SCENE
+ * (level 1 for "auto": run/run.h chooses).  Semantic errors (unknown ids,
  * rigid groups without a source, periods that do not divide) return
- * MO_ESCENE with a located message.
+ * MO_ESCENE with a located message.  The model holds its own references to
+ * the curves, so it may outlive the spec.
  */
-int mo_model_compile(const mo_spec *spec, mo_model **out, mo_error *err);
+int mo_model_build(const mo_spec *spec, int level, mo_model **out, mo_error *err);
 
-/**
- * Compile at a given fidelity level (0: quasi-static, every restrictor rigid;
- * 1: the scene's laws; 2: regime-aware laws; 3: compressible gas), ignoring
- * the scene's "model" setting.
- */
-int mo_model_compile_level(const mo_spec *spec, int level, mo_model **out, mo_error *err);
-
-/** Free a model; NULL is a no-op. */
-void mo_model_free(mo_model *m);
 
 /** Index of the actuator with this id, or -1. */
 int mo_model_actuator(const mo_model *m, const char *id);

@@ -22,15 +22,11 @@
 #include <string.h>
 #include <time.h>
 
+#include "base/clock.h"
+#include "base/hooks.h"
 #include "engine/steppers/method.h"
 #include "engine/steppers/stepper.h"
 #include "engine/system.h"
-
-static double now_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 double mo_sim_pc_volume(const mo_model *m, mo_data *d, int a, double P) {
   return mo_curve_volume_on_branch(m->act[a].curve, d->acc_p[a], d->branch[a], P);
@@ -217,8 +213,8 @@ static int check_work(run *r) {
   if (used > r->m->set.max_steps)
     return mo_fail(r->err, MO_EWORK, "method %s: too much work at t = %.6g s (more than %d steps in one cycle)",
                    mo_method_name(r->m->set.method), r->t_dyn, r->m->set.max_steps);
-  if (d->interrupt && *d->interrupt) return mo_fail(r->err, MO_EINTERRUPTED, "interrupted at t = %.6g s", r->t_dyn);
-  if (d->wall_limit > 0.0 && (used & 255) == 0 && now_s() - d->wall_start > d->wall_limit)
+  if (mo_stop_requested(&d->hooks)) return mo_fail(r->err, MO_EINTERRUPTED, "interrupted at t = %.6g s", r->t_dyn);
+  if (d->wall_limit > 0.0 && (used & 255) == 0 && mo_now_s() - d->wall_start > d->wall_limit)
     return mo_fail(r->err, MO_EWORK, "method %s: too much work at t = %.6g s (more than the %.3g s wall-time limit)",
                    mo_method_name(r->m->set.method), r->t_dyn, d->wall_limit);
   return MO_OK;
@@ -450,7 +446,7 @@ static int run_cycle(run *r, int first) {
       }
       if ((st = advance_to(r, tb, tstop)) != MO_OK) return st;
     }
-    if (d->interrupt && *d->interrupt) return mo_fail(r->err, MO_EINTERRUPTED, "interrupted at t = %.6g s", tb);
+    if (mo_stop_requested(&d->hooks)) return mo_fail(r->err, MO_EINTERRUPTED, "interrupted at t = %.6g s", tb);
   }
   if (r->record) {
     /* the closing sample at t0 + T, on both grids */
@@ -515,7 +511,7 @@ static void state_volumes(run *r, double t, double *out) {
 int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
   int st = mo_data_bind(d, m, err);
   if (st != MO_OK) return st;
-  double wall0 = now_s();
+  double wall0 = mo_now_s();
   d->wall_start = wall0;
   run r;
   memset(&r, 0, sizeof r);
@@ -598,6 +594,6 @@ int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
     d->stats.worst_stability_t = s1.worst_stability_t;
   }
   if (st == MO_OK) pair_dynamic_snaps(&r);
-  d->stats.wall_s = now_s() - wall0;
+  d->stats.wall_s = mo_now_s() - wall0;
   return st;
 }

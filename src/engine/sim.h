@@ -25,15 +25,11 @@
 
 #include "engine/data.h"
 #include "engine/model.h"
-#include "morpho/status.h"
+#include "morpho/simulate.h"
+#include "base/error.h"
 
-/**
- * Simulate m with data d (bound to m first, which resets it).  On success
- * d->trace, d->snaps and d->stats describe the converged (or last) cycle.
- * Returns MO_EWORK / MO_ESOLVER / MO_EDIVERGED / MO_ENOSTATE /
- * MO_EINTERRUPTED with a message on failure.
- */
-int mo_simulate(const mo_model *m, mo_data *d, mo_error *err);
+/* mo_simulate (morpho/simulate.h): on success d->trace, d->snaps and
+ * d->stats describe the converged (or last) cycle. */
 
 /** Volume of pressure-controlled actuator a on its current branch at pressure P. */
 double mo_sim_pc_volume(const mo_model *m, mo_data *d, int a, double P);

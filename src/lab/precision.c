@@ -10,8 +10,9 @@
 #include <time.h>
 
 #include "analysis/analysis.h"
-#include "cli/args.h"
+#include "base/clock.h"
 #include "base/fsutil.h"
+#include "base/hooks.h"
 #include "engine/steppers/method.h"
 #include "engine/model.h"
 #include "report/plot.h"
@@ -24,7 +25,7 @@ mo_wp_options mo_wp_options_default(void) {
   o.runs = 3;
   o.budget_s = 10.0;
   o.max_steps = 1000000;
-  o.quiet = 0;
+  o.hooks = mo_default_hooks();
   return o;
 }
 
@@ -130,12 +131,6 @@ static void compare(const snapshot *ref, const snapshot *s, double T, mo_wp_poin
 
 const char *mo_wp_label(const mo_wp_point *p) { return p->dense ? "cvode-bdf-dense" : mo_method_name(p->method); }
 
-static double now_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* Simulate the spec as configured, `runs` times (minimum wall), and take a
  * snapshot.  Runs of a few milliseconds are repeated up to 5 x runs times,
  * until 0.1 s of them, since their minimum is what the Pareto check compares. */
@@ -144,20 +139,20 @@ static int run_spec(const mo_spec *spec, int level, int runs, double wall_limit,
   mo_model *m = NULL;
   mo_data *d = NULL;
   mo_metrics *mt = NULL;
-  int st = mo_model_compile_level(spec, level, &m, err);
+  int st = mo_model_build(spec, level, &m, err);
   if (st == MO_OK) st = mo_data_make(m, &d, err);
   if (d) d->wall_limit = wall_limit;
   *wall = INFINITY;
   double total = 0.0;
   for (int k = 0; st == MO_OK && (k < runs || (runs > 1 && k < 5 * runs && total < 0.1)); ++k) {
-    double t0 = now_s();
+    double t0 = mo_now_s();
     st = mo_simulate(m, d, err);
-    double w = now_s() - t0;
+    double w = mo_now_s() - t0;
     total += w;
     if (w < *wall) *wall = w;
     if (w > 2.0) break; /* slow runs are not repeated */
   }
-  if (st == MO_OK) st = mo_analyze(m, d, &mt, err);
+  if (st == MO_OK) st = mo_metrics_compute(m, d, &mt, err);
   if (st == MO_OK) {
     *stats = d->stats;
     st = take(m, d, mt, snap, err);
@@ -283,14 +278,14 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
   spec->sim.max_steps = 50000000;
   mo_stats stats;
   double wall;
-  if (!o->quiet) fprintf(stderr, "%s: reference (cvode-bdf, rtol 1e-12) ...\n", spec->name);
+  mo_log(&o->hooks, MO_LOG_INFO, "%s: reference (cvode-bdf, rtol 1e-12) ...", spec->name);
   st = run_spec(spec, level, 1, 0.0, &wall, &stats, &ref, err);
   if (st != MO_OK) goto done;
   R->ref_wall_s = wall;
   R->period = 0.0;
   {
     mo_model *m = NULL;
-    if (mo_model_compile_level(spec, level, &m, err) == MO_OK) {
+    if (mo_model_build(spec, level, &m, err) == MO_OK) {
       R->period = m->period;
       R->ndyn = m->ndyn;
       R->band = m->set.use_band;
@@ -315,7 +310,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
       spec->sim.analysis_fine = 262144;
       spec->sim.max_steps = 50000000;
       mo_error e2;
-      if (!o->quiet) fprintf(stderr, "%s: cross-check (%s, rtol 1e-12) ...\n", spec->name, mo_method_name(cm[k]));
+      mo_log(&o->hooks, MO_LOG_INFO, "%s: cross-check (%s, rtol 1e-12) ...", spec->name, mo_method_name(cm[k]));
       if (run_spec(spec, level, 1, 0.0, &wall, &stats, &cur, &e2) == MO_OK) {
         mo_wp_point p;
         memset(&p, 0, sizeof p);
@@ -375,16 +370,16 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
         p->jac_evals = stats.jac_evals;
         p->cycles = stats.cycles;
         compare(&ref, &cur, R->period, p);
-        if (!o->quiet)
-          fprintf(stderr, "%s: %-15s %s %-9.3g %8.4f s  err %.2e  metric %.2e\n", spec->name, mo_wp_label(p),
-                  adaptive ? "rtol" : "h   ", knobs[k], wall, p->err_max, p->err_metric);
+        mo_log(&o->hooks, MO_LOG_INFO, "%s: %-15s %s %-9.3g %8.4f s  err %.2e  metric %.2e", spec->name, mo_wp_label(p),
+               adaptive ? "rtol" : "h   ", knobs[k], wall, p->err_max, p->err_metric);
         if (wall > o->budget_s) {
           stop = 1;
           snprintf(stop_why, sizeof stop_why, "skipped: the previous run of this method took %.1f s (budget %.0f s)", wall, o->budget_s);
         }
       } else {
         snprintf(p->msg, sizeof p->msg, "%s", e2.msg);
-        if (!o->quiet) fprintf(stderr, "%s: %-15s %s %-9.3g failed: %s\n", spec->name, mo_wp_label(p), adaptive ? "rtol" : "h   ", knobs[k], e2.msg);
+        mo_log(&o->hooks, MO_LOG_INFO, "%s: %-15s %s %-9.3g failed: %s", spec->name, mo_wp_label(p), adaptive ? "rtol" : "h   ",
+               knobs[k], e2.msg);
         if (p->status == MO_EWORK && (adaptive || strstr(e2.msg, "wall-time limit"))) {
           stop = 1;
           snprintf(stop_why, sizeof stop_why, "skipped: a looser tolerance already needed too much work");
@@ -413,7 +408,7 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
     }
     if (nc == 0 && fastest >= 0) cand[nc++] = fastest;
     if (nc > 0) {
-      if (!o->quiet) fprintf(stderr, "%s: timing the default and %d candidate rivals in turn ...\n", spec->name, nc);
+      mo_log(&o->hooks, MO_LOG_INFO, "%s: timing the default and %d candidate rivals in turn ...", spec->name, nc);
       mo_error e2;
       int rs = retime(spec, &orig, level, v0, o, R, cand, nc, &e2);
       if (rs == MO_ENOMEM) {
@@ -517,78 +512,7 @@ int mo_wp_write(const mo_wp_result *R, const char *dir, mo_error *err) {
   }
   mo_sb_printf(&s, "unset multiplot\n");
   snprintf(path, sizeof path, "%s/work-precision.png", dir);
-  st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1500, 600, mo_sb_str(&s), err);
+  st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1500, 600, mo_sb_str(&s), NULL, err);
   mo_sb_free(&s);
   return st;
-}
-
-static const char *precision_help =
-    "usage: morpho bench precision SCENE.json [options]\n"
-    "\n"
-    "Run every method over a ladder of tolerances (fixed-step methods: of step\n"
-    "sizes) against a cvode-bdf reference at rtol 1e-12, and write\n"
-    "work-precision.csv and work-precision.png (error against wall time).\n"
-    "\n"
-    "options:\n"
-    "  --out DIR      output folder (default results/<scene name>/)\n"
-    "  --runs N       repetitions per run, minimum wall time kept (default 3;\n"
-    "                 runs of milliseconds up to 5N, until 0.1 s of them)\n"
-    "  --budget S     wall-time limit of one run; the method's ladder stops there (default 10)\n"
-    "  --quiet        no progress\n"
-    "  --help         this text\n";
-
-int mo_cmd_precision(int argc, char **argv) {
-  mo_args A;
-  mo_args_init(&A, "bench precision", argc, argv);
-  A.offset = 3;
-  mo_wp_options o = mo_wp_options_default();
-  const char *scene = NULL, *out = NULL;
-  mo_error err;
-  int st = MO_OK;
-  while (st == MO_OK && mo_args_more(&A)) {
-    if (mo_args_is(&A, "--help")) {
-      fputs(precision_help, stdout);
-      return 0;
-    } else if (mo_args_is(&A, "--quiet")) {
-      mo_args_skip(&A);
-      o.quiet = 1;
-    } else if (mo_args_is(&A, "--out")) {
-      st = mo_args_string(&A, &out, &err);
-    } else if (mo_args_is(&A, "--runs")) {
-      st = mo_args_int(&A, 1, 100, &o.runs, &err);
-    } else if (mo_args_is(&A, "--budget")) {
-      st = mo_args_double(&A, 1, &o.budget_s, &err);
-    } else {
-      st = mo_args_positional(&A, &scene, &err);
-    }
-  }
-  if (st == MO_OK && !scene) st = mo_args_missing(&A, "SCENE.json", &err);
-  if (st != MO_OK) {
-    fprintf(stderr, "%s\n", err.msg);
-    return 2;
-  }
-  mo_wp_result *R = NULL;
-  st = mo_wp_run(scene, &o, &R, &err);
-  if (st == MO_OK) {
-    char dir[4096];
-    mo_args_out_dir(out, R->scene, dir, sizeof dir);
-    st = mo_wp_write(R, dir, &err);
-    if (st == MO_OK) {
-      printf("%s: reference %.3f s; cross-check %s differs by %.2e (volumes) and %.2e (%s)\n", R->scene, R->ref_wall_s,
-             R->cross_method, R->cross_err_max, R->cross_err_metric, R->metric);
-      if (R->def >= 0) {
-        printf("default %s at rtol %g: %s", mo_method_name(R->pt[R->def].method), R->pt[R->def].knob,
-               R->pareto_ok ? "on the Pareto front" : "NOT on the Pareto front");
-        if (R->rival >= 0)
-          printf("; fastest rival at no larger error %s at %g, %.0f%% of the default's time (%d candidates, %d rounds)",
-                 mo_wp_label(&R->pt[R->rival]), R->pt[R->rival].knob, 100.0 * R->pareto_rival_s / R->pareto_def_s,
-                 R->pareto_candidates, R->pareto_rounds);
-        printf("\n");
-      }
-      printf("wrote %s/work-precision.csv, work-precision.png\n", dir);
-    }
-  }
-  if (st != MO_OK) fprintf(stderr, "morpho bench precision: %s\n", err.msg);
-  mo_wp_free(R);
-  return st == MO_OK ? 0 : (mo_status_is_input(st) ? 2 : 1);
 }

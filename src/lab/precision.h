@@ -29,7 +29,8 @@
 #ifndef MORPHO_PRECISION_H
 #define MORPHO_PRECISION_H
 
-#include "morpho/status.h"
+#include "base/error.h"
+#include "morpho/hooks.h"
 
 /** One run of the ladder. */
 typedef struct mo_wp_point {
@@ -79,7 +80,7 @@ typedef struct mo_wp_options {
   double budget_s;   /**< wall-time limit of one run; a method's ladder stops after a run
                           reaches it (default 10 s) */
   int max_steps;     /**< step limit per cycle (default 1e6) */
-  int quiet;         /**< no progress notes */
+  mo_hooks hooks;    /**< progress notes go to hooks.log (MO_LOG_INFO) */
 } mo_wp_options;
 
 /** Defaults. */
@@ -93,8 +94,5 @@ void mo_wp_free(mo_wp_result *r);
 
 /** Write DIR/work-precision.csv and DIR/work-precision.png. */
 int mo_wp_write(const mo_wp_result *r, const char *dir, mo_error *err);
-
-/** `morpho bench precision ARGS`; returns the exit status. */
-int mo_cmd_precision(int argc, char **argv);
 
 #endif

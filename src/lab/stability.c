@@ -14,11 +14,12 @@
 #include "engine/sim.h"
 #include "engine/steppers/stepper.h"
 #include "engine/system.h"
+#include "base/hooks.h"
 
 typedef struct lab {
   const char *problems, *data;
   mo_strbuf *md;
-  int quiet;
+  const mo_hooks *hooks;
 } lab;
 
 typedef struct outcome {
@@ -47,14 +48,14 @@ static int run_case(const char *path, const char *method, double rtol, double h,
   opts.rtol = rtol;
   opts.fixed_step = h;
   mo_error err;
-  int st = mo_run_load(&r, path, &opts, NULL, &err);
+  int st = mo_run_load(&r, path, &opts, &err);
   if (st == MO_OK && tweak) {
     mo_model_free(r.model);
     mo_data_free(r.data);
     r.model = NULL;
     r.data = NULL;
     tweak(r.spec, arg);
-    st = mo_model_compile(r.spec, &r.model, &err);
+    st = mo_model_build(r.spec, MO_LEVEL_SCENE, &r.model, &err);
     if (st == MO_OK) st = mo_data_make(r.model, &r.data, &err);
   }
   if (st == MO_OK) st = mo_run_exec(&r, &err);
@@ -92,7 +93,7 @@ static void path_of(char *buf, size_t len, const char *dir, const char *name) { 
 static void row(lab *L, const char *experiment, const char *setting, const outcome *o, const char *result) {
   mo_sb_printf(L->md, "| %s | %s | %s | %s |\n", experiment, setting,
                o->status == MO_OK ? "ok" : mo_status_name(o->status), result);
-  if (!L->quiet) fprintf(stderr, "stability: %s / %s: %s\n", experiment, setting, result);
+  mo_log(L->hooks, MO_LOG_INFO, "stability: %s / %s: %s", experiment, setting, result);
 }
 
 /* ---- tweaks ------------------------------------------------------------------- */
@@ -182,7 +183,7 @@ static double ramp_error(const char *p, const char *method, double h) {
   o.fixed_step = h;
   mo_error err;
   double worst = NAN;
-  if (mo_run_load(&r, p, &o, NULL, &err) == MO_OK && mo_run_exec(&r, &err) == MO_OK) {
+  if (mo_run_load(&r, p, &o, &err) == MO_OK && mo_run_exec(&r, &err) == MO_OK) {
     const double k = 1e11, a = 4e4;
     double tau = 1.0 / (r.model->edge[0].law.G * k);
     worst = 0.0;
@@ -321,9 +322,9 @@ static int exp_corners(lab *L) {
   return MO_OK;
 }
 
-int mo_stability_run(const char *problems_dir, const char *data_dir, mo_strbuf *md, int quiet, mo_error *err) {
+int mo_stability_run(const char *problems_dir, const char *data_dir, mo_strbuf *md, const mo_hooks *hooks, mo_error *err) {
   (void)err;
-  lab L = {problems_dir, data_dir, md, quiet};
+  lab L = {problems_dir, data_dir, md, hooks};
   mo_sb_printf(md, "| experiment | setting | status | what happened (measured) |\n|---|---|---|---|\n");
   exp_explicit_stiff(&L);
   exp_euler_limit(&L);

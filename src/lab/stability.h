@@ -22,13 +22,15 @@
 #ifndef MORPHO_STABILITY_H
 #define MORPHO_STABILITY_H
 
-#include "morpho/status.h"
+#include "base/error.h"
 #include "base/strbuf.h"
+#include "morpho/hooks.h"
 
 /**
  * Run the experiments on the scenes in problems_dir (and the test scenes in
- * data_dir) and append their table and notes to md.
+ * data_dir) and append their table and notes to md; each row is also
+ * logged to hooks (MO_LOG_INFO).
  */
-int mo_stability_run(const char *problems_dir, const char *data_dir, mo_strbuf *md, int quiet, mo_error *err);
+int mo_stability_run(const char *problems_dir, const char *data_dir, mo_strbuf *md, const mo_hooks *hooks, mo_error *err);
 
 #endif

@@ -6,6 +6,8 @@
  * (ids, topology, periods) are the compiler's (model.c).
  */
 #include "load/spec.h"
+#include "base/fsutil.h"
+
 
 #include <errno.h>
 #include <limits.h>
@@ -16,105 +18,16 @@
 #include <string.h>
 #include <sys/stat.h>
 
-/* ---- curve cache ------------------------------------------------------------ */
-
-typedef struct cache_entry {
-  char *path;
-  mo_curve *curve;
-} cache_entry;
-
-struct mo_curve_cache {
-  cache_entry *e;
-  int n, cap;
-  int frozen;
-};
-
-mo_curve_cache *mo_curve_cache_make(void) { return calloc(1, sizeof(mo_curve_cache)); }
-
-void mo_curve_cache_free(mo_curve_cache *c) {
-  if (!c) return;
-  for (int i = 0; i < c->n; ++i) {
-    free(c->e[i].path);
-    mo_curve_free(c->e[i].curve);
-  }
-  free(c->e);
-  free(c);
-}
-
-void mo_curve_cache_freeze(mo_curve_cache *c) {
-  if (c) c->frozen = 1;
-}
-
-int mo_curve_cache_get(mo_curve_cache *c, const char *path, const char *name,
-                       const mo_curve **out, mo_error *err) {
-  for (int i = 0; i < c->n; ++i) {
-    if (strcmp(c->e[i].path, path) == 0) {
-      *out = c->e[i].curve;
-      return MO_OK;
-    }
-  }
-  if (c->frozen)
-    return mo_fail(err, MO_ESCENE, "%s: curve not preloaded, expected every curve to be loaded before the search starts", path);
-  if (c->n == c->cap) {
-    int nc = c->cap ? 2 * c->cap : 8;
-    cache_entry *ne = realloc(c->e, (size_t)nc * sizeof *ne);
-    if (!ne) return mo_fail(err, MO_ENOMEM, "out of memory");
-    c->e = ne;
-    c->cap = nc;
-  }
-  mo_curve *curve = NULL;
-  int st = mo_curve_load(path, name, &curve, err);
-  if (st != MO_OK) return st;
-  char *p = strdup(path);
-  if (!p) {
-    mo_curve_free(curve);
-    return mo_fail(err, MO_ENOMEM, "out of memory");
-  }
-  c->e[c->n].path = p;
-  c->e[c->n].curve = curve;
-  c->n++;
-  *out = curve;
-  return MO_OK;
-}
-
-static int file_exists(const char *path) {
-  struct stat st;
-  return stat(path, &st) == 0 && S_ISREG(st.st_mode);
-}
-
-int mo_find_type_curve(const char *scene_dir, const char *type, char *buf, size_t len,
-                       mo_error *err) {
-  char tried[3][1024];
-  int nt = 0;
-  const char *env = getenv("MORPHO_ACTUATORS");
-  const char *dirs[3];
-  char d0[1024], d2[1024];
-  snprintf(d0, sizeof d0, "%s/actuators", scene_dir);
-  snprintf(d2, sizeof d2, "%s/problems/actuators", MORPHO_SOURCE_DIR);
-  dirs[0] = d0;
-  dirs[1] = (env && *env) ? env : NULL;
-  dirs[2] = d2;
-  for (int i = 0; i < 3; ++i) {
-    if (!dirs[i]) continue;
-    int seen = 0;
-    for (int k = 0; k < nt; ++k) seen |= !strcmp(tried[k], dirs[i]);
-    if (seen) continue;
-    snprintf(buf, len, "%s/%s.csv", dirs[i], type);
-    if (file_exists(buf)) return MO_OK;
-    snprintf(tried[nt++], sizeof tried[0], "%s", dirs[i]);
-  }
-  return mo_fail(err, MO_ESCENE, "no %s.csv in %s%s%s%s%s", type, tried[0], nt > 1 ? ", " : "",
-                 nt > 1 ? tried[1] : "", nt > 2 ? ", " : "", nt > 2 ? tried[2] : "");
-}
-
 /* ---- messages --------------------------------------------------------------- */
 
 static int vloc_fail(const char *file, const mo_jsonloc *L, mo_error *err, int status,
                      const char *path, int key, const char *fmt, va_list ap) {
   if (!err) return status;
   mo_loc loc = key ? mo_jsonloc_key(L, path) : mo_jsonloc_value(L, path);
-  int w = snprintf(err->msg, sizeof err->msg, "%s:%d:%d: %s: ", file, loc.line, loc.col,
-                   path[0] ? path : "(scene)");
+  const char *where = path[0] ? path : "(scene)";
+  /* a scene built in memory (or an element added to one) has no position */
+  int w = loc.line > 0 ? snprintf(err->msg, sizeof err->msg, "%s:%d:%d: %s: ", file, loc.line, loc.col, where)
+                       : snprintf(err->msg, sizeof err->msg, "%s: %s: ", file, where);
   if (w < 0) w = 0;
   if ((size_t)w < sizeof err->msg) vsnprintf(err->msg + w, sizeof err->msg - (size_t)w, fmt, ap);
   return status;
@@ -466,7 +379,7 @@ static int parse_actuators(ctx *c, const json_t *root) {
         snprintf(file, sizeof file, "%s", a->curve_file);
       else
         snprintf(file, sizeof file, "%s/%s", c->spec->dir, a->curve_file);
-      if (!file_exists(file))
+      if (!mo_is_file(file))
         return FAIL(c, field, 0, "curve file '%s' not found, expected a CSV file (paths are relative to the scene file)", file);
     }
     const char *base = strrchr(file, '/');
@@ -583,7 +496,7 @@ static int parse_cilium(ctx *c, const json_t *root) {
     return st;
   ci->seg_length = malloc((size_t)ci->nseg * sizeof *ci->seg_length);
   if (!ci->seg_length) return mo_fail(c->err, MO_ENOMEM, "out of memory");
-  for (int i = 0; i < ci->nseg; ++i) ci->seg_length[i] = 0.040;
+  for (int i = 0; i < ci->nseg; ++i) ci->seg_length[i] = MO_SEGMENT_LENGTH_DEFAULT;
   json_t *sl = json_object_get(o, "segment_length");
   if (sl && json_is_array(sl)) {
     if ((int)json_array_size(sl) != ci->nseg)
@@ -604,7 +517,7 @@ static int parse_cilium(ctx *c, const json_t *root) {
   }
   ci->gap = 0.0;
   if ((st = get_number(c, o, "cilium", "gap", NONNEG, 0, &ci->gap)) != MO_OK) return st;
-  ci->channel_height = 0.1;
+  ci->channel_height = MO_CHANNEL_HEIGHT_DEFAULT;
   if ((st = get_number(c, o, "cilium", "channel_height", POSITIVE, 0, &ci->channel_height)) != MO_OK) return st;
   return MO_OK;
 }
@@ -622,8 +535,8 @@ static int parse_array(ctx *c, const json_t *root) {
   if ((st = get_array(c, o, "array", "actuators", 1, &ids)) != MO_OK) return st;
   if ((st = parse_id_list(c, ids, "array.actuators", 2, &ar->n, &ar->actuators, &ar->act_loc)) != MO_OK)
     return st;
-  ar->spacing = 0.040;
-  ar->segment_length = 0.040;
+  ar->spacing = MO_SEGMENT_LENGTH_DEFAULT;
+  ar->segment_length = MO_SEGMENT_LENGTH_DEFAULT;
   if ((st = get_number(c, o, "array", "spacing", POSITIVE, 0, &ar->spacing)) != MO_OK) return st;
   if ((st = get_number(c, o, "array", "segment_length", POSITIVE, 0, &ar->segment_length)) != MO_OK)
     return st;
@@ -769,8 +682,13 @@ void mo_spec_free(mo_spec *s) {
   free(s);
 }
 
-int mo_spec_from_json(json_t *root, const char *file, const mo_jsonloc *locator,
-                      mo_curve_cache *cache, mo_spec **out, mo_error *err) {
+int mo_spec_from_json(json_t *root, const char *file, const mo_jsonloc *locator, mo_curve_cache *cache, mo_spec **out,
+                      mo_error *err) {
+  return mo_spec_from_tree(root, file, NULL, locator, cache, out, err);
+}
+
+int mo_spec_from_tree(json_t *root, const char *file, const char *dir, const mo_jsonloc *locator, mo_curve_cache *cache,
+                      mo_spec **out, mo_error *err) {
   static const char *const keys[] = {"name", "description", "fluid", "sources", "actuators",
                                      "restrictors", "cilium", "array", "simulate", "model",
                                      "optimize", "sweep", "unpressurised_volume", NULL};
@@ -780,11 +698,12 @@ int mo_spec_from_json(json_t *root, const char *file, const mo_jsonloc *locator,
   if (!s) return mo_fail(err, MO_ENOMEM, "out of memory");
   s->file = strdup(file);
   const char *slash = strrchr(file, '/');
-  s->dir = slash ? strndup(file, (size_t)(slash - file)) : strdup(".");
-  if (slash == file) {
-    free(s->dir);
+  if (dir)
+    s->dir = strdup(dir);
+  else if (slash == file)
     s->dir = strdup("/");
-  }
+  else
+    s->dir = slash ? strndup(file, (size_t)(slash - file)) : strdup(".");
   s->locator = locator;
   s->root = json_incref(root);
   s->sim = mo_spec_simulate_default();
@@ -809,7 +728,7 @@ int mo_spec_from_json(json_t *root, const char *file, const mo_jsonloc *locator,
     st = mo_fail(err, MO_ENOMEM, "out of memory");
     goto fail;
   }
-  s->unpressurised_volume = 0.5e-6;
+  s->unpressurised_volume = MO_UNPRESSURISED_VOLUME_DEFAULT;
   if ((st = get_number(&c, root, "", "unpressurised_volume", POSITIVE, 0, &s->unpressurised_volume)) != MO_OK)
     goto fail;
   if ((st = parse_fluid(&c, root)) != MO_OK) goto fail;
@@ -832,50 +751,15 @@ fail:
   return st;
 }
 
-int mo_spec_load(const char *path, mo_curve_cache *cache, mo_spec **out,
-                 mo_jsonloc **locator_out, mo_error *err) {
+int mo_spec_load(const char *path, mo_curve_cache *cache, mo_spec **out, mo_jsonloc **locator_out, mo_error *err) {
   *out = NULL;
   *locator_out = NULL;
   if (!cache) return mo_fail(err, MO_EARG, "mo_spec_load: no curve cache given, expected one from mo_curve_cache_make");
-  FILE *fp = fopen(path, "rb");
-  if (!fp) return mo_fail(err, MO_ESCENE, "%s: cannot open scene file (%s), expected a readable JSON file", path, strerror(errno));
-  char *text = NULL;
-  size_t len = 0, cap = 0;
-  for (;;) {
-    if (len + 65536 > cap) {
-      size_t nc = cap ? 2 * cap : 65536;
-      char *nt = realloc(text, nc);
-      if (!nt) {
-        free(text);
-        fclose(fp);
-        return mo_fail(err, MO_ENOMEM, "out of memory");
-      }
-      text = nt;
-      cap = nc;
-    }
-    size_t got = fread(text + len, 1, cap - len, fp);
-    len += got;
-    if (got == 0) break;
-  }
-  int rerr = ferror(fp);
-  fclose(fp);
-  if (rerr) {
-    free(text);
-    return mo_fail(err, MO_EIO, "%s: read error", path);
-  }
-  json_error_t je;
-  json_t *root = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
-  if (!root) {
-    free(text);
-    return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", path, je.line, je.column, je.text);
-  }
-  mo_jsonloc *L = mo_jsonloc_make(text, len);
-  free(text);
-  if (!L) {
-    json_decref(root);
-    return mo_fail(err, MO_ENOMEM, "out of memory");
-  }
-  int st = mo_spec_from_json(root, path, L, cache, out, err);
+  json_t *root = NULL;
+  mo_jsonloc *L = NULL;
+  int st = mo_json_load_file(path, &root, &L, err);
+  if (st != MO_OK) return st;
+  st = mo_spec_from_json(root, path, L, cache, out, err);
   json_decref(root);
   if (st != MO_OK) {
     mo_jsonloc_free(L);
@@ -883,4 +767,30 @@ int mo_spec_load(const char *path, mo_curve_cache *cache, mo_spec **out,
   }
   *locator_out = L;
   return MO_OK;
+}
+
+int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t **root, mo_jsonloc **loc, mo_error *err) {
+  *root = NULL;
+  *loc = NULL;
+  json_error_t je;
+  json_t *r = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
+  if (!r) return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", origin, je.line, je.column, je.text);
+  mo_jsonloc *L = mo_jsonloc_make(text, len);
+  if (!L) {
+    json_decref(r);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  *root = r;
+  *loc = L;
+  return MO_OK;
+}
+
+int mo_json_load_file(const char *path, json_t **root, mo_jsonloc **loc, mo_error *err) {
+  char *text = NULL;
+  size_t len = 0;
+  int st = mo_read_file(path, MO_MAX_INPUT_BYTES, "scene file", MO_ESCENE, &text, &len, err);
+  if (st != MO_OK) return st;
+  st = mo_json_parse_text(text, len, path, root, loc, err);
+  free(text);
+  return st;
 }

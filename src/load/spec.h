@@ -21,37 +21,17 @@
 #include "physics/curve.h"
 #include "base/jsonloc.h"
 #include "physics/restrictor.h"
-#include "morpho/status.h"
+#include "base/error.h"
 #include "physics/waveform.h"
 
-/* ---- curve cache ---------------------------------------------------------- */
+#include "load/curve_cache.h"
 
-/** A set of loaded curves, keyed by file path. */
-typedef struct mo_curve_cache mo_curve_cache;
-
-/** Create an empty cache (NULL when out of memory). */
-mo_curve_cache *mo_curve_cache_make(void);
-
-/** Free the cache and its curves; NULL is a no-op. */
-void mo_curve_cache_free(mo_curve_cache *cache);
-
-/**
- * Freeze the cache: later lookups never load, so several threads may share
- * it.  A curve not yet loaded is then an MO_ESCENE error.
- */
-void mo_curve_cache_freeze(mo_curve_cache *cache);
-
-/** The curve read from path, loading it on first use (unless frozen). */
-int mo_curve_cache_get(mo_curve_cache *cache, const char *path, const char *name,
-                       const mo_curve **out, mo_error *err);
-
-/**
- * Path of the shipped curve file for an actuator type, looked up in order:
- * <scene dir>/actuators/, $MORPHO_ACTUATORS/, <source tree>/problems/actuators/.
- * Returns MO_OK and fills buf, or MO_ESCENE with the places searched.
- */
-int mo_find_type_curve(const char *scene_dir, const char *type, char *buf, size_t len,
-                       mo_error *err);
+/** Default inner gas volume of an actuator at dv = 0 (fidelity level 3), m^3. */
+#define MO_UNPRESSURISED_VOLUME_DEFAULT 0.5e-6
+/** Default length of a cilium segment or array actuator, and array spacing, m. */
+#define MO_SEGMENT_LENGTH_DEFAULT 0.040
+/** Default channel height of the cilium's net-flow estimate, m. */
+#define MO_CHANNEL_HEIGHT_DEFAULT 0.1
 
 /* ---- spec elements ---------------------------------------------------------- */
 
@@ -184,6 +164,19 @@ int mo_spec_load(const char *path, mo_curve_cache *cache, mo_spec **out,
  */
 int mo_spec_from_json(json_t *root, const char *file, const mo_jsonloc *locator,
                       mo_curve_cache *cache, mo_spec **out, mo_error *err);
+
+/** The same, with the folder relative curve files are read from (NULL: the file's). */
+int mo_spec_from_tree(json_t *root, const char *file, const char *dir, const mo_jsonloc *locator, mo_curve_cache *cache,
+                      mo_spec **out, mo_error *err);
+
+/**
+ * Parse JSON text (len bytes) into a tree and its position index; a syntax
+ * error is MO_ESCENE at origin:line:col.
+ */
+int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t **root, mo_jsonloc **loc, mo_error *err);
+
+/** Read and parse a scene file (at most MO_MAX_INPUT_BYTES, a regular file). */
+int mo_json_load_file(const char *path, json_t **root, mo_jsonloc **loc, mo_error *err);
 
 /** Free a spec; NULL is a no-op. */
 void mo_spec_free(mo_spec *spec);

@@ -64,8 +64,12 @@ static char *dup_str(const char *s) {
   return d;
 }
 
-void mo_curve_free(mo_curve *c) {
-  if (!c) return;
+const mo_curve *mo_curve_retain(const mo_curve *c) {
+  if (c) __atomic_add_fetch(&((mo_curve *)c)->refs, 1, __ATOMIC_RELAXED);
+  return c;
+}
+
+static void curve_destroy(mo_curve *c) {
   if (c->ip) gsl_interp_free(c->ip);
   if (c->ik) gsl_interp_free(c->ik);
   free(c->v);
@@ -75,6 +79,11 @@ void mo_curve_free(mo_curve *c) {
   free(c->name);
   free(c->path);
   free(c);
+}
+
+void mo_curve_free(const mo_curve *cc) {
+  mo_curve *c = (mo_curve *)cc;
+  if (c && __atomic_sub_fetch(&c->refs, 1, __ATOMIC_ACQ_REL) == 0) curve_destroy(c);
 }
 
 /* Extrapolation slope at an end: the spline's end derivative, unless it is
@@ -127,6 +136,7 @@ int mo_curve_make(const char *name, int n, const double *v, const double *p,
   }
   mo_curve *c = calloc(1, sizeof *c);
   if (!c) return mo_fail(err, MO_ENOMEM, "%s: out of memory", name);
+  c->refs = 1;
   c->n = n;
   c->name = dup_str(name);
   c->path = dup_str("");

@@ -22,7 +22,7 @@
 
 #include <gsl/gsl_interp.h>
 
-#include "morpho/status.h"
+#include "base/error.h"
 
 /** One rising branch of a PV curve. */
 typedef struct mo_branch {
@@ -31,8 +31,13 @@ typedef struct mo_branch {
   double p_lo, p_hi;  /**< pressure range, Pa (+-INFINITY if extrapolated) */
 } mo_branch;
 
-/** An immutable actuator curve (build once, share between threads). */
+/**
+ * An immutable actuator curve (build once, share between threads).  It is
+ * reference-counted: the curve cache and every model that uses it hold a
+ * reference, so a model outlives the scene it was compiled from.
+ */
 typedef struct mo_curve {
+  int refs;            /**< references (atomic); the curve is freed at 0 */
   char *name;          /**< type name or file name, for messages */
   char *path;          /**< file it was read from ("" if built in memory) */
   int n;               /**< number of knots (>= 3) */
@@ -64,8 +69,11 @@ int mo_curve_load(const char *path, const char *name, mo_curve **out, mo_error *
 int mo_curve_make(const char *name, int n, const double *v, const double *p,
                   const double *kappa, mo_curve **out, mo_error *err);
 
-/** Free a curve; NULL is a no-op. */
-void mo_curve_free(mo_curve *c);
+/** Take another reference (thread-safe); returns c. */
+const mo_curve *mo_curve_retain(const mo_curve *c);
+
+/** Drop a reference, freeing the curve with the last one; NULL is a no-op. */
+void mo_curve_free(const mo_curve *c);
 
 /** p(v) and dp/dv (either output may be NULL).  acc may be NULL. */
 void mo_curve_pressure(const mo_curve *c, gsl_interp_accel *acc, double v, double *p,

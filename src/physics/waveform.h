@@ -12,7 +12,8 @@
 #ifndef MORPHO_WAVEFORM_H
 #define MORPHO_WAVEFORM_H
 
-#include "morpho/status.h"
+#include "base/error.h"
+#include "morpho/scene.h" /* mo_trapezoid_def */
 
 /** An immutable periodic piecewise-linear signal. */
 typedef struct mo_waveform {
@@ -22,13 +23,6 @@ typedef struct mo_waveform {
   double period;  /**< T = t[n-1] - t[0], s */
   double delay;   /**< time shift, s */
 } mo_waveform;
-
-/** Trapezoid parameters: low -> high in `rise`, hold, back in `fall`, rest. */
-typedef struct mo_trapezoid_def {
-  double low, high;               /**< Pa */
-  double rise, hold, fall, rest;  /**< s (zero-length phases are dropped) */
-  double delay;                   /**< s */
-} mo_trapezoid_def;
 
 /** Defaults: low 0, high 0, all durations 0, no delay. */
 mo_trapezoid_def mo_trapezoid_default(void);

@@ -1,4 +1,4 @@
-/* plot.c: gnuplot rendering (see report/plot.h). */
+/* report/plot.c: gnuplot rendering (see report/plot.h). */
 #include "report/plot.h"
 
 #include <errno.h>
@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "base/fsutil.h"
+#include "base/hooks.h"
 
 int mo_plot_available(void) {
   const char *path = getenv("PATH");
@@ -27,7 +28,7 @@ int mo_plot_available(void) {
   return 0;
 }
 
-int mo_plot(const char *png_path, int width, int height, const char *script, mo_error *err) {
+int mo_plot(const char *png_path, int width, int height, const char *script, const mo_hooks *hooks, mo_error *err) {
   if (!mo_plot_available()) return mo_fail(err, MO_EPLOT, "gnuplot not found on PATH: %s skipped", png_path);
   char dir[4096], base[1024];
   const char *slash = strrchr(png_path, '/');
@@ -115,7 +116,11 @@ int mo_plot(const char *png_path, int width, int height, const char *script, mo_
       if (*q == '\n') *q = ' ';
     return mo_fail(err, MO_EPLOT, "%s: gnuplot failed: %s", png_path, *msg ? msg : "no output");
   }
-  if (used) fprintf(stderr, "gnuplot (%s): %s", base, log);
+  if (used) {
+    for (char *q = log; *q; ++q)
+      if (*q == '\n') *q = ' ';
+    mo_log(hooks, MO_LOG_WARNING, "gnuplot (%s): %s", base, log);
+  }
   if (rename(img.tmp, img.path) != 0) {
     mo_afile_abort(&img);
     return mo_fail(err, MO_EIO, "%s: cannot rename into place (%s)", png_path, strerror(errno));

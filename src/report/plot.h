@@ -11,7 +11,8 @@
 #ifndef MORPHO_PLOT_H
 #define MORPHO_PLOT_H
 
-#include "morpho/status.h"
+#include "base/error.h"
+#include "morpho/hooks.h"
 
 /** True if a gnuplot executable is on PATH. */
 int mo_plot_available(void);
@@ -19,7 +20,8 @@ int mo_plot_available(void);
 /**
  * Render script into png_path at width x height pixels.  The script runs in
  * the directory of png_path (data files are referenced relative to it).
+ * What gnuplot prints on success (its warnings) goes to hooks' log.
  */
-int mo_plot(const char *png_path, int width, int height, const char *script, mo_error *err);
+int mo_plot(const char *png_path, int width, int height, const char *script, const mo_hooks *hooks, mo_error *err);
 
 #endif

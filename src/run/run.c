@@ -1,18 +1,17 @@
-/* run.c: the shared scene pipeline (see run/run.h). */
+/* run/run.c: the shared scene pipeline (see run/run.h). */
 #include "run/run.h"
 
 #include <stdio.h>
 #include <string.h>
 
-#include "lab/fidelity.h"
-#include "base/fsutil.h"
-#include "report/output.h"
 #include "engine/sim.h"
+#include "run/fidelity.h"
+#include "report/result.h"
 
 mo_run_opts mo_run_opts_default(void) {
   mo_run_opts o;
   memset(&o, 0, sizeof o);
-  o.level = -2;
+  o.level = MO_LEVEL_SCENE;
   return o;
 }
 
@@ -24,69 +23,85 @@ void mo_run_apply(mo_spec *spec, const mo_run_opts *o) {
   if (o->samples > 0) spec->sim.samples = o->samples;
   if (o->analysis_samples > 0) spec->sim.analysis_samples = o->analysis_samples;
   if (o->fixed_step > 0.0) spec->sim.fixed_step = o->fixed_step;
-  if (o->level >= -1) spec->sim.model_level = o->level;
+  if (o->level != MO_LEVEL_SCENE) spec->sim.model_level = o->level;
 }
 
-int mo_run_load(mo_run *r, const char *path, const mo_run_opts *o, mo_curve_cache *cache,
-                mo_error *err) {
+int mo_run_load_scene(mo_run *r, mo_scene *scene, const mo_run_opts *o, mo_error *err) {
   memset(r, 0, sizeof *r);
-  if (cache) {
-    r->cache = cache;
-  } else {
-    r->cache = mo_curve_cache_make();
-    r->own_cache = 1;
-    if (!r->cache) return mo_fail(err, MO_ENOMEM, "out of memory");
-  }
-  int st = mo_spec_load(path, r->cache, &r->spec, &r->loc, err);
+  r->scene = scene;
+  int st = mo_scene_spec(scene, &r->spec, err);
   if (st != MO_OK) return st;
   mo_run_apply(r->spec, o);
-  if ((st = mo_model_compile(r->spec, &r->model, err)) != MO_OK) return st;
+  if ((st = mo_model_build(r->spec, MO_LEVEL_SCENE, &r->model, err)) != MO_OK) return st;
   return mo_data_make(r->model, &r->data, err);
+}
+
+int mo_run_load(mo_run *r, const char *path, const mo_run_opts *o, mo_error *err) {
+  memset(r, 0, sizeof *r);
+  mo_scene *scene = NULL;
+  int st = mo_scene_load(path, &scene, err);
+  if (st != MO_OK) return st;
+  st = mo_run_load_scene(r, scene, o, err);
+  r->scene = scene;
+  r->own_scene = 1;
+  return st;
+}
+
+/* "model": "auto": choose the level and recompile at it. */
+static int choose_level(mo_run *r, mo_error *err) {
+  mo_fidelity F;
+  int st = mo_fidelity_run(r->spec, r->spec->sim.auto_tol, &F, err);
+  if (st != MO_OK) return st;
+  mo_model *m = NULL;
+  if ((st = mo_model_build(r->spec, F.chosen, &m, err)) != MO_OK) return st;
+  mo_hooks hooks = r->data->hooks;
+  mo_data_free(r->data);
+  r->data = NULL;
+  mo_model_free(r->model);
+  r->model = m;
+  if ((st = mo_data_make(m, &r->data, err)) != MO_OK) return st;
+  mo_data_set_hooks(r->data, &hooks);
+  snprintf(r->model_note, sizeof r->model_note, "model \"auto\": %s", F.why);
+  return MO_OK;
 }
 
 int mo_run_exec(mo_run *r, mo_error *err) {
   int st;
   r->model_note[0] = '\0';
-  if (r->spec->sim.model_level == -1) {
-    mo_fidelity F;
-    if ((st = mo_fidelity_run(r->spec, r->spec->sim.auto_tol, &F, err)) != MO_OK) return st;
-    mo_model *m = NULL;
-    if ((st = mo_model_compile_level(r->spec, F.chosen, &m, err)) != MO_OK) return st;
-    mo_data_free(r->data);
-    r->data = NULL;
-    mo_model_free(r->model);
-    r->model = m;
-    if ((st = mo_data_make(m, &r->data, err)) != MO_OK) return st;
-    snprintf(r->model_note, sizeof r->model_note, "model \"auto\": %s", F.why);
-  }
-  st = mo_simulate(r->model, r->data, err);
-  if (st != MO_OK) return st;
+  if (r->spec->sim.model_level == -1 && (st = choose_level(r, err)) != MO_OK) return st;
+  if ((st = mo_simulate(r->model, r->data, err)) != MO_OK) return st;
   mo_metrics_free(r->metrics);
   r->metrics = NULL;
-  return mo_analyze(r->model, r->data, &r->metrics, err);
+  mo_result_free(r->result);
+  r->result = NULL;
+  if ((st = mo_metrics_compute(r->model, r->data, &r->metrics, err)) != MO_OK) return st;
+  return mo_result_make(r->model, r->data, r->metrics, r->model_note, &r->result, err);
 }
 
-int mo_run_write(const mo_run *r, const char *dir, mo_error *err) {
-  int st = mo_mkdirs(dir, err);
-  if (st != MO_OK) return st;
-  char path[4096];
-  json_t *sum = mo_summary_json(r->model, r->data, r->metrics);
-  if (!sum) return mo_fail(err, MO_ENOMEM, "out of memory");
-  if (r->model_note[0]) json_object_set_new(sum, "model_choice", json_string(r->model_note));
-  snprintf(path, sizeof path, "%s/summary.json", dir);
-  st = mo_write_json(path, sum, err);
-  json_decref(sum);
-  if (st != MO_OK) return st;
-  snprintf(path, sizeof path, "%s/timeseries.csv", dir);
-  return mo_write_timeseries(path, r->model, r->data, err);
-}
+int mo_run_write(const mo_run *r, const char *dir, mo_error *err) { return mo_result_write(r->result, dir, err); }
 
 void mo_run_free(mo_run *r) {
+  mo_result_free(r->result);
   mo_metrics_free(r->metrics);
   mo_data_free(r->data);
   mo_model_free(r->model);
-  mo_spec_free(r->spec);
-  mo_jsonloc_free(r->loc);
-  if (r->own_cache) mo_curve_cache_free(r->cache);
+  if (r->own_scene) mo_scene_free(r->scene);
   memset(r, 0, sizeof *r);
+}
+
+int mo_simulate_scene(mo_scene *scene, const mo_hooks *hooks, mo_result **out, mo_error *err) {
+  *out = NULL;
+  if (!scene) return mo_fail(err, MO_EARG, "mo_simulate_scene: no scene given");
+  mo_run r;
+  int st = mo_run_load_scene(&r, scene, NULL, err);
+  if (st == MO_OK) {
+    mo_data_set_hooks(r.data, hooks);
+    st = mo_run_exec(&r, err);
+  }
+  if (st == MO_OK) {
+    *out = r.result;
+    r.result = NULL;
+  }
+  mo_run_free(&r);
+  return st;
 }

@@ -3,17 +3,21 @@
  *
  * The pipeline every command shares: scene file -> spec -> model (with
  * command-line overrides applied to the spec's simulate block) -> data ->
- * mo_simulate -> mo_analyze -> summary.json and timeseries.csv.
+ * mo_simulate -> metrics -> result (summary.json and timeseries.csv).
+ * With "model": "auto" the fidelity level is chosen before the run
+ * (run/fidelity.h).  mo_simulate_scene (morpho/simulate.h) is this
+ * pipeline on a caller's scene.
  */
-#ifndef MORPHO_RUN_H
-#define MORPHO_RUN_H
+#ifndef MORPHO_RUN_RUN_H
+#define MORPHO_RUN_RUN_H
 
 #include "analysis/analysis.h"
+#include "base/error.h"
 #include "engine/data.h"
-#include "base/jsonloc.h"
 #include "engine/model.h"
-#include "load/spec.h"
-#include "morpho/status.h"
+#include "load/scene.h"
+#include "morpho/hooks.h"
+#include "morpho/result.h"
 
 /** Overrides of the scene's simulate settings (0 / NULL: keep the scene's). */
 typedef struct mo_run_opts {
@@ -22,7 +26,7 @@ typedef struct mo_run_opts {
   int samples;          /**< timeseries points */
   int analysis_samples; /**< analysis points */
   double fixed_step;    /**< step of fixed-step methods, s */
-  int level;            /**< fidelity level override (-2: keep the scene's) */
+  int level;            /**< fidelity level override (MO_LEVEL_SCENE: keep the scene's) */
 } mo_run_opts;
 
 /** Defaults: no overrides. */
@@ -30,30 +34,26 @@ mo_run_opts mo_run_opts_default(void);
 
 /** Everything one run owns. */
 typedef struct mo_run {
-  mo_curve_cache *cache; /**< curves (owned unless borrowed) */
-  int own_cache;
-  mo_jsonloc *loc;       /**< positions in the scene text */
-  mo_spec *spec;         /**< the scene */
+  mo_scene *scene;       /**< the scene (owned unless borrowed) */
+  int own_scene;
+  mo_spec *spec;         /**< its checked spec, with the overrides applied (owned by the scene) */
   mo_model *model;       /**< compiled model */
-  mo_data *data;         /**< simulation state */
+  mo_data *data;         /**< simulation state; its hooks are the run's */
   mo_metrics *metrics;   /**< metrics after mo_run_exec */
+  mo_result *result;     /**< the result after mo_run_exec */
   char model_note[600];  /**< with "model": "auto": the level chosen and why ("" otherwise) */
 } mo_run;
 
 /** Apply overrides to a spec's simulate block. */
 void mo_run_apply(mo_spec *spec, const mo_run_opts *o);
 
-/**
- * Load and compile a scene (cache may be NULL: the run makes its own).
- * Input errors return MO_ESCENE/MO_ECURVE.
- */
-int mo_run_load(mo_run *r, const char *path, const mo_run_opts *o, mo_curve_cache *cache,
-                mo_error *err);
+/** Load and compile a scene file.  Input errors return MO_ESCENE/MO_ECURVE. */
+int mo_run_load(mo_run *r, const char *path, const mo_run_opts *o, mo_error *err);
 
-/**
- * Simulate and analyse.  With "model": "auto" the fidelity ladder
- * (lab/fidelity.h) runs first and the run uses the level it chooses.
- */
+/** The same for a scene the caller owns (it must outlive the run). */
+int mo_run_load_scene(mo_run *r, mo_scene *scene, const mo_run_opts *o, mo_error *err);
+
+/** Simulate, analyse and make the result (choosing the level first for "auto"). */
 int mo_run_exec(mo_run *r, mo_error *err);
 
 /** Write summary.json and timeseries.csv into dir (created if needed). */

@@ -9,7 +9,7 @@
 #include <string.h>
 
 #include "physics/curve.h"
-#include "lab/fidelity.h"
+#include "run/fidelity.h"
 #include "engine/system.h"
 #include "base/fsutil.h"
 #include "engine/steppers/method.h"
@@ -20,7 +20,6 @@
 /* ---- FIDELITY.md ---------------------------------------------------------------- */
 
 static const char *fid_scenes[] = {"fig3-config1", "fig3-config2", "fig3-config3", "fig3-config4", "fig4-metachrony"};
-static const char *level_name[4] = {"0 quasi-static", "1 incompressible (paper)", "2 regime-aware tubes", "3 compressible gas"};
 
 static int load_spec(mo_repro *R, const char *scene, mo_spec **spec, mo_jsonloc **loc, mo_error *err) {
   char path[4096];
@@ -68,13 +67,13 @@ int mo_repro_fidelity(mo_repro *R, mo_error *err) {
       mo_sb_printf(&b, "## %s\n\n| level | headline metrics | change | cycles | wall | largest Reynolds number per restrictor |\n"
                        "|---|---|---|---|---|---|\n",
                    fid_scenes[i]);
-      for (int lv = 0; lv < 4; ++lv) {
+      for (int lv = 0; lv < MO_LEVEL_COUNT; ++lv) {
         const mo_level_result *L = &F.lv[lv];
         if (!L->ok) {
-          mo_sb_printf(&b, "| %s | not available: %s | | | | |\n", level_name[lv], L->msg);
+          mo_sb_printf(&b, "| %d %s | not available: %s | | | | |\n", lv, mo_fidelity_level_name(lv), L->msg);
           continue;
         }
-        mo_sb_printf(&b, "| %s | ", level_name[lv]);
+        mo_sb_printf(&b, "| %d %s | ", lv, mo_fidelity_level_name(lv));
         metric_text(L, &b);
         if (lv > 0 && F.lv[lv - 1].ok)
           mo_sb_printf(&b, " | %.2g %% | ", 100.0 * mo_fidelity_diff(L, &F.lv[lv - 1]));
@@ -225,7 +224,7 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
                MO_METHOD_COUNT);
   int st = MO_OK;
   mo_wp_options o = mo_wp_options_default();
-  o.quiet = R->quiet;
+  o.hooks = R->hooks;
   const double targets[3] = {1e-3, 1e-5, 1e-7};
   for (size_t i = 0; st == MO_OK && i < sizeof wp_scenes / sizeof wp_scenes[0]; ++i) {
     char path[4096], dir[4096];
@@ -315,8 +314,9 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
     mo_sb_printf(&b, "## Stability where methods fail\n\n");
     char data[4096];
     snprintf(data, sizeof data, "%s/../tests/data", R->problems);
-    if (!mo_is_dir(data)) snprintf(data, sizeof data, "%s/tests/data", MORPHO_SOURCE_DIR);
-    st = mo_stability_run(R->problems, data, &b, R->quiet, err);
+    if (!mo_is_dir(data))
+      st = mo_fail(err, MO_EARG, "%s: not a folder: the stability experiments read the test scenes in tests/data/ beside problems/", data);
+    if (st == MO_OK) st = mo_stability_run(R->problems, data, &b, &R->hooks, err);
     mo_sb_printf(&b, "\nThe claims of experiments 1, 4, 5, 6 and 7 are pinned by `tests/test_stability.c`, those of 2 and "
                      "3 by `tests/test_methods.c` (the stability limit and the observed orders).\n");
   }

@@ -15,7 +15,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/hooks.h"
 #include "cli/args.h"
+#include "cli/cli.h"
+#include "cli/console.h"
 #include "base/fsutil.h"
 #include "physics/kinematics.h"
 #include "report/plot.h"
@@ -42,19 +45,19 @@ static const double paper_speed_inf = 23.0, paper_speed_def = 53.0;   /* mm/s */
 static const double paper_phase_inf = 0.19, paper_phase_def = 0.08;   /* pi rad */
 
 void mo_repro_note(mo_repro *R, const char *fmt, ...) {
-  if (R->quiet) return;
+  char line[2048];
   va_list ap;
   va_start(ap, fmt);
-  vfprintf(stderr, fmt, ap);
+  vsnprintf(line, sizeof line, fmt, ap);
   va_end(ap);
-  fputc('\n', stderr);
+  mo_log(&R->hooks, MO_LOG_INFO, "%s", line);
 }
 
 int mo_repro_plot(mo_repro *R, const char *name, int w, int h, const char *script, mo_error *err) {
   char path[4096];
   snprintf(path, sizeof path, "%s/%s", R->results, name);
   if (!R->plots) return MO_OK;
-  int st = mo_plot(path, w, h, script, err);
+  int st = mo_plot(path, w, h, script, &R->hooks, err);
   if (st == MO_EPLOT && !mo_plot_available()) {
     /* only a missing gnuplot is a notice; a failing script is an error */
     mo_repro_note(R, "notice: %s", err->msg);
@@ -69,7 +72,7 @@ int mo_repro_run_scene(mo_repro *R, const char *scene, const mo_run_opts *o, int
                        mo_error *err) {
   char path[4096];
   snprintf(path, sizeof path, "%s/%s.json", R->problems, scene);
-  int st = mo_run_load(run, path, o, R->cache, err);
+  int st = mo_run_load(run, path, o, err);
   if (st == MO_OK) st = mo_run_exec(run, err);
   if (st == MO_OK && write) {
     char dir[4096];
@@ -166,14 +169,14 @@ static int part_fig3(mo_repro *R, mo_error *err) {
       mo_run r2;
       char path[4096];
       snprintf(path, sizeof path, "%s/%s.json", R->problems, fig3[i].scene);
-      st = mo_run_load(&r2, path, &o, R->cache, err);
+      st = mo_run_load(&r2, path, &o, err);
       if (st == MO_OK) {
         mo_model_free(r2.model);
         r2.model = NULL;
         mo_data_free(r2.data);
         r2.data = NULL;
         r2.spec->sim.snap_path_points = 64;
-        st = mo_model_compile(r2.spec, &r2.model, err);
+        st = mo_model_build(r2.spec, MO_LEVEL_SCENE, &r2.model, err);
         if (st == MO_OK) st = mo_data_make(r2.model, &r2.data, err);
         if (st == MO_OK) st = mo_run_exec(&r2, err);
         if (st == MO_OK) R->area_traced[i] = r2.metrics->area;
@@ -401,86 +404,108 @@ static int part_report(mo_repro *R, mo_error *err) {
 
 /* ---- the command ------------------------------------------------------------- */
 
-static const char *reproduce_help =
-    "usage: morpho reproduce [options]\n"
-    "\n"
-    "Run every scene of the reproduction in problems/ and regenerate results/:\n"
-    "per-scene summary.json and timeseries.csv, the figures (PNG, via gnuplot;\n"
-    "skipped with a notice if gnuplot is missing) and REPRODUCTION.md.\n"
-    "\n"
-    "options:\n"
-    "  --problems DIR   scenes and actuator curves (default problems)\n"
-    "  --results DIR    output folder (default results)\n"
-    "  --only PART      run one part: curves, fig3, fig4, s5, optimise, fidelity,\n"
-    "                   precision (repeatable;\n"
-    "                   s5 and optimise need fig3, REPRODUCTION.md needs fig3 and fig4)\n"
-    "  --no-plots       skip the figures\n"
-    "  --quiet          no progress notes\n"
-    "  --help           this text\n";
+/* X(name, function, bit, what it makes).  A part's prerequisites (bits) are in
+ * part_needs below; "optimise" is accepted for "optimize". */
+#define MO_PART_LIST(X)                                                                      \
+  X(curves, part_curves, "Figure 2A: the actuator curves")                                 \
+  X(fig3, part_fig3, "Figure 3: swept areas of configurations 1-4")                       \
+  X(fig4, part_fig4, "Figure 4: the metachronal array")                                    \
+  X(s5, mo_repro_s5, "Figure S5: swept area against the restrictor bore")                 \
+  X(optimize, mo_repro_optimise, "OPTIMISATION.md: the three searches")                   \
+  X(fidelity, mo_repro_fidelity, "FIDELITY.md: the model-fidelity ladder")                \
+  X(precision, mo_repro_precision, "WORK-PRECISION.md: speed against accuracy, stability")
+
+enum {
+#define MO_PART_ENUM(name, fn, what) PART_##name,
+  MO_PART_LIST(MO_PART_ENUM)
+#undef MO_PART_ENUM
+  PART_COUNT
+};
 
 typedef struct part {
   const char *name;
   int (*fn)(mo_repro *R, mo_error *err);
+  const char *what;
+  unsigned needs; /* bits of the parts it builds on */
 } part;
 
-static const part parts[] = {
-    {"curves", part_curves},
-    {"fig3", part_fig3},
-    {"fig4", part_fig4},
-    {"s5", mo_repro_s5},
-    {"optimise", mo_repro_optimise},
-    {"fidelity", mo_repro_fidelity},
-    {"precision", mo_repro_precision},
+static const part parts[PART_COUNT] = {
+#define MO_PART_ENTRY(name, fn, what) {#name, fn, what, 0},
+    MO_PART_LIST(MO_PART_ENTRY)
+#undef MO_PART_ENTRY
 };
 
+/* s5 needs fig3's areas; the searches compare with fig3 and s5 */
+static unsigned part_needs(int i) {
+  if (i == PART_s5) return 1u << PART_fig3;
+  if (i == PART_optimize) return (1u << PART_fig3) | (1u << PART_s5);
+  return 0;
+}
+
+static const char *const part_names[] = {
+#define MO_PART_NAME(name, fn, what) #name,
+    MO_PART_LIST(MO_PART_NAME) "optimise", NULL
+#undef MO_PART_NAME
+};
+
+/* The parts to run: those named (all if none), with what they build on. */
+static unsigned wanted_parts(const char *const *only, int nonly) {
+  unsigned want = 0;
+  for (int i = 0; i < PART_COUNT; ++i) {
+    int named = nonly == 0;
+    for (int k = 0; k < nonly; ++k)
+      named |= !strcmp(only[k], parts[i].name) || (i == PART_optimize && !strcmp(only[k], "optimise"));
+    if (named) want |= 1u << i;
+  }
+  for (int i = PART_COUNT; i-- > 0;)
+    if (want & (1u << i)) want |= part_needs(i);
+  return want;
+}
+
+static int run_parts(mo_repro *R, unsigned want, mo_error *err) {
+  int st = MO_OK;
+  for (int i = 0; st == MO_OK && i < PART_COUNT; ++i) {
+    if (!(want & (1u << i))) continue;
+    mo_repro_note(R, "reproduce: part %s (%s)", parts[i].name, parts[i].what);
+    st = parts[i].fn(R, err);
+  }
+  unsigned figures = (1u << PART_fig3) | (1u << PART_fig4);
+  if (st == MO_OK && (want & figures) == figures) st = part_report(R, err);
+  return st;
+}
+
 int mo_cmd_reproduce(int argc, char **argv) {
-  mo_args A;
-  mo_args_init(&A, "reproduce", argc, argv);
   mo_repro R;
   memset(&R, 0, sizeof R);
   R.problems = "problems";
   R.results = "results";
   R.plots = 1;
   const char *only[16];
-  int nonly = 0;
-  mo_error err;
-  int st = MO_OK;
-  while (st == MO_OK && mo_args_more(&A)) {
-    if (mo_args_is(&A, "--help")) {
-      fputs(reproduce_help, stdout);
-      return 0;
-    } else if (mo_args_is(&A, "--quiet")) {
-      mo_args_skip(&A);
-      R.quiet = 1;
-    } else if (mo_args_is(&A, "--no-plots")) {
-      mo_args_skip(&A);
-      R.plots = 0;
-    } else if (mo_args_is(&A, "--problems")) {
-      st = mo_args_string(&A, &R.problems, &err);
-    } else if (mo_args_is(&A, "--results")) {
-      st = mo_args_string(&A, &R.results, &err);
-    } else if (mo_args_is(&A, "--only")) {
-      const char *v;
-      int pos = A.i + A.offset;
-      st = mo_args_string(&A, &v, &err);
-      if (st == MO_OK) {
-        int ok = 0;
-        for (size_t i = 0; i < sizeof parts / sizeof parts[0]; ++i) ok |= !strcmp(parts[i].name, v);
-        if (!ok) st = mo_fail(&err, MO_EARG, "morpho reproduce: argv[%d]: --only: unknown part '%s', expected curves, fig3, fig4, s5, optimise, fidelity or precision", pos, v);
-        else if (nonly < 16) only[nonly++] = v;
-      }
-    } else {
-      const char *dummy = NULL;
-      st = mo_args_positional(&A, &dummy, &err);
-      if (st == MO_OK) st = mo_fail(&err, MO_EARG, "morpho reproduce: argv[%d]: unexpected argument '%s', expected options only", A.i + A.offset - 1, dummy);
-    }
-  }
-  if (st == MO_OK && !mo_is_dir(R.problems))
-    st = mo_fail(&err, MO_EARG, "morpho reproduce: --problems: '%s' is not a folder, expected the problems/ folder (run from the source tree or pass --problems)", R.problems);
-  if (st != MO_OK) {
-    fprintf(stderr, "%s\n", err.msg);
+  int nonly = 0, quiet = 0, no_plots = 0;
+  const mo_opt opts[] = {
+      {"--problems", MO_OPT_STRING, &R.problems, "DIR", "scenes and actuator curves (default problems)", 0, 0, NULL, NULL},
+      {"--results", MO_OPT_STRING, &R.results, "DIR", "output folder (default results)", 0, 0, NULL, NULL},
+      {"--only", MO_OPT_LIST, only, "PART", "run this part, and the parts it builds on (repeatable)", 0, 16, part_names, &nonly},
+      {"--no-plots", MO_OPT_FLAG, &no_plots, NULL, "skip the figures", 0, 0, NULL, NULL},
+      {"--quiet", MO_OPT_FLAG, &quiet, NULL, "no progress notes", 0, 0, NULL, NULL},
+  };
+  const mo_command cmd = {"reproduce", NULL, 0, NULL,
+                          "Run every scene of the reproduction in problems/ and regenerate results/:\n"
+                          "per-scene summary.json and timeseries.csv, the figures (PNG, via gnuplot;\n"
+                          "skipped with a notice if gnuplot is missing) and the reports.  s5 builds on\n"
+                          "fig3, optimize on fig3 and s5; REPRODUCTION.md is written when fig3 and fig4 run.",
+                          opts, (int)(sizeof opts / sizeof opts[0]), 2};
+  int rc = mo_args_take(&cmd, argc, argv);
+  if (rc >= 0) return rc;
+  if (!mo_is_dir(R.problems)) {
+    fprintf(stderr, "morpho reproduce: --problems: '%s' is not a folder, expected the problems/ folder (run from the source tree or pass --problems)\n", R.problems);
     return 2;
   }
+  mo_error err;
+  int st;
+  R.plots = !no_plots;
+  mo_console con;
+  R.hooks = mo_console_start(&con, quiet);
   R.cache = mo_curve_cache_make();
   if (!R.cache) {
     fprintf(stderr, "morpho reproduce: out of memory\n");
@@ -491,33 +516,12 @@ int mo_cmd_reproduce(int argc, char **argv) {
     mo_repro_note(&R, "notice: gnuplot not found on PATH: figures are skipped (install gnuplot-nox)");
     R.plots = 0;
   }
-  /* a part needs the parts before it that it builds on */
-  int want[sizeof parts / sizeof parts[0]] = {0};
-  size_t npart = sizeof parts / sizeof parts[0];
-  for (size_t i = 0; i < npart; ++i) {
-    want[i] = nonly == 0;
-    for (int k = 0; k < nonly; ++k) want[i] |= !strcmp(only[k], parts[i].name);
-  }
-  for (size_t i = npart; i-- > 0;) {
-    if (!want[i]) continue;
-    for (size_t j = 0; j < npart; ++j) {
-      int needs = (!strcmp(parts[i].name, "optimise") && (!strcmp(parts[j].name, "s5") || !strcmp(parts[j].name, "fig3"))) ||
-                  (!strcmp(parts[i].name, "s5") && !strcmp(parts[j].name, "fig3"));
-      if (needs) want[j] = 1;
-    }
-  }
-  int ran_fig = 0;
-  for (size_t i = 0; st == MO_OK && i < npart; ++i) {
-    if (!want[i]) continue;
-    st = parts[i].fn(&R, &err);
-    if (!strcmp(parts[i].name, "fig3") || !strcmp(parts[i].name, "fig4")) ran_fig |= 1 << (parts[i].name[3] - '3');
-  }
-  if (st == MO_OK && ran_fig == 3) st = part_report(&R, &err);
+  if (st == MO_OK) st = run_parts(&R, wanted_parts(only, nonly), &err);
   for (int i = 0; i < R.nextra; ++i) mo_sb_free(&R.extra[i]);
   mo_curve_cache_free(R.cache);
   if (st != MO_OK) {
     fprintf(stderr, "morpho reproduce: %s\n", err.msg);
-    return mo_status_is_input(st) ? 2 : 1;
+    return mo_cli_exit_code(st);
   }
   return 0;
 }

@@ -12,15 +12,16 @@
 
 #include "run/run.h"
 #include "load/spec.h"
-#include "morpho/status.h"
+#include "base/error.h"
 #include "base/strbuf.h"
+#include "morpho/hooks.h"
 
 /** State shared by the parts of one reproduction. */
 typedef struct mo_repro {
   const char *problems;    /**< scenes and curves folder */
   const char *results;     /**< output folder */
   int plots;               /**< render figures */
-  int quiet;               /**< no progress notes */
+  mo_hooks hooks;          /**< the console (progress notes unless --quiet) */
   mo_curve_cache *cache;   /**< curves shared by all runs */
   double area[4];          /**< swept areas of configurations 1-4, m^2 */
   double area_traced[4];   /**< the same with snaps traced through their volumes */
@@ -47,10 +48,7 @@ typedef struct mo_repro {
   mo_strbuf extra[4];
 } mo_repro;
 
-/** `morpho reproduce ARGS`; returns the exit status. */
-int mo_cmd_reproduce(int argc, char **argv);
-
-/** Progress note on stderr (unless quiet). */
+/** A progress note (MO_LOG_INFO to the console hooks). */
 void mo_repro_note(mo_repro *R, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
 /** Render a figure into results/NAME (skipped with a notice without gnuplot). */

@@ -21,9 +21,11 @@ static int run_sweep(mo_repro *R, const char *scene, const char *title, mo_sweep
   char path[4096], dir[4096];
   snprintf(path, sizeof path, "%s/%s.json", R->problems, scene);
   snprintf(dir, sizeof dir, "%s/%s", R->results, scene);
-  int st = mo_problem_load(path, 1, Pout, err);
-  if (st == MO_OK) st = mo_sweep_run(*Pout, 2, NULL, out, err);
-  if (st == MO_OK) st = mo_sweep_write(*Pout, *out, dir, R->plots ? title : "", err);
+  int st = mo_problem_load(path, MO_PROBLEM_SWEEP, Pout, err);
+  mo_sweep_options o = mo_default_sweep_options();
+  o.hooks = R->hooks;
+  if (st == MO_OK) st = mo_sweep(*Pout, &o, out, err);
+  if (st == MO_OK) st = mo_sweep_write_files(*Pout, *out, dir, R->plots ? title : "", &R->hooks, err);
   if (st == MO_OK) mo_repro_note(R, "wrote %s/sweep.csv (%d points, %.2f s on 2 threads)", dir, (*out)->npoint, (*out)->wall_s);
   return st;
 }
@@ -83,17 +85,19 @@ int mo_repro_s5(mo_repro *R, mo_error *err) {
     mo_sweep_result *F[2] = {NULL, NULL};
     char path[4096];
     snprintf(path, sizeof path, "%s/figS5-fine.json", R->problems);
-    st = mo_problem_load(path, 1, &Pf, err);
+    st = mo_problem_load(path, MO_PROBLEM_SWEEP, &Pf, err);
     const double rt[2] = {1e-6, 1e-9};
     for (int k = 0; st == MO_OK && k < 2; ++k) {
       json_t *sim = json_object_get(Pf->scene, "simulate");
       if (sim) json_object_set_new(sim, "rtol", json_real(rt[k]));
-      st = mo_sweep_run(Pf, 2, NULL, &F[k], err);
+      mo_sweep_options o = mo_default_sweep_options();
+      o.hooks = R->hooks;
+      st = mo_sweep(Pf, &o, &F[k], err);
     }
     if (st == MO_OK) {
       char dir[4096];
       snprintf(dir, sizeof dir, "%s/figS5-fine", R->results);
-      st = mo_sweep_write(Pf, F[1], dir, R->plots ? "Fine scan of the S5 peak (rtol 1e-9)" : "", err);
+      st = mo_sweep_write_files(Pf, F[1], dir, R->plots ? "Fine scan of the S5 peak (rtol 1e-9)" : "", &R->hooks, err);
     }
     if (st == MO_OK) {
       R->s5_fine_tol = 0.0;
@@ -192,11 +196,12 @@ static int run_search(mo_repro *R, const char *scene, int threads, int write, mo
   char path[4096], dir[4096];
   snprintf(path, sizeof path, "%s/%s.json", R->problems, scene);
   snprintf(dir, sizeof dir, "%s/%s", R->results, scene);
-  int st = *Pout ? MO_OK : mo_problem_load(path, 0, Pout, err);
-  mo_opt_options o = mo_opt_options_default();
+  int st = *Pout ? MO_OK : mo_problem_load(path, MO_PROBLEM_OPTIMIZE, Pout, err);
+  mo_optimize_options o = mo_default_optimize_options();
+  o.hooks = R->hooks;
   o.threads = threads;
   if (st == MO_OK) st = mo_optimize(*Pout, &o, out, err);
-  if (st == MO_OK && write) st = mo_opt_write(*Pout, *out, dir, 1, err);
+  if (st == MO_OK && write) st = mo_opt_write_files(*Pout, *out, dir, 1, &R->hooks, err);
   if (st == MO_OK)
     mo_repro_note(R, "%s: %ld evaluations in %.1f s on %d thread%s%s", scene, (*out)->evals, (*out)->wall_s, threads,
                   threads == 1 ? "" : "s", write ? " (written)" : "");
@@ -298,10 +303,10 @@ static void waveform_section(mo_repro *R, mo_strbuf *b, const char *title, const
     comb_text(P, T->comb, lab, sizeof lab);
     mo_sb_printf(b, "| %d | %s | ", i + 1, lab);
     if (flow)
-      mo_sb_printf(b, "%.2f (period %.2f s)", T->best.flow_speed * 6e4, T->best.period);
+      mo_sb_printf(b, "%.2f (period %.2f s)", T->best.metric[MO_METRIC_net_flow_speed_m_s] * 6e4, T->best.metric[MO_METRIC_period_s]);
     else
-      mo_sb_printf(b, "%.1f %%", 100.0 * T->best.area / a1);
-    mo_sb_printf(b, " | %.1f mm² | ", T->best.area * 1e6);
+      mo_sb_printf(b, "%.1f %%", 100.0 * T->best.metric[MO_METRIC_swept_area_m2] / a1);
+    mo_sb_printf(b, " | %.1f mm² | ", T->best.metric[MO_METRIC_swept_area_m2] * 1e6);
     design_text(P, T, b);
     mo_sb_printf(b, " |\n");
   }
@@ -313,13 +318,13 @@ static void waveform_section(mo_repro *R, mo_strbuf *b, const char *title, const
                  "\nThe optimum's net flow speed, %.2f mm/min, is %.0f times configuration 4's (%.2f mm/min with this "
                  "engine; the paper estimates 1.4 mm/min from its 29 %%) and %.0f times the best point of the S5 sweep "
                  "(%.2f mm/min at T = 18 s).\n",
-                 B->best.flow_speed * 6e4, B->best.flow_speed / v_c4, v_c4 * 6e4, B->best.flow_speed / v_s5, v_s5 * 6e4);
+                 B->best.metric[MO_METRIC_net_flow_speed_m_s] * 6e4, B->best.metric[MO_METRIC_net_flow_speed_m_s] / v_c4, v_c4 * 6e4, B->best.metric[MO_METRIC_net_flow_speed_m_s] / v_s5, v_s5 * 6e4);
   else
     mo_sb_printf(b,
                  "\nThe optimum sweeps %.1f mm² (%.1f %% of configuration 1): %.2f times configuration 4 (%.1f mm²) and "
                  "%.2f times the best point of the S5 sweep (%.1f mm²).\n",
-                 B->best.area * 1e6, 100.0 * B->best.area / a1, B->best.area / R->area[3], R->area[3] * 1e6,
-                 B->best.area / R->s5_best_area, R->s5_best_area * 1e6);
+                 B->best.metric[MO_METRIC_swept_area_m2] * 1e6, 100.0 * B->best.metric[MO_METRIC_swept_area_m2] / a1, B->best.metric[MO_METRIC_swept_area_m2] / R->area[3], R->area[3] * 1e6,
+                 B->best.metric[MO_METRIC_swept_area_m2] / R->s5_best_area, R->s5_best_area * 1e6);
   mo_sb_printf(b,
                "Cost: %ld evaluations (%ld failed simulations); wall time %.1f s on 1 thread, %.1f s on 2 threads "
                "(speed-up %.2f). The optimum found with 1 and with 2 threads is %s.\n\n",
@@ -334,7 +339,7 @@ static void phase_section(mo_strbuf *b, const char *scene, const mo_problem *P, 
   mo_sb_printf(b,
                "Reached: inflation %.3fπ rad, deflation %.3fπ rad (targets 0.25π, 0.25π), last/first stroke ratio "
                "%.3f (constraint >= 0.5, %s), objective %.3g. Design: ",
-               B->best.phase_inf / M_PI, B->best.phase_def / M_PI, B->best.stroke_ratio,
+               B->best.metric[MO_METRIC_phase_inflation_rad] / M_PI, B->best.metric[MO_METRIC_phase_deflation_rad] / M_PI, B->best.metric[MO_METRIC_stroke_ratio],
                B->best.c[0] <= 1e-6 ? "satisfied" : "VIOLATED", B->f_best);
   design_text(P, B, b);
   mo_sb_printf(b, ". Cost: %ld evaluations (%ld failed), %d starts, %.1f s on %d threads (%s%s).\n\n", r->evals, r->failures,
@@ -365,8 +370,8 @@ int mo_repro_optimise(mo_repro *R, mo_error *err) {
     phase_section(&b, "opt-metachrony-phase-waveform", Pw, w2);
     {
       const mo_task_result *Bp = &p2->task[p2->best], *Bw = &w2->task[w2->best];
-      double ep = fmax(fabs(Bp->best.phase_inf / M_PI - 0.25), fabs(Bp->best.phase_def / M_PI - 0.25));
-      double ew = fmax(fabs(Bw->best.phase_inf / M_PI - 0.25), fabs(Bw->best.phase_def / M_PI - 0.25));
+      double ep = fmax(fabs(Bp->best.metric[MO_METRIC_phase_inflation_rad] / M_PI - 0.25), fabs(Bp->best.metric[MO_METRIC_phase_deflation_rad] / M_PI - 0.25));
+      double ew = fmax(fabs(Bw->best.metric[MO_METRIC_phase_inflation_rad] / M_PI - 0.25), fabs(Bw->best.metric[MO_METRIC_phase_deflation_rad] / M_PI - 0.25));
       mo_sb_printf(&b,
                    "With the restrictors alone the best design found leaves the worse of the two phases %.3fπ rad "
                    "from its target; freeing the hold and the fall ramp as well brings it to %.3fπ rad. %s\n\n",

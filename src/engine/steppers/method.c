@@ -22,6 +22,22 @@ const char *mo_method_description(int m) {
 
 int mo_method_adaptive(int m) { return m >= 0 && m < MO_METHOD_COUNT && methods[m].adaptive; }
 
+static const char *const method_names[MO_METHOD_COUNT + 1] = {
+#define MO_METHOD_NAME(id, name, adaptive, desc) name,
+    MO_METHOD_LIST(MO_METHOD_NAME) NULL
+#undef MO_METHOD_NAME
+};
+
+static const char method_name_text[] =
+#define MO_METHOD_TEXT(id, name, adaptive, desc) ", " name
+    MO_METHOD_LIST(MO_METHOD_TEXT)
+#undef MO_METHOD_TEXT
+    ;
+
+const char *const *mo_method_name_list(void) { return method_names; }
+
+const char *mo_method_names(void) { return method_name_text + 2; }
+
 int mo_method_parse(const char *name) {
   for (int i = 0; i < MO_METHOD_COUNT; ++i)
     if (strcmp(methods[i].name, name) == 0) return i;

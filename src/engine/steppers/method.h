@@ -45,6 +45,12 @@ int mo_method_adaptive(int method);
 /** Method id of a name, or -1. */
 int mo_method_parse(const char *name);
 
+/** The method names as a NULL-terminated list (option choices, suggestions). */
+const char *const *mo_method_name_list(void);
+
+/** The method names, comma-separated (messages). */
+const char *mo_method_names(void);
+
 /**
  * Default relative tolerance of the adaptive methods: an order below the
  * default periodic tolerance (1e-6), so that cycle-to-cycle integration

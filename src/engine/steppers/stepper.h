@@ -14,7 +14,7 @@
 
 #include "engine/data.h"
 #include "engine/model.h"
-#include "morpho/status.h"
+#include "base/error.h"
 
 /** Operations of a stepper implementation. */
 typedef struct mo_stepper_ops {

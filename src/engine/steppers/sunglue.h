@@ -15,7 +15,7 @@
 #include <sundials/sundials_matrix.h>
 
 #include "engine/data.h"
-#include "morpho/status.h"
+#include "base/error.h"
 
 /** f(t, y) into ydot (user data: the mo_data). */
 int mo_sun_rhs(realtype t, N_Vector y, N_Vector ydot, void *data);

@@ -1,8 +1,9 @@
 /*
- * bench.c: `morpho bench` (see cli/bench.h).  Wall times are measured
- * with CLOCK_MONOTONIC around the library calls only (no file output).
+ * cli/bench/bench.c: `morpho bench` scenes and optimizer (see
+ * cli/bench/bench.h).  Wall times are measured with CLOCK_MONOTONIC around
+ * the library calls only (no file output).
  */
-#include "cli/bench.h"
+#include "cli/bench/bench.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -10,7 +11,10 @@
 #include <string.h>
 #include <time.h>
 
+#include "base/clock.h"
 #include "cli/args.h"
+#include "cli/cli.h"
+#include "cli/console.h"
 #include "base/fsutil.h"
 #include "engine/steppers/method.h"
 #include "design/optimize.h"
@@ -20,11 +24,6 @@
 #include "base/strbuf.h"
 #include "design/sweep.h"
 
-static double now_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static int cmp_d(const void *a, const void *b) {
   double x = *(const double *)a, y = *(const double *)b;
@@ -62,13 +61,13 @@ static int bench_scenes(bench_ctx *B, mo_error *err) {
     snprintf(path, sizeof path, "%s/%s.json", B->problems, paper_scenes[i]);
     mo_run r;
     mo_run_opts o = mo_run_opts_default();
-    int st = mo_run_load(&r, path, &o, NULL, err);
+    int st = mo_run_load(&r, path, &o, err);
     double *w = calloc((size_t)B->runs, sizeof *w);
     if (!w) st = mo_fail(err, MO_ENOMEM, "out of memory");
     for (int k = 0; st == MO_OK && k < B->runs; ++k) {
-      double t0 = now_s();
+      double t0 = mo_now_s();
       st = mo_simulate(r.model, r.data, err);
-      w[k] = now_s() - t0;
+      w[k] = mo_now_s() - t0;
     }
     if (st != MO_OK) {
       free(w);
@@ -105,7 +104,7 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
    * optimiser's evaluator (spec from JSON, compile, simulate, analyse) */
   mo_problem *P = NULL;
   snprintf(path, sizeof path, "%s/opt-waveform-area.json", B->problems);
-  int st = mo_problem_load(path, 0, &P, err);
+  int st = mo_problem_load(path, MO_PROBLEM_OPTIMIZE, &P, err);
   double sims_per_s = NAN;
   if (st == MO_OK) {
     mo_evaluator *E = NULL;
@@ -115,17 +114,17 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
     int comb = 1 * 3 + 1;
     mo_eval e;
     int n = 0;
-    double t0 = now_s(), t1 = t0;
+    double t0 = mo_now_s(), t1 = t0;
     while (st == MO_OK && (t1 - t0 < 3.0 || n < 20)) {
       st = mo_evaluate(E, comb, x, &e);
       ++n;
-      t1 = now_s();
+      t1 = mo_now_s();
     }
     if (st == MO_OK && !e.ok) st = mo_fail(err, MO_ESOLVER, "configuration 4 failed in the evaluator: %s", e.msg);
     sims_per_s = n / (t1 - t0);
     if (st == MO_OK) {
       printf("configuration 4 through the evaluator: %.1f simulations/s on 1 thread (%d runs, %.1f mm^2)\n", sims_per_s, n,
-             e.area * 1e6);
+             e.metric[MO_METRIC_swept_area_m2] * 1e6);
       mo_sb_printf(&csv, "config4_simulations_per_second,1,%.6g,1/s\n", sims_per_s);
     }
     mo_evaluator_free(E);
@@ -135,16 +134,18 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
   mo_problem *S = NULL;
   if (st == MO_OK) {
     snprintf(path, sizeof path, "%s/figS5-sweep.json", B->problems);
-    st = mo_problem_load(path, 1, &S, err);
+    st = mo_problem_load(path, MO_PROBLEM_SWEEP, &S, err);
   }
   for (int th = 1; st == MO_OK && th <= 2; ++th) {
     double w[16];
     int runs = B->runs < 16 ? B->runs : 16;
     for (int k = 0; st == MO_OK && k < runs; ++k) {
       mo_sweep_result *R = NULL;
-      double t0 = now_s();
-      st = mo_sweep_run(S, th, NULL, &R, err);
-      w[k] = now_s() - t0;
+      double t0 = mo_now_s();
+      mo_sweep_options so = mo_default_sweep_options();
+      so.threads = th;
+      st = mo_sweep(S, &so, &R, err);
+      w[k] = mo_now_s() - t0;
       mo_sweep_result_free(R);
     }
     if (st == MO_OK) {
@@ -159,7 +160,7 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
   double ms_w[2] = {NAN, NAN};
   long ms_evals = 0;
   for (int th = 1; st == MO_OK && th <= 2; ++th) {
-    mo_opt_options o = mo_opt_options_default();
+    mo_optimize_options o = mo_default_optimize_options();
     o.threads = th;
     o.starts = 2;
     o.max_evals = 40;
@@ -192,77 +193,73 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
   return st;
 }
 
-static const char *bench_help =
-    "usage: morpho bench [scenes | optimizer | precision SCENE.json] [options]\n"
-    "\n"
-    "Timings (nothing here is asserted by the tests).  Without a subcommand,\n"
-    "scenes and optimizer.  Writes CSV files and a markdown summary into DIR.\n"
-    "\n"
-    "options:\n"
-    "  --problems DIR   scenes (default problems)\n"
-    "  --out DIR        output folder (default results/bench)\n"
-    "  --runs N         repetitions for medians (default 7)\n"
-    "  --help           this text\n"
-    "precision options: see morpho bench precision --help\n";
+/* X(word, function, what it times): the benchmarks a bare `morpho bench` runs */
+#define MO_BENCH_LIST(X)                                                       \
+  X(scenes, bench_scenes, "simulating the paper's scenes")                      \
+  X(optimizer, bench_optimizer, "the evaluator, the S5 sweep and multistart")
+
+typedef struct bench_entry {
+  const char *word;
+  int (*fn)(bench_ctx *B, mo_error *err);
+} bench_entry;
+
+static const bench_entry benches[] = {
+#define MO_BENCH_ENTRY(word, fn, what) {#word, fn},
+    MO_BENCH_LIST(MO_BENCH_ENTRY)
+#undef MO_BENCH_ENTRY
+};
+
+#define NBENCH ((int)(sizeof benches / sizeof benches[0]))
 
 int mo_cmd_bench(int argc, char **argv) {
-  if (argc >= 1 && !strcmp(argv[0], "precision")) return mo_cmd_precision(argc - 1, argv + 1);
-  mo_args A;
-  mo_args_init(&A, "bench", argc, argv);
+  if (argc >= 1 && !strcmp(argv[0], "precision")) return mo_bench_precision(argc - 1, argv + 1);
+  int which = -1; /* one benchmark named by its word, or all */
+  for (int i = 0; argc >= 1 && i < NBENCH; ++i)
+    if (!strcmp(argv[0], benches[i].word)) which = i;
+  if (which >= 0) {
+    argc--;
+    argv++;
+  }
   bench_ctx B;
   memset(&B, 0, sizeof B);
   B.problems = "problems";
   B.out = "results/bench";
   B.runs = 7;
-  int do_scenes = 0, do_opt = 0;
+  const mo_opt opts[] = {
+      {"--problems", MO_OPT_STRING, &B.problems, "DIR", "scenes (default problems)", 0, 0, NULL, NULL},
+      {"--out", MO_OPT_STRING, &B.out, "DIR", "output folder (default results/bench)", 0, 0, NULL, NULL},
+      {"--runs", MO_OPT_INT, &B.runs, "N", "repetitions for medians (default 7)", 1, 1000, NULL, NULL},
+  };
+  const mo_command cmd = {which >= 0 ? "bench <word>" : "bench", NULL, 0, NULL,
+                          "Timings (nothing here is asserted by the tests): morpho bench [WORD] [options]\n"
+                          "with WORD one of"
+#define MO_BENCH_HELP(word, fn, what) " " #word " (" what "),"
+                          MO_BENCH_LIST(MO_BENCH_HELP)
+#undef MO_BENCH_HELP
+                          " or precision\n(morpho bench precision --help).  Without a word: all but precision.\n"
+                          "Writes CSV files and a markdown summary into DIR.",
+                          opts, (int)(sizeof opts / sizeof opts[0]), which >= 0 ? 3 : 2};
+  int rc = mo_args_take(&cmd, argc, argv);
+  if (rc >= 0) return rc;
   mo_error err;
-  int st = MO_OK;
-  while (st == MO_OK && mo_args_more(&A)) {
-    if (mo_args_is(&A, "--help")) {
-      fputs(bench_help, stdout);
-      return 0;
-    } else if (mo_args_is(&A, "--problems")) {
-      st = mo_args_string(&A, &B.problems, &err);
-    } else if (mo_args_is(&A, "--out")) {
-      st = mo_args_string(&A, &B.out, &err);
-    } else if (mo_args_is(&A, "--runs")) {
-      st = mo_args_int(&A, 1, 1000, &B.runs, &err);
-    } else if (mo_args_is(&A, "scenes")) {
-      mo_args_skip(&A);
-      do_scenes = 1;
-    } else if (mo_args_is(&A, "optimizer")) {
-      mo_args_skip(&A);
-      do_opt = 1;
-    } else {
-      const char *x = NULL;
-      st = mo_args_positional(&A, &x, &err);
-      if (st == MO_OK)
-        st = mo_fail(&err, MO_EARG, "morpho bench: argv[%d]: unknown benchmark '%s', expected scenes, optimizer or precision",
-                     A.i + A.offset - 1, x);
-    }
-  }
-  if (st != MO_OK) {
-    fprintf(stderr, "%s\n", err.msg);
-    return 2;
-  }
-  if (!do_scenes && !do_opt) do_scenes = do_opt = 1;
+  int st;
   if ((st = mo_mkdirs(B.out, &err)) != MO_OK) {
     fprintf(stderr, "morpho bench: %s\n", err.msg);
     return 1;
   }
   mo_sb_printf(&B.md, "# morpho bench\n\nWall times on this machine; they vary between runs and machines.\n\n");
-  if (st == MO_OK && do_scenes) st = bench_scenes(&B, &err);
-  if (st == MO_OK && do_opt) st = bench_optimizer(&B, &err);
+  for (int i = 0; st == MO_OK && i < NBENCH; ++i)
+    if (which < 0 || which == i) st = benches[i].fn(&B, &err);
   if (st == MO_OK) {
     char path[4096];
-    snprintf(path, sizeof path, "%s/%s.md", B.out, do_scenes && do_opt ? "BENCH" : do_scenes ? "scenes" : "optimizer");
+    snprintf(path, sizeof path, "%s/%s.md", B.out, which < 0 ? "BENCH" : benches[which].word);
     st = mo_write_file(path, mo_sb_str(&B.md), B.md.n, &err);
     if (st == MO_OK) printf("wrote %s\n", path);
   }
   mo_sb_free(&B.md);
   if (st != MO_OK) {
     fprintf(stderr, "morpho bench: %s\n", err.msg);
-    return mo_status_is_input(st) ? 2 : 1;
+    return mo_cli_exit_code(st);
   }
   return 0;
 }

@@ -1,5 +1,5 @@
 /*
- * lab/fidelity.h: the model-fidelity ladder and "model": "auto".
+ * run/fidelity.h: the model-fidelity ladder and "model": "auto".
  *
  * Levels (each adds one effect to the one below):
  *   0  quasi-static: every restrictor is rigid, every actuator sits at its
@@ -20,11 +20,24 @@
  * fooled when a level adds nothing for this scene but a later one does
  * (laminar tubes: level 2 = level 1, yet compressibility moves level 3).
  */
-#ifndef MORPHO_FIDELITY_H
-#define MORPHO_FIDELITY_H
+#ifndef MORPHO_RUN_FIDELITY_H
+#define MORPHO_RUN_FIDELITY_H
 
+#include "base/error.h"
 #include "load/spec.h"
-#include "morpho/status.h"
+
+/* X(level, name, what it adds to the level below) */
+#define MO_FIDELITY_LEVELS(X)                                                          \
+  X(0, "quasi-static", "every restrictor rigid")                                       \
+  X(1, "incompressible (paper)", "flow through the scene's restrictor laws")          \
+  X(2, "regime-aware tubes", "laminar, transitional and turbulent friction by Re")   \
+  X(3, "compressible gas", "isothermal air: gas mass as state")
+
+/** Number of fidelity levels. */
+#define MO_LEVEL_COUNT 4
+
+/** Name of a level, e.g. "regime-aware tubes". */
+const char *mo_fidelity_level_name(int level);
 
 /** Headline metrics kept per level. */
 #define MO_FID_METRICS 8
@@ -47,7 +60,7 @@ typedef struct mo_level_result {
 
 /** The whole ladder. */
 typedef struct mo_fidelity {
-  mo_level_result lv[4];
+  mo_level_result lv[MO_LEVEL_COUNT];
   double tol;       /**< tolerance of the automatic choice */
   int chosen;       /**< the cheapest adequate level */
   char why[512];    /**< the reason, in words */
@@ -62,8 +75,5 @@ double mo_fidelity_diff(const mo_level_result *a, const mo_level_result *b);
  * sources) is reported as not ok and skipped by the choice.
  */
 int mo_fidelity_run(const mo_spec *spec, double tol, mo_fidelity *out, mo_error *err);
-
-/** `morpho fidelity ARGS`; returns the exit status. */
-int mo_cmd_fidelity(int argc, char **argv);
 
 #endif

@@ -1,23 +1,23 @@
 /*
- * report/output.h: run results as files.
+ * report/summary.h: the summary of a run, and JSON output.
  *
  * summary.json: scene, period, cycles, periodic residual, solver settings
  * and statistics, per-actuator strokes and snaps, cilium swept area,
  * metachronal delays/speeds/phases and strokes, Reynolds numbers, mass
- * balance and warnings.  timeseries.csv: the converged cycle on the uniform
- * output grid.  SI units throughout; column names carry them
- * (t_s, p_<id>_Pa, v_<id>_m3, kappa_<id>_1_per_m, x_tip_m, ...).
- * Both files are written atomically.
+ * balance and warnings.  SI units throughout.  JSON is written with a
+ * 2-space indent, 12 significant digits and a final newline.
  */
-#ifndef MORPHO_OUTPUT_H
-#define MORPHO_OUTPUT_H
+#ifndef MORPHO_REPORT_SUMMARY_H
+#define MORPHO_REPORT_SUMMARY_H
 
 #include <jansson.h>
+
+#include "base/jsonpath.h" /* mo_json_num */
 
 #include "analysis/analysis.h"
 #include "engine/data.h"
 #include "engine/model.h"
-#include "morpho/status.h"
+#include "base/error.h"
 
 /** The summary of a run as a new JSON object (NULL when out of memory). */
 json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *mt);
@@ -25,10 +25,8 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
 /** Write a JSON value to path atomically (2-space indent, sorted as built). */
 int mo_write_json(const char *path, const json_t *v, mo_error *err);
 
-/** Write the converged cycle's output grid as CSV to path atomically. */
-int mo_write_timeseries(const char *path, const mo_model *m, mo_data *d, mo_error *err);
+/** A JSON value as text in morpho's format (a new string; NULL when out of memory). */
+char *mo_json_text(const json_t *v);
 
-/** A JSON number, or null for NaN/Inf. */
-json_t *mo_json_num(double x);
 
 #endif

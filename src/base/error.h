@@ -1,0 +1,18 @@
+/*
+ * base/error.h: filling a caller's mo_error (morpho/status.h).
+ *
+ * Failures return through `return mo_fail(err, MO_ESCENE, "...", ...)`:
+ * the message goes into err (if err is not NULL) and the status comes back.
+ */
+#ifndef MORPHO_BASE_ERROR_H
+#define MORPHO_BASE_ERROR_H
+
+#include "morpho/status.h"
+
+/** Format a message into err (may be NULL) and return status. */
+int mo_fail(mo_error *err, int status, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
+/** Clear the message in err (no-op for NULL). */
+void mo_error_clear(mo_error *err);
+
+#endif

@@ -1,0 +1,59 @@
+/* cli/bench/precision.c: `morpho bench precision` (see cli/bench/bench.h). */
+#include <stdio.h>
+
+#include "cli/args.h"
+#include "cli/bench/bench.h"
+#include "cli/console.h"
+#include "engine/steppers/method.h"
+#include "lab/precision.h"
+
+static void print_chart(const mo_wp_result *R, const char *dir) {
+  printf("%s: reference %.3f s; cross-check %s differs by %.2e (volumes) and %.2e (%s)\n", R->scene, R->ref_wall_s,
+         R->cross_method, R->cross_err_max, R->cross_err_metric, R->metric);
+  if (R->def >= 0) {
+    printf("default %s at rtol %g: %s", mo_method_name(R->pt[R->def].method), R->pt[R->def].knob,
+           R->pareto_ok ? "on the Pareto front" : "NOT on the Pareto front");
+    if (R->rival >= 0)
+      printf("; fastest rival at no larger error %s at %g, %.0f%% of the default's time (%d candidates, %d rounds)",
+             mo_wp_label(&R->pt[R->rival]), R->pt[R->rival].knob, 100.0 * R->pareto_rival_s / R->pareto_def_s,
+             R->pareto_candidates, R->pareto_rounds);
+    printf("\n");
+  }
+  printf("wrote %s/work-precision.csv, work-precision.png\n", dir);
+}
+
+int mo_bench_precision(int argc, char **argv) {
+  mo_wp_options o = mo_wp_options_default();
+  const char *scene = NULL, *out = NULL;
+  int quiet = 0;
+  const mo_opt opts[] = {
+      {"--out", MO_OPT_STRING, &out, "DIR", "output folder (default results/<scene name>/)", 0, 0, NULL, NULL},
+      {"--runs", MO_OPT_INT, &o.runs, "N", "repetitions per run, the minimum wall time kept (default 3; runs of ms up to 5N)", 1,
+       100, NULL, NULL},
+      {"--budget", MO_OPT_POSITIVE, &o.budget_s, "S", "wall-time limit of one run; a method's ladder stops there (default 10)", 0,
+       0, NULL, NULL},
+      {"--quiet", MO_OPT_FLAG, &quiet, NULL, "no progress notes", 0, 0, NULL, NULL},
+  };
+  const mo_command cmd = {"bench precision", "SCENE.json", 1, &scene,
+                          "Run every method over a ladder of tolerances (fixed-step methods: of step\n"
+                          "sizes) against a cvode-bdf reference at rtol 1e-12, and write\n"
+                          "work-precision.csv and work-precision.png (error against wall time).",
+                          opts, (int)(sizeof opts / sizeof opts[0]), 3};
+  int rc = mo_args_take(&cmd, argc, argv);
+  if (rc >= 0) return rc;
+  mo_error err;
+  int st;
+  mo_console con;
+  o.hooks = mo_console_start(&con, quiet);
+  mo_wp_result *R = NULL;
+  st = mo_wp_run(scene, &o, &R, &err);
+  if (st == MO_OK) {
+    char dir[4096];
+    mo_args_out_dir(out, R->scene, dir, sizeof dir);
+    st = mo_wp_write(R, dir, &err);
+    if (st == MO_OK) print_chart(R, dir);
+  }
+  if (st != MO_OK) fprintf(stderr, "morpho bench precision: %s\n", err.msg);
+  mo_wp_free(R);
+  return mo_cli_exit_code(st);
+}

@@ -1,0 +1,425 @@
+/*
+ * load/scene.c: scenes loaded, parsed, built and edited (morpho/scene.h).
+ *
+ * Every way of making a scene ends in the same JSON tree and goes through
+ * the same checks (load/spec.c): a definition is written into the tree as
+ * the keys a scene file would have, so a built scene and a loaded one
+ * cannot differ in what they accept.
+ */
+#include "load/scene.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "base/error.h"
+#include "base/jsonpath.h"
+#include "base/strbuf.h"
+#include "morpho/init.h"
+
+/* ---- life cycle ----------------------------------------------------------- */
+
+static char *dir_of(const char *file) {
+  const char *slash = strrchr(file, '/');
+  if (!slash) return strdup(".");
+  if (slash == file) return strdup("/");
+  return strndup(file, (size_t)(slash - file));
+}
+
+static mo_scene *scene_alloc(const char *origin, const char *dir) {
+  mo_init();
+  mo_scene *s = calloc(1, sizeof *s);
+  if (!s) return NULL;
+  s->origin = strdup(origin);
+  s->dir = dir ? strdup(dir) : dir_of(origin);
+  s->cache = mo_curve_cache_make();
+  if (!s->origin || !s->dir || !s->cache) {
+    mo_scene_free(s);
+    return NULL;
+  }
+  return s;
+}
+
+void mo_scene_free(mo_scene *s) {
+  if (!s) return;
+  mo_spec_free(s->spec);
+  mo_jsonloc_free(s->loc);
+  if (s->root) json_decref(s->root);
+  mo_curve_cache_free(s->cache);
+  free(s->origin);
+  free(s->dir);
+  free(s);
+}
+
+/* Drop the checked spec after a change of the tree. */
+static void invalidate(mo_scene *s) {
+  mo_spec_free(s->spec);
+  s->spec = NULL;
+}
+
+int mo_scene_spec(mo_scene *s, mo_spec **out, mo_error *err) {
+  if (!s->spec) {
+    int st = mo_spec_from_tree(s->root, s->origin, s->dir, s->loc, s->cache, &s->spec, err);
+    if (st != MO_OK) return st;
+    s->valid = 1;
+  }
+  *out = s->spec;
+  return MO_OK;
+}
+
+int mo_scene_from_tree(json_t *root, mo_jsonloc *loc, const char *origin, const char *dir, mo_scene **out, mo_error *err) {
+  *out = NULL;
+  mo_scene *s = scene_alloc(origin, dir);
+  if (!s) {
+    mo_jsonloc_free(loc);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  s->root = json_incref(root);
+  s->loc = loc;
+  mo_spec *spec;
+  int st = mo_scene_spec(s, &spec, err);
+  if (st != MO_OK) {
+    mo_scene_free(s);
+    return st;
+  }
+  *out = s;
+  return MO_OK;
+}
+
+int mo_scene_load(const char *path, mo_scene **out, mo_error *err) {
+  *out = NULL;
+  if (!path) return mo_fail(err, MO_EARG, "mo_scene_load: no path given");
+  json_t *root = NULL;
+  mo_jsonloc *loc = NULL;
+  int st = mo_json_load_file(path, &root, &loc, err);
+  if (st != MO_OK) return st;
+  st = mo_scene_from_tree(root, loc, path, NULL, out, err);
+  json_decref(root);
+  return st;
+}
+
+int mo_scene_parse(const char *json, size_t len, const char *origin, mo_scene **out, mo_error *err) {
+  *out = NULL;
+  if (!json) return mo_fail(err, MO_EARG, "mo_scene_parse: no text given");
+  if (len > (size_t)MO_MAX_INPUT_BYTES)
+    return mo_fail(err, MO_ESCENE, "%s: scene text of %zu bytes, expected at most %ld", origin ? origin : "<string>", len,
+                   MO_MAX_INPUT_BYTES);
+  const char *name = origin ? origin : "<string>";
+  json_t *root = NULL;
+  mo_jsonloc *loc = NULL;
+  int st = mo_json_parse_text(json, len, name, &root, &loc, err);
+  if (st != MO_OK) return st;
+  st = mo_scene_from_tree(root, loc, name, origin ? NULL : ".", out, err);
+  json_decref(root);
+  return st;
+}
+
+const char *mo_scene_name(const mo_scene *s) {
+  json_t *n = s ? json_object_get(s->root, "name") : NULL;
+  return n && json_is_string(n) ? json_string_value(n) : "";
+}
+
+size_t mo_scene_json(const mo_scene *s, char *buf, size_t cap) {
+  char *text = s ? json_dumps(s->root, JSON_INDENT(2) | JSON_REAL_PRECISION(17)) : NULL;
+  size_t n = mo_text_out(text, buf, cap);
+  free(text);
+  return n;
+}
+
+/* ---- editing ---------------------------------------------------------------- */
+
+/* Replace the tree by next (taking the reference) if the result checks, or
+ * keep the old one.  A scene not yet valid (being built) is checked later. */
+static int commit_tree(mo_scene *s, json_t *next, mo_error *err) {
+  if (!s->valid) {
+    json_decref(s->root);
+    s->root = next;
+    invalidate(s);
+    return MO_OK;
+  }
+  mo_spec *spec = NULL;
+  int st = mo_spec_from_tree(next, s->origin, s->dir, s->loc, s->cache, &spec, err);
+  if (st != MO_OK) {
+    json_decref(next);
+    return st;
+  }
+  json_decref(s->root);
+  s->root = next;
+  mo_spec_free(s->spec);
+  s->spec = spec;
+  return MO_OK;
+}
+
+static int set_value(mo_scene *s, const char *path, json_t *value, mo_error *err) {
+  json_t *next = json_deep_copy(s->root);
+  if (!next) {
+    json_decref(value);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  char why[256] = "";
+  if (mo_jsonpath_set(next, path, value, why, sizeof why) != 0) {
+    json_decref(next);
+    return mo_fail(err, MO_EARG, "%s: %s: %s, expected the path of a scene field", s->origin, path, why);
+  }
+  return commit_tree(s, next, err);
+}
+
+int mo_scene_set(mo_scene *s, const char *path, const char *value, mo_error *err) {
+  if (!s || !path || !value) return mo_fail(err, MO_EARG, "mo_scene_set: NULL argument");
+  json_error_t je;
+  json_t *v = json_loads(value, JSON_DECODE_ANY, &je);
+  if (!v) return mo_fail(err, MO_EARG, "%s: %s: '%s' is not a JSON value (%s), expected e.g. 1.2e-4 or \"NM-low\"", s->origin, path, value, je.text);
+  return set_value(s, path, v, err);
+}
+
+int mo_scene_set_number(mo_scene *s, const char *path, double value, mo_error *err) {
+  if (!s || !path) return mo_fail(err, MO_EARG, "mo_scene_set_number: NULL argument");
+  if (!isfinite(value)) return mo_fail(err, MO_EARG, "%s: %s: %g is not finite, expected a finite number", s->origin, path, value);
+  return set_value(s, path, json_real(value), err);
+}
+
+/* ---- building ---------------------------------------------------------------- */
+
+mo_scene_def mo_default_scene_def(void) {
+  mo_scene_def d;
+  memset(&d, 0, sizeof d);
+  mo_fluid f = mo_fluid_default();
+  d.viscosity = f.viscosity;
+  d.density = f.density;
+  d.friction_factor = f.friction_factor;
+  d.unpressurised_volume = MO_UNPRESSURISED_VOLUME_DEFAULT;
+  return d;
+}
+
+
+/* obj[key] = a list of strings (NULL entries are left out for the check to find). */
+static json_t *string_list(int n, const char *const *items) {
+  json_t *a = json_array();
+  for (int i = 0; a && items && i < n; ++i)
+    json_array_append_new(a, items[i] ? json_string(items[i]) : json_null());
+  return a;
+}
+
+int mo_scene_create(const mo_scene_def *def, mo_scene **out, mo_error *err) {
+  *out = NULL;
+  if (!def) return mo_fail(err, MO_EARG, "mo_scene_create: no definition given, expected one from mo_default_scene_def");
+  char origin[512];
+  snprintf(origin, sizeof origin, "<scene %s>", def->name ? def->name : "(unnamed)");
+  mo_scene *s = scene_alloc(origin, def->base_dir ? def->base_dir : ".");
+  json_t *root = json_object(), *fluid = json_object();
+  if (!s || !root || !fluid) {
+    mo_scene_free(s);
+    json_decref(root);
+    json_decref(fluid);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  mo_json_set_str(root, "name", def->name);
+  mo_json_set_str(root, "description", def->description);
+  mo_json_set_num(fluid, "viscosity", def->viscosity);
+  mo_json_set_num(fluid, "density", def->density);
+  mo_json_set_num(fluid, "friction_factor", def->friction_factor);
+  json_object_set_new(root, "fluid", fluid);
+  mo_json_set_num(root, "unpressurised_volume", def->unpressurised_volume);
+  json_object_set_new(root, "sources", json_array());
+  json_object_set_new(root, "actuators", json_array());
+  json_object_set_new(root, "restrictors", json_array());
+  s->root = root;
+  *out = s;
+  return MO_OK;
+}
+
+/* Append item to the scene's array key. */
+static int append(mo_scene *s, const char *key, json_t *item, mo_error *err) {
+  if (!item) return mo_fail(err, MO_ENOMEM, "out of memory");
+  json_t *next = json_deep_copy(s->root);
+  json_t *arr = next ? json_object_get(next, key) : NULL;
+  if (next && !arr) {
+    arr = json_array();
+    json_object_set_new(next, key, arr);
+  }
+  if (!next || !json_is_array(arr) || json_array_append_new(arr, item) != 0) {
+    json_decref(next);
+    return mo_fail(err, MO_EINTERNAL, "%s: cannot append to '%s'", s->origin, key);
+  }
+  return commit_tree(s, next, err);
+}
+
+/* Set the scene's object key to item. */
+static int put_block(mo_scene *s, const char *key, json_t *item, mo_error *err) {
+  if (!item) return mo_fail(err, MO_ENOMEM, "out of memory");
+  json_t *next = json_deep_copy(s->root);
+  if (!next || json_object_set_new(next, key, item) != 0) {
+    json_decref(next);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  return commit_tree(s, next, err);
+}
+
+mo_source_def mo_default_source_def(void) {
+  mo_source_def d;
+  memset(&d, 0, sizeof d);
+  d.shape = MO_WAVE_TRAPEZOID;
+  return d;
+}
+
+static json_t *waveform_json(const mo_source_def *d) {
+  json_t *w = json_object();
+  if (!w) return NULL;
+  if (d->shape == MO_WAVE_POINTS) {
+    mo_json_set_str(w, "shape", "points");
+    json_t *pts = json_array();
+    for (int i = 0; pts && d->t && d->p && i < d->npoints; ++i) {
+      json_t *pair = json_array();
+      json_array_append_new(pair, json_real(d->t[i]));
+      json_array_append_new(pair, json_real(d->p[i]));
+      json_array_append_new(pts, pair);
+    }
+    json_object_set_new(w, "points", pts);
+    mo_json_set_num(w, "delay", d->delay);
+  } else {
+    const mo_trapezoid_def *t = &d->trapezoid;
+    mo_json_set_str(w, "shape", "trapezoid");
+    mo_json_set_num(w, "low", t->low);
+    mo_json_set_num(w, "high", t->high);
+    mo_json_set_num(w, "rise", t->rise);
+    mo_json_set_num(w, "hold", t->hold);
+    mo_json_set_num(w, "fall", t->fall);
+    mo_json_set_num(w, "rest", t->rest);
+    mo_json_set_num(w, "delay", t->delay);
+  }
+  return w;
+}
+
+int mo_scene_add_source(mo_scene *s, const mo_source_def *d, mo_error *err) {
+  if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_add_source: NULL argument");
+  json_t *o = json_object();
+  if (o) {
+    mo_json_set_str(o, "id", d->id);
+    json_object_set_new(o, "waveform", waveform_json(d));
+  }
+  return append(s, "sources", o, err);
+}
+
+mo_actuator_def mo_default_actuator_def(void) {
+  mo_actuator_def d;
+  memset(&d, 0, sizeof d);
+  return d;
+}
+
+int mo_scene_add_actuator(mo_scene *s, const mo_actuator_def *d, mo_error *err) {
+  if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_add_actuator: NULL argument");
+  json_t *o = json_object();
+  if (o) {
+    mo_json_set_str(o, "id", d->id);
+    mo_json_set_str(o, "type", d->type);
+    mo_json_set_str(o, "curve", d->curve);
+    if (d->has_initial_volume) mo_json_set_num(o, "initial_volume", d->initial_volume);
+    if (d->unpressurised_volume > 0.0) mo_json_set_num(o, "unpressurised_volume", d->unpressurised_volume);
+  }
+  return append(s, "actuators", o, err);
+}
+
+mo_restrictor_def mo_default_restrictor_def(void) {
+  mo_restrictor_def d;
+  memset(&d, 0, sizeof d);
+  d.law = "laminar";
+  d.diameter = 2e-4;
+  d.length = 0.010;
+  return d;
+}
+
+int mo_scene_add_restrictor(mo_scene *s, const mo_restrictor_def *d, mo_error *err) {
+  if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_add_restrictor: NULL argument");
+  json_t *o = json_object();
+  if (o) {
+    mo_json_set_str(o, "id", d->id);
+    mo_json_set_str(o, "from", d->from);
+    mo_json_set_str(o, "to", d->to);
+    const char *law = d->law ? d->law : "laminar";
+    mo_json_set_str(o, "law", law);
+    if (strcmp(law, "none") != 0) {
+      mo_json_set_num(o, "diameter", d->diameter);
+      mo_json_set_num(o, "length", d->length);
+      if (d->regularization_dp > 0.0) mo_json_set_num(o, "regularization_dp", d->regularization_dp);
+    }
+  }
+  return append(s, "restrictors", o, err);
+}
+
+mo_cilium_def mo_default_cilium_def(void) {
+  mo_cilium_def d;
+  memset(&d, 0, sizeof d);
+  d.segment_length = MO_SEGMENT_LENGTH_DEFAULT;
+  d.channel_height = MO_CHANNEL_HEIGHT_DEFAULT;
+  return d;
+}
+
+int mo_scene_set_cilium(mo_scene *s, const mo_cilium_def *d, mo_error *err) {
+  if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_set_cilium: NULL argument");
+  json_t *o = json_object();
+  if (o) {
+    json_object_set_new(o, "segments", string_list(d->nseg, d->segments));
+    if (d->segment_lengths) {
+      json_t *l = json_array();
+      for (int i = 0; l && i < d->nseg; ++i) json_array_append_new(l, json_real(d->segment_lengths[i]));
+      json_object_set_new(o, "segment_length", l);
+    } else {
+      mo_json_set_num(o, "segment_length", d->segment_length);
+    }
+    mo_json_set_num(o, "gap", d->gap);
+    mo_json_set_num(o, "channel_height", d->channel_height);
+  }
+  return put_block(s, "cilium", o, err);
+}
+
+mo_array_def mo_default_array_def(void) {
+  mo_array_def d;
+  memset(&d, 0, sizeof d);
+  d.spacing = MO_SEGMENT_LENGTH_DEFAULT;
+  d.segment_length = MO_SEGMENT_LENGTH_DEFAULT;
+  return d;
+}
+
+int mo_scene_set_array(mo_scene *s, const mo_array_def *d, mo_error *err) {
+  if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_set_array: NULL argument");
+  json_t *o = json_object();
+  if (o) {
+    json_object_set_new(o, "actuators", string_list(d->n, d->actuators));
+    mo_json_set_num(o, "spacing", d->spacing);
+    mo_json_set_num(o, "segment_length", d->segment_length);
+  }
+  return put_block(s, "array", o, err);
+}
+
+mo_simulate_def mo_default_simulate_def(void) {
+  mo_spec_simulate sp = mo_spec_simulate_default();
+  mo_simulate_def d;
+  memset(&d, 0, sizeof d);
+  d.max_cycles = sp.max_cycles;
+  d.periodic_tol = sp.periodic_tol;
+  d.rtol = sp.rtol;
+  d.atol = sp.atol;
+  d.method = NULL;        /* the default method */
+  d.linear_solver = NULL; /* "auto" */
+  d.samples = sp.samples;
+  d.model_level = sp.model_level;
+  return d;
+}
+
+int mo_scene_set_simulate(mo_scene *s, const mo_simulate_def *d, mo_error *err) {
+  if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_set_simulate: NULL argument");
+  json_t *o = json_object();
+  if (!o) return mo_fail(err, MO_ENOMEM, "out of memory");
+  json_object_set_new(o, "max_cycles", json_integer(d->max_cycles));
+  mo_json_set_num(o, "periodic_tol", d->periodic_tol);
+  if (d->rtol > 0.0) mo_json_set_num(o, "rtol", d->rtol);
+  if (d->atol > 0.0) mo_json_set_num(o, "atol", d->atol);
+  mo_json_set_str(o, "method", d->method);
+  mo_json_set_str(o, "linear_solver", d->linear_solver);
+  json_object_set_new(o, "samples", json_integer(d->samples));
+  int st = put_block(s, "simulate", o, err);
+  if (st != MO_OK) return st;
+  json_t *level = d->model_level < 0 ? json_string("auto") : json_integer(d->model_level);
+  return put_block(s, "model", level, err);
+}

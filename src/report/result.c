@@ -1,0 +1,151 @@
+/* report/result.c: results of a run (see report/result.h, morpho/result.h). */
+#include "report/result.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "base/fsutil.h"
+#include "base/strbuf.h"
+#include "report/summary.h"
+
+void mo_result_free(mo_result *r) {
+  if (!r) return;
+  free(r->stroke);
+  for (int i = 0; r->warn && i < r->nwarn; ++i) free(r->warn[i]);
+  free(r->warn);
+  mo_series_free(&r->series);
+  free(r->summary);
+  free(r);
+}
+
+static int copy_metrics(const mo_model *m, const mo_data *d, const mo_metrics *mt, mo_result *r) {
+  for (int id = 0; id < MO_METRIC_COUNT; ++id) r->metric[id] = mo_metric_indexed(id) ? NAN : mo_metric_get(id, m, d, mt);
+  r->nstroke = m->array.n > 0 ? m->array.n : m->nact;
+  r->stroke = malloc((size_t)(r->nstroke > 0 ? r->nstroke : 1) * sizeof *r->stroke);
+  if (!r->stroke) return MO_ENOMEM;
+  for (int i = 0; i < r->nstroke; ++i) {
+    mo_metric_ref ref = {MO_METRIC_stroke, i};
+    r->stroke[i] = mo_metric_value(&ref, m, d, mt);
+  }
+  r->converged = d->stats.converged;
+  r->cycles = d->stats.cycles;
+  return MO_OK;
+}
+
+static int copy_warnings(const mo_metrics *mt, mo_result *r) {
+  r->warn = calloc((size_t)(mt->nwarn > 0 ? mt->nwarn : 1), sizeof *r->warn);
+  if (!r->warn) return MO_ENOMEM;
+  for (int i = 0; i < mt->nwarn; ++i) {
+    r->warn[i] = strdup(mt->warn[i]);
+    if (!r->warn[i]) return MO_ENOMEM;
+    r->nwarn++;
+  }
+  return MO_OK;
+}
+
+static int make_summary(const mo_model *m, const mo_data *d, const mo_metrics *mt, const char *note, mo_result *r) {
+  json_t *sum = mo_summary_json(m, d, mt);
+  if (!sum) return MO_ENOMEM;
+  if (note && note[0]) json_object_set_new(sum, "model_choice", json_string(note));
+  r->summary = mo_json_text(sum);
+  json_decref(sum);
+  return r->summary ? MO_OK : MO_ENOMEM;
+}
+
+int mo_result_make(const mo_model *m, mo_data *d, const mo_metrics *mt, const char *note, mo_result **out, mo_error *err) {
+  *out = NULL;
+  mo_result *r = calloc(1, sizeof *r);
+  if (!r) return mo_fail(err, MO_ENOMEM, "out of memory");
+  int st = copy_metrics(m, d, mt, r);
+  if (st == MO_OK) st = copy_warnings(mt, r);
+  if (st == MO_OK) st = make_summary(m, d, mt, note, r);
+  if (st != MO_OK) {
+    mo_result_free(r);
+    return mo_fail(err, st, "out of memory");
+  }
+  if ((st = mo_series_build(m, d, &r->series, err)) != MO_OK) {
+    mo_result_free(r);
+    return st;
+  }
+  *out = r;
+  return MO_OK;
+}
+
+int mo_analyze(const mo_model *m, mo_data *d, mo_result **out, mo_error *err) {
+  *out = NULL;
+  if (!m || !d) return mo_fail(err, MO_EARG, "mo_analyze: NULL model or data");
+  if (d->model != m) return mo_fail(err, MO_EARG, "mo_analyze: the data was last simulated with another model");
+  mo_metrics *mt = NULL;
+  int st = mo_metrics_compute(m, d, &mt, err);
+  if (st == MO_OK) st = mo_result_make(m, d, mt, NULL, out, err);
+  mo_metrics_free(mt);
+  return st;
+}
+
+/* ---- accessors ----------------------------------------------------------------- */
+
+int mo_result_metric(const mo_result *r, const char *name, double *value, mo_error *err) {
+  *value = NAN;
+  mo_metric_ref ref;
+  if (!r || !name) return mo_fail(err, MO_EARG, "mo_result_metric: NULL argument");
+  if (mo_metric_parse(name, &ref) != 0)
+    return mo_fail(err, MO_EARG, "unknown metric '%s', expected one of %s", name, mo_metric_names());
+  if (ref.id == MO_METRIC_stroke)
+    *value = ref.index < r->nstroke ? r->stroke[ref.index] : NAN;
+  else
+    *value = r->metric[ref.id];
+  return MO_OK;
+}
+
+int mo_result_converged(const mo_result *r) { return r ? r->converged : 0; }
+
+int mo_result_cycles(const mo_result *r) { return r ? r->cycles : 0; }
+
+int mo_result_warning_count(const mo_result *r) { return r ? r->nwarn : 0; }
+
+const char *mo_result_warning(const mo_result *r, int i) { return r && i >= 0 && i < r->nwarn ? r->warn[i] : NULL; }
+
+int mo_result_series_columns(const mo_result *r) { return r ? r->series.ncol : 0; }
+
+int mo_result_series_rows(const mo_result *r) { return r ? r->series.nrow : 0; }
+
+const char *mo_result_series_name(const mo_result *r, int j) {
+  return r && j >= 0 && j < r->series.ncol ? r->series.name[j] : NULL;
+}
+
+int mo_result_series_find(const mo_result *r, const char *name) {
+  for (int j = 0; r && name && j < r->series.ncol; ++j)
+    if (!strcmp(r->series.name[j], name)) return j;
+  return -1;
+}
+
+int mo_result_series_column(const mo_result *r, int j, double *buf, size_t n) {
+  if (!r || j < 0 || j >= r->series.ncol || (!buf && n > 0)) return -1;
+  size_t k = (size_t)r->series.nrow < n ? (size_t)r->series.nrow : n;
+  for (size_t i = 0; i < k; ++i) buf[i] = r->series.v[i * (size_t)r->series.ncol + (size_t)j];
+  return (int)k;
+}
+
+const double *mo_result_series_data(const mo_result *r) { return r ? r->series.v : NULL; }
+
+size_t mo_result_summary_json(const mo_result *r, char *buf, size_t cap) {
+  return mo_text_out(r ? r->summary : NULL, buf, cap);
+}
+
+int mo_result_write(const mo_result *r, const char *dir, mo_error *err) {
+  if (!r || !dir) return mo_fail(err, MO_EARG, "mo_result_write: NULL argument");
+  int st = mo_mkdirs(dir, err);
+  if (st != MO_OK) return st;
+  char path[4096];
+  if (mo_path_join(path, sizeof path, dir, "summary.json") != 0) return mo_fail(err, MO_EIO, "%s: path too long", dir);
+  if ((st = mo_write_file(path, r->summary, strlen(r->summary), err)) != MO_OK) return st;
+  size_t len = 0;
+  char *csv = mo_series_csv(&r->series, &len);
+  if (!csv) return mo_fail(err, MO_ENOMEM, "out of memory");
+  if (mo_path_join(path, sizeof path, dir, "timeseries.csv") != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
+  else st = mo_write_file(path, csv, len, err);
+  free(csv);
+  return st;
+}

@@ -1,0 +1,35 @@
+/*
+ * report/result.h: the result object of morpho/result.h.
+ *
+ * A result is self-contained: every non-indexed metric's value, the
+ * strokes (the indexed stroke[i]), the warnings, the series table and the
+ * summary as JSON text, taken from the model, data and metrics of a run.
+ */
+#ifndef MORPHO_REPORT_RESULT_H
+#define MORPHO_REPORT_RESULT_H
+
+#include "analysis/analysis.h"
+#include "analysis/metric.h"
+#include "engine/data.h"
+#include "engine/model.h"
+#include "morpho/result.h"
+#include "report/series.h"
+
+struct mo_result {
+  double metric[MO_METRIC_COUNT]; /**< non-indexed metrics (NaN if undefined) */
+  int nstroke;
+  double *stroke;                 /**< stroke[i] */
+  int converged, cycles;
+  int nwarn;
+  char **warn;
+  mo_series series;               /**< the recorded series */
+  char *summary;                  /**< summary.json's text */
+};
+
+/**
+ * Make a result from a run.  note, if not NULL or empty, is added to the
+ * summary as "model_choice" (how "model": "auto" chose the level).
+ */
+int mo_result_make(const mo_model *m, mo_data *d, const mo_metrics *mt, const char *note, mo_result **out, mo_error *err);
+
+#endif

@@ -1,0 +1,103 @@
+/* report/series.c: the recorded series as a table (see report/series.h). */
+#include "report/series.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "analysis/analysis.h"
+#include "base/strbuf.h"
+#include "physics/kinematics.h"
+
+void mo_series_free(mo_series *s) {
+  for (int j = 0; s->name && j < s->ncol; ++j) free(s->name[j]);
+  free(s->name);
+  free(s->v);
+  memset(s, 0, sizeof *s);
+}
+
+static int add_name(mo_series *s, int cap, const char *fmt, const char *id) {
+  if (s->ncol >= cap) return -1;
+  char buf[512];
+  snprintf(buf, sizeof buf, fmt, id);
+  s->name[s->ncol] = strdup(buf);
+  return s->name[s->ncol++] ? 0 : -1;
+}
+
+/* The column names, in the order mo_series_build fills the rows. */
+static int make_names(const mo_model *m, mo_series *s, int cap) {
+  int bad = add_name(s, cap, "%s", "t_s");
+  for (int i = 0; i < m->nsrc; ++i) bad |= add_name(s, cap, "p_%s_Pa", m->src_id[i]);
+  for (int a = 0; a < m->nact; ++a) bad |= add_name(s, cap, "v_%s_m3", m->act[a].id);
+  for (int a = 0; a < m->nact; ++a) bad |= add_name(s, cap, "p_%s_Pa", m->act[a].id);
+  for (int a = 0; a < m->nact; ++a) bad |= add_name(s, cap, "kappa_%s_1_per_m", m->act[a].id);
+  if (m->cilium.nseg > 0) bad |= add_name(s, cap, "%s", "x_tip_m") | add_name(s, cap, "%s", "y_tip_m");
+  for (int i = 0; i < m->array.n; ++i) bad |= add_name(s, cap, "d_%s_m", m->act[m->array.act[i]].id);
+  for (int e = 0; e < m->nedge; ++e) bad |= add_name(s, cap, "q_%s_m3_s", m->edge[e].id);
+  return bad;
+}
+
+/* One row from trace sample i. */
+static void fill_row(const mo_model *m, mo_data *d, int i, double *kbuf, double *row) {
+  const mo_trace *tr = &d->trace;
+  int c = 0;
+  row[c++] = tr->t[i];
+  for (int s = 0; s < m->nsrc; ++s) row[c++] = tr->ps[(size_t)i * m->nsrc + s];
+  for (int a = 0; a < m->nact; ++a) row[c++] = tr->v[(size_t)i * m->nact + a];
+  for (int a = 0; a < m->nact; ++a) {
+    double p;
+    if (m->act[a].kind == MO_ACT_PRESSURE)
+      p = tr->ps[(size_t)i * m->nsrc + m->act[a].src];
+    else
+      mo_curve_pressure(m->act[a].curve, d->acc_p[a], tr->v[(size_t)i * m->nact + a], &p, NULL);
+    row[c++] = p;
+  }
+  for (int a = 0; a < m->nact; ++a) row[c++] = mo_trace_kappa(m, d, i, a);
+  if (m->cilium.nseg > 0) {
+    mo_trace_tip(m, d, i, kbuf, &row[c], &row[c + 1]);
+    c += 2;
+  }
+  for (int j = 0; j < m->array.n; ++j)
+    row[c++] = mo_arc_drop(mo_trace_kappa(m, d, i, m->array.act[j]), m->array.segment_length);
+  for (int e = 0; e < m->nedge; ++e) row[c++] = mo_trace_flow(m, d, i, e);
+}
+
+int mo_series_build(const mo_model *m, mo_data *d, mo_series *s, mo_error *err) {
+  memset(s, 0, sizeof *s);
+  int cap = 1 + m->nsrc + 3 * m->nact + 2 + m->array.n + m->nedge;
+  const mo_trace *tr = &d->trace;
+  int nrow = 0;
+  for (int i = 0; i < tr->n; ++i) nrow += (tr->flag[i] & MO_SAMPLE_OUTPUT) != 0;
+  s->name = calloc((size_t)cap, sizeof *s->name);
+  s->v = malloc((size_t)(nrow > 0 ? nrow : 1) * (size_t)cap * sizeof *s->v);
+  double *kbuf = malloc((size_t)(m->cilium.nseg > 0 ? m->cilium.nseg : 1) * sizeof *kbuf);
+  if (!s->name || !s->v || !kbuf || make_names(m, s, cap) != 0) {
+    free(kbuf);
+    mo_series_free(s);
+    return mo_fail(err, MO_ENOMEM, "out of memory for the series (%d columns x %d rows)", cap, nrow);
+  }
+  for (int i = 0; i < tr->n; ++i) {
+    if (!(tr->flag[i] & MO_SAMPLE_OUTPUT)) continue;
+    fill_row(m, d, i, kbuf, s->v + (size_t)s->nrow * (size_t)s->ncol);
+    s->nrow++;
+  }
+  free(kbuf);
+  return MO_OK;
+}
+
+char *mo_series_csv(const mo_series *s, size_t *len) {
+  mo_strbuf b = {0};
+  for (int j = 0; j < s->ncol; ++j) mo_sb_printf(&b, "%s%s", j ? "," : "", s->name[j]);
+  mo_sb_printf(&b, "\n");
+  for (int i = 0; i < s->nrow; ++i) {
+    const double *row = s->v + (size_t)i * (size_t)s->ncol;
+    for (int j = 0; j < s->ncol; ++j) mo_sb_printf(&b, "%s%.10g", j ? "," : "", row[j]);
+    mo_sb_printf(&b, "\n");
+  }
+  if (b.oom) {
+    mo_sb_free(&b);
+    return NULL;
+  }
+  *len = b.n;
+  return b.s ? b.s : strdup("");
+}

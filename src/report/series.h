@@ -1,0 +1,34 @@
+/*
+ * report/series.h: the recorded series of a run as a table.
+ *
+ * Columns, SI units in their names: t_s, p_<source>_Pa, v_<actuator>_m3,
+ * p_<actuator>_Pa, kappa_<actuator>_1_per_m, x_tip_m and y_tip_m (a
+ * cilium), d_<actuator>_m (the tip drop of each array actuator, for the
+ * kymograph) and q_<restrictor>_m3_s; one row per point of the converged
+ * cycle's output grid (t from 0 to one period).  timeseries.csv is this
+ * table, values with 10 significant digits.
+ */
+#ifndef MORPHO_REPORT_SERIES_H
+#define MORPHO_REPORT_SERIES_H
+
+#include "base/error.h"
+#include "engine/data.h"
+#include "engine/model.h"
+
+/** A table of named columns. */
+typedef struct mo_series {
+  int ncol, nrow;
+  char **name; /**< column names */
+  double *v;   /**< values, row-major (nrow x ncol) */
+} mo_series;
+
+/** Build the table of the run in d (after mo_simulate). */
+int mo_series_build(const mo_model *m, mo_data *d, mo_series *out, mo_error *err);
+
+/** Free a table's contents (safe on a zeroed one). */
+void mo_series_free(mo_series *s);
+
+/** The table as CSV text (a new string; NULL when out of memory). */
+char *mo_series_csv(const mo_series *s, size_t *len);
+
+#endif

@@ -1,0 +1,167 @@
+/* report/summary.c: summary.json (see report/summary.h). */
+#include "report/summary.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "base/fsutil.h"
+#include "base/jsonpath.h"
+#include "physics/kinematics.h"
+#include "engine/steppers/method.h"
+
+
+json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *mt) {
+  json_t *o = json_object();
+  if (!o) return NULL;
+  mo_json_set_str(o, "scene", m->name);
+  mo_json_set_str(o, "file", m->file);
+  mo_json_set_int(o, "model_level", m->set.model_level);
+  mo_json_set_num(o, "period_s", m->period);
+  mo_json_set_int(o, "cycles_simulated", d->stats.cycles);
+  json_object_set_new(o, "converged", json_boolean(d->stats.converged));
+  mo_json_set_num(o, "periodic_residual", d->stats.residual);
+  mo_json_set_num(o, "periodic_tol", m->set.periodic_tol);
+
+  json_t *sv = json_object();
+  mo_json_set_str(sv, "method", m->ndyn > 0 ? mo_method_name(m->set.method) : "quasi-static");
+  /* tolerances are reported even for quasi-static scenes (no integrator ran) */
+  mo_json_set_num(sv, "rtol", m->set.rtol);
+  mo_json_set_num(sv, "atol", m->set.atol);
+  if (m->ndyn > 0) {
+    if (!mo_method_adaptive(m->set.method)) mo_json_set_num(sv, "step_s", m->set.fixed_step);
+    mo_json_set_str(sv, "linear_solver", m->set.use_band ? "band" : "dense");
+  }
+  mo_json_set_int(sv, "ode_size", m->ndyn);
+  mo_json_set_int(sv, "steps", d->stats.steps);
+  mo_json_set_int(sv, "cycle_steps", d->stats.cycle_steps);
+  mo_json_set_int(sv, "rhs_evals", d->stats.rhs_evals);
+  mo_json_set_int(sv, "jac_evals", d->stats.jac_evals);
+  mo_json_set_int(sv, "err_test_fails", d->stats.err_fails);
+  mo_json_set_int(sv, "nonlinear_iters", d->stats.nl_iters);
+  mo_json_set_int(sv, "restarts", d->stats.restarts);
+  json_object_set_new(sv, "corner_stop", json_boolean(m->set.corner_stop));
+  json_object_set_new(sv, "corner_reinit", json_boolean(m->set.corner_reinit));
+  mo_json_set_num(sv, "wall_s", d->stats.wall_s);
+  json_object_set_new(o, "solver", sv);
+
+  json_t *acts = json_array();
+  for (int a = 0; a < m->nact; ++a) {
+    const mo_actuator *A = &m->act[a];
+    const mo_act_metrics *am = &mt->act[a];
+    json_t *ja = json_object();
+    mo_json_set_str(ja, "id", A->id);
+    mo_json_set_str(ja, "curve", A->curve->name);
+    mo_json_set_str(ja, "kind", A->kind == MO_ACT_PRESSURE ? "pressure-controlled" : "dynamic");
+    if (A->kind == MO_ACT_PRESSURE) mo_json_set_str(ja, "source", m->src_id[A->src]);
+    mo_json_set_num(ja, "stroke", am->stroke);
+    mo_json_set_num(ja, "stroke_volume_m3", am->stroke_volume);
+    mo_json_set_num(ja, "volume_min_m3", am->v_min);
+    mo_json_set_num(ja, "volume_max_m3", am->v_max);
+    mo_json_set_num(ja, "pressure_min_Pa", am->p_min);
+    mo_json_set_num(ja, "pressure_max_Pa", am->p_max);
+    mo_json_set_num(ja, "kappa_min_1_per_m", am->kappa_min);
+    mo_json_set_num(ja, "kappa_max_1_per_m", am->kappa_max);
+    mo_json_set_num(ja, "t_mid_rise_s", am->t_rise);
+    mo_json_set_num(ja, "t_mid_fall_s", am->t_fall);
+    json_t *sn = json_array();
+    for (int s = 0; s < d->nsnap; ++s) {
+      const mo_snap *x = &d->snaps[s];
+      if (x->act != a) continue;
+      json_t *js = json_object();
+      mo_json_set_num(js, "t_s", x->t);
+      if (x->dynamic) mo_json_set_num(js, "t_end_s", x->t_end);
+      mo_json_set_str(js, "direction", x->dir > 0 ? "inflation" : "deflation");
+      mo_json_set_str(js, "kind", x->dynamic ? "dynamic" : "quasi-static");
+      mo_json_set_int(js, "from_branch", x->from);
+      mo_json_set_int(js, "to_branch", x->to);
+      mo_json_set_num(js, "v_before_m3", x->v_before);
+      mo_json_set_num(js, "v_after_m3", x->v_after);
+      if (!x->dynamic) mo_json_set_num(js, "p_Pa", x->p);
+      json_array_append_new(sn, js);
+    }
+    json_object_set_new(ja, "snaps", sn);
+    json_array_append_new(acts, ja);
+  }
+  json_object_set_new(o, "actuators", acts);
+
+  json_t *rs = json_array();
+  for (int e = 0; e < m->nedge; ++e) {
+    json_t *jr = json_object();
+    mo_json_set_str(jr, "id", m->edge[e].id);
+    mo_json_set_str(jr, "law", mo_law_name(m->edge[e].law.law));
+    mo_json_set_num(jr, "reynolds_max", mt->re_max[e]);
+    json_array_append_new(rs, jr);
+  }
+  json_object_set_new(o, "restrictors", rs);
+
+  if (mt->has_cilium) {
+    json_t *c = json_object();
+    mo_json_set_num(c, "swept_area_m2", mt->area);
+    mo_json_set_num(c, "swept_area_signed_m2", mt->area_signed);
+    mo_json_set_num(c, "swept_area_mm2", mt->area * 1e6);
+    mo_json_set_num(c, "net_flow_speed_m_s", mt->flow_speed);
+    mo_json_set_num(c, "channel_height_m", m->cilium.channel_height);
+    json_object_set_new(o, "cilium", c);
+  }
+  if (mt->has_array) {
+    json_t *c = json_object();
+    mo_json_set_num(c, "delay_inflation_s", mt->delay_inflation);
+    mo_json_set_num(c, "delay_deflation_s", mt->delay_deflation);
+    mo_json_set_num(c, "wave_speed_inflation_m_s", mt->speed_inflation);
+    mo_json_set_num(c, "wave_speed_deflation_m_s", mt->speed_deflation);
+    mo_json_set_num(c, "phase_inflation_rad", mt->phase_inflation);
+    mo_json_set_num(c, "phase_deflation_rad", mt->phase_deflation);
+    mo_json_set_num(c, "spacing_m", m->array.spacing);
+    json_t *st = json_array(), *ids = json_array(), *tr = json_array(), *tf = json_array(), *dr = json_array();
+    for (int i = 0; i < m->array.n; ++i) {
+      int a = m->array.act[i];
+      json_array_append_new(st, mo_json_num(mt->act[a].stroke));
+      json_array_append_new(ids, json_string(m->act[a].id));
+      json_array_append_new(tr, mo_json_num(mt->act[a].t_rise));
+      json_array_append_new(tf, mo_json_num(mt->act[a].t_fall));
+      json_array_append_new(dr, mo_json_num(mt->act[a].drop_max));
+    }
+    json_object_set_new(c, "actuators", ids);
+    json_object_set_new(c, "stroke", st);
+    json_object_set_new(c, "t_mid_rise_s", tr);
+    json_object_set_new(c, "t_mid_fall_s", tf);
+    json_object_set_new(c, "tip_drop_max_m", dr);
+    json_object_set_new(o, "metachrony", c);
+  }
+  if (d->stats.mass_balance_ok) {
+    json_t *mb = json_object();
+    mo_json_set_num(mb, "supplied", d->stats.supplied);
+    mo_json_set_num(mb, "stored", d->stats.stored);
+    mo_json_set_num(mb, "relative_error", mt->mass_balance_error);
+    mo_json_set_str(mb, "unit", m->set.model_level == 3 ? "kg" : "m3");
+    json_object_set_new(o, "mass_balance", mb);
+  }
+  json_t *w = json_array();
+  for (int i = 0; i < mt->nwarn; ++i) json_array_append_new(w, json_string(mt->warn[i]));
+  json_object_set_new(o, "warnings", w);
+  return o;
+}
+
+char *mo_json_text(const json_t *v) {
+  char *text = json_dumps(v, JSON_INDENT(2) | JSON_REAL_PRECISION(12));
+  if (!text) return NULL;
+  size_t len = strlen(text);
+  char *withnl = realloc(text, len + 2);
+  if (!withnl) {
+    free(text);
+    return NULL;
+  }
+  withnl[len] = '\n';
+  withnl[len + 1] = '\0';
+  return withnl;
+}
+
+int mo_write_json(const char *path, const json_t *v, mo_error *err) {
+  char *text = mo_json_text(v);
+  if (!text) return mo_fail(err, MO_ENOMEM, "out of memory");
+  int st = mo_write_file(path, text, strlen(text), err);
+  free(text);
+  return st;
+}
