@@ -1,6 +1,18 @@
 # morpho: design-optimisation engine for fluidic soft-actuator networks.
+#
+# Targets: morpho_shared and morpho_static (libmorpho.so / libmorpho.a, the
+# library; only the MO_API functions of include/morpho/ are exported from the
+# shared one), morpho (the command-line tool, on the static library), the
+# tests, and the Python package (src/python) staged into build/python.
 cmake_minimum_required(VERSION 3.25)
-project(morpho VERSION 0.1.0 LANGUAGES C)
+
+# The version is written once, in include/morpho/version.h.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/include/morpho/version.h _mv REGEX "#define MORPHO_VERSION_(MAJOR|MINOR|PATCH) ")
+foreach(part MAJOR MINOR PATCH)
+  string(REGEX MATCH "MORPHO_VERSION_${part} ([0-9]+)" _m "${_mv}")
+  set(MORPHO_VERSION_${part} ${CMAKE_MATCH_1})
+endforeach()
+project(morpho VERSION ${MORPHO_VERSION_MAJOR}.${MORPHO_VERSION_MINOR}.${MORPHO_VERSION_PATCH} LANGUAGES C)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -8,9 +20,14 @@ set(CMAKE_C_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
 
 option(MORPHO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MORPHO_TSAN "Build with ThreadSanitizer" OFF)
 option(MORPHO_WERROR "Treat warnings as errors" OFF)
+option(MORPHO_BUILD_TESTS "Build the tests" ON)
+option(MORPHO_PYTHON "Stage and test the Python package" ON)
 
 add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
 if(MORPHO_WERROR)
@@ -20,7 +37,12 @@ if(MORPHO_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(MORPHO_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
 
+# ---- dependencies (Debian packages, see bootstrap) ---------------------------
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
@@ -43,21 +65,96 @@ if(NOT SUNDIALS_VERSION_MAJOR EQUAL 6)
   message(FATAL_ERROR "morpho needs SUNDIALS 6.x, found major version ${SUNDIALS_VERSION_MAJOR}")
 endif()
 
+# Every library the static library needs, as files, for its users and morpho.pc.
+set(MORPHO_DEP_LIBS ${GSL_LINK_LIBRARIES} ${JANSSON_LINK_LIBRARIES} ${NLOPT_LINK_LIBRARIES} ${SUNDIALS_LIBRARIES})
+
+# ---- the library --------------------------------------------------------------
 file(GLOB_RECURSE MORPHO_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
 list(FILTER MORPHO_LIB_SOURCES EXCLUDE REGEX "/src/cli/")
 file(GLOB_RECURSE MORPHO_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.c)
-add_library(morpho_lib STATIC ${MORPHO_LIB_SOURCES})
-set_target_properties(morpho_lib PROPERTIES OUTPUT_NAME morpho)
-target_include_directories(morpho_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src ${SUNDIALS_INCLUDE_DIR})
-target_compile_definitions(morpho_lib PUBLIC
-  MORPHO_VERSION="${PROJECT_VERSION}"
-  MORPHO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  _XOPEN_SOURCE=700)
-target_link_libraries(morpho_lib PUBLIC PkgConfig::GSL PkgConfig::JANSSON PkgConfig::NLOPT
-  ${SUNDIALS_LIBRARIES} Threads::Threads m)
 
+# One set of position-independent objects with hidden symbols for both libraries.
+add_library(morpho_objects OBJECT ${MORPHO_LIB_SOURCES})
+set_target_properties(morpho_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
+target_include_directories(morpho_objects
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_SOURCE_DIR}/src ${SUNDIALS_INCLUDE_DIR})
+target_compile_definitions(morpho_objects PRIVATE _XOPEN_SOURCE=700
+  MORPHO_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/morpho")
+target_link_libraries(morpho_objects PRIVATE PkgConfig::GSL PkgConfig::JANSSON PkgConfig::NLOPT)
+
+add_library(morpho_shared SHARED $<TARGET_OBJECTS:morpho_objects>)
+set_target_properties(morpho_shared PROPERTIES OUTPUT_NAME morpho VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR} EXPORT_NAME morpho)
+target_link_libraries(morpho_shared PRIVATE ${MORPHO_DEP_LIBS} Threads::Threads m)
+target_include_directories(morpho_shared PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+
+add_library(morpho_static STATIC $<TARGET_OBJECTS:morpho_objects>)
+set_target_properties(morpho_static PROPERTIES OUTPUT_NAME morpho EXPORT_NAME morpho_static)
+target_include_directories(morpho_static PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(morpho_static INTERFACE Threads::Threads m)
+foreach(lib IN LISTS MORPHO_DEP_LIBS)
+  target_link_libraries(morpho_static INTERFACE ${lib})
+endforeach()
+add_library(morpho::morpho ALIAS morpho_shared)
+add_library(morpho::morpho_static ALIAS morpho_static)
+
+# The tool and the tests also use the internal headers beside the sources.
+add_library(morpho_internal INTERFACE)
+target_include_directories(morpho_internal INTERFACE ${CMAKE_SOURCE_DIR}/src ${SUNDIALS_INCLUDE_DIR})
+target_compile_definitions(morpho_internal INTERFACE _XOPEN_SOURCE=700)
+target_link_libraries(morpho_internal INTERFACE morpho_static PkgConfig::GSL PkgConfig::JANSSON PkgConfig::NLOPT)
+
+# The shipped data, staged beside the build's binaries as an install has it
+# beside bin/ and lib/ (base/datadir.h).
+file(GLOB MORPHO_CURVES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/problems/actuators/*.csv)
+foreach(curve IN LISTS MORPHO_CURVES)
+  get_filename_component(name ${curve} NAME)
+  configure_file(${curve} ${CMAKE_BINARY_DIR}/share/morpho/actuators/${name} COPYONLY)
+endforeach()
+
+# ---- the command-line tool -------------------------------------------------------
 add_executable(morpho ${MORPHO_CLI_SOURCES})
-target_link_libraries(morpho PRIVATE morpho_lib)
+target_link_libraries(morpho PRIVATE morpho_internal)
 
-enable_testing()
-add_subdirectory(tests)
+# ---- install: libraries, headers, tool, data, pkg-config, CMake package ------------
+install(TARGETS morpho_shared morpho_static EXPORT morphoTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS morpho RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/include/morpho DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+install(FILES ${MORPHO_CURVES} DESTINATION ${CMAKE_INSTALL_DATADIR}/morpho/actuators)
+install(EXPORT morphoTargets NAMESPACE morpho:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/morpho)
+configure_package_config_file(${CMAKE_SOURCE_DIR}/src/package/morphoConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/morphoConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/morpho)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/morphoConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/morphoConfig.cmake ${CMAKE_BINARY_DIR}/morphoConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/morpho)
+set(MORPHO_PC_LIBS_PRIVATE "")
+foreach(lib IN LISTS SUNDIALS_LIBRARIES)
+  string(APPEND MORPHO_PC_LIBS_PRIVATE " ${lib}")
+endforeach()
+# relocatable: the prefix is found from the .pc file's own place
+file(RELATIVE_PATH MORPHO_PC_TO_PREFIX /prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig /prefix)
+configure_file(${CMAKE_SOURCE_DIR}/src/package/morpho.pc.in ${CMAKE_BINARY_DIR}/morpho.pc @ONLY)
+install(FILES ${CMAKE_BINARY_DIR}/morpho.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+# ---- Python ---------------------------------------------------------------------
+if(MORPHO_PYTHON)
+  # Debian's interpreter, which has python3-numpy (bootstrap), before others on PATH
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy" RESULT_VARIABLE _np OUTPUT_QUIET ERROR_QUIET)
+  if(NOT _np EQUAL 0)
+    message(WARNING "${Python3_EXECUTABLE} has no numpy (Debian package python3-numpy): the Python tests will fail")
+  endif()
+  add_subdirectory(src/python)
+endif()
+
+if(MORPHO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

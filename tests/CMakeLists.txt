@@ -1,18 +1,23 @@
 # morpho tests (CTest).
 #   test_*.c   C tests linked against the library; each is one CTest test.
 #   test_*.sh  shell tests of the command-line tool: bash SCRIPT MORPHO SOURCE_DIR
-# Environment for every test: MORPHO_SOURCE (source tree), MORPHO_BIN (tool),
-# MORPHO_ACTUATORS (shipped curves).
+# Environment for every test: MORPHO_SOURCE (source tree), MORPHO_BIN (tool).
+# The shipped curves are found as an installed program finds them: in the
+# share/morpho/ staged beside the build's binaries.
 set(MORPHO_TEST_ENV
   "MORPHO_SOURCE=${CMAKE_SOURCE_DIR}"
-  "MORPHO_BIN=$<TARGET_FILE:morpho>"
-  "MORPHO_ACTUATORS=${CMAKE_SOURCE_DIR}/problems/actuators")
+  "MORPHO_BIN=$<TARGET_FILE:morpho>")
 
 file(GLOB MORPHO_C_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 foreach(src IN LISTS MORPHO_C_TESTS)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE morpho_lib)
+  if(name STREQUAL "test_api")
+    # an embedding program: the shared library and its public headers only
+    target_link_libraries(${name} PRIVATE morpho_shared m)
+  else()
+    target_link_libraries(${name} PRIVATE morpho_internal)
+  endif()
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${MORPHO_TEST_ENV}"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TIMEOUT 600)
@@ -25,3 +30,14 @@ foreach(src IN LISTS MORPHO_SH_TESTS)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${MORPHO_TEST_ENV}"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TIMEOUT 600)
 endforeach()
+
+# The Python package and its example (src/python), on the staged package.
+if(MORPHO_PYTHON)
+  set(MORPHO_PY_ENV ${MORPHO_TEST_ENV} "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
+  add_test(NAME test_python COMMAND ${Python3_EXECUTABLE} -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/python -v)
+  add_test(NAME test_python_example COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/src/python/examples/sweep_bore.py
+    ${CMAKE_SOURCE_DIR}/problems/fig3-config4.json -n 4 --out ${CMAKE_CURRENT_BINARY_DIR}/sweep-bore.png)
+  set_tests_properties(test_python test_python_example PROPERTIES ENVIRONMENT "${MORPHO_PY_ENV}"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TIMEOUT 600)
+  set_tests_properties(test_python_example PROPERTIES PASS_REGULAR_EXPRESSION "largest: [0-9.]+ mm\\^2")
+endif()

@@ -221,9 +221,9 @@ static void test_steffen(void) {
 /* ---- branches of the shipped curves ------------------------------------- */
 
 static mo_curve *load_shipped(const char *name) {
-  const char *dir = getenv("MORPHO_ACTUATORS");
+  const char *src = getenv("MORPHO_SOURCE");
   char path[4096];
-  snprintf(path, sizeof path, "%s/%s.csv", dir ? dir : "../problems/actuators", name);
+  snprintf(path, sizeof path, "%s/problems/actuators/%s.csv", src ? src : "..", name);
   mo_error err;
   mo_curve *c = NULL;
   CHECK_OK(mo_curve_load(path, name, &c, &err), err);

@@ -1,0 +1,289 @@
+"""morpho: design fluidic soft-actuator networks sequenced by their own mechanics.
+
+Python bindings over the C library (libmorpho.so, through ctypes).
+
+    import morpho
+    r = morpho.simulate("problems/fig3-config4.json")       # or a dict
+    r.metrics["swept_area_m2"], r.summary["cycles_simulated"]
+    x, y = r.series["x_tip_m"], r.series["y_tip_m"]          # NumPy arrays
+
+    table = morpho.sweep("problems/figS5-sweep.json")       # columns of sweep.csv
+    best = morpho.optimize("problems/opt-waveform-area.json", starts=8)
+
+A scene is a path to a JSON file, JSON text, or a dict with the same keys
+(README, "Scenes").  Relative curve files of a dict or text scene are read
+from base_dir (default: the current directory).  Errors raise MorphoError,
+whose message names the place: "file:line:col: path: what is wrong,
+expected ...".  Ctrl-C during a search stops it cleanly (the best design
+so far is kept) and then raises KeyboardInterrupt.
+"""
+
+import csv
+import ctypes
+import io
+import json
+import os
+import threading
+
+import numpy as np
+
+from . import _lib
+
+__all__ = ["MorphoError", "Result", "simulate", "sweep", "optimize", "metric_names", "version"]
+
+
+class MorphoError(Exception):
+    """A failure reported by the library: .status (e.g. "MO_ESCENE") and the message."""
+
+    def __init__(self, status, message):
+        super().__init__(message)
+        self.status = _lib.lib.mo_status_name(status).decode()
+        self.code = status
+        self.is_input = bool(_lib.lib.mo_status_is_input(status))
+
+
+def version():
+    """The library's version, e.g. "0.2.0"."""
+    return _lib.lib.mo_version_string().decode()
+
+
+def metric_names():
+    """Names of the metrics a result defines (indexed ones as name[i])."""
+    return [_lib.lib.mo_metric_name(i).decode() for i in range(_lib.lib.mo_metric_count())]
+
+
+def _check(status, err):
+    if status != 0:
+        raise MorphoError(status, err.msg.decode("utf-8", "replace"))
+
+
+def _source(scene, base_dir):
+    """(path, None) for a scene file, or (None, (text, origin)) for text and dicts."""
+    if isinstance(scene, dict):
+        text = json.dumps(scene)
+    elif isinstance(scene, (str, os.PathLike)) and not str(scene).lstrip().startswith("{"):
+        return os.fspath(scene), None
+    else:
+        text = str(scene)
+    base = os.path.abspath(base_dir if base_dir is not None else os.getcwd())
+    return None, (text.encode("utf-8"), os.path.join(base, "<scene>").encode())
+
+
+class _Handle:
+    """An owned C pointer freed with its free function."""
+
+    def __init__(self, free):
+        self.ptr = ctypes.c_void_p()
+        self._free = free
+
+    def close(self):
+        if self.ptr:
+            self._free(self.ptr)
+            self.ptr = ctypes.c_void_p()
+
+    def __del__(self):
+        self.close()
+
+
+def _load_scene(scene, base_dir):
+    h = _Handle(_lib.lib.mo_scene_free)
+    err = _lib.Error()
+    path, text = _source(scene, base_dir)
+    if path is not None:
+        st = _lib.lib.mo_scene_load(path.encode(), ctypes.byref(h.ptr), ctypes.byref(err))
+    else:
+        st = _lib.lib.mo_scene_parse(text[0], len(text[0]), text[1], ctypes.byref(h.ptr), ctypes.byref(err))
+    _check(st, err)
+    return h
+
+
+def _load_problem(scene, kind, base_dir):
+    h = _Handle(_lib.lib.mo_problem_free)
+    err = _lib.Error()
+    path, text = _source(scene, base_dir)
+    if path is not None:
+        st = _lib.lib.mo_problem_load(path.encode(), kind, ctypes.byref(h.ptr), ctypes.byref(err))
+    else:
+        st = _lib.lib.mo_problem_parse(text[0], len(text[0]), text[1], kind, ctypes.byref(h.ptr), ctypes.byref(err))
+    _check(st, err)
+    return h
+
+
+class _Run:
+    """Hooks for one call: progress and log callbacks, and an interrupt flag
+    that Ctrl-C raises while the call runs on a worker thread."""
+
+    def __init__(self, progress=None, log=None):
+        self.flag = _lib.Interrupt(0)
+        self.hooks = _lib.lib.mo_default_hooks()
+        self.hooks.interrupt = ctypes.pointer(self.flag)
+        self._keep = []
+        if progress is not None:
+
+            def on_progress(user, p):
+                q = p.contents
+                progress(
+                    {
+                        "task": q.task.decode(),
+                        "done": q.done,
+                        "total": q.total,
+                        "elapsed_s": q.elapsed_s,
+                        "eta_s": q.eta_s if q.eta_s >= 0 else None,
+                        "detail": q.detail.decode() if q.detail else "",
+                    }
+                )
+
+            cb = _lib.PROGRESS_FN(on_progress)
+            self._keep.append(cb)
+            self.hooks.progress = cb
+            self.hooks.progress_interval_s = 1.0
+        if log is not None:
+            cb = _lib.LOG_FN(lambda user, level, line: log(level, line.decode()))
+            self._keep.append(cb)
+            self.hooks.log = cb
+
+    def call(self, fn, *args):
+        """fn(*args) on a worker thread; Ctrl-C raises the flag, waits, then re-raises."""
+        out = {}
+        t = threading.Thread(target=lambda: out.setdefault("status", fn(*args)), daemon=True)
+        t.start()
+        interrupted = False
+        while t.is_alive():
+            try:
+                t.join(0.1)
+            except KeyboardInterrupt:
+                _lib.lib.mo_interrupt_raise(ctypes.byref(self.flag))
+                interrupted = True
+        return out.get("status", _lib.MO_EINTERRUPTED), interrupted
+
+
+class Result:
+    """The result of a simulation.
+
+    summary   the summary as a dict (README, "Outputs")
+    metrics   every named metric (NaN where the scene does not define it)
+    series    the converged cycle on the output grid: column name -> NumPy array
+    warnings  list of warning lines
+    converged whether the periodic steady state was reached
+    """
+
+    def __init__(self, handle):
+        lib, r = _lib.lib, handle.ptr
+        self.summary = json.loads(_lib.text(lib.mo_result_summary_json, r))
+        self.converged = bool(lib.mo_result_converged(r))
+        self.cycles = lib.mo_result_cycles(r)
+        self.warnings = [lib.mo_result_warning(r, i).decode() for i in range(lib.mo_result_warning_count(r))]
+        self.metrics = {}
+        err = _lib.Error()
+        value = ctypes.c_double()
+        for name in metric_names():
+            if name.endswith("[i]"):
+                continue
+            _check(lib.mo_result_metric(r, name.encode(), ctypes.byref(value), ctypes.byref(err)), err)
+            self.metrics[name] = value.value
+        ncol, nrow = lib.mo_result_series_columns(r), lib.mo_result_series_rows(r)
+        data = lib.mo_result_series_data(r)
+        table = np.ctypeslib.as_array(data, shape=(nrow, ncol)).copy() if nrow and ncol else np.zeros((0, ncol))
+        self.series = {lib.mo_result_series_name(r, j).decode(): table[:, j] for j in range(ncol)}
+        self._handle = handle
+
+    def stroke(self, i):
+        """Curvature stroke of the i-th array actuator (of actuator i without an array), 1/m."""
+        err = _lib.Error()
+        value = ctypes.c_double()
+        _check(_lib.lib.mo_result_metric(self._handle.ptr, f"stroke[{i}]".encode(), ctypes.byref(value), ctypes.byref(err)), err)
+        return value.value
+
+    def write(self, folder):
+        """Write summary.json and timeseries.csv into folder."""
+        err = _lib.Error()
+        _check(_lib.lib.mo_result_write(self._handle.ptr, os.fspath(folder).encode(), ctypes.byref(err)), err)
+
+
+def simulate(scene, set=None, base_dir=None, log=None):
+    """Simulate a scene to its periodic steady state and return a Result.
+
+    set: {scene path: value} applied first, e.g. {"restrictors[1].diameter": 2e-4}.
+    """
+    h = _load_scene(scene, base_dir)
+    err = _lib.Error()
+    for path, value in (set or {}).items():
+        _check(_lib.lib.mo_scene_set(h.ptr, path.encode(), json.dumps(value).encode(), ctypes.byref(err)), err)
+    run = _Run(log=log)
+    r = _Handle(_lib.lib.mo_result_free)
+    st, interrupted = run.call(_lib.lib.mo_simulate_scene, h.ptr, ctypes.byref(run.hooks), ctypes.byref(r.ptr), ctypes.byref(err))
+    if interrupted:
+        raise KeyboardInterrupt
+    _check(st, err)
+    return Result(r)
+
+
+def _table(text):
+    """CSV text -> {column: NumPy float array, or a list of strings}."""
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        return {}
+    names, body = rows[0], rows[1:]
+    out = {}
+    for j, name in enumerate(names):
+        col = [row[j] if j < len(row) else "" for row in body]
+        try:
+            out[name] = np.array([float(v) for v in col])
+        except ValueError:
+            out[name] = col
+    return out
+
+
+def sweep(scene, threads=2, out=None, base_dir=None, progress=None, log=None):
+    """Evaluate the scene's "sweep" block; returns the columns of sweep.csv.
+
+    out: a folder to write sweep.csv and sweep.png into as well.
+    """
+    P = _load_problem(scene, _lib.MO_PROBLEM_SWEEP, base_dir)
+    run = _Run(progress, log)
+    o = _lib.lib.mo_default_sweep_options()
+    o.threads = threads
+    o.hooks = run.hooks
+    R = _Handle(_lib.lib.mo_sweep_result_free)
+    err = _lib.Error()
+    st, interrupted = run.call(_lib.lib.mo_sweep, P.ptr, ctypes.byref(o), ctypes.byref(R.ptr), ctypes.byref(err))
+    _check(st, err)
+    if out is not None:
+        _check(_lib.lib.mo_sweep_write(P.ptr, R.ptr, os.fspath(out).encode(), ctypes.byref(err)), err)
+    table = _table(_lib.text(_lib.lib.mo_sweep_csv, P.ptr, R.ptr))
+    if interrupted:
+        raise KeyboardInterrupt
+    return table
+
+
+def optimize(scene, threads=2, seed=None, starts=None, max_evals=None, max_time=None, algorithm=None, out=None,
+             base_dir=None, progress=None, log=None):
+    """Search the scene's "optimize" block; returns optimum.json as a dict, with
+    every evaluation (history.csv) under "history" as columns.
+
+    out: a folder to write optimum.json, history.csv, best-scene.json and
+    convergence.png into as well.
+    """
+    P = _load_problem(scene, _lib.MO_PROBLEM_OPTIMIZE, base_dir)
+    run = _Run(progress, log)
+    o = _lib.lib.mo_default_optimize_options()
+    o.threads = threads
+    if seed is not None:
+        o.seed_set, o.seed = 1, seed
+    o.starts = starts or 0
+    o.max_evals = max_evals or 0
+    o.max_time = max_time or 0.0
+    alg = algorithm.encode() if algorithm else None
+    o.algorithm = alg
+    o.hooks = run.hooks
+    R = _Handle(_lib.lib.mo_opt_result_free)
+    err = _lib.Error()
+    st, interrupted = run.call(_lib.lib.mo_optimize, P.ptr, ctypes.byref(o), ctypes.byref(R.ptr), ctypes.byref(err))
+    _check(st, err)
+    if out is not None:
+        _check(_lib.lib.mo_opt_write(P.ptr, R.ptr, os.fspath(out).encode(), ctypes.byref(err)), err)
+    result = json.loads(_lib.text(_lib.lib.mo_opt_json, P.ptr, R.ptr))
+    result["history"] = _table(_lib.text(_lib.lib.mo_opt_history_csv, P.ptr, R.ptr))
+    if interrupted:
+        raise KeyboardInterrupt
+    return result
