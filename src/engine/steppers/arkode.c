@@ -1,5 +1,5 @@
 /*
- * step_arkode.c: SUNDIALS ARKODE steppers (see engine/steppers/arkode.h).
+ * engine/steppers/arkode.c: SUNDIALS ARKODE steppers (see engine/steppers/arkode.h).
  *
  * Equations: y' = f(t, y) of engine/system.h (levels 0-2: y = the volume
  * changes dv_i of the dynamic actuators, m^3; level 3: their gas masses,
@@ -17,15 +17,16 @@
  *                SDIRK; every stage is implicit, so it is not an ESDIRK as
  *                method.h's description says), modified Newton with a dense
  *                or band direct solver and the analytic Jacobian df/dy
- *                assembled by mo_system_jacobian (as cv_jac in step_cvode.c).
+ *                assembled by mo_system_jacobian (engine/steppers/sunglue.c).
  * Tolerances: scalar rtol, atol scaled per component by mo_system_scale
  * (as CVODE).  Dense output is ARKODE's Hermite interpolant over the last
  * step (ARK/ERKStepGetDky), which also locates the roots.
  *
  * Every SUNDIALS return value is checked; callbacks return >0 on a
  * recoverable error (non-finite state) so that ARKODE retries with a
- * smaller step.  The counters are harvested before each re-initialisation
- * (ReInit resets them).  ARKODE has no quadrature here: supplied() is NaN.
+ * smaller step.  advance, step, dense output and the counters are the
+ * common SUNDIALS stepper's (engine/steppers/sunglue.h).  ARKODE has no
+ * quadrature here: supplied() is NaN.
  */
 #include "engine/steppers/arkode.h"
 
@@ -37,10 +38,6 @@
 #include <arkode/arkode_arkstep.h>
 #include <arkode/arkode_erkstep.h>
 #include <nvector/nvector_serial.h>
-#include <sunlinsol/sunlinsol_band.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_band.h>
-#include <sunmatrix/sunmatrix_dense.h>
 
 #include "engine/steppers/method.h"
 #include "engine/steppers/sunglue.h"
@@ -50,130 +47,108 @@
 #define ARK_ORDER 4
 
 typedef struct ark_stepper {
-  mo_stepper base;
-  void *mem;
+  mo_sun_stepper sun; /* first: the common SUNDIALS stepper */
   int erk;            /* 1: ERKStep, 0: ARKStep (implicit only) */
-  N_Vector y, abstol, yd;
+  N_Vector abstol;
   SUNMatrix A;
   SUNLinearSolver LS;
-  int n;
-  int band;
-  double t;           /* time of the last return (or of the start) */
-  int fresh;          /* re-initialised, not evolved since: live counters are stale */
-  mo_stats acc;       /* counters harvested before each re-initialisation */
 } ark_stepper;
 
-/* ---- callbacks --------------------------------------------------------------- */
+_Static_assert(ARK_SUCCESS == MO_SUN_SUCCESS && ARK_TSTOP_RETURN == MO_SUN_TSTOP_RETURN &&
+                   ARK_ROOT_RETURN == MO_SUN_ROOT_RETURN && ARK_TOO_MUCH_WORK == MO_SUN_TOO_MUCH_WORK,
+               "ARKODE's return codes are those of engine/steppers/sunglue.h");
 
-/* ---- ERKStep / ARKStep dispatch ------------------------------------------------ */
+/* ---- the two packages as the common stepper sees them ------------------------------ */
 
-static int ark_set_stop(ark_stepper *s, double tstop) {
-  return s->erk ? ERKStepSetStopTime(s->mem, tstop) : ARKStepSetStopTime(s->mem, tstop);
-}
-
-static int ark_evolve(ark_stepper *s, double tout, double *t, int task) {
-  realtype tr = s->t;
-  s->fresh = 0;
-  int flag = s->erk ? ERKStepEvolve(s->mem, tout, s->y, &tr, task) : ARKStepEvolve(s->mem, tout, s->y, &tr, task);
+static int erk_evolve(mo_sun_stepper *ss, double tout, double tstop, double *t, int one_step) {
+  (void)tstop;
+  realtype tr = ss->t;
+  int flag = ERKStepEvolve(ss->mem, tout, ss->y, &tr, one_step ? ARK_ONE_STEP : ARK_NORMAL);
   *t = tr;
   return flag;
 }
 
-static int ark_root_info(ark_stepper *s, int *flags) {
-  return s->erk ? ERKStepGetRootInfo(s->mem, flags) : ARKStepGetRootInfo(s->mem, flags);
+static int dirk_evolve(mo_sun_stepper *ss, double tout, double tstop, double *t, int one_step) {
+  (void)tstop;
+  realtype tr = ss->t;
+  int flag = ARKStepEvolve(ss->mem, tout, ss->y, &tr, one_step ? ARK_ONE_STEP : ARK_NORMAL);
+  *t = tr;
+  return flag;
 }
 
-static const char *ark_flag_name(const ark_stepper *s, int flag) {
-  return s->erk ? ERKStepGetReturnFlagName(flag) : ARKStepGetReturnFlagName(flag);
+static int erk_dky(void *mem, double t, N_Vector out) { return ERKStepGetDky(mem, t, 0, out); }
+static int dirk_dky(void *mem, double t, N_Vector out) { return ARKStepGetDky(mem, t, 0, out); }
+
+/* ARKStep counts the explicit and implicit right-hand sides apart */
+static int dirk_num_rhs(void *mem, long *v) {
+  long fe = 0, fi = 0;
+  int f = ARKStepGetNumRhsEvals(mem, &fe, &fi);
+  *v = fe + fi;
+  return f;
 }
 
-/* Add the live counters to into.  ReInit zeroes the step and evaluation
- * counters at once but the nonlinear and linear solver counters only at
- * the first step after it: between a ReInit and that step the true count
- * since the ReInit is 0, so a fresh memory contributes nothing. */
-static void harvest(ark_stepper *s, mo_stats *into) {
-  long v, w;
-  if (!s->mem || s->fresh) return;
-  if (s->erk) {
-    if (ERKStepGetNumSteps(s->mem, &v) == ARK_SUCCESS) into->steps += v;
-    if (ERKStepGetNumRhsEvals(s->mem, &v) == ARK_SUCCESS) into->rhs_evals += v;
-    if (ERKStepGetNumErrTestFails(s->mem, &v) == ARK_SUCCESS) into->err_fails += v;
-    return;
-  }
-  if (ARKStepGetNumSteps(s->mem, &v) == ARK_SUCCESS) into->steps += v;
-  if (ARKStepGetNumRhsEvals(s->mem, &v, &w) == ARK_SUCCESS) into->rhs_evals += v + w;
-  if (ARKStepGetNumErrTestFails(s->mem, &v) == ARK_SUCCESS) into->err_fails += v;
-  if (ARKStepGetNumNonlinSolvIters(s->mem, &v) == ARK_SUCCESS) into->nl_iters += v;
-  if (ARKStepGetNumNonlinSolvConvFails(s->mem, &v) == ARK_SUCCESS) into->nl_fails += v;
-  if (ARKStepGetNumJacEvals(s->mem, &v) == ARKLS_SUCCESS) into->jac_evals += v;
-  if (ARKStepGetNumLinSolvSetups(s->mem, &v) == ARK_SUCCESS) into->lin_setups += v;
-  if (ARKStepGetNumLinRhsEvals(s->mem, &v) == ARKLS_SUCCESS) into->rhs_evals += v;
-}
+static const mo_sun_pkg erk_pkg = {
+    "ERKStep", erk_evolve, ERKStepSetStopTime, ERKStepGetRootInfo, erk_dky, ERKStepGetReturnFlagName,
+    {ERKStepGetNumSteps, ERKStepGetNumRhsEvals, ERKStepGetNumErrTestFails, NULL, NULL, NULL, NULL, NULL},
+    NULL, mo_sun_horizon_period,
+};
 
-static int fail_at(const ark_stepper *s, mo_error *err, int status, const char *what, double t) {
-  return mo_sun_fail(s->base.d, s->base.method, err, status, what, t);
-}
+static const mo_sun_pkg dirk_pkg = {
+    "ARKStep", dirk_evolve, ARKStepSetStopTime, ARKStepGetRootInfo, dirk_dky, ARKStepGetReturnFlagName,
+    {ARKStepGetNumSteps, dirk_num_rhs, ARKStepGetNumErrTestFails, ARKStepGetNumNonlinSolvIters,
+     ARKStepGetNumNonlinSolvConvFails, ARKStepGetNumJacEvals, ARKStepGetNumLinSolvSetups, ARKStepGetNumLinRhsEvals},
+    NULL, mo_sun_horizon_period,
+};
 
 /* ---- set-up -------------------------------------------------------------------- */
 
 static int set_tolerances(ark_stepper *s, mo_error *err) {
-  const mo_model *m = s->base.d->model;
-  for (int i = 0; i < s->n; ++i) NV_Ith_S(s->abstol, i) = m->set.atol * mo_system_scale(m, i);
-  int f = s->erk ? ERKStepSVtolerances(s->mem, m->set.rtol, s->abstol)
-                 : ARKStepSVtolerances(s->mem, m->set.rtol, s->abstol);
-  if (f != ARK_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "%sStepSVtolerances failed: %s", s->erk ? "ERK" : "ARK", s->base.d->solver_msg);
-  f = s->erk ? ERKStepSetMaxNumSteps(s->mem, m->set.max_steps) : ARKStepSetMaxNumSteps(s->mem, m->set.max_steps);
-  if (f != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "%sStepSetMaxNumSteps failed", s->erk ? "ERK" : "ARK");
+  mo_sun_stepper *ss = &s->sun;
+  const mo_model *m = ss->base.d->model;
+  mo_sun_abstol(m, s->abstol, ss->n);
+  int f = s->erk ? ERKStepSVtolerances(ss->mem, m->set.rtol, s->abstol) : ARKStepSVtolerances(ss->mem, m->set.rtol, s->abstol);
+  if (f != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "%s SVtolerances failed: %s", ss->pkg->name, ss->base.d->solver_msg);
+  f = s->erk ? ERKStepSetMaxNumSteps(ss->mem, m->set.max_steps) : ARKStepSetMaxNumSteps(ss->mem, m->set.max_steps);
+  if (f != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "%s SetMaxNumSteps failed", ss->pkg->name);
   double hmax = isfinite(m->set.max_step) ? m->set.max_step : 0.0;
-  f = s->erk ? ERKStepSetMaxStep(s->mem, hmax) : ARKStepSetMaxStep(s->mem, hmax);
-  if (f != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "%sStepSetMaxStep failed", s->erk ? "ERK" : "ARK");
+  f = s->erk ? ERKStepSetMaxStep(ss->mem, hmax) : ARKStepSetMaxStep(ss->mem, hmax);
+  if (f != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "%s SetMaxStep failed", ss->pkg->name);
   return MO_OK;
 }
 
 static int erk_create(ark_stepper *s, double t0, mo_error *err) {
-  mo_data *d = s->base.d;
+  mo_sun_stepper *ss = &s->sun;
+  mo_data *d = ss->base.d;
   const mo_model *m = d->model;
-  s->mem = ERKStepCreate(mo_sun_rhs, t0, s->y, d->sunctx);
-  if (!s->mem) return mo_fail(err, MO_ENOMEM, "ERKStepCreate failed");
-  if (ERKStepSetErrHandlerFn(s->mem, mo_sun_errh, d) != ARK_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "ERKStepSetErrHandlerFn failed");
-  if (ERKStepSetUserData(s->mem, d) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ERKStepSetUserData failed");
-  if (ERKStepSetOrder(s->mem, ARK_ORDER) != ARK_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "ERKStepSetOrder failed: %s", d->solver_msg);
+  ss->mem = ERKStepCreate(mo_sun_rhs, t0, ss->y, d->sunctx);
+  if (!ss->mem) return mo_fail(err, MO_ENOMEM, "ERKStepCreate failed");
+  if (ERKStepSetErrHandlerFn(ss->mem, mo_sun_errh, d) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ERKStepSetErrHandlerFn failed");
+  if (ERKStepSetUserData(ss->mem, d) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ERKStepSetUserData failed");
+  if (ERKStepSetOrder(ss->mem, ARK_ORDER) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ERKStepSetOrder failed: %s", d->solver_msg);
   int st = set_tolerances(s, err);
   if (st != MO_OK) return st;
-  if (m->nroot > 0 && ERKStepRootInit(s->mem, m->nroot, mo_sun_roots) != ARK_SUCCESS)
+  if (m->nroot > 0 && ERKStepRootInit(ss->mem, m->nroot, mo_sun_roots) != ARK_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "ERKStepRootInit failed: %s", d->solver_msg);
   return MO_OK;
 }
 
 static int dirk_create(ark_stepper *s, double t0, mo_error *err) {
-  mo_data *d = s->base.d;
+  mo_sun_stepper *ss = &s->sun;
+  mo_data *d = ss->base.d;
   const mo_model *m = d->model;
-  s->mem = ARKStepCreate(NULL, mo_sun_rhs, t0, s->y, d->sunctx);
-  if (!s->mem) return mo_fail(err, MO_ENOMEM, "ARKStepCreate failed");
-  if (ARKStepSetErrHandlerFn(s->mem, mo_sun_errh, d) != ARK_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "ARKStepSetErrHandlerFn failed");
-  if (ARKStepSetUserData(s->mem, d) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKStepSetUserData failed");
-  if (ARKStepSetOrder(s->mem, ARK_ORDER) != ARK_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "ARKStepSetOrder failed: %s", d->solver_msg);
+  ss->mem = ARKStepCreate(NULL, mo_sun_rhs, t0, ss->y, d->sunctx);
+  if (!ss->mem) return mo_fail(err, MO_ENOMEM, "ARKStepCreate failed");
+  if (ARKStepSetErrHandlerFn(ss->mem, mo_sun_errh, d) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKStepSetErrHandlerFn failed");
+  if (ARKStepSetUserData(ss->mem, d) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKStepSetUserData failed");
+  if (ARKStepSetOrder(ss->mem, ARK_ORDER) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKStepSetOrder failed: %s", d->solver_msg);
   int st = set_tolerances(s, err);
+  if (st == MO_OK) st = mo_sun_linear_solver(d, ss->y, ss->n, m->set.use_band, &s->A, &s->LS, err);
   if (st != MO_OK) return st;
-  s->band = m->set.use_band;
-  if (s->band) {
-    s->A = SUNBandMatrix(s->n, m->set.mu, m->set.ml, d->sunctx);
-    s->LS = s->A ? SUNLinSol_Band(s->y, s->A, d->sunctx) : NULL;
-  } else {
-    s->A = SUNDenseMatrix(s->n, s->n, d->sunctx);
-    s->LS = s->A ? SUNLinSol_Dense(s->y, s->A, d->sunctx) : NULL;
-  }
-  if (!s->A || !s->LS) return mo_fail(err, MO_ENOMEM, "SUNDIALS matrix or linear solver allocation failed");
   /* attaching a linear solver selects ARKODE's Newton iteration */
-  if (ARKStepSetLinearSolver(s->mem, s->LS, s->A) != ARKLS_SUCCESS)
+  if (ARKStepSetLinearSolver(ss->mem, s->LS, s->A) != ARKLS_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "ARKStepSetLinearSolver failed: %s", d->solver_msg);
-  if (ARKStepSetJacFn(s->mem, mo_sun_jac) != ARKLS_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKStepSetJacFn failed");
-  if (m->nroot > 0 && ARKStepRootInit(s->mem, m->nroot, mo_sun_roots) != ARK_SUCCESS)
+  if (ARKStepSetJacFn(ss->mem, mo_sun_jac) != ARKLS_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKStepSetJacFn failed");
+  if (m->nroot > 0 && ARKStepRootInit(ss->mem, m->nroot, mo_sun_roots) != ARK_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "ARKStepRootInit failed: %s", d->solver_msg);
   return MO_OK;
 }
@@ -182,89 +157,15 @@ static int dirk_create(ark_stepper *s, double t0, mo_error *err) {
 
 static int ark_start(mo_stepper *base, double t0, const double *y0, mo_error *err) {
   ark_stepper *s = (ark_stepper *)base;
-  memcpy(N_VGetArrayPointer(s->y), y0, (size_t)s->n * sizeof *y0);
+  mo_sun_stepper *ss = &s->sun;
+  memcpy(N_VGetArrayPointer(ss->y), y0, (size_t)ss->n * sizeof *y0);
   base->d->solver_msg[0] = '\0';
-  s->t = t0;
-  if (!s->mem) return s->erk ? erk_create(s, t0, err) : dirk_create(s, t0, err);
-  harvest(s, &s->acc);
-  int f = s->erk ? ERKStepReInit(s->mem, mo_sun_rhs, t0, s->y) : ARKStepReInit(s->mem, NULL, mo_sun_rhs, t0, s->y);
-  if (f != ARK_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "%sStepReInit failed: %s", s->erk ? "ERK" : "ARK", base->d->solver_msg);
-  s->fresh = 1;
+  ss->t = t0;
+  if (!ss->mem) return s->erk ? erk_create(s, t0, err) : dirk_create(s, t0, err);
+  mo_sun_before_reinit(ss);
+  int f = s->erk ? ERKStepReInit(ss->mem, mo_sun_rhs, t0, ss->y) : ARKStepReInit(ss->mem, NULL, mo_sun_rhs, t0, ss->y);
+  if (f != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "%s ReInit failed: %s", ss->pkg->name, base->d->solver_msg);
   return set_tolerances(s, err);
-}
-
-/* Common return handling of advance() and step(). */
-static int finish(ark_stepper *s, int flag, double t, double *y, double *tret, int *root, mo_error *err) {
-  mo_data *d = s->base.d;
-  *tret = t;
-  s->t = t;
-  memcpy(y, N_VGetArrayPointer(s->y), (size_t)s->n * sizeof *y);
-  switch (flag) {
-  case ARK_SUCCESS:
-  case ARK_TSTOP_RETURN:
-    return MO_OK;
-  case ARK_ROOT_RETURN:
-    if (ark_root_info(s, d->root_flags) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKODE GetRootInfo failed");
-    *root = 1;
-    return MO_OK;
-  case ARK_TOO_MUCH_WORK:
-    return fail_at(s, err, MO_EWORK, "too much work", t);
-  default:
-    return fail_at(s, err, MO_ESOLVER, ark_flag_name(s, flag), t);
-  }
-}
-
-static int ark_advance(mo_stepper *base, double tout, double tstop, double *y, double *tret, int *root,
-                       mo_error *err) {
-  ark_stepper *s = (ark_stepper *)base;
-  *root = 0;
-  if (isfinite(tstop) && ark_set_stop(s, tstop) != ARK_SUCCESS)
-    return fail_at(s, err, MO_ESOLVER, "setting the stop time failed", tstop);
-  double t = s->t;
-  int flag = ark_evolve(s, tout, &t, ARK_NORMAL);
-  return finish(s, flag, t, y, tret, root, err);
-}
-
-static int ark_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
-  ark_stepper *s = (ark_stepper *)base;
-  *root = 0;
-  /* In one-step mode tout only gives the direction and, on the first step
-   * after a (re)start, the scale of the initial step: without a stop time
-   * use one period ahead, never infinity. */
-  double tout = tstop;
-  if (isfinite(tstop)) {
-    if (ark_set_stop(s, tstop) != ARK_SUCCESS) return fail_at(s, err, MO_ESOLVER, "setting the stop time failed", tstop);
-  } else {
-    tout = s->t + base->d->model->period;
-  }
-  double t = s->t;
-  int flag = ark_evolve(s, tout, &t, ARK_ONE_STEP);
-  return finish(s, flag, t, y, tret, root, err);
-}
-
-static int ark_dense(mo_stepper *base, double t, double *y, mo_error *err) {
-  ark_stepper *s = (ark_stepper *)base;
-  int flag = s->erk ? ERKStepGetDky(s->mem, t, 0, s->yd) : ARKStepGetDky(s->mem, t, 0, s->yd);
-  if (flag != ARK_SUCCESS) return fail_at(s, err, MO_ESOLVER, "dense output outside the last step", t);
-  memcpy(y, N_VGetArrayPointer(s->yd), (size_t)s->n * sizeof *y);
-  return MO_OK;
-}
-
-static void ark_stats(mo_stepper *base, mo_stats *st) {
-  ark_stepper *s = (ark_stepper *)base;
-  mo_stats_add_counters(st, &s->acc, 1);
-  harvest(s, st);
-}
-
-static long ark_steps(mo_stepper *base) {
-  ark_stepper *s = (ark_stepper *)base;
-  long v = 0;
-  if (s->mem && !s->fresh) {
-    int f = s->erk ? ERKStepGetNumSteps(s->mem, &v) : ARKStepGetNumSteps(s->mem, &v);
-    if (f != ARK_SUCCESS) v = 0;
-  }
-  return s->acc.steps + v;
 }
 
 static double ark_supplied(mo_stepper *base) {
@@ -274,21 +175,21 @@ static double ark_supplied(mo_stepper *base) {
 
 static void ark_free(mo_stepper *base) {
   ark_stepper *s = (ark_stepper *)base;
-  if (s->mem) {
+  if (s->sun.mem) {
     if (s->erk)
-      ERKStepFree(&s->mem);
+      ERKStepFree(&s->sun.mem);
     else
-      ARKStepFree(&s->mem);
+      ARKStepFree(&s->sun.mem);
   }
   if (s->LS) SUNLinSolFree(s->LS);
   if (s->A) SUNMatDestroy(s->A);
-  if (s->y) N_VDestroy(s->y);
+  if (s->sun.y) N_VDestroy(s->sun.y);
   if (s->abstol) N_VDestroy(s->abstol);
-  if (s->yd) N_VDestroy(s->yd);
+  if (s->sun.yd) N_VDestroy(s->sun.yd);
   free(s);
 }
 
-static const mo_stepper_ops ark_ops = {ark_start, ark_advance, ark_step, ark_dense, ark_stats, ark_steps, ark_supplied, ark_free};
+static const mo_stepper_ops ark_ops = {ark_start, mo_sun_advance, mo_sun_step, mo_sun_dense, mo_sun_stats, mo_sun_steps, ark_supplied, ark_free};
 
 int mo_stepper_make_arkode(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err) {
   *out = NULL;
@@ -296,19 +197,21 @@ int mo_stepper_make_arkode(const mo_model *m, mo_data *d, mo_stepper **out, mo_e
     return mo_fail(err, MO_EINTERNAL, "method %s is not an ARKODE method", mo_method_name(m->set.method));
   ark_stepper *s = calloc(1, sizeof *s);
   if (!s) return mo_fail(err, MO_ENOMEM, "out of memory");
-  s->base.ops = &ark_ops;
-  s->base.m = m;
-  s->base.d = d;
-  s->base.method = m->set.method;
+  mo_sun_stepper *ss = &s->sun;
+  ss->base.ops = &ark_ops;
+  ss->base.m = m;
+  ss->base.d = d;
+  ss->base.method = m->set.method;
   s->erk = m->set.method == MO_METHOD_ARKODE_ERK;
-  s->n = m->ndyn;
-  s->y = N_VNew_Serial(s->n, d->sunctx);
-  s->abstol = N_VNew_Serial(s->n, d->sunctx);
-  s->yd = N_VNew_Serial(s->n, d->sunctx);
-  if (!s->y || !s->abstol || !s->yd) {
-    ark_free(&s->base);
+  ss->pkg = s->erk ? &erk_pkg : &dirk_pkg;
+  ss->n = m->ndyn;
+  ss->y = N_VNew_Serial(ss->n, d->sunctx);
+  s->abstol = N_VNew_Serial(ss->n, d->sunctx);
+  ss->yd = N_VNew_Serial(ss->n, d->sunctx);
+  if (!ss->y || !s->abstol || !ss->yd) {
+    ark_free(&ss->base);
     return mo_fail(err, MO_ENOMEM, "N_VNew_Serial failed");
   }
-  *out = &s->base;
+  *out = &ss->base;
   return MO_OK;
 }

@@ -1,5 +1,5 @@
 /*
- * step_ida.c: SUNDIALS IDA on the paper's DAE form (see engine/steppers/ida.h).
+ * engine/steppers/ida.c: SUNDIALS IDA on the paper's DAE form (see engine/steppers/ida.h).
  *
  * Unknowns (levels 0-2), n = m->ndyn dynamic actuators, E = m->nedge active
  * edges:
@@ -38,7 +38,8 @@
  *
  * Every SUNDIALS return value is checked; callbacks return >0 on a
  * recoverable error (non-finite unknowns) so that IDA retries with a
- * smaller step.  The counters are harvested before each re-initialisation.
+ * smaller step.  advance, step, dense output and the counters are the
+ * common SUNDIALS stepper's (engine/steppers/sunglue.h).
  * Level 3 (compressible gas) has a different state and is not supported.
  */
 #include "engine/steppers/ida.h"
@@ -86,19 +87,18 @@
 #define IDA_FLOW_TIME 1e-3
 
 typedef struct ida_stepper {
-  mo_stepper base;
-  void *mem;
-  N_Vector yy, yp, id, abstol, yd;
+  mo_sun_stepper sun; /* first: the common stepper; sun.y holds [volumes, flows], sun.n the volumes */
+  N_Vector yp, id, abstol;
   SUNMatrix A;
   SUNLinearSolver LS;
-  int n;            /* dynamic volumes */
   int ne;           /* active edges (flows) */
   double *p, *dp;   /* pressure and dp/dv of each dynamic actuator (own scratch) */
   double *vdot;     /* volume derivatives at a start (own scratch) */
-  double t;         /* time of the last return (or of the start) */
-  int fresh;        /* re-initialised, not solved since: live solver counters are stale */
-  mo_stats acc;     /* counters harvested before each re-initialisation */
 } ida_stepper;
+
+_Static_assert(IDA_SUCCESS == MO_SUN_SUCCESS && IDA_TSTOP_RETURN == MO_SUN_TSTOP_RETURN &&
+                   IDA_ROOT_RETURN == MO_SUN_ROOT_RETURN && IDA_TOO_MUCH_WORK == MO_SUN_TOO_MUCH_WORK,
+               "IDA's return codes are those of engine/steppers/sunglue.h");
 
 /* ---- the DAE ----------------------------------------------------------------- */
 
@@ -128,10 +128,10 @@ static double ddp_dq(const mo_flow_law *law, double q) {
 
 /* Sources at t and the pressures of the dynamic ends at the volumes v. */
 static int pressures(ida_stepper *s, double t, const double *v) {
-  mo_data *d = s->base.d;
+  mo_data *d = s->sun.base.d;
   const mo_model *m = d->model;
   mo_system_sources(m, d, t);
-  for (int i = 0; i < s->n; ++i) {
+  for (int i = 0; i < s->sun.n; ++i) {
     if (!isfinite(v[i])) return 1;
     int a = m->dyn_act[i];
     mo_curve_pressure(m->act[a].curve, d->acc_p[a], v[i], &s->p[i], &s->dp[i]);
@@ -140,15 +140,15 @@ static int pressures(ida_stepper *s, double t, const double *v) {
 }
 
 static double end_pressure(const ida_stepper *s, const mo_end *e) {
-  return e->dyn >= 0 ? s->p[e->dyn] : s->base.d->p_src[e->src];
+  return e->dyn >= 0 ? s->p[e->dyn] : s->sun.base.d->p_src[e->src];
 }
 
 static int ida_res(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *ud) {
   ida_stepper *s = ud;
-  const mo_model *m = s->base.d->model;
+  const mo_model *m = s->sun.base.d->model;
   const double *Y = N_VGetArrayPointer(yy), *Yp = N_VGetArrayPointer(yp);
   double *F = N_VGetArrayPointer(rr);
-  int n = s->n;
+  int n = s->sun.n;
   if (pressures(s, t, Y)) return 1;
   for (int i = 0; i < n; ++i) F[i] = Yp[i];
   for (int e = 0; e < s->ne; ++e) {
@@ -170,9 +170,9 @@ static int ida_jac(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector r
   (void)t2;
   (void)t3;
   ida_stepper *s = ud;
-  const mo_model *m = s->base.d->model;
+  const mo_model *m = s->sun.base.d->model;
   const double *Y = N_VGetArrayPointer(yy);
-  int n = s->n;
+  int n = s->sun.n;
   if (pressures(s, t, Y)) return 1;
   if (SUNMatZero(J) != SUNMAT_SUCCESS) return -1;
   for (int i = 0; i < n; ++i) SM_ELEMENT_D(J, i, i) = cj;
@@ -198,16 +198,16 @@ static int ida_roots(realtype t, N_Vector yy, N_Vector yp, realtype *g, void *ud
   (void)t;
   (void)yp;
   ida_stepper *s = ud;
-  mo_system_roots(s->base.d->model, s->base.d, N_VGetArrayPointer(yy), g);
+  mo_system_roots(s->sun.base.d->model, s->sun.base.d, N_VGetArrayPointer(yy), g);
   return 0;
 }
 
 /* Consistent unknowns and derivatives at (t0, volumes v0) into yy, yp. */
 static int consistent(ida_stepper *s, double t0, const double *v0, mo_error *err) {
-  mo_data *d = s->base.d;
+  mo_data *d = s->sun.base.d;
   const mo_model *m = d->model;
-  int n = s->n;
-  double *Y = N_VGetArrayPointer(s->yy), *Yp = N_VGetArrayPointer(s->yp);
+  int n = s->sun.n;
+  double *Y = N_VGetArrayPointer(s->sun.y), *Yp = N_VGetArrayPointer(s->yp);
   /* the ODE right-hand side gives dv' and leaves q_e, dq/ddp and dp/dv */
   if (mo_system_rhs(m, d, t0, v0, s->vdot))
     return mo_fail(err, MO_ESOLVER, "method ida: state is not finite at t = %.6g s", t0);
@@ -233,27 +233,6 @@ static int consistent(ida_stepper *s, double t0, const double *v0, mo_error *err
   return MO_OK;
 }
 
-/* ---- counters and failures ------------------------------------------------------ */
-
-/* Add the live counters to into (nothing while fresh: IDAReInit zeroes the
- * integrator's counters, the linear solver's only at the next solve). */
-static void harvest(ida_stepper *s, mo_stats *into) {
-  long v;
-  if (!s->mem || s->fresh) return;
-  if (IDAGetNumSteps(s->mem, &v) == IDA_SUCCESS) into->steps += v;
-  if (IDAGetNumResEvals(s->mem, &v) == IDA_SUCCESS) into->rhs_evals += v;
-  if (IDAGetNumErrTestFails(s->mem, &v) == IDA_SUCCESS) into->err_fails += v;
-  if (IDAGetNumNonlinSolvIters(s->mem, &v) == IDA_SUCCESS) into->nl_iters += v;
-  if (IDAGetNumNonlinSolvConvFails(s->mem, &v) == IDA_SUCCESS) into->nl_fails += v;
-  if (IDAGetNumJacEvals(s->mem, &v) == IDALS_SUCCESS) into->jac_evals += v;
-  if (IDAGetNumLinSolvSetups(s->mem, &v) == IDA_SUCCESS) into->lin_setups += v;
-  if (IDAGetNumLinResEvals(s->mem, &v) == IDALS_SUCCESS) into->rhs_evals += v;
-}
-
-static int fail_at(const ida_stepper *s, mo_error *err, int status, const char *what, double t) {
-  return mo_sun_fail(s->base.d, s->base.method, err, status, what, t);
-}
-
 static int level_ok(const mo_model *m, mo_error *err) {
   if (m->set.model_level == 3) return mo_fail(err, MO_EARG, "method ida: supports model levels 0-2");
   return MO_OK;
@@ -262,45 +241,43 @@ static int level_ok(const mo_model *m, mo_error *err) {
 /* ---- set-up ------------------------------------------------------------------------ */
 
 static int set_tolerances(ida_stepper *s, mo_error *err) {
-  const mo_model *m = s->base.d->model;
+  const mo_model *m = s->sun.base.d->model;
   double *a = N_VGetArrayPointer(s->abstol);
-  for (int i = 0; i < s->n; ++i) a[i] = m->set.atol * mo_system_scale(m, i);
-  for (int e = 0; e < s->ne; ++e) a[s->n + e] = m->set.atol / IDA_FLOW_TIME;
-  if (IDASVtolerances(s->mem, m->set.rtol, s->abstol) != IDA_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "IDASVtolerances failed: %s", s->base.d->solver_msg);
-  if (IDASetMaxNumSteps(s->mem, m->set.max_steps) != IDA_SUCCESS)
+  for (int i = 0; i < s->sun.n; ++i) a[i] = m->set.atol * mo_system_scale(m, i);
+  for (int e = 0; e < s->ne; ++e) a[s->sun.n + e] = m->set.atol / IDA_FLOW_TIME;
+  if (IDASVtolerances(s->sun.mem, m->set.rtol, s->abstol) != IDA_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "IDASVtolerances failed: %s", s->sun.base.d->solver_msg);
+  if (IDASetMaxNumSteps(s->sun.mem, m->set.max_steps) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDASetMaxNumSteps failed");
-  if (IDASetMaxStep(s->mem, isfinite(m->set.max_step) ? m->set.max_step : 0.0) != IDA_SUCCESS)
+  if (IDASetMaxStep(s->sun.mem, isfinite(m->set.max_step) ? m->set.max_step : 0.0) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDASetMaxStep failed");
   return MO_OK;
 }
 
 static int ida_create(ida_stepper *s, double t0, mo_error *err) {
-  mo_data *d = s->base.d;
+  mo_data *d = s->sun.base.d;
   const mo_model *m = d->model;
-  s->mem = IDACreate(d->sunctx);
-  if (!s->mem) return mo_fail(err, MO_ENOMEM, "IDACreate failed");
-  if (IDASetErrHandlerFn(s->mem, mo_sun_errh, d) != IDA_SUCCESS)
+  s->sun.mem = IDACreate(d->sunctx);
+  if (!s->sun.mem) return mo_fail(err, MO_ENOMEM, "IDACreate failed");
+  if (IDASetErrHandlerFn(s->sun.mem, mo_sun_errh, d) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDASetErrHandlerFn failed");
-  if (IDAInit(s->mem, ida_res, t0, s->yy, s->yp) != IDA_SUCCESS)
+  if (IDAInit(s->sun.mem, ida_res, t0, s->sun.y, s->yp) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDAInit failed: %s", d->solver_msg);
-  if (IDASetUserData(s->mem, s) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetUserData failed");
+  if (IDASetUserData(s->sun.mem, s) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetUserData failed");
   int st = set_tolerances(s, err);
   if (st != MO_OK) return st;
   double *id = N_VGetArrayPointer(s->id);
-  for (int i = 0; i < s->n; ++i) id[i] = 1.0;       /* volumes: differential */
-  for (int e = 0; e < s->ne; ++e) id[s->n + e] = 0.0; /* flows: algebraic */
+  for (int i = 0; i < s->sun.n; ++i) id[i] = 1.0;       /* volumes: differential */
+  for (int e = 0; e < s->ne; ++e) id[s->sun.n + e] = 0.0; /* flows: algebraic */
   /* local error test on the volumes only (see IDA_FLOW_TIME) */
-  if (IDASetSuppressAlg(s->mem, SUNTRUE) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetSuppressAlg failed");
-  if (IDASetId(s->mem, s->id) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetId failed: %s", d->solver_msg);
-  int N = s->n + s->ne;
-  s->A = SUNDenseMatrix(N, N, d->sunctx);
-  s->LS = s->A ? SUNLinSol_Dense(s->yy, s->A, d->sunctx) : NULL;
-  if (!s->A || !s->LS) return mo_fail(err, MO_ENOMEM, "SUNDIALS matrix or linear solver allocation failed");
-  if (IDASetLinearSolver(s->mem, s->LS, s->A) != IDALS_SUCCESS)
+  if (IDASetSuppressAlg(s->sun.mem, SUNTRUE) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetSuppressAlg failed");
+  if (IDASetId(s->sun.mem, s->id) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetId failed: %s", d->solver_msg);
+  int N = s->sun.n + s->ne;
+  if ((st = mo_sun_linear_solver(d, s->sun.y, N, 0, &s->A, &s->LS, err)) != MO_OK) return st;
+  if (IDASetLinearSolver(s->sun.mem, s->LS, s->A) != IDALS_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDASetLinearSolver failed: %s", d->solver_msg);
-  if (IDASetJacFn(s->mem, ida_jac) != IDALS_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetJacFn failed");
-  if (m->nroot > 0 && IDARootInit(s->mem, m->nroot, ida_roots) != IDA_SUCCESS)
+  if (IDASetJacFn(s->sun.mem, ida_jac) != IDALS_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetJacFn failed");
+  if (m->nroot > 0 && IDARootInit(s->sun.mem, m->nroot, ida_roots) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDARootInit failed: %s", d->solver_msg);
   return MO_OK;
 }
@@ -313,35 +290,13 @@ static int ida_start(mo_stepper *base, double t0, const double *y0, mo_error *er
   int st = level_ok(d->model, err);
   if (st != MO_OK) return st;
   d->solver_msg[0] = '\0';
-  s->t = t0;
+  s->sun.t = t0;
   if ((st = consistent(s, t0, y0, err)) != MO_OK) return st;
-  if (!s->mem) return ida_create(s, t0, err);
-  harvest(s, &s->acc);
-  if (IDAReInit(s->mem, t0, s->yy, s->yp) != IDA_SUCCESS)
+  if (!s->sun.mem) return ida_create(s, t0, err);
+  mo_sun_before_reinit(&s->sun);
+  if (IDAReInit(s->sun.mem, t0, s->sun.y, s->yp) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDAReInit failed: %s", d->solver_msg);
-  s->fresh = 1;
   return set_tolerances(s, err);
-}
-
-/* Common return handling of advance() and step(). */
-static int finish(ida_stepper *s, int flag, double t, double *y, double *tret, int *root, mo_error *err) {
-  mo_data *d = s->base.d;
-  *tret = t;
-  s->t = t;
-  memcpy(y, N_VGetArrayPointer(s->yy), (size_t)s->n * sizeof *y);
-  switch (flag) {
-  case IDA_SUCCESS:
-  case IDA_TSTOP_RETURN:
-    return MO_OK;
-  case IDA_ROOT_RETURN:
-    if (IDAGetRootInfo(s->mem, d->root_flags) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDAGetRootInfo failed");
-    *root = 1;
-    return MO_OK;
-  case IDA_TOO_MUCH_WORK:
-    return fail_at(s, err, MO_EWORK, "too much work", t);
-  default:
-    return fail_at(s, err, MO_ESOLVER, IDAGetReturnFlagName(flag), t);
-  }
 }
 
 /*
@@ -357,74 +312,37 @@ static int finish(ida_stepper *s, int flag, double t, double *y, double *tret, i
  * failure is still reported.  Recoveries count as integrator restarts.
  */
 #define IDA_MAX_RECOVERIES 100
-static int ida_solve(ida_stepper *s, double tout, double tstop, double *t, int task) {
-  realtype tr = s->t;
-  s->fresh = 0;
-  int flag = IDASolve(s->mem, tout, &tr, s->yy, s->yp, task);
+static int ida_evolve(mo_sun_stepper *ss, double tout, double tstop, double *t, int one_step) {
+  ida_stepper *s = (ida_stepper *)ss;
+  int task = one_step ? IDA_ONE_STEP : IDA_NORMAL;
+  realtype tr = ss->t;
+  int flag = IDASolve(ss->mem, tout, &tr, ss->y, s->yp, task);
   double t_last = -INFINITY;
   for (int k = 0; flag == IDA_CONV_FAIL && tr > t_last && k < IDA_MAX_RECOVERIES; ++k) {
     mo_error e2;
     t_last = tr;
-    harvest(s, &s->acc);
-    if (consistent(s, tr, N_VGetArrayPointer(s->yy), &e2) != MO_OK) break;
-    if (IDAReInit(s->mem, tr, s->yy, s->yp) != IDA_SUCCESS) break;
-    if (isfinite(tstop) && IDASetStopTime(s->mem, tstop) != IDA_SUCCESS) break;
-    s->base.d->stats.restarts++;
-    s->base.d->solver_msg[0] = '\0';
-    flag = IDASolve(s->mem, tout, &tr, s->yy, s->yp, task);
+    mo_sun_before_reinit(ss);
+    if (consistent(s, tr, N_VGetArrayPointer(ss->y), &e2) != MO_OK) break;
+    if (IDAReInit(ss->mem, tr, ss->y, s->yp) != IDA_SUCCESS) break;
+    if (isfinite(tstop) && IDASetStopTime(ss->mem, tstop) != IDA_SUCCESS) break;
+    ss->fresh = 0;
+    ss->base.d->stats.restarts++;
+    ss->base.d->solver_msg[0] = '\0';
+    flag = IDASolve(ss->mem, tout, &tr, ss->y, s->yp, task);
   }
   *t = tr;
   return flag;
 }
 
-static int ida_advance(mo_stepper *base, double tout, double tstop, double *y, double *tret, int *root,
-                       mo_error *err) {
-  ida_stepper *s = (ida_stepper *)base;
-  *root = 0;
-  if (isfinite(tstop) && IDASetStopTime(s->mem, tstop) != IDA_SUCCESS)
-    return fail_at(s, err, MO_ESOLVER, "IDASetStopTime failed", tstop);
-  double t = s->t;
-  int flag = ida_solve(s, tout, tstop, &t, IDA_NORMAL);
-  return finish(s, flag, t, y, tret, root, err);
-}
+static int ida_dky(void *mem, double t, N_Vector out) { return IDAGetDky(mem, t, 0, out); }
 
-static int ida_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
-  ida_stepper *s = (ida_stepper *)base;
-  *root = 0;
-  /* In one-step mode tout only gives the direction and, on the first step
-   * after a (re)start, the scale of the initial step (h0 = tout/1000 at
-   * most): without a stop time use one period ahead, never infinity. */
-  double tout = tstop;
-  if (isfinite(tstop)) {
-    if (IDASetStopTime(s->mem, tstop) != IDA_SUCCESS) return fail_at(s, err, MO_ESOLVER, "IDASetStopTime failed", tstop);
-  } else {
-    tout = s->t + base->d->model->period;
-  }
-  double t = s->t;
-  int flag = ida_solve(s, tout, tstop, &t, IDA_ONE_STEP);
-  return finish(s, flag, t, y, tret, root, err);
-}
-
-static int ida_dense(mo_stepper *base, double t, double *y, mo_error *err) {
-  ida_stepper *s = (ida_stepper *)base;
-  if (IDAGetDky(s->mem, t, 0, s->yd) != IDA_SUCCESS)
-    return fail_at(s, err, MO_ESOLVER, "dense output outside the last step", t);
-  memcpy(y, N_VGetArrayPointer(s->yd), (size_t)s->n * sizeof *y);
-  return MO_OK;
-}
-
-static void ida_stats(mo_stepper *base, mo_stats *st) {
-  ida_stepper *s = (ida_stepper *)base;
-  mo_stats_add_counters(st, &s->acc, 1);
-  harvest(s, st);
-}
-
-static long ida_steps(mo_stepper *base) {
-  ida_stepper *s = (ida_stepper *)base;
-  long v = 0;
-  if (s->mem && !s->fresh && IDAGetNumSteps(s->mem, &v) != IDA_SUCCESS) v = 0;
-  return s->acc.steps + v;
-}
+/* IDA always has its linear solver: every counter is in the table. */
+static const mo_sun_pkg ida_pkg = {
+    "IDA", ida_evolve, IDASetStopTime, IDAGetRootInfo, ida_dky, IDAGetReturnFlagName,
+    {IDAGetNumSteps, IDAGetNumResEvals, IDAGetNumErrTestFails, IDAGetNumNonlinSolvIters, IDAGetNumNonlinSolvConvFails,
+     IDAGetNumJacEvals, IDAGetNumLinSolvSetups, IDAGetNumLinResEvals},
+    NULL, mo_sun_horizon_period,
+};
 
 static double ida_supplied(mo_stepper *base) {
   (void)base;
@@ -433,19 +351,19 @@ static double ida_supplied(mo_stepper *base) {
 
 static void ida_free(mo_stepper *base) {
   ida_stepper *s = (ida_stepper *)base;
-  if (s->mem) IDAFree(&s->mem);
+  if (s->sun.mem) IDAFree(&s->sun.mem);
   if (s->LS) SUNLinSolFree(s->LS);
   if (s->A) SUNMatDestroy(s->A);
-  if (s->yy) N_VDestroy(s->yy);
+  if (s->sun.y) N_VDestroy(s->sun.y);
   if (s->yp) N_VDestroy(s->yp);
   if (s->id) N_VDestroy(s->id);
   if (s->abstol) N_VDestroy(s->abstol);
-  if (s->yd) N_VDestroy(s->yd);
+  if (s->sun.yd) N_VDestroy(s->sun.yd);
   free(s->p);
   free(s);
 }
 
-static const mo_stepper_ops ida_ops = {ida_start, ida_advance, ida_step, ida_dense, ida_stats, ida_steps, ida_supplied, ida_free};
+static const mo_stepper_ops ida_ops = {ida_start, mo_sun_advance, mo_sun_step, mo_sun_dense, mo_sun_stats, mo_sun_steps, ida_supplied, ida_free};
 
 int mo_stepper_make_ida(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err) {
   *out = NULL;
@@ -453,28 +371,29 @@ int mo_stepper_make_ida(const mo_model *m, mo_data *d, mo_stepper **out, mo_erro
   if (st != MO_OK) return st;
   ida_stepper *s = calloc(1, sizeof *s);
   if (!s) return mo_fail(err, MO_ENOMEM, "out of memory");
-  s->base.ops = &ida_ops;
-  s->base.m = m;
-  s->base.d = d;
-  s->base.method = m->set.method;
-  s->n = m->ndyn;
+  s->sun.base.ops = &ida_ops;
+  s->sun.pkg = &ida_pkg;
+  s->sun.base.m = m;
+  s->sun.base.d = d;
+  s->sun.base.method = m->set.method;
+  s->sun.n = m->ndyn;
   s->ne = m->nedge;
-  int N = s->n + s->ne;
-  s->yy = N_VNew_Serial(N, d->sunctx);
+  int N = s->sun.n + s->ne;
+  s->sun.y = N_VNew_Serial(N, d->sunctx);
   s->yp = N_VNew_Serial(N, d->sunctx);
   s->id = N_VNew_Serial(N, d->sunctx);
   s->abstol = N_VNew_Serial(N, d->sunctx);
-  s->yd = N_VNew_Serial(N, d->sunctx);
-  size_t nn = (size_t)(s->n > 0 ? s->n : 1);
+  s->sun.yd = N_VNew_Serial(N, d->sunctx);
+  size_t nn = (size_t)(s->sun.n > 0 ? s->sun.n : 1);
   s->p = malloc(3 * nn * sizeof *s->p);
-  if (!s->yy || !s->yp || !s->id || !s->abstol || !s->yd || !s->p) {
-    ida_free(&s->base);
+  if (!s->sun.y || !s->yp || !s->id || !s->abstol || !s->sun.yd || !s->p) {
+    ida_free(&s->sun.base);
     return mo_fail(err, MO_ENOMEM, "out of memory (IDA vectors)");
   }
   s->dp = s->p + nn;
   s->vdot = s->dp + nn;
-  N_VConst(0.0, s->yy);
+  N_VConst(0.0, s->sun.y);
   N_VConst(0.0, s->yp);
-  *out = &s->base;
+  *out = &s->sun.base;
   return MO_OK;
 }

@@ -1,8 +1,13 @@
-/* sunglue.c: callbacks shared by the SUNDIALS steppers (see engine/steppers/sunglue.h). */
+/* engine/steppers/sunglue.c: what the SUNDIALS steppers share (see engine/steppers/sunglue.h). */
 #include "engine/steppers/sunglue.h"
 
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
+#include <sunlinsol/sunlinsol_band.h>
+#include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_band.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
@@ -59,3 +64,128 @@ int mo_sun_fail(const mo_data *d, int method, mo_error *err, int status, const c
   return mo_fail(err, status, "method %s: %s at t = %.6g s%s%s", mo_method_name(method), what, t,
                  d->solver_msg[0] ? ": " : "", d->solver_msg);
 }
+
+int mo_sun_linear_solver(mo_data *d, N_Vector tmpl, int n, int band, SUNMatrix *A, SUNLinearSolver *LS, mo_error *err) {
+  const mo_model *m = d->model;
+  if (band) {
+    *A = SUNBandMatrix(n, m->set.mu, m->set.ml, d->sunctx);
+    *LS = *A ? SUNLinSol_Band(tmpl, *A, d->sunctx) : NULL;
+  } else {
+    *A = SUNDenseMatrix(n, n, d->sunctx);
+    *LS = *A ? SUNLinSol_Dense(tmpl, *A, d->sunctx) : NULL;
+  }
+  if (!*A || !*LS) return mo_fail(err, MO_ENOMEM, "SUNDIALS matrix or linear solver allocation failed");
+  return MO_OK;
+}
+
+void mo_sun_abstol(const mo_model *m, N_Vector abstol, int n) {
+  double *a = N_VGetArrayPointer(abstol);
+  for (int i = 0; i < n; ++i) a[i] = m->set.atol * mo_system_scale(m, i);
+}
+
+/* ---- the common stepper ---------------------------------------------------------- */
+
+/* Where each counter goes in mo_stats. */
+static long *counter_field(mo_stats *st, int k) {
+  switch (k) {
+  case MO_SUN_STEPS: return &st->steps;
+  case MO_SUN_RHS: return &st->rhs_evals;
+  case MO_SUN_ERR_FAILS: return &st->err_fails;
+  case MO_SUN_NL_ITERS: return &st->nl_iters;
+  case MO_SUN_NL_FAILS: return &st->nl_fails;
+  case MO_SUN_JAC: return &st->jac_evals;
+  case MO_SUN_LIN_SETUPS: return &st->lin_setups;
+  default: return &st->rhs_evals; /* MO_SUN_LIN_RHS */
+  }
+}
+
+/* After a ReInit the solvers' counters stay stale until a step is taken:
+ * nothing has happened since then, so a fresh memory, or one without a step
+ * since its start, adds nothing. */
+void mo_sun_harvest(mo_sun_stepper *s, mo_stats *into) {
+  long steps = 0;
+  if (!s->mem || s->fresh || s->pkg->counter[MO_SUN_STEPS](s->mem, &steps) != 0 || steps == 0) return;
+  for (int k = 0; k < MO_SUN_NCOUNTER; ++k) {
+    long v;
+    if (s->pkg->counter[k] && s->pkg->counter[k](s->mem, &v) == 0) *counter_field(into, k) += v;
+  }
+  if (s->pkg->more_counters) s->pkg->more_counters(s, into);
+}
+
+void mo_sun_before_reinit(mo_sun_stepper *s) {
+  mo_sun_harvest(s, &s->acc);
+  s->fresh = 1;
+}
+
+static int fail_at(const mo_sun_stepper *s, mo_error *err, int status, const char *what, double t) {
+  return mo_sun_fail(s->base.d, s->base.method, err, status, what, t);
+}
+
+/* The outcome of an evolve call: the state into y, roots into the data. */
+static int finish(mo_sun_stepper *s, int flag, double t, double *y, double *tret, int *root, mo_error *err) {
+  *tret = t;
+  s->t = t;
+  memcpy(y, N_VGetArrayPointer(s->y), (size_t)s->n * sizeof *y);
+  if (flag == MO_SUN_SUCCESS || flag == MO_SUN_TSTOP_RETURN) return MO_OK;
+  if (flag == MO_SUN_ROOT_RETURN) {
+    if (s->pkg->root_info(s->mem, s->base.d->root_flags) != 0)
+      return fail_at(s, err, MO_ESOLVER, "reading the roots failed", t);
+    *root = 1;
+    return MO_OK;
+  }
+  if (flag == MO_SUN_TOO_MUCH_WORK) return fail_at(s, err, MO_EWORK, "too much work", t);
+  char *name = s->pkg->flag_name(flag); /* SUNDIALS allocates the name */
+  int st = fail_at(s, err, MO_ESOLVER, name ? name : "failure", t);
+  free(name);
+  return st;
+}
+
+int mo_sun_advance(mo_stepper *base, double tout, double tstop, double *y, double *tret, int *root, mo_error *err) {
+  mo_sun_stepper *s = (mo_sun_stepper *)base;
+  *root = 0;
+  if (isfinite(tstop) && s->pkg->set_stop(s->mem, tstop) != 0)
+    return fail_at(s, err, MO_ESOLVER, "setting the stop time failed", tstop);
+  double t = s->t;
+  s->fresh = 0;
+  int flag = s->pkg->evolve(s, tout, tstop, &t, 0);
+  return finish(s, flag, t, y, tret, root, err);
+}
+
+int mo_sun_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
+  mo_sun_stepper *s = (mo_sun_stepper *)base;
+  *root = 0;
+  /* In one-step mode tout only gives the direction and, on the first step
+   * after a (re)start, the scale of the initial step. */
+  double tout = tstop;
+  if (isfinite(tstop)) {
+    if (s->pkg->set_stop(s->mem, tstop) != 0) return fail_at(s, err, MO_ESOLVER, "setting the stop time failed", tstop);
+  } else if (s->pkg->horizon) {
+    tout = s->pkg->horizon(s);
+  }
+  double t = s->t;
+  s->fresh = 0;
+  int flag = s->pkg->evolve(s, tout, tstop, &t, 1);
+  return finish(s, flag, t, y, tret, root, err);
+}
+
+int mo_sun_dense(mo_stepper *base, double t, double *y, mo_error *err) {
+  mo_sun_stepper *s = (mo_sun_stepper *)base;
+  if (s->pkg->dky(s->mem, t, s->yd) != 0) return fail_at(s, err, MO_ESOLVER, "dense output outside the last step", t);
+  memcpy(y, N_VGetArrayPointer(s->yd), (size_t)s->n * sizeof *y);
+  return MO_OK;
+}
+
+void mo_sun_stats(mo_stepper *base, mo_stats *st) {
+  mo_sun_stepper *s = (mo_sun_stepper *)base;
+  mo_stats_add_counters(st, &s->acc, 1);
+  mo_sun_harvest(s, st);
+}
+
+long mo_sun_steps(mo_stepper *base) {
+  mo_sun_stepper *s = (mo_sun_stepper *)base;
+  long v = 0;
+  if (s->mem && !s->fresh && s->pkg->counter[MO_SUN_STEPS](s->mem, &v) != 0) v = 0;
+  return s->acc.steps + v;
+}
+
+double mo_sun_horizon_period(const mo_sun_stepper *s) { return s->t + s->base.d->model->period; }

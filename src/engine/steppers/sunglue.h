@@ -1,5 +1,6 @@
 /*
- * engine/steppers/sunglue.h: what the SUNDIALS steppers (CVODE, ARKODE, IDA) share.
+ * engine/steppers/sunglue.h: what the SUNDIALS steppers (CVODE, ARKODE's
+ * ERKStep and ARKStep, IDA) share.
  *
  * Callbacks take the mo_data as user data.  The right-hand side and root
  * functions are those of engine/system.h; the Jacobian refreshes the edge
@@ -7,15 +8,31 @@
  * error handler keeps SUNDIALS' last message in data->solver_msg so that a
  * failure can name it.  The signatures match CVRhsFn/ARKRhsFn,
  * CVLsJacFn/ARKLsJacFn, CVRootFn/ARKRootFn and the *ErrHandlerFn types.
+ *
+ * A SUNDIALS stepper is a mo_sun_stepper plus its package's own fields.
+ * Its package describes itself in a mo_sun_pkg: how to evolve, set a stop
+ * time, read the roots and the dense output, name a return flag, and read
+ * each counter.  advance(), step(), dense(), stats() and steps() are then
+ * the same code for every package (mo_sun_advance ... below): the
+ * packages' return codes for success, a stop time, a root and too much
+ * work coincide (checked where each package is compiled).
  */
-#ifndef MORPHO_SUNGLUE_H
-#define MORPHO_SUNGLUE_H
+#ifndef MORPHO_STEPPERS_SUNGLUE_H
+#define MORPHO_STEPPERS_SUNGLUE_H
 
 #include <nvector/nvector_serial.h>
+#include <sundials/sundials_linearsolver.h>
 #include <sundials/sundials_matrix.h>
 
-#include "engine/data.h"
 #include "base/error.h"
+#include "engine/data.h"
+#include "engine/steppers/stepper.h"
+
+/* The return codes the packages share (CV_*, ARK_*, IDA_*). */
+#define MO_SUN_SUCCESS 0
+#define MO_SUN_TSTOP_RETURN 1
+#define MO_SUN_ROOT_RETURN 2
+#define MO_SUN_TOO_MUCH_WORK (-1)
 
 /** f(t, y) into ydot (user data: the mo_data). */
 int mo_sun_rhs(realtype t, N_Vector y, N_Vector ydot, void *data);
@@ -35,5 +52,78 @@ void mo_sun_errh(int code, const char *module, const char *function, char *msg, 
 
 /** "method NAME: what at t = ... s: <SUNDIALS' message>" with status. */
 int mo_sun_fail(const mo_data *d, int method, mo_error *err, int status, const char *what, double t);
+
+/**
+ * The matrix and direct linear solver of an n x n system: band with the
+ * model's bandwidths if band is set, else dense.
+ */
+int mo_sun_linear_solver(mo_data *d, N_Vector tmpl, int n, int band, SUNMatrix *A, SUNLinearSolver *LS, mo_error *err);
+
+/** abstol_i = atol * the error scale of component i (engine/system.h), for the first n. */
+void mo_sun_abstol(const mo_model *m, N_Vector abstol, int n);
+
+/* ---- the common stepper ---------------------------------------------------------- */
+
+/** Counters a package may report (-> mo_stats fields). */
+enum {
+  MO_SUN_STEPS,      /**< accepted steps */
+  MO_SUN_RHS,        /**< right-hand side or residual evaluations */
+  MO_SUN_ERR_FAILS,  /**< error-test failures */
+  MO_SUN_NL_ITERS,   /**< nonlinear iterations */
+  MO_SUN_NL_FAILS,   /**< nonlinear convergence failures */
+  MO_SUN_JAC,        /**< Jacobian evaluations */
+  MO_SUN_LIN_SETUPS, /**< linear solver setups */
+  MO_SUN_LIN_RHS,    /**< right-hand sides of difference-quotient Jacobians */
+  MO_SUN_NCOUNTER
+};
+
+struct mo_sun_stepper;
+
+/** What a SUNDIALS package is to the common stepper. */
+typedef struct mo_sun_pkg {
+  const char *name; /**< for messages, e.g. "CVODE" */
+  /** Integrate to tout (normal) or one step (one_step); *t gets the time reached. */
+  int (*evolve)(struct mo_sun_stepper *s, double tout, double tstop, double *t, int one_step);
+  int (*set_stop)(void *mem, double tstop);
+  int (*root_info)(void *mem, int *flags);
+  int (*dky)(void *mem, double t, N_Vector out);
+  char *(*flag_name)(long flag); /**< SUNDIALS' malloc'd name of a return flag */
+  int (*counter[MO_SUN_NCOUNTER])(void *mem, long *value); /**< NULL: not reported (or by more_counters) */
+  /** Counters that only some of the package's solvers have (the linear
+   * solver's, a quadrature's): asking for an absent one is an error that
+   * SUNDIALS reports through its handler.  May be NULL. */
+  void (*more_counters)(struct mo_sun_stepper *s, mo_stats *into);
+  /** tout of a one-step call without a stop time (the scale of the first step). */
+  double (*horizon)(const struct mo_sun_stepper *s);
+} mo_sun_pkg;
+
+/** The state every SUNDIALS stepper has. */
+typedef struct mo_sun_stepper {
+  mo_stepper base;
+  const mo_sun_pkg *pkg;
+  void *mem;          /**< the package's integrator memory */
+  N_Vector y;         /**< what the package integrates (its first n entries are the state) */
+  N_Vector yd;        /**< dense output scratch */
+  int n;              /**< size of the simulator's state */
+  double t;           /**< time of the last return (or of the start) */
+  int fresh;          /**< re-initialised, not evolved since: the live counters are stale */
+  mo_stats acc;       /**< counters harvested before each re-initialisation */
+} mo_sun_stepper;
+
+/** Add the live counters of the package to into (nothing while fresh or before a step). */
+void mo_sun_harvest(mo_sun_stepper *s, mo_stats *into);
+
+/** Keep the live counters before a re-initialisation resets them; marks the stepper fresh. */
+void mo_sun_before_reinit(mo_sun_stepper *s);
+
+/** The stepper ops advance, step, dense, stats and steps over the package. */
+int mo_sun_advance(mo_stepper *base, double tout, double tstop, double *y, double *tret, int *root, mo_error *err);
+int mo_sun_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err);
+int mo_sun_dense(mo_stepper *base, double t, double *y, mo_error *err);
+void mo_sun_stats(mo_stepper *base, mo_stats *st);
+long mo_sun_steps(mo_stepper *base);
+
+/** The package's one-step horizon for packages that need a finite tout: one period ahead. */
+double mo_sun_horizon_period(const mo_sun_stepper *s);
 
 #endif
