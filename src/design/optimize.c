@@ -548,7 +548,7 @@ static json_t *variables_json(const mo_problem *P) {
 }
 
 /* The best design with the full summary of its run, simulated again. */
-static json_t *best_json(const mo_problem *P, const mo_opt_result *R, int timings) {
+static json_t *best_json(const mo_problem *P, const mo_opt_result *R) {
   const mo_task_result *B = &R->task[R->best];
   json_t *b = json_object();
   json_object_set_new(b, "combination", json_integer(B->comb));
@@ -561,7 +561,7 @@ static json_t *best_json(const mo_problem *P, const mo_opt_result *R, int timing
   if (mo_evaluator_make(P, &E, &err) == MO_OK && mo_evaluate(E, B->comb, B->x_best, &e) == MO_OK && e.ok) {
     json_t *sum = mo_summary_json(E->model, E->data, E->metrics);
     json_t *sv = sum ? json_object_get(sum, "solver") : NULL;
-    if (sv && !timings) json_object_del(sv, "wall_s");
+    if (sv) json_object_del(sv, "wall_s"); /* the time of this re-simulation, not of the search */
     json_object_set_new(b, "summary", sum);
   }
   mo_evaluator_free(E);
@@ -637,7 +637,7 @@ static json_t *optimum_json(const mo_problem *P, const mo_opt_result *R, int tim
   head_json(P, R, timings, o);
   json_object_set_new(o, "variables", variables_json(P));
   if (P->design.period_on) json_object_set_new(o, "fixed_period_s", json_real(P->design.period));
-  if (R->best >= 0) json_object_set_new(o, "best", best_json(P, R, timings));
+  if (R->best >= 0) json_object_set_new(o, "best", best_json(P, R));
   json_object_set_new(o, "local_optima", local_optima_json(P, R, timings));
   if (P->design.ncat > 0) json_object_set_new(o, "per_combination", per_combination_json(P, R));
   return o;

@@ -1,13 +1,13 @@
 /*
- * model.c: compile a spec into an immutable model (see engine/model.h).
- *
- * Steps: node table and id resolution; rigid groups by union-find over
- * "none" links; classification of actuators (pressure-controlled if their
- * rigid group holds a source); active edges (restrictors with a dynamic
- * end); reachability of every dynamic actuator from an imposed pressure;
- * waveforms, the scene period and its corners; root functions that mark
- * the unstable regions of dynamic actuators' PV curves; cilium and array;
- * resolved solver settings.
+ * engine/model.c: compile a spec into an immutable model (see
+ * engine/model.h), in the phases mo_model_build names: unique ids, the
+ * restrictors' ends, rigid groups (union-find over "none" links), the
+ * actuators' kinds (pressure-controlled if their rigid group holds a
+ * source), waveforms with the scene period and its corners, the imposed
+ * pressures against the curves, active edges (restrictors with a dynamic
+ * end), reachability of every dynamic actuator from an imposed pressure,
+ * root functions at the unstable regions of dynamic actuators' curves, the
+ * cilium and array, and the resolved solver settings.
  */
 #include "engine/model.h"
 
@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "engine/steppers/method.h"
+#include "base/suggest.h"
 #include "load/scene.h"
 
 static int uf_find(int *parent, int i) {
@@ -249,14 +250,10 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   mo_settings *st = &m->set;
   st->method = mo_method_parse(ss->method);
   if (st->method < 0) {
-    char list[1024];
-    size_t used = 0;
-    for (int i = 0; i < MO_METHOD_COUNT && used + 1 < sizeof list; ++i) {
-      int w = snprintf(list + used, sizeof list - used, "%s%s", i ? ", " : "", mo_method_name(i));
-      if (w < 0) break;
-      used += (size_t)w;
-    }
-    return SFAIL("simulate.method", 0, "unknown method '%s', expected one of %s", ss->method, list);
+    char msg[MO_ERROR_MAX];
+    snprintf(msg, sizeof msg, "unknown method '%.100s', expected one of %s", ss->method, mo_method_names());
+    mo_suggest_append(msg, sizeof msg, ss->method, mo_method_name_list(), MO_METHOD_COUNT);
+    return SFAIL("simulate.method", 0, "%s", msg);
   }
   st->rtol = ss->rtol > 0.0 ? ss->rtol : MO_DEFAULT_RTOL;
   double vmin = INFINITY;
@@ -309,135 +306,117 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   return MO_OK;
 }
 
-int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
-  if (level == MO_LEVEL_SCENE) level = s->sim.model_level < 0 ? 1 : s->sim.model_level;
-  if (level < 0 || level > 3) return mo_fail(err, MO_EARG, "fidelity level %d, expected 0, 1, 2, 3 or MO_LEVEL_SCENE", level);
-  *out = NULL;
-  mo_model *m = calloc(1, sizeof *m);
-  if (!m) return mo_fail(err, MO_ENOMEM, "out of memory");
-  int st = MO_OK;
-  int nn = s->nsrc + s->nact;
-  int *parent = malloc((size_t)nn * sizeof *parent);
-  int *group_src = malloc((size_t)nn * sizeof *group_src);
-  int *group_size = calloc((size_t)nn, sizeof *group_size);
-  int *node_res = malloc((size_t)(s->nres > 0 ? s->nres : 1) * 2 * sizeof *node_res);
-  int *reach = calloc((size_t)nn, sizeof *reach);
-  if (!parent || !group_src || !group_size || !node_res || !reach) {
-    st = mo_fail(err, MO_ENOMEM, "out of memory");
-    goto done;
-  }
-  m->name = strdup(s->name);
-  m->file = strdup(s->file);
-  m->fluid = s->fluid;
-  m->unpressurised_volume = s->unpressurised_volume;
-  m->auto_tol = s->sim.auto_tol;
-  if (!m->name || !m->file) {
-    st = mo_fail(err, MO_ENOMEM, "out of memory");
-    goto done;
-  }
+/* Scratch of one compilation. */
+typedef struct compile_ctx {
+  const mo_spec *s;
+  mo_model *m;
+  int level;
+  mo_error *err;
+  int nn;          /* nodes: sources 0..nsrc-1, then actuators */
+  int *parent;     /* union-find over rigid links */
+  int *group_src;  /* the source of each rigid group's root, or -1 */
+  int *group_size; /* nodes in each group */
+  int *node_res;   /* the two end nodes of each restrictor */
+  int *reach;      /* dynamic actuator reached from an imposed pressure */
+} compile_ctx;
 
-  /* unique ids across sources and actuators */
-  for (int i = 0; i < nn; ++i) {
-    for (int j = 0; j < i; ++j) {
+#define CFAIL(c, path, key, ...) mo_spec_fail((c)->s, (c)->err, MO_ESCENE, path, key, __VA_ARGS__)
+
+static int check_unique_ids(compile_ctx *c) {
+  const mo_spec *s = c->s;
+  for (int i = 0; i < c->nn; ++i)
+    for (int j = 0; j < i; ++j)
       if (strcmp(node_id(s, i), node_id(s, j)) == 0) {
         char path[64];
         if (i < s->nsrc)
           snprintf(path, sizeof path, "sources[%d].id", i);
         else
           snprintf(path, sizeof path, "actuators[%d].id", i - s->nsrc);
-        st = SFAIL(path, 0, "duplicate id '%s', expected ids unique among sources and actuators", node_id(s, i));
-        goto done;
+        return CFAIL(c, path, 0, "duplicate id '%s', expected ids unique among sources and actuators", node_id(s, i));
       }
-    }
-  }
-  for (int i = 0; i < s->nres; ++i) {
-    for (int j = 0; j < i; ++j) {
+  for (int i = 0; i < s->nres; ++i)
+    for (int j = 0; j < i; ++j)
       if (strcmp(s->res[i].id, s->res[j].id) == 0) {
         char path[64];
         snprintf(path, sizeof path, "restrictors[%d].id", i);
-        st = SFAIL(path, 0, "duplicate restrictor id '%s', expected unique ids", s->res[i].id);
-        goto done;
+        return CFAIL(c, path, 0, "duplicate restrictor id '%s', expected unique ids", s->res[i].id);
       }
-    }
-  }
+  return MO_OK;
+}
 
-  /* resolve restrictor ends */
+static int resolve_restrictor_ends(compile_ctx *c) {
+  const mo_spec *s = c->s;
   for (int r = 0; r < s->nres; ++r) {
     const mo_spec_restrictor *R = &s->res[r];
     char pf[64], pt[64];
     snprintf(pf, sizeof pf, "restrictors[%d].from", r);
     snprintf(pt, sizeof pt, "restrictors[%d].to", r);
     int a = node_of(s, R->from), b = node_of(s, R->to);
-    if (a < 0) {
-      st = SFAIL(pf, 0, "unknown node '%s', expected the id of a source or an actuator", R->from);
-      goto done;
-    }
-    if (b < 0) {
-      st = SFAIL(pt, 0, "unknown node '%s', expected the id of a source or an actuator", R->to);
-      goto done;
-    }
-    if (a == b) {
-      st = SFAIL(pt, 0, "joins '%s' to itself, expected two different nodes", R->to);
-      goto done;
-    }
-    node_res[2 * r] = a;
-    node_res[2 * r + 1] = b;
+    if (a < 0) return CFAIL(c, pf, 0, "unknown node '%s', expected the id of a source or an actuator", R->from);
+    if (b < 0) return CFAIL(c, pt, 0, "unknown node '%s', expected the id of a source or an actuator", R->to);
+    if (a == b) return CFAIL(c, pt, 0, "joins '%s' to itself, expected two different nodes", R->to);
+    c->node_res[2 * r] = a;
+    c->node_res[2 * r + 1] = b;
   }
+  return MO_OK;
+}
 
-  /* rigid groups: level 0 treats every restrictor as rigid */
-  for (int i = 0; i < nn; ++i) parent[i] = i;
+/* Union-find over rigid links (level 0 makes every restrictor rigid), and
+ * the one source a group may hold. */
+static int group_rigid_nodes(compile_ctx *c) {
+  const mo_spec *s = c->s;
+  for (int i = 0; i < c->nn; ++i) c->parent[i] = i;
   for (int r = 0; r < s->nres; ++r)
-    if (s->res[r].law == MO_LAW_NONE || level == 0) uf_union(parent, node_res[2 * r], node_res[2 * r + 1]);
-  for (int i = 0; i < nn; ++i) group_src[i] = -1;
-  for (int i = 0; i < nn; ++i) {
-    int g = uf_find(parent, i);
-    group_size[g]++;
-    if (i < s->nsrc) {
-      if (group_src[g] >= 0) {
-        char path[64];
-        snprintf(path, sizeof path, "sources[%d]", i);
-        st = SFAIL(path, 0, "source '%s' is joined rigidly to source '%s'%s, expected at most one source per rigidly connected group",
-                   s->src[i].id, s->src[group_src[g]].id, level == 0 ? " (model level 0 makes every restrictor rigid)" : " (law \"none\")");
-        goto done;
-      }
-      group_src[g] = i;
+    if (s->res[r].law == MO_LAW_NONE || c->level == 0) uf_union(c->parent, c->node_res[2 * r], c->node_res[2 * r + 1]);
+  for (int i = 0; i < c->nn; ++i) c->group_src[i] = -1;
+  for (int i = 0; i < c->nn; ++i) {
+    int g = uf_find(c->parent, i);
+    c->group_size[g]++;
+    if (i >= s->nsrc) continue;
+    if (c->group_src[g] >= 0) {
+      char path[64];
+      snprintf(path, sizeof path, "sources[%d]", i);
+      return CFAIL(c, path, 0,
+                   "source '%s' is joined rigidly to source '%s'%s, expected at most one source per rigidly connected group",
+                   s->src[i].id, s->src[c->group_src[g]].id,
+                   c->level == 0 ? " (model level 0 makes every restrictor rigid)" : " (law \"none\")");
     }
+    c->group_src[g] = i;
   }
+  return MO_OK;
+}
 
-  /* actuators */
+/* Each actuator: pressure-controlled if its rigid group holds a source,
+ * else dynamic (a rigid group of actuators without a source is an error). */
+static int classify_actuators(compile_ctx *c) {
+  const mo_spec *s = c->s;
+  mo_model *m = c->m;
   m->act = calloc((size_t)s->nact, sizeof *m->act);
   m->dyn_act = malloc((size_t)s->nact * sizeof *m->dyn_act);
   m->pc_act = malloc((size_t)s->nact * sizeof *m->pc_act);
-  if (!m->act || !m->dyn_act || !m->pc_act) {
-    st = mo_fail(err, MO_ENOMEM, "out of memory");
-    goto done;
-  }
+  if (!m->act || !m->dyn_act || !m->pc_act) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   m->nact = s->nact;
   for (int i = 0; i < s->nact; ++i) {
     mo_actuator *a = &m->act[i];
     a->id = strdup(s->act[i].id);
-    if (!a->id) {
-      st = mo_fail(err, MO_ENOMEM, "out of memory");
-      goto done;
-    }
+    if (!a->id) return mo_fail(c->err, MO_ENOMEM, "out of memory");
     a->curve = mo_curve_retain(s->act[i].curve);
     a->vscale = mo_curve_volume_range(a->curve);
     a->v0 = s->act[i].has_initial ? s->act[i].initial_volume : 0.0;
     a->has_v0 = s->act[i].has_initial;
     a->V0 = s->act[i].gas_volume > 0.0 ? s->act[i].gas_volume : s->unpressurised_volume;
-    int node = s->nsrc + i;
-    int g = uf_find(parent, node);
-    if (group_src[g] >= 0) {
+    int g = uf_find(c->parent, s->nsrc + i);
+    if (c->group_src[g] >= 0) {
       a->kind = MO_ACT_PRESSURE;
-      a->src = group_src[g];
+      a->src = c->group_src[g];
       a->dyn = -1;
       m->pc_act[m->npc++] = i;
-    } else if (group_size[g] > 1) {
+    } else if (c->group_size[g] > 1) {
       char path[64];
       snprintf(path, sizeof path, "actuators[%d]", i);
-      st = SFAIL(path, 0, "'%s' is joined rigidly (law \"none\") to other actuators but to no source, expected a rigid group to contain a pressure source",
-                 a->id);
-      goto done;
+      return CFAIL(c, path, 0,
+                   "'%s' is joined rigidly (law \"none\") to other actuators but to no source, expected a rigid group to contain a pressure source",
+                   a->id);
     } else {
       a->kind = MO_ACT_DYNAMIC;
       a->src = -1;
@@ -445,59 +424,51 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
       m->dyn_act[m->ndyn++] = i;
     }
   }
+  return MO_OK;
+}
 
-  if ((st = compile_waveforms(s, m, err)) != MO_OK) goto done;
-
-  /* pressure-controlled actuators need a stable branch at every imposed pressure */
+/* A pressure-controlled actuator needs a stable branch at every imposed pressure. */
+static int check_pressure_control(compile_ctx *c) {
+  mo_model *m = c->m;
   for (int k = 0; k < m->npc; ++k) {
     const mo_actuator *a = &m->act[m->pc_act[k]];
-    const mo_curve *c = a->curve;
+    const mo_curve *cv = a->curve;
     double pmin, pmax;
     mo_waveform_range(m->wf[a->src], &pmin, &pmax);
-    double top = c->branch[c->nbranch - 1].p_hi, bottom = c->branch[0].p_lo;
+    double top = cv->branch[cv->nbranch - 1].p_hi, bottom = cv->branch[0].p_lo;
     if (pmax > top || pmin < bottom) {
       char path[64];
       snprintf(path, sizeof path, "actuators[%d]", m->pc_act[k]);
-      st = SFAIL(path, 0, "pressure-controlled '%s' has no stable state at %g Pa (its curve %s has rising branches only between %g and %g Pa), expected a PV curve that rises at its ends",
-                 a->id, pmax > top ? pmax : pmin, c->name, bottom, top);
-      goto done;
+      return CFAIL(c, path, 0,
+                   "pressure-controlled '%s' has no stable state at %g Pa (its curve %s has rising branches only between %g and %g Pa), expected a PV curve that rises at its ends",
+                   a->id, pmax > top ? pmax : pmin, cv->name, bottom, top);
     }
   }
+  return MO_OK;
+}
 
-  /* restrictors: ids, active edges, warnings */
+/* The restrictors with a dynamic end become active edges with their laws. */
+static int compile_edges(compile_ctx *c) {
+  const mo_spec *s = c->s;
+  mo_model *m = c->m;
   m->res_id = calloc((size_t)(s->nres > 0 ? s->nres : 1), sizeof *m->res_id);
   m->edge = calloc((size_t)(s->nres > 0 ? s->nres : 1), sizeof *m->edge);
-  if (!m->res_id || !m->edge) {
-    st = mo_fail(err, MO_ENOMEM, "out of memory");
-    goto done;
-  }
+  if (!m->res_id || !m->edge) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   m->nres = s->nres;
-  for (int r = 0; r < s->nres; ++r) {
-    m->res_id[r] = strdup(s->res[r].id);
-    if (!m->res_id[r]) {
-      st = mo_fail(err, MO_ENOMEM, "out of memory");
-      goto done;
-    }
-  }
+  for (int r = 0; r < s->nres; ++r)
+    if (!(m->res_id[r] = strdup(s->res[r].id))) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   for (int r = 0; r < s->nres; ++r) {
     const mo_spec_restrictor *R = &s->res[r];
-    if (R->law == MO_LAW_NONE || level == 0) continue;
-    int na = node_res[2 * r], nb = node_res[2 * r + 1];
-    mo_end ea, eb;
+    if (R->law == MO_LAW_NONE || c->level == 0) continue;
+    int na = c->node_res[2 * r], nb = c->node_res[2 * r + 1];
     int act_a = na >= s->nsrc ? na - s->nsrc : -1, act_b = nb >= s->nsrc ? nb - s->nsrc : -1;
-    ea.dyn = act_a >= 0 ? m->act[act_a].dyn : -1;
-    ea.src = act_a >= 0 ? m->act[act_a].src : na;
-    eb.dyn = act_b >= 0 ? m->act[act_b].dyn : -1;
-    eb.src = act_b >= 0 ? m->act[act_b].src : nb;
+    mo_end ea = {act_a >= 0 ? m->act[act_a].dyn : -1, act_a >= 0 ? m->act[act_a].src : na};
+    mo_end eb = {act_b >= 0 ? m->act[act_b].dyn : -1, act_b >= 0 ? m->act[act_b].src : nb};
     if (ea.dyn < 0 && eb.dyn < 0) {
-      int e = add_warning(m, ea.src == eb.src
-                                 ? "restrictor '%s' joins two nodes of one rigid group: it carries no flow"
-                                 : "restrictor '%s' joins two pressure-controlled nodes: its flow does not affect the motion",
-                          R->id);
-      if (e != MO_OK) {
-        st = mo_fail(err, MO_ENOMEM, "out of memory");
-        goto done;
-      }
+      if (add_warning(m, ea.src == eb.src ? "restrictor '%s' joins two nodes of one rigid group: it carries no flow"
+                                          : "restrictor '%s' joins two pressure-controlled nodes: its flow does not affect the motion",
+                      R->id) != MO_OK)
+        return mo_fail(c->err, MO_ENOMEM, "out of memory");
       continue;
     }
     mo_edge *ed = &m->edge[m->nedge++];
@@ -508,54 +479,95 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
     ed->act_a = act_a;
     ed->act_b = act_b;
     mo_law law = R->law;
-    /* levels 2 and 3 replace laminar and darcy laws by the regime-aware law */
-    if (level >= 2 && (law == MO_LAW_LAMINAR || law == MO_LAW_DARCY)) law = MO_LAW_REGIME;
+    /* levels 2 and 3 replace the laws of fixed friction by the regime-aware law */
+    if (c->level >= 2 && mo_law_fixed_friction(law)) law = MO_LAW_REGIME;
     ed->law = mo_flow_law_make(law, R->diameter, R->length, &s->fluid, R->dp0);
   }
+  return MO_OK;
+}
 
-  /* every dynamic actuator must be reachable from an imposed pressure */
-  {
-    int changed = 1;
+/* Every dynamic actuator must be reachable from an imposed pressure. */
+static int check_reachable(compile_ctx *c) {
+  mo_model *m = c->m;
+  int *reach = c->reach;
+  for (int e = 0; e < m->nedge; ++e) {
+    if (m->edge[e].a.dyn < 0 && m->edge[e].b.dyn >= 0) reach[m->edge[e].b.dyn] = 1;
+    if (m->edge[e].b.dyn < 0 && m->edge[e].a.dyn >= 0) reach[m->edge[e].a.dyn] = 1;
+  }
+  for (int changed = 1; changed;) {
+    changed = 0;
     for (int e = 0; e < m->nedge; ++e) {
-      if (m->edge[e].a.dyn < 0 && m->edge[e].b.dyn >= 0) reach[m->edge[e].b.dyn] = 1;
-      if (m->edge[e].b.dyn < 0 && m->edge[e].a.dyn >= 0) reach[m->edge[e].a.dyn] = 1;
-    }
-    while (changed) {
-      changed = 0;
-      for (int e = 0; e < m->nedge; ++e) {
-        int x = m->edge[e].a.dyn, y = m->edge[e].b.dyn;
-        if (x >= 0 && y >= 0 && reach[x] != reach[y]) {
-          reach[x] = reach[y] = 1;
-          changed = 1;
-        }
-      }
-    }
-    for (int d = 0; d < m->ndyn; ++d) {
-      if (!reach[d]) {
-        char path[64];
-        snprintf(path, sizeof path, "actuators[%d]", m->dyn_act[d]);
-        st = SFAIL(path, 0, "'%s' is not connected to any pressure source, expected a path of restrictors from a source",
-                   m->act[m->dyn_act[d]].id);
-        goto done;
+      int x = m->edge[e].a.dyn, y = m->edge[e].b.dyn;
+      if (x >= 0 && y >= 0 && reach[x] != reach[y]) {
+        reach[x] = reach[y] = 1;
+        changed = 1;
       }
     }
   }
+  for (int d = 0; d < m->ndyn; ++d) {
+    if (reach[d]) continue;
+    char path[64];
+    snprintf(path, sizeof path, "actuators[%d]", m->dyn_act[d]);
+    return CFAIL(c, path, 0, "'%s' is not connected to any pressure source, expected a path of restrictors from a source",
+                 m->act[m->dyn_act[d]].id);
+  }
+  return MO_OK;
+}
 
-  if ((st = compile_roots(m, err)) != MO_OK) goto done;
-  if ((st = compile_kinematics(s, m, err)) != MO_OK) goto done;
-  if ((st = compile_settings(s, m, level, err)) != MO_OK) goto done;
+static int compile_ctx_init(compile_ctx *c, const mo_spec *s, int level, mo_error *err) {
+  memset(c, 0, sizeof *c);
+  c->s = s;
+  c->level = level;
+  c->err = err;
+  c->nn = s->nsrc + s->nact;
+  c->parent = malloc((size_t)c->nn * sizeof *c->parent);
+  c->group_src = malloc((size_t)c->nn * sizeof *c->group_src);
+  c->group_size = calloc((size_t)c->nn, sizeof *c->group_size);
+  c->node_res = malloc((size_t)(s->nres > 0 ? s->nres : 1) * 2 * sizeof *c->node_res);
+  c->reach = calloc((size_t)c->nn, sizeof *c->reach);
+  c->m = calloc(1, sizeof *c->m);
+  if (!c->parent || !c->group_src || !c->group_size || !c->node_res || !c->reach || !c->m)
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  mo_model *m = c->m;
+  m->name = strdup(s->name);
+  m->file = strdup(s->file);
+  m->fluid = s->fluid;
+  m->unpressurised_volume = s->unpressurised_volume;
+  m->auto_tol = s->sim.auto_tol;
+  return m->name && m->file ? MO_OK : mo_fail(err, MO_ENOMEM, "out of memory");
+}
 
-done:
-  free(parent);
-  free(group_src);
-  free(group_size);
-  free(node_res);
-  free(reach);
+static void compile_ctx_free(compile_ctx *c) {
+  free(c->parent);
+  free(c->group_src);
+  free(c->group_size);
+  free(c->node_res);
+  free(c->reach);
+}
+
+int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
+  *out = NULL;
+  if (level == MO_LEVEL_SCENE) level = s->sim.model_level < 0 ? 1 : s->sim.model_level;
+  if (level < 0 || level > 3) return mo_fail(err, MO_EARG, "fidelity level %d, expected 0, 1, 2, 3 or MO_LEVEL_SCENE", level);
+  compile_ctx c;
+  int st = compile_ctx_init(&c, s, level, err);
+  if (st == MO_OK) st = check_unique_ids(&c);
+  if (st == MO_OK) st = resolve_restrictor_ends(&c);
+  if (st == MO_OK) st = group_rigid_nodes(&c);
+  if (st == MO_OK) st = classify_actuators(&c);
+  if (st == MO_OK) st = compile_waveforms(s, c.m, err);
+  if (st == MO_OK) st = check_pressure_control(&c);
+  if (st == MO_OK) st = compile_edges(&c);
+  if (st == MO_OK) st = check_reachable(&c);
+  if (st == MO_OK) st = compile_roots(c.m, err);
+  if (st == MO_OK) st = compile_kinematics(s, c.m, err);
+  if (st == MO_OK) st = compile_settings(s, c.m, level, err);
+  compile_ctx_free(&c);
   if (st != MO_OK) {
-    mo_model_free(m);
+    mo_model_free(c.m);
     return st;
   }
-  *out = m;
+  *out = c.m;
   return MO_OK;
 }
 

@@ -119,7 +119,7 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
       mo_flow_law law = mo_flow_law_at_density(&ed->law, rho);
       q = mo_flow(&law, pa - pb, &g);
       double dqdr = 0.0;
-      if (ed->law.law != MO_LAW_LAMINAR) {
+      if (mo_flow_density_dependent(&ed->law)) {
         double h = 1e-6 * rho;
         mo_flow_law lp = mo_flow_law_at_density(&ed->law, rho + h), lm = mo_flow_law_at_density(&ed->law, rho - h);
         dqdr = (mo_flow(&lp, pa - pb, NULL) - mo_flow(&lm, pa - pb, NULL)) / (2.0 * h);

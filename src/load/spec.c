@@ -7,6 +7,7 @@
  */
 #include "load/spec.h"
 #include "base/fsutil.h"
+#include "base/suggest.h"
 
 
 #include <errno.h>
@@ -430,9 +431,11 @@ static int parse_restrictors(ctx *c, const json_t *root) {
     char pl[128];
     join(pl, sizeof pl, path, "law");
     if (bad) {
-      int rr = FAIL(c, pl, 0, "unknown law '%s', expected \"laminar\", \"darcy\", \"regime\" or \"none\"", law);
+      char msg[MO_ERROR_MAX];
+      snprintf(msg, sizeof msg, "unknown law '%.200s', expected one of %s", law, mo_law_names());
+      mo_suggest_append(msg, sizeof msg, law, mo_law_name_list(), MO_LAW_COUNT);
       free(law);
-      return rr;
+      return FAIL(c, pl, 0, "%s", msg);
     }
     free(law);
     r->dp0 = MO_DARCY_DP0_DEFAULT;
@@ -449,10 +452,10 @@ static int parse_restrictors(ctx *c, const json_t *root) {
       if ((st = get_number(c, o, path, "diameter", POSITIVE, 1, &r->diameter)) != MO_OK) return st;
       if ((st = get_number(c, o, path, "length", POSITIVE, 1, &r->length)) != MO_OK) return st;
       if ((st = get_number(c, o, path, "regularization_dp", POSITIVE, 0, &r->dp0)) != MO_OK) return st;
-      if (r->law != MO_LAW_DARCY && json_object_get(o, "regularization_dp")) {
+      if (!mo_law_has_core(r->law) && json_object_get(o, "regularization_dp")) {
         char pu[128];
         join(pu, sizeof pu, path, "regularization_dp");
-        return FAIL(c, pu, 1, "only used by the darcy law, expected no 'regularization_dp' for law \"%s\"",
+        return FAIL(c, pu, 1, "only used by laws with a laminar core (darcy), expected no 'regularization_dp' for law \"%s\"",
                     mo_law_name(r->law));
       }
     }

@@ -18,16 +18,41 @@
  *   none     a rigid connection (no law; handled by the model as shared
  *            pressure).
  * Reynolds number: Re = 4 rho |q| / (pi mu d).
+ *
+ * The laws are one list (MO_LAW_LIST): adding a law is a line there and its
+ * three functions (flow, pressure drop, and the slope of the drop) in
+ * restrictor.c, plus its test.
  */
-#ifndef MORPHO_RESTRICTOR_H
-#define MORPHO_RESTRICTOR_H
+#ifndef MORPHO_PHYSICS_RESTRICTOR_H
+#define MORPHO_PHYSICS_RESTRICTOR_H
+
+#include <math.h>
+
+/** Reynolds number up to which a tube's flow is laminar. */
+#define MO_RE_LAMINAR 2300.0
+/** Reynolds number from which it is turbulent (Blasius); blended in between. */
+#define MO_RE_TURBULENT 4000.0
+
+/*
+ * X(id, name, core, fixed friction, Re valid up to, description):
+ *   core            takes regularization_dp (a laminar core around zero flow)
+ *   fixed friction  its friction does not follow the Reynolds number: the
+ *                   regime-aware law replaces it from fidelity level 2
+ *   Re valid up to  the largest Reynolds number the law describes (a flow
+ *                   beyond it is a plausibility warning)
+ */
+#define MO_LAW_LIST(X)                                                                               \
+  X(NONE, none, 0, 0, INFINITY, "a rigid connection: both ends at one pressure")                    \
+  X(LAMINAR, laminar, 0, 1, MO_RE_LAMINAR, "Hagen-Poiseuille, q = G dp")                           \
+  X(DARCY, darcy, 1, 1, INFINITY, "Darcy-Weisbach with a constant friction factor")                \
+  X(REGIME, regime, 0, 0, INFINITY, "laminar, transitional or turbulent friction by Reynolds number")
 
 /** Restrictor flow laws. */
 typedef enum mo_law {
-  MO_LAW_NONE = 0, /**< rigid connection */
-  MO_LAW_LAMINAR,  /**< Hagen-Poiseuille */
-  MO_LAW_DARCY,    /**< Darcy-Weisbach with constant friction factor */
-  MO_LAW_REGIME    /**< laminar/transition/turbulent by Reynolds number */
+#define MO_LAW_ENUM(id, name, core, fixed, re_max, desc) MO_LAW_##id,
+  MO_LAW_LIST(MO_LAW_ENUM)
+#undef MO_LAW_ENUM
+  MO_LAW_COUNT
 } mo_law;
 
 /** Fluid properties (SI). */
@@ -61,6 +86,19 @@ const char *mo_law_name(mo_law law);
 /** Parse a law name; returns 0 on success, -1 if unknown. */
 int mo_law_parse(const char *name, mo_law *law);
 
+/** The law names as a NULL-terminated list (suggestions) and as text for messages. */
+const char *const *mo_law_name_list(void);
+const char *mo_law_names(void);
+
+/** Whether the law takes a laminar core (regularization_dp). */
+int mo_law_has_core(mo_law law);
+
+/** Whether the law's friction is fixed (the regime-aware law replaces it from fidelity level 2). */
+int mo_law_fixed_friction(mo_law law);
+
+/** The largest Reynolds number the law describes. */
+double mo_law_re_max(mo_law law);
+
 /** Set up a law for a tube of bore d and length L (dp0 used by darcy). */
 mo_flow_law mo_flow_law_make(mo_law law, double d, double L, const mo_fluid *fluid, double dp0);
 
@@ -71,11 +109,17 @@ mo_flow_law mo_flow_law_make(mo_law law, double d, double L, const mo_fluid *flu
  */
 mo_flow_law mo_flow_law_at_density(const mo_flow_law *r, double rho);
 
+/** Whether the law's flow depends on the density (all but laminar and none). */
+int mo_flow_density_dependent(const mo_flow_law *r);
+
 /** Flow q(dp), m^3/s, and its slope dq/ddp (may be NULL). */
 double mo_flow(const mo_flow_law *r, double dp, double *dq_ddp);
 
 /** Pressure drop dp(q) of the law (exact inverse of mo_flow). */
 double mo_flow_dp(const mo_flow_law *r, double q);
+
+/** d dp / dq at flow q: the slope of the drop (1 / (dq/ddp) at dp(q)). */
+double mo_flow_ddp_dq(const mo_flow_law *r, double q);
 
 /** Reynolds number 4 rho |q| / (pi mu d) of a flow through the restrictor. */
 double mo_flow_reynolds(const mo_flow_law *r, double q);

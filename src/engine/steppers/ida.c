@@ -102,30 +102,6 @@ _Static_assert(IDA_SUCCESS == MO_SUN_SUCCESS && IDA_TSTOP_RETURN == MO_SUN_TSTOP
 
 /* ---- the DAE ----------------------------------------------------------------- */
 
-/* d dp/dq of an edge's law at flow q (the inverse of the flow law's slope),
- * evaluated robustly: in closed form for laminar and darcy, from mo_flow's
- * slope at dp(q) otherwise, falling back to a central difference of
- * mo_flow_dp if that slope is not a positive finite number. */
-static double ddp_dq(const mo_flow_law *law, double q) {
-  switch (law->law) {
-  case MO_LAW_LAMINAR:
-    return 1.0 / law->G;
-  case MO_LAW_DARCY: {
-    double a = fabs(q);
-    if (a >= law->s0 * law->dp0) return 2.0 * law->K * a; /* dp = sgn(q) K q^2 */
-    double x = mo_flow_dp(law, q) / law->dp0;            /* inside the core */
-    return 1.0 / (law->s0 * (1.25 - 0.75 * x * x));
-  }
-  default:
-    break;
-  }
-  double g;
-  mo_flow(law, mo_flow_dp(law, q), &g);
-  if (isfinite(g) && g > 0.0) return 1.0 / g;
-  double h = 1e-6 * fabs(q) + 1e-30;
-  return (mo_flow_dp(law, q + h) - mo_flow_dp(law, q - h)) / (2.0 * h);
-}
-
 /* Sources at t and the pressures of the dynamic ends at the volumes v. */
 static int pressures(ida_stepper *s, double t, const double *v) {
   mo_data *d = s->sun.base.d;
@@ -181,7 +157,7 @@ static int ida_jac(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector r
     int r = n + e, ia = ed->a.dyn, ib = ed->b.dyn;
     double q = Y[r];
     if (!isfinite(q)) return 1;
-    SM_ELEMENT_D(J, r, r) += ddp_dq(&ed->law, q);
+    SM_ELEMENT_D(J, r, r) += mo_flow_ddp_dq(&ed->law, q);
     if (ia >= 0) {
       SM_ELEMENT_D(J, ia, r) += 1.0;
       SM_ELEMENT_D(J, r, ia) -= s->dp[ia];

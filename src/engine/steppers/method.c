@@ -1,15 +1,15 @@
-/* method.c: the method registry (see engine/steppers/method.h). */
+/* engine/steppers/method.c: the method registry (see engine/steppers/method.h). */
 #include "engine/steppers/method.h"
 
 #include <string.h>
 
 typedef struct info {
-  const char *name, *desc;
+  const char *name, *family, *desc;
   int adaptive;
 } info;
 
 static const info methods[] = {
-#define MO_METHOD_INFO(id, name, adaptive, desc) {name, desc, adaptive},
+#define MO_METHOD_INFO(id, name, family, adaptive, desc) {name, #family, desc, adaptive},
     MO_METHOD_LIST(MO_METHOD_INFO)
 #undef MO_METHOD_INFO
 };
@@ -20,16 +20,18 @@ const char *mo_method_description(int m) {
   return m >= 0 && m < MO_METHOD_COUNT ? methods[m].desc : "?";
 }
 
+const char *mo_method_family(int m) { return m >= 0 && m < MO_METHOD_COUNT ? methods[m].family : "?"; }
+
 int mo_method_adaptive(int m) { return m >= 0 && m < MO_METHOD_COUNT && methods[m].adaptive; }
 
 static const char *const method_names[MO_METHOD_COUNT + 1] = {
-#define MO_METHOD_NAME(id, name, adaptive, desc) name,
+#define MO_METHOD_NAME(id, name, family, adaptive, desc) name,
     MO_METHOD_LIST(MO_METHOD_NAME) NULL
 #undef MO_METHOD_NAME
 };
 
 static const char method_name_text[] =
-#define MO_METHOD_TEXT(id, name, adaptive, desc) ", " name
+#define MO_METHOD_TEXT(id, name, family, adaptive, desc) ", " name
     MO_METHOD_LIST(MO_METHOD_TEXT)
 #undef MO_METHOD_TEXT
     ;
