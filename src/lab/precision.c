@@ -17,6 +17,7 @@
 #include "engine/model.h"
 #include "report/plot.h"
 #include "engine/sim.h"
+#include "load/scene.h"
 #include "load/spec.h"
 #include "base/strbuf.h"
 
@@ -244,206 +245,242 @@ static int retime(mo_spec *spec, const mo_spec_simulate *orig, int level, const 
   return st;
 }
 
-int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_error *err) {
-  *out = NULL;
-  mo_curve_cache *cache = mo_curve_cache_make();
-  mo_spec *spec = NULL;
-  mo_jsonloc *loc = NULL;
-  int st = cache ? mo_spec_load(scene, cache, &spec, &loc, err) : mo_fail(err, MO_ENOMEM, "out of memory");
-  mo_wp_result *R = NULL;
+/* Settings of the reference and of its cross-check: tight, finely analysed. */
+#define WP_REF_RTOL 1e-12
+#define WP_FINE_ANALYSIS_SAMPLES 8192
+#define WP_FINE_SUBSTEPS 16
+#define WP_FINE_CELLS 262144
+#define WP_REF_PERIODIC_TOL 1e-10
+#define WP_REF_MAX_STEPS 50000000
+
+/* One chart in the making. */
+typedef struct wp_ctx {
+  const mo_wp_options *o;
+  mo_error *err;
+  mo_scene *scene;
+  mo_spec *spec;          /* the scene's spec, reconfigured for each run */
+  mo_spec_simulate orig;  /* its own settings */
+  int level;
+  mo_wp_result *R;
+  int cap;                /* room for ladder points */
   snapshot ref, cur;
-  memset(&ref, 0, sizeof ref);
-  memset(&cur, 0, sizeof cur);
-  double *v0 = NULL;
-  if (st != MO_OK) goto done;
-  int level = spec->sim.model_level < 0 ? 1 : spec->sim.model_level;
-  mo_spec_simulate orig = spec->sim;
-  R = calloc(1, sizeof *R);
-  int cap = MO_METHOD_COUNT * 10;
-  if (R) R->pt = calloc((size_t)cap, sizeof *R->pt);
-  if (!R || !R->pt) {
-    st = mo_fail(err, MO_ENOMEM, "out of memory");
-    goto done;
-  }
-  snprintf(R->scene, sizeof R->scene, "%s", spec->name);
-  R->def = -1;
-  R->rival = -1;
-  /* the reference */
-  configure(spec, &orig, MO_METHOD_CVODE_BDF, 1e-12, NULL);
-  spec->sim.analysis_samples = 8192;
-  spec->sim.analysis_substeps = 16;
-  spec->sim.analysis_fine = 262144;
-  spec->sim.periodic_tol = 1e-10;
-  spec->sim.max_cycles = orig.max_cycles > 400 ? orig.max_cycles : 400;
-  spec->sim.max_steps = 50000000;
+  double *v0;             /* the reference's cycle-start volumes */
+} wp_ctx;
+
+static void fine_analysis(mo_spec *spec) {
+  spec->sim.analysis_samples = WP_FINE_ANALYSIS_SAMPLES;
+  spec->sim.analysis_substeps = WP_FINE_SUBSTEPS;
+  spec->sim.analysis_fine = WP_FINE_CELLS;
+  spec->sim.max_steps = WP_REF_MAX_STEPS;
+}
+
+static int wp_load(wp_ctx *c, const char *scene) {
+  int st = mo_scene_load(scene, &c->scene, c->err);
+  if (st == MO_OK) st = mo_scene_spec(c->scene, &c->spec, c->err);
+  if (st != MO_OK) return st;
+  c->level = c->spec->sim.model_level < 0 ? 1 : c->spec->sim.model_level;
+  c->orig = c->spec->sim;
+  c->R = calloc(1, sizeof *c->R);
+  c->cap = MO_METHOD_COUNT * 10;
+  if (c->R) c->R->pt = calloc((size_t)c->cap, sizeof *c->R->pt);
+  if (!c->R || !c->R->pt) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  snprintf(c->R->scene, sizeof c->R->scene, "%s", c->spec->name);
+  c->R->def = -1;
+  c->R->rival = -1;
+  return MO_OK;
+}
+
+/* cvode-bdf at rtol 1e-12 with a fine analysis, to a tight periodic state;
+ * its cycle-start state is where every other run starts. */
+static int wp_reference(wp_ctx *c) {
+  mo_spec *spec = c->spec;
+  mo_wp_result *R = c->R;
+  configure(spec, &c->orig, MO_METHOD_CVODE_BDF, WP_REF_RTOL, NULL);
+  fine_analysis(spec);
+  spec->sim.periodic_tol = WP_REF_PERIODIC_TOL;
+  spec->sim.max_cycles = c->orig.max_cycles > 400 ? c->orig.max_cycles : 400;
   mo_stats stats;
   double wall;
-  mo_log(&o->hooks, MO_LOG_INFO, "%s: reference (cvode-bdf, rtol 1e-12) ...", spec->name);
-  st = run_spec(spec, level, 1, 0.0, &wall, &stats, &ref, err);
-  if (st != MO_OK) goto done;
+  mo_log(&c->o->hooks, MO_LOG_INFO, "%s: reference (cvode-bdf, rtol 1e-12) ...", spec->name);
+  int st = run_spec(spec, c->level, 1, 0.0, &wall, &stats, &c->ref, c->err);
+  if (st != MO_OK) return st;
   R->ref_wall_s = wall;
-  R->period = 0.0;
-  {
-    mo_model *m = NULL;
-    if (mo_model_build(spec, level, &m, err) == MO_OK) {
-      R->period = m->period;
-      R->ndyn = m->ndyn;
-      R->band = m->set.use_band;
+  mo_model *m = NULL;
+  if (mo_model_build(spec, c->level, &m, c->err) == MO_OK) {
+    R->period = m->period;
+    R->ndyn = m->ndyn;
+    R->band = m->set.use_band;
+  }
+  mo_model_free(m);
+  snprintf(R->metric, sizeof R->metric, "%s", c->ref.has_cilium ? "swept area" : c->ref.has_array ? "phase shifts" : "strokes");
+  c->v0 = malloc((size_t)spec->nact * sizeof *c->v0);
+  if (!c->v0) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  memcpy(c->v0, c->ref.v, (size_t)spec->nact * sizeof *c->v0);
+  return MO_OK;
+}
+
+/* Another formulation at the same tolerance: IDA, else GSL's bsimp. */
+static void wp_cross_check(wp_ctx *c) {
+  const int cm[2] = {MO_METHOD_IDA, MO_METHOD_GSL_BSIMP};
+  for (int k = 0; k < 2; ++k) {
+    configure(c->spec, &c->orig, cm[k], WP_REF_RTOL, c->v0);
+    fine_analysis(c->spec);
+    mo_stats stats;
+    double wall;
+    mo_error e2;
+    mo_log(&c->o->hooks, MO_LOG_INFO, "%s: cross-check (%s, rtol 1e-12) ...", c->spec->name, mo_method_name(cm[k]));
+    int ok = run_spec(c->spec, c->level, 1, 0.0, &wall, &stats, &c->cur, &e2) == MO_OK;
+    if (ok) {
+      mo_wp_point p;
+      memset(&p, 0, sizeof p);
+      compare(&c->ref, &c->cur, c->R->period, &p);
+      snprintf(c->R->cross_method, sizeof c->R->cross_method, "%s", mo_method_name(cm[k]));
+      c->R->cross_err_max = p.err_max;
+      c->R->cross_err_metric = p.err_metric;
     }
-    mo_model_free(m);
+    snap_free(&c->cur);
+    if (ok) return;
   }
-  snprintf(R->metric, sizeof R->metric, "%s", ref.has_cilium ? "swept area" : ref.has_array ? "phase shifts" : "strokes");
-  /* the cycle-start state every run starts from */
-  v0 = malloc((size_t)spec->nact * sizeof *v0);
-  if (!v0) {
-    st = mo_fail(err, MO_ENOMEM, "out of memory");
-    goto done;
-  }
-  memcpy(v0, ref.v, (size_t)spec->nact * sizeof *v0);
-  /* the cross-check: another formulation at the same tolerance */
-  {
-    int cm[2] = {MO_METHOD_IDA, MO_METHOD_GSL_BSIMP};
-    for (int k = 0; k < 2; ++k) {
-      configure(spec, &orig, cm[k], 1e-12, v0);
-      spec->sim.analysis_samples = 8192;
-      spec->sim.analysis_substeps = 16;
-      spec->sim.analysis_fine = 262144;
-      spec->sim.max_steps = 50000000;
-      mo_error e2;
-      mo_log(&o->hooks, MO_LOG_INFO, "%s: cross-check (%s, rtol 1e-12) ...", spec->name, mo_method_name(cm[k]));
-      if (run_spec(spec, level, 1, 0.0, &wall, &stats, &cur, &e2) == MO_OK) {
-        mo_wp_point p;
-        memset(&p, 0, sizeof p);
-        compare(&ref, &cur, R->period, &p);
-        snprintf(R->cross_method, sizeof R->cross_method, "%s", mo_method_name(cm[k]));
-        R->cross_err_max = p.err_max;
-        R->cross_err_metric = p.err_metric;
-        snap_free(&cur);
-        break;
-      }
-      snap_free(&cur);
+}
+
+/* The ladder of one method: tolerances 1e-3 ... 1e-10, or steps T/2^8 ... T/2^18. */
+static int wp_ladder(wp_ctx *c, int meth, int dense) {
+  mo_wp_result *R = c->R;
+  const mo_wp_options *o = c->o;
+  int adaptive = mo_method_adaptive(meth);
+  double knobs[10];
+  int nk = 0;
+  if (adaptive)
+    for (int e = 3; e <= 10; ++e) knobs[nk++] = pow(10.0, -e);
+  else
+    for (int e = 8; e <= 18; e += 2) knobs[nk++] = R->period / pow(2.0, e);
+  double default_rtol = c->orig.rtol > 0.0 ? c->orig.rtol : MO_DEFAULT_RTOL;
+  int default_method = mo_method_parse(c->orig.method);
+  int stop = 0;
+  char stop_why[256] = "";
+  for (int k = 0; k < nk && R->npt < c->cap; ++k) {
+    mo_wp_point *p = &R->pt[R->npt++];
+    memset(p, 0, sizeof *p);
+    p->method = meth;
+    p->dense = dense;
+    p->knob = knobs[k];
+    p->is_default = !dense && meth == default_method && adaptive && fabs(knobs[k] / default_rtol - 1.0) < 1e-9;
+    if (p->is_default) R->def = R->npt - 1;
+    if (stop) {
+      p->status = -1;
+      snprintf(p->msg, sizeof p->msg, "%s", stop_why);
+      continue;
     }
-  }
-  /* the ladders */
-  double default_rtol = orig.rtol > 0.0 ? orig.rtol : MO_DEFAULT_RTOL;
-  int default_method = mo_method_parse(orig.method);
-  for (int mv = 0; mv < MO_METHOD_COUNT + 1; ++mv) {
-    /* the last pass: cvode-bdf with the dense solver, where band is the default */
-    int dense = mv == MO_METHOD_COUNT;
-    if (dense && !R->band) break;
-    int meth = dense ? MO_METHOD_CVODE_BDF : mv;
-    int adaptive = mo_method_adaptive(meth);
-    double knobs[10];
-    int nk = 0;
-    if (adaptive)
-      for (int e = 3; e <= 10; ++e) knobs[nk++] = pow(10.0, -e);
-    else
-      for (int e = 8; e <= 18; e += 2) knobs[nk++] = R->period / pow(2.0, e);
-    int stop = 0;
-    char stop_why[256] = "";
-    for (int k = 0; k < nk && R->npt < cap; ++k) {
-      mo_wp_point *p = &R->pt[R->npt++];
-      memset(p, 0, sizeof *p);
-      p->method = meth;
-      p->dense = dense;
-      p->knob = knobs[k];
-      p->is_default = !dense && meth == default_method && adaptive && fabs(knobs[k] / default_rtol - 1.0) < 1e-9;
-      if (p->is_default) R->def = R->npt - 1;
-      if (stop) {
-        p->status = -1;
-        snprintf(p->msg, sizeof p->msg, "%s", stop_why);
-        continue;
-      }
-      setup_point(spec, &orig, p, v0, o);
-      mo_error e2;
-      st = run_spec(spec, level, o->runs, o->budget_s, &wall, &stats, &cur, &e2);
-      if (st == MO_ENOMEM) {
-        *err = e2;
-        goto done;
-      }
-      p->status = st;
-      st = MO_OK;
-      if (p->status == MO_OK) {
-        p->wall_s = wall;
-        p->steps = stats.steps;
-        p->rhs_evals = stats.rhs_evals;
-        p->jac_evals = stats.jac_evals;
-        p->cycles = stats.cycles;
-        compare(&ref, &cur, R->period, p);
-        mo_log(&o->hooks, MO_LOG_INFO, "%s: %-15s %s %-9.3g %8.4f s  err %.2e  metric %.2e", spec->name, mo_wp_label(p),
-               adaptive ? "rtol" : "h   ", knobs[k], wall, p->err_max, p->err_metric);
-        if (wall > o->budget_s) {
-          stop = 1;
-          snprintf(stop_why, sizeof stop_why, "skipped: the previous run of this method took %.1f s (budget %.0f s)", wall, o->budget_s);
-        }
-      } else {
-        snprintf(p->msg, sizeof p->msg, "%s", e2.msg);
-        mo_log(&o->hooks, MO_LOG_INFO, "%s: %-15s %s %-9.3g failed: %s", spec->name, mo_wp_label(p), adaptive ? "rtol" : "h   ",
-               knobs[k], e2.msg);
-        if (p->status == MO_EWORK && (adaptive || strstr(e2.msg, "wall-time limit"))) {
-          stop = 1;
-          snprintf(stop_why, sizeof stop_why, "skipped: a looser tolerance already needed too much work");
-        }
-      }
-      snap_free(&cur);
+    setup_point(c->spec, &c->orig, p, c->v0, o);
+    mo_error e2;
+    mo_stats stats;
+    double wall;
+    int st = run_spec(c->spec, c->level, o->runs, o->budget_s, &wall, &stats, &c->cur, &e2);
+    if (st == MO_ENOMEM) {
+      *c->err = e2;
+      return st;
     }
+    p->status = st;
+    if (p->status == MO_OK) {
+      p->wall_s = wall;
+      p->steps = stats.steps;
+      p->rhs_evals = stats.rhs_evals;
+      p->jac_evals = stats.jac_evals;
+      p->cycles = stats.cycles;
+      compare(&c->ref, &c->cur, R->period, p);
+      mo_log(&o->hooks, MO_LOG_INFO, "%s: %-15s %s %-9.3g %8.4f s  err %.2e  metric %.2e", c->spec->name, mo_wp_label(p),
+             adaptive ? "rtol" : "h   ", knobs[k], wall, p->err_max, p->err_metric);
+      if (wall > o->budget_s) {
+        stop = 1;
+        snprintf(stop_why, sizeof stop_why, "skipped: the previous run of this method took %.1f s (budget %.0f s)", wall, o->budget_s);
+      }
+    } else {
+      snprintf(p->msg, sizeof p->msg, "%s", e2.msg);
+      mo_log(&o->hooks, MO_LOG_INFO, "%s: %-15s %s %-9.3g failed: %s", c->spec->name, mo_wp_label(p), adaptive ? "rtol" : "h   ",
+             knobs[k], e2.msg);
+      if (p->status == MO_EWORK && (adaptive || strstr(e2.msg, "wall-time limit"))) {
+        stop = 1;
+        snprintf(stop_why, sizeof stop_why, "skipped: a looser tolerance already needed too much work");
+      }
+    }
+    snap_free(&c->cur);
   }
-  /* the Pareto check of the default */
+  return MO_OK;
+}
+
+/* Every method's ladder, and cvode-bdf with the dense solver where band is the default. */
+static int wp_ladders(wp_ctx *c) {
+  for (int mv = 0; mv < MO_METHOD_COUNT; ++mv) {
+    int st = wp_ladder(c, mv, 0);
+    if (st != MO_OK) return st;
+  }
+  return c->R->band ? wp_ladder(c, MO_METHOD_CVODE_BDF, 1) : MO_OK;
+}
+
+/* The Pareto check of the default: its candidate rivals are every other run
+ * at no larger error that the ladder timed faster, else the fastest of those
+ * at no larger error; they are timed again with the default, in turn. */
+static int wp_pareto(wp_ctx *c) {
+  mo_wp_result *R = c->R;
   R->pareto_ok = 1;
-  if (R->def >= 0 && R->pt[R->def].status == MO_OK) {
-    const mo_wp_point *d = &R->pt[R->def];
-    /* candidates: every other run at no larger error that the ladder timed
-     * faster than the default, else the fastest of those at no larger error */
-    int *cand = malloc((size_t)R->npt * sizeof *cand);
-    if (!cand) {
-      st = mo_fail(err, MO_ENOMEM, "out of memory");
-      goto done;
-    }
-    int nc = 0, fastest = -1;
-    for (int i = 0; i < R->npt; ++i) {
-      const mo_wp_point *p = &R->pt[i];
-      if (i == R->def || p->status != MO_OK || p->err_max > d->err_max) continue;
-      if (p->wall_s < d->wall_s) cand[nc++] = i;
-      if (fastest < 0 || p->wall_s < R->pt[fastest].wall_s) fastest = i;
-    }
-    if (nc == 0 && fastest >= 0) cand[nc++] = fastest;
-    if (nc > 0) {
-      mo_log(&o->hooks, MO_LOG_INFO, "%s: timing the default and %d candidate rivals in turn ...", spec->name, nc);
-      mo_error e2;
-      int rs = retime(spec, &orig, level, v0, o, R, cand, nc, &e2);
-      if (rs == MO_ENOMEM) {
-        free(cand);
-        *err = e2;
-        st = rs;
-        goto done;
-      }
-      if (rs != MO_OK) {
-        /* a run that succeeded in the ladder failed now (the wall-time
-         * limit on a slowed machine): keep the ladder's times */
-        R->rival = fastest;
-        R->pareto_rounds = 0;
-        R->pareto_candidates = nc;
-        R->pareto_def_s = d->wall_s;
-        R->pareto_rival_s = R->pt[fastest].wall_s;
-      }
-      if (R->pareto_rival_s < 0.5 * R->pareto_def_s) R->pareto_ok = 0;
-    }
-    free(cand);
-  } else {
+  if (R->def < 0 || R->pt[R->def].status != MO_OK) {
     R->pareto_ok = 0;
+    return MO_OK;
   }
-done:
-  snap_free(&ref);
-  snap_free(&cur);
-  free(v0);
-  mo_spec_free(spec);
-  mo_jsonloc_free(loc);
-  mo_curve_cache_free(cache);
+  const mo_wp_point *d = &R->pt[R->def];
+  int *cand = malloc((size_t)R->npt * sizeof *cand);
+  if (!cand) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  int nc = 0, fastest = -1;
+  for (int i = 0; i < R->npt; ++i) {
+    const mo_wp_point *p = &R->pt[i];
+    if (i == R->def || p->status != MO_OK || p->err_max > d->err_max) continue;
+    if (p->wall_s < d->wall_s) cand[nc++] = i;
+    if (fastest < 0 || p->wall_s < R->pt[fastest].wall_s) fastest = i;
+  }
+  if (nc == 0 && fastest >= 0) cand[nc++] = fastest;
+  int st = MO_OK;
+  if (nc > 0) {
+    mo_log(&c->o->hooks, MO_LOG_INFO, "%s: timing the default and %d candidate rivals in turn ...", c->spec->name, nc);
+    mo_error e2;
+    int rs = retime(c->spec, &c->orig, c->level, c->v0, c->o, R, cand, nc, &e2);
+    if (rs == MO_ENOMEM) {
+      *c->err = e2;
+      st = rs;
+    } else if (rs != MO_OK) {
+      /* a run that succeeded in the ladder failed now (the wall-time limit
+       * on a slowed machine): keep the ladder's times */
+      R->rival = fastest;
+      R->pareto_rounds = 0;
+      R->pareto_candidates = nc;
+      R->pareto_def_s = d->wall_s;
+      R->pareto_rival_s = R->pt[fastest].wall_s;
+    }
+    if (st == MO_OK && R->pareto_rival_s < 0.5 * R->pareto_def_s) R->pareto_ok = 0;
+  }
+  free(cand);
+  return st;
+}
+
+int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_error *err) {
+  *out = NULL;
+  wp_ctx c;
+  memset(&c, 0, sizeof c);
+  c.o = o;
+  c.err = err;
+  int st = wp_load(&c, scene);
+  if (st == MO_OK) st = wp_reference(&c);
+  if (st == MO_OK) wp_cross_check(&c);
+  if (st == MO_OK) st = wp_ladders(&c);
+  if (st == MO_OK) st = wp_pareto(&c);
+  snap_free(&c.ref);
+  snap_free(&c.cur);
+  free(c.v0);
+  mo_scene_free(c.scene);
   if (st != MO_OK) {
-    mo_wp_free(R);
+    mo_wp_free(c.R);
     return st;
   }
-  *out = R;
+  *out = c.R;
   return MO_OK;
 }
 

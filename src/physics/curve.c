@@ -1,5 +1,5 @@
 /*
- * curve.c: actuator curves: CSV reading with units, Steffen interpolation,
+ * physics/curve.c: actuator curves: CSV reading with units, Steffen interpolation,
  * linear extrapolation, rising-branch bookkeeping and branch inversion.
  *
  * Equations: p(v) and kappa(v) are GSL Steffen cubics on [v_0, v_{n-1}];
@@ -15,6 +15,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "base/fsutil.h"
+#include "morpho/scene.h" /* MO_MAX_INPUT_BYTES */
 
 /* ---- units ------------------------------------------------------------ */
 
@@ -184,6 +187,9 @@ int mo_curve_make(const char *name, int n, const double *v, const double *p,
 
 enum { COL_V, COL_P, COL_K, COL_N };
 
+/* Most fields a line may have. */
+#define MAX_FIELDS 16
+
 typedef struct csv_field {
   char *text; /* trimmed, NUL-terminated in place */
   int col;    /* 1-based column of the field's first character */
@@ -212,192 +218,204 @@ static int split_fields(char *line, csv_field *f, int maxf) {
   return nf;
 }
 
+/* The reader's state: the columns found in the header and the rows read. */
+typedef struct csv_reader {
+  const char *path;
+  mo_error *err;
+  int colidx[COL_N];        /* field index of each column (-1: absent) */
+  double factor[COL_N];     /* to SI */
+  char colname[COL_N][64];  /* as written, for messages */
+  int ncols;                /* fields per row */
+  int n, nalloc;            /* rows */
+  double *v, *p, *k;
+  int *lines;               /* the line of each row */
+} csv_reader;
+
+/* The column a header field names (name[unit]), with its unit. */
+static int header_field(csv_reader *R, int lineno, const csv_field *f, int i) {
+  char *t = f->text;
+  char *lb = strchr(t, '[');
+  char *rb = lb ? strchr(lb, ']') : NULL;
+  if (!lb || !rb || rb[1] != '\0')
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: header: column '%s' has no unit, expected name[unit] such as dv[ml], p[kPa], kappa[1/m]",
+                   R->path, lineno, f->col, t);
+  char nm[64], un[64];
+  size_t nl = (size_t)(lb - t), ul = (size_t)(rb - lb - 1);
+  if (nl >= sizeof nm) nl = sizeof nm - 1;
+  if (ul >= sizeof un) ul = sizeof un - 1;
+  memcpy(nm, t, nl);
+  nm[nl] = '\0';
+  while (nl > 0 && isspace((unsigned char)nm[nl - 1])) nm[--nl] = '\0';
+  memcpy(un, lb + 1, ul);
+  un[ul] = '\0';
+  int which;
+  const unit_def *units;
+  if (!strcmp(nm, "dv") || !strcmp(nm, "v")) {
+    which = COL_V;
+    units = volume_units;
+  } else if (!strcmp(nm, "p")) {
+    which = COL_P;
+    units = pressure_units;
+  } else if (!strcmp(nm, "kappa") || !strcmp(nm, "k")) {
+    which = COL_K;
+    units = curvature_units;
+  } else {
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: header: unknown column '%s', expected dv, p or kappa", R->path, lineno, f->col, nm);
+  }
+  if (R->colidx[which] >= 0)
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: header: column '%s' appears twice, expected it once", R->path, lineno, f->col, nm);
+  if (!find_unit(units, un, &R->factor[which])) {
+    char ok[256];
+    list_units(units, ok, sizeof ok);
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: unknown unit '%s', expected one of %s", R->path, lineno, f->col, t, un, ok);
+  }
+  R->colidx[which] = i;
+  snprintf(R->colname[which], sizeof R->colname[which], "%s", t);
+  return MO_OK;
+}
+
+static int read_header(csv_reader *R, int lineno, const csv_field *f, int nf) {
+  if (nf > MAX_FIELDS) return mo_fail(R->err, MO_ECURVE, "%s:%d:1: header: %d columns, expected at most %d", R->path, lineno, nf, MAX_FIELDS);
+  for (int i = 0; i < nf; ++i) {
+    int st = header_field(R, lineno, &f[i], i);
+    if (st != MO_OK) return st;
+  }
+  if (R->colidx[COL_V] < 0 || R->colidx[COL_P] < 0)
+    return mo_fail(R->err, MO_ECURVE,
+                   "%s:%d:1: header: missing %s column, expected a volume column (dv[unit]) and a pressure column (p[unit])",
+                   R->path, lineno, R->colidx[COL_V] < 0 ? "volume" : "pressure");
+  R->ncols = nf;
+  return MO_OK;
+}
+
+static int grow_rows(csv_reader *R) {
+  if (R->n < R->nalloc) return MO_OK;
+  int na = R->nalloc ? 2 * R->nalloc : 32;
+  double *nv = realloc(R->v, (size_t)na * sizeof *R->v);
+  if (nv) R->v = nv;
+  double *np = realloc(R->p, (size_t)na * sizeof *R->p);
+  if (np) R->p = np;
+  double *nk = realloc(R->k, (size_t)na * sizeof *R->k);
+  if (nk) R->k = nk;
+  int *nli = realloc(R->lines, (size_t)na * sizeof *R->lines);
+  if (nli) R->lines = nli;
+  if (!nv || !np || !nk || !nli) return mo_fail(R->err, MO_ENOMEM, "%s: out of memory", R->path);
+  R->nalloc = na;
+  return MO_OK;
+}
+
+static int read_row(csv_reader *R, int lineno, const csv_field *f, int nf) {
+  if (nf != R->ncols)
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:1: row has %d field%s, expected %d as in the header", R->path, lineno, nf,
+                   nf == 1 ? "" : "s", R->ncols);
+  int st = grow_rows(R);
+  if (st != MO_OK) return st;
+  double val[COL_N] = {0, 0, 0};
+  for (int c = 0; c < COL_N; ++c) {
+    if (R->colidx[c] < 0) continue;
+    const csv_field *fd = &f[R->colidx[c]];
+    char *end;
+    errno = 0;
+    double x = strtod(fd->text, &end);
+    if (fd->text[0] == '\0' || *end != '\0')
+      return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: '%s' is not a number, expected a decimal number", R->path, lineno, fd->col,
+                     R->colname[c], fd->text);
+    if (!isfinite(x))
+      return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: '%s' is not finite, expected a finite number", R->path, lineno, fd->col,
+                     R->colname[c], fd->text);
+    val[c] = x * R->factor[c];
+  }
+  int n = R->n;
+  if (n > 0 && !(val[COL_V] > R->v[n - 1])) {
+    const csv_field *fv = &f[R->colidx[COL_V]];
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: volume %s %s the previous row's (line %d), expected strictly increasing volumes",
+                   R->path, lineno, fv->col, R->colname[COL_V], fv->text, val[COL_V] == R->v[n - 1] ? "duplicates" : "is below",
+                   R->lines[n - 1]);
+  }
+  R->v[n] = val[COL_V];
+  R->p[n] = val[COL_P];
+  R->k[n] = val[COL_K];
+  R->lines[n] = lineno;
+  R->n++;
+  return MO_OK;
+}
+
+/* Every line of text: comments and blank lines skipped, the header, then rows. */
+static int read_lines(csv_reader *R, char *text, int *last_line) {
+  csv_field f[MAX_FIELDS];
+  int lineno = 0, have_header = 0;
+  char *s = text;
+  if ((unsigned char)s[0] == 0xEF && (unsigned char)s[1] == 0xBB && (unsigned char)s[2] == 0xBF) s += 3; /* a UTF-8 byte-order mark */
+  while (*s) {
+    char *line = s, *nl = strchr(s, '\n');
+    s = nl ? nl + 1 : s + strlen(s);
+    if (nl) *nl = '\0';
+    ++lineno;
+    size_t len = strlen(line);
+    while (len > 0 && line[len - 1] == '\r') line[--len] = '\0';
+    const char *q = line;
+    while (isspace((unsigned char)*q)) ++q;
+    if (*q == '\0' || *q == '#') continue;
+    int nf = split_fields(line, f, MAX_FIELDS);
+    int st = have_header ? read_row(R, lineno, f, nf) : read_header(R, lineno, f, nf);
+    if (st != MO_OK) return st;
+    have_header = 1;
+  }
+  *last_line = lineno;
+  if (!have_header)
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:1: no header, expected a line such as dv[ml],p[kPa],kappa[1/m]", R->path, lineno + 1);
+  if (R->n < 3)
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:1: %d data row%s, expected at least 3 points", R->path, lineno + 1, R->n, R->n == 1 ? "" : "s");
+  return MO_OK;
+}
+
+/* The curve of the rows read, named after the file. */
+static int build_curve(csv_reader *R, const char *name, mo_curve **out) {
+  mo_curve *c = NULL;
+  int st = mo_curve_make(name, R->n, R->v, R->p, R->colidx[COL_K] >= 0 ? R->k : NULL, &c, R->err);
+  if (st == MO_ECURVE) {
+    /* mo_curve_make names the curve, not the file: say where it is */
+    mo_error inner = *R->err;
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:1: %s", R->path, R->lines[0], inner.msg);
+  }
+  if (st != MO_OK) return st;
+  free(c->path);
+  c->path = dup_str(R->path);
+  if (!c->path) {
+    mo_curve_free(c);
+    return mo_fail(R->err, MO_ENOMEM, "%s: out of memory", R->path);
+  }
+  *out = c;
+  return MO_OK;
+}
+
 int mo_curve_load(const char *path, const char *name, mo_curve **out, mo_error *err) {
   *out = NULL;
-  FILE *fp = fopen(path, "r");
-  if (!fp)
-    return mo_fail(err, MO_ECURVE, "%s: cannot open curve file (%s), expected a readable CSV file",
-                   path, strerror(errno));
-  int status = MO_OK;
-  char *line = NULL;
-  size_t cap = 0;
-  ssize_t len;
-  int lineno = 0, have_header = 0;
-  int colidx[COL_N] = {-1, -1, -1};
-  double factor[COL_N] = {1, 1, 1};
-  char colname[COL_N][64] = {{0}};
-  int ncols = 0;
-  int n = 0, nalloc = 0;
-  double *v = NULL, *p = NULL, *k = NULL;
-  int *lines = NULL;
-  csv_field f[16];
-
-  while ((len = getline(&line, &cap, fp)) >= 0) {
-    ++lineno;
-    while (len > 0 && (line[len - 1] == '\n' || line[len - 1] == '\r')) line[--len] = '\0';
-    char *s = line;
-    while (isspace((unsigned char)*s)) ++s;
-    if (*s == '\0' || *s == '#') continue;
-    int nf = split_fields(line, f, 16);
-    if (!have_header) {
-      if (nf > 16) {
-        status = mo_fail(err, MO_ECURVE, "%s:%d:1: header: %d columns, expected at most 16", path, lineno, nf);
-        goto done;
-      }
-      for (int i = 0; i < nf; ++i) {
-        char *t = f[i].text;
-        char *lb = strchr(t, '[');
-        char *rb = lb ? strchr(lb, ']') : NULL;
-        if (!lb || !rb || rb[1] != '\0') {
-          status = mo_fail(err, MO_ECURVE,
-                           "%s:%d:%d: header: column '%s' has no unit, expected name[unit] such as dv[ml], p[kPa], kappa[1/m]",
-                           path, lineno, f[i].col, t);
-          goto done;
-        }
-        char nm[64], un[64];
-        size_t nl = (size_t)(lb - t), ul = (size_t)(rb - lb - 1);
-        if (nl >= sizeof nm) nl = sizeof nm - 1;
-        if (ul >= sizeof un) ul = sizeof un - 1;
-        memcpy(nm, t, nl);
-        nm[nl] = '\0';
-        while (nl > 0 && isspace((unsigned char)nm[nl - 1])) nm[--nl] = '\0';
-        memcpy(un, lb + 1, ul);
-        un[ul] = '\0';
-        int which;
-        const unit_def *units;
-        if (!strcmp(nm, "dv") || !strcmp(nm, "v")) {
-          which = COL_V;
-          units = volume_units;
-        } else if (!strcmp(nm, "p")) {
-          which = COL_P;
-          units = pressure_units;
-        } else if (!strcmp(nm, "kappa") || !strcmp(nm, "k")) {
-          which = COL_K;
-          units = curvature_units;
-        } else {
-          status = mo_fail(err, MO_ECURVE,
-                           "%s:%d:%d: header: unknown column '%s', expected dv, p or kappa", path,
-                           lineno, f[i].col, nm);
-          goto done;
-        }
-        if (colidx[which] >= 0) {
-          status = mo_fail(err, MO_ECURVE, "%s:%d:%d: header: column '%s' appears twice, expected it once",
-                           path, lineno, f[i].col, nm);
-          goto done;
-        }
-        if (!find_unit(units, un, &factor[which])) {
-          char ok[256];
-          list_units(units, ok, sizeof ok);
-          status = mo_fail(err, MO_ECURVE, "%s:%d:%d: %s: unknown unit '%s', expected one of %s",
-                           path, lineno, f[i].col, t, un, ok);
-          goto done;
-        }
-        colidx[which] = i;
-        snprintf(colname[which], sizeof colname[which], "%s", t);
-      }
-      if (colidx[COL_V] < 0 || colidx[COL_P] < 0) {
-        status = mo_fail(err, MO_ECURVE,
-                         "%s:%d:1: header: missing %s column, expected a volume column (dv[unit]) and a pressure column (p[unit])",
-                         path, lineno, colidx[COL_V] < 0 ? "volume" : "pressure");
-        goto done;
-      }
-      ncols = nf;
-      have_header = 1;
-      continue;
-    }
-    if (nf != ncols) {
-      status = mo_fail(err, MO_ECURVE, "%s:%d:1: row has %d field%s, expected %d as in the header",
-                       path, lineno, nf, nf == 1 ? "" : "s", ncols);
-      goto done;
-    }
-    if (n == nalloc) {
-      int na = nalloc ? 2 * nalloc : 32;
-      double *nv = realloc(v, (size_t)na * sizeof *v);
-      if (nv) v = nv;
-      double *np = realloc(p, (size_t)na * sizeof *p);
-      if (np) p = np;
-      double *nk = realloc(k, (size_t)na * sizeof *k);
-      if (nk) k = nk;
-      int *nli = realloc(lines, (size_t)na * sizeof *lines);
-      if (nli) lines = nli;
-      if (!nv || !np || !nk || !nli) {
-        status = mo_fail(err, MO_ENOMEM, "%s: out of memory", path);
-        goto done;
-      }
-      nalloc = na;
-    }
-    double val[COL_N] = {0, 0, 0};
-    for (int c = 0; c < COL_N; ++c) {
-      if (colidx[c] < 0) continue;
-      csv_field *fd = &f[colidx[c]];
-      char *end;
-      errno = 0;
-      double x = strtod(fd->text, &end);
-      if (fd->text[0] == '\0' || *end != '\0') {
-        status = mo_fail(err, MO_ECURVE, "%s:%d:%d: %s: '%s' is not a number, expected a decimal number",
-                         path, lineno, fd->col, colname[c], fd->text);
-        goto done;
-      }
-      if (!isfinite(x)) {
-        status = mo_fail(err, MO_ECURVE, "%s:%d:%d: %s: '%s' is not finite, expected a finite number",
-                         path, lineno, fd->col, colname[c], fd->text);
-        goto done;
-      }
-      val[c] = x * factor[c];
-    }
-    if (n > 0 && !(val[COL_V] > v[n - 1])) {
-      status = mo_fail(err, MO_ECURVE,
-                       "%s:%d:%d: %s: volume %s %s the previous row's (line %d), expected strictly increasing volumes",
-                       path, lineno, f[colidx[COL_V]].col, colname[COL_V], f[colidx[COL_V]].text,
-                       val[COL_V] == v[n - 1] ? "duplicates" : "is below", lines[n - 1]);
-      goto done;
-    }
-    v[n] = val[COL_V];
-    p[n] = val[COL_P];
-    k[n] = val[COL_K];
-    lines[n] = lineno;
-    ++n;
+  char *text = NULL;
+  size_t len = 0;
+  int st = mo_read_file(path, MO_MAX_INPUT_BYTES, "curve file", MO_ECURVE, &text, &len, err);
+  if (st != MO_OK) return st;
+  if (memchr(text, '\0', len)) {
+    free(text);
+    return mo_fail(err, MO_ECURVE, "%s: contains a NUL byte, expected a text CSV file", path);
   }
-  if (ferror(fp)) {
-    status = mo_fail(err, MO_EIO, "%s: read error", path);
-    goto done;
+  csv_reader R;
+  memset(&R, 0, sizeof R);
+  R.path = path;
+  R.err = err;
+  for (int c = 0; c < COL_N; ++c) {
+    R.colidx[c] = -1;
+    R.factor[c] = 1.0;
   }
-  if (!have_header) {
-    status = mo_fail(err, MO_ECURVE, "%s:%d:1: no header, expected a line such as dv[ml],p[kPa],kappa[1/m]",
-                     path, lineno + 1);
-    goto done;
-  }
-  if (n < 3) {
-    status = mo_fail(err, MO_ECURVE, "%s:%d:1: %d data row%s, expected at least 3 points", path,
-                     lineno + 1, n, n == 1 ? "" : "s");
-    goto done;
-  }
-  {
-    mo_curve *c = NULL;
-    status = mo_curve_make(name, n, v, p, colidx[COL_K] >= 0 ? k : NULL, &c, err);
-    if (status == MO_OK) {
-      free(c->path);
-      c->path = dup_str(path);
-      if (!c->path) {
-        mo_curve_free(c);
-        status = mo_fail(err, MO_ENOMEM, "%s: out of memory", path);
-      } else {
-        *out = c;
-      }
-    } else if (status == MO_ECURVE) {
-      /* mo_curve_make names the curve, not the file: say where it is. */
-      mo_error inner = *err;
-      mo_fail(err, MO_ECURVE, "%s:%d:1: %s", path, lines[0], inner.msg);
-    }
-  }
-done:
-  free(line);
-  free(v);
-  free(p);
-  free(k);
-  free(lines);
-  fclose(fp);
-  return status;
+  int last = 0;
+  st = read_lines(&R, text, &last);
+  if (st == MO_OK) st = build_curve(&R, name, out);
+  free(text);
+  free(R.v);
+  free(R.p);
+  free(R.k);
+  free(R.lines);
+  return st;
 }
 
 /* ---- evaluation ---------------------------------------------------------- */
