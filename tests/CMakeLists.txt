@@ -41,3 +41,16 @@ if(MORPHO_PYTHON)
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TIMEOUT 600)
   set_tests_properties(test_python_example PROPERTIES PASS_REGULAR_EXPRESSION "largest: [0-9.]+ mm\\^2")
 endif()
+
+# An install used from outside the tree (tests/install/install.sh): one build
+# and install (the fixture), then a test per way of using it.
+set(MORPHO_INSTALL_WORK ${CMAKE_CURRENT_BINARY_DIR}/install-work)
+set(MORPHO_INSTALL_SH ${CMAKE_CURRENT_SOURCE_DIR}/install/install.sh)
+add_test(NAME install_setup COMMAND bash ${MORPHO_INSTALL_SH} setup ${MORPHO_INSTALL_WORK} ${CMAKE_SOURCE_DIR})
+add_test(NAME install_cleanup COMMAND bash ${MORPHO_INSTALL_SH} cleanup ${MORPHO_INSTALL_WORK} ${CMAKE_SOURCE_DIR})
+set_tests_properties(install_setup PROPERTIES FIXTURES_SETUP morpho_install TIMEOUT 900)
+set_tests_properties(install_cleanup PROPERTIES FIXTURES_CLEANUP morpho_install)
+foreach(way pkgconfig cmake python tool)
+  add_test(NAME test_install_${way} COMMAND bash ${MORPHO_INSTALL_SH} ${way} ${MORPHO_INSTALL_WORK} ${CMAKE_SOURCE_DIR})
+  set_tests_properties(test_install_${way} PROPERTIES FIXTURES_REQUIRED morpho_install TIMEOUT 300)
+endforeach()
