@@ -190,6 +190,18 @@ expect_bad lonely lonely.json "$(line_of lonely.json '"lonely"')" "actuators[2]"
 variant bad-method 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "method": "rk99"}/'
 expect_bad bad-method bad-method.json "$(line_of bad-method.json '"rk99"')" "simulate.method" "rk99" '"rk99"'
 
+# ---- what is recorded, and how the cycle is analysed ----------------------------------
+variant record-word 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": "everything"}/'
+expect_bad record-word record-word.json "$(line_of record-word.json '"everything"')" "simulate.record" "everything" '"everything"'
+variant record-id 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"actuators": ["base", "tipp"]}}/'
+expect_bad record-id record-id.json "$(line_of record-id.json '"tipp"')" "simulate.record.actuators[1]" "tipp" '"tipp"'
+variant record-key 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"actuator": "all"}}/'
+expect_bad record-key record-key.json "$(line_of record-key.json '"actuator"')" "simulate.record.actuator" "unknown key" '"actuator"'
+variant record-every 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"actuators": "all", "every": 0}}/'
+expect_bad record-every record-every.json "$(line_of record-every.json '"every"')" "simulate.record.every" "0"
+variant analysis-mode 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "analysis": "streamed"}/'
+expect_bad analysis-mode analysis-mode.json "$(line_of analysis-mode.json '"streamed"')" "simulate.analysis" "streamed" '"streamed"'
+
 # a key written with a JSON escape (\u0072 is 'r'): jansson decodes it to
 # "color"; the message must still locate it (line 2), not say line 0
 variant escaped-key 's/"name": "fig3-config4",/"name": "fig3-config4", "colo\\u0072": 1,/'

@@ -60,12 +60,37 @@ typedef struct mo_metrics {
   int nedge;
   double *re_max;               /**< largest Reynolds number per active edge */
   double mass_balance_error;    /**< |supplied - stored| / scale (NaN if not tracked) */
+  long nsamples;                /**< samples of the recorded cycle */
   int nwarn;
   char **warn;                  /**< warnings, one line each */
 } mo_metrics;
 
 /** Compute the metrics of the run in d (after mo_simulate). */
 int mo_metrics_compute(const mo_model *m, mo_data *d, mo_metrics **out, mo_error *err);
+
+/**
+ * The same, and (rows nonzero) the timeseries and kymograph rows, which
+ * report/series.h then takes.  A streamed cycle is replayed once (twice if
+ * its first pass was not taken while it was integrated).
+ */
+int mo_metrics_compute_rows(const mo_model *m, mo_data *d, int rows, mo_metrics **out, mo_error *err);
+
+/**
+ * Start the first analysis pass of a streamed run: *sink then takes the
+ * samples while mo_sim_run integrates the cycle; mo_metrics_end_live closes
+ * the pass (a no-op if none is open).
+ */
+int mo_metrics_begin_live(const mo_model *m, mo_data *d, mo_sink *sink, mo_error *err);
+void mo_metrics_end_live(mo_data *d);
+
+/** Curvature of actuator a in a sample of volumes v, 1/m. */
+double mo_sample_kappa(const mo_model *m, mo_data *d, const double *v, int a);
+
+/** Flow through active edge e in a sample (volumes v, source pressures ps), m^3/s. */
+double mo_sample_flow(const mo_model *m, mo_data *d, const double *v, const double *ps, int e);
+
+/** Tip of the cilium in a sample (kbuf: one double per segment of scratch), m. */
+void mo_sample_tip(const mo_model *m, mo_data *d, const double *v, double *kbuf, double *x, double *y);
 
 /** Free metrics; NULL is a no-op. */
 void mo_metrics_free(mo_metrics *mt);

@@ -12,6 +12,11 @@
 #include "engine/steppers/stepper.h"
 #include "morpho/init.h"
 
+/* Root crossings (and so dynamic snaps) room per root function and cycle:
+ * a branch boundary is crossed twice in a plain periodic cycle; beyond
+ * this many the analysis warns that some were not recorded. */
+#define MO_CROSSINGS_PER_ROOT 4
+
 static int max_branches(const mo_model *m) {
   int b = 1;
   for (int i = 0; i < m->nact; ++i)
@@ -24,10 +29,16 @@ static int max_branches(const mo_model *m) {
  * the segment's start. */
 static int qcap_of(const mo_model *m) { return m->npc * (max_branches(m) + 1) + 1; }
 
-static int trace_cap_of(const mo_model *m) {
+long mo_trace_samples_bound(const mo_model *m) {
   long qs = (long)m->ncorner * qcap_of(m);
-  long cap = (long)m->set.analysis_samples + m->set.samples + (m->ndyn > 0 ? m->set.analysis_fine : 0) + 8 +
-             qs * (m->set.snap_path_points + 2) + (long)m->nroot * 16 + 64;
+  return (long)m->set.analysis_samples + m->set.samples + (m->ndyn > 0 ? m->set.analysis_fine : 0) + 8 +
+         qs * (m->set.snap_path_points + 2) + (long)m->nroot * MO_CROSSINGS_PER_ROOT + 64;
+}
+
+/* Samples the trace must hold: none when the cycle is streamed. */
+static int trace_cap_of(const mo_model *m) {
+  if (m->set.keep == MO_KEEP_STREAM) return 0;
+  long cap = mo_trace_samples_bound(m);
   return cap > 2000000000L ? 2000000000 : (int)cap;
 }
 
@@ -80,6 +91,9 @@ void mo_data_free(mo_data *d) {
   free(d->v_cycle);
   free(d->b_cycle);
   free(d->y_first);
+  free(d->rec_y);
+  free(d->rec_branch);
+  if (d->analyzer && d->analyzer_free) d->analyzer_free(d->analyzer);
   free(d->qev);
   trace_free(&d->trace);
   free(d->snaps);
@@ -87,6 +101,22 @@ void mo_data_free(mo_data *d) {
   free(d->root_flags);
   if (d->sunctx) SUNContext_Free(&d->sunctx);
   free(d);
+}
+
+size_t mo_data_bytes(const mo_data *d) {
+  if (!d) return 0;
+  size_t nd = (size_t)(d->ndyn > 0 ? d->ndyn : 1), na = (size_t)d->nact, ns = (size_t)d->nsrc;
+  size_t ne = (size_t)(d->nedge > 0 ? d->nedge : 1);
+  size_t b = sizeof *d;
+  b += nd * sizeof(double) * 8;                         /* y, p_dyn, dp_dyn, v_guess, ydot, ytmp, y_first, rec_y */
+  b += na * (sizeof(double) * 3 + sizeof(int) * 3);     /* v, v_cycle (2), branch, b_cycle, rec_branch */
+  b += ns * sizeof(double) * 3 + ne * sizeof(double) * 3;
+  b += na * 2 * (sizeof(void *) + sizeof(gsl_interp_accel));
+  b += (size_t)d->qcap * sizeof *d->qev + (size_t)d->snap_cap * sizeof *d->snaps;
+  b += (size_t)d->cross_cap * sizeof *d->cross + (size_t)(d->nroot > 0 ? d->nroot : 1) * sizeof *d->root_flags;
+  size_t tc = (size_t)d->trace.cap;
+  b += tc * (sizeof(double) * (1 + na + ns) + 1);
+  return b;
 }
 
 int mo_data_compatible(const mo_data *d, const mo_model *m) {
@@ -116,7 +146,7 @@ int mo_data_bind(mo_data *d, const mo_model *m, mo_error *err) {
   int cap = trace_cap_of(m);
   if (cap > d->trace.cap && trace_alloc(&d->trace, m, cap) != MO_OK)
     return mo_fail(err, MO_ENOMEM, "out of memory for the trace (%d samples)", cap);
-  int scap = m->ncorner * d->qcap + m->nroot * 16 + 16;
+  int scap = m->ncorner * d->qcap + m->nroot * MO_CROSSINGS_PER_ROOT + 16;
   if (scap > d->snap_cap) {
     mo_snap *ns = realloc(d->snaps, (size_t)scap * sizeof *ns);
     if (!ns) return mo_fail(err, MO_ENOMEM, "out of memory");
@@ -170,16 +200,18 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   d->v_cycle = calloc(2 * (na > 0 ? na : 1), sizeof *d->v_cycle);
   d->b_cycle = calloc(na > 0 ? na : 1, sizeof *d->b_cycle);
   d->y_first = calloc(nd, sizeof *d->y_first);
+  d->rec_y = calloc(nd, sizeof *d->rec_y);
+  d->rec_branch = calloc(na > 0 ? na : 1, sizeof *d->rec_branch);
   d->acc_p = calloc(na, sizeof *d->acc_p);
   d->acc_k = calloc(na, sizeof *d->acc_k);
   d->qcap = qcap_of(m);
   d->qev = calloc((size_t)d->qcap, sizeof *d->qev);
-  d->cross_cap = m->nroot * 16 + 16;
+  d->cross_cap = m->nroot * MO_CROSSINGS_PER_ROOT + 16;
   d->cross = calloc((size_t)d->cross_cap, sizeof *d->cross);
   d->root_flags = calloc((size_t)(m->nroot > 0 ? m->nroot : 1), sizeof *d->root_flags);
   int bad = !d->y || !d->v || !d->branch || !d->seg_p0 || !d->seg_slope || !d->p_dyn ||
             !d->dp_dyn || !d->p_src || !d->q_edge || !d->ga_edge || !d->gb_edge || !d->v_guess ||
-            !d->ydot || !d->ytmp || !d->v_cycle || !d->b_cycle || !d->y_first || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||
+            !d->ydot || !d->ytmp || !d->v_cycle || !d->b_cycle || !d->y_first || !d->rec_y || !d->rec_branch || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||
             !d->root_flags;
   for (size_t i = 0; !bad && i < na; ++i) {
     d->acc_p[i] = gsl_interp_accel_alloc();

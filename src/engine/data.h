@@ -25,8 +25,26 @@ enum {
   MO_SAMPLE_OUTPUT = 2,   /**< on the timeseries grid */
   MO_SAMPLE_SNAP = 4,     /**< traced through a quasi-static snap */
   MO_SAMPLE_ROOT = 8,     /**< at a dynamic actuator's branch boundary */
-  MO_SAMPLE_STEP = 16     /**< following the integrator's steps */
+  MO_SAMPLE_STEP = 16,    /**< following the integrator's steps */
+  MO_SAMPLE_FIRST = 32,   /**< the cycle's first sample (t = 0) */
+  MO_SAMPLE_LAST = 64     /**< the cycle's closing sample (t = T) */
 };
+
+/** Whether the recorded cycle is kept whole or streamed (model settings). */
+typedef enum mo_keep {
+  MO_KEEP_TRACE = 0, /**< every sample of every actuator in d->trace */
+  MO_KEEP_STREAM     /**< samples go to the sink only; nothing grows with steps x N */
+} mo_keep;
+
+/**
+ * A consumer of the recorded cycle's samples, called in time order.  At
+ * each call v holds the volume of every actuator (m^3) and ps every source
+ * pressure (Pa) at time t since the cycle start; flags are MO_SAMPLE_*.
+ */
+typedef struct mo_sink {
+  void (*sample)(void *ctx, mo_data *d, double t, unsigned flags, const double *v, const double *ps);
+  void *ctx;
+} mo_sink;
 
 /** Recorded samples over one cycle (times relative to the cycle start). */
 typedef struct mo_trace {
@@ -80,6 +98,8 @@ typedef struct mo_stats {
   long unstable_steps;   /**< explicit fixed steps beyond the linear stability limit */
   double worst_stability;   /**< largest h |lambda| / limit of those steps (this run) */
   double worst_stability_t; /**< and when, s */
+  double integrated_s;   /**< time integrated over all passes (cycles, replays), s */
+  int replays;           /**< replays of the recorded cycle (streamed analysis) */
 } mo_stats;
 
 /** to += k * from for the solver counters (steps to nl_fails and
@@ -87,6 +107,7 @@ typedef struct mo_stats {
 void mo_stats_add_counters(mo_stats *to, const mo_stats *from, long k);
 
 typedef struct mo_stepper mo_stepper;
+typedef struct mo_analyzer mo_analyzer;
 
 /** The mutable state of a simulation. */
 typedef struct mo_data {
@@ -135,6 +156,16 @@ typedef struct mo_data {
   mo_crossing *cross;
   int *root_flags;          /**< per root function, set by the stepper */
 
+  /* start of the recorded cycle, for a replay (streamed analysis) */
+  double rec_t0;            /**< its start time, s */
+  double *rec_y;            /**< dynamic state there (ndyn) */
+  int *rec_branch;          /**< branches there (nact) */
+  long run_serial;          /**< incremented by every run (identifies the recorded cycle) */
+
+  /* the analysis layer's per-thread state (analysis/stream.h), freed with the data */
+  mo_analyzer *analyzer;
+  void (*analyzer_free)(mo_analyzer *an);
+
   mo_stats stats;
   char solver_msg[512];     /**< last message from the integrator */
   mo_hooks hooks;           /**< the caller's callbacks and interrupt flag (morpho/hooks.h) */
@@ -144,6 +175,12 @@ typedef struct mo_data {
 
 /* mo_data_make, mo_data_free and mo_data_set_hooks: morpho/simulate.h.  Make
  * allocates everything a run needs. */
+
+/** Bytes this data holds (its buffers, the trace's capacity, the integrator's workspace). */
+size_t mo_data_bytes(const mo_data *d);
+
+/** Upper bound on the samples of one recorded cycle (what a whole trace must hold). */
+long mo_trace_samples_bound(const mo_model *m);
 
 /** True if d has the shape of m (same sizes), so it can be rebound to m. */
 int mo_data_compatible(const mo_data *d, const mo_model *m);

@@ -10,6 +10,7 @@
  * cilium and array, and the resolved solver settings.
  */
 #include "engine/model.h"
+#include "engine/record.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -79,6 +80,7 @@ void mo_model_free(mo_model *m) {
   free(m->cilium.act);
   free(m->cilium.length);
   free(m->array.act);
+  mo_record_free(&m->record);
   for (int i = 0; i < m->nwarn; ++i) free(m->warn[i]);
   free(m->warn);
   free(m);
@@ -562,6 +564,8 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
   if (st == MO_OK) st = compile_roots(c.m, err);
   if (st == MO_OK) st = compile_kinematics(s, c.m, err);
   if (st == MO_OK) st = compile_settings(s, c.m, level, err);
+  if (st == MO_OK) st = mo_model_compile_record(s, c.m, err);
+  if (st == MO_OK) mo_model_compile_keep(s, c.m);
   compile_ctx_free(&c);
   if (st != MO_OK) {
     mo_model_free(c.m);

@@ -74,6 +74,19 @@ typedef struct mo_model_array {
   double segment_length; /**< m */
 } mo_model_array;
 
+/** What the timeseries records (the resolved "simulate.record"). */
+typedef struct mo_record {
+  int sources;  /**< p_<source>_Pa columns */
+  int nact;     /**< recorded actuators: v, p and kappa columns, d for array members */
+  int *act;     /**< their indices, in scene order */
+  int tip;      /**< x_tip_m, y_tip_m of the cilium */
+  int narr;     /**< recorded array members (d_<actuator>_m columns) */
+  int *arr;     /**< their positions in the array */
+  int nedge;    /**< recorded restrictor flows */
+  int *edge;    /**< their active-edge indices */
+  int reduced;  /**< "auto" left columns out: the full table would exceed MO_RECORD_AUTO_CELLS */
+} mo_record;
+
 /** Solver and analysis settings, resolved. */
 typedef struct mo_settings {
   int method;            /**< mo_method id (engine/steppers/method.h) */
@@ -94,6 +107,10 @@ typedef struct mo_settings {
   double fixed_step;     /**< step of fixed-step methods, s */
   int max_steps;         /**< step limit per cycle */
   int model_level;       /**< fidelity level 0..3 (compiled level) */
+  int keep;              /**< mo_keep: the recorded cycle kept whole, or streamed */
+  double stream_dv;      /**< streamed analysis: an actuator's sample is skipped when its
+                              volume moved less than this fraction of its curve's range
+                              since its last analysed sample (the periodic tolerance) */
 } mo_settings;
 
 /** The compiled model. */
@@ -125,6 +142,7 @@ typedef struct mo_model {
   mo_model_cilium cilium;
   mo_model_array array;
   mo_settings set;
+  mo_record record;            /**< timeseries columns */
   double unpressurised_volume; /**< default inner gas volume at dv = 0 (level 3), m^3 */
   double auto_tol;             /**< tolerance of "model": "auto" */
   int nwarn;                   /**< compile-time warnings */

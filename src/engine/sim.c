@@ -41,6 +41,8 @@ typedef struct run {
   long cycle_steps0; /* stepper steps at the cycle's start */
   int record;        /* this cycle is recorded */
   long fine_last;    /* last fine cell that received a step sample */
+  long nrec;         /* samples recorded in this cycle */
+  const mo_sink *sink; /* consumer of the recorded samples (NULL: the trace only) */
 } run;
 
 /* ---- recording -------------------------------------------------------------- */
@@ -60,7 +62,8 @@ static void fill_volumes(run *r, const double *y) {
   }
 }
 
-static void record(run *r, double t, unsigned char flag) {
+/* Store a sample in the trace (when the cycle is kept whole). */
+static void keep_sample(run *r, double t, unsigned char flag) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
   mo_trace *tr = &d->trace;
@@ -73,6 +76,12 @@ static void record(run *r, double t, unsigned char flag) {
   tr->flag[n] = flag;
   memcpy(tr->v + (size_t)n * m->nact, d->v, (size_t)m->nact * sizeof *d->v);
   memcpy(tr->ps + (size_t)n * m->nsrc, d->p_src, (size_t)m->nsrc * sizeof *d->p_src);
+}
+
+static void record(run *r, double t, unsigned char flag) {
+  if (r->nrec++ == 0) flag |= MO_SAMPLE_FIRST;
+  if (r->m->set.keep == MO_KEEP_TRACE) keep_sample(r, t, flag);
+  if (r->sink && r->sink->sample) r->sink->sample(r->sink->ctx, r->d, t - r->t0, flag, r->d->v, r->d->p_src);
 }
 
 /* Sample the state y (at time t) into the trace. */
@@ -409,6 +418,14 @@ static int record_left_limit(run *r, double tb) {
 
 /* ---- one cycle ------------------------------------------------------------- */
 
+/* Remember where the recorded cycle starts, for a replay. */
+static void save_cycle_start(run *r) {
+  mo_data *d = r->d;
+  d->rec_t0 = r->t0;
+  memcpy(d->rec_y, d->y, (size_t)r->m->ndyn * sizeof *d->y);
+  memcpy(d->rec_branch, d->branch, (size_t)r->m->nact * sizeof *d->branch);
+}
+
 static int run_cycle(run *r, int first) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
@@ -419,14 +436,18 @@ static int run_cycle(run *r, int first) {
     d->nsnap = 0;
     d->ncross = 0;
     r->fine_last = -1;
+    r->nrec = 0;
+    save_cycle_start(r);
   }
+  /* a streamed cycle starts afresh, so that a replay repeats it exactly */
+  int fresh = r->record && m->set.keep == MO_KEEP_STREAM;
   if (m->ndyn > 0) r->cycle_steps0 = d->stepper->ops->steps(d->stepper);
   for (int j = 0; j < m->ncorner; ++j) {
     double ta = r->t0 + m->corner[j];
     double tb = r->t0 + (j + 1 < m->ncorner ? m->corner[j + 1] : r->T);
     mo_system_segment(m, d, ta, tb);
     int st;
-    if (m->ndyn > 0 && ((first && j == 0) || m->set.corner_reinit)) {
+    if (m->ndyn > 0 && ((first && j == 0) || m->set.corner_reinit || (fresh && j == 0))) {
       if (d->stats.restarts > 0) {
         double s = d->stepper->ops->supplied(d->stepper);
         if (isfinite(s)) d->stats.supplied += s;
@@ -453,8 +474,9 @@ static int run_cycle(run *r, int first) {
     const double *y;
     int st = state_at(r, r->t0 + r->T, &y);
     if (st != MO_OK) return st;
-    sample(r, r->t0 + r->T, y, MO_SAMPLE_ANALYSIS | MO_SAMPLE_OUTPUT);
+    sample(r, r->t0 + r->T, y, MO_SAMPLE_ANALYSIS | MO_SAMPLE_OUTPUT | MO_SAMPLE_LAST);
   }
+  d->stats.integrated_s += r->T;
   return MO_OK;
 }
 
@@ -508,31 +530,34 @@ static void state_volumes(run *r, double t, double *out) {
   memcpy(out, r->d->v, (size_t)r->m->nact * sizeof *out);
 }
 
-int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
-  int st = mo_data_bind(d, m, err);
-  if (st != MO_OK) return st;
-  double wall0 = mo_now_s();
-  d->wall_start = wall0;
-  run r;
-  memset(&r, 0, sizeof r);
-  r.m = m;
-  r.d = d;
-  r.err = err;
-  r.T = m->period;
-  r.eps = 1e-12 * m->period;
+static int begin_run(run *r, const mo_model *m, mo_data *d, const mo_sink *sink, mo_error *err) {
+  memset(r, 0, sizeof *r);
+  r->m = m;
+  r->d = d;
+  r->err = err;
+  r->sink = sink;
+  r->T = m->period;
+  r->eps = 1e-12 * m->period;
   d->global_sources = !m->set.corner_stop;
+  d->run_serial++;
   if (m->ndyn > 0 && !d->stepper) {
-    if ((st = mo_stepper_make(m, d, &d->stepper, err)) != MO_OK) return st;
+    int st = mo_stepper_make(m, d, &d->stepper, err);
+    if (st != MO_OK) return st;
     d->stepper_method = m->set.method;
     d->stepper_level = m->set.model_level;
   }
-  /* initial state */
+  return MO_OK;
+}
+
+static int initial_state(run *r) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
   for (int i = 0; i < m->nact; ++i) d->v[i] = m->act[i].v0;
   for (int k = 0; k < m->npc; ++k) {
     int a = m->pc_act[k];
     int b = mo_curve_branch_at(m->act[a].curve, m->act[a].v0);
     if (b < 0)
-      return mo_fail(err, MO_ESCENE,
+      return mo_fail(r->err, MO_ESCENE,
                      "%s: actuators: initial volume %g m^3 of pressure-controlled '%s' lies in an unstable part of its PV curve, expected a volume on a rising branch",
                      m->file, m->act[a].v0, m->act[a].id);
     d->branch[a] = b;
@@ -544,56 +569,123 @@ int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
     }
     mo_system_state(m, d, d->ydot, d->y);
   }
+  memcpy(d->y_first, d->y, (size_t)m->ndyn * sizeof *d->y);
+  r->t_dyn = 0.0;
+  return MO_OK;
+}
+
+/* Cycle c from the current state: its periodic residual (max over
+ * actuators of |dv(T) - dv(0)| / volume range; a pressure-controlled
+ * actuator on another branch counts as 1) into d->stats. */
+static int cycle_with_residual(run *r, int c) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
   size_t na = (size_t)m->nact;
-  double *v_start = d->v_cycle, *v_end = d->v_cycle + na, *y_first = d->y_first;
-  int *b_start = d->b_cycle;
-  memcpy(y_first, d->y, (size_t)m->ndyn * sizeof *d->y);
+  double *v_start = d->v_cycle, *v_end = d->v_cycle + na;
+  r->t0 = c * r->T;
+  mo_system_segment(m, d, r->t0, r->t0 + (m->ncorner > 1 ? m->corner[1] : r->T));
+  state_volumes(r, r->t0, v_start);
+  memcpy(d->b_cycle, d->branch, na * sizeof *d->b_cycle);
+  int st = run_cycle(r, c == 0);
+  if (st != MO_OK) return st;
+  d->stats.cycles = c + 1;
+  state_volumes(r, r->t0 + r->T, v_end);
+  double res = 0.0;
+  for (int i = 0; i < m->nact; ++i) {
+    double e = fabs(v_end[i] - v_start[i]) / m->act[i].vscale;
+    if (e > res) res = e;
+    if (m->act[i].kind == MO_ACT_PRESSURE && d->b_cycle[i] != d->branch[i] && res < 1.0) res = 1.0;
+  }
+  d->stats.residual = res;
+  d->stats.converged = res < m->set.periodic_tol;
+  return MO_OK;
+}
+
+/* Whole cycles until the residual is below tolerance, then one recorded
+ * cycle (or the last allowed cycle is recorded). */
+static int cycle_to_periodic(run *r) {
+  const mo_model *m = r->m;
+  int prev_converged = 0;
+  for (int c = 0; c < m->set.max_cycles; ++c) {
+    r->record = prev_converged || c == m->set.max_cycles - 1;
+    int st = cycle_with_residual(r, c);
+    if (st != MO_OK || r->record) return st;
+    prev_converged = r->d->stats.converged;
+  }
+  return MO_OK;
+}
+
+/* This run's counters (the stepper lives across runs; d->stats was zeroed
+ * by mo_data_bind), the mass balance and the recorded cycle's work. */
+static void finish_stats(run *r, const mo_stats *s0) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  double s = d->stepper->ops->supplied(d->stepper);
+  d->stats.supplied += s;
+  double stored = 0.0;
+  for (int i = 0; i < m->ndyn; ++i) stored += d->y[i] - d->y_first[i];
+  d->stats.stored = stored;
+  d->stats.mass_balance_ok = isfinite(d->stats.supplied);
+  d->stats.cycle_steps = d->stepper->ops->steps(d->stepper) - r->cycle_steps0;
+  mo_stats s1;
+  memset(&s1, 0, sizeof s1);
+  d->stepper->ops->stats(d->stepper, &s1);
+  mo_stats_add_counters(&d->stats, &s1, 1);
+  mo_stats_add_counters(&d->stats, s0, -1);
+  d->stats.worst_stability = s1.worst_stability;
+  d->stats.worst_stability_t = s1.worst_stability_t;
+}
+
+int mo_sim_run(const mo_model *m, mo_data *d, const mo_sink *sink, mo_error *err) {
+  int st = mo_data_bind(d, m, err);
+  if (st != MO_OK) return st;
+  double wall0 = mo_now_s();
+  d->wall_start = wall0;
+  run r;
+  if ((st = begin_run(&r, m, d, sink, err)) != MO_OK) return st;
+  if ((st = initial_state(&r)) != MO_OK) return st;
   mo_stats s0;
   memset(&s0, 0, sizeof s0);
   if (m->ndyn > 0) d->stepper->ops->stats(d->stepper, &s0);
   mo_system_segment(m, d, 0.0, m->ncorner > 1 ? m->corner[1] : m->period);
-  r.t_dyn = 0.0;
-  int prev_converged = 0;
-  for (int c = 0; c < m->set.max_cycles; ++c) {
-    r.t0 = c * r.T;
-    r.record = prev_converged || c == m->set.max_cycles - 1;
-    mo_system_segment(m, d, r.t0, r.t0 + (m->ncorner > 1 ? m->corner[1] : r.T));
-    state_volumes(&r, r.t0, v_start);
-    memcpy(b_start, d->branch, na * sizeof *b_start);
-    st = run_cycle(&r, c == 0);
-    if (st != MO_OK) break;
-    d->stats.cycles = c + 1;
-    state_volumes(&r, r.t0 + r.T, v_end);
-    double res = 0.0;
-    for (int i = 0; i < m->nact; ++i) {
-      double e = fabs(v_end[i] - v_start[i]) / m->act[i].vscale;
-      if (e > res) res = e;
-      if (m->act[i].kind == MO_ACT_PRESSURE && b_start[i] != d->branch[i] && res < 1.0) res = 1.0;
-    }
-    d->stats.residual = res;
-    d->stats.converged = res < m->set.periodic_tol;
-    if (r.record) break;
-    prev_converged = d->stats.converged;
-  }
-  if (st == MO_OK && m->ndyn > 0) {
-    double s = d->stepper->ops->supplied(d->stepper);
-    d->stats.supplied += s;
-    double stored = 0.0;
-    for (int i = 0; i < m->ndyn; ++i) stored += d->y[i] - y_first[i];
-    d->stats.stored = stored;
-    d->stats.mass_balance_ok = isfinite(d->stats.supplied);
-    d->stats.cycle_steps = d->stepper->ops->steps(d->stepper) - r.cycle_steps0;
-    mo_stats s1;
-    memset(&s1, 0, sizeof s1);
-    d->stepper->ops->stats(d->stepper, &s1);
-    /* this run's counters: the stepper's now less those at the start (the
-     * stepper lives across runs; d->stats was zeroed by mo_data_bind) */
-    mo_stats_add_counters(&d->stats, &s1, 1);
-    mo_stats_add_counters(&d->stats, &s0, -1);
-    d->stats.worst_stability = s1.worst_stability;
-    d->stats.worst_stability_t = s1.worst_stability_t;
-  }
+  st = cycle_to_periodic(&r);
+  if (st == MO_OK && m->ndyn > 0) finish_stats(&r, &s0);
   if (st == MO_OK) pair_dynamic_snaps(&r);
   d->stats.wall_s = mo_now_s() - wall0;
+  return st;
+}
+
+int mo_sim_replay(const mo_model *m, mo_data *d, const mo_sink *sink, mo_error *err) {
+  if (d->model != m || d->run_serial == 0)
+    return mo_fail(err, MO_EINTERNAL, "replay of model '%s' without a recorded cycle", m->name);
+  double wall0 = mo_now_s();
+  d->wall_start = wall0;
+  mo_stats keep = d->stats;
+  long serial = d->run_serial;
+  run r;
+  int st = begin_run(&r, m, d, sink, err);
+  if (st != MO_OK) return st;
+  d->run_serial = serial; /* the same recorded cycle */
+  memcpy(d->y, d->rec_y, (size_t)m->ndyn * sizeof *d->y);
+  memcpy(d->branch, d->rec_branch, (size_t)m->nact * sizeof *d->branch);
+  r.t0 = d->rec_t0;
+  r.t_dyn = r.t0;
+  r.record = 1;
+  mo_system_segment(m, d, r.t0, r.t0 + (m->ncorner > 1 ? m->corner[1] : r.T));
+  mo_stats s0, s1;
+  memset(&s0, 0, sizeof s0);
+  memset(&s1, 0, sizeof s1);
+  if (m->ndyn > 0) d->stepper->ops->stats(d->stepper, &s0);
+  st = run_cycle(&r, 1);
+  if (m->ndyn > 0) d->stepper->ops->stats(d->stepper, &s1);
+  if (st == MO_OK) pair_dynamic_snaps(&r);
+  /* the run's statistics stay those of the run, plus the replay's work */
+  double integrated = d->stats.integrated_s;
+  d->stats = keep;
+  mo_stats_add_counters(&d->stats, &s1, 1);
+  mo_stats_add_counters(&d->stats, &s0, -1);
+  d->stats.integrated_s = integrated;
+  d->stats.replays++;
+  d->stats.wall_s += mo_now_s() - wall0;
   return st;
 }

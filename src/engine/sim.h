@@ -28,8 +28,22 @@
 #include "morpho/simulate.h"
 #include "base/error.h"
 
-/* mo_simulate (morpho/simulate.h): on success d->trace, d->snaps and
- * d->stats describe the converged (or last) cycle. */
+/**
+ * Simulate to the periodic steady state and record the converged (or last)
+ * cycle: its samples go to the trace (model keep = MO_KEEP_TRACE) and to
+ * sink (if not NULL), in time order.  On success d->snaps and d->stats
+ * describe that cycle.  (The public mo_simulate, run/simulate.c, passes
+ * the analyser's sink for a streamed cycle.)
+ */
+int mo_sim_run(const mo_model *m, mo_data *d, const mo_sink *sink, mo_error *err);
+
+/**
+ * Integrate the recorded cycle of the last mo_sim_run again from its saved
+ * start, feeding sink: the same samples in the same order (the integrator
+ * starts afresh there in both).  d->stats keeps the run's values, plus the
+ * replay's work (counters, integrated_s, replays).
+ */
+int mo_sim_replay(const mo_model *m, mo_data *d, const mo_sink *sink, mo_error *err);
 
 /** Volume of pressure-controlled actuator a on its current branch at pressure P. */
 double mo_sim_pc_volume(const mo_model *m, mo_data *d, int a, double P);

@@ -468,8 +468,8 @@ static int parse_id_list(ctx *c, const json_t *arr, const char *path, int min, i
                          char ***ids, mo_loc **locs) {
   size_t n = json_array_size(arr);
   if ((int)n < min) return FAIL(c, path, 0, "has %zu entr%s, expected at least %d actuator ids", n, n == 1 ? "y" : "ies", min);
-  *ids = calloc(n, sizeof **ids);
-  *locs = calloc(n, sizeof **locs);
+  *ids = calloc(n ? n : 1, sizeof **ids);
+  *locs = calloc(n ? n : 1, sizeof **locs);
   if (!*ids || !*locs) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   *n_out = (int)n;
   for (size_t i = 0; i < n; ++i) {
@@ -566,14 +566,75 @@ mo_spec_simulate mo_spec_simulate_default(void) {
   s.max_steps = 5000000;
   s.model_level = 1;
   s.auto_tol = 0.01;
+  s.keep = -1;
+  s.record.mode = 0;
+  s.record.every = 1;
   return s;
+}
+
+/* "record": "all" | "sources" | "none" | "auto", or
+ * {"sources": bool, "tip": bool, "actuators": "all" | "none" | [ids],
+ *  "every": k, "restrictors": "all" | "none" | [ids]}. */
+static int parse_record_list(ctx *c, const json_t *o, const char *key, int *all, int *n, char ***ids, mo_loc **locs) {
+  json_t *v = json_object_get(o, key);
+  char p[128];
+  snprintf(p, sizeof p, "simulate.record.%s", key);
+  if (!v) return MO_OK;
+  if (json_is_string(v) && (!strcmp(json_string_value(v), "all") || !strcmp(json_string_value(v), "none"))) {
+    *all = !strcmp(json_string_value(v), "all");
+    return MO_OK;
+  }
+  if (!json_is_array(v)) return FAIL(c, p, 0, "is %s, expected \"all\", \"none\" or a list of ids", json_kind(v));
+  return parse_id_list(c, v, p, 0, n, ids, locs);
+}
+
+static int parse_record(ctx *c, const json_t *sim) {
+  static const char *const keys[] = {"sources", "tip", "actuators", "every", "restrictors", NULL};
+  static const char *const modes[] = {"auto", "all", "sources", "none", NULL};
+  mo_spec_record *r = &c->spec->sim.record;
+  json_t *v = json_object_get(sim, "record");
+  if (!v) return MO_OK;
+  r->loc = mo_jsonloc_value(c->spec->locator, "simulate.record");
+  if (json_is_string(v)) {
+    for (int i = 0; modes[i]; ++i)
+      if (!strcmp(json_string_value(v), modes[i])) {
+        r->mode = i;
+        return MO_OK;
+      }
+    return FAIL(c, "simulate.record", 0, "unknown record setting '%s', expected \"auto\", \"all\", \"sources\", \"none\" or an object",
+                json_string_value(v));
+  }
+  if (!json_is_object(v))
+    return FAIL(c, "simulate.record", 0, "is %s, expected \"auto\", \"all\", \"sources\", \"none\" or an object", json_kind(v));
+  int st;
+  if ((st = check_keys(c, v, "simulate.record", keys)) != MO_OK) return st;
+  r->mode = MO_RECORD_CUSTOM;
+  r->sources = r->tip = 1;
+  if ((st = get_bool(c, v, "simulate.record", "sources", &r->sources)) != MO_OK) return st;
+  if ((st = get_bool(c, v, "simulate.record", "tip", &r->tip)) != MO_OK) return st;
+  if ((st = get_int(c, v, "simulate.record", "every", 1, INT_MAX, &r->every)) != MO_OK) return st;
+  if ((st = parse_record_list(c, v, "actuators", &r->act_all, &r->nact, &r->act, &r->act_loc)) != MO_OK) return st;
+  return parse_record_list(c, v, "restrictors", &r->res_all, &r->nres, &r->res, &r->res_loc);
+}
+
+static int parse_keep(ctx *c, const json_t *sim) {
+  char *str = NULL;
+  int st = get_string(c, sim, "simulate", "analysis", 0, &str);
+  if (st != MO_OK || !str) return st;
+  mo_spec_simulate *s = &c->spec->sim;
+  if (!strcmp(str, "auto")) s->keep = -1;
+  else if (!strcmp(str, "trace")) s->keep = 0;
+  else if (!strcmp(str, "stream")) s->keep = 1;
+  else st = FAIL(c, "simulate.analysis", 0, "unknown analysis mode '%s', expected \"auto\", \"trace\" or \"stream\"", str);
+  free(str);
+  return st;
 }
 
 static int parse_simulate(ctx *c, const json_t *root) {
   static const char *const keys[] = {"max_cycles", "periodic_tol", "rtol", "atol", "samples",
                                      "analysis_samples", "analysis_substeps", "analysis_fine", "method", "linear_solver",
                                      "corner_reinit", "corner_stop", "snap_path_points", "fixed_step",
-                                     "max_steps", "model_tol", "max_step", "mass_balance", NULL};
+                                     "max_steps", "model_tol", "max_step", "mass_balance", "record", "analysis", NULL};
   mo_spec_simulate *s = &c->spec->sim;
   *s = mo_spec_simulate_default();
   json_t *o;
@@ -597,6 +658,8 @@ static int parse_simulate(ctx *c, const json_t *root) {
   if ((st = get_number(c, o, P, "fixed_step", POSITIVE, 0, &s->fixed_step)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "model_tol", POSITIVE, 0, &s->auto_tol)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "max_step", POSITIVE, 0, &s->max_step)) != MO_OK) return st;
+  if ((st = parse_record(c, o)) != MO_OK) return st;
+  if ((st = parse_keep(c, o)) != MO_OK) return st;
   char *str = NULL;
   if ((st = get_string(c, o, P, "method", 0, &str)) != MO_OK) return st;
   if (str) {
@@ -677,6 +740,12 @@ void mo_spec_free(mo_spec *s) {
   for (int i = 0; i < s->array.n; ++i) free(s->array.actuators ? s->array.actuators[i] : NULL);
   free(s->array.actuators);
   free(s->array.act_loc);
+  for (int i = 0; i < s->sim.record.nact; ++i) free(s->sim.record.act[i]);
+  free(s->sim.record.act);
+  free(s->sim.record.act_loc);
+  for (int i = 0; i < s->sim.record.nres; ++i) free(s->sim.record.res[i]);
+  free(s->sim.record.res);
+  free(s->sim.record.res_loc);
   free(s->file);
   free(s->dir);
   free(s->name);

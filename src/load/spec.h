@@ -102,6 +102,43 @@ typedef struct mo_spec_array {
   double segment_length; /**< length of each actuator, m */
 } mo_spec_array;
 
+/** Forms of "simulate.record". */
+typedef enum mo_record_mode {
+  MO_RECORD_AUTO = 0, /**< everything, unless the table would exceed MO_RECORD_AUTO_CELLS: then "sources" */
+  MO_RECORD_ALL,      /**< every column */
+  MO_RECORD_SOURCES,  /**< source pressures, the flows out of the sources, the cilium tip */
+  MO_RECORD_NONE,     /**< time only */
+  MO_RECORD_CUSTOM    /**< an object naming what to record */
+} mo_record_mode;
+
+/** Largest timeseries (rows x columns) that "record": "auto" writes whole. */
+#define MO_RECORD_AUTO_CELLS (1L << 22)
+
+/** The "simulate.record" setting as written. */
+typedef struct mo_spec_record {
+  int mode;              /**< mo_record_mode */
+  mo_loc loc;            /**< its position */
+  int sources;           /**< custom: source pressures (default on) */
+  int tip;               /**< custom: the cilium's tip (default on) */
+  int act_all;           /**< custom: "actuators": "all" */
+  int nact;              /**< custom: listed actuator ids */
+  char **act;
+  mo_loc *act_loc;
+  int every;             /**< custom: keep every k-th of the recorded actuators (default 1) */
+  int res_all;           /**< custom: "restrictors": "all" */
+  int nres;              /**< custom: listed restrictor ids */
+  char **res;
+  mo_loc *res_loc;
+} mo_spec_record;
+
+/** How the analysis gets the recorded cycle ("simulate.analysis"). */
+typedef enum mo_keep_mode {
+  MO_KEEP_AUTO = -1 /**< the trace when it fits MO_TRACE_BUDGET_BYTES, else streamed */
+} mo_keep_mode;
+
+/** Largest kept trace (samples x actuators x 8 bytes) for "analysis": "auto". */
+#define MO_TRACE_BUDGET_BYTES (32L << 20)
+
 /** Simulation settings (the "simulate" block). */
 typedef struct mo_spec_simulate {
   int max_cycles;        /**< cycle limit for the periodic steady state */
@@ -122,6 +159,8 @@ typedef struct mo_spec_simulate {
   int max_steps;         /**< step limit per cycle */
   int model_level;       /**< fidelity level 0..3, or -1 for "auto" */
   double auto_tol;       /**< metric tolerance of "model": "auto" (simulate.model_tol) */
+  int keep;              /**< "analysis": MO_KEEP_AUTO, MO_KEEP_TRACE or MO_KEEP_STREAM */
+  mo_spec_record record; /**< "record" */
 } mo_spec_simulate;
 
 /** The whole scene. */

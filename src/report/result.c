@@ -16,6 +16,7 @@ void mo_result_free(mo_result *r) {
   for (int i = 0; r->warn && i < r->nwarn; ++i) free(r->warn[i]);
   free(r->warn);
   mo_series_free(&r->series);
+  mo_series_free(&r->kymo);
   free(r->summary);
   free(r);
 }
@@ -65,7 +66,8 @@ int mo_result_make(const mo_model *m, mo_data *d, const mo_metrics *mt, const ch
     mo_result_free(r);
     return mo_fail(err, st, "out of memory");
   }
-  if ((st = mo_series_build(m, d, &r->series, err)) != MO_OK) {
+  if ((st = mo_series_build(m, d, &r->series, err)) != MO_OK ||
+      (st = mo_series_kymograph(m, d, &r->kymo, err)) != MO_OK) {
     mo_result_free(r);
     return st;
   }
@@ -78,7 +80,7 @@ int mo_analyze(const mo_model *m, mo_data *d, mo_result **out, mo_error *err) {
   if (!m || !d) return mo_fail(err, MO_EARG, "mo_analyze: NULL model or data");
   if (d->model != m) return mo_fail(err, MO_EARG, "mo_analyze: the data was last simulated with another model");
   mo_metrics *mt = NULL;
-  int st = mo_metrics_compute(m, d, &mt, err);
+  int st = mo_metrics_compute_rows(m, d, 1, &mt, err);
   if (st == MO_OK) st = mo_result_make(m, d, mt, NULL, out, err);
   mo_metrics_free(mt);
   return st;
@@ -134,6 +136,17 @@ size_t mo_result_summary_json(const mo_result *r, char *buf, size_t cap) {
   return mo_text_out(r ? r->summary : NULL, buf, cap);
 }
 
+static int write_table(const mo_series *s, const char *dir, const char *name, mo_error *err) {
+  char path[4096];
+  if (mo_path_join(path, sizeof path, dir, name) != 0) return mo_fail(err, MO_EIO, "%s: path too long", dir);
+  size_t len = 0;
+  char *csv = mo_series_csv(s, &len);
+  if (!csv) return mo_fail(err, MO_ENOMEM, "out of memory");
+  int st = mo_write_file(path, csv, len, err);
+  free(csv);
+  return st;
+}
+
 int mo_result_write(const mo_result *r, const char *dir, mo_error *err) {
   if (!r || !dir) return mo_fail(err, MO_EARG, "mo_result_write: NULL argument");
   int st = mo_mkdirs(dir, err);
@@ -141,11 +154,7 @@ int mo_result_write(const mo_result *r, const char *dir, mo_error *err) {
   char path[4096];
   if (mo_path_join(path, sizeof path, dir, "summary.json") != 0) return mo_fail(err, MO_EIO, "%s: path too long", dir);
   if ((st = mo_write_file(path, r->summary, strlen(r->summary), err)) != MO_OK) return st;
-  size_t len = 0;
-  char *csv = mo_series_csv(&r->series, &len);
-  if (!csv) return mo_fail(err, MO_ENOMEM, "out of memory");
-  if (mo_path_join(path, sizeof path, dir, "timeseries.csv") != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
-  else st = mo_write_file(path, csv, len, err);
-  free(csv);
+  if ((st = write_table(&r->series, dir, "timeseries.csv", err)) != MO_OK) return st;
+  if (r->kymo.ncol > 0) st = write_table(&r->kymo, dir, "kymograph.csv", err);
   return st;
 }

@@ -23,6 +23,7 @@ struct mo_result {
   int nwarn;
   char **warn;
   mo_series series;               /**< the recorded series */
+  mo_series kymo;                 /**< the kymograph of an array (empty without one) */
   char *summary;                  /**< summary.json's text */
 };
 

@@ -5,9 +5,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "analysis/analysis.h"
+#include "analysis/record.h"
+#include "analysis/stream.h"
 #include "base/strbuf.h"
-#include "physics/kinematics.h"
 
 void mo_series_free(mo_series *s) {
   for (int j = 0; s->name && j < s->ncol; ++j) free(s->name[j]);
@@ -16,72 +16,89 @@ void mo_series_free(mo_series *s) {
   memset(s, 0, sizeof *s);
 }
 
-static int add_name(mo_series *s, int cap, const char *fmt, const char *id) {
-  if (s->ncol >= cap) return -1;
-  char buf[512];
-  snprintf(buf, sizeof buf, fmt, id);
-  s->name[s->ncol] = strdup(buf);
-  return s->name[s->ncol++] ? 0 : -1;
+static int make_names(mo_series *s, int ncol, void (*name)(const mo_model *, int, char *, size_t),
+                      const mo_model *m) {
+  s->name = calloc((size_t)(ncol > 0 ? ncol : 1), sizeof *s->name);
+  if (!s->name) return -1;
+  for (int j = 0; j < ncol; ++j) {
+    char buf[512];
+    name(m, j, buf, sizeof buf);
+    if (!(s->name[j] = strdup(buf))) return -1;
+    s->ncol++;
+  }
+  return 0;
 }
 
-/* The column names, in the order mo_series_build fills the rows. */
-static int make_names(const mo_model *m, mo_series *s, int cap) {
-  int bad = add_name(s, cap, "%s", "t_s");
-  for (int i = 0; i < m->nsrc; ++i) bad |= add_name(s, cap, "p_%s_Pa", m->src_id[i]);
-  for (int a = 0; a < m->nact; ++a) bad |= add_name(s, cap, "v_%s_m3", m->act[a].id);
-  for (int a = 0; a < m->nact; ++a) bad |= add_name(s, cap, "p_%s_Pa", m->act[a].id);
-  for (int a = 0; a < m->nact; ++a) bad |= add_name(s, cap, "kappa_%s_1_per_m", m->act[a].id);
-  if (m->cilium.nseg > 0) bad |= add_name(s, cap, "%s", "x_tip_m") | add_name(s, cap, "%s", "y_tip_m");
-  for (int i = 0; i < m->array.n; ++i) bad |= add_name(s, cap, "d_%s_m", m->act[m->array.act[i]].id);
-  for (int e = 0; e < m->nedge; ++e) bad |= add_name(s, cap, "q_%s_m3_s", m->edge[e].id);
-  return bad;
+static void kymo_name(const mo_model *m, int j, char *buf, size_t cap) {
+  if (j == 0) snprintf(buf, cap, "t_s");
+  else snprintf(buf, cap, "d_%s_m", m->act[m->array.act[j - 1]].id);
 }
 
-/* One row from trace sample i. */
-static void fill_row(const mo_model *m, mo_data *d, int i, double *kbuf, double *row) {
+/* Copy rows the analyser filled for this run. */
+static int copy_rows(mo_series *s, const mo_rows *rows) {
+  size_t n = (size_t)rows->nrow * (size_t)rows->ncol;
+  s->v = malloc((n > 0 ? n : 1) * sizeof *s->v);
+  if (!s->v) return -1;
+  if (n) memcpy(s->v, rows->v, n * sizeof *s->v);
+  s->nrow = (int)rows->nrow;
+  return 0;
+}
+
+/* Rows from the kept trace's output samples. */
+static int trace_rows(const mo_model *m, mo_data *d, mo_series *s, int ncol) {
   const mo_trace *tr = &d->trace;
-  int c = 0;
-  row[c++] = tr->t[i];
-  for (int s = 0; s < m->nsrc; ++s) row[c++] = tr->ps[(size_t)i * m->nsrc + s];
-  for (int a = 0; a < m->nact; ++a) row[c++] = tr->v[(size_t)i * m->nact + a];
-  for (int a = 0; a < m->nact; ++a) {
-    double p;
-    if (m->act[a].kind == MO_ACT_PRESSURE)
-      p = tr->ps[(size_t)i * m->nsrc + m->act[a].src];
-    else
-      mo_curve_pressure(m->act[a].curve, d->acc_p[a], tr->v[(size_t)i * m->nact + a], &p, NULL);
-    row[c++] = p;
+  int nrow = 0;
+  for (int i = 0; i < tr->n; ++i) nrow += (tr->flag[i] & MO_SAMPLE_OUTPUT) != 0;
+  s->v = malloc((size_t)(nrow > 0 ? nrow : 1) * (size_t)(ncol > 0 ? ncol : 1) * sizeof *s->v);
+  double *kbuf = malloc((size_t)(m->cilium.nseg > 0 ? m->cilium.nseg : 1) * sizeof *kbuf);
+  if (!s->v || !kbuf) {
+    free(kbuf);
+    return -1;
   }
-  for (int a = 0; a < m->nact; ++a) row[c++] = mo_trace_kappa(m, d, i, a);
-  if (m->cilium.nseg > 0) {
-    mo_trace_tip(m, d, i, kbuf, &row[c], &row[c + 1]);
-    c += 2;
+  for (int i = 0; i < tr->n; ++i) {
+    if (!(tr->flag[i] & MO_SAMPLE_OUTPUT)) continue;
+    mo_record_row(m, d, tr->t[i], tr->v + (size_t)i * m->nact, tr->ps + (size_t)i * m->nsrc, kbuf,
+                  s->v + (size_t)s->nrow * (size_t)ncol);
+    s->nrow++;
   }
-  for (int j = 0; j < m->array.n; ++j)
-    row[c++] = mo_arc_drop(mo_trace_kappa(m, d, i, m->array.act[j]), m->array.segment_length);
-  for (int e = 0; e < m->nedge; ++e) row[c++] = mo_trace_flow(m, d, i, e);
+  free(kbuf);
+  return 0;
+}
+
+static const mo_analyzer *rows_of_run(const mo_data *d) {
+  const mo_analyzer *an = d->analyzer;
+  return an && an->rows_serial == d->run_serial && d->run_serial != 0 ? an : NULL;
 }
 
 int mo_series_build(const mo_model *m, mo_data *d, mo_series *s, mo_error *err) {
   memset(s, 0, sizeof *s);
-  int cap = 1 + m->nsrc + 3 * m->nact + 2 + m->array.n + m->nedge;
-  const mo_trace *tr = &d->trace;
-  int nrow = 0;
-  for (int i = 0; i < tr->n; ++i) nrow += (tr->flag[i] & MO_SAMPLE_OUTPUT) != 0;
-  s->name = calloc((size_t)cap, sizeof *s->name);
-  s->v = malloc((size_t)(nrow > 0 ? nrow : 1) * (size_t)cap * sizeof *s->v);
-  double *kbuf = malloc((size_t)(m->cilium.nseg > 0 ? m->cilium.nseg : 1) * sizeof *kbuf);
-  if (!s->name || !s->v || !kbuf || make_names(m, s, cap) != 0) {
-    free(kbuf);
+  int ncol = mo_record_ncol(m);
+  const mo_analyzer *an = rows_of_run(d);
+  int bad = make_names(s, ncol, mo_record_name, m);
+  if (!bad && an && an->want_rows && an->rows.ncol == ncol) bad = copy_rows(s, &an->rows);
+  else if (!bad && m->set.keep == MO_KEEP_TRACE) bad = trace_rows(m, d, s, ncol);
+  else if (!bad) {
     mo_series_free(s);
-    return mo_fail(err, MO_ENOMEM, "out of memory for the series (%d columns x %d rows)", cap, nrow);
+    return mo_fail(err, MO_EINTERNAL, "the timeseries of a streamed run needs mo_metrics_compute_rows first");
   }
-  for (int i = 0; i < tr->n; ++i) {
-    if (!(tr->flag[i] & MO_SAMPLE_OUTPUT)) continue;
-    fill_row(m, d, i, kbuf, s->v + (size_t)s->nrow * (size_t)s->ncol);
-    s->nrow++;
+  if (bad) {
+    mo_series_free(s);
+    return mo_fail(err, MO_ENOMEM, "out of memory for the series (%d columns)", ncol);
   }
-  free(kbuf);
+  return MO_OK;
+}
+
+int mo_series_kymograph(const mo_model *m, mo_data *d, mo_series *s, mo_error *err) {
+  memset(s, 0, sizeof *s);
+  int ncol = mo_kymo_ncol(m);
+  if (ncol == 0) return MO_OK;
+  const mo_analyzer *an = rows_of_run(d);
+  if (!an || an->kymo.ncol != ncol)
+    return mo_fail(err, MO_EINTERNAL, "the kymograph needs mo_metrics_compute_rows first");
+  if (make_names(s, ncol, kymo_name, m) != 0 || copy_rows(s, &an->kymo) != 0) {
+    mo_series_free(s);
+    return mo_fail(err, MO_ENOMEM, "out of memory for the kymograph (%d columns)", ncol);
+  }
   return MO_OK;
 }
 

@@ -1,12 +1,10 @@
 /*
  * report/series.h: the recorded series of a run as a table.
  *
- * Columns, SI units in their names: t_s, p_<source>_Pa, v_<actuator>_m3,
- * p_<actuator>_Pa, kappa_<actuator>_1_per_m, x_tip_m and y_tip_m (a
- * cilium), d_<actuator>_m (the tip drop of each array actuator, for the
- * kymograph) and q_<restrictor>_m3_s; one row per point of the converged
- * cycle's output grid (t from 0 to one period).  timeseries.csv is this
- * table, values with 10 significant digits.
+ * The columns are those the scene records (analysis/record.h); one row per
+ * point of the converged cycle's output grid (t from 0 to one period).
+ * timeseries.csv is this table, values with 10 significant digits;
+ * kymograph.csv the kymograph of an array.
  */
 #ifndef MORPHO_REPORT_SERIES_H
 #define MORPHO_REPORT_SERIES_H
@@ -22,8 +20,17 @@ typedef struct mo_series {
   double *v;   /**< values, row-major (nrow x ncol) */
 } mo_series;
 
-/** Build the table of the run in d (after mo_simulate). */
+/**
+ * Build the timeseries of the run in d (columns in analysis/record.h): from
+ * the rows mo_metrics_compute_rows filled, or from the kept trace.
+ */
 int mo_series_build(const mo_model *m, mo_data *d, mo_series *out, mo_error *err);
+
+/**
+ * The kymograph of the run (t_s and d_<actuator>_m of every array
+ * actuator; empty without an array), after mo_metrics_compute_rows.
+ */
+int mo_series_kymograph(const mo_model *m, mo_data *d, mo_series *out, mo_error *err);
 
 /** Free a table's contents (safe on a zeroed one). */
 void mo_series_free(mo_series *s);

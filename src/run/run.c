@@ -74,7 +74,7 @@ int mo_run_exec(mo_run *r, mo_error *err) {
   r->metrics = NULL;
   mo_result_free(r->result);
   r->result = NULL;
-  if ((st = mo_metrics_compute(r->model, r->data, &r->metrics, err)) != MO_OK) return st;
+  if ((st = mo_metrics_compute_rows(r->model, r->data, 1, &r->metrics, err)) != MO_OK) return st;
   return mo_result_make(r->model, r->data, r->metrics, r->model_note, &r->result, err);
 }
 

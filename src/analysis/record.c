@@ -1,0 +1,117 @@
+/* analysis/record.c: the recorded columns (see analysis/record.h). */
+#include "analysis/record.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "analysis/analysis.h"
+#include "physics/kinematics.h"
+
+int mo_record_ncol(const mo_model *m) {
+  const mo_record *r = &m->record;
+  return 1 + (r->sources ? m->nsrc : 0) + 3 * r->nact + (r->tip ? 2 : 0) + r->narr + r->nedge;
+}
+
+void mo_record_name(const mo_model *m, int j, char *buf, size_t cap) {
+  const mo_record *r = &m->record;
+  int ns = r->sources ? m->nsrc : 0;
+  if (j == 0) {
+    snprintf(buf, cap, "t_s");
+    return;
+  }
+  j -= 1;
+  if (j < ns) {
+    snprintf(buf, cap, "p_%s_Pa", m->src_id[j]);
+    return;
+  }
+  j -= ns;
+  static const char *const act_fmt[3] = {"v_%s_m3", "p_%s_Pa", "kappa_%s_1_per_m"};
+  if (j < 3 * r->nact) {
+    snprintf(buf, cap, act_fmt[j / r->nact], m->act[r->act[j % r->nact]].id);
+    return;
+  }
+  j -= 3 * r->nact;
+  if (r->tip && j < 2) {
+    snprintf(buf, cap, j == 0 ? "x_tip_m" : "y_tip_m");
+    return;
+  }
+  j -= r->tip ? 2 : 0;
+  if (j < r->narr) {
+    snprintf(buf, cap, "d_%s_m", m->act[m->array.act[r->arr[j]]].id);
+    return;
+  }
+  j -= r->narr;
+  snprintf(buf, cap, "q_%s_m3_s", m->edge[r->edge[j]].id);
+}
+
+/* Pressure of actuator a at volume v (its source's for a pressure-controlled one). */
+static double act_pressure(const mo_model *m, mo_data *d, int a, double v, const double *ps) {
+  if (m->act[a].kind == MO_ACT_PRESSURE) return ps[m->act[a].src];
+  double p;
+  mo_curve_pressure(m->act[a].curve, d->acc_p[a], v, &p, NULL);
+  return p;
+}
+
+void mo_record_row(const mo_model *m, mo_data *d, double t, const double *v, const double *ps, double *kbuf,
+                   double *row) {
+  const mo_record *r = &m->record;
+  int c = 0;
+  row[c++] = t;
+  if (r->sources)
+    for (int s = 0; s < m->nsrc; ++s) row[c++] = ps[s];
+  for (int i = 0; i < r->nact; ++i) row[c++] = v[r->act[i]];
+  for (int i = 0; i < r->nact; ++i) row[c++] = act_pressure(m, d, r->act[i], v[r->act[i]], ps);
+  for (int i = 0; i < r->nact; ++i) row[c++] = mo_sample_kappa(m, d, v, r->act[i]);
+  if (r->tip) {
+    mo_sample_tip(m, d, v, kbuf, &row[c], &row[c + 1]);
+    c += 2;
+  }
+  for (int i = 0; i < r->narr; ++i)
+    row[c++] = mo_arc_drop(mo_sample_kappa(m, d, v, m->array.act[r->arr[i]]), m->array.segment_length);
+  for (int i = 0; i < r->nedge; ++i) row[c++] = mo_sample_flow(m, d, v, ps, r->edge[i]);
+}
+
+int mo_kymo_ncol(const mo_model *m) { return m->array.n > 0 ? 1 + m->array.n : 0; }
+
+int mo_kymo_stride(const mo_model *m) {
+  if (m->array.n <= 0) return 1;
+  long rows = MO_KYMO_MAX_CELLS / m->array.n;
+  if (rows < 2) rows = 2;
+  long stride = ((long)m->set.samples + rows - 1) / rows;
+  return stride < 1 ? 1 : (int)stride;
+}
+
+void mo_kymo_row(const mo_model *m, mo_data *d, double t, const double *v, double *row) {
+  row[0] = t;
+  for (int i = 0; i < m->array.n; ++i)
+    row[1 + i] = mo_arc_drop(mo_sample_kappa(m, d, v, m->array.act[i]), m->array.segment_length);
+}
+
+int mo_rows_reset(mo_rows *r, int ncol, long cap) {
+  size_t need = (size_t)(cap > 0 ? cap : 1) * (size_t)(ncol > 0 ? ncol : 1);
+  r->nrow = 0;
+  r->ncol = ncol;
+  r->cap = cap;
+  if (need <= r->room) return MO_OK;
+  double *nv = realloc(r->v, need * sizeof *nv);
+  if (!nv) {
+    r->cap = 0;
+    return MO_ENOMEM;
+  }
+  r->v = nv;
+  r->room = need;
+  return MO_OK;
+}
+
+double *mo_rows_next(mo_rows *r) {
+  if (r->nrow >= r->cap) return NULL;
+  return r->v + (size_t)(r->nrow++) * (size_t)r->ncol;
+}
+
+void mo_rows_free(mo_rows *r) {
+  free(r->v);
+  r->v = NULL;
+  r->ncol = 0;
+  r->nrow = r->cap = 0;
+  r->room = 0;
+}

@@ -1,0 +1,361 @@
+/* analysis/stream.c: the two-pass analyser (method in analysis/stream.h). */
+#include "analysis/stream.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "physics/kinematics.h"
+
+/* ---- make and free ------------------------------------------------------------ */
+
+static void analyzer_free(mo_analyzer *an) {
+  if (!an) return;
+  mo_metrics_free(an->mt);
+  free(an->acc);
+  free(an->delta);
+  free(an->moved);
+  free(an->kbuf);
+  mo_rows_free(&an->rows);
+  mo_rows_free(&an->kymo);
+  free(an);
+}
+
+/* The analyser's buffers fit a model with as many actuators and segments
+ * (its model pointer may be stale: models of one data come and go). */
+static int fits(const mo_analyzer *an, const mo_model *m) { return an->nact == m->nact && an->nseg == m->cilium.nseg; }
+
+int mo_analyzer_get(const mo_model *m, mo_data *d, mo_analyzer **out, mo_error *err) {
+  mo_analyzer *an = d->analyzer;
+  if (an && fits(an, m)) {
+    if (an->m != m) an->serial = 0;
+    an->m = m;
+    *out = an;
+    return MO_OK;
+  }
+  if (an) d->analyzer_free(an);
+  d->analyzer = NULL;
+  an = calloc(1, sizeof *an);
+  size_t na = (size_t)(m->nact > 0 ? m->nact : 1);
+  if (an) {
+    an->acc = calloc(na, sizeof *an->acc);
+    an->delta = calloc(na, sizeof *an->delta);
+    an->moved = calloc(na, 1);
+    an->kbuf = calloc((size_t)(m->cilium.nseg > 0 ? m->cilium.nseg : 1), sizeof *an->kbuf);
+  }
+  if (!an || !an->acc || !an->delta || !an->moved || !an->kbuf) {
+    analyzer_free(an);
+    return mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
+  }
+  an->m = m;
+  an->nact = m->nact;
+  an->nseg = m->cilium.nseg;
+  an->bytes = sizeof *an + na * (sizeof *an->acc + sizeof *an->delta + 1);
+  d->analyzer = an;
+  d->analyzer_free = analyzer_free;
+  *out = an;
+  return MO_OK;
+}
+
+/* ---- passes ------------------------------------------------------------------- */
+
+static mo_metrics *metrics_new(const mo_model *m) {
+  mo_metrics *mt = calloc(1, sizeof *mt);
+  if (!mt) return NULL;
+  mt->nact = m->nact;
+  mt->act = calloc((size_t)(m->nact > 0 ? m->nact : 1), sizeof *mt->act);
+  mt->nedge = m->nedge;
+  mt->re_max = calloc((size_t)(m->nedge > 0 ? m->nedge : 1), sizeof *mt->re_max);
+  if (!mt->act || !mt->re_max) {
+    mo_metrics_free(mt);
+    return NULL;
+  }
+  for (int a = 0; a < m->nact; ++a) {
+    mo_act_metrics *am = &mt->act[a];
+    am->v_min = am->p_min = am->kappa_min = INFINITY;
+    am->v_max = am->p_max = am->kappa_max = -INFINITY;
+    am->t_rise = am->t_fall = NAN;
+  }
+  return mt;
+}
+
+static int begin_outputs(mo_analyzer *an) {
+  const mo_model *m = an->m;
+  an->out_rows = 0;
+  long nout = (long)m->set.samples + 2;
+  int st = an->want_rows ? mo_rows_reset(&an->rows, mo_record_ncol(m), nout) : mo_rows_reset(&an->rows, 0, 0);
+  if (st == MO_OK) st = mo_rows_reset(&an->kymo, mo_kymo_ncol(m), nout / mo_kymo_stride(m) + 2);
+  an->bytes = sizeof *an + (size_t)m->nact * (sizeof *an->acc + sizeof *an->delta + 1) +
+              (an->rows.room + an->kymo.room) * sizeof(double);
+  return st;
+}
+
+int mo_analyzer_begin(mo_analyzer *an, mo_data *d, int pass, double dv, mo_error *err) {
+  const mo_model *m = an->m;
+  (void)d;
+  if (pass == 1) {
+    mo_metrics_free(an->mt);
+    an->mt = metrics_new(m);
+    if (!an->mt) return mo_fail(err, MO_ENOMEM, "out of memory for the metrics");
+    an->serial = 0;
+    an->tip_n = 0;
+    an->tip_sum = 0.0;
+    an->mt->nsamples = 0;
+  } else if (!an->mt) {
+    return mo_fail(err, MO_EINTERNAL, "analysis pass 2 without pass 1");
+  } else if (begin_outputs(an) != MO_OK) {
+    return mo_fail(err, MO_ENOMEM, "out of memory for the timeseries (%d columns x %d rows)", mo_record_ncol(m),
+                   m->set.samples);
+  }
+  for (int a = 0; a < m->nact; ++a) {
+    mo_act_acc *ac = &an->acc[a];
+    ac->ord = 0;
+    an->mt->act[a].n_rise = an->mt->act[a].n_fall = 0;
+    ac->rise_at = ac->rise_before = ac->fall_at = ac->fall_before = NAN;
+    ac->t_prev = NAN;
+    an->delta[a] = dv * m->act[a].vscale;
+  }
+  an->pass = pass;
+  return MO_OK;
+}
+
+/* Whether actuator a's sample is analysed (see the resolution rule). */
+static int takes(const mo_analyzer *an, int a, double v, unsigned flags) {
+  const mo_act_acc *ac = &an->acc[a];
+  return ac->ord == 0 || (flags & MO_SAMPLE_LAST) || fabs(v - ac->v_last) > an->delta[a];
+}
+
+static void note_outside(mo_act_metrics *am, const mo_curve *c, double v, double tol) {
+  if (!(v < c->v[0] - tol || v > c->v[c->n - 1] + tol)) return;
+  double far = v < c->v[0] ? c->v[0] - v : v - c->v[c->n - 1];
+  double prev = am->outside ? (am->outside_v < c->v[0] ? c->v[0] - am->outside_v : am->outside_v - c->v[c->n - 1]) : -1.0;
+  if (far > prev) am->outside_v = v;
+  am->outside++;
+}
+
+static void range_actuator(mo_analyzer *an, mo_data *d, int a, double v) {
+  const mo_model *m = an->m;
+  const mo_curve *c = m->act[a].curve;
+  mo_act_acc *ac = &an->acc[a];
+  mo_act_metrics *am = &an->mt->act[a];
+  double p, k;
+  mo_curve_pressure(c, d->acc_p[a], v, &p, NULL);
+  mo_curve_kappa(c, d->acc_k[a], v, &k, NULL);
+  if (v < am->v_min) am->v_min = v;
+  if (v > am->v_max) am->v_max = v;
+  if (p < am->p_min) am->p_min = p;
+  if (p > am->p_max) am->p_max = p;
+  if (k < am->kappa_min) {
+    am->kappa_min = k;
+    ac->ord_kmin = ac->ord;
+  }
+  if (k > am->kappa_max) {
+    am->kappa_max = k;
+    ac->ord_kmax = ac->ord;
+  }
+  note_outside(am, c, v, 1e-6 * m->act[a].vscale);
+  ac->v_last = v;
+  ac->p_last = p;
+  ac->k_last = k;
+  ac->ord++;
+}
+
+/* Pressure at an edge end for the Reynolds number: a dynamic actuator's
+ * from its curve, anything else its source's. */
+static double end_pressure(const mo_analyzer *an, int act, int src, const double *ps) {
+  if (act >= 0 && an->m->act[act].kind == MO_ACT_DYNAMIC) return an->acc[act].p_last;
+  return ps[src];
+}
+
+static int end_moved(const mo_analyzer *an, int act) {
+  return act < 0 || an->m->act[act].kind != MO_ACT_DYNAMIC || an->moved[act];
+}
+
+static void range_edges(mo_analyzer *an, const double *ps) {
+  const mo_model *m = an->m;
+  for (int e = 0; e < m->nedge; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    if (!end_moved(an, ed->act_a) && !end_moved(an, ed->act_b)) continue;
+    double pa = end_pressure(an, ed->act_a, ed->a.src, ps), pb = end_pressure(an, ed->act_b, ed->b.src, ps);
+    double re = mo_flow_reynolds(&ed->law, mo_flow(&ed->law, pa - pb, NULL));
+    if (re > an->mt->re_max[e]) an->mt->re_max[e] = re;
+  }
+}
+
+/* The tip path's next vertex; the shoelace sum runs over the pairs
+ * (i, i+1), i >= 1, relative to vertex 0 (physics/kinematics.c). */
+static void range_tip(mo_analyzer *an) {
+  const mo_model_cilium *c = &an->m->cilium;
+  int moved = 0;
+  for (int s = 0; s < c->nseg; ++s) {
+    an->kbuf[s] = an->acc[c->act[s]].k_last;
+    moved |= an->moved[c->act[s]];
+  }
+  if (!moved) return;
+  double x, y;
+  mo_chain_tip(c->nseg, an->kbuf, c->length, c->gap, &x, &y);
+  if (an->tip_n == 0) {
+    an->tip_x0 = x;
+    an->tip_y0 = y;
+  } else if (an->tip_n >= 2) {
+    double xa = an->tip_xp - an->tip_x0, ya = an->tip_yp - an->tip_y0;
+    double xb = x - an->tip_x0, yb = y - an->tip_y0;
+    an->tip_sum += xa * yb - xb * ya;
+  }
+  an->tip_xp = x;
+  an->tip_yp = y;
+  an->tip_n++;
+}
+
+static void pass1_sample(mo_analyzer *an, mo_data *d, unsigned flags, const double *v, const double *ps) {
+  const mo_model *m = an->m;
+  for (int a = 0; a < m->nact; ++a) {
+    an->moved[a] = (unsigned char)takes(an, a, v[a], flags);
+    if (an->moved[a]) range_actuator(an, d, a, v[a]);
+  }
+  range_edges(an, ps);
+  if (m->cilium.nseg > 0) range_tip(an);
+  an->mt->nsamples++;
+}
+
+/* Time at which kappa passes mid on the interval (ta, ka) - (tb, kb). */
+static double interpolate(double ta, double ka, double tb, double kb, double mid) {
+  double w = (kb != ka) ? (mid - ka) / (kb - ka) : 0.0;
+  return ta + w * (tb - ta);
+}
+
+/* The crossing found between the last analysed sample and this one lies on
+ * the last sample interval (from the latest, skipped sample) unless that
+ * sample is already past mid; then it lies before it. */
+static double crossing_time(const mo_analyzer *an, mo_data *d, int a, double t, double k, double mid, int up) {
+  const mo_act_acc *ac = &an->acc[a];
+  if (!(ac->t_prev > ac->t_last)) return interpolate(ac->t_last, ac->k_last, t, k, mid);
+  double kp;
+  mo_curve_kappa(an->m->act[a].curve, d->acc_k[a], ac->v_prev, &kp, NULL);
+  int before = up ? kp < mid : kp > mid;
+  return before ? interpolate(ac->t_prev, kp, t, k, mid) : interpolate(ac->t_last, ac->k_last, ac->t_prev, kp, mid);
+}
+
+/* A mid-stroke crossing between the previous analysed sample (pair index
+ * i) and this one. */
+static void cross_actuator(mo_analyzer *an, mo_data *d, int a, double t, double v) {
+  const mo_model *m = an->m;
+  mo_act_acc *ac = &an->acc[a];
+  mo_act_metrics *am = &an->mt->act[a];
+  double k;
+  mo_curve_kappa(m->act[a].curve, d->acc_k[a], v, &k, NULL);
+  if (ac->ord > 0 && am->stroke > 0.0) {
+    double mid = 0.5 * (am->kappa_min + am->kappa_max), ki = ac->k_last;
+    long i = ac->ord - 1;
+    int up = ki < mid && k >= mid, down = ki > mid && k <= mid;
+    if (up) {
+      double tc = crossing_time(an, d, a, t, k, mid, 1);
+      am->n_rise++;
+      if (i >= ac->ord_kmin && isnan(ac->rise_at)) ac->rise_at = tc;
+      if (i < ac->ord_kmin && isnan(ac->rise_before)) ac->rise_before = tc;
+    } else if (down) {
+      double tc = crossing_time(an, d, a, t, k, mid, 0);
+      am->n_fall++;
+      if (i >= ac->ord_kmax && isnan(ac->fall_at)) ac->fall_at = tc;
+      if (i < ac->ord_kmax && isnan(ac->fall_before)) ac->fall_before = tc;
+    }
+  }
+  ac->v_last = v;
+  ac->k_last = k;
+  ac->t_last = t;
+  ac->ord++;
+}
+
+static void pass2_outputs(mo_analyzer *an, mo_data *d, double t, const double *v, const double *ps) {
+  const mo_model *m = an->m;
+  if (an->want_rows) {
+    double *row = mo_rows_next(&an->rows);
+    if (row) mo_record_row(m, d, t, v, ps, an->kbuf, row);
+  }
+  if (an->kymo.ncol > 0 && an->out_rows % mo_kymo_stride(m) == 0) {
+    double *row = mo_rows_next(&an->kymo);
+    if (row) mo_kymo_row(m, d, t, v, row);
+  }
+  an->out_rows++;
+}
+
+static void pass2_sample(mo_analyzer *an, mo_data *d, double t, unsigned flags, const double *v, const double *ps) {
+  const mo_model *m = an->m;
+  for (int a = 0; a < m->nact; ++a) {
+    if (takes(an, a, v[a], flags)) cross_actuator(an, d, a, t, v[a]);
+    an->acc[a].v_prev = v[a];
+    an->acc[a].t_prev = t;
+  }
+  if (flags & MO_SAMPLE_OUTPUT) pass2_outputs(an, d, t, v, ps);
+}
+
+void mo_analyzer_sample(mo_analyzer *an, mo_data *d, double t, unsigned flags, const double *v, const double *ps) {
+  if (an->pass == 1) pass1_sample(an, d, flags, v, ps);
+  else if (an->pass == 2) pass2_sample(an, d, t, flags, v, ps);
+}
+
+static void sink_sample(void *ctx, mo_data *d, double t, unsigned flags, const double *v, const double *ps) {
+  mo_analyzer_sample(ctx, d, t, flags, v, ps);
+}
+
+mo_sink mo_analyzer_sink(mo_analyzer *an) {
+  mo_sink s = {sink_sample, an};
+  return s;
+}
+
+/* ---- ends of the passes ------------------------------------------------------------ */
+
+static double segment_length_of(const mo_model *m, int a) {
+  double L = m->array.n > 0 ? m->array.segment_length : MO_SEGMENT_LENGTH_DEFAULT;
+  for (int s = 0; s < m->cilium.nseg; ++s)
+    if (m->cilium.act[s] == a) L = m->cilium.length[s];
+  return L;
+}
+
+static void end_pass1(mo_analyzer *an, mo_data *d) {
+  const mo_model *m = an->m;
+  mo_metrics *mt = an->mt;
+  for (int a = 0; a < m->nact; ++a) {
+    mo_act_metrics *am = &mt->act[a];
+    am->stroke = am->kappa_max - am->kappa_min;
+    am->stroke_volume = am->v_max - am->v_min;
+    am->drop_max = mo_arc_drop(am->kappa_max, segment_length_of(m, a));
+    am->nsnap = 0;
+  }
+  for (int s = 0; s < d->nsnap; ++s) mt->act[d->snaps[s].act].nsnap++;
+  if (m->cilium.nseg > 0 && mt->nsamples >= 3) {
+    mt->has_cilium = 1;
+    mt->area_signed = an->tip_n >= 3 ? 0.5 * an->tip_sum : 0.0;
+    mt->area = fabs(mt->area_signed);
+    mt->flow_speed = 0.5 * mt->area / (m->period * m->cilium.channel_height);
+  }
+  an->serial = d->run_serial;
+}
+
+static void end_pass2(mo_analyzer *an) {
+  const mo_model *m = an->m;
+  for (int a = 0; a < m->nact; ++a) {
+    const mo_act_acc *ac = &an->acc[a];
+    mo_act_metrics *am = &an->mt->act[a];
+    if (!(am->stroke > 0.0) || an->mt->nsamples < 2) {
+      am->t_rise = am->t_fall = NAN;
+      am->n_rise = am->n_fall = 0;
+      continue;
+    }
+    am->t_rise = isnan(ac->rise_at) ? ac->rise_before : ac->rise_at;
+    am->t_fall = isnan(ac->fall_at) ? ac->fall_before : ac->fall_at;
+  }
+}
+
+void mo_analyzer_end(mo_analyzer *an, mo_data *d) {
+  if (an->pass == 1) end_pass1(an, d);
+  else if (an->pass == 2) end_pass2(an);
+  an->pass = 0;
+}
+
+mo_metrics *mo_analyzer_take(mo_analyzer *an) {
+  mo_metrics *mt = an->mt;
+  an->mt = NULL;
+  an->serial = 0;
+  return mt;
+}

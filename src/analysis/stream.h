@@ -1,0 +1,90 @@
+/*
+ * analysis/stream.h: the metrics of the recorded cycle from its samples,
+ * taken in time order, in two passes.
+ *
+ * Pass 1 finds, per actuator, the volume, pressure and curvature ranges
+ * (and where the curvature is first at its extremes), the samples outside
+ * its curve table, each restrictor's largest Reynolds number and the
+ * cilium's tip-path area (shoelace, relative to the first vertex).  Pass 2
+ * knows each stroke's middle and finds the mid-stroke crossings (first
+ * rise at or after the curvature minimum, first fall at or after the
+ * maximum, circularly; linear interpolation between samples), and fills
+ * the timeseries and kymograph rows (analysis/record.h).
+ *
+ * The samples come either from the kept trace (engine/data.h, both passes
+ * read it) or from the integration itself: pass 1 while the cycle is
+ * integrated, pass 2 while it is replayed from its saved start (which
+ * repeats it exactly: both start the integrator afresh at the same state).
+ * Memory is then O(N) plus the output tables, whatever the steps.
+ *
+ * Resolution.  An actuator's sample is analysed only when its volume has
+ * moved more than delta = stream_dv x (its curve's volume range) since the
+ * last sample analysed for it (its first and the closing sample always
+ * are).  Skipped samples lie within delta of an analysed one, so ranges are
+ * exact to delta |dkappa/dv|.  A crossing found between two analysed
+ * samples is interpolated on the sample interval that holds it (pass 2
+ * keeps each actuator's latest sample, analysed or not), so it is exact
+ * when the skipped samples repeat the analysed value and otherwise within
+ * the time the actuator takes to move delta.  A kept trace uses delta = 0 (only repeats are skipped,
+ * which changes nothing); a streamed cycle uses the periodic tolerance,
+ * below which the cycle itself is not determined.
+ */
+#ifndef MORPHO_ANALYSIS_STREAM_H
+#define MORPHO_ANALYSIS_STREAM_H
+
+#include "analysis/analysis.h"
+#include "analysis/record.h"
+#include "base/error.h"
+#include "engine/data.h"
+#include "engine/model.h"
+
+/** Per-actuator state of the two passes. */
+typedef struct mo_act_acc {
+  double v_last, p_last, k_last, t_last; /**< the last analysed sample */
+  double v_prev, t_prev;                 /**< pass 2: the latest sample, analysed or not */
+  long ord;                              /**< samples analysed so far in this pass */
+  long ord_kmin, ord_kmax;               /**< pass 1: first sample at the curvature extremes */
+  double rise_at, rise_before;           /**< pass 2: first rise at/after the minimum, and before it */
+  double fall_at, fall_before;           /**< the same for falls after the maximum */
+} mo_act_acc;
+
+/** The analyser of one data (per thread). */
+struct mo_analyzer {
+  const mo_model *m;     /**< model of the current passes */
+  int nact, nseg;        /**< shape its buffers have (actuators, cilium segments) */
+  long serial;           /**< run (d->run_serial) whose pass 1 it holds; 0: none */
+  int pass;              /**< 1 or 2 while taking samples */
+  mo_metrics *mt;        /**< metrics being filled (handed out by mo_analyzer_take) */
+  mo_act_acc *acc;       /**< per actuator */
+  double *delta;         /**< per actuator resolution, m^3 */
+  unsigned char *moved;  /**< analysed at the current sample */
+  double *kbuf;          /**< scratch: one curvature per cilium segment */
+  long tip_n;            /**< tip-path vertices so far */
+  double tip_x0, tip_y0, tip_xp, tip_yp, tip_sum; /**< shoelace relative to the first vertex */
+  long out_rows;         /**< output samples seen in pass 2 */
+  int want_rows;         /**< fill the timeseries rows */
+  mo_rows rows;          /**< timeseries rows (analysis/record.h) */
+  long rows_serial;      /**< run the rows belong to (0: none) */
+  mo_rows kymo;          /**< kymograph rows */
+  size_t bytes;          /**< what it holds */
+};
+
+/** The data's analyser, made or resized for m (d->analyzer). */
+int mo_analyzer_get(const mo_model *m, mo_data *d, mo_analyzer **out, mo_error *err);
+
+/** Begin a pass (1 or 2) at resolution fraction dv (0: every distinct sample). */
+int mo_analyzer_begin(mo_analyzer *an, mo_data *d, int pass, double dv, mo_error *err);
+
+/** The sink that feeds the analyser's current pass (engine/data.h). */
+mo_sink mo_analyzer_sink(mo_analyzer *an);
+
+/** Feed one sample to the current pass. */
+void mo_analyzer_sample(mo_analyzer *an, mo_data *d, double t, unsigned flags, const double *v, const double *ps);
+
+/** End the current pass (pass 1: strokes, drops, area; pass 2: crossings). */
+void mo_analyzer_end(mo_analyzer *an, mo_data *d);
+
+/** Hand the filled metrics to the caller (the analyser forgets them). */
+mo_metrics *mo_analyzer_take(mo_analyzer *an);
+
+#endif

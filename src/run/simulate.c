@@ -1,0 +1,23 @@
+/*
+ * run/simulate.c: the public mo_simulate (morpho/simulate.h).
+ *
+ * The engine integrates and records the converged cycle (engine/sim.h);
+ * a cycle that is streamed rather than kept (model keep = MO_KEEP_STREAM)
+ * has its first analysis pass taken while it is integrated, so that
+ * mo_analyze then needs only one replay (analysis/stream.h).
+ */
+#include "morpho/simulate.h"
+
+#include "analysis/analysis.h"
+#include "engine/sim.h"
+
+int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
+  if (!m || !d) return mo_fail(err, MO_EARG, "mo_simulate: NULL model or data");
+  if (m->set.keep != MO_KEEP_STREAM) return mo_sim_run(m, d, NULL, err);
+  mo_sink sink;
+  int st = mo_metrics_begin_live(m, d, &sink, err);
+  if (st != MO_OK) return st;
+  st = mo_sim_run(m, d, &sink, err);
+  mo_metrics_end_live(d);
+  return st;
+}

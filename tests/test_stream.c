@@ -1,0 +1,351 @@
+/*
+ * test_stream.c: the streamed analysis, the record selection and the
+ * memory a run holds.
+ *
+ * 1. Exactness.  The analysis of a kept trace equals the definitions
+ *    evaluated directly over every sample (reference_check), bit for bit.
+ *    Streaming the recorded cycle (pass 1 while it is
+ *    integrated, pass 2 while it is replayed from its saved start) at
+ *    resolution 0 gives bit-identical metrics and timeseries to analysing
+ *    the kept trace: the replay repeats the cycle exactly and resolution 0
+ *    skips only exact repeats (analysis/stream.h).  Fig. 3 configuration 4
+ *    (cilium, quasi-static base) and the Fig. 4 array (four dynamic
+ *    actuators) and tests/data/rc-plateau.json (a pressure-controlled
+ *    actuator that sits still until the supply ramps: its curvature
+ *    repeats exactly and then jumps through mid-stroke, so the crossing must
+ *    be interpolated on the last sample interval, not from the first
+ *    sample of the repeats).
+ * 2. Resolution.  At the default resolution (delta = periodic_tol x the
+ *    curve's volume range) ranges may move by at most delta |dkappa/dv| at
+ *    each end, so strokes agree within 2 delta K with K = 3 x the largest
+ *    secant slope of the KV table (a Steffen spline's slope is at most 3x
+ *    the neighbouring secants); crossing times within 1e-4 T (the sampling
+ *    resolution of the analysis grid, T / 2048, is 5e-4 T).
+ * 3. Record selection: "sources", "none", a custom list and "every" give
+ *    the columns documented in analysis/record.h, with the same values as
+ *    the full table; "auto" reduces a table beyond MO_RECORD_AUTO_CELLS.
+ * 4. Memory: a streamed 2000-actuator chain holds O(N) bytes after a run,
+ *    the same after a run with four times the steps (tighter tolerance);
+ *    keeping its trace would hold more than 40x that.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "analysis/stream.h"
+#include "physics/kinematics.h"
+#include "base/strbuf.h"
+#include "engine/record.h"
+#include "report/result.h"
+#include "run/run.h"
+#include "testutil.h"
+
+static char path[4096];
+static const char *problem(const char *name) {
+  snprintf(path, sizeof path, "%s/problems/%s.json", getenv("MORPHO_SOURCE"), name);
+  return path;
+}
+
+static char dpath[4096];
+static const char *data(const char *name) {
+  snprintf(dpath, sizeof dpath, "%s/tests/data/%s.json", getenv("MORPHO_SOURCE"), name);
+  return dpath;
+}
+
+static int has_simulate(const mo_scene *sc) {
+  size_t n = mo_scene_json(sc, NULL, 0);
+  char *text = malloc(n + 1);
+  if (!text) return 1;
+  mo_scene_json(sc, text, n + 1);
+  int has = strstr(text, "\"simulate\"") != NULL;
+  free(text);
+  return has;
+}
+
+/* Load a scene, apply "simulate.<key>" = value settings, compile, run. */
+static int run_scene(mo_run *r, const char *file, const char *const *settings, double stream_dv) {
+  mo_error err;
+  memset(r, 0, sizeof *r);
+  mo_scene *sc = NULL;
+  int st = mo_scene_load(file, &sc, &err);
+  if (st == MO_OK && !has_simulate(sc)) st = mo_scene_set(sc, "simulate", "{}", &err);
+  for (int i = 0; st == MO_OK && settings && settings[i]; i += 2) st = mo_scene_set(sc, settings[i], settings[i + 1], &err);
+  if (st == MO_OK) st = mo_run_load_scene(r, sc, NULL, &err);
+  r->own_scene = 1;
+  if (!r->scene) r->scene = sc;
+  if (st == MO_OK && stream_dv >= 0.0) r->model->set.stream_dv = stream_dv;
+  if (st == MO_OK) st = mo_run_exec(r, &err);
+  if (st != MO_OK) fprintf(stderr, "%s: %s\n", file, err.msg);
+  return st;
+}
+
+static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+
+static void compare_exact(const mo_run *a, const mo_run *b) {
+  const mo_metrics *x = a->metrics, *y = b->metrics;
+  int bad = 0;
+  for (int i = 0; i < x->nact; ++i) {
+    const mo_act_metrics *p = &x->act[i], *q = &y->act[i];
+    bad += !same_bits(p->stroke, q->stroke) + !same_bits(p->v_min, q->v_min) + !same_bits(p->p_max, q->p_max) +
+           !same_bits(p->t_rise, q->t_rise) + !same_bits(p->t_fall, q->t_fall) + (p->n_rise != q->n_rise) +
+           (p->nsnap != q->nsnap) + !same_bits(p->drop_max, q->drop_max);
+  }
+  bad += !same_bits(x->area_signed, y->area_signed) + !same_bits(x->delay_inflation, y->delay_inflation) +
+         !same_bits(x->delay_deflation, y->delay_deflation);
+  for (int e = 0; e < x->nedge; ++e) bad += !same_bits(x->re_max[e], y->re_max[e]);
+  CHECK(bad == 0);
+  const mo_series *s = &a->result->series, *t = &b->result->series;
+  CHECK(s->ncol == t->ncol && s->nrow == t->nrow);
+  if (s->ncol == t->ncol && s->nrow == t->nrow)
+    CHECK(memcmp(s->v, t->v, (size_t)s->ncol * (size_t)s->nrow * sizeof *s->v) == 0);
+  CHECK(b->data->stats.replays == 1 && a->data->stats.replays == 0);
+}
+
+/* 3 x the largest secant slope of actuator a's KV table, 1/m per m^3. */
+static double kappa_slope_bound(const mo_model *m, int a) {
+  const mo_curve *c = m->act[a].curve;
+  double s = 0.0;
+  for (int i = 0; i + 1 < c->n; ++i) {
+    double q = fabs((c->kappa[i + 1] - c->kappa[i]) / (c->v[i + 1] - c->v[i]));
+    if (q > s) s = q;
+  }
+  return 3.0 * s;
+}
+
+static void compare_close(const mo_run *a, const mo_run *b) {
+  const mo_model *m = a->model;
+  double T = m->period;
+  for (int i = 0; i < m->nact; ++i) {
+    const mo_act_metrics *p = &a->metrics->act[i], *q = &b->metrics->act[i];
+    double tol = 2.0 * m->set.periodic_tol * m->act[i].vscale * kappa_slope_bound(m, i);
+    CHECK_CLOSE(q->stroke, p->stroke, 0.0, tol);
+    if (isfinite(p->t_rise)) CHECK_CLOSE(q->t_rise, p->t_rise, 0.0, 1e-4 * T);
+    if (isfinite(p->t_fall)) CHECK_CLOSE(q->t_fall, p->t_fall, 0.0, 1e-4 * T);
+  }
+  if (a->metrics->has_array) {
+    CHECK_CLOSE(b->metrics->delay_inflation, a->metrics->delay_inflation, 0.0, 1e-4 * T);
+    CHECK_CLOSE(b->metrics->delay_deflation, a->metrics->delay_deflation, 0.0, 1e-4 * T);
+  }
+  if (a->metrics->has_cilium) CHECK_CLOSE(b->metrics->area, a->metrics->area, 1e-4, 0.0);
+}
+
+/* The definitions over every sample of the kept trace, computed directly:
+ * curvature ranges, first rise after the minimum and first fall after the
+ * maximum (circularly, linear interpolation), and the tip-path area. */
+static void reference_check(const mo_run *r) {
+  const mo_model *m = r->model;
+  mo_data *d = r->data;
+  const mo_trace *tr = &d->trace;
+  int n = tr->n;
+  double *k = malloc((size_t)n * sizeof *k), *x = malloc((size_t)n * sizeof *x), *y = malloc((size_t)n * sizeof *y);
+  double kbuf[8];
+  int bad = 0;
+  for (int a = 0; a < m->nact && k; ++a) {
+    int imin = 0, imax = 0;
+    for (int i = 0; i < n; ++i) {
+      k[i] = mo_trace_kappa(m, d, i, a);
+      if (k[i] < k[imin]) imin = i;
+      if (k[i] > k[imax]) imax = i;
+    }
+    const mo_act_metrics *am = &r->metrics->act[a];
+    bad += !same_bits(am->kappa_min, k[imin]) + !same_bits(am->kappa_max, k[imax]);
+    double mid = 0.5 * (k[imin] + k[imax]), first[2] = {NAN, NAN};
+    for (int pass = 0; pass < 2 && k[imax] > k[imin]; ++pass)
+      for (int s = 0; s < n - 1 && isnan(first[pass]); ++s) {
+        int i = ((pass ? imax : imin) + s) % (n - 1), j = i + 1;
+        int hit = pass ? (k[i] > mid && k[j] <= mid) : (k[i] < mid && k[j] >= mid);
+        if (hit) first[pass] = tr->t[i] + (mid - k[i]) / (k[j] - k[i]) * (tr->t[j] - tr->t[i]);
+      }
+    bad += !(same_bits(am->t_rise, first[0]) || (isnan(am->t_rise) && isnan(first[0])));
+    bad += !(same_bits(am->t_fall, first[1]) || (isnan(am->t_fall) && isnan(first[1])));
+  }
+  if (m->cilium.nseg > 0 && m->cilium.nseg <= 8 && x && y) {
+    for (int i = 0; i < n; ++i) mo_trace_tip(m, d, i, kbuf, &x[i], &y[i]);
+    bad += !same_bits(r->metrics->area_signed, mo_shoelace(n, x, y, 1));
+  }
+  CHECK(bad == 0);
+  free(k);
+  free(x);
+  free(y);
+}
+
+static void exactness_and_resolution(const char *file) {
+  static const char *const trace[] = {"simulate.analysis", "\"trace\"", NULL};
+  static const char *const stream[] = {"simulate.analysis", "\"stream\"", NULL};
+  mo_run a, b, c;
+  int sa = run_scene(&a, file, trace, -1.0);
+  int sb = run_scene(&b, file, stream, 0.0);
+  int sc = run_scene(&c, file, stream, -1.0);
+  CHECK(sa == MO_OK && sb == MO_OK && sc == MO_OK);
+  if (sa == MO_OK && sb == MO_OK && sc == MO_OK) {
+    CHECK(a.model->set.keep == MO_KEEP_TRACE && b.model->set.keep == MO_KEEP_STREAM);
+    reference_check(&a);
+    compare_exact(&a, &b);
+    compare_close(&a, &c);
+  }
+  mo_run_free(&a);
+  mo_run_free(&b);
+  mo_run_free(&c);
+}
+
+/* ---- record selection -------------------------------------------------------------- */
+
+static int column(const mo_series *s, const char *name) {
+  for (int j = 0; j < s->ncol; ++j)
+    if (!strcmp(s->name[j], name)) return j;
+  return -1;
+}
+
+static void check_columns(const mo_series *s, const char *const *want, int n) {
+  CHECK(s->ncol == n);
+  for (int j = 0; j < n && j < s->ncol; ++j) {
+    if (strcmp(s->name[j], want[j]) != 0) fprintf(stderr, "column %d: %s, expected %s\n", j, s->name[j], want[j]);
+    CHECK(!strcmp(s->name[j], want[j]));
+  }
+}
+
+/* Every column of `part` equals the same column of `full`, bit for bit. */
+static void check_values(const mo_series *part, const mo_series *full) {
+  CHECK(part->nrow == full->nrow);
+  for (int j = 0; j < part->ncol; ++j) {
+    int k = column(full, part->name[j]);
+    CHECK(k >= 0);
+    if (k < 0 || part->nrow != full->nrow) continue;
+    int diff = 0;
+    for (int i = 0; i < part->nrow; ++i)
+      diff += !same_bits(part->v[(size_t)i * part->ncol + j], full->v[(size_t)i * full->ncol + k]);
+    CHECK(diff == 0);
+  }
+}
+
+static void record_modes(void) {
+  const char *f = problem("fig4-metachrony");
+  static const char *const all[] = {"simulate.samples", "200", NULL};
+  static const char *const src[] = {"simulate.samples", "200", "simulate.record", "\"sources\"", NULL};
+  static const char *const none[] = {"simulate.samples", "200", "simulate.record", "\"none\"", NULL};
+  static const char *const custom[] = {"simulate.samples", "200", "simulate.record",
+                                       "{\"sources\": false, \"actuators\": [\"a2\"], \"restrictors\": [\"t3\"]}", NULL};
+  static const char *const every[] = {"simulate.samples", "200", "simulate.record",
+                                      "{\"actuators\": \"all\", \"every\": 2, \"tip\": false}", NULL};
+  mo_run r[5];
+  int ok = run_scene(&r[0], f, all, -1.0) == MO_OK;
+  ok &= run_scene(&r[1], f, src, -1.0) == MO_OK;
+  ok &= run_scene(&r[2], f, none, -1.0) == MO_OK;
+  ok &= run_scene(&r[3], f, custom, -1.0) == MO_OK;
+  ok &= run_scene(&r[4], f, every, -1.0) == MO_OK;
+  CHECK(ok);
+  if (ok) {
+    static const char *const w1[] = {"t_s", "p_supply_Pa", "q_t1_m3_s"};
+    static const char *const w2[] = {"t_s"};
+    static const char *const w3[] = {"t_s", "v_a2_m3", "p_a2_Pa", "kappa_a2_1_per_m", "d_a2_m", "q_t3_m3_s"};
+    static const char *const w4[] = {"t_s", "p_supply_Pa", "v_a1_m3", "v_a3_m3", "p_a1_Pa", "p_a3_Pa",
+                                     "kappa_a1_1_per_m", "kappa_a3_1_per_m", "d_a1_m", "d_a3_m"};
+    check_columns(&r[1].result->series, w1, 3);
+    check_columns(&r[2].result->series, w2, 1);
+    check_columns(&r[3].result->series, w3, 6);
+    check_columns(&r[4].result->series, w4, 10);
+    for (int i = 1; i < 5; ++i) check_values(&r[i].result->series, &r[0].result->series);
+    /* the kymograph has every array actuator whatever is recorded */
+    CHECK(r[2].result->kymo.ncol == 5 && r[2].result->kymo.nrow == 200);
+  }
+  for (int i = 0; i < 5; ++i) mo_run_free(&r[i]);
+}
+
+/* A chain of n NM-low actuators as scene text (sources, tubes of the given
+ * bore, an array). */
+static char *chain_bore_json(int n, double bore, const char *simulate) {
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "{\"name\": \"chain-%d\", \"sources\": [{\"id\": \"supply\", \"waveform\": {\"shape\": \"trapezoid\", "
+                   "\"low\": 0, \"high\": 320000, \"rise\": 1, \"hold\": 9, \"fall\": 4, \"rest\": 4}}],\n\"actuators\": [", n);
+  for (int i = 1; i <= n; ++i) mo_sb_printf(&b, "%s{\"id\": \"a%d\", \"type\": \"NM-low\"}", i > 1 ? ", " : "", i);
+  mo_sb_printf(&b, "],\n\"restrictors\": [");
+  for (int i = 1; i <= n; ++i) {
+    char from[32];
+    snprintf(from, sizeof from, i == 1 ? "supply" : "a%d", i - 1);
+    mo_sb_printf(&b, "%s{\"id\": \"t%d\", \"from\": \"%s\", \"to\": \"a%d\", \"law\": \"laminar\", \"diameter\": %g, "
+                     "\"length\": 0.1}", i > 1 ? ", " : "", i, from, i, bore);
+  }
+  mo_sb_printf(&b, "],\n\"array\": {\"actuators\": [");
+  for (int i = 1; i <= n; ++i) mo_sb_printf(&b, "%s\"a%d\"", i > 1 ? ", " : "", i);
+  mo_sb_printf(&b, "]},\n\"simulate\": %s}\n", simulate);
+  return b.s;
+}
+
+static char *chain_json(int n, const char *simulate) { return chain_bore_json(n, 8e-4, simulate); }
+
+static int load_text(mo_run *r, const char *text, mo_error *err) {
+  memset(r, 0, sizeof *r);
+  mo_scene *sc = NULL;
+  int st = mo_scene_parse(text, strlen(text), "chain.json", &sc, err);
+  if (st == MO_OK) st = mo_run_load_scene(r, sc, NULL, err);
+  r->own_scene = 1;
+  if (!r->scene) r->scene = sc;
+  return st;
+}
+
+static void record_auto(void) {
+  mo_error err;
+  mo_run small, big;
+  char *a = chain_json(300, "{\"samples\": 2000}"), *b = chain_json(300, "{\"samples\": 4000}");
+  CHECK_OK(load_text(&small, a, &err), err);
+  CHECK_OK(load_text(&big, b, &err), err);
+  if (small.model && big.model) {
+    /* 1 + 1 + 3 x 300 + 300 + 300 = 1502 columns: 3.0e6 cells fit 2^22, 6.0e6 do not */
+    CHECK(!small.model->record.reduced && small.model->record.nact == 300);
+    CHECK(big.model->record.reduced && big.model->record.nact == 0 && big.model->record.nedge == 1);
+    CHECK(small.model->set.keep == MO_KEEP_STREAM);
+  }
+  mo_run_free(&small);
+  mo_run_free(&big);
+  free(a);
+  free(b);
+}
+
+/* ---- memory ------------------------------------------------------------------------ */
+
+/* A 2000-actuator chain with 0.1 mm tubes: the actuators barely move, so a
+ * cycle takes few steps and the test stays short; the tighter tolerance of
+ * the second run takes several times the steps. */
+
+static size_t run_bytes(const mo_run *r) { return mo_data_bytes(r->data) + (r->data->analyzer ? r->data->analyzer->bytes : 0); }
+
+static void memory_bound(void) {
+  enum { N = 2000 };
+  mo_error err;
+  mo_run r1, r2;
+  char *a = chain_bore_json(N, 1e-4, "{\"max_cycles\": 1, \"samples\": 50, \"record\": \"sources\", \"rtol\": 1e-6}");
+  char *b = chain_bore_json(N, 1e-4, "{\"max_cycles\": 1, \"samples\": 50, \"record\": \"sources\", \"rtol\": 1e-9}");
+  int ok = load_text(&r1, a, &err) == MO_OK && mo_run_exec(&r1, &err) == MO_OK;
+  ok = ok && load_text(&r2, b, &err) == MO_OK && mo_run_exec(&r2, &err) == MO_OK;
+  if (!ok) fprintf(stderr, "%s\n", err.msg);
+  CHECK(ok);
+  if (ok) {
+    size_t b1 = run_bytes(&r1), b2 = run_bytes(&r2);
+    long s1 = r1.data->stats.steps, s2 = r2.data->stats.steps;
+    /* per actuator: state and scratch (~20 doubles), accelerators, snap and
+     * crossing room; 4 KB each is generous, the trace would need ~300 KB */
+    size_t bound = (size_t)N * 4096 + (1u << 20);
+    printf("chain of %d: %zu bytes after %ld steps, %zu after %ld steps (bound %zu)\n", N, b1, s1, b2, s2, bound);
+    CHECK(b1 <= bound && b2 <= bound);
+    CHECK(s2 > 2 * s1);
+    CHECK(b2 == b1);
+    double trace = (double)mo_trace_samples_bound(r1.model) * N * sizeof(double);
+    CHECK(trace > 40.0 * (double)b1);
+  }
+  mo_run_free(&r1);
+  mo_run_free(&r2);
+  free(a);
+  free(b);
+}
+
+int main(void) {
+  TEST_INIT();
+  exactness_and_resolution(problem("fig3-config4"));
+  exactness_and_resolution(problem("fig4-metachrony"));
+  exactness_and_resolution(data("rc-plateau"));
+  record_modes();
+  record_auto();
+  memory_bound();
+  TEST_MAIN_END();
+}
