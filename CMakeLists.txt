@@ -51,8 +51,8 @@ find_package(Threads REQUIRED)
 
 # SUNDIALS: Debian's SUNDIALSConfig.cmake drags in MPI/PETSc targets, so the
 # few serial libraries morpho needs are located directly.
-set(MORPHO_SUNDIALS_LIBS cvodes arkode ida nvecserial sunmatrixdense sunmatrixband
-    sunlinsoldense sunlinsolband sunnonlinsolnewton)
+set(MORPHO_SUNDIALS_LIBS cvodes arkode ida kinsol nvecserial sunmatrixdense sunmatrixband
+    sunlinsoldense sunlinsolband sunlinsolspgmr sunnonlinsolnewton)
 set(SUNDIALS_LIBRARIES "")
 foreach(lib IN LISTS MORPHO_SUNDIALS_LIBS)
   find_library(SUNDIALS_${lib}_LIB NAMES sundials_${lib} REQUIRED)

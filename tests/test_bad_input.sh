@@ -199,6 +199,10 @@ variant record-key 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"ac
 expect_bad record-key record-key.json "$(line_of record-key.json '"actuator"')" "simulate.record.actuator" "unknown key" '"actuator"'
 variant record-every 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"actuators": "all", "every": 0}}/'
 expect_bad record-every record-every.json "$(line_of record-every.json '"every"')" "simulate.record.every" "0"
+variant periodic-mode 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "periodic": "newton"}/'
+expect_bad periodic-mode periodic-mode.json "$(line_of periodic-mode.json '"newton"')" "simulate.periodic" "newton" '"newton"'
+variant shoot-start 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "periodic": "shoot", "shoot_start": "resting"}/'
+expect_bad shoot-start shoot-start.json "$(line_of shoot-start.json '"resting"')" "simulate.shoot_start" "resting" '"resting"'
 variant analysis-mode 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "analysis": "streamed"}/'
 expect_bad analysis-mode analysis-mode.json "$(line_of analysis-mode.json '"streamed"')" "simulate.analysis" "streamed" '"streamed"'
 

@@ -40,6 +40,7 @@
 #include "report/result.h"
 #include "run/run.h"
 #include "testutil.h"
+#include "testscene.h"
 
 static char path[4096];
 static const char *problem(const char *name) {
@@ -53,15 +54,6 @@ static const char *data(const char *name) {
   return dpath;
 }
 
-static int has_simulate(const mo_scene *sc) {
-  size_t n = mo_scene_json(sc, NULL, 0);
-  char *text = malloc(n + 1);
-  if (!text) return 1;
-  mo_scene_json(sc, text, n + 1);
-  int has = strstr(text, "\"simulate\"") != NULL;
-  free(text);
-  return has;
-}
 
 /* Load a scene, apply "simulate.<key>" = value settings, compile, run. */
 static int run_scene(mo_run *r, const char *file, const char *const *settings, double stream_dv) {
@@ -69,7 +61,7 @@ static int run_scene(mo_run *r, const char *file, const char *const *settings, d
   memset(r, 0, sizeof *r);
   mo_scene *sc = NULL;
   int st = mo_scene_load(file, &sc, &err);
-  if (st == MO_OK && !has_simulate(sc)) st = mo_scene_set(sc, "simulate", "{}", &err);
+  if (st == MO_OK && !test_has_simulate(sc)) st = mo_scene_set(sc, "simulate", "{}", &err);
   for (int i = 0; st == MO_OK && settings && settings[i]; i += 2) st = mo_scene_set(sc, settings[i], settings[i + 1], &err);
   if (st == MO_OK) st = mo_run_load_scene(r, sc, NULL, &err);
   r->own_scene = 1;

@@ -221,6 +221,7 @@ int mo_metrics_compute_rows(const mo_model *m, mo_data *d, int rows, mo_metrics 
   int st = mo_analyzer_get(m, d, &an, err);
   if (st != MO_OK) return st;
   an->want_rows = rows;
+  if (an->failed) return mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
   int have1 = an->mt && an->serial == d->run_serial && m->set.keep == MO_KEEP_STREAM;
   if (!have1 && (st = run_pass(an, m, d, 1, err)) != MO_OK) return st;
   if ((st = run_pass(an, m, d, 2, err)) != MO_OK) return st;

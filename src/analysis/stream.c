@@ -116,6 +116,8 @@ int mo_analyzer_begin(mo_analyzer *an, mo_data *d, int pass, double dv, mo_error
     an->delta[a] = dv * m->act[a].vscale;
   }
   an->pass = pass;
+  an->dv = dv;
+  an->failed = 0;
   return MO_OK;
 }
 
@@ -298,8 +300,15 @@ static void sink_sample(void *ctx, mo_data *d, double t, unsigned flags, const d
   mo_analyzer_sample(ctx, d, t, flags, v, ps);
 }
 
+/* A new recorded cycle replaces the one the pass has taken so far. */
+static void sink_begin(void *ctx, mo_data *d) {
+  mo_analyzer *an = ctx;
+  mo_error err;
+  if (an->pass && mo_analyzer_begin(an, d, an->pass, an->dv, &err) != MO_OK) an->failed = 1;
+}
+
 mo_sink mo_analyzer_sink(mo_analyzer *an) {
-  mo_sink s = {sink_sample, an};
+  mo_sink s = {sink_sample, sink_begin, an};
   return s;
 }
 

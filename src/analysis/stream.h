@@ -54,6 +54,8 @@ struct mo_analyzer {
   int nact, nseg;        /**< shape its buffers have (actuators, cilium segments) */
   long serial;           /**< run (d->run_serial) whose pass 1 it holds; 0: none */
   int pass;              /**< 1 or 2 while taking samples */
+  double dv;             /**< the pass's resolution fraction */
+  int failed;            /**< restarting the pass for a later recorded cycle ran out of memory */
   mo_metrics *mt;        /**< metrics being filled (handed out by mo_analyzer_take) */
   mo_act_acc *acc;       /**< per actuator */
   double *delta;         /**< per actuator resolution, m^3 */

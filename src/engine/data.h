@@ -43,6 +43,8 @@ typedef enum mo_keep {
  */
 typedef struct mo_sink {
   void (*sample)(void *ctx, mo_data *d, double t, unsigned flags, const double *v, const double *ps);
+  /** Called when a recorded cycle begins (a later one replaces an earlier one); may be NULL. */
+  void (*begin)(void *ctx, mo_data *d);
   void *ctx;
 } mo_sink;
 
@@ -100,6 +102,9 @@ typedef struct mo_stats {
   double worst_stability_t; /**< and when, s */
   double integrated_s;   /**< time integrated over all passes (cycles, replays), s */
   int replays;           /**< replays of the recorded cycle (streamed analysis) */
+  int periodic_used;     /**< mo_periodic_used (engine/periodic.h) */
+  int newton_iters;      /**< Newton iterations of shooting */
+  double periodic_distance; /**< cycling: estimated distance to the periodic state (residual x rho / (1 - rho)) */
 } mo_stats;
 
 /** to += k * from for the solver counters (steps to nl_fails and
@@ -168,6 +173,7 @@ typedef struct mo_data {
 
   mo_stats stats;
   char solver_msg[512];     /**< last message from the integrator */
+  char periodic_note[256];  /**< why shooting gave up ("" if it did not) */
   mo_hooks hooks;           /**< the caller's callbacks and interrupt flag (morpho/hooks.h) */
   double wall_limit;        /**< give up after this many seconds of one mo_simulate (0: none) */
   double wall_start;        /**< monotonic start time of the current mo_simulate */

@@ -281,6 +281,8 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
     }
   }
   st->max_cycles = ss->max_cycles;
+  st->periodic = ss->periodic;
+  st->shoot_settled = ss->shoot_settled;
   st->periodic_tol = ss->periodic_tol;
   st->samples = ss->samples;
   st->analysis_samples = ss->analysis_samples;

@@ -108,6 +108,8 @@ typedef struct mo_settings {
   int max_steps;         /**< step limit per cycle */
   int model_level;       /**< fidelity level 0..3 (compiled level) */
   int keep;              /**< mo_keep: the recorded cycle kept whole, or streamed */
+  int periodic;          /**< mo_periodic: cycle, shoot or auto (engine/periodic.h) */
+  int shoot_settled;     /**< shooting starts from the settled state (else the trajectory) */
   double stream_dv;      /**< streamed analysis: an actuator's sample is skipped when its
                               volume moved less than this fraction of its curve's range
                               since its last analysed sample (the periodic tolerance) */

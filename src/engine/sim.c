@@ -16,6 +16,9 @@
  */
 #include "engine/sim.h"
 
+#include "engine/cycle.h"
+#include "engine/periodic.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -32,18 +35,7 @@ double mo_sim_pc_volume(const mo_model *m, mo_data *d, int a, double P) {
   return mo_curve_volume_on_branch(m->act[a].curve, d->acc_p[a], d->branch[a], P);
 }
 
-typedef struct run {
-  const mo_model *m;
-  mo_data *d;
-  mo_error *err;
-  double t0, T, eps; /* cycle start, period, time tolerance */
-  double t_dyn;      /* time the dynamic state d->y is at */
-  long cycle_steps0; /* stepper steps at the cycle's start */
-  int record;        /* this cycle is recorded */
-  long fine_last;    /* last fine cell that received a step sample */
-  long nrec;         /* samples recorded in this cycle */
-  const mo_sink *sink; /* consumer of the recorded samples (NULL: the trace only) */
-} run;
+typedef mo_cycle run;
 
 /* ---- recording -------------------------------------------------------------- */
 
@@ -426,6 +418,28 @@ static void save_cycle_start(run *r) {
   memcpy(d->rec_branch, d->branch, (size_t)r->m->nact * sizeof *d->branch);
 }
 
+/* Restart the integrator at ta (collecting the supplied volume so far). */
+static int restart_at(run *r, double ta) {
+  mo_data *d = r->d;
+  if (d->stats.restarts > 0) {
+    double s = d->stepper->ops->supplied(d->stepper);
+    if (isfinite(s)) d->stats.supplied += s;
+  }
+  int st = d->stepper->ops->start(d->stepper, ta, d->y, r->err);
+  if (st == MO_OK) d->stats.restarts++;
+  return st;
+}
+
+/* Integrate [ta, tb) without recording, applying the quasi-static events. */
+static int advance_segment(run *r, double ta, double tb, double tstop) {
+  mo_data *d = r->d;
+  int st = qs_events(r, ta, tb);
+  for (int iq = 0; st == MO_OK && iq < d->nq; ++iq) {
+    if ((st = advance_to(r, d->qev[iq].t, tstop)) == MO_OK) apply_event(r, &d->qev[iq], d->y);
+  }
+  return st == MO_OK ? advance_to(r, tb, tstop) : st;
+}
+
 static int run_cycle(run *r, int first) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
@@ -438,34 +452,27 @@ static int run_cycle(run *r, int first) {
     r->fine_last = -1;
     r->nrec = 0;
     save_cycle_start(r);
+    if (r->sink && r->sink->begin) r->sink->begin(r->sink->ctx, d);
   }
-  /* a streamed cycle starts afresh, so that a replay repeats it exactly */
-  int fresh = r->record && m->set.keep == MO_KEEP_STREAM;
+  /* a streamed cycle starts afresh, so that a replay repeats it exactly;
+   * so does every evaluation of the cycle map when shooting */
+  int fresh = r->fresh || (r->record && m->set.keep == MO_KEEP_STREAM);
   if (m->ndyn > 0) r->cycle_steps0 = d->stepper->ops->steps(d->stepper);
   for (int j = 0; j < m->ncorner; ++j) {
     double ta = r->t0 + m->corner[j];
     double tb = r->t0 + (j + 1 < m->ncorner ? m->corner[j + 1] : r->T);
     mo_system_segment(m, d, ta, tb);
     int st;
-    if (m->ndyn > 0 && ((first && j == 0) || m->set.corner_reinit || (fresh && j == 0))) {
-      if (d->stats.restarts > 0) {
-        double s = d->stepper->ops->supplied(d->stepper);
-        if (isfinite(s)) d->stats.supplied += s;
-      }
-      if ((st = d->stepper->ops->start(d->stepper, ta, d->y, r->err)) != MO_OK) return st;
-      d->stats.restarts++;
-    }
-    if ((st = qs_events(r, ta, tb)) != MO_OK) return st;
+    if (m->ndyn > 0 && ((first && j == 0) || m->set.corner_reinit || (fresh && j == 0)) &&
+        (st = restart_at(r, ta)) != MO_OK)
+      return st;
     double tstop = m->set.corner_stop ? tb : INFINITY;
     if (r->record) {
+      if ((st = qs_events(r, ta, tb)) != MO_OK) return st;
       if ((st = record_segment(r, &g, ta, tb, tstop)) != MO_OK) return st;
       if (j + 1 < m->ncorner && (st = record_left_limit(r, tb)) != MO_OK) return st;
-    } else {
-      for (int iq = 0; iq < d->nq; ++iq) {
-        if ((st = advance_to(r, d->qev[iq].t, tstop)) != MO_OK) return st;
-        apply_event(r, &d->qev[iq], d->y);
-      }
-      if ((st = advance_to(r, tb, tstop)) != MO_OK) return st;
+    } else if ((st = advance_segment(r, ta, tb, tstop)) != MO_OK) {
+      return st;
     }
     if (mo_stop_requested(&d->hooks)) return mo_fail(r->err, MO_EINTERRUPTED, "interrupted at t = %.6g s", tb);
   }
@@ -479,6 +486,37 @@ static int run_cycle(run *r, int first) {
   d->stats.integrated_s += r->T;
   return MO_OK;
 }
+
+/* Start time of corner segment k of the cycle that starts at t0 (k may run
+ * past the cycle's corners into the next cycle). */
+static double corner_time(const run *r, int k) {
+  int nc = r->m->ncorner;
+  return r->t0 + (double)(k / nc) * r->T + r->m->corner[k % nc];
+}
+
+int mo_cycle_span(run *r, double t0, int k0, int nseg, double *y_zero, int *b_zero) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  r->t0 = t0;
+  if (r->fresh) r->t_dyn = corner_time(r, k0);
+  if (m->ndyn > 0) r->cycle_steps0 = d->stepper->ops->steps(d->stepper);
+  for (int k = k0; k < k0 + nseg; ++k) {
+    double ta = corner_time(r, k), tb = corner_time(r, k + 1);
+    if (k % m->ncorner == 0 && y_zero) {
+      memcpy(y_zero, d->y, (size_t)m->ndyn * sizeof *y_zero);
+      memcpy(b_zero, d->branch, (size_t)m->nact * sizeof *b_zero);
+    }
+    mo_system_segment(m, d, ta, tb);
+    int st;
+    if (m->ndyn > 0 && ((r->fresh && k == k0) || m->set.corner_reinit) && (st = restart_at(r, ta)) != MO_OK) return st;
+    if ((st = advance_segment(r, ta, tb, m->set.corner_stop ? tb : INFINITY)) != MO_OK) return st;
+    if (mo_stop_requested(&d->hooks)) return mo_fail(r->err, MO_EINTERRUPTED, "interrupted at t = %.6g s", tb);
+    d->stats.integrated_s += tb - ta;
+  }
+  r->fresh = 0;
+  return MO_OK;
+}
+
 
 /* ---- dynamic snap pairing ------------------------------------------------- */
 
@@ -524,7 +562,7 @@ static void pair_dynamic_snaps(run *r) {
 /* ---- the periodic loop -------------------------------------------------------- */
 
 /* Volumes of all actuators at the current time into out (sources at t). */
-static void state_volumes(run *r, double t, double *out) {
+void mo_cycle_volumes(run *r, double t, double *out) {
   mo_system_sources(r->m, r->d, t);
   fill_volumes(r, r->d->y);
   memcpy(out, r->d->v, (size_t)r->m->nact * sizeof *out);
@@ -577,19 +615,10 @@ static int initial_state(run *r) {
 /* Cycle c from the current state: its periodic residual (max over
  * actuators of |dv(T) - dv(0)| / volume range; a pressure-controlled
  * actuator on another branch counts as 1) into d->stats. */
-static int cycle_with_residual(run *r, int c) {
+/* The periodic residual from the volumes at a cycle's start and end. */
+static void residual_of(run *r, const double *v_start, const double *v_end) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
-  size_t na = (size_t)m->nact;
-  double *v_start = d->v_cycle, *v_end = d->v_cycle + na;
-  r->t0 = c * r->T;
-  mo_system_segment(m, d, r->t0, r->t0 + (m->ncorner > 1 ? m->corner[1] : r->T));
-  state_volumes(r, r->t0, v_start);
-  memcpy(d->b_cycle, d->branch, na * sizeof *d->b_cycle);
-  int st = run_cycle(r, c == 0);
-  if (st != MO_OK) return st;
-  d->stats.cycles = c + 1;
-  state_volumes(r, r->t0 + r->T, v_end);
   double res = 0.0;
   for (int i = 0; i < m->nact; ++i) {
     double e = fabs(v_end[i] - v_start[i]) / m->act[i].vscale;
@@ -598,20 +627,41 @@ static int cycle_with_residual(run *r, int c) {
   }
   d->stats.residual = res;
   d->stats.converged = res < m->set.periodic_tol;
+}
+
+int mo_cycle_run(run *r, int c) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  size_t na = (size_t)m->nact;
+  double *v_start = d->v_cycle, *v_end = d->v_cycle + na;
+  r->t0 = c * r->T;
+  if (r->fresh) r->t_dyn = r->t0; /* a state set from outside: the integrator restarts there */
+  mo_system_segment(m, d, r->t0, r->t0 + (m->ncorner > 1 ? m->corner[1] : r->T));
+  mo_cycle_volumes(r, r->t0, v_start);
+  memcpy(d->b_cycle, d->branch, na * sizeof *d->b_cycle);
+  int st = run_cycle(r, c == 0);
+  if (st != MO_OK) return st;
+  d->stats.cycles++;
+  mo_cycle_volumes(r, r->t0 + r->T, v_end);
+  residual_of(r, v_start, v_end);
   return MO_OK;
 }
 
-/* Whole cycles until the residual is below tolerance, then one recorded
- * cycle (or the last allowed cycle is recorded). */
-static int cycle_to_periodic(run *r) {
+int mo_cycle_map(run *r, int c, int k0, double *y_zero, int *b_zero) {
   const mo_model *m = r->m;
-  int prev_converged = 0;
-  for (int c = 0; c < m->set.max_cycles; ++c) {
-    r->record = prev_converged || c == m->set.max_cycles - 1;
-    int st = cycle_with_residual(r, c);
-    if (st != MO_OK || r->record) return st;
-    prev_converged = r->d->stats.converged;
-  }
+  mo_data *d = r->d;
+  size_t na = (size_t)m->nact;
+  double *v_start = d->v_cycle, *v_end = d->v_cycle + na;
+  r->t0 = c * r->T;
+  double ts = corner_time(r, k0);
+  mo_system_segment(m, d, ts, corner_time(r, k0 + 1));
+  mo_cycle_volumes(r, ts, v_start);
+  memcpy(d->b_cycle, d->branch, na * sizeof *d->b_cycle);
+  int st = mo_cycle_span(r, c * r->T, k0, m->ncorner, y_zero, b_zero);
+  if (st != MO_OK) return st;
+  d->stats.cycles++;
+  mo_cycle_volumes(r, ts + r->T, v_end);
+  residual_of(r, v_start, v_end);
   return MO_OK;
 }
 
@@ -648,7 +698,7 @@ int mo_sim_run(const mo_model *m, mo_data *d, const mo_sink *sink, mo_error *err
   memset(&s0, 0, sizeof s0);
   if (m->ndyn > 0) d->stepper->ops->stats(d->stepper, &s0);
   mo_system_segment(m, d, 0.0, m->ncorner > 1 ? m->corner[1] : m->period);
-  st = cycle_to_periodic(&r);
+  st = mo_periodic_solve(&r);
   if (st == MO_OK && m->ndyn > 0) finish_stats(&r, &s0);
   if (st == MO_OK) pair_dynamic_snaps(&r);
   d->stats.wall_s = mo_now_s() - wall0;
@@ -687,5 +737,31 @@ int mo_sim_replay(const mo_model *m, mo_data *d, const mo_sink *sink, mo_error *
   d->stats.integrated_s = integrated;
   d->stats.replays++;
   d->stats.wall_s += mo_now_s() - wall0;
+  return st;
+}
+
+int mo_sim_monodromy(const mo_model *m, mo_data *d, int k0, const double *u, const int *branch, double *phi,
+                     double *M, mo_error *err) {
+  int st = mo_data_bind(d, m, err);
+  run r;
+  if (st == MO_OK) st = begin_run(&r, m, d, NULL, err);
+  if (st != MO_OK) return st;
+  if (M && !d->stepper->ops->sens_seed)
+    return mo_fail(err, MO_EARG, "method %s has no sensitivities", mo_method_name(m->set.method));
+  memcpy(d->y, u, (size_t)m->ndyn * sizeof *u);
+  memcpy(d->branch, branch, (size_t)m->nact * sizeof *branch);
+  double *seed = NULL;
+  if (M) {
+    seed = calloc((size_t)m->ndyn * (size_t)m->ndyn, sizeof *seed);
+    if (!seed) return mo_fail(err, MO_ENOMEM, "out of memory");
+    for (int i = 0; i < m->ndyn; ++i) seed[(size_t)i * m->ndyn + i] = 1.0;
+    st = d->stepper->ops->sens_seed(d->stepper, m->ndyn, seed, err);
+  }
+  r.fresh = 1;
+  if (st == MO_OK) st = mo_cycle_map(&r, 0, k0, NULL, NULL);
+  if (st == MO_OK && M) st = d->stepper->ops->sens_get(d->stepper, M, err);
+  if (M) d->stepper->ops->sens_off(d->stepper);
+  if (st == MO_OK) memcpy(phi, d->y, (size_t)m->ndyn * sizeof *phi);
+  free(seed);
   return st;
 }

@@ -48,4 +48,13 @@ int mo_sim_replay(const mo_model *m, mo_data *d, const mo_sink *sink, mo_error *
 /** Volume of pressure-controlled actuator a on its current branch at pressure P. */
 double mo_sim_pc_volume(const mo_model *m, mo_data *d, int a, double P);
 
+/**
+ * One period of the cycle map from corner k0 (engine/cycle.h) starting at
+ * the dynamic state u with the branches given: Phi(u) into phi and, when M
+ * is not NULL (CVODE methods), the monodromy dPhi/du into M (ndyn x ndyn,
+ * column-major) from forward sensitivities.  For diagnostics and tests.
+ */
+int mo_sim_monodromy(const mo_model *m, mo_data *d, int k0, const double *u, const int *branch, double *phi,
+                     double *M, mo_error *err);
+
 #endif

@@ -567,6 +567,7 @@ mo_spec_simulate mo_spec_simulate_default(void) {
   s.model_level = 1;
   s.auto_tol = 0.01;
   s.keep = -1;
+  s.periodic = 2; /* auto */
   s.record.mode = 0;
   s.record.every = 1;
   return s;
@@ -617,6 +618,24 @@ static int parse_record(ctx *c, const json_t *sim) {
   return parse_record_list(c, v, "restrictors", &r->res_all, &r->nres, &r->res, &r->res_loc);
 }
 
+static int parse_periodic(ctx *c, const json_t *sim) {
+  static const char *const names[] = {"cycle", "shoot", "auto", NULL};
+  char *str = NULL;
+  int st = get_string(c, sim, "simulate", "periodic", 0, &str);
+  if (st != MO_OK || !str) return st;
+  int k = 0;
+  while (names[k] && strcmp(str, names[k]) != 0) ++k;
+  if (names[k]) c->spec->sim.periodic = k;
+  else st = FAIL(c, "simulate.periodic", 0, "unknown periodic method '%s', expected \"cycle\", \"shoot\" or \"auto\"", str);
+  free(str);
+  str = NULL;
+  if (st != MO_OK || (st = get_string(c, sim, "simulate", "shoot_start", 0, &str)) != MO_OK || !str) return st;
+  if (!strcmp(str, "settled") || !strcmp(str, "trajectory")) c->spec->sim.shoot_settled = !strcmp(str, "settled");
+  else st = FAIL(c, "simulate.shoot_start", 0, "unknown shooting start '%s', expected \"trajectory\" or \"settled\"", str);
+  free(str);
+  return st;
+}
+
 static int parse_keep(ctx *c, const json_t *sim) {
   char *str = NULL;
   int st = get_string(c, sim, "simulate", "analysis", 0, &str);
@@ -634,7 +653,7 @@ static int parse_simulate(ctx *c, const json_t *root) {
   static const char *const keys[] = {"max_cycles", "periodic_tol", "rtol", "atol", "samples",
                                      "analysis_samples", "analysis_substeps", "analysis_fine", "method", "linear_solver",
                                      "corner_reinit", "corner_stop", "snap_path_points", "fixed_step",
-                                     "max_steps", "model_tol", "max_step", "mass_balance", "record", "analysis", NULL};
+                                     "max_steps", "model_tol", "max_step", "mass_balance", "record", "analysis", "periodic", "shoot_start", NULL};
   mo_spec_simulate *s = &c->spec->sim;
   *s = mo_spec_simulate_default();
   json_t *o;
@@ -660,6 +679,7 @@ static int parse_simulate(ctx *c, const json_t *root) {
   if ((st = get_number(c, o, P, "max_step", POSITIVE, 0, &s->max_step)) != MO_OK) return st;
   if ((st = parse_record(c, o)) != MO_OK) return st;
   if ((st = parse_keep(c, o)) != MO_OK) return st;
+  if ((st = parse_periodic(c, o)) != MO_OK) return st;
   char *str = NULL;
   if ((st = get_string(c, o, P, "method", 0, &str)) != MO_OK) return st;
   if (str) {

@@ -160,6 +160,8 @@ typedef struct mo_spec_simulate {
   int model_level;       /**< fidelity level 0..3, or -1 for "auto" */
   double auto_tol;       /**< metric tolerance of "model": "auto" (simulate.model_tol) */
   int keep;              /**< "analysis": MO_KEEP_AUTO, MO_KEEP_TRACE or MO_KEEP_STREAM */
+  int periodic;          /**< "periodic": 0 cycle, 1 shoot, 2 auto (engine/periodic.h) */
+  int shoot_settled;     /**< "shoot_start": "settled" (1) or "trajectory" (0, default) */
   mo_spec_record record; /**< "record" */
 } mo_spec_simulate;
 

@@ -9,8 +9,24 @@
 #include "base/fsutil.h"
 #include "base/jsonpath.h"
 #include "physics/kinematics.h"
+#include "engine/periodic.h"
 #include "engine/steppers/method.h"
 
+
+/* How the periodic state was found, and what it cost. */
+static json_t *periodic_json(const mo_model *m, const mo_data *d) {
+  static const char *const used[] = {"cycle", "shoot", "shoot, then cycle"};
+  json_t *p = json_object();
+  mo_json_set_str(p, "setting", mo_periodic_name(m->set.periodic));
+  int u = d->stats.periodic_used;
+  mo_json_set_str(p, "used", u >= 0 && u <= MO_USED_FALLBACK ? used[u] : "?");
+  if (d->periodic_note[0]) mo_json_set_str(p, "note", d->periodic_note);
+  mo_json_set_int(p, "newton_iterations", d->stats.newton_iters);
+  if (u == MO_USED_CYCLE || u == MO_USED_FALLBACK) mo_json_set_num(p, "distance_estimate", d->stats.periodic_distance);
+  mo_json_set_num(p, "cycle_equivalents", m->period > 0.0 ? d->stats.integrated_s / m->period : NAN);
+  mo_json_set_int(p, "replays", d->stats.replays);
+  return p;
+}
 
 json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *mt) {
   json_t *o = json_object();
@@ -23,6 +39,7 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
   json_object_set_new(o, "converged", json_boolean(d->stats.converged));
   mo_json_set_num(o, "periodic_residual", d->stats.residual);
   mo_json_set_num(o, "periodic_tol", m->set.periodic_tol);
+  json_object_set_new(o, "periodic", periodic_json(m, d));
 
   json_t *sv = json_object();
   mo_json_set_str(sv, "method", m->ndyn > 0 ? mo_method_name(m->set.method) : "quasi-static");

@@ -189,7 +189,7 @@ static void ark_free(mo_stepper *base) {
   free(s);
 }
 
-static const mo_stepper_ops ark_ops = {ark_start, mo_sun_advance, mo_sun_step, mo_sun_dense, mo_sun_stats, mo_sun_steps, ark_supplied, ark_free};
+static const mo_stepper_ops ark_ops = {ark_start, mo_sun_advance, mo_sun_step, mo_sun_dense, mo_sun_stats, mo_sun_steps, ark_supplied, ark_free, NULL, NULL, NULL};
 
 int mo_stepper_make_arkode(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err) {
   *out = NULL;

@@ -31,7 +31,19 @@ typedef struct cv_stepper {
   SUNLinearSolver LS;
   SUNNonlinearSolver NLS;
   int quad;           /* the supply quadrature (simulate.mass_balance) is on */
+  /* forward sensitivities (engine/periodic.c's monodromy) */
+  int ns;             /* columns allocated in yS */
+  N_Vector *yS;       /* their values (seed, or carried across restarts) */
+  int sens_init;      /* CVodeSensInit done */
+  int sens_on;        /* computed in the current integration */
+  int seeded;         /* yS holds a seed for the next start */
 } cv_stepper;
+
+/* Tolerances of the sensitivities (dimensionless d y(t) / d y(t0)): a
+ * Newton iteration on the periodic map converges with a Jacobian good to a
+ * few digits, and tighter sensitivity tolerances only cost steps. */
+#define MO_SENS_RTOL 1e-5
+#define MO_SENS_ATOL 1e-5
 
 _Static_assert(CV_SUCCESS == MO_SUN_SUCCESS && CV_TSTOP_RETURN == MO_SUN_TSTOP_RETURN &&
                    CV_ROOT_RETURN == MO_SUN_ROOT_RETURN && CV_TOO_MUCH_WORK == MO_SUN_TOO_MUCH_WORK,
@@ -42,6 +54,19 @@ static int cv_quad(realtype t, N_Vector y, N_Vector qdot, void *ud) {
   int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), d->ydot);
   if (r) return r;
   NV_Ith_S(qdot, 0) = mo_system_supply(d->model, d);
+  return 0;
+}
+
+/* s_i' = J(t, y) s_i for every column: the edge slopes at (t, y), then one
+ * Jacobian-vector product per column. */
+static int cv_sens_rhs(int ns, realtype t, N_Vector y, N_Vector ydot, N_Vector *yS, N_Vector *ySdot, void *ud,
+                       N_Vector tmp1, N_Vector tmp2) {
+  (void)ydot;
+  (void)tmp2;
+  mo_data *d = ud;
+  int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(tmp1));
+  if (r) return r;
+  for (int i = 0; i < ns; ++i) mo_system_jvp(d->model, d, N_VGetArrayPointer(yS[i]), N_VGetArrayPointer(ySdot[i]));
   return 0;
 }
 
@@ -137,6 +162,30 @@ static int cv_create(cv_stepper *s, double t0, mo_error *err) {
   return st;
 }
 
+/* Sensitivities at a start: the seed, or the values carried from the last
+ * return (the restart's state is the state there). */
+static int cv_sens_start(cv_stepper *s, int created, mo_error *err) {
+  mo_sun_stepper *ss = &s->sun;
+  mo_data *d = ss->base.d;
+  if (!s->sens_on) return MO_OK;
+  realtype tr;
+  if (!s->seeded && !created && CVodeGetSens(ss->mem, &tr, s->yS) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeGetSens failed: %s", d->solver_msg);
+  s->seeded = 0;
+  int flag = s->sens_init ? CVodeSensReInit(ss->mem, CV_STAGGERED, s->yS)
+                          : CVodeSensInit(ss->mem, s->ns, CV_STAGGERED, cv_sens_rhs, s->yS);
+  if (flag != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSensInit failed: %s", d->solver_msg);
+  s->sens_init = 1;
+  realtype *atol = malloc((size_t)s->ns * sizeof *atol);
+  if (!atol) return mo_fail(err, MO_ENOMEM, "out of memory");
+  for (int i = 0; i < s->ns; ++i) atol[i] = MO_SENS_ATOL;
+  flag = CVodeSensSStolerances(ss->mem, MO_SENS_RTOL, atol);
+  free(atol);
+  if (flag != CV_SUCCESS || CVodeSetSensErrCon(ss->mem, SUNFALSE) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeSensSStolerances failed: %s", d->solver_msg);
+  return MO_OK;
+}
+
 static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err) {
   cv_stepper *s = (cv_stepper *)base;
   mo_sun_stepper *ss = &s->sun;
@@ -144,13 +193,59 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   NV_Ith_S(s->yq, 0) = 0.0;
   ss->t = t0;
   base->d->solver_msg[0] = '\0';
-  if (!ss->mem) return cv_create(s, t0, err);
+  if (!ss->mem) {
+    int st = cv_create(s, t0, err);
+    return st == MO_OK ? cv_sens_start(s, 1, err) : st;
+  }
+  /* the sensitivities at the restart's time, before the re-initialisation */
+  realtype tr;
+  if (s->sens_on && !s->seeded && CVodeGetSens(ss->mem, &tr, s->yS) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeGetSens failed: %s", base->d->solver_msg);
+  if (s->sens_on) s->seeded = 1;
   mo_sun_before_reinit(ss);
   if (CVodeReInit(ss->mem, t0, ss->y) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeReInit failed: %s", base->d->solver_msg);
   if (s->quad && CVodeQuadReInit(ss->mem, s->yq) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeQuadReInit failed: %s", base->d->solver_msg);
-  return set_tolerances(s, err);
+  int st = set_tolerances(s, err);
+  return st == MO_OK ? cv_sens_start(s, 0, err) : st;
+}
+
+static int cv_sens_seed(mo_stepper *base, int ns, const double *S0, mo_error *err) {
+  cv_stepper *s = (cv_stepper *)base;
+  mo_sun_stepper *ss = &s->sun;
+  if (ns != s->ns) {
+    if (s->yS) N_VDestroyVectorArray(s->yS, s->ns);
+    s->yS = NULL;
+    s->ns = 0;
+    if (s->sens_init && CVodeSensToggleOff(ss->mem) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSensToggleOff failed");
+    if (s->sens_init) CVodeSensFree(ss->mem);
+    s->sens_init = 0;
+    s->yS = N_VCloneVectorArray(ns, ss->y);
+    if (!s->yS) return mo_fail(err, MO_ENOMEM, "out of memory for %d sensitivities", ns);
+    s->ns = ns;
+  }
+  for (int i = 0; i < ns; ++i) memcpy(N_VGetArrayPointer(s->yS[i]), S0 + (size_t)i * ss->n, (size_t)ss->n * sizeof *S0);
+  s->sens_on = 1;
+  s->seeded = 1;
+  return MO_OK;
+}
+
+static int cv_sens_get(mo_stepper *base, double *S, mo_error *err) {
+  cv_stepper *s = (cv_stepper *)base;
+  mo_sun_stepper *ss = &s->sun;
+  realtype tr;
+  if (!s->sens_on || CVodeGetSens(ss->mem, &tr, s->yS) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeGetSens failed: %s", base->d->solver_msg);
+  for (int i = 0; i < s->ns; ++i) memcpy(S + (size_t)i * ss->n, N_VGetArrayPointer(s->yS[i]), (size_t)ss->n * sizeof *S);
+  return MO_OK;
+}
+
+static void cv_sens_off(mo_stepper *base) {
+  cv_stepper *s = (cv_stepper *)base;
+  if (s->sens_init && s->sens_on) CVodeSensToggleOff(s->sun.mem);
+  s->sens_on = 0;
+  s->seeded = 0;
 }
 
 static double cv_supplied(mo_stepper *base) {
@@ -162,6 +257,7 @@ static double cv_supplied(mo_stepper *base) {
 
 static void cv_free(mo_stepper *base) {
   cv_stepper *s = (cv_stepper *)base;
+  if (s->yS) N_VDestroyVectorArray(s->yS, s->ns);
   if (s->sun.mem) CVodeFree(&s->sun.mem);
   if (s->LS) SUNLinSolFree(s->LS);
   if (s->A) SUNMatDestroy(s->A);
@@ -173,7 +269,9 @@ static void cv_free(mo_stepper *base) {
   free(s);
 }
 
-static const mo_stepper_ops cv_ops = {cv_start, mo_sun_advance, mo_sun_step, mo_sun_dense, mo_sun_stats, mo_sun_steps, cv_supplied, cv_free};
+static const mo_stepper_ops cv_ops = {cv_start,    mo_sun_advance, mo_sun_step, mo_sun_dense, mo_sun_stats,
+                                      mo_sun_steps, cv_supplied,    cv_free,     cv_sens_seed, cv_sens_get,
+                                      cv_sens_off};
 
 int mo_stepper_make_cvode(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err) {
   *out = NULL;

@@ -385,7 +385,7 @@ static void fx_free(mo_stepper *base) {
   free(s);
 }
 
-static const mo_stepper_ops fx_ops = {fx_start, fx_advance, fx_step, fx_dense, fx_stats, fx_steps, fx_supplied, fx_free};
+static const mo_stepper_ops fx_ops = {fx_start, fx_advance, fx_step, fx_dense, fx_stats, fx_steps, fx_supplied, fx_free, NULL, NULL, NULL};
 
 static double *fx_alloc(int n) { return malloc((size_t)(n > 0 ? n : 1) * sizeof(double)); }
 

@@ -317,7 +317,7 @@ static void gs_free(mo_stepper *base) {
   free(s);
 }
 
-static const mo_stepper_ops gs_ops = {gs_start, gs_advance, gs_step, gs_dense, gs_stats, gs_steps, gs_supplied, gs_free};
+static const mo_stepper_ops gs_ops = {gs_start, gs_advance, gs_step, gs_dense, gs_stats, gs_steps, gs_supplied, gs_free, NULL, NULL, NULL};
 
 static double *gs_alloc(int n) { return malloc((size_t)(n > 0 ? n : 1) * sizeof(double)); }
 

@@ -339,7 +339,7 @@ static void ida_free(mo_stepper *base) {
   free(s);
 }
 
-static const mo_stepper_ops ida_ops = {ida_start, mo_sun_advance, mo_sun_step, mo_sun_dense, mo_sun_stats, mo_sun_steps, ida_supplied, ida_free};
+static const mo_stepper_ops ida_ops = {ida_start, mo_sun_advance, mo_sun_step, mo_sun_dense, mo_sun_stats, mo_sun_steps, ida_supplied, ida_free, NULL, NULL, NULL};
 
 int mo_stepper_make_ida(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err) {
   *out = NULL;

@@ -43,6 +43,16 @@ typedef struct mo_stepper_ops {
   double (*supplied)(mo_stepper *s);
   /** Free the stepper. */
   void (*free)(mo_stepper *s);
+  /**
+   * Optional (NULL when the method has none): forward sensitivities of the
+   * state to its value at the next start().  sens_seed() gives their values
+   * there (ns columns of length n, column-major) and switches them on;
+   * later start()s carry them across restarts; sens_get() reads them at the
+   * last return; sens_off() switches them off.
+   */
+  int (*sens_seed)(mo_stepper *s, int ns, const double *S0, mo_error *err);
+  int (*sens_get)(mo_stepper *s, double *S, mo_error *err);
+  void (*sens_off)(mo_stepper *s);
 } mo_stepper_ops;
 
 /** Common header of every stepper. */

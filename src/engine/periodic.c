@@ -1,0 +1,610 @@
+/*
+ * engine/periodic.c: the periodic steady state (methods in
+ * engine/periodic.h).
+ *
+ * Units: the state u is the ODE state of engine/system.h (m^3, or kg at
+ * level 3); residuals are dimensionless (volume change over the curve's
+ * volume range).  Newton's matrix is solved densely (GSL LU with partial
+ * pivoting, ndyn <= MO_SHOOT_DENSE_MAX); KINSOL's preconditioner uses the
+ * stepper's linear-solver kind (engine/steppers/sunglue.h).  Every
+ * SUNDIALS and GSL return value is checked.  Buffers are made once per
+ * shooting run, never per step.
+ */
+#include "engine/periodic.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_linalg.h>
+#include <kinsol/kinsol.h>
+#include <sunlinsol/sunlinsol_spgmr.h>
+
+#include "engine/steppers/stepper.h"
+#include "engine/steppers/sunglue.h"
+#include "engine/system.h"
+
+/* Newton-Krylov: Krylov subspace (GMRES restarts after it), Newton
+ * iterations, the residual KINSOL stops at as a fraction of periodic_tol
+ * (its norm is the scaled max norm, the periodic residual's), and the
+ * largest Newton step in scaled units per sqrt(N) (KINSOL's default,
+ * 1000 |u0|, would stop a start at rest). */
+#define MO_NK_KRYLOV_DIM 50
+#define MO_NK_MAX_ITERS 20
+#define MO_NK_FTOL_FRACTION 0.5
+#define MO_NK_MAX_STEP 1e3
+
+/* Auto's cost model in plain-cycle equivalents of wall time, measured on
+ * the Fig. 4 array (cvode-bdf, 4 sensitivity columns without error
+ * control: one evaluation costs about 2.5 plain cycles, under load): dense Newton from
+ * the trajectory takes about MO_SHOOT_EXPECTED_EVALS evaluations plus the
+ * partial cycle to the section and the recorded cycle, each evaluation
+ * 1 + MO_SENS_COLUMN_COST x ndyn plain cycles. */
+#define MO_SHOOT_EXPECTED_EVALS 5.0
+#define MO_SENS_COLUMN_COST 0.4
+
+static const char *const periodic_names[] = {"cycle", "shoot", "auto"};
+
+const char *mo_periodic_name(int p) { return p >= 0 && p <= MO_PERIODIC_AUTO ? periodic_names[p] : "?"; }
+
+int mo_periodic_parse(const char *name) {
+  for (int i = 0; i <= MO_PERIODIC_AUTO; ++i)
+    if (!strcmp(name, periodic_names[i])) return i;
+  return -1;
+}
+
+/* ---- cycling -------------------------------------------------------------------- */
+
+/* The contraction rate of cycling, as measured: the ratio of successive
+ * residuals, taken only while the earlier one is above periodic_tol (below
+ * it the residual approaches the integrator's noise and the ratio means
+ * nothing). */
+typedef struct contraction {
+  double prev; /* the last residual */
+  double rho;  /* the last meaningful ratio (0: none yet) */
+} contraction;
+
+/* Whether cycling has converged: the residual r of the last cycle is below
+ * tol, and so is the distance to the periodic state it implies,
+ * r rho / (1 - rho) (a small residual means little when rho is near 1: the
+ * state then creeps).  Sets d->stats.converged and the estimate. */
+static int cycling_converged(mo_data *d, contraction *k, double r, double tol) {
+  if (isfinite(k->prev) && k->prev > tol && k->prev > 0.0) k->rho = r / k->prev;
+  k->prev = r;
+  double dist = k->rho < 1.0 ? r * k->rho / (1.0 - k->rho) : INFINITY;
+  d->stats.periodic_distance = dist;
+  d->stats.converged = r < tol && dist < tol;
+  return d->stats.converged;
+}
+
+/* Cycles from the current state (cycle index *c on) until a converged
+ * cycle is followed by a converged recorded one; the last allowed cycle is
+ * recorded anyway.  converged: the cycle before was converged already.
+ * r->fresh applies to the first of them (a state set by shooting). */
+static int cycle_from(mo_cycle *r, int *c, int converged, contraction *k) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  for (; *c < m->set.max_cycles; ++*c) {
+    r->record = converged || *c == m->set.max_cycles - 1;
+    int st = mo_cycle_run(r, *c);
+    r->fresh = 0;
+    if (st != MO_OK) return st;
+    converged = cycling_converged(d, k, d->stats.residual, m->set.periodic_tol);
+    if (r->record && (converged || *c == m->set.max_cycles - 1)) {
+      ++*c;
+      return MO_OK;
+    }
+  }
+  return MO_OK;
+}
+
+/* ---- shooting: the shared parts ---------------------------------------------------- */
+
+typedef struct shoot {
+  mo_cycle *r;
+  int n;            /* ndyn */
+  int c;            /* every evaluation runs from c T + corner[k0] */
+  int k0;           /* the section: the corner after the longest hold */
+  int *b0;          /* branches at the section */
+  double *yz;       /* the state where an evaluation passes phase 0, and its branches */
+  int *bz;
+  double *best_yz;  /* the same for the best evaluation */
+  int *best_bz;
+  double *u;        /* trial state */
+  double *phi;      /* Phi(u) */
+  double *best_u;   /* best evaluated state, its Phi and residual */
+  double *best_phi;
+  int *best_b;      /* branches at the end of the best evaluation */
+  double best_res;
+  double *M;        /* monodromy, column-major (dense Newton) */
+  double *A, *step; /* Newton matrix (row-major) and step */
+  double *seed;     /* identity (dense Newton) */
+  int evals;        /* evaluations of Phi */
+} shoot;
+
+static void shoot_free(shoot *s) {
+  free(s->b0);
+  free(s->yz);
+  free(s->bz);
+  free(s->best_yz);
+  free(s->best_bz);
+  free(s->u);
+  free(s->phi);
+  free(s->best_u);
+  free(s->best_phi);
+  free(s->best_b);
+  free(s->M);
+  free(s->A);
+  free(s->step);
+  free(s->seed);
+}
+
+static int shoot_make(shoot *s, mo_cycle *r, int c, int k0, int dense) {
+  memset(s, 0, sizeof *s);
+  const mo_model *m = r->m;
+  size_t n = (size_t)(m->ndyn > 0 ? m->ndyn : 1), na = (size_t)(m->nact > 0 ? m->nact : 1);
+  s->r = r;
+  s->n = m->ndyn;
+  s->c = c;
+  s->k0 = k0;
+  s->b0 = malloc(na * sizeof *s->b0);
+  s->yz = malloc(n * sizeof *s->yz);
+  s->best_yz = malloc(n * sizeof *s->best_yz);
+  s->bz = malloc(na * sizeof *s->bz);
+  s->best_bz = malloc(na * sizeof *s->best_bz);
+  s->best_b = malloc(na * sizeof *s->best_b);
+  s->u = malloc(n * sizeof *s->u);
+  s->phi = malloc(n * sizeof *s->phi);
+  s->best_u = malloc(n * sizeof *s->best_u);
+  s->best_phi = malloc(n * sizeof *s->best_phi);
+  int bad = !s->b0 || !s->best_b || !s->u || !s->phi || !s->best_u || !s->best_phi || !s->yz || !s->best_yz ||
+            !s->bz || !s->best_bz;
+  if (dense && !bad) {
+    s->M = malloc(n * n * sizeof *s->M);
+    s->A = malloc(n * n * sizeof *s->A);
+    s->step = malloc(n * sizeof *s->step);
+    s->seed = calloc(n * n, sizeof *s->seed);
+    bad = !s->M || !s->A || !s->step || !s->seed;
+    for (size_t i = 0; !bad && i < n; ++i) s->seed[i * n + i] = 1.0;
+  }
+  if (bad) {
+    shoot_free(s);
+    return mo_fail(r->err, MO_ENOMEM, "out of memory for shooting (%d states)", m->ndyn);
+  }
+  memcpy(s->b0, r->d->branch, (size_t)m->nact * sizeof *s->b0);
+  memcpy(s->u, r->d->y, (size_t)m->ndyn * sizeof *s->u);
+  s->best_res = INFINITY;
+  return MO_OK;
+}
+
+/* A failure of an evaluation that a Newton trial may cause (the trial
+ * state is far off), as opposed to one that ends the run. */
+static int recoverable(int st) { return st == MO_EDIVERGED || st == MO_EWORK || st == MO_ESOLVER || st == MO_ENOSTATE; }
+
+/* Phi(u) into s->phi (and M when sens), residual into d->stats. */
+static int evaluate(shoot *s, const double *u, int sens) {
+  mo_cycle *r = s->r;
+  mo_data *d = r->d;
+  const mo_model *m = r->m;
+  memcpy(d->y, u, (size_t)s->n * sizeof *u);
+  memcpy(d->branch, s->b0, (size_t)m->nact * sizeof *s->b0);
+  int st = MO_OK;
+  if (sens) st = d->stepper->ops->sens_seed(d->stepper, s->n, s->seed, r->err);
+  r->record = 0;
+  r->fresh = 1;
+  if (st == MO_OK) st = mo_cycle_map(r, s->c, s->k0, s->yz, s->bz);
+  s->evals++;
+  if (st == MO_OK && sens) st = d->stepper->ops->sens_get(d->stepper, s->M, r->err);
+  if (st != MO_OK) return st;
+  memcpy(s->phi, d->y, (size_t)s->n * sizeof *s->phi);
+  if (d->stats.residual < s->best_res) {
+    s->best_res = d->stats.residual;
+    memcpy(s->best_u, u, (size_t)s->n * sizeof *u);
+    memcpy(s->best_phi, s->phi, (size_t)s->n * sizeof *s->phi);
+    memcpy(s->best_b, d->branch, (size_t)m->nact * sizeof *s->best_b);
+    memcpy(s->best_yz, s->yz, (size_t)s->n * sizeof *s->yz);
+    memcpy(s->best_bz, s->bz, (size_t)m->nact * sizeof *s->bz);
+  }
+  return MO_OK;
+}
+
+/* Leave the data at phase 0 of the best evaluation (a state on its
+ * trajectory), for the recorded cycle or for cycling on. */
+static void restore_best(shoot *s) {
+  mo_data *d = s->r->d;
+  if (!isfinite(s->best_res)) return;
+  memcpy(d->y, s->best_yz, (size_t)s->n * sizeof *d->y);
+  memcpy(d->branch, s->best_bz, (size_t)s->r->m->nact * sizeof *d->branch);
+}
+
+/* Why shooting gave up, into d->periodic_note (fmt has one %s: what). */
+static void note(mo_data *d, const char *fmt, const char *what) {
+  char w[160];
+  snprintf(w, sizeof w, "%.159s", what);
+  snprintf(d->periodic_note, sizeof d->periodic_note, fmt, w);
+}
+
+/* ---- dense Newton with the monodromy from sensitivities ----------------------------- */
+
+/* The Newton step (M - I) step = -(Phi(u) - u). */
+static int newton_step(shoot *s) {
+  int n = s->n;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) s->A[i * n + j] = s->M[(size_t)j * n + i] - (i == j ? 1.0 : 0.0);
+    s->step[i] = -(s->phi[i] - s->u[i]);
+  }
+  gsl_matrix_view A = gsl_matrix_view_array(s->A, (size_t)n, (size_t)n);
+  gsl_vector_view b = gsl_vector_view_array(s->step, (size_t)n);
+  gsl_permutation *p = gsl_permutation_alloc((size_t)n);
+  gsl_vector *x = gsl_vector_alloc((size_t)n);
+  int signum, ok = p && x && gsl_linalg_LU_decomp(&A.matrix, p, &signum) == 0 &&
+                       gsl_linalg_LU_solve(&A.matrix, p, &b.vector, x) == 0;
+  for (int i = 0; ok && i < n; ++i) {
+    s->step[i] = gsl_vector_get(x, (size_t)i);
+    ok = isfinite(s->step[i]);
+  }
+  gsl_permutation_free(p);
+  gsl_vector_free(x);
+  return ok ? 0 : -1;
+}
+
+/* Newton iterations; 1 when converged, 0 when Newton gave up (note says
+ * why), <0 a fatal status. */
+static int dense_newton(shoot *s) {
+  mo_cycle *r = s->r;
+  mo_data *d = r->d;
+  const mo_model *m = r->m;
+  int st = evaluate(s, s->u, 1);
+  if (st != MO_OK) {
+    if (!recoverable(st)) return -st;
+    note(d, "shooting: the first evaluation failed (%s); cycling instead", r->err->msg);
+    return 0;
+  }
+  for (int it = 0; it < MO_SHOOT_MAX_ITERS; ++it) {
+    if (d->stats.residual < m->set.periodic_tol) return 1;
+    d->stats.newton_iters++;
+    if (newton_step(s) != 0) {
+      note(d, "shooting: %s; cycling from the best state", "the Newton matrix M - I is singular");
+      return 0;
+    }
+    double res0 = d->stats.residual, lambda = 1.0;
+    double *u0 = s->best_u; /* the evaluation the step was taken from is the best so far */
+    int accepted = 0;
+    for (int bt = 0; bt <= MO_SHOOT_BACKTRACKS && !accepted; ++bt, lambda *= 0.5) {
+      for (int i = 0; i < s->n; ++i) s->u[i] = u0[i] + lambda * s->step[i];
+      st = evaluate(s, s->u, 1);
+      if (st != MO_OK && !recoverable(st)) return -st;
+      accepted = st == MO_OK && d->stats.residual < res0;
+      /* the accepted evaluation is now the best one and its M is current */
+    }
+    if (!accepted) {
+      note(d, "shooting: %s; cycling from the best state", "a Newton step did not lower the residual (the snap sequence may change near the periodic state)");
+      return 0;
+    }
+  }
+  if (d->stats.residual < m->set.periodic_tol) return 1;
+  note(d, "shooting: %s; cycling from the best state", "no convergence in the Newton iteration limit");
+  return 0;
+}
+
+/* ---- Newton-Krylov (KINSOL) --------------------------------------------------------- */
+
+typedef struct nk {
+  shoot *s;
+  int fatal;          /* a status that must end the run */
+  SUNMatrix J;        /* the ODE's Jacobian for the preconditioner */
+  SUNLinearSolver LS; /* its direct solver */
+  N_Vector w;         /* scratch */
+  int have_prec;      /* J factored */
+} nk;
+
+static int nk_func(N_Vector uv, N_Vector fv, void *ud) {
+  nk *k = ud;
+  shoot *s = k->s;
+  const double *u = N_VGetArrayPointer(uv);
+  double *f = N_VGetArrayPointer(fv);
+  int st = evaluate(s, u, 0);
+  if (st != MO_OK) {
+    if (!recoverable(st)) k->fatal = st;
+    return k->fatal ? -1 : 1; /* recoverable: KINSOL's line search backs off */
+  }
+  for (int i = 0; i < s->n; ++i) f[i] = s->phi[i] - u[i];
+  return 0;
+}
+
+/* J at (t0, u): the slopes of a right-hand side there, assembled and factored. */
+static int nk_psetup(N_Vector uv, N_Vector uscale, N_Vector fv, N_Vector fscale, void *ud) {
+  (void)uscale;
+  (void)fv;
+  (void)fscale;
+  nk *k = ud;
+  shoot *s = k->s;
+  mo_data *d = s->r->d;
+  double t0 = s->c * s->r->T;
+  mo_system_segment(s->r->m, d, t0, t0 + (s->r->m->ncorner > 1 ? s->r->m->corner[1] : s->r->T));
+  const double *u = N_VGetArrayPointer(uv);
+  k->have_prec = mo_system_rhs(s->r->m, d, t0, u, d->ydot) == 0 && mo_sun_assemble(d, t0, u, k->J) == 0 &&
+                 SUNLinSolSetup(k->LS, k->J) == SUNLS_SUCCESS;
+  return 0;
+}
+
+/* z = (T J)^-1 r - r, or -r without a factored J. */
+static int nk_psolve(N_Vector uv, N_Vector uscale, N_Vector fv, N_Vector fscale, N_Vector v, void *ud) {
+  (void)uv;
+  (void)uscale;
+  (void)fv;
+  (void)fscale;
+  nk *k = ud;
+  shoot *s = k->s;
+  double *z = N_VGetArrayPointer(v), *w = N_VGetArrayPointer(k->w);
+  if (k->have_prec && SUNLinSolSolve(k->LS, k->J, k->w, v, 0.0) == SUNLS_SUCCESS) {
+    for (int i = 0; i < s->n; ++i) z[i] = w[i] / s->r->T - z[i];
+    return 0;
+  }
+  for (int i = 0; i < s->n; ++i) z[i] = -z[i];
+  return 0;
+}
+
+static int kin_setup(void *kmem, nk *k, N_Vector u, N_Vector scale, SUNLinearSolver *gmres) {
+  shoot *s = k->s;
+  const mo_model *m = s->r->m;
+  mo_data *d = s->r->d;
+  *gmres = SUNLinSol_SPGMR(u, SUN_PREC_RIGHT, MO_NK_KRYLOV_DIM, d->sunctx);
+  if (!*gmres) return -1;
+  int ok = KINSetErrHandlerFn(kmem, mo_sun_errh, d) == KIN_SUCCESS && KINInit(kmem, nk_func, u) == KIN_SUCCESS &&
+           KINSetUserData(kmem, k) == KIN_SUCCESS &&
+           KINSetLinearSolver(kmem, *gmres, NULL) == KINLS_SUCCESS &&
+           KINSetPreconditioner(kmem, nk_psetup, nk_psolve) == KINLS_SUCCESS &&
+           KINSetFuncNormTol(kmem, MO_NK_FTOL_FRACTION * m->set.periodic_tol) == KIN_SUCCESS &&
+           KINSetScaledStepTol(kmem, 1e-12) == KIN_SUCCESS && KINSetNumMaxIters(kmem, MO_NK_MAX_ITERS) == KIN_SUCCESS &&
+           KINSetMaxSetupCalls(kmem, 1) == KIN_SUCCESS &&
+           KINSetMaxNewtonStep(kmem, MO_NK_MAX_STEP * sqrt((double)s->n)) == KIN_SUCCESS &&
+           KINSetPrintLevel(kmem, 0) == KIN_SUCCESS;
+  if (ok) SUNLinSol_SPGMRSetMaxRestarts(*gmres, 2);
+  double *sc = N_VGetArrayPointer(scale);
+  for (int i = 0; i < s->n; ++i) sc[i] = 1.0 / (m->act[m->dyn_act[i]].vscale * mo_system_scale(m, i));
+  return ok ? 0 : -1;
+}
+
+/* KINSOL from s->u; 1 when it reports convergence (or the start is
+ * periodic already), 0 when it gave up (note says why), <0 a fatal status. */
+static int krylov_newton(shoot *s) {
+  mo_cycle *r = s->r;
+  mo_data *d = r->d;
+  int st0 = evaluate(s, s->u, 0);
+  if (st0 != MO_OK && !recoverable(st0)) return -st0;
+  if (st0 == MO_OK && d->stats.residual < r->m->set.periodic_tol) return 1;
+  nk k = {s, 0, NULL, NULL, NULL, 0};
+  N_Vector u = N_VNew_Serial(s->n, d->sunctx), scale = N_VNew_Serial(s->n, d->sunctx);
+  k.w = N_VNew_Serial(s->n, d->sunctx);
+  void *kmem = KINCreate(d->sunctx);
+  SUNLinearSolver gmres = NULL;
+  int out = 0;
+  if (!u || !scale || !k.w || !kmem ||
+      mo_sun_linear_solver(d, u, s->n, r->m->set.use_band, &k.J, &k.LS, r->err) != MO_OK) {
+    note(d, "shooting: %s; cycling instead", "Newton-Krylov could not be set up");
+  } else {
+    memcpy(N_VGetArrayPointer(u), s->u, (size_t)s->n * sizeof *s->u);
+    if (kin_setup(kmem, &k, u, scale, &gmres) != 0) {
+      note(d, "shooting: %s; cycling instead", "KINSOL could not be set up");
+    } else {
+      int flag = KINSol(kmem, u, KIN_LINESEARCH, scale, scale);
+      long nni = 0;
+      if (KINGetNumNonlinSolvIters(kmem, &nni) == KIN_SUCCESS) d->stats.newton_iters += (int)nni;
+      if (k.fatal) out = -k.fatal;
+      else if (flag == KIN_SUCCESS || flag == KIN_STEP_LT_STPTOL) out = 1;
+      else { char why[64]; snprintf(why, sizeof why, "KINSOL flag %d after %ld iterations", flag, nni); note(d, "shooting: Newton-Krylov stopped (%s); cycling from the best state", why); }
+      memcpy(s->u, N_VGetArrayPointer(u), (size_t)s->n * sizeof *s->u);
+    }
+  }
+  if (kmem) KINFree(&kmem);
+  if (gmres) SUNLinSolFree(gmres);
+  if (k.LS) SUNLinSolFree(k.LS);
+  if (k.J) SUNMatDestroy(k.J);
+  if (u) N_VDestroy(u);
+  if (scale) N_VDestroy(scale);
+  if (k.w) N_VDestroy(k.w);
+  return out;
+}
+
+/* ---- the strategies ------------------------------------------------------------------ */
+
+/* The corner that ends the longest stretch over which every source is
+ * constant (a hold or a rest): there the network is closest to rest, the
+ * cycle map is smoothest, and Newton's linear model holds farthest. */
+static int settle_corner(const mo_model *m) {
+  int best = 0;
+  double best_len = 0.0;
+  for (int j = 0; j < m->ncorner; ++j) {
+    double ta = m->corner[j], tb = j + 1 < m->ncorner ? m->corner[j + 1] : m->period, mid = 0.5 * (ta + tb);
+    int flat = 1;
+    for (int s = 0; s < m->nsrc && flat; ++s) flat = mo_waveform_slope(m->wf[s], mid) == 0.0;
+    if (flat && tb - ta > best_len) {
+      best_len = tb - ta;
+      best = (j + 1) % m->ncorner;
+    }
+  }
+  return best;
+}
+
+/* ---- the settled start ------------------------------------------------------------ */
+
+/* Gauss-Seidel sweeps for the settled pressures, and their tolerance
+ * relative to the largest source pressure. */
+#define MO_SETTLE_SWEEPS 500
+#define MO_SETTLE_TOL 1e-10
+
+/* Steady node pressures with the sources held at their values at t:
+ * every edge's flow vanishes (one source: all equal its pressure; more:
+ * the conductance-weighted balance), by Gauss-Seidel on p_dyn. */
+static void settle_pressures(const mo_model *m, mo_data *d, double t, double *p) {
+  double pmax = 0.0, pmean = 0.0;
+  for (int s = 0; s < m->nsrc; ++s) {
+    d->p_src[s] = mo_waveform_eval(m->wf[s], t);
+    if (fabs(d->p_src[s]) > pmax) pmax = fabs(d->p_src[s]);
+    pmean += d->p_src[s] / m->nsrc;
+  }
+  for (int i = 0; i < m->ndyn; ++i) p[i] = pmean;
+  double dp = 0.01 * (pmax > 0.0 ? pmax : 1.0);
+  for (int sweep = 0; sweep < MO_SETTLE_SWEEPS; ++sweep) {
+    double change = 0.0;
+    for (int i = 0; i < m->ndyn; ++i) d->ydot[i] = d->ytmp[i] = 0.0;
+    for (int e = 0; e < m->nedge; ++e) {
+      const mo_edge *ed = &m->edge[e];
+      double g;
+      mo_flow(&ed->law, dp, &g);
+      double pa = ed->a.dyn >= 0 ? p[ed->a.dyn] : d->p_src[ed->a.src];
+      double pb = ed->b.dyn >= 0 ? p[ed->b.dyn] : d->p_src[ed->b.src];
+      if (ed->a.dyn >= 0) { d->ydot[ed->a.dyn] += g * pb; d->ytmp[ed->a.dyn] += g; }
+      if (ed->b.dyn >= 0) { d->ydot[ed->b.dyn] += g * pa; d->ytmp[ed->b.dyn] += g; }
+    }
+    for (int i = 0; i < m->ndyn; ++i) {
+      if (!(d->ytmp[i] > 0.0)) continue;
+      double q = d->ydot[i] / d->ytmp[i];
+      if (fabs(q - p[i]) > change) change = fabs(q - p[i]);
+      p[i] = q;
+    }
+    if (change <= MO_SETTLE_TOL * (pmax > 0.0 ? pmax : 1.0)) break;
+  }
+}
+
+/* The branch an actuator is on at pressure P after the pressure came up
+ * (dir > 0: snapping up from the lowest branch) or down (from the top). */
+static int settled_branch(const mo_curve *c, double P, int dir) {
+  int b = dir > 0 ? 0 : c->nbranch - 1;
+  for (int k = 0; k < c->nbranch; ++k) {
+    if (dir > 0 && P > c->branch[b].p_hi && b + 1 < c->nbranch) b = mo_curve_snap_target(c, b, P, +1);
+    else if (dir < 0 && P < c->branch[b].p_lo && b > 0) b = mo_curve_snap_target(c, b, P, -1);
+    if (b < 0) return dir > 0 ? c->nbranch - 1 : 0;
+  }
+  return b;
+}
+
+/* The state at the section if the network had settled there: every
+ * actuator at the steady pressure, on the branch the last ramp left it
+ * on.  Cheap, and near the periodic state when the hold is long; then
+ * Newton starts inside its basin. */
+static void settled_guess(const mo_cycle *r, int k0) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  double t = m->corner[k0];
+  int jprev = (k0 + m->ncorner - 1) % m->ncorner;
+  double ta = m->corner[jprev], tb = jprev + 1 < m->ncorner ? m->corner[jprev + 1] : m->period;
+  int dir = m->nsrc > 0 && mo_waveform_slope(m->wf[0], 0.5 * (ta + tb)) < 0.0 ? -1 : +1;
+  double *p = d->p_dyn;
+  settle_pressures(m, d, t, p);
+  for (int i = 0; i < m->ndyn; ++i) {
+    int a = m->dyn_act[i];
+    const mo_curve *c = m->act[a].curve;
+    d->ydot[i] = mo_curve_volume_on_branch(c, d->acc_p[a], settled_branch(c, p[i], dir), p[i]);
+  }
+  for (int k = 0; k < m->npc; ++k) {
+    int a = m->pc_act[k];
+    d->branch[a] = settled_branch(m->act[a].curve, d->p_src[m->act[a].src], dir);
+  }
+  mo_system_state(m, d, d->ydot, d->y);
+}
+
+/* The recorded cycle c from phase 0 of the best evaluation. */
+static int record_best(shoot *s, int c) {
+  mo_cycle *r = s->r;
+  restore_best(s);
+  r->record = 1;
+  r->fresh = 1;
+  int st = mo_cycle_run(r, c);
+  if (st == MO_OK && !r->d->stats.converged)
+    note(r->d, "shooting: %s; cycling on", "the recorded cycle from the Newton solution was not converged");
+  return st;
+}
+
+/* Shoot from the settled guess, or from the current state at the start of
+ * cycle *c integrated to the section; iterate there, record the cycle
+ * after; cycle on from the best state when shooting fails. */
+static int shoot_from(mo_cycle *r, int *c, int settled) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  int dense = m->ndyn <= MO_SHOOT_DENSE_MAX && d->stepper->ops->sens_seed != NULL;
+  int k0 = settle_corner(m);
+  r->fresh = 1;
+  int st = MO_OK;
+  if (settled) settled_guess(r, k0);
+  else if (k0 > 0) st = mo_cycle_span(r, *c * r->T, 0, k0, NULL, NULL);
+  shoot s;
+  if (st != MO_OK || (st = shoot_make(&s, r, *c, k0, dense)) != MO_OK) return st;
+  int got = dense ? dense_newton(&s) : krylov_newton(&s);
+  if (dense) d->stepper->ops->sens_off(d->stepper);
+  if (got < 0) {
+    shoot_free(&s);
+    return -got;
+  }
+  *c += 1;
+  int recorded = 0;
+  st = MO_OK;
+  if (got == 1) {
+    st = record_best(&s, (*c)++);
+    recorded = st == MO_OK && d->stats.converged;
+    if (st != MO_OK && recoverable(st)) st = MO_OK;
+  }
+  d->stats.periodic_used = recorded ? MO_USED_SHOOT : MO_USED_FALLBACK;
+  if (!recorded && st == MO_OK) {
+    restore_best(&s);
+    r->fresh = 1;
+    contraction k = {INFINITY, 0.0};
+    st = cycle_from(r, c, 0, &k);
+  }
+  shoot_free(&s);
+  return st;
+}
+
+/* Plain-cycle equivalents of wall time that dense shooting is expected to
+ * take (auto uses no other shooting: see periodic.h). */
+static double shooting_cost(const mo_cycle *r) {
+  return 2.0 + MO_SHOOT_EXPECTED_EVALS * (1.0 + MO_SENS_COLUMN_COST * r->m->ndyn);
+}
+
+/* Cycles still needed from residuals r1 then r2 at contraction r2 / r1. */
+static double cycles_needed(double r1, double r2, double tol) {
+  if (!(r2 > tol)) return 1.0;
+  if (!(r1 > 0.0) || !(r2 < r1)) return INFINITY;
+  return ceil(log(tol / r2) / log(r2 / r1)) + 1.0;
+}
+
+/* Cycle while the residual shrinks; shoot (densely) once, in the
+ * asymptotic regime, it has shrunk by less than MO_AUTO_STALL per cycle
+ * twice in a row and cycling is then predicted to cost more than
+ * MO_AUTO_GAIN times shooting. */
+static int auto_from(mo_cycle *r, int *c) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  int dense = m->ndyn <= MO_SHOOT_DENSE_MAX && d->stepper->ops->sens_seed != NULL;
+  contraction k = {INFINITY, 0.0};
+  double prev_ratio = 0.0;
+  for (int j = 0; *c < m->set.max_cycles - 1; ++j) {
+    r->record = 0;
+    int st = mo_cycle_run(r, (*c)++);
+    r->fresh = 0;
+    if (st != MO_OK) return st;
+    double prev = k.prev, res = d->stats.residual, ratio = res / prev;
+    if (cycling_converged(d, &k, res, m->set.periodic_tol)) return cycle_from(r, c, 1, &k);
+    int stalled = j >= MO_AUTO_PROBE_CYCLES - 1 && res < MO_AUTO_ASYMPTOTIC && ratio > MO_AUTO_STALL &&
+                  prev_ratio > MO_AUTO_STALL;
+    if (dense && stalled && cycles_needed(prev, res, m->set.periodic_tol) > MO_AUTO_GAIN * shooting_cost(r))
+      return shoot_from(r, c, 0);
+    prev_ratio = ratio;
+  }
+  return cycle_from(r, c, 0, &k);
+}
+
+int mo_periodic_solve(mo_cycle *r) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  int c = 0;
+  d->periodic_note[0] = '\0';
+  d->stats.periodic_used = MO_USED_CYCLE;
+  r->fresh = 0;
+  contraction k = {INFINITY, 0.0};
+  if (m->ndyn == 0 || m->set.periodic == MO_PERIODIC_CYCLE) return cycle_from(r, &c, 0, &k);
+  if (m->set.periodic == MO_PERIODIC_SHOOT) return shoot_from(r, &c, m->set.shoot_settled);
+  return auto_from(r, &c);
+}

@@ -1,0 +1,98 @@
+/*
+ * engine/periodic.h: the periodic steady state, by cycling or by shooting.
+ *
+ * Cycling ("periodic": "cycle"): whole cycles from the current state until
+ * one has a periodic residual below periodic_tol (engine/cycle.h), then
+ * one more, recorded.
+ *
+ * Shooting ("shoot"): Newton's method on F(u) = Phi(u) - u, where Phi maps
+ * the dynamic state u at the cycle start t0 to the state one period later
+ * (the pressure-controlled actuators start every evaluation on the
+ * branches they had at t0).  The Newton matrix is M - I with the monodromy
+ * M = dPhi/du from CVODES forward sensitivities (one integration over T
+ * with ndyn sensitivity columns), for CVODE methods and ndyn <=
+ * MO_SHOOT_DENSE_MAX; otherwise Newton-Krylov (KINSOL, GMRES, J v by a
+ * difference quotient of Phi, preconditioned with (T J)^-1 - I, J the
+ * ODE's Jacobian at u, which inverts M - I = e^{T J} - I mode by mode to
+ * first order).  A Newton step is accepted when it lowers the residual,
+ * halved up to MO_SHOOT_BACKTRACKS times otherwise; when Newton fails
+ * (no decrease, an integration that fails from the trial state, or
+ * MO_SHOOT_MAX_ITERS iterations), cycling continues from the end state of
+ * the best evaluation and the run says so (d->periodic_note).  The cycle
+ * map is only piecewise smooth: a step that changes which actuators snap
+ * makes the residual jump, which the acceptance test catches.  Whatever
+ * the method, the run is converged only when its recorded cycle's own
+ * residual is below periodic_tol.
+ *
+ * Start.  Shooting starts from the trajectory of the scene's initial
+ * state, integrated to the section (the corner that ends the longest
+ * hold, where the network is nearest rest and the cycle map smoothest),
+ * so that it converges to the periodic state that cycling from the
+ * initial state reaches.  With "shoot_start": "settled" it starts from
+ * the settled state at the section instead (every actuator at the steady
+ * pressure on the branch the last ramp left it on): cheaper (the Fig. 4
+ * array in 4 cycle-equivalents instead of 6.6), but a network with more
+ * than one periodic state may settle into another one (problems/
+ * stiff-chain.json does: its last actuator snaps 1 s later).
+ *
+ * Auto ("auto", the default): cycle, and keep cycling while the residual
+ * shrinks; after at least MO_AUTO_PROBE_CYCLES cycles, once the residual is
+ * below MO_AUTO_ASYMPTOTIC and has shrunk by less than a factor
+ * MO_AUTO_STALL twice in a row and the cycles still
+ * needed at that rate exceed MO_AUTO_GAIN times shooting's predicted cost
+ * (plain-cycle equivalents of wall time), shoot (densely, from the
+ * trajectory).  The early cycles from rest are often not monotone (the
+ * Fig. 4 array: 0.63, 0.43, 0.60, 0.26, 0.05, ...), so no prediction is
+ * made from them alone.  Auto never uses Newton-Krylov: on chains of
+ * snapping actuators its line search stalls at the integrator's noise
+ * floor (a 128-actuator chain: KINSOL stopped after 2 iterations, and
+ * the fallback took 8x the cycling's wall time), so it stays an explicit
+ * choice.
+ *
+ * Work is counted in cycle-equivalents: time integrated / T
+ * (d->stats.integrated_s), whatever the integration carries.
+ */
+#ifndef MORPHO_ENGINE_PERIODIC_H
+#define MORPHO_ENGINE_PERIODIC_H
+
+#include "engine/cycle.h"
+
+/** Periodic-state methods ("simulate.periodic"). */
+typedef enum mo_periodic {
+  MO_PERIODIC_CYCLE = 0,
+  MO_PERIODIC_SHOOT,
+  MO_PERIODIC_AUTO
+} mo_periodic;
+
+/** What a run used (d->stats.periodic_used). */
+typedef enum mo_periodic_used {
+  MO_USED_CYCLE = 0,   /**< cycling only */
+  MO_USED_SHOOT,       /**< shooting converged */
+  MO_USED_FALLBACK     /**< shooting failed; cycling from its best state */
+} mo_periodic_used;
+
+/** Largest dynamic state shot with the full monodromy (sensitivities). */
+#define MO_SHOOT_DENSE_MAX 16
+/** Newton iterations before shooting gives up. */
+#define MO_SHOOT_MAX_ITERS 8
+/** Halvings of a Newton step that does not lower the residual. */
+#define MO_SHOOT_BACKTRACKS 2
+/** Cycles auto runs before it considers shooting. */
+#define MO_AUTO_PROBE_CYCLES 4
+/** Residual below which the cycles are in their asymptotic (linear) regime. */
+#define MO_AUTO_ASYMPTOTIC 0.1
+/** Auto considers shooting only when the residual shrinks by less than this per cycle. */
+#define MO_AUTO_STALL 0.5
+/** Auto shoots only when cycling is predicted to cost this many times more. */
+#define MO_AUTO_GAIN 3.0
+
+/** Find the periodic state from the initial state and record its cycle. */
+int mo_periodic_solve(mo_cycle *r);
+
+/** Name of a periodic method ("cycle", "shoot", "auto"). */
+const char *mo_periodic_name(int periodic);
+
+/** Parse a periodic method name; -1 if unknown. */
+int mo_periodic_parse(const char *name);
+
+#endif

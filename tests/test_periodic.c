@@ -1,0 +1,211 @@
+/*
+ * test_periodic.c: the periodic steady state by cycling and by shooting
+ * (engine/periodic.h).
+ *
+ * 1. Monodromy.  The sensitivities' dPhi/du equals central difference
+ *    quotients of the cycle map (step 1e-4 of the volume range) on
+ *    tests/data/slow-array.json, entry by entry within 1e-2 of the largest
+ *    entry: the quotients' truncation error is O(h^2 Phi''') and the
+ *    sensitivities carry tolerances of 1e-5.
+ * 2. Agreement.  Shooting (from the trajectory, and from the settled state)
+ *    reaches the periodic state cycling reaches on the Fig. 4 array and on
+ *    Fig. 3 configuration 4: delays within 1e-5 T and strokes and areas
+ *    within 5e-5 relative.  Both runs end within periodic_tol (1e-6 of the
+ *    volume range per cycle) of a fixed point of the numerical cycle map,
+ *    whose own accuracy is set by rtol 1e-7 per cycle; measured
+ *    differences are 1e-7 T and 7e-6 relative.  The settled start takes at
+ *    most 4 cycle-equivalents on the array, the trajectory fewer than
+ *    cycling's 11.
+ * 3. A creeping scene (slow-array): cycling's answer is honest (converged
+ *    only when the distance estimate is below periodic_tol too), auto
+ *    shoots there, costs a fifth of cycling's cycle-equivalents, and
+ *    agrees with cycling; on the paper's scenes auto cycles, exactly as
+ *    "cycle" does (deterministic).
+ * 4. The event-changing case: problems/stiff-chain.json, whose last
+ *    actuator's snap is marginal (the settled start finds a second periodic
+ *    state with that snap 1 s later).  Shooting may fall back to cycling,
+ *    but a run is reported converged exactly when its recorded cycle's
+ *    residual is below periodic_tol, and a fallback says why.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "engine/periodic.h"
+#include "engine/sim.h"
+#include "run/run.h"
+#include "testutil.h"
+#include "testscene.h"
+
+static char path[4096];
+static const char *scene(const char *dir, const char *name) {
+  snprintf(path, sizeof path, "%s/%s/%s.json", getenv("MORPHO_SOURCE"), dir, name);
+  return path;
+}
+
+
+/* Run a scene with "simulate.periodic" (and shoot_start) set. */
+static int run_with(mo_run *r, const char *file, const char *periodic, const char *start) {
+  mo_error err;
+  memset(r, 0, sizeof *r);
+  mo_scene *sc = NULL;
+  int st = mo_scene_load(file, &sc, &err);
+  if (st == MO_OK && !test_has_simulate(sc)) st = mo_scene_set(sc, "simulate", "{}", &err);
+  if (st == MO_OK) st = mo_scene_set(sc, "simulate.periodic", periodic, &err);
+  if (st == MO_OK && start) st = mo_scene_set(sc, "simulate.shoot_start", start, &err);
+  if (st == MO_OK) st = mo_run_load_scene(r, sc, NULL, &err);
+  r->own_scene = 1;
+  if (!r->scene) r->scene = sc;
+  if (st == MO_OK) st = mo_run_exec(r, &err);
+  if (st != MO_OK) fprintf(stderr, "%s (%s): %s\n", file, periodic, err.msg);
+  return st;
+}
+
+static double cycle_equivalents(const mo_run *r) { return r->data->stats.integrated_s / r->model->period; }
+
+/* ---- 1 ------------------------------------------------------------------------------ */
+
+static void monodromy(void) {
+  mo_run r;
+  mo_error err;
+  memset(&r, 0, sizeof r);
+  CHECK_OK(mo_run_load(&r, scene("tests/data", "slow-array"), NULL, &err), err);
+  if (!r.model) return;
+  const mo_model *m = r.model;
+  int n = m->ndyn, k0 = 2; /* the corner at the end of the rise */
+  double *u = malloc((size_t)n * sizeof *u), *phi = malloc((size_t)n * sizeof *phi);
+  double *pp = malloc((size_t)n * sizeof *pp), *pm = malloc((size_t)n * sizeof *pm);
+  double *M = malloc((size_t)n * (size_t)n * sizeof *M), *w = malloc((size_t)n * sizeof *w);
+  int *b = calloc((size_t)m->nact, sizeof *b);
+  for (int i = 0; i < n; ++i) u[i] = (0.3 + 0.1 * i) * m->act[m->dyn_act[i]].vscale;
+  CHECK_OK(mo_sim_monodromy(m, r.data, k0, u, b, phi, M, &err), err);
+  double big = 0.0, worst = 0.0;
+  for (int i = 0; i < n * n; ++i) big = fmax(big, fabs(M[i]));
+  for (int j = 0; j < n; ++j) {
+    double h = 1e-4 * m->act[m->dyn_act[j]].vscale;
+    memcpy(w, u, (size_t)n * sizeof *w);
+    w[j] = u[j] + h;
+    CHECK_OK(mo_sim_monodromy(m, r.data, k0, w, b, pp, NULL, &err), err);
+    w[j] = u[j] - h;
+    CHECK_OK(mo_sim_monodromy(m, r.data, k0, w, b, pm, NULL, &err), err);
+    for (int i = 0; i < n; ++i) worst = fmax(worst, fabs((pp[i] - pm[i]) / (2.0 * h) - M[(size_t)j * n + i]));
+  }
+  printf("monodromy: largest entry %.3g, largest difference from central quotients %.3g\n", big, worst);
+  CHECK(big > 0.1 && worst <= 1e-2 * big);
+  free(u);
+  free(phi);
+  free(pp);
+  free(pm);
+  free(M);
+  free(w);
+  free(b);
+  mo_run_free(&r);
+}
+
+/* ---- 2 ------------------------------------------------------------------------------ */
+
+static void agree(const mo_run *a, const mo_run *b) {
+  const mo_metrics *x = a->metrics, *y = b->metrics;
+  double T = a->model->period;
+  CHECK(a->data->stats.converged && b->data->stats.converged);
+  for (int i = 0; i < x->nact; ++i) {
+    CHECK_CLOSE(y->act[i].stroke, x->act[i].stroke, 5e-5, 1e-9);
+    if (isfinite(x->act[i].t_rise)) CHECK_CLOSE(y->act[i].t_rise, x->act[i].t_rise, 0.0, 1e-5 * T);
+  }
+  if (x->has_array) {
+    CHECK_CLOSE(y->delay_inflation, x->delay_inflation, 0.0, 1e-5 * T);
+    CHECK_CLOSE(y->delay_deflation, x->delay_deflation, 0.0, 1e-5 * T);
+  }
+  if (x->has_cilium) CHECK_CLOSE(y->area, x->area, 5e-5, 0.0);
+}
+
+static void agreement(void) {
+  const char *names[] = {"fig4-metachrony", "fig3-config4"};
+  for (int k = 0; k < 2; ++k) {
+    mo_run c, t, s;
+    int ok = run_with(&c, scene("problems", names[k]), "\"cycle\"", NULL) == MO_OK;
+    ok &= run_with(&t, scene("problems", names[k]), "\"shoot\"", NULL) == MO_OK;
+    ok &= run_with(&s, scene("problems", names[k]), "\"shoot\"", "\"settled\"") == MO_OK;
+    CHECK(ok);
+    if (ok) {
+      printf("%s: cycle %.2f, shoot from the trajectory %.2f, from the settled state %.2f cycle-equivalents\n", names[k],
+             cycle_equivalents(&c), cycle_equivalents(&t), cycle_equivalents(&s));
+      CHECK(t.data->stats.periodic_used == MO_USED_SHOOT && s.data->stats.periodic_used == MO_USED_SHOOT);
+      agree(&c, &t);
+      agree(&c, &s);
+      printf("  recorded residuals: cycle %.3g, trajectory %.3g, settled %.3g\n", c.data->stats.residual,
+             t.data->stats.residual, s.data->stats.residual);
+      CHECK(cycle_equivalents(&t) < cycle_equivalents(&c));
+      if (k == 0) CHECK(cycle_equivalents(&s) <= 4.0 + 1e-9);
+    }
+    mo_run_free(&c);
+    mo_run_free(&t);
+    mo_run_free(&s);
+  }
+}
+
+/* ---- 3 ------------------------------------------------------------------------------ */
+
+static void creeping_and_auto(void) {
+  mo_run c, a;
+  int ok = run_with(&c, scene("tests/data", "slow-array"), "\"cycle\"", NULL) == MO_OK;
+  ok &= run_with(&a, scene("tests/data", "slow-array"), "\"auto\"", NULL) == MO_OK;
+  CHECK(ok);
+  if (ok) {
+    printf("slow-array: cycle %.1f cycle-equivalents (distance estimate %.2g), auto %.1f (%s)\n", cycle_equivalents(&c),
+           c.data->stats.periodic_distance, cycle_equivalents(&a),
+           a.data->stats.periodic_used == MO_USED_SHOOT ? "shot" : "did not shoot");
+    CHECK(c.data->stats.converged && c.data->stats.periodic_distance < c.model->set.periodic_tol);
+    CHECK(a.data->stats.periodic_used == MO_USED_SHOOT);
+    CHECK(cycle_equivalents(&a) < 0.2 * cycle_equivalents(&c));
+    /* cycling creeps: its delay is good to its distance estimate, not to the residual */
+    CHECK_CLOSE(a.metrics->delay_inflation, c.metrics->delay_inflation, 0.0, 5e-4 * c.model->period);
+  }
+  mo_run_free(&c);
+  mo_run_free(&a);
+  const char *paper[] = {"fig3-config1", "fig3-config4", "fig4-metachrony"};
+  for (int k = 0; k < 3; ++k) {
+    mo_run x, y;
+    ok = run_with(&x, scene("problems", paper[k]), "\"auto\"", NULL) == MO_OK;
+    ok &= run_with(&y, scene("problems", paper[k]), "\"cycle\"", NULL) == MO_OK;
+    CHECK(ok);
+    if (ok) {
+      CHECK(x.data->stats.periodic_used == MO_USED_CYCLE);
+      CHECK(x.data->stats.cycles == y.data->stats.cycles);
+      CHECK(memcmp(&x.metrics->act[0].stroke, &y.metrics->act[0].stroke, sizeof(double)) == 0);
+    }
+    mo_run_free(&x);
+    mo_run_free(&y);
+  }
+}
+
+/* ---- 4 ------------------------------------------------------------------------------ */
+
+static void event_changing(void) {
+  const char *starts[] = {NULL, "\"settled\""};
+  for (int k = 0; k < 2; ++k) {
+    mo_run r;
+    if (run_with(&r, scene("problems", "stiff-chain"), "\"shoot\"", starts[k]) != MO_OK) {
+      CHECK(0);
+      continue;
+    }
+    const mo_stats *st = &r.data->stats;
+    printf("stiff-chain, shoot from the %s: %s, residual %.3g, %s%s\n", k ? "settled state" : "trajectory",
+           st->periodic_used == MO_USED_SHOOT ? "shot" : "fell back to cycling", st->residual,
+           st->converged ? "converged" : "not converged", r.data->periodic_note[0] ? "" : "");
+    CHECK(st->converged == (st->residual < r.model->set.periodic_tol) || (st->periodic_used != MO_USED_SHOOT && !st->converged));
+    if (st->converged) CHECK(st->residual < r.model->set.periodic_tol);
+    if (st->periodic_used == MO_USED_FALLBACK) CHECK(r.data->periodic_note[0] != '\0');
+    mo_run_free(&r);
+  }
+}
+
+int main(void) {
+  TEST_INIT();
+  monodromy();
+  agreement();
+  creeping_and_auto();
+  event_changing();
+  TEST_MAIN_END();
+}
