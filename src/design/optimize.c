@@ -643,6 +643,16 @@ static json_t *optimum_json(const mo_problem *P, const mo_opt_result *R, int tim
   return o;
 }
 
+/* An actuator's (or actuator template's) curve file made absolute: it was relative to the scene. */
+static void absolute_curve(const mo_problem *P, json_t *act) {
+  json_t *cv = json_object_get(act, "curve");
+  if (!cv || !json_is_string(cv) || json_string_value(cv)[0] == '/') return;
+  const char *slash = strrchr(P->file, '/');
+  char rel[4096], abs[PATH_MAX];
+  snprintf(rel, sizeof rel, "%.*s/%s", slash ? (int)(slash - P->file) : 1, slash ? P->file : ".", json_string_value(cv));
+  if (realpath(rel, abs)) json_object_set_new(act, "curve", json_string(abs));
+}
+
 /* best-scene.json: the scene with the optimum substituted, its curve files
  * made absolute (they were relative to the original scene). */
 static int write_best_scene(const mo_problem *P, const mo_opt_result *R, const char *dir, mo_error *err) {
@@ -650,14 +660,12 @@ static int write_best_scene(const mo_problem *P, const mo_opt_result *R, const c
   const mo_task_result *B = &R->task[R->best];
   json_t *scene = mo_problem_scene_of(P, B->comb, B->x_best);
   if (!scene) return MO_OK;
-  json_t *acts = json_object_get(scene, "actuators");
-  for (size_t i = 0; i < json_array_size(acts); ++i) {
-    json_t *cv = json_object_get(json_array_get(acts, i), "curve");
-    if (!cv || !json_is_string(cv) || json_string_value(cv)[0] == '/') continue;
-    const char *slash = strrchr(P->file, '/');
-    char rel[4096], abs[PATH_MAX];
-    snprintf(rel, sizeof rel, "%.*s/%s", slash ? (int)(slash - P->file) : 1, slash ? P->file : ".", json_string_value(cv));
-    if (realpath(rel, abs)) json_object_set_new(json_array_get(acts, i), "curve", json_string(abs));
+  json_t *acts = json_object_get(scene, "actuators"), *pats = json_object_get(scene, "patterns");
+  for (size_t i = 0; i < json_array_size(acts); ++i) absolute_curve(P, json_array_get(acts, i));
+  for (size_t i = 0; i < json_array_size(pats); ++i) {
+    /* the actuator templates of patterns (load/pattern.h) */
+    static const char *const templates[] = {"actuator", "base", "tip"};
+    for (int k = 0; k < 3; ++k) absolute_curve(P, json_object_get(json_array_get(pats, i), templates[k]));
   }
   json_t *nm = json_object_get(scene, "name");
   char name[256], path[4096];

@@ -7,7 +7,14 @@
  * pressures against the curves, active edges (restrictors with a dynamic
  * end), reachability of every dynamic actuator from an imposed pressure,
  * root functions at the unstable regions of dynamic actuators' curves, the
- * cilium and array, and the resolved solver settings.
+ * cilium, array and carpet, and the resolved solver settings.
+ *
+ * Ids are looked up in a hash map (base/idmap.h) and reachability is a
+ * union-find, so compiling is linear in the size of the network (patterns
+ * make networks of up to MO_PATTERN_MAX_ELEMENTS actuators).  Every
+ * message about an element is at the element's origin (load/spec.h):
+ * "restrictors[3].from" for one written by hand, the template for one a
+ * pattern generated ("patterns[0].tube"), with its id in the text.
  */
 #include "engine/model.h"
 
@@ -18,6 +25,7 @@
 #include <string.h>
 
 #include "engine/steppers/method.h"
+#include "base/idmap.h"
 #include "base/suggest.h"
 #include "load/scene.h"
 
@@ -79,6 +87,8 @@ void mo_model_free(mo_model *m) {
   free(m->cilium.act);
   free(m->cilium.length);
   free(m->array.act);
+  free(m->carpet.base);
+  free(m->carpet.tip);
   for (int i = 0; i < m->nwarn; ++i) free(m->warn[i]);
   free(m->warn);
   free(m);
@@ -102,16 +112,12 @@ static int cmp_double(const void *a, const void *b) {
 }
 
 /* Node numbering: sources 0..nsrc-1, then actuators. */
-static int node_of(const mo_spec *s, const char *id) {
-  for (int i = 0; i < s->nsrc; ++i)
-    if (strcmp(s->src[i].id, id) == 0) return i;
-  for (int i = 0; i < s->nact; ++i)
-    if (strcmp(s->act[i].id, id) == 0) return s->nsrc + i;
-  return -1;
-}
-
 static const char *node_id(const mo_spec *s, int node) {
   return node < s->nsrc ? s->src[node].id : s->act[node - s->nsrc].id;
+}
+
+static const mo_spec_origin *node_origin(const mo_spec *s, int node) {
+  return node < s->nsrc ? &s->src[node].at : &s->act[node - s->nsrc].at;
 }
 
 #define SFAIL(path, key, ...) mo_spec_fail(s, err, MO_ESCENE, path, key, __VA_ARGS__)
@@ -131,9 +137,7 @@ static int compile_waveforms(const mo_spec *s, mo_model *m, mo_error *err) {
     int st = w->shape == MO_SHAPE_TRAPEZOID
                  ? mo_waveform_trapezoid(&w->trap, &m->wf[i], &e2)
                  : mo_waveform_points(w->npoints, w->pt, w->pp, w->delay, &m->wf[i], &e2);
-    char path[64];
-    snprintf(path, sizeof path, "sources[%d].waveform", i);
-    if (st != MO_OK) return SFAIL(path, 0, "%s", e2.msg);
+    if (st != MO_OK) return mo_spec_elem_fail(s, err, &s->src[i].at, "waveform", "%s", e2.msg);
     if (m->wf[i]->period > T) {
       T = m->wf[i]->period;
       longest = i;
@@ -141,13 +145,10 @@ static int compile_waveforms(const mo_spec *s, mo_model *m, mo_error *err) {
   }
   for (int i = 0; i < s->nsrc; ++i) {
     double r = T / m->wf[i]->period;
-    if (fabs(r - nearbyint(r)) > 1e-9 * r) {
-      char path[64];
-      snprintf(path, sizeof path, "sources[%d].waveform", i);
-      return SFAIL(path, 0,
-                   "period %g s does not divide the scene period %g s (of source '%s'), expected periods that divide the longest one",
-                   m->wf[i]->period, T, s->src[longest].id);
-    }
+    if (fabs(r - nearbyint(r)) > 1e-9 * r)
+      return mo_spec_elem_fail(s, err, &s->src[i].at, "waveform",
+                               "period %g s does not divide the scene period %g s (of source '%s'), expected periods that divide the longest one",
+                               m->wf[i]->period, T, s->src[longest].id);
   }
   m->period = T;
   /* corners of all sources over one scene period, merged */
@@ -201,48 +202,108 @@ static int compile_roots(mo_model *m, mo_error *err) {
   return MO_OK;
 }
 
-static int compile_kinematics(const mo_spec *s, mo_model *m, mo_error *err) {
+/* The actuator id at path of a kinematic block: known, with a curvature curve (use: what it is for). */
+static int kin_actuator(const mo_spec *s, const mo_model *m, const mo_idmap *nodes, const char *path, const char *id,
+                        const char *use, mo_error *err, int *a) {
+  int node = mo_idmap_get(nodes, id);
+  *a = node >= s->nsrc ? node - s->nsrc : -1;
+  if (*a < 0) return SFAIL(path, 0, "unknown actuator '%s', expected an actuator id", id);
+  if (!m->act[*a].curve->kappa)
+    return SFAIL(path, 0, "actuator '%s' has a curve without a kappa column, expected a curvature-volume curve%s", id, use);
+  return MO_OK;
+}
+
+static int compile_cilium(const mo_spec *s, mo_model *m, const mo_idmap *nodes, int *seen, mo_error *err) {
   const mo_spec_cilium *ci = &s->cilium;
-  if (ci->present) {
-    m->cilium.act = malloc((size_t)ci->nseg * sizeof *m->cilium.act);
-    m->cilium.length = malloc((size_t)ci->nseg * sizeof *m->cilium.length);
-    if (!m->cilium.act || !m->cilium.length) return mo_fail(err, MO_ENOMEM, "out of memory");
-    m->cilium.nseg = ci->nseg;
-    m->cilium.gap = ci->gap;
-    m->cilium.channel_height = ci->channel_height;
-    for (int i = 0; i < ci->nseg; ++i) {
-      char path[64];
-      snprintf(path, sizeof path, "cilium.segments[%d]", i);
-      int a = mo_model_actuator(m, ci->segments[i]);
-      if (a < 0) return SFAIL(path, 0, "unknown actuator '%s', expected an actuator id", ci->segments[i]);
-      for (int j = 0; j < i; ++j)
-        if (m->cilium.act[j] == a) return SFAIL(path, 0, "actuator '%s' is already segment %d, expected each actuator once", ci->segments[i], j);
-      if (!m->act[a].curve->kappa)
-        return SFAIL(path, 0, "actuator '%s' has a curve without a kappa column, expected a curvature-volume curve for a cilium segment", ci->segments[i]);
-      m->cilium.act[i] = a;
-      m->cilium.length[i] = ci->seg_length[i];
-    }
-  }
-  const mo_spec_array *ar = &s->array;
-  if (ar->present) {
-    m->array.act = malloc((size_t)ar->n * sizeof *m->array.act);
-    if (!m->array.act) return mo_fail(err, MO_ENOMEM, "out of memory");
-    m->array.n = ar->n;
-    m->array.spacing = ar->spacing;
-    m->array.segment_length = ar->segment_length;
-    for (int i = 0; i < ar->n; ++i) {
-      char path[64];
-      snprintf(path, sizeof path, "array.actuators[%d]", i);
-      int a = mo_model_actuator(m, ar->actuators[i]);
-      if (a < 0) return SFAIL(path, 0, "unknown actuator '%s', expected an actuator id", ar->actuators[i]);
-      for (int j = 0; j < i; ++j)
-        if (m->array.act[j] == a) return SFAIL(path, 0, "actuator '%s' is already at position %d, expected each actuator once", ar->actuators[i], j);
-      if (!m->act[a].curve->kappa)
-        return SFAIL(path, 0, "actuator '%s' has a curve without a kappa column, expected a curvature-volume curve", ar->actuators[i]);
-      m->array.act[i] = a;
-    }
+  m->cilium.act = malloc((size_t)ci->nseg * sizeof *m->cilium.act);
+  m->cilium.length = malloc((size_t)ci->nseg * sizeof *m->cilium.length);
+  if (!m->cilium.act || !m->cilium.length) return mo_fail(err, MO_ENOMEM, "out of memory");
+  m->cilium.nseg = ci->nseg;
+  m->cilium.gap = ci->gap;
+  m->cilium.channel_height = ci->channel_height;
+  for (int i = 0; i < ci->nseg; ++i) {
+    char path[64];
+    snprintf(path, sizeof path, "cilium.segments[%d]", i);
+    int a, st = kin_actuator(s, m, nodes, path, ci->segments[i], " for a cilium segment", err, &a);
+    if (st != MO_OK) return st;
+    if (seen[a] >= 0) return SFAIL(path, 0, "actuator '%s' is already segment %d, expected each actuator once", ci->segments[i], seen[a]);
+    seen[a] = i;
+    m->cilium.act[i] = a;
+    m->cilium.length[i] = ci->seg_length[i];
   }
   return MO_OK;
+}
+
+static int compile_array(const mo_spec *s, mo_model *m, const mo_idmap *nodes, int *seen, mo_error *err) {
+  const mo_spec_array *ar = &s->array;
+  m->array.act = malloc((size_t)ar->n * sizeof *m->array.act);
+  if (!m->array.act) return mo_fail(err, MO_ENOMEM, "out of memory");
+  m->array.n = ar->n;
+  m->array.spacing = ar->spacing;
+  m->array.segment_length = ar->segment_length;
+  for (int i = 0; i < ar->n; ++i) {
+    char path[64];
+    if (ar->by_pattern) /* one string, the pattern's id */
+      snprintf(path, sizeof path, "array.actuators");
+    else
+      snprintf(path, sizeof path, "array.actuators[%d]", i);
+    int a, st = kin_actuator(s, m, nodes, path, ar->actuators[i], "", err, &a);
+    if (st != MO_OK) return st;
+    if (seen[a] >= 0) return SFAIL(path, 0, "actuator '%s' is already at position %d, expected each actuator once", ar->actuators[i], seen[a]);
+    seen[a] = i;
+    m->array.act[i] = a;
+  }
+  return MO_OK;
+}
+
+static int compile_carpet(const mo_spec *s, mo_model *m, const mo_idmap *nodes, int *seen, mo_error *err) {
+  const mo_spec_carpet *cp = &s->carpet;
+  int n = cp->rows * cp->cols;
+  m->carpet.base = malloc((size_t)n * sizeof *m->carpet.base);
+  m->carpet.tip = malloc((size_t)n * sizeof *m->carpet.tip);
+  if (!m->carpet.base || !m->carpet.tip) return mo_fail(err, MO_ENOMEM, "out of memory");
+  m->carpet.rows = cp->rows;
+  m->carpet.cols = cp->cols;
+  m->carpet.spacing = cp->spacing;
+  m->carpet.row_spacing = cp->row_spacing;
+  m->carpet.seg_length[0] = cp->seg_length[0];
+  m->carpet.seg_length[1] = cp->seg_length[1];
+  m->carpet.gap = cp->gap;
+  m->carpet.channel_height = cp->channel_height;
+  static const char *const part[2] = {"base", "tip"};
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < 2; ++j) {
+      char path[96];
+      const char *id = j ? cp->tip[i] : cp->base[i];
+      if (cp->at.pattern >= 0) /* generated: the pattern's template of the segment */
+        snprintf(path, sizeof path, "%s.%s", cp->at.path, part[j]);
+      else
+        snprintf(path, sizeof path, "carpet.cilia[%d][%d]", i, j);
+      int a, st = kin_actuator(s, m, nodes, path, id, " for a cilium segment", err, &a);
+      if (st != MO_OK) return st;
+      if (seen[a] >= 0)
+        return SFAIL(path, 0, "actuator '%s' is already the %s of cilium %d (row %d, column %d, 0-based row-major index), expected each actuator once in the carpet",
+                     id, part[seen[a] % 2], seen[a] / 2, seen[a] / 2 / cp->cols + 1, seen[a] / 2 % cp->cols + 1);
+      seen[a] = 2 * i + j;
+      (j ? m->carpet.tip : m->carpet.base)[i] = a;
+    }
+  return MO_OK;
+}
+
+/* The cilium, the array and the carpet, each naming every actuator at most once. */
+static int compile_kinematics(const mo_spec *s, mo_model *m, const mo_idmap *nodes, mo_error *err) {
+  int *seen = malloc((size_t)(m->nact > 0 ? m->nact : 1) * sizeof *seen);
+  if (!seen) return mo_fail(err, MO_ENOMEM, "out of memory");
+  int st = MO_OK;
+  const int present[3] = {s->cilium.present, s->array.present, s->carpet.present};
+  for (int k = 0; k < 3 && st == MO_OK; ++k) {
+    if (!present[k]) continue;
+    for (int i = 0; i < m->nact; ++i) seen[i] = -1;
+    st = k == 0 ? compile_cilium(s, m, nodes, seen, err)
+                : k == 1 ? compile_array(s, m, nodes, seen, err) : compile_carpet(s, m, nodes, seen, err);
+  }
+  free(seen);
+  return st;
 }
 
 static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *err) {
@@ -318,43 +379,62 @@ typedef struct compile_ctx {
   int *group_size; /* nodes in each group */
   int *node_res;   /* the two end nodes of each restrictor */
   int *reach;      /* dynamic actuator reached from an imposed pressure */
+  mo_idmap *nodes; /* node of each source and actuator id */
 } compile_ctx;
 
 #define CFAIL(c, path, key, ...) mo_spec_fail((c)->s, (c)->err, MO_ESCENE, path, key, __VA_ARGS__)
 
+/* Where an element was written, for a message about another one: "actuators[0] (line 9, column 5)". */
+static void describe_origin(const mo_spec *s, const mo_spec_origin *at, char *buf, size_t len) {
+  int gen = at->pattern >= 0 && at->pattern < s->npat;
+  const char *path = gen ? s->pat[at->pattern].at.path : at->path;
+  mo_loc loc = gen ? s->pat[at->pattern].at.loc : at->loc;
+  int w = snprintf(buf, len, "%s%s", gen ? "pattern " : "", path);
+  if (w >= 0 && (size_t)w < len && loc.line > 0) snprintf(buf + w, len - (size_t)w, " (line %d, column %d)", loc.line, loc.col);
+}
+
+/* A duplicate id: at the later element (a generated one at its pattern's id), naming the first. */
+static int fail_duplicate(compile_ctx *c, const mo_spec_origin *now, const mo_spec_origin *first, const char *what,
+                          const char *id, const char *expected) {
+  char before[256];
+  describe_origin(c->s, first, before, sizeof before);
+  if (now->pattern >= 0) {
+    char p[64];
+    snprintf(p, sizeof p, "patterns[%d].id", now->pattern);
+    return CFAIL(c, p, 0, "generates %s '%s', which %s has too, expected %s", what, id, before, expected);
+  }
+  return mo_spec_elem_fail(c->s, c->err, now, "id", "duplicate %s '%s', also %s, expected %s", what, id, before, expected);
+}
+
+/* Ids unique among sources and actuators (indexed for the phases that look them up) and among restrictors. */
 static int check_unique_ids(compile_ctx *c) {
   const mo_spec *s = c->s;
-  for (int i = 0; i < c->nn; ++i)
-    for (int j = 0; j < i; ++j)
-      if (strcmp(node_id(s, i), node_id(s, j)) == 0) {
-        char path[64];
-        if (i < s->nsrc)
-          snprintf(path, sizeof path, "sources[%d].id", i);
-        else
-          snprintf(path, sizeof path, "actuators[%d].id", i - s->nsrc);
-        return CFAIL(c, path, 0, "duplicate id '%s', expected ids unique among sources and actuators", node_id(s, i));
-      }
-  for (int i = 0; i < s->nres; ++i)
-    for (int j = 0; j < i; ++j)
-      if (strcmp(s->res[i].id, s->res[j].id) == 0) {
-        char path[64];
-        snprintf(path, sizeof path, "restrictors[%d].id", i);
-        return CFAIL(c, path, 0, "duplicate restrictor id '%s', expected unique ids", s->res[i].id);
-      }
-  return MO_OK;
+  if (!(c->nodes = mo_idmap_make(c->nn))) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  for (int i = 0; i < c->nn; ++i) {
+    int j = mo_idmap_put(c->nodes, node_id(s, i), i);
+    if (j == MO_IDMAP_NOMEM) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+    if (j >= 0)
+      return fail_duplicate(c, node_origin(s, i), node_origin(s, j), "id", node_id(s, i), "ids unique among sources and actuators");
+  }
+  mo_idmap *res = mo_idmap_make(s->nres);
+  int st = res ? MO_OK : mo_fail(c->err, MO_ENOMEM, "out of memory");
+  for (int i = 0; i < s->nres && st == MO_OK; ++i) {
+    int j = mo_idmap_put(res, s->res[i].id, i);
+    if (j == MO_IDMAP_NOMEM) st = mo_fail(c->err, MO_ENOMEM, "out of memory");
+    else if (j >= 0) st = fail_duplicate(c, &s->res[i].at, &s->res[j].at, "restrictor id", s->res[i].id, "unique restrictor ids");
+  }
+  mo_idmap_free(res);
+  return st;
 }
 
 static int resolve_restrictor_ends(compile_ctx *c) {
   const mo_spec *s = c->s;
   for (int r = 0; r < s->nres; ++r) {
     const mo_spec_restrictor *R = &s->res[r];
-    char pf[64], pt[64];
-    snprintf(pf, sizeof pf, "restrictors[%d].from", r);
-    snprintf(pt, sizeof pt, "restrictors[%d].to", r);
-    int a = node_of(s, R->from), b = node_of(s, R->to);
-    if (a < 0) return CFAIL(c, pf, 0, "unknown node '%s', expected the id of a source or an actuator", R->from);
-    if (b < 0) return CFAIL(c, pt, 0, "unknown node '%s', expected the id of a source or an actuator", R->to);
-    if (a == b) return CFAIL(c, pt, 0, "joins '%s' to itself, expected two different nodes", R->to);
+    int a = mo_idmap_get(c->nodes, R->from), b = mo_idmap_get(c->nodes, R->to);
+    if (a < 0) return mo_spec_elem_fail(s, c->err, &R->at, "from", "unknown node '%s', expected the id of a source or an actuator", R->from);
+    if (b < 0) return mo_spec_elem_fail(s, c->err, &R->at, "to", "unknown node '%s', expected the id of a source or an actuator", R->to);
+    if (a == b) return mo_spec_elem_fail(s, c->err, &R->at, "to", "joins '%s' to itself, expected two different nodes", R->to);
     c->node_res[2 * r] = a;
     c->node_res[2 * r + 1] = b;
   }
@@ -373,14 +453,11 @@ static int group_rigid_nodes(compile_ctx *c) {
     int g = uf_find(c->parent, i);
     c->group_size[g]++;
     if (i >= s->nsrc) continue;
-    if (c->group_src[g] >= 0) {
-      char path[64];
-      snprintf(path, sizeof path, "sources[%d]", i);
-      return CFAIL(c, path, 0,
-                   "source '%s' is joined rigidly to source '%s'%s, expected at most one source per rigidly connected group",
-                   s->src[i].id, s->src[c->group_src[g]].id,
-                   c->level == 0 ? " (model level 0 makes every restrictor rigid)" : " (law \"none\")");
-    }
+    if (c->group_src[g] >= 0)
+      return mo_spec_elem_fail(s, c->err, &s->src[i].at, NULL,
+                               "source '%s' is joined rigidly to source '%s'%s, expected at most one source per rigidly connected group",
+                               s->src[i].id, s->src[c->group_src[g]].id,
+                               c->level == 0 ? " (model level 0 makes every restrictor rigid)" : " (law \"none\")");
     c->group_src[g] = i;
   }
   return MO_OK;
@@ -412,11 +489,9 @@ static int classify_actuators(compile_ctx *c) {
       a->dyn = -1;
       m->pc_act[m->npc++] = i;
     } else if (c->group_size[g] > 1) {
-      char path[64];
-      snprintf(path, sizeof path, "actuators[%d]", i);
-      return CFAIL(c, path, 0,
-                   "'%s' is joined rigidly (law \"none\") to other actuators but to no source, expected a rigid group to contain a pressure source",
-                   a->id);
+      return mo_spec_elem_fail(s, c->err, &s->act[i].at, NULL,
+                               "'%s' is joined rigidly (law \"none\") to other actuators but to no source, expected a rigid group to contain a pressure source",
+                               a->id);
     } else {
       a->kind = MO_ACT_DYNAMIC;
       a->src = -1;
@@ -436,13 +511,10 @@ static int check_pressure_control(compile_ctx *c) {
     double pmin, pmax;
     mo_waveform_range(m->wf[a->src], &pmin, &pmax);
     double top = cv->branch[cv->nbranch - 1].p_hi, bottom = cv->branch[0].p_lo;
-    if (pmax > top || pmin < bottom) {
-      char path[64];
-      snprintf(path, sizeof path, "actuators[%d]", m->pc_act[k]);
-      return CFAIL(c, path, 0,
-                   "pressure-controlled '%s' has no stable state at %g Pa (its curve %s has rising branches only between %g and %g Pa), expected a PV curve that rises at its ends",
-                   a->id, pmax > top ? pmax : pmin, cv->name, bottom, top);
-    }
+    if (pmax > top || pmin < bottom)
+      return mo_spec_elem_fail(c->s, c->err, &c->s->act[m->pc_act[k]].at, NULL,
+                               "pressure-controlled '%s' has no stable state at %g Pa (its curve %s has rising branches only between %g and %g Pa), expected a PV curve that rises at its ends",
+                               a->id, pmax > top ? pmax : pmin, cv->name, bottom, top);
   }
   return MO_OK;
 }
@@ -486,32 +558,29 @@ static int compile_edges(compile_ctx *c) {
   return MO_OK;
 }
 
-/* Every dynamic actuator must be reachable from an imposed pressure. */
+/* Every dynamic actuator must be reachable from an imposed pressure: the
+ * components of the edges between dynamic actuators (union-find, so that
+ * the check is linear in the network), each fed if one of its edges has an
+ * imposed end. */
 static int check_reachable(compile_ctx *c) {
   mo_model *m = c->m;
-  int *reach = c->reach;
+  int *fed = c->reach, *up = malloc((size_t)(m->ndyn > 0 ? m->ndyn : 1) * sizeof *up);
+  if (!up) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  for (int d = 0; d < m->ndyn; ++d) up[d] = d;
+  for (int e = 0; e < m->nedge; ++e)
+    if (m->edge[e].a.dyn >= 0 && m->edge[e].b.dyn >= 0) uf_union(up, m->edge[e].a.dyn, m->edge[e].b.dyn);
   for (int e = 0; e < m->nedge; ++e) {
-    if (m->edge[e].a.dyn < 0 && m->edge[e].b.dyn >= 0) reach[m->edge[e].b.dyn] = 1;
-    if (m->edge[e].b.dyn < 0 && m->edge[e].a.dyn >= 0) reach[m->edge[e].a.dyn] = 1;
+    int x = m->edge[e].a.dyn, y = m->edge[e].b.dyn;
+    if ((x < 0) != (y < 0)) fed[uf_find(up, x >= 0 ? x : y)] = 1;
   }
-  for (int changed = 1; changed;) {
-    changed = 0;
-    for (int e = 0; e < m->nedge; ++e) {
-      int x = m->edge[e].a.dyn, y = m->edge[e].b.dyn;
-      if (x >= 0 && y >= 0 && reach[x] != reach[y]) {
-        reach[x] = reach[y] = 1;
-        changed = 1;
-      }
-    }
-  }
-  for (int d = 0; d < m->ndyn; ++d) {
-    if (reach[d]) continue;
-    char path[64];
-    snprintf(path, sizeof path, "actuators[%d]", m->dyn_act[d]);
-    return CFAIL(c, path, 0, "'%s' is not connected to any pressure source, expected a path of restrictors from a source",
-                 m->act[m->dyn_act[d]].id);
-  }
-  return MO_OK;
+  int lonely = -1;
+  for (int d = 0; d < m->ndyn && lonely < 0; ++d)
+    if (!fed[uf_find(up, d)]) lonely = d;
+  free(up);
+  if (lonely < 0) return MO_OK;
+  int i = m->dyn_act[lonely];
+  return mo_spec_elem_fail(c->s, c->err, &c->s->act[i].at, NULL,
+                           "'%s' is not connected to any pressure source, expected a path of restrictors from a source", m->act[i].id);
 }
 
 static int compile_ctx_init(compile_ctx *c, const mo_spec *s, int level, mo_error *err) {
@@ -543,6 +612,7 @@ static void compile_ctx_free(compile_ctx *c) {
   free(c->group_size);
   free(c->node_res);
   free(c->reach);
+  mo_idmap_free(c->nodes);
 }
 
 int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
@@ -560,7 +630,7 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
   if (st == MO_OK) st = compile_edges(&c);
   if (st == MO_OK) st = check_reachable(&c);
   if (st == MO_OK) st = compile_roots(c.m, err);
-  if (st == MO_OK) st = compile_kinematics(s, c.m, err);
+  if (st == MO_OK) st = compile_kinematics(s, c.m, c.nodes, err);
   if (st == MO_OK) st = compile_settings(s, c.m, level, err);
   compile_ctx_free(&c);
   if (st != MO_OK) {

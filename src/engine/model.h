@@ -74,6 +74,24 @@ typedef struct mo_model_array {
   double segment_length; /**< m */
 } mo_model_array;
 
+/**
+ * The carpet, if the scene has one (a "carpet" pattern or block): a grid of
+ * rows x cols two-segment cilia, for the analysis of the metachronal wave
+ * along each row and the phase map over the grid.  Cilium (r, c), 0-based,
+ * is entry r * cols + c (row-major); c runs along the row, the direction in
+ * which a carpet pattern feeds its bases one from the next.  Cilium (r, c)
+ * stands at x = c * spacing, y = r * row_spacing.
+ */
+typedef struct mo_model_carpet {
+  int rows, cols;        /**< grid size (0: no carpet) */
+  int *base, *tip;       /**< actuator index of each cilium's base and tip segment, rows * cols each */
+  double spacing;        /**< distance between neighbouring cilia along a row, m */
+  double row_spacing;    /**< distance between neighbouring rows, m */
+  double seg_length[2];  /**< lengths of the base and the tip segment, m */
+  double gap;            /**< rigid length between the segments, m */
+  double channel_height; /**< channel height of the net-flow estimate, m */
+} mo_model_carpet;
+
 /** Solver and analysis settings, resolved. */
 typedef struct mo_settings {
   int method;            /**< mo_method id (engine/steppers/method.h) */
@@ -124,6 +142,7 @@ typedef struct mo_model {
   int *root_branch;            /**< branch whose top or bottom the root marks */
   mo_model_cilium cilium;
   mo_model_array array;
+  mo_model_carpet carpet;
   mo_settings set;
   double unpressurised_volume; /**< default inner gas volume at dv = 0 (level 3), m^3 */
   double auto_tol;             /**< tolerance of "model": "auto" */

@@ -8,6 +8,7 @@
 #include "load/spec.h"
 #include "base/fsutil.h"
 #include "base/suggest.h"
+#include "load/pattern.h"
 
 
 #include <errno.h>
@@ -21,16 +22,21 @@
 
 /* ---- messages --------------------------------------------------------------- */
 
-static int vloc_fail(const char *file, const mo_jsonloc *L, mo_error *err, int status,
-                     const char *path, int key, const char *fmt, va_list ap) {
-  if (!err) return status;
-  mo_loc loc = key ? mo_jsonloc_key(L, path) : mo_jsonloc_value(L, path);
+/* "file:line:col: path: " and the message (no position when loc is unknown). */
+static void vfail_at(const char *file, mo_loc loc, const char *path, mo_error *err, const char *fmt, va_list ap) {
   const char *where = path[0] ? path : "(scene)";
   /* a scene built in memory (or an element added to one) has no position */
   int w = loc.line > 0 ? snprintf(err->msg, sizeof err->msg, "%s:%d:%d: %s: ", file, loc.line, loc.col, where)
                        : snprintf(err->msg, sizeof err->msg, "%s: %s: ", file, where);
   if (w < 0) w = 0;
   if ((size_t)w < sizeof err->msg) vsnprintf(err->msg + w, sizeof err->msg - (size_t)w, fmt, ap);
+}
+
+static int vloc_fail(const char *file, const mo_jsonloc *L, mo_error *err, int status,
+                     const char *path, int key, const char *fmt, va_list ap) {
+  if (!err) return status;
+  mo_loc loc = key ? mo_jsonloc_key(L, path) : mo_jsonloc_value(L, path);
+  vfail_at(file, loc, path, err, fmt, ap);
   return status;
 }
 
@@ -52,13 +58,43 @@ int mo_spec_fail(const mo_spec *spec, mo_error *err, int status, const char *pat
   return status;
 }
 
+int mo_spec_elem_fail(const mo_spec *spec, mo_error *err, const mo_spec_origin *at, const char *field,
+                      const char *fmt, ...) {
+  if (!err) return MO_ESCENE;
+  va_list ap;
+  va_start(ap, fmt);
+  char p[512];
+  mo_loc loc = at->loc;
+  if (at->pattern < 0 && field) {
+    /* a hand-written element's field; a defaulted one (no such key) at its object */
+    snprintf(p, sizeof p, "%s.%s", at->path, field);
+    mo_loc lf = mo_jsonloc_value(spec->locator, p);
+    if (lf.line > 0) loc = lf;
+  } else {
+    /* the object itself, or the template a generated element was made from */
+    snprintf(p, sizeof p, "%s", at->path);
+  }
+  vfail_at(spec->file, loc, p, err, fmt, ap);
+  va_end(ap);
+  return MO_ESCENE;
+}
+
+const char *mo_spec_intern(mo_spec *s, const char *str) {
+  if (s->npool == s->cappool) {
+    int cap = s->cappool ? 2 * s->cappool : 16;
+    char **np = realloc(s->pool, (size_t)cap * sizeof *np);
+    if (!np) return NULL;
+    s->pool = np;
+    s->cappool = cap;
+  }
+  char *copy = strdup(str);
+  if (copy) s->pool[s->npool++] = copy;
+  return copy;
+}
+
 /* ---- typed access --------------------------------------------------------- */
 
-typedef struct ctx {
-  mo_spec *spec;
-  mo_error *err;
-  mo_curve_cache *cache;
-} ctx;
+typedef mo_spec_reader ctx;
 
 #define FAIL(c, path, key, ...) mo_spec_fail((c)->spec, (c)->err, MO_ESCENE, path, key, __VA_ARGS__)
 
@@ -100,7 +136,12 @@ int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const js
       if (w < 0) break;
       used += (size_t)w;
     }
-    return mo_loc_fail(file, L, err, MO_ESCENE, p, 1, "unknown key '%s', expected one of: %s", key, list);
+    int nallowed = 0;
+    while (allowed[nallowed]) ++nallowed;
+    char msg[MO_ERROR_MAX];
+    snprintf(msg, sizeof msg, "unknown key '%s', expected one of: %s", key, list);
+    mo_suggest_append(msg, sizeof msg, key, allowed, nallowed);
+    return mo_loc_fail(file, L, err, MO_ESCENE, p, 1, "%s", msg);
   }
   (void)val;
   return MO_OK;
@@ -111,7 +152,7 @@ static int check_keys(ctx *c, const json_t *obj, const char *path, const char *c
 }
 
 /* Range classes for numbers. */
-enum { ANY, POSITIVE, NONNEG };
+enum { ANY = MO_READ_ANY, POSITIVE = MO_READ_POSITIVE, NONNEG = MO_READ_NONNEG };
 
 static int get_number(ctx *c, const json_t *obj, const char *path, const char *key, int range,
                       int required, double *out) {
@@ -122,6 +163,15 @@ static int get_number(ctx *c, const json_t *obj, const char *path, const char *k
     if (required) return FAIL(c, path, 0, "missing '%s', expected a number", key);
     return MO_OK;
   }
+  if (json_is_array(v) && c->nelem > 0) {
+    /* a template's field: one number per generated element */
+    if (json_array_size(v) != (size_t)c->nelem)
+      return FAIL(c, p, 0, "has %zu value%s, expected one number or a list of %d, one per %s", json_array_size(v),
+                  json_array_size(v) == 1 ? "" : "s", c->nelem, c->elem_what ? c->elem_what : "generated element");
+    size_t len = strlen(p);
+    snprintf(p + len, sizeof p - len, "[%d]", c->elem);
+    v = json_array_get(v, (size_t)c->elem);
+  }
   if (!json_is_number(v)) return FAIL(c, p, 0, "is %s, expected a number", json_kind(v));
   double x = json_number_value(v);
   if (!isfinite(x)) return FAIL(c, p, 0, "is not finite, expected a finite number");
@@ -131,17 +181,26 @@ static int get_number(ctx *c, const json_t *obj, const char *path, const char *k
   return MO_OK;
 }
 
-static int get_int(ctx *c, const json_t *obj, const char *path, const char *key, int min,
-                   int max, int *out) {
+static int get_long(ctx *c, const json_t *obj, const char *path, const char *key, long min, long max,
+                    int required, long *out) {
   json_t *v = json_object_get(obj, key);
   char p[512];
   join(p, sizeof p, path, key);
-  if (!v) return MO_OK;
+  if (!v) return required ? FAIL(c, path, 0, "missing '%s', expected an integer in [%ld, %ld]", key, min, max) : MO_OK;
+  if (json_is_real(v)) return FAIL(c, p, 0, "is %g, expected an integer in [%ld, %ld]", json_real_value(v), min, max);
   if (!json_is_integer(v)) return FAIL(c, p, 0, "is %s, expected an integer", json_kind(v));
   json_int_t x = json_integer_value(v);
-  if (x < min || x > max) return FAIL(c, p, 0, "is %lld, expected an integer in [%d, %d]", (long long)x, min, max);
-  *out = (int)x;
+  if (x < min || x > max) return FAIL(c, p, 0, "is %lld, expected an integer in [%ld, %ld]", (long long)x, min, max);
+  *out = (long)x;
   return MO_OK;
+}
+
+static int get_int(ctx *c, const json_t *obj, const char *path, const char *key, int min,
+                   int max, int *out) {
+  long x = *out;
+  int st = get_long(c, obj, path, key, min, max, 0, &x);
+  *out = (int)x;
+  return st;
 }
 
 static int get_bool(ctx *c, const json_t *obj, const char *path, const char *key, int *out) {
@@ -223,7 +282,49 @@ static int get_array(ctx *c, const json_t *parent, const char *path, const char 
   return MO_OK;
 }
 
+/* The typed access above, for the pattern expander (load/spec.h). */
+int mo_read_fail(ctx *c, const char *path, int key, const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  vloc_fail(c->spec->file, c->spec->locator, c->err, MO_ESCENE, path, key, fmt, ap);
+  va_end(ap);
+  return MO_ESCENE;
+}
+
+int mo_read_keys(ctx *c, const json_t *obj, const char *path, const char *const *allowed) {
+  return check_keys(c, obj, path, allowed);
+}
+
+int mo_read_number(ctx *c, const json_t *obj, const char *path, const char *key, mo_read_range range, int required,
+                   double *out) {
+  return get_number(c, obj, path, key, (int)range, required, out);
+}
+
+int mo_read_int(ctx *c, const json_t *obj, const char *path, const char *key, long min, long max, int required,
+                long *out) {
+  return get_long(c, obj, path, key, min, max, required, out);
+}
+
+int mo_read_id(ctx *c, const json_t *obj, const char *path, const char *key, int required, char **out) {
+  *out = NULL;
+  return get_id(c, obj, path, key, required, out);
+}
+
+int mo_read_object(ctx *c, const json_t *obj, const char *path, const char *key, int required, json_t **out) {
+  int st = get_object(c, obj, path, key, out);
+  if (st == MO_OK && !*out && required) return FAIL(c, path, 0, "missing '%s', expected an object", key);
+  return st;
+}
+
 /* ---- elements ----------------------------------------------------------- */
+
+/* The origin of a hand-written element: its path (kept by the spec) and position. */
+static int origin_here(ctx *c, const char *path, mo_spec_origin *at) {
+  at->path = mo_spec_intern(c->spec, path);
+  at->loc = mo_jsonloc_value(c->spec->locator, path);
+  at->pattern = -1;
+  return at->path ? MO_OK : mo_fail(c->err, MO_ENOMEM, "out of memory");
+}
 
 static int parse_waveform(ctx *c, const json_t *wf, const char *path, mo_spec_waveform *out) {
   static const char *const trap_keys[] = {"shape", "low", "high", "rise", "hold", "fall",
@@ -317,7 +418,7 @@ static int parse_sources(ctx *c, const json_t *root) {
     mo_spec_source *s = &c->spec->src[i];
     char path[64];
     snprintf(path, sizeof path, "sources[%zu]", i);
-    s->loc = mo_jsonloc_value(c->spec->locator, path);
+    if ((st = origin_here(c, path, &s->at)) != MO_OK) return st;
     if (!json_is_object(o)) return FAIL(c, path, 0, "is %s, expected an object", json_kind(o));
     if ((st = check_keys(c, o, path, keys)) != MO_OK) return st;
     if ((st = get_id(c, o, path, "id", 1, &s->id)) != MO_OK) return st;
@@ -331,13 +432,77 @@ static int parse_sources(ctx *c, const json_t *root) {
   return MO_OK;
 }
 
+const char *const mo_actuator_keys[] = {"id", "type", "curve", "initial_volume", "unpressurised_volume", NULL};
+const char *const mo_restrictor_keys[] = {"id", "from", "to", "law", "diameter", "length", "regularization_dp", NULL};
+
+/* An actuator's curve: a shipped type or a curve file, resolved through the cache. */
+static int parse_actuator_curve(ctx *c, const json_t *o, const char *path, mo_spec_actuator *a) {
+  int st;
+  if ((st = get_string(c, o, path, "type", 0, &a->type)) != MO_OK) return st;
+  if ((st = get_string(c, o, path, "curve", 0, &a->curve_file)) != MO_OK) return st;
+  if (a->type && a->curve_file) {
+    char p[512];
+    join(p, sizeof p, path, "curve");
+    return FAIL(c, p, 1, "given together with 'type', expected either a shipped type or a curve file");
+  }
+  if (!a->type && !a->curve_file)
+    return FAIL(c, path, 0, "has neither 'type' nor 'curve', expected a shipped type (M, NM-low, NM-high) or a curve file");
+  char file[2048];
+  char field[512];
+  if (a->type) {
+    join(field, sizeof field, path, "type");
+    if (!valid_id(a->type))
+      return FAIL(c, field, 0, "'%s' is not a type name, expected a name such as M, NM-low or NM-high", a->type);
+    mo_error e2;
+    if (mo_find_type_curve(c->spec->dir, a->type, file, sizeof file, &e2) != MO_OK)
+      return FAIL(c, field, 0, "unknown actuator type '%s' (%s), expected a shipped type (M, NM-low, NM-high) or \"curve\": \"file.csv\"",
+                  a->type, e2.msg);
+  } else {
+    join(field, sizeof field, path, "curve");
+    if (a->curve_file[0] == '/')
+      snprintf(file, sizeof file, "%s", a->curve_file);
+    else
+      snprintf(file, sizeof file, "%s/%s", c->spec->dir, a->curve_file);
+    if (!mo_is_file(file))
+      return FAIL(c, field, 0, "curve file '%s' not found, expected a CSV file (paths are relative to the scene file)", file);
+  }
+  const char *base = strrchr(file, '/');
+  char name[2048];
+  snprintf(name, sizeof name, "%s", a->type ? a->type : (base ? base + 1 : file));
+  return mo_curve_cache_get(c->cache, file, name, &a->curve, c->err); /* the curve reader's message names the file and line */
+}
+
+/* An actuator's numbers: initial and unpressurised volumes. */
+static int parse_actuator_numbers(ctx *c, const json_t *o, const char *path, mo_spec_actuator *a) {
+  int st;
+  a->has_initial = 0;
+  a->initial_volume = 0.0;
+  a->gas_volume = 0.0;
+  if (json_object_get(o, "initial_volume")) {
+    if ((st = get_number(c, o, path, "initial_volume", ANY, 0, &a->initial_volume)) != MO_OK) return st;
+    a->has_initial = 1;
+  }
+  return get_number(c, o, path, "unpressurised_volume", POSITIVE, 0, &a->gas_volume);
+}
+
+int mo_read_actuator_body(ctx *c, const json_t *o, const char *path, mo_spec_actuator *a) {
+  int st = parse_actuator_curve(c, o, path, a);
+  return st == MO_OK ? parse_actuator_numbers(c, o, path, a) : st;
+}
+
+int mo_read_actuator_numbers(ctx *c, const json_t *o, const char *path, mo_spec_actuator *a) {
+  return parse_actuator_numbers(c, o, path, a);
+}
+
 static int parse_actuators(ctx *c, const json_t *root) {
-  static const char *const keys[] = {"id", "type", "curve", "initial_volume", "unpressurised_volume", NULL};
   json_t *arr;
   int st;
-  if ((st = get_array(c, root, "", "actuators", 1, &arr)) != MO_OK) return st;
-  size_t n = json_array_size(arr);
-  if (n == 0) return FAIL(c, "actuators", 0, "is empty, expected at least one actuator");
+  /* a scene whose actuators all come from patterns may leave the list out */
+  if ((st = get_array(c, root, "", "actuators", !json_object_get(root, "patterns"), &arr)) != MO_OK) return st;
+  size_t n = arr ? json_array_size(arr) : 0;
+  if (n == 0 && arr && !json_object_get(root, "patterns"))
+    return FAIL(c, "actuators", 0, "is empty, expected at least one actuator");
+  if (n == 0) return MO_OK;
   c->spec->act = calloc(n, sizeof *c->spec->act);
   if (!c->spec->act) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   c->spec->nact = (int)n;
@@ -346,55 +511,56 @@ static int parse_actuators(ctx *c, const json_t *root) {
     mo_spec_actuator *a = &c->spec->act[i];
     char path[64];
     snprintf(path, sizeof path, "actuators[%zu]", i);
-    a->loc = mo_jsonloc_value(c->spec->locator, path);
+    if ((st = origin_here(c, path, &a->at)) != MO_OK) return st;
     if (!json_is_object(o)) return FAIL(c, path, 0, "is %s, expected an object", json_kind(o));
-    if ((st = check_keys(c, o, path, keys)) != MO_OK) return st;
+    if ((st = check_keys(c, o, path, mo_actuator_keys)) != MO_OK) return st;
     if ((st = get_id(c, o, path, "id", 1, &a->id)) != MO_OK) return st;
-    if ((st = get_string(c, o, path, "type", 0, &a->type)) != MO_OK) return st;
-    if ((st = get_string(c, o, path, "curve", 0, &a->curve_file)) != MO_OK) return st;
-    if (a->type && a->curve_file) {
-      char p[128];
-      join(p, sizeof p, path, "curve");
-      return FAIL(c, p, 1, "given together with 'type', expected either a shipped type or a curve file");
+    if ((st = mo_read_actuator_body(c, o, path, a)) != MO_OK) return st;
+  }
+  return MO_OK;
+}
+
+int mo_read_restrictor_body(ctx *c, const json_t *o, const char *path, mo_spec_restrictor *r) {
+  char *law = NULL;
+  int st;
+  if ((st = get_string(c, o, path, "law", 1, &law)) != MO_OK) return st;
+  int bad = mo_law_parse(law, &r->law);
+  char pl[512];
+  join(pl, sizeof pl, path, "law");
+  if (bad) {
+    char msg[MO_ERROR_MAX];
+    snprintf(msg, sizeof msg, "unknown law '%.200s', expected one of %s", law, mo_law_names());
+    mo_suggest_append(msg, sizeof msg, law, mo_law_name_list(), MO_LAW_COUNT);
+    free(law);
+    return FAIL(c, pl, 0, "%s", msg);
+  }
+  free(law);
+  r->dp0 = MO_DARCY_DP0_DEFAULT;
+  r->diameter = r->length = 0.0;
+  if (r->law == MO_LAW_NONE) {
+    const char *unused[] = {"diameter", "length", "regularization_dp"};
+    for (int k = 0; k < 3; ++k) {
+      if (json_object_get(o, unused[k])) {
+        char pu[512];
+        join(pu, sizeof pu, path, unused[k]);
+        return FAIL(c, pu, 1, "has no effect on a rigid link (law \"none\"), expected no '%s'", unused[k]);
+      }
     }
-    if (!a->type && !a->curve_file)
-      return FAIL(c, path, 0, "has neither 'type' nor 'curve', expected a shipped type (M, NM-low, NM-high) or a curve file");
-    if (json_object_get(o, "initial_volume")) {
-      if ((st = get_number(c, o, path, "initial_volume", ANY, 0, &a->initial_volume)) != MO_OK) return st;
-      a->has_initial = 1;
-    }
-    if ((st = get_number(c, o, path, "unpressurised_volume", POSITIVE, 0, &a->gas_volume)) != MO_OK) return st;
-    char file[2048];
-    char field[128];
-    if (a->type) {
-      join(field, sizeof field, path, "type");
-      if (!valid_id(a->type))
-        return FAIL(c, field, 0, "'%s' is not a type name, expected a name such as M, NM-low or NM-high", a->type);
-      mo_error e2;
-      if (mo_find_type_curve(c->spec->dir, a->type, file, sizeof file, &e2) != MO_OK)
-        return FAIL(c, field, 0, "unknown actuator type '%s' (%s), expected a shipped type (M, NM-low, NM-high) or \"curve\": \"file.csv\"",
-                    a->type, e2.msg);
-    } else {
-      join(field, sizeof field, path, "curve");
-      if (a->curve_file[0] == '/')
-        snprintf(file, sizeof file, "%s", a->curve_file);
-      else
-        snprintf(file, sizeof file, "%s/%s", c->spec->dir, a->curve_file);
-      if (!mo_is_file(file))
-        return FAIL(c, field, 0, "curve file '%s' not found, expected a CSV file (paths are relative to the scene file)", file);
-    }
-    const char *base = strrchr(file, '/');
-    char name[2048];
-    snprintf(name, sizeof name, "%s", a->type ? a->type : (base ? base + 1 : file));
-    st = mo_curve_cache_get(c->cache, file, name, &a->curve, c->err);
-    if (st != MO_OK) return st; /* the curve reader's message names the file and line */
+    return MO_OK;
+  }
+  if ((st = get_number(c, o, path, "diameter", POSITIVE, 1, &r->diameter)) != MO_OK) return st;
+  if ((st = get_number(c, o, path, "length", POSITIVE, 1, &r->length)) != MO_OK) return st;
+  if ((st = get_number(c, o, path, "regularization_dp", POSITIVE, 0, &r->dp0)) != MO_OK) return st;
+  if (!mo_law_has_core(r->law) && json_object_get(o, "regularization_dp")) {
+    char pu[512];
+    join(pu, sizeof pu, path, "regularization_dp");
+    return FAIL(c, pu, 1, "only used by laws with a laminar core (darcy), expected no 'regularization_dp' for law \"%s\"",
+                mo_law_name(r->law));
   }
   return MO_OK;
 }
 
 static int parse_restrictors(ctx *c, const json_t *root) {
-  static const char *const keys[] = {"id", "from", "to", "law", "diameter", "length",
-                                     "regularization_dp", NULL};
   json_t *arr;
   int st;
   if ((st = get_array(c, root, "", "restrictors", 0, &arr)) != MO_OK) return st;
@@ -408,9 +574,9 @@ static int parse_restrictors(ctx *c, const json_t *root) {
     mo_spec_restrictor *r = &c->spec->res[i];
     char path[64];
     snprintf(path, sizeof path, "restrictors[%zu]", i);
-    r->loc = mo_jsonloc_value(c->spec->locator, path);
+    if ((st = origin_here(c, path, &r->at)) != MO_OK) return st;
     if (!json_is_object(o)) return FAIL(c, path, 0, "is %s, expected an object", json_kind(o));
-    if ((st = check_keys(c, o, path, keys)) != MO_OK) return st;
+    if ((st = check_keys(c, o, path, mo_restrictor_keys)) != MO_OK) return st;
     if ((st = get_id(c, o, path, "id", 0, &r->id)) != MO_OK) return st;
     if (!r->id) {
       char buf[32];
@@ -425,40 +591,7 @@ static int parse_restrictors(ctx *c, const json_t *root) {
     join(pt, sizeof pt, path, "to");
     r->from_loc = mo_jsonloc_value(c->spec->locator, pf);
     r->to_loc = mo_jsonloc_value(c->spec->locator, pt);
-    char *law = NULL;
-    if ((st = get_string(c, o, path, "law", 1, &law)) != MO_OK) return st;
-    int bad = mo_law_parse(law, &r->law);
-    char pl[128];
-    join(pl, sizeof pl, path, "law");
-    if (bad) {
-      char msg[MO_ERROR_MAX];
-      snprintf(msg, sizeof msg, "unknown law '%.200s', expected one of %s", law, mo_law_names());
-      mo_suggest_append(msg, sizeof msg, law, mo_law_name_list(), MO_LAW_COUNT);
-      free(law);
-      return FAIL(c, pl, 0, "%s", msg);
-    }
-    free(law);
-    r->dp0 = MO_DARCY_DP0_DEFAULT;
-    if (r->law == MO_LAW_NONE) {
-      const char *unused[] = {"diameter", "length", "regularization_dp"};
-      for (int k = 0; k < 3; ++k) {
-        if (json_object_get(o, unused[k])) {
-          char pu[128];
-          join(pu, sizeof pu, path, unused[k]);
-          return FAIL(c, pu, 1, "has no effect on a rigid link (law \"none\"), expected no '%s'", unused[k]);
-        }
-      }
-    } else {
-      if ((st = get_number(c, o, path, "diameter", POSITIVE, 1, &r->diameter)) != MO_OK) return st;
-      if ((st = get_number(c, o, path, "length", POSITIVE, 1, &r->length)) != MO_OK) return st;
-      if ((st = get_number(c, o, path, "regularization_dp", POSITIVE, 0, &r->dp0)) != MO_OK) return st;
-      if (!mo_law_has_core(r->law) && json_object_get(o, "regularization_dp")) {
-        char pu[128];
-        join(pu, sizeof pu, path, "regularization_dp");
-        return FAIL(c, pu, 1, "only used by laws with a laminar core (darcy), expected no 'regularization_dp' for law \"%s\"",
-                    mo_law_name(r->law));
-      }
-    }
+    if ((st = mo_read_restrictor_body(c, o, path, r)) != MO_OK) return st;
   }
   return MO_OK;
 }
@@ -484,6 +617,32 @@ static int parse_id_list(ctx *c, const json_t *arr, const char *path, int min, i
   return MO_OK;
 }
 
+/* "segment_length": one number for all n segments, or one per segment (default MO_SEGMENT_LENGTH_DEFAULT). */
+static int get_segment_lengths(ctx *c, const json_t *o, const char *path, int n, double *len) {
+  for (int i = 0; i < n; ++i) len[i] = MO_SEGMENT_LENGTH_DEFAULT;
+  json_t *sl = json_object_get(o, "segment_length");
+  char p[512];
+  join(p, sizeof p, path, "segment_length");
+  if (sl && json_is_array(sl)) {
+    if ((int)json_array_size(sl) != n)
+      return FAIL(c, p, 0, "has %zu lengths, expected one per segment (%d)", json_array_size(sl), n);
+    for (int i = 0; i < n; ++i) {
+      json_t *e = json_array_get(sl, (size_t)i);
+      char pe[600];
+      snprintf(pe, sizeof pe, "%s[%d]", p, i);
+      if (!json_is_number(e) || !(json_number_value(e) > 0.0))
+        return FAIL(c, pe, 0, "is not a positive number, expected a segment length in m");
+      len[i] = json_number_value(e);
+    }
+  } else if (sl) {
+    double L = 0.0;
+    int st = get_number(c, o, path, "segment_length", POSITIVE, 0, &L);
+    if (st != MO_OK) return st;
+    for (int i = 0; i < n; ++i) len[i] = L;
+  }
+  return MO_OK;
+}
+
 static int parse_cilium(ctx *c, const json_t *root) {
   static const char *const keys[] = {"segments", "segment_length", "gap", "channel_height", NULL};
   json_t *o;
@@ -499,29 +658,46 @@ static int parse_cilium(ctx *c, const json_t *root) {
     return st;
   ci->seg_length = malloc((size_t)ci->nseg * sizeof *ci->seg_length);
   if (!ci->seg_length) return mo_fail(c->err, MO_ENOMEM, "out of memory");
-  for (int i = 0; i < ci->nseg; ++i) ci->seg_length[i] = MO_SEGMENT_LENGTH_DEFAULT;
-  json_t *sl = json_object_get(o, "segment_length");
-  if (sl && json_is_array(sl)) {
-    if ((int)json_array_size(sl) != ci->nseg)
-      return FAIL(c, "cilium.segment_length", 0, "has %zu lengths, expected one per segment (%d)",
-                  json_array_size(sl), ci->nseg);
-    for (int i = 0; i < ci->nseg; ++i) {
-      json_t *e = json_array_get(sl, (size_t)i);
-      char pe[64];
-      snprintf(pe, sizeof pe, "cilium.segment_length[%d]", i);
-      if (!json_is_number(e) || !(json_number_value(e) > 0.0))
-        return FAIL(c, pe, 0, "is not a positive number, expected a segment length in m");
-      ci->seg_length[i] = json_number_value(e);
-    }
-  } else if (sl) {
-    double L = 0.0;
-    if ((st = get_number(c, o, "cilium", "segment_length", POSITIVE, 0, &L)) != MO_OK) return st;
-    for (int i = 0; i < ci->nseg; ++i) ci->seg_length[i] = L;
-  }
+  if ((st = get_segment_lengths(c, o, "cilium", ci->nseg, ci->seg_length)) != MO_OK) return st;
   ci->gap = 0.0;
   if ((st = get_number(c, o, "cilium", "gap", NONNEG, 0, &ci->gap)) != MO_OK) return st;
   ci->channel_height = MO_CHANNEL_HEIGHT_DEFAULT;
   if ((st = get_number(c, o, "cilium", "channel_height", POSITIVE, 0, &ci->channel_height)) != MO_OK) return st;
+  return MO_OK;
+}
+
+/* "actuators": "<pattern id>": the actuators of a chain or tree pattern, in generation order. */
+static int array_from_pattern(ctx *c, const char *id, mo_spec_array *ar) {
+  const char *P = "array.actuators";
+  mo_spec *s = c->spec;
+  int k = mo_pattern_find(s, id);
+  if (k < 0) {
+    char msg[MO_ERROR_MAX];
+    snprintf(msg, sizeof msg, "names no pattern '%.200s', expected a list of actuator ids or the id of a chain or tree pattern", id);
+    const char **ids = malloc((size_t)(s->npat > 0 ? s->npat : 1) * sizeof *ids);
+    for (int i = 0; ids && i < s->npat; ++i) ids[i] = s->pat[i].id;
+    if (ids) mo_suggest_append(msg, sizeof msg, id, ids, s->npat);
+    free(ids);
+    return FAIL(c, P, 0, "%s", msg);
+  }
+  const mo_spec_pattern *pt = &s->pat[k];
+  if (pt->kind == MO_PATTERN_CARPET)
+    return FAIL(c, P, 0,
+                "names the carpet pattern '%s' (%s), whose cilia have two segments each, expected a chain or tree pattern "
+                "(the carpet's grid is kept for its own analysis; for an array along one row, list its bases: [\"%s-1-1-base\", \"%s-1-2-base\", ...])",
+                id, pt->at.path, id, id);
+  if (pt->nact < 2)
+    return FAIL(c, P, 0, "names pattern '%s', which makes %d actuator, expected at least 2 for an array", id, pt->nact);
+  ar->actuators = calloc((size_t)pt->nact, sizeof *ar->actuators);
+  ar->act_loc = calloc((size_t)pt->nact, sizeof *ar->act_loc);
+  if (!ar->actuators || !ar->act_loc) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  ar->by_pattern = 1;
+  mo_loc here = mo_jsonloc_value(s->locator, P);
+  for (int i = 0; i < pt->nact; ++i) {
+    if (!(ar->actuators[i] = strdup(s->act[pt->act0 + i].id))) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+    ar->act_loc[i] = here;
+    ar->n = i + 1;
+  }
   return MO_OK;
 }
 
@@ -534,16 +710,87 @@ static int parse_array(ctx *c, const json_t *root) {
   ar->present = 1;
   ar->loc = mo_jsonloc_value(c->spec->locator, "array");
   if ((st = check_keys(c, o, "array", keys)) != MO_OK) return st;
-  json_t *ids;
-  if ((st = get_array(c, o, "array", "actuators", 1, &ids)) != MO_OK) return st;
-  if ((st = parse_id_list(c, ids, "array.actuators", 2, &ar->n, &ar->actuators, &ar->act_loc)) != MO_OK)
-    return st;
+  json_t *ids = json_object_get(o, "actuators");
+  if (ids && json_is_string(ids)) {
+    if ((st = array_from_pattern(c, json_string_value(ids), ar)) != MO_OK) return st;
+  } else {
+    if ((st = get_array(c, o, "array", "actuators", 1, &ids)) != MO_OK) return st;
+    if ((st = parse_id_list(c, ids, "array.actuators", 2, &ar->n, &ar->actuators, &ar->act_loc)) != MO_OK)
+      return st;
+  }
   ar->spacing = MO_SEGMENT_LENGTH_DEFAULT;
   ar->segment_length = MO_SEGMENT_LENGTH_DEFAULT;
   if ((st = get_number(c, o, "array", "spacing", POSITIVE, 0, &ar->spacing)) != MO_OK) return st;
   if ((st = get_number(c, o, "array", "segment_length", POSITIVE, 0, &ar->segment_length)) != MO_OK)
     return st;
   return MO_OK;
+}
+
+int mo_read_carpet_geometry(ctx *c, const json_t *o, const char *path, mo_spec_carpet *cp) {
+  int st;
+  cp->spacing = MO_SEGMENT_LENGTH_DEFAULT;
+  if ((st = get_number(c, o, path, "spacing", POSITIVE, 0, &cp->spacing)) != MO_OK) return st;
+  cp->row_spacing = cp->spacing;
+  if ((st = get_number(c, o, path, "row_spacing", POSITIVE, 0, &cp->row_spacing)) != MO_OK) return st;
+  if ((st = get_segment_lengths(c, o, path, 2, cp->seg_length)) != MO_OK) return st;
+  cp->gap = 0.0;
+  if ((st = get_number(c, o, path, "gap", NONNEG, 0, &cp->gap)) != MO_OK) return st;
+  cp->channel_height = MO_CHANNEL_HEIGHT_DEFAULT;
+  return get_number(c, o, path, "channel_height", POSITIVE, 0, &cp->channel_height);
+}
+
+/* The grid size of a carpet: rows and cols, at most MO_PATTERN_MAX_ELEMENTS actuators in all. */
+static int get_carpet_size(ctx *c, const json_t *o, const char *path, mo_spec_carpet *cp) {
+  long rows = 0, cols = 0;
+  int st;
+  if ((st = get_long(c, o, path, "rows", 1, MO_PATTERN_MAX_ELEMENTS, 1, &rows)) != MO_OK) return st;
+  if ((st = get_long(c, o, path, "cols", 1, MO_PATTERN_MAX_ELEMENTS, 1, &cols)) != MO_OK) return st;
+  if (2 * rows * cols > MO_PATTERN_MAX_ELEMENTS)
+    return FAIL(c, path, 0, "has %ld x %ld cilia (%ld actuators), expected at most %d actuators", rows, cols, 2 * rows * cols,
+                MO_PATTERN_MAX_ELEMENTS);
+  cp->rows = (int)rows;
+  cp->cols = (int)cols;
+  return MO_OK;
+}
+
+int mo_read_carpet_size(ctx *c, const json_t *o, const char *path, mo_spec_carpet *cp) {
+  return get_carpet_size(c, o, path, cp);
+}
+
+/* The hand-written "carpet" block: rows, cols, the cilia as [base, tip] pairs (row-major), geometry. */
+static int parse_carpet(ctx *c, const json_t *root) {
+  static const char *const keys[] = {"rows", "cols", "cilia", "spacing", "row_spacing", "segment_length", "gap",
+                                     "channel_height", NULL};
+  json_t *o, *cilia;
+  int st;
+  if ((st = get_object(c, root, "", "carpet", &o)) != MO_OK || !o) return st;
+  mo_spec_carpet *cp = &c->spec->carpet;
+  if (cp->present)
+    return FAIL(c, "carpet", 1, "is a second carpet (%s makes one), expected at most one carpet in a scene", cp->at.path);
+  if ((st = origin_here(c, "carpet", &cp->at)) != MO_OK) return st;
+  cp->present = 1;
+  if ((st = check_keys(c, o, "carpet", keys)) != MO_OK) return st;
+  if ((st = get_carpet_size(c, o, "carpet", cp)) != MO_OK) return st;
+  if ((st = get_array(c, o, "carpet", "cilia", 1, &cilia)) != MO_OK) return st;
+  size_t n = (size_t)cp->rows * (size_t)cp->cols;
+  if (json_array_size(cilia) != n)
+    return FAIL(c, "carpet.cilia", 0, "has %zu cilia, expected rows x cols = %zu [base, tip] pairs, row by row",
+                json_array_size(cilia), n);
+  cp->base = calloc(n, sizeof *cp->base);
+  cp->tip = calloc(n, sizeof *cp->tip);
+  if (!cp->base || !cp->tip) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  for (size_t i = 0; i < n; ++i) {
+    json_t *e = json_array_get(cilia, i);
+    char pe[64];
+    snprintf(pe, sizeof pe, "carpet.cilia[%zu]", i);
+    if (!json_is_array(e) || json_array_size(e) != 2 || !json_is_string(json_array_get(e, 0)) ||
+        !json_is_string(json_array_get(e, 1)))
+      return FAIL(c, pe, 0, "is not a pair of ids, expected [base, tip] actuator ids");
+    cp->base[i] = strdup(json_string_value(json_array_get(e, 0)));
+    cp->tip[i] = strdup(json_string_value(json_array_get(e, 1)));
+    if (!cp->base[i] || !cp->tip[i]) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  }
+  return mo_read_carpet_geometry(c, o, "carpet", cp);
 }
 
 mo_spec_simulate mo_spec_simulate_default(void) {
@@ -677,6 +924,17 @@ void mo_spec_free(mo_spec *s) {
   for (int i = 0; i < s->array.n; ++i) free(s->array.actuators ? s->array.actuators[i] : NULL);
   free(s->array.actuators);
   free(s->array.act_loc);
+  size_t ncil = (size_t)s->carpet.rows * (size_t)s->carpet.cols;
+  for (size_t i = 0; i < ncil; ++i) {
+    free(s->carpet.base ? s->carpet.base[i] : NULL);
+    free(s->carpet.tip ? s->carpet.tip[i] : NULL);
+  }
+  free(s->carpet.base);
+  free(s->carpet.tip);
+  for (int i = 0; i < s->npat; ++i) free(s->pat[i].id);
+  free(s->pat);
+  for (int i = 0; i < s->npool; ++i) free(s->pool[i]);
+  free(s->pool);
   free(s->file);
   free(s->dir);
   free(s->name);
@@ -693,8 +951,8 @@ int mo_spec_from_json(json_t *root, const char *file, const mo_jsonloc *locator,
 int mo_spec_from_tree(json_t *root, const char *file, const char *dir, const mo_jsonloc *locator, mo_curve_cache *cache,
                       mo_spec **out, mo_error *err) {
   static const char *const keys[] = {"name", "description", "fluid", "sources", "actuators",
-                                     "restrictors", "cilium", "array", "simulate", "model",
-                                     "optimize", "sweep", "unpressurised_volume", NULL};
+                                     "restrictors", "patterns", "cilium", "array", "carpet", "simulate",
+                                     "model", "optimize", "sweep", "unpressurised_volume", NULL};
   *out = NULL;
   if (!cache) return mo_fail(err, MO_EARG, "mo_spec_from_json: no curve cache given, expected one from mo_curve_cache_make");
   mo_spec *s = calloc(1, sizeof *s);
@@ -714,7 +972,7 @@ int mo_spec_from_tree(json_t *root, const char *file, const char *dir, const mo_
     mo_spec_free(s);
     return mo_fail(err, MO_ENOMEM, "out of memory");
   }
-  ctx c = {s, err, cache};
+  ctx c = {s, err, cache, 0, 0, NULL};
   int st = MO_OK;
   if (!json_is_object(root)) {
     st = FAIL(&c, "", 0, "is %s, expected a scene object", json_kind(root));
@@ -738,8 +996,14 @@ int mo_spec_from_tree(json_t *root, const char *file, const char *dir, const mo_
   if ((st = parse_sources(&c, root)) != MO_OK) goto fail;
   if ((st = parse_actuators(&c, root)) != MO_OK) goto fail;
   if ((st = parse_restrictors(&c, root)) != MO_OK) goto fail;
+  if ((st = mo_pattern_expand(&c, root)) != MO_OK) goto fail;
+  if (s->nact == 0) {
+    st = FAIL(&c, "", 0, "has no actuators, expected at least one in \"actuators\" or made by \"patterns\"");
+    goto fail;
+  }
   if ((st = parse_cilium(&c, root)) != MO_OK) goto fail;
   if ((st = parse_array(&c, root)) != MO_OK) goto fail;
+  if ((st = parse_carpet(&c, root)) != MO_OK) goto fail;
   if ((st = parse_simulate(&c, root)) != MO_OK) goto fail;
   if ((st = parse_model_level(&c, root)) != MO_OK) goto fail;
   {

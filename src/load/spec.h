@@ -9,6 +9,11 @@
  *     file:line:col: path: what is wrong, what was expected
  * and status MO_ESCENE (MO_ECURVE for a bad curve file).
  *
+ * The scene's "patterns" (load/pattern.h) are expanded here too, after the
+ * hand-written elements, into ordinary actuators, restrictors and sources
+ * (and the carpet block); every element records its origin, the place the
+ * compiler's messages name.
+ *
  * Actuator curves are shared through a curve cache: a scene that names a
  * shipped type ("M", "NM-low", "NM-high") or a file ("curve": "x.csv",
  * relative to the scene file) reads it once per cache.
@@ -35,6 +40,19 @@
 
 /* ---- spec elements ---------------------------------------------------------- */
 
+/**
+ * Where a spec element was written: the JSON path of its object
+ * ("actuators[3]") and its position, or, for an element a pattern generated
+ * (load/pattern.h), the path and position of the template it was made from
+ * ("patterns[0].tube", "patterns[1].row_delay" for a generated source) and
+ * the pattern's index.  The compiler's messages name this place.
+ */
+typedef struct mo_spec_origin {
+  const char *path; /**< JSON path (owned by the spec's string pool) */
+  mo_loc loc;       /**< its position (0:0 for a scene built in memory) */
+  int pattern;      /**< index of the generating pattern, or -1: written by hand */
+} mo_spec_origin;
+
 /** Waveform shapes. */
 typedef enum mo_shape { MO_SHAPE_TRAPEZOID, MO_SHAPE_POINTS } mo_shape;
 
@@ -51,14 +69,14 @@ typedef struct mo_spec_waveform {
 /** A pressure source. */
 typedef struct mo_spec_source {
   char *id;            /**< unique node id */
-  mo_loc loc;          /**< position of the source object */
+  mo_spec_origin at;   /**< where it was written (or generated) */
   mo_spec_waveform wf; /**< its pressure signal */
 } mo_spec_source;
 
 /** An actuator. */
 typedef struct mo_spec_actuator {
   char *id;              /**< unique node id */
-  mo_loc loc;            /**< position of the actuator object */
+  mo_spec_origin at;     /**< where it was written (or generated) */
   char *type;            /**< shipped type name, or NULL */
   char *curve_file;      /**< curve file as written, or NULL */
   const mo_curve *curve; /**< resolved curve (owned by the cache) */
@@ -70,7 +88,7 @@ typedef struct mo_spec_actuator {
 /** A restrictor (edge) between two nodes. */
 typedef struct mo_spec_restrictor {
   char *id;          /**< id (default "r<index>") */
-  mo_loc loc;        /**< position of the restrictor object */
+  mo_spec_origin at; /**< where it was written (or generated) */
   char *from, *to;   /**< node ids */
   mo_loc from_loc, to_loc;
   mo_law law;        /**< flow law */
@@ -96,11 +114,41 @@ typedef struct mo_spec_array {
   int present;           /**< the scene has an "array" block */
   mo_loc loc;            /**< its position */
   int n;                 /**< number of actuators */
+  int by_pattern;        /**< "actuators" named a pattern (array.actuators is then one string) */
   char **actuators;      /**< ids in array order */
   mo_loc *act_loc;       /**< position of each id */
   double spacing;        /**< distance between neighbours, m */
   double segment_length; /**< length of each actuator, m */
 } mo_spec_array;
+
+/**
+ * A carpet of two-segment cilia on a rows x cols grid, for the analysis of
+ * metachronal waves along its rows (and phase gradients across them): the
+ * "carpet" block, or the carpet a "carpet" pattern generates.  A scene has
+ * at most one.  Cilia are row-major: cilium (r, c), 0-based, is entry
+ * r * cols + c; c runs along the row (the direction of the wave).
+ */
+typedef struct mo_spec_carpet {
+  int present;           /**< the scene has a carpet */
+  mo_spec_origin at;     /**< "carpet", or the generating pattern ("patterns[2]") */
+  int rows, cols;        /**< grid size */
+  char **base, **tip;    /**< actuator ids of each cilium's segments, rows * cols each */
+  double spacing;        /**< distance between neighbouring cilia along a row, m */
+  double row_spacing;    /**< distance between neighbouring rows, m */
+  double seg_length[2];  /**< base and tip segment lengths, m */
+  double gap;            /**< rigid length between the segments, m */
+  double channel_height; /**< channel height of the net-flow estimate, m */
+} mo_spec_carpet;
+
+/** A pattern of the scene's "patterns" list, after expansion (load/pattern.h). */
+typedef struct mo_spec_pattern {
+  char *id;          /**< the pattern's id, the prefix of its generated ids */
+  int kind;          /**< mo_pattern_kind */
+  mo_spec_origin at; /**< "patterns[i]" */
+  int act0, nact;    /**< its actuators: spec act[act0 .. act0 + nact - 1], in generation order */
+  int res0, nres;    /**< its restrictors: spec res[res0 ..] */
+  int src0, nsrc;    /**< its sources (a carpet's row sources): spec src[src0 ..] */
+} mo_spec_pattern;
 
 /** Simulation settings (the "simulate" block). */
 typedef struct mo_spec_simulate {
@@ -138,11 +186,16 @@ typedef struct mo_spec {
   mo_spec_actuator *act;
   int nres;           /**< number of restrictors */
   mo_spec_restrictor *res;
+  int npat;           /**< patterns (after expansion) */
+  mo_spec_pattern *pat;
   mo_spec_cilium cilium;
   mo_spec_array array;
+  mo_spec_carpet carpet;
   mo_spec_simulate sim;
   json_t *root;              /**< the JSON scene (owned reference) */
   const mo_jsonloc *locator; /**< positions in the scene text (not owned) */
+  char **pool;               /**< strings the elements' origins point to (owned) */
+  int npool, cappool;
 } mo_spec;
 
 /** Default simulation settings. */
@@ -196,11 +249,82 @@ int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const js
                   const char *const *allowed);
 
 /**
+ * A located message about a spec element (at its origin): for an element
+ * written by hand, at its field `field` ("from", or NULL for the whole
+ * object), "restrictors[3].from"; for a generated element, at the template
+ * it was made from ("patterns[0].tube").  Returns MO_ESCENE.
+ */
+int mo_spec_elem_fail(const mo_spec *spec, mo_error *err, const mo_spec_origin *at, const char *field,
+                      const char *fmt, ...) __attribute__((format(printf, 5, 6)));
+
+/**
  * Same as mo_spec_fail, for callers that hold only a file name and a
  * locator (the optimiser and sweep blocks).
  */
 int mo_loc_fail(const char *file, const mo_jsonloc *L, mo_error *err, int status,
                 const char *path, int key, const char *fmt, ...)
     __attribute__((format(printf, 7, 8)));
+
+/* ---- reading, for the pattern expander (load/pattern.c) -------------------- */
+
+/**
+ * The state of reading one scene into a spec.  While a template is read
+ * (nelem > 0), a numeric field may be a list of nelem numbers, one per
+ * generated element, and the reader takes entry elem (naming it
+ * "path.key[elem]" in messages); elem_what names the elements ("tube of the
+ * chain") for the message about a list of the wrong length.
+ */
+typedef struct mo_spec_reader {
+  mo_spec *spec;
+  mo_error *err;
+  mo_curve_cache *cache;
+  int nelem, elem;
+  const char *elem_what;
+} mo_spec_reader;
+
+/** Range classes of mo_read_number. */
+typedef enum mo_read_range { MO_READ_ANY, MO_READ_POSITIVE, MO_READ_NONNEG } mo_read_range;
+
+/** A located MO_ESCENE message at path (at its key when key is nonzero). */
+int mo_read_fail(mo_spec_reader *r, const char *path, int key, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+
+/** Reject keys of obj (at path) not in the NULL-terminated list allowed. */
+int mo_read_keys(mo_spec_reader *r, const json_t *obj, const char *path, const char *const *allowed);
+
+/** obj[key] as a finite number in range (missing: an error if required, else *out unchanged). */
+int mo_read_number(mo_spec_reader *r, const json_t *obj, const char *path, const char *key, mo_read_range range,
+                   int required, double *out);
+
+/** obj[key] as an integer in [min, max] (missing: an error if required, else *out unchanged). */
+int mo_read_int(mo_spec_reader *r, const json_t *obj, const char *path, const char *key, long min, long max,
+                int required, long *out);
+
+/** obj[key] as an id (letters, digits, '_', '-'); *out a new copy, or NULL when missing and not required. */
+int mo_read_id(mo_spec_reader *r, const json_t *obj, const char *path, const char *key, int required, char **out);
+
+/** obj[key] as an object (missing: an error if required, else *out = NULL). */
+int mo_read_object(mo_spec_reader *r, const json_t *obj, const char *path, const char *key, int required,
+                   json_t **out);
+
+/** An actuator's fields other than its id (type or curve, volumes) from obj at path. */
+int mo_read_actuator_body(mo_spec_reader *r, const json_t *obj, const char *path, mo_spec_actuator *a);
+
+/** Only an actuator's numbers (initial_volume, unpressurised_volume): a template's entry elem. */
+int mo_read_actuator_numbers(mo_spec_reader *r, const json_t *obj, const char *path, mo_spec_actuator *a);
+
+/** A restrictor's fields other than its id and ends (law, diameter, length, regularization_dp). */
+int mo_read_restrictor_body(mo_spec_reader *r, const json_t *obj, const char *path, mo_spec_restrictor *res);
+
+/** A carpet's geometry (spacing, row_spacing, segment_length, gap, channel_height) from obj at path. */
+int mo_read_carpet_geometry(mo_spec_reader *r, const json_t *obj, const char *path, mo_spec_carpet *cp);
+
+/** A carpet's rows and cols (required; at most MO_PATTERN_MAX_ELEMENTS actuators in all). */
+int mo_read_carpet_size(mo_spec_reader *r, const json_t *obj, const char *path, mo_spec_carpet *cp);
+
+/** A copy of s kept by the spec (for origins); NULL when out of memory. */
+const char *mo_spec_intern(mo_spec *spec, const char *s);
+
+/** The keys of a hand-written actuator and restrictor (NULL-terminated). */
+extern const char *const mo_actuator_keys[], *const mo_restrictor_keys[];
 
 #endif
