@@ -34,10 +34,10 @@ bad() {
 # line number of the first line of FILE containing the fixed string S
 line_of() { grep -n -F -- "$2" "$1" | head -n 1 | cut -d: -f1; }
 
-# make a variant: variant NAME SED-SCRIPT  (writes NAME.json from base.json)
+# make a variant: variant NAME SED-SCRIPT [BASE]  (writes NAME.json from BASE, default base.json)
 variant() {
-  sed -e "$2" base.json >"$1.json"
-  if cmp -s base.json "$1.json"; then
+  sed -e "$2" "${3:-base.json}" >"$1.json"
+  if cmp -s "${3:-base.json}" "$1.json"; then
     case_name=$1
     bad "the edit did not change the scene (sed script '$2')"
   fi
@@ -194,6 +194,42 @@ expect_bad bad-method bad-method.json "$(line_of bad-method.json '"rk99"')" "sim
 # "color"; the message must still locate it (line 2), not say line 0
 variant escaped-key 's/"name": "fig3-config4",/"name": "fig3-config4", "colo\\u0072": 1,/'
 expect_bad escaped-key escaped-key.json 2 color "unknown key" '"colo'
+
+# ---- errors inside patterns (load/pattern.h) --------------------------------------
+# one-edit variants of tests/data/patterns.json (a chain, a tree, a carpet and
+# hand-written elements), which itself runs
+cp "$SRC/tests/data/patterns.json" patterns.json || exit 1
+case_name=patterns-valid
+run simulate patterns.json --out out-patterns --samples 50 --quiet
+if [ "$rc" -eq 0 ]; then ok; else bad "the pattern scene fails: exit status $rc: $(cat stderr.txt)"; fi
+rm -rf out-patterns
+
+variant pat-type 's/"actuator": {"type": "NM-low"},$/"actuator": {"type": "NM-lo"},/' patterns.json
+expect_bad pat-type pat-type.json "$(line_of pat-type.json '"NM-lo"')" "patterns[0].actuator.type" "NM-lo" '"NM-lo"'
+
+variant pat-key 's/"law": "laminar", "diameter": 4e-4/"law": "laminar", "diamter": 4e-4/' patterns.json
+expect_bad pat-key pat-key.json "$(line_of pat-key.json '"diamter"')" "patterns[1].tube.diamter" "did you mean 'diameter'" '"diamter"'
+
+variant pat-n 's/"n": 3,/"n": -3,/' patterns.json
+expect_bad pat-n pat-n.json "$(line_of pat-n.json '"n": -3')" "patterns[0].n" "[1, 1000000]" '-3'
+
+variant pat-list 's/\[2e-4, 2e-4, 2e-4\]/[2e-4, 2e-4]/' patterns.json
+expect_bad pat-list pat-list.json "$(line_of pat-list.json '[2e-4, 2e-4]')" "patterns[0].tube.diameter" "list of 3" '[2e-4'
+
+variant pat-entry 's/\[2e-4, 2e-4, 2e-4\]/[2e-4, 0, 2e-4]/' patterns.json
+expect_bad pat-entry pat-entry.json "$(line_of pat-entry.json '[2e-4, 0, 2e-4]')" "patterns[0].tube.diameter[1]" "> 0" '0, 2e-4]'
+
+variant pat-from 's/"from": "c-3"/"from": "c-4"/' patterns.json
+expect_bad pat-from pat-from.json "$(line_of pat-from.json '"c-4"')" "patterns[1].from" "c-4" '"c-4"'
+
+variant pat-dup 's/{"id": "side", "type": "NM-low"}/{"id": "f-2", "type": "NM-low"}/' patterns.json
+expect_bad pat-dup pat-dup.json "$(line_of pat-dup.json '"id": "f"')" "patterns[1].id" "actuators[0] (line $(line_of pat-dup.json '"f-2"')" '"f"'
+
+variant pat-hand 's/"from": "c-2", "to": "side"/"from": "c-9", "to": "side"/' patterns.json
+expect_bad pat-hand pat-hand.json "$(line_of pat-hand.json '"c-9"')" "restrictors[0].from" "c-9" '"c-9"'
+
+variant pat-array 's/"array": {"actuators": "c",/"array": {"actuators": "cp",/' patterns.json
+expect_bad pat-array pat-array.json "$(line_of pat-array.json '"actuators": "cp"')" "array.actuators" "carpet" '"cp",'
 
 # ---- command-line errors -------------------------------------------------------
 expect_arg opt-unknown 3 --bogus -- simulate base.json --bogus --out out-arg
