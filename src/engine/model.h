@@ -86,6 +86,23 @@ typedef struct mo_record {
   int *edge;    /**< their active-edge indices */
   int reduced;  /**< "auto" left columns out: the full table would exceed MO_RECORD_AUTO_CELLS */
 } mo_record;
+/**
+ * The carpet, if the scene has one (a "carpet" pattern or block): a grid of
+ * rows x cols two-segment cilia, for the analysis of the metachronal wave
+ * along each row and the phase map over the grid.  Cilium (r, c), 0-based,
+ * is entry r * cols + c (row-major); c runs along the row, the direction in
+ * which a carpet pattern feeds its bases one from the next.  Cilium (r, c)
+ * stands at x = c * spacing, y = r * row_spacing.
+ */
+typedef struct mo_model_carpet {
+  int rows, cols;        /**< grid size (0: no carpet) */
+  int *base, *tip;       /**< actuator index of each cilium's base and tip segment, rows * cols each */
+  double spacing;        /**< distance between neighbouring cilia along a row, m */
+  double row_spacing;    /**< distance between neighbouring rows, m */
+  double seg_length[2];  /**< lengths of the base and the tip segment, m */
+  double gap;            /**< rigid length between the segments, m */
+  double channel_height; /**< channel height of the net-flow estimate, m */
+} mo_model_carpet;
 
 /** Solver and analysis settings, resolved. */
 typedef struct mo_settings {
@@ -143,6 +160,7 @@ typedef struct mo_model {
   int *root_branch;            /**< branch whose top or bottom the root marks */
   mo_model_cilium cilium;
   mo_model_array array;
+  mo_model_carpet carpet;
   mo_settings set;
   mo_record record;            /**< timeseries columns */
   double unpressurised_volume; /**< default inner gas volume at dv = 0 (level 3), m^3 */
