@@ -11,12 +11,23 @@
  * that moves a fourth significant digit.
  * MORPHO_UPDATE_ANSWERS=1 rewrites the answer files instead (after a
  * deliberate, reviewed change of the engine).
+ *
+ * The timeseries, byte for byte: the table's CSV (report/series.c, written
+ * with base/fmt.h) must be the bytes of a plain snprintf("%.10g") writer, and
+ * both the bytes of the committed results/<scene>/timeseries.csv.  The
+ * release and the -O0 sanitizer builds produce the same doubles on x86-64
+ * (SSE arithmetic, no contraction), so this holds in both; a deliberate
+ * change of the numerics regenerates results/ (morpho reproduce) with it.
  */
 #include <jansson.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "base/fsutil.h"
+#include "base/strbuf.h"
+#include "report/result.h"
+#include "report/series.h"
 #include "report/summary.h"
 #include "run/run.h"
 #include "testutil.h"
@@ -49,6 +60,52 @@ static json_t *metrics_of(const mo_run *r) {
     }
   }
   return o;
+}
+
+/* The reference writer: the CSV as printf writes it. */
+static char *csv_by_printf(const mo_series *t) {
+  mo_strbuf b = {0};
+  for (int j = 0; j < t->ncol; ++j) mo_sb_printf(&b, "%s%s", j ? "," : "", t->name[j]);
+  mo_sb_printf(&b, "\n");
+  for (int i = 0; i < t->nrow; ++i) {
+    for (int j = 0; j < t->ncol; ++j) mo_sb_printf(&b, "%s%.10g", j ? "," : "", t->v[(size_t)i * (size_t)t->ncol + (size_t)j]);
+    mo_sb_printf(&b, "\n");
+  }
+  return b.oom ? NULL : b.s;
+}
+
+/* 1-based line of the first byte where a and b differ, or 0 if they are equal. */
+static long first_difference(const char *a, size_t na, const char *b, size_t nb) {
+  long line = 1;
+  for (size_t k = 0; k < na && k < nb; ++k) {
+    if (a[k] != b[k]) return line;
+    line += a[k] == '\n';
+  }
+  return na == nb ? 0 : line;
+}
+
+static void check_timeseries(const char *src, const char *scene, const mo_run *r) {
+  size_t n = 0, nc = 0;
+  char *got = mo_series_csv(&r->result->series, &n), *ref = csv_by_printf(&r->result->series), *committed = NULL;
+  char path[4096];
+  mo_error err;
+  snprintf(path, sizeof path, "%s/results/%s/timeseries.csv", src, scene);
+  CHECK_OK(mo_read_file(path, MO_MAX_INPUT_BYTES, "timeseries", MO_EIO, &committed, &nc, &err), err);
+  CHECK(got && ref);
+  if (got && ref) {
+    long d = first_difference(got, n, ref, strlen(ref));
+    if (d) fprintf(stderr, "%s: timeseries differs from snprintf(\"%%.10g\") at line %ld\n", scene, d);
+    CHECK(d == 0);
+  }
+  if (got && committed) {
+    long d = first_difference(got, n, committed, nc);
+    if (d) fprintf(stderr, "%s: timeseries differs from %s at line %ld\n", scene, path, d);
+    CHECK(d == 0);
+    if (!d) printf("%s: timeseries.csv byte-identical (%zu bytes)\n", scene, n);
+  }
+  free(got);
+  free(ref);
+  free(committed);
 }
 
 int main(void) {
@@ -101,6 +158,7 @@ int main(void) {
         printf("%s: %zu metrics compared\n", scenes[i], json_object_size(want));
         json_decref(want);
       }
+      check_timeseries(src, scenes[i], &r);
     }
     json_decref(got);
     mo_run_free(&r);

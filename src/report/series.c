@@ -1,11 +1,13 @@
 /* report/series.c: the recorded series as a table (see report/series.h). */
 #include "report/series.h"
 
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "analysis/analysis.h"
+#include "base/fmt.h"
 #include "base/strbuf.h"
 #include "physics/kinematics.h"
 
@@ -85,14 +87,41 @@ int mo_series_build(const mo_model *m, mo_data *d, mo_series *s, mo_error *err) 
   return MO_OK;
 }
 
+/* Make room for need more bytes (doubling); 0 when out of memory. */
+static int csv_reserve(mo_strbuf *b, size_t need) {
+  if (b->cap - b->n > need) return 1;
+  size_t nc = b->cap ? b->cap : 4096;
+  while (nc - b->n <= need) {
+    if (nc > SIZE_MAX / 2) return 0;
+    nc *= 2;
+  }
+  char *ns = realloc(b->s, nc);
+  if (!ns) return 0;
+  b->s = ns;
+  b->cap = nc;
+  return 1;
+}
+
+/* The header with mo_sb_printf, the rows with mo_fmt_g10: the bytes of "%.10g", without printf's cost. */
 char *mo_series_csv(const mo_series *s, size_t *len) {
   mo_strbuf b = {0};
   for (int j = 0; j < s->ncol; ++j) mo_sb_printf(&b, "%s%s", j ? "," : "", s->name[j]);
   mo_sb_printf(&b, "\n");
-  for (int i = 0; i < s->nrow; ++i) {
+  size_t row_max = (size_t)(s->ncol > 0 ? s->ncol : 1) * MO_FMT_G10_MAX + 1; /* fields, commas, newline, NUL */
+  for (int i = 0; !b.oom && i < s->nrow; ++i) {
+    if (!csv_reserve(&b, row_max)) {
+      b.oom = 1;
+      break;
+    }
     const double *row = s->v + (size_t)i * (size_t)s->ncol;
-    for (int j = 0; j < s->ncol; ++j) mo_sb_printf(&b, "%s%.10g", j ? "," : "", row[j]);
-    mo_sb_printf(&b, "\n");
+    char *o = b.s + b.n;
+    for (int j = 0; j < s->ncol; ++j) {
+      if (j) *o++ = ',';
+      o += mo_fmt_g10(o, row[j]);
+    }
+    *o++ = '\n';
+    *o = '\0';
+    b.n = (size_t)(o - b.s);
   }
   if (b.oom) {
     mo_sb_free(&b);

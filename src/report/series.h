@@ -6,7 +6,8 @@
  * cilium), d_<actuator>_m (the tip drop of each array actuator, for the
  * kymograph) and q_<restrictor>_m3_s; one row per point of the converged
  * cycle's output grid (t from 0 to one period).  timeseries.csv is this
- * table, values with 10 significant digits.
+ * table, values as printf's "%.10g" writes them (byte for byte, by the
+ * faster base/fmt.h).
  */
 #ifndef MORPHO_REPORT_SERIES_H
 #define MORPHO_REPORT_SERIES_H

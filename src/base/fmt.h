@@ -1,0 +1,52 @@
+/*
+ * base/fmt.h: a fast, locale-free double formatter that writes exactly the
+ * bytes of C's printf("%.10g") (glibc, default rounding mode) for every
+ * double, for the tables the library writes (report/series.c).
+ *
+ * Method (exact, no error bound to respect).  A finite x != 0 is
+ * |x| = m 2^q with integer m < 2^53.  With X = floor(log10 |x|) the ten
+ * significant digits are R = round(W), W = |x| 10^(9-X) in [1e9, 1e10),
+ * rounded half to even as glibc does (in decimal: the last kept digit even).
+ * W is computed exactly in 128-bit integers:
+ *   X <= 9, t = 9 - X:  W = m 5^t 2^(q+t); N = m 5^t < 2^53 5^32 < 2^127.4
+ *                       for t <= 32, then a shift by -(q+t) bits whose
+ *                       remainder decides the rounding exactly;
+ *   X > 9,  s = X - 9:  W = m 2^(q-s) / 5^s or m / (5^s 2^(s-q)); the
+ *                       numerator is W 5^s < 1e11 5^27 < 2^100 for s <= 27,
+ *                       and the division's remainder decides the rounding.
+ * X is first estimated from the binary exponent and a table of the powers
+ * of ten as doubles, then corrected by one (at most twice) until floor(W)
+ * lies in [1e9, 1e10), so the estimate need not be exact; a rounding up to
+ * 1e10 carries into X.  So within MO_FMT_EXACT_XMIN <= X <= MO_FMT_EXACT_XMAX
+ * (|x| from 1e-23 to just under 1e37) every intermediate fits in 128 bits by
+ * the bounds above and the digits are exact.  Outside it (subnormals,
+ * extremes) the digits and exponent come from snprintf("%.9e"), which glibc
+ * rounds exactly and identically to "%.10g" (both round at 10^(X-9)); only
+ * its digits and exponent are read, so the decimal point never depends on
+ * the locale.  The layout is C's %g rule: style f when -4 <= X < 10 (after
+ * the rounding's carry), style e (exponent of at least two digits)
+ * otherwise, trailing zeros and a bare point removed; "-0", "inf", "-inf",
+ * "nan" and "-nan" as glibc prints them.
+ */
+#ifndef MORPHO_BASE_FMT_H
+#define MORPHO_BASE_FMT_H
+
+#include <stddef.h>
+
+/** Bytes a formatted number can take, with its NUL ("-1.234567891e-308" is 17). */
+#define MO_FMT_G10_MAX 24
+
+/** Decimal exponents X whose digits the 128-bit path computes exactly (see above). */
+#define MO_FMT_EXACT_XMIN (-23)
+#define MO_FMT_EXACT_XMAX 36
+
+/**
+ * Write x as printf("%.10g", x) would, NUL-terminated, into out (at least
+ * MO_FMT_G10_MAX bytes); returns the length without the NUL.
+ */
+size_t mo_fmt_g10(char *out, double x);
+
+/** 1 if mo_fmt_g10 formats x without the snprintf fall-back (for the tests). */
+int mo_fmt_g10_exact(double x);
+
+#endif
