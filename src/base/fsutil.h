@@ -3,7 +3,12 @@
  *
  * Results are written to a temporary file in the target's directory and
  * renamed over the target only when complete (rename is atomic on POSIX),
- * so an interrupted run never leaves a half-written result.
+ * so an interrupted run never leaves a half-written result.  The data is
+ * also forced to disk (fsync) before the rename, so that a power cut
+ * cannot leave an empty file under the final name either; the _unsynced
+ * writer skips that for results that are quick to compute again (a
+ * simulation's: the fsync took longer than the solver on the paper's
+ * scenes, see `morpho bench process`).
  */
 #ifndef MORPHO_FSUTIL_H
 #define MORPHO_FSUTIL_H
@@ -17,19 +22,23 @@ typedef struct mo_afile {
   FILE *fp;        /**< write here */
   char path[4096]; /**< final path */
   char tmp[4096];  /**< temporary path */
+  int unsynced;    /**< commit without fsync (set after open) */
 } mo_afile;
 
 /** Open a temporary file next to path for writing. */
 int mo_afile_open(mo_afile *f, const char *path, mo_error *err);
 
-/** Flush, sync, close and rename the temporary file onto its path. */
+/** Flush, sync (unless unsynced), close and rename the temporary file onto its path. */
 int mo_afile_commit(mo_afile *f, mo_error *err);
 
 /** Close and remove the temporary file (safe to call after a commit). */
 void mo_afile_abort(mo_afile *f);
 
-/** Write a whole buffer to path atomically. */
+/** Write a whole buffer to path atomically, forced to disk. */
 int mo_write_file(const char *path, const char *data, size_t len, mo_error *err);
+
+/** Write a whole buffer to path atomically, without the fsync (see above). */
+int mo_write_file_unsynced(const char *path, const char *data, size_t len, mo_error *err);
 
 /**
  * Read a whole regular file of at most max_bytes into a new NUL-terminated

@@ -138,14 +138,16 @@ int mo_result_write(const mo_result *r, const char *dir, mo_error *err) {
   if (!r || !dir) return mo_fail(err, MO_EARG, "mo_result_write: NULL argument");
   int st = mo_mkdirs(dir, err);
   if (st != MO_OK) return st;
-  char path[4096];
-  if (mo_path_join(path, sizeof path, dir, "summary.json") != 0) return mo_fail(err, MO_EIO, "%s: path too long", dir);
-  if ((st = mo_write_file(path, r->summary, strlen(r->summary), err)) != MO_OK) return st;
+  char path[4096], csv_path[4096];
+  if (mo_path_join(path, sizeof path, dir, "summary.json") != 0 ||
+      mo_path_join(csv_path, sizeof csv_path, dir, "timeseries.csv") != 0)
+    return mo_fail(err, MO_EIO, "%s: path too long", dir);
   size_t len = 0;
-  char *csv = mo_series_csv(&r->series, &len);
+  char *csv = mo_series_csv(&r->series, &len); /* before either file is written */
   if (!csv) return mo_fail(err, MO_ENOMEM, "out of memory");
-  if (mo_path_join(path, sizeof path, dir, "timeseries.csv") != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
-  else st = mo_write_file(path, csv, len, err);
+  /* atomic, not fsynced: a run is quick to repeat, and the two fsyncs took longer than the solver */
+  st = mo_write_file_unsynced(path, r->summary, strlen(r->summary), err);
+  if (st == MO_OK) st = mo_write_file_unsynced(csv_path, csv, len, err);
   free(csv);
   return st;
 }
