@@ -40,13 +40,8 @@ double mo_median(const double *x, int n) {
   return m;
 }
 
-typedef struct bench_ctx {
-  const char *problems, *out;
-  int runs;
-  mo_strbuf md;
-} bench_ctx;
-
-static const char *paper_scenes[] = {"fig3-config1", "fig3-config2", "fig3-config3", "fig3-config4", "fig4-metachrony"};
+const char *const mo_paper_scenes[] = {"fig3-config1", "fig3-config2", "fig3-config3", "fig3-config4", "fig4-metachrony"};
+const int mo_paper_scene_count = (int)(sizeof mo_paper_scenes / sizeof mo_paper_scenes[0]);
 
 static int bench_scenes(bench_ctx *B, mo_error *err) {
   mo_strbuf csv = {0};
@@ -56,9 +51,9 @@ static int bench_scenes(bench_ctx *B, mo_error *err) {
                        "|---|---|---|---|---|---|\n",
                B->runs);
   printf("%-18s %-12s %7s %12s %12s %8s\n", "scene", "method", "cycles", "median wall", "per cycle", "steps");
-  for (size_t i = 0; i < sizeof paper_scenes / sizeof paper_scenes[0]; ++i) {
+  for (int i = 0; i < mo_paper_scene_count; ++i) {
     char path[4096];
-    snprintf(path, sizeof path, "%s/%s.json", B->problems, paper_scenes[i]);
+    snprintf(path, sizeof path, "%s/%s.json", B->problems, mo_paper_scenes[i]);
     mo_run r;
     mo_run_opts o = mo_run_opts_default();
     int st = mo_run_load(&r, path, &o, err);
@@ -79,11 +74,11 @@ static int bench_scenes(bench_ctx *B, mo_error *err) {
     for (int k = 1; k < B->runs; ++k) mn = fmin(mn, w[k]);
     int cyc = r.data->stats.cycles;
     const char *meth = r.model->ndyn ? mo_method_name(r.model->set.method) : "quasi-static";
-    printf("%-18s %-12s %7d %10.3f ms %10.3f ms %8ld\n", paper_scenes[i], meth, cyc, med * 1e3, med / cyc * 1e3,
+    printf("%-18s %-12s %7d %10.3f ms %10.3f ms %8ld\n", mo_paper_scenes[i], meth, cyc, med * 1e3, med / cyc * 1e3,
            r.data->stats.steps);
-    mo_sb_printf(&csv, "%s,%s,%g,%d,%.6g,%.6g,%d,%.6g,%ld,%ld\n", paper_scenes[i], meth, r.model->set.rtol, B->runs, med, mn,
+    mo_sb_printf(&csv, "%s,%s,%g,%d,%.6g,%.6g,%d,%.6g,%ld,%ld\n", mo_paper_scenes[i], meth, r.model->set.rtol, B->runs, med, mn,
                  cyc, med / cyc, r.data->stats.steps, r.data->stats.rhs_evals);
-    mo_sb_printf(&B->md, "| %s | %s | %d | %.3f ms | %.3f ms | %ld |\n", paper_scenes[i], meth, cyc, med * 1e3,
+    mo_sb_printf(&B->md, "| %s | %s | %d | %.3f ms | %.3f ms | %ld |\n", mo_paper_scenes[i], meth, cyc, med * 1e3,
                  med / cyc * 1e3, r.data->stats.steps);
     free(w);
     mo_run_free(&r);
@@ -196,7 +191,8 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
 /* X(word, function, what it times): the benchmarks a bare `morpho bench` runs */
 #define MO_BENCH_LIST(X)                                                       \
   X(scenes, bench_scenes, "simulating the paper's scenes")                      \
-  X(optimizer, bench_optimizer, "the evaluator, the S5 sweep and multistart")
+  X(optimizer, bench_optimizer, "the evaluator, the S5 sweep and multistart")   \
+  X(process, mo_bench_process, "the whole simulate command against its solver")
 
 typedef struct bench_entry {
   const char *word;
@@ -210,6 +206,7 @@ static const bench_entry benches[] = {
 };
 
 #define NBENCH ((int)(sizeof benches / sizeof benches[0]))
+#define BENCH_RUNS 7 /* repetitions for the medians by default (process: its own) */
 
 int mo_cmd_bench(int argc, char **argv) {
   if (argc >= 1 && !strcmp(argv[0], "precision")) return mo_bench_precision(argc - 1, argv + 1);
@@ -224,11 +221,16 @@ int mo_cmd_bench(int argc, char **argv) {
   memset(&B, 0, sizeof B);
   B.problems = "problems";
   B.out = "results/bench";
-  B.runs = 7;
+  B.runs = -1; /* the default below */
+  const char *phases = NULL;
   const mo_opt opts[] = {
       {"--problems", MO_OPT_STRING, &B.problems, "DIR", "scenes (default problems)", 0, 0, NULL, NULL},
       {"--out", MO_OPT_STRING, &B.out, "DIR", "output folder (default results/bench)", 0, 0, NULL, NULL},
-      {"--runs", MO_OPT_INT, &B.runs, "N", "repetitions for medians (default 7)", 1, 1000, NULL, NULL},
+      {"--runs", MO_OPT_INT, &B.runs, "N", "repetitions for medians (default 7; process: 11)", 1, 1000, NULL, NULL},
+      {"--against", MO_OPT_STRING, &B.against, "BINARY", "process: also time this morpho build (one with bench process), in turn", 0, 0,
+       NULL, NULL},
+      {"--phases", MO_OPT_STRING, &phases, "SCENE", "process: time the phases of one simulate of SCENE here and print them",
+       0, 0, NULL, NULL},
   };
   const mo_command cmd = {which >= 0 ? "bench <word>" : "bench", NULL, 0, NULL,
                           "Timings (nothing here is asserted by the tests): morpho bench [WORD] [options]\n"
@@ -241,6 +243,9 @@ int mo_cmd_bench(int argc, char **argv) {
                           opts, (int)(sizeof opts / sizeof opts[0]), which >= 0 ? 3 : 2};
   int rc = mo_args_take(&cmd, argc, argv);
   if (rc >= 0) return rc;
+  if (phases) return mo_bench_process_phases(phases, B.out);
+  B.runs_given = B.runs > 0;
+  if (!B.runs_given) B.runs = BENCH_RUNS;
   mo_error err;
   int st;
   if ((st = mo_mkdirs(B.out, &err)) != MO_OK) {

@@ -1,0 +1,301 @@
+/*
+ * cli/bench/process.c: `morpho bench process`, the whole command against
+ * the solver (see cli/bench/bench.h).
+ *
+ * For each paper scene, --runs times in turn (medians reported), the tool
+ * spawns itself (/proc/self/exe, or the --against binary as well,
+ * alternately, so that drift in the machine's speed hits both alike):
+ *   whole    `morpho simulate SCENE --out TMP --quiet`, wall time from
+ *            posix_spawn to waitpid, and the solver's wall_s from the
+ *            summary.json it wrote (mo_simulate: the periodic loop);
+ *   phases   `morpho bench process --phases SCENE --out TMP`: one fresh
+ *            process runs simulate's pipeline with each phase timed and
+ *            prints them: load (scene file, JSON, checks, curve files and
+ *            splines), compile (model and data), solve (mo_simulate),
+ *            analysis (metrics, series table, summary), format (the
+ *            timeseries CSV text alone, timed once more on its own) and
+ *            write (summary.json and timeseries.csv: text, files, fsync);
+ *   start-up `morpho --version`: exec, dynamic loading, exit; the floor of
+ *            any command.
+ * whole minus the phases is the process's own cost (exec, loading of the
+ * shared libraries, exit).  The goal checked: whole <= 2 x solver.
+ * Writes process.csv and a markdown table (process.md, or a section of
+ * BENCH.md).  Nothing here is asserted by the tests.
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <jansson.h>
+#include <math.h>
+#include <spawn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "base/clock.h"
+#include "base/fsutil.h"
+#include "cli/bench/bench.h"
+#include "engine/sim.h"
+#include "report/result.h"
+#include "report/series.h"
+#include "run/run.h"
+
+extern char **environ;
+
+#define PROCESS_GOAL 2.0 /* whole-process time / solver time to reach */
+#define PROCESS_RUNS 11  /* default repetitions: at least 10, odd for a plain median */
+#define SELF_EXE "/proc/self/exe"
+
+/* The phases of one simulate, s (NAN when not measured). */
+#define MO_PHASE_LIST(X) \
+  X(load)                \
+  X(compile)             \
+  X(solve)               \
+  X(analysis)            \
+  X(format)              \
+  X(write)
+
+enum {
+#define MO_PHASE_ENUM(name) PHASE_##name,
+  MO_PHASE_LIST(MO_PHASE_ENUM)
+#undef MO_PHASE_ENUM
+      NPHASE
+};
+
+static const char *phase_name[NPHASE] = {
+#define MO_PHASE_NAME(name) #name,
+    MO_PHASE_LIST(MO_PHASE_NAME)
+#undef MO_PHASE_NAME
+};
+
+/* ---- the child: one simulate, its phases timed -------------------------------- */
+
+static int timed_pipeline(const char *scene, const char *out, double *ph, mo_error *err) {
+  for (int k = 0; k < NPHASE; ++k) ph[k] = NAN;
+  mo_run r;
+  memset(&r, 0, sizeof r);
+  mo_scene *sc = NULL;
+  mo_run_opts o = mo_run_opts_default();
+  double t0 = mo_now_s();
+  int st = mo_scene_load(scene, &sc, err);
+  double t1 = mo_now_s();
+  ph[PHASE_load] = t1 - t0;
+  if (st != MO_OK) return st;
+  st = mo_run_load_scene(&r, sc, &o, err);
+  r.scene = sc;
+  r.own_scene = 1;
+  double t2 = mo_now_s();
+  ph[PHASE_compile] = t2 - t1;
+  if (st == MO_OK && r.spec->sim.model_level == -1) { /* "model": "auto": the ladder, solve and analysis in one */
+    st = mo_run_exec(&r, err);
+    ph[PHASE_solve] = mo_now_s() - t2;
+  } else if (st == MO_OK) {
+    st = mo_simulate(r.model, r.data, err);
+    double t3 = mo_now_s();
+    ph[PHASE_solve] = t3 - t2;
+    if (st == MO_OK && (st = mo_metrics_compute(r.model, r.data, &r.metrics, err)) == MO_OK)
+      st = mo_result_make(r.model, r.data, r.metrics, NULL, &r.result, err);
+    ph[PHASE_analysis] = mo_now_s() - t3;
+  }
+  if (st == MO_OK) {
+    size_t len;
+    double t4 = mo_now_s();
+    free(mo_series_csv(&r.result->series, &len));
+    double t5 = mo_now_s();
+    ph[PHASE_format] = t5 - t4;
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s", out ? out : ".");
+    st = mo_run_write(&r, dir, err);
+    ph[PHASE_write] = mo_now_s() - t5;
+  }
+  mo_run_free(&r);
+  return st;
+}
+
+int mo_bench_process_phases(const char *scene, const char *out) {
+  double ph[NPHASE];
+  mo_error err;
+  int st = timed_pipeline(scene, out, ph, &err);
+  if (st != MO_OK) {
+    fprintf(stderr, "morpho bench process --phases: %s\n", err.msg);
+    return 1;
+  }
+  for (int k = 0; k < NPHASE; ++k) printf("%s%.9g", k ? "," : "", ph[k]);
+  printf("\n");
+  return 0;
+}
+
+/* ---- the parent: spawn, time, read back ----------------------------------------- */
+
+/* Run argv with stdout to the file at out_path (or /dev/null); wall time in *wall. */
+static int spawn_timed(char *const *argv, const char *out_path, double *wall, mo_error *err) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out_path ? out_path : "/dev/null", O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid;
+  double t0 = mo_now_s();
+  int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
+  int status = 0;
+  if (rc == 0) waitpid(pid, &status, 0);
+  *wall = mo_now_s() - t0;
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) return mo_fail(err, MO_EIO, "%s: cannot start (%s)", argv[0], strerror(rc));
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    return mo_fail(err, MO_ESOLVER, "'%s %s %s' failed (status %d)", argv[0], argv[1], argv[2] ? argv[2] : "", status);
+  return MO_OK;
+}
+
+static int read_solver_wall(const char *dir, double *wall, mo_error *err) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/summary.json", dir);
+  json_error_t je;
+  json_t *j = json_load_file(path, 0, &je);
+  json_t *w = j ? json_object_get(json_object_get(j, "solver"), "wall_s") : NULL;
+  int ok = w && json_is_number(w);
+  if (ok) *wall = json_number_value(w);
+  json_decref(j);
+  return ok ? MO_OK : mo_fail(err, MO_EIO, "%s: no solver.wall_s", path);
+}
+
+static int read_phases(const char *path, double *ph, mo_error *err) {
+  FILE *fp = fopen(path, "r");
+  int n = 0;
+  for (; fp && n < NPHASE; ++n) {
+    char word[64];
+    if (fscanf(fp, "%63[^,\n]%*c", word) != 1) break;
+    ph[n] = strtod(word, NULL);
+  }
+  if (fp) fclose(fp);
+  return n == NPHASE ? MO_OK : mo_fail(err, MO_EIO, "%s: expected %d phase times", path, NPHASE);
+}
+
+/* One tool's samples for one scene: runs x (whole, solver, start-up, phases). */
+typedef struct samples {
+  double *whole, *solver, *startup, *phase[NPHASE];
+} samples;
+
+static int samples_make(samples *s, int runs) {
+  memset(s, 0, sizeof *s);
+  int bad = !(s->whole = calloc((size_t)runs, sizeof(double))) | !(s->solver = calloc((size_t)runs, sizeof(double))) |
+            !(s->startup = calloc((size_t)runs, sizeof(double)));
+  for (int k = 0; k < NPHASE; ++k) bad |= !(s->phase[k] = calloc((size_t)runs, sizeof(double)));
+  return bad ? -1 : 0;
+}
+
+static void samples_free(samples *s) {
+  free(s->whole);
+  free(s->solver);
+  free(s->startup);
+  for (int k = 0; k < NPHASE; ++k) free(s->phase[k]);
+}
+
+/* Run k of one tool on one scene: the three spawns. */
+static int measure_once(const char *tool, const char *scene, const char *tmp, samples *s, int k, mo_error *err) {
+  char outdir[4096], phfile[4200];
+  snprintf(outdir, sizeof outdir, "%s/out", tmp);
+  snprintf(phfile, sizeof phfile, "%s/phases.txt", tmp);
+  char *sim[] = {(char *)tool, "simulate", (char *)scene, "--out", outdir, "--quiet", NULL};
+  char *phs[] = {(char *)tool, "bench", "process", "--phases", (char *)scene, "--out", outdir, NULL};
+  char *ver[] = {(char *)tool, "--version", NULL};
+  int st = spawn_timed(sim, NULL, &s->whole[k], err);
+  if (st == MO_OK) st = read_solver_wall(outdir, &s->solver[k], err);
+  double w;
+  if (st == MO_OK) st = spawn_timed(phs, phfile, &w, err);
+  double ph[NPHASE];
+  if (st == MO_OK) st = read_phases(phfile, ph, err);
+  for (int p = 0; st == MO_OK && p < NPHASE; ++p) s->phase[p][k] = ph[p];
+  if (st == MO_OK) st = spawn_timed(ver, NULL, &s->startup[k], err);
+  return st;
+}
+
+static void remove_outputs(const char *tmp) {
+  const char *files[] = {"out/summary.json", "out/timeseries.csv", "phases.txt"};
+  char path[4200];
+  for (size_t i = 0; i < sizeof files / sizeof files[0]; ++i) {
+    snprintf(path, sizeof path, "%s/%s", tmp, files[i]);
+    unlink(path);
+  }
+  snprintf(path, sizeof path, "%s/out", tmp);
+  rmdir(path);
+  rmdir(tmp);
+}
+
+/* Medians of one tool on one scene into the CSV, the markdown table and stdout. */
+static void report(bench_ctx *B, int runs, mo_strbuf *csv, const char *scene, const char *label, const samples *s) {
+  double whole = mo_median(s->whole, runs), solver = mo_median(s->solver, runs), startup = mo_median(s->startup, runs),
+         ph[NPHASE], sum = 0.0;
+  for (int k = 0; k < NPHASE; ++k) {
+    ph[k] = mo_median(s->phase[k], runs);
+    if (k != PHASE_format && isfinite(ph[k])) sum += ph[k];
+  }
+  double ratio = whole / solver;
+  mo_sb_printf(csv, "%s,%s,%d,%.6g,%.6g,%.4g,%.6g", scene, label, runs, whole, solver, ratio, startup);
+  for (int k = 0; k < NPHASE; ++k) mo_sb_printf(csv, ",%.6g", ph[k]);
+  mo_sb_printf(csv, ",%.6g\n", whole - sum);
+  printf("%-16s %-8s %8.2f ms %8.2f ms %6.2f %s %7.2f ms", scene, label, whole * 1e3, solver * 1e3, ratio,
+         ratio <= PROCESS_GOAL ? "yes" : "no ", startup * 1e3);
+  for (int k = 0; k < NPHASE; ++k) printf(" %7.2f", ph[k] * 1e3);
+  printf(" %7.2f\n", (whole - sum) * 1e3);
+  mo_sb_printf(&B->md, "| %s | %s | %.2f | %.2f | %.2f (%s) | %.2f |", scene, label, whole * 1e3, solver * 1e3, ratio,
+               ratio <= PROCESS_GOAL ? "yes" : "no", startup * 1e3);
+  for (int k = 0; k < NPHASE; ++k) mo_sb_printf(&B->md, " %.2f |", ph[k] * 1e3);
+  mo_sb_printf(&B->md, " %.2f |\n", (whole - sum) * 1e3);
+}
+
+static void headers(bench_ctx *B, int runs, mo_strbuf *csv) {
+  mo_sb_printf(csv, "scene,tool,runs,median_whole_s,median_solver_s,whole_over_solver,median_startup_s");
+  for (int k = 0; k < NPHASE; ++k) mo_sb_printf(csv, ",median_%s_s", phase_name[k]);
+  mo_sb_printf(csv, ",process_rest_s\n");
+  mo_sb_printf(&B->md,
+               "## The whole command\n\nMedian of %d runs of `morpho simulate SCENE --quiet` as a process (spawn to exit) "
+               "against the solver's time in its summary.json (mo_simulate), the goal being at most %g x; start-up is "
+               "`morpho --version`; the phases come from a separate process each run (`morpho bench process --phases`), "
+               "format (the timeseries text alone) is a part of write; rest = whole - the phases (exec, dynamic "
+               "loading, exit). Times in ms.\n\n| scene | tool | whole | solver | whole / solver (<= %g) | start-up |",
+               runs, PROCESS_GOAL, PROCESS_GOAL);
+  for (int k = 0; k < NPHASE; ++k) mo_sb_printf(&B->md, " %s |", phase_name[k]);
+  mo_sb_printf(&B->md, " rest |\n|---|---|---|---|---|---|");
+  for (int k = 0; k < NPHASE; ++k) mo_sb_printf(&B->md, "---|");
+  mo_sb_printf(&B->md, "---|\n");
+  printf("%-16s %-8s %11s %11s %6s %3s %10s", "scene", "tool", "whole", "solver", "ratio", "2x", "start-up");
+  for (int k = 0; k < NPHASE; ++k) printf(" %7s", phase_name[k]);
+  printf(" %7s   (ms)\n", "rest");
+}
+
+int mo_bench_process(bench_ctx *B, mo_error *err) {
+  char self[4096];
+  ssize_t n = readlink(SELF_EXE, self, sizeof self - 1);
+  if (n <= 0) return mo_fail(err, MO_EIO, "%s: cannot read the tool's own path (%s)", SELF_EXE, strerror(errno));
+  self[n] = '\0';
+  const char *tools[2] = {self, B->against}, *labels[2] = {"this", "other"};
+  int ntool = B->against ? 2 : 1;
+  char tmp[] = "/tmp/morpho-bench-process-XXXXXX";
+  if (!mkdtemp(tmp)) return mo_fail(err, MO_EIO, "cannot make a temporary folder in /tmp (%s)", strerror(errno));
+  mo_strbuf csv = {0};
+  int runs = B->runs_given ? B->runs : PROCESS_RUNS;
+  headers(B, runs, &csv);
+  int st = MO_OK;
+  for (int i = 0; st == MO_OK && i < mo_paper_scene_count; ++i) {
+    char scene[4096];
+    snprintf(scene, sizeof scene, "%s/%s.json", B->problems, mo_paper_scenes[i]);
+    samples s[2];
+    int bad = samples_make(&s[0], runs) | samples_make(&s[1], runs);
+    if (bad) st = mo_fail(err, MO_ENOMEM, "out of memory");
+    for (int k = 0; st == MO_OK && k < runs; ++k)
+      for (int t = 0; st == MO_OK && t < ntool; ++t)
+        st = measure_once(tools[(t + k) % ntool], scene, tmp, &s[(t + k) % ntool], k, err);
+    for (int t = 0; st == MO_OK && t < ntool; ++t) report(B, runs, &csv, mo_paper_scenes[i], labels[t], &s[t]);
+    samples_free(&s[0]);
+    samples_free(&s[1]);
+  }
+  remove_outputs(tmp);
+  mo_sb_printf(&B->md, "\n");
+  if (st == MO_OK) {
+    char path[4096];
+    snprintf(path, sizeof path, "%s/process.csv", B->out);
+    st = csv.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&csv), csv.n, err);
+  }
+  mo_sb_free(&csv);
+  return st;
+}
