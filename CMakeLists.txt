@@ -28,6 +28,7 @@ option(MORPHO_TSAN "Build with ThreadSanitizer" OFF)
 option(MORPHO_WERROR "Treat warnings as errors" OFF)
 option(MORPHO_BUILD_TESTS "Build the tests" ON)
 option(MORPHO_PYTHON "Stage and test the Python package" ON)
+option(MORPHO_TOOL_STATIC_DEPS "Link the tool with the dependencies' static archives where they exist" ON)
 
 add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
 if(MORPHO_WERROR)
@@ -116,8 +117,35 @@ foreach(curve IN LISTS MORPHO_CURVES)
 endforeach()
 
 # ---- the command-line tool -------------------------------------------------------
+# The tool links the dependencies' static archives where the system has them
+# (Debian's libsundials-dev, libgsl-dev and libjansson-dev ship them; NLopt
+# stays shared): the dynamic loader mapping and relocating ten shared
+# libraries was the larger part of the tool's start-up, a floor under every
+# command (`morpho bench process`).  Each library without an archive beside
+# it is linked as it is; the library and the tests are not affected.
 add_executable(morpho ${MORPHO_CLI_SOURCES})
-target_link_libraries(morpho PRIVATE morpho_internal)
+set(MORPHO_TOOL_DEP_LIBS "")
+foreach(lib IN LISTS MORPHO_DEP_LIBS)
+  string(REGEX REPLACE "\\.so$" ".a" archive "${lib}")
+  get_filename_component(name "${lib}" NAME)
+  if(MORPHO_TOOL_STATIC_DEPS AND NOT MORPHO_SANITIZE AND NOT MORPHO_TSAN AND EXISTS "${archive}"
+     AND NOT name MATCHES "^lib(c|m|dl|rt|pthread)\\.so$") # the C library's own stay shared
+    list(APPEND MORPHO_TOOL_DEP_LIBS "${archive}")
+  else()
+    list(APPEND MORPHO_TOOL_DEP_LIBS "${lib}")
+  endif()
+endforeach()
+if(MORPHO_TOOL_DEP_LIBS STREQUAL MORPHO_DEP_LIBS)
+  target_link_libraries(morpho PRIVATE morpho_internal)
+else()
+  # the internal headers and the dependencies' headers, without their shared libraries
+  target_include_directories(morpho PRIVATE ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src ${SUNDIALS_INCLUDE_DIR}
+    ${GSL_INCLUDE_DIRS} ${JANSSON_INCLUDE_DIRS} ${NLOPT_INCLUDE_DIRS})
+  target_compile_definitions(morpho PRIVATE _XOPEN_SOURCE=700)
+  add_dependencies(morpho morpho_static)
+  target_link_libraries(morpho PRIVATE $<TARGET_FILE:morpho_static>
+    "-Wl,--start-group" ${MORPHO_TOOL_DEP_LIBS} "-Wl,--end-group" Threads::Threads m)
+endif()
 
 # ---- install: libraries, headers, tool, data, pkg-config, CMake package ------------
 install(TARGETS morpho_shared morpho_static EXPORT morphoTargets
