@@ -46,6 +46,7 @@ extern char **environ;
 #define PROCESS_GOAL 2.0 /* whole-process time / solver time to reach */
 #define PROCESS_RUNS 11  /* default repetitions: at least 10, odd for a plain median */
 #define SELF_EXE "/proc/self/exe"
+#define FLOOR_EXE "/bin/true" /* the least a process costs on this machine */
 
 /* The phases of one simulate, s (NAN when not measured). */
 #define MO_PHASE_LIST(X) \
@@ -172,13 +173,13 @@ static int read_phases(const char *path, double *ph, mo_error *err) {
 
 /* One tool's samples for one scene: runs x (whole, solver, start-up, phases). */
 typedef struct samples {
-  double *whole, *solver, *startup, *phase[NPHASE];
+  double *whole, *solver, *startup, *floor_s, *phase[NPHASE];
 } samples;
 
 static int samples_make(samples *s, int runs) {
   memset(s, 0, sizeof *s);
   int bad = !(s->whole = calloc((size_t)runs, sizeof(double))) | !(s->solver = calloc((size_t)runs, sizeof(double))) |
-            !(s->startup = calloc((size_t)runs, sizeof(double)));
+            !(s->startup = calloc((size_t)runs, sizeof(double))) | !(s->floor_s = calloc((size_t)runs, sizeof(double)));
   for (int k = 0; k < NPHASE; ++k) bad |= !(s->phase[k] = calloc((size_t)runs, sizeof(double)));
   return bad ? -1 : 0;
 }
@@ -187,6 +188,7 @@ static void samples_free(samples *s) {
   free(s->whole);
   free(s->solver);
   free(s->startup);
+  free(s->floor_s);
   for (int k = 0; k < NPHASE; ++k) free(s->phase[k]);
 }
 
@@ -206,6 +208,9 @@ static int measure_once(const char *tool, const char *scene, const char *tmp, sa
   if (st == MO_OK) st = read_phases(phfile, ph, err);
   for (int p = 0; st == MO_OK && p < NPHASE; ++p) s->phase[p][k] = ph[p];
   if (st == MO_OK) st = spawn_timed(ver, NULL, &s->startup[k], err);
+  char *nothing[] = {FLOOR_EXE, NULL};
+  s->floor_s[k] = NAN;
+  if (st == MO_OK && access(FLOOR_EXE, X_OK) == 0) st = spawn_timed(nothing, NULL, &s->floor_s[k], err);
   return st;
 }
 
@@ -223,44 +228,50 @@ static void remove_outputs(const char *tmp) {
 
 /* Medians of one tool on one scene into the CSV, the markdown table and stdout. */
 static void report(bench_ctx *B, int runs, mo_strbuf *csv, const char *scene, const char *label, const samples *s) {
-  double whole = mo_median(s->whole, runs), solver = mo_median(s->solver, runs), startup = mo_median(s->startup, runs),
-         ph[NPHASE], sum = 0.0;
+  double whole = mo_median(s->whole, runs), solver = mo_median(s->solver, runs);
+  double floor_s = mo_median(s->floor_s, runs), startup = mo_median(s->startup, runs), ph[NPHASE], sum = 0.0;
   for (int k = 0; k < NPHASE; ++k) {
     ph[k] = mo_median(s->phase[k], runs);
     if (k != PHASE_format && isfinite(ph[k])) sum += ph[k];
   }
   double ratio = whole / solver;
-  mo_sb_printf(csv, "%s,%s,%d,%.6g,%.6g,%.4g,%.6g", scene, label, runs, whole, solver, ratio, startup);
-  for (int k = 0; k < NPHASE; ++k) mo_sb_printf(csv, ",%.6g", ph[k]);
+  const char *ok = ratio <= PROCESS_GOAL ? "yes" : "no";
+  mo_sb_printf(csv, "%s,%s,%d,%.6g,%.6g,%.4g,%.6g,%.6g", scene, label, runs, whole, solver, ratio, floor_s, startup);
+  printf("%-16s %-6s %8.2f %8.2f %6.2f %-3s %8.2f %8.2f", scene, label, whole * 1e3, solver * 1e3, ratio, ok, floor_s * 1e3,
+         startup * 1e3);
+  mo_sb_printf(&B->md, "| %s | %s | %.2f | %.2f | %.2f (%s) | %.2f | %.2f |", scene, label, whole * 1e3, solver * 1e3, ratio, ok,
+               floor_s * 1e3, startup * 1e3);
+  for (int k = 0; k < NPHASE; ++k) {
+    mo_sb_printf(csv, ",%.6g", ph[k]);
+    printf(" %8.2f", ph[k] * 1e3);
+    mo_sb_printf(&B->md, " %.2f |", ph[k] * 1e3);
+  }
   mo_sb_printf(csv, ",%.6g\n", whole - sum);
-  printf("%-16s %-8s %8.2f ms %8.2f ms %6.2f %s %7.2f ms", scene, label, whole * 1e3, solver * 1e3, ratio,
-         ratio <= PROCESS_GOAL ? "yes" : "no ", startup * 1e3);
-  for (int k = 0; k < NPHASE; ++k) printf(" %7.2f", ph[k] * 1e3);
-  printf(" %7.2f\n", (whole - sum) * 1e3);
-  mo_sb_printf(&B->md, "| %s | %s | %.2f | %.2f | %.2f (%s) | %.2f |", scene, label, whole * 1e3, solver * 1e3, ratio,
-               ratio <= PROCESS_GOAL ? "yes" : "no", startup * 1e3);
-  for (int k = 0; k < NPHASE; ++k) mo_sb_printf(&B->md, " %.2f |", ph[k] * 1e3);
+  printf(" %8.2f\n", (whole - sum) * 1e3);
   mo_sb_printf(&B->md, " %.2f |\n", (whole - sum) * 1e3);
 }
 
 static void headers(bench_ctx *B, int runs, mo_strbuf *csv) {
-  mo_sb_printf(csv, "scene,tool,runs,median_whole_s,median_solver_s,whole_over_solver,median_startup_s");
-  for (int k = 0; k < NPHASE; ++k) mo_sb_printf(csv, ",median_%s_s", phase_name[k]);
-  mo_sb_printf(csv, ",process_rest_s\n");
+  mo_sb_printf(csv, "scene,tool,runs,median_whole_s,median_solver_s,whole_over_solver,median_bin_true_s,median_startup_s");
   mo_sb_printf(&B->md,
                "## The whole command\n\nMedian of %d runs of `morpho simulate SCENE --quiet` as a process (spawn to exit) "
-               "against the solver's time in its summary.json (mo_simulate), the goal being at most %g x; start-up is "
-               "`morpho --version`; the phases come from a separate process each run (`morpho bench process --phases`), "
-               "format (the timeseries text alone) is a part of write; rest = whole - the phases (exec, dynamic "
-               "loading, exit). Times in ms.\n\n| scene | tool | whole | solver | whole / solver (<= %g) | start-up |",
+               "against the solver's time in its summary.json (mo_simulate), the goal being at most %g x. /bin/true is the "
+               "least any process costs here; start-up is `morpho --version`; the phases come from a process of their own "
+               "each run (`morpho bench process --phases`), and format (the timeseries text alone) is a part of write; "
+               "rest = whole - the phases (exec, dynamic loading, exit). Times in ms.\n\n"
+               "| scene | tool | whole | solver | whole / solver (<= %g) | /bin/true | start-up |",
                runs, PROCESS_GOAL, PROCESS_GOAL);
-  for (int k = 0; k < NPHASE; ++k) mo_sb_printf(&B->md, " %s |", phase_name[k]);
-  mo_sb_printf(&B->md, " rest |\n|---|---|---|---|---|---|");
+  printf("%-16s %-6s %8s %8s %6s %-3s %8s %8s", "scene", "tool", "whole", "solver", "ratio", "2x", "bin/true", "start-up");
+  for (int k = 0; k < NPHASE; ++k) {
+    mo_sb_printf(csv, ",median_%s_s", phase_name[k]);
+    mo_sb_printf(&B->md, " %s |", phase_name[k]);
+    printf(" %8s", phase_name[k]);
+  }
+  mo_sb_printf(csv, ",process_rest_s\n");
+  mo_sb_printf(&B->md, " rest |\n|---|---|---|---|---|---|---|");
   for (int k = 0; k < NPHASE; ++k) mo_sb_printf(&B->md, "---|");
   mo_sb_printf(&B->md, "---|\n");
-  printf("%-16s %-8s %11s %11s %6s %3s %10s", "scene", "tool", "whole", "solver", "ratio", "2x", "start-up");
-  for (int k = 0; k < NPHASE; ++k) printf(" %7s", phase_name[k]);
-  printf(" %7s   (ms)\n", "rest");
+  printf(" %8s   (ms)\n", "rest");
 }
 
 int mo_bench_process(bench_ctx *B, mo_error *err) {
