@@ -30,6 +30,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -129,17 +130,24 @@ int mo_bench_process_phases(const char *scene, const char *out) {
 
 /* ---- the parent: spawn, time, read back ----------------------------------------- */
 
-/* Run argv with stdout to the file at out_path (or /dev/null); wall time in *wall. */
-static int spawn_timed(char *const *argv, const char *out_path, double *wall, mo_error *err) {
+static double children_cpu_s(void) {
+  struct rusage ru;
+  getrusage(RUSAGE_CHILDREN, &ru);
+  return (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+/* Run argv with stdout to the file at out_path (or /dev/null); wall time in *wall, CPU time (user + system) in *cpu. */
+static int spawn_timed(char *const *argv, const char *out_path, double *wall, double *cpu, mo_error *err) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out_path ? out_path : "/dev/null", O_WRONLY | O_CREAT | O_TRUNC, 0644);
   pid_t pid;
-  double t0 = mo_now_s();
+  double c0 = children_cpu_s(), t0 = mo_now_s();
   int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
   int status = 0;
   if (rc == 0) waitpid(pid, &status, 0);
   *wall = mo_now_s() - t0;
+  if (cpu) *cpu = children_cpu_s() - c0;
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) return mo_fail(err, MO_EIO, "%s: cannot start (%s)", argv[0], strerror(rc));
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
@@ -173,19 +181,21 @@ static int read_phases(const char *path, double *ph, mo_error *err) {
 
 /* One tool's samples for one scene: runs x (whole, solver, start-up, phases). */
 typedef struct samples {
-  double *whole, *solver, *startup, *floor_s, *phase[NPHASE];
+  double *whole, *cpu, *solver, *startup, *floor_s, *phase[NPHASE];
 } samples;
 
 static int samples_make(samples *s, int runs) {
   memset(s, 0, sizeof *s);
-  int bad = !(s->whole = calloc((size_t)runs, sizeof(double))) | !(s->solver = calloc((size_t)runs, sizeof(double))) |
-            !(s->startup = calloc((size_t)runs, sizeof(double))) | !(s->floor_s = calloc((size_t)runs, sizeof(double)));
+  int bad = !(s->whole = calloc((size_t)runs, sizeof(double))) | !(s->cpu = calloc((size_t)runs, sizeof(double))) |
+            !(s->solver = calloc((size_t)runs, sizeof(double))) | !(s->startup = calloc((size_t)runs, sizeof(double))) |
+            !(s->floor_s = calloc((size_t)runs, sizeof(double)));
   for (int k = 0; k < NPHASE; ++k) bad |= !(s->phase[k] = calloc((size_t)runs, sizeof(double)));
   return bad ? -1 : 0;
 }
 
 static void samples_free(samples *s) {
   free(s->whole);
+  free(s->cpu);
   free(s->solver);
   free(s->startup);
   free(s->floor_s);
@@ -200,17 +210,17 @@ static int measure_once(const char *tool, const char *scene, const char *tmp, sa
   char *sim[] = {(char *)tool, "simulate", (char *)scene, "--out", outdir, "--quiet", NULL};
   char *phs[] = {(char *)tool, "bench", "process", "--phases", (char *)scene, "--out", outdir, NULL};
   char *ver[] = {(char *)tool, "--version", NULL};
-  int st = spawn_timed(sim, NULL, &s->whole[k], err);
+  int st = spawn_timed(sim, NULL, &s->whole[k], &s->cpu[k], err);
   if (st == MO_OK) st = read_solver_wall(outdir, &s->solver[k], err);
   double w;
-  if (st == MO_OK) st = spawn_timed(phs, phfile, &w, err);
+  if (st == MO_OK) st = spawn_timed(phs, phfile, &w, NULL, err);
   double ph[NPHASE];
   if (st == MO_OK) st = read_phases(phfile, ph, err);
   for (int p = 0; st == MO_OK && p < NPHASE; ++p) s->phase[p][k] = ph[p];
-  if (st == MO_OK) st = spawn_timed(ver, NULL, &s->startup[k], err);
+  if (st == MO_OK) st = spawn_timed(ver, NULL, &s->startup[k], NULL, err);
   char *nothing[] = {FLOOR_EXE, NULL};
   s->floor_s[k] = NAN;
-  if (st == MO_OK && access(FLOOR_EXE, X_OK) == 0) st = spawn_timed(nothing, NULL, &s->floor_s[k], err);
+  if (st == MO_OK && access(FLOOR_EXE, X_OK) == 0) st = spawn_timed(nothing, NULL, &s->floor_s[k], NULL, err);
   return st;
 }
 
@@ -228,7 +238,7 @@ static void remove_outputs(const char *tmp) {
 
 /* Medians of one tool on one scene into the CSV, the markdown table and stdout. */
 static void report(bench_ctx *B, int runs, mo_strbuf *csv, const char *scene, const char *label, const samples *s) {
-  double whole = mo_median(s->whole, runs), solver = mo_median(s->solver, runs);
+  double whole = mo_median(s->whole, runs), cpu = mo_median(s->cpu, runs), solver = mo_median(s->solver, runs);
   double floor_s = mo_median(s->floor_s, runs), startup = mo_median(s->startup, runs), ph[NPHASE], sum = 0.0;
   for (int k = 0; k < NPHASE; ++k) {
     ph[k] = mo_median(s->phase[k], runs);
@@ -236,11 +246,11 @@ static void report(bench_ctx *B, int runs, mo_strbuf *csv, const char *scene, co
   }
   double ratio = whole / solver;
   const char *ok = ratio <= PROCESS_GOAL ? "yes" : "no";
-  mo_sb_printf(csv, "%s,%s,%d,%.6g,%.6g,%.4g,%.6g,%.6g", scene, label, runs, whole, solver, ratio, floor_s, startup);
-  printf("%-16s %-6s %8.2f %8.2f %6.2f %-3s %8.2f %8.2f", scene, label, whole * 1e3, solver * 1e3, ratio, ok, floor_s * 1e3,
-         startup * 1e3);
-  mo_sb_printf(&B->md, "| %s | %s | %.2f | %.2f | %.2f (%s) | %.2f | %.2f |", scene, label, whole * 1e3, solver * 1e3, ratio, ok,
-               floor_s * 1e3, startup * 1e3);
+  mo_sb_printf(csv, "%s,%s,%d,%.6g,%.6g,%.6g,%.4g,%.6g,%.6g", scene, label, runs, whole, cpu, solver, ratio, floor_s, startup);
+  printf("%-16s %-6s %8.2f %8.2f %8.2f %6.2f %-3s %8.2f %8.2f", scene, label, whole * 1e3, cpu * 1e3, solver * 1e3, ratio, ok,
+         floor_s * 1e3, startup * 1e3);
+  mo_sb_printf(&B->md, "| %s | %s | %.2f | %.2f | %.2f | %.2f (%s) | %.2f | %.2f |", scene, label, whole * 1e3, cpu * 1e3,
+               solver * 1e3, ratio, ok, floor_s * 1e3, startup * 1e3);
   for (int k = 0; k < NPHASE; ++k) {
     mo_sb_printf(csv, ",%.6g", ph[k]);
     printf(" %8.2f", ph[k] * 1e3);
@@ -252,23 +262,27 @@ static void report(bench_ctx *B, int runs, mo_strbuf *csv, const char *scene, co
 }
 
 static void headers(bench_ctx *B, int runs, mo_strbuf *csv) {
-  mo_sb_printf(csv, "scene,tool,runs,median_whole_s,median_solver_s,whole_over_solver,median_bin_true_s,median_startup_s");
+  mo_sb_printf(csv,
+               "scene,tool,runs,median_whole_s,median_whole_cpu_s,median_solver_s,whole_over_solver,median_bin_true_s,"
+               "median_startup_s");
   mo_sb_printf(&B->md,
                "## The whole command\n\nMedian of %d runs of `morpho simulate SCENE --quiet` as a process (spawn to exit) "
-               "against the solver's time in its summary.json (mo_simulate), the goal being at most %g x. /bin/true is the "
+               "against the solver's time in its summary.json (mo_simulate), the goal being at most %g x; its CPU time (user + "
+               "system) is less sensitive to other load on the machine. /bin/true is the "
                "least any process costs here; start-up is `morpho --version`; the phases come from a process of their own "
                "each run (`morpho bench process --phases`), and format (the timeseries text alone) is a part of write; "
                "rest = whole - the phases (exec, dynamic loading, exit). Times in ms.\n\n"
-               "| scene | tool | whole | solver | whole / solver (<= %g) | /bin/true | start-up |",
+               "| scene | tool | whole | whole, CPU | solver | whole / solver (<= %g) | /bin/true | start-up |",
                runs, PROCESS_GOAL, PROCESS_GOAL);
-  printf("%-16s %-6s %8s %8s %6s %-3s %8s %8s", "scene", "tool", "whole", "solver", "ratio", "2x", "bin/true", "start-up");
+  printf("%-16s %-6s %8s %8s %8s %6s %-3s %8s %8s", "scene", "tool", "whole", "cpu", "solver", "ratio", "2x", "bin/true",
+         "start-up");
   for (int k = 0; k < NPHASE; ++k) {
     mo_sb_printf(csv, ",median_%s_s", phase_name[k]);
     mo_sb_printf(&B->md, " %s |", phase_name[k]);
     printf(" %8s", phase_name[k]);
   }
   mo_sb_printf(csv, ",process_rest_s\n");
-  mo_sb_printf(&B->md, " rest |\n|---|---|---|---|---|---|---|");
+  mo_sb_printf(&B->md, " rest |\n|---|---|---|---|---|---|---|---|");
   for (int k = 0; k < NPHASE; ++k) mo_sb_printf(&B->md, "---|");
   mo_sb_printf(&B->md, "---|\n");
   printf(" %8s   (ms)\n", "rest");
