@@ -261,7 +261,20 @@ static void report(bench_ctx *B, int runs, mo_strbuf *csv, const char *scene, co
   mo_sb_printf(&B->md, " %.2f |\n", (whole - sum) * 1e3);
 }
 
+/* The 1, 5 and 15 minute load averages (Linux), or "unknown". */
+static const char *load_average(char *buf, size_t len) {
+  FILE *fp = fopen("/proc/loadavg", "r");
+  double a[3];
+  if (fp && fscanf(fp, "%lf %lf %lf", &a[0], &a[1], &a[2]) == 3)
+    snprintf(buf, len, "%.2f, %.2f, %.2f", a[0], a[1], a[2]);
+  else
+    snprintf(buf, len, "unknown");
+  if (fp) fclose(fp);
+  return buf;
+}
+
 static void headers(bench_ctx *B, int runs, mo_strbuf *csv) {
+  char la[64];
   mo_sb_printf(csv,
                "scene,tool,runs,median_whole_s,median_whole_cpu_s,median_solver_s,whole_over_solver,median_bin_true_s,"
                "median_startup_s");
@@ -271,9 +284,10 @@ static void headers(bench_ctx *B, int runs, mo_strbuf *csv) {
                "system) is less sensitive to other load on the machine. /bin/true is the "
                "least any process costs here; start-up is `morpho --version`; the phases come from a process of their own "
                "each run (`morpho bench process --phases`), and format (the timeseries text alone) is a part of write; "
-               "rest = whole - the phases (exec, dynamic loading, exit). Times in ms.\n\n"
+               "rest = whole - the phases (exec, dynamic loading, exit). Times in ms; load average %s when it started.%s%s%s\n\n"
                "| scene | tool | whole | whole, CPU | solver | whole / solver (<= %g) | /bin/true | start-up |",
-               runs, PROCESS_GOAL, PROCESS_GOAL);
+               runs, PROCESS_GOAL, load_average(la, sizeof la), B->against ? " Tool this: this build; other: `" : "",
+               B->against ? B->against : "", B->against ? "`, timed in turn with it." : "", PROCESS_GOAL);
   printf("%-16s %-6s %8s %8s %8s %6s %-3s %8s %8s", "scene", "tool", "whole", "cpu", "solver", "ratio", "2x", "bin/true",
          "start-up");
   for (int k = 0; k < NPHASE; ++k) {
