@@ -142,12 +142,17 @@ int mo_result_write(const mo_result *r, const char *dir, mo_error *err) {
   if (mo_path_join(path, sizeof path, dir, "summary.json") != 0 ||
       mo_path_join(csv_path, sizeof csv_path, dir, "timeseries.csv") != 0)
     return mo_fail(err, MO_EIO, "%s: path too long", dir);
-  size_t len = 0;
-  char *csv = mo_series_csv(&r->series, &len); /* before either file is written */
-  if (!csv) return mo_fail(err, MO_ENOMEM, "out of memory");
   /* atomic, not fsynced: a run is quick to repeat, and the two fsyncs took longer than the solver */
-  st = mo_write_file_unsynced(path, r->summary, strlen(r->summary), err);
-  if (st == MO_OK) st = mo_write_file_unsynced(csv_path, csv, len, err);
-  free(csv);
-  return st;
+  mo_afile f;
+  if ((st = mo_afile_open(&f, csv_path, err)) != MO_OK) return st;
+  f.unsynced = 1;
+  if (mo_series_write_csv(&r->series, f.fp) != 0) {
+    mo_afile_abort(&f);
+    return mo_fail(err, MO_EIO, "%s: write failed", csv_path);
+  }
+  if ((st = mo_write_file_unsynced(path, r->summary, strlen(r->summary), err)) != MO_OK) {
+    mo_afile_abort(&f);
+    return st;
+  }
+  return mo_afile_commit(&f, err);
 }

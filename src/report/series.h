@@ -12,6 +12,8 @@
 #ifndef MORPHO_REPORT_SERIES_H
 #define MORPHO_REPORT_SERIES_H
 
+#include <stdio.h>
+
 #include "base/error.h"
 #include "engine/data.h"
 #include "engine/model.h"
@@ -28,6 +30,9 @@ int mo_series_build(const mo_model *m, mo_data *d, mo_series *out, mo_error *err
 
 /** Free a table's contents (safe on a zeroed one). */
 void mo_series_free(mo_series *s);
+
+/** Write the table as CSV to fp, streamed through a small buffer; 0, or -1 on a write error. */
+int mo_series_write_csv(const mo_series *s, FILE *fp);
 
 /** The table as CSV text (a new string; NULL when out of memory). */
 char *mo_series_csv(const mo_series *s, size_t *len);

@@ -13,7 +13,7 @@
  *            prints them: load (scene file, JSON, checks, curve files and
  *            splines), compile (model and data), solve (mo_simulate),
  *            analysis (metrics, series table, summary), format (the
- *            timeseries CSV text alone, timed once more on its own) and
+ *            timeseries CSV text alone, written once more to /dev/null) and
  *            write (summary.json and timeseries.csv: text, files, fsync);
  *   start-up `morpho --version`: exec, dynamic loading, exit; the floor of
  *            any command.
@@ -101,10 +101,11 @@ static int timed_pipeline(const char *scene, const char *out, double *ph, mo_err
     ph[PHASE_analysis] = mo_now_s() - t3;
   }
   if (st == MO_OK) {
-    size_t len;
+    FILE *null = fopen("/dev/null", "w");
     double t4 = mo_now_s();
-    free(mo_series_csv(&r.result->series, &len));
+    if (null) mo_series_write_csv(&r.result->series, null);
     double t5 = mo_now_s();
+    if (null) fclose(null);
     ph[PHASE_format] = t5 - t4;
     char dir[4096];
     snprintf(dir, sizeof dir, "%s", out ? out : ".");
