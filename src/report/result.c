@@ -146,6 +146,7 @@ int mo_result_write(const mo_result *r, const char *dir, mo_error *err) {
   mo_afile f;
   if ((st = mo_afile_open(&f, csv_path, err)) != MO_OK) return st;
   f.unsynced = 1;
+  setvbuf(f.fp, NULL, _IONBF, 0); /* the writer's own 64 KB chunks go out as they are, one write each */
   if (mo_series_write_csv(&r->series, f.fp) != 0) {
     mo_afile_abort(&f);
     return mo_fail(err, MO_EIO, "%s: write failed", csv_path);

@@ -91,29 +91,49 @@ int mo_series_build(const mo_model *m, mo_data *d, mo_series *s, mo_error *err) 
  * formatting it. */
 #define CSV_CHUNK (64 * 1024)
 
+/* The output buffer of mo_series_write_csv. */
+typedef struct csv_out {
+  FILE *fp;
+  char *buf, *o, *end; /* end: room left for one more field and its separator */
+  int bad;
+} csv_out;
+
+static void csv_flush(csv_out *c) {
+  size_t n = (size_t)(c->o - c->buf);
+  if (!c->bad && n) c->bad = fwrite(c->buf, 1, n, c->fp) != n;
+  c->o = c->buf;
+}
+
 /* The header and the rows with mo_fmt_g10: the bytes of "%.10g", without printf's cost. */
 int mo_series_write_csv(const mo_series *s, FILE *fp) {
-  char *buf = malloc(CSV_CHUNK);
-  if (!buf) return -1;
-  char *o = buf, *end = buf + CSV_CHUNK - MO_FMT_G10_MAX - 1; /* room for one more field and its separator */
-  int bad = 0;
-  for (int j = 0; j < s->ncol; ++j) bad |= (j && fputc(',', fp) == EOF) || fputs(s->name[j], fp) == EOF;
-  bad |= fputc('\n', fp) == EOF;
-  for (int i = 0; !bad && i < s->nrow; ++i) {
-    const double *row = s->v + (size_t)i * (size_t)s->ncol;
-    for (int j = 0; !bad && j < s->ncol; ++j) {
-      if (o >= end) {
-        bad = fwrite(buf, 1, (size_t)(o - buf), fp) != (size_t)(o - buf);
-        o = buf;
-      }
-      if (j) *o++ = ',';
-      o += mo_fmt_g10(o, row[j]);
+  csv_out c = {fp, malloc(CSV_CHUNK), NULL, NULL, 0};
+  if (!c.buf) return -1;
+  c.o = c.buf;
+  c.end = c.buf + CSV_CHUNK - MO_FMT_G10_MAX - 1;
+  for (int j = 0; j < s->ncol; ++j) {
+    size_t n = strlen(s->name[j]);
+    if (n + 2 > (size_t)(c.end - c.o)) csv_flush(&c);
+    if (n + 2 > (size_t)(c.end - c.o)) { /* a name longer than the buffer: straight out */
+      c.bad |= fwrite(s->name[j], 1, n, fp) != n;
+      n = 0;
     }
-    *o++ = '\n';
+    memcpy(c.o, s->name[j], n);
+    c.o += n;
+    *c.o++ = j + 1 < s->ncol ? ',' : '\n';
   }
-  if (!bad && o > buf) bad = fwrite(buf, 1, (size_t)(o - buf), fp) != (size_t)(o - buf);
-  free(buf);
-  return bad ? -1 : 0;
+  if (s->ncol == 0) *c.o++ = '\n';
+  for (int i = 0; !c.bad && i < s->nrow; ++i) {
+    const double *row = s->v + (size_t)i * (size_t)s->ncol;
+    for (int j = 0; j < s->ncol; ++j) {
+      if (c.o >= c.end) csv_flush(&c);
+      if (j) *c.o++ = ',';
+      c.o += mo_fmt_g10(c.o, row[j]);
+    }
+    *c.o++ = '\n';
+  }
+  csv_flush(&c);
+  free(c.buf);
+  return c.bad ? -1 : 0;
 }
 
 char *mo_series_csv(const mo_series *s, size_t *len) {
