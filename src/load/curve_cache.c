@@ -74,13 +74,17 @@ int mo_find_type_curve(const char *scene_dir, const char *type, char *buf, size_
   const char *env = getenv("MORPHO_ACTUATORS");
   char d0[1024], d2[1200], share[1024];
   if (mo_path_join(d0, sizeof d0, scene_dir, "actuators") != 0) return mo_fail(err, MO_ESCENE, "%s: path too long", scene_dir);
-  int have_share = mo_data_dir(share, sizeof share) == 0;
-  if (!have_share || mo_path_join(d2, sizeof d2, share, "actuators") != 0) {
-    have_share = 0;
-    snprintf(d2, sizeof d2, "the installed data (%.1000s)", share);
-  }
-  const char *dirs[3] = {d0, (env && *env) ? env : NULL, have_share ? d2 : NULL};
+  const char *dirs[3] = {d0, (env && *env) ? env : NULL, NULL};
+  int have_share = 0;
   for (int i = 0; i < 3; ++i) {
+    if (i == 2) { /* the installed data, looked up only now: finding it takes a dozen system calls */
+      have_share = mo_data_dir(share, sizeof share) == 0;
+      if (!have_share || mo_path_join(d2, sizeof d2, share, "actuators") != 0) {
+        have_share = 0;
+        snprintf(d2, sizeof d2, "the installed data (%.1000s)", share);
+      }
+      dirs[2] = have_share ? d2 : NULL;
+    }
     if (!dirs[i]) continue;
     int seen = 0;
     for (int k = 0; k < nt; ++k) seen |= !strcmp(tried[k], dirs[i]);
