@@ -14,7 +14,8 @@
  *
  * The timeseries, byte for byte: the table's CSV (report/series.c, written
  * with base/fmt.h) must be the bytes of a plain snprintf("%.10g") writer, and
- * both the bytes of the committed results/<scene>/timeseries.csv.  The
+ * the timeseries.csv that mo_run_write writes the bytes of the committed
+ * results/<scene>/timeseries.csv.  The
  * release and the -O0 sanitizer builds produce the same doubles on x86-64
  * (SSE arithmetic, no contraction), so this holds in both; a deliberate
  * change of the numerics regenerates results/ (morpho reproduce) with it.
@@ -84,27 +85,45 @@ static long first_difference(const char *a, size_t na, const char *b, size_t nb)
   return na == nb ? 0 : line;
 }
 
+/* What mo_run_write put into dir/timeseries.csv (then removed with the summary), or NULL. */
+static char *written_timeseries(const mo_run *r, const char *scene, size_t *n) {
+  char dir[512], path[600];
+  mo_error err;
+  snprintf(dir, sizeof dir, "regression-out-%s", scene);
+  char *text = NULL;
+  CHECK_OK(mo_run_write(r, dir, &err), err);
+  snprintf(path, sizeof path, "%s/timeseries.csv", dir);
+  CHECK_OK(mo_read_file(path, MO_MAX_INPUT_BYTES, "timeseries", MO_EIO, &text, n, &err), err);
+  remove(path);
+  snprintf(path, sizeof path, "%s/summary.json", dir);
+  remove(path);
+  remove(dir);
+  return text;
+}
+
 static void check_timeseries(const char *src, const char *scene, const mo_run *r) {
-  size_t n = 0, nc = 0;
-  char *got = mo_series_csv(&r->result->series, &n), *ref = csv_by_printf(&r->result->series), *committed = NULL;
+  size_t n = 0, nw = 0, nc = 0;
+  char *text = mo_series_csv(&r->result->series, &n), *ref = csv_by_printf(&r->result->series), *committed = NULL;
+  char *file = written_timeseries(r, scene, &nw);
   char path[4096];
   mo_error err;
   snprintf(path, sizeof path, "%s/results/%s/timeseries.csv", src, scene);
   CHECK_OK(mo_read_file(path, MO_MAX_INPUT_BYTES, "timeseries", MO_EIO, &committed, &nc, &err), err);
-  CHECK(got && ref);
-  if (got && ref) {
-    long d = first_difference(got, n, ref, strlen(ref));
+  CHECK(text && ref && file);
+  if (text && ref) {
+    long d = first_difference(text, n, ref, strlen(ref));
     if (d) fprintf(stderr, "%s: timeseries differs from snprintf(\"%%.10g\") at line %ld\n", scene, d);
     CHECK(d == 0);
   }
-  if (got && committed) {
-    long d = first_difference(got, n, committed, nc);
-    if (d) fprintf(stderr, "%s: timeseries differs from %s at line %ld\n", scene, path, d);
+  if (file && committed) {
+    long d = first_difference(file, nw, committed, nc);
+    if (d) fprintf(stderr, "%s: the timeseries.csv written differs from %s at line %ld\n", scene, path, d);
     CHECK(d == 0);
-    if (!d) printf("%s: timeseries.csv byte-identical (%zu bytes)\n", scene, n);
+    if (!d) printf("%s: timeseries.csv byte-identical (%zu bytes)\n", scene, nw);
   }
-  free(got);
+  free(text);
   free(ref);
+  free(file);
   free(committed);
 }
 
