@@ -136,25 +136,45 @@ size_t mo_result_summary_json(const mo_result *r, char *buf, size_t cap) {
   return mo_text_out(r ? r->summary : NULL, buf, cap);
 }
 
-static int write_table(const mo_series *s, const char *dir, const char *name, mo_error *err) {
-  char path[4096];
-  if (mo_path_join(path, sizeof path, dir, name) != 0) return mo_fail(err, MO_EIO, "%s: path too long", dir);
-  size_t len = 0;
-  char *csv = mo_series_csv(s, &len);
-  if (!csv) return mo_fail(err, MO_ENOMEM, "out of memory");
-  int st = mo_write_file(path, csv, len, err);
-  free(csv);
-  return st;
+/* A table written to a temporary file beside path, committed later (base/fsutil.h). */
+static int open_table(mo_afile *f, const mo_series *s, const char *path, mo_error *err) {
+  int st = mo_afile_open(f, path, err);
+  if (st != MO_OK) return st;
+  f->unsynced = 1;
+  setvbuf(f->fp, NULL, _IONBF, 0); /* the writer's own 64 KB chunks go out as they are, one write each */
+  if (mo_series_write_csv(s, f->fp) != 0) {
+    mo_afile_abort(f);
+    return mo_fail(err, MO_EIO, "%s: write failed", path);
+  }
+  return MO_OK;
 }
 
 int mo_result_write(const mo_result *r, const char *dir, mo_error *err) {
   if (!r || !dir) return mo_fail(err, MO_EARG, "mo_result_write: NULL argument");
   int st = mo_mkdirs(dir, err);
   if (st != MO_OK) return st;
-  char path[4096];
-  if (mo_path_join(path, sizeof path, dir, "summary.json") != 0) return mo_fail(err, MO_EIO, "%s: path too long", dir);
-  if ((st = mo_write_file(path, r->summary, strlen(r->summary), err)) != MO_OK) return st;
-  if ((st = write_table(&r->series, dir, "timeseries.csv", err)) != MO_OK) return st;
-  if (r->kymo.ncol > 0) st = write_table(&r->kymo, dir, "kymograph.csv", err);
+  char path[4096], csv_path[4096], kymo_path[4096];
+  if (mo_path_join(path, sizeof path, dir, "summary.json") != 0 ||
+      mo_path_join(csv_path, sizeof csv_path, dir, "timeseries.csv") != 0 ||
+      mo_path_join(kymo_path, sizeof kymo_path, dir, "kymograph.csv") != 0)
+    return mo_fail(err, MO_EIO, "%s: path too long", dir);
+  /* atomic, not fsynced: a run is quick to repeat, and the fsyncs took longer than the solver */
+  mo_afile ts, ky;
+  int kymo = r->kymo.ncol > 0;
+  if ((st = open_table(&ts, &r->series, csv_path, err)) != MO_OK) return st;
+  if (kymo && (st = open_table(&ky, &r->kymo, kymo_path, err)) != MO_OK) {
+    mo_afile_abort(&ts);
+    return st;
+  }
+  if ((st = mo_write_file_unsynced(path, r->summary, strlen(r->summary), err)) != MO_OK) {
+    mo_afile_abort(&ts);
+    if (kymo) mo_afile_abort(&ky);
+    return st;
+  }
+  st = mo_afile_commit(&ts, err);
+  if (kymo) {
+    if (st == MO_OK) st = mo_afile_commit(&ky, err);
+    else mo_afile_abort(&ky);
+  }
   return st;
 }

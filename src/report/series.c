@@ -7,6 +7,7 @@
 
 #include "analysis/record.h"
 #include "analysis/stream.h"
+#include "base/fmt.h"
 #include "base/strbuf.h"
 
 void mo_series_free(mo_series *s) {
@@ -102,19 +103,67 @@ int mo_series_kymograph(const mo_model *m, mo_data *d, mo_series *s, mo_error *e
   return MO_OK;
 }
 
-char *mo_series_csv(const mo_series *s, size_t *len) {
-  mo_strbuf b = {0};
-  for (int j = 0; j < s->ncol; ++j) mo_sb_printf(&b, "%s%s", j ? "," : "", s->name[j]);
-  mo_sb_printf(&b, "\n");
-  for (int i = 0; i < s->nrow; ++i) {
-    const double *row = s->v + (size_t)i * (size_t)s->ncol;
-    for (int j = 0; j < s->ncol; ++j) mo_sb_printf(&b, "%s%.10g", j ? "," : "", row[j]);
-    mo_sb_printf(&b, "\n");
+/* The text goes out in chunks of this many bytes, through one buffer: on
+ * this machine a first-touched page costs some 15 us of CPU, so the 150
+ * pages of a whole Figure 4 table held as one string took longer than
+ * formatting it. */
+#define CSV_CHUNK (64 * 1024)
+
+/* The output buffer of mo_series_write_csv. */
+typedef struct csv_out {
+  FILE *fp;
+  char *buf, *o, *end; /* end: room left for one more field and its separator */
+  int bad;
+} csv_out;
+
+static void csv_flush(csv_out *c) {
+  size_t n = (size_t)(c->o - c->buf);
+  if (!c->bad && n) c->bad = fwrite(c->buf, 1, n, c->fp) != n;
+  c->o = c->buf;
+}
+
+/* The header and the rows with mo_fmt_g10: the bytes of "%.10g", without printf's cost. */
+int mo_series_write_csv(const mo_series *s, FILE *fp) {
+  csv_out c = {fp, malloc(CSV_CHUNK), NULL, NULL, 0};
+  if (!c.buf) return -1;
+  c.o = c.buf;
+  c.end = c.buf + CSV_CHUNK - MO_FMT_G10_MAX - 1;
+  for (int j = 0; j < s->ncol; ++j) {
+    size_t n = strlen(s->name[j]);
+    if (n + 2 > (size_t)(c.end - c.o)) csv_flush(&c);
+    if (n + 2 > (size_t)(c.end - c.o)) { /* a name longer than the buffer: straight out */
+      c.bad |= fwrite(s->name[j], 1, n, fp) != n;
+      n = 0;
+    }
+    memcpy(c.o, s->name[j], n);
+    c.o += n;
+    *c.o++ = j + 1 < s->ncol ? ',' : '\n';
   }
-  if (b.oom) {
-    mo_sb_free(&b);
+  if (s->ncol == 0) *c.o++ = '\n';
+  for (int i = 0; !c.bad && i < s->nrow; ++i) {
+    const double *row = s->v + (size_t)i * (size_t)s->ncol;
+    for (int j = 0; j < s->ncol; ++j) {
+      if (c.o >= c.end) csv_flush(&c);
+      if (j) *c.o++ = ',';
+      c.o += mo_fmt_g10(c.o, row[j]);
+    }
+    *c.o++ = '\n';
+  }
+  csv_flush(&c);
+  free(c.buf);
+  return c.bad ? -1 : 0;
+}
+
+char *mo_series_csv(const mo_series *s, size_t *len) {
+  char *text = NULL;
+  size_t n = 0;
+  FILE *fp = open_memstream(&text, &n);
+  if (!fp) return NULL;
+  int bad = mo_series_write_csv(s, fp);
+  if (fclose(fp) != 0 || bad) {
+    free(text);
     return NULL;
   }
-  *len = b.n;
-  return b.s ? b.s : strdup("");
+  *len = n;
+  return text;
 }

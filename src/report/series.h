@@ -3,11 +3,14 @@
  *
  * The columns are those the scene records (analysis/record.h); one row per
  * point of the converged cycle's output grid (t from 0 to one period).
- * timeseries.csv is this table, values with 10 significant digits;
- * kymograph.csv the kymograph of an array.
+ * timeseries.csv is this table, values as printf's "%.10g" writes them
+ * (byte for byte, by the faster base/fmt.h); kymograph.csv the kymograph
+ * of an array.
  */
 #ifndef MORPHO_REPORT_SERIES_H
 #define MORPHO_REPORT_SERIES_H
+
+#include <stdio.h>
 
 #include "base/error.h"
 #include "engine/data.h"
@@ -34,6 +37,9 @@ int mo_series_kymograph(const mo_model *m, mo_data *d, mo_series *out, mo_error 
 
 /** Free a table's contents (safe on a zeroed one). */
 void mo_series_free(mo_series *s);
+
+/** Write the table as CSV to fp, streamed through a small buffer; 0, or -1 on a write error. */
+int mo_series_write_csv(const mo_series *s, FILE *fp);
 
 /** The table as CSV text (a new string; NULL when out of memory). */
 char *mo_series_csv(const mo_series *s, size_t *len);
