@@ -82,6 +82,19 @@ target_include_directories(morpho_objects
 target_compile_definitions(morpho_objects PRIVATE _XOPEN_SOURCE=700
   MORPHO_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/morpho")
 target_link_libraries(morpho_objects PRIVATE PkgConfig::GSL PkgConfig::JANSSON PkgConfig::NLOPT)
+# The steppers' vector operations must round as SUNDIALS' serial vector does
+# (src/engine/steppers/nvector.c): never contract a*x + y into one FMA rounding
+# (ISO C mode has contraction off already; this keeps it off with -march flags
+# that have FMA), and vectorise their loops at -O2 too (GCC 12's default cost
+# model there leaves loops of unknown length scalar; element-wise SSE2 rounds
+# each element as scalar code does, and reductions are never reassociated
+# without -ffast-math).
+set(MORPHO_NVECTOR_FLAGS -ffp-contract=off)
+if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
+  list(APPEND MORPHO_NVECTOR_FLAGS -ftree-vectorize -fvect-cost-model=dynamic)
+endif()
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/engine/steppers/nvector.c PROPERTIES
+  COMPILE_OPTIONS "${MORPHO_NVECTOR_FLAGS}")
 
 add_library(morpho_shared SHARED $<TARGET_OBJECTS:morpho_objects>)
 set_target_properties(morpho_shared PROPERTIES OUTPUT_NAME morpho VERSION ${PROJECT_VERSION}
