@@ -96,6 +96,9 @@ typedef struct mo_data {
   mo_stepper *stepper;      /**< integrator memory (created on demand) */
   int stepper_method;       /**< method the stepper was made for (-1: none) */
   int stepper_level;        /**< model level it was made for */
+  int nvector;              /**< mo_nvector_kind (engine/steppers/nvector.h) of the SUNDIALS
+                                 steppers' vectors, read when a stepper is made: morpho's (0,
+                                 the default) or the stock serial vector (tests, bench) */
 
   /* state */
   double t;                 /**< current time, s */

@@ -40,6 +40,7 @@
 #include <nvector/nvector_serial.h>
 
 #include "engine/steppers/method.h"
+#include "engine/steppers/nvector.h"
 #include "engine/steppers/sunglue.h"
 #include "engine/system.h"
 
@@ -205,9 +206,9 @@ int mo_stepper_make_arkode(const mo_model *m, mo_data *d, mo_stepper **out, mo_e
   s->erk = m->set.method == MO_METHOD_ARKODE_ERK;
   ss->pkg = s->erk ? &erk_pkg : &dirk_pkg;
   ss->n = m->ndyn;
-  ss->y = N_VNew_Serial(ss->n, d->sunctx);
-  s->abstol = N_VNew_Serial(ss->n, d->sunctx);
-  ss->yd = N_VNew_Serial(ss->n, d->sunctx);
+  ss->y = mo_nvector_make(d->nvector, ss->n, d->sunctx);
+  s->abstol = mo_nvector_make(d->nvector, ss->n, d->sunctx);
+  ss->yd = mo_nvector_make(d->nvector, ss->n, d->sunctx);
   if (!ss->y || !s->abstol || !ss->yd) {
     ark_free(&ss->base);
     return mo_fail(err, MO_ENOMEM, "N_VNew_Serial failed");

@@ -21,6 +21,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include "engine/steppers/method.h"
+#include "engine/steppers/nvector.h"
 #include "engine/steppers/sunglue.h"
 #include "engine/system.h"
 
@@ -186,19 +187,19 @@ int mo_stepper_make_cvode(const mo_model *m, mo_data *d, mo_stepper **out, mo_er
   ss->base.method = m->set.method;
   ss->pkg = &cvode_pkg;
   ss->n = m->ndyn;
-  ss->y = N_VNew_Serial(ss->n, d->sunctx);
-  s->yq = N_VNew_Serial(1, d->sunctx);
-  s->abstol = N_VNew_Serial(ss->n, d->sunctx);
-  ss->yd = N_VNew_Serial(ss->n, d->sunctx);
+  ss->y = mo_nvector_make(d->nvector, ss->n, d->sunctx);
+  s->yq = mo_nvector_make(d->nvector, 1, d->sunctx);
+  s->abstol = mo_nvector_make(d->nvector, ss->n, d->sunctx);
+  ss->yd = mo_nvector_make(d->nvector, ss->n, d->sunctx);
   if (!ss->y || !s->yq || !s->abstol || !ss->yd) {
     cv_free(&ss->base);
     return mo_fail(err, MO_ENOMEM, "N_VNew_Serial failed");
   }
   /* fused vector operations: CVODE then combines several vector updates
    * into one pass, which matters for the small systems of these scenes */
-  if (N_VEnableFusedOps_Serial(ss->y, SUNTRUE) != 0) {
+  if (mo_nvector_enable_fused(ss->y, SUNTRUE) != 0) {
     cv_free(&ss->base);
-    return mo_fail(err, MO_ESOLVER, "N_VEnableFusedOps_Serial failed");
+    return mo_fail(err, MO_ESOLVER, "enabling the fused vector operations failed");
   }
   *out = &ss->base;
   return MO_OK;

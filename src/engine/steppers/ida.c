@@ -56,6 +56,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include "engine/steppers/method.h"
+#include "engine/steppers/nvector.h"
 #include "engine/steppers/sunglue.h"
 #include "engine/system.h"
 
@@ -355,11 +356,11 @@ int mo_stepper_make_ida(const mo_model *m, mo_data *d, mo_stepper **out, mo_erro
   s->sun.n = m->ndyn;
   s->ne = m->nedge;
   int N = s->sun.n + s->ne;
-  s->sun.y = N_VNew_Serial(N, d->sunctx);
-  s->yp = N_VNew_Serial(N, d->sunctx);
-  s->id = N_VNew_Serial(N, d->sunctx);
-  s->abstol = N_VNew_Serial(N, d->sunctx);
-  s->sun.yd = N_VNew_Serial(N, d->sunctx);
+  s->sun.y = mo_nvector_make(d->nvector, N, d->sunctx);
+  s->yp = mo_nvector_make(d->nvector, N, d->sunctx);
+  s->id = mo_nvector_make(d->nvector, N, d->sunctx);
+  s->abstol = mo_nvector_make(d->nvector, N, d->sunctx);
+  s->sun.yd = mo_nvector_make(d->nvector, N, d->sunctx);
   size_t nn = (size_t)(s->sun.n > 0 ? s->sun.n : 1);
   s->p = malloc(3 * nn * sizeof *s->p);
   if (!s->sun.y || !s->yp || !s->id || !s->abstol || !s->sun.yd || !s->p) {
