@@ -504,7 +504,10 @@ static void compare_runs(const char *what, const mo_run *m, const mo_run *s) {
   const mo_trace *tm = &dm->trace, *ts = &ds->trace;
   int nact = dm->nact, nsrc = dm->nsrc;
   CHECK(tm->n == ts->n && tm->n > 100);
-  if (tm->n != ts->n) return;
+  if (tm->n != ts->n) {
+    printf("  %-34s DIFFERENT: %d samples with morpho's vector, %d with the stock one\n", what, tm->n, ts->n);
+    return;
+  }
   size_t n = (size_t)tm->n;
   int same_trace = same_doubles(tm->t, ts->t, n) && same_doubles(tm->v, ts->v, n * (size_t)nact) &&
                    same_doubles(tm->ps, ts->ps, n * (size_t)nsrc) && !memcmp(tm->flag, ts->flag, n);
