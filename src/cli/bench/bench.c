@@ -40,12 +40,6 @@ double mo_median(const double *x, int n) {
   return m;
 }
 
-typedef struct bench_ctx {
-  const char *problems, *out;
-  int runs;
-  mo_strbuf md;
-} bench_ctx;
-
 static const char *paper_scenes[] = {"fig3-config1", "fig3-config2", "fig3-config3", "fig3-config4", "fig4-metachrony"};
 
 static int bench_scenes(bench_ctx *B, mo_error *err) {
@@ -196,7 +190,8 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
 /* X(word, function, what it times): the benchmarks a bare `morpho bench` runs */
 #define MO_BENCH_LIST(X)                                                       \
   X(scenes, bench_scenes, "simulating the paper's scenes")                      \
-  X(optimizer, bench_optimizer, "the evaluator, the S5 sweep and multistart")
+  X(optimizer, bench_optimizer, "the evaluator, the S5 sweep and multistart")    \
+  X(nvector, mo_bench_nvector, "morpho's vector operations against SUNDIALS'")
 
 typedef struct bench_entry {
   const char *word;
