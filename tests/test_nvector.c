@@ -21,11 +21,12 @@
  *    operations are checked with fused operations on (morpho's against
  *    SUNDIALS') and off (SUNDIALS' generic fallbacks over either vector's
  *    standard operations).  NaNs in the data are the processor's default
- *    NaN, the one invalid operations make, so that every NaN has one
- *    encoding: which of two different NaNs an operation returns depends on
- *    the compiler's operand order, in SUNDIALS' build as in ours, and is
- *    not part of the contract (nvector.c).  N_VMin at length 0 is skipped
- *    (SUNDIALS reads element 0 there).
+ *    NaN, the one invalid operations make, so that NaNs of two encodings
+ *    meet only where a negation or fabs has flipped one (the scale by -1
+ *    inside the fallbacks); which one comes out there is the compiler's
+ *    operand order, which nvector.c writes as SUNDIALS does (its header):
+ *    CI runs this test in the optimised and in the -O0 sanitizer build.
+ *    N_VMin at length 0 is skipped (SUNDIALS reads element 0 there).
  * 3. End to end: problems/fig4-metachrony.json (cvode-bdf, dense) and
  *    problems/chain-64.json (cvode-bdf, band), and the array with
  *    cvode-adams, arkode-erk, arkode-dirk and ida, simulated with morpho's

@@ -4,21 +4,24 @@
  *
  * Every operation computes, element by element, what SUNDIALS 6.4.1's
  * serial vector (src/nvector/serial/nvector_serial.c) computes, with the
- * same special cases where they change the rounding (x, y, z, w, id, c are
- * the vectors' arrays, n their length, a, b, c scalars):
- *   linear sum z = a x + b y, by the coefficients, first match:
- *     a = b = 1: x + y;  a = 1, b = -1: x - y;  a = -1, b = 1: y - x;
- *     a = 1: b y + x;  b = 1: a x + y;  a = -1: b y - x;  b = -1: a x - y;
- *     a = b: a (x + y);  a = -b: a (x - y);  otherwise a x + b y.
- *     (SUNDIALS' in-place forms y += a x and x += b y give the same doubles:
- *     IEEE addition and multiplication commute.)
+ * same special cases, the same summation order and the operands written in
+ * the same order (x, y, z, w, id, c are the vectors' arrays, n their length,
+ * a, b, c scalars):
+ *   linear sum z = a x + b y, first match: in place y += a x when b = 1 and
+ *     z is y, x += b y when a = 1 and z is x (as y + x, y - x for a = +-1);
+ *     then by the coefficients: a = b = 1: x + y;  a = 1, b = -1: x - y;
+ *     a = -1, b = 1: y - x;  a = 1: b y + x;  b = 1: a x + y;
+ *     a = -1: b y - x;  b = -1: a x - y;  a = b: a (x + y) (one rounding
+ *     fewer than a x + a y);  a = -b: a (x - y);  otherwise a x + b y.
  *   scale z = c x: in place x *= c for every c; otherwise a copy for c = 1,
  *     a negation for c = -1 (which, unlike -1 * x, flips a NaN's sign),
- *     c x for any other c.  The vector-array scale multiplies always.
+ *     c x for any other c.  The vector-array scale of more than one vector
+ *     multiplies always.
  *   fused and vector-array operations fall back to the linear sum and scale
  *     for one or two vectors exactly where SUNDIALS does; a linear
- *     combination is c0 x0 followed by z += ci xi in order (SUNDIALS skips
- *     the c0 x0 pass when z is x0 and c0 = 1: z is unchanged then).
+ *     combination is c0 x0 (z *= c0 in place, nothing then for c0 = 1)
+ *     followed by z += ci xi in order; "in place" is tested as SUNDIALS
+ *     tests it (the vectors, or for vector arrays the array pointers).
  *   reductions sum in index order from +0: dot products, sums of (x w)^2
  *     (masked: only where id > 0), L1 norms; the WRMS norm is
  *     sqrt(sum / n) and the weighted L2 norm sqrt(sum), both 0 when their
@@ -32,11 +35,15 @@
  * that have FMA; x86-64 without -march has none) and with the vectoriser's
  * dynamic cost model (at -O2 GCC 12 vectorises only loops whose trip count
  * it knows); never with -ffast-math.
- * Not reproduced: when two different NaNs meet in one operation, which one
- * comes out depends on the compiler's operand order (in SUNDIALS' own build
- * too); signalling NaNs (nothing makes them) may come out quieted.  Length
- * 0: as SUNDIALS, except that N_VMin of an empty vector (which reads element
- * 0 there) returns BIG_REAL, as a min quotient without a quotient does.
+ * What the language does not fix: when two different NaNs meet in one
+ * addition or product, which one comes out is the compiler's choice of
+ * operand order (SSE returns the first); the operands are written here as
+ * SUNDIALS writes them, which GCC 12 keeps the same at -O0 (Debian's build)
+ * and -O2 (tests/test_nvector.c checks both builds), but no standard
+ * promises it.  Signalling NaNs (nothing makes them) may come out quieted.
+ * Length 0: as SUNDIALS, except that N_VMin of an empty vector (which reads
+ * element 0 there) returns BIG_REAL, as a min quotient without a quotient
+ * does.
  */
 #include "engine/steppers/nvector.h"
 
@@ -83,6 +90,26 @@ static void k_sub(idx n, const double *x, const double *y, double *z) {
   for (idx i = 0; i < n; ++i) z[i] = x[i] - y[i];
 }
 
+/* y += a x in place, with SUNDIALS' axpy forms y + x and y - x for a = +-1 */
+static void k_axpy_in(idx n, double a, const double *x, double *y) {
+  if (a == 1.0)
+    for (idx i = 0; i < n; ++i) y[i] += x[i];
+  else if (a == -1.0)
+    for (idx i = 0; i < n; ++i) y[i] -= x[i];
+  else
+    for (idx i = 0; i < n; ++i) y[i] += a * x[i];
+}
+
+/* y += a x in place for every a (the fused operations' accumulation) */
+static void k_add_scaled(idx n, double a, const double *x, double *y) {
+  for (idx i = 0; i < n; ++i) y[i] += a * x[i];
+}
+
+/* x *= c in place */
+static void k_scale_in(idx n, double c, double *x) {
+  for (idx i = 0; i < n; ++i) x[i] *= c;
+}
+
 /* z = a x + y */
 static void k_axpy(idx n, double a, const double *x, const double *y, double *z) {
   for (idx i = 0; i < n; ++i) z[i] = a * x[i] + y[i];
@@ -105,9 +132,14 @@ static void k_lin(idx n, double a, const double *x, double b, const double *y, d
   for (idx i = 0; i < n; ++i) z[i] = a * x[i] + b * y[i];
 }
 
-/* z = a x + b y with SUNDIALS' coefficient cases (file header) */
-static void lin_sum(idx n, double a, const double *x, double b, const double *y, double *z) {
-  if (a == 1.0 && b == 1.0)
+/* z = a x + b y with SUNDIALS' cases (file header); z_is_x, z_is_y: z is x, y
+ * as SUNDIALS tests it (the vectors, or for vector arrays the arrays) */
+static void lin_sum(idx n, double a, const double *x, double b, const double *y, double *z, int z_is_x, int z_is_y) {
+  if (b == 1.0 && z_is_y)
+    k_axpy_in(n, a, x, z);
+  else if (a == 1.0 && z_is_x)
+    k_axpy_in(n, b, y, z);
+  else if (a == 1.0 && b == 1.0)
     k_add(n, x, y, z);
   else if (a == 1.0 && b == -1.0)
     k_sub(n, x, y, z);
@@ -158,7 +190,7 @@ static double r_wsqr(idx n, const double *x, const double *w, const double *id) 
 /* ---- standard operations ---------------------------------------------------------- */
 
 static void v_linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
-  lin_sum(LEN(x), a, DATA(x), b, DATA(y), DATA(z));
+  lin_sum(LEN(x), a, DATA(x), b, DATA(y), DATA(z), z == x, z == y);
 }
 
 static void v_const(realtype c, N_Vector z) { k_fill(LEN(z), c, DATA(z)); }
@@ -181,7 +213,7 @@ static void v_div(N_Vector x, N_Vector y, N_Vector z) {
 static void scale_one(double c, N_Vector x, N_Vector z) {
   idx n = LEN(x);
   if (z == x)
-    k_scale(n, c, DATA(x), DATA(x));
+    k_scale_in(n, c, DATA(x));
   else if (c == 1.0)
     k_copy(n, DATA(x), DATA(z));
   else if (c == -1.0)
@@ -328,13 +360,16 @@ typedef struct terms {
 
 static N_Vector term(const terms *t, int i) { return t->table ? t->table[i][t->col] : t->flat[i]; }
 
-/* z = sum c_i X_i over nsum >= 3 terms: c0 X0, then z += c_i X_i in order.
- * first_is_z: z is X0 (as SUNDIALS tests it), so c0 = 1 leaves z as it is. */
+/* z = sum c_i X_i over nsum >= 3 terms: c0 X0 (z *= c0 if z is X0 as
+ * SUNDIALS tests it, nothing if then c0 = 1), then z += c_i X_i in order */
 static void lin_comb(int nsum, const double *c, const terms *X, int first_is_z, N_Vector z) {
   idx n = LEN(z);
   double *zd = DATA(z);
-  if (!(first_is_z && c[0] == 1.0)) k_scale(n, c[0], DATA(term(X, 0)), zd);
-  for (int i = 1; i < nsum; ++i) k_axpy(n, c[i], DATA(term(X, i)), zd, zd);
+  if (!first_is_z)
+    k_scale(n, c[0], DATA(term(X, 0)), zd);
+  else if (c[0] != 1.0)
+    k_scale_in(n, c[0], zd);
+  for (int i = 1; i < nsum; ++i) k_add_scaled(n, c[i], DATA(term(X, i)), zd);
 }
 
 static int v_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z) {
@@ -354,7 +389,11 @@ static int v_scale_add_multi(int nvec, realtype *a, N_Vector x, N_Vector *Y, N_V
     v_linear_sum(a[0], x, 1.0, Y[0], Z[0]);
     return 0;
   }
-  for (int i = 0; i < nvec; ++i) k_axpy(LEN(x), a[i], DATA(x), DATA(Y[i]), DATA(Z[i]));
+  for (int i = 0; i < nvec; ++i)
+    if (Y == Z)
+      k_add_scaled(LEN(x), a[i], DATA(x), DATA(Y[i]));
+    else
+      k_axpy(LEN(x), a[i], DATA(x), DATA(Y[i]), DATA(Z[i]));
   return 0;
 }
 
@@ -390,18 +429,29 @@ static int v_dot_prod_multi(int nvec, N_Vector x, N_Vector *Y, realtype *d) {
 
 static int v_linear_sum_array(int nvec, realtype a, N_Vector *X, realtype b, N_Vector *Y, N_Vector *Z) {
   if (nvec < 1) return -1;
-  for (int i = 0; i < nvec; ++i) lin_sum(LEN(Z[i]), a, DATA(X[i]), b, DATA(Y[i]), DATA(Z[i]));
+  if (nvec == 1) {
+    v_linear_sum(a, X[0], b, Y[0], Z[0]);
+    return 0;
+  }
+  for (int i = 0; i < nvec; ++i) lin_sum(LEN(Z[i]), a, DATA(X[i]), b, DATA(Y[i]), DATA(Z[i]), Z == X, Z == Y);
   return 0;
 }
 
-/* Z_i = c_i X_i; with more than one vector always the product */
+/* Z_i = c_i X_i over nvec > 1 vectors: always the product (X_i *= c_i if Z is X) */
+static void scale_many(int nvec, const double *c, int same_c, N_Vector *X, N_Vector *Z) {
+  for (int i = 0; i < nvec; ++i)
+    if (X == Z)
+      k_scale_in(LEN(X[i]), c[same_c ? 0 : i], DATA(X[i]));
+    else
+      k_scale(LEN(Z[i]), c[same_c ? 0 : i], DATA(X[i]), DATA(Z[i]));
+}
+
 static int v_scale_array(int nvec, realtype *c, N_Vector *X, N_Vector *Z) {
   if (nvec < 1) return -1;
-  if (nvec == 1) {
+  if (nvec == 1)
     scale_one(c[0], X[0], Z[0]);
-    return 0;
-  }
-  for (int i = 0; i < nvec; ++i) k_scale(LEN(Z[i]), c[i], DATA(X[i]), DATA(Z[i]));
+  else
+    scale_many(nvec, c, 0, X, Z);
   return 0;
 }
 
@@ -423,12 +473,19 @@ static int v_wrms_norm_mask_array(int nvec, N_Vector *X, N_Vector *W, N_Vector i
   return 0;
 }
 
-/* Z[j][i] = a_j X_i + Y[j][i] */
+/* Z[j][i] = a_j X_i + Y[j][i]; in place (Y[j][i] += a_j X_i) if Z is Y and
+ * there is more than one vector (SUNDIALS passes one vector on through
+ * arrays of its own, which are never the same) */
 static int v_scale_add_multi_array(int nvec, int nsum, realtype *a, N_Vector *X, N_Vector **Y, N_Vector **Z) {
   if (nvec < 1 || nsum < 1) return -1;
   if (nsum == 1) return v_linear_sum_array(nvec, a[0], X, 1.0, Y[0], Z[0]);
+  int in_place = nvec > 1 && Y == Z;
   for (int i = 0; i < nvec; ++i)
-    for (int j = 0; j < nsum; ++j) k_axpy(LEN(X[i]), a[j], DATA(X[i]), DATA(Y[j][i]), DATA(Z[j][i]));
+    for (int j = 0; j < nsum; ++j)
+      if (in_place)
+        k_add_scaled(LEN(X[i]), a[j], DATA(X[i]), DATA(Y[j][i]));
+      else
+        k_axpy(LEN(X[i]), a[j], DATA(X[i]), DATA(Y[j][i]), DATA(Z[j][i]));
   return 0;
 }
 
@@ -445,7 +502,7 @@ static int v_linear_combination_array(int nvec, int nsum, realtype *c, N_Vector 
     return 0;
   }
   if (nsum == 1) {
-    for (int j = 0; j < nvec; ++j) k_scale(LEN(Z[j]), c[0], DATA(X[0][j]), DATA(Z[j]));
+    scale_many(nvec, c, 1, X[0], Z);
     return 0;
   }
   if (nsum == 2) return v_linear_sum_array(nvec, c[0], X[0], c[1], X[1], Z);
