@@ -34,7 +34,7 @@
  *    stepper's state vector): the recorded trace, the final state, the
  *    solver's counters, every metric, the series and the summary (without
  *    its wall time) must be the same bytes.
- * Runtime: about a second.
+ * Runtime: about 2 s of CPU, most of it the 64-actuator chain (twice).
  */
 #include <math.h>
 #include <stddef.h>
