@@ -192,7 +192,8 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
 #define MO_BENCH_LIST(X)                                                       \
   X(scenes, bench_scenes, "simulating the paper's scenes")                      \
   X(optimizer, bench_optimizer, "the evaluator, the S5 sweep and multistart")   \
-  X(process, mo_bench_process, "the whole simulate command against its solver")
+  X(process, mo_bench_process, "the whole simulate command against its solver") \
+  X(nvector, mo_bench_nvector, "morpho's vector operations against SUNDIALS'")
 
 typedef struct bench_entry {
   const char *word;

@@ -11,6 +11,8 @@
  *                against the solver time its summary reports, with the
  *                phases of a run (cli/bench/process.c); --against BINARY
  *                times another build of the tool in turn with this one
+ *     nvector    solver time with morpho's vector operations and with
+ *                SUNDIALS' serial ones, in turn (cli/bench/nvector.c)
  *   morpho bench precision SCENE.json    work-precision chart (lab/precision.h)
  * Results go to stdout and to results/bench/ (CSV and a markdown table).
  * Each benchmark is one file here; adding one is a file and a line in the
@@ -46,6 +48,9 @@ int mo_bench_process(bench_ctx *B, mo_error *err);
  * load, compile, solve, analysis, format, write.  Returns the exit status.
  */
 int mo_bench_process_phases(const char *scene, const char *out);
+
+/** `morpho bench nvector`: morpho's vector operations against SUNDIALS' serial ones. */
+int mo_bench_nvector(bench_ctx *B, mo_error *err);
 
 /** `morpho bench precision ARGS`; returns the exit status. */
 int mo_bench_precision(int argc, char **argv);
