@@ -65,6 +65,7 @@ void mo_metrics_free(mo_metrics *mt) {
   if (!mt) return;
   free(mt->act);
   free(mt->re_max);
+  mo_carpet_metrics_free(&mt->carpet);
   for (int i = 0; i < mt->nwarn; ++i) free(mt->warn[i]);
   free(mt->warn);
   free(mt);

@@ -23,9 +23,10 @@
 #ifndef MORPHO_ANALYSIS_H
 #define MORPHO_ANALYSIS_H
 
+#include "analysis/carpet.h"
+#include "base/error.h"
 #include "engine/data.h"
 #include "engine/model.h"
-#include "base/error.h"
 
 /** Per-actuator metrics. */
 typedef struct mo_act_metrics {
@@ -61,6 +62,8 @@ typedef struct mo_metrics {
   double *re_max;               /**< largest Reynolds number per active edge */
   double mass_balance_error;    /**< |supplied - stored| / scale (NaN if not tracked) */
   long nsamples;                /**< samples of the recorded cycle */
+  int has_carpet;
+  mo_carpet_metrics carpet;     /**< the carpet's wave and phase map (analysis/carpet.h) */
   int nwarn;
   char **warn;                  /**< warnings, one line each */
 } mo_metrics;

@@ -84,6 +84,32 @@ static double metric_stroke_uniformity(const mo_model *m, const mo_data *d, cons
   }
   return hi > 0.0 ? lo / hi : NAN;
 }
+#define CARPET(x) (mt->has_carpet ? (x) : NAN)
+
+static double metric_carpet_row_delay_s(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return CARPET(mt->carpet.row_delay);
+}
+static double metric_carpet_row_phase_rad(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return CARPET(mt->carpet.row_phase);
+}
+static double metric_carpet_row_wave_speed_m_s(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return CARPET(mt->carpet.row_speed);
+}
+static double metric_carpet_across_delay_s(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return CARPET(mt->carpet.across_delay);
+}
+static double metric_carpet_area_mean_m2(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return CARPET(mt->carpet.area_mean);
+}
+static double metric_carpet_area_min_m2(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
+  UNUSED;
+  return CARPET(mt->carpet.area_min);
+}
 static double metric_period_s(const mo_model *m, const mo_data *d, const mo_metrics *mt, int i) {
   UNUSED;
   return m->period;

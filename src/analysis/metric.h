@@ -35,6 +35,12 @@
   X(stroke, "[i]", "1/m", "curvature stroke of the i-th array actuator (of actuator i without an array)")          \
   X(stroke_ratio, "", "1", "last array stroke / first")                                                         \
   X(stroke_uniformity, "", "1", "smallest array stroke / largest")                                              \
+  X(carpet_row_delay_s, "", "s", "carpet: mean delay between neighbouring cilia along the rows (base mid-stroke rise)") \
+  X(carpet_row_phase_rad, "", "rad", "carpet: the same as a phase shift, 2 pi delay / T")                            \
+  X(carpet_row_wave_speed_m_s, "", "m/s", "carpet: spacing / row delay")                                           \
+  X(carpet_across_delay_s, "", "s", "carpet: mean delay between neighbouring rows")                                \
+  X(carpet_area_mean_m2, "", "m^2", "carpet: mean swept area of the cilia's tips")                                 \
+  X(carpet_area_min_m2, "", "m^2", "carpet: smallest swept area of a cilium's tip")                                \
   X(period_s, "", "s", "the scene period")                                                                      \
   X(cycles, "", "1", "cycles simulated to the periodic steady state")
 

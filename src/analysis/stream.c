@@ -16,6 +16,7 @@ static void analyzer_free(mo_analyzer *an) {
   free(an->delta);
   free(an->moved);
   free(an->kbuf);
+  free(an->ctip);
   mo_rows_free(&an->rows);
   mo_rows_free(&an->kymo);
   free(an);
@@ -23,7 +24,11 @@ static void analyzer_free(mo_analyzer *an) {
 
 /* The analyser's buffers fit a model with as many actuators and segments
  * (its model pointer may be stale: models of one data come and go). */
-static int fits(const mo_analyzer *an, const mo_model *m) { return an->nact == m->nact && an->nseg == m->cilium.nseg; }
+static int ncilia(const mo_model *m) { return m->carpet.rows * m->carpet.cols; }
+
+static int fits(const mo_analyzer *an, const mo_model *m) {
+  return an->nact == m->nact && an->nseg == m->cilium.nseg && an->ncil0 == ncilia(m);
+}
 
 int mo_analyzer_get(const mo_model *m, mo_data *d, mo_analyzer **out, mo_error *err) {
   mo_analyzer *an = d->analyzer;
@@ -41,16 +46,18 @@ int mo_analyzer_get(const mo_model *m, mo_data *d, mo_analyzer **out, mo_error *
     an->acc = calloc(na, sizeof *an->acc);
     an->delta = calloc(na, sizeof *an->delta);
     an->moved = calloc(na, 1);
-    an->kbuf = calloc((size_t)(m->cilium.nseg > 0 ? m->cilium.nseg : 1), sizeof *an->kbuf);
+    an->kbuf = calloc((size_t)(m->cilium.nseg > 2 ? m->cilium.nseg : 2), sizeof *an->kbuf);
+    an->ctip = calloc((size_t)(ncilia(m) > 0 ? ncilia(m) : 1), sizeof *an->ctip);
   }
-  if (!an || !an->acc || !an->delta || !an->moved || !an->kbuf) {
+  if (!an || !an->acc || !an->delta || !an->moved || !an->kbuf || !an->ctip) {
     analyzer_free(an);
     return mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
   }
   an->m = m;
   an->nact = m->nact;
   an->nseg = m->cilium.nseg;
-  an->bytes = sizeof *an + na * (sizeof *an->acc + sizeof *an->delta + 1);
+  an->ncil0 = an->ncil = ncilia(m);
+  an->bytes = sizeof *an + na * (sizeof *an->acc + sizeof *an->delta + 1) + (size_t)an->ncil * sizeof *an->ctip;
   d->analyzer = an;
   d->analyzer_free = analyzer_free;
   *out = an;
@@ -70,6 +77,11 @@ static mo_metrics *metrics_new(const mo_model *m) {
     mo_metrics_free(mt);
     return NULL;
   }
+  if (mo_carpet_metrics_make(m, &mt->carpet) != MO_OK) {
+    mo_metrics_free(mt);
+    return NULL;
+  }
+  mt->has_carpet = mt->carpet.rows > 0;
   for (int a = 0; a < m->nact; ++a) {
     mo_act_metrics *am = &mt->act[a];
     am->v_min = am->p_min = am->kappa_min = INFINITY;
@@ -98,8 +110,8 @@ int mo_analyzer_begin(mo_analyzer *an, mo_data *d, int pass, double dv, mo_error
     an->mt = metrics_new(m);
     if (!an->mt) return mo_fail(err, MO_ENOMEM, "out of memory for the metrics");
     an->serial = 0;
-    an->tip_n = 0;
-    an->tip_sum = 0.0;
+    mo_tip_reset(&an->tip);
+    for (int i = 0; i < an->ncil; ++i) mo_tip_reset(&an->ctip[i]);
     an->mt->nsamples = 0;
   } else if (!an->mt) {
     return mo_fail(err, MO_EINTERNAL, "analysis pass 2 without pass 1");
@@ -184,8 +196,7 @@ static void range_edges(mo_analyzer *an, const double *ps) {
   }
 }
 
-/* The tip path's next vertex; the shoelace sum runs over the pairs
- * (i, i+1), i >= 1, relative to vertex 0 (physics/kinematics.c). */
+/* The cilium tip path's next vertex, when a segment moved. */
 static void range_tip(mo_analyzer *an) {
   const mo_model_cilium *c = &an->m->cilium;
   int moved = 0;
@@ -196,17 +207,19 @@ static void range_tip(mo_analyzer *an) {
   if (!moved) return;
   double x, y;
   mo_chain_tip(c->nseg, an->kbuf, c->length, c->gap, &x, &y);
-  if (an->tip_n == 0) {
-    an->tip_x0 = x;
-    an->tip_y0 = y;
-  } else if (an->tip_n >= 2) {
-    double xa = an->tip_xp - an->tip_x0, ya = an->tip_yp - an->tip_y0;
-    double xb = x - an->tip_x0, yb = y - an->tip_y0;
-    an->tip_sum += xa * yb - xb * ya;
+  mo_tip_add(&an->tip, x, y);
+}
+
+/* Every carpet cilium's tip path, for the cilia whose base or tip moved. */
+static void range_carpet(mo_analyzer *an) {
+  const mo_model_carpet *k = &an->m->carpet;
+  for (int i = 0; i < an->ncil; ++i) {
+    int b = k->base[i], t = k->tip[i];
+    if (!an->moved[b] && !an->moved[t]) continue;
+    double kap[2] = {an->acc[b].k_last, an->acc[t].k_last}, x, y;
+    mo_chain_tip(2, kap, k->seg_length, k->gap, &x, &y);
+    mo_tip_add(&an->ctip[i], x, y);
   }
-  an->tip_xp = x;
-  an->tip_yp = y;
-  an->tip_n++;
 }
 
 static void pass1_sample(mo_analyzer *an, mo_data *d, unsigned flags, const double *v, const double *ps) {
@@ -217,6 +230,7 @@ static void pass1_sample(mo_analyzer *an, mo_data *d, unsigned flags, const doub
   }
   range_edges(an, ps);
   if (m->cilium.nseg > 0) range_tip(an);
+  if (an->ncil > 0) range_carpet(an);
   an->mt->nsamples++;
 }
 
@@ -334,7 +348,7 @@ static void end_pass1(mo_analyzer *an, mo_data *d) {
   for (int s = 0; s < d->nsnap; ++s) mt->act[d->snaps[s].act].nsnap++;
   if (m->cilium.nseg > 0 && mt->nsamples >= 3) {
     mt->has_cilium = 1;
-    mt->area_signed = an->tip_n >= 3 ? 0.5 * an->tip_sum : 0.0;
+    mt->area_signed = mo_tip_area(&an->tip);
     mt->area = fabs(mt->area_signed);
     mt->flow_speed = 0.5 * mt->area / (m->period * m->cilium.channel_height);
   }
@@ -342,6 +356,7 @@ static void end_pass1(mo_analyzer *an, mo_data *d) {
 }
 
 static void end_pass2(mo_analyzer *an) {
+  mo_metrics *mt = an->mt;
   const mo_model *m = an->m;
   for (int a = 0; a < m->nact; ++a) {
     const mo_act_acc *ac = &an->acc[a];
@@ -353,6 +368,10 @@ static void end_pass2(mo_analyzer *an) {
     }
     am->t_rise = isnan(ac->rise_at) ? ac->rise_before : ac->rise_at;
     am->t_fall = isnan(ac->fall_at) ? ac->fall_before : ac->fall_at;
+  }
+  if (an->ncil > 0 && mt->carpet.rows > 0) {
+    for (int i = 0; i < an->ncil; ++i) mt->carpet.t_rise[i] = mt->act[m->carpet.base[i]].t_rise;
+    mo_carpet_finish(m, an->ctip, &mt->carpet);
   }
 }
 

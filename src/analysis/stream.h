@@ -33,6 +33,7 @@
 #define MORPHO_ANALYSIS_STREAM_H
 
 #include "analysis/analysis.h"
+#include "analysis/carpet.h"
 #include "analysis/record.h"
 #include "base/error.h"
 #include "engine/data.h"
@@ -51,7 +52,7 @@ typedef struct mo_act_acc {
 /** The analyser of one data (per thread). */
 struct mo_analyzer {
   const mo_model *m;     /**< model of the current passes */
-  int nact, nseg;        /**< shape its buffers have (actuators, cilium segments) */
+  int nact, nseg, ncil0; /**< shape its buffers have (actuators, cilium segments, carpet cilia) */
   long serial;           /**< run (d->run_serial) whose pass 1 it holds; 0: none */
   int pass;              /**< 1 or 2 while taking samples */
   double dv;             /**< the pass's resolution fraction */
@@ -61,8 +62,9 @@ struct mo_analyzer {
   double *delta;         /**< per actuator resolution, m^3 */
   unsigned char *moved;  /**< analysed at the current sample */
   double *kbuf;          /**< scratch: one curvature per cilium segment */
-  long tip_n;            /**< tip-path vertices so far */
-  double tip_x0, tip_y0, tip_xp, tip_yp, tip_sum; /**< shoelace relative to the first vertex */
+  mo_tip_acc tip;        /**< the cilium's tip path */
+  int ncil;              /**< carpet cilia */
+  mo_tip_acc *ctip;      /**< each carpet cilium's tip path */
   long out_rows;         /**< output samples seen in pass 2 */
   int want_rows;         /**< fill the timeseries rows */
   mo_rows rows;          /**< timeseries rows (analysis/record.h) */

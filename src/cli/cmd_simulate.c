@@ -4,6 +4,8 @@
 
 #include "cli/args.h"
 #include "cli/cli.h"
+#include "report/phasemap.h"
+#include "report/plot.h"
 #include "base/hooks.h"
 #include "cli/console.h"
 #include "engine/steppers/method.h"
@@ -63,6 +65,8 @@ int mo_cmd_simulate(int argc, char **argv) {
     return mo_cli_exit_code(st);
   }
   for (int i = 0; i < r.metrics->nwarn; ++i) mo_log(&hooks, MO_LOG_WARNING, "%s", r.metrics->warn[i]);
+  if (r.metrics->has_carpet && mo_plot_available() && mo_phase_map_plot(r.model, dir, &hooks, &err) != MO_OK)
+    mo_log(&hooks, MO_LOG_WARNING, "phase map not drawn: %s", err.msg);
   if (!quiet) print_summary(&r, dir);
   mo_run_free(&r);
   return 0;

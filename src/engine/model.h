@@ -86,6 +86,7 @@ typedef struct mo_record {
   int *edge;    /**< their active-edge indices */
   int reduced;  /**< "auto" left columns out: the full table would exceed MO_RECORD_AUTO_CELLS */
 } mo_record;
+
 /**
  * The carpet, if the scene has one (a "carpet" pattern or block): a grid of
  * rows x cols two-segment cilia, for the analysis of the metachronal wave

@@ -17,6 +17,7 @@ void mo_result_free(mo_result *r) {
   free(r->warn);
   mo_series_free(&r->series);
   mo_series_free(&r->kymo);
+  mo_series_free(&r->phase);
   free(r->summary);
   free(r);
 }
@@ -67,7 +68,8 @@ int mo_result_make(const mo_model *m, mo_data *d, const mo_metrics *mt, const ch
     return mo_fail(err, st, "out of memory");
   }
   if ((st = mo_series_build(m, d, &r->series, err)) != MO_OK ||
-      (st = mo_series_kymograph(m, d, &r->kymo, err)) != MO_OK) {
+      (st = mo_series_kymograph(m, d, &r->kymo, err)) != MO_OK ||
+      (st = mo_series_phase_map(m, mt, &r->phase, err)) != MO_OK) {
     mo_result_free(r);
     return st;
   }
@@ -153,28 +155,23 @@ int mo_result_write(const mo_result *r, const char *dir, mo_error *err) {
   if (!r || !dir) return mo_fail(err, MO_EARG, "mo_result_write: NULL argument");
   int st = mo_mkdirs(dir, err);
   if (st != MO_OK) return st;
-  char path[4096], csv_path[4096], kymo_path[4096];
-  if (mo_path_join(path, sizeof path, dir, "summary.json") != 0 ||
-      mo_path_join(csv_path, sizeof csv_path, dir, "timeseries.csv") != 0 ||
-      mo_path_join(kymo_path, sizeof kymo_path, dir, "kymograph.csv") != 0)
-    return mo_fail(err, MO_EIO, "%s: path too long", dir);
   /* atomic, not fsynced: a run is quick to repeat, and the fsyncs took longer than the solver */
-  mo_afile ts, ky;
-  int kymo = r->kymo.ncol > 0;
-  if ((st = open_table(&ts, &r->series, csv_path, err)) != MO_OK) return st;
-  if (kymo && (st = open_table(&ky, &r->kymo, kymo_path, err)) != MO_OK) {
-    mo_afile_abort(&ts);
-    return st;
+  const mo_series *table[3] = {&r->series, &r->kymo, &r->phase};
+  static const char *const name[3] = {"timeseries.csv", "kymograph.csv", "phase-map.csv"};
+  mo_afile f[3];
+  int opened[3] = {0, 0, 0};
+  char path[4096];
+  for (int i = 0; st == MO_OK && i < 3; ++i) {
+    if (i > 0 && table[i]->ncol == 0) continue;
+    if (mo_path_join(path, sizeof path, dir, name[i]) != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
+    else if ((st = open_table(&f[i], table[i], path, err)) == MO_OK) opened[i] = 1;
   }
-  if ((st = mo_write_file_unsynced(path, r->summary, strlen(r->summary), err)) != MO_OK) {
-    mo_afile_abort(&ts);
-    if (kymo) mo_afile_abort(&ky);
-    return st;
-  }
-  st = mo_afile_commit(&ts, err);
-  if (kymo) {
-    if (st == MO_OK) st = mo_afile_commit(&ky, err);
-    else mo_afile_abort(&ky);
+  if (st == MO_OK && mo_path_join(path, sizeof path, dir, "summary.json") != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
+  if (st == MO_OK) st = mo_write_file_unsynced(path, r->summary, strlen(r->summary), err);
+  for (int i = 0; i < 3; ++i) {
+    if (!opened[i]) continue;
+    if (st == MO_OK) st = mo_afile_commit(&f[i], err);
+    else mo_afile_abort(&f[i]);
   }
   return st;
 }

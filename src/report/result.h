@@ -24,6 +24,7 @@ struct mo_result {
   char **warn;
   mo_series series;               /**< the recorded series */
   mo_series kymo;                 /**< the kymograph of an array (empty without one) */
+  mo_series phase;                /**< the phase map of a carpet (empty without one) */
   char *summary;                  /**< summary.json's text */
 };
 

@@ -167,3 +167,35 @@ char *mo_series_csv(const mo_series *s, size_t *len) {
   *len = n;
   return text;
 }
+
+static const char *const phase_cols[] = {"row", "col", "x_m", "y_m", "t_mid_rise_s", "phase_rad", "swept_area_m2"};
+
+static void phase_name(const mo_model *m, int j, char *buf, size_t cap) {
+  (void)m;
+  snprintf(buf, cap, "%s", phase_cols[j]);
+}
+
+int mo_series_phase_map(const mo_model *m, const mo_metrics *mt, mo_series *s, mo_error *err) {
+  memset(s, 0, sizeof *s);
+  if (!mt->has_carpet) return MO_OK;
+  const mo_carpet_metrics *k = &mt->carpet;
+  int ncol = (int)(sizeof phase_cols / sizeof phase_cols[0]);
+  size_t n = (size_t)k->rows * (size_t)k->cols;
+  if (make_names(s, ncol, phase_name, m) != 0 || !(s->v = malloc(n * (size_t)ncol * sizeof *s->v))) {
+    mo_series_free(s);
+    return mo_fail(err, MO_ENOMEM, "out of memory for the phase map");
+  }
+  for (int r = 0; r < k->rows; ++r)
+    for (int c = 0; c < k->cols; ++c) {
+      double *row = s->v + (size_t)s->nrow++ * (size_t)ncol;
+      int i = r * k->cols + c;
+      row[0] = r + 1;
+      row[1] = c + 1;
+      row[2] = c * m->carpet.spacing;
+      row[3] = r * m->carpet.row_spacing;
+      row[4] = k->t_rise[i];
+      row[5] = k->phase[i];
+      row[6] = k->area[i];
+    }
+  return MO_OK;
+}

@@ -12,6 +12,7 @@
 
 #include <stdio.h>
 
+#include "analysis/analysis.h"
 #include "base/error.h"
 #include "engine/data.h"
 #include "engine/model.h"
@@ -43,5 +44,12 @@ int mo_series_write_csv(const mo_series *s, FILE *fp);
 
 /** The table as CSV text (a new string; NULL when out of memory). */
 char *mo_series_csv(const mo_series *s, size_t *len);
+
+/**
+ * The carpet's phase map (empty without a carpet): one row per cilium,
+ * row-major, with columns row, col (1-based), x_m, y_m, t_mid_rise_s,
+ * phase_rad and swept_area_m2 (analysis/carpet.h).  phase-map.csv.
+ */
+int mo_series_phase_map(const mo_model *m, const mo_metrics *mt, mo_series *out, mo_error *err);
 
 #endif

@@ -13,6 +13,37 @@
 #include "engine/steppers/method.h"
 
 
+/* A rows x cols matrix of doubles as a JSON array of rows. */
+static json_t *grid_json(const double *v, int rows, int cols, double scale) {
+  json_t *g = json_array();
+  for (int r = 0; r < rows; ++r) {
+    json_t *row = json_array();
+    for (int c = 0; c < cols; ++c) json_array_append_new(row, mo_json_num(v[r * cols + c] * scale));
+    json_array_append_new(g, row);
+  }
+  return g;
+}
+
+/* The carpet's wave and its per-cilium phase and area maps. */
+static json_t *carpet_json(const mo_model *m, const mo_carpet_metrics *k) {
+  json_t *c = json_object();
+  mo_json_set_int(c, "rows", k->rows);
+  mo_json_set_int(c, "cols", k->cols);
+  mo_json_set_num(c, "spacing_m", m->carpet.spacing);
+  mo_json_set_num(c, "row_spacing_m", m->carpet.row_spacing);
+  mo_json_set_num(c, "row_delay_s", k->row_delay);
+  mo_json_set_num(c, "row_phase_rad", k->row_phase);
+  mo_json_set_num(c, "row_wave_speed_m_s", k->row_speed);
+  mo_json_set_num(c, "across_delay_s", k->across_delay);
+  mo_json_set_num(c, "area_mean_mm2", k->area_mean * 1e6);
+  mo_json_set_num(c, "area_min_mm2", k->area_min * 1e6);
+  mo_json_set_int(c, "cilia_without_stroke", k->nflat);
+  json_object_set_new(c, "phase_rad", grid_json(k->phase, k->rows, k->cols, 1.0));
+  json_object_set_new(c, "t_mid_rise_s", grid_json(k->t_rise, k->rows, k->cols, 1.0));
+  json_object_set_new(c, "swept_area_mm2", grid_json(k->area, k->rows, k->cols, 1e6));
+  return c;
+}
+
 /* How the periodic state was found, and what it cost. */
 static json_t *periodic_json(const mo_model *m, const mo_data *d) {
   static const char *const used[] = {"cycle", "shoot", "shoot, then cycle"};
@@ -147,6 +178,7 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
     json_object_set_new(c, "tip_drop_max_m", dr);
     json_object_set_new(o, "metachrony", c);
   }
+  if (mt->has_carpet) json_object_set_new(o, "carpet", carpet_json(m, &mt->carpet));
   if (d->stats.mass_balance_ok) {
     json_t *mb = json_object();
     mo_json_set_num(mb, "supplied", d->stats.supplied);
