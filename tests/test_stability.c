@@ -132,9 +132,12 @@ int main(void) {
   printf("no stop times, capped step: area %.6g (reference %.6g)\n", o.area, ref.area);
   CHECK(fabs(o.area - ref.area) < 1e-3 * ref.area);
   nostop.max_step = 1e9;
-  CHECK(run("problems/fig3-config4.json", "cvode-bdf", 1e-7, 0, &nostop, &o) == MO_OK);
-  printf("no stop times, no cap: area %.6g (reference %.6g)\n", o.area, ref.area);
-  CHECK(fabs(o.area - ref.area) > 0.1 * ref.area);
+  /* Without either, the run is wrong by more than 10 %, or it fails: the
+   * analysis error estimate asks for a finer sampling, whose replay restarts
+   * the integrator without a stop at the corner, and the replay fails. */
+  run("problems/fig3-config4.json", "cvode-bdf", 1e-7, 0, &nostop, &o);
+  printf("no stop times, no cap: %s, area %.6g (reference %.6g)\n", o.st == MO_OK ? "ok" : o.msg, o.area, ref.area);
+  CHECK(o.st != MO_OK || fabs(o.area - ref.area) > 0.1 * ref.area);
   /* 4 */
   double e[3], h[3];
   for (int k = 0; k < 3; ++k) {

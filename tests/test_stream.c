@@ -322,7 +322,7 @@ static void memory_bound(void) {
     CHECK(b1 <= bound && b2 <= bound);
     CHECK(s2 > 2 * s1);
     CHECK(b2 == b1);
-    double trace = (double)mo_trace_samples_bound(r1.model) * N * sizeof(double);
+    double trace = (double)mo_trace_samples_bound(r1.model, 1.0) * N * sizeof(double);
     CHECK(trace > 40.0 * (double)b1);
   }
   mo_run_free(&r1);

@@ -195,6 +195,9 @@ static void mass_balance(const mo_model *m, const mo_data *d, mo_metrics *mt) {
 }
 
 static void warn_run(const mo_model *m, const mo_data *d, mo_metrics *mt) {
+  if (mt->has_cilium && mt->area_error > m->set.analysis_tol)
+    warn(mt, "analysis: estimated error of the swept area %.2g (relative, from the tip path at half its sampling), above analysis_tol %.2g; refine with a smaller simulate.sample_dv",
+         mt->area_error, m->set.analysis_tol);
   if (!d->stats.converged)
     warn(mt, "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle",
          d->stats.cycles, d->stats.cycles == 1 ? "" : "s", d->stats.residual, m->set.periodic_tol);
@@ -216,6 +219,61 @@ static void finish(const mo_model *m, const mo_data *d, mo_metrics *mt) {
   warn_run(m, d, mt);
 }
 
+/* Refinements of the state-change sampling when the analysis error
+ * estimate exceeds analysis_tol / MO_ANALYSIS_SAFETY, and the factor of
+ * each.  The estimate (second-order Richardson) ran up to 1.8x below the
+ * error against the finest analysis on the S5 sweep (the M pair at 50 um),
+ * hence the margin of 3. */
+#define MO_ANALYSIS_REFINE_MAX 3
+#define MO_ANALYSIS_REFINE_FACTOR 10.0
+#define MO_ANALYSIS_SAFETY 3.0
+
+/* Both passes over the recorded cycle (the first may have been taken live). */
+static int both_passes(mo_analyzer *an, const mo_model *m, mo_data *d, int have1, mo_error *err) {
+  int st = have1 ? MO_OK : run_pass(an, m, d, 1, err);
+  return st == MO_OK ? run_pass(an, m, d, 2, err) : st;
+}
+
+/* The estimate is above tolerance and sampling can still be refined. */
+static int needs_refining(const mo_model *m, const mo_data *d, const mo_metrics *mt, int done) {
+  return done < MO_ANALYSIS_REFINE_MAX && m->npath > 0 && m->set.sample_dv > 0.0 && mt->has_cilium &&
+         mt->area_error > m->set.analysis_tol / MO_ANALYSIS_SAFETY && d->stats.converged;
+}
+
+/* Sample the recorded cycle again at refinement level `level`: a replay
+ * that refills the trace (a streamed cycle is replayed by the passes). */
+static int resample(const mo_model *m, mo_data *d, double level, mo_error *err) {
+  int st = mo_data_refine_sampling(d, m, level, err);
+  if (st == MO_OK && m->set.keep == MO_KEEP_TRACE) st = mo_sim_replay(m, d, NULL, err);
+  return st;
+}
+
+/* One refinement: the finer metrics, or, when the finer replay fails (a
+ * replay restarts the integrator, which a scene without stop times at its
+ * corners may not survive), the coarser ones kept with a warning and the
+ * coarser trace restored. */
+static int refine_once(mo_analyzer *an, const mo_model *m, mo_data *d, mo_metrics **keep, int *failed, mo_error *err) {
+  mo_metrics *prev = mo_analyzer_take(an);
+  double level = d->sample_refine;
+  mo_error ferr = {0};
+  int st = resample(m, d, level * MO_ANALYSIS_REFINE_FACTOR, &ferr);
+  if (st == MO_OK) st = both_passes(an, m, d, 0, &ferr);
+  if (st == MO_OK) {
+    mo_metrics_free(prev);
+    return MO_OK;
+  }
+  mo_metrics_free(mo_analyzer_take(an));
+  if ((st = resample(m, d, level, err)) != MO_OK) {
+    mo_metrics_free(prev);
+    return st;
+  }
+  warn(prev, "analysis: the refined sampling (sample_dv %.3g) failed (%s); the metrics are from sample_dv %.3g",
+       m->set.sample_dv / (level * MO_ANALYSIS_REFINE_FACTOR), ferr.msg, m->set.sample_dv / level);
+  *keep = prev;
+  *failed = 1;
+  return MO_OK;
+}
+
 int mo_metrics_compute_rows(const mo_model *m, mo_data *d, int rows, mo_metrics **out, mo_error *err) {
   *out = NULL;
   mo_analyzer *an;
@@ -224,10 +282,17 @@ int mo_metrics_compute_rows(const mo_model *m, mo_data *d, int rows, mo_metrics 
   an->want_rows = rows;
   if (an->failed) return mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
   int have1 = an->mt && an->serial == d->run_serial && m->set.keep == MO_KEEP_STREAM;
-  if (!have1 && (st = run_pass(an, m, d, 1, err)) != MO_OK) return st;
-  if ((st = run_pass(an, m, d, 2, err)) != MO_OK) return st;
+  if ((st = both_passes(an, m, d, have1, err)) != MO_OK) return st;
+  int done = 0, failed = 0;
+  mo_metrics *mt = NULL;
+  while (!failed && needs_refining(m, d, an->mt, done)) {
+    if ((st = refine_once(an, m, d, &mt, &failed, err)) != MO_OK) return st;
+    if (!failed) done++;
+  }
   an->rows_serial = d->run_serial;
-  mo_metrics *mt = mo_analyzer_take(an);
+  if (!mt) mt = mo_analyzer_take(an);
+  mt->refinements = done;
+  mt->sample_dv = m->set.sample_dv / d->sample_refine;
   finish(m, d, mt);
   *out = mt;
   return MO_OK;

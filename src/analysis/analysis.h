@@ -51,6 +51,9 @@ typedef struct mo_metrics {
   double area_signed;           /**< m^2 */
   double area;                  /**< |area_signed|, m^2 */
   double flow_speed;            /**< 0.5 A / (T h), m/s */
+  double area_error;            /**< analysis error estimate of the area (analysis/stream.h), relative */
+  int refinements;              /**< times the state-change sampling was refined for analysis_tol */
+  double sample_dv;             /**< the state-change resolution finally used */
   int has_array;
   double delay_inflation;       /**< mean neighbour delay on inflation, s */
   double delay_deflation;       /**< ... on deflation, s */

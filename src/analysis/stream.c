@@ -111,6 +111,8 @@ int mo_analyzer_begin(mo_analyzer *an, mo_data *d, int pass, double dv, mo_error
     if (!an->mt) return mo_fail(err, MO_ENOMEM, "out of memory for the metrics");
     an->serial = 0;
     mo_tip_reset(&an->tip);
+    mo_tip_reset(&an->tip_half);
+    an->tip_plain = 0;
     for (int i = 0; i < an->ncil; ++i) mo_tip_reset(&an->ctip[i]);
     an->mt->nsamples = 0;
   } else if (!an->mt) {
@@ -207,6 +209,9 @@ static void range_tip(mo_analyzer *an) {
   if (!moved) return;
   double x, y;
   mo_chain_tip(c->nseg, an->kbuf, c->length, c->gap, &x, &y);
+  /* the coarse path keeps every event vertex and every other plain one */
+  int event = (an->flags & (MO_SAMPLE_SNAP | MO_SAMPLE_ROOT | MO_SAMPLE_FIRST | MO_SAMPLE_LAST)) != 0;
+  if (event || an->tip_plain++ % 2 == 0) mo_tip_add(&an->tip_half, x, y);
   mo_tip_add(&an->tip, x, y);
 }
 
@@ -224,6 +229,7 @@ static void range_carpet(mo_analyzer *an) {
 
 static void pass1_sample(mo_analyzer *an, mo_data *d, unsigned flags, const double *v, const double *ps) {
   const mo_model *m = an->m;
+  an->flags = flags;
   for (int a = 0; a < m->nact; ++a) {
     an->moved[a] = (unsigned char)takes(an, a, v[a], flags);
     if (an->moved[a]) range_actuator(an, d, a, v[a]);
@@ -349,6 +355,10 @@ static void end_pass1(mo_analyzer *an, mo_data *d) {
   if (m->cilium.nseg > 0 && mt->nsamples >= 3) {
     mt->has_cilium = 1;
     mt->area_signed = mo_tip_area(&an->tip);
+    double half = mo_tip_area(&an->tip_half);
+    /* the polygon's area converges at second order in the sample spacing:
+     * halving it removes three quarters of the error (Richardson) */
+    mt->area_error = mt->area_signed != 0.0 ? fabs(mt->area_signed - half) / (3.0 * fabs(mt->area_signed)) : 0.0;
     mt->area = fabs(mt->area_signed);
     mt->flow_speed = 0.5 * mt->area / (m->period * m->cilium.channel_height);
   }

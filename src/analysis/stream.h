@@ -63,9 +63,12 @@ struct mo_analyzer {
   unsigned char *moved;  /**< analysed at the current sample */
   double *kbuf;          /**< scratch: one curvature per cilium segment */
   mo_tip_acc tip;        /**< the cilium's tip path */
+  mo_tip_acc tip_half;   /**< the same over every event vertex and every other plain one (error estimate) */
+  long tip_plain;        /**< plain (not event) vertices so far */
   int ncil;              /**< carpet cilia */
   mo_tip_acc *ctip;      /**< each carpet cilium's tip path */
   long out_rows;         /**< output samples seen in pass 2 */
+  unsigned flags;        /**< flags of the sample being taken */
   int want_rows;         /**< fill the timeseries rows */
   mo_rows rows;          /**< timeseries rows (analysis/record.h) */
   long rows_serial;      /**< run the rows belong to (0: none) */

@@ -29,18 +29,27 @@ static int max_branches(const mo_model *m) {
  * the segment's start. */
 static int qcap_of(const mo_model *m) { return m->npc * (max_branches(m) + 1) + 1; }
 
-long mo_trace_samples_bound(const mo_model *m) {
+/* State-change samples per path actuator (engine/model.h, path_dyn) and
+ * cycle, per unit of sample resolution: an actuator that sweeps its whole
+ * volume range up and back takes 2 / sample_dv of them; allow twice that. */
+#define MO_STATE_SAMPLES_PER_RANGE 4.0
+
+long mo_trace_samples_bound(const mo_model *m, double refine) {
   long qs = (long)m->ncorner * qcap_of(m);
+  double dv = m->set.sample_dv / (refine > 1.0 ? refine : 1.0);
+  double by_state = m->npath > 0 && dv > 0.0 ? MO_STATE_SAMPLES_PER_RANGE * m->npath / dv : 0.0;
+  if (by_state > 1e9) by_state = 1e9;
   return (long)m->set.analysis_samples + m->set.samples + (m->ndyn > 0 ? m->set.analysis_fine : 0) + 8 +
-         qs * (m->set.snap_path_points + 2) + (long)m->nroot * MO_CROSSINGS_PER_ROOT + 64;
+         qs * (m->set.snap_path_points + 2) + (long)m->nroot * MO_CROSSINGS_PER_ROOT + 64 + (long)by_state;
 }
 
 /* Samples the trace must hold: none when the cycle is streamed. */
-static int trace_cap_of(const mo_model *m) {
+static int trace_cap_of(const mo_model *m, double refine) {
   if (m->set.keep == MO_KEEP_STREAM) return 0;
-  long cap = mo_trace_samples_bound(m);
+  long cap = mo_trace_samples_bound(m, refine);
   return cap > 2000000000L ? 2000000000 : (int)cap;
 }
+
 
 static void trace_free(mo_trace *tr) {
   free(tr->t);
@@ -62,6 +71,14 @@ static int trace_alloc(mo_trace *tr, const mo_model *m, int cap) {
     return MO_ENOMEM;
   }
   tr->cap = cap;
+  return MO_OK;
+}
+
+int mo_data_refine_sampling(mo_data *d, const mo_model *m, double refine, mo_error *err) {
+  int cap = trace_cap_of(m, refine);
+  if (cap > d->trace.cap && trace_alloc(&d->trace, m, cap) != MO_OK)
+    return mo_fail(err, MO_ENOMEM, "out of memory for the trace (%d samples)", cap);
+  d->sample_refine = refine;
   return MO_OK;
 }
 
@@ -143,7 +160,8 @@ static void reset_state(mo_data *d) {
 int mo_data_bind(mo_data *d, const mo_model *m, mo_error *err) {
   if (!mo_data_compatible(d, m))
     return mo_fail(err, MO_EINTERNAL, "data of another shape cannot be bound to model '%s'", m->name);
-  int cap = trace_cap_of(m);
+  int cap = trace_cap_of(m, 1.0);
+  d->sample_refine = 1.0;
   if (cap > d->trace.cap && trace_alloc(&d->trace, m, cap) != MO_OK)
     return mo_fail(err, MO_ENOMEM, "out of memory for the trace (%d samples)", cap);
   int scap = m->ncorner * d->qcap + m->nroot * MO_CROSSINGS_PER_ROOT + 16;

@@ -178,6 +178,7 @@ typedef struct mo_data {
   char solver_msg[512];     /**< last message from the integrator */
   char periodic_note[256];  /**< why shooting gave up ("" if it did not) */
   mo_hooks hooks;           /**< the caller's callbacks and interrupt flag (morpho/hooks.h) */
+  double sample_refine;     /**< state-change sampling is this many times finer than the model's (>= 1) */
   double wall_limit;        /**< give up after this many seconds of one mo_simulate (0: none) */
   double wall_start;        /**< monotonic start time of the current mo_simulate */
 } mo_data;
@@ -188,8 +189,18 @@ typedef struct mo_data {
 /** Bytes this data holds (its buffers, the trace's capacity, the integrator's workspace). */
 size_t mo_data_bytes(const mo_data *d);
 
-/** Upper bound on the samples of one recorded cycle (what a whole trace must hold). */
-long mo_trace_samples_bound(const mo_model *m);
+/**
+ * Upper bound on the samples of one recorded cycle (what a whole trace must
+ * hold), with the state-change sampling refined by a factor refine (>= 1).
+ */
+long mo_trace_samples_bound(const mo_model *m, double refine);
+
+/**
+ * Sample the next recorded (or replayed) cycle refine times finer by state
+ * change (sample_dv / refine), growing the trace to match.  mo_data_bind
+ * resets it to 1.
+ */
+int mo_data_refine_sampling(mo_data *d, const mo_model *m, double refine, mo_error *err);
 
 /** True if d has the shape of m (same sizes), so it can be rebound to m. */
 int mo_data_compatible(const mo_data *d, const mo_model *m);

@@ -89,6 +89,7 @@ void mo_model_free(mo_model *m) {
   free(m->cilium.length);
   free(m->array.act);
   mo_record_free(&m->record);
+  free(m->path_dyn);
   free(m->carpet.base);
   free(m->carpet.tip);
   for (int i = 0; i < m->nwarn; ++i) free(m->warn[i]);
@@ -349,6 +350,8 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   st->analysis_samples = ss->analysis_samples;
   st->analysis_substeps = ss->analysis_substeps;
   st->analysis_fine = ss->analysis_fine;
+  st->sample_dv = ss->sample_dv;
+  st->analysis_tol = ss->analysis_tol;
   st->snap_path_points = ss->snap_path_points;
   st->fixed_step = ss->fixed_step > 0.0 ? ss->fixed_step : m->period / 20000.0;
   st->max_steps = ss->max_steps;
@@ -637,6 +640,7 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
   if (st == MO_OK) st = compile_kinematics(s, c.m, c.nodes, err);
   if (st == MO_OK) st = compile_settings(s, c.m, level, err);
   if (st == MO_OK) st = mo_model_compile_record(s, c.m, err);
+  if (st == MO_OK) st = mo_model_compile_paths(c.m, err);
   if (st == MO_OK) mo_model_compile_keep(s, c.m);
   compile_ctx_free(&c);
   if (st != MO_OK) {

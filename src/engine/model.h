@@ -121,6 +121,9 @@ typedef struct mo_settings {
   int analysis_samples;  /**< uniform analysis grid points per period */
   int analysis_substeps; /**< samples per integrator step (dense output) */
   int analysis_fine;     /**< finest step-following resolution, cells per period */
+  double sample_dv;      /**< a step that moves an actuator more than this fraction of its
+                              volume range is sampled by state change (0: by time only) */
+  double analysis_tol;   /**< relative analysis error estimate above which the analysis warns */
   int snap_path_points;  /**< points traced through a quasi-static snap */
   double fixed_step;     /**< step of fixed-step methods, s */
   int max_steps;         /**< step limit per cycle */
@@ -164,6 +167,8 @@ typedef struct mo_model {
   mo_model_carpet carpet;
   mo_settings set;
   mo_record record;            /**< timeseries columns */
+  int npath;                   /**< dynamic actuators that move a tip path (cilium and carpet segments) */
+  int *path_dyn;               /**< their ODE indices: the cycle is sampled by their state change */
   double unpressurised_volume; /**< default inner gas volume at dv = 0 (level 3), m^3 */
   double auto_tol;             /**< tolerance of "model": "auto" */
   int nwarn;                   /**< compile-time warnings */

@@ -143,6 +143,22 @@ int mo_model_compile_record(const mo_spec *s, mo_model *m, mo_error *err) {
   return MO_OK;
 }
 
+int mo_model_compile_paths(mo_model *m, mo_error *err) {
+  m->npath = 0;
+  m->path_dyn = index_list(m->ndyn);
+  unsigned char *on = calloc((size_t)(m->nact > 0 ? m->nact : 1), 1);
+  if (!m->path_dyn || !on) {
+    free(on);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  for (int s = 0; s < m->cilium.nseg; ++s) on[m->cilium.act[s]] = 1;
+  for (int i = 0; i < m->carpet.rows * m->carpet.cols; ++i) on[m->carpet.base[i]] = on[m->carpet.tip[i]] = 1;
+  for (int i = 0; i < m->ndyn; ++i)
+    if (on[m->dyn_act[i]]) m->path_dyn[m->npath++] = i;
+  free(on);
+  return MO_OK;
+}
+
 void mo_model_compile_keep(const mo_spec *s, mo_model *m) {
   mo_settings *st = &m->set;
   st->stream_dv = st->periodic_tol;
@@ -150,7 +166,7 @@ void mo_model_compile_keep(const mo_spec *s, mo_model *m) {
     st->keep = s->sim.keep;
     return;
   }
-  double bytes = (double)mo_trace_samples_bound(m) * (double)(m->nact + m->nsrc + 1) * (double)sizeof(double);
+  double bytes = (double)mo_trace_samples_bound(m, 1.0) * (double)(m->nact + m->nsrc + 1) * (double)sizeof(double);
   st->keep = bytes <= (double)MO_TRACE_BUDGET_BYTES ? MO_KEEP_TRACE : MO_KEEP_STREAM;
 }
 

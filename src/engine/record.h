@@ -22,7 +22,10 @@
 /** Resolve the record selection into m->record (after the actuators, edges and kinematics). */
 int mo_model_compile_record(const mo_spec *s, mo_model *m, mo_error *err);
 
-/** Resolve keep and the streaming resolution into m->set (after the other settings). */
+/** The dynamic actuators whose state change samples the cycle (cilium and carpet segments). */
+int mo_model_compile_paths(mo_model *m, mo_error *err);
+
+/** Resolve keep and the streaming resolution into m->set (after the other settings and paths). */
 void mo_model_compile_keep(const mo_spec *s, mo_model *m);
 
 /** Free a record selection. */

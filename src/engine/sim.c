@@ -350,12 +350,44 @@ static int emit_until(run *r, grid *g, int *iq, double t_hi, const double *tsub,
   return MO_OK;
 }
 
-/* Step sample times inside (t_prev, t_new]: substeps of the step, at most
- * one per fine cell. */
+/* How far the actuators that move a tip path (model path_dyn) moved since
+ * the last sample (d->v holds its volumes), as the largest fraction of a
+ * curve's volume range, at the state y of the step's end. */
+static double state_move(run *r, const double *y) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  const double *v = y;
+  if (m->set.model_level == 3) {
+    mo_system_volumes(m, d, y, d->ytmp);
+    v = d->ytmp;
+  }
+  double move = 0.0;
+  for (int k = 0; k < m->npath; ++k) {
+    int i = m->path_dyn[k], a = m->dyn_act[i];
+    double f = fabs(v[i] - d->v[a]) / m->act[a].vscale;
+    if (f > move) move = f;
+  }
+  return move;
+}
+
+/* Step sample times inside (t_prev, t_new].  By state change: a step over
+ * which some actuator moved more than sample_dv of its volume range gets
+ * ceil(move / sample_dv) evenly spaced samples (at least the substeps, at
+ * most cap), so a snap of any speed is traced through its intermediate
+ * states.  Otherwise by time: the substeps, at most one per fine cell. */
 static int step_samples(run *r, double t_prev, double t_new, double *out, int cap) {
   const mo_model *m = r->m;
   int K = m->set.analysis_substeps, n = 0;
   double cell = r->T / (double)m->set.analysis_fine;
+  double dv = m->set.sample_dv / r->d->sample_refine;
+  double move = dv > 0.0 && m->npath > 0 ? state_move(r, r->d->y) : 0.0;
+  if (move > dv && dv > 0.0) {
+    double want = ceil(move / dv);
+    int ns = want > cap ? cap : (want < K ? K : (int)want);
+    for (int j = 1; j <= ns; ++j) out[n++] = t_prev + (t_new - t_prev) * (double)j / (double)ns;
+    r->fine_last = (long)floor((t_new - r->t0) / cell);
+    return n;
+  }
   for (int j = 1; j <= K && n < cap; ++j) {
     double t = t_prev + (t_new - t_prev) * (double)j / (double)K;
     long c = (long)floor((t - r->t0) / cell);

@@ -804,6 +804,8 @@ mo_spec_simulate mo_spec_simulate_default(void) {
   s.analysis_samples = 2048;
   s.analysis_substeps = 4;
   s.analysis_fine = 32768;
+  s.sample_dv = 1e-3;
+  s.analysis_tol = 1e-4;
   snprintf(s.method, sizeof s.method, "cvode-bdf");
   snprintf(s.linear_solver, sizeof s.linear_solver, "auto");
   s.corner_reinit = 1;
@@ -900,7 +902,7 @@ static int parse_simulate(ctx *c, const json_t *root) {
   static const char *const keys[] = {"max_cycles", "periodic_tol", "rtol", "atol", "samples",
                                      "analysis_samples", "analysis_substeps", "analysis_fine", "method", "linear_solver",
                                      "corner_reinit", "corner_stop", "snap_path_points", "fixed_step",
-                                     "max_steps", "model_tol", "max_step", "mass_balance", "record", "analysis", "periodic", "shoot_start", NULL};
+                                     "max_steps", "model_tol", "max_step", "mass_balance", "record", "analysis", "periodic", "shoot_start", "sample_dv", "analysis_tol", NULL};
   mo_spec_simulate *s = &c->spec->sim;
   *s = mo_spec_simulate_default();
   json_t *o;
@@ -916,6 +918,8 @@ static int parse_simulate(ctx *c, const json_t *root) {
   if ((st = get_int(c, o, P, "analysis_samples", 2, 10000000, &s->analysis_samples)) != MO_OK) return st;
   if ((st = get_int(c, o, P, "analysis_substeps", 1, 64, &s->analysis_substeps)) != MO_OK) return st;
   if ((st = get_int(c, o, P, "analysis_fine", 2, 10000000, &s->analysis_fine)) != MO_OK) return st;
+  if ((st = get_number(c, o, P, "sample_dv", NONNEG, 0, &s->sample_dv)) != MO_OK) return st;
+  if ((st = get_number(c, o, P, "analysis_tol", POSITIVE, 0, &s->analysis_tol)) != MO_OK) return st;
   if ((st = get_int(c, o, P, "snap_path_points", 0, 100000, &s->snap_path_points)) != MO_OK) return st;
   if ((st = get_int(c, o, P, "max_steps", 1, INT_MAX, &s->max_steps)) != MO_OK) return st;
   if ((st = get_bool(c, o, P, "corner_reinit", &s->corner_reinit)) != MO_OK) return st;

@@ -196,6 +196,8 @@ typedef struct mo_spec_simulate {
   int analysis_samples;  /**< uniform analysis grid points over one period */
   int analysis_substeps; /**< samples per integrator step */
   int analysis_fine;     /**< finest step-following resolution per period */
+  double sample_dv;      /**< state-change sampling: fraction of a volume range per sample */
+  double analysis_tol;   /**< warn when the analysis error estimate exceeds this (relative) */
   char method[32];       /**< integration method name */
   char linear_solver[16];/**< "auto", "dense" or "band" */
   int corner_reinit;     /**< restart the integrator at waveform corners */

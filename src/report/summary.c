@@ -150,6 +150,9 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
     mo_json_set_num(c, "swept_area_signed_m2", mt->area_signed);
     mo_json_set_num(c, "swept_area_mm2", mt->area * 1e6);
     mo_json_set_num(c, "net_flow_speed_m_s", mt->flow_speed);
+    mo_json_set_num(c, "analysis_error_estimate", mt->area_error);
+    mo_json_set_int(c, "analysis_refinements", mt->refinements);
+    mo_json_set_num(c, "sample_dv", mt->sample_dv);
     mo_json_set_num(c, "channel_height_m", m->cilium.channel_height);
     json_object_set_new(o, "cilium", c);
   }
