@@ -52,19 +52,29 @@ find_package(Threads REQUIRED)
 
 # SUNDIALS: Debian's SUNDIALSConfig.cmake drags in MPI/PETSc targets, so the
 # few serial libraries morpho needs are located directly.
-set(MORPHO_SUNDIALS_LIBS cvodes arkode ida kinsol nvecserial sunmatrixdense sunmatrixband
-    sunlinsoldense sunlinsolband sunlinsolspgmr sunnonlinsolnewton)
+set(MORPHO_SUNDIALS_LIBS cvodes arkode ida kinsol nvecserial sunmatrixdense sunmatrixband sunmatrixsparse
+    sunlinsoldense sunlinsolband sunlinsolklu sunlinsolspgmr sunnonlinsolnewton)
 set(SUNDIALS_LIBRARIES "")
 foreach(lib IN LISTS MORPHO_SUNDIALS_LIBS)
   find_library(SUNDIALS_${lib}_LIB NAMES sundials_${lib} REQUIRED)
   list(APPEND SUNDIALS_LIBRARIES ${SUNDIALS_${lib}_LIB})
 endforeach()
 find_path(SUNDIALS_INCLUDE_DIR sundials/sundials_version.h REQUIRED)
+# KLU (SuiteSparse; Debian's libsuitesparse-dev, headers in suitesparse/),
+# behind SUNDIALS' sunlinsolklu, with the orderings and the utilities it calls.
+set(MORPHO_KLU_LIBS klu amd colamd btf suitesparseconfig)
+foreach(lib IN LISTS MORPHO_KLU_LIBS)
+  find_library(KLU_${lib}_LIB NAMES ${lib} REQUIRED)
+  list(APPEND SUNDIALS_LIBRARIES ${KLU_${lib}_LIB})
+endforeach()
 file(STRINGS ${SUNDIALS_INCLUDE_DIR}/sundials/sundials_config.h _sv REGEX "#define SUNDIALS_VERSION_MAJOR")
 string(REGEX MATCH "[0-9]+" SUNDIALS_VERSION_MAJOR "${_sv}")
 if(NOT SUNDIALS_VERSION_MAJOR EQUAL 6)
   message(FATAL_ERROR "morpho needs SUNDIALS 6.x, found major version ${SUNDIALS_VERSION_MAJOR}")
 endif()
+# sunlinsol_klu.h includes klu.h: SuiteSparse's headers go with SUNDIALS' everywhere
+find_path(KLU_INCLUDE_DIR klu.h PATH_SUFFIXES suitesparse REQUIRED)
+set(SUNDIALS_INCLUDE_DIR ${SUNDIALS_INCLUDE_DIR} ${KLU_INCLUDE_DIR})
 
 # Every library the static library needs, as files, for its users and morpho.pc.
 set(MORPHO_DEP_LIBS ${GSL_LINK_LIBRARIES} ${JANSSON_LINK_LIBRARIES} ${NLOPT_LINK_LIBRARIES} ${SUNDIALS_LIBRARIES})

@@ -17,6 +17,8 @@
  * pattern generated ("patterns[0].tube"), with its id in the text.
  */
 #include "engine/model.h"
+#include "engine/sparse.h"
+#include "engine/system.h"
 #include "engine/record.h"
 
 #include <math.h>
@@ -89,6 +91,7 @@ void mo_model_free(mo_model *m) {
   free(m->cilium.length);
   free(m->array.act);
   mo_record_free(&m->record);
+  mo_csr_free(&m->jac);
   free(m->path_dyn);
   free(m->carpet.base);
   free(m->carpet.tip);
@@ -309,6 +312,48 @@ static int compile_kinematics(const mo_spec *s, mo_model *m, const mo_idmap *nod
   return st;
 }
 
+/*
+ * "linear_solver": "auto" from the size and the bandwidth of the Jacobian's
+ * pattern.  Measured with `morpho bench scale --crossover --runs 2` (CPU
+ * time per step of one cycle, cvode-bdf at rtol 1e-7, best of 2, the three
+ * solvers in turn; 2-core VM under a load of about 9), in us per step:
+ *
+ *     N            4     8    16    32    64    128    256
+ *     chain dense  1.35  1.69  2.90  6.23 21.9   58.6  206
+ *           band   1.35  1.66  2.34  4.38  7.23  12.3  23.7
+ *           KLU    1.37  1.62  2.23  4.75  6.76  11.3  21.6
+ *     tree  dense  1.40  1.85  3.00  7.17 24.7  102    510
+ *           band   1.38  1.85  3.06  6.71 20.6   89.4  432
+ *           KLU    1.35  1.73  2.40  3.55  6.09   9.56 18.0
+ *
+ * Up to N = 8 the three are equal within 5 % (the right-hand side and the
+ * vector operations dominate), at 16 dense is 25-30 % slower than KLU, and
+ * from there dense and (on a tree's wide band) band grow as N^2-N^3 while
+ * KLU stays linear.  On a tridiagonal band (a chain) band and KLU are equal
+ * within the noise at every N: band is kept there, as before (no symbolic
+ * analysis, the previous default's answers unchanged).  Everything else,
+ * wider bands included, goes to KLU.
+ */
+#define MO_LINSOL_DENSE_MAX 8  /* dense up to this N: no solver is measurably faster */
+#define MO_LINSOL_BAND_WIDTH 3 /* band for bands this narrow (mu + ml + 1): as fast as KLU on chains */
+int mo_model_auto_linsol(int n, int mu, int ml) {
+  if (n <= MO_LINSOL_DENSE_MAX) return MO_LINSOL_DENSE;
+  if (mu + ml + 1 <= MO_LINSOL_BAND_WIDTH) return MO_LINSOL_BAND;
+  return MO_LINSOL_SPARSE;
+}
+
+/* The Jacobian's pattern (once per model), its bandwidths and the linear solver. */
+static int compile_linear_solver(const mo_spec_simulate *ss, mo_model *m, mo_error *err) {
+  mo_settings *st = &m->set;
+  int r = mo_csr_build(&m->jac, m->ndyn, mo_system_jacobian_calls, m, err);
+  if (r != MO_OK) return r;
+  /* the band solver stores a symmetric band: the network's pattern is symmetric */
+  st->mu = st->ml = m->jac.mu > m->jac.ml ? m->jac.mu : m->jac.ml;
+  int chosen = mo_linsol_parse(ss->linear_solver);
+  st->linsol = chosen >= 0 ? chosen : mo_model_auto_linsol(m->ndyn, st->mu, st->ml);
+  return MO_OK;
+}
+
 static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *err) {
   const mo_spec_simulate *ss = &s->sim;
   mo_settings *st = &m->set;
@@ -356,22 +401,7 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   st->fixed_step = ss->fixed_step > 0.0 ? ss->fixed_step : m->period / 20000.0;
   st->max_steps = ss->max_steps;
   st->model_level = level;
-  int bw = 0;
-  for (int e = 0; e < m->nedge; ++e) {
-    const mo_edge *ed = &m->edge[e];
-    if (ed->a.dyn >= 0 && ed->b.dyn >= 0) {
-      int d = abs(ed->a.dyn - ed->b.dyn);
-      if (d > bw) bw = d;
-    }
-  }
-  st->mu = st->ml = bw;
-  if (!strcmp(ss->linear_solver, "band"))
-    st->use_band = 1;
-  else if (!strcmp(ss->linear_solver, "dense"))
-    st->use_band = 0;
-  else /* auto: a band solver pays off once the matrix is large and narrow */
-    st->use_band = m->ndyn >= 16 && 2 * bw + 1 <= m->ndyn / 4;
-  return MO_OK;
+  return compile_linear_solver(ss, m, err);
 }
 
 /* Scratch of one compilation. */

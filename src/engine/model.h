@@ -19,6 +19,7 @@
 #include "physics/curve.h"
 #include "physics/restrictor.h"
 #include "load/spec.h"
+#include "engine/sparse.h"
 #include "morpho/simulate.h"
 #include "base/error.h"
 #include "physics/waveform.h"
@@ -109,8 +110,8 @@ typedef struct mo_model_carpet {
 typedef struct mo_settings {
   int method;            /**< mo_method id (engine/steppers/method.h) */
   double rtol, atol;     /**< tolerances (atol in m^3) */
-  int use_band;          /**< band linear solver (else dense) */
-  int mu, ml;            /**< Jacobian bandwidths */
+  int linsol;            /**< mo_linsol (load/spec.h): the Newton iterations' linear solver */
+  int mu, ml;            /**< Jacobian bandwidths (of the pattern jac) */
   int corner_reinit;     /**< restart the integrator at waveform corners */
   int corner_stop;       /**< stop exactly at corners (else step across them) */
   double max_step;       /**< largest integrator step, s (INFINITY: none) */
@@ -166,6 +167,7 @@ typedef struct mo_model {
   mo_model_array array;
   mo_model_carpet carpet;
   mo_settings set;
+  mo_csr jac;                  /**< sparsity pattern of the ODE Jacobian df/dy (engine/sparse.h) */
   mo_record record;            /**< timeseries columns */
   int npath;                   /**< dynamic actuators that move a tip path (cilium and carpet segments) */
   int *path_dyn;               /**< their ODE indices: the cycle is sampled by their state change */
@@ -186,6 +188,12 @@ typedef struct mo_model {
  */
 int mo_model_build(const mo_spec *spec, int level, mo_model **out, mo_error *err);
 
+
+/**
+ * The linear solver that "linear_solver": "auto" picks for an n x n
+ * Jacobian of bandwidths mu, ml (the rule and its measurements: model.c).
+ */
+int mo_model_auto_linsol(int n, int mu, int ml);
 
 /** Index of the actuator with this id, or -1. */
 int mo_model_actuator(const mo_model *m, const char *id);

@@ -382,7 +382,7 @@ static int krylov_newton(shoot *s) {
   SUNLinearSolver gmres = NULL;
   int out = 0;
   if (!u || !scale || !k.w || !kmem ||
-      mo_sun_linear_solver(d, u, s->n, r->m->set.use_band, &k.J, &k.LS, r->err) != MO_OK) {
+      mo_sun_linear_solver(d, u, s->n, r->m->set.linsol, &r->m->jac, &k.J, &k.LS, r->err) != MO_OK) {
     note(d, "shooting: %s; cycling instead", "Newton-Krylov could not be set up");
   } else {
     memcpy(N_VGetArrayPointer(u), s->u, (size_t)s->n * sizeof *s->u);

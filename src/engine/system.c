@@ -140,25 +140,36 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
   return 0;
 }
 
-void mo_system_jacobian(const mo_model *m, mo_data *d, double t, const double *y,
-                        void (*add)(void *ctx, int i, int j, double value), void *ctx) {
-  (void)t;
-  (void)y;
+/* The add calls of df/dy, edge by edge; without slopes (ga NULL) every value
+ * is 0 and only the sequence of (i, j) counts (the sparsity pattern).  The
+ * sequence depends on the structure alone, as engine/sparse.h requires. */
+static void jacobian_edges(const mo_model *m, const double *ga, const double *gb, const double *dp, mo_add_fn add,
+                           void *ctx) {
   for (int e = 0; e < m->nedge; ++e) {
     const mo_edge *ed = &m->edge[e];
     int ia = ed->a.dyn, ib = ed->b.dyn;
     /* dq/dy_a and dq/dy_b through the ends' pressures */
     if (ia >= 0) {
-      double dq = d->ga_edge[e] * d->dp_dyn[ia];
+      double dq = ga ? ga[e] * dp[ia] : 0.0;
       add(ctx, ia, ia, -dq);
       if (ib >= 0) add(ctx, ib, ia, dq);
     }
     if (ib >= 0) {
-      double dq = d->gb_edge[e] * d->dp_dyn[ib];
+      double dq = ga ? gb[e] * dp[ib] : 0.0;
       add(ctx, ib, ib, dq);
       if (ia >= 0) add(ctx, ia, ib, -dq);
     }
   }
+}
+
+void mo_system_jacobian(const mo_model *m, mo_data *d, double t, const double *y, mo_add_fn add, void *ctx) {
+  (void)t;
+  (void)y;
+  jacobian_edges(m, d->ga_edge, d->gb_edge, d->dp_dyn, add, ctx);
+}
+
+void mo_system_jacobian_calls(const void *model, mo_add_fn add, void *ctx) {
+  jacobian_edges(model, NULL, NULL, NULL, add, ctx);
 }
 
 void mo_system_dfdt(const mo_model *m, mo_data *d, double t, double *dfdt) {

@@ -14,7 +14,8 @@
  * with p of a dynamic end from its PV curve and p of a pressure-controlled
  * end equal to its source's P_s(t) on the current segment.
  * Jacobian: df_i/dy_j = sum_e s_ie g_e (d p_a/d y_j - d p_b/d y_j),
- * g_e = dq_e/ddp, assembled edge by edge into a dense or band matrix.
+ * g_e = dq_e/ddp, assembled edge by edge into a dense, band or sparse (CSR)
+ * matrix; the sparse pattern is the graph Laplacian's (engine/sparse.h).
  * Roots: g_k = dv_{d(k)} - v_k at every branch boundary of every dynamic
  * actuator's curve, so that dynamic snap-throughs are timed exactly.
  */
@@ -23,6 +24,7 @@
 
 #include "engine/data.h"
 #include "engine/model.h"
+#include "engine/sparse.h"
 
 /** Atmospheric pressure, Pa (absolute = gauge + this). */
 #define MO_P_ATM 101325.0
@@ -44,11 +46,17 @@ void mo_system_sources(const mo_model *m, mo_data *d, double t);
 int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, double *ydot);
 
 /**
- * Add the Jacobian df/dy at (t, y) through set(i, j, value) calls, after
- * mo_system_rhs at the same point.  `ctx` is passed to set.
+ * Add the Jacobian df/dy at (t, y) through add(ctx, i, j, value) calls, after
+ * mo_system_rhs at the same point.  The sequence of (i, j) is fixed by the
+ * network's structure (engine/sparse.h relies on it).
  */
-void mo_system_jacobian(const mo_model *m, mo_data *d, double t, const double *y,
-                        void (*add)(void *ctx, int i, int j, double value), void *ctx);
+void mo_system_jacobian(const mo_model *m, mo_data *d, double t, const double *y, mo_add_fn add, void *ctx);
+
+/**
+ * The same add calls with zero values, for the sparsity pattern
+ * (a mo_csr_emit_fn; model: the const mo_model *).
+ */
+void mo_system_jacobian_calls(const void *model, mo_add_fn add, void *ctx);
 
 /**
  * Partial time derivative df/dt at (t, y) into dfdt (after mo_system_rhs at

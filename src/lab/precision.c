@@ -309,7 +309,7 @@ static int wp_reference(wp_ctx *c) {
   if (mo_model_build(spec, c->level, &m, c->err) == MO_OK) {
     R->period = m->period;
     R->ndyn = m->ndyn;
-    R->band = m->set.use_band;
+    R->band = m->set.linsol != MO_LINSOL_DENSE;
   }
   mo_model_free(m);
   snprintf(R->metric, sizeof R->metric, "%s", c->ref.has_cilium ? "swept area" : c->ref.has_array ? "phase shifts" : "strokes");

@@ -822,6 +822,29 @@ mo_spec_simulate mo_spec_simulate_default(void) {
   return s;
 }
 
+static const char *const linsol_names[] = {
+#define MO_LINSOL_NAME(id, name) name,
+    MO_LINSOL_LIST(MO_LINSOL_NAME)
+#undef MO_LINSOL_NAME
+};
+
+int mo_linsol_parse(const char *name) {
+  for (int i = 0; i < MO_LINSOL_COUNT; ++i)
+    if (!strcmp(name, linsol_names[i])) return i;
+  return -1;
+}
+
+const char *mo_linsol_name(int id) { return id >= 0 && id < MO_LINSOL_COUNT ? linsol_names[id] : "?"; }
+
+/* ', "dense", "band" or "sparse"': the names after "auto" in a message, into buf. */
+static const char *linsol_choices(char *buf, size_t len) {
+  size_t w = 0;
+  buf[0] = '\0';
+  for (int i = 0; i < MO_LINSOL_COUNT && w < len; ++i)
+    w += (size_t)snprintf(buf + w, len - w, "%s\"%s\"", i + 1 < MO_LINSOL_COUNT ? ", " : " or ", linsol_names[i]);
+  return buf;
+}
+
 /* "record": "all" | "sources" | "none" | "auto", or
  * {"sources": bool, "tip": bool, "actuators": "all" | "none" | [ids],
  *  "every": k, "restrictors": "all" | "none" | [ids]}. */
@@ -940,9 +963,10 @@ static int parse_simulate(ctx *c, const json_t *root) {
   }
   if ((st = get_string(c, o, P, "linear_solver", 0, &str)) != MO_OK) return st;
   if (str) {
-    int ok = !strcmp(str, "auto") || !strcmp(str, "dense") || !strcmp(str, "band");
-    if (!ok) {
-      int r = FAIL(c, "simulate.linear_solver", 0, "unknown linear solver '%s', expected \"auto\", \"dense\" or \"band\"", str);
+    if (strcmp(str, "auto") && mo_linsol_parse(str) < 0) {
+      char choices[96];
+      int r = FAIL(c, "simulate.linear_solver", 0, "unknown linear solver '%s', expected \"auto\"%s", str,
+                   linsol_choices(choices, sizeof choices));
       free(str);
       return r;
     }

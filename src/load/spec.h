@@ -199,7 +199,7 @@ typedef struct mo_spec_simulate {
   double sample_dv;      /**< state-change sampling: fraction of a volume range per sample */
   double analysis_tol;   /**< warn when the analysis error estimate exceeds this (relative) */
   char method[32];       /**< integration method name */
-  char linear_solver[16];/**< "auto", "dense" or "band" */
+  char linear_solver[16];/**< "auto" or a name of MO_LINSOL_LIST */
   int corner_reinit;     /**< restart the integrator at waveform corners */
   int corner_stop;       /**< stop exactly at waveform corners */
   double max_step;       /**< largest step, s (0: auto, see model.h) */
@@ -243,6 +243,27 @@ typedef struct mo_spec {
 
 /** Default simulation settings. */
 mo_spec_simulate mo_spec_simulate_default(void);
+
+/* X-macro: id, name of the linear solvers of the implicit methods' Newton
+ * iterations ("auto" chooses one from the Jacobian's pattern, engine/model.c). */
+#define MO_LINSOL_LIST(X)                                           \
+  X(MO_LINSOL_DENSE, "dense")   /* LU of the full matrix, O(n^3) */ \
+  X(MO_LINSOL_BAND, "band")     /* banded LU, O(n (mu + ml)^2) */    \
+  X(MO_LINSOL_SPARSE, "sparse") /* KLU on the CSR pattern */
+
+/** Linear solver ids. */
+typedef enum mo_linsol {
+#define MO_LINSOL_ENUM(id, name) id,
+  MO_LINSOL_LIST(MO_LINSOL_ENUM)
+#undef MO_LINSOL_ENUM
+  MO_LINSOL_COUNT
+} mo_linsol;
+
+/** Id of a linear solver name, or -1 (also for "auto"). */
+int mo_linsol_parse(const char *name);
+
+/** Name of a linear solver id ("?" if out of range). */
+const char *mo_linsol_name(int id);
 
 /**
  * Read a scene file.  *locator_out receives the position index of its text,

@@ -79,7 +79,7 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
   mo_json_set_num(sv, "atol", m->set.atol);
   if (m->ndyn > 0) {
     if (!mo_method_adaptive(m->set.method)) mo_json_set_num(sv, "step_s", m->set.fixed_step);
-    mo_json_set_str(sv, "linear_solver", m->set.use_band ? "band" : "dense");
+    mo_json_set_str(sv, "linear_solver", mo_linsol_name(m->set.linsol));
   }
   mo_json_set_int(sv, "ode_size", m->ndyn);
   mo_json_set_int(sv, "steps", d->stats.steps);

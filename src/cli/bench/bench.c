@@ -10,6 +10,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "base/clock.h"
 #include "cli/args.h"
@@ -38,6 +43,32 @@ double mo_median(const double *x, int n) {
   double m = n % 2 ? c[n / 2] : 0.5 * (c[n / 2 - 1] + c[n / 2]);
   free(c);
   return m;
+}
+
+extern char **environ;
+
+static double children_cpu_s(void) {
+  struct rusage ru;
+  getrusage(RUSAGE_CHILDREN, &ru);
+  return (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+int mo_bench_spawn(char *const *argv, const char *out_path, double *wall, double *cpu, mo_error *err) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out_path ? out_path : "/dev/null", O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid;
+  double c0 = children_cpu_s(), t0 = mo_now_s();
+  int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
+  int status = 0;
+  if (rc == 0) waitpid(pid, &status, 0);
+  *wall = mo_now_s() - t0;
+  if (cpu) *cpu = children_cpu_s() - c0;
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) return mo_fail(err, MO_EIO, "%s: cannot start (%s)", argv[0], strerror(rc));
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    return mo_fail(err, MO_ESOLVER, "'%s %s %s' failed (status %d)", argv[0], argv[1], argv[2] ? argv[2] : "", status);
+  return MO_OK;
 }
 
 const char *const mo_paper_scenes[] = {"fig3-config1", "fig3-config2", "fig3-config3", "fig3-config4", "fig4-metachrony"};
@@ -195,6 +226,9 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
   X(process, mo_bench_process, "the whole simulate command against its solver") \
   X(nvector, mo_bench_nvector, "morpho's vector operations against SUNDIALS'")
 
+/* Named benchmarks that a bare `morpho bench` leaves out (they take many minutes). */
+#define MO_BENCH_LONG_LIST(X) X(scale, mo_bench_scale, "time and memory of chains, trees and carpets against N")
+
 typedef struct bench_entry {
   const char *word;
   int (*fn)(bench_ctx *B, mo_error *err);
@@ -202,11 +236,13 @@ typedef struct bench_entry {
 
 static const bench_entry benches[] = {
 #define MO_BENCH_ENTRY(word, fn, what) {#word, fn},
-    MO_BENCH_LIST(MO_BENCH_ENTRY)
+    MO_BENCH_LIST(MO_BENCH_ENTRY) MO_BENCH_LONG_LIST(MO_BENCH_ENTRY)
 #undef MO_BENCH_ENTRY
 };
 
 #define NBENCH ((int)(sizeof benches / sizeof benches[0]))
+#define MO_BENCH_ONE(word, fn, what) +1
+#define NBENCH_BARE (0 MO_BENCH_LIST(MO_BENCH_ONE)) /* the entries of MO_BENCH_LIST come first */
 #define BENCH_RUNS 7 /* repetitions for the medians by default (process: its own) */
 
 int mo_cmd_bench(int argc, char **argv) {
@@ -223,7 +259,7 @@ int mo_cmd_bench(int argc, char **argv) {
   B.problems = "problems";
   B.out = "results/bench";
   B.runs = -1; /* the default below */
-  const char *phases = NULL;
+  const char *phases = NULL, *point = NULL;
   const mo_opt opts[] = {
       {"--problems", MO_OPT_STRING, &B.problems, "DIR", "scenes (default problems)", 0, 0, NULL, NULL},
       {"--out", MO_OPT_STRING, &B.out, "DIR", "output folder (default results/bench)", 0, 0, NULL, NULL},
@@ -232,19 +268,24 @@ int mo_cmd_bench(int argc, char **argv) {
        NULL, NULL},
       {"--phases", MO_OPT_STRING, &phases, "SCENE", "process: time the phases of one simulate of SCENE here and print them",
        0, 0, NULL, NULL},
+      {"--max-n", MO_OPT_INT, &B.max_n, "N", "scale: largest N (default 10000; e.g. 1024 for a quick run)", 1, 1000000, NULL, NULL},
+      {"--crossover", MO_OPT_FLAG, &B.crossover, NULL, "scale: CPU time per step of dense, band and sparse on chains and trees of 4-256",
+       0, 0, NULL, NULL},
+      {"--point", MO_OPT_STRING, &point, "FAMILY:N", "scale: run one point here and print it as a CSV line", 0, 0, NULL, NULL},
   };
   const mo_command cmd = {which >= 0 ? "bench <word>" : "bench", NULL, 0, NULL,
                           "Timings (nothing here is asserted by the tests): morpho bench [WORD] [options]\n"
                           "with WORD one of"
 #define MO_BENCH_HELP(word, fn, what) " " #word " (" what "),"
-                          MO_BENCH_LIST(MO_BENCH_HELP)
+                          MO_BENCH_LIST(MO_BENCH_HELP) MO_BENCH_LONG_LIST(MO_BENCH_HELP)
 #undef MO_BENCH_HELP
-                          " or precision\n(morpho bench precision --help).  Without a word: all but precision.\n"
+                          " or precision\n(morpho bench precision --help).  Without a word: all but scale and precision.\n"
                           "Writes CSV files and a markdown summary into DIR.",
                           opts, (int)(sizeof opts / sizeof opts[0]), which >= 0 ? 3 : 2};
   int rc = mo_args_take(&cmd, argc, argv);
   if (rc >= 0) return rc;
   if (phases) return mo_bench_process_phases(phases, B.out);
+  if (point) return mo_bench_scale_point(point);
   B.runs_given = B.runs > 0;
   if (!B.runs_given) B.runs = BENCH_RUNS;
   mo_error err;
@@ -255,7 +296,7 @@ int mo_cmd_bench(int argc, char **argv) {
   }
   mo_sb_printf(&B.md, "# morpho bench\n\nWall times on this machine; they vary between runs and machines.\n\n");
   for (int i = 0; st == MO_OK && i < NBENCH; ++i)
-    if (which < 0 || which == i) st = benches[i].fn(&B, &err);
+    if ((which < 0 && i < NBENCH_BARE) || which == i) st = benches[i].fn(&B, &err);
   if (st == MO_OK) {
     char path[4096];
     snprintf(path, sizeof path, "%s/%s.md", B.out, which < 0 ? "BENCH" : benches[which].word);

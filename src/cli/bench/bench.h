@@ -13,6 +13,9 @@
  *                times another build of the tool in turn with this one
  *     nvector    solver time with morpho's vector operations and with
  *                SUNDIALS' serial ones, in turn (cli/bench/nvector.c)
+ *     scale      chains, trees and carpets of N = 16 ... 10^4 actuators:
+ *                time and memory against N (cli/bench/scale.c); not in a
+ *                bare `morpho bench` (it takes many minutes)
  *   morpho bench precision SCENE.json    work-precision chart (lab/precision.h)
  * Results go to stdout and to results/bench/ (CSV and a markdown table).
  * Each benchmark is one file here; adding one is a file and a line in the
@@ -29,12 +32,25 @@ typedef struct bench_ctx {
   const char *problems, *out;
   const char *against; /**< process: another morpho binary to time in turn, or NULL */
   int runs, runs_given; /**< repetitions; whether --runs gave them (else each bench's default) */
+  int max_n;            /**< scale: largest N (0: all) */
+  int crossover;        /**< scale: measure the linear solvers' crossovers instead */
   mo_strbuf md;
 } bench_ctx;
 
 /** The paper's scenes (problems/<name>.json), in the order of the tables. */
 extern const char *const mo_paper_scenes[];
 extern const int mo_paper_scene_count;
+
+/** The running tool, for benchmarks that spawn it. */
+#define MO_BENCH_SELF_EXE "/proc/self/exe"
+
+/**
+ * Run argv (argv[0] a path) with its stdout to the file at out_path (or
+ * /dev/null) and wait: wall time from spawn to exit in *wall, the child's
+ * CPU time (user + system) in *cpu (may be NULL).  A start failure or a
+ * non-zero exit is an error.
+ */
+int mo_bench_spawn(char *const *argv, const char *out_path, double *wall, double *cpu, mo_error *err);
 
 /** Median of n values (sorts a copy; n >= 1). */
 double mo_median(const double *x, int n);
@@ -51,6 +67,12 @@ int mo_bench_process_phases(const char *scene, const char *out);
 
 /** `morpho bench nvector`: morpho's vector operations against SUNDIALS' serial ones. */
 int mo_bench_nvector(bench_ctx *B, mo_error *err);
+
+/** `morpho bench scale`: chains, trees and carpets of N actuators, one child process per point (cli/bench/scale.c). */
+int mo_bench_scale(bench_ctx *B, mo_error *err);
+
+/** `morpho bench scale --point FAMILY:N[:SOLVER]`: one point here, printed as a CSV line; the exit status. */
+int mo_bench_scale_point(const char *spec);
 
 /** `morpho bench precision ARGS`; returns the exit status. */
 int mo_bench_precision(int argc, char **argv);

@@ -140,7 +140,7 @@ static int bench_one(bench_ctx *B, const char *name, mo_strbuf *csv, mo_error *e
   if (st == MO_OK) {
     const mo_model *m = run[0].model;
     const char *meth = m->ndyn ? mo_method_name(m->set.method) : "quasi-static";
-    const char *ls = m->set.use_band ? "band" : "dense";
+    const char *ls = mo_linsol_name(m->set.linsol);
     summary c = summarise(&cpu, B->runs), w = summarise(&wall, B->runs);
     long steps = run[0].data->stats.steps;
     printf("%-16s %5d %-10s %-5s %7ld %10.2f ms %10.2f ms %5.2f (%.2f-%.2f) %10.2f ms %10.2f ms %5.2f (%.2f-%.2f)\n",

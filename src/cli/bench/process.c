@@ -46,7 +46,7 @@ extern char **environ;
 
 #define PROCESS_GOAL 2.0 /* whole-process time / solver time to reach */
 #define PROCESS_RUNS 11  /* default repetitions: at least 10, odd for a plain median */
-#define SELF_EXE "/proc/self/exe"
+#define SELF_EXE MO_BENCH_SELF_EXE
 #define FLOOR_EXE "/bin/true" /* the least a process costs on this machine */
 
 /* The phases of one simulate, s (NAN when not measured). */
@@ -131,31 +131,6 @@ int mo_bench_process_phases(const char *scene, const char *out) {
 
 /* ---- the parent: spawn, time, read back ----------------------------------------- */
 
-static double children_cpu_s(void) {
-  struct rusage ru;
-  getrusage(RUSAGE_CHILDREN, &ru);
-  return (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-}
-
-/* Run argv with stdout to the file at out_path (or /dev/null); wall time in *wall, CPU time (user + system) in *cpu. */
-static int spawn_timed(char *const *argv, const char *out_path, double *wall, double *cpu, mo_error *err) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out_path ? out_path : "/dev/null", O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid;
-  double c0 = children_cpu_s(), t0 = mo_now_s();
-  int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
-  int status = 0;
-  if (rc == 0) waitpid(pid, &status, 0);
-  *wall = mo_now_s() - t0;
-  if (cpu) *cpu = children_cpu_s() - c0;
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) return mo_fail(err, MO_EIO, "%s: cannot start (%s)", argv[0], strerror(rc));
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    return mo_fail(err, MO_ESOLVER, "'%s %s %s' failed (status %d)", argv[0], argv[1], argv[2] ? argv[2] : "", status);
-  return MO_OK;
-}
-
 static int read_solver_wall(const char *dir, double *wall, mo_error *err) {
   char path[4200];
   snprintf(path, sizeof path, "%s/summary.json", dir);
@@ -211,17 +186,17 @@ static int measure_once(const char *tool, const char *scene, const char *tmp, sa
   char *sim[] = {(char *)tool, "simulate", (char *)scene, "--out", outdir, "--quiet", NULL};
   char *phs[] = {(char *)tool, "bench", "process", "--phases", (char *)scene, "--out", outdir, NULL};
   char *ver[] = {(char *)tool, "--version", NULL};
-  int st = spawn_timed(sim, NULL, &s->whole[k], &s->cpu[k], err);
+  int st = mo_bench_spawn(sim, NULL, &s->whole[k], &s->cpu[k], err);
   if (st == MO_OK) st = read_solver_wall(outdir, &s->solver[k], err);
   double w;
-  if (st == MO_OK) st = spawn_timed(phs, phfile, &w, NULL, err);
+  if (st == MO_OK) st = mo_bench_spawn(phs, phfile, &w, NULL, err);
   double ph[NPHASE];
   if (st == MO_OK) st = read_phases(phfile, ph, err);
   for (int p = 0; st == MO_OK && p < NPHASE; ++p) s->phase[p][k] = ph[p];
-  if (st == MO_OK) st = spawn_timed(ver, NULL, &s->startup[k], NULL, err);
+  if (st == MO_OK) st = mo_bench_spawn(ver, NULL, &s->startup[k], NULL, err);
   char *nothing[] = {FLOOR_EXE, NULL};
   s->floor_s[k] = NAN;
-  if (st == MO_OK && access(FLOOR_EXE, X_OK) == 0) st = spawn_timed(nothing, NULL, &s->floor_s[k], NULL, err);
+  if (st == MO_OK && access(FLOOR_EXE, X_OK) == 0) st = mo_bench_spawn(nothing, NULL, &s->floor_s[k], NULL, err);
   return st;
 }
 

@@ -143,7 +143,7 @@ static int dirk_create(ark_stepper *s, double t0, mo_error *err) {
   if (ARKStepSetUserData(ss->mem, d) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKStepSetUserData failed");
   if (ARKStepSetOrder(ss->mem, ARK_ORDER) != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "ARKStepSetOrder failed: %s", d->solver_msg);
   int st = set_tolerances(s, err);
-  if (st == MO_OK) st = mo_sun_linear_solver(d, ss->y, ss->n, m->set.use_band, &s->A, &s->LS, err);
+  if (st == MO_OK) st = mo_sun_linear_solver(d, ss->y, ss->n, m->set.linsol, &m->jac, &s->A, &s->LS, err);
   if (st != MO_OK) return st;
   /* attaching a linear solver selects ARKODE's Newton iteration */
   if (ARKStepSetLinearSolver(ss->mem, s->LS, s->A) != ARKLS_SUCCESS)

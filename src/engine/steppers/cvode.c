@@ -132,7 +132,7 @@ static int cv_solvers(cv_stepper *s, mo_error *err) {
       return mo_fail(err, MO_ESOLVER, "CVodeSetNonlinearSolver failed: %s", d->solver_msg);
     return MO_OK;
   }
-  int st = mo_sun_linear_solver(d, ss->y, ss->n, d->model->set.use_band, &s->A, &s->LS, err);
+  int st = mo_sun_linear_solver(d, ss->y, ss->n, d->model->set.linsol, &d->model->jac, &s->A, &s->LS, err);
   if (st != MO_OK) return st;
   if (CVodeSetLinearSolver(ss->mem, s->LS, s->A) != CVLS_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeSetLinearSolver failed: %s", d->solver_msg);

@@ -18,7 +18,7 @@
  * from a core-less Darcy law at zero flow), and the same model as the ODE of
  * engine/system.h: IDA is an independent cross-check of CVODE.
  *
- * Jacobian (dense, analytic): dF/dY + cj dF/dY' with
+ * Jacobian (analytic, dense or CSR on the pattern of these entries): dF/dY + cj dF/dY' with
  *     dF_i/d dv_i' = 1,  dF_i/dq_e = +1 (e out of i), -1 (e into i),
  *     dF_{n+e}/dq_e = d dp_e/dq_e,  dF_{n+e}/d dv_a = -dp_a/dv,
  *     dF_{n+e}/d dv_b = +dp_b/dv.
@@ -27,7 +27,8 @@
  * q_e' = g_e (dp_a/dt - dp_b/dt), g_e = dq/ddp, dp/dt = dp/dv dv' or dP_s/dt;
  * so IDACalcIC is not needed (q' only seeds IDA's first predictor).
  * Method: IDA's variable-order BDF (orders 1-5), Newton with a dense direct
- * solver; IDASetId marks the volumes differential and the flows algebraic.
+ * solver, or KLU when the ODE's linear solver is not dense (band or
+ * sparse); IDASetId marks the volumes differential and the flows algebraic.
  * Tolerances: scalar rtol; atol = m->set.atol * mo_system_scale for the
  * volumes and m->set.atol / IDA_FLOW_TIME for the flows; the local error
  * test is on the volumes (see IDA_FLOW_TIME below).  A Newton failure where
@@ -54,6 +55,7 @@
 #include <nvector/nvector_serial.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 
 #include "engine/steppers/method.h"
 #include "engine/steppers/nvector.h"
@@ -92,6 +94,7 @@ typedef struct ida_stepper {
   N_Vector yp, id, abstol;
   SUNMatrix A;
   SUNLinearSolver LS;
+  mo_csr pat;       /* pattern of the DAE Jacobian (sparse linear solver only) */
   int ne;           /* active edges (flows) */
   double *p, *dp;   /* pressure and dp/dv of each dynamic actuator (own scratch) */
   double *vdot;     /* volume derivatives at a start (own scratch) */
@@ -139,6 +142,34 @@ static int ida_res(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *ud) 
   return 0;
 }
 
+/* The add calls of dF/dY + cj dF/dY' at the unknowns Y (pressures() done);
+ * without Y (NULL) every value is 0, for the sparsity pattern.  The
+ * sequence of (i, j) depends on the network's structure alone. */
+static int ida_entries(const ida_stepper *s, double cj, const double *Y, mo_add_fn add, void *ctx) {
+  const mo_model *m = s->sun.base.d->model;
+  int n = s->sun.n;
+  for (int i = 0; i < n; ++i) add(ctx, i, i, cj);
+  for (int e = 0; e < s->ne; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    int r = n + e, ia = ed->a.dyn, ib = ed->b.dyn;
+    double q = Y ? Y[r] : 0.0;
+    if (!isfinite(q)) return 1;
+    add(ctx, r, r, Y ? mo_flow_ddp_dq(&ed->law, q) : 0.0);
+    if (ia >= 0) {
+      add(ctx, ia, r, 1.0);
+      add(ctx, r, ia, Y ? -s->dp[ia] : 0.0);
+    }
+    if (ib >= 0) {
+      add(ctx, ib, r, -1.0);
+      add(ctx, r, ib, Y ? s->dp[ib] : 0.0);
+    }
+  }
+  return 0;
+}
+
+/* mo_csr_emit_fn of the pattern */
+static void ida_pattern_calls(const void *src, mo_add_fn add, void *ctx) { ida_entries(src, 0.0, NULL, add, ctx); }
+
 static int ida_jac(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector rr, SUNMatrix J, void *ud,
                    N_Vector t1, N_Vector t2, N_Vector t3) {
   (void)yp;
@@ -147,28 +178,15 @@ static int ida_jac(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector r
   (void)t2;
   (void)t3;
   ida_stepper *s = ud;
-  const mo_model *m = s->sun.base.d->model;
   const double *Y = N_VGetArrayPointer(yy);
-  int n = s->sun.n;
   if (pressures(s, t, Y)) return 1;
-  if (SUNMatZero(J) != SUNMAT_SUCCESS) return -1;
-  for (int i = 0; i < n; ++i) SM_ELEMENT_D(J, i, i) = cj;
-  for (int e = 0; e < s->ne; ++e) {
-    const mo_edge *ed = &m->edge[e];
-    int r = n + e, ia = ed->a.dyn, ib = ed->b.dyn;
-    double q = Y[r];
-    if (!isfinite(q)) return 1;
-    SM_ELEMENT_D(J, r, r) += mo_flow_ddp_dq(&ed->law, q);
-    if (ia >= 0) {
-      SM_ELEMENT_D(J, ia, r) += 1.0;
-      SM_ELEMENT_D(J, r, ia) -= s->dp[ia];
-    }
-    if (ib >= 0) {
-      SM_ELEMENT_D(J, ib, r) -= 1.0;
-      SM_ELEMENT_D(J, r, ib) += s->dp[ib];
-    }
+  if (SUNMatGetID(J) == SUNMATRIX_SPARSE) {
+    mo_csr_fill f;
+    if (mo_sun_sparse_begin(J, &s->pat, &f) != 0) return -1;
+    return ida_entries(s, cj, Y, mo_csr_add, &f);
   }
-  return 0;
+  if (SUNMatZero(J) != SUNMAT_SUCCESS) return -1;
+  return ida_entries(s, cj, Y, mo_sun_add_dense, J);
 }
 
 static int ida_roots(realtype t, N_Vector yy, N_Vector yp, realtype *g, void *ud) {
@@ -250,7 +268,11 @@ static int ida_create(ida_stepper *s, double t0, mo_error *err) {
   if (IDASetSuppressAlg(s->sun.mem, SUNTRUE) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetSuppressAlg failed");
   if (IDASetId(s->sun.mem, s->id) != IDA_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetId failed: %s", d->solver_msg);
   int N = s->sun.n + s->ne;
-  if ((st = mo_sun_linear_solver(d, s->sun.y, N, 0, &s->A, &s->LS, err)) != MO_OK) return st;
+  /* the DAE's unknowns [volumes, flows] have no narrow band: a network
+   * whose ODE is not solved densely gets KLU on the DAE's own pattern */
+  int kind = m->set.linsol == MO_LINSOL_DENSE ? MO_LINSOL_DENSE : MO_LINSOL_SPARSE;
+  if (kind == MO_LINSOL_SPARSE && (st = mo_csr_build(&s->pat, N, ida_pattern_calls, s, err)) != MO_OK) return st;
+  if ((st = mo_sun_linear_solver(d, s->sun.y, N, kind, &s->pat, &s->A, &s->LS, err)) != MO_OK) return st;
   if (IDASetLinearSolver(s->sun.mem, s->LS, s->A) != IDALS_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDASetLinearSolver failed: %s", d->solver_msg);
   if (IDASetJacFn(s->sun.mem, ida_jac) != IDALS_SUCCESS) return mo_fail(err, MO_ESOLVER, "IDASetJacFn failed");
@@ -331,6 +353,7 @@ static void ida_free(mo_stepper *base) {
   if (s->sun.mem) IDAFree(&s->sun.mem);
   if (s->LS) SUNLinSolFree(s->LS);
   if (s->A) SUNMatDestroy(s->A);
+  mo_csr_free(&s->pat);
   if (s->sun.y) N_VDestroy(s->sun.y);
   if (s->yp) N_VDestroy(s->yp);
   if (s->id) N_VDestroy(s->id);

@@ -8,8 +8,10 @@
 
 #include <sunlinsol/sunlinsol_band.h>
 #include <sunlinsol/sunlinsol_dense.h>
+#include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_band.h>
 #include <sunmatrix/sunmatrix_dense.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 
 #include "engine/steppers/method.h"
 #include "engine/system.h"
@@ -19,7 +21,7 @@ int mo_sun_rhs(realtype t, N_Vector y, N_Vector ydot, void *data) {
   return mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
 }
 
-static void add_dense(void *ctx, int i, int j, double v) {
+void mo_sun_add_dense(void *ctx, int i, int j, double v) {
   SUNMatrix J = ctx;
   SM_ELEMENT_D(J, i, j) += v;
 }
@@ -29,10 +31,27 @@ static void add_band(void *ctx, int i, int j, double v) {
   SM_ELEMENT_B(J, i, j) += v;
 }
 
+int mo_sun_sparse_begin(SUNMatrix J, const mo_csr *p, mo_csr_fill *f) {
+  if (SUNMatGetID(J) != SUNMATRIX_SPARSE || SM_SPARSETYPE_S(J) != CSR_MAT || SM_NNZ_S(J) < p->nnz ||
+      SM_ROWS_S(J) != p->n)
+    return -1;
+  sunindextype *ptr = SM_INDEXPTRS_S(J), *col = SM_INDEXVALS_S(J);
+  for (int i = 0; i <= p->n; ++i) ptr[i] = p->rowptr[i];
+  for (int k = 0; k < p->nnz; ++k) col[k] = p->col[k];
+  mo_csr_fill_begin(f, p, SM_DATA_S(J));
+  return 0;
+}
+
 int mo_sun_assemble(mo_data *d, double t, const double *y, SUNMatrix J) {
+  if (SUNMatGetID(J) == SUNMATRIX_SPARSE) {
+    mo_csr_fill f;
+    if (mo_sun_sparse_begin(J, &d->model->jac, &f) != 0) return -1;
+    mo_system_jacobian(d->model, d, t, y, mo_csr_add, &f);
+    return 0;
+  }
   if (SUNMatZero(J) != SUNMAT_SUCCESS) return -1;
   int band = SUNMatGetID(J) == SUNMATRIX_BAND;
-  mo_system_jacobian(d->model, d, t, y, band ? add_band : add_dense, J);
+  mo_system_jacobian(d->model, d, t, y, band ? add_band : mo_sun_add_dense, J);
   return 0;
 }
 
@@ -65,9 +84,15 @@ int mo_sun_fail(const mo_data *d, int method, mo_error *err, int status, const c
                  d->solver_msg[0] ? ": " : "", d->solver_msg);
 }
 
-int mo_sun_linear_solver(mo_data *d, N_Vector tmpl, int n, int band, SUNMatrix *A, SUNLinearSolver *LS, mo_error *err) {
+int mo_sun_linear_solver(mo_data *d, N_Vector tmpl, int n, int kind, const mo_csr *pattern, SUNMatrix *A,
+                         SUNLinearSolver *LS, mo_error *err) {
   const mo_model *m = d->model;
-  if (band) {
+  if (kind == MO_LINSOL_SPARSE) {
+    /* KLU analyses the pattern at its first setup and refactors it after:
+     * the pattern (and nnz) never changes, so SUNLinSol_KLUReInit is not needed */
+    *A = SUNSparseMatrix(n, n, pattern->nnz > 0 ? pattern->nnz : 1, CSR_MAT, d->sunctx);
+    *LS = *A ? SUNLinSol_KLU(tmpl, *A, d->sunctx) : NULL;
+  } else if (kind == MO_LINSOL_BAND) {
     *A = SUNBandMatrix(n, m->set.mu, m->set.ml, d->sunctx);
     *LS = *A ? SUNLinSol_Band(tmpl, *A, d->sunctx) : NULL;
   } else {

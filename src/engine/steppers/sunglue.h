@@ -4,7 +4,7 @@
  *
  * Callbacks take the mo_data as user data.  The right-hand side and root
  * functions are those of engine/system.h; the Jacobian refreshes the edge
- * slopes at (t, y) and assembles df/dy into a dense or band SUNMatrix; the
+ * slopes at (t, y) and assembles df/dy into a dense, band or CSR SUNMatrix; the
  * error handler keeps SUNDIALS' last message in data->solver_msg so that a
  * failure can name it.  The signatures match CVRhsFn/ARKRhsFn,
  * CVLsJacFn/ARKLsJacFn, CVRootFn/ARKRootFn and the *ErrHandlerFn types.
@@ -26,6 +26,7 @@
 
 #include "base/error.h"
 #include "engine/data.h"
+#include "engine/sparse.h"
 #include "engine/steppers/stepper.h"
 
 /* The return codes the packages share (CV_*, ARK_*, IDA_*). */
@@ -41,8 +42,18 @@ int mo_sun_rhs(realtype t, N_Vector y, N_Vector ydot, void *data);
 int mo_sun_jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *data, N_Vector tmp1, N_Vector tmp2,
                N_Vector tmp3);
 
-/** Assemble df/dy into J from the edge slopes of the last right-hand side. */
+/** mo_add_fn of a dense SUNMatrix (ctx: the SUNMatrix). */
+void mo_sun_add_dense(void *ctx, int i, int j, double v);
+
+/** Assemble df/dy into J (dense, band or CSR on the model's pattern) from the edge slopes of the last right-hand side. */
 int mo_sun_assemble(mo_data *d, double t, const double *y, SUNMatrix J);
+
+/**
+ * Start an assembly into a CSR SUNMatrix on pattern p: its row starts and
+ * columns are set from p (SUNMatZero clears them too), its values zeroed.
+ * -1 if J is not a CSR matrix of p's size with room for p's entries.
+ */
+int mo_sun_sparse_begin(SUNMatrix J, const mo_csr *p, mo_csr_fill *f);
 
 /** The branch-boundary root functions at y. */
 int mo_sun_roots(realtype t, N_Vector y, realtype *g, void *data);
@@ -54,10 +65,12 @@ void mo_sun_errh(int code, const char *module, const char *function, char *msg, 
 int mo_sun_fail(const mo_data *d, int method, mo_error *err, int status, const char *what, double t);
 
 /**
- * The matrix and direct linear solver of an n x n system: band with the
- * model's bandwidths if band is set, else dense.
+ * The matrix and direct linear solver of an n x n system of kind mo_linsol:
+ * dense; band with the model's bandwidths; or KLU on a CSR matrix with the
+ * entries of pattern (used only for sparse).
  */
-int mo_sun_linear_solver(mo_data *d, N_Vector tmpl, int n, int band, SUNMatrix *A, SUNLinearSolver *LS, mo_error *err);
+int mo_sun_linear_solver(mo_data *d, N_Vector tmpl, int n, int kind, const mo_csr *pattern, SUNMatrix *A,
+                         SUNLinearSolver *LS, mo_error *err);
 
 /** abstol_i = atol * the error scale of component i (engine/system.h), for the first n. */
 void mo_sun_abstol(const mo_model *m, N_Vector abstol, int n);

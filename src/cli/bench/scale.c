@@ -1,0 +1,349 @@
+/*
+ * cli/bench/scale.c: `morpho bench scale`, the cost of large networks.
+ *
+ * Three families of generated scenes (load/pattern.c), all with the NM-low
+ * curve (V0 3.217e-7 m^3), 0.8 mm x 0.1 m laminar tubes and the Fig. 4
+ * trapezoid (0-0.32 MPa, rise 1 s, hold 9 s, fall 4 s, rest 4 s):
+ *   chain   N actuators in series from the supply;
+ *   tree    a binary tree of N actuators in heap order fed from the supply;
+ *   carpet  N / 2 two-segment cilia in rows x cols (rows = floor(sqrt(N/4)),
+ *           cols = N / (2 rows)), each row a chain of bases from the supply
+ *           and each tip behind its base's 0.17 mm x 10 mm needle (uniform
+ *           bores, no row delay).
+ * Each point (family, N) runs in its own child process (`morpho bench scale
+ * --point FAMILY:N[:SOLVER]`), so that the peak resident memory
+ * (getrusage ru_maxrss) is the point's own: default accuracy (cvode-bdf,
+ * rtol 1e-7, linear_solver auto), the timeseries reduced to the sources,
+ * SCALE_CYCLES cycles by plain cycling, the whole run (simulation and
+ * analysis) timed.  Reported per point: wall and CPU time per simulated
+ * cycle, steps per cycle, CPU time per step per actuator, peak RSS, the
+ * solver chosen.  Fitted exponents: least squares of log(time per cycle)
+ * and log(peak RSS) against log N over each family's points with
+ * N >= SCALE_FIT_MIN_N (below that fixed costs dominate).
+ *
+ * `--crossover` measures what engine/model.c's "auto" rule rests on: CPU
+ * time per step of dense, band and sparse (KLU) on chains and trees of
+ * N = 4 ... 256, the solvers in turn at every N, best of --runs runs.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include "base/clock.h"
+#include "base/fsutil.h"
+#include "base/strbuf.h"
+#include "cli/bench/bench.h"
+#include "morpho/scene.h"
+#include "report/plot.h"
+#include "run/run.h"
+
+#define SCALE_CYCLES 2      /* cycles per point: from rest, then one from the first cycle's end */
+#define SCALE_FIT_MIN_N 64  /* smallest N in the exponent fits */
+
+static const char *const families[] = {"chain", "tree", "carpet"};
+#define NFAMILY 3
+static const int sizes[] = {16, 64, 256, 1024, 4096, 10000};
+#define NSIZE ((int)(sizeof sizes / sizeof sizes[0]))
+static const int cross_sizes[] = {4, 8, 16, 32, 64, 128, 256};
+#define NCROSS ((int)(sizeof cross_sizes / sizeof cross_sizes[0]))
+static const char *const solvers[] = {"dense", "band", "sparse"};
+#define NSOLVER 3
+
+#define SCALE_ACTUATOR "{\"type\": \"NM-low\", \"unpressurised_volume\": 3.217e-07}"
+#define SCALE_TUBE "{\"law\": \"laminar\", \"diameter\": 0.0008, \"length\": 0.1}"
+
+/* The scene of a point as JSON text (malloc'd). */
+static char *scene_json(const char *family, int n, const char *solver, int cycles) {
+  mo_strbuf s = {0};
+  mo_sb_printf(&s, "{\"name\": \"scale-%s-%d\", \"sources\": [{\"id\": \"supply\", \"waveform\": {\"shape\": \"trapezoid\", "
+                   "\"low\": 0, \"high\": 320000.0, \"rise\": 1, \"hold\": 9, \"fall\": 4, \"rest\": 4}}], \"patterns\": [",
+               family, n);
+  if (!strcmp(family, "chain")) {
+    mo_sb_printf(&s, "{\"pattern\": \"chain\", \"id\": \"c\", \"from\": \"supply\", \"n\": %d, \"actuator\": %s, \"tube\": %s}",
+                 n, SCALE_ACTUATOR, SCALE_TUBE);
+  } else if (!strcmp(family, "tree")) {
+    mo_sb_printf(&s, "{\"pattern\": \"tree\", \"id\": \"f\", \"from\": \"supply\", \"arity\": 2, \"n\": %d, \"actuator\": %s, "
+                     "\"tube\": %s}", n, SCALE_ACTUATOR, SCALE_TUBE);
+  } else {
+    int rows = (int)floor(sqrt(n / 4.0));
+    if (rows < 1) rows = 1;
+    int cols = n / (2 * rows);
+    if (cols < 1) cols = 1;
+    mo_sb_printf(&s, "{\"pattern\": \"carpet\", \"id\": \"cp\", \"from\": \"supply\", \"rows\": %d, \"cols\": %d, "
+                     "\"base\": %s, \"tip\": %s, \"feed\": %s, \"row_tube\": %s, "
+                     "\"needle\": {\"law\": \"laminar\", \"diameter\": 0.00017, \"length\": 0.01}}",
+                 rows, cols, SCALE_ACTUATOR, SCALE_ACTUATOR, SCALE_TUBE, SCALE_TUBE);
+  }
+  mo_sb_printf(&s, "], \"simulate\": {\"max_cycles\": %d, \"periodic\": \"cycle\", \"record\": \"sources\", \"samples\": 200, "
+                   "\"linear_solver\": \"%s\"}}", cycles, solver ? solver : "auto");
+  if (s.oom) {
+    mo_sb_free(&s);
+    return NULL;
+  }
+  return s.s;
+}
+
+/* What one point measured. */
+typedef struct point {
+  int n, ndyn, cycles;
+  double wall_s, cpu_s;
+  long steps;
+  long maxrss_kb;
+  char solver[16];
+} point;
+
+static double self_cpu_s(void) {
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  return (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+/* Run one scene in this process. */
+static int run_point(const char *family, int n, const char *solver, int cycles, point *p, mo_error *err) {
+  memset(p, 0, sizeof *p);
+  p->n = n;
+  char *js = scene_json(family, n, solver, cycles);
+  if (!js) return mo_fail(err, MO_ENOMEM, "out of memory");
+  mo_scene *sc = NULL;
+  int st = mo_scene_parse(js, strlen(js), "bench scale", &sc, err);
+  free(js);
+  mo_run r;
+  memset(&r, 0, sizeof r);
+  mo_run_opts o = mo_run_opts_default();
+  if (st == MO_OK) st = mo_run_load_scene(&r, sc, &o, err);
+  double c0 = self_cpu_s(), t0 = mo_now_s();
+  if (st == MO_OK) st = mo_run_exec(&r, err);
+  p->wall_s = mo_now_s() - t0;
+  p->cpu_s = self_cpu_s() - c0;
+  if (st == MO_OK) {
+    p->ndyn = r.model->ndyn;
+    p->cycles = r.data->stats.cycles;
+    p->steps = r.data->stats.steps;
+    snprintf(p->solver, sizeof p->solver, "%s", mo_linsol_name(r.model->set.linsol));
+  }
+  mo_run_free(&r);
+  mo_scene_free(sc);
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  p->maxrss_kb = ru.ru_maxrss;
+  return st;
+}
+
+/* ---- the child: one point, one CSV line -------------------------------------------- */
+
+int mo_bench_scale_point(const char *spec) {
+  char family[16] = "", solver[16] = "";
+  int n = 0;
+  int k = sscanf(spec, "%15[a-z]:%d:%15[a-z]", family, &n, solver);
+  int known = 0;
+  for (int i = 0; i < NFAMILY; ++i) known |= !strcmp(family, families[i]);
+  if (k < 2 || !known || n < 1) {
+    fprintf(stderr, "morpho bench scale --point: '%s', expected FAMILY:N[:SOLVER] with FAMILY chain, tree or carpet\n", spec);
+    return 2;
+  }
+  point p;
+  mo_error err;
+  if (run_point(family, n, k == 3 ? solver : NULL, SCALE_CYCLES, &p, &err) != MO_OK) {
+    fprintf(stderr, "morpho bench scale --point %s: %s\n", spec, err.msg);
+    return 1;
+  }
+  printf("%d,%d,%s,%d,%.9g,%.9g,%ld,%ld\n", p.n, p.ndyn, p.solver, p.cycles, p.wall_s, p.cpu_s, p.steps, p.maxrss_kb);
+  return 0;
+}
+
+/* ---- the parent ---------------------------------------------------------------------- */
+
+static int spawn_point(const char *family, int n, point *p, mo_error *err) {
+  char spec[64], out[64];
+  snprintf(spec, sizeof spec, "%s:%d", family, n);
+  snprintf(out, sizeof out, "/tmp/morpho-scale-XXXXXX");
+  int fd = mkstemp(out);
+  if (fd < 0) return mo_fail(err, MO_EIO, "cannot make a temporary file in /tmp");
+  close(fd);
+  char *argv[] = {MO_BENCH_SELF_EXE, "bench", "scale", "--point", spec, NULL};
+  double wall, cpu;
+  int st = mo_bench_spawn(argv, out, &wall, &cpu, err);
+  FILE *fp = st == MO_OK ? fopen(out, "r") : NULL;
+  memset(p, 0, sizeof *p);
+  if (st == MO_OK && (!fp || fscanf(fp, "%d,%d,%15[^,],%d,%lf,%lf,%ld,%ld", &p->n, &p->ndyn, p->solver, &p->cycles, &p->wall_s,
+                                    &p->cpu_s, &p->steps, &p->maxrss_kb) != 8))
+    st = mo_fail(err, MO_EIO, "bench scale --point %s: no result line", spec);
+  if (fp) fclose(fp);
+  remove(out);
+  return st;
+}
+
+/* Least-squares slope of log y against log x over the points with x >= xmin. */
+static double loglog_slope(const double *x, const double *y, int n, double xmin) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int k = 0;
+  for (int i = 0; i < n; ++i) {
+    if (x[i] < xmin || !(y[i] > 0.0)) continue;
+    double lx = log(x[i]), ly = log(y[i]);
+    sx += lx;
+    sy += ly;
+    sxx += lx * lx;
+    sxy += lx * ly;
+    k++;
+  }
+  if (k < 2) return NAN;
+  return (k * sxy - sx * sy) / (k * sxx - sx * sx);
+}
+
+static double per_cycle(const point *p) { return p->cycles > 0 ? p->wall_s / p->cycles : NAN; }
+
+static int write_chart(const bench_ctx *B, const double slope[NFAMILY][2], mo_error *err) {
+  if (!mo_plot_available()) return MO_OK;
+  mo_strbuf s = {0};
+  mo_sb_printf(&s, "set datafile separator ','\nset logscale xy\nset grid\nset key top left\nset multiplot layout 1,2\n"
+                   "set xlabel 'actuators N'\nset ylabel 'wall time per cycle (s)'\nset title 'time per cycle'\nplot ");
+  for (int f = 0; f < NFAMILY; ++f)
+    mo_sb_printf(&s, "%s'scale.csv' using ($1 == %d ? $3 : 1/0):7 with linespoints lw 2 pt 7 title '%s (exponent %.2f)'",
+                 f ? ", " : "", f, families[f], slope[f][0]);
+  mo_sb_printf(&s, "\nset ylabel 'peak resident memory (MB)'\nset title 'peak memory'\nplot ");
+  for (int f = 0; f < NFAMILY; ++f)
+    mo_sb_printf(&s, "%s'scale.csv' using ($1 == %d ? $3 : 1/0):($11 / 1024) with linespoints lw 2 pt 7 title '%s (exponent %.2f)'",
+                 f ? ", " : "", f, families[f], slope[f][1]);
+  mo_sb_printf(&s, "\nunset multiplot\n");
+  char path[4200];
+  snprintf(path, sizeof path, "%s/scale.png", B->out);
+  int st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1400, 560, mo_sb_str(&s), NULL, err);
+  mo_sb_free(&s);
+  if (st == MO_OK) printf("wrote %s\n", path);
+  return st;
+}
+
+/* The issue's goals against the measured points. */
+static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const double slope[NFAMILY][2]) {
+  mo_sb_printf(&B->md, "\nGoals (issue 7):\n\n");
+  double worst = 0.0;
+  for (int f = 0; f < NFAMILY; ++f) worst = fmax(worst, slope[f][0]);
+  mo_sb_printf(&B->md, "- time per cycle exponent <= 1.15 for every family: largest %.2f (%s)\n", worst,
+               worst <= 1.15 ? "met" : "not met");
+  int i1024 = -1, i10k = -1;
+  for (int i = 0; i < nsize; ++i) {
+    if (sizes[i] == 1024) i1024 = i;
+    if (sizes[i] == 10000) i10k = i;
+  }
+  if (i1024 >= 0) {
+    double r = per_cycle(&P[1][i1024]) / per_cycle(&P[0][i1024]);
+    mo_sb_printf(&B->md, "- tree of 1024 per cycle <= 2x chain of 1024: %.2fx (%s)\n", r, r <= 2.0 ? "met" : "not met");
+  }
+  if (i10k >= 0) {
+    double t = per_cycle(&P[0][i10k]), mb = P[0][i10k].maxrss_kb / 1024.0;
+    mo_sb_printf(&B->md, "- chain of 10^4 <= 15 s per cycle: %.1f s (%s); peak memory <= 200 MB: %.0f MB (%s)\n", t,
+                 t <= 15.0 ? "met" : "not met", mb, mb <= 200.0 ? "met" : "not met");
+  }
+}
+
+static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
+  static point P[NFAMILY][NSIZE];
+  int nsize = 0;
+  while (nsize < NSIZE && sizes[nsize] <= max_n) nsize++;
+  mo_strbuf csv = {0};
+  mo_sb_printf(&csv, "family_index,family,n,ndyn,solver,cycles,wall_per_cycle_s,cpu_per_cycle_s,steps_per_cycle,"
+                     "cpu_per_step_per_actuator_ns,maxrss_kb\n");
+  mo_sb_printf(&B->md, "## Scale: chains, trees and carpets of N actuators\n\nEach point in its own process: default "
+                       "accuracy, linear_solver auto, record sources, %d cycles by cycling, simulation and analysis "
+                       "timed; peak RSS from getrusage.\n\n| family | N | solver | wall / cycle | CPU / cycle | steps / "
+                       "cycle | CPU / step / actuator | peak RSS |\n|---|---|---|---|---|---|---|---|\n",
+               SCALE_CYCLES);
+  printf("%-7s %6s %-7s %12s %12s %10s %14s %10s\n", "family", "N", "solver", "wall/cycle", "cpu/cycle", "steps/cyc",
+         "ns/step/act", "peak RSS");
+  int st = MO_OK;
+  /* sizes outer, families inner: the machine's drift spreads over the families alike */
+  for (int i = 0; st == MO_OK && i < nsize; ++i)
+    for (int f = 0; st == MO_OK && f < NFAMILY; ++f) {
+      point *p = &P[f][i];
+      st = spawn_point(families[f], sizes[i], p, err);
+      if (st != MO_OK) break;
+      double c = p->cycles > 0 ? p->cycles : 1;
+      double nsa = p->cpu_s / (double)(p->steps > 0 ? p->steps : 1) / (p->ndyn > 0 ? p->ndyn : 1) * 1e9;
+      printf("%-7s %6d %-7s %10.3f s %10.3f s %10.0f %14.1f %7.1f MB\n", families[f], p->n, p->solver, p->wall_s / c,
+             p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0);
+      fflush(stdout);
+      mo_sb_printf(&csv, "%d,%s,%d,%d,%s,%d,%.6g,%.6g,%.6g,%.6g,%ld\n", f, families[f], p->n, p->ndyn, p->solver, p->cycles,
+                   p->wall_s / c, p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb);
+      mo_sb_printf(&B->md, "| %s | %d | %s | %.3f s | %.3f s | %.0f | %.1f ns | %.1f MB |\n", families[f], p->n, p->solver,
+                   p->wall_s / c, p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0);
+    }
+  double slope[NFAMILY][2];
+  if (st == MO_OK) {
+    mo_sb_printf(&B->md, "\nFitted exponents (least squares in log-log, N >= %d):\n\n| family | time per cycle | CPU per "
+                         "cycle | peak RSS |\n|---|---|---|---|\n", SCALE_FIT_MIN_N);
+    for (int f = 0; f < NFAMILY; ++f) {
+      double x[NSIZE], t[NSIZE], c[NSIZE], m[NSIZE];
+      for (int i = 0; i < nsize; ++i) {
+        x[i] = P[f][i].ndyn;
+        t[i] = per_cycle(&P[f][i]);
+        c[i] = P[f][i].cpu_s / (P[f][i].cycles > 0 ? P[f][i].cycles : 1);
+        m[i] = (double)P[f][i].maxrss_kb;
+      }
+      slope[f][0] = loglog_slope(x, t, nsize, SCALE_FIT_MIN_N);
+      slope[f][1] = loglog_slope(x, m, nsize, SCALE_FIT_MIN_N);
+      double sc = loglog_slope(x, c, nsize, SCALE_FIT_MIN_N);
+      printf("%-7s exponents: time %.2f, cpu %.2f, memory %.2f\n", families[f], slope[f][0], sc, slope[f][1]);
+      mo_sb_printf(&B->md, "| %s | %.2f | %.2f | %.2f |\n", families[f], slope[f][0], sc, slope[f][1]);
+    }
+    goals(B, P, nsize, slope);
+    char path[4200];
+    snprintf(path, sizeof path, "%s/scale.csv", B->out);
+    st = csv.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&csv), csv.n, err);
+    if (st == MO_OK) printf("wrote %s\n", path);
+  }
+  if (st == MO_OK) st = write_chart(B, slope, err);
+  mo_sb_free(&csv);
+  return st;
+}
+
+/* ---- the crossovers of "auto" --------------------------------------------------------- */
+
+static int bench_crossover(bench_ctx *B, mo_error *err) {
+  static const char *const fam[] = {"chain", "tree"};
+  int runs = B->runs_given ? B->runs : 3;
+  mo_strbuf csv = {0};
+  mo_sb_printf(&csv, "family,n,solver,steps,best_cpu_s,cpu_per_step_us\n");
+  mo_sb_printf(&B->md, "## Linear-solver crossovers\n\nCPU time per step of one cycle (cvode-bdf, rtol 1e-7), best of %d "
+                       "runs, the solvers in turn at every N.\n\n| family | N | dense | band | sparse |\n|---|---|---|---|---|\n",
+               runs);
+  printf("%-6s %5s %12s %12s %12s   (CPU us per step)\n", "family", "N", "dense", "band", "sparse");
+  int st = MO_OK;
+  for (int f = 0; f < 2 && st == MO_OK; ++f)
+    for (int i = 0; i < NCROSS && st == MO_OK; ++i) {
+      double best[NSOLVER];
+      long steps[NSOLVER] = {0};
+      for (int s = 0; s < NSOLVER; ++s) best[s] = INFINITY;
+      for (int k = 0; k < runs && st == MO_OK; ++k)
+        for (int s = 0; s < NSOLVER && st == MO_OK; ++s) {
+          point p;
+          st = run_point(fam[f], cross_sizes[i], solvers[s], 1, &p, err);
+          if (st == MO_OK && p.cpu_s < best[s]) best[s] = p.cpu_s;
+          steps[s] = p.steps;
+        }
+      if (st != MO_OK) break;
+      double us[NSOLVER];
+      for (int s = 0; s < NSOLVER; ++s) {
+        us[s] = best[s] / (double)(steps[s] > 0 ? steps[s] : 1) * 1e6;
+        mo_sb_printf(&csv, "%s,%d,%s,%ld,%.6g,%.6g\n", fam[f], cross_sizes[i], solvers[s], steps[s], best[s], us[s]);
+      }
+      printf("%-6s %5d %12.2f %12.2f %12.2f\n", fam[f], cross_sizes[i], us[0], us[1], us[2]);
+      fflush(stdout);
+      mo_sb_printf(&B->md, "| %s | %d | %.2f us | %.2f us | %.2f us |\n", fam[f], cross_sizes[i], us[0], us[1], us[2]);
+    }
+  if (st == MO_OK) {
+    char path[4200];
+    snprintf(path, sizeof path, "%s/crossover.csv", B->out);
+    st = csv.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&csv), csv.n, err);
+    if (st == MO_OK) printf("wrote %s\n", path);
+  }
+  mo_sb_free(&csv);
+  return st;
+}
+
+int mo_bench_scale(bench_ctx *B, mo_error *err) {
+  if (B->crossover) return bench_crossover(B, err);
+  return bench_points(B, B->max_n > 0 ? B->max_n : sizes[NSIZE - 1], err);
+}
