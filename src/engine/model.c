@@ -329,16 +329,18 @@ static int compile_kinematics(const mo_spec *s, mo_model *m, const mo_idmap *nod
  * Up to N = 8 the three are equal within 5 % (the right-hand side and the
  * vector operations dominate), at 16 dense is 25-30 % slower than KLU, and
  * from there dense and (on a tree's wide band) band grow as N^2-N^3 while
- * KLU stays linear.  On a tridiagonal band (a chain) band and KLU are equal
- * within the noise at every N: band is kept there, as before (no symbolic
- * analysis, the previous default's answers unchanged).  Everything else,
- * wider bands included, goes to KLU.
+ * KLU stays linear.  On a tridiagonal band (a chain) band is 8 % faster
+ * than KLU at N = 32 and 7-9 % slower from N = 64 on (and at N = 1024:
+ * 4.5 against 4.1 s of CPU per cycle, `morpho bench scale --point
+ * chain:1024:band` and `:sparse` in turn, twice): band for narrow bands
+ * below 64, KLU for everything else.
  */
-#define MO_LINSOL_DENSE_MAX 8  /* dense up to this N: no solver is measurably faster */
-#define MO_LINSOL_BAND_WIDTH 3 /* band for bands this narrow (mu + ml + 1): as fast as KLU on chains */
+#define MO_LINSOL_DENSE_MAX 8     /* dense up to this N: no solver is measurably faster */
+#define MO_LINSOL_BAND_WIDTH 3    /* band only for bands this narrow (mu + ml + 1, a chain's) ... */
+#define MO_LINSOL_BAND_BELOW 64   /* ... and below this N, where it beats KLU */
 int mo_model_auto_linsol(int n, int mu, int ml) {
   if (n <= MO_LINSOL_DENSE_MAX) return MO_LINSOL_DENSE;
-  if (mu + ml + 1 <= MO_LINSOL_BAND_WIDTH) return MO_LINSOL_BAND;
+  if (mu + ml + 1 <= MO_LINSOL_BAND_WIDTH && n < MO_LINSOL_BAND_BELOW) return MO_LINSOL_BAND;
   return MO_LINSOL_SPARSE;
 }
 
