@@ -17,7 +17,9 @@
  *    rtol of 1e-7 the runs use (the solvers' round-off only changes the
  *    Newton iterates, so the runs differ by the integrators' local errors);
  *  - "auto" is deterministic and follows the rule of engine/model.c; an
- *    explicit choice is kept.
+ *    explicit choice is kept; with cvode-bdf-dq (CVODE's own difference
+ *    quotients, dense and band only) auto is never sparse and an explicit
+ *    sparse is a located error.
  */
 #include <math.h>
 #include <stdio.h>
@@ -27,6 +29,7 @@
 #include "engine/data.h"
 #include "engine/model.h"
 #include "engine/sparse.h"
+#include "engine/steppers/method.h"
 #include "engine/system.h"
 #include "morpho/scene.h"
 #include "morpho/simulate.h"
@@ -258,7 +261,7 @@ static int auto_choice(mo_scene *sc) {
   int ls = -1;
   if (mo_scene_set(sc, "simulate.linear_solver", "\"auto\"", &err) == MO_OK && mo_model_compile(sc, 1, &m, &err) == MO_OK) {
     ls = m->set.linsol;
-    CHECK(ls == mo_model_auto_linsol(m->ndyn, m->set.mu, m->set.ml));
+    if (m->set.method != MO_METHOD_CVODE_BDF_DQ) CHECK(ls == mo_model_auto_linsol(m->ndyn, m->set.mu, m->set.ml));
   }
   mo_model_free(m);
   return ls;
@@ -279,6 +282,17 @@ static void automatic_choice(void) {
     mo_scene *long_chain = problem_scene("chain-1000", big);
     CHECK(long_chain && auto_choice(long_chain) == mo_model_auto_linsol(200, 1, 1));
     mo_scene_free(long_chain);
+  }
+  /* cvode-bdf-dq has CVODE's difference-quotient Jacobian (dense and band
+   * only): auto keeps to those, and an explicit sparse is a located error */
+  if (tree) {
+    mo_error err;
+    mo_model *m = NULL;
+    CHECK_OK(mo_scene_set(tree, "simulate.method", "\"cvode-bdf-dq\"", &err), err);
+    CHECK(auto_choice(tree) != MO_LINSOL_SPARSE);
+    CHECK_OK(mo_scene_set(tree, "simulate.linear_solver", "\"sparse\"", &err), err);
+    CHECK(mo_model_compile(tree, 1, &m, &err) == MO_ESCENE && strstr(err.msg, "simulate.linear_solver") != NULL);
+    mo_model_free(m);
   }
   /* the rule at its ends */
   CHECK(mo_model_auto_linsol(2, 1, 1) == MO_LINSOL_DENSE);

@@ -191,7 +191,7 @@ typedef struct mo_simulate_def {
   double periodic_tol;       /**< relative periodic residual tolerance */
   double rtol, atol;         /**< tolerances (0: the method's defaults) */
   const char *method;        /**< integration method (README, "Numerics") */
-  const char *linear_solver; /**< "auto", "dense" or "band" */
+  const char *linear_solver; /**< "auto", "dense", "band" or "sparse" */
   int samples;               /**< timeseries points per period */
   int model_level;           /**< fidelity level 0-3, or -1 for "auto" */
 } mo_simulate_def;

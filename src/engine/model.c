@@ -344,15 +344,28 @@ int mo_model_auto_linsol(int n, int mu, int ml) {
   return MO_LINSOL_SPARSE;
 }
 
+/* cvode-bdf-dq's Jacobian is CVODE's own difference quotient, which fills
+ * dense and band matrices only: "auto" then keeps to those (band where the
+ * band is narrow against N, the rule before the sparse solver). */
+#define MO_DQ_BAND_MIN_N 16
+static int auto_linsol_dq(int n, int mu, int ml) {
+  return n >= MO_DQ_BAND_MIN_N && mu + ml + 1 <= n / 4 ? MO_LINSOL_BAND : MO_LINSOL_DENSE;
+}
+
 /* The Jacobian's pattern (once per model), its bandwidths and the linear solver. */
-static int compile_linear_solver(const mo_spec_simulate *ss, mo_model *m, mo_error *err) {
+static int compile_linear_solver(const mo_spec *s, mo_model *m, mo_error *err) {
   mo_settings *st = &m->set;
   int r = mo_csr_build(&m->jac, m->ndyn, mo_system_jacobian_calls, m, err);
   if (r != MO_OK) return r;
   /* the band solver stores a symmetric band: the network's pattern is symmetric */
   st->mu = st->ml = m->jac.mu > m->jac.ml ? m->jac.mu : m->jac.ml;
-  int chosen = mo_linsol_parse(ss->linear_solver);
-  st->linsol = chosen >= 0 ? chosen : mo_model_auto_linsol(m->ndyn, st->mu, st->ml);
+  int chosen = mo_linsol_parse(s->sim.linear_solver);
+  int dq = st->method == MO_METHOD_CVODE_BDF_DQ;
+  if (dq && chosen == MO_LINSOL_SPARSE)
+    return SFAIL("simulate.linear_solver", 0, "\"sparse\" needs the analytic Jacobian, which method %s does not use, "
+                 "expected \"auto\", \"dense\" or \"band\" (or method cvode-bdf)", mo_method_name(st->method));
+  if (chosen >= 0) st->linsol = chosen;
+  else st->linsol = dq ? auto_linsol_dq(m->ndyn, st->mu, st->ml) : mo_model_auto_linsol(m->ndyn, st->mu, st->ml);
   return MO_OK;
 }
 
@@ -403,7 +416,7 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   st->fixed_step = ss->fixed_step > 0.0 ? ss->fixed_step : m->period / 20000.0;
   st->max_steps = ss->max_steps;
   st->model_level = level;
-  return compile_linear_solver(ss, m, err);
+  return compile_linear_solver(s, m, err);
 }
 
 /* Scratch of one compilation. */
