@@ -195,18 +195,37 @@ static double loglog_slope(const double *x, const double *y, int n, double xmin)
 
 static double per_cycle(const point *p) { return p->cycles > 0 ? p->wall_s / p->cycles : NAN; }
 
-static int write_chart(const bench_ctx *B, const double slope[NFAMILY][2], mo_error *err) {
+/* One gnuplot datablock per family ($f0, $f1, ...): N, wall and CPU time
+ * per cycle, peak RSS in MB.  Per-family blocks keep each family's points
+ * joined (a filtered using-expression would break the lines). */
+static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], int nsize) {
+  for (int f = 0; f < NFAMILY; ++f) {
+    mo_sb_printf(s, "$f%d << EOD\n", f);
+    for (int i = 0; i < nsize; ++i) {
+      const point *p = &P[f][i];
+      double c = p->cycles > 0 ? p->cycles : 1;
+      mo_sb_printf(s, "%d %.6g %.6g %.6g\n", p->ndyn, p->wall_s / c, p->cpu_s / c, p->maxrss_kb / 1024.0);
+    }
+    mo_sb_printf(s, "EOD\n");
+  }
+}
+
+static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const double slope[NFAMILY][3],
+                       mo_error *err) {
   if (!mo_plot_available()) return MO_OK;
   mo_strbuf s = {0};
-  mo_sb_printf(&s, "set datafile separator ','\nset logscale xy\nset grid\nset key top left\nset multiplot layout 1,2\n"
-                   "set xlabel 'actuators N'\nset ylabel 'wall time per cycle (s)'\nset title 'time per cycle'\nplot ");
+  chart_data(&s, P, nsize);
+  mo_sb_printf(&s, "set logscale xy\nset grid\nset key top left\nset multiplot layout 1,2\n"
+                   "set xlabel 'actuators N'\nset ylabel 'time per simulated cycle (s)'\n"
+                   "set title 'time per cycle: CPU (solid), wall (dashed)'\nplot ");
   for (int f = 0; f < NFAMILY; ++f)
-    mo_sb_printf(&s, "%s'scale.csv' using ($1 == %d ? $3 : 1/0):7 with linespoints lw 2 pt 7 title '%s (exponent %.2f)'",
-                 f ? ", " : "", f, families[f], slope[f][0]);
+    mo_sb_printf(&s, "%s$f%d using 1:3 with linespoints lw 2 pt 7 lc %d title '%s (CPU exponent %.2f)', "
+                 "$f%d using 1:2 with linespoints lw 1 dt 2 pt 6 lc %d notitle",
+                 f ? ", " : "", f, f + 1, families[f], slope[f][2], f, f + 1);
   mo_sb_printf(&s, "\nset ylabel 'peak resident memory (MB)'\nset title 'peak memory'\nplot ");
   for (int f = 0; f < NFAMILY; ++f)
-    mo_sb_printf(&s, "%s'scale.csv' using ($1 == %d ? $3 : 1/0):($11 / 1024) with linespoints lw 2 pt 7 title '%s (exponent %.2f)'",
-                 f ? ", " : "", f, families[f], slope[f][1]);
+    mo_sb_printf(&s, "%s$f%d using 1:4 with linespoints lw 2 pt 7 lc %d title '%s (exponent %.2f)'", f ? ", " : "", f, f + 1,
+                 families[f], slope[f][1]);
   mo_sb_printf(&s, "\nunset multiplot\n");
   char path[4200];
   snprintf(path, sizeof path, "%s/scale.png", B->out);
@@ -217,7 +236,7 @@ static int write_chart(const bench_ctx *B, const double slope[NFAMILY][2], mo_er
 }
 
 /* The issue's goals against the measured points. */
-static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const double slope[NFAMILY][2]) {
+static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const double slope[NFAMILY][3]) {
   mo_sb_printf(&B->md, "\nGoals (issue 7):\n\n");
   double worst = 0.0;
   for (int f = 0; f < NFAMILY; ++f) worst = fmax(worst, slope[f][0]);
@@ -270,7 +289,7 @@ static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
       mo_sb_printf(&B->md, "| %s | %d | %s | %.3f s | %.3f s | %.0f | %.1f ns | %.1f MB |\n", families[f], p->n, p->solver,
                    p->wall_s / c, p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0);
     }
-  double slope[NFAMILY][2];
+  double slope[NFAMILY][3];
   if (st == MO_OK) {
     mo_sb_printf(&B->md, "\nFitted exponents (least squares in log-log, N >= %d):\n\n| family | time per cycle | CPU per "
                          "cycle | peak RSS |\n|---|---|---|---|\n", SCALE_FIT_MIN_N);
@@ -284,7 +303,7 @@ static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
       }
       slope[f][0] = loglog_slope(x, t, nsize, SCALE_FIT_MIN_N);
       slope[f][1] = loglog_slope(x, m, nsize, SCALE_FIT_MIN_N);
-      double sc = loglog_slope(x, c, nsize, SCALE_FIT_MIN_N);
+      double sc = slope[f][2] = loglog_slope(x, c, nsize, SCALE_FIT_MIN_N);
       printf("%-7s exponents: time %.2f, cpu %.2f, memory %.2f\n", families[f], slope[f][0], sc, slope[f][1]);
       mo_sb_printf(&B->md, "| %s | %.2f | %.2f | %.2f |\n", families[f], slope[f][0], sc, slope[f][1]);
     }
@@ -294,7 +313,7 @@ static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
     st = csv.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&csv), csv.n, err);
     if (st == MO_OK) printf("wrote %s\n", path);
   }
-  if (st == MO_OK) st = write_chart(B, slope, err);
+  if (st == MO_OK) st = write_chart(B, P, nsize, slope, err);
   mo_sb_free(&csv);
   return st;
 }
