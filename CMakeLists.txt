@@ -28,6 +28,10 @@ option(MORPHO_TSAN "Build with ThreadSanitizer" OFF)
 option(MORPHO_WERROR "Treat warnings as errors" OFF)
 option(MORPHO_BUILD_TESTS "Build the tests" ON)
 option(MORPHO_PYTHON "Stage and test the Python package" ON)
+# MPI (design/mpi.c): `mpirun -n K morpho sweep|optimize` spreads one search
+# over K ranks; on by default when an MPI library is found.
+find_package(MPI COMPONENTS C QUIET)
+option(MORPHO_MPI "Distribute sweeps and searches over MPI ranks" ${MPI_C_FOUND})
 option(MORPHO_TOOL_STATIC_DEPS "Link the tool with the dependencies' static archives where they exist" ON)
 
 add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
@@ -66,12 +70,23 @@ if(NOT SUNDIALS_VERSION_MAJOR EQUAL 6)
   message(FATAL_ERROR "morpho needs SUNDIALS 6.x, found major version ${SUNDIALS_VERSION_MAJOR}")
 endif()
 
+if(MORPHO_MPI)
+  find_package(MPI COMPONENTS C REQUIRED)
+  message(STATUS "MPI: ${MPI_C_LIBRARIES} (MORPHO_MPI on)")
+endif()
+
 # Every library the static library needs, as files, for its users and morpho.pc.
 set(MORPHO_DEP_LIBS ${GSL_LINK_LIBRARIES} ${JANSSON_LINK_LIBRARIES} ${NLOPT_LINK_LIBRARIES} ${SUNDIALS_LIBRARIES})
+if(MORPHO_MPI)
+  list(APPEND MORPHO_DEP_LIBS ${MPI_C_LIBRARIES})
+endif()
 
 # ---- the library --------------------------------------------------------------
 file(GLOB_RECURSE MORPHO_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
 list(FILTER MORPHO_LIB_SOURCES EXCLUDE REGEX "/src/cli/")
+if(NOT MORPHO_MPI)
+  list(FILTER MORPHO_LIB_SOURCES EXCLUDE REGEX "/src/design/mpi\\.c$")
+endif()
 file(GLOB_RECURSE MORPHO_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.c)
 
 # One set of position-independent objects with hidden symbols for both libraries.
@@ -83,6 +98,10 @@ target_include_directories(morpho_objects
 target_compile_definitions(morpho_objects PRIVATE _XOPEN_SOURCE=700
   MORPHO_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/morpho")
 target_link_libraries(morpho_objects PRIVATE PkgConfig::GSL PkgConfig::JANSSON PkgConfig::NLOPT)
+if(MORPHO_MPI)
+  target_compile_definitions(morpho_objects PRIVATE MORPHO_MPI)
+  target_include_directories(morpho_objects PRIVATE ${MPI_C_INCLUDE_DIRS})
+endif()
 # The steppers' vector operations must round as SUNDIALS' serial vector does
 # (src/engine/steppers/nvector.c): never contract a*x + y into one FMA rounding
 # (ISO C mode has contraction off already; this keeps it off with -march flags
@@ -173,7 +192,7 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/morphoConfigVersion.cmake C
 install(FILES ${CMAKE_BINARY_DIR}/morphoConfig.cmake ${CMAKE_BINARY_DIR}/morphoConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/morpho)
 set(MORPHO_PC_LIBS_PRIVATE "")
-foreach(lib IN LISTS SUNDIALS_LIBRARIES)
+foreach(lib IN LISTS SUNDIALS_LIBRARIES MPI_C_LIBRARIES)
   string(APPEND MORPHO_PC_LIBS_PRIVATE " ${lib}")
 endforeach()
 # relocatable: the prefix is found from the .pc file's own place

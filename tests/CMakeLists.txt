@@ -6,7 +6,8 @@
 # share/morpho/ staged beside the build's binaries.
 set(MORPHO_TEST_ENV
   "MORPHO_SOURCE=${CMAKE_SOURCE_DIR}"
-  "MORPHO_BIN=$<TARGET_FILE:morpho>")
+  "MORPHO_BIN=$<TARGET_FILE:morpho>"
+  "MORPHO_MPI=$<IF:$<BOOL:${MORPHO_MPI}>,ON,OFF>")
 
 file(GLOB MORPHO_C_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 foreach(src IN LISTS MORPHO_C_TESTS)

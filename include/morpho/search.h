@@ -12,7 +12,10 @@
  *
  * Searches run on worker threads; each worker owns its own model and data.
  * Results are stored by task number and reduced in task order, so they are
- * the same bit for bit with any number of threads.
+ * the same bit for bit with any number of threads, and of MPI ranks when
+ * the program runs under mpirun (README, "Distributed runs").  With a
+ * journal, each finished task is recorded as it finishes, and resume = 1
+ * continues an interrupted run from it, with the same results.
  */
 #ifndef MORPHO_SEARCH_H
 #define MORPHO_SEARCH_H
@@ -56,6 +59,8 @@ typedef struct mo_sweep_result mo_sweep_result;
 typedef struct mo_sweep_options {
   int threads;    /**< worker threads (default 2) */
   mo_hooks hooks; /**< progress, log and interrupt */
+  const char *journal; /**< task journal to write (NULL: none), e.g. "DIR/journal.txt" */
+  int resume;          /**< skip the tasks finished in the journal (refused if it is another scene's) */
 } mo_sweep_options;
 
 /** Defaults: 2 threads, no hooks. */
@@ -95,6 +100,8 @@ typedef struct mo_optimize_options {
   double max_time;       /**< wall-clock limit of the search, s */
   const char *algorithm; /**< NLopt algorithm name, e.g. "LN_BOBYQA" */
   mo_hooks hooks;        /**< progress, log and interrupt */
+  const char *journal;   /**< task journal to write (NULL: none), e.g. "DIR/journal.txt" */
+  int resume;            /**< skip the tasks finished in the journal (refused if it is another scene's) */
 } mo_optimize_options;
 
 /** Defaults: 2 threads, the block's settings, no hooks. */

@@ -5,6 +5,7 @@
 #include "cli/args.h"
 #include "cli/cli.h"
 #include "cli/console.h"
+#include "cli/dist.h"
 #include "design/algorithm.h"
 #include "design/optimize.h"
 #include "report/plot.h"
@@ -26,10 +27,35 @@ static void print_result(const mo_problem *P, const mo_opt_result *R, const char
   printf("wrote %s/optimum.json, history.csv, best-scene.json%s\n", dir, mo_plot_available() ? ", convergence.png" : "");
 }
 
+static int run_optimize(const char *scene, const char *out, int quiet, int resume, mo_optimize_options *o) {
+  mo_cli_search cs;
+  int rc = mo_cli_search_open(&cs, "optimize", scene, MO_PROBLEM_OPTIMIZE, out, quiet);
+  if (rc >= 0) return rc;
+  o->hooks = cs.hooks;
+  o->journal = cs.journal;
+  o->resume = resume;
+  mo_error err;
+  mo_opt_result *R = NULL;
+  int st = mo_optimize(cs.P, o, &R, &err);
+  mo_console_end_line(&cs.con);
+  if (st != MO_OK) {
+    if (cs.leader) fprintf(stderr, "morpho optimize: %s\n", err.msg);
+    mo_problem_free(cs.P);
+    return mo_status_is_input(st) ? 2 : 1;
+  }
+  if (cs.leader) st = mo_opt_write_files(cs.P, R, cs.dir, 1, &o->hooks, &err);
+  if (st != MO_OK) fprintf(stderr, "morpho optimize: %s\n", err.msg);
+  if (st == MO_OK && !quiet && cs.leader) print_result(cs.P, R, cs.dir);
+  rc = st != MO_OK ? 1 : (R->interrupted ? 130 : 0);
+  mo_opt_result_free(R);
+  mo_problem_free(cs.P);
+  return rc;
+}
+
 int mo_cmd_optimize(int argc, char **argv) {
   mo_optimize_options o = mo_default_optimize_options();
   const char *scene = NULL, *out = NULL;
-  int quiet = 0, seed = -1;
+  int quiet = 0, seed = -1, resume = 0;
   const mo_opt opts[] = {
       {"--out", MO_OPT_STRING, &out, "DIR", "output folder (default results/<scene name>/)", 0, 0, NULL, NULL},
       {"--threads", MO_OPT_INT, &o.threads, "N", "worker threads (default 2)", 1, MAX_THREADS, NULL, NULL},
@@ -39,6 +65,8 @@ int mo_cmd_optimize(int argc, char **argv) {
       {"--max-time", MO_OPT_POSITIVE, &o.max_time, "S", "wall-clock limit of the search, s", 0, 0, NULL, NULL},
       {"--algorithm", MO_OPT_CHOICE, &o.algorithm, "NAME", "NLopt algorithm (default: the block's)", 0, 0,
        mo_algorithm_name_list(), NULL},
+      {"--resume", MO_OPT_FLAG, &resume, NULL, "skip the starts finished in DIR/journal.txt (same scene and settings only)",
+       0, 0, NULL, NULL},
       {"--quiet", MO_OPT_FLAG, &quiet, NULL, "no progress; print nothing but warnings and errors", 0, 0, NULL, NULL},
   };
   const mo_command cmd = {"optimize", "SCENE.json", 1, &scene,
@@ -46,39 +74,17 @@ int mo_cmd_optimize(int argc, char **argv) {
                           "worker threads, every combination of categorical variables searched\n"
                           "separately.  Writes optimum.json, history.csv, best-scene.json and\n"
                           "convergence.png into DIR.  Ctrl-C stops cleanly and still writes the best\n"
-                          "design found so far.",
+                          "design found so far.  Each finished start is recorded in DIR/journal.txt;\n"
+                          "--resume continues from it.  Under `mpirun -n K`, the starts are spread\n"
+                          "over K ranks x --threads.",
                           opts, (int)(sizeof opts / sizeof opts[0]), 2};
   int rc = mo_args_take(&cmd, argc, argv);
   if (rc >= 0) return rc;
-  mo_error err;
-  int st;
   if (seed >= 0) {
     o.seed_set = 1;
     o.seed = (unsigned)seed;
   }
-  mo_console con;
-  o.hooks = mo_console_start(&con, quiet);
-  mo_problem *P = NULL;
-  st = mo_problem_load(scene, MO_PROBLEM_OPTIMIZE, &P, &err);
-  if (st != MO_OK) {
-    fprintf(stderr, "%s\n", err.msg);
-    return mo_cli_exit_code(st);
-  }
-  mo_opt_result *R = NULL;
-  st = mo_optimize(P, &o, &R, &err);
-  mo_console_end_line(&con);
-  if (st != MO_OK) {
-    fprintf(stderr, "morpho optimize: %s\n", err.msg);
-    mo_problem_free(P);
-    return mo_status_is_input(st) ? 2 : 1;
-  }
-  char dir[4096];
-  mo_args_out_dir(out, mo_problem_name(P), dir, sizeof dir);
-  st = mo_opt_write_files(P, R, dir, 1, &o.hooks, &err);
-  if (st != MO_OK) fprintf(stderr, "morpho optimize: %s\n", err.msg);
-  if (st == MO_OK && !quiet) print_result(P, R, dir);
-  rc = st != MO_OK ? 1 : (R->interrupted ? 130 : 0);
-  mo_opt_result_free(R);
-  mo_problem_free(P);
-  return rc;
+  if ((rc = mo_cli_dist_begin("optimize")) >= 0) return rc;
+  rc = run_optimize(scene, out, quiet, resume, &o);
+  return mo_cli_dist_end(rc);
 }

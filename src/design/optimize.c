@@ -20,7 +20,7 @@
 #include "base/hooks.h"
 #include "base/strbuf.h"
 #include "design/algorithm.h"
-#include "design/pool.h"
+#include "design/tasks.h"
 #include "report/plot.h"
 #include "report/summary.h"
 
@@ -248,14 +248,14 @@ static int w_task(void *user, void *ctx, int task, mo_error *err) {
   w->stop_status = MO_OK;
   t->f_best = MO_PENALTY;
   t->viol_best = INFINITY;
-  if (mo_stop_requested(&S->o->hooks)) return MO_OK; /* not run */
+  if (mo_stop_requested(&S->o->hooks)) return MO_EINTERRUPTED; /* not run */
   t->ran = 1;
   double tstart = mo_now_s();
   if (n == 0) {
     int st = evaluate_u(w, NULL);
     if (st == MO_EINTERRUPTED) {
       t->ran = 0;
-      return MO_OK;
+      return st;
     }
     if (st != MO_OK) return mo_fail(err, st, "evaluation failed: %s", mo_strerror(st));
     t->nlopt_code = 0;
@@ -276,7 +276,64 @@ static int w_task(void *user, void *ctx, int task, mo_error *err) {
   }
   t->wall_s = mo_now_s() - tstart;
   atomic_fetch_add(&S->tasks_done, 1);
-  return MO_OK;
+  /* a run cut short is kept but not journaled: a resume runs it again */
+  int partial = w->stop_status == MO_EINTERRUPTED || t->nlopt_code == NLOPT_MAXTIME_REACHED ||
+                (t->nlopt_code == NLOPT_FORCED_STOP && atomic_load(&S->timed_out));
+  return partial ? MO_EINTERRUPTED : MO_OK;
+}
+
+/* A task's record (design/tasks.h): its design, evaluation and history. */
+static void w_pack(void *user, int task, mo_strbuf *b) {
+  search *S = user;
+  const mo_task_result *t = &S->R->task[task];
+  int n = S->R->ncont;
+  mo_rec_int(b, t->ran);
+  mo_rec_int(b, t->nlopt_code);
+  mo_rec_int(b, t->evals);
+  mo_rec_int(b, t->failures);
+  mo_rec_dbl(b, t->f_best);
+  mo_rec_dbl(b, t->viol_best);
+  mo_rec_dbl(b, t->wall_s);
+  mo_rec_dbls(b, t->x_best, n);
+  mo_rec_eval(b, &t->best);
+  mo_rec_int(b, t->nhist);
+  mo_rec_dbls(b, t->hf, t->nhist);
+  mo_rec_dbls(b, t->hx, t->nhist * n);
+}
+
+static int w_unpack(void *user, int task, const char *rec) {
+  search *S = user;
+  mo_task_result *t = &S->R->task[task];
+  int n = S->R->ncont;
+  mo_rec_in in = {rec, 0};
+  t->ran = (int)mo_rec_get_int(&in);
+  t->nlopt_code = (int)mo_rec_get_int(&in);
+  t->evals = mo_rec_get_int(&in);
+  t->failures = mo_rec_get_int(&in);
+  t->f_best = mo_rec_get_dbl(&in);
+  t->viol_best = mo_rec_get_dbl(&in);
+  t->wall_s = mo_rec_get_dbl(&in);
+  mo_rec_get_dbls(&in, t->x_best, n);
+  mo_rec_get_eval(&in, &t->best);
+  long nh = mo_rec_get_int(&in);
+  if (in.bad || nh < 0 || nh > INT_MAX / (n + 1)) return -1;
+  double *hf = realloc(t->hf, (size_t)(nh + 1) * sizeof *hf);
+  if (hf) t->hf = hf;
+  double *hx = realloc(t->hx, (size_t)(nh * n + 1) * sizeof *hx);
+  if (hx) t->hx = hx;
+  if (!hf || !hx) return -1;
+  t->nhist = t->hcap = (int)nh;
+  mo_rec_get_dbls(&in, t->hf, t->nhist);
+  mo_rec_get_dbls(&in, t->hx, t->nhist * n);
+  if (in.bad) return -1;
+  atomic_fetch_add(&S->tasks_done, 1);
+  return 0;
+}
+
+/* What defines the tasks besides the scene, for the journal's checksum. */
+static void task_settings(const search *S, char *buf, size_t len) {
+  snprintf(buf, len, "algorithm=%s local=%d starts=%d seed=%u max_evals=%d", S->R->algorithm, S->local, S->R->starts,
+           S->R->seed, S->max_evals);
 }
 
 static void progress(void *user) {
@@ -369,8 +426,15 @@ static int run_tasks(search *S, mo_error *err) {
   S->t0 = mo_now_s();
   mo_ticker_start(&S->ticker);
   S->deadline = max_time > 0 ? S->t0 + max_time : INFINITY;
-  mo_pool_job job = {R->ntask, R->threads, S, w_init, w_task, w_fini, progress};
-  int st = mo_pool_run(&job, err);
+  char settings[256];
+  task_settings(S, settings, sizeof settings);
+  mo_journal *jn = NULL;
+  int st = mo_tasks_journal_open(S->P, "optimize", settings, S->o->journal, S->o->resume, &jn, err);
+  if (st != MO_OK) return st;
+  mo_tasks batch = {R->ntask, 0, NULL, R->threads, 1, jn, S, w_init, w_task, w_fini, w_pack, w_unpack, progress};
+  st = mo_tasks_run(&batch, err);
+  int jst = mo_journal_close(jn, st == MO_OK ? err : NULL);
+  if (st == MO_OK) st = mo_dist_agree(jst, err);
   R->wall_s = mo_now_s() - S->t0;
   R->interrupted = mo_stop_requested(&S->o->hooks);
   R->timed_out = atomic_load(&S->timed_out);

@@ -12,7 +12,7 @@
 #include "base/fsutil.h"
 #include "base/hooks.h"
 #include "base/strbuf.h"
-#include "design/pool.h"
+#include "design/tasks.h"
 #include "report/plot.h"
 #include "run/run.h"
 #include <stdatomic.h>
@@ -60,7 +60,7 @@ static int s_task(void *user, void *ctx, int k, mo_error *err) {
   const mo_design *D = &P->design;
   mo_evaluator *E = ctx;
   mo_sweep_point *p = &J->R->pt[k];
-  if (mo_stop_requested(J->hooks)) return MO_OK;
+  if (mo_stop_requested(J->hooks)) return MO_EINTERRUPTED; /* not run */
   int n2 = J->R->n2;
   p->i1 = k / n2;
   p->i2 = k % n2;
@@ -85,13 +85,44 @@ static int s_task(void *user, void *ctx, int k, mo_error *err) {
   for (int c = 0; c < ncat; ++c) comb = comb * D->var[D->cat[c]].nval + idx[c];
   p->comb = comb;
   int st = mo_evaluate(E, comb, x, &p->eval);
-  if (st == MO_EINTERRUPTED) return MO_OK;
+  if (st == MO_EINTERRUPTED) return st;
   if (st != MO_OK) return mo_fail(err, st, "sweep point %d: %s", k, mo_strerror(st));
   for (int m = 0; m < P->nmetrics; ++m)
     p->metric[m] = p->eval.ok ? mo_metric_value(&P->metric[m], E->model, E->data, E->metrics) : NAN;
   p->ran = 1;
   atomic_fetch_add(&J->done, 1);
   return MO_OK;
+}
+
+/* A point's record (design/tasks.h): its grid place, design and evaluation. */
+static void s_pack(void *user, int k, mo_strbuf *b) {
+  sweep_job *J = user;
+  const mo_sweep_point *p = &J->R->pt[k];
+  mo_rec_int(b, p->i1);
+  mo_rec_int(b, p->i2);
+  mo_rec_dbl(b, p->v1);
+  mo_rec_dbl(b, p->v2);
+  mo_rec_int(b, p->comb);
+  mo_rec_int(b, p->ran);
+  mo_rec_dbls(b, p->metric, J->P->nmetrics);
+  mo_rec_eval(b, &p->eval);
+}
+
+static int s_unpack(void *user, int k, const char *rec) {
+  sweep_job *J = user;
+  mo_sweep_point *p = &J->R->pt[k];
+  mo_rec_in in = {rec, 0};
+  p->i1 = (int)mo_rec_get_int(&in);
+  p->i2 = (int)mo_rec_get_int(&in);
+  p->v1 = mo_rec_get_dbl(&in);
+  p->v2 = mo_rec_get_dbl(&in);
+  p->comb = (int)mo_rec_get_int(&in);
+  p->ran = (int)mo_rec_get_int(&in);
+  mo_rec_get_dbls(&in, p->metric, J->P->nmetrics);
+  mo_rec_get_eval(&in, &p->eval);
+  if (in.bad) return -1;
+  if (p->ran) atomic_fetch_add(&J->done, 1);
+  return 0;
 }
 
 static void s_progress(void *user) {
@@ -103,6 +134,7 @@ static void s_progress(void *user) {
 
 mo_sweep_options mo_default_sweep_options(void) {
   mo_sweep_options o;
+  memset(&o, 0, sizeof o);
   o.threads = 2;
   o.hooks = mo_default_hooks();
   return o;
@@ -143,6 +175,12 @@ int mo_sweep(const mo_problem *P, const mo_sweep_options *o, mo_sweep_result **o
       return st;
     }
   }
+  mo_journal *jn = NULL;
+  st = mo_tasks_journal_open(P, "sweep", "", o->journal, o->resume, &jn, err);
+  if (st != MO_OK) {
+    mo_sweep_result_free(R);
+    return st;
+  }
   double t0 = mo_now_s();
   sweep_job J;
   J.P = P;
@@ -150,8 +188,10 @@ int mo_sweep(const mo_problem *P, const mo_sweep_options *o, mo_sweep_result **o
   J.hooks = &o->hooks;
   atomic_init(&J.done, 0);
   mo_ticker_start(&J.ticker);
-  mo_pool_job job = {R->npoint, R->threads, &J, s_init, s_task, s_fini, s_progress};
-  st = mo_pool_run(&job, err);
+  mo_tasks batch = {R->npoint, 0, NULL, R->threads, 0, jn, &J, s_init, s_task, s_fini, s_pack, s_unpack, s_progress};
+  st = mo_tasks_run(&batch, err);
+  int jst = mo_journal_close(jn, st == MO_OK ? err : NULL);
+  if (st == MO_OK) st = mo_dist_agree(jst, err);
   R->wall_s = mo_now_s() - t0;
   R->interrupted = mo_stop_requested(&o->hooks);
   if (st != MO_OK) {

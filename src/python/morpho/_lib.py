@@ -50,7 +50,7 @@ class Hooks(ctypes.Structure):
 
 
 class SweepOptions(ctypes.Structure):
-    _fields_ = [("threads", ctypes.c_int), ("hooks", Hooks)]
+    _fields_ = [("threads", ctypes.c_int), ("hooks", Hooks), ("journal", ctypes.c_char_p), ("resume", ctypes.c_int)]
 
 
 class OptimizeOptions(ctypes.Structure):
@@ -63,6 +63,8 @@ class OptimizeOptions(ctypes.Structure):
         ("max_time", ctypes.c_double),
         ("algorithm", ctypes.c_char_p),
         ("hooks", Hooks),
+        ("journal", ctypes.c_char_p),
+        ("resume", ctypes.c_int),
     ]
 
 
