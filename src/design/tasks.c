@@ -312,6 +312,41 @@ void mo_rec_int(mo_strbuf *b, long v) {
   mo_sb_printf(b, "%ld", v);
 }
 
+/* v in C99 hex-float notation, exact and read back by strtod; printf's %a
+ * took most of a journal line's cost (`morpho bench dist`). */
+static void hex_double(double v, char *out) {
+  static const char hex[] = "0123456789abcdef";
+  uint64_t bits;
+  memcpy(&bits, &v, sizeof bits);
+  char *o = out;
+  if (bits >> 63) *o++ = '-';
+  int e = (int)((bits >> 52) & 0x7ff);
+  uint64_t m = bits & 0xfffffffffffffULL;
+  if (e == 0x7ff) {
+    strcpy(o, "inf");
+    return;
+  }
+  *o++ = '0';
+  *o++ = 'x';
+  *o++ = e ? '1' : '0';
+  if (m) {
+    *o++ = '.';
+    for (int i = 12; i >= 0 && m; --i) {
+      *o++ = hex[(m >> (4 * i)) & 0xf];
+      m &= (1ULL << (4 * i)) - 1;
+    }
+  }
+  int x = e == 0 ? (bits << 1 ? -1022 : 0) : e - 1023;
+  *o++ = 'p';
+  *o++ = x < 0 ? '-' : '+';
+  if (x < 0) x = -x;
+  char d[8];
+  int nd = 0;
+  do d[nd++] = (char)('0' + x % 10); while ((x /= 10) > 0);
+  while (nd > 0) *o++ = d[--nd];
+  *o = '\0';
+}
+
 void mo_rec_dbl(mo_strbuf *b, double v) {
   sep(b);
   if (isnan(v)) {
@@ -319,7 +354,9 @@ void mo_rec_dbl(mo_strbuf *b, double v) {
     memcpy(&bits, &v, sizeof bits);
     mo_sb_printf(b, "nan:%016llx", bits);
   } else {
-    mo_sb_printf(b, "%a", v);
+    char t[40];
+    hex_double(v, t);
+    mo_sb_printf(b, "%s", t);
   }
 }
 

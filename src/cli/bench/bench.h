@@ -13,6 +13,8 @@
  *                times another build of the tool in turn with this one
  *     nvector    solver time with morpho's vector operations and with
  *                SUNDIALS' serial ones, in turn (cli/bench/nvector.c)
+ *     dist       the task executor's and the journal's cost per task; under
+ *                `mpirun -n K`, with the messages between ranks
  *   morpho bench precision SCENE.json    work-precision chart (lab/precision.h)
  * Results go to stdout and to results/bench/ (CSV and a markdown table).
  * Each benchmark is one file here; adding one is a file and a line in the
@@ -51,6 +53,8 @@ int mo_bench_process_phases(const char *scene, const char *out);
 
 /** `morpho bench nvector`: morpho's vector operations against SUNDIALS' serial ones. */
 int mo_bench_nvector(bench_ctx *B, mo_error *err);
+/** dist: the executor's cost per task, with and without a journal (cli/bench/dist.c). */
+int mo_bench_dist(bench_ctx *B, mo_error *err);
 
 /** `morpho bench precision ARGS`; returns the exit status. */
 int mo_bench_precision(int argc, char **argv);
