@@ -52,8 +52,17 @@
 #define CHUNK_SPREAD 2
 /* A rank keeps PREFETCH_PER_THREAD x threads of tasks queued or running. */
 #define PREFETCH_PER_THREAD 2
-/* Longest wait on the local workers between two polls of MPI, s. */
-#define POLL_S 5e-4
+/* Rank 0 waits on its own workers between two polls of MPI: POLL_MIN_S
+ * after a message or a finished task, doubling to POLL_MAX_S while nothing
+ * happens (a fixed 0.5 ms poll cost 2-4 % of a core per rank on an
+ * oversubscribed machine).  A rank's requests leave it PREFETCH_PER_THREAD
+ * x threads - 1 tasks in hand, at least one task (> 1 ms) of slack, so
+ * POLL_MAX_S never starves it.  Other ranks wake when one of their tasks
+ * finishes, and poll for rank 0's answer at POLL_MIN_S only while one is
+ * due. */
+#define POLL_MIN_S 1e-4
+#define POLL_MAX_S 2e-3
+#define CLIENT_IDLE_S 0.05
 #define PROGRESS_S 0.2
 /* Largest piece of one broadcast. */
 #define BCAST_PIECE (1L << 30)
@@ -176,7 +185,7 @@ static void serve_local(server *S) {
   }
 }
 
-static void take_local(server *S, double wait_s) {
+static int take_local(server *S, double wait_s) {
   mo_feed_done d[64];
   int n = mo_feed_take(S->f, d, 64, wait_s);
   for (int i = 0; i < n; ++i) {
@@ -191,6 +200,7 @@ static void take_local(server *S, double wait_s) {
   mo_error e;
   int fs = mo_feed_failure(S->f, &fk, &e);
   if (fs != MO_OK) server_fail(S, fk, fs, e.msg);
+  return n;
 }
 
 static void on_request(server *S, int src) {
@@ -266,11 +276,12 @@ static int serve(const mo_tasks *b, const int *pending, int npending, int size, 
     S.ferr = *err;
     S.local_closed = 1;
   }
-  double last = mo_now_s();
+  double last = mo_now_s(), wait = POLL_MIN_S;
   for (;;) {
     if (S.f) serve_local(&S);
     int handled = serve_messages(&S);
-    if (S.f) take_local(&S, handled ? 0.0 : POLL_S);
+    int took = S.f ? take_local(&S, handled ? 0.0 : wait) : 0;
+    wait = handled || took ? POLL_MIN_S : (2 * wait < POLL_MAX_S ? 2 * wait : POLL_MAX_S);
     if (S.local_closed && S.open_ranks == 0 && S.outstanding == 0 && (S.stop || S.next >= S.npending)) break;
     if (b->progress && mo_now_s() - last >= PROGRESS_S) {
       b->progress(b->user);
@@ -369,7 +380,7 @@ static int work(const mo_tasks *b, mo_error *err) {
       break;
     }
     int got = client_poll_chunk(&C);
-    int n = mo_feed_take(C.f, d, 64, got ? 0.0 : POLL_S);
+    int n = mo_feed_take(C.f, d, 64, got ? 0.0 : C.asked ? POLL_MIN_S : CLIENT_IDLE_S);
     for (int i = 0; i < n; ++i) send_result(&C, d[i].k, d[i].status);
     client_report_init(&C);
     if (C.nomore && mo_feed_idle(C.f)) break;
