@@ -24,6 +24,14 @@ foreach(src IN LISTS MORPHO_C_TESTS)
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TIMEOUT 600)
 endforeach()
 
+# The executor on two MPI ranks (design/mpi.c), when MPI is built.
+if(MORPHO_MPI)
+  add_test(NAME test_tasks_mpi COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe -n 2 $<TARGET_FILE:test_tasks>)
+  set_tests_properties(test_tasks_mpi PROPERTIES ENVIRONMENT
+    "${MORPHO_TEST_ENV};OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TIMEOUT 300)
+endif()
+
 file(GLOB MORPHO_SH_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.sh)
 foreach(src IN LISTS MORPHO_SH_TESTS)
   get_filename_component(name ${src} NAME_WE)
