@@ -36,6 +36,24 @@ void mo_sb_printf(mo_strbuf *b, const char *fmt, ...) {
   }
 }
 
+void mo_sb_append(mo_strbuf *b, const char *text, size_t len) {
+  if (b->oom) return;
+  if (b->n + len + 1 > b->cap) {
+    size_t nc = b->cap ? b->cap : 256;
+    while (nc < b->n + len + 1) nc *= 2;
+    char *ns = realloc(b->s, nc);
+    if (!ns) {
+      b->oom = 1;
+      return;
+    }
+    b->s = ns;
+    b->cap = nc;
+  }
+  memcpy(b->s + b->n, text, len);
+  b->n += len;
+  b->s[b->n] = '\0';
+}
+
 const char *mo_sb_str(const mo_strbuf *b) { return b->s ? b->s : ""; }
 
 size_t mo_text_out(const char *text, char *buf, size_t cap) {

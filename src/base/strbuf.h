@@ -17,6 +17,9 @@ typedef struct mo_strbuf {
 /** Append formatted text. */
 void mo_sb_printf(mo_strbuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
+/** Append len bytes of text (no NUL among them): the fast path for many short pieces. */
+void mo_sb_append(mo_strbuf *b, const char *text, size_t len);
+
 /** The text so far ("" if empty). */
 const char *mo_sb_str(const mo_strbuf *b);
 

@@ -304,7 +304,7 @@ int mo_tasks_journal_open(const mo_problem *P, const char *kind, const char *set
 /* ---- records ------------------------------------------------------------------------ */
 
 static void sep(mo_strbuf *b) {
-  if (b->n) mo_sb_printf(b, " ");
+  if (b->n) mo_sb_append(b, " ", 1);
 }
 
 void mo_rec_int(mo_strbuf *b, long v) {
@@ -314,7 +314,7 @@ void mo_rec_int(mo_strbuf *b, long v) {
 
 /* v in C99 hex-float notation, exact and read back by strtod; printf's %a
  * took most of a journal line's cost (`morpho bench dist`). */
-static void hex_double(double v, char *out) {
+static size_t hex_double(double v, char *out) {
   static const char hex[] = "0123456789abcdef";
   uint64_t bits;
   memcpy(&bits, &v, sizeof bits);
@@ -323,8 +323,8 @@ static void hex_double(double v, char *out) {
   int e = (int)((bits >> 52) & 0x7ff);
   uint64_t m = bits & 0xfffffffffffffULL;
   if (e == 0x7ff) {
-    strcpy(o, "inf");
-    return;
+    memcpy(o, "inf", 4);
+    return (size_t)(o + 3 - out);
   }
   *o++ = '0';
   *o++ = 'x';
@@ -345,6 +345,46 @@ static void hex_double(double v, char *out) {
   do d[nd++] = (char)('0' + x % 10); while ((x /= 10) > 0);
   while (nd > 0) *o++ = d[--nd];
   *o = '\0';
+  return (size_t)(o - out);
+}
+
+/* The inverse of hex_double for what it writes; -1 for anything else. */
+static int hex_parse(const char *t, size_t len, double *v) {
+  const char *p = t, *end = t + len;
+  uint64_t sign = 0;
+  if (p < end && *p == '-') {
+    sign = 1ULL << 63;
+    ++p;
+  }
+  if (end - p < 3 || p[0] != '0' || p[1] != 'x' || (p[2] != '0' && p[2] != '1')) return -1;
+  int lead = p[2] - '0';
+  p += 3;
+  uint64_t m = 0;
+  if (p < end && *p == '.') {
+    int i = 12;
+    for (++p; p < end && *p != 'p'; ++p, --i) {
+      int h = *p >= '0' && *p <= '9' ? *p - '0' : *p >= 'a' && *p <= 'f' ? *p - 'a' + 10 : -1;
+      if (h < 0 || i < 0) return -1;
+      m |= (uint64_t)h << (4 * i);
+    }
+  }
+  if (end - p < 3 || p[0] != 'p' || (p[1] != '+' && p[1] != '-')) return -1;
+  int neg = p[1] == '-', x = 0;
+  for (p += 2; p < end; ++p) {
+    if (*p < '0' || *p > '9' || x > 100000) return -1;
+    x = 10 * x + (*p - '0');
+  }
+  if (neg) x = -x;
+  uint64_t bits;
+  if (lead) {
+    if (x < -1022 || x > 1023) return -1;
+    bits = sign | (uint64_t)(x + 1023) << 52 | m;
+  } else {
+    if (m && x != -1022) return -1;
+    bits = sign | m;
+  }
+  memcpy(v, &bits, sizeof bits);
+  return 0;
 }
 
 void mo_rec_dbl(mo_strbuf *b, double v) {
@@ -355,8 +395,7 @@ void mo_rec_dbl(mo_strbuf *b, double v) {
     mo_sb_printf(b, "nan:%016llx", bits);
   } else {
     char t[40];
-    hex_double(v, t);
-    mo_sb_printf(b, "%s", t);
+    mo_sb_append(b, t, hex_double(v, t));
   }
 }
 
@@ -404,6 +443,8 @@ double mo_rec_get_dbl(mo_rec_in *in) {
   if (len > 4 && !strncmp(t, "nan:", 4)) {
     unsigned long long bits = strtoull(t + 4, &end, 16);
     memcpy(&v, &bits, sizeof v);
+  } else if (hex_parse(t, len, &v) == 0) {
+    return v;
   } else {
     v = strtod(t, &end);
   }
