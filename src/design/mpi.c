@@ -58,8 +58,9 @@
  * oversubscribed machine).  A rank's requests leave it PREFETCH_PER_THREAD
  * x threads - 1 tasks in hand, at least one task (> 1 ms) of slack, so
  * POLL_MAX_S never starves it.  Other ranks wake when one of their tasks
- * finishes, and poll for rank 0's answer at POLL_MIN_S only while one is
- * due. */
+ * finishes, and poll for rank 0's answer at POLL_MIN_S while one is due
+ * and a thread is idle, at POLL_MAX_S while all are busy (polling at
+ * POLL_MIN_S regardless cost about 0.3 ms CPU per task, results/DISTRIBUTED.md). */
 #define POLL_MIN_S 1e-4
 #define POLL_MAX_S 2e-3
 #define CLIENT_IDLE_S 0.05
@@ -380,7 +381,9 @@ static int work(const mo_tasks *b, mo_error *err) {
       break;
     }
     int got = client_poll_chunk(&C);
-    int n = mo_feed_take(C.f, d, 64, got ? 0.0 : C.asked ? POLL_MIN_S : CLIENT_IDLE_S);
+    /* an answer is due: poll for it quickly only while a thread has nothing to do */
+    double wait = got ? 0.0 : !C.asked ? CLIENT_IDLE_S : mo_feed_busy(C.f) < T ? POLL_MIN_S : POLL_MAX_S;
+    int n = mo_feed_take(C.f, d, 64, wait);
     for (int i = 0; i < n; ++i) send_result(&C, d[i].k, d[i].status);
     client_report_init(&C);
     if (C.nomore && mo_feed_idle(C.f)) break;
