@@ -224,7 +224,8 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
   X(scenes, bench_scenes, "simulating the paper's scenes")                      \
   X(optimizer, bench_optimizer, "the evaluator, the S5 sweep and multistart")   \
   X(process, mo_bench_process, "the whole simulate command against its solver") \
-  X(nvector, mo_bench_nvector, "morpho's vector operations against SUNDIALS'")
+  X(nvector, mo_bench_nvector, "morpho's vector operations against SUNDIALS'") \
+  X(dist, mo_bench_dist, "the executor's and the journal's cost per task (under mpirun: the messages)")
 
 /* Named benchmarks that a bare `morpho bench` leaves out (they take many minutes). */
 #define MO_BENCH_LONG_LIST(X) X(scale, mo_bench_scale, "time and memory of chains, trees and carpets against N")

@@ -16,6 +16,8 @@
  *     scale      chains, trees and carpets of N = 16 ... 10^4 actuators:
  *                time and memory against N (cli/bench/scale.c); not in a
  *                bare `morpho bench` (it takes many minutes)
+ *     dist       the task executor's and the journal's cost per task; under
+ *                `mpirun -n K`, with the messages between ranks
  *   morpho bench precision SCENE.json    work-precision chart (lab/precision.h)
  * Results go to stdout and to results/bench/ (CSV and a markdown table).
  * Each benchmark is one file here; adding one is a file and a line in the
@@ -67,6 +69,8 @@ int mo_bench_process_phases(const char *scene, const char *out);
 
 /** `morpho bench nvector`: morpho's vector operations against SUNDIALS' serial ones. */
 int mo_bench_nvector(bench_ctx *B, mo_error *err);
+/** dist: the executor's cost per task, with and without a journal (cli/bench/dist.c). */
+int mo_bench_dist(bench_ctx *B, mo_error *err);
 
 /** `morpho bench scale`: chains, trees and carpets of N actuators, one child process per point (cli/bench/scale.c). */
 int mo_bench_scale(bench_ctx *B, mo_error *err);
