@@ -191,6 +191,12 @@ variant bad-method 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "method": "rk9
 expect_bad bad-method bad-method.json "$(line_of bad-method.json '"rk99"')" "simulate.method" "rk99" '"rk99"'
 
 # ---- what is recorded, and how the cycle is analysed ----------------------------------
+# tolerances that cannot give an answer (the issue's rtol 5, and below 1e-14)
+variant rtol-five 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "rtol": 5}/'
+expect_bad rtol-five rtol-five.json "$(line_of rtol-five.json '"rtol": 5')" "simulate.rtol" "cannot give an answer" '5}'
+variant rtol-tiny 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "rtol": 1e-15}/'
+expect_bad rtol-tiny rtol-tiny.json "$(line_of rtol-tiny.json '"rtol": 1e-15')" "simulate.rtol" "1e-14" '1e-15'
+expect_arg rtol-option 3 --rtol -- simulate base.json --rtol 0.5 --out out-arg
 variant record-word 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": "everything"}/'
 expect_bad record-word record-word.json "$(line_of record-word.json '"everything"')" "simulate.record" "everything" '"everything"'
 variant record-id 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"actuators": ["base", "tipp"]}}/'
@@ -285,7 +291,10 @@ if grep -Eq '^morpho [0-9]+\.[0-9]+\.[0-9]+' stdout.txt; then ok; else bad "vers
 
 # ---- a valid run ------------------------------------------------------------------------
 case_name=valid
-run simulate base.json --out good/run --samples 200 --quiet
+# base.json is configuration 4 under the laminar law beyond its range (Re ~1e4, a
+# flow-regime warning, test_checks.sh); the valid run takes the regime-aware law
+variant valid 's/"laminar"/"regime"/'
+run simulate valid.json --out good/run --samples 200 --quiet
 if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc, expected 0 (stderr: $(cat stderr.txt))"; fi
 if [ ! -s stderr.txt ]; then ok; else bad "stderr not empty: $(cat stderr.txt)"; fi
 if [ ! -s stdout.txt ]; then ok; else bad "--quiet printed: $(cat stdout.txt)"; fi
@@ -303,7 +312,7 @@ fi
 rows=$(grep -vc '^#' good/run/timeseries.csv 2>/dev/null || echo 0)
 if [ "$rows" -ge 201 ] && [ "$rows" -le 202 ]; then ok; else bad "timeseries.csv has $rows lines, expected a header and 200 (or 201) samples"; fi
 # the same run without --quiet reports what it wrote on stdout
-run simulate base.json --out good/run2 --samples 200
+run simulate valid.json --out good/run2 --samples 200
 if [ "$rc" -eq 0 ] && grep -q 'summary.json' stdout.txt; then ok; else bad "non-quiet run: status $rc, stdout: $(cat stdout.txt)"; fi
 
 echo "$checks checks, $fails failed"

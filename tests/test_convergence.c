@@ -85,7 +85,7 @@ int main(void) {
     CHECK(a.data->stats.cycles >= 5);
     CHECK(a.data->stats.converged);
     CHECK(a.data->stats.residual < a.model->set.periodic_tol);
-    CHECK(a.metrics->nwarn == 0);
+    CHECK(a.metrics->warn.n == 0);
   } else {
     test_failures++;
   }
@@ -96,9 +96,7 @@ int main(void) {
     CHECK(a.data->stats.cycles == 3);
     CHECK(!a.data->stats.converged);
     CHECK(a.data->stats.residual >= a.model->set.periodic_tol);
-    int warned = 0;
-    for (int i = 0; i < a.metrics->nwarn; ++i) warned |= strstr(a.metrics->warn[i], "no periodic steady state") != NULL;
-    CHECK(warned);
+    CHECK(mo_warnings_count(&a.metrics->warn, MO_CHECK_NOT_PERIODIC) == 1);
   } else {
     test_failures++;
   }

@@ -45,9 +45,7 @@ static int run_bore(mo_run *r, const char *sample_dv, const char *fine, const ch
 }
 
 static int warns_about_analysis(const mo_metrics *mt) {
-  for (int i = 0; i < mt->nwarn; ++i)
-    if (strstr(mt->warn[i], "analysis_tol")) return 1;
-  return 0;
+  return mo_warnings_count(&mt->warn, MO_CHECK_ANALYSIS_ERROR) > 0;
 }
 
 int main(void) {

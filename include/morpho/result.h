@@ -67,8 +67,17 @@ MO_API int mo_result_cycles(const mo_result *result);
 /** Number of warnings (no convergence, extrapolated curves, ...). */
 MO_API int mo_result_warning_count(const mo_result *result);
 
-/** Warning i, one line (NULL if out of range). */
+/** Warning i, one line naming the element and the value (NULL if out of range). */
 MO_API const char *mo_result_warning(const mo_result *result, int i);
+
+/** The code of warning i, e.g. "flow-regime" (README, "Warnings"; NULL if out of range). */
+MO_API const char *mo_result_warning_code(const mo_result *result, int i);
+
+/** The id of the element warning i is about ("" for the scene; NULL if out of range). */
+MO_API const char *mo_result_warning_element(const mo_result *result, int i);
+
+/** The hint at the likely fix of warning i (NULL if out of range). */
+MO_API const char *mo_result_warning_hint(const mo_result *result, int i);
 
 /* ---- series ---------------------------------------------------------------------- */
 

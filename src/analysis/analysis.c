@@ -66,24 +66,12 @@ void mo_metrics_free(mo_metrics *mt) {
   free(mt->act);
   free(mt->re_max);
   mo_carpet_metrics_free(&mt->carpet);
-  for (int i = 0; i < mt->nwarn; ++i) free(mt->warn[i]);
-  free(mt->warn);
+  mo_warnings_free(&mt->warn);
   free(mt);
 }
 
-static void warn(mo_metrics *mt, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void warn(mo_metrics *mt, const char *fmt, ...) {
-  char buf[1024];
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(buf, sizeof buf, fmt, ap);
-  va_end(ap);
-  char **nw = realloc(mt->warn, (size_t)(mt->nwarn + 1) * sizeof *nw);
-  if (!nw) return;
-  mt->warn = nw;
-  mt->warn[mt->nwarn] = strdup(buf);
-  if (mt->warn[mt->nwarn]) mt->nwarn++;
-}
+/* A warning of the run (one that cannot be stored is lost: the metrics stand). */
+#define warn(mt, check, element, ...) ((void)mo_warn(&(mt)->warn, MO_CHECK_##check, element, __VA_ARGS__))
 
 /* ---- the passes ------------------------------------------------------------------ */
 
@@ -123,22 +111,40 @@ void mo_metrics_end_live(mo_data *d) {
 
 /* ---- what follows from the passes ------------------------------------------------ */
 
-/* At most this many actuators are named one by one in a warning of one kind. */
-#define MO_WARN_NAMED_MAX 8
-
+/* Samples outside a curve table: any (extrapolated), and far outside (a
+ * likely unit slip, MO_VOLUME_FAR_FACTOR table ranges). */
 static void warn_outside(const mo_model *m, mo_metrics *mt) {
-  int nbad = 0;
+  int nbad = 0, nfar = 0;
   for (int a = 0; a < m->nact; ++a) {
     const mo_act_metrics *am = &mt->act[a];
     if (!am->outside) continue;
-    if (++nbad > MO_WARN_NAMED_MAX) continue;
     const mo_curve *c = m->act[a].curve;
-    warn(mt, "actuator '%s': %d sample%s outside its curve table [%g, %g] ml (farthest %g ml), linearly extrapolated",
+    double beyond = am->outside_v < c->v[0] ? c->v[0] - am->outside_v : am->outside_v - c->v[c->n - 1];
+    if (beyond > MO_VOLUME_FAR_FACTOR * m->act[a].vscale && mo_warn_named(&nfar))
+      warn(mt, VOLUME_FAR, m->act[a].id, "actuator '%s' reaches %g ml, far outside its curve table [%g, %g] ml", m->act[a].id,
+           am->outside_v * 1e6, c->v[0] * 1e6, c->v[c->n - 1] * 1e6);
+    if (!mo_warn_named(&nbad)) continue;
+    warn(mt, CURVE_EXTRAPOLATED, m->act[a].id,
+         "actuator '%s': %d sample%s outside its curve table [%g, %g] ml (farthest %g ml), linearly extrapolated",
          m->act[a].id, am->outside, am->outside == 1 ? "" : "s", c->v[0] * 1e6, c->v[c->n - 1] * 1e6,
          am->outside_v * 1e6);
   }
-  if (nbad > MO_WARN_NAMED_MAX)
-    warn(mt, "%d more actuators have samples outside their curve tables (linearly extrapolated)", nbad - MO_WARN_NAMED_MAX);
+  (void)mo_warn_more(&mt->warn, MO_CHECK_VOLUME_FAR, nfar, "actuators reach volumes far outside their curve tables");
+  (void)mo_warn_more(&mt->warn, MO_CHECK_CURVE_EXTRAPOLATED, nbad,
+                     "actuators have samples outside their curve tables (linearly extrapolated)");
+}
+
+/* Restrictors whose largest Reynolds number is beyond the range of the law they were compiled with. */
+static void warn_regime(const mo_model *m, mo_metrics *mt) {
+  int seen = 0;
+  for (int e = 0; e < m->nedge; ++e) {
+    const mo_edge *ed = &m->edge[e];
+    double lim = mo_law_re_max(ed->law.law);
+    if (!(mt->re_max[e] > lim) || !mo_warn_named(&seen)) continue;
+    warn(mt, FLOW_REGIME, ed->id, "restrictor '%s': Reynolds number %.4g is beyond the %s law's range (Re <= %g)", ed->id,
+         mt->re_max[e], mo_law_name(ed->law.law), lim);
+  }
+  (void)mo_warn_more(&mt->warn, MO_CHECK_FLOW_REGIME, seen, "restrictors are beyond their laws' Reynolds range");
 }
 
 static void array_metrics(const mo_model *m, mo_metrics *mt) {
@@ -170,16 +176,15 @@ static void warn_array(const mo_model *m, mo_metrics *mt) {
   for (int i = 0; i < m->array.n; ++i) {
     const mo_act_metrics *am = &mt->act[m->array.act[i]];
     const char *id = m->act[m->array.act[i]].id;
-    if ((am->n_rise > 1 || am->n_fall > 1) && ++nmulti <= MO_WARN_NAMED_MAX)
-      warn(mt, "array actuator '%s' crosses the middle of its stroke %d times rising and %d times falling in a cycle; the first after its minimum/maximum is used",
+    if ((am->n_rise > 1 || am->n_fall > 1) && mo_warn_named(&nmulti))
+      warn(mt, ARRAY_CROSSINGS, id,
+           "array actuator '%s' crosses the middle of its stroke %d times rising and %d times falling in a cycle; the first after its minimum/maximum is used",
            id, am->n_rise, am->n_fall);
-    if (am->n_rise == 0 && ++nflat <= MO_WARN_NAMED_MAX)
-      warn(mt, "array actuator '%s' has no curvature stroke; its delays are undefined", id);
+    if (am->n_rise == 0 && mo_warn_named(&nflat))
+      warn(mt, ARRAY_FLAT, id, "array actuator '%s' has no curvature stroke; its delays are undefined", id);
   }
-  if (nmulti > MO_WARN_NAMED_MAX)
-    warn(mt, "%d more array actuators cross the middle of their stroke more than once per cycle", nmulti - MO_WARN_NAMED_MAX);
-  if (nflat > MO_WARN_NAMED_MAX)
-    warn(mt, "%d more array actuators have no curvature stroke; their delays are undefined", nflat - MO_WARN_NAMED_MAX);
+  (void)mo_warn_more(&mt->warn, MO_CHECK_ARRAY_CROSSINGS, nmulti, "array actuators cross the middle of their stroke more than once per cycle");
+  (void)mo_warn_more(&mt->warn, MO_CHECK_ARRAY_FLAT, nflat, "array actuators have no curvature stroke; their delays are undefined");
 }
 
 static void mass_balance(const mo_model *m, const mo_data *d, mo_metrics *mt) {
@@ -190,26 +195,27 @@ static void mass_balance(const mo_model *m, const mo_data *d, mo_metrics *mt) {
   double mag = fabs(d->stats.stored) > scale ? fabs(d->stats.stored) : scale;
   mt->mass_balance_error = fabs(d->stats.supplied - d->stats.stored) / mag;
   if (mt->mass_balance_error > 1e-3)
-    warn(mt, "mass balance: supplied %g and stored %g differ by %.3g of the volume scale", d->stats.supplied,
+    warn(mt, MASS_BALANCE, "", "mass balance: supplied %g and stored %g differ by %.3g of the volume scale", d->stats.supplied,
          d->stats.stored, mt->mass_balance_error);
 }
 
 static void warn_run(const mo_model *m, const mo_data *d, mo_metrics *mt) {
   if (mt->has_cilium && mt->area_error > m->set.analysis_tol)
-    warn(mt, "analysis: estimated error of the swept area %.2g (relative, from the tip path at half its sampling), above analysis_tol %.2g; refine with a smaller simulate.sample_dv",
+    warn(mt, ANALYSIS_ERROR, "", "analysis: estimated error of the swept area %.2g (relative, from the tip path at half its sampling), above analysis_tol %.2g; refine with a smaller simulate.sample_dv",
          mt->area_error, m->set.analysis_tol);
   if (!d->stats.converged)
-    warn(mt, "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle",
+    warn(mt, NOT_PERIODIC, "", "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle",
          d->stats.cycles, d->stats.cycles == 1 ? "" : "s", d->stats.residual, m->set.periodic_tol);
-  if (d->trace.overflow) warn(mt, "trace full: %d samples were not recorded", d->trace.overflow);
+  if (d->trace.overflow) warn(mt, TRACE_FULL, "", "trace full: %d samples were not recorded", d->trace.overflow);
   if (d->stats.unstable_steps > 0)
-    warn(mt, "%ld of %ld explicit steps exceeded the linear stability limit (worst h|lambda| %.3g times the limit, at t = %.6g s): the result may be dominated by a numerical oscillation; use a smaller step or an implicit method",
+    warn(mt, UNSTABLE_STEPS, "", "%ld of %ld explicit steps exceeded the linear stability limit (worst h|lambda| %.3g times the limit, at t = %.6g s): the result may be dominated by a numerical oscillation; use a smaller step or an implicit method",
          d->stats.unstable_steps, d->stats.steps, d->stats.worst_stability, fmod(d->stats.worst_stability_t, m->period));
-  if (d->ncross >= d->cross_cap) warn(mt, "too many branch-boundary crossings in one cycle; some dynamic snaps were not recorded");
-  for (int i = 0; i < m->nwarn; ++i) warn(mt, "%s", m->warn[i]);
+  if (d->ncross >= d->cross_cap) warn(mt, SNAPS_CAPPED, "", "too many branch-boundary crossings in one cycle; some dynamic snaps were not recorded");
 }
 
 static void finish(const mo_model *m, const mo_data *d, mo_metrics *mt) {
+  (void)mo_warnings_append(&mt->warn, &m->warn);
+  warn_regime(m, mt);
   warn_outside(m, mt);
   if (m->array.n > 0) {
     array_metrics(m, mt);
@@ -267,7 +273,7 @@ static int refine_once(mo_analyzer *an, const mo_model *m, mo_data *d, mo_metric
     mo_metrics_free(prev);
     return st;
   }
-  warn(prev, "analysis: the refined sampling (sample_dv %.3g) failed (%s); the metrics are from sample_dv %.3g",
+  warn(prev, ANALYSIS_REFINE, "", "analysis: the refined sampling (sample_dv %.3g) failed (%s); the metrics are from sample_dv %.3g",
        m->set.sample_dv / (level * MO_ANALYSIS_REFINE_FACTOR), ferr.msg, m->set.sample_dv / level);
   *keep = prev;
   *failed = 1;

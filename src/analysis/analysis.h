@@ -17,8 +17,11 @@
  *    (-T/2, T/2] and averaged along the array; wave speed = spacing / delay;
  *    phase shift = 2 pi delay / T; the tips' vertical drop for the kymograph;
  *  - each restrictor's largest Reynolds number over the cycle;
- *  - warnings (no periodic convergence, extrapolation, ambiguous crossings,
- *    mass-balance mismatch, the model's own).
+ *  - warnings (engine/check.h): the model's own, then the run's checks: a
+ *    restrictor beyond its law's Reynolds range (flow-regime), volumes far
+ *    outside a curve table (volume-far) or outside it at all
+ *    (curve-extrapolated), no periodic convergence, ambiguous crossings,
+ *    a mass-balance mismatch, the analysis's limits.
  */
 #ifndef MORPHO_ANALYSIS_H
 #define MORPHO_ANALYSIS_H
@@ -67,8 +70,7 @@ typedef struct mo_metrics {
   long nsamples;                /**< samples of the recorded cycle */
   int has_carpet;
   mo_carpet_metrics carpet;     /**< the carpet's wave and phase map (analysis/carpet.h) */
-  int nwarn;
-  char **warn;                  /**< warnings, one line each */
+  mo_warnings warn;             /**< warnings (engine/check.h): the model's and the run's */
 } mo_metrics;
 
 /** Compute the metrics of the run in d (after mo_simulate). */

@@ -12,6 +12,27 @@
 /* Most worker threads a search may use. */
 #define MAX_THREADS 64
 
+/* What the user must know about the best design, whatever --quiet says:
+ * no periodic state, its warnings, and each variable that ends on a bound. */
+static void warn_best(const mo_problem *P, const mo_opt_result *R, const mo_hooks *hooks) {
+  if (R->best < 0) return;
+  const mo_task_result *B = &R->task[R->best];
+  if (B->best.invalid)
+    mo_log(hooks, MO_LOG_WARNING, "no converged design found: the best is a transient (%s)", B->best.msg);
+  else if (B->best.ok && !B->best.converged)
+    mo_log(hooks, MO_LOG_WARNING, "the best design has no periodic state (allowed by simulate.allow_unconverged)");
+  if (B->best.nwarn > 0)
+    mo_log(hooks, MO_LOG_WARNING, "the best design's run has %d warning%s (%s): see optimum.json best.summary.warnings",
+           B->best.nwarn, B->best.nwarn == 1 ? "" : "s", B->best.warn_codes);
+  for (int k = 0; k < P->design.ncont; ++k) {
+    int b = mo_var_on_bound(P, k, B->x_best[k]);
+    const mo_var *v = &P->design.var[P->design.cont[k]];
+    if (b)
+      mo_log(hooks, MO_LOG_WARNING, "variable %s ends on its %s bound (%g, limit %g): the optimum may lie beyond it", v->name,
+             b < 0 ? "lower" : "upper", B->x_best[k], b < 0 ? v->lo : v->hi);
+  }
+}
+
 static void print_result(const mo_problem *P, const mo_opt_result *R, const char *dir) {
   if (R->best >= 0) {
     const mo_task_result *B = &R->task[R->best];
@@ -76,6 +97,7 @@ int mo_cmd_optimize(int argc, char **argv) {
   mo_args_out_dir(out, mo_problem_name(P), dir, sizeof dir);
   st = mo_opt_write_files(P, R, dir, 1, &o.hooks, &err);
   if (st != MO_OK) fprintf(stderr, "morpho optimize: %s\n", err.msg);
+  if (st == MO_OK) warn_best(P, R, &o.hooks);
   if (st == MO_OK && !quiet) print_result(P, R, dir);
   rc = st != MO_OK ? 1 : (R->interrupted ? 130 : 0);
   mo_opt_result_free(R);

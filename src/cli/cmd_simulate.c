@@ -1,6 +1,7 @@
 /* cli/cmd_simulate.c: `morpho simulate` (see cli/cli.h). */
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "cli/args.h"
 #include "cli/cli.h"
@@ -9,6 +10,7 @@
 #include "base/hooks.h"
 #include "cli/console.h"
 #include "engine/steppers/method.h"
+#include "load/spec.h"
 #include "run/run.h"
 
 static void print_summary(const mo_run *r, const char *dir) {
@@ -24,10 +26,29 @@ static void print_summary(const mo_run *r, const char *dir) {
   printf("  wrote %s/summary.json, %s/timeseries.csv\n", dir, dir);
 }
 
+/* Exit status of a finished run (its outputs are written): 1 without a
+ * periodic state unless allowed (README, "Warnings"), 1 with any warning
+ * under strict, else 0. */
+static int verdict(const mo_run *r, int nwarn, int strict, int allow_unconverged) {
+  const mo_stats *s = &r->data->stats;
+  if (!s->converged && !allow_unconverged) {
+    fprintf(stderr,
+            "error: %s: no periodic steady state after %d cycle%s (residual %.3g); its metrics are from a transient (outputs written; "
+            "--allow-unconverged or \"simulate\": {\"allow_unconverged\": true} accepts them)\n",
+            r->model->file, s->cycles, s->cycles == 1 ? "" : "s", s->residual);
+    return 1;
+  }
+  if (strict && nwarn > 0) {
+    fprintf(stderr, "error: %s: %d warning%s under strict (outputs written)\n", r->model->file, nwarn, nwarn == 1 ? "" : "s");
+    return 1;
+  }
+  return 0;
+}
+
 int mo_cmd_simulate(int argc, char **argv) {
   mo_run_opts o = mo_run_opts_default();
   const char *scene = NULL, *out = NULL;
-  int quiet = 0;
+  int quiet = 0, strict = 0, allow_unconverged = 0;
   const mo_opt opts[] = {
       {"--out", MO_OPT_STRING, &out, "DIR", "output folder (default results/<scene name>/)", 0, 0, NULL, NULL},
       {"--samples", MO_OPT_INT, &o.samples, "N", "timeseries points over one period (default 2000)", 2, 10000000, NULL, NULL},
@@ -37,6 +58,11 @@ int mo_cmd_simulate(int argc, char **argv) {
       {"--method", MO_OPT_CHOICE, &o.method, "NAME", "integration method (default cvode-bdf)", 0, 0, mo_method_name_list(), NULL},
       {"--step", MO_OPT_POSITIVE, &o.fixed_step, "H", "step of the fixed-step methods, s", 0, 0, NULL, NULL},
       {"--quiet", MO_OPT_FLAG, &quiet, NULL, "print nothing but warnings and errors", 0, 0, NULL, NULL},
+      {"--strict", MO_OPT_FLAG, &strict, NULL, "fail (exit 1) on any warning, as \"simulate\": {\"strict\": true}", 0, 0, NULL,
+       NULL},
+      {"--allow-unconverged", MO_OPT_FLAG, &allow_unconverged, NULL,
+       "accept a run without a periodic state (a warning, not exit 1), as \"simulate\": {\"allow_unconverged\": true}", 0, 0,
+       NULL, NULL},
   };
   const mo_command cmd = {"simulate", "SCENE.json", 1, &scene,
                           "Simulate a scene to its periodic steady state and write summary.json and\n"
@@ -46,6 +72,14 @@ int mo_cmd_simulate(int argc, char **argv) {
   if (rc >= 0) return rc;
   mo_error err;
   int st;
+  if (o.rtol > 0.0 && (o.rtol >= MO_RTOL_MAX || o.rtol < MO_RTOL_MIN)) {
+    int at = 0; /* the last --rtol given is the one in force */
+    for (int i = 0; i < argc; ++i)
+      if (!strncmp(argv[i], "--rtol", 6)) at = i + cmd.offset;
+    fprintf(stderr, "morpho simulate: argv[%d]: --rtol: %g cannot give an answer, expected %g <= rtol < %g\n", at, o.rtol,
+            MO_RTOL_MIN, MO_RTOL_MAX);
+    return 2;
+  }
   mo_console con;
   mo_hooks hooks = mo_console_start(&con, quiet);
   mo_run r;
@@ -60,14 +94,16 @@ int mo_cmd_simulate(int argc, char **argv) {
     st = mo_run_write(&r, dir, &err);
   }
   if (st != MO_OK) {
+    if (r.model) mo_console_warnings(&hooks, &r.model->warn); /* a unit slip may be why it failed */
     fprintf(stderr, "%s\n", err.msg);
     mo_run_free(&r);
     return mo_cli_exit_code(st);
   }
-  for (int i = 0; i < r.metrics->nwarn; ++i) mo_log(&hooks, MO_LOG_WARNING, "%s", r.metrics->warn[i]);
+  int nwarn = mo_console_warnings(&hooks, &r.metrics->warn);
   if (r.metrics->has_carpet && mo_plot_available() && mo_phase_map_plot(r.model, dir, &hooks, &err) != MO_OK)
     mo_log(&hooks, MO_LOG_WARNING, "phase map not drawn: %s", err.msg);
   if (!quiet) print_summary(&r, dir);
+  rc = verdict(&r, nwarn, strict || r.model->set.strict, allow_unconverged || r.model->set.allow_unconverged);
   mo_run_free(&r);
-  return 0;
+  return rc;
 }

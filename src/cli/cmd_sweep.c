@@ -1,6 +1,7 @@
 /* cli/cmd_sweep.c: `morpho sweep` (see cli/cli.h). */
 #include <stdio.h>
 
+#include "base/hooks.h"
 #include "cli/args.h"
 #include "cli/cli.h"
 #include "cli/console.h"
@@ -49,6 +50,13 @@ int mo_cmd_sweep(int argc, char **argv) {
     mo_problem_free(P);
     return 1;
   }
+  int nconv = 0, nwarned = 0;
+  for (int k = 0; k < R->npoint; ++k) {
+    nconv += R->pt[k].ran && R->pt[k].eval.ok && !R->pt[k].eval.converged;
+    nwarned += R->pt[k].ran && R->pt[k].eval.nwarn > 0;
+  }
+  if (nconv) mo_log(&o.hooks, MO_LOG_WARNING, "%d of %d points have no periodic steady state (sweep.csv column converged)", nconv, R->npoint);
+  if (nwarned) mo_log(&o.hooks, MO_LOG_WARNING, "%d of %d points have warnings (sweep.csv columns warnings, warning_codes)", nwarned, R->npoint);
   if (!quiet) {
     int ok = 0;
     for (int k = 0; k < R->npoint; ++k) ok += R->pt[k].ran && R->pt[k].eval.ok;

@@ -1,5 +1,7 @@
 /* cli/console.c: log, progress and signals for the tool (see cli/console.h). */
 #include "cli/console.h"
+#include "base/hooks.h"
+#include "engine/check.h"
 
 #include <errno.h>
 #include <math.h>
@@ -90,4 +92,13 @@ mo_hooks mo_console_start(mo_console *c, int quiet) {
   h.interrupt = mo_cli_interrupt();
   h.progress_interval_s = c->tty ? PROGRESS_TTY_S : PROGRESS_PLAIN_S;
   return h;
+}
+
+int mo_console_warnings(const mo_hooks *hooks, const mo_warnings *L) {
+  for (int i = 0; i < L->n; ++i) {
+    char line[2048];
+    mo_warning_line(&L->w[i], line, sizeof line);
+    mo_log(hooks, MO_LOG_WARNING, "%s", line);
+  }
+  return L->n;
 }

@@ -30,6 +30,11 @@ void mo_console_end_line(mo_console *c);
 /** The tool's interrupt flag, with SIGINT and SIGTERM handlers installed. */
 mo_interrupt *mo_cli_interrupt(void);
 
+struct mo_warnings;
+
+/** Log each warning (engine/check.h) as "warning: message [code]; hint: ..."; returns their number. */
+int mo_console_warnings(const mo_hooks *hooks, const struct mo_warnings *L);
+
 /** Exit status of a library status: 0, 2 bad input, 130 interrupted, else 1. */
 int mo_cli_exit_code(int status);
 

@@ -80,7 +80,7 @@ typedef struct worker {
   int stop_status;     /* MO_EINTERRUPTED / internal error seen in a callback */
 } worker;
 
-static double violation(const mo_problem *P, const mo_eval *e) { return mo_constraint_violation(&P->obj, e->c); }
+static double violation(const mo_problem *P, const mo_eval *e) { return mo_eval_violation(P, e); }
 
 /* Is a better than b: feasible beats infeasible, then lower f (lower violation if both infeasible). */
 static int better(double fa, double va, double fb, double vb) {
@@ -554,6 +554,7 @@ static json_t *best_json(const mo_problem *P, const mo_opt_result *R) {
   json_object_set_new(b, "combination", json_integer(B->comb));
   json_object_set_new(b, "start", json_integer(B->start));
   json_object_set_new(b, "design", design_json(P, B->comb, B->x_best));
+  json_object_set_new(b, "on_bounds", mo_bounds_json(P, B->x_best));
   json_object_set_new(b, "evaluation", mo_eval_json(P, &B->best));
   mo_evaluator *E = NULL;
   mo_eval e;
@@ -590,6 +591,9 @@ static json_t *local_optima_json(const mo_problem *P, const mo_opt_result *R, in
     json_object_set_new(j, "objective", mo_json_num(T->f_best));
     json_object_set_new(j, "objective_display", mo_json_num(mo_objective_display(&P->obj, T->f_best)));
     json_object_set_new(j, "feasible", json_boolean(T->viol_best <= MO_FEASIBILITY_TOL));
+    json_object_set_new(j, "converged", json_boolean(T->best.ok && T->best.converged));
+    json_object_set_new(j, "warning_count", json_integer(T->best.nwarn));
+    json_object_set_new(j, "on_bounds", mo_bounds_json(P, T->x_best));
     json_object_set_new(j, "evaluations", json_integer(T->evals));
     json_object_set_new(j, "failures", json_integer(T->failures));
     json_object_set_new(j, "nlopt_result", json_string(nlopt_code_name(T->nlopt_code)));

@@ -445,7 +445,19 @@ static int adopt_model(mo_evaluator *E, mo_spec *spec, mo_model *model) {
   return MO_OK;
 }
 
-/* Objective and constraints of a successful run. */
+/* How far an invalid evaluation is from convergence: log10(residual / tol), at least 0. */
+static double unconverged_excess(const mo_eval *e, double tol) {
+  double r = e->residual / tol;
+  return isfinite(r) && r > 1.0 ? log10(r) : isfinite(r) ? 0.0 : 1.0 / MO_FEASIBILITY_TOL;
+}
+
+double mo_eval_violation(const mo_problem *P, const mo_eval *e) {
+  double v = mo_constraint_violation(&P->obj, e->c);
+  return e->invalid ? fmax(v, MO_UNCONVERGED_VIOLATION + e->excess) : v;
+}
+
+/* Objective and constraints of a successful run; a run without its
+ * periodic state made infeasible (MO_UNCONVERGED_*) unless allowed. */
 static void score(mo_evaluator *E, mo_eval *out) {
   const mo_problem *P = E->P;
   double f = mo_objective_value(&P->obj, E->model, E->data, E->metrics);
@@ -456,6 +468,25 @@ static void score(mo_evaluator *E, mo_eval *out) {
   }
   out->f = f;
   mo_constraint_values(&P->obj, E->model, E->data, E->metrics, out->c);
+  if (out->converged || E->model->set.allow_unconverged) return;
+  double x = unconverged_excess(out, E->model->set.periodic_tol);
+  out->invalid = 1;
+  out->excess = x;
+  out->f = MO_UNCONVERGED_F + x;
+  for (int k = 0; k < P->obj.ncons; ++k) out->c[k] = fmax(out->c[k], MO_UNCONVERGED_VIOLATION + x);
+  snprintf(out->msg, sizeof out->msg, "no periodic steady state after %d cycles (residual %.3g, periodic_tol %.3g): infeasible",
+           out->cycles, out->residual, E->model->set.periodic_tol);
+}
+
+/* The run's warning count and distinct codes. */
+static void note_warnings(const mo_metrics *mt, mo_eval *out) {
+  out->nwarn = mt->warn.n;
+  out->warn_codes[0] = '\0';
+  for (int k = 0; k < MO_CHECK_COUNT; ++k) {
+    if (!mo_warnings_count(&mt->warn, k)) continue;
+    size_t len = strlen(out->warn_codes);
+    snprintf(out->warn_codes + len, sizeof out->warn_codes - len, "%s%s", len ? ";" : "", mo_check_code(k));
+  }
 }
 
 int mo_evaluate(mo_evaluator *E, int comb, const double *x, mo_eval *out) {
@@ -483,9 +514,34 @@ int mo_evaluate(mo_evaluator *E, int comb, const double *x, mo_eval *out) {
   }
   out->ok = 1;
   out->cycles = E->data->stats.cycles;
+  out->converged = E->data->stats.converged;
+  out->residual = E->data->stats.residual;
+  note_warnings(E->metrics, out);
   for (int k = 0; k < MO_METRIC_COUNT; ++k) out->metric[k] = mo_metric_get(k, model, E->data, E->metrics);
   if (!P->is_sweep) score(E, out);
   return MO_OK;
+}
+
+int mo_var_on_bound(const mo_problem *P, int k, double x) {
+  const mo_var *v = &P->design.var[P->design.cont[k]];
+  double u = mo_var_scale(v, x);
+  return u <= MO_BOUND_TOL ? -1 : u >= 1.0 - MO_BOUND_TOL ? 1 : 0;
+}
+
+json_t *mo_bounds_json(const mo_problem *P, const double *x) {
+  json_t *a = json_array();
+  for (int k = 0; a && k < P->design.ncont; ++k) {
+    int b = mo_var_on_bound(P, k, x[k]);
+    if (!b) continue;
+    const mo_var *v = &P->design.var[P->design.cont[k]];
+    json_t *o = json_object();
+    json_object_set_new(o, "variable", json_string(v->name));
+    json_object_set_new(o, "bound", json_string(b < 0 ? "min" : "max"));
+    json_object_set_new(o, "limit", mo_json_num(b < 0 ? v->lo : v->hi));
+    json_object_set_new(o, "value", mo_json_num(x[k]));
+    json_array_append_new(a, o);
+  }
+  return a;
 }
 
 json_t *mo_eval_json(const mo_problem *P, const mo_eval *e) {
@@ -498,6 +554,13 @@ json_t *mo_eval_json(const mo_problem *P, const mo_eval *e) {
     json_object_set_new(o, mo_metric_name(k), mo_json_num(e->metric[k]));
   }
   json_object_set_new(o, "cycles", json_integer(e->cycles));
+  if (e->ok) {
+    json_object_set_new(o, "converged", json_boolean(e->converged));
+    json_object_set_new(o, "periodic_residual", mo_json_num(e->residual));
+    if (e->invalid) json_object_set_new(o, "infeasible", json_string("no periodic steady state"));
+    json_object_set_new(o, "warning_count", json_integer(e->nwarn));
+    json_object_set_new(o, "warning_codes", json_string(e->warn_codes));
+  }
   if (P->obj.ncons) {
     json_t *c = json_array();
     for (int k = 0; k < P->obj.ncons; ++k) {
@@ -510,6 +573,6 @@ json_t *mo_eval_json(const mo_problem *P, const mo_eval *e) {
     }
     json_object_set_new(o, "constraints", c);
   }
-  if (!e->ok) json_object_set_new(o, "failure", json_string(e->msg));
+  if (!e->ok || e->invalid) json_object_set_new(o, "failure", json_string(e->msg));
   return o;
 }

@@ -31,6 +31,17 @@
 /** Objective value of a failed simulation (finite, far above any real f). */
 #define MO_PENALTY 1e3
 
+/* An evaluation without a periodic state (and without
+ * "simulate.allow_unconverged") is no valid design: it is infeasible with
+ * the violation MO_UNCONVERGED_VIOLATION + log10(residual / periodic_tol)
+ * (at least 1, far above MO_FEASIBILITY_TOL) and its objective is
+ * MO_UNCONVERGED_F + the same logarithm: above any converged design's f
+ * (objectives are scaled to order 1, design/objective.h) and below a failed
+ * run's MO_PENALTY, so that the search is steered from failures toward
+ * convergence and never prefers a transient. */
+#define MO_UNCONVERGED_F 10.0
+#define MO_UNCONVERGED_VIOLATION 1.0
+
 /** Most metrics a sweep writes as columns. */
 #define MO_MAX_SWEEP_METRICS 16
 
@@ -73,6 +84,12 @@ typedef struct mo_eval {
   double c[MO_MAX_CONS];          /**< constraint values (<= 0 feasible) */
   double metric[MO_METRIC_COUNT]; /**< every metric (indexed ones: element 0); NaN if undefined */
   int cycles;                     /**< cycles simulated (0 if it failed) */
+  int converged;                  /**< the run reached its periodic state */
+  double residual;                /**< its periodic residual */
+  int invalid;                    /**< not converged and not allowed to be: infeasible (MO_UNCONVERGED_*) */
+  double excess;                  /**< then log10(residual / periodic_tol), at least 0 */
+  int nwarn;                      /**< warnings of the run (engine/check.h) */
+  char warn_codes[256];           /**< their distinct codes, ";"-separated */
   char msg[MO_ERROR_MAX];         /**< failure message */
 } mo_eval;
 
@@ -101,6 +118,20 @@ void mo_evaluator_free(mo_evaluator *E);
  * successful evaluation.
  */
 int mo_evaluate(mo_evaluator *E, int comb, const double *x, mo_eval *out);
+
+/** The largest constraint value of an evaluation, MO_UNCONVERGED_VIOLATION and more if invalid. */
+double mo_eval_violation(const mo_problem *P, const mo_eval *e);
+
+/* A continuous variable within MO_BOUND_TOL of a bound in the scaled box
+ * [0, 1] ends on it: the default xtol_rel is 1e-4, so an optimum pressed
+ * against a bound stops within a few xtol of it; 1e-3 leaves a margin. */
+#define MO_BOUND_TOL 1e-3
+
+/** Whether continuous variable k (0..ncont-1) at physical value x ends on a bound: -1 lower, +1 upper, 0 neither. */
+int mo_var_on_bound(const mo_problem *P, int k, double x);
+
+/** The continuous variables of x that end on a bound, as [{variable, bound, value}] (a new reference). */
+json_t *mo_bounds_json(const mo_problem *P, const double *x);
 
 /** The scene tree of a design (a new reference), e.g. for best-scene.json. */
 json_t *mo_problem_scene_of(const mo_problem *P, int comb, const double *x);

@@ -177,7 +177,7 @@ static void sweep_csv(const mo_problem *P, const mo_sweep_result *R, mo_strbuf *
   if (D->nvar > 1) mo_sb_printf(b, ",%s", D->var[1].name);
   for (int m = 0; m < P->nmetrics; ++m) mo_sb_printf(b, ",%s", P->metric_name[m]);
   if (has_ref) mo_sb_printf(b, ",%s_percent", P->ref_metric);
-  mo_sb_printf(b, ",cycles,ok,message\n");
+  mo_sb_printf(b, ",cycles,ok,converged,warnings,warning_codes,message\n");
   int ref_col = -1;
   for (int m = 0; m < P->nmetrics; ++m)
     if (!strcmp(P->metric_name[m], P->ref_metric)) ref_col = m;
@@ -200,7 +200,8 @@ static void sweep_csv(const mo_problem *P, const mo_sweep_result *R, mo_strbuf *
     snprintf(msg, sizeof msg, "%s", p->ran ? (p->eval.ok ? "" : p->eval.msg) : "not run");
     for (char *q = msg; *q; ++q)
       if (*q == ',' || *q == '"' || *q == '\n') *q = ';';
-    mo_sb_printf(b, ",%d,%d,%s\n", p->eval.cycles, p->ran && p->eval.ok, msg);
+    mo_sb_printf(b, ",%d,%d,%d,%d,%s,%s\n", p->eval.cycles, p->ran && p->eval.ok, p->ran && p->eval.converged, p->eval.nwarn,
+                 p->eval.warn_codes, msg);
   }
 }
 

@@ -44,22 +44,6 @@ static void uf_union(int *parent, int a, int b) {
   if (a != b) parent[b < a ? a : b] = b < a ? b : a;
 }
 
-static int add_warning(mo_model *m, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static int add_warning(mo_model *m, const char *fmt, ...) {
-  char buf[1024];
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(buf, sizeof buf, fmt, ap);
-  va_end(ap);
-  char **nw = realloc(m->warn, (size_t)(m->nwarn + 1) * sizeof *nw);
-  if (!nw) return MO_ENOMEM;
-  m->warn = nw;
-  m->warn[m->nwarn] = strdup(buf);
-  if (!m->warn[m->nwarn]) return MO_ENOMEM;
-  m->nwarn++;
-  return MO_OK;
-}
-
 void mo_model_free(mo_model *m) {
   if (!m) return;
   free(m->name);
@@ -92,8 +76,7 @@ void mo_model_free(mo_model *m) {
   free(m->path_dyn);
   free(m->carpet.base);
   free(m->carpet.tip);
-  for (int i = 0; i < m->nwarn; ++i) free(m->warn[i]);
-  free(m->warn);
+  mo_warnings_free(&m->warn);
   free(m);
 }
 
@@ -356,6 +339,8 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   st->fixed_step = ss->fixed_step > 0.0 ? ss->fixed_step : m->period / 20000.0;
   st->max_steps = ss->max_steps;
   st->model_level = level;
+  st->strict = ss->strict;
+  st->allow_unconverged = ss->allow_unconverged;
   int bw = 0;
   for (int e = 0; e < m->nedge; ++e) {
     const mo_edge *ed = &m->edge[e];
@@ -544,9 +529,10 @@ static int compile_edges(compile_ctx *c) {
     mo_end ea = {act_a >= 0 ? m->act[act_a].dyn : -1, act_a >= 0 ? m->act[act_a].src : na};
     mo_end eb = {act_b >= 0 ? m->act[act_b].dyn : -1, act_b >= 0 ? m->act[act_b].src : nb};
     if (ea.dyn < 0 && eb.dyn < 0) {
-      if (add_warning(m, ea.src == eb.src ? "restrictor '%s' joins two nodes of one rigid group: it carries no flow"
-                                          : "restrictor '%s' joins two pressure-controlled nodes: its flow does not affect the motion",
-                      R->id) != MO_OK)
+      if (mo_warn(&m->warn, MO_CHECK_RESTRICTOR_INERT, R->id,
+                  ea.src == eb.src ? "restrictor '%s' joins two nodes of one rigid group: it carries no flow"
+                                   : "restrictor '%s' joins two pressure-controlled nodes: its flow does not affect the motion",
+                  R->id) != MO_OK)
         return mo_fail(c->err, MO_ENOMEM, "out of memory");
       continue;
     }
@@ -642,6 +628,7 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
   if (st == MO_OK) st = mo_model_compile_record(s, c.m, err);
   if (st == MO_OK) st = mo_model_compile_paths(c.m, err);
   if (st == MO_OK) mo_model_compile_keep(s, c.m);
+  if (st == MO_OK) st = mo_check_model(s, c.node_res, c.m, err);
   compile_ctx_free(&c);
   if (st != MO_OK) {
     mo_model_free(c.m);

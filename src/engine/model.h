@@ -16,6 +16,7 @@
 #ifndef MORPHO_MODEL_H
 #define MORPHO_MODEL_H
 
+#include "engine/check.h"
 #include "physics/curve.h"
 #include "physics/restrictor.h"
 #include "load/spec.h"
@@ -131,6 +132,8 @@ typedef struct mo_settings {
   int keep;              /**< mo_keep: the recorded cycle kept whole, or streamed */
   int periodic;          /**< mo_periodic: cycle, shoot or auto (engine/periodic.h) */
   int shoot_settled;     /**< shooting starts from the settled state (else the trajectory) */
+  int strict;            /**< "strict": the command line fails on any warning */
+  int allow_unconverged; /**< "allow_unconverged": an unconverged run is a warning, not a failure */
   double stream_dv;      /**< streamed analysis: an actuator's sample is skipped when its
                               volume moved less than this fraction of its curve's range
                               since its last analysed sample (the periodic tolerance) */
@@ -171,8 +174,7 @@ typedef struct mo_model {
   int *path_dyn;               /**< their ODE indices: the cycle is sampled by their state change */
   double unpressurised_volume; /**< default inner gas volume at dv = 0 (level 3), m^3 */
   double auto_tol;             /**< tolerance of "model": "auto" */
-  int nwarn;                   /**< compile-time warnings */
-  char **warn;
+  mo_warnings warn;            /**< compile-time warnings (engine/check.h) */
 } mo_model;
 
 /**

@@ -902,7 +902,8 @@ static int parse_simulate(ctx *c, const json_t *root) {
   static const char *const keys[] = {"max_cycles", "periodic_tol", "rtol", "atol", "samples",
                                      "analysis_samples", "analysis_substeps", "analysis_fine", "method", "linear_solver",
                                      "corner_reinit", "corner_stop", "snap_path_points", "fixed_step",
-                                     "max_steps", "model_tol", "max_step", "mass_balance", "record", "analysis", "periodic", "shoot_start", "sample_dv", "analysis_tol", NULL};
+                                     "max_steps", "model_tol", "max_step", "mass_balance", "record", "analysis", "periodic", "shoot_start", "sample_dv", "analysis_tol",
+                                     "strict", "allow_unconverged", NULL};
   mo_spec_simulate *s = &c->spec->sim;
   *s = mo_spec_simulate_default();
   json_t *o;
@@ -913,6 +914,9 @@ static int parse_simulate(ctx *c, const json_t *root) {
   if ((st = get_int(c, o, P, "max_cycles", 1, 100000, &s->max_cycles)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "periodic_tol", POSITIVE, 0, &s->periodic_tol)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "rtol", POSITIVE, 0, &s->rtol)) != MO_OK) return st;
+  if (json_object_get(o, "rtol") && (s->rtol >= MO_RTOL_MAX || s->rtol < MO_RTOL_MIN))
+    return FAIL(c, "simulate.rtol", 0, "is %g, which cannot give an answer, expected %g <= rtol < %g", s->rtol, MO_RTOL_MIN,
+                MO_RTOL_MAX);
   if ((st = get_number(c, o, P, "atol", POSITIVE, 0, &s->atol)) != MO_OK) return st;
   if ((st = get_int(c, o, P, "samples", 2, 10000000, &s->samples)) != MO_OK) return st;
   if ((st = get_int(c, o, P, "analysis_samples", 2, 10000000, &s->analysis_samples)) != MO_OK) return st;
@@ -925,6 +929,8 @@ static int parse_simulate(ctx *c, const json_t *root) {
   if ((st = get_bool(c, o, P, "corner_reinit", &s->corner_reinit)) != MO_OK) return st;
   if ((st = get_bool(c, o, P, "corner_stop", &s->corner_stop)) != MO_OK) return st;
   if ((st = get_bool(c, o, P, "mass_balance", &s->mass_balance)) != MO_OK) return st;
+  if ((st = get_bool(c, o, P, "strict", &s->strict)) != MO_OK) return st;
+  if ((st = get_bool(c, o, P, "allow_unconverged", &s->allow_unconverged)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "fixed_step", POSITIVE, 0, &s->fixed_step)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "model_tol", POSITIVE, 0, &s->auto_tol)) != MO_OK) return st;
   if ((st = get_number(c, o, P, "max_step", POSITIVE, 0, &s->max_step)) != MO_OK) return st;

@@ -187,6 +187,14 @@ typedef struct mo_spec_pattern {
   int src0, nsrc;    /**< its sources (a carpet's row sources): spec src[src0 ..] */
 } mo_spec_pattern;
 
+/* The relative tolerances that can give an answer: from 0.1 on the
+ * integrator's error control allows errors of the size of the motion itself
+ * (rtol 5 reported 140.7 mm^2 for 76.55); below 1e-14, about 50 ulp of a
+ * double, no step can meet it.  Outside [MO_RTOL_MIN, MO_RTOL_MAX) rtol is a
+ * load error. */
+#define MO_RTOL_MIN 1e-14
+#define MO_RTOL_MAX 0.1
+
 /** Simulation settings (the "simulate" block). */
 typedef struct mo_spec_simulate {
   int max_cycles;        /**< cycle limit for the periodic steady state */
@@ -212,6 +220,8 @@ typedef struct mo_spec_simulate {
   int keep;              /**< "analysis": MO_KEEP_AUTO, MO_KEEP_TRACE or MO_KEEP_STREAM */
   int periodic;          /**< "periodic": 0 cycle, 1 shoot, 2 auto (engine/periodic.h) */
   int shoot_settled;     /**< "shoot_start": "settled" (1) or "trajectory" (0, default) */
+  int strict;            /**< "strict": any warning fails the command line (exit 1) */
+  int allow_unconverged; /**< "allow_unconverged": no periodic state is a warning, not a failure */
   mo_spec_record record; /**< "record" */
 } mo_spec_simulate;
 

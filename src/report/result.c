@@ -13,8 +13,7 @@
 void mo_result_free(mo_result *r) {
   if (!r) return;
   free(r->stroke);
-  for (int i = 0; r->warn && i < r->nwarn; ++i) free(r->warn[i]);
-  free(r->warn);
+  mo_warnings_free(&r->warn);
   mo_series_free(&r->series);
   mo_series_free(&r->kymo);
   mo_series_free(&r->phase);
@@ -36,17 +35,6 @@ static int copy_metrics(const mo_model *m, const mo_data *d, const mo_metrics *m
   return MO_OK;
 }
 
-static int copy_warnings(const mo_metrics *mt, mo_result *r) {
-  r->warn = calloc((size_t)(mt->nwarn > 0 ? mt->nwarn : 1), sizeof *r->warn);
-  if (!r->warn) return MO_ENOMEM;
-  for (int i = 0; i < mt->nwarn; ++i) {
-    r->warn[i] = strdup(mt->warn[i]);
-    if (!r->warn[i]) return MO_ENOMEM;
-    r->nwarn++;
-  }
-  return MO_OK;
-}
-
 static int make_summary(const mo_model *m, const mo_data *d, const mo_metrics *mt, const char *note, mo_result *r) {
   json_t *sum = mo_summary_json(m, d, mt);
   if (!sum) return MO_ENOMEM;
@@ -61,7 +49,7 @@ int mo_result_make(const mo_model *m, mo_data *d, const mo_metrics *mt, const ch
   mo_result *r = calloc(1, sizeof *r);
   if (!r) return mo_fail(err, MO_ENOMEM, "out of memory");
   int st = copy_metrics(m, d, mt, r);
-  if (st == MO_OK) st = copy_warnings(mt, r);
+  if (st == MO_OK) st = mo_warnings_append(&r->warn, &mt->warn);
   if (st == MO_OK) st = make_summary(m, d, mt, note, r);
   if (st != MO_OK) {
     mo_result_free(r);
@@ -107,9 +95,21 @@ int mo_result_converged(const mo_result *r) { return r ? r->converged : 0; }
 
 int mo_result_cycles(const mo_result *r) { return r ? r->cycles : 0; }
 
-int mo_result_warning_count(const mo_result *r) { return r ? r->nwarn : 0; }
+int mo_result_warning_count(const mo_result *r) { return r ? r->warn.n : 0; }
 
-const char *mo_result_warning(const mo_result *r, int i) { return r && i >= 0 && i < r->nwarn ? r->warn[i] : NULL; }
+static const mo_warning *warning_at(const mo_result *r, int i) { return r && i >= 0 && i < r->warn.n ? &r->warn.w[i] : NULL; }
+
+const char *mo_result_warning(const mo_result *r, int i) { return warning_at(r, i) ? warning_at(r, i)->msg : NULL; }
+
+const char *mo_result_warning_code(const mo_result *r, int i) {
+  return warning_at(r, i) ? mo_check_code(warning_at(r, i)->check) : NULL;
+}
+
+const char *mo_result_warning_element(const mo_result *r, int i) { return warning_at(r, i) ? warning_at(r, i)->element : NULL; }
+
+const char *mo_result_warning_hint(const mo_result *r, int i) {
+  return warning_at(r, i) ? mo_check_hint(warning_at(r, i)->check) : NULL;
+}
 
 int mo_result_series_columns(const mo_result *r) { return r ? r->series.ncol : 0; }
 

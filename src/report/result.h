@@ -20,8 +20,7 @@ struct mo_result {
   int nstroke;
   double *stroke;                 /**< stroke[i] */
   int converged, cycles;
-  int nwarn;
-  char **warn;
+  mo_warnings warn;               /**< the run's warnings (engine/check.h) */
   mo_series series;               /**< the recorded series */
   mo_series kymo;                 /**< the kymograph of an array (empty without one) */
   mo_series phase;                /**< the phase map of a carpet (empty without one) */

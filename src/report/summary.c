@@ -190,10 +190,21 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
     mo_json_set_str(mb, "unit", m->set.model_level == 3 ? "kg" : "m3");
     json_object_set_new(o, "mass_balance", mb);
   }
-  json_t *w = json_array();
-  for (int i = 0; i < mt->nwarn; ++i) json_array_append_new(w, json_string(mt->warn[i]));
-  json_object_set_new(o, "warnings", w);
+  json_object_set_new(o, "warnings", mo_warnings_json(&mt->warn));
   return o;
+}
+
+json_t *mo_warnings_json(const mo_warnings *L) {
+  json_t *w = json_array();
+  for (int i = 0; w && i < L->n; ++i) {
+    json_t *o = json_object();
+    mo_json_set_str(o, "code", mo_check_code(L->w[i].check));
+    mo_json_set_str(o, "element", L->w[i].element);
+    mo_json_set_str(o, "message", L->w[i].msg);
+    mo_json_set_str(o, "hint", mo_check_hint(L->w[i].check));
+    json_array_append_new(w, o);
+  }
+  return w;
 }
 
 char *mo_json_text(const json_t *v) {

@@ -22,6 +22,9 @@
 /** The summary of a run as a new JSON object (NULL when out of memory). */
 json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *mt);
 
+/** Warnings as a JSON array of {code, element, message, hint} (engine/check.h). */
+json_t *mo_warnings_json(const mo_warnings *L);
+
 /** Write a JSON value to path atomically (2-space indent, sorted as built). */
 int mo_write_json(const char *path, const json_t *v, mo_error *err);
 
