@@ -38,9 +38,14 @@ static void print_result(const mo_problem *P, const mo_opt_result *R, const char
     const mo_task_result *B = &R->task[R->best];
     char lab[512];
     mo_opt_comb_label(P, B->comb, lab, sizeof lab);
-    printf("best %s = %.6g (combination %s, start %d); %ld evaluations, %ld failed, %.1f s on %d thread%s%s\n",
-           mo_objective_label(&P->obj), mo_objective_display(&P->obj, B->f_best), lab, B->start, R->evals, R->failures,
-           R->wall_s, R->threads, R->threads == 1 ? "" : "s", R->interrupted ? " (interrupted)" : "");
+    if (B->best.invalid)
+      printf("no converged design: the least unconverged (residual %.3g) is combination %s, start %d", B->best.residual, lab,
+             B->start);
+    else
+      printf("best %s = %.6g (combination %s, start %d)", mo_objective_label(&P->obj), mo_objective_display(&P->obj, B->f_best),
+             lab, B->start);
+    printf("; %ld evaluations, %ld failed, %.1f s on %d thread%s%s\n", R->evals, R->failures, R->wall_s, R->threads,
+           R->threads == 1 ? "" : "s", R->interrupted ? " (interrupted)" : "");
   } else {
     printf("no design evaluated%s\n", R->interrupted ? " (interrupted)" : "");
   }
