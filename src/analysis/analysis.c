@@ -206,6 +206,12 @@ static void warn_run(const mo_model *m, const mo_data *d, mo_metrics *mt) {
   if (!d->stats.converged)
     warn(mt, NOT_PERIODIC, "", "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle",
          d->stats.cycles, d->stats.cycles == 1 ? "" : "s", d->stats.residual, m->set.periodic_tol);
+  if (m->period_multiple > 1)
+    warn(mt, SUBHARMONIC, "", "the state repeats every %d periods of the drive (%g s), not every period: the metrics are over the true period %g s",
+         m->period_multiple, m->drive_period, m->period);
+  else if (d->stats.subharmonic > 1)
+    warn(mt, SUBHARMONIC, "", "the state repeats every %d periods of the drive (%g s), not every period (k-period residual %.2g): these metrics are of one drive period; simulate over the true period (mo_simulate_scene and morpho simulate do)",
+         d->stats.subharmonic, m->drive_period, d->stats.subharmonic_residual);
   if (d->trace.overflow) warn(mt, TRACE_FULL, "", "trace full: %d samples were not recorded", d->trace.overflow);
   if (d->stats.unstable_steps > 0)
     warn(mt, UNSTABLE_STEPS, "", "%ld of %ld explicit steps exceeded the linear stability limit (worst h|lambda| %.3g times the limit, at t = %.6g s): the result may be dominated by a numerical oscillation; use a smaller step or an implicit method",

@@ -11,6 +11,7 @@
 #include "base/suggest.h"
 #include "design/algorithm.h"
 #include "engine/sim.h"
+#include "engine/trueperiod.h"
 #include "morpho/init.h"
 #include "morpho/scene.h"
 #include "report/summary.h"
@@ -500,8 +501,10 @@ int mo_evaluate(mo_evaluator *E, int comb, const double *x, mo_eval *out) {
   if (st != MO_OK || !model) return st;
   if ((st = adopt_model(E, spec, model)) != MO_OK) return st;
   mo_error err;
-  st = mo_simulate(model, E->data, &err);
+  st = mo_simulate_true_period(E->spec, &E->model, &E->data, &err);
   if (st == MO_EINTERRUPTED) return st;
+  if (!E->data) return MO_ENOMEM;
+  model = E->model;
   if (st == MO_OK) {
     mo_metrics_free(E->metrics);
     E->metrics = NULL;

@@ -107,6 +107,7 @@ void mo_data_free(mo_data *d) {
   free(d->ytmp);
   free(d->v_cycle);
   free(d->b_cycle);
+  free(d->v_hist);
   free(d->y_first);
   free(d->rec_y);
   free(d->rec_branch);
@@ -126,7 +127,7 @@ size_t mo_data_bytes(const mo_data *d) {
   size_t ne = (size_t)(d->nedge > 0 ? d->nedge : 1);
   size_t b = sizeof *d;
   b += nd * sizeof(double) * 8;                         /* y, p_dyn, dp_dyn, v_guess, ydot, ytmp, y_first, rec_y */
-  b += na * (sizeof(double) * 3 + sizeof(int) * 3);     /* v, v_cycle (2), branch, b_cycle, rec_branch */
+  b += na * (sizeof(double) * (3 + MO_SUBHARMONIC_MAX) + sizeof(int) * 3); /* v, v_cycle (2), v_hist, branch, b_cycle, rec_branch */
   b += ns * sizeof(double) * 3 + ne * sizeof(double) * 3;
   b += na * 2 * (sizeof(void *) + sizeof(gsl_interp_accel));
   b += (size_t)d->qcap * sizeof *d->qev + (size_t)d->snap_cap * sizeof *d->snaps;
@@ -217,6 +218,7 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   d->ytmp = calloc(nd, sizeof *d->ytmp);
   d->v_cycle = calloc(2 * (na > 0 ? na : 1), sizeof *d->v_cycle);
   d->b_cycle = calloc(na > 0 ? na : 1, sizeof *d->b_cycle);
+  d->v_hist = calloc((size_t)MO_SUBHARMONIC_MAX * (na > 0 ? na : 1), sizeof *d->v_hist);
   d->y_first = calloc(nd, sizeof *d->y_first);
   d->rec_y = calloc(nd, sizeof *d->rec_y);
   d->rec_branch = calloc(na > 0 ? na : 1, sizeof *d->rec_branch);
@@ -229,7 +231,7 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   d->root_flags = calloc((size_t)(m->nroot > 0 ? m->nroot : 1), sizeof *d->root_flags);
   int bad = !d->y || !d->v || !d->branch || !d->seg_p0 || !d->seg_slope || !d->p_dyn ||
             !d->dp_dyn || !d->p_src || !d->q_edge || !d->ga_edge || !d->gb_edge || !d->v_guess ||
-            !d->ydot || !d->ytmp || !d->v_cycle || !d->b_cycle || !d->y_first || !d->rec_y || !d->rec_branch || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||
+            !d->ydot || !d->ytmp || !d->v_cycle || !d->b_cycle || !d->v_hist || !d->y_first || !d->rec_y || !d->rec_branch || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||
             !d->root_flags;
   for (size_t i = 0; !bad && i < na; ++i) {
     d->acc_p[i] = gsl_interp_accel_alloc();

@@ -19,6 +19,10 @@
 #include "morpho/simulate.h"
 #include "base/error.h"
 
+/* The longest subharmonic cycling looks for, in periods of the drive
+ * (engine/periodic.h); it sizes the ring of cycle-start states. */
+#define MO_SUBHARMONIC_MAX 8
+
 /** Sample flags in the trace. */
 enum {
   MO_SAMPLE_ANALYSIS = 1, /**< on the analysis grid */
@@ -105,6 +109,8 @@ typedef struct mo_stats {
   int periodic_used;     /**< mo_periodic_used (engine/periodic.h) */
   int newton_iters;      /**< Newton iterations of shooting */
   double periodic_distance; /**< cycling: estimated distance to the periodic state (residual x rho / (1 - rho)) */
+  int subharmonic;       /**< k > 1: cycling found the state repeating every k periods, not every one (engine/periodic.h) */
+  double subharmonic_residual; /**< the k-period residual that found it */
 } mo_stats;
 
 /** to += k * from for the solver counters (steps to nl_fails and
@@ -148,6 +154,7 @@ typedef struct mo_data {
   double *ytmp;             /**< state scratch (ndyn) */
   double *v_cycle;          /**< volumes at the cycle's start and end (2 nact) */
   int *b_cycle;             /**< branches at the cycle's start (nact) */
+  double *v_hist;           /**< volumes at the start of the last MO_SUBHARMONIC_MAX cycles (a ring, MO_SUBHARMONIC_MAX x nact) */
   double *y_first;          /**< ODE state at t = 0, for the mass balance (ndyn) */
   gsl_interp_accel **acc_p; /**< PV accelerators per actuator */
   gsl_interp_accel **acc_k; /**< KV accelerators per actuator */

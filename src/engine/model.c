@@ -19,6 +19,7 @@
 #include "engine/model.h"
 #include "engine/record.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -136,8 +137,11 @@ static int compile_waveforms(const mo_spec *s, mo_model *m, mo_error *err) {
                                "period %g s does not divide the scene period %g s (of source '%s'), expected periods that divide the longest one",
                                m->wf[i]->period, T, s->src[longest].id);
   }
+  m->drive_period = T;
+  m->period_multiple = s->sim.period_multiple > 1 ? s->sim.period_multiple : 1;
+  T *= m->period_multiple;
   m->period = T;
-  /* corners of all sources over one scene period, merged */
+  /* corners of all sources over one (multiple) scene period, merged */
   int total = 0;
   for (int i = 0; i < s->nsrc; ++i) total += mo_waveform_corners(m->wf[i], 0.0, T, NULL, 0);
   m->corner = malloc((size_t)(total + 1) * sizeof *m->corner);
@@ -330,14 +334,16 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   st->shoot_settled = ss->shoot_settled;
   st->periodic_tol = ss->periodic_tol;
   st->samples = ss->samples;
-  st->analysis_samples = ss->analysis_samples;
+  /* over k drive periods the analysis keeps its resolution per drive period */
+  int k = m->period_multiple;
+  st->analysis_samples = ss->analysis_samples * k;
   st->analysis_substeps = ss->analysis_substeps;
-  st->analysis_fine = ss->analysis_fine;
+  st->analysis_fine = ss->analysis_fine * k;
   st->sample_dv = ss->sample_dv;
   st->analysis_tol = ss->analysis_tol;
   st->snap_path_points = ss->snap_path_points;
-  st->fixed_step = ss->fixed_step > 0.0 ? ss->fixed_step : m->period / 20000.0;
-  st->max_steps = ss->max_steps;
+  st->fixed_step = ss->fixed_step > 0.0 ? ss->fixed_step : m->drive_period / 20000.0;
+  st->max_steps = ss->max_steps > INT_MAX / k ? INT_MAX : ss->max_steps * k;
   st->model_level = level;
   st->strict = ss->strict;
   st->allow_unconverged = ss->allow_unconverged;

@@ -144,7 +144,9 @@ typedef struct mo_model {
   char *name;                  /**< scene name */
   char *file;                  /**< scene file */
   mo_fluid fluid;              /**< fluid */
-  double period;               /**< scene period (longest source period), s */
+  double period;               /**< period simulated and analysed: period_multiple x drive_period, s */
+  double drive_period;         /**< scene period (longest source period), s */
+  int period_multiple;         /**< k > 1: a subharmonic's true period k T (spec sim.period_multiple) */
   int nsrc;                    /**< sources */
   char **src_id;               /**< their ids */
   mo_waveform **wf;            /**< their waveforms */

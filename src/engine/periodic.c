@@ -78,6 +78,56 @@ static int cycling_converged(mo_data *d, contraction *k, double r, double tol) {
   return d->stats.converged;
 }
 
+/* ---- subharmonics -------------------------------------------------------------- */
+
+/* The ring of cycle-start states (d->v_hist) of one run of cycles. */
+typedef struct subharm {
+  int n;      /* cycle starts stored */
+  int k_seen; /* the k found at the last cycle end (0: none) */
+} subharm;
+
+/* Largest |v_end - v_then| / volume range over the actuators. */
+static double distance_to(const mo_model *m, const double *v_end, const double *v_then) {
+  double res = 0.0;
+  for (int i = 0; i < m->nact; ++i) {
+    double e = fabs(v_end[i] - v_then[i]) / m->act[i].vscale;
+    if (e > res) res = e;
+  }
+  return res;
+}
+
+int mo_subharmonic_order(const mo_model *m, const double *hist, int n, const double *v_end, double residual, double *rk) {
+  size_t na = (size_t)m->nact;
+  double tol = m->set.periodic_tol;
+  *rk = INFINITY;
+  if (!(residual > MO_SUBHARMONIC_GAP * tol)) return 0;
+  for (int j = 2; j <= MO_SUBHARMONIC_MAX && j <= n; ++j) {
+    *rk = distance_to(m, v_end, hist + (size_t)((n - j) % MO_SUBHARMONIC_MAX) * na);
+    if (*rk < tol) return j;
+  }
+  return 0;
+}
+
+/* After a cycle: store its start, and whether the state has repeated every
+ * k periods but not every one at this and the last cycle end (the smallest
+ * such k).  Sets d->stats.subharmonic when found. */
+static int subharmonic_found(mo_cycle *r, subharm *h) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  size_t na = (size_t)m->nact;
+  memcpy(d->v_hist + (size_t)(h->n % MO_SUBHARMONIC_MAX) * na, d->v_cycle, na * sizeof *d->v_cycle);
+  h->n++;
+  double rk;
+  int k = mo_subharmonic_order(m, d->v_hist, h->n, d->v_cycle + na, d->stats.residual, &rk);
+  int found = k && k == h->k_seen;
+  h->k_seen = k;
+  if (found) {
+    d->stats.subharmonic = k;
+    d->stats.subharmonic_residual = rk;
+  }
+  return found;
+}
+
 /* Cycles from the current state (cycle index *c on) until a converged
  * cycle is followed by a converged recorded one; the last allowed cycle is
  * recorded anyway.  converged: the cycle before was converged already.
@@ -85,16 +135,19 @@ static int cycling_converged(mo_data *d, contraction *k, double r, double tol) {
 static int cycle_from(mo_cycle *r, int *c, int converged, contraction *k) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
+  subharm h = {0, 0};
   for (; *c < m->set.max_cycles; ++*c) {
-    r->record = converged || *c == m->set.max_cycles - 1;
+    int last = *c == m->set.max_cycles - 1 || d->stats.subharmonic > 1;
+    r->record = converged || last;
     int st = mo_cycle_run(r, *c);
     r->fresh = 0;
     if (st != MO_OK) return st;
     converged = cycling_converged(d, k, d->stats.residual, m->set.periodic_tol);
-    if (r->record && (converged || *c == m->set.max_cycles - 1)) {
+    if (r->record && (converged || last)) {
       ++*c;
       return MO_OK;
     }
+    if (!converged) subharmonic_found(r, &h);
   }
   return MO_OK;
 }
@@ -579,6 +632,7 @@ static int auto_from(mo_cycle *r, int *c) {
   mo_data *d = r->d;
   int dense = m->ndyn <= MO_SHOOT_DENSE_MAX && d->stepper->ops->sens_seed != NULL;
   contraction k = {INFINITY, 0.0};
+  subharm h = {0, 0};
   double prev_ratio = 0.0;
   for (int j = 0; *c < m->set.max_cycles - 1; ++j) {
     r->record = 0;
@@ -587,6 +641,7 @@ static int auto_from(mo_cycle *r, int *c) {
     if (st != MO_OK) return st;
     double prev = k.prev, res = d->stats.residual, ratio = res / prev;
     if (cycling_converged(d, &k, res, m->set.periodic_tol)) return cycle_from(r, c, 1, &k);
+    if (subharmonic_found(r, &h)) return cycle_from(r, c, 0, &k);
     int stalled = j >= MO_AUTO_PROBE_CYCLES - 1 && res < MO_AUTO_ASYMPTOTIC && ratio > MO_AUTO_STALL &&
                   prev_ratio > MO_AUTO_STALL;
     if (dense && stalled && cycles_needed(prev, res, m->set.periodic_tol) > MO_AUTO_GAIN * shooting_cost(r))

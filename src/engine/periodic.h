@@ -49,6 +49,18 @@
  * the fallback took 8x the cycling's wall time), so it stays an explicit
  * choice.
  *
+ * Subharmonics.  While cycling (cycle and auto) the states at the start
+ * of the last MO_SUBHARMONIC_MAX cycles are kept (engine/data.h).  When
+ * the one-period residual stays above MO_SUBHARMONIC_GAP x periodic_tol but
+ * the state k periods back (2 <= k <= MO_SUBHARMONIC_MAX, the smallest
+ * such k) is within periodic_tol of the current one at two cycle ends in a
+ * row, the state repeats every k periods and not every one: cycling stops
+ * after one more, recorded, cycle with d->stats.subharmonic = k and the run
+ * unconverged at period T.  run/run.h then simulates the scene at the true
+ * period k T (spec sim.period_multiple), where the k-periodic state is a
+ * fixed point, and analyses it over k T.  Shooting looks for T-periodic
+ * states only (a subharmonic's T-periodic orbit, if any, is unstable).
+ *
  * Work is counted in cycle-equivalents: time integrated / T
  * (d->stats.integrated_s), whatever the integration carries.
  */
@@ -83,8 +95,23 @@ typedef enum mo_periodic_used {
 #define MO_AUTO_ASYMPTOTIC 0.1
 /** Auto considers shooting only when the residual shrinks by less than this per cycle. */
 #define MO_AUTO_STALL 0.5
+/** A subharmonic is looked for only while the one-period residual is above this many periodic_tol:
+ * below, cycling is converging to a T-periodic state (its contraction test decides). */
+#define MO_SUBHARMONIC_GAP 100.0
+
 /** Auto shoots only when cycling is predicted to cost this many times more. */
 #define MO_AUTO_GAIN 3.0
+
+/**
+ * The order k of a subharmonic seen at one cycle end (0: none): hist is the
+ * ring of the last n cycle starts (slot i % MO_SUBHARMONIC_MAX, the latest
+ * the start of the cycle just run), v_end its end, residual its one-period
+ * residual; the smallest k in [2, min(n, MO_SUBHARMONIC_MAX)] whose start
+ * (k - 1 starts back) is within periodic_tol of v_end, while residual is
+ * above MO_SUBHARMONIC_GAP periodic_tol.  *rk: the last k-period residual
+ * computed.  Cycling requires the same k at two cycle ends in a row.
+ */
+int mo_subharmonic_order(const mo_model *m, const double *hist, int n, const double *v_end, double residual, double *rk);
 
 /** Find the periodic state from the initial state and record its cycle. */
 int mo_periodic_solve(mo_cycle *r);

@@ -819,6 +819,7 @@ mo_spec_simulate mo_spec_simulate_default(void) {
   s.periodic = 2; /* auto */
   s.record.mode = 0;
   s.record.every = 1;
+  s.period_multiple = 1;
   return s;
 }
 

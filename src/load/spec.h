@@ -222,6 +222,7 @@ typedef struct mo_spec_simulate {
   int shoot_settled;     /**< "shoot_start": "settled" (1) or "trajectory" (0, default) */
   int strict;            /**< "strict": any warning fails the command line (exit 1) */
   int allow_unconverged; /**< "allow_unconverged": no periodic state is a warning, not a failure */
+  int period_multiple;   /**< simulate over this many periods of the drive (1; run/run.h sets k for a subharmonic) */
   mo_spec_record record; /**< "record" */
 } mo_spec_simulate;
 

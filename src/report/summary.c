@@ -66,6 +66,8 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
   mo_json_set_str(o, "file", m->file);
   mo_json_set_int(o, "model_level", m->set.model_level);
   mo_json_set_num(o, "period_s", m->period);
+  mo_json_set_num(o, "drive_period_s", m->drive_period);
+  mo_json_set_int(o, "subharmonic", m->period_multiple > 1 ? m->period_multiple : d->stats.subharmonic > 1 ? d->stats.subharmonic : 1);
   mo_json_set_int(o, "cycles_simulated", d->stats.cycles);
   json_object_set_new(o, "converged", json_boolean(d->stats.converged));
   mo_json_set_num(o, "periodic_residual", d->stats.residual);

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "engine/sim.h"
+#include "engine/trueperiod.h"
 #include "run/fidelity.h"
 #include "report/result.h"
 
@@ -47,13 +48,12 @@ int mo_run_load(mo_run *r, const char *path, const mo_run_opts *o, mo_error *err
   return st;
 }
 
-/* "model": "auto": choose the level and recompile at it. */
-static int choose_level(mo_run *r, mo_error *err) {
-  mo_fidelity F;
-  int st = mo_fidelity_run(r->spec, r->spec->sim.auto_tol, &F, err);
-  if (st != MO_OK) return st;
+/* Compile the spec again at a level (its simulate settings may have
+ * changed), replacing the model and the data, which keeps its hooks. */
+static int recompile(mo_run *r, int level, mo_error *err) {
   mo_model *m = NULL;
-  if ((st = mo_model_build(r->spec, F.chosen, &m, err)) != MO_OK) return st;
+  int st = mo_model_build(r->spec, level, &m, err);
+  if (st != MO_OK) return st;
   mo_hooks hooks = r->data->hooks;
   mo_data_free(r->data);
   r->data = NULL;
@@ -61,15 +61,23 @@ static int choose_level(mo_run *r, mo_error *err) {
   r->model = m;
   if ((st = mo_data_make(m, &r->data, err)) != MO_OK) return st;
   mo_data_set_hooks(r->data, &hooks);
-  snprintf(r->model_note, sizeof r->model_note, "model \"auto\": %s", F.why);
   return MO_OK;
+}
+
+/* "model": "auto": choose the level and recompile at it. */
+static int choose_level(mo_run *r, mo_error *err) {
+  mo_fidelity F;
+  int st = mo_fidelity_run(r->spec, r->spec->sim.auto_tol, &F, err);
+  if (st == MO_OK) st = recompile(r, F.chosen, err);
+  if (st == MO_OK) snprintf(r->model_note, sizeof r->model_note, "model \"auto\": %s", F.why);
+  return st;
 }
 
 int mo_run_exec(mo_run *r, mo_error *err) {
   int st;
   r->model_note[0] = '\0';
   if (r->spec->sim.model_level == -1 && (st = choose_level(r, err)) != MO_OK) return st;
-  if ((st = mo_simulate(r->model, r->data, err)) != MO_OK) return st;
+  if ((st = mo_simulate_true_period(r->spec, &r->model, &r->data, err)) != MO_OK) return st;
   mo_metrics_free(r->metrics);
   r->metrics = NULL;
   mo_result_free(r->result);

@@ -218,12 +218,17 @@ static int same_result(const mo_opt_result *a, const mo_opt_result *b) {
   return 1;
 }
 
+/* A continuous variable's value, and " (at min)" / " (at max)" when it ends on a bound. */
 static void design_text(const mo_problem *P, const mo_task_result *T, mo_strbuf *b) {
   const mo_design *D = &P->design;
   int kc = 0;
   for (int i = 0; i < D->nvar; ++i) {
     const mo_var *v = &D->var[i];
     if (v->categorical) continue;
+    if (kc > 0) {
+      int on = mo_var_on_bound(P, kc - 1, T->x_best[kc - 1]);
+      if (on) mo_sb_printf(b, " (at %s)", on < 0 ? "min" : "max");
+    }
     double x = T->x_best[kc++];
     const char *n = v->name;
     size_t L = strlen(n);
@@ -236,6 +241,8 @@ static void design_text(const mo_problem *P, const mo_task_result *T, mo_strbuf 
     else
       mo_sb_printf(b, "%s%s %.4g", kc > 1 ? ", " : "", n, x);
   }
+  if (kc > 0 && mo_var_on_bound(P, kc - 1, T->x_best[kc - 1]))
+    mo_sb_printf(b, " (at %s)", mo_var_on_bound(P, kc - 1, T->x_best[kc - 1]) < 0 ? "min" : "max");
   if (D->period_on) {
     double sum = 0.0;
     kc = 0;
@@ -333,6 +340,46 @@ static void waveform_section(mo_repro *R, mo_strbuf *b, const char *title, const
   mo_sb_printf(b, "![convergence](%s/convergence.png)\n\n", scene);
 }
 
+/* The largest distance of the two phases from 0.25 pi, in units of pi. */
+static double phase_miss(const mo_eval *e) {
+  return fmax(fabs(e->metric[MO_METRIC_phase_inflation_rad] / M_PI - 0.25),
+              fabs(e->metric[MO_METRIC_phase_deflation_rad] / M_PI - 0.25));
+}
+
+/* Relative change of one variable at a time in the robustness probe (a
+ * machining tolerance of a tube's bore or cut length). */
+#define MO_PROBE_CHANGE 0.02
+
+/* The best design's neighbourhood: each continuous variable changed by
+ * -/+ MO_PROBE_CHANGE alone; the worst phase miss of the converged runs,
+ * and how many runs had no periodic state. */
+static void probe_text(const mo_problem *P, const mo_task_result *B, mo_strbuf *b) {
+  int n = P->design.ncont, nbad = 0, nrun = 0;
+  double worst = phase_miss(&B->best), *x = malloc((size_t)(n > 0 ? n : 1) * sizeof *x);
+  mo_evaluator *E = NULL;
+  mo_error err;
+  if (!x || mo_evaluator_make(P, &E, &err) != MO_OK) {
+    free(x);
+    return;
+  }
+  for (int k = 0; k < n; ++k)
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+      memcpy(x, B->x_best, (size_t)n * sizeof *x);
+      x[k] *= 1.0 + sgn * MO_PROBE_CHANGE;
+      mo_eval e;
+      if (mo_evaluate(E, B->comb, x, &e) != MO_OK) continue;
+      nrun++;
+      if (!e.ok || !e.converged) nbad++;
+      else worst = fmax(worst, phase_miss(&e));
+    }
+  mo_evaluator_free(E);
+  free(x);
+  mo_sb_printf(b,
+               "Changing one variable at a time by %g %% (%d runs) moves the worse phase up to %.3fπ rad from its target%s",
+               100.0 * MO_PROBE_CHANGE, nrun, worst, nbad ? "" : ".");
+  if (nbad) mo_sb_printf(b, ", and %d of the runs reach no periodic state within the cycle limit.", nbad);
+}
+
 static void phase_section(mo_strbuf *b, const char *scene, const mo_problem *P, const mo_opt_result *r) {
   const mo_task_result *B = &r->task[r->best];
   mo_sb_printf(b, "### `problems/%s.json` (%d variables)\n\n", scene, P->design.ncont);
@@ -344,7 +391,46 @@ static void phase_section(mo_strbuf *b, const char *scene, const mo_problem *P, 
   design_text(P, B, b);
   mo_sb_printf(b, ". Cost: %ld evaluations (%ld failed), %d starts, %.1f s on %d threads (%s%s).\n\n", r->evals, r->failures,
                r->starts, r->wall_s, r->threads, r->auglag ? "AUGLAG around " : "", r->algorithm);
-  mo_sb_printf(b, "![convergence](%s/convergence.png)\n\n", scene);
+  if (B->best.ok && B->best.converged)
+    mo_sb_printf(b, "Periodic state: reached after %d cycles (residual %.2g); %d warning%s%s%s. ", B->best.cycles,
+                 B->best.residual, B->best.nwarn, B->best.nwarn == 1 ? "" : "s", B->best.nwarn ? ": " : "",
+                 B->best.warn_codes);
+  else
+    mo_sb_printf(b, "Periodic state: NOT reached (residual %.2g after %d cycles): these metrics are from a transient. ",
+                 B->best.residual, B->best.cycles);
+  probe_text(P, B, b);
+  mo_sb_printf(b, "\n\n![convergence](%s/convergence.png)\n\n", scene);
+}
+
+/* Both phases within this of 0.25 pi (in units of pi) count as reached. */
+#define MO_PHASE_REACHED 0.01
+
+/* Whether 0.25 pi / 0.25 pi was reached with the restrictors alone, from
+ * the best converged designs of the two searches (unconverged evaluations
+ * are infeasible, design/problem.h, so neither optimum is a transient). */
+static void phase_verdict(mo_strbuf *b, const mo_opt_result *p2, const mo_opt_result *w2) {
+  const mo_task_result *Bp = &p2->task[p2->best], *Bw = &w2->task[w2->best];
+  int cp = Bp->best.ok && Bp->best.converged, cw = Bw->best.ok && Bw->best.converged;
+  double ep = phase_miss(&Bp->best), ew = phase_miss(&Bw->best);
+  mo_sb_printf(b, "Only designs that reach their periodic state within the cycle limit count: an evaluation without one is "
+                  "infeasible (README, \"Warnings\"), so these optima are periodic states, not transients that flatter "
+                  "the metrics at the last allowed cycle.\n\n");
+  if (!cp) {
+    mo_sb_printf(b, "The restrictor search found no converged design.\n\n");
+    return;
+  }
+  if (ep <= MO_PHASE_REACHED)
+    mo_sb_printf(b, "With the restrictors alone both phases reach 0.25π rad within %.3fπ rad. ", ep);
+  else
+    mo_sb_printf(b,
+                 "0.25π / 0.25π was not reached with the restrictors alone: the best converged design found (above) gives "
+                 "%.3fπ / %.3fπ rad, the worse phase %.3fπ rad from its target (a search proves no impossibility). ",
+                 Bp->best.metric[MO_METRIC_phase_inflation_rad] / M_PI, Bp->best.metric[MO_METRIC_phase_deflation_rad] / M_PI,
+                 ep);
+  if (cw)
+    mo_sb_printf(b, "Freeing the hold and the fall ramp as well brings the worse phase to %.3fπ rad.\n\n", ew);
+  else
+    mo_sb_printf(b, "The search with the waveform free found no converged design.\n\n");
 }
 
 int mo_repro_optimise(mo_repro *R, mo_error *err) {
@@ -368,19 +454,7 @@ int mo_repro_optimise(mo_repro *R, mo_error *err) {
                      "the last actuator's stroke at least half of the first's.\n\n");
     phase_section(&b, "opt-metachrony-phase", Pp, p2);
     phase_section(&b, "opt-metachrony-phase-waveform", Pw, w2);
-    {
-      const mo_task_result *Bp = &p2->task[p2->best], *Bw = &w2->task[w2->best];
-      double ep = fmax(fabs(Bp->best.metric[MO_METRIC_phase_inflation_rad] / M_PI - 0.25), fabs(Bp->best.metric[MO_METRIC_phase_deflation_rad] / M_PI - 0.25));
-      double ew = fmax(fabs(Bw->best.metric[MO_METRIC_phase_inflation_rad] / M_PI - 0.25), fabs(Bw->best.metric[MO_METRIC_phase_deflation_rad] / M_PI - 0.25));
-      mo_sb_printf(&b,
-                   "With the restrictors alone the best design found leaves the worse of the two phases %.3fπ rad "
-                   "from its target; freeing the hold and the fall ramp as well brings it to %.3fπ rad. %s\n\n",
-                   ep, ew,
-                   ew < ep ? "This search did not equalise the two waves with the restrictors alone (like the paper with "
-                             "its tubes; a search proves no impossibility), while restrictors and waveform together "
-                             "reach both targets closely."
-                           : "Freeing the waveform did not help in this search.");
-    }
+    phase_verdict(&b, p2, w2);
     mo_sb_printf(&b, "## Caveats\n\n"
                      "- The flow-rate search drives the period down to the fastest ramps its bounds allow (0.5 s): the "
                      "pressure-controlled base follows the source instantly in the paper's model, so the supply line and "
