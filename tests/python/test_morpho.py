@@ -54,6 +54,10 @@ class Simulate(unittest.TestCase):
         self.assertTrue(np.all(np.isfinite(y)) and np.all(y > 0.0))
         self.assertTrue(math.isnan(r.metrics["phase_inflation_rad"]))
         self.assertGreater(r.stroke(0), 0.0)
+        # configuration 4's needle under the laminar law runs at Re ~1e4: one flow-regime warning, in the summary too
+        self.assertEqual(r.warning_codes, ["flow-regime"])
+        self.assertEqual([w["code"] for w in r.summary["warnings"]], ["flow-regime"])
+        self.assertEqual(r.summary["warnings"][0]["element"], "r1")
 
     def test_set_paths(self):
         base = morpho.simulate(CONFIG4).metrics["swept_area_m2"]

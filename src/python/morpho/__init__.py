@@ -164,6 +164,7 @@ class Result:
     metrics   every named metric (NaN where the scene does not define it)
     series    the converged cycle on the output grid: column name -> NumPy array
     warnings  list of warning lines
+    warning_codes  their codes (README, "Warnings"), e.g. "flow-regime"
     converged whether the periodic steady state was reached
     """
 
@@ -173,6 +174,7 @@ class Result:
         self.converged = bool(lib.mo_result_converged(r))
         self.cycles = lib.mo_result_cycles(r)
         self.warnings = [lib.mo_result_warning(r, i).decode() for i in range(lib.mo_result_warning_count(r))]
+        self.warning_codes = [lib.mo_result_warning_code(r, i).decode() for i in range(lib.mo_result_warning_count(r))]
         self.metrics = {}
         err = _lib.Error()
         value = ctypes.c_double()
