@@ -129,6 +129,20 @@ expect_warning topology segments-apart tip "not joined"
 expect_warning topology source-unconnected spare "connected to nothing"
 expect_warning topology parallel-restrictors m2 "'m1' and 'm2'"
 
+# ---- searches count warnings per design and name variables on a bound ----------------------
+case_name=sweep-warnings
+run sweep "$SRC/tests/data/sweep-grid.json" --out out-sweep --quiet
+if [ "$rc" -eq 0 ]; then ok; else bad "sweep exit status $rc"; fi
+if head -n 1 out-sweep/sweep.csv | grep -q ',converged,warnings,warning_codes,message$'; then ok; else bad "sweep.csv header: $(head -n 1 out-sweep/sweep.csv)"; fi
+# the grid's laminar needle is beyond Re 2300 at every point: warnings 1, code flow-regime
+if [ "$(grep -c ',1,1,1,flow-regime,$' out-sweep/sweep.csv)" -eq 12 ]; then ok; else bad "sweep.csv rows: $(sed -n 2,3p out-sweep/sweep.csv)"; fi
+if grep -q "12 of 12 points have warnings" stderr.txt; then ok; else bad "sweep stderr: $(cat stderr.txt)"; fi
+case_name=optimize-bounds
+run optimize "$SRC/tests/data/opt-small.json" --out out-opt --quiet
+if [ "$rc" -eq 0 ]; then ok; else bad "optimize exit status $rc"; fi
+if grep -q "variable bore ends on its lower bound" stderr.txt; then ok; else bad "no bound warning on stderr: $(cat stderr.txt)"; fi
+if grep -q '"on_bounds"' out-opt/optimum.json && grep -q '"warning_count"' out-opt/optimum.json; then ok; else bad "optimum.json lacks on_bounds / warning_count"; fi
+
 # ---- quiet on the paper's array -------------------------------------------------------------
 case_name=fig4-quiet
 run simulate "$SRC/problems/fig4-metachrony.json" --out out-fig4 --quiet --strict
