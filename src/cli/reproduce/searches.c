@@ -437,19 +437,19 @@ static void phase_section(mo_strbuf *b, const char *scene, const mo_problem *P, 
 static void wider_text(mo_strbuf *b, const mo_opt_result *p2, const mo_opt_result *wide, const mo_opt_result *glob) {
   const mo_opt_result *rs[2] = {wide, glob};
   char what[2][128];
-  snprintf(what[0], sizeof what[0], "with %d starts", WIDE_STARTS);
-  snprintf(what[1], sizeof what[1], "with %s (global; %d starts of %d evaluations)", WIDE_GLOBAL, WIDE_GLOBAL_STARTS,
+  snprintf(what[0], sizeof what[0], "with %d starts (%ld evaluations)", WIDE_STARTS, wide->evals);
+  snprintf(what[1], sizeof what[1], "with the global %s (%d starts of %d evaluations)", WIDE_GLOBAL, WIDE_GLOBAL_STARTS,
            WIDE_GLOBAL_EVALS);
   double f0 = p2->task[p2->best].f_best;
   for (int i = 0; i < 2; ++i) {
     const mo_task_result *B = &rs[i]->task[rs[i]->best];
     int conv = B->best.ok && B->best.converged;
-    mo_sb_printf(b, "The same search %s (%ld evaluations) finds %s objective %.3g (%.3fπ / %.3fπ rad)%s. ", what[i], rs[i]->evals,
+    mo_sb_printf(b, "The same search %s finds %s objective %.3g (%.3fπ / %.3fπ rad)%s.%s", what[i],
                  conv ? "at best the" : "no converged design; its least unconverged has", B->f_best,
                  B->best.metric[MO_METRIC_phase_inflation_rad] / M_PI, B->best.metric[MO_METRIC_phase_deflation_rad] / M_PI,
-                 !conv ? "" : B->f_best < f0 * (1.0 - 1e-6) ? ", better than the 4 starts" : B->f_best > f0 * (1.0 + 1e-6) ? ", worse than the 4 starts" : ", the same design as the 4 starts");
+                 !conv ? "" : B->f_best < f0 * (1.0 - 1e-6) ? ", better than the 4 starts" : B->f_best > f0 * (1.0 + 1e-6) ? ", worse than the 4 starts" : ", the same design as the 4 starts",
+                 i == 0 ? " " : "\n\n");
   }
-  mo_sb_printf(b, "\n\n");
 }
 
 static void phase_verdict(mo_strbuf *b, const mo_opt_result *p2, const mo_opt_result *w2) {
