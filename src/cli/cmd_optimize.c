@@ -13,14 +13,40 @@
 /* Most worker threads a search may use. */
 #define MAX_THREADS 64
 
+/* What the user must know about the best design, whatever --quiet says:
+ * no periodic state, its warnings, and each variable that ends on a bound. */
+static void warn_best(const mo_problem *P, const mo_opt_result *R, const mo_hooks *hooks) {
+  if (R->best < 0) return;
+  const mo_task_result *B = &R->task[R->best];
+  if (B->best.invalid)
+    mo_log(hooks, MO_LOG_WARNING, "no converged design found: the best is a transient (%s)", B->best.msg);
+  else if (B->best.ok && !B->best.converged)
+    mo_log(hooks, MO_LOG_WARNING, "the best design has no periodic state (allowed by simulate.allow_unconverged)");
+  if (B->best.nwarn > 0)
+    mo_log(hooks, MO_LOG_WARNING, "the best design's run has %d warning%s (%s): see optimum.json best.summary.warnings",
+           B->best.nwarn, B->best.nwarn == 1 ? "" : "s", B->best.warn_codes);
+  for (int k = 0; k < P->design.ncont; ++k) {
+    int b = mo_var_on_bound(P, k, B->x_best[k]);
+    const mo_var *v = &P->design.var[P->design.cont[k]];
+    if (b)
+      mo_log(hooks, MO_LOG_WARNING, "variable %s ends on its %s bound (%g, limit %g): the optimum may lie beyond it", v->name,
+             b < 0 ? "lower" : "upper", B->x_best[k], b < 0 ? v->lo : v->hi);
+  }
+}
+
 static void print_result(const mo_problem *P, const mo_opt_result *R, const char *dir) {
   if (R->best >= 0) {
     const mo_task_result *B = &R->task[R->best];
     char lab[512];
     mo_opt_comb_label(P, B->comb, lab, sizeof lab);
-    printf("best %s = %.6g (combination %s, start %d); %ld evaluations, %ld failed, %.1f s on %d thread%s%s\n",
-           mo_objective_label(&P->obj), mo_objective_display(&P->obj, B->f_best), lab, B->start, R->evals, R->failures,
-           R->wall_s, R->threads, R->threads == 1 ? "" : "s", R->interrupted ? " (interrupted)" : "");
+    if (B->best.invalid)
+      printf("no converged design: the least unconverged (residual %.3g) is combination %s, start %d", B->best.residual, lab,
+             B->start);
+    else
+      printf("best %s = %.6g (combination %s, start %d)", mo_objective_label(&P->obj), mo_objective_display(&P->obj, B->f_best),
+             lab, B->start);
+    printf("; %ld evaluations, %ld failed, %.1f s on %d thread%s%s\n", R->evals, R->failures, R->wall_s, R->threads,
+           R->threads == 1 ? "" : "s", R->interrupted ? " (interrupted)" : "");
   } else {
     printf("no design evaluated%s\n", R->interrupted ? " (interrupted)" : "");
   }
@@ -45,6 +71,7 @@ static int run_optimize(const char *scene, const char *out, int quiet, int resum
   }
   if (cs.leader) st = mo_opt_write_files(cs.P, R, cs.dir, 1, &o->hooks, &err);
   if (st != MO_OK) fprintf(stderr, "morpho optimize: %s\n", err.msg);
+  if (st == MO_OK && cs.leader) warn_best(cs.P, R, &o->hooks);
   if (st == MO_OK && !quiet && cs.leader) print_result(cs.P, R, cs.dir);
   rc = st != MO_OK ? 1 : (R->interrupted ? 130 : 0);
   mo_opt_result_free(R);

@@ -1,6 +1,7 @@
 /* cli/cmd_sweep.c: `morpho sweep` (see cli/cli.h). */
 #include <stdio.h>
 
+#include "base/hooks.h"
 #include "cli/args.h"
 #include "cli/cli.h"
 #include "cli/console.h"
@@ -19,6 +20,21 @@ static void print_summary(const mo_sweep_result *R, const char *dir) {
          mo_plot_available() ? ", sweep.png" : "");
 }
 
+/* Points without a periodic state or with warnings, whatever --quiet says. */
+static void warn_points(const mo_sweep_result *R, const mo_hooks *hooks) {
+  int nconv = 0, nwarned = 0;
+  for (int k = 0; k < R->npoint; ++k) {
+    nconv += R->pt[k].ran && R->pt[k].eval.ok && !R->pt[k].eval.converged;
+    nwarned += R->pt[k].ran && R->pt[k].eval.nwarn > 0;
+  }
+  if (nconv)
+    mo_log(hooks, MO_LOG_WARNING, "%d of %d points have no periodic steady state (sweep.csv column converged)", nconv,
+           R->npoint);
+  if (nwarned)
+    mo_log(hooks, MO_LOG_WARNING, "%d of %d points have warnings (sweep.csv columns warnings, warning_codes)", nwarned,
+           R->npoint);
+}
+
 static int run_sweep(const char *scene, const char *out, int quiet, int resume, mo_sweep_options *o) {
   mo_cli_search cs;
   int rc = mo_cli_search_open(&cs, "sweep", scene, MO_PROBLEM_SWEEP, out, quiet);
@@ -35,6 +51,7 @@ static int run_sweep(const char *scene, const char *out, int quiet, int resume, 
     if (cs.leader) fprintf(stderr, "morpho sweep: %s\n", err.msg);
     rc = mo_status_is_input(st) ? 2 : 1;
   } else {
+    if (cs.leader) warn_points(R, &o->hooks);
     if (!quiet && cs.leader) print_summary(R, cs.dir);
     rc = R->interrupted ? 130 : 0;
   }

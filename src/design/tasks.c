@@ -493,6 +493,12 @@ void mo_rec_eval(mo_strbuf *b, const mo_eval *e) {
   mo_rec_dbls(b, e->c, MO_MAX_CONS);
   mo_rec_dbls(b, e->metric, MO_METRIC_COUNT);
   mo_rec_int(b, e->cycles);
+  mo_rec_int(b, e->converged);
+  mo_rec_dbl(b, e->residual);
+  mo_rec_int(b, e->invalid);
+  mo_rec_dbl(b, e->excess);
+  mo_rec_int(b, e->nwarn);
+  mo_rec_str(b, e->warn_codes);
   mo_rec_str(b, e->msg);
 }
 
@@ -502,6 +508,12 @@ void mo_rec_get_eval(mo_rec_in *in, mo_eval *e) {
   mo_rec_get_dbls(in, e->c, MO_MAX_CONS);
   mo_rec_get_dbls(in, e->metric, MO_METRIC_COUNT);
   e->cycles = (int)mo_rec_get_int(in);
+  e->converged = (int)mo_rec_get_int(in);
+  e->residual = mo_rec_get_dbl(in);
+  e->invalid = (int)mo_rec_get_int(in);
+  e->excess = mo_rec_get_dbl(in);
+  e->nwarn = (int)mo_rec_get_int(in);
+  mo_rec_get_str(in, e->warn_codes, sizeof e->warn_codes);
   mo_rec_get_str(in, e->msg, sizeof e->msg);
 }
 

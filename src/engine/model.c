@@ -21,6 +21,7 @@
 #include "engine/system.h"
 #include "engine/record.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -44,22 +45,6 @@ static void uf_union(int *parent, int a, int b) {
   a = uf_find(parent, a);
   b = uf_find(parent, b);
   if (a != b) parent[b < a ? a : b] = b < a ? b : a;
-}
-
-static int add_warning(mo_model *m, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static int add_warning(mo_model *m, const char *fmt, ...) {
-  char buf[1024];
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(buf, sizeof buf, fmt, ap);
-  va_end(ap);
-  char **nw = realloc(m->warn, (size_t)(m->nwarn + 1) * sizeof *nw);
-  if (!nw) return MO_ENOMEM;
-  m->warn = nw;
-  m->warn[m->nwarn] = strdup(buf);
-  if (!m->warn[m->nwarn]) return MO_ENOMEM;
-  m->nwarn++;
-  return MO_OK;
 }
 
 void mo_model_free(mo_model *m) {
@@ -95,8 +80,7 @@ void mo_model_free(mo_model *m) {
   free(m->path_dyn);
   free(m->carpet.base);
   free(m->carpet.tip);
-  for (int i = 0; i < m->nwarn; ++i) free(m->warn[i]);
-  free(m->warn);
+  mo_warnings_free(&m->warn);
   free(m);
 }
 
@@ -156,8 +140,11 @@ static int compile_waveforms(const mo_spec *s, mo_model *m, mo_error *err) {
                                "period %g s does not divide the scene period %g s (of source '%s'), expected periods that divide the longest one",
                                m->wf[i]->period, T, s->src[longest].id);
   }
+  m->drive_period = T;
+  m->period_multiple = s->sim.period_multiple > 1 ? s->sim.period_multiple : 1;
+  T *= m->period_multiple;
   m->period = T;
-  /* corners of all sources over one scene period, merged */
+  /* corners of all sources over one (multiple) scene period, merged */
   int total = 0;
   for (int i = 0; i < s->nsrc; ++i) total += mo_waveform_corners(m->wf[i], 0.0, T, NULL, 0);
   m->corner = malloc((size_t)(total + 1) * sizeof *m->corner);
@@ -407,15 +394,19 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   st->shoot_settled = ss->shoot_settled;
   st->periodic_tol = ss->periodic_tol;
   st->samples = ss->samples;
-  st->analysis_samples = ss->analysis_samples;
+  /* over k drive periods the analysis keeps its resolution per drive period */
+  int k = m->period_multiple;
+  st->analysis_samples = ss->analysis_samples * k;
   st->analysis_substeps = ss->analysis_substeps;
-  st->analysis_fine = ss->analysis_fine;
+  st->analysis_fine = ss->analysis_fine * k;
   st->sample_dv = ss->sample_dv;
   st->analysis_tol = ss->analysis_tol;
   st->snap_path_points = ss->snap_path_points;
-  st->fixed_step = ss->fixed_step > 0.0 ? ss->fixed_step : m->period / 20000.0;
-  st->max_steps = ss->max_steps;
+  st->fixed_step = ss->fixed_step > 0.0 ? ss->fixed_step : m->drive_period / 20000.0;
+  st->max_steps = ss->max_steps > INT_MAX / k ? INT_MAX : ss->max_steps * k;
   st->model_level = level;
+  st->strict = ss->strict;
+  st->allow_unconverged = ss->allow_unconverged;
   return compile_linear_solver(s, m, err);
 }
 
@@ -589,9 +580,10 @@ static int compile_edges(compile_ctx *c) {
     mo_end ea = {act_a >= 0 ? m->act[act_a].dyn : -1, act_a >= 0 ? m->act[act_a].src : na};
     mo_end eb = {act_b >= 0 ? m->act[act_b].dyn : -1, act_b >= 0 ? m->act[act_b].src : nb};
     if (ea.dyn < 0 && eb.dyn < 0) {
-      if (add_warning(m, ea.src == eb.src ? "restrictor '%s' joins two nodes of one rigid group: it carries no flow"
-                                          : "restrictor '%s' joins two pressure-controlled nodes: its flow does not affect the motion",
-                      R->id) != MO_OK)
+      if (mo_warn(&m->warn, MO_CHECK_RESTRICTOR_INERT, R->id,
+                  ea.src == eb.src ? "restrictor '%s' joins two nodes of one rigid group: it carries no flow"
+                                   : "restrictor '%s' joins two pressure-controlled nodes: its flow does not affect the motion",
+                  R->id) != MO_OK)
         return mo_fail(c->err, MO_ENOMEM, "out of memory");
       continue;
     }
@@ -687,6 +679,7 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
   if (st == MO_OK) st = mo_model_compile_record(s, c.m, err);
   if (st == MO_OK) st = mo_model_compile_paths(c.m, err);
   if (st == MO_OK) mo_model_compile_keep(s, c.m);
+  if (st == MO_OK) st = mo_check_model(s, c.node_res, c.m, err);
   compile_ctx_free(&c);
   if (st != MO_OK) {
     mo_model_free(c.m);

@@ -208,6 +208,31 @@ static int run_search(mo_repro *R, const char *scene, int threads, int write, mo
   return st;
 }
 
+/* The restrictor phase search made wider (WIDE_STARTS starts) and global
+ * (WIDE_GLOBAL, WIDE_GLOBAL_STARTS x WIDE_GLOBAL_EVALS), unwritten: does
+ * either beat the block's own search?  On this machine the three took 34 s,
+ * 163 s and 245 s on 2 threads at load 12. */
+#define WIDE_STARTS 16
+#define WIDE_GLOBAL "GN_ISRES"
+#define WIDE_GLOBAL_STARTS 2
+#define WIDE_GLOBAL_EVALS 2000
+
+static int run_wider(mo_repro *R, const mo_problem *P, int global, mo_opt_result **out, mo_error *err) {
+  mo_optimize_options o = mo_default_optimize_options();
+  o.hooks = R->hooks;
+  o.threads = 2;
+  o.starts = global ? WIDE_GLOBAL_STARTS : WIDE_STARTS;
+  if (global) {
+    o.algorithm = WIDE_GLOBAL;
+    o.max_evals = WIDE_GLOBAL_EVALS;
+  }
+  int st = mo_optimize(P, &o, out, err);
+  if (st == MO_OK)
+    mo_repro_note(R, "opt-metachrony-phase, %d starts%s%s: %ld evaluations in %.1f s", o.starts, global ? " of " : "",
+                  global ? WIDE_GLOBAL : "", (*out)->evals, (*out)->wall_s);
+  return st;
+}
+
 static int same_result(const mo_opt_result *a, const mo_opt_result *b) {
   if (a->best != b->best || a->evals != b->evals || a->ntask != b->ntask) return 0;
   for (int t = 0; t < a->ntask; ++t) {
@@ -218,12 +243,17 @@ static int same_result(const mo_opt_result *a, const mo_opt_result *b) {
   return 1;
 }
 
+/* A continuous variable's value, and " (at min)" / " (at max)" when it ends on a bound. */
 static void design_text(const mo_problem *P, const mo_task_result *T, mo_strbuf *b) {
   const mo_design *D = &P->design;
   int kc = 0;
   for (int i = 0; i < D->nvar; ++i) {
     const mo_var *v = &D->var[i];
     if (v->categorical) continue;
+    if (kc > 0) {
+      int on = mo_var_on_bound(P, kc - 1, T->x_best[kc - 1]);
+      if (on) mo_sb_printf(b, " (at %s)", on < 0 ? "min" : "max");
+    }
     double x = T->x_best[kc++];
     const char *n = v->name;
     size_t L = strlen(n);
@@ -236,6 +266,8 @@ static void design_text(const mo_problem *P, const mo_task_result *T, mo_strbuf 
     else
       mo_sb_printf(b, "%s%s %.4g", kc > 1 ? ", " : "", n, x);
   }
+  if (kc > 0 && mo_var_on_bound(P, kc - 1, T->x_best[kc - 1]))
+    mo_sb_printf(b, " (at %s)", mo_var_on_bound(P, kc - 1, T->x_best[kc - 1]) < 0 ? "min" : "max");
   if (D->period_on) {
     double sum = 0.0;
     kc = 0;
@@ -333,6 +365,46 @@ static void waveform_section(mo_repro *R, mo_strbuf *b, const char *title, const
   mo_sb_printf(b, "![convergence](%s/convergence.png)\n\n", scene);
 }
 
+/* The largest distance of the two phases from 0.25 pi, in units of pi. */
+static double phase_miss(const mo_eval *e) {
+  return fmax(fabs(e->metric[MO_METRIC_phase_inflation_rad] / M_PI - 0.25),
+              fabs(e->metric[MO_METRIC_phase_deflation_rad] / M_PI - 0.25));
+}
+
+/* Relative change of one variable at a time in the robustness probe (a
+ * machining tolerance of a tube's bore or cut length). */
+#define MO_PROBE_CHANGE 0.02
+
+/* The best design's neighbourhood: each continuous variable changed by
+ * -/+ MO_PROBE_CHANGE alone; the worst phase miss of the converged runs,
+ * and how many runs had no periodic state. */
+static void probe_text(const mo_problem *P, const mo_task_result *B, mo_strbuf *b) {
+  int n = P->design.ncont, nbad = 0, nrun = 0;
+  double worst = phase_miss(&B->best), *x = malloc((size_t)(n > 0 ? n : 1) * sizeof *x);
+  mo_evaluator *E = NULL;
+  mo_error err;
+  if (!x || mo_evaluator_make(P, &E, &err) != MO_OK) {
+    free(x);
+    return;
+  }
+  for (int k = 0; k < n; ++k)
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+      memcpy(x, B->x_best, (size_t)n * sizeof *x);
+      x[k] *= 1.0 + sgn * MO_PROBE_CHANGE;
+      mo_eval e;
+      if (mo_evaluate(E, B->comb, x, &e) != MO_OK) continue;
+      nrun++;
+      if (!e.ok || !e.converged) nbad++;
+      else worst = fmax(worst, phase_miss(&e));
+    }
+  mo_evaluator_free(E);
+  free(x);
+  mo_sb_printf(b,
+               "Changing one variable at a time by %g %% (%d runs) moves the worse phase up to %.3fπ rad from its target%s",
+               100.0 * MO_PROBE_CHANGE, nrun, worst, nbad ? "" : ".");
+  if (nbad) mo_sb_printf(b, ", and %d of the runs reach no periodic state within the cycle limit.", nbad);
+}
+
 static void phase_section(mo_strbuf *b, const char *scene, const mo_problem *P, const mo_opt_result *r) {
   const mo_task_result *B = &r->task[r->best];
   mo_sb_printf(b, "### `problems/%s.json` (%d variables)\n\n", scene, P->design.ncont);
@@ -344,18 +416,78 @@ static void phase_section(mo_strbuf *b, const char *scene, const mo_problem *P, 
   design_text(P, B, b);
   mo_sb_printf(b, ". Cost: %ld evaluations (%ld failed), %d starts, %.1f s on %d threads (%s%s).\n\n", r->evals, r->failures,
                r->starts, r->wall_s, r->threads, r->auglag ? "AUGLAG around " : "", r->algorithm);
-  mo_sb_printf(b, "![convergence](%s/convergence.png)\n\n", scene);
+  if (B->best.ok && B->best.converged)
+    mo_sb_printf(b, "Periodic state: reached after %d cycles (residual %.2g); %d warning%s%s%s. ", B->best.cycles,
+                 B->best.residual, B->best.nwarn, B->best.nwarn == 1 ? "" : "s", B->best.nwarn ? ": " : "",
+                 B->best.warn_codes);
+  else
+    mo_sb_printf(b, "Periodic state: NOT reached (residual %.2g after %d cycles): these metrics are from a transient. ",
+                 B->best.residual, B->best.cycles);
+  probe_text(P, B, b);
+  mo_sb_printf(b, "\n\n![convergence](%s/convergence.png)\n\n", scene);
+}
+
+/* Both phases within this of 0.25 pi (in units of pi) count as reached. */
+#define MO_PHASE_REACHED 0.01
+
+/* Whether 0.25 pi / 0.25 pi was reached with the restrictors alone, from
+ * the best converged designs of the two searches (unconverged evaluations
+ * are infeasible, design/problem.h, so neither optimum is a transient). */
+/* What the wider searches found against the block's own. */
+static void wider_text(mo_strbuf *b, const mo_opt_result *p2, const mo_opt_result *wide, const mo_opt_result *glob) {
+  const mo_opt_result *rs[2] = {wide, glob};
+  char what[2][128];
+  snprintf(what[0], sizeof what[0], "with %d starts (%ld evaluations)", WIDE_STARTS, wide->evals);
+  snprintf(what[1], sizeof what[1], "with the global %s (%d starts of %d evaluations)", WIDE_GLOBAL, WIDE_GLOBAL_STARTS,
+           WIDE_GLOBAL_EVALS);
+  double f0 = p2->task[p2->best].f_best;
+  for (int i = 0; i < 2; ++i) {
+    const mo_task_result *B = &rs[i]->task[rs[i]->best];
+    int conv = B->best.ok && B->best.converged;
+    mo_sb_printf(b, "The same search %s finds %s objective %.3g (%.3fπ / %.3fπ rad)%s.%s", what[i],
+                 conv ? "at best the" : "no converged design; its least unconverged has", B->f_best,
+                 B->best.metric[MO_METRIC_phase_inflation_rad] / M_PI, B->best.metric[MO_METRIC_phase_deflation_rad] / M_PI,
+                 !conv ? "" : B->f_best < f0 * (1.0 - 1e-6) ? ", better than the 4 starts" : B->f_best > f0 * (1.0 + 1e-6) ? ", worse than the 4 starts" : ", the same design as the 4 starts",
+                 i == 0 ? " " : "\n\n");
+  }
+}
+
+static void phase_verdict(mo_strbuf *b, const mo_opt_result *p2, const mo_opt_result *w2) {
+  const mo_task_result *Bp = &p2->task[p2->best], *Bw = &w2->task[w2->best];
+  int cp = Bp->best.ok && Bp->best.converged, cw = Bw->best.ok && Bw->best.converged;
+  double ep = phase_miss(&Bp->best), ew = phase_miss(&Bw->best);
+  mo_sb_printf(b, "Only designs that reach their periodic state within the cycle limit count: an evaluation without one is "
+                  "infeasible (README, \"Warnings\"), so these optima are periodic states, not transients that flatter "
+                  "the metrics at the last allowed cycle.\n\n");
+  if (!cp) {
+    mo_sb_printf(b, "The restrictor search found no converged design.\n\n");
+    return;
+  }
+  if (ep <= MO_PHASE_REACHED)
+    mo_sb_printf(b, "With the restrictors alone both phases reach 0.25π rad within %.3fπ rad. ", ep);
+  else
+    mo_sb_printf(b,
+                 "0.25π / 0.25π was not reached with the restrictors alone: the best converged design found (above) gives "
+                 "%.3fπ / %.3fπ rad, the worse phase %.3fπ rad from its target (a search proves no impossibility). ",
+                 Bp->best.metric[MO_METRIC_phase_inflation_rad] / M_PI, Bp->best.metric[MO_METRIC_phase_deflation_rad] / M_PI,
+                 ep);
+  if (cw)
+    mo_sb_printf(b, "Freeing the hold and the fall ramp as well brings the worse phase to %.3fπ rad.\n\n", ew);
+  else
+    mo_sb_printf(b, "The search with the waveform free found no converged design.\n\n");
 }
 
 int mo_repro_optimise(mo_repro *R, mo_error *err) {
   mo_problem *Pa = NULL, *Pf = NULL, *Pp = NULL, *Pw = NULL;
-  mo_opt_result *a1 = NULL, *a2 = NULL, *f1 = NULL, *f2 = NULL, *p2 = NULL, *w2 = NULL;
+  mo_opt_result *a1 = NULL, *a2 = NULL, *f1 = NULL, *f2 = NULL, *p2 = NULL, *w2 = NULL, *pw = NULL, *pg = NULL;
   int st = run_search(R, "opt-waveform-area", 1, 0, &Pa, &a1, err);
   if (st == MO_OK) st = run_search(R, "opt-waveform-area", 2, 1, &Pa, &a2, err);
   if (st == MO_OK) st = run_search(R, "opt-waveform-flow", 1, 0, &Pf, &f1, err);
   if (st == MO_OK) st = run_search(R, "opt-waveform-flow", 2, 1, &Pf, &f2, err);
   if (st == MO_OK) st = run_search(R, "opt-metachrony-phase", 2, 1, &Pp, &p2, err);
   if (st == MO_OK) st = run_search(R, "opt-metachrony-phase-waveform", 2, 1, &Pw, &w2, err);
+  if (st == MO_OK) st = run_wider(R, Pp, 0, &pw, err);
+  if (st == MO_OK) st = run_wider(R, Pp, 1, &pg, err);
   if (st == MO_OK) {
     mo_strbuf b = {0};
     mo_sb_printf(&b, "# Design optimisation\n\nRegenerated by `build/morpho reproduce`; do not edit by hand. Timings are "
@@ -368,19 +500,8 @@ int mo_repro_optimise(mo_repro *R, mo_error *err) {
                      "the last actuator's stroke at least half of the first's.\n\n");
     phase_section(&b, "opt-metachrony-phase", Pp, p2);
     phase_section(&b, "opt-metachrony-phase-waveform", Pw, w2);
-    {
-      const mo_task_result *Bp = &p2->task[p2->best], *Bw = &w2->task[w2->best];
-      double ep = fmax(fabs(Bp->best.metric[MO_METRIC_phase_inflation_rad] / M_PI - 0.25), fabs(Bp->best.metric[MO_METRIC_phase_deflation_rad] / M_PI - 0.25));
-      double ew = fmax(fabs(Bw->best.metric[MO_METRIC_phase_inflation_rad] / M_PI - 0.25), fabs(Bw->best.metric[MO_METRIC_phase_deflation_rad] / M_PI - 0.25));
-      mo_sb_printf(&b,
-                   "With the restrictors alone the best design found leaves the worse of the two phases %.3fπ rad "
-                   "from its target; freeing the hold and the fall ramp as well brings it to %.3fπ rad. %s\n\n",
-                   ep, ew,
-                   ew < ep ? "This search did not equalise the two waves with the restrictors alone (like the paper with "
-                             "its tubes; a search proves no impossibility), while restrictors and waveform together "
-                             "reach both targets closely."
-                           : "Freeing the waveform did not help in this search.");
-    }
+    phase_verdict(&b, p2, w2);
+    wider_text(&b, p2, pw, pg);
     mo_sb_printf(&b, "## Caveats\n\n"
                      "- The flow-rate search drives the period down to the fastest ramps its bounds allow (0.5 s): the "
                      "pressure-controlled base follows the source instantly in the paper's model, so the supply line and "
@@ -401,6 +522,8 @@ int mo_repro_optimise(mo_repro *R, mo_error *err) {
   mo_opt_result_free(f2);
   mo_opt_result_free(p2);
   mo_opt_result_free(w2);
+  mo_opt_result_free(pw);
+  mo_opt_result_free(pg);
   mo_problem_free(Pa);
   mo_problem_free(Pf);
   mo_problem_free(Pp);
