@@ -11,9 +11,17 @@
  *    step is 1 % of p_atm, so the neglected density and volume changes are of
  *    that order.  Its mass balance (quadrature of the mass flow against the
  *    stored gas mass) holds to the integration tolerance.
- * 3. "auto": a quasi-static scene (configuration 2) gives the same metrics at
- *    every level, so level 0 is chosen; the Fig. 4 array changes at level 3,
- *    so level 3 is chosen, and the reason says so.
+ * 3. The ladder's choice: a quasi-static scene (configuration 2) gives the
+ *    same metrics at every level, so level 0 is chosen; the Fig. 4 array
+ *    changes at level 3, so level 3 is chosen, and the reason says so.
+ * 4. "model": "auto" from indicators: the regime indicator fires on
+ *    configuration 4's laminar needle (Re about 10 210 > 2300, friction ratio
+ *    about 5) and stays quiet on every tube of the Fig. 4 array (Re < 600,
+ *    ratio exactly 1); the gas indicator fires on both (gas compliance above
+ *    the membrane's, as the ladder's 5 % and 49 % changes at level 3 say);
+ *    configuration 2 has no dynamic actuator and takes one run.  On the five
+ *    paper scenes auto's choice equals the ladder's, and it is deterministic
+ *    (the same choice and indicators twice).
  */
 #include <math.h>
 #include <stdio.h>
@@ -30,7 +38,8 @@ static const char *scene(const char *dir, const char *name) {
   return path;
 }
 
-static int ladder(const char *file, mo_fidelity *F) {
+/* The ladder and (A not NULL) the automatic choice of one scene, twice. */
+static int both(const char *file, mo_fidelity *F, mo_fid_auto *A) {
   mo_curve_cache *c = mo_curve_cache_make();
   mo_spec *s = NULL;
   mo_jsonloc *L = NULL;
@@ -38,16 +47,47 @@ static int ladder(const char *file, mo_fidelity *F) {
   int st = mo_spec_load(file, c, &s, &L, &err);
   CHECK_OK(st, err);
   if (st == MO_OK) CHECK_OK(st = mo_fidelity_run(s, 0.01, F, &err), err);
+  if (st == MO_OK && A) CHECK_OK(st = mo_fidelity_auto(s, NULL, 0.01, NULL, A, NULL, &err), err);
+  mo_fid_auto again;
+  if (st == MO_OK && A) CHECK_OK(st = mo_fidelity_auto(s, NULL, 0.01, NULL, &again, NULL, &err), err);
+  if (st == MO_OK && A) {
+    CHECK(again.chosen == A->chosen && again.candidate == A->candidate);
+    for (int i = 0; i < 3; ++i) CHECK(again.fires[i] == A->fires[i] && again.predicted[i] == A->predicted[i]);
+  }
   mo_spec_free(s);
   mo_jsonloc_free(L);
   mo_curve_cache_free(c);
   return st;
 }
 
+static void auto_tests(void) {
+  static const char *paper[] = {"fig3-config1.json", "fig3-config2.json", "fig3-config3.json", "fig3-config4.json",
+                                "fig4-metachrony.json"};
+  mo_fidelity F;
+  mo_fid_auto A;
+  for (int i = 0; i < 5; ++i) {
+    if (both(scene("problems", paper[i]), &F, &A) != MO_OK) continue;
+    printf("%s: ladder %d, auto %d (%s)\n", paper[i], F.chosen, A.chosen, A.why);
+    CHECK(A.chosen == F.chosen);
+    if (i == 1) CHECK(A.ndyn == 0 && A.runs == 1);
+    if (i == 3) { /* the needle */
+      CHECK(A.nedge == 1 && A.edge[0].re_max > 1e4 && A.edge[0].ratio > 4.0);
+      CHECK(A.fires[1] && A.fires[2]);
+      printf("  needle: Re %.0f, friction ratio %.3g, predicted %.3g\n", A.edge[0].re_max, A.edge[0].ratio, A.predicted[1]);
+    }
+    if (i == 4) { /* the array: laminar tubes */
+      CHECK(A.nedge == 4 && !A.fires[1] && A.predicted[1] == 0.0);
+      for (int e = 0; e < A.nedge; ++e) CHECK(A.edge[e].re_max < 2300.0 && A.edge[e].ratio == 1.0);
+      CHECK(A.fires[2]);
+      CHECK(A.accuracy[2] == 0); /* level 2 not run: its indicator was quiet */
+    }
+  }
+}
+
 int main(void) {
   TEST_INIT();
   mo_fidelity F;
-  if (ladder(scene("problems", "fig4-metachrony.json"), &F) == MO_OK) {
+  if (both(scene("problems", "fig4-metachrony.json"), &F, NULL) == MO_OK) {
     for (int lv = 0; lv < 4; ++lv) CHECK(F.lv[lv].ok);
     for (int k = 0; k < F.lv[1].nmetric; ++k) CHECK(F.lv[1].metric[k] == F.lv[2].metric[k]);
     for (int e = 0; e < F.lv[1].nedge; ++e) CHECK(F.lv[1].re_max[e] < 2300.0);
@@ -57,12 +97,13 @@ int main(void) {
     printf("array: level 1 = level 2 exactly; level 3 differs by %.3g; chosen %d (%s)\n",
            mo_fidelity_diff(&F.lv[2], &F.lv[3]), F.chosen, F.why);
   }
-  if (ladder(scene("problems", "fig3-config2.json"), &F) == MO_OK) {
+  if (both(scene("problems", "fig3-config2.json"), &F, NULL) == MO_OK) {
     CHECK(F.chosen == 0);
     CHECK(strstr(F.why, "level 0 is the cheapest") != NULL);
     for (int lv = 1; lv < 4; ++lv) CHECK(mo_fidelity_diff(&F.lv[0], &F.lv[lv]) == 0.0);
     printf("configuration 2: chosen %d (%s)\n", F.chosen, F.why);
   }
+  auto_tests();
   /* level 3 against the linearised time constant */
   mo_run r;
   mo_error err;

@@ -28,6 +28,27 @@ static void print_ladder(const mo_spec *spec, const mo_fidelity *F) {
   printf("  chosen: level %d (%s)\n", F->chosen, F->why);
 }
 
+static void print_auto(const mo_fid_auto *A, const mo_fidelity *F) {
+  printf("%s\n", "  \"model\": \"auto\" from indicators:");
+  if (A->ndyn > 0) {
+    printf("    %-13s change from level 0 to level 1 (screened) %.3g%s\n", "quasi_static", A->qs_change,
+           A->fires[0] ? "  FIRES" : "");
+    for (int e = 0; e < A->nedge; ++e)
+      printf("    %-13s %s (%s): Re_max %.4g (law valid to %.4g), friction ratio %.3g, predicted change %.3g%s\n",
+             "regime", A->edge[e].id, A->edge[e].law, A->edge[e].re_max, A->edge[e].re_valid, A->edge[e].ratio,
+             A->edge[e].predicted, A->edge[e].predicted > A->tol ? "  FIRES" : "");
+    for (int g = 0; g < A->ngas; ++g)
+      printf("    %-13s %s: gas %.3g ml, swing %.4g kPa, stroke %.3g ml: compliance ratio %.3g, predicted change %.3g%s\n",
+             "gas", A->gas[g].id, A->gas[g].gas_volume * 1e6, A->gas[g].swing * 1e-3, A->gas[g].stroke * 1e6,
+             A->gas[g].ratio, A->gas[g].predicted, A->gas[g].predicted > A->tol ? "  FIRES" : "");
+  }
+  printf("    levels run:");
+  for (int lv = 0; lv < MO_LEVEL_COUNT; ++lv)
+    if (A->accuracy[lv]) printf(" %d (%s, %.2f ms)", lv, A->accuracy[lv] == 2 ? "full" : "screening", A->lv[lv].wall_s * 1e3);
+  printf("\n    chosen: level %d (%s); the ladder chose %d%s\n", A->chosen, A->why, F->chosen,
+         A->chosen == F->chosen ? "" : "  DIFFERENT");
+}
+
 static json_t *level_json(const mo_fidelity *F, int lv) {
   const mo_level_result *L = &F->lv[lv];
   json_t *j = json_object();
@@ -38,12 +59,7 @@ static json_t *level_json(const mo_fidelity *F, int lv) {
     json_object_set_new(j, "reason", json_string(L->msg));
     return j;
   }
-  json_object_set_new(j, "cycles", json_integer(L->cycles));
-  json_object_set_new(j, "steps", json_integer(L->steps));
-  json_object_set_new(j, "wall_s", json_real(L->wall_s));
-  json_t *mm = json_object();
-  for (int k = 0; k < L->nmetric; ++k) json_object_set_new(mm, L->metric_name[k], mo_json_num(L->metric[k]));
-  json_object_set_new(j, "metrics", mm);
+  mo_level_json_add(L, j);
   if (lv > 0 && F->lv[lv - 1].ok)
     json_object_set_new(j, "change_from_level_below", mo_json_num(mo_fidelity_diff(L, &F->lv[lv - 1])));
   json_t *re = json_object();
@@ -52,7 +68,7 @@ static json_t *level_json(const mo_fidelity *F, int lv) {
   return j;
 }
 
-static json_t *ladder_json(const mo_spec *spec, const mo_fidelity *F) {
+static json_t *ladder_json(const mo_spec *spec, const mo_fidelity *F, const mo_fid_auto *A) {
   json_t *o = json_object();
   json_object_set_new(o, "scene", json_string(spec->name));
   json_object_set_new(o, "tolerance", json_real(F->tol));
@@ -61,6 +77,7 @@ static json_t *ladder_json(const mo_spec *spec, const mo_fidelity *F) {
   json_t *ls = json_array();
   for (int lv = 0; lv < MO_LEVEL_COUNT; ++lv) json_array_append_new(ls, level_json(F, lv));
   json_object_set_new(o, "levels", ls);
+  json_object_set_new(o, "auto", mo_fid_auto_json(A));
   return o;
 }
 
@@ -76,7 +93,8 @@ int mo_cmd_fidelity(int argc, char **argv) {
                           "Run the model-fidelity ladder (levels 0-3, see the README) on a scene and\n"
                           "report, per level, the headline metrics, their change from the level\n"
                           "below, the cost and each restrictor's largest Reynolds number; then the\n"
-                          "cheapest level that agrees with every more detailed one within --tol.",
+                          "cheapest level that agrees with every more detailed one within --tol;\n"
+                          "then the choice of \"model\": \"auto\" from its cheap indicators.",
                           opts, (int)(sizeof opts / sizeof opts[0]), 2};
   int rc = mo_args_take(&cmd, argc, argv);
   if (rc >= 0) return rc;
@@ -85,16 +103,19 @@ int mo_cmd_fidelity(int argc, char **argv) {
   mo_scene *sc = NULL;
   mo_spec *spec = NULL;
   mo_fidelity F;
+  mo_fid_auto A;
   st = mo_scene_load(scene, &sc, &err);
   if (st == MO_OK) st = mo_scene_spec(sc, &spec, &err);
   if (st == MO_OK) st = mo_fidelity_run(spec, tol > 0.0 ? tol : spec->sim.auto_tol, &F, &err);
+  if (st == MO_OK) st = mo_fidelity_auto(spec, NULL, tol > 0.0 ? tol : spec->sim.auto_tol, NULL, &A, NULL, &err);
   if (st != MO_OK) {
     fprintf(stderr, "%s\n", err.msg);
     mo_scene_free(sc);
     return mo_cli_exit_code(st);
   }
   print_ladder(spec, &F);
-  json_t *o = ladder_json(spec, &F);
+  print_auto(&A, &F);
+  json_t *o = ladder_json(spec, &F, &A);
   char dir[4096], path[4200];
   mo_args_out_dir(out, spec->name, dir, sizeof dir);
   st = mo_mkdirs(dir, &err);

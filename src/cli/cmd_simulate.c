@@ -34,7 +34,8 @@ int mo_cmd_simulate(int argc, char **argv) {
       {"--rtol", MO_OPT_POSITIVE, &o.rtol, "X", "relative tolerance (default 1e-7)", 0, 0, NULL, NULL},
       {"--atol", MO_OPT_POSITIVE, &o.atol, "X", "absolute tolerance, m^3 (default rtol x the smallest curve volume range)", 0, 0,
        NULL, NULL},
-      {"--method", MO_OPT_CHOICE, &o.method, "NAME", "integration method (default cvode-bdf)", 0, 0, mo_method_name_list(), NULL},
+      {"--method", MO_OPT_CHOICE, &o.method, "NAME", "integration method (default auto: from the model's stiffness)", 0, 0,
+       mo_method_setting_list(), NULL},
       {"--step", MO_OPT_POSITIVE, &o.fixed_step, "H", "step of the fixed-step methods, s", 0, 0, NULL, NULL},
       {"--quiet", MO_OPT_FLAG, &quiet, NULL, "print nothing but warnings and errors", 0, 0, NULL, NULL},
   };

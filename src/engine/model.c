@@ -26,6 +26,7 @@
 #include <string.h>
 
 #include "engine/steppers/method.h"
+#include "engine/steppers/choose.h"
 #include "base/idmap.h"
 #include "base/suggest.h"
 #include "load/scene.h"
@@ -312,10 +313,11 @@ static int compile_kinematics(const mo_spec *s, mo_model *m, const mo_idmap *nod
 static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *err) {
   const mo_spec_simulate *ss = &s->sim;
   mo_settings *st = &m->set;
-  st->method = mo_method_parse(ss->method);
+  st->method_auto = !strcmp(ss->method, "auto");
+  st->method = st->method_auto ? MO_METHOD_CVODE_BDF : mo_method_parse(ss->method); /* auto: chosen after compilation */
   if (st->method < 0) {
     char msg[MO_ERROR_MAX];
-    snprintf(msg, sizeof msg, "unknown method '%.100s', expected one of %s", ss->method, mo_method_names());
+    snprintf(msg, sizeof msg, "unknown method '%.100s', expected auto or one of %s", ss->method, mo_method_names());
     mo_suggest_append(msg, sizeof msg, ss->method, mo_method_name_list(), MO_METHOD_COUNT);
     return SFAIL("simulate.method", 0, "%s", msg);
   }
@@ -622,6 +624,19 @@ static void compile_ctx_free(compile_ctx *c) {
   mo_idmap_free(c->nodes);
 }
 
+/* "method": "auto": the method from the compiled model (engine/steppers/choose.h). */
+static int choose_method(mo_model *m, mo_error *err) {
+  mo_method_choice ch;
+  int st = mo_method_choose(m, &ch, err);
+  if (st != MO_OK) return st;
+  m->set.method = ch.method;
+  m->set.method_lambda = ch.lambda;
+  m->set.method_nstab = ch.n_stab;
+  m->set.method_cycles = ch.n_cycles;
+  snprintf(m->set.method_why, sizeof m->set.method_why, "%s", ch.why);
+  return MO_OK;
+}
+
 int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
   *out = NULL;
   if (level == MO_LEVEL_SCENE) level = s->sim.model_level < 0 ? 1 : s->sim.model_level;
@@ -642,6 +657,7 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
   if (st == MO_OK) st = mo_model_compile_record(s, c.m, err);
   if (st == MO_OK) st = mo_model_compile_paths(c.m, err);
   if (st == MO_OK) mo_model_compile_keep(s, c.m);
+  if (st == MO_OK && c.m->set.method_auto) st = choose_method(c.m, err);
   compile_ctx_free(&c);
   if (st != MO_OK) {
     mo_model_free(c.m);

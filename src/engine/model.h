@@ -108,6 +108,11 @@ typedef struct mo_model_carpet {
 /** Solver and analysis settings, resolved. */
 typedef struct mo_settings {
   int method;            /**< mo_method id (engine/steppers/method.h) */
+  int method_auto;       /**< "method": "auto" chose it (engine/steppers/choose.h) */
+  double method_lambda;  /**< auto: dominant |Jacobian eigenvalue| at the corners, 1/s */
+  double method_nstab;   /**< auto: explicit steps per period its stability needs */
+  double method_cycles;  /**< auto: cycles to the periodic state predicted by the slowest mode */
+  char method_why[400];  /**< auto: the reason */
   double rtol, atol;     /**< tolerances (atol in m^3) */
   int use_band;          /**< band linear solver (else dense) */
   int mu, ml;            /**< Jacobian bandwidths */

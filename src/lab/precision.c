@@ -261,6 +261,7 @@ typedef struct wp_ctx {
   mo_spec *spec;          /* the scene's spec, reconfigured for each run */
   mo_spec_simulate orig;  /* its own settings */
   int level;
+  int def_method;         /* the method of the scene's own setting ("auto": the one it chooses) */
   mo_wp_result *R;
   int cap;                /* room for ladder points */
   snapshot ref, cur;
@@ -280,11 +281,20 @@ static int wp_load(wp_ctx *c, const char *scene) {
   if (st != MO_OK) return st;
   c->level = c->spec->sim.model_level < 0 ? 1 : c->spec->sim.model_level;
   c->orig = c->spec->sim;
+  mo_model *m = NULL;
+  if ((st = mo_model_build(c->spec, c->level, &m, c->err)) != MO_OK) return st;
+  c->def_method = m->set.method;
+  int is_auto = m->set.method_auto;
+  char why[sizeof m->set.method_why];
+  snprintf(why, sizeof why, "%s", m->set.method_why);
+  mo_model_free(m);
   c->R = calloc(1, sizeof *c->R);
   c->cap = MO_METHOD_COUNT * 10;
   if (c->R) c->R->pt = calloc((size_t)c->cap, sizeof *c->R->pt);
   if (!c->R || !c->R->pt) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   snprintf(c->R->scene, sizeof c->R->scene, "%s", c->spec->name);
+  c->R->method_auto = is_auto;
+  snprintf(c->R->method_why, sizeof c->R->method_why, "%s", why);
   c->R->def = -1;
   c->R->rival = -1;
   return MO_OK;
@@ -355,7 +365,7 @@ static int wp_ladder(wp_ctx *c, int meth, int dense) {
   else
     for (int e = 8; e <= 18; e += 2) knobs[nk++] = R->period / pow(2.0, e);
   double default_rtol = c->orig.rtol > 0.0 ? c->orig.rtol : MO_DEFAULT_RTOL;
-  int default_method = mo_method_parse(c->orig.method);
+  int default_method = c->def_method;
   int stop = 0;
   char stop_why[256] = "";
   for (int k = 0; k < nk && R->npt < c->cap; ++k) {

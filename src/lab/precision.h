@@ -59,6 +59,8 @@ typedef struct mo_wp_result {
   char cross_method[32];  /**< cross-check method */
   double cross_err_max;   /**< its err_max against the reference */
   double cross_err_metric;
+  int method_auto;        /**< the scene's method is "auto" (the default): def is the method it chose */
+  char method_why[400];   /**< why it chose it (engine/steppers/choose.h) */
   int def;                /**< index of the default run (-1 if none) */
   int pareto_ok;          /**< the default is on the Pareto front */
   int rival;              /**< the fastest other run at no larger err_max, as timed again

@@ -806,7 +806,7 @@ mo_spec_simulate mo_spec_simulate_default(void) {
   s.analysis_fine = 32768;
   s.sample_dv = 1e-3;
   s.analysis_tol = 1e-4;
-  snprintf(s.method, sizeof s.method, "cvode-bdf");
+  snprintf(s.method, sizeof s.method, "auto"); /* engine/steppers/choose.h */
   snprintf(s.linear_solver, sizeof s.linear_solver, "auto");
   s.corner_reinit = 1;
   s.corner_stop = 1;

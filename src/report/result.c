@@ -77,6 +77,18 @@ int mo_result_make(const mo_model *m, mo_data *d, const mo_metrics *mt, const ch
   return MO_OK;
 }
 
+int mo_result_add_json(mo_result *r, const char *key, const json_t *value, mo_error *err) {
+  json_t *sum = json_loads(r->summary, 0, NULL);
+  if (!sum) return mo_fail(err, MO_EINTERNAL, "the summary of the run is not JSON");
+  json_object_set_new(sum, key, json_deep_copy(value));
+  char *text = mo_json_text(sum);
+  json_decref(sum);
+  if (!text) return mo_fail(err, MO_ENOMEM, "out of memory");
+  free(r->summary);
+  r->summary = text;
+  return MO_OK;
+}
+
 int mo_analyze(const mo_model *m, mo_data *d, mo_result **out, mo_error *err) {
   *out = NULL;
   if (!m || !d) return mo_fail(err, MO_EARG, "mo_analyze: NULL model or data");

@@ -15,6 +15,8 @@
 #include "morpho/result.h"
 #include "report/series.h"
 
+#include <jansson.h>
+
 struct mo_result {
   double metric[MO_METRIC_COUNT]; /**< non-indexed metrics (NaN if undefined) */
   int nstroke;
@@ -33,5 +35,8 @@ struct mo_result {
  * summary as "model_choice" (how "model": "auto" chose the level).
  */
 int mo_result_make(const mo_model *m, mo_data *d, const mo_metrics *mt, const char *note, mo_result **out, mo_error *err);
+
+/** Add (or replace) a top-level entry of the summary (a copy of value). */
+int mo_result_add_json(mo_result *r, const char *key, const json_t *value, mo_error *err);
 
 #endif

@@ -82,6 +82,16 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
     mo_json_set_str(sv, "linear_solver", m->set.use_band ? "band" : "dense");
   }
   mo_json_set_int(sv, "ode_size", m->ndyn);
+  if (m->set.method_auto) {
+    json_t *ch = json_object();
+    mo_json_set_str(ch, "setting", "auto");
+    mo_json_set_str(ch, "chosen", mo_method_name(m->set.method));
+    mo_json_set_num(ch, "dominant_eigenvalue_1_per_s", m->set.method_lambda);
+    mo_json_set_num(ch, "explicit_stability_steps_per_period", m->set.method_nstab);
+    mo_json_set_num(ch, "predicted_cycles", m->set.method_cycles);
+    mo_json_set_str(ch, "reason", m->set.method_why);
+    json_object_set_new(sv, "method_choice", ch);
+  }
   mo_json_set_int(sv, "steps", d->stats.steps);
   mo_json_set_int(sv, "cycle_steps", d->stats.cycle_steps);
   mo_json_set_int(sv, "rhs_evals", d->stats.rhs_evals);

@@ -47,33 +47,40 @@ int mo_run_load(mo_run *r, const char *path, const mo_run_opts *o, mo_error *err
   return st;
 }
 
-/* "model": "auto": choose the level and recompile at it. */
-static int choose_level(mo_run *r, mo_error *err) {
-  mo_fidelity F;
-  int st = mo_fidelity_run(r->spec, r->spec->sim.auto_tol, &F, err);
-  if (st != MO_OK) return st;
-  mo_model *m = NULL;
-  if ((st = mo_model_build(r->spec, F.chosen, &m, err)) != MO_OK) return st;
+/* "model": "auto": choose the level from the indicators; the chosen level's
+ * full-accuracy run becomes the run's model, data and metrics. */
+static int choose_level(mo_run *r, mo_fid_auto *A, mo_error *err) {
+  mo_fid_keep k;
   mo_hooks hooks = r->data->hooks;
+  int st = mo_fidelity_auto(r->spec, r->model, r->spec->sim.auto_tol, &hooks, A, &k, err);
+  if (st != MO_OK) return st;
   mo_data_free(r->data);
-  r->data = NULL;
   mo_model_free(r->model);
-  r->model = m;
-  if ((st = mo_data_make(m, &r->data, err)) != MO_OK) return st;
-  mo_data_set_hooks(r->data, &hooks);
-  snprintf(r->model_note, sizeof r->model_note, "model \"auto\": %s", F.why);
+  mo_metrics_free(r->metrics);
+  r->model = k.model;
+  r->data = k.data;
+  r->metrics = k.metrics;
+  snprintf(r->model_note, sizeof r->model_note, "model \"auto\": %s", A->why);
   return MO_OK;
 }
 
 int mo_run_exec(mo_run *r, mo_error *err) {
   int st;
   r->model_note[0] = '\0';
-  if (r->spec->sim.model_level == -1 && (st = choose_level(r, err)) != MO_OK) return st;
+  mo_result_free(r->result);
+  r->result = NULL;
+  if (r->spec->sim.model_level == -1) {
+    mo_fid_auto A;
+    if ((st = choose_level(r, &A, err)) != MO_OK) return st;
+    if ((st = mo_result_make(r->model, r->data, r->metrics, r->model_note, &r->result, err)) != MO_OK) return st;
+    json_t *fj = mo_fid_auto_json(&A);
+    st = mo_result_add_json(r->result, "fidelity", fj, err);
+    json_decref(fj);
+    return st;
+  }
   if ((st = mo_simulate(r->model, r->data, err)) != MO_OK) return st;
   mo_metrics_free(r->metrics);
   r->metrics = NULL;
-  mo_result_free(r->result);
-  r->result = NULL;
   if ((st = mo_metrics_compute_rows(r->model, r->data, 1, &r->metrics, err)) != MO_OK) return st;
   return mo_result_make(r->model, r->data, r->metrics, r->model_note, &r->result, err);
 }

@@ -193,7 +193,8 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
   X(scenes, bench_scenes, "simulating the paper's scenes")                      \
   X(optimizer, bench_optimizer, "the evaluator, the S5 sweep and multistart")   \
   X(process, mo_bench_process, "the whole simulate command against its solver") \
-  X(nvector, mo_bench_nvector, "morpho's vector operations against SUNDIALS'")
+  X(nvector, mo_bench_nvector, "morpho's vector operations against SUNDIALS'") \
+  X(fidelity, mo_bench_fidelity, "model auto against the level it chooses")
 
 typedef struct bench_entry {
   const char *word;

@@ -13,6 +13,8 @@
  *                times another build of the tool in turn with this one
  *     nvector    solver time with morpho's vector operations and with
  *                SUNDIALS' serial ones, in turn (cli/bench/nvector.c)
+ *     fidelity   "model": "auto" against simulating the level it chooses
+ *                (cli/bench/fidelity.c)
  *   morpho bench precision SCENE.json    work-precision chart (lab/precision.h)
  * Results go to stdout and to results/bench/ (CSV and a markdown table).
  * Each benchmark is one file here; adding one is a file and a line in the
@@ -23,6 +25,7 @@
 
 #include "base/error.h"
 #include "base/strbuf.h"
+#include "run/fidelity.h"
 
 /** The options of a bench run, and the markdown it collects. */
 typedef struct bench_ctx {
@@ -51,6 +54,35 @@ int mo_bench_process_phases(const char *scene, const char *out);
 
 /** `morpho bench nvector`: morpho's vector operations against SUNDIALS' serial ones. */
 int mo_bench_nvector(bench_ctx *B, mo_error *err);
+
+/** `morpho bench fidelity`: "model": "auto" against its level alone (cli/bench/fidelity.c). */
+int mo_bench_fidelity(bench_ctx *B, mo_error *err);
+
+/* X(scene): the scenes of the fidelity cost table (problems/<scene>.json) */
+#define MO_FID_COST_SCENES(X)                                                                               \
+  X(fig3-config1) X(fig3-config2) X(fig3-config3) X(fig3-config4) X(fig4-metachrony) X(figS5-fine)          \
+  X(figS5-sweep) X(figS5-sweep-2d) X(opt-metachrony-phase) X(opt-metachrony-phase-waveform)                 \
+  X(opt-waveform-area) X(opt-waveform-flow) X(stiff-chain)
+#define MO_FID_COST_MAX 32
+extern const char *const mo_fid_cost_scenes[];
+extern const int mo_fid_cost_scene_count;
+
+/** One scene's row of the fidelity cost table. */
+typedef struct mo_fid_cost {
+  char scene[64];
+  int runs;             /**< timed pairs */
+  int ladder;           /**< the full ladder's level */
+  double ladder_wall_s; /**< its summed solver time */
+  mo_fid_auto a;        /**< the indicator choice */
+  int auto_level;       /**< the level auto ran at in the timed runs */
+  double t_auto, t_fixed, ratio; /**< medians: auto, the ladder's level alone, auto / level over pairs */
+} mo_fid_cost;
+
+/** Measure one scene of problems/ (runs timed pairs). */
+int mo_fid_cost_measure(const char *problems, const char *scene, int runs, mo_fid_cost *c, mo_error *err);
+
+/** The markdown table of n rows. */
+void mo_fid_cost_table(const mo_fid_cost *c, int n, mo_strbuf *md);
 
 /** `morpho bench precision ARGS`; returns the exit status. */
 int mo_bench_precision(int argc, char **argv);

@@ -13,9 +13,11 @@
 #include "engine/system.h"
 #include "base/fsutil.h"
 #include "engine/steppers/method.h"
+#include "engine/steppers/choose.h"
 #include "lab/precision.h"
 #include "lab/stability.h"
 #include "base/strbuf.h"
+#include "cli/bench/bench.h"
 
 /* ---- FIDELITY.md ---------------------------------------------------------------- */
 
@@ -42,6 +44,37 @@ static void metric_text(const mo_level_result *L, mo_strbuf *b) {
   }
 }
 
+/* "model": "auto" against the ladder and against its level alone (cli/bench/fidelity.c). */
+#define FID_COST_RUNS 5 /* timed pairs per scene */
+static int fid_auto_section(mo_repro *R, mo_strbuf *b, mo_error *err) {
+  mo_fid_cost c[MO_FID_COST_MAX];
+  int n = 0, st = MO_OK;
+  for (int i = 0; st == MO_OK && i < mo_fid_cost_scene_count && n < MO_FID_COST_MAX; ++i)
+    if ((st = mo_fid_cost_measure(R->problems, mo_fid_cost_scenes[i], FID_COST_RUNS, &c[n], err)) == MO_OK) n++;
+  if (st != MO_OK) return st;
+  int same = 0, within = 0;
+  for (int i = 0; i < n; ++i) {
+    same += c[i].auto_level == c[i].ladder;
+    within += c[i].ratio <= 1.5;
+  }
+  mo_sb_printf(b, "## \"model\": \"auto\" from cheap indicators\n\n"
+                  "Auto does not run the ladder: it runs level 0 and the paper's level 1 at screening accuracy "
+                  "(rtol = model_tol/100, periodic_tol = model_tol/10), reads three indicators, and simulates a more "
+                  "detailed level only when one fires, which it then confirms (run/fidelity.h). Indicators: "
+                  "*quasi_static*, the change of the metrics from level 0 to level 1 (c0); *regime*, per restrictor, "
+                  "|f_regime(Re_max) / f_law(Re_max) - 1| c0; *gas*, per dynamic actuator, the gas compliance against "
+                  "the membrane's, (V0 + v_max)(p_max - p_min) / ((p_atm + p_min) stroke volume), times c0. Each fires "
+                  "above model_tol. Costs are whole runs (simulate, analyse, result), medians of %d pairs run in turn "
+                  "(`morpho bench fidelity`); the chains, tree and carpet of problems/ are left out (the ladder of "
+                  "chain-64 alone takes minutes: its level 3 about 100 s).\n\n",
+               FID_COST_RUNS);
+  mo_fid_cost_table(c, n, b);
+  mo_sb_printf(b, "\nAuto chose the ladder's level on %d of %d scenes; it cost at most 1.5x the chosen level alone on %d "
+                  "of them.\n\n",
+               same, n, within);
+  return MO_OK;
+}
+
 int mo_repro_fidelity(mo_repro *R, mo_error *err) {
   mo_strbuf b = {0};
   mo_sb_printf(&b, "# Model fidelity: no more than a scene needs\n\n"
@@ -51,8 +84,9 @@ int mo_repro_fidelity(mo_repro *R, mo_error *err) {
                    "restrictor laws; 2 regime-aware restrictors (laminar below Re 2300, Blasius above 4000, blended between); "
                    "3 compressible isothermal air on top of level 2 (state: gas mass; gas volume = the balloon's inner "
                    "volume + dv; laminar compressible Hagen-Poiseuille flow at low Re). \"Change\" is the largest relative "
-                   "change of the headline metrics from the level below; the automatic choice (`\"model\": \"auto\"`) is the "
-                   "cheapest level that agrees with every more detailed level within 1 %%.\n\n");
+                   "change of the headline metrics from the level below; the ladder's choice is the "
+                   "cheapest level that agrees with every more detailed level within 1 %%; `\"model\": \"auto\"` makes "
+                   "it from cheap indicators (below).\n\n");
   char re_tube_id[64] = "?";
   double re_tubes = 0.0, re_needle = 0.0, d12_array = NAN, d23_array = NAN, d12_c4 = NAN, d23_c4 = NAN;
   double phase1[2] = {NAN, NAN}, phase3[2] = {NAN, NAN}, area1 = NAN, area2 = NAN, area3 = NAN;
@@ -84,7 +118,7 @@ int mo_repro_fidelity(mo_repro *R, mo_error *err) {
         for (int e = 0; e < L->nedge; ++e) mo_sb_printf(&b, "%s%s %.0f", e ? ", " : "", L->edge_id[e], L->re_max[e]);
         mo_sb_printf(&b, " |\n");
       }
-      mo_sb_printf(&b, "\nAutomatic choice: %s.\n\n", F.why);
+      mo_sb_printf(&b, "\nThe ladder's choice: %s.\n\n", F.why);
       if (!strcmp(fid_scenes[i], "fig4-metachrony")) {
         for (int e = 0; e < F.lv[1].nedge; ++e)
           if (F.lv[1].re_max[e] > re_tubes) {
@@ -128,6 +162,7 @@ int mo_repro_fidelity(mo_repro *R, mo_error *err) {
     mo_spec_free(spec);
     mo_jsonloc_free(loc);
   }
+  if (st == MO_OK) st = fid_auto_section(R, &b, err);
   if (st == MO_OK) {
     mo_sb_printf(&b, "## Answers\n\n");
     mo_sb_printf(&b,
@@ -220,8 +255,20 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
                    "formulation. Errors are over the whole converged cycle on the 2001-point output grid: the largest "
                    "volume error relative to each actuator's stroke (left panels), and the relative error of the "
                    "headline metric (right panels; it includes the analysis sampling, so it floors near 1e-6 at the "
-                   "default analysis settings). Failures stay in the CSV with their reason.\n\n",
-               MO_METHOD_COUNT);
+                   "default analysis settings). Failures stay in the CSV with their reason.\n\n"
+                   "The default method is `\"method\": \"auto\"` (engine/steppers/choose.h). Before the run it "
+                   "evaluates the Jacobian at every waveform corner, at the quasi-static state on each branch of the "
+                   "curves, and takes its dominant eigenvalue |lambda| (power iteration) and its slowest one "
+                   "(inverse iteration). An explicit 4th-order RK is stable for h |lambda| <= %.1f, so it needs "
+                   "n_stab = |lambda| T / %.1f steps per period. Rule: arkode-erk if n_stab <= %.0e, the ODE has at "
+                   "most %d states, no mass balance is integrated and shooting will not be needed (\"periodic\" is "
+                   "not \"shoot\", and the slowest mode predicts at most %d cycles); else cvode-bdf with the "
+                   "linear solver of \"linear_solver\": \"auto\" (band for large narrow patterns; a sparse solver "
+                   "hooks in there for large non-banded ones). Measured: configuration 4 n_stab = 2.5e3, the Fig. 4 "
+                   "array 3.4e2 (both explicit), chain-64 4.9e5, the stiff chain 6.1e6 (both BDF); the slow array of "
+                   "tests/data predicts 139 cycles (it shoots), the Fig. 4 array 3.6.\n\n",
+               MO_METHOD_COUNT, MO_AUTO_ERK_STABILITY, MO_AUTO_ERK_STABILITY, MO_AUTO_STIFF_STEPS, MO_AUTO_EXPLICIT_MAX_N,
+               MO_AUTO_SLOW_CYCLES);
   int st = MO_OK;
   mo_wp_options o = mo_wp_options_default();
   o.hooks = R->hooks;
@@ -261,7 +308,8 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
       }
       if (W->def >= 0 && W->pt[W->def].status == MO_OK) {
         const mo_wp_point *d = &W->pt[W->def];
-        mo_sb_printf(&b, "\nDefault (cvode-bdf, rtol %.0e): error %.1e in %.3g ms, %s", d->knob, d->err_max, d->wall_s * 1e3,
+        if (W->method_auto) mo_sb_printf(&b, "\nThe default, `\"method\": \"auto\"`, chose %s: %s.\n", mo_wp_label(d), W->method_why);
+        mo_sb_printf(&b, "\nDefault (%s, rtol %.0e): error %.1e in %.3g ms, %s", mo_wp_label(d), d->knob, d->err_max, d->wall_s * 1e3,
                      W->pareto_ok ? "on the Pareto front (no run reaches its error in under half its time)"
                                   : "NOT on the Pareto front");
         if (W->rival >= 0) {
@@ -270,9 +318,11 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
           knob_text(q, kn, sizeof kn);
           mo_sb_printf(&b, ": the default and %d candidate rival%s at no larger error, timed again in turn (%d rounds, "
                        "minimum of each), put %s at %s (error %.1e) fastest: %.3g ms against the default's %.3g ms, "
-                       "%.0f %% of its time.\n\n", W->pareto_candidates, W->pareto_candidates == 1 ? "" : "s",
+                       "%.0f %% of its time; the default is %s 1.1x of the fastest run at its accuracy.\n\n",
+                       W->pareto_candidates, W->pareto_candidates == 1 ? "" : "s",
                        W->pareto_rounds, mo_wp_label(q), kn, q->err_max, W->pareto_rival_s * 1e3,
-                       W->pareto_def_s * 1e3, 100.0 * W->pareto_rival_s / W->pareto_def_s);
+                       W->pareto_def_s * 1e3, 100.0 * W->pareto_rival_s / W->pareto_def_s,
+                       W->pareto_def_s <= 1.1 * W->pareto_rival_s ? "within" : "NOT within");
         } else {
           mo_sb_printf(&b, ": no other run reaches its error.\n\n");
         }

@@ -36,7 +36,15 @@ static const char method_name_text[] =
 #undef MO_METHOD_TEXT
     ;
 
+static const char *const setting_names[MO_METHOD_COUNT + 2] = {
+#define MO_METHOD_SETTING(id, name, family, adaptive, desc) name,
+    "auto", MO_METHOD_LIST(MO_METHOD_SETTING) NULL
+#undef MO_METHOD_SETTING
+};
+
 const char *const *mo_method_name_list(void) { return method_names; }
+
+const char *const *mo_method_setting_list(void) { return setting_names; }
 
 const char *mo_method_names(void) { return method_name_text + 2; }
 

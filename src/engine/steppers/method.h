@@ -53,6 +53,9 @@ int mo_method_parse(const char *name);
 /** The method names as a NULL-terminated list (option choices, suggestions). */
 const char *const *mo_method_name_list(void);
 
+/** The values of "simulate.method": "auto" (engine/steppers/choose.h), then the names; NULL-terminated. */
+const char *const *mo_method_setting_list(void);
+
 /** The method names, comma-separated (messages). */
 const char *mo_method_names(void);
 

@@ -1,0 +1,84 @@
+/*
+ * engine/steppers/choose.h: "method": "auto", the integration method chosen
+ * from what the compiled model shows before the run.
+ *
+ * Stiffness.  The Jacobian J = df/dy of the network ODE (engine/system.h)
+ * is evaluated at each waveform corner t_k, at the quasi-static state there:
+ * every dynamic actuator on its rising branch b at the highest source
+ * pressure P(t_k) (clamped into the branch), for every branch b of the
+ * curves, so that both the soft and the stiff parts of each curve count.
+ * Its dominant eigenvalue |lambda| comes from power iteration on the
+ * Jacobian-vector product (no matrix is assembled; an RC network's
+ * eigenvalues are real and negative).  An explicit Runge-Kutta method is
+ * stable only for h |lambda| <= MO_AUTO_ERK_STABILITY, so it needs at least
+ *     n_stab = |lambda|_max T / MO_AUTO_ERK_STABILITY
+ * steps per period T.  The rule:
+ *   - n_stab <= MO_AUTO_STIFF_STEPS and ndyn <= MO_AUTO_EXPLICIT_MAX_N:
+ *     arkode-erk (non-stiff: its steps are set by accuracy, and it needs
+ *     neither Jacobian nor linear solve);
+ *     unless shooting may be needed: "periodic": "shoot", or "auto" when the
+ *     slowest mode |lambda|_min (inverse iteration on the assembled J)
+ *     predicts more than MO_AUTO_SLOW_CYCLES cycles of cycling,
+ *     ln(1 / periodic_tol) / (|lambda|_min T); dense shooting needs CVODES;
+ *   - otherwise (or with "mass_balance", a CVODES quadrature) cvode-bdf with the analytic Jacobian and the linear solver
+ *     of "linear_solver": "auto" (band for a large narrow pattern, else
+ *     dense; a sparse solver for large non-banded patterns hooks in there).
+ * The numbers behind the thresholds are in the #defines below and in
+ * results/WORK-PRECISION.md.  The choice is deterministic: it depends on the
+ * model only.
+ */
+#ifndef MORPHO_STEPPERS_CHOOSE_H
+#define MORPHO_STEPPERS_CHOOSE_H
+
+#include "base/error.h"
+#include "engine/model.h"
+
+/** Stability interval of ARKODE's default explicit 4th-order RK on the negative real axis (|h lambda|). */
+#define MO_AUTO_ERK_STABILITY 2.8
+
+/**
+ * Largest stability-limited explicit step count per period for which the
+ * explicit method is chosen.  Measured (this rule on problems/, see
+ * WORK-PRECISION.md): configuration 4 has n_stab = 2.5e3 (|lambda| 396 1/s)
+ * and the Fig. 4 array 3.4e2 (53.5 1/s), where arkode-erk at rtol 1e-7 takes
+ * about 1.3e3 and 5.6e2 steps per period and is the fastest run at its
+ * accuracy; the stiff chain has 6.1e6 (9.5e5 1/s) and chain-64 4.9e5
+ * (7.7e4 1/s), where every explicit method runs out of work.  1e4 sits
+ * between: 4x above configuration 4, 49x below chain-64.
+ */
+#define MO_AUTO_STIFF_STEPS 1e4
+
+/** Largest ODE size for the explicit method (larger networks: BDF with a structured solver). */
+#define MO_AUTO_EXPLICIT_MAX_N 32
+
+/**
+ * Predicted cycles (from the slowest mode) above which "periodic": "auto"
+ * may shoot, which needs CVODES: the explicit method is then not chosen.
+ * Measured: the Fig. 4 array predicts 3.6 (it cycles 11 times from rest,
+ * the transient included), configuration 4 0.02 (3 cycles);
+ * tests/data/slow-array.json predicts 139 (cycling takes about 150, and
+ * "auto" shoots).  60 sits between.
+ */
+#define MO_AUTO_SLOW_CYCLES 60
+
+/** Power iterations for the dominant eigenvalue. */
+#define MO_AUTO_POWER_ITERS 60
+
+/** What the choice saw and why it chose. */
+typedef struct mo_method_choice {
+  int method;        /**< the chosen mo_method */
+  double lambda;     /**< dominant |eigenvalue| over the corners, 1/s */
+  double t_lambda;   /**< the corner where it was largest, s */
+  double n_stab;     /**< |lambda| T / MO_AUTO_ERK_STABILITY */
+  double lambda_min; /**< slowest |eigenvalue| over the corners, 1/s (ODE size <= MO_AUTO_EXPLICIT_MAX_N) */
+  double n_cycles;   /**< cycles cycling needs at that rate: ln(1 / periodic_tol) / (lambda_min T) */
+  char why[400];     /**< the rule's verdict in words */
+} mo_method_choice;
+
+/**
+ * Choose the method of a compiled model (its settings otherwise final).
+ * Does not change the model.
+ */
+int mo_method_choose(const mo_model *m, mo_method_choice *out, mo_error *err);
+
+#endif
