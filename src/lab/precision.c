@@ -174,6 +174,7 @@ static void configure(mo_spec *spec, const mo_spec_simulate *orig, int method, d
     spec->sim.fixed_step = knob;
   }
   spec->sim.samples = NOUT;
+  spec->sim.keep = MO_KEEP_TRACE; /* the errors are taken from the whole trace, however large */
   for (int a = 0; v0 && a < spec->nact; ++a) {
     spec->act[a].has_initial = 1;
     spec->act[a].initial_volume = v0[a];

@@ -161,6 +161,15 @@ static int scan_corners(const mo_model *m, mo_data *d, mo_method_choice *out, mo
   return MO_OK;
 }
 
+/*
+ * The linear solver that BDF gets: the one "linear_solver" resolved (model.c,
+ * band for a large narrow pattern, else dense).  Hook: once a sparse solver
+ * exists (KLU, "linear_solver": "sparse"), a large pattern that is not
+ * banded (ndyn >= 16 and 2 bw + 1 > ndyn / 4, e.g. trees and carpets) is
+ * to be given it here, and the reason below names it.
+ */
+static const char *bdf_solver(const mo_model *m) { return m->set.use_band ? "band" : "dense"; }
+
 static void verdict(const mo_model *m, mo_method_choice *out) {
   out->n_stab = out->lambda * m->period / MO_AUTO_ERK_STABILITY;
   out->n_cycles = isinf(out->lambda_min) ? 0.0 : out->lambda_min > 0.0 ? log(1.0 / m->set.periodic_tol) / (out->lambda_min * m->period) : INFINITY;
@@ -189,7 +198,7 @@ static void verdict(const mo_model *m, mo_method_choice *out) {
              "%s: the dominant Jacobian eigenvalue at the corners is %.3g 1/s (at t = %.4g s), %.3g explicit steps "
              "per period for stability (limit %.0f), %d states (explicit up to %d): cvode-bdf with the %s solver",
              out->n_stab > MO_AUTO_STIFF_STEPS ? "stiff" : "large", out->lambda, out->t_lambda, out->n_stab,
-             MO_AUTO_STIFF_STEPS, m->ndyn, MO_AUTO_EXPLICIT_MAX_N, m->set.use_band ? "band" : "dense");
+             MO_AUTO_STIFF_STEPS, m->ndyn, MO_AUTO_EXPLICIT_MAX_N, bdf_solver(m));
 }
 
 int mo_method_choose(const mo_model *m, mo_method_choice *out, mo_error *err) {
