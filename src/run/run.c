@@ -48,40 +48,54 @@ int mo_run_load(mo_run *r, const char *path, const mo_run_opts *o, mo_error *err
   return st;
 }
 
-/* Compile the spec again at a level (its simulate settings may have
- * changed), replacing the model and the data, which keeps its hooks. */
-static int recompile(mo_run *r, int level, mo_error *err) {
-  mo_model *m = NULL;
-  int st = mo_model_build(r->spec, level, &m, err);
-  if (st != MO_OK) return st;
+/* "model": "auto": choose the level from the indicators; the chosen level's
+ * full-accuracy run becomes the run's model, data and metrics. */
+static int choose_level(mo_run *r, mo_fid_auto *A, mo_error *err) {
+  mo_fid_keep k;
   mo_hooks hooks = r->data->hooks;
+  int st = mo_fidelity_auto(r->spec, r->model, r->spec->sim.auto_tol, &hooks, A, &k, err);
+  if (st != MO_OK) return st;
   mo_data_free(r->data);
-  r->data = NULL;
   mo_model_free(r->model);
-  r->model = m;
-  if ((st = mo_data_make(m, &r->data, err)) != MO_OK) return st;
-  mo_data_set_hooks(r->data, &hooks);
+  mo_metrics_free(r->metrics);
+  r->model = k.model;
+  r->data = k.data;
+  r->metrics = k.metrics;
+  snprintf(r->model_note, sizeof r->model_note, "model \"auto\": %s", A->why);
   return MO_OK;
 }
 
-/* "model": "auto": choose the level and recompile at it. */
-static int choose_level(mo_run *r, mo_error *err) {
-  mo_fidelity F;
-  int st = mo_fidelity_run(r->spec, r->spec->sim.auto_tol, &F, err);
-  if (st == MO_OK) st = recompile(r, F.chosen, err);
-  if (st == MO_OK) snprintf(r->model_note, sizeof r->model_note, "model \"auto\": %s", F.why);
+/* The chosen level's run, again over its true period when it turned out
+ * subharmonic (engine/trueperiod.h). */
+static int auto_true_period(mo_run *r, mo_error *err) {
+  if (r->data->stats.subharmonic < 2) return MO_OK;
+  int st = mo_simulate_true_period(r->spec, &r->model, &r->data, err);
+  mo_metrics_free(r->metrics);
+  r->metrics = NULL;
+  return st == MO_OK ? mo_metrics_compute_rows(r->model, r->data, 1, &r->metrics, err) : st;
+}
+
+static int exec_auto(mo_run *r, mo_error *err) {
+  mo_fid_auto A;
+  int st = choose_level(r, &A, err);
+  if (st == MO_OK) st = auto_true_period(r, err);
+  if (st == MO_OK) st = mo_result_make(r->model, r->data, r->metrics, r->model_note, &r->result, err);
+  if (st != MO_OK) return st;
+  json_t *fj = mo_fid_auto_json(&A);
+  st = mo_result_add_json(r->result, "fidelity", fj, err);
+  json_decref(fj);
   return st;
 }
 
 int mo_run_exec(mo_run *r, mo_error *err) {
   int st;
   r->model_note[0] = '\0';
-  if (r->spec->sim.model_level == -1 && (st = choose_level(r, err)) != MO_OK) return st;
+  mo_result_free(r->result);
+  r->result = NULL;
+  if (r->spec->sim.model_level == -1) return exec_auto(r, err);
   if ((st = mo_simulate_true_period(r->spec, &r->model, &r->data, err)) != MO_OK) return st;
   mo_metrics_free(r->metrics);
   r->metrics = NULL;
-  mo_result_free(r->result);
-  r->result = NULL;
   if ((st = mo_metrics_compute_rows(r->model, r->data, 1, &r->metrics, err)) != MO_OK) return st;
   return mo_result_make(r->model, r->data, r->metrics, r->model_note, &r->result, err);
 }

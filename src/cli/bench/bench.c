@@ -225,7 +225,8 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
   X(optimizer, bench_optimizer, "the evaluator, the S5 sweep and multistart")   \
   X(process, mo_bench_process, "the whole simulate command against its solver") \
   X(nvector, mo_bench_nvector, "morpho's vector operations against SUNDIALS'") \
-  X(dist, mo_bench_dist, "the executor's and the journal's cost per task (under mpirun: the messages)")
+  X(dist, mo_bench_dist, "the executor's and the journal's cost per task (under mpirun: the messages)") \
+  X(fidelity, mo_bench_fidelity, "model auto against the level it chooses")
 
 /* Named benchmarks that a bare `morpho bench` leaves out (they take many minutes). */
 #define MO_BENCH_LONG_LIST(X) X(scale, mo_bench_scale, "time and memory of chains, trees and carpets against N")
