@@ -31,6 +31,9 @@ foreach(src IN LISTS MORPHO_SH_TESTS)
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TIMEOUT 600)
 endforeach()
 
+# The fuzz harnesses: replayed on their corpora here, fuzzed with MORPHO_FUZZ.
+add_subdirectory(fuzz)
+
 # The Python package and its example (src/python), on the staged package.
 if(MORPHO_PYTHON)
   set(MORPHO_PY_ENV ${MORPHO_TEST_ENV} "PYTHONPATH=${CMAKE_BINARY_DIR}/python")

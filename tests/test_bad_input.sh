@@ -294,7 +294,7 @@ for f in summary.json timeseries.csv; do
 done
 hidden=$(ls -A good/run 2>/dev/null | grep '^\.' || true)
 if [ -z "$hidden" ]; then ok; else bad "temporary files left in the output folder: $hidden"; fi
-others=$(ls -A good/run 2>/dev/null | grep -v -x -e summary.json -e timeseries.csv || true)
+others=$(ls -A good/run 2>/dev/null | grep -v -x -e summary.json -e timeseries.csv -e manifest.json || true)
 if [ -z "$others" ]; then ok; else bad "unexpected files in the output folder: $others"; fi
 if command -v jq >/dev/null 2>&1; then
   if jq -e . good/run/summary.json >/dev/null 2>&1; then ok; else bad "summary.json is not valid JSON"; fi

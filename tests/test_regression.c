@@ -97,6 +97,8 @@ static char *written_timeseries(const mo_run *r, const char *scene, size_t *n) {
   remove(path);
   snprintf(path, sizeof path, "%s/summary.json", dir);
   remove(path);
+  snprintf(path, sizeof path, "%s/manifest.json", dir);
+  remove(path);
   remove(dir);
   return text;
 }

@@ -150,6 +150,8 @@ int mo_metric_indexed(int id) { return id >= 0 && id < MO_METRIC_COUNT && metric
 
 const char *mo_metric_names(void) { return metric_name_text + 2; }
 
+const char *const *mo_metric_name_list(void) { return metric_full_names; }
+
 int mo_metric_parse(const char *name, mo_metric_ref *out) {
   out->index = 0;
   for (int i = 0; i < MO_METRIC_COUNT; ++i) {

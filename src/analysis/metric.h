@@ -73,4 +73,7 @@ int mo_metric_indexed(int id);
 /** Comma-separated list of the metric names (indexed ones as name[i]), for messages. */
 const char *mo_metric_names(void);
 
+/** The same names as a list of MO_METRIC_COUNT (for "did you mean"). */
+const char *const *mo_metric_name_list(void);
+
 #endif

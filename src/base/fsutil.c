@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -35,7 +36,7 @@ int mo_afile_open(mo_afile *f, const char *path, mo_error *err) {
   return MO_OK;
 }
 
-int mo_afile_commit(mo_afile *f, mo_error *err) {
+int mo_afile_close(mo_afile *f, mo_error *err) {
   if (!f->fp) return mo_fail(err, MO_EIO, "%s: not open", f->path);
   int bad = ferror(f->fp) || fflush(f->fp) != 0 || (!f->unsynced && fsync(fileno(f->fp)) != 0);
   int e = errno;
@@ -49,8 +50,14 @@ int mo_afile_commit(mo_afile *f, mo_error *err) {
     f->tmp[0] = '\0';
     return mo_fail(err, MO_EIO, "%s: write failed (%s)", f->path, strerror(e));
   }
+  return MO_OK;
+}
+
+int mo_afile_commit(mo_afile *f, mo_error *err) {
+  int st = mo_afile_close(f, err);
+  if (st != MO_OK) return st;
   if (rename(f->tmp, f->path) != 0) {
-    e = errno;
+    int e = errno;
     unlink(f->tmp);
     f->tmp[0] = '\0';
     return mo_fail(err, MO_EIO, "%s: cannot rename into place (%s)", f->path, strerror(e));
@@ -172,4 +179,50 @@ int mo_mkdirs(const char *path, mo_error *err) {
     return mo_fail(err, MO_EIO, "%s: cannot create directory (%s)", buf, strerror(errno));
   if (!mo_is_dir(buf)) return mo_fail(err, MO_EIO, "%s: exists and is not a directory", buf);
   return MO_OK;
+}
+
+/* Each component of path fits a file name (NAME_MAX bytes). */
+static int components_fit(const char *path) {
+  size_t run = 0;
+  for (const char *p = path; *p; ++p) {
+    run = *p == '/' ? 0 : run + 1;
+    if (run > NAME_MAX) return 0;
+  }
+  return 1;
+}
+
+int mo_check_out_dir(const char *dir, const char *what, mo_error *err) {
+  char buf[4096];
+  if (strlen(dir) + MO_OUT_NAME_RESERVE >= sizeof buf)
+    return mo_fail(err, MO_EARG, "%s: %s of %zu characters, expected a path of at most %zu", what, dir, strlen(dir),
+                   sizeof buf - MO_OUT_NAME_RESERVE - 1);
+  if (!components_fit(dir))
+    return mo_fail(err, MO_EARG, "%s: %.200s...: a name in the path is longer than %d bytes, expected shorter names", what,
+                   dir, NAME_MAX);
+  snprintf(buf, sizeof buf, "%s", dir);
+  struct stat st;
+  /* the folder itself, or the nearest existing folder above it, must take new files */
+  for (;;) {
+    if (stat(buf, &st) == 0) {
+      if (!S_ISDIR(st.st_mode))
+        return mo_fail(err, MO_EARG, "%s: %s exists and is not a folder, expected a folder for the outputs", what, buf);
+      if (access(buf, W_OK | X_OK) != 0)
+        return mo_fail(err, MO_EARG, "%s: %s is not writable (%s), expected a folder the outputs can go in", what, buf,
+                       strerror(errno));
+      return MO_OK;
+    }
+    if (errno != ENOENT)
+      return mo_fail(err, MO_EARG, "%s: %s: %s, expected a folder for the outputs", what, buf, strerror(errno));
+    char *slash = strrchr(buf, '/');
+    while (slash && slash > buf && slash[1] == '\0') { /* a trailing slash */
+      *slash = '\0';
+      slash = strrchr(buf, '/');
+    }
+    if (!slash) {
+      snprintf(buf, sizeof buf, ".");
+      continue;
+    }
+    if (slash == buf) slash[1] = '\0';
+    else *slash = '\0';
+  }
 }

@@ -28,6 +28,9 @@ typedef struct mo_afile {
 /** Open a temporary file next to path for writing. */
 int mo_afile_open(mo_afile *f, const char *path, mo_error *err);
 
+/** Flush, sync (unless unsynced) and close the temporary file, not yet renamed (removed on failure). */
+int mo_afile_close(mo_afile *f, mo_error *err);
+
 /** Flush, sync (unless unsynced), close and rename the temporary file onto its path. */
 int mo_afile_commit(mo_afile *f, mo_error *err);
 
@@ -48,6 +51,18 @@ int mo_write_file_unsynced(const char *path, const char *data, size_t len, mo_er
  */
 int mo_read_file(const char *path, long max_bytes, const char *what, int status, char **out, size_t *len,
                  mo_error *err);
+
+/** Room kept in an output folder's path for the file names put in it (and their temporaries). */
+#define MO_OUT_NAME_RESERVE 64
+
+/**
+ * Check, before a run, that its outputs can be written into folder dir:
+ * dir fits (with MO_OUT_NAME_RESERVE to spare for the file names), is a
+ * folder or can be made one (no component too long, the nearest existing
+ * one above it is a writable folder).  Fails with MO_EARG (an input error,
+ * exit status 2) and a message starting with `what` (e.g. "--out").
+ */
+int mo_check_out_dir(const char *dir, const char *what, mo_error *err);
 
 /** Create a directory and its parents (like mkdir -p). */
 int mo_mkdirs(const char *path, mo_error *err);

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/fsutil.h"
 #include "base/suggest.h"
 
 /* Longest option names and choice lists the help text lines up. */
@@ -183,9 +184,13 @@ void mo_args_help(const mo_command *c, FILE *fp) {
   fprintf(fp, "  %-*s %s\n", HELP_NAME_WIDTH, "-h, --help", "this text");
 }
 
-void mo_args_out_dir(const char *out, const char *name, char *buf, size_t size) {
-  if (out)
-    snprintf(buf, size, "%s", out);
-  else
-    snprintf(buf, size, "results/%s", name ? name : "unnamed");
+int mo_args_out_dir(const char *out, const char *name, char *buf, size_t size, mo_error *err) {
+  int w = out ? snprintf(buf, size, "%s", out) : snprintf(buf, size, "results/%s", name && name[0] ? name : "unnamed");
+  const char *what = out ? "--out" : "output folder results/<scene name>";
+  if (w < 0 || (size_t)w >= size) {
+    buf[0] = '\0';
+    return mo_fail(err, MO_EARG, "%s: a path of %d characters, expected at most %zu%s", what, w, size - 1,
+                   out ? "" : " (a shorter scene name, or --out)");
+  }
+  return mo_check_out_dir(buf, what, err);
 }

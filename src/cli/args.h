@@ -64,7 +64,11 @@ int mo_args_take(const mo_command *c, int argc, char **argv);
 /** Print the command's usage, about text and option table. */
 void mo_args_help(const mo_command *c, FILE *fp);
 
-/** The output folder into buf: out if given (--out), else results/<name>. */
-void mo_args_out_dir(const char *out, const char *name, char *buf, size_t size);
+/**
+ * The output folder into buf: out if given (--out), else results/<name>,
+ * checked before the run (base/fsutil.h mo_check_out_dir): MO_EARG if it
+ * cannot take the outputs (a regular file, a path too long, not writable).
+ */
+int mo_args_out_dir(const char *out, const char *name, char *buf, size_t size, mo_error *err);
 
 #endif

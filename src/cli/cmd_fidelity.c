@@ -86,7 +86,9 @@ int mo_cmd_fidelity(int argc, char **argv) {
   mo_spec *spec = NULL;
   mo_fidelity F;
   st = mo_scene_load(scene, &sc, &err);
+  char dir[4096], path[4200];
   if (st == MO_OK) st = mo_scene_spec(sc, &spec, &err);
+  if (st == MO_OK) st = mo_args_out_dir(out, spec->name, dir, sizeof dir, &err);
   if (st == MO_OK) st = mo_fidelity_run(spec, tol > 0.0 ? tol : spec->sim.auto_tol, &F, &err);
   if (st != MO_OK) {
     fprintf(stderr, "%s\n", err.msg);
@@ -95,8 +97,6 @@ int mo_cmd_fidelity(int argc, char **argv) {
   }
   print_ladder(spec, &F);
   json_t *o = ladder_json(spec, &F);
-  char dir[4096], path[4200];
-  mo_args_out_dir(out, spec->name, dir, sizeof dir);
   st = mo_mkdirs(dir, &err);
   if (st == MO_OK && mo_path_join(path, sizeof path, dir, "fidelity.json") != 0) st = mo_fail(&err, MO_EIO, "%s: path too long", dir);
   if (st == MO_OK) st = mo_write_json(path, o, &err);

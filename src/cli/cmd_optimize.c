@@ -59,8 +59,11 @@ int mo_cmd_optimize(int argc, char **argv) {
   mo_console con;
   o.hooks = mo_console_start(&con, quiet);
   mo_problem *P = NULL;
+  char dir[4096];
   st = mo_problem_load(scene, MO_PROBLEM_OPTIMIZE, &P, &err);
+  if (st == MO_OK) st = mo_args_out_dir(out, mo_problem_name(P), dir, sizeof dir, &err);
   if (st != MO_OK) {
+    mo_problem_free(P);
     fprintf(stderr, "%s\n", err.msg);
     return mo_cli_exit_code(st);
   }
@@ -72,8 +75,14 @@ int mo_cmd_optimize(int argc, char **argv) {
     mo_problem_free(P);
     return mo_status_is_input(st) ? 2 : 1;
   }
-  char dir[4096];
-  mo_args_out_dir(out, mo_problem_name(P), dir, sizeof dir);
+  if (R->timed_out) {
+    int ran = 0;
+    for (int t = 0; t < R->ntask; ++t) ran += R->task[t].ran;
+    mo_log(&o.hooks, MO_LOG_WARNING,
+           "morpho optimize: stopped by the time limit (--max-time or the block's max_time) after %.1f s, %d of %d "
+           "tasks ran: the optimum is the best found so far",
+           R->wall_s, ran, R->ntask);
+  }
   st = mo_opt_write_files(P, R, dir, 1, &o.hooks, &err);
   if (st != MO_OK) fprintf(stderr, "morpho optimize: %s\n", err.msg);
   if (st == MO_OK && !quiet) print_result(P, R, dir);

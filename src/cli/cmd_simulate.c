@@ -21,7 +21,7 @@ static void print_summary(const mo_run *r, const char *dir) {
   if (mt->has_array)
     printf("  wave speed %.4g mm/s inflation, %.4g mm/s deflation; phase %.4g pi / %.4g pi rad\n", mt->speed_inflation * 1e3,
            mt->speed_deflation * 1e3, mt->phase_inflation / M_PI, mt->phase_deflation / M_PI);
-  printf("  wrote %s/summary.json, %s/timeseries.csv\n", dir, dir);
+  printf("  wrote %s/summary.json, %s/timeseries.csv, %s/manifest.json\n", dir, dir, dir);
 }
 
 int mo_cmd_simulate(int argc, char **argv) {
@@ -49,16 +49,14 @@ int mo_cmd_simulate(int argc, char **argv) {
   mo_console con;
   mo_hooks hooks = mo_console_start(&con, quiet);
   mo_run r;
+  char dir[4096];
   st = mo_run_load(&r, scene, &o, &err);
+  if (st == MO_OK) st = mo_args_out_dir(out, r.model->name, dir, sizeof dir, &err);
   if (st == MO_OK) {
     mo_data_set_hooks(r.data, &hooks);
     st = mo_run_exec(&r, &err);
   }
-  char dir[4096];
-  if (st == MO_OK) {
-    mo_args_out_dir(out, r.model->name, dir, sizeof dir);
-    st = mo_run_write(&r, dir, &err);
-  }
+  if (st == MO_OK) st = mo_run_write(&r, dir, &err);
   if (st != MO_OK) {
     fprintf(stderr, "%s\n", err.msg);
     mo_run_free(&r);

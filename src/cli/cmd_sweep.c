@@ -30,19 +30,18 @@ int mo_cmd_sweep(int argc, char **argv) {
   mo_console con;
   o.hooks = mo_console_start(&con, quiet);
   mo_problem *P = NULL;
+  char dir[4096];
   st = mo_problem_load(scene, MO_PROBLEM_SWEEP, &P, &err);
+  if (st == MO_OK) st = mo_args_out_dir(out, mo_problem_name(P), dir, sizeof dir, &err);
   if (st != MO_OK) {
+    mo_problem_free(P);
     fprintf(stderr, "%s\n", err.msg);
     return mo_cli_exit_code(st);
   }
   mo_sweep_result *R = NULL;
   st = mo_sweep(P, &o, &R, &err);
   mo_console_end_line(&con);
-  char dir[4096];
-  if (st == MO_OK) {
-    mo_args_out_dir(out, mo_problem_name(P), dir, sizeof dir);
-    st = mo_sweep_write_files(P, R, dir, "", &o.hooks, &err);
-  }
+  if (st == MO_OK) st = mo_sweep_write_files(P, R, dir, "", &o.hooks, &err);
   if (st != MO_OK) {
     fprintf(stderr, "morpho sweep: %s\n", err.msg);
     mo_sweep_result_free(R);

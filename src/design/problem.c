@@ -47,6 +47,14 @@ static int get_num(mo_problem *P, const json_t *o, const char *where, const char
   return MO_OK;
 }
 
+/* "unknown metric 'name', expected one of ..." with a "did you mean". */
+static int fail_metric(mo_problem *P, const char *where, const char *name, mo_error *err) {
+  char msg[MO_ERROR_MAX];
+  snprintf(msg, sizeof msg, "unknown metric '%.200s', expected one of %s", name, mo_metric_names());
+  mo_suggest_append(msg, sizeof msg, name, mo_metric_name_list(), MO_METRIC_COUNT);
+  return PFAIL(P, where, 0, "%s", msg);
+}
+
 static int parse_constraint(mo_problem *P, const json_t *o, const char *where, mo_constraint *c, mo_error *err) {
   static const char *const keys[] = {"metric", ">=", "<=", NULL};
   if (!json_is_object(o)) return PFAIL(P, where, 0, "is not an object, expected {\"metric\": NAME, \">=\": value}");
@@ -57,8 +65,7 @@ static int parse_constraint(mo_problem *P, const json_t *o, const char *where, m
   snprintf(pm, sizeof pm, "%s.metric", where);
   if (!m || !json_is_string(m)) return PFAIL(P, where, 0, "missing 'metric', expected a metric name (%s)", mo_metric_names());
   snprintf(c->name, sizeof c->name, "%s", json_string_value(m));
-  if (mo_metric_parse(c->name, &c->ref) != 0)
-    return PFAIL(P, pm, 0, "unknown metric '%s', expected one of %s", c->name, mo_metric_names());
+  if (mo_metric_parse(c->name, &c->ref) != 0) return fail_metric(P, pm, c->name, err);
   json_t *ge = json_object_get(o, ">="), *le = json_object_get(o, "<=");
   if ((ge != NULL) == (le != NULL)) return PFAIL(P, where, 0, "needs exactly one of \">=\" and \"<=\", expected a bound");
   json_t *b = ge ? ge : le;
@@ -77,7 +84,14 @@ static int parse_objective(mo_problem *P, mo_error *err) {
   if (!obj || !json_is_string(obj)) return PFAIL(P, "optimize", 0, "missing 'objective', expected %s", mo_objective_names());
   const char *on = json_string_value(obj);
   int kind = mo_objective_parse(on);
-  if (kind < 0) return PFAIL(P, "optimize.objective", 0, "unknown objective '%s', expected %s", on, mo_objective_names());
+  if (kind < 0) {
+    const char *names[MO_OBJ_COUNT];
+    for (int k = 0; k < MO_OBJ_COUNT; ++k) names[k] = mo_objective_name(k);
+    char msg[MO_ERROR_MAX];
+    snprintf(msg, sizeof msg, "unknown objective '%.200s', expected %s", on, mo_objective_names());
+    mo_suggest_append(msg, sizeof msg, on, names, MO_OBJ_COUNT);
+    return PFAIL(P, "optimize.objective", 0, "%s", msg);
+  }
   o->kind = (mo_obj_kind)kind;
   const char *needs = mo_objective_needs(kind);
   if (!json_object_get(P->scene, needs))
@@ -243,8 +257,8 @@ static int parse_sweep(mo_problem *P, mo_error *err) {
       json_t *e = json_array_get(ms, i);
       char w[64];
       snprintf(w, sizeof w, "sweep.metrics[%zu]", i);
-      if (!json_is_string(e) || mo_metric_parse(json_string_value(e), &P->metric[P->nmetrics]) != 0)
-        return PFAIL(P, w, 0, "unknown metric, expected one of %s", mo_metric_names());
+      if (!json_is_string(e)) return PFAIL(P, w, 0, "is not a string, expected a metric name (%s)", mo_metric_names());
+      if (mo_metric_parse(json_string_value(e), &P->metric[P->nmetrics]) != 0) return fail_metric(P, w, json_string_value(e), err);
       snprintf(P->metric_name[P->nmetrics], sizeof P->metric_name[0], "%s", json_string_value(e));
       P->nmetrics++;
     }
@@ -276,8 +290,7 @@ static int parse_sweep(mo_problem *P, mo_error *err) {
     if (!fp) return PFAIL(P, "sweep.reference.scene", 0, "cannot open '%s', expected a scene file", P->ref_scene);
     fclose(fp);
     const char *mn = me && json_is_string(me) ? json_string_value(me) : P->metric_name[0];
-    if (mo_metric_parse(mn, &P->ref_ref) != 0)
-      return PFAIL(P, "sweep.reference.metric", 0, "unknown metric, expected one of %s", mo_metric_names());
+    if (mo_metric_parse(mn, &P->ref_ref) != 0) return fail_metric(P, "sweep.reference.metric", mn, err);
     snprintf(P->ref_metric, sizeof P->ref_metric, "%s", mn);
   }
   return MO_OK;

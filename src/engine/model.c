@@ -125,7 +125,31 @@ static const mo_spec_origin *node_origin(const mo_spec *s, int node) {
 
 #define SFAIL(path, key, ...) mo_spec_fail(s, err, MO_ESCENE, path, key, __VA_ARGS__)
 
+/* Corners of waveform w over the scene period T, at most (its period repeats T / period times). */
+static double corners_per_scene_period(const mo_waveform *w, double T) { return nearbyint(T / w->period) * (double)(w->n - 1); }
+
+/* A source much faster than the longest one would need more corners than
+ * can be stored or stepped through: refuse it, naming it. */
+static int check_corner_count(const mo_spec *s, const mo_model *m, double T, int longest, mo_error *err) {
+  double total = 0.0, worst = 0.0;
+  int iw = 0;
+  for (int i = 0; i < s->nsrc; ++i) {
+    double c = corners_per_scene_period(m->wf[i], T);
+    total += c;
+    if (c > worst) {
+      worst = c;
+      iw = i;
+    }
+  }
+  if (total <= MO_MAX_CORNERS) return MO_OK;
+  return mo_spec_elem_fail(s, err, &s->src[iw].at, "waveform",
+                           "period %g s repeats %.3g times in the scene period %g s (of source '%s'): %.3g corners per "
+                           "scene period, expected at most %g (periods closer to the longest one)",
+                           m->wf[iw]->period, T / m->wf[iw]->period, T, s->src[longest].id, total, (double)MO_MAX_CORNERS);
+}
+
 static int compile_waveforms(const mo_spec *s, mo_model *m, mo_error *err) {
+  int st0;
   m->src_id = calloc((size_t)s->nsrc, sizeof *m->src_id);
   m->wf = calloc((size_t)s->nsrc, sizeof *m->wf);
   if (!m->src_id || !m->wf) return mo_fail(err, MO_ENOMEM, "out of memory");
@@ -153,6 +177,7 @@ static int compile_waveforms(const mo_spec *s, mo_model *m, mo_error *err) {
                                "period %g s does not divide the scene period %g s (of source '%s'), expected periods that divide the longest one",
                                m->wf[i]->period, T, s->src[longest].id);
   }
+  if ((st0 = check_corner_count(s, m, T, longest, err)) != MO_OK) return st0;
   m->period = T;
   /* corners of all sources over one scene period, merged */
   int total = 0;
@@ -205,12 +230,28 @@ static int compile_roots(mo_model *m, mo_error *err) {
   return MO_OK;
 }
 
+/* "did you mean" over the scene's node ids: sources (if sources) and actuators. */
+static void suggest_node(const mo_spec *s, int sources, const char *id, char *msg, size_t cap) {
+  int n = (sources ? s->nsrc : 0) + s->nact, k = 0;
+  const char **ids = malloc((size_t)(n > 0 ? n : 1) * sizeof *ids);
+  if (!ids) return;
+  for (int i = 0; sources && i < s->nsrc; ++i) ids[k++] = s->src[i].id;
+  for (int i = 0; i < s->nact; ++i) ids[k++] = s->act[i].id;
+  mo_suggest_append(msg, cap, id, ids, n);
+  free(ids);
+}
+
 /* The actuator id at path of a kinematic block: known, with a curvature curve (use: what it is for). */
 static int kin_actuator(const mo_spec *s, const mo_model *m, const mo_idmap *nodes, const char *path, const char *id,
                         const char *use, mo_error *err, int *a) {
   int node = mo_idmap_get(nodes, id);
   *a = node >= s->nsrc ? node - s->nsrc : -1;
-  if (*a < 0) return SFAIL(path, 0, "unknown actuator '%s', expected an actuator id", id);
+  if (*a < 0) {
+    char msg[MO_ERROR_MAX];
+    snprintf(msg, sizeof msg, "unknown actuator '%.200s', expected an actuator id", id);
+    suggest_node(s, 0, id, msg, sizeof msg);
+    return SFAIL(path, 0, "%s", msg);
+  }
   if (!m->act[*a].curve->kappa)
     return SFAIL(path, 0, "actuator '%s' has a curve without a kappa column, expected a curvature-volume curve%s", id, use);
   return MO_OK;
@@ -439,8 +480,13 @@ static int resolve_restrictor_ends(compile_ctx *c) {
   for (int r = 0; r < s->nres; ++r) {
     const mo_spec_restrictor *R = &s->res[r];
     int a = mo_idmap_get(c->nodes, R->from), b = mo_idmap_get(c->nodes, R->to);
-    if (a < 0) return mo_spec_elem_fail(s, c->err, &R->at, "from", "unknown node '%s', expected the id of a source or an actuator", R->from);
-    if (b < 0) return mo_spec_elem_fail(s, c->err, &R->at, "to", "unknown node '%s', expected the id of a source or an actuator", R->to);
+    if (a < 0 || b < 0) {
+      const char *id = a < 0 ? R->from : R->to;
+      char msg[MO_ERROR_MAX];
+      snprintf(msg, sizeof msg, "unknown node '%.200s', expected the id of a source or an actuator", id);
+      suggest_node(s, 1, id, msg, sizeof msg);
+      return mo_spec_elem_fail(s, c->err, &R->at, a < 0 ? "from" : "to", "%s", msg);
+    }
     if (a == b) return mo_spec_elem_fail(s, c->err, &R->at, "to", "joins '%s' to itself, expected two different nodes", R->to);
     c->node_res[2 * r] = a;
     c->node_res[2 * r + 1] = b;

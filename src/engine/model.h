@@ -23,6 +23,15 @@
 #include "base/error.h"
 #include "physics/waveform.h"
 
+/**
+ * Most corners of all sources in one scene period.  Each corner is a stop
+ * (and with corner_reinit a restart) of the integrator: a million per cycle
+ * is beyond any run that finishes, and 8 MB of corner times.  A source whose
+ * period is tiny beside the longest one (1 ns beside 18 s) is refused at
+ * load rather than overflowing the count.
+ */
+#define MO_MAX_CORNERS 1000000
+
 /** Kinds of actuator. */
 typedef enum mo_act_kind {
   MO_ACT_DYNAMIC = 0, /**< volume is ODE state */

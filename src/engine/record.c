@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/suggest.h"
 #include "engine/data.h"
 
 static int *index_list(int n) { return malloc((size_t)(n > 0 ? n : 1) * sizeof(int)); }
@@ -71,7 +72,13 @@ static int custom_actuators(const mo_spec *s, mo_model *m, mo_record *r, mo_erro
       char path[96];
       snprintf(path, sizeof path, "simulate.record.actuators[%d]", i);
       free(want);
-      return mo_spec_fail(s, err, MO_ESCENE, path, 0, "unknown actuator '%s', expected an actuator id", w->act[i]);
+      char msg[MO_ERROR_MAX];
+      snprintf(msg, sizeof msg, "unknown actuator '%.200s', expected an actuator id", w->act[i]);
+      const char **ids = malloc((size_t)(m->nact > 0 ? m->nact : 1) * sizeof *ids);
+      for (int j = 0; ids && j < m->nact; ++j) ids[j] = m->act[j].id;
+      if (ids) mo_suggest_append(msg, sizeof msg, w->act[i], ids, m->nact);
+      free(ids);
+      return mo_spec_fail(s, err, MO_ESCENE, path, 0, "%s", msg);
     }
     want[a] = 1;
   }

@@ -230,6 +230,24 @@ static int get_string(ctx *c, const json_t *obj, const char *path, const char *k
   return MO_OK;
 }
 
+/* "unknown WHAT 'value', expected "a", "b" or "c"EXTRA" and a "did you mean"
+ * (names NULL-terminated; extra e.g. " or an object", may be ""). */
+static int fail_choice(ctx *c, const char *path, const char *what, const char *value, const char *const *names,
+                       const char *extra) {
+  char list[512] = "", msg[MO_ERROR_MAX];
+  int n = 0;
+  while (names[n]) ++n;
+  size_t used = 0;
+  for (int i = 0; i < n && used < sizeof list; ++i) {
+    int w = snprintf(list + used, sizeof list - used, "%s\"%s\"", i == 0 ? "" : i + 1 == n && !extra[0] ? " or " : ", ",
+                     names[i]);
+    if (w > 0) used += (size_t)w;
+  }
+  snprintf(msg, sizeof msg, "unknown %s '%.200s', expected %s%s", what, value, list, extra);
+  mo_suggest_append(msg, sizeof msg, value, names, n);
+  return FAIL(c, path, 0, "%s", msg);
+}
+
 static int valid_id(const char *s) {
   if (!s[0]) return 0;
   for (const char *q = s; *q; ++q) {
@@ -248,7 +266,10 @@ static int get_id(ctx *c, const json_t *obj, const char *path, const char *key, 
   if (!valid_id(*out)) {
     char p[512];
     join(p, sizeof p, path, key);
-    return FAIL(c, p, 0, "'%s' is not a valid id, expected letters, digits, '_' or '-'", *out);
+    int r = FAIL(c, p, 0, "'%s' is not a valid id, expected letters, digits, '_' or '-'", *out);
+    free(*out); /* the caller owns nothing on failure */
+    *out = NULL;
+    return r;
   }
   return MO_OK;
 }
@@ -396,7 +417,8 @@ static int parse_waveform(ctx *c, const json_t *wf, const char *path, mo_spec_wa
     out->delay = 0.0;
     if ((st = get_number(c, wf, path, "delay", ANY, 0, &out->delay)) != MO_OK) return st;
   } else {
-    int r = FAIL(c, p, 0, "unknown shape '%s', expected \"trapezoid\" or \"points\"", shape);
+    static const char *const shapes[] = {"trapezoid", "points", NULL};
+    int r = fail_choice(c, p, "shape", shape, shapes, "");
     free(shape);
     return r;
   }
@@ -454,9 +476,14 @@ static int parse_actuator_curve(ctx *c, const json_t *o, const char *path, mo_sp
     if (!valid_id(a->type))
       return FAIL(c, field, 0, "'%s' is not a type name, expected a name such as M, NM-low or NM-high", a->type);
     mo_error e2;
-    if (mo_find_type_curve(c->spec->dir, a->type, file, sizeof file, &e2) != MO_OK)
-      return FAIL(c, field, 0, "unknown actuator type '%s' (%s), expected a shipped type (M, NM-low, NM-high) or \"curve\": \"file.csv\"",
-                  a->type, e2.msg);
+    if (mo_find_type_curve(c->spec->dir, a->type, file, sizeof file, &e2) != MO_OK) {
+      static const char *const shipped[] = {"M", "NM-low", "NM-high"};
+      char msg[MO_ERROR_MAX];
+      snprintf(msg, sizeof msg, "unknown actuator type '%.100s' (%.600s), expected a shipped type (M, NM-low, NM-high) or \"curve\": \"file.csv\"",
+               a->type, e2.msg);
+      mo_suggest_append(msg, sizeof msg, a->type, shipped, 3);
+      return FAIL(c, field, 0, "%s", msg);
+    }
   } else {
     join(field, sizeof field, path, "curve");
     if (a->curve_file[0] == '/')
@@ -851,8 +878,7 @@ static int parse_record(ctx *c, const json_t *sim) {
         r->mode = i;
         return MO_OK;
       }
-    return FAIL(c, "simulate.record", 0, "unknown record setting '%s', expected \"auto\", \"all\", \"sources\", \"none\" or an object",
-                json_string_value(v));
+    return fail_choice(c, "simulate.record", "record setting", json_string_value(v), modes, " or an object");
   }
   if (!json_is_object(v))
     return FAIL(c, "simulate.record", 0, "is %s, expected \"auto\", \"all\", \"sources\", \"none\" or an object", json_kind(v));
@@ -875,12 +901,13 @@ static int parse_periodic(ctx *c, const json_t *sim) {
   int k = 0;
   while (names[k] && strcmp(str, names[k]) != 0) ++k;
   if (names[k]) c->spec->sim.periodic = k;
-  else st = FAIL(c, "simulate.periodic", 0, "unknown periodic method '%s', expected \"cycle\", \"shoot\" or \"auto\"", str);
+  else st = fail_choice(c, "simulate.periodic", "periodic method", str, names, "");
   free(str);
   str = NULL;
   if (st != MO_OK || (st = get_string(c, sim, "simulate", "shoot_start", 0, &str)) != MO_OK || !str) return st;
+  static const char *const starts[] = {"trajectory", "settled", NULL};
   if (!strcmp(str, "settled") || !strcmp(str, "trajectory")) c->spec->sim.shoot_settled = !strcmp(str, "settled");
-  else st = FAIL(c, "simulate.shoot_start", 0, "unknown shooting start '%s', expected \"trajectory\" or \"settled\"", str);
+  else st = fail_choice(c, "simulate.shoot_start", "shooting start", str, starts, "");
   free(str);
   return st;
 }
@@ -893,7 +920,10 @@ static int parse_keep(ctx *c, const json_t *sim) {
   if (!strcmp(str, "auto")) s->keep = -1;
   else if (!strcmp(str, "trace")) s->keep = 0;
   else if (!strcmp(str, "stream")) s->keep = 1;
-  else st = FAIL(c, "simulate.analysis", 0, "unknown analysis mode '%s', expected \"auto\", \"trace\" or \"stream\"", str);
+  else {
+    static const char *const modes[] = {"auto", "trace", "stream", NULL};
+    st = fail_choice(c, "simulate.analysis", "analysis mode", str, modes, "");
+  }
   free(str);
   return st;
 }
@@ -942,7 +972,8 @@ static int parse_simulate(ctx *c, const json_t *root) {
   if (str) {
     int ok = !strcmp(str, "auto") || !strcmp(str, "dense") || !strcmp(str, "band");
     if (!ok) {
-      int r = FAIL(c, "simulate.linear_solver", 0, "unknown linear solver '%s', expected \"auto\", \"dense\" or \"band\"", str);
+      static const char *const solvers[] = {"auto", "dense", "band", NULL};
+      int r = fail_choice(c, "simulate.linear_solver", "linear solver", str, solvers, "");
       free(str);
       return r;
     }

@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "base/fsutil.h"
+#include "base/suggest.h"
 #include "morpho/scene.h" /* MO_MAX_INPUT_BYTES */
 
 /* ---- units ------------------------------------------------------------ */
@@ -260,7 +261,11 @@ static int header_field(csv_reader *R, int lineno, const csv_field *f, int i) {
     which = COL_K;
     units = curvature_units;
   } else {
-    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: header: unknown column '%s', expected dv, p or kappa", R->path, lineno, f->col, nm);
+    static const char *const columns[] = {"dv", "v", "p", "kappa", "k"};
+    char msg[MO_ERROR_MAX];
+    snprintf(msg, sizeof msg, "%s:%d:%d: header: unknown column '%.200s', expected dv, p or kappa", R->path, lineno, f->col, nm);
+    mo_suggest_append(msg, sizeof msg, nm, columns, 5);
+    return mo_fail(R->err, MO_ECURVE, "%s", msg);
   }
   if (R->colidx[which] >= 0)
     return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: header: column '%s' appears twice, expected it once", R->path, lineno, f->col, nm);
@@ -389,16 +394,9 @@ static int build_curve(csv_reader *R, const char *name, mo_curve **out) {
   return MO_OK;
 }
 
-int mo_curve_load(const char *path, const char *name, mo_curve **out, mo_error *err) {
+int mo_curve_parse(char *text, size_t len, const char *path, const char *name, mo_curve **out, mo_error *err) {
   *out = NULL;
-  char *text = NULL;
-  size_t len = 0;
-  int st = mo_read_file(path, MO_MAX_INPUT_BYTES, "curve file", MO_ECURVE, &text, &len, err);
-  if (st != MO_OK) return st;
-  if (memchr(text, '\0', len)) {
-    free(text);
-    return mo_fail(err, MO_ECURVE, "%s: contains a NUL byte, expected a text CSV file", path);
-  }
+  if (memchr(text, '\0', len)) return mo_fail(err, MO_ECURVE, "%s: contains a NUL byte, expected a text CSV file", path);
   csv_reader R;
   memset(&R, 0, sizeof R);
   R.path = path;
@@ -408,13 +406,23 @@ int mo_curve_load(const char *path, const char *name, mo_curve **out, mo_error *
     R.factor[c] = 1.0;
   }
   int last = 0;
-  st = read_lines(&R, text, &last);
+  int st = read_lines(&R, text, &last);
   if (st == MO_OK) st = build_curve(&R, name, out);
-  free(text);
   free(R.v);
   free(R.p);
   free(R.k);
   free(R.lines);
+  return st;
+}
+
+int mo_curve_load(const char *path, const char *name, mo_curve **out, mo_error *err) {
+  *out = NULL;
+  char *text = NULL;
+  size_t len = 0;
+  int st = mo_read_file(path, MO_MAX_INPUT_BYTES, "curve file", MO_ECURVE, &text, &len, err);
+  if (st != MO_OK) return st;
+  st = mo_curve_parse(text, len, path, name, out, err);
+  free(text);
   return st;
 }
 

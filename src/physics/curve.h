@@ -20,6 +20,8 @@
 #ifndef MORPHO_CURVE_H
 #define MORPHO_CURVE_H
 
+#include <stddef.h>
+
 #include <gsl/gsl_interp.h>
 
 #include "base/error.h"
@@ -61,6 +63,12 @@ typedef struct mo_curve {
  * MO_ENOMEM) with `file:line:col: column: what is wrong, what was expected`.
  */
 int mo_curve_load(const char *path, const char *name, mo_curve **out, mo_error *err);
+
+/**
+ * The same on a NUL-terminated text of len bytes (modified in place), read
+ * from path (named in messages).
+ */
+int mo_curve_parse(char *text, size_t len, const char *path, const char *name, mo_curve **out, mo_error *err);
 
 /**
  * Build a curve from arrays in SI units (kappa may be NULL).  Validation and

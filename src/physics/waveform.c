@@ -6,6 +6,7 @@
  */
 #include "physics/waveform.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -50,10 +51,15 @@ int mo_waveform_points(int n, const double *t, const double *p, double delay,
   for (int i = 0; i < n; ++i) {
     if (!isfinite(t[i]) || !isfinite(p[i]))
       return mo_fail(err, MO_ESCENE, "point %d is not finite, expected finite [t, p]", i);
+    if (fabs(t[i]) > MO_WAVEFORM_MAX_TIME)
+      return mo_fail(err, MO_ESCENE, "point %d: time %g s, expected |t| <= %g s", i, t[i], MO_WAVEFORM_MAX_TIME);
     if (i > 0 && !(t[i] > t[i - 1]))
       return mo_fail(err, MO_ESCENE, "point %d: time %g s does not increase, expected strictly increasing times", i, t[i]);
   }
-  if (!isfinite(delay)) return mo_fail(err, MO_ESCENE, "delay is not finite, expected seconds");
+  if (!isfinite(delay) || fabs(delay) > MO_WAVEFORM_MAX_TIME)
+    return mo_fail(err, MO_ESCENE, "delay %g s, expected |delay| <= %g s", delay, MO_WAVEFORM_MAX_TIME);
+  if (t[n - 1] - t[0] > MO_WAVEFORM_MAX_TIME)
+    return mo_fail(err, MO_ESCENE, "period %g s, expected at most %g s", t[n - 1] - t[0], MO_WAVEFORM_MAX_TIME);
   return make_raw(n, t, p, delay, out, err);
 }
 
@@ -68,8 +74,8 @@ int mo_waveform_trapezoid(const mo_trapezoid_def *d, mo_waveform **out, mo_error
   ++n;
   double now = 0.0;
   for (int i = 0; i < 4; ++i) {
-    if (!(dur[i] >= 0.0) || !isfinite(dur[i]))
-      return mo_fail(err, MO_ESCENE, "phase %d has duration %g s, expected >= 0", i, dur[i]);
+    if (!(dur[i] >= 0.0) || !(dur[i] <= MO_WAVEFORM_MAX_TIME))
+      return mo_fail(err, MO_ESCENE, "phase %d has duration %g s, expected 0 to %g s", i, dur[i], MO_WAVEFORM_MAX_TIME);
     /* a zero-length rise or fall is a jump (two corners at one time); a
      * zero-length hold or rest adds nothing */
     if (dur[i] == 0.0 && val[i] == p[n - 1]) continue;
@@ -79,6 +85,10 @@ int mo_waveform_trapezoid(const mo_trapezoid_def *d, mo_waveform **out, mo_error
     ++n;
   }
   if (!(now > 0.0)) return mo_fail(err, MO_ESCENE, "period is 0, expected rise + hold + fall + rest > 0");
+  if (now > MO_WAVEFORM_MAX_TIME)
+    return mo_fail(err, MO_ESCENE, "period %g s, expected rise + hold + fall + rest <= %g s", now, MO_WAVEFORM_MAX_TIME);
+  if (!isfinite(d->delay) || fabs(d->delay) > MO_WAVEFORM_MAX_TIME)
+    return mo_fail(err, MO_ESCENE, "delay %g s, expected |delay| <= %g s", d->delay, MO_WAVEFORM_MAX_TIME);
   /* a jump at the very end is the wrap-around jump (p_last != p_0) */
   if (n >= 3 && t[n - 1] == t[n - 2]) --n;
   return make_raw(n, t, p, d->delay, out, err);
@@ -132,6 +142,7 @@ int mo_waveform_corners(const mo_waveform *w, double t_begin, double t_end, doub
       double tc = base + w->t[i];
       if (tc >= t_begin && tc < t_end) {
         if (count < cap) out[count] = tc;
+        if (count == INT_MAX) return count; /* saturated: the caller bounds the count first */
         ++count;
       }
     }

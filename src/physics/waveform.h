@@ -15,6 +15,16 @@
 #include "base/error.h"
 #include "morpho/scene.h" /* mo_trapezoid_def */
 
+/**
+ * Largest magnitude of any time of a waveform (a duration, a point's time,
+ * the period, the delay), s.  An actuation cycle or delay of more than
+ * 1e6 s (11.6 days) is no soft-actuator signal, and below it every time is
+ * a double to better than 1.2e-10 s (the spacing of doubles at 1e6), so
+ * period folds and corner times stay exact far below any solver step.
+ * Larger times (a `fall` of 1e308) are refused at load.
+ */
+#define MO_WAVEFORM_MAX_TIME 1e6
+
 /** An immutable periodic piecewise-linear signal. */
 typedef struct mo_waveform {
   int n;          /**< number of corners (>= 2) */

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "base/fsutil.h"
+#include "base/outset.h"
 #include "base/strbuf.h"
 #include "report/summary.h"
 
@@ -138,40 +139,44 @@ size_t mo_result_summary_json(const mo_result *r, char *buf, size_t cap) {
   return mo_text_out(r ? r->summary : NULL, buf, cap);
 }
 
-/* A table written to a temporary file beside path, committed later (base/fsutil.h). */
-static int open_table(mo_afile *f, const mo_series *s, const char *path, mo_error *err) {
-  int st = mo_afile_open(f, path, err);
-  if (st != MO_OK) return st;
-  f->unsynced = 1;
-  setvbuf(f->fp, NULL, _IONBF, 0); /* the writer's own 64 KB chunks go out as they are, one write each */
-  if (mo_series_write_csv(s, f->fp) != 0) {
-    mo_afile_abort(f);
-    return mo_fail(err, MO_EIO, "%s: write failed", path);
+/* The files of a result, in commit order: the tables, then the summary. */
+enum { OUT_TIMESERIES, OUT_KYMOGRAPH, OUT_PHASEMAP, OUT_SUMMARY, OUT_COUNT };
+static const char *const out_name[OUT_COUNT] = {"timeseries.csv", "kymograph.csv", "phase-map.csv", "summary.json"};
+
+/* File i of the set written to its temporary (not yet committed). */
+static int stage_file(const mo_result *r, mo_outset *o, int i, mo_error *err) {
+  const mo_series *table[OUT_SUMMARY] = {&r->series, &r->kymo, &r->phase};
+  if (i != OUT_TIMESERIES && i != OUT_SUMMARY && table[i]->ncol == 0) return MO_OK; /* no array, no carpet */
+  FILE *fp = mo_outset_open(o, i, 1, err);
+  if (!fp) return MO_EIO;
+  int bad;
+  if (i == OUT_SUMMARY) {
+    size_t len = strlen(r->summary);
+    bad = fwrite(r->summary, 1, len, fp) != len ? -1 : 0;
+  } else {
+    setvbuf(fp, NULL, _IONBF, 0); /* the writer's own 64 KB chunks go out as they are, one write each */
+    bad = mo_series_write_csv_until(table[i], fp, o->stop);
   }
+  if (bad == -2) return mo_fail(err, MO_EINTERRUPTED, "%s: interrupted while writing %s, nothing written", o->dir, out_name[i]);
+  if (bad) return mo_fail(err, MO_EIO, "%s/%s: write failed", o->dir, out_name[i]);
   return MO_OK;
 }
 
-int mo_result_write(const mo_result *r, const char *dir, mo_error *err) {
+int mo_result_write_set(const mo_result *r, const char *dir, const mo_interrupt *stop,
+                        void (*at_step)(void *user, int k, const char *step), void *user, mo_error *err) {
   if (!r || !dir) return mo_fail(err, MO_EARG, "mo_result_write: NULL argument");
-  int st = mo_mkdirs(dir, err);
+  mo_outset o;
+  int st = mo_outset_begin(&o, dir, out_name, OUT_COUNT, stop, err);
   if (st != MO_OK) return st;
+  o.at_step = at_step;
+  o.user = user;
   /* atomic, not fsynced: a run is quick to repeat, and the fsyncs took longer than the solver */
-  const mo_series *table[3] = {&r->series, &r->kymo, &r->phase};
-  static const char *const name[3] = {"timeseries.csv", "kymograph.csv", "phase-map.csv"};
-  mo_afile f[3];
-  int opened[3] = {0, 0, 0};
-  char path[4096];
-  for (int i = 0; st == MO_OK && i < 3; ++i) {
-    if (i > 0 && table[i]->ncol == 0) continue;
-    if (mo_path_join(path, sizeof path, dir, name[i]) != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
-    else if ((st = open_table(&f[i], table[i], path, err)) == MO_OK) opened[i] = 1;
-  }
-  if (st == MO_OK && mo_path_join(path, sizeof path, dir, "summary.json") != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
-  if (st == MO_OK) st = mo_write_file_unsynced(path, r->summary, strlen(r->summary), err);
-  for (int i = 0; i < 3; ++i) {
-    if (!opened[i]) continue;
-    if (st == MO_OK) st = mo_afile_commit(&f[i], err);
-    else mo_afile_abort(&f[i]);
-  }
+  for (int i = 0; st == MO_OK && i < OUT_COUNT; ++i) st = stage_file(r, &o, i, err);
+  if (st == MO_OK) return mo_outset_commit(&o, err);
+  mo_outset_abort(&o);
   return st;
+}
+
+int mo_result_write(const mo_result *r, const char *dir, mo_error *err) {
+  return mo_result_write_set(r, dir, NULL, NULL, NULL, err);
 }

@@ -34,4 +34,14 @@ struct mo_result {
  */
 int mo_result_make(const mo_model *m, mo_data *d, const mo_metrics *mt, const char *note, mo_result **out, mo_error *err);
 
+/**
+ * Write the result's files into dir as one set with a manifest
+ * (base/outset.h): summary.json, timeseries.csv and, with an array or a
+ * carpet, kymograph.csv and phase-map.csv.  A raised stop flag (NULL:
+ * never) aborts with MO_EINTERRUPTED and writes nothing; at_step (NULL:
+ * none) is the set's test hook.  mo_result_write is this without either.
+ */
+int mo_result_write_set(const mo_result *r, const char *dir, const mo_interrupt *stop,
+                        void (*at_step)(void *user, int k, const char *step), void *user, mo_error *err);
+
 #endif

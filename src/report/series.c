@@ -113,18 +113,20 @@ int mo_series_kymograph(const mo_model *m, mo_data *d, mo_series *s, mo_error *e
 typedef struct csv_out {
   FILE *fp;
   char *buf, *o, *end; /* end: room left for one more field and its separator */
-  int bad;
+  int bad;             /* -1 a write failed, -2 interrupted */
+  const mo_interrupt *stop;
 } csv_out;
 
 static void csv_flush(csv_out *c) {
   size_t n = (size_t)(c->o - c->buf);
-  if (!c->bad && n) c->bad = fwrite(c->buf, 1, n, c->fp) != n;
+  if (!c->bad && n && fwrite(c->buf, 1, n, c->fp) != n) c->bad = -1;
+  if (!c->bad && mo_interrupt_raised(c->stop)) c->bad = -2; /* Ctrl-C during a long table: stop at the next chunk */
   c->o = c->buf;
 }
 
 /* The header and the rows with mo_fmt_g10: the bytes of "%.10g", without printf's cost. */
-int mo_series_write_csv(const mo_series *s, FILE *fp) {
-  csv_out c = {fp, malloc(CSV_CHUNK), NULL, NULL, 0};
+int mo_series_write_csv_until(const mo_series *s, FILE *fp, const mo_interrupt *stop) {
+  csv_out c = {fp, malloc(CSV_CHUNK), NULL, NULL, 0, stop};
   if (!c.buf) return -1;
   c.o = c.buf;
   c.end = c.buf + CSV_CHUNK - MO_FMT_G10_MAX - 1;
@@ -132,7 +134,7 @@ int mo_series_write_csv(const mo_series *s, FILE *fp) {
     size_t n = strlen(s->name[j]);
     if (n + 2 > (size_t)(c.end - c.o)) csv_flush(&c);
     if (n + 2 > (size_t)(c.end - c.o)) { /* a name longer than the buffer: straight out */
-      c.bad |= fwrite(s->name[j], 1, n, fp) != n;
+      if (fwrite(s->name[j], 1, n, fp) != n) c.bad = -1;
       n = 0;
     }
     memcpy(c.o, s->name[j], n);
@@ -151,8 +153,10 @@ int mo_series_write_csv(const mo_series *s, FILE *fp) {
   }
   csv_flush(&c);
   free(c.buf);
-  return c.bad ? -1 : 0;
+  return c.bad;
 }
+
+int mo_series_write_csv(const mo_series *s, FILE *fp) { return mo_series_write_csv_until(s, fp, NULL); }
 
 char *mo_series_csv(const mo_series *s, size_t *len) {
   char *text = NULL;

@@ -14,6 +14,7 @@
 
 #include "analysis/analysis.h"
 #include "base/error.h"
+#include "morpho/hooks.h"
 #include "engine/data.h"
 #include "engine/model.h"
 
@@ -41,6 +42,9 @@ void mo_series_free(mo_series *s);
 
 /** Write the table as CSV to fp, streamed through a small buffer; 0, or -1 on a write error. */
 int mo_series_write_csv(const mo_series *s, FILE *fp);
+
+/** The same, stopping with -2 at the next 64 KB chunk once stop is raised (NULL: never). */
+int mo_series_write_csv_until(const mo_series *s, FILE *fp, const mo_interrupt *stop);
 
 /** The table as CSV text (a new string; NULL when out of memory). */
 char *mo_series_csv(const mo_series *s, size_t *len);

@@ -78,7 +78,9 @@ int mo_run_exec(mo_run *r, mo_error *err) {
   return mo_result_make(r->model, r->data, r->metrics, r->model_note, &r->result, err);
 }
 
-int mo_run_write(const mo_run *r, const char *dir, mo_error *err) { return mo_result_write(r->result, dir, err); }
+int mo_run_write(const mo_run *r, const char *dir, mo_error *err) {
+  return mo_result_write_set(r->result, dir, r->data ? r->data->hooks.interrupt : NULL, NULL, NULL, err);
+}
 
 void mo_run_free(mo_run *r) {
   mo_result_free(r->result);

@@ -56,7 +56,8 @@ int mo_run_load_scene(mo_run *r, mo_scene *scene, const mo_run_opts *o, mo_error
 /** Simulate, analyse and make the result (choosing the level first for "auto"). */
 int mo_run_exec(mo_run *r, mo_error *err);
 
-/** Write summary.json and timeseries.csv into dir (created if needed). */
+/** Write summary.json, timeseries.csv (and the other tables) and manifest.json into dir (created if needed),
+ *  as one set (report/result.h); Ctrl-C (the data's interrupt flag) while writing aborts it. */
 int mo_run_write(const mo_run *r, const char *dir, mo_error *err);
 
 /** Free everything the run owns; safe on a zeroed or partly loaded run. */

@@ -49,8 +49,8 @@ int mo_bench_precision(int argc, char **argv) {
   st = mo_wp_run(scene, &o, &R, &err);
   if (st == MO_OK) {
     char dir[4096];
-    mo_args_out_dir(out, R->scene, dir, sizeof dir);
-    st = mo_wp_write(R, dir, &err);
+    st = mo_args_out_dir(out, R->scene, dir, sizeof dir, &err);
+    if (st == MO_OK) st = mo_wp_write(R, dir, &err);
     if (st == MO_OK) print_chart(R, dir);
   }
   if (st != MO_OK) fprintf(stderr, "morpho bench precision: %s\n", err.msg);

@@ -502,7 +502,11 @@ int mo_cmd_reproduce(int argc, char **argv) {
     return 2;
   }
   mo_error err;
-  int st;
+  int st = mo_check_out_dir(R.results, "--results", &err);
+  if (st != MO_OK) {
+    fprintf(stderr, "morpho reproduce: %s\n", err.msg);
+    return 2;
+  }
   R.plots = !no_plots;
   mo_console con;
   R.hooks = mo_console_start(&con, quiet);

@@ -1,0 +1,202 @@
+/* base/outset.c: output files committed as one set, with a manifest (see base/outset.h). */
+#include "base/outset.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <inttypes.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <jansson.h>
+
+#define MANIFEST_FORMAT "morpho-outputs-1"
+
+/* FNV-1a, 64 bits (Fowler, Noll, Vo): offset basis and prime of the published definition. */
+#define FNV64_BASIS UINT64_C(14695981039346656037)
+#define FNV64_PRIME UINT64_C(1099511628211)
+
+/* Size and checksum of a file; -1 if it cannot be read. */
+static int digest_file(const char *path, long long *bytes, uint64_t *sum) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return -1;
+  unsigned char buf[65536];
+  uint64_t h = FNV64_BASIS;
+  long long n = 0;
+  size_t got;
+  while ((got = fread(buf, 1, sizeof buf, fp)) > 0) {
+    for (size_t i = 0; i < got; ++i) h = (h ^ buf[i]) * FNV64_PRIME;
+    n += (long long)got;
+  }
+  int bad = ferror(fp);
+  fclose(fp);
+  if (bad) return -1;
+  *bytes = n;
+  *sum = h;
+  return 0;
+}
+
+/* A temporary that mo_afile_open made for name: ".NAME.XXXXXX". */
+static int is_temp_of(const char *entry, const char *name) {
+  size_t n = strlen(name);
+  return entry[0] == '.' && strncmp(entry + 1, name, n) == 0 && entry[n + 1] == '.' && strlen(entry + n + 2) == 6;
+}
+
+static void remove_stale(const char *dir, const char *const *names, int n) {
+  DIR *d = opendir(dir);
+  if (!d) return;
+  struct dirent *e;
+  char path[4200];
+  while ((e = readdir(d))) {
+    int ours = is_temp_of(e->d_name, MO_OUTSET_MANIFEST);
+    for (int i = 0; !ours && i < n; ++i) ours = is_temp_of(e->d_name, names[i]);
+    if (ours && mo_path_join(path, sizeof path, dir, e->d_name) == 0) unlink(path);
+  }
+  closedir(d);
+}
+
+int mo_outset_begin(mo_outset *o, const char *dir, const char *const *names, int n, const mo_interrupt *stop,
+                    mo_error *err) {
+  memset(o, 0, sizeof *o);
+  if (n > MO_OUTSET_MAX) return mo_fail(err, MO_EINTERNAL, "an output set of %d files, at most %d", n, MO_OUTSET_MAX);
+  if (strlen(dir) >= sizeof o->dir) return mo_fail(err, MO_EIO, "%s: path too long", dir);
+  snprintf(o->dir, sizeof o->dir, "%s", dir);
+  o->n = n;
+  for (int i = 0; i < n; ++i) o->name[i] = names[i];
+  o->stop = stop;
+  int st = mo_mkdirs(dir, err);
+  if (st != MO_OK) return st;
+  remove_stale(dir, names, n);
+  return MO_OK;
+}
+
+FILE *mo_outset_open(mo_outset *o, int i, int unsynced, mo_error *err) {
+  char path[4200];
+  if (mo_path_join(path, sizeof path, o->dir, o->name[i]) != 0) {
+    mo_fail(err, MO_EIO, "%s: path too long", o->dir);
+    return NULL;
+  }
+  if (mo_afile_open(&o->file[i], path, err) != MO_OK) return NULL;
+  o->file[i].unsynced = unsynced;
+  return o->file[i].fp;
+}
+
+int mo_outset_stopped(const mo_outset *o) { return mo_interrupt_raised(o->stop); }
+
+void mo_outset_abort(mo_outset *o) {
+  for (int i = 0; i < o->n; ++i) mo_afile_abort(&o->file[i]);
+}
+
+static void step(mo_outset *o, int *k, const char *what) {
+  if (o->at_step) o->at_step(o->user, *k, what);
+  ++*k;
+}
+
+/* Close every temporary (without renaming) and take its size and checksum. */
+static int seal(mo_outset *o, long long *bytes, uint64_t *sum, mo_error *err) {
+  for (int i = 0; i < o->n; ++i) {
+    mo_afile *f = &o->file[i];
+    if (!f->fp) continue;
+    int st = mo_afile_close(f, err);
+    if (st != MO_OK) return st;
+    if (digest_file(f->tmp, &bytes[i], &sum[i]) != 0) return mo_fail(err, MO_EIO, "%s: cannot read back", f->path);
+  }
+  return MO_OK;
+}
+
+static char *manifest_text(const mo_outset *o, const long long *bytes, const uint64_t *sum) {
+  json_t *files = json_array();
+  for (int i = 0; i < o->n; ++i) {
+    if (!o->file[i].tmp[0]) continue;
+    char hex[17];
+    snprintf(hex, sizeof hex, "%016" PRIx64, sum[i]);
+    json_array_append_new(files, json_pack("{s:s, s:I, s:s}", "name", o->name[i], "bytes", (json_int_t)bytes[i], "fnv1a64", hex));
+  }
+  json_t *m = json_pack("{s:s, s:o}", "format", MANIFEST_FORMAT, "files", files);
+  char *text = m ? json_dumps(m, JSON_INDENT(2)) : NULL;
+  json_decref(m);
+  return text;
+}
+
+int mo_outset_commit(mo_outset *o, mo_error *err) {
+  long long bytes[MO_OUTSET_MAX] = {0};
+  uint64_t sum[MO_OUTSET_MAX] = {0};
+  if (mo_outset_stopped(o)) {
+    mo_outset_abort(o);
+    return mo_fail(err, MO_EINTERRUPTED, "%s: interrupted before the outputs were committed, nothing written", o->dir);
+  }
+  int st = seal(o, bytes, sum, err);
+  char *text = st == MO_OK ? manifest_text(o, bytes, sum) : NULL;
+  if (st == MO_OK && !text) st = mo_fail(err, MO_ENOMEM, "out of memory");
+  char path[4200];
+  if (st == MO_OK && mo_path_join(path, sizeof path, o->dir, MO_OUTSET_MANIFEST) != 0) st = mo_fail(err, MO_EIO, "%s: path too long", o->dir);
+  if (st != MO_OK) {
+    free(text);
+    mo_outset_abort(o);
+    return st;
+  }
+  int k = 0;
+  step(o, &k, "remove manifest");
+  if (unlink(path) != 0 && errno != ENOENT) st = mo_fail(err, MO_EIO, "%s: cannot remove the old manifest (%s)", path, strerror(errno));
+  for (int i = 0; st == MO_OK && i < o->n; ++i) {
+    mo_afile *f = &o->file[i];
+    if (!f->tmp[0]) continue;
+    step(o, &k, o->name[i]);
+    if (rename(f->tmp, f->path) != 0) st = mo_fail(err, MO_EIO, "%s: cannot rename into place (%s)", f->path, strerror(errno));
+    else f->tmp[0] = '\0';
+  }
+  if (st == MO_OK) {
+    step(o, &k, "write manifest");
+    st = mo_write_file_unsynced(path, text, strlen(text), err);
+  }
+  free(text);
+  mo_outset_abort(o);
+  return st;
+}
+
+/* One entry of a manifest against the file it names: 1 agrees, -1 not (err says why). */
+static int check_entry(const char *dir, const json_t *e, mo_error *err) {
+  const char *name = json_string_value(json_object_get(e, "name"));
+  const char *hex = json_string_value(json_object_get(e, "fnv1a64"));
+  json_t *b = json_object_get(e, "bytes");
+  char path[4200], want[17];
+  if (!name || !hex || !json_is_integer(b) || strchr(name, '/') || mo_path_join(path, sizeof path, dir, name) != 0) {
+    mo_fail(err, MO_EIO, "%s/%s: a malformed entry", dir, MO_OUTSET_MANIFEST);
+    return -1;
+  }
+  long long bytes;
+  uint64_t sum;
+  if (digest_file(path, &bytes, &sum) != 0) {
+    mo_fail(err, MO_EIO, "%s: listed in the manifest but missing or unreadable", path);
+    return -1;
+  }
+  snprintf(want, sizeof want, "%016" PRIx64, sum);
+  if (bytes != (long long)json_integer_value(b) || strcmp(want, hex) != 0) {
+    mo_fail(err, MO_EIO, "%s: %lld bytes, checksum %s; the manifest lists %lld bytes, %s", path, bytes, want,
+            (long long)json_integer_value(b), hex);
+    return -1;
+  }
+  return 1;
+}
+
+int mo_outset_check(const char *dir, mo_error *err) {
+  char path[4200];
+  if (mo_path_join(path, sizeof path, dir, MO_OUTSET_MANIFEST) != 0) {
+    mo_fail(err, MO_EIO, "%s: path too long", dir);
+    return -1;
+  }
+  if (!mo_is_file(path)) return 0;
+  json_error_t je;
+  json_t *m = json_load_file(path, 0, &je);
+  json_t *files = m ? json_object_get(m, "files") : NULL;
+  const char *format = m ? json_string_value(json_object_get(m, "format")) : NULL;
+  int r = 1;
+  if (!json_is_array(files) || !format || strcmp(format, MANIFEST_FORMAT) != 0) {
+    mo_fail(err, MO_EIO, "%s: not a %s manifest", path, MANIFEST_FORMAT);
+    r = -1;
+  }
+  for (size_t i = 0; r == 1 && i < json_array_size(files); ++i) r = check_entry(dir, json_array_get(files, i), err);
+  json_decref(m);
+  return r;
+}

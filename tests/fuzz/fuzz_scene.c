@@ -1,0 +1,30 @@
+/*
+ * fuzz_scene.c: libFuzzer harness of the scene loader, JSON text -> scene
+ * (spec) -> model -> simulation data (the buffers sized by the scene).
+ * Any input must end in MO_OK or a status with a message: never a crash, a
+ * leak, undefined behaviour or a hang.
+ */
+#include <stddef.h>
+#include <stdint.h>
+
+#include "engine/data.h"
+#include "engine/model.h"
+#include "load/scene.h"
+#include "fuzz.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  mo_error err;
+  mo_scene *scene = NULL;
+  if (mo_scene_parse((const char *)data, size, NULL, &scene, &err) != MO_OK) return 0;
+  mo_spec *spec = NULL;
+  if (mo_scene_spec(scene, &spec, &err) == MO_OK) {
+    mo_model *m = NULL;
+    if (mo_model_build(spec, MO_LEVEL_SCENE, &m, &err) == MO_OK) {
+      mo_data *d = NULL;
+      if (mo_data_make(m, &d, &err) == MO_OK) mo_data_free(d);
+      mo_model_free(m);
+    }
+  }
+  mo_scene_free(scene);
+  return 0;
+}

@@ -1,0 +1,122 @@
+#!/bin/bash
+# test_hardening.sh: inputs that once crashed, hung or were caught too late.
+#   bash test_hardening.sh MORPHO_BINARY SOURCE_DIR
+#
+# - a source whose period is tiny beside the longest one (the corner count
+#   overflowed), a duration of 1e308 and a delay of 1e300: exit 2 at load,
+#   located at the source's waveform, nothing written;
+# - a scene that is a device (/dev/zero) or larger than the input cap: exit 2;
+# - --out naming a regular file, and a 5000-character scene name: exit 2
+#   before the run (nothing on stdout, nothing created);
+# - a curve CSV that starts with a UTF-8 byte-order mark loads;
+# - runs whose solver fails (CVODE, IDA, ARKODE flags) exit 1: under the CI's
+#   AddressSanitizer build (detect_leaks=1) a leak on that path would make
+#   the exit status LeakSanitizer's instead;
+# - -h works on every command; `reproduce --only optimize` and `optimise`
+#   are both accepted (checked with --results on a file: exit 2 before any part);
+# - misspelt shapes, node ids, types and settings get a "did you mean".
+set -u
+
+MORPHO=${1:?usage: test_hardening.sh MORPHO SOURCE_DIR}
+SRC=${2:?usage: test_hardening.sh MORPHO SOURCE_DIR}
+case $MORPHO in /*) ;; *) MORPHO=$PWD/$MORPHO ;; esac
+
+TMP=$(mktemp -d "${TMPDIR:-/tmp}/morpho-hardening.XXXXXX") || exit 1
+trap 'rm -rf "$TMP"' EXIT
+cd "$TMP" || exit 1
+cp "$SRC/tests/data/issue-config4.json" base.json || exit 1
+
+checks=0
+fails=0
+ok() { checks=$((checks + 1)); }
+bad() {
+  checks=$((checks + 1))
+  fails=$((fails + 1))
+  echo "FAIL [$case_name]: $*" >&2
+}
+run() {
+  "$MORPHO" "$@" >stdout.txt 2>stderr.txt
+  rc=$?
+  msg=$(head -n 1 stderr.txt)
+}
+
+# expect_exit NAME STATUS NEEDLE ARGS...: exit STATUS, stderr contains NEEDLE, nothing on stdout, no out-NAME
+expect_exit() {
+  case_name=$1
+  local want=$2 needle=$3
+  shift 3
+  run "$@"
+  if [ "$rc" -eq "$want" ]; then ok; else bad "exit status $rc, expected $want (stderr: $(head -c 600 stderr.txt))"; fi
+  if grep -q -F -- "$needle" stderr.txt; then ok; else bad "stderr lacks '$needle': $(head -c 600 stderr.txt)"; fi
+  if [ "$want" -ne 2 ] || [ ! -s stdout.txt ]; then ok; else bad "stdout not empty: $(head -c 300 stdout.txt)"; fi
+  if [ ! -e "out-$case_name" ]; then ok; else bad "out-$case_name was created"; fi
+}
+
+# ---- times and periods the engine cannot represent ---------------------------------
+sed -e 's/^\(    {"id": "supply".*}}\)$/\1,\n    {"id": "fast", "waveform": {"shape": "trapezoid", "low": 0, "high": 1e3, "rise": 1e-9, "hold": 1e-9, "fall": 1e-9}}/' base.json >ratio.json
+line=$(grep -n '"id": "fast"' ratio.json | cut -d: -f1)
+expect_exit ratio 2 "ratio.json:$line:" simulate ratio.json --out out-ratio
+if [[ "$msg" == *"sources[1].waveform: "*"corners"*", expected at most"* ]]; then ok; else bad "message: $msg"; fi
+
+sed -e 's/"fall": 5.0/"fall": 1e308/' base.json >fall.json
+expect_exit fall 2 "fall.json:6:" simulate fall.json --out out-fall
+if [[ "$msg" == *"sources[0].waveform: "*"duration 1e+308 s, expected"* ]]; then ok; else bad "message: $msg"; fi
+
+sed -e 's/"rest": 0.0}/"rest": 0.0, "delay": 1e300}/' base.json >delay.json
+expect_exit delay 2 "delay.json:6:" simulate delay.json --out out-delay
+
+# ---- inputs that should not be read ----------------------------------------------------
+expect_exit devzero 2 "not a regular file" simulate /dev/zero --out out-devzero
+truncate -s 65M big.json
+expect_exit big 2 "expected at most" simulate big.json --out out-big
+
+# ---- output paths checked before the run ------------------------------------------------
+echo keep >afile
+expect_exit outfile 2 "--out: afile exists and is not a folder" simulate base.json --out afile
+if [ "$(cat afile)" = keep ]; then ok; else bad "afile was changed"; fi
+name=$(printf 'n%.0s' $(seq 5000))
+sed -e "s/\"name\": \"fig3-config4\"/\"name\": \"$name\"/" base.json >longname.json
+expect_exit longname 2 "a shorter scene name, or --out" simulate longname.json
+if [ ! -e results ]; then ok; else bad "results/ was created"; fi
+
+# ---- a curve with a UTF-8 byte-order mark ------------------------------------------------
+printf '\xef\xbb\xbf' >bom.csv
+cat "$SRC/problems/actuators/M.csv" >>bom.csv
+sed -e 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "curve": "bom.csv"}/' base.json >bom.json
+case_name=bom
+run simulate bom.json --out out-bom --samples 200 --quiet
+if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(cat stderr.txt))"; fi
+if [ -s out-bom/manifest.json ]; then ok; else bad "no manifest.json written"; fi
+
+# ---- failing solver runs free what they allocated (checked by LeakSanitizer in CI) ---------
+for m in cvode-bdf ida arkode-dirk arkode-erk; do
+  expect_exit "fail-$m" 1 "method $m: " simulate base.json --rtol 1e-300 --method "$m" --out "out-fail-$m"
+done
+
+# ---- "did you mean" for misspelt names --------------------------------------------------------
+sed -e 's/"shape": "trapezoid"/"shape": "trapezod"/' base.json >typo-shape.json
+expect_exit typo-shape 2 "did you mean 'trapezoid'?" simulate typo-shape.json --out out-typo-shape
+sed -e 's/{"from": "supply", "to": "base"/{"from": "suply", "to": "base"/' base.json >typo-node.json
+expect_exit typo-node 2 "did you mean 'supply'?" simulate typo-node.json --out out-typo-node
+sed -e 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "type": "NM-lo"}/' base.json >typo-type.json
+expect_exit typo-type 2 "did you mean 'NM-low'?" simulate typo-type.json --out out-typo-type
+sed -e 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "linear_solver": "dens"}/' base.json >typo-solver.json
+expect_exit typo-solver 2 "did you mean 'dense'?" simulate typo-solver.json --out out-typo-solver
+sed -e 's/"segments": \["base", "tip"\]/"segments": ["base", "tipp"]/' base.json >typo-segment.json
+expect_exit typo-segment 2 "did you mean 'tip'?" simulate typo-segment.json --out out-typo-segment
+
+# ---- -h on every command --------------------------------------------------------------------
+for c in simulate optimize sweep bench fidelity reproduce "bench precision" "bench nvector" "bench process"; do
+  case_name="$c -h"
+  # shellcheck disable=SC2086
+  run $c -h
+  if [ "$rc" -eq 0 ] && [ -s stdout.txt ]; then ok; else bad "exit status $rc, stdout $(wc -c <stdout.txt) bytes"; fi
+done
+
+# ---- reproduce: both spellings of the optimiser's part, --results checked first ---------------
+for p in optimize optimise; do
+  expect_exit "only-$p" 2 "--results: afile exists and is not a folder" reproduce --problems "$SRC/problems" --results afile --only "$p"
+done
+
+echo "$checks checks, $fails failed"
+[ "$fails" -eq 0 ]
