@@ -10,8 +10,8 @@
 #   before the run (nothing on stdout, nothing created);
 # - a curve CSV that starts with a UTF-8 byte-order mark loads;
 # - runs whose solver fails (CVODE, IDA, ARKODE flags) exit 1: under the CI's
-#   AddressSanitizer build (detect_leaks=1) a leak on that path would make
-#   the exit status LeakSanitizer's instead;
+#   AddressSanitizer build (detect_leaks=1) a leak on that path is reported
+#   on stderr, and every case here fails on a sanitizer report;
 # - -h works on every command; `reproduce --only optimize` and `optimise`
 #   are both accepted (checked with --results on a file: exit 2 before any part);
 # - misspelt shapes, node ids, types and settings get a "did you mean".
@@ -50,6 +50,8 @@ expect_exit() {
   if grep -q -F -- "$needle" stderr.txt; then ok; else bad "stderr lacks '$needle': $(head -c 600 stderr.txt)"; fi
   if [ "$want" -ne 2 ] || [ ! -s stdout.txt ]; then ok; else bad "stdout not empty: $(head -c 300 stdout.txt)"; fi
   if [ ! -e "out-$case_name" ]; then ok; else bad "out-$case_name was created"; fi
+  # a sanitizer build reports leaks and errors on stderr (LeakSanitizer keeps a nonzero exit status)
+  if ! grep -q "Sanitizer" stderr.txt; then ok; else bad "sanitizer report: $(grep -m 3 -E "Sanitizer|leaked" stderr.txt)"; fi
 }
 
 # ---- times and periods the engine cannot represent ---------------------------------

@@ -47,7 +47,7 @@ static long run_dir(const char *dir) {
     names[n++] = strdup(e->d_name);
   }
   closedir(d);
-  qsort(names, n, sizeof *names, cmp_name);
+  if (n) qsort(names, n, sizeof *names, cmp_name);
   long ran = 0;
   char path[4096];
   for (size_t i = 0; i < n; ++i) {
