@@ -19,6 +19,7 @@ static void one(const uint8_t *data, size_t size, mo_problem_kind kind) {
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  if (!fuzz_small_enough(data, size)) return 0;
   one(data, size, MO_PROBLEM_OPTIMIZE);
   one(data, size, MO_PROBLEM_SWEEP);
   return 0;

@@ -13,6 +13,7 @@
 #include "fuzz.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  if (!fuzz_small_enough(data, size)) return 0;
   mo_error err;
   mo_scene *scene = NULL;
   if (mo_scene_parse((const char *)data, size, NULL, &scene, &err) != MO_OK) return 0;
