@@ -79,7 +79,13 @@ static void console_progress(void *user, const mo_progress *p) {
   fflush(stderr);
 }
 
-mo_hooks mo_console_start(mo_console *c, int quiet) {
+void mo_console_part(const mo_hooks *hooks, mo_ticker *t, const char *command, int i, int n, const char *part) {
+  char detail[128];
+  snprintf(detail, sizeof detail, "part %s", part);
+  mo_ticker_report(t, hooks, 1, command, i, n, detail);
+}
+
+mo_hooks mo_console_print(mo_console *c, int quiet) {
   c->quiet = quiet;
   c->tty = isatty(STDERR_FILENO);
   c->line_open = 0;
@@ -87,7 +93,12 @@ mo_hooks mo_console_start(mo_console *c, int quiet) {
   h.log = console_log;
   h.progress = console_progress;
   h.user = c;
-  h.interrupt = mo_cli_interrupt();
   h.progress_interval_s = c->tty ? PROGRESS_TTY_S : PROGRESS_PLAIN_S;
+  return h;
+}
+
+mo_hooks mo_console_start(mo_console *c, int quiet) {
+  mo_hooks h = mo_console_print(c, quiet);
+  h.interrupt = mo_cli_interrupt();
   return h;
 }

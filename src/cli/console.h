@@ -12,6 +12,7 @@
 #ifndef MORPHO_CLI_CONSOLE_H
 #define MORPHO_CLI_CONSOLE_H
 
+#include "base/hooks.h"
 #include "morpho/hooks.h"
 
 /** Console state of one command. */
@@ -23,6 +24,17 @@ typedef struct mo_console {
 
 /** Set up the console; returns hooks that print to it, with the interrupt flag installed. */
 mo_hooks mo_console_start(mo_console *c, int quiet);
+
+/** The same without the interrupt flag: SIGINT keeps its default (for commands that never check the flag). */
+mo_hooks mo_console_print(mo_console *c, int quiet);
+
+/**
+ * A command of several parts (reproduce, bench) starts part i of n, named
+ * part: a progress line "COMMAND: i/n (share), elapsed, ETA; part NAME"
+ * (unless quiet), the estimate from the parts done so far (ticker started
+ * with the command).
+ */
+void mo_console_part(const mo_hooks *hooks, mo_ticker *t, const char *command, int i, int n, const char *part);
 
 /** End a redrawn progress line (before printing anything else). */
 void mo_console_end_line(mo_console *c);

@@ -248,14 +248,25 @@ int mo_cmd_bench(int argc, char **argv) {
   B.runs_given = B.runs > 0;
   if (!B.runs_given) B.runs = BENCH_RUNS;
   mo_error err;
-  int st;
+  int st = mo_check_out_dir(B.out, "--out", &err);
+  if (st != MO_OK) {
+    fprintf(stderr, "morpho bench: %s\n", err.msg);
+    return 2;
+  }
   if ((st = mo_mkdirs(B.out, &err)) != MO_OK) {
     fprintf(stderr, "morpho bench: %s\n", err.msg);
     return 1;
   }
+  mo_console con;
+  mo_hooks hooks = mo_console_print(&con, 0); /* the benchmarks do not watch the interrupt flag: Ctrl-C ends them */
+  mo_ticker tick;
+  mo_ticker_start(&tick);
   mo_sb_printf(&B.md, "# morpho bench\n\nWall times on this machine; they vary between runs and machines.\n\n");
-  for (int i = 0; st == MO_OK && i < NBENCH; ++i)
-    if (which < 0 || which == i) st = benches[i].fn(&B, &err);
+  for (int i = 0, k = 0; st == MO_OK && i < NBENCH; ++i) {
+    if (which >= 0 && which != i) continue;
+    mo_console_part(&hooks, &tick, "bench", k++, which >= 0 ? 1 : NBENCH, benches[i].word);
+    st = benches[i].fn(&B, &err);
+  }
   if (st == MO_OK) {
     char path[4096];
     snprintf(path, sizeof path, "%s/%s.md", B.out, which < 0 ? "BENCH" : benches[which].word);

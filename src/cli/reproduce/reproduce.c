@@ -463,9 +463,13 @@ static unsigned wanted_parts(const char *const *only, int nonly) {
 }
 
 static int run_parts(mo_repro *R, unsigned want, mo_error *err) {
-  int st = MO_OK;
+  int st = MO_OK, n = 0, k = 0;
+  for (int i = 0; i < PART_COUNT; ++i) n += (want >> i) & 1u;
+  mo_ticker tick;
+  mo_ticker_start(&tick);
   for (int i = 0; st == MO_OK && i < PART_COUNT; ++i) {
     if (!(want & (1u << i))) continue;
+    mo_console_part(&R->hooks, &tick, "reproduce", k++, n, parts[i].name);
     mo_repro_note(R, "reproduce: part %s (%s)", parts[i].name, parts[i].what);
     st = parts[i].fn(R, err);
   }
