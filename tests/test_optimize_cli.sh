@@ -100,6 +100,9 @@ for f in optimum.json history.csv best-scene.json; do
   check "[ -s out-run/$f ]" "out-run/$f missing"
 done
 check "grep -q '\"interrupted\": false' out-run/optimum.json" "a normal run says interrupted"
+for f in optimum.json history.csv best-scene.json; do # the three files are one set (base/outset.h)
+  check "grep -q '\"name\": \"$f\"' out-run/manifest.json" "out-run/manifest.json does not list $f"
+done
 check "\"$MORPHO\" sweep grid.json --out out-grid --quiet" "sweep failed"
 check "[ \$(wc -l <out-grid/sweep.csv) -eq 13 ]" "sweep.csv has $(wc -l <out-grid/sweep.csv) lines, expected 13"
 check "\"$MORPHO\" optimize --help | grep -q 'usage: morpho optimize'" "optimize --help"

@@ -82,6 +82,13 @@ FILE *mo_outset_open(mo_outset *o, int i, int unsynced, mo_error *err) {
   return o->file[i].fp;
 }
 
+int mo_outset_put(mo_outset *o, int i, const char *data, size_t len, int unsynced, mo_error *err) {
+  FILE *fp = mo_outset_open(o, i, unsynced, err);
+  if (!fp) return MO_EIO;
+  if (len && fwrite(data, 1, len, fp) != len) return mo_fail(err, MO_EIO, "%s/%s: write failed", o->dir, o->name[i]);
+  return MO_OK;
+}
+
 int mo_outset_stopped(const mo_outset *o) { return mo_interrupt_raised(o->stop); }
 
 void mo_outset_abort(mo_outset *o) {

@@ -60,6 +60,9 @@ int mo_outset_begin(mo_outset *o, const char *dir, const char *const *names, int
 /** Open the next file of the set (names[i] of mo_outset_begin, in order); returns its stream or NULL (err set). */
 FILE *mo_outset_open(mo_outset *o, int i, int unsynced, mo_error *err);
 
+/** Open file i of the set and write data into it (forced to disk at the commit unless unsynced). */
+int mo_outset_put(mo_outset *o, int i, const char *data, size_t len, int unsynced, mo_error *err);
+
 /** True once the set's interrupt flag is raised. */
 int mo_outset_stopped(const mo_outset *o);
 

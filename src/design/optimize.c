@@ -17,6 +17,7 @@
 
 #include "base/clock.h"
 #include "base/fsutil.h"
+#include "base/outset.h"
 #include "base/hooks.h"
 #include "base/strbuf.h"
 #include "design/algorithm.h"
@@ -655,7 +656,16 @@ static void absolute_curve(const mo_problem *P, json_t *act) {
 
 /* best-scene.json: the scene with the optimum substituted, its curve files
  * made absolute (they were relative to the original scene). */
-static int write_best_scene(const mo_problem *P, const mo_opt_result *R, const char *dir, mo_error *err) {
+/* A JSON document as file i of the set. */
+static int put_json(mo_outset *set, int i, const json_t *v, mo_error *err) {
+  char *text = mo_json_text(v);
+  if (!text) return mo_fail(err, MO_ENOMEM, "out of memory");
+  int st = mo_outset_put(set, i, text, strlen(text), 0, err);
+  free(text);
+  return st;
+}
+
+static int write_best_scene(const mo_problem *P, const mo_opt_result *R, mo_outset *set, int file, mo_error *err) {
   if (R->best < 0) return MO_OK;
   const mo_task_result *B = &R->task[R->best];
   json_t *scene = mo_problem_scene_of(P, B->comb, B->x_best);
@@ -668,11 +678,10 @@ static int write_best_scene(const mo_problem *P, const mo_opt_result *R, const c
     for (int k = 0; k < 3; ++k) absolute_curve(P, json_object_get(json_array_get(pats, i), templates[k]));
   }
   json_t *nm = json_object_get(scene, "name");
-  char name[256], path[4096];
+  char name[256];
   snprintf(name, sizeof name, "%s-best", nm && json_is_string(nm) ? json_string_value(nm) : "scene");
   json_object_set_new(scene, "name", json_string(name));
-  int st = mo_path_join(path, sizeof path, dir, "best-scene.json") == 0 ? mo_write_json(path, scene, err)
-                                                                        : mo_fail(err, MO_EIO, "%s: path too long", dir);
+  int st = put_json(set, file, scene, err);
   json_decref(scene);
   return st;
 }
@@ -740,24 +749,32 @@ size_t mo_opt_history_csv(const mo_problem *P, const mo_opt_result *R, char *buf
   return n;
 }
 
-int mo_opt_write_files(const mo_problem *P, const mo_opt_result *R, const char *dir, int timings, const mo_hooks *hooks,
-                       mo_error *err) {
-  int st = mo_mkdirs(dir, err);
-  if (st != MO_OK) return st;
-  char path[4096];
-  if ((st = write_best_scene(P, R, dir, err)) != MO_OK) return st;
-  json_t *o = optimum_json(P, R, timings);
-  if (!o) return mo_fail(err, MO_ENOMEM, "out of memory");
-  st = mo_path_join(path, sizeof path, dir, "optimum.json") == 0 ? mo_write_json(path, o, err)
-                                                                 : mo_fail(err, MO_EIO, "%s: path too long", dir);
-  json_decref(o);
+/* The search's files, one set (base/outset.h): in commit order. */
+enum { OPT_BEST, OPT_HISTORY, OPT_OPTIMUM, OPT_COUNT };
+static const char *const opt_files[OPT_COUNT] = {"best-scene.json", "history.csv", "optimum.json"};
+
+static int opt_stage(const mo_problem *P, const mo_opt_result *R, int timings, mo_outset *set, mo_error *err) {
+  int st = write_best_scene(P, R, set, OPT_BEST, err);
   if (st != MO_OK) return st;
   mo_strbuf h = {0};
   history_csv(P, R, &h);
-  if (h.oom) st = mo_fail(err, MO_ENOMEM, "out of memory");
-  else if (mo_path_join(path, sizeof path, dir, "history.csv") != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
-  else st = mo_write_file(path, mo_sb_str(&h), h.n, err);
+  st = h.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_outset_put(set, OPT_HISTORY, mo_sb_str(&h), h.n, 0, err);
   mo_sb_free(&h);
+  if (st != MO_OK) return st;
+  json_t *o = optimum_json(P, R, timings);
+  if (!o) return mo_fail(err, MO_ENOMEM, "out of memory");
+  st = put_json(set, OPT_OPTIMUM, o, err);
+  json_decref(o);
+  return st;
+}
+
+int mo_opt_write_files(const mo_problem *P, const mo_opt_result *R, const char *dir, int timings, const mo_hooks *hooks,
+                       mo_error *err) {
+  mo_outset set;
+  int st = mo_outset_begin(&set, dir, opt_files, OPT_COUNT, NULL, err); /* an interrupted search still writes its best */
+  if (st == MO_OK) st = opt_stage(P, R, timings, &set, err);
+  if (st == MO_OK) st = mo_outset_commit(&set, err);
+  mo_outset_abort(&set);
   if (st != MO_OK) return st;
   return write_convergence_plot(P, R, dir, hooks, err);
 }
