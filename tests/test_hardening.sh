@@ -78,7 +78,8 @@ expect_exit outfile 2 "--out: afile exists and is not a folder" simulate base.js
 if [ "$(cat afile)" = keep ]; then ok; else bad "afile was changed"; fi
 name=$(printf 'n%.0s' $(seq 5000))
 sed -e "s/\"name\": \"fig3-config4\"/\"name\": \"$name\"/" base.json >longname.json
-expect_exit longname 2 "a shorter scene name, or --out" simulate longname.json
+expect_exit longname 2 "longname.json:2:" simulate longname.json
+if [[ "$msg" == *": name: "*"has 5000 characters, expected at most"* ]]; then ok; else bad "message: ${msg:0:300}"; fi
 if [ ! -e results ]; then ok; else bad "results/ was created"; fi
 
 # ---- a curve with a UTF-8 byte-order mark ------------------------------------------------

@@ -1105,7 +1105,12 @@ int mo_spec_from_tree(json_t *root, const char *file, const char *dir, const mo_
   if ((st = check_keys(&c, root, "", keys)) != MO_OK) goto fail;
   if ((st = get_string(&c, root, "", "name", 1, &s->name)) != MO_OK) goto fail;
   if (!valid_id(s->name)) {
-    st = FAIL(&c, "name", 0, "'%s' is not a valid scene name, expected letters, digits, '_' or '-' (it names the output folder)", s->name);
+    st = FAIL(&c, "name", 0, "'%.200s' is not a valid scene name, expected letters, digits, '_' or '-' (it names the output folder)", s->name);
+    goto fail;
+  }
+  if (strlen(s->name) > MO_SCENE_NAME_MAX) {
+    st = FAIL(&c, "name", 0, "'%.40s...' has %zu characters, expected at most %d (it names the output folder results/<name>/)",
+              s->name, strlen(s->name), MO_SCENE_NAME_MAX);
     goto fail;
   }
   if ((st = get_string(&c, root, "", "description", 0, &s->description)) != MO_OK) goto fail;

@@ -271,6 +271,10 @@ int mo_spec_from_tree(json_t *root, const char *file, const char *dir, const mo_
  */
 int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t **root, mo_jsonloc **loc, mo_error *err);
 
+/** Longest scene name: it names the output folder, and a file name has at most 255 bytes (NAME_MAX),
+ *  with room for the "-best" of an optimum and the temporaries' suffixes. */
+#define MO_SCENE_NAME_MAX 200
+
 /** Read and parse a scene file (at most MO_MAX_INPUT_BYTES, a regular file). */
 int mo_json_load_file(const char *path, json_t **root, mo_jsonloc **loc, mo_error *err);
 
