@@ -10,7 +10,7 @@
  * there must be A's or B's whole.  Writing A again then leaves exactly A
  * with its manifest and no temporaries (the stale ones are removed).  An
  * interrupt flag raised before the write aborts it: the folder keeps A and
- * gains no file.
+ * gains no file, and a table being written stops at its next chunk.
  */
 #include <dirent.h>
 #include <string.h>
@@ -101,6 +101,11 @@ static void check_interrupt(const mo_run *a, const mo_run *b) {
   mo_error err;
   mo_interrupt stop = {0};
   mo_interrupt_raise(&stop);
+  /* a long table stops at its next 64 KB chunk once the flag is raised */
+  FILE *sink = fopen("/dev/null", "w");
+  CHECK(sink && mo_series_write_csv_until(&b->result->series, sink, &stop) == -2);
+  CHECK(sink && mo_series_write_csv_until(&b->result->series, sink, NULL) == 0);
+  if (sink) fclose(sink);
   CHECK(mo_result_write_set(b->result, DIR_OUT, &stop, NULL, NULL, &err) == MO_EINTERRUPTED);
   CHECK(mo_outset_check(DIR_OUT, &err) == 1);
   CHECK(summary_is(a->result->summary));
