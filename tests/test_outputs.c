@@ -107,6 +107,8 @@ static void check_interrupt(const mo_run *a, const mo_run *b) {
   CHECK(sink && mo_series_write_csv_until(&b->result->series, sink, NULL) == 0);
   if (sink) fclose(sink);
   CHECK(mo_result_write_set(b->result, DIR_OUT, &stop, NULL, NULL, &err) == MO_EINTERRUPTED);
+  CHECK(mo_result_write_set(b->result, DIR_OUT "-fresh", &stop, NULL, NULL, &err) == MO_EINTERRUPTED);
+  CHECK(!mo_is_dir(DIR_OUT "-fresh")); /* a folder the aborted set made is removed */
   CHECK(mo_outset_check(DIR_OUT, &err) == 1);
   CHECK(summary_is(a->result->summary));
   CHECK(temporaries() == 0);

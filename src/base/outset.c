@@ -65,6 +65,7 @@ int mo_outset_begin(mo_outset *o, const char *dir, const char *const *names, int
   o->n = n;
   for (int i = 0; i < n; ++i) o->name[i] = names[i];
   o->stop = stop;
+  o->made_dir = !mo_is_dir(dir);
   int st = mo_mkdirs(dir, err);
   if (st != MO_OK) return st;
   remove_stale(dir, names, n);
@@ -93,6 +94,7 @@ int mo_outset_stopped(const mo_outset *o) { return mo_interrupt_raised(o->stop);
 
 void mo_outset_abort(mo_outset *o) {
   for (int i = 0; i < o->n; ++i) mo_afile_abort(&o->file[i]);
+  if (o->made_dir) rmdir(o->dir); /* fails, as it should, once the set's files are in it */
 }
 
 static void step(mo_outset *o, int *k, const char *what) {

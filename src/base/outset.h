@@ -44,6 +44,7 @@ typedef struct mo_outset {
   mo_afile file[MO_OUTSET_MAX];
   const char *name[MO_OUTSET_MAX]; /**< file names in dir (static strings) */
   const mo_interrupt *stop;        /**< aborts the set when raised (NULL: never) */
+  int made_dir;                    /**< mo_outset_begin created dir (an aborted set removes it if empty) */
   /** Test hook: called before each commit step k = 0, 1, ... ("remove manifest", "rename NAME",
    *  "write manifest"); a test ends the process there to check what a kill leaves (NULL: none). */
   void (*at_step)(void *user, int k, const char *step);
@@ -69,7 +70,7 @@ int mo_outset_stopped(const mo_outset *o);
 /** Commit every opened file and the manifest (see above); on failure or interrupt nothing new is renamed. */
 int mo_outset_commit(mo_outset *o, mo_error *err);
 
-/** Remove every temporary of the set (safe after a commit). */
+/** Remove every temporary of the set (safe after a commit), and the folder if the set made it and it is empty. */
 void mo_outset_abort(mo_outset *o);
 
 /**
