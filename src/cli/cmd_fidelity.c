@@ -105,7 +105,9 @@ int mo_cmd_fidelity(int argc, char **argv) {
   mo_fidelity F;
   mo_fid_auto A;
   st = mo_scene_load(scene, &sc, &err);
+  char dir[4096], path[4200];
   if (st == MO_OK) st = mo_scene_spec(sc, &spec, &err);
+  if (st == MO_OK) st = mo_args_out_dir(out, spec->name, dir, sizeof dir, &err);
   if (st == MO_OK) st = mo_fidelity_run(spec, tol > 0.0 ? tol : spec->sim.auto_tol, &F, &err);
   if (st == MO_OK) st = mo_fidelity_auto(spec, NULL, tol > 0.0 ? tol : spec->sim.auto_tol, NULL, &A, NULL, &err);
   if (st != MO_OK) {
@@ -116,8 +118,6 @@ int mo_cmd_fidelity(int argc, char **argv) {
   print_ladder(spec, &F);
   print_auto(&A, &F);
   json_t *o = ladder_json(spec, &F, &A);
-  char dir[4096], path[4200];
-  mo_args_out_dir(out, spec->name, dir, sizeof dir);
   st = mo_mkdirs(dir, &err);
   if (st == MO_OK && mo_path_join(path, sizeof path, dir, "fidelity.json") != 0) st = mo_fail(&err, MO_EIO, "%s: path too long", dir);
   if (st == MO_OK) st = mo_write_json(path, o, &err);

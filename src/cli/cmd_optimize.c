@@ -34,6 +34,17 @@ static void warn_best(const mo_problem *P, const mo_opt_result *R, const mo_hook
   }
 }
 
+/* A --max-time stop, announced on the console (not only in optimum.json). */
+static void warn_timeout(const mo_opt_result *R, const mo_hooks *hooks) {
+  if (!R->timed_out) return;
+  int ran = 0;
+  for (int t = 0; t < R->ntask; ++t) ran += R->task[t].ran;
+  mo_log(hooks, MO_LOG_WARNING,
+         "morpho optimize: stopped by the time limit (--max-time or the block's max_time) after %.1f s, %d of %d "
+         "tasks ran: the optimum is the best found so far",
+         R->wall_s, ran, R->ntask);
+}
+
 static void print_result(const mo_problem *P, const mo_opt_result *R, const char *dir) {
   if (R->best >= 0) {
     const mo_task_result *B = &R->task[R->best];
@@ -71,6 +82,7 @@ static int run_optimize(const char *scene, const char *out, int quiet, int resum
   }
   if (cs.leader) st = mo_opt_write_files(cs.P, R, cs.dir, 1, &o->hooks, &err);
   if (st != MO_OK) fprintf(stderr, "morpho optimize: %s\n", err.msg);
+  if (st == MO_OK && cs.leader) warn_timeout(R, &o->hooks);
   if (st == MO_OK && cs.leader) warn_best(cs.P, R, &o->hooks);
   if (st == MO_OK && !quiet && cs.leader) print_result(cs.P, R, cs.dir);
   rc = st != MO_OK ? 1 : (R->interrupted ? 130 : 0);

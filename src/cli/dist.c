@@ -61,7 +61,12 @@ int mo_cli_search_open(mo_cli_search *s, const char *cmd, const char *scene, mo_
     if (s->leader) fprintf(stderr, "%s\n", err.msg);
     return mo_cli_exit_code(st);
   }
-  mo_args_out_dir(out, mo_problem_name(s->P), s->dir, sizeof s->dir);
+  if ((st = mo_args_out_dir(out, mo_problem_name(s->P), s->dir, sizeof s->dir, &err)) != MO_OK) {
+    if (s->leader) fprintf(stderr, "%s\n", err.msg);
+    mo_problem_free(s->P);
+    s->P = NULL;
+    return mo_cli_exit_code(st);
+  }
   snprintf(s->journal, sizeof s->journal, "%s/journal.txt", s->dir);
   mo_cli_dist_on_term(cmd, s->journal);
   return -1;

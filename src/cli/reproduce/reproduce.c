@@ -463,9 +463,13 @@ static unsigned wanted_parts(const char *const *only, int nonly) {
 }
 
 static int run_parts(mo_repro *R, unsigned want, mo_error *err) {
-  int st = MO_OK;
+  int st = MO_OK, n = 0, k = 0;
+  for (int i = 0; i < PART_COUNT; ++i) n += (want >> i) & 1u;
+  mo_ticker tick;
+  mo_ticker_start(&tick);
   for (int i = 0; st == MO_OK && i < PART_COUNT; ++i) {
     if (!(want & (1u << i))) continue;
+    mo_console_part(&R->hooks, &tick, "reproduce", k++, n, parts[i].name);
     mo_repro_note(R, "reproduce: part %s (%s)", parts[i].name, parts[i].what);
     st = parts[i].fn(R, err);
   }
@@ -502,7 +506,11 @@ int mo_cmd_reproduce(int argc, char **argv) {
     return 2;
   }
   mo_error err;
-  int st;
+  int st = mo_check_out_dir(R.results, "--results", &err);
+  if (st != MO_OK) {
+    fprintf(stderr, "morpho reproduce: %s\n", err.msg);
+    return 2;
+  }
   R.plots = !no_plots;
   mo_console con;
   R.hooks = mo_console_start(&con, quiet);
