@@ -24,11 +24,17 @@ foreach(src IN LISTS MORPHO_C_TESTS)
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TIMEOUT 600)
 endforeach()
 
-# The executor on two MPI ranks (design/mpi.c), when MPI is built.
+# The executor on two MPI ranks (design/mpi.c), when MPI is built.  Under
+# the sanitizers the ranks run without LeakSanitizer: Open MPI never frees
+# what MPI_Init and its plugins allocate (see tests/test_distributed.sh).
+set(MORPHO_MPI_ASAN_ENV "")
+if(MORPHO_SANITIZE)
+  set(MORPHO_MPI_ASAN_ENV "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:strict_string_checks=1")
+endif()
 if(MORPHO_MPI)
   add_test(NAME test_tasks_mpi COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe -n 2 $<TARGET_FILE:test_tasks>)
   set_tests_properties(test_tasks_mpi PROPERTIES ENVIRONMENT
-    "${MORPHO_TEST_ENV};OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"
+    "${MORPHO_TEST_ENV};OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;${MORPHO_MPI_ASAN_ENV}"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TIMEOUT 300)
 endif()
 

@@ -19,7 +19,11 @@ ok() { checks=$((checks + 1)); }
 
 MPIRUN=()
 if [ "${MORPHO_MPI:-OFF}" = "ON" ] && command -v mpirun > /dev/null; then
-  MPIRUN=(mpirun --oversubscribe -n 2)
+  # Open MPI never frees what MPI_Init and its dlopen'ed plugins allocate
+  # (LeakSanitizer reports some 120 KB in 3350 blocks, most in unnamed
+  # plugin modules that no suppression can name), so the ranks run without
+  # the leak check; everything else of the sanitizer build still applies.
+  MPIRUN=(env "ASAN_OPTIONS=${ASAN_OPTIONS:-}:detect_leaks=0" mpirun --oversubscribe -n 2)
   [ "$(id -u)" = 0 ] && MPIRUN+=(--allow-run-as-root)
 else
   echo "MPI not built (MORPHO_MPI=${MORPHO_MPI:-OFF}) or no mpirun: the 2-rank layouts are skipped"
