@@ -133,6 +133,7 @@ static void enumeration(void) {
   if (P) {
     mo_optimize_options o = mo_default_optimize_options();
     o.max_evals = 3;
+    o.strategy = "fixed"; /* the block's 3 starts per combination, one round */
     mo_opt_result *R = NULL;
     CHECK_OK(mo_optimize(P, &o, &R, &err), err);
     if (R) {

@@ -90,11 +90,13 @@ typedef struct mo_optimize_options {
   int threads;           /**< worker threads (default 2) */
   int seed_set;          /**< override the block's seed with seed */
   unsigned seed;
-  int starts;            /**< starts per combination */
+  int starts;            /**< fixed strategy: starts per combination (given alone, it selects the fixed strategy) */
   int max_evals;         /**< evaluations per start */
   double max_time;       /**< wall-clock limit of the search, s */
   const char *algorithm; /**< NLopt algorithm name, e.g. "LN_BOBYQA" */
   mo_hooks hooks;        /**< progress, log and interrupt */
+  const char *strategy;  /**< "race" (adaptive starts, stopping rule) or "fixed" (starts per combination) */
+  long max_total_evals;  /**< evaluations of the whole search (the outer budget) */
 } mo_optimize_options;
 
 /** Defaults: 2 threads, the block's settings, no hooks. */

@@ -8,6 +8,7 @@
 
 #include "base/jsonpath.h"
 #include "load/spec.h"
+#include "physics/restrictor.h"
 
 double mo_var_unscale(const mo_var *v, double u) {
   if (u < 0.0) u = 0.0;
@@ -19,6 +20,24 @@ double mo_var_unscale(const mo_var *v, double u) {
 double mo_var_scale(const mo_var *v, double x) {
   if (v->log) return log(x / v->lo) / log(v->hi / v->lo);
   return (x - v->lo) / (v->hi - v->lo);
+}
+
+void mo_var_geometry(const mo_var *v, double G, double *d, double *L) {
+  double k = 128.0 * v->mu / M_PI;
+  switch ((mo_cond_keep)v->keep) {
+  case MO_COND_KEEP_LENGTH:
+    *L = v->kept;
+    *d = pow(k * *L * G, 0.25);
+    break;
+  case MO_COND_KEEP_DIAMETER:
+    *d = v->kept;
+    *L = pow(*d, 4) / (k * G);
+    break;
+  case MO_COND_KEEP_ASPECT:
+    *d = cbrt(k * v->kept * G);
+    *L = v->kept * *d;
+    break;
+  }
 }
 
 void mo_design_combination(const mo_design *d, int comb, int *idx) {
@@ -76,10 +95,15 @@ int mo_design_apply(const mo_design *d, json_t *scene, const double *x, const in
     const mo_var *v = &d->var[i];
     for (int p = 0; p < v->npath; ++p) {
       int r;
-      if (v->categorical)
+      if (v->categorical) {
         r = mo_jsonpath_set(scene, v->paths[p], json_deep_copy(v->val[idx[kk]]), why, whylen);
-      else
+      } else if (v->conductance) {
+        double dl[2];
+        mo_var_geometry(v, x[kc], &dl[0], &dl[1]);
+        r = set_number(scene, v->paths[p], dl[p], why, whylen);
+      } else {
         r = set_number(scene, v->paths[p], x[kc], why, whylen);
+      }
       if (r != 0) return -1;
     }
     if (v->categorical)
@@ -126,9 +150,83 @@ static int check_keys(pctx *c, const json_t *o, const char *where, const char *c
   return mo_check_keys(c->file, c->L, c->err, o, where, allowed);
 }
 
+static int parse_bounds(pctx *c, const json_t *o, const char *where, json_t *scene, int sweep, mo_var *v);
+
+/* What a conductance variable keeps: "keep" (the scene's length or bore) or "aspect_ratio". */
+static int parse_keep(pctx *c, const json_t *o, const char *where, const json_t *r, const char *rpath, mo_var *v) {
+  json_t *keep = json_object_get(o, "keep"), *ar = json_object_get(o, "aspect_ratio");
+  char pk[600];
+  snprintf(pk, sizeof pk, "%s.keep", where);
+  if ((keep != NULL) == (ar != NULL))
+    return PFAIL(c, where, 0, "needs exactly one of 'keep' and 'aspect_ratio', expected \"keep\": \"length\" or \"diameter\", or \"aspect_ratio\": L/d");
+  if (ar) {
+    snprintf(pk, sizeof pk, "%s.aspect_ratio", where);
+    if (!json_is_number(ar) || !(json_number_value(ar) > 0.0)) return PFAIL(c, pk, 0, "is not a positive number, expected length / bore");
+    v->keep = MO_COND_KEEP_ASPECT;
+    v->kept = json_number_value(ar);
+    return MO_OK;
+  }
+  const char *k = json_is_string(keep) ? json_string_value(keep) : "";
+  if (strcmp(k, "length") && strcmp(k, "diameter")) return PFAIL(c, pk, 0, "is not \"length\" or \"diameter\", expected one of them");
+  v->keep = strcmp(k, "length") ? MO_COND_KEEP_DIAMETER : MO_COND_KEEP_LENGTH;
+  json_t *val = json_object_get(r, k);
+  if (!val || !json_is_number(val) || !(json_number_value(val) > 0.0))
+    return PFAIL(c, pk, 0, "%s has no positive %s to keep, expected one in the scene", rpath, k);
+  v->kept = json_number_value(val);
+  return MO_OK;
+}
+
+/* A conductance variable: its restrictor (laminar), what it keeps, its bounds. */
+static int parse_conductance(pctx *c, const json_t *o, const char *where, json_t *scene, int sweep, mo_var *v) {
+  static const char *const keys[] = {"conductance", "name", "keep", "aspect_ratio", "min", "max", "scale", "n", NULL};
+  int st = check_keys(c, o, where, keys);
+  if (st != MO_OK) return st;
+  v->where = strdup(where);
+  json_t *rp = json_object_get(o, "conductance");
+  char pc[600];
+  snprintf(pc, sizeof pc, "%s.conductance", where);
+  const char *rpath = json_is_string(rp) ? json_string_value(rp) : "";
+  json_t *r = mo_jsonpath_get(scene, rpath);
+  if (!r || !json_is_object(r) || !json_object_get(r, "from"))
+    return PFAIL(c, pc, 0, "'%s' is not a restrictor of the scene, expected a path such as \"restrictors[1]\"", rpath);
+  json_t *law = json_object_get(r, "law");
+  if (!law || !json_is_string(law) || strcmp(json_string_value(law), "laminar"))
+    return PFAIL(c, pc, 0, "%s has law '%s': only the laminar law depends on the conductance alone, expected a laminar "
+                 "restrictor (give Darcy and regime restrictors separate bore and length variables)",
+                 rpath, law && json_is_string(law) ? json_string_value(law) : "?");
+  v->conductance = 1;
+  v->paths = calloc(2, sizeof *v->paths);
+  if (!v->paths) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  char p[600];
+  snprintf(p, sizeof p, "%s.diameter", rpath);
+  v->paths[v->npath++] = strdup(p);
+  snprintf(p, sizeof p, "%s.length", rpath);
+  v->paths[v->npath++] = strdup(p);
+  json_t *name = json_object_get(o, "name");
+  v->name = strdup(name && json_is_string(name) ? json_string_value(name) : rpath);
+  json_t *visc = mo_jsonpath_get(scene, "fluid.viscosity");
+  v->mu = visc && json_is_number(visc) ? json_number_value(visc) : mo_fluid_default().viscosity;
+  if ((st = parse_keep(c, o, where, r, rpath, v)) != MO_OK) return st;
+  v->log = 1;
+  st = parse_bounds(c, o, where, scene, sweep, v);
+  if (st == MO_OK && !(v->lo > 0.0)) {
+    char pm[600];
+    snprintf(pm, sizeof pm, "%s.min", where);
+    return PFAIL(c, pm, 0, "is %g, expected a positive conductance in m^3/(Pa s)", v->lo);
+  }
+  if (st == MO_OK) {
+    json_t *d = json_object_get(r, "diameter"), *L = json_object_get(r, "length");
+    v->baseline = d && L && json_is_number(d) && json_is_number(L)
+                      ? M_PI * pow(json_number_value(d), 4) / (128.0 * v->mu * json_number_value(L))
+                      : NAN;
+  }
+  return st;
+}
+
 static int parse_var(pctx *c, const json_t *o, const char *where, json_t *scene, int sweep, mo_var *v) {
   static const char *const keys[] = {"path", "tie", "name", "min", "max", "scale", "n", "values", NULL};
   if (!json_is_object(o)) return PFAIL(c, where, 0, "is not an object, expected {\"path\": ..., \"min\": ..., \"max\": ...}");
+  if (json_object_get(o, "conductance")) return parse_conductance(c, o, where, scene, sweep, v);
   int st = check_keys(c, o, where, keys);
   if (st != MO_OK) return st;
   v->where = strdup(where);
@@ -201,6 +299,16 @@ static int parse_var(pctx *c, const json_t *o, const char *where, json_t *scene,
     }
     return MO_OK;
   }
+  st = parse_bounds(c, o, where, scene, sweep, v);
+  if (st != MO_OK) return st;
+  json_t *base = mo_jsonpath_get(scene, v->paths[0]);
+  v->baseline = base && json_is_number(base) ? json_number_value(base) : NAN;
+  return MO_OK;
+}
+
+/* "min", "max", "scale" and (sweeps) "n" of a continuous variable. */
+static int parse_bounds(pctx *c, const json_t *o, const char *where, json_t *scene, int sweep, mo_var *v) {
+  (void)scene;
   json_t *mn = json_object_get(o, "min"), *mx = json_object_get(o, "max");
   char pmin[600], pmax[600];
   snprintf(pmin, sizeof pmin, "%s.min", where);
@@ -234,8 +342,22 @@ static int parse_var(pctx *c, const json_t *o, const char *where, json_t *scene,
     snprintf(pn, sizeof pn, "%s.n", where);
     return PFAIL(c, pn, 1, "is only used by sweeps, expected no 'n' in an optimize block");
   }
-  json_t *base = mo_jsonpath_get(scene, v->paths[0]);
-  v->baseline = base && json_is_number(base) ? json_number_value(base) : NAN;
+  return MO_OK;
+}
+
+/* A conductance variable's restrictor must stay laminar: no variable may set its law. */
+static int check_law_fixed(pctx *c, const mo_design *d) {
+  for (int i = 0; i < d->nvar; ++i) {
+    const mo_var *v = &d->var[i];
+    if (!v->conductance) continue;
+    char law[600];
+    snprintf(law, sizeof law, "%.*s.law", (int)(strlen(v->paths[0]) - strlen(".diameter")), v->paths[0]);
+    for (int j = 0; j < d->nvar; ++j)
+      for (int p = 0; p < d->var[j].npath; ++p)
+        if (!strcmp(d->var[j].paths[p], law))
+          return PFAIL(c, d->var[j].where, 0, "sets %s, which conductance variable %s needs laminar, expected the law fixed "
+                       "(or separate bore and length variables)", law, v->where);
+  }
   return MO_OK;
 }
 
@@ -272,6 +394,7 @@ int mo_design_parse(const json_t *vars, const json_t *period, const char *where,
           if (!strcmp(out->var[i].paths[a], out->var[j].paths[b]))
             st = PFAIL(&c, w, 0, "path '%s' is already variable %zu, expected each path in one variable", out->var[i].paths[a], j);
   }
+  if (st == MO_OK) st = check_law_fixed(&c, out);
   if (st == MO_OK && period) {
     static const char *const keys[] = {"value", "source", NULL};
     char pw[512];

@@ -7,7 +7,18 @@
  * categorical variable lists its values instead of bounds:
  *   {"path": "actuators[0].type", "values": ["M", "NM-low", "NM-high"]}
  * and the search enumerates every combination of the categorical values.
- * In a sweep a continuous variable also has "n" (grid points).  Continuous
+ * In a sweep a continuous variable also has "n" (grid points).
+ * A conductance variable searches a laminar restrictor's hydraulic
+ * conductance G = pi d^4 / (128 mu L) (m^3 / (Pa s), mu the scene's
+ * viscosity) instead of its bore d and length L, the only combination the
+ * Hagen-Poiseuille law sees:
+ *   {"conductance": "restrictors[1]", "min": 1e-13, "max": 1e-9, "keep": "length"}
+ * "keep": "length" holds L at the scene's value, d = (128 mu L G / pi)^(1/4);
+ * "keep": "diameter" holds d, L = pi d^4 / (128 mu G); "aspect_ratio": r
+ * ties L = r d, d = (128 mu r G / pi)^(1/3).  Both paths are written, so a
+ * design (best-scene.json) has a physical bore and length.  Scale: log
+ * unless given.  The restrictor's law must be laminar (Darcy and regime
+ * laws depend on d and L separately: give them separate variables).  Continuous
  * variables are searched in a scaled coordinate u in [0, 1]:
  *   linear: x = min + u (max - min),  log: x = min (max / min)^u.
  * A fixed period couples a trapezoid's phases:
@@ -38,7 +49,26 @@ typedef struct mo_var {
   int nval;            /**< categorical values */
   json_t **val;        /**< owned references */
   double baseline;     /**< the scene's own value (continuous, NaN if absent) */
+  int conductance;     /**< a laminar conductance: paths[0] the diameter, paths[1] the length */
+  int keep;            /**< mo_cond_keep */
+  double kept;         /**< the kept length or diameter (m), or the aspect ratio */
+  double mu;           /**< viscosity, Pa s */
 } mo_var;
+
+/* X(id, key, what stays fixed) */
+#define MO_COND_KEEP_LIST(X)                    \
+  X(LENGTH, "length", "the length")             \
+  X(DIAMETER, "diameter", "the bore")           \
+  X(ASPECT, "aspect_ratio", "length / bore")
+
+typedef enum mo_cond_keep {
+#define MO_COND_KEEP_ENUM(id, key, what) MO_COND_KEEP_##id,
+  MO_COND_KEEP_LIST(MO_COND_KEEP_ENUM)
+#undef MO_COND_KEEP_ENUM
+} mo_cond_keep;
+
+/** Bore and length (m) of conductance G of a conductance variable. */
+void mo_var_geometry(const mo_var *v, double G, double *d, double *L);
 
 /** A design space. */
 typedef struct mo_design {

@@ -41,7 +41,42 @@ void mo_opt_result_free(mo_opt_result *r) {
     free(r->task[i].hx);
   }
   free(r->task);
+  mo_race_free(&r->race);
   free(r);
+}
+
+static const char *const strategy_names[MO_STRATEGY_COUNT + 1] = {
+#define MO_STRATEGY_NAME(id, name) name,
+    MO_STRATEGY_LIST(MO_STRATEGY_NAME) NULL
+#undef MO_STRATEGY_NAME
+};
+
+int mo_strategy_parse(const char *name) {
+  for (int i = 0; name && i < MO_STRATEGY_COUNT; ++i)
+    if (!strcmp(name, strategy_names[i])) return i;
+  return -1;
+}
+
+const char *mo_strategy_name(int s) { return s >= 0 && s < MO_STRATEGY_COUNT ? strategy_names[s] : "?"; }
+
+const char *const *mo_strategy_name_list(void) { return strategy_names; }
+
+const char *mo_stop_name(mo_stop_reason s) {
+  static const char *const names[] = {
+#define MO_STOP_NAME(id, name, what) name,
+      MO_STOP_LIST(MO_STOP_NAME)
+#undef MO_STOP_NAME
+  };
+  return names[s];
+}
+
+static const char *stop_text(mo_stop_reason s) {
+  static const char *const texts[] = {
+#define MO_STOP_TEXT(id, name, what) what,
+      MO_STOP_LIST(MO_STOP_TEXT)
+#undef MO_STOP_TEXT
+  };
+  return texts[s];
 }
 
 /* ---- the search --------------------------------------------------------------- */
@@ -53,7 +88,10 @@ typedef struct search {
   const mo_optimize_options *o;
   mo_opt_result *R;
   int alg, local, auglag;  /* design/algorithm.h ids; auglag: wrap in NLopt's AUGLAG */
-  int max_evals;
+  int max_evals;           /* per start */
+  gsl_qrng *sobol;         /* start points, drawn as rounds need them */
+  double *pts;             /* start k's scaled point at pts + k n */
+  int npts;
   double deadline;         /* monotonic time, or INFINITY */
   double t0;
   atomic_long evals[MAX_WORKERS];
@@ -61,6 +99,7 @@ typedef struct search {
   _Atomic double best[MAX_WORKERS];
   atomic_int timed_out;
   mo_ticker ticker;        /* paces progress calls */
+  int batch_first;         /* task number of the batch's first task */
 } search;
 
 typedef struct worker {
@@ -138,7 +177,7 @@ static int must_stop(worker *w) {
     atomic_store(&S->timed_out, 1);
     return 1;
   }
-  return w->cur->evals >= S->max_evals || w->stop_status != MO_OK;
+  return w->cur->evals >= w->cur->cap || w->stop_status != MO_OK;
 }
 
 static double nl_obj(unsigned n, const double *u, double *grad, void *data) {
@@ -241,6 +280,7 @@ static int w_task(void *user, void *ctx, int task, mo_error *err) {
   search *S = user;
   worker *w = ctx;
   const mo_problem *P = S->P;
+  task += S->batch_first;
   mo_task_result *t = &S->R->task[task];
   int n = P->design.ncont;
   w->cur = t;
@@ -297,6 +337,29 @@ static void progress(void *user) {
   mo_ticker_report(&S->ticker, &S->o->hooks, 0, task, atomic_load(&S->tasks_done), S->R->ntask, detail);
 }
 
+/* Starts per combination of the fixed strategy when a search has no
+ * continuous variable: one evaluation each. */
+#define MO_STARTS_NO_CONT 1
+/* The race's default budget, in starts of max_evals per combination. */
+#define MO_RACE_DEFAULT_BUDGET_STARTS 8
+
+/* Strategy and outer budget: --starts alone selects the fixed strategy. */
+static int configure_strategy(search *S, mo_error *err) {
+  const mo_problem *P = S->P;
+  const mo_optimize_options *o = S->o;
+  mo_opt_result *R = S->R;
+  R->strategy = P->set.strategy;
+  if (o->strategy) R->strategy = mo_strategy_parse(o->strategy);
+  else if (o->starts > 0) R->strategy = MO_STRATEGY_FIXED;
+  if (R->strategy < 0) return mo_fail(err, MO_EARG, "unknown strategy '%s', expected race or fixed", o->strategy);
+  if (P->design.ncont == 0) R->strategy = MO_STRATEGY_FIXED; /* nothing to race: one evaluation per combination */
+  R->starts = P->design.ncont == 0 ? MO_STARTS_NO_CONT : (o->starts > 0 ? o->starts : P->set.starts);
+  R->budget = o->max_total_evals > 0 ? o->max_total_evals : P->set.max_total_evals;
+  if (R->budget <= 0 && R->strategy == MO_STRATEGY_RACE)
+    R->budget = (long)MO_RACE_DEFAULT_BUDGET_STARTS * P->design.ncomb * S->max_evals;
+  return MO_OK;
+}
+
 /* Algorithm, budgets and AUGLAG from the block and the options. */
 static int configure(search *S, mo_error *err) {
   const mo_problem *P = S->P;
@@ -306,8 +369,9 @@ static int configure(search *S, mo_error *err) {
   R->ncont = n;
   R->threads = o->threads < 1 ? 1 : (o->threads > MAX_WORKERS ? MAX_WORKERS : o->threads);
   R->seed = o->seed_set ? o->seed : P->set.seed;
-  R->starts = n == 0 ? 1 : (o->starts > 0 ? o->starts : P->set.starts);
   S->max_evals = o->max_evals > 0 ? o->max_evals : P->set.max_evals;
+  int st = configure_strategy(S, err);
+  if (st != MO_OK) return st;
   S->alg = o->algorithm ? mo_algorithm_parse(o->algorithm) : P->set.algorithm;
   S->local = P->set.local;
   if (S->alg < 0) return mo_fail(err, MO_EARG, "unknown algorithm '%s', expected one of %s", o->algorithm, mo_algorithm_names(0));
@@ -325,38 +389,156 @@ static int configure(search *S, mo_error *err) {
   return MO_OK;
 }
 
-/* The (combination, start) tasks, with Sobol starting points (the same for
- * every combination; the first Sobol point, a corner of the box, skipped). */
-static int make_tasks(search *S, mo_error *err) {
+/* Sobol points up to start k (the first point, a corner of the box, skipped). */
+static int sobol_upto(search *S, int k, mo_error *err) {
+  int n = S->R->ncont;
+  if (n == 0 || k < S->npts) return MO_OK;
+  if (!S->sobol) {
+    double skip[40];
+    S->sobol = gsl_qrng_alloc(gsl_qrng_sobol, (unsigned)n);
+    if (!S->sobol) return mo_fail(err, MO_ENOMEM, "out of memory");
+    gsl_qrng_get(S->sobol, skip);
+  }
+  int np = k + 1 > 2 * S->npts ? k + 1 : 2 * S->npts;
+  double *p = realloc(S->pts, (size_t)np * (size_t)n * sizeof *p);
+  if (!p) return mo_fail(err, MO_ENOMEM, "out of memory");
+  S->pts = p;
+  for (; S->npts < np; ++S->npts) gsl_qrng_get(S->sobol, S->pts + (size_t)S->npts * n);
+  return MO_OK;
+}
+
+/* Append start `start` of combination comb as the next task. */
+static int add_task(search *S, int comb, int start, long cap, mo_error *err) {
   mo_opt_result *R = S->R;
   int n = R->ncont;
-  R->ntask = S->P->design.ncomb * R->starts;
-  R->task = calloc((size_t)R->ntask, sizeof *R->task);
-  double *pts = calloc((size_t)R->starts * (size_t)(n + 1), sizeof *pts);
-  gsl_qrng *q = n > 0 ? gsl_qrng_alloc(gsl_qrng_sobol, (unsigned)n) : NULL;
-  int st = (!R->task || !pts || (n > 0 && !q)) ? mo_fail(err, MO_ENOMEM, "out of memory") : MO_OK;
-  if (st == MO_OK && n > 0) {
-    double skip[40];
-    gsl_qrng_get(q, skip);
-    for (int k = 0; k < R->starts; ++k) gsl_qrng_get(q, pts + (size_t)k * n);
+  int st = sobol_upto(S, start, err);
+  if (st != MO_OK) return st;
+  mo_task_result *T = &R->task[R->ntask];
+  memset(T, 0, sizeof *T);
+  T->comb = comb;
+  T->start = start;
+  T->round = R->rounds;
+  T->cap = cap;
+  T->u0 = calloc((size_t)(n + 1), sizeof *T->u0);
+  T->x_best = calloc((size_t)(n + 1), sizeof *T->x_best);
+  T->f_best = MO_PENALTY;
+  T->viol_best = INFINITY;
+  R->ntask++;
+  if (!T->u0 || !T->x_best) return mo_fail(err, MO_ENOMEM, "out of memory");
+  if (n > 0) memcpy(T->u0, S->pts + (size_t)start * n, (size_t)n * sizeof *T->u0);
+  return MO_OK;
+}
+
+/* The race's order of the combinations, best first (ties by number): who keeps starts when a round is cut. */
+static void rank_combinations(const mo_race *race, int *order) {
+  for (int i = 0; i < race->ncomb; ++i) {
+    int j = i;
+    while (j > 0 && race->c[order[j - 1]].best > race->c[i].best) {
+      order[j] = order[j - 1];
+      --j;
+    }
+    order[j] = i;
   }
-  if (q) gsl_qrng_free(q);
-  for (int t = 0; st == MO_OK && t < R->ntask; ++t) {
-    mo_task_result *T = &R->task[t];
-    T->comb = t / R->starts;
-    T->start = t % R->starts;
-    T->u0 = calloc((size_t)(n + 1), sizeof *T->u0);
-    T->x_best = calloc((size_t)(n + 1), sizeof *T->x_best);
-    if (!T->u0 || !T->x_best) st = mo_fail(err, MO_ENOMEM, "out of memory");
-    else if (n > 0) memcpy(T->u0, pts + (size_t)T->start * n, (size_t)n * sizeof *pts);
-    T->f_best = MO_PENALTY;
-    T->viol_best = INFINITY;
+}
+
+/* Fewest evaluations a start of a round cut to the budget is given
+ * (BOBYQA's initial model of n <= 10 variables needs 2n + 1 of them). */
+#define MO_MIN_START_EVALS 25
+
+/* Cut a planned round to the evaluations left: each start gets an equal
+ * share of them, at most max_evals; if that is below MO_MIN_START_EVALS,
+ * fewer starts, the best-ranked combinations first.  Returns the cap. */
+static long fit_budget(search *S, int *plan, int total, int *order) {
+  mo_opt_result *R = S->R;
+  if (R->budget <= 0) return S->max_evals;
+  long left = R->budget - R->evals;
+  if (left >= (long)total * S->max_evals) return S->max_evals;
+  long keep = left / MO_MIN_START_EVALS;
+  if (keep < total) {
+    rank_combinations(&R->race, order);
+    long kept = 0;
+    for (int i = 0; i < R->race.ncomb; ++i) {
+      int c = order[i];
+      if (plan[c] > keep - kept) plan[c] = (int)(keep - kept);
+      kept += plan[c];
+    }
+    total = (int)kept;
   }
-  free(pts);
+  return total > 0 ? left / total : 0;
+}
+
+/* The dispatch point: run tasks [first, first + count) as one batch of
+ * independent tasks.  Each stores its result in R->task[its number]; the
+ * caller reads them in task order, so neither the number of workers nor the
+ * order of completion changes the outcome. */
+static int run_batch(search *S, int first, int count, mo_error *err) {
+  S->batch_first = first;
+  mo_pool_job job = {count, S->R->threads, S, w_init, w_task, w_fini, progress};
+  return mo_pool_run(&job, err);
+}
+
+/* The tasks of a planned round, combination by combination. */
+static int plan_round(search *S, const int *plan, long cap, int *count, mo_error *err) {
+  mo_opt_result *R = S->R;
+  int total = 0;
+  for (int c = 0; c < R->race.ncomb; ++c) total += plan[c];
+  mo_task_result *nt = realloc(R->task, (size_t)(R->ntask + total) * sizeof *nt);
+  if (!nt) return mo_fail(err, MO_ENOMEM, "out of memory");
+  R->task = nt;
+  int st = MO_OK;
+  for (int c = 0; st == MO_OK && c < R->race.ncomb; ++c)
+    for (int k = 0; st == MO_OK && k < plan[c]; ++k) st = add_task(S, c, R->race.c[c].starts + k, cap, err);
+  *count = total;
   return st;
 }
 
-/* Run every task on the worker pool. */
+/* Add a finished round to the race, in task order. */
+static int score_round(search *S, int first, int count, mo_error *err) {
+  mo_opt_result *R = S->R;
+  for (int t = first; t < first + count; ++t) {
+    mo_task_result *T = &R->task[t];
+    R->evals += T->evals;
+    R->failures += T->failures;
+    if (!T->ran || T->evals == 0) continue;
+    double key = mo_race_key(T->f_best, T->viol_best, MO_FEASIBILITY_TOL, MO_PENALTY);
+    if (mo_race_add(&R->race, T->comb, key) != 0) return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  return MO_OK;
+}
+
+/* Rounds until the race is over or an outer limit is reached. */
+static int run_rounds(search *S, mo_error *err) {
+  mo_opt_result *R = S->R;
+  int ncomb = S->P->design.ncomb;
+  int *plan = calloc((size_t)ncomb, sizeof *plan), *order = calloc((size_t)ncomb, sizeof *order);
+  int st = !plan || !order ? mo_fail(err, MO_ENOMEM, "out of memory") : MO_OK;
+  while (st == MO_OK) {
+    int total = mo_race_next(&R->race, plan);
+    if (total == 0) {
+      R->stop = R->strategy == MO_STRATEGY_FIXED ? MO_STOP_STARTS : MO_STOP_RULE;
+      break;
+    }
+    long cap = fit_budget(S, plan, total, order);
+    if (cap <= 0) {
+      R->stop = MO_STOP_BUDGET;
+      break;
+    }
+    R->rounds++;
+    int first = R->ntask, count = 0;
+    st = plan_round(S, plan, cap, &count, err);
+    if (st == MO_OK) st = run_batch(S, first, count, err);
+    if (st == MO_OK) st = score_round(S, first, count, err);
+    if (mo_stop_requested(&S->o->hooks)) R->stop = MO_STOP_INTERRUPTED;
+    else if (atomic_load(&S->timed_out)) R->stop = MO_STOP_TIME;
+    else continue;
+    break;
+  }
+  free(plan);
+  free(order);
+  return st;
+}
+
+/* Run the search: clocks, the rounds, the totals. */
 static int run_tasks(search *S, mo_error *err) {
   mo_opt_result *R = S->R;
   double max_time = S->o->max_time > 0 ? S->o->max_time : S->P->set.max_time;
@@ -369,24 +551,33 @@ static int run_tasks(search *S, mo_error *err) {
   S->t0 = mo_now_s();
   mo_ticker_start(&S->ticker);
   S->deadline = max_time > 0 ? S->t0 + max_time : INFINITY;
-  mo_pool_job job = {R->ntask, R->threads, S, w_init, w_task, w_fini, progress};
-  int st = mo_pool_run(&job, err);
+  if (mo_race_make(&R->race, S->P->design.ncomb, R->strategy == MO_STRATEGY_FIXED ? R->starts : 0) != 0)
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  int st = run_rounds(S, err);
   R->wall_s = mo_now_s() - S->t0;
   R->interrupted = mo_stop_requested(&S->o->hooks);
   R->timed_out = atomic_load(&S->timed_out);
   return st;
 }
 
-/* Totals and the best task, in task order. */
+/* The best task, in task order. */
 static void reduce(mo_opt_result *R) {
   R->best = -1;
   for (int t = 0; t < R->ntask; ++t) {
     mo_task_result *T = &R->task[t];
-    R->evals += T->evals;
-    R->failures += T->failures;
     if (!T->ran || T->evals == 0) continue;
     if (R->best < 0 || better(T->f_best, T->viol_best, R->task[R->best].f_best, R->task[R->best].viol_best)) R->best = t;
   }
+}
+
+int mo_opt_comb_best(const mo_opt_result *R, int comb) {
+  int best = -1;
+  for (int t = 0; t < R->ntask; ++t) {
+    const mo_task_result *T = &R->task[t];
+    if (T->comb != comb || !T->ran || !T->evals) continue;
+    if (best < 0 || better(T->f_best, T->viol_best, R->task[best].f_best, R->task[best].viol_best)) best = t;
+  }
+  return best;
 }
 
 int mo_optimize(const mo_problem *P, const mo_optimize_options *o, mo_opt_result **out, mo_error *err) {
@@ -405,9 +596,10 @@ int mo_optimize(const mo_problem *P, const mo_optimize_options *o, mo_opt_result
   S->o = o ? o : &dflt;
   S->R = R;
   int st = configure(S, err);
-  if (st == MO_OK) st = make_tasks(S, err);
   if (st == MO_OK) st = run_tasks(S, err);
   if (st == MO_OK) reduce(R);
+  if (S->sobol) gsl_qrng_free(S->sobol);
+  free(S->pts);
   free(S);
   if (st != MO_OK) {
     mo_opt_result_free(R);
@@ -435,6 +627,17 @@ void mo_opt_comb_label(const mo_problem *P, int comb, char *buf, size_t len) {
   if (!D->ncat) snprintf(buf, len, "-");
 }
 
+/* A conductance's bore and length, as "<name>.diameter_m" and "<name>.length_m". */
+static void geometry_json(const mo_var *v, double G, json_t *o) {
+  double d, L;
+  mo_var_geometry(v, G, &d, &L);
+  char key[300];
+  snprintf(key, sizeof key, "%s.diameter_m", v->name);
+  json_object_set_new(o, key, mo_json_num(d));
+  snprintf(key, sizeof key, "%s.length_m", v->name);
+  json_object_set_new(o, key, mo_json_num(L));
+}
+
 static json_t *design_json(const mo_problem *P, int comb, const double *x) {
   const mo_design *D = &P->design;
   json_t *o = json_object();
@@ -443,10 +646,13 @@ static json_t *design_json(const mo_problem *P, int comb, const double *x) {
   int kc = 0, kk = 0;
   for (int i = 0; i < D->nvar; ++i) {
     const mo_var *v = &D->var[i];
-    if (v->categorical)
+    if (v->categorical) {
       json_object_set_new(o, v->name, json_deep_copy(v->val[idx[kk++]]));
-    else
-      json_object_set_new(o, v->name, mo_json_num(x[kc++]));
+      continue;
+    }
+    json_object_set_new(o, v->name, mo_json_num(x[kc]));
+    if (v->conductance) geometry_json(v, x[kc], o);
+    kc++;
   }
   return o;
 }
@@ -497,6 +703,14 @@ static void rank_tasks(const mo_opt_result *R, int *order, int n) {
   }
 }
 
+/* The per-start cap of the search (the largest any task had). */
+static long max_evals_of(const mo_problem *P, const mo_opt_result *R) {
+  long m = 0;
+  for (int t = 0; t < R->ntask; ++t)
+    if (R->task[t].cap > m) m = R->task[t].cap;
+  return m > 0 ? m : P->set.max_evals;
+}
+
 /* The head of optimum.json: the search as configured and its totals. */
 static void head_json(const mo_problem *P, const mo_opt_result *R, int timings, json_t *o) {
   const mo_design *D = &P->design;
@@ -510,8 +724,17 @@ static void head_json(const mo_problem *P, const mo_opt_result *R, int timings, 
   json_object_set_new(o, "auglag", json_boolean(R->auglag));
   if (R->auglag || !strcmp(R->algorithm, "GN_MLSL_LDS"))
     json_object_set_new(o, "local_algorithm", json_string(R->auglag ? R->algorithm : mo_algorithm_get(P->set.local)->name));
-  json_object_set_new(o, "starts_per_combination", json_integer(R->starts));
+  json_object_set_new(o, "strategy", json_string(mo_strategy_name(R->strategy)));
+  if (R->strategy == MO_STRATEGY_FIXED) json_object_set_new(o, "starts_per_combination", json_integer(R->starts));
+  json_object_set_new(o, "max_evals_per_start", json_integer(max_evals_of(P, R)));
+  if (R->budget > 0) json_object_set_new(o, "max_total_evals", json_integer(R->budget));
   json_object_set_new(o, "combinations", json_integer(D->ncomb));
+  json_object_set_new(o, "starts", json_integer(R->ntask));
+  json_object_set_new(o, "rounds", json_integer(R->rounds));
+  json_t *stop = json_object();
+  json_object_set_new(stop, "reason", json_string(mo_stop_name(R->stop)));
+  json_object_set_new(stop, "detail", json_string(stop_text(R->stop)));
+  json_object_set_new(o, "stop", stop);
   json_object_set_new(o, "seed", json_integer(R->seed));
   json_object_set_new(o, "evaluations", json_integer(R->evals));
   json_object_set_new(o, "failures", json_integer(R->failures));
@@ -538,6 +761,19 @@ static json_t *variables_json(const mo_problem *P) {
       for (int k = 0; k < v->nval; ++k) json_array_append(vals, v->val[k]);
       json_object_set_new(jv, "values", vals);
     } else {
+      if (v->conductance) {
+        char rp[600];
+        snprintf(rp, sizeof rp, "%.*s", (int)(strlen(v->paths[0]) - strlen(".diameter")), v->paths[0]);
+        json_object_set_new(jv, "conductance", json_string(rp));
+        static const char *const keeps[] = {
+#define MO_COND_KEEP_KEY(id, key, what) key,
+            MO_COND_KEEP_LIST(MO_COND_KEEP_KEY)
+#undef MO_COND_KEEP_KEY
+        };
+        json_object_set_new(jv, v->keep == MO_COND_KEEP_ASPECT ? "aspect_ratio" : "keep",
+                            v->keep == MO_COND_KEEP_ASPECT ? json_real(v->kept) : json_string(keeps[v->keep]));
+        if (v->keep != MO_COND_KEEP_ASPECT) json_object_set_new(jv, "kept_m", json_real(v->kept));
+      }
       json_object_set_new(jv, "min", json_real(v->lo));
       json_object_set_new(jv, "max", json_real(v->hi));
       json_object_set_new(jv, "scale", json_string(v->log ? "log" : "linear"));
@@ -582,6 +818,7 @@ static json_t *local_optima_json(const mo_problem *P, const mo_opt_result *R, in
     const mo_task_result *T = &R->task[order[i]];
     json_t *j = ranked_json(P, T, i + 1);
     json_object_set_new(j, "start", json_integer(T->start));
+    json_object_set_new(j, "round", json_integer(T->round));
     double *x0 = calloc((size_t)(n + 1), sizeof *x0);
     for (int k = 0; x0 && k < n; ++k) x0[k] = mo_var_unscale(&D->var[D->cont[k]], T->u0[k]);
     if (x0) json_object_set_new(j, "start_point", design_json(P, T->comb, x0));
@@ -600,6 +837,20 @@ static json_t *local_optima_json(const mo_problem *P, const mo_opt_result *R, in
   return lo;
 }
 
+/* How the race treated a combination: starts, basins, state. */
+static void race_json(const mo_opt_result *R, int comb, json_t *j) {
+  const mo_race_comb *c = &R->race.c[comb];
+  long ev = 0;
+  for (int t = 0; t < R->ntask; ++t)
+    if (R->task[t].comb == comb) ev += R->task[t].evals;
+  json_object_set_new(j, "evaluations", json_integer(ev));
+  json_object_set_new(j, "starts", json_integer(c->starts));
+  json_object_set_new(j, "distinct_local_optima", json_integer(c->nbasin));
+  json_object_set_new(j, "unfound_basin_volume", mo_json_num(mo_race_unfound_volume(c->starts, c->nbasin)));
+  json_object_set_new(j, "state", json_string(mo_race_state_name(c->state)));
+  if (c->round_out) json_object_set_new(j, "after_round", json_integer(c->round_out));
+}
+
 /* The best task of each categorical combination, ranked. */
 static json_t *per_combination_json(const mo_problem *P, const mo_opt_result *R) {
   const mo_design *D = &P->design;
@@ -607,12 +858,7 @@ static json_t *per_combination_json(const mo_problem *P, const mo_opt_result *R)
   int *cb = malloc((size_t)D->ncomb * sizeof *cb);
   int ncb = 0;
   for (int c = 0; cb && c < D->ncomb; ++c) {
-    int best = -1;
-    for (int s = 0; s < R->starts; ++s) {
-      int t = c * R->starts + s;
-      if (!R->task[t].ran || !R->task[t].evals) continue;
-      if (best < 0 || better(R->task[t].f_best, R->task[t].viol_best, R->task[best].f_best, R->task[best].viol_best)) best = t;
-    }
+    int best = mo_opt_comb_best(R, c);
     if (best >= 0) cb[ncb++] = best;
   }
   if (cb) rank_tasks(R, cb, ncb);
@@ -621,9 +867,7 @@ static json_t *per_combination_json(const mo_problem *P, const mo_opt_result *R)
     json_t *j = ranked_json(P, T, i + 1);
     json_object_set_new(j, "design", design_json(P, T->comb, T->x_best));
     json_object_set_new(j, "evaluation", mo_eval_json(P, &T->best));
-    long ev = 0;
-    for (int s = 0; s < R->starts; ++s) ev += R->task[T->comb * R->starts + s].evals;
-    json_object_set_new(j, "evaluations", json_integer(ev));
+    race_json(R, T->comb, j);
     json_array_append_new(ca, j);
   }
   free(cb);
@@ -709,11 +953,11 @@ static int write_convergence_plot(const mo_problem *P, const mo_opt_result *R, c
   int lsq = P->obj.kind == MO_OBJ_PHASE && (P->obj.has_target_inf || P->obj.has_target_def);
   mo_sb_printf(&s,
                "set datafile separator ','\nset grid\nset key bottom right\n"
-               "set title 'Convergence: %s (%s, %d start%s x %d combination%s)' noenhanced\n"
+               "set title 'Convergence: %s (%s, %d start%s over %d combination%s)' noenhanced\n"
                "set xlabel 'evaluation (in task order)'\nset ylabel '%s' noenhanced\n%s"
                "plot 'history.csv' skip 1 u 1:($4 < %g ? $5 : 1/0) w p pt 7 ps 0.3 lc rgb '#9ecae1' t 'each evaluation', "
                "'' skip 1 u 1:6 w l lw 2 lc rgb '#08519c' t 'best so far'\n",
-               mo_objective_label(&P->obj), R->algorithm, R->starts, R->starts == 1 ? "" : "s", D->ncomb,
+               mo_objective_label(&P->obj), R->algorithm, R->ntask, R->ntask == 1 ? "" : "s", D->ncomb,
                D->ncomb == 1 ? "" : "s", mo_objective_label(&P->obj), lsq ? "set logscale y\n" : "", 0.5 * MO_PENALTY);
   char path[4096];
   int st = mo_path_join(path, sizeof path, dir, "convergence.png") != 0 ? mo_fail(err, MO_EIO, "%s: path too long", dir)

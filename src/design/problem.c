@@ -10,6 +10,7 @@
 
 #include "base/suggest.h"
 #include "design/algorithm.h"
+#include "design/optimize.h"
 #include "engine/sim.h"
 #include "morpho/init.h"
 #include "morpho/scene.h"
@@ -157,6 +158,17 @@ static int get_count(mo_problem *P, const char *key, double lo, double hi, int *
   return st;
 }
 
+/* "strategy": race (default) or fixed */
+static int parse_strategy(mo_problem *P, mo_error *err) {
+  P->set.strategy = MO_STRATEGY_RACE;
+  json_t *v = json_object_get(P->block, "strategy");
+  if (!v) return MO_OK;
+  int id = json_is_string(v) ? mo_strategy_parse(json_string_value(v)) : -1;
+  if (id < 0) return PFAIL(P, "optimize.strategy", 0, "is not \"race\" or \"fixed\", expected one of them");
+  P->set.strategy = id;
+  return MO_OK;
+}
+
 /* starts, seed, budgets and tolerances */
 static int parse_settings(mo_problem *P, mo_error *err) {
   mo_opt_settings *s = &P->set;
@@ -174,6 +186,10 @@ static int parse_settings(mo_problem *P, mo_error *err) {
   if ((st = get_num(P, P->block, W, "seed", 0, 4294967295.0, &seed, err)) != MO_OK) return st;
   s->seed = (unsigned)seed;
   if ((st = get_count(P, "max_evals", 1, 1e8, &s->max_evals, err)) != MO_OK) return st;
+  double total = 0.0;
+  if ((st = get_num(P, P->block, W, "max_total_evals", 1, 1e12, &total, err)) != MO_OK) return st;
+  s->max_total_evals = (long)total;
+  if ((st = parse_strategy(P, err)) != MO_OK) return st;
   if ((st = get_num(P, P->block, W, "max_time", 0, 1e9, &s->max_time, err)) != MO_OK) return st;
   if ((st = get_num(P, P->block, W, "xtol_rel", 0, 1, &s->xtol_rel, err)) != MO_OK) return st;
   if ((st = get_num(P, P->block, W, "ftol_rel", 0, 1, &s->ftol_rel, err)) != MO_OK) return st;
@@ -217,8 +233,8 @@ static int parse_algorithms(mo_problem *P, mo_error *err) {
 
 static int parse_optimize(mo_problem *P, mo_error *err) {
   static const char *const keys[] = {"objective", "phase", "targets", "stroke_uniformity", "constraints", "variables",
-                                     "period", "algorithm", "local_algorithm", "starts", "seed", "max_evals",
-                                     "max_time", "xtol_rel", "ftol_rel", "initial_step", NULL};
+                                     "period", "algorithm", "local_algorithm", "strategy", "starts", "seed", "max_evals",
+                                     "max_total_evals", "max_time", "xtol_rel", "ftol_rel", "initial_step", NULL};
   int st = check_keys(P, P->block, "optimize", keys, err);
   if (st == MO_OK) st = parse_objective(P, err);
   if (st == MO_OK) st = parse_targets(P, err);

@@ -38,7 +38,9 @@
 typedef struct mo_opt_settings {
   int algorithm;        /**< design/algorithm.h id */
   int local;            /**< local algorithm for MLSL (an id) */
-  int starts;           /**< multistart points (Sobol) per combination */
+  int strategy;         /**< design/optimize.h mo_strategy ("strategy"; default race) */
+  int starts;           /**< fixed strategy: multistart points (Sobol) per combination */
+  long max_total_evals; /**< evaluations of the whole search (0: the strategy's default) */
   unsigned seed;        /**< seed (start k uses seed + k) */
   int max_evals;        /**< evaluations per start */
   double max_time;      /**< wall-clock limit of the whole search, s (0: none) */

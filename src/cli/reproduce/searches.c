@@ -227,7 +227,12 @@ static void design_text(const mo_problem *P, const mo_task_result *T, mo_strbuf 
     double x = T->x_best[kc++];
     const char *n = v->name;
     size_t L = strlen(n);
-    if (L > 2 && !strcmp(n + L - 2, "_m") && x >= 0.1)
+    if (v->conductance) {
+      double d, len;
+      mo_var_geometry(v, x, &d, &len);
+      mo_sb_printf(b, "%sconductance %.3g m³/(Pa s) (bore %.3g mm, length %.3g %s)", kc > 1 ? ", " : "", x, d * 1e3,
+                   len >= 0.1 ? len : len * 1e3, len >= 0.1 ? "m" : "mm");
+    } else if (L > 2 && !strcmp(n + L - 2, "_m") && x >= 0.1)
       mo_sb_printf(b, "%s%.*s %.3g m", kc > 1 ? ", " : "", (int)(L - 2), n, x);
     else if (L > 2 && !strcmp(n + L - 2, "_m"))
       mo_sb_printf(b, "%s%.*s %.3g mm", kc > 1 ? ", " : "", (int)(L - 2), n, x * 1e3);
@@ -268,12 +273,7 @@ static void comb_text(const mo_problem *P, int comb, char *buf, size_t len) {
 static int ranked_combinations(const mo_problem *P, const mo_opt_result *r, int *out) {
   int n = 0;
   for (int c = 0; c < P->design.ncomb; ++c) {
-    int best = -1;
-    for (int s = 0; s < r->starts; ++s) {
-      int t = c * r->starts + s;
-      if (!r->task[t].evals) continue;
-      if (best < 0 || r->task[t].f_best < r->task[best].f_best) best = t;
-    }
+    int best = mo_opt_comb_best(r, c);
     if (best >= 0) out[n++] = best;
   }
   for (int i = 1; i < n; ++i) {
@@ -287,13 +287,23 @@ static int ranked_combinations(const mo_problem *P, const mo_opt_result *r, int 
   return n;
 }
 
+/* How the search ran: strategy, starts, rounds, budget and why it stopped. */
+static void strategy_text(const mo_problem *P, const mo_opt_result *r, mo_strbuf *b) {
+  if (r->strategy == MO_STRATEGY_FIXED)
+    mo_sb_printf(b, "fixed strategy, %d starts per combination", r->starts);
+  else
+    mo_sb_printf(b, "race strategy, %d starts in %d rounds", r->ntask, r->rounds);
+  mo_sb_printf(b, ", at most %d evaluations per start", P->set.max_evals);
+  if (r->budget > 0) mo_sb_printf(b, " and %ld in all", r->budget);
+  mo_sb_printf(b, ", stopped by %s (%s)", mo_stop_name(r->stop), r->algorithm);
+}
+
 static void waveform_section(mo_repro *R, mo_strbuf *b, const char *title, const char *scene, const mo_problem *P,
                              const mo_opt_result *r1, const mo_opt_result *r2, int flow) {
   double a1 = R->area[0];
-  mo_sb_printf(b, "## %s\n\n`problems/%s.json`: %s, %d starts per pairing, at most %d evaluations per start (%s).\n\n", title,
-               scene, P->design.period_on ? "period fixed at 18 s" : "period free", r2->starts, P->set.max_evals,
-               r2->algorithm);
-  mo_sb_printf(b, "| rank | base / tip | %s | swept area | design |\n|---|---|---|---|---|\n",
+  mo_sb_printf(b, "## %s\n\n`problems/%s.json`: %s; ", title, scene, P->design.period_on ? "period fixed at 18 s" : "period free");
+  strategy_text(P, r2, b);
+  mo_sb_printf(b, ".\n\n| rank | base / tip | %s | swept area | starts | race | design |\n|---|---|---|---|---|---|---|\n",
                flow ? "net flow speed (mm/min)" : "swept area (% of config. 1)");
   int *order = malloc((size_t)P->design.ncomb * sizeof *order);
   int n = order ? ranked_combinations(P, r2, order) : 0;
@@ -306,7 +316,10 @@ static void waveform_section(mo_repro *R, mo_strbuf *b, const char *title, const
       mo_sb_printf(b, "%.2f (period %.2f s)", T->best.metric[MO_METRIC_net_flow_speed_m_s] * 6e4, T->best.metric[MO_METRIC_period_s]);
     else
       mo_sb_printf(b, "%.1f %%", 100.0 * T->best.metric[MO_METRIC_swept_area_m2] / a1);
-    mo_sb_printf(b, " | %.1f mm² | ", T->best.metric[MO_METRIC_swept_area_m2] * 1e6);
+    const mo_race_comb *rc = &r2->race.c[T->comb];
+    mo_sb_printf(b, " | %.1f mm² | %d | %s", T->best.metric[MO_METRIC_swept_area_m2] * 1e6, rc->starts, mo_race_state_name(rc->state));
+    if (rc->round_out) mo_sb_printf(b, " after round %d", rc->round_out);
+    mo_sb_printf(b, " | ");
     design_text(P, T, b);
     mo_sb_printf(b, " |\n");
   }
@@ -342,8 +355,9 @@ static void phase_section(mo_strbuf *b, const char *scene, const mo_problem *P, 
                B->best.metric[MO_METRIC_phase_inflation_rad] / M_PI, B->best.metric[MO_METRIC_phase_deflation_rad] / M_PI, B->best.metric[MO_METRIC_stroke_ratio],
                B->best.c[0] <= 1e-6 ? "satisfied" : "VIOLATED", B->f_best);
   design_text(P, B, b);
-  mo_sb_printf(b, ". Cost: %ld evaluations (%ld failed), %d starts, %.1f s on %d threads (%s%s).\n\n", r->evals, r->failures,
-               r->starts, r->wall_s, r->threads, r->auglag ? "AUGLAG around " : "", r->algorithm);
+  mo_sb_printf(b, ". Cost: %ld evaluations (%ld failed), %.1f s on %d threads; ", r->evals, r->failures, r->wall_s, r->threads);
+  strategy_text(P, r, b);
+  mo_sb_printf(b, "%s.\n\n", r->auglag ? ", in AUGLAG" : "");
   mo_sb_printf(b, "![convergence](%s/convergence.png)\n\n", scene);
 }
 

@@ -63,6 +63,8 @@ class OptimizeOptions(ctypes.Structure):
         ("max_time", ctypes.c_double),
         ("algorithm", ctypes.c_char_p),
         ("hooks", Hooks),
+        ("strategy", ctypes.c_char_p),
+        ("max_total_evals", ctypes.c_long),
     ]
 
 
