@@ -39,6 +39,7 @@ void mo_opt_result_free(mo_opt_result *r) {
     free(r->task[i].x_best);
     free(r->task[i].hf);
     free(r->task[i].hx);
+    free(r->task[i].hv);
   }
   free(r->task);
   mo_race_free(&r->race);
@@ -149,13 +150,16 @@ static int evaluate_u(worker *w, const double *u) {
     if (nf) t->hf = nf;
     double *nx = realloc(t->hx, (size_t)nc * (size_t)(n > 0 ? n : 1) * sizeof *nx);
     if (nx) t->hx = nx;
-    if (!nf || !nx) return MO_ENOMEM;
+    double *nv = realloc(t->hv, (size_t)nc * sizeof *nv);
+    if (nv) t->hv = nv;
+    if (!nf || !nx || !nv) return MO_ENOMEM;
     t->hcap = nc;
   }
+  double v = violation(P, &w->last);
   t->hf[t->nhist] = w->last.f;
+  t->hv[t->nhist] = v;
   if (n > 0) memcpy(t->hx + (size_t)t->nhist * n, w->x, (size_t)n * sizeof *w->x);
   t->nhist++;
-  double v = violation(P, &w->last);
   if (t->evals == 1 || better(w->last.f, v, t->f_best, t->viol_best)) {
     t->f_best = w->last.f;
     t->viol_best = v;

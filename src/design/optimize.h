@@ -82,6 +82,7 @@ typedef struct mo_task_result {
   int nhist, hcap;      /**< history of every evaluation */
   double *hf;           /**< objective per evaluation */
   double *hx;           /**< variables per evaluation (nhist x ncont, physical) */
+  double *hv;           /**< largest constraint value per evaluation (<= 0 feasible) */
   int ran;              /**< the task ran (not cut off by an interrupt) */
   int round;            /**< round it ran in (1, 2, ...) */
   long cap;             /**< evaluations it may use (max_evals, less in a last round cut to the budget) */

@@ -499,6 +499,7 @@ int mo_evaluate(mo_evaluator *E, int comb, const double *x, mo_eval *out) {
   }
   out->ok = 1;
   out->cycles = E->data->stats.cycles;
+  out->converged = E->data->stats.converged;
   for (int k = 0; k < MO_METRIC_COUNT; ++k) out->metric[k] = mo_metric_get(k, model, E->data, E->metrics);
   if (!P->is_sweep) score(E, out);
   return MO_OK;

@@ -75,6 +75,7 @@ typedef struct mo_eval {
   double c[MO_MAX_CONS];          /**< constraint values (<= 0 feasible) */
   double metric[MO_METRIC_COUNT]; /**< every metric (indexed ones: element 0); NaN if undefined */
   int cycles;                     /**< cycles simulated (0 if it failed) */
+  int converged;                  /**< the periodic residual fell below simulate.periodic_tol */
   char msg[MO_ERROR_MAX];         /**< failure message */
 } mo_eval;
 

@@ -211,7 +211,11 @@ static const bench_entry benches[] = {
 
 int mo_cmd_bench(int argc, char **argv) {
   if (argc >= 1 && !strcmp(argv[0], "precision")) return mo_bench_precision(argc - 1, argv + 1);
-  int which = -1; /* one benchmark named by its word, or all */
+  int which = -1, search = argc >= 1 && !strcmp(argv[0], "search"); /* one benchmark named by its word, or all */
+  if (search) {
+    argc--;
+    argv++;
+  }
   for (int i = 0; argc >= 1 && i < NBENCH; ++i)
     if (!strcmp(argv[0], benches[i].word)) which = i;
   if (which >= 0) {
@@ -230,18 +234,21 @@ int mo_cmd_bench(int argc, char **argv) {
       {"--runs", MO_OPT_INT, &B.runs, "N", "repetitions for medians (default 7; process: 11)", 1, 1000, NULL, NULL},
       {"--against", MO_OPT_STRING, &B.against, "BINARY", "process: also time this morpho build (one with bench process), in turn", 0, 0,
        NULL, NULL},
+      {"--quick", MO_OPT_FLAG, &B.quick, NULL, "search: 2 seeds (default 3)", 0, 0, NULL, NULL},
+      {"--seeds", MO_OPT_INT, &B.seeds, "N", "search: seeds 1..N", 1, 16, NULL, NULL},
       {"--phases", MO_OPT_STRING, &phases, "SCENE", "process: time the phases of one simulate of SCENE here and print them",
        0, 0, NULL, NULL},
   };
-  const mo_command cmd = {which >= 0 ? "bench <word>" : "bench", NULL, 0, NULL,
+  const mo_command cmd = {which >= 0 || search ? "bench <word>" : "bench", NULL, 0, NULL,
                           "Timings (nothing here is asserted by the tests): morpho bench [WORD] [options]\n"
                           "with WORD one of"
 #define MO_BENCH_HELP(word, fn, what) " " #word " (" what "),"
                           MO_BENCH_LIST(MO_BENCH_HELP)
 #undef MO_BENCH_HELP
-                          " or precision\n(morpho bench precision --help).  Without a word: all but precision.\n"
+                          " search (search strategies at one budget) or precision\n(morpho bench precision --help).  "
+                          "Without a word: all but search and precision.\n"
                           "Writes CSV files and a markdown summary into DIR.",
-                          opts, (int)(sizeof opts / sizeof opts[0]), which >= 0 ? 3 : 2};
+                          opts, (int)(sizeof opts / sizeof opts[0]), which >= 0 || search ? 3 : 2};
   int rc = mo_args_take(&cmd, argc, argv);
   if (rc >= 0) return rc;
   if (phases) return mo_bench_process_phases(phases, B.out);
@@ -252,6 +259,13 @@ int mo_cmd_bench(int argc, char **argv) {
   if ((st = mo_mkdirs(B.out, &err)) != MO_OK) {
     fprintf(stderr, "morpho bench: %s\n", err.msg);
     return 1;
+  }
+  if (search) {
+    st = mo_bench_search(&B, &err);
+    if (st == MO_OK) printf("wrote %s/search.md\n", B.out);
+    mo_sb_free(&B.md);
+    if (st != MO_OK) fprintf(stderr, "morpho bench: %s\n", err.msg);
+    return st == MO_OK ? 0 : mo_cli_exit_code(st);
   }
   mo_sb_printf(&B.md, "# morpho bench\n\nWall times on this machine; they vary between runs and machines.\n\n");
   for (int i = 0; st == MO_OK && i < NBENCH; ++i)

@@ -13,6 +13,9 @@
  *                times another build of the tool in turn with this one
  *     nvector    solver time with morpho's vector operations and with
  *                SUNDIALS' serial ones, in turn (cli/bench/nvector.c)
+ *     search     search strategies at one budget of evaluations: best so far
+ *                against evaluations over seeds, gap to the best known
+ *                (cli/bench/search.c; not run by a bare `morpho bench`)
  *   morpho bench precision SCENE.json    work-precision chart (lab/precision.h)
  * Results go to stdout and to results/bench/ (CSV and a markdown table).
  * Each benchmark is one file here; adding one is a file and a line in the
@@ -29,6 +32,8 @@ typedef struct bench_ctx {
   const char *problems, *out;
   const char *against; /**< process: another morpho binary to time in turn, or NULL */
   int runs, runs_given; /**< repetitions; whether --runs gave them (else each bench's default) */
+  int quick;            /**< --quick: fewer repetitions or seeds */
+  int seeds;            /**< search: seeds (0: the default) */
   mo_strbuf md;
 } bench_ctx;
 
@@ -51,6 +56,9 @@ int mo_bench_process_phases(const char *scene, const char *out);
 
 /** `morpho bench nvector`: morpho's vector operations against SUNDIALS' serial ones. */
 int mo_bench_nvector(bench_ctx *B, mo_error *err);
+
+/** `morpho bench search`: strategies compared at one budget (cli/bench/search.c), into B->out/search.md. */
+int mo_bench_search(bench_ctx *B, mo_error *err);
 
 /** `morpho bench precision ARGS`; returns the exit status. */
 int mo_bench_precision(int argc, char **argv);

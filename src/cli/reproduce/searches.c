@@ -355,10 +355,29 @@ static void phase_section(mo_strbuf *b, const char *scene, const mo_problem *P, 
                B->best.metric[MO_METRIC_phase_inflation_rad] / M_PI, B->best.metric[MO_METRIC_phase_deflation_rad] / M_PI, B->best.metric[MO_METRIC_stroke_ratio],
                B->best.c[0] <= 1e-6 ? "satisfied" : "VIOLATED", B->f_best);
   design_text(P, B, b);
+  mo_sb_printf(b, "; its periodic state %s after %d cycles", B->best.converged ? "converged" : "did NOT converge", B->best.cycles);
   mo_sb_printf(b, ". Cost: %ld evaluations (%ld failed), %.1f s on %d threads; ", r->evals, r->failures, r->wall_s, r->threads);
   strategy_text(P, r, b);
   mo_sb_printf(b, "%s.\n\n", r->auglag ? ", in AUGLAG" : "");
   mo_sb_printf(b, "![convergence](%s/convergence.png)\n\n", scene);
+}
+
+/* The strategies compared by `morpho bench search` (results/bench/search.md), when it has been run. */
+static void bench_section(const mo_repro *R, mo_strbuf *b) {
+  char path[4096];
+  snprintf(path, sizeof path, "%s/bench/search.md", R->results);
+  FILE *f = fopen(path, "rb");
+  if (!f) {
+    mo_sb_printf(b, "## Search strategies\n\n`morpho bench search` has not been run here: it compares the default "
+                    "strategy with the fixed multistart and NLopt's global algorithms at one budget.\n\n");
+    return;
+  }
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, f)) > 0) mo_sb_printf(b, "%.*s", (int)n, buf);
+  fclose(f);
+  mo_sb_printf(b, "(Measured by `morpho bench search`, which `morpho reproduce` does not rerun: this section is "
+                  "results/bench/search.md as it stands.)\n\n");
 }
 
 int mo_repro_optimise(mo_repro *R, mo_error *err) {
@@ -395,6 +414,7 @@ int mo_repro_optimise(mo_repro *R, mo_error *err) {
                              "reach both targets closely."
                            : "Freeing the waveform did not help in this search.");
     }
+    bench_section(R, &b);
     mo_sb_printf(&b, "## Caveats\n\n"
                      "- The flow-rate search drives the period down to the fastest ramps its bounds allow (0.5 s): the "
                      "pressure-controlled base follows the source instantly in the paper's model, so the supply line and "
