@@ -69,6 +69,12 @@ expect_bad empty-values optimize small.json 's/"values": \["NM-low", "M"\]/"valu
   'optimize.variables[0].values' 'non-empty'
 expect_bad bad-type-value optimize small.json 's/"values": \["NM-low", "M"\]/"values": ["NM-low", "XL"]/' \
   'optimize.variables[0]' 'XL'
+expect_bad strategy optimize small.json 's/"seed": 7/"seed": 7, "strategy": "bandit"/' \
+  'optimize.strategy' '"race" or "fixed"'
+expect_bad conductance-keep optimize small.json 's/{"name": "bore", "path": "restrictors\[1\].diameter", "min": 8e-5, "max": 5e-4, "scale": "log"}/{"name": "G", "conductance": "restrictors[1]", "min": 1e-13, "max": 1e-9, "keep": "width"}/' \
+  'optimize.variables[2].keep' '"length" or "diameter"'
+expect_bad conductance-darcy optimize small.json 's/"law": "laminar"/"law": "darcy"/;s/{"name": "bore", "path": "restrictors\[1\].diameter", "min": 8e-5, "max": 5e-4, "scale": "log"}/{"name": "G", "conductance": "restrictors[1]", "min": 1e-13, "max": 1e-9, "keep": "length"}/' \
+  'optimize.variables[2].conductance' 'laminar'
 expect_bad sweep-no-n sweep grid.json 's/"max": 1e-3, "n": 4,/"max": 1e-3,/' \
   'sweep.variables[0]' 'missing'
 expect_bad sweep-three sweep grid.json 's/"metrics"/"variables2"/' \

@@ -14,7 +14,8 @@
  * (the order the rounds spend them), on BENCH_CHECKPOINTS points; the
  * charts show the median over seeds and the band from the worst to the best
  * seed.  The best known value comes from a long reference search (the race
- * strategy with REF_BUDGET_FACTOR times the budget, seed 1), cached in
+ * strategy with REF_BUDGET_FACTOR times the budget, seed 1; --quick:
+ * REF_BUDGET_FACTOR_QUICK), cached in
  * OUT/search-reference.json (delete it to run it again); a bench run that
  * beats it is reported as the new best known.
  * Output: OUT/search-<problem>.csv and .png, OUT/search.md (the table that
@@ -58,8 +59,9 @@ static const char *const search_problems[] = {"opt-waveform-area", "opt-waveform
 
 /** Points of the convergence profiles. */
 #define BENCH_CHECKPOINTS 100
-/** The reference search's budget, in budgets of the compared strategies. */
+/** The reference search's budget, in budgets of the compared strategies (--quick: REF_BUDGET_FACTOR_QUICK). */
 #define REF_BUDGET_FACTOR 4
+#define REF_BUDGET_FACTOR_QUICK 2
 /** "Reached the best known": within this fraction of it (maximised objectives; the issue's 0.5 %). */
 #define REACH_REL 0.005
 /** ... or, for least squares, within this of it in f (phases about 0.007 pi rms from the reference's). */
@@ -135,10 +137,11 @@ static int reference(const bench_ctx *B, const char *name, const mo_problem *P, 
     *ref = json_number_value(json_object_get(e, "value"));
     return MO_OK;
   }
-  printf("%s: the reference search (race strategy, %ld evaluations, seed 1) ...\n", name, REF_BUDGET_FACTOR * budget);
+  long factor = B->quick ? REF_BUDGET_FACTOR_QUICK : REF_BUDGET_FACTOR;
+  printf("%s: the reference search (race strategy, %ld evaluations, seed 1) ...\n", name, factor * budget);
   fflush(stdout);
   mo_optimize_options o = mo_default_optimize_options();
-  o.max_total_evals = REF_BUDGET_FACTOR * budget;
+  o.max_total_evals = factor * budget;
   o.seed_set = 1;
   o.seed = 1;
   mo_opt_result *R = NULL;
@@ -224,13 +227,13 @@ static int write_profiles(const bench_ctx *B, const char *name, const mo_problem
 
 /* One problem's rows of the table. */
 static void table(bench_ctx *B, const char *name, const mo_problem *P, long budget, run_out (*o)[MAX_SEEDS], int seeds,
-                  double ref, const char *refcomb, long *reach_sum) {
+                  double ref, const char *refcomb, const char *refhow, long *reach_sum) {
   int cat = P->design.ncat > 0;
   mo_sb_printf(&B->md,
-               "### %s\n\nBudget %ld evaluations, %d seeds, 2 threads. Best known: %.6g %s%s%s.\n\n"
+               "### %s\n\nBudget %ld evaluations, %d seeds, 2 threads. Best known: %.6g %s%s%s (reference search: %s).\n\n"
                "| strategy | best (median) | worst seed | gap to best known (median / worst) |%s evaluations to reach it "
                "(median; seeds) | evaluations used | wall (median) |\n|---|---|---|---|%s---|---|---|\n",
-               name, budget, seeds, ref, mo_objective_label(&P->obj), refcomb[0] ? ", " : "", refcomb, cat ? " right pairing |" : "",
+               name, budget, seeds, ref, mo_objective_label(&P->obj), refcomb[0] ? ", " : "", refcomb, refhow, cat ? " right pairing |" : "",
                cat ? "---|" : "");
   for (int s = 0; s < NSTRAT; ++s) {
     if (!o[s][0].ok) {
@@ -305,16 +308,21 @@ static int bench_problem(bench_ctx *B, int p, json_t *cache, long *reach_sum, mo
       mo_opt_result_free(R);
     }
   /* a run better than the reference is the new best known */
+  int beaten = 0;
   for (int s = 0; st == MO_OK && s < NSTRAT; ++s)
     for (int i = 0; i < seeds; ++i)
       if (o[s][i].ok && isfinite(o[s][i].best) && dbetter(P, o[s][i].best, ref)) {
+        beaten = 1;
         ref = o[s][i].best;
         snprintf(refcomb, sizeof refcomb, "%s", P->design.ncat ? o[s][i].comb : "");
       }
   for (int s = 0; st == MO_OK && s < NSTRAT; ++s)
     for (int i = 0; i < seeds; ++i)
       if (o[s][i].ok) o[s][i].reach = reach_of(P, &o[s][i], ref);
-  if (st == MO_OK) table(B, name, P, budget, o, seeds, ref, refcomb, reach_sum);
+  json_t *how = json_object_get(json_object_get(cache, name), "search");
+  char refhow[300];
+  snprintf(refhow, sizeof refhow, "%s%s", how && json_is_string(how) ? json_string_value(how) : "?", beaten ? "; beaten by a run here" : "");
+  if (st == MO_OK) table(B, name, P, budget, o, seeds, ref, refcomb, refhow, reach_sum);
   if (st == MO_OK) st = write_profiles(B, name, P, budget, o, seeds, ref, err);
   for (int s = 0; o && s < NSTRAT; ++s)
     for (int i = 0; i < seeds; ++i) free(o[s][i].trace);
@@ -336,10 +344,10 @@ int mo_bench_search(bench_ctx *B, mo_error *err) {
   long reach_sum[NSTRAT] = {0};
   mo_sb_printf(&B->md, "## Search strategies at one budget (`morpho bench search%s`)\n\n"
                        "Best so far against evaluations, in the order each search spends them; the best known value is "
-                       "the best of a long reference search (the race strategy, %d times the budget, cached in "
+                       "the best of a long reference search (the race strategy with %d times the budget, cached in "
                        "`results/bench/search-reference.json`) and of every run here. \"Reach\" means within %.1f %% of "
                        "it (least squares: f within %g of it).\n\n",
-               B->quick ? " --quick" : "", REF_BUDGET_FACTOR, 100.0 * REACH_REL, REACH_LSQ);
+               B->quick ? " --quick" : "", B->quick ? REF_BUDGET_FACTOR_QUICK : REF_BUDGET_FACTOR, 100.0 * REACH_REL, REACH_LSQ);
   int st = MO_OK;
   for (int p = 0; st == MO_OK && p < NPROB; ++p) st = bench_problem(B, p, cache, reach_sum, err);
   json_decref(cache);

@@ -257,12 +257,13 @@ def sweep(scene, threads=2, out=None, base_dir=None, progress=None, log=None):
 
 
 def optimize(scene, threads=2, seed=None, starts=None, max_evals=None, max_time=None, algorithm=None, out=None,
-             base_dir=None, progress=None, log=None):
+             base_dir=None, progress=None, log=None, strategy=None, max_total_evals=None):
     """Search the scene's "optimize" block; returns optimum.json as a dict, with
     every evaluation (history.csv) under "history" as columns.
 
     out: a folder to write optimum.json, history.csv, best-scene.json and
-    convergence.png into as well.
+    convergence.png into as well.  strategy: "race" or "fixed" (starts alone
+    selects "fixed"); max_total_evals: evaluations of the whole search.
     """
     P = _load_problem(scene, _lib.MO_PROBLEM_OPTIMIZE, base_dir)
     run = _Run(progress, log)
@@ -275,6 +276,9 @@ def optimize(scene, threads=2, seed=None, starts=None, max_evals=None, max_time=
     o.max_time = max_time or 0.0
     alg = algorithm.encode() if algorithm else None
     o.algorithm = alg
+    strat = strategy.encode() if strategy else None
+    o.strategy = strat
+    o.max_total_evals = max_total_evals or 0
     o.hooks = run.hooks
     R = _Handle(_lib.lib.mo_opt_result_free)
     err = _lib.Error()
