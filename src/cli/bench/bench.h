@@ -34,6 +34,7 @@ typedef struct bench_ctx {
   int runs, runs_given; /**< repetitions; whether --runs gave them (else each bench's default) */
   int quick;            /**< --quick: fewer repetitions or seeds */
   int seeds;            /**< search: seeds (0: the default) */
+  const char *only;     /**< search: one problem (NULL: all three) */
   mo_strbuf md;
 } bench_ctx;
 

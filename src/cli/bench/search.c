@@ -18,8 +18,11 @@
  * REF_BUDGET_FACTOR_QUICK), cached in
  * OUT/search-reference.json (delete it to run it again); a bench run that
  * beats it is reported as the new best known.
- * Output: OUT/search-<problem>.csv and .png, OUT/search.md (the table that
- * results/OPTIMISATION.md includes).
+ * Output: OUT/search-<problem>.csv, .png, .md (its table) and .json (its
+ * evaluations to reach the best known), and OUT/search.md: every problem's
+ * table found in OUT and the fastest strategy over them (results/
+ * OPTIMISATION.md includes it).  --problem NAME runs one problem and keeps
+ * the others' last tables.
  */
 #include <jansson.h>
 #include <math.h>
@@ -157,11 +160,20 @@ static int reference(const bench_ctx *B, const char *name, const mo_problem *P, 
   json_object_set_new(e, "combination", json_string(lab));
   json_object_set_new(e, "evaluations", json_integer(R->evals));
   json_object_set_new(e, "search", json_string(how));
-  json_object_set_new(cache, name, e);
+  json_object_set(cache, name, e);
   mo_opt_result_free(R);
+  /* merge into the file as it is now (another bench run may have added a problem meanwhile) */
   char path[4096];
   snprintf(path, sizeof path, "%s/search-reference.json", B->out);
-  return mo_write_json(path, cache, err);
+  json_t *now = json_load_file(path, 0, NULL);
+  if (!now || !json_is_object(now)) {
+    json_decref(now);
+    now = json_object();
+  }
+  json_object_set_new(now, name, e);
+  st = mo_write_json(path, now, err);
+  json_decref(now);
+  return st;
 }
 
 static int cmp_d(const void *a, const void *b) {
@@ -226,10 +238,10 @@ static int write_profiles(const bench_ctx *B, const char *name, const mo_problem
 }
 
 /* One problem's rows of the table. */
-static void table(bench_ctx *B, const char *name, const mo_problem *P, long budget, run_out (*o)[MAX_SEEDS], int seeds,
+static void table(mo_strbuf *sec, const char *name, const mo_problem *P, long budget, run_out (*o)[MAX_SEEDS], int seeds,
                   double ref, const char *refcomb, const char *refhow, long *reach_sum) {
   int cat = P->design.ncat > 0;
-  mo_sb_printf(&B->md,
+  mo_sb_printf(sec,
                "### %s\n\nBudget %ld evaluations, %d seeds, 2 threads. Best known: %.6g %s%s%s (reference search: %s).\n\n"
                "| strategy | best (median) | worst seed | gap to best known (median / worst) |%s evaluations to reach it "
                "(median; seeds) | evaluations used | wall (median) |\n|---|---|---|---|%s---|---|---|\n",
@@ -237,7 +249,7 @@ static void table(bench_ctx *B, const char *name, const mo_problem *P, long budg
                cat ? "---|" : "");
   for (int s = 0; s < NSTRAT; ++s) {
     if (!o[s][0].ok) {
-      mo_sb_printf(&B->md, "| %s | n/a (does not take this problem's constraints) |||%s|||\n", strats[s].label, cat ? "|" : "");
+      mo_sb_printf(sec, "| %s | n/a (does not take this problem's constraints) |||%s|||\n", strats[s].label, cat ? "|" : "");
       reach_sum[s] += 2 * budget;
       continue;
     }
@@ -262,15 +274,29 @@ static void table(bench_ctx *B, const char *name, const mo_problem *P, long budg
     char rtext[64];
     if (nreach * 2 > seeds) snprintf(rtext, sizeof rtext, "%.0f; %d of %d", rm, nreach, seeds);
     else snprintf(rtext, sizeof rtext, "not reached; %d of %d", nreach, seeds);
-    mo_sb_printf(&B->md, "| %s | %.6g | %.6g | %s%.3g%s / %.3g%s |", strats[s].label, med, dbetter(P, lo, hi) ? hi : lo,
+    mo_sb_printf(sec, "| %s | %.6g | %.6g | %s%.3g%s / %.3g%s |", strats[s].label, med, dbetter(P, lo, hi) ? hi : lo,
                  lsq(P) ? "f − f* = " : "", gm, lsq(P) ? "" : " %", gh, lsq(P) ? "" : " %");
-    if (cat) mo_sb_printf(&B->md, " %d of %d |", right, seeds);
-    mo_sb_printf(&B->md, " %s | %.0f | %.1f s |\n", rtext, em, wm);
+    if (cat) mo_sb_printf(sec, " %d of %d |", right, seeds);
+    mo_sb_printf(sec, " %s | %.0f | %.1f s |\n", rtext, em, wm);
   }
-  mo_sb_printf(&B->md, "\n![%s](bench/search-%s.png)\n\n", name, name);
+  mo_sb_printf(sec, "\n![%s](bench/search-%s.png)\n\n", name, name);
 }
 
-static int bench_problem(bench_ctx *B, int p, json_t *cache, long *reach_sum, mo_error *err) {
+/* OUT/search-<name>.md (the problem's section) and .json (its evaluations to reach, per strategy). */
+static int write_section(const bench_ctx *B, const char *name, const mo_strbuf *sec, const long *reach, mo_error *err) {
+  char path[4096];
+  snprintf(path, sizeof path, "%s/search-%s.md", B->out, name);
+  int st = sec->oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, sec->s, sec->n, err);
+  json_t *j = json_object(), *a = json_array();
+  for (int s = 0; s < NSTRAT; ++s) json_array_append_new(a, json_integer(reach[s]));
+  json_object_set_new(j, "reach_median_evaluations", a);
+  snprintf(path, sizeof path, "%s/search-%s.json", B->out, name);
+  if (st == MO_OK) st = mo_write_json(path, j, err);
+  json_decref(j);
+  return st;
+}
+
+static int bench_problem(bench_ctx *B, int p, json_t *cache, mo_error *err) {
   const char *name = search_problems[p];
   char path[4096];
   snprintf(path, sizeof path, "%s/%s.json", B->problems, name);
@@ -322,13 +348,59 @@ static int bench_problem(bench_ctx *B, int p, json_t *cache, long *reach_sum, mo
   json_t *how = json_object_get(json_object_get(cache, name), "search");
   char refhow[300];
   snprintf(refhow, sizeof refhow, "%s%s", how && json_is_string(how) ? json_string_value(how) : "?", beaten ? "; beaten by a run here" : "");
-  if (st == MO_OK) table(B, name, P, budget, o, seeds, ref, refcomb, refhow, reach_sum);
+  long reach[NSTRAT] = {0};
+  mo_strbuf sec = {0};
+  if (st == MO_OK) table(&sec, name, P, budget, o, seeds, ref, refcomb, refhow, reach);
   if (st == MO_OK) st = write_profiles(B, name, P, budget, o, seeds, ref, err);
+  if (st == MO_OK) st = write_section(B, name, &sec, reach, err);
+  mo_sb_free(&sec);
   for (int s = 0; o && s < NSTRAT; ++s)
     for (int i = 0; i < seeds; ++i) free(o[s][i].trace);
   free(o);
   mo_problem_free(P);
   return st;
+}
+
+/* search.md: the sections of every problem benchmarked so far (this run or an earlier one), and the winner over them. */
+static int assemble(bench_ctx *B, mo_error *err) {
+  long reach_sum[NSTRAT] = {0};
+  int nin = 0;
+  char in[512] = "";
+  mo_sb_printf(&B->md, "## Search strategies at one budget (`morpho bench search`)\n\n"
+                       "Best so far against evaluations, in the order each search spends them; the best known value is "
+                       "the best of a long reference search (the race strategy with several times the budget, cached in "
+                       "`results/bench/search-reference.json`) and of every run here. \"Reach\" means within %.1f %% of "
+                       "it (least squares: f within %g of it).\n\n",
+               100.0 * REACH_REL, REACH_LSQ);
+  for (int p = 0; p < NPROB; ++p) {
+    char path[4096];
+    snprintf(path, sizeof path, "%s/search-%s.json", B->out, search_problems[p]);
+    json_t *j = json_load_file(path, 0, NULL);
+    snprintf(path, sizeof path, "%s/search-%s.md", B->out, search_problems[p]);
+    FILE *f = fopen(path, "rb");
+    json_t *a = json_object_get(j, "reach_median_evaluations");
+    if (f && json_array_size(a) == NSTRAT) {
+      char buf[4096];
+      size_t n;
+      while ((n = fread(buf, 1, sizeof buf, f)) > 0) mo_sb_printf(&B->md, "%.*s", (int)n, buf);
+      for (int s = 0; s < NSTRAT; ++s) reach_sum[s] += (long)json_integer_value(json_array_get(a, (size_t)s));
+      snprintf(in + strlen(in), sizeof in - strlen(in), "%s%s", nin++ ? ", " : "", search_problems[p]);
+    }
+    if (f) fclose(f);
+    json_decref(j);
+  }
+  if (nin) {
+    int win = 0;
+    for (int s = 1; s < NSTRAT; ++s)
+      if (reach_sum[s] < reach_sum[win]) win = s;
+    mo_sb_printf(&B->md, "Fastest to the best known over %s (median evaluations to reach it, summed; a problem where a "
+                         "strategy did not reach it in most seeds, or does not apply, counts twice the budget):", in);
+    for (int s = 0; s < NSTRAT; ++s) mo_sb_printf(&B->md, "%s %s %ld", s ? "," : "", strats[s].label, reach_sum[s]);
+    mo_sb_printf(&B->md, ". Winner: **%s**.\n\n", strats[win].label);
+  }
+  char path[4096];
+  snprintf(path, sizeof path, "%s/search.md", B->out);
+  return B->md.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, B->md.s, B->md.n, err);
 }
 
 int mo_bench_search(bench_ctx *B, mo_error *err) {
@@ -341,24 +413,14 @@ int mo_bench_search(bench_ctx *B, mo_error *err) {
     json_decref(cache);
     cache = json_object();
   }
-  long reach_sum[NSTRAT] = {0};
-  mo_sb_printf(&B->md, "## Search strategies at one budget (`morpho bench search%s`)\n\n"
-                       "Best so far against evaluations, in the order each search spends them; the best known value is "
-                       "the best of a long reference search (the race strategy with %d times the budget, cached in "
-                       "`results/bench/search-reference.json`) and of every run here. \"Reach\" means within %.1f %% of "
-                       "it (least squares: f within %g of it).\n\n",
-               B->quick ? " --quick" : "", B->quick ? REF_BUDGET_FACTOR_QUICK : REF_BUDGET_FACTOR, 100.0 * REACH_REL, REACH_LSQ);
-  int st = MO_OK;
-  for (int p = 0; st == MO_OK && p < NPROB; ++p) st = bench_problem(B, p, cache, reach_sum, err);
+  int st = MO_OK, found = 0;
+  for (int p = 0; st == MO_OK && p < NPROB; ++p) {
+    if (B->only && strcmp(B->only, search_problems[p])) continue;
+    found = 1;
+    st = bench_problem(B, p, cache, err);
+  }
   json_decref(cache);
-  if (st != MO_OK) return st;
-  int win = 0;
-  for (int s = 1; s < NSTRAT; ++s)
-    if (reach_sum[s] < reach_sum[win]) win = s;
-  mo_sb_printf(&B->md, "Fastest to the best known over the three problems (median evaluations to reach it, summed; a "
-                       "problem where a strategy did not reach it in most seeds, or does not apply, counts twice the budget):");
-  for (int s = 0; s < NSTRAT; ++s) mo_sb_printf(&B->md, "%s %s %ld", s ? "," : "", strats[s].label, reach_sum[s]);
-  mo_sb_printf(&B->md, ". Winner: **%s**.\n\n", strats[win].label);
-  snprintf(path, sizeof path, "%s/search.md", B->out);
-  return mo_write_file(path, B->md.s, B->md.n, err);
+  if (st == MO_OK && !found)
+    st = mo_fail(err, MO_EARG, "--problem %s: not one of opt-waveform-area, opt-waveform-flow, opt-metachrony-phase", B->only);
+  return st == MO_OK ? assemble(B, err) : st;
 }
