@@ -228,7 +228,7 @@ static int write_profiles(const bench_ctx *B, const char *name, const mo_problem
                lsq(P) ? "top right" : "bottom right", name, seeds, mo_objective_label(&P->obj), lsq(P) ? "set logscale y\n" : "");
   for (int s = 0; s < NSTRAT; ++s)
     mo_sb_printf(&gp, "'search-%s.csv' skip 1 u 1:%d:%d w filledcurves fs transparent solid 0.15 noborder lc rgb '%s' notitle, "
-                      "'' skip 1 u 1:%d w l lw 2 lc rgb '%s' t '%s', ",
+                      "'' skip 1 u 1:%d w l lw 2 lc rgb '%s' t '%s' noenhanced, ",
                  name, 3 * s + 3, 3 * s + 4, colours[s], 3 * s + 2, colours[s], strats[s].label);
   mo_sb_printf(&gp, "%.10g w l dt 2 lc rgb 'black' t 'best known'\n", ref);
   snprintf(path, sizeof path, "%s/search-%s.png", B->out, name);
