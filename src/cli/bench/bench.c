@@ -236,6 +236,8 @@ int mo_cmd_bench(int argc, char **argv) {
        NULL, NULL},
       {"--quick", MO_OPT_FLAG, &B.quick, NULL, "search: 2 seeds (default 3)", 0, 0, NULL, NULL},
       {"--seeds", MO_OPT_INT, &B.seeds, "N", "search: seeds 1..N", 1, 16, NULL, NULL},
+      {"--assemble", MO_OPT_FLAG, &B.assemble_only, NULL, "search: only rebuild search.md from the last tables", 0, 0, NULL,
+       NULL},
       {"--problem", MO_OPT_STRING, &B.only, "NAME", "search: only this problem (search.md keeps the others' last results)", 0,
        0, NULL, NULL},
       {"--phases", MO_OPT_STRING, &phases, "SCENE", "process: time the phases of one simulate of SCENE here and print them",

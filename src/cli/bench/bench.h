@@ -35,6 +35,7 @@ typedef struct bench_ctx {
   int quick;            /**< --quick: fewer repetitions or seeds */
   int seeds;            /**< search: seeds (0: the default) */
   const char *only;     /**< search: one problem (NULL: all three) */
+  int assemble_only;    /**< search: only rebuild search.md from the problems' last tables */
   mo_strbuf md;
 } bench_ctx;
 

@@ -389,6 +389,9 @@ static int assemble(bench_ctx *B, mo_error *err) {
     if (f) fclose(f);
     json_decref(j);
   }
+  mo_sb_printf(&B->md, "The seed changes only the stochastic algorithms (GN_CRS2_LM, GN_ISRES): the multistart strategies' "
+                       "Sobol starts and MLSL's low-discrepancy points do not depend on it, so for them the seeds repeat "
+                       "one run and their band is empty.\n\n");
   if (nin) {
     int win = 0;
     for (int s = 1; s < NSTRAT; ++s)
@@ -413,8 +416,8 @@ int mo_bench_search(bench_ctx *B, mo_error *err) {
     json_decref(cache);
     cache = json_object();
   }
-  int st = MO_OK, found = 0;
-  for (int p = 0; st == MO_OK && p < NPROB; ++p) {
+  int st = MO_OK, found = B->assemble_only;
+  for (int p = 0; st == MO_OK && !B->assemble_only && p < NPROB; ++p) {
     if (B->only && strcmp(B->only, search_problems[p])) continue;
     found = 1;
     st = bench_problem(B, p, cache, err);
