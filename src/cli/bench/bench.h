@@ -20,6 +20,9 @@
  *                `mpirun -n K`, with the messages between ranks
  *     fidelity   "model": "auto" against simulating the level it chooses
  *                (cli/bench/fidelity.c)
+ *     search     search strategies at one budget of evaluations: best so far
+ *                against evaluations over seeds, gap to the best known
+ *                (cli/bench/search.c; not run by a bare `morpho bench`)
  *   morpho bench precision SCENE.json    work-precision chart (lab/precision.h)
  * Results go to stdout and to results/bench/ (CSV and a markdown table).
  * Each benchmark is one file here; adding one is a file and a line in the
@@ -39,6 +42,10 @@ typedef struct bench_ctx {
   int runs, runs_given; /**< repetitions; whether --runs gave them (else each bench's default) */
   int max_n;            /**< scale: largest N (0: all) */
   int crossover;        /**< scale: measure the linear solvers' crossovers instead */
+  int quick;            /**< --quick: fewer repetitions or seeds */
+  int seeds;            /**< search: seeds (0: the default) */
+  const char *only;     /**< search: one problem (NULL: all three) */
+  int assemble_only;    /**< search: only rebuild search.md from the problems' last tables */
   mo_strbuf md;
 } bench_ctx;
 
@@ -109,6 +116,9 @@ int mo_fid_cost_measure(const char *problems, const char *scene, int runs, mo_fi
 
 /** The markdown table of n rows. */
 void mo_fid_cost_table(const mo_fid_cost *c, int n, mo_strbuf *md);
+
+/** `morpho bench search`: strategies compared at one budget (cli/bench/search.c), into B->out/search.md. */
+int mo_bench_search(bench_ctx *B, mo_error *err);
 
 /** `morpho bench precision ARGS`; returns the exit status. */
 int mo_bench_precision(int argc, char **argv);

@@ -257,7 +257,12 @@ static void design_text(const mo_problem *P, const mo_task_result *T, mo_strbuf 
     double x = T->x_best[kc++];
     const char *n = v->name;
     size_t L = strlen(n);
-    if (L > 2 && !strcmp(n + L - 2, "_m") && x >= 0.1)
+    if (v->conductance) {
+      double d, len;
+      mo_var_geometry(v, x, &d, &len);
+      mo_sb_printf(b, "%sconductance %.3g m³/(Pa s) (bore %.3g mm, length %.3g %s)", kc > 1 ? ", " : "", x, d * 1e3,
+                   len >= 0.1 ? len : len * 1e3, len >= 0.1 ? "m" : "mm");
+    } else if (L > 2 && !strcmp(n + L - 2, "_m") && x >= 0.1)
       mo_sb_printf(b, "%s%.*s %.3g m", kc > 1 ? ", " : "", (int)(L - 2), n, x);
     else if (L > 2 && !strcmp(n + L - 2, "_m"))
       mo_sb_printf(b, "%s%.*s %.3g mm", kc > 1 ? ", " : "", (int)(L - 2), n, x * 1e3);
@@ -300,12 +305,7 @@ static void comb_text(const mo_problem *P, int comb, char *buf, size_t len) {
 static int ranked_combinations(const mo_problem *P, const mo_opt_result *r, int *out) {
   int n = 0;
   for (int c = 0; c < P->design.ncomb; ++c) {
-    int best = -1;
-    for (int s = 0; s < r->starts; ++s) {
-      int t = c * r->starts + s;
-      if (!r->task[t].evals) continue;
-      if (best < 0 || r->task[t].f_best < r->task[best].f_best) best = t;
-    }
+    int best = mo_opt_comb_best(r, c);
     if (best >= 0) out[n++] = best;
   }
   for (int i = 1; i < n; ++i) {
@@ -319,13 +319,23 @@ static int ranked_combinations(const mo_problem *P, const mo_opt_result *r, int 
   return n;
 }
 
+/* How the search ran: strategy, starts, rounds, budget and why it stopped. */
+static void strategy_text(const mo_problem *P, const mo_opt_result *r, mo_strbuf *b) {
+  if (r->strategy == MO_STRATEGY_FIXED)
+    mo_sb_printf(b, "fixed strategy, %d starts per combination", r->starts);
+  else
+    mo_sb_printf(b, "race strategy, %d starts in %d rounds", r->ntask, r->rounds);
+  mo_sb_printf(b, ", at most %d evaluations per start", P->set.max_evals);
+  if (r->budget > 0) mo_sb_printf(b, " and %ld in all", r->budget);
+  mo_sb_printf(b, ", stopped by %s (%s)", mo_stop_name(r->stop), r->algorithm);
+}
+
 static void waveform_section(mo_repro *R, mo_strbuf *b, const char *title, const char *scene, const mo_problem *P,
                              const mo_opt_result *r1, const mo_opt_result *r2, int flow) {
   double a1 = R->area[0];
-  mo_sb_printf(b, "## %s\n\n`problems/%s.json`: %s, %d starts per pairing, at most %d evaluations per start (%s).\n\n", title,
-               scene, P->design.period_on ? "period fixed at 18 s" : "period free", r2->starts, P->set.max_evals,
-               r2->algorithm);
-  mo_sb_printf(b, "| rank | base / tip | %s | swept area | design |\n|---|---|---|---|---|\n",
+  mo_sb_printf(b, "## %s\n\n`problems/%s.json`: %s; ", title, scene, P->design.period_on ? "period fixed at 18 s" : "period free");
+  strategy_text(P, r2, b);
+  mo_sb_printf(b, ".\n\n| rank | base / tip | %s | swept area | starts | race | design |\n|---|---|---|---|---|---|---|\n",
                flow ? "net flow speed (mm/min)" : "swept area (% of config. 1)");
   int *order = malloc((size_t)P->design.ncomb * sizeof *order);
   int n = order ? ranked_combinations(P, r2, order) : 0;
@@ -338,7 +348,10 @@ static void waveform_section(mo_repro *R, mo_strbuf *b, const char *title, const
       mo_sb_printf(b, "%.2f (period %.2f s)", T->best.metric[MO_METRIC_net_flow_speed_m_s] * 6e4, T->best.metric[MO_METRIC_period_s]);
     else
       mo_sb_printf(b, "%.1f %%", 100.0 * T->best.metric[MO_METRIC_swept_area_m2] / a1);
-    mo_sb_printf(b, " | %.1f mm² | ", T->best.metric[MO_METRIC_swept_area_m2] * 1e6);
+    const mo_race_comb *rc = &r2->race.c[T->comb];
+    mo_sb_printf(b, " | %.1f mm² | %d | %s", T->best.metric[MO_METRIC_swept_area_m2] * 1e6, rc->starts, mo_race_state_name(rc->state));
+    if (rc->round_out) mo_sb_printf(b, " after round %d", rc->round_out);
+    mo_sb_printf(b, " | ");
     design_text(P, T, b);
     mo_sb_printf(b, " |\n");
   }
@@ -414,8 +427,10 @@ static void phase_section(mo_strbuf *b, const char *scene, const mo_problem *P, 
                B->best.metric[MO_METRIC_phase_inflation_rad] / M_PI, B->best.metric[MO_METRIC_phase_deflation_rad] / M_PI, B->best.metric[MO_METRIC_stroke_ratio],
                B->best.c[0] <= 1e-6 ? "satisfied" : "VIOLATED", B->f_best);
   design_text(P, B, b);
-  mo_sb_printf(b, ". Cost: %ld evaluations (%ld failed), %d starts, %.1f s on %d threads (%s%s).\n\n", r->evals, r->failures,
-               r->starts, r->wall_s, r->threads, r->auglag ? "AUGLAG around " : "", r->algorithm);
+  mo_sb_printf(b, ". Cost: %ld evaluations (%ld failed), %.1f s on %d threads; ", r->evals, r->failures, r->wall_s,
+               r->threads);
+  strategy_text(P, r, b);
+  mo_sb_printf(b, "%s.\n\n", r->auglag ? ", in AUGLAG" : "");
   if (B->best.ok && B->best.converged)
     mo_sb_printf(b, "Periodic state: reached after %d cycles (residual %.2g); %d warning%s%s%s. ", B->best.cycles,
                  B->best.residual, B->best.nwarn, B->best.nwarn == 1 ? "" : "s", B->best.nwarn ? ": " : "",
@@ -477,6 +492,24 @@ static void phase_verdict(mo_strbuf *b, const mo_opt_result *p2, const mo_opt_re
     mo_sb_printf(b, "The search with the waveform free found no converged design.\n\n");
 }
 
+/* The strategies compared by `morpho bench search` (results/bench/search.md), when it has been run. */
+static void bench_section(const mo_repro *R, mo_strbuf *b) {
+  char path[4096];
+  snprintf(path, sizeof path, "%s/bench/search.md", R->results);
+  FILE *f = fopen(path, "rb");
+  if (!f) {
+    mo_sb_printf(b, "## Search strategies\n\n`morpho bench search` has not been run here: it compares the default "
+                    "strategy with the fixed multistart and NLopt's global algorithms at one budget.\n\n");
+    return;
+  }
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, f)) > 0) mo_sb_printf(b, "%.*s", (int)n, buf);
+  fclose(f);
+  mo_sb_printf(b, "(Measured by `morpho bench search`, which `morpho reproduce` does not rerun: this section is "
+                  "results/bench/search.md as it stands.)\n\n");
+}
+
 int mo_repro_optimise(mo_repro *R, mo_error *err) {
   mo_problem *Pa = NULL, *Pf = NULL, *Pp = NULL, *Pw = NULL;
   mo_opt_result *a1 = NULL, *a2 = NULL, *f1 = NULL, *f2 = NULL, *p2 = NULL, *w2 = NULL, *pw = NULL, *pg = NULL;
@@ -502,6 +535,7 @@ int mo_repro_optimise(mo_repro *R, mo_error *err) {
     phase_section(&b, "opt-metachrony-phase-waveform", Pw, w2);
     phase_verdict(&b, p2, w2);
     wider_text(&b, p2, pw, pg);
+    bench_section(R, &b);
     mo_sb_printf(&b, "## Caveats\n\n"
                      "- The flow-rate search drives the period down to the fastest ramps its bounds allow (0.5 s): the "
                      "pressure-controlled base follows the source instantly in the paper's model, so the supply line and "

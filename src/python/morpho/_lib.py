@@ -65,6 +65,8 @@ class OptimizeOptions(ctypes.Structure):
         ("hooks", Hooks),
         ("journal", ctypes.c_char_p),
         ("resume", ctypes.c_int),
+        ("strategy", ctypes.c_char_p),
+        ("max_total_evals", ctypes.c_long),
     ]
 
 
