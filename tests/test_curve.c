@@ -7,6 +7,9 @@
  *  - linear (C1) extrapolation beyond both ends;
  *  - rising branches of the shipped curves, branch queries, snapping and
  *    inversion p(v) = P on a branch;
+ *  - the curve's own evaluation (interval hunt from the accelerator's cache,
+ *    one cubic table) equals gsl_interp_eval / _eval_deriv bit for bit on the
+ *    shipped curves, in random, sweeping and knot-hitting orders;
  *  - CSV reading: units, comments, blank lines, optional kappa, column
  *    order, and located error messages.
  */
@@ -607,9 +610,45 @@ static void test_errors(void) {
   }
 }
 
+/* ---- evaluation equals GSL's bit for bit ---------------------------------- */
+
+static void check_against_gsl(const mo_curve *c, gsl_interp_accel *acc, double v) {
+  double p, dp, k, dk;
+  mo_curve_pressure(c, acc, v, &p, &dp);
+  CHECK(p == gsl_interp_eval(c->ip, c->v, c->p, v, NULL));
+  CHECK(dp == gsl_interp_eval_deriv(c->ip, c->v, c->p, v, NULL));
+  if (c->kappa) {
+    mo_curve_kappa(c, acc, v, &k, &dk);
+    CHECK(k == gsl_interp_eval(c->ik, c->v, c->kappa, v, NULL));
+    CHECK(dk == gsl_interp_eval_deriv(c->ik, c->v, c->kappa, v, NULL));
+  }
+}
+
+static void test_same_as_gsl(void) {
+  const char *types[3] = {"M", "NM-low", "NM-high"};
+  for (int t = 0; t < 3; ++t) {
+    mo_curve *c = load_shipped(types[t]);
+    if (!c) continue;
+    gsl_interp_accel *acc = gsl_interp_accel_alloc();
+    double lo = c->v[0], hi = c->v[c->n - 1];
+    unsigned long s = 12345u;
+    for (int j = 0; j < 4000; ++j) { /* random order: bisections */
+      s = s * 6364136223846793005ul + 1442695040888963407ul;
+      check_against_gsl(c, acc, lo + (hi - lo) * (double)(s >> 11) / 9007199254740992.0);
+    }
+    for (int j = 0; j <= 4000; ++j) check_against_gsl(c, acc, lo + (hi - lo) * j / 4000.0); /* sweep up: hunts */
+    for (int j = 4000; j >= 0; --j) check_against_gsl(c, acc, lo + (hi - lo) * j / 4000.0); /* and down */
+    for (int i = 0; i < c->n; ++i) check_against_gsl(c, acc, c->v[i]); /* the knots themselves */
+    for (int i = c->n - 1; i >= 0; --i) check_against_gsl(c, NULL, c->v[i]);
+    gsl_interp_accel_free(acc);
+    mo_curve_free(c);
+  }
+}
+
 int main(void) {
   TEST_INIT();
   test_steffen();
+  test_same_as_gsl();
   test_branches();
   test_units();
   test_errors();

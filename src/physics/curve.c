@@ -6,6 +6,14 @@
  * outside, p(v) = p_end + p'(v_end) (v - v_end) (and likewise kappa).
  * Inversion p(v) = P on a rising branch: bisection-safeguarded Newton on the
  * knot interval that brackets P (found by binary search on knot pressures).
+ *
+ * Evaluation (the hot path of every right-hand side) does not go through
+ * gsl_interp_eval: each interval's cubic d + x (c + x (b + x a)) is kept in
+ * one array, with GSL's own coefficients (c is the spline's knot slope, read
+ * back from GSL; a and b follow from it as in GSL's Steffen set-up), value
+ * and slope share one interval search, and the search hunts from the
+ * accelerator's cached interval to its neighbours before bisecting.  The
+ * values are GSL's bit for bit (tests/test_curve.c checks it).
  */
 #include "physics/curve.h"
 
@@ -78,6 +86,8 @@ static void curve_destroy(mo_curve *c) {
   free(c->v);
   free(c->p);
   free(c->kappa);
+  free(c->pc);
+  free(c->kc);
   free(c->branch);
   free(c->name);
   free(c->path);
@@ -95,6 +105,27 @@ void mo_curve_free(const mo_curve *cc) {
 static double end_slope(double deriv, double secant) {
   if (secant != 0.0 && (deriv * secant <= 0.0)) return secant;
   return deriv;
+}
+
+/* The cubic coefficients (a, b, c, d) of every knot interval of the Steffen
+ * spline ip of (v, y): the knot slopes are the spline's derivative at each
+ * knot (at the interval's left end GSL returns its c exactly), the last one
+ * the end secant as in GSL; a and b in GSL's order of operations. */
+static double *spline_coefficients(const gsl_interp *ip, const double *v, const double *y, int n) {
+  double *k = malloc((size_t)4 * (size_t)(n - 1) * sizeof *k);
+  if (!k) return NULL;
+  double s_next = (y[n - 1] - y[n - 2]) / (v[n - 1] - v[n - 2]);
+  for (int i = 0; i < n - 1; ++i) {
+    double h = v[i + 1] - v[i];
+    double s = (y[i + 1] - y[i]) / h;
+    double yp = gsl_interp_eval_deriv(ip, v, y, v[i], NULL);
+    double yp1 = i + 1 < n - 1 ? gsl_interp_eval_deriv(ip, v, y, v[i + 1], NULL) : s_next;
+    k[4 * i + 0] = (yp + yp1 - 2 * s) / h / h;
+    k[4 * i + 1] = (3 * s - 2 * yp - yp1) / h;
+    k[4 * i + 2] = yp;
+    k[4 * i + 3] = y[i];
+  }
+  return k;
 }
 
 static int build_branches(mo_curve *c) {
@@ -159,6 +190,12 @@ int mo_curve_make(const char *name, int n, const double *v, const double *p,
       (kappa && gsl_interp_init(c->ik, c->v, c->kappa, (size_t)n) != 0)) {
     mo_curve_free(c);
     return mo_fail(err, MO_ECURVE, "%s: GSL could not build the Steffen spline", name);
+  }
+  c->pc = spline_coefficients(c->ip, c->v, c->p, n);
+  if (kappa) c->kc = spline_coefficients(c->ik, c->v, c->kappa, n);
+  if (!c->pc || (kappa && !c->kc)) {
+    mo_curve_free(c);
+    return mo_fail(err, MO_ENOMEM, "%s: out of memory", name);
   }
   double h0 = c->v[1] - c->v[0], h1 = c->v[n - 1] - c->v[n - 2];
   c->dp_lo = end_slope(gsl_interp_eval_deriv(c->ip, c->v, c->p, c->v[0], NULL),
@@ -420,6 +457,41 @@ int mo_curve_load(const char *path, const char *name, mo_curve **out, mo_error *
 
 /* ---- evaluation ---------------------------------------------------------- */
 
+/* GSL's bisection: the interval [i, i + 1] of lo <= i < hi with x[i] <= v < x[i + 1]. */
+static int bisect(const double *x, double v, int lo, int hi) {
+  while (hi > lo + 1) {
+    int mid = (lo + hi) / 2;
+    if (x[mid] > v)
+      hi = mid;
+    else
+      lo = mid;
+  }
+  return lo;
+}
+
+/* The knot interval of v in [x[0], x[n-1]] (n - 2 at v = x[n-1]), the
+ * interval gsl_interp_accel_find returns: the cached one, a neighbour, or
+ * a bisection of the side that holds v. */
+static int interval(const double *x, int n, gsl_interp_accel *acc, double v) {
+  if (!acc) return bisect(x, v, 0, n - 1);
+  int i = (int)acc->cache;
+  if (i > n - 2) i = n - 2; /* an accelerator last used on a longer table */
+  if (v < x[i])
+    i = (i > 0 && v >= x[i - 1]) ? i - 1 : bisect(x, v, 0, i);
+  else if (v >= x[i + 1])
+    i = (i + 2 < n && v < x[i + 2]) ? i + 1 : bisect(x, v, i, n - 1);
+  acc->cache = (size_t)i;
+  return i;
+}
+
+/* Value and slope of the cubic of interval i at v. */
+static void cubic(const double *k4, const double *x, int i, double v, double *y, double *dydv) {
+  const double *k = k4 + 4 * i;
+  double dx = v - x[i];
+  if (y) *y = k[3] + dx * (k[2] + dx * (k[1] + dx * k[0]));
+  if (dydv) *dydv = k[2] + dx * (2 * k[1] + dx * 3 * k[0]);
+}
+
 void mo_curve_pressure(const mo_curve *c, gsl_interp_accel *acc, double v, double *p,
                        double *dpdv) {
   int n = c->n;
@@ -430,8 +502,7 @@ void mo_curve_pressure(const mo_curve *c, gsl_interp_accel *acc, double v, doubl
     if (p) *p = c->p[n - 1] + c->dp_hi * (v - c->v[n - 1]);
     if (dpdv) *dpdv = c->dp_hi;
   } else {
-    if (p) *p = gsl_interp_eval(c->ip, c->v, c->p, v, acc);
-    if (dpdv) *dpdv = gsl_interp_eval_deriv(c->ip, c->v, c->p, v, acc);
+    cubic(c->pc, c->v, interval(c->v, n, acc, v), v, p, dpdv);
   }
 }
 
@@ -448,8 +519,7 @@ void mo_curve_kappa(const mo_curve *c, gsl_interp_accel *acc, double v, double *
     if (k) *k = c->kappa[n - 1] + c->dk_hi * (v - c->v[n - 1]);
     if (dkdv) *dkdv = c->dk_hi;
   } else {
-    if (k) *k = gsl_interp_eval(c->ik, c->v, c->kappa, v, acc);
-    if (dkdv) *dkdv = gsl_interp_eval_deriv(c->ik, c->v, c->kappa, v, acc);
+    cubic(c->kc, c->v, interval(c->v, n, acc, v), v, k, dkdv);
   }
 }
 

@@ -46,6 +46,8 @@ typedef struct mo_curve {
   double *kappa;       /**< knot curvatures, 1/m (NULL if no column) */
   gsl_interp *ip;      /**< Steffen spline of p(v) */
   gsl_interp *ik;      /**< Steffen spline of kappa(v) (NULL if no kappa) */
+  double *pc;          /**< p's cubic on each knot interval: (a, b, c, d) x (n - 1), GSL's coefficients */
+  double *kc;          /**< kappa's cubic likewise (NULL if no kappa) */
   double dp_lo, dp_hi; /**< dp/dv at the first and last knot, Pa/m^3 */
   double dk_lo, dk_hi; /**< dkappa/dv at the first and last knot */
   int nbranch;         /**< number of rising branches */
