@@ -229,6 +229,7 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   d->cross_cap = m->nroot * MO_CROSSINGS_PER_ROOT + 16;
   d->cross = calloc((size_t)d->cross_cap, sizeof *d->cross);
   d->root_flags = calloc((size_t)(m->nroot > 0 ? m->nroot : 1), sizeof *d->root_flags);
+  d->roots_needed = 1;
   int bad = !d->y || !d->v || !d->branch || !d->seg_p0 || !d->seg_slope || !d->p_dyn ||
             !d->dp_dyn || !d->p_src || !d->q_edge || !d->ga_edge || !d->gb_edge || !d->v_guess ||
             !d->ydot || !d->ytmp || !d->v_cycle || !d->b_cycle || !d->v_hist || !d->y_first || !d->rec_y || !d->rec_branch || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||

@@ -170,6 +170,8 @@ typedef struct mo_data {
   int cross_cap, ncross;
   mo_crossing *cross;
   int *root_flags;          /**< per root function, set by the stepper */
+  int roots_needed;         /**< the roots must be located from the next start() on; at 0 a stepper may
+                                 skip them until a later start() (the simulator sets it, engine/sim.c) */
 
   /* start of the recorded cycle, for a replay (streamed analysis) */
   double rec_t0;            /**< its start time, s */

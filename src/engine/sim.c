@@ -450,9 +450,19 @@ static void save_cycle_start(run *r) {
   memcpy(d->rec_branch, d->branch, (size_t)r->m->nact * sizeof *d->branch);
 }
 
+/* Whether the roots must be located from a restart on: in a recorded cycle
+ * (its crossings are noted), and in an unrecorded one unless every recorded
+ * cycle begins with a restart of its own (corner restarts, or a streamed
+ * cycle, which starts afresh), where they would be switched back on.
+ * Unrecorded integration ignores the roots (advance_to). */
+static int roots_needed(const run *r) {
+  return r->record || !(r->m->set.corner_reinit || r->m->set.keep == MO_KEEP_STREAM);
+}
+
 /* Restart the integrator at ta (collecting the supplied volume so far). */
 static int restart_at(run *r, double ta) {
   mo_data *d = r->d;
+  d->roots_needed = roots_needed(r);
   if (d->stats.restarts > 0) {
     double s = d->stepper->ops->supplied(d->stepper);
     if (isfinite(s)) d->stats.supplied += s;

@@ -38,6 +38,7 @@ typedef struct cv_stepper {
   int sens_init;      /* CVodeSensInit done */
   int sens_on;        /* computed in the current integration */
   int seeded;         /* yS holds a seed for the next start */
+  int roots_on;       /* CVODE locates the roots (CVodeRootInit with the model's nroot) */
 } cv_stepper;
 
 /* Tolerances of the sensitivities (dimensionless d y(t) / d y(t0)): a
@@ -160,7 +161,24 @@ static int cv_create(cv_stepper *s, double t0, mo_error *err) {
   if (st == MO_OK) st = cv_solvers(s, err);
   if (st == MO_OK && m->nroot > 0 && CVodeRootInit(ss->mem, m->nroot, mo_sun_roots) != CV_SUCCESS)
     st = mo_fail(err, MO_ESOLVER, "CVodeRootInit failed: %s", d->solver_msg);
+  s->roots_on = m->nroot > 0;
   return st;
+}
+
+/* Root finding on or off as the data asks (d->roots_needed), at a start
+ * only: CVODE initialises its root bookkeeping at the first step after an
+ * (re)initialisation.  Off, CVODE neither evaluates the nroot functions
+ * after every step nor returns at their zeros; the steps themselves are the
+ * same, since a root return only interpolates within the step taken. */
+static int cv_roots(cv_stepper *s, mo_error *err) {
+  mo_sun_stepper *ss = &s->sun;
+  mo_data *d = ss->base.d;
+  int want = d->roots_needed && d->model->nroot > 0;
+  if (want == s->roots_on) return MO_OK;
+  if (CVodeRootInit(ss->mem, want ? d->model->nroot : 0, mo_sun_roots) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeRootInit failed: %s", d->solver_msg);
+  s->roots_on = want;
+  return MO_OK;
 }
 
 /* Sensitivities at a start: the seed, or the values carried from the last
@@ -196,6 +214,7 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   base->d->solver_msg[0] = '\0';
   if (!ss->mem) {
     int st = cv_create(s, t0, err);
+    if (st == MO_OK) st = cv_roots(s, err);
     return st == MO_OK ? cv_sens_start(s, 1, err) : st;
   }
   /* the sensitivities at the restart's time, before the re-initialisation */
@@ -209,6 +228,7 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   if (s->quad && CVodeQuadReInit(ss->mem, s->yq) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeQuadReInit failed: %s", base->d->solver_msg);
   int st = set_tolerances(s, err);
+  if (st == MO_OK) st = cv_roots(s, err);
   return st == MO_OK ? cv_sens_start(s, 0, err) : st;
 }
 
