@@ -77,13 +77,76 @@ const mo_curve *mo_curve_retain(const mo_curve *c);
 /** Drop a reference, freeing the curve with the last one; NULL is a no-op. */
 void mo_curve_free(const mo_curve *c);
 
-/** p(v) and dp/dv (either output may be NULL).  acc may be NULL. */
-void mo_curve_pressure(const mo_curve *c, gsl_interp_accel *acc, double v, double *p,
-                       double *dpdv);
+/* ---- evaluation: the Steffen cubics from one coefficient table (physics/curve.c) ---- */
+
+/* GSL's bisection: the interval [i, i + 1] of lo <= i < hi with x[i] <= v < x[i + 1]. */
+static inline int mo_curve_bisect_(const double *x, double v, int lo, int hi) {
+  while (hi > lo + 1) {
+    int mid = (lo + hi) / 2;
+    if (x[mid] > v)
+      hi = mid;
+    else
+      lo = mid;
+  }
+  return lo;
+}
+
+/* The knot interval of v in [x[0], x[n-1]] (n - 2 at v = x[n-1]), the
+ * interval gsl_interp_accel_find returns: the cached one, a neighbour, or
+ * a bisection of the side that holds v. */
+static inline int mo_curve_interval_(const double *x, int n, gsl_interp_accel *acc, double v) {
+  if (!acc) return mo_curve_bisect_(x, v, 0, n - 1);
+  int i = (int)acc->cache;
+  if (i > n - 2) i = n - 2; /* an accelerator last used on a longer table */
+  if (v < x[i])
+    i = (i > 0 && v >= x[i - 1]) ? i - 1 : mo_curve_bisect_(x, v, 0, i);
+  else if (v >= x[i + 1])
+    i = (i + 2 < n && v < x[i + 2]) ? i + 1 : mo_curve_bisect_(x, v, i, n - 1);
+  acc->cache = (size_t)i;
+  return i;
+}
+
+/* Value and slope of the cubic of interval i at v. */
+static inline void mo_curve_cubic_(const double *k4, const double *x, int i, double v, double *y, double *dydv) {
+  const double *k = k4 + 4 * i;
+  double dx = v - x[i];
+  if (y) *y = k[3] + dx * (k[2] + dx * (k[1] + dx * k[0]));
+  if (dydv) *dydv = k[2] + dx * (2 * k[1] + dx * 3 * k[0]);
+}
+
+/** p(v) and dp/dv (either output may be NULL).  acc may be NULL.  Inline: the
+ * right-hand side calls it for every actuator. */
+static inline void mo_curve_pressure(const mo_curve *c, gsl_interp_accel *acc, double v, double *p,
+                                     double *dpdv) {
+  int n = c->n;
+  if (v < c->v[0]) {
+    if (p) *p = c->p[0] + c->dp_lo * (v - c->v[0]);
+    if (dpdv) *dpdv = c->dp_lo;
+  } else if (v > c->v[n - 1]) {
+    if (p) *p = c->p[n - 1] + c->dp_hi * (v - c->v[n - 1]);
+    if (dpdv) *dpdv = c->dp_hi;
+  } else {
+    mo_curve_cubic_(c->pc, c->v, mo_curve_interval_(c->v, n, acc, v), v, p, dpdv);
+  }
+}
 
 /** kappa(v) and dkappa/dv (0 when the curve has no curvature column). */
-void mo_curve_kappa(const mo_curve *c, gsl_interp_accel *acc, double v, double *k,
-                    double *dkdv);
+static inline void mo_curve_kappa(const mo_curve *c, gsl_interp_accel *acc, double v, double *k,
+                                  double *dkdv) {
+  int n = c->n;
+  if (!c->kappa) {
+    if (k) *k = 0.0;
+    if (dkdv) *dkdv = 0.0;
+  } else if (v < c->v[0]) {
+    if (k) *k = c->kappa[0] + c->dk_lo * (v - c->v[0]);
+    if (dkdv) *dkdv = c->dk_lo;
+  } else if (v > c->v[n - 1]) {
+    if (k) *k = c->kappa[n - 1] + c->dk_hi * (v - c->v[n - 1]);
+    if (dkdv) *dkdv = c->dk_hi;
+  } else {
+    mo_curve_cubic_(c->kc, c->v, mo_curve_interval_(c->v, n, acc, v), v, k, dkdv);
+  }
+}
 
 /** True if v lies outside the tabulated volume range. */
 int mo_curve_outside(const mo_curve *c, double v);
