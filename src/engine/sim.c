@@ -221,11 +221,23 @@ static int check_work(run *r) {
   return MO_OK;
 }
 
+/* Whether every volume lies within ten volume ranges of its curve's table
+ * (NaN does not): the common case, checked on the state itself when the
+ * state is the volumes (model levels 1-2), without a copy. */
+static int volumes_in_bounds(const mo_model *m, const double *v) {
+  for (int i = 0; i < m->ndyn; ++i) {
+    const mo_actuator *a = &m->act[m->dyn_act[i]];
+    if (!(v[i] >= a->curve->v[0] - 10.0 * a->vscale && v[i] <= a->curve->v[a->curve->n - 1] + 10.0 * a->vscale)) return 0;
+  }
+  return 1;
+}
+
 /* A volume far beyond every curve's table means the integration diverged
  * (an unstable explicit step, for instance). */
 static int check_bounded(run *r) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
+  if (m->set.model_level != 3 && volumes_in_bounds(m, d->y)) return MO_OK;
   for (int i = 0; i < m->ndyn; ++i)
     if (!isfinite(d->y[i]))
       return mo_fail(r->err, MO_EDIVERGED, "method %s: solution diverged at t = %.6g s (state is not finite)",
