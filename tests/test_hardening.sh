@@ -82,6 +82,13 @@ expect_exit longname 2 "longname.json:2:" simulate longname.json
 if [[ "$msg" == *": name: "*"has 5000 characters, expected at most"* ]]; then ok; else bad "message: ${msg:0:300}"; fi
 if [ ! -e results ]; then ok; else bad "results/ was created"; fi
 
+# ---- a sweep's table is committed with a manifest, like simulate's files -------------------
+case_name=sweep-set
+run sweep "$SRC/tests/data/sweep-grid.json" --out out-sweep-set --threads 1 --quiet
+if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(cat stderr.txt))"; fi
+if grep -q '"name": "sweep.csv"' out-sweep-set/manifest.json 2>/dev/null; then ok; else bad "no manifest.json listing sweep.csv"; fi
+if [ -z "$(find out-sweep-set -name '.sweep.csv.*')" ]; then ok; else bad "a temporary was left"; fi
+
 # ---- a curve with a UTF-8 byte-order mark ------------------------------------------------
 printf '\xef\xbb\xbf' >bom.csv
 cat "$SRC/problems/actuators/M.csv" >>bom.csv

@@ -1,6 +1,7 @@
 /* design/sweep.c: grid evaluation (see design/sweep.h). */
 #include "design/sweep.h"
 
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -10,6 +11,7 @@
 
 #include "base/clock.h"
 #include "base/fsutil.h"
+#include "base/outset.h"
 #include "base/hooks.h"
 #include "base/strbuf.h"
 #include "design/tasks.h"
@@ -258,19 +260,29 @@ int mo_sweep_write(const mo_problem *P, const mo_sweep_result *R, const char *di
   return mo_sweep_write_files(P, R, dir, "", NULL, err);
 }
 
-int mo_sweep_write_files(const mo_problem *P, const mo_sweep_result *R, const char *dir, const char *title,
-                         const mo_hooks *hooks, mo_error *err) {
-  int st = mo_mkdirs(dir, err);
-  if (st != MO_OK) return st;
-  const mo_design *D = &P->design;
-  int has_ref = isfinite(R->reference);
+/* sweep.csv as a committed set with its manifest (base/outset.h); the
+ * plot is drawn from it afterwards, like simulate's phase map. */
+static int write_table(const mo_problem *P, const mo_sweep_result *R, const char *dir, mo_error *err) {
+  static const char *const names[] = {"sweep.csv"};
   mo_strbuf b = {0};
   sweep_csv(P, R, &b);
-  char path[4096];
-  if (mo_path_join(path, sizeof path, dir, "sweep.csv") != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
-  else st = b.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&b), b.n, err);
+  mo_outset set;
+  int st = b.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_outset_begin(&set, dir, names, 1, NULL, err);
+  if (st == MO_OK) {
+    st = mo_outset_put(&set, 0, mo_sb_str(&b), b.n, 0, err);
+    if (st == MO_OK) st = mo_outset_commit(&set, err);
+    mo_outset_abort(&set);
+  }
   mo_sb_free(&b);
+  return st;
+}
+
+int mo_sweep_write_files(const mo_problem *P, const mo_sweep_result *R, const char *dir, const char *title,
+                         const mo_hooks *hooks, mo_error *err) {
+  int st = write_table(P, R, dir, err);
   if (st != MO_OK || !mo_plot_available()) return st;
+  const mo_design *D = &P->design;
+  int has_ref = isfinite(R->reference);
 
   /* the plot: y is the reference-normalised metric if there is one */
   int ycol = 3 + (D->nvar > 1) + (has_ref ? P->nmetrics : 0); /* 1-based column of y */
@@ -318,6 +330,7 @@ int mo_sweep_write_files(const mo_problem *P, const mo_sweep_result *R, const ch
     mo_sb_printf(&s, "plot 'sweep.csv' skip 1 u (%s):(%s):%d w image\n", v1->log ? "log10($2)" : "$2",
                  v2->log ? "log10($3)" : "$3", ycol);
   }
+  char path[4096];
   if (mo_path_join(path, sizeof path, dir, "sweep.png") != 0) st = mo_fail(err, MO_EIO, "%s: path too long", dir);
   else st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1000, 560, mo_sb_str(&s), hooks, err);
   mo_sb_free(&s);
