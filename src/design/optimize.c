@@ -344,6 +344,7 @@ static void w_pack(void *user, int task, mo_strbuf *b) {
   mo_rec_eval(b, &t->best);
   mo_rec_int(b, t->nhist);
   mo_rec_dbls(b, t->hf, t->nhist);
+  mo_rec_dbls(b, t->hv, t->nhist);
   mo_rec_dbls(b, t->hx, t->nhist * n);
 }
 
@@ -365,11 +366,14 @@ static int w_unpack(void *user, int task, const char *rec) {
   if (in.bad || nh < 0 || nh > INT_MAX / (n + 1)) return -1;
   double *hf = realloc(t->hf, (size_t)(nh + 1) * sizeof *hf);
   if (hf) t->hf = hf;
+  double *hv = realloc(t->hv, (size_t)(nh + 1) * sizeof *hv);
+  if (hv) t->hv = hv;
   double *hx = realloc(t->hx, (size_t)(nh * n + 1) * sizeof *hx);
   if (hx) t->hx = hx;
-  if (!hf || !hx) return -1;
+  if (!hf || !hv || !hx) return -1;
   t->nhist = t->hcap = (int)nh;
   mo_rec_get_dbls(&in, t->hf, t->nhist);
+  mo_rec_get_dbls(&in, t->hv, t->nhist);
   mo_rec_get_dbls(&in, t->hx, t->nhist * n);
   if (in.bad) return -1;
   atomic_fetch_add(&S->tasks_done, 1);
@@ -1010,6 +1014,8 @@ static int write_best_scene(const mo_problem *P, const mo_opt_result *R, mo_outs
 static void history_csv(const mo_problem *P, const mo_opt_result *R, mo_strbuf *h) {
   const mo_design *D = &P->design;
   int n = D->ncont;
+  /* best_so_far_display: the best feasible evaluation so far (constraints within MO_FEASIBILITY_TOL, a
+   * periodic state reached), as the optimum is chosen; nan until the first feasible one */
   mo_sb_printf(h, "evaluation,combination,start,objective,objective_display,best_so_far_display");
   for (int k = 0; k < n; ++k) mo_sb_printf(h, ",%s", D->var[D->cont[k]].name);
   mo_sb_printf(h, "\n");
@@ -1021,9 +1027,9 @@ static void history_csv(const mo_problem *P, const mo_opt_result *R, mo_strbuf *
     mo_opt_comb_label(P, T->comb, lab, sizeof lab);
     for (int i = 0; i < T->nhist; ++i) {
       double f = T->hf[i];
-      if (f < bf) bf = f;
+      if (T->hv[i] <= MO_FEASIBILITY_TOL && f < bf) bf = f;
       mo_sb_printf(h, "%ld,%s,%d,%.10g,%.10g,%.10g", ++ev, lab, T->start, f, mo_objective_display(&P->obj, f),
-                   mo_objective_display(&P->obj, bf));
+                   isfinite(bf) ? mo_objective_display(&P->obj, bf) : NAN);
       for (int k = 0; k < n; ++k) mo_sb_printf(h, ",%.10g", T->hx[(size_t)i * n + k]);
       mo_sb_printf(h, "\n");
     }

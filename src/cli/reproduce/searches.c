@@ -462,7 +462,7 @@ static void wider_text(mo_strbuf *b, const mo_opt_result *p2, const mo_opt_resul
     mo_sb_printf(b, "The same search %s finds %s objective %.3g (%.3fπ / %.3fπ rad)%s.%s", what[i],
                  conv ? "at best the" : "no converged design; its least unconverged has", B->f_best,
                  B->best.metric[MO_METRIC_phase_inflation_rad] / M_PI, B->best.metric[MO_METRIC_phase_deflation_rad] / M_PI,
-                 !conv ? "" : B->f_best < f0 * (1.0 - 1e-6) ? ", better than the 4 starts" : B->f_best > f0 * (1.0 + 1e-6) ? ", worse than the 4 starts" : ", the same design as the 4 starts",
+                 !conv ? "" : B->f_best < f0 * (1.0 - 1e-6) ? ", better than the block's own search" : B->f_best > f0 * (1.0 + 1e-6) ? ", worse than the block's own search" : ", the same design as the block's own search",
                  i == 0 ? " " : "\n\n");
   }
 }
