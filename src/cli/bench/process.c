@@ -162,10 +162,10 @@ typedef struct samples {
 
 static int samples_make(samples *s, int runs) {
   memset(s, 0, sizeof *s);
-  int bad = !(s->whole = calloc((size_t)runs, sizeof(double))) | !(s->cpu = calloc((size_t)runs, sizeof(double))) |
-            !(s->solver = calloc((size_t)runs, sizeof(double))) | !(s->startup = calloc((size_t)runs, sizeof(double))) |
-            !(s->floor_s = calloc((size_t)runs, sizeof(double)));
-  for (int k = 0; k < NPHASE; ++k) bad |= !(s->phase[k] = calloc((size_t)runs, sizeof(double)));
+  double **all[5 + NPHASE] = {&s->whole, &s->cpu, &s->solver, &s->startup, &s->floor_s};
+  for (int k = 0; k < NPHASE; ++k) all[5 + k] = &s->phase[k];
+  int bad = 0;
+  for (int i = 0; i < 5 + NPHASE; ++i) bad |= (*all[i] = calloc((size_t)runs, sizeof(double))) == NULL;
   return bad ? -1 : 0;
 }
 
