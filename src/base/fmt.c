@@ -1,4 +1,4 @@
-/* base/fmt.c: printf("%.10g") without printf (see base/fmt.h for the method and its bounds). */
+/* base/fmt.c: the bytes of C's "%.10g" conversion, without the C library's formatter (see base/fmt.h for the method and its bounds). */
 #include "base/fmt.h"
 
 #include <math.h>

@@ -1,6 +1,6 @@
 /*
  * base/fmt.h: a fast, locale-free double formatter that writes exactly the
- * bytes of C's printf("%.10g") (glibc, default rounding mode) for every
+ * bytes of C's "%.10g" conversion (glibc, default rounding mode) for every
  * double, for the tables the library writes (report/series.c).
  *
  * Method (exact, no error bound to respect).  A finite x != 0 is
@@ -41,7 +41,7 @@
 #define MO_FMT_EXACT_XMAX 36
 
 /**
- * Write x as printf("%.10g", x) would, NUL-terminated, into out (at least
+ * Write x as the "%.10g" conversion would, NUL-terminated, into out (at least
  * MO_FMT_G10_MAX bytes); returns the length without the NUL.
  */
 size_t mo_fmt_g10(char *out, double x);

@@ -11,6 +11,7 @@
 
 #include "base/fsutil.h"
 #include "base/hooks.h"
+#include "base/strbuf.h"
 
 int mo_plot_available(void) {
   const char *path = getenv("PATH");
@@ -26,6 +27,24 @@ int mo_plot_available(void) {
     p = colon + 1;
   }
   return 0;
+}
+
+/* The gnuplot script into fd (closed here): the PNG terminal, the
+ * temporary image, the caller's script.  0, or -1 on a write error. */
+static int write_script(int fd, const char *image, int width, int height, const char *script) {
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "set terminal pngcairo size %d,%d enhanced font 'DejaVu Sans,11'\nset output '%s'\n%s\nunset output\n",
+               width, height, image, script);
+  int bad = b.oom;
+  for (size_t off = 0; !bad && off < b.n;) {
+    ssize_t w = write(fd, mo_sb_str(&b) + off, b.n - off);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) bad = 1;
+    else off += (size_t)w;
+  }
+  mo_sb_free(&b);
+  if (close(fd) != 0) bad = 1;
+  return bad ? -1 : 0;
 }
 
 int mo_plot(const char *png_path, int width, int height, const char *script, const mo_hooks *hooks, mo_error *err) {
@@ -52,22 +71,9 @@ int mo_plot(const char *png_path, int width, int height, const char *script, con
     mo_afile_abort(&img);
     return mo_fail(err, MO_EIO, "%s: cannot create a temporary script (%s)", png_path, strerror(errno));
   }
-  FILE *fp = fdopen(fd, "w");
-  if (!fp) {
-    close(fd);
-    unlink(spath);
-    mo_afile_abort(&img);
-    return mo_fail(err, MO_EIO, "%s: cannot write the script", png_path);
-  }
   const char *tmpbase = strrchr(img.tmp, '/');
   tmpbase = tmpbase ? tmpbase + 1 : img.tmp;
-  fprintf(fp, "set terminal pngcairo size %d,%d enhanced font 'DejaVu Sans,11'\n", width, height);
-  fprintf(fp, "set output '%s'\n", tmpbase);
-  fputs(script, fp);
-  fprintf(fp, "\nunset output\n");
-  int bad = ferror(fp);
-  if (fclose(fp) != 0) bad = 1;
-  if (bad) {
+  if (write_script(fd, tmpbase, width, height, script) != 0) {
     unlink(spath);
     mo_afile_abort(&img);
     return mo_fail(err, MO_EIO, "%s: cannot write the script", png_path);
