@@ -165,14 +165,6 @@ static const char *const indicator_names[] = {
 
 const char *mo_fid_indicator_name(int i) { return i >= 0 && i < 3 ? indicator_names[i] : "?"; }
 
-void mo_fid_keep_free(mo_fid_keep *k) {
-  if (!k) return;
-  mo_metrics_free(k->metrics);
-  mo_data_free(k->data);
-  mo_model_free(k->model);
-  memset(k, 0, sizeof *k);
-}
-
 /* The spec at screening accuracy (a shallow copy: only its settings differ). */
 static mo_spec screen_spec(const mo_spec *spec, double tol) {
   mo_spec s = *spec;

@@ -188,9 +188,6 @@ int mo_fidelity_run(const mo_spec *spec, double tol, mo_fidelity *out, mo_error 
 int mo_fidelity_auto(const mo_spec *spec, const mo_model *m1, double tol, const mo_hooks *hooks, mo_fid_auto *out,
                      mo_fid_keep *keep, mo_error *err);
 
-/** Free a kept run (safe on a zeroed one). */
-void mo_fid_keep_free(mo_fid_keep *k);
-
 /** Name of indicator i (0 quasi_static, 1 regime, 2 gas). */
 const char *mo_fid_indicator_name(int i);
 
