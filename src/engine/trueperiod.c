@@ -1,13 +1,12 @@
 /* engine/trueperiod.c: simulate over the true period of a subharmonic (see engine/trueperiod.h). */
 #include "engine/trueperiod.h"
 
-int mo_simulate_true_period(mo_spec *spec, mo_model **model, mo_data **data, mo_error *err) {
-  int st = mo_simulate(*model, *data, err);
+int mo_simulate_over_subharmonic(mo_spec *spec, mo_model **model, mo_data **data, mo_error *err) {
   int k = (*data)->stats.subharmonic;
-  if (st != MO_OK || k < 2 || spec->sim.period_multiple > 1) return st;
+  if (k < 2 || spec->sim.period_multiple > 1) return MO_OK;
   mo_model *m = NULL;
   spec->sim.period_multiple = k;
-  st = mo_model_build(spec, (*model)->set.model_level, &m, err);
+  int st = mo_model_build(spec, (*model)->set.model_level, &m, err);
   spec->sim.period_multiple = 1; /* the spec stays the scene's */
   if (st != MO_OK) return st;
   mo_hooks hooks = (*data)->hooks;
@@ -18,4 +17,9 @@ int mo_simulate_true_period(mo_spec *spec, mo_model **model, mo_data **data, mo_
   if ((st = mo_data_make(m, data, err)) != MO_OK) return st;
   mo_data_set_hooks(*data, &hooks);
   return mo_simulate(*model, *data, err);
+}
+
+int mo_simulate_true_period(mo_spec *spec, mo_model **model, mo_data **data, mo_error *err) {
+  int st = mo_simulate(*model, *data, err);
+  return st == MO_OK ? mo_simulate_over_subharmonic(spec, model, data, err) : st;
 }

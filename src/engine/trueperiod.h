@@ -24,4 +24,10 @@
  */
 int mo_simulate_true_period(mo_spec *spec, mo_model **model, mo_data **data, mo_error *err);
 
+/**
+ * The second half of mo_simulate_true_period, for a *data that has been
+ * simulated already: nothing unless it found a subharmonic.
+ */
+int mo_simulate_over_subharmonic(mo_spec *spec, mo_model **model, mo_data **data, mo_error *err);
+
 #endif

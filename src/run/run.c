@@ -69,7 +69,7 @@ static int choose_level(mo_run *r, mo_fid_auto *A, mo_error *err) {
  * subharmonic (engine/trueperiod.h). */
 static int auto_true_period(mo_run *r, mo_error *err) {
   if (r->data->stats.subharmonic < 2) return MO_OK;
-  int st = mo_simulate_true_period(r->spec, &r->model, &r->data, err);
+  int st = mo_simulate_over_subharmonic(r->spec, &r->model, &r->data, err);
   mo_metrics_free(r->metrics);
   r->metrics = NULL;
   return st == MO_OK ? mo_metrics_compute_rows(r->model, r->data, 1, &r->metrics, err) : st;
