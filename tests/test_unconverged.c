@@ -14,6 +14,9 @@
  *    cycles), the best design is a converged, feasible one.
  * 3. With "simulate": {"allow_unconverged": true} the narrow search reports
  *    its best as an unconverged but valid candidate with a real objective.
+ * 4. A failed evaluation (here: no metachronal delay, so no phase) ranks
+ *    below an unconverged one: its violation is larger, so a task whose
+ *    other evaluations are all unconverged never reports the failure.
  */
 #include <jansson.h>
 #include <stdio.h>
@@ -28,8 +31,8 @@ static const char *data(const char *name) {
   return path;
 }
 
-/* Run the search of the problem text edited by edit (NULL: as it is). */
-static mo_opt_result *search(void (*edit)(json_t *), mo_problem **P) {
+/* The problem text edited by edit (NULL: as it is). */
+static mo_problem *load(void (*edit)(json_t *)) {
   json_error_t je;
   json_t *root = json_load_file(data("opt-slow-array.json"), 0, &je);
   CHECK(root != NULL);
@@ -38,13 +41,20 @@ static mo_opt_result *search(void (*edit)(json_t *), mo_problem **P) {
   char *text = json_dumps(root, 0);
   json_decref(root);
   mo_error err;
-  *P = NULL;
-  CHECK_OK(mo_problem_parse(text, strlen(text), data("opt-slow-array.json"), MO_PROBLEM_OPTIMIZE, P, &err), err);
+  mo_problem *P = NULL;
+  CHECK_OK(mo_problem_parse(text, strlen(text), data("opt-slow-array.json"), MO_PROBLEM_OPTIMIZE, &P, &err), err);
   free(text);
+  return P;
+}
+
+/* Run the search of the problem edited by edit. */
+static mo_opt_result *search(void (*edit)(json_t *), mo_problem **P) {
+  *P = load(edit);
   if (!*P) return NULL;
   mo_optimize_options o = mo_default_optimize_options();
   o.threads = 2;
   mo_opt_result *R = NULL;
+  mo_error err;
   CHECK_OK(mo_optimize(*P, &o, &R, &err), err);
   return R;
 }
@@ -119,7 +129,28 @@ static void allowed(void) {
   mo_problem_free(P);
 }
 
+static void failure_below_unconverged(void) {
+  mo_problem *P = load(NULL);
+  if (P) {
+    mo_eval failed, transient;
+    memset(&failed, 0, sizeof failed);
+    memset(&transient, 0, sizeof transient);
+    failed.ok = 0;
+    failed.f = MO_PENALTY;
+    transient.ok = 1;
+    transient.invalid = 1;
+    transient.excess = 30.0; /* residual 1e30 x periodic_tol: far beyond any real run */
+    transient.f = MO_UNCONVERGED_F + transient.excess;
+    double vf = mo_eval_violation(P, &failed), vt = mo_eval_violation(P, &transient);
+    printf("violation: failed %.4g, unconverged (excess 30) %.4g\n", vf, vt);
+    CHECK(vf > vt);
+    CHECK(vt > MO_FEASIBILITY_TOL);
+  }
+  mo_problem_free(P);
+}
+
 int main(void) {
+  failure_below_unconverged();
   none_converged();
   converged_preferred();
   allowed();

@@ -482,6 +482,7 @@ static double unconverged_excess(const mo_eval *e, double tol) {
 }
 
 double mo_eval_violation(const mo_problem *P, const mo_eval *e) {
+  if (!e->ok) return MO_FAILED_VIOLATION;
   double v = mo_constraint_violation(&P->obj, e->c);
   return e->invalid ? fmax(v, MO_UNCONVERGED_VIOLATION + e->excess) : v;
 }

@@ -42,6 +42,13 @@
 #define MO_UNCONVERGED_F 10.0
 #define MO_UNCONVERGED_VIOLATION 1.0
 
+/* A failed evaluation (no simulation, or an undefined objective) is
+ * infeasible with this violation, above any unconverged one (its excess is
+ * a logarithm, tens at most), so that no valid design, converged or not,
+ * ever loses to a failure; with constraints a failure's c[k] = MO_PENALTY
+ * already gives it. */
+#define MO_FAILED_VIOLATION MO_PENALTY
+
 /** Most metrics a sweep writes as columns. */
 #define MO_MAX_SWEEP_METRICS 16
 
@@ -121,7 +128,7 @@ void mo_evaluator_free(mo_evaluator *E);
  */
 int mo_evaluate(mo_evaluator *E, int comb, const double *x, mo_eval *out);
 
-/** The largest constraint value of an evaluation, MO_UNCONVERGED_VIOLATION and more if invalid. */
+/** The largest constraint value of an evaluation: MO_UNCONVERGED_VIOLATION and more if invalid, MO_FAILED_VIOLATION if failed. */
 double mo_eval_violation(const mo_problem *P, const mo_eval *e);
 
 /* A continuous variable within MO_BOUND_TOL of a bound in the scaled box
