@@ -104,6 +104,57 @@ static void determinism(void) {
   mo_problem_free(P);
 }
 
+/* The seed rotates the Sobol starts (Cranley-Patterson): the same seed gives the same starts,
+ * another seed other starts, all in [0, 1), and seed 2's starts are seed 1's plus one fixed
+ * vector modulo 1 (so they keep the Sobol sequence's spread). */
+static mo_opt_result *starts_of(const mo_problem *P, unsigned seed) {
+  mo_optimize_options o = mo_default_optimize_options();
+  o.threads = 2;
+  o.seed_set = 1;
+  o.seed = seed;
+  o.starts = 6;
+  o.max_evals = 2;
+  mo_opt_result *R = NULL;
+  mo_error err;
+  CHECK_OK(mo_optimize(P, &o, &R, &err), err);
+  return R;
+}
+
+static double torus_diff(double a, double b) {
+  double d = a - b;
+  return d < 0 ? d + 1.0 : d;
+}
+
+static void seeded_starts(void) {
+  mo_error err;
+  mo_problem *P = NULL;
+  CHECK_OK(mo_problem_load(data("opt-small.json"), MO_PROBLEM_OPTIMIZE, &P, &err), err);
+  if (!P) return;
+  mo_opt_result *A = starts_of(P, 1), *B = starts_of(P, 1), *C = starts_of(P, 2);
+  if (A && B && C && A->ntask == B->ntask && A->ntask == C->ntask && A->ntask >= 6) {
+    int n = A->ncont, same = 1, moved = 1, rotation = 1, inside = 1;
+    for (int t = 0; t < A->ntask; ++t)
+      for (int i = 0; i < n; ++i) {
+        double a = A->task[t].u0[i], b = B->task[t].u0[i], c = C->task[t].u0[i];
+        same &= a == b;
+        moved &= fabs(a - c) > 1e-9;
+        inside &= a >= 0.0 && a < 1.0 && c >= 0.0 && c < 1.0;
+        double shift = torus_diff(C->task[0].u0[i], A->task[0].u0[i]);
+        double d = fabs(torus_diff(c, a) - shift);
+        rotation &= d < 1e-12 || fabs(d - 1.0) < 1e-12;
+      }
+    printf("seeded starts: %d tasks of %d variables; seed 1 twice the same %d, seed 2 elsewhere %d, one rotation %d\n",
+           A->ntask, n, same, moved, rotation);
+    CHECK(same && moved && rotation && inside);
+  } else {
+    CHECK(0);
+  }
+  mo_opt_result_free(A);
+  mo_opt_result_free(B);
+  mo_opt_result_free(C);
+  mo_problem_free(P);
+}
+
 static void enumeration(void) {
   mo_error err;
   mo_problem *P = NULL;
@@ -193,6 +244,7 @@ int main(void) {
   TEST_INIT();
   known_optimum();
   determinism();
+  seeded_starts();
   enumeration();
   grids();
   TEST_MAIN_END();

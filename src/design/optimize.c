@@ -9,6 +9,7 @@
 #include <math.h>
 #include <nlopt.h>
 #include <stdatomic.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -84,6 +85,8 @@ static const char *stop_text(mo_stop_reason s) {
 /* ---- the search --------------------------------------------------------------- */
 
 #define MAX_WORKERS 64
+/* GSL's Sobol generator supports at most 40 dimensions (gsl_qrng_sobol). */
+#define MAX_SOBOL_DIM 40
 
 typedef struct search {
   const mo_problem *P;
@@ -94,6 +97,7 @@ typedef struct search {
   gsl_qrng *sobol;         /* start points, drawn as rounds need them */
   double *pts;             /* start k's scaled point at pts + k n */
   int npts;
+  double shift[MAX_SOBOL_DIM]; /* the seed's Cranley-Patterson shift of the Sobol points */
   double deadline;         /* monotonic time, or INFINITY */
   double t0;
   atomic_long evals[MAX_WORKERS];
@@ -452,25 +456,56 @@ static int configure(search *S, mo_error *err) {
     S->auglag = 1;
   }
   R->auglag = S->auglag;
-  if (n > 40) return mo_fail(err, MO_EARG, "%d continuous variables: Sobol starts support at most 40", n);
+  if (n > MAX_SOBOL_DIM)
+    return mo_fail(err, MO_EARG, "%d continuous variables: Sobol starts support at most %d", n, MAX_SOBOL_DIM);
   return MO_OK;
 }
 
-/* Sobol points up to start k (the first point, a corner of the box, skipped). */
+/* SplitMix64 (Steele, Lea and Flood 2014): the i-th output of the stream seeded with seed, as a
+ * double in [0, 1) from its top 53 bits.  Used only to draw the seed's shift below. */
+static double splitmix_uniform(uint64_t seed, int i) {
+  uint64_t z = seed + (uint64_t)(i + 1) * 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  z ^= z >> 31;
+  return (double)(z >> 11) * 0x1.0p-53;
+}
+
+/* The seed's shift: every start point is the Sobol point plus this vector, modulo 1 in each
+ * coordinate (a Cranley-Patterson rotation, 1976).  The rotated sequence keeps the Sobol
+ * sequence's discrepancy on the torus, and different seeds give different, equally spread
+ * starts, so a multistart repeated over seeds samples the spread of its result. */
+static void draw_shift(search *S, int n) {
+  for (int i = 0; i < n; ++i) S->shift[i] = splitmix_uniform(S->R->seed, i);
+}
+
+static void rotate(const double *shift, double *u, int n) {
+  for (int i = 0; i < n; ++i) {
+    u[i] += shift[i];
+    if (u[i] >= 1.0) u[i] -= 1.0;
+  }
+}
+
+/* Start points up to start k: Sobol points (the first, a corner of the box, skipped), shifted by the seed. */
 static int sobol_upto(search *S, int k, mo_error *err) {
   int n = S->R->ncont;
   if (n == 0 || k < S->npts) return MO_OK;
   if (!S->sobol) {
-    double skip[40];
+    double skip[MAX_SOBOL_DIM];
     S->sobol = gsl_qrng_alloc(gsl_qrng_sobol, (unsigned)n);
     if (!S->sobol) return mo_fail(err, MO_ENOMEM, "out of memory");
     gsl_qrng_get(S->sobol, skip);
+    draw_shift(S, n);
   }
   int np = k + 1 > 2 * S->npts ? k + 1 : 2 * S->npts;
   double *p = realloc(S->pts, (size_t)np * (size_t)n * sizeof *p);
   if (!p) return mo_fail(err, MO_ENOMEM, "out of memory");
   S->pts = p;
-  for (; S->npts < np; ++S->npts) gsl_qrng_get(S->sobol, S->pts + (size_t)S->npts * n);
+  for (; S->npts < np; ++S->npts) {
+    double *u = S->pts + (size_t)S->npts * n;
+    gsl_qrng_get(S->sobol, u);
+    rotate(S->shift, u, n);
+  }
   return MO_OK;
 }
 

@@ -4,7 +4,8 @@
  * Method.  Every combination of the categorical variables gets its own
  * continuous search; each search is a multistart: start k of every
  * combination starts from point k of a Sobol sequence (GSL, skipping its
- * first point) over the scaled box [0, 1]^n, the initial point of one NLopt
+ * first point) over the scaled box [0, 1]^n, rotated modulo 1 by a shift
+ * drawn from the seed (Cranley-Patterson), the initial point of one NLopt
  * run (a local algorithm, or a global one whose random generator is seeded
  * with seed + task number).  The starts run in rounds (design/race.h): the
  * race strategy (default) gives more starts to the combinations still in

@@ -59,7 +59,7 @@ typedef struct mo_opt_settings {
   int strategy;         /**< design/optimize.h mo_strategy ("strategy"; default race) */
   int starts;           /**< fixed strategy: multistart points (Sobol) per combination */
   long max_total_evals; /**< evaluations of the whole search (0: the strategy's default) */
-  unsigned seed;        /**< seed (start k uses seed + k) */
+  unsigned seed;        /**< rotates the Sobol starts; task k's stochastic algorithm uses seed + k */
   int max_evals;        /**< evaluations per start */
   double max_time;      /**< wall-clock limit of the whole search, s (0: none) */
   double xtol_rel;      /**< relative tolerance on the scaled variables */

@@ -389,9 +389,9 @@ static int assemble(bench_ctx *B, mo_error *err) {
     if (f) fclose(f);
     json_decref(j);
   }
-  mo_sb_printf(&B->md, "The seed changes only the stochastic algorithms (GN_CRS2_LM, GN_ISRES): the multistart strategies' "
-                       "Sobol starts and MLSL's low-discrepancy points do not depend on it, so for them the seeds repeat "
-                       "one run and their band is empty.\n\n");
+  mo_sb_printf(&B->md, "The seed rotates the Sobol starts of the multistart strategies (race, fixed) and seeds the "
+                       "stochastic algorithms (GN_CRS2_LM, GN_ISRES). MLSL's low-discrepancy points do not depend on it "
+                       "(NLopt draws them itself), so for MLSL the seeds repeat one run and its band is empty.\n\n");
   if (nin) {
     int win = 0;
     for (int s = 1; s < NSTRAT; ++s)
