@@ -190,7 +190,7 @@ expect_bad lonely lonely.json "$(line_of lonely.json '"lonely"')" "actuators[2]"
 variant bad-method 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "method": "rk99"}/'
 expect_bad bad-method bad-method.json "$(line_of bad-method.json '"rk99"')" "simulate.method" "rk99" '"rk99"'
 variant bad-linsol 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "linear_solver": "klu"}/'
-expect_bad bad-linsol bad-linsol.json "$(line_of bad-linsol.json '"klu"')" "simulate.linear_solver" "expected \"auto\", \"dense\", \"band\" or \"sparse\"" '"klu"'
+expect_bad bad-linsol bad-linsol.json "$(line_of bad-linsol.json '"klu"')" "simulate.linear_solver" "expected \"auto\", \"dense\", \"band\", \"sparse\" or \"tree\"" '"klu"'
 
 # ---- what is recorded, and how the cycle is analysed ----------------------------------
 # tolerances that cannot give an answer (the issue's rtol 5, and below 1e-14)

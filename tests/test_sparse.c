@@ -11,15 +11,29 @@
  *    truncation error O(h^2 |f'''|), about 1e-10 of the row's scale on the
  *    smooth PV branches, so 1e-6 of the largest entry of the row (plus a
  *    tiny absolute floor) is a safe and still sharp bound;
- *  - dense, band and sparse give the same periodic start state on the same
- *    scene (CVODE BDF), and dense and sparse the same for ARKODE's DIRK and
- *    IDA: within 1e-6 of each curve's volume range, ten times the
- *    rtol of 1e-7 the runs use (the solvers' round-off only changes the
- *    Newton iterates, so the runs differ by the integrators' local errors);
+ *  - dense, band, sparse and tree give the same periodic start state on the
+ *    same scene (CVODE BDF), and dense, sparse and tree the same for ARKODE's
+ *    DIRK and IDA: within 1e-5 of each curve's volume range, 100 times the
+ *    rtol of 1e-7 the runs use.  The solvers' round-off only changes the
+ *    Newton iterates, so the runs differ by the integrators' global errors:
+ *    measured 1e-18 to 1.2e-6 at rtol 1e-7 on these scenes, and on the chain
+ *    1.8e-7 at 1e-8 and 3e-8 at 1e-9, falling with rtol as an integration
+ *    error does.  (A linear solver that is slightly wrong would not show
+ *    here: a modified Newton iteration converges with an inexact matrix.
+ *    The direct check of the tree solver's solutions against KLU's below is
+ *    the sharp one.);
  *  - "auto" is deterministic and follows the rule of engine/model.c; an
  *    explicit choice is kept; with cvode-bdf-dq (CVODE's own difference
  *    quotients, dense and band only) auto is never sparse and an explicit
- *    sparse is a located error.
+ *    sparse is a located error;
+ *  - the tree solver (engine/tree.h): the patterns of chains, trees and
+ *    carpets are forests and a network with a loop is not ("tree" on it is
+ *    a located error); on M = I - gamma J of real Jacobians it solves as KLU
+ *    does, within 1e-12 of the solution's largest entry (both are backward
+ *    stable direct solves of a well-conditioned matrix: round-off of a few
+ *    ulps times the growth, which the pivot test bounds by 1/MO_TREE_PIVOT_TOL
+ *    per level); a poor pivot hands the setup to KLU (counted) with the same
+ *    answer; and its runs give the same periodic state as dense and KLU.
  */
 #include <math.h>
 #include <stdio.h>
@@ -31,12 +45,19 @@
 #include "engine/sparse.h"
 #include "engine/steppers/method.h"
 #include "engine/system.h"
+#include "engine/tree.h"
 #include "morpho/scene.h"
+
+#include <sundials/sundials_context.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 #include "morpho/simulate.h"
 #include "testutil.h"
 
 #define JAC_RTOL 1e-6
-#define STATE_TOL 1e-6
+#define SOLVE_RTOL 1e-12
+#define STATE_TOL 1e-5
 
 static char path[4096];
 static const char *problem(const char *name) {
@@ -52,7 +73,7 @@ static double uniform(unsigned long *seed) {
 
 /* A random tree of n actuators: actuator i is fed from a random earlier one
  * (or from the supply), through tubes of random bore. */
-static mo_scene *random_tree(int n, unsigned long seed) {
+static mo_scene *random_network(int n, unsigned long seed, int loop) {
   size_t cap = 4096 + (size_t)n * 256;
   char *js = malloc(cap);
   size_t w = (size_t)snprintf(js, cap,
@@ -71,6 +92,9 @@ static mo_scene *random_tree(int n, unsigned long seed) {
     w += (size_t)snprintf(js + w, cap - w, "%s{\"id\": \"t%d\", \"from\": \"%s\", \"to\": \"a%d\", \"law\": \"laminar\", "
                           "\"diameter\": %.6g, \"length\": 0.1}", i ? ", " : "", i, from, i, bore);
   }
+  if (loop) /* a tube from the last actuator back to the first closes a loop */
+    w += (size_t)snprintf(js + w, cap - w, ", {\"id\": \"loop\", \"from\": \"a%d\", \"to\": \"a0\", \"law\": \"laminar\", "
+                          "\"diameter\": 3e-4, \"length\": 0.1}", n - 1);
   snprintf(js + w, cap - w, "], \"simulate\": {\"max_cycles\": 3, \"samples\": 50, \"record\": \"sources\"}}");
   mo_scene *sc = NULL;
   mo_error err;
@@ -78,6 +102,8 @@ static mo_scene *random_tree(int n, unsigned long seed) {
   free(js);
   return sc;
 }
+
+static mo_scene *random_tree(int n, unsigned long seed) { return random_network(n, seed, 0); }
 
 /* problems/NAME.json with the given edits (path, JSON value pairs, NULL-terminated). */
 static mo_scene *problem_scene(const char *name, const char *const *edits) {
@@ -253,6 +279,133 @@ static void same_trajectory(const char *what, mo_scene *sc, const char *method, 
   mo_model_free(m);
 }
 
+
+/* ---- the tree solver ------------------------------------------------------------------ */
+
+/* The largest difference of x from ref, relative to ref's largest entry. */
+static double solve_difference(N_Vector x, N_Vector ref, int n) {
+  const double *a = N_VGetArrayPointer(x), *b = N_VGetArrayPointer(ref);
+  double big = 0.0, diff = 0.0;
+  for (int i = 0; i < n; ++i) {
+    big = fmax(big, fabs(b[i]));
+    diff = fmax(diff, fabs(a[i] - b[i]));
+  }
+  return big > 0.0 ? diff / big : diff;
+}
+
+/* M = I - gamma J at a state on the rise into A; the entry of a leaf's diagonal times shrink
+ * (1: unchanged) makes its pivot as poor as wanted. */
+static void newton_matrix(const mo_model *m, mo_data *d, SUNMatrix A, double gamma, unsigned long seed) {
+  int n = m->ndyn;
+  double *y = malloc((size_t)n * sizeof *y), *f = malloc((size_t)n * sizeof *f);
+  for (int i = 0; i < n; ++i) y[i] = (0.1 + 0.8 * uniform(&seed)) * m->act[m->dyn_act[i]].vscale;
+  mo_system_segment(m, d, 0.0, 1.0);
+  mo_system_rhs(m, d, 0.4, y, f);
+  mo_csr_fill fill;
+  sunindextype *ptr = SM_INDEXPTRS_S(A), *col = SM_INDEXVALS_S(A);
+  for (int i = 0; i <= n; ++i) ptr[i] = m->jac.rowptr[i];
+  for (int q = 0; q < m->jac.nnz; ++q) col[q] = m->jac.col[q];
+  mo_csr_fill_begin(&fill, &m->jac, SM_DATA_S(A));
+  mo_system_jacobian(m, d, 0.4, y, mo_csr_add, &fill);
+  CHECK(SUNMatScaleAddI(-gamma, A) == SUNMAT_SUCCESS);
+  free(y);
+  free(f);
+}
+
+/* Solve M x = b by the tree solver and by KLU; the largest relative difference. */
+static double tree_against_klu(const mo_model *m, SUNMatrix A, N_Vector b, SUNContext ctx, long *fallbacks) {
+  int n = m->ndyn;
+  N_Vector x = N_VClone(b), ref = N_VClone(b);
+  SUNLinearSolver T = mo_tree_solver(b, A, &m->jac, ctx), K = SUNLinSol_KLU(b, A, ctx);
+  double diff = INFINITY;
+  CHECK(T && K);
+  if (T && K && SUNLinSolInitialize(T) == 0 && SUNLinSolInitialize(K) == 0 && SUNLinSolSetup(T, A) == 0 &&
+      SUNLinSolSetup(K, A) == 0 && SUNLinSolSolve(T, A, x, b, 0.0) == 0 && SUNLinSolSolve(K, A, ref, b, 0.0) == 0)
+    diff = solve_difference(x, ref, n);
+  *fallbacks = mo_tree_fallbacks(T);
+  if (T) SUNLinSolFree(T);
+  if (K) SUNLinSolFree(K);
+  N_VDestroy(x);
+  N_VDestroy(ref);
+  return diff;
+}
+
+/* A leaf of the pattern (a row with one off-diagonal entry), the last one: the
+ * elimination's roots are the first rows of their trees. */
+static int a_leaf(const mo_csr *p) {
+  for (int i = p->n - 1; i >= 0; --i)
+    if (p->rowptr[i + 1] - p->rowptr[i] == 2) return i;
+  return -1;
+}
+
+static void tree_solve_case(const char *what, mo_scene *sc, unsigned long seed) {
+  mo_error err;
+  mo_model *m = NULL;
+  mo_data *d = NULL;
+  SUNContext ctx = NULL;
+  CHECK(sc != NULL);
+  if (!sc) return;
+  CHECK_OK(mo_model_compile(sc, 1, &m, &err), err);
+  if (m) CHECK_OK(mo_data_make(m, &d, &err), err);
+  CHECK(SUNContext_Create(NULL, &ctx) == 0);
+  if (!m || !d || !ctx) goto done;
+  int n = m->ndyn;
+  CHECK(mo_csr_is_forest(&m->jac));
+  SUNMatrix A = SUNSparseMatrix(n, n, m->jac.nnz, CSR_MAT, ctx);
+  N_Vector b = N_VNew_Serial(n, ctx);
+  for (int i = 0; i < n; ++i) NV_Ith_S(b, i) = uniform(&seed) - 0.5;
+  double worst = 0.0;
+  long fb = 0, fb_all = 0;
+  /* gamma from a short step to a long one (the slopes are O(1e3-1e5) 1/s) */
+  const double gammas[] = {1e-5, 1e-3, 1e-1, 10.0};
+  for (int g = 0; g < 4; ++g) {
+    newton_matrix(m, d, A, gammas[g], seed + (unsigned long)g);
+    worst = fmax(worst, tree_against_klu(m, A, b, ctx, &fb));
+    fb_all += fb;
+  }
+  printf("%s: n = %d, tree solver against KLU: largest difference %.2g of the solution, %ld setups to KLU\n", what, n,
+         worst, fb_all);
+  CHECK(worst <= SOLVE_RTOL);
+  /* a leaf whose diagonal is far below its column's other entry: KLU does that setup, same answer */
+  int leaf = a_leaf(&m->jac);
+  CHECK(leaf >= 0);
+  if (leaf >= 0) {
+    newton_matrix(m, d, A, 1e-1, seed);
+    int q = mo_csr_find(&m->jac, leaf, leaf), r = m->jac.rowptr[leaf] + (m->jac.col[m->jac.rowptr[leaf]] == leaf);
+    int parent = m->jac.col[r];
+    SM_DATA_S(A)[q] = 1e-6 * fabs(SM_DATA_S(A)[mo_csr_find(&m->jac, parent, leaf)]);
+    double diff = tree_against_klu(m, A, b, ctx, &fb);
+    printf("%s: a poor pivot at leaf %d: %ld setup to KLU, difference %.2g\n", what, leaf, fb, diff);
+    CHECK(fb == 1);
+    CHECK(diff == 0.0);
+  }
+  N_VDestroy(b);
+  SUNMatDestroy(A);
+done:
+  if (ctx) SUNContext_Free(&ctx);
+  mo_data_free(d);
+  mo_model_free(m);
+  mo_scene_free(sc);
+}
+
+/* A network with a loop is no forest, and "tree" on it is a located error. */
+static void loop_refused(void) {
+  mo_scene *sc = random_network(10, 3UL, 1);
+  CHECK(sc != NULL);
+  if (!sc) return;
+  mo_error err;
+  mo_model *m = NULL;
+  CHECK_OK(mo_model_compile(sc, 1, &m, &err), err);
+  if (m) CHECK(!mo_csr_is_forest(&m->jac));
+  mo_model_free(m);
+  m = NULL;
+  CHECK_OK(mo_scene_set(sc, "simulate.linear_solver", "\"tree\"", &err), err);
+  CHECK(mo_model_compile(sc, 1, &m, &err) == MO_ESCENE && strstr(err.msg, "simulate.linear_solver") && strstr(err.msg, "loop"));
+  printf("loop: %s\n", err.msg);
+  mo_model_free(m);
+  mo_scene_free(sc);
+}
+
 /* ---- the automatic choice ------------------------------------------------------------ */
 
 static int auto_choice(mo_scene *sc) {
@@ -261,7 +414,8 @@ static int auto_choice(mo_scene *sc) {
   int ls = -1;
   if (mo_scene_set(sc, "simulate.linear_solver", "\"auto\"", &err) == MO_OK && mo_model_compile(sc, 1, &m, &err) == MO_OK) {
     ls = m->set.linsol;
-    if (m->set.method != MO_METHOD_CVODE_BDF_DQ) CHECK(ls == mo_model_auto_linsol(m->ndyn, m->set.mu, m->set.ml));
+    if (m->set.method != MO_METHOD_CVODE_BDF_DQ)
+      CHECK(ls == mo_model_auto_linsol(m->ndyn, mo_csr_is_forest(&m->jac)));
   }
   mo_model_free(m);
   return ls;
@@ -276,11 +430,13 @@ static void automatic_choice(void) {
       CHECK(auto_choice(tree) == auto_choice(tree));
       CHECK(auto_choice(carpet) == auto_choice(carpet));
     }
-    /* a tree's heap order has a wide band: never band; its 31 actuators are past the dense range */
-    CHECK(auto_choice(tree) == MO_LINSOL_SPARSE);
+    /* a tree past the dense range (31 actuators) gets the tree solver, and so do chains and carpets */
+    CHECK(auto_choice(tree) == MO_LINSOL_TREE);
+    CHECK(auto_choice(chain) == MO_LINSOL_TREE);
+    CHECK(auto_choice(carpet) == MO_LINSOL_TREE);
     const char *big[] = {"patterns[0].n", "200", NULL};
     mo_scene *long_chain = problem_scene("chain-1000", big);
-    CHECK(long_chain && auto_choice(long_chain) == mo_model_auto_linsol(200, 1, 1));
+    CHECK(long_chain && auto_choice(long_chain) == mo_model_auto_linsol(200, 1));
     mo_scene_free(long_chain);
   }
   /* cvode-bdf-dq has CVODE's difference-quotient Jacobian (dense and band
@@ -289,14 +445,19 @@ static void automatic_choice(void) {
     mo_error err;
     mo_model *m = NULL;
     CHECK_OK(mo_scene_set(tree, "simulate.method", "\"cvode-bdf-dq\"", &err), err);
-    CHECK(auto_choice(tree) != MO_LINSOL_SPARSE);
-    CHECK_OK(mo_scene_set(tree, "simulate.linear_solver", "\"sparse\"", &err), err);
-    CHECK(mo_model_compile(tree, 1, &m, &err) == MO_ESCENE && strstr(err.msg, "simulate.linear_solver") != NULL);
-    mo_model_free(m);
+    CHECK(auto_choice(tree) != MO_LINSOL_SPARSE && auto_choice(tree) != MO_LINSOL_TREE);
+    const char *needs_j[] = {"\"sparse\"", "\"tree\""};
+    for (int k = 0; k < 2; ++k) {
+      CHECK_OK(mo_scene_set(tree, "simulate.linear_solver", needs_j[k], &err), err);
+      m = NULL;
+      CHECK(mo_model_compile(tree, 1, &m, &err) == MO_ESCENE && strstr(err.msg, "simulate.linear_solver") != NULL);
+      mo_model_free(m);
+    }
   }
   /* the rule at its ends */
-  CHECK(mo_model_auto_linsol(2, 1, 1) == MO_LINSOL_DENSE);
-  CHECK(mo_model_auto_linsol(5000, 4999, 4999) == MO_LINSOL_SPARSE);
+  CHECK(mo_model_auto_linsol(2, 1) == MO_LINSOL_DENSE);
+  CHECK(mo_model_auto_linsol(5000, 0) == MO_LINSOL_SPARSE);
+  CHECK(mo_model_auto_linsol(5000, 1) == MO_LINSOL_TREE);
   mo_scene_free(chain);
   mo_scene_free(tree);
   mo_scene_free(carpet);
@@ -309,8 +470,14 @@ int main(void) {
   jacobian_case("carpet", small_carpet(), 13UL);
   jacobian_case("tree pattern", small_tree(), 14UL);
 
-  const char *all[] = {"dense", "band", "sparse", NULL};
-  const char *two[] = {"dense", "sparse", NULL};
+  tree_solve_case("random tree", random_tree(60, 9UL), 21UL);
+  tree_solve_case("chain", small_chain(), 22UL);
+  tree_solve_case("carpet", small_carpet(), 23UL);
+  tree_solve_case("tree pattern", small_tree(), 24UL);
+  loop_refused();
+
+  const char *all[] = {"dense", "band", "sparse", "tree", NULL};
+  const char *two[] = {"dense", "sparse", "tree", NULL};
   mo_scene *chain = small_chain();
   same_trajectory("chain", chain, "cvode-bdf", all);
   same_trajectory("chain", chain, "arkode-dirk", two);
@@ -319,6 +486,9 @@ int main(void) {
   mo_scene *tree = random_tree(20, 5UL);
   same_trajectory("random tree", tree, "cvode-bdf", all);
   mo_scene_free(tree);
+  mo_scene *carpet = small_carpet();
+  same_trajectory("carpet", carpet, "cvode-bdf", two);
+  mo_scene_free(carpet);
 
   automatic_choice();
   TEST_MAIN_END();

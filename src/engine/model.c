@@ -18,6 +18,7 @@
  */
 #include "engine/model.h"
 #include "engine/sparse.h"
+#include "engine/tree.h"
 #include "engine/system.h"
 #include "engine/record.h"
 
@@ -342,35 +343,38 @@ static int compile_kinematics(const mo_spec *s, mo_model *m, const mo_idmap *nod
 }
 
 /*
- * "linear_solver": "auto" from the size and the bandwidth of the Jacobian's
- * pattern.  Measured with `morpho bench scale --crossover --runs 2` (CPU
- * time per step of one cycle, cvode-bdf at rtol 1e-7, best of 2, the three
- * solvers in turn; 2-core VM under a load of about 9), in us per step:
+ * "linear_solver": "auto" from the size, the bandwidth and the shape of the
+ * Jacobian's pattern.  Measured with `morpho bench scale --crossover --runs 2`
+ * (CPU time per step of one cycle, cvode-bdf at rtol 1e-7, best of 2, the
+ * solvers in turn at every N; 2-core VM, idle), in us per step:
  *
  *     N            4     8    16    32    64    128    256
- *     chain dense  1.35  1.69  2.90  6.23 21.9   58.6  206
- *           band   1.35  1.66  2.34  4.38  7.23  12.3  23.7
- *           KLU    1.37  1.62  2.23  4.75  6.76  11.3  21.6
- *     tree  dense  1.40  1.85  3.00  7.17 24.7  102    510
- *           band   1.38  1.85  3.06  6.71 20.6   89.4  432
- *           KLU    1.35  1.73  2.40  3.55  6.09   9.56 18.0
+ *     chain dense  1.19  1.45  2.34  5.08 15.8   53.6  195
+ *           band   1.20  1.40  1.96  3.17  5.76  10.1   19.8
+ *           KLU    1.20  1.38  1.89  2.92  5.16   9.02  17.5
+ *           tree   1.15  1.34  1.84  2.84  5.06   8.82  17.0
+ *     tree  dense  1.19  1.58  2.58  6.29 22.9   99.6  490
+ *           band   1.21  1.59  2.50  5.78 19.3   86.9  422
+ *           KLU    1.20  1.47  1.95  2.89  4.88   7.70  14.4
+ *           tree   1.13  1.35  1.79  2.72  4.54   6.98  13.2
  *
- * Up to N = 8 the three are equal within 5 % (the right-hand side and the
- * vector operations dominate), at 16 dense is 25-30 % slower than KLU, and
- * from there dense and (on a tree's wide band) band grow as N^2-N^3 while
- * KLU stays linear.  On a tridiagonal band (a chain) band is 8 % faster
- * than KLU at N = 32 and 7-9 % slower from N = 64 on (and at N = 1024:
- * 4.5 against 4.1 s of CPU per cycle, `morpho bench scale --point
- * chain:1024:band` and `:sparse` in turn, twice): band for narrow bands
- * below 64, KLU for everything else.
+ * Up to N = 8 all are within 5-10 % (the right-hand side and the vector
+ * operations dominate) and dense is kept there: it needs no pattern and is
+ * what the paper's scenes have always used.  From 16 dense, and on a tree's
+ * wide band also band, grow as N^2-N^3, while KLU and the tree solver stay
+ * linear.  On a forest (no loop of restrictors: chains, trees, carpets) the
+ * tree solver (engine/tree.h) is 2-9 % faster than KLU at every N (3 % at
+ * N = 256 of a chain, 9 % of a tree) and the band solver 7-14 % slower than
+ * KLU from 16 on.  (Measured before the tree solver, band beat KLU by 8 % at
+ * N = 32 on a loaded machine; idle it no longer does, and a tridiagonal
+ * pattern, the only one narrow enough to have used it, is a chain: a
+ * forest.)  So: dense up to 8, the tree solver on forests, KLU on every
+ * other pattern; band is never chosen.
  */
 #define MO_LINSOL_DENSE_MAX 8     /* dense up to this N: no solver is measurably faster */
-#define MO_LINSOL_BAND_WIDTH 3    /* band only for bands this narrow (mu + ml + 1, a chain's) ... */
-#define MO_LINSOL_BAND_BELOW 64   /* ... and below this N, where it beats KLU */
-int mo_model_auto_linsol(int n, int mu, int ml) {
+int mo_model_auto_linsol(int n, int forest) {
   if (n <= MO_LINSOL_DENSE_MAX) return MO_LINSOL_DENSE;
-  if (mu + ml + 1 <= MO_LINSOL_BAND_WIDTH && n < MO_LINSOL_BAND_BELOW) return MO_LINSOL_BAND;
-  return MO_LINSOL_SPARSE;
+  return forest ? MO_LINSOL_TREE : MO_LINSOL_SPARSE;
 }
 
 /* cvode-bdf-dq's Jacobian is CVODE's own difference quotient, which fills
@@ -390,11 +394,16 @@ static int compile_linear_solver(const mo_spec *s, mo_model *m, mo_error *err) {
   st->mu = st->ml = m->jac.mu > m->jac.ml ? m->jac.mu : m->jac.ml;
   int chosen = mo_linsol_parse(s->sim.linear_solver);
   int dq = st->method == MO_METHOD_CVODE_BDF_DQ;
-  if (dq && chosen == MO_LINSOL_SPARSE)
-    return SFAIL("simulate.linear_solver", 0, "\"sparse\" needs the analytic Jacobian, which method %s does not use, "
-                 "expected \"auto\", \"dense\" or \"band\" (or method cvode-bdf)", mo_method_name(st->method));
+  int forest = mo_csr_is_forest(&m->jac);
+  if (dq && (chosen == MO_LINSOL_SPARSE || chosen == MO_LINSOL_TREE))
+    return SFAIL("simulate.linear_solver", 0, "\"%s\" needs the analytic Jacobian, which method %s does not use, "
+                 "expected \"auto\", \"dense\" or \"band\" (or method cvode-bdf)", mo_linsol_name(chosen),
+                 mo_method_name(st->method));
+  if (chosen == MO_LINSOL_TREE && !forest)
+    return SFAIL("simulate.linear_solver", 0, "\"tree\" needs a network whose actuators are joined without a loop, "
+                 "and this one has a loop of restrictors, expected \"auto\", \"sparse\", \"band\" or \"dense\"");
   if (chosen >= 0) st->linsol = chosen;
-  else st->linsol = dq ? auto_linsol_dq(m->ndyn, st->mu, st->ml) : mo_model_auto_linsol(m->ndyn, st->mu, st->ml);
+  else st->linsol = dq ? auto_linsol_dq(m->ndyn, st->mu, st->ml) : mo_model_auto_linsol(m->ndyn, forest);
   return MO_OK;
 }
 

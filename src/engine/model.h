@@ -209,9 +209,10 @@ int mo_model_build(const mo_spec *spec, int level, mo_model **out, mo_error *err
 
 /**
  * The linear solver that "linear_solver": "auto" picks for an n x n
- * Jacobian of bandwidths mu, ml (the rule and its measurements: model.c).
+ * Jacobian whose pattern is (1) or is not (0) a forest (the rule and its
+ * measurements: model.c).
  */
-int mo_model_auto_linsol(int n, int mu, int ml);
+int mo_model_auto_linsol(int n, int forest);
 
 /** Index of the actuator with this id, or -1. */
 int mo_model_actuator(const mo_model *m, const char *id);

@@ -260,7 +260,8 @@ mo_spec_simulate mo_spec_simulate_default(void);
 #define MO_LINSOL_LIST(X)                                           \
   X(MO_LINSOL_DENSE, "dense")   /* LU of the full matrix, O(n^3) */ \
   X(MO_LINSOL_BAND, "band")     /* banded LU, O(n (mu + ml)^2) */    \
-  X(MO_LINSOL_SPARSE, "sparse") /* KLU on the CSR pattern */
+  X(MO_LINSOL_SPARSE, "sparse") /* KLU on the CSR pattern */      \
+  X(MO_LINSOL_TREE, "tree")     /* leaf-first elimination on a forest pattern (engine/tree.h) */
 
 /** Linear solver ids. */
 typedef enum mo_linsol {

@@ -22,7 +22,7 @@
  * N >= SCALE_FIT_MIN_N (below that fixed costs dominate).
  *
  * `--crossover` measures what engine/model.c's "auto" rule rests on: CPU
- * time per step of dense, band and sparse (KLU) on chains and trees of
+ * time per step of dense, band, sparse (KLU) and tree on chains and trees of
  * N = 4 ... 256, the solvers in turn at every N, best of --runs runs.
  */
 #include <math.h>
@@ -49,8 +49,8 @@ static const int sizes[] = {16, 64, 256, 1024, 4096, 10000};
 #define NSIZE ((int)(sizeof sizes / sizeof sizes[0]))
 static const int cross_sizes[] = {4, 8, 16, 32, 64, 128, 256};
 #define NCROSS ((int)(sizeof cross_sizes / sizeof cross_sizes[0]))
-static const char *const solvers[] = {"dense", "band", "sparse"};
-#define NSOLVER 3
+static const char *const solvers[] = {"dense", "band", "sparse", "tree"};
+#define NSOLVER 4
 
 #define SCALE_ACTUATOR "{\"type\": \"NM-low\", \"unpressurised_volume\": 3.217e-07}"
 #define SCALE_TUBE "{\"law\": \"laminar\", \"diameter\": 0.0008, \"length\": 0.1}"
@@ -326,9 +326,9 @@ static int bench_crossover(bench_ctx *B, mo_error *err) {
   mo_strbuf csv = {0};
   mo_sb_printf(&csv, "family,n,solver,steps,best_cpu_s,cpu_per_step_us\n");
   mo_sb_printf(&B->md, "## Linear-solver crossovers\n\nCPU time per step of one cycle (cvode-bdf, rtol 1e-7), best of %d "
-                       "runs, the solvers in turn at every N.\n\n| family | N | dense | band | sparse |\n|---|---|---|---|---|\n",
+                       "runs, the solvers in turn at every N.\n\n| family | N | dense | band | sparse | tree |\n|---|---|---|---|---|---|\n",
                runs);
-  printf("%-6s %5s %12s %12s %12s   (CPU us per step)\n", "family", "N", "dense", "band", "sparse");
+  printf("%-6s %5s %12s %12s %12s %12s   (CPU us per step)\n", "family", "N", "dense", "band", "sparse", "tree");
   int st = MO_OK;
   for (int f = 0; f < 2 && st == MO_OK; ++f)
     for (int i = 0; i < NCROSS && st == MO_OK; ++i) {
@@ -348,9 +348,10 @@ static int bench_crossover(bench_ctx *B, mo_error *err) {
         us[s] = best[s] / (double)(steps[s] > 0 ? steps[s] : 1) * 1e6;
         mo_sb_printf(&csv, "%s,%d,%s,%ld,%.6g,%.6g\n", fam[f], cross_sizes[i], solvers[s], steps[s], best[s], us[s]);
       }
-      printf("%-6s %5d %12.2f %12.2f %12.2f\n", fam[f], cross_sizes[i], us[0], us[1], us[2]);
+      printf("%-6s %5d %12.2f %12.2f %12.2f %12.2f\n", fam[f], cross_sizes[i], us[0], us[1], us[2], us[3]);
       fflush(stdout);
-      mo_sb_printf(&B->md, "| %s | %d | %.2f us | %.2f us | %.2f us |\n", fam[f], cross_sizes[i], us[0], us[1], us[2]);
+      mo_sb_printf(&B->md, "| %s | %d | %.2f us | %.2f us | %.2f us | %.2f us |\n", fam[f], cross_sizes[i], us[0], us[1], us[2],
+                   us[3]);
     }
   if (st == MO_OK) {
     char path[4200];

@@ -163,7 +163,7 @@ static int scan_corners(const mo_model *m, mo_data *d, mo_method_choice *out, mo
 
 /*
  * The linear solver that BDF gets: the one "linear_solver" resolved (the
- * measured dense / band / sparse rule next to mo_model_auto_linsol in
+ * measured dense / sparse / tree rule next to mo_model_auto_linsol in
  * engine/model.c).
  */
 static const char *bdf_solver(const mo_model *m) { return mo_linsol_name(m->set.linsol); }

@@ -15,6 +15,7 @@
 
 #include "engine/steppers/method.h"
 #include "engine/system.h"
+#include "engine/tree.h"
 
 int mo_sun_rhs(realtype t, N_Vector y, N_Vector ydot, void *data) {
   mo_data *d = data;
@@ -92,6 +93,9 @@ int mo_sun_linear_solver(mo_data *d, N_Vector tmpl, int n, int kind, const mo_cs
      * the pattern (and nnz) never changes, so SUNLinSol_KLUReInit is not needed */
     *A = SUNSparseMatrix(n, n, pattern->nnz > 0 ? pattern->nnz : 1, CSR_MAT, d->sunctx);
     *LS = *A ? SUNLinSol_KLU(tmpl, *A, d->sunctx) : NULL;
+  } else if (kind == MO_LINSOL_TREE) {
+    *A = SUNSparseMatrix(n, n, pattern->nnz > 0 ? pattern->nnz : 1, CSR_MAT, d->sunctx);
+    *LS = *A ? mo_tree_solver(tmpl, *A, pattern, d->sunctx) : NULL;
   } else if (kind == MO_LINSOL_BAND) {
     *A = SUNBandMatrix(n, m->set.mu, m->set.ml, d->sunctx);
     *LS = *A ? SUNLinSol_Band(tmpl, *A, d->sunctx) : NULL;
