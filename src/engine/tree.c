@@ -8,6 +8,20 @@
  * position par[k] of its parent (k itself for a root, whose l and u are 0,
  * so the loops need no branch), and the CSR data positions of M_ii, M_ip
  * and M_pi.
+ *
+ * Speed.  Both passes are recurrences along the tree: on a chain every
+ * step waits for the one before it, so a pass costs the latency of a
+ * multiply-add and a store-to-load forward per actuator, not its
+ * throughput.  Two choices shorten that critical path: each tree is rooted
+ * at its centre (the middle of a longest path, found by two breadth-first
+ * searches), which halves the longest chain of dependent updates and, on a
+ * chain, interleaves two independent ones (the two arms from the centre);
+ * and the solve multiplies by the pivots' reciprocals, taken once per
+ * setup, instead of dividing (a division's latency is 3-4 times a
+ * multiply's).  On a chain of 10^4 (`morpho bench scale --point
+ * chain:10000:tree`, two cycles) these took the solve from 33 % of the
+ * samples (perf) to 17 %, and the run from 51.0 and 48.8 s of CPU to 38.8
+ * and 40.9 s, against KLU's 52.9, 50.8, 53.2 and 52.6 s in turn with them.
  */
 #include "engine/tree.h"
 
@@ -22,7 +36,7 @@ typedef struct tree {
   int n;
   int *node, *par;          /* row of position k; position of its parent */
   int *pii, *pip, *ppi;     /* CSR data positions of M_ii, M_ip, M_pi */
-  double *d, *l, *u, *w;    /* pivots, multipliers, M_ip, work (by position) */
+  double *d, *l, *u, *w;    /* reciprocal pivots, multipliers, M_ip / pivot, work (by position) */
   SUNLinearSolver klu;      /* for setups with a poor pivot */
   int use_klu;              /* the last setup went to KLU */
   long fallbacks;
@@ -31,25 +45,55 @@ typedef struct tree {
 
 #define TREE(LS) ((tree *)(LS)->content)
 
-/* Breadth-first order of every tree of the pattern's graph into bfs, parents' rows into
- * parent (-1 for a root).  -1 if the graph has a cycle or an asymmetric entry. */
-static int breadth_first(const mo_csr *p, int *bfs, int *parent) {
-  int n = p->n, head = 0, tail = 0;
-  for (int i = 0; i < n; ++i) parent[i] = -2; /* unseen */
-  for (int r = 0; r < n; ++r) {
-    if (parent[r] != -2) continue;
-    parent[r] = -1;
-    bfs[tail++] = r;
-    while (head < tail) {
-      int i = bfs[head++];
-      for (int e = p->rowptr[i]; e < p->rowptr[i + 1]; ++e) {
-        int j = p->col[e];
-        if (j == i || j == parent[i]) continue;
-        if (parent[j] != -2 || mo_csr_find(p, j, i) < 0) return -1; /* seen by another path: a cycle */
-        parent[j] = i;
-        bfs[tail++] = j;
-      }
+/* Breadth-first search of one tree from r over the unmarked nodes, marking them with mark:
+ * the visiting order into bfs (returns the count), parents' rows into parent (-1 for r).
+ * -1 if the tree has a cycle or an asymmetric entry. */
+static int search_from(const mo_csr *p, int r, int *stamp, int mark, int *bfs, int *parent) {
+  int head = 0, tail = 0;
+  stamp[r] = mark;
+  parent[r] = -1;
+  bfs[tail++] = r;
+  while (head < tail) {
+    int i = bfs[head++];
+    for (int e = p->rowptr[i]; e < p->rowptr[i + 1]; ++e) {
+      int j = p->col[e];
+      if (j == i || j == parent[i]) continue;
+      if (stamp[j] == mark || mo_csr_find(p, j, i) < 0) return -1; /* reached twice: a cycle */
+      stamp[j] = mark;
+      parent[j] = i;
+      bfs[tail++] = j;
     }
+  }
+  return tail;
+}
+
+/* The centre of the tree whose breadth-first order from some node is bfs[0..m):
+ * the middle of the path from its last node a (a farthest one) to the node
+ * farthest from a. */
+static int centre(const mo_csr *p, int *bfs, int m, int *stamp, int mark, int *parent) {
+  int a = bfs[m - 1];
+  search_from(p, a, stamp, mark, bfs, parent); /* the same nodes: no cycle now */
+  int len = 0;
+  for (int v = bfs[m - 1]; v != a; v = parent[v]) len++;
+  int c = bfs[m - 1];
+  for (int k = 0; k < len / 2; ++k) c = parent[c];
+  return c;
+}
+
+/* Breadth-first order of every tree of the pattern's graph from its centre into bfs,
+ * parents' rows into parent (-1 for a root).  -1 if the graph has a cycle or an
+ * asymmetric entry.  stamp: n ints of scratch. */
+static int breadth_first(const mo_csr *p, int *bfs, int *parent, int *stamp) {
+  int n = p->n, done = 0, mark = 0;
+  for (int i = 0; i < n; ++i) stamp[i] = -1;
+  for (int r = 0; r < n; ++r) {
+    if (stamp[r] >= 0) continue; /* in an earlier tree */
+    int *tree_bfs = bfs + done;
+    int m = search_from(p, r, stamp, mark++, tree_bfs, parent);
+    if (m < 0) return -1;
+    int c = centre(p, tree_bfs, m, stamp, mark++, parent);
+    search_from(p, c, stamp, mark++, tree_bfs, parent);
+    done += m;
   }
   return 0;
 }
@@ -57,9 +101,11 @@ static int breadth_first(const mo_csr *p, int *bfs, int *parent) {
 int mo_csr_is_forest(const mo_csr *p) {
   if (p->n <= 0) return 0;
   int *bfs = malloc((size_t)p->n * sizeof *bfs), *parent = malloc((size_t)p->n * sizeof *parent);
-  int ok = bfs && parent && breadth_first(p, bfs, parent) == 0;
+  int *stamp = malloc((size_t)p->n * sizeof *stamp);
+  int ok = bfs && parent && stamp && breadth_first(p, bfs, parent, stamp) == 0;
   free(bfs);
   free(parent);
+  free(stamp);
   return ok;
 }
 
@@ -90,8 +136,8 @@ static int alloc_arrays(tree *T, int n) {
 static int plan(tree *T, const mo_csr *p) {
   int n = p->n;
   int *bfs = malloc((size_t)n * sizeof *bfs), *parent = malloc((size_t)n * sizeof *parent);
-  int *pos = malloc((size_t)n * sizeof *pos); /* position of each row */
-  int st = bfs && parent && pos ? breadth_first(p, bfs, parent) : -1;
+  int *pos = malloc((size_t)n * sizeof *pos); /* position of each row; first the search's stamps */
+  int st = bfs && parent && pos ? breadth_first(p, bfs, parent, pos) : -1;
   for (int k = 0; st == 0 && k < n; ++k) {
     T->node[k] = bfs[n - 1 - k];
     pos[T->node[k]] = k;
@@ -125,6 +171,10 @@ static int factor(tree *T, const double *a) {
     T->l[k] = a_pi / dk;
     T->u[k] = a[T->pip[k]];
     T->d[T->par[k]] -= T->l[k] * T->u[k];
+  }
+  for (int k = 0; k < n; ++k) {
+    T->d[k] = 1.0 / T->d[k];
+    T->u[k] *= T->d[k];
   }
   return 0;
 }
@@ -160,7 +210,9 @@ static int tree_setup(SUNLinearSolver LS, SUNMatrix A) {
   return (int)T->last_flag;
 }
 
-/* x = M^-1 b from the factors: gather, up the tree, down the tree, scatter. */
+/* x = M^-1 b from the factors (d holding 1 / pivot, u holding M_ip / pivot): gather, up the
+ * tree, scale, down the tree, scatter.  The scaling is a pass of its own so that the way down
+ * carries one multiply and one subtraction per step of its recurrence. */
 static void substitute(tree *T, const double *b, double *x) {
   int n = T->n;
   const int *node = T->node, *par = T->par;
@@ -168,7 +220,8 @@ static void substitute(tree *T, const double *b, double *x) {
   double *w = T->w;
   for (int k = 0; k < n; ++k) w[k] = b[node[k]];
   for (int k = 0; k < n; ++k) w[par[k]] -= l[k] * w[k];
-  for (int k = n - 1; k >= 0; --k) w[k] = (w[k] - u[k] * w[par[k]]) / d[k];
+  for (int k = 0; k < n; ++k) w[k] *= d[k];
+  for (int k = n - 1; k >= 0; --k) w[k] -= u[k] * w[par[k]];
   for (int k = 0; k < n; ++k) x[node[k]] = w[k];
 }
 
