@@ -11,29 +11,28 @@
 
 #include <jansson.h>
 
-#define MANIFEST_FORMAT "morpho-outputs-1"
+#include "base/xxh64.h"
 
-/* FNV-1a, 64 bits (Fowler, Noll, Vo): offset basis and prime of the published definition. */
-#define FNV64_BASIS UINT64_C(14695981039346656037)
-#define FNV64_PRIME UINT64_C(1099511628211)
+#define MANIFEST_FORMAT "morpho-outputs-2" /* 1 had FNV-1a checksums */
 
-/* Size and checksum of a file; -1 if it cannot be read. */
+/* Size and XXH64 checksum of a file; -1 if it cannot be read. */
 static int digest_file(const char *path, long long *bytes, uint64_t *sum) {
   FILE *fp = fopen(path, "rb");
   if (!fp) return -1;
   unsigned char buf[65536];
-  uint64_t h = FNV64_BASIS;
+  mo_xxh64_state h;
+  mo_xxh64_begin(&h);
   long long n = 0;
   size_t got;
   while ((got = fread(buf, 1, sizeof buf, fp)) > 0) {
-    for (size_t i = 0; i < got; ++i) h = (h ^ buf[i]) * FNV64_PRIME;
+    mo_xxh64_add(&h, buf, got);
     n += (long long)got;
   }
   int bad = ferror(fp);
   fclose(fp);
   if (bad) return -1;
   *bytes = n;
-  *sum = h;
+  *sum = mo_xxh64_end(&h);
   return 0;
 }
 
@@ -120,7 +119,7 @@ static char *manifest_text(const mo_outset *o, const long long *bytes, const uin
     if (!o->file[i].tmp[0]) continue;
     char hex[17];
     snprintf(hex, sizeof hex, "%016" PRIx64, sum[i]);
-    json_array_append_new(files, json_pack("{s:s, s:I, s:s}", "name", o->name[i], "bytes", (json_int_t)bytes[i], "fnv1a64", hex));
+    json_array_append_new(files, json_pack("{s:s, s:I, s:s}", "name", o->name[i], "bytes", (json_int_t)bytes[i], "xxh64", hex));
   }
   json_t *m = json_pack("{s:s, s:o}", "format", MANIFEST_FORMAT, "files", files);
   char *text = m ? json_dumps(m, JSON_INDENT(2)) : NULL;
@@ -167,7 +166,7 @@ int mo_outset_commit(mo_outset *o, mo_error *err) {
 /* One entry of a manifest against the file it names: 1 agrees, -1 not (err says why). */
 static int check_entry(const char *dir, const json_t *e, mo_error *err) {
   const char *name = json_string_value(json_object_get(e, "name"));
-  const char *hex = json_string_value(json_object_get(e, "fnv1a64"));
+  const char *hex = json_string_value(json_object_get(e, "xxh64"));
   json_t *b = json_object_get(e, "bytes");
   char path[4200], want[17];
   if (!name || !hex || !json_is_integer(b) || strchr(name, '/') || mo_path_join(path, sizeof path, dir, name) != 0) {

@@ -3,8 +3,8 @@
  *
  * Every file of the set is written to a temporary beside its final name
  * (base/fsutil.h).  The commit then
- *   1. flushes and closes every temporary and takes its size and FNV-1a
- *      64-bit checksum,
+ *   1. flushes and closes every temporary and takes its size and XXH64
+ *      checksum (base/xxh64.h),
  *   2. removes the folder's old manifest.json (the old set is no longer
  *      vouched for),
  *   3. renames each temporary onto its name,
@@ -19,8 +19,9 @@
  * written or before the commit aborts the set: nothing is renamed.
  *
  * The manifest:
- *   {"format": "morpho-outputs-1",
- *    "files": [{"name": "summary.json", "bytes": 1234, "fnv1a64": "9f3c..."}, ...]}
+ *   {"format": "morpho-outputs-2",
+ *    "files": [{"name": "summary.json", "bytes": 1234, "xxh64": "9f3c..."}, ...]}
+ * (format 1 had FNV-1a checksums under "fnv1a64"; `xxhsum -H1 FILE` prints the same XXH64).
  */
 #ifndef MORPHO_BASE_OUTSET_H
 #define MORPHO_BASE_OUTSET_H
