@@ -94,14 +94,14 @@ if(MORPHO_MPI)
 endif()
 
 # Every library the static library needs, as files, for its users and morpho.pc.
-set(MORPHO_DEP_LIBS ${GSL_LINK_LIBRARIES} ${JANSSON_LINK_LIBRARIES} ${NLOPT_LINK_LIBRARIES} ${SUNDIALS_LIBRARIES})
-if(MORPHO_MPI)
-  list(APPEND MORPHO_DEP_LIBS ${MPI_C_LIBRARIES})
-endif()
+# MPI is not among them: only the MPI module (below) links it.
+set(MORPHO_DEP_LIBS ${GSL_LINK_LIBRARIES} ${JANSSON_LINK_LIBRARIES} ${NLOPT_LINK_LIBRARIES} ${SUNDIALS_LIBRARIES}
+  ${CMAKE_DL_LIBS})
 
 # ---- the library --------------------------------------------------------------
 file(GLOB_RECURSE MORPHO_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
 list(FILTER MORPHO_LIB_SOURCES EXCLUDE REGEX "/src/cli/")
+list(FILTER MORPHO_LIB_SOURCES EXCLUDE REGEX "/src/design/mpi_shim\\.c$") # the MPI module's own
 if(NOT MORPHO_MPI)
   list(FILTER MORPHO_LIB_SOURCES EXCLUDE REGEX "/src/design/mpi\\.c$")
 endif()
@@ -114,11 +114,18 @@ target_include_directories(morpho_objects
   PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_SOURCE_DIR}/src ${SUNDIALS_INCLUDE_DIR})
 target_compile_definitions(morpho_objects PRIVATE _XOPEN_SOURCE=700
-  MORPHO_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/morpho")
+  MORPHO_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/morpho" MORPHO_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}")
 target_link_libraries(morpho_objects PRIVATE PkgConfig::GSL PkgConfig::JANSSON PkgConfig::NLOPT)
 if(MORPHO_MPI)
   target_compile_definitions(morpho_objects PRIVATE MORPHO_MPI)
-  target_include_directories(morpho_objects PRIVATE ${MPI_C_INCLUDE_DIRS})
+  # The MPI module, lib/morpho/morpho-mpi.so (design/mpi_api.h): the only
+  # code linked against MPI, opened by design/mpi.c under mpirun only.
+  add_library(morpho_mpi MODULE ${CMAKE_SOURCE_DIR}/src/design/mpi_shim.c)
+  set_target_properties(morpho_mpi PROPERTIES OUTPUT_NAME morpho-mpi PREFIX "" SUFFIX ".so"
+    C_VISIBILITY_PRESET hidden LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/morpho)
+  target_include_directories(morpho_mpi PRIVATE ${CMAKE_SOURCE_DIR}/src)
+  target_link_libraries(morpho_mpi PRIVATE MPI::MPI_C)
+  install(TARGETS morpho_mpi LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/morpho)
 endif()
 # The steppers' vector operations must round as SUNDIALS' serial vector does
 # (src/engine/steppers/nvector.c): never contract a*x + y into one FMA rounding
@@ -174,6 +181,9 @@ endforeach()
 # command (`morpho bench process`).  Each library without an archive beside
 # it is linked as it is; the library and the tests are not affected.
 add_executable(morpho ${MORPHO_CLI_SOURCES})
+if(MORPHO_MPI)
+  add_dependencies(morpho morpho_mpi) # `mpirun morpho` needs the module built beside it
+endif()
 set(MORPHO_TOOL_DEP_LIBS "")
 foreach(lib IN LISTS MORPHO_DEP_LIBS)
   string(REGEX REPLACE "\\.so$" ".a" archive "${lib}")
@@ -210,8 +220,11 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/morphoConfigVersion.cmake C
 install(FILES ${CMAKE_BINARY_DIR}/morphoConfig.cmake ${CMAKE_BINARY_DIR}/morphoConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/morpho)
 set(MORPHO_PC_LIBS_PRIVATE "")
-foreach(lib IN LISTS SUNDIALS_LIBRARIES MPI_C_LIBRARIES)
+foreach(lib IN LISTS SUNDIALS_LIBRARIES)
   string(APPEND MORPHO_PC_LIBS_PRIVATE " ${lib}")
+endforeach()
+foreach(lib IN LISTS CMAKE_DL_LIBS)
+  string(APPEND MORPHO_PC_LIBS_PRIVATE " -l${lib}")
 endforeach()
 # relocatable: the prefix is found from the .pc file's own place
 file(RELATIVE_PATH MORPHO_PC_TO_PREFIX /prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig /prefix)

@@ -14,10 +14,9 @@ static int has_actuators(const char *dir) {
   return mo_path_join(p, sizeof p, dir, "actuators") == 0 && mo_is_dir(p);
 }
 
-/* The folder of the module (shared library or executable) holding this code. */
-static int module_dir(char *buf, size_t len) {
+int mo_module_dir(const void *code, char *buf, size_t len) {
   Dl_info info;
-  if (!dladdr((void *)&mo_data_dir, &info) || !info.dli_fname) return -1;
+  if (!dladdr(code, &info) || !info.dli_fname) return -1;
   char *real = realpath(info.dli_fname, NULL);
   if (!real) return -1;
   char *slash = strrchr(real, '/');
@@ -34,7 +33,7 @@ int mo_data_dir(char *buf, size_t len) {
     return 0;
   }
   char mod[4096];
-  if (module_dir(mod, sizeof mod) == 0) {
+  if (mo_module_dir((const void *)&mo_data_dir, mod, sizeof mod) == 0) {
     static const char *const rel[] = {"share/morpho", "../share/morpho", "../../share/morpho"};
     for (size_t i = 0; i < sizeof rel / sizeof rel[0]; ++i) {
       char cand[4200];

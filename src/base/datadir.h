@@ -20,4 +20,7 @@
 /** The data folder into buf; returns 0, or -1 (buf then lists what was tried). */
 int mo_data_dir(char *buf, size_t len);
 
+/** The folder of the file (shared library or executable) that holds the code at code; 0 or -1. */
+int mo_module_dir(const void *code, char *buf, size_t len);
+
 #endif

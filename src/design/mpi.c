@@ -1,6 +1,9 @@
 /*
  * design/mpi.c: the batch executor over MPI ranks (design/tasks.h), built
- * only with MORPHO_MPI.  All of morpho's MPI calls are here.
+ * only with MORPHO_MPI.  All of morpho's MPI calls are here; they go
+ * through the table of the MPI module (design/mpi_api.h), which
+ * mo_dist_init opens when the process was started by mpirun, so that no
+ * other process loads the MPI libraries.
  *
  * Work distribution: a dynamic queue served by rank 0, with guided
  * chunks.  Task costs differ by 10x and more (a bore that settles in 2
@@ -33,14 +36,18 @@
  * with SIGTERM, and the tool's handler says so before it exits (cli/console.c);
  * the journal keeps the finished tasks for --resume.
  */
+#define _GNU_SOURCE /* dladdr */
 #include "design/tasks.h"
 
-#include <mpi.h>
+#include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "base/clock.h"
+#include "base/datadir.h"
+#include "base/fsutil.h"
+#include "design/mpi_api.h"
 
 #define TAG_REQUEST 1
 #define TAG_CHUNK 2
@@ -75,44 +82,77 @@ static int launched_by_mpirun(void) {
   return 0;
 }
 
-static int active(void) {
-  int init = 0, fin = 0;
-  MPI_Initialized(&init);
-  if (init) MPI_Finalized(&fin);
-  return init && !fin;
+/* The MPI module's table once mo_dist_init has opened it (NULL: one process, no MPI).
+ * Set once, by the main thread, before any worker exists; read-only after. */
+static const mo_mpi_api *mpi;
+
+static int active(void) { return mpi && mpi->active(); }
+
+/* The module: $MORPHO_MPI_MODULE, else lib/morpho/ beside or above the
+ * code's own file (the build tree, bin/ or lib/ of an install), else the
+ * install prefix's.  NULL with err listing what was tried. */
+static void *open_module(mo_error *err) {
+  const char *env = getenv("MORPHO_MPI_MODULE");
+  if (env && *env) {
+    void *h = dlopen(env, RTLD_NOW | RTLD_LOCAL);
+    if (!h) mo_fail(err, MO_EINTERNAL, "MORPHO_MPI_MODULE=%s: %s", env, dlerror());
+    return h;
+  }
+  char dir[4096], cand[4400], tried[2048] = "";
+  static const char *const rel[] = {"lib/morpho/" MO_MPI_MODULE, "../lib/morpho/" MO_MPI_MODULE, "morpho/" MO_MPI_MODULE};
+  if (mo_module_dir((const void *)&mo_dist_init, dir, sizeof dir) == 0)
+    for (size_t i = 0; i < sizeof rel / sizeof rel[0]; ++i)
+      if (mo_path_join(cand, sizeof cand, dir, rel[i]) == 0 && mo_is_file(cand)) return dlopen(cand, RTLD_NOW | RTLD_LOCAL);
+  snprintf(tried, sizeof tried, "%.1900s/{lib/morpho,../lib/morpho,morpho}", dir);
+#ifdef MORPHO_INSTALL_LIBDIR
+  snprintf(cand, sizeof cand, "%s/morpho/%s", MORPHO_INSTALL_LIBDIR, MO_MPI_MODULE);
+  if (mo_is_file(cand)) return dlopen(cand, RTLD_NOW | RTLD_LOCAL);
+  snprintf(tried + strlen(tried), sizeof tried - strlen(tried), ", %s/morpho", MORPHO_INSTALL_LIBDIR);
+#endif
+  mo_fail(err, MO_EINTERNAL, "started by mpirun, but the MPI module %s is in none of %s (or set MORPHO_MPI_MODULE)",
+          MO_MPI_MODULE, tried);
+  return NULL;
+}
+
+static int load_api(mo_error *err) {
+  void *h = open_module(err);
+  if (!h) return err && err->msg[0] ? MO_EINTERNAL : mo_fail(err, MO_EINTERNAL, "cannot open the MPI module: %s", dlerror());
+  mo_mpi_api_fn get = (mo_mpi_api_fn)dlsym(h, MO_MPI_API_SYMBOL);
+  const mo_mpi_api *api = get ? get() : NULL;
+  if (!api || api->version != MO_MPI_API_VERSION) {
+    dlclose(h);
+    return mo_fail(err, MO_EINTERNAL, "the MPI module %s is of another morpho (table version %d, expected %d)", MO_MPI_MODULE,
+                   api ? api->version : -1, MO_MPI_API_VERSION);
+  }
+  mpi = api; /* the module stays loaded for the process's life */
+  return MO_OK;
 }
 
 int mo_dist_init(int *argc, char ***argv, mo_error *err) {
   if (!launched_by_mpirun() || active()) return MO_OK;
-  int provided = 0;
-  if (MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS)
-    return mo_fail(err, MO_EINTERNAL, "MPI_Init_thread failed");
-  if (provided < MPI_THREAD_FUNNELED) {
-    MPI_Finalize();
-    return mo_fail(err, MO_EINTERNAL, "the MPI library offers no thread support (MPI_THREAD_FUNNELED needed)");
+  if (err) err->msg[0] = '\0';
+  int st = mpi ? MO_OK : load_api(err);
+  if (st != MO_OK) return st;
+  int r = mpi->init(argc, argv);
+  if (r != 0) {
+    mpi = NULL;
+    return mo_fail(err, MO_EINTERNAL, r < 0 ? "MPI_Init_thread failed"
+                                            : "the MPI library offers no thread support (MPI_THREAD_FUNNELED needed)");
   }
   return MO_OK;
 }
 
-int mo_dist_rank(void) {
-  int r = 0;
-  if (active()) MPI_Comm_rank(MPI_COMM_WORLD, &r);
-  return r;
-}
+int mo_dist_rank(void) { return active() ? mpi->rank() : 0; }
 
-int mo_dist_size(void) {
-  int n = 1;
-  if (active()) MPI_Comm_size(MPI_COMM_WORLD, &n);
-  return n;
-}
+int mo_dist_size(void) { return active() ? mpi->size() : 1; }
 
 int mo_dist_agree(int status, mo_error *err) {
   if (mo_dist_size() < 2) return status;
-  MPI_Bcast(&status, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  mpi->bcast(&status, 1, MO_MPI_INT, 0);
   if (status != MO_OK) {
     mo_error e;
     if (mo_dist_rank() == 0) e = err ? *err : (mo_error){"failed on rank 0"};
-    MPI_Bcast(e.msg, MO_ERROR_MAX, MPI_CHAR, 0, MPI_COMM_WORLD);
+    mpi->bcast(e.msg, MO_ERROR_MAX, MO_MPI_CHAR, 0);
     e.msg[MO_ERROR_MAX - 1] = '\0';
     if (err) *err = e;
   }
@@ -120,11 +160,11 @@ int mo_dist_agree(int status, mo_error *err) {
 }
 
 void mo_dist_finalize(void) {
-  if (active()) MPI_Finalize();
+  if (active()) mpi->finalize();
 }
 
 void mo_dist_abort(int code) {
-  if (active()) MPI_Abort(MPI_COMM_WORLD, code);
+  if (active()) mpi->abort(code);
 }
 
 /* ---- rank 0: the queue --------------------------------------------------------------- */
@@ -206,28 +246,26 @@ static int take_local(server *S, double wait_s) {
 
 static void on_request(server *S, int src) {
   int want = 0;
-  MPI_Recv(&want, 1, MPI_INT, src, TAG_REQUEST, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  mpi->recv(&want, 1, MO_MPI_INT, src, TAG_REQUEST);
   int c = chunk(S, want);
-  MPI_Send(S->pending + S->next, c, MPI_INT, src, TAG_CHUNK, MPI_COMM_WORLD);
+  mpi->send(S->pending + S->next, c, MO_MPI_INT, src, TAG_CHUNK);
   S->next += c;
   S->outstanding += c;
   if (c == 0) S->open_ranks--;
 }
 
-static void on_result(server *S, MPI_Status *ms) {
-  int len = 0;
-  MPI_Get_count(ms, MPI_CHAR, &len);
+static void on_result(server *S, int src, int len) {
   if (len + 1 > S->msgcap) {
     char *m = realloc(S->msg, (size_t)len + 1);
     if (!m) {
-      MPI_Recv(NULL, 0, MPI_CHAR, ms->MPI_SOURCE, TAG_RESULT, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      mpi->recv(NULL, 0, MO_MPI_CHAR, src, TAG_RESULT);
       server_fail(S, -1, MO_ENOMEM, "out of memory");
       return;
     }
     S->msg = m;
     S->msgcap = len + 1;
   }
-  MPI_Recv(S->msg, len, MPI_CHAR, ms->MPI_SOURCE, TAG_RESULT, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  mpi->recv(S->msg, len, MO_MPI_CHAR, src, TAG_RESULT);
   S->msg[len] = '\0';
   int k = 0, status = 0, used = 0;
   if (sscanf(S->msg, "%d %d %n", &k, &status, &used) < 2 || k < -1 || k >= S->b->ntask) {
@@ -239,7 +277,7 @@ static void on_result(server *S, MPI_Status *ms) {
   if (status == MO_OK || status == MO_EINTERRUPTED) {
     if (S->b->unpack(S->b->user, k, rec) != 0) {
       char m[128];
-      snprintf(m, sizeof m, "rank %d sent a malformed record of task %d", ms->MPI_SOURCE, k);
+      snprintf(m, sizeof m, "rank %d sent a malformed record of task %d", src, k);
       server_fail(S, k, MO_EINTERNAL, m);
     } else if (status == MO_OK) {
       journal_record(S, k, rec, strlen(rec));
@@ -252,13 +290,11 @@ static void on_result(server *S, MPI_Status *ms) {
 static int serve_messages(server *S) {
   int handled = 0;
   for (;;) {
-    int flag = 0;
-    MPI_Status ms;
-    MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &ms);
-    if (!flag) return handled;
+    int src = 0, tag = 0, bytes = 0;
+    if (!mpi->iprobe(MO_MPI_ANY, MO_MPI_ANY, &src, &tag, &bytes)) return handled;
     handled = 1;
-    if (ms.MPI_TAG == TAG_REQUEST) on_request(S, ms.MPI_SOURCE);
-    else on_result(S, &ms);
+    if (tag == TAG_REQUEST) on_request(S, src);
+    else on_result(S, src, bytes);
   }
 }
 
@@ -322,18 +358,15 @@ static void send_result(client *C, int k, int status) {
     C->sb.n = 0;
     mo_sb_printf(&C->sb, "%d %d out of memory", k, MO_ENOMEM);
   }
-  MPI_Send(mo_sb_str(&C->sb), (int)C->sb.n, MPI_CHAR, 0, TAG_RESULT, MPI_COMM_WORLD);
+  mpi->send(mo_sb_str(&C->sb), (int)C->sb.n, MO_MPI_CHAR, 0, TAG_RESULT);
 }
 
 static int client_poll_chunk(client *C) {
-  int flag = 0;
-  MPI_Status ms;
-  MPI_Iprobe(0, TAG_CHUNK, MPI_COMM_WORLD, &flag, &ms);
-  if (!flag) return 0;
-  int n = 0;
-  MPI_Get_count(&ms, MPI_INT, &n);
+  int src = 0, tag = 0, bytes = 0;
+  if (!mpi->iprobe(0, TAG_CHUNK, &src, &tag, &bytes)) return 0;
+  int n = bytes / (int)sizeof(int);
   int *k = malloc((size_t)(n > 0 ? n : 1) * sizeof *k);
-  MPI_Recv(k, n, MPI_INT, 0, TAG_CHUNK, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  mpi->recv(k, n, MO_MPI_INT, 0, TAG_CHUNK);
   C->asked = 0;
   if (n == 0) {
     C->nomore = 1;
@@ -353,7 +386,7 @@ static void client_report_init(client *C) {
   C->init_reported = 1;
   C->sb.n = 0;
   mo_sb_printf(&C->sb, "-1 %d rank %d: %s", fs, mo_dist_rank(), e.msg);
-  MPI_Send(mo_sb_str(&C->sb), (int)C->sb.n, MPI_CHAR, 0, TAG_RESULT, MPI_COMM_WORLD);
+  mpi->send(mo_sb_str(&C->sb), (int)C->sb.n, MO_MPI_CHAR, 0, TAG_RESULT);
 }
 
 static int work(const mo_tasks *b, mo_error *err) {
@@ -370,14 +403,14 @@ static int work(const mo_tasks *b, mo_error *err) {
     int busy = C.f ? mo_feed_busy(C.f) : 0;
     if (!C.nomore && !C.asked && busy < PREFETCH_PER_THREAD * T) {
       int want = PREFETCH_PER_THREAD * T - busy;
-      MPI_Send(&want, 1, MPI_INT, 0, TAG_REQUEST, MPI_COMM_WORLD);
+      mpi->send(&want, 1, MO_MPI_INT, 0, TAG_REQUEST);
       C.asked = 1;
     }
     if (!C.f) { /* drain the answer so rank 0 counts this rank as done */
       int want = 0;
-      MPI_Send(&want, 1, MPI_INT, 0, TAG_REQUEST, MPI_COMM_WORLD);
+      mpi->send(&want, 1, MO_MPI_INT, 0, TAG_REQUEST);
       int none = 0;
-      MPI_Recv(&none, 0, MPI_INT, 0, TAG_CHUNK, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      mpi->recv(&none, 0, MO_MPI_INT, 0, TAG_CHUNK);
       break;
     }
     int got = client_poll_chunk(&C);
@@ -407,7 +440,7 @@ static int share_results(const mo_tasks *b, mo_error *err) {
     }
     n = sb.oom ? -1 : (long)sb.n;
   }
-  MPI_Bcast(&n, 1, MPI_LONG, 0, MPI_COMM_WORLD);
+  mpi->bcast(&n, 1, MO_MPI_LONG, 0);
   if (n < 0) {
     mo_sb_free(&sb);
     return mo_fail(err, MO_ENOMEM, "out of memory");
@@ -416,7 +449,7 @@ static int share_results(const mo_tasks *b, mo_error *err) {
   int bad = text == NULL && n > 0;
   for (long off = 0; off < n; off += BCAST_PIECE) {
     long piece = n - off < BCAST_PIECE ? n - off : BCAST_PIECE;
-    MPI_Bcast(text ? text + off : NULL, text ? (int)piece : 0, MPI_CHAR, 0, MPI_COMM_WORLD);
+    mpi->bcast(text ? text + off : NULL, text ? (int)piece : 0, MO_MPI_CHAR, 0);
   }
   if (rank != 0 && text) {
     text[n] = '\0';
@@ -436,7 +469,7 @@ static int share_results(const mo_tasks *b, mo_error *err) {
   }
   mo_sb_free(&sb);
   int any = 0;
-  MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  mpi->allreduce_max(&bad, &any);
   return any ? mo_fail(err, MO_EINTERNAL, "the results could not be shared between the ranks") : MO_OK;
 }
 

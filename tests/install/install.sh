@@ -12,7 +12,9 @@
 # actuators/ folder: the shipped NM-low curve must come from share/morpho)
 # and must print the committed swept area (tests/answers, within 1e-4
 # relative, the tolerance of test_regression.c).  The shared library must export nothing but
-# the mo_ API, and no file of the install may name the source tree.
+# the mo_ API, and no file of the install may name the source tree.  Neither the tool nor
+# the library may load MPI; with the MPI module installed (lib/morpho/morpho-mpi.so) and
+# mpirun present, the installed tool also runs a 2 x 2-point S5 sweep on 2 ranks.
 # usage: bash install.sh STEP WORK SOURCE_DIR, STEP one of
 #   setup      copy, build, install into WORK/prefix, move the copy away, check
 #              the exports and that no installed file names the source tree
@@ -32,7 +34,9 @@ setup() {
     { cat "$work/configure.log"; fail "configure"; }
   cmake --build "$work/build" -j "$(nproc)" >"$work/build.log" 2>&1 || { cat "$work/build.log"; fail "build"; }
   cmake --install "$work/build" --prefix "$prefix" >"$work/install.log" 2>&1 || { cat "$work/install.log"; fail "install"; }
-  cp "$work/tree/problems/fig3-config4.json" "$work/run/"
+  cp "$work/tree/problems/fig3-config4.json" "$work/tree/problems/fig3-config1.json" "$work/run/"
+  python3 -c 'import json, sys; s = json.load(open(sys.argv[1])); v = s["sweep"]["variables"]; v[0]["n"] = 2; v[1]["n"] = 2
+json.dump(s, open(sys.argv[2], "w"))' "$work/tree/problems/figS5-sweep-2d.json" "$work/run/sweep-small.json"
   mv "$work/tree" "$work/tree-moved-away"
   rm -rf "$work/build"
   [ ! -e "$work/tree" ] || fail "the source copy is still there"
@@ -92,6 +96,14 @@ python)
   check python "$(PYTHONPATH=$(dirname "$pydir") "$py" -c 'import morpho; r = morpho.simulate("fig3-config4.json"); print("swept area %.12g" % r.metrics["swept_area_m2"])')" ;;
 tool)
   "$prefix/bin/morpho" simulate fig3-config4.json --out out --quiet
-  check tool "$(sed -n 's/.*"swept_area_m2": *\([0-9.eE+-]*\).*/swept area \1/p' out/summary.json | head -1)" ;;
+  check tool "$(sed -n 's/.*"swept_area_m2": *\([0-9.eE+-]*\).*/swept area \1/p' out/summary.json | head -1)"
+  ! ldd "$prefix/bin/morpho" "$libdir/libmorpho.so" | grep -q libmpi || fail "the tool or the library loads MPI"
+  if [ -f "$libdir/morpho/morpho-mpi.so" ] && command -v mpirun >/dev/null; then
+    OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -n 2 "$prefix/bin/morpho" sweep \
+      sweep-small.json --out sweep --quiet || fail "the installed tool under mpirun -n 2"
+    rows=$(($(wc -l <sweep/sweep.csv) - 1))
+    [ "$rows" = 4 ] || fail "the 2-rank sweep wrote $rows points, expected 4"
+    echo "mpirun -n 2: the installed tool found its MPI module and swept $rows points"
+  fi ;;
 *) fail "unknown step $step" ;;
 esac
