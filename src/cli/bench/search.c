@@ -239,27 +239,30 @@ static int write_profiles(const bench_ctx *B, const char *name, const mo_problem
 
 /* One problem's rows of the table. */
 static void table(mo_strbuf *sec, const char *name, const mo_problem *P, long budget, run_out (*o)[MAX_SEEDS], int seeds,
-                  double ref, const char *refcomb, const char *refhow, long *reach_sum) {
+                  double ref, const char *refcomb, const char *refhow, long *reach_median, long *reach_mean) {
   int cat = P->design.ncat > 0;
   mo_sb_printf(sec,
                "### %s\n\nBudget %ld evaluations, %d seeds, 2 threads. Best known: %.6g %s%s%s (reference search: %s).\n\n"
                "| strategy | best (median) | worst seed | gap to best known (median / worst) |%s evaluations to reach it "
-               "(median; seeds) | evaluations used | wall (median) |\n|---|---|---|---|%s---|---|---|\n",
+               "(median; mean; seeds) | evaluations used | wall (median) |\n|---|---|---|---|%s---|---|---|\n",
                name, budget, seeds, ref, mo_objective_label(&P->obj), refcomb[0] ? ", " : "", refcomb, refhow, cat ? " right pairing |" : "",
                cat ? "---|" : "");
   for (int s = 0; s < NSTRAT; ++s) {
     if (!o[s][0].ok) {
       mo_sb_printf(sec, "| %s | n/a (does not take this problem's constraints) |||%s|||\n", strats[s].label, cat ? "|" : "");
-      reach_sum[s] += 2 * budget;
+      reach_median[s] += 2 * budget;
+      reach_mean[s] += 2 * budget;
       continue;
     }
     double v[MAX_SEEDS], g[MAX_SEEDS], r[MAX_SEEDS], ev[MAX_SEEDS], w[MAX_SEEDS], med, lo, hi, gm, gl, gh, rm, x, y, em, wm;
+    double rmean = 0.0;
     int nreach = 0, right = 0;
     for (int i = 0; i < seeds; ++i) {
       const run_out *u = &o[s][i];
       v[i] = u->best;
       g[i] = lsq(P) ? u->best - ref : 100.0 * (ref - u->best) / ref;
       r[i] = u->reach >= 0 ? (double)u->reach : 2.0 * budget;
+      rmean += r[i] / seeds;
       nreach += u->reach >= 0;
       right += !strcmp(u->comb, refcomb);
       ev[i] = (double)u->evals;
@@ -270,10 +273,11 @@ static void table(mo_strbuf *sec, const char *name, const mo_problem *P, long bu
     spread(r, seeds, &rm, &x, &y);
     spread(ev, seeds, &em, &x, &y);
     spread(w, seeds, &wm, &x, &y);
-    reach_sum[s] += (long)rm;
+    reach_median[s] += (long)rm;
+    reach_mean[s] += lround(rmean);
     char rtext[64];
-    if (nreach * 2 > seeds) snprintf(rtext, sizeof rtext, "%.0f; %d of %d", rm, nreach, seeds);
-    else snprintf(rtext, sizeof rtext, "not reached; %d of %d", nreach, seeds);
+    if (nreach * 2 > seeds) snprintf(rtext, sizeof rtext, "%.0f; %.0f; %d of %d", rm, rmean, nreach, seeds);
+    else snprintf(rtext, sizeof rtext, "not reached; %.0f; %d of %d", rmean, nreach, seeds);
     mo_sb_printf(sec, "| %s | %.6g | %.6g | %s%.3g%s / %.3g%s |", strats[s].label, med, dbetter(P, lo, hi) ? hi : lo,
                  lsq(P) ? "f − f* = " : "", gm, lsq(P) ? "" : " %", gh, lsq(P) ? "" : " %");
     if (cat) mo_sb_printf(sec, " %d of %d |", right, seeds);
@@ -282,14 +286,18 @@ static void table(mo_strbuf *sec, const char *name, const mo_problem *P, long bu
   mo_sb_printf(sec, "\n![%s](bench/search-%s.png)\n\n", name, name);
 }
 
-/* OUT/search-<name>.md (the problem's section) and .json (its evaluations to reach, per strategy). */
-static int write_section(const bench_ctx *B, const char *name, const mo_strbuf *sec, const long *reach, mo_error *err) {
+/* OUT/search-<name>.md (the problem's section) and .json (its evaluations to reach, per strategy:
+ * median and mean over the seeds, a seed that never reached counting twice the budget). */
+static int write_section(const bench_ctx *B, const char *name, const mo_strbuf *sec, const long *reach,
+                         const long *reach_mean, mo_error *err) {
   char path[4096];
   snprintf(path, sizeof path, "%s/search-%s.md", B->out, name);
   int st = sec->oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, sec->s, sec->n, err);
-  json_t *j = json_object(), *a = json_array();
+  json_t *j = json_object(), *a = json_array(), *b = json_array();
   for (int s = 0; s < NSTRAT; ++s) json_array_append_new(a, json_integer(reach[s]));
+  for (int s = 0; s < NSTRAT; ++s) json_array_append_new(b, json_integer(reach_mean[s]));
   json_object_set_new(j, "reach_median_evaluations", a);
+  json_object_set_new(j, "reach_mean_evaluations", b);
   snprintf(path, sizeof path, "%s/search-%s.json", B->out, name);
   if (st == MO_OK) st = mo_write_json(path, j, err);
   json_decref(j);
@@ -348,11 +356,11 @@ static int bench_problem(bench_ctx *B, int p, json_t *cache, mo_error *err) {
   json_t *how = json_object_get(json_object_get(cache, name), "search");
   char refhow[300];
   snprintf(refhow, sizeof refhow, "%s%s", how && json_is_string(how) ? json_string_value(how) : "?", beaten ? "; beaten by a run here" : "");
-  long reach[NSTRAT] = {0};
+  long reach[NSTRAT] = {0}, reach_mean[NSTRAT] = {0};
   mo_strbuf sec = {0};
-  if (st == MO_OK) table(&sec, name, P, budget, o, seeds, ref, refcomb, refhow, reach);
+  if (st == MO_OK) table(&sec, name, P, budget, o, seeds, ref, refcomb, refhow, reach, reach_mean);
   if (st == MO_OK) st = write_profiles(B, name, P, budget, o, seeds, ref, err);
-  if (st == MO_OK) st = write_section(B, name, &sec, reach, err);
+  if (st == MO_OK) st = write_section(B, name, &sec, reach, reach_mean, err);
   mo_sb_free(&sec);
   for (int s = 0; o && s < NSTRAT; ++s)
     for (int i = 0; i < seeds; ++i) free(o[s][i].trace);
@@ -363,7 +371,7 @@ static int bench_problem(bench_ctx *B, int p, json_t *cache, mo_error *err) {
 
 /* search.md: the sections of every problem benchmarked so far (this run or an earlier one), and the winner over them. */
 static int assemble(bench_ctx *B, mo_error *err) {
-  long reach_sum[NSTRAT] = {0};
+  long reach_sum[NSTRAT] = {0}, mean_sum[NSTRAT] = {0};
   int nin = 0;
   char in[512] = "";
   mo_sb_printf(&B->md, "## Search strategies at one budget (`morpho bench search`)\n\n"
@@ -378,12 +386,13 @@ static int assemble(bench_ctx *B, mo_error *err) {
     json_t *j = json_load_file(path, 0, NULL);
     snprintf(path, sizeof path, "%s/search-%s.md", B->out, search_problems[p]);
     FILE *f = fopen(path, "rb");
-    json_t *a = json_object_get(j, "reach_median_evaluations");
-    if (f && json_array_size(a) == NSTRAT) {
+    json_t *a = json_object_get(j, "reach_median_evaluations"), *b = json_object_get(j, "reach_mean_evaluations");
+    if (f && json_array_size(a) == NSTRAT && json_array_size(b) == NSTRAT) {
       char buf[4096];
       size_t n;
       while ((n = fread(buf, 1, sizeof buf, f)) > 0) mo_sb_printf(&B->md, "%.*s", (int)n, buf);
       for (int s = 0; s < NSTRAT; ++s) reach_sum[s] += (long)json_integer_value(json_array_get(a, (size_t)s));
+      for (int s = 0; s < NSTRAT; ++s) mean_sum[s] += (long)json_integer_value(json_array_get(b, (size_t)s));
       snprintf(in + strlen(in), sizeof in - strlen(in), "%s%s", nin++ ? ", " : "", search_problems[p]);
     }
     if (f) fclose(f);
@@ -395,10 +404,13 @@ static int assemble(bench_ctx *B, mo_error *err) {
   if (nin) {
     int win = 0;
     for (int s = 1; s < NSTRAT; ++s)
-      if (reach_sum[s] < reach_sum[win]) win = s;
-    mo_sb_printf(&B->md, "Fastest to the best known over %s (median evaluations to reach it, summed; a problem where a "
-                         "strategy did not reach it in most seeds, or does not apply, counts twice the budget):", in);
-    for (int s = 0; s < NSTRAT; ++s) mo_sb_printf(&B->md, "%s %s %ld", s ? "," : "", strats[s].label, reach_sum[s]);
+      if (mean_sum[s] < mean_sum[win] || (mean_sum[s] == mean_sum[win] && reach_sum[s] < reach_sum[win])) win = s;
+    mo_sb_printf(&B->md, "Fastest to the best known over %s: the evaluations a strategy needs to come within reach of it, "
+                         "a seed that never does counting twice the budget (as does a problem the strategy does not "
+                         "apply to), averaged over the seeds and summed over the problems, so that a strategy that "
+                         "misses on one seed pays for it (the median over seeds, summed, in brackets):", in);
+    for (int s = 0; s < NSTRAT; ++s)
+      mo_sb_printf(&B->md, "%s %s %ld (%ld)", s ? "," : "", strats[s].label, mean_sum[s], reach_sum[s]);
     mo_sb_printf(&B->md, ". Winner: **%s**.\n\n", strats[win].label);
   }
   char path[4096];
