@@ -226,10 +226,15 @@ static int write_profiles(const bench_ctx *B, const char *name, const mo_problem
                "set xlabel 'evaluations'\nset ylabel '%s' noenhanced\n%s"
                "plot ",
                lsq(P) ? "top right" : "bottom right", name, seeds, mo_objective_label(&P->obj), lsq(P) ? "set logscale y\n" : "");
+  /* the bands first, then the medians: the default wide and under the others, the fixed
+   * multistart dashed, since the race's first round is the fixed strategy's whole run (same
+   * starts, same evaluations) and their lines coincide until it ends */
   for (int s = 0; s < NSTRAT; ++s)
-    mo_sb_printf(&gp, "'search-%s.csv' skip 1 u 1:%d:%d w filledcurves fs transparent solid 0.15 noborder lc rgb '%s' notitle, "
-                      "'' skip 1 u 1:%d w l lw 2 lc rgb '%s' t '%s' noenhanced, ",
-                 name, 3 * s + 3, 3 * s + 4, colours[s], 3 * s + 2, colours[s], strats[s].label);
+    mo_sb_printf(&gp, "'search-%s.csv' skip 1 u 1:%d:%d w filledcurves fs transparent solid 0.15 noborder lc rgb '%s' notitle, ",
+                 name, 3 * s + 3, 3 * s + 4, colours[s]);
+  for (int s = 0; s < NSTRAT; ++s)
+    mo_sb_printf(&gp, "'search-%s.csv' skip 1 u 1:%d w l lw %s %s lc rgb '%s' t '%s' noenhanced, ", name, 3 * s + 2,
+                 s == 0 ? "4" : "2", strats[s].starts > 1 && strats[s].strategy ? "dt (8,4)" : "", colours[s], strats[s].label);
   mo_sb_printf(&gp, "%.10g w l dt 2 lc rgb 'black' t 'best known'\n", ref);
   snprintf(path, sizeof path, "%s/search-%s.png", B->out, name);
   st = gp.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1000, 560, gp.s, NULL, err);
