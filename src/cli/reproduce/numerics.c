@@ -263,8 +263,8 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
                    "n_stab = |lambda| T / %.1f steps per period. Rule: arkode-erk if n_stab <= %.0e, the ODE has at "
                    "most %d states, no mass balance is integrated and shooting will not be needed (\"periodic\" is "
                    "not \"shoot\", and the slowest mode predicts at most %d cycles); else cvode-bdf with the "
-                   "linear solver of \"linear_solver\": \"auto\" (band for large narrow patterns; a sparse solver "
-                   "hooks in there for large non-banded ones). Measured: configuration 4 n_stab = 2.5e3, the Fig. 4 "
+                   "linear solver of \"linear_solver\": \"auto\" (dense up to 8 dynamic actuators, the tree solver for "
+                   "a network without a loop, KLU otherwise; results/SCALE.md). Measured: configuration 4 n_stab = 2.5e3, the Fig. 4 "
                    "array 3.4e2 (both explicit), chain-64 4.9e5, the stiff chain 6.1e6 (both BDF); the slow array of "
                    "tests/data predicts 139 cycles (it shoots), the Fig. 4 array 3.6.\n\n",
                MO_METHOD_COUNT, MO_AUTO_ERK_STABILITY, MO_AUTO_ERK_STABILITY, MO_AUTO_STIFF_STEPS, MO_AUTO_EXPLICIT_MAX_N,

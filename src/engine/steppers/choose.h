@@ -21,8 +21,8 @@
  *     predicts more than MO_AUTO_SLOW_CYCLES cycles of cycling,
  *     ln(1 / periodic_tol) / (|lambda|_min T); dense shooting needs CVODES;
  *   - otherwise (or with "mass_balance", a CVODES quadrature) cvode-bdf with the analytic Jacobian and the linear solver
- *     of "linear_solver": "auto" (band for a large narrow pattern, else
- *     dense; a sparse solver for large non-banded patterns hooks in there).
+ *     of "linear_solver": "auto" (dense up to 8 dynamic actuators, the
+ *     tree solver for a network without a loop, KLU otherwise).
  * The numbers behind the thresholds are in the #defines below and in
  * results/WORK-PRECISION.md.  The choice is deterministic: it depends on the
  * model only.
