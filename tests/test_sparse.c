@@ -44,6 +44,7 @@
 #include "engine/model.h"
 #include "engine/sparse.h"
 #include "engine/steppers/method.h"
+#include "engine/steppers/sunglue.h"
 #include "engine/system.h"
 #include "engine/tree.h"
 #include "morpho/scene.h"
@@ -302,10 +303,7 @@ static void newton_matrix(const mo_model *m, mo_data *d, SUNMatrix A, double gam
   mo_system_segment(m, d, 0.0, 1.0);
   mo_system_rhs(m, d, 0.4, y, f);
   mo_csr_fill fill;
-  sunindextype *ptr = SM_INDEXPTRS_S(A), *col = SM_INDEXVALS_S(A);
-  for (int i = 0; i <= n; ++i) ptr[i] = m->jac.rowptr[i];
-  for (int q = 0; q < m->jac.nnz; ++q) col[q] = m->jac.col[q];
-  mo_csr_fill_begin(&fill, &m->jac, SM_DATA_S(A));
+  CHECK(mo_sun_sparse_begin(A, &m->jac, &fill) == 0);
   mo_system_jacobian(m, d, 0.4, y, mo_csr_add, &fill);
   CHECK(SUNMatScaleAddI(-gamma, A) == SUNMAT_SUCCESS);
   free(y);

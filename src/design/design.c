@@ -217,7 +217,7 @@ static int parse_conductance(pctx *c, const json_t *o, const char *where, json_t
   if (st == MO_OK) {
     json_t *d = json_object_get(r, "diameter"), *L = json_object_get(r, "length");
     v->baseline = d && L && json_is_number(d) && json_is_number(L)
-                      ? M_PI * pow(json_number_value(d), 4) / (128.0 * v->mu * json_number_value(L))
+                      ? mo_laminar_conductance(json_number_value(d), json_number_value(L), v->mu)
                       : NAN;
   }
   return st;

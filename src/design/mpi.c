@@ -88,25 +88,28 @@ static const mo_mpi_api *mpi;
 
 static int active(void) { return mpi && mpi->active(); }
 
+/* dlopen path; NULL with err saying why. */
+static void *open_at(const char *path, mo_error *err) {
+  void *h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+  if (!h) mo_fail(err, MO_EINTERNAL, "the MPI module %s: %s", path, dlerror());
+  return h;
+}
+
 /* The module: $MORPHO_MPI_MODULE, else lib/morpho/ beside or above the
  * code's own file (the build tree, bin/ or lib/ of an install), else the
- * install prefix's.  NULL with err listing what was tried. */
+ * install prefix's.  NULL with err saying why (or listing what was tried). */
 static void *open_module(mo_error *err) {
   const char *env = getenv("MORPHO_MPI_MODULE");
-  if (env && *env) {
-    void *h = dlopen(env, RTLD_NOW | RTLD_LOCAL);
-    if (!h) mo_fail(err, MO_EINTERNAL, "MORPHO_MPI_MODULE=%s: %s", env, dlerror());
-    return h;
-  }
-  char dir[4096], cand[4400], tried[2048] = "";
+  if (env && *env) return open_at(env, err);
+  char dir[4096] = "(the code's folder, unknown)", cand[4400], tried[2048];
   static const char *const rel[] = {"lib/morpho/" MO_MPI_MODULE, "../lib/morpho/" MO_MPI_MODULE, "morpho/" MO_MPI_MODULE};
   if (mo_module_dir((const void *)&mo_dist_init, dir, sizeof dir) == 0)
     for (size_t i = 0; i < sizeof rel / sizeof rel[0]; ++i)
-      if (mo_path_join(cand, sizeof cand, dir, rel[i]) == 0 && mo_is_file(cand)) return dlopen(cand, RTLD_NOW | RTLD_LOCAL);
+      if (mo_path_join(cand, sizeof cand, dir, rel[i]) == 0 && mo_is_file(cand)) return open_at(cand, err);
   snprintf(tried, sizeof tried, "%.1900s/{lib/morpho,../lib/morpho,morpho}", dir);
 #ifdef MORPHO_INSTALL_LIBDIR
   snprintf(cand, sizeof cand, "%s/morpho/%s", MORPHO_INSTALL_LIBDIR, MO_MPI_MODULE);
-  if (mo_is_file(cand)) return dlopen(cand, RTLD_NOW | RTLD_LOCAL);
+  if (mo_is_file(cand)) return open_at(cand, err);
   snprintf(tried + strlen(tried), sizeof tried - strlen(tried), ", %s/morpho", MORPHO_INSTALL_LIBDIR);
 #endif
   mo_fail(err, MO_EINTERNAL, "started by mpirun, but the MPI module %s is in none of %s (or set MORPHO_MPI_MODULE)",
@@ -116,7 +119,7 @@ static void *open_module(mo_error *err) {
 
 static int load_api(mo_error *err) {
   void *h = open_module(err);
-  if (!h) return err && err->msg[0] ? MO_EINTERNAL : mo_fail(err, MO_EINTERNAL, "cannot open the MPI module: %s", dlerror());
+  if (!h) return MO_EINTERNAL;
   mo_mpi_api_fn get = (mo_mpi_api_fn)dlsym(h, MO_MPI_API_SYMBOL);
   const mo_mpi_api *api = get ? get() : NULL;
   if (!api || api->version != MO_MPI_API_VERSION) {
@@ -130,7 +133,6 @@ static int load_api(mo_error *err) {
 
 int mo_dist_init(int *argc, char ***argv, mo_error *err) {
   if (!launched_by_mpirun() || active()) return MO_OK;
-  if (err) err->msg[0] = '\0';
   int st = mpi ? MO_OK : load_api(err);
   if (st != MO_OK) return st;
   int r = mpi->init(argc, argv);

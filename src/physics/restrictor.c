@@ -216,6 +216,8 @@ int mo_law_fixed_friction(mo_law law) { return info(law)->fixed; }
 
 double mo_law_re_max(mo_law law) { return info(law)->re_max; }
 
+double mo_laminar_conductance(double d, double L, double mu) { return M_PI * pow(d, 4) / (128.0 * mu * L); }
+
 mo_flow_law mo_flow_law_make(mo_law law, double d, double L, const mo_fluid *fluid, double dp0) {
   mo_flow_law r;
   memset(&r, 0, sizeof r);
@@ -225,7 +227,7 @@ mo_flow_law mo_flow_law_make(mo_law law, double d, double L, const mo_fluid *flu
   r.mu = fluid->viscosity;
   r.rho = fluid->density;
   if (law == MO_LAW_NONE) return r;
-  r.G = M_PI * pow(d, 4) / (128.0 * fluid->viscosity * L);
+  r.G = mo_laminar_conductance(d, L, fluid->viscosity);
   r.K = 8.0 * fluid->density * fluid->friction_factor * L / (M_PI * M_PI * pow(d, 5));
   r.dp0 = dp0 > 0.0 ? dp0 : 0.0;
   r.s0 = r.dp0 > 0.0 ? sqrt(r.dp0 / r.K) / r.dp0 : 0.0;

@@ -99,6 +99,9 @@ int mo_law_fixed_friction(mo_law law);
 /** The largest Reynolds number the law describes. */
 double mo_law_re_max(mo_law law);
 
+/** Hagen-Poiseuille conductance G = pi d^4 / (128 mu L), m^3/(s Pa), of a tube of bore d and length L (m). */
+double mo_laminar_conductance(double d, double L, double mu);
+
 /** Set up a law for a tube of bore d and length L (dp0 used by darcy). */
 mo_flow_law mo_flow_law_make(mo_law law, double d, double L, const mo_fluid *fluid, double dp0);
 

@@ -88,14 +88,11 @@ int mo_sun_fail(const mo_data *d, int method, mo_error *err, int status, const c
 int mo_sun_linear_solver(mo_data *d, N_Vector tmpl, int n, int kind, const mo_csr *pattern, SUNMatrix *A,
                          SUNLinearSolver *LS, mo_error *err) {
   const mo_model *m = d->model;
-  if (kind == MO_LINSOL_SPARSE) {
+  if (kind == MO_LINSOL_SPARSE || kind == MO_LINSOL_TREE) {
     /* KLU analyses the pattern at its first setup and refactors it after:
      * the pattern (and nnz) never changes, so SUNLinSol_KLUReInit is not needed */
     *A = SUNSparseMatrix(n, n, pattern->nnz > 0 ? pattern->nnz : 1, CSR_MAT, d->sunctx);
-    *LS = *A ? SUNLinSol_KLU(tmpl, *A, d->sunctx) : NULL;
-  } else if (kind == MO_LINSOL_TREE) {
-    *A = SUNSparseMatrix(n, n, pattern->nnz > 0 ? pattern->nnz : 1, CSR_MAT, d->sunctx);
-    *LS = *A ? mo_tree_solver(tmpl, *A, pattern, d->sunctx) : NULL;
+    *LS = !*A ? NULL : kind == MO_LINSOL_TREE ? mo_tree_solver(tmpl, *A, pattern, d->sunctx) : SUNLinSol_KLU(tmpl, *A, d->sunctx);
   } else if (kind == MO_LINSOL_BAND) {
     *A = SUNBandMatrix(n, m->set.mu, m->set.ml, d->sunctx);
     *LS = *A ? SUNLinSol_Band(tmpl, *A, d->sunctx) : NULL;
