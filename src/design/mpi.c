@@ -30,7 +30,8 @@
  * (mo_dist_agree) and, with share set, every result (a broadcast of the
  * records in index order).  Only each rank's main thread calls MPI
  * (MPI_THREAD_FUNNELED); it polls with MPI_Iprobe between short waits on
- * its workers, so no blocking call spins while the workers compute.
+ * its workers and sends with MPI_Isend, so no blocking call spins while
+ * the workers compute.
  *
  * A rank that dies takes the job down: mpirun then stops every other rank
  * with SIGTERM, and the tool's handler says so before it exits (cli/console.c);
@@ -57,17 +58,25 @@
  * largest chunk so the 10x cost spread cannot leave one rank with a
  * tail of expensive tasks. */
 #define CHUNK_SPREAD 2
-/* A rank keeps PREFETCH_PER_THREAD x threads of tasks queued or running. */
-#define PREFETCH_PER_THREAD 2
-/* Rank 0 waits on its own workers between two polls of MPI: POLL_MIN_S
- * after a message or a finished task, doubling to POLL_MAX_S while nothing
- * happens (a fixed 0.5 ms poll cost 2-4 % of a core per rank on an
- * oversubscribed machine).  A rank's requests leave it PREFETCH_PER_THREAD
- * x threads - 1 tasks in hand, at least one task (> 1 ms) of slack, so
- * POLL_MAX_S never starves it.  Other ranks wake when one of their tasks
- * finishes, and poll for rank 0's answer at POLL_MIN_S while one is due
- * and a thread is idle, at POLL_MAX_S while all are busy (polling at
- * POLL_MIN_S regardless cost about 0.3 ms CPU per task, results/DISTRIBUTED.md). */
+/* A rank keeps PREFETCH_PER_THREAD x threads of tasks queued or running,
+ * and asks for more as soon as it holds fewer: every thread then has one
+ * task running and two waiting, so an answer that takes up to a task's
+ * time (rank 0's poll, then this rank's) leaves no thread idle.  With 2
+ * per thread, rank 1 of a 2 x 1 S5 sweep waited 0.12-0.14 s for work in
+ * 1.1 s (0.4 ms per task, results/DISTRIBUTED.md). */
+#define PREFETCH_PER_THREAD 3
+/* Rank 0 waits on its own workers between two polls of MPI for
+ * POLL_TASK_FRACTION of its mean task time so far (time since the start x
+ * threads / tasks finished), within [POLL_MIN_S, POLL_MAX_S]: requests
+ * come while the asking rank still holds a task per thread and one more,
+ * so the answer is due only after about a task, and polling faster only
+ * wakes rank 0's main thread, each wake taking a core from a worker.  At
+ * the start, with nothing finished, the interval grows with the time since
+ * the start.  Other ranks wake when one of their tasks finishes, and poll
+ * for rank 0's answer at POLL_MIN_S while a thread is idle, at the same
+ * task fraction while every thread runs and none waits, and not at all
+ * while tasks wait (the next finish wakes them). */
+#define POLL_TASK_FRACTION 0.5
 #define POLL_MIN_S 1e-4
 #define POLL_MAX_S 2e-3
 #define CLIENT_IDLE_S 0.05
@@ -169,6 +178,79 @@ void mo_dist_abort(int code) {
   if (active()) mpi->abort(code);
 }
 
+/* POLL_TASK_FRACTION of the mean task time of T threads that finished done
+ * tasks since t0, within [POLL_MIN_S, POLL_MAX_S]. */
+static double poll_interval(double t0, long done, int T) {
+  double mean = (mo_now_s() - t0) * (T < 1 ? 1 : T) / (double)(done > 0 ? done : 1);
+  double w = POLL_TASK_FRACTION * mean;
+  return w < POLL_MIN_S ? POLL_MIN_S : w > POLL_MAX_S ? POLL_MAX_S : w;
+}
+
+/* ---- sends that never wait ------------------------------------------------------------ */
+
+/* A blocking MPI_Send waits until the receiver takes the message: Open
+ * MPI's shared-memory transport hands a fragment over in place and the
+ * send completes when the peer's progress returns it.  So a rank's main
+ * thread spun in MPI_Send until the other rank polled (7.7 % of rank 1's
+ * samples on a 2 x 1 S5 sweep, taking the core from its worker).  Every
+ * message is therefore posted with MPI_Isend from a copy, the copies are
+ * freed as tests find their sends complete, and only the end of a run
+ * waits for the last of them. */
+typedef struct sent {
+  void *req;
+  char *buf;
+} sent;
+
+typedef struct outbox {
+  sent *p;
+  int n, cap;
+} outbox;
+
+static size_t type_size(int type) { return type == MO_MPI_INT ? sizeof(int) : type == MO_MPI_LONG ? sizeof(long) : 1; }
+
+static int outbox_room(outbox *o) {
+  if (o->n < o->cap) return 1;
+  int cap = o->cap ? 2 * o->cap : 16;
+  sent *p = realloc(o->p, (size_t)cap * sizeof *p);
+  if (!p) return 0;
+  o->p = p;
+  o->cap = cap;
+  return 1;
+}
+
+/* Post a send of a copy of buf; out of memory, a send that waits. */
+static void post(outbox *o, const void *buf, int count, int type, int dest, int tag) {
+  size_t bytes = (size_t)count * type_size(type);
+  char *copy = outbox_room(o) ? malloc(bytes ? bytes : 1) : NULL;
+  void *req = NULL;
+  if (copy) {
+    if (bytes) memcpy(copy, buf, bytes);
+    req = mpi->isend(copy, count, type, dest, tag);
+  }
+  if (!req) {
+    free(copy);
+    mpi->send(buf, count, type, dest, tag);
+    return;
+  }
+  o->p[o->n++] = (sent){req, copy};
+}
+
+static void flush_sends(outbox *o) {
+  int k = 0;
+  for (int i = 0; i < o->n; ++i) {
+    if (mpi->test(o->p[i].req)) free(o->p[i].buf);
+    else o->p[k++] = o->p[i];
+  }
+  o->n = k;
+}
+
+/* Wait for every posted send (the receivers are still polling) and free the box. */
+static void drain_sends(outbox *o) {
+  while (o->n > 0) flush_sends(o);
+  free(o->p);
+  *o = (outbox){0};
+}
+
 /* ---- rank 0: the queue --------------------------------------------------------------- */
 
 typedef struct server {
@@ -183,9 +265,12 @@ typedef struct server {
   mo_error ferr;
   mo_feed *f;
   int local_closed;
+  double t0;       /* start of serving */
+  long local_done; /* tasks rank 0's own workers finished */
   mo_strbuf sb;
   char *msg;
   int msgcap;
+  outbox out;
 } server;
 
 static void server_fail(server *S, int k, int status, const char *msg) {
@@ -231,6 +316,7 @@ static void serve_local(server *S) {
 static int take_local(server *S, double wait_s) {
   mo_feed_done d[64];
   int n = mo_feed_take(S->f, d, 64, wait_s);
+  S->local_done += n;
   for (int i = 0; i < n; ++i) {
     S->outstanding--;
     if (d[i].status != MO_OK || !S->b->journal) continue;
@@ -250,7 +336,7 @@ static void on_request(server *S, int src) {
   int want = 0;
   mpi->recv(&want, 1, MO_MPI_INT, src, TAG_REQUEST);
   int c = chunk(S, want);
-  mpi->send(S->pending + S->next, c, MO_MPI_INT, src, TAG_CHUNK);
+  post(&S->out, S->pending + S->next, c, MO_MPI_INT, src, TAG_CHUNK);
   S->next += c;
   S->outstanding += c;
   if (c == 0) S->open_ranks--;
@@ -289,16 +375,21 @@ static void on_result(server *S, int src, int len) {
   }
 }
 
+/* Handles every message waiting; returns how many were requests. */
 static int serve_messages(server *S) {
-  int handled = 0;
+  int requests = 0;
   for (;;) {
     int src = 0, tag = 0, bytes = 0;
-    if (!mpi->iprobe(MO_MPI_ANY, MO_MPI_ANY, &src, &tag, &bytes)) return handled;
-    handled = 1;
-    if (tag == TAG_REQUEST) on_request(S, src);
-    else on_result(S, src, bytes);
+    if (!mpi->iprobe(MO_MPI_ANY, MO_MPI_ANY, &src, &tag, &bytes)) return requests;
+    if (tag == TAG_REQUEST) {
+      on_request(S, src);
+      ++requests;
+    } else {
+      on_result(S, src, bytes);
+    }
   }
 }
+
 
 static int serve(const mo_tasks *b, const int *pending, int npending, int size, mo_error *err) {
   server S;
@@ -315,18 +406,20 @@ static int serve(const mo_tasks *b, const int *pending, int npending, int size, 
     S.ferr = *err;
     S.local_closed = 1;
   }
-  double last = mo_now_s(), wait = POLL_MIN_S;
+  double last = mo_now_s();
+  S.t0 = last;
   for (;;) {
     if (S.f) serve_local(&S);
-    int handled = serve_messages(&S);
-    int took = S.f ? take_local(&S, handled ? 0.0 : wait) : 0;
-    wait = handled || took ? POLL_MIN_S : (2 * wait < POLL_MAX_S ? 2 * wait : POLL_MAX_S);
+    int requests = serve_messages(&S);
+    flush_sends(&S.out);
+    if (S.f) take_local(&S, requests ? 0.0 : poll_interval(S.t0, S.local_done, b->nthreads));
     if (S.local_closed && S.open_ranks == 0 && S.outstanding == 0 && (S.stop || S.next >= S.npending)) break;
     if (b->progress && mo_now_s() - last >= PROGRESS_S) {
       b->progress(b->user);
       last = mo_now_s();
     }
   }
+  drain_sends(&S.out);
   if (S.f) mo_feed_end(S.f);
   if (b->progress) b->progress(b->user);
   mo_sb_free(&S.sb);
@@ -341,7 +434,10 @@ typedef struct client {
   const mo_tasks *b;
   mo_feed *f;
   int asked, nomore, init_reported;
+  double t0;
+  long done;
   mo_strbuf sb;
+  outbox out;
 } client;
 
 static void send_result(client *C, int k, int status) {
@@ -360,7 +456,7 @@ static void send_result(client *C, int k, int status) {
     C->sb.n = 0;
     mo_sb_printf(&C->sb, "%d %d out of memory", k, MO_ENOMEM);
   }
-  mpi->send(mo_sb_str(&C->sb), (int)C->sb.n, MO_MPI_CHAR, 0, TAG_RESULT);
+  post(&C->out, mo_sb_str(&C->sb), (int)C->sb.n, MO_MPI_CHAR, 0, TAG_RESULT);
 }
 
 static int client_poll_chunk(client *C) {
@@ -388,13 +484,14 @@ static void client_report_init(client *C) {
   C->init_reported = 1;
   C->sb.n = 0;
   mo_sb_printf(&C->sb, "-1 %d rank %d: %s", fs, mo_dist_rank(), e.msg);
-  mpi->send(mo_sb_str(&C->sb), (int)C->sb.n, MO_MPI_CHAR, 0, TAG_RESULT);
+  post(&C->out, mo_sb_str(&C->sb), (int)C->sb.n, MO_MPI_CHAR, 0, TAG_RESULT);
 }
 
 static int work(const mo_tasks *b, mo_error *err) {
   client C;
   memset(&C, 0, sizeof C);
   C.b = b;
+  C.t0 = mo_now_s();
   int T = b->nthreads < 1 ? 1 : b->nthreads;
   int st = mo_feed_start(&C.f, b, err);
   if (st != MO_OK) { /* take no work: ask once, and say no more */
@@ -405,7 +502,7 @@ static int work(const mo_tasks *b, mo_error *err) {
     int busy = C.f ? mo_feed_busy(C.f) : 0;
     if (!C.nomore && !C.asked && busy < PREFETCH_PER_THREAD * T) {
       int want = PREFETCH_PER_THREAD * T - busy;
-      mpi->send(&want, 1, MO_MPI_INT, 0, TAG_REQUEST);
+      post(&C.out, &want, 1, MO_MPI_INT, 0, TAG_REQUEST);
       C.asked = 1;
     }
     if (!C.f) { /* drain the answer so rank 0 counts this rank as done */
@@ -416,13 +513,20 @@ static int work(const mo_tasks *b, mo_error *err) {
       break;
     }
     int got = client_poll_chunk(&C);
+    flush_sends(&C.out);
     /* an answer is due: poll for it quickly only while a thread has nothing to do */
-    double wait = got ? 0.0 : !C.asked ? CLIENT_IDLE_S : mo_feed_busy(C.f) < T ? POLL_MIN_S : POLL_MAX_S;
+    int held = mo_feed_busy(C.f);
+    double wait = got                      ? 0.0
+                  : !C.asked || held > T ? CLIENT_IDLE_S
+                  : held < T             ? POLL_MIN_S
+                                         : poll_interval(C.t0, C.done, T);
     int n = mo_feed_take(C.f, d, 64, wait);
+    C.done += n;
     for (int i = 0; i < n; ++i) send_result(&C, d[i].k, d[i].status);
     client_report_init(&C);
     if (C.nomore && mo_feed_idle(C.f)) break;
   }
+  drain_sends(&C.out);
   if (C.f) mo_feed_end(C.f);
   mo_sb_free(&C.sb);
   return MO_OK;

@@ -16,7 +16,7 @@
 #define MORPHO_DESIGN_MPI_API_H
 
 /** Raise when the table changes; mpi.c refuses a module of another version. */
-#define MO_MPI_API_VERSION 1
+#define MO_MPI_API_VERSION 2
 /** The module's file name and the symbol that returns its table. */
 #define MO_MPI_MODULE "morpho-mpi.so"
 #define MO_MPI_API_SYMBOL "mo_mpi_api_get"
@@ -37,6 +37,11 @@ typedef struct mo_mpi_api {
   void (*bcast)(void *buf, int count, int type, int root);
   void (*send)(const void *buf, int count, int type, int dest, int tag);
   void (*recv)(void *buf, int count, int type, int src, int tag);
+  /** MPI_Isend: the request (to pass to test), NULL if it could not be started.  buf must
+   *  stay as it is until test says the send is complete. */
+  void *(*isend)(const void *buf, int count, int type, int dest, int tag);
+  /** MPI_Test of an isend's request: 1 (and the request freed) once the send is complete. */
+  int (*test)(void *request);
   /** MPI_Iprobe: 1 if a message from src (or MO_MPI_ANY) with tag (or MO_MPI_ANY) waits,
    *  with its source, tag and size in bytes; else 0. */
   int (*iprobe)(int src, int tag, int *source, int *tag_out, int *bytes);

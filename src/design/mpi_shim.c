@@ -1,9 +1,11 @@
 /*
  * design/mpi_shim.c: the MPI module, lib/morpho/morpho-mpi.so (see
  * design/mpi_api.h).  Each entry is one MPI call on MPI_COMM_WORLD; the
- * module holds no state and no morpho code.
+ * module holds no state and no morpho code (an isend's request lives in
+ * memory the caller gets back and test frees).
  */
 #include <mpi.h>
+#include <stdlib.h>
 
 #include "design/mpi_api.h"
 
@@ -54,6 +56,22 @@ static void shim_recv(void *buf, int count, int type, int src, int tag) {
   MPI_Recv(buf, count, datatype(type), any_source(src), any_tag(tag), MPI_COMM_WORLD, MPI_STATUS_IGNORE);
 }
 
+static void *shim_isend(const void *buf, int count, int type, int dest, int tag) {
+  MPI_Request *r = malloc(sizeof *r);
+  if (r && MPI_Isend(buf, count, datatype(type), dest, tag, MPI_COMM_WORLD, r) != MPI_SUCCESS) {
+    free(r);
+    r = NULL;
+  }
+  return r;
+}
+
+static int shim_test(void *request) {
+  int done = 0;
+  MPI_Test((MPI_Request *)request, &done, MPI_STATUS_IGNORE);
+  if (done) free(request);
+  return done;
+}
+
 static int shim_iprobe(int src, int tag, int *source, int *tag_out, int *bytes) {
   int flag = 0;
   MPI_Status st;
@@ -71,6 +89,6 @@ static void shim_allreduce_max(const int *in, int *out) { MPI_Allreduce(in, out,
 
 static const mo_mpi_api api = {MO_MPI_API_VERSION, shim_init,  shim_active, shim_finalize, shim_abort,
                                shim_rank,          shim_size,  shim_bcast,  shim_send,     shim_recv,
-                               shim_iprobe,        shim_allreduce_max};
+                               shim_isend,         shim_test,  shim_iprobe, shim_allreduce_max};
 
 __attribute__((visibility("default"))) const mo_mpi_api *mo_mpi_api_get(void) { return &api; }
