@@ -4,8 +4,10 @@
  * module holds no state and no morpho code (an isend's request lives in
  * memory the caller gets back and test frees).
  */
+#define _POSIX_C_SOURCE 200809L /* setenv */
 #include <mpi.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "design/mpi_api.h"
 
@@ -15,7 +17,20 @@ static int any_source(int src) { return src == MO_MPI_ANY ? MPI_ANY_SOURCE : src
 
 static int any_tag(int tag) { return tag == MO_MPI_ANY ? MPI_ANY_TAG : tag; }
 
+/* On one node, Open MPI's ob1 over shared memory carries every message;
+ * left to itself, MPI_Init also probes the fabric transports of the cm
+ * layer (libfabric, PSM), which took 0.2 s of each 2-rank start on the
+ * development machine (0.27 s against 0.47 s for a 4-point sweep).  So,
+ * when mpirun says every rank is on this node and the user named no PML
+ * (mpirun --mca pml sets OMPI_MCA_pml), ob1 is chosen.  Across nodes the
+ * defaults stay: the fabric is then the user's and the site's choice. */
+static void prefer_ob1_on_one_node(void) {
+  const char *size = getenv("OMPI_COMM_WORLD_SIZE"), *local = getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+  if (size && local && strcmp(size, local) == 0 && !getenv("OMPI_MCA_pml")) setenv("OMPI_MCA_pml", "ob1", 0);
+}
+
 static int shim_init(int *argc, char ***argv) {
+  prefer_ob1_on_one_node();
   int provided = 0;
   if (MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS) return -1;
   if (provided >= MPI_THREAD_FUNNELED) return 0;
