@@ -129,7 +129,7 @@ int main(void) {
   knobs nostop = none;
   nostop.corner_stop = 0;
   CHECK(run("problems/fig3-config4.json", "cvode-bdf", 1e-7, 0, &nostop, &o) == MO_OK);
-  printf("no stop times, capped step: area %.6g (reference %.6g)\n", o.area, ref.area);
+  printf("no stop times, capped step: %s, area %.6g (reference %.6g)\n", o.st == MO_OK ? "ok" : o.msg, o.area, ref.area);
   CHECK(fabs(o.area - ref.area) < 1e-3 * ref.area);
   nostop.max_step = 1e9;
   /* Without either, the run is wrong by more than 10 %, or it fails: the

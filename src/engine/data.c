@@ -117,6 +117,7 @@ void mo_data_free(mo_data *d) {
   free(d->snaps);
   free(d->cross);
   free(d->root_flags);
+  free(d->root_list);
   if (d->sunctx) SUNContext_Free(&d->sunctx);
   free(d);
 }
@@ -131,7 +132,7 @@ size_t mo_data_bytes(const mo_data *d) {
   b += ns * sizeof(double) * 3 + ne * sizeof(double) * 3;
   b += na * 2 * (sizeof(void *) + sizeof(gsl_interp_accel));
   b += (size_t)d->qcap * sizeof *d->qev + (size_t)d->snap_cap * sizeof *d->snaps;
-  b += (size_t)d->cross_cap * sizeof *d->cross + (size_t)(d->nroot > 0 ? d->nroot : 1) * sizeof *d->root_flags;
+  b += (size_t)d->cross_cap * sizeof *d->cross + 2 * (size_t)(d->nroot > 0 ? d->nroot : 1) * sizeof *d->root_flags;
   size_t tc = (size_t)d->trace.cap;
   b += tc * (sizeof(double) * (1 + na + ns) + 1);
   return b;
@@ -229,11 +230,13 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   d->cross_cap = m->nroot * MO_CROSSINGS_PER_ROOT + 16;
   d->cross = calloc((size_t)d->cross_cap, sizeof *d->cross);
   d->root_flags = calloc((size_t)(m->nroot > 0 ? m->nroot : 1), sizeof *d->root_flags);
+  d->root_list = malloc((size_t)(m->nroot > 0 ? m->nroot : 1) * sizeof *d->root_list);
+  d->nroot_list = -1;
   d->roots_needed = 1;
   int bad = !d->y || !d->v || !d->branch || !d->seg_p0 || !d->seg_slope || !d->p_dyn ||
             !d->dp_dyn || !d->p_src || !d->q_edge || !d->ga_edge || !d->gb_edge || !d->v_guess ||
             !d->ydot || !d->ytmp || !d->v_cycle || !d->b_cycle || !d->v_hist || !d->y_first || !d->rec_y || !d->rec_branch || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||
-            !d->root_flags;
+            !d->root_flags || !d->root_list;
   for (size_t i = 0; !bad && i < na; ++i) {
     d->acc_p[i] = gsl_interp_accel_alloc();
     d->acc_k[i] = gsl_interp_accel_alloc();

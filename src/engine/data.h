@@ -170,6 +170,8 @@ typedef struct mo_data {
   int cross_cap, ncross;
   mo_crossing *cross;
   int *root_flags;          /**< per root function, set by the stepper */
+  int *root_list;           /**< the flagged functions of the last root return, when the stepper lists them */
+  int nroot_list;           /**< their number, or -1: read every entry of root_flags */
   int roots_needed;         /**< the roots must be located from the next start() on; at 0 a stepper may
                                  skip them until a later start() (the simulator sets it, engine/sim.c) */
 

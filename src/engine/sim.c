@@ -255,10 +255,14 @@ static int check_bounded(run *r) {
   return MO_OK;
 }
 
+/* The crossings of a root return: the stepper's list of flagged functions
+ * when it keeps one (O(1) per crossing), else every flag. */
 static void note_roots(run *r, double t) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
-  for (int k = 0; k < m->nroot; ++k) {
+  int listed = d->nroot_list >= 0, n = listed ? d->nroot_list : m->nroot;
+  for (int j = 0; j < n; ++j) {
+    int k = listed ? d->root_list[j] : j;
     if (!d->root_flags[k] || d->ncross >= d->cross_cap) continue;
     mo_crossing *c = &d->cross[d->ncross++];
     c->t = t - r->t0;

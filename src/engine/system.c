@@ -199,15 +199,14 @@ void mo_system_jvp(const mo_model *m, const mo_data *d, const double *x, double 
   }
 }
 
+double mo_system_root_one(const mo_model *m, mo_data *d, int k, double yi) {
+  int i = m->root_dyn[k];
+  if (m->set.model_level == 3) return volume_of_mass(m, d, i, yi, d->v_guess[i], NULL) - m->root_v[k];
+  return yi - m->root_v[k];
+}
+
 void mo_system_roots(const mo_model *m, mo_data *d, const double *y, double *g) {
-  if (m->set.model_level == 3) {
-    for (int k = 0; k < m->nroot; ++k) {
-      int i = m->root_dyn[k];
-      g[k] = volume_of_mass(m, d, i, y[i], d->v_guess[i], NULL) - m->root_v[k];
-    }
-    return;
-  }
-  for (int k = 0; k < m->nroot; ++k) g[k] = y[m->root_dyn[k]] - m->root_v[k];
+  for (int k = 0; k < m->nroot; ++k) g[k] = mo_system_root_one(m, d, k, y[m->root_dyn[k]]);
 }
 
 double mo_system_supply(const mo_model *m, const mo_data *d) {

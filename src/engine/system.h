@@ -74,6 +74,10 @@ void mo_system_jvp(const mo_model *m, const mo_data *d, const double *x, double 
 /** Root functions g (model->nroot of them) at y. */
 void mo_system_roots(const mo_model *m, mo_data *d, const double *y, double *g);
 
+/** Root function k at the value yi of the one state component it depends on,
+ * i = m->root_dyn[k] (what mo_system_roots gives as g[k] for a y with y[i] = yi). */
+double mo_system_root_one(const mo_model *m, mo_data *d, int k, double yi);
+
 /** Volumes of the dynamic actuators from the state (identity below level 3). */
 void mo_system_volumes(const mo_model *m, mo_data *d, const double *y, double *v_dyn);
 

@@ -83,6 +83,26 @@ static int cv_evolve(mo_sun_stepper *ss, double tout, double tstop, double *t, i
 
 static int cv_dky(void *mem, double t, N_Vector out) { return CVodeGetDky(mem, t, 0, out); }
 
+static int cv_dky_k(void *mem, double t, int k, N_Vector out) { return CVodeGetDky(mem, t, k, out); }
+
+static int cv_last_step(void *mem, double *h) {
+  realtype v = 0.0;
+  int flag = CVodeGetLastStep(mem, &v);
+  *h = v;
+  return flag;
+}
+
+static int cv_current_time(void *mem, double *t) {
+  realtype v = 0.0;
+  int flag = CVodeGetCurrentTime(mem, &v);
+  *t = v;
+  return flag;
+}
+
+/* Largest order of the methods (CVODE's defaults): the scan's polynomial degree. */
+#define CV_BDF_QMAX 5
+#define CV_ADAMS_QMAX 12
+
 /* the linear solver's counters (BDF) and the quadrature's evaluations */
 static void cv_more_counters(mo_sun_stepper *ss, mo_stats *into) {
   const cv_stepper *s = (const cv_stepper *)ss;
@@ -106,6 +126,10 @@ static const mo_sun_pkg cvode_pkg = {
      CVodeGetNumNonlinSolvConvFails, NULL, NULL, NULL},
     cv_more_counters,
     NULL, /* without a stop time tout may be infinite */
+    cv_dky_k,
+    CVodeGetLastOrder,
+    cv_last_step,
+    cv_current_time,
 };
 
 static int set_tolerances(cv_stepper *s, mo_error *err) {
@@ -159,9 +183,9 @@ static int cv_create(cv_stepper *s, double t0, mo_error *err) {
   }
   int st = set_tolerances(s, err);
   if (st == MO_OK) st = cv_solvers(s, err);
-  if (st == MO_OK && m->nroot > 0 && CVodeRootInit(ss->mem, m->nroot, mo_sun_roots) != CV_SUCCESS)
+  if (st == MO_OK && m->nroot > 0 && !ss->scan && CVodeRootInit(ss->mem, m->nroot, mo_sun_roots) != CV_SUCCESS)
     st = mo_fail(err, MO_ESOLVER, "CVodeRootInit failed: %s", d->solver_msg);
-  s->roots_on = m->nroot > 0;
+  s->roots_on = m->nroot > 0 && !ss->scan;
   return st;
 }
 
@@ -173,7 +197,7 @@ static int cv_create(cv_stepper *s, double t0, mo_error *err) {
 static int cv_roots(cv_stepper *s, mo_error *err) {
   mo_sun_stepper *ss = &s->sun;
   mo_data *d = ss->base.d;
-  int want = d->roots_needed && d->model->nroot > 0;
+  int want = d->roots_needed && d->model->nroot > 0 && !ss->scan; /* the scan locates them otherwise */
   if (want == s->roots_on) return MO_OK;
   if (CVodeRootInit(ss->mem, want ? d->model->nroot : 0, mo_sun_roots) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeRootInit failed: %s", d->solver_msg);
@@ -212,6 +236,7 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   NV_Ith_S(s->yq, 0) = 0.0;
   ss->t = t0;
   base->d->solver_msg[0] = '\0';
+  mo_sun_scan_start(ss, t0, y0);
   if (!ss->mem) {
     int st = cv_create(s, t0, err);
     if (st == MO_OK) st = cv_roots(s, err);
@@ -287,6 +312,7 @@ static void cv_free(mo_stepper *base) {
   if (s->yq) N_VDestroy(s->yq);
   if (s->abstol) N_VDestroy(s->abstol);
   if (s->sun.yd) N_VDestroy(s->sun.yd);
+  mo_sun_scan_free(&s->sun);
   free(s);
 }
 
@@ -312,6 +338,10 @@ int mo_stepper_make_cvode(const mo_model *m, mo_data *d, mo_stepper **out, mo_er
   if (!ss->y || !s->yq || !s->abstol || !ss->yd) {
     cv_free(&ss->base);
     return mo_fail(err, MO_ENOMEM, "N_VNew_Serial failed");
+  }
+  if (mo_sun_scan_make(ss, ss->base.method == MO_METHOD_CVODE_ADAMS ? CV_ADAMS_QMAX : CV_BDF_QMAX) != MO_OK) {
+    cv_free(&ss->base);
+    return mo_fail(err, MO_ENOMEM, "out of memory for the root scan");
   }
   /* fused vector operations: CVODE then combines several vector updates
    * into one pass, which matters for the small systems of these scenes */

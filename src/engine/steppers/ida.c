@@ -341,6 +341,7 @@ static const mo_sun_pkg ida_pkg = {
     {IDAGetNumSteps, IDAGetNumResEvals, IDAGetNumErrTestFails, IDAGetNumNonlinSolvIters, IDAGetNumNonlinSolvConvFails,
      IDAGetNumJacEvals, IDAGetNumLinSolvSetups, IDAGetNumLinResEvals},
     NULL, mo_sun_horizon_period,
+    NULL, NULL, NULL, NULL, /* no root scan: the package's own root finding */
 };
 
 static double ida_supplied(mo_stepper *base) {

@@ -166,11 +166,127 @@ static int finish(mo_sun_stepper *s, int flag, double t, double *y, double *tret
   return st;
 }
 
+/* ---- roots one function at a time (engine/steppers/scan.h) ---- */
+
+int mo_sun_scan_make(mo_sun_stepper *s, int qmax) {
+  const mo_model *m = s->base.d->model;
+  if (!s->pkg->dky_k || m->nroot == 0) return MO_OK;
+  s->scan = malloc(sizeof *s->scan);
+  if (!s->scan) return MO_ENOMEM;
+  if (mo_scan_alloc(s->scan, s->n, m->nroot, qmax) != MO_OK) {
+    free(s->scan);
+    s->scan = NULL;
+    return MO_ENOMEM;
+  }
+  return MO_OK;
+}
+
+void mo_sun_scan_free(mo_sun_stepper *s) {
+  if (!s->scan) return;
+  mo_scan_free(s->scan);
+  free(s->scan);
+  s->scan = NULL;
+}
+
+void mo_sun_scan_start(mo_sun_stepper *s, double t0, const double *y0) {
+  if (!s->scan) return;
+  mo_data *d = s->base.d;
+  if (d->roots_needed) mo_scan_begin(s->scan, d->model, d, t0, y0);
+  else mo_scan_off(s->scan);
+}
+
+static int scanning(const mo_sun_stepper *s) { return s->scan && s->scan->on; }
+
+static const double *scan_deriv(void *ctx, double t, int j) {
+  mo_sun_stepper *s = ctx;
+  return s->pkg->dky_k(s->mem, t, j, s->yd) == 0 ? N_VGetArrayPointer(s->yd) : NULL;
+}
+
+/* The next return of a step with roots: a root (its state from the dense
+ * output), else the step's end (its state in s->y). */
+static int scan_return(mo_sun_stepper *s, double *y, double *tret, int *root, mo_error *err) {
+  double t;
+  const double *from = N_VGetArrayPointer(s->y);
+  if (mo_scan_next(s->scan, s->base.d, &t)) {
+    if (s->pkg->dky(s->mem, t, s->yd) != 0) return fail_at(s, err, MO_ESOLVER, "dense output at a root failed", t);
+    from = N_VGetArrayPointer(s->yd);
+    *root = 1;
+  }
+  memcpy(y, from, (size_t)s->n * sizeof *y);
+  *tret = t;
+  s->t = t;
+  return MO_OK;
+}
+
+/* The state at t inside the last step, returned. */
+static int return_at(mo_sun_stepper *s, double t, double *y, double *tret, mo_error *err) {
+  if (s->pkg->dky(s->mem, t, s->yd) != 0) return fail_at(s, err, MO_ESOLVER, "dense output failed", t);
+  memcpy(y, N_VGetArrayPointer(s->yd), (size_t)s->n * sizeof *y);
+  *tret = t;
+  s->t = t;
+  return MO_OK;
+}
+
+/* One step of the package towards tstop (set by the caller); with the
+ * scan on, its roots and then its end become the pending returns.  In
+ * one-step mode tout only gives the direction and, on the first step after
+ * a (re)start, the scale of the initial step. */
+static int take_step(mo_sun_stepper *s, double tout, double tstop, double *y, double *tret, int *root, mo_error *err) {
+  double t = s->t;
+  s->fresh = 0;
+  int flag = s->pkg->evolve(s, tout, tstop, &t, 1);
+  int st = finish(s, flag, t, y, tret, root, err);
+  if (st != MO_OK || !scanning(s)) return st;
+  mo_data *d = s->base.d;
+  int q = 0;
+  double h = 0.0;
+  if (s->pkg->last_order(s->mem, &q) != 0 || s->pkg->last_step(s->mem, &h) != 0)
+    return fail_at(s, err, MO_ESOLVER, "reading the last step failed", t);
+  if (mo_scan_step(s->scan, d->model, d, t, h, N_VGetArrayPointer(s->y), q, scan_deriv, s) < 0)
+    return fail_at(s, err, MO_ESOLVER, "derivatives of the dense output failed", t);
+  return MO_OK;
+}
+
+/* step(): the next pending return of the last step (a root, else its end,
+ * which comes back even after an advance() returned inside the step, as
+ * CVODE's one-step mode returns it), else a new step and its first return. */
+static int one_step(mo_sun_stepper *s, double tout, double tstop, double *y, double *tret, int *root, mo_error *err) {
+  if (!scanning(s)) return take_step(s, tout, tstop, y, tret, root, err);
+  if (!s->scan->pending) {
+    int st = take_step(s, tout, tstop, y, tret, root, err);
+    if (st != MO_OK) return st;
+  }
+  return scan_return(s, y, tret, root, err);
+}
+
+/* advance() while the roots are scanned: one step at a time (the steps
+ * are those of a normal-mode call, which loops over the same steps),
+ * stopping at the first root up to tout, else at tout by the dense output
+ * (the rest of the step stays pending); at most max_steps steps, as
+ * CVODE's normal mode allows. */
+static int scan_advance(mo_sun_stepper *s, double tout, double tstop, double *y, double *tret, int *root,
+                        mo_error *err) {
+  long steps = 0, cap = s->base.d->model->set.max_steps;
+  for (;;) {
+    double tn;
+    if (mo_scan_peek(s->scan, &tn) >= 0) {
+      if (tn > tout) return return_at(s, tout, y, tret, err);
+      int st = scan_return(s, y, tret, root, err);
+      if (st != MO_OK || *root || *tret >= tout) return st;
+      continue;
+    }
+    if (cap > 0 && ++steps > cap) return fail_at(s, err, MO_EWORK, "too much work", s->t);
+    int st = take_step(s, tout, tstop, y, tret, root, err); /* tout scales a first step, as in normal mode */
+    if (st != MO_OK) return st;
+  }
+}
+
 int mo_sun_advance(mo_stepper *base, double tout, double tstop, double *y, double *tret, int *root, mo_error *err) {
   mo_sun_stepper *s = (mo_sun_stepper *)base;
   *root = 0;
   if (isfinite(tstop) && s->pkg->set_stop(s->mem, tstop) != 0)
     return fail_at(s, err, MO_ESOLVER, "setting the stop time failed", tstop);
+  if (scanning(s)) return scan_advance(s, tout, tstop, y, tret, root, err);
   double t = s->t;
   s->fresh = 0;
   int flag = s->pkg->evolve(s, tout, tstop, &t, 0);
@@ -180,18 +296,9 @@ int mo_sun_advance(mo_stepper *base, double tout, double tstop, double *y, doubl
 int mo_sun_step(mo_stepper *base, double tstop, double *y, double *tret, int *root, mo_error *err) {
   mo_sun_stepper *s = (mo_sun_stepper *)base;
   *root = 0;
-  /* In one-step mode tout only gives the direction and, on the first step
-   * after a (re)start, the scale of the initial step. */
-  double tout = tstop;
-  if (isfinite(tstop)) {
-    if (s->pkg->set_stop(s->mem, tstop) != 0) return fail_at(s, err, MO_ESOLVER, "setting the stop time failed", tstop);
-  } else if (s->pkg->horizon) {
-    tout = s->pkg->horizon(s);
-  }
-  double t = s->t;
-  s->fresh = 0;
-  int flag = s->pkg->evolve(s, tout, tstop, &t, 1);
-  return finish(s, flag, t, y, tret, root, err);
+  if (isfinite(tstop) && s->pkg->set_stop(s->mem, tstop) != 0)
+    return fail_at(s, err, MO_ESOLVER, "setting the stop time failed", tstop);
+  return one_step(s, isfinite(tstop) || !s->pkg->horizon ? tstop : s->pkg->horizon(s), tstop, y, tret, root, err);
 }
 
 int mo_sun_dense(mo_stepper *base, double t, double *y, mo_error *err) {

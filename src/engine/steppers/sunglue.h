@@ -27,6 +27,7 @@
 #include "base/error.h"
 #include "engine/data.h"
 #include "engine/sparse.h"
+#include "engine/steppers/scan.h"
 #include "engine/steppers/stepper.h"
 
 /* The return codes the packages share (CV_*, ARK_*, IDA_*). */
@@ -108,6 +109,13 @@ typedef struct mo_sun_pkg {
   void (*more_counters)(struct mo_sun_stepper *s, mo_stats *into);
   /** tout of a one-step call without a stop time (the scale of the first step). */
   double (*horizon)(const struct mo_sun_stepper *s);
+  /** For locating roots one function at a time (engine/steppers/scan.h); NULL: the package's own
+   * root finding.  The k-th derivative of the dense output at t, the polynomial degree and size of
+   * the last step, and the integrator's own time (past the last return after a normal-mode call). */
+  int (*dky_k)(void *mem, double t, int k, N_Vector out);
+  int (*last_order)(void *mem, int *q);
+  int (*last_step)(void *mem, double *h);
+  int (*current_time)(void *mem, double *t);
 } mo_sun_pkg;
 
 /** The state every SUNDIALS stepper has. */
@@ -121,7 +129,15 @@ typedef struct mo_sun_stepper {
   double t;           /**< time of the last return (or of the start) */
   int fresh;          /**< re-initialised, not evolved since: the live counters are stale */
   mo_stats acc;       /**< counters harvested before each re-initialisation */
+  mo_scan *scan;      /**< roots one function at a time (the package has dky_k), else NULL */
 } mo_sun_stepper;
+
+/** Make s->scan for the model's roots when the package can (s->pkg->dky_k): polynomials up to degree qmax. */
+int mo_sun_scan_make(mo_sun_stepper *s, int qmax);
+void mo_sun_scan_free(mo_sun_stepper *s);
+
+/** At a start: locate the roots from (t0, y0) if the data needs them, else stop. */
+void mo_sun_scan_start(mo_sun_stepper *s, double t0, const double *y0);
 
 /** Add the live counters of the package to into (nothing while fresh or before a step). */
 void mo_sun_harvest(mo_sun_stepper *s, mo_stats *into);
