@@ -85,10 +85,7 @@ int mo_data_refine_sampling(mo_data *d, const mo_model *m, double refine, mo_err
 void mo_data_free(mo_data *d) {
   if (!d) return;
   mo_stepper_free(d->stepper);
-  if (d->acc_p)
-    for (int i = 0; i < d->nact; ++i) gsl_interp_accel_free(d->acc_p[i]);
-  if (d->acc_k)
-    for (int i = 0; i < d->nact; ++i) gsl_interp_accel_free(d->acc_k[i]);
+  free(d->acc_block);
   free(d->acc_p);
   free(d->acc_k);
   free(d->y);
@@ -237,10 +234,14 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
             !d->dp_dyn || !d->p_src || !d->q_edge || !d->ga_edge || !d->gb_edge || !d->v_guess ||
             !d->ydot || !d->ytmp || !d->v_cycle || !d->b_cycle || !d->v_hist || !d->y_first || !d->rec_y || !d->rec_branch || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||
             !d->root_flags || !d->root_list;
+  /* the accelerators in one block, PV then KV: the right-hand side reads
+   * one per actuator, so they sit side by side instead of in separate
+   * allocations (zeroed, as gsl_interp_accel_alloc leaves them) */
+  d->acc_block = bad ? NULL : calloc(2 * (na > 0 ? na : 1), sizeof *d->acc_block);
+  if (!d->acc_block) bad = 1;
   for (size_t i = 0; !bad && i < na; ++i) {
-    d->acc_p[i] = gsl_interp_accel_alloc();
-    d->acc_k[i] = gsl_interp_accel_alloc();
-    if (!d->acc_p[i] || !d->acc_k[i]) bad = 1;
+    d->acc_p[i] = &d->acc_block[i];
+    d->acc_k[i] = &d->acc_block[na + i];
   }
   if (bad) {
     mo_data_free(d);

@@ -65,6 +65,8 @@ void mo_model_free(mo_model *m) {
   }
   free(m->act);
   free(m->dyn_act);
+  free(m->dyn_vlo);
+  free(m->dyn_vhi);
   free(m->pc_act);
   free(m->edge);
   for (int i = 0; i < m->nres; ++i) free(m->res_id ? m->res_id[i] : NULL);
@@ -218,6 +220,24 @@ static int compile_roots(mo_model *m, mo_error *err) {
         m->root_kind[k++] = +1;
       }
     }
+  }
+  return MO_OK;
+}
+
+/* Each ODE component's volume bounds for the divergence check (engine/sim.c):
+ * ten volume ranges beyond its curve's table, per component in one array so
+ * that the check after every step reads no actuator. */
+#define MO_DIVERGED_RANGES 10.0
+
+static int compile_bounds(mo_model *m, mo_error *err) {
+  size_t n = (size_t)(m->ndyn > 0 ? m->ndyn : 1);
+  m->dyn_vlo = malloc(n * sizeof *m->dyn_vlo);
+  m->dyn_vhi = malloc(n * sizeof *m->dyn_vhi);
+  if (!m->dyn_vlo || !m->dyn_vhi) return mo_fail(err, MO_ENOMEM, "out of memory");
+  for (int d = 0; d < m->ndyn; ++d) {
+    const mo_actuator *a = &m->act[m->dyn_act[d]];
+    m->dyn_vlo[d] = a->curve->v[0] - MO_DIVERGED_RANGES * a->vscale;
+    m->dyn_vhi[d] = a->curve->v[a->curve->n - 1] + MO_DIVERGED_RANGES * a->vscale;
   }
   return MO_OK;
 }
@@ -744,6 +764,7 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
   if (st == MO_OK) st = compile_edges(&c);
   if (st == MO_OK) st = check_reachable(&c);
   if (st == MO_OK) st = compile_roots(c.m, err);
+  if (st == MO_OK) st = compile_bounds(c.m, err);
   if (st == MO_OK) st = compile_kinematics(s, c.m, c.nodes, err);
   if (st == MO_OK) st = compile_settings(s, c.m, level, err);
   if (st == MO_OK) st = mo_model_compile_record(s, c.m, err);

@@ -169,6 +169,7 @@ typedef struct mo_model {
   mo_actuator *act;
   int ndyn;                    /**< dynamic actuators (ODE size) */
   int *dyn_act;                /**< actuator index of each ODE component */
+  double *dyn_vlo, *dyn_vhi;   /**< each component's divergence bounds (ten volume ranges beyond its curve), m^3 */
   int npc;                     /**< pressure-controlled actuators */
   int *pc_act;                 /**< their actuator indices */
   int nedge;                   /**< active edges */

@@ -225,11 +225,9 @@ static int check_work(run *r) {
  * (NaN does not): the common case, checked on the state itself when the
  * state is the volumes (model levels 1-2), without a copy. */
 static int volumes_in_bounds(const mo_model *m, const double *v) {
-  for (int i = 0; i < m->ndyn; ++i) {
-    const mo_actuator *a = &m->act[m->dyn_act[i]];
-    if (!(v[i] >= a->curve->v[0] - 10.0 * a->vscale && v[i] <= a->curve->v[a->curve->n - 1] + 10.0 * a->vscale)) return 0;
-  }
-  return 1;
+  int in = 1;
+  for (int i = 0; i < m->ndyn; ++i) in &= v[i] >= m->dyn_vlo[i] && v[i] <= m->dyn_vhi[i]; /* NaN is out */
+  return in;
 }
 
 /* A volume far beyond every curve's table means the integration diverged
@@ -246,8 +244,7 @@ static int check_bounded(run *r) {
   for (int i = 0; i < m->ndyn; ++i) {
     const mo_actuator *a = &m->act[m->dyn_act[i]];
     double v = d->ydot[i];
-    double lo = a->curve->v[0] - 10.0 * a->vscale, hi = a->curve->v[a->curve->n - 1] + 10.0 * a->vscale;
-    if (!(v >= lo && v <= hi))
+    if (!(v >= m->dyn_vlo[i] && v <= m->dyn_vhi[i]))
       return mo_fail(r->err, MO_EDIVERGED,
                      "method %s: solution diverged at t = %.6g s (actuator '%s' at %g m^3, ten volume ranges outside its curve)",
                      mo_method_name(m->set.method), r->t_dyn, a->id, v);

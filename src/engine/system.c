@@ -206,7 +206,11 @@ double mo_system_root_one(const mo_model *m, mo_data *d, int k, double yi) {
 }
 
 void mo_system_roots(const mo_model *m, mo_data *d, const double *y, double *g) {
-  for (int k = 0; k < m->nroot; ++k) g[k] = mo_system_root_one(m, d, k, y[m->root_dyn[k]]);
+  if (m->set.model_level == 3) {
+    for (int k = 0; k < m->nroot; ++k) g[k] = mo_system_root_one(m, d, k, y[m->root_dyn[k]]);
+    return;
+  }
+  for (int k = 0; k < m->nroot; ++k) g[k] = y[m->root_dyn[k]] - m->root_v[k]; /* mo_system_root_one, inlined */
 }
 
 double mo_system_supply(const mo_model *m, const mo_data *d) {
