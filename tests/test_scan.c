@@ -10,7 +10,8 @@
  *    then the step's end; two at the same time come back together, flagged
  *    and listed in function order, and the flags are cleared after;
  *  - a step without a sign change reports nothing and moves the bracket on;
- *  - against CVODE: stepping configuration 4 and a chain of 64 through
+ *  - against CVODE: stepping configuration 4 (BDF, and Adams with its
+ *    polynomials of degree up to 12) and a chain of 64 (BDF) through
  *    their first waveform segment from rest, once with the scan and once
  *    with CVODE's own root finding (the stepper's scan removed), meets the
  *    same roots (function, direction) in the same order, at times within
@@ -32,6 +33,7 @@
 #include "engine/system.h"
 #include "morpho/scene.h"
 #include "testutil.h"
+#include "testscene.h"
 
 
 static char path[4096];
@@ -213,13 +215,17 @@ static void seq_add(rootseq *q, double t, int k, int dir) {
   q->dir[q->n++] = dir;
 }
 
-static int roots_of(const char *name, int own_roots, rootseq *q, mo_error *err) {
+static int roots_of(const char *name, const char *method, int own_roots, rootseq *q, mo_error *err) {
   mo_scene *sc = NULL;
   mo_model *m = NULL;
   mo_data *d = NULL;
   mo_stepper *s = NULL;
   memset(q, 0, sizeof *q);
+  char quoted[64];
+  snprintf(quoted, sizeof quoted, "\"%s\"", method);
   int st = mo_scene_load(problem(name), &sc, err);
+  if (st == MO_OK && !test_has_simulate(sc)) st = mo_scene_set(sc, "simulate", "{}", err);
+  if (st == MO_OK) st = mo_scene_set(sc, "simulate.method", quoted, err);
   if (st == MO_OK) st = mo_model_compile(sc, 1, &m, err);
   if (st == MO_OK) st = mo_data_make(m, &d, err);
   if (st == MO_OK) st = mo_stepper_make(m, d, &s, err);
@@ -250,14 +256,14 @@ static int roots_of(const char *name, int own_roots, rootseq *q, mo_error *err) 
   return st;
 }
 
-static void against_cvode(const char *name) {
+static void against_cvode(const char *name, const char *method) {
   mo_error err;
   rootseq a, b;
-  CHECK_OK(roots_of(name, 0, &a, &err), err);
-  CHECK_OK(roots_of(name, 1, &b, &err), err);
+  CHECK_OK(roots_of(name, method, 0, &a, &err), err);
+  CHECK_OK(roots_of(name, method, 1, &b, &err), err);
   /* both locate each root to CVODE's tolerance 100 u (|t| + |h|) on the same polynomial */
   double tol = 2.0 * 100.0 * DBL_EPSILON * (fabs(a.n ? a.t[a.n - 1] : 0.0) + a.hmax), worst = 0.0;
-  printf("%s: %d roots scanned, %d by CVODE's root finding\n", name, a.n, b.n);
+  printf("%s, %s: %d roots scanned, %d by CVODE's root finding\n", name, method, a.n, b.n);
   CHECK(a.n > 0 && a.n == b.n);
   for (int i = 0; i < a.n && i < b.n; ++i) {
     CHECK(a.k[i] == b.k[i] && a.dir[i] == b.dir[i]);
@@ -271,7 +277,8 @@ static void against_cvode(const char *name) {
 int main(void) {
   TEST_INIT();
   test_analytic();
-  against_cvode("fig3-config4");
-  against_cvode("chain-64");
+  against_cvode("fig3-config4", "cvode-bdf");
+  against_cvode("fig3-config4", "cvode-adams");
+  against_cvode("chain-64", "cvode-bdf");
   TEST_MAIN_END();
 }
