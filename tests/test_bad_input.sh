@@ -258,6 +258,9 @@ expect_bad pat-array pat-array.json "$(line_of pat-array.json '"actuators": "cp"
 # ---- command-line errors -------------------------------------------------------
 expect_arg opt-unknown 3 --bogus -- simulate base.json --bogus --out out-arg
 expect_arg samples-abc 3 --samples -- simulate base.json --samples abc --out out-arg
+# bench process --phases writes a simulate's outputs: only where --out says, never into results/bench
+expect_arg phases-no-out 3 --out -- bench process --phases base.json
+if [ ! -e results ]; then ok; else bad "bench process --phases wrote into results/"; rm -rf results; fi
 expect_arg samples-eq 3 --samples -- simulate base.json --samples=abc --out out-arg
 expect_arg samples-1 3 --samples -- simulate base.json --samples 1 --out out-arg
 expect_arg samples-none 5 --samples -- simulate base.json --out out-arg --samples

@@ -263,7 +263,8 @@ int mo_cmd_bench(int argc, char **argv) {
   bench_ctx B;
   memset(&B, 0, sizeof B);
   B.problems = "problems";
-  B.out = "results/bench";
+  static const char default_out[] = "results/bench";
+  B.out = default_out;
   B.runs = -1; /* the default below */
   const char *phases = NULL, *point = NULL;
   const mo_opt opts[] = {
@@ -278,7 +279,7 @@ int mo_cmd_bench(int argc, char **argv) {
        NULL},
       {"--problem", MO_OPT_STRING, &B.only, "NAME", "search: only this problem (search.md keeps the others' last results)", 0,
        0, NULL, NULL},
-      {"--phases", MO_OPT_STRING, &phases, "SCENE", "process: time the phases of one simulate of SCENE here and print them",
+      {"--phases", MO_OPT_STRING, &phases, "SCENE", "process: time the phases of one simulate of SCENE here and print them (with --out DIR for its outputs)",
        0, 0, NULL, NULL},
       {"--max-n", MO_OPT_INT, &B.max_n, "N", "scale: largest N (default 10000; e.g. 1024 for a quick run)", 1, 1000000, NULL, NULL},
       {"--crossover", MO_OPT_FLAG, &B.crossover, NULL, "scale: CPU time per step of dense, band and sparse on chains and trees of 4-256",
@@ -297,6 +298,13 @@ int mo_cmd_bench(int argc, char **argv) {
                           opts, (int)(sizeof opts / sizeof opts[0]), which >= 0 || search ? 3 : 2};
   int rc = mo_args_take(&cmd, argc, argv);
   if (rc >= 0) return rc;
+  if (phases && B.out == default_out) { /* its simulate's outputs must not land among the results */
+    int at = 0;
+    for (int i = 0; i < argc; ++i)
+      if (!strcmp(argv[i], "--phases")) at = cmd.offset + i;
+    fprintf(stderr, "morpho %s: argv[%d]: --phases: no --out given, expected --out DIR for the simulate's outputs\n", cmd.name, at);
+    return 2;
+  }
   if (phases) return mo_bench_process_phases(phases, B.out);
   if (point) return mo_bench_scale_point(point);
   B.runs_given = B.runs > 0;
