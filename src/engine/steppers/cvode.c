@@ -205,15 +205,19 @@ static int cv_roots(cv_stepper *s, mo_error *err) {
   return MO_OK;
 }
 
+/* The sensitivities at t (the last return: with the root scan, advance()
+ * may return inside the integrator's last step, where CVodeGetSens, which
+ * gives them at CVODE's own last return, would not be). */
+static int sens_at(cv_stepper *s, double t) { return CVodeGetSensDky(s->sun.mem, t, 0, s->yS); }
+
 /* Sensitivities at a start: the seed, or the values carried from the last
  * return (the restart's state is the state there). */
 static int cv_sens_start(cv_stepper *s, int created, mo_error *err) {
   mo_sun_stepper *ss = &s->sun;
   mo_data *d = ss->base.d;
   if (!s->sens_on) return MO_OK;
-  realtype tr;
-  if (!s->seeded && !created && CVodeGetSens(ss->mem, &tr, s->yS) != CV_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "CVodeGetSens failed: %s", d->solver_msg);
+  if (!s->seeded && !created && sens_at(s, ss->t) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeGetSensDky failed: %s", d->solver_msg);
   s->seeded = 0;
   int flag = s->sens_init ? CVodeSensReInit(ss->mem, CV_STAGGERED, s->yS)
                           : CVodeSensInit(ss->mem, s->ns, CV_STAGGERED, cv_sens_rhs, s->yS);
@@ -234,6 +238,7 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   mo_sun_stepper *ss = &s->sun;
   memcpy(N_VGetArrayPointer(ss->y), y0, (size_t)ss->n * sizeof *y0);
   NV_Ith_S(s->yq, 0) = 0.0;
+  double t_last = ss->t;
   ss->t = t0;
   base->d->solver_msg[0] = '\0';
   mo_sun_scan_start(ss, t0, y0);
@@ -242,10 +247,9 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
     if (st == MO_OK) st = cv_roots(s, err);
     return st == MO_OK ? cv_sens_start(s, 1, err) : st;
   }
-  /* the sensitivities at the restart's time, before the re-initialisation */
-  realtype tr;
-  if (s->sens_on && !s->seeded && CVodeGetSens(ss->mem, &tr, s->yS) != CV_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "CVodeGetSens failed: %s", base->d->solver_msg);
+  /* the sensitivities at the last return (the restart's state), before the re-initialisation */
+  if (s->sens_on && !s->seeded && sens_at(s, t_last) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeGetSensDky failed: %s", base->d->solver_msg);
   if (s->sens_on) s->seeded = 1;
   mo_sun_before_reinit(ss);
   if (CVodeReInit(ss->mem, t0, ss->y) != CV_SUCCESS)
@@ -280,9 +284,8 @@ static int cv_sens_seed(mo_stepper *base, int ns, const double *S0, mo_error *er
 static int cv_sens_get(mo_stepper *base, double *S, mo_error *err) {
   cv_stepper *s = (cv_stepper *)base;
   mo_sun_stepper *ss = &s->sun;
-  realtype tr;
-  if (!s->sens_on || CVodeGetSens(ss->mem, &tr, s->yS) != CV_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "CVodeGetSens failed: %s", base->d->solver_msg);
+  if (!s->sens_on || sens_at(s, ss->t) != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeGetSensDky failed: %s", base->d->solver_msg);
   for (int i = 0; i < s->ns; ++i) memcpy(S + (size_t)i * ss->n, N_VGetArrayPointer(s->yS[i]), (size_t)ss->n * sizeof *S);
   return MO_OK;
 }
@@ -296,8 +299,8 @@ static void cv_sens_off(mo_stepper *base) {
 
 static double cv_supplied(mo_stepper *base) {
   cv_stepper *s = (cv_stepper *)base;
-  realtype tq;
-  if (!s->sun.mem || !s->quad || CVodeGetQuad(s->sun.mem, &tq, s->yq) != CV_SUCCESS) return NAN;
+  /* at the last return, which the root scan may put inside CVODE's last step (see sens_at) */
+  if (!s->sun.mem || !s->quad || CVodeGetQuadDky(s->sun.mem, s->sun.t, 0, s->yq) != CV_SUCCESS) return NAN;
   return NV_Ith_S(s->yq, 0);
 }
 
