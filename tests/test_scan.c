@@ -105,7 +105,7 @@ static void test_analytic(void) {
   /* every component well away from all its root values */
   for (int i = 0; i < n; ++i) p.base[i] = -1.0;
   mo_scan s;
-  CHECK(mo_scan_alloc(&s, n, m->nroot, 5) == MO_OK);
+  CHECK(mo_scan_alloc(&s, m->nroot, 5) == MO_OK);
   double h = 1e-3, ttol = 100.0 * DBL_EPSILON * (fabs(p.t_hi) + h);
 
   /* one rising root of function 0 at tau = -0.37 */

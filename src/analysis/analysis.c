@@ -24,14 +24,14 @@ double mo_wrap_delay(double delay, double T) {
 
 double mo_sample_kappa(const mo_model *m, mo_data *d, const double *v, int a) {
   double k;
-  mo_curve_kappa(m->act[a].curve, d->acc_k[a], v[a], &k, NULL);
+  mo_curve_kappa(m->act[a].curve, &d->acc_k[a], v[a], &k, NULL);
   return k;
 }
 
 static double node_pressure(const mo_model *m, mo_data *d, const double *v, const double *ps, int act, int src) {
   if (act >= 0 && m->act[act].kind == MO_ACT_DYNAMIC) {
     double p;
-    mo_curve_pressure(m->act[act].curve, d->acc_p[act], v[act], &p, NULL);
+    mo_curve_pressure(m->act[act].curve, &d->acc_p[act], v[act], &p, NULL);
     return p;
   }
   return ps[src];

@@ -48,7 +48,7 @@ void mo_record_name(const mo_model *m, int j, char *buf, size_t cap) {
 static double act_pressure(const mo_model *m, mo_data *d, int a, double v, const double *ps) {
   if (m->act[a].kind == MO_ACT_PRESSURE) return ps[m->act[a].src];
   double p;
-  mo_curve_pressure(m->act[a].curve, d->acc_p[a], v, &p, NULL);
+  mo_curve_pressure(m->act[a].curve, &d->acc_p[a], v, &p, NULL);
   return p;
 }
 

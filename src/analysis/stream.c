@@ -155,8 +155,8 @@ static void range_actuator(mo_analyzer *an, mo_data *d, int a, double v) {
   mo_act_acc *ac = &an->acc[a];
   mo_act_metrics *am = &an->mt->act[a];
   double p, k;
-  mo_curve_pressure(c, d->acc_p[a], v, &p, NULL);
-  mo_curve_kappa(c, d->acc_k[a], v, &k, NULL);
+  mo_curve_pressure(c, &d->acc_p[a], v, &p, NULL);
+  mo_curve_kappa(c, &d->acc_k[a], v, &k, NULL);
   if (v < am->v_min) am->v_min = v;
   if (v > am->v_max) am->v_max = v;
   if (p < am->p_min) am->p_min = p;
@@ -253,7 +253,7 @@ static double crossing_time(const mo_analyzer *an, mo_data *d, int a, double t, 
   const mo_act_acc *ac = &an->acc[a];
   if (!(ac->t_prev > ac->t_last)) return interpolate(ac->t_last, ac->k_last, t, k, mid);
   double kp;
-  mo_curve_kappa(an->m->act[a].curve, d->acc_k[a], ac->v_prev, &kp, NULL);
+  mo_curve_kappa(an->m->act[a].curve, &d->acc_k[a], ac->v_prev, &kp, NULL);
   int before = up ? kp < mid : kp > mid;
   return before ? interpolate(ac->t_prev, kp, t, k, mid) : interpolate(ac->t_last, ac->k_last, ac->t_prev, kp, mid);
 }
@@ -265,7 +265,7 @@ static void cross_actuator(mo_analyzer *an, mo_data *d, int a, double t, double 
   mo_act_acc *ac = &an->acc[a];
   mo_act_metrics *am = &an->mt->act[a];
   double k;
-  mo_curve_kappa(m->act[a].curve, d->acc_k[a], v, &k, NULL);
+  mo_curve_kappa(m->act[a].curve, &d->acc_k[a], v, &k, NULL);
   if (ac->ord > 0 && am->stroke > 0.0) {
     double mid = 0.5 * (am->kappa_min + am->kappa_max), ki = ac->k_last;
     long i = ac->ord - 1;

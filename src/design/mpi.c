@@ -191,7 +191,7 @@ static double poll_interval(double t0, long done, int T) {
 /* A blocking MPI_Send waits until the receiver takes the message: Open
  * MPI's shared-memory transport hands a fragment over in place and the
  * send completes when the peer's progress returns it.  So a rank's main
- * thread spun in MPI_Send until the other rank polled (7.7 % of rank 1's
+ * thread spun in MPI_Send until the other rank polled (7.6 % of rank 1's
  * samples on a 2 x 1 S5 sweep, taking the core from its worker).  Every
  * message is therefore posted with MPI_Isend from a copy, the copies are
  * freed as tests find their sends complete, and only the end of a run
@@ -389,7 +389,6 @@ static int serve_messages(server *S) {
     }
   }
 }
-
 
 static int serve(const mo_tasks *b, const int *pending, int npending, int size, mo_error *err) {
   server S;

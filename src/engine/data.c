@@ -85,9 +85,7 @@ int mo_data_refine_sampling(mo_data *d, const mo_model *m, double refine, mo_err
 void mo_data_free(mo_data *d) {
   if (!d) return;
   mo_stepper_free(d->stepper);
-  free(d->acc_block);
-  free(d->acc_p);
-  free(d->acc_k);
+  free(d->acc_p); /* the block of both */
   free(d->y);
   free(d->v);
   free(d->branch);
@@ -127,7 +125,7 @@ size_t mo_data_bytes(const mo_data *d) {
   b += nd * sizeof(double) * 8;                         /* y, p_dyn, dp_dyn, v_guess, ydot, ytmp, y_first, rec_y */
   b += na * (sizeof(double) * (3 + MO_SUBHARMONIC_MAX) + sizeof(int) * 3); /* v, v_cycle (2), v_hist, branch, b_cycle, rec_branch */
   b += ns * sizeof(double) * 3 + ne * sizeof(double) * 3;
-  b += na * 2 * (sizeof(void *) + sizeof(gsl_interp_accel));
+  b += na * 2 * sizeof(gsl_interp_accel);
   b += (size_t)d->qcap * sizeof *d->qev + (size_t)d->snap_cap * sizeof *d->snaps;
   b += (size_t)d->cross_cap * sizeof *d->cross + 2 * (size_t)(d->nroot > 0 ? d->nroot : 1) * sizeof *d->root_flags;
   size_t tc = (size_t)d->trace.cap;
@@ -151,8 +149,8 @@ static void reset_state(mo_data *d) {
   d->t = 0.0;
   d->solver_msg[0] = '\0';
   for (int i = 0; i < d->nact; ++i) {
-    gsl_interp_accel_reset(d->acc_p[i]);
-    gsl_interp_accel_reset(d->acc_k[i]);
+    gsl_interp_accel_reset(&d->acc_p[i]);
+    gsl_interp_accel_reset(&d->acc_k[i]);
   }
 }
 
@@ -220,8 +218,10 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   d->y_first = calloc(nd, sizeof *d->y_first);
   d->rec_y = calloc(nd, sizeof *d->rec_y);
   d->rec_branch = calloc(na > 0 ? na : 1, sizeof *d->rec_branch);
-  d->acc_p = calloc(na, sizeof *d->acc_p);
-  d->acc_k = calloc(na, sizeof *d->acc_k);
+  /* the accelerators in one block, PV then KV (zeroed, as gsl_interp_accel_alloc
+   * leaves them): the right-hand side reads one per actuator, side by side */
+  d->acc_p = calloc(2 * (na > 0 ? na : 1), sizeof *d->acc_p);
+  d->acc_k = d->acc_p ? d->acc_p + na : NULL;
   d->qcap = qcap_of(m);
   d->qev = calloc((size_t)d->qcap, sizeof *d->qev);
   d->cross_cap = m->nroot * MO_CROSSINGS_PER_ROOT + 16;
@@ -234,15 +234,6 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
             !d->dp_dyn || !d->p_src || !d->q_edge || !d->ga_edge || !d->gb_edge || !d->v_guess ||
             !d->ydot || !d->ytmp || !d->v_cycle || !d->b_cycle || !d->v_hist || !d->y_first || !d->rec_y || !d->rec_branch || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||
             !d->root_flags || !d->root_list;
-  /* the accelerators in one block, PV then KV: the right-hand side reads
-   * one per actuator, so they sit side by side instead of in separate
-   * allocations (zeroed, as gsl_interp_accel_alloc leaves them) */
-  d->acc_block = bad ? NULL : calloc(2 * (na > 0 ? na : 1), sizeof *d->acc_block);
-  if (!d->acc_block) bad = 1;
-  for (size_t i = 0; !bad && i < na; ++i) {
-    d->acc_p[i] = &d->acc_block[i];
-    d->acc_k[i] = &d->acc_block[na + i];
-  }
   if (bad) {
     mo_data_free(d);
     return mo_fail(err, MO_ENOMEM, "out of memory");

@@ -156,9 +156,8 @@ typedef struct mo_data {
   int *b_cycle;             /**< branches at the cycle's start (nact) */
   double *v_hist;           /**< volumes at the start of the last MO_SUBHARMONIC_MAX cycles (a ring, MO_SUBHARMONIC_MAX x nact) */
   double *y_first;          /**< ODE state at t = 0, for the mass balance (ndyn) */
-  gsl_interp_accel *acc_block; /**< the accelerators below (2 nact) */
-  gsl_interp_accel **acc_p; /**< PV accelerators per actuator */
-  gsl_interp_accel **acc_k; /**< KV accelerators per actuator */
+  gsl_interp_accel *acc_p; /**< PV accelerators per actuator (one block of 2 nact: PV, then KV) */
+  gsl_interp_accel *acc_k; /**< KV accelerators per actuator (acc_p + nact) */
 
   /* quasi-static events of the current segment */
   int qcap, nq;

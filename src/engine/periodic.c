@@ -550,7 +550,7 @@ static void settled_guess(const mo_cycle *r, int k0) {
   for (int i = 0; i < m->ndyn; ++i) {
     int a = m->dyn_act[i];
     const mo_curve *c = m->act[a].curve;
-    d->ydot[i] = mo_curve_volume_on_branch(c, d->acc_p[a], settled_branch(c, p[i], dir), p[i]);
+    d->ydot[i] = mo_curve_volume_on_branch(c, &d->acc_p[a], settled_branch(c, p[i], dir), p[i]);
   }
   for (int k = 0; k < m->npc; ++k) {
     int a = m->pc_act[k];

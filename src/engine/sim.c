@@ -32,7 +32,7 @@
 #include "engine/system.h"
 
 double mo_sim_pc_volume(const mo_model *m, mo_data *d, int a, double P) {
-  return mo_curve_volume_on_branch(m->act[a].curve, d->acc_p[a], d->branch[a], P);
+  return mo_curve_volume_on_branch(m->act[a].curve, &d->acc_p[a], d->branch[a], P);
 }
 
 typedef mo_cycle run;
@@ -181,8 +181,8 @@ static void apply_event(run *r, const mo_snap *e, const double *y) {
     return;
   }
   const mo_curve *c = m->act[a].curve;
-  double vb = mo_curve_volume_on_branch(c, d->acc_p[a], e->from, e->p);
-  double va = mo_curve_volume_on_branch(c, d->acc_p[a], e->to, e->p);
+  double vb = mo_curve_volume_on_branch(c, &d->acc_p[a], e->from, e->p);
+  double va = mo_curve_volume_on_branch(c, &d->acc_p[a], e->to, e->p);
   mo_system_sources(m, d, e->t);
   d->branch[a] = e->from;
   fill_volumes(r, y);

@@ -49,7 +49,7 @@ static double volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass
   double v = guess;
   double p, dp;
   for (int it = 0; it < 50; ++it) {
-    mo_curve_pressure(c, d->acc_p[a], v, &p, &dp);
+    mo_curve_pressure(c, &d->acc_p[a], v, &p, &dp);
     double F = (p + MO_P_ATM) * (V0 + v) / RT - mass;
     double Fp = ((p + MO_P_ATM) + (V0 + v) * dp) / RT;
     if (!(Fp > 0.0)) Fp = (p + MO_P_ATM) / RT; /* gas-spring instability: damped step */
@@ -60,7 +60,7 @@ static double volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass
     v -= step;
     if (fabs(step) <= 1e-14 * (V0 + fabs(v))) break;
   }
-  mo_curve_pressure(c, d->acc_p[a], v, &p, &dp);
+  mo_curve_pressure(c, &d->acc_p[a], v, &p, &dp);
   if (dmdv) *dmdv = ((p + MO_P_ATM) + (V0 + v) * dp) / RT;
   return v;
 }
@@ -84,7 +84,7 @@ void mo_system_state(const mo_model *m, mo_data *d, const double *v_dyn, double 
   for (int i = 0; i < m->ndyn; ++i) {
     int a = m->dyn_act[i];
     double p;
-    mo_curve_pressure(m->act[a].curve, d->acc_p[a], v_dyn[i], &p, NULL);
+    mo_curve_pressure(m->act[a].curve, &d->acc_p[a], v_dyn[i], &p, NULL);
     y[i] = (p + MO_P_ATM) * (m->act[a].V0 + v_dyn[i]) / RT;
   }
 }
@@ -99,10 +99,10 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
       double dmdv;
       double v = volume_of_mass(m, d, i, y[i], d->v_guess[i], &dmdv);
       d->v_guess[i] = v;
-      mo_curve_pressure(m->act[a].curve, d->acc_p[a], v, &d->p_dyn[i], &d->dp_dyn[i]);
+      mo_curve_pressure(m->act[a].curve, &d->acc_p[a], v, &d->p_dyn[i], &d->dp_dyn[i]);
       d->dp_dyn[i] /= dmdv; /* dp/dm */
     } else {
-      mo_curve_pressure(m->act[a].curve, d->acc_p[a], y[i], &d->p_dyn[i], &d->dp_dyn[i]);
+      mo_curve_pressure(m->act[a].curve, &d->acc_p[a], y[i], &d->p_dyn[i], &d->dp_dyn[i]);
     }
     ydot[i] = 0.0;
   }
@@ -206,11 +206,7 @@ double mo_system_root_one(const mo_model *m, mo_data *d, int k, double yi) {
 }
 
 void mo_system_roots(const mo_model *m, mo_data *d, const double *y, double *g) {
-  if (m->set.model_level == 3) {
-    for (int k = 0; k < m->nroot; ++k) g[k] = mo_system_root_one(m, d, k, y[m->root_dyn[k]]);
-    return;
-  }
-  for (int k = 0; k < m->nroot; ++k) g[k] = y[m->root_dyn[k]] - m->root_v[k]; /* mo_system_root_one, inlined */
+  for (int k = 0; k < m->nroot; ++k) g[k] = mo_system_root_one(m, d, k, y[m->root_dyn[k]]);
 }
 
 double mo_system_supply(const mo_model *m, const mo_data *d) {

@@ -92,7 +92,7 @@ static const mo_sun_pkg erk_pkg = {
     "ERKStep", erk_evolve, ERKStepSetStopTime, ERKStepGetRootInfo, erk_dky, ERKStepGetReturnFlagName,
     {ERKStepGetNumSteps, ERKStepGetNumRhsEvals, ERKStepGetNumErrTestFails, NULL, NULL, NULL, NULL, NULL},
     NULL, mo_sun_horizon_period,
-    NULL, NULL, NULL, NULL, /* no root scan: the package's own root finding */
+    NULL, NULL, NULL, /* no root scan: the package's own root finding */
 };
 
 static const mo_sun_pkg dirk_pkg = {
@@ -100,7 +100,7 @@ static const mo_sun_pkg dirk_pkg = {
     {ARKStepGetNumSteps, dirk_num_rhs, ARKStepGetNumErrTestFails, ARKStepGetNumNonlinSolvIters,
      ARKStepGetNumNonlinSolvConvFails, ARKStepGetNumJacEvals, ARKStepGetNumLinSolvSetups, ARKStepGetNumLinRhsEvals},
     NULL, mo_sun_horizon_period,
-    NULL, NULL, NULL, NULL, /* no root scan: the package's own root finding */
+    NULL, NULL, NULL, /* no root scan: the package's own root finding */
 };
 
 /* ---- set-up -------------------------------------------------------------------- */

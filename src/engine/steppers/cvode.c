@@ -92,13 +92,6 @@ static int cv_last_step(void *mem, double *h) {
   return flag;
 }
 
-static int cv_current_time(void *mem, double *t) {
-  realtype v = 0.0;
-  int flag = CVodeGetCurrentTime(mem, &v);
-  *t = v;
-  return flag;
-}
-
 /* Largest order of the methods (CVODE's defaults): the scan's polynomial degree. */
 #define CV_BDF_QMAX 5
 #define CV_ADAMS_QMAX 12
@@ -129,7 +122,6 @@ static const mo_sun_pkg cvode_pkg = {
     cv_dky_k,
     CVodeGetLastOrder,
     cv_last_step,
-    cv_current_time,
 };
 
 static int set_tolerances(cv_stepper *s, mo_error *err) {
@@ -210,14 +202,12 @@ static int cv_roots(cv_stepper *s, mo_error *err) {
  * gives them at CVODE's own last return, would not be). */
 static int sens_at(cv_stepper *s, double t) { return CVodeGetSensDky(s->sun.mem, t, 0, s->yS); }
 
-/* Sensitivities at a start: the seed, or the values carried from the last
- * return (the restart's state is the state there). */
-static int cv_sens_start(cv_stepper *s, int created, mo_error *err) {
+/* Sensitivities at a start from yS: the seed, or the values cv_start took
+ * at the last return (the restart's state is the state there). */
+static int cv_sens_start(cv_stepper *s, mo_error *err) {
   mo_sun_stepper *ss = &s->sun;
   mo_data *d = ss->base.d;
   if (!s->sens_on) return MO_OK;
-  if (!s->seeded && !created && sens_at(s, ss->t) != CV_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "CVodeGetSensDky failed: %s", d->solver_msg);
   s->seeded = 0;
   int flag = s->sens_init ? CVodeSensReInit(ss->mem, CV_STAGGERED, s->yS)
                           : CVodeSensInit(ss->mem, s->ns, CV_STAGGERED, cv_sens_rhs, s->yS);
@@ -245,7 +235,7 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   if (!ss->mem) {
     int st = cv_create(s, t0, err);
     if (st == MO_OK) st = cv_roots(s, err);
-    return st == MO_OK ? cv_sens_start(s, 1, err) : st;
+    return st == MO_OK ? cv_sens_start(s, err) : st;
   }
   /* the sensitivities at the last return (the restart's state), before the re-initialisation */
   if (s->sens_on && !s->seeded && sens_at(s, t_last) != CV_SUCCESS)
@@ -258,7 +248,7 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
     return mo_fail(err, MO_ESOLVER, "CVodeQuadReInit failed: %s", base->d->solver_msg);
   int st = set_tolerances(s, err);
   if (st == MO_OK) st = cv_roots(s, err);
-  return st == MO_OK ? cv_sens_start(s, 0, err) : st;
+  return st == MO_OK ? cv_sens_start(s, err) : st;
 }
 
 static int cv_sens_seed(mo_stepper *base, int ns, const double *S0, mo_error *err) {

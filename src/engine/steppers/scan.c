@@ -14,9 +14,8 @@
 /* Illinois iterations: the bracket shrinks superlinearly, so this is a guard. */
 #define SCAN_MAX_ITER 100
 
-int mo_scan_alloc(mo_scan *s, int n, int nr, int qmax) {
+int mo_scan_alloc(mo_scan *s, int nr, int qmax) {
   memset(s, 0, sizeof *s);
-  s->n = n;
   s->nr = nr;
   s->qmax = qmax;
   size_t r = (size_t)(nr > 0 ? nr : 1);
@@ -119,7 +118,6 @@ static int by_time(const void *pa, const void *pb) {
 int mo_scan_step(mo_scan *s, const mo_model *m, mo_data *d, double t_hi, double h, const double *y_hi, int q,
                  mo_scan_deriv_fn deriv, void *ctx) {
   s->nhit = s->next = 0;
-  s->pending = 0;
   mo_system_roots(m, d, y_hi, s->g_hi);
   if (q > s->qmax) q = s->qmax;
   double t_lo = s->t_lo;

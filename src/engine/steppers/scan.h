@@ -34,7 +34,7 @@ typedef struct mo_scan_hit {
 } mo_scan_hit;
 
 typedef struct mo_scan {
-  int n, nr, qmax;
+  int nr, qmax;
   int on;             /**< locating roots (set by mo_scan_begin) */
   double t_lo;        /**< time of g_lo */
   double *g_lo, *g_hi;
@@ -50,8 +50,8 @@ typedef struct mo_scan {
 /** The package's j-th derivative of its dense output at t (valid in the last step); a pointer to n values, NULL on failure. */
 typedef const double *(*mo_scan_deriv_fn)(void *ctx, double t, int j);
 
-/** Allocate for n state components, nr root functions and polynomials of degree up to qmax. */
-int mo_scan_alloc(mo_scan *s, int n, int nr, int qmax);
+/** Allocate for nr root functions and polynomials of degree up to qmax. */
+int mo_scan_alloc(mo_scan *s, int nr, int qmax);
 void mo_scan_free(mo_scan *s);
 
 /** Start locating roots from (t, y): g_lo = g(y); drops anything pending. */

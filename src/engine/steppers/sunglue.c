@@ -173,7 +173,7 @@ int mo_sun_scan_make(mo_sun_stepper *s, int qmax) {
   if (!s->pkg->dky_k || m->nroot == 0) return MO_OK;
   s->scan = malloc(sizeof *s->scan);
   if (!s->scan) return MO_ENOMEM;
-  if (mo_scan_alloc(s->scan, s->n, m->nroot, qmax) != MO_OK) {
+  if (mo_scan_alloc(s->scan, m->nroot, qmax) != MO_OK) {
     free(s->scan);
     s->scan = NULL;
     return MO_ENOMEM;

@@ -110,12 +110,11 @@ typedef struct mo_sun_pkg {
   /** tout of a one-step call without a stop time (the scale of the first step). */
   double (*horizon)(const struct mo_sun_stepper *s);
   /** For locating roots one function at a time (engine/steppers/scan.h); NULL: the package's own
-   * root finding.  The k-th derivative of the dense output at t, the polynomial degree and size of
-   * the last step, and the integrator's own time (past the last return after a normal-mode call). */
+   * root finding.  The k-th derivative of the dense output at t, and the polynomial degree and
+   * size of the last step. */
   int (*dky_k)(void *mem, double t, int k, N_Vector out);
   int (*last_order)(void *mem, int *q);
   int (*last_step)(void *mem, double *h);
-  int (*current_time)(void *mem, double *t);
 } mo_sun_pkg;
 
 /** The state every SUNDIALS stepper has. */
