@@ -10,6 +10,9 @@
  *    same checksum as at once.
  *  - A committed set's manifest agrees with its files, and one changed
  *    byte (same size) makes mo_outset_check say it disagrees.
+ *  - The checksum summed while writing (mo_outset_write) and the read-back
+ *    one for a file also written to its stream directly: both manifests
+ *    agree with their files.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -81,6 +84,22 @@ static void tampering(const unsigned char *b) {
   CHECK(c == -1);
 }
 
+/* A set of two files, one written only through mo_outset_write, one also to its stream. */
+static void summed_and_read_back(const unsigned char *b) {
+  static const char *const names[] = {"summed.bin", "mixed.bin"};
+  mo_outset o;
+  mo_error err;
+  CHECK_OK(mo_outset_begin(&o, "checksum-mixed", names, 2, NULL, &err), err);
+  CHECK_OK(mo_outset_put(&o, 0, (const char *)b, 70001, 1, &err), err);
+  CHECK_OK(mo_outset_put(&o, 1, (const char *)b, 300, 1, &err), err);
+  CHECK(fwrite(b + 300, 1, 700, o.file[1].fp) == 700);
+  CHECK(mo_outset_write(&o, 1, b + 1000, 24) == 0);
+  CHECK_OK(mo_outset_commit(&o, &err), err);
+  int c = mo_outset_check("checksum-mixed", &err);
+  printf("summed while written and read back: check %d (%s)\n", c, c == 1 ? "" : err.msg);
+  CHECK(c == 1);
+}
+
 int main(void) {
   TEST_INIT();
   unsigned char *b = malloc(MAXN);
@@ -90,6 +109,7 @@ int main(void) {
     known_answers(b);
     streaming(b);
     tampering(b);
+    summed_and_read_back(b);
   }
   free(b);
   TEST_MAIN_END();

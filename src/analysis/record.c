@@ -115,3 +115,13 @@ void mo_rows_free(mo_rows *r) {
   r->nrow = r->cap = 0;
   r->room = 0;
 }
+
+double *mo_rows_take(mo_rows *r, long *nrow) {
+  double *v = r->v;
+  *nrow = r->nrow;
+  r->v = NULL;
+  r->ncol = -1;
+  r->nrow = r->cap = 0;
+  r->room = 0;
+  return v;
+}

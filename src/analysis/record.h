@@ -66,4 +66,11 @@ double *mo_rows_next(mo_rows *r);
 /** Free a table's storage. */
 void mo_rows_free(mo_rows *r);
 
+/**
+ * Hand the filled rows over to the caller (free() them), leaving the table
+ * empty with no storage (ncol -1: no table until the next reset); *nrow
+ * gets the rows filled.  NULL when there is nothing to take.
+ */
+double *mo_rows_take(mo_rows *r, long *nrow);
+
 #endif

@@ -9,8 +9,14 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+void mo_afile_clear(mo_afile *f) {
+  f->fp = NULL;
+  f->unsynced = 0;
+  f->tmp[0] = '\0';
+}
+
 int mo_afile_open(mo_afile *f, const char *path, mo_error *err) {
-  memset(f, 0, sizeof *f);
+  mo_afile_clear(f);
   if (strlen(path) + 16 >= sizeof f->path) return mo_fail(err, MO_EIO, "%s: path too long", path);
   snprintf(f->path, sizeof f->path, "%s", path);
   const char *slash = strrchr(path, '/');

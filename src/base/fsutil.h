@@ -20,10 +20,13 @@
 /** A file being written atomically. */
 typedef struct mo_afile {
   FILE *fp;        /**< write here */
-  char path[4096]; /**< final path */
-  char tmp[4096];  /**< temporary path */
   int unsynced;    /**< commit without fsync (set after open) */
+  char tmp[4096];  /**< temporary path (next to fp: clearing an unopened file touches one page) */
+  char path[4096]; /**< final path */
 } mo_afile;
+
+/** An unopened file (what mo_afile_abort may be called on), without touching the path buffers. */
+void mo_afile_clear(mo_afile *f);
 
 /** Open a temporary file next to path for writing. */
 int mo_afile_open(mo_afile *f, const char *path, mo_error *err);

@@ -7,6 +7,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <jansson.h>
@@ -57,12 +58,23 @@ static void remove_stale(const char *dir, const char *const *names, int n) {
 
 int mo_outset_begin(mo_outset *o, const char *dir, const char *const *names, int n, const mo_interrupt *stop,
                     mo_error *err) {
-  memset(o, 0, sizeof *o);
+  /* field by field: the 16 file slots' paths make the struct 130 KB, and
+   * zeroing it all touched 32 fresh pages (7.5 us each on this VM) */
+  o->n = 0;
+  o->stop = NULL;
+  o->made_dir = 0;
+  o->at_step = NULL;
+  o->user = NULL;
   if (n > MO_OUTSET_MAX) return mo_fail(err, MO_EINTERNAL, "an output set of %d files, at most %d", n, MO_OUTSET_MAX);
   if (strlen(dir) >= sizeof o->dir) return mo_fail(err, MO_EIO, "%s: path too long", dir);
   snprintf(o->dir, sizeof o->dir, "%s", dir);
   o->n = n;
-  for (int i = 0; i < n; ++i) o->name[i] = names[i];
+  for (int i = 0; i < n; ++i) {
+    o->name[i] = names[i];
+    mo_afile_clear(&o->file[i]);
+    o->written[i] = 0;
+    mo_xxh64_begin(&o->sum[i]);
+  }
   o->stop = stop;
   o->made_dir = !mo_is_dir(dir);
   int st = mo_mkdirs(dir, err);
@@ -82,10 +94,17 @@ FILE *mo_outset_open(mo_outset *o, int i, int unsynced, mo_error *err) {
   return o->file[i].fp;
 }
 
+int mo_outset_write(mo_outset *o, int i, const void *data, size_t len) {
+  if (len && fwrite(data, 1, len, o->file[i].fp) != len) return -1;
+  mo_xxh64_add(&o->sum[i], data, len);
+  o->written[i] += (long long)len;
+  return 0;
+}
+
 int mo_outset_put(mo_outset *o, int i, const char *data, size_t len, int unsynced, mo_error *err) {
   FILE *fp = mo_outset_open(o, i, unsynced, err);
   if (!fp) return MO_EIO;
-  if (len && fwrite(data, 1, len, fp) != len) return mo_fail(err, MO_EIO, "%s/%s: write failed", o->dir, o->name[i]);
+  if (mo_outset_write(o, i, data, len) != 0) return mo_fail(err, MO_EIO, "%s/%s: write failed", o->dir, o->name[i]);
   return MO_OK;
 }
 
@@ -101,6 +120,12 @@ static void step(mo_outset *o, int *k, const char *what) {
   ++*k;
 }
 
+/* Whether every byte of closed file i went through mo_outset_write. */
+static int summed_as_written(const mo_outset *o, int i) {
+  struct stat sb;
+  return stat(o->file[i].tmp, &sb) == 0 && (long long)sb.st_size == o->written[i];
+}
+
 /* Close every temporary (without renaming) and take its size and checksum. */
 static int seal(mo_outset *o, long long *bytes, uint64_t *sum, mo_error *err) {
   for (int i = 0; i < o->n; ++i) {
@@ -108,7 +133,12 @@ static int seal(mo_outset *o, long long *bytes, uint64_t *sum, mo_error *err) {
     if (!f->fp) continue;
     int st = mo_afile_close(f, err);
     if (st != MO_OK) return st;
-    if (digest_file(f->tmp, &bytes[i], &sum[i]) != 0) return mo_fail(err, MO_EIO, "%s: cannot read back", f->path);
+    if (summed_as_written(o, i)) {
+      bytes[i] = o->written[i];
+      sum[i] = mo_xxh64_end(&o->sum[i]);
+    } else if (digest_file(f->tmp, &bytes[i], &sum[i]) != 0) {
+      return mo_fail(err, MO_EIO, "%s: cannot read back", f->path);
+    }
   }
   return MO_OK;
 }

@@ -4,7 +4,8 @@
  * Every file of the set is written to a temporary beside its final name
  * (base/fsutil.h).  The commit then
  *   1. flushes and closes every temporary and takes its size and XXH64
- *      checksum (base/xxh64.h),
+ *      checksum (base/xxh64.h; summed as it was written when every byte
+ *      went through mo_outset_write, else read back),
  *   2. removes the folder's old manifest.json (the old set is no longer
  *      vouched for),
  *   3. renames each temporary onto its name,
@@ -30,6 +31,7 @@
 
 #include "base/error.h"
 #include "base/fsutil.h"
+#include "base/xxh64.h"
 #include "morpho/hooks.h"
 
 /** Most files in one set. */
@@ -44,6 +46,8 @@ typedef struct mo_outset {
   int n;
   mo_afile file[MO_OUTSET_MAX];
   const char *name[MO_OUTSET_MAX]; /**< file names in dir (static strings) */
+  long long written[MO_OUTSET_MAX]; /**< bytes that went through mo_outset_write */
+  mo_xxh64_state sum[MO_OUTSET_MAX]; /**< their checksum so far */
   const mo_interrupt *stop;        /**< aborts the set when raised (NULL: never) */
   int made_dir;                    /**< mo_outset_begin created dir (an aborted set removes it if empty) */
   /** Test hook: called before each commit step k = 0, 1, ... ("remove manifest", "rename NAME",
@@ -61,6 +65,13 @@ int mo_outset_begin(mo_outset *o, const char *dir, const char *const *names, int
 
 /** Open the next file of the set (names[i] of mo_outset_begin, in order); returns its stream or NULL (err set). */
 FILE *mo_outset_open(mo_outset *o, int i, int unsynced, mo_error *err);
+
+/**
+ * Write len bytes to open file i of the set, checksumming them on the way:
+ * a file written only through here is not read back at the commit (one
+ * written to its stream directly is).  0, or -1 on a write error.
+ */
+int mo_outset_write(mo_outset *o, int i, const void *data, size_t len);
 
 /** Open file i of the set and write data into it (forced to disk at the commit unless unsynced). */
 int mo_outset_put(mo_outset *o, int i, const char *data, size_t len, int unsynced, mo_error *err);

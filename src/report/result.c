@@ -155,6 +155,17 @@ size_t mo_result_summary_json(const mo_result *r, char *buf, size_t cap) {
 enum { OUT_TIMESERIES, OUT_KYMOGRAPH, OUT_PHASEMAP, OUT_SUMMARY, OUT_COUNT };
 static const char *const out_name[OUT_COUNT] = {"timeseries.csv", "kymograph.csv", "phase-map.csv", "summary.json"};
 
+/* A table's text into file i of the set, checksummed on the way. */
+typedef struct set_file {
+  mo_outset *o;
+  int i;
+} set_file;
+
+static int put_set_file(void *ctx, const char *p, size_t n) {
+  set_file *f = ctx;
+  return mo_outset_write(f->o, f->i, p, n);
+}
+
 /* File i of the set written to its temporary (not yet committed). */
 static int stage_file(const mo_result *r, mo_outset *o, int i, mo_error *err) {
   const mo_series *table[OUT_SUMMARY] = {&r->series, &r->kymo, &r->phase};
@@ -163,11 +174,11 @@ static int stage_file(const mo_result *r, mo_outset *o, int i, mo_error *err) {
   if (!fp) return MO_EIO;
   int bad;
   if (i == OUT_SUMMARY) {
-    size_t len = strlen(r->summary);
-    bad = fwrite(r->summary, 1, len, fp) != len ? -1 : 0;
+    bad = mo_outset_write(o, i, r->summary, strlen(r->summary));
   } else {
     setvbuf(fp, NULL, _IONBF, 0); /* the writer's own 64 KB chunks go out as they are, one write each */
-    bad = mo_series_write_csv_until(table[i], fp, o->stop);
+    set_file f = {o, i};
+    bad = mo_series_write_csv_to(table[i], put_set_file, &f, o->stop);
   }
   if (bad == -2) return mo_fail(err, MO_EINTERRUPTED, "%s: interrupted while writing %s, nothing written", o->dir, out_name[i]);
   if (bad) return mo_fail(err, MO_EIO, "%s/%s: write failed", o->dir, out_name[i]);

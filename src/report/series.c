@@ -35,13 +35,13 @@ static void kymo_name(const mo_model *m, int j, char *buf, size_t cap) {
   else snprintf(buf, cap, "d_%s_m", m->act[m->array.act[j - 1]].id);
 }
 
-/* Copy rows the analyser filled for this run. */
-static int copy_rows(mo_series *s, const mo_rows *rows) {
-  size_t n = (size_t)rows->nrow * (size_t)rows->ncol;
-  s->v = malloc((n > 0 ? n : 1) * sizeof *s->v);
-  if (!s->v) return -1;
-  if (n) memcpy(s->v, rows->v, n * sizeof *s->v);
-  s->nrow = (int)rows->nrow;
+/* Take over the rows the analyser filled for this run (first-touching a
+ * copy of a Figure 4 table's 90 pages took longer than formatting it). */
+static int take_rows(mo_series *s, mo_rows *rows) {
+  long nrow;
+  s->v = mo_rows_take(rows, &nrow);
+  if (!s->v && !(s->v = malloc(sizeof *s->v))) return -1;
+  s->nrow = (int)nrow;
   return 0;
 }
 
@@ -66,17 +66,17 @@ static int trace_rows(const mo_model *m, mo_data *d, mo_series *s, int ncol) {
   return 0;
 }
 
-static const mo_analyzer *rows_of_run(const mo_data *d) {
-  const mo_analyzer *an = d->analyzer;
+static mo_analyzer *rows_of_run(mo_data *d) {
+  mo_analyzer *an = d->analyzer;
   return an && an->rows_serial == d->run_serial && d->run_serial != 0 ? an : NULL;
 }
 
 int mo_series_build(const mo_model *m, mo_data *d, mo_series *s, mo_error *err) {
   memset(s, 0, sizeof *s);
   int ncol = mo_record_ncol(m);
-  const mo_analyzer *an = rows_of_run(d);
+  mo_analyzer *an = rows_of_run(d);
   int bad = make_names(s, ncol, mo_record_name, m);
-  if (!bad && an && an->want_rows && an->rows.ncol == ncol) bad = copy_rows(s, &an->rows);
+  if (!bad && an && an->want_rows && an->rows.ncol == ncol) bad = take_rows(s, &an->rows);
   else if (!bad && m->set.keep == MO_KEEP_TRACE) bad = trace_rows(m, d, s, ncol);
   else if (!bad) {
     mo_series_free(s);
@@ -93,10 +93,10 @@ int mo_series_kymograph(const mo_model *m, mo_data *d, mo_series *s, mo_error *e
   memset(s, 0, sizeof *s);
   int ncol = mo_kymo_ncol(m);
   if (ncol == 0) return MO_OK;
-  const mo_analyzer *an = rows_of_run(d);
+  mo_analyzer *an = rows_of_run(d);
   if (!an || an->kymo.ncol != ncol)
     return mo_fail(err, MO_EINTERNAL, "the kymograph needs mo_metrics_compute_rows first");
-  if (make_names(s, ncol, kymo_name, m) != 0 || copy_rows(s, &an->kymo) != 0) {
+  if (make_names(s, ncol, kymo_name, m) != 0 || take_rows(s, &an->kymo) != 0) {
     mo_series_free(s);
     return mo_fail(err, MO_ENOMEM, "out of memory for the kymograph (%d columns)", ncol);
   }
@@ -111,7 +111,8 @@ int mo_series_kymograph(const mo_model *m, mo_data *d, mo_series *s, mo_error *e
 
 /* The output buffer of mo_series_write_csv. */
 typedef struct csv_out {
-  FILE *fp;
+  mo_csv_put put;
+  void *ctx;
   char *buf, *o, *end; /* end: room left for one more field and its separator */
   int bad;             /* -1 a write failed, -2 interrupted */
   const mo_interrupt *stop;
@@ -119,14 +120,14 @@ typedef struct csv_out {
 
 static void csv_flush(csv_out *c) {
   size_t n = (size_t)(c->o - c->buf);
-  if (!c->bad && n && fwrite(c->buf, 1, n, c->fp) != n) c->bad = -1;
+  if (!c->bad && n && c->put(c->ctx, c->buf, n) != 0) c->bad = -1;
   if (!c->bad && mo_interrupt_raised(c->stop)) c->bad = -2; /* Ctrl-C during a long table: stop at the next chunk */
   c->o = c->buf;
 }
 
 /* The header and the rows with mo_fmt_g10: the bytes of "%.10g", without printf's cost. */
-int mo_series_write_csv_until(const mo_series *s, FILE *fp, const mo_interrupt *stop) {
-  csv_out c = {fp, malloc(CSV_CHUNK), NULL, NULL, 0, stop};
+int mo_series_write_csv_to(const mo_series *s, mo_csv_put put, void *ctx, const mo_interrupt *stop) {
+  csv_out c = {put, ctx, malloc(CSV_CHUNK), NULL, NULL, 0, stop};
   if (!c.buf) return -1;
   c.o = c.buf;
   c.end = c.buf + CSV_CHUNK - MO_FMT_G10_MAX - 1;
@@ -134,7 +135,7 @@ int mo_series_write_csv_until(const mo_series *s, FILE *fp, const mo_interrupt *
     size_t n = strlen(s->name[j]);
     if (n + 2 > (size_t)(c.end - c.o)) csv_flush(&c);
     if (n + 2 > (size_t)(c.end - c.o)) { /* a name longer than the buffer: straight out */
-      if (fwrite(s->name[j], 1, n, fp) != n) c.bad = -1;
+      if (put(ctx, s->name[j], n) != 0) c.bad = -1;
       n = 0;
     }
     memcpy(c.o, s->name[j], n);
@@ -156,7 +157,13 @@ int mo_series_write_csv_until(const mo_series *s, FILE *fp, const mo_interrupt *
   return c.bad;
 }
 
-int mo_series_write_csv(const mo_series *s, FILE *fp) { return mo_series_write_csv_until(s, fp, NULL); }
+static int put_stream(void *fp, const char *p, size_t n) { return fwrite(p, 1, n, fp) == n ? 0 : -1; }
+
+int mo_series_write_csv_until(const mo_series *s, FILE *fp, const mo_interrupt *stop) {
+  return mo_series_write_csv_to(s, put_stream, fp, stop);
+}
+
+int mo_series_write_csv(const mo_series *s, FILE *fp) { return mo_series_write_csv_to(s, put_stream, fp, NULL); }
 
 char *mo_series_csv(const mo_series *s, size_t *len) {
   char *text = NULL;

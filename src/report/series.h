@@ -27,13 +27,16 @@ typedef struct mo_series {
 
 /**
  * Build the timeseries of the run in d (columns in analysis/record.h): from
- * the rows mo_metrics_compute_rows filled, or from the kept trace.
+ * the rows mo_metrics_compute_rows filled, which it takes over (without a
+ * copy; a second build of the same run comes from the kept trace, or needs
+ * mo_metrics_compute_rows again), or from the kept trace.
  */
 int mo_series_build(const mo_model *m, mo_data *d, mo_series *out, mo_error *err);
 
 /**
  * The kymograph of the run (t_s and d_<actuator>_m of every array
- * actuator; empty without an array), after mo_metrics_compute_rows.
+ * actuator; empty without an array), after mo_metrics_compute_rows, whose
+ * rows it takes over.
  */
 int mo_series_kymograph(const mo_model *m, mo_data *d, mo_series *out, mo_error *err);
 
@@ -45,6 +48,12 @@ int mo_series_write_csv(const mo_series *s, FILE *fp);
 
 /** The same, stopping with -2 at the next 64 KB chunk once stop is raised (NULL: never). */
 int mo_series_write_csv_until(const mo_series *s, FILE *fp, const mo_interrupt *stop);
+
+/** Where the CSV text goes, n bytes at a time: 0, or -1 on a write error. */
+typedef int (*mo_csv_put)(void *ctx, const char *p, size_t n);
+
+/** The same through put (mo_series_write_csv_until writes to a stream). */
+int mo_series_write_csv_to(const mo_series *s, mo_csv_put put, void *ctx, const mo_interrupt *stop);
 
 /** The table as CSV text (a new string; NULL when out of memory). */
 char *mo_series_csv(const mo_series *s, size_t *len);
