@@ -39,6 +39,7 @@ typedef struct cv_stepper {
   int sens_on;        /* computed in the current integration */
   int seeded;         /* yS holds a seed for the next start */
   int roots_on;       /* CVODE locates the roots (CVodeRootInit with the model's nroot) */
+  mo_csr_system csr;  /* M = I - gamma J for the CSR solvers (cv_linsys) */
 } cv_stepper;
 
 /* Tolerances of the sensitivities (dimensionless d y(t) / d y(t0)): a
@@ -51,8 +52,21 @@ _Static_assert(CV_SUCCESS == MO_SUN_SUCCESS && CV_TSTOP_RETURN == MO_SUN_TSTOP_R
                    CV_ROOT_RETURN == MO_SUN_ROOT_RETURN && CV_TOO_MUCH_WORK == MO_SUN_TOO_MUCH_WORK,
                "CVODE's return codes are those of engine/steppers/sunglue.h");
 
+/* CVODE's user data is the stepper, where its linear system lives (cv_linsys);
+ * the callbacks take the mo_data from it. */
+static mo_data *data_of(void *ud) { return ((cv_stepper *)ud)->sun.base.d; }
+
+static int cv_rhs(realtype t, N_Vector y, N_Vector ydot, void *ud) { return mo_sun_rhs(t, y, ydot, data_of(ud)); }
+
+static int cv_root_fn(realtype t, N_Vector y, realtype *g, void *ud) { return mo_sun_roots(t, y, g, data_of(ud)); }
+
+static int cv_jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud, N_Vector tmp1, N_Vector tmp2,
+                  N_Vector tmp3) {
+  return mo_sun_jac(t, y, fy, J, data_of(ud), tmp1, tmp2, tmp3);
+}
+
 static int cv_quad(realtype t, N_Vector y, N_Vector qdot, void *ud) {
-  mo_data *d = ud;
+  mo_data *d = data_of(ud);
   int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), d->ydot);
   if (r) return r;
   NV_Ith_S(qdot, 0) = mo_system_supply(d->model, d);
@@ -65,7 +79,7 @@ static int cv_sens_rhs(int ns, realtype t, N_Vector y, N_Vector ydot, N_Vector *
                        N_Vector tmp1, N_Vector tmp2) {
   (void)ydot;
   (void)tmp2;
-  mo_data *d = ud;
+  mo_data *d = data_of(ud);
   int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(tmp1));
   if (r) return r;
   for (int i = 0; i < ns; ++i) mo_system_jvp(d->model, d, N_VGetArrayPointer(yS[i]), N_VGetArrayPointer(ySdot[i]));
@@ -138,6 +152,28 @@ static int set_tolerances(cv_stepper *s, mo_error *err) {
   return MO_OK;
 }
 
+/* CVODE's linear-system function for the CSR solvers (engine/steppers/sunglue.h). */
+static int cv_linsys(realtype t, N_Vector y, N_Vector fy, SUNMatrix A, booleantype jok, booleantype *jcur,
+                     realtype gamma, void *ud, N_Vector tmp1, N_Vector tmp2, N_Vector tmp3) {
+  (void)fy;
+  (void)tmp2;
+  (void)tmp3;
+  cv_stepper *s = ud;
+  *jcur = !jok;
+  return mo_csr_system_fill(&s->csr, s->sun.base.d, t, y, tmp1, A, jok, gamma);
+}
+
+/* The analytic Jacobian: through cv_linsys on a CSR pattern, else through CVLS's own linear system. */
+static int cv_jacobian(cv_stepper *s, mo_error *err) {
+  mo_sun_stepper *ss = &s->sun;
+  const mo_model *m = ss->base.d->model;
+  int csr = m->set.linsol == MO_LINSOL_SPARSE || m->set.linsol == MO_LINSOL_TREE;
+  if (!csr) return CVodeSetJacFn(ss->mem, cv_jac) == CVLS_SUCCESS ? MO_OK : mo_fail(err, MO_ESOLVER, "CVodeSetJacFn failed");
+  int st = mo_csr_system_make(&s->csr, &m->jac);
+  if (st != MO_OK) return mo_fail(err, st, "the CSR Newton matrix could not be set up");
+  return CVodeSetLinSysFn(ss->mem, cv_linsys) == CVLS_SUCCESS ? MO_OK : mo_fail(err, MO_ESOLVER, "CVodeSetLinSysFn failed");
+}
+
 /* Newton with a direct solver (BDF; analytic Jacobian for cvode-bdf), or fixed-point iteration (Adams). */
 static int cv_solvers(cv_stepper *s, mo_error *err) {
   mo_sun_stepper *ss = &s->sun;
@@ -153,9 +189,7 @@ static int cv_solvers(cv_stepper *s, mo_error *err) {
   if (st != MO_OK) return st;
   if (CVodeSetLinearSolver(ss->mem, s->LS, s->A) != CVLS_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeSetLinearSolver failed: %s", d->solver_msg);
-  if (ss->base.method == MO_METHOD_CVODE_BDF && CVodeSetJacFn(ss->mem, mo_sun_jac) != CVLS_SUCCESS)
-    return mo_fail(err, MO_ESOLVER, "CVodeSetJacFn failed");
-  return MO_OK;
+  return ss->base.method == MO_METHOD_CVODE_BDF ? cv_jacobian(s, err) : MO_OK;
 }
 
 static int cv_create(cv_stepper *s, double t0, mo_error *err) {
@@ -165,8 +199,8 @@ static int cv_create(cv_stepper *s, double t0, mo_error *err) {
   ss->mem = CVodeCreate(ss->base.method == MO_METHOD_CVODE_ADAMS ? CV_ADAMS : CV_BDF, d->sunctx);
   if (!ss->mem) return mo_fail(err, MO_ENOMEM, "CVodeCreate failed");
   if (CVodeSetErrHandlerFn(ss->mem, mo_sun_errh, d) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSetErrHandlerFn failed");
-  if (CVodeInit(ss->mem, mo_sun_rhs, t0, ss->y) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeInit failed: %s", d->solver_msg);
-  if (CVodeSetUserData(ss->mem, d) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSetUserData failed");
+  if (CVodeInit(ss->mem, cv_rhs, t0, ss->y) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeInit failed: %s", d->solver_msg);
+  if (CVodeSetUserData(ss->mem, s) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSetUserData failed");
   s->quad = m->set.mass_balance;
   if (s->quad) {
     if (CVodeQuadInit(ss->mem, cv_quad, s->yq) != CV_SUCCESS)
@@ -175,7 +209,7 @@ static int cv_create(cv_stepper *s, double t0, mo_error *err) {
   }
   int st = set_tolerances(s, err);
   if (st == MO_OK) st = cv_solvers(s, err);
-  if (st == MO_OK && m->nroot > 0 && !ss->scan && CVodeRootInit(ss->mem, m->nroot, mo_sun_roots) != CV_SUCCESS)
+  if (st == MO_OK && m->nroot > 0 && !ss->scan && CVodeRootInit(ss->mem, m->nroot, cv_root_fn) != CV_SUCCESS)
     st = mo_fail(err, MO_ESOLVER, "CVodeRootInit failed: %s", d->solver_msg);
   s->roots_on = m->nroot > 0 && !ss->scan;
   return st;
@@ -191,7 +225,7 @@ static int cv_roots(cv_stepper *s, mo_error *err) {
   mo_data *d = ss->base.d;
   int want = d->roots_needed && d->model->nroot > 0 && !ss->scan; /* the scan locates them otherwise */
   if (want == s->roots_on) return MO_OK;
-  if (CVodeRootInit(ss->mem, want ? d->model->nroot : 0, mo_sun_roots) != CV_SUCCESS)
+  if (CVodeRootInit(ss->mem, want ? d->model->nroot : 0, cv_root_fn) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeRootInit failed: %s", d->solver_msg);
   s->roots_on = want;
   return MO_OK;
@@ -300,6 +334,7 @@ static void cv_free(mo_stepper *base) {
   if (s->sun.mem) CVodeFree(&s->sun.mem);
   if (s->LS) SUNLinSolFree(s->LS);
   if (s->A) SUNMatDestroy(s->A);
+  mo_csr_system_free(&s->csr);
   if (s->NLS) SUNNonlinSolFree(s->NLS);
   if (s->sun.y) N_VDestroy(s->sun.y);
   if (s->yq) N_VDestroy(s->yq);

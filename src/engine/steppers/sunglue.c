@@ -43,6 +43,58 @@ int mo_sun_sparse_begin(SUNMatrix J, const mo_csr *p, mo_csr_fill *f) {
   return 0;
 }
 
+int mo_csr_system_make(mo_csr_system *s, const mo_csr *p) {
+  memset(s, 0, sizeof *s);
+  s->p = p;
+  s->j = calloc((size_t)(p->nnz > 0 ? p->nnz : 1), sizeof *s->j);
+  s->diag = malloc((size_t)(p->n > 0 ? p->n : 1) * sizeof *s->diag);
+  if (!s->j || !s->diag) return MO_ENOMEM;
+  for (int i = 0; i < p->n; ++i)
+    if ((s->diag[i] = mo_csr_find(p, i, i)) < 0) return MO_EINTERNAL;
+  return MO_OK;
+}
+
+void mo_csr_system_free(mo_csr_system *s) {
+  free(s->j);
+  free(s->diag);
+  memset(s, 0, sizeof *s);
+}
+
+static int csr_pattern_into(mo_csr_system *s, SUNMatrix A) {
+  const mo_csr *p = s->p;
+  if (SUNMatGetID(A) != SUNMATRIX_SPARSE || SM_SPARSETYPE_S(A) != CSR_MAT || SM_NNZ_S(A) < p->nnz ||
+      SM_ROWS_S(A) != p->n)
+    return -1;
+  sunindextype *ptr = SM_INDEXPTRS_S(A), *col = SM_INDEXVALS_S(A);
+  for (int i = 0; i <= p->n; ++i) ptr[i] = p->rowptr[i];
+  for (int k = 0; k < p->nnz; ++k) col[k] = p->col[k];
+  s->pattern = 1;
+  return 0;
+}
+
+/* J's values at (t, y), from the edge slopes of a fresh right-hand side (into tmp). */
+static int csr_jacobian(mo_csr_system *s, mo_data *d, double t, N_Vector y, N_Vector tmp) {
+  int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(tmp));
+  if (r) return r;
+  mo_csr_fill f;
+  mo_csr_fill_begin(&f, s->p, s->j);
+  mo_system_jacobian(d->model, d, t, N_VGetArrayPointer(y), mo_csr_add, &f);
+  return 0;
+}
+
+int mo_csr_system_fill(mo_csr_system *s, mo_data *d, double t, N_Vector y, N_Vector tmp, SUNMatrix A, int jok,
+                       double gamma) {
+  if (!s->pattern && csr_pattern_into(s, A) != 0) return -1;
+  int r = jok ? 0 : csr_jacobian(s, d, t, y, tmp);
+  if (r) return r;
+  const int nnz = s->p->nnz, n = s->p->n;
+  const double *j = s->j;
+  double *a = SM_DATA_S(A);
+  for (int k = 0; k < nnz; ++k) a[k] = -gamma * j[k];
+  for (int i = 0; i < n; ++i) a[s->diag[i]] += 1.0;
+  return 0;
+}
+
 int mo_sun_assemble(mo_data *d, double t, const double *y, SUNMatrix J) {
   if (SUNMatGetID(J) == SUNMATRIX_SPARSE) {
     mo_csr_fill f;

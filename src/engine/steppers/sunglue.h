@@ -56,6 +56,37 @@ int mo_sun_assemble(mo_data *d, double t, const double *y, SUNMatrix J);
  */
 int mo_sun_sparse_begin(SUNMatrix J, const mo_csr *p, mo_csr_fill *f);
 
+/**
+ * The Newton matrix M = I - gamma J on the model's CSR pattern, built by a
+ * CVODE linear-system function (CVodeSetLinSysFn) instead of CVLS's own:
+ * the pattern goes into A once, J's values are kept here between Jacobian
+ * evaluations, and each setup is one pass over the entries.  CVLS's own
+ * copies the saved J into A (values, columns and row starts), zeroes all
+ * three before each evaluation, copies the result back and then searches
+ * each row for its diagonal in SUNMatScaleAddI: 9 % of a 10^4 chain's
+ * samples (perf), for the tree and KLU solvers alike.
+ */
+typedef struct mo_csr_system {
+  const mo_csr *p;
+  double *j;   /**< J's values at the last evaluation (p->nnz) */
+  int *diag;   /**< CSR position of each row's diagonal (p->n) */
+  int pattern; /**< A holds p's pattern */
+} mo_csr_system;
+
+/** Buffers for pattern p (which has every diagonal entry); MO_OK or MO_ENOMEM. */
+int mo_csr_system_make(mo_csr_system *s, const mo_csr *p);
+
+/** Free the buffers (safe on a zeroed one). */
+void mo_csr_system_free(mo_csr_system *s);
+
+/**
+ * A = I - gamma J, with J evaluated afresh at (t, y) unless jok (tmp
+ * receives f(t, y) then); 0, >0 on a recoverable right-hand-side failure,
+ * -1 if A is not a CSR matrix of the pattern's size and room.
+ */
+int mo_csr_system_fill(mo_csr_system *s, mo_data *d, double t, N_Vector y, N_Vector tmp, SUNMatrix A, int jok,
+                       double gamma);
+
 /** The branch-boundary root functions at y. */
 int mo_sun_roots(realtype t, N_Vector y, realtype *g, void *data);
 
