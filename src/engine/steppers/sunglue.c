@@ -32,13 +32,19 @@ static void add_band(void *ctx, int i, int j, double v) {
   SM_ELEMENT_B(J, i, j) += v;
 }
 
-int mo_sun_sparse_begin(SUNMatrix J, const mo_csr *p, mo_csr_fill *f) {
+/* p's row starts and columns into a CSR SUNMatrix; -1 if J is not one of p's size and room. */
+static int put_pattern(SUNMatrix J, const mo_csr *p) {
   if (SUNMatGetID(J) != SUNMATRIX_SPARSE || SM_SPARSETYPE_S(J) != CSR_MAT || SM_NNZ_S(J) < p->nnz ||
       SM_ROWS_S(J) != p->n)
     return -1;
   sunindextype *ptr = SM_INDEXPTRS_S(J), *col = SM_INDEXVALS_S(J);
   for (int i = 0; i <= p->n; ++i) ptr[i] = p->rowptr[i];
   for (int k = 0; k < p->nnz; ++k) col[k] = p->col[k];
+  return 0;
+}
+
+int mo_sun_sparse_begin(SUNMatrix J, const mo_csr *p, mo_csr_fill *f) {
+  if (put_pattern(J, p) != 0) return -1;
   mo_csr_fill_begin(f, p, SM_DATA_S(J));
   return 0;
 }
@@ -60,18 +66,6 @@ void mo_csr_system_free(mo_csr_system *s) {
   memset(s, 0, sizeof *s);
 }
 
-static int csr_pattern_into(mo_csr_system *s, SUNMatrix A) {
-  const mo_csr *p = s->p;
-  if (SUNMatGetID(A) != SUNMATRIX_SPARSE || SM_SPARSETYPE_S(A) != CSR_MAT || SM_NNZ_S(A) < p->nnz ||
-      SM_ROWS_S(A) != p->n)
-    return -1;
-  sunindextype *ptr = SM_INDEXPTRS_S(A), *col = SM_INDEXVALS_S(A);
-  for (int i = 0; i <= p->n; ++i) ptr[i] = p->rowptr[i];
-  for (int k = 0; k < p->nnz; ++k) col[k] = p->col[k];
-  s->pattern = 1;
-  return 0;
-}
-
 /* J's values at (t, y), from the edge slopes of a fresh right-hand side (into tmp). */
 static int csr_jacobian(mo_csr_system *s, mo_data *d, double t, N_Vector y, N_Vector tmp) {
   int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(tmp));
@@ -84,7 +78,8 @@ static int csr_jacobian(mo_csr_system *s, mo_data *d, double t, N_Vector y, N_Ve
 
 int mo_csr_system_fill(mo_csr_system *s, mo_data *d, double t, N_Vector y, N_Vector tmp, SUNMatrix A, int jok,
                        double gamma) {
-  if (!s->pattern && csr_pattern_into(s, A) != 0) return -1;
+  if (!s->pattern && put_pattern(A, s->p) != 0) return -1;
+  s->pattern = 1;
   int r = jok ? 0 : csr_jacobian(s, d, t, y, tmp);
   if (r) return r;
   const int nnz = s->p->nnz, n = s->p->n;
