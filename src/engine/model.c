@@ -65,6 +65,7 @@ void mo_model_free(mo_model *m) {
   }
   free(m->act);
   free(m->dyn_act);
+  free(m->dyn_curve);
   free(m->dyn_vlo);
   free(m->dyn_vhi);
   free(m->pc_act);
@@ -590,8 +591,9 @@ static int classify_actuators(compile_ctx *c) {
   mo_model *m = c->m;
   m->act = calloc((size_t)s->nact, sizeof *m->act);
   m->dyn_act = malloc((size_t)s->nact * sizeof *m->dyn_act);
+  m->dyn_curve = malloc((size_t)s->nact * sizeof *m->dyn_curve);
   m->pc_act = malloc((size_t)s->nact * sizeof *m->pc_act);
-  if (!m->act || !m->dyn_act || !m->pc_act) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  if (!m->act || !m->dyn_act || !m->dyn_curve || !m->pc_act) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   m->nact = s->nact;
   for (int i = 0; i < s->nact; ++i) {
     mo_actuator *a = &m->act[i];
@@ -616,6 +618,7 @@ static int classify_actuators(compile_ctx *c) {
       a->kind = MO_ACT_DYNAMIC;
       a->src = -1;
       a->dyn = m->ndyn;
+      m->dyn_curve[m->ndyn] = a->curve;
       m->dyn_act[m->ndyn++] = i;
     }
   }

@@ -169,6 +169,7 @@ typedef struct mo_model {
   mo_actuator *act;
   int ndyn;                    /**< dynamic actuators (ODE size) */
   int *dyn_act;                /**< actuator index of each ODE component */
+  const mo_curve **dyn_curve;  /**< its curve (the right-hand side's loop reads these, not the 64-byte actuators) */
   double *dyn_vlo, *dyn_vhi;   /**< each component's divergence bounds (ten volume ranges beyond its curve), m^3 */
   int npc;                     /**< pressure-controlled actuators */
   int *pc_act;                 /**< their actuator indices */

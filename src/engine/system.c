@@ -102,7 +102,7 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
       mo_curve_pressure(m->act[a].curve, &d->acc_p[a], v, &d->p_dyn[i], &d->dp_dyn[i]);
       d->dp_dyn[i] /= dmdv; /* dp/dm */
     } else {
-      mo_curve_pressure(m->act[a].curve, &d->acc_p[a], y[i], &d->p_dyn[i], &d->dp_dyn[i]);
+      mo_curve_pressure(m->dyn_curve[i], &d->acc_p[a], y[i], &d->p_dyn[i], &d->dp_dyn[i]);
     }
     ydot[i] = 0.0;
   }

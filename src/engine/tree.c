@@ -210,19 +210,28 @@ static int tree_setup(SUNLinearSolver LS, SUNMatrix A) {
   return (int)T->last_flag;
 }
 
-/* x = M^-1 b from the factors (d holding 1 / pivot, u holding M_ip / pivot): gather, up the
- * tree, scale, down the tree, scatter.  The scaling is a pass of its own so that the way down
- * carries one multiply and one subtraction per step of its recurrence. */
+/* x = M^-1 b from the factors (d holding 1 / pivot, u holding M_ip / pivot): gather, then up
+ * the tree, scaling each value once it has been passed on to its parent, then down the tree,
+ * scattering each value once it is final.  The scaling and the scattering sit off the
+ * recurrences' critical paths (a value is neither read again on the way up once scaled nor
+ * on the way down once scattered), so the ways up and down carry one multiply and one
+ * subtraction per step of their recurrences, and two passes over the arrays are saved. */
 static void substitute(tree *T, const double *b, double *x) {
   int n = T->n;
   const int *node = T->node, *par = T->par;
   const double *l = T->l, *u = T->u, *d = T->d;
   double *w = T->w;
   for (int k = 0; k < n; ++k) w[k] = b[node[k]];
-  for (int k = 0; k < n; ++k) w[par[k]] -= l[k] * w[k];
-  for (int k = 0; k < n; ++k) w[k] *= d[k];
-  for (int k = n - 1; k >= 0; --k) w[k] -= u[k] * w[par[k]];
-  for (int k = 0; k < n; ++k) x[node[k]] = w[k];
+  for (int k = 0; k < n; ++k) {
+    double wk = w[k];
+    w[par[k]] -= l[k] * wk; /* a root is its own parent, with l = 0 */
+    w[k] = wk * d[k];
+  }
+  for (int k = n - 1; k >= 0; --k) {
+    double wk = w[k] - u[k] * w[par[k]];
+    w[k] = wk;
+    x[node[k]] = wk;
+  }
 }
 
 static int tree_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b, realtype tol) {
