@@ -34,10 +34,7 @@ static double slope_none(const mo_flow_law *r, double q) {
 
 /* ---- laminar: Hagen-Poiseuille --------------------------------------------------------- */
 
-static double flow_laminar(const mo_flow_law *r, double dp, double *g) {
-  if (g) *g = r->G;
-  return r->G * dp;
-}
+static double flow_laminar(const mo_flow_law *r, double dp, double *g) { return mo_flow_laminar(r, dp, g); }
 
 static double dp_laminar(const mo_flow_law *r, double q) { return q / r->G; }
 
@@ -245,7 +242,7 @@ mo_flow_law mo_flow_law_at_density(const mo_flow_law *r, double rho) {
 
 int mo_flow_density_dependent(const mo_flow_law *r) { return r->law != MO_LAW_LAMINAR && r->law != MO_LAW_NONE; }
 
-double mo_flow(const mo_flow_law *r, double dp, double *dq_ddp) { return info(r->law)->flow(r, dp, dq_ddp); }
+double mo_flow_by_law(const mo_flow_law *r, double dp, double *dq_ddp) { return info(r->law)->flow(r, dp, dq_ddp); }
 
 double mo_flow_dp(const mo_flow_law *r, double q) { return info(r->law)->dp(r, q); }
 

@@ -115,8 +115,21 @@ mo_flow_law mo_flow_law_at_density(const mo_flow_law *r, double rho);
 /** Whether the law's flow depends on the density (all but laminar and none). */
 int mo_flow_density_dependent(const mo_flow_law *r);
 
-/** Flow q(dp), m^3/s, and its slope dq/ddp (may be NULL). */
-double mo_flow(const mo_flow_law *r, double dp, double *dq_ddp);
+/** Flow q(dp), m^3/s, and its slope dq/ddp (may be NULL), through the law table. */
+double mo_flow_by_law(const mo_flow_law *r, double dp, double *dq_ddp);
+
+/** The laminar law, q = G dp (the table's entry for it). */
+static inline double mo_flow_laminar(const mo_flow_law *r, double dp, double *dq_ddp) {
+  if (dq_ddp) *dq_ddp = r->G;
+  return r->G * dp;
+}
+
+/** Flow q(dp), m^3/s, and its slope dq/ddp (may be NULL).  Inline, with the
+ * laminar law without the table's indirect call: the right-hand side calls it
+ * for every restrictor (4 % of a 2048-chain's samples went to the call). */
+static inline double mo_flow(const mo_flow_law *r, double dp, double *dq_ddp) {
+  return r->law == MO_LAW_LAMINAR ? mo_flow_laminar(r, dp, dq_ddp) : mo_flow_by_law(r, dp, dq_ddp);
+}
 
 /** Pressure drop dp(q) of the law (exact inverse of mo_flow). */
 double mo_flow_dp(const mo_flow_law *r, double q);
