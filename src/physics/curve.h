@@ -122,9 +122,17 @@ static inline void mo_curve_cubic_(const double *k4, const double *x, int i, dou
   if (dydv) *dydv = k[2] + dx * (2 * k[1] + dx * 3 * k[0]);
 }
 
+/* Inlined even where the compiler's heuristics would not (GCC 12 at -O2 kept
+ * mo_curve_pressure out of line in the right-hand side). */
+#if defined(__GNUC__)
+#define MO_CURVE_INLINE static inline __attribute__((always_inline))
+#else
+#define MO_CURVE_INLINE static inline
+#endif
+
 /** p(v) and dp/dv (either output may be NULL).  acc may be NULL.  Inline: the
  * right-hand side calls it for every actuator. */
-static inline void mo_curve_pressure(const mo_curve *c, gsl_interp_accel *acc, double v, double *p,
+MO_CURVE_INLINE void mo_curve_pressure(const mo_curve *c, gsl_interp_accel *acc, double v, double *p,
                                      double *dpdv) {
   int n = c->n;
   if (v < c->v[0]) {
