@@ -33,7 +33,13 @@
  *    stable direct solves of a well-conditioned matrix: round-off of a few
  *    ulps times the growth, which the pivot test bounds by 1/MO_TREE_PIVOT_TOL
  *    per level); a poor pivot hands the setup to KLU (counted) with the same
- *    answer; and its runs give the same periodic state as dense and KLU.
+ *    answer; and its runs give the same periodic state as dense and KLU;
+ *  - CVODE's Newton matrix from morpho's linear-system function
+ *    (mo_csr_system, engine/steppers/sunglue.h) equals CVLS's own way of
+ *    forming it (the assembled J, then SUNMatScaleAddI), values and pattern,
+ *    bit for bit (the same operations on the same numbers), from a fresh J
+ *    and again from the kept one at another gamma (called at another state,
+ *    which a kept J must ignore).
  */
 #include <math.h>
 #include <stdio.h>
@@ -296,18 +302,15 @@ static double solve_difference(N_Vector x, N_Vector ref, int n) {
 
 /* M = I - gamma J at a state on the rise into A; the entry of a leaf's diagonal times shrink
  * (1: unchanged) makes its pivot as poor as wanted. */
+static void reference_matrix(const mo_model *m, mo_data *d, const double *y, double gamma, SUNMatrix R);
+
 static void newton_matrix(const mo_model *m, mo_data *d, SUNMatrix A, double gamma, unsigned long seed) {
   int n = m->ndyn;
-  double *y = malloc((size_t)n * sizeof *y), *f = malloc((size_t)n * sizeof *f);
+  double *y = malloc((size_t)n * sizeof *y);
   for (int i = 0; i < n; ++i) y[i] = (0.1 + 0.8 * uniform(&seed)) * m->act[m->dyn_act[i]].vscale;
   mo_system_segment(m, d, 0.0, 1.0);
-  mo_system_rhs(m, d, 0.4, y, f);
-  mo_csr_fill fill;
-  CHECK(mo_sun_sparse_begin(A, &m->jac, &fill) == 0);
-  mo_system_jacobian(m, d, 0.4, y, mo_csr_add, &fill);
-  CHECK(SUNMatScaleAddI(-gamma, A) == SUNMAT_SUCCESS);
+  reference_matrix(m, d, y, gamma, A);
   free(y);
-  free(f);
 }
 
 /* Solve M x = b by the tree solver and by KLU; the largest relative difference. */
@@ -336,17 +339,29 @@ static int a_leaf(const mo_csr *p) {
   return -1;
 }
 
-static void tree_solve_case(const char *what, mo_scene *sc, unsigned long seed) {
+/* A case's model (level 1), data and SUNDIALS context from sc; 0 when any is missing. */
+static int case_begin(mo_scene *sc, mo_model **m, mo_data **d, SUNContext *ctx) {
   mo_error err;
+  CHECK(sc != NULL);
+  if (!sc) return 0;
+  CHECK_OK(mo_model_compile(sc, 1, m, &err), err);
+  if (*m) CHECK_OK(mo_data_make(*m, d, &err), err);
+  CHECK(SUNContext_Create(NULL, ctx) == 0);
+  return *m && *d && *ctx;
+}
+
+static void case_end(mo_scene *sc, mo_model *m, mo_data *d, SUNContext ctx) {
+  if (ctx) SUNContext_Free(&ctx);
+  mo_data_free(d);
+  mo_model_free(m);
+  mo_scene_free(sc);
+}
+
+static void tree_solve_case(const char *what, mo_scene *sc, unsigned long seed) {
   mo_model *m = NULL;
   mo_data *d = NULL;
   SUNContext ctx = NULL;
-  CHECK(sc != NULL);
-  if (!sc) return;
-  CHECK_OK(mo_model_compile(sc, 1, &m, &err), err);
-  if (m) CHECK_OK(mo_data_make(m, &d, &err), err);
-  CHECK(SUNContext_Create(NULL, &ctx) == 0);
-  if (!m || !d || !ctx) goto done;
+  if (!case_begin(sc, &m, &d, &ctx)) goto done;
   int n = m->ndyn;
   CHECK(mo_csr_is_forest(&m->jac));
   SUNMatrix A = SUNSparseMatrix(n, n, m->jac.nnz, CSR_MAT, ctx);
@@ -380,10 +395,58 @@ static void tree_solve_case(const char *what, mo_scene *sc, unsigned long seed) 
   N_VDestroy(b);
   SUNMatDestroy(A);
 done:
-  if (ctx) SUNContext_Free(&ctx);
-  mo_data_free(d);
-  mo_model_free(m);
-  mo_scene_free(sc);
+  case_end(sc, m, d, ctx);
+}
+
+/* mo_csr_system_fill against the assembled J and SUNMatScaleAddI at a random state on the rise. */
+static int same_csr(SUNMatrix A, SUNMatrix B, int n, int nnz) {
+  int same = memcmp(SM_DATA_S(A), SM_DATA_S(B), (size_t)nnz * sizeof(double)) == 0;
+  same &= memcmp(SM_INDEXVALS_S(A), SM_INDEXVALS_S(B), (size_t)nnz * sizeof(sunindextype)) == 0;
+  return same && memcmp(SM_INDEXPTRS_S(A), SM_INDEXPTRS_S(B), (size_t)(n + 1) * sizeof(sunindextype)) == 0;
+}
+
+/* M = I - gamma J at (0.4 s, y) the way CVLS forms it: the assembled J, then SUNMatScaleAddI. */
+static void reference_matrix(const mo_model *m, mo_data *d, const double *y, double gamma, SUNMatrix R) {
+  double *f = malloc((size_t)m->ndyn * sizeof *f);
+  mo_system_rhs(m, d, 0.4, y, f);
+  mo_csr_fill fill;
+  CHECK(mo_sun_sparse_begin(R, &m->jac, &fill) == 0);
+  mo_system_jacobian(m, d, 0.4, y, mo_csr_add, &fill);
+  CHECK(SUNMatScaleAddI(-gamma, R) == SUNMAT_SUCCESS);
+  free(f);
+}
+
+static void csr_system_case(const char *what, mo_scene *sc, unsigned long seed) {
+  mo_model *m = NULL;
+  mo_data *d = NULL;
+  SUNContext ctx = NULL;
+  if (!case_begin(sc, &m, &d, &ctx)) goto done;
+  int n = m->ndyn, nnz = m->jac.nnz;
+  SUNMatrix A = SUNSparseMatrix(n, n, nnz, CSR_MAT, ctx), R = SUNSparseMatrix(n, n, nnz, CSR_MAT, ctx);
+  N_Vector y = N_VNew_Serial(n, ctx), tmp = N_VNew_Serial(n, ctx);
+  mo_csr_system cs;
+  CHECK(mo_csr_system_make(&cs, &m->jac) == MO_OK);
+  for (int i = 0; i < n; ++i) NV_Ith_S(y, i) = (0.1 + 0.8 * uniform(&seed)) * m->act[m->dyn_act[i]].vscale;
+  mo_system_segment(m, d, 0.0, 1.0);
+  int fresh = mo_csr_system_fill(&cs, d, 0.4, y, tmp, A, 0, 0.03);
+  reference_matrix(m, d, N_VGetArrayPointer(y), 0.03, R);
+  int same_fresh = fresh == 0 && same_csr(A, R, n, nnz);
+  N_Vector y2 = N_VClone(y); /* a kept J is not evaluated again: another state must not change it */
+  for (int i = 0; i < n; ++i) NV_Ith_S(y2, i) = 0.9 * NV_Ith_S(y, i);
+  int kept = mo_csr_system_fill(&cs, d, 0.4, y2, tmp, A, 1, 2.5);
+  N_VDestroy(y2);
+  reference_matrix(m, d, N_VGetArrayPointer(y), 2.5, R);
+  int same_kept = kept == 0 && same_csr(A, R, n, nnz);
+  printf("%s: Newton matrix of the linear-system function against CVLS's way: fresh J %s, kept J %s\n", what,
+         same_fresh ? "identical" : "DIFFERENT", same_kept ? "identical" : "DIFFERENT");
+  CHECK(same_fresh && same_kept);
+  mo_csr_system_free(&cs);
+  N_VDestroy(y);
+  N_VDestroy(tmp);
+  SUNMatDestroy(A);
+  SUNMatDestroy(R);
+done:
+  case_end(sc, m, d, ctx);
 }
 
 /* A network with a loop is no forest, and "tree" on it is a located error. */
@@ -473,6 +536,9 @@ int main(void) {
   tree_solve_case("carpet", small_carpet(), 23UL);
   tree_solve_case("tree pattern", small_tree(), 24UL);
   loop_refused();
+
+  csr_system_case("random tree", random_tree(40, 3UL), 31UL);
+  csr_system_case("carpet", small_carpet(), 32UL);
 
   const char *all[] = {"dense", "band", "sparse", "tree", NULL};
   const char *two[] = {"dense", "sparse", "tree", NULL};
