@@ -3,20 +3,25 @@
 
 #include <math.h>
 
-double mo_sinc(double x) {
-  double ax = fabs(x);
-  if (ax < 1e-4) {
+/* sin(x) / x from sin(x), by its series near 0. */
+static double sinc_of(double x, double sin_x) {
+  if (fabs(x) < 1e-4) {
     double x2 = x * x;
     return 1.0 - x2 / 6.0 + x2 * x2 / 120.0;
   }
-  return sin(x) / x;
+  return sin_x / x;
 }
 
+double mo_sinc(double x) { return sinc_of(x, fabs(x) < 1e-4 ? 0.0 : sin(x)); }
+
 void mo_arc(double phi0, double kappa, double L, double *dx, double *dy, double *phi1) {
-  double half = 0.5 * kappa * L;
-  double chord = L * mo_sinc(half);
-  *dx = chord * sin(phi0 + half);
-  *dy = chord * cos(phi0 + half);
+  double half = 0.5 * kappa * L, mid = phi0 + half;
+  double s = sin(mid), c = cos(mid);
+  /* a base segment (phi0 = 0) has mid == half: its sine serves the chord too
+   * (the analysis evaluates this for every cilium at every sample) */
+  double chord = L * sinc_of(half, mid == half ? s : sin(half));
+  *dx = chord * s;
+  *dy = chord * c;
   *phi1 = phi0 + kappa * L;
 }
 
