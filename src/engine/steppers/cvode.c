@@ -4,7 +4,9 @@
  * Equations: y' = f(t, y) of engine/system.h; quadrature Q' = supply(t, y)
  * (the flow out of the imposed-pressure nodes).  Method: CVODE BDF with
  * Newton and a dense or band direct solver (analytic or difference-quotient
- * Jacobian), or Adams-Moulton with fixed-point iteration.  Tolerances:
+ * Jacobian) or a CSR one (the tree solver or KLU, with the Newton matrix
+ * I - gamma J formed by cv_linsys from the analytic Jacobian: sunglue.h's
+ * mo_csr_system), or Adams-Moulton with fixed-point iteration.  Tolerances:
  * scalar rtol, atol scaled per component by mo_system_scale.  Every
  * SUNDIALS return value is checked; callbacks return >0 on a recoverable
  * error (non-finite state) so that CVODE retries with a smaller step.
