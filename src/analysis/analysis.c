@@ -12,6 +12,7 @@
 
 #include "analysis/stream.h"
 #include "engine/sim.h"
+#include "engine/steppers/method.h"
 #include "engine/system.h"
 #include "physics/kinematics.h"
 
@@ -199,13 +200,30 @@ static void mass_balance(const mo_model *m, const mo_data *d, mo_metrics *mt) {
          d->stats.stored, mt->mass_balance_error);
 }
 
+/* An unconverged run of an adaptive method that ends within MO_NOISE_RTOLS
+ * x rtol of a periodic state may sit at the integration's own noise: the
+ * cycle map computed at rtol is no more exact than that, and its residual
+ * then wanders instead of shrinking (the stiff chain at rtol 1e-7: near 5e-7 through 50 cycles
+ * at periodic_tol 1e-10, 3e-6 after 20 at 1e-8; configuration 4 at 1e-10
+ * after 20 at 1e-12; problems/chain-1000.json near 5e-6 after 200). */
+#define MO_NOISE_RTOLS 100.0
+
+static void warn_not_periodic(const mo_model *m, const mo_data *d, mo_metrics *mt) {
+  const char *s = d->stats.cycles == 1 ? "" : "s";
+  if (!mo_method_adaptive(m->set.method) || !(d->stats.residual < MO_NOISE_RTOLS * m->set.rtol)) {
+    warn(mt, NOT_PERIODIC, "", "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle",
+         d->stats.cycles, s, d->stats.residual, m->set.periodic_tol);
+    return;
+  }
+  warn(mt, NOT_PERIODIC, "", "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle; the residual is within %g x rtol (%g), where the integration's own noise can hold it up: if more cycles do not lower it, tighten simulate.rtol or loosen periodic_tol",
+       d->stats.cycles, s, d->stats.residual, m->set.periodic_tol, MO_NOISE_RTOLS, m->set.rtol);
+}
+
 static void warn_run(const mo_model *m, const mo_data *d, mo_metrics *mt) {
   if (mt->has_cilium && mt->area_error > m->set.analysis_tol)
     warn(mt, ANALYSIS_ERROR, "", "analysis: estimated error of the swept area %.2g (relative, from the tip path at half its sampling), above analysis_tol %.2g; refine with a smaller simulate.sample_dv",
          mt->area_error, m->set.analysis_tol);
-  if (!d->stats.converged)
-    warn(mt, NOT_PERIODIC, "", "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle",
-         d->stats.cycles, d->stats.cycles == 1 ? "" : "s", d->stats.residual, m->set.periodic_tol);
+  if (!d->stats.converged) warn_not_periodic(m, d, mt);
   if (m->period_multiple > 1)
     warn(mt, SUBHARMONIC, "", "the state repeats every %d periods of the drive (%g s), not every period: the metrics are over the true period %g s",
          m->period_multiple, m->drive_period, m->period);
