@@ -36,12 +36,6 @@
 #include "testscene.h"
 
 
-static char path[4096];
-static const char *problem(const char *name) {
-  snprintf(path, sizeof path, "%s/problems/%s.json", getenv("MORPHO_SOURCE"), name);
-  return path;
-}
-
 /* A synthetic step: every component constant at base[i], except those with
  * a cubic c0 + c1 tau + c2 tau^2 + c3 tau^3 (tau = t - t_hi). */
 typedef struct poly {
@@ -94,7 +88,7 @@ static void test_analytic(void) {
   mo_model *m = NULL;
   mo_data *d = NULL;
   mo_error err;
-  CHECK_OK(mo_scene_load(problem("fig4-metachrony"), &sc, &err), err);
+  CHECK_OK(mo_scene_load(test_source("problems/fig4-metachrony.json"), &sc, &err), err);
   if (sc) CHECK_OK(mo_model_compile(sc, 1, &m, &err), err);
   if (m) CHECK_OK(mo_data_make(m, &d, &err), err);
   if (!d) goto out;
@@ -223,7 +217,7 @@ static int roots_of(const char *name, const char *method, int own_roots, rootseq
   memset(q, 0, sizeof *q);
   char quoted[64];
   snprintf(quoted, sizeof quoted, "\"%s\"", method);
-  int st = mo_scene_load(problem(name), &sc, err);
+  int st = mo_scene_load(test_source("problems/%s.json", name), &sc, err);
   if (st == MO_OK && !test_has_simulate(sc)) st = mo_scene_set(sc, "simulate", "{}", err);
   if (st == MO_OK) st = mo_scene_set(sc, "simulate.method", quoted, err);
   if (st == MO_OK) st = mo_model_compile(sc, 1, &m, err);

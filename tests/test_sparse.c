@@ -425,7 +425,7 @@ static void csr_system_case(const char *what, mo_scene *sc, unsigned long seed) 
   SUNMatrix A = SUNSparseMatrix(n, n, nnz, CSR_MAT, ctx), R = SUNSparseMatrix(n, n, nnz, CSR_MAT, ctx);
   N_Vector y = N_VNew_Serial(n, ctx), tmp = N_VNew_Serial(n, ctx);
   mo_csr_system cs;
-  CHECK(mo_csr_system_make(&cs, &m->jac) == MO_OK);
+  CHECK(mo_csr_system_make(&cs, &m->jac, A) == MO_OK);
   for (int i = 0; i < n; ++i) NV_Ith_S(y, i) = (0.1 + 0.8 * uniform(&seed)) * m->act[m->dyn_act[i]].vscale;
   mo_system_segment(m, d, 0.0, 1.0);
   int fresh = mo_csr_system_fill(&cs, d, 0.4, y, tmp, A, 0, 0.03);

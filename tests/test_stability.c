@@ -28,12 +28,6 @@
 #include "run/run.h"
 #include "testutil.h"
 
-static char path[4096];
-static const char *src(const char *rel) {
-  snprintf(path, sizeof path, "%s/%s", getenv("MORPHO_SOURCE"), rel);
-  return path;
-}
-
 typedef struct out {
   int st;
   char msg[MO_ERROR_MAX];
@@ -57,7 +51,7 @@ static int run(const char *scene, const char *method, double rtol, double h, con
   opts.method = method;
   opts.rtol = rtol;
   opts.fixed_step = h;
-  int st = mo_run_load(&r, src(scene), &opts, &err);
+  int st = mo_run_load(&r, test_source("%s", scene), &opts, &err);
   if (st == MO_OK && k) {
     mo_model_free(r.model);
     mo_data_free(r.data);

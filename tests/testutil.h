@@ -5,6 +5,7 @@
  *   CHECK_CLOSE(a, b, rtol, atol)    |a - b| <= atol + rtol |b|
  *   CHECK_OK(status_expr, err)       status must be MO_OK (prints err.msg)
  *   TEST_MAIN_END()                  return the failure count from main
+ *   test_source(fmt, ...)            $MORPHO_SOURCE/<fmt ...>: a file of the source tree
  * Every failure prints file:line and the values, and the test exits non-zero.
  */
 #ifndef MORPHO_TESTUTIL_H
@@ -12,6 +13,7 @@
 
 #include <gsl/gsl_errno.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -44,6 +46,18 @@ static int test_failures = 0;
       test_failures++;                                                             \
     }                                                                              \
   } while (0)
+
+/* The path of a source-tree file, relative path formatted from fmt (one
+ * buffer: valid until the next call). */
+static inline const char *test_source(const char *fmt, ...) {
+  static char path[4096];
+  int n = snprintf(path, sizeof path, "%s/", getenv("MORPHO_SOURCE") ? getenv("MORPHO_SOURCE") : ".");
+  va_list ap;
+  va_start(ap, fmt);
+  if (n > 0 && (size_t)n < sizeof path) vsnprintf(path + n, sizeof path - (size_t)n, fmt, ap);
+  va_end(ap);
+  return path;
+}
 
 #define TEST_INIT() gsl_set_error_handler_off()
 

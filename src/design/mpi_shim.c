@@ -80,9 +80,11 @@ static void *shim_isend(const void *buf, int count, int type, int dest, int tag)
   return r;
 }
 
+/* A failed test counts as complete (MPI's default handler has aborted by then anyway), so
+ * that a drain of the sends cannot loop on it forever. */
 static int shim_test(void *request) {
   int done = 0;
-  MPI_Test((MPI_Request *)request, &done, MPI_STATUS_IGNORE);
+  if (MPI_Test((MPI_Request *)request, &done, MPI_STATUS_IGNORE) != MPI_SUCCESS) done = 1;
   if (done) free(request);
   return done;
 }

@@ -236,9 +236,10 @@ static int compile_bounds(mo_model *m, mo_error *err) {
   m->dyn_vhi = malloc(n * sizeof *m->dyn_vhi);
   if (!m->dyn_vlo || !m->dyn_vhi) return mo_fail(err, MO_ENOMEM, "out of memory");
   for (int d = 0; d < m->ndyn; ++d) {
-    const mo_actuator *a = &m->act[m->dyn_act[d]];
-    m->dyn_vlo[d] = a->curve->v[0] - MO_DIVERGED_RANGES * a->vscale;
-    m->dyn_vhi[d] = a->curve->v[a->curve->n - 1] + MO_DIVERGED_RANGES * a->vscale;
+    const mo_curve *c = m->dyn_curve[d];
+    double range = m->act[m->dyn_act[d]].vscale;
+    m->dyn_vlo[d] = c->v[0] - MO_DIVERGED_RANGES * range;
+    m->dyn_vhi[d] = c->v[c->n - 1] + MO_DIVERGED_RANGES * range;
   }
   return MO_OK;
 }

@@ -242,12 +242,11 @@ static int check_bounded(run *r) {
                      mo_method_name(m->set.method), r->t_dyn);
   mo_system_volumes(m, d, d->y, d->ydot);
   for (int i = 0; i < m->ndyn; ++i) {
-    const mo_actuator *a = &m->act[m->dyn_act[i]];
     double v = d->ydot[i];
     if (!(v >= m->dyn_vlo[i] && v <= m->dyn_vhi[i]))
       return mo_fail(r->err, MO_EDIVERGED,
                      "method %s: solution diverged at t = %.6g s (actuator '%s' at %g m^3, ten volume ranges outside its curve)",
-                     mo_method_name(m->set.method), r->t_dyn, a->id, v);
+                     mo_method_name(m->set.method), r->t_dyn, m->act[m->dyn_act[i]].id, v);
   }
   return MO_OK;
 }

@@ -44,7 +44,7 @@ double mo_system_scale(const mo_model *m, int dyn) {
 static double volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass, double guess,
                              double *dmdv) {
   int a = m->dyn_act[dyn];
-  const mo_curve *c = m->act[a].curve;
+  const mo_curve *c = m->dyn_curve[dyn];
   double V0 = m->act[a].V0;
   double v = guess;
   double p, dp;
@@ -84,7 +84,7 @@ void mo_system_state(const mo_model *m, mo_data *d, const double *v_dyn, double 
   for (int i = 0; i < m->ndyn; ++i) {
     int a = m->dyn_act[i];
     double p;
-    mo_curve_pressure(m->act[a].curve, &d->acc_p[a], v_dyn[i], &p, NULL);
+    mo_curve_pressure(m->dyn_curve[i], &d->acc_p[a], v_dyn[i], &p, NULL);
     y[i] = (p + MO_P_ATM) * (m->act[a].V0 + v_dyn[i]) / RT;
   }
 }
@@ -99,7 +99,7 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
       double dmdv;
       double v = volume_of_mass(m, d, i, y[i], d->v_guess[i], &dmdv);
       d->v_guess[i] = v;
-      mo_curve_pressure(m->act[a].curve, &d->acc_p[a], v, &d->p_dyn[i], &d->dp_dyn[i]);
+      mo_curve_pressure(m->dyn_curve[i], &d->acc_p[a], v, &d->p_dyn[i], &d->dp_dyn[i]);
       d->dp_dyn[i] /= dmdv; /* dp/dm */
     } else {
       mo_curve_pressure(m->dyn_curve[i], &d->acc_p[a], y[i], &d->p_dyn[i], &d->dp_dyn[i]);

@@ -12,7 +12,7 @@ static double sinc_of(double x, double sin_x) {
   return sin_x / x;
 }
 
-double mo_sinc(double x) { return sinc_of(x, fabs(x) < 1e-4 ? 0.0 : sin(x)); }
+double mo_sinc(double x) { return sinc_of(x, sin(x)); }
 
 void mo_arc(double phi0, double kappa, double L, double *dx, double *dy, double *phi1) {
   double half = 0.5 * kappa * L, mid = phi0 + half;

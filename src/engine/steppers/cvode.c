@@ -171,7 +171,7 @@ static int cv_jacobian(cv_stepper *s, mo_error *err) {
   const mo_model *m = ss->base.d->model;
   int csr = m->set.linsol == MO_LINSOL_SPARSE || m->set.linsol == MO_LINSOL_TREE;
   if (!csr) return CVodeSetJacFn(ss->mem, cv_jac) == CVLS_SUCCESS ? MO_OK : mo_fail(err, MO_ESOLVER, "CVodeSetJacFn failed");
-  int st = mo_csr_system_make(&s->csr, &m->jac);
+  int st = mo_csr_system_make(&s->csr, &m->jac, s->A);
   if (st != MO_OK) return mo_fail(err, st, "the CSR Newton matrix could not be set up");
   return CVodeSetLinSysFn(ss->mem, cv_linsys) == CVLS_SUCCESS ? MO_OK : mo_fail(err, MO_ESOLVER, "CVodeSetLinSysFn failed");
 }

@@ -114,7 +114,7 @@ static int pressures(ida_stepper *s, double t, const double *v) {
   for (int i = 0; i < s->sun.n; ++i) {
     if (!isfinite(v[i])) return 1;
     int a = m->dyn_act[i];
-    mo_curve_pressure(m->act[a].curve, &d->acc_p[a], v[i], &s->p[i], &s->dp[i]);
+    mo_curve_pressure(m->dyn_curve[i], &d->acc_p[a], v[i], &s->p[i], &s->dp[i]);
   }
   return 0;
 }

@@ -49,9 +49,17 @@ int mo_sun_sparse_begin(SUNMatrix J, const mo_csr *p, mo_csr_fill *f) {
   return 0;
 }
 
-int mo_csr_system_make(mo_csr_system *s, const mo_csr *p) {
+/* df/dy's values on pattern p into val, from the edge slopes of the last right-hand side. */
+static void csr_values(mo_data *d, double t, const double *y, const mo_csr *p, double *val) {
+  mo_csr_fill f;
+  mo_csr_fill_begin(&f, p, val);
+  mo_system_jacobian(d->model, d, t, y, mo_csr_add, &f);
+}
+
+int mo_csr_system_make(mo_csr_system *s, const mo_csr *p, SUNMatrix A) {
   memset(s, 0, sizeof *s);
   s->p = p;
+  if (put_pattern(A, p) != 0) return MO_EINTERNAL;
   s->j = calloc((size_t)(p->nnz > 0 ? p->nnz : 1), sizeof *s->j);
   s->diag = malloc((size_t)(p->n > 0 ? p->n : 1) * sizeof *s->diag);
   if (!s->j || !s->diag) return MO_ENOMEM;
@@ -69,17 +77,12 @@ void mo_csr_system_free(mo_csr_system *s) {
 /* J's values at (t, y), from the edge slopes of a fresh right-hand side (into tmp). */
 static int csr_jacobian(mo_csr_system *s, mo_data *d, double t, N_Vector y, N_Vector tmp) {
   int r = mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(tmp));
-  if (r) return r;
-  mo_csr_fill f;
-  mo_csr_fill_begin(&f, s->p, s->j);
-  mo_system_jacobian(d->model, d, t, N_VGetArrayPointer(y), mo_csr_add, &f);
-  return 0;
+  if (r == 0) csr_values(d, t, N_VGetArrayPointer(y), s->p, s->j);
+  return r;
 }
 
 int mo_csr_system_fill(mo_csr_system *s, mo_data *d, double t, N_Vector y, N_Vector tmp, SUNMatrix A, int jok,
                        double gamma) {
-  if (!s->pattern && put_pattern(A, s->p) != 0) return -1;
-  s->pattern = 1;
   int r = jok ? 0 : csr_jacobian(s, d, t, y, tmp);
   if (r) return r;
   const int nnz = s->p->nnz, n = s->p->n;
@@ -92,9 +95,8 @@ int mo_csr_system_fill(mo_csr_system *s, mo_data *d, double t, N_Vector y, N_Vec
 
 int mo_sun_assemble(mo_data *d, double t, const double *y, SUNMatrix J) {
   if (SUNMatGetID(J) == SUNMATRIX_SPARSE) {
-    mo_csr_fill f;
-    if (mo_sun_sparse_begin(J, &d->model->jac, &f) != 0) return -1;
-    mo_system_jacobian(d->model, d, t, y, mo_csr_add, &f);
+    if (put_pattern(J, &d->model->jac) != 0) return -1;
+    csr_values(d, t, y, &d->model->jac, SM_DATA_S(J));
     return 0;
   }
   if (SUNMatZero(J) != SUNMAT_SUCCESS) return -1;
@@ -249,26 +251,24 @@ static const double *scan_deriv(void *ctx, double t, int j) {
   return s->pkg->dky_k(s->mem, t, j, s->yd) == 0 ? N_VGetArrayPointer(s->yd) : NULL;
 }
 
-/* The next return of a step with roots: a root (its state from the dense
- * output), else the step's end (its state in s->y). */
-static int scan_return(mo_sun_stepper *s, double *y, double *tret, int *root, mo_error *err) {
-  double t;
-  const double *from = N_VGetArrayPointer(s->y);
-  if (mo_scan_next(s->scan, s->base.d, &t)) {
-    if (s->pkg->dky(s->mem, t, s->yd) != 0) return fail_at(s, err, MO_ESOLVER, "dense output at a root failed", t);
-    from = N_VGetArrayPointer(s->yd);
-    *root = 1;
-  }
-  memcpy(y, from, (size_t)s->n * sizeof *y);
+/* The state at t inside the last step, returned. */
+static int return_at(mo_sun_stepper *s, double t, double *y, double *tret, mo_error *err) {
+  if (s->pkg->dky(s->mem, t, s->yd) != 0) return fail_at(s, err, MO_ESOLVER, "dense output failed", t);
+  memcpy(y, N_VGetArrayPointer(s->yd), (size_t)s->n * sizeof *y);
   *tret = t;
   s->t = t;
   return MO_OK;
 }
 
-/* The state at t inside the last step, returned. */
-static int return_at(mo_sun_stepper *s, double t, double *y, double *tret, mo_error *err) {
-  if (s->pkg->dky(s->mem, t, s->yd) != 0) return fail_at(s, err, MO_ESOLVER, "dense output failed", t);
-  memcpy(y, N_VGetArrayPointer(s->yd), (size_t)s->n * sizeof *y);
+/* The next return of a step with roots: a root (its state from the dense
+ * output), else the step's end (its state in s->y). */
+static int scan_return(mo_sun_stepper *s, double *y, double *tret, int *root, mo_error *err) {
+  double t;
+  if (mo_scan_next(s->scan, s->base.d, &t)) {
+    *root = 1;
+    return return_at(s, t, y, tret, err);
+  }
+  memcpy(y, N_VGetArrayPointer(s->y), (size_t)s->n * sizeof *y);
   *tret = t;
   s->t = t;
   return MO_OK;

@@ -68,21 +68,25 @@ int mo_sun_sparse_begin(SUNMatrix J, const mo_csr *p, mo_csr_fill *f);
  */
 typedef struct mo_csr_system {
   const mo_csr *p;
-  double *j;   /**< J's values at the last evaluation (p->nnz) */
-  int *diag;   /**< CSR position of each row's diagonal (p->n) */
-  int pattern; /**< A holds p's pattern */
+  double *j; /**< J's values at the last evaluation (p->nnz) */
+  int *diag; /**< CSR position of each row's diagonal (p->n) */
 } mo_csr_system;
 
-/** Buffers for pattern p (which has every diagonal entry); MO_OK or MO_ENOMEM. */
-int mo_csr_system_make(mo_csr_system *s, const mo_csr *p);
+/**
+ * Buffers for pattern p (which has every diagonal entry), and p's pattern
+ * written into A, the CSR matrix the fills will use (nothing changes it
+ * after: CVLS zeroes A only in its own linear-system function); MO_OK,
+ * MO_ENOMEM, or MO_EINTERNAL if A is not a CSR matrix of p's size and room.
+ */
+int mo_csr_system_make(mo_csr_system *s, const mo_csr *p, SUNMatrix A);
 
 /** Free the buffers (safe on a zeroed one). */
 void mo_csr_system_free(mo_csr_system *s);
 
 /**
- * A = I - gamma J, with J evaluated afresh at (t, y) unless jok (tmp
- * receives f(t, y) then); 0, >0 on a recoverable right-hand-side failure,
- * -1 if A is not a CSR matrix of the pattern's size and room.
+ * A = I - gamma J (A as given to mo_csr_system_make), with J evaluated
+ * afresh at (t, y) unless jok (tmp receives f(t, y) then); 0, or >0 on a
+ * recoverable right-hand-side failure.
  */
 int mo_csr_system_fill(mo_csr_system *s, mo_data *d, double t, N_Vector y, N_Vector tmp, SUNMatrix A, int jok,
                        double gamma);
