@@ -37,6 +37,7 @@ void mo_wp_free(mo_wp_result *r) {
 }
 
 #define NOUT 2001
+#define WP_LADDER_MAX_CYCLES 8 /* runs from the reference's periodic state */
 
 /* What a run leaves for comparison. */
 typedef struct snapshot {
@@ -181,69 +182,15 @@ static void configure(mo_spec *spec, const mo_spec_simulate *orig, int method, d
   }
 }
 
-/* Configure the spec for ladder point p (runs start at the periodic state:
- * a few cycles suffice). */
+/* Configure the spec for ladder point p: from v0 (the reference's periodic
+ * state: a few cycles suffice), or with v0 NULL from the scene's own
+ * initial state with its own cycle limit, as `morpho simulate` runs it. */
 static void setup_point(mo_spec *spec, const mo_spec_simulate *orig, const mo_wp_point *p, const double *v0,
                         const mo_wp_options *o) {
   configure(spec, orig, p->method, p->knob, v0);
   if (p->dense) snprintf(spec->sim.linear_solver, sizeof spec->sim.linear_solver, "dense");
   spec->sim.max_steps = o->max_steps;
-  spec->sim.max_cycles = orig->max_cycles < 8 ? orig->max_cycles : 8;
-}
-
-/* The Pareto verdict compares wall times measured minutes apart, and on a
- * shared machine the speed drifts by tens of per cent over that time.  So
- * the default and its candidate rivals (cand[0..nc-1]) are timed again in
- * turn (default, c1, c2, ..., default, c1, ...), for at least 5 rounds and
- * until each has run 0.5 s, at most 40 rounds (3 once they take 20 s); the
- * minimum of each decides, and the fastest candidate becomes the rival. */
-static int retime(mo_spec *spec, const mo_spec_simulate *orig, int level, const double *v0, const mo_wp_options *o,
-                  mo_wp_result *R, const int *cand, int nc, mo_error *err) {
-  int n = nc + 1;
-  double *best = malloc((size_t)n * sizeof *best), *total = malloc((size_t)n * sizeof *total);
-  if (!best || !total) {
-    free(best);
-    free(total);
-    return mo_fail(err, MO_ENOMEM, "out of memory");
-  }
-  for (int k = 0; k < n; ++k) {
-    best[k] = INFINITY;
-    total[k] = 0.0;
-  }
-  int st = MO_OK, rounds = 0;
-  for (; st == MO_OK && rounds < 40; ++rounds) {
-    double least = INFINITY, sum = 0.0;
-    for (int k = 0; k < n; ++k) {
-      least = fmin(least, total[k]);
-      sum += total[k];
-    }
-    if (rounds >= 5 && least >= 0.5) break; /* enough */
-    if (rounds >= 3 && sum >= 20.0) break;   /* slow scenes */
-    for (int k = 0; st == MO_OK && k < n; ++k) {
-      mo_stats stats;
-      snapshot snap;
-      memset(&snap, 0, sizeof snap);
-      double wall;
-      setup_point(spec, orig, &R->pt[k == 0 ? R->def : cand[k - 1]], v0, o);
-      st = run_spec(spec, level, 1, o->budget_s, &wall, &stats, &snap, err);
-      snap_free(&snap);
-      total[k] += wall;
-      if (wall < best[k]) best[k] = wall;
-    }
-  }
-  if (st == MO_OK) {
-    int r = 1;
-    for (int k = 2; k < n; ++k)
-      if (best[k] < best[r]) r = k;
-    R->rival = cand[r - 1];
-    R->pareto_rounds = rounds;
-    R->pareto_candidates = nc;
-    R->pareto_def_s = best[0];
-    R->pareto_rival_s = best[r];
-  }
-  free(best);
-  free(total);
-  return st;
+  spec->sim.max_cycles = !v0 || orig->max_cycles < WP_LADDER_MAX_CYCLES ? orig->max_cycles : WP_LADDER_MAX_CYCLES;
 }
 
 /* Settings of the reference and of its cross-check: tight, finely analysed. */
@@ -267,7 +214,17 @@ typedef struct wp_ctx {
   int cap;                /* room for ladder points */
   snapshot ref, cur;
   double *v0;             /* the reference's cycle-start volumes */
+  int *own_has_initial;   /* the scene's own initial volumes (runs from v0 overwrite the spec's) */
+  double *own_initial;
 } wp_ctx;
+
+/* Put the scene's own initial volumes back into the spec. */
+static void own_initial_state(wp_ctx *c) {
+  for (int a = 0; a < c->spec->nact; ++a) {
+    c->spec->act[a].has_initial = c->own_has_initial[a];
+    c->spec->act[a].initial_volume = c->own_initial[a];
+  }
+}
 
 static void fine_analysis(mo_spec *spec) {
   spec->sim.analysis_samples = WP_FINE_ANALYSIS_SAMPLES;
@@ -281,6 +238,14 @@ static int wp_load(wp_ctx *c, const char *scene) {
   if (st == MO_OK) st = mo_scene_spec(c->scene, &c->spec, c->err);
   if (st != MO_OK) return st;
   c->level = c->spec->sim.model_level < 0 ? 1 : c->spec->sim.model_level;
+  size_t na = (size_t)(c->spec->nact > 0 ? c->spec->nact : 1);
+  c->own_has_initial = malloc(na * sizeof *c->own_has_initial);
+  c->own_initial = malloc(na * sizeof *c->own_initial);
+  if (!c->own_has_initial || !c->own_initial) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  for (int a = 0; a < c->spec->nact; ++a) {
+    c->own_has_initial[a] = c->spec->act[a].has_initial;
+    c->own_initial[a] = c->spec->act[a].initial_volume;
+  }
   c->orig = c->spec->sim;
   mo_model *m = NULL;
   if ((st = mo_model_build(c->spec, c->level, &m, c->err)) != MO_OK) return st;
@@ -428,9 +393,92 @@ static int wp_ladders(wp_ctx *c) {
   return c->R->band ? wp_ladder(c, MO_METHOD_CVODE_BDF, 1) : MO_OK;
 }
 
+/* The Pareto verdict compares wall times measured minutes apart, and on a
+ * shared machine the speed drifts by tens of per cent over that time.  So
+ * the default and its candidate rivals (cand[0..nc-1]) are timed again in
+ * turn (default, c1, c2, ..., default, c1, ...) from v0 (NULL: the scene's
+ * own initial state), for at least WP_RETIME_MIN_ROUNDS rounds and until
+ * each has run WP_RETIME_ENOUGH_S, at most WP_RETIME_MAX_ROUNDS rounds
+ * (WP_RETIME_SLOW_ROUNDS once they take WP_RETIME_SLOW_S together).  The
+ * minimum of each goes into best[0] (the default) and best[1..nc], and
+ * each run's err_max from this start into errs (from its first round). */
+#define WP_RETIME_MIN_ROUNDS 5
+#define WP_RETIME_ENOUGH_S 0.5
+#define WP_RETIME_MAX_ROUNDS 40
+#define WP_RETIME_SLOW_ROUNDS 3
+#define WP_RETIME_SLOW_S 20.0
+static int retime(wp_ctx *c, const double *v0, const int *cand, int nc, double *best, double *errs, int *rounds,
+                  mo_error *err) {
+  mo_wp_result *R = c->R;
+  int n = nc + 1;
+  double *total = calloc((size_t)n, sizeof *total);
+  if (!total) return mo_fail(err, MO_ENOMEM, "out of memory");
+  for (int k = 0; k < n; ++k) best[k] = errs[k] = INFINITY;
+  int st = MO_OK;
+  for (*rounds = 0; st == MO_OK && *rounds < WP_RETIME_MAX_ROUNDS; ++*rounds) {
+    double least = INFINITY, sum = 0.0;
+    for (int k = 0; k < n; ++k) {
+      least = fmin(least, total[k]);
+      sum += total[k];
+    }
+    if (*rounds >= WP_RETIME_MIN_ROUNDS && least >= WP_RETIME_ENOUGH_S) break;
+    if (*rounds >= WP_RETIME_SLOW_ROUNDS && sum >= WP_RETIME_SLOW_S) break;
+    for (int k = 0; st == MO_OK && k < n; ++k) {
+      mo_stats stats;
+      snapshot snap;
+      memset(&snap, 0, sizeof snap);
+      double wall;
+      setup_point(c->spec, &c->orig, &R->pt[k == 0 ? R->def : cand[k - 1]], v0, c->o);
+      if (!v0) own_initial_state(c);
+      st = run_spec(c->spec, c->level, 1, c->o->budget_s, &wall, &stats, &snap, err);
+      if (st == MO_OK && *rounds == 0) {
+        mo_wp_point p;
+        memset(&p, 0, sizeof p);
+        compare(&c->ref, &snap, R->period, &p);
+        errs[k] = p.err_max;
+      }
+      snap_free(&snap);
+      total[k] += wall;
+      if (wall < best[k]) best[k] = wall;
+    }
+  }
+  free(total);
+  return st;
+}
+
+/* The fastest of best[1..nc] whose errs[k] is no larger than the default's errs[0] (0: none). */
+static int fastest_at_accuracy(const double *best, const double *errs, int nc) {
+  int r = 0;
+  for (int k = 1; k <= nc; ++k)
+    if (errs[k] <= errs[0] && (r == 0 || best[k] < best[r])) r = k;
+  return r;
+}
+
+/* Room for the candidates of a verdict and their timings. */
+typedef struct verdict {
+  int *cand;
+  double *best, *errs; /* [0]: the default, [1..nc]: the candidates */
+  int nc;
+} verdict;
+
+static int verdict_make(verdict *v, int npt, mo_error *err) {
+  v->nc = 0;
+  v->cand = malloc((size_t)npt * sizeof *v->cand);
+  v->best = malloc((size_t)(npt + 1) * sizeof *v->best);
+  v->errs = malloc((size_t)(npt + 1) * sizeof *v->errs);
+  return v->cand && v->best && v->errs ? MO_OK : mo_fail(err, MO_ENOMEM, "out of memory");
+}
+
+static void verdict_free(verdict *v) {
+  free(v->cand);
+  free(v->best);
+  free(v->errs);
+}
+
 /* The Pareto check of the default: its candidate rivals are every other run
  * at no larger error that the ladder timed faster, else the fastest of those
- * at no larger error; they are timed again with the default, in turn. */
+ * at no larger error; they are timed again with the default, in turn, from
+ * the reference's periodic state. */
 static int wp_pareto(wp_ctx *c) {
   mo_wp_result *R = c->R;
   R->pareto_ok = 1;
@@ -439,21 +487,20 @@ static int wp_pareto(wp_ctx *c) {
     return MO_OK;
   }
   const mo_wp_point *d = &R->pt[R->def];
-  int *cand = malloc((size_t)R->npt * sizeof *cand);
-  if (!cand) return mo_fail(c->err, MO_ENOMEM, "out of memory");
-  int nc = 0, fastest = -1;
-  for (int i = 0; i < R->npt; ++i) {
+  verdict v;
+  int st = verdict_make(&v, R->npt, c->err), fastest = -1;
+  for (int i = 0; st == MO_OK && i < R->npt; ++i) {
     const mo_wp_point *p = &R->pt[i];
     if (i == R->def || p->status != MO_OK || p->err_max > d->err_max) continue;
-    if (p->wall_s < d->wall_s) cand[nc++] = i;
+    if (p->wall_s < d->wall_s) v.cand[v.nc++] = i;
     if (fastest < 0 || p->wall_s < R->pt[fastest].wall_s) fastest = i;
   }
-  if (nc == 0 && fastest >= 0) cand[nc++] = fastest;
-  int st = MO_OK;
-  if (nc > 0) {
-    mo_log(&c->o->hooks, MO_LOG_INFO, "%s: timing the default and %d candidate rivals in turn ...", c->spec->name, nc);
+  if (st == MO_OK && v.nc == 0 && fastest >= 0) v.cand[v.nc++] = fastest;
+  if (st == MO_OK && v.nc > 0) {
+    mo_log(&c->o->hooks, MO_LOG_INFO, "%s: timing the default and %d candidate rivals in turn ...", c->spec->name, v.nc);
     mo_error e2;
-    int rs = retime(c->spec, &c->orig, c->level, c->v0, c->o, R, cand, nc, &e2);
+    int rounds = 0, rs = retime(c, c->v0, v.cand, v.nc, v.best, v.errs, &rounds, &e2);
+    R->pareto_candidates = v.nc;
     if (rs == MO_ENOMEM) {
       *c->err = e2;
       st = rs;
@@ -462,13 +509,65 @@ static int wp_pareto(wp_ctx *c) {
        * on a slowed machine): keep the ladder's times */
       R->rival = fastest;
       R->pareto_rounds = 0;
-      R->pareto_candidates = nc;
       R->pareto_def_s = d->wall_s;
       R->pareto_rival_s = R->pt[fastest].wall_s;
+    } else {
+      int r = 1;
+      for (int k = 2; k <= v.nc; ++k)
+        if (v.best[k] < v.best[r]) r = k;
+      R->rival = v.cand[r - 1];
+      R->pareto_rounds = rounds;
+      R->pareto_def_s = v.best[0];
+      R->pareto_rival_s = v.best[r];
     }
     if (st == MO_OK && R->pareto_rival_s < 0.5 * R->pareto_def_s) R->pareto_ok = 0;
   }
-  free(cand);
+  verdict_free(&v);
+  return st;
+}
+
+/* The default as a user runs it: the default and every run at no larger
+ * error that the ladder timed within WP_REST_CANDIDATE_SLOWER times the
+ * default, timed in turn from the scene's own initial state with its own
+ * cycle limit; the rival is the fastest of them whose error from that
+ * start is no larger than the default's. */
+#define WP_REST_CANDIDATE_SLOWER 2.0
+static int wp_from_rest(wp_ctx *c) {
+  mo_wp_result *R = c->R;
+  mo_wp_retimed *w = &R->rest;
+  memset(w, 0, sizeof *w);
+  w->rival = -1;
+  if (R->def < 0 || R->pt[R->def].status != MO_OK) return MO_OK;
+  const mo_wp_point *d = &R->pt[R->def];
+  verdict v;
+  int st = verdict_make(&v, R->npt, c->err);
+  for (int i = 0; st == MO_OK && i < R->npt; ++i) {
+    const mo_wp_point *p = &R->pt[i];
+    if (i != R->def && p->status == MO_OK && p->err_max <= d->err_max && p->wall_s <= WP_REST_CANDIDATE_SLOWER * d->wall_s)
+      v.cand[v.nc++] = i;
+  }
+  if (st == MO_OK) {
+    mo_log(&c->o->hooks, MO_LOG_INFO, "%s: timing the default and %d candidates in turn from the initial state ...",
+           c->spec->name, v.nc);
+    mo_error e2;
+    int rs = retime(c, NULL, v.cand, v.nc, v.best, v.errs, &w->rounds, &e2);
+    if (rs == MO_ENOMEM) {
+      *c->err = e2;
+      st = rs;
+    } else if (rs != MO_OK) {
+      snprintf(w->why, sizeof w->why, "%s", e2.msg);
+    } else {
+      int r = fastest_at_accuracy(v.best, v.errs, v.nc);
+      w->done = 1;
+      w->candidates = v.nc;
+      w->def_s = v.best[0];
+      w->def_err = v.errs[0];
+      w->rival = r > 0 ? v.cand[r - 1] : -1;
+      w->rival_s = r > 0 ? v.best[r] : NAN;
+      w->rival_err = r > 0 ? v.errs[r] : NAN;
+    }
+  }
+  verdict_free(&v);
   return st;
 }
 
@@ -483,9 +582,12 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
   if (st == MO_OK) wp_cross_check(&c);
   if (st == MO_OK) st = wp_ladders(&c);
   if (st == MO_OK) st = wp_pareto(&c);
+  if (st == MO_OK) st = wp_from_rest(&c);
   snap_free(&c.ref);
   snap_free(&c.cur);
   free(c.v0);
+  free(c.own_has_initial);
+  free(c.own_initial);
   mo_scene_free(c.scene);
   if (st != MO_OK) {
     mo_wp_free(c.R);

@@ -25,12 +25,37 @@
  * shows.  The verdict rests on the default and every run that could be its
  * rival timed again in turn (the machine's speed drifts between the
  * ladders, which run minutes apart).
+ * From rest.  A run from the reference's periodic state starts at a
+ * distance from its own periodic state that grows with its error, so a
+ * looser tolerance pays extra cycles for its error twice (the stiff chain:
+ * 4 cycles at rtol 1e-7, 2 at 1e-8).  A user's run starts from the
+ * scene's initial state, where every tolerance has the same transient to
+ * cross.  So the default is also timed as `morpho simulate` runs it: from
+ * the scene's initial state with its own cycle limit, in turn with every
+ * run that the ladder put at no larger error within 2x of the default's
+ * time; the rival there is the fastest of them whose error from that
+ * start is no larger than the default's (R->rest).  The goal for the
+ * default method: within MO_WP_NEAR_FASTEST of that rival.
  */
 #ifndef MORPHO_PRECISION_H
 #define MORPHO_PRECISION_H
 
 #include "base/error.h"
 #include "morpho/hooks.h"
+
+/** The default is near the fastest run at its accuracy when it takes at most this many times
+ * that run's time (issue 7, item 5: the goal for the default method). */
+#define MO_WP_NEAR_FASTEST 1.1
+
+/** The default and its candidate rivals timed in turn from the scene's own initial state. */
+typedef struct mo_wp_retimed {
+  int done;                   /**< the timings ran (else why says what failed) */
+  int candidates, rounds;
+  int rival;                  /**< the fastest candidate at no larger error from this start; -1: none */
+  double def_s, rival_s;      /**< minimum wall times, s */
+  double def_err, rival_err;  /**< err_max of these runs from this start */
+  char why[MO_ERROR_MAX];
+} mo_wp_retimed;
 
 /** One run of the ladder. */
 typedef struct mo_wp_point {
@@ -71,6 +96,9 @@ typedef struct mo_wp_result {
   double pareto_def_s;    /**< minimum wall times of the default and of the rival in those
                                rounds, s, which decide the verdict */
   double pareto_rival_s;
+  mo_wp_retimed rest;     /**< the default as `morpho simulate` runs it: from the scene's initial
+                               state, with its own cycle limit, against every run at no larger
+                               error the ladder timed within 2x of it */
 } mo_wp_result;
 
 /** A run's method as charted: its name, or "cvode-bdf-dense" for the dense-solver variant. */

@@ -18,6 +18,14 @@ static void print_chart(const mo_wp_result *R, const char *dir) {
              mo_wp_label(&R->pt[R->rival]), R->pt[R->rival].knob, 100.0 * R->pareto_rival_s / R->pareto_def_s,
              R->pareto_candidates, R->pareto_rounds);
     printf("\n");
+    const mo_wp_retimed *w = &R->rest;
+    if (w->done && w->rival >= 0)
+      printf("from the initial state: default %.3g ms (error %.1e), fastest at no larger error %s at %g %.3g ms (%.0f%%; "
+             "%d candidates, %d rounds)\n", w->def_s * 1e3, w->def_err, mo_wp_label(&R->pt[w->rival]), R->pt[w->rival].knob,
+             w->rival_s * 1e3, 100.0 * w->rival_s / w->def_s, w->candidates, w->rounds);
+    else if (w->done)
+      printf("from the initial state: default %.3g ms (error %.1e), no other of %d candidates reaches its error\n",
+             w->def_s * 1e3, w->def_err, w->candidates);
   }
   printf("wrote %s/work-precision.csv, work-precision.png\n", dir);
 }

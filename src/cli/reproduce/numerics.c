@@ -243,6 +243,32 @@ static void knob_text(const mo_wp_point *p, char *buf, size_t len) {
     snprintf(buf, len, "h %.3g s", p->knob);
 }
 
+/* The default against the same rivals from the scene's own initial state (lab/precision.h). */
+static void rest_verdict(mo_strbuf *b, const mo_wp_result *W) {
+  const mo_wp_retimed *w = &W->rest;
+  if (!w->done) {
+    mo_sb_printf(b, "From the scene's initial state the timings failed: %s\n\n", w->why);
+    return;
+  }
+  mo_sb_printf(b, "From the scene's initial state, as `morpho simulate` runs it (its own cycle limit), the default and "
+                  "the %d run%s that the ladder put at no larger error within 2x of its time, timed in turn (%d rounds, "
+                  "minimum of each): the default takes %.3g ms (error %.1e)",
+               w->candidates, w->candidates == 1 ? "" : "s", w->rounds, w->def_s * 1e3, w->def_err);
+  if (w->rival < 0) {
+    mo_sb_printf(b, "; none of the others reaches its error from there, so the default is the fastest run at its "
+                    "accuracy.\n\n");
+    return;
+  }
+  const mo_wp_point *q = &W->pt[w->rival];
+  char kn[64];
+  knob_text(q, kn, sizeof kn);
+  mo_sb_printf(b, "; the fastest at no larger error is %s at %s: %.3g ms (error %.1e), %.0f %% of the default's time; "
+                  "the default is %s %.1fx of the fastest run at its accuracy.\n\n",
+               mo_wp_label(q), kn, w->rival_s * 1e3, w->rival_err, 100.0 * w->rival_s / w->def_s,
+               w->def_s <= MO_WP_NEAR_FASTEST * w->rival_s ? "within" : "NOT within", MO_WP_NEAR_FASTEST);
+}
+
+
 int mo_repro_precision(mo_repro *R, mo_error *err) {
   mo_strbuf b = {0};
   mo_sb_printf(&b, "# Numerics: speed against accuracy, and where methods fail\n\n"
@@ -256,6 +282,14 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
                    "volume error relative to each actuator's stroke (left panels), and the relative error of the "
                    "headline metric (right panels; it includes the analysis sampling, so it floors near 1e-6 at the "
                    "default analysis settings). Failures stay in the CSV with their reason.\n\n"
+                   "Two verdicts on the default. From the reference's cycle start, a run begins at a distance from "
+                   "its own periodic state that grows with its error, so a looser tolerance pays extra cycles for its "
+                   "error (the stiff chain: 4 cycles at rtol 1e-7, 2 at 1e-8); from the scene's own initial state, "
+                   "as `morpho simulate` runs it, every tolerance crosses the same transient. So the default is timed "
+                   "both ways, in turn with its candidate rivals; from the initial state the candidates are every run "
+                   "the ladder put at no larger error within 2x of the default's time, and the rival is the fastest "
+                   "of them whose error from there is no larger than the default's. The goal for the default method "
+                   "(issue 7) is to be within 1.1x of the fastest run at its accuracy.\n\n"
                    "The default method is `\"method\": \"auto\"` (engine/steppers/choose.h). Before the run it "
                    "evaluates the Jacobian at every waveform corner, at the quasi-static state on each branch of the "
                    "curves, and takes its dominant eigenvalue |lambda| (power iteration) and its slowest one "
@@ -322,10 +356,11 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
                        W->pareto_candidates, W->pareto_candidates == 1 ? "" : "s",
                        W->pareto_rounds, mo_wp_label(q), kn, q->err_max, W->pareto_rival_s * 1e3,
                        W->pareto_def_s * 1e3, 100.0 * W->pareto_rival_s / W->pareto_def_s,
-                       W->pareto_def_s <= 1.1 * W->pareto_rival_s ? "within" : "NOT within");
+                       W->pareto_def_s <= MO_WP_NEAR_FASTEST * W->pareto_rival_s ? "within" : "NOT within");
         } else {
           mo_sb_printf(&b, ": no other run reaches its error.\n\n");
         }
+        rest_verdict(&b, W);
       }
       if (W->band && W->def >= 0 && W->pt[W->def].status == MO_OK) {
         for (int k = 0; k < W->npt; ++k) {
