@@ -48,6 +48,13 @@ static const char *const periodic_names[] = {"cycle", "shoot", "auto"};
 
 const char *mo_periodic_name(int p) { return p >= 0 && p <= MO_PERIODIC_AUTO ? periodic_names[p] : "?"; }
 
+const char *mo_periodic_used_name(int used) {
+#define MO_USED_NAME(id, name) name,
+  static const char *const names[] = {MO_PERIODIC_USED_LIST(MO_USED_NAME)};
+#undef MO_USED_NAME
+  return used >= 0 && used < MO_USED_COUNT ? names[used] : "?";
+}
+
 int mo_periodic_parse(const char *name) {
   for (int i = 0; i <= MO_PERIODIC_AUTO; ++i)
     if (!strcmp(name, periodic_names[i])) return i;

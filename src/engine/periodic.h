@@ -76,12 +76,20 @@ typedef enum mo_periodic {
   MO_PERIODIC_AUTO
 } mo_periodic;
 
-/** What a run used (d->stats.periodic_used). */
+/** What a run used (d->stats.periodic_used), and its name in summary.json. */
+#define MO_PERIODIC_USED_LIST(X)                                                        \
+  X(MO_USED_CYCLE, "cycle")                /* cycling only */                          \
+  X(MO_USED_SHOOT, "shoot")                /* shooting converged */                    \
+  X(MO_USED_FALLBACK, "shoot, then cycle") /* shooting failed; cycling from its best state */
 typedef enum mo_periodic_used {
-  MO_USED_CYCLE = 0,   /**< cycling only */
-  MO_USED_SHOOT,       /**< shooting converged */
-  MO_USED_FALLBACK     /**< shooting failed; cycling from its best state */
+#define MO_USED_ENUM(id, name) id,
+  MO_PERIODIC_USED_LIST(MO_USED_ENUM)
+#undef MO_USED_ENUM
+  MO_USED_COUNT
 } mo_periodic_used;
+
+/** Name of what a run used ("?" if out of range). */
+const char *mo_periodic_used_name(int used);
 
 /** Largest dynamic state shot with the full monodromy (sensitivities). */
 #define MO_SHOOT_DENSE_MAX 16

@@ -46,11 +46,10 @@ static json_t *carpet_json(const mo_model *m, const mo_carpet_metrics *k) {
 
 /* How the periodic state was found, and what it cost. */
 static json_t *periodic_json(const mo_model *m, const mo_data *d) {
-  static const char *const used[] = {"cycle", "shoot", "shoot, then cycle"};
   json_t *p = json_object();
   mo_json_set_str(p, "setting", mo_periodic_name(m->set.periodic));
   int u = d->stats.periodic_used;
-  mo_json_set_str(p, "used", u >= 0 && u <= MO_USED_FALLBACK ? used[u] : "?");
+  mo_json_set_str(p, "used", mo_periodic_used_name(u));
   if (d->periodic_note[0]) mo_json_set_str(p, "note", d->periodic_note);
   mo_json_set_int(p, "newton_iterations", d->stats.newton_iters);
   if (u == MO_USED_CYCLE || u == MO_USED_FALLBACK) mo_json_set_num(p, "distance_estimate", d->stats.periodic_distance);

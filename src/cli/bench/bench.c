@@ -229,7 +229,9 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
   X(fidelity, mo_bench_fidelity, "model auto against the level it chooses")
 
 /* Named benchmarks that a bare `morpho bench` leaves out (they take many minutes). */
-#define MO_BENCH_LONG_LIST(X) X(scale, mo_bench_scale, "time and memory of chains, trees and carpets against N")
+#define MO_BENCH_LONG_LIST(X)                                                                        \
+  X(scale, mo_bench_scale, "time and memory of chains, trees and carpets against N")                  \
+  X(periodic, mo_bench_periodic, "cycle, shoot and auto on every scene of problems/")
 
 typedef struct bench_entry {
   const char *word;
@@ -293,7 +295,7 @@ int mo_cmd_bench(int argc, char **argv) {
                           MO_BENCH_LIST(MO_BENCH_HELP) MO_BENCH_LONG_LIST(MO_BENCH_HELP)
 #undef MO_BENCH_HELP
                           " search (search strategies at one budget) or precision\n(morpho bench precision --help).  "
-                          "Without a word: all but scale, search and precision.\n"
+                          "Without a word: all but scale, periodic, search and precision.\n"
                           "Writes CSV files and a markdown summary into DIR.",
                           opts, (int)(sizeof opts / sizeof opts[0]), which >= 0 || search ? 3 : 2};
   int rc = mo_args_take(&cmd, argc, argv);
