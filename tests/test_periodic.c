@@ -34,6 +34,7 @@
 
 #include "engine/periodic.h"
 #include "engine/sim.h"
+#include "report/summary.h"
 #include "run/run.h"
 #include "testutil.h"
 #include "testscene.h"
@@ -44,6 +45,16 @@ static const char *scene(const char *dir, const char *name) {
   return path;
 }
 
+
+/* What summary.json says the run used ("periodic.used"), as a string compared with want. */
+static int summary_used_is(const mo_run *r, const char *want) {
+  json_t *sum = mo_summary_json(r->model, r->data, r->metrics);
+  const char *used = sum ? json_string_value(json_object_get(json_object_get(sum, "periodic"), "used")) : NULL;
+  int same = used && !strcmp(used, want);
+  if (!same) fprintf(stderr, "summary.json periodic.used: '%s', expected '%s'\n", used ? used : "(none)", want);
+  json_decref(sum);
+  return same;
+}
 
 /* Run a scene with "simulate.periodic" (and shoot_start) set. */
 static int run_with(mo_run *r, const char *file, const char *periodic, const char *start) {
@@ -158,6 +169,7 @@ static void creeping_and_auto(void) {
            a.data->stats.periodic_used == MO_USED_SHOOT ? "shot" : "did not shoot");
     CHECK(c.data->stats.converged && c.data->stats.periodic_distance < c.model->set.periodic_tol);
     CHECK(a.data->stats.periodic_used == MO_USED_SHOOT);
+    CHECK(summary_used_is(&a, "shoot") && summary_used_is(&c, "cycle"));
     CHECK(cycle_equivalents(&a) < 0.2 * cycle_equivalents(&c));
     /* cycling creeps: its delay is good to its distance estimate, not to the residual */
     CHECK_CLOSE(a.metrics->delay_inflation, c.metrics->delay_inflation, 0.0, 5e-4 * c.model->period);
@@ -196,7 +208,7 @@ static void event_changing(void) {
            st->converged ? "converged" : "not converged", r.data->periodic_note[0] ? "" : "");
     CHECK(st->converged == (st->residual < r.model->set.periodic_tol) || (st->periodic_used != MO_USED_SHOOT && !st->converged));
     if (st->converged) CHECK(st->residual < r.model->set.periodic_tol);
-    if (st->periodic_used == MO_USED_FALLBACK) CHECK(r.data->periodic_note[0] != '\0');
+    if (st->periodic_used == MO_USED_FALLBACK) CHECK(r.data->periodic_note[0] != '\0' && summary_used_is(&r, "shoot, then cycle"));
     mo_run_free(&r);
   }
 }
