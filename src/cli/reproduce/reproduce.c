@@ -5,7 +5,7 @@
  * of configurations 1-4 and the tip trajectories of Fig. 3D) and Figure 4
  * (the metachronal array: curvatures with the input pressure, Fig. 4D, and
  * the kymograph, Fig. 4E), and REPRODUCTION.md comparing morpho's values
- * with the paper's.  Later parts (the optimiser's and the numerics lab's
+ * with the paper's (and showing the 16 x 16 carpet, cli/reproduce/carpet.h).  Later parts (the optimiser's and the numerics lab's
  * studies) are registered in reproduce_parts[] below.
  */
 #include "cli/reproduce/reproduce.h"
@@ -22,6 +22,7 @@
 #include "base/fsutil.h"
 #include "physics/kinematics.h"
 #include "report/plot.h"
+#include "cli/reproduce/carpet.h"
 #include "cli/reproduce/numerics.h"
 #include "cli/reproduce/searches.h"
 #include "run/run.h"
@@ -411,6 +412,7 @@ static int part_report(mo_repro *R, mo_error *err) {
   X(fig3, part_fig3, "Figure 3: swept areas of configurations 1-4")                       \
   X(fig4, part_fig4, "Figure 4: the metachronal array")                                    \
   X(s5, mo_repro_s5, "Figure S5: swept area against the restrictor bore")                 \
+  X(carpet, mo_repro_carpet, "a 16 x 16 carpet of cilia: its waves and phase map")           \
   X(optimize, mo_repro_optimise, "OPTIMISATION.md: the three searches")                   \
   X(fidelity, mo_repro_fidelity, "FIDELITY.md: the model-fidelity ladder")                \
   X(precision, mo_repro_precision, "WORK-PRECISION.md: speed against accuracy, stability")

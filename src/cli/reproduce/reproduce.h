@@ -16,6 +16,9 @@
 #include "base/strbuf.h"
 #include "morpho/hooks.h"
 
+/** Sections the parts may add to REPRODUCTION.md (S5, the carpet). */
+#define MO_REPRO_EXTRA_MAX 4
+
 /** State shared by the parts of one reproduction. */
 typedef struct mo_repro {
   const char *problems;    /**< scenes and curves folder */
@@ -45,7 +48,7 @@ typedef struct mo_repro {
   double s5_fine_tol;      /**< largest relative difference between rtol 1e-6 and 1e-9 */
   double s5_jump, s5_jump_bore; /**< largest neighbour step (% points) and where, m */
   int nextra;              /**< extra sections for REPRODUCTION.md */
-  mo_strbuf extra[4];
+  mo_strbuf extra[MO_REPRO_EXTRA_MAX];
 } mo_repro;
 
 /** A progress note (MO_LOG_INFO to the console hooks). */

@@ -151,7 +151,7 @@ int mo_repro_s5(mo_repro *R, mo_error *err) {
   }
   if (st != MO_OK) goto done;
   /* REPRODUCTION.md section */
-  mo_strbuf *b = R->nextra < 4 ? &R->extra[R->nextra++] : NULL;
+  mo_strbuf *b = R->nextra < MO_REPRO_EXTRA_MAX ? &R->extra[R->nextra++] : NULL;
   if (b) {
     mo_sb_printf(b, "\n## Figure S5: swept area against the restrictor bore\n\n"
                     "`problems/figS5-sweep.json`: configuration 4's waveform and 10 mm restrictor length, %d bores from "
