@@ -205,7 +205,8 @@ static void mass_balance(const mo_model *m, const mo_data *d, mo_metrics *mt) {
  * cycle map computed at rtol is no more exact than that, and its residual
  * then wanders instead of shrinking (the stiff chain at rtol 1e-7: near 5e-7 through 50 cycles
  * at periodic_tol 1e-10, 3e-6 after 20 at 1e-8; configuration 4 at 1e-10
- * after 20 at 1e-12; problems/chain-1000.json near 5e-6 after 200). */
+ * after 20 at 1e-12; the 1000-actuator chain of problems/ near 5e-6 after 200 at rtol 1e-7,
+ * which is why that scene sets rtol 1e-8). */
 #define MO_NOISE_RTOLS 100.0
 
 static void warn_not_periodic(const mo_model *m, const mo_data *d, mo_metrics *mt) {
