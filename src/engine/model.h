@@ -145,7 +145,7 @@ typedef struct mo_settings {
   int max_steps;         /**< step limit per cycle */
   int model_level;       /**< fidelity level 0..3 (compiled level) */
   int keep;              /**< mo_keep: the recorded cycle kept whole, or streamed */
-  int periodic;          /**< mo_periodic: cycle, shoot or auto (engine/periodic.h) */
+  int periodic;          /**< mo_periodic (load/spec.h): cycle, shoot or auto (engine/periodic.h) */
   int shoot_settled;     /**< shooting starts from the settled state (else the trajectory) */
   int strict;            /**< "strict": the command line fails on any warning */
   int allow_unconverged; /**< "allow_unconverged": an unconverged run is a warning, not a failure */

@@ -44,21 +44,11 @@
 #define MO_SHOOT_EXPECTED_EVALS 5.0
 #define MO_SENS_COLUMN_COST 0.4
 
-static const char *const periodic_names[] = {"cycle", "shoot", "auto"};
-
-const char *mo_periodic_name(int p) { return p >= 0 && p <= MO_PERIODIC_AUTO ? periodic_names[p] : "?"; }
-
 const char *mo_periodic_used_name(int used) {
 #define MO_USED_NAME(id, name) name,
   static const char *const names[] = {MO_PERIODIC_USED_LIST(MO_USED_NAME)};
 #undef MO_USED_NAME
   return used >= 0 && used < MO_USED_COUNT ? names[used] : "?";
-}
-
-int mo_periodic_parse(const char *name) {
-  for (int i = 0; i <= MO_PERIODIC_AUTO; ++i)
-    if (!strcmp(name, periodic_names[i])) return i;
-  return -1;
 }
 
 /* ---- cycling -------------------------------------------------------------------- */

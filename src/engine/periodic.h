@@ -69,12 +69,7 @@
 
 #include "engine/cycle.h"
 
-/** Periodic-state methods ("simulate.periodic"). */
-typedef enum mo_periodic {
-  MO_PERIODIC_CYCLE = 0,
-  MO_PERIODIC_SHOOT,
-  MO_PERIODIC_AUTO
-} mo_periodic;
+/* The methods' names and enum (mo_periodic, MO_PERIODIC_LIST) are load/spec.h's: the setting is the scene's. */
 
 /** What a run used (d->stats.periodic_used), and its name in summary.json. */
 #define MO_PERIODIC_USED_LIST(X)                                                        \
@@ -124,10 +119,5 @@ int mo_subharmonic_order(const mo_model *m, const double *hist, int n, const dou
 /** Find the periodic state from the initial state and record its cycle. */
 int mo_periodic_solve(mo_cycle *r);
 
-/** Name of a periodic method ("cycle", "shoot", "auto"). */
-const char *mo_periodic_name(int periodic);
-
-/** Parse a periodic method name; -1 if unknown. */
-int mo_periodic_parse(const char *name);
 
 #endif

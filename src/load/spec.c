@@ -843,7 +843,7 @@ mo_spec_simulate mo_spec_simulate_default(void) {
   s.model_level = 1;
   s.auto_tol = 0.01;
   s.keep = -1;
-  s.periodic = 2; /* auto */
+  s.periodic = MO_PERIODIC_AUTO;
   s.record.mode = 0;
   s.record.every = 1;
   s.period_multiple = 1;
@@ -909,15 +909,27 @@ static int parse_record(ctx *c, const json_t *sim) {
   return parse_record_list(c, v, "restrictors", &r->res_all, &r->nres, &r->res, &r->res_loc);
 }
 
+static const char *const periodic_names[] = {
+#define MO_PERIODIC_NAME(id, name) name,
+    MO_PERIODIC_LIST(MO_PERIODIC_NAME)
+#undef MO_PERIODIC_NAME
+    NULL};
+
+const char *mo_periodic_name(int p) { return p >= 0 && p < MO_PERIODIC_COUNT ? periodic_names[p] : "?"; }
+
+int mo_periodic_parse(const char *name) {
+  for (int i = 0; i < MO_PERIODIC_COUNT; ++i)
+    if (!strcmp(name, periodic_names[i])) return i;
+  return -1;
+}
+
 static int parse_periodic(ctx *c, const json_t *sim) {
-  static const char *const names[] = {"cycle", "shoot", "auto", NULL};
   char *str = NULL;
   int st = get_string(c, sim, "simulate", "periodic", 0, &str);
   if (st != MO_OK || !str) return st;
-  int k = 0;
-  while (names[k] && strcmp(str, names[k]) != 0) ++k;
-  if (names[k]) c->spec->sim.periodic = k;
-  else st = fail_choice(c, "simulate.periodic", "periodic method", str, names, "");
+  int k = mo_periodic_parse(str);
+  if (k >= 0) c->spec->sim.periodic = k;
+  else st = fail_choice(c, "simulate.periodic", "periodic method", str, periodic_names, "");
   free(str);
   str = NULL;
   if (st != MO_OK || (st = get_string(c, sim, "simulate", "shoot_start", 0, &str)) != MO_OK || !str) return st;

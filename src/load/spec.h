@@ -252,6 +252,25 @@ typedef struct mo_spec {
   int npool, cappool;
 } mo_spec;
 
+/** Periodic-state methods ("simulate.periodic"; the strategies are engine/periodic.h's). */
+#define MO_PERIODIC_LIST(X)                                                                   \
+  X(MO_PERIODIC_CYCLE, "cycle") /* whole cycles until the cycle-start state stops changing */ \
+  X(MO_PERIODIC_SHOOT, "shoot") /* Newton's method on y(T; y0) - y0 = 0 */                   \
+  X(MO_PERIODIC_AUTO, "auto")   /* cycle, and shoot densely where cycling stalls */
+
+typedef enum mo_periodic {
+#define MO_PERIODIC_ENUM(id, name) id,
+  MO_PERIODIC_LIST(MO_PERIODIC_ENUM)
+#undef MO_PERIODIC_ENUM
+  MO_PERIODIC_COUNT
+} mo_periodic;
+
+/** Name of a periodic method ("?" if out of range). */
+const char *mo_periodic_name(int periodic);
+
+/** Parse a periodic method name; -1 if unknown. */
+int mo_periodic_parse(const char *name);
+
 /** Default simulation settings. */
 mo_spec_simulate mo_spec_simulate_default(void);
 
