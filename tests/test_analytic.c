@@ -23,12 +23,7 @@
 #include "run/run.h"
 #include "testutil.h"
 
-static char path[4096];
-
-static const char *data(const char *name) {
-  snprintf(path, sizeof path, "%s/tests/data/%s", getenv("MORPHO_SOURCE"), name);
-  return path;
-}
+static const char *data(const char *name) { return test_source("tests/data/%s", name); }
 
 static void rc(const char *scene, int ramp) {
   mo_run r;

@@ -24,11 +24,7 @@
 #include "run/run.h"
 #include "testutil.h"
 
-static char path[4096];
-static const char *problem(const char *name) {
-  snprintf(path, sizeof path, "%s/problems/%s.json", getenv("MORPHO_SOURCE"), name);
-  return path;
-}
+static const char *problem(const char *name) { return test_source("problems/%s.json", name); }
 
 static int run_small_carpet(mo_run *r) {
   mo_error err;

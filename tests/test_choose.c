@@ -28,11 +28,7 @@
 #include "physics/waveform.h"
 #include "testutil.h"
 
-static char path[4096];
-static const char *scene(const char *dir, const char *name) {
-  snprintf(path, sizeof path, "%s/%s/%s", getenv("MORPHO_SOURCE"), dir, name);
-  return path;
-}
+static const char *scene(const char *dir, const char *name) { return test_source("%s/%s", dir, name); }
 
 typedef struct loaded {
   mo_curve_cache *cache;

@@ -32,11 +32,7 @@
 #include "engine/system.h"
 #include "testutil.h"
 
-static char path[4096];
-static const char *scene(const char *dir, const char *name) {
-  snprintf(path, sizeof path, "%s/%s/%s", getenv("MORPHO_SOURCE"), dir, name);
-  return path;
-}
+static const char *scene(const char *dir, const char *name) { return test_source("%s/%s", dir, name); }
 
 /* The ladder and (A not NULL) the automatic choice of one scene, twice. */
 static int both(const char *file, mo_fidelity *F, mo_fid_auto *A) {

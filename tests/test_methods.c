@@ -53,12 +53,7 @@
 #include "engine/system.h"
 #include "testutil.h"
 
-static char path_buf[4096];
-
-static const char *src_path(const char *rel) {
-  snprintf(path_buf, sizeof path_buf, "%s/%s", getenv("MORPHO_SOURCE"), rel);
-  return path_buf;
-}
+static const char *src_path(const char *rel) { return test_source("%s", rel); }
 
 #define CONFIG4 "problems/fig3-config4.json"
 

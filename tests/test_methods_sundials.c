@@ -57,12 +57,7 @@
 #include "run/run.h"
 #include "testutil.h"
 
-static char path_buf[4096];
-
-static const char *scene(const char *dir, const char *name) {
-  snprintf(path_buf, sizeof path_buf, "%s/%s/%s", getenv("MORPHO_SOURCE"), dir, name);
-  return path_buf;
-}
+static const char *scene(const char *dir, const char *name) { return test_source("%s/%s", dir, name); }
 
 /* Load and run a scene with a method and rtol (0: keep the scene's), an
  * optional level (-2: keep) and an optional tweak of the spec. */

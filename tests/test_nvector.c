@@ -476,12 +476,7 @@ static void test_operations(void) {
 
 /* ---- 3. whole simulations ------------------------------------------------------------ */
 
-static char path_buf[4096];
-
-static const char *problem(const char *name) {
-  snprintf(path_buf, sizeof path_buf, "%s/problems/%s", getenv("MORPHO_SOURCE"), name);
-  return path_buf;
-}
+static const char *problem(const char *name) { return test_source("problems/%s", name); }
 
 /* summary.json without the wall time */
 static char *summary_text(const mo_result *r) {

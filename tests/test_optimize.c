@@ -25,11 +25,7 @@
 #include "design/sweep.h"
 #include "testutil.h"
 
-static char path[4096];
-static const char *data(const char *name) {
-  snprintf(path, sizeof path, "%s/tests/data/%s", getenv("MORPHO_SOURCE"), name);
-  return path;
-}
+static const char *data(const char *name) { return test_source("tests/data/%s", name); }
 
 static void known_optimum(void) {
   const char *algs[] = {"LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD", "LN_COBYLA"};

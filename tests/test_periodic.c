@@ -39,11 +39,7 @@
 #include "testutil.h"
 #include "testscene.h"
 
-static char path[4096];
-static const char *scene(const char *dir, const char *name) {
-  snprintf(path, sizeof path, "%s/%s/%s.json", getenv("MORPHO_SOURCE"), dir, name);
-  return path;
-}
+static const char *scene(const char *dir, const char *name) { return test_source("%s/%s.json", dir, name); }
 
 
 /* What summary.json says the run used ("periodic.used"), as a string compared with want. */

@@ -17,11 +17,7 @@
 #include "engine/sim.h"
 #include "testutil.h"
 
-static char path[4096];
-static const char *data(const char *name) {
-  snprintf(path, sizeof path, "%s/tests/data/%s", getenv("MORPHO_SOURCE"), name);
-  return path;
-}
+static const char *data(const char *name) { return test_source("tests/data/%s", name); }
 
 static void check_snaps(const mo_run *r, int a, double peak, double valley) {
   double T = r->model->period;
