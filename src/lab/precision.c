@@ -165,7 +165,14 @@ static int run_spec(const mo_spec *spec, int level, int runs, double wall_limit,
   return st;
 }
 
-static void configure(mo_spec *spec, const mo_spec_simulate *orig, int method, double knob, const double *v0) {
+/* Where a run starts: the actuators' initial volumes it sets. */
+typedef struct wp_start {
+  const int *has;   /* per actuator: an initial volume is given (NULL: every one) */
+  const double *v;  /* initial volumes, m^3 */
+  int periodic;     /* the reference's periodic state: a few cycles suffice */
+} wp_start;
+
+static void configure(mo_spec *spec, const mo_spec_simulate *orig, int method, double knob, const wp_start *at) {
   spec->sim = *orig;
   snprintf(spec->sim.method, sizeof spec->sim.method, "%s", mo_method_name(method));
   if (mo_method_adaptive(method)) {
@@ -176,21 +183,23 @@ static void configure(mo_spec *spec, const mo_spec_simulate *orig, int method, d
   }
   spec->sim.samples = NOUT;
   spec->sim.keep = MO_KEEP_TRACE; /* the errors are taken from the whole trace, however large */
-  for (int a = 0; v0 && a < spec->nact; ++a) {
-    spec->act[a].has_initial = 1;
-    spec->act[a].initial_volume = v0[a];
+  for (int a = 0; a < spec->nact; ++a) {
+    spec->act[a].has_initial = at->has ? at->has[a] : 1;
+    spec->act[a].initial_volume = at->v[a];
   }
 }
 
-/* Configure the spec for ladder point p: from v0 (the reference's periodic
- * state: a few cycles suffice), or with v0 NULL from the scene's own
- * initial state with its own cycle limit, as `morpho simulate` runs it. */
-static void setup_point(mo_spec *spec, const mo_spec_simulate *orig, const mo_wp_point *p, const double *v0,
+/* Configure the spec for ladder point p from at: from the reference's
+ * periodic state with at most WP_LADDER_MAX_CYCLES cycles, or from the
+ * scene's own initial state with its own cycle limit, as `morpho simulate`
+ * runs it. */
+static void setup_point(mo_spec *spec, const mo_spec_simulate *orig, const mo_wp_point *p, const wp_start *at,
                         const mo_wp_options *o) {
-  configure(spec, orig, p->method, p->knob, v0);
+  configure(spec, orig, p->method, p->knob, at);
   if (p->dense) snprintf(spec->sim.linear_solver, sizeof spec->sim.linear_solver, "dense");
   spec->sim.max_steps = o->max_steps;
-  spec->sim.max_cycles = !v0 || orig->max_cycles < WP_LADDER_MAX_CYCLES ? orig->max_cycles : WP_LADDER_MAX_CYCLES;
+  int cap = at->periodic && orig->max_cycles > WP_LADDER_MAX_CYCLES;
+  spec->sim.max_cycles = cap ? WP_LADDER_MAX_CYCLES : orig->max_cycles;
 }
 
 /* Settings of the reference and of its cross-check: tight, finely analysed. */
@@ -214,17 +223,10 @@ typedef struct wp_ctx {
   int cap;                /* room for ladder points */
   snapshot ref, cur;
   double *v0;             /* the reference's cycle-start volumes */
-  int *own_has_initial;   /* the scene's own initial volumes (runs from v0 overwrite the spec's) */
+  int *own_has_initial;   /* the scene's own initial volumes */
   double *own_initial;
+  wp_start periodic, own; /* the two starts: from v0, and the scene's own */
 } wp_ctx;
-
-/* Put the scene's own initial volumes back into the spec. */
-static void own_initial_state(wp_ctx *c) {
-  for (int a = 0; a < c->spec->nact; ++a) {
-    c->spec->act[a].has_initial = c->own_has_initial[a];
-    c->spec->act[a].initial_volume = c->own_initial[a];
-  }
-}
 
 static void fine_analysis(mo_spec *spec) {
   spec->sim.analysis_samples = WP_FINE_ANALYSIS_SAMPLES;
@@ -246,6 +248,7 @@ static int wp_load(wp_ctx *c, const char *scene) {
     c->own_has_initial[a] = c->spec->act[a].has_initial;
     c->own_initial[a] = c->spec->act[a].initial_volume;
   }
+  c->own = (wp_start){c->own_has_initial, c->own_initial, 0};
   c->orig = c->spec->sim;
   mo_model *m = NULL;
   if ((st = mo_model_build(c->spec, c->level, &m, c->err)) != MO_OK) return st;
@@ -262,7 +265,7 @@ static int wp_load(wp_ctx *c, const char *scene) {
   c->R->method_auto = is_auto;
   snprintf(c->R->method_why, sizeof c->R->method_why, "%s", why);
   c->R->def = -1;
-  c->R->rival = -1;
+  c->R->ladder.rival = -1;
   return MO_OK;
 }
 
@@ -271,7 +274,7 @@ static int wp_load(wp_ctx *c, const char *scene) {
 static int wp_reference(wp_ctx *c) {
   mo_spec *spec = c->spec;
   mo_wp_result *R = c->R;
-  configure(spec, &c->orig, MO_METHOD_CVODE_BDF, WP_REF_RTOL, NULL);
+  configure(spec, &c->orig, MO_METHOD_CVODE_BDF, WP_REF_RTOL, &c->own);
   fine_analysis(spec);
   spec->sim.periodic_tol = WP_REF_PERIODIC_TOL;
   spec->sim.max_cycles = c->orig.max_cycles > 400 ? c->orig.max_cycles : 400;
@@ -292,6 +295,7 @@ static int wp_reference(wp_ctx *c) {
   c->v0 = malloc((size_t)spec->nact * sizeof *c->v0);
   if (!c->v0) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   memcpy(c->v0, c->ref.v, (size_t)spec->nact * sizeof *c->v0);
+  c->periodic = (wp_start){NULL, c->v0, 1};
   return MO_OK;
 }
 
@@ -299,7 +303,7 @@ static int wp_reference(wp_ctx *c) {
 static void wp_cross_check(wp_ctx *c) {
   const int cm[2] = {MO_METHOD_IDA, MO_METHOD_GSL_BSIMP};
   for (int k = 0; k < 2; ++k) {
-    configure(c->spec, &c->orig, cm[k], WP_REF_RTOL, c->v0);
+    configure(c->spec, &c->orig, cm[k], WP_REF_RTOL, &c->periodic);
     fine_analysis(c->spec);
     mo_stats stats;
     double wall;
@@ -347,7 +351,7 @@ static int wp_ladder(wp_ctx *c, int meth, int dense) {
       snprintf(p->msg, sizeof p->msg, "%s", stop_why);
       continue;
     }
-    setup_point(c->spec, &c->orig, p, c->v0, o);
+    setup_point(c->spec, &c->orig, p, &c->periodic, o);
     mo_error e2;
     mo_stats stats;
     double wall;
@@ -396,8 +400,8 @@ static int wp_ladders(wp_ctx *c) {
 /* The Pareto verdict compares wall times measured minutes apart, and on a
  * shared machine the speed drifts by tens of per cent over that time.  So
  * the default and its candidate rivals (cand[0..nc-1]) are timed again in
- * turn (default, c1, c2, ..., default, c1, ...) from v0 (NULL: the scene's
- * own initial state), for at least WP_RETIME_MIN_ROUNDS rounds and until
+ * turn (default, c1, c2, ..., default, c1, ...) from at (the reference's
+ * periodic state or the scene's own initial state), for at least WP_RETIME_MIN_ROUNDS rounds and until
  * each has run WP_RETIME_ENOUGH_S, at most WP_RETIME_MAX_ROUNDS rounds
  * (WP_RETIME_SLOW_ROUNDS once they take WP_RETIME_SLOW_S together).  The
  * minimum of each goes into best[0] (the default) and best[1..nc], and
@@ -407,7 +411,7 @@ static int wp_ladders(wp_ctx *c) {
 #define WP_RETIME_MAX_ROUNDS 40
 #define WP_RETIME_SLOW_ROUNDS 3
 #define WP_RETIME_SLOW_S 20.0
-static int retime(wp_ctx *c, const double *v0, const int *cand, int nc, double *best, double *errs, int *rounds,
+static int retime(wp_ctx *c, const wp_start *at, const int *cand, int nc, double *best, double *errs, int *rounds,
                   mo_error *err) {
   mo_wp_result *R = c->R;
   int n = nc + 1;
@@ -428,8 +432,7 @@ static int retime(wp_ctx *c, const double *v0, const int *cand, int nc, double *
       snapshot snap;
       memset(&snap, 0, sizeof snap);
       double wall;
-      setup_point(c->spec, &c->orig, &R->pt[k == 0 ? R->def : cand[k - 1]], v0, c->o);
-      if (!v0) own_initial_state(c);
+      setup_point(c->spec, &c->orig, &R->pt[k == 0 ? R->def : cand[k - 1]], at, c->o);
       st = run_spec(c->spec, c->level, 1, c->o->budget_s, &wall, &stats, &snap, err);
       if (st == MO_OK && *rounds == 0) {
         mo_wp_point p;
@@ -454,120 +457,94 @@ static int fastest_at_accuracy(const double *best, const double *errs, int nc) {
   return r;
 }
 
-/* Room for the candidates of a verdict and their timings. */
-typedef struct verdict {
-  int *cand;
-  double *best, *errs; /* [0]: the default, [1..nc]: the candidates */
-  int nc;
-} verdict;
-
-static int verdict_make(verdict *v, int npt, mo_error *err) {
-  v->nc = 0;
-  v->cand = malloc((size_t)npt * sizeof *v->cand);
-  v->best = malloc((size_t)(npt + 1) * sizeof *v->best);
-  v->errs = malloc((size_t)(npt + 1) * sizeof *v->errs);
-  return v->cand && v->best && v->errs ? MO_OK : mo_fail(err, MO_ENOMEM, "out of memory");
+/* Time the default and the candidates cand[0..nc-1] in turn from at, into
+ * w: the rival is the fastest candidate whose error from that start is no
+ * larger than the default's.  A failed timing (the wall-time limit on a
+ * slowed machine) leaves w->done 0 and says why; only MO_ENOMEM is returned. */
+static int timed_verdict(wp_ctx *c, const wp_start *at, const int *cand, int nc, mo_wp_retimed *w) {
+  memset(w, 0, sizeof *w);
+  w->rival = -1;
+  w->candidates = nc;
+  double *best = malloc((size_t)(nc + 1) * sizeof *best), *errs = malloc((size_t)(nc + 1) * sizeof *errs);
+  mo_error e2;
+  int st = best && errs ? retime(c, at, cand, nc, best, errs, &w->rounds, &e2) : mo_fail(&e2, MO_ENOMEM, "out of memory");
+  if (st == MO_OK) {
+    int r = fastest_at_accuracy(best, errs, nc);
+    w->done = 1;
+    w->def_s = best[0];
+    w->def_err = errs[0];
+    w->rival = r > 0 ? cand[r - 1] : -1;
+    w->rival_s = r > 0 ? best[r] : NAN;
+    w->rival_err = r > 0 ? errs[r] : NAN;
+  } else {
+    snprintf(w->why, sizeof w->why, "%s", e2.msg);
+  }
+  free(best);
+  free(errs);
+  if (st == MO_ENOMEM) *c->err = e2;
+  return st == MO_ENOMEM ? st : MO_OK;
 }
 
-static void verdict_free(verdict *v) {
-  free(v->cand);
-  free(v->best);
-  free(v->errs);
-}
-
-/* The Pareto check of the default: its candidate rivals are every other run
- * at no larger error that the ladder timed faster, else the fastest of those
- * at no larger error; they are timed again with the default, in turn, from
- * the reference's periodic state. */
+/* The Pareto check of the default, from the reference's periodic state:
+ * its candidate rivals are every other run at no larger error that the
+ * ladder timed faster, else the fastest of those at no larger error.  The
+ * default is beaten when a rival takes under half its time. */
 static int wp_pareto(wp_ctx *c) {
   mo_wp_result *R = c->R;
+  R->pareto_ok = 0;
+  R->ladder.rival = -1;
+  if (R->def < 0 || R->pt[R->def].status != MO_OK) return MO_OK;
   R->pareto_ok = 1;
-  if (R->def < 0 || R->pt[R->def].status != MO_OK) {
-    R->pareto_ok = 0;
-    return MO_OK;
-  }
   const mo_wp_point *d = &R->pt[R->def];
-  verdict v;
-  int st = verdict_make(&v, R->npt, c->err), fastest = -1;
-  for (int i = 0; st == MO_OK && i < R->npt; ++i) {
+  int *cand = malloc((size_t)R->npt * sizeof *cand), nc = 0, fastest = -1;
+  if (!cand) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  for (int i = 0; i < R->npt; ++i) {
     const mo_wp_point *p = &R->pt[i];
     if (i == R->def || p->status != MO_OK || p->err_max > d->err_max) continue;
-    if (p->wall_s < d->wall_s) v.cand[v.nc++] = i;
+    if (p->wall_s < d->wall_s) cand[nc++] = i;
     if (fastest < 0 || p->wall_s < R->pt[fastest].wall_s) fastest = i;
   }
-  if (st == MO_OK && v.nc == 0 && fastest >= 0) v.cand[v.nc++] = fastest;
-  if (st == MO_OK && v.nc > 0) {
-    mo_log(&c->o->hooks, MO_LOG_INFO, "%s: timing the default and %d candidate rivals in turn ...", c->spec->name, v.nc);
-    mo_error e2;
-    int rounds = 0, rs = retime(c, c->v0, v.cand, v.nc, v.best, v.errs, &rounds, &e2);
-    R->pareto_candidates = v.nc;
-    if (rs == MO_ENOMEM) {
-      *c->err = e2;
-      st = rs;
-    } else if (rs != MO_OK) {
-      /* a run that succeeded in the ladder failed now (the wall-time limit
-       * on a slowed machine): keep the ladder's times */
-      R->rival = fastest;
-      R->pareto_rounds = 0;
-      R->pareto_def_s = d->wall_s;
-      R->pareto_rival_s = R->pt[fastest].wall_s;
-    } else {
-      int r = 1;
-      for (int k = 2; k <= v.nc; ++k)
-        if (v.best[k] < v.best[r]) r = k;
-      R->rival = v.cand[r - 1];
-      R->pareto_rounds = rounds;
-      R->pareto_def_s = v.best[0];
-      R->pareto_rival_s = v.best[r];
+  if (nc == 0 && fastest >= 0) cand[nc++] = fastest;
+  int st = MO_OK;
+  if (nc > 0) {
+    mo_log(&c->o->hooks, MO_LOG_INFO, "%s: timing the default and %d candidate rivals in turn ...", c->spec->name, nc);
+    st = timed_verdict(c, &c->periodic, cand, nc, &R->ladder);
+    mo_wp_retimed *w = &R->ladder;
+    if (st == MO_OK && !w->done) { /* keep the ladder's times */
+      w->rounds = 0;
+      w->rival = fastest;
+      w->def_s = d->wall_s;
+      w->rival_s = R->pt[fastest].wall_s;
+      w->def_err = d->err_max;
+      w->rival_err = R->pt[fastest].err_max;
     }
-    if (st == MO_OK && R->pareto_rival_s < 0.5 * R->pareto_def_s) R->pareto_ok = 0;
+    if (st == MO_OK && w->rival >= 0 && w->rival_s < 0.5 * w->def_s) R->pareto_ok = 0;
   }
-  verdict_free(&v);
+  free(cand);
   return st;
 }
 
 /* The default as a user runs it: the default and every run at no larger
- * error that the ladder timed within WP_REST_CANDIDATE_SLOWER times the
- * default, timed in turn from the scene's own initial state with its own
- * cycle limit; the rival is the fastest of them whose error from that
- * start is no larger than the default's. */
-#define WP_REST_CANDIDATE_SLOWER 2.0
+ * error that the ladder timed within MO_WP_REST_SLOWER times the default,
+ * timed in turn from the scene's own initial state with its own cycle
+ * limit. */
 static int wp_from_rest(wp_ctx *c) {
   mo_wp_result *R = c->R;
-  mo_wp_retimed *w = &R->rest;
-  memset(w, 0, sizeof *w);
-  w->rival = -1;
+  memset(&R->rest, 0, sizeof R->rest);
+  R->rest.rival = -1;
   if (R->def < 0 || R->pt[R->def].status != MO_OK) return MO_OK;
   const mo_wp_point *d = &R->pt[R->def];
-  verdict v;
-  int st = verdict_make(&v, R->npt, c->err);
-  for (int i = 0; st == MO_OK && i < R->npt; ++i) {
+  int *cand = malloc((size_t)R->npt * sizeof *cand), nc = 0;
+  if (!cand) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  for (int i = 0; i < R->npt; ++i) {
     const mo_wp_point *p = &R->pt[i];
-    if (i != R->def && p->status == MO_OK && p->err_max <= d->err_max && p->wall_s <= WP_REST_CANDIDATE_SLOWER * d->wall_s)
-      v.cand[v.nc++] = i;
+    if (i != R->def && p->status == MO_OK && p->err_max <= d->err_max && p->wall_s <= MO_WP_REST_SLOWER * d->wall_s)
+      cand[nc++] = i;
   }
-  if (st == MO_OK) {
-    mo_log(&c->o->hooks, MO_LOG_INFO, "%s: timing the default and %d candidates in turn from the initial state ...",
-           c->spec->name, v.nc);
-    mo_error e2;
-    int rs = retime(c, NULL, v.cand, v.nc, v.best, v.errs, &w->rounds, &e2);
-    if (rs == MO_ENOMEM) {
-      *c->err = e2;
-      st = rs;
-    } else if (rs != MO_OK) {
-      snprintf(w->why, sizeof w->why, "%s", e2.msg);
-    } else {
-      int r = fastest_at_accuracy(v.best, v.errs, v.nc);
-      w->done = 1;
-      w->candidates = v.nc;
-      w->def_s = v.best[0];
-      w->def_err = v.errs[0];
-      w->rival = r > 0 ? v.cand[r - 1] : -1;
-      w->rival_s = r > 0 ? v.best[r] : NAN;
-      w->rival_err = r > 0 ? v.errs[r] : NAN;
-    }
-  }
-  verdict_free(&v);
+  mo_log(&c->o->hooks, MO_LOG_INFO, "%s: timing the default and %d candidates in turn from the initial state ...",
+         c->spec->name, nc);
+  int st = timed_verdict(c, &c->own, cand, nc, &R->rest);
+  free(cand);
   return st;
 }
 

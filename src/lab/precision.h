@@ -47,7 +47,11 @@
  * that run's time (issue 7, item 5: the goal for the default method). */
 #define MO_WP_NEAR_FASTEST 1.1
 
-/** The default and its candidate rivals timed in turn from the scene's own initial state. */
+/** From rest, the default is timed against every run at no larger error that the ladder
+ * timed within this many times the default's time. */
+#define MO_WP_REST_SLOWER 2.0
+
+/** The default and its candidate rivals timed in turn from one start. */
 typedef struct mo_wp_retimed {
   int done;                   /**< the timings ran (else why says what failed) */
   int candidates, rounds;
@@ -87,18 +91,15 @@ typedef struct mo_wp_result {
   int method_auto;        /**< the scene's method is "auto" (the default): def is the method it chose */
   char method_why[400];   /**< why it chose it (engine/steppers/choose.h) */
   int def;                /**< index of the default run (-1 if none) */
-  int pareto_ok;          /**< the default is on the Pareto front */
-  int rival;              /**< the fastest other run at no larger err_max, as timed again
-                               (-1 if none); the default is beaten if it takes under half
-                               the time */
-  int pareto_candidates;  /**< runs timed again with the default for the verdict */
-  int pareto_rounds;      /**< rounds of those timings (0: the ladder's times were kept) */
-  double pareto_def_s;    /**< minimum wall times of the default and of the rival in those
-                               rounds, s, which decide the verdict */
-  double pareto_rival_s;
+  int pareto_ok;          /**< the default is on the Pareto front: no rival in ladder takes
+                               under half its time */
+  mo_wp_retimed ladder;   /**< the default and its candidate rivals (every other run at no larger
+                               err_max that the ladder timed faster, else the fastest of those)
+                               timed again in turn from the reference's periodic state; when
+                               that timing fails, rounds 0 and the ladder's own times */
   mo_wp_retimed rest;     /**< the default as `morpho simulate` runs it: from the scene's initial
                                state, with its own cycle limit, against every run at no larger
-                               error the ladder timed within 2x of it */
+                               error the ladder timed within MO_WP_REST_SLOWER of it */
 } mo_wp_result;
 
 /** A run's method as charted: its name, or "cvode-bdf-dense" for the dense-solver variant. */

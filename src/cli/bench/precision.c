@@ -13,10 +13,10 @@ static void print_chart(const mo_wp_result *R, const char *dir) {
   if (R->def >= 0) {
     printf("default %s at rtol %g: %s", mo_method_name(R->pt[R->def].method), R->pt[R->def].knob,
            R->pareto_ok ? "on the Pareto front" : "NOT on the Pareto front");
-    if (R->rival >= 0)
+    const mo_wp_retimed *l = &R->ladder;
+    if (l->rival >= 0)
       printf("; fastest rival at no larger error %s at %g, %.0f%% of the default's time (%d candidates, %d rounds)",
-             mo_wp_label(&R->pt[R->rival]), R->pt[R->rival].knob, 100.0 * R->pareto_rival_s / R->pareto_def_s,
-             R->pareto_candidates, R->pareto_rounds);
+             mo_wp_label(&R->pt[l->rival]), R->pt[l->rival].knob, 100.0 * l->rival_s / l->def_s, l->candidates, l->rounds);
     printf("\n");
     const mo_wp_retimed *w = &R->rest;
     if (w->done && w->rival >= 0)

@@ -30,8 +30,9 @@ static int run_carpet(mo_repro *R, mo_scene **sc, mo_run *run, char *dir, size_t
 /* The phase map, unless figures are off or gnuplot is missing (then a notice). */
 static int draw_map(mo_repro *R, const mo_run *run, const char *dir, mo_error *err) {
   if (!R->plots) return MO_OK;
-  if (!mo_plot_available()) {
+  if (!mo_plot_available()) { /* as mo_repro_plot: a missing gnuplot is a notice, and no figure follows */
     mo_repro_note(R, "notice: gnuplot not found; %s/phase-map.png not drawn", dir);
+    R->plots = 0;
     return MO_OK;
   }
   int st = mo_phase_map_plot(run->model, dir, &R->hooks, err);

@@ -251,9 +251,9 @@ static void rest_verdict(mo_strbuf *b, const mo_wp_result *W) {
     return;
   }
   mo_sb_printf(b, "From the scene's initial state, as `morpho simulate` runs it (its own cycle limit), the default and "
-                  "the %d run%s that the ladder put at no larger error within 2x of its time, timed in turn (%d rounds, "
+                  "the %d run%s that the ladder put at no larger error within %gx of its time, timed in turn (%d rounds, "
                   "minimum of each): the default takes %.3g ms (error %.1e)",
-               w->candidates, w->candidates == 1 ? "" : "s", w->rounds, w->def_s * 1e3, w->def_err);
+               w->candidates, w->candidates == 1 ? "" : "s", MO_WP_REST_SLOWER, w->rounds, w->def_s * 1e3, w->def_err);
   if (w->rival < 0) {
     mo_sb_printf(b, "; none of the others reaches its error from there, so the default is the fastest run at its "
                     "accuracy.\n\n");
@@ -346,17 +346,17 @@ int mo_repro_precision(mo_repro *R, mo_error *err) {
         mo_sb_printf(&b, "\nDefault (%s, rtol %.0e): error %.1e in %.3g ms, %s", mo_wp_label(d), d->knob, d->err_max, d->wall_s * 1e3,
                      W->pareto_ok ? "on the Pareto front (no run reaches its error in under half its time)"
                                   : "NOT on the Pareto front");
-        if (W->rival >= 0) {
-          const mo_wp_point *q = &W->pt[W->rival];
+        const mo_wp_retimed *l = &W->ladder;
+        if (l->rival >= 0) {
+          const mo_wp_point *q = &W->pt[l->rival];
           char kn[64];
           knob_text(q, kn, sizeof kn);
           mo_sb_printf(&b, ": the default and %d candidate rival%s at no larger error, timed again in turn (%d rounds, "
                        "minimum of each), put %s at %s (error %.1e) fastest: %.3g ms against the default's %.3g ms, "
-                       "%.0f %% of its time; the default is %s 1.1x of the fastest run at its accuracy.\n\n",
-                       W->pareto_candidates, W->pareto_candidates == 1 ? "" : "s",
-                       W->pareto_rounds, mo_wp_label(q), kn, q->err_max, W->pareto_rival_s * 1e3,
-                       W->pareto_def_s * 1e3, 100.0 * W->pareto_rival_s / W->pareto_def_s,
-                       W->pareto_def_s <= MO_WP_NEAR_FASTEST * W->pareto_rival_s ? "within" : "NOT within");
+                       "%.0f %% of its time; the default is %s %.1fx of the fastest run at its accuracy.\n\n",
+                       l->candidates, l->candidates == 1 ? "" : "s", l->rounds, mo_wp_label(q), kn, q->err_max,
+                       l->rival_s * 1e3, l->def_s * 1e3, 100.0 * l->rival_s / l->def_s,
+                       l->def_s <= MO_WP_NEAR_FASTEST * l->rival_s ? "within" : "NOT within", MO_WP_NEAR_FASTEST);
         } else {
           mo_sb_printf(&b, ": no other run reaches its error.\n\n");
         }
