@@ -227,6 +227,9 @@ static void test_carpet_gradients(void) {
     CHECK(mc->spacing == 0.03 && mc->row_spacing == 0.05 && mc->seg_length[0] == 0.04 && mc->seg_length[1] == 0.02);
     CHECK(mc->gap == 0.002 && mc->channel_height == 0.05);
     CHECK(o.model->nsrc == 4 && o.model->period == 18.0);
+    /* the supply drives the rows through its copies: not "connected to nothing" */
+    CHECK(s->src[0].copied && !s->src[1].copied);
+    for (int k = 0; k < o.model->warn.n; ++k) CHECK(o.model->warn.w[k].check != MO_CHECK_SOURCE_UNCONNECTED);
   }
   unload(&o);
 }

@@ -4,7 +4,8 @@
  *  - sizes: every restrictor's bore within [MO_BORE_MIN_M, MO_BORE_MAX_M]
  *    and length up to MO_TUBE_MAX_M, every initial volume within
  *    MO_VOLUME_FAR_FACTOR table ranges of its curve's table;
- *  - topology: a source that no restrictor touches; two identical
+ *  - topology: a source that no restrictor touches (unless a pattern feeds
+ *    the network from delayed copies of it); two identical
  *    restrictors (same ends either way, law, bore, length and core) in
  *    parallel, found by sorting the restrictors by those keys (n log n);
  *    consecutive cilium segments that no restrictor joins, unless each is
@@ -141,7 +142,7 @@ static int check_sources_connected(const mo_spec *s, const int *node_res, mo_mod
     if (node_res[r] < s->nsrc) deg[node_res[r]]++;
   int st = MO_OK, seen = 0;
   for (int i = 0; i < s->nsrc && st == MO_OK; ++i)
-    if (!deg[i] && mo_warn_named(&seen))
+    if (!deg[i] && !s->src[i].copied && mo_warn_named(&seen))
       st = mo_warn(&m->warn, MO_CHECK_SOURCE_UNCONNECTED, s->src[i].id, "source '%s' is connected to nothing: no restrictor has it as an end",
                    s->src[i].id);
   free(deg);

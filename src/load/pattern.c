@@ -352,7 +352,8 @@ static int add_row_source(gen *g, int r, double d, const mo_spec_origin *at) {
   mo_spec *s = g->s;
   int i = s->nsrc++;
   mo_spec_source *src = &s->src[i];
-  const mo_spec_source *feed = &s->src[g->from_node / 2];
+  mo_spec_source *feed = &s->src[g->from_node / 2];
+  feed->copied = 1;
   src->wf = feed->wf;
   src->wf.pt = src->wf.pp = NULL;
   src->at = *at;

@@ -71,6 +71,8 @@ typedef struct mo_spec_source {
   char *id;            /**< unique node id */
   mo_spec_origin at;   /**< where it was written (or generated) */
   mo_spec_waveform wf; /**< its pressure signal */
+  int copied;          /**< a pattern drives the network through delayed copies of it (a carpet's
+                            row_delay), so no restrictor need have it as an end */
 } mo_spec_source;
 
 /** An actuator. */
