@@ -13,9 +13,11 @@
  *    within 5e-5 relative.  Both runs end within periodic_tol (1e-6 of the
  *    volume range per cycle) of a fixed point of the numerical cycle map,
  *    whose own accuracy is set by rtol 1e-7 per cycle; measured
- *    differences are 1e-7 T and 7e-6 relative.  The settled start takes at
- *    most 4 cycle-equivalents on the array, the trajectory fewer than
- *    cycling's 11.
+ *    differences are 1e-7 T and 7e-6 relative.  The default start (auto)
+ *    is the settled state on both (their slowest modes decay within the
+ *    hold before the section), says so in summary.json, and takes at most
+ *    4 cycle-equivalents on the array; the trajectory fewer than cycling's
+ *    11.
  * 3. A creeping scene (slow-array): cycling's answer is honest (converged
  *    only when the distance estimate is below periodic_tol too), auto
  *    shoots there, costs a fifth of cycling's cycle-equivalents, and
@@ -23,7 +25,8 @@
  *    "cycle" does (deterministic).
  * 4. The event-changing case: problems/stiff-chain.json, whose last
  *    actuator's snap is marginal (the settled start finds a second periodic
- *    state with that snap 1 s later).  Shooting may fall back to cycling,
+ *    state with that snap 1 s later, so the default start there is the
+ *    trajectory).  Shooting may fall back to cycling,
  *    but a run is reported converged exactly when its recorded cycle's
  *    residual is below periodic_tol, and a fallback says why.
  */
@@ -48,6 +51,17 @@ static int summary_used_is(const mo_run *r, const char *want) {
   const char *used = sum ? json_string_value(json_object_get(json_object_get(sum, "periodic"), "used")) : NULL;
   int same = used && !strcmp(used, want);
   if (!same) fprintf(stderr, "summary.json periodic.used: '%s', expected '%s'\n", used ? used : "(none)", want);
+  json_decref(sum);
+  return same;
+}
+
+/* What summary.json says shooting started from ("periodic.start.used"), compared with want. */
+static int summary_start_is(const mo_run *r, const char *want) {
+  json_t *sum = mo_summary_json(r->model, r->data, r->metrics);
+  json_t *start = sum ? json_object_get(json_object_get(sum, "periodic"), "start") : NULL;
+  const char *used = json_string_value(json_object_get(start, "used"));
+  int same = used && !strcmp(used, want);
+  if (!same) fprintf(stderr, "summary.json periodic.start.used: '%s', expected '%s'\n", used ? used : "(none)", want);
   json_decref(sum);
   return same;
 }
@@ -130,25 +144,31 @@ static void agree(const mo_run *a, const mo_run *b) {
 static void agreement(void) {
   const char *names[] = {"fig4-metachrony", "fig3-config4"};
   for (int k = 0; k < 2; ++k) {
-    mo_run c, t, s;
+    mo_run c, t, s, a;
     int ok = run_with(&c, scene("problems", names[k]), "\"cycle\"", NULL) == MO_OK;
-    ok &= run_with(&t, scene("problems", names[k]), "\"shoot\"", NULL) == MO_OK;
+    ok &= run_with(&t, scene("problems", names[k]), "\"shoot\"", "\"trajectory\"") == MO_OK;
     ok &= run_with(&s, scene("problems", names[k]), "\"shoot\"", "\"settled\"") == MO_OK;
+    ok &= run_with(&a, scene("problems", names[k]), "\"shoot\"", NULL) == MO_OK;
     CHECK(ok);
     if (ok) {
-      printf("%s: cycle %.2f, shoot from the trajectory %.2f, from the settled state %.2f cycle-equivalents\n", names[k],
-             cycle_equivalents(&c), cycle_equivalents(&t), cycle_equivalents(&s));
+      printf("%s: cycle %.2f, shoot from the trajectory %.2f, from the settled state %.2f, by default %.2f "
+             "cycle-equivalents (%s)\n", names[k], cycle_equivalents(&c), cycle_equivalents(&t), cycle_equivalents(&s),
+             cycle_equivalents(&a), a.model->set.shoot_why);
       CHECK(t.data->stats.periodic_used == MO_USED_SHOOT && s.data->stats.periodic_used == MO_USED_SHOOT);
       agree(&c, &t);
       agree(&c, &s);
       printf("  recorded residuals: cycle %.3g, trajectory %.3g, settled %.3g\n", c.data->stats.residual,
              t.data->stats.residual, s.data->stats.residual);
       CHECK(cycle_equivalents(&t) < cycle_equivalents(&c));
-      if (k == 0) CHECK(cycle_equivalents(&s) <= 4.0 + 1e-9);
+      /* the default start is the settled one here, the same run */
+      CHECK(a.model->set.shoot_settled && summary_start_is(&a, "settled") && summary_start_is(&t, "trajectory"));
+      CHECK(a.data->stats.integrated_s == s.data->stats.integrated_s && a.data->stats.steps == s.data->stats.steps);
+      if (k == 0) CHECK(cycle_equivalents(&a) <= 4.0 + 1e-9);
     }
     mo_run_free(&c);
     mo_run_free(&t);
     mo_run_free(&s);
+    mo_run_free(&a);
   }
 }
 
@@ -199,6 +219,7 @@ static void event_changing(void) {
       continue;
     }
     const mo_stats *st = &r.data->stats;
+    if (k == 0) CHECK(!r.model->set.shoot_settled && summary_start_is(&r, "trajectory")); /* auto: it does not settle */
     printf("stiff-chain, shoot from the %s: %s, residual %.3g, %s%s\n", k ? "settled state" : "trajectory",
            st->periodic_used == MO_USED_SHOOT ? "shot" : "fell back to cycling", st->residual,
            st->converged ? "converged" : "not converged", r.data->periodic_note[0] ? "" : "");

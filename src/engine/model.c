@@ -31,6 +31,7 @@
 
 #include "engine/steppers/method.h"
 #include "engine/steppers/choose.h"
+#include "engine/periodic.h"
 #include "base/idmap.h"
 #include "base/suggest.h"
 #include "load/scene.h"
@@ -465,7 +466,8 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   }
   st->max_cycles = ss->max_cycles;
   st->periodic = ss->periodic;
-  st->shoot_settled = ss->shoot_settled;
+  st->shoot_start = ss->shoot_start;
+  st->shoot_settled = ss->shoot_start == MO_SHOOT_START_SETTLED;
   st->periodic_tol = ss->periodic_tol;
   st->samples = ss->samples;
   /* over k drive periods the analysis keeps its resolution per drive period */
@@ -749,7 +751,35 @@ static int choose_method(mo_model *m, mo_error *err) {
   m->set.method_lambda = ch.lambda;
   m->set.method_nstab = ch.n_stab;
   m->set.method_cycles = ch.n_cycles;
+  m->set.shoot_rate = isfinite(ch.lambda_min) ? ch.lambda_min : 0.0;
   snprintf(m->set.method_why, sizeof m->set.method_why, "%s", ch.why);
+  return MO_OK;
+}
+
+/* "shoot_start": "auto", where "periodic": "shoot" may use it: the settled
+ * start when the slowest mode decays over the longest hold (the rule and
+ * its measurements: engine/periodic.h). */
+static int choose_shoot_start(mo_model *m, mo_error *err) {
+  mo_settings *s = &m->set;
+  if (s->shoot_start != MO_SHOOT_START_AUTO || s->periodic != MO_PERIODIC_SHOOT || m->ndyn == 0) return MO_OK;
+  if (!s->method_auto) { /* else choose_method has found the rate */
+    mo_method_choice ch;
+    int st = mo_method_choose(m, &ch, err);
+    if (st != MO_OK) return st;
+    s->shoot_rate = isfinite(ch.lambda_min) ? ch.lambda_min : 0.0;
+  }
+  s->shoot_hold = mo_periodic_hold(m);
+  double decay = s->shoot_rate * s->shoot_hold;
+  s->shoot_settled = decay >= MO_SHOOT_SETTLE_TIME_CONSTANTS;
+  if (!(s->shoot_rate > 0.0))
+    snprintf(s->shoot_why, sizeof s->shoot_why,
+             "the slowest mode is not known (it is computed for up to %d states; this ODE has %d): the trajectory",
+             MO_AUTO_EXPLICIT_MAX_N, m->ndyn);
+  else
+    snprintf(s->shoot_why, sizeof s->shoot_why,
+             "the slowest mode (%.3g 1/s) decays by %.3g time constants over the %.4g s hold before the section "
+             "(%s %.3g): the %s", s->shoot_rate, decay, s->shoot_hold, s->shoot_settled ? ">=" : "<",
+             MO_SHOOT_SETTLE_TIME_CONSTANTS, s->shoot_settled ? "settled state" : "trajectory");
   return MO_OK;
 }
 
@@ -776,6 +806,7 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
   if (st == MO_OK) mo_model_compile_keep(s, c.m);
   if (st == MO_OK) st = mo_check_model(s, c.node_res, c.m, err);
   if (st == MO_OK && c.m->set.method_auto) st = choose_method(c.m, err);
+  if (st == MO_OK) st = choose_shoot_start(c.m, err);
   compile_ctx_free(&c);
   if (st != MO_OK) {
     mo_model_free(c.m);

@@ -146,7 +146,11 @@ typedef struct mo_settings {
   int model_level;       /**< fidelity level 0..3 (compiled level) */
   int keep;              /**< mo_keep: the recorded cycle kept whole, or streamed */
   int periodic;          /**< mo_periodic (load/spec.h): cycle, shoot or auto (engine/periodic.h) */
-  int shoot_settled;     /**< shooting starts from the settled state (else the trajectory) */
+  int shoot_start;       /**< the "shoot_start" setting (mo_shoot_start, load/spec.h) */
+  int shoot_settled;     /**< shooting starts from the settled state (else the trajectory); auto resolved */
+  double shoot_rate;     /**< auto: the slowest mode's rate |lambda|_min, 1/s (0: not known) */
+  double shoot_hold;     /**< auto: the longest hold, which ends at the section, s */
+  char shoot_why[256];   /**< auto: the reason */
   int strict;            /**< "strict": the command line fails on any warning */
   int allow_unconverged; /**< "allow_unconverged": an unconverged run is a warning, not a failure */
   double stream_dv;      /**< streamed analysis: an actuator's sample is skipped when its

@@ -460,10 +460,8 @@ static int krylov_newton(shoot *s) {
 
 /* ---- the strategies ------------------------------------------------------------------ */
 
-/* The corner that ends the longest stretch over which every source is
- * constant (a hold or a rest): there the network is closest to rest, the
- * cycle map is smoothest, and Newton's linear model holds farthest. */
-static int settle_corner(const mo_model *m) {
+/* The section (periodic.h) and the length of the hold it ends. */
+static int section(const mo_model *m, double *hold) {
   int best = 0;
   double best_len = 0.0;
   for (int j = 0; j < m->ncorner; ++j) {
@@ -475,7 +473,19 @@ static int settle_corner(const mo_model *m) {
       best = (j + 1) % m->ncorner;
     }
   }
+  *hold = best_len;
   return best;
+}
+
+int mo_periodic_section(const mo_model *m) {
+  double hold;
+  return section(m, &hold);
+}
+
+double mo_periodic_hold(const mo_model *m) {
+  double hold;
+  section(m, &hold);
+  return hold;
 }
 
 /* ---- the settled start ------------------------------------------------------------ */
@@ -575,7 +585,7 @@ static int shoot_from(mo_cycle *r, int *c, int settled) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
   int dense = m->ndyn <= MO_SHOOT_DENSE_MAX && d->stepper->ops->sens_seed != NULL;
-  int k0 = settle_corner(m);
+  int k0 = mo_periodic_section(m);
   r->fresh = 1;
   int st = MO_OK;
   if (settled) settled_guess(r, k0);

@@ -24,16 +24,22 @@
  * the method, the run is converged only when its recorded cycle's own
  * residual is below periodic_tol.
  *
- * Start.  Shooting starts from the trajectory of the scene's initial
- * state, integrated to the section (the corner that ends the longest
- * hold, where the network is nearest rest and the cycle map smoothest),
- * so that it converges to the periodic state that cycling from the
- * initial state reaches.  With "shoot_start": "settled" it starts from
- * the settled state at the section instead (every actuator at the steady
- * pressure on the branch the last ramp left it on): cheaper (the Fig. 4
- * array in 4 cycle-equivalents instead of 6.6), but a network with more
- * than one periodic state may settle into another one (problems/
- * stiff-chain.json does: its last actuator snaps 1 s later).
+ * Start.  Newton iterates at the section: the corner that ends the
+ * longest hold, where the network is nearest rest and the cycle map
+ * smoothest.  "shoot_start": "trajectory" starts from the trajectory of
+ * the scene's initial state integrated to the section, so that Newton
+ * converges to the periodic state that cycling from the initial state
+ * reaches.  "settled" starts from the settled state at the section (every
+ * actuator at the steady pressure on the branch the last ramp left it
+ * on): cheaper where the network forgets its past within the hold, but a
+ * network that does not may settle into another periodic state
+ * (problems/stiff-chain.json does: its last actuator snaps 1 s later).
+ * "auto" (the default) takes the settled state when the slowest mode of
+ * the Jacobian at the corners (|lambda|_min, engine/steppers/choose.h)
+ * decays over at least MO_SHOOT_SETTLE_TIME_CONSTANTS time constants in
+ * that hold, |lambda|_min x hold >= MO_SHOOT_SETTLE_TIME_CONSTANTS, and
+ * the trajectory otherwise, also when |lambda|_min is not known (more
+ * than MO_AUTO_EXPLICIT_MAX_N states).
  *
  * Auto ("auto", the default): cycle, and keep cycling while the residual
  * shrinks; after at least MO_AUTO_PROBE_CYCLES cycles, once the residual is
@@ -104,6 +110,23 @@ const char *mo_periodic_used_name(int used);
 
 /** Auto shoots only when cycling is predicted to cost this many times more. */
 #define MO_AUTO_GAIN 3.0
+
+/**
+ * "shoot_start": "auto" starts from the settled state when the slowest
+ * mode decays by at least this many time constants over the hold before
+ * the section.  Measured ("periodic": "shoot", first residuals and
+ * cycle-equivalents of the settled start against the trajectory's):
+ * the Fig. 4 array 1.93 (0.10 against 0.68; 4.0 against 6.6, the same
+ * delays within 3e-6), the stiff chain 0.21 (the settled start converges
+ * to another periodic state, in 7.0 against 4.5).  1 sits between.
+ */
+#define MO_SHOOT_SETTLE_TIME_CONSTANTS 1.0
+
+/** The section: the corner that ends the longest stretch over which every source is constant. */
+int mo_periodic_section(const mo_model *m);
+
+/** The length of that stretch (the hold before the section), s (0: no source is ever constant). */
+double mo_periodic_hold(const mo_model *m);
 
 /**
  * The order k of a subharmonic seen at one cycle end (0: none): hist is the

@@ -844,6 +844,7 @@ mo_spec_simulate mo_spec_simulate_default(void) {
   s.auto_tol = 0.01;
   s.keep = -1;
   s.periodic = MO_PERIODIC_AUTO;
+  s.shoot_start = MO_SHOOT_START_AUTO;
   s.record.mode = 0;
   s.record.every = 1;
   s.period_multiple = 1;
@@ -923,6 +924,14 @@ int mo_periodic_parse(const char *name) {
   return -1;
 }
 
+static const char *const shoot_start_names[] = {
+#define MO_SHOOT_START_NAME(id, name) name,
+    MO_SHOOT_START_LIST(MO_SHOOT_START_NAME)
+#undef MO_SHOOT_START_NAME
+    NULL};
+
+const char *mo_shoot_start_name(int s) { return s >= 0 && s < MO_SHOOT_START_COUNT ? shoot_start_names[s] : "?"; }
+
 static int parse_periodic(ctx *c, const json_t *sim) {
   char *str = NULL;
   int st = get_string(c, sim, "simulate", "periodic", 0, &str);
@@ -933,9 +942,11 @@ static int parse_periodic(ctx *c, const json_t *sim) {
   free(str);
   str = NULL;
   if (st != MO_OK || (st = get_string(c, sim, "simulate", "shoot_start", 0, &str)) != MO_OK || !str) return st;
-  static const char *const starts[] = {"trajectory", "settled", NULL};
-  if (!strcmp(str, "settled") || !strcmp(str, "trajectory")) c->spec->sim.shoot_settled = !strcmp(str, "settled");
-  else st = fail_choice(c, "simulate.shoot_start", "shooting start", str, starts, "");
+  k = -1;
+  for (int i = 0; i < MO_SHOOT_START_COUNT && k < 0; ++i)
+    if (!strcmp(str, shoot_start_names[i])) k = i;
+  if (k >= 0) c->spec->sim.shoot_start = k;
+  else st = fail_choice(c, "simulate.shoot_start", "shooting start", str, shoot_start_names, "");
   free(str);
   return st;
 }

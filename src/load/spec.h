@@ -221,7 +221,7 @@ typedef struct mo_spec_simulate {
   double auto_tol;       /**< metric tolerance of "model": "auto" (simulate.model_tol) */
   int keep;              /**< "analysis": MO_KEEP_AUTO, MO_KEEP_TRACE or MO_KEEP_STREAM */
   int periodic;          /**< "periodic": 0 cycle, 1 shoot, 2 auto (engine/periodic.h) */
-  int shoot_settled;     /**< "shoot_start": "settled" (1) or "trajectory" (0, default) */
+  int shoot_start;       /**< "shoot_start": mo_shoot_start (default auto) */
   int strict;            /**< "strict": any warning fails the command line (exit 1) */
   int allow_unconverged; /**< "allow_unconverged": no periodic state is a warning, not a failure */
   int period_multiple;   /**< simulate over this many periods of the drive (1; run/run.h sets k for a subharmonic) */
@@ -272,6 +272,22 @@ const char *mo_periodic_name(int periodic);
 
 /** Parse a periodic method name; -1 if unknown. */
 int mo_periodic_parse(const char *name);
+
+/** Where shooting starts ("simulate.shoot_start"; the rule is engine/periodic.h's). */
+#define MO_SHOOT_START_LIST(X)                                                                        \
+  X(MO_SHOOT_START_AUTO, "auto")             /* settled where the network settles in the hold */    \
+  X(MO_SHOOT_START_TRAJECTORY, "trajectory") /* the initial state's trajectory, at the section */   \
+  X(MO_SHOOT_START_SETTLED, "settled")       /* the settled state at the section */
+
+typedef enum mo_shoot_start {
+#define MO_SHOOT_START_ENUM(id, name) id,
+  MO_SHOOT_START_LIST(MO_SHOOT_START_ENUM)
+#undef MO_SHOOT_START_ENUM
+  MO_SHOOT_START_COUNT
+} mo_shoot_start;
+
+/** Name of a shooting start ("?" if out of range). */
+const char *mo_shoot_start_name(int start);
 
 /** Default simulation settings. */
 mo_spec_simulate mo_spec_simulate_default(void);

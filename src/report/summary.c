@@ -51,6 +51,13 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
   int u = d->stats.periodic_used;
   mo_json_set_str(p, "used", mo_periodic_used_name(u));
   if (d->periodic_note[0]) mo_json_set_str(p, "note", d->periodic_note);
+  if (m->set.periodic == MO_PERIODIC_SHOOT && m->ndyn > 0) {
+    json_t *s = json_object();
+    mo_json_set_str(s, "setting", mo_shoot_start_name(m->set.shoot_start));
+    mo_json_set_str(s, "used", m->set.shoot_settled ? "settled" : "trajectory");
+    if (m->set.shoot_start == MO_SHOOT_START_AUTO) mo_json_set_str(s, "reason", m->set.shoot_why);
+    json_object_set_new(p, "start", s);
+  }
   mo_json_set_int(p, "newton_iterations", d->stats.newton_iters);
   if (u == MO_USED_CYCLE || u == MO_USED_FALLBACK) mo_json_set_num(p, "distance_estimate", d->stats.periodic_distance);
   mo_json_set_num(p, "cycle_equivalents", m->period > 0.0 ? d->stats.integrated_s / m->period : NAN);

@@ -186,6 +186,10 @@ static void verdict(const mo_model *m, mo_method_choice *out) {
              "the mass balance is a CVODES quadrature: cvode-bdf (dominant Jacobian eigenvalue %.3g 1/s, %.3g explicit "
              "steps per period for stability)",
              out->lambda, out->n_stab);
+  else if (m->set.periodic == MO_PERIODIC_SHOOT && out->n_stab <= MO_AUTO_STIFF_STEPS && m->ndyn <= MO_AUTO_EXPLICIT_MAX_N)
+    snprintf(out->why, sizeof out->why,
+             "non-stiff (%.3g explicit steps per period for stability), but \"periodic\": \"shoot\" needs CVODES "
+             "sensitivities: cvode-bdf", out->n_stab);
   else if (shoot && out->n_stab <= MO_AUTO_STIFF_STEPS && m->ndyn <= MO_AUTO_EXPLICIT_MAX_N)
     snprintf(out->why, sizeof out->why,
              "non-stiff (%.3g explicit steps per period for stability), but the periodic state may need shooting "
