@@ -223,13 +223,8 @@ static int parse_conductance(pctx *c, const json_t *o, const char *where, json_t
   return st;
 }
 
-static int parse_var(pctx *c, const json_t *o, const char *where, json_t *scene, int sweep, mo_var *v) {
-  static const char *const keys[] = {"path", "tie", "name", "min", "max", "scale", "n", "values", NULL};
-  if (!json_is_object(o)) return PFAIL(c, where, 0, "is not an object, expected {\"path\": ..., \"min\": ..., \"max\": ...}");
-  if (json_object_get(o, "conductance")) return parse_conductance(c, o, where, scene, sweep, v);
-  int st = check_keys(c, o, where, keys);
-  if (st != MO_OK) return st;
-  v->where = strdup(where);
+/* "path" and "tie": the scene paths the variable sets, and its name. */
+static int var_paths(pctx *c, const json_t *o, const char *where, mo_var *v) {
   json_t *path = json_object_get(o, "path");
   char pp[600];
   snprintf(pp, sizeof pp, "%s.path", where);
@@ -253,7 +248,13 @@ static int parse_var(pctx *c, const json_t *o, const char *where, json_t *scene,
   }
   json_t *name = json_object_get(o, "name");
   v->name = strdup(name && json_is_string(name) ? json_string_value(name) : v->paths[0]);
-  /* every path must reach into the scene: its parent must exist */
+  return MO_OK;
+}
+
+/* Every path must reach into the scene (its parent must exist), and name a
+ * number unless the variable lists its "values". */
+static int var_paths_reach(pctx *c, const json_t *o, const char *where, json_t *scene, const mo_var *v) {
+  json_t *values = json_object_get(o, "values");
   for (int k = 0; k < v->npath; ++k) {
     char pk[600];
     if (k == 0)
@@ -270,35 +271,49 @@ static int parse_var(pctx *c, const json_t *o, const char *where, json_t *scene,
       json_decref(copy);
       if (r != 0) return PFAIL(c, pk, 0, "unknown path '%s' (%s), expected the path of a field of the scene", v->paths[k], why);
     }
-    json_t *values = json_object_get(o, "values");
     if (probe && !values && !json_is_number(probe))
       return PFAIL(c, pk, 0, "'%s' is %s, not a number: expected a numeric field (or give \"values\" for a categorical variable)",
                    v->paths[k], json_is_string(probe) ? "a string" : "not a number");
   }
-  json_t *values = json_object_get(o, "values");
-  if (values) {
-    char pv[600];
-    snprintf(pv, sizeof pv, "%s.values", where);
-    if (!json_is_array(values) || json_array_size(values) == 0)
-      return PFAIL(c, pv, 0, "is empty or not an array, expected a non-empty list of values");
-    if (json_object_get(o, "min") || json_object_get(o, "max"))
-      return PFAIL(c, where, 0, "has both 'values' and bounds, expected either a categorical list or min/max");
-    v->categorical = 1;
-    v->nval = (int)json_array_size(values);
-    v->val = calloc((size_t)v->nval, sizeof *v->val);
-    if (!v->val) return mo_fail(c->err, MO_ENOMEM, "out of memory");
-    for (int k = 0; k < v->nval; ++k) {
-      json_t *e = json_array_get(values, (size_t)k);
-      if (!json_is_string(e) && !json_is_number(e)) {
-        char pe[640];
-        snprintf(pe, sizeof pe, "%s[%d]", pv, k);
-        v->nval = k;
-        return PFAIL(c, pe, 0, "is neither a string nor a number, expected a value for %s", v->paths[0]);
-      }
-      v->val[k] = json_incref(e);
+  return MO_OK;
+}
+
+/* "values": a categorical variable's list of strings or numbers. */
+static int var_values(pctx *c, const json_t *o, const char *where, const json_t *values, mo_var *v) {
+  char pv[600];
+  snprintf(pv, sizeof pv, "%s.values", where);
+  if (!json_is_array(values) || json_array_size(values) == 0)
+    return PFAIL(c, pv, 0, "is empty or not an array, expected a non-empty list of values");
+  if (json_object_get(o, "min") || json_object_get(o, "max"))
+    return PFAIL(c, where, 0, "has both 'values' and bounds, expected either a categorical list or min/max");
+  v->categorical = 1;
+  v->nval = (int)json_array_size(values);
+  v->val = calloc((size_t)v->nval, sizeof *v->val);
+  if (!v->val) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  for (int k = 0; k < v->nval; ++k) {
+    json_t *e = json_array_get(values, (size_t)k);
+    if (!json_is_string(e) && !json_is_number(e)) {
+      char pe[640];
+      snprintf(pe, sizeof pe, "%s[%d]", pv, k);
+      v->nval = k;
+      return PFAIL(c, pe, 0, "is neither a string nor a number, expected a value for %s", v->paths[0]);
     }
-    return MO_OK;
+    v->val[k] = json_incref(e);
   }
+  return MO_OK;
+}
+
+static int parse_var(pctx *c, const json_t *o, const char *where, json_t *scene, int sweep, mo_var *v) {
+  static const char *const keys[] = {"path", "tie", "name", "min", "max", "scale", "n", "values", NULL};
+  if (!json_is_object(o)) return PFAIL(c, where, 0, "is not an object, expected {\"path\": ..., \"min\": ..., \"max\": ...}");
+  if (json_object_get(o, "conductance")) return parse_conductance(c, o, where, scene, sweep, v);
+  int st = check_keys(c, o, where, keys);
+  if (st != MO_OK) return st;
+  v->where = strdup(where);
+  if ((st = var_paths(c, o, where, v)) != MO_OK) return st;
+  if ((st = var_paths_reach(c, o, where, scene, v)) != MO_OK) return st;
+  json_t *values = json_object_get(o, "values");
+  if (values) return var_values(c, o, where, values, v);
   st = parse_bounds(c, o, where, scene, sweep, v);
   if (st != MO_OK) return st;
   json_t *base = mo_jsonpath_get(scene, v->paths[0]);

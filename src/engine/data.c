@@ -29,6 +29,33 @@ static int max_branches(const mo_model *m) {
  * the segment's start. */
 static int qcap_of(const mo_model *m) { return m->npc * (max_branches(m) + 1) + 1; }
 
+/* The buffers a data holds for the model's shape, with their element
+ * counts: one list for making, freeing and counting them.  Counts come
+ * from a data_sizes (ODE states, edges and root functions at least 1, so
+ * that every buffer exists; na1: actuators, at least 1). */
+typedef struct data_sizes {
+  size_t nd, na, na1, ns, ne, nr;
+} data_sizes;
+
+static data_sizes sizes_of(const mo_data *d) {
+  data_sizes z;
+  z.nd = (size_t)(d->ndyn > 0 ? d->ndyn : 1);
+  z.na = (size_t)d->nact;
+  z.na1 = z.na > 0 ? z.na : 1;
+  z.ns = (size_t)d->nsrc;
+  z.ne = (size_t)(d->nedge > 0 ? d->nedge : 1);
+  z.nr = (size_t)(d->nroot > 0 ? d->nroot : 1);
+  return z;
+}
+
+/* The accelerators are one block, PV then KV (acc_k points into it). */
+#define MO_DATA_BUFFERS(X)                                                                            \
+  X(y, z.nd) X(v, z.na) X(branch, z.na) X(seg_p0, z.ns) X(seg_slope, z.ns) X(p_dyn, z.nd)              \
+  X(dp_dyn, z.nd) X(p_src, z.ns) X(q_edge, z.ne) X(ga_edge, z.ne) X(gb_edge, z.ne) X(v_guess, z.nd)    \
+  X(ydot, z.nd) X(ytmp, z.nd) X(v_cycle, 2 * z.na1) X(b_cycle, z.na1)                                  \
+  X(v_hist, (size_t)MO_SUBHARMONIC_MAX * z.na1) X(y_first, z.nd) X(rec_y, z.nd) X(rec_branch, z.na1)  \
+  X(acc_p, 2 * z.na1) X(root_flags, z.nr) X(root_list, z.nr)
+
 /* State-change samples per path actuator (engine/model.h, path_dyn) and
  * cycle, per unit of sample resolution: an actuator that sweeps its whole
  * volume range up and back takes 2 / sample_dv of them; allow twice that. */
@@ -85,51 +112,29 @@ int mo_data_refine_sampling(mo_data *d, const mo_model *m, double refine, mo_err
 void mo_data_free(mo_data *d) {
   if (!d) return;
   mo_stepper_free(d->stepper);
-  free(d->acc_p); /* the block of both */
-  free(d->y);
-  free(d->v);
-  free(d->branch);
-  free(d->seg_p0);
-  free(d->seg_slope);
-  free(d->p_dyn);
-  free(d->dp_dyn);
-  free(d->p_src);
-  free(d->q_edge);
-  free(d->ga_edge);
-  free(d->gb_edge);
-  free(d->v_guess);
-  free(d->ydot);
-  free(d->ytmp);
-  free(d->v_cycle);
-  free(d->b_cycle);
-  free(d->v_hist);
-  free(d->y_first);
-  free(d->rec_y);
-  free(d->rec_branch);
+#define MO_DATA_FREE(f, n) free(d->f);
+  MO_DATA_BUFFERS(MO_DATA_FREE)
+#undef MO_DATA_FREE
   if (d->analyzer && d->analyzer_free) d->analyzer_free(d->analyzer);
   free(d->qev);
   trace_free(&d->trace);
   free(d->snaps);
   free(d->cross);
-  free(d->root_flags);
-  free(d->root_list);
   if (d->sunctx) SUNContext_Free(&d->sunctx);
   free(d);
 }
 
 size_t mo_data_bytes(const mo_data *d) {
   if (!d) return 0;
-  size_t nd = (size_t)(d->ndyn > 0 ? d->ndyn : 1), na = (size_t)d->nact, ns = (size_t)d->nsrc;
-  size_t ne = (size_t)(d->nedge > 0 ? d->nedge : 1);
+  data_sizes z = sizes_of(d);
   size_t b = sizeof *d;
-  b += nd * sizeof(double) * 8;                         /* y, p_dyn, dp_dyn, v_guess, ydot, ytmp, y_first, rec_y */
-  b += na * (sizeof(double) * (3 + MO_SUBHARMONIC_MAX) + sizeof(int) * 3); /* v, v_cycle (2), v_hist, branch, b_cycle, rec_branch */
-  b += ns * sizeof(double) * 3 + ne * sizeof(double) * 3;
-  b += na * 2 * sizeof(gsl_interp_accel);
+#define MO_DATA_BYTES(f, n) b += (n) * sizeof *d->f;
+  MO_DATA_BUFFERS(MO_DATA_BYTES)
+#undef MO_DATA_BYTES
   b += (size_t)d->qcap * sizeof *d->qev + (size_t)d->snap_cap * sizeof *d->snaps;
-  b += (size_t)d->cross_cap * sizeof *d->cross + 2 * (size_t)(d->nroot > 0 ? d->nroot : 1) * sizeof *d->root_flags;
+  b += (size_t)d->cross_cap * sizeof *d->cross;
   size_t tc = (size_t)d->trace.cap;
-  b += tc * (sizeof(double) * (1 + na + ns) + 1);
+  b += tc * (sizeof(double) * (1 + z.na + z.ns) + 1);
   return b;
 }
 
@@ -196,44 +201,23 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
     free(d);
     return mo_fail(err, MO_ENOMEM, "SUNContext_Create failed");
   }
-  size_t nd = (size_t)(m->ndyn > 0 ? m->ndyn : 1), na = (size_t)m->nact, ns = (size_t)m->nsrc;
-  size_t ne = (size_t)(m->nedge > 0 ? m->nedge : 1);
-  d->y = calloc(nd, sizeof *d->y);
-  d->v = calloc(na, sizeof *d->v);
-  d->branch = calloc(na, sizeof *d->branch);
-  d->seg_p0 = calloc(ns, sizeof *d->seg_p0);
-  d->seg_slope = calloc(ns, sizeof *d->seg_slope);
-  d->p_dyn = calloc(nd, sizeof *d->p_dyn);
-  d->dp_dyn = calloc(nd, sizeof *d->dp_dyn);
-  d->p_src = calloc(ns, sizeof *d->p_src);
-  d->q_edge = calloc(ne, sizeof *d->q_edge);
-  d->ga_edge = calloc(ne, sizeof *d->ga_edge);
-  d->gb_edge = calloc(ne, sizeof *d->gb_edge);
-  d->v_guess = calloc(nd, sizeof *d->v_guess);
-  d->ydot = calloc(nd, sizeof *d->ydot);
-  d->ytmp = calloc(nd, sizeof *d->ytmp);
-  d->v_cycle = calloc(2 * (na > 0 ? na : 1), sizeof *d->v_cycle);
-  d->b_cycle = calloc(na > 0 ? na : 1, sizeof *d->b_cycle);
-  d->v_hist = calloc((size_t)MO_SUBHARMONIC_MAX * (na > 0 ? na : 1), sizeof *d->v_hist);
-  d->y_first = calloc(nd, sizeof *d->y_first);
-  d->rec_y = calloc(nd, sizeof *d->rec_y);
-  d->rec_branch = calloc(na > 0 ? na : 1, sizeof *d->rec_branch);
-  /* the accelerators in one block, PV then KV (zeroed, as gsl_interp_accel_alloc
-   * leaves them): the right-hand side reads one per actuator, side by side */
-  d->acc_p = calloc(2 * (na > 0 ? na : 1), sizeof *d->acc_p);
-  d->acc_k = d->acc_p ? d->acc_p + na : NULL;
+  /* every buffer zeroed (the accelerators as gsl_interp_accel_alloc leaves
+   * them: the right-hand side reads one per actuator, side by side) */
+  data_sizes z = sizes_of(d);
+  int bad = 0;
+#define MO_DATA_ALLOC(f, n)             \
+  d->f = calloc((n), sizeof *d->f);     \
+  bad |= !d->f;
+  MO_DATA_BUFFERS(MO_DATA_ALLOC)
+#undef MO_DATA_ALLOC
+  d->acc_k = d->acc_p ? d->acc_p + z.na : NULL;
   d->qcap = qcap_of(m);
   d->qev = calloc((size_t)d->qcap, sizeof *d->qev);
   d->cross_cap = m->nroot * MO_CROSSINGS_PER_ROOT + 16;
   d->cross = calloc((size_t)d->cross_cap, sizeof *d->cross);
-  d->root_flags = calloc((size_t)(m->nroot > 0 ? m->nroot : 1), sizeof *d->root_flags);
-  d->root_list = malloc((size_t)(m->nroot > 0 ? m->nroot : 1) * sizeof *d->root_list);
   d->nroot_list = -1;
   d->roots_needed = 1;
-  int bad = !d->y || !d->v || !d->branch || !d->seg_p0 || !d->seg_slope || !d->p_dyn ||
-            !d->dp_dyn || !d->p_src || !d->q_edge || !d->ga_edge || !d->gb_edge || !d->v_guess ||
-            !d->ydot || !d->ytmp || !d->v_cycle || !d->b_cycle || !d->v_hist || !d->y_first || !d->rec_y || !d->rec_branch || !d->acc_p || !d->acc_k || !d->qev || !d->cross ||
-            !d->root_flags || !d->root_list;
+  bad |= !d->qev || !d->cross;
   if (bad) {
     mo_data_free(d);
     return mo_fail(err, MO_ENOMEM, "out of memory");

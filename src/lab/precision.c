@@ -576,9 +576,9 @@ int mo_wp_run(const char *scene, const mo_wp_options *o, mo_wp_result **out, mo_
 
 static const char *status_text(int st) { return st == MO_OK ? "ok" : st < 0 ? "skipped" : mo_status_name(st); }
 
-int mo_wp_write(const mo_wp_result *R, const char *dir, mo_error *err) {
-  int st = mo_mkdirs(dir, err);
-  if (st != MO_OK) return st;
+/* work-precision.csv: every run, failures with their reason. */
+static int wp_csv(const mo_wp_result *R, const char *dir, mo_error *err) {
+  int st;
   mo_strbuf b = {0};
   mo_sb_printf(&b, "scene,method,knob_kind,knob,status,wall_s,steps,rhs_evals,jac_evals,cycles,err_max,err_rms,err_metric,err_snap_s,default,message\n");
   for (int i = 0; i < R->npt; ++i) {
@@ -601,8 +601,13 @@ int mo_wp_write(const mo_wp_result *R, const char *dir, mo_error *err) {
   snprintf(path, sizeof path, "%s/work-precision.csv", dir);
   st = b.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, b.s, b.n, err);
   mo_sb_free(&b);
-  if (st != MO_OK || !mo_plot_available()) return st;
-  /* the chart: two panels, error against wall time, a line per method */
+  return st;
+}
+
+/* work-precision.png: two panels, error against wall time, a line per method. */
+static int wp_chart(const mo_wp_result *R, const char *dir, mo_error *err) {
+  char path[4096];
+  int st;
   mo_strbuf s = {0};
   mo_sb_printf(&s,
                "set datafile separator ','\nset logscale xy\nset grid\nset format x '10^{%%L}'\nset format y '10^{%%L}'\n"
@@ -641,5 +646,12 @@ int mo_wp_write(const mo_wp_result *R, const char *dir, mo_error *err) {
   snprintf(path, sizeof path, "%s/work-precision.png", dir);
   st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1500, 600, mo_sb_str(&s), NULL, err);
   mo_sb_free(&s);
+  return st;
+}
+
+int mo_wp_write(const mo_wp_result *R, const char *dir, mo_error *err) {
+  int st = mo_mkdirs(dir, err);
+  if (st == MO_OK) st = wp_csv(R, dir, err);
+  if (st == MO_OK && mo_plot_available()) st = wp_chart(R, dir, err);
   return st;
 }

@@ -347,82 +347,89 @@ static int origin_here(ctx *c, const char *path, mo_spec_origin *at) {
   return at->path ? MO_OK : mo_fail(c->err, MO_ENOMEM, "out of memory");
 }
 
+/* A ramp given as a duration ("rise") or as a rate ("rise_rate", Pa/s over high - low), not both. */
+static int parse_ramp(ctx *c, const json_t *wf, const char *path, const char *name, const char *rate_name,
+                      const mo_trapezoid_def *d, double *dur) {
+  int has_d = json_object_get(wf, name) != NULL, has_r = json_object_get(wf, rate_name) != NULL;
+  char pr[512];
+  join(pr, sizeof pr, path, rate_name);
+  if (has_d && has_r) return FAIL(c, pr, 1, "given together with '%s', expected one of %s and %s", name, name, rate_name);
+  if (has_d) return get_number(c, wf, path, name, NONNEG, 0, dur);
+  if (!has_r) return MO_OK;
+  double rate = 0.0;
+  int st = get_number(c, wf, path, rate_name, POSITIVE, 0, &rate);
+  if (st == MO_OK) *dur = fabs(d->high - d->low) / rate;
+  return st;
+}
+
+static int parse_trapezoid(ctx *c, const json_t *wf, const char *path, mo_spec_waveform *out) {
+  static const char *const keys[] = {"shape", "low", "high", "rise", "hold", "fall",
+                                     "rest", "delay", "rise_rate", "fall_rate", NULL};
+  out->shape = MO_SHAPE_TRAPEZOID;
+  int st = check_keys(c, wf, path, keys);
+  if (st != MO_OK) return st;
+  mo_trapezoid_def *d = &out->trap;
+  *d = mo_trapezoid_default();
+  if ((st = get_number(c, wf, path, "low", ANY, 0, &d->low)) != MO_OK) return st;
+  if ((st = get_number(c, wf, path, "high", ANY, 1, &d->high)) != MO_OK) return st;
+  if ((st = get_number(c, wf, path, "hold", NONNEG, 0, &d->hold)) != MO_OK) return st;
+  if ((st = get_number(c, wf, path, "rest", NONNEG, 0, &d->rest)) != MO_OK) return st;
+  if ((st = get_number(c, wf, path, "delay", ANY, 0, &d->delay)) != MO_OK) return st;
+  if ((st = parse_ramp(c, wf, path, "rise", "rise_rate", d, &d->rise)) != MO_OK) return st;
+  if ((st = parse_ramp(c, wf, path, "fall", "fall_rate", d, &d->fall)) != MO_OK) return st;
+  if (!(d->rise + d->hold + d->fall + d->rest > 0.0))
+    return FAIL(c, path, 0, "period rise + hold + fall + rest is 0, expected a positive period");
+  out->delay = d->delay;
+  return MO_OK;
+}
+
+static int parse_points(ctx *c, const json_t *wf, const char *path, mo_spec_waveform *out) {
+  static const char *const keys[] = {"shape", "points", "delay", NULL};
+  out->shape = MO_SHAPE_POINTS;
+  int st = check_keys(c, wf, path, keys);
+  if (st != MO_OK) return st;
+  json_t *pts;
+  if ((st = get_array(c, wf, path, "points", 1, &pts)) != MO_OK) return st;
+  char pp[512];
+  join(pp, sizeof pp, path, "points");
+  size_t n = json_array_size(pts);
+  if (n < 2) return FAIL(c, pp, 0, "has %zu point%s, expected at least 2 [t, p] pairs", n, n == 1 ? "" : "s");
+  out->pt = malloc(n * sizeof *out->pt);
+  out->pp = malloc(n * sizeof *out->pp);
+  if (!out->pt || !out->pp) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  out->npoints = (int)n;
+  for (size_t i = 0; i < n; ++i) {
+    json_t *e = json_array_get(pts, i);
+    char pe[600];
+    snprintf(pe, sizeof pe, "%s[%zu]", pp, i);
+    if (!json_is_array(e) || json_array_size(e) != 2 || !json_is_number(json_array_get(e, 0)) ||
+        !json_is_number(json_array_get(e, 1)))
+      return FAIL(c, pe, 0, "is not a pair of numbers, expected [t, p] in s and Pa");
+    out->pt[i] = json_number_value(json_array_get(e, 0));
+    out->pp[i] = json_number_value(json_array_get(e, 1));
+    if (i > 0 && !(out->pt[i] > out->pt[i - 1]))
+      return FAIL(c, pe, 0, "time %g s is not after the previous point's %g s, expected strictly increasing times",
+                  out->pt[i], out->pt[i - 1]);
+  }
+  out->delay = 0.0;
+  return get_number(c, wf, path, "delay", ANY, 0, &out->delay);
+}
+
 static int parse_waveform(ctx *c, const json_t *wf, const char *path, mo_spec_waveform *out) {
-  static const char *const trap_keys[] = {"shape", "low", "high", "rise", "hold", "fall",
-                                          "rest", "delay", "rise_rate", "fall_rate", NULL};
-  static const char *const pts_keys[] = {"shape", "points", "delay", NULL};
-  int st;
   out->loc = mo_jsonloc_value(c->spec->locator, path);
   char *shape = NULL;
-  if ((st = get_string(c, wf, path, "shape", 1, &shape)) != MO_OK) return st;
-  char p[512];
-  join(p, sizeof p, path, "shape");
-  if (strcmp(shape, "trapezoid") == 0) {
-    free(shape);
-    out->shape = MO_SHAPE_TRAPEZOID;
-    if ((st = check_keys(c, wf, path, trap_keys)) != MO_OK) return st;
-    mo_trapezoid_def *d = &out->trap;
-    *d = mo_trapezoid_default();
-    if ((st = get_number(c, wf, path, "low", ANY, 0, &d->low)) != MO_OK) return st;
-    if ((st = get_number(c, wf, path, "high", ANY, 1, &d->high)) != MO_OK) return st;
-    if ((st = get_number(c, wf, path, "hold", NONNEG, 0, &d->hold)) != MO_OK) return st;
-    if ((st = get_number(c, wf, path, "rest", NONNEG, 0, &d->rest)) != MO_OK) return st;
-    if ((st = get_number(c, wf, path, "delay", ANY, 0, &d->delay)) != MO_OK) return st;
-    const char *ph[2] = {"rise", "fall"}, *rt[2] = {"rise_rate", "fall_rate"};
-    double *dur[2] = {&d->rise, &d->fall};
-    for (int i = 0; i < 2; ++i) {
-      int has_d = json_object_get(wf, ph[i]) != NULL, has_r = json_object_get(wf, rt[i]) != NULL;
-      char pr[512];
-      join(pr, sizeof pr, path, rt[i]);
-      if (has_d && has_r)
-        return FAIL(c, pr, 1, "given together with '%s', expected one of %s and %s", ph[i], ph[i], rt[i]);
-      if (has_d) {
-        if ((st = get_number(c, wf, path, ph[i], NONNEG, 0, dur[i])) != MO_OK) return st;
-      } else if (has_r) {
-        double rate = 0.0;
-        if ((st = get_number(c, wf, path, rt[i], POSITIVE, 0, &rate)) != MO_OK) return st;
-        *dur[i] = fabs(d->high - d->low) / rate;
-      }
-    }
-    if (!(d->rise + d->hold + d->fall + d->rest > 0.0))
-      return FAIL(c, path, 0, "period rise + hold + fall + rest is 0, expected a positive period");
-    out->delay = d->delay;
-  } else if (strcmp(shape, "points") == 0) {
-    free(shape);
-    out->shape = MO_SHAPE_POINTS;
-    if ((st = check_keys(c, wf, path, pts_keys)) != MO_OK) return st;
-    json_t *pts;
-    if ((st = get_array(c, wf, path, "points", 1, &pts)) != MO_OK) return st;
-    char pp[512];
-    join(pp, sizeof pp, path, "points");
-    size_t n = json_array_size(pts);
-    if (n < 2) return FAIL(c, pp, 0, "has %zu point%s, expected at least 2 [t, p] pairs", n, n == 1 ? "" : "s");
-    out->pt = malloc(n * sizeof *out->pt);
-    out->pp = malloc(n * sizeof *out->pp);
-    if (!out->pt || !out->pp) return mo_fail(c->err, MO_ENOMEM, "out of memory");
-    out->npoints = (int)n;
-    for (size_t i = 0; i < n; ++i) {
-      json_t *e = json_array_get(pts, i);
-      char pe[600];
-      snprintf(pe, sizeof pe, "%s[%zu]", pp, i);
-      if (!json_is_array(e) || json_array_size(e) != 2 || !json_is_number(json_array_get(e, 0)) ||
-          !json_is_number(json_array_get(e, 1)))
-        return FAIL(c, pe, 0, "is not a pair of numbers, expected [t, p] in s and Pa");
-      out->pt[i] = json_number_value(json_array_get(e, 0));
-      out->pp[i] = json_number_value(json_array_get(e, 1));
-      if (i > 0 && !(out->pt[i] > out->pt[i - 1]))
-        return FAIL(c, pe, 0, "time %g s is not after the previous point's %g s, expected strictly increasing times",
-                    out->pt[i], out->pt[i - 1]);
-    }
-    out->delay = 0.0;
-    if ((st = get_number(c, wf, path, "delay", ANY, 0, &out->delay)) != MO_OK) return st;
-  } else {
+  int st = get_string(c, wf, path, "shape", 1, &shape);
+  if (st != MO_OK) return st;
+  if (strcmp(shape, "trapezoid") == 0) st = parse_trapezoid(c, wf, path, out);
+  else if (strcmp(shape, "points") == 0) st = parse_points(c, wf, path, out);
+  else {
     static const char *const shapes[] = {"trapezoid", "points", NULL};
-    int r = fail_choice(c, p, "shape", shape, shapes, "");
-    free(shape);
-    return r;
+    char p[512];
+    join(p, sizeof p, path, "shape");
+    st = fail_choice(c, p, "shape", shape, shapes, "");
   }
-  return MO_OK;
+  free(shape);
+  return st;
 }
 
 static int parse_sources(ctx *c, const json_t *root) {

@@ -65,21 +65,19 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
   return p;
 }
 
-json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *mt) {
-  json_t *o = json_object();
-  if (!o) return NULL;
-  mo_json_set_str(o, "scene", m->name);
-  mo_json_set_str(o, "file", m->file);
-  mo_json_set_int(o, "model_level", m->set.model_level);
-  mo_json_set_num(o, "period_s", m->period);
-  mo_json_set_num(o, "drive_period_s", m->drive_period);
-  mo_json_set_int(o, "subharmonic", m->period_multiple > 1 ? m->period_multiple : d->stats.subharmonic > 1 ? d->stats.subharmonic : 1);
-  mo_json_set_int(o, "cycles_simulated", d->stats.cycles);
-  json_object_set_new(o, "converged", json_boolean(d->stats.converged));
-  mo_json_set_num(o, "periodic_residual", d->stats.residual);
-  mo_json_set_num(o, "periodic_tol", m->set.periodic_tol);
-  json_object_set_new(o, "periodic", periodic_json(m, d));
+/* The integrator's settings and counters. */
+static json_t *method_choice_json(const mo_model *m) {
+  json_t *ch = json_object();
+  mo_json_set_str(ch, "setting", "auto");
+  mo_json_set_str(ch, "chosen", mo_method_name(m->set.method));
+  mo_json_set_num(ch, "dominant_eigenvalue_1_per_s", m->set.method_lambda);
+  mo_json_set_num(ch, "explicit_stability_steps_per_period", m->set.method_nstab);
+  mo_json_set_num(ch, "predicted_cycles", m->set.method_cycles);
+  mo_json_set_str(ch, "reason", m->set.method_why);
+  return ch;
+}
 
+static json_t *solver_json(const mo_model *m, const mo_data *d) {
   json_t *sv = json_object();
   mo_json_set_str(sv, "method", m->ndyn > 0 ? mo_method_name(m->set.method) : "quasi-static");
   /* tolerances are reported even for quasi-static scenes (no integrator ran) */
@@ -90,16 +88,7 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
     mo_json_set_str(sv, "linear_solver", mo_linsol_name(m->set.linsol));
   }
   mo_json_set_int(sv, "ode_size", m->ndyn);
-  if (m->set.method_auto) {
-    json_t *ch = json_object();
-    mo_json_set_str(ch, "setting", "auto");
-    mo_json_set_str(ch, "chosen", mo_method_name(m->set.method));
-    mo_json_set_num(ch, "dominant_eigenvalue_1_per_s", m->set.method_lambda);
-    mo_json_set_num(ch, "explicit_stability_steps_per_period", m->set.method_nstab);
-    mo_json_set_num(ch, "predicted_cycles", m->set.method_cycles);
-    mo_json_set_str(ch, "reason", m->set.method_why);
-    json_object_set_new(sv, "method_choice", ch);
-  }
+  if (m->set.method_auto) json_object_set_new(sv, "method_choice", method_choice_json(m));
   mo_json_set_int(sv, "steps", d->stats.steps);
   mo_json_set_int(sv, "cycle_steps", d->stats.cycle_steps);
   mo_json_set_int(sv, "rhs_evals", d->stats.rhs_evals);
@@ -110,48 +99,67 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
   json_object_set_new(sv, "corner_stop", json_boolean(m->set.corner_stop));
   json_object_set_new(sv, "corner_reinit", json_boolean(m->set.corner_reinit));
   mo_json_set_num(sv, "wall_s", d->stats.wall_s);
-  json_object_set_new(o, "solver", sv);
+  return sv;
+}
 
+/* One snap-through of the recorded cycle. */
+static json_t *snap_json(const mo_snap *x) {
+  json_t *js = json_object();
+  mo_json_set_num(js, "t_s", x->t);
+  if (x->dynamic) mo_json_set_num(js, "t_end_s", x->t_end);
+  mo_json_set_str(js, "direction", x->dir > 0 ? "inflation" : "deflation");
+  mo_json_set_str(js, "kind", x->dynamic ? "dynamic" : "quasi-static");
+  mo_json_set_int(js, "from_branch", x->from);
+  mo_json_set_int(js, "to_branch", x->to);
+  mo_json_set_num(js, "v_before_m3", x->v_before);
+  mo_json_set_num(js, "v_after_m3", x->v_after);
+  if (!x->dynamic) mo_json_set_num(js, "p_Pa", x->p);
+  return js;
+}
+
+/* One actuator's metrics, with an empty "snaps" array that *snaps is set to. */
+static json_t *actuator_json(const mo_model *m, int a, const mo_act_metrics *am, json_t **snaps) {
+  const mo_actuator *A = &m->act[a];
+  json_t *ja = json_object();
+  mo_json_set_str(ja, "id", A->id);
+  mo_json_set_str(ja, "curve", A->curve->name);
+  mo_json_set_str(ja, "kind", A->kind == MO_ACT_PRESSURE ? "pressure-controlled" : "dynamic");
+  if (A->kind == MO_ACT_PRESSURE) mo_json_set_str(ja, "source", m->src_id[A->src]);
+  mo_json_set_num(ja, "stroke", am->stroke);
+  mo_json_set_num(ja, "stroke_volume_m3", am->stroke_volume);
+  mo_json_set_num(ja, "volume_min_m3", am->v_min);
+  mo_json_set_num(ja, "volume_max_m3", am->v_max);
+  mo_json_set_num(ja, "pressure_min_Pa", am->p_min);
+  mo_json_set_num(ja, "pressure_max_Pa", am->p_max);
+  mo_json_set_num(ja, "kappa_min_1_per_m", am->kappa_min);
+  mo_json_set_num(ja, "kappa_max_1_per_m", am->kappa_max);
+  mo_json_set_num(ja, "t_mid_rise_s", am->t_rise);
+  mo_json_set_num(ja, "t_mid_fall_s", am->t_fall);
+  *snaps = json_array();
+  json_object_set_new(ja, "snaps", *snaps);
+  return ja;
+}
+
+/* Every actuator with its snaps in the order they were recorded: one pass
+ * over the snaps of all actuators, so the cost is linear in both counts. */
+static json_t *actuators_json(const mo_model *m, const mo_data *d, const mo_metrics *mt) {
   json_t *acts = json_array();
-  for (int a = 0; a < m->nact; ++a) {
-    const mo_actuator *A = &m->act[a];
-    const mo_act_metrics *am = &mt->act[a];
-    json_t *ja = json_object();
-    mo_json_set_str(ja, "id", A->id);
-    mo_json_set_str(ja, "curve", A->curve->name);
-    mo_json_set_str(ja, "kind", A->kind == MO_ACT_PRESSURE ? "pressure-controlled" : "dynamic");
-    if (A->kind == MO_ACT_PRESSURE) mo_json_set_str(ja, "source", m->src_id[A->src]);
-    mo_json_set_num(ja, "stroke", am->stroke);
-    mo_json_set_num(ja, "stroke_volume_m3", am->stroke_volume);
-    mo_json_set_num(ja, "volume_min_m3", am->v_min);
-    mo_json_set_num(ja, "volume_max_m3", am->v_max);
-    mo_json_set_num(ja, "pressure_min_Pa", am->p_min);
-    mo_json_set_num(ja, "pressure_max_Pa", am->p_max);
-    mo_json_set_num(ja, "kappa_min_1_per_m", am->kappa_min);
-    mo_json_set_num(ja, "kappa_max_1_per_m", am->kappa_max);
-    mo_json_set_num(ja, "t_mid_rise_s", am->t_rise);
-    mo_json_set_num(ja, "t_mid_fall_s", am->t_fall);
-    json_t *sn = json_array();
-    for (int s = 0; s < d->nsnap; ++s) {
-      const mo_snap *x = &d->snaps[s];
-      if (x->act != a) continue;
-      json_t *js = json_object();
-      mo_json_set_num(js, "t_s", x->t);
-      if (x->dynamic) mo_json_set_num(js, "t_end_s", x->t_end);
-      mo_json_set_str(js, "direction", x->dir > 0 ? "inflation" : "deflation");
-      mo_json_set_str(js, "kind", x->dynamic ? "dynamic" : "quasi-static");
-      mo_json_set_int(js, "from_branch", x->from);
-      mo_json_set_int(js, "to_branch", x->to);
-      mo_json_set_num(js, "v_before_m3", x->v_before);
-      mo_json_set_num(js, "v_after_m3", x->v_after);
-      if (!x->dynamic) mo_json_set_num(js, "p_Pa", x->p);
-      json_array_append_new(sn, js);
-    }
-    json_object_set_new(ja, "snaps", sn);
-    json_array_append_new(acts, ja);
+  json_t **snaps = malloc((size_t)(m->nact > 0 ? m->nact : 1) * sizeof *snaps);
+  if (!acts || !snaps) {
+    free(snaps);
+    json_decref(acts);
+    return NULL;
   }
-  json_object_set_new(o, "actuators", acts);
+  for (int a = 0; a < m->nact; ++a) json_array_append_new(acts, actuator_json(m, a, &mt->act[a], &snaps[a]));
+  for (int s = 0; s < d->nsnap; ++s) {
+    const mo_snap *x = &d->snaps[s];
+    if (x->act >= 0 && x->act < m->nact) json_array_append_new(snaps[x->act], snap_json(x));
+  }
+  free(snaps);
+  return acts;
+}
 
+static json_t *restrictors_json(const mo_model *m, const mo_metrics *mt) {
   json_t *rs = json_array();
   for (int e = 0; e < m->nedge; ++e) {
     json_t *jr = json_object();
@@ -160,54 +168,85 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
     mo_json_set_num(jr, "reynolds_max", mt->re_max[e]);
     json_array_append_new(rs, jr);
   }
-  json_object_set_new(o, "restrictors", rs);
+  return rs;
+}
 
-  if (mt->has_cilium) {
-    json_t *c = json_object();
-    mo_json_set_num(c, "swept_area_m2", mt->area);
-    mo_json_set_num(c, "swept_area_signed_m2", mt->area_signed);
-    mo_json_set_num(c, "swept_area_mm2", mt->area * 1e6);
-    mo_json_set_num(c, "net_flow_speed_m_s", mt->flow_speed);
-    mo_json_set_num(c, "analysis_error_estimate", mt->area_error);
-    mo_json_set_int(c, "analysis_refinements", mt->refinements);
-    mo_json_set_num(c, "sample_dv", mt->sample_dv);
-    mo_json_set_num(c, "channel_height_m", m->cilium.channel_height);
-    json_object_set_new(o, "cilium", c);
+/* The two-segment cilium's swept area and flow. */
+static json_t *cilium_json(const mo_model *m, const mo_metrics *mt) {
+  json_t *c = json_object();
+  mo_json_set_num(c, "swept_area_m2", mt->area);
+  mo_json_set_num(c, "swept_area_signed_m2", mt->area_signed);
+  mo_json_set_num(c, "swept_area_mm2", mt->area * 1e6);
+  mo_json_set_num(c, "net_flow_speed_m_s", mt->flow_speed);
+  mo_json_set_num(c, "analysis_error_estimate", mt->area_error);
+  mo_json_set_int(c, "analysis_refinements", mt->refinements);
+  mo_json_set_num(c, "sample_dv", mt->sample_dv);
+  mo_json_set_num(c, "channel_height_m", m->cilium.channel_height);
+  return c;
+}
+
+/* The array's metachronal wave, and its actuators' strokes and timings in array order. */
+static json_t *metachrony_json(const mo_model *m, const mo_metrics *mt) {
+  json_t *c = json_object();
+  mo_json_set_num(c, "delay_inflation_s", mt->delay_inflation);
+  mo_json_set_num(c, "delay_deflation_s", mt->delay_deflation);
+  mo_json_set_num(c, "wave_speed_inflation_m_s", mt->speed_inflation);
+  mo_json_set_num(c, "wave_speed_deflation_m_s", mt->speed_deflation);
+  mo_json_set_num(c, "phase_inflation_rad", mt->phase_inflation);
+  mo_json_set_num(c, "phase_deflation_rad", mt->phase_deflation);
+  mo_json_set_num(c, "spacing_m", m->array.spacing);
+  json_t *st = json_array(), *ids = json_array(), *tr = json_array(), *tf = json_array(), *dr = json_array();
+  for (int i = 0; i < m->array.n; ++i) {
+    int a = m->array.act[i];
+    json_array_append_new(st, mo_json_num(mt->act[a].stroke));
+    json_array_append_new(ids, json_string(m->act[a].id));
+    json_array_append_new(tr, mo_json_num(mt->act[a].t_rise));
+    json_array_append_new(tf, mo_json_num(mt->act[a].t_fall));
+    json_array_append_new(dr, mo_json_num(mt->act[a].drop_max));
   }
-  if (mt->has_array) {
-    json_t *c = json_object();
-    mo_json_set_num(c, "delay_inflation_s", mt->delay_inflation);
-    mo_json_set_num(c, "delay_deflation_s", mt->delay_deflation);
-    mo_json_set_num(c, "wave_speed_inflation_m_s", mt->speed_inflation);
-    mo_json_set_num(c, "wave_speed_deflation_m_s", mt->speed_deflation);
-    mo_json_set_num(c, "phase_inflation_rad", mt->phase_inflation);
-    mo_json_set_num(c, "phase_deflation_rad", mt->phase_deflation);
-    mo_json_set_num(c, "spacing_m", m->array.spacing);
-    json_t *st = json_array(), *ids = json_array(), *tr = json_array(), *tf = json_array(), *dr = json_array();
-    for (int i = 0; i < m->array.n; ++i) {
-      int a = m->array.act[i];
-      json_array_append_new(st, mo_json_num(mt->act[a].stroke));
-      json_array_append_new(ids, json_string(m->act[a].id));
-      json_array_append_new(tr, mo_json_num(mt->act[a].t_rise));
-      json_array_append_new(tf, mo_json_num(mt->act[a].t_fall));
-      json_array_append_new(dr, mo_json_num(mt->act[a].drop_max));
-    }
-    json_object_set_new(c, "actuators", ids);
-    json_object_set_new(c, "stroke", st);
-    json_object_set_new(c, "t_mid_rise_s", tr);
-    json_object_set_new(c, "t_mid_fall_s", tf);
-    json_object_set_new(c, "tip_drop_max_m", dr);
-    json_object_set_new(o, "metachrony", c);
-  }
+  json_object_set_new(c, "actuators", ids);
+  json_object_set_new(c, "stroke", st);
+  json_object_set_new(c, "t_mid_rise_s", tr);
+  json_object_set_new(c, "t_mid_fall_s", tf);
+  json_object_set_new(c, "tip_drop_max_m", dr);
+  return c;
+}
+
+static json_t *mass_balance_json(const mo_model *m, const mo_data *d, const mo_metrics *mt) {
+  json_t *mb = json_object();
+  mo_json_set_num(mb, "supplied", d->stats.supplied);
+  mo_json_set_num(mb, "stored", d->stats.stored);
+  mo_json_set_num(mb, "relative_error", mt->mass_balance_error);
+  mo_json_set_str(mb, "unit", m->set.model_level == 3 ? "kg" : "m3");
+  return mb;
+}
+
+/* The run as a whole: scene, period, convergence. */
+static void run_fields(json_t *o, const mo_model *m, const mo_data *d) {
+  mo_json_set_str(o, "scene", m->name);
+  mo_json_set_str(o, "file", m->file);
+  mo_json_set_int(o, "model_level", m->set.model_level);
+  mo_json_set_num(o, "period_s", m->period);
+  mo_json_set_num(o, "drive_period_s", m->drive_period);
+  mo_json_set_int(o, "subharmonic", m->period_multiple > 1 ? m->period_multiple : d->stats.subharmonic > 1 ? d->stats.subharmonic : 1);
+  mo_json_set_int(o, "cycles_simulated", d->stats.cycles);
+  json_object_set_new(o, "converged", json_boolean(d->stats.converged));
+  mo_json_set_num(o, "periodic_residual", d->stats.residual);
+  mo_json_set_num(o, "periodic_tol", m->set.periodic_tol);
+}
+
+json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *mt) {
+  json_t *o = json_object();
+  if (!o) return NULL;
+  run_fields(o, m, d);
+  json_object_set_new(o, "periodic", periodic_json(m, d));
+  json_object_set_new(o, "solver", solver_json(m, d));
+  json_object_set_new(o, "actuators", actuators_json(m, d, mt));
+  json_object_set_new(o, "restrictors", restrictors_json(m, mt));
+  if (mt->has_cilium) json_object_set_new(o, "cilium", cilium_json(m, mt));
+  if (mt->has_array) json_object_set_new(o, "metachrony", metachrony_json(m, mt));
   if (mt->has_carpet) json_object_set_new(o, "carpet", carpet_json(m, &mt->carpet));
-  if (d->stats.mass_balance_ok) {
-    json_t *mb = json_object();
-    mo_json_set_num(mb, "supplied", d->stats.supplied);
-    mo_json_set_num(mb, "stored", d->stats.stored);
-    mo_json_set_num(mb, "relative_error", mt->mass_balance_error);
-    mo_json_set_str(mb, "unit", m->set.model_level == 3 ? "kg" : "m3");
-    json_object_set_new(o, "mass_balance", mb);
-  }
+  if (d->stats.mass_balance_ok) json_object_set_new(o, "mass_balance", mass_balance_json(m, d, mt));
   json_object_set_new(o, "warnings", mo_warnings_json(&mt->warn));
   return o;
 }

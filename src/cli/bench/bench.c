@@ -122,46 +122,39 @@ static int bench_scenes(bench_ctx *B, mo_error *err) {
   return st;
 }
 
-static int bench_optimizer(bench_ctx *B, mo_error *err) {
+/* Simulations per second on configuration 4, one thread, through the
+ * optimiser's evaluator (spec from JSON, compile, simulate, analyse). */
+static int opt_evaluator_rate(const mo_problem *P, mo_strbuf *csv, double *sims_per_s, mo_error *err) {
+  mo_evaluator *E = NULL;
+  int st = mo_evaluator_make(P, &E, err);
+  /* the scene's own design: NM-low pair, configuration 4's waveform and needle */
+  double x[5] = {1.0, 12.0, 5.0, 1.7e-4, 0.010};
+  int comb = 1 * 3 + 1;
+  mo_eval e;
+  int n = 0;
+  double t0 = mo_now_s(), t1 = t0;
+  while (st == MO_OK && (t1 - t0 < 3.0 || n < 20)) {
+    st = mo_evaluate(E, comb, x, &e);
+    ++n;
+    t1 = mo_now_s();
+  }
+  if (st == MO_OK && !e.ok) st = mo_fail(err, MO_ESOLVER, "configuration 4 failed in the evaluator: %s", e.msg);
+  *sims_per_s = n / (t1 - t0);
+  if (st == MO_OK) {
+    printf("configuration 4 through the evaluator: %.1f simulations/s on 1 thread (%d runs, %.1f mm^2)\n", *sims_per_s, n,
+           e.metric[MO_METRIC_swept_area_m2] * 1e6);
+    mo_sb_printf(csv, "config4_simulations_per_second,1,%.6g,1/s\n", *sims_per_s);
+  }
+  mo_evaluator_free(E);
+  return st;
+}
+
+/* The S5 sweep on 1 and 2 threads (median of up to 16 runs each). */
+static int opt_sweep_times(bench_ctx *B, mo_strbuf *csv, double sweep_w[2], mo_error *err) {
   char path[4096];
-  mo_strbuf csv = {0};
-  mo_sb_printf(&csv, "quantity,threads,value,unit\n");
-  /* 1. simulations per second on configuration 4, one thread, through the
-   * optimiser's evaluator (spec from JSON, compile, simulate, analyse) */
-  mo_problem *P = NULL;
-  snprintf(path, sizeof path, "%s/opt-waveform-area.json", B->problems);
-  int st = mo_problem_load(path, MO_PROBLEM_OPTIMIZE, &P, err);
-  double sims_per_s = NAN;
-  if (st == MO_OK) {
-    mo_evaluator *E = NULL;
-    st = mo_evaluator_make(P, &E, err);
-    /* the scene's own design: NM-low pair, configuration 4's waveform and needle */
-    double x[5] = {1.0, 12.0, 5.0, 1.7e-4, 0.010};
-    int comb = 1 * 3 + 1;
-    mo_eval e;
-    int n = 0;
-    double t0 = mo_now_s(), t1 = t0;
-    while (st == MO_OK && (t1 - t0 < 3.0 || n < 20)) {
-      st = mo_evaluate(E, comb, x, &e);
-      ++n;
-      t1 = mo_now_s();
-    }
-    if (st == MO_OK && !e.ok) st = mo_fail(err, MO_ESOLVER, "configuration 4 failed in the evaluator: %s", e.msg);
-    sims_per_s = n / (t1 - t0);
-    if (st == MO_OK) {
-      printf("configuration 4 through the evaluator: %.1f simulations/s on 1 thread (%d runs, %.1f mm^2)\n", sims_per_s, n,
-             e.metric[MO_METRIC_swept_area_m2] * 1e6);
-      mo_sb_printf(&csv, "config4_simulations_per_second,1,%.6g,1/s\n", sims_per_s);
-    }
-    mo_evaluator_free(E);
-  }
-  /* 2. the S5 sweep on 1 and 2 threads */
-  double sweep_w[2] = {NAN, NAN};
   mo_problem *S = NULL;
-  if (st == MO_OK) {
-    snprintf(path, sizeof path, "%s/figS5-sweep.json", B->problems);
-    st = mo_problem_load(path, MO_PROBLEM_SWEEP, &S, err);
-  }
+  snprintf(path, sizeof path, "%s/figS5-sweep.json", B->problems);
+  int st = mo_problem_load(path, MO_PROBLEM_SWEEP, &S, err);
   for (int th = 1; st == MO_OK && th <= 2; ++th) {
     double w[16];
     int runs = B->runs < 16 ? B->runs : 16;
@@ -178,13 +171,16 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
       sweep_w[th - 1] = mo_median(w, runs);
       printf("Figure S5 sweep (%d points incl. reference): %.3f s on %d thread%s (median of %d)\n", 62, sweep_w[th - 1], th,
              th == 1 ? "" : "s", runs);
-      mo_sb_printf(&csv, "s5_sweep_wall,%d,%.6g,s\n", th, sweep_w[th - 1]);
+      mo_sb_printf(csv, "s5_sweep_wall,%d,%.6g,s\n", th, sweep_w[th - 1]);
     }
   }
   mo_problem_free(S);
-  /* 3. the same multistart with 1 and 2 threads */
-  double ms_w[2] = {NAN, NAN};
-  long ms_evals = 0;
+  return st;
+}
+
+/* The same multistart with 1 and 2 threads. */
+static int opt_multistart_times(const mo_problem *P, double ms_w[2], long *evals, mo_error *err) {
+  int st = MO_OK;
   for (int th = 1; st == MO_OK && th <= 2; ++th) {
     mo_optimize_options o = mo_default_optimize_options();
     o.threads = th;
@@ -194,10 +190,25 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
     st = mo_optimize(P, &o, &R, err);
     if (st == MO_OK) {
       ms_w[th - 1] = R->wall_s;
-      ms_evals = R->evals;
+      *evals = R->evals;
     }
     mo_opt_result_free(R);
   }
+  return st;
+}
+
+static int bench_optimizer(bench_ctx *B, mo_error *err) {
+  char path[4096];
+  mo_strbuf csv = {0};
+  mo_sb_printf(&csv, "quantity,threads,value,unit\n");
+  mo_problem *P = NULL;
+  snprintf(path, sizeof path, "%s/opt-waveform-area.json", B->problems);
+  int st = mo_problem_load(path, MO_PROBLEM_OPTIMIZE, &P, err);
+  double sims_per_s = NAN, sweep_w[2] = {NAN, NAN}, ms_w[2] = {NAN, NAN};
+  long ms_evals = 0;
+  if (st == MO_OK) st = opt_evaluator_rate(P, &csv, &sims_per_s, err);
+  if (st == MO_OK) st = opt_sweep_times(B, &csv, sweep_w, err);
+  if (st == MO_OK) st = opt_multistart_times(P, ms_w, &ms_evals, err);
   mo_problem_free(P);
   if (st == MO_OK) {
     double sp = ms_w[0] / ms_w[1];
@@ -248,6 +259,49 @@ static const bench_entry benches[] = {
 #define MO_BENCH_ONE(word, fn, what) +1
 #define NBENCH_BARE (0 MO_BENCH_LIST(MO_BENCH_ONE)) /* the entries of MO_BENCH_LIST come first */
 #define BENCH_RUNS 7 /* repetitions for the medians by default (process: its own) */
+
+/* The benchmarks asked for (one by its word, search, or all of the bare list) into B->out. */
+static int bench_run(bench_ctx B, int which, int search) {
+  mo_error err;
+  int st = mo_check_out_dir(B.out, "--out", &err);
+  if (st != MO_OK) {
+    fprintf(stderr, "morpho bench: %s\n", err.msg);
+    return 2;
+  }
+  if ((st = mo_mkdirs(B.out, &err)) != MO_OK) {
+    fprintf(stderr, "morpho bench: %s\n", err.msg);
+    return 1;
+  }
+  if (search) {
+    st = mo_bench_search(&B, &err);
+    if (st == MO_OK) printf("wrote %s/search.md\n", B.out);
+    mo_sb_free(&B.md);
+    if (st != MO_OK) fprintf(stderr, "morpho bench: %s\n", err.msg);
+    return st == MO_OK ? 0 : mo_cli_exit_code(st);
+  }
+  mo_console con;
+  mo_hooks hooks = mo_console_print(&con, 0); /* the benchmarks do not watch the interrupt flag: Ctrl-C ends them */
+  mo_ticker tick;
+  mo_ticker_start(&tick);
+  mo_sb_printf(&B.md, "# morpho bench\n\nWall times on this machine; they vary between runs and machines.\n\n");
+  for (int i = 0, k = 0; st == MO_OK && i < NBENCH; ++i) {
+    if (which >= 0 ? which != i : i >= NBENCH_BARE) continue;
+    mo_console_part(&hooks, &tick, "bench", k++, which >= 0 ? 1 : NBENCH_BARE, benches[i].word);
+    st = benches[i].fn(&B, &err);
+  }
+  if (st == MO_OK) {
+    char path[4096];
+    snprintf(path, sizeof path, "%s/%s.md", B.out, which < 0 ? "BENCH" : benches[which].word);
+    st = mo_write_file(path, mo_sb_str(&B.md), B.md.n, &err);
+    if (st == MO_OK) printf("wrote %s\n", path);
+  }
+  mo_sb_free(&B.md);
+  if (st != MO_OK) {
+    fprintf(stderr, "morpho bench: %s\n", err.msg);
+    return mo_cli_exit_code(st);
+  }
+  return 0;
+}
 
 int mo_cmd_bench(int argc, char **argv) {
   if (argc >= 1 && !strcmp(argv[0], "precision")) return mo_bench_precision(argc - 1, argv + 1);
@@ -311,43 +365,5 @@ int mo_cmd_bench(int argc, char **argv) {
   if (point) return mo_bench_scale_point(point);
   B.runs_given = B.runs > 0;
   if (!B.runs_given) B.runs = BENCH_RUNS;
-  mo_error err;
-  int st = mo_check_out_dir(B.out, "--out", &err);
-  if (st != MO_OK) {
-    fprintf(stderr, "morpho bench: %s\n", err.msg);
-    return 2;
-  }
-  if ((st = mo_mkdirs(B.out, &err)) != MO_OK) {
-    fprintf(stderr, "morpho bench: %s\n", err.msg);
-    return 1;
-  }
-  if (search) {
-    st = mo_bench_search(&B, &err);
-    if (st == MO_OK) printf("wrote %s/search.md\n", B.out);
-    mo_sb_free(&B.md);
-    if (st != MO_OK) fprintf(stderr, "morpho bench: %s\n", err.msg);
-    return st == MO_OK ? 0 : mo_cli_exit_code(st);
-  }
-  mo_console con;
-  mo_hooks hooks = mo_console_print(&con, 0); /* the benchmarks do not watch the interrupt flag: Ctrl-C ends them */
-  mo_ticker tick;
-  mo_ticker_start(&tick);
-  mo_sb_printf(&B.md, "# morpho bench\n\nWall times on this machine; they vary between runs and machines.\n\n");
-  for (int i = 0, k = 0; st == MO_OK && i < NBENCH; ++i) {
-    if (which >= 0 ? which != i : i >= NBENCH_BARE) continue;
-    mo_console_part(&hooks, &tick, "bench", k++, which >= 0 ? 1 : NBENCH_BARE, benches[i].word);
-    st = benches[i].fn(&B, &err);
-  }
-  if (st == MO_OK) {
-    char path[4096];
-    snprintf(path, sizeof path, "%s/%s.md", B.out, which < 0 ? "BENCH" : benches[which].word);
-    st = mo_write_file(path, mo_sb_str(&B.md), B.md.n, &err);
-    if (st == MO_OK) printf("wrote %s\n", path);
-  }
-  mo_sb_free(&B.md);
-  if (st != MO_OK) {
-    fprintf(stderr, "morpho bench: %s\n", err.msg);
-    return mo_cli_exit_code(st);
-  }
-  return 0;
+  return bench_run(B, which, search);
 }

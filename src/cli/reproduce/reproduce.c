@@ -207,51 +207,49 @@ static int part_fig3(mo_repro *R, mo_error *err) {
 
 /* ---- Figure 4: the metachronal array --------------------------------------- */
 
-static int part_fig4(mo_repro *R, mo_error *err) {
-  mo_run run;
-  mo_run_opts o = mo_run_opts_default();
-  int st = mo_repro_run_scene(R, "fig4-metachrony", &o, 1, &run, err);
-  if (st != MO_OK) {
-    mo_run_free(&run);
-    return st;
-  }
-  const mo_model *m = run.model;
-  const mo_metrics *mt = run.metrics;
+/* The array's wave, strokes and snapping actuators. */
+static void fig4_take(mo_repro *R, const mo_run *run) {
+  const mo_model *m = run->model;
+  const mo_metrics *mt = run->metrics;
   R->speed_inf = mt->speed_inflation;
   R->speed_def = mt->speed_deflation;
   R->phase_inf = mt->phase_inflation;
   R->phase_def = mt->phase_deflation;
   R->narray = m->array.n;
   for (int i = 0; i < m->array.n && i < 16; ++i) R->stroke[i] = mt->act[m->array.act[i]].stroke;
-  R->cycles[4] = run.data->stats.cycles;
+  R->cycles[4] = run->data->stats.cycles;
   R->nsnapping = 0;
   mo_waveform_range(m->wf[0], NULL, &R->p_top);
   for (int i = 0; i < m->array.n; ++i) {
     int a = m->array.act[i], up = 0;
-    for (int s = 0; s < run.data->nsnap; ++s) up |= run.data->snaps[s].act == a && run.data->snaps[s].dir > 0;
+    for (int s = 0; s < run->data->nsnap; ++s) up |= run->data->snaps[s].act == a && run->data->snaps[s].dir > 0;
     R->nsnapping += up;
   }
-  /* PV slopes right after each snap of the array's curve, at the snap pressures */
-  {
-    const mo_curve *c = m->act[m->array.act[0]].curve;
-    if (c->nbranch >= 2) {
-      R->nm_peak = c->branch[0].p_hi;
-      R->nm_valley = c->branch[1].p_lo;
-      double vi = mo_curve_volume_on_branch(c, NULL, 1, R->nm_peak), vd = mo_curve_volume_on_branch(c, NULL, 0, R->nm_valley);
-      mo_curve_pressure(c, NULL, vi, NULL, &R->slope_after_inf);
-      mo_curve_pressure(c, NULL, vd, NULL, &R->slope_after_def);
-    }
-  }
+}
 
-  /* kymograph data: scan lines of tip drop (mm) over time, one per actuator */
+/* PV slopes right after each snap of the array's curve, at the snap pressures. */
+static void fig4_slopes(mo_repro *R, const mo_model *m) {
+  const mo_curve *c = m->act[m->array.act[0]].curve;
+  if (c->nbranch < 2) return;
+  R->nm_peak = c->branch[0].p_hi;
+  R->nm_valley = c->branch[1].p_lo;
+  double vi = mo_curve_volume_on_branch(c, NULL, 1, R->nm_peak), vd = mo_curve_volume_on_branch(c, NULL, 0, R->nm_valley);
+  mo_curve_pressure(c, NULL, vi, NULL, &R->slope_after_inf);
+  mo_curve_pressure(c, NULL, vd, NULL, &R->slope_after_def);
+}
+
+/* kymograph.dat: scan lines of tip drop (mm) over time, one per actuator, then the wave fronts. */
+static int fig4_kymograph_data(mo_repro *R, const mo_run *run, mo_error *err) {
+  const mo_model *m = run->model;
+  const mo_metrics *mt = run->metrics;
   mo_strbuf b = {0};
   mo_sb_printf(&b, "# Kymograph of Fig. 4E: t [s], position along the array [mm], tip drop d [mm]\n");
-  const mo_trace *tr = &run.data->trace;
+  const mo_trace *tr = &run->data->trace;
   for (int j = 0; j < m->array.n; ++j) {
     int a = m->array.act[j];
     for (int i = 0; i < tr->n; ++i) {
       if (!(tr->flag[i] & MO_SAMPLE_OUTPUT)) continue;
-      double k = mo_trace_kappa(m, run.data, i, a);
+      double k = mo_trace_kappa(m, run->data, i, a);
       mo_sb_printf(&b, "%.6f %.3f %.6f\n", tr->t[i], j * m->array.spacing * 1e3,
                    mo_arc_drop(k, m->array.segment_length) * 1e3);
     }
@@ -264,43 +262,61 @@ static int part_fig4(mo_repro *R, mo_error *err) {
     mo_sb_printf(&b, "%.6f %.3f\n", mt->act[m->array.act[j]].t_fall, j * m->array.spacing * 1e3);
   char path[4096];
   snprintf(path, sizeof path, "%s/fig4-metachrony/kymograph.dat", R->results);
-  st = b.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, b.s, b.n, err);
+  int st = b.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, b.s, b.n, err);
   mo_sb_free(&b);
+  return st;
+}
 
+/* fig4d-curvature.png: the actuators' curvatures and the input pressure over the cycle. */
+static int fig4_curvature_plot(mo_repro *R, const mo_model *m, mo_error *err) {
   int kcol = 1 + m->nsrc + 2 * m->nact + 1; /* first kappa column */
-  double T = m->period;
+  mo_strbuf s = {0};
+  mo_sb_printf(&s,
+               "set datafile separator ','\nset grid\nset key outside right\n"
+               "set title 'Curvature of the four array actuators over the converged cycle (cf. Fig. 4D)'\n"
+               "set xlabel 'time (s)'\nset ylabel 'curvature {/Symbol k} (1/m)'\n"
+               "set y2label 'input pressure (MPa)'\nset y2tics\nset ytics nomirror\nset xrange [0:%g]\n",
+               m->period);
+  const char *colors[4] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a"};
+  mo_sb_printf(&s, "plot 'fig4-metachrony/timeseries.csv' skip 1 u 1:($2/1e6) axes x1y2 w l lw 2 dt 2 lc rgb 'black' t 'input pressure'");
+  for (int j = 0; j < m->array.n; ++j)
+    mo_sb_printf(&s, ", '' skip 1 u 1:%d w l lw 2 lc rgb '%s' t '%s'", kcol + m->array.act[j], colors[j % 4],
+                 m->act[m->array.act[j]].id);
+  mo_sb_printf(&s, "\n");
+  int st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_repro_plot(R, "fig4d-curvature.png", 1100, 500, mo_sb_str(&s), err);
+  mo_sb_free(&s);
+  return st;
+}
+
+/* fig4e-kymograph.png: the tip drop over time and position, with the mid-stroke wave fronts. */
+static int fig4_kymograph_plot(mo_repro *R, const mo_model *m, mo_error *err) {
+  mo_strbuf s = {0};
+  double top = (m->array.n - 0.5) * m->array.spacing * 1e3;
+  mo_sb_printf(&s,
+               "set title 'Kymograph of the tip drop d (cf. Fig. 4E); dashed: mid-stroke wave fronts'\n"
+               "set xlabel 'time (s)'\nset ylabel 'position along the array (mm)'\nset cblabel 'tip drop d (mm)'\n"
+               "set xrange [0:%g]\nset yrange [%g:%g]\nset ytics 40\n"
+               "set palette defined (0 '#fde725', 0.5 '#21918c', 1 '#30123b')\nset key off\n"
+               "plot 'fig4-metachrony/kymograph.dat' index 0 u 1:2:3 w image, "
+               "'' index 1 u 1:2 w lp lw 2 dt 2 pt 7 lc rgb 'black', "
+               "'' index 2 u 1:2 w lp lw 2 dt 2 pt 5 lc rgb 'black'\n",
+               m->period, -0.5 * m->array.spacing * 1e3, top);
+  int st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_repro_plot(R, "fig4e-kymograph.png", 1100, 450, mo_sb_str(&s), err);
+  mo_sb_free(&s);
+  return st;
+}
+
+static int part_fig4(mo_repro *R, mo_error *err) {
+  mo_run run;
+  mo_run_opts o = mo_run_opts_default();
+  int st = mo_repro_run_scene(R, "fig4-metachrony", &o, 1, &run, err);
   if (st == MO_OK) {
-    mo_strbuf s = {0};
-    mo_sb_printf(&s,
-                 "set datafile separator ','\nset grid\nset key outside right\n"
-                 "set title 'Curvature of the four array actuators over the converged cycle (cf. Fig. 4D)'\n"
-                 "set xlabel 'time (s)'\nset ylabel 'curvature {/Symbol k} (1/m)'\n"
-                 "set y2label 'input pressure (MPa)'\nset y2tics\nset ytics nomirror\nset xrange [0:%g]\n",
-                 T);
-    const char *colors[4] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a"};
-    mo_sb_printf(&s, "plot 'fig4-metachrony/timeseries.csv' skip 1 u 1:($2/1e6) axes x1y2 w l lw 2 dt 2 lc rgb 'black' t 'input pressure'");
-    for (int j = 0; j < m->array.n; ++j)
-      mo_sb_printf(&s, ", '' skip 1 u 1:%d w l lw 2 lc rgb '%s' t '%s'", kcol + m->array.act[j], colors[j % 4],
-                   m->act[m->array.act[j]].id);
-    mo_sb_printf(&s, "\n");
-    st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_repro_plot(R, "fig4d-curvature.png", 1100, 500, mo_sb_str(&s), err);
-    mo_sb_free(&s);
+    fig4_take(R, &run);
+    fig4_slopes(R, run.model);
+    st = fig4_kymograph_data(R, &run, err);
   }
-  if (st == MO_OK) {
-    mo_strbuf s = {0};
-    double top = (m->array.n - 0.5) * m->array.spacing * 1e3;
-    mo_sb_printf(&s,
-                 "set title 'Kymograph of the tip drop d (cf. Fig. 4E); dashed: mid-stroke wave fronts'\n"
-                 "set xlabel 'time (s)'\nset ylabel 'position along the array (mm)'\nset cblabel 'tip drop d (mm)'\n"
-                 "set xrange [0:%g]\nset yrange [%g:%g]\nset ytics 40\n"
-                 "set palette defined (0 '#fde725', 0.5 '#21918c', 1 '#30123b')\nset key off\n"
-                 "plot 'fig4-metachrony/kymograph.dat' index 0 u 1:2:3 w image, "
-                 "'' index 1 u 1:2 w lp lw 2 dt 2 pt 7 lc rgb 'black', "
-                 "'' index 2 u 1:2 w lp lw 2 dt 2 pt 5 lc rgb 'black'\n",
-                 T, -0.5 * m->array.spacing * 1e3, top);
-    st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_repro_plot(R, "fig4e-kymograph.png", 1100, 450, mo_sb_str(&s), err);
-    mo_sb_free(&s);
-  }
+  if (st == MO_OK) st = fig4_curvature_plot(R, run.model, err);
+  if (st == MO_OK) st = fig4_kymograph_plot(R, run.model, err);
   mo_run_free(&run);
   return st;
 }
@@ -309,66 +325,70 @@ static int part_fig4(mo_repro *R, mo_error *err) {
 
 static double rel(double x, double ref) { return (x - ref) / ref; }
 
-static int part_report(mo_repro *R, mo_error *err) {
-  mo_strbuf b = {0};
+/* Figure 3's table: the four configurations' swept areas against the paper's. */
+static void report_fig3(mo_strbuf *b, const mo_repro *R) {
   double a1 = R->area[0] * 1e6;
-  mo_sb_printf(&b, "# Reproduction of Milana et al. 2022\n\n"
-                   "Regenerated by `build/morpho reproduce` from `problems/`; do not edit by hand.\n"
-                   "The actuator curves are synthetic stand-ins shaped after the paper's Fig. 2A (the measured\n"
-                   "curves are not public), so agreement is expected in kind and magnitude, not to the digit.\n\n");
-  mo_sb_printf(&b, "## Figure 3: swept area of the two-segment cilium\n\n"
+  mo_sb_printf(b, "## Figure 3: swept area of the two-segment cilium\n\n"
                    "| configuration | paper | morpho | relative difference |\n|---|---|---|---|\n");
-  mo_sb_printf(&b, "| %s | %.0f mm² | %.1f mm² | %+.1f %% |\n", fig3[0].label, paper_area1_mm2, a1,
+  mo_sb_printf(b, "| %s | %.0f mm² | %.1f mm² | %+.1f %% |\n", fig3[0].label, paper_area1_mm2, a1,
                100.0 * rel(a1, paper_area1_mm2));
   for (int i = 1; i < 4; ++i) {
     double pct = 100.0 * R->area[i] / R->area[0];
-    mo_sb_printf(&b, "| %s | %.0f %% (%.0f mm²) | %.1f %% (%.1f mm²) | %+.1f %% |\n", fig3[i].label,
+    mo_sb_printf(b, "| %s | %.0f %% (%.0f mm²) | %.1f %% (%.1f mm²) | %+.1f %% |\n", fig3[i].label,
                  fig3[i].percent, fig3[i].percent * paper_area1_mm2 / 100.0, pct, R->area[i] * 1e6,
                  100.0 * rel(pct, fig3[i].percent));
   }
-  mo_sb_printf(&b, "\nPercentages are of configuration 1 as simulated by the same engine (the paper's convention).\n"
+  mo_sb_printf(b, "\nPercentages are of configuration 1 as simulated by the same engine (the paper's convention).\n"
                    "Cycles to periodic steady state: %d, %d, %d, %d.\n\n",
                R->cycles[0], R->cycles[1], R->cycles[2], R->cycles[3]);
-  mo_sb_printf(&b, "![tip trajectories](fig3d-trajectories.png)\n\n");
-  mo_sb_printf(&b, "## Figure 4: metachronal wave of four NM-low actuators\n\n"
+  mo_sb_printf(b, "![tip trajectories](fig3d-trajectories.png)\n\n");
+}
+
+/* Figure 4's table: the array's wave speeds, phases and strokes. */
+static void report_fig4(mo_strbuf *b, const mo_repro *R) {
+  mo_sb_printf(b, "## Figure 4: metachronal wave of four NM-low actuators\n\n"
                    "| quantity | paper | morpho | relative difference |\n|---|---|---|---|\n");
-  mo_sb_printf(&b, "| wave speed, inflation | %.0f mm/s | %.1f mm/s | %+.1f %% |\n", paper_speed_inf,
+  mo_sb_printf(b, "| wave speed, inflation | %.0f mm/s | %.1f mm/s | %+.1f %% |\n", paper_speed_inf,
                R->speed_inf * 1e3, 100.0 * rel(R->speed_inf * 1e3, paper_speed_inf));
-  mo_sb_printf(&b, "| wave speed, deflation | %.0f mm/s | %.1f mm/s | %+.1f %% |\n", paper_speed_def,
+  mo_sb_printf(b, "| wave speed, deflation | %.0f mm/s | %.1f mm/s | %+.1f %% |\n", paper_speed_def,
                R->speed_def * 1e3, 100.0 * rel(R->speed_def * 1e3, paper_speed_def));
-  mo_sb_printf(&b, "| phase shift, inflation | %.2fπ rad | %.3fπ rad | %+.1f %% |\n", paper_phase_inf,
+  mo_sb_printf(b, "| phase shift, inflation | %.2fπ rad | %.3fπ rad | %+.1f %% |\n", paper_phase_inf,
                R->phase_inf / M_PI, 100.0 * rel(R->phase_inf / M_PI, paper_phase_inf));
-  mo_sb_printf(&b, "| phase shift, deflation | %.2fπ rad | %.3fπ rad | %+.1f %% |\n", paper_phase_def,
+  mo_sb_printf(b, "| phase shift, deflation | %.2fπ rad | %.3fπ rad | %+.1f %% |\n", paper_phase_def,
                R->phase_def / M_PI, 100.0 * rel(R->phase_def / M_PI, paper_phase_def));
-  mo_sb_printf(&b, "\nCurvature strokes along the array (1/m):");
-  for (int i = 0; i < R->narray; ++i) mo_sb_printf(&b, " %.2f", R->stroke[i]);
+  mo_sb_printf(b, "\nCurvature strokes along the array (1/m):");
+  for (int i = 0; i < R->narray; ++i) mo_sb_printf(b, " %.2f", R->stroke[i]);
   int decreasing = 1;
   for (int i = 1; i < R->narray; ++i)
     if (!(R->stroke[i] < R->stroke[i - 1])) decreasing = 0;
-  mo_sb_printf(&b, " (%s along the chain; the paper reports decreasing strokes). Cycles to periodic steady state: %d.\n\n",
+  mo_sb_printf(b, " (%s along the chain; the paper reports decreasing strokes). Cycles to periodic steady state: %d.\n\n",
                decreasing ? "decreasing" : "NOT monotonically decreasing", R->cycles[4]);
-  mo_sb_printf(&b, "![curvatures](fig4d-curvature.png)\n\n![kymograph](fig4e-kymograph.png)\n\n");
+  mo_sb_printf(b, "![curvatures](fig4d-curvature.png)\n\n![kymograph](fig4e-kymograph.png)\n\n");
 
-  /* discussion, with the numbers it rests on */
+}
+
+/* The discussion, with the numbers it rests on. */
+static void report_discussion(mo_strbuf *b, const mo_repro *R) {
+  double a1 = R->area[0] * 1e6;
   double p2 = 100.0 * R->area[1] / R->area[0], p3 = 100.0 * R->area[2] / R->area[0], p4 = 100.0 * R->area[3] / R->area[0];
-  mo_sb_printf(&b, "## Discussion\n\n");
-  mo_sb_printf(&b,
+  mo_sb_printf(b, "## Discussion\n\n");
+  mo_sb_printf(b,
                "- **Configuration 1** (%.1f mm²) matches the paper's 282 mm² because the synthetic M curve was scaled "
                "for it; it only checks that the kinematics (two 40 mm constant-curvature arcs, base clamped upright) "
                "and the externally sequenced loop are set up as in the paper.\n",
                a1);
-  mo_sb_printf(&b,
+  mo_sb_printf(b,
                "- **Ordering.** The paper's ordering 2 < 3 < 4 is %s (%.1f %% < %.1f %% < %.1f %%): the dynamic "
                "pressure drop over the restrictor in configuration 4 breaks the symmetry more than the quasi-static "
                "snaps of configurations 2 and 3, and configuration 3 (four snaps) beats configuration 2 (two).\n",
                (p2 < p3 && p3 < p4) ? "reproduced" : "NOT reproduced", p2, p3, p4);
-  mo_sb_printf(&b,
+  mo_sb_printf(b,
                "- **Magnitudes.** Configurations 2-4 come out %+.0f %%, %+.0f %% and %+.0f %% away from the paper's "
                "9 %%, 18 %% and 29 %%. With curves that are stand-ins this is the expected level of agreement; the "
                "snap pressures and the shape of the KV curves after each snap set these areas, and those are exactly "
                "what the synthetic tables can only approximate.\n",
                100.0 * rel(p2, 9.0), 100.0 * rel(p3, 18.0), 100.0 * rel(p4, 29.0));
-  mo_sb_printf(&b,
+  mo_sb_printf(b,
                "- **How a quasi-static snap is drawn matters.** In the paper's model a pressure-controlled snap is a "
                "jump in volume at one instant; a time-stepped simulation, and morpho's default, joins the states "
                "before and after by a straight chord of the tip path. Tracing the snap through its intermediate "
@@ -378,7 +398,7 @@ static int part_report(mo_repro *R, mo_error *err) {
                "the swept area of a snapping cilium depends on the unmodelled path during the snap.\n",
                100.0 * R->area_traced[1] / R->area_traced[0], 100.0 * R->area_traced[2] / R->area_traced[0],
                100.0 * R->area_traced[3] / R->area_traced[0], R->area_traced[0] * 1e6);
-  mo_sb_printf(&b,
+  mo_sb_printf(b,
                "- **Metachrony.** The inflation wave is %s than the deflation wave (%.1f vs %.1f mm/s; paper 23 vs "
                "53 mm/s). The paper's two reasons hold for these curves: after the inflation snap the NM-low PV curve "
                "is less steep than after the deflation snap (%.0f vs %.0f kPa/ml at the snap pressures, so a larger "
@@ -389,11 +409,22 @@ static int part_report(mo_repro *R, mo_error *err) {
                R->slope_after_inf * 1e-9, R->slope_after_def * 1e-9, R->p_top * 1e-3, (R->p_top - R->nm_peak) * 1e-3,
                R->nm_valley * 1e-3,
                R->nsnapping, R->narray);
-  mo_sb_printf(&b,
+  mo_sb_printf(b,
                "- **The needle of configuration 4.** The paper gives 2 mm × 10 mm; for air at these flows that bore "
                "drops a negligible pressure under either law, so the scene uses the 0.17 mm bore that reproduces "
                "about the reported area (see the scene's description). `morpho fidelity` and FIDELITY.md show what "
                "the flow through it looks like (its Reynolds number is far from laminar).\n");
+}
+
+static int part_report(mo_repro *R, mo_error *err) {
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "# Reproduction of Milana et al. 2022\n\n"
+                   "Regenerated by `build/morpho reproduce` from `problems/`; do not edit by hand.\n"
+                   "The actuator curves are synthetic stand-ins shaped after the paper's Fig. 2A (the measured\n"
+                   "curves are not public), so agreement is expected in kind and magnitude, not to the digit.\n\n");
+  report_fig3(&b, R);
+  report_fig4(&b, R);
+  report_discussion(&b, R);
   for (int i = 0; i < R->nextra; ++i) mo_sb_printf(&b, "%s", mo_sb_str(&R->extra[i]));
   char path[4096];
   snprintf(path, sizeof path, "%s/REPRODUCTION.md", R->results);

@@ -1,5 +1,5 @@
 /*
- * repro_opt.c: Figure S5 and the three optimisation studies of
+ * cli/reproduce/searches.c: Figure S5 and the three optimisation studies of
  * `morpho reproduce` (see cli/reproduce/searches.h).
  */
 #include "cli/reproduce/searches.h"
@@ -16,6 +16,9 @@
 
 /* ---- Figure S5 ------------------------------------------------------------ */
 
+/* Bores from which the sweep's restrictors count as wide (small pressure drops), m. */
+#define MO_REPRO_S5_WIDE_BORE 5e-4
+
 static int run_sweep(mo_repro *R, const char *scene, const char *title, mo_sweep_result **out,
                      mo_problem **Pout, mo_error *err) {
   char path[4096], dir[4096];
@@ -30,13 +33,10 @@ static int run_sweep(mo_repro *R, const char *scene, const char *title, mo_sweep
   return st;
 }
 
-int mo_repro_s5(mo_repro *R, mo_error *err) {
-  mo_problem *P = NULL, *P2 = NULL;
-  mo_sweep_result *S = NULL, *S2 = NULL;
-  int st = run_sweep(R, "figS5-sweep", "Figure S5 sweep", &S, &P, err);
-  if (st == MO_OK) st = run_sweep(R, "figS5-sweep-2d", "Swept area (% of configuration 1) of two NM-low segments", &S2, &P2, err);
-  if (st != MO_OK) goto done;
-  /* the curves: first variable is the pair (NM-low, M), second the bore */
+/* The sweep's two curves (first variable the pair: NM-low, M; second the
+ * bore): each pair's best area and bore, where NM-low is above M, and the
+ * mean areas over the wide bores. */
+static void s5_curves(mo_repro *R, const mo_sweep_result *S) {
   double ref = S->reference;
   R->s5_n = S->n2;
   for (int c = 0; c < 2; ++c) {
@@ -52,14 +52,14 @@ int mo_repro_s5(mo_repro *R, mo_error *err) {
     R->s5_best_pct[c] = best;
     R->s5_best_bore[c] = bore;
   }
-  R->s5_best_area = R->s5_best_pct[0] >= R->s5_best_pct[1] ? R->s5_best_pct[0] * ref / 100.0 : R->s5_best_pct[1] * ref / 100.0;
+  R->s5_best_area = fmax(R->s5_best_pct[0], R->s5_best_pct[1]) * ref / 100.0;
   R->s5_nm_above = 0;
   R->s5_wide_nm = R->s5_wide_m = 0.0;
   int nwide = 0;
   for (int k = 0; k < S->n2; ++k) {
     double a = S->pt[k].metric[0], b = S->pt[S->n2 + k].metric[0];
     if (a > b) R->s5_nm_above++;
-    if (S->pt[k].v2 >= 5e-4) {
+    if (S->pt[k].v2 >= MO_REPRO_S5_WIDE_BORE) {
       R->s5_wide_nm += 100.0 * a / ref;
       R->s5_wide_m += 100.0 * b / ref;
       ++nwide;
@@ -69,6 +69,10 @@ int mo_repro_s5(mo_repro *R, mo_error *err) {
     R->s5_wide_nm /= nwide;
     R->s5_wide_m /= nwide;
   }
+}
+
+/* The bore x length map's best point. */
+static void s5_map(mo_repro *R, const mo_sweep_result *S2) {
   double best2 = -1.0;
   for (int k = 0; k < S2->npoint; ++k) {
     double pct = 100.0 * S2->pt[k].metric[0] / S2->reference;
@@ -79,109 +83,122 @@ int mo_repro_s5(mo_repro *R, mo_error *err) {
     }
   }
   R->s5_2d_best = best2;
-  /* structure or noise: the fine scan at two tolerances */
-  {
-    mo_problem *Pf = NULL;
-    mo_sweep_result *F[2] = {NULL, NULL};
-    char path[4096];
-    snprintf(path, sizeof path, "%s/figS5-fine.json", R->problems);
-    st = mo_problem_load(path, MO_PROBLEM_SWEEP, &Pf, err);
-    const double rt[2] = {1e-6, 1e-9};
-    for (int k = 0; st == MO_OK && k < 2; ++k) {
-      json_t *sim = json_object_get(Pf->scene, "simulate");
-      if (sim) json_object_set_new(sim, "rtol", json_real(rt[k]));
-      mo_sweep_options o = mo_default_sweep_options();
-      o.hooks = R->hooks;
-      st = mo_sweep(Pf, &o, &F[k], err);
-    }
-    if (st == MO_OK) {
-      char dir[4096];
-      snprintf(dir, sizeof dir, "%s/figS5-fine", R->results);
-      st = mo_sweep_write_files(Pf, F[1], dir, R->plots ? "Fine scan of the S5 peak (rtol 1e-9)" : "", &R->hooks, err);
-    }
-    if (st == MO_OK) {
-      R->s5_fine_tol = 0.0;
-      R->s5_jump = 0.0;
-      for (int i = 0; i < F[0]->npoint; ++i) {
-        double a = F[0]->pt[i].metric[0], c = F[1]->pt[i].metric[0];
-        double d = fabs(a - c) / c;
-        if (d > R->s5_fine_tol) R->s5_fine_tol = d;
-        if (i > 0) {
-          double j = 100.0 * (c - F[1]->pt[i - 1].metric[0]) / F[1]->reference;
-          if (fabs(j) > fabs(R->s5_jump)) {
-            R->s5_jump = j;
-            R->s5_jump_bore = 0.5 * (F[1]->pt[i].v1 + F[1]->pt[i - 1].v1);
-          }
-        }
-      }
-      R->s5_fine_n = F[1]->npoint;
-      R->s5_fine_step = pow(F[1]->pt[F[1]->npoint - 1].v1 / F[1]->pt[0].v1, 1.0 / (F[1]->npoint - 1)) - 1.0;
-    }
-    mo_sweep_result_free(F[0]);
-    mo_sweep_result_free(F[1]);
-    mo_problem_free(Pf);
-    if (st != MO_OK) goto done;
-  }
-  if (R->plots) {
-    const char *script =
-        "set datafile separator ','\nset grid\nset logscale x\nset key at graph 0.98,0.72 right\n"
-        "set title 'Swept area of configuration 4 against the restrictor bore (cf. Fig. S5; restrictor length 10 mm)'\n"
-        "set xlabel 'restrictor bore (mm)'\nset ylabel 'swept area (% of configuration 1)'\n"
-        "set xrange [0.05:2]\nset yrange [0:90]\n"
-        "set arrow from 0.05,80 to 2,80 nohead dt 2 lc rgb '#777777'\n"
-        "set label 'paper: up to about 80 % (two NM-low)' at 0.055,83 tc rgb '#555555'\n"
-        "plot 'figS5-sweep/sweep.csv' skip 1 u ($3*1000):(int($1) < " "N2" " ? $5 : 1/0) w lp lw 2 pt 7 ps 0.8 lc rgb '#d95f02' t 'two NM-low segments', "
-        "'' skip 1 u ($3*1000):(int($1) >= " "N2" " ? $5 : 1/0) w lp lw 2 pt 5 ps 0.8 lc rgb '#1b9e77' t 'two M segments', "
-        "'-' u 1:2 w p pt 6 ps 2.5 lw 2 lc rgb 'black' t 'configuration 4 (0.17 mm)'\n";
-    /* substitute the grid size */
-    mo_strbuf s = {0};
-    char n2[16];
-    snprintf(n2, sizeof n2, "%d", S->n2);
-    for (const char *p = script; *p;) {
-      if (!strncmp(p, "N2", 2)) {
-        mo_sb_printf(&s, "%s", n2);
-        p += 2;
-      } else {
-        mo_sb_printf(&s, "%c", *p++);
+}
+
+/* The fine scan at rtol 1e-6 (F[0]) and 1e-9 (F[1]): how far they differ,
+ * and the largest step between neighbouring bores. */
+static void s5_fine_compare(mo_repro *R, mo_sweep_result *const F[2]) {
+  R->s5_fine_tol = 0.0;
+  R->s5_jump = 0.0;
+  for (int i = 0; i < F[0]->npoint; ++i) {
+    double a = F[0]->pt[i].metric[0], c = F[1]->pt[i].metric[0];
+    double d = fabs(a - c) / c;
+    if (d > R->s5_fine_tol) R->s5_fine_tol = d;
+    if (i > 0) {
+      double j = 100.0 * (c - F[1]->pt[i - 1].metric[0]) / F[1]->reference;
+      if (fabs(j) > fabs(R->s5_jump)) {
+        R->s5_jump = j;
+        R->s5_jump_bore = 0.5 * (F[1]->pt[i].v1 + F[1]->pt[i - 1].v1);
       }
     }
-    mo_sb_printf(&s, "0.17,%.6f\ne\n", 100.0 * R->area[3] / R->area[0]);
-    st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_repro_plot(R, "figS5-swept-area.png", 1100, 560, mo_sb_str(&s), err);
-    mo_sb_free(&s);
   }
-  if (st != MO_OK) goto done;
-  /* REPRODUCTION.md section */
+  R->s5_fine_n = F[1]->npoint;
+  R->s5_fine_step = pow(F[1]->pt[F[1]->npoint - 1].v1 / F[1]->pt[0].v1, 1.0 / (F[1]->npoint - 1)) - 1.0;
+}
+
+/* Structure or noise: the fine scan of the peak at two tolerances; the 1e-9 one is written. */
+static int s5_fine(mo_repro *R, mo_error *err) {
+  mo_problem *Pf = NULL;
+  mo_sweep_result *F[2] = {NULL, NULL};
+  char path[4096];
+  snprintf(path, sizeof path, "%s/figS5-fine.json", R->problems);
+  int st = mo_problem_load(path, MO_PROBLEM_SWEEP, &Pf, err);
+  const double rt[2] = {1e-6, 1e-9};
+  for (int k = 0; st == MO_OK && k < 2; ++k) {
+    json_t *sim = json_object_get(Pf->scene, "simulate");
+    if (sim) json_object_set_new(sim, "rtol", json_real(rt[k]));
+    mo_sweep_options o = mo_default_sweep_options();
+    o.hooks = R->hooks;
+    st = mo_sweep(Pf, &o, &F[k], err);
+  }
+  if (st == MO_OK) {
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s/figS5-fine", R->results);
+    st = mo_sweep_write_files(Pf, F[1], dir, R->plots ? "Fine scan of the S5 peak (rtol 1e-9)" : "", &R->hooks, err);
+  }
+  if (st == MO_OK) s5_fine_compare(R, F);
+  mo_sweep_result_free(F[0]);
+  mo_sweep_result_free(F[1]);
+  mo_problem_free(Pf);
+  return st;
+}
+
+/* figS5-swept-area.png: both curves against the bore, configuration 4 marked. */
+static int s5_plot(mo_repro *R, const mo_sweep_result *S, mo_error *err) {
+  if (!R->plots) return MO_OK;
+  mo_strbuf s = {0};
+  mo_sb_printf(&s,
+               "set datafile separator ','\nset grid\nset logscale x\nset key at graph 0.98,0.72 right\n"
+               "set title 'Swept area of configuration 4 against the restrictor bore (cf. Fig. S5; restrictor length 10 mm)'\n"
+               "set xlabel 'restrictor bore (mm)'\nset ylabel 'swept area (%% of configuration 1)'\n"
+               "set xrange [0.05:2]\nset yrange [0:90]\n"
+               "set arrow from 0.05,80 to 2,80 nohead dt 2 lc rgb '#777777'\n"
+               "set label 'paper: up to about 80 %% (two NM-low)' at 0.055,83 tc rgb '#555555'\n"
+               "plot 'figS5-sweep/sweep.csv' skip 1 u ($3*1000):(int($1) < %d ? $5 : 1/0) w lp lw 2 pt 7 ps 0.8 lc rgb '#d95f02' t 'two NM-low segments', "
+               "'' skip 1 u ($3*1000):(int($1) >= %d ? $5 : 1/0) w lp lw 2 pt 5 ps 0.8 lc rgb '#1b9e77' t 'two M segments', "
+               "'-' u 1:2 w p pt 6 ps 2.5 lw 2 lc rgb 'black' t 'configuration 4 (0.17 mm)'\n",
+               S->n2, S->n2);
+  mo_sb_printf(&s, "0.17,%.6f\ne\n", 100.0 * R->area[3] / R->area[0]);
+  int st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_repro_plot(R, "figS5-swept-area.png", 1100, 560, mo_sb_str(&s), err);
+  mo_sb_free(&s);
+  return st;
+}
+
+/* The REPRODUCTION.md section. */
+static void s5_section(mo_repro *R, const mo_sweep_result *S) {
   mo_strbuf *b = R->nextra < MO_REPRO_EXTRA_MAX ? &R->extra[R->nextra++] : NULL;
-  if (b) {
-    mo_sb_printf(b, "\n## Figure S5: swept area against the restrictor bore\n\n"
-                    "`problems/figS5-sweep.json`: configuration 4's waveform and 10 mm restrictor length, %d bores from "
-                    "0.05 to 2 mm (log-spaced), two NM-low segments and two M segments.\n\n"
-                    "| claim of the paper | morpho |\n|---|---|\n",
-                 S->n2);
-    mo_sb_printf(b, "| up to about 80 %% for two NM-low segments | up to %.1f %% (bore %.3f mm); %.1f %% over bore and length (`figS5-sweep-2d`, bore %.3f mm, length %.1f mm) |\n",
-                 R->s5_best_pct[0], R->s5_best_bore[0] * 1e3, R->s5_2d_best, R->s5_2d_bore * 1e3, R->s5_2d_length * 1e3);
-    mo_sb_printf(b, "| NM pairs generally above M pairs | NM-low above M at %d of %d bores; best M %.1f %% (bore %.3f mm) |\n",
-                 R->s5_nm_above, S->n2, R->s5_best_pct[1], R->s5_best_bore[1] * 1e3);
-    mo_sb_printf(b, "| the difference largest for wide restrictors (small pressure drops) | bores >= 0.5 mm: NM-low %.2f %% on average, M %.3f %% |\n\n",
-                 R->s5_wide_nm, R->s5_wide_m);
-    mo_sb_printf(b, "![Figure S5](figS5-swept-area.png)\n\n![bore x length](figS5-sweep-2d/sweep.png)\n\n");
-    mo_sb_printf(b,
-                 "Discussion. The shape of the paper's claims is reproduced: the swept area grows as the restrictor "
-                 "tightens until the tip can no longer follow within the hold, the NM-low pair sweeps more than the "
-                 "M pair at %d of %d bores, and for wide restrictors the M pair's area vanishes (%.3f %%) while the NM-low "
-                 "pair keeps %.2f %%: with identical snapping points a small pressure drop is enough to order the two "
-                 "snaps, whereas monotonic segments only lag continuously. The peak is lower than the paper's 80 %% "
-                 "(%.1f %%); the synthetic curves' snap pressures and post-snap curvatures set it. The bore-length map "
-                 "shows a single ridge along d^4/L = constant, as it must for a laminar restrictor whose only parameter "
-                 "is its conductance. Along the ridge the area is not smooth. A fine scan (`figS5-fine`, %d bores "
-                 "%.1f %% apart, 0.05-0.12 mm) finds its largest step between neighbouring bores near %.4f mm: "
-                 "%+.1f points of configuration 1's area; the same scan at rtol 1e-6 and 1e-9 agrees to %.1e "
-                 "relative, so the step is a change of the cycle's sequence of events, not numerical noise. It makes "
-                 "the speckle in the map and is why the optimiser uses several starts.\n",
-                 R->s5_nm_above, S->n2, R->s5_wide_m, R->s5_wide_nm, R->s5_best_pct[0], R->s5_fine_n,
-                 100.0 * R->s5_fine_step, R->s5_jump_bore * 1e3, R->s5_jump, R->s5_fine_tol);
+  if (!b) return;
+  mo_sb_printf(b, "\n## Figure S5: swept area against the restrictor bore\n\n"
+                  "`problems/figS5-sweep.json`: configuration 4's waveform and 10 mm restrictor length, %d bores from "
+                  "0.05 to 2 mm (log-spaced), two NM-low segments and two M segments.\n\n"
+                  "| claim of the paper | morpho |\n|---|---|\n",
+               S->n2);
+  mo_sb_printf(b, "| up to about 80 %% for two NM-low segments | up to %.1f %% (bore %.3f mm); %.1f %% over bore and length (`figS5-sweep-2d`, bore %.3f mm, length %.1f mm) |\n",
+               R->s5_best_pct[0], R->s5_best_bore[0] * 1e3, R->s5_2d_best, R->s5_2d_bore * 1e3, R->s5_2d_length * 1e3);
+  mo_sb_printf(b, "| NM pairs generally above M pairs | NM-low above M at %d of %d bores; best M %.1f %% (bore %.3f mm) |\n",
+               R->s5_nm_above, S->n2, R->s5_best_pct[1], R->s5_best_bore[1] * 1e3);
+  mo_sb_printf(b, "| the difference largest for wide restrictors (small pressure drops) | bores >= 0.5 mm: NM-low %.2f %% on average, M %.3f %% |\n\n",
+               R->s5_wide_nm, R->s5_wide_m);
+  mo_sb_printf(b, "![Figure S5](figS5-swept-area.png)\n\n![bore x length](figS5-sweep-2d/sweep.png)\n\n");
+  mo_sb_printf(b,
+               "Discussion. The shape of the paper's claims is reproduced: the swept area grows as the restrictor "
+               "tightens until the tip can no longer follow within the hold, the NM-low pair sweeps more than the "
+               "M pair at %d of %d bores, and for wide restrictors the M pair's area vanishes (%.3f %%) while the NM-low "
+               "pair keeps %.2f %%: with identical snapping points a small pressure drop is enough to order the two "
+               "snaps, whereas monotonic segments only lag continuously. The peak is lower than the paper's 80 %% "
+               "(%.1f %%); the synthetic curves' snap pressures and post-snap curvatures set it. The bore-length map "
+               "shows a single ridge along d^4/L = constant, as it must for a laminar restrictor whose only parameter "
+               "is its conductance. Along the ridge the area is not smooth. A fine scan (`figS5-fine`, %d bores "
+               "%.1f %% apart, 0.05-0.12 mm) finds its largest step between neighbouring bores near %.4f mm: "
+               "%+.1f points of configuration 1's area; the same scan at rtol 1e-6 and 1e-9 agrees to %.1e "
+               "relative, so the step is a change of the cycle's sequence of events, not numerical noise. It makes "
+               "the speckle in the map and is why the optimiser uses several starts.\n",
+               R->s5_nm_above, S->n2, R->s5_wide_m, R->s5_wide_nm, R->s5_best_pct[0], R->s5_fine_n,
+               100.0 * R->s5_fine_step, R->s5_jump_bore * 1e3, R->s5_jump, R->s5_fine_tol);
+}
+
+int mo_repro_s5(mo_repro *R, mo_error *err) {
+  mo_problem *P = NULL, *P2 = NULL;
+  mo_sweep_result *S = NULL, *S2 = NULL;
+  int st = run_sweep(R, "figS5-sweep", "Figure S5 sweep", &S, &P, err);
+  if (st == MO_OK) st = run_sweep(R, "figS5-sweep-2d", "Swept area (% of configuration 1) of two NM-low segments", &S2, &P2, err);
+  if (st == MO_OK) {
+    s5_curves(R, S);
+    s5_map(R, S2);
+    st = s5_fine(R, err);
   }
-done:
+  if (st == MO_OK) st = s5_plot(R, S, err);
+  if (st == MO_OK) s5_section(R, S);
   mo_sweep_result_free(S);
   mo_sweep_result_free(S2);
   mo_problem_free(P);
