@@ -126,6 +126,72 @@ static int hexval(char c) {
   return -1;
 }
 
+/* Four hex digits at s[at .. at + 3] (all before n) as a code unit; -1 if not. */
+static long hex4(const char *s, size_t at, size_t n) {
+  if (at + 4 > n) return -1;
+  long v = 0;
+  for (size_t k = 0; k < 4; ++k) {
+    int h = hexval(s[at + k]);
+    if (h < 0) return -1;
+    v = v * 16 + h;
+  }
+  return v;
+}
+
+/* A code point as UTF-8 into u (room for 4); its length. */
+static size_t utf8_encode(unsigned cp, char *u) {
+  if (cp < 0x80) {
+    u[0] = (char)cp;
+    return 1;
+  }
+  if (cp < 0x800) {
+    u[0] = (char)(0xC0 | (cp >> 6));
+    u[1] = (char)(0x80 | (cp & 0x3F));
+    return 2;
+  }
+  if (cp < 0x10000) {
+    u[0] = (char)(0xE0 | (cp >> 12));
+    u[1] = (char)(0x80 | ((cp >> 6) & 0x3F));
+    u[2] = (char)(0x80 | (cp & 0x3F));
+    return 3;
+  }
+  u[0] = (char)(0xF0 | (cp >> 18));
+  u[1] = (char)(0x80 | ((cp >> 12) & 0x3F));
+  u[2] = (char)(0x80 | ((cp >> 6) & 0x3F));
+  u[3] = (char)(0x80 | (cp & 0x3F));
+  return 4;
+}
+
+/* The \uXXXX escape whose 'u' is s[*i] (with a following low surrogate, as
+ * one code point), as UTF-8; *i is left on its last character.  Nothing is
+ * pushed for malformed hex digits (the escape is then dropped). */
+static void push_u_escape(scanner *sc, const char *s, size_t *i, size_t n) {
+  long cp = hex4(s, *i + 1, n);
+  if (cp < 0) return;
+  *i += 4;
+  if (cp >= 0xD800 && cp < 0xDC00 && *i + 6 < n && s[*i + 1] == '\\' && s[*i + 2] == 'u') {
+    long lo = hex4(s, *i + 3, n);
+    if (lo >= 0xDC00 && lo < 0xE000) {
+      cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);
+      *i += 6;
+    }
+  }
+  char u[4];
+  path_push(sc, u, utf8_encode((unsigned)cp, u));
+}
+
+/* The character a one-letter escape stands for (itself for \\, \/, \" and any other). */
+static char unescape_char(char e) {
+  switch (e) {
+  case 'n': return '\n';
+  case 't': return '\t';
+  case 'r': return '\r';
+  case 'b': return '\b';
+  case 'f': return '\f';
+  default: return e;
+  }
+}
+
 /* Append a JSON string's raw content decoded (escapes, \uXXXX with
  * surrogate pairs, as UTF-8), so that paths match jansson's keys. */
 static void push_unescaped(scanner *sc, const char *s, size_t n) {
@@ -136,63 +202,78 @@ static void push_unescaped(scanner *sc, const char *s, size_t n) {
       continue;
     }
     char e = s[++i];
-    char out = e;
-    switch (e) {
-    case 'n': out = '\n'; break;
-    case 't': out = '\t'; break;
-    case 'r': out = '\r'; break;
-    case 'b': out = '\b'; break;
-    case 'f': out = '\f'; break;
-    case 'u': {
-      unsigned cp = 0;
-      int ok = i + 4 < n;
-      for (int k = 1; ok && k <= 4; ++k) {
-        int h = hexval(s[i + k]);
-        if (h < 0) ok = 0;
-        else cp = cp * 16 + (unsigned)h;
-      }
-      if (!ok) continue;
-      i += 4;
-      if (cp >= 0xD800 && cp < 0xDC00 && i + 6 < n && s[i + 1] == '\\' && s[i + 2] == 'u') {
-        unsigned lo = 0;
-        int ok2 = 1;
-        for (int k = 3; ok2 && k <= 6; ++k) {
-          int h = hexval(s[i + k]);
-          if (h < 0) ok2 = 0;
-          else lo = lo * 16 + (unsigned)h;
-        }
-        if (ok2 && lo >= 0xDC00 && lo < 0xE000) {
-          cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);
-          i += 6;
-        }
-      }
-      char u[4];
-      size_t ul;
-      if (cp < 0x80) {
-        u[0] = (char)cp;
-        ul = 1;
-      } else if (cp < 0x800) {
-        u[0] = (char)(0xC0 | (cp >> 6));
-        u[1] = (char)(0x80 | (cp & 0x3F));
-        ul = 2;
-      } else if (cp < 0x10000) {
-        u[0] = (char)(0xE0 | (cp >> 12));
-        u[1] = (char)(0x80 | ((cp >> 6) & 0x3F));
-        u[2] = (char)(0x80 | (cp & 0x3F));
-        ul = 3;
-      } else {
-        u[0] = (char)(0xF0 | (cp >> 18));
-        u[1] = (char)(0x80 | ((cp >> 12) & 0x3F));
-        u[2] = (char)(0x80 | ((cp >> 6) & 0x3F));
-        u[3] = (char)(0x80 | (cp & 0x3F));
-        ul = 4;
-      }
-      path_push(sc, u, ul);
+    if (e == 'u') {
+      push_u_escape(sc, s, &i, n);
       continue;
     }
-    default: break;
-    }
+    char out = unescape_char(e);
     path_push(sc, &out, 1);
+  }
+}
+
+/* Back to the container's path after one of its members. */
+static void path_reset(scanner *sc, size_t base) {
+  sc->path_len = base;
+  if (sc->path) sc->path[base] = '\0';
+}
+
+/* Skip a separator or find the closing bracket; 1 at the end of the container (or the text). */
+static int container_step(scanner *sc, char close, int *sep) {
+  skip_ws(sc);
+  if (sc->s >= sc->end) return 1;
+  if (*sc->s == close) {
+    advance(sc);
+    return 1;
+  }
+  *sep = *sc->s == ',';
+  if (*sep) advance(sc);
+  return 0;
+}
+
+static void scan_object(scanner *sc, size_t base) {
+  advance(sc);
+  for (;;) {
+    int sep;
+    if (container_step(sc, '}', &sep)) return;
+    if (sep) continue;
+    mo_loc kl = {sc->line, sc->col};
+    char *name = NULL;
+    size_t nlen = 0;
+    scan_string(sc, &name, &nlen);
+    if (base > 0) path_push(sc, ".", 1);
+    push_unescaped(sc, name, nlen);
+    skip_ws(sc);
+    if (sc->s < sc->end && *sc->s == ':') advance(sc);
+    scan_value(sc, kl);
+    path_reset(sc, base);
+  }
+}
+
+/* "[idx]" onto the path. */
+static void push_index(scanner *sc, long idx) {
+  char buf[32], digits[24];
+  int w = 0, nd = 0;
+  buf[w++] = '[';
+  do {
+    digits[nd++] = (char)('0' + idx % 10);
+    idx /= 10;
+  } while (idx);
+  while (nd) buf[w++] = digits[--nd];
+  buf[w++] = ']';
+  path_push(sc, buf, (size_t)w);
+}
+
+static void scan_array(scanner *sc, size_t base) {
+  advance(sc);
+  for (long idx = 0;;) {
+    int sep;
+    if (container_step(sc, ']', &sep)) return;
+    if (sep) continue;
+    push_index(sc, idx);
+    mo_loc none = {0, 0};
+    scan_value(sc, none);
+    path_reset(sc, base);
+    ++idx;
   }
 }
 
@@ -204,63 +285,9 @@ static void scan_value(scanner *sc, mo_loc key) {
   char c = *sc->s;
   size_t base = sc->path_len;
   if (c == '{') {
-    advance(sc);
-    for (;;) {
-      skip_ws(sc);
-      if (sc->s >= sc->end) return;
-      if (*sc->s == '}') {
-        advance(sc);
-        break;
-      }
-      if (*sc->s == ',') {
-        advance(sc);
-        continue;
-      }
-      mo_loc kl = {sc->line, sc->col};
-      char *name = NULL;
-      size_t nlen = 0;
-      scan_string(sc, &name, &nlen);
-      if (base > 0) path_push(sc, ".", 1);
-      push_unescaped(sc, name, nlen);
-      skip_ws(sc);
-      if (sc->s < sc->end && *sc->s == ':') advance(sc);
-      scan_value(sc, kl);
-      sc->path_len = base;
-      if (sc->path) sc->path[base] = '\0';
-    }
+    scan_object(sc, base);
   } else if (c == '[') {
-    advance(sc);
-    long idx = 0;
-    for (;;) {
-      skip_ws(sc);
-      if (sc->s >= sc->end) return;
-      if (*sc->s == ']') {
-        advance(sc);
-        break;
-      }
-      if (*sc->s == ',') {
-        advance(sc);
-        continue;
-      }
-      char buf[32];
-      int w = 0;
-      buf[w++] = '[';
-      char digits[24];
-      int nd = 0;
-      long v = idx;
-      do {
-        digits[nd++] = (char)('0' + v % 10);
-        v /= 10;
-      } while (v);
-      while (nd) buf[w++] = digits[--nd];
-      buf[w++] = ']';
-      path_push(sc, buf, (size_t)w);
-      mo_loc none = {0, 0};
-      scan_value(sc, none);
-      sc->path_len = base;
-      if (sc->path) sc->path[base] = '\0';
-      ++idx;
-    }
+    scan_array(sc, base);
   } else if (c == '"') {
     scan_string(sc, NULL, NULL);
   } else {

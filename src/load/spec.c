@@ -974,66 +974,89 @@ static int parse_keep(ctx *c, const json_t *sim) {
   return st;
 }
 
-static int parse_simulate(ctx *c, const json_t *root) {
-  static const char *const keys[] = {"max_cycles", "periodic_tol", "rtol", "atol", "samples",
-                                     "analysis_samples", "analysis_substeps", "analysis_fine", "method", "linear_solver",
-                                     "corner_reinit", "corner_stop", "snap_path_points", "fixed_step",
-                                     "max_steps", "model_tol", "max_step", "mass_balance", "record", "analysis", "periodic", "shoot_start", "sample_dv", "analysis_tol",
-                                     "strict", "allow_unconverged", NULL};
-  mo_spec_simulate *s = &c->spec->sim;
-  *s = mo_spec_simulate_default();
-  json_t *o;
-  int st;
-  if ((st = get_object(c, root, "", "simulate", &o)) != MO_OK || !o) return st;
+/* The plain settings of "simulate", in the order they are read:
+ * X(key, field, kind, a, b) with kind INT (a <= value <= b), NUM (a: the
+ * number's range class) or BOOL.  The keys "simulate" accepts are these and
+ * MO_SIM_OTHER_KEYS, whose own parsers follow. */
+#define MO_SIM_PLAIN_LIST(X)                                             \
+  X("max_cycles", max_cycles, INT, 1, 100000)                            \
+  X("periodic_tol", periodic_tol, NUM, POSITIVE, 0)                      \
+  X("rtol", rtol, NUM, POSITIVE, 0)                                      \
+  X("atol", atol, NUM, POSITIVE, 0)                                      \
+  X("samples", samples, INT, 2, 10000000)                                \
+  X("analysis_samples", analysis_samples, INT, 2, 10000000)              \
+  X("analysis_substeps", analysis_substeps, INT, 1, 64)                  \
+  X("analysis_fine", analysis_fine, INT, 2, 10000000)                    \
+  X("sample_dv", sample_dv, NUM, NONNEG, 0)                              \
+  X("analysis_tol", analysis_tol, NUM, POSITIVE, 0)                      \
+  X("snap_path_points", snap_path_points, INT, 0, 100000)                \
+  X("max_steps", max_steps, INT, 1, INT_MAX)                             \
+  X("corner_reinit", corner_reinit, BOOL, 0, 0)                          \
+  X("corner_stop", corner_stop, BOOL, 0, 0)                              \
+  X("mass_balance", mass_balance, BOOL, 0, 0)                            \
+  X("strict", strict, BOOL, 0, 0)                                        \
+  X("allow_unconverged", allow_unconverged, BOOL, 0, 0)                  \
+  X("fixed_step", fixed_step, NUM, POSITIVE, 0)                          \
+  X("model_tol", auto_tol, NUM, POSITIVE, 0)                             \
+  X("max_step", max_step, NUM, POSITIVE, 0)
+#define MO_SIM_OTHER_KEYS "record", "analysis", "periodic", "shoot_start", "method", "linear_solver"
+
+#define SIM_GET_INT(key, field, a, b) get_int(c, o, P, key, a, b, &s->field)
+#define SIM_GET_NUM(key, field, a, b) get_number(c, o, P, key, a, 0, &s->field)
+#define SIM_GET_BOOL(key, field, a, b) get_bool(c, o, P, key, &s->field)
+
+static int parse_sim_plain(ctx *c, const json_t *o, mo_spec_simulate *s) {
   const char *P = "simulate";
-  if ((st = check_keys(c, o, P, keys)) != MO_OK) return st;
-  if ((st = get_int(c, o, P, "max_cycles", 1, 100000, &s->max_cycles)) != MO_OK) return st;
-  if ((st = get_number(c, o, P, "periodic_tol", POSITIVE, 0, &s->periodic_tol)) != MO_OK) return st;
-  if ((st = get_number(c, o, P, "rtol", POSITIVE, 0, &s->rtol)) != MO_OK) return st;
+  int st = MO_OK;
+#define MO_SIM_READ(key, field, kind, a, b) \
+  if ((st = SIM_GET_##kind(key, field, a, b)) != MO_OK) return st;
+  MO_SIM_PLAIN_LIST(MO_SIM_READ)
+#undef MO_SIM_READ
   if (json_object_get(o, "rtol") && (s->rtol >= MO_RTOL_MAX || s->rtol < MO_RTOL_MIN))
     return FAIL(c, "simulate.rtol", 0, "is %g, which cannot give an answer, expected %g <= rtol < %g", s->rtol, MO_RTOL_MIN,
                 MO_RTOL_MAX);
-  if ((st = get_number(c, o, P, "atol", POSITIVE, 0, &s->atol)) != MO_OK) return st;
-  if ((st = get_int(c, o, P, "samples", 2, 10000000, &s->samples)) != MO_OK) return st;
-  if ((st = get_int(c, o, P, "analysis_samples", 2, 10000000, &s->analysis_samples)) != MO_OK) return st;
-  if ((st = get_int(c, o, P, "analysis_substeps", 1, 64, &s->analysis_substeps)) != MO_OK) return st;
-  if ((st = get_int(c, o, P, "analysis_fine", 2, 10000000, &s->analysis_fine)) != MO_OK) return st;
-  if ((st = get_number(c, o, P, "sample_dv", NONNEG, 0, &s->sample_dv)) != MO_OK) return st;
-  if ((st = get_number(c, o, P, "analysis_tol", POSITIVE, 0, &s->analysis_tol)) != MO_OK) return st;
-  if ((st = get_int(c, o, P, "snap_path_points", 0, 100000, &s->snap_path_points)) != MO_OK) return st;
-  if ((st = get_int(c, o, P, "max_steps", 1, INT_MAX, &s->max_steps)) != MO_OK) return st;
-  if ((st = get_bool(c, o, P, "corner_reinit", &s->corner_reinit)) != MO_OK) return st;
-  if ((st = get_bool(c, o, P, "corner_stop", &s->corner_stop)) != MO_OK) return st;
-  if ((st = get_bool(c, o, P, "mass_balance", &s->mass_balance)) != MO_OK) return st;
-  if ((st = get_bool(c, o, P, "strict", &s->strict)) != MO_OK) return st;
-  if ((st = get_bool(c, o, P, "allow_unconverged", &s->allow_unconverged)) != MO_OK) return st;
-  if ((st = get_number(c, o, P, "fixed_step", POSITIVE, 0, &s->fixed_step)) != MO_OK) return st;
-  if ((st = get_number(c, o, P, "model_tol", POSITIVE, 0, &s->auto_tol)) != MO_OK) return st;
-  if ((st = get_number(c, o, P, "max_step", POSITIVE, 0, &s->max_step)) != MO_OK) return st;
-  if ((st = parse_record(c, o)) != MO_OK) return st;
-  if ((st = parse_keep(c, o)) != MO_OK) return st;
-  if ((st = parse_periodic(c, o)) != MO_OK) return st;
+  return st;
+}
+
+/* "method" (checked when the model is built) and "linear_solver". */
+static int parse_sim_solver(ctx *c, const json_t *o, mo_spec_simulate *s) {
+  const char *P = "simulate";
   char *str = NULL;
-  if ((st = get_string(c, o, P, "method", 0, &str)) != MO_OK) return st;
+  int st = get_string(c, o, P, "method", 0, &str);
+  if (st != MO_OK) return st;
   if (str) {
     snprintf(s->method, sizeof s->method, "%s", str);
     free(str);
     str = NULL;
   }
-  if ((st = get_string(c, o, P, "linear_solver", 0, &str)) != MO_OK) return st;
-  if (str) {
-    if (strcmp(str, "auto") && mo_linsol_parse(str) < 0) {
-      const char *solvers[MO_LINSOL_COUNT + 2] = {"auto"};
-      for (int i = 0; i < MO_LINSOL_COUNT; ++i) solvers[i + 1] = linsol_names[i];
-      solvers[MO_LINSOL_COUNT + 1] = NULL;
-      int r = fail_choice(c, "simulate.linear_solver", "linear solver", str, solvers, "");
-      free(str);
-      return r;
-    }
+  if ((st = get_string(c, o, P, "linear_solver", 0, &str)) != MO_OK || !str) return st;
+  if (strcmp(str, "auto") && mo_linsol_parse(str) < 0) {
+    const char *solvers[MO_LINSOL_COUNT + 2] = {"auto"};
+    for (int i = 0; i < MO_LINSOL_COUNT; ++i) solvers[i + 1] = linsol_names[i];
+    solvers[MO_LINSOL_COUNT + 1] = NULL;
+    st = fail_choice(c, "simulate.linear_solver", "linear solver", str, solvers, "");
+  } else {
     snprintf(s->linear_solver, sizeof s->linear_solver, "%s", str);
-    free(str);
   }
-  return MO_OK;
+  free(str);
+  return st;
+}
+
+static int parse_simulate(ctx *c, const json_t *root) {
+#define MO_SIM_KEY(key, field, kind, a, b) key,
+  static const char *const keys[] = {MO_SIM_PLAIN_LIST(MO_SIM_KEY) MO_SIM_OTHER_KEYS, NULL};
+#undef MO_SIM_KEY
+  mo_spec_simulate *s = &c->spec->sim;
+  *s = mo_spec_simulate_default();
+  json_t *o;
+  int st;
+  if ((st = get_object(c, root, "", "simulate", &o)) != MO_OK || !o) return st;
+  if ((st = check_keys(c, o, "simulate", keys)) != MO_OK) return st;
+  if ((st = parse_sim_plain(c, o, s)) != MO_OK) return st;
+  if ((st = parse_record(c, o)) != MO_OK) return st;
+  if ((st = parse_keep(c, o)) != MO_OK) return st;
+  if ((st = parse_periodic(c, o)) != MO_OK) return st;
+  return parse_sim_solver(c, o, s);
 }
 
 static int parse_model_level(ctx *c, const json_t *root) {
