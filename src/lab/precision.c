@@ -324,18 +324,63 @@ static void wp_cross_check(wp_ctx *c) {
 }
 
 /* The ladder of one method: tolerances 1e-3 ... 1e-10, or steps T/2^8 ... T/2^18. */
-static int wp_ladder(wp_ctx *c, int meth, int dense) {
-  mo_wp_result *R = c->R;
-  const mo_wp_options *o = c->o;
-  int adaptive = mo_method_adaptive(meth);
-  double knobs[10];
+/* The ladder's knobs: rtol 1e-3 ... 1e-10, or fixed steps T/2^8 ... T/2^18; their count. */
+static int wp_knobs(const mo_wp_result *R, int adaptive, double knobs[10]) {
   int nk = 0;
   if (adaptive)
     for (int e = 3; e <= 10; ++e) knobs[nk++] = pow(10.0, -e);
   else
     for (int e = 8; e <= 18; e += 2) knobs[nk++] = R->period / pow(2.0, e);
+  return nk;
+}
+
+/* Run one point of a ladder; a run over the budget or out of work stops
+ * the rest of it (*stop, with the reason in why).  Only running out of
+ * memory is returned; the point's own status is in p. */
+static int wp_point(wp_ctx *c, mo_wp_point *p, int adaptive, int *stop, char *why, size_t nwhy) {
+  const mo_wp_options *o = c->o;
+  setup_point(c->spec, &c->orig, p, &c->periodic, o);
+  mo_error e2;
+  mo_stats stats;
+  double wall;
+  int st = run_spec(c->spec, c->level, o->runs, o->budget_s, &wall, &stats, &c->cur, &e2);
+  if (st == MO_ENOMEM) {
+    *c->err = e2;
+    return st;
+  }
+  p->status = st;
+  const char *kind = adaptive ? "rtol" : "h   ";
+  if (p->status == MO_OK) {
+    p->wall_s = wall;
+    p->steps = stats.steps;
+    p->rhs_evals = stats.rhs_evals;
+    p->jac_evals = stats.jac_evals;
+    p->cycles = stats.cycles;
+    compare(&c->ref, &c->cur, c->R->period, p);
+    mo_log(&o->hooks, MO_LOG_INFO, "%s: %-15s %s %-9.3g %8.4f s  err %.2e  metric %.2e", c->spec->name, mo_wp_label(p), kind,
+           p->knob, wall, p->err_max, p->err_metric);
+    if (wall > o->budget_s) {
+      *stop = 1;
+      snprintf(why, nwhy, "skipped: the previous run of this method took %.1f s (budget %.0f s)", wall, o->budget_s);
+    }
+  } else {
+    snprintf(p->msg, sizeof p->msg, "%s", e2.msg);
+    mo_log(&o->hooks, MO_LOG_INFO, "%s: %-15s %s %-9.3g failed: %s", c->spec->name, mo_wp_label(p), kind, p->knob, e2.msg);
+    if (p->status == MO_EWORK && (adaptive || strstr(e2.msg, "wall-time limit"))) {
+      *stop = 1;
+      snprintf(why, nwhy, "skipped: a looser tolerance already needed too much work");
+    }
+  }
+  snap_free(&c->cur);
+  return MO_OK;
+}
+
+static int wp_ladder(wp_ctx *c, int meth, int dense) {
+  mo_wp_result *R = c->R;
+  int adaptive = mo_method_adaptive(meth);
+  double knobs[10];
+  int nk = wp_knobs(R, adaptive, knobs);
   double default_rtol = c->orig.rtol > 0.0 ? c->orig.rtol : MO_DEFAULT_RTOL;
-  int default_method = c->def_method;
   int stop = 0;
   char stop_why[256] = "";
   for (int k = 0; k < nk && R->npt < c->cap; ++k) {
@@ -344,46 +389,15 @@ static int wp_ladder(wp_ctx *c, int meth, int dense) {
     p->method = meth;
     p->dense = dense;
     p->knob = knobs[k];
-    p->is_default = !dense && meth == default_method && adaptive && fabs(knobs[k] / default_rtol - 1.0) < 1e-9;
+    p->is_default = !dense && meth == c->def_method && adaptive && fabs(knobs[k] / default_rtol - 1.0) < 1e-9;
     if (p->is_default) R->def = R->npt - 1;
     if (stop) {
       p->status = -1;
       snprintf(p->msg, sizeof p->msg, "%s", stop_why);
       continue;
     }
-    setup_point(c->spec, &c->orig, p, &c->periodic, o);
-    mo_error e2;
-    mo_stats stats;
-    double wall;
-    int st = run_spec(c->spec, c->level, o->runs, o->budget_s, &wall, &stats, &c->cur, &e2);
-    if (st == MO_ENOMEM) {
-      *c->err = e2;
-      return st;
-    }
-    p->status = st;
-    if (p->status == MO_OK) {
-      p->wall_s = wall;
-      p->steps = stats.steps;
-      p->rhs_evals = stats.rhs_evals;
-      p->jac_evals = stats.jac_evals;
-      p->cycles = stats.cycles;
-      compare(&c->ref, &c->cur, R->period, p);
-      mo_log(&o->hooks, MO_LOG_INFO, "%s: %-15s %s %-9.3g %8.4f s  err %.2e  metric %.2e", c->spec->name, mo_wp_label(p),
-             adaptive ? "rtol" : "h   ", knobs[k], wall, p->err_max, p->err_metric);
-      if (wall > o->budget_s) {
-        stop = 1;
-        snprintf(stop_why, sizeof stop_why, "skipped: the previous run of this method took %.1f s (budget %.0f s)", wall, o->budget_s);
-      }
-    } else {
-      snprintf(p->msg, sizeof p->msg, "%s", e2.msg);
-      mo_log(&o->hooks, MO_LOG_INFO, "%s: %-15s %s %-9.3g failed: %s", c->spec->name, mo_wp_label(p), adaptive ? "rtol" : "h   ",
-             knobs[k], e2.msg);
-      if (p->status == MO_EWORK && (adaptive || strstr(e2.msg, "wall-time limit"))) {
-        stop = 1;
-        snprintf(stop_why, sizeof stop_why, "skipped: a looser tolerance already needed too much work");
-      }
-    }
-    snap_free(&c->cur);
+    int st = wp_point(c, p, adaptive, &stop, stop_why, sizeof stop_why);
+    if (st != MO_OK) return st;
   }
   return MO_OK;
 }
