@@ -3,8 +3,14 @@
  *
  * A 3 x 4 carpet of configuration-4 cilia (the shipped carpet-16x16.json's
  * pattern, smaller), kept trace:
- *  - each cilium's swept area equals the shoelace of its tip path over every
- *    sample of the trace, computed here directly, bit for bit;
+ *  - each cilium's swept area agrees with the shoelace of its tip path over
+ *    every sample of the trace, computed here directly, within 2e-6
+ *    relative: the analysis puts a vertex only where the tip may have moved
+ *    MO_CARPET_VERTEX_DX (1e-4) of the cilium's length (analysis/stream.h),
+ *    and the chords' area error is O(DX^2): measured 2.1e-7 here (2.4e-5 at
+ *    DX 1e-3, where this fails) and 2e-6 on a 4 x 16 carpet, whose narrow
+ *    row tubes bend the paths more sharply; the analysis takes fewer than
+ *    half the vertices;
  *  - each phase is 2 pi ((t_rise - t_rise of cilium (1, 1)) / T mod 1) of
  *    the bases' own mid-stroke rises, and the row and across delays are the
  *    means of the neighbours' wrapped delays, recomputed here;
@@ -20,6 +26,7 @@
 #include <string.h>
 
 #include "analysis/metric.h"
+#include "analysis/stream.h"
 #include "physics/kinematics.h"
 #include "run/run.h"
 #include "testutil.h"
@@ -42,22 +49,32 @@ static int run_small_carpet(mo_run *r) {
   return st;
 }
 
-static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+/* The areas' tolerance against every sample's polygon (see the header). */
+#define AREA_TOL 2e-6
 
 static void areas_against_the_trace(const mo_run *r) {
   const mo_model *m = r->model;
   mo_data *d = r->data;
   const mo_trace *tr = &d->trace;
+  int ncil = m->carpet.rows * m->carpet.cols;
   double *x = malloc((size_t)tr->n * sizeof *x), *y = malloc((size_t)tr->n * sizeof *y);
   int bad = 0;
-  for (int i = 0; x && y && i < m->carpet.rows * m->carpet.cols; ++i) {
+  double worst = 0.0;
+  long vertices = 0;
+  for (int i = 0; x && y && i < ncil; ++i) {
     for (int k = 0; k < tr->n; ++k) {
       double kap[2] = {mo_trace_kappa(m, d, k, m->carpet.base[i]), mo_trace_kappa(m, d, k, m->carpet.tip[i])};
       mo_chain_tip(2, kap, m->carpet.seg_length, m->carpet.gap, &x[k], &y[k]);
     }
-    bad += !same_bits(r->metrics->carpet.area[i], fabs(mo_shoelace(tr->n, x, y, 1)));
+    double all = fabs(mo_shoelace(tr->n, x, y, 1)), rel = fabs(r->metrics->carpet.area[i] - all) / all;
+    if (rel > worst) worst = rel;
+    bad += !(rel <= AREA_TOL);
+    vertices += d->analyzer->ctip[i].n;
   }
+  printf("carpet areas against every sample's polygon: worst %.2g relative (tolerance %.0e); %ld vertices of %ld samples\n",
+         worst, AREA_TOL, vertices, (long)tr->n * ncil);
   CHECK(bad == 0);
+  CHECK(vertices < (long)tr->n * ncil / 2);
   free(x);
   free(y);
 }

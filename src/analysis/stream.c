@@ -17,6 +17,7 @@ static void analyzer_free(mo_analyzer *an) {
   free(an->moved);
   free(an->kbuf);
   free(an->ctip);
+  free(an->ck);
   mo_rows_free(&an->rows);
   mo_rows_free(&an->kymo);
   free(an);
@@ -48,8 +49,9 @@ int mo_analyzer_get(const mo_model *m, mo_data *d, mo_analyzer **out, mo_error *
     an->moved = calloc(na, 1);
     an->kbuf = calloc((size_t)(m->cilium.nseg > 2 ? m->cilium.nseg : 2), sizeof *an->kbuf);
     an->ctip = calloc((size_t)(ncilia(m) > 0 ? ncilia(m) : 1), sizeof *an->ctip);
+    an->ck = calloc(2 * (size_t)(ncilia(m) > 0 ? ncilia(m) : 1), sizeof *an->ck);
   }
-  if (!an || !an->acc || !an->delta || !an->moved || !an->kbuf || !an->ctip) {
+  if (!an || !an->acc || !an->delta || !an->moved || !an->kbuf || !an->ctip || !an->ck) {
     analyzer_free(an);
     return mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
   }
@@ -57,7 +59,7 @@ int mo_analyzer_get(const mo_model *m, mo_data *d, mo_analyzer **out, mo_error *
   an->nact = m->nact;
   an->nseg = m->cilium.nseg;
   an->ncil0 = an->ncil = ncilia(m);
-  an->bytes = sizeof *an + na * (sizeof *an->acc + sizeof *an->delta + 1) + (size_t)an->ncil * sizeof *an->ctip;
+  an->bytes = sizeof *an + na * (sizeof *an->acc + sizeof *an->delta + 1) + (size_t)an->ncil * (sizeof *an->ctip + 2 * sizeof *an->ck);
   d->analyzer = an;
   d->analyzer_free = analyzer_free;
   *out = an;
@@ -102,6 +104,19 @@ static int begin_outputs(mo_analyzer *an) {
   return st;
 }
 
+/* The carpet cilia's paths start empty; the vertex rule's weights (see stream.h). */
+static void carpet_begin(mo_analyzer *an) {
+  const mo_model_carpet *k = &an->m->carpet;
+  double lb = k->seg_length[0], lt = k->seg_length[1];
+  an->cw[0] = 0.5 * lb * lb + lb * (k->gap + lt);
+  an->cw[1] = 0.5 * lt * lt;
+  an->cvertex = MO_CARPET_VERTEX_DX * (lb + k->gap + lt);
+  for (int i = 0; i < an->ncil; ++i) {
+    mo_tip_reset(&an->ctip[i]);
+    an->ck[2 * i] = an->ck[2 * i + 1] = NAN;
+  }
+}
+
 int mo_analyzer_begin(mo_analyzer *an, mo_data *d, int pass, double dv, mo_error *err) {
   const mo_model *m = an->m;
   (void)d;
@@ -113,7 +128,7 @@ int mo_analyzer_begin(mo_analyzer *an, mo_data *d, int pass, double dv, mo_error
     mo_tip_reset(&an->tip);
     mo_tip_reset(&an->tip_half);
     an->tip_plain = 0;
-    for (int i = 0; i < an->ncil; ++i) mo_tip_reset(&an->ctip[i]);
+    carpet_begin(an);
     an->mt->nsamples = 0;
   } else if (!an->mt) {
     return mo_fail(err, MO_EINTERNAL, "analysis pass 2 without pass 1");
@@ -215,15 +230,22 @@ static void range_tip(mo_analyzer *an) {
   mo_tip_add(&an->tip, x, y);
 }
 
-/* Every carpet cilium's tip path, for the cilia whose base or tip moved. */
+/* Every carpet cilium's tip path: a vertex at an event sample, or where the
+ * tip may have moved more than cvertex since the last one (stream.h). */
 static void range_carpet(mo_analyzer *an) {
   const mo_model_carpet *k = &an->m->carpet;
+  int event = (an->flags & (MO_SAMPLE_SNAP | MO_SAMPLE_ROOT | MO_SAMPLE_FIRST | MO_SAMPLE_LAST)) != 0;
   for (int i = 0; i < an->ncil; ++i) {
     int b = k->base[i], t = k->tip[i];
     if (!an->moved[b] && !an->moved[t]) continue;
-    double kap[2] = {an->acc[b].k_last, an->acc[t].k_last}, x, y;
+    double kap[2] = {an->acc[b].k_last, an->acc[t].k_last}, *last = &an->ck[2 * i];
+    double moved = an->cw[0] * fabs(kap[0] - last[0]) + an->cw[1] * fabs(kap[1] - last[1]);
+    if (!event && moved <= an->cvertex) continue; /* NAN (no vertex yet) fails the test */
+    double x, y;
     mo_chain_tip(2, kap, k->seg_length, k->gap, &x, &y);
     mo_tip_add(&an->ctip[i], x, y);
+    last[0] = kap[0];
+    last[1] = kap[1];
   }
 }
 

@@ -17,6 +17,17 @@
  * repeats it exactly: both start the integrator afresh at the same state).
  * Memory is then O(N) plus the output tables, whatever the steps.
  *
+ * Carpet cilia.  Each cilium's tip path gets a vertex at every event
+ * sample (snap, root, the cycle's first and last) and otherwise only when
+ * its tip may have moved more than MO_CARPET_VERTEX_DX of the cilium's
+ * length since its last vertex, by the bound
+ *     |dtip| <= (Lb^2 / 2 + Lb (gap + Lt)) |dkb| + (Lt^2 / 2) |dkt|
+ * (an arc's end moves at most L^2/2 per unit curvature change, and bending
+ * the base turns the rest of the cilium about its end).  The polygon's area
+ * error from chords of length s on a path of length P and curvature radius
+ * rho is about P s^2 / (12 rho): for 40 mm segments about 1e-7 of a swept
+ * area, against 1.5e-7 between streamed and kept samples (a 4 x 16 carpet).
+ *
  * Resolution.  An actuator's sample is analysed only when its volume has
  * moved more than delta = stream_dv x (its curve's volume range) since the
  * last sample analysed for it (its first and the closing sample always
@@ -38,6 +49,9 @@
 #include "base/error.h"
 #include "engine/data.h"
 #include "engine/model.h"
+
+/** A carpet cilium's tip-path vertex spacing, as a fraction of its length (see above). */
+#define MO_CARPET_VERTEX_DX 1e-4
 
 /** Per-actuator state of the two passes. */
 typedef struct mo_act_acc {
@@ -67,6 +81,9 @@ struct mo_analyzer {
   long tip_plain;        /**< plain (not event) vertices so far */
   int ncil;              /**< carpet cilia */
   mo_tip_acc *ctip;      /**< each carpet cilium's tip path */
+  double *ck;            /**< each carpet cilium's base and tip curvature at its path's last vertex (2 per cilium; NAN: none yet) */
+  double cw[2];          /**< tip displacement per unit curvature change of the base and of the tip segment, m^2 */
+  double cvertex;        /**< a carpet cilium's next vertex: when its tip may have moved this far, m */
   long out_rows;         /**< output samples seen in pass 2 */
   unsigned flags;        /**< flags of the sample being taken */
   int want_rows;         /**< fill the timeseries rows */
