@@ -23,10 +23,11 @@
  * length since its last vertex, by the bound
  *     |dtip| <= (Lb^2 / 2 + Lb (gap + Lt)) |dkb| + (Lt^2 / 2) |dkt|
  * (an arc's end moves at most L^2/2 per unit curvature change, and bending
- * the base turns the rest of the cilium about its end).  The polygon's area
- * error from chords of length s on a path of length P and curvature radius
- * rho is about P s^2 / (12 rho): for 40 mm segments about 1e-7 of a swept
- * area, against 1.5e-7 between streamed and kept samples (a 4 x 16 carpet).
+ * the base turns the rest of the cilium about its end).  Chords of length s
+ * on a curved path cost area in proportion to s^2: measured on a 4 x 16
+ * carpet of 40 mm segments, 1.3e-7 of a swept area at DX 1e-5, 2e-6 at
+ * 1e-4 and 1.9e-4 at 1e-3 (streamed and kept samples differ by 1.5e-7),
+ * where the trigonometry of every sample's tip was a fifth of the run.
  *
  * Resolution.  An actuator's sample is analysed only when its volume has
  * moved more than delta = stream_dv x (its curve's volume range) since the

@@ -762,7 +762,7 @@ static int choose_method(mo_model *m, mo_error *err) {
 static int choose_shoot_start(mo_model *m, mo_error *err) {
   mo_settings *s = &m->set;
   if (s->shoot_start != MO_SHOOT_START_AUTO || s->periodic != MO_PERIODIC_SHOOT || m->ndyn == 0) return MO_OK;
-  if (!s->method_auto) { /* else choose_method has found the rate */
+  if (!s->method_auto && m->ndyn <= MO_AUTO_EXPLICIT_MAX_N) { /* else the rate is found (or not computed) */
     mo_method_choice ch;
     int st = mo_method_choose(m, &ch, err);
     if (st != MO_OK) return st;
@@ -771,10 +771,14 @@ static int choose_shoot_start(mo_model *m, mo_error *err) {
   s->shoot_hold = mo_periodic_hold(m);
   double decay = s->shoot_rate * s->shoot_hold;
   s->shoot_settled = decay >= MO_SHOOT_SETTLE_TIME_CONSTANTS;
-  if (!(s->shoot_rate > 0.0))
+  if (!(s->shoot_rate > 0.0) && m->ndyn > MO_AUTO_EXPLICIT_MAX_N)
     snprintf(s->shoot_why, sizeof s->shoot_why,
              "the slowest mode is not known (it is computed for up to %d states; this ODE has %d): the trajectory",
              MO_AUTO_EXPLICIT_MAX_N, m->ndyn);
+  else if (!(s->shoot_rate > 0.0))
+    snprintf(s->shoot_why, sizeof s->shoot_why,
+             "the slowest mode is not known (the Jacobian is singular, or every corner state sits at a branch end): "
+             "the trajectory");
   else
     snprintf(s->shoot_why, sizeof s->shoot_why,
              "the slowest mode (%.3g 1/s) decays by %.3g time constants over the %.4g s hold before the section "
