@@ -213,6 +213,11 @@ static void range_edges(mo_analyzer *an, const double *ps) {
   }
 }
 
+/* An event sample (a snap, a branch crossing, the cycle's first or last): every tip path keeps it. */
+static int event_sample(unsigned flags) {
+  return (flags & (MO_SAMPLE_SNAP | MO_SAMPLE_ROOT | MO_SAMPLE_FIRST | MO_SAMPLE_LAST)) != 0;
+}
+
 /* The cilium tip path's next vertex, when a segment moved. */
 static void range_tip(mo_analyzer *an) {
   const mo_model_cilium *c = &an->m->cilium;
@@ -225,7 +230,7 @@ static void range_tip(mo_analyzer *an) {
   double x, y;
   mo_chain_tip(c->nseg, an->kbuf, c->length, c->gap, &x, &y);
   /* the coarse path keeps every event vertex and every other plain one */
-  int event = (an->flags & (MO_SAMPLE_SNAP | MO_SAMPLE_ROOT | MO_SAMPLE_FIRST | MO_SAMPLE_LAST)) != 0;
+  int event = event_sample(an->flags);
   if (event || an->tip_plain++ % 2 == 0) mo_tip_add(&an->tip_half, x, y);
   mo_tip_add(&an->tip, x, y);
 }
@@ -234,7 +239,7 @@ static void range_tip(mo_analyzer *an) {
  * tip may have moved more than cvertex since the last one (stream.h). */
 static void range_carpet(mo_analyzer *an) {
   const mo_model_carpet *k = &an->m->carpet;
-  int event = (an->flags & (MO_SAMPLE_SNAP | MO_SAMPLE_ROOT | MO_SAMPLE_FIRST | MO_SAMPLE_LAST)) != 0;
+  int event = event_sample(an->flags);
   for (int i = 0; i < an->ncil; ++i) {
     int b = k->base[i], t = k->tip[i];
     if (!an->moved[b] && !an->moved[t]) continue;

@@ -751,7 +751,7 @@ static int choose_method(mo_model *m, mo_error *err) {
   m->set.method_lambda = ch.lambda;
   m->set.method_nstab = ch.n_stab;
   m->set.method_cycles = ch.n_cycles;
-  m->set.shoot_rate = isfinite(ch.lambda_min) ? ch.lambda_min : 0.0;
+  m->set.method_lambda_min = isfinite(ch.lambda_min) ? ch.lambda_min : 0.0;
   snprintf(m->set.method_why, sizeof m->set.method_why, "%s", ch.why);
   return MO_OK;
 }
@@ -766,23 +766,24 @@ static int choose_shoot_start(mo_model *m, mo_error *err) {
     mo_method_choice ch;
     int st = mo_method_choose(m, &ch, err);
     if (st != MO_OK) return st;
-    s->shoot_rate = isfinite(ch.lambda_min) ? ch.lambda_min : 0.0;
+    s->method_lambda_min = isfinite(ch.lambda_min) ? ch.lambda_min : 0.0;
   }
-  s->shoot_hold = mo_periodic_hold(m);
-  double decay = s->shoot_rate * s->shoot_hold;
+  double rate = s->method_lambda_min, hold;
+  mo_periodic_section(m, &hold);
+  double decay = rate * hold;
   s->shoot_settled = decay >= MO_SHOOT_SETTLE_TIME_CONSTANTS;
-  if (!(s->shoot_rate > 0.0) && m->ndyn > MO_AUTO_EXPLICIT_MAX_N)
+  if (!(rate > 0.0) && m->ndyn > MO_AUTO_EXPLICIT_MAX_N)
     snprintf(s->shoot_why, sizeof s->shoot_why,
              "the slowest mode is not known (it is computed for up to %d states; this ODE has %d): the trajectory",
              MO_AUTO_EXPLICIT_MAX_N, m->ndyn);
-  else if (!(s->shoot_rate > 0.0))
+  else if (!(rate > 0.0))
     snprintf(s->shoot_why, sizeof s->shoot_why,
              "the slowest mode is not known (the Jacobian is singular, or every corner state sits at a branch end): "
              "the trajectory");
   else
     snprintf(s->shoot_why, sizeof s->shoot_why,
              "the slowest mode (%.3g 1/s) decays by %.3g time constants over the %.4g s hold before the section "
-             "(%s %.3g): the %s", s->shoot_rate, decay, s->shoot_hold, s->shoot_settled ? ">=" : "<",
+             "(%s %.3g): the %s", rate, decay, hold, s->shoot_settled ? ">=" : "<",
              MO_SHOOT_SETTLE_TIME_CONSTANTS, s->shoot_settled ? "settled state" : "trajectory");
   return MO_OK;
 }

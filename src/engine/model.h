@@ -123,6 +123,8 @@ typedef struct mo_settings {
   double method_lambda;  /**< auto: dominant |Jacobian eigenvalue| at the corners, 1/s */
   double method_nstab;   /**< auto: explicit steps per period its stability needs */
   double method_cycles;  /**< auto: cycles to the periodic state predicted by the slowest mode */
+  double method_lambda_min; /**< the slowest |Jacobian eigenvalue| at the corners, 1/s (0: not computed;
+                                 the method choice computes it up to MO_AUTO_EXPLICIT_MAX_N states) */
   char method_why[400];  /**< auto: the reason */
   double rtol, atol;     /**< tolerances (atol in m^3) */
   int linsol;            /**< mo_linsol (load/spec.h): the Newton iterations' linear solver */
@@ -148,8 +150,6 @@ typedef struct mo_settings {
   int periodic;          /**< mo_periodic (load/spec.h): cycle, shoot or auto (engine/periodic.h) */
   int shoot_start;       /**< the "shoot_start" setting (mo_shoot_start, load/spec.h) */
   int shoot_settled;     /**< shooting starts from the settled state (else the trajectory); auto resolved */
-  double shoot_rate;     /**< auto: the slowest mode's rate |lambda|_min, 1/s (0: not known) */
-  double shoot_hold;     /**< auto: the longest hold, which ends at the section, s */
   char shoot_why[256];   /**< auto: the reason */
   int strict;            /**< "strict": the command line fails on any warning */
   int allow_unconverged; /**< "allow_unconverged": an unconverged run is a warning, not a failure */

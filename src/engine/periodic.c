@@ -460,8 +460,7 @@ static int krylov_newton(shoot *s) {
 
 /* ---- the strategies ------------------------------------------------------------------ */
 
-/* The section (periodic.h) and the length of the hold it ends. */
-static int section(const mo_model *m, double *hold) {
+int mo_periodic_section(const mo_model *m, double *hold) {
   int best = 0;
   double best_len = 0.0;
   for (int j = 0; j < m->ncorner; ++j) {
@@ -473,19 +472,8 @@ static int section(const mo_model *m, double *hold) {
       best = (j + 1) % m->ncorner;
     }
   }
-  *hold = best_len;
+  if (hold) *hold = best_len;
   return best;
-}
-
-int mo_periodic_section(const mo_model *m) {
-  double hold;
-  return section(m, &hold);
-}
-
-double mo_periodic_hold(const mo_model *m) {
-  double hold;
-  section(m, &hold);
-  return hold;
 }
 
 /* ---- the settled start ------------------------------------------------------------ */
@@ -585,7 +573,7 @@ static int shoot_from(mo_cycle *r, int *c, int settled) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
   int dense = m->ndyn <= MO_SHOOT_DENSE_MAX && d->stepper->ops->sens_seed != NULL;
-  int k0 = mo_periodic_section(m);
+  int k0 = mo_periodic_section(m, NULL);
   r->fresh = 1;
   int st = MO_OK;
   if (settled) settled_guess(r, k0);

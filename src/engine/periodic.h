@@ -122,11 +122,9 @@ const char *mo_periodic_used_name(int used);
  */
 #define MO_SHOOT_SETTLE_TIME_CONSTANTS 1.0
 
-/** The section: the corner that ends the longest stretch over which every source is constant. */
-int mo_periodic_section(const mo_model *m);
-
-/** The length of that stretch (the hold before the section), s (0: no source is ever constant). */
-double mo_periodic_hold(const mo_model *m);
+/** The section: the corner that ends the longest stretch over which every source is constant;
+ * *hold (unless NULL) gets that stretch's length, s (0: no source is ever constant). */
+int mo_periodic_section(const mo_model *m, double *hold);
 
 /**
  * The order k of a subharmonic seen at one cycle end (0: none): hist is the

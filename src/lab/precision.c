@@ -323,7 +323,6 @@ static void wp_cross_check(wp_ctx *c) {
   }
 }
 
-/* The ladder of one method: tolerances 1e-3 ... 1e-10, or steps T/2^8 ... T/2^18. */
 /* The ladder's knobs: rtol 1e-3 ... 1e-10, or fixed steps T/2^8 ... T/2^18; their count. */
 static int wp_knobs(const mo_wp_result *R, int adaptive, double knobs[10]) {
   int nk = 0;
@@ -375,6 +374,8 @@ static int wp_point(wp_ctx *c, mo_wp_point *p, int adaptive, int *stop, char *wh
   return MO_OK;
 }
 
+/* The ladder of one method: every knob in turn, the default marked; the rest is skipped once one
+ * run is over the budget or out of work. */
 static int wp_ladder(wp_ctx *c, int meth, int dense) {
   mo_wp_result *R = c->R;
   int adaptive = mo_method_adaptive(meth);
@@ -532,7 +533,7 @@ static int wp_pareto(wp_ctx *c) {
       w->def_err = d->err_max;
       w->rival_err = R->pt[fastest].err_max;
     }
-    if (st == MO_OK && w->rival >= 0 && w->rival_s < 0.5 * w->def_s) R->pareto_ok = 0;
+    if (st == MO_OK && w->rival >= 0 && w->rival_s < MO_WP_PARETO_BEATEN * w->def_s) R->pareto_ok = 0;
   }
   free(cand);
   return st;

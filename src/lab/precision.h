@@ -43,6 +43,10 @@
 #include "base/error.h"
 #include "morpho/hooks.h"
 
+/** The default is off the Pareto front when another run reaches its error in under this fraction
+ * of its time. */
+#define MO_WP_PARETO_BEATEN 0.5
+
 /** The default is near the fastest run at its accuracy when it takes at most this many times
  * that run's time (issue 7, item 5: the goal for the default method). */
 #define MO_WP_NEAR_FASTEST 1.1

@@ -864,15 +864,17 @@ static const char *const linsol_names[] = {
 #undef MO_LINSOL_NAME
 };
 
-int mo_linsol_parse(const char *name) {
-  for (int i = 0; i < MO_LINSOL_COUNT; ++i)
-    if (!strcmp(name, linsol_names[i])) return i;
+/* The index of name in the first n of names (an X-macro list's names); -1 if absent. */
+static int name_index(const char *const *names, int n, const char *name) {
+  for (int i = 0; i < n; ++i)
+    if (!strcmp(name, names[i])) return i;
   return -1;
 }
 
+int mo_linsol_parse(const char *name) { return name_index(linsol_names, MO_LINSOL_COUNT, name); }
+
 const char *mo_linsol_name(int id) { return id >= 0 && id < MO_LINSOL_COUNT ? linsol_names[id] : "?"; }
 
-/* ', "dense", "band" or "sparse"': the names after "auto" in a message, into buf. */
 /* "record": "all" | "sources" | "none" | "auto", or
  * {"sources": bool, "tip": bool, "actuators": "all" | "none" | [ids],
  *  "every": k, "restrictors": "all" | "none" | [ids]}. */
@@ -925,11 +927,7 @@ static const char *const periodic_names[] = {
 
 const char *mo_periodic_name(int p) { return p >= 0 && p < MO_PERIODIC_COUNT ? periodic_names[p] : "?"; }
 
-int mo_periodic_parse(const char *name) {
-  for (int i = 0; i < MO_PERIODIC_COUNT; ++i)
-    if (!strcmp(name, periodic_names[i])) return i;
-  return -1;
-}
+int mo_periodic_parse(const char *name) { return name_index(periodic_names, MO_PERIODIC_COUNT, name); }
 
 static const char *const shoot_start_names[] = {
 #define MO_SHOOT_START_NAME(id, name) name,
@@ -949,9 +947,7 @@ static int parse_periodic(ctx *c, const json_t *sim) {
   free(str);
   str = NULL;
   if (st != MO_OK || (st = get_string(c, sim, "simulate", "shoot_start", 0, &str)) != MO_OK || !str) return st;
-  k = -1;
-  for (int i = 0; i < MO_SHOOT_START_COUNT && k < 0; ++i)
-    if (!strcmp(str, shoot_start_names[i])) k = i;
+  k = name_index(shoot_start_names, MO_SHOOT_START_COUNT, str);
   if (k >= 0) c->spec->sim.shoot_start = k;
   else st = fail_choice(c, "simulate.shoot_start", "shooting start", str, shoot_start_names, "");
   free(str);

@@ -54,7 +54,7 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
   if (m->set.periodic == MO_PERIODIC_SHOOT && m->ndyn > 0) {
     json_t *s = json_object();
     mo_json_set_str(s, "setting", mo_shoot_start_name(m->set.shoot_start));
-    mo_json_set_str(s, "used", m->set.shoot_settled ? "settled" : "trajectory");
+    mo_json_set_str(s, "used", mo_shoot_start_name(m->set.shoot_settled ? MO_SHOOT_START_SETTLED : MO_SHOOT_START_TRAJECTORY));
     if (m->set.shoot_start == MO_SHOOT_START_AUTO) mo_json_set_str(s, "reason", m->set.shoot_why);
     json_object_set_new(p, "start", s);
   }

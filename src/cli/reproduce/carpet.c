@@ -6,26 +6,10 @@
 #include <string.h>
 
 #include "engine/steppers/method.h"
-#include "load/scene.h"
 #include "report/phasemap.h"
 #include "report/plot.h"
 
 #define CARPET_SCENE "carpet-16x16"
-
-/* Load the scene with the timeseries reduced to the sources, run and write it. */
-static int run_carpet(mo_repro *R, mo_scene **sc, mo_run *run, char *dir, size_t cap, mo_error *err) {
-  char path[4096];
-  snprintf(path, sizeof path, "%s/%s.json", R->problems, CARPET_SCENE);
-  snprintf(dir, cap, "%s/%s", R->results, CARPET_SCENE);
-  mo_run_opts o = mo_run_opts_default();
-  int st = mo_scene_load(path, sc, err);
-  if (st == MO_OK) st = mo_scene_set(*sc, "simulate.record", "\"sources\"", err);
-  if (st == MO_OK) st = mo_run_load_scene(run, *sc, &o, err);
-  if (st == MO_OK) st = mo_run_exec(run, err);
-  if (st == MO_OK) st = mo_run_write(run, dir, err);
-  if (st == MO_OK) mo_repro_note(R, "wrote %s/summary.json, timeseries.csv, phase-map.csv", dir);
-  return st;
-}
 
 /* The phase map, unless figures are off or gnuplot is missing (then a notice). */
 static int draw_map(mo_repro *R, const mo_run *run, const char *dir, mo_error *err) {
@@ -63,17 +47,17 @@ static void section(mo_strbuf *b, const mo_run *run) {
 }
 
 int mo_repro_carpet(mo_repro *R, mo_error *err) {
-  mo_scene *sc = NULL;
   mo_run run;
-  memset(&run, 0, sizeof run);
   char dir[4096];
-  int st = run_carpet(R, &sc, &run, dir, sizeof dir, err);
+  snprintf(dir, sizeof dir, "%s/%s", R->results, CARPET_SCENE);
+  mo_run_opts o = mo_run_opts_default();
+  /* the whole timeseries would be 5.8 MB: the sources only (the summary and phase map cover every cilium) */
+  int st = mo_repro_run_scene_set(R, CARPET_SCENE, "simulate.record", "\"sources\"", &o, 1, &run, err);
   if (st == MO_OK) st = draw_map(R, &run, dir, err);
   if (st == MO_OK) {
     mo_strbuf *b = R->nextra < MO_REPRO_EXTRA_MAX ? &R->extra[R->nextra++] : NULL;
     if (b) section(b, &run);
   }
   mo_run_free(&run);
-  mo_scene_free(sc);
   return st;
 }

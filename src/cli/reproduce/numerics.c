@@ -356,9 +356,11 @@ static void wp_targets(mo_strbuf *b, const mo_wp_result *W) {
 static void wp_default(mo_strbuf *b, const mo_wp_result *W) {
   const mo_wp_point *d = &W->pt[W->def];
   if (W->method_auto) mo_sb_printf(b, "\nThe default, `\"method\": \"auto\"`, chose %s: %s.\n", mo_wp_label(d), W->method_why);
-  mo_sb_printf(b, "\nDefault (%s, rtol %.0e): error %.1e in %.3g ms, %s", mo_wp_label(d), d->knob, d->err_max, d->wall_s * 1e3,
-               W->pareto_ok ? "on the Pareto front (no run reaches its error in under half its time)"
-                            : "NOT on the Pareto front");
+  mo_sb_printf(b, "\nDefault (%s, rtol %.0e): error %.1e in %.3g ms, ", mo_wp_label(d), d->knob, d->err_max, d->wall_s * 1e3);
+  if (W->pareto_ok)
+    mo_sb_printf(b, "on the Pareto front (no run reaches its error in under %gx its time)", MO_WP_PARETO_BEATEN);
+  else
+    mo_sb_printf(b, "NOT on the Pareto front");
   const mo_wp_retimed *l = &W->ladder;
   if (l->rival >= 0) {
     const mo_wp_point *q = &W->pt[l->rival];

@@ -71,9 +71,20 @@ int mo_repro_plot(mo_repro *R, const char *name, int w, int h, const char *scrip
 
 int mo_repro_run_scene(mo_repro *R, const char *scene, const mo_run_opts *o, int write, mo_run *run,
                        mo_error *err) {
+  return mo_repro_run_scene_set(R, scene, NULL, NULL, o, write, run, err);
+}
+
+int mo_repro_run_scene_set(mo_repro *R, const char *scene, const char *field, const char *value, const mo_run_opts *o,
+                           int write, mo_run *run, mo_error *err) {
   char path[4096];
   snprintf(path, sizeof path, "%s/%s.json", R->problems, scene);
-  int st = mo_run_load(run, path, o, err);
+  memset(run, 0, sizeof *run);
+  mo_scene *sc = NULL;
+  int st = mo_scene_load(path, &sc, err);
+  if (st == MO_OK && field) st = mo_scene_set(sc, field, value, err);
+  if (st == MO_OK) st = mo_run_load_scene(run, sc, o, err);
+  run->scene = sc; /* the run owns it, also on failure */
+  run->own_scene = 1;
   if (st == MO_OK) st = mo_run_exec(run, err);
   if (st == MO_OK && write) {
     char dir[4096];

@@ -64,4 +64,9 @@ int mo_repro_plot(mo_repro *R, const char *name, int w, int h, const char *scrip
 int mo_repro_run_scene(mo_repro *R, const char *scene, const mo_run_opts *o, int write, mo_run *run,
                        mo_error *err);
 
+/** The same with one scene field set first (mo_scene_set: field, a JSON value), e.g.
+ * "simulate.record" to "\"sources\"". */
+int mo_repro_run_scene_set(mo_repro *R, const char *scene, const char *field, const char *value, const mo_run_opts *o,
+                           int write, mo_run *run, mo_error *err);
+
 #endif
