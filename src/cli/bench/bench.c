@@ -3,6 +3,7 @@
  * cli/bench/bench.h).  Wall times are measured with CLOCK_MONOTONIC around
  * the library calls only (no file output).
  */
+#define _DEFAULT_SOURCE /* wait4 */
 #include "cli/bench/bench.h"
 
 #include <math.h>
@@ -47,23 +48,22 @@ double mo_median(const double *x, int n) {
 
 extern char **environ;
 
-static double children_cpu_s(void) {
-  struct rusage ru;
-  getrusage(RUSAGE_CHILDREN, &ru);
-  return (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-}
+static double tv_s(struct timeval t) { return (double)t.tv_sec + 1e-6 * (double)t.tv_usec; }
 
-int mo_bench_spawn(char *const *argv, const char *out_path, double *wall, double *cpu, mo_error *err) {
+int mo_bench_spawn(char *const *argv, const char *out_path, mo_spawn_cost *cost, mo_error *err) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out_path ? out_path : "/dev/null", O_WRONLY | O_CREAT | O_TRUNC, 0644);
   pid_t pid;
-  double c0 = children_cpu_s(), t0 = mo_now_s();
+  struct rusage ru;
+  memset(&ru, 0, sizeof ru);
+  double t0 = mo_now_s();
   int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
   int status = 0;
-  if (rc == 0) waitpid(pid, &status, 0);
-  *wall = mo_now_s() - t0;
-  if (cpu) *cpu = children_cpu_s() - c0;
+  if (rc == 0) wait4(pid, &status, 0, &ru);
+  cost->wall = mo_now_s() - t0;
+  cost->cpu = tv_s(ru.ru_utime) + tv_s(ru.ru_stime);
+  cost->minflt = ru.ru_minflt;
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) return mo_fail(err, MO_EIO, "%s: cannot start (%s)", argv[0], strerror(rc));
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)

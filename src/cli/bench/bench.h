@@ -59,13 +59,19 @@ extern const int mo_paper_scene_count;
 /** The running tool, for benchmarks that spawn it. */
 #define MO_BENCH_SELF_EXE "/proc/self/exe"
 
+/** What one child process cost. */
+typedef struct mo_spawn_cost {
+  double wall;  /**< spawn to exit, s */
+  double cpu;   /**< its user + system time, s */
+  long minflt;  /**< its minor page faults (pages it touched first) */
+} mo_spawn_cost;
+
 /**
  * Run argv (argv[0] a path) with its stdout to the file at out_path (or
- * /dev/null) and wait: wall time from spawn to exit in *wall, the child's
- * CPU time (user + system) in *cpu (may be NULL).  A start failure or a
- * non-zero exit is an error.
+ * /dev/null), wait, and fill *cost.  A start failure or a non-zero exit is
+ * an error.
  */
-int mo_bench_spawn(char *const *argv, const char *out_path, double *wall, double *cpu, mo_error *err);
+int mo_bench_spawn(char *const *argv, const char *out_path, mo_spawn_cost *cost, mo_error *err);
 
 /** Median of n values (sorts a copy; n >= 1). */
 double mo_median(const double *x, int n);

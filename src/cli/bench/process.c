@@ -19,9 +19,15 @@
  *            any command.
  * whole minus the phases is the process's own cost (exec, loading of the
  * shared libraries, exit).  The goal checked: whole <= 2 x solver.
+ * Pages: the minor page faults of the simulate and of /bin/true (wait4),
+ * and what the first touch of a fresh anonymous page costs in this
+ * process (PAGE_PROBE pages mapped, touched and timed, each run), so that
+ * the table shows how much of the whole is the pages the command touches
+ * beyond the floor.
  * Writes process.csv and a markdown table (process.md, or a section of
  * BENCH.md).  Nothing here is asserted by the tests.
  */
+#define _DEFAULT_SOURCE /* MAP_ANONYMOUS */
 #include <errno.h>
 #include <fcntl.h>
 #include <jansson.h>
@@ -30,6 +36,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -48,6 +55,7 @@ extern char **environ;
 #define PROCESS_RUNS 11  /* default repetitions: at least 10, odd for a plain median */
 #define SELF_EXE MO_BENCH_SELF_EXE
 #define FLOOR_EXE "/bin/true" /* the least a process costs on this machine */
+#define PAGE_PROBE 256         /* fresh pages touched to time a first touch (1 MB) */
 
 /* The phases of one simulate, s (NAN when not measured). */
 #define MO_PHASE_LIST(X) \
@@ -156,26 +164,43 @@ static int read_phases(const char *path, double *ph, mo_error *err) {
 }
 
 /* One tool's samples for one scene: runs x (whole, solver, start-up, phases). */
+#define MO_SAMPLE_SERIES(X) X(whole) X(cpu) X(solver) X(startup) X(floor_s) X(faults) X(floor_faults) X(touch_s)
+
 typedef struct samples {
-  double *whole, *cpu, *solver, *startup, *floor_s, *phase[NPHASE];
+#define MO_SAMPLE_FIELD(f) double *f;
+  MO_SAMPLE_SERIES(MO_SAMPLE_FIELD)
+#undef MO_SAMPLE_FIELD
+  double *phase[NPHASE];
 } samples;
 
 static int samples_make(samples *s, int runs) {
   memset(s, 0, sizeof *s);
-  double **all[5 + NPHASE] = {&s->whole, &s->cpu, &s->solver, &s->startup, &s->floor_s};
-  for (int k = 0; k < NPHASE; ++k) all[5 + k] = &s->phase[k];
   int bad = 0;
-  for (int i = 0; i < 5 + NPHASE; ++i) bad |= (*all[i] = calloc((size_t)runs, sizeof(double))) == NULL;
+#define MO_SAMPLE_MAKE(f) bad |= (s->f = calloc((size_t)runs, sizeof(double))) == NULL;
+  MO_SAMPLE_SERIES(MO_SAMPLE_MAKE)
+#undef MO_SAMPLE_MAKE
+  for (int k = 0; k < NPHASE; ++k) bad |= (s->phase[k] = calloc((size_t)runs, sizeof(double))) == NULL;
   return bad ? -1 : 0;
 }
 
 static void samples_free(samples *s) {
-  free(s->whole);
-  free(s->cpu);
-  free(s->solver);
-  free(s->startup);
-  free(s->floor_s);
+#define MO_SAMPLE_FREE(f) free(s->f);
+  MO_SAMPLE_SERIES(MO_SAMPLE_FREE)
+#undef MO_SAMPLE_FREE
   for (int k = 0; k < NPHASE; ++k) free(s->phase[k]);
+}
+
+/* The first touch of one fresh anonymous page here, s (NAN if it cannot map). */
+static double page_touch_s(void) {
+  long page = sysconf(_SC_PAGESIZE);
+  size_t len = (size_t)PAGE_PROBE * (size_t)page;
+  volatile char *p = mmap(NULL, len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED) return NAN;
+  double t0 = mo_now_s();
+  for (size_t i = 0; i < len; i += (size_t)page) p[i] = 1;
+  double t = (mo_now_s() - t0) / PAGE_PROBE;
+  munmap((void *)p, len);
+  return t;
 }
 
 /* Run k of one tool on one scene: the three spawns. */
@@ -186,17 +211,25 @@ static int measure_once(const char *tool, const char *scene, const char *tmp, sa
   char *sim[] = {(char *)tool, "simulate", (char *)scene, "--out", outdir, "--quiet", NULL};
   char *phs[] = {(char *)tool, "bench", "process", "--phases", (char *)scene, "--out", outdir, NULL};
   char *ver[] = {(char *)tool, "--version", NULL};
-  int st = mo_bench_spawn(sim, NULL, &s->whole[k], &s->cpu[k], err);
+  mo_spawn_cost c;
+  int st = mo_bench_spawn(sim, NULL, &c, err);
+  s->whole[k] = c.wall;
+  s->cpu[k] = c.cpu;
+  s->faults[k] = (double)c.minflt;
   if (st == MO_OK) st = read_solver_wall(outdir, &s->solver[k], err);
-  double w;
-  if (st == MO_OK) st = mo_bench_spawn(phs, phfile, &w, NULL, err);
+  if (st == MO_OK) st = mo_bench_spawn(phs, phfile, &c, err);
   double ph[NPHASE];
   if (st == MO_OK) st = read_phases(phfile, ph, err);
   for (int p = 0; st == MO_OK && p < NPHASE; ++p) s->phase[p][k] = ph[p];
-  if (st == MO_OK) st = mo_bench_spawn(ver, NULL, &s->startup[k], NULL, err);
+  if (st == MO_OK) st = mo_bench_spawn(ver, NULL, &c, err);
+  s->startup[k] = c.wall;
   char *nothing[] = {FLOOR_EXE, NULL};
-  s->floor_s[k] = NAN;
-  if (st == MO_OK && access(FLOOR_EXE, X_OK) == 0) st = mo_bench_spawn(nothing, NULL, &s->floor_s[k], NULL, err);
+  s->floor_s[k] = s->floor_faults[k] = NAN;
+  if (st == MO_OK && access(FLOOR_EXE, X_OK) == 0 && (st = mo_bench_spawn(nothing, NULL, &c, err)) == MO_OK) {
+    s->floor_s[k] = c.wall;
+    s->floor_faults[k] = (double)c.minflt;
+  }
+  s->touch_s[k] = page_touch_s();
   return st;
 }
 
@@ -232,9 +265,12 @@ static void report(bench_ctx *B, int runs, mo_strbuf *csv, const char *scene, co
     printf(" %8.2f", ph[k] * 1e3);
     mo_sb_printf(&B->md, " %.2f |", ph[k] * 1e3);
   }
-  mo_sb_printf(csv, ",%.6g\n", whole - sum);
-  printf(" %8.2f\n", (whole - sum) * 1e3);
-  mo_sb_printf(&B->md, " %.2f |\n", (whole - sum) * 1e3);
+  double faults = mo_median(s->faults, runs), floor_faults = mo_median(s->floor_faults, runs);
+  double touch = mo_median(s->touch_s, runs), pages_s = (faults - floor_faults) * touch;
+  mo_sb_printf(csv, ",%.6g,%.0f,%.0f,%.4g,%.4g\n", whole - sum, faults, floor_faults, touch, pages_s);
+  printf(" %8.2f %6.0f %6.0f %6.2f %8.2f\n", (whole - sum) * 1e3, faults, floor_faults, touch * 1e6, pages_s * 1e3);
+  mo_sb_printf(&B->md, " %.2f | %.0f | %.0f | %.2f | %.2f |\n", (whole - sum) * 1e3, faults, floor_faults, touch * 1e6,
+               pages_s * 1e3);
 }
 
 /* The 1, 5 and 15 minute load averages (Linux), or "unknown". */
@@ -260,9 +296,12 @@ static void headers(bench_ctx *B, int runs, mo_strbuf *csv) {
                "system) is less sensitive to other load on the machine. /bin/true is the "
                "least any process costs here; start-up is `morpho --version`; the phases come from a process of their own "
                "each run (`morpho bench process --phases`), and format (the timeseries text alone) is a part of write; "
-               "rest = whole - the phases (exec, dynamic loading, exit). Times in ms; load average %s when it started.%s%s%s\n\n"
+               "rest = whole - the phases (exec, dynamic loading, exit). Pages: the minor page faults of the simulate and of "
+               "/bin/true (the pages each touched first), the cost of a first touch of a fresh page measured in the bench "
+               "itself (%d pages each run, in us), and what the pages the simulate touches beyond /bin/true's cost at that "
+               "rate (ms; they fall in every phase). Times in ms; load average %s when it started.%s%s%s\n\n"
                "| scene | tool | whole | whole, CPU | solver | whole / solver (<= %g) | /bin/true | start-up |",
-               runs, PROCESS_GOAL, load_average(la, sizeof la), B->against ? " Tool this: this build; other: `" : "",
+               runs, PROCESS_GOAL, PAGE_PROBE, load_average(la, sizeof la), B->against ? " Tool this: this build; other: `" : "",
                B->against ? B->against : "", B->against ? "`, timed in turn with it." : "", PROCESS_GOAL);
   printf("%-16s %-6s %8s %8s %8s %6s %-3s %8s %8s", "scene", "tool", "whole", "cpu", "solver", "ratio", "2x", "bin/true",
          "start-up");
@@ -271,11 +310,11 @@ static void headers(bench_ctx *B, int runs, mo_strbuf *csv) {
     mo_sb_printf(&B->md, " %s |", phase_name[k]);
     printf(" %8s", phase_name[k]);
   }
-  mo_sb_printf(csv, ",process_rest_s\n");
-  mo_sb_printf(&B->md, " rest |\n|---|---|---|---|---|---|---|---|");
+  mo_sb_printf(csv, ",process_rest_s,median_faults,median_bin_true_faults,median_page_touch_s,pages_beyond_floor_s\n");
+  mo_sb_printf(&B->md, " rest | pages | /bin/true pages | touch (us) | pages' cost |\n|---|---|---|---|---|---|---|---|");
   for (int k = 0; k < NPHASE; ++k) mo_sb_printf(&B->md, "---|");
-  mo_sb_printf(&B->md, "---|\n");
-  printf(" %8s   (ms)\n", "rest");
+  mo_sb_printf(&B->md, "---|---|---|---|---|\n");
+  printf(" %8s %6s %6s %6s %8s  (ms; touch us)\n", "rest", "pages", "floor", "touch", "pg cost");
 }
 
 int mo_bench_process(bench_ctx *B, mo_error *err) {

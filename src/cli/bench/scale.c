@@ -164,8 +164,8 @@ static int spawn_point(const char *family, int n, point *p, mo_error *err) {
   if (fd < 0) return mo_fail(err, MO_EIO, "cannot make a temporary file in /tmp");
   close(fd);
   char *argv[] = {MO_BENCH_SELF_EXE, "bench", "scale", "--point", spec, NULL};
-  double wall, cpu;
-  int st = mo_bench_spawn(argv, out, &wall, &cpu, err);
+  mo_spawn_cost cost;
+  int st = mo_bench_spawn(argv, out, &cost, err);
   FILE *fp = st == MO_OK ? fopen(out, "r") : NULL;
   memset(p, 0, sizeof *p);
   if (st == MO_OK && (!fp || fscanf(fp, "%d,%d,%15[^,],%d,%lf,%lf,%ld,%ld", &p->n, &p->ndyn, p->solver, &p->cycles, &p->wall_s,
