@@ -23,43 +23,45 @@ double mo_wrap_delay(double delay, double T) {
   return x;
 }
 
-double mo_sample_kappa(const mo_model *m, mo_data *d, const double *v, int a) {
+double mo_sample_kappa(const mo_model *m, mo_accels ac, const double *v, int a) {
   double k;
-  mo_curve_kappa(m->act[a].curve, &d->acc_k[a], v[a], &k, NULL);
+  mo_curve_kappa(m->act[a].curve, &ac.k[a], v[a], &k, NULL);
   return k;
 }
 
-static double node_pressure(const mo_model *m, mo_data *d, const double *v, const double *ps, int act, int src) {
+static double node_pressure(const mo_model *m, mo_accels ac, const double *v, const double *ps, int act, int src) {
   if (act >= 0 && m->act[act].kind == MO_ACT_DYNAMIC) {
     double p;
-    mo_curve_pressure(m->act[act].curve, &d->acc_p[act], v[act], &p, NULL);
+    mo_curve_pressure(m->act[act].curve, &ac.p[act], v[act], &p, NULL);
     return p;
   }
   return ps[src];
 }
 
-double mo_sample_flow(const mo_model *m, mo_data *d, const double *v, const double *ps, int e) {
+double mo_sample_flow(const mo_model *m, mo_accels ac, const double *v, const double *ps, int e) {
   const mo_edge *ed = &m->edge[e];
-  double pa = node_pressure(m, d, v, ps, ed->act_a, ed->a.src), pb = node_pressure(m, d, v, ps, ed->act_b, ed->b.src);
+  double pa = node_pressure(m, ac, v, ps, ed->act_a, ed->a.src), pb = node_pressure(m, ac, v, ps, ed->act_b, ed->b.src);
   return mo_flow(&ed->law, pa - pb, NULL);
 }
 
-void mo_sample_tip(const mo_model *m, mo_data *d, const double *v, double *kbuf, double *x, double *y) {
+void mo_sample_tip(const mo_model *m, mo_accels ac, const double *v, double *kbuf, double *x, double *y) {
   const mo_model_cilium *c = &m->cilium;
-  for (int s = 0; s < c->nseg; ++s) kbuf[s] = mo_sample_kappa(m, d, v, c->act[s]);
+  for (int s = 0; s < c->nseg; ++s) kbuf[s] = mo_sample_kappa(m, ac, v, c->act[s]);
   mo_chain_tip(c->nseg, kbuf, c->length, c->gap, x, y);
 }
 
 static const double *trace_v(const mo_model *m, const mo_data *d, int i) { return d->trace.v + (size_t)i * m->nact; }
 
-double mo_trace_kappa(const mo_model *m, mo_data *d, int i, int a) { return mo_sample_kappa(m, d, trace_v(m, d, i), a); }
+double mo_trace_kappa(const mo_model *m, mo_data *d, int i, int a) {
+  return mo_sample_kappa(m, mo_data_accels(d), trace_v(m, d, i), a);
+}
 
 double mo_trace_flow(const mo_model *m, mo_data *d, int i, int e) {
-  return mo_sample_flow(m, d, trace_v(m, d, i), d->trace.ps + (size_t)i * m->nsrc, e);
+  return mo_sample_flow(m, mo_data_accels(d), trace_v(m, d, i), d->trace.ps + (size_t)i * m->nsrc, e);
 }
 
 void mo_trace_tip(const mo_model *m, mo_data *d, int i, double *kbuf, double *x, double *y) {
-  mo_sample_tip(m, d, trace_v(m, d, i), kbuf, x, y);
+  mo_sample_tip(m, mo_data_accels(d), trace_v(m, d, i), kbuf, x, y);
 }
 
 void mo_metrics_free(mo_metrics *mt) {
@@ -80,7 +82,7 @@ void mo_metrics_free(mo_metrics *mt) {
 static void feed_trace(mo_analyzer *an, const mo_model *m, mo_data *d) {
   const mo_trace *tr = &d->trace;
   for (int i = 0; i < tr->n; ++i)
-    mo_analyzer_sample(an, d, tr->t[i], tr->flag[i], tr->v + (size_t)i * m->nact, tr->ps + (size_t)i * m->nsrc);
+    mo_analyzer_sample(an, tr->t[i], tr->flag[i], tr->v + (size_t)i * m->nact, tr->ps + (size_t)i * m->nsrc);
 }
 
 /* One pass over the recorded cycle: from the trace, or by replaying it. */

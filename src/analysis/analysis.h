@@ -91,14 +91,27 @@ int mo_metrics_compute_rows(const mo_model *m, mo_data *d, int rows, mo_metrics 
 int mo_metrics_begin_live(const mo_model *m, mo_data *d, mo_sink *sink, mo_error *err);
 void mo_metrics_end_live(mo_data *d);
 
+/** The spline accelerators a thread evaluates the curves with: one per
+ * actuator for pressure (p) and one for curvature (k).  The data's own serve
+ * its integrator; an analysis on a thread of its own has its own. */
+typedef struct mo_accels {
+  gsl_interp_accel *p, *k;
+} mo_accels;
+
+/** The data's accelerators. */
+static inline mo_accels mo_data_accels(mo_data *d) {
+  mo_accels ac = {d->acc_p, d->acc_k};
+  return ac;
+}
+
 /** Curvature of actuator a in a sample of volumes v, 1/m. */
-double mo_sample_kappa(const mo_model *m, mo_data *d, const double *v, int a);
+double mo_sample_kappa(const mo_model *m, mo_accels ac, const double *v, int a);
 
 /** Flow through active edge e in a sample (volumes v, source pressures ps), m^3/s. */
-double mo_sample_flow(const mo_model *m, mo_data *d, const double *v, const double *ps, int e);
+double mo_sample_flow(const mo_model *m, mo_accels ac, const double *v, const double *ps, int e);
 
 /** Tip of the cilium in a sample (kbuf: one double per segment of scratch), m. */
-void mo_sample_tip(const mo_model *m, mo_data *d, const double *v, double *kbuf, double *x, double *y);
+void mo_sample_tip(const mo_model *m, mo_accels ac, const double *v, double *kbuf, double *x, double *y);
 
 /** Free metrics; NULL is a no-op. */
 void mo_metrics_free(mo_metrics *mt);

@@ -45,14 +45,14 @@ void mo_record_name(const mo_model *m, int j, char *buf, size_t cap) {
 }
 
 /* Pressure of actuator a at volume v (its source's for a pressure-controlled one). */
-static double act_pressure(const mo_model *m, mo_data *d, int a, double v, const double *ps) {
+static double act_pressure(const mo_model *m, mo_accels ac, int a, double v, const double *ps) {
   if (m->act[a].kind == MO_ACT_PRESSURE) return ps[m->act[a].src];
   double p;
-  mo_curve_pressure(m->act[a].curve, &d->acc_p[a], v, &p, NULL);
+  mo_curve_pressure(m->act[a].curve, &ac.p[a], v, &p, NULL);
   return p;
 }
 
-void mo_record_row(const mo_model *m, mo_data *d, double t, const double *v, const double *ps, double *kbuf,
+void mo_record_row(const mo_model *m, mo_accels ac, double t, const double *v, const double *ps, double *kbuf,
                    double *row) {
   const mo_record *r = &m->record;
   int c = 0;
@@ -60,15 +60,15 @@ void mo_record_row(const mo_model *m, mo_data *d, double t, const double *v, con
   if (r->sources)
     for (int s = 0; s < m->nsrc; ++s) row[c++] = ps[s];
   for (int i = 0; i < r->nact; ++i) row[c++] = v[r->act[i]];
-  for (int i = 0; i < r->nact; ++i) row[c++] = act_pressure(m, d, r->act[i], v[r->act[i]], ps);
-  for (int i = 0; i < r->nact; ++i) row[c++] = mo_sample_kappa(m, d, v, r->act[i]);
+  for (int i = 0; i < r->nact; ++i) row[c++] = act_pressure(m, ac, r->act[i], v[r->act[i]], ps);
+  for (int i = 0; i < r->nact; ++i) row[c++] = mo_sample_kappa(m, ac, v, r->act[i]);
   if (r->tip) {
-    mo_sample_tip(m, d, v, kbuf, &row[c], &row[c + 1]);
+    mo_sample_tip(m, ac, v, kbuf, &row[c], &row[c + 1]);
     c += 2;
   }
   for (int i = 0; i < r->narr; ++i)
-    row[c++] = mo_arc_drop(mo_sample_kappa(m, d, v, m->array.act[r->arr[i]]), m->array.segment_length);
-  for (int i = 0; i < r->nedge; ++i) row[c++] = mo_sample_flow(m, d, v, ps, r->edge[i]);
+    row[c++] = mo_arc_drop(mo_sample_kappa(m, ac, v, m->array.act[r->arr[i]]), m->array.segment_length);
+  for (int i = 0; i < r->nedge; ++i) row[c++] = mo_sample_flow(m, ac, v, ps, r->edge[i]);
 }
 
 int mo_kymo_ncol(const mo_model *m) { return m->array.n > 0 ? 1 + m->array.n : 0; }
@@ -81,10 +81,10 @@ int mo_kymo_stride(const mo_model *m) {
   return stride < 1 ? 1 : (int)stride;
 }
 
-void mo_kymo_row(const mo_model *m, mo_data *d, double t, const double *v, double *row) {
+void mo_kymo_row(const mo_model *m, mo_accels ac, double t, const double *v, double *row) {
   row[0] = t;
   for (int i = 0; i < m->array.n; ++i)
-    row[1 + i] = mo_arc_drop(mo_sample_kappa(m, d, v, m->array.act[i]), m->array.segment_length);
+    row[1 + i] = mo_arc_drop(mo_sample_kappa(m, ac, v, m->array.act[i]), m->array.segment_length);
 }
 
 int mo_rows_reset(mo_rows *r, int ncol, long cap) {

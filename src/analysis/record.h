@@ -20,6 +20,7 @@
 
 #include "base/error.h"
 #include "engine/data.h"
+#include "analysis/analysis.h"
 #include "engine/model.h"
 
 /** Most values the kymograph keeps (rows x actuators): 32 MB of doubles. */
@@ -45,7 +46,7 @@ void mo_record_name(const mo_model *m, int j, char *buf, size_t cap);
  * volumes v (every actuator) and source pressures ps; kbuf holds one
  * double per cilium segment.
  */
-void mo_record_row(const mo_model *m, mo_data *d, double t, const double *v, const double *ps, double *kbuf,
+void mo_record_row(const mo_model *m, mo_accels ac, double t, const double *v, const double *ps, double *kbuf,
                    double *row);
 
 /** Columns of the kymograph (t and one per array actuator; 0 without an array). */
@@ -55,7 +56,7 @@ int mo_kymo_ncol(const mo_model *m);
 int mo_kymo_stride(const mo_model *m);
 
 /** One kymograph row (t, then the tip drop of every array actuator, m). */
-void mo_kymo_row(const mo_model *m, mo_data *d, double t, const double *v, double *row);
+void mo_kymo_row(const mo_model *m, mo_accels ac, double t, const double *v, double *row);
 
 /** Empty the table and make room for cap rows of ncol columns. */
 int mo_rows_reset(mo_rows *r, int ncol, long cap);

@@ -15,6 +15,9 @@ static void analyzer_free(mo_analyzer *an) {
   free(an->acc);
   free(an->delta);
   free(an->moved);
+  free(an->accel);
+  free(an->dp_lo);
+  free(an->dp_hi);
   free(an->kbuf);
   free(an->ctip);
   free(an->ck);
@@ -28,7 +31,7 @@ static void analyzer_free(mo_analyzer *an) {
 static int ncilia(const mo_model *m) { return m->carpet.rows * m->carpet.cols; }
 
 static int fits(const mo_analyzer *an, const mo_model *m) {
-  return an->nact == m->nact && an->nseg == m->cilium.nseg && an->ncil0 == ncilia(m);
+  return an->nact == m->nact && an->nseg == m->cilium.nseg && an->ncil0 == ncilia(m) && an->nedge == m->nedge;
 }
 
 int mo_analyzer_get(const mo_model *m, mo_data *d, mo_analyzer **out, mo_error *err) {
@@ -42,24 +45,31 @@ int mo_analyzer_get(const mo_model *m, mo_data *d, mo_analyzer **out, mo_error *
   if (an) d->analyzer_free(an);
   d->analyzer = NULL;
   an = calloc(1, sizeof *an);
-  size_t na = (size_t)(m->nact > 0 ? m->nact : 1);
+  size_t na = (size_t)(m->nact > 0 ? m->nact : 1), ne = (size_t)(m->nedge > 0 ? m->nedge : 1);
   if (an) {
     an->acc = calloc(na, sizeof *an->acc);
     an->delta = calloc(na, sizeof *an->delta);
     an->moved = calloc(na, 1);
+    an->accel = calloc(2 * na, sizeof *an->accel);
+    an->dp_lo = calloc(ne, sizeof *an->dp_lo);
+    an->dp_hi = calloc(ne, sizeof *an->dp_hi);
     an->kbuf = calloc((size_t)(m->cilium.nseg > 2 ? m->cilium.nseg : 2), sizeof *an->kbuf);
     an->ctip = calloc((size_t)(ncilia(m) > 0 ? ncilia(m) : 1), sizeof *an->ctip);
     an->ck = calloc(2 * (size_t)(ncilia(m) > 0 ? ncilia(m) : 1), sizeof *an->ck);
   }
-  if (!an || !an->acc || !an->delta || !an->moved || !an->kbuf || !an->ctip || !an->ck) {
+  if (!an || !an->acc || !an->delta || !an->moved || !an->accel || !an->dp_lo || !an->dp_hi || !an->kbuf || !an->ctip || !an->ck) {
     analyzer_free(an);
     return mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
   }
   an->m = m;
+  an->ac.p = an->accel;
+  an->ac.k = an->accel + na;
   an->nact = m->nact;
   an->nseg = m->cilium.nseg;
+  an->nedge = m->nedge;
   an->ncil0 = an->ncil = ncilia(m);
-  an->bytes = sizeof *an + na * (sizeof *an->acc + sizeof *an->delta + 1) + (size_t)an->ncil * (sizeof *an->ctip + 2 * sizeof *an->ck);
+  an->bytes = sizeof *an + na * (sizeof *an->acc + 2 * sizeof *an->accel + sizeof *an->delta + 1) + 2 * ne * sizeof *an->dp_lo +
+              (size_t)an->ncil * (sizeof *an->ctip + 2 * sizeof *an->ck);
   d->analyzer = an;
   d->analyzer_free = analyzer_free;
   *out = an;
@@ -99,7 +109,7 @@ static int begin_outputs(mo_analyzer *an) {
   long nout = (long)m->set.samples + 2;
   int st = an->want_rows ? mo_rows_reset(&an->rows, mo_record_ncol(m), nout) : mo_rows_reset(&an->rows, 0, 0);
   if (st == MO_OK) st = mo_rows_reset(&an->kymo, mo_kymo_ncol(m), nout / mo_kymo_stride(m) + 2);
-  an->bytes = sizeof *an + (size_t)m->nact * (sizeof *an->acc + sizeof *an->delta + 1) +
+  an->bytes = sizeof *an + (size_t)m->nact * (sizeof *an->acc + 2 * sizeof *an->accel + sizeof *an->delta + 1) + 2 * (size_t)m->nedge * sizeof *an->dp_lo +
               (an->rows.room + an->kymo.room) * sizeof(double);
   return st;
 }
@@ -129,6 +139,10 @@ int mo_analyzer_begin(mo_analyzer *an, mo_data *d, int pass, double dv, mo_error
     mo_tip_reset(&an->tip_half);
     an->tip_plain = 0;
     carpet_begin(an);
+    for (int e = 0; e < m->nedge; ++e) {
+      an->dp_lo[e] = INFINITY;
+      an->dp_hi[e] = -INFINITY;
+    }
     an->mt->nsamples = 0;
   } else if (!an->mt) {
     return mo_fail(err, MO_EINTERNAL, "analysis pass 2 without pass 1");
@@ -164,14 +178,13 @@ static void note_outside(mo_act_metrics *am, const mo_curve *c, double v, double
   am->outside++;
 }
 
-static void range_actuator(mo_analyzer *an, mo_data *d, int a, double v) {
+static void range_actuator(mo_analyzer *an, int a, double v) {
   const mo_model *m = an->m;
   const mo_curve *c = m->act[a].curve;
   mo_act_acc *ac = &an->acc[a];
   mo_act_metrics *am = &an->mt->act[a];
   double p, k;
-  mo_curve_pressure(c, &d->acc_p[a], v, &p, NULL);
-  mo_curve_kappa(c, &d->acc_k[a], v, &k, NULL);
+  mo_curve_pressure_kappa(c, &an->ac.p[a], v, &p, &k);
   if (v < am->v_min) am->v_min = v;
   if (v > am->v_max) am->v_max = v;
   if (p < am->p_min) am->p_min = p;
@@ -207,9 +220,26 @@ static void range_edges(mo_analyzer *an, const double *ps) {
   for (int e = 0; e < m->nedge; ++e) {
     const mo_edge *ed = &m->edge[e];
     if (!end_moved(an, ed->act_a) && !end_moved(an, ed->act_b)) continue;
-    double pa = end_pressure(an, ed->act_a, ed->a.src, ps), pb = end_pressure(an, ed->act_b, ed->b.src, ps);
-    double re = mo_flow_reynolds(&ed->law, mo_flow(&ed->law, pa - pb, NULL));
-    if (re > an->mt->re_max[e]) an->mt->re_max[e] = re;
+    double dp = end_pressure(an, ed->act_a, ed->a.src, ps) - end_pressure(an, ed->act_b, ed->b.src, ps);
+    if (dp < an->dp_lo[e]) an->dp_lo[e] = dp;
+    if (dp > an->dp_hi[e]) an->dp_hi[e] = dp;
+  }
+}
+
+/* Each restrictor's largest Reynolds number over the samples: at its least
+ * or its greatest pressure drop, every law's flow being odd and monotone in
+ * the drop (physics/restrictor.h). */
+static void reynolds_max(mo_analyzer *an) {
+  const mo_model *m = an->m;
+  for (int e = 0; e < m->nedge; ++e) {
+    const mo_flow_law *law = &m->edge[e].law;
+    double re = 0.0;
+    if (an->dp_lo[e] <= an->dp_hi[e]) {
+      double lo = mo_flow_reynolds(law, mo_flow(law, an->dp_lo[e], NULL));
+      double hi = mo_flow_reynolds(law, mo_flow(law, an->dp_hi[e], NULL));
+      re = lo > hi ? lo : hi;
+    }
+    an->mt->re_max[e] = re;
   }
 }
 
@@ -254,12 +284,12 @@ static void range_carpet(mo_analyzer *an) {
   }
 }
 
-static void pass1_sample(mo_analyzer *an, mo_data *d, unsigned flags, const double *v, const double *ps) {
+static void pass1_sample(mo_analyzer *an, unsigned flags, const double *v, const double *ps) {
   const mo_model *m = an->m;
   an->flags = flags;
   for (int a = 0; a < m->nact; ++a) {
     an->moved[a] = (unsigned char)takes(an, a, v[a], flags);
-    if (an->moved[a]) range_actuator(an, d, a, v[a]);
+    if (an->moved[a]) range_actuator(an, a, v[a]);
   }
   range_edges(an, ps);
   if (m->cilium.nseg > 0) range_tip(an);
@@ -276,34 +306,34 @@ static double interpolate(double ta, double ka, double tb, double kb, double mid
 /* The crossing found between the last analysed sample and this one lies on
  * the last sample interval (from the latest, skipped sample) unless that
  * sample is already past mid; then it lies before it. */
-static double crossing_time(const mo_analyzer *an, mo_data *d, int a, double t, double k, double mid, int up) {
+static double crossing_time(const mo_analyzer *an, int a, double t, double k, double mid, int up) {
   const mo_act_acc *ac = &an->acc[a];
   if (!(ac->t_prev > ac->t_last)) return interpolate(ac->t_last, ac->k_last, t, k, mid);
   double kp;
-  mo_curve_kappa(an->m->act[a].curve, &d->acc_k[a], ac->v_prev, &kp, NULL);
+  mo_curve_kappa(an->m->act[a].curve, &an->ac.k[a], ac->v_prev, &kp, NULL);
   int before = up ? kp < mid : kp > mid;
   return before ? interpolate(ac->t_prev, kp, t, k, mid) : interpolate(ac->t_last, ac->k_last, ac->t_prev, kp, mid);
 }
 
 /* A mid-stroke crossing between the previous analysed sample (pair index
  * i) and this one. */
-static void cross_actuator(mo_analyzer *an, mo_data *d, int a, double t, double v) {
+static void cross_actuator(mo_analyzer *an, int a, double t, double v) {
   const mo_model *m = an->m;
   mo_act_acc *ac = &an->acc[a];
   mo_act_metrics *am = &an->mt->act[a];
   double k;
-  mo_curve_kappa(m->act[a].curve, &d->acc_k[a], v, &k, NULL);
+  mo_curve_kappa(m->act[a].curve, &an->ac.k[a], v, &k, NULL);
   if (ac->ord > 0 && am->stroke > 0.0) {
     double mid = 0.5 * (am->kappa_min + am->kappa_max), ki = ac->k_last;
     long i = ac->ord - 1;
     int up = ki < mid && k >= mid, down = ki > mid && k <= mid;
     if (up) {
-      double tc = crossing_time(an, d, a, t, k, mid, 1);
+      double tc = crossing_time(an, a, t, k, mid, 1);
       am->n_rise++;
       if (i >= ac->ord_kmin && isnan(ac->rise_at)) ac->rise_at = tc;
       if (i < ac->ord_kmin && isnan(ac->rise_before)) ac->rise_before = tc;
     } else if (down) {
-      double tc = crossing_time(an, d, a, t, k, mid, 0);
+      double tc = crossing_time(an, a, t, k, mid, 0);
       am->n_fall++;
       if (i >= ac->ord_kmax && isnan(ac->fall_at)) ac->fall_at = tc;
       if (i < ac->ord_kmax && isnan(ac->fall_before)) ac->fall_before = tc;
@@ -315,36 +345,37 @@ static void cross_actuator(mo_analyzer *an, mo_data *d, int a, double t, double 
   ac->ord++;
 }
 
-static void pass2_outputs(mo_analyzer *an, mo_data *d, double t, const double *v, const double *ps) {
+static void pass2_outputs(mo_analyzer *an, double t, const double *v, const double *ps) {
   const mo_model *m = an->m;
   if (an->want_rows) {
     double *row = mo_rows_next(&an->rows);
-    if (row) mo_record_row(m, d, t, v, ps, an->kbuf, row);
+    if (row) mo_record_row(m, an->ac, t, v, ps, an->kbuf, row);
   }
   if (an->kymo.ncol > 0 && an->out_rows % mo_kymo_stride(m) == 0) {
     double *row = mo_rows_next(&an->kymo);
-    if (row) mo_kymo_row(m, d, t, v, row);
+    if (row) mo_kymo_row(m, an->ac, t, v, row);
   }
   an->out_rows++;
 }
 
-static void pass2_sample(mo_analyzer *an, mo_data *d, double t, unsigned flags, const double *v, const double *ps) {
+static void pass2_sample(mo_analyzer *an, double t, unsigned flags, const double *v, const double *ps) {
   const mo_model *m = an->m;
   for (int a = 0; a < m->nact; ++a) {
-    if (takes(an, a, v[a], flags)) cross_actuator(an, d, a, t, v[a]);
+    if (takes(an, a, v[a], flags)) cross_actuator(an, a, t, v[a]);
     an->acc[a].v_prev = v[a];
     an->acc[a].t_prev = t;
   }
-  if (flags & MO_SAMPLE_OUTPUT) pass2_outputs(an, d, t, v, ps);
+  if (flags & MO_SAMPLE_OUTPUT) pass2_outputs(an, t, v, ps);
 }
 
-void mo_analyzer_sample(mo_analyzer *an, mo_data *d, double t, unsigned flags, const double *v, const double *ps) {
-  if (an->pass == 1) pass1_sample(an, d, flags, v, ps);
-  else if (an->pass == 2) pass2_sample(an, d, t, flags, v, ps);
+void mo_analyzer_sample(mo_analyzer *an, double t, unsigned flags, const double *v, const double *ps) {
+  if (an->pass == 1) pass1_sample(an, flags, v, ps);
+  else if (an->pass == 2) pass2_sample(an, t, flags, v, ps);
 }
 
 static void sink_sample(void *ctx, mo_data *d, double t, unsigned flags, const double *v, const double *ps) {
-  mo_analyzer_sample(ctx, d, t, flags, v, ps);
+  (void)d;
+  mo_analyzer_sample(ctx, t, flags, v, ps);
 }
 
 /* A new recorded cycle replaces the one the pass has taken so far. */
@@ -378,6 +409,7 @@ static void end_pass1(mo_analyzer *an, mo_data *d) {
     am->drop_max = mo_arc_drop(am->kappa_max, segment_length_of(m, a));
     am->nsnap = 0;
   }
+  reynolds_max(an);
   for (int s = 0; s < d->nsnap; ++s) mt->act[d->snaps[s].act].nsnap++;
   if (m->cilium.nseg > 0 && mt->nsamples >= 3) {
     mt->has_cilium = 1;

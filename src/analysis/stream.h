@@ -68,6 +68,7 @@ typedef struct mo_act_acc {
 struct mo_analyzer {
   const mo_model *m;     /**< model of the current passes */
   int nact, nseg, ncil0; /**< shape its buffers have (actuators, cilium segments, carpet cilia) */
+  int nedge;             /**< and restrictors with a computed flow */
   long serial;           /**< run (d->run_serial) whose pass 1 it holds; 0: none */
   int pass;              /**< 1 or 2 while taking samples */
   double dv;             /**< the pass's resolution fraction */
@@ -76,6 +77,10 @@ struct mo_analyzer {
   mo_act_acc *acc;       /**< per actuator */
   double *delta;         /**< per actuator resolution, m^3 */
   unsigned char *moved;  /**< analysed at the current sample */
+  gsl_interp_accel *accel; /**< its spline accelerators (2 nact: pressure, then curvature), not the integrator's */
+  mo_accels ac;            /**< the same as a pair */
+  double *dp_lo, *dp_hi; /**< pass 1: each restrictor's least and greatest pressure drop, Pa (its flow and its
+                              Reynolds number grow with |dp|, so the largest Reynolds number is at one of them) */
   double *kbuf;          /**< scratch: one curvature per cilium segment */
   mo_tip_acc tip;        /**< the cilium's tip path */
   mo_tip_acc tip_half;   /**< the same over every event vertex and every other plain one (error estimate) */
@@ -104,7 +109,7 @@ int mo_analyzer_begin(mo_analyzer *an, mo_data *d, int pass, double dv, mo_error
 mo_sink mo_analyzer_sink(mo_analyzer *an);
 
 /** Feed one sample to the current pass. */
-void mo_analyzer_sample(mo_analyzer *an, mo_data *d, double t, unsigned flags, const double *v, const double *ps);
+void mo_analyzer_sample(mo_analyzer *an, double t, unsigned flags, const double *v, const double *ps);
 
 /** End the current pass (pass 1: strokes, drops, area; pass 2: crossings). */
 void mo_analyzer_end(mo_analyzer *an, mo_data *d);

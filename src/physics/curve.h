@@ -164,6 +164,19 @@ static inline void mo_curve_kappa(const mo_curve *c, gsl_interp_accel *acc, doub
   }
 }
 
+/** p(v) and kappa(v) as mo_curve_pressure and mo_curve_kappa give them, with
+ * one interval search (the analysis takes both at every sample). */
+MO_CURVE_INLINE void mo_curve_pressure_kappa(const mo_curve *c, gsl_interp_accel *acc, double v, double *p, double *k) {
+  if (!c->kappa || v < c->v[0] || v > c->v[c->n - 1]) {
+    mo_curve_pressure(c, acc, v, p, NULL);
+    mo_curve_kappa(c, acc, v, k, NULL);
+    return;
+  }
+  int i = mo_curve_interval_(c->v, c->n, acc, v);
+  mo_curve_cubic_(c->pc, c->v, i, v, p, NULL);
+  mo_curve_cubic_(c->kc, c->v, i, v, k, NULL);
+}
+
 /** True if v lies outside the tabulated volume range. */
 int mo_curve_outside(const mo_curve *c, double v);
 

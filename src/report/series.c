@@ -58,7 +58,7 @@ static int trace_rows(const mo_model *m, mo_data *d, mo_series *s, int ncol) {
   }
   for (int i = 0; i < tr->n; ++i) {
     if (!(tr->flag[i] & MO_SAMPLE_OUTPUT)) continue;
-    mo_record_row(m, d, tr->t[i], tr->v + (size_t)i * m->nact, tr->ps + (size_t)i * m->nsrc, kbuf,
+    mo_record_row(m, mo_data_accels(d), tr->t[i], tr->v + (size_t)i * m->nact, tr->ps + (size_t)i * m->nsrc, kbuf,
                   s->v + (size_t)s->nrow * (size_t)ncol);
     s->nrow++;
   }
