@@ -27,12 +27,16 @@
  * 4. Memory: a streamed 2000-actuator chain holds O(N) bytes after a run,
  *    the same after a run with four times the steps (tighter tolerance);
  *    keeping its trace would hold more than 40x that.
+ * 5. The analysis thread (analysis/pipe.h): a streamed chain of 48 and a
+ *    4 x 5 carpet analysed on a thread of their own give the same metrics,
+ *    phases and timeseries, bit for bit, as analysed inline.
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "analysis/pipe.h"
 #include "analysis/stream.h"
 #include "physics/kinematics.h"
 #include "base/strbuf.h"
@@ -74,7 +78,8 @@ static int run_scene(mo_run *r, const char *file, const char *const *settings, d
 
 static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
 
-static void compare_exact(const mo_run *a, const mo_run *b) {
+/* The same metrics and timeseries, bit for bit. */
+static void compare_bits(const mo_run *a, const mo_run *b) {
   const mo_metrics *x = a->metrics, *y = b->metrics;
   int bad = 0;
   for (int i = 0; i < x->nact; ++i) {
@@ -91,6 +96,11 @@ static void compare_exact(const mo_run *a, const mo_run *b) {
   CHECK(s->ncol == t->ncol && s->nrow == t->nrow);
   if (s->ncol == t->ncol && s->nrow == t->nrow)
     CHECK(memcmp(s->v, t->v, (size_t)s->ncol * (size_t)s->nrow * sizeof *s->v) == 0);
+}
+
+/* The same, a from a kept trace and b streamed (with one replay). */
+static void compare_exact(const mo_run *a, const mo_run *b) {
+  compare_bits(a, b);
   CHECK(b->data->stats.replays == 1 && a->data->stats.replays == 0);
 }
 
@@ -331,8 +341,64 @@ static void memory_bound(void) {
   free(b);
 }
 
+/* ---- the analysis thread ------------------------------------------------------------ */
+
+static int run_text(mo_run *r, const char *text, int thread, mo_error *err) {
+  int st = load_text(r, text, err);
+  if (st != MO_OK) return st;
+  mo_data_set_analysis_thread(r->data, thread);
+  return mo_run_exec(r, err);
+}
+
+static void compare_carpets(const mo_metrics *x, const mo_metrics *y) {
+  CHECK(x->has_carpet && y->has_carpet);
+  if (!x->has_carpet || !y->has_carpet) return;
+  int n = x->carpet.rows * x->carpet.cols, bad = 0;
+  for (int i = 0; i < n; ++i)
+    bad += !same_bits(x->carpet.t_rise[i], y->carpet.t_rise[i]) + !same_bits(x->carpet.area[i], y->carpet.area[i]);
+  CHECK(bad == 0);
+}
+
+static void thread_same_as_inline(const char *text, int carpet) {
+  mo_error err;
+  mo_run a, b;
+  int sa = run_text(&a, text, 0, &err);
+  if (sa != MO_OK) fprintf(stderr, "%s\n", err.msg);
+  int sb = run_text(&b, text, 1, &err);
+  if (sb != MO_OK) fprintf(stderr, "%s\n", err.msg);
+  CHECK(sa == MO_OK && sb == MO_OK);
+  if (sa == MO_OK && sb == MO_OK) {
+    CHECK(a.model->set.keep == MO_KEEP_STREAM && a.model->nact >= MO_PIPE_MIN_ACTUATORS);
+    compare_bits(&a, &b);
+    CHECK(a.data->stats.replays == 1 && b.data->stats.replays == 1);
+    CHECK(a.data->stats.threaded_passes == 0 && b.data->stats.threaded_passes == 2);
+    if (carpet) compare_carpets(a.metrics, b.metrics);
+  }
+  mo_run_free(&a);
+  mo_run_free(&b);
+}
+
+static void analysis_thread(void) {
+  const char *stream = "{\"analysis\": \"stream\", \"max_cycles\": 2, \"samples\": 200}";
+  char *chain = chain_json(48, stream);
+  thread_same_as_inline(chain, 0);
+  free(chain);
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "{\"name\": \"carpet\", \"sources\": [{\"id\": \"supply\", \"waveform\": {\"shape\": \"trapezoid\", "
+                   "\"low\": 0, \"high\": 320000, \"rise\": 1, \"hold\": 9, \"fall\": 4, \"rest\": 4}}],\n"
+                   "\"patterns\": [{\"pattern\": \"carpet\", \"id\": \"cp\", \"from\": \"supply\", \"rows\": 4, \"cols\": 5, "
+                   "\"base\": {\"type\": \"NM-low\"}, \"tip\": {\"type\": \"NM-low\"}, "
+                   "\"feed\": {\"law\": \"laminar\", \"diameter\": 0.0008, \"length\": 0.1}, "
+                   "\"row_tube\": {\"law\": \"laminar\", \"diameter\": 0.0008, \"length\": 0.1}, "
+                   "\"needle\": {\"law\": \"laminar\", \"diameter\": 0.00017, \"length\": 0.01}, "
+                   "\"bore_ratio\": 0.9, \"row_delay\": 0.3}],\n\"simulate\": %s}\n", stream);
+  thread_same_as_inline(b.s, 1);
+  mo_sb_free(&b);
+}
+
 int main(void) {
   TEST_INIT();
+  analysis_thread();
   exactness_and_resolution(problem("fig3-config4"));
   exactness_and_resolution(problem("fig4-metachrony"));
   exactness_and_resolution(data("rc-plateau"));

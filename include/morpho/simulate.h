@@ -75,6 +75,16 @@ MO_API void mo_data_free(mo_data *data);
 /** Callbacks and interrupt flag for the data's runs (copied; NULL: none). */
 MO_API void mo_data_set_hooks(mo_data *data, const mo_hooks *hooks);
 
+/**
+ * Let the analysis of a streamed cycle (a large scene's, whose samples are
+ * analysed as they are integrated) run on a thread of its own beside the
+ * integrator: 1 on, 0 off (the default).  The results are the same bit for
+ * bit either way.  It pays with a second core free and a scene of 64
+ * actuators or more (smaller ones stay inline); leave it off for data that
+ * already run one per core, as the optimiser's workers do.
+ */
+MO_API void mo_data_set_analysis_thread(mo_data *data, int on);
+
 /** Simulate to the periodic steady state (the data is reset first). */
 MO_API int mo_simulate(const mo_model *model, mo_data *data, mo_error *err);
 

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "analysis/pipe.h"
 #include "analysis/stream.h"
 #include "engine/sim.h"
 #include "engine/steppers/method.h"
@@ -91,8 +92,11 @@ static int run_pass(mo_analyzer *an, const mo_model *m, mo_data *d, int pass, mo
   int st = mo_analyzer_begin(an, d, pass, stream ? m->set.stream_dv : 0.0, err);
   if (st != MO_OK) return st;
   if (stream) {
-    mo_sink sink = mo_analyzer_sink(an);
+    mo_sink inner = mo_analyzer_sink(an), sink;
+    mo_pipe *pipe;
+    sink = mo_pipe_or_inline(m, d, &inner, &pipe);
     st = mo_sim_replay(m, d, &sink, err);
+    mo_pipe_stop(pipe);
   } else {
     feed_trace(an, m, d);
   }

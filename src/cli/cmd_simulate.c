@@ -48,7 +48,7 @@ static int verdict(const mo_run *r, int nwarn, int strict, int allow_unconverged
 int mo_cmd_simulate(int argc, char **argv) {
   mo_run_opts o = mo_run_opts_default();
   const char *scene = NULL, *out = NULL;
-  int quiet = 0, strict = 0, allow_unconverged = 0;
+  int quiet = 0, strict = 0, allow_unconverged = 0, single_thread = 0;
   const mo_opt opts[] = {
       {"--out", MO_OPT_STRING, &out, "DIR", "output folder (default results/<scene name>/)", 0, 0, NULL, NULL},
       {"--samples", MO_OPT_INT, &o.samples, "N", "timeseries points over one period (default 2000)", 2, 10000000, NULL, NULL},
@@ -59,6 +59,10 @@ int mo_cmd_simulate(int argc, char **argv) {
        mo_method_setting_list(), NULL},
       {"--step", MO_OPT_POSITIVE, &o.fixed_step, "H", "step of the fixed-step methods, s", 0, 0, NULL, NULL},
       {"--quiet", MO_OPT_FLAG, &quiet, NULL, "print nothing but warnings and errors", 0, 0, NULL, NULL},
+      {"--single-thread", MO_OPT_FLAG, &single_thread, NULL,
+       "analyse a large scene's cycle on the integrator's thread (by default a second thread does it on a machine "
+       "with two or more cores; the results are the same)",
+       0, 0, NULL, NULL},
       {"--strict", MO_OPT_FLAG, &strict, NULL, "fail (exit 1) on any warning, as \"simulate\": {\"strict\": true}", 0, 0, NULL,
        NULL},
       {"--allow-unconverged", MO_OPT_FLAG, &allow_unconverged, NULL,
@@ -89,6 +93,7 @@ int mo_cmd_simulate(int argc, char **argv) {
   if (st == MO_OK) st = mo_args_out_dir(out, r.model->name, dir, sizeof dir, &err);
   if (st == MO_OK) {
     mo_data_set_hooks(r.data, &hooks);
+    mo_data_set_analysis_thread(r.data, !single_thread && mo_cli_spare_core());
     st = mo_run_exec(&r, &err);
   }
   if (st == MO_OK) st = mo_run_write(&r, dir, &err);

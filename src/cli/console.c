@@ -35,6 +35,8 @@ mo_interrupt *mo_cli_interrupt(void) {
   return &g_interrupt;
 }
 
+int mo_cli_spare_core(void) { return sysconf(_SC_NPROCESSORS_ONLN) > 1; }
+
 int mo_cli_exit_code(int status) {
   if (status == MO_OK) return 0;
   if (mo_status_is_input(status)) return 2;

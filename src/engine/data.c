@@ -235,6 +235,10 @@ void mo_data_set_hooks(mo_data *d, const mo_hooks *hooks) {
   if (d) d->hooks = hooks ? *hooks : mo_default_hooks();
 }
 
+void mo_data_set_analysis_thread(mo_data *d, int on) {
+  if (d) d->analysis_thread = on != 0;
+}
+
 void mo_stats_add_counters(mo_stats *to, const mo_stats *from, long k) {
   to->steps += k * from->steps;
   to->rhs_evals += k * from->rhs_evals;

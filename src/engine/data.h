@@ -106,6 +106,7 @@ typedef struct mo_stats {
   double worst_stability_t; /**< and when, s */
   double integrated_s;   /**< time integrated over all passes (cycles, replays), s */
   int replays;           /**< replays of the recorded cycle (streamed analysis) */
+  int threaded_passes;   /**< analysis passes that ran on a thread of their own (analysis/pipe.h) */
   int periodic_used;     /**< mo_periodic_used (engine/periodic.h) */
   int newton_iters;      /**< Newton iterations of shooting */
   double periodic_distance; /**< cycling: estimated distance to the periodic state (residual x rho / (1 - rho)) */
@@ -189,12 +190,13 @@ typedef struct mo_data {
   char solver_msg[512];     /**< last message from the integrator */
   char periodic_note[256];  /**< why shooting gave up ("" if it did not) */
   mo_hooks hooks;           /**< the caller's callbacks and interrupt flag (morpho/hooks.h) */
+  int analysis_thread;      /**< a streamed cycle's analysis may run on a thread of its own (analysis/pipe.h) */
   double sample_refine;     /**< state-change sampling is this many times finer than the model's (>= 1) */
   double wall_limit;        /**< give up after this many seconds of one mo_simulate (0: none) */
   double wall_start;        /**< monotonic start time of the current mo_simulate */
 } mo_data;
 
-/* mo_data_make, mo_data_free and mo_data_set_hooks: morpho/simulate.h.  Make
+/* mo_data_make, mo_data_free, mo_data_set_hooks and mo_data_set_analysis_thread: morpho/simulate.h.  Make
  * allocates everything a run needs. */
 
 /** Bytes this data holds (its buffers, the trace's capacity, the integrator's workspace). */

@@ -62,6 +62,7 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
   if (u == MO_USED_CYCLE || u == MO_USED_FALLBACK) mo_json_set_num(p, "distance_estimate", d->stats.periodic_distance);
   mo_json_set_num(p, "cycle_equivalents", m->period > 0.0 ? d->stats.integrated_s / m->period : NAN);
   mo_json_set_int(p, "replays", d->stats.replays);
+  mo_json_set_int(p, "threaded_analysis_passes", d->stats.threaded_passes);
   return p;
 }
 

@@ -9,15 +9,19 @@
 #include "morpho/simulate.h"
 
 #include "analysis/analysis.h"
+#include "analysis/pipe.h"
 #include "engine/sim.h"
 
 int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
   if (!m || !d) return mo_fail(err, MO_EARG, "mo_simulate: NULL model or data");
   if (m->set.keep != MO_KEEP_STREAM) return mo_sim_run(m, d, NULL, err);
-  mo_sink sink;
-  int st = mo_metrics_begin_live(m, d, &sink, err);
+  mo_sink live;
+  int st = mo_metrics_begin_live(m, d, &live, err);
   if (st != MO_OK) return st;
+  mo_pipe *pipe;
+  mo_sink sink = mo_pipe_or_inline(m, d, &live, &pipe);
   st = mo_sim_run(m, d, &sink, err);
+  mo_pipe_stop(pipe);
   mo_metrics_end_live(d);
   return st;
 }

@@ -85,6 +85,7 @@ int mo_repro_run_scene_set(mo_repro *R, const char *scene, const char *field, co
   if (st == MO_OK) st = mo_run_load_scene(run, sc, o, err);
   run->scene = sc; /* the run owns it, also on failure */
   run->own_scene = 1;
+  if (st == MO_OK) mo_data_set_analysis_thread(run->data, mo_cli_spare_core()); /* one scene at a time */
   if (st == MO_OK) st = mo_run_exec(run, err);
   if (st == MO_OK && write) {
     char dir[4096];

@@ -1,0 +1,202 @@
+/*
+ * analysis/pipe.c: the analysis thread's ring (method in analysis/pipe.h).
+ *
+ * Slots are written by the integrator's thread (the producer) and taken by
+ * the worker (the consumer) in order.  head counts the slots written and
+ * tail the slots taken; each side owns its counter and reads the other's.
+ * A side that must wait says so in its flag, then checks its condition
+ * again, then sleeps on its condition variable; the other side publishes
+ * its counter, then reads the flag, then signals under the lock.  All four
+ * accesses are sequentially consistent, so either the sleeper sees the new
+ * counter or the waker sees the flag: no wake-up is lost.
+ */
+#include "analysis/pipe.h"
+
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { SLOT_SAMPLE, SLOT_BEGIN };
+
+struct mo_pipe {
+  mo_sink inner;
+  mo_data *d;
+  int nact, nsrc;
+  long slots;            /* ring size */
+  size_t width;          /* doubles per slot: t, nact volumes, nsrc pressures */
+  double *val;           /* slots x width */
+  unsigned *flags;       /* per slot */
+  unsigned char *kind;   /* per slot: SLOT_SAMPLE or SLOT_BEGIN */
+  atomic_long head;      /* slots written (producer) */
+  atomic_long tail;      /* slots taken (worker) */
+  atomic_int done;       /* the producer has stopped */
+  atomic_int prod_waits; /* the producer sleeps on room */
+  atomic_int work_waits; /* the worker sleeps on slots */
+  pthread_mutex_t lock;
+  pthread_cond_t room, work;
+  pthread_t th;
+};
+
+static long held(mo_pipe *p) { return atomic_load(&p->head) - atomic_load(&p->tail); }
+
+static void wake(mo_pipe *p, pthread_cond_t *c) {
+  pthread_mutex_lock(&p->lock);
+  pthread_cond_signal(c);
+  pthread_mutex_unlock(&p->lock);
+}
+
+/* ---- the worker ------------------------------------------------------------ */
+
+static int worker_may_go(mo_pipe *p) { return held(p) >= p->slots / 2 || atomic_load(&p->done); }
+
+static void worker_wait(mo_pipe *p) {
+  pthread_mutex_lock(&p->lock);
+  atomic_store(&p->work_waits, 1);
+  while (!worker_may_go(p)) pthread_cond_wait(&p->work, &p->lock);
+  atomic_store(&p->work_waits, 0);
+  pthread_mutex_unlock(&p->lock);
+}
+
+static void take_slot(mo_pipe *p, long i) {
+  long s = i % p->slots;
+  const double *x = p->val + (size_t)s * p->width;
+  if (p->kind[s] == SLOT_BEGIN) {
+    if (p->inner.begin) p->inner.begin(p->inner.ctx, p->d);
+  } else {
+    p->inner.sample(p->inner.ctx, p->d, x[0], p->flags[s], x + 1, x + 1 + p->nact);
+  }
+}
+
+static void *worker(void *arg) {
+  mo_pipe *p = arg;
+  long i = atomic_load(&p->tail);
+  for (;;) {
+    if (i == atomic_load(&p->head)) {
+      if (atomic_load(&p->done) && i == atomic_load(&p->head)) break;
+      worker_wait(p);
+      continue;
+    }
+    take_slot(p, i);
+    atomic_store(&p->tail, ++i);
+    if (atomic_load(&p->prod_waits) && held(p) <= p->slots / 2) wake(p, &p->room);
+  }
+  return NULL;
+}
+
+/* ---- the producer ----------------------------------------------------------- */
+
+static void producer_wait(mo_pipe *p) {
+  pthread_mutex_lock(&p->lock);
+  atomic_store(&p->prod_waits, 1);
+  while (held(p) > p->slots / 2) pthread_cond_wait(&p->room, &p->lock);
+  atomic_store(&p->prod_waits, 0);
+  pthread_mutex_unlock(&p->lock);
+}
+
+/* The next slot to write (waiting for room), to be published by publish(). */
+static long next_slot(mo_pipe *p) {
+  if (held(p) >= p->slots) producer_wait(p);
+  return atomic_load(&p->head) % p->slots;
+}
+
+static void publish(mo_pipe *p) {
+  atomic_store(&p->head, atomic_load(&p->head) + 1);
+  if (atomic_load(&p->work_waits) && held(p) >= p->slots / 2) wake(p, &p->work);
+}
+
+static void pipe_sample(void *ctx, mo_data *d, double t, unsigned flags, const double *v, const double *ps) {
+  (void)d;
+  mo_pipe *p = ctx;
+  long s = next_slot(p);
+  double *x = p->val + (size_t)s * p->width;
+  x[0] = t;
+  memcpy(x + 1, v, (size_t)p->nact * sizeof *v);
+  if (p->nsrc > 0) memcpy(x + 1 + p->nact, ps, (size_t)p->nsrc * sizeof *ps);
+  p->flags[s] = flags;
+  p->kind[s] = SLOT_SAMPLE;
+  publish(p);
+}
+
+static void pipe_begin(void *ctx, mo_data *d) {
+  (void)d;
+  mo_pipe *p = ctx;
+  long s = next_slot(p);
+  p->kind[s] = SLOT_BEGIN;
+  publish(p);
+}
+
+mo_sink mo_pipe_sink(mo_pipe *p) {
+  mo_sink s = {pipe_sample, pipe_begin, p};
+  return s;
+}
+
+/* ---- start and stop ------------------------------------------------------------ */
+
+static void pipe_free(mo_pipe *p) {
+  free(p->val);
+  free(p->flags);
+  free(p->kind);
+  free(p);
+}
+
+static long slots_for(size_t width) {
+  long n = MO_PIPE_RING_BYTES / (long)(width * sizeof(double));
+  return n < MO_PIPE_SLOTS_MIN ? MO_PIPE_SLOTS_MIN : n > MO_PIPE_SLOTS_MAX ? MO_PIPE_SLOTS_MAX : n;
+}
+
+int mo_pipe_start(const mo_sink *inner, mo_data *d, int nact, int nsrc, mo_pipe **out) {
+  *out = NULL;
+  mo_pipe *p = calloc(1, sizeof *p);
+  if (!p) return MO_ENOMEM;
+  p->inner = *inner;
+  p->d = d;
+  p->nact = nact;
+  p->nsrc = nsrc;
+  p->width = 1 + (size_t)nact + (size_t)nsrc;
+  p->slots = slots_for(p->width);
+  p->val = malloc((size_t)p->slots * p->width * sizeof *p->val);
+  p->flags = malloc((size_t)p->slots * sizeof *p->flags);
+  p->kind = malloc((size_t)p->slots);
+  if (!p->val || !p->flags || !p->kind) {
+    pipe_free(p);
+    return MO_ENOMEM;
+  }
+  atomic_init(&p->head, 0);
+  atomic_init(&p->tail, 0);
+  atomic_init(&p->done, 0);
+  atomic_init(&p->prod_waits, 0);
+  atomic_init(&p->work_waits, 0);
+  int bad = pthread_mutex_init(&p->lock, NULL) != 0;
+  if (!bad && pthread_cond_init(&p->room, NULL) != 0) bad = 2;
+  if (!bad && pthread_cond_init(&p->work, NULL) != 0) bad = 3;
+  if (!bad && pthread_create(&p->th, NULL, worker, p) != 0) bad = 4;
+  if (bad) {
+    if (bad > 3) pthread_cond_destroy(&p->work);
+    if (bad > 2) pthread_cond_destroy(&p->room);
+    if (bad > 1) pthread_mutex_destroy(&p->lock);
+    pipe_free(p);
+    return MO_EIO;
+  }
+  *out = p;
+  return MO_OK;
+}
+
+void mo_pipe_stop(mo_pipe *p) {
+  if (!p) return;
+  atomic_store(&p->done, 1);
+  wake(p, &p->work);
+  pthread_join(p->th, NULL);
+  if (p->d) p->d->stats.threaded_passes++;
+  pthread_cond_destroy(&p->work);
+  pthread_cond_destroy(&p->room);
+  pthread_mutex_destroy(&p->lock);
+  pipe_free(p);
+}
+
+mo_sink mo_pipe_or_inline(const mo_model *m, mo_data *d, const mo_sink *inner, mo_pipe **pipe) {
+  *pipe = NULL;
+  if (!d->analysis_thread || m->nact < MO_PIPE_MIN_ACTUATORS || mo_pipe_start(inner, d, m->nact, m->nsrc, pipe) != MO_OK)
+    return *inner;
+  return mo_pipe_sink(*pipe);
+}

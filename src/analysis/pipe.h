@@ -1,0 +1,73 @@
+/*
+ * analysis/pipe.h: a sink that hands its samples to a thread of its own.
+ *
+ * A streamed cycle is analysed while it is integrated (analysis/stream.h):
+ * the integrator calls its sink at every step, and on a carpet the analysis
+ * of a sample costs more than the step that made it (perf on carpet-16x16:
+ * the first pass 23 % of the run, the integration of its cycle about 10 %).
+ * A pipe runs the wrapped sink on a worker thread, so that the two overlap
+ * on two cores:
+ *   - sample() copies the sample (t, flags, the nact volumes and the nsrc
+ *     source pressures) into the next free slot of a ring and returns;
+ *     begin() puts a marker in the ring;
+ *   - the worker takes the slots in order and calls the wrapped sink's
+ *     sample or begin with the copy;
+ *   - each side sleeps only when it cannot go on: the integrator when the
+ *     ring is full (woken when half of it is free), the worker when it
+ *     holds less than half a ring (woken at half full, or at the end), so
+ *     that one wake-up serves many samples.
+ * The wrapped sink sees the same calls in the same order as without the
+ * pipe, one at a time, so its results are the same bit for bit.  It must
+ * not touch the data while sampling (the analyser evaluates the curves
+ * with accelerators of its own), and its results may be read only after
+ * mo_pipe_stop.
+ */
+#ifndef MORPHO_ANALYSIS_PIPE_H
+#define MORPHO_ANALYSIS_PIPE_H
+
+#include "engine/data.h"
+#include "engine/model.h"
+
+/** Bytes of samples the ring holds at most (its slots: MO_PIPE_SLOTS_MIN to _MAX). */
+#define MO_PIPE_RING_BYTES (1L << 20)
+#define MO_PIPE_SLOTS_MIN 8
+#define MO_PIPE_SLOTS_MAX 256
+
+/**
+ * Actuators from which a streamed analysis goes through a pipe when the
+ * data asks for one (mo_data_set_analysis_thread); below it the analysis of
+ * a sample is too short for the hand-over to pay.  Measured on this 2-core
+ * machine: whole `morpho simulate` processes of streamed chains, binary
+ * trees and carpets (the `bench scale` families, two cycles), with and
+ * without the pipe, 5 runs in turn, medians; the pipe against inline:
+ *   16 actuators   chain +2.1 %, tree +2.0 %, carpet -1.5 %
+ *   32             chain -3.5 %, tree +0.4 %, carpet -8.8 %
+ *   64             chain -6.8 %, tree -4.7 %, carpet -12.5 %
+ *   256            chain -11 %,  tree -10 %,  carpet -22 %
+ */
+#define MO_PIPE_MIN_ACTUATORS 32
+
+typedef struct mo_pipe mo_pipe;
+
+/**
+ * Start a pipe in front of inner (copied) for samples of nact volumes and
+ * nsrc pressures; d is passed on to inner's calls.  MO_ENOMEM, or MO_EIO
+ * when the thread cannot start (the caller then uses inner itself).
+ */
+int mo_pipe_start(const mo_sink *inner, mo_data *d, int nact, int nsrc, mo_pipe **out);
+
+/** The sink that feeds the pipe. */
+mo_sink mo_pipe_sink(mo_pipe *p);
+
+/** Wait until the worker has taken every sample, join it and free the pipe; NULL is a no-op. */
+void mo_pipe_stop(mo_pipe *p);
+
+/**
+ * The sink for a streamed pass: a pipe in front of inner when the data asks
+ * for an analysis thread and the model has at least MO_PIPE_MIN_ACTUATORS
+ * actuators (*pipe set; stop it after the run), else inner itself (*pipe
+ * NULL), also when the pipe cannot start.
+ */
+mo_sink mo_pipe_or_inline(const mo_model *m, mo_data *d, const mo_sink *inner, mo_pipe **pipe);
+
+#endif
