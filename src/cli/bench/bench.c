@@ -340,7 +340,7 @@ int mo_cmd_bench(int argc, char **argv) {
       {"--max-n", MO_OPT_INT, &B.max_n, "N", "scale: largest N (default 10000; e.g. 1024 for a quick run)", 1, 1000000, NULL, NULL},
       {"--crossover", MO_OPT_FLAG, &B.crossover, NULL, "scale: CPU time per step of dense, band and sparse on chains and trees of 4-256",
        0, 0, NULL, NULL},
-      {"--point", MO_OPT_STRING, &point, "FAMILY:N", "scale: run one point here and print it as a CSV line", 0, 0, NULL, NULL},
+      {"--point", MO_OPT_STRING, &point, "FAMILY:N", "scale: run one point here and print it as a CSV line (FAMILY:N[:SOLVER][:thread], thread: with the analysis thread)", 0, 0, NULL, NULL},
   };
   const mo_command cmd = {which >= 0 || search ? "bench <word>" : "bench", NULL, 0, NULL,
                           "Timings (nothing here is asserted by the tests): morpho bench [WORD] [options]\n"

@@ -11,13 +11,17 @@
  *           and each tip behind its base's 0.17 mm x 10 mm needle (uniform
  *           bores, no row delay).
  * Each point (family, N) runs in its own child process (`morpho bench scale
- * --point FAMILY:N[:SOLVER]`), so that the peak resident memory
+ * --point FAMILY:N[:SOLVER][:thread]`), so that the peak resident memory
  * (getrusage ru_maxrss) is the point's own: default accuracy (cvode-bdf,
  * rtol 1e-7, linear_solver auto), the timeseries reduced to the sources,
  * SCALE_CYCLES cycles by plain cycling, the whole run (simulation and
  * analysis) timed.  Reported per point: wall and CPU time per simulated
  * cycle, steps per cycle, CPU time per step per actuator, peak RSS, the
- * solver chosen.  Fitted exponents: least squares of log(time per cycle)
+ * solver chosen.  Each point runs twice, in turn: on one thread (the
+ * engine's own cost, which the fits and the goals use) and with the
+ * analysis on a thread of its own (`:thread`, analysis/pipe.h, as
+ * `morpho simulate` runs a large scene on two cores): its wall time per
+ * cycle is reported beside.  Fitted exponents: least squares of log(time per cycle)
  * and log(peak RSS) against log N over each family's points with
  * N >= SCALE_FIT_MIN_N (below that fixed costs dominate).
  *
@@ -90,6 +94,7 @@ static char *scene_json(const char *family, int n, const char *solver, int cycle
 typedef struct point {
   int n, ndyn, cycles;
   double wall_s, cpu_s;
+  double thread_wall_s; /* the same point with the analysis thread (NAN: not run) */
   long steps;
   long maxrss_kb;
   char solver[16];
@@ -102,7 +107,7 @@ static double self_cpu_s(void) {
 }
 
 /* Run one scene in this process. */
-static int run_point(const char *family, int n, const char *solver, int cycles, point *p, mo_error *err) {
+static int run_point(const char *family, int n, const char *solver, int thread, int cycles, point *p, mo_error *err) {
   memset(p, 0, sizeof *p);
   p->n = n;
   char *js = scene_json(family, n, solver, cycles);
@@ -114,6 +119,7 @@ static int run_point(const char *family, int n, const char *solver, int cycles, 
   memset(&r, 0, sizeof r);
   mo_run_opts o = mo_run_opts_default();
   if (st == MO_OK) st = mo_run_load_scene(&r, sc, &o, err);
+  if (st == MO_OK) mo_data_set_analysis_thread(r.data, thread);
   double c0 = self_cpu_s(), t0 = mo_now_s();
   if (st == MO_OK) st = mo_run_exec(&r, err);
   p->wall_s = mo_now_s() - t0;
@@ -135,18 +141,21 @@ static int run_point(const char *family, int n, const char *solver, int cycles, 
 /* ---- the child: one point, one CSV line -------------------------------------------- */
 
 int mo_bench_scale_point(const char *spec) {
-  char family[16] = "", solver[16] = "";
+  char family[16] = "", solver[16] = "", flag[16] = "";
   int n = 0;
-  int k = sscanf(spec, "%15[a-z]:%d:%15[a-z]", family, &n, solver);
+  int k = sscanf(spec, "%15[a-z]:%d:%15[a-z]:%15[a-z]", family, &n, solver, flag);
+  int thread = (k == 3 && !strcmp(solver, "thread")) || (k == 4 && !strcmp(flag, "thread"));
+  if (k == 3 && thread) solver[0] = '\0';
   int known = 0;
   for (int i = 0; i < NFAMILY; ++i) known |= !strcmp(family, families[i]);
-  if (k < 2 || !known || n < 1) {
-    fprintf(stderr, "morpho bench scale --point: '%s', expected FAMILY:N[:SOLVER] with FAMILY chain, tree or carpet\n", spec);
+  if (k < 2 || !known || n < 1 || (k == 4 && !thread)) {
+    fprintf(stderr, "morpho bench scale --point: '%s', expected FAMILY:N[:SOLVER][:thread] with FAMILY chain, tree or carpet\n",
+            spec);
     return 2;
   }
   point p;
   mo_error err;
-  if (run_point(family, n, k == 3 ? solver : NULL, SCALE_CYCLES, &p, &err) != MO_OK) {
+  if (run_point(family, n, solver[0] ? solver : NULL, thread, SCALE_CYCLES, &p, &err) != MO_OK) {
     fprintf(stderr, "morpho bench scale --point %s: %s\n", spec, err.msg);
     return 1;
   }
@@ -156,9 +165,9 @@ int mo_bench_scale_point(const char *spec) {
 
 /* ---- the parent ---------------------------------------------------------------------- */
 
-static int spawn_point(const char *family, int n, point *p, mo_error *err) {
+static int spawn_point(const char *family, int n, int thread, point *p, mo_error *err) {
   char spec[64], out[64];
-  snprintf(spec, sizeof spec, "%s:%d", family, n);
+  snprintf(spec, sizeof spec, "%s:%d%s", family, n, thread ? ":thread" : "");
   snprintf(out, sizeof out, "/tmp/morpho-scale-XXXXXX");
   int fd = mkstemp(out);
   if (fd < 0) return mo_fail(err, MO_EIO, "cannot make a temporary file in /tmp");
@@ -168,11 +177,22 @@ static int spawn_point(const char *family, int n, point *p, mo_error *err) {
   int st = mo_bench_spawn(argv, out, &cost, err);
   FILE *fp = st == MO_OK ? fopen(out, "r") : NULL;
   memset(p, 0, sizeof *p);
+  p->thread_wall_s = NAN;
   if (st == MO_OK && (!fp || fscanf(fp, "%d,%d,%15[^,],%d,%lf,%lf,%ld,%ld", &p->n, &p->ndyn, p->solver, &p->cycles, &p->wall_s,
                                     &p->cpu_s, &p->steps, &p->maxrss_kb) != 8))
     st = mo_fail(err, MO_EIO, "bench scale --point %s: no result line", spec);
   if (fp) fclose(fp);
   remove(out);
+  return st;
+}
+
+/* A point on one thread and with the analysis thread, in turn (the threaded
+ * run first when thread_first): the first's counters, the other's wall time. */
+static int spawn_both(const char *family, int n, int thread_first, point *p, mo_error *err) {
+  point q;
+  int st = spawn_point(family, n, thread_first, thread_first ? &q : p, err);
+  if (st == MO_OK) st = spawn_point(family, n, !thread_first, thread_first ? p : &q, err);
+  if (st == MO_OK) p->thread_wall_s = q.wall_s;
   return st;
 }
 
@@ -204,7 +224,8 @@ static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], int nsize) {
     for (int i = 0; i < nsize; ++i) {
       const point *p = &P[f][i];
       double c = p->cycles > 0 ? p->cycles : 1;
-      mo_sb_printf(s, "%d %.6g %.6g %.6g\n", p->ndyn, p->wall_s / c, p->cpu_s / c, p->maxrss_kb / 1024.0);
+      mo_sb_printf(s, "%d %.6g %.6g %.6g %.6g\n", p->ndyn, p->wall_s / c, p->cpu_s / c, p->maxrss_kb / 1024.0,
+                   p->thread_wall_s / c);
     }
     mo_sb_printf(s, "EOD\n");
   }
@@ -217,11 +238,12 @@ static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], int ns
   chart_data(&s, P, nsize);
   mo_sb_printf(&s, "set logscale xy\nset grid\nset key top left\nset multiplot layout 1,2\n"
                    "set xlabel 'actuators N'\nset ylabel 'time per simulated cycle (s)'\n"
-                   "set title 'time per cycle: CPU (solid), wall (dashed)'\nplot ");
+                   "set title 'time per cycle: CPU (solid), wall (dashed), wall with the analysis thread (dotted)'\nplot ");
   for (int f = 0; f < NFAMILY; ++f)
     mo_sb_printf(&s, "%s$f%d using 1:3 with linespoints lw 2 pt 7 lc %d title '%s (CPU exponent %.2f)', "
-                 "$f%d using 1:2 with linespoints lw 1 dt 2 pt 6 lc %d notitle",
-                 f ? ", " : "", f, f + 1, families[f], slope[f][2], f, f + 1);
+                 "$f%d using 1:2 with linespoints lw 1 dt 2 pt 6 lc %d notitle, "
+                 "$f%d using 1:5 with linespoints lw 1 dt 3 pt 4 lc %d notitle",
+                 f ? ", " : "", f, f + 1, families[f], slope[f][2], f, f + 1, f, f + 1);
   mo_sb_printf(&s, "\nset ylabel 'peak resident memory (MB)'\nset title 'peak memory'\nplot ");
   for (int f = 0; f < NFAMILY; ++f)
     mo_sb_printf(&s, "%s$f%d using 1:4 with linespoints lw 2 pt 7 lc %d title '%s (exponent %.2f)'", f ? ", " : "", f, f + 1,
@@ -264,48 +286,56 @@ static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
   while (nsize < NSIZE && sizes[nsize] <= max_n) nsize++;
   mo_strbuf csv = {0};
   mo_sb_printf(&csv, "family_index,family,n,ndyn,solver,cycles,wall_per_cycle_s,cpu_per_cycle_s,steps_per_cycle,"
-                     "cpu_per_step_per_actuator_ns,maxrss_kb\n");
+                     "cpu_per_step_per_actuator_ns,maxrss_kb,wall_per_cycle_analysis_thread_s\n");
   mo_sb_printf(&B->md, "## Scale: chains, trees and carpets of N actuators\n\nEach point in its own process: default "
                        "accuracy, linear_solver auto, record sources, %d cycles by cycling, simulation and analysis "
-                       "timed; peak RSS from getrusage.\n\n| family | N | solver | wall / cycle | CPU / cycle | steps / "
-                       "cycle | CPU / step / actuator | peak RSS |\n|---|---|---|---|---|---|---|---|\n",
+                       "timed; peak RSS from getrusage. Each point runs twice, in turn: on one thread (the columns that the fits "
+                       "and the goals use) and with the analysis on a thread of its own, as `morpho simulate` runs a large "
+                       "scene on two cores (its wall time in the last column).\n\n| family | N | solver | wall / cycle | CPU / "
+                       "cycle | steps / cycle | CPU / step / actuator | peak RSS | wall / cycle, analysis thread |\n"
+                       "|---|---|---|---|---|---|---|---|---|\n",
                SCALE_CYCLES);
-  printf("%-7s %6s %-7s %12s %12s %10s %14s %10s\n", "family", "N", "solver", "wall/cycle", "cpu/cycle", "steps/cyc",
-         "ns/step/act", "peak RSS");
+  printf("%-7s %6s %-7s %12s %12s %10s %14s %10s %12s\n", "family", "N", "solver", "wall/cycle", "cpu/cycle", "steps/cyc",
+         "ns/step/act", "peak RSS", "thread wall");
   int st = MO_OK;
   /* sizes outer, families inner: the machine's drift spreads over the families alike */
   for (int i = 0; st == MO_OK && i < nsize; ++i)
     for (int f = 0; st == MO_OK && f < NFAMILY; ++f) {
       point *p = &P[f][i];
-      st = spawn_point(families[f], sizes[i], p, err);
+      st = spawn_both(families[f], sizes[i], (i + f) % 2, p, err);
       if (st != MO_OK) break;
       double c = p->cycles > 0 ? p->cycles : 1;
       double nsa = p->cpu_s / (double)(p->steps > 0 ? p->steps : 1) / (p->ndyn > 0 ? p->ndyn : 1) * 1e9;
-      printf("%-7s %6d %-7s %10.3f s %10.3f s %10.0f %14.1f %7.1f MB\n", families[f], p->n, p->solver, p->wall_s / c,
-             p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0);
+      double tw = p->thread_wall_s / c;
+      printf("%-7s %6d %-7s %10.3f s %10.3f s %10.0f %14.1f %7.1f MB %10.3f s\n", families[f], p->n, p->solver, p->wall_s / c,
+             p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0, tw);
       fflush(stdout);
-      mo_sb_printf(&csv, "%d,%s,%d,%d,%s,%d,%.6g,%.6g,%.6g,%.6g,%ld\n", f, families[f], p->n, p->ndyn, p->solver, p->cycles,
-                   p->wall_s / c, p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb);
-      mo_sb_printf(&B->md, "| %s | %d | %s | %.3f s | %.3f s | %.0f | %.1f ns | %.1f MB |\n", families[f], p->n, p->solver,
-                   p->wall_s / c, p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0);
+      mo_sb_printf(&csv, "%d,%s,%d,%d,%s,%d,%.6g,%.6g,%.6g,%.6g,%ld,%.6g\n", f, families[f], p->n, p->ndyn, p->solver,
+                   p->cycles, p->wall_s / c, p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb, tw);
+      mo_sb_printf(&B->md, "| %s | %d | %s | %.3f s | %.3f s | %.0f | %.1f ns | %.1f MB | %.3f s (%+.0f %%) |\n", families[f],
+                   p->n, p->solver, p->wall_s / c, p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0, tw,
+                   100.0 * (p->thread_wall_s / p->wall_s - 1.0));
     }
   double slope[NFAMILY][3];
   if (st == MO_OK) {
     mo_sb_printf(&B->md, "\nFitted exponents (least squares in log-log, N >= %d):\n\n| family | time per cycle | CPU per "
-                         "cycle | peak RSS |\n|---|---|---|---|\n", SCALE_FIT_MIN_N);
+                         "cycle | peak RSS | time per cycle, analysis thread |\n|---|---|---|---|---|\n", SCALE_FIT_MIN_N);
     for (int f = 0; f < NFAMILY; ++f) {
-      double x[NSIZE], t[NSIZE], c[NSIZE], m[NSIZE];
+      double x[NSIZE], t[NSIZE], c[NSIZE], m[NSIZE], w[NSIZE];
       for (int i = 0; i < nsize; ++i) {
         x[i] = P[f][i].ndyn;
         t[i] = per_cycle(&P[f][i]);
+        w[i] = P[f][i].thread_wall_s / (P[f][i].cycles > 0 ? P[f][i].cycles : 1);
         c[i] = P[f][i].cpu_s / (P[f][i].cycles > 0 ? P[f][i].cycles : 1);
         m[i] = (double)P[f][i].maxrss_kb;
       }
       slope[f][0] = loglog_slope(x, t, nsize, SCALE_FIT_MIN_N);
       slope[f][1] = loglog_slope(x, m, nsize, SCALE_FIT_MIN_N);
       double sc = slope[f][2] = loglog_slope(x, c, nsize, SCALE_FIT_MIN_N);
-      printf("%-7s exponents: time %.2f, cpu %.2f, memory %.2f\n", families[f], slope[f][0], sc, slope[f][1]);
-      mo_sb_printf(&B->md, "| %s | %.2f | %.2f | %.2f |\n", families[f], slope[f][0], sc, slope[f][1]);
+      double sw = loglog_slope(x, w, nsize, SCALE_FIT_MIN_N);
+      printf("%-7s exponents: time %.2f, cpu %.2f, memory %.2f, time with the analysis thread %.2f\n", families[f], slope[f][0],
+             sc, slope[f][1], sw);
+      mo_sb_printf(&B->md, "| %s | %.2f | %.2f | %.2f | %.2f |\n", families[f], slope[f][0], sc, slope[f][1], sw);
     }
     goals(B, P, nsize, slope);
     char path[4200];
@@ -338,7 +368,7 @@ static int bench_crossover(bench_ctx *B, mo_error *err) {
       for (int k = 0; k < runs && st == MO_OK; ++k)
         for (int s = 0; s < NSOLVER && st == MO_OK; ++s) {
           point p;
-          st = run_point(fam[f], cross_sizes[i], solvers[s], 1, &p, err);
+          st = run_point(fam[f], cross_sizes[i], solvers[s], 0, 1, &p, err);
           if (st == MO_OK && p.cpu_s < best[s]) best[s] = p.cpu_s;
           steps[s] = p.steps;
         }
