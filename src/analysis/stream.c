@@ -30,6 +30,14 @@ static void analyzer_free(mo_analyzer *an) {
  * (its model pointer may be stale: models of one data come and go). */
 static int ncilia(const mo_model *m) { return m->carpet.rows * m->carpet.cols; }
 
+/* What the analyser holds for its shape, without the output rows. */
+static size_t fixed_bytes(const mo_analyzer *an) {
+  size_t na = (size_t)(an->nact > 0 ? an->nact : 1), ne = (size_t)(an->nedge > 0 ? an->nedge : 1);
+  size_t nc = (size_t)(an->ncil0 > 0 ? an->ncil0 : 1);
+  return sizeof *an + na * (sizeof *an->acc + 2 * sizeof *an->accel + sizeof *an->delta + 1) + 2 * ne * sizeof *an->dp_lo +
+         nc * (sizeof *an->ctip + 2 * sizeof *an->ck);
+}
+
 static int fits(const mo_analyzer *an, const mo_model *m) {
   return an->nact == m->nact && an->nseg == m->cilium.nseg && an->ncil0 == ncilia(m) && an->nedge == m->nedge;
 }
@@ -68,8 +76,7 @@ int mo_analyzer_get(const mo_model *m, mo_data *d, mo_analyzer **out, mo_error *
   an->nseg = m->cilium.nseg;
   an->nedge = m->nedge;
   an->ncil0 = an->ncil = ncilia(m);
-  an->bytes = sizeof *an + na * (sizeof *an->acc + 2 * sizeof *an->accel + sizeof *an->delta + 1) + 2 * ne * sizeof *an->dp_lo +
-              (size_t)an->ncil * (sizeof *an->ctip + 2 * sizeof *an->ck);
+  an->bytes = fixed_bytes(an);
   d->analyzer = an;
   d->analyzer_free = analyzer_free;
   *out = an;
@@ -109,8 +116,7 @@ static int begin_outputs(mo_analyzer *an) {
   long nout = (long)m->set.samples + 2;
   int st = an->want_rows ? mo_rows_reset(&an->rows, mo_record_ncol(m), nout) : mo_rows_reset(&an->rows, 0, 0);
   if (st == MO_OK) st = mo_rows_reset(&an->kymo, mo_kymo_ncol(m), nout / mo_kymo_stride(m) + 2);
-  an->bytes = sizeof *an + (size_t)m->nact * (sizeof *an->acc + 2 * sizeof *an->accel + sizeof *an->delta + 1) + 2 * (size_t)m->nedge * sizeof *an->dp_lo +
-              (an->rows.room + an->kymo.room) * sizeof(double);
+  an->bytes = fixed_bytes(an) + (an->rows.room + an->kymo.room) * sizeof(double);
   return st;
 }
 
