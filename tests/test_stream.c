@@ -29,7 +29,9 @@
  *    keeping its trace would hold more than 40x that.
  * 5. The analysis thread (analysis/pipe.h): a streamed chain of 48 and a
  *    4 x 5 carpet analysed on a thread of their own give the same metrics,
- *    phases and timeseries, bit for bit, as analysed inline.
+ *    phases and timeseries, bit for bit, as analysed inline (both passes on
+ *    the thread); so does the chain's kept cycle (its first pass on the
+ *    thread while the cycle is recorded, the second from the trace).
  */
 #include <math.h>
 #include <stdio.h>
@@ -359,7 +361,7 @@ static void compare_carpets(const mo_metrics *x, const mo_metrics *y) {
   CHECK(bad == 0);
 }
 
-static void thread_same_as_inline(const char *text, int carpet) {
+static void thread_same_as_inline(const char *text, int carpet, int keep) {
   mo_error err;
   mo_run a, b;
   int sa = run_text(&a, text, 0, &err);
@@ -368,10 +370,11 @@ static void thread_same_as_inline(const char *text, int carpet) {
   if (sb != MO_OK) fprintf(stderr, "%s\n", err.msg);
   CHECK(sa == MO_OK && sb == MO_OK);
   if (sa == MO_OK && sb == MO_OK) {
-    CHECK(a.model->set.keep == MO_KEEP_STREAM && a.model->nact >= MO_PIPE_MIN_ACTUATORS);
+    int stream = keep == MO_KEEP_STREAM;
+    CHECK(a.model->set.keep == keep && a.model->nact >= MO_PIPE_MIN_ACTUATORS);
     compare_bits(&a, &b);
-    CHECK(a.data->stats.replays == 1 && b.data->stats.replays == 1);
-    CHECK(a.data->stats.threaded_passes == 0 && b.data->stats.threaded_passes == 2);
+    CHECK(a.data->stats.replays == stream && b.data->stats.replays == stream);
+    CHECK(a.data->stats.threaded_passes == 0 && b.data->stats.threaded_passes == (stream ? 2 : 1));
     if (carpet) compare_carpets(a.metrics, b.metrics);
   }
   mo_run_free(&a);
@@ -381,7 +384,10 @@ static void thread_same_as_inline(const char *text, int carpet) {
 static void analysis_thread(void) {
   const char *stream = "{\"analysis\": \"stream\", \"max_cycles\": 2, \"samples\": 200}";
   char *chain = chain_json(48, stream);
-  thread_same_as_inline(chain, 0);
+  thread_same_as_inline(chain, 0, MO_KEEP_STREAM);
+  free(chain);
+  chain = chain_json(48, "{\"analysis\": \"trace\", \"max_cycles\": 2, \"samples\": 200}");
+  thread_same_as_inline(chain, 0, MO_KEEP_TRACE);
   free(chain);
   mo_strbuf b = {0};
   mo_sb_printf(&b, "{\"name\": \"carpet\", \"sources\": [{\"id\": \"supply\", \"waveform\": {\"shape\": \"trapezoid\", "
@@ -392,7 +398,7 @@ static void analysis_thread(void) {
                    "\"row_tube\": {\"law\": \"laminar\", \"diameter\": 0.0008, \"length\": 0.1}, "
                    "\"needle\": {\"law\": \"laminar\", \"diameter\": 0.00017, \"length\": 0.01}, "
                    "\"bore_ratio\": 0.9, \"row_delay\": 0.3}],\n\"simulate\": %s}\n", stream);
-  thread_same_as_inline(b.s, 1);
+  thread_same_as_inline(b.s, 1, MO_KEEP_STREAM);
   mo_sb_free(&b);
 }
 

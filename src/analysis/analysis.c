@@ -107,7 +107,8 @@ static int run_pass(mo_analyzer *an, const mo_model *m, mo_data *d, int pass, mo
 int mo_metrics_begin_live(const mo_model *m, mo_data *d, mo_sink *sink, mo_error *err) {
   mo_analyzer *an;
   int st = mo_analyzer_get(m, d, &an, err);
-  if (st == MO_OK) st = mo_analyzer_begin(an, d, 1, m->set.stream_dv, err);
+  double dv = m->set.keep == MO_KEEP_STREAM ? m->set.stream_dv : 0.0; /* a kept trace's passes take every sample */
+  if (st == MO_OK) st = mo_analyzer_begin(an, d, 1, dv, err);
   if (st == MO_OK) *sink = mo_analyzer_sink(an);
   return st;
 }
@@ -318,7 +319,8 @@ int mo_metrics_compute_rows(const mo_model *m, mo_data *d, int rows, mo_metrics 
   if (st != MO_OK) return st;
   an->want_rows = rows;
   if (an->failed) return mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
-  int have1 = an->mt && an->serial == d->run_serial && m->set.keep == MO_KEEP_STREAM;
+  /* pass 1 taken live (mo_metrics_begin_live) over this run's recorded cycle, on every sample the trace kept */
+  int have1 = an->mt && an->serial == d->run_serial && (m->set.keep == MO_KEEP_STREAM || d->trace.overflow == 0);
   if ((st = both_passes(an, m, d, have1, err)) != MO_OK) return st;
   int done = 0, failed = 0;
   mo_metrics *mt = NULL;

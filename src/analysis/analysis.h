@@ -84,9 +84,10 @@ int mo_metrics_compute(const mo_model *m, mo_data *d, mo_metrics **out, mo_error
 int mo_metrics_compute_rows(const mo_model *m, mo_data *d, int rows, mo_metrics **out, mo_error *err);
 
 /**
- * Start the first analysis pass of a streamed run: *sink then takes the
- * samples while mo_sim_run integrates the cycle; mo_metrics_end_live closes
- * the pass (a no-op if none is open).
+ * Start the first analysis pass of a run while it records its cycle (a
+ * streamed one, or a kept one whose pass goes to the analysis thread):
+ * *sink then takes the samples while mo_sim_run integrates the cycle;
+ * mo_metrics_end_live closes the pass (a no-op if none is open).
  */
 int mo_metrics_begin_live(const mo_model *m, mo_data *d, mo_sink *sink, mo_error *err);
 void mo_metrics_end_live(mo_data *d);

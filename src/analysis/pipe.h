@@ -62,11 +62,13 @@ mo_sink mo_pipe_sink(mo_pipe *p);
 /** Wait until the worker has taken every sample, join it and free the pipe; NULL is a no-op. */
 void mo_pipe_stop(mo_pipe *p);
 
+/** Whether the data asks for an analysis thread and the model has at least MO_PIPE_MIN_ACTUATORS actuators. */
+int mo_pipe_wanted(const mo_model *m, const mo_data *d);
+
 /**
- * The sink for a streamed pass: a pipe in front of inner when the data asks
- * for an analysis thread and the model has at least MO_PIPE_MIN_ACTUATORS
- * actuators (*pipe set; stop it after the run), else inner itself (*pipe
- * NULL), also when the pipe cannot start.
+ * The sink for a pass taken while the engine integrates: a pipe in front of
+ * inner when mo_pipe_wanted (*pipe set; stop it after the run), else inner
+ * itself (*pipe NULL), also when the pipe cannot start.
  */
 mo_sink mo_pipe_or_inline(const mo_model *m, mo_data *d, const mo_sink *inner, mo_pipe **pipe);
 
