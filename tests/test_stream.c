@@ -32,11 +32,16 @@
  *    phases and timeseries, bit for bit, as analysed inline (both passes on
  *    the thread); so does the chain's kept cycle (its first pass on the
  *    thread while the cycle is recorded, the second from the trace).
+ *    A run interrupted from another thread at any moment (0 to 200 ms in,
+ *    through cycling, the recorded cycle and the replay) stops with
+ *    MO_EINTERRUPTED or finishes, and never hangs.
  */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "analysis/pipe.h"
 #include "analysis/stream.h"
@@ -381,6 +386,48 @@ static void thread_same_as_inline(const char *text, int carpet, int keep) {
   mo_run_free(&b);
 }
 
+/* Raise the flag after `ms` milliseconds. */
+typedef struct raiser {
+  mo_interrupt *flag;
+  int ms;
+} raiser;
+
+static void *raise_later(void *arg) {
+  const raiser *r = arg;
+  struct timespec ts = {r->ms / 1000, (long)(r->ms % 1000) * 1000000L};
+  nanosleep(&ts, NULL);
+  mo_interrupt_raise(r->flag);
+  return NULL;
+}
+
+static void interrupted_anywhere(const char *text) {
+  int stopped = 0, finished = 0;
+  for (int ms = 0; ms <= 200; ms += 25) {
+    mo_error err;
+    mo_run r;
+    if (load_text(&r, text, &err) != MO_OK) {
+      CHECK(0);
+      return;
+    }
+    mo_interrupt flag = {0};
+    mo_hooks h = mo_default_hooks();
+    h.interrupt = &flag;
+    mo_data_set_hooks(r.data, &h);
+    mo_data_set_analysis_thread(r.data, 1);
+    raiser rs = {&flag, ms};
+    pthread_t th;
+    CHECK(pthread_create(&th, NULL, raise_later, &rs) == 0);
+    int st = mo_run_exec(&r, &err);
+    pthread_join(th, NULL);
+    CHECK(st == MO_OK || st == MO_EINTERRUPTED);
+    stopped += st == MO_EINTERRUPTED;
+    finished += st == MO_OK;
+    mo_run_free(&r);
+  }
+  printf("interrupted runs: %d stopped, %d finished\n", stopped, finished);
+  CHECK(stopped > 0);
+}
+
 static void analysis_thread(void) {
   const char *stream = "{\"analysis\": \"stream\", \"max_cycles\": 2, \"samples\": 200}";
   char *chain = chain_json(48, stream);
@@ -399,6 +446,7 @@ static void analysis_thread(void) {
                    "\"needle\": {\"law\": \"laminar\", \"diameter\": 0.00017, \"length\": 0.01}, "
                    "\"bore_ratio\": 0.9, \"row_delay\": 0.3}],\n\"simulate\": %s}\n", stream);
   thread_same_as_inline(b.s, 1, MO_KEEP_STREAM);
+  interrupted_anywhere(b.s);
   mo_sb_free(&b);
 }
 
