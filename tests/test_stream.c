@@ -3,7 +3,10 @@
  * memory a run holds.
  *
  * 1. Exactness.  The analysis of a kept trace equals the definitions
- *    evaluated directly over every sample (reference_check), bit for bit.
+ *    evaluated directly over every sample (reference_check), bit for bit:
+ *    strokes, mid-stroke crossings, the swept area and each restrictor's
+ *    largest Reynolds number (the analysis takes it at the extreme pressure
+ *    drops; tests/data/config4-darcy.json checks it on Darcy's law too).
  *    Streaming the recorded cycle (pass 1 while it is
  *    integrated, pass 2 while it is replayed from its saved start) at
  *    resolution 0 gives bit-identical metrics and timeseries to analysing
@@ -172,6 +175,11 @@ static void reference_check(const mo_run *r) {
   if (m->cilium.nseg > 0 && m->cilium.nseg <= 8 && x && y) {
     for (int i = 0; i < n; ++i) mo_trace_tip(m, d, i, kbuf, &x[i], &y[i]);
     bad += !same_bits(r->metrics->area_signed, mo_shoelace(n, x, y, 1));
+  }
+  for (int e = 0; e < m->nedge; ++e) { /* the largest Reynolds number over every sample's flow */
+    double re = 0.0;
+    for (int i = 0; i < n; ++i) re = fmax(re, mo_flow_reynolds(&m->edge[e].law, mo_trace_flow(m, d, i, e)));
+    bad += !same_bits(r->metrics->re_max[e], re);
   }
   CHECK(bad == 0);
   free(k);
@@ -456,6 +464,7 @@ int main(void) {
   exactness_and_resolution(problem("fig3-config4"));
   exactness_and_resolution(problem("fig4-metachrony"));
   exactness_and_resolution(data("rc-plateau"));
+  exactness_and_resolution(data("config4-darcy"));
   record_modes();
   record_auto();
   memory_bound();
