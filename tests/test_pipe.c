@@ -20,7 +20,7 @@ typedef struct fold {
   uint64_t h;
   long samples, begins;
   int spin;   /* work per sample, to slow this side down */
-  double junk; /* what the work computed (kept, so that it is done) */
+  double junk; /* the sum of what that work computed, sample by sample */
 } fold;
 
 static uint64_t mix(uint64_t h, uint64_t x) {
@@ -57,6 +57,13 @@ static void fold_begin(void *ctx, mo_data *d) {
   f->begins++;
 }
 
+/* What feed() or a fold with `spin` sums over NSAMPLE samples. */
+static double spun(int spin) {
+  double s = 0.0;
+  for (int i = 0; i < NSAMPLE; ++i) s += burn(spin);
+  return s;
+}
+
 /* Feed NSAMPLE samples (and a begin marker every BEGIN_EVERY) to sink, with
  * `spin` work between them. */
 static double feed(const mo_sink *sink, int spin) {
@@ -80,7 +87,8 @@ static void through_pipe(const fold *want, int producer_spin, int worker_spin) {
   mo_sink s = mo_pipe_sink(p);
   double junk = feed(&s, producer_spin);
   mo_pipe_stop(p);
-  CHECK(junk >= 0.0 && got.junk >= 0.0);
+  /* each side did its work once per sample, in order (the same sums, bit for bit) */
+  CHECK(junk == spun(producer_spin) && got.junk == spun(worker_spin));
   CHECK(got.samples == want->samples && got.begins == want->begins);
   CHECK(got.h == want->h);
 }

@@ -86,10 +86,14 @@ static void feed_trace(mo_analyzer *an, const mo_model *m, mo_data *d) {
     mo_analyzer_sample(an, tr->t[i], tr->flag[i], tr->v + (size_t)i * m->nact, tr->ps + (size_t)i * m->nsrc);
 }
 
+/* The resolution fraction of a pass: a streamed cycle's (analysis/stream.h);
+ * a kept trace's passes take every sample, also one taken live. */
+static double pass_resolution(const mo_model *m) { return m->set.keep == MO_KEEP_STREAM ? m->set.stream_dv : 0.0; }
+
 /* One pass over the recorded cycle: from the trace, or by replaying it. */
 static int run_pass(mo_analyzer *an, const mo_model *m, mo_data *d, int pass, mo_error *err) {
   int stream = m->set.keep == MO_KEEP_STREAM;
-  int st = mo_analyzer_begin(an, d, pass, stream ? m->set.stream_dv : 0.0, err);
+  int st = mo_analyzer_begin(an, d, pass, pass_resolution(m), err);
   if (st != MO_OK) return st;
   if (stream) {
     mo_sink inner = mo_analyzer_sink(an), sink;
@@ -107,8 +111,7 @@ static int run_pass(mo_analyzer *an, const mo_model *m, mo_data *d, int pass, mo
 int mo_metrics_begin_live(const mo_model *m, mo_data *d, mo_sink *sink, mo_error *err) {
   mo_analyzer *an;
   int st = mo_analyzer_get(m, d, &an, err);
-  double dv = m->set.keep == MO_KEEP_STREAM ? m->set.stream_dv : 0.0; /* a kept trace's passes take every sample */
-  if (st == MO_OK) st = mo_analyzer_begin(an, d, 1, dv, err);
+  if (st == MO_OK) st = mo_analyzer_begin(an, d, 1, pass_resolution(m), err);
   if (st == MO_OK) *sink = mo_analyzer_sink(an);
   return st;
 }

@@ -4,7 +4,8 @@
  * A streamed cycle is analysed while it is integrated (analysis/stream.h):
  * the integrator calls its sink at every step, and on a carpet the analysis
  * of a sample costs more than the step that made it (perf on carpet-16x16:
- * the first pass 23 % of the run, the integration of its cycle about 10 %).
+ * the first pass 23 % of the run; the integration of its cycle, estimated as
+ * one of the run's 7 cycle-equivalents of the integration's share, 10 %).
  * A pipe runs the wrapped sink on a worker thread, so that the two overlap
  * on two cores:
  *   - sample() copies the sample (t, flags, the nact volumes and the nsrc

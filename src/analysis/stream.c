@@ -15,7 +15,7 @@ static void analyzer_free(mo_analyzer *an) {
   free(an->acc);
   free(an->delta);
   free(an->moved);
-  free(an->accel);
+  free(an->ac.p);
   free(an->dp_lo);
   free(an->dp_hi);
   free(an->kbuf);
@@ -34,7 +34,7 @@ static int ncilia(const mo_model *m) { return m->carpet.rows * m->carpet.cols; }
 static size_t fixed_bytes(const mo_analyzer *an) {
   size_t na = (size_t)(an->nact > 0 ? an->nact : 1), ne = (size_t)(an->nedge > 0 ? an->nedge : 1);
   size_t nc = (size_t)(an->ncil0 > 0 ? an->ncil0 : 1);
-  return sizeof *an + na * (sizeof *an->acc + 2 * sizeof *an->accel + sizeof *an->delta + 1) + 2 * ne * sizeof *an->dp_lo +
+  return sizeof *an + na * (sizeof *an->acc + 2 * sizeof *an->ac.p + sizeof *an->delta + 1) + 2 * ne * sizeof *an->dp_lo +
          nc * (sizeof *an->ctip + 2 * sizeof *an->ck);
 }
 
@@ -58,20 +58,19 @@ int mo_analyzer_get(const mo_model *m, mo_data *d, mo_analyzer **out, mo_error *
     an->acc = calloc(na, sizeof *an->acc);
     an->delta = calloc(na, sizeof *an->delta);
     an->moved = calloc(na, 1);
-    an->accel = calloc(2 * na, sizeof *an->accel);
+    an->ac.p = calloc(2 * na, sizeof *an->ac.p);
     an->dp_lo = calloc(ne, sizeof *an->dp_lo);
     an->dp_hi = calloc(ne, sizeof *an->dp_hi);
     an->kbuf = calloc((size_t)(m->cilium.nseg > 2 ? m->cilium.nseg : 2), sizeof *an->kbuf);
     an->ctip = calloc((size_t)(ncilia(m) > 0 ? ncilia(m) : 1), sizeof *an->ctip);
     an->ck = calloc(2 * (size_t)(ncilia(m) > 0 ? ncilia(m) : 1), sizeof *an->ck);
   }
-  if (!an || !an->acc || !an->delta || !an->moved || !an->accel || !an->dp_lo || !an->dp_hi || !an->kbuf || !an->ctip || !an->ck) {
+  if (!an || !an->acc || !an->delta || !an->moved || !an->ac.p || !an->dp_lo || !an->dp_hi || !an->kbuf || !an->ctip || !an->ck) {
     analyzer_free(an);
     return mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
   }
   an->m = m;
-  an->ac.p = an->accel;
-  an->ac.k = an->accel + na;
+  an->ac.k = an->ac.p + na;
   an->nact = m->nact;
   an->nseg = m->cilium.nseg;
   an->nedge = m->nedge;

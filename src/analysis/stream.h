@@ -77,8 +77,7 @@ struct mo_analyzer {
   mo_act_acc *acc;       /**< per actuator */
   double *delta;         /**< per actuator resolution, m^3 */
   unsigned char *moved;  /**< analysed at the current sample */
-  gsl_interp_accel *accel; /**< its spline accelerators (2 nact: pressure, then curvature), not the integrator's */
-  mo_accels ac;            /**< the same as a pair */
+  mo_accels ac;          /**< its spline accelerators, not the integrator's (one block: ac.k = ac.p + nact) */
   double *dp_lo, *dp_hi; /**< pass 1: each restrictor's least and greatest pressure drop, Pa (its flow and its
                               Reynolds number grow with |dp|, so the largest Reynolds number is at one of them) */
   double *kbuf;          /**< scratch: one curvature per cilium segment */
