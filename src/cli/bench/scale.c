@@ -47,6 +47,23 @@
 #define SCALE_CYCLES 2      /* cycles per point: from rest, then one from the first cycle's end */
 #define SCALE_FIT_MIN_N 64  /* smallest N in the exponent fits */
 
+/* The exponents fitted per family (the first four over N >= SCALE_FIT_MIN_N):
+ * time per cycle = steps per cycle x N x time per step per actuator, so the
+ * time's exponent is the steps' plus 1 plus the per-step cost's; "last" is
+ * the time's local exponent between the two largest N, where a family whose
+ * steps per cycle have stopped growing shows its asymptotic cost. */
+#define SCALE_SLOPE_LIST(X)                                        \
+  X(TIME, "time per cycle")                                        \
+  X(CPU, "CPU per cycle")                                          \
+  X(MEMORY, "peak RSS")                                            \
+  X(THREAD, "time per cycle, analysis thread")                     \
+  X(STEPS, "steps per cycle")                                      \
+  X(PER_STEP, "CPU per step per actuator")                         \
+  X(LAST, "time per cycle between the two largest N")
+#define SCALE_SLOPE_ID(id, title) SLOPE_##id,
+enum { SCALE_SLOPE_LIST(SCALE_SLOPE_ID) NSLOPE };
+#undef SCALE_SLOPE_ID
+
 static const char *const families[] = {"chain", "tree", "carpet"};
 #define NFAMILY 3
 static const int sizes[] = {16, 64, 256, 1024, 4096, 10000};
@@ -224,46 +241,59 @@ static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], int nsize) {
     for (int i = 0; i < nsize; ++i) {
       const point *p = &P[f][i];
       double c = p->cycles > 0 ? p->cycles : 1;
-      mo_sb_printf(s, "%d %.6g %.6g %.6g %.6g\n", p->ndyn, p->wall_s / c, p->cpu_s / c, p->maxrss_kb / 1024.0,
-                   p->thread_wall_s / c);
+      mo_sb_printf(s, "%d %.6g %.6g %.6g %.6g %.6g\n", p->ndyn, p->wall_s / c, p->cpu_s / c, p->maxrss_kb / 1024.0,
+                   p->thread_wall_s / c, p->steps / c);
     }
     mo_sb_printf(s, "EOD\n");
   }
 }
 
-static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const double slope[NFAMILY][3],
+static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const double slope[NFAMILY][NSLOPE],
                        mo_error *err) {
   if (!mo_plot_available()) return MO_OK;
   mo_strbuf s = {0};
   chart_data(&s, P, nsize);
-  mo_sb_printf(&s, "set logscale xy\nset grid\nset key top left\nset multiplot layout 1,2\n"
+  mo_sb_printf(&s, "set logscale xy\nset grid\nset key top left\nset multiplot layout 1,3\n"
                    "set xlabel 'actuators N'\nset ylabel 'time per simulated cycle (s)'\n"
                    "set title 'time per cycle: CPU (solid), wall (dashed), wall with the analysis thread (dotted)'\nplot ");
   for (int f = 0; f < NFAMILY; ++f)
     mo_sb_printf(&s, "%s$f%d using 1:3 with linespoints lw 2 pt 7 lc %d title '%s (CPU exponent %.2f)', "
                  "$f%d using 1:2 with linespoints lw 1 dt 2 pt 6 lc %d notitle, "
                  "$f%d using 1:5 with linespoints lw 1 dt 3 pt 4 lc %d notitle",
-                 f ? ", " : "", f, f + 1, families[f], slope[f][2], f, f + 1, f, f + 1);
+                 f ? ", " : "", f, f + 1, families[f], slope[f][SLOPE_CPU], f, f + 1, f, f + 1);
+  mo_sb_printf(&s, "\nset ylabel 'integrator steps per cycle'\nset title 'steps per cycle'\nplot ");
+  for (int f = 0; f < NFAMILY; ++f)
+    mo_sb_printf(&s, "%s$f%d using 1:6 with linespoints lw 2 pt 7 lc %d title '%s (exponent %.2f)'", f ? ", " : "", f, f + 1,
+                 families[f], slope[f][SLOPE_STEPS]);
   mo_sb_printf(&s, "\nset ylabel 'peak resident memory (MB)'\nset title 'peak memory'\nplot ");
   for (int f = 0; f < NFAMILY; ++f)
     mo_sb_printf(&s, "%s$f%d using 1:4 with linespoints lw 2 pt 7 lc %d title '%s (exponent %.2f)'", f ? ", " : "", f, f + 1,
-                 families[f], slope[f][1]);
+                 families[f], slope[f][SLOPE_MEMORY]);
   mo_sb_printf(&s, "\nunset multiplot\n");
   char path[4200];
   snprintf(path, sizeof path, "%s/scale.png", B->out);
-  int st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1400, 560, mo_sb_str(&s), NULL, err);
+  int st = s.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_plot(path, 1800, 560, mo_sb_str(&s), NULL, err);
   mo_sb_free(&s);
   if (st == MO_OK) printf("wrote %s\n", path);
   return st;
 }
 
+static double fit_value(const point *p, int which);
+
 /* The issue's goals against the measured points. */
-static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const double slope[NFAMILY][3]) {
+static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const double slope[NFAMILY][NSLOPE]) {
   mo_sb_printf(&B->md, "\nGoals (issue 7):\n\n");
   double worst = 0.0;
-  for (int f = 0; f < NFAMILY; ++f) worst = fmax(worst, slope[f][0]);
+  for (int f = 0; f < NFAMILY; ++f) worst = fmax(worst, slope[f][SLOPE_TIME]);
   mo_sb_printf(&B->md, "- time per cycle exponent <= 1.15 for every family: largest %.2f (%s)\n", worst,
                worst <= 1.15 ? "met" : "not met");
+  if (nsize >= 2) {
+    mo_sb_printf(&B->md, "  - between the two largest N (%d and %d), not the goal's fit:", sizes[nsize - 2], sizes[nsize - 1]);
+    for (int f = 0; f < NFAMILY; ++f)
+      mo_sb_printf(&B->md, "%s %s %.2f (steps per cycle %.0f to %.0f)", f ? "," : "", families[f], slope[f][SLOPE_LAST],
+                   fit_value(&P[f][nsize - 2], SLOPE_STEPS), fit_value(&P[f][nsize - 1], SLOPE_STEPS));
+    mo_sb_printf(&B->md, "\n");
+  }
   int i1024 = -1, i10k = -1;
   for (int i = 0; i < nsize; ++i) {
     if (sizes[i] == 1024) i1024 = i;
@@ -277,6 +307,57 @@ static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const 
     double t = per_cycle(&P[0][i10k]), mb = P[0][i10k].maxrss_kb / 1024.0;
     mo_sb_printf(&B->md, "- chain of 10^4 <= 15 s per cycle: %.1f s (%s); peak memory <= 200 MB: %.0f MB (%s)\n", t,
                  t <= 15.0 ? "met" : "not met", mb, mb <= 200.0 ? "met" : "not met");
+  }
+}
+
+/* A point's value for the fits: time, CPU, memory, threaded time, steps, CPU per step per actuator. */
+static double fit_value(const point *p, int which) {
+  double c = p->cycles > 0 ? p->cycles : 1;
+  switch (which) {
+  case SLOPE_TIME: case SLOPE_LAST: return p->wall_s / c;
+  case SLOPE_CPU: return p->cpu_s / c;
+  case SLOPE_MEMORY: return (double)p->maxrss_kb;
+  case SLOPE_THREAD: return p->thread_wall_s / c;
+  case SLOPE_STEPS: return p->steps / c;
+  default: return p->cpu_s / (double)(p->steps > 0 ? p->steps : 1) / (p->ndyn > 0 ? p->ndyn : 1);
+  }
+}
+
+/* The exponents of one family's points (row P[0..nsize)). */
+static void fit_family(const point *P, int nsize, double *slope) {
+  double x[NSIZE], y[NSIZE];
+  for (int k = 0; k < NSLOPE; ++k) {
+    for (int i = 0; i < nsize; ++i) {
+      x[i] = P[i].ndyn;
+      y[i] = fit_value(&P[i], k);
+    }
+    double xmin = k == SLOPE_LAST ? (nsize >= 2 ? x[nsize - 2] : INFINITY) : SCALE_FIT_MIN_N;
+    slope[k] = loglog_slope(x, y, nsize, xmin);
+  }
+}
+
+/* The exponents of every family, to the console and the markdown. */
+static void exponents_table(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, double slope[NFAMILY][NSLOPE]) {
+#define SCALE_SLOPE_TITLE(id, title) title,
+  static const char *const title[NSLOPE] = {SCALE_SLOPE_LIST(SCALE_SLOPE_TITLE)};
+#undef SCALE_SLOPE_TITLE
+  mo_sb_printf(&B->md, "\nFitted exponents (least squares in log-log, N >= %d; the last column from the two largest N only; "
+                       "time = steps x N x cost per step per actuator, so the time's exponent is the steps' + 1 + the "
+                       "cost's):\n\n| family |", SCALE_FIT_MIN_N);
+  for (int k = 0; k < NSLOPE; ++k) mo_sb_printf(&B->md, " %s |", title[k]);
+  mo_sb_printf(&B->md, "\n|---|");
+  for (int k = 0; k < NSLOPE; ++k) mo_sb_printf(&B->md, "---|");
+  mo_sb_printf(&B->md, "\n");
+  for (int f = 0; f < NFAMILY; ++f) {
+    fit_family(P[f], nsize, slope[f]);
+    printf("%-7s exponents:", families[f]);
+    mo_sb_printf(&B->md, "| %s |", families[f]);
+    for (int k = 0; k < NSLOPE; ++k) {
+      printf("%s %s %.2f", k ? "," : "", title[k], slope[f][k]);
+      mo_sb_printf(&B->md, " %.2f |", slope[f][k]);
+    }
+    printf("\n");
+    mo_sb_printf(&B->md, "\n");
   }
 }
 
@@ -316,27 +397,9 @@ static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
                    p->n, p->solver, p->wall_s / c, p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0, tw,
                    100.0 * (p->thread_wall_s / p->wall_s - 1.0));
     }
-  double slope[NFAMILY][3];
+  double slope[NFAMILY][NSLOPE];
   if (st == MO_OK) {
-    mo_sb_printf(&B->md, "\nFitted exponents (least squares in log-log, N >= %d):\n\n| family | time per cycle | CPU per "
-                         "cycle | peak RSS | time per cycle, analysis thread |\n|---|---|---|---|---|\n", SCALE_FIT_MIN_N);
-    for (int f = 0; f < NFAMILY; ++f) {
-      double x[NSIZE], t[NSIZE], c[NSIZE], m[NSIZE], w[NSIZE];
-      for (int i = 0; i < nsize; ++i) {
-        x[i] = P[f][i].ndyn;
-        t[i] = per_cycle(&P[f][i]);
-        w[i] = P[f][i].thread_wall_s / (P[f][i].cycles > 0 ? P[f][i].cycles : 1);
-        c[i] = P[f][i].cpu_s / (P[f][i].cycles > 0 ? P[f][i].cycles : 1);
-        m[i] = (double)P[f][i].maxrss_kb;
-      }
-      slope[f][0] = loglog_slope(x, t, nsize, SCALE_FIT_MIN_N);
-      slope[f][1] = loglog_slope(x, m, nsize, SCALE_FIT_MIN_N);
-      double sc = slope[f][2] = loglog_slope(x, c, nsize, SCALE_FIT_MIN_N);
-      double sw = loglog_slope(x, w, nsize, SCALE_FIT_MIN_N);
-      printf("%-7s exponents: time %.2f, cpu %.2f, memory %.2f, time with the analysis thread %.2f\n", families[f], slope[f][0],
-             sc, slope[f][1], sw);
-      mo_sb_printf(&B->md, "| %s | %.2f | %.2f | %.2f | %.2f |\n", families[f], slope[f][0], sc, slope[f][1], sw);
-    }
+    exponents_table(B, P, nsize, slope);
     goals(B, P, nsize, slope);
     char path[4200];
     snprintf(path, sizeof path, "%s/scale.csv", B->out);
