@@ -329,6 +329,64 @@ static void test_hooks(void) {
   mo_problem_free(P);
 }
 
+/* The threaded analysis passes a result's summary reports (-1: none found). */
+static int threaded_passes(const mo_result *r) {
+  size_t n = mo_result_summary_json(r, NULL, 0);
+  char *text = malloc(n + 1);
+  int k = -1;
+  if (text && mo_result_summary_json(r, text, n + 1) == n) {
+    const char *at = strstr(text, "\"threaded_analysis_passes\":");
+    if (at) sscanf(at + strlen("\"threaded_analysis_passes\":"), "%d", &k);
+  }
+  free(text);
+  return k;
+}
+
+/* One run of the 4 x 5 carpet (40 actuators) with def: its mean cilium area and threaded passes. */
+static void carpet_run(mo_scene *s, const mo_simulate_options *def, double *area, int *passes) {
+  mo_error err;
+  mo_result *r = NULL;
+  *area = NAN;
+  *passes = -1;
+  CHECK_OK(mo_simulate_scene_with(s, def, &r, &err), err);
+  if (!r) return;
+  CHECK_OK(mo_result_metric(r, "carpet_area_mean_m2", area, &err), err);
+  *passes = threaded_passes(r);
+  mo_result_free(r);
+}
+
+/* mo_simulate_scene_with: the analysis thread gives the same area bit for bit
+ * and says it ran, also where "model": "auto" makes the data of its own. */
+static void test_simulate_with(void) {
+  mo_error err;
+  char path[4096];
+  snprintf(path, sizeof path, "%s/problems/carpet-16x16.json", src_dir());
+  mo_scene *s = NULL;
+  CHECK_OK(mo_scene_load(path, &s, &err), err);
+  if (!s) return;
+  CHECK_OK(mo_scene_set(s, "patterns[0].rows", "4", &err), err);
+  CHECK_OK(mo_scene_set(s, "patterns[0].cols", "5", &err), err);
+  mo_simulate_options def = mo_default_simulate_options();
+  CHECK(def.analysis_thread == 0 && def.hooks.interrupt == NULL && def.hooks.log == NULL);
+  for (int automatic = 0; automatic <= 1; ++automatic) {
+    if (automatic) CHECK_OK(mo_scene_set(s, "model", "\"auto\"", &err), err);
+    double a0, a1;
+    int p0, p1;
+    def.analysis_thread = 0;
+    carpet_run(s, &def, &a0, &p0);
+    def.analysis_thread = 1;
+    carpet_run(s, &def, &a1, &p1);
+    CHECK(p0 == 0);
+    CHECK(p1 >= 1);
+    CHECK(a0 == a1 && a0 > 0.0);
+  }
+  double a;
+  int p;
+  carpet_run(s, NULL, &a, &p); /* NULL: the defaults */
+  CHECK(p == 0);
+  mo_scene_free(s);
+}
+
 static void test_optimize(void) {
   mo_error err;
   char path[4096];
@@ -366,6 +424,7 @@ int main(void) {
   test_low_level();
   test_bad_input();
   test_hooks();
+  test_simulate_with();
   test_optimize();
   TEST_MAIN_END();
 }

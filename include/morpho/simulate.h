@@ -76,12 +76,12 @@ MO_API void mo_data_free(mo_data *data);
 MO_API void mo_data_set_hooks(mo_data *data, const mo_hooks *hooks);
 
 /**
- * Let the analysis of a streamed cycle (a large scene's, whose samples are
- * analysed as they are integrated) run on a thread of its own beside the
- * integrator: 1 on, 0 off (the default).  The results are the same bit for
- * bit either way.  It pays with a second core free and a scene of 64
- * actuators or more (smaller ones stay inline); leave it off for data that
- * already run one per core, as the optimiser's workers do.
+ * Let the analysis of the converged cycle run on a thread of its own beside
+ * the integrator, taking the samples as they are integrated: 1 on, 0 off
+ * (the default).  The results are the same bit for bit either way.  It pays
+ * with a second core free and a scene of 32 actuators or more (smaller ones
+ * stay inline); leave it off for data that already run one per core, as
+ * the optimiser's workers do.
  */
 MO_API void mo_data_set_analysis_thread(mo_data *data, int on);
 
@@ -94,6 +94,18 @@ MO_API int mo_simulate(const mo_model *model, mo_data *data, mo_error *err);
  * hooks may be NULL.
  */
 MO_API int mo_simulate_scene(mo_scene *scene, const mo_hooks *hooks, mo_result **out, mo_error *err);
+
+/** How mo_simulate_scene_with runs a scene (start from mo_default_simulate_options()). */
+typedef struct mo_simulate_options {
+  mo_hooks hooks;      /**< callbacks and interrupt flag (default: none) */
+  int analysis_thread; /**< as mo_data_set_analysis_thread (default 0) */
+} mo_simulate_options;
+
+/** No hooks, the analysis on the calling thread. */
+MO_API mo_simulate_options mo_default_simulate_options(void);
+
+/** mo_simulate_scene with the options o (NULL: the defaults). */
+MO_API int mo_simulate_scene_with(mo_scene *scene, const mo_simulate_options *o, mo_result **out, mo_error *err);
 
 MO_END_DECLS
 

@@ -239,6 +239,11 @@ void mo_data_set_analysis_thread(mo_data *d, int on) {
   if (d) d->analysis_thread = on != 0;
 }
 
+void mo_data_take_settings(mo_data *to, const mo_data *from) {
+  to->hooks = from->hooks;
+  to->analysis_thread = from->analysis_thread;
+}
+
 void mo_stats_add_counters(mo_stats *to, const mo_stats *from, long k) {
   to->steps += k * from->steps;
   to->rhs_evals += k * from->rhs_evals;

@@ -199,6 +199,10 @@ typedef struct mo_data {
 /* mo_data_make, mo_data_free, mo_data_set_hooks and mo_data_set_analysis_thread: morpho/simulate.h.  Make
  * allocates everything a run needs. */
 
+/** What the caller set with mo_data_set_hooks and mo_data_set_analysis_thread on from, onto to
+ * (a data made in from's place: another fidelity level, the true period of a subharmonic). */
+void mo_data_take_settings(mo_data *to, const mo_data *from);
+
 /** Bytes this data holds (its buffers, the trace's capacity, the integrator's workspace). */
 size_t mo_data_bytes(const mo_data *d);
 

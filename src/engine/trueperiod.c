@@ -9,13 +9,16 @@ int mo_simulate_over_subharmonic(mo_spec *spec, mo_model **model, mo_data **data
   int st = mo_model_build(spec, (*model)->set.model_level, &m, err);
   spec->sim.period_multiple = 1; /* the spec stays the scene's */
   if (st != MO_OK) return st;
-  mo_hooks hooks = (*data)->hooks;
+  mo_data *d = NULL;
+  if ((st = mo_data_make(m, &d, err)) != MO_OK) {
+    mo_model_free(m);
+    return st;
+  }
+  mo_data_take_settings(d, *data);
   mo_data_free(*data);
-  *data = NULL;
   mo_model_free(*model);
+  *data = d;
   *model = m;
-  if ((st = mo_data_make(m, data, err)) != MO_OK) return st;
-  mo_data_set_hooks(*data, &hooks);
   return mo_simulate(*model, *data, err);
 }
 

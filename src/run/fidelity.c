@@ -77,12 +77,13 @@ static void level_fill(const level_run *r, mo_level_result *L) {
 }
 
 /*
- * Simulate spec at level lv into L and r (hooks may be NULL; rows: the
+ * Simulate spec at level lv into L and r (like: the data whose settings the
+ * run takes, mo_data_take_settings, or NULL; rows: the
  * timeseries rows too).  A level that cannot be built or run for the scene
  * is reported in L (not ok) and returns MO_OK; running out of memory or an
  * interruption is returned.
  */
-static int level_simulate(const mo_spec *spec, int lv, const mo_hooks *hooks, int rows, mo_level_result *L,
+static int level_simulate(const mo_spec *spec, int lv, const mo_data *like, int rows, mo_level_result *L,
                           level_run *r, mo_error *err) {
   memset(L, 0, sizeof *L);
   memset(r, 0, sizeof *r);
@@ -90,7 +91,7 @@ static int level_simulate(const mo_spec *spec, int lv, const mo_hooks *hooks, in
   mo_error e2;
   int st = mo_model_build(spec, lv, &r->m, &e2);
   if (st == MO_OK) st = mo_data_make(r->m, &r->d, &e2);
-  if (st == MO_OK && hooks) mo_data_set_hooks(r->d, hooks);
+  if (st == MO_OK && like) mo_data_take_settings(r->d, like);
   if (st == MO_OK) st = mo_simulate(r->m, r->d, &e2);
   if (st == MO_OK) st = mo_metrics_compute_rows(r->m, r->d, rows, &r->mt, &e2);
   if (st == MO_OK) {
@@ -234,10 +235,10 @@ static void indicate(const level_run *r1, mo_fid_auto *A) {
 }
 
 /* Run level lv for the choice: at full accuracy it may become the result. */
-static int auto_run(const mo_spec *spec, int lv, int full, int rows, const mo_hooks *hooks, mo_fid_auto *A,
+static int auto_run(const mo_spec *spec, int lv, int full, int rows, const mo_data *like, mo_fid_auto *A,
                     level_run *r, mo_error *err) {
   mo_spec screened = screen_spec(spec, A->tol);
-  int st = level_simulate(full ? spec : &screened, lv, full ? hooks : NULL, full && rows, &A->lv[lv], r, err);
+  int st = level_simulate(full ? spec : &screened, lv, full ? like : NULL, full && rows, &A->lv[lv], r, err);
   if (st != MO_OK) return st;
   A->runs++;
   if (A->lv[lv].ok) {
@@ -295,10 +296,10 @@ static void keep_run(level_run *r, mo_fid_keep *keep) {
 }
 
 /* No dynamic actuator: no restrictor carries flow and every level is one model. */
-static int auto_static(const mo_spec *spec, const mo_hooks *hooks, mo_fid_auto *A, mo_fid_keep *keep, mo_error *err) {
+static int auto_static(const mo_spec *spec, const mo_data *like, mo_fid_auto *A, mo_fid_keep *keep, mo_error *err) {
   level_run r;
-  int lv = 0, st = auto_run(spec, 0, 1, 1, hooks, A, &r, err);
-  if (st == MO_OK && !A->lv[0].ok) st = auto_run(spec, lv = 1, 1, 1, hooks, A, &r, err);
+  int lv = 0, st = auto_run(spec, 0, 1, 1, like, A, &r, err);
+  if (st == MO_OK && !A->lv[0].ok) st = auto_run(spec, lv = 1, 1, 1, like, A, &r, err);
   if (st != MO_OK) return st;
   A->chosen = lv;
   snprintf(A->why, sizeof A->why,
@@ -320,7 +321,7 @@ static int count_dynamic(const mo_spec *spec, const mo_model *m1, int *ndyn, mo_
   return st;
 }
 
-int mo_fidelity_auto(const mo_spec *spec, const mo_model *m1, double tol, const mo_hooks *hooks, mo_fid_auto *A,
+int mo_fidelity_auto(const mo_spec *spec, const mo_model *m1, double tol, const mo_data *like, mo_fid_auto *A,
                      mo_fid_keep *keep, mo_error *err) {
   memset(A, 0, sizeof *A);
   if (keep) memset(keep, 0, sizeof *keep);
@@ -328,10 +329,10 @@ int mo_fidelity_auto(const mo_spec *spec, const mo_model *m1, double tol, const 
   A->qs_change = NAN;
   int st = count_dynamic(spec, m1, &A->ndyn, err);
   if (st != MO_OK) return st;
-  if (A->ndyn == 0) return auto_static(spec, hooks, A, keep, err);
+  if (A->ndyn == 0) return auto_static(spec, like, A, keep, err);
   level_run r0, r1, rc;
   memset(&rc, 0, sizeof rc);
-  if ((st = auto_run(spec, 0, 1, 0, hooks, A, &r0, err)) != MO_OK) return st;
+  if ((st = auto_run(spec, 0, 1, 0, like, A, &r0, err)) != MO_OK) return st;
   if ((st = auto_run(spec, 1, 0, 0, NULL, A, &r1, err)) != MO_OK || !A->lv[1].ok) {
     level_run_free(&r0);
     return st != MO_OK ? st : mo_fail(err, MO_ESOLVER, "model \"auto\": level 1 failed: %s", A->lv[1].msg);
@@ -340,7 +341,7 @@ int mo_fidelity_auto(const mo_spec *spec, const mo_model *m1, double tol, const 
   level_run_free(&r1);
   int c = A->candidate;
   /* confirm: the candidate at full accuracy against the levels run below it */
-  if (c >= 1) st = auto_run(spec, c, 1, 1, hooks, A, &rc, err);
+  if (c >= 1) st = auto_run(spec, c, 1, 1, like, A, &rc, err);
   if (st != MO_OK) {
     level_run_free(&r0);
     level_run_free(&rc);
@@ -370,7 +371,7 @@ int mo_fidelity_auto(const mo_spec *spec, const mo_model *m1, double tol, const 
   }
   level_run_free(&rc); /* rejected candidate: the chosen level ran only at screening accuracy */
   level_run rf;
-  if ((st = auto_run(spec, A->chosen, 1, 1, hooks, A, &rf, err)) != MO_OK) return st;
+  if ((st = auto_run(spec, A->chosen, 1, 1, like, A, &rf, err)) != MO_OK) return st;
   keep_run(&rf, keep);
   return MO_OK;
 }

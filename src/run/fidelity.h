@@ -182,10 +182,11 @@ int mo_fidelity_run(const mo_spec *spec, double tol, mo_fidelity *out, mo_error 
 /**
  * "model": "auto": choose from the indicators (see above).  m1 (may be
  * NULL) is the caller's model of the spec at level 1, which saves a
- * compilation; hooks (may be NULL) go to the full-accuracy runs; keep (may
- * be NULL) receives the chosen level's run.
+ * compilation; the full-accuracy runs take like's settings (hooks and
+ * analysis thread, mo_data_take_settings; like may be NULL); keep (may be
+ * NULL) receives the chosen level's run.
  */
-int mo_fidelity_auto(const mo_spec *spec, const mo_model *m1, double tol, const mo_hooks *hooks, mo_fid_auto *out,
+int mo_fidelity_auto(const mo_spec *spec, const mo_model *m1, double tol, const mo_data *like, mo_fid_auto *out,
                      mo_fid_keep *keep, mo_error *err);
 
 /** Name of indicator i (0 quasi_static, 1 regime, 2 gas). */

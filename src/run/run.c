@@ -52,8 +52,7 @@ int mo_run_load(mo_run *r, const char *path, const mo_run_opts *o, mo_error *err
  * full-accuracy run becomes the run's model, data and metrics. */
 static int choose_level(mo_run *r, mo_fid_auto *A, mo_error *err) {
   mo_fid_keep k;
-  mo_hooks hooks = r->data->hooks;
-  int st = mo_fidelity_auto(r->spec, r->model, r->spec->sim.auto_tol, &hooks, A, &k, err);
+  int st = mo_fidelity_auto(r->spec, r->model, r->spec->sim.auto_tol, r->data, A, &k, err);
   if (st != MO_OK) return st;
   mo_data_free(r->data);
   mo_model_free(r->model);
@@ -113,13 +112,29 @@ void mo_run_free(mo_run *r) {
   memset(r, 0, sizeof *r);
 }
 
+mo_simulate_options mo_default_simulate_options(void) {
+  mo_simulate_options def;
+  memset(&def, 0, sizeof def);
+  def.hooks = mo_default_hooks();
+  return def;
+}
+
 int mo_simulate_scene(mo_scene *scene, const mo_hooks *hooks, mo_result **out, mo_error *err) {
+  mo_simulate_options def = mo_default_simulate_options();
+  if (hooks) def.hooks = *hooks;
+  return mo_simulate_scene_with(scene, &def, out, err);
+}
+
+int mo_simulate_scene_with(mo_scene *scene, const mo_simulate_options *def, mo_result **out, mo_error *err) {
   *out = NULL;
   if (!scene) return mo_fail(err, MO_EARG, "mo_simulate_scene: no scene given");
+  mo_simulate_options d0 = mo_default_simulate_options();
+  if (!def) def = &d0;
   mo_run r;
   int st = mo_run_load_scene(&r, scene, NULL, err);
   if (st == MO_OK) {
-    mo_data_set_hooks(r.data, hooks);
+    mo_data_set_hooks(r.data, &def->hooks);
+    mo_data_set_analysis_thread(r.data, def->analysis_thread);
     st = mo_run_exec(&r, err);
   }
   if (st == MO_OK) {

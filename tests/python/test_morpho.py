@@ -59,6 +59,17 @@ class Simulate(unittest.TestCase):
         self.assertEqual([w["code"] for w in r.summary["warnings"]], ["flow-regime"])
         self.assertEqual(r.summary["warnings"][0]["element"], "r1")
 
+    def test_analysis_thread(self):
+        carpet = os.path.join(SRC, "problems", "carpet-16x16.json")
+        small = {"patterns[0].rows": 4, "patterns[0].cols": 5}
+        one = morpho.simulate(carpet, set=small, analysis_thread=False)
+        two = morpho.simulate(carpet, set=small, analysis_thread=True)
+        self.assertEqual(one.summary["periodic"]["threaded_analysis_passes"], 0)
+        self.assertGreaterEqual(two.summary["periodic"]["threaded_analysis_passes"], 1)
+        self.assertEqual(one.metrics["carpet_area_mean_m2"], two.metrics["carpet_area_mean_m2"])
+        self.assertGreater(one.metrics["carpet_area_mean_m2"], 0.0)
+        np.testing.assert_array_equal(one.series["t_s"], two.series["t_s"])
+
     def test_set_paths(self):
         base = morpho.simulate(CONFIG4).metrics["swept_area_m2"]
         wide = morpho.simulate(CONFIG4, set={"restrictors[1].diameter": 2e-4}).metrics["swept_area_m2"]

@@ -202,18 +202,33 @@ class Result:
         _check(_lib.lib.mo_result_write(self._handle.ptr, os.fspath(folder).encode(), ctypes.byref(err)), err)
 
 
-def simulate(scene, set=None, base_dir=None, log=None):
+def _spare_core():
+    """Whether this process may use a second core (as `morpho simulate` decides)."""
+    try:
+        return len(os.sched_getaffinity(0)) >= 2
+    except AttributeError:
+        return (os.cpu_count() or 1) >= 2
+
+
+def simulate(scene, set=None, base_dir=None, log=None, analysis_thread=None):
     """Simulate a scene to its periodic steady state and return a Result.
 
     set: {scene path: value} applied first, e.g. {"restrictors[1].diameter": 2e-4}.
+    analysis_thread: analyse the converged cycle on a second thread while it is
+    integrated (the same results, bit for bit; it pays from 32 actuators up).
+    None (default): when this process may use two cores or more, as `morpho
+    simulate` does; pass False when you run simulations in parallel yourself.
     """
     h = _load_scene(scene, base_dir)
     err = _lib.Error()
     for path, value in (set or {}).items():
         _check(_lib.lib.mo_scene_set(h.ptr, path.encode(), json.dumps(value).encode(), ctypes.byref(err)), err)
     run = _Run(log=log)
+    opts = _lib.lib.mo_default_simulate_options()
+    opts.hooks = run.hooks
+    opts.analysis_thread = int(_spare_core() if analysis_thread is None else bool(analysis_thread))
     r = _Handle(_lib.lib.mo_result_free)
-    st, interrupted = run.call(_lib.lib.mo_simulate_scene, h.ptr, ctypes.byref(run.hooks), ctypes.byref(r.ptr), ctypes.byref(err))
+    st, interrupted = run.call(_lib.lib.mo_simulate_scene_with, h.ptr, ctypes.byref(opts), ctypes.byref(r.ptr), ctypes.byref(err))
     if interrupted:
         raise KeyboardInterrupt
     _check(st, err)

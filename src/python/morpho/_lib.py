@@ -49,6 +49,10 @@ class Hooks(ctypes.Structure):
     ]
 
 
+class SimulateOptions(ctypes.Structure):
+    _fields_ = [("hooks", Hooks), ("analysis_thread", ctypes.c_int)]
+
+
 class SweepOptions(ctypes.Structure):
     _fields_ = [("threads", ctypes.c_int), ("hooks", Hooks), ("journal", ctypes.c_char_p), ("resume", ctypes.c_int)]
 
@@ -113,6 +117,8 @@ _declare("mo_scene_free", None, _vp)
 _declare("mo_scene_json", _size, _vp, ctypes.c_char_p, _size)
 _declare("mo_scene_set", ctypes.c_int, _vp, ctypes.c_char_p, ctypes.c_char_p, _perr)
 _declare("mo_simulate_scene", ctypes.c_int, _vp, ctypes.POINTER(Hooks), _pvp, _perr)
+_declare("mo_default_simulate_options", SimulateOptions)
+_declare("mo_simulate_scene_with", ctypes.c_int, _vp, ctypes.POINTER(SimulateOptions), _pvp, _perr)
 # results
 _declare("mo_result_free", None, _vp)
 _declare("mo_metric_count", ctypes.c_int)
