@@ -29,6 +29,13 @@
  *    trajectory).  Shooting may fall back to cycling,
  *    but a run is reported converged exactly when its recorded cycle's
  *    residual is below periodic_tol, and a fallback says why.
+ * 5. An unsteady residual (engine/periodic.h, MO_RISE_BAND): the carpet of
+ *    problems/ at periodic_tol 1e-6 converges only after its residual rose
+ *    from 1.38e-6 to 1.41e-6 (a few cycles before the end): the run says
+ *    so (periodic-unsteady, with the rise between periodic_tol and
+ *    MO_RISE_BAND x periodic_tol); at its own periodic_tol (3e-6) it does
+ *    not, nor do the paper's scenes, the stiff chain and chain-64, whose
+ *    residuals shrink every cycle or wander below periodic_tol.
  */
 #include <math.h>
 #include <stdio.h>
@@ -230,11 +237,52 @@ static void event_changing(void) {
   }
 }
 
+/* ---- 5 ------------------------------------------------------------------------------ */
+
+static int unsteady_warnings(const mo_run *r) { return mo_warnings_count(&r->metrics->warn, MO_CHECK_PERIODIC_UNSTEADY); }
+
+static void unsteady(void) {
+  mo_run r;
+  mo_error err;
+  mo_scene *sc = NULL;
+  int st = mo_scene_load(scene("problems", "carpet-16x16"), &sc, &err);
+  if (st == MO_OK) st = mo_scene_set(sc, "simulate.periodic_tol", "1e-6", &err);
+  if (st == MO_OK) st = mo_run_load_scene(&r, sc, NULL, &err);
+  r.own_scene = 1;
+  if (!r.scene) r.scene = sc;
+  if (st == MO_OK) st = mo_run_exec(&r, &err);
+  CHECK_OK(st, err);
+  if (st == MO_OK) {
+    const mo_stats *s = &r.data->stats;
+    double tol = r.model->set.periodic_tol;
+    printf("carpet at periodic_tol 1e-6: %d cycles, residual rose from %.3g to %.3g, %d residuals before the last\n",
+           s->cycles, s->rise_from, s->rise_to, s->rise_ago);
+    CHECK(s->converged);
+    CHECK(s->rise_to >= tol && s->rise_to < MO_RISE_BAND * tol && s->rise_from < s->rise_to);
+    CHECK(s->rise_ago < MO_RISE_WINDOW);
+    CHECK(unsteady_warnings(&r) == 1);
+  }
+  mo_run_free(&r);
+  const char *steady[][2] = {{"problems", "carpet-16x16"}, {"problems", "fig3-config4"}, {"problems", "fig4-metachrony"},
+                             {"problems", "stiff-chain"}, {"problems", "chain-64"}};
+  for (int k = 0; k < (int)(sizeof steady / sizeof steady[0]); ++k) {
+    if (run_with(&r, scene(steady[k][0], steady[k][1]), "\"auto\"", NULL) != MO_OK) {
+      CHECK(0);
+      continue;
+    }
+    printf("%s: %d cycles, no rise above periodic_tol at the end: %s\n", steady[k][1], r.data->stats.cycles,
+           unsteady_warnings(&r) == 0 ? "yes" : "NO");
+    CHECK(r.data->stats.converged && unsteady_warnings(&r) == 0);
+    mo_run_free(&r);
+  }
+}
+
 int main(void) {
   TEST_INIT();
   monodromy();
   agreement();
   creeping_and_auto();
   event_changing();
+  unsteady();
   TEST_MAIN_END();
 }

@@ -12,6 +12,7 @@
 
 #include "analysis/pipe.h"
 #include "analysis/stream.h"
+#include "engine/periodic.h"
 #include "engine/sim.h"
 #include "engine/steppers/method.h"
 #include "engine/system.h"
@@ -230,11 +231,24 @@ static void warn_not_periodic(const mo_model *m, const mo_data *d, mo_metrics *m
        d->stats.cycles, s, d->stats.residual, m->set.periodic_tol, MO_NOISE_RTOLS, m->set.rtol);
 }
 
+/* A converged run whose residual rose within its last MO_RISE_WINDOW residuals (engine/periodic.h). */
+static void warn_unsteady(const mo_model *m, const mo_data *d, mo_metrics *mt) {
+  if (!d->stats.converged || !(d->stats.rise_to > 0.0) || d->stats.rise_ago >= MO_RISE_WINDOW) return;
+  char when[48];
+  int ago = d->stats.rise_ago;
+  if (ago == 0) snprintf(when, sizeof when, "in the last cycle");
+  else snprintf(when, sizeof when, "%d cycle%s before the last", ago, ago == 1 ? "" : "s");
+  warn(mt, PERIODIC_UNSTEADY, "", "the periodic residual rose from %.3g to %.3g %s, above periodic_tol %.3g: it no longer shrinks steadily, so the final residual %.3g and distance estimate %.3g (which assumes a steady contraction) claim more than the run resolves, about %.3g",
+       d->stats.rise_from, d->stats.rise_to, when, m->set.periodic_tol, d->stats.residual, d->stats.periodic_distance,
+       d->stats.rise_to);
+}
+
 static void warn_run(const mo_model *m, const mo_data *d, mo_metrics *mt) {
   if (mt->has_cilium && mt->area_error > m->set.analysis_tol)
     warn(mt, ANALYSIS_ERROR, "", "analysis: estimated error of the swept area %.2g (relative, from the tip path at half its sampling), above analysis_tol %.2g; refine with a smaller simulate.sample_dv",
          mt->area_error, m->set.analysis_tol);
   if (!d->stats.converged) warn_not_periodic(m, d, mt);
+  warn_unsteady(m, d, mt);
   if (m->period_multiple > 1)
     warn(mt, SUBHARMONIC, "", "the state repeats every %d periods of the drive (%g s), not every period: the metrics are over the true period %g s",
          m->period_multiple, m->drive_period, m->period);

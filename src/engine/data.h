@@ -112,6 +112,8 @@ typedef struct mo_stats {
   double periodic_distance; /**< cycling: estimated distance to the periodic state (residual x rho / (1 - rho)) */
   int subharmonic;       /**< k > 1: cycling found the state repeating every k periods, not every one (engine/periodic.h) */
   double subharmonic_residual; /**< the k-period residual that found it */
+  double rise_from, rise_to; /**< cycling: the last rise of the residual within MO_RISE_BAND x periodic_tol (0: none) */
+  int rise_ago;          /**< and how many residuals before the last one it came */
 } mo_stats;
 
 /** to += k * from for the solver counters (steps to nl_fails and

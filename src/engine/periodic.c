@@ -56,17 +56,41 @@ const char *mo_periodic_used_name(int used) {
 /* The contraction rate of cycling, as measured: the ratio of successive
  * residuals, taken only while the earlier one is above periodic_tol (below
  * it the residual approaches the integrator's noise and the ratio means
- * nothing). */
+ * nothing).  And the last rise of the residual to between periodic_tol
+ * and MO_RISE_BAND x periodic_tol (engine/periodic.h): a contracting cycle
+ * map never raises it, so there the distance estimate's premise fails. */
 typedef struct contraction {
   double prev; /* the last residual */
   double rho;  /* the last meaningful ratio (0: none yet) */
+  int n;       /* residuals seen */
+  int rise_at; /* the residual (1, 2, ...) that last rose within MO_RISE_BAND x tol (0: none) */
+  double rise_from, rise_to;
 } contraction;
+
+static contraction contraction_start(void) {
+  contraction k = {INFINITY, 0.0, 0, 0, 0.0, 0.0};
+  return k;
+}
+
+/* Note a rise of the residual from k->prev to r within the band. */
+static void note_rise(mo_data *d, contraction *k, double r, double tol) {
+  k->n++;
+  if (isfinite(k->prev) && r > k->prev && r >= tol && r < MO_RISE_BAND * tol) {
+    k->rise_at = k->n;
+    k->rise_from = k->prev;
+    k->rise_to = r;
+  }
+  d->stats.rise_from = k->rise_at ? k->rise_from : 0.0;
+  d->stats.rise_to = k->rise_at ? k->rise_to : 0.0;
+  d->stats.rise_ago = k->rise_at ? k->n - k->rise_at : 0;
+}
 
 /* Whether cycling has converged: the residual r of the last cycle is below
  * tol, and so is the distance to the periodic state it implies,
  * r rho / (1 - rho) (a small residual means little when rho is near 1: the
  * state then creeps).  Sets d->stats.converged and the estimate. */
 static int cycling_converged(mo_data *d, contraction *k, double r, double tol) {
+  note_rise(d, k, r, tol);
   if (isfinite(k->prev) && k->prev > tol && k->prev > 0.0) k->rho = r / k->prev;
   k->prev = r;
   double dist = k->rho < 1.0 ? r * k->rho / (1.0 - k->rho) : INFINITY;
@@ -598,7 +622,7 @@ static int shoot_from(mo_cycle *r, int *c, int settled) {
   if (!recorded && st == MO_OK) {
     restore_best(&s);
     r->fresh = 1;
-    contraction k = {INFINITY, 0.0};
+    contraction k = contraction_start();
     st = cycle_from(r, c, 0, &k);
   }
   shoot_free(&s);
@@ -626,7 +650,7 @@ static int auto_from(mo_cycle *r, int *c) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
   int dense = m->ndyn <= MO_SHOOT_DENSE_MAX && d->stepper->ops->sens_seed != NULL;
-  contraction k = {INFINITY, 0.0};
+  contraction k = contraction_start();
   subharm h = {0, 0};
   double prev_ratio = 0.0;
   for (int j = 0; *c < m->set.max_cycles - 1; ++j) {
@@ -653,7 +677,7 @@ int mo_periodic_solve(mo_cycle *r) {
   d->periodic_note[0] = '\0';
   d->stats.periodic_used = MO_USED_CYCLE;
   r->fresh = 0;
-  contraction k = {INFINITY, 0.0};
+  contraction k = contraction_start();
   if (m->ndyn == 0 || m->set.periodic == MO_PERIODIC_CYCLE) return cycle_from(r, &c, 0, &k);
   if (m->set.periodic == MO_PERIODIC_SHOOT) return shoot_from(r, &c, m->set.shoot_settled);
   return auto_from(r, &c);

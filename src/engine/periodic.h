@@ -112,6 +112,33 @@ const char *mo_periodic_used_name(int used);
 #define MO_AUTO_GAIN 3.0
 
 /**
+ * The distance estimate residual x rho / (1 - rho) assumes that the
+ * residual shrinks by rho every cycle.  Near a periodic state it may not:
+ * the map an integrator at rtol computes is no more exact than its error,
+ * and modes that decay at different rates can raise the largest
+ * actuator's change for a cycle.  Cycling notes the last rise of
+ * the residual to a value between periodic_tol and MO_RISE_BAND x
+ * periodic_tol; a run whose residual so rose within its last
+ * MO_RISE_WINDOW residuals is converged only by the luck of the wander (its
+ * residual and distance estimate claim more than the run resolves), and
+ * the analysis warns (periodic-unsteady).  A wander below periodic_tol
+ * (the chain-64 reads 1.8e-9 then 7.8e-9) is resolved at the tolerance.  Measured
+ * on problems/ (cycle by cycle): the carpet-16x16 at rtol 1e-7 falls from
+ * 0.77 to 3.9e-6 in two cycles, then reads 1.38e-6, 1.41e-6, 7.0e-7 and
+ * converges at 4.8e-7; at rtol 1e-8 it reads 1.4e-7, 1.0e-6, 3.8e-7,
+ * 5.6e-7, 7.1e-7, 1.1e-7, 4.5e-7, 8.8e-8 (so not the integration's error
+ * alone; that scene sets periodic_tol 3e-6); the chain-1000 (rtol 1e-8)
+ * shrinks steadily (ratio about 0.9) to 1e-5 by cycle 150, then wanders
+ * between 2.4e-7 and 2e-6 for 45 cycles before two lucky residuals in a
+ * row converge it; further above periodic_tol the rises are the
+ * transient's own (the chain-1000's snap pattern: 0.73 at changes), which
+ * the verdict does not rest on.  A rise earlier than the window, followed
+ * by MO_RISE_WINDOW falling residuals, does not bear on the verdict.
+ */
+#define MO_RISE_BAND 10.0
+#define MO_RISE_WINDOW 5
+
+/**
  * "shoot_start": "auto" starts from the settled state when the slowest
  * mode decays by at least this many time constants over the hold before
  * the section.  Measured ("periodic": "shoot", first residuals and
