@@ -126,8 +126,11 @@ const char *mo_periodic_used_name(int used);
  * on problems/ (cycle by cycle): the carpet-16x16 at rtol 1e-7 falls from
  * 0.77 to 3.9e-6 in two cycles, then reads 1.38e-6, 1.41e-6, 7.0e-7 and
  * converges at 4.8e-7; at rtol 1e-8 it reads 1.4e-7, 1.0e-6, 3.8e-7,
- * 5.6e-7, 7.1e-7, 1.1e-7, 4.5e-7, 8.8e-8 (so not the integration's error
- * alone; that scene sets periodic_tol 3e-6); the chain-1000 (rtol 1e-8)
+ * 5.6e-7, 7.1e-7, 1.1e-7, 4.5e-7, 8.8e-8, that scene setting periodic_tol
+ * 3e-6.  Its wander is one actuator's: the base of cilium 13 of row 13
+ * (delay 3.6 s) snaps back at the cycle start, its volume then moving 221
+ * volume ranges per period, so 1.1e-7 s of jitter in the snap's timing is
+ * 1.4e-6 of its range at the section.  The chain-1000 (rtol 1e-8)
  * shrinks steadily (ratio about 0.9) to 1e-5 by cycle 150, then wanders
  * between 2.4e-7 and 2e-6 for 45 cycles before two lucky residuals in a
  * row converge it; further above periodic_tol the rises are the

@@ -666,10 +666,9 @@ static int initial_state(run *r) {
   return MO_OK;
 }
 
-/* Cycle c from the current state: its periodic residual (max over
- * actuators of |dv(T) - dv(0)| / volume range; a pressure-controlled
- * actuator on another branch counts as 1) into d->stats. */
-/* The periodic residual from the volumes at a cycle's start and end. */
+/* The periodic residual from the volumes at a cycle's start and end, into
+ * d->stats: the max over actuators of |dv(T) - dv(0)| / volume range (a
+ * pressure-controlled actuator on another branch counts as 1). */
 static void residual_of(run *r, const double *v_start, const double *v_end) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
