@@ -69,7 +69,7 @@ struct mo_model;
     "volumes are in m^3 (1 ml = 1e-6 m^3); check initial_volume and the sources' pressures")                      \
   X(NOT_PERIODIC, "not-periodic", "periodic convergence within simulate.max_cycles",                               \
     "raise simulate.max_cycles, or use \"periodic\": \"shoot\"; the metrics are from a transient")                 \
-  X(PERIODIC_UNSTEADY, "periodic-unsteady", "the periodic residual shrinks at every one of the last cycles (engine/periodic.h)", \
+  X(PERIODIC_UNSTEADY, "periodic-unsteady", "a converged run's residual did not rise above periodic_tol in its last cycles (engine/periodic.h)", \
     "the periodic state is resolved only to about the level of the rise: loosen simulate.periodic_tol to it, or "  \
     "tighten simulate.rtol if the integration's error holds the residual up (a rise that a tighter rtol lowers)")  \
   X(SUBHARMONIC, "subharmonic", "whether the state repeats every period or only every k periods",                  \

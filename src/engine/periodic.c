@@ -57,8 +57,8 @@ const char *mo_periodic_used_name(int used) {
  * residuals, taken only while the earlier one is above periodic_tol (below
  * it the residual approaches the integrator's noise and the ratio means
  * nothing).  And the last rise of the residual to between periodic_tol
- * and MO_RISE_BAND x periodic_tol (engine/periodic.h): a contracting cycle
- * map never raises it, so there the distance estimate's premise fails. */
+ * and MO_RISE_BAND x periodic_tol (engine/periodic.h): the distance
+ * estimate assumes that the residual shrinks every cycle. */
 typedef struct contraction {
   double prev; /* the last residual */
   double rho;  /* the last meaningful ratio (0: none yet) */
