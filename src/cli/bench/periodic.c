@@ -10,7 +10,8 @@
  * is kept.  Reported per run: what was used (engine/periodic.h), cycles,
  * cycle-equivalents of work (time integrated / T, sensitivities or not),
  * wall time and its ratio to cycling's, the recorded cycle's residual and
- * convergence, and the largest difference from cycling's result: the
+ * convergence (and whether it was unsteady: engine/periodic.h,
+ * MO_RISE_BAND), and the largest difference from cycling's result: the
  * actuators' strokes over their curve's volume range, the swept area
  * (relative), the array's phases and the carpet's row phase (rad).  The
  * goal for auto: never worse than cycling (converged where cycling is),
@@ -42,6 +43,7 @@ typedef struct pres {
   char msg[MO_ERROR_MAX];
   double wall_s;      /* minimum over the rounds */
   int cycles, used, converged, ndyn;
+  int unsteady;       /* converged by a residual that wandered (warning periodic-unsteady) */
   double ceq, residual;
   int nact, has_cilium, has_array, has_carpet;
   double *stroke;     /* per actuator, over its volume range */
@@ -77,6 +79,7 @@ static int keep(pres *p, const mo_run *r, double wall, mo_error *err) {
   p->used = d->stats.periodic_used;
   p->converged = d->stats.converged;
   p->residual = d->stats.residual;
+  p->unsteady = mo_warnings_count(&mt->warn, MO_CHECK_PERIODIC_UNSTEADY) > 0;
   p->ceq = m->period > 0.0 ? d->stats.integrated_s / m->period : NAN;
   p->nact = m->nact;
   p->stroke = malloc((size_t)(m->nact > 0 ? m->nact : 1) * sizeof *p->stroke);
@@ -184,7 +187,7 @@ static void report(bench_ctx *B, mo_strbuf *csv, const char *scene, const pres *
     mo_sb_printf(&B->md, "| %s | %s | %s | %d | %.1f | %.3g s | ", scene, methods[i], mo_periodic_used_name(x->used), x->cycles,
                  x->ceq, x->wall_s);
     num_or_dash(&B->md, "%.2f", ratio);
-    mo_sb_printf(&B->md, " | %s (%.1e) | ", x->converged ? "yes" : "NO", x->residual);
+    mo_sb_printf(&B->md, " | %s (%.1e%s) | ", x->converged ? "yes" : "NO", x->residual, x->unsteady ? ", unsteady" : "");
     if (i == 0) {
       mo_sb_printf(&B->md, "(the reference) |\n");
     } else {
@@ -194,8 +197,9 @@ static void report(bench_ctx *B, mo_strbuf *csv, const char *scene, const pres *
       if (isfinite(d.row_phase)) mo_sb_printf(&B->md, "; row phase %.1e rad", d.row_phase);
       mo_sb_printf(&B->md, " |\n");
     }
-    mo_sb_printf(csv, "%s,%s,%s,%d,%d,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%.6g,%.6g\n", scene, methods[i], mo_periodic_used_name(x->used),
-                 x->ndyn, x->cycles, x->ceq, x->wall_s, ratio, x->converged, x->residual, d.stroke, d.area, d.phase);
+    mo_sb_printf(csv, "%s,%s,%s,%d,%d,%.6g,%.6g,%.6g,%d,%d,%.6g,%.6g,%.6g,%.6g\n", scene, methods[i],
+                 mo_periodic_used_name(x->used), x->ndyn, x->cycles, x->ceq, x->wall_s, ratio, x->converged, x->unsteady,
+                 x->residual, d.stroke, d.area, d.phase);
     if (i == 2 && c->ok) {
       if (ratio > *worst) *worst = ratio;
       if (c->converged && !x->converged) (*auto_worse)++;
@@ -208,13 +212,14 @@ int mo_bench_periodic(bench_ctx *B, mo_error *err) {
   int n = 0, rounds = B->runs_given ? B->runs : PERIODIC_ROUNDS;
   int st = scene_files(B->problems, names, PERIODIC_MAX_SCENES, &n, err);
   mo_strbuf csv = {0};
-  mo_sb_printf(&csv, "scene,periodic,used,ode_size,cycles,cycle_equivalents,wall_s,wall_over_cycle,converged,residual,"
+  mo_sb_printf(&csv, "scene,periodic,used,ode_size,cycles,cycle_equivalents,wall_s,wall_over_cycle,converged,unsteady,residual,"
                      "stroke_diff,area_diff,phase_diff_rad\n");
   mo_sb_printf(&B->md, "## The periodic state: cycle, shoot and auto on every scene of %s/\n\nWhole runs (simulate, analyse, "
                        "result) at each scene's own settings, the three methods in turn, up to %d rounds while a round takes "
                        "under %.0f s (minimum wall time of each). Cycle-equivalents: time integrated / T. Differences are from "
                        "cycling's result: the largest stroke difference over the curve's volume range, the swept area "
-                       "(relative), the array's phases and the carpet's row phase.\n\n"
+                       "(relative), the array's phases and the carpet's row phase. \"unsteady\": converged although the "
+                       "residual rose above periodic_tol within the last cycles (warning periodic-unsteady).\n\n"
                        "| scene | periodic | used | cycles | cycle-equivalents | wall | wall / cycling's | converged "
                        "(residual) | difference from cycling |\n|---|---|---|---|---|---|---|---|---|\n",
                B->problems, rounds, PERIODIC_REPEAT_BELOW_S);
