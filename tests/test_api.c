@@ -28,6 +28,16 @@ static const char *src_dir(void) {
   return s ? s : "..";
 }
 
+/* problems/NAME.json, loaded (NULL, with the check failed, if it does not load). */
+static mo_scene *load_problem(const char *name) {
+  char path[4096];
+  snprintf(path, sizeof path, "%s/problems/%s.json", src_dir(), name);
+  mo_error err;
+  mo_scene *s = NULL;
+  CHECK_OK(mo_scene_load(path, &s, &err), err);
+  return s;
+}
+
 static char *read_text(const char *path) {
   FILE *fp = fopen(path, "rb");
   if (!fp) return NULL;
@@ -146,10 +156,7 @@ static void test_three_ways(void) {
 
 static void test_low_level(void) {
   mo_error err;
-  char path[4096];
-  snprintf(path, sizeof path, "%s/problems/fig4-metachrony.json", src_dir());
-  mo_scene *s = NULL;
-  CHECK_OK(mo_scene_load(path, &s, &err), err);
+  mo_scene *s = load_problem("fig4-metachrony");
   if (!s) return;
   mo_model *m = NULL;
   mo_data *d = NULL;
@@ -168,8 +175,7 @@ static void test_low_level(void) {
   CHECK_OK(mo_analyze(m, d, &r1, &err), err);
   CHECK_OK(mo_simulate(m, d, &err), err); /* the data again */
   CHECK_OK(mo_analyze(m, d, &r2, &err), err);
-  snprintf(path, sizeof path, "%s/problems/fig4-metachrony.json", src_dir());
-  CHECK_OK(mo_scene_load(path, &s, &err), err);
+  s = load_problem("fig4-metachrony");
   if (s) CHECK_OK(mo_simulate_scene(s, NULL, &r3, &err), err);
   if (r1 && r2 && r3) {
     double p1, p2, p3;
@@ -283,10 +289,7 @@ static void count_log(void *user, mo_log_level level, const char *line) {
 
 static void test_hooks(void) {
   mo_error err;
-  char path[4096];
-  snprintf(path, sizeof path, "%s/problems/fig3-config4.json", src_dir());
-  mo_scene *s = NULL;
-  CHECK_OK(mo_scene_load(path, &s, &err), err);
+  mo_scene *s = load_problem("fig3-config4");
   if (!s) return;
   mo_interrupt flag = {0};
   mo_interrupt_raise(&flag);
@@ -306,6 +309,7 @@ static void test_hooks(void) {
   mo_hooks hl = mo_default_hooks();
   hl.log = count_log;
   hl.user = &c;
+  char path[4096];
   snprintf(path, sizeof path, "%s/tests/data/sweep-grid.json", src_dir());
   mo_problem *P = NULL;
   CHECK_OK(mo_problem_load(path, MO_PROBLEM_SWEEP, &P, &err), err);
@@ -359,10 +363,7 @@ static void carpet_run(mo_scene *s, const mo_simulate_options *def, double *area
  * and says it ran, also where "model": "auto" makes the data of its own. */
 static void test_simulate_with(void) {
   mo_error err;
-  char path[4096];
-  snprintf(path, sizeof path, "%s/problems/carpet-16x16.json", src_dir());
-  mo_scene *s = NULL;
-  CHECK_OK(mo_scene_load(path, &s, &err), err);
+  mo_scene *s = load_problem("carpet-16x16");
   if (!s) return;
   CHECK_OK(mo_scene_set(s, "patterns[0].rows", "4", &err), err);
   CHECK_OK(mo_scene_set(s, "patterns[0].cols", "5", &err), err);

@@ -97,11 +97,8 @@ static int run_pass(mo_analyzer *an, const mo_model *m, mo_data *d, int pass, mo
   int st = mo_analyzer_begin(an, d, pass, pass_resolution(m), err);
   if (st != MO_OK) return st;
   if (stream) {
-    mo_sink inner = mo_analyzer_sink(an), sink;
-    mo_pipe *pipe;
-    sink = mo_pipe_or_inline(m, d, &inner, &pipe);
-    st = mo_sim_replay(m, d, &sink, err);
-    mo_pipe_stop(pipe);
+    mo_sink sink = mo_analyzer_sink(an);
+    st = mo_pipe_run(m, d, &sink, mo_sim_replay, err);
   } else {
     feed_trace(an, m, d);
   }

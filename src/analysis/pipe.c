@@ -196,8 +196,11 @@ void mo_pipe_stop(mo_pipe *p) {
 
 int mo_pipe_wanted(const mo_model *m, const mo_data *d) { return d->analysis_thread && m->nact >= MO_PIPE_MIN_ACTUATORS; }
 
-mo_sink mo_pipe_or_inline(const mo_model *m, mo_data *d, const mo_sink *inner, mo_pipe **pipe) {
-  *pipe = NULL;
-  if (!mo_pipe_wanted(m, d) || mo_pipe_start(inner, d, m->nact, m->nsrc, pipe) != MO_OK) return *inner;
-  return mo_pipe_sink(*pipe);
+int mo_pipe_run(const mo_model *m, mo_data *d, const mo_sink *inner, mo_pipe_run_fn run, mo_error *err) {
+  mo_pipe *pipe = NULL;
+  if (!mo_pipe_wanted(m, d) || mo_pipe_start(inner, d, m->nact, m->nsrc, &pipe) != MO_OK) return run(m, d, inner, err);
+  mo_sink sink = mo_pipe_sink(pipe);
+  int st = run(m, d, &sink, err);
+  mo_pipe_stop(pipe);
+  return st;
 }

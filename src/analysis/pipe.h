@@ -66,11 +66,14 @@ void mo_pipe_stop(mo_pipe *p);
 /** Whether the data asks for an analysis thread and the model has at least MO_PIPE_MIN_ACTUATORS actuators. */
 int mo_pipe_wanted(const mo_model *m, const mo_data *d);
 
+/** An engine run that feeds a sink (mo_sim_run, mo_sim_replay). */
+typedef int (*mo_pipe_run_fn)(const mo_model *m, mo_data *d, const mo_sink *sink, mo_error *err);
+
 /**
- * The sink for a pass taken while the engine integrates: a pipe in front of
- * inner when mo_pipe_wanted (*pipe set; stop it after the run), else inner
- * itself (*pipe NULL), also when the pipe cannot start.
+ * run(m, d, sink) for a pass taken while the engine integrates: through a
+ * pipe in front of inner when mo_pipe_wanted (stopped before it returns),
+ * else into inner itself, also when the pipe cannot start.
  */
-mo_sink mo_pipe_or_inline(const mo_model *m, mo_data *d, const mo_sink *inner, mo_pipe **pipe);
+int mo_pipe_run(const mo_model *m, mo_data *d, const mo_sink *inner, mo_pipe_run_fn run, mo_error *err);
 
 #endif

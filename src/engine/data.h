@@ -192,7 +192,7 @@ typedef struct mo_data {
   char solver_msg[512];     /**< last message from the integrator */
   char periodic_note[256];  /**< why shooting gave up ("" if it did not) */
   mo_hooks hooks;           /**< the caller's callbacks and interrupt flag (morpho/hooks.h) */
-  int analysis_thread;      /**< a streamed cycle's analysis may run on a thread of its own (analysis/pipe.h) */
+  int analysis_thread;      /**< the converged cycle's analysis may run on a thread of its own (analysis/pipe.h) */
   double sample_refine;     /**< state-change sampling is this many times finer than the model's (>= 1) */
   double wall_limit;        /**< give up after this many seconds of one mo_simulate (0: none) */
   double wall_start;        /**< monotonic start time of the current mo_simulate */

@@ -125,16 +125,16 @@ int mo_simulate_scene(mo_scene *scene, const mo_hooks *hooks, mo_result **out, m
   return mo_simulate_scene_with(scene, &def, out, err);
 }
 
-int mo_simulate_scene_with(mo_scene *scene, const mo_simulate_options *def, mo_result **out, mo_error *err) {
+int mo_simulate_scene_with(mo_scene *scene, const mo_simulate_options *o, mo_result **out, mo_error *err) {
   *out = NULL;
   if (!scene) return mo_fail(err, MO_EARG, "mo_simulate_scene: no scene given");
   mo_simulate_options d0 = mo_default_simulate_options();
-  if (!def) def = &d0;
+  if (!o) o = &d0;
   mo_run r;
   int st = mo_run_load_scene(&r, scene, NULL, err);
   if (st == MO_OK) {
-    mo_data_set_hooks(r.data, &def->hooks);
-    mo_data_set_analysis_thread(r.data, def->analysis_thread);
+    mo_data_set_hooks(r.data, &o->hooks);
+    mo_data_set_analysis_thread(r.data, o->analysis_thread);
     st = mo_run_exec(&r, err);
   }
   if (st == MO_OK) {

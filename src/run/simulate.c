@@ -25,10 +25,7 @@ int mo_simulate(const mo_model *m, mo_data *d, mo_error *err) {
   mo_sink live;
   int st = mo_metrics_begin_live(m, d, &live, err);
   if (st != MO_OK) return st;
-  mo_pipe *pipe;
-  mo_sink sink = mo_pipe_or_inline(m, d, &live, &pipe);
-  st = mo_sim_run(m, d, &sink, err);
-  mo_pipe_stop(pipe);
+  st = mo_pipe_run(m, d, &live, mo_sim_run, err);
   mo_metrics_end_live(d);
   return st;
 }

@@ -314,7 +314,7 @@ static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const 
 static double fit_value(const point *p, int which) {
   double c = p->cycles > 0 ? p->cycles : 1;
   switch (which) {
-  case SLOPE_TIME: case SLOPE_LAST: return p->wall_s / c;
+  case SLOPE_TIME: case SLOPE_LAST: return per_cycle(p);
   case SLOPE_CPU: return p->cpu_s / c;
   case SLOPE_MEMORY: return (double)p->maxrss_kb;
   case SLOPE_THREAD: return p->thread_wall_s / c;
