@@ -138,43 +138,48 @@ static const char digit_pairs[] =
     "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
     "8081828384858687888990919293949596979899";
 
-/* The P = 10 digits of R < 1e10, in five pairs. */
+static void put_pair(char *d, uint32_t two) { memcpy(d, digit_pairs + 2 * two, 2); }
+
+/* The P = 10 digits of R < 1e10, in five pairs (each written as it is found: no array between). */
 static void ten_digits(char *d, uint64_t R) {
   uint32_t hi = (uint32_t)(R / 100000000u), lo = (uint32_t)(R % 100000000u);
-  uint32_t part[5] = {hi, lo / 1000000u, lo / 10000u % 100u, lo / 100u % 100u, lo % 100u};
-  for (int i = 0; i < 5; ++i) memcpy(d + 2 * i, digit_pairs + 2 * part[i], 2);
+  put_pair(d, hi);
+  put_pair(d + 2, lo / 1000000u);
+  put_pair(d + 4, lo / 10000u % 100u);
+  put_pair(d + 6, lo / 100u % 100u);
+  put_pair(d + 8, lo % 100u);
 }
 
-/* C's %g layout of R (P digits) times 10^(X-9): style f for -4 <= X < P, else style e; no trailing zeros. */
+/* C's %g layout of R (P digits) times 10^(X-9): style f for -4 <= X < P, else style e; no trailing zeros.
+ * Every copy has a constant length, so none is a call: the digits are copied whole (LAYOUT_COPY bytes)
+ * and the end pointer placed after the ones kept; the bytes past the NUL are scratch, within
+ * MO_FMT_G10_MAX (the longest write ends 21 bytes after p, at most one sign before it). */
+#define LAYOUT_COPY 9 /* the digits after the first, at most */
 static size_t layout(char *p, uint64_t R, int X) {
-  char d[G10_DIGITS];
+  char d[G10_DIGITS + LAYOUT_COPY + 1];
+  memset(d, '0', sizeof d);
   ten_digits(d, R);
   int nd = G10_DIGITS;
   while (nd > 1 && d[nd - 1] == '0') --nd;
   char *o = p;
-  if (X >= -4 && X < G10_DIGITS) {
-    if (X >= 0) {
-      memcpy(o, d, (size_t)X + 1);
-      o += X + 1;
-      if (nd > X + 1) {
-        *o++ = '.';
-        memcpy(o, d + X + 1, (size_t)(nd - X - 1));
-        o += nd - X - 1;
-      }
-    } else {
-      *o++ = '0';
-      *o++ = '.';
-      for (int i = 0; i < -X - 1; ++i) *o++ = '0';
-      memcpy(o, d, (size_t)nd);
-      o += nd;
+  if (X >= 0 && X < G10_DIGITS) {
+    memcpy(o, d, G10_DIGITS);
+    o += X + 1;
+    if (nd > X + 1) {
+      *o = '.';
+      memcpy(o + 1, d + X + 1, LAYOUT_COPY);
+      o += nd - X;
     }
+  } else if (X >= -4 && X < 0) {
+    memcpy(o, "0.000", 5);
+    o += 1 - X;
+    memcpy(o, d, G10_DIGITS);
+    o += nd;
   } else {
-    *o++ = d[0];
-    if (nd > 1) {
-      *o++ = '.';
-      memcpy(o, d + 1, (size_t)nd - 1);
-      o += nd - 1;
-    }
+    o[0] = d[0];
+    o[1] = '.';
+    memcpy(o + 2, d + 1, LAYOUT_COPY);
+    o += nd > 1 ? nd + 1 : 1;
     o = put_exponent(o, X);
   }
   *o = '\0';

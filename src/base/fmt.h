@@ -42,7 +42,8 @@
 
 /**
  * Write x as the "%.10g" conversion would, NUL-terminated, into out (at least
- * MO_FMT_G10_MAX bytes); returns the length without the NUL.
+ * MO_FMT_G10_MAX bytes); returns the length without the NUL.  The bytes
+ * after the NUL, up to MO_FMT_G10_MAX, may be overwritten (scratch).
  */
 size_t mo_fmt_g10(char *out, double x);
 

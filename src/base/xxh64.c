@@ -1,4 +1,5 @@
-/* base/xxh64.c: XXH64 (see base/xxh64.h).  Bytes are read as little-endian words whatever the host. */
+/* base/xxh64.c: XXH64 (see base/xxh64.h).  Bytes are read as little-endian words whatever the host:
+ * one unaligned load on a little-endian host, byte by byte elsewhere. */
 #include "base/xxh64.h"
 
 #include <string.h>
@@ -11,6 +12,19 @@
 
 static uint64_t rotl(uint64_t x, int r) { return (x << r) | (x >> (64 - r)); }
 
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+static uint64_t le64(const unsigned char *p) {
+  uint64_t v;
+  memcpy(&v, p, sizeof v);
+  return v;
+}
+
+static uint64_t le32(const unsigned char *p) {
+  uint32_t v;
+  memcpy(&v, p, sizeof v);
+  return v;
+}
+#else
 static uint64_t le64(const unsigned char *p) {
   uint64_t v = 0;
   for (int i = 7; i >= 0; --i) v = (v << 8) | p[i];
@@ -20,6 +34,7 @@ static uint64_t le64(const unsigned char *p) {
 static uint64_t le32(const unsigned char *p) {
   return (uint64_t)p[0] | (uint64_t)p[1] << 8 | (uint64_t)p[2] << 16 | (uint64_t)p[3] << 24;
 }
+#endif
 
 static uint64_t lane_round(uint64_t acc, uint64_t lane) { return rotl(acc + lane * P2, 31) * P1; }
 
