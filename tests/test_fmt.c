@@ -9,9 +9,12 @@
  *     doubles only for -14 <= q <= 8), J = 9999999999 (a tie that carries) among
  *     them, and their neighbours up to 3 ulps away (near-ties);
  *   - subnormals, +-0, the extremes, nan, -nan, inf, -inf.
- * The exact 128-bit path must take every x with 1e-23 <= |x| < 1e37 (its
- * stated range), so that the comparison tests it and not the snprintf
- * fall-back.  A formatted number may use bytes past its NUL as scratch, but none at or past MO_FMT_G10_MAX.
+ * Every value is formatted twice, by mo_fmt_g10 (the double-double fast path
+ * first) and without the fast path, and both must match.  The exact 128-bit
+ * path must take every x with 1e-23 <= |x| < 1e37 (its stated range), so
+ * that the comparison tests it and not the snprintf fall-back; the fast path
+ * must decide at least FAST_SHARE_MIN of the scene magnitudes (else it is
+ * not the fast path) and no exact tie (those need the exact path).  A formatted number may use bytes past its NUL as scratch, but none at or past MO_FMT_G10_MAX.
  */
 #include <float.h>
 #include <math.h>
@@ -25,8 +28,9 @@
 #define REPORT_MAX 20 /* mismatches printed before the rest are only counted */
 #define NEIGHBOURS_POW10 50
 #define NEIGHBOURS_TIE 3
+#define FAST_SHARE_MIN 0.99 /* of random values: it refuses only within 1e-6 of a tie or the range's ends */
 
-static long compared, mismatched, exact_path;
+static long compared, mismatched, exact_path, fast_path;
 
 static uint64_t rng_state = 0x9E3779B97F4A7C15u;
 static uint64_t rng(void) { /* xorshift64* */
@@ -51,6 +55,15 @@ static void compare(double x) {
   for (size_t i = MO_FMT_G10_MAX; i < sizeof got; ++i) tail_ok &= got[i] == 'Z'; /* scratch below it */
   ++compared;
   exact_path += mo_fmt_g10_exact(x);
+  fast_path += mo_fmt_g10_fast(x);
+  char slow[64];
+  memset(slow, 'Z', sizeof slow);
+  size_t ns = mo_fmt_g10_without_fast_path(slow, x);
+  for (size_t i = MO_FMT_G10_MAX; i < sizeof slow; ++i) tail_ok &= slow[i] == 'Z';
+  if (ns != n || strcmp(slow, got)) {
+    if (mismatched++ < REPORT_MAX) fprintf(stderr, "%a: the fast path gave '%s', the exact path '%s'\n", x, got, slow);
+    return;
+  }
   if (n == (size_t)wn && n < MO_FMT_G10_MAX && got[n] == '\0' && !strcmp(got, want) && tail_ok) return;
   if (mismatched++ < REPORT_MAX)
     fprintf(stderr, "mismatch for %a: got '%.*s' (%zu bytes), snprintf '%s'%s\n", x, (int)(n < 63 ? n : 63), got, n, want,
@@ -73,13 +86,18 @@ static void random_bits(long n) {
 }
 
 static void scene_magnitudes(long n) {
+  long fast_before = fast_path, in_range = 0;
   for (long i = 0; i < n; ++i) {
     uint64_t u = rng();
     double mant = 1.0 + (double)(u >> 11) * 0x1p-53 * 9.0; /* [1, 10) */
     int k = (int)(u % 37) - 24;                            /* 1e-24 .. 1e12 */
     double x = mant * pow(10.0, k);
     compare(u & 1024 ? -x : x);
+    in_range += x >= 1e-23;
   }
+  double share = (double)(fast_path - fast_before) / (double)in_range;
+  printf("the fast path decided %.6f of the scene magnitudes from 1e-23\n", share);
+  CHECK(share >= FAST_SHARE_MIN);
 }
 
 static void powers_of_ten(void) {
@@ -107,7 +125,7 @@ static double tie(uint64_t J, int q) {
 
 static void ties(long per_q) {
   const uint64_t lo = 1000000000u, hi = 9999999999u;
-  long not_tie = 0;
+  long not_tie = 0, fast_tie = 0;
   for (int q = -14; q <= 8; ++q) {
     uint64_t p = 1;
     for (int i = 0; i < (q < 0 ? -q : 0); ++i) p *= 5;
@@ -129,12 +147,14 @@ static void ties(long per_q) {
       char s[64]; /* the tie is exact: d.dddddddddd5000...e+XX, 11 significant digits, the last a 5 */
       snprintf(s, sizeof s, "%.30e", t);
       not_tie += !(s[11] == '5' && strspn(s + 12, "0") == 20 && s[32] == 'e');
+      fast_tie += mo_fmt_g10_fast(t);
       compare_near(t, NEIGHBOURS_TIE);
       compare_near(-t, 1);
     }
   }
   if (not_tie) fprintf(stderr, "%ld generated ties are not ties\n", not_tie);
-  CHECK(not_tie == 0);
+  if (fast_tie) fprintf(stderr, "the fast path decided %ld exact ties\n", fast_tie);
+  CHECK(not_tie == 0 && fast_tie == 0);
 }
 
 static void subnormals_and_specials(long n) {
@@ -169,8 +189,8 @@ int main(void) {
   ties(8000);
   subnormals_and_specials(200000);
   exact_range(200000);
-  printf("%ld values compared with snprintf(\"%%.10g\"), %ld by the exact path, %ld mismatches\n", compared, exact_path,
-         mismatched);
+  printf("%ld values compared with snprintf(\"%%.10g\"), %ld within the exact path's range, %ld by the fast path, %ld mismatches\n",
+         compared, exact_path, fast_path, mismatched);
   CHECK(mismatched == 0);
   CHECK(compared > 4000000);
   TEST_MAIN_END();

@@ -77,13 +77,14 @@ static scaled scale10(uint64_t m, int q, int X) {
   return s - q >= 65 ? zero : div_round(m, (u128)pow5_64[s] << (s - q));
 }
 
+static int estimate_x(double ax, int biased);
+
 /* The ten digits R in [1e9, 1e10) and the exponent X of |x| (normal), exactly; 0 outside the exact range. */
 static int exact_digits(double ax, uint64_t frac, int biased, uint64_t *R, int *X) {
   if (biased == 0) return 0; /* subnormal: far below 1e-23 */
   uint64_t m = frac | (UINT64_C(1) << 52);
-  int q = biased - 1075, e2 = biased - 1023; /* |x| in [2^e2, 2^(e2+1)) */
-  int x = e2 >= 0 ? e2 * LOG10_2_Q18 >> 18 : -((-e2 * LOG10_2_Q18 + (1 << 18) - 1) >> 18); /* floor(e2 log10 2) */
-  if (x + 1 >= MO_FMT_EXACT_XMIN && x + 1 <= MO_FMT_EXACT_XMAX + 1 && ax >= pow10_near[x + 1 - MO_FMT_EXACT_XMIN]) ++x;
+  int q = biased - 1075;
+  int x = estimate_x(ax, biased);
   for (int k = 0; k < X_TRIES; ++k) {
     if (x < MO_FMT_EXACT_XMIN || x > MO_FMT_EXACT_XMAX) return 0;
     scaled w = scale10(m, q, x);
@@ -104,6 +105,131 @@ static int exact_digits(double ax, uint64_t frac, int biased, uint64_t *R, int *
     return 1;
   }
   return 0;
+}
+
+/* ---- the fast path: W in double-double arithmetic --------------------------- */
+
+#define FAST_K_MIN (G10_DIGITS - 1 - MO_FMT_EXACT_XMAX) /* the powers 10^k that W = |x| 10^k takes */
+#define FAST_K_MAX (G10_DIGITS - 1 - MO_FMT_EXACT_XMIN)
+#define FAST_TIE_GUARD 1e-6 /* |frac(W) - 1/2| below this goes to the exact path (the error is < 1e-15) */
+#define VELTKAMP_SPLIT 134217729.0 /* 2^27 + 1: splits a double into two 26-bit halves */
+
+typedef struct dd {
+  double hi, lo;
+} dd;
+
+/* 10^k = hi + lo within 2^-106 relative, k = FAST_K_MIN .. FAST_K_MAX: hi the nearest double, lo the
+ * nearest to the rest, from exact rationals (Python: v = Fraction(10)**k; hi = float(v);
+ * lo = float(v - Fraction(hi)); printed with float.hex; abs(v - hi - lo) / v < 2**-106 held for each).
+ * test_fmt fails if an entry is off by one ulp. */
+static const dd pow10_dd[FAST_K_MAX - FAST_K_MIN + 1] = {
+    {0x1.3ce9a36f23c10p-90, -0x1.b788a15d9b30bp-145}, /* 1e-27 */
+    {0x1.8c240c4aecb14p-87, -0x1.12b564da80fe7p-141}, /* 1e-26 */
+    {0x1.ef2d0f5da7dd9p-84, -0x1.5762be11213e0p-138}, /* 1e-25 */
+    {0x1.357c299a88ea7p-80, 0x1.a96249354b394p-134}, /* 1e-24 */
+    {0x1.82db34012b251p-77, 0x1.13badb829e079p-131}, /* 1e-23 */
+    {0x1.e392010175ee6p-74, -0x1.a7566d9cba769p-128}, /* 1e-22 */
+    {0x1.2e3b40a0e9b4fp-70, 0x1.f769fb7e0b75ep-124}, /* 1e-21 */
+    {0x1.79ca10c924223p-67, 0x1.75447a5d8e536p-121}, /* 1e-20 */
+    {0x1.d83c94fb6d2acp-64, 0x1.a52b31e9e3d07p-119}, /* 1e-19 */
+    {0x1.2725dd1d243acp-60, -0x1.7c628066e8ceep-114}, /* 1e-18 */
+    {0x1.70ef54646d497p-57, -0x1.db7b2080a3029p-111}, /* 1e-17 */
+    {0x1.cd2b297d889bcp-54, 0x1.5b4c2ebe68799p-109}, /* 1e-16 */
+    {0x1.203af9ee75616p-50, -0x1.937831647f5a0p-104}, /* 1e-15 */
+    {0x1.6849b86a12b9bp-47, 0x1.ea70909833de7p-107}, /* 1e-14 */
+    {0x1.c25c268497682p-44, -0x1.ecd79a5a0df95p-99}, /* 1e-13 */
+    {0x1.19799812dea11p-40, 0x1.97f27f0f6e886p-96}, /* 1e-12 */
+    {0x1.5fd7fe1796495p-37, 0x1.7f7bc7b4d28aap-91}, /* 1e-11 */
+    {0x1.b7cdfd9d7bdbbp-34, -0x1.20a5465df8d2cp-88}, /* 1e-10 */
+    {0x1.12e0be826d695p-30, -0x1.34674bfabb83bp-84}, /* 1e-9 */
+    {0x1.5798ee2308c3ap-27, -0x1.03023df2d4c94p-82}, /* 1e-8 */
+    {0x1.ad7f29abcaf48p-24, 0x1.5e1e99483b023p-78}, /* 1e-7 */
+    {0x1.0c6f7a0b5ed8dp-20, 0x1.b5a63f9a49c2cp-75}, /* 1e-6 */
+    {0x1.4f8b588e368f1p-17, -0x1.ee78183f91e64p-71}, /* 1e-5 */
+    {0x1.a36e2eb1c432dp-14, -0x1.6a161e4f765fep-68}, /* 1e-4 */
+    {0x1.0624dd2f1a9fcp-10, -0x1.89374bc6a7efap-66}, /* 1e-3 */
+    {0x1.47ae147ae147bp-7, -0x1.eb851eb851eb8p-63}, /* 1e-2 */
+    {0x1.999999999999ap-4, -0x1.999999999999ap-58}, /* 1e-1 */
+    {0x1.0000000000000p+0, 0x0.0p+0}, /* 1e0 */
+    {0x1.4000000000000p+3, 0x0.0p+0}, /* 1e1 */
+    {0x1.9000000000000p+6, 0x0.0p+0}, /* 1e2 */
+    {0x1.f400000000000p+9, 0x0.0p+0}, /* 1e3 */
+    {0x1.3880000000000p+13, 0x0.0p+0}, /* 1e4 */
+    {0x1.86a0000000000p+16, 0x0.0p+0}, /* 1e5 */
+    {0x1.e848000000000p+19, 0x0.0p+0}, /* 1e6 */
+    {0x1.312d000000000p+23, 0x0.0p+0}, /* 1e7 */
+    {0x1.7d78400000000p+26, 0x0.0p+0}, /* 1e8 */
+    {0x1.dcd6500000000p+29, 0x0.0p+0}, /* 1e9 */
+    {0x1.2a05f20000000p+33, 0x0.0p+0}, /* 1e10 */
+    {0x1.74876e8000000p+36, 0x0.0p+0}, /* 1e11 */
+    {0x1.d1a94a2000000p+39, 0x0.0p+0}, /* 1e12 */
+    {0x1.2309ce5400000p+43, 0x0.0p+0}, /* 1e13 */
+    {0x1.6bcc41e900000p+46, 0x0.0p+0}, /* 1e14 */
+    {0x1.c6bf526340000p+49, 0x0.0p+0}, /* 1e15 */
+    {0x1.1c37937e08000p+53, 0x0.0p+0}, /* 1e16 */
+    {0x1.6345785d8a000p+56, 0x0.0p+0}, /* 1e17 */
+    {0x1.bc16d674ec800p+59, 0x0.0p+0}, /* 1e18 */
+    {0x1.158e460913d00p+63, 0x0.0p+0}, /* 1e19 */
+    {0x1.5af1d78b58c40p+66, 0x0.0p+0}, /* 1e20 */
+    {0x1.b1ae4d6e2ef50p+69, 0x0.0p+0}, /* 1e21 */
+    {0x1.0f0cf064dd592p+73, 0x0.0p+0}, /* 1e22 */
+    {0x1.52d02c7e14af6p+76, 0x1.0000000000000p+23}, /* 1e23 */
+    {0x1.a784379d99db4p+79, 0x1.0000000000000p+24}, /* 1e24 */
+    {0x1.08b2a2c280291p+83, -0x1.b000000000000p+29}, /* 1e25 */
+    {0x1.4adf4b7320335p+86, -0x1.1c00000000000p+32}, /* 1e26 */
+    {0x1.9d971e4fe8402p+89, -0x1.8c00000000000p+33}, /* 1e27 */
+    {0x1.027e72f1f1281p+93, 0x1.8440000000000p+38}, /* 1e28 */
+    {0x1.431e0fae6d721p+96, 0x1.f2a8000000000p+42}, /* 1e29 */
+    {0x1.93e5939a08ceap+99, -0x1.215c000000000p+44}, /* 1e30 */
+    {0x1.f8def8808b024p+102, 0x1.4b26800000000p+48}, /* 1e31 */
+    {0x1.3b8b5b5056e17p+106, -0x1.3107f00000000p+52}, /* 1e32 */
+};
+
+/* The rounding error of p = fl(a b): a b = p + e exactly. */
+static double product_error(double a, double b, double p) {
+#ifdef FP_FAST_FMA
+  return fma(a, b, -p);
+#else /* Dekker's product of Veltkamp halves (no contraction into an FMA: there is none) */
+  double ca = VELTKAMP_SPLIT * a, ah = ca - (ca - a), al = a - ah;
+  double cb = VELTKAMP_SPLIT * b, bh = cb - (cb - b), bl = b - bh;
+  return ((ah * bh - p) + ah * bl + al * bh) + al * bl;
+#endif
+}
+
+/* R = round(W) for W = ax 10^(9-x), when W is certainly in (1e9, 1e10 - 1) and not within
+ * FAST_TIE_GUARD of a tie; 0 otherwise (the exact path then decides). */
+static int fast_digits(double ax, int x, uint64_t *R) {
+  const dd *c = &pow10_dd[G10_DIGITS - 1 - x - FAST_K_MIN];
+  double p = ax * c->hi;
+  double e = product_error(ax, c->hi, p) + ax * c->lo; /* W = p + e, to ~1e-31 relative */
+  if (!(p > (double)TEN9 && p < (double)TEN10)) return 0;
+  uint64_t r = (uint64_t)p;
+  double f = (p - (double)r) + e; /* p - r is exact */
+  if (f < 0.0) {
+    --r;
+    f += 1.0;
+  } else if (f >= 1.0) {
+    ++r;
+    f -= 1.0;
+  }
+  if (r <= TEN9 || r >= TEN10 - 1 || fabs(f - 0.5) < FAST_TIE_GUARD) return 0;
+  *R = r + (f > 0.5);
+  return 1;
+}
+
+/* floor(log10 |x|) from the binary exponent and the table of powers (may be one too small or large near a power of ten). */
+static int estimate_x(double ax, int biased) {
+  int e2 = biased - 1023;
+  int x = e2 >= 0 ? e2 * LOG10_2_Q18 >> 18 : -((-e2 * LOG10_2_Q18 + (1 << 18) - 1) >> 18);
+  if (x + 1 >= MO_FMT_EXACT_XMIN && x + 1 <= MO_FMT_EXACT_XMAX + 1 && ax >= pow10_near[x + 1 - MO_FMT_EXACT_XMIN]) ++x;
+  return x;
+}
+
+static int fast_path(double ax, int biased, uint64_t *R, int *X) {
+  int x = estimate_x(ax, biased);
+  if (biased == 0 || x < MO_FMT_EXACT_XMIN || x > MO_FMT_EXACT_XMAX || !fast_digits(ax, x, R)) return 0;
+  *X = x;
+  return 1;
 }
 
 /* The same from the C library's exactly rounded "%.9e" (digits and exponent only, so no locale). */
@@ -186,7 +312,8 @@ static size_t layout(char *p, uint64_t R, int X) {
   return (size_t)(o - p);
 }
 
-size_t mo_fmt_g10(char *out, double x) {
+/* The sign, the specials and zero, then the digits by the paths allowed (fast: the double-double one first). */
+static size_t format(char *out, double x, int fast) {
   uint64_t bits;
   memcpy(&bits, &x, sizeof bits);
   int biased = (int)(bits >> 52 & 0x7ff);
@@ -204,16 +331,30 @@ size_t mo_fmt_g10(char *out, double x) {
   uint64_t R;
   int X;
   double ax = fabs(x);
-  if (!exact_digits(ax, frac, biased, &R, &X)) libc_digits(ax, &R, &X);
+  if (!(fast && fast_path(ax, biased, &R, &X)) && !exact_digits(ax, frac, biased, &R, &X)) libc_digits(ax, &R, &X);
   return (size_t)(p - out) + layout(p, R, X);
 }
 
-int mo_fmt_g10_exact(double x) {
-  uint64_t bits, R;
-  int X;
+size_t mo_fmt_g10(char *out, double x) { return format(out, x, 1); }
+
+size_t mo_fmt_g10_without_fast_path(char *out, double x) { return format(out, x, 0); }
+
+static int finite_nonzero(double x, uint64_t *frac, int *biased) {
+  uint64_t bits;
   memcpy(&bits, &x, sizeof bits);
-  int biased = (int)(bits >> 52 & 0x7ff);
-  uint64_t frac = bits & ((UINT64_C(1) << 52) - 1);
-  if (biased == 0x7ff || (biased == 0 && frac == 0)) return 1;
-  return exact_digits(fabs(x), frac, biased, &R, &X);
+  *biased = (int)(bits >> 52 & 0x7ff);
+  *frac = bits & ((UINT64_C(1) << 52) - 1);
+  return *biased != 0x7ff && !(*biased == 0 && *frac == 0);
+}
+
+int mo_fmt_g10_exact(double x) {
+  uint64_t frac, R;
+  int biased, X;
+  return !finite_nonzero(x, &frac, &biased) || exact_digits(fabs(x), frac, biased, &R, &X);
+}
+
+int mo_fmt_g10_fast(double x) {
+  uint64_t frac, R;
+  int biased, X;
+  return finite_nonzero(x, &frac, &biased) && fast_path(fabs(x), biased, &R, &X);
 }

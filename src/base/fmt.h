@@ -3,7 +3,18 @@
  * bytes of C's "%.10g" conversion (glibc, default rounding mode) for every
  * double, for the tables the library writes (report/series.c).
  *
- * Method (exact, no error bound to respect).  A finite x != 0 is
+ * Fast path (most values).  W = |x| 10^(9-X) (below) is computed in
+ * double-double arithmetic: 10^(9-X) as hi + lo from a table (within
+ * 2^-106 relative; generated from exact rationals, hi the nearest double
+ * and lo the nearest to the rest), the product's rounding error exactly
+ * by an FMA or Dekker's product.  So W is known to about 1e-31 relative,
+ * some 1e-21 absolute, and floor(W) with the fraction f to 1e-15.  When
+ * floor(W) lies strictly inside (1e9, 1e10 - 1) and |f - 1/2| >= 1e-6,
+ * R = floor(W) + (f > 1/2) is certain; every other value (ties and
+ * near-ties, W next to the ends of the range, an estimate of X one off)
+ * takes the exact path.
+ *
+ * Exact path (no error bound to respect).  A finite x != 0 is
  * |x| = m 2^q with integer m < 2^53.  With X = floor(log10 |x|) the ten
  * significant digits are R = round(W), W = |x| 10^(9-X) in [1e9, 1e10),
  * rounded half to even as glibc does (in decimal: the last kept digit even).
@@ -47,7 +58,13 @@
  */
 size_t mo_fmt_g10(char *out, double x);
 
-/** 1 if mo_fmt_g10 formats x without the snprintf fall-back (for the tests). */
+/** 1 if the exact path formats x without the snprintf fall-back (for the tests). */
 int mo_fmt_g10_exact(double x);
+
+/** 1 if the fast path decides x (for the tests). */
+int mo_fmt_g10_fast(double x);
+
+/** mo_fmt_g10 by the exact path and the fall-back alone (for the tests: the fast path takes most values). */
+size_t mo_fmt_g10_without_fast_path(char *out, double x);
 
 #endif
