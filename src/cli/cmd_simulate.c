@@ -9,6 +9,7 @@
 #include "report/plot.h"
 #include "base/hooks.h"
 #include "cli/console.h"
+#include "cli/heap.h"
 #include "engine/steppers/method.h"
 #include "load/spec.h"
 #include "run/run.h"
@@ -85,6 +86,7 @@ int mo_cmd_simulate(int argc, char **argv) {
             MO_RTOL_MIN, MO_RTOL_MAX);
     return 2;
   }
+  mo_cli_heap_for_one_run();
   mo_console con;
   mo_hooks hooks = mo_console_start(&con, quiet);
   mo_run r;

@@ -43,6 +43,7 @@
 
 #include "base/clock.h"
 #include "base/fsutil.h"
+#include "cli/heap.h"
 #include "cli/bench/bench.h"
 #include "engine/sim.h"
 #include "report/result.h"
@@ -127,6 +128,7 @@ static int timed_pipeline(const char *scene, const char *out, double *ph, mo_err
 int mo_bench_process_phases(const char *scene, const char *out) {
   double ph[NPHASE];
   mo_error err;
+  mo_cli_heap_for_one_run(); /* as morpho simulate */
   int st = timed_pipeline(scene, out, ph, &err);
   if (st != MO_OK) {
     fprintf(stderr, "morpho bench process --phases: %s\n", err.msg);
