@@ -9,8 +9,9 @@
  * small pages do here.  So before its run a one-run command asks glibc to
  * take buffers of up to MO_HEAP_MMAP_MAX from the heap rather than from
  * mmaps of their own, grows the heap once by MO_HEAP_TOP_PAD, and asks the
- * kernel for huge pages over the 2 MB-aligned part of it (madvise; the
- * kernel's "madvise" mode for transparent huge pages, Debian's default).
+ * kernel for huge pages over the 2 MB-aligned part of it (madvise: the
+ * kernel's "madvise" mode for transparent huge pages, as on this machine;
+ * in "always" mode the advice changes nothing, in "never" it is ignored).
  * Where the kernel or the C library offers none of this, nothing changes.
  * The library never does this: its callers own their process.
  */
