@@ -27,6 +27,8 @@
  * 3. Record selection: "sources", "none", a custom list and "every" give
  *    the columns documented in analysis/record.h, with the same values as
  *    the full table; "auto" reduces a table beyond MO_RECORD_AUTO_CELLS.
+ *    Every mode's kymograph equals the full table's tip-drop columns, bit
+ *    for bit, whether copied from the row or evaluated again.
  * 4. Memory: a streamed 2000-actuator chain holds O(N) bytes after a run,
  *    the same after a run with four times the steps (tighter tolerance);
  *    keeping its trace would hold more than 40x that.
@@ -263,8 +265,10 @@ static void record_modes(void) {
     check_columns(&r[3].result->series, w3, 6);
     check_columns(&r[4].result->series, w4, 10);
     for (int i = 1; i < 5; ++i) check_values(&r[i].result->series, &r[0].result->series);
-    /* the kymograph has every array actuator whatever is recorded */
+    /* the kymograph has every array actuator whatever is recorded, and the full table's drops: copied
+     * from the row when the record holds the whole array (all, every), evaluated again otherwise */
     CHECK(r[2].result->kymo.ncol == 5 && r[2].result->kymo.nrow == 200);
+    for (int i = 0; i < 5; ++i) check_values(&r[i].result->kymo, &r[0].result->series);
   }
   for (int i = 0; i < 5; ++i) mo_run_free(&r[i]);
 }

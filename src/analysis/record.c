@@ -52,6 +52,12 @@ static double act_pressure(const mo_model *m, mo_accels ac, int a, double v, con
   return p;
 }
 
+/* The curvature of actuator a: the row's own kappa column when every actuator is recorded (in
+ * index order, so column k0 + a), else evaluated again. */
+static double row_kappa(const mo_model *m, mo_accels ac, const double *v, const double *row, int k0, int a) {
+  return m->record.nact == m->nact ? row[k0 + a] : mo_sample_kappa(m, ac, v, a);
+}
+
 void mo_record_row(const mo_model *m, mo_accels ac, double t, const double *v, const double *ps, double *kbuf,
                    double *row) {
   const mo_record *r = &m->record;
@@ -61,14 +67,23 @@ void mo_record_row(const mo_model *m, mo_accels ac, double t, const double *v, c
     for (int s = 0; s < m->nsrc; ++s) row[c++] = ps[s];
   for (int i = 0; i < r->nact; ++i) row[c++] = v[r->act[i]];
   for (int i = 0; i < r->nact; ++i) row[c++] = act_pressure(m, ac, r->act[i], v[r->act[i]], ps);
+  int k0 = c;
   for (int i = 0; i < r->nact; ++i) row[c++] = mo_sample_kappa(m, ac, v, r->act[i]);
   if (r->tip) {
     mo_sample_tip(m, ac, v, kbuf, &row[c], &row[c + 1]);
     c += 2;
   }
   for (int i = 0; i < r->narr; ++i)
-    row[c++] = mo_arc_drop(mo_sample_kappa(m, ac, v, m->array.act[r->arr[i]]), m->array.segment_length);
+    row[c++] = mo_arc_drop(row_kappa(m, ac, v, row, k0, m->array.act[r->arr[i]]), m->array.segment_length);
   for (int i = 0; i < r->nedge; ++i) row[c++] = mo_sample_flow(m, ac, v, ps, r->edge[i]);
+}
+
+int mo_record_array_column(const mo_model *m) {
+  const mo_record *r = &m->record;
+  if (m->array.n <= 0 || r->narr != m->array.n) return -1;
+  for (int i = 0; i < r->narr; ++i)
+    if (r->arr[i] != i) return -1;
+  return 1 + (r->sources ? m->nsrc : 0) + 3 * r->nact + (r->tip ? 2 : 0);
 }
 
 int mo_kymo_ncol(const mo_model *m) { return m->array.n > 0 ? 1 + m->array.n : 0; }
@@ -85,6 +100,11 @@ void mo_kymo_row(const mo_model *m, mo_accels ac, double t, const double *v, dou
   row[0] = t;
   for (int i = 0; i < m->array.n; ++i)
     row[1 + i] = mo_arc_drop(mo_sample_kappa(m, ac, v, m->array.act[i]), m->array.segment_length);
+}
+
+void mo_kymo_row_from(const mo_model *m, const double *series_row, int d0, double *row) {
+  row[0] = series_row[0];
+  for (int i = 0; i < m->array.n; ++i) row[1 + i] = series_row[d0 + i];
 }
 
 int mo_rows_reset(mo_rows *r, int ncol, long cap) {

@@ -58,6 +58,16 @@ int mo_kymo_stride(const mo_model *m);
 /** One kymograph row (t, then the tip drop of every array actuator, m). */
 void mo_kymo_row(const mo_model *m, mo_accels ac, double t, const double *v, double *row);
 
+/**
+ * The first timeseries column of the array's tip drops when the record
+ * holds every array actuator in array order (its d columns are then the
+ * kymograph's), else -1.
+ */
+int mo_record_array_column(const mo_model *m);
+
+/** The kymograph row of a timeseries row whose drops start at column d0 (mo_record_array_column). */
+void mo_kymo_row_from(const mo_model *m, const double *series_row, int d0, double *row);
+
 /** Empty the table and make room for cap rows of ncol columns. */
 int mo_rows_reset(mo_rows *r, int ncol, long cap);
 

@@ -350,15 +350,16 @@ static void cross_actuator(mo_analyzer *an, int a, double t, double v) {
   ac->ord++;
 }
 
+/* The output row and the kymograph's, which copies the row's tip drops when it holds them all. */
 static void pass2_outputs(mo_analyzer *an, double t, const double *v, const double *ps) {
   const mo_model *m = an->m;
-  if (an->want_rows) {
-    double *row = mo_rows_next(&an->rows);
-    if (row) mo_record_row(m, an->ac, t, v, ps, an->kbuf, row);
-  }
+  double *row = an->want_rows ? mo_rows_next(&an->rows) : NULL;
+  if (row) mo_record_row(m, an->ac, t, v, ps, an->kbuf, row);
   if (an->kymo.ncol > 0 && an->out_rows % mo_kymo_stride(m) == 0) {
-    double *row = mo_rows_next(&an->kymo);
-    if (row) mo_kymo_row(m, an->ac, t, v, row);
+    double *kr = mo_rows_next(&an->kymo);
+    int d0 = row ? mo_record_array_column(m) : -1;
+    if (kr && d0 >= 0) mo_kymo_row_from(m, row, d0, kr);
+    else if (kr) mo_kymo_row(m, an->ac, t, v, kr);
   }
   an->out_rows++;
 }
