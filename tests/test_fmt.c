@@ -14,7 +14,9 @@
  * path must take every x with 1e-23 <= |x| < 1e37 (its stated range), so
  * that the comparison tests it and not the snprintf fall-back; the fast path
  * must decide at least FAST_SHARE_MIN of the scene magnitudes (else it is
- * not the fast path) and no exact tie (those need the exact path).  A formatted number may use bytes past its NUL as scratch, but none at or past MO_FMT_G10_MAX.
+ * not the fast path) and no exact tie (those need the exact path).  A
+ * formatted number may use bytes past its NUL as scratch, but none at or
+ * past MO_FMT_G10_MAX.
  */
 #include <float.h>
 #include <math.h>

@@ -266,7 +266,8 @@ static void record_modes(void) {
     check_columns(&r[4].result->series, w4, 10);
     for (int i = 1; i < 5; ++i) check_values(&r[i].result->series, &r[0].result->series);
     /* the kymograph has every array actuator whatever is recorded, and the full table's drops: copied
-     * from the row when the record holds the whole array (all, every), evaluated again otherwise */
+     * from the row when the record holds the whole array (all), evaluated again otherwise (every 2nd,
+     * a custom list, none) */
     CHECK(r[2].result->kymo.ncol == 5 && r[2].result->kymo.nrow == 200);
     for (int i = 0; i < 5; ++i) check_values(&r[i].result->kymo, &r[0].result->series);
   }

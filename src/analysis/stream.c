@@ -112,9 +112,11 @@ static mo_metrics *metrics_new(const mo_model *m) {
 static int begin_outputs(mo_analyzer *an) {
   const mo_model *m = an->m;
   an->out_rows = 0;
+  an->kymo_stride = mo_kymo_stride(m);
+  an->kymo_from = an->want_rows ? mo_record_array_column(m) : -1;
   long nout = (long)m->set.samples + 2;
   int st = an->want_rows ? mo_rows_reset(&an->rows, mo_record_ncol(m), nout) : mo_rows_reset(&an->rows, 0, 0);
-  if (st == MO_OK) st = mo_rows_reset(&an->kymo, mo_kymo_ncol(m), nout / mo_kymo_stride(m) + 2);
+  if (st == MO_OK) st = mo_rows_reset(&an->kymo, mo_kymo_ncol(m), nout / an->kymo_stride + 2);
   an->bytes = fixed_bytes(an) + (an->rows.room + an->kymo.room) * sizeof(double);
   return st;
 }
@@ -355,10 +357,9 @@ static void pass2_outputs(mo_analyzer *an, double t, const double *v, const doub
   const mo_model *m = an->m;
   double *row = an->want_rows ? mo_rows_next(&an->rows) : NULL;
   if (row) mo_record_row(m, an->ac, t, v, ps, an->kbuf, row);
-  if (an->kymo.ncol > 0 && an->out_rows % mo_kymo_stride(m) == 0) {
+  if (an->kymo.ncol > 0 && an->out_rows % an->kymo_stride == 0) {
     double *kr = mo_rows_next(&an->kymo);
-    int d0 = row ? mo_record_array_column(m) : -1;
-    if (kr && d0 >= 0) mo_kymo_row_from(m, row, d0, kr);
+    if (kr && row && an->kymo_from >= 0) mo_kymo_row_from(m, row, an->kymo_from, kr);
     else if (kr) mo_kymo_row(m, an->ac, t, v, kr);
   }
   an->out_rows++;

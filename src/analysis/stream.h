@@ -95,6 +95,8 @@ struct mo_analyzer {
   mo_rows rows;          /**< timeseries rows (analysis/record.h) */
   long rows_serial;      /**< run the rows belong to (0: none) */
   mo_rows kymo;          /**< kymograph rows */
+  int kymo_stride;       /**< every how many output samples a kymograph row is taken (mo_kymo_stride) */
+  int kymo_from;         /**< the timeseries column its drops are copied from, or -1: evaluated (mo_record_array_column) */
   size_t bytes;          /**< what it holds */
 };
 

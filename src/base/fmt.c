@@ -77,7 +77,13 @@ static scaled scale10(uint64_t m, int q, int X) {
   return s - q >= 65 ? zero : div_round(m, (u128)pow5_64[s] << (s - q));
 }
 
-static int estimate_x(double ax, int biased);
+/* floor(log10 |x|) from the binary exponent and the table of powers (may be one too small or large near a power of ten). */
+static int estimate_x(double ax, int biased) {
+  int e2 = biased - 1023;
+  int x = e2 >= 0 ? e2 * LOG10_2_Q18 >> 18 : -((-e2 * LOG10_2_Q18 + (1 << 18) - 1) >> 18);
+  if (x + 1 >= MO_FMT_EXACT_XMIN && x + 1 <= MO_FMT_EXACT_XMAX + 1 && ax >= pow10_near[x + 1 - MO_FMT_EXACT_XMIN]) ++x;
+  return x;
+}
 
 /* The ten digits R in [1e9, 1e10) and the exponent X of |x| (normal), exactly; 0 outside the exact range. */
 static int exact_digits(double ax, uint64_t frac, int biased, uint64_t *R, int *X) {
@@ -217,17 +223,9 @@ static int fast_digits(double ax, int x, uint64_t *R) {
   return 1;
 }
 
-/* floor(log10 |x|) from the binary exponent and the table of powers (may be one too small or large near a power of ten). */
-static int estimate_x(double ax, int biased) {
-  int e2 = biased - 1023;
-  int x = e2 >= 0 ? e2 * LOG10_2_Q18 >> 18 : -((-e2 * LOG10_2_Q18 + (1 << 18) - 1) >> 18);
-  if (x + 1 >= MO_FMT_EXACT_XMIN && x + 1 <= MO_FMT_EXACT_XMAX + 1 && ax >= pow10_near[x + 1 - MO_FMT_EXACT_XMIN]) ++x;
-  return x;
-}
-
 static int fast_path(double ax, int biased, uint64_t *R, int *X) {
   int x = estimate_x(ax, biased);
-  if (biased == 0 || x < MO_FMT_EXACT_XMIN || x > MO_FMT_EXACT_XMAX || !fast_digits(ax, x, R)) return 0;
+  if (x < MO_FMT_EXACT_XMIN || x > MO_FMT_EXACT_XMAX || !fast_digits(ax, x, R)) return 0; /* subnormals too */
   *X = x;
   return 1;
 }
@@ -279,7 +277,7 @@ static void ten_digits(char *d, uint64_t R) {
 /* C's %g layout of R (P digits) times 10^(X-9): style f for -4 <= X < P, else style e; no trailing zeros.
  * Every copy has a constant length, so none is a call: the digits are copied whole (LAYOUT_COPY bytes)
  * and the end pointer placed after the ones kept; the bytes past the NUL are scratch, within
- * MO_FMT_G10_MAX (the longest write ends 21 bytes after p, at most one sign before it). */
+ * MO_FMT_G10_MAX (the longest write covers the 20 bytes from p, at most one sign before it). */
 #define LAYOUT_COPY 9 /* the digits after the first, at most */
 static size_t layout(char *p, uint64_t R, int X) {
   char d[G10_DIGITS + LAYOUT_COPY + 1];
@@ -312,19 +310,28 @@ static size_t layout(char *p, uint64_t R, int X) {
   return (size_t)(o - p);
 }
 
-/* The sign, the specials and zero, then the digits by the paths allowed (fast: the double-double one first). */
-static size_t format(char *out, double x, int fast) {
+/* The bits of x: its biased exponent and fraction. */
+static uint64_t decode(double x, int *biased, uint64_t *frac) {
   uint64_t bits;
   memcpy(&bits, &x, sizeof bits);
-  int biased = (int)(bits >> 52 & 0x7ff);
-  uint64_t frac = bits & ((UINT64_C(1) << 52) - 1);
+  *biased = (int)(bits >> 52 & 0x7ff);
+  *frac = bits & ((UINT64_C(1) << 52) - 1);
+  return bits;
+}
+
+static int is_special(int biased, uint64_t frac) { return biased == 0x7ff || (biased == 0 && frac == 0); }
+
+/* The sign, the specials and zero, then the digits by the paths allowed (fast: the double-double one first). */
+static size_t format(char *out, double x, int fast) {
+  int biased;
+  uint64_t frac, bits = decode(x, &biased, &frac);
   char *p = out;
   if (bits >> 63) *p++ = '-';
   if (biased == 0x7ff) { /* glibc: inf, -inf, nan, -nan */
     memcpy(p, frac ? "nan" : "inf", 4);
     return (size_t)(p - out) + 3;
   }
-  if (biased == 0 && frac == 0) {
+  if (biased == 0 && frac == 0) { /* +-0 */
     memcpy(p, "0", 2);
     return (size_t)(p - out) + 1;
   }
@@ -339,22 +346,16 @@ size_t mo_fmt_g10(char *out, double x) { return format(out, x, 1); }
 
 size_t mo_fmt_g10_without_fast_path(char *out, double x) { return format(out, x, 0); }
 
-static int finite_nonzero(double x, uint64_t *frac, int *biased) {
-  uint64_t bits;
-  memcpy(&bits, &x, sizeof bits);
-  *biased = (int)(bits >> 52 & 0x7ff);
-  *frac = bits & ((UINT64_C(1) << 52) - 1);
-  return *biased != 0x7ff && !(*biased == 0 && *frac == 0);
-}
-
 int mo_fmt_g10_exact(double x) {
-  uint64_t frac, R;
   int biased, X;
-  return !finite_nonzero(x, &frac, &biased) || exact_digits(fabs(x), frac, biased, &R, &X);
+  uint64_t frac, R;
+  decode(x, &biased, &frac);
+  return is_special(biased, frac) || exact_digits(fabs(x), frac, biased, &R, &X);
 }
 
 int mo_fmt_g10_fast(double x) {
-  uint64_t frac, R;
   int biased, X;
-  return finite_nonzero(x, &frac, &biased) && fast_path(fabs(x), biased, &R, &X);
+  uint64_t frac, R;
+  decode(x, &biased, &frac);
+  return !is_special(biased, frac) && fast_path(fabs(x), biased, &R, &X);
 }
