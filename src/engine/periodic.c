@@ -193,6 +193,7 @@ typedef struct shoot {
   double best_res;
   double *M;        /* monodromy, column-major (dense Newton) */
   double *A, *step; /* Newton matrix (row-major) and step */
+  gsl_permutation *perm; /* its LU pivots */
   double *seed;     /* identity (dense Newton) */
   int evals;        /* evaluations of Phi */
 } shoot;
@@ -212,6 +213,7 @@ static void shoot_free(shoot *s) {
   free(s->A);
   free(s->step);
   free(s->seed);
+  if (s->perm) gsl_permutation_free(s->perm);
 }
 
 static int shoot_make(shoot *s, mo_cycle *r, int c, int k0, int dense) {
@@ -239,7 +241,8 @@ static int shoot_make(shoot *s, mo_cycle *r, int c, int k0, int dense) {
     s->A = malloc(n * n * sizeof *s->A);
     s->step = malloc(n * sizeof *s->step);
     s->seed = calloc(n * n, sizeof *s->seed);
-    bad = !s->M || !s->A || !s->step || !s->seed;
+    s->perm = gsl_permutation_alloc(n);
+    bad = !s->M || !s->A || !s->step || !s->seed || !s->perm;
     for (size_t i = 0; !bad && i < n; ++i) s->seed[i * n + i] = 1.0;
   }
   if (bad) {
@@ -309,17 +312,10 @@ static int newton_step(shoot *s) {
     s->step[i] = -(s->phi[i] - s->u[i]);
   }
   gsl_matrix_view A = gsl_matrix_view_array(s->A, (size_t)n, (size_t)n);
-  gsl_vector_view b = gsl_vector_view_array(s->step, (size_t)n);
-  gsl_permutation *p = gsl_permutation_alloc((size_t)n);
-  gsl_vector *x = gsl_vector_alloc((size_t)n);
-  int signum, ok = p && x && gsl_linalg_LU_decomp(&A.matrix, p, &signum) == 0 &&
-                       gsl_linalg_LU_solve(&A.matrix, p, &b.vector, x) == 0;
-  for (int i = 0; ok && i < n; ++i) {
-    s->step[i] = gsl_vector_get(x, (size_t)i);
-    ok = isfinite(s->step[i]);
-  }
-  gsl_permutation_free(p);
-  gsl_vector_free(x);
+  gsl_vector_view x = gsl_vector_view_array(s->step, (size_t)n); /* solved in place */
+  int signum, ok = gsl_linalg_LU_decomp(&A.matrix, s->perm, &signum) == 0 &&
+                   gsl_linalg_LU_svx(&A.matrix, s->perm, &x.vector) == 0;
+  for (int i = 0; ok && i < n; ++i) ok = isfinite(s->step[i]);
   return ok ? 0 : -1;
 }
 

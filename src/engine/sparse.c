@@ -11,13 +11,14 @@
 /* What the two passes over the add calls collect. */
 typedef struct recorder {
   int k;      /* calls seen */
+  int cap;    /* room in ci and cj (the first pass's count) */
   int *ci, *cj; /* their (i, j), second pass only */
 } recorder;
 
 static void record_call(void *ctx, int i, int j, double value) {
   (void)value;
   recorder *r = ctx;
-  if (r->ci) {
+  if (r->ci && r->k < r->cap) {
     r->ci[r->k] = i;
     r->cj[r->k] = j;
   }
@@ -91,25 +92,29 @@ static void bandwidths(mo_csr *p) {
 int mo_csr_build(mo_csr *p, int n, mo_csr_emit_fn emit, const void *src, mo_error *err) {
   memset(p, 0, sizeof *p);
   p->n = n;
-  recorder r = {0, NULL, NULL};
+  recorder r = {0, 0, NULL, NULL};
   emit(src, record_call, &r);
   p->ncall = r.k;
   r.ci = malloc(((size_t)r.k + 1) * sizeof *r.ci);
   r.cj = malloc(((size_t)r.k + 1) * sizeof *r.cj);
   p->slot = malloc(((size_t)r.k + 1) * sizeof *p->slot);
-  int ok = r.ci && r.cj && p->slot;
+  int ok = r.ci && r.cj && p->slot, same = 1;
   if (ok) {
+    r.cap = r.k;
     r.k = 0;
     emit(src, record_call, &r);
-    ok = r.k == p->ncall && compress_rows(p, &r) == 0;
+    same = r.k == p->ncall;
+    ok = same && compress_rows(p, &r) == 0;
   }
   for (int k = 0; ok && k < p->ncall; ++k) p->slot[k] = mo_csr_find(p, r.ci[k], r.cj[k]);
   free(r.ci);
   free(r.cj);
-  if (!ok) {
-    mo_csr_free(p);
-    return mo_fail(err, MO_ENOMEM, "out of memory for the Jacobian's sparsity pattern (%d calls)", p->ncall);
-  }
+  int ncall = p->ncall;
+  if (!ok) mo_csr_free(p);
+  if (!same)
+    return mo_fail(err, MO_EINTERNAL, "the Jacobian's add calls changed between two passes (%d, then %d calls), expected a sequence fixed by the structure",
+                   ncall, r.k);
+  if (!ok) return mo_fail(err, MO_ENOMEM, "out of memory for the Jacobian's sparsity pattern (%d calls)", ncall);
   bandwidths(p);
   return MO_OK;
 }

@@ -246,7 +246,8 @@ static sunindextype tree_lastflag(SUNLinearSolver LS) { return TREE(LS)->last_fl
 static int tree_space(SUNLinearSolver LS, long *lenrw, long *leniw) {
   tree *T = TREE(LS);
   long krw = 0, kiw = 0;
-  SUNLinSolSpace(T->klu, &krw, &kiw);
+  int f = SUNLinSolSpace(T->klu, &krw, &kiw);
+  if (f != SUNLS_SUCCESS) return f;
   *lenrw = 4L * T->n + krw;
   *leniw = 5L * T->n + kiw;
   return SUNLS_SUCCESS;

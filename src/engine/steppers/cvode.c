@@ -37,6 +37,7 @@ typedef struct cv_stepper {
   /* forward sensitivities (engine/periodic.c's monodromy) */
   int ns;             /* columns allocated in yS */
   N_Vector *yS;       /* their values (seed, or carried across restarts) */
+  realtype *yS_atol;  /* their absolute tolerances (MO_SENS_ATOL), ns of them: set at every start */
   int sens_init;      /* CVodeSensInit done */
   int sens_on;        /* computed in the current integration */
   int seeded;         /* yS holds a seed for the next start */
@@ -249,11 +250,7 @@ static int cv_sens_start(cv_stepper *s, mo_error *err) {
                           : CVodeSensInit(ss->mem, s->ns, CV_STAGGERED, cv_sens_rhs, s->yS);
   if (flag != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSensInit failed: %s", d->solver_msg);
   s->sens_init = 1;
-  realtype *atol = malloc((size_t)s->ns * sizeof *atol);
-  if (!atol) return mo_fail(err, MO_ENOMEM, "out of memory");
-  for (int i = 0; i < s->ns; ++i) atol[i] = MO_SENS_ATOL;
-  flag = CVodeSensSStolerances(ss->mem, MO_SENS_RTOL, atol);
-  free(atol);
+  flag = CVodeSensSStolerances(ss->mem, MO_SENS_RTOL, s->yS_atol);
   if (flag != CV_SUCCESS || CVodeSetSensErrCon(ss->mem, SUNFALSE) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeSensSStolerances failed: %s", d->solver_msg);
   return MO_OK;
@@ -290,16 +287,20 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
 static int cv_sens_seed(mo_stepper *base, int ns, const double *S0, mo_error *err) {
   cv_stepper *s = (cv_stepper *)base;
   mo_sun_stepper *ss = &s->sun;
-  if (ns != s->ns) {
+  if (ns != s->ns || !s->yS || !s->yS_atol) {
     if (s->yS) N_VDestroyVectorArray(s->yS, s->ns);
     s->yS = NULL;
+    free(s->yS_atol);
+    s->yS_atol = NULL;
     s->ns = 0;
     if (s->sens_init && CVodeSensToggleOff(ss->mem) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSensToggleOff failed");
     if (s->sens_init) CVodeSensFree(ss->mem);
     s->sens_init = 0;
     s->yS = N_VCloneVectorArray(ns, ss->y);
-    if (!s->yS) return mo_fail(err, MO_ENOMEM, "out of memory for %d sensitivities", ns);
-    s->ns = ns;
+    s->yS_atol = malloc((size_t)(ns > 0 ? ns : 1) * sizeof *s->yS_atol);
+    s->ns = ns; /* what cv_free destroys */
+    if (!s->yS || !s->yS_atol) return mo_fail(err, MO_ENOMEM, "out of memory for %d sensitivities", ns);
+    for (int i = 0; i < ns; ++i) s->yS_atol[i] = MO_SENS_ATOL;
   }
   for (int i = 0; i < ns; ++i) memcpy(N_VGetArrayPointer(s->yS[i]), S0 + (size_t)i * ss->n, (size_t)ss->n * sizeof *S0);
   s->sens_on = 1;
@@ -333,6 +334,7 @@ static double cv_supplied(mo_stepper *base) {
 static void cv_free(mo_stepper *base) {
   cv_stepper *s = (cv_stepper *)base;
   if (s->yS) N_VDestroyVectorArray(s->yS, s->ns);
+  free(s->yS_atol);
   if (s->sun.mem) CVodeFree(&s->sun.mem);
   if (s->LS) SUNLinSolFree(s->LS);
   if (s->A) SUNMatDestroy(s->A);
