@@ -203,7 +203,7 @@ static void mass_balance(const mo_model *m, const mo_data *d, mo_metrics *mt) {
   for (int i = 0; i < m->ndyn; ++i) scale += m->act[m->dyn_act[i]].vscale * mo_system_scale(m, i);
   double mag = fabs(d->stats.stored) > scale ? fabs(d->stats.stored) : scale;
   mt->mass_balance_error = fabs(d->stats.supplied - d->stats.stored) / mag;
-  if (mt->mass_balance_error > 1e-3)
+  if (mt->mass_balance_error > MO_MASS_BALANCE_TOL)
     warn(mt, MASS_BALANCE, "", "mass balance: supplied %g and stored %g differ by %.3g of the volume scale", d->stats.supplied,
          d->stats.stored, mt->mass_balance_error);
 }

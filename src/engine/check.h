@@ -48,6 +48,13 @@ struct mo_model;
 /* At most this many elements are named one by one in warnings of one
  * check; the rest are counted in one more line. */
 #define MO_WARN_NAMED_MAX 8
+/* Supplied and stored volume (simulate.mass_balance) may differ by this
+ * fraction of the volume scale: both are integrated to rtol (1e-7 by
+ * default), so a gap of 1e-3 is a leak or a lost step, not the integration's
+ * own error at any tolerance a scene would use. */
+#define MO_MASS_BALANCE_TOL 1e-3
+#define MO_CHECK_STR_(x) #x
+#define MO_CHECK_STR(x) MO_CHECK_STR_(x)
 
 /*
  * X(id, code, what it checks, hint).  Adding a check: one line here and its
@@ -87,7 +94,8 @@ struct mo_model;
   X(ARRAY_CROSSINGS, "array-crossings", "array actuators cross the middle of their stroke once each way per cycle", \
     "the delays use the first crossing after the minimum/maximum; check the waveform")                            \
   X(ARRAY_FLAT, "array-flat", "every array actuator has a curvature stroke", "its delays are undefined; check its feed") \
-  X(MASS_BALANCE, "mass-balance", "supplied and stored volumes agree within 1e-3 of the volume scale",            \
+  X(MASS_BALANCE, "mass-balance", "supplied and stored volumes agree within " MO_CHECK_STR(MO_MASS_BALANCE_TOL)   \
+    " of the volume scale",                                                                                        \
     "tighten simulate.rtol")                                                                                       \
   X(ANALYSIS_ERROR, "analysis-error", "the swept area's analysis error estimate against simulate.analysis_tol",     \
     "use a smaller simulate.sample_dv")                                                                            \

@@ -165,7 +165,7 @@ static int compile_waveforms(const mo_spec *s, mo_model *m, mo_error *err) {
   }
   for (int i = 0; i < s->nsrc; ++i) {
     double r = T / m->wf[i]->period;
-    if (fabs(r - nearbyint(r)) > 1e-9 * r)
+    if (fabs(r - nearbyint(r)) > MO_PERIOD_RATIO_TOL * r)
       return mo_spec_elem_fail(s, err, &s->src[i].at, "waveform",
                                "period %g s does not divide the scene period %g s (of source '%s'), expected periods that divide the longest one",
                                m->wf[i]->period, T, s->src[longest].id);
@@ -187,7 +187,7 @@ static int compile_waveforms(const mo_spec *s, mo_model *m, mo_error *err) {
   qsort(m->corner, (size_t)n, sizeof *m->corner, cmp_double);
   int u = 0;
   for (int i = 0; i < n; ++i)
-    if (u == 0 || m->corner[i] - m->corner[u - 1] > 1e-12 * T) m->corner[u++] = m->corner[i];
+    if (u == 0 || m->corner[i] - m->corner[u - 1] > MO_TIME_RESOLUTION * T) m->corner[u++] = m->corner[i];
   m->ncorner = u;
   return MO_OK;
 }

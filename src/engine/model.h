@@ -34,6 +34,25 @@
  */
 #define MO_MAX_CORNERS 1000000
 
+/**
+ * Times closer than MO_TIME_RESOLUTION x the scene period are one time: two
+ * corners that close are merged at compile time, and the simulator treats a
+ * sample, an event or a return that close to a time as at it.  Both must use
+ * the same resolution, or a corner kept apart would be stepped over as a
+ * point already reached.  1e-12 is about 4500 ulps of a time near the
+ * period (2^-52 = 2.2e-16 relative), so a sum of a few thousand corner
+ * times and step lengths stays within it.
+ */
+#define MO_TIME_RESOLUTION 1e-12
+
+/**
+ * How close the ratio of the scene period to a source's period must be to
+ * an integer, relative to the ratio, for the period to divide the scene's:
+ * the periods are typed in decimal, so 1.2 s and 3.6 s have a ratio 3 only
+ * to rounding (a few 1e-16), and a ratio off by 1e-9 or more is a typo.
+ */
+#define MO_PERIOD_RATIO_TOL 1e-9
+
 /** Kinds of actuator. */
 typedef enum mo_act_kind {
   MO_ACT_DYNAMIC = 0, /**< volume is ODE state */

@@ -629,7 +629,7 @@ static int begin_run(run *r, const mo_model *m, mo_data *d, const mo_sink *sink,
   r->err = err;
   r->sink = sink;
   r->T = m->period;
-  r->eps = 1e-12 * m->period;
+  r->eps = MO_TIME_RESOLUTION * m->period;
   d->global_sources = !m->set.corner_stop;
   d->run_serial++;
   if (m->ndyn > 0 && !d->stepper) {

@@ -11,6 +11,21 @@
 
 static const double RT = MO_R_AIR * MO_T_GAS;
 
+/* Level 3's error scale: the mass of 1 m^3 of gas at this gauge pressure
+ * (1 bar, the order of the actuators' pressures), so that atol keeps its
+ * meaning in m^3. */
+#define MO_GAS_SCALE_GAUGE 1e5
+/* volume_of_mass's Newton: at most this many iterations (a safeguard: it
+ * starts from the last volume), each step at most this fraction of the gas
+ * volume (V0 + |v|; plus MO_GAS_STEP_FLOOR m^3 for an empty one), stopping
+ * when a step is below MO_GAS_STEP_TOL of it (about 45 ulps of the gas volume). */
+#define MO_GAS_NEWTON_MAX 50
+#define MO_GAS_STEP_FRACTION 0.25
+#define MO_GAS_STEP_FLOOR 1e-12
+#define MO_GAS_STEP_TOL 1e-14
+/* Relative step of the central difference of a flow law in the density. */
+#define MO_DENSITY_DIFF_STEP 1e-6
+
 void mo_system_segment(const mo_model *m, mo_data *d, double t0, double t1) {
   /* Evaluate each source at the segment's midpoint and take its slope
    * there: exact on the segment (every source is linear between corners)
@@ -35,7 +50,7 @@ void mo_system_sources(const mo_model *m, mo_data *d, double t) {
 
 double mo_system_scale(const mo_model *m, int dyn) {
   (void)dyn;
-  if (m->set.model_level == 3) return (MO_P_ATM + 1e5) / RT;
+  if (m->set.model_level == 3) return (MO_P_ATM + MO_GAS_SCALE_GAUGE) / RT;
   return 1.0;
 }
 
@@ -48,17 +63,17 @@ static double volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass
   double V0 = m->act[a].V0;
   double v = guess;
   double p, dp;
-  for (int it = 0; it < 50; ++it) {
+  for (int it = 0; it < MO_GAS_NEWTON_MAX; ++it) {
     mo_curve_pressure(c, &d->acc_p[a], v, &p, &dp);
     double F = (p + MO_P_ATM) * (V0 + v) / RT - mass;
     double Fp = ((p + MO_P_ATM) + (V0 + v) * dp) / RT;
     if (!(Fp > 0.0)) Fp = (p + MO_P_ATM) / RT; /* gas-spring instability: damped step */
     double step = F / Fp;
-    double lim = 0.25 * (V0 + fabs(v)) + 1e-12;
+    double lim = MO_GAS_STEP_FRACTION * (V0 + fabs(v)) + MO_GAS_STEP_FLOOR;
     if (step > lim) step = lim;
     if (step < -lim) step = -lim;
     v -= step;
-    if (fabs(step) <= 1e-14 * (V0 + fabs(v))) break;
+    if (fabs(step) <= MO_GAS_STEP_TOL * (V0 + fabs(v))) break;
   }
   mo_curve_pressure(c, &d->acc_p[a], v, &p, &dp);
   if (dmdv) *dmdv = ((p + MO_P_ATM) + (V0 + v) * dp) / RT;
@@ -120,7 +135,7 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
       q = mo_flow(&law, pa - pb, &g);
       double dqdr = 0.0;
       if (mo_flow_density_dependent(&ed->law)) {
-        double h = 1e-6 * rho;
+        double h = MO_DENSITY_DIFF_STEP * rho;
         mo_flow_law lp = mo_flow_law_at_density(&ed->law, rho + h), lm = mo_flow_law_at_density(&ed->law, rho - h);
         dqdr = (mo_flow(&lp, pa - pb, NULL) - mo_flow(&lm, pa - pb, NULL)) / (2.0 * h);
       }

@@ -56,6 +56,15 @@
 
 #define FX_NEWTON_MAX 20
 
+/* The methods' real stability intervals [-limit, 0] for h lambda: forward
+ * Euler |1 + z| <= 1 gives 2; classical RK4's
+ * |1 + z + z^2/2 + z^3/6 + z^4/24| = 1 has its real root at z = -2.7852935634. */
+#define FX_EULER_STABILITY 2.0
+#define FX_RK4_STABILITY 2.785293563405282
+/* Power iterations per step for the dominant eigenvalue (warm-started from
+ * the previous step's vector, see fx_stability). */
+#define FX_POWER_ITERS 4
+
 typedef struct fx_stepper {
   mo_stepper base;
   int n, nr;
@@ -231,7 +240,7 @@ static void fx_stability(fx_stepper *s, double h) {
     mo_system_jvp(m, d, &one, s->ew);
     lam = fabs(s->ew[0]);
   } else {
-    for (int it = 0; it < 4; ++it) {
+    for (int it = 0; it < FX_POWER_ITERS; ++it) {
       mo_system_jvp(m, d, s->ev, s->ew);
       double nrm = 0.0;
       for (int i = 0; i < n; ++i) nrm += s->ew[i] * s->ew[i];
@@ -241,7 +250,7 @@ static void fx_stability(fx_stepper *s, double h) {
       lam = nrm;
     }
   }
-  double limit = s->base.method == MO_METHOD_EULER ? 2.0 : 2.785293563405282;
+  double limit = s->base.method == MO_METHOD_EULER ? FX_EULER_STABILITY : FX_RK4_STABILITY;
   double ratio = h * lam / limit;
   if (ratio > 1.0 + 1e-12) s->unstable++;
   if (ratio > s->worst_ratio) {
