@@ -36,6 +36,22 @@
  *    MO_RISE_BAND x periodic_tol); at its own periodic_tol (3e-6) it does
  *    not, nor do the paper's scenes, the stiff chain and chain-64, whose
  *    residuals shrink every cycle or wander below periodic_tol.
+ * 6. Backtracking (engine/periodic.h): on tests/data/patterns.json the
+ *    third full Newton step raises the residual (measured 0.203 -> 0.685),
+ *    its half lowers it (0.106), and at the fifth neither the step nor its
+ *    halves do: shooting gives up there, saying so, before
+ *    MO_SHOOT_MAX_ITERS (measured 4 iterations), and cycling converges.  A
+ *    step accepted without the residual test runs to the iteration limit.
+ * 7. A source that jumps at the section.  tests/data/rc-plateau.json is a
+ *    linear RC (linear curve, laminar tube) behind a pressure-controlled
+ *    a0, fed by a square wave (rise and fall 0): its longest flat segment
+ *    ends at the fall, the section.  The cycle map is affine, so one Newton
+ *    step reaches the periodic state to round-off.  With the delay set to 0
+ *    the square wave jumps at t = 0, the cycle's start: the RC time
+ *    (1/398 s) is far below the 10 s hold, so cycling converges within 3
+ *    cycles (measured 2).  Both residuals compare the cycle's ends from the
+ *    same side of the jump: from opposite sides a0's volume differs by its
+ *    stroke, a third of its curve's volume range, in every cycle.
  */
 #include <math.h>
 #include <stdio.h>
@@ -277,6 +293,55 @@ static void unsteady(void) {
   }
 }
 
+/* ---- 6 ------------------------------------------------------------------------------ */
+
+static void backtracking(void) {
+  mo_run r;
+  if (run_with(&r, scene("tests/data", "patterns"), "\"shoot\"", NULL) != MO_OK) {
+    CHECK(0);
+    mo_run_free(&r);
+    return;
+  }
+  const mo_stats *st = &r.data->stats;
+  printf("patterns, shoot: %d Newton iterations, %s; %s\n", st->newton_iters,
+         st->periodic_used == MO_USED_FALLBACK ? "then cycling" : "no fallback", r.data->periodic_note);
+  CHECK(st->periodic_used == MO_USED_FALLBACK && strstr(r.data->periodic_note, "did not lower the residual"));
+  CHECK(st->newton_iters >= 3 && st->newton_iters < MO_SHOOT_MAX_ITERS);
+  CHECK(st->converged);
+  mo_run_free(&r);
+}
+
+/* ---- 7 ------------------------------------------------------------------------------ */
+
+static void jump_at_section(void) {
+  mo_run r;
+  if (run_with(&r, scene("tests/data", "rc-plateau"), "\"shoot\"", NULL) == MO_OK) {
+    printf("rc-plateau, shoot: %s in %d Newton iterations, residual %.3g\n", mo_periodic_used_name(r.data->stats.periodic_used),
+           r.data->stats.newton_iters, r.data->stats.residual);
+    CHECK(r.data->stats.periodic_used == MO_USED_SHOOT && r.data->stats.newton_iters == 1 && r.data->stats.converged);
+  } else {
+    CHECK(0);
+  }
+  mo_run_free(&r);
+  mo_error err;
+  memset(&r, 0, sizeof r);
+  mo_scene *sc = NULL;
+  int st = mo_scene_load(scene("tests/data", "rc-plateau"), &sc, &err);
+  if (st == MO_OK) st = mo_scene_set(sc, "sources[0].waveform.delay", "0", &err);
+  if (st == MO_OK) st = mo_scene_set(sc, "simulate.periodic", "\"cycle\"", &err);
+  if (st == MO_OK) st = mo_run_load_scene(&r, sc, NULL, &err);
+  r.own_scene = 1;
+  if (!r.scene) r.scene = sc;
+  if (st == MO_OK) st = mo_run_exec(&r, &err);
+  if (st != MO_OK) fprintf(stderr, "rc-plateau at delay 0: %s\n", err.msg);
+  CHECK(st == MO_OK);
+  if (st == MO_OK) {
+    printf("rc-plateau at delay 0, cycle: %d cycles, residual %.3g\n", r.data->stats.cycles, r.data->stats.residual);
+    CHECK(r.data->stats.converged && r.data->stats.cycles <= 3);
+  }
+  mo_run_free(&r);
+}
+
 int main(void) {
   TEST_INIT();
   monodromy();
@@ -284,5 +349,7 @@ int main(void) {
   creeping_and_auto();
   event_changing();
   unsteady();
+  backtracking();
+  jump_at_section();
   TEST_MAIN_END();
 }

@@ -622,6 +622,19 @@ void mo_cycle_volumes(run *r, double t, double *out) {
   memcpy(out, r->d->v, (size_t)r->m->nact * sizeof *out);
 }
 
+/* The volumes at the section, corner k's time ts, seen from the left: with the
+ * sources of the segment that ends there, and the branches as they are before
+ * ts's consistency snaps.  The cycle's end ts + T is seen from the left too
+ * (its last segment's sources and branches), so both ends see the same
+ * pressures where a source jumps at the section (a square wave starting at
+ * t = 0): from the right, the start of a pressure-controlled actuator would
+ * differ from its end by the jump's stroke in every cycle. */
+static void volumes_before(run *r, int k, double *out) {
+  double ts = corner_time(r, k);
+  mo_system_segment(r->m, r->d, corner_time(r, k + r->m->ncorner - 1) - r->T, ts);
+  mo_cycle_volumes(r, ts, out);
+}
+
 static int begin_run(run *r, const mo_model *m, mo_data *d, const mo_sink *sink, mo_error *err) {
   memset(r, 0, sizeof *r);
   r->m = m;
@@ -689,8 +702,7 @@ int mo_cycle_run(run *r, int c) {
   double *v_start = d->v_cycle, *v_end = d->v_cycle + na;
   r->t0 = c * r->T;
   if (r->fresh) r->t_dyn = r->t0; /* a state set from outside: the integrator restarts there */
-  mo_system_segment(m, d, r->t0, r->t0 + (m->ncorner > 1 ? m->corner[1] : r->T));
-  mo_cycle_volumes(r, r->t0, v_start);
+  volumes_before(r, 0, v_start);
   memcpy(d->b_cycle, d->branch, na * sizeof *d->b_cycle);
   int st = run_cycle(r, c == 0);
   if (st != MO_OK) return st;
@@ -707,8 +719,7 @@ int mo_cycle_map(run *r, int c, int k0, double *y_zero, int *b_zero) {
   double *v_start = d->v_cycle, *v_end = d->v_cycle + na;
   r->t0 = c * r->T;
   double ts = corner_time(r, k0);
-  mo_system_segment(m, d, ts, corner_time(r, k0 + 1));
-  mo_cycle_volumes(r, ts, v_start);
+  volumes_before(r, k0, v_start);
   memcpy(d->b_cycle, d->branch, na * sizeof *d->b_cycle);
   int st = mo_cycle_span(r, c * r->T, k0, m->ncorner, y_zero, b_zero);
   if (st != MO_OK) return st;
