@@ -18,6 +18,13 @@
  *    row_delay = 0.3 s, so in the periodic state every base of row r + 1
  *    rises exactly 0.3 s after the one of row r: the across delay equals
  *    0.3 s to the integrator's accuracy (1e-6 T);
+ *  - analytic, without a run: on a 2 x 2 grid whose rise times wrap around
+ *    the period (T = 2 s; t_rise 1.5, 1.9 / 0.3, 0.7 s, so two bases rise
+ *    before base (0, 0) within the cycle) the phases are 2 pi x 0, 0.2,
+ *    0.4, 0.6, each in [0, 2 pi), the row delay 0.4 s and the across delay
+ *    0.8 s (-1.2 s wrapped into (-T/2, T/2]); the run above has no such
+ *    wrap (its bases rise in order after base (0, 0)).  Round-off only:
+ *    within 1e-12;
  *  - the carpet metrics are in the registry and NaN without a carpet.
  */
 #include <math.h>
@@ -113,6 +120,36 @@ static void phases_and_delays(const mo_run *r) {
   CHECK(k->row_delay > 0.0);
 }
 
+/* The wrap of the phases and delays, on rise times set by hand (see the header). */
+static void phases_wrap_analytic(void) {
+  mo_model m;
+  memset(&m, 0, sizeof m);
+  m.period = 2.0;
+  m.carpet.rows = 2;
+  m.carpet.cols = 2;
+  m.carpet.spacing = 0.01;
+  mo_carpet_metrics c;
+  mo_tip_acc tips[4];
+  for (int i = 0; i < 4; ++i) mo_tip_reset(&tips[i]);
+  if (mo_carpet_metrics_make(&m, &c) != MO_OK) {
+    CHECK(0);
+    return;
+  }
+  const double t_rise[4] = {1.5, 1.9, 0.3, 0.7}, phase[4] = {0.0, 0.2, 0.4, 0.6};
+  memcpy(c.t_rise, t_rise, sizeof t_rise);
+  mo_carpet_finish(&m, tips, &c);
+  for (int i = 0; i < 4; ++i) {
+    CHECK_CLOSE(c.phase[i], 2.0 * M_PI * phase[i], 0.0, 1e-12);
+    CHECK(c.phase[i] >= 0.0 && c.phase[i] < 2.0 * M_PI);
+  }
+  CHECK_CLOSE(c.row_delay, 0.4, 0.0, 1e-12);
+  CHECK_CLOSE(c.across_delay, 0.8, 0.0, 1e-12);
+  CHECK_CLOSE(c.row_phase, 2.0 * M_PI * 0.4 / 2.0, 0.0, 1e-12);
+  CHECK_CLOSE(c.row_speed, 0.01 / 0.4, 1e-12, 0.0);
+  CHECK(c.nflat == 0 && c.area_mean == 0.0);
+  mo_carpet_metrics_free(&c);
+}
+
 static void registry(const mo_run *r) {
   mo_metric_ref ref;
   CHECK(mo_metric_parse("carpet_row_delay_s", &ref) == 0);
@@ -129,6 +166,7 @@ static void registry(const mo_run *r) {
 
 int main(void) {
   TEST_INIT();
+  phases_wrap_analytic();
   mo_run r;
   if (run_small_carpet(&r) == MO_OK) {
     CHECK(r.metrics->has_carpet && r.metrics->carpet.rows == 3 && r.metrics->carpet.cols == 4);
