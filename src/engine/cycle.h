@@ -7,7 +7,9 @@
  * engine/sim.h).  Its periodic residual, max over actuators of
  * |dv(T) - dv(0)| / (the volume range of its curve), with 1 for a
  * pressure-controlled actuator that ends on another branch, goes into
- * d->stats.residual, and converged into d->stats.converged.
+ * d->stats.residual, and converged into d->stats.converged.  Both ends are
+ * seen from the left (the sources of the segment that ends there), so a
+ * source that jumps at the cycle's start adds nothing.
  */
 #ifndef MORPHO_ENGINE_CYCLE_H
 #define MORPHO_ENGINE_CYCLE_H
