@@ -99,6 +99,7 @@ static int run_pass(mo_analyzer *an, const mo_model *m, mo_data *d, int pass, mo
   if (stream) {
     mo_sink sink = mo_analyzer_sink(an);
     st = mo_pipe_run(m, d, &sink, mo_sim_replay, err);
+    if (st == MO_OK && an->failed) st = mo_fail(err, MO_ENOMEM, "out of memory for the analysis of the replayed cycle");
   } else {
     feed_trace(an, m, d);
   }

@@ -389,7 +389,10 @@ static void sink_sample(void *ctx, mo_data *d, double t, unsigned flags, const d
 static void sink_begin(void *ctx, mo_data *d) {
   mo_analyzer *an = ctx;
   mo_error err;
-  if (an->pass && mo_analyzer_begin(an, d, an->pass, an->dv, &err) != MO_OK) an->failed = 1;
+  if (an->pass && mo_analyzer_begin(an, d, an->pass, an->dv, &err) != MO_OK) {
+    an->failed = 1; /* reported by mo_metrics_compute_rows */
+    an->pass = 0;   /* no metrics to take the cycle's samples into */
+  }
 }
 
 mo_sink mo_analyzer_sink(mo_analyzer *an) {
