@@ -13,7 +13,12 @@
  * Mass balance: on a branching network with pressure-controlled, laminar,
  * darcy and two-source parts, the volume stored in the dynamic actuators
  * equals the volume supplied by the imposed-pressure nodes (a CVODES
- * quadrature of the supply flow), to the integration tolerance.
+ * quadrature of the supply flow), to the integration tolerance.  The same
+ * with the restrictor from s2 written the other way round (from c to s2):
+ * the laws are odd in the pressure drop, so the run is the same one (stored
+ * volume within 1e-8 of the scale at rtol 1e-10), and the supply through an
+ * edge whose far end is the source counts with the opposite sign of its
+ * flow.
  */
 #include <math.h>
 #include <stdio.h>
@@ -61,12 +66,27 @@ static void rc(const char *scene, int ramp) {
   mo_run_free(&r);
 }
 
-static void mass_balance(double rtol, double bound) {
+/* network.json, with the restrictor from s2 (restrictors[4]) reversed when asked. */
+static int load_network(mo_run *r, const mo_run_opts *o, int reversed, mo_error *err) {
+  memset(r, 0, sizeof *r);
+  if (!reversed) return mo_run_load(r, data("network.json"), o, err);
+  mo_scene *sc = NULL;
+  int st = mo_scene_load(data("network.json"), &sc, err);
+  if (st == MO_OK) st = mo_scene_set(sc, "restrictors[4].from", "\"c\"", err);
+  if (st == MO_OK) st = mo_scene_set(sc, "restrictors[4].to", "\"s2\"", err);
+  if (st == MO_OK) st = mo_run_load_scene(r, sc, o, err);
+  r->own_scene = 1;
+  if (!r->scene) r->scene = sc;
+  return st;
+}
+
+static double mass_balance(double rtol, double bound, int reversed) {
   mo_run r;
   mo_error err;
   mo_run_opts o = mo_run_opts_default();
   o.rtol = rtol;
-  int st = mo_run_load(&r, data("network.json"), &o, &err);
+  double stored = NAN;
+  int st = load_network(&r, &o, reversed, &err);
   CHECK_OK(st, err);
   if (st == MO_OK) {
     st = mo_run_exec(&r, &err);
@@ -78,12 +98,14 @@ static void mass_balance(double rtol, double bound) {
     double sup = r.data->stats.supplied, sto = r.data->stats.stored;
     double scale = 0.0;
     for (int i = 0; i < r.model->ndyn; ++i) scale += r.model->act[r.model->dyn_act[i]].vscale;
-    printf("mass balance at rtol %g: supplied %.12g, stored %.12g m^3, error %.3g of %.3g\n", rtol, sup, sto,
-           fabs(sup - sto) / scale, scale);
+    printf("mass balance at rtol %g%s: supplied %.12g, stored %.12g m^3, error %.3g of %.3g\n", rtol,
+           reversed ? " (s2's restrictor reversed)" : "", sup, sto, fabs(sup - sto) / scale, scale);
+    stored = sto / scale;
     CHECK(fabs(sto) > 1e-3 * scale); /* the run does store volume: the check is not 0 = 0 */
     CHECK(fabs(sup - sto) <= bound * scale);
   }
   mo_run_free(&r);
+  return stored;
 }
 
 int main(void) {
@@ -91,7 +113,9 @@ int main(void) {
   rc("rc-step.json", 0);
   rc("rc-ramp.json", 1);
   /* error bounds: a few times the tolerance, times the run's throughput */
-  mass_balance(1e-10, 1e-8);
-  mass_balance(1e-6, 1e-4);
+  double forward = mass_balance(1e-10, 1e-8, 0);
+  mass_balance(1e-6, 1e-4, 0);
+  double reversed = mass_balance(1e-10, 1e-8, 1);
+  CHECK(fabs(reversed - forward) <= 1e-8);
   TEST_MAIN_END();
 }

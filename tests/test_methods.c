@@ -368,6 +368,9 @@ static void stability(void) {
     printf("  euler  h = 0.95 h*: ok, final %.15g m^3 (exact %.15g), max error after 0.6 s %.2e\n", vend, vinf, late);
     CHECK_CLOSE(vend, vinf, 1e-12, 0.0);
     CHECK(late < 1e-10);
+    /* the stability estimate of a 1-D linear system is |J| itself: h |lambda| / 2 = 0.95 */
+    CHECK(r.data->stats.unstable_steps == 0);
+    CHECK_CLOSE(r.data->stats.worst_stability, 0.95, 1e-9, 0.0);
   }
   mo_run_free(&r);
 
@@ -377,6 +380,14 @@ static void stability(void) {
   printf("  euler  h = 1.05 h*: %s: %s\n", mo_status_name(st), err.msg);
   CHECK(st == MO_EDIVERGED);
   CHECK(strstr(err.msg, "method euler: solution diverged at t = ") != NULL);
+  /* every step so far was beyond the limit, by 5 %: the stepper counted them */
+  mo_stats fx;
+  memset(&fx, 0, sizeof fx);
+  if (r.data && r.data->stepper) r.data->stepper->ops->stats(r.data->stepper, &fx);
+  printf("  euler  h = 1.05 h*: %ld of %ld steps beyond the limit, worst ratio %.6g\n", fx.unstable_steps, fx.steps,
+         fx.worst_stability);
+  CHECK(fx.steps > 0 && fx.unstable_steps == fx.steps);
+  CHECK_CLOSE(fx.worst_stability, 1.05, 1e-9, 0.0);
   mo_run_free(&r);
 
   /* backward Euler at 10 h*: amplification r = 1/(1 + h/tau) = 1/21, so the
