@@ -17,7 +17,12 @@
  *    actuator that sits still until the supply ramps: its curvature
  *    repeats exactly and then jumps through mid-stroke, so the crossing must
  *    be interpolated on the last sample interval, not from the first
- *    sample of the repeats).
+ *    sample of the repeats) and tests/data/rc-square.json (the same at
+ *    delay 0: the supply jumps at the cycle's start, so a0 rises between
+ *    the cycle's last sample and its first, at t = 0 exactly; the
+ *    definition's pairs run round the cycle through that one too).  On
+ *    rc-square, a0 rises once at t = 0 and falls once, and no array
+ *    actuator is reported without a stroke.
  * 2. Resolution.  At the default resolution (delta = periodic_tol x the
  *    curve's volume range) ranges may move by at most delta |dkappa/dv| at
  *    each end, so strokes agree within 2 delta K with K = 3 x the largest
@@ -164,12 +169,13 @@ static void reference_check(const mo_run *r) {
     }
     const mo_act_metrics *am = &r->metrics->act[a];
     bad += !same_bits(am->kappa_min, k[imin]) + !same_bits(am->kappa_max, k[imax]);
-    double mid = 0.5 * (k[imin] + k[imax]), first[2] = {NAN, NAN};
+    double mid = 0.5 * (k[imin] + k[imax]), first[2] = {NAN, NAN}, T = m->period;
     for (int pass = 0; pass < 2 && k[imax] > k[imin]; ++pass)
-      for (int s = 0; s < n - 1 && isnan(first[pass]); ++s) {
-        int i = ((pass ? imax : imin) + s) % (n - 1), j = i + 1;
+      for (int s = 0; s < n && isnan(first[pass]); ++s) { /* the pairs round the cycle, the last to the first too */
+        int i = ((pass ? imax : imin) + s) % n, j = (i + 1) % n;
+        double tj = j ? tr->t[j] : tr->t[0] + T;
         int hit = pass ? (k[i] > mid && k[j] <= mid) : (k[i] < mid && k[j] >= mid);
-        if (hit) first[pass] = tr->t[i] + (mid - k[i]) / (k[j] - k[i]) * (tr->t[j] - tr->t[i]);
+        if (hit) first[pass] = fmod(tr->t[i] + (mid - k[i]) / (k[j] - k[i]) * (tj - tr->t[i]), T);
       }
     bad += !(same_bits(am->t_rise, first[0]) || (isnan(am->t_rise) && isnan(first[0])));
     bad += !(same_bits(am->t_fall, first[1]) || (isnan(am->t_fall) && isnan(first[1])));
@@ -206,6 +212,28 @@ static void exactness_and_resolution(const char *file) {
   mo_run_free(&a);
   mo_run_free(&b);
   mo_run_free(&c);
+}
+
+/* rc-square: a0's rise lies across the cycle's wrap (see the header). */
+static void square_wave_at_start(void) {
+  mo_run r;
+  if (run_scene(&r, data("rc-square"), NULL, -1.0) != MO_OK) {
+    CHECK(0);
+    mo_run_free(&r);
+    return;
+  }
+  int a0 = 0;
+  while (a0 < r.model->nact && strcmp(r.model->act[a0].id, "a0")) ++a0;
+  CHECK(a0 < r.model->nact);
+  if (a0 < r.model->nact) {
+    const mo_act_metrics *am = &r.metrics->act[a0];
+    printf("rc-square: a0 rises at %.9g s (%d), falls at %.9g s (%d); delay %.6g s\n", am->t_rise, am->n_rise, am->t_fall,
+           am->n_fall, r.metrics->delay_inflation);
+    CHECK(am->t_rise == 0.0 && am->n_rise == 1 && am->n_fall == 1);
+    CHECK(isfinite(r.metrics->delay_inflation));
+  }
+  for (int i = 0; i < r.metrics->warn.n; ++i) CHECK(r.metrics->warn.w[i].check != MO_CHECK_ARRAY_FLAT);
+  mo_run_free(&r);
 }
 
 /* ---- record selection -------------------------------------------------------------- */
@@ -469,6 +497,8 @@ int main(void) {
   exactness_and_resolution(problem("fig3-config4"));
   exactness_and_resolution(problem("fig4-metachrony"));
   exactness_and_resolution(data("rc-plateau"));
+  exactness_and_resolution(data("rc-square"));
+  square_wave_at_start();
   exactness_and_resolution(data("config4-darcy"));
   record_modes();
   record_auto();

@@ -322,6 +322,20 @@ static double crossing_time(const mo_analyzer *an, int a, double t, double k, do
   return before ? interpolate(ac->t_prev, kp, t, k, mid) : interpolate(ac->t_last, ac->k_last, ac->t_prev, kp, mid);
 }
 
+/* Count a crossing at tc after analysed sample i (up: a rise) and keep the
+ * first one at/after the curvature extreme and the first before it. */
+static void note_crossing(mo_act_acc *ac, mo_act_metrics *am, long i, int up, double tc) {
+  if (up) {
+    am->n_rise++;
+    if (i >= ac->ord_kmin && isnan(ac->rise_at)) ac->rise_at = tc;
+    if (i < ac->ord_kmin && isnan(ac->rise_before)) ac->rise_before = tc;
+  } else {
+    am->n_fall++;
+    if (i >= ac->ord_kmax && isnan(ac->fall_at)) ac->fall_at = tc;
+    if (i < ac->ord_kmax && isnan(ac->fall_before)) ac->fall_before = tc;
+  }
+}
+
 /* A mid-stroke crossing between the previous analysed sample (pair index
  * i) and this one. */
 static void cross_actuator(mo_analyzer *an, int a, double t, double v) {
@@ -334,17 +348,11 @@ static void cross_actuator(mo_analyzer *an, int a, double t, double v) {
     double mid = 0.5 * (am->kappa_min + am->kappa_max), ki = ac->k_last;
     long i = ac->ord - 1;
     int up = ki < mid && k >= mid, down = ki > mid && k <= mid;
-    if (up) {
-      double tc = crossing_time(an, a, t, k, mid, 1);
-      am->n_rise++;
-      if (i >= ac->ord_kmin && isnan(ac->rise_at)) ac->rise_at = tc;
-      if (i < ac->ord_kmin && isnan(ac->rise_before)) ac->rise_before = tc;
-    } else if (down) {
-      double tc = crossing_time(an, a, t, k, mid, 0);
-      am->n_fall++;
-      if (i >= ac->ord_kmax && isnan(ac->fall_at)) ac->fall_at = tc;
-      if (i < ac->ord_kmax && isnan(ac->fall_before)) ac->fall_before = tc;
-    }
+    if (up || down) note_crossing(ac, am, i, up, crossing_time(an, a, t, k, mid, up));
+  }
+  if (ac->ord == 0) {
+    ac->k_first = k;
+    ac->t_first = t;
   }
   ac->v_last = v;
   ac->k_last = k;
@@ -434,12 +442,30 @@ static void end_pass1(mo_analyzer *an, mo_data *d) {
   an->serial = d->run_serial;
 }
 
+/* A crossing from the cycle's last analysed sample to its first one a
+ * period later: a source that jumps at the cycle's start (a square wave at
+ * t = 0) takes the actuator across mid there, between two samples at the
+ * same time of the cycle, which no pair inside the cycle holds.  Its time is
+ * taken modulo T (the jump's: the cycle's start). */
+static void cross_wrap(mo_analyzer *an, int a) {
+  mo_act_acc *ac = &an->acc[a];
+  mo_act_metrics *am = &an->mt->act[a];
+  double T = an->m->period;
+  if (ac->ord < 2 || !(am->stroke > 0.0)) return;
+  double mid = 0.5 * (am->kappa_min + am->kappa_max), k0 = ac->k_first, ki = ac->k_last;
+  int up = ki < mid && k0 >= mid, down = ki > mid && k0 <= mid;
+  if (!up && !down) return;
+  double tc = fmod(interpolate(ac->t_last, ki, ac->t_first + T, k0, mid), T);
+  note_crossing(ac, am, ac->ord - 1, up, tc < 0.0 ? tc + T : tc);
+}
+
 static void end_pass2(mo_analyzer *an) {
   mo_metrics *mt = an->mt;
   const mo_model *m = an->m;
   for (int a = 0; a < m->nact; ++a) {
     const mo_act_acc *ac = &an->acc[a];
     mo_act_metrics *am = &an->mt->act[a];
+    cross_wrap(an, a);
     if (!(am->stroke > 0.0) || an->mt->nsamples < 2) {
       am->t_rise = am->t_fall = NAN;
       am->n_rise = am->n_fall = 0;

@@ -58,6 +58,7 @@
 typedef struct mo_act_acc {
   double v_last, p_last, k_last, t_last; /**< the last analysed sample */
   double v_prev, t_prev;                 /**< pass 2: the latest sample, analysed or not */
+  double k_first, t_first;               /**< pass 2: the first analysed sample (the crossing across the wrap) */
   long ord;                              /**< samples analysed so far in this pass */
   long ord_kmin, ord_kmax;               /**< pass 1: first sample at the curvature extremes */
   double rise_at, rise_before;           /**< pass 2: first rise at/after the minimum, and before it */
