@@ -99,6 +99,7 @@ static int run_pass(mo_analyzer *an, const mo_model *m, mo_data *d, int pass, mo
   if (stream) {
     mo_sink sink = mo_analyzer_sink(an);
     st = mo_pipe_run(m, d, &sink, mo_sim_replay, err);
+    if (st == MO_OK && an->failed) st = mo_fail(err, MO_ENOMEM, "out of memory for the analysis of the replayed cycle");
   } else {
     feed_trace(an, m, d);
   }
@@ -203,7 +204,7 @@ static void mass_balance(const mo_model *m, const mo_data *d, mo_metrics *mt) {
   for (int i = 0; i < m->ndyn; ++i) scale += m->act[m->dyn_act[i]].vscale * mo_system_scale(m, i);
   double mag = fabs(d->stats.stored) > scale ? fabs(d->stats.stored) : scale;
   mt->mass_balance_error = fabs(d->stats.supplied - d->stats.stored) / mag;
-  if (mt->mass_balance_error > 1e-3)
+  if (mt->mass_balance_error > MO_MASS_BALANCE_TOL)
     warn(mt, MASS_BALANCE, "", "mass balance: supplied %g and stored %g differ by %.3g of the volume scale", d->stats.supplied,
          d->stats.stored, mt->mass_balance_error);
 }
