@@ -103,10 +103,10 @@ int mo_series_kymograph(const mo_model *m, mo_data *d, mo_series *s, mo_error *e
   return MO_OK;
 }
 
-/* The text goes out in chunks of this many bytes, through one buffer: on
- * this machine a first-touched page costs some 15 us of CPU, so the 150
- * pages of a whole Figure 4 table held as one string took longer than
- * formatting it. */
+/* The text goes out in chunks of this many bytes, through one buffer: a
+ * first-touched page costs about 8 us on the VM this was measured on (the
+ * "touch" column of `morpho bench process`), so the 150 pages of a whole
+ * Figure 4 table held as one string would cost more than formatting it. */
 #define CSV_CHUNK (64 * 1024)
 
 /* The output buffer of mo_series_write_csv. */
