@@ -255,6 +255,14 @@ expect_bad pat-hand pat-hand.json "$(line_of pat-hand.json '"c-9"')" "restrictor
 variant pat-array 's/"array": {"actuators": "c",/"array": {"actuators": "cp",/' patterns.json
 expect_bad pat-array pat-array.json "$(line_of pat-array.json '"actuators": "cp"')" "array.actuators" "carpet" '"cp",'
 
+# ---- found by an adversarial pass over the loaders ----------------------------------
+# a restrictor listed twice in the record overran the list of recorded flows (a heap
+# overflow); an actuator listed twice was silently dropped: both are bad input now
+variant record-res-dup 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"restrictors": ["r1", "r1", "r1"]}}/'
+expect_bad record-res-dup record-res-dup.json "$(line_of record-res-dup.json '"r1", "r1"')" "simulate.record.restrictors[1]" "entry 0" '"r1", "r1"]'
+variant record-act-dup 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"actuators": ["tip", "base", "tip"]}}/'
+expect_bad record-act-dup record-act-dup.json "$(line_of record-act-dup.json '"tip", "base", "tip"')" "simulate.record.actuators[2]" "entry 0" '"tip"]'
+
 # ---- command-line errors -------------------------------------------------------
 expect_arg opt-unknown 3 --bogus -- simulate base.json --bogus --out out-arg
 expect_arg samples-abc 3 --samples -- simulate base.json --samples abc --out out-arg

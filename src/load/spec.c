@@ -7,6 +7,7 @@
  */
 #include "load/spec.h"
 #include "base/fsutil.h"
+#include "base/idmap.h"
 #include "base/suggest.h"
 #include "load/pattern.h"
 
@@ -875,6 +876,24 @@ int mo_linsol_parse(const char *name) { return name_index(linsol_names, MO_LINSO
 
 const char *mo_linsol_name(int id) { return id >= 0 && id < MO_LINSOL_COUNT ? linsol_names[id] : "?"; }
 
+/* Each id of a record list once (a restrictor listed twice would be recorded twice). */
+static int check_listed_once(ctx *c, const char *path, int n, char **ids) {
+  mo_idmap *seen = mo_idmap_make(n);
+  if (!seen) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  int st = MO_OK;
+  for (int i = 0; i < n && st == MO_OK; ++i) {
+    int first = mo_idmap_put(seen, ids[i], i);
+    if (first == MO_IDMAP_NOMEM) st = mo_fail(c->err, MO_ENOMEM, "out of memory");
+    else if (first >= 0) {
+      char pe[160];
+      snprintf(pe, sizeof pe, "%s[%d]", path, i);
+      st = FAIL(c, pe, 0, "'%s' is listed again (entry %d), expected each id once", ids[i], first);
+    }
+  }
+  mo_idmap_free(seen);
+  return st;
+}
+
 /* "record": "all" | "sources" | "none" | "auto", or
  * {"sources": bool, "tip": bool, "actuators": "all" | "none" | [ids],
  *  "every": k, "restrictors": "all" | "none" | [ids]}. */
@@ -888,7 +907,8 @@ static int parse_record_list(ctx *c, const json_t *o, const char *key, int *all,
     return MO_OK;
   }
   if (!json_is_array(v)) return FAIL(c, p, 0, "is %s, expected \"all\", \"none\" or a list of ids", json_kind(v));
-  return parse_id_list(c, v, p, 0, n, ids, locs);
+  int st = parse_id_list(c, v, p, 0, n, ids, locs);
+  return st == MO_OK ? check_listed_once(c, p, *n, *ids) : st;
 }
 
 static int parse_record(ctx *c, const json_t *sim) {
