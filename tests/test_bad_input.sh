@@ -263,6 +263,24 @@ expect_bad record-res-dup record-res-dup.json "$(line_of record-res-dup.json '"r
 variant record-act-dup 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"actuators": ["tip", "base", "tip"]}}/'
 expect_bad record-act-dup record-act-dup.json "$(line_of record-act-dup.json '"tip", "base", "tip"')" "simulate.record.actuators[2]" "entry 0" '"tip"]'
 
+# control characters in a key or a value (JSON escapes) must not break the one line or
+# reach the terminal: they are shown as '?'
+variant ctl-newline 's/"name": "fig3-config4",/"name": "fig3-config4", "a\\nb\\u001b[31m": 1,/'
+expect_bad ctl-newline ctl-newline.json 2 'a?b?[31m' "unknown key" '"a'
+if ! grep -q $'\x1b' stderr.txt; then ok; else bad "an escape character reached stderr"; fi
+variant ctl-cr 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "type": "NM\\rlow"}/'
+expect_bad ctl-cr ctl-cr.json "$(line_of ctl-cr.json 'NM\rlow')" "actuators[1].type" "'NM?low'" '"NM'
+
+# a key of 5000 characters: the message keeps its position and its ', expected'
+key=$(printf 'k%.0s' $(seq 5000))
+variant long-key "s/\"name\": \"fig3-config4\",/\"name\": \"fig3-config4\", \"$key\": 1,/"
+expect_bad long-key long-key.json 2 "$(printf 'k%.0s' $(seq 200))..." "unknown key" '"kkk'
+
+# an empty scene: jansson's column 0 is shown as column 1
+: >empty.json
+expect_bad empty empty.json 1 "(scene)" "expected valid JSON"
+if [[ "$msg" == "empty.json:1:1: "* ]]; then ok; else bad "expected empty.json:1:1: $msg"; fi
+
 # ---- command-line errors -------------------------------------------------------
 expect_arg opt-unknown 3 --bogus -- simulate base.json --bogus --out out-arg
 expect_arg samples-abc 3 --samples -- simulate base.json --samples abc --out out-arg

@@ -12,6 +12,13 @@
 /** Format a message into err (may be NULL) and return status. */
 int mo_fail(mo_error *err, int status, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 
+/**
+ * Replace the control characters of a message by '?' in place: a JSON key or
+ * string may hold any ("\n", "\r", an escape sequence), which would split
+ * the one line of a diagnostic or reach the terminal.  mo_fail does it.
+ */
+void mo_error_printable(char *msg);
+
 /** Clear the message in err (no-op for NULL). */
 void mo_error_clear(mo_error *err);
 

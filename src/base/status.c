@@ -38,8 +38,14 @@ int mo_fail(mo_error *err, int status, const char *fmt, ...) {
     va_start(ap, fmt);
     vsnprintf(err->msg, sizeof err->msg, fmt, ap);
     va_end(ap);
+    mo_error_printable(err->msg);
   }
   return status;
+}
+
+void mo_error_printable(char *msg) {
+  for (unsigned char *s = (unsigned char *)msg; *s; ++s)
+    if (*s < 0x20 || *s == 0x7f) *s = '?';
 }
 
 void mo_error_clear(mo_error *err) {

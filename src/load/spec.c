@@ -23,14 +23,20 @@
 
 /* ---- messages --------------------------------------------------------------- */
 
+/* Characters of a path or key quoted in a message: a longer one is cut (with
+ * "..."), so that the message keeps its ", expected ..." within MO_ERROR_MAX. */
+#define SHOWN_NAME_MAX 200
+
 /* "file:line:col: path: " and the message (no position when loc is unknown). */
 static void vfail_at(const char *file, mo_loc loc, const char *path, mo_error *err, const char *fmt, va_list ap) {
   const char *where = path[0] ? path : "(scene)";
+  const char *cut = strlen(where) > SHOWN_NAME_MAX ? "..." : "";
   /* a scene built in memory (or an element added to one) has no position */
-  int w = loc.line > 0 ? snprintf(err->msg, sizeof err->msg, "%s:%d:%d: %s: ", file, loc.line, loc.col, where)
-                       : snprintf(err->msg, sizeof err->msg, "%s: %s: ", file, where);
+  int w = loc.line > 0 ? snprintf(err->msg, sizeof err->msg, "%s:%d:%d: %.*s%s: ", file, loc.line, loc.col, SHOWN_NAME_MAX, where, cut)
+                       : snprintf(err->msg, sizeof err->msg, "%s: %.*s%s: ", file, SHOWN_NAME_MAX, where, cut);
   if (w < 0) w = 0;
   if ((size_t)w < sizeof err->msg) vsnprintf(err->msg + w, sizeof err->msg - (size_t)w, fmt, ap);
+  mo_error_printable(err->msg);
 }
 
 static int vloc_fail(const char *file, const mo_jsonloc *L, mo_error *err, int status,
@@ -128,8 +134,11 @@ int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const js
     int ok = 0;
     for (const char *const *a = allowed; *a; ++a) ok |= strcmp(*a, key) == 0;
     if (ok) continue;
-    char p[600], list[600];
-    join(p, sizeof p, where, key);
+    char list[600];
+    size_t plen = strlen(where) + strlen(key) + 2;
+    char *p = malloc(plen); /* the whole path: a long key must still be located */
+    if (!p) return mo_fail(err, MO_ENOMEM, "out of memory");
+    join(p, plen, where, key);
     size_t used = 0;
     list[0] = '\0';
     for (const char *const *a = allowed; *a && used + 1 < sizeof list; ++a) {
@@ -140,9 +149,12 @@ int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const js
     int nallowed = 0;
     while (allowed[nallowed]) ++nallowed;
     char msg[MO_ERROR_MAX];
-    snprintf(msg, sizeof msg, "unknown key '%s', expected one of: %s", key, list);
+    snprintf(msg, sizeof msg, "unknown key '%.*s%s', expected one of: %s", SHOWN_NAME_MAX, key,
+             strlen(key) > SHOWN_NAME_MAX ? "..." : "", list);
     mo_suggest_append(msg, sizeof msg, key, allowed, nallowed);
-    return mo_loc_fail(file, L, err, MO_ESCENE, p, 1, "%s", msg);
+    int st = mo_loc_fail(file, L, err, MO_ESCENE, p, 1, "%s", msg);
+    free(p);
+    return st;
   }
   (void)val;
   return MO_OK;
@@ -1262,7 +1274,10 @@ int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t 
   *loc = NULL;
   json_error_t je;
   json_t *r = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
-  if (!r) return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", origin, je.line, je.column, je.text);
+  /* at the end of a file jansson may say column 0 (before a line's first character) */
+  if (!r)
+    return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", origin, je.line > 0 ? je.line : 1,
+                   je.column > 0 ? je.column : 1, je.text);
   mo_jsonloc *L = mo_jsonloc_make(text, len);
   if (!L) {
     json_decref(r);
