@@ -276,6 +276,13 @@ key=$(printf 'k%.0s' $(seq 5000))
 variant long-key "s/\"name\": \"fig3-config4\",/\"name\": \"fig3-config4\", \"$key\": 1,/"
 expect_bad long-key long-key.json 2 "$(printf 'k%.0s' $(seq 200))..." "unknown key" '"kkk'
 
+# a tube whose conductance G = pi d^4 / (128 mu L) overflows: the solver failed at
+# t = 0 (exit 1); bad input at the restrictor now
+variant bore-huge 's/"diameter": 1.7e-4/"diameter": 1e300/'
+expect_bad bore-huge bore-huge.json "$(line_of bore-huge.json '1e300')" "restrictors[1]" "conductance" '{"from": "base"'
+variant chain-bore 's/\[2e-4, 2e-4, 2e-4\]/[2e-4, 1e80, 2e-4]/' patterns.json
+expect_bad chain-bore chain-bore.json "$(line_of chain-bore.json '1e80')" "patterns[0].tube" "d = 1e+80 m" '{"law"'
+
 # an empty scene: jansson's column 0 is shown as column 1
 : >empty.json
 expect_bad empty empty.json 1 "(scene)" "expected valid JSON"

@@ -567,6 +567,21 @@ static int parse_actuators(ctx *c, const json_t *root) {
   return MO_OK;
 }
 
+/* A tube's laminar conductance G = pi d^4 / (128 mu L) and friction
+ * coefficient K = 8 rho f L / (pi^2 d^5) (physics/restrictor.c) must be
+ * finite and nonzero: a bore of 1e300 m or a length of 1e-320 m overflows
+ * them, and the solver failed at t = 0. */
+static int check_flow_coefficients(ctx *c, const char *path, const mo_spec_restrictor *r) {
+  mo_flow_law f = mo_flow_law_make(r->law, r->diameter, r->length, &c->spec->fluid, r->dp0);
+  if (isfinite(f.G) && f.G > 0.0 && isfinite(f.K) && f.K > 0.0) return MO_OK;
+  const mo_fluid *fl = &c->spec->fluid;
+  return FAIL(c, path, 0,
+              "the conductance G = pi d^4 / (128 mu L) = %g m^3/(s Pa) and the friction coefficient K = 8 rho f L / (pi^2 d^5) = "
+              "%g Pa s^2/m^6 of d = %g m, L = %g m (fluid mu = %g Pa s, rho = %g kg/m^3, f = %g), expected a bore, length and "
+              "fluid that make both finite and nonzero",
+              f.G, f.K, r->diameter, r->length, fl->viscosity, fl->density, fl->friction_factor);
+}
+
 int mo_read_restrictor_body(ctx *c, const json_t *o, const char *path, mo_spec_restrictor *r) {
   char *law = NULL;
   int st;
@@ -604,7 +619,7 @@ int mo_read_restrictor_body(ctx *c, const json_t *o, const char *path, mo_spec_r
     return FAIL(c, pu, 1, "only used by laws with a laminar core (darcy), expected no 'regularization_dp' for law \"%s\"",
                 mo_law_name(r->law));
   }
-  return MO_OK;
+  return check_flow_coefficients(c, path, r);
 }
 
 static int parse_restrictors(ctx *c, const json_t *root) {
