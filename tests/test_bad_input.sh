@@ -283,6 +283,36 @@ expect_bad bore-huge bore-huge.json "$(line_of bore-huge.json '1e300')" "restric
 variant chain-bore 's/\[2e-4, 2e-4, 2e-4\]/[2e-4, 1e80, 2e-4]/' patterns.json
 expect_bad chain-bore chain-bore.json "$(line_of chain-bore.json '1e80')" "patterns[0].tube" "d = 1e+80 m" '{"law"'
 
+# a curve file that cannot be read is bad input at the scene's "curve" key
+variant curve-dir 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "curve": "adir.csv"}/'
+mkdir -p adir.csv
+expect_bad curve-dir curve-dir.json "$(line_of curve-dir.json '"adir.csv"')" "actuators[1].curve" "not a regular file" '"adir.csv"'
+variant curve-big 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "curve": "big.csv"}/'
+truncate -s 65M big.csv
+expect_bad curve-big curve-big.json "$(line_of curve-big.json '"big.csv"')" "actuators[1].curve" "expected at most" '"big.csv"'
+rm -f big.csv
+
+# expect_csv NAME CSV-TEXT LINE COL NEEDLE: a scene whose tip reads NAME.csv (printf
+# format CSV-TEXT) fails with NAME.csv:LINE:COL: ..., expected ...
+expect_csv() {
+  case_name=$1
+  # shellcheck disable=SC2059
+  printf "$2" >"$1.csv"
+  sed -e "s/{\"id\": \"tip\", \"type\": \"NM-low\"}/{\"id\": \"tip\", \"curve\": \"$1.csv\"}/" base.json >"$1.json"
+  run simulate "$1.json" --out "out-$1"
+  if [ "$rc" -eq 2 ]; then ok; else bad "exit status $rc, expected 2 (stderr: $(cat stderr.txt))"; fi
+  if [ "$nlines" -eq 1 ]; then ok; else bad "$nlines lines on stderr, expected exactly 1: $(cat -A stderr.txt)"; fi
+  if [[ "$msg" =~ ^(\./)?$1\.csv:$3:$4:\ .*,\ expected\  ]]; then ok; else bad "expected '$1.csv:$3:$4: ..., expected ...': $msg"; fi
+  if [[ "$msg" == *"$5"* ]]; then ok; else bad "message does not mention '$5': $msg"; fi
+  if [ ! -e "out-$1" ]; then ok; else bad "output folder was created"; fi
+}
+# a row with a field too many points at that field; one too few just past the row's end
+expect_csv csv-extra 'dv[ml],p[kPa]\n0,0\n0.1,50,junk\n0.2,100\n' 3 8 "3 fields"
+expect_csv csv-comma 'dv[ml],p[kPa]\n0,0\n0.1,50,\n0.2,100\n' 3 8 "3 fields"
+expect_csv csv-short 'dv[ml],p[kPa]\n0,0\n0.1\n0.2,100\n' 3 4 "1 field"
+# a NUL byte (a binary file) is located
+expect_csv csv-nul 'dv[ml],p[kPa]\n0,0\n0.1,5\0000\n0.2,100\n' 3 6 "NUL"
+
 # an empty scene: jansson's column 0 is shown as column 1
 : >empty.json
 expect_bad empty empty.json 1 "(scene)" "expected valid JSON"

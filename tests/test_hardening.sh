@@ -8,7 +8,8 @@
 # - a scene that is a device (/dev/zero) or larger than the input cap: exit 2;
 # - --out naming a regular file, and a 5000-character scene name: exit 2
 #   before the run (nothing on stdout, nothing created);
-# - a curve CSV that starts with a UTF-8 byte-order mark loads;
+# - a curve CSV or a scene that starts with a UTF-8 byte-order mark loads, and so
+#   does a curve whose lines end in a lone CR (its errors still name the line);
 # - runs whose solver fails (CVODE, IDA, ARKODE flags) exit 1: under the CI's
 #   AddressSanitizer build (detect_leaks=1) a leak on that path is reported
 #   on stderr, and every case here fails on a sanitizer report;
@@ -97,6 +98,23 @@ case_name=bom
 run simulate bom.json --out out-bom --samples 200 --quiet
 if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(cat stderr.txt))"; fi
 if [ -s out-bom/manifest.json ]; then ok; else bad "no manifest.json written"; fi
+
+# ---- a scene with a byte-order mark, a curve with classic Mac OS line ends (a lone CR) ----------
+printf '\xef\xbb\xbf' >bom-scene.json
+cat base.json >>bom-scene.json
+case_name=bom-scene
+run simulate bom-scene.json --out out-bom-scene --samples 200 --quiet
+if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(cat stderr.txt))"; fi
+tr '\n' '\r' <"$SRC/problems/actuators/M.csv" >cr.csv
+sed -e 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "curve": "cr.csv"}/' base.json >cr.json
+case_name=cr-curve
+run simulate cr.json --out out-cr --samples 200 --quiet
+if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(cat -A stderr.txt | head -c 600))"; fi
+# ... whose errors are still located by line
+sed -e 's/^0\.080,/0.080,x/' "$SRC/problems/actuators/M.csv" | tr '\n' '\r' >cr-bad.csv
+sed -e 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "curve": "cr-bad.csv"}/' base.json >cr-bad.json
+want=$(grep -n '^0\.080,' "$SRC/problems/actuators/M.csv" | cut -d: -f1)
+expect_exit cr-bad 2 "cr-bad.csv:$want:7: " simulate cr-bad.json --out out-cr-bad
 
 # ---- failing solver runs free what they allocated (checked by LeakSanitizer in CI) ---------
 # (a step budget of 5 per cycle: each solver stops with "too much work")

@@ -477,6 +477,12 @@ static int parse_sources(ctx *c, const json_t *root) {
 const char *const mo_actuator_keys[] = {"id", "type", "curve", "initial_volume", "unpressurised_volume", NULL};
 const char *const mo_restrictor_keys[] = {"id", "from", "to", "law", "diameter", "length", "regularization_dp", NULL};
 
+/* Whether msg starts with "file:LINE:". */
+static int located_in(const char *msg, const char *file) {
+  size_t n = strlen(file);
+  return !strncmp(msg, file, n) && msg[n] == ':' && msg[n + 1] >= '0' && msg[n + 1] <= '9';
+}
+
 /* An actuator's curve: a shipped type or a curve file, resolved through the cache. */
 static int parse_actuator_curve(ctx *c, const json_t *o, const char *path, mo_spec_actuator *a) {
   int st;
@@ -510,13 +516,18 @@ static int parse_actuator_curve(ctx *c, const json_t *o, const char *path, mo_sp
       snprintf(file, sizeof file, "%s", a->curve_file);
     else
       snprintf(file, sizeof file, "%s/%s", c->spec->dir, a->curve_file);
-    if (!mo_is_file(file))
+    struct stat sb;
+    if (stat(file, &sb) != 0)
       return FAIL(c, field, 0, "curve file '%s' not found, expected a CSV file (paths are relative to the scene file)", file);
+    if (!S_ISREG(sb.st_mode)) return FAIL(c, field, 0, "'%s' is not a regular file, expected a CSV file", file);
   }
   const char *base = strrchr(file, '/');
   char name[2048];
   snprintf(name, sizeof name, "%s", a->type ? a->type : (base ? base + 1 : file));
-  return mo_curve_cache_get(c->cache, file, name, &a->curve, c->err); /* the curve reader's message names the file and line */
+  int st2 = mo_curve_cache_get(c->cache, file, name, &a->curve, c->err);
+  if (st2 != MO_ECURVE || located_in(c->err->msg, file)) return st2; /* the reader's message names the file, line and column */
+  mo_error inner = *c->err; /* the file as a whole (unreadable, too large): say which key names it */
+  return FAIL(c, field, 0, "%s", inner.msg);
 }
 
 /* An actuator's numbers: initial and unpressurised volumes. */
@@ -1288,6 +1299,10 @@ int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t 
   *root = NULL;
   *loc = NULL;
   json_error_t je;
+  if (len >= 3 && !memcmp(text, "\xef\xbb\xbf", 3)) { /* a UTF-8 byte-order mark (as some editors save), as in curve files */
+    text += 3;
+    len -= 3;
+  }
   json_t *r = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
   /* at the end of a file jansson may say column 0 (before a line's first character) */
   if (!r)

@@ -346,10 +346,16 @@ static int grow_rows(csv_reader *R) {
   return MO_OK;
 }
 
+/* Column of a row's field count error: its first field too many, or just past its last field. */
+static int field_count_col(const csv_field *f, int nf, int ncols) {
+  if (nf > ncols) return ncols < MAX_FIELDS ? f[ncols].col : 1;
+  return f[nf - 1].col + (int)strlen(f[nf - 1].text);
+}
+
 static int read_row(csv_reader *R, int lineno, const csv_field *f, int nf) {
   if (nf != R->ncols)
-    return mo_fail(R->err, MO_ECURVE, "%s:%d:1: row has %d field%s, expected %d as in the header", R->path, lineno, nf,
-                   nf == 1 ? "" : "s", R->ncols);
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: row has %d field%s, expected %d as in the header", R->path, lineno,
+                   field_count_col(f, nf, R->ncols), nf, nf == 1 ? "" : "s", R->ncols);
   int st = grow_rows(R);
   if (st != MO_OK) return st;
   double val[COL_N] = {0, 0, 0};
@@ -389,12 +395,11 @@ static int read_lines(csv_reader *R, char *text, int *last_line) {
   char *s = text;
   if ((unsigned char)s[0] == 0xEF && (unsigned char)s[1] == 0xBB && (unsigned char)s[2] == 0xBF) s += 3; /* a UTF-8 byte-order mark */
   while (*s) {
-    char *line = s, *nl = strchr(s, '\n');
-    s = nl ? nl + 1 : s + strlen(s);
-    if (nl) *nl = '\0';
+    /* a line ends at "\n", "\r\n" or a lone "\r" (classic Mac OS files) */
+    char *line = s, *eol = s + strcspn(s, "\r\n");
+    s = *eol == '\0' ? eol : eol + (eol[0] == '\r' && eol[1] == '\n' ? 2 : 1);
+    *eol = '\0';
     ++lineno;
-    size_t len = strlen(line);
-    while (len > 0 && line[len - 1] == '\r') line[--len] = '\0';
     const char *q = line;
     while (isspace((unsigned char)*q)) ++q;
     if (*q == '\0' || *q == '#') continue;
@@ -433,7 +438,14 @@ static int build_curve(csv_reader *R, const char *name, mo_curve **out) {
 
 int mo_curve_parse(char *text, size_t len, const char *path, const char *name, mo_curve **out, mo_error *err) {
   *out = NULL;
-  if (memchr(text, '\0', len)) return mo_fail(err, MO_ECURVE, "%s: contains a NUL byte, expected a text CSV file", path);
+  const char *nul = memchr(text, '\0', len);
+  if (nul) {
+    int line = 1;
+    const char *bol = text;
+    for (const char *q = text; q < nul; ++q)
+      if (*q == '\n' || (*q == '\r' && q[1] != '\n')) ++line, bol = q + 1;
+    return mo_fail(err, MO_ECURVE, "%s:%d:%d: contains a NUL byte, expected a text CSV file", path, line, (int)(nul - bol) + 1);
+  }
   csv_reader R;
   memset(&R, 0, sizeof R);
   R.path = path;
