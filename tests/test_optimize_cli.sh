@@ -79,6 +79,14 @@ expect_bad sweep-no-n sweep grid.json 's/"max": 1e-3, "n": 4,/"max": 1e-3,/' \
   'sweep.variables[0]' 'missing'
 expect_bad sweep-three sweep grid.json 's/"metrics"/"variables2"/' \
   'sweep.variables2' 'unknown key'
+# the fixed period's value and source are located where they are written
+pos_of() { awk -v t="$2" 'index($0, t) { print NR ":" index($0, t); exit }' "$1"; }
+expect_bad period-value optimize small.json 's/"value": 18.0/"value": -18.0/' 'optimize.period.value' 'positive'
+check "head -n 1 stderr.txt | grep -Fq 'period-value.json:$(pos_of period-value.json -18.0): optimize.period.value: '" \
+  "not located at the value: $(head -n 1 stderr.txt)"
+expect_bad period-source optimize small.json 's/"source": "supply"/"source": "base"/' 'optimize.period.source' 'no source'
+check "head -n 1 stderr.txt | grep -Fq 'period-source.json:$(pos_of period-source.json '"base"}'): optimize.period.source: '" \
+  "not located at the source: $(head -n 1 stderr.txt)"
 expect_bad no-block sweep small.json 's/"optimize"/"sweep"/;s/"objective": "swept_area",//' \
   'sweep' ''
 

@@ -422,8 +422,13 @@ int mo_design_parse(const json_t *vars, const json_t *period, const char *where,
       json_t *T = json_object_get(period, "value"), *src = json_object_get(period, "source");
       json_t *sources = json_object_get(scene, "sources");
       long si = -1;
-      if (!T || !json_is_number(T) || !(json_number_value(T) > 0.0)) {
-        st = PFAIL(&c, pp, 0, "'value' is missing or not positive, expected the fixed period in s");
+      char pv[620], ps[620]; /* the value and the source, where they are given */
+      snprintf(pv, sizeof pv, "%s.value", pp);
+      snprintf(ps, sizeof ps, "%s.source", pp);
+      if (!T) {
+        st = PFAIL(&c, pp, 0, "missing 'value', expected the fixed period in s");
+      } else if (!json_is_number(T) || !(json_number_value(T) > 0.0)) {
+        st = PFAIL(&c, pv, 0, "is not a positive number, expected the fixed period in s");
       } else if (src && json_is_string(src)) {
         for (size_t k = 0; k < json_array_size(sources); ++k) {
           json_t *id = json_object_get(json_array_get(sources, k), "id");
@@ -435,7 +440,7 @@ int mo_design_parse(const json_t *vars, const json_t *period, const char *where,
         si = 0;
       }
       if (st == MO_OK && (si < 0 || (size_t)si >= json_array_size(sources)))
-        st = PFAIL(&c, pp, 0, "names no source of the scene, expected \"source\": the id of a source with a trapezoid waveform");
+        st = PFAIL(&c, src ? ps : pp, 0, "names no source of the scene, expected \"source\": the id of a source with a trapezoid waveform");
       if (st == MO_OK) {
         json_t *wf = json_object_get(json_array_get(sources, (size_t)si), "waveform");
         json_t *shape = wf ? json_object_get(wf, "shape") : NULL;
