@@ -4,7 +4,7 @@
 #
 # - a source whose period is tiny beside the longest one (the corner count
 #   overflowed), a duration of 1e308 and a delay of 1e300: exit 2 at load,
-#   located at the source's waveform, nothing written;
+#   located at the source's waveform, nothing written; so is a period of 1e-300 s;
 # - a scene that is a device (/dev/zero) or larger than the input cap: exit 2;
 # - --out naming a regular file, and a 5000-character scene name: exit 2
 #   before the run (nothing on stdout, nothing created);
@@ -67,6 +67,11 @@ if [[ "$msg" == *"sources[0].waveform: "*"duration 1e+308 s, expected"* ]]; then
 
 sed -e 's/"rest": 0.0}/"rest": 0.0, "delay": 1e300}/' base.json >delay.json
 expect_exit delay 2 "delay.json:6:" simulate delay.json --out out-delay
+# periods below MO_WAVEFORM_MIN_PERIOD (CVODE's stop time fell behind its start: exit 1)
+sed -e 's/"rise": 1.0, "hold": 12.0, "fall": 5.0/"rise": 1e-300, "hold": 1e-300, "fall": 1e-300/' base.json >tiny-trap.json
+expect_exit tiny-trap 2 "tiny-trap.json:6:34: sources[0].waveform: period 3e-300 s, expected" simulate tiny-trap.json --out out-tiny-trap
+sed -e 's/{"shape": "trapezoid".*}}$/{"shape": "points", "points": [[0, 0], [1e-300, 3e5]]}}/' base.json >tiny-points.json
+expect_exit tiny-points 2 "tiny-points.json:6:34: sources[0].waveform: period 1e-300 s, expected" simulate tiny-points.json --out out-tiny-points
 
 # ---- inputs that should not be read ----------------------------------------------------
 expect_exit devzero 2 "not a regular file" simulate /dev/zero --out out-devzero

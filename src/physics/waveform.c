@@ -60,6 +60,8 @@ int mo_waveform_points(int n, const double *t, const double *p, double delay,
     return mo_fail(err, MO_ESCENE, "delay %g s, expected |delay| <= %g s", delay, MO_WAVEFORM_MAX_TIME);
   if (t[n - 1] - t[0] > MO_WAVEFORM_MAX_TIME)
     return mo_fail(err, MO_ESCENE, "period %g s, expected at most %g s", t[n - 1] - t[0], MO_WAVEFORM_MAX_TIME);
+  if (t[n - 1] - t[0] < MO_WAVEFORM_MIN_PERIOD)
+    return mo_fail(err, MO_ESCENE, "period %g s, expected at least %g s", t[n - 1] - t[0], MO_WAVEFORM_MIN_PERIOD);
   return make_raw(n, t, p, delay, out, err);
 }
 
@@ -87,6 +89,8 @@ int mo_waveform_trapezoid(const mo_trapezoid_def *d, mo_waveform **out, mo_error
   if (!(now > 0.0)) return mo_fail(err, MO_ESCENE, "period is 0, expected rise + hold + fall + rest > 0");
   if (now > MO_WAVEFORM_MAX_TIME)
     return mo_fail(err, MO_ESCENE, "period %g s, expected rise + hold + fall + rest <= %g s", now, MO_WAVEFORM_MAX_TIME);
+  if (now < MO_WAVEFORM_MIN_PERIOD)
+    return mo_fail(err, MO_ESCENE, "period %g s, expected rise + hold + fall + rest >= %g s", now, MO_WAVEFORM_MIN_PERIOD);
   if (!isfinite(d->delay) || fabs(d->delay) > MO_WAVEFORM_MAX_TIME)
     return mo_fail(err, MO_ESCENE, "delay %g s, expected |delay| <= %g s", d->delay, MO_WAVEFORM_MAX_TIME);
   /* a jump at the very end is the wrap-around jump (p_last != p_0) */

@@ -25,6 +25,14 @@
  */
 #define MO_WAVEFORM_MAX_TIME 1e6
 
+/**
+ * Shortest period, s: ten spacings of doubles at MO_WAVEFORM_MAX_TIME
+ * (1.2e-10 s), so that the cycle boundaries stay distinct at every time a
+ * waveform allows.  A period of 1e-300 s made CVODE's stop time fall
+ * behind its start; no soft actuator cycles in under a nanosecond.
+ */
+#define MO_WAVEFORM_MIN_PERIOD 1e-9
+
 /** An immutable periodic piecewise-linear signal. */
 typedef struct mo_waveform {
   int n;          /**< number of corners (>= 2) */
