@@ -87,6 +87,22 @@ check "head -n 1 stderr.txt | grep -Fq 'period-value.json:$(pos_of period-value.
 expect_bad period-source optimize small.json 's/"source": "supply"/"source": "base"/' 'optimize.period.source' 'no source'
 check "head -n 1 stderr.txt | grep -Fq 'period-source.json:$(pos_of period-source.json '"base"}'): optimize.period.source: '" \
   "not located at the source: $(head -n 1 stderr.txt)"
+# bad input met during the run (a sweep's reference scene, a scene for bench precision) is
+# reported at its place, with no "morpho sweep: " before it
+sed -e 's/"length": 0.010}/"length": -1}/' grid.json >ref-bad.json
+sed -e 's/"metrics": \["swept_area_m2", "cycles"\]/"metrics": ["swept_area_m2", "cycles"], "reference": {"scene": "ref-bad.json", "metric": "swept_area_m2"}/' \
+  grid.json >ref-scene.json
+for run in "sweep ref-scene.json" "bench precision ref-bad.json"; do
+  name="$run"
+  # shellcheck disable=SC2086
+  "$MORPHO" $run --out out-ref-bad >stdout.txt 2>stderr.txt
+  rc=$?
+  check "[ $rc -eq 2 ]" "exit status $rc, expected 2 ($(head -n 1 stderr.txt))"
+  check "[ \$(wc -l <stderr.txt) -eq 1 ]" "stderr has $(wc -l <stderr.txt) lines, expected 1"
+  check "head -n 1 stderr.txt | grep -Fq 'ref-bad.json:$(pos_of ref-bad.json '-1}'): restrictors[1].length: '" \
+    "not at the bad scene's place: $(head -n 1 stderr.txt)"
+  check "[ ! -e out-ref-bad ]" "out-ref-bad was written"
+done
 expect_bad no-block sweep small.json 's/"optimize"/"sweep"/;s/"objective": "swept_area",//' \
   'sweep' ''
 

@@ -77,12 +77,12 @@ static int run_optimize(const char *scene, const char *out, int quiet, int resum
   int st = mo_optimize(cs.P, o, &R, &err);
   mo_console_end_line(&cs.con);
   if (st != MO_OK) {
-    if (cs.leader) fprintf(stderr, "morpho optimize: %s\n", err.msg);
+    if (cs.leader) mo_cli_print_failure("optimize", st, err.msg);
     mo_problem_free(cs.P);
     return mo_status_is_input(st) ? 2 : 1;
   }
   if (cs.leader) st = mo_opt_write_files(cs.P, R, cs.dir, 1, &o->hooks, &err);
-  if (st != MO_OK) fprintf(stderr, "morpho optimize: %s\n", err.msg);
+  if (st != MO_OK) mo_cli_print_failure("optimize", st, err.msg);
   if (st == MO_OK && cs.leader) warn_timeout(R, &o->hooks);
   if (st == MO_OK && cs.leader) warn_best(cs.P, R, &o->hooks);
   if (st == MO_OK && !quiet && cs.leader) print_result(cs.P, R, cs.dir);

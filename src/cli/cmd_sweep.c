@@ -48,7 +48,7 @@ static int run_sweep(const char *scene, const char *out, int quiet, int resume, 
   mo_console_end_line(&cs.con);
   if (st == MO_OK && cs.leader) st = mo_sweep_write_files(cs.P, R, cs.dir, "", &o->hooks, &err);
   if (st != MO_OK) {
-    if (cs.leader) fprintf(stderr, "morpho sweep: %s\n", err.msg);
+    if (cs.leader) mo_cli_print_failure("sweep", st, err.msg);
     rc = mo_status_is_input(st) ? 2 : 1;
   } else {
     if (cs.leader) warn_points(R, &o->hooks);

@@ -44,6 +44,13 @@ int mo_cli_exit_code(int status) {
   return 1;
 }
 
+void mo_cli_print_failure(const char *cmd, int status, const char *msg) {
+  if (mo_status_is_input(status))
+    fprintf(stderr, "%s\n", msg);
+  else
+    fprintf(stderr, "morpho %s: %s\n", cmd, msg);
+}
+
 void mo_console_end_line(mo_console *c) {
   if (c->line_open) fputc('\n', stderr);
   c->line_open = 0;

@@ -50,6 +50,13 @@ int mo_console_warnings(const mo_hooks *hooks, const struct mo_warnings *L);
 /** Exit status of a library status: 0, 2 bad input, 130 interrupted, else 1. */
 int mo_cli_exit_code(int status);
 
+/**
+ * Print a failure of `morpho CMD` on stderr: bad input as its message alone,
+ * which starts with its place (file:line:col), anything else after
+ * "morpho CMD: ".
+ */
+void mo_cli_print_failure(const char *cmd, int status, const char *msg);
+
 /** Whether a single run may use a second core (for its analysis thread): the machine has two or more online. */
 int mo_cli_spare_core(void);
 

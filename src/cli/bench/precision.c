@@ -61,7 +61,7 @@ int mo_bench_precision(int argc, char **argv) {
     if (st == MO_OK) st = mo_wp_write(R, dir, &err);
     if (st == MO_OK) print_chart(R, dir);
   }
-  if (st != MO_OK) fprintf(stderr, "morpho bench precision: %s\n", err.msg);
+  if (st != MO_OK) mo_cli_print_failure("bench precision", st, err.msg);
   mo_wp_free(R);
   return mo_cli_exit_code(st);
 }
