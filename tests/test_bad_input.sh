@@ -219,6 +219,13 @@ expect_bad analysis-mode analysis-mode.json "$(line_of analysis-mode.json '"stre
 variant escaped-key 's/"name": "fig3-config4",/"name": "fig3-config4", "colo\\u0072": 1,/'
 expect_bad escaped-key escaped-key.json 2 color "unknown key" '"colo'
 
+# a key with a '.' or '[' in it is located where it is written, not at the member its
+# path spells (the message pointed at fluid's viscosity, line 4)
+variant dotted-key 's/"simulate": {/"fluid.viscosity": 1, "simulate": {/'
+expect_bad dotted-key dotted-key.json "$(line_of dotted-key.json '"fluid.viscosity"')" fluid.viscosity "unknown key" '"fluid.viscosity"'
+variant bracket-key 's/"simulate": {/"sources[0]": 1, "simulate": {/'
+expect_bad bracket-key bracket-key.json "$(line_of bracket-key.json '"sources[0]"')" "sources[0]" "unknown key" '"sources[0]"'
+
 # ---- errors inside patterns (load/pattern.h) --------------------------------------
 # one-edit variants of tests/data/patterns.json (a chain, a tree, a carpet and
 # hand-written elements), which itself runs
@@ -332,6 +339,9 @@ expect_arg method 3 --method -- simulate base.json --method nosuch --out out-arg
 expect_arg no-scene 4 SCENE.json -- simulate --out out-arg
 expect_arg two-scenes 3 base.json -- simulate base.json base.json --out out-arg
 expect_arg command 1 frobnicate -- frobnicate
+# a benchmark's own options name it (the message said "morpho bench <word>:")
+expect_arg bench-word 3 --max-n -- bench scale --max-n 0
+if [[ "$msg" == "morpho bench scale: argv[3]: "* ]]; then ok; else bad "expected 'morpho bench scale: argv[3]: ': $msg"; fi
 
 case_name=missing-scene
 run simulate nosuch.json --out out-arg

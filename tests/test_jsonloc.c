@@ -181,6 +181,31 @@ static void test_other_texts(void) {
       mo_jsonloc_free(L);
     }
   }
+  /* a key with '.', '[', ']' or '\' in it (written raw or as an escape) is
+   * recorded escaped, under the path mo_jsonloc_member gives, so that the key
+   * "a.b" is not taken for the member b of a */
+  {
+    const char *t = "{\"a\": {\"b\": 1}, \"a.b\": 2, \"c[0]\": 3, \"d\\\\\": 4, \"e\\u002ef\": 5}";
+    mo_jsonloc *L = mo_jsonloc_make(t, strlen(t));
+    CHECK(L != NULL);
+    if (L) {
+      char p[32];
+      check_loc("value", "a.b", mo_jsonloc_value(L, "a.b"), 1, 13);
+      mo_jsonloc_member(p, sizeof p, "", "a.b");
+      CHECK(strcmp(p, "a\\.b") == 0);
+      check_loc("value", "key a.b", mo_jsonloc_value(L, p), 1, 24);
+      mo_jsonloc_member(p, sizeof p, "", "c[0]");
+      check_loc("value", "key c[0]", mo_jsonloc_value(L, p), 1, 35);
+      mo_jsonloc_member(p, sizeof p, "", "d\\");
+      check_loc("value", "key d\\", mo_jsonloc_value(L, p), 1, 45);
+      mo_jsonloc_member(p, sizeof p, "", "e.f");
+      check_loc("value", "key e\\u002ef", mo_jsonloc_value(L, p), 1, 60);
+      mo_jsonloc_free(L);
+    }
+    char q[8];
+    CHECK(mo_jsonloc_member(q, sizeof q, "x", "y.z") == 6 && strcmp(q, "x.y\\.z") == 0);
+    CHECK(mo_jsonloc_member(q, 4, "ab", "c.d") == 7 && strcmp(q, "ab.") == 0);
+  }
   /* a surrogate pair escape (U+1F600) decodes to 4-byte UTF-8, and the
    * same character written raw counts as one column */
   {

@@ -162,6 +162,15 @@ static size_t utf8_encode(unsigned cp, char *u) {
   return 4;
 }
 
+/* Characters of a key escaped in a path (they would read as its structure). */
+static int path_special(char c) { return c == '.' || c == '[' || c == ']' || c == '\\'; }
+
+/* One decoded character of a key onto the path, escaped if special. */
+static void push_key_char(scanner *sc, char c) {
+  if (path_special(c)) path_push(sc, "\\", 1);
+  path_push(sc, &c, 1);
+}
+
 /* The \uXXXX escape whose 'u' is s[*i] (with a following low surrogate, as
  * one code point), as UTF-8; *i is left on its last character.  Nothing is
  * pushed for malformed hex digits (the escape is then dropped). */
@@ -177,7 +186,9 @@ static void push_u_escape(scanner *sc, const char *s, size_t *i, size_t n) {
     }
   }
   char u[4];
-  path_push(sc, u, utf8_encode((unsigned)cp, u));
+  size_t n8 = utf8_encode((unsigned)cp, u);
+  if (n8 == 1) push_key_char(sc, u[0]);
+  else path_push(sc, u, n8);
 }
 
 /* The character a one-letter escape stands for (itself for \\, \/, \" and any other). */
@@ -198,7 +209,7 @@ static void push_unescaped(scanner *sc, const char *s, size_t n) {
   for (size_t i = 0; i < n; ++i) {
     char c = s[i];
     if (c != '\\' || i + 1 >= n) {
-      path_push(sc, &c, 1);
+      push_key_char(sc, c);
       continue;
     }
     char e = s[++i];
@@ -206,8 +217,7 @@ static void push_unescaped(scanner *sc, const char *s, size_t n) {
       push_u_escape(sc, s, &i, n);
       continue;
     }
-    char out = unescape_char(e);
-    path_push(sc, &out, 1);
+    push_key_char(sc, unescape_char(e));
   }
 }
 
@@ -325,6 +335,20 @@ mo_jsonloc *mo_jsonloc_make(const char *text, size_t len) {
     return NULL;
   }
   return L;
+}
+
+size_t mo_jsonloc_member(char *out, size_t size, const char *base, const char *key) {
+  size_t n = 0;
+#define PUT(ch) (n + 1 < size ? (void)(out[n] = (ch)) : (void)0, ++n)
+  for (const char *b = base; *b; ++b) PUT(*b);
+  if (base[0]) PUT('.');
+  for (const char *k = key; *k; ++k) {
+    if (path_special(*k)) PUT('\\');
+    PUT(*k);
+  }
+#undef PUT
+  out[n < size ? n : size - 1] = '\0';
+  return n;
 }
 
 void mo_jsonloc_free(mo_jsonloc *L) {

@@ -30,6 +30,15 @@ mo_jsonloc *mo_jsonloc_make(const char *text, size_t len);
 /** Free a locator; NULL is a no-op. */
 void mo_jsonloc_free(mo_jsonloc *L);
 
+/**
+ * The path of the member key of the value at base, as the locator records
+ * it: "base.key" ("key" at the root), with '.', '[', ']' and '\' in key
+ * escaped by a '\', so that a key "fluid.viscosity" is not the member
+ * viscosity of fluid.  Writes at most size bytes, NUL-terminated (size > 0);
+ * returns the length of the whole path.
+ */
+size_t mo_jsonloc_member(char *out, size_t size, const char *base, const char *key);
+
 /** Position of the value at path (unknown -> {0,0}); NULL locator allowed. */
 mo_loc mo_jsonloc_value(const mo_jsonloc *L, const char *path);
 

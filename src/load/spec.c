@@ -126,6 +126,51 @@ static void join(char *out, size_t len, const char *base, const char *key) {
     snprintf(out, len, "%s", key);
 }
 
+static int fail_at(const char *file, mo_loc loc, const char *path, mo_error *err, int status, const char *fmt, ...)
+    __attribute__((format(printf, 6, 7)));
+static int fail_at(const char *file, mo_loc loc, const char *path, mo_error *err, int status, const char *fmt, ...) {
+  if (!err) return status;
+  va_list ap;
+  va_start(ap, fmt);
+  vfail_at(file, loc, path, err, fmt, ap);
+  va_end(ap);
+  return status;
+}
+
+/* A key of where that allowed does not list, at the key: found by its whole
+ * member path (a long key, or one with '.' or '[' in it, must still be located). */
+static int fail_unknown_key(const char *file, const mo_jsonloc *L, mo_error *err, const char *where, const char *key,
+                            const char *const *allowed) {
+  char one[1];
+  size_t n = mo_jsonloc_member(one, sizeof one, where, key) + 1;
+  char *member = malloc(n), *shown = malloc(n);
+  if (!member || !shown) {
+    free(member);
+    free(shown);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  mo_jsonloc_member(member, n, where, key);
+  join(shown, n, where, key);
+  char list[600];
+  size_t used = 0;
+  list[0] = '\0';
+  for (const char *const *a = allowed; *a && used + 1 < sizeof list; ++a) {
+    int w = snprintf(list + used, sizeof list - used, "%s%s", used ? ", " : "", *a);
+    if (w < 0) break;
+    used += (size_t)w;
+  }
+  int nallowed = 0;
+  while (allowed[nallowed]) ++nallowed;
+  char msg[MO_ERROR_MAX];
+  snprintf(msg, sizeof msg, "unknown key '%.*s%s', expected one of: %s", SHOWN_NAME_MAX, key,
+           strlen(key) > SHOWN_NAME_MAX ? "..." : "", list);
+  mo_suggest_append(msg, sizeof msg, key, allowed, nallowed);
+  int st = fail_at(file, mo_jsonloc_key(L, member), shown, err, MO_ESCENE, "%s", msg);
+  free(member);
+  free(shown);
+  return st;
+}
+
 int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const json_t *obj, const char *where,
                   const char *const *allowed) {
   const char *key;
@@ -133,28 +178,7 @@ int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const js
   json_object_foreach((json_t *)obj, key, val) {
     int ok = 0;
     for (const char *const *a = allowed; *a; ++a) ok |= strcmp(*a, key) == 0;
-    if (ok) continue;
-    char list[600];
-    size_t plen = strlen(where) + strlen(key) + 2;
-    char *p = malloc(plen); /* the whole path: a long key must still be located */
-    if (!p) return mo_fail(err, MO_ENOMEM, "out of memory");
-    join(p, plen, where, key);
-    size_t used = 0;
-    list[0] = '\0';
-    for (const char *const *a = allowed; *a && used + 1 < sizeof list; ++a) {
-      int w = snprintf(list + used, sizeof list - used, "%s%s", used ? ", " : "", *a);
-      if (w < 0) break;
-      used += (size_t)w;
-    }
-    int nallowed = 0;
-    while (allowed[nallowed]) ++nallowed;
-    char msg[MO_ERROR_MAX];
-    snprintf(msg, sizeof msg, "unknown key '%.*s%s', expected one of: %s", SHOWN_NAME_MAX, key,
-             strlen(key) > SHOWN_NAME_MAX ? "..." : "", list);
-    mo_suggest_append(msg, sizeof msg, key, allowed, nallowed);
-    int st = mo_loc_fail(file, L, err, MO_ESCENE, p, 1, "%s", msg);
-    free(p);
-    return st;
+    if (!ok) return fail_unknown_key(file, L, err, where, key, allowed);
   }
   (void)val;
   return MO_OK;

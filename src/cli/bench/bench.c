@@ -342,7 +342,9 @@ int mo_cmd_bench(int argc, char **argv) {
        0, 0, NULL, NULL},
       {"--point", MO_OPT_STRING, &point, "FAMILY:N", "scale: run one point here and print it as a CSV line (FAMILY:N[:SOLVER][:thread], thread: with the analysis thread)", 0, 0, NULL, NULL},
   };
-  const mo_command cmd = {which >= 0 || search ? "bench <word>" : "bench", NULL, 0, NULL,
+  char name[64]; /* "bench scale": the command its messages name */
+  snprintf(name, sizeof name, "bench%s%s", which >= 0 || search ? " " : "", search ? "search" : which >= 0 ? benches[which].word : "");
+  const mo_command cmd = {name, NULL, 0, NULL,
                           "Timings (nothing here is asserted by the tests): morpho bench [WORD] [options]\n"
                           "with WORD one of"
 #define MO_BENCH_HELP(word, fn, what) " " #word " (" what "),"
