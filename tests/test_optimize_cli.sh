@@ -79,6 +79,10 @@ expect_bad sweep-no-n sweep grid.json 's/"max": 1e-3, "n": 4,/"max": 1e-3,/' \
   'sweep.variables[0]' 'missing'
 expect_bad sweep-three sweep grid.json 's/"metrics"/"variables2"/' \
   'sweep.variables2' 'unknown key'
+# two variables of one name: one column of sweep.csv and history.csv each, one entry of the
+# design (optimum.json kept the last): bad input at the second name
+expect_bad name-twice optimize small.json 's/"name": "rise"/"name": "bore"/' 'optimize.variables[2].name' 'also names variable 1'
+expect_bad sweep-name-twice sweep grid.json 's/"name": "rise"/"name": "bore"/' 'sweep.variables[1].name' 'also names variable 0'
 # the fixed period's value and source are located where they are written
 pos_of() { awk -v t="$2" 'index($0, t) { print NR ":" index($0, t); exit }' "$1"; }
 expect_bad period-value optimize small.json 's/"value": 18.0/"value": -18.0/' 'optimize.period.value' 'positive'

@@ -408,6 +408,14 @@ int mo_design_parse(const json_t *vars, const json_t *period, const char *where,
         for (int b = 0; b < out->var[j].npath; ++b)
           if (!strcmp(out->var[i].paths[a], out->var[j].paths[b]))
             st = PFAIL(&c, w, 0, "path '%s' is already variable %zu, expected each path in one variable", out->var[i].paths[a], j);
+    for (size_t j = 0; j < i && st == MO_OK; ++j)
+      if (!strcmp(out->var[i].name, out->var[j].name)) {
+        char pn[620];
+        snprintf(pn, sizeof pn, "%s.name", w);
+        st = PFAIL(&c, json_object_get(json_array_get(vars, i), "name") ? pn : w, 0,
+                   "'%s' also names variable %zu, expected one name per variable (it labels their columns and the design)",
+                   out->var[i].name, j);
+      }
   }
   if (st == MO_OK) st = check_law_fixed(&c, out);
   if (st == MO_OK && period) {
