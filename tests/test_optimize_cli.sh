@@ -67,6 +67,9 @@ expect_bad constraint optimize small.json 's/"seed": 7/"seed": 7, "constraints":
   'optimize.constraints[0].metric' 'unknown metric'
 expect_bad empty-values optimize small.json 's/"values": \["NM-low", "M"\]/"values": []/' \
   'optimize.variables[0].values' 'non-empty'
+# a categorical value given twice was searched twice, as two combinations
+expect_bad values-twice optimize small.json 's/"values": \["NM-low", "M"\]/"values": ["M", "M"]/' \
+  'optimize.variables[0].values[1]' 'repeats optimize.variables[0].values[0]'
 expect_bad bad-type-value optimize small.json 's/"values": \["NM-low", "M"\]/"values": ["NM-low", "XL"]/' \
   'optimize.variables[0]' 'XL'
 expect_bad strategy optimize small.json 's/"seed": 7/"seed": 7, "strategy": "bandit"/' \

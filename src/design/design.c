@@ -298,6 +298,13 @@ static int var_values(pctx *c, const json_t *o, const char *where, const json_t 
       v->nval = k;
       return PFAIL(c, pe, 0, "is neither a string nor a number, expected a value for %s", v->paths[0]);
     }
+    for (int j = 0; j < k; ++j)
+      if (json_equal(v->val[j], e)) {
+        char pe[640];
+        snprintf(pe, sizeof pe, "%s[%d]", pv, k);
+        v->nval = k;
+        return PFAIL(c, pe, 0, "repeats %s[%d], expected each value once (each is searched on its own)", pv, j);
+      }
     v->val[k] = json_incref(e);
   }
   return MO_OK;
