@@ -219,6 +219,13 @@ expect_bad analysis-mode analysis-mode.json "$(line_of analysis-mode.json '"stre
 variant escaped-key 's/"name": "fig3-config4",/"name": "fig3-config4", "colo\\u0072": 1,/'
 expect_bad escaped-key escaped-key.json 2 color "unknown key" '"colo'
 
+# a key with a '.' or '[' in it is located where it is written, not at the member its
+# path spells (the message pointed at fluid's viscosity, line 4)
+variant dotted-key 's/"simulate": {/"fluid.viscosity": 1, "simulate": {/'
+expect_bad dotted-key dotted-key.json "$(line_of dotted-key.json '"fluid.viscosity"')" fluid.viscosity "unknown key" '"fluid.viscosity"'
+variant bracket-key 's/"simulate": {/"sources[0]": 1, "simulate": {/'
+expect_bad bracket-key bracket-key.json "$(line_of bracket-key.json '"sources[0]"')" "sources[0]" "unknown key" '"sources[0]"'
+
 # ---- errors inside patterns (load/pattern.h) --------------------------------------
 # one-edit variants of tests/data/patterns.json (a chain, a tree, a carpet and
 # hand-written elements), which itself runs
@@ -255,6 +262,69 @@ expect_bad pat-hand pat-hand.json "$(line_of pat-hand.json '"c-9"')" "restrictor
 variant pat-array 's/"array": {"actuators": "c",/"array": {"actuators": "cp",/' patterns.json
 expect_bad pat-array pat-array.json "$(line_of pat-array.json '"actuators": "cp"')" "array.actuators" "carpet" '"cp",'
 
+# ---- found by an adversarial pass over the loaders ----------------------------------
+# a restrictor listed twice in the record overran the list of recorded flows (a heap
+# overflow); an actuator listed twice was silently dropped: both are bad input now
+variant record-res-dup 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"restrictors": ["r1", "r1", "r1"]}}/'
+expect_bad record-res-dup record-res-dup.json "$(line_of record-res-dup.json '"r1", "r1"')" "simulate.record.restrictors[1]" "entry 0" '"r1", "r1"]'
+variant record-act-dup 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"actuators": ["tip", "base", "tip"]}}/'
+expect_bad record-act-dup record-act-dup.json "$(line_of record-act-dup.json '"tip", "base", "tip"')" "simulate.record.actuators[2]" "entry 0" '"tip"]'
+
+# control characters in a key or a value (JSON escapes) must not break the one line or
+# reach the terminal: they are shown as '?'
+variant ctl-newline 's/"name": "fig3-config4",/"name": "fig3-config4", "a\\nb\\u001b[31m": 1,/'
+expect_bad ctl-newline ctl-newline.json 2 'a?b?[31m' "unknown key" '"a'
+if ! grep -q $'\x1b' stderr.txt; then ok; else bad "an escape character reached stderr"; fi
+variant ctl-cr 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "type": "NM\\rlow"}/'
+expect_bad ctl-cr ctl-cr.json "$(line_of ctl-cr.json 'NM\rlow')" "actuators[1].type" "'NM?low'" '"NM'
+
+# a key of 5000 characters: the message keeps its position and its ', expected'
+key=$(printf 'k%.0s' $(seq 5000))
+variant long-key "s/\"name\": \"fig3-config4\",/\"name\": \"fig3-config4\", \"$key\": 1,/"
+expect_bad long-key long-key.json 2 "$(printf 'k%.0s' $(seq 200))..." "unknown key" '"kkk'
+
+# a tube whose conductance G = pi d^4 / (128 mu L) overflows: the solver failed at
+# t = 0 (exit 1); bad input at the restrictor now
+variant bore-huge 's/"diameter": 1.7e-4/"diameter": 1e300/'
+expect_bad bore-huge bore-huge.json "$(line_of bore-huge.json '1e300')" "restrictors[1]" "conductance" '{"from": "base"'
+variant chain-bore 's/\[2e-4, 2e-4, 2e-4\]/[2e-4, 1e80, 2e-4]/' patterns.json
+expect_bad chain-bore chain-bore.json "$(line_of chain-bore.json '1e80')" "patterns[0].tube" "d = 1e+80 m" '{"law"'
+
+# a curve file that cannot be read is bad input at the scene's "curve" key
+variant curve-dir 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "curve": "adir.csv"}/'
+mkdir -p adir.csv
+expect_bad curve-dir curve-dir.json "$(line_of curve-dir.json '"adir.csv"')" "actuators[1].curve" "not a regular file" '"adir.csv"'
+variant curve-big 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "curve": "big.csv"}/'
+truncate -s 65M big.csv
+expect_bad curve-big curve-big.json "$(line_of curve-big.json '"big.csv"')" "actuators[1].curve" "expected at most" '"big.csv"'
+rm -f big.csv
+
+# expect_csv NAME CSV-TEXT LINE COL NEEDLE: a scene whose tip reads NAME.csv (printf
+# format CSV-TEXT) fails with NAME.csv:LINE:COL: ..., expected ...
+expect_csv() {
+  case_name=$1
+  # shellcheck disable=SC2059
+  printf "$2" >"$1.csv"
+  sed -e "s/{\"id\": \"tip\", \"type\": \"NM-low\"}/{\"id\": \"tip\", \"curve\": \"$1.csv\"}/" base.json >"$1.json"
+  run simulate "$1.json" --out "out-$1"
+  if [ "$rc" -eq 2 ]; then ok; else bad "exit status $rc, expected 2 (stderr: $(cat stderr.txt))"; fi
+  if [ "$nlines" -eq 1 ]; then ok; else bad "$nlines lines on stderr, expected exactly 1: $(cat -A stderr.txt)"; fi
+  if [[ "$msg" =~ ^(\./)?$1\.csv:$3:$4:\ .*,\ expected\  ]]; then ok; else bad "expected '$1.csv:$3:$4: ..., expected ...': $msg"; fi
+  if [[ "$msg" == *"$5"* ]]; then ok; else bad "message does not mention '$5': $msg"; fi
+  if [ ! -e "out-$1" ]; then ok; else bad "output folder was created"; fi
+}
+# a row with a field too many points at that field; one too few just past the row's end
+expect_csv csv-extra 'dv[ml],p[kPa]\n0,0\n0.1,50,junk\n0.2,100\n' 3 8 "3 fields"
+expect_csv csv-comma 'dv[ml],p[kPa]\n0,0\n0.1,50,\n0.2,100\n' 3 8 "3 fields"
+expect_csv csv-short 'dv[ml],p[kPa]\n0,0\n0.1\n0.2,100\n' 3 4 "1 field"
+# a NUL byte (a binary file) is located
+expect_csv csv-nul 'dv[ml],p[kPa]\n0,0\n0.1,5\0000\n0.2,100\n' 3 6 "NUL"
+
+# an empty scene: jansson's column 0 is shown as column 1
+: >empty.json
+expect_bad empty empty.json 1 "(scene)" "expected valid JSON"
+if [[ "$msg" == "empty.json:1:1: "* ]]; then ok; else bad "expected empty.json:1:1: $msg"; fi
+
 # ---- command-line errors -------------------------------------------------------
 expect_arg opt-unknown 3 --bogus -- simulate base.json --bogus --out out-arg
 expect_arg samples-abc 3 --samples -- simulate base.json --samples abc --out out-arg
@@ -269,6 +339,9 @@ expect_arg method 3 --method -- simulate base.json --method nosuch --out out-arg
 expect_arg no-scene 4 SCENE.json -- simulate --out out-arg
 expect_arg two-scenes 3 base.json -- simulate base.json base.json --out out-arg
 expect_arg command 1 frobnicate -- frobnicate
+# a benchmark's own options name it (the message said "morpho bench <word>:")
+expect_arg bench-word 3 --max-n -- bench scale --max-n 0
+if [[ "$msg" == "morpho bench scale: argv[3]: "* ]]; then ok; else bad "expected 'morpho bench scale: argv[3]: ': $msg"; fi
 
 case_name=missing-scene
 run simulate nosuch.json --out out-arg

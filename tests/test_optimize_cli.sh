@@ -67,6 +67,9 @@ expect_bad constraint optimize small.json 's/"seed": 7/"seed": 7, "constraints":
   'optimize.constraints[0].metric' 'unknown metric'
 expect_bad empty-values optimize small.json 's/"values": \["NM-low", "M"\]/"values": []/' \
   'optimize.variables[0].values' 'non-empty'
+# a categorical value given twice was searched twice, as two combinations
+expect_bad values-twice optimize small.json 's/"values": \["NM-low", "M"\]/"values": ["M", "M"]/' \
+  'optimize.variables[0].values[1]' 'repeats optimize.variables[0].values[0]'
 expect_bad bad-type-value optimize small.json 's/"values": \["NM-low", "M"\]/"values": ["NM-low", "XL"]/' \
   'optimize.variables[0]' 'XL'
 expect_bad strategy optimize small.json 's/"seed": 7/"seed": 7, "strategy": "bandit"/' \
@@ -79,6 +82,34 @@ expect_bad sweep-no-n sweep grid.json 's/"max": 1e-3, "n": 4,/"max": 1e-3,/' \
   'sweep.variables[0]' 'missing'
 expect_bad sweep-three sweep grid.json 's/"metrics"/"variables2"/' \
   'sweep.variables2' 'unknown key'
+# two variables of one name: one column of sweep.csv and history.csv each, one entry of the
+# design (optimum.json kept the last): bad input at the second name
+expect_bad name-twice optimize small.json 's/"name": "rise"/"name": "bore"/' 'optimize.variables[2].name' 'also names variable 1'
+expect_bad sweep-name-twice sweep grid.json 's/"name": "rise"/"name": "bore"/' 'sweep.variables[1].name' 'also names variable 0'
+# the fixed period's value and source are located where they are written
+pos_of() { awk -v t="$2" 'index($0, t) { print NR ":" index($0, t); exit }' "$1"; }
+expect_bad period-value optimize small.json 's/"value": 18.0/"value": -18.0/' 'optimize.period.value' 'positive'
+check "head -n 1 stderr.txt | grep -Fq 'period-value.json:$(pos_of period-value.json -18.0): optimize.period.value: '" \
+  "not located at the value: $(head -n 1 stderr.txt)"
+expect_bad period-source optimize small.json 's/"source": "supply"/"source": "base"/' 'optimize.period.source' 'no source'
+check "head -n 1 stderr.txt | grep -Fq 'period-source.json:$(pos_of period-source.json '"base"}'): optimize.period.source: '" \
+  "not located at the source: $(head -n 1 stderr.txt)"
+# bad input met during the run (a sweep's reference scene, a scene for bench precision) is
+# reported at its place, with no "morpho sweep: " before it
+sed -e 's/"length": 0.010}/"length": -1}/' grid.json >ref-bad.json
+sed -e 's/"metrics": \["swept_area_m2", "cycles"\]/"metrics": ["swept_area_m2", "cycles"], "reference": {"scene": "ref-bad.json", "metric": "swept_area_m2"}/' \
+  grid.json >ref-scene.json
+for run in "sweep ref-scene.json" "bench precision ref-bad.json"; do
+  name="$run"
+  # shellcheck disable=SC2086
+  "$MORPHO" $run --out out-ref-bad >stdout.txt 2>stderr.txt
+  rc=$?
+  check "[ $rc -eq 2 ]" "exit status $rc, expected 2 ($(head -n 1 stderr.txt))"
+  check "[ \$(wc -l <stderr.txt) -eq 1 ]" "stderr has $(wc -l <stderr.txt) lines, expected 1"
+  check "head -n 1 stderr.txt | grep -Fq 'ref-bad.json:$(pos_of ref-bad.json '-1}'): restrictors[1].length: '" \
+    "not at the bad scene's place: $(head -n 1 stderr.txt)"
+  check "[ ! -e out-ref-bad ]" "out-ref-bad was written"
+done
 expect_bad no-block sweep small.json 's/"optimize"/"sweep"/;s/"objective": "swept_area",//' \
   'sweep' ''
 

@@ -298,6 +298,13 @@ static int var_values(pctx *c, const json_t *o, const char *where, const json_t 
       v->nval = k;
       return PFAIL(c, pe, 0, "is neither a string nor a number, expected a value for %s", v->paths[0]);
     }
+    for (int j = 0; j < k; ++j)
+      if (json_equal(v->val[j], e)) {
+        char pe[640];
+        snprintf(pe, sizeof pe, "%s[%d]", pv, k);
+        v->nval = k;
+        return PFAIL(c, pe, 0, "repeats %s[%d], expected each value once (each is searched on its own)", pv, j);
+      }
     v->val[k] = json_incref(e);
   }
   return MO_OK;
@@ -408,6 +415,14 @@ int mo_design_parse(const json_t *vars, const json_t *period, const char *where,
         for (int b = 0; b < out->var[j].npath; ++b)
           if (!strcmp(out->var[i].paths[a], out->var[j].paths[b]))
             st = PFAIL(&c, w, 0, "path '%s' is already variable %zu, expected each path in one variable", out->var[i].paths[a], j);
+    for (size_t j = 0; j < i && st == MO_OK; ++j)
+      if (!strcmp(out->var[i].name, out->var[j].name)) {
+        char pn[620];
+        snprintf(pn, sizeof pn, "%s.name", w);
+        st = PFAIL(&c, json_object_get(json_array_get(vars, i), "name") ? pn : w, 0,
+                   "'%s' also names variable %zu, expected one name per variable (it labels their columns and the design)",
+                   out->var[i].name, j);
+      }
   }
   if (st == MO_OK) st = check_law_fixed(&c, out);
   if (st == MO_OK && period) {
@@ -422,8 +437,13 @@ int mo_design_parse(const json_t *vars, const json_t *period, const char *where,
       json_t *T = json_object_get(period, "value"), *src = json_object_get(period, "source");
       json_t *sources = json_object_get(scene, "sources");
       long si = -1;
-      if (!T || !json_is_number(T) || !(json_number_value(T) > 0.0)) {
-        st = PFAIL(&c, pp, 0, "'value' is missing or not positive, expected the fixed period in s");
+      char pv[620], ps[620]; /* the value and the source, where they are given */
+      snprintf(pv, sizeof pv, "%s.value", pp);
+      snprintf(ps, sizeof ps, "%s.source", pp);
+      if (!T) {
+        st = PFAIL(&c, pp, 0, "missing 'value', expected the fixed period in s");
+      } else if (!json_is_number(T) || !(json_number_value(T) > 0.0)) {
+        st = PFAIL(&c, pv, 0, "is not a positive number, expected the fixed period in s");
       } else if (src && json_is_string(src)) {
         for (size_t k = 0; k < json_array_size(sources); ++k) {
           json_t *id = json_object_get(json_array_get(sources, k), "id");
@@ -435,7 +455,7 @@ int mo_design_parse(const json_t *vars, const json_t *period, const char *where,
         si = 0;
       }
       if (st == MO_OK && (si < 0 || (size_t)si >= json_array_size(sources)))
-        st = PFAIL(&c, pp, 0, "names no source of the scene, expected \"source\": the id of a source with a trapezoid waveform");
+        st = PFAIL(&c, src ? ps : pp, 0, "names no source of the scene, expected \"source\": the id of a source with a trapezoid waveform");
       if (st == MO_OK) {
         json_t *wf = json_object_get(json_array_get(sources, (size_t)si), "waveform");
         json_t *shape = wf ? json_object_get(wf, "shape") : NULL;

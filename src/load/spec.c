@@ -7,6 +7,7 @@
  */
 #include "load/spec.h"
 #include "base/fsutil.h"
+#include "base/idmap.h"
 #include "base/suggest.h"
 #include "load/pattern.h"
 
@@ -22,14 +23,20 @@
 
 /* ---- messages --------------------------------------------------------------- */
 
+/* Characters of a path or key quoted in a message: a longer one is cut (with
+ * "..."), so that the message keeps its ", expected ..." within MO_ERROR_MAX. */
+#define SHOWN_NAME_MAX 200
+
 /* "file:line:col: path: " and the message (no position when loc is unknown). */
 static void vfail_at(const char *file, mo_loc loc, const char *path, mo_error *err, const char *fmt, va_list ap) {
   const char *where = path[0] ? path : "(scene)";
+  const char *cut = strlen(where) > SHOWN_NAME_MAX ? "..." : "";
   /* a scene built in memory (or an element added to one) has no position */
-  int w = loc.line > 0 ? snprintf(err->msg, sizeof err->msg, "%s:%d:%d: %s: ", file, loc.line, loc.col, where)
-                       : snprintf(err->msg, sizeof err->msg, "%s: %s: ", file, where);
+  int w = loc.line > 0 ? snprintf(err->msg, sizeof err->msg, "%s:%d:%d: %.*s%s: ", file, loc.line, loc.col, SHOWN_NAME_MAX, where, cut)
+                       : snprintf(err->msg, sizeof err->msg, "%s: %.*s%s: ", file, SHOWN_NAME_MAX, where, cut);
   if (w < 0) w = 0;
   if ((size_t)w < sizeof err->msg) vsnprintf(err->msg + w, sizeof err->msg - (size_t)w, fmt, ap);
+  mo_error_printable(err->msg);
 }
 
 static int vloc_fail(const char *file, const mo_jsonloc *L, mo_error *err, int status,
@@ -119,6 +126,51 @@ static void join(char *out, size_t len, const char *base, const char *key) {
     snprintf(out, len, "%s", key);
 }
 
+static int fail_at(const char *file, mo_loc loc, const char *path, mo_error *err, int status, const char *fmt, ...)
+    __attribute__((format(printf, 6, 7)));
+static int fail_at(const char *file, mo_loc loc, const char *path, mo_error *err, int status, const char *fmt, ...) {
+  if (!err) return status;
+  va_list ap;
+  va_start(ap, fmt);
+  vfail_at(file, loc, path, err, fmt, ap);
+  va_end(ap);
+  return status;
+}
+
+/* A key of where that allowed does not list, at the key: found by its whole
+ * member path (a long key, or one with '.' or '[' in it, must still be located). */
+static int fail_unknown_key(const char *file, const mo_jsonloc *L, mo_error *err, const char *where, const char *key,
+                            const char *const *allowed) {
+  char one[1];
+  size_t n = mo_jsonloc_member(one, sizeof one, where, key) + 1;
+  char *member = malloc(n), *shown = malloc(n);
+  if (!member || !shown) {
+    free(member);
+    free(shown);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  mo_jsonloc_member(member, n, where, key);
+  join(shown, n, where, key);
+  char list[600];
+  size_t used = 0;
+  list[0] = '\0';
+  for (const char *const *a = allowed; *a && used + 1 < sizeof list; ++a) {
+    int w = snprintf(list + used, sizeof list - used, "%s%s", used ? ", " : "", *a);
+    if (w < 0) break;
+    used += (size_t)w;
+  }
+  int nallowed = 0;
+  while (allowed[nallowed]) ++nallowed;
+  char msg[MO_ERROR_MAX];
+  snprintf(msg, sizeof msg, "unknown key '%.*s%s', expected one of: %s", SHOWN_NAME_MAX, key,
+           strlen(key) > SHOWN_NAME_MAX ? "..." : "", list);
+  mo_suggest_append(msg, sizeof msg, key, allowed, nallowed);
+  int st = fail_at(file, mo_jsonloc_key(L, member), shown, err, MO_ESCENE, "%s", msg);
+  free(member);
+  free(shown);
+  return st;
+}
+
 int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const json_t *obj, const char *where,
                   const char *const *allowed) {
   const char *key;
@@ -126,22 +178,7 @@ int mo_check_keys(const char *file, const mo_jsonloc *L, mo_error *err, const js
   json_object_foreach((json_t *)obj, key, val) {
     int ok = 0;
     for (const char *const *a = allowed; *a; ++a) ok |= strcmp(*a, key) == 0;
-    if (ok) continue;
-    char p[600], list[600];
-    join(p, sizeof p, where, key);
-    size_t used = 0;
-    list[0] = '\0';
-    for (const char *const *a = allowed; *a && used + 1 < sizeof list; ++a) {
-      int w = snprintf(list + used, sizeof list - used, "%s%s", used ? ", " : "", *a);
-      if (w < 0) break;
-      used += (size_t)w;
-    }
-    int nallowed = 0;
-    while (allowed[nallowed]) ++nallowed;
-    char msg[MO_ERROR_MAX];
-    snprintf(msg, sizeof msg, "unknown key '%s', expected one of: %s", key, list);
-    mo_suggest_append(msg, sizeof msg, key, allowed, nallowed);
-    return mo_loc_fail(file, L, err, MO_ESCENE, p, 1, "%s", msg);
+    if (!ok) return fail_unknown_key(file, L, err, where, key, allowed);
   }
   (void)val;
   return MO_OK;
@@ -464,6 +501,12 @@ static int parse_sources(ctx *c, const json_t *root) {
 const char *const mo_actuator_keys[] = {"id", "type", "curve", "initial_volume", "unpressurised_volume", NULL};
 const char *const mo_restrictor_keys[] = {"id", "from", "to", "law", "diameter", "length", "regularization_dp", NULL};
 
+/* Whether msg starts with "file:LINE:". */
+static int located_in(const char *msg, const char *file) {
+  size_t n = strlen(file);
+  return !strncmp(msg, file, n) && msg[n] == ':' && msg[n + 1] >= '0' && msg[n + 1] <= '9';
+}
+
 /* An actuator's curve: a shipped type or a curve file, resolved through the cache. */
 static int parse_actuator_curve(ctx *c, const json_t *o, const char *path, mo_spec_actuator *a) {
   int st;
@@ -497,13 +540,18 @@ static int parse_actuator_curve(ctx *c, const json_t *o, const char *path, mo_sp
       snprintf(file, sizeof file, "%s", a->curve_file);
     else
       snprintf(file, sizeof file, "%s/%s", c->spec->dir, a->curve_file);
-    if (!mo_is_file(file))
+    struct stat sb;
+    if (stat(file, &sb) != 0)
       return FAIL(c, field, 0, "curve file '%s' not found, expected a CSV file (paths are relative to the scene file)", file);
+    if (!S_ISREG(sb.st_mode)) return FAIL(c, field, 0, "'%s' is not a regular file, expected a CSV file", file);
   }
   const char *base = strrchr(file, '/');
   char name[2048];
   snprintf(name, sizeof name, "%s", a->type ? a->type : (base ? base + 1 : file));
-  return mo_curve_cache_get(c->cache, file, name, &a->curve, c->err); /* the curve reader's message names the file and line */
+  int st2 = mo_curve_cache_get(c->cache, file, name, &a->curve, c->err);
+  if (st2 != MO_ECURVE || located_in(c->err->msg, file)) return st2; /* the reader's message names the file, line and column */
+  mo_error inner = *c->err; /* the file as a whole (unreadable, too large): say which key names it */
+  return FAIL(c, field, 0, "%s", inner.msg);
 }
 
 /* An actuator's numbers: initial and unpressurised volumes. */
@@ -554,6 +602,21 @@ static int parse_actuators(ctx *c, const json_t *root) {
   return MO_OK;
 }
 
+/* A tube's laminar conductance G = pi d^4 / (128 mu L) and friction
+ * coefficient K = 8 rho f L / (pi^2 d^5) (physics/restrictor.c) must be
+ * finite and nonzero: a bore of 1e300 m or a length of 1e-320 m overflows
+ * them, and the solver failed at t = 0. */
+static int check_flow_coefficients(ctx *c, const char *path, const mo_spec_restrictor *r) {
+  mo_flow_law f = mo_flow_law_make(r->law, r->diameter, r->length, &c->spec->fluid, r->dp0);
+  if (isfinite(f.G) && f.G > 0.0 && isfinite(f.K) && f.K > 0.0) return MO_OK;
+  const mo_fluid *fl = &c->spec->fluid;
+  return FAIL(c, path, 0,
+              "the conductance G = pi d^4 / (128 mu L) = %g m^3/(s Pa) and the friction coefficient K = 8 rho f L / (pi^2 d^5) = "
+              "%g Pa s^2/m^6 of d = %g m, L = %g m (fluid mu = %g Pa s, rho = %g kg/m^3, f = %g), expected a bore, length and "
+              "fluid that make both finite and nonzero",
+              f.G, f.K, r->diameter, r->length, fl->viscosity, fl->density, fl->friction_factor);
+}
+
 int mo_read_restrictor_body(ctx *c, const json_t *o, const char *path, mo_spec_restrictor *r) {
   char *law = NULL;
   int st;
@@ -591,7 +654,7 @@ int mo_read_restrictor_body(ctx *c, const json_t *o, const char *path, mo_spec_r
     return FAIL(c, pu, 1, "only used by laws with a laminar core (darcy), expected no 'regularization_dp' for law \"%s\"",
                 mo_law_name(r->law));
   }
-  return MO_OK;
+  return check_flow_coefficients(c, path, r);
 }
 
 static int parse_restrictors(ctx *c, const json_t *root) {
@@ -875,6 +938,24 @@ int mo_linsol_parse(const char *name) { return name_index(linsol_names, MO_LINSO
 
 const char *mo_linsol_name(int id) { return id >= 0 && id < MO_LINSOL_COUNT ? linsol_names[id] : "?"; }
 
+/* Each id of a record list once (a restrictor listed twice would be recorded twice). */
+static int check_listed_once(ctx *c, const char *path, int n, char **ids) {
+  mo_idmap *seen = mo_idmap_make(n);
+  if (!seen) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  int st = MO_OK;
+  for (int i = 0; i < n && st == MO_OK; ++i) {
+    int first = mo_idmap_put(seen, ids[i], i);
+    if (first == MO_IDMAP_NOMEM) st = mo_fail(c->err, MO_ENOMEM, "out of memory");
+    else if (first >= 0) {
+      char pe[160];
+      snprintf(pe, sizeof pe, "%s[%d]", path, i);
+      st = FAIL(c, pe, 0, "'%s' is listed again (entry %d), expected each id once", ids[i], first);
+    }
+  }
+  mo_idmap_free(seen);
+  return st;
+}
+
 /* "record": "all" | "sources" | "none" | "auto", or
  * {"sources": bool, "tip": bool, "actuators": "all" | "none" | [ids],
  *  "every": k, "restrictors": "all" | "none" | [ids]}. */
@@ -888,7 +969,8 @@ static int parse_record_list(ctx *c, const json_t *o, const char *key, int *all,
     return MO_OK;
   }
   if (!json_is_array(v)) return FAIL(c, p, 0, "is %s, expected \"all\", \"none\" or a list of ids", json_kind(v));
-  return parse_id_list(c, v, p, 0, n, ids, locs);
+  int st = parse_id_list(c, v, p, 0, n, ids, locs);
+  return st == MO_OK ? check_listed_once(c, p, *n, *ids) : st;
 }
 
 static int parse_record(ctx *c, const json_t *sim) {
@@ -1241,8 +1323,15 @@ int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t 
   *root = NULL;
   *loc = NULL;
   json_error_t je;
+  if (len >= 3 && !memcmp(text, "\xef\xbb\xbf", 3)) { /* a UTF-8 byte-order mark (as some editors save), as in curve files */
+    text += 3;
+    len -= 3;
+  }
   json_t *r = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
-  if (!r) return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", origin, je.line, je.column, je.text);
+  /* at the end of a file jansson may say column 0 (before a line's first character) */
+  if (!r)
+    return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", origin, je.line > 0 ? je.line : 1,
+                   je.column > 0 ? je.column : 1, je.text);
   mo_jsonloc *L = mo_jsonloc_make(text, len);
   if (!L) {
     json_decref(r);
