@@ -103,6 +103,9 @@ static int custom_restrictors(const mo_spec *s, mo_model *m, mo_record *r, mo_er
       return mo_spec_fail(s, err, MO_ESCENE, path, 0,
                           "restrictor '%s' joins pressure-controlled nodes rigidly and carries no computed flow, expected a restrictor with a dynamic end",
                           w->res[i]);
+    /* the loader refuses a repeated id; a spec made otherwise must not overrun the list */
+    if (r->nedge == m->nedge)
+      return mo_spec_fail(s, err, MO_ESCENE, path, 0, "restrictor '%s' is listed again, expected each id once", w->res[i]);
     r->edge[r->nedge++] = e;
   }
   return MO_OK;
