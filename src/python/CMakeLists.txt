@@ -14,4 +14,6 @@ install(FILES ${MORPHO_PY_SOURCES} DESTINATION ${MORPHO_PY_DEST})
 # the prefix is known only at install time (cmake --install --prefix P)
 install(CODE "file(WRITE \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${MORPHO_PY_DEST}/_config.py\"
   \"# Written by cmake --install: the library this package loads.\\nLIBRARY = '\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/$<TARGET_FILE_NAME:morpho_shared>'\\n\")")
-install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/examples/sweep_bore.py DESTINATION ${CMAKE_INSTALL_DATADIR}/morpho/examples)
+# the example's scene beside it: an install has no problems/ folder (its curve, NM-low, is in share/morpho/actuators)
+install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/examples/sweep_bore.py ${CMAKE_SOURCE_DIR}/problems/fig3-config4.json
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/morpho/examples)

@@ -6,7 +6,7 @@
 # left to find.  From the prefix alone:
 #   1. a C program built with `pkg-config --cflags --libs morpho`,
 #   2. a C++ project that uses find_package(morpho),
-#   3. the installed Python package, and
+#   3. the installed Python package (and its installed example, without a scene argument), and
 #   4. the installed morpho tool
 # simulate configuration 4 (its scene copied beside them, without its
 # actuators/ folder: the shipped NM-low curve must come from share/morpho)
@@ -93,7 +93,12 @@ python)
   pydir=$(dirname "$(find "$prefix" -path '*/morpho/__init__.py' | head -1)")
   py=/usr/bin/python3
   [ -x "$py" ] || py=python3
-  check python "$(PYTHONPATH=$(dirname "$pydir") "$py" -c 'import morpho; r = morpho.simulate("fig3-config4.json"); print("swept area %.12g" % r.metrics["swept_area_m2"])')" ;;
+  check python "$(PYTHONPATH=$(dirname "$pydir") "$py" -c 'import morpho; r = morpho.simulate("fig3-config4.json"); print("swept area %.12g" % r.metrics["swept_area_m2"])')"
+  # the installed example as the README runs it, without a scene argument (it has no problems/ folder to find)
+  example=$(PYTHONPATH=$(dirname "$pydir") "$py" "$prefix/share/morpho/examples/sweep_bore.py" -n 2 --out bore.png 2>&1) ||
+    fail "the installed example: $example"
+  echo "$example" | grep -q "^largest: [0-9.]* mm^2" || fail "the installed example printed no largest area: $example"
+  echo "installed example: $(echo "$example" | tail -n 1)" ;;
 tool)
   "$prefix/bin/morpho" simulate fig3-config4.json --out out --quiet
   check tool "$(sed -n 's/.*"swept_area_m2": *\([0-9.eE+-]*\).*/swept area \1/p' out/summary.json | head -1)"

@@ -3,6 +3,9 @@
 
     python3 sweep_bore.py [problems/fig3-config4.json] [--out bore.png] [-n 16]
 
+Without a scene it takes configuration 4 beside it (an install's
+share/morpho/examples/) or from the source tree's problems/.
+
 Loads the scene, simulates it for bores from 0.05 to 2 mm (the span of
 Figure S5) and prints the swept area of each; with matplotlib installed it
 also draws area against bore into --out.  Each point is one call to
@@ -20,7 +23,10 @@ import morpho
 
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
-    default = os.path.join(here, "..", "..", "..", "problems", "fig3-config4.json")
+    # installed: the scene beside the example (share/morpho/examples); in the source tree: problems/
+    default = os.path.join(here, "fig3-config4.json")
+    if not os.path.exists(default):
+        default = os.path.join(here, "..", "..", "..", "problems", "fig3-config4.json")
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scene", nargs="?", default=default)
     ap.add_argument("--out", default="sweep-bore.png", help="figure (needs matplotlib)")
