@@ -194,3 +194,11 @@ int mo_args_out_dir(const char *out, const char *name, char *buf, size_t size, m
   }
   return mo_check_out_dir(buf, what, err);
 }
+
+int mo_args_position(const mo_command *c, int argc, char **argv, const char *name) {
+  size_t len = strlen(name);
+  int at = 0;
+  for (int i = 0; i < argc; ++i)
+    if (!strncmp(argv[i], name, len) && (argv[i][len] == '\0' || argv[i][len] == '=')) at = i + c->offset;
+  return at;
+}

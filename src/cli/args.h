@@ -61,6 +61,13 @@ int mo_args_parse(const mo_command *c, int argc, char **argv, int *help, mo_erro
  */
 int mo_args_take(const mo_command *c, int argc, char **argv);
 
+/**
+ * The position in the full command line (argv[0] the program) of the last
+ * use of option name ("--rtol", "--rtol=X" alike), the one in force; 0 if
+ * it is not given.  For a value's error found after parsing.
+ */
+int mo_args_position(const mo_command *c, int argc, char **argv, const char *name);
+
 /** Print the command's usage, about text and option table. */
 void mo_args_help(const mo_command *c, FILE *fp);
 

@@ -14,7 +14,17 @@
 #include "load/spec.h"
 #include "run/run.h"
 
-static void print_summary(const mo_run *r, const char *dir) {
+/* The files of the run's set (report/result.c writes the tables only for an
+ * array and a carpet) and the phase map, if it was drawn. */
+static void print_written(const mo_run *r, const char *dir, int phase_png) {
+  printf("  wrote %s/summary.json, %s/timeseries.csv", dir, dir);
+  if (r->model->array.n > 0) printf(", %s/kymograph.csv", dir);
+  if (r->metrics->has_carpet) printf(", %s/phase-map.csv", dir);
+  if (phase_png) printf(", %s/phase-map.png", dir);
+  printf(", %s/manifest.json\n", dir);
+}
+
+static void print_summary(const mo_run *r, const char *dir, int phase_png) {
   const mo_metrics *mt = r->metrics;
   const mo_stats *s = &r->data->stats;
   printf("%s: period %g s, %d cycle%s (residual %.2e%s), %ld steps, %.3f s\n", r->model->name, r->model->period,
@@ -24,7 +34,7 @@ static void print_summary(const mo_run *r, const char *dir) {
   if (mt->has_array)
     printf("  wave speed %.4g mm/s inflation, %.4g mm/s deflation; phase %.4g pi / %.4g pi rad\n", mt->speed_inflation * 1e3,
            mt->speed_deflation * 1e3, mt->phase_inflation / M_PI, mt->phase_deflation / M_PI);
-  printf("  wrote %s/summary.json, %s/timeseries.csv, %s/manifest.json\n", dir, dir, dir);
+  print_written(r, dir, phase_png);
 }
 
 /* Exit status of a finished run (its outputs are written): 1 without a
@@ -79,11 +89,8 @@ int mo_cmd_simulate(int argc, char **argv) {
   mo_error err;
   int st;
   if (o.rtol > 0.0 && (o.rtol >= MO_RTOL_MAX || o.rtol < MO_RTOL_MIN)) {
-    int at = 0; /* the last --rtol given is the one in force */
-    for (int i = 0; i < argc; ++i)
-      if (!strncmp(argv[i], "--rtol", 6)) at = i + cmd.offset;
-    fprintf(stderr, "morpho simulate: argv[%d]: --rtol: %g cannot give an answer, expected %g <= rtol < %g\n", at, o.rtol,
-            MO_RTOL_MIN, MO_RTOL_MAX);
+    fprintf(stderr, "morpho simulate: argv[%d]: --rtol: %g cannot give an answer, expected %g <= rtol < %g\n",
+            mo_args_position(&cmd, argc, argv, "--rtol"), o.rtol, MO_RTOL_MIN, MO_RTOL_MAX);
     return 2;
   }
   mo_cli_heap_for_one_run();
@@ -106,9 +113,12 @@ int mo_cmd_simulate(int argc, char **argv) {
     return mo_cli_exit_code(st);
   }
   int nwarn = mo_console_warnings(&hooks, &r.metrics->warn);
-  if (r.metrics->has_carpet && mo_plot_available() && mo_phase_map_plot(r.model, dir, &hooks, &err) != MO_OK)
+  int phase_png = r.metrics->has_carpet && mo_plot_available();
+  if (phase_png && mo_phase_map_plot(r.model, dir, &hooks, &err) != MO_OK) {
     mo_log(&hooks, MO_LOG_WARNING, "phase map not drawn: %s", err.msg);
-  if (!quiet) print_summary(&r, dir);
+    phase_png = 0;
+  }
+  if (!quiet) print_summary(&r, dir, phase_png);
   rc = verdict(&r, nwarn, strict || r.model->set.strict, allow_unconverged || r.model->set.allow_unconverged);
   mo_run_free(&r);
   return rc;

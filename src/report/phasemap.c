@@ -4,7 +4,8 @@
  * phase-map.csv (report/series.h) drawn by gnuplot: one cell per cilium at
  * (column, row), coloured by its base's phase in [0, 2 pi) on a cyclic
  * palette (hue), so that phases near 0 and near 2 pi look alike, as they
- * are.
+ * are.  A carpet of one row or one column is drawn as boxes (gnuplot's
+ * image needs 2 x 2 points).
  */
 #include "report/phasemap.h"
 
@@ -13,6 +14,13 @@
 #include "base/fsutil.h"
 #include "base/strbuf.h"
 #include "report/plot.h"
+
+/* gnuplot's "with image" needs a grid of at least 2 x 2 points; a single
+ * row or column of cilia is drawn as one filled box per cilium instead. */
+static const char *cell_style(const mo_model *m) {
+  if (m->carpet.rows >= 2 && m->carpet.cols >= 2) return "using 2:1:6 with image";
+  return "using 2:1:(0.5):(0.5):6 with boxxyerror fillstyle solid noborder lc palette";
+}
 
 int mo_phase_map_plot(const mo_model *m, const char *dir, const mo_hooks *hooks, mo_error *err) {
   char png[4096];
@@ -24,8 +32,8 @@ int mo_phase_map_plot(const mo_model *m, const char *dir, const mo_hooks *hooks,
                    "set xrange [0.5:%d.5]\nset yrange [0.5:%d.5]\nset size ratio %g\n"
                    "set palette model HSV defined (0 0 1 0.9, 1 1 1 0.9)\nset cbrange [0:2*pi]\n"
                    "set cbtics ('0' 0, 'pi/2' pi/2, 'pi' pi, '3pi/2' 3*pi/2, '2pi' 2*pi)\n"
-                   "plot 'phase-map.csv' skip 1 using 2:1:6 with image notitle\n",
-               m->name, m->carpet.cols, m->carpet.rows, (double)m->carpet.rows / (double)m->carpet.cols);
+                   "plot 'phase-map.csv' skip 1 %s notitle\n",
+               m->name, m->carpet.cols, m->carpet.rows, (double)m->carpet.rows / (double)m->carpet.cols, cell_style(m));
   if (s.oom) {
     mo_sb_free(&s);
     return mo_fail(err, MO_ENOMEM, "out of memory");
