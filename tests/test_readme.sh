@@ -7,7 +7,11 @@
 #   output folder is on its "wrote" line;
 # - a carpet of one row (the hand-written "carpet" block takes any rows x
 #   cols) gets a phase map without a gnuplot warning (gnuplot's image needs
-#   2 x 2 cells; checked when gnuplot is installed).
+#   2 x 2 cells; checked when gnuplot is installed);
+# - an algorithm that cannot run the search (GN_MLSL_LDS with constraints,
+#   LN_BOBYQA with one variable) is bad input, exit 2 before the search,
+#   located at the block's "algorithm" (file:line:col) or at --algorithm's
+#   argv position, and nothing is written.
 set -u
 
 MORPHO=${1:?usage: test_readme.sh MORPHO SOURCE_DIR}
@@ -75,6 +79,45 @@ if command -v gnuplot >/dev/null 2>&1; then
   if [ -s out-carpet/phase-map.png ]; then ok; else bad "no phase-map.png"; fi
   if ! grep -q gnuplot stderr.txt; then ok; else bad "gnuplot complained: $(grep -m 2 gnuplot stderr.txt)"; fi
 fi
+
+# ---- algorithms that cannot run the block's search ---------------------------------------------
+cat >opt.json <<'EOF'
+{
+  "name": "opt",
+  "sources": [{"id": "supply", "waveform": {"shape": "trapezoid", "high": 3e5, "rise": 1, "hold": 12, "fall": 5}}],
+  "actuators": [{"id": "base", "type": "NM-low"}, {"id": "tip", "type": "NM-low"}],
+  "restrictors": [{"from": "supply", "to": "base", "law": "none"},
+                  {"from": "base", "to": "tip", "law": "laminar", "diameter": 1.7e-4, "length": 0.01}],
+  "cilium": {"segments": ["base", "tip"]},
+  "optimize": {
+    "objective": "swept_area",
+    "variables": [{"name": "rise_s", "path": "sources[0].waveform.rise", "min": 0.5, "max": 2}],
+    "constraints": [{"metric": "swept_area_m2", ">=": 1e-6}],
+    "algorithm": "GN_MLSL_LDS",
+    "max_evals": 2
+  }
+}
+EOF
+# expect_bad NAME NEEDLE ARGS...: exit 2, stderr's first line contains NEEDLE, nothing written
+expect_bad() {
+  case_name=$1
+  local needle=$2
+  shift 2
+  run "$@" --out "out-$case_name"
+  if [ "$rc" -eq 2 ]; then ok; else bad "exit status $rc, expected 2 (stderr: $(head -c 600 stderr.txt))"; fi
+  if [[ "$msg" == *"$needle"* ]]; then ok; else bad "message lacks '$needle': $msg"; fi
+  if [ ! -e "out-$case_name" ]; then ok; else bad "out-$case_name was created"; fi
+}
+line=$(grep -n '"algorithm"' opt.json | cut -d: -f1)
+expect_bad mlsl-block "opt.json:$line:18: optimize.algorithm: GN_MLSL_LDS does not take constraints" optimize opt.json
+sed -e 's/"algorithm": "GN_MLSL_LDS"/"algorithm": "LN_COBYLA"/' opt.json >cobyla.json
+expect_bad mlsl-option "morpho optimize: argv[3]: --algorithm: GN_MLSL_LDS does not take constraints" \
+  optimize cobyla.json --algorithm GN_MLSL_LDS
+sed -e 's/"algorithm": "GN_MLSL_LDS"/"algorithm": "LN_BOBYQA"/' opt.json >bobyqa.json
+expect_bad bobyqa-block "bobyqa.json:$line:18: optimize.algorithm: LN_BOBYQA needs at least 2 continuous variables" \
+  optimize bobyqa.json
+expect_bad bobyqa-option "morpho optimize: argv[3]: --algorithm: LN_BOBYQA needs at least 2 continuous variables" \
+  optimize cobyla.json --algorithm=LN_BOBYQA
 
 echo "$checks checks, $fails failed"
 [ "$fails" -eq 0 ]

@@ -65,10 +65,24 @@ static void print_result(const mo_problem *P, const mo_opt_result *R, const char
   printf("wrote %s/optimum.json, history.csv, best-scene.json%s\n", dir, mo_plot_available() ? ", convergence.png" : "");
 }
 
-static int run_optimize(const char *scene, const char *out, int quiet, int resume, mo_optimize_options *o) {
+/* --algorithm against the loaded block (argv[alg_at]): exit 2 before the search if it cannot run it. */
+static int check_algorithm(const mo_cli_search *cs, const mo_optimize_options *o, int alg_at) {
+  char why[MO_ERROR_MAX];
+  if (!o->algorithm ||
+      mo_algorithm_unfit(mo_algorithm_parse(o->algorithm), cs->P->design.ncont, cs->P->obj.ncons, why, sizeof why) == 0)
+    return -1;
+  if (cs->leader) fprintf(stderr, "morpho optimize: argv[%d]: --algorithm: %s\n", alg_at, why);
+  return 2;
+}
+
+static int run_optimize(const char *scene, const char *out, int quiet, int resume, mo_optimize_options *o, int alg_at) {
   mo_cli_search cs;
   int rc = mo_cli_search_open(&cs, "optimize", scene, MO_PROBLEM_OPTIMIZE, out, quiet);
   if (rc >= 0) return rc;
+  if ((rc = check_algorithm(&cs, o, alg_at)) >= 0) {
+    mo_problem_free(cs.P);
+    return rc;
+  }
   o->hooks = cs.hooks;
   o->journal = cs.journal;
   o->resume = resume;
@@ -132,6 +146,6 @@ int mo_cmd_optimize(int argc, char **argv) {
     o.seed = (unsigned)seed;
   }
   if ((rc = mo_cli_dist_begin("optimize")) >= 0) return rc;
-  rc = run_optimize(scene, out, quiet, resume, &o);
+  rc = run_optimize(scene, out, quiet, resume, &o, mo_args_position(&cmd, argc, argv, "--algorithm"));
   return mo_cli_dist_end(rc);
 }

@@ -1,6 +1,7 @@
 /* design/algorithm.c: the algorithm registry (see design/algorithm.h). */
 #include "design/algorithm.h"
 
+#include <stdio.h>
 #include <string.h>
 
 static const mo_algorithm algorithms[MO_ALGORITHM_COUNT] = {
@@ -41,3 +42,22 @@ const mo_algorithm *mo_algorithm_get(int id) { return id >= 0 && id < MO_ALGORIT
 const char *mo_algorithm_names(int local_only) { return (local_only ? local_names : all_names) + 2; }
 
 const char *const *mo_algorithm_name_list(void) { return algorithm_names; }
+
+int mo_algorithm_unfit(int id, int ncont, int ncons, char *why, size_t n) {
+  const mo_algorithm *a = mo_algorithm_get(id);
+  if (!a) {
+    snprintf(why, n, "unknown algorithm, expected one of %s", mo_algorithm_names(0));
+    return -1;
+  }
+  if (ncont > 0 && ncont < a->min_dim) {
+    snprintf(why, n, "%s needs at least %d continuous variables (the search has %d), expected LN_SBPLX or LN_COBYLA", a->name,
+             a->min_dim, ncont);
+    return -1;
+  }
+  if (ncons > 0 && id == MO_ALG_GN_MLSL_LDS) {
+    snprintf(why, n, "%s does not take constraints (the search has %d), expected LN_COBYLA, GN_ISRES or another algorithm "
+             "(run in AUGLAG)", a->name, ncons);
+    return -1;
+  }
+  return 0;
+}

@@ -4,13 +4,16 @@
  * One list gives each algorithm its NLopt id and what the optimiser needs
  * to know: local (started from a point, with an initial step) or global
  * (over the whole box), whether it takes inequality constraints itself
- * (others run inside NLopt's augmented Lagrangian, AUGLAG, when there are
- * constraints) and the fewest continuous variables it works with.  The
- * block's validation, the command line and the help texts use this list.
+ * (the others but GN_MLSL_LDS run inside NLopt's augmented Lagrangian,
+ * AUGLAG, when there are constraints; GN_MLSL_LDS is refused with them) and
+ * the fewest continuous variables it works with.  The block's validation,
+ * the command line and the help texts use this list.
  * GN_MLSL_LDS runs a local algorithm (local_algorithm) from its points.
  */
 #ifndef MORPHO_DESIGN_ALGORITHM_H
 #define MORPHO_DESIGN_ALGORITHM_H
+
+#include <stddef.h>
 
 #include <nlopt.h>
 
@@ -53,5 +56,14 @@ const char *mo_algorithm_names(int local_only);
 
 /** The names as a NULL-terminated list (for suggestions and option choices). */
 const char *const *mo_algorithm_name_list(void);
+
+/**
+ * Whether algorithm id can run a search of ncont continuous variables and
+ * ncons constraints: 0 if it can, else -1 with what is wrong and what was
+ * expected in why (too few variables for it, e.g. LN_BOBYQA with one;
+ * GN_MLSL_LDS with constraints).  The block's check, the command line's
+ * --algorithm and mo_optimize's options say the same.
+ */
+int mo_algorithm_unfit(int id, int ncont, int ncons, char *why, size_t n);
 
 #endif

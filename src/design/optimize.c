@@ -448,13 +448,10 @@ static int configure(search *S, mo_error *err) {
   if (S->alg < 0) return mo_fail(err, MO_EARG, "unknown algorithm '%s', expected one of %s", o->algorithm, mo_algorithm_names(0));
   const mo_algorithm *a = mo_algorithm_get(S->alg);
   snprintf(R->algorithm, sizeof R->algorithm, "%s", a->name);
-  if (n > 0 && n < a->min_dim)
-    return mo_fail(err, MO_EARG, "%s needs at least %d continuous variables (this search has %d)", a->name, a->min_dim, n);
-  if (P->obj.ncons > 0 && !a->constraints) {
-    if (S->alg == MO_ALG_GN_MLSL_LDS)
-      return mo_fail(err, MO_EARG, "GN_MLSL_LDS does not take constraints, expected LN_COBYLA, GN_ISRES or a local algorithm (run in AUGLAG)");
-    S->auglag = 1;
-  }
+  char why[MO_ERROR_MAX];
+  if (mo_algorithm_unfit(S->alg, n, P->obj.ncons, why, sizeof why) != 0)
+    return mo_fail(err, MO_EARG, "%s: %s", o->algorithm ? "options.algorithm" : "optimize.algorithm", why);
+  if (P->obj.ncons > 0 && !a->constraints) S->auglag = 1;
   R->auglag = S->auglag;
   if (n > MAX_SOBOL_DIM)
     return mo_fail(err, MO_EARG, "%d continuous variables: Sobol starts support at most %d", n, MAX_SOBOL_DIM);

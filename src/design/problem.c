@@ -238,10 +238,9 @@ static int parse_algorithms(mo_problem *P, mo_error *err) {
   int st = parse_algorithm_key(P, "algorithm", 0, &s->algorithm, err);
   if (st == MO_OK) st = parse_algorithm_key(P, "local_algorithm", 1, &s->local, err);
   if (st != MO_OK) return st;
-  const mo_algorithm *a = mo_algorithm_get(s->algorithm);
-  if (ncont > 0 && ncont < a->min_dim)
-    return PFAIL(P, json_object_get(P->block, "algorithm") ? "optimize.algorithm" : "optimize", 0,
-                 "%s needs at least %d continuous variables (have %d), expected LN_SBPLX or LN_COBYLA", a->name, a->min_dim, ncont);
+  char why[MO_ERROR_MAX];
+  if (mo_algorithm_unfit(s->algorithm, ncont, P->obj.ncons, why, sizeof why) != 0)
+    return PFAIL(P, json_object_get(P->block, "algorithm") ? "optimize.algorithm" : "optimize", 0, "%s", why);
   if (ncont < mo_algorithm_get(s->local)->min_dim) s->local = MO_ALG_LN_SBPLX;
   return MO_OK;
 }
