@@ -11,7 +11,9 @@
 # - an algorithm that cannot run the search (GN_MLSL_LDS with constraints,
 #   LN_BOBYQA with one variable) is bad input, exit 2 before the search,
 #   located at the block's "algorithm" (file:line:col) or at --algorithm's
-#   argv position, and nothing is written.
+#   argv position, and nothing is written;
+# - "mass_balance" under "periodic": "shoot" agrees as under cycling (no
+#   mass-balance warning on Fig. 4).
 set -u
 
 MORPHO=${1:?usage: test_readme.sh MORPHO SOURCE_DIR}
@@ -118,6 +120,19 @@ expect_bad bobyqa-block "bobyqa.json:$line:18: optimize.algorithm: LN_BOBYQA nee
   optimize bobyqa.json
 expect_bad bobyqa-option "morpho optimize: argv[3]: --algorithm: LN_BOBYQA needs at least 2 continuous variables" \
   optimize cobyla.json --algorithm=LN_BOBYQA
+
+# ---- "mass_balance" with "periodic": "shoot" ------------------------------------------------------
+# Shooting sets the state (its iterates, the recorded cycle): the balance covers what was integrated
+# from there on, and agrees as it does when cycling (it read 0.57 of the volume scale on Fig. 4).
+for p in cycle shoot; do
+  case_name=mass-balance-$p
+  sed -e "s/\"name\": \"fig4-metachrony\",/\"name\": \"mb-$p\", \"simulate\": {\"mass_balance\": true, \"periodic\": \"$p\"},/" \
+    "$SRC/problems/fig4-metachrony.json" >"mb-$p.json"
+  run simulate "mb-$p.json" --out "out-mb-$p" --quiet
+  if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(head -c 600 stderr.txt))"; fi
+  if grep -q '"mass_balance"' "out-mb-$p/summary.json" 2>/dev/null; then ok; else bad "no mass_balance block in summary.json"; fi
+  if ! grep -q "mass-balance" stderr.txt; then ok; else bad "$(grep -m 1 mass-balance stderr.txt)"; fi
+done
 
 echo "$checks checks, $fails failed"
 [ "$fails" -eq 0 ]

@@ -158,7 +158,7 @@ typedef struct mo_data {
   double *v_cycle;          /**< volumes at the cycle's start and end (2 nact) */
   int *b_cycle;             /**< branches at the cycle's start (nact) */
   double *v_hist;           /**< volumes at the start of the last MO_SUBHARMONIC_MAX cycles (a ring, MO_SUBHARMONIC_MAX x nact) */
-  double *y_first;          /**< ODE state at t = 0, for the mass balance (ndyn) */
+  double *y_first;          /**< ODE state where the mass balance starts: t = 0, or the last state set from outside (ndyn) */
   gsl_interp_accel *acc_p; /**< PV accelerators per actuator (one block of 2 nact: PV, then KV) */
   gsl_interp_accel *acc_k; /**< KV accelerators per actuator (acc_p + nact) */
 

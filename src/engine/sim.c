@@ -471,13 +471,21 @@ static int roots_needed(const run *r) {
   return r->record || !(r->m->set.corner_reinit || r->m->set.keep == MO_KEEP_STREAM);
 }
 
-/* Restart the integrator at ta (collecting the supplied volume so far). */
-static int restart_at(run *r, double ta) {
+/* Restart the integrator at ta (collecting the supplied volume so far).
+ * At a state set from outside (set_state: shooting's iterates, its
+ * recorded cycle and the cycling after it) the mass balance starts again
+ * from that state: the jump to it is no flow, and counted as stored it
+ * was reported as a mismatch (Fig. 4 shot from its settled state: 0.57). */
+static int restart_at(run *r, double ta, int set_state) {
   mo_data *d = r->d;
   d->roots_needed = roots_needed(r);
   if (d->stats.restarts > 0) {
     double s = d->stepper->ops->supplied(d->stepper);
     if (isfinite(s)) d->stats.supplied += s;
+  }
+  if (set_state) {
+    d->stats.supplied = 0.0;
+    memcpy(d->y_first, d->y, (size_t)r->m->ndyn * sizeof *d->y);
   }
   int st = d->stepper->ops->start(d->stepper, ta, d->y, r->err);
   if (st == MO_OK) d->stats.restarts++;
@@ -518,7 +526,7 @@ static int run_cycle(run *r, int first) {
     mo_system_segment(m, d, ta, tb);
     int st;
     if (m->ndyn > 0 && ((first && j == 0) || m->set.corner_reinit || (fresh && j == 0)) &&
-        (st = restart_at(r, ta)) != MO_OK)
+        (st = restart_at(r, ta, r->fresh && j == 0)) != MO_OK)
       return st;
     double tstop = m->set.corner_stop ? tb : INFINITY;
     if (r->record) {
@@ -562,7 +570,7 @@ int mo_cycle_span(run *r, double t0, int k0, int nseg, double *y_zero, int *b_ze
     }
     mo_system_segment(m, d, ta, tb);
     int st;
-    if (m->ndyn > 0 && ((r->fresh && k == k0) || m->set.corner_reinit) && (st = restart_at(r, ta)) != MO_OK) return st;
+    if (m->ndyn > 0 && ((r->fresh && k == k0) || m->set.corner_reinit) && (st = restart_at(r, ta, r->fresh && k == k0)) != MO_OK) return st;
     if ((st = advance_segment(r, ta, tb, m->set.corner_stop ? tb : INFINITY)) != MO_OK) return st;
     if (mo_stop_requested(&d->hooks)) return mo_fail(r->err, MO_EINTERRUPTED, "interrupted at t = %.6g s", tb);
     d->stats.integrated_s += tb - ta;
