@@ -12,6 +12,8 @@
 #   LN_BOBYQA with one variable) is bad input, exit 2 before the search,
 #   located at the block's "algorithm" (file:line:col) or at --algorithm's
 #   argv position, and nothing is written;
+# - optimum.json names a constraint's (bound - value) / |bound| its
+#   violation (it was "value", beside the metric and its bound);
 # - "mass_balance" under "periodic": "shoot" agrees as under cycling (no
 #   mass-balance warning on Fig. 4).
 set -u
@@ -120,6 +122,20 @@ expect_bad bobyqa-block "bobyqa.json:$line:18: optimize.algorithm: LN_BOBYQA nee
   optimize bobyqa.json
 expect_bad bobyqa-option "morpho optimize: argv[3]: --algorithm: LN_BOBYQA needs at least 2 continuous variables" \
   optimize cobyla.json --algorithm=LN_BOBYQA
+
+# ---- optimum.json: a constraint's entry is its violation, not the metric's value -------------------
+case_name=constraint-violation
+run optimize cobyla.json --out out-cons --quiet
+if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(head -c 600 stderr.txt))"; fi
+if /usr/bin/env python3 - out-cons/optimum.json <<'PY' 2>stderr.txt; then ok; else bad "$(cat stderr.txt)"; fi
+import json, sys
+e = json.load(open(sys.argv[1]))["best"]["evaluation"]
+c = e["constraints"][0]
+assert "value" not in c, "a field 'value' that is not the metric's value: %s" % c
+want = (c[">="] - e["swept_area_m2"]) / abs(c[">="])
+assert abs(c["violation"] - want) <= 1e-9 * abs(want), "violation %r, expected %r" % (c["violation"], want)
+assert c["satisfied"] == (c["violation"] <= 1e-6), c
+PY
 
 # ---- "mass_balance" with "periodic": "shoot" ------------------------------------------------------
 # Shooting sets the state (its iterates, the recorded cycle): the balance covers what was integrated

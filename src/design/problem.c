@@ -599,7 +599,9 @@ json_t *mo_eval_json(const mo_problem *P, const mo_eval *e) {
       json_t *ck = json_object();
       json_object_set_new(ck, "metric", json_string(P->obj.cons[k].name));
       json_object_set_new(ck, P->obj.cons[k].geq ? ">=" : "<=", mo_json_num(P->obj.cons[k].value));
-      json_object_set_new(ck, "value", mo_json_num(e->c[k]));
+      /* not the metric's value (that is the evaluation's metric field): (bound - value) / |bound| for ">=",
+       * (value - bound) / |bound| for "<=" (objective.c), raised for a run without a periodic state */
+      json_object_set_new(ck, "violation", mo_json_num(e->c[k]));
       json_object_set_new(ck, "satisfied", json_boolean(e->c[k] <= MO_FEASIBILITY_TOL));
       json_array_append_new(c, ck);
     }
