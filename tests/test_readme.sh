@@ -14,6 +14,8 @@
 #   argv position, and nothing is written;
 # - optimum.json names a constraint's (bound - value) / |bound| its
 #   violation (it was "value", beside the metric and its bound);
+# - `bench scale --max-n 16` (no exponent can be fitted) does not call its
+#   exponent goal met;
 # - "mass_balance" under "periodic": "shoot" agrees as under cycling (no
 #   mass-balance warning on Fig. 4).
 set -u
@@ -136,6 +138,13 @@ want = (c[">="] - e["swept_area_m2"]) / abs(c[">="])
 assert abs(c["violation"] - want) <= 1e-9 * abs(want), "violation %r, expected %r" % (c["violation"], want)
 assert c["satisfied"] == (c["violation"] <= 1e-6), c
 PY
+
+# ---- `bench scale --max-n N` too small for the fit: its goal is not assessed, not "met" -------------
+case_name=scale-small
+run bench scale --max-n 16 --out out-scale
+if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(head -c 600 stderr.txt))"; fi
+goal=$(grep "time per cycle exponent <= 1.15" out-scale/scale.md)
+if [[ "$goal" == *"not assessed"* ]]; then ok; else bad "exponent goal from no fit: $goal"; fi
 
 # ---- "mass_balance" with "periodic": "shoot" ------------------------------------------------------
 # Shooting sets the state (its iterates, the recorded cycle): the balance covers what was integrated

@@ -284,9 +284,17 @@ static double fit_value(const point *p, int which);
 static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const double slope[NFAMILY][NSLOPE]) {
   mo_sb_printf(&B->md, "\nGoals (issue 7):\n\n");
   double worst = 0.0;
-  for (int f = 0; f < NFAMILY; ++f) worst = fmax(worst, slope[f][SLOPE_TIME]);
-  mo_sb_printf(&B->md, "- time per cycle exponent <= 1.15 for every family: largest %.2f (%s)\n", worst,
-               worst <= 1.15 ? "met" : "not met");
+  int fitted = 1; /* a fit needs two sizes of N >= SCALE_FIT_MIN_N (fmax would take a NaN for 0: "met") */
+  for (int f = 0; f < NFAMILY; ++f) {
+    fitted = fitted && !isnan(slope[f][SLOPE_TIME]);
+    worst = fmax(worst, slope[f][SLOPE_TIME]);
+  }
+  if (fitted)
+    mo_sb_printf(&B->md, "- time per cycle exponent <= 1.15 for every family: largest %.2f (%s)\n", worst,
+                 worst <= 1.15 ? "met" : "not met");
+  else
+    mo_sb_printf(&B->md, "- time per cycle exponent <= 1.15 for every family: not assessed (the fit needs two sizes of "
+                         "N >= %d; this run's largest N is %d)\n", SCALE_FIT_MIN_N, sizes[nsize > 0 ? nsize - 1 : 0]);
   if (nsize >= 2) {
     mo_sb_printf(&B->md, "  - between the two largest N (%d and %d), not the goal's fit:", sizes[nsize - 2], sizes[nsize - 1]);
     for (int f = 0; f < NFAMILY; ++f)
