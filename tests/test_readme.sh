@@ -8,6 +8,8 @@
 # - a carpet of one row (the hand-written "carpet" block takes any rows x
 #   cols) gets a phase map without a gnuplot warning (gnuplot's image needs
 #   2 x 2 cells; checked when gnuplot is installed);
+# - --step with an adaptive method says that it is not used (it was silently
+#   ignored);
 # - an algorithm that cannot run the search (GN_MLSL_LDS with constraints,
 #   LN_BOBYQA with one variable) is bad input, exit 2 before the search,
 #   located at the block's "algorithm" (file:line:col) or at --algorithm's
@@ -85,6 +87,16 @@ if command -v gnuplot >/dev/null 2>&1; then
   if [ -s out-carpet/phase-map.png ]; then ok; else bad "no phase-map.png"; fi
   if ! grep -q gnuplot stderr.txt; then ok; else bad "gnuplot complained: $(grep -m 2 gnuplot stderr.txt)"; fi
 fi
+
+# ---- --step is for the fixed-step methods: an adaptive one says it does not use it -------------------
+case_name=step-adaptive
+run simulate row.json --out out-step --step 1e-3 --method cvode-bdf --quiet
+if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(head -c 600 stderr.txt))"; fi
+if grep -q -F -- "--step 0.001 is not used: cvode-bdf is adaptive" stderr.txt; then ok; else bad "no notice: $(cat stderr.txt)"; fi
+case_name=step-fixed
+run simulate row.json --out out-step --step 1e-2 --method rk4 --quiet
+if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(head -c 600 stderr.txt))"; fi
+if ! grep -q -F -- "--step" stderr.txt; then ok; else bad "$(cat stderr.txt)"; fi
 
 # ---- algorithms that cannot run the block's search ---------------------------------------------
 cat >opt.json <<'EOF'
