@@ -151,18 +151,33 @@ static int commit_tree(mo_scene *s, json_t *next, mo_error *err) {
   return MO_OK;
 }
 
+/* The check's message names the place of the value the file had there: say
+ * which value was set, so that the file's own value is not taken for it. */
+static void note_set(mo_error *err, const char *path, const json_t *value) {
+  char *text = json_dumps(value, JSON_ENCODE_ANY | JSON_COMPACT | JSON_REAL_PRECISION(10));
+  size_t n = strlen(err->msg);
+  if (text && n < sizeof err->msg)
+    snprintf(err->msg + n, sizeof err->msg - n, " (after setting %s to %.200s)", path, text);
+  free(text);
+}
+
 static int set_value(mo_scene *s, const char *path, json_t *value, mo_error *err) {
   json_t *next = json_deep_copy(s->root);
   if (!next) {
     json_decref(value);
     return mo_fail(err, MO_ENOMEM, "out of memory");
   }
+  json_t *keep = json_incref(value); /* for the message; mo_jsonpath_set takes the other reference */
   char why[256] = "";
   if (mo_jsonpath_set(next, path, value, why, sizeof why) != 0) {
     json_decref(next);
+    json_decref(keep);
     return mo_fail(err, MO_EARG, "%s: %s: %s, expected the path of a scene field", s->origin, path, why);
   }
-  return commit_tree(s, next, err);
+  int st = commit_tree(s, next, err);
+  if (st != MO_OK && mo_status_is_input(st)) note_set(err, path, keep);
+  json_decref(keep);
+  return st;
 }
 
 int mo_scene_set(mo_scene *s, const char *path, const char *value, mo_error *err) {
