@@ -164,6 +164,9 @@ int mo_sweep(const mo_problem *P, const mo_sweep_options *o, mo_sweep_result **o
     free(R);
     return mo_fail(err, MO_ENOMEM, "out of memory");
   }
+  /* a point that is not run (Ctrl-C, --max-time) has no metrics: nan in sweep.csv, as a failed one, not 0 */
+  for (int k = 0; k < R->npoint; ++k)
+    for (int m = 0; m < P->nmetrics; ++m) R->pt[k].metric[m] = NAN;
   int st = MO_OK;
   if (P->ref_scene[0]) {
     mo_run r;
