@@ -143,14 +143,27 @@ class _Run:
             self.hooks.log = cb
 
     def call(self, fn, *args):
-        """fn(*args) on a worker thread; Ctrl-C raises the flag, waits, then re-raises."""
+        """fn(*args) on a worker thread; Ctrl-C raises the flag, waits, then re-raises.
+
+        The wait is on an event the worker sets when fn returns, not on
+        Thread.is_alive(): on Python 3.11 that reads False once a
+        KeyboardInterrupt has interrupted join(), while the thread still runs.
+        """
         out = {}
-        t = threading.Thread(target=lambda: out.setdefault("status", fn(*args)), daemon=True)
-        t.start()
-        interrupted = False
-        while t.is_alive():
+        done = threading.Event()
+
+        def work():
             try:
-                t.join(0.1)
+                out["status"] = fn(*args)
+            finally:
+                done.set()
+
+        threading.Thread(target=work, daemon=True).start()
+        interrupted = False
+        while True:
+            try:
+                if done.wait(0.1):
+                    break
             except KeyboardInterrupt:
                 _lib.lib.mo_interrupt_raise(ctypes.byref(self.flag))
                 interrupted = True
