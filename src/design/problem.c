@@ -238,10 +238,9 @@ static int parse_algorithms(mo_problem *P, mo_error *err) {
   int st = parse_algorithm_key(P, "algorithm", 0, &s->algorithm, err);
   if (st == MO_OK) st = parse_algorithm_key(P, "local_algorithm", 1, &s->local, err);
   if (st != MO_OK) return st;
-  const mo_algorithm *a = mo_algorithm_get(s->algorithm);
-  if (ncont > 0 && ncont < a->min_dim)
-    return PFAIL(P, json_object_get(P->block, "algorithm") ? "optimize.algorithm" : "optimize", 0,
-                 "%s needs at least %d continuous variables (have %d), expected LN_SBPLX or LN_COBYLA", a->name, a->min_dim, ncont);
+  char why[MO_ERROR_MAX];
+  if (mo_algorithm_unfit(s->algorithm, ncont, P->obj.ncons, why, sizeof why) != 0)
+    return PFAIL(P, json_object_get(P->block, "algorithm") ? "optimize.algorithm" : "optimize", 0, "%s", why);
   if (ncont < mo_algorithm_get(s->local)->min_dim) s->local = MO_ALG_LN_SBPLX;
   return MO_OK;
 }
@@ -600,7 +599,9 @@ json_t *mo_eval_json(const mo_problem *P, const mo_eval *e) {
       json_t *ck = json_object();
       json_object_set_new(ck, "metric", json_string(P->obj.cons[k].name));
       json_object_set_new(ck, P->obj.cons[k].geq ? ">=" : "<=", mo_json_num(P->obj.cons[k].value));
-      json_object_set_new(ck, "value", mo_json_num(e->c[k]));
+      /* not the metric's value (that is the evaluation's metric field): (bound - value) / |bound| for ">=",
+       * (value - bound) / |bound| for "<=" (objective.c), raised for a run without a periodic state */
+      json_object_set_new(ck, "violation", mo_json_num(e->c[k]));
       json_object_set_new(ck, "satisfied", json_boolean(e->c[k] <= MO_FEASIBILITY_TOL));
       json_array_append_new(c, ck);
     }
