@@ -22,7 +22,12 @@
  *    the cycle's last sample and its first, at t = 0 exactly; the
  *    definition's pairs run round the cycle through that one too).  On
  *    rc-square, a0 rises once at t = 0 and falls once, and no array
- *    actuator is reported without a stroke.
+ *    actuator is reported without a stroke.  Where a source jumps at a
+ *    corner off the sampling grids (rc-plateau's rise at 2 s and fall at
+ *    12 s, with corner stops and with global sources; rc-square's fall at
+ *    10 s; a points waveform's wrap from its last value to its first at its
+ *    delay, 1.3 s), a0's crossing is the jump's time to round-off: the cycle
+ *    holds a sample on each side of the jump.
  * 2. Resolution.  At the default resolution (delta = periodic_tol x the
  *    curve's volume range) ranges may move by at most delta |dkappa/dv| at
  *    each end, so strokes agree within 2 delta K with K = 3 x the largest
@@ -92,6 +97,12 @@ static int run_scene(mo_run *r, const char *file, const char *const *settings, d
   if (st != MO_OK) fprintf(stderr, "%s: %s\n", file, err.msg);
   return st;
 }
+
+/* A crossing at a jump lies on the jump's time to round-off in the cycle
+ * start c T added and taken off again (c up to a few hundred): well below
+ * the analysis grid's T / 2047, which a crossing interpolated over the
+ * sample interval after the jump misses by (rc-square: 3e-4 s of 20 s). */
+#define MO_JUMP_TIME_TOL 1e-12
 
 static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
 
@@ -234,6 +245,47 @@ static void square_wave_at_start(void) {
   }
   for (int i = 0; i < r.metrics->warn.n; ++i) CHECK(r.metrics->warn.w[i].check != MO_CHECK_ARRAY_FLAT);
   mo_run_free(&r);
+}
+
+/* Actuator a0's first rise and fall of scene file with settings. */
+static int a0_times(const char *file, const char *const *settings, double *rise, double *fall) {
+  mo_run r;
+  int st = run_scene(&r, file, settings, -1.0);
+  *rise = *fall = NAN;
+  for (int a = 0; st == MO_OK && a < r.model->nact; ++a)
+    if (!strcmp(r.model->act[a].id, "a0")) {
+      *rise = r.metrics->act[a].t_rise;
+      *fall = r.metrics->act[a].t_fall;
+    }
+  mo_run_free(&r);
+  return st;
+}
+
+/* A source that jumps at a corner off the sampling grids (see the header):
+ * the pressure-controlled a0's crossing lies on the jump, to round-off. */
+static void crossings_at_jumps(void) {
+  static const char *const global[] = {"simulate.corner_stop", "false", NULL};
+  static const char *const wrap[] = {"sources[0].waveform",
+                                     "{\"shape\": \"points\", \"points\": [[0, 0], [3, 0], [3.5, 100000], [20, 100000]], "
+                                     "\"delay\": 1.3}",
+                                     NULL};
+  struct {
+    const char *scene, *what;
+    const char *const *settings;
+    double rise, fall; /* NAN: not checked */
+  } cases[] = {
+      {"rc-plateau", "corner stops", NULL, 2.0, 12.0},
+      {"rc-plateau", "global sources", global, 2.0, 12.0},
+      {"rc-square", "corner stops", NULL, 0.0, 10.0},
+      {"rc-plateau", "points wrapping at 1.3 s", wrap, NAN, 1.3},
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof *cases; ++i) {
+    double rise, fall, T = 20.0;
+    CHECK(a0_times(data(cases[i].scene), cases[i].settings, &rise, &fall) == MO_OK);
+    printf("%s, %s: a0 rises at %.17g s, falls at %.17g s\n", cases[i].scene, cases[i].what, rise, fall);
+    if (!isnan(cases[i].rise)) CHECK_CLOSE(rise, cases[i].rise, 0.0, MO_JUMP_TIME_TOL * T);
+    CHECK_CLOSE(fall, cases[i].fall, 0.0, MO_JUMP_TIME_TOL * T);
+  }
 }
 
 /* ---- record selection -------------------------------------------------------------- */
@@ -499,6 +551,7 @@ int main(void) {
   exactness_and_resolution(data("rc-plateau"));
   exactness_and_resolution(data("rc-square"));
   square_wave_at_start();
+  crossings_at_jumps();
   exactness_and_resolution(data("config4-darcy"));
   record_modes();
   record_auto();

@@ -12,7 +12,9 @@
  *     fine grid (analysis_fine per period), so the samples concentrate where
  *     the solution changes fast but stay bounded for tiny steps,
  *   - every quasi-static snap (before, optional traced path, after) and every
- *     root of the branch-boundary functions.
+ *     root of the branch-boundary functions,
+ *   - each corner's left limit, and its right limit where a source jumps
+ *     there, so that the jump lies between two samples at its time.
  */
 #include "engine/sim.h"
 
@@ -410,13 +412,30 @@ static int step_samples(run *r, double t_prev, double t_new, double *out, int ca
   return n;
 }
 
-/* Integrate and record the segment [ta, tb); samples at tb itself belong to
- * the next segment (or to the cycle's closing sample). */
-static int record_segment(run *r, grid *g, double ta, double tb, double tstop) {
+/* The right limit at a segment's start where a source jumps: the grid
+ * points and events at ta, and a sample of its own unless they took one, so
+ * that a pressure-controlled actuator jumps between two samples at ta (its
+ * left limit, record_left_limit) and a mid-stroke crossing lands on ta
+ * itself, not on the interval to the next sample. */
+static int record_right_limit(run *r, grid *g, int *iq, double ta) {
+  long n0 = r->nrec;
+  int st = emit_until(r, g, iq, ta, NULL, 0);
+  if (st != MO_OK || r->nrec > n0) return st;
+  const double *y;
+  if ((st = state_at(r, ta, &y)) != MO_OK) return st;
+  sample(r, ta, y, MO_SAMPLE_ANALYSIS);
+  return MO_OK;
+}
+
+/* Integrate and record the segment [ta, tb) (jump: a source jumps at ta);
+ * samples at tb itself belong to the next segment (or to the cycle's
+ * closing sample). */
+static int record_segment(run *r, grid *g, double ta, double tb, double tstop, int jump) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
   int iq = 0, st;
   double t_end = tb - 2.0 * r->eps;
+  if (jump && (st = record_right_limit(r, g, &iq, ta)) != MO_OK) return st;
   if (m->ndyn == 0) return emit_until(r, g, &iq, t_end, NULL, 0);
   double now = r->t_dyn < t_end ? r->t_dyn : t_end;
   if ((st = emit_until(r, g, &iq, now > ta ? now : ta, NULL, 0)) != MO_OK) return st;
@@ -443,13 +462,27 @@ static int record_segment(run *r, grid *g, double ta, double tb, double tstop) {
 
 /* The left limit at a segment's end: a source may jump at the corner, and
  * without this sample the jump would be drawn as a ramp from the previous
- * sample. */
-static int record_left_limit(run *r, double tb) {
+ * sample.  Where one jumps (jump), its pressure is the segment line's end
+ * even when the sources are evaluated globally (a waveform at its jump's
+ * time gives the value after it). */
+static int record_left_limit(run *r, double tb, int jump) {
   const double *y;
   int st = state_at(r, tb, &y);
   if (st != MO_OK) return st;
-  sample(r, tb, y, MO_SAMPLE_ANALYSIS);
+  if (jump) mo_system_sources_on_segment(r->m, r->d, tb);
+  else mo_system_sources(r->m, r->d, tb);
+  fill_volumes(r, y);
+  record(r, tb, MO_SAMPLE_ANALYSIS);
   return MO_OK;
+}
+
+/* Whether a source jumps at corner j of the cycle (0 < j < ncorner; the
+ * jump at the cycle's start is the analysis's wrap, analysis/stream.c). */
+static int jumps_at_corner(const run *r, int j) {
+  const mo_model *m = r->m;
+  if (j <= 0 || j >= m->ncorner) return 0;
+  double tc = m->corner[j], tn = j + 1 < m->ncorner ? m->corner[j + 1] : r->T;
+  return mo_system_source_jumps(m, m->corner[j - 1], tc, tn);
 }
 
 /* ---- one cycle ------------------------------------------------------------- */
@@ -531,8 +564,8 @@ static int run_cycle(run *r, int first) {
     double tstop = m->set.corner_stop ? tb : INFINITY;
     if (r->record) {
       if ((st = qs_events(r, ta, tb)) != MO_OK) return st;
-      if ((st = record_segment(r, &g, ta, tb, tstop)) != MO_OK) return st;
-      if (j + 1 < m->ncorner && (st = record_left_limit(r, tb)) != MO_OK) return st;
+      if ((st = record_segment(r, &g, ta, tb, tstop, jumps_at_corner(r, j))) != MO_OK) return st;
+      if (j + 1 < m->ncorner && (st = record_left_limit(r, tb, jumps_at_corner(r, j + 1))) != MO_OK) return st;
     } else if ((st = advance_segment(r, ta, tb, tstop)) != MO_OK) {
       return st;
     }

@@ -23,29 +23,52 @@ static const double RT = MO_R_AIR * MO_T_GAS;
 #define MO_GAS_STEP_FRACTION 0.25
 #define MO_GAS_STEP_FLOOR 1e-12
 #define MO_GAS_STEP_TOL 1e-14
+/* A source jumps at a corner when its two segment lines meet more than
+ * this fraction of its largest |pressure| apart: at a kink they meet to
+ * round-off (a few 1e-16 of it), and a smaller jump moves no actuator
+ * measurably. */
+#define MO_SOURCE_JUMP_REL 1e-9
 /* Relative step of the central difference of a flow law in the density. */
 #define MO_DENSITY_DIFF_STEP 1e-6
 
-void mo_system_segment(const mo_model *m, mo_data *d, double t0, double t1) {
-  /* Evaluate each source at the segment's midpoint and take its slope
-   * there: exact on the segment (every source is linear between corners)
-   * and immune to the left/right ambiguity at the corners themselves. */
+/* Source s's line on the segment [t0, t1]: evaluated at the segment's
+ * midpoint, with its slope there, exact on the segment (every source is
+ * linear between corners) and immune to the left/right ambiguity at the
+ * corners themselves. */
+static void segment_line(const mo_model *m, int s, double t0, double t1, double *p0, double *slope) {
   double tm = 0.5 * (t0 + t1);
+  *slope = mo_waveform_slope(m->wf[s], tm);
+  *p0 = mo_waveform_eval(m->wf[s], tm) - *slope * (tm - t0);
+}
+
+void mo_system_segment(const mo_model *m, mo_data *d, double t0, double t1) {
   d->seg_t0 = t0;
-  for (int s = 0; s < m->nsrc; ++s) {
-    double slope = mo_waveform_slope(m->wf[s], tm);
-    d->seg_slope[s] = slope;
-    d->seg_p0[s] = mo_waveform_eval(m->wf[s], tm) - slope * (tm - t0);
-  }
+  for (int s = 0; s < m->nsrc; ++s) segment_line(m, s, t0, t1, &d->seg_p0[s], &d->seg_slope[s]);
+}
+
+void mo_system_sources_on_segment(const mo_model *m, mo_data *d, double t) {
+  double dt = t - d->seg_t0;
+  for (int s = 0; s < m->nsrc; ++s) d->p_src[s] = d->seg_p0[s] + d->seg_slope[s] * dt;
 }
 
 void mo_system_sources(const mo_model *m, mo_data *d, double t) {
-  if (d->global_sources) {
-    for (int s = 0; s < m->nsrc; ++s) d->p_src[s] = mo_waveform_eval(m->wf[s], t);
+  if (!d->global_sources) {
+    mo_system_sources_on_segment(m, d, t);
     return;
   }
-  double dt = t - d->seg_t0;
-  for (int s = 0; s < m->nsrc; ++s) d->p_src[s] = d->seg_p0[s] + d->seg_slope[s] * dt;
+  for (int s = 0; s < m->nsrc; ++s) d->p_src[s] = mo_waveform_eval(m->wf[s], t);
+}
+
+int mo_system_source_jumps(const mo_model *m, double t0, double t1, double t2) {
+  for (int s = 0; s < m->nsrc; ++s) {
+    double pa, sa, pb, sb, lo, hi;
+    segment_line(m, s, t0, t1, &pa, &sa);
+    segment_line(m, s, t1, t2, &pb, &sb);
+    mo_waveform_range(m->wf[s], &lo, &hi);
+    double scale = fmax(fabs(lo), fabs(hi));
+    if (fabs(pa + sa * (t1 - t0) - pb) > MO_SOURCE_JUMP_REL * scale) return 1;
+  }
+  return 0;
 }
 
 double mo_system_scale(const mo_model *m, int dyn) {

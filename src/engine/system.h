@@ -39,6 +39,18 @@ void mo_system_segment(const mo_model *m, mo_data *d, double t0, double t1);
 /** Source pressures at t on the current segment, into d->p_src. */
 void mo_system_sources(const mo_model *m, mo_data *d, double t);
 
+/** The same from the segment's lines even with d->global_sources (a left limit at its end). */
+void mo_system_sources_on_segment(const mo_model *m, mo_data *d, double t);
+
+/**
+ * Whether some source jumps at the corner t1 between the segments
+ * [t0, t1] and [t1, t2]: its line on the first ends elsewhere than its line
+ * on the second starts (a zero-length rise or fall, a points waveform's
+ * wrap from its last value to its first, or corners merged closer than the
+ * time resolution).
+ */
+int mo_system_source_jumps(const mo_model *m, double t0, double t1, double t2);
+
 /**
  * Evaluate f(t, y) into ydot.  Also leaves edge flows in d->q_edge and
  * slopes in d->g_edge.  Returns 0, or >0 (recoverable) if y is not finite.
