@@ -10,7 +10,10 @@
  *    atmospheric pressure.  The 63.2 % rise time must match within 2 %: the
  *    step is 1 % of p_atm, so the neglected density and volume changes are of
  *    that order.  Its mass balance (quadrature of the mass flow against the
- *    stored gas mass) holds to the integration tolerance.
+ *    stored gas mass) holds to the integration tolerance.  A gas mass far
+ *    from the last volume's (1e30 x) makes the volume's Newton iteration
+ *    stop unconverged, and the right-hand side fail recoverably (> 0), not
+ *    return a volume it did not solve for.
  * 3. The ladder's choice: a quasi-static scene (configuration 2) gives the
  *    same metrics at every level, so level 0 is chosen; the Fig. 4 array
  *    changes at level 3, so level 3 is chosen, and the reason says so.
@@ -33,6 +36,25 @@
 #include "testutil.h"
 
 static const char *scene(const char *dir, const char *name) { return test_source("%s/%s", dir, name); }
+
+/* Level 3's gas volume from a mass 1e30 times the converged state's (its
+ * volume about sqrt(mass R T / k), 1e9 m^3 against 1 ml of gas): its Newton
+ * steps grow the gas volume by at most a quarter each, so it would need
+ * about log(1e15) / log(1.25) = 155 > 50 steps, and the right-hand side
+ * fails recoverably; the guess it keeps is the last converged volume, so
+ * the converged state evaluates as before, to the iteration's stopping
+ * tolerance (1e-14 of the gas volume: 1e-12 of the flow here). */
+static void newton_unconverged(const mo_model *m, mo_data *d) {
+  CHECK(m->ndyn == 1);
+  if (m->ndyn != 1) return;
+  double y = d->y[0], far = 1e30 * y, f0, f1, f2;
+  CHECK(mo_system_rhs(m, d, 0.0, &y, &f0) == 0);
+  double guess = d->v_guess[0];
+  CHECK(mo_system_rhs(m, d, 0.0, &far, &f1) > 0);
+  CHECK(d->v_guess[0] == guess);
+  CHECK(mo_system_rhs(m, d, 0.0, &y, &f2) == 0);
+  CHECK_CLOSE(f2, f0, 1e-9, 0.0);
+}
 
 /* The ladder and (A not NULL) the automatic choice of one scene, twice. */
 static int both(const char *file, mo_fidelity *F, mo_fid_auto *A) {
@@ -129,6 +151,7 @@ int main(void) {
     double scale = r.model->act[0].vscale * mo_system_scale(r.model, 0);
     printf("gas RC: mass supplied %.9g, stored %.9g kg\n", r.data->stats.supplied, r.data->stats.stored);
     CHECK(fabs(r.data->stats.supplied - r.data->stats.stored) < 1e-8 * scale);
+    newton_unconverged(r.model, r.data);
   }
   mo_run_free(&r);
   TEST_MAIN_END();

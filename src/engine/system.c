@@ -78,15 +78,27 @@ double mo_system_scale(const mo_model *m, int dyn) {
 }
 
 /* Level 3: volume dv with rho(p(dv)) (V0 + dv) = mass, by safeguarded Newton
- * from the guess; dm/ddv is returned for the chain rule. */
-static double volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass, double guess,
-                             double *dmdv) {
+ * from the guess, into *vout; dm/ddv is returned for the chain rule.
+ * Returns 0, or 1 when the iteration did not converge within
+ * MO_GAS_NEWTON_MAX steps (a mass far from the guess's: the steps are capped
+ * at a quarter of the gas volume).  The right-hand side hands that on to the
+ * integrator as a recoverable failure, as it does a state that is not
+ * finite: CVODE, ARKODE and IDA retry the step with a smaller one, whose
+ * trial state lies nearer the last converged volume, and the other steppers
+ * fail with their own message (engine/steppers).  A recoverable failure and
+ * not a warning, since a volume that did not converge is not the state's,
+ * and no step may be taken from it.  The samples and the root functions
+ * evaluate states the right-hand side has taken (or their dense output), so
+ * they keep the last iterate. */
+static int volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass, double guess, double *vout,
+                          double *dmdv) {
   int a = m->dyn_act[dyn];
   const mo_curve *c = m->dyn_curve[dyn];
   double V0 = m->act[a].V0;
   double v = guess;
   double p, dp;
-  for (int it = 0; it < MO_GAS_NEWTON_MAX; ++it) {
+  int converged = 0;
+  for (int it = 0; it < MO_GAS_NEWTON_MAX && !converged; ++it) {
     mo_curve_pressure(c, &d->acc_p[a], v, &p, &dp);
     double F = (p + MO_P_ATM) * (V0 + v) / RT - mass;
     double Fp = ((p + MO_P_ATM) + (V0 + v) * dp) / RT;
@@ -96,10 +108,19 @@ static double volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass
     if (step > lim) step = lim;
     if (step < -lim) step = -lim;
     v -= step;
-    if (fabs(step) <= MO_GAS_STEP_TOL * (V0 + fabs(v))) break;
+    converged = fabs(step) <= MO_GAS_STEP_TOL * (V0 + fabs(v));
   }
   mo_curve_pressure(c, &d->acc_p[a], v, &p, &dp);
   if (dmdv) *dmdv = ((p + MO_P_ATM) + (V0 + v) * dp) / RT;
+  *vout = v;
+  return !converged;
+}
+
+/* The volume of mass for a sample or a root function: the last iterate
+ * (see volume_of_mass). */
+static double volume_of(const mo_model *m, mo_data *d, int dyn, double mass, double guess) {
+  double v;
+  (void)volume_of_mass(m, d, dyn, mass, guess, &v, NULL);
   return v;
 }
 
@@ -110,7 +131,7 @@ void mo_system_volumes(const mo_model *m, mo_data *d, const double *y, double *v
   }
   for (int i = 0; i < m->ndyn; ++i) {
     double guess = d->v[m->dyn_act[i]];
-    v_dyn[i] = volume_of_mass(m, d, i, y[i], guess, NULL);
+    v_dyn[i] = volume_of(m, d, i, y[i], guess);
   }
 }
 
@@ -134,8 +155,8 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
     if (!isfinite(y[i])) return 1;
     int a = m->dyn_act[i];
     if (compressible) {
-      double dmdv;
-      double v = volume_of_mass(m, d, i, y[i], d->v_guess[i], &dmdv);
+      double dmdv, v;
+      if (volume_of_mass(m, d, i, y[i], d->v_guess[i], &v, &dmdv)) return 1; /* the guess stays the last converged one */
       d->v_guess[i] = v;
       mo_curve_pressure(m->dyn_curve[i], &d->acc_p[a], v, &d->p_dyn[i], &d->dp_dyn[i]);
       d->dp_dyn[i] /= dmdv; /* dp/dm */
@@ -239,7 +260,7 @@ void mo_system_jvp(const mo_model *m, const mo_data *d, const double *x, double 
 
 double mo_system_root_one(const mo_model *m, mo_data *d, int k, double yi) {
   int i = m->root_dyn[k];
-  if (m->set.model_level == 3) return volume_of_mass(m, d, i, yi, d->v_guess[i], NULL) - m->root_v[k];
+  if (m->set.model_level == 3) return volume_of(m, d, i, yi, d->v_guess[i]) - m->root_v[k];
   return yi - m->root_v[k];
 }
 

@@ -53,7 +53,8 @@ int mo_system_source_jumps(const mo_model *m, double t0, double t1, double t2);
 
 /**
  * Evaluate f(t, y) into ydot.  Also leaves edge flows in d->q_edge and
- * slopes in d->g_edge.  Returns 0, or >0 (recoverable) if y is not finite.
+ * slopes in d->g_edge.  Returns 0, or >0 (recoverable) if y is not finite
+ * or (level 3) a gas volume's Newton iteration did not converge (system.c).
  */
 int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, double *ydot);
 
