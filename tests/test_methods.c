@@ -39,6 +39,10 @@
  * 10. methods-chain.json: a stiff linear 2 x 2 system against its exact
  *    solution; backward Euler at h |lambda| = 20 reproduces its own
  *    recurrence with exactly two Newton iterations per step.
+ * 11. A fixed step (simulate.fixed_step, --step) given with an adaptive
+ *    method (cvode-bdf, gsl-rkf45, or one that auto chooses) is reported
+ *    once as a step-unused warning of the model; with euler, rk4 and
+ *    beuler, or without a fixed step, it is not.
  */
 #include <math.h>
 #include <stdio.h>
@@ -906,8 +910,35 @@ static void chain_test(void) {
   mo_run_free(&r);
 }
 
+/* ---- 11. a fixed step an adaptive method ignores ---------------------------------- */
+
+/* The model's step-unused warnings for a method and a fixed step (0: none given). */
+static int step_unused(const char *method, double h) {
+  mo_run r;
+  mo_error err;
+  memset(&r, 0, sizeof r);
+  mo_run_opts o = mo_run_opts_default();
+  o.method = method;
+  o.fixed_step = h;
+  int st = mo_run_load(&r, src_path(CONFIG4), &o, &err);
+  CHECK_OK(st, err);
+  int n = st == MO_OK ? mo_warnings_count(&r.model->warn, MO_CHECK_STEP_UNUSED) : -1;
+  mo_run_free(&r);
+  return n;
+}
+
+static void fixed_step_unused(void) {
+  CHECK(step_unused("cvode-bdf", 1e-3) == 1);
+  CHECK(step_unused("gsl-rkf45", 1e-3) == 1);
+  CHECK(step_unused("auto", 1e-3) == 1); /* auto chooses an adaptive method */
+  CHECK(step_unused("cvode-bdf", 0.0) == 0);
+  CHECK(step_unused("rk4", 1e-3) == 0);
+  CHECK(step_unused("beuler", 1e-3) == 0);
+}
+
 int main(void) {
   TEST_INIT();
+  fixed_step_unused();
   rc_accuracy();
   config4();
   orders();

@@ -92,11 +92,12 @@ fi
 case_name=step-adaptive
 run simulate row.json --out out-step --step 1e-3 --method cvode-bdf --quiet
 if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(head -c 600 stderr.txt))"; fi
-if grep -q -F -- "--step 0.001 is not used: cvode-bdf is adaptive" stderr.txt; then ok; else bad "no notice: $(cat stderr.txt)"; fi
+if grep -q -F -- "simulate.fixed_step 0.001 s is not used: method cvode-bdf is adaptive" stderr.txt; then ok; else bad "no notice: $(cat stderr.txt)"; fi
+if grep -q -F -- "step-unused" out-step/summary.json; then ok; else bad "summary.json has no step-unused warning"; fi
 case_name=step-fixed
 run simulate row.json --out out-step --step 1e-2 --method rk4 --quiet
 if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc (stderr: $(head -c 600 stderr.txt))"; fi
-if ! grep -q -F -- "--step" stderr.txt; then ok; else bad "$(cat stderr.txt)"; fi
+if ! grep -q -F -- "fixed_step" stderr.txt; then ok; else bad "$(cat stderr.txt)"; fi
 
 # ---- algorithms that cannot run the block's search ---------------------------------------------
 cat >opt.json <<'EOF'

@@ -100,9 +100,6 @@ int mo_cmd_simulate(int argc, char **argv) {
   char dir[4096];
   st = mo_run_load(&r, scene, &o, &err);
   if (st == MO_OK) st = mo_args_out_dir(out, r.model->name, dir, sizeof dir, &err);
-  if (st == MO_OK && o.fixed_step > 0.0 && r.model->ndyn > 0 && mo_method_adaptive(r.model->set.method))
-    mo_log(&hooks, MO_LOG_WARNING, "--step %g is not used: %s is adaptive (rtol, atol); only euler, rk4 and beuler take a step",
-           o.fixed_step, mo_method_name(r.model->set.method));
   if (st == MO_OK) {
     mo_data_set_hooks(r.data, &hooks);
     mo_data_set_analysis_thread(r.data, !single_thread && mo_cli_spare_core());

@@ -16,7 +16,9 @@
  *    every pressure a passive network reaches, so an actuator there whose
  *    curve snaps first at p_snap > P never snaps (a curve without a snap:
  *    P below MO_PRESSURE_LOW_FRACTION of its table's highest pressure), and
- *    P above MO_PRESSURE_FAR_FACTOR times that pressure is far off its table.
+ *    P above MO_PRESSURE_FAR_FACTOR times that pressure is far off its table;
+ *  - settings (mo_check_settings, after the method is chosen): a fixed step
+ *    given to an adaptive method, which ignores it.
  */
 #include "engine/check.h"
 
@@ -27,6 +29,7 @@
 #include <string.h>
 
 #include "engine/model.h"
+#include "engine/steppers/method.h"
 #include "load/spec.h"
 
 typedef struct check_info {
@@ -300,5 +303,14 @@ int mo_check_model(const mo_spec *s, const int *node_res, mo_model *m, mo_error 
   if (st == MO_OK) st = check_parallel(s, node_res, m);
   if (st == MO_OK) st = check_segments(s, node_res, m);
   if (st == MO_OK) st = check_pressures(s, node_res, m);
+  return st == MO_OK ? MO_OK : mo_fail(err, MO_ENOMEM, "out of memory for the model's warnings");
+}
+
+int mo_check_settings(const mo_spec *s, mo_model *m, mo_error *err) {
+  int st = MO_OK;
+  if (s->sim.fixed_step > 0.0 && m->ndyn > 0 && mo_method_adaptive(m->set.method))
+    st = mo_warn(&m->warn, MO_CHECK_STEP_UNUSED, "",
+                 "simulate.fixed_step %g s is not used: method %s is adaptive (rtol, atol); only euler, rk4 and beuler take a step",
+                 s->sim.fixed_step, mo_method_name(m->set.method));
   return st == MO_OK ? MO_OK : mo_fail(err, MO_ENOMEM, "out of memory for the model's warnings");
 }

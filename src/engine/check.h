@@ -8,6 +8,7 @@
  * it.  Checks run twice:
  *  - on the compiled model (mo_check_model, a phase of mo_model_build):
  *    topology, sizes, the sources' pressures against the curves they drive;
+ *    and, once the method is chosen, the settings (mo_check_settings);
  *  - after the run (analysis/analysis.c): the flow regime each restrictor
  *    reached, the volumes the actuators reached, periodic convergence,
  *    and the analysis's own limits.
@@ -105,7 +106,9 @@ struct mo_model;
   X(UNSTABLE_STEPS, "unstable-steps", "explicit steps within the linear stability limit",                          \
     "use a smaller step or an implicit method")                                                                    \
   X(SNAPS_CAPPED, "snaps-capped", "branch-boundary crossings per cycle within the trace's capacity",               \
-    "the snap paths are incomplete; shorten the period or use fewer actuators per snap")
+    "the snap paths are incomplete; shorten the period or use fewer actuators per snap")                          \
+  X(STEP_UNUSED, "step-unused", "simulate.fixed_step (--step) given with a method that takes it",                 \
+    "an adaptive method's steps follow rtol and atol: set those, or choose euler, rk4 or beuler")
 
 /** Check ids. */
 typedef enum mo_check_id {
@@ -162,5 +165,11 @@ void mo_warning_line(const mo_warning *w, char *buf, size_t len);
  * restrictor (sources 0..nsrc-1, then actuators).
  */
 int mo_check_model(const struct mo_spec *s, const int *node_res, struct mo_model *m, mo_error *err);
+
+/**
+ * The checks on the compiled settings, once the method is chosen ("auto"
+ * too): a fixed step the method does not take.  Into m->warn.
+ */
+int mo_check_settings(const struct mo_spec *s, struct mo_model *m, mo_error *err);
 
 #endif

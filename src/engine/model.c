@@ -811,6 +811,7 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
   if (st == MO_OK) mo_model_compile_keep(s, c.m);
   if (st == MO_OK) st = mo_check_model(s, c.node_res, c.m, err);
   if (st == MO_OK && c.m->set.method_auto) st = choose_method(c.m, err);
+  if (st == MO_OK) st = mo_check_settings(s, c.m, err);
   if (st == MO_OK) st = choose_shoot_start(c.m, err);
   compile_ctx_free(&c);
   if (st != MO_OK) {
