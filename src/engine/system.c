@@ -83,9 +83,10 @@ double mo_system_scale(const mo_model *m, int dyn) {
  * MO_GAS_NEWTON_MAX steps (a mass far from the guess's: the steps are capped
  * at a quarter of the gas volume).  The right-hand side hands that on to the
  * integrator as a recoverable failure, as it does a state that is not
- * finite: CVODE, ARKODE and IDA retry the step with a smaller one, whose
- * trial state lies nearer the last converged volume, and the other steppers
- * fail with their own message (engine/steppers).  A recoverable failure and
+ * finite: CVODE and ARKODE retry the step with a smaller one, whose trial
+ * state lies nearer the last converged volume, GSL's and the fixed-step
+ * methods fail with their message of a state that is not finite
+ * (engine/steppers), and IDA takes no level 3.  A recoverable failure and
  * not a warning, since a volume that did not converge is not the state's,
  * and no step may be taken from it.  The samples and the root functions
  * evaluate states the right-hand side has taken (or their dense output), so
