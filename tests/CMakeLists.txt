@@ -24,7 +24,7 @@ foreach(src IN LISTS MORPHO_C_TESTS)
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TIMEOUT 600)
 endforeach()
 # a lost wake-up in the analysis thread's ring hangs: fail it in a minute, not ten
-set_tests_properties(test_pipe PROPERTIES TIMEOUT 60)
+set_tests_properties(test_pipe test_pipe_fail PROPERTIES TIMEOUT 60)
 
 # The executor on two MPI ranks (design/mpi.c), when MPI is built.  Under
 # the sanitizers the ranks run without LeakSanitizer: Open MPI never frees

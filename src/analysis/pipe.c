@@ -9,10 +9,22 @@
  * its counter, then reads the flag, then signals under the lock.  All four
  * accesses are sequentially consistent, so either the sleeper sees the new
  * counter or the waker sees the flag: no wake-up is lost.
+ *
+ * A pthread call that fails (a lock, a wait, the join: none can with the
+ * default attributes unless memory is corrupt) is noted, the first one in
+ * failed_call and failed_code, and its side goes on without it: a wait
+ * becomes polling of the counters with sched_yield (they are atomic, so
+ * the protocol holds), a wake-up signals without the lock, and a join that
+ * fails is replaced by waiting for the worker's finished flag, its last
+ * store, so that the pipe is freed only after the worker is done with it.
+ * The samples still reach the wrapped sink in order, but mo_pipe_stop
+ * reports the failure as MO_EINTERNAL with the call's name and error (the
+ * library never aborts).
  */
 #include "analysis/pipe.h"
 
 #include <pthread.h>
+#include <sched.h>
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
@@ -33,6 +45,10 @@ struct mo_pipe {
   atomic_int done;       /* the producer has stopped */
   atomic_int prod_waits; /* the producer sleeps on room */
   atomic_int work_waits; /* the worker sleeps on slots */
+  atomic_int finished;   /* the worker has returned from its loop (its last store) */
+  atomic_int failed;     /* a pthread call failed: failed_call, failed_code (set once) */
+  const char *failed_call;
+  int failed_code;
   pthread_mutex_t lock;
   pthread_cond_t room, work;
   pthread_t th;
@@ -40,23 +56,44 @@ struct mo_pipe {
 
 static long held(mo_pipe *p) { return atomic_load(&p->head) - atomic_load(&p->tail); }
 
+/* Note a failed pthread call (rc != 0); returns whether it failed. */
+static int failed(mo_pipe *p, const char *call, int rc) {
+  if (rc == 0) return 0;
+  int none = 0;
+  if (atomic_compare_exchange_strong(&p->failed, &none, -1)) {
+    p->failed_call = call;
+    p->failed_code = rc;
+    atomic_store(&p->failed, 1);
+  }
+  return 1;
+}
+
 static void wake(mo_pipe *p, pthread_cond_t *c) {
-  pthread_mutex_lock(&p->lock);
-  pthread_cond_signal(c);
-  pthread_mutex_unlock(&p->lock);
+  int locked = !failed(p, "pthread_mutex_lock", pthread_mutex_lock(&p->lock));
+  failed(p, "pthread_cond_signal", pthread_cond_signal(c));
+  if (locked) failed(p, "pthread_mutex_unlock", pthread_mutex_unlock(&p->lock));
+}
+
+/* Sleep on c under the lock until go(p); by polling when a call fails. */
+static void wait_until(mo_pipe *p, pthread_cond_t *c, atomic_int *waits, int (*go)(mo_pipe *)) {
+  int locked = !failed(p, "pthread_mutex_lock", pthread_mutex_lock(&p->lock));
+  atomic_store(waits, 1);
+  while (!go(p)) {
+    if (!locked || failed(p, "pthread_cond_wait", pthread_cond_wait(c, &p->lock))) {
+      if (locked) failed(p, "pthread_mutex_unlock", pthread_mutex_unlock(&p->lock));
+      locked = 0;
+      sched_yield();
+    }
+  }
+  atomic_store(waits, 0);
+  if (locked) failed(p, "pthread_mutex_unlock", pthread_mutex_unlock(&p->lock));
 }
 
 /* ---- the worker ------------------------------------------------------------ */
 
 static int worker_may_go(mo_pipe *p) { return held(p) >= p->slots / 2 || atomic_load(&p->done); }
 
-static void worker_wait(mo_pipe *p) {
-  pthread_mutex_lock(&p->lock);
-  atomic_store(&p->work_waits, 1);
-  while (!worker_may_go(p)) pthread_cond_wait(&p->work, &p->lock);
-  atomic_store(&p->work_waits, 0);
-  pthread_mutex_unlock(&p->lock);
-}
+static void worker_wait(mo_pipe *p) { wait_until(p, &p->work, &p->work_waits, worker_may_go); }
 
 static void take_slot(mo_pipe *p, long i) {
   long s = i % p->slots;
@@ -81,18 +118,15 @@ static void *worker(void *arg) {
     atomic_store(&p->tail, ++i);
     if (atomic_load(&p->prod_waits) && held(p) <= p->slots / 2) wake(p, &p->room);
   }
+  atomic_store(&p->finished, 1);
   return NULL;
 }
 
 /* ---- the producer ----------------------------------------------------------- */
 
-static void producer_wait(mo_pipe *p) {
-  pthread_mutex_lock(&p->lock);
-  atomic_store(&p->prod_waits, 1);
-  while (held(p) > p->slots / 2) pthread_cond_wait(&p->room, &p->lock);
-  atomic_store(&p->prod_waits, 0);
-  pthread_mutex_unlock(&p->lock);
-}
+static int producer_may_go(mo_pipe *p) { return held(p) <= p->slots / 2; }
+
+static void producer_wait(mo_pipe *p) { wait_until(p, &p->room, &p->prod_waits, producer_may_go); }
 
 /* The next slot to write (waiting for room), to be published by publish(). */
 static long next_slot(mo_pipe *p) {
@@ -167,6 +201,8 @@ int mo_pipe_start(const mo_sink *inner, mo_data *d, int nact, int nsrc, mo_pipe 
   atomic_init(&p->done, 0);
   atomic_init(&p->prod_waits, 0);
   atomic_init(&p->work_waits, 0);
+  atomic_init(&p->finished, 0);
+  atomic_init(&p->failed, 0);
   int bad = pthread_mutex_init(&p->lock, NULL) != 0;
   if (!bad && pthread_cond_init(&p->room, NULL) != 0) bad = 2;
   if (!bad && pthread_cond_init(&p->work, NULL) != 0) bad = 3;
@@ -182,16 +218,26 @@ int mo_pipe_start(const mo_sink *inner, mo_data *d, int nact, int nsrc, mo_pipe 
   return MO_OK;
 }
 
-void mo_pipe_stop(mo_pipe *p) {
-  if (!p) return;
+/* Wait for the worker to finish: its join, or its finished flag if that fails. */
+static void join_worker(mo_pipe *p) {
+  if (!failed(p, "pthread_join", pthread_join(p->th, NULL))) return;
+  while (!atomic_load(&p->finished)) sched_yield();
+}
+
+int mo_pipe_stop(mo_pipe *p, mo_error *err) {
+  if (!p) return MO_OK;
   atomic_store(&p->done, 1);
   wake(p, &p->work);
-  pthread_join(p->th, NULL);
+  join_worker(p);
   if (p->d) p->d->stats.threaded_passes++;
-  pthread_cond_destroy(&p->work);
-  pthread_cond_destroy(&p->room);
-  pthread_mutex_destroy(&p->lock);
+  failed(p, "pthread_cond_destroy", pthread_cond_destroy(&p->work));
+  failed(p, "pthread_cond_destroy", pthread_cond_destroy(&p->room));
+  failed(p, "pthread_mutex_destroy", pthread_mutex_destroy(&p->lock));
+  int st = MO_OK;
+  if (atomic_load(&p->failed) == 1)
+    st = mo_fail(err, MO_EINTERNAL, "analysis thread: %s failed (%s)", p->failed_call, strerror(p->failed_code));
   pipe_free(p);
+  return st;
 }
 
 int mo_pipe_wanted(const mo_model *m, const mo_data *d) { return d->analysis_thread && m->nact >= MO_PIPE_MIN_ACTUATORS; }
@@ -201,6 +247,8 @@ int mo_pipe_run(const mo_model *m, mo_data *d, const mo_sink *inner, mo_pipe_run
   if (!mo_pipe_wanted(m, d) || mo_pipe_start(inner, d, m->nact, m->nsrc, &pipe) != MO_OK) return run(m, d, inner, err);
   mo_sink sink = mo_pipe_sink(pipe);
   int st = run(m, d, &sink, err);
-  mo_pipe_stop(pipe);
+  mo_error stop_err;
+  int sst = mo_pipe_stop(pipe, &stop_err);
+  if (st == MO_OK && sst != MO_OK) st = mo_fail(err, sst, "%s", stop_err.msg);
   return st;
 }

@@ -60,8 +60,13 @@ int mo_pipe_start(const mo_sink *inner, mo_data *d, int nact, int nsrc, mo_pipe 
 /** The sink that feeds the pipe. */
 mo_sink mo_pipe_sink(mo_pipe *p);
 
-/** Wait until the worker has taken every sample, join it and free the pipe; NULL is a no-op. */
-void mo_pipe_stop(mo_pipe *p);
+/**
+ * Wait until the worker has taken every sample, join it and free the pipe;
+ * NULL is a no-op.  MO_EINTERNAL (with the call and its error) when a
+ * pthread call of the pipe failed, although every sample was taken
+ * (pipe.c); else MO_OK.
+ */
+int mo_pipe_stop(mo_pipe *p, mo_error *err);
 
 /** Whether the data asks for an analysis thread and the model has at least MO_PIPE_MIN_ACTUATORS actuators. */
 int mo_pipe_wanted(const mo_model *m, const mo_data *d);
@@ -72,7 +77,8 @@ typedef int (*mo_pipe_run_fn)(const mo_model *m, mo_data *d, const mo_sink *sink
 /**
  * run(m, d, sink) for a pass taken while the engine integrates: through a
  * pipe in front of inner when mo_pipe_wanted (stopped before it returns),
- * else into inner itself, also when the pipe cannot start.
+ * else into inner itself, also when the pipe cannot start.  A run that
+ * succeeded returns mo_pipe_stop's failure.
  */
 int mo_pipe_run(const mo_model *m, mo_data *d, const mo_sink *inner, mo_pipe_run_fn run, mo_error *err);
 
