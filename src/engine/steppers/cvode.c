@@ -41,6 +41,7 @@ typedef struct cv_stepper {
   int sens_init;      /* CVodeSensInit done */
   int sens_on;        /* computed in the current integration */
   int seeded;         /* yS holds a seed for the next start */
+  int sens_stale;     /* sens_off's CVodeSensToggleOff failed: CVODE still integrates them (sens_retire) */
   int roots_on;       /* CVODE locates the roots (CVodeRootInit with the model's nroot) */
   mo_csr_system csr;  /* M = I - gamma J for the CSR solvers (cv_linsys) */
 } cv_stepper;
@@ -256,9 +257,13 @@ static int cv_sens_start(cv_stepper *s, mo_error *err) {
   return MO_OK;
 }
 
+static int sens_retire(cv_stepper *s, mo_error *err);
+
 static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err) {
   cv_stepper *s = (cv_stepper *)base;
   mo_sun_stepper *ss = &s->sun;
+  int retired = sens_retire(s, err);
+  if (retired != MO_OK) return retired;
   memcpy(N_VGetArrayPointer(ss->y), y0, (size_t)ss->n * sizeof *y0);
   NV_Ith_S(s->yq, 0) = 0.0;
   double t_last = ss->t;
@@ -287,6 +292,8 @@ static int cv_start(mo_stepper *base, double t0, const double *y0, mo_error *err
 static int cv_sens_seed(mo_stepper *base, int ns, const double *S0, mo_error *err) {
   cv_stepper *s = (cv_stepper *)base;
   mo_sun_stepper *ss = &s->sun;
+  int retired = sens_retire(s, err);
+  if (retired != MO_OK) return retired;
   if (ns != s->ns || !s->yS || !s->yS_atol) {
     if (s->yS) N_VDestroyVectorArray(s->yS, s->ns);
     s->yS = NULL;
@@ -317,11 +324,26 @@ static int cv_sens_get(mo_stepper *base, double *S, mo_error *err) {
   return MO_OK;
 }
 
+/* sens_off is void (the monodromy's clean-up, stepper.h): a toggle that
+ * fails there leaves CVODE integrating the old sensitivities, so it is
+ * noted and retried by the stepper's next start or seed, which fail with it
+ * if it fails again (sens_retire). */
 static void cv_sens_off(mo_stepper *base) {
   cv_stepper *s = (cv_stepper *)base;
-  if (s->sens_init && s->sens_on) CVodeSensToggleOff(s->sun.mem);
+  if (s->sens_init && s->sens_on && CVodeSensToggleOff(s->sun.mem) != CV_SUCCESS) s->sens_stale = 1;
   s->sens_on = 0;
   s->seeded = 0;
+}
+
+/* The toggle that sens_off could not make, before the stepper is used again. */
+static int sens_retire(cv_stepper *s, mo_error *err) {
+  if (!s->sens_stale) return MO_OK;
+  int flag = CVodeSensToggleOff(s->sun.mem);
+  if (flag != CV_SUCCESS)
+    return mo_fail(err, MO_ESOLVER, "CVodeSensToggleOff failed after the monodromy (flag %d)%s%s", flag,
+                   s->sun.base.d->solver_msg[0] ? ": " : "", s->sun.base.d->solver_msg);
+  s->sens_stale = 0;
+  return MO_OK;
 }
 
 static double cv_supplied(mo_stepper *base) {
