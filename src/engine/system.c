@@ -23,29 +23,52 @@ static const double RT = MO_R_AIR * MO_T_GAS;
 #define MO_GAS_STEP_FRACTION 0.25
 #define MO_GAS_STEP_FLOOR 1e-12
 #define MO_GAS_STEP_TOL 1e-14
+/* A source jumps at a corner when its two segment lines meet more than
+ * this fraction of its largest |pressure| apart: at a kink they meet to
+ * round-off (a few 1e-16 of it), and a smaller jump moves no actuator
+ * measurably. */
+#define MO_SOURCE_JUMP_REL 1e-9
 /* Relative step of the central difference of a flow law in the density. */
 #define MO_DENSITY_DIFF_STEP 1e-6
 
-void mo_system_segment(const mo_model *m, mo_data *d, double t0, double t1) {
-  /* Evaluate each source at the segment's midpoint and take its slope
-   * there: exact on the segment (every source is linear between corners)
-   * and immune to the left/right ambiguity at the corners themselves. */
+/* Source s's line on the segment [t0, t1]: evaluated at the segment's
+ * midpoint, with its slope there, exact on the segment (every source is
+ * linear between corners) and immune to the left/right ambiguity at the
+ * corners themselves. */
+static void segment_line(const mo_model *m, int s, double t0, double t1, double *p0, double *slope) {
   double tm = 0.5 * (t0 + t1);
+  *slope = mo_waveform_slope(m->wf[s], tm);
+  *p0 = mo_waveform_eval(m->wf[s], tm) - *slope * (tm - t0);
+}
+
+void mo_system_segment(const mo_model *m, mo_data *d, double t0, double t1) {
   d->seg_t0 = t0;
-  for (int s = 0; s < m->nsrc; ++s) {
-    double slope = mo_waveform_slope(m->wf[s], tm);
-    d->seg_slope[s] = slope;
-    d->seg_p0[s] = mo_waveform_eval(m->wf[s], tm) - slope * (tm - t0);
-  }
+  for (int s = 0; s < m->nsrc; ++s) segment_line(m, s, t0, t1, &d->seg_p0[s], &d->seg_slope[s]);
+}
+
+void mo_system_sources_on_segment(const mo_model *m, mo_data *d, double t) {
+  double dt = t - d->seg_t0;
+  for (int s = 0; s < m->nsrc; ++s) d->p_src[s] = d->seg_p0[s] + d->seg_slope[s] * dt;
 }
 
 void mo_system_sources(const mo_model *m, mo_data *d, double t) {
-  if (d->global_sources) {
-    for (int s = 0; s < m->nsrc; ++s) d->p_src[s] = mo_waveform_eval(m->wf[s], t);
+  if (!d->global_sources) {
+    mo_system_sources_on_segment(m, d, t);
     return;
   }
-  double dt = t - d->seg_t0;
-  for (int s = 0; s < m->nsrc; ++s) d->p_src[s] = d->seg_p0[s] + d->seg_slope[s] * dt;
+  for (int s = 0; s < m->nsrc; ++s) d->p_src[s] = mo_waveform_eval(m->wf[s], t);
+}
+
+int mo_system_source_jumps(const mo_model *m, double t0, double t1, double t2) {
+  for (int s = 0; s < m->nsrc; ++s) {
+    double pa, sa, pb, sb, lo, hi;
+    segment_line(m, s, t0, t1, &pa, &sa);
+    segment_line(m, s, t1, t2, &pb, &sb);
+    mo_waveform_range(m->wf[s], &lo, &hi);
+    double scale = fmax(fabs(lo), fabs(hi));
+    if (fabs(pa + sa * (t1 - t0) - pb) > MO_SOURCE_JUMP_REL * scale) return 1;
+  }
+  return 0;
 }
 
 double mo_system_scale(const mo_model *m, int dyn) {
@@ -55,15 +78,28 @@ double mo_system_scale(const mo_model *m, int dyn) {
 }
 
 /* Level 3: volume dv with rho(p(dv)) (V0 + dv) = mass, by safeguarded Newton
- * from the guess; dm/ddv is returned for the chain rule. */
-static double volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass, double guess,
-                             double *dmdv) {
+ * from the guess, into *vout; dm/ddv is returned for the chain rule.
+ * Returns 0, or 1 when the iteration did not converge within
+ * MO_GAS_NEWTON_MAX steps (a mass far from the guess's: the steps are capped
+ * at a quarter of the gas volume).  The right-hand side hands that on to the
+ * integrator as a recoverable failure, as it does a state that is not
+ * finite: CVODE and ARKODE retry the step with a smaller one, whose trial
+ * state lies nearer the last converged volume, GSL's and the fixed-step
+ * methods fail with their message of a state that is not finite
+ * (engine/steppers), and IDA takes no level 3.  A recoverable failure and
+ * not a warning, since a volume that did not converge is not the state's,
+ * and no step may be taken from it.  The samples and the root functions
+ * evaluate states the right-hand side has taken (or their dense output), so
+ * they keep the last iterate. */
+static int volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass, double guess, double *vout,
+                          double *dmdv) {
   int a = m->dyn_act[dyn];
   const mo_curve *c = m->dyn_curve[dyn];
   double V0 = m->act[a].V0;
   double v = guess;
   double p, dp;
-  for (int it = 0; it < MO_GAS_NEWTON_MAX; ++it) {
+  int converged = 0;
+  for (int it = 0; it < MO_GAS_NEWTON_MAX && !converged; ++it) {
     mo_curve_pressure(c, &d->acc_p[a], v, &p, &dp);
     double F = (p + MO_P_ATM) * (V0 + v) / RT - mass;
     double Fp = ((p + MO_P_ATM) + (V0 + v) * dp) / RT;
@@ -73,10 +109,19 @@ static double volume_of_mass(const mo_model *m, mo_data *d, int dyn, double mass
     if (step > lim) step = lim;
     if (step < -lim) step = -lim;
     v -= step;
-    if (fabs(step) <= MO_GAS_STEP_TOL * (V0 + fabs(v))) break;
+    converged = fabs(step) <= MO_GAS_STEP_TOL * (V0 + fabs(v));
   }
   mo_curve_pressure(c, &d->acc_p[a], v, &p, &dp);
   if (dmdv) *dmdv = ((p + MO_P_ATM) + (V0 + v) * dp) / RT;
+  *vout = v;
+  return !converged;
+}
+
+/* The volume of mass for a sample or a root function: the last iterate
+ * (see volume_of_mass). */
+static double volume_of(const mo_model *m, mo_data *d, int dyn, double mass, double guess) {
+  double v;
+  (void)volume_of_mass(m, d, dyn, mass, guess, &v, NULL);
   return v;
 }
 
@@ -87,7 +132,7 @@ void mo_system_volumes(const mo_model *m, mo_data *d, const double *y, double *v
   }
   for (int i = 0; i < m->ndyn; ++i) {
     double guess = d->v[m->dyn_act[i]];
-    v_dyn[i] = volume_of_mass(m, d, i, y[i], guess, NULL);
+    v_dyn[i] = volume_of(m, d, i, y[i], guess);
   }
 }
 
@@ -111,8 +156,8 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
     if (!isfinite(y[i])) return 1;
     int a = m->dyn_act[i];
     if (compressible) {
-      double dmdv;
-      double v = volume_of_mass(m, d, i, y[i], d->v_guess[i], &dmdv);
+      double dmdv, v;
+      if (volume_of_mass(m, d, i, y[i], d->v_guess[i], &v, &dmdv)) return 1; /* the guess stays the last converged one */
       d->v_guess[i] = v;
       mo_curve_pressure(m->dyn_curve[i], &d->acc_p[a], v, &d->p_dyn[i], &d->dp_dyn[i]);
       d->dp_dyn[i] /= dmdv; /* dp/dm */
@@ -216,7 +261,7 @@ void mo_system_jvp(const mo_model *m, const mo_data *d, const double *x, double 
 
 double mo_system_root_one(const mo_model *m, mo_data *d, int k, double yi) {
   int i = m->root_dyn[k];
-  if (m->set.model_level == 3) return volume_of_mass(m, d, i, yi, d->v_guess[i], NULL) - m->root_v[k];
+  if (m->set.model_level == 3) return volume_of(m, d, i, yi, d->v_guess[i]) - m->root_v[k];
   return yi - m->root_v[k];
 }
 
