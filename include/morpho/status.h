@@ -6,6 +6,9 @@
  * mo_error.  The library never exits, aborts or prints.  Messages about
  * input have the form
  *     file:line:col: path: what is wrong, what was expected
+ * err may be NULL (the message is dropped).  A NULL object or output
+ * pointer where a call needs one returns MO_EARG; the free functions take
+ * NULL.
  */
 #ifndef MORPHO_STATUS_H
 #define MORPHO_STATUS_H

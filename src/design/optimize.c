@@ -690,6 +690,7 @@ int mo_opt_comb_best(const mo_opt_result *R, int comb) {
 }
 
 int mo_optimize(const mo_problem *P, const mo_optimize_options *o, mo_opt_result **out, mo_error *err) {
+  if (!out) return mo_fail(err, MO_EARG, "mo_optimize: no place for the result (out is NULL)");
   *out = NULL;
   if (!P) return mo_fail(err, MO_EARG, "mo_optimize: no problem given");
   if (P->is_sweep) return mo_fail(err, MO_EARG, "mo_optimize: the problem was loaded from a sweep block");

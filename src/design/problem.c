@@ -375,12 +375,16 @@ static int problem_make(const char *text, size_t len, const char *file, mo_probl
 }
 
 int mo_problem_load(const char *path, mo_problem_kind kind, mo_problem **out, mo_error *err) {
+  if (!out) return mo_fail(err, MO_EARG, "mo_problem_load: no place for the problem (out is NULL)");
+  *out = NULL;
   if (!path) return mo_fail(err, MO_EARG, "mo_problem_load: no path given");
   return problem_make(NULL, 0, path, kind, out, err);
 }
 
 int mo_problem_parse(const char *json, size_t len, const char *origin, mo_problem_kind kind, mo_problem **out,
                      mo_error *err) {
+  if (!out) return mo_fail(err, MO_EARG, "mo_problem_parse: no place for the problem (out is NULL)");
+  *out = NULL;
   if (!json) return mo_fail(err, MO_EARG, "mo_problem_parse: no text given");
   if (len > (size_t)MO_MAX_INPUT_BYTES) return mo_fail(err, MO_ESCENE, "problem text of %zu bytes, expected at most %ld", len, MO_MAX_INPUT_BYTES);
   return problem_make(json, len, origin ? origin : "<string>", kind, out, err);

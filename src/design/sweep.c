@@ -145,6 +145,7 @@ mo_sweep_options mo_default_sweep_options(void) {
 int mo_sweep_point_count(const mo_sweep_result *r) { return r ? r->npoint : 0; }
 
 int mo_sweep(const mo_problem *P, const mo_sweep_options *o, mo_sweep_result **out, mo_error *err) {
+  if (!out) return mo_fail(err, MO_EARG, "mo_sweep: no place for the result (out is NULL)");
   *out = NULL;
   if (!P) return mo_fail(err, MO_EARG, "mo_sweep: no problem given");
   if (!P->is_sweep) return mo_fail(err, MO_EARG, "mo_sweep: the problem was loaded from an optimize block");

@@ -185,7 +185,9 @@ int mo_data_bind(mo_data *d, const mo_model *m, mo_error *err) {
 }
 
 int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
+  if (!out) return mo_fail(err, MO_EARG, "mo_data_make: no place for the data (out is NULL)");
   *out = NULL;
+  if (!m) return mo_fail(err, MO_EARG, "mo_data_make: no model given");
   mo_data *d = calloc(1, sizeof *d);
   if (!d) return mo_fail(err, MO_ENOMEM, "out of memory");
   d->nact = m->nact;

@@ -824,6 +824,7 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
 /* ---- public API (morpho/simulate.h) ------------------------------------------ */
 
 int mo_model_compile(mo_scene *scene, int level, mo_model **out, mo_error *err) {
+  if (!out) return mo_fail(err, MO_EARG, "mo_model_compile: no place for the model (out is NULL)");
   *out = NULL;
   if (!scene) return mo_fail(err, MO_EARG, "mo_model_compile: no scene given");
   mo_spec *spec = NULL;

@@ -88,6 +88,7 @@ int mo_scene_from_tree(json_t *root, mo_jsonloc *loc, const char *origin, const 
 }
 
 int mo_scene_load(const char *path, mo_scene **out, mo_error *err) {
+  if (!out) return mo_fail(err, MO_EARG, "mo_scene_load: no place for the scene (out is NULL)");
   *out = NULL;
   if (!path) return mo_fail(err, MO_EARG, "mo_scene_load: no path given");
   json_t *root = NULL;
@@ -100,6 +101,7 @@ int mo_scene_load(const char *path, mo_scene **out, mo_error *err) {
 }
 
 int mo_scene_parse(const char *json, size_t len, const char *origin, mo_scene **out, mo_error *err) {
+  if (!out) return mo_fail(err, MO_EARG, "mo_scene_parse: no place for the scene (out is NULL)");
   *out = NULL;
   if (!json) return mo_fail(err, MO_EARG, "mo_scene_parse: no text given");
   if (len > (size_t)MO_MAX_INPUT_BYTES)
@@ -154,6 +156,7 @@ static int commit_tree(mo_scene *s, json_t *next, mo_error *err) {
 /* The check's message names the place of the value the file had there: say
  * which value was set, so that the file's own value is not taken for it. */
 static void note_set(mo_error *err, const char *path, const json_t *value) {
+  if (!err) return;
   char *text = json_dumps(value, JSON_ENCODE_ANY | JSON_COMPACT | JSON_REAL_PRECISION(10));
   size_t n = strlen(err->msg);
   if (text && n < sizeof err->msg)
@@ -217,6 +220,7 @@ static json_t *string_list(int n, const char *const *items) {
 }
 
 int mo_scene_create(const mo_scene_def *def, mo_scene **out, mo_error *err) {
+  if (!out) return mo_fail(err, MO_EARG, "mo_scene_create: no place for the scene (out is NULL)");
   *out = NULL;
   if (!def) return mo_fail(err, MO_EARG, "mo_scene_create: no definition given, expected one from mo_default_scene_def");
   char origin[512];

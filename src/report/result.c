@@ -79,6 +79,7 @@ int mo_result_add_json(mo_result *r, const char *key, const json_t *value, mo_er
 }
 
 int mo_analyze(const mo_model *m, mo_data *d, mo_result **out, mo_error *err) {
+  if (!out) return mo_fail(err, MO_EARG, "mo_analyze: no place for the result (out is NULL)");
   *out = NULL;
   if (!m || !d) return mo_fail(err, MO_EARG, "mo_analyze: NULL model or data");
   if (d->model != m) return mo_fail(err, MO_EARG, "mo_analyze: the data was last simulated with another model");
@@ -92,6 +93,7 @@ int mo_analyze(const mo_model *m, mo_data *d, mo_result **out, mo_error *err) {
 /* ---- accessors ----------------------------------------------------------------- */
 
 int mo_result_metric(const mo_result *r, const char *name, double *value, mo_error *err) {
+  if (!value) return mo_fail(err, MO_EARG, "mo_result_metric: no place for the value (value is NULL)");
   *value = NAN;
   mo_metric_ref ref;
   if (!r || !name) return mo_fail(err, MO_EARG, "mo_result_metric: NULL argument");

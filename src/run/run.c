@@ -126,6 +126,7 @@ int mo_simulate_scene(mo_scene *scene, const mo_hooks *hooks, mo_result **out, m
 }
 
 int mo_simulate_scene_with(mo_scene *scene, const mo_simulate_options *o, mo_result **out, mo_error *err) {
+  if (!out) return mo_fail(err, MO_EARG, "mo_simulate_scene: no place for the result (out is NULL)");
   *out = NULL;
   if (!scene) return mo_fail(err, MO_EARG, "mo_simulate_scene: no scene given");
   mo_simulate_options d0 = mo_default_simulate_options();
