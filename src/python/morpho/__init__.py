@@ -14,7 +14,8 @@ A scene is a path to a JSON file, JSON text, or a dict with the same keys
 (README, "Scenes").  Relative curve files of a dict or text scene are read
 from base_dir (default: the current directory).  Errors raise MorphoError,
 whose message names the place: "file:line:col: path: what is wrong,
-expected ...".  Ctrl-C during a search stops it cleanly (the best design
+expected ...".  A dict is read as json.dumps(scene, indent=2), the text
+(MorphoError.text) that line:col point into.  Ctrl-C during a search stops it cleanly (the best design
 so far is kept) and then raises KeyboardInterrupt.
 """
 
@@ -33,10 +34,16 @@ __all__ = ["MorphoError", "Result", "simulate", "sweep", "optimize", "metric_nam
 
 
 class MorphoError(Exception):
-    """A failure reported by the library: .status (e.g. "MO_ESCENE") and the message."""
+    """A failure reported by the library: .status (e.g. "MO_ESCENE") and the message.
 
-    def __init__(self, status, message):
+    .text is the JSON text that the message's line:col point into when the
+    scene was given as text or as a dict (a dict is read as
+    json.dumps(scene, indent=2)), and None for a scene file.
+    """
+
+    def __init__(self, status, message, text=None):
         super().__init__(message)
+        self.text = text
         self.status = _lib.lib.mo_status_name(status).decode()
         self.code = status
         self.is_input = bool(_lib.lib.mo_status_is_input(status))
@@ -52,15 +59,15 @@ def metric_names():
     return [_lib.lib.mo_metric_name(i).decode() for i in range(_lib.lib.mo_metric_count())]
 
 
-def _check(status, err):
+def _check(status, err, text=None):
     if status != 0:
-        raise MorphoError(status, err.msg.decode("utf-8", "replace"))
+        raise MorphoError(status, err.msg.decode("utf-8", "replace"), text)
 
 
 def _source(scene, base_dir):
     """(path, None) for a scene file, or (None, (text, origin)) for text and dicts."""
     if isinstance(scene, dict):
-        text = json.dumps(scene)
+        text = json.dumps(scene, indent=2)  # one key a line: messages' line:col point into it
     elif isinstance(scene, (str, os.PathLike)) and not str(scene).lstrip().startswith("{"):
         return os.fspath(scene), None
     else:
@@ -75,6 +82,7 @@ class _Handle:
     def __init__(self, free):
         self.ptr = ctypes.c_void_p()
         self._free = free
+        self.text = None  # the JSON text a scene or problem was parsed from (None: a file)
 
     def close(self):
         if self.ptr:
@@ -89,11 +97,12 @@ def _load_scene(scene, base_dir):
     h = _Handle(_lib.lib.mo_scene_free)
     err = _lib.Error()
     path, text = _source(scene, base_dir)
+    h.text = text[0].decode("utf-8") if text else None
     if path is not None:
         st = _lib.lib.mo_scene_load(path.encode(), ctypes.byref(h.ptr), ctypes.byref(err))
     else:
         st = _lib.lib.mo_scene_parse(text[0], len(text[0]), text[1], ctypes.byref(h.ptr), ctypes.byref(err))
-    _check(st, err)
+    _check(st, err, h.text)
     return h
 
 
@@ -101,11 +110,12 @@ def _load_problem(scene, kind, base_dir):
     h = _Handle(_lib.lib.mo_problem_free)
     err = _lib.Error()
     path, text = _source(scene, base_dir)
+    h.text = text[0].decode("utf-8") if text else None
     if path is not None:
         st = _lib.lib.mo_problem_load(path.encode(), kind, ctypes.byref(h.ptr), ctypes.byref(err))
     else:
         st = _lib.lib.mo_problem_parse(text[0], len(text[0]), text[1], kind, ctypes.byref(h.ptr), ctypes.byref(err))
-    _check(st, err)
+    _check(st, err, h.text)
     return h
 
 
@@ -235,7 +245,7 @@ def simulate(scene, set=None, base_dir=None, log=None, analysis_thread=None):
     h = _load_scene(scene, base_dir)
     err = _lib.Error()
     for path, value in (set or {}).items():
-        _check(_lib.lib.mo_scene_set(h.ptr, path.encode(), json.dumps(value).encode(), ctypes.byref(err)), err)
+        _check(_lib.lib.mo_scene_set(h.ptr, path.encode(), json.dumps(value).encode(), ctypes.byref(err)), err, h.text)
     run = _Run(log=log)
     opts = _lib.lib.mo_default_simulate_options()
     opts.hooks = run.hooks
