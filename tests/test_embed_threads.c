@@ -13,8 +13,10 @@
  *     and progress callbacks are called only on the thread that made the
  *     call (morpho/hooks.h), also for a sweep on worker threads.
  *  3. An interrupt flag raised from another thread stops a long run
- *     (chain-1000, minutes) with MO_EINTERRUPTED and "interrupted at t =";
- *     the delay is printed, not asserted (the CTest timeout catches a hang).
+ *     (chain-1000, minutes) with MO_EINTERRUPTED and "interrupted at t =",
+ *     inside a waveform segment rather than at its end (one integrator
+ *     call spans a segment: up to 1.8 s of chain-1000 before the RHS read
+ *     the flag); the delay is printed, not asserted.
  *  4. NULL arguments, a NULL mo_error, and too small caller-owned buffers:
  *     a status or a truncated NUL-terminated text, never a crash.
  *  5. Results outlive their model and data, which may be freed in either
@@ -39,6 +41,8 @@
 #define NJOBS 8    /* runs in all, alternating the two scenes */
 #define NSCENES 2
 #define INTERRUPT_AFTER_S 0.3 /* let the long run get into its cycles first */
+#define CHAIN_PERIOD_S 18.0   /* chain-1000's trapezoid: rise 1, hold 9, fall 4, rest 4 s */
+static const double chain_corners[] = {0.0, 1.0, 10.0, 14.0, 18.0};
 
 static const char *const scene_names[NSCENES] = {"fig3-config4", "fig4-metachrony"};
 
@@ -352,6 +356,17 @@ static void test_interrupt(void) {
          back - r.raised_at);
   CHECK(started && st == MO_EINTERRUPTED);
   CHECK(strstr(err.msg, "interrupted at t = ") != NULL);
+  /* inside a waveform segment, not at its end: the flag is read within the
+   * integrator's calls, which each span a whole segment (chain-1000's
+   * corners: 0, 1, 10, 14 and 18 s, then every 18 s) */
+  double t_stop = -1.0;
+  const char *at = strstr(err.msg, "t = ");
+  if (at) sscanf(at + 4, "%lf", &t_stop);
+  double in_cycle = fmod(t_stop, CHAIN_PERIOD_S);
+  int at_corner = 0;
+  for (int k = 0; k < (int)(sizeof chain_corners / sizeof chain_corners[0]); ++k)
+    at_corner |= fabs(in_cycle - chain_corners[k]) < 1e-9;
+  CHECK(t_stop > 0.0 && !at_corner);
   /* analysing an interrupted run is refused or gives a result, never a crash */
   mo_result *res = NULL;
   int sa = mo_analyze(m, d, &res, &err);

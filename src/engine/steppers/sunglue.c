@@ -13,12 +13,20 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
+#include "base/hooks.h"
 #include "engine/steppers/method.h"
 #include "engine/system.h"
 #include "engine/tree.h"
 
+/* An unrecoverable right-hand-side failure (SUNDIALS: a negative return)
+ * that finish() reports as the interrupt: one call to CVode or ARKODE
+ * integrates a whole waveform segment, so the flag is read here too, not
+ * only between the calls. */
+#define MO_SUN_RHS_STOP (-1)
+
 int mo_sun_rhs(realtype t, N_Vector y, N_Vector ydot, void *data) {
   mo_data *d = data;
+  if (mo_stop_requested(&d->hooks)) return MO_SUN_RHS_STOP;
   return mo_system_rhs(d->model, d, t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
 }
 
@@ -209,6 +217,7 @@ static int finish(mo_sun_stepper *s, int flag, double t, double *y, double *tret
     return MO_OK;
   }
   if (flag == MO_SUN_TOO_MUCH_WORK) return fail_at(s, err, MO_EWORK, "too much work", t);
+  if (mo_stop_requested(&s->base.d->hooks)) return mo_fail(err, MO_EINTERRUPTED, "interrupted at t = %.6g s", t);
   char *name = s->pkg->flag_name(flag); /* SUNDIALS allocates the name */
   int st = fail_at(s, err, MO_ESOLVER, name ? name : "failure", t);
   free(name);
