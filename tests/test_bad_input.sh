@@ -319,6 +319,11 @@ expect_csv csv-comma 'dv[ml],p[kPa]\n0,0\n0.1,50,\n0.2,100\n' 3 8 "3 fields"
 expect_csv csv-short 'dv[ml],p[kPa]\n0,0\n0.1\n0.2,100\n' 3 4 "1 field"
 # a NUL byte (a binary file) is located
 expect_csv csv-nul 'dv[ml],p[kPa]\n0,0\n0.1,5\0000\n0.2,100\n' 3 6 "NUL"
+# strtod's other spellings are not decimal numbers: a hex float, inf, nan
+expect_csv csv-hex 'dv[ml],p[kPa]\n0,0\n0.1,0x1p-3\n0.2,100\n' 3 5 "'0x1p-3' is not a number, expected a decimal number"
+expect_csv csv-inf 'dv[ml],p[kPa]\n0,0\n0.1,inf\n0.2,100\n' 3 5 "'inf' is not a number, expected a decimal number"
+expect_csv csv-nan 'dv[ml],p[kPa]\n0,0\nnan,50\n0.2,100\n' 3 1 "'nan' is not a number, expected a decimal number"
+expect_csv csv-overflow 'dv[ml],p[kPa]\n0,0\n0.1,1e999\n0.2,100\n' 3 5 "is not finite"
 
 # an empty scene: jansson's column 0 is shown as column 1
 : >empty.json
@@ -333,12 +338,21 @@ expect_arg phases-no-out 3 --out -- bench process --phases base.json
 if [ ! -e results ]; then ok; else bad "bench process --phases wrote into results/"; rm -rf results; fi
 expect_arg samples-eq 3 --samples -- simulate base.json --samples=abc --out out-arg
 expect_arg samples-1 3 --samples -- simulate base.json --samples 1 --out out-arg
+# numbers in argv are the digits alone: no space around them, no hex float, inf or nan
+expect_arg samples-lead-space 3 "' 100' is not an integer" -- simulate base.json --samples ' 100' --out out-arg
+expect_arg samples-trail-space 3 "'100 ' is not an integer" -- simulate base.json --samples '100 ' --out out-arg
+expect_arg rtol-lead-space 3 "' 1e-6' is not a number" -- simulate base.json --rtol ' 1e-6' --out out-arg
+expect_arg rtol-hex 3 "'0x1p-20' is not a number" -- simulate base.json --rtol 0x1p-20 --out out-arg
+expect_arg rtol-inf 3 "'inf' is not a number" -- simulate base.json --rtol inf --out out-arg
 expect_arg samples-none 5 --samples -- simulate base.json --out out-arg --samples
 expect_arg rtol-neg 3 --rtol -- simulate base.json --rtol -1 --out out-arg
 expect_arg method 3 --method -- simulate base.json --method nosuch --out out-arg
 expect_arg no-scene 4 SCENE.json -- simulate --out out-arg
 expect_arg two-scenes 3 base.json -- simulate base.json base.json --out out-arg
 expect_arg command 1 frobnicate -- frobnicate
+# bench process --against a program that is not there: bad input before --out is made
+expect_arg against-missing 3 "--against: ./no-such-morpho: No such file or directory, expected an executable" -- bench process --against ./no-such-morpho --out out-arg
+expect_arg against-not-exec 3 "--against: base.json: not executable, expected an executable" -- bench process --against base.json --out out-arg
 # a benchmark's own options name it (the message said "morpho bench <word>:")
 expect_arg bench-word 3 --max-n -- bench scale --max-n 0
 if [[ "$msg" == "morpho bench scale: argv[3]: "* ]]; then ok; else bad "expected 'morpho bench scale: argv[3]: ': $msg"; fi

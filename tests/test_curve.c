@@ -550,12 +550,34 @@ static void test_errors(void) {
   const char *H = "# comment line 1\n\ndv[ml],p[kPa]\n"; /* header on line 3 */
   char t[1024];
 
-  snprintf(t, sizeof t, "%s0,0\n0.1,50\nnan,60\n0.3,70\n", H);
-  expect_error("curve_nan.csv", t, 6, 1, "not finite");
-  snprintf(t, sizeof t, "%s0,0\n0.1,50\n0.2,NaN\n0.3,70\n", H);
-  expect_error("curve_nan2.csv", t, 6, 5, "not finite");
-  snprintf(t, sizeof t, "%s0,0\n0.1,inf\n0.2,60\n", H);
-  expect_error("curve_inf.csv", t, 5, 5, "not finite");
+  /* strtod's spellings of nan, inf and hex floats are not decimal numbers */
+  static const struct {
+    const char *file, *rows;
+    int line, col;
+  } spelt[] = {
+      {"curve_nan.csv", "0,0\n0.1,50\nnan,60\n0.3,70\n", 6, 1},
+      {"curve_nan2.csv", "0,0\n0.1,50\n0.2,NaN\n0.3,70\n", 6, 5},
+      {"curve_inf.csv", "0,0\n0.1,inf\n0.2,60\n", 5, 5},
+      {"curve_infinity.csv", "0,0\n0.1,-Infinity\n0.2,60\n", 5, 5},
+      {"curve_hex.csv", "0,0\n0x1p-3,50\n0.2,60\n", 5, 1},
+  };
+  for (size_t i = 0; i < sizeof spelt / sizeof spelt[0]; ++i) {
+    snprintf(t, sizeof t, "%s%s", H, spelt[i].rows);
+    expect_error(spelt[i].file, t, spelt[i].line, spelt[i].col, "is not a number, expected a decimal number");
+  }
+  /* a decimal number too large for a double */
+  snprintf(t, sizeof t, "%s0,0\n0.1,1e400\n0.2,60\n", H);
+  expect_error("curve_overflow.csv", t, 5, 5, "not finite");
+  /* what decimal numbers look like: signs, a leading point, exponents */
+  snprintf(t, sizeof t, "%s-0,+0\n.1,5e1\n0.2,6.E1\n", H);
+  write_file("curve_decimal.csv", t);
+  {
+    mo_error derr;
+    mo_curve *dc = NULL;
+    CHECK(mo_curve_load("curve_decimal.csv", "decimal", &dc, &derr) == MO_OK);
+    mo_curve_free(dc);
+  }
+  remove("curve_decimal.csv");
   snprintf(t, sizeof t, "%s0,0\n0.1, 5O\n0.2,60\n", H);
   expect_error("curve_word.csv", t, 5, 6, "not a number");
   snprintf(t, sizeof t, "%s0,0\n0.1,50\n0.2,\n", H);

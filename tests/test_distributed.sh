@@ -80,6 +80,11 @@ for L in $LAYOUTS; do
   done
   cmp -s <(no_timings op-1x1/optimum.json) <(no_timings "op-$L/optimum.json") && ok || bad "optimum.json of $L differs from 1x1"
 done
+# the summary line says what ran: ranks x threads under mpirun
+if [ ${#MPIRUN[@]} -gt 0 ]; then
+  "${MPIRUN[@]}" "$MORPHO" sweep small.json --out sw-layout --threads 1 > layout.txt 2>&1
+  grep -q "s on 2 ranks x 1 thread$" layout.txt && ok || bad "the 2x1 sweep's line: $(grep ' s on ' layout.txt)"
+fi
 # 2. a simulation that fails is a counted, failed point, on whichever rank ran it
 for L in $LAYOUTS; do
   n=$(awk -F, 'NR > 1 && $7 == 0 && /too much work/' "fl-$L/sweep.csv" | wc -l)

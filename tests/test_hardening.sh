@@ -6,8 +6,11 @@
 #   overflowed), a duration of 1e308 and a delay of 1e300: exit 2 at load,
 #   located at the source's waveform, nothing written; so is a period of 1e-300 s;
 # - a scene that is a device (/dev/zero) or larger than the input cap: exit 2;
-# - --out naming a regular file, and a 5000-character scene name: exit 2
-#   before the run (nothing on stdout, nothing created);
+# - --out naming a regular file, a folder that cannot be made (/proc/..., also
+#   for root), and a 5000-character scene name: exit 2 before the run (nothing
+#   on stdout, nothing created, the check's probe removed);
+# - a scene path of 3000 or 6000 characters: the message shows "..." and the
+#   path's last 200 characters, and keeps its ", expected ...";
 # - a curve CSV or a scene that starts with a UTF-8 byte-order mark loads, and so
 #   does a curve whose lines end in a lone CR (its errors still name the line);
 # - runs whose solver fails (CVODE, IDA, ARKODE flags) exit 1: under the CI's
@@ -82,11 +85,49 @@ expect_exit big 2 "expected at most" simulate big.json --out out-big
 echo keep >afile
 expect_exit outfile 2 "--out: afile exists and is not a folder" simulate base.json --out afile
 if [ "$(cat afile)" = keep ]; then ok; else bad "afile was changed"; fi
+# a folder that cannot be made, even by root for whom access() says writable (/proc): bad
+# input before the run, one located line, nothing written (it failed after the run, exit 1)
+if [ -d /proc/self ]; then
+  expect_exit proc 2 "--out: " simulate base.json --out /proc/morpho-out
+  if [[ "$msg" == *"/proc"*", expected a folder the outputs can go in" ]]; then ok; else bad "message: $msg"; fi
+  if [ "$(wc -l <stderr.txt)" -eq 1 ]; then ok; else bad "$(wc -l <stderr.txt) lines on stderr, expected 1"; fi
+  if [ ! -e /proc/morpho-out ]; then ok; else bad "/proc/morpho-out exists"; fi
+fi
+# the check's probe leaves nothing behind: a run refused for its scene creates no folder
+sed -e 's/"length": 0.010}/"length": -1}/' base.json >probe.json
+expect_exit probe 2 "probe.json:" simulate probe.json --out out-probe/sub
+mkdir existing
+expect_exit probe-existing 2 "probe.json:" simulate probe.json --out existing
+if [ -z "$(ls -A existing)" ]; then ok; else bad "existing/ holds $(ls -A existing)"; fi
+rmdir existing
 name=$(printf 'n%.0s' $(seq 5000))
 sed -e "s/\"name\": \"fig3-config4\"/\"name\": \"$name\"/" base.json >longname.json
 expect_exit longname 2 "longname.json:2:" simulate longname.json
 if [[ "$msg" == *": name: "*"has 5000 characters, expected at most"* ]]; then ok; else bad "message: ${msg:0:300}"; fi
 if [ ! -e results ]; then ok; else bad "results/ was created"; fi
+
+# ---- long paths in messages keep their end and the message its ", expected ..." ----------------
+case_name=long-path
+comp=$(printf 'd%.0s' $(seq 200))
+deep=.
+for _ in $(seq 15); do deep=$deep/$comp; done # a 3000-character folder
+mkdir -p "$deep"
+sed -e 's/"length": 0.010}/"length": -1}/' base.json >"$deep/bad.json"
+run simulate "$deep/bad.json" --out out-long-path
+if [ "$rc" -eq 2 ]; then ok; else bad "exit status $rc, expected 2"; fi
+if [[ "$msg" =~ ^\.\.\.d*/bad\.json:[0-9]+:[0-9]+:\ restrictors\[1\]\.length:\ .*,\ expected\  ]]; then ok; else bad "message: ${msg:0:300}"; fi
+if [ "${#msg}" -lt 600 ]; then ok; else bad "message of ${#msg} characters"; fi
+# a curve file's row error there is located in the curve file (its path shown alike)
+printf 'dv[ml],p[kPa],kappa[1/m]\n0,0,0\n0.1,5O,1\n0.2,100,2\n' >"$deep/bad.csv"
+sed -e 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "curve": "bad.csv"}/' base.json >"$deep/badcurve.json"
+run simulate "$deep/badcurve.json" --out out-long-path
+if [ "$rc" -eq 2 ]; then ok; else bad "exit status $rc, expected 2"; fi
+if [[ "$msg" =~ ^\.\.\.d*/bad\.csv:3:5:\ p\[kPa\]:\ .*,\ expected\  ]]; then ok; else bad "message: ${msg:0:300}"; fi
+long=$deep/$deep/nosuch.json # 6000 characters: too long to open
+run simulate "$long" --out out-long-path
+if [ "$rc" -eq 2 ]; then ok; else bad "exit status $rc, expected 2"; fi
+if [[ "$msg" == "..."*"/nosuch.json: cannot open scene file ("*"), expected a readable file" ]]; then ok; else bad "message: ${msg:0:300}"; fi
+rm -rf "./$comp"
 
 # ---- a sweep's table is committed with a manifest, like simulate's files -------------------
 case_name=sweep-set

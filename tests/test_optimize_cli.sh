@@ -78,6 +78,10 @@ expect_bad conductance-keep optimize small.json 's/{"name": "bore", "path": "res
   'optimize.variables[2].keep' '"length" or "diameter"'
 expect_bad conductance-darcy optimize small.json 's/"law": "laminar"/"law": "darcy"/;s/{"name": "bore", "path": "restrictors\[1\].diameter", "min": 8e-5, "max": 5e-4, "scale": "log"}/{"name": "G", "conductance": "restrictors[1]", "min": 1e-13, "max": 1e-9, "keep": "length"}/' \
   'optimize.variables[2].conductance' 'laminar'
+# the block's seed is an integer in [0, 4294967295], as --seed (below)
+expect_bad seed-fraction optimize small.json 's/"seed": 7/"seed": 7.5/' 'optimize.seed' 'expected an integer in [0, 4294967295]'
+expect_bad seed-big optimize small.json 's/"seed": 7/"seed": 4294967296/' 'optimize.seed' 'is 4294967296, expected an integer in [0, 4294967295]'
+expect_bad starts-fraction optimize small.json 's/"starts": 3/"starts": 2.5/' 'optimize.starts' 'expected an integer'
 expect_bad sweep-no-n sweep grid.json 's/"max": 1e-3, "n": 4,/"max": 1e-3,/' \
   'sweep.variables[0]' 'missing'
 expect_bad sweep-three sweep grid.json 's/"metrics"/"variables2"/' \
@@ -110,8 +114,27 @@ for run in "sweep ref-scene.json" "bench precision ref-bad.json"; do
     "not at the bad scene's place: $(head -n 1 stderr.txt)"
   check "[ ! -e out-ref-bad ]" "out-ref-bad was written"
 done
+# both ends of a sweep's range must be values the scene takes: bad input at the bound, not a
+# column of failed points
+expect_bad sweep-min-invalid sweep grid.json 's/"min": 1e-4, "max": 1e-3, "n": 4, "scale": "log"/"min": -1e-4, "max": 1e-3, "n": 4/' \
+  'sweep.variables[0].min' 'is outside what the scene takes: restrictors[1].diameter: is -0.0001, expected a number > 0'
+check "head -n 1 stderr.txt | grep -Fq 'sweep-min-invalid.json:$(pos_of sweep-min-invalid.json -1e-4): '" "not at the min: $(head -n 1 stderr.txt)"
+expect_bad sweep-max-invalid sweep grid.json 's/"min": 0.5, "max": 2.0, "n": 3/"min": 0.5, "max": 1e308, "n": 3/' \
+  'sweep.variables[1].max' 'is outside what the scene takes: sources[0].waveform: '
+check "head -n 1 stderr.txt | grep -Fq 'sweep-max-invalid.json:$(pos_of sweep-max-invalid.json 1e308): '" "not at the max: $(head -n 1 stderr.txt)"
 expect_bad no-block sweep small.json 's/"optimize"/"sweep"/;s/"objective": "swept_area",//' \
   'sweep' ''
+
+# --seed takes the block's range: its top is a search, one past it bad input at its argv position
+name=seed-top
+check "\"$MORPHO\" optimize small.json --seed 4294967295 --starts 1 --max-evals 2 --out out-seed-top --quiet" "--seed 4294967295 refused"
+check "grep -q '\"seed\": 4294967295' out-seed-top/optimum.json" "optimum.json does not say seed 4294967295"
+name=seed-over
+"$MORPHO" optimize small.json --seed 4294967296 --out out-seed-over --quiet >stdout.txt 2>stderr.txt
+rc=$?
+check "[ $rc -eq 2 ]" "exit status $rc, expected 2"
+check "grep -Fq 'argv[3]: --seed: 4294967296 is out of range, expected an integer in [0, 4294967295]' stderr.txt" "$(cat stderr.txt)"
+check "[ ! -e out-seed-over ]" "out-seed-over was written"
 
 # --- Ctrl-C --------------------------------------------------------------------
 name=sigint
@@ -140,8 +163,22 @@ check "grep -q '\"interrupted\": false' out-run/optimum.json" "a normal run says
 for f in optimum.json history.csv best-scene.json; do # the three files are one set (base/outset.h)
   check "grep -q '\"name\": \"$f\"' out-run/manifest.json" "out-run/manifest.json does not list $f"
 done
+# the wrote line names every file of the set (the journal is not one)
+"$MORPHO" optimize small.json --out out-run --threads 2 --resume >stdout.txt 2>stderr.txt
+for f in optimum.json history.csv best-scene.json manifest.json; do
+  check "grep '^wrote ' stdout.txt | grep -Fq 'out-run/$f'" "the wrote line does not name out-run/$f: $(grep wrote stdout.txt)"
+done
+# resuming a finished search reports the journal's best, not "no feasible design yet"
+check "grep -q 'progress: .*; best swept area (mm^2) [0-9.]* after [1-9][0-9]* evaluations' stderr.txt" \
+  "the resumed search's progress does not report its best: $(grep progress stderr.txt | tail -n 1)"
 check "\"$MORPHO\" sweep grid.json --out out-grid --quiet" "sweep failed"
 check "[ \$(wc -l <out-grid/sweep.csv) -eq 13 ]" "sweep.csv has $(wc -l <out-grid/sweep.csv) lines, expected 13"
+# "cycles" in the block's metrics is one column, not a second beside the status columns
+check "[ \$(head -n 1 out-grid/sweep.csv | tr , '\\n' | grep -cx cycles) -eq 1 ]" "sweep.csv's header: $(head -n 1 out-grid/sweep.csv)"
+"$MORPHO" sweep grid.json --out out-grid >stdout.txt 2>stderr.txt
+for f in sweep.csv manifest.json; do
+  check "grep '^wrote ' stdout.txt | grep -Fq 'out-grid/$f'" "the wrote line does not name out-grid/$f: $(grep wrote stdout.txt)"
+done
 check "\"$MORPHO\" optimize --help | grep -q 'usage: morpho optimize'" "optimize --help"
 check "\"$MORPHO\" sweep --help | grep -q 'usage: morpho sweep'" "sweep --help"
 

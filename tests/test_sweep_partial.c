@@ -31,13 +31,15 @@ int main(void) {
     char *csv = malloc(n + 1);
     if (!csv) return 1;
     mo_sweep_csv(P, R, csv, n + 1);
-    /* header, then per point: index,bore,rise,swept_area_m2,cycles(metric),cycles,ok,converged,warnings,codes,message */
+    /* header, then per point: index,bore,rise,swept_area_m2,cycles,ok,converged,warnings,codes,message
+     * ("cycles" listed in metrics is its one column) */
+    CHECK(!strncmp(csv, "index,bore,rise,swept_area_m2,cycles,ok,", 40));
     int rows = 0;
     for (char *line = strchr(csv, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
       rows++;
-      char f[11][64] = {{0}};
+      char f[10][64] = {{0}};
       int k = 0;
-      for (const char *q = line + 1; *q && *q != '\n' && k < 11; ++q) {
+      for (const char *q = line + 1; *q && *q != '\n' && k < 10; ++q) {
         if (*q == ',') {
           k++;
           continue;
@@ -45,7 +47,7 @@ int main(void) {
         size_t l = strlen(f[k]);
         if (l + 1 < sizeof f[k]) f[k][l] = *q;
       }
-      CHECK(!strcmp(f[10], "not run"));
+      CHECK(!strcmp(f[9], "not run"));
       if (strcmp(f[3], "nan") || strcmp(f[4], "nan")) {
         fprintf(stderr, "a point that did not run has metrics %s, %s, expected nan\n", f[3], f[4]);
         test_failures++;

@@ -19,6 +19,19 @@ int mo_fail(mo_error *err, int status, const char *fmt, ...) __attribute__((form
  */
 void mo_error_printable(char *msg);
 
+/* Characters of a file path shown in a message: a longer one keeps its end
+ * (the file name) after "...", so a message of MO_ERROR_MAX bytes keeps its
+ * ", expected ..." with room to spare. */
+#define MO_SHOWN_PATH_MAX 200
+
+/** A buffer for mo_shown_path. */
+typedef struct mo_shown_path_buf {
+  char s[MO_SHOWN_PATH_MAX + 4];
+} mo_shown_path_buf;
+
+/** path as a message shows it: itself, or "..." and its last MO_SHOWN_PATH_MAX characters (in buf). */
+const char *mo_shown_path(const char *path, mo_shown_path_buf *buf);
+
 /** Clear the message in err (no-op for NULL). */
 void mo_error_clear(mo_error *err);
 

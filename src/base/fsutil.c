@@ -112,23 +112,25 @@ int mo_read_file(const char *path, long max_bytes, const char *what, int status,
                  mo_error *err) {
   *out = NULL;
   *len = 0;
+  mo_shown_path_buf pb;
+  const char *shown = mo_shown_path(path, &pb);
   FILE *fp = fopen(path, "rb");
-  if (!fp) return mo_fail(err, status, "%s: cannot open %s (%s), expected a readable file", path, what, strerror(errno));
+  if (!fp) return mo_fail(err, status, "%s: cannot open %s (%s), expected a readable file", shown, what, strerror(errno));
   struct stat st;
   if (fstat(fileno(fp), &st) != 0 || !S_ISREG(st.st_mode)) {
     fclose(fp);
-    return mo_fail(err, status, "%s: is not a regular file, expected a %s", path, what);
+    return mo_fail(err, status, "%s: is not a regular file, expected a %s", shown, what);
   }
   if (st.st_size > max_bytes) {
     fclose(fp);
-    return mo_fail(err, status, "%s: %s of %lld bytes, expected at most %ld bytes", path, what, (long long)st.st_size,
+    return mo_fail(err, status, "%s: %s of %lld bytes, expected at most %ld bytes", shown, what, (long long)st.st_size,
                    max_bytes);
   }
   size_t cap = (size_t)st.st_size + 1, n = 0;
   char *buf = malloc(cap + 1);
   if (!buf) {
     fclose(fp);
-    return mo_fail(err, MO_ENOMEM, "%s: out of memory for %zu bytes", path, cap);
+    return mo_fail(err, MO_ENOMEM, "%s: out of memory for %zu bytes", shown, cap);
   }
   for (;;) {
     size_t got = fread(buf + n, 1, cap - n, fp);
@@ -137,13 +139,13 @@ int mo_read_file(const char *path, long max_bytes, const char *what, int status,
     if ((long)n >= max_bytes) { /* the file grew past the limit while being read */
       free(buf);
       fclose(fp);
-      return mo_fail(err, status, "%s: %s larger than %ld bytes, expected at most that", path, what, max_bytes);
+      return mo_fail(err, status, "%s: %s larger than %ld bytes, expected at most that", shown, what, max_bytes);
     }
     char *nb = realloc(buf, 2 * cap + 1);
     if (!nb) {
       free(buf);
       fclose(fp);
-      return mo_fail(err, MO_ENOMEM, "%s: out of memory", path);
+      return mo_fail(err, MO_ENOMEM, "%s: out of memory", shown);
     }
     buf = nb;
     cap *= 2;
@@ -152,7 +154,7 @@ int mo_read_file(const char *path, long max_bytes, const char *what, int status,
   fclose(fp);
   if (bad) {
     free(buf);
-    return mo_fail(err, MO_EIO, "%s: read error", path);
+    return mo_fail(err, MO_EIO, "%s: read error", shown);
   }
   buf[n] = '\0';
   *out = buf;
@@ -197,11 +199,42 @@ static int components_fit(const char *path) {
   return 1;
 }
 
+/* Room for the probe's name in the folder: "/.morpho-probe-" and a pid. */
+#define PROBE_NAME_MAX 40
+
+/* Try what the run will do in the nearest existing folder: make an entry
+ * in it (a folder of this process's own name, so that the ranks of an MPI
+ * run, checking the same folder at once, do not meet) and remove it again;
+ * access() alone passes for root where the file system refuses (/proc, a
+ * read-only mount).  0, or -1 with errno. */
+static int probe(const char *existing) {
+  char name[MO_PATH_BUF + PROBE_NAME_MAX];
+  snprintf(name, sizeof name, "%s/.morpho-probe-%ld", existing, (long)getpid());
+  if (mkdir(name, 0700) != 0) return -1;
+  return rmdir(name);
+}
+
+/* The nearest existing folder's checks: a folder, writable, and a probe. */
+static int check_existing(const char *buf, const struct stat *st, const char *what, mo_error *err) {
+  mo_shown_path_buf pb;
+  const char *shown = mo_shown_path(buf, &pb);
+  if (!S_ISDIR(st->st_mode))
+    return mo_fail(err, MO_EARG, "%s: %s exists and is not a folder, expected a folder for the outputs", what, shown);
+  if (access(buf, W_OK | X_OK) != 0)
+    return mo_fail(err, MO_EARG, "%s: %s is not writable (%s), expected a folder the outputs can go in", what, shown,
+                   strerror(errno));
+  if (probe(buf) != 0)
+    return mo_fail(err, MO_EARG, "%s: nothing can be created in %s (%s), expected a folder the outputs can go in", what,
+                   shown, strerror(errno));
+  return MO_OK;
+}
+
 int mo_check_out_dir(const char *dir, const char *what, mo_error *err) {
   char buf[4096];
+  mo_shown_path_buf pb;
   if (strlen(dir) + MO_OUT_NAME_RESERVE >= sizeof buf)
-    return mo_fail(err, MO_EARG, "%s: %s of %zu characters, expected a path of at most %zu", what, dir, strlen(dir),
-                   sizeof buf - MO_OUT_NAME_RESERVE - 1);
+    return mo_fail(err, MO_EARG, "%s: %s of %zu characters, expected a path of at most %zu", what, mo_shown_path(dir, &pb),
+                   strlen(dir), sizeof buf - MO_OUT_NAME_RESERVE - 1);
   if (!components_fit(dir))
     return mo_fail(err, MO_EARG, "%s: %.200s...: a name in the path is longer than %d bytes, expected shorter names", what,
                    dir, NAME_MAX);
@@ -209,16 +242,10 @@ int mo_check_out_dir(const char *dir, const char *what, mo_error *err) {
   struct stat st;
   /* the folder itself, or the nearest existing folder above it, must take new files */
   for (;;) {
-    if (stat(buf, &st) == 0) {
-      if (!S_ISDIR(st.st_mode))
-        return mo_fail(err, MO_EARG, "%s: %s exists and is not a folder, expected a folder for the outputs", what, buf);
-      if (access(buf, W_OK | X_OK) != 0)
-        return mo_fail(err, MO_EARG, "%s: %s is not writable (%s), expected a folder the outputs can go in", what, buf,
-                       strerror(errno));
-      return MO_OK;
-    }
-    if (errno != ENOENT)
-      return mo_fail(err, MO_EARG, "%s: %s: %s, expected a folder for the outputs", what, buf, strerror(errno));
+    if (stat(buf, &st) == 0) return check_existing(buf, &st, what, err);
+    int e = errno;
+    if (e != ENOENT)
+      return mo_fail(err, MO_EARG, "%s: %s: %s, expected a folder for the outputs", what, mo_shown_path(buf, &pb), strerror(e));
     char *slash = strrchr(buf, '/');
     while (slash && slash > buf && slash[1] == '\0') { /* a trailing slash */
       *slash = '\0';

@@ -55,6 +55,9 @@ int mo_write_file_unsynced(const char *path, const char *data, size_t len, mo_er
 int mo_read_file(const char *path, long max_bytes, const char *what, int status, char **out, size_t *len,
                  mo_error *err);
 
+/** Bytes of a buffer that holds any path the system takes (Linux's PATH_MAX). */
+#define MO_PATH_BUF 4096
+
 /** Room kept in an output folder's path for the file names put in it (and their temporaries). */
 #define MO_OUT_NAME_RESERVE 64
 
@@ -62,8 +65,9 @@ int mo_read_file(const char *path, long max_bytes, const char *what, int status,
  * Check, before a run, that its outputs can be written into folder dir:
  * dir fits (with MO_OUT_NAME_RESERVE to spare for the file names), is a
  * folder or can be made one (no component too long, the nearest existing
- * one above it is a writable folder).  Fails with MO_EARG (an input error,
- * exit status 2) and a message starting with `what` (e.g. "--out").
+ * one above it is a writable folder in which an entry can really be made:
+ * a probe folder is made there and removed again).  Fails with MO_EARG (an
+ * input error, exit status 2) and a message starting with `what` (e.g. "--out").
  */
 int mo_check_out_dir(const char *dir, const char *what, mo_error *err);
 

@@ -3,6 +3,7 @@
 
 #include <stdarg.h>
 #include <stdio.h>
+#include <string.h>
 
 const char *mo_strerror(int status) {
   switch (status) {
@@ -46,6 +47,15 @@ int mo_fail(mo_error *err, int status, const char *fmt, ...) {
 void mo_error_printable(char *msg) {
   for (unsigned char *s = (unsigned char *)msg; *s; ++s)
     if (*s < 0x20 || *s == 0x7f) *s = '?';
+}
+
+const char *mo_shown_path(const char *path, mo_shown_path_buf *buf) {
+  size_t n = strlen(path);
+  if (n <= MO_SHOWN_PATH_MAX) return path;
+  const char *tail = path + n - MO_SHOWN_PATH_MAX;
+  while (((unsigned char)*tail & 0xC0) == 0x80) ++tail; /* not inside a UTF-8 character */
+  snprintf(buf->s, sizeof buf->s, "...%s", tail);
+  return buf->s;
 }
 
 void mo_error_clear(mo_error *err) {

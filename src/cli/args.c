@@ -1,11 +1,10 @@
 /* cli/args.c: the table-driven option parser (see cli/args.h). */
 #include "cli/args.h"
 
-#include <errno.h>
-#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/decimal.h"
 #include "base/fsutil.h"
 #include "base/suggest.h"
 
@@ -56,28 +55,28 @@ static int check_choice(const mo_command *c, const mo_opt *o, int pos, const cha
 
 /* Store the value v of option o (given at position pos). */
 static int store(const mo_command *c, const mo_opt *o, int pos, const char *v, mo_error *err) {
-  char *end;
-  errno = 0;
   switch (o->kind) {
   case MO_OPT_FLAG:
     *(int *)o->target = 1;
     return MO_OK;
-  case MO_OPT_INT: {
-    long x = strtol(v, &end, 10);
-    if (!v[0] || *end || errno)
+  case MO_OPT_INT:
+  case MO_OPT_LONG: {
+    long x = 0;
+    if (mo_parse_integer(v, &x) != 0)
       return mo_fail(err, MO_EARG, "morpho %s: argv[%d]: %s: '%s' is not an integer, expected an integer in [%ld, %ld]", c->name,
                      pos, o->name, v, o->min, o->max);
     if (x < o->min || x > o->max)
       return mo_fail(err, MO_EARG, "morpho %s: argv[%d]: %s: %ld is out of range, expected an integer in [%ld, %ld]", c->name,
                      pos, o->name, x, o->min, o->max);
-    *(int *)o->target = (int)x;
+    if (o->kind == MO_OPT_LONG) *(long *)o->target = x;
+    else *(int *)o->target = (int)x;
     return MO_OK;
   }
   case MO_OPT_NUMBER:
   case MO_OPT_POSITIVE: {
     int positive = o->kind == MO_OPT_POSITIVE;
-    double x = strtod(v, &end);
-    if (!v[0] || *end || errno || !isfinite(x))
+    double x = 0.0;
+    if (mo_parse_decimal(v, &x) != 0)
       return mo_fail(err, MO_EARG, "morpho %s: argv[%d]: %s: '%s' is not a number, expected a %snumber", c->name, pos, o->name,
                      v, positive ? "positive " : "finite ");
     if (positive && !(x > 0.0))

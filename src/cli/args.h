@@ -20,6 +20,7 @@
 typedef enum mo_opt_kind {
   MO_OPT_FLAG,     /**< no value: *(int *)target = 1 */
   MO_OPT_INT,      /**< *(int *)target, an integer in [min, max] */
+  MO_OPT_LONG,     /**< *(long *)target, an integer in [min, max] */
   MO_OPT_NUMBER,   /**< *(double *)target, a finite number */
   MO_OPT_POSITIVE, /**< *(double *)target, a number > 0 */
   MO_OPT_STRING,   /**< *(const char **)target, non-empty */

@@ -2,6 +2,7 @@
 #include <stdio.h>
 
 #include "base/hooks.h"
+#include "base/outset.h"
 #include "cli/args.h"
 #include "cli/cli.h"
 #include "cli/console.h"
@@ -56,13 +57,16 @@ static void print_result(const mo_problem *P, const mo_opt_result *R, const char
     else
       printf("best %s = %.6g (combination %s, start %d)", mo_objective_label(&P->obj), mo_objective_display(&P->obj, B->f_best),
              lab, B->start);
-    printf("; %d starts, %ld evaluations, %ld failed, %.1f s on %d thread%s%s; stopped: %s\n", R->ntask, R->evals,
-           R->failures, R->wall_s, R->threads, R->threads == 1 ? "" : "s", R->interrupted ? " (interrupted)" : "",
+    char layout[64];
+    printf("; %d starts, %ld evaluations, %ld failed, %.1f s on %s%s; stopped: %s\n", R->ntask, R->evals, R->failures,
+           R->wall_s, mo_cli_dist_layout(R->threads, layout, sizeof layout), R->interrupted ? " (interrupted)" : "",
            mo_stop_name(R->stop));
   } else {
     printf("no design evaluated%s\n", R->interrupted ? " (interrupted)" : "");
   }
-  printf("wrote %s/optimum.json, history.csv, best-scene.json%s\n", dir, mo_plot_available() ? ", convergence.png" : "");
+  printf("wrote %s/optimum.json, %s/history.csv, %s/best-scene.json", dir, dir, dir);
+  if (mo_plot_available()) printf(", %s/convergence.png", dir);
+  printf(", %s/" MO_OUTSET_MANIFEST "\n", dir);
 }
 
 /* --algorithm against the loaded block (argv[alg_at]): exit 2 before the search if it cannot run it. */
@@ -109,11 +113,12 @@ static int run_optimize(const char *scene, const char *out, int quiet, int resum
 int mo_cmd_optimize(int argc, char **argv) {
   mo_optimize_options o = mo_default_optimize_options();
   const char *scene = NULL, *out = NULL;
-  int quiet = 0, seed = -1, resume = 0, total = 0;
+  int quiet = 0, resume = 0, total = 0;
+  long seed = -1;
   const mo_opt opts[] = {
       {"--out", MO_OPT_STRING, &out, "DIR", "output folder (default results/<scene name>/)", 0, 0, NULL, NULL},
       {"--threads", MO_OPT_INT, &o.threads, "N", "worker threads (default 2)", 1, MAX_THREADS, NULL, NULL},
-      {"--seed", MO_OPT_INT, &seed, "S", "random seed (default: the block's, else 1)", 0, 2147483647L, NULL, NULL},
+      {"--seed", MO_OPT_LONG, &seed, "S", "random seed (default: the block's, else 1)", 0, MO_SEED_MAX, NULL, NULL},
       {"--strategy", MO_OPT_CHOICE, &o.strategy, "NAME", "race (adaptive starts, stopping rule; default) or fixed", 0, 0,
        mo_strategy_name_list(), NULL},
       {"--starts", MO_OPT_INT, &o.starts, "N", "fixed strategy: Sobol starts per combination (alone: selects it)", 1, 100000,

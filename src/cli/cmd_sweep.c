@@ -2,6 +2,7 @@
 #include <stdio.h>
 
 #include "base/hooks.h"
+#include "base/outset.h"
 #include "cli/args.h"
 #include "cli/cli.h"
 #include "cli/console.h"
@@ -15,9 +16,12 @@
 static void print_summary(const mo_sweep_result *R, const char *dir) {
   int ok = 0;
   for (int k = 0; k < R->npoint; ++k) ok += R->pt[k].ran && R->pt[k].eval.ok;
-  printf("%d points (%d x %d), %d ok, %.2f s on %d thread%s%s\nwrote %s/sweep.csv%s\n", R->npoint, R->n1, R->n2, ok,
-         R->wall_s, R->threads, R->threads == 1 ? "" : "s", R->interrupted ? " (interrupted)" : "", dir,
-         mo_plot_available() ? ", sweep.png" : "");
+  char layout[64];
+  printf("%d points (%d x %d), %d ok, %.2f s on %s%s\n", R->npoint, R->n1, R->n2, ok, R->wall_s,
+         mo_cli_dist_layout(R->threads, layout, sizeof layout), R->interrupted ? " (interrupted)" : "");
+  printf("wrote %s/sweep.csv", dir);
+  if (mo_plot_available()) printf(", %s/sweep.png", dir);
+  printf(", %s/" MO_OUTSET_MANIFEST "\n", dir);
 }
 
 /* Points without a periodic state or with warnings, whatever --quiet says. */

@@ -32,6 +32,15 @@ int mo_cli_dist_begin(const char *cmd) {
 
 int mo_cli_dist_leader(void) { return mo_dist_rank() == 0; }
 
+const char *mo_cli_dist_layout(int threads, char *buf, size_t cap) {
+  int ranks = mo_dist_size();
+  if (ranks > 1)
+    snprintf(buf, cap, "%d ranks x %d thread%s", ranks, threads, threads == 1 ? "" : "s");
+  else
+    snprintf(buf, cap, "%d thread%s", threads, threads == 1 ? "" : "s");
+  return buf;
+}
+
 void mo_cli_dist_on_term(const char *cmd, const char *journal) {
   if (mo_dist_size() < 2) return;
   snprintf(g_term_msg, sizeof g_term_msg,

@@ -19,6 +19,9 @@ int mo_cli_dist_begin(const char *cmd);
 /** This process prints and writes (rank 0, or no MPI). */
 int mo_cli_dist_leader(void);
 
+/** What ran the tasks, for the summary line: "2 threads", or under MPI "2 ranks x 2 threads". */
+const char *mo_cli_dist_layout(int threads, char *buf, size_t cap);
+
 /** Under MPI: on SIGTERM, print that the run was stopped and where its journal is (call after mo_console_start). */
 void mo_cli_dist_on_term(const char *cmd, const char *journal);
 

@@ -103,6 +103,8 @@ typedef struct search {
   atomic_long evals[MAX_WORKERS];
   atomic_int tasks_done;
   _Atomic double best[MAX_WORKERS];
+  atomic_long evals_in;    /* evaluations and best feasible objective of the tasks */
+  _Atomic double best_in;  /* read back on rank 0 (see count_unpacked) */
   atomic_int timed_out;
   mo_ticker ticker;        /* paces progress calls */
   int batch_first;         /* task number of the batch's first task */
@@ -352,6 +354,19 @@ static void w_pack(void *user, int task, mo_strbuf *b) {
   mo_rec_dbls(b, t->hx, t->nhist * n);
 }
 
+/* Add a task read back to the progress counts.  Rank 0 reads back only
+ * tasks it did not run (the journal's, other ranks' results), so each is
+ * counted once; the other ranks read back every task after the batch,
+ * their own included, and report no progress, so they count nothing. */
+static void count_unpacked(search *S, const mo_task_result *t) {
+  if (mo_dist_rank() != 0) return;
+  atomic_fetch_add(&S->tasks_done, 1);
+  atomic_fetch_add_explicit(&S->evals_in, t->evals, memory_order_relaxed);
+  double cur = atomic_load_explicit(&S->best_in, memory_order_relaxed);
+  if (t->ran && t->evals > 0 && t->viol_best <= MO_FEASIBILITY_TOL && t->f_best < cur)
+    atomic_store_explicit(&S->best_in, t->f_best, memory_order_relaxed);
+}
+
 static int w_unpack(void *user, int task, const char *rec) {
   search *S = user;
   mo_task_result *t = &S->R->task[task + S->batch_first];
@@ -380,7 +395,7 @@ static int w_unpack(void *user, int task, const char *rec) {
   mo_rec_get_dbls(&in, t->hv, t->nhist);
   mo_rec_get_dbls(&in, t->hx, t->nhist * n);
   if (in.bad) return -1;
-  atomic_fetch_add(&S->tasks_done, 1);
+  count_unpacked(S, t);
   return 0;
 }
 
@@ -392,8 +407,8 @@ static void task_settings(const search *S, char *buf, size_t len) {
 
 static void progress(void *user) {
   search *S = user;
-  long ev = 0;
-  double best = INFINITY;
+  long ev = atomic_load_explicit(&S->evals_in, memory_order_relaxed);
+  double best = atomic_load_explicit(&S->best_in, memory_order_relaxed);
   for (int i = 0; i < S->R->threads; ++i) {
     ev += atomic_load_explicit(&S->evals[i], memory_order_relaxed);
     double b = atomic_load_explicit(&S->best[i], memory_order_relaxed);
@@ -648,6 +663,8 @@ static int run_tasks(search *S, mo_error *err) {
     atomic_init(&S->evals[i], 0);
     atomic_init(&S->best[i], INFINITY);
   }
+  atomic_init(&S->evals_in, 0);
+  atomic_init(&S->best_in, INFINITY);
   atomic_init(&S->tasks_done, 0);
   atomic_init(&S->timed_out, 0);
   S->t0 = mo_now_s();

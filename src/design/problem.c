@@ -165,10 +165,22 @@ static int parse_constraints(mo_problem *P, mo_error *err) {
   return MO_OK;
 }
 
-/* An integer setting within [lo, hi]. */
+/* An integer setting within [lo, hi] (a number with a fraction is refused, not truncated). */
+static int get_integer(mo_problem *P, const char *key, double lo, double hi, double *out, mo_error *err) {
+  json_t *v = json_object_get(P->block, key);
+  if (!v) return MO_OK;
+  char p[600];
+  snprintf(p, sizeof p, "optimize.%s", key);
+  if (!json_is_number(v)) return PFAIL(P, p, 0, "is not a number, expected an integer in [%.0f, %.0f]", lo, hi);
+  double x = json_number_value(v);
+  if (!(x >= lo && x <= hi && x == floor(x))) return PFAIL(P, p, 0, "is %.17g, expected an integer in [%.0f, %.0f]", x, lo, hi);
+  *out = x;
+  return MO_OK;
+}
+
 static int get_count(mo_problem *P, const char *key, double lo, double hi, int *out, mo_error *err) {
   double v = *out;
-  int st = get_num(P, P->block, "optimize", key, lo, hi, &v, err);
+  int st = get_integer(P, key, lo, hi, &v, err);
   *out = (int)v;
   return st;
 }
@@ -198,11 +210,11 @@ static int parse_settings(mo_problem *P, mo_error *err) {
   int st;
   if ((st = get_count(P, "starts", 1, 10000, &s->starts, err)) != MO_OK) return st;
   double seed = s->seed;
-  if ((st = get_num(P, P->block, W, "seed", 0, 4294967295.0, &seed, err)) != MO_OK) return st;
+  if ((st = get_integer(P, "seed", 0, (double)MO_SEED_MAX, &seed, err)) != MO_OK) return st;
   s->seed = (unsigned)seed;
   if ((st = get_count(P, "max_evals", 1, 1e8, &s->max_evals, err)) != MO_OK) return st;
   double total = 0.0;
-  if ((st = get_num(P, P->block, W, "max_total_evals", 1, 1e12, &total, err)) != MO_OK) return st;
+  if ((st = get_integer(P, "max_total_evals", 1, 1e12, &total, err)) != MO_OK) return st;
   s->max_total_evals = (long)total;
   if ((st = parse_strategy(P, err)) != MO_OK) return st;
   if ((st = get_num(P, P->block, W, "max_time", 0, 1e9, &s->max_time, err)) != MO_OK) return st;
@@ -263,7 +275,8 @@ static int parse_sweep(mo_problem *P, mo_error *err) {
   json_t *b = P->block;
   int st = check_keys(P, b, "sweep", keys, err);
   if (st != MO_OK) return st;
-  if (P->design.nvar > 2) return PFAIL(P, "sweep.variables", 0, "has %d variables, expected one or two (a line or a grid)", P->design.nvar);
+  if (P->design.nvar > MO_MAX_SWEEP_VARS)
+    return PFAIL(P, "sweep.variables", 0, "has %d variables, expected one or two (a line or a grid)", P->design.nvar);
   json_t *ms = json_object_get(b, "metrics");
   if (ms) {
     if (!json_is_array(ms) || json_array_size(ms) == 0 || json_array_size(ms) > MO_MAX_SWEEP_METRICS)
@@ -312,6 +325,74 @@ static int parse_sweep(mo_problem *P, mo_error *err) {
   return MO_OK;
 }
 
+/* The message after its "file:line:col: " (the scene's position of a value
+ * the design changed, not where the user wrote the bound). */
+static const char *after_location(const char *msg) {
+  for (const char *p = strchr(msg, ':'); p; p = strchr(p + 1, ':')) {
+    const char *q = p + 1;
+    int line = 0, col = 0;
+    while (*q >= '0' && *q <= '9') ++q, ++line;
+    if (!line || *q != ':') continue;
+    for (++q; *q >= '0' && *q <= '9'; ++q) ++col;
+    if (col && q[0] == ':' && q[1] == ' ') return q + 2;
+  }
+  return msg;
+}
+
+/* Whether the scene takes the design x (categorical combination 0): its
+ * spec and model are made as a point's are; MO_OK, else the status and
+ * message. */
+static int scene_takes(const mo_problem *P, const double *x, mo_error *err) {
+  int idx[MO_MAX_SWEEP_VARS];
+  mo_design_combination(&P->design, 0, idx);
+  json_t *scene = json_deep_copy(P->scene);
+  if (!scene) return mo_fail(err, MO_ENOMEM, "out of memory");
+  char why[256];
+  int st = MO_OK;
+  if (mo_design_apply(&P->design, scene, x, idx, why, sizeof why) != 0) st = mo_fail(err, MO_ESCENE, "%s", why);
+  mo_spec *spec = NULL;
+  mo_model *model = NULL;
+  if (st == MO_OK) st = mo_spec_from_json(scene, P->file, P->loc, P->cache, &spec, err);
+  if (st == MO_OK) st = mo_model_build(spec, MO_LEVEL_SCENE, &model, err);
+  mo_model_free(model);
+  mo_spec_free(spec);
+  json_decref(scene);
+  return st;
+}
+
+/* A sweep's grid holds both ends of each continuous range: each end, the
+ * other variables at the scene's own values (or mid-range), must make a
+ * valid scene, else the bound is bad input, not a column of failed points.
+ * When that starting design is itself refused (a categorical value, the
+ * period coupling), the points say why. */
+static int check_sweep_ends(mo_problem *P, mo_error *err) {
+  const mo_design *D = &P->design;
+  double x[MO_MAX_SWEEP_VARS];
+  if (D->ncont > MO_MAX_SWEEP_VARS || D->ncat > MO_MAX_SWEEP_VARS) return MO_OK;
+  for (int k = 0; k < D->ncont; ++k) {
+    const mo_var *v = &D->var[D->cont[k]];
+    x[k] = isfinite(v->baseline) ? v->baseline : mo_var_unscale(v, 0.5);
+  }
+  mo_error inner;
+  int st = scene_takes(P, x, &inner);
+  if (st != MO_OK) return mo_status_is_input(st) ? MO_OK : mo_fail(err, st, "%s", inner.msg);
+  for (int k = 0; k < D->ncont; ++k) {
+    const mo_var *v = &D->var[D->cont[k]];
+    for (int end = 0; end < 2; ++end) {
+      double keep = x[k];
+      x[k] = end ? v->hi : v->lo;
+      st = scene_takes(P, x, &inner);
+      x[k] = keep;
+      if (st == MO_OK) continue;
+      if (!mo_status_is_input(st)) return mo_fail(err, st, "%s", inner.msg);
+      char at[600];
+      snprintf(at, sizeof at, "%s.%s", v->where, end ? "max" : "min");
+      return PFAIL(P, at, 0, "%g is outside what the scene takes: %s", end ? v->hi : v->lo, after_location(inner.msg));
+    }
+  }
+  return MO_OK;
+}
+
 /* The scene (checked, which loads its curves), the block, the variables. */
 static int problem_from_tree(mo_problem *P, json_t *root, mo_error *err) {
   mo_spec *spec = NULL;
@@ -337,6 +418,7 @@ static int problem_from_tree(mo_problem *P, json_t *root, mo_error *err) {
                        &P->design, err);
   if (st != MO_OK) return st;
   st = P->is_sweep ? parse_sweep(P, err) : parse_optimize(P, err);
+  if (st == MO_OK && P->is_sweep) st = check_sweep_ends(P, err);
   if (st == MO_OK) mo_curve_cache_freeze(P->cache);
   return st;
 }

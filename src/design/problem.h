@@ -51,15 +51,21 @@
 
 /** Most metrics a sweep writes as columns. */
 #define MO_MAX_SWEEP_METRICS 16
+/* Variables of a sweep: a line or a grid. */
+#define MO_MAX_SWEEP_VARS 2
 
 /** Optimiser settings (the optimize block; the command line overrides). */
+/* The largest seed, of the block and of --seed alike: the seed is a 32-bit unsigned (NLopt's nlopt_srand
+ * takes an unsigned long, the Sobol shift is drawn from it). */
+#define MO_SEED_MAX 4294967295L
+
 typedef struct mo_opt_settings {
   int algorithm;        /**< design/algorithm.h id */
   int local;            /**< local algorithm for MLSL (an id) */
   int strategy;         /**< design/optimize.h mo_strategy ("strategy"; default race) */
   int starts;           /**< fixed strategy: multistart points (Sobol) per combination */
   long max_total_evals; /**< evaluations of the whole search (0: the strategy's default) */
-  unsigned seed;        /**< rotates the Sobol starts; task k's stochastic algorithm uses seed + k */
+  unsigned seed;        /**< rotates the Sobol starts; task k's stochastic algorithm uses seed + k; 0..MO_SEED_MAX */
   int max_evals;        /**< evaluations per start */
   double max_time;      /**< wall-clock limit of the whole search, s (0: none) */
   double xtol_rel;      /**< relative tolerance on the scaled variables */

@@ -215,14 +215,22 @@ static void value_label(const mo_var *v, int i, char *buf, size_t len) {
 }
 
 /* sweep.csv's text. */
+/* Whether the block's metrics list name: "cycles" listed is its column, not a second one. */
+static int lists_metric(const mo_problem *P, const char *name) {
+  for (int m = 0; m < P->nmetrics; ++m)
+    if (!strcmp(P->metric_name[m], name)) return 1;
+  return 0;
+}
+
 static void sweep_csv(const mo_problem *P, const mo_sweep_result *R, mo_strbuf *b) {
   const mo_design *D = &P->design;
   int has_ref = isfinite(R->reference);
+  int own_cycles = !lists_metric(P, "cycles");
   mo_sb_printf(b, "index,%s", D->var[0].name);
   if (D->nvar > 1) mo_sb_printf(b, ",%s", D->var[1].name);
   for (int m = 0; m < P->nmetrics; ++m) mo_sb_printf(b, ",%s", P->metric_name[m]);
   if (has_ref) mo_sb_printf(b, ",%s_percent", P->ref_metric);
-  mo_sb_printf(b, ",cycles,ok,converged,warnings,warning_codes,message\n");
+  mo_sb_printf(b, "%s,ok,converged,warnings,warning_codes,message\n", own_cycles ? ",cycles" : "");
   int ref_col = -1;
   for (int m = 0; m < P->nmetrics; ++m)
     if (!strcmp(P->metric_name[m], P->ref_metric)) ref_col = m;
@@ -245,8 +253,9 @@ static void sweep_csv(const mo_problem *P, const mo_sweep_result *R, mo_strbuf *
     snprintf(msg, sizeof msg, "%s", p->ran ? (p->eval.ok ? "" : p->eval.msg) : "not run");
     for (char *q = msg; *q; ++q)
       if (*q == ',' || *q == '"' || *q == '\n') *q = ';';
-    mo_sb_printf(b, ",%d,%d,%d,%d,%s,%s\n", p->eval.cycles, p->ran && p->eval.ok, p->ran && p->eval.converged, p->eval.nwarn,
-                 p->eval.warn_codes, msg);
+    if (own_cycles) mo_sb_printf(b, ",%d", p->eval.cycles);
+    mo_sb_printf(b, ",%d,%d,%d,%s,%s\n", p->ran && p->eval.ok, p->ran && p->eval.converged, p->eval.nwarn, p->eval.warn_codes,
+                 msg);
   }
 }
 

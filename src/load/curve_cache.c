@@ -69,11 +69,13 @@ int mo_curve_cache_get(mo_curve_cache *c, const char *path, const char *name,
 
 
 int mo_find_type_curve(const char *scene_dir, const char *type, char *buf, size_t len, mo_error *err) {
-  char tried[3][1200];
+  char tried[3][MO_PATH_BUF + 32];
   int nt = 0;
   const char *env = getenv("MORPHO_ACTUATORS");
-  char d0[1024], d2[1200], share[1024];
-  if (mo_path_join(d0, sizeof d0, scene_dir, "actuators") != 0) return mo_fail(err, MO_ESCENE, "%s: path too long", scene_dir);
+  char d0[MO_PATH_BUF], d2[MO_PATH_BUF + 32], share[MO_PATH_BUF];
+  mo_shown_path_buf sb[3];
+  if (mo_path_join(d0, sizeof d0, scene_dir, "actuators") != 0)
+    return mo_fail(err, MO_ESCENE, "%s: path too long", mo_shown_path(scene_dir, &sb[0]));
   const char *dirs[3] = {d0, (env && *env) ? env : NULL, NULL};
   int have_share = 0;
   for (int i = 0; i < 3; ++i) {
@@ -81,7 +83,7 @@ int mo_find_type_curve(const char *scene_dir, const char *type, char *buf, size_
       have_share = mo_data_dir(share, sizeof share) == 0;
       if (!have_share || mo_path_join(d2, sizeof d2, share, "actuators") != 0) {
         have_share = 0;
-        snprintf(d2, sizeof d2, "the installed data (%.1000s)", share);
+        snprintf(d2, sizeof d2, "the installed data (%s)", mo_shown_path(share, &sb[0]));
       }
       dirs[2] = have_share ? d2 : NULL;
     }
@@ -94,6 +96,6 @@ int mo_find_type_curve(const char *scene_dir, const char *type, char *buf, size_
     snprintf(tried[nt++], sizeof tried[0], "%s", dirs[i]);
   }
   if (!have_share) snprintf(tried[nt++], sizeof tried[0], "%s", d2);
-  return mo_fail(err, MO_ESCENE, "no %s.csv in %s%s%s%s%s", type, tried[0], nt > 1 ? ", " : "", nt > 1 ? tried[1] : "",
-                 nt > 2 ? ", " : "", nt > 2 ? tried[2] : "");
+  return mo_fail(err, MO_ESCENE, "no %s.csv in %s%s%s%s%s", type, mo_shown_path(tried[0], &sb[0]), nt > 1 ? ", " : "",
+                 nt > 1 ? mo_shown_path(tried[1], &sb[1]) : "", nt > 2 ? ", " : "", nt > 2 ? mo_shown_path(tried[2], &sb[2]) : "");
 }

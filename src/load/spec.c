@@ -31,6 +31,8 @@
 static void vfail_at(const char *file, mo_loc loc, const char *path, mo_error *err, const char *fmt, va_list ap) {
   const char *where = path[0] ? path : "(scene)";
   const char *cut = strlen(where) > SHOWN_NAME_MAX ? "..." : "";
+  mo_shown_path_buf fb;
+  file = mo_shown_path(file, &fb);
   /* a scene built in memory (or an element added to one) has no position */
   int w = loc.line > 0 ? snprintf(err->msg, sizeof err->msg, "%s:%d:%d: %.*s%s: ", file, loc.line, loc.col, SHOWN_NAME_MAX, where, cut)
                        : snprintf(err->msg, sizeof err->msg, "%s: %.*s%s: ", file, SHOWN_NAME_MAX, where, cut);
@@ -503,6 +505,8 @@ const char *const mo_restrictor_keys[] = {"id", "from", "to", "law", "diameter",
 
 /* Whether msg starts with "file:LINE:". */
 static int located_in(const char *msg, const char *file) {
+  mo_shown_path_buf fb;
+  file = mo_shown_path(file, &fb); /* as the reader shows it */
   size_t n = strlen(file);
   return !strncmp(msg, file, n) && msg[n] == ':' && msg[n + 1] >= '0' && msg[n + 1] <= '9';
 }
@@ -519,8 +523,9 @@ static int parse_actuator_curve(ctx *c, const json_t *o, const char *path, mo_sp
   }
   if (!a->type && !a->curve_file)
     return FAIL(c, path, 0, "has neither 'type' nor 'curve', expected a shipped type (M, NM-low, NM-high) or a curve file");
-  char file[2048];
+  char file[MO_PATH_BUF];
   char field[512];
+  mo_shown_path_buf fb;
   if (a->type) {
     join(field, sizeof field, path, "type");
     if (!valid_id(a->type))
@@ -542,11 +547,12 @@ static int parse_actuator_curve(ctx *c, const json_t *o, const char *path, mo_sp
       snprintf(file, sizeof file, "%s/%s", c->spec->dir, a->curve_file);
     struct stat sb;
     if (stat(file, &sb) != 0)
-      return FAIL(c, field, 0, "curve file '%s' not found, expected a CSV file (paths are relative to the scene file)", file);
-    if (!S_ISREG(sb.st_mode)) return FAIL(c, field, 0, "'%s' is not a regular file, expected a CSV file", file);
+      return FAIL(c, field, 0, "curve file '%s' not found, expected a CSV file (paths are relative to the scene file)",
+                  mo_shown_path(file, &fb));
+    if (!S_ISREG(sb.st_mode)) return FAIL(c, field, 0, "'%s' is not a regular file, expected a CSV file", mo_shown_path(file, &fb));
   }
   const char *base = strrchr(file, '/');
-  char name[2048];
+  char name[MO_PATH_BUF];
   snprintf(name, sizeof name, "%s", a->type ? a->type : (base ? base + 1 : file));
   int st2 = mo_curve_cache_get(c->cache, file, name, &a->curve, c->err);
   if (st2 != MO_ECURVE || located_in(c->err->msg, file)) return st2; /* the reader's message names the file, line and column */
@@ -1329,9 +1335,10 @@ int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t 
   }
   json_t *r = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
   /* at the end of a file jansson may say column 0 (before a line's first character) */
+  mo_shown_path_buf ob;
   if (!r)
-    return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", origin, je.line > 0 ? je.line : 1,
-                   je.column > 0 ? je.column : 1, je.text);
+    return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", mo_shown_path(origin, &ob),
+                   je.line > 0 ? je.line : 1, je.column > 0 ? je.column : 1, je.text);
   mo_jsonloc *L = mo_jsonloc_make(text, len);
   if (!L) {
     json_decref(r);

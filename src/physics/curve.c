@@ -18,12 +18,12 @@
 #include "physics/curve.h"
 
 #include <ctype.h>
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/decimal.h"
 #include "base/fsutil.h"
 #include "base/suggest.h"
 #include "morpho/scene.h" /* MO_MAX_INPUT_BYTES */
@@ -259,6 +259,8 @@ static int split_fields(char *line, csv_field *f, int maxf) {
 /* The reader's state: the columns found in the header and the rows read. */
 typedef struct csv_reader {
   const char *path;
+  const char *shown;        /* path as messages show it (base/error.h) */
+  mo_shown_path_buf shown_buf;
   mo_error *err;
   int colidx[COL_N];        /* field index of each column (-1: absent) */
   double factor[COL_N];     /* to SI */
@@ -276,7 +278,7 @@ static int header_field(csv_reader *R, int lineno, const csv_field *f, int i) {
   char *rb = lb ? strchr(lb, ']') : NULL;
   if (!lb || !rb || rb[1] != '\0')
     return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: header: column '%s' has no unit, expected name[unit] such as dv[ml], p[kPa], kappa[1/m]",
-                   R->path, lineno, f->col, t);
+                   R->shown, lineno, f->col, t);
   char nm[64], un[64];
   size_t nl = (size_t)(lb - t), ul = (size_t)(rb - lb - 1);
   if (nl >= sizeof nm) nl = sizeof nm - 1;
@@ -300,16 +302,16 @@ static int header_field(csv_reader *R, int lineno, const csv_field *f, int i) {
   } else {
     static const char *const columns[] = {"dv", "v", "p", "kappa", "k"};
     char msg[MO_ERROR_MAX];
-    snprintf(msg, sizeof msg, "%s:%d:%d: header: unknown column '%.200s', expected dv, p or kappa", R->path, lineno, f->col, nm);
+    snprintf(msg, sizeof msg, "%s:%d:%d: header: unknown column '%.200s', expected dv, p or kappa", R->shown, lineno, f->col, nm);
     mo_suggest_append(msg, sizeof msg, nm, columns, 5);
     return mo_fail(R->err, MO_ECURVE, "%s", msg);
   }
   if (R->colidx[which] >= 0)
-    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: header: column '%s' appears twice, expected it once", R->path, lineno, f->col, nm);
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: header: column '%s' appears twice, expected it once", R->shown, lineno, f->col, nm);
   if (!find_unit(units, un, &R->factor[which])) {
     char ok[256];
     list_units(units, ok, sizeof ok);
-    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: unknown unit '%s', expected one of %s", R->path, lineno, f->col, t, un, ok);
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: unknown unit '%s', expected one of %s", R->shown, lineno, f->col, t, un, ok);
   }
   R->colidx[which] = i;
   snprintf(R->colname[which], sizeof R->colname[which], "%s", t);
@@ -317,7 +319,7 @@ static int header_field(csv_reader *R, int lineno, const csv_field *f, int i) {
 }
 
 static int read_header(csv_reader *R, int lineno, const csv_field *f, int nf) {
-  if (nf > MAX_FIELDS) return mo_fail(R->err, MO_ECURVE, "%s:%d:1: header: %d columns, expected at most %d", R->path, lineno, nf, MAX_FIELDS);
+  if (nf > MAX_FIELDS) return mo_fail(R->err, MO_ECURVE, "%s:%d:1: header: %d columns, expected at most %d", R->shown, lineno, nf, MAX_FIELDS);
   for (int i = 0; i < nf; ++i) {
     int st = header_field(R, lineno, &f[i], i);
     if (st != MO_OK) return st;
@@ -325,7 +327,7 @@ static int read_header(csv_reader *R, int lineno, const csv_field *f, int nf) {
   if (R->colidx[COL_V] < 0 || R->colidx[COL_P] < 0)
     return mo_fail(R->err, MO_ECURVE,
                    "%s:%d:1: header: missing %s column, expected a volume column (dv[unit]) and a pressure column (p[unit])",
-                   R->path, lineno, R->colidx[COL_V] < 0 ? "volume" : "pressure");
+                   R->shown, lineno, R->colidx[COL_V] < 0 ? "volume" : "pressure");
   R->ncols = nf;
   return MO_OK;
 }
@@ -341,7 +343,7 @@ static int grow_rows(csv_reader *R) {
   if (nk) R->k = nk;
   int *nli = realloc(R->lines, (size_t)na * sizeof *R->lines);
   if (nli) R->lines = nli;
-  if (!nv || !np || !nk || !nli) return mo_fail(R->err, MO_ENOMEM, "%s: out of memory", R->path);
+  if (!nv || !np || !nk || !nli) return mo_fail(R->err, MO_ENOMEM, "%s: out of memory", R->shown);
   R->nalloc = na;
   return MO_OK;
 }
@@ -354,7 +356,7 @@ static int field_count_col(const csv_field *f, int nf, int ncols) {
 
 static int read_row(csv_reader *R, int lineno, const csv_field *f, int nf) {
   if (nf != R->ncols)
-    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: row has %d field%s, expected %d as in the header", R->path, lineno,
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: row has %d field%s, expected %d as in the header", R->shown, lineno,
                    field_count_col(f, nf, R->ncols), nf, nf == 1 ? "" : "s", R->ncols);
   int st = grow_rows(R);
   if (st != MO_OK) return st;
@@ -362,14 +364,12 @@ static int read_row(csv_reader *R, int lineno, const csv_field *f, int nf) {
   for (int c = 0; c < COL_N; ++c) {
     if (R->colidx[c] < 0) continue;
     const csv_field *fd = &f[R->colidx[c]];
-    char *end;
-    errno = 0;
-    double x = strtod(fd->text, &end);
-    if (fd->text[0] == '\0' || *end != '\0')
-      return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: '%s' is not a number, expected a decimal number", R->path, lineno, fd->col,
+    if (!mo_is_decimal(fd->text))
+      return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: '%.200s' is not a number, expected a decimal number", R->shown, lineno, fd->col,
                      R->colname[c], fd->text);
+    double x = strtod(fd->text, NULL);
     if (!isfinite(x))
-      return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: '%s' is not finite, expected a finite number", R->path, lineno, fd->col,
+      return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: '%.200s' is not finite, expected a finite number", R->shown, lineno, fd->col,
                      R->colname[c], fd->text);
     val[c] = x * R->factor[c];
   }
@@ -377,7 +377,7 @@ static int read_row(csv_reader *R, int lineno, const csv_field *f, int nf) {
   if (n > 0 && !(val[COL_V] > R->v[n - 1])) {
     const csv_field *fv = &f[R->colidx[COL_V]];
     return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: volume %s %s the previous row's (line %d), expected strictly increasing volumes",
-                   R->path, lineno, fv->col, R->colname[COL_V], fv->text, val[COL_V] == R->v[n - 1] ? "duplicates" : "is below",
+                   R->shown, lineno, fv->col, R->colname[COL_V], fv->text, val[COL_V] == R->v[n - 1] ? "duplicates" : "is below",
                    R->lines[n - 1]);
   }
   R->v[n] = val[COL_V];
@@ -410,9 +410,9 @@ static int read_lines(csv_reader *R, char *text, int *last_line) {
   }
   *last_line = lineno;
   if (!have_header)
-    return mo_fail(R->err, MO_ECURVE, "%s:%d:1: no header, expected a line such as dv[ml],p[kPa],kappa[1/m]", R->path, lineno + 1);
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:1: no header, expected a line such as dv[ml],p[kPa],kappa[1/m]", R->shown, lineno + 1);
   if (R->n < 3)
-    return mo_fail(R->err, MO_ECURVE, "%s:%d:1: %d data row%s, expected at least 3 points", R->path, lineno + 1, R->n, R->n == 1 ? "" : "s");
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:1: %d data row%s, expected at least 3 points", R->shown, lineno + 1, R->n, R->n == 1 ? "" : "s");
   return MO_OK;
 }
 
@@ -423,14 +423,14 @@ static int build_curve(csv_reader *R, const char *name, mo_curve **out) {
   if (st == MO_ECURVE) {
     /* mo_curve_make names the curve, not the file: say where it is */
     mo_error inner = *R->err;
-    return mo_fail(R->err, MO_ECURVE, "%s:%d:1: %s", R->path, R->lines[0], inner.msg);
+    return mo_fail(R->err, MO_ECURVE, "%s:%d:1: %s", R->shown, R->lines[0], inner.msg);
   }
   if (st != MO_OK) return st;
   free(c->path);
   c->path = dup_str(R->path);
   if (!c->path) {
     mo_curve_free(c);
-    return mo_fail(R->err, MO_ENOMEM, "%s: out of memory", R->path);
+    return mo_fail(R->err, MO_ENOMEM, "%s: out of memory", R->shown);
   }
   *out = c;
   return MO_OK;
@@ -444,11 +444,14 @@ int mo_curve_parse(char *text, size_t len, const char *path, const char *name, m
     const char *bol = text;
     for (const char *q = text; q < nul; ++q)
       if (*q == '\n' || (*q == '\r' && q[1] != '\n')) ++line, bol = q + 1;
-    return mo_fail(err, MO_ECURVE, "%s:%d:%d: contains a NUL byte, expected a text CSV file", path, line, (int)(nul - bol) + 1);
+    mo_shown_path_buf pb;
+    return mo_fail(err, MO_ECURVE, "%s:%d:%d: contains a NUL byte, expected a text CSV file", mo_shown_path(path, &pb), line,
+                   (int)(nul - bol) + 1);
   }
   csv_reader R;
   memset(&R, 0, sizeof R);
   R.path = path;
+  R.shown = mo_shown_path(path, &R.shown_buf);
   R.err = err;
   for (int c = 0; c < COL_N; ++c) {
     R.colidx[c] = -1;

@@ -11,9 +11,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <errno.h>
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -260,6 +262,19 @@ static const bench_entry benches[] = {
 #define NBENCH_BARE (0 MO_BENCH_LIST(MO_BENCH_ONE)) /* the entries of MO_BENCH_LIST come first */
 #define BENCH_RUNS 7 /* repetitions for the medians by default (process: its own) */
 
+/* --against (at argv[at]) must name a program to run: exit 2 before anything is written, else -1. */
+static int check_against(const mo_command *cmd, const char *path, int at) {
+  struct stat st;
+  const char *why = stat(path, &st) != 0 ? strerror(errno) : !S_ISREG(st.st_mode) ? "not a regular file"
+                                          : access(path, X_OK) != 0                ? "not executable"
+                                                                                   : NULL;
+  if (!why) return -1;
+  mo_shown_path_buf pb;
+  fprintf(stderr, "morpho %s: argv[%d]: --against: %s: %s, expected an executable morpho build\n", cmd->name, at,
+          mo_shown_path(path, &pb), why);
+  return 2;
+}
+
 /* The benchmarks asked for (one by its word, search, or all of the bare list) into B->out. */
 static int bench_run(bench_ctx B, int which, int search) {
   mo_error err;
@@ -363,6 +378,7 @@ int mo_cmd_bench(int argc, char **argv) {
     fprintf(stderr, "morpho %s: argv[%d]: --phases: no --out given, expected --out DIR for the simulate's outputs\n", cmd.name, at);
     return 2;
   }
+  if (B.against && (rc = check_against(&cmd, B.against, mo_args_position(&cmd, argc, argv, "--against"))) >= 0) return rc;
   if (phases) return mo_bench_process_phases(phases, B.out);
   if (point) return mo_bench_scale_point(point);
   B.runs_given = B.runs > 0;
