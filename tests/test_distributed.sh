@@ -84,6 +84,17 @@ done
 if [ ${#MPIRUN[@]} -gt 0 ]; then
   "${MPIRUN[@]}" "$MORPHO" sweep small.json --out sw-layout --threads 1 > layout.txt 2>&1
   grep -q "s on 2 ranks x 1 thread$" layout.txt && ok || bad "the 2x1 sweep's line: $(grep ' s on ' layout.txt)"
+  # bad input that only one rank sees (rank 1's scene is missing, as on a node without the
+  # file): every rank stops with exit 2, rank 0 prints rank 1's message once, nothing written;
+  # before, rank 1 left alone and rank 0 waited for it for ever (the timeout fails the check)
+  one=("${MPIRUN[@]}") # the same launcher with -n 1 per program
+  for i in "${!one[@]}"; do [ "${one[$i]}" = "-n" ] && one[$((i + 1))]=1; done
+  timeout 120 "${one[@]}" "$MORPHO" sweep small.json --out sw-one-bad --quiet : -n 1 "$MORPHO" sweep missing.json \
+    --out sw-one-bad --quiet > one-bad.txt 2>&1
+  rc=$?
+  [ "$rc" = 2 ] && ok || bad "bad input on rank 1 only: exit $rc, expected 2 ($(head -c 300 one-bad.txt))"
+  [ "$(grep -c 'missing.json' one-bad.txt)" = 1 ] && ok || bad "bad input on rank 1 only: $(head -c 300 one-bad.txt)"
+  [ ! -e sw-one-bad ] && ok || bad "bad input on rank 1 only: sw-one-bad was written"
 fi
 # 2. a simulation that fails is a counted, failed point, on whichever rank ran it
 for L in $LAYOUTS; do

@@ -59,18 +59,23 @@ int mo_cli_dist_end(int rc) {
   return rc;
 }
 
+/* Load the problem and name the output folder and journal (nothing printed). */
+static int open_checks(mo_cli_search *s, const char *scene, mo_problem_kind kind, const char *out, mo_error *err) {
+  int st = mo_problem_load(scene, kind, &s->P, err);
+  if (st == MO_OK) st = mo_args_out_dir(out, mo_problem_name(s->P), s->dir, sizeof s->dir, err);
+  return st;
+}
+
 int mo_cli_search_open(mo_cli_search *s, const char *cmd, const char *scene, mo_problem_kind kind, const char *out,
                        int quiet) {
   s->leader = mo_cli_dist_leader();
   s->hooks = mo_console_start(&s->con, quiet || !s->leader);
   s->P = NULL;
-  mo_error err;
-  int st = mo_problem_load(scene, kind, &s->P, &err);
+  mo_error err = {""};
+  /* every rank checks its own files: a rank that alone fails (a node without the scene)
+   * must not leave the others waiting for it in the search */
+  int st = mo_dist_agree_any(open_checks(s, scene, kind, out, &err), &err);
   if (st != MO_OK) {
-    if (s->leader) fprintf(stderr, "%s\n", err.msg);
-    return mo_cli_exit_code(st);
-  }
-  if ((st = mo_args_out_dir(out, mo_problem_name(s->P), s->dir, sizeof s->dir, &err)) != MO_OK) {
     if (s->leader) fprintf(stderr, "%s\n", err.msg);
     mo_problem_free(s->P);
     s->P = NULL;

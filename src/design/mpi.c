@@ -170,6 +170,23 @@ int mo_dist_agree(int status, mo_error *err) {
   return status;
 }
 
+/* The lowest failing rank r is found as the largest size - r (0: none failed). */
+int mo_dist_agree_any(int status, mo_error *err) {
+  int size = mo_dist_size(), rank = mo_dist_rank();
+  if (size < 2) return status;
+  int key = status != MO_OK ? size - rank : 0, top = 0;
+  mpi->allreduce_max(&key, &top);
+  if (top == 0) return MO_OK;
+  int root = size - top;
+  mpi->bcast(&status, 1, MO_MPI_INT, root);
+  mo_error e;
+  if (rank == root) e = err ? *err : (mo_error){"failed on another rank"};
+  mpi->bcast(e.msg, MO_ERROR_MAX, MO_MPI_CHAR, root);
+  e.msg[MO_ERROR_MAX - 1] = '\0';
+  if (err) *err = e;
+  return status;
+}
+
 void mo_dist_finalize(void) {
   if (active()) mpi->finalize();
 }

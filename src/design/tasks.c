@@ -532,6 +532,10 @@ int mo_dist_agree(int status, mo_error *err) {
   (void)err;
   return status;
 }
+int mo_dist_agree_any(int status, mo_error *err) {
+  (void)err;
+  return status;
+}
 void mo_dist_finalize(void) {}
 void mo_dist_abort(int code) { (void)code; }
 int mo_dist_run(const mo_tasks *b, const int *pending, int npending, mo_error *err) {

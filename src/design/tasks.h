@@ -111,6 +111,10 @@ int mo_dist_rank(void);
 int mo_dist_size(void);
 /** Every rank takes rank 0's status and message (collective; a no-op on one rank). */
 int mo_dist_agree(int status, mo_error *err);
+/** Every rank takes the status and message of the lowest rank that failed, so that a failure
+ *  seen by one rank only (a file another node lacks) stops them all alike (collective; a no-op
+ *  on one rank).  MO_OK when none failed. */
+int mo_dist_agree_any(int status, mo_error *err);
 /** Finish MPI (collective), or abort every rank with code after a failure that left them out of step. */
 void mo_dist_finalize(void);
 void mo_dist_abort(int code);
