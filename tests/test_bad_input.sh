@@ -14,22 +14,10 @@ set -u
 
 MORPHO=${1:?usage: test_bad_input.sh MORPHO SOURCE_DIR}
 SRC=${2:?usage: test_bad_input.sh MORPHO SOURCE_DIR}
-case $MORPHO in /*) ;; *) MORPHO=$PWD/$MORPHO ;; esac
 export MORPHO_ACTUATORS=${MORPHO_ACTUATORS:-$SRC/problems/actuators}
-
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/morpho-bad-input.XXXXXX") || exit 1
-trap 'rm -rf "$TMP"' EXIT
-cd "$TMP" || exit 1
+. "$SRC/tests/harness.sh"
+harness_begin bad-input
 cp "$SRC/tests/data/issue-config4.json" base.json || exit 1
-
-checks=0
-fails=0
-ok() { checks=$((checks + 1)); }
-bad() {
-  checks=$((checks + 1))
-  fails=$((fails + 1))
-  echo "FAIL [$case_name]: $*" >&2
-}
 
 # line number of the first line of FILE containing the fixed string S
 line_of() { grep -n -F -- "$2" "$1" | head -n 1 | cut -d: -f1; }
@@ -41,15 +29,6 @@ variant() {
     case_name=$1
     bad "the edit did not change the scene (sed script '$2')"
   fi
-}
-
-# run morpho and capture stdout, stderr and the exit status
-run() {
-  "$MORPHO" "$@" >stdout.txt 2>stderr.txt
-  rc=$?
-  nlines=$(wc -l <stderr.txt)
-  msg=$(head -n 1 stderr.txt)
-  if [ -n "${VERBOSE:-}" ]; then echo "[${case_name:-}] exit $rc: $msg"; fi
 }
 
 # column (1-based) of the first occurrence of the fixed string T on line L
@@ -407,5 +386,4 @@ if [ "$rows" -ge 201 ] && [ "$rows" -le 202 ]; then ok; else bad "timeseries.csv
 run simulate valid.json --out good/run2 --samples 200
 if [ "$rc" -eq 0 ] && grep -q 'summary.json' stdout.txt; then ok; else bad "non-quiet run: status $rc, stdout: $(cat stdout.txt)"; fi
 
-echo "$checks checks, $fails failed"
-[ "$fails" -eq 0 ]
+harness_end

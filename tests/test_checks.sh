@@ -16,32 +16,14 @@ set -u
 
 MORPHO=${1:?usage: test_checks.sh MORPHO SOURCE_DIR}
 SRC=${2:?usage: test_checks.sh MORPHO SOURCE_DIR}
-case $MORPHO in /*) ;; *) MORPHO=$PWD/$MORPHO ;; esac
 export MORPHO_ACTUATORS=${MORPHO_ACTUATORS:-$SRC/problems/actuators}
-
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/morpho-checks.XXXXXX") || exit 1
-trap 'rm -rf "$TMP"' EXIT
-cd "$TMP" || exit 1
+. "$SRC/tests/harness.sh"
+harness_begin checks
 cp "$SRC/tests/data/issue-config4.json" base.json || exit 1
-
-checks=0
-fails=0
-case_name=""
-ok() { checks=$((checks + 1)); }
-bad() {
-  checks=$((checks + 1))
-  fails=$((fails + 1))
-  echo "FAIL [$case_name]: $*" >&2
-}
 
 variant() {
   sed -e "$2" "${3:-base.json}" >"$1.json"
   if cmp -s "${3:-base.json}" "$1.json"; then bad "the edit did not change the scene (sed script '$2')"; fi
-}
-
-run() {
-  "$MORPHO" "$@" >stdout.txt 2>stderr.txt
-  rc=$?
 }
 
 # expect_warning NAME CODE ELEMENT NEEDLE [RC]: `simulate NAME.json --quiet` exits RC (default 0),
@@ -154,5 +136,4 @@ if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc, expected 0 (stderr: $(ca
 if [ ! -s stderr.txt ]; then ok; else bad "warnings on fig4-metachrony: $(cat stderr.txt)"; fi
 if grep -q '"warnings": \[\]' out-fig4/summary.json; then ok; else bad "summary.json of fig4 lists warnings"; fi
 
-echo "$checks checks, $fails failed"
-[ "$fails" -eq 0 ]
+harness_end

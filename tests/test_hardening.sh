@@ -23,26 +23,9 @@ set -u
 
 MORPHO=${1:?usage: test_hardening.sh MORPHO SOURCE_DIR}
 SRC=${2:?usage: test_hardening.sh MORPHO SOURCE_DIR}
-case $MORPHO in /*) ;; *) MORPHO=$PWD/$MORPHO ;; esac
-
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/morpho-hardening.XXXXXX") || exit 1
-trap 'rm -rf "$TMP"' EXIT
-cd "$TMP" || exit 1
+. "$SRC/tests/harness.sh"
+harness_begin hardening
 cp "$SRC/tests/data/issue-config4.json" base.json || exit 1
-
-checks=0
-fails=0
-ok() { checks=$((checks + 1)); }
-bad() {
-  checks=$((checks + 1))
-  fails=$((fails + 1))
-  echo "FAIL [$case_name]: $*" >&2
-}
-run() {
-  "$MORPHO" "$@" >stdout.txt 2>stderr.txt
-  rc=$?
-  msg=$(head -n 1 stderr.txt)
-}
 
 # expect_exit NAME STATUS NEEDLE ARGS...: exit STATUS, stderr contains NEEDLE, nothing on stdout, no out-NAME
 expect_exit() {
@@ -194,5 +177,4 @@ for p in optimize optimise; do
   expect_exit "only-$p" 2 "--results: afile exists and is not a folder" reproduce --problems "$SRC/problems" --results afile --only "$p"
 done
 
-echo "$checks checks, $fails failed"
-[ "$fails" -eq 0 ]
+harness_end

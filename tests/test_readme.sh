@@ -24,25 +24,8 @@ set -u
 
 MORPHO=${1:?usage: test_readme.sh MORPHO SOURCE_DIR}
 SRC=${2:?usage: test_readme.sh MORPHO SOURCE_DIR}
-case $MORPHO in /*) ;; *) MORPHO=$PWD/$MORPHO ;; esac
-
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/morpho-readme.XXXXXX") || exit 1
-trap 'rm -rf "$TMP"' EXIT
-cd "$TMP" || exit 1
-
-checks=0
-fails=0
-ok() { checks=$((checks + 1)); }
-bad() {
-  checks=$((checks + 1))
-  fails=$((fails + 1))
-  echo "FAIL [$case_name]: $*" >&2
-}
-run() {
-  "$MORPHO" "$@" >stdout.txt 2>stderr.txt
-  rc=$?
-  msg=$(head -n 1 stderr.txt)
-}
+. "$SRC/tests/harness.sh"
+harness_begin readme
 
 # every file in folder $1 is named on stdout's "wrote" line
 wrote_all() {
@@ -172,5 +155,4 @@ for p in cycle shoot; do
   if ! grep -q "mass-balance" stderr.txt; then ok; else bad "$(grep -m 1 mass-balance stderr.txt)"; fi
 done
 
-echo "$checks checks, $fails failed"
-[ "$fails" -eq 0 ]
+harness_end
