@@ -339,12 +339,10 @@ static const char *after_location(const char *msg) {
   return msg;
 }
 
-/* Whether the scene takes the design x (categorical combination 0): its
- * spec and model are made as a point's are; MO_OK, else the status and
- * message. */
-static int scene_takes(const mo_problem *P, const double *x, mo_error *err) {
-  int idx[MO_MAX_SWEEP_VARS];
-  mo_design_combination(&P->design, 0, idx);
+/* Whether the scene takes the design x (categorical combination 0, its
+ * value indices in idx): its spec and model are made as a point's are;
+ * MO_OK, else the status and message. */
+static int scene_takes(const mo_problem *P, const double *x, const int *idx, mo_error *err) {
   json_t *scene = json_deep_copy(P->scene);
   if (!scene) return mo_fail(err, MO_ENOMEM, "out of memory");
   char why[256];
@@ -360,37 +358,53 @@ static int scene_takes(const mo_problem *P, const double *x, mo_error *err) {
   return st;
 }
 
-/* A sweep's grid holds both ends of each continuous range: each end, the
- * other variables at the scene's own values (or mid-range), must make a
- * valid scene, else the bound is bad input, not a column of failed points.
- * When that starting design is itself refused (a categorical value, the
- * period coupling), the points say why. */
-static int check_sweep_ends(mo_problem *P, mo_error *err) {
+/* Each end of continuous variable k, the others at x: MO_OK, or the bound
+ * as bad input located at its min or max. */
+static int check_ends_of(mo_problem *P, int k, double *x, const int *idx, mo_error *err) {
+  const mo_var *v = &P->design.var[P->design.cont[k]];
+  for (int end = 0; end < 2; ++end) {
+    double keep = x[k];
+    x[k] = end ? v->hi : v->lo;
+    mo_error inner;
+    int st = scene_takes(P, x, idx, &inner);
+    x[k] = keep;
+    if (st == MO_OK) continue;
+    if (!mo_status_is_input(st)) return mo_fail(err, st, "%s", inner.msg);
+    char at[600];
+    snprintf(at, sizeof at, "%s.%s", v->where, end ? "max" : "min");
+    return PFAIL(P, at, 0, "%g is outside what the scene takes: %s", end ? v->hi : v->lo, after_location(inner.msg));
+  }
+  return MO_OK;
+}
+
+/* Both ends of each continuous range (a sweep's grid holds them, a search
+ * may go there): each end, the other variables at the scene's own values
+ * (or mid-range) and the first categorical combination, must make a valid
+ * scene, else the bound is bad input, not a column of failed points or a
+ * region of penalised designs.  When that starting design is itself
+ * refused (a categorical value, the period coupling), the runs say why. */
+static int check_range_ends(mo_problem *P, mo_error *err) {
   const mo_design *D = &P->design;
-  double x[MO_MAX_SWEEP_VARS];
-  if (D->ncont > MO_MAX_SWEEP_VARS || D->ncat > MO_MAX_SWEEP_VARS) return MO_OK;
+  double *x = malloc((size_t)(D->ncont > 0 ? D->ncont : 1) * sizeof *x);
+  int *idx = malloc((size_t)(D->ncat > 0 ? D->ncat : 1) * sizeof *idx);
+  if (!x || !idx) {
+    free(x);
+    free(idx);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
+  mo_design_combination(D, 0, idx);
   for (int k = 0; k < D->ncont; ++k) {
     const mo_var *v = &D->var[D->cont[k]];
     x[k] = isfinite(v->baseline) ? v->baseline : mo_var_unscale(v, 0.5);
   }
   mo_error inner;
-  int st = scene_takes(P, x, &inner);
-  if (st != MO_OK) return mo_status_is_input(st) ? MO_OK : mo_fail(err, st, "%s", inner.msg);
-  for (int k = 0; k < D->ncont; ++k) {
-    const mo_var *v = &D->var[D->cont[k]];
-    for (int end = 0; end < 2; ++end) {
-      double keep = x[k];
-      x[k] = end ? v->hi : v->lo;
-      st = scene_takes(P, x, &inner);
-      x[k] = keep;
-      if (st == MO_OK) continue;
-      if (!mo_status_is_input(st)) return mo_fail(err, st, "%s", inner.msg);
-      char at[600];
-      snprintf(at, sizeof at, "%s.%s", v->where, end ? "max" : "min");
-      return PFAIL(P, at, 0, "%g is outside what the scene takes: %s", end ? v->hi : v->lo, after_location(inner.msg));
-    }
-  }
-  return MO_OK;
+  int st = scene_takes(P, x, idx, &inner);
+  if (st != MO_OK) st = mo_status_is_input(st) ? MO_OK : mo_fail(err, st, "%s", inner.msg);
+  else
+    for (int k = 0; k < D->ncont && st == MO_OK; ++k) st = check_ends_of(P, k, x, idx, err);
+  free(x);
+  free(idx);
+  return st;
 }
 
 /* The scene (checked, which loads its curves), the block, the variables. */
@@ -418,7 +432,7 @@ static int problem_from_tree(mo_problem *P, json_t *root, mo_error *err) {
                        &P->design, err);
   if (st != MO_OK) return st;
   st = P->is_sweep ? parse_sweep(P, err) : parse_optimize(P, err);
-  if (st == MO_OK && P->is_sweep) st = check_sweep_ends(P, err);
+  if (st == MO_OK) st = check_range_ends(P, err);
   if (st == MO_OK) mo_curve_cache_freeze(P->cache);
   return st;
 }
