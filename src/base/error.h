@@ -19,9 +19,10 @@ int mo_fail(mo_error *err, int status, const char *fmt, ...) __attribute__((form
  */
 void mo_error_printable(char *msg);
 
-/* Characters of a file path shown in a message: a longer one keeps its end
- * (the file name) after "...", so a message of MO_ERROR_MAX bytes keeps its
- * ", expected ..." with room to spare. */
+/* Characters of a file path, a scene path or a key that a message quotes: a
+ * longer file path keeps its end (the file name) after "...", a longer scene
+ * path or key its start before "...", so a message of MO_ERROR_MAX bytes
+ * keeps its ", expected ..." with room to spare. */
 #define MO_SHOWN_PATH_MAX 200
 
 /** A buffer for mo_shown_path. */

@@ -173,7 +173,7 @@ int mo_is_file(const char *path) {
 }
 
 int mo_mkdirs(const char *path, mo_error *err) {
-  char buf[4096];
+  char buf[MO_PATH_BUF];
   if (strlen(path) >= sizeof buf) return mo_fail(err, MO_EIO, "%s: path too long", path);
   snprintf(buf, sizeof buf, "%s", path);
   for (char *p = buf + 1; *p; ++p) {
@@ -230,7 +230,7 @@ static int check_existing(const char *buf, const struct stat *st, const char *wh
 }
 
 int mo_check_out_dir(const char *dir, const char *what, mo_error *err) {
-  char buf[4096];
+  char buf[MO_PATH_BUF];
   mo_shown_path_buf pb;
   if (strlen(dir) + MO_OUT_NAME_RESERVE >= sizeof buf)
     return mo_fail(err, MO_EARG, "%s: %s of %zu characters, expected a path of at most %zu", what, mo_shown_path(dir, &pb),
@@ -259,3 +259,5 @@ int mo_check_out_dir(const char *dir, const char *what, mo_error *err) {
     else *slash = '\0';
   }
 }
+
+size_t mo_bom_length(const char *text, size_t len) { return len >= 3 && !memcmp(text, "\xef\xbb\xbf", 3) ? 3 : 0; }

@@ -83,4 +83,8 @@ int mo_is_dir(const char *path);
 /** True if path exists and is a regular file. */
 int mo_is_file(const char *path);
 
+/** Bytes of a UTF-8 byte-order mark at the start of a text of len bytes (as some editors save
+ *  one): 3, else 0.  Scenes and curve files skip it. */
+size_t mo_bom_length(const char *text, size_t len);
+
 #endif

@@ -21,11 +21,7 @@ void mo_interrupt_clear(mo_interrupt *flag) {
   if (flag) __atomic_store_n(&flag->raised, 0, __ATOMIC_SEQ_CST);
 }
 
-int mo_interrupt_raised(const mo_interrupt *flag) {
-  return flag ? __atomic_load_n(&flag->raised, __ATOMIC_RELAXED) != 0 : 0;
-}
-
-int mo_stop_requested(const mo_hooks *hooks) { return hooks && mo_interrupt_raised(hooks->interrupt); }
+int mo_interrupt_raised(const mo_interrupt *flag) { return mo_flag_raised(flag); }
 
 void mo_log(const mo_hooks *hooks, mo_log_level level, const char *fmt, ...) {
   if (!hooks || !hooks->log) return;

@@ -13,8 +13,13 @@
 /** Format a line for hooks->log (nothing if hooks or the callback is NULL). */
 void mo_log(const mo_hooks *hooks, mo_log_level level, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 
-/** True once the hooks' interrupt flag is raised. */
-int mo_stop_requested(const mo_hooks *hooks);
+/** True once the flag is raised (NULL: never): mo_interrupt_raised's load, inline. */
+static inline int mo_flag_raised(const mo_interrupt *flag) {
+  return flag ? __atomic_load_n(&flag->raised, __ATOMIC_RELAXED) != 0 : 0;
+}
+
+/** True once the hooks' interrupt flag is raised; inline, since the right-hand side asks at every call. */
+static inline int mo_stop_requested(const mo_hooks *hooks) { return hooks && mo_flag_raised(hooks->interrupt); }
 
 /** Paces progress calls. */
 typedef struct mo_ticker {

@@ -157,34 +157,28 @@ int mo_dist_rank(void) { return active() ? mpi->rank() : 0; }
 
 int mo_dist_size(void) { return active() ? mpi->size() : 1; }
 
-int mo_dist_agree(int status, mo_error *err) {
-  if (mo_dist_size() < 2) return status;
-  mpi->bcast(&status, 1, MO_MPI_INT, 0);
+/* Every rank takes root's status, and its message when it failed. */
+static int take_from(int root, int status, mo_error *err) {
+  mpi->bcast(&status, 1, MO_MPI_INT, root);
   if (status != MO_OK) {
     mo_error e;
-    if (mo_dist_rank() == 0) e = err ? *err : (mo_error){"failed on rank 0"};
-    mpi->bcast(e.msg, MO_ERROR_MAX, MO_MPI_CHAR, 0);
+    if (mo_dist_rank() == root) e = err ? *err : (mo_error){"failed on another rank"};
+    mpi->bcast(e.msg, MO_ERROR_MAX, MO_MPI_CHAR, root);
     e.msg[MO_ERROR_MAX - 1] = '\0';
     if (err) *err = e;
   }
   return status;
 }
 
+int mo_dist_agree(int status, mo_error *err) { return mo_dist_size() < 2 ? status : take_from(0, status, err); }
+
 /* The lowest failing rank r is found as the largest size - r (0: none failed). */
 int mo_dist_agree_any(int status, mo_error *err) {
-  int size = mo_dist_size(), rank = mo_dist_rank();
+  int size = mo_dist_size();
   if (size < 2) return status;
-  int key = status != MO_OK ? size - rank : 0, top = 0;
+  int key = status != MO_OK ? size - mo_dist_rank() : 0, top = 0;
   mpi->allreduce_max(&key, &top);
-  if (top == 0) return MO_OK;
-  int root = size - top;
-  mpi->bcast(&status, 1, MO_MPI_INT, root);
-  mo_error e;
-  if (rank == root) e = err ? *err : (mo_error){"failed on another rank"};
-  mpi->bcast(e.msg, MO_ERROR_MAX, MO_MPI_CHAR, root);
-  e.msg[MO_ERROR_MAX - 1] = '\0';
-  if (err) *err = e;
-  return status;
+  return top == 0 ? MO_OK : take_from(size - top, status, err);
 }
 
 void mo_dist_finalize(void) {

@@ -215,7 +215,6 @@ static void value_label(const mo_var *v, int i, char *buf, size_t len) {
     snprintf(buf, len, "%.10g", mo_sweep_value(v, i, v->n));
 }
 
-/* sweep.csv's text. */
 /* Whether the block's metrics list name: "cycles" listed is its column, not a second one. */
 static int lists_metric(const mo_problem *P, const char *name) {
   for (int m = 0; m < P->nmetrics; ++m)
@@ -223,6 +222,7 @@ static int lists_metric(const mo_problem *P, const char *name) {
   return 0;
 }
 
+/* sweep.csv's text. */
 static void sweep_csv(const mo_problem *P, const mo_sweep_result *R, mo_strbuf *b) {
   const mo_design *D = &P->design;
   int has_ref = isfinite(R->reference);

@@ -74,6 +74,7 @@ void mo_model_free(mo_model *m) {
   for (int i = 0; i < m->nres; ++i) free(m->res_id ? m->res_id[i] : NULL);
   free(m->res_id);
   free(m->corner);
+  free(m->corner_jump);
   free(m->root_dyn);
   free(m->root_v);
   free(m->root_kind);
@@ -189,6 +190,10 @@ static int compile_waveforms(const mo_spec *s, mo_model *m, mo_error *err) {
   for (int i = 0; i < n; ++i)
     if (u == 0 || m->corner[i] - m->corner[u - 1] > MO_TIME_RESOLUTION * T) m->corner[u++] = m->corner[i];
   m->ncorner = u;
+  m->corner_jump = calloc((size_t)u, 1);
+  if (!m->corner_jump) return mo_fail(err, MO_ENOMEM, "out of memory");
+  for (int j = 1; j < u; ++j)
+    m->corner_jump[j] = (unsigned char)mo_system_source_jumps(m, m->corner[j - 1], m->corner[j], j + 1 < u ? m->corner[j + 1] : T);
   return MO_OK;
 }
 

@@ -202,6 +202,7 @@ typedef struct mo_model {
   char **res_id;               /**< their ids */
   int ncorner;                 /**< waveform corners in [0, period) */
   double *corner;              /**< sorted, first is 0 */
+  unsigned char *corner_jump;  /**< a source jumps at corner j (0 for j = 0: the cycle's start is the analysis's wrap) */
   int nroot;                   /**< root functions (dynamic snap boundaries) */
   int *root_dyn;               /**< ODE index of each root function */
   double *root_v;              /**< volume of each boundary, m^3 */

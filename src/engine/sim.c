@@ -476,14 +476,9 @@ static int record_left_limit(run *r, double tb, int jump) {
   return MO_OK;
 }
 
-/* Whether a source jumps at corner j of the cycle (0 < j < ncorner; the
+/* Whether a source jumps at corner j of the cycle (m->corner_jump; the
  * jump at the cycle's start is the analysis's wrap, analysis/stream.c). */
-static int jumps_at_corner(const run *r, int j) {
-  const mo_model *m = r->m;
-  if (j <= 0 || j >= m->ncorner) return 0;
-  double tc = m->corner[j], tn = j + 1 < m->ncorner ? m->corner[j + 1] : r->T;
-  return mo_system_source_jumps(m, m->corner[j - 1], tc, tn);
-}
+static int jumps_at_corner(const run *r, int j) { return j > 0 && j < r->m->ncorner && r->m->corner_jump[j]; }
 
 /* ---- one cycle ------------------------------------------------------------- */
 

@@ -23,19 +23,15 @@
 
 /* ---- messages --------------------------------------------------------------- */
 
-/* Characters of a path or key quoted in a message: a longer one is cut (with
- * "..."), so that the message keeps its ", expected ..." within MO_ERROR_MAX. */
-#define SHOWN_NAME_MAX 200
-
 /* "file:line:col: path: " and the message (no position when loc is unknown). */
 static void vfail_at(const char *file, mo_loc loc, const char *path, mo_error *err, const char *fmt, va_list ap) {
   const char *where = path[0] ? path : "(scene)";
-  const char *cut = strlen(where) > SHOWN_NAME_MAX ? "..." : "";
+  const char *cut = strlen(where) > MO_SHOWN_PATH_MAX ? "..." : "";
   mo_shown_path_buf fb;
   file = mo_shown_path(file, &fb);
   /* a scene built in memory (or an element added to one) has no position */
-  int w = loc.line > 0 ? snprintf(err->msg, sizeof err->msg, "%s:%d:%d: %.*s%s: ", file, loc.line, loc.col, SHOWN_NAME_MAX, where, cut)
-                       : snprintf(err->msg, sizeof err->msg, "%s: %.*s%s: ", file, SHOWN_NAME_MAX, where, cut);
+  int w = loc.line > 0 ? snprintf(err->msg, sizeof err->msg, "%s:%d:%d: %.*s%s: ", file, loc.line, loc.col, MO_SHOWN_PATH_MAX, where, cut)
+                       : snprintf(err->msg, sizeof err->msg, "%s: %.*s%s: ", file, MO_SHOWN_PATH_MAX, where, cut);
   if (w < 0) w = 0;
   if ((size_t)w < sizeof err->msg) vsnprintf(err->msg + w, sizeof err->msg - (size_t)w, fmt, ap);
   mo_error_printable(err->msg);
@@ -164,8 +160,8 @@ static int fail_unknown_key(const char *file, const mo_jsonloc *L, mo_error *err
   int nallowed = 0;
   while (allowed[nallowed]) ++nallowed;
   char msg[MO_ERROR_MAX];
-  snprintf(msg, sizeof msg, "unknown key '%.*s%s', expected one of: %s", SHOWN_NAME_MAX, key,
-           strlen(key) > SHOWN_NAME_MAX ? "..." : "", list);
+  snprintf(msg, sizeof msg, "unknown key '%.*s%s', expected one of: %s", MO_SHOWN_PATH_MAX, key,
+           strlen(key) > MO_SHOWN_PATH_MAX ? "..." : "", list);
   mo_suggest_append(msg, sizeof msg, key, allowed, nallowed);
   int st = fail_at(file, mo_jsonloc_key(L, member), shown, err, MO_ESCENE, "%s", msg);
   free(member);
@@ -1329,10 +1325,9 @@ int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t 
   *root = NULL;
   *loc = NULL;
   json_error_t je;
-  if (len >= 3 && !memcmp(text, "\xef\xbb\xbf", 3)) { /* a UTF-8 byte-order mark (as some editors save), as in curve files */
-    text += 3;
-    len -= 3;
-  }
+  size_t bom = mo_bom_length(text, len);
+  text += bom;
+  len -= bom;
   json_t *r = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
   /* at the end of a file jansson may say column 0 (before a line's first character) */
   mo_shown_path_buf ob;

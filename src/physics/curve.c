@@ -393,7 +393,7 @@ static int read_lines(csv_reader *R, char *text, int *last_line) {
   csv_field f[MAX_FIELDS];
   int lineno = 0, have_header = 0;
   char *s = text;
-  if ((unsigned char)s[0] == 0xEF && (unsigned char)s[1] == 0xBB && (unsigned char)s[2] == 0xBF) s += 3; /* a UTF-8 byte-order mark */
+  s += mo_bom_length(s, strnlen(s, 3));
   while (*s) {
     /* a line ends at "\n", "\r\n" or a lone "\r" (classic Mac OS files) */
     char *line = s, *eol = s + strcspn(s, "\r\n");
