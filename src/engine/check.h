@@ -54,6 +54,16 @@ struct mo_model;
  * default), so a gap of 1e-3 is a leak or a lost step, not the integration's
  * own error at any tolerance a scene would use. */
 #define MO_MASS_BALANCE_TOL 1e-3
+/* A growing stretch of the recorded cycle may amplify a perturbation by at
+ * most e^MO_GROWTH_EFOLDS_MAX (engine/growth.h): a rounding error of the
+ * state (unit roundoff 1.1e-16 of the stroke) reaches the stroke after
+ * ln(1 / 1.1e-16) = 36.7 e-foldings, so a trajectory that grows more has
+ * stayed near a state the system would have left.  Measured: the scenes of
+ * problems/ grow at most 9.4 (the stiff chain); the Fig. 4 array with a
+ * 10 mm tube between a1 and a2 grows 14 where the run is right (ida at
+ * rtol 1e-9, gsl-bsimp at 1e-7) and 1.4e7 where ida at rtol 1e-7 carries
+ * both over their peak together. */
+#define MO_GROWTH_EFOLDS_MAX 40
 #define MO_CHECK_STR_(x) #x
 #define MO_CHECK_STR(x) MO_CHECK_STR_(x)
 
@@ -105,6 +115,10 @@ struct mo_model;
   X(TRACE_FULL, "trace-full", "the recorded cycle fits the trace", "use \"analysis\": \"stream\"")                  \
   X(UNSTABLE_STEPS, "unstable-steps", "explicit steps within the linear stability limit",                          \
     "use a smaller step or an implicit method")                                                                    \
+  X(UNSTABLE_GROWTH, "unstable-growth", "each growing stretch of the recorded cycle amplifies a perturbation by at most e^" \
+    MO_CHECK_STR(MO_GROWTH_EFOLDS_MAX) " (engine/growth.h)",                                                      \
+    "tighten simulate.rtol until the warning goes, so that the steps follow the growth (two actuators joined "      \
+    "through a wide tube are the usual cause)")                                                                    \
   X(SNAPS_CAPPED, "snaps-capped", "branch-boundary crossings per cycle within the trace's capacity",               \
     "the snap paths are incomplete; shorten the period or use fewer actuators per snap")                          \
   X(STEP_UNUSED, "step-unused", "simulate.fixed_step (--step) given with a method that takes it",                 \

@@ -112,6 +112,7 @@ int mo_data_refine_sampling(mo_data *d, const mo_model *m, double refine, mo_err
 void mo_data_free(mo_data *d) {
   if (!d) return;
   mo_stepper_free(d->stepper);
+  mo_growth_free(&d->growth);
 #define MO_DATA_FREE(f, n) free(d->f);
   MO_DATA_BUFFERS(MO_DATA_FREE)
 #undef MO_DATA_FREE
@@ -219,7 +220,7 @@ int mo_data_make(const mo_model *m, mo_data **out, mo_error *err) {
   d->cross = calloc((size_t)d->cross_cap, sizeof *d->cross);
   d->nroot_list = -1;
   d->roots_needed = 1;
-  bad |= !d->qev || !d->cross;
+  bad |= !d->qev || !d->cross || mo_growth_make(&d->growth, m->ndyn, m->nedge, err) != MO_OK;
   if (bad) {
     mo_data_free(d);
     return mo_fail(err, MO_ENOMEM, "out of memory");

@@ -14,6 +14,7 @@
 #include <gsl/gsl_interp.h>
 #include <sundials/sundials_context.h>
 
+#include "engine/growth.h"
 #include "engine/model.h"
 #include "morpho/hooks.h"
 #include "morpho/simulate.h"
@@ -129,6 +130,7 @@ typedef struct mo_data {
   int nact, ndyn, nsrc, nedge, npc, nroot; /**< shape */
   SUNContext sunctx;        /**< this data's SUNDIALS context */
   mo_stepper *stepper;      /**< integrator memory (created on demand) */
+  mo_growth growth;         /**< the recorded cycle's growth of perturbations and its scratch (engine/growth.h) */
   int stepper_method;       /**< method the stepper was made for (-1: none) */
   int stepper_level;        /**< model level it was made for */
   int nvector;              /**< mo_nvector_kind (engine/steppers/nvector.h) of the SUNDIALS

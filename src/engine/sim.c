@@ -456,6 +456,7 @@ static int record_segment(run *r, grid *g, double ta, double tb, double tstop, i
       note_roots(r, tret);
       if (tret <= t_end) sample(r, tret, d->y, MO_SAMPLE_ROOT);
     }
+    mo_growth_step(&d->growth, m, d, r->t0, t_prev, tret, d->y);
   }
   return emit_until(r, g, &iq, t_end, NULL, 0);
 }
@@ -542,6 +543,7 @@ static int run_cycle(run *r, int first) {
     r->fine_last = -1;
     r->nrec = 0;
     save_cycle_start(r);
+    mo_growth_begin(&d->growth, m);
     if (r->sink && r->sink->begin) r->sink->begin(r->sink->ctx, d);
   }
   /* a streamed cycle starts afresh, so that a replay repeats it exactly;

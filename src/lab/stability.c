@@ -9,6 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "analysis/metric.h"
+#include "engine/check.h"
 #include "engine/steppers/method.h"
 #include "run/run.h"
 #include "engine/sim.h"
@@ -34,6 +36,11 @@ typedef struct outcome {
   double vmax;     /* its largest |volume| in the trace */
   double lambda;   /* the model's first edge conductance x k for RC scenes */
   long unstable;
+  double delay;    /* the array's inflation delay, s */
+  int converged;
+  int growth_on;   /* the growth was computed (engine/growth.h) */
+  double efolds;   /* and its largest stretch's e-foldings */
+  int warned;      /* unstable-growth warnings */
 } outcome;
 
 typedef void (*tweak_fn)(mo_spec *s, const void *arg);
@@ -70,6 +77,11 @@ static int run_case(const char *path, const char *method, double rtol, double h,
     o->cycles = r.data->stats.cycles;
     o->wall = r.data->stats.wall_s;
     o->unstable = r.data->stats.unstable_steps;
+    o->converged = r.data->stats.converged;
+    o->delay = mo_metric_get(MO_METRIC_delay_inflation_s, r.model, r.data, r.metrics);
+    o->growth_on = r.data->growth.computed;
+    o->efolds = r.data->growth.efolds;
+    o->warned = mo_warnings_count(&r.metrics->warn, MO_CHECK_UNSTABLE_GROWTH);
     if (r.metrics->has_cilium) o->area = r.metrics->area;
     for (int s = 0; s < r.data->nsnap; ++s)
       if (r.data->snaps[s].dynamic && r.data->snaps[s].dir > 0) {
@@ -322,6 +334,41 @@ static int exp_corners(lab *L) {
   return MO_OK;
 }
 
+/* What a wide-tube run gave: its delay against the reference, its growth and the warning. */
+static void growth_result(char *res, size_t len, const outcome *o, const outcome *ref) {
+  if (o->status != MO_OK) {
+    snprintf(res, len, "%s", o->msg);
+    return;
+  }
+  int n = snprintf(res, len, "inflation delay %.5f s (reference %.5f s: error %+.2g s)%s; ", o->delay, ref->delay,
+                   o->delay - ref->delay, o->converged ? "" : ", not converged");
+  if (n < 0 || (size_t)n >= len) return;
+  if (!o->growth_on)
+    snprintf(res + n, len - (size_t)n, "growth not computed (explicit method)");
+  else
+    snprintf(res + n, len - (size_t)n, "largest growth e^%.3g: %s", o->efolds,
+             o->warned ? "unstable-growth warning" : "no warning");
+}
+
+static int exp_growth(lab *L) {
+  char p[4096];
+  path_of(p, sizeof p, L->data, "wide-tube.json");
+  outcome ref;
+  run_case(p, "ida", 1e-10, 0, NULL, NULL, &ref);
+  const char *ms[] = {"cvode-bdf", "ida", "ida", "arkode-dirk", "gsl-msbdf", "gsl-bsimp"};
+  const double rt[] = {1e-7, 1e-7, 1e-9, 1e-7, 1e-7, 1e-7};
+  for (size_t i = 0; i < sizeof ms / sizeof ms[0]; ++i) {
+    outcome o;
+    run_case(p, ms[i], rt[i], 0, NULL, NULL, &o);
+    char set[128], res[MO_ERROR_MAX + 256];
+    snprintf(set, sizeof set, "%s, rtol %.0e", ms[i], rt[i]);
+    growth_result(res, sizeof res, &o, &ref);
+    row(L, "8. two actuators joined by a wide tube (the Fig. 4 array, a1-a2 through 10 mm: tests/data/wide-tube.json)", set,
+        &o, res);
+  }
+  return MO_OK;
+}
+
 int mo_stability_run(const char *problems_dir, const char *data_dir, mo_strbuf *md, const mo_hooks *hooks, mo_error *err) {
   (void)err;
   lab L = {problems_dir, data_dir, md, hooks};
@@ -333,5 +380,6 @@ int mo_stability_run(const char *problems_dir, const char *data_dir, mo_strbuf *
   exp_newton(&L);
   exp_darcy(&L);
   exp_corners(&L);
+  exp_growth(&L);
   return md->oom ? mo_fail(err, MO_ENOMEM, "out of memory") : MO_OK;
 }

@@ -15,7 +15,11 @@
  *  6. the Darcy law's infinite slope at zero flow: its laminar core's width
  *     from 100 Pa down to none at all;
  *  7. waveform corners: stop times with and without restarts, no stop times
- *     with the default step cap, and no stop times without it.
+ *     with the default step cap, and no stop times without it;
+ *  8. a growing mode (engine/growth.h): the Fig. 4 array with a 10 mm tube
+ *     between a1 and a2, by the implicit methods: which fail, which damp the
+ *     growth (and get a wrong delay, and the unstable-growth warning), which
+ *     resolve it.
  * Results are rows of a markdown table; every claim is pinned by
  * tests/test_stability.c.
  */

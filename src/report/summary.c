@@ -9,6 +9,7 @@
 #include "base/fsutil.h"
 #include "base/jsonpath.h"
 #include "physics/kinematics.h"
+#include "engine/check.h"
 #include "engine/periodic.h"
 #include "engine/steppers/method.h"
 
@@ -78,6 +79,31 @@ static json_t *method_choice_json(const mo_model *m) {
   return ch;
 }
 
+/* Why the growth was not computed (engine/growth.h, mo_growth_applies). */
+static const char *growth_why_not(const mo_model *m) {
+  if (!mo_method_implicit(m->set.method)) return "an explicit method: its steps cannot outrun a growing mode";
+  if (m->set.model_level == 3) return "model level 3: the state is gas mass";
+  return "the ODE has more than " MO_CHECK_STR(MO_GROWTH_MAX_N) " states";
+}
+
+/* The recorded cycle's largest growing stretch (engine/growth.h). */
+static json_t *growth_json(const mo_model *m, const mo_growth *g) {
+  json_t *gj = json_object();
+  json_object_set_new(gj, "computed", json_boolean(g->computed));
+  if (!g->computed) {
+    mo_json_set_str(gj, "why_not", growth_why_not(m));
+    return gj;
+  }
+  mo_json_set_num(gj, "efolds", g->efolds);
+  mo_json_set_int(gj, "efolds_max", MO_GROWTH_EFOLDS_MAX);
+  mo_json_set_num(gj, "from_s", g->from);
+  mo_json_set_num(gj, "to_s", g->to);
+  mo_json_set_num(gj, "rate_max_1_per_s", g->rate_max);
+  mo_json_set_int(gj, "eigenvalue_solves", g->solves);
+  if (g->eig_failures) mo_json_set_int(gj, "eigenvalue_failures", g->eig_failures);
+  return gj;
+}
+
 static json_t *solver_json(const mo_model *m, const mo_data *d) {
   json_t *sv = json_object();
   mo_json_set_str(sv, "method", m->ndyn > 0 ? mo_method_name(m->set.method) : "quasi-static");
@@ -99,6 +125,7 @@ static json_t *solver_json(const mo_model *m, const mo_data *d) {
   mo_json_set_int(sv, "restarts", d->stats.restarts);
   json_object_set_new(sv, "corner_stop", json_boolean(m->set.corner_stop));
   json_object_set_new(sv, "corner_reinit", json_boolean(m->set.corner_reinit));
+  if (m->ndyn > 0) json_object_set_new(sv, "unstable_growth", growth_json(m, &d->growth));
   mo_json_set_num(sv, "wall_s", d->stats.wall_s);
   return sv;
 }

@@ -464,7 +464,8 @@ static int wp_stability(mo_repro *R, mo_strbuf *b, mo_error *err) {
     st = mo_fail(err, MO_EARG, "%s: not a folder: the stability experiments read the test scenes in tests/data/ beside problems/", data);
   if (st == MO_OK) st = mo_stability_run(R->problems, data, b, &R->hooks, err);
   mo_sb_printf(b, "\nThe claims of experiments 1, 4, 5, 6 and 7 are pinned by `tests/test_stability.c`, those of 2 and "
-                  "3 by `tests/test_methods.c` (the stability limit and the observed orders).\n");
+                  "3 by `tests/test_methods.c` (the stability limit and the observed orders), those of 8 by `tests/test_growth.c` "
+                  "(ida at 1e-7 and 1e-9, gsl-bsimp).\n");
   return st;
 }
 

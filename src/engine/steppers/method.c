@@ -6,10 +6,11 @@
 typedef struct info {
   const char *name, *family, *desc;
   int adaptive;
+  int implicit;
 } info;
 
 static const info methods[] = {
-#define MO_METHOD_INFO(id, name, family, adaptive, desc) {name, #family, desc, adaptive},
+#define MO_METHOD_INFO(id, name, family, adaptive, implicit, desc) {name, #family, desc, adaptive, implicit},
     MO_METHOD_LIST(MO_METHOD_INFO)
 #undef MO_METHOD_INFO
 };
@@ -24,20 +25,22 @@ const char *mo_method_family(int m) { return m >= 0 && m < MO_METHOD_COUNT ? met
 
 int mo_method_adaptive(int m) { return m >= 0 && m < MO_METHOD_COUNT && methods[m].adaptive; }
 
+int mo_method_implicit(int m) { return m >= 0 && m < MO_METHOD_COUNT && methods[m].implicit; }
+
 static const char *const method_names[MO_METHOD_COUNT + 1] = {
-#define MO_METHOD_NAME(id, name, family, adaptive, desc) name,
+#define MO_METHOD_NAME(id, name, family, adaptive, implicit, desc) name,
     MO_METHOD_LIST(MO_METHOD_NAME) NULL
 #undef MO_METHOD_NAME
 };
 
 static const char method_name_text[] =
-#define MO_METHOD_TEXT(id, name, family, adaptive, desc) ", " name
+#define MO_METHOD_TEXT(id, name, family, adaptive, implicit, desc) ", " name
     MO_METHOD_LIST(MO_METHOD_TEXT)
 #undef MO_METHOD_TEXT
     ;
 
 static const char *const setting_names[MO_METHOD_COUNT + 2] = {
-#define MO_METHOD_SETTING(id, name, family, adaptive, desc) name,
+#define MO_METHOD_SETTING(id, name, family, adaptive, implicit, desc) name,
     "auto", MO_METHOD_LIST(MO_METHOD_SETTING) NULL
 #undef MO_METHOD_SETTING
 };

@@ -14,7 +14,7 @@
 typedef int (*stepper_maker)(const mo_model *m, mo_data *d, mo_stepper **out, mo_error *err);
 
 static const stepper_maker makers[MO_METHOD_COUNT] = {
-#define MO_METHOD_MAKER(id, name, family, adaptive, desc) mo_stepper_make_##family,
+#define MO_METHOD_MAKER(id, name, family, adaptive, implicit, desc) mo_stepper_make_##family,
     MO_METHOD_LIST(MO_METHOD_MAKER)
 #undef MO_METHOD_MAKER
 };
