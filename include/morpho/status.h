@@ -2,8 +2,9 @@
  * morpho/status.h: status codes and error messages.
  *
  * Every fallible call returns an int status from the list below (MO_OK is
- * 0) and, where it can say more, writes one line into a caller-provided
- * mo_error.  The library never exits, aborts or prints.  Messages about
+ * 0) and, when it fails, writes one line into a caller-provided mo_error;
+ * a call that succeeds leaves the mo_error as it was (as errno), so its
+ * message means something only after a status other than MO_OK.  The library never exits, aborts or prints.  Messages about
  * input have the form
  *     file:line:col: path: what is wrong, what was expected
  * err may be NULL (the message is dropped).  A NULL object or output
@@ -50,7 +51,7 @@ typedef enum mo_status {
 
 /** Caller-provided buffer that receives one error message. */
 typedef struct mo_error {
-  char msg[MO_ERROR_MAX]; /**< NUL-terminated message; "" when none */
+  char msg[MO_ERROR_MAX]; /**< NUL-terminated message of the last failure written here (read it after a status other than MO_OK) */
 } mo_error;
 
 /** Static description of a status code ("unknown status" if out of range). */
