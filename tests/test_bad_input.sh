@@ -93,11 +93,17 @@ expect_arg() {
 variant json-token 's/"name": "fig3-config4",/"name": @"fig3-config4",/'
 expect_bad json-token json-token.json 2 "(scene)" "invalid token"
 if [[ "$msg" == "json-token.json:2:11: "* ]]; then ok; else bad "expected jansson's position 2:11: $msg"; fi
-# a missing comma after line 2: jansson reports the next token, which ends
-# at line 3 column 15 (`  "description"`)
+# a missing comma after line 2: the message points at the start of the next
+# token, line 3 column 3 (`  "description"`; jansson itself says column 15,
+# the token's last character)
 variant json-comma 's/"name": "fig3-config4",/"name": "fig3-config4"/'
 expect_bad json-comma json-comma.json 3 "(scene)"
-if [[ "$msg" == "json-comma.json:3:15: "* ]]; then ok; else bad "expected jansson's position 3:15: $msg"; fi
+if [[ "$msg" == "json-comma.json:3:3: "* ]]; then ok; else bad "expected the token's start 3:3: $msg"; fi
+# a misspelt literal: its first character, after a two-byte UTF-8 one on the line
+# (`  "name": "é", "x": tru`: the token starts at character 21, byte 22)
+printf '{\n  "name": "\xc3\xa9", "x": tru\n}\n' > json-literal.json
+expect_bad json-literal json-literal.json 2 "(scene)" "invalid token"
+if [[ "$msg" == "json-literal.json:2:21: "* ]]; then ok; else bad "expected the token's start 2:21: $msg"; fi
 
 # ---- scene errors -----------------------------------------------------------------
 variant top-key '/"name": "fig3-config4",/a\  "colour": "red",'

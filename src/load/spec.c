@@ -1321,6 +1321,35 @@ int mo_spec_load(const char *path, mo_curve_cache *cache, mo_spec **out, mo_json
   return MO_OK;
 }
 
+/* Line and column (in characters) of byte offset pos of text. */
+static mo_loc loc_of_offset(const char *text, size_t pos) {
+  mo_loc at = {1, 1};
+  for (size_t i = 0; i < pos; ++i) {
+    if (text[i] == '\n') {
+      at.line++;
+      at.col = 1;
+    } else if (((unsigned char)text[i] & 0xC0) != 0x80) {
+      at.col++; /* not a UTF-8 continuation byte: a character starts */
+    }
+  }
+  return at;
+}
+
+/* Where a syntax error's token starts.  jansson places the error after the
+ * token it could not use (on its last character) and quotes the token, when
+ * it is short, as "near 'TOKEN'"; the token then starts that many bytes
+ * before je->position.  Otherwise its place stands (column 0 at a line's
+ * start reads as 1). */
+static mo_loc syntax_error_at(const char *text, size_t len, const json_error_t *je) {
+  mo_loc at = {je->line > 0 ? je->line : 1, je->column > 0 ? je->column : 1};
+  const char *near = strstr(je->text, " near '");
+  size_t n = near ? strlen(near + 7) : 0;
+  if (n < 2 || near[7 + n - 1] != '\'' || je->position < 0) return at;
+  size_t tok = n - 1, pos = (size_t)je->position;
+  if (tok > pos || pos > len || memcmp(text + pos - tok, near + 7, tok) != 0) return at;
+  return loc_of_offset(text, pos - tok);
+}
+
 int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t **root, mo_jsonloc **loc, mo_error *err) {
   *root = NULL;
   *loc = NULL;
@@ -1329,11 +1358,12 @@ int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t 
   text += bom;
   len -= bom;
   json_t *r = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
-  /* at the end of a file jansson may say column 0 (before a line's first character) */
   mo_shown_path_buf ob;
-  if (!r)
-    return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", mo_shown_path(origin, &ob),
-                   je.line > 0 ? je.line : 1, je.column > 0 ? je.column : 1, je.text);
+  if (!r) {
+    mo_loc at = syntax_error_at(text, len, &je);
+    return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", mo_shown_path(origin, &ob), at.line,
+                   at.col, je.text);
+  }
   mo_jsonloc *L = mo_jsonloc_make(text, len);
   if (!L) {
     json_decref(r);
