@@ -121,6 +121,9 @@ struct mo_model;
     "through a wide tube are the usual cause)")                                                                    \
   X(SNAPS_CAPPED, "snaps-capped", "branch-boundary crossings per cycle within the trace's capacity",               \
     "the snap paths are incomplete; shorten the period or use fewer actuators per snap")                          \
+  X(METHOD_FALLBACK, "method-fallback", "the method that \"method\": \"auto\" chose ran without a solver failure", \
+    "nothing to fix if the run has no other warning (the fallback is slower; engine/fallback.h); summary.json's solver.method_choice has "  \
+    "the first method's failure")                                                                                  \
   X(STEP_UNUSED, "step-unused", "simulate.fixed_step (--step) given with a method that takes it",                 \
     "an adaptive method's steps follow rtol and atol: set those, or choose euler, rk4 or beuler")
 

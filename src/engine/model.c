@@ -439,6 +439,7 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   const mo_spec_simulate *ss = &s->sim;
   mo_settings *st = &m->set;
   st->method_auto = !strcmp(ss->method, "auto");
+  st->method_failed = -1;
   st->method = st->method_auto ? MO_METHOD_CVODE_BDF : mo_method_parse(ss->method); /* auto: chosen after compilation */
   if (st->method < 0) {
     char msg[MO_ERROR_MAX];

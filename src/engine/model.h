@@ -145,6 +145,9 @@ typedef struct mo_settings {
   double method_lambda_min; /**< the slowest |Jacobian eigenvalue| at the corners, 1/s (0: not computed;
                                  the method choice computes it up to MO_AUTO_EXPLICIT_MAX_N states) */
   char method_why[400];  /**< auto: the reason */
+  int method_failed;     /**< auto: the chosen method, when it failed and this model is its fallback's
+                              (engine/fallback.h); -1 otherwise */
+  char method_failure[400]; /**< auto: that method's failure ("" if none) */
   double rtol, atol;     /**< tolerances (atol in m^3) */
   int linsol;            /**< mo_linsol (load/spec.h): the Newton iterations' linear solver */
   int mu, ml;            /**< Jacobian bandwidths (of the pattern jac) */

@@ -16,7 +16,8 @@
 #include "load/spec.h"
 
 /**
- * Simulate *model on *data; after a subharmonic of order k, compile spec
+ * Simulate *model on *data (with "method": "auto"'s fallback after a solver
+ * failure, engine/fallback.h); after a subharmonic of order k, compile spec
  * (the model's) again at its level over k periods (spec->sim.period_multiple
  * is restored afterwards), replacing *model and *data (the data keeps its
  * hooks), and simulate that.  On failure *model and *data are still the

@@ -41,6 +41,8 @@ typedef struct outcome {
   int growth_on;   /* the growth was computed (engine/growth.h) */
   double efolds;   /* and its largest stretch's e-foldings */
   int warned;      /* unstable-growth warnings */
+  int fell_back;   /* "auto" ran its fallback (engine/fallback.h) */
+  const char *ran; /* the method that ran */
 } outcome;
 
 typedef void (*tweak_fn)(mo_spec *s, const void *arg);
@@ -82,6 +84,8 @@ static int run_case(const char *path, const char *method, double rtol, double h,
     o->growth_on = r.data->growth.computed;
     o->efolds = r.data->growth.efolds;
     o->warned = mo_warnings_count(&r.metrics->warn, MO_CHECK_UNSTABLE_GROWTH);
+    o->fell_back = r.model->set.method_failed >= 0;
+    o->ran = mo_method_name(r.model->set.method);
     if (r.metrics->has_cilium) o->area = r.metrics->area;
     for (int s = 0; s < r.data->nsnap; ++s)
       if (r.data->snaps[s].dynamic && r.data->snaps[s].dir > 0) {
@@ -340,7 +344,9 @@ static void growth_result(char *res, size_t len, const outcome *o, const outcome
     snprintf(res, len, "%s", o->msg);
     return;
   }
-  int n = snprintf(res, len, "inflation delay %.5f s (reference %.5f s: error %+.2g s)%s; ", o->delay, ref->delay,
+  char via[64] = "";
+  if (o->fell_back) snprintf(via, sizeof via, "ran %s, the fallback: ", o->ran);
+  int n = snprintf(res, len, "%sinflation delay %.5f s (reference %.5f s: error %+.2g s)%s; ", via, o->delay, ref->delay,
                    o->delay - ref->delay, o->converged ? "" : ", not converged");
   if (n < 0 || (size_t)n >= len) return;
   if (!o->growth_on)
@@ -355,13 +361,13 @@ static int exp_growth(lab *L) {
   path_of(p, sizeof p, L->data, "wide-tube.json");
   outcome ref;
   run_case(p, "ida", 1e-10, 0, NULL, NULL, &ref);
-  const char *ms[] = {"cvode-bdf", "ida", "ida", "arkode-dirk", "gsl-msbdf", "gsl-bsimp"};
-  const double rt[] = {1e-7, 1e-7, 1e-9, 1e-7, 1e-7, 1e-7};
+  const char *ms[] = {"auto", "cvode-bdf", "ida", "ida", "arkode-dirk", "gsl-msbdf", "gsl-bsimp"};
+  const double rt[] = {1e-7, 1e-7, 1e-7, 1e-9, 1e-7, 1e-7, 1e-7};
   for (size_t i = 0; i < sizeof ms / sizeof ms[0]; ++i) {
     outcome o;
     run_case(p, ms[i], rt[i], 0, NULL, NULL, &o);
     char set[128], res[MO_ERROR_MAX + 256];
-    snprintf(set, sizeof set, "%s, rtol %.0e", ms[i], rt[i]);
+    snprintf(set, sizeof set, "%s, rtol %.0e%s", ms[i], rt[i], i == 0 ? " (the default: its choice is cvode-bdf)" : "");
     growth_result(res, sizeof res, &o, &ref);
     row(L, "8. two actuators joined by a wide tube (the Fig. 4 array, a1-a2 through 10 mm: tests/data/wide-tube.json)", set,
         &o, res);

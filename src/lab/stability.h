@@ -17,7 +17,8 @@
  *  7. waveform corners: stop times with and without restarts, no stop times
  *     with the default step cap, and no stop times without it;
  *  8. a growing mode (engine/growth.h): the Fig. 4 array with a 10 mm tube
- *     between a1 and a2, by the implicit methods: which fail, which damp the
+ *     between a1 and a2, by the default (auto, with its fallback,
+ *     engine/fallback.h) and the implicit methods: which fail, which damp the
  *     growth (and get a wrong delay, and the unstable-growth warning), which
  *     resolve it.
  * Results are rows of a markdown table; every claim is pinned by

@@ -76,6 +76,11 @@ static json_t *method_choice_json(const mo_model *m) {
   mo_json_set_num(ch, "explicit_stability_steps_per_period", m->set.method_nstab);
   mo_json_set_num(ch, "predicted_cycles", m->set.method_cycles);
   mo_json_set_str(ch, "reason", m->set.method_why);
+  if (m->set.method_failed >= 0) { /* engine/fallback.h: the choice failed, the fallback ran */
+    mo_json_set_str(ch, "chosen", mo_method_name(m->set.method_failed));
+    mo_json_set_str(ch, "failure", m->set.method_failure);
+    mo_json_set_str(ch, "fallback", mo_method_name(m->set.method));
+  }
   return ch;
 }
 

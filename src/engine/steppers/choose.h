@@ -31,6 +31,7 @@
 #define MORPHO_STEPPERS_CHOOSE_H
 
 #include "base/error.h"
+#include "engine/growth.h"
 #include "engine/model.h"
 
 /** Stability interval of ARKODE's default explicit 4th-order RK on the negative real axis (|h lambda|). */
@@ -60,6 +61,24 @@
  * "auto" shoots).  60 sits between.
  */
 #define MO_AUTO_SLOW_CYCLES 60
+
+/**
+ * The method "auto" runs a scene with after its choice failed with a solver
+ * error (engine/fallback.h), on networks of up to MO_AUTO_FALLBACK_MAX_N
+ * states, where the growth of the fallback's run is measured too
+ * (engine/growth.h).  Measured on the Fig. 4 array with its tube t2 between
+ * a1 and a2 widened to 5, 8, 10, 15, 20 and 30 mm, with the laminar and the
+ * regime law (12 scenes), against ida at rtol 1e-10 (inflation delay
+ * 1.77946 s on all 12, growth 7.9 to 17.8 e-foldings): cvode-bdf fails on
+ * 10 (error-test or corrector failures within the first cycle); gsl-bsimp
+ * runs all 12 to the reference's delay within 1e-5 s, growing 8.5 to 19.7;
+ * ida converges on 10, but on 8 of them to a state where a1 and a2 cross
+ * together (delay 1.17 s or -4.8 s, growth 5.9e6 to 1.2e9, each with the
+ * unstable-growth warning).  gsl-bsimp's dense linear algebra keeps it to
+ * small networks.
+ */
+#define MO_AUTO_FALLBACK_METHOD MO_METHOD_GSL_BSIMP
+#define MO_AUTO_FALLBACK_MAX_N MO_GROWTH_MAX_N
 
 /** Power iterations for the dominant eigenvalue. */
 #define MO_AUTO_POWER_ITERS 60
