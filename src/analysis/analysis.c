@@ -258,7 +258,7 @@ static void warn_run(const mo_model *m, const mo_data *d, mo_metrics *mt) {
     warn(mt, UNSTABLE_STEPS, "", "%ld of %ld explicit steps exceeded the linear stability limit (worst h|lambda| %.3g times the limit, at t = %.6g s): the result may be dominated by a numerical oscillation; use a smaller step or an implicit method",
          d->stats.unstable_steps, d->stats.steps, d->stats.worst_stability, fmod(d->stats.worst_stability_t, m->period));
   if (d->growth.computed && d->growth.efolds > (double)MO_GROWTH_EFOLDS_MAX)
-    warn(mt, UNSTABLE_GROWTH, "", "the recorded cycle amplifies a perturbation by e^%.3g over %.3g s (from t = %.6g to %.6g s, largest growth rate %.3g 1/s), more than the e^%d that takes a rounding error to the stroke: there the steps were too long to follow the growth, and the trajectory stayed near a state the system would have left; a metric that depends on when it left is doubtful by up to that long",
+    warn(mt, UNSTABLE_GROWTH, "", "the recorded cycle amplifies a perturbation by e^%.3g over %.3g s (from t = %.6g to %.6g s, largest growth rate %.3g 1/s), more than the e^%d that takes a rounding error to the stroke: the trajectory may have stayed near a state the system would have left (an implicit method damps a growing mode when its steps are far longer than 1/rate); a metric that depends on when it left is doubtful by up to that long",
          d->growth.efolds, d->growth.to - d->growth.from, d->growth.from, d->growth.to, d->growth.rate_max, MO_GROWTH_EFOLDS_MAX);
   if (d->ncross >= d->cross_cap) warn(mt, SNAPS_CAPPED, "", "too many branch-boundary crossings in one cycle; some dynamic snaps were not recorded");
 }

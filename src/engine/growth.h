@@ -14,20 +14,25 @@
  *
  * Along the recorded cycle's steps (t_k -> t_k+1, state y_k+1), the
  * largest eigenvalue lambda_+ of J at the step's end gives the growth
- *     E = sum over a stretch of consecutive growing steps of lambda_+ h,
- * the natural logarithm of the factor by which the stretch amplifies a
- * perturbation.  A perturbation at the rounding level of the state (unit
- * roundoff 1.1e-16 of the stroke) reaches the stroke after
- * ln(1 / 1.1e-16) = 36.7 e-foldings, so a genuine snap, which starts from
- * a deviation no smaller than that, spends at most about that much growth
- * before it leaves the falling part.  A stretch that sums to more has
- * followed a state the system would have left (the exact solution, or an
- * integration that resolves the growth): an implicit method whose steps
+ *     E = sum over a stretch of consecutive growing steps of lambda_+ h.
+ * It bounds the amplification of a perturbation over the stretch from
+ * above: with the laminar law (L constant) z = L^(-1/2) dy obeys
+ * dz/dt = S z with S = L^(1/2) (-D) L^(1/2) symmetric, so |z| grows at most
+ * as exp(integral of lambda_max(S) dt), and lambda_max(S) = lambda_+.  A
+ * perturbation at the rounding level of the state (unit roundoff 1.1e-16
+ * of the stroke) reaches the stroke after ln(1 / 1.1e-16) = 36.7
+ * e-foldings, so a resolved snap grows by less than that before it leaves
+ * the falling part.  A stretch whose bound exceeds it has either stayed
+ * near a state the system would have left (an implicit method whose steps
  * are far longer than 1 / lambda_+ damps the growing mode, and, on two
  * actuators joined by a wide tube, carries both over their peak together
- * although one of them must snap first.  Its metrics are then doubtful
- * (the check "unstable-growth" and its limit MO_GROWTH_EFOLDS_MAX,
- * engine/check.h).
+ * although one must snap first), or met a growing direction that turned
+ * before it could grow, where the bound is loose.  Its metrics are
+ * doubtful (the check "unstable-growth" and its limit
+ * MO_GROWTH_EFOLDS_MAX, engine/check.h).  Measured: no right run exceeds
+ * it (below, and engine/check.h); a per-actuator variant on neighbourhoods,
+ * tried for larger networks, read 361 on problems/tree-1023.json at rtol
+ * 1e-7, 1e-8 and 1e-9 alike, a loose bound, and was not kept.
  *
  * Computed for implicit methods only (engine/steppers/method.h): an
  * explicit method's steps stay within its stability limit, h lambda_+ of a
