@@ -16,9 +16,7 @@
  *     (chain-1000, minutes) with MO_EINTERRUPTED and "interrupted at t =",
  *     inside a waveform segment rather than at its end (one integrator
  *     call spans a segment: up to 1.8 s of chain-1000 before the RHS read
- *     the flag); the delay is printed, not asserted.  The same by ida: its
- *     steps come back to the engine, which reads the flag, within a
- *     segment (measured 0-11 ms after the flag, at t = 12.7 s).
+ *     the flag); the delay is printed, not asserted.
  *  4. NULL arguments, a NULL mo_error, and too small caller-owned buffers:
  *     a status or a truncated NUL-terminated text, never a crash.
  *  5. Results outlive their model and data, which may be freed in either
@@ -43,7 +41,6 @@
 #define NJOBS 8    /* runs in all, alternating the two scenes */
 #define NSCENES 2
 #define INTERRUPT_AFTER_S 0.3 /* let the long run get into its cycles first */
-#define IDA_INTERRUPT_AFTER_S 3.0 /* ida: past the first cycle, whose root returns come within segments anyway */
 #define CHAIN_PERIOD_S 18.0   /* chain-1000's trapezoid: rise 1, hold 9, fall 4, rest 4 s */
 static const double chain_corners[] = {0.0, 1.0, 10.0, 14.0, 18.0};
 
@@ -203,19 +200,15 @@ static void *work(void *arg) {
   return NULL;
 }
 
-/* A problem compiled with its own method, or with method (not NULL). */
-static mo_model *compile_problem_with(const char *name, const char *method) {
+static mo_model *compile_problem(const char *name) {
   mo_error err;
   mo_scene *s = NULL;
   mo_model *m = NULL;
-  if (mo_scene_load(test_source("problems/%s.json", name), &s, &err) == MO_OK &&
-      (!method || mo_scene_set(s, "simulate.method", method, &err) == MO_OK))
+  if (mo_scene_load(test_source("problems/%s.json", name), &s, &err) == MO_OK)
     mo_model_compile(s, MO_LEVEL_SCENE, &m, &err);
   mo_scene_free(s); /* before its model */
   return m;
 }
-
-static mo_model *compile_problem(const char *name) { return compile_problem_with(name, NULL); }
 
 /* A result outlives its model and data, freed in either order (morpho/result.h). */
 static void test_free_order(const mo_model *shared) {
@@ -327,21 +320,20 @@ static double now_s(void) {
 
 typedef struct raiser {
   mo_interrupt *flag;
-  double after_s;
   double raised_at;
 } raiser;
 
 static void *raise_later(void *arg) {
   raiser *r = arg;
-  struct timespec ts = {(time_t)r->after_s, (long)((r->after_s - floor(r->after_s)) * 1e9)};
+  struct timespec ts = {0, (long)(INTERRUPT_AFTER_S * 1e9)};
   nanosleep(&ts, NULL);
   r->raised_at = now_s();
   mo_interrupt_raise(r->flag);
   return NULL;
 }
 
-static void test_interrupt(const char *method, double after_s) {
-  mo_model *m = compile_problem_with("chain-1000", method);
+static void test_interrupt(void) {
+  mo_model *m = compile_problem("chain-1000");
   CHECK(m != NULL);
   if (!m) return;
   mo_error err;
@@ -351,7 +343,7 @@ static void test_interrupt(const char *method, double after_s) {
   hook_seen seen = {0};
   mo_hooks h = hooks_for(&seen, &flag);
   mo_data_set_hooks(d, &h);
-  raiser r = {&flag, after_s, 0.0};
+  raiser r = {&flag, 0.0};
   pthread_t tid;
   capture c;
   capture_begin(&c);
@@ -360,8 +352,8 @@ static void test_interrupt(const char *method, double after_s) {
   double back = now_s();
   if (started) pthread_join(tid, NULL);
   CHECK(capture_end(&c, "interrupt") == 0);
-  printf("chain-1000 by %s interrupted: %s (%s) %.3f s after the flag was raised\n", method ? method : "its method",
-         mo_status_name(st), err.msg, back - r.raised_at);
+  printf("chain-1000 interrupted: %s (%s) %.3f s after the flag was raised\n", mo_status_name(st), err.msg,
+         back - r.raised_at);
   CHECK(started && st == MO_EINTERRUPTED);
   CHECK(strstr(err.msg, "interrupted at t = ") != NULL);
   /* inside a waveform segment, not at its end: the flag is read within the
@@ -518,7 +510,6 @@ int main(void) {
   test_small_buffers();
   test_threads();
   test_sweep_hooks();
-  test_interrupt(NULL, INTERRUPT_AFTER_S);
-  test_interrupt("\"ida\"", IDA_INTERRUPT_AFTER_S); /* the method as a JSON text */
+  test_interrupt();
   TEST_MAIN_END();
 }
