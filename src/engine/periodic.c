@@ -32,6 +32,9 @@
  * 1000 |u0|, would stop a start at rest). */
 #define MO_NK_KRYLOV_DIM 50
 #define MO_NK_MAX_ITERS 20
+/* KINSOL stops when a scaled Newton step falls below this: no step that small moves the state measurably (the
+ * residual test, MO_NK_FTOL_FRACTION x periodic_tol, is the one that converges) */
+#define MO_NK_STEP_TOL 1e-12
 #define MO_NK_FTOL_FRACTION 0.5
 #define MO_NK_MAX_STEP 1e3
 
@@ -427,7 +430,7 @@ static int kin_setup(void *kmem, nk *k, N_Vector u, N_Vector scale, SUNLinearSol
            KINSetLinearSolver(kmem, *gmres, NULL) == KINLS_SUCCESS &&
            KINSetPreconditioner(kmem, nk_psetup, nk_psolve) == KINLS_SUCCESS &&
            KINSetFuncNormTol(kmem, MO_NK_FTOL_FRACTION * m->set.periodic_tol) == KIN_SUCCESS &&
-           KINSetScaledStepTol(kmem, 1e-12) == KIN_SUCCESS && KINSetNumMaxIters(kmem, MO_NK_MAX_ITERS) == KIN_SUCCESS &&
+           KINSetScaledStepTol(kmem, MO_NK_STEP_TOL) == KIN_SUCCESS && KINSetNumMaxIters(kmem, MO_NK_MAX_ITERS) == KIN_SUCCESS &&
            KINSetMaxSetupCalls(kmem, 1) == KIN_SUCCESS &&
            KINSetMaxNewtonStep(kmem, MO_NK_MAX_STEP * sqrt((double)s->n)) == KIN_SUCCESS &&
            KINSetPrintLevel(kmem, 0) == KIN_SUCCESS;

@@ -6,6 +6,17 @@
 
 #include <string.h>
 
+/* Newton on a law's monotone inverse stops within a few ulps of the variable (quadratic convergence gets there in a
+ * handful of iterations; the caps only guard against a law without a root): the Darcy core's cubic to 1e-15 of dp0,
+ * the regime law's flow to 1e-14 of itself.  Central differences of the regime law take this relative step (their
+ * truncation error ~1e-12, their rounding ~1e-10), plus an absolute one at zero flow. */
+#define DARCY_NEWTON_TOL 1e-15
+#define DARCY_NEWTON_ITERS 60
+#define REGIME_NEWTON_TOL 1e-14
+#define REGIME_NEWTON_ITERS 100
+#define DIFF_REL_STEP 1e-6
+#define DIFF_ABS_STEP 1e-30
+
 mo_fluid mo_fluid_default(void) {
   mo_fluid f = {1.81e-5, 1.78, 0.04};
   return f;
@@ -63,12 +74,12 @@ static double dp_darcy(const mo_flow_law *r, double q) {
   if (a >= q0) return s * r->K * a * a;
   /* invert the core cubic q = s0 dp (5/4 - dp^2/(4 dp0^2)) by Newton */
   double dp = a / (1.25 * r->s0);
-  for (int it = 0; it < 60; ++it) {
+  for (int it = 0; it < DARCY_NEWTON_ITERS; ++it) {
     double f = r->s0 * dp * (1.25 - dp * dp / (4.0 * r->dp0 * r->dp0)) - a;
     double d = r->s0 * (1.25 - 0.75 * dp * dp / (r->dp0 * r->dp0));
     double step = f / d;
     dp -= step;
-    if (fabs(step) <= 1e-15 * r->dp0) break;
+    if (fabs(step) <= DARCY_NEWTON_TOL * r->dp0) break;
   }
   return s * dp;
 }
@@ -109,7 +120,7 @@ static double regime_dp(const mo_flow_law *r, double q, double *ddp_dq) {
   double c = r->rho * r->length / (2.0 * r->diameter * A * A);
   double f = mo_regime_friction(Re);
   if (ddp_dq) {
-    double h = 1e-6 * Re;
+    double h = DIFF_REL_STEP * Re;
     double df = (mo_regime_friction(Re + h) - mo_regime_friction(Re - h)) / (2.0 * h);
     double dRe_dq = Re / q;
     *ddp_dq = c * (2.0 * f * q + df * dRe_dq * q * q);
@@ -125,12 +136,12 @@ static double flow_regime(const mo_flow_law *r, double dp, double *g) {
   if (q > qlam_max) {
     q = sqrt(a / r->K);
     if (q < qlam_max) q = qlam_max;
-    for (int it = 0; it < 100; ++it) {
+    for (int it = 0; it < REGIME_NEWTON_ITERS; ++it) {
       double d;
       double f = regime_dp(r, q, &d) - a;
       double qn = q - f / d;
       if (qn <= 0.5 * q) qn = 0.5 * q;
-      if (fabs(qn - q) <= 1e-14 * q) {
+      if (fabs(qn - q) <= REGIME_NEWTON_TOL * q) {
         q = qn;
         break;
       }
@@ -156,7 +167,7 @@ static double slope_regime(const mo_flow_law *r, double q) {
   double g;
   flow_regime(r, dp_regime(r, q), &g);
   if (isfinite(g) && g > 0.0) return 1.0 / g;
-  double h = 1e-6 * fabs(q) + 1e-30;
+  double h = DIFF_REL_STEP * fabs(q) + DIFF_ABS_STEP;
   return (dp_regime(r, q + h) - dp_regime(r, q - h)) / (2.0 * h);
 }
 

@@ -60,6 +60,16 @@
 #include "engine/steppers/span.h"
 #include "engine/system.h"
 
+/* Two error scales count as the same to this fraction (they are products of the same constants). */
+#define GS_SCALE_SAME 1e-12
+/* First step (Hairer, Norsett and Wanner's guess): a change of GS_FIRST_STEP_CHANGE of the error weight, at most
+ * GS_FIRST_STEP_MAX and at least GS_FIRST_STEP_MIN of the period; the control corrects it within a few steps. */
+#define GS_FIRST_STEP_CHANGE 0.01
+#define GS_FIRST_STEP_MAX 1e-3
+#define GS_FIRST_STEP_MIN 1e-14
+/* The driver's hstart, s: a placeholder, every start sets the first step. */
+#define GS_HSTART_PLACEHOLDER 1e-6
+
 /* status returned by the callbacks for a non-finite state: any code other
  * than GSL_SUCCESS, GSL_EFAULT and GSL_EBADFUNC makes evolve retry smaller */
 #define GS_NONFINITE GSL_EDOM
@@ -235,7 +245,7 @@ static int gs_start(mo_stepper *base, double t0, const double *y0, mo_error *err
   double ratio = mo_system_scale(m, 0) / s->scale0[0];
   for (int i = 0; i < n; ++i) {
     double si = mo_system_scale(m, i);
-    if (!(fabs(si - ratio * s->scale0[i]) <= 1e-12 * fabs(si)))
+    if (!(fabs(si - ratio * s->scale0[i]) <= GS_SCALE_SAME * fabs(si)))
       return mo_fail(err, MO_EINTERNAL, "method %s: the error scales of the model changed non-uniformly since the stepper was made",
                      gs_name(s));
   }
@@ -266,10 +276,10 @@ static int gs_start(mo_stepper *base, double t0, const double *y0, mo_error *err
     d0 = fmax(d0, fabs(y0[i]) / w);
     d1 = fmax(d1, fabs(s->sp.fb[i]) / w);
   }
-  double hmax = 1e-3 * m->period;
-  double h = d1 > 0.0 ? 0.01 * fmax(d0, 1.0) / d1 : hmax;
+  double hmax = GS_FIRST_STEP_MAX * m->period;
+  double h = d1 > 0.0 ? GS_FIRST_STEP_CHANGE * fmax(d0, 1.0) / d1 : hmax;
   if (!(h <= hmax)) h = hmax;
-  if (!(h >= 1e-14 * m->period)) h = 1e-14 * m->period;
+  if (!(h >= GS_FIRST_STEP_MIN * m->period)) h = GS_FIRST_STEP_MIN * m->period;
   s->h = h;
   return MO_OK;
 }
@@ -364,7 +374,7 @@ int mo_stepper_make_gsl(const mo_model *m, mo_data *d, mo_stepper **out, mo_erro
   s->sys.dimension = (size_t)n;
   s->sys.params = s;
   /* hstart is a placeholder: every start() sets the first step */
-  s->drv = gsl_odeiv2_driver_alloc_scaled_new(&s->sys, T, 1e-6, m->set.atol, m->set.rtol, 1.0, 0.0, s->scale0);
+  s->drv = gsl_odeiv2_driver_alloc_scaled_new(&s->sys, T, GS_HSTART_PLACEHOLDER, m->set.atol, m->set.rtol, 1.0, 0.0, s->scale0);
   if (!s->drv) {
     gs_free(&s->base);
     return mo_fail(err, MO_ENOMEM, "method %s: gsl_odeiv2_driver_alloc_scaled_new failed", mo_method_name(m->set.method));

@@ -81,16 +81,24 @@ static int any_change(const double *a, const double *b, int nr) {
   return 0;
 }
 
+/* A root is located to this fraction of its step (bisection on the interpolant; below it the interpolant's own
+ * error, rtol-sized, dominates) and never finer than 4 ulps of the time. */
+#define SPAN_ROOT_TOL 1e-12
+/* Bisection steps at most: 200 halvings reach any representable interval. */
+#define SPAN_ROOT_ITERS 200
+/* Dense output may be asked this fraction of the step outside it (rounding of the callers' times). */
+#define SPAN_DENSE_SLACK 1e-9
+
 int mo_span_find_root(mo_span *s, mo_data *d, double tlo, double thi, const double *ghi, double *tr, double *y) {
   int nr = s->nr;
   if (nr == 0 || !any_change(s->gc, ghi, nr)) return 0;
   memcpy(s->gl, s->gc, (size_t)nr * sizeof *s->gl);
   memcpy(s->gh, ghi, (size_t)nr * sizeof *s->gh);
   double lo = tlo, hi = thi;
-  double tol = 1e-12 * (s->tb - s->ta);
+  double tol = SPAN_ROOT_TOL * (s->tb - s->ta);
   double floor = 4.0 * DBL_EPSILON * fmax(fabs(lo), fabs(hi));
   if (tol < floor) tol = floor;
-  for (int it = 0; it < 200 && hi - lo > tol; ++it) {
+  for (int it = 0; it < SPAN_ROOT_ITERS && hi - lo > tol; ++it) {
     double mid = lo + 0.5 * (hi - lo);
     if (!(mid > lo && mid < hi)) break;
     mo_span_interp(s, mid, s->yi);
@@ -193,7 +201,7 @@ int mo_span_step(mo_span *s, mo_data *d, mo_span_step_fn take, void *stepper, do
 }
 
 int mo_span_dense(const mo_span *s, int method, double t, double *y, mo_error *err) {
-  double slack = 1e-9 * (s->tb - s->ta) + 4.0 * DBL_EPSILON * fmax(fabs(s->ta), fabs(s->tb));
+  double slack = SPAN_DENSE_SLACK * (s->tb - s->ta) + 4.0 * DBL_EPSILON * fmax(fabs(s->ta), fabs(s->tb));
   if (!(t >= s->ta - slack && t <= s->tb + slack))
     return mo_fail(err, MO_ESOLVER, "method %s: dense output at t = %.9g s outside the last step [%.9g, %.9g] s",
                    mo_method_name(method), t, s->ta, s->tb);
