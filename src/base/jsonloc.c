@@ -321,6 +321,13 @@ static int build_table(mo_jsonloc *L) {
   return 0;
 }
 
+mo_loc mo_jsonloc_at_offset(const char *text, size_t pos) {
+  scanner sc = {text, text + pos, 1, 1, NULL, 0, NULL, 0, 0};
+  while (sc.s < sc.end) advance(&sc);
+  mo_loc at = {sc.line, sc.col};
+  return at;
+}
+
 mo_jsonloc *mo_jsonloc_make(const char *text, size_t len) {
   mo_jsonloc *L = calloc(1, sizeof *L);
   if (!L) return NULL;

@@ -39,6 +39,9 @@ void mo_jsonloc_free(mo_jsonloc *L);
  */
 size_t mo_jsonloc_member(char *out, size_t size, const char *base, const char *key);
 
+/** Line and column of byte offset pos of a text (pos <= its length), counted as the locator counts them. */
+mo_loc mo_jsonloc_at_offset(const char *text, size_t pos);
+
 /** Position of the value at path (unknown -> {0,0}); NULL locator allowed. */
 mo_loc mo_jsonloc_value(const mo_jsonloc *L, const char *path);
 

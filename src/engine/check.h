@@ -54,15 +54,15 @@ struct mo_model;
  * default), so a gap of 1e-3 is a leak or a lost step, not the integration's
  * own error at any tolerance a scene would use. */
 #define MO_MASS_BALANCE_TOL 1e-3
-/* A growing stretch of the recorded cycle may amplify a perturbation by at
- * most e^MO_GROWTH_EFOLDS_MAX (engine/growth.h): a rounding error of the
- * state (unit roundoff 1.1e-16 of the stroke) reaches the stroke after
- * ln(1 / 1.1e-16) = 36.7 e-foldings, so a trajectory that grows more has
- * stayed near a state the system would have left.  Measured: the scenes of
- * problems/ grow at most 9.4 (the stiff chain); the Fig. 4 array with a
- * 10 mm tube between a1 and a2 grows 14 where the run is right (ida at
- * rtol 1e-9, gsl-bsimp at 1e-7) and 1.4e7 where ida at rtol 1e-7 carries
- * both over their peak together. */
+/* A growing stretch of the recorded cycle may bound a perturbation's
+ * amplification by at most e^MO_GROWTH_EFOLDS_MAX (engine/growth.h): a
+ * rounding error of the state (unit roundoff 1.1e-16 of the stroke) reaches
+ * the stroke after ln(1 / 1.1e-16) = 36.7 e-foldings, so a bound above it
+ * means the trajectory may have stayed near a state the system would have
+ * left.  Measured: the scenes of problems/ reach at most 9.2 (the stiff
+ * chain); the Fig. 4 array with a 10 mm tube between a1 and a2 reaches 14
+ * where the run is right (ida at rtol 1e-9, gsl-bsimp at 1e-7) and 1.4e7
+ * where ida at rtol 1e-7 carries both over their peak together. */
 #define MO_GROWTH_EFOLDS_MAX 40
 #define MO_CHECK_STR_(x) #x
 #define MO_CHECK_STR(x) MO_CHECK_STR_(x)

@@ -39,13 +39,16 @@ void mo_growth_free(mo_growth *g) {
   memset(g, 0, sizeof *g);
 }
 
-int mo_growth_applies(const mo_model *m) {
-  return m->ndyn > 0 && m->ndyn <= MO_GROWTH_MAX_N && (m->set.model_level == 1 || m->set.model_level == 2) &&
-         mo_method_implicit(m->set.method);
+const char *mo_growth_why_not(const mo_model *m) {
+  if (m->ndyn == 0) return "no dynamic actuators";
+  if (!mo_method_implicit(m->set.method)) return "an explicit method: its steps cannot outrun a growing mode";
+  if (m->set.model_level != 1 && m->set.model_level != 2) return "model level 3: the state is gas mass";
+  if (m->ndyn > MO_GROWTH_MAX_N) return "the ODE has more than " MO_GROWTH_STR(MO_GROWTH_MAX_N) " states";
+  return NULL;
 }
 
 void mo_growth_begin(mo_growth *g, const mo_model *m) {
-  g->computed = g->n == m->ndyn && mo_growth_applies(m);
+  g->computed = g->n == m->ndyn && !mo_growth_why_not(m);
   g->solves = g->eig_failures = 0;
   g->run = g->efolds = g->rate_max = g->lambda = 0.0;
   g->run_from = g->from = g->to = g->t_solved = 0.0;
@@ -118,7 +121,6 @@ void mo_growth_step(mo_growth *g, const mo_model *m, mo_data *d, double t0, doub
   g->falling = falling;
   if (!falling || !(g->lambda > 0.0)) {
     g->run = 0.0; /* the stretch ends (the largest one is kept below, as it grows) */
-    g->falling = 0;
     return;
   }
   if (g->run == 0.0) g->run_from = t_prev - t0;

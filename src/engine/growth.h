@@ -82,7 +82,7 @@ typedef struct mo_growth {
   double *slopes;      /**< n + 2 nedge: dp/dv and dq/dp at both ends of each restrictor, at the last solve */
   void *eval, *ws;     /**< gsl_vector_complex, gsl_eigen_nonsymm_workspace */
   int computed;        /**< this cycle's growth was computed (levels 1-2, n <= MO_GROWTH_MAX_N) */
-  int solves;          /**< eigenvalue solves (the steps that ended on a falling part) */
+  int solves;          /**< eigenvalue solves (when due, MO_GROWTH_SOLVE_EFOLDS) */
   int eig_failures;    /**< of them, those that failed (not counted in the growth) */
   double run;          /**< the current stretch's e-foldings */
   double run_from;     /**< and its start, s */
@@ -94,8 +94,11 @@ typedef struct mo_growth {
   uint32_t falling;    /**< the actuators on a falling part at the last step, one bit per state */
 } mo_growth;
 
-/** Whether the growth is computed for a model: levels 1-2, 1 to MO_GROWTH_MAX_N states, an implicit method. */
-int mo_growth_applies(const mo_model *m);
+#define MO_GROWTH_STR_(x) #x
+#define MO_GROWTH_STR(x) MO_GROWTH_STR_(x)
+
+/** Why the growth is not computed for a model (NULL: it is: levels 1-2, 1 to MO_GROWTH_MAX_N states, an implicit method). */
+const char *mo_growth_why_not(const mo_model *m);
 
 /** Scratch for an ODE of n states and nedge restrictors (nothing for n > MO_GROWTH_MAX_N or n == 0); MO_ENOMEM. */
 int mo_growth_make(mo_growth *g, int n, int nedge, mo_error *err);

@@ -41,8 +41,9 @@ typedef struct outcome {
   int growth_on;   /* the growth was computed (engine/growth.h) */
   double efolds;   /* and its largest stretch's e-foldings */
   int warned;      /* unstable-growth warnings */
-  int fell_back;   /* "auto" ran its fallback (engine/fallback.h) */
-  const char *ran; /* the method that ran */
+  const char *chosen; /* "auto"'s choice that failed (engine/fallback.h), or NULL */
+  const char *ran;    /* the method that ran */
+  const char *why_not; /* why the growth was not computed, or NULL */
 } outcome;
 
 typedef void (*tweak_fn)(mo_spec *s, const void *arg);
@@ -82,9 +83,10 @@ static int run_case(const char *path, const char *method, double rtol, double h,
     o->converged = r.data->stats.converged;
     o->delay = mo_metric_get(MO_METRIC_delay_inflation_s, r.model, r.data, r.metrics);
     o->growth_on = r.data->growth.computed;
+    o->why_not = mo_growth_why_not(r.model);
     o->efolds = r.data->growth.efolds;
     o->warned = mo_warnings_count(&r.metrics->warn, MO_CHECK_UNSTABLE_GROWTH);
-    o->fell_back = r.model->set.method_failed >= 0;
+    o->chosen = r.model->set.method_failed >= 0 ? mo_method_name(r.model->set.method_failed) : NULL;
     o->ran = mo_method_name(r.model->set.method);
     if (r.metrics->has_cilium) o->area = r.metrics->area;
     for (int s = 0; s < r.data->nsnap; ++s)
@@ -344,13 +346,13 @@ static void growth_result(char *res, size_t len, const outcome *o, const outcome
     snprintf(res, len, "%s", o->msg);
     return;
   }
-  char via[64] = "";
-  if (o->fell_back) snprintf(via, sizeof via, "ran %s, the fallback: ", o->ran);
+  char via[96] = "";
+  if (o->chosen) snprintf(via, sizeof via, "chose %s, which failed, and ran %s, the fallback: ", o->chosen, o->ran);
   int n = snprintf(res, len, "%sinflation delay %.5f s (reference %.5f s: error %+.2g s)%s; ", via, o->delay, ref->delay,
                    o->delay - ref->delay, o->converged ? "" : ", not converged");
   if (n < 0 || (size_t)n >= len) return;
   if (!o->growth_on)
-    snprintf(res + n, len - (size_t)n, "growth not computed (explicit method)");
+    snprintf(res + n, len - (size_t)n, "growth not computed (%s)", o->why_not ? o->why_not : "?");
   else
     snprintf(res + n, len - (size_t)n, "largest growth e^%.3g: %s", o->efolds,
              o->warned ? "unstable-growth warning" : "no warning");
@@ -367,7 +369,7 @@ static int exp_growth(lab *L) {
     outcome o;
     run_case(p, ms[i], rt[i], 0, NULL, NULL, &o);
     char set[128], res[MO_ERROR_MAX + 256];
-    snprintf(set, sizeof set, "%s, rtol %.0e%s", ms[i], rt[i], i == 0 ? " (the default: its choice is cvode-bdf)" : "");
+    snprintf(set, sizeof set, "%s, rtol %.0e%s", ms[i], rt[i], i == 0 ? " (the default)" : "");
     growth_result(res, sizeof res, &o, &ref);
     row(L, "8. two actuators joined by a wide tube (the Fig. 4 array, a1-a2 through 10 mm: tests/data/wide-tube.json)", set,
         &o, res);

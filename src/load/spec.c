@@ -1321,20 +1321,6 @@ int mo_spec_load(const char *path, mo_curve_cache *cache, mo_spec **out, mo_json
   return MO_OK;
 }
 
-/* Line and column (in characters) of byte offset pos of text. */
-static mo_loc loc_of_offset(const char *text, size_t pos) {
-  mo_loc at = {1, 1};
-  for (size_t i = 0; i < pos; ++i) {
-    if (text[i] == '\n') {
-      at.line++;
-      at.col = 1;
-    } else if (((unsigned char)text[i] & 0xC0) != 0x80) {
-      at.col++; /* not a UTF-8 continuation byte: a character starts */
-    }
-  }
-  return at;
-}
-
 /* Where a syntax error's token starts.  jansson places the error after the
  * token it could not use (on its last character) and quotes the token, when
  * it is short, as "near 'TOKEN'"; the token then starts that many bytes
@@ -1347,7 +1333,7 @@ static mo_loc syntax_error_at(const char *text, size_t len, const json_error_t *
   if (n < 2 || near[7 + n - 1] != '\'' || je->position < 0) return at;
   size_t tok = n - 1, pos = (size_t)je->position;
   if (tok > pos || pos > len || memcmp(text + pos - tok, near + 7, tok) != 0) return at;
-  return loc_of_offset(text, pos - tok);
+  return mo_jsonloc_at_offset(text, pos - tok);
 }
 
 int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t **root, mo_jsonloc **loc, mo_error *err) {

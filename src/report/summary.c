@@ -84,19 +84,12 @@ static json_t *method_choice_json(const mo_model *m) {
   return ch;
 }
 
-/* Why the growth was not computed (engine/growth.h, mo_growth_applies). */
-static const char *growth_why_not(const mo_model *m) {
-  if (!mo_method_implicit(m->set.method)) return "an explicit method: its steps cannot outrun a growing mode";
-  if (m->set.model_level == 3) return "model level 3: the state is gas mass";
-  return "the ODE has more than " MO_CHECK_STR(MO_GROWTH_MAX_N) " states";
-}
-
 /* The recorded cycle's largest growing stretch (engine/growth.h). */
 static json_t *growth_json(const mo_model *m, const mo_growth *g) {
   json_t *gj = json_object();
   json_object_set_new(gj, "computed", json_boolean(g->computed));
   if (!g->computed) {
-    mo_json_set_str(gj, "why_not", growth_why_not(m));
+    mo_json_set_str(gj, "why_not", mo_growth_why_not(m));
     return gj;
   }
   mo_json_set_num(gj, "efolds", g->efolds);
