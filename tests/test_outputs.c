@@ -11,9 +11,13 @@
  * with its manifest and no temporaries (the stale ones are removed).  An
  * interrupt flag raised before the write aborts it: the folder keeps A and
  * gains no file, and a table being written stops at its next chunk.
+ * mo_move_into_place (how each file goes onto its name): an existing file
+ * is replaced and its old content leaves no temporary; a missing name is
+ * made; a folder at the name is never swapped out (it fails as rename does).
  */
 #include <dirent.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -114,6 +118,45 @@ static void check_interrupt(const mo_run *a, const mo_run *b) {
   CHECK(temporaries() == 0);
 }
 
+/* A file at path holding text. */
+static int put(const char *path, const char *text) {
+  FILE *f = fopen(path, "w");
+  int ok = f && fputs(text, f) >= 0;
+  if (f) ok = fclose(f) == 0 && ok;
+  return ok;
+}
+
+static int holds(const char *path, const char *want) {
+  char buf[64] = {0};
+  FILE *f = fopen(path, "r");
+  size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+  if (f) fclose(f);
+  return n == strlen(want) && memcmp(buf, want, n) == 0;
+}
+
+static void clean_move_folder(const char *tmp, const char *dst, const char *sub) {
+  unlink(DIR_OUT "-move/d/keep");
+  unlink(DIR_OUT "-move/.f.tmp/keep"); /* a failed run may have swapped the folder and the file */
+  const char *const names[] = {tmp, dst, sub};
+  for (int i = 0; i < 3; ++i)
+    if (unlink(names[i]) != 0) rmdir(names[i]);
+  rmdir(DIR_OUT "-move");
+}
+
+static void check_move_into_place(void) {
+  const char *tmp = DIR_OUT "-move/.f.tmp", *dst = DIR_OUT "-move/f", *sub = DIR_OUT "-move/d";
+  clean_move_folder(tmp, dst, sub); /* what a failed run left */
+  CHECK(mo_mkdirs(DIR_OUT "-move", NULL) == MO_OK);
+  CHECK(put(tmp, "one") && mo_move_into_place(tmp, dst) == 0 && holds(dst, "one")); /* a new name */
+  CHECK(access(tmp, F_OK) != 0);
+  CHECK(put(tmp, "two") && mo_move_into_place(tmp, dst) == 0 && holds(dst, "two")); /* over an old file */
+  CHECK(access(tmp, F_OK) != 0);                                                      /* the old content is gone */
+  CHECK(mkdir(sub, 0755) == 0 && put(DIR_OUT "-move/d/keep", "x"));
+  CHECK(put(tmp, "three") && mo_move_into_place(tmp, sub) != 0); /* a folder stays where it is */
+  CHECK(holds(DIR_OUT "-move/d/keep", "x") && holds(tmp, "three"));
+  clean_move_folder(tmp, dst, sub);
+}
+
 int main(void) {
   TEST_INIT();
   char scene[4096];
@@ -124,6 +167,7 @@ int main(void) {
     check_kills(&a, &b);
     check_interrupt(&a, &b);
   }
+  check_move_into_place();
   mo_run_free(&a);
   mo_run_free(&b);
   TEST_MAIN_END();

@@ -1,4 +1,5 @@
 /* fsutil.c: atomic writes and directories (see base/fsutil.h). */
+#define _GNU_SOURCE /* renameat2 */
 #include "base/fsutil.h"
 
 #include <errno.h>
@@ -59,10 +60,30 @@ int mo_afile_close(mo_afile *f, mo_error *err) {
   return MO_OK;
 }
 
+/* renameat2 with RENAME_EXCHANGE (glibc 2.28, Linux 3.15), where there is one. */
+#if defined(__linux__) && defined(__GLIBC__) && defined(RENAME_EXCHANGE)
+static int exchange(const char *a, const char *b) { return renameat2(AT_FDCWD, a, AT_FDCWD, b, RENAME_EXCHANGE); }
+#else
+static int exchange(const char *a, const char *b) {
+  (void)a, (void)b;
+  errno = ENOSYS;
+  return -1;
+}
+#endif
+
+int mo_move_into_place(const char *tmp, const char *path) {
+  struct stat sb;
+  if (lstat(path, &sb) == 0 && S_ISREG(sb.st_mode) && exchange(tmp, path) == 0) {
+    unlink(tmp); /* the old file, under the temporary name now (if this fails, it stays as a temporary) */
+    return 0;
+  }
+  return rename(tmp, path);
+}
+
 int mo_afile_commit(mo_afile *f, mo_error *err) {
   int st = mo_afile_close(f, err);
   if (st != MO_OK) return st;
-  if (rename(f->tmp, f->path) != 0) {
+  if (mo_move_into_place(f->tmp, f->path) != 0) {
     int e = errno;
     unlink(f->tmp);
     f->tmp[0] = '\0';

@@ -2,8 +2,9 @@
  * base/fsutil.h: atomic file output and directory creation.
  *
  * Results are written to a temporary file in the target's directory and
- * renamed over the target only when complete (rename is atomic on POSIX),
- * so an interrupted run never leaves a half-written result.  The data is
+ * moved onto the target only when complete (mo_move_into_place: an atomic
+ * exchange or rename), so an interrupted run never leaves a half-written
+ * result.  The data is
  * also forced to disk (fsync) before the rename, so that a power cut
  * cannot leave an empty file under the final name either; the _unsynced
  * writer skips that for results that are quick to compute again (a
@@ -36,6 +37,18 @@ int mo_afile_close(mo_afile *f, mo_error *err);
 
 /** Flush, sync (unless unsynced), close and rename the temporary file onto its path. */
 int mo_afile_commit(mo_afile *f, mo_error *err);
+
+/**
+ * Move the complete file tmp onto path (same folder): 0, or -1 with errno as
+ * rename(2) sets it.  An existing regular file at path is exchanged with tmp
+ * (renameat2 RENAME_EXCHANGE) and then removed under tmp's name; anything
+ * else, or a system without the exchange, takes rename(2).  Readers see the
+ * old file or the new one, as with rename, but ext4 does not flush the new
+ * file's data on the exchange as it does on a rename over an existing file
+ * (its auto_da_alloc rule), which cost 0.8 ms of a Fig. 4 simulate (11.2 ms
+ * into a used folder against 10.4 ms into a fresh one).
+ */
+int mo_move_into_place(const char *tmp, const char *path);
 
 /** Close and remove the temporary file (safe to call after a commit). */
 void mo_afile_abort(mo_afile *f);

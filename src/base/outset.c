@@ -181,7 +181,7 @@ int mo_outset_commit(mo_outset *o, mo_error *err) {
     mo_afile *f = &o->file[i];
     if (!f->tmp[0]) continue;
     step(o, &k, o->name[i]);
-    if (rename(f->tmp, f->path) != 0) st = mo_fail(err, MO_EIO, "%s: cannot rename into place (%s)", f->path, strerror(errno));
+    if (mo_move_into_place(f->tmp, f->path) != 0) st = mo_fail(err, MO_EIO, "%s: cannot rename into place (%s)", f->path, strerror(errno));
     else f->tmp[0] = '\0';
   }
   if (st == MO_OK) {

@@ -236,7 +236,8 @@ static int measure_once(const char *tool, const char *scene, const char *tmp, sa
 }
 
 static void remove_outputs(const char *tmp) {
-  const char *files[] = {"out/summary.json", "out/timeseries.csv", "phases.txt"};
+  const char *files[] = {"out/summary.json", "out/timeseries.csv", "out/kymograph.csv", "out/phase-map.csv",
+                         "out/manifest.json", "phases.txt"};
   char path[4200];
   for (size_t i = 0; i < sizeof files / sizeof files[0]; ++i) {
     snprintf(path, sizeof path, "%s/%s", tmp, files[i]);
