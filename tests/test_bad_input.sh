@@ -122,10 +122,13 @@ variant self-loop 's/"from": "base", "to": "tip"/"from": "tip", "to": "tip"/'
 expect_bad self-loop self-loop.json "$(line_of self-loop.json '"from": "tip"')" "restrictors[1].to" "itself" '"tip", "law"'
 
 variant neg-diameter 's/"diameter": 1.7e-4/"diameter": -1.7e-4/'
-expect_bad neg-diameter neg-diameter.json "$(line_of neg-diameter.json '-1.7e-4')" "restrictors[1].diameter" "> 0" '-1.7e-4'
+expect_bad neg-diameter neg-diameter.json "$(line_of neg-diameter.json '-1.7e-4')" "restrictors[1].diameter" "expected a bore from 1e-05 to 1 m" '-1.7e-4'
 
 variant zero-length 's/"length": 0.010/"length": 0/'
-expect_bad zero-length zero-length.json "$(line_of zero-length.json '"length": 0}')" "restrictors[1].length" "> 0" '0}'
+expect_bad zero-length zero-length.json "$(line_of zero-length.json '"length": 0}')" "restrictors[1].length" "expected a length from 1e-06 to 10000 m" '0}'
+# a length of 1e-300 m passed once (its conductance, 1e290 m^3/(s Pa), is finite) and failed the solver: exit 1
+variant tiny-length 's/"length": 0.010/"length": 1e-300/'
+expect_bad tiny-length tiny-length.json "$(line_of tiny-length.json '1e-300')" "restrictors[1].length" "is 1e-300, expected a length" '1e-300}'
 
 variant no-high 's/"high": 3.0e5, //'
 expect_bad no-high no-high.json "$(line_of no-high.json '"waveform"')" "sources[0].waveform" "'high'" '{"shape"'
@@ -233,7 +236,7 @@ variant pat-list 's/\[2e-4, 2e-4, 2e-4\]/[2e-4, 2e-4]/' patterns.json
 expect_bad pat-list pat-list.json "$(line_of pat-list.json '[2e-4, 2e-4]')" "patterns[0].tube.diameter" "list of 3" '[2e-4'
 
 variant pat-entry 's/\[2e-4, 2e-4, 2e-4\]/[2e-4, 0, 2e-4]/' patterns.json
-expect_bad pat-entry pat-entry.json "$(line_of pat-entry.json '[2e-4, 0, 2e-4]')" "patterns[0].tube.diameter[1]" "> 0" '0, 2e-4]'
+expect_bad pat-entry pat-entry.json "$(line_of pat-entry.json '[2e-4, 0, 2e-4]')" "patterns[0].tube.diameter[1]" "expected a bore" '0, 2e-4]'
 
 variant pat-from 's/"from": "c-3"/"from": "c-4"/' patterns.json
 expect_bad pat-from pat-from.json "$(line_of pat-from.json '"c-4"')" "patterns[1].from" "c-4" '"c-4"'
@@ -271,9 +274,12 @@ expect_bad long-key long-key.json 2 "$(printf 'k%.0s' $(seq 200))..." "unknown k
 # a tube whose conductance G = pi d^4 / (128 mu L) overflows: the solver failed at
 # t = 0 (exit 1); bad input at the restrictor now
 variant bore-huge 's/"diameter": 1.7e-4/"diameter": 1e300/'
-expect_bad bore-huge bore-huge.json "$(line_of bore-huge.json '1e300')" "restrictors[1]" "conductance" '{"from": "base"'
+expect_bad bore-huge bore-huge.json "$(line_of bore-huge.json '1e300')" "restrictors[1].diameter" "is 1e+300, expected a bore" '1e300'
+# bore and length in range, a fluid that overflows the friction coefficient K = 8 rho f L / (pi^2 d^5)
+variant dense-fluid 's/"density": 1.78/"density": 1e300/'
+expect_bad dense-fluid dense-fluid.json "$(line_of dense-fluid.json '"from": "base"')" "restrictors[1]" "conductance" '{"from": "base"'
 variant chain-bore 's/\[2e-4, 2e-4, 2e-4\]/[2e-4, 1e80, 2e-4]/' patterns.json
-expect_bad chain-bore chain-bore.json "$(line_of chain-bore.json '1e80')" "patterns[0].tube" "d = 1e+80 m" '{"law"'
+expect_bad chain-bore chain-bore.json "$(line_of chain-bore.json '1e80')" "patterns[0].tube.diameter[1]" "is 1e+80, expected a bore" '1e80'
 
 # a curve file that cannot be read is bad input at the scene's "curve" key
 variant curve-dir 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "curve": "adir.csv"}/'

@@ -43,14 +43,9 @@
 /** Most actuators one scene's patterns may generate (checked before allocating). */
 #define MO_PATTERN_MAX_ELEMENTS 1000000
 
-/**
- * Narrowest and widest tube a bore_ratio may make, m.  Below about 10 um
- * the mean free path of air (68 nm at 1 atm) is over 1/150 of the bore
- * (Knudsen number > 0.007), where slip starts to bend the no-slip tube laws;
- * a tube of 1 m bore is no restrictor.
- */
-#define MO_PATTERN_BORE_MIN 1e-5
-#define MO_PATTERN_BORE_MAX 1.0
+/** Narrowest and widest tube a bore_ratio may make, m: those of any tube (spec.h). */
+#define MO_PATTERN_BORE_MIN MO_TUBE_BORE_MIN
+#define MO_PATTERN_BORE_MAX MO_TUBE_BORE_MAX
 
 /** The pattern kinds: X(NAME, "json name", expand function in pattern.c). */
 #define MO_PATTERN_LIST(X)                \

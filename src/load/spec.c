@@ -186,8 +186,23 @@ static int check_keys(ctx *c, const json_t *obj, const char *path, const char *c
   return mo_check_keys(c->spec->file, c->spec->locator, c->err, obj, path, allowed);
 }
 
-/* Range classes for numbers. */
+/* Range classes for numbers (spec.h). */
 enum { ANY = MO_READ_ANY, POSITIVE = MO_READ_POSITIVE, NONNEG = MO_READ_NONNEG };
+
+typedef struct read_range {
+  double lo;
+  int lo_in;
+  double hi;
+  const char *what;
+} read_range;
+
+static const read_range read_ranges[MO_READ_RANGE_COUNT] = {
+#define RANGE_ROW(name, lo, lo_in, hi, what) {lo, lo_in, hi, what},
+    MO_READ_RANGE_LIST(RANGE_ROW)
+#undef RANGE_ROW
+};
+
+static int in_range(const read_range *r, double x) { return (r->lo_in ? x >= r->lo : x > r->lo) && x <= r->hi; }
 
 static int get_number(ctx *c, const json_t *obj, const char *path, const char *key, int range,
                       int required, double *out) {
@@ -210,8 +225,7 @@ static int get_number(ctx *c, const json_t *obj, const char *path, const char *k
   if (!json_is_number(v)) return FAIL(c, p, 0, "is %s, expected a number", json_kind(v));
   double x = json_number_value(v);
   if (!isfinite(x)) return FAIL(c, p, 0, "is not finite, expected a finite number");
-  if (range == POSITIVE && !(x > 0.0)) return FAIL(c, p, 0, "is %g, expected a number > 0", x);
-  if (range == NONNEG && !(x >= 0.0)) return FAIL(c, p, 0, "is %g, expected a number >= 0", x);
+  if (!in_range(&read_ranges[range], x)) return FAIL(c, p, 0, "is %g, expected %s", x, read_ranges[range].what);
   *out = x;
   return MO_OK;
 }
@@ -647,8 +661,8 @@ int mo_read_restrictor_body(ctx *c, const json_t *o, const char *path, mo_spec_r
     }
     return MO_OK;
   }
-  if ((st = get_number(c, o, path, "diameter", POSITIVE, 1, &r->diameter)) != MO_OK) return st;
-  if ((st = get_number(c, o, path, "length", POSITIVE, 1, &r->length)) != MO_OK) return st;
+  if ((st = get_number(c, o, path, "diameter", MO_READ_TUBE_BORE, 1, &r->diameter)) != MO_OK) return st;
+  if ((st = get_number(c, o, path, "length", MO_READ_TUBE_LENGTH, 1, &r->length)) != MO_OK) return st;
   if ((st = get_number(c, o, path, "regularization_dp", POSITIVE, 0, &r->dp0)) != MO_OK) return st;
   if (!mo_law_has_core(r->law) && json_object_get(o, "regularization_dp")) {
     char pu[512];

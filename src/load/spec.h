@@ -22,6 +22,7 @@
 #define MORPHO_SPEC_H
 
 #include <jansson.h>
+#include <math.h>
 
 #include "physics/curve.h"
 #include "base/jsonloc.h"
@@ -399,8 +400,43 @@ typedef struct mo_spec_reader {
   const char *elem_what;
 } mo_spec_reader;
 
-/** Range classes of mo_read_number. */
-typedef enum mo_read_range { MO_READ_ANY, MO_READ_POSITIVE, MO_READ_NONNEG } mo_read_range;
+/**
+ * Narrowest and widest tube bore, m.  Below about 10 um the mean free path
+ * of air (68 nm at 1 atm) is over 1/150 of the bore (Knudsen number >
+ * 0.007), where slip starts to bend the no-slip tube laws; a tube of 1 m
+ * bore is no restrictor.
+ */
+#define MO_TUBE_BORE_MIN 1e-5
+#define MO_TUBE_BORE_MAX 1.0
+
+/**
+ * Shortest and longest tube, m: from 1 um, a film of no extent (the stiff
+ * RC test's 25 um tube is well above it), to 10 km, no bench network.  The
+ * 1e-300 m of a slip gave a finite conductance of 1e290 m^3/(s Pa) that no
+ * method could integrate (the run failed, exit 1, not located).
+ */
+#define MO_TUBE_LENGTH_MIN 1e-6
+#define MO_TUBE_LENGTH_MAX 1e4
+
+/**
+ * Range classes of mo_read_number: X(NAME, low, low included, high, what
+ * is expected), a number x passing when low < x (low <= x if included) and
+ * x <= high.
+ */
+#define MO_READ_RANGE_LIST(X)                                                                                 \
+  X(ANY, -HUGE_VAL, 1, HUGE_VAL, "a number")                                                                  \
+  X(POSITIVE, 0.0, 0, HUGE_VAL, "a number > 0")                                                               \
+  X(NONNEG, 0.0, 1, HUGE_VAL, "a number >= 0")                                                                \
+  X(TUBE_BORE, MO_TUBE_BORE_MIN, 1, MO_TUBE_BORE_MAX, "a bore from 1e-05 to 1 m (below 10 um the gas slips at " \
+    "the wall and the tube laws fail; a 1 m bore is no restrictor)")                                          \
+  X(TUBE_LENGTH, MO_TUBE_LENGTH_MIN, 1, MO_TUBE_LENGTH_MAX, "a length from 1e-06 to 10000 m (lengths are in m)")
+
+typedef enum mo_read_range {
+#define MO_READ_RANGE_ENUM(name, lo, lo_in, hi, what) MO_READ_##name,
+  MO_READ_RANGE_LIST(MO_READ_RANGE_ENUM)
+#undef MO_READ_RANGE_ENUM
+      MO_READ_RANGE_COUNT
+} mo_read_range;
 
 /** A located MO_ESCENE message at path (at its key when key is nonzero). */
 int mo_read_fail(mo_spec_reader *r, const char *path, int key, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
