@@ -33,6 +33,14 @@
  */
 #define MO_WAVEFORM_MIN_PERIOD 1e-9
 
+/**
+ * Largest magnitude of a waveform's pressure, Pa: 1000 bar, some 300 times
+ * the supply of any soft actuator here (0.3 MPa) and beyond any elastomer's
+ * burst.  A `high` of 1e300 Pa passed before with a warning
+ * (pressure-high), and then every method failed (exit 1, not located).
+ */
+#define MO_WAVEFORM_MAX_PRESSURE 1e8
+
 /** An immutable periodic piecewise-linear signal. */
 typedef struct mo_waveform {
   int n;          /**< number of corners (>= 2) */
