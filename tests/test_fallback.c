@@ -16,6 +16,9 @@
  *    is -1 and it has no method-fallback warning.
  * 4. tests/data/wide-tube-33.json has 33 states, one more than the fallback
  *    takes: its failure stands.
+ * 5. "model": "auto" on the wide tube: the ladder's level-1 run falls back
+ *    as a plain run does (it failed the whole run before, MO_ESOLVER), and
+ *    the run ends converged at the level chosen.
  */
 #include <jansson.h>
 #include <math.h>
@@ -121,10 +124,25 @@ static void test_large_network_stands(void) {
   mo_run_free(&r);
 }
 
+static void test_model_auto_falls_back(void) {
+  mo_run r;
+  mo_error err;
+  mo_run_opts opts = mo_run_opts_default();
+  opts.method = "auto";
+  opts.level = -1; /* "model": "auto" */
+  int st = mo_run_load(&r, test_source("tests/data/wide-tube.json"), &opts, &err);
+  if (st == MO_OK) st = mo_run_exec(&r, &err);
+  CHECK_OK(st, err);
+  CHECK(st != MO_OK || r.data->stats.converged);
+  CHECK(st != MO_OK || strstr(r.model_note, "model \"auto\"") != NULL);
+  mo_run_free(&r);
+}
+
 int main(void) {
   test_named_method_stands();
   test_auto_falls_back();
   test_success_untouched();
   test_large_network_stands();
+  test_model_auto_falls_back();
   TEST_MAIN_END();
 }

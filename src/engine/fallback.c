@@ -13,14 +13,12 @@ static int falls_back(const mo_model *m, int st) {
          m->ndyn > 0 && m->ndyn <= MO_AUTO_FALLBACK_MAX_N;
 }
 
-/* spec compiled at level with the method named (NULL: the spec's own); the spec's method is restored. */
-static int build_with(mo_spec *spec, int level, const char *method, mo_model **out, mo_error *err) {
-  char keep[sizeof spec->sim.method];
-  memcpy(keep, spec->sim.method, sizeof keep);
-  if (method) snprintf(spec->sim.method, sizeof spec->sim.method, "%s", method);
-  int st = mo_model_build(spec, level, out, err);
-  memcpy(spec->sim.method, keep, sizeof keep);
-  return st;
+/* spec compiled at level with the method named (NULL: the spec's own), through a shallow copy that names it. */
+static int build_with(const mo_spec *spec, int level, const char *method, mo_model **out, mo_error *err) {
+  if (!method) return mo_model_build(spec, level, out, err);
+  mo_spec named = *spec;
+  snprintf(named.sim.method, sizeof named.sim.method, "%s", method);
+  return mo_model_build(&named, level, out, err);
 }
 
 /* The fallback's model m takes the choice of first (or of the model it is rebuilt like) and says what failed. */
@@ -41,7 +39,7 @@ static int mark_fallback(mo_model *m, const mo_settings *first, int failed, cons
   return MO_OK;
 }
 
-int mo_model_rebuild(mo_spec *spec, const mo_model *like, mo_model **out, mo_error *err) {
+int mo_model_rebuild(const mo_spec *spec, const mo_model *like, mo_model **out, mo_error *err) {
   const mo_settings *ls = &like->set;
   int fell_back = ls->method_failed >= 0;
   int st = build_with(spec, ls->model_level, fell_back ? mo_method_name(ls->method) : NULL, out, err);
@@ -54,7 +52,7 @@ int mo_model_rebuild(mo_spec *spec, const mo_model *like, mo_model **out, mo_err
 }
 
 /* The fallback's model and data in place of *model and *data (freed); MO_OK, or the error that kept them. */
-static int swap_in_fallback(mo_spec *spec, mo_model **model, mo_data **data, const char *failure, mo_error *err) {
+static int swap_in_fallback(const mo_spec *spec, mo_model **model, mo_data **data, const char *failure, mo_error *err) {
   mo_model *m = NULL;
   mo_data *d = NULL;
   int st = build_with(spec, (*model)->set.model_level, mo_method_name(MO_AUTO_FALLBACK_METHOD), &m, err);
@@ -72,7 +70,7 @@ static int swap_in_fallback(mo_spec *spec, mo_model **model, mo_data **data, con
   return MO_OK;
 }
 
-int mo_simulate_or_fall_back(mo_spec *spec, mo_model **model, mo_data **data, mo_error *err) {
+int mo_simulate_or_fall_back(const mo_spec *spec, mo_model **model, mo_data **data, mo_error *err) {
   mo_error first;
   int st = mo_simulate(*model, *data, &first);
   if (!falls_back(*model, st)) {

@@ -13,6 +13,9 @@
  * (engine/growth.h).  A method the scene names is never replaced; nor is a
  * failure other than the solver's (bad input, an interrupt, memory), and a
  * fallback that fails too returns its own failure with the first one's.
+ * Runs go through here wherever a scene is simulated to its periodic state:
+ * a run and a design's evaluation (engine/trueperiod.h), and each level of
+ * the fidelity ladder and of "model": "auto" (run/fidelity.c).
  */
 #ifndef MORPHO_ENGINE_FALLBACK_H
 #define MORPHO_ENGINE_FALLBACK_H
@@ -28,7 +31,7 @@
  * simulate that.  On failure *model and *data are still the caller's to
  * free.
  */
-int mo_simulate_or_fall_back(mo_spec *spec, mo_model **model, mo_data **data, mo_error *err);
+int mo_simulate_or_fall_back(const mo_spec *spec, mo_model **model, mo_data **data, mo_error *err);
 
 /**
  * Compile spec (the scene of like) again at like's level, with like's
@@ -36,6 +39,6 @@ int mo_simulate_or_fall_back(mo_spec *spec, mo_model **model, mo_data **data, mo
  * recompilation (over a subharmonic's true period, engine/trueperiod.h)
  * keeps the method that ran.
  */
-int mo_model_rebuild(mo_spec *spec, const mo_model *like, mo_model **out, mo_error *err);
+int mo_model_rebuild(const mo_spec *spec, const mo_model *like, mo_model **out, mo_error *err);
 
 #endif

@@ -9,6 +9,7 @@
 
 #include "analysis/analysis.h"
 #include "analysis/metric.h"
+#include "engine/fallback.h"
 #include "engine/model.h"
 #include "engine/sim.h"
 #include "engine/system.h"
@@ -92,7 +93,7 @@ static int level_simulate(const mo_spec *spec, int lv, const mo_data *like, int 
   int st = mo_model_build(spec, lv, &r->m, &e2);
   if (st == MO_OK) st = mo_data_make(r->m, &r->d, &e2);
   if (st == MO_OK && like) mo_data_take_settings(r->d, like);
-  if (st == MO_OK) st = mo_simulate(r->m, r->d, &e2);
+  if (st == MO_OK) st = mo_simulate_or_fall_back(spec, &r->m, &r->d, &e2); /* "method": "auto" falls back as in a run */
   if (st == MO_OK) st = mo_metrics_compute_rows(r->m, r->d, rows, &r->mt, &e2);
   if (st == MO_OK) {
     level_fill(r, L);
