@@ -122,7 +122,7 @@ variant self-loop 's/"from": "base", "to": "tip"/"from": "tip", "to": "tip"/'
 expect_bad self-loop self-loop.json "$(line_of self-loop.json '"from": "tip"')" "restrictors[1].to" "itself" '"tip", "law"'
 
 variant neg-diameter 's/"diameter": 1.7e-4/"diameter": -1.7e-4/'
-expect_bad neg-diameter neg-diameter.json "$(line_of neg-diameter.json '-1.7e-4')" "restrictors[1].diameter" "expected a bore from 1e-05 to 1 m" '-1.7e-4'
+expect_bad neg-diameter neg-diameter.json "$(line_of neg-diameter.json '-1.7e-4')" "restrictors[1].diameter" "expected a bore from 1e-06 to 1 m" '-1.7e-4'
 
 variant zero-length 's/"length": 0.010/"length": 0/'
 expect_bad zero-length zero-length.json "$(line_of zero-length.json '"length": 0}')" "restrictors[1].length" "expected a length from 1e-06 to 10000 m" '0}'
@@ -187,6 +187,20 @@ expect_bad rtol-five rtol-five.json "$(line_of rtol-five.json '"rtol": 5')" "sim
 variant rtol-tiny 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "rtol": 1e-15}/'
 expect_bad rtol-tiny rtol-tiny.json "$(line_of rtol-tiny.json '"rtol": 1e-15')" "simulate.rtol" "1e-14" '1e-15'
 expect_arg rtol-option 3 --rtol -- simulate base.json --rtol 0.5 --out out-arg
+# atol outside rtol's range times the smallest curve volume range (1e-300 m^3 failed every method: exit 1)
+variant atol-tiny 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "atol": 1e-300}/'
+expect_bad atol-tiny atol-tiny.json "$(line_of atol-tiny.json '"atol": 1e-300')" "simulate.atol" "of the smallest curve volume range" '1e-300'
+expect_arg atol-option 3 "--atol: is 1e-300 m^3" -- simulate base.json --atol 1e-300 --out out-arg
+# a step bound that cannot cover the period in max_steps steps (1e-300 s: too much work, exit 1)
+variant max-step-tiny 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "max_step": 1e-300}/'
+expect_bad max-step-tiny max-step-tiny.json "$(line_of max-step-tiny.json '"max_step": 1e-300')" "simulate.max_step" "more than max_steps" '1e-300'
+expect_arg step-option 5 "--step: is 1e-300 s" -- simulate base.json --method euler --step 1e-300 --out out-arg
+# an initial volume where the run counts as diverged at t = 0 (1e300 m^3 failed every method, 1 m^3 the
+# Fig. 4 array's: exit 1; test_checks' 10 ml is a warning)
+variant v0-far 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "type": "NM-low", "initial_volume": 1e300}/'
+expect_bad v0-far v0-far.json "$(line_of v0-far.json '1e300')" "actuators[1].initial_volume" "where a run has diverged" '1e300'
+variant v0-litre 's/{"id": "tip", "type": "NM-low"}/{"id": "tip", "type": "NM-low", "initial_volume": 1.0}/'
+expect_bad v0-litre v0-litre.json "$(line_of v0-litre.json '"initial_volume": 1.0')" "actuators[1].initial_volume" "is 1 m^3" '1.0}'
 variant record-word 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": "everything"}/'
 expect_bad record-word record-word.json "$(line_of record-word.json '"everything"')" "simulate.record" "everything" '"everything"'
 variant record-id 's/"periodic_tol": 1e-6}/"periodic_tol": 1e-6, "record": {"actuators": ["base", "tipp"]}}/'

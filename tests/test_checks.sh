@@ -5,7 +5,7 @@
 # Each check triggers on a crafted one-edit variant of tests/data/issue-config4.json
 # (configuration 4 of the paper, laminar law: Re ~1e4, the issue's scene):
 # a bore of 0.17 (mm read as m), a waveform high of 3.0 (bar read as Pa),
-# a tube of 200 m, an initial volume of 1 m^3, the laminar law beyond
+# a tube of 200 m, an initial volume of 10 ml, the laminar law beyond
 # Re 2300; and the topology warnings on a three-actuator scene (cilium
 # segments not joined, a source connected to nothing, two identical
 # restrictors in parallel).  Every warning reaches stderr (with --quiet too)
@@ -49,13 +49,18 @@ expect_warning() {
 variant bore 's/"diameter": 1.7e-4/"diameter": 0.17/'
 expect_warning bore bore-size r1 "0.17 m"
 expect_warning bore flow-regime r1 "laminar"
+# 5 um: a scene may give it (load/spec.h: from 1 um), but slip bends the tube laws (below 10 um)
+variant bore-fine 's/"diameter": 1.7e-4/"diameter": 5e-6/; s/"max_cycles": 20/"max_cycles": 20, "allow_unconverged": true/'
+expect_warning bore-fine bore-size r1 "5e-06 m is outside 1e-05 to 0.05 m"
 variant high 's/"high": 3.0e5/"high": 3.0/'
 expect_warning high pressure-low base "3 Pa"
 expect_warning high pressure-low tip "first snap"
 # (a 200 m tube is too slow to reach its periodic state in 20 cycles: allowed here)
 variant tube 's/"length": 0.010/"length": 200/; s/"max_cycles": 20/"max_cycles": 20, "allow_unconverged": true/'
 expect_warning tube tube-length r1 "200 m"
-variant volume 's/"id": "tip"/"id": "tip", "initial_volume": 1.0/'
+# 10 ml: far outside the 1.75 ml table, within the ten ranges beyond which a start is bad input (1 m^3,
+# test_bad_input's v0-far)
+variant volume 's/"id": "tip"/"id": "tip", "initial_volume": 1e-5/'
 expect_warning volume volume-far tip "initial_volume"
 # configuration 4 under the laminar law: Re ~1.02e4 through the needle
 expect_warning base flow-regime r1 "1.021e+04"

@@ -273,19 +273,23 @@ static void config4(void) {
   mo_run_free(&r);
 
   /* a step budget too small (max_steps 500; the first segment, 1 s, needs
-   * 10000 steps of 1e-4 s, or ~1000 adaptive steps at rtol 1e-10): MO_EWORK,
-   * from the stepper inside one advance() (fixed steps: 500 steps reach
-   * 0.05 s) or from the simulator's per-cycle count between the advance()
-   * calls that return at roots (adaptive) */
+   * ~1000 adaptive steps at rtol 1e-10): MO_EWORK, from the stepper inside
+   * one advance() or from the simulator's per-cycle count between the
+   * advance() calls that return at roots.  A fixed step of 1e-4 s takes
+   * 180000 steps per 18 s cycle, so it cannot fit 500: bad input at load
+   * (engine/model.c, check_step_limits), located at simulate.fixed_step */
   static const char *const work[] = {"gsl-rkf45", "gsl-bsimp", "euler", "beuler"};
   for (size_t i = 0; i < sizeof work / sizeof work[0]; ++i) {
     int adaptive = mo_method_adaptive(mo_method_parse(work[i]));
     st = run_tweaked(CONFIG4, work[i], adaptive ? 1e-10 : 0, adaptive ? 0 : 1e-4, -1, -1, 500, &r, &err);
     printf("  %-10s max_steps 500: %s: %s\n", work[i], mo_status_name(st), err.msg);
-    CHECK(st == MO_EWORK);
+    CHECK(st == (adaptive ? MO_EWORK : MO_ESCENE));
     char want[128];
-    snprintf(want, sizeof want, "method %s: too much work at t = ", work[i]);
-    CHECK(strstr(err.msg, want) == err.msg);
+    if (adaptive)
+      snprintf(want, sizeof want, "method %s: too much work at t = ", work[i]);
+    else
+      snprintf(want, sizeof want, "simulate.fixed_step: is 0.0001 s: the 18 s period takes more than max_steps (500)");
+    CHECK(adaptive ? strstr(err.msg, want) == err.msg : strstr(err.msg, want) != NULL);
     mo_run_free(&r);
   }
 }

@@ -117,12 +117,12 @@ done
 # both ends of a search's range must be values the scene takes (a categorical variable at its
 # first value): bad input at the bound, not a region of penalised designs
 expect_bad opt-min-invalid optimize small.json 's/"min": 8e-5, "max": 5e-4, "scale": "log"/"min": -1e-4, "max": 5e-4/' \
-  'optimize.variables[2].min' 'is outside what the scene takes: restrictors[1].diameter: is -0.0001, expected a bore from 1e-05 to 1 m'
+  'optimize.variables[2].min' 'is outside what the scene takes: restrictors[1].diameter: is -0.0001, expected a bore from 1e-06 to 1 m'
 check "head -n 1 stderr.txt | grep -Fq 'opt-min-invalid.json:$(pos_of opt-min-invalid.json -1e-4): '" "not at the min: $(head -n 1 stderr.txt)"
 # both ends of a sweep's range must be values the scene takes: bad input at the bound, not a
 # column of failed points
 expect_bad sweep-min-invalid sweep grid.json 's/"min": 1e-4, "max": 1e-3, "n": 4, "scale": "log"/"min": -1e-4, "max": 1e-3, "n": 4/' \
-  'sweep.variables[0].min' 'is outside what the scene takes: restrictors[1].diameter: is -0.0001, expected a bore from 1e-05 to 1 m'
+  'sweep.variables[0].min' 'is outside what the scene takes: restrictors[1].diameter: is -0.0001, expected a bore from 1e-06 to 1 m'
 check "head -n 1 stderr.txt | grep -Fq 'sweep-min-invalid.json:$(pos_of sweep-min-invalid.json -1e-4): '" "not at the min: $(head -n 1 stderr.txt)"
 expect_bad sweep-max-invalid sweep grid.json 's/"min": 0.5, "max": 2.0, "n": 3/"min": 0.5, "max": 1e308, "n": 3/' \
   'sweep.variables[1].max' 'is outside what the scene takes: sources[0].waveform: '

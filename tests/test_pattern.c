@@ -262,7 +262,7 @@ static void test_lists(void) {
     CHECK_OK(mo_scene_spec(sc, &sp, &err), err);
     if (sp) CHECK(res(sp, "c-t2")->diameter == 3.5e-4 && res(sp, "c-t1")->diameter == 2e-4 && res(sp, "c-t3")->diameter == 2e-4);
     CHECK(mo_scene_set(sc, "patterns[0].tube.diameter[1]", "-1", &err) == MO_ESCENE);
-    CHECK(strstr(err.msg, "patterns[0].tube.diameter[1]: is -1, expected a bore from 1e-05 to 1 m") != NULL);
+    CHECK(strstr(err.msg, "patterns[0].tube.diameter[1]: is -1, expected a bore from 1e-06 to 1 m") != NULL);
     CHECK(mo_scene_set(sc, "patterns[0].tube.diameter[3]", "1e-4", &err) == MO_EARG);
   }
   mo_scene_free(sc);
@@ -380,7 +380,7 @@ static void test_errors(void) {
   expect_bad("list length", SOURCE CHAIN_HEAD "   \"n\": 3, \"actuator\": " ACT ",\n   \"tube\": {\"law\": \"laminar\", \"diameter\": [2e-4, 3e-4], \"length\": 0.5}}]}\n",
              "patterns[0].tube.diameter", "[2e-4, 3e-4]", 0, "has 2 values, expected one number or a list of 3, one per tube of the chain");
   expect_bad("list entry", SOURCE CHAIN_HEAD "   \"n\": 3, \"actuator\": " ACT ",\n   \"tube\": {\"law\": \"laminar\", \"diameter\": [2e-4, 3e-4, -4e-4], \"length\": 0.5}}]}\n",
-             "patterns[0].tube.diameter[2]", "-4e-4", 0, "is -0.0004, expected a bore from 1e-05 to 1 m");
+             "patterns[0].tube.diameter[2]", "-4e-4", 0, "is -0.0004, expected a bore from 1e-06 to 1 m");
   expect_bad("list entry type", SOURCE CHAIN_HEAD "   \"n\": 2, \"actuator\": {\"type\": \"NM-low\", \"initial_volume\": [0, \"x\"]},\n   \"tube\": " TUBE "}]}\n",
              "patterns[0].actuator.initial_volume[1]", "\"x\"", 0, "is a string, expected a number");
   expect_bad("unknown from", SOURCE " \"patterns\": [{\"pattern\": \"chain\", \"id\": \"c\", \"from\": \"suppy\",\n   \"n\": 3, \"actuator\": " ACT ", \"tube\": " TUBE "}]}\n",
@@ -412,7 +412,7 @@ static void test_errors(void) {
              "patterns[0].depth", "21", 0, "more than 1000000 actuators");
   expect_bad("bore ratio", SOURCE " \"patterns\": [{\"pattern\": \"tree\", \"id\": \"fan\", \"from\": \"supply\", \"arity\": 2,\n"
              "   \"depth\": 10, \"bore_ratio\": 0.3, \"actuator\": " ACT ", \"tube\": " TUBE "}]}\n",
-             "patterns[0].bore_ratio", "0.3", 0, "makes tube fan-t8 (into fan-8, level 4) 5.4e-06 m wide");
+             "patterns[0].bore_ratio", "0.3", 0, "makes tube fan-t32 (into fan-32, level 6) 4.86e-07 m wide");
   expect_bad("row_delay from actuator", SOURCE CHAIN_HEAD "   \"n\": 1, \"actuator\": " ACT ", \"tube\": " TUBE "},\n"
              "  {\"pattern\": \"carpet\", \"id\": \"cp\", \"from\": \"c-1\", \"rows\": 2, \"cols\": 2, \"row_delay\": 1,\n"
              "   \"base\": " ACT ", \"tip\": " ACT ", \"feed\": " TUBE ", \"row_tube\": " TUBE ", \"needle\": " TUBE "}]}\n",

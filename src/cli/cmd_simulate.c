@@ -56,6 +56,21 @@ static int verdict(const mo_run *r, int nwarn, int strict, int allow_unconverged
   return 0;
 }
 
+/* A scene error about a setting that a command-line option gave (the
+ * option overrides the scene's) is the option's: its message is put at
+ * argv, as the option's own checks put theirs. */
+static void blame_option(const mo_command *cmd, int argc, char **argv, int given, const char *option, const char *setting,
+                         mo_error *err) {
+  char key[64];
+  snprintf(key, sizeof key, ": %s: ", setting);
+  const char *what = given ? strstr(err->msg, key) : NULL;
+  if (!what) return;
+  char msg[sizeof err->msg];
+  snprintf(msg, sizeof msg, "morpho simulate: argv[%d]: %s: %s", mo_args_position(cmd, argc, argv, option), option,
+           what + strlen(key));
+  snprintf(err->msg, sizeof err->msg, "%s", msg);
+}
+
 int mo_cmd_simulate(int argc, char **argv) {
   mo_run_opts o = mo_run_opts_default();
   const char *scene = NULL, *out = NULL;
@@ -99,6 +114,10 @@ int mo_cmd_simulate(int argc, char **argv) {
   mo_run r;
   char dir[4096];
   st = mo_run_load(&r, scene, &o, &err);
+  if (st == MO_ESCENE) {
+    blame_option(&cmd, argc, argv, o.atol > 0.0, "--atol", "simulate.atol", &err);
+    blame_option(&cmd, argc, argv, o.fixed_step > 0.0, "--step", "simulate.fixed_step", &err);
+  }
   if (st == MO_OK) st = mo_args_out_dir(out, r.model->name, dir, sizeof dir, &err);
   if (st == MO_OK) {
     mo_data_set_hooks(r.data, &hooks);

@@ -27,12 +27,14 @@
 struct mo_spec;
 struct mo_model;
 
-/* Plausible sizes.  A bore below 1 um is below any tube or needle that can
- * be made or that the continuum flow laws describe; above 50 mm is wider
- * than any soft actuator's supply line (the paper's widest is 2 mm), and
- * the usual slip, mm read as m, gives values of 0.1 to 10.  A tube longer
- * than 100 m is a slip of the same kind (cm or mm read as m). */
-#define MO_BORE_MIN_M 1e-6
+/* Plausible sizes (a warning outside; bad input outside the wider ranges of
+ * load/spec.h, MO_TUBE_BORE_MIN etc.).  Below 10 um the mean free path of
+ * air (68 nm at 1 atm) is over 1/150 of the bore (Knudsen number > 0.007),
+ * where slip starts to bend the no-slip tube laws by a few per cent; above
+ * 50 mm is wider than any soft actuator's supply line (the paper's widest
+ * is 2 mm), and the usual slip, mm read as m, gives values of 0.1 to 10.
+ * A tube longer than 100 m is a slip of the same kind (cm or mm read as m). */
+#define MO_BORE_MIN_M 1e-5
 #define MO_BORE_MAX_M 50e-3
 #define MO_TUBE_MAX_M 100.0
 /* A source pressure beyond MO_PRESSURE_FAR_FACTOR times the highest
@@ -80,7 +82,7 @@ struct mo_model;
     "pressures are in Pa (1 bar = 1e5 Pa, 1 kPa = 1e3 Pa)")                                                        \
   X(PRESSURE_HIGH, "pressure-high", "the sources' highest pressure against the top of each driven actuator's table", \
     "pressures are in Pa: a value in Pa that was meant in a smaller unit is far too high")                        \
-  X(BORE_SIZE, "bore-size", "restrictor bores between 1 um and 50 mm",                                             \
+  X(BORE_SIZE, "bore-size", "restrictor bores between 10 um and 50 mm",                                            \
     "diameters are in metres (0.17 mm is 1.7e-4)")                                                                 \
   X(TUBE_LENGTH, "tube-length", "restrictor lengths up to 100 m", "lengths are in metres (10 cm is 0.1)")          \
   X(VOLUME_FAR, "volume-far", "initial and reached volumes against each curve table (far beyond: more than its range)", \

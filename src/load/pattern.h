@@ -43,7 +43,7 @@
 /** Most actuators one scene's patterns may generate (checked before allocating). */
 #define MO_PATTERN_MAX_ELEMENTS 1000000
 
-/** Narrowest and widest tube a bore_ratio may make, m: those of any tube (spec.h). */
+/** Narrowest and widest tube a bore_ratio may make, m: those any tube may have (spec.h). */
 #define MO_PATTERN_BORE_MIN MO_TUBE_BORE_MIN
 #define MO_PATTERN_BORE_MAX MO_TUBE_BORE_MAX
 

@@ -401,19 +401,23 @@ typedef struct mo_spec_reader {
 } mo_spec_reader;
 
 /**
- * Narrowest and widest tube bore, m.  Below about 10 um the mean free path
- * of air (68 nm at 1 atm) is over 1/150 of the bore (Knudsen number >
- * 0.007), where slip starts to bend the no-slip tube laws; a tube of 1 m
- * bore is no restrictor.
+ * Narrowest and widest tube bore that a scene may give, m (bad input
+ * outside).  Below 1 um the mean free path of air (68 nm at 1 atm) is over
+ * 1/15 of the bore (Knudsen number > 0.07): the gas is no longer a
+ * continuum and no tube law here describes it; a tube of 1 m bore is no
+ * restrictor.  Between these and the plausible sizes of engine/check.h
+ * (10 um to 50 mm) a scene runs with a bore-size warning.
  */
-#define MO_TUBE_BORE_MIN 1e-5
+#define MO_TUBE_BORE_MIN 1e-6
 #define MO_TUBE_BORE_MAX 1.0
 
 /**
- * Shortest and longest tube, m: from 1 um, a film of no extent (the stiff
- * RC test's 25 um tube is well above it), to 10 km, no bench network.  The
- * 1e-300 m of a slip gave a finite conductance of 1e290 m^3/(s Pa) that no
- * method could integrate (the run failed, exit 1, not located).
+ * Shortest and longest tube that a scene may give, m (bad input outside):
+ * from 1 um, a film of no extent (the stiff RC test's 25 um tube is well
+ * above it), to 10 km, no bench network (above 100 m a scene runs with a
+ * tube-length warning, engine/check.h).  The 1e-300 m of a slip gave a
+ * finite conductance of 1e290 m^3/(s Pa) that no method could integrate
+ * (the run failed, exit 1, not located).
  */
 #define MO_TUBE_LENGTH_MIN 1e-6
 #define MO_TUBE_LENGTH_MAX 1e4
@@ -427,8 +431,8 @@ typedef struct mo_spec_reader {
   X(ANY, -HUGE_VAL, 1, HUGE_VAL, "a number")                                                                  \
   X(POSITIVE, 0.0, 0, HUGE_VAL, "a number > 0")                                                               \
   X(NONNEG, 0.0, 1, HUGE_VAL, "a number >= 0")                                                                \
-  X(TUBE_BORE, MO_TUBE_BORE_MIN, 1, MO_TUBE_BORE_MAX, "a bore from 1e-05 to 1 m (below 10 um the gas slips at " \
-    "the wall and the tube laws fail; a 1 m bore is no restrictor)")                                          \
+  X(TUBE_BORE, MO_TUBE_BORE_MIN, 1, MO_TUBE_BORE_MAX, "a bore from 1e-06 to 1 m (below 1 um the gas is no "   \
+    "continuum and the tube laws fail; a 1 m bore is no restrictor)")                                        \
   X(TUBE_LENGTH, MO_TUBE_LENGTH_MIN, 1, MO_TUBE_LENGTH_MAX, "a length from 1e-06 to 10000 m (lengths are in m)")
 
 typedef enum mo_read_range {
