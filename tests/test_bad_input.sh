@@ -328,6 +328,10 @@ expect_csv csv-nul 'dv[ml],p[kPa]\n0,0\n0.1,5\0000\n0.2,100\n' 3 6 "NUL"
 expect_csv csv-hex 'dv[ml],p[kPa]\n0,0\n0.1,0x1p-3\n0.2,100\n' 3 5 "'0x1p-3' is not a number, expected a decimal number"
 expect_csv csv-inf 'dv[ml],p[kPa]\n0,0\n0.1,inf\n0.2,100\n' 3 5 "'inf' is not a number, expected a decimal number"
 expect_csv csv-nan 'dv[ml],p[kPa]\n0,0\nnan,50\n0.2,100\n' 3 1 "'nan' is not a number, expected a decimal number"
+# sizes beyond physics/limits.h (a pressure of 1e300 kPa failed the solver at t = 0: exit 1)
+expect_csv csv-huge-p 'dv[ml],p[kPa]\n0,0\n0.1,1e300\n0.2,100\n' 3 5 "'1e300' is 1e+303 Pa, expected at most 1e+08 Pa"
+expect_csv csv-huge-v 'dv[ml],p[kPa]\n0,0\n0.1,50\n2e6,100\n' 4 1 "'2e6' is 2 m^3, expected at most 1 m^3"
+expect_csv csv-huge-k 'dv[ml],p[kPa],kappa[1/m]\n0,0,0\n0.1,50,1\n0.2,100,-2e6\n' 4 9 "'-2e6' is -2e+06 1/m, expected at most 1e+06 1/m"
 expect_csv csv-overflow 'dv[ml],p[kPa]\n0,0\n0.1,1e999\n0.2,100\n' 3 5 "is not finite"
 
 # an empty scene: jansson's column 0 is shown as column 1

@@ -26,6 +26,7 @@
 #include "base/decimal.h"
 #include "base/fsutil.h"
 #include "base/suggest.h"
+#include "physics/limits.h"
 #include "morpho/scene.h" /* MO_MAX_INPUT_BYTES */
 
 /* ---- units ------------------------------------------------------------ */
@@ -225,6 +226,10 @@ int mo_curve_make(const char *name, int n, const double *v, const double *p,
 
 enum { COL_V, COL_P, COL_K, COL_N };
 
+/* Largest magnitude of each column in SI units (physics/limits.h), and its unit. */
+static const double col_max[COL_N] = {MO_CURVE_VOLUME_MAX, MO_PRESSURE_MAX, MO_CURVATURE_MAX};
+static const char *const col_si[COL_N] = {"m^3", "Pa", "1/m"};
+
 /* Most fields a line may have. */
 #define MAX_FIELDS 16
 
@@ -372,6 +377,9 @@ static int read_row(csv_reader *R, int lineno, const csv_field *f, int nf) {
       return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: '%.200s' is not finite, expected a finite number", R->shown, lineno, fd->col,
                      R->colname[c], fd->text);
     val[c] = x * R->factor[c];
+    if (!(fabs(val[c]) <= col_max[c]))
+      return mo_fail(R->err, MO_ECURVE, "%s:%d:%d: %s: '%.200s' is %g %s, expected at most %g %s in size", R->shown, lineno,
+                     fd->col, R->colname[c], fd->text, val[c], col_si[c], col_max[c], col_si[c]);
   }
   int n = R->n;
   if (n > 0 && !(val[COL_V] > R->v[n - 1])) {

@@ -12,6 +12,8 @@
 #ifndef MORPHO_WAVEFORM_H
 #define MORPHO_WAVEFORM_H
 
+#include "physics/limits.h"
+
 #include "base/error.h"
 #include "morpho/scene.h" /* mo_trapezoid_def */
 
@@ -33,13 +35,8 @@
  */
 #define MO_WAVEFORM_MIN_PERIOD 1e-9
 
-/**
- * Largest magnitude of a waveform's pressure, Pa: 1000 bar, some 300 times
- * the supply of any soft actuator here (0.3 MPa) and beyond any elastomer's
- * burst.  A `high` of 1e300 Pa passed before with a warning
- * (pressure-high), and then every method failed (exit 1, not located).
- */
-#define MO_WAVEFORM_MAX_PRESSURE 1e8
+/** Largest magnitude of a waveform's pressure, Pa (physics/limits.h). */
+#define MO_WAVEFORM_MAX_PRESSURE MO_PRESSURE_MAX
 
 /** An immutable periodic piecewise-linear signal. */
 typedef struct mo_waveform {
