@@ -19,6 +19,9 @@
  * 5. "model": "auto" on the wide tube: the ladder's level-1 run falls back
  *    as a plain run does (it failed the whole run before, MO_ESOLVER), and
  *    the run ends converged at the level chosen.
+ * 6. The caller's wall-time limit holds in the fallback's run too (its data
+ *    takes the limit with the hooks): 0.25 s stop the gsl-bsimp run, which
+ *    takes over a second (it ran unlimited, and succeeded, before).
  */
 #include <jansson.h>
 #include <math.h>
@@ -138,11 +141,25 @@ static void test_model_auto_falls_back(void) {
   mo_run_free(&r);
 }
 
+static void test_wall_limit_kept(void) {
+  mo_run r;
+  mo_error err;
+  int st = load(&r, "tests/data/wide-tube.json", "auto", &err);
+  if (st == MO_OK) {
+    r.data->wall_limit = 0.25; /* cvode-bdf fails in under 10 ms (9 ms as a whole process), gsl-bsimp runs 1.4 s */
+    st = mo_run_exec(&r, &err);
+  }
+  CHECK(st == MO_EWORK);
+  CHECK(st != MO_EWORK || (strstr(err.msg, "wall-time limit") != NULL && strstr(err.msg, "gsl-bsimp") != NULL));
+  mo_run_free(&r);
+}
+
 int main(void) {
   test_named_method_stands();
   test_auto_falls_back();
   test_success_untouched();
   test_large_network_stands();
   test_model_auto_falls_back();
+  test_wall_limit_kept();
   TEST_MAIN_END();
 }

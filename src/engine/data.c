@@ -245,6 +245,7 @@ void mo_data_set_analysis_thread(mo_data *d, int on) {
 void mo_data_take_settings(mo_data *to, const mo_data *from) {
   to->hooks = from->hooks;
   to->analysis_thread = from->analysis_thread;
+  to->wall_limit = from->wall_limit;
 }
 
 void mo_stats_add_counters(mo_stats *to, const mo_stats *from, long k) {

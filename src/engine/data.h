@@ -203,7 +203,7 @@ typedef struct mo_data {
 /* mo_data_make, mo_data_free, mo_data_set_hooks and mo_data_set_analysis_thread: morpho/simulate.h.  Make
  * allocates everything a run needs. */
 
-/** What the caller set with mo_data_set_hooks and mo_data_set_analysis_thread on from, onto to
+/** What the caller set with mo_data_set_hooks, mo_data_set_analysis_thread and the wall limit on from, onto to
  * (a data made in from's place: another fidelity level, the true period of a subharmonic). */
 void mo_data_take_settings(mo_data *to, const mo_data *from);
 

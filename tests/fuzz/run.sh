@@ -10,7 +10,7 @@ build=${1:?usage: run.sh BUILD SECONDS [HARNESS...]}
 secs=${2:?usage: run.sh BUILD SECONDS [HARNESS...]}
 shift 2
 harnesses=("$@")
-((${#harnesses[@]})) || harnesses=(scene curve problem)
+((${#harnesses[@]})) || harnesses=(scene curve problem simulate)
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export MORPHO_SOURCE=$src
