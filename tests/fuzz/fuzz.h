@@ -14,6 +14,8 @@
 
 #include <jansson.h>
 
+#include "load/scene.h"
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 /* Most elements a fuzzed scene's patterns and carpet may generate: the loaders
@@ -46,6 +48,18 @@ static inline int fuzz_small_enough(const uint8_t *data, size_t size) {
   if (json_is_object(carpet)) total += fuzz_elements(carpet);
   json_decref(root);
   return total <= FUZZ_MAX_ELEMENTS;
+}
+
+/* Parse a scene input and hand its spec to use (inputs that do not parse, or
+ * that would generate very many elements, are skipped). */
+static inline void fuzz_with_spec(const uint8_t *data, size_t size, void (*use)(mo_spec *spec)) {
+  if (!fuzz_small_enough(data, size)) return;
+  mo_error err;
+  mo_scene *scene = NULL;
+  if (mo_scene_parse((const char *)data, size, NULL, &scene, &err) != MO_OK) return;
+  mo_spec *spec = NULL;
+  if (mo_scene_spec(scene, &spec, &err) == MO_OK) use(spec);
+  mo_scene_free(scene);
 }
 
 #endif

@@ -12,20 +12,17 @@
 #include "load/scene.h"
 #include "fuzz.h"
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-  if (!fuzz_small_enough(data, size)) return 0;
+static void compile(mo_spec *spec) {
   mo_error err;
-  mo_scene *scene = NULL;
-  if (mo_scene_parse((const char *)data, size, NULL, &scene, &err) != MO_OK) return 0;
-  mo_spec *spec = NULL;
-  if (mo_scene_spec(scene, &spec, &err) == MO_OK) {
-    mo_model *m = NULL;
-    if (mo_model_build(spec, MO_LEVEL_SCENE, &m, &err) == MO_OK) {
-      mo_data *d = NULL;
-      if (mo_data_make(m, &d, &err) == MO_OK) mo_data_free(d);
-      mo_model_free(m);
-    }
+  mo_model *m = NULL;
+  if (mo_model_build(spec, MO_LEVEL_SCENE, &m, &err) == MO_OK) {
+    mo_data *d = NULL;
+    if (mo_data_make(m, &d, &err) == MO_OK) mo_data_free(d);
+    mo_model_free(m);
   }
-  mo_scene_free(scene);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  fuzz_with_spec(data, size, compile);
   return 0;
 }

@@ -60,16 +60,13 @@ static void simulate(mo_spec *spec) {
   mo_model_free(m);
 }
 
+static void shorten_and_simulate(mo_spec *spec) {
+  if (spec->nact > FUZZ_MAX_ACTUATORS) return;
+  shorten(spec);
+  simulate(spec);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-  if (!fuzz_small_enough(data, size)) return 0;
-  mo_error err;
-  mo_scene *scene = NULL;
-  if (mo_scene_parse((const char *)data, size, NULL, &scene, &err) != MO_OK) return 0;
-  mo_spec *spec = NULL;
-  if (mo_scene_spec(scene, &spec, &err) == MO_OK && spec->nact <= FUZZ_MAX_ACTUATORS) {
-    shorten(spec);
-    simulate(spec);
-  }
-  mo_scene_free(scene);
+  fuzz_with_spec(data, size, shorten_and_simulate);
   return 0;
 }
