@@ -22,6 +22,15 @@
  * 6. The caller's wall-time limit holds in the fallback's run too (its data
  *    takes the limit with the hooks): 0.25 s stop the gsl-bsimp run, which
  *    takes over a second (it ran unlimited, and succeeded, before).
+ * 7. The fallback has a step budget of its own (MO_AUTO_FALLBACK_MAX_STEPS a
+ *    cycle): tests/data/stiff-chain-wide.json, whose fallback needs 2.5e5
+ *    steps a cycle, fails with MO_EWORK and a message naming the budget
+ *    (it ran 28 s to an answer without it; a fuzzed carpet ran 529 s to a
+ *    failure).
+ * 8. A wall-time limit also holds inside one call of a GSL method, which may
+ *    take max_steps steps (engine/steppers/span.c): gsl-bsimp, named, on the
+ *    fuzzed carpet (tests/fuzz/regressions/simulate/fallback-budget.json)
+ *    stops within 0.25 s where it took 5e6 steps (some 500 s) in its first call.
  */
 #include <jansson.h>
 #include <math.h>
@@ -154,6 +163,29 @@ static void test_wall_limit_kept(void) {
   mo_run_free(&r);
 }
 
+static void test_fallback_budget(void) {
+  mo_run r;
+  mo_error err;
+  int st = load(&r, "tests/data/stiff-chain-wide.json", "auto", &err);
+  if (st == MO_OK) st = mo_run_exec(&r, &err);
+  CHECK(st == MO_EWORK);
+  CHECK(st != MO_EWORK || strstr(err.msg, "within its budget of 200000 steps a cycle") != NULL);
+  mo_run_free(&r);
+}
+
+static void test_wall_limit_in_one_call(void) {
+  mo_run r;
+  mo_error err;
+  int st = load(&r, "tests/fuzz/regressions/simulate/fallback-budget.json", "gsl-bsimp", &err);
+  if (st == MO_OK) {
+    r.data->wall_limit = 0.25;
+    st = mo_run_exec(&r, &err);
+  }
+  CHECK(st == MO_EWORK);
+  CHECK(st != MO_EWORK || strstr(err.msg, "wall-time limit") != NULL);
+  mo_run_free(&r);
+}
+
 int main(void) {
   test_named_method_stands();
   test_auto_falls_back();
@@ -161,5 +193,7 @@ int main(void) {
   test_large_network_stands();
   test_model_auto_falls_back();
   test_wall_limit_kept();
+  test_fallback_budget();
+  test_wall_limit_in_one_call();
   TEST_MAIN_END();
 }

@@ -6,6 +6,8 @@
  */
 #include "engine/data.h"
 
+#include "base/clock.h"
+
 #include <stdlib.h>
 #include <string.h>
 
@@ -241,6 +243,8 @@ void mo_data_set_hooks(mo_data *d, const mo_hooks *hooks) {
 void mo_data_set_analysis_thread(mo_data *d, int on) {
   if (d) d->analysis_thread = on != 0;
 }
+
+int mo_data_past_wall_limit(const mo_data *d) { return d->wall_limit > 0.0 && mo_now_s() - d->wall_start > d->wall_limit; }
 
 void mo_data_take_settings(mo_data *to, const mo_data *from) {
   to->hooks = from->hooks;

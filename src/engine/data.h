@@ -200,6 +200,12 @@ typedef struct mo_data {
   double wall_start;        /**< monotonic start time of the current mo_simulate */
 } mo_data;
 
+/** Steps between two readings of the clock against the wall-time limit (a reading costs about 20 ns). */
+#define MO_WALL_CHECK_STEPS 256
+
+/** True once the current mo_simulate has run past the data's wall-time limit (never without one). */
+int mo_data_past_wall_limit(const mo_data *d);
+
 /* mo_data_make, mo_data_free, mo_data_set_hooks and mo_data_set_analysis_thread: morpho/simulate.h.  Make
  * allocates everything a run needs. */
 

@@ -80,6 +80,24 @@
 #define MO_AUTO_FALLBACK_METHOD MO_METHOD_GSL_BSIMP
 #define MO_AUTO_FALLBACK_MAX_N MO_GROWTH_MAX_N
 
+/**
+ * Steps per cycle the fallback may take (the scene's max_steps if lower):
+ * its run ends with too much work past them, as a run past max_steps does.
+ * Without a budget of its own a fallback could take minutes to fail where
+ * the choice had failed in milliseconds: a fuzzed scene (tests/fuzz/
+ * regressions/simulate/fallback-budget.json, a carpet whose needles are
+ * 0.17 m wide) failed cvode-bdf in 10 ms, then ran gsl-bsimp for 529 s
+ * without reaching t = 0.073 s (some 100 us a step); with this budget it
+ * fails in about 20 s.  Measured per cycle with gsl-bsimp on the Fig. 4
+ * array with its tube t2 widened: 10 mm 7.8e3 steps (1.4 s in all), 20 mm
+ * 2.7e4, 30 mm 9.6e4 (18 s), the widest of the 12 scenes behind
+ * MO_AUTO_FALLBACK_METHOD, half the budget.  The stiff chain with a 40 mm
+ * tube t3 (fuzzed; its dominant eigenvalue is 1e11 1/s) takes 2.5e5 and
+ * now fails after 5 s, where it ran 28 s to an answer: a scene that needs
+ * more names the method, which then has the scene's max_steps.
+ */
+#define MO_AUTO_FALLBACK_MAX_STEPS 200000
+
 /** Power iterations for the dominant eigenvalue. */
 #define MO_AUTO_POWER_ITERS 60
 

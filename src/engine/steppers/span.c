@@ -174,6 +174,12 @@ int mo_span_advance(mo_span *s, mo_data *d, mo_span_step_fn take, void *stepper,
       return mo_fail(err, MO_EWORK, "method %s: too much work at t = %.6g s (more than %ld steps in one call)",
                      mo_method_name(method), s->tc, max_steps);
     }
+    if (taken % MO_WALL_CHECK_STEPS == 0 && mo_data_past_wall_limit(d)) { /* one call may take max_steps steps */
+      mo_span_state(s, s->tc, y);
+      *tret = s->tc;
+      return mo_fail(err, MO_EWORK, "method %s: too much work at t = %.6g s (more than the %.3g s wall-time limit)",
+                     mo_method_name(method), s->tc, d->wall_limit);
+    }
     int st = take(stepper, tstop, err);
     if (st != MO_OK) {
       /* the failed step collapsed onto its start, the last time returned */
