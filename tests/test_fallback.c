@@ -150,40 +150,35 @@ static void test_model_auto_falls_back(void) {
   mo_run_free(&r);
 }
 
-static void test_wall_limit_kept(void) {
+/* A run of rel by method under a wall-time limit (0: none) that must end in
+ * MO_EWORK with a message holding each of want (NULL-terminated). */
+static void expect_too_much_work(const char *rel, const char *method, double wall_limit, const char *const *want) {
   mo_run r;
   mo_error err;
-  int st = load(&r, "tests/data/wide-tube.json", "auto", &err);
+  int st = load(&r, rel, method, &err);
   if (st == MO_OK) {
-    r.data->wall_limit = 0.25; /* cvode-bdf fails in under 10 ms (9 ms as a whole process), gsl-bsimp runs 1.4 s */
+    r.data->wall_limit = wall_limit;
     st = mo_run_exec(&r, &err);
   }
   CHECK(st == MO_EWORK);
-  CHECK(st != MO_EWORK || (strstr(err.msg, "wall-time limit") != NULL && strstr(err.msg, "gsl-bsimp") != NULL));
+  for (int i = 0; st == MO_EWORK && want[i]; ++i) CHECK(strstr(err.msg, want[i]) != NULL);
   mo_run_free(&r);
+}
+
+/* cvode-bdf fails in under 10 ms (9 ms as a whole process), gsl-bsimp runs 1.4 s */
+static void test_wall_limit_kept(void) {
+  const char *const want[] = {"wall-time limit", "gsl-bsimp", NULL};
+  expect_too_much_work("tests/data/wide-tube.json", "auto", 0.25, want);
 }
 
 static void test_fallback_budget(void) {
-  mo_run r;
-  mo_error err;
-  int st = load(&r, "tests/data/stiff-chain-wide.json", "auto", &err);
-  if (st == MO_OK) st = mo_run_exec(&r, &err);
-  CHECK(st == MO_EWORK);
-  CHECK(st != MO_EWORK || strstr(err.msg, "within its budget of 200000 steps a cycle") != NULL);
-  mo_run_free(&r);
+  const char *const want[] = {"within its budget of 200000 steps a cycle", NULL};
+  expect_too_much_work("tests/data/stiff-chain-wide.json", "auto", 0.0, want);
 }
 
 static void test_wall_limit_in_one_call(void) {
-  mo_run r;
-  mo_error err;
-  int st = load(&r, "tests/fuzz/regressions/simulate/fallback-budget.json", "gsl-bsimp", &err);
-  if (st == MO_OK) {
-    r.data->wall_limit = 0.25;
-    st = mo_run_exec(&r, &err);
-  }
-  CHECK(st == MO_EWORK);
-  CHECK(st != MO_EWORK || strstr(err.msg, "wall-time limit") != NULL);
-  mo_run_free(&r);
+  const char *const want[] = {"wall-time limit", NULL};
+  expect_too_much_work("tests/fuzz/regressions/simulate/fallback-budget.json", "gsl-bsimp", 0.25, want);
 }
 
 int main(void) {
