@@ -205,10 +205,14 @@ static double page_touch_s(void) {
   return t;
 }
 
-/* Run k of one tool on one scene: the three spawns. */
-static int measure_once(const char *tool, const char *scene, const char *tmp, samples *s, int k, mo_error *err) {
+/* Run k of tool t on one scene: the three spawns.  Each tool writes into a folder of its own
+ * (out-T): one tool's files replaced by the other's make the second pay for the first's ways of
+ * writing (ext4 flushes a file renamed over an old one, and the next unlink waits for that flush),
+ * which hid the exchange of outputs (base/fsutil.h) when both wrote one folder. */
+static int measure_once(const char *tool, int t, const char *scene, const char *tmp, samples *s, int k,
+                        mo_error *err) {
   char outdir[4096], phfile[4200];
-  snprintf(outdir, sizeof outdir, "%s/out", tmp);
+  snprintf(outdir, sizeof outdir, "%s/out-%d", tmp, t);
   snprintf(phfile, sizeof phfile, "%s/phases.txt", tmp);
   char *sim[] = {(char *)tool, "simulate", (char *)scene, "--out", outdir, "--quiet", NULL};
   char *phs[] = {(char *)tool, "bench", "process", "--phases", (char *)scene, "--out", outdir, NULL};
@@ -235,16 +239,19 @@ static int measure_once(const char *tool, const char *scene, const char *tmp, sa
   return st;
 }
 
-static void remove_outputs(const char *tmp) {
-  const char *files[] = {"out/summary.json", "out/timeseries.csv", "out/kymograph.csv", "out/phase-map.csv",
-                         "out/manifest.json", "phases.txt"};
+static void remove_outputs(const char *tmp, int ntool) {
+  const char *files[] = {"summary.json", "timeseries.csv", "kymograph.csv", "phase-map.csv", "manifest.json"};
   char path[4200];
-  for (size_t i = 0; i < sizeof files / sizeof files[0]; ++i) {
-    snprintf(path, sizeof path, "%s/%s", tmp, files[i]);
-    unlink(path);
+  for (int t = 0; t < ntool; ++t) {
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; ++i) {
+      snprintf(path, sizeof path, "%s/out-%d/%s", tmp, t, files[i]);
+      unlink(path);
+    }
+    snprintf(path, sizeof path, "%s/out-%d", tmp, t);
+    rmdir(path);
   }
-  snprintf(path, sizeof path, "%s/out", tmp);
-  rmdir(path);
+  snprintf(path, sizeof path, "%s/phases.txt", tmp);
+  unlink(path);
   rmdir(tmp);
 }
 
@@ -341,12 +348,12 @@ int mo_bench_process(bench_ctx *B, mo_error *err) {
     if (bad) st = mo_fail(err, MO_ENOMEM, "out of memory");
     for (int k = 0; st == MO_OK && k < runs; ++k)
       for (int t = 0; st == MO_OK && t < ntool; ++t)
-        st = measure_once(tools[(t + k) % ntool], scene, tmp, &s[(t + k) % ntool], k, err);
+        st = measure_once(tools[(t + k) % ntool], (t + k) % ntool, scene, tmp, &s[(t + k) % ntool], k, err);
     for (int t = 0; st == MO_OK && t < ntool; ++t) report(B, runs, &csv, mo_paper_scenes[i], labels[t], &s[t]);
     samples_free(&s[0]);
     samples_free(&s[1]);
   }
-  remove_outputs(tmp);
+  remove_outputs(tmp, ntool);
   mo_sb_printf(&B->md, "\n");
   if (st == MO_OK) {
     char path[4096];
