@@ -59,7 +59,7 @@ sed -e 's/"rise": 1.0, "hold": 12.0, "fall": 5.0/"rise": 1e-300, "hold": 1e-300,
 expect_exit tiny-trap 2 "tiny-trap.json:6:34: sources[0].waveform: period 3e-300 s, expected" simulate tiny-trap.json --out out-tiny-trap
 sed -e 's/{"shape": "trapezoid".*}}$/{"shape": "points", "points": [[0, 0], [1e-300, 3e5]]}}/' base.json >tiny-points.json
 expect_exit tiny-points 2 "tiny-points.json:6:34: sources[0].waveform: period 1e-300 s, expected" simulate tiny-points.json --out out-tiny-points
-# pressures beyond MO_WAVEFORM_MAX_PRESSURE (a high of 1e300 Pa warned, then every method failed: exit 1)
+# pressures beyond MO_PRESSURE_MAX (physics/limits.h) (a high of 1e300 Pa warned, then every method failed: exit 1)
 sed -e 's/"high": 3.0e5/"high": 1e300/' base.json >huge-high.json
 expect_exit huge-high 2 "huge-high.json:6:34: sources[0].waveform: pressure 1e+300 Pa at t = 1 s, expected |p| <= 1e+08 Pa" simulate huge-high.json --out out-huge-high
 sed -e 's/{"shape": "trapezoid".*}}$/{"shape": "points", "points": [[0, 0], [1, -2e8], [2, 0]]}}/' base.json >huge-points.json

@@ -28,9 +28,10 @@ struct mo_spec;
 struct mo_model;
 
 /* Plausible sizes (a warning outside; bad input outside the wider ranges of
- * load/spec.h, MO_TUBE_BORE_MIN etc.).  Below 10 um the mean free path of
+ * physics/limits.h, MO_TUBE_BORE_MIN etc.).  Below 10 um the mean free path of
  * air (68 nm at 1 atm) is over 1/150 of the bore (Knudsen number > 0.007),
- * where slip starts to bend the no-slip tube laws by a few per cent; above
+ * where slip starts to bend the no-slip tube laws (the first-order slip
+ * correction raises a tube's flow by about 8 Kn, some 5 % there); above
  * 50 mm is wider than any soft actuator's supply line (the paper's widest
  * is 2 mm), and the usual slip, mm read as m, gives values of 0.1 to 10.
  * A tube longer than 100 m is a slip of the same kind (cm or mm read as m). */

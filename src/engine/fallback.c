@@ -21,9 +21,17 @@ static int build_with(const mo_spec *spec, int level, const char *method, mo_mod
   return mo_model_build(&named, level, out, err);
 }
 
-/* The fallback's model m takes the choice of first (or of the model it is rebuilt like) and says what failed. */
+/* The fallback's own step budget per cycle (choose.h), over the model's drive periods as max_steps is. */
+static void budget_fallback(mo_model *m) {
+  long cap = (long)MO_AUTO_FALLBACK_MAX_STEPS * m->period_multiple;
+  if (cap < m->set.max_steps) m->set.max_steps = (int)cap;
+}
+
+/* The fallback's model m takes the choice of first (or of the model it is rebuilt like), says what failed
+ * and gets the fallback's step budget. */
 static int mark_fallback(mo_model *m, const mo_settings *first, int failed, const char *failure, mo_error *err) {
   mo_settings *s = &m->set;
+  budget_fallback(m);
   s->method_auto = 1;
   s->method_lambda = first->method_lambda;
   s->method_nstab = first->method_nstab;
@@ -39,18 +47,11 @@ static int mark_fallback(mo_model *m, const mo_settings *first, int failed, cons
   return MO_OK;
 }
 
-/* The fallback's own step budget per cycle (choose.h), over the model's drive periods as max_steps is. */
-static void budget_fallback(mo_model *m) {
-  long cap = (long)MO_AUTO_FALLBACK_MAX_STEPS * m->period_multiple;
-  if (cap < m->set.max_steps) m->set.max_steps = (int)cap;
-}
-
 int mo_model_rebuild(const mo_spec *spec, const mo_model *like, mo_model **out, mo_error *err) {
   const mo_settings *ls = &like->set;
   int fell_back = ls->method_failed >= 0;
   int st = build_with(spec, ls->model_level, fell_back ? mo_method_name(ls->method) : NULL, out, err);
   if (st == MO_OK && fell_back) st = mark_fallback(*out, ls, ls->method_failed, ls->method_failure, err);
-  if (st == MO_OK && fell_back) budget_fallback(*out);
   if (st != MO_OK) {
     mo_model_free(*out);
     *out = NULL;
@@ -64,7 +65,6 @@ static int swap_in_fallback(const mo_spec *spec, mo_model **model, mo_data **dat
   mo_data *d = NULL;
   int st = build_with(spec, (*model)->set.model_level, mo_method_name(MO_AUTO_FALLBACK_METHOD), &m, err);
   if (st == MO_OK) st = mark_fallback(m, &(*model)->set, (*model)->set.method, failure, err);
-  if (st == MO_OK) budget_fallback(m);
   if (st == MO_OK) st = mo_data_make(m, &d, err);
   if (st != MO_OK) {
     mo_model_free(m);
@@ -92,7 +92,8 @@ int mo_simulate_or_fall_back(const mo_spec *spec, mo_model **model, mo_data **da
     return st;
   }
   st = mo_simulate(*model, *data, &e2);
-  if (st == MO_EWORK)
+  int budgeted = spec->sim.max_steps > MO_AUTO_FALLBACK_MAX_STEPS; /* the budget, not the scene's max_steps, bounded it */
+  if (st == MO_EWORK && budgeted && !mo_data_past_wall_limit(*data))
     mo_fail(err, st, "%s (method \"auto\" ran %s, within its budget of %d steps a cycle, after %s had failed: %s; naming "
                      "the method gives it the scene's max_steps)",
             e2.msg, mo_method_name(MO_AUTO_FALLBACK_METHOD), MO_AUTO_FALLBACK_MAX_STEPS, chosen, first.msg);

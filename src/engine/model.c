@@ -437,11 +437,11 @@ static int compile_linear_solver(const mo_spec *s, mo_model *m, mo_error *err) {
 
 /* The least absolute tolerance, as a fraction of the smallest curve volume
  * range.  Far below the rounding of the volumes (1e-16 of the range) atol
- * only makes the error control relative, which the solvers met at t = 0 down
- * to 1e-40 m^3 on the Fig. 4 array, chain-64 and the stiff chain (1.75e-6
- * m^3 ranges), but not at 1e-60 (chain-64, CV_ERR_FAILURE), 1e-200 or
- * 1e-300 m^3 (every method).  From MO_RTOL_MAX of the range it passes
- * errors of the size of the motion, as rtol does. */
+ * only makes the error control relative: at 1e-40 m^3 the Fig. 4 array,
+ * configuration 4, the stiff chain and chain-64 (1.75e-6 m^3 ranges) all
+ * ran, at 1e-60 chain-64 failed at t = 0 (CV_ERR_FAILURE), at 1e-200 and
+ * 1e-300 all but configuration 4 did.  From MO_RTOL_MAX of the range it
+ * passes errors of the size of the motion, as rtol does. */
 #define MO_ATOL_MIN_OF_RANGE 1e-30
 
 static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *err) {
@@ -510,16 +510,17 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
  * every run fail with too much work: bad input, located at its setting (a
  * max_step of 1e-300 s failed at t = 5e-294 s, exit 1).  After the method
  * is chosen: only fixed-step methods take fixed_step. */
+static int check_step_limit(const mo_spec *s, const mo_model *m, const char *path, double h, mo_error *err) {
+  double least = m->period / (double)m->set.max_steps;
+  if (!(h > 0.0) || h >= least) return MO_OK;
+  return SFAIL(path, 0, "is %g s: the %g s period takes more than max_steps (%d) steps, expected at least %g s", h, m->period,
+               m->set.max_steps, least);
+}
+
 static int check_step_limits(const mo_spec *s, const mo_model *m, mo_error *err) {
-  const mo_settings *st = &m->set;
-  double least = m->period / (double)st->max_steps;
-  if (s->sim.max_step > 0.0 && !(s->sim.max_step >= least))
-    return SFAIL("simulate.max_step", 0, "is %g s: the %g s period takes more than max_steps (%d) steps, expected at least %g s",
-                 s->sim.max_step, m->period, st->max_steps, least);
-  if (s->sim.fixed_step > 0.0 && !mo_method_adaptive(st->method) && !(s->sim.fixed_step >= least))
-    return SFAIL("simulate.fixed_step", 0, "is %g s: the %g s period takes more than max_steps (%d) steps, expected at least %g s",
-                 s->sim.fixed_step, m->period, st->max_steps, least);
-  return MO_OK;
+  int st = check_step_limit(s, m, "simulate.max_step", s->sim.max_step, err);
+  if (st == MO_OK && !mo_method_adaptive(m->set.method)) st = check_step_limit(s, m, "simulate.fixed_step", s->sim.fixed_step, err);
+  return st;
 }
 
 /* Scratch of one compilation. */
@@ -623,20 +624,6 @@ static int group_rigid_nodes(compile_ctx *c) {
   return MO_OK;
 }
 
-/* A given initial volume where the divergence check (compile_bounds) would
- * stop the run at t = 0 is bad input, located at the number: 1e300 m^3
- * failed every method (exit 1). */
-static int check_initial_volume(const compile_ctx *c, int i, const mo_actuator *a) {
-  if (!a->has_v0 || a->kind != MO_ACT_DYNAMIC) return MO_OK;
-  const mo_curve *cv = a->curve;
-  double lo = cv->v[0] - MO_DIVERGED_RANGES * a->vscale, hi = cv->v[cv->n - 1] + MO_DIVERGED_RANGES * a->vscale;
-  if (a->v0 >= lo && a->v0 <= hi) return MO_OK;
-  return mo_spec_elem_fail(c->s, c->err, &c->s->act[i].at, "initial_volume",
-                           "is %g m^3, beyond %g volume ranges of its curve's table (%g to %g m^3), where a run has "
-                           "diverged, expected a volume from %g to %g m^3",
-                           a->v0, MO_DIVERGED_RANGES, cv->v[0], cv->v[cv->n - 1], lo, hi);
-}
-
 /* Each actuator: pressure-controlled if its rigid group holds a source,
  * else dynamic (a rigid group of actuators without a source is an error). */
 static int classify_actuators(compile_ctx *c) {
@@ -674,8 +661,24 @@ static int classify_actuators(compile_ctx *c) {
       m->dyn_curve[m->ndyn] = a->curve;
       m->dyn_act[m->ndyn++] = i;
     }
-    int st = check_initial_volume(c, i, a);
-    if (st != MO_OK) return st;
+  }
+  return MO_OK;
+}
+
+/* A given initial volume outside the divergence bounds (compile_bounds),
+ * where the check after every step would stop the run at t = 0, is bad
+ * input, located at the number: 1e300 m^3 failed every method (exit 1). */
+static int check_initial_volumes(const compile_ctx *c) {
+  const mo_model *m = c->m;
+  for (int d = 0; d < m->ndyn; ++d) {
+    int i = m->dyn_act[d];
+    const mo_actuator *a = &m->act[i];
+    if (!a->has_v0 || (a->v0 >= m->dyn_vlo[d] && a->v0 <= m->dyn_vhi[d])) continue;
+    const mo_curve *cv = a->curve;
+    return mo_spec_elem_fail(c->s, c->err, &c->s->act[i].at, "initial_volume",
+                             "is %g m^3, beyond %g volume ranges of its curve's table (%g to %g m^3), where a run has "
+                             "diverged, expected a volume from %g to %g m^3",
+                             a->v0, MO_DIVERGED_RANGES, cv->v[0], cv->v[cv->n - 1], m->dyn_vlo[d], m->dyn_vhi[d]);
   }
   return MO_OK;
 }
@@ -856,6 +859,7 @@ int mo_model_build(const mo_spec *s, int level, mo_model **out, mo_error *err) {
   if (st == MO_OK) st = check_reachable(&c);
   if (st == MO_OK) st = compile_roots(c.m, err);
   if (st == MO_OK) st = compile_bounds(c.m, err);
+  if (st == MO_OK) st = check_initial_volumes(&c);
   if (st == MO_OK) st = compile_kinematics(s, c.m, c.nodes, err);
   if (st == MO_OK) st = compile_settings(s, c.m, level, err);
   if (st == MO_OK) st = mo_model_compile_record(s, c.m, err);

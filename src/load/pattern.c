@@ -252,11 +252,11 @@ static int scale_bore(gen *g, double factor, const char *into, const char *where
   mo_spec_restrictor *r = &g->s->res[g->s->nres - 1];
   if (factor == 1.0 || r->law == MO_LAW_NONE) return MO_OK;
   r->diameter *= factor;
-  if (r->diameter >= MO_PATTERN_BORE_MIN && r->diameter <= MO_PATTERN_BORE_MAX) return MO_OK;
+  if (mo_read_in_range(MO_READ_TUBE_BORE, r->diameter)) return MO_OK; /* the bore any tube may have */
   char p[96];
   snprintf(p, sizeof p, "%s.bore_ratio", g->path);
   return mo_read_fail(g->r, p, 0, "makes tube %s (into %s, %s) %g m wide, expected a ratio that keeps every tube between %g and %g m wide",
-                      r->id, into, where, r->diameter, MO_PATTERN_BORE_MIN, MO_PATTERN_BORE_MAX);
+                      r->id, into, where, r->diameter, MO_TUBE_BORE_MIN, MO_TUBE_BORE_MAX);
 }
 
 /* ---- the patterns -------------------------------------------------------------------- */

@@ -43,10 +43,6 @@
 /** Most actuators one scene's patterns may generate (checked before allocating). */
 #define MO_PATTERN_MAX_ELEMENTS 1000000
 
-/** Narrowest and widest tube a bore_ratio may make, m: those any tube may have (spec.h). */
-#define MO_PATTERN_BORE_MIN MO_TUBE_BORE_MIN
-#define MO_PATTERN_BORE_MAX MO_TUBE_BORE_MAX
-
 /** The pattern kinds: X(NAME, "json name", expand function in pattern.c). */
 #define MO_PATTERN_LIST(X)                \
   X(CHAIN, "chain", expand_chain)         \

@@ -193,16 +193,26 @@ typedef struct read_range {
   double lo;
   int lo_in;
   double hi;
-  const char *what;
+  const char *what, *unit, *why;
 } read_range;
 
 static const read_range read_ranges[MO_READ_RANGE_COUNT] = {
-#define RANGE_ROW(name, lo, lo_in, hi, what) {lo, lo_in, hi, what},
+#define RANGE_ROW(name, lo, lo_in, hi, what, unit, why) {lo, lo_in, hi, what, unit, why},
     MO_READ_RANGE_LIST(RANGE_ROW)
 #undef RANGE_ROW
 };
 
-static int in_range(const read_range *r, double x) { return (r->lo_in ? x >= r->lo : x > r->lo) && x <= r->hi; }
+int mo_read_in_range(mo_read_range r, double x) {
+  const read_range *g = &read_ranges[r];
+  return (g->lo_in ? x >= g->lo : x > g->lo) && x <= g->hi;
+}
+
+/* "is X, expected ..." for a number outside range class r. */
+static int fail_range(ctx *c, const char *p, mo_read_range r, double x) {
+  const read_range *g = &read_ranges[r];
+  if (!isfinite(g->hi)) return FAIL(c, p, 0, "is %g, expected %s", x, g->what);
+  return FAIL(c, p, 0, "is %g, expected %s from %g to %g %s (%s)", x, g->what, g->lo, g->hi, g->unit, g->why);
+}
 
 static int get_number(ctx *c, const json_t *obj, const char *path, const char *key, int range,
                       int required, double *out) {
@@ -225,7 +235,7 @@ static int get_number(ctx *c, const json_t *obj, const char *path, const char *k
   if (!json_is_number(v)) return FAIL(c, p, 0, "is %s, expected a number", json_kind(v));
   double x = json_number_value(v);
   if (!isfinite(x)) return FAIL(c, p, 0, "is not finite, expected a finite number");
-  if (!in_range(&read_ranges[range], x)) return FAIL(c, p, 0, "is %g, expected %s", x, read_ranges[range].what);
+  if (!mo_read_in_range(range, x)) return fail_range(c, p, range, x);
   *out = x;
   return MO_OK;
 }

@@ -25,6 +25,7 @@
 #include <math.h>
 
 #include "physics/curve.h"
+#include "physics/limits.h"
 #include "base/jsonloc.h"
 #include "physics/restrictor.h"
 #include "base/error.h"
@@ -401,46 +402,28 @@ typedef struct mo_spec_reader {
 } mo_spec_reader;
 
 /**
- * Narrowest and widest tube bore that a scene may give, m (bad input
- * outside).  Below 1 um the mean free path of air (68 nm at 1 atm) is over
- * 1/15 of the bore (Knudsen number > 0.07): the gas is no longer a
- * continuum and no tube law here describes it; a tube of 1 m bore is no
- * restrictor.  Between these and the plausible sizes of engine/check.h
- * (10 um to 50 mm) a scene runs with a bore-size warning.
- */
-#define MO_TUBE_BORE_MIN 1e-6
-#define MO_TUBE_BORE_MAX 1.0
-
-/**
- * Shortest and longest tube that a scene may give, m (bad input outside):
- * from 1 um, a film of no extent (the stiff RC test's 25 um tube is well
- * above it), to 10 km, no bench network (above 100 m a scene runs with a
- * tube-length warning, engine/check.h).  The 1e-300 m of a slip gave a
- * finite conductance of 1e290 m^3/(s Pa) that no method could integrate
- * (the run failed, exit 1, not located).
- */
-#define MO_TUBE_LENGTH_MIN 1e-6
-#define MO_TUBE_LENGTH_MAX 1e4
-
-/**
  * Range classes of mo_read_number: X(NAME, low, low included, high, what
- * is expected), a number x passing when low < x (low <= x if included) and
- * x <= high.
+ * is expected, unit, why), a number x passing when low < x (low <= x if
+ * included) and x <= high.  A bounded range's message reads "expected WHAT
+ * from LOW to HIGH UNIT (WHY)", the bounds printed from the numbers.
  */
-#define MO_READ_RANGE_LIST(X)                                                                                 \
-  X(ANY, -HUGE_VAL, 1, HUGE_VAL, "a number")                                                                  \
-  X(POSITIVE, 0.0, 0, HUGE_VAL, "a number > 0")                                                               \
-  X(NONNEG, 0.0, 1, HUGE_VAL, "a number >= 0")                                                                \
-  X(TUBE_BORE, MO_TUBE_BORE_MIN, 1, MO_TUBE_BORE_MAX, "a bore from 1e-06 to 1 m (below 1 um the gas is no "   \
-    "continuum and the tube laws fail; a 1 m bore is no restrictor)")                                        \
-  X(TUBE_LENGTH, MO_TUBE_LENGTH_MIN, 1, MO_TUBE_LENGTH_MAX, "a length from 1e-06 to 10000 m (lengths are in m)")
+#define MO_READ_RANGE_LIST(X)                                                                                  \
+  X(ANY, -HUGE_VAL, 1, HUGE_VAL, "a number", "", "")                                                           \
+  X(POSITIVE, 0.0, 0, HUGE_VAL, "a number > 0", "", "")                                                        \
+  X(NONNEG, 0.0, 1, HUGE_VAL, "a number >= 0", "", "")                                                         \
+  X(TUBE_BORE, MO_TUBE_BORE_MIN, 1, MO_TUBE_BORE_MAX, "a bore", "m",                                           \
+    "below 1 um the gas is no continuum and the tube laws fail; a 1 m bore is no restrictor")                 \
+  X(TUBE_LENGTH, MO_TUBE_LENGTH_MIN, 1, MO_TUBE_LENGTH_MAX, "a length", "m", "lengths are in m")
 
 typedef enum mo_read_range {
-#define MO_READ_RANGE_ENUM(name, lo, lo_in, hi, what) MO_READ_##name,
+#define MO_READ_RANGE_ENUM(name, lo, lo_in, hi, what, unit, why) MO_READ_##name,
   MO_READ_RANGE_LIST(MO_READ_RANGE_ENUM)
 #undef MO_READ_RANGE_ENUM
       MO_READ_RANGE_COUNT
 } mo_read_range;
+
+/** True if x lies in range class r (the rule of mo_read_number). */
+int mo_read_in_range(mo_read_range r, double x);
 
 /** A located MO_ESCENE message at path (at its key when key is nonzero). */
 int mo_read_fail(mo_spec_reader *r, const char *path, int key, const char *fmt, ...) __attribute__((format(printf, 4, 5)));

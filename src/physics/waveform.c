@@ -23,10 +23,10 @@ void mo_waveform_free(mo_waveform *w) {
   free(w);
 }
 
-/* Every corner's pressure within MO_WAVEFORM_MAX_PRESSURE (-1: all are). */
+/* Every corner's pressure within MO_PRESSURE_MAX (-1: all are). */
 static int pressure_out_of_range(int n, const double *p) {
   for (int i = 0; i < n; ++i)
-    if (!(fabs(p[i]) <= MO_WAVEFORM_MAX_PRESSURE)) return i;
+    if (!(fabs(p[i]) <= MO_PRESSURE_MAX)) return i;
   return -1;
 }
 
@@ -35,7 +35,7 @@ static int make_raw(int n, const double *t, const double *p, double delay, mo_wa
   int bad = pressure_out_of_range(n, p);
   if (bad >= 0)
     return mo_fail(err, MO_ESCENE, "pressure %g Pa at t = %g s, expected |p| <= %g Pa (pressures are in Pa)", p[bad],
-                   t[bad] - t[0], MO_WAVEFORM_MAX_PRESSURE);
+                   t[bad] - t[0], MO_PRESSURE_MAX);
   mo_waveform *w = calloc(1, sizeof *w);
   if (!w) return mo_fail(err, MO_ENOMEM, "out of memory");
   w->t = malloc((size_t)n * sizeof *w->t);

@@ -35,9 +35,6 @@
  */
 #define MO_WAVEFORM_MIN_PERIOD 1e-9
 
-/** Largest magnitude of a waveform's pressure, Pa (physics/limits.h). */
-#define MO_WAVEFORM_MAX_PRESSURE MO_PRESSURE_MAX
-
 /** An immutable periodic piecewise-linear signal. */
 typedef struct mo_waveform {
   int n;          /**< number of corners (>= 2) */
