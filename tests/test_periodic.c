@@ -52,6 +52,20 @@
  *    cycles (measured 2).  Both residuals compare the cycle's ends from the
  *    same side of the jump: from opposite sides a0's volume differs by its
  *    stroke, a third of its curve's volume range, in every cycle.
+ * 8. The trend of an unconverged run (mo_periodic_trend), which the
+ *    not-periodic warning turns into advice.  On made-up residuals: a
+ *    geometric sequence shrinks at its ratio (to round-off) and needs the
+ *    cycles that reach tol (1 - rho) / rho; a wander stalls; a residual of
+ *    0.1 or more is a state still changing; three residuals, or a zero
+ *    one, tell nothing.  Measured: the slow array cut at 30 cycles is
+ *    shrinking, and the cycles it predicts come within 15 % of the ones
+ *    cycling takes (measured 143 against 156: the rate over its last 8
+ *    cycles, 0.928, is a little faster than its slowest mode's); the stiff
+ *    chain at periodic_tol 1e-10 stalls at rtol 1e-7, 1e-8 and 1e-9, and
+ *    the floor it stalls at falls by more than 10 over the two decades of
+ *    rtol (measured: the largest residual of the last 8 cycles 2.7e-6,
+ *    5.6e-7, 7.5e-8), as the advice to tighten rtol assumes; the Fig. 4
+ *    array cut at 4 cycles (residual 0.26) is still changing.
  */
 #include <math.h>
 #include <stdio.h>
@@ -342,8 +356,112 @@ static void jump_at_section(void) {
   mo_run_free(&r);
 }
 
+/* ---- 8 ------------------------------------------------------------------------------ */
+
+static mo_trend trend_of(const double *r, int n, double tol) {
+  mo_stats s;
+  memset(&s, 0, sizeof s);
+  for (int j = 0; j < n; ++j) s.residuals[j % MO_RESIDUAL_HISTORY] = r[j];
+  s.nresiduals = n;
+  return mo_periodic_trend(&s, tol);
+}
+
+static void trend_made_up(void) {
+  double geo[12], wander[8] = {1e-6, 1.5e-6, 0.8e-6, 1.3e-6, 0.9e-6, 1.4e-6, 1.0e-6, 1.2e-6};
+  for (int j = 0; j < 12; ++j) geo[j] = 1e-3 * pow(0.9, j);
+  mo_trend t = trend_of(geo, 12, 1e-6); /* the ring keeps the last 8 */
+  CHECK(t.kind == MO_TREND_SHRINKING && t.n == MO_RESIDUAL_HISTORY);
+  CHECK_CLOSE(t.rate, 0.9, 0.0, 1e-12);
+  CHECK_CLOSE(t.last, geo[11], 0.0, 0.0);
+  int more = (int)ceil(log(1e-6 * (0.1 / 0.9) / geo[11]) / log(0.9));
+  CHECK(t.more_cycles == more);
+  t = trend_of(wander, 8, 1e-7);
+  CHECK(t.kind == MO_TREND_STALLED && t.lo == 0.8e-6 && t.hi == 1.5e-6);
+  double zigzag[8] = {1e-5, 2e-5, 0.5e-5, 1.5e-5, 0.4e-5, 1.2e-5, 0.3e-5, 0.9e-5}; /* falls at 0.89 a cycle, but rises 4 times in 7 */
+  t = trend_of(zigzag, 8, 1e-7);
+  CHECK(t.kind == MO_TREND_STALLED && t.rate < MO_TREND_STALL_RATE);
+  double big[5] = {0.7, 0.6, 0.5, 0.4, 0.3};
+  CHECK(trend_of(big, 5, 1e-6).kind == MO_TREND_CHANGING);
+  CHECK(trend_of(geo, 3, 1e-6).kind == MO_TREND_NONE);
+  double zero[5] = {1e-3, 1e-4, 0.0, 1e-5, 1e-6};
+  CHECK(trend_of(zero, 5, 1e-9).kind == MO_TREND_NONE);
+}
+
+/* Run scene dir/name with simulate.KEY = VALUE pairs (NULL-terminated) set. */
+static int run_set(mo_run *r, const char *dir, const char *name, const char *const *kv) {
+  mo_error err;
+  memset(r, 0, sizeof *r);
+  mo_scene *sc = NULL;
+  int st = mo_scene_load(scene(dir, name), &sc, &err);
+  if (st == MO_OK && !test_has_simulate(sc)) st = mo_scene_set(sc, "simulate", "{}", &err);
+  for (int k = 0; st == MO_OK && kv[k]; k += 2) st = mo_scene_set(sc, kv[k], kv[k + 1], &err);
+  if (st == MO_OK) st = mo_run_load_scene(r, sc, NULL, &err);
+  r->own_scene = 1;
+  if (!r->scene) r->scene = sc;
+  if (st == MO_OK) st = mo_run_exec(r, &err);
+  if (st != MO_OK) fprintf(stderr, "%s: %s\n", name, err.msg);
+  return st;
+}
+
+static int warned_with(const mo_run *r, const char *text) {
+  const mo_warnings *w = &r->metrics->warn;
+  for (int k = 0; k < w->n; ++k)
+    if (w->w[k].check == MO_CHECK_NOT_PERIODIC && strstr(w->w[k].msg, text)) return 1;
+  return 0;
+}
+
+static void trend_measured(void) {
+  mo_run cut, full;
+  const char *cut30[] = {"simulate.periodic", "\"cycle\"", "simulate.max_cycles", "30", NULL};
+  const char *cycle[] = {"simulate.periodic", "\"cycle\"", NULL};
+  int ok = run_set(&cut, "tests/data", "slow-array", cut30) == MO_OK;
+  ok &= run_set(&full, "tests/data", "slow-array", cycle) == MO_OK;
+  CHECK(ok);
+  if (ok) {
+    mo_trend t = mo_periodic_trend(&cut.data->stats, cut.model->set.periodic_tol);
+    int predicted = cut.data->stats.cycles + t.more_cycles, took = full.data->stats.cycles;
+    printf("slow-array cut at 30 cycles: %s at %.3f per cycle, predicts %d cycles; cycling took %d\n", mo_trend_name(t.kind),
+           t.rate, predicted, took);
+    CHECK(!cut.data->stats.converged && full.data->stats.converged);
+    CHECK(t.kind == MO_TREND_SHRINKING && abs(predicted - took) <= 0.15 * took);
+    CHECK(warned_with(&cut, "more cycles reach periodic_tol"));
+  }
+  mo_run_free(&cut);
+  mo_run_free(&full);
+  const char *rtols[] = {"1e-7", "1e-8", "1e-9"};
+  double hi[3] = {NAN, NAN, NAN};
+  for (int k = 0; k < 3; ++k) {
+    mo_run r;
+    const char *kv[] = {"simulate.periodic", "\"cycle\"", "simulate.periodic_tol", "1e-10", "simulate.max_cycles", "30",
+                        "simulate.rtol", rtols[k], NULL};
+    if (run_set(&r, "problems", "stiff-chain", kv) != MO_OK) {
+      CHECK(0);
+      continue;
+    }
+    mo_trend t = mo_periodic_trend(&r.data->stats, r.model->set.periodic_tol);
+    printf("stiff chain at rtol %s, periodic_tol 1e-10: %s, residuals %.3g to %.3g over the last %d cycles\n", rtols[k],
+           mo_trend_name(t.kind), t.lo, t.hi, t.n);
+    CHECK(!r.data->stats.converged && t.kind == MO_TREND_STALLED);
+    CHECK(warned_with(&r, "stopped shrinking"));
+    hi[k] = t.hi;
+    mo_run_free(&r);
+  }
+  CHECK(hi[2] < 0.1 * hi[0]);
+  mo_run r;
+  const char *cut4[] = {"simulate.max_cycles", "4", NULL};
+  if (run_set(&r, "problems", "fig4-metachrony", cut4) == MO_OK) {
+    CHECK(mo_periodic_trend(&r.data->stats, r.model->set.periodic_tol).kind == MO_TREND_CHANGING);
+    CHECK(warned_with(&r, "the state still changes"));
+    mo_run_free(&r);
+  } else {
+    CHECK(0);
+  }
+}
+
 int main(void) {
   TEST_INIT();
+  trend_made_up();
+  trend_measured();
   monodromy();
   agreement();
   creeping_and_auto();

@@ -209,24 +209,30 @@ static void mass_balance(const mo_model *m, const mo_data *d, mo_metrics *mt) {
          d->stats.stored, mt->mass_balance_error);
 }
 
-/* An unconverged run of an adaptive method that ends within MO_NOISE_RTOLS
- * x rtol of a periodic state may sit at the integration's own noise: the
- * cycle map computed at rtol is no more exact than that, and its residual
- * then wanders instead of shrinking (the stiff chain at rtol 1e-7: near 5e-7 through 50 cycles
- * at periodic_tol 1e-10, 3e-6 after 20 at 1e-8; configuration 4 at 1e-10
- * after 20 at 1e-12; the 1000-actuator chain of problems/ near 5e-6 after 200 at rtol 1e-7,
- * which is why that scene sets rtol 1e-8). */
-#define MO_NOISE_RTOLS 100.0
+/* An unconverged run: what its last residuals show (mo_periodic_trend), and so what would converge it. */
+static void trend_advice(const mo_model *m, const mo_trend *t, char *out, size_t cap) {
+  if (t->kind == MO_TREND_CHANGING)
+    snprintf(out, cap, "; the state still changes by %.3g of a volume range per cycle (snaps that differ from cycle to cycle, or a front still filling the network): raise simulate.max_cycles",
+             t->last);
+  else if (t->kind == MO_TREND_SHRINKING)
+    snprintf(out, cap, "; over the last %d cycles the residual shrank by %.3g per cycle: about %d more cycles reach periodic_tol (raise simulate.max_cycles to %d or more)",
+             t->n, t->rate, t->more_cycles, m->set.max_cycles + t->more_cycles);
+  else if (t->kind == MO_TREND_STALLED && mo_method_adaptive(m->set.method))
+    snprintf(out, cap, "; the residual has stopped shrinking (between %.3g and %.3g over the last %d cycles): the cycle map is computed only to rtol %g, and its error can hold the residual there, so more cycles will not lower it; tighten simulate.rtol, or loosen periodic_tol to about %.2g",
+             t->lo, t->hi, t->n, m->set.rtol, t->hi);
+  else if (t->kind == MO_TREND_STALLED)
+    snprintf(out, cap, "; the residual has stopped shrinking (between %.3g and %.3g over the last %d cycles): the fixed step's error can hold it there, so more cycles will not lower it; refine simulate.fixed_step, or loosen periodic_tol to about %.2g",
+             t->lo, t->hi, t->n, t->hi);
+  else
+    out[0] = '\0';
+}
 
 static void warn_not_periodic(const mo_model *m, const mo_data *d, mo_metrics *mt) {
-  const char *s = d->stats.cycles == 1 ? "" : "s";
-  if (!mo_method_adaptive(m->set.method) || !(d->stats.residual < MO_NOISE_RTOLS * m->set.rtol)) {
-    warn(mt, NOT_PERIODIC, "", "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle",
-         d->stats.cycles, s, d->stats.residual, m->set.periodic_tol);
-    return;
-  }
-  warn(mt, NOT_PERIODIC, "", "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle; the residual is within %g x rtol (%g), where the integration's own noise can hold it up: if more cycles do not lower it, tighten simulate.rtol or loosen periodic_tol",
-       d->stats.cycles, s, d->stats.residual, m->set.periodic_tol, MO_NOISE_RTOLS, m->set.rtol);
+  mo_trend t = mo_periodic_trend(&d->stats, m->set.periodic_tol);
+  char advice[384];
+  trend_advice(m, &t, advice, sizeof advice);
+  warn(mt, NOT_PERIODIC, "", "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle%s",
+       d->stats.cycles, d->stats.cycles == 1 ? "" : "s", d->stats.residual, m->set.periodic_tol, advice);
 }
 
 /* A converged run whose residual rose within its last MO_RISE_WINDOW residuals (engine/periodic.h). */

@@ -84,6 +84,9 @@ typedef struct mo_crossing {
   int dir;   /**< +1 volume increasing, -1 decreasing */
 } mo_crossing;
 
+/** Residuals of the current run of cycles that mo_stats keeps for their trend (engine/periodic.h, mo_periodic_trend). */
+#define MO_RESIDUAL_HISTORY 8
+
 /** Solver statistics (summed over the whole run unless noted). */
 typedef struct mo_stats {
   long steps;          /**< accepted steps */
@@ -115,6 +118,8 @@ typedef struct mo_stats {
   double subharmonic_residual; /**< the k-period residual that found it */
   double rise_from, rise_to; /**< cycling: the last rise of the residual within MO_RISE_BAND x periodic_tol (0: none) */
   int rise_ago;          /**< and how many residuals before the last one it came */
+  double residuals[MO_RESIDUAL_HISTORY]; /**< cycling: the last residuals of the current run of cycles, residual i (1, 2, ...) in slot (i - 1) % MO_RESIDUAL_HISTORY */
+  int nresiduals;        /**< residuals that run of cycles has seen */
 } mo_stats;
 
 /** to += k * from for the solver counters (steps to nl_fails and

@@ -75,9 +75,11 @@ static contraction contraction_start(void) {
   return k;
 }
 
-/* Note a rise of the residual from k->prev to r within the band. */
+/* Keep the residual r in the history, and note a rise to it from k->prev within the band. */
 static void note_rise(mo_data *d, contraction *k, double r, double tol) {
   k->n++;
+  d->stats.residuals[(k->n - 1) % MO_RESIDUAL_HISTORY] = r;
+  d->stats.nresiduals = k->n;
   if (isfinite(k->prev) && r > k->prev && r >= tol && r < MO_RISE_BAND * tol) {
     k->rise_at = k->n;
     k->rise_from = k->prev;
@@ -100,6 +102,72 @@ static int cycling_converged(mo_data *d, contraction *k, double r, double tol) {
   d->stats.periodic_distance = dist;
   d->stats.converged = r < tol && dist < tol;
   return d->stats.converged;
+}
+
+/* ---- the trend of an unconverged run ------------------------------------------ */
+
+const char *mo_trend_name(int kind) {
+#define MO_TREND_NAME(id, name) name,
+  static const char *const names[] = {MO_TREND_LIST(MO_TREND_NAME)};
+#undef MO_TREND_NAME
+  return kind >= 0 && kind < MO_TREND_COUNT ? names[kind] : "?";
+}
+
+/* The window's residuals, oldest first, into w; their number. */
+static int trend_window(const mo_stats *s, double *w) {
+  int n = s->nresiduals < MO_RESIDUAL_HISTORY ? s->nresiduals : MO_RESIDUAL_HISTORY;
+  for (int j = 0; j < n; ++j) w[j] = s->residuals[(s->nresiduals - n + j) % MO_RESIDUAL_HISTORY];
+  return n;
+}
+
+/* The least-squares slope of log w against the cycle: the contraction per cycle is its exponential. */
+static double fitted_rate(const double *w, int n) {
+  double sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0;
+  for (int j = 0; j < n; ++j) {
+    double y = log(w[j]);
+    sx += j;
+    sy += y;
+    sxx += (double)j * j;
+    sxy += j * y;
+  }
+  return exp((n * sxy - sx * sy) / (n * sxx - sx * sx));
+}
+
+static int rises_in(const double *w, int n) {
+  int rises = 0;
+  for (int j = 1; j < n; ++j) rises += w[j] > w[j - 1];
+  return rises;
+}
+
+static void window_range(mo_trend *t, const double *w, int n) {
+  t->lo = t->hi = w[n - 1];
+  for (int j = 0; j < n; ++j) {
+    t->lo = fmin(t->lo, w[j]);
+    t->hi = fmax(t->hi, w[j]);
+  }
+}
+
+mo_trend mo_periodic_trend(const mo_stats *s, double tol) {
+  mo_trend t = {MO_TREND_NONE, 0, NAN, NAN, NAN, NAN, 0};
+  double w[MO_RESIDUAL_HISTORY];
+  int n = trend_window(s, w);
+  t.n = n;
+  if (n < MO_TREND_MIN_RESIDUALS) return t;
+  for (int j = 0; j < n; ++j)
+    if (!(w[j] > 0.0) || !isfinite(w[j])) return t; /* a zero or failed residual: no trend to read */
+  window_range(&t, w, n);
+  t.last = w[n - 1];
+  t.rate = fitted_rate(w, n);
+  if (t.last >= MO_TREND_CHANGING_RESIDUAL) {
+    t.kind = MO_TREND_CHANGING;
+  } else if (t.rate >= MO_TREND_STALL_RATE || 2 * rises_in(w, n) > n - 1) {
+    t.kind = MO_TREND_STALLED;
+  } else {
+    t.kind = MO_TREND_SHRINKING;
+    double target = tol * fmin(1.0, (1.0 - t.rate) / t.rate); /* cycling_converged: residual and distance below tol */
+    t.more_cycles = t.last < target ? 1 : (int)ceil(log(target / t.last) / log(t.rate));
+  }
+  return t;
 }
 
 /* ---- subharmonics -------------------------------------------------------------- */

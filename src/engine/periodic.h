@@ -167,6 +167,65 @@ int mo_periodic_section(const mo_model *m, double *hold);
  */
 int mo_subharmonic_order(const mo_model *m, const double *hist, int n, const double *v_end, double residual, double *rk);
 
+/**
+ * The trend of a run of cycles that has not converged, read from its last
+ * residuals (at most MO_RESIDUAL_HISTORY, d->stats.residuals), so that the
+ * warning can say what would converge it:
+ *   changing   the last residual is at least MO_TREND_CHANGING_RESIDUAL: the state
+ *              still moves by a sizeable part of a volume range per cycle
+ *              (snaps that differ from one cycle to the next, a front still
+ *              filling a long chain: the chain-1000 of problems/ reads 0.73
+ *              for 48 cycles from rest), so only more cycles help;
+ *   stalled    the residuals no longer shrink: their fitted contraction
+ *              per cycle (least squares of log residual against the cycle)
+ *              is at least MO_TREND_STALL_RATE, or more than half of the
+ *              steps between them rise.  The cycle map an integrator
+ *              computes at rtol is no more exact than its error, so the
+ *              residual wanders at a floor the tolerances set (the stiff
+ *              chain at rtol 1e-7 near 5e-7 through 50 cycles at
+ *              periodic_tol 1e-10; the chain-1000 near 5e-6 after 200 at
+ *              rtol 1e-7, and between 2.4e-7 and 2e-6 at 1e-8);
+ *   shrinking  otherwise: more_cycles more cycles at the fitted rate rho
+ *              bring the residual to periodic_tol, and to the
+ *              tol (1 - rho) / rho that cycling's distance test asks for
+ *              where that is smaller (engine/periodic.c: the residual
+ *              and the distance estimate it implies are both below tol);
+ *   none       fewer than MO_TREND_MIN_RESIDUALS residuals, or one that
+ *              is zero or not finite.
+ * Measured: tests/test_periodic.c.
+ */
+#define MO_TREND_LIST(X)                                                 \
+  X(MO_TREND_NONE, "none")           /* too few residuals to tell */    \
+  X(MO_TREND_CHANGING, "changing")   /* still far from periodic */      \
+  X(MO_TREND_SHRINKING, "shrinking") /* converging, more cycles needed */ \
+  X(MO_TREND_STALLED, "stalled")     /* wandering at a floor */
+#define MO_TREND_ENUM(id, name) id,
+enum mo_trend_kind { MO_TREND_LIST(MO_TREND_ENUM) MO_TREND_COUNT };
+#undef MO_TREND_ENUM
+
+/** Residuals the trend needs: three steps between them, so that one rise cannot decide it. */
+#define MO_TREND_MIN_RESIDUALS 4
+/** A last residual at least this large is a state still changing (the asymptotic regime starts below, as for auto). */
+#define MO_TREND_CHANGING_RESIDUAL MO_AUTO_ASYMPTOTIC
+/** A fitted contraction per cycle at least this close to 1 is no progress: 0.98 takes 35 cycles to halve the residual. */
+#define MO_TREND_STALL_RATE 0.98
+
+/** What mo_periodic_trend reads from a run's residuals. */
+typedef struct mo_trend {
+  int kind;        /**< enum mo_trend_kind */
+  int n;           /**< residuals read */
+  double rate;     /**< fitted contraction per cycle */
+  double last;     /**< the last residual */
+  double lo, hi;   /**< the smallest and largest of them */
+  int more_cycles; /**< shrinking: cycles still needed at the rate to reach tol */
+} mo_trend;
+
+/** The trend of the run of cycles behind s (tol: periodic_tol). */
+mo_trend mo_periodic_trend(const mo_stats *s, double tol);
+
+/** The name of a trend kind in summary.json ("changing", ...). */
+const char *mo_trend_name(int kind);
+
 /** Find the periodic state from the initial state and record its cycle. */
 int mo_periodic_solve(mo_cycle *r);
 

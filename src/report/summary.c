@@ -45,6 +45,20 @@ static json_t *carpet_json(const mo_model *m, const mo_carpet_metrics *k) {
   return c;
 }
 
+/* An unconverged run's last residuals and what they show (engine/periodic.h, mo_periodic_trend). */
+static json_t *trend_json(const mo_model *m, const mo_data *d) {
+  mo_trend t = mo_periodic_trend(&d->stats, m->set.periodic_tol);
+  json_t *o = json_object(), *w = json_array();
+  mo_json_set_str(o, "kind", mo_trend_name(t.kind));
+  int n = d->stats.nresiduals < MO_RESIDUAL_HISTORY ? d->stats.nresiduals : MO_RESIDUAL_HISTORY;
+  for (int j = 0; j < n; ++j)
+    json_array_append_new(w, mo_json_num(d->stats.residuals[(d->stats.nresiduals - n + j) % MO_RESIDUAL_HISTORY]));
+  json_object_set_new(o, "last_residuals", w);
+  if (t.kind != MO_TREND_NONE) mo_json_set_num(o, "rate_per_cycle", t.rate);
+  if (t.kind == MO_TREND_SHRINKING) mo_json_set_int(o, "more_cycles", t.more_cycles);
+  return o;
+}
+
 /* How the periodic state was found, and what it cost. */
 static json_t *periodic_json(const mo_model *m, const mo_data *d) {
   json_t *p = json_object();
@@ -61,6 +75,7 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
   }
   mo_json_set_int(p, "newton_iterations", d->stats.newton_iters);
   if (u == MO_USED_CYCLE || u == MO_USED_FALLBACK) mo_json_set_num(p, "distance_estimate", d->stats.periodic_distance);
+  if (!d->stats.converged) json_object_set_new(p, "trend", trend_json(m, d));
   mo_json_set_num(p, "cycle_equivalents", m->period > 0.0 ? d->stats.integrated_s / m->period : NAN);
   mo_json_set_int(p, "replays", d->stats.replays);
   mo_json_set_int(p, "threaded_analysis_passes", d->stats.threaded_passes);
