@@ -75,10 +75,13 @@ if [ -s out-short/summary.json ]; then ok; else bad "the outputs of an unconverg
 expect_warning short not-periodic "" "after 1 cycle" 1
 variant short-allowed 's/"max_cycles": 20/"max_cycles": 1, "allow_unconverged": true/'
 expect_warning short-allowed not-periodic "" "after 1 cycle" 0
-# configuration 4 cannot reach periodic_tol 1e-12 at rtol 1e-7: its residual stalls between 1e-10
-# and 1e-8, and the warning says that more cycles will not lower it (engine/periodic.h, the trend)
-variant noise 's/"periodic_tol": 1e-6/"periodic_tol": 1e-12, "allow_unconverged": true/'
+# configuration 4 cannot reach periodic_tol 1e-12 at rtol 1e-7: cycling's residual stalls between 1e-10
+# and 1e-8, and the warning says that more cycles will not lower it (engine/periodic.h, the trend);
+# auto tightens the tolerances there (twice, to rtol 1e-9), and the warning says so
+variant noise 's/"periodic_tol": 1e-6/"periodic_tol": 1e-12, "periodic": "cycle", "allow_unconverged": true/'
 expect_warning noise not-periodic "" "more cycles will not lower it; tighten simulate.rtol" 0
+variant noise-auto 's/"periodic_tol": 1e-6/"periodic_tol": 1e-12, "allow_unconverged": true/'
+expect_warning noise-auto not-periodic "" "auto tightened the tolerances 2 times, to rtol 1e-09" 0
 case_name=unconverged-flag
 run simulate short.json --out out-short2 --quiet --samples 200 --allow-unconverged
 if [ "$rc" -eq 0 ]; then ok; else bad "exit status $rc with --allow-unconverged, expected 0"; fi

@@ -19,7 +19,10 @@
  *    agree on the inflation delay (1.77946 s, to 1e-5 s) and grow at most
  *    about 14 e-foldings: no warning.  ida at rtol 1e-7 carries a1 and a2
  *    over their peak together (delay 1.167 s, 0.6 s off) and grows by more
- *    than 1e6 e-foldings: the warning, once.
+ *    than 1e6 e-foldings: the warning, once.  That run is made with
+ *    "periodic_tighten": false: by default its cycling stalls, "periodic":
+ *    "auto" tightens the tolerances (engine/periodic.h), and the run comes
+ *    out right (the delay within 1e-4 s, no warning).
  * 4. The scenes of problems/ that an implicit method runs with at most
  *    MO_GROWTH_MAX_N states (the stiff chain) grow less than
  *    MO_GROWTH_EFOLDS_MAX: no warning.
@@ -46,7 +49,8 @@ typedef struct outcome {
   double snap_t, snap_end; /* the first actuator's first snap */
 } outcome;
 
-static outcome run_scene(const char *rel, const char *method, double rtol) {
+/* A scene by method at rtol (0: the scene's); tighten 0: without auto's tightening at a floor (engine/periodic.h). */
+static outcome run_scene_with(const char *rel, const char *method, double rtol, int tighten) {
   outcome o;
   memset(&o, 0, sizeof o);
   mo_run_opts opts = mo_run_opts_default();
@@ -55,6 +59,15 @@ static outcome run_scene(const char *rel, const char *method, double rtol) {
   mo_run r;
   mo_error err;
   int st = mo_run_load(&r, test_source("%s", rel), &opts, &err);
+  if (st == MO_OK && !tighten) {
+    mo_model_free(r.model);
+    mo_data_free(r.data);
+    r.model = NULL;
+    r.data = NULL;
+    r.spec->sim.periodic_tighten = 0;
+    st = mo_model_build(r.spec, MO_LEVEL_SCENE, &r.model, &err);
+    if (st == MO_OK) st = mo_data_make(r.model, &r.data, &err);
+  }
   if (st == MO_OK) st = mo_run_exec(&r, &err);
   if (st != MO_OK) {
     fprintf(stderr, "%s by %s at rtol %g: %s\n", rel, method, rtol, err.msg);
@@ -72,6 +85,8 @@ static outcome run_scene(const char *rel, const char *method, double rtol) {
   mo_run_free(&r);
   return o;
 }
+
+static outcome run_scene(const char *rel, const char *method, double rtol) { return run_scene_with(rel, method, rtol, 1); }
 
 static void test_analytic(void) {
   outcome o = run_scene("tests/data/snap-hold.json", "cvode-bdf", 0.0);
@@ -94,7 +109,8 @@ static void test_explicit(void) {
 static void test_wide_tube(void) {
   outcome good = run_scene("tests/data/wide-tube.json", "ida", 1e-9);
   outcome bsimp = run_scene("tests/data/wide-tube.json", "gsl-bsimp", 0.0);
-  outcome bad = run_scene("tests/data/wide-tube.json", "ida", 0.0);
+  outcome bad = run_scene_with("tests/data/wide-tube.json", "ida", 0.0, 0);
+  outcome tightened = run_scene("tests/data/wide-tube.json", "ida", 0.0);
   CHECK(good.ok && bsimp.ok && bad.ok);
   CHECK_CLOSE(good.delay, WIDE_DELAY_S, 0.0, 1e-4);
   CHECK_CLOSE(bsimp.delay, WIDE_DELAY_S, 0.0, 1e-4);
@@ -104,6 +120,11 @@ static void test_wide_tube(void) {
   CHECK(fabs(bad.delay - WIDE_DELAY_S) > 0.1); /* the premise: this run is wrong */
   CHECK(bad.g.efolds > 1e6);
   CHECK(bad.warned == 1);
+  printf("wide tube by ida at rtol 1e-7: delay %.6g s, %.3g e-foldings; with auto's tightening %.6g s, %.3g e-foldings\n",
+         bad.delay, bad.g.efolds, tightened.delay, tightened.g.efolds);
+  CHECK(tightened.ok);
+  CHECK_CLOSE(tightened.delay, WIDE_DELAY_S, 0.0, 1e-4);
+  CHECK(tightened.warned == 0);
 }
 
 static void test_problems(void) {

@@ -565,7 +565,10 @@ static void interface(void) {
 static void corner_modes(void) {
   /*
    * corner_reinit off: start() only once, the stepper runs through the
-   * corners (every step still ends on each corner: tstop).  corner_stop off:
+   * corners (every step still ends on each corner: tstop), and once more for
+   * each time "periodic": "auto" tightened the tolerances at a floor
+   * (engine/periodic.h: gsl-bsimp at rtol 1e-8 with corner_stop off stalls
+   * here, once, and then converges).  corner_stop off:
    * tstop = INFINITY, steps cross the waveform's kinks and the sources are
    * evaluated globally.  The adaptive methods' error control resolves the
    * kinks; the fixed steps cross them with a local error of order h^2 times
@@ -587,7 +590,7 @@ static void corner_modes(void) {
         double rel = fabs(r.metrics->area - c4_area_ref) / c4_area_ref;
         printf("  %-14s %-10s steps %7ld restarts %3ld  area rel %.2e\n", mode == 0 ? "no reinit" : "no corner stop",
                cases[c].method, r.data->stats.steps, r.data->stats.restarts, rel);
-        CHECK(r.data->stats.restarts == 1);
+        CHECK(r.data->stats.restarts == 1 + r.data->stats.tightenings);
         /* without stop times the steps cross the corners at a different
          * phase every cycle, so the cycle-to-cycle noise can reach the
          * periodic tolerance (gsl-bsimp: 1.2e-6 at rtol 1e-8): there only a

@@ -66,6 +66,15 @@
  *    rtol (measured: the largest residual of the last 8 cycles 2.7e-6,
  *    5.6e-7, 7.5e-8), as the advice to tighten rtol assumes; the Fig. 4
  *    array cut at 4 cycles (residual 0.26) is still changing.
+ * 9. Auto at a floor (engine/periodic.h, MO_AUTO_TIGHTEN): the stiff chain
+ *    at periodic_tol 1e-7 stalls at rtol 1e-7 (plain cycling: 40 cycles,
+ *    not converged, no tightening); auto tightens the tolerances (measured
+ *    twice, to rtol 1e-9), converges (measured in 23 cycles), says so in
+ *    its note and summary.json, and its delay agrees with a plain run at
+ *    rtol 1e-9 within 1e-6 T (measured 8e-9 T; the stalled run's is
+ *    2e-7 T off).  So too without the restarts at the corners
+ *    ("corner_reinit": false), where only the restart that the tightening
+ *    asks for (mo_cycle.retol) brings the new tolerances in.
  */
 #include <math.h>
 #include <stdio.h>
@@ -458,8 +467,57 @@ static void trend_measured(void) {
   }
 }
 
+/* ---- 9 ------------------------------------------------------------------------------ */
+
+static int summary_has(const mo_run *r, const char *key) {
+  json_t *sum = mo_summary_json(r->model, r->data, r->metrics);
+  int has = sum && json_object_get(json_object_get(sum, "periodic"), key) != NULL;
+  json_decref(sum);
+  return has;
+}
+
+static void tighten_at_floor(void) {
+  mo_run c, a, f;
+  const char *cycle[] = {"simulate.periodic", "\"cycle\"", "simulate.periodic_tol", "1e-7", "simulate.max_cycles", "40", NULL};
+  const char *autop[] = {"simulate.periodic", "\"auto\"", "simulate.periodic_tol", "1e-7", "simulate.max_cycles", "40", NULL};
+  const char *fine[] = {"simulate.periodic", "\"cycle\"", "simulate.periodic_tol", "1e-7", "simulate.max_cycles", "40",
+                        "simulate.rtol", "1e-9", NULL};
+  int ok = run_set(&c, "problems", "stiff-chain", cycle) == MO_OK;
+  ok &= run_set(&a, "problems", "stiff-chain", autop) == MO_OK;
+  ok &= run_set(&f, "problems", "stiff-chain", fine) == MO_OK;
+  CHECK(ok);
+  if (ok) {
+    double T = a.model->period;
+    printf("stiff chain at periodic_tol 1e-7: cycle %d cycles (%s), auto %d cycles (%s, tightened %d times to rtol %g), "
+           "delays off the rtol-1e-9 run by %.2g T and %.2g T\n",
+           c.data->stats.cycles, c.data->stats.converged ? "converged" : "not converged", a.data->stats.cycles,
+           a.data->stats.converged ? "converged" : "not converged", a.data->stats.tightenings, mo_data_rtol(a.data),
+           fabs(c.metrics->delay_inflation - f.metrics->delay_inflation) / T,
+           fabs(a.metrics->delay_inflation - f.metrics->delay_inflation) / T);
+    CHECK(!c.data->stats.converged && c.data->stats.tightenings == 0 && !summary_has(&c, "tightened"));
+    CHECK(f.data->stats.converged);
+    CHECK(a.data->stats.converged && a.data->stats.tightenings >= 1 && mo_data_rtol(a.data) < a.model->set.rtol);
+    CHECK(strstr(a.data->periodic_note, "went on at rtol") != NULL && summary_has(&a, "rtol_used"));
+    CHECK_CLOSE(a.metrics->delay_inflation, f.metrics->delay_inflation, 0.0, 1e-6 * T);
+  }
+  mo_run_free(&c);
+  mo_run_free(&a);
+  mo_run_free(&f);
+  const char *no_reinit[] = {"simulate.periodic", "\"auto\"", "simulate.periodic_tol", "1e-7", "simulate.max_cycles", "40",
+                             "simulate.corner_reinit", "false", NULL};
+  if (run_set(&a, "problems", "stiff-chain", no_reinit) == MO_OK) {
+    printf("the same without corner restarts: %d cycles (%s), tightened %d times\n", a.data->stats.cycles,
+           a.data->stats.converged ? "converged" : "not converged", a.data->stats.tightenings);
+    CHECK(a.data->stats.converged && a.data->stats.tightenings >= 1);
+    mo_run_free(&a);
+  } else {
+    CHECK(0);
+  }
+}
+
 int main(void) {
   TEST_INIT();
+  tighten_at_floor();
   trend_made_up();
   trend_measured();
   monodromy();

@@ -210,7 +210,7 @@ static void mass_balance(const mo_model *m, const mo_data *d, mo_metrics *mt) {
 }
 
 /* An unconverged run: what its last residuals show (mo_periodic_trend), and so what would converge it. */
-static void trend_advice(const mo_model *m, const mo_trend *t, char *out, size_t cap) {
+static void trend_advice(const mo_model *m, const mo_data *d, const mo_trend *t, char *out, size_t cap) {
   if (t->kind == MO_TREND_CHANGING)
     snprintf(out, cap, "; the state still changes by %.3g of a volume range per cycle (snaps that differ from cycle to cycle, or a front still filling the network): raise simulate.max_cycles",
              t->last);
@@ -218,8 +218,8 @@ static void trend_advice(const mo_model *m, const mo_trend *t, char *out, size_t
     snprintf(out, cap, "; over the last %d cycles the residual shrank by %.3g per cycle: about %d more cycles reach periodic_tol (raise simulate.max_cycles to %d or more)",
              t->n, t->rate, t->more_cycles, m->set.max_cycles + t->more_cycles);
   else if (t->kind == MO_TREND_STALLED && mo_method_adaptive(m->set.method))
-    snprintf(out, cap, "; the residual has stopped shrinking (between %.3g and %.3g over the last %d cycles): the cycle map is computed only to rtol %g, and its error can hold the residual there, so more cycles will not lower it; tighten simulate.rtol, or loosen periodic_tol to about %.2g",
-             t->lo, t->hi, t->n, m->set.rtol, t->hi);
+    snprintf(out, cap, "; the residual has stopped shrinking (between %.3g and %.3g over the last %d cycles): the cycle map is computed only to rtol %g, and its error can hold the residual there, so more cycles will not lower it; tighten simulate.rtol (and simulate.atol where the scene sets it), or loosen periodic_tol to about %.2g",
+             t->lo, t->hi, t->n, mo_data_rtol(d), t->hi);
   else if (t->kind == MO_TREND_STALLED)
     snprintf(out, cap, "; the residual has stopped shrinking (between %.3g and %.3g over the last %d cycles): the fixed step's error can hold it there, so more cycles will not lower it; refine simulate.fixed_step, or loosen periodic_tol to about %.2g",
              t->lo, t->hi, t->n, t->hi);
@@ -229,10 +229,13 @@ static void trend_advice(const mo_model *m, const mo_trend *t, char *out, size_t
 
 static void warn_not_periodic(const mo_model *m, const mo_data *d, mo_metrics *mt) {
   mo_trend t = mo_periodic_trend(&d->stats, m->set.periodic_tol);
-  char advice[384];
-  trend_advice(m, &t, advice, sizeof advice);
-  warn(mt, NOT_PERIODIC, "", "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle%s",
-       d->stats.cycles, d->stats.cycles == 1 ? "" : "s", d->stats.residual, m->set.periodic_tol, advice);
+  char advice[384], tightened[160] = "";
+  trend_advice(m, d, &t, advice, sizeof advice);
+  if (d->stats.tightenings > 0) /* auto's cycling at a floor (engine/periodic.h) */
+    snprintf(tightened, sizeof tightened, "; cycling stalled, and auto tightened the tolerances %d time%s, to rtol %g",
+             d->stats.tightenings, d->stats.tightenings == 1 ? "" : "s", mo_data_rtol(d));
+  warn(mt, NOT_PERIODIC, "", "no periodic steady state after %d cycle%s: residual %.3g >= periodic_tol %.3g; metrics are from the last cycle%s%s",
+       d->stats.cycles, d->stats.cycles == 1 ? "" : "s", d->stats.residual, m->set.periodic_tol, tightened, advice);
 }
 
 /* A converged run whose residual rose within its last MO_RISE_WINDOW residuals (engine/periodic.h). */

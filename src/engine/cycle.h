@@ -28,6 +28,7 @@ typedef struct mo_cycle {
   long cycle_steps0;   /**< stepper steps at the cycle's start */
   int record;          /**< record the next cycle (trace and sink) */
   int fresh;           /**< restart the integrator at the next cycle's start */
+  int retol;           /**< restart it there, the state kept: the tolerances changed (engine/periodic.c) */
   long fine_last;      /**< last fine cell that received a step sample */
   long nrec;           /**< samples recorded in this cycle */
   const mo_sink *sink; /**< consumer of the recorded samples (NULL: the trace only) */

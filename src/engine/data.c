@@ -167,6 +167,7 @@ int mo_data_bind(mo_data *d, const mo_model *m, mo_error *err) {
     return mo_fail(err, MO_EINTERNAL, "data of another shape cannot be bound to model '%s'", m->name);
   int cap = trace_cap_of(m, 1.0);
   d->sample_refine = 1.0;
+  d->tol_scale = 1.0;
   if (cap > d->trace.cap && trace_alloc(&d->trace, m, cap) != MO_OK)
     return mo_fail(err, MO_ENOMEM, "out of memory for the trace (%d samples)", cap);
   int scap = m->ncorner * d->qcap + m->nroot * MO_CROSSINGS_PER_ROOT + 16;

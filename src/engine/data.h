@@ -120,6 +120,7 @@ typedef struct mo_stats {
   int rise_ago;          /**< and how many residuals before the last one it came */
   double residuals[MO_RESIDUAL_HISTORY]; /**< cycling: the last residuals of the current run of cycles, residual i (1, 2, ...) in slot (i - 1) % MO_RESIDUAL_HISTORY */
   int nresiduals;        /**< residuals that run of cycles has seen */
+  int tightenings;       /**< times auto's cycling tightened the tolerances at a floor (engine/periodic.h) */
 } mo_stats;
 
 /** to += k * from for the solver counters (steps to nl_fails and
@@ -197,6 +198,8 @@ typedef struct mo_data {
 
   mo_stats stats;
   char solver_msg[512];     /**< last message from the integrator */
+  double tol_scale;         /**< factor on the model's rtol and atol that the adaptive steppers use (1; auto's cycling tightens it
+                                 at a floor, engine/periodic.h), set to 1 when a run binds the data */
   char periodic_note[256];  /**< why shooting gave up ("" if it did not) */
   mo_hooks hooks;           /**< the caller's callbacks and interrupt flag (morpho/hooks.h) */
   int analysis_thread;      /**< the converged cycle's analysis may run on a thread of its own (analysis/pipe.h) */
@@ -217,6 +220,10 @@ int mo_data_past_wall_limit(const mo_data *d);
 /** What the caller set with mo_data_set_hooks, mo_data_set_analysis_thread and the wall limit on from, onto to
  * (a data made in from's place: another fidelity level, the true period of a subharmonic). */
 void mo_data_take_settings(mo_data *to, const mo_data *from);
+
+/** The relative and absolute tolerances the adaptive steppers use: the model's times d->tol_scale. */
+static inline double mo_data_rtol(const mo_data *d) { return d->model->set.rtol * d->tol_scale; }
+static inline double mo_data_atol(const mo_data *d) { return d->model->set.atol * d->tol_scale; }
 
 /** Bytes this data holds (its buffers, the trace's capacity, the integrator's workspace). */
 size_t mo_data_bytes(const mo_data *d);

@@ -471,6 +471,7 @@ static int compile_settings(const mo_spec *s, mo_model *m, int level, mo_error *
   st->corner_reinit = ss->corner_reinit;
   st->corner_stop = ss->corner_stop;
   st->mass_balance = ss->mass_balance;
+  st->periodic_tighten = ss->periodic_tighten;
   if (!st->corner_stop) st->corner_reinit = 0;
   /* Without stop times an integrator whose step has grown over a hold can
    * step over a whole ramp it never sampled (a silently wrong answer): the

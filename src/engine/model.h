@@ -152,6 +152,7 @@ typedef struct mo_settings {
   int linsol;            /**< mo_linsol (load/spec.h): the Newton iterations' linear solver */
   int mu, ml;            /**< Jacobian bandwidths (of the pattern jac) */
   int corner_reinit;     /**< restart the integrator at waveform corners */
+  int periodic_tighten;  /**< auto's cycling may tighten the tolerances at a floor (engine/periodic.h) */
   int corner_stop;       /**< stop exactly at corners (else step across them) */
   double max_step;       /**< largest integrator step, s (INFINITY: none) */
   int mass_balance;      /**< integrate the supplied volume (CVODE methods) */

@@ -21,6 +21,7 @@
 #include <kinsol/kinsol.h>
 #include <sunlinsol/sunlinsol_spgmr.h>
 
+#include "engine/steppers/method.h"
 #include "engine/steppers/stepper.h"
 #include "engine/steppers/sunglue.h"
 #include "engine/system.h"
@@ -68,18 +69,21 @@ typedef struct contraction {
   int n;       /* residuals seen */
   int rise_at; /* the residual (1, 2, ...) that last rose within MO_RISE_BAND x tol (0: none) */
   double rise_from, rise_to;
+  int settle;  /* the first residuals kept out of the trend's history: the cycle after a tightening moves to the new map */
 } contraction;
 
 static contraction contraction_start(void) {
-  contraction k = {INFINITY, 0.0, 0, 0, 0.0, 0.0};
+  contraction k = {INFINITY, 0.0, 0, 0, 0.0, 0.0, 0};
   return k;
 }
 
 /* Keep the residual r in the history, and note a rise to it from k->prev within the band. */
 static void note_rise(mo_data *d, contraction *k, double r, double tol) {
   k->n++;
-  d->stats.residuals[(k->n - 1) % MO_RESIDUAL_HISTORY] = r;
-  d->stats.nresiduals = k->n;
+  if (k->n > k->settle) {
+    d->stats.residuals[(k->n - k->settle - 1) % MO_RESIDUAL_HISTORY] = r;
+    d->stats.nresiduals = k->n - k->settle;
+  }
   if (isfinite(k->prev) && r > k->prev && r >= tol && r < MO_RISE_BAND * tol) {
     k->rise_at = k->n;
     k->rise_from = k->prev;
@@ -104,6 +108,8 @@ static int cycling_converged(mo_data *d, contraction *k, double r, double tol) {
   return d->stats.converged;
 }
 
+static void note(mo_data *d, const char *fmt, const char *what);
+
 /* ---- the trend of an unconverged run ------------------------------------------ */
 
 const char *mo_trend_name(int kind) {
@@ -120,17 +126,21 @@ static int trend_window(const mo_stats *s, double *w) {
   return n;
 }
 
-/* The least-squares slope of log w against the cycle: the contraction per cycle is its exponential. */
-static double fitted_rate(const double *w, int n) {
-  double sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0;
+/* The least-squares line of log w against the cycle: its slope (the contraction per cycle is its exponential) and
+ * the slope's standard error from the scatter about the line. */
+static void fit_log(const double *w, int n, double *slope, double *se) {
+  double xm = 0.5 * (n - 1), ym = 0.0, sxx = 0.0, sxy = 0.0, ss = 0.0;
+  for (int j = 0; j < n; ++j) ym += log(w[j]) / n;
   for (int j = 0; j < n; ++j) {
-    double y = log(w[j]);
-    sx += j;
-    sy += y;
-    sxx += (double)j * j;
-    sxy += j * y;
+    sxx += (j - xm) * (j - xm);
+    sxy += (j - xm) * (log(w[j]) - ym);
   }
-  return exp((n * sxy - sx * sy) / (n * sxx - sx * sx));
+  *slope = sxy / sxx;
+  for (int j = 0; j < n; ++j) {
+    double e = log(w[j]) - ym - *slope * (j - xm);
+    ss += e * e;
+  }
+  *se = sqrt(ss / (n - 2) / sxx);
 }
 
 static int rises_in(const double *w, int n) {
@@ -157,10 +167,13 @@ mo_trend mo_periodic_trend(const mo_stats *s, double tol) {
     if (!(w[j] > 0.0) || !isfinite(w[j])) return t; /* a zero or failed residual: no trend to read */
   window_range(&t, w, n);
   t.last = w[n - 1];
-  t.rate = fitted_rate(w, n);
+  double slope, se;
+  fit_log(w, n, &slope, &se);
+  t.rate = exp(slope);
+  int falls = slope + MO_TREND_SIGNIFICANCE * se < 0.0; /* a fall that the scatter does not explain */
   if (t.last >= MO_TREND_CHANGING_RESIDUAL) {
     t.kind = MO_TREND_CHANGING;
-  } else if (t.rate >= MO_TREND_STALL_RATE || 2 * rises_in(w, n) > n - 1) {
+  } else if (t.rate >= MO_TREND_STALL_RATE || !falls || 2 * rises_in(w, n) > n - 1) {
     t.kind = MO_TREND_STALLED;
   } else {
     t.kind = MO_TREND_SHRINKING;
@@ -220,6 +233,31 @@ static int subharmonic_found(mo_cycle *r, subharm *h) {
   return found;
 }
 
+/* Auto's cycling at a floor (engine/periodic.h): tighten an adaptive
+ * method's tolerances, restart at the next cycle with the state kept, and
+ * measure the contraction afresh (into *k); 1 if it did. */
+static int tighten_at_floor(mo_cycle *r, contraction *k) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  if (m->set.periodic != MO_PERIODIC_AUTO || !m->set.periodic_tighten || m->ndyn == 0 || !mo_method_adaptive(m->set.method))
+    return 0;
+  if (d->stats.tightenings >= MO_AUTO_TIGHTEN_MAX || !(mo_data_rtol(d) * MO_AUTO_TIGHTEN >= MO_AUTO_RTOL_MIN)) return 0;
+  if (d->stats.nresiduals < MO_RESIDUAL_HISTORY) return 0;
+  mo_trend t = mo_periodic_trend(&d->stats, m->set.periodic_tol);
+  if (t.kind != MO_TREND_STALLED || !(t.hi < MO_AUTO_ASYMPTOTIC) || !(t.last >= m->set.periodic_tol)) return 0;
+  char what[160];
+  snprintf(what, sizeof what, "cycling stalled between %.3g and %.3g (periodic_tol %.3g) at rtol %g: went on at rtol %g", t.lo,
+           t.hi, m->set.periodic_tol, mo_data_rtol(d), mo_data_rtol(d) * MO_AUTO_TIGHTEN);
+  note(d, "%s", what);
+  d->tol_scale *= MO_AUTO_TIGHTEN;
+  d->stats.tightenings++;
+  r->retol = 1;
+  *k = contraction_start();
+  k->settle = 1;
+  d->stats.nresiduals = 0;
+  return 1;
+}
+
 /* Cycles from the current state (cycle index *c on) until a converged
  * cycle is followed by a converged recorded one; the last allowed cycle is
  * recorded anyway.  converged: the cycle before was converged already.
@@ -232,14 +270,14 @@ static int cycle_from(mo_cycle *r, int *c, int converged, contraction *k) {
     int last = *c == m->set.max_cycles - 1 || d->stats.subharmonic > 1;
     r->record = converged || last;
     int st = mo_cycle_run(r, *c);
-    r->fresh = 0;
+    r->fresh = r->retol = 0;
     if (st != MO_OK) return st;
     converged = cycling_converged(d, k, d->stats.residual, m->set.periodic_tol);
     if (r->record && (converged || last)) {
       ++*c;
       return MO_OK;
     }
-    if (!converged) subharmonic_found(r, &h);
+    if (!converged && !subharmonic_found(r, &h)) tighten_at_floor(r, k);
   }
   return MO_OK;
 }
@@ -370,7 +408,12 @@ static void restore_best(shoot *s) {
 static void note(mo_data *d, const char *fmt, const char *what) {
   char w[160];
   snprintf(w, sizeof w, "%.159s", what);
-  snprintf(d->periodic_note, sizeof d->periodic_note, fmt, w);
+  size_t n = strlen(d->periodic_note);
+  if (n > 0 && n + 2 < sizeof d->periodic_note) {
+    memcpy(d->periodic_note + n, "; ", 3);
+    n += 2;
+  }
+  snprintf(d->periodic_note + n, sizeof d->periodic_note - n, fmt, w);
 }
 
 /* ---- dense Newton with the monodromy from sensitivities ----------------------------- */
@@ -723,11 +766,15 @@ static int auto_from(mo_cycle *r, int *c) {
   for (int j = 0; *c < m->set.max_cycles - 1; ++j) {
     r->record = 0;
     int st = mo_cycle_run(r, (*c)++);
-    r->fresh = 0;
+    r->fresh = r->retol = 0;
     if (st != MO_OK) return st;
     double prev = k.prev, res = d->stats.residual, ratio = res / prev;
     if (cycling_converged(d, &k, res, m->set.periodic_tol)) return cycle_from(r, c, 1, &k);
     if (subharmonic_found(r, &h)) return cycle_from(r, c, 0, &k);
+    if (tighten_at_floor(r, &k)) {
+      prev_ratio = 0.0;
+      continue;
+    }
     int stalled = j >= MO_AUTO_PROBE_CYCLES - 1 && res < MO_AUTO_ASYMPTOTIC && ratio > MO_AUTO_STALL &&
                   prev_ratio > MO_AUTO_STALL;
     if (dense && stalled && cycles_needed(prev, res, m->set.periodic_tol) > MO_AUTO_GAIN * shooting_cost(r))

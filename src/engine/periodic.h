@@ -178,8 +178,11 @@ int mo_subharmonic_order(const mo_model *m, const double *hist, int n, const dou
  *              for 48 cycles from rest), so only more cycles help;
  *   stalled    the residuals no longer shrink: their fitted contraction
  *              per cycle (least squares of log residual against the cycle)
- *              is at least MO_TREND_STALL_RATE, or more than half of the
- *              steps between them rise.  The cycle map an integrator
+ *              is at least MO_TREND_STALL_RATE, or its fall is within
+ *              MO_TREND_SIGNIFICANCE standard errors of none (the scatter
+ *              about the line explains it: a wander of 8 residuals by a
+ *              factor 2 fits rates from 0.85 to 1.2 by chance), or more
+ *              than half of the steps between them rise.  The cycle map an integrator
  *              computes at rtol is no more exact than its error, so the
  *              residual wanders at a floor the tolerances set (the stiff
  *              chain at rtol 1e-7 near 5e-7 through 50 cycles at
@@ -209,6 +212,8 @@ enum mo_trend_kind { MO_TREND_LIST(MO_TREND_ENUM) MO_TREND_COUNT };
 #define MO_TREND_CHANGING_RESIDUAL MO_AUTO_ASYMPTOTIC
 /** A fitted contraction per cycle at least this close to 1 is no progress: 0.98 takes 35 cycles to halve the residual. */
 #define MO_TREND_STALL_RATE 0.98
+/** Standard errors of the fitted slope by which a fall must exceed none to count. */
+#define MO_TREND_SIGNIFICANCE 2.0
 
 /** What mo_periodic_trend reads from a run's residuals. */
 typedef struct mo_trend {
@@ -225,6 +230,32 @@ mo_trend mo_periodic_trend(const mo_stats *s, double tol);
 
 /** The name of a trend kind in summary.json ("changing", ...). */
 const char *mo_trend_name(int kind);
+
+/**
+ * Auto's cycling at a floor.  When the last MO_RESIDUAL_HISTORY residuals
+ * of a run of cycles under "periodic": "auto" are all below
+ * MO_AUTO_ASYMPTOTIC and stalled above periodic_tol (mo_periodic_trend),
+ * more cycles at these tolerances will not converge the run: an adaptive
+ * method's rtol and atol are multiplied by MO_AUTO_TIGHTEN (d->tol_scale)
+ * unless the scene says "periodic_tighten": false (the numerics lab does:
+ * it measures each method at its own tolerances),
+ * at most MO_AUTO_TIGHTEN_MAX times and never below MO_AUTO_RTOL_MIN, the
+ * integrator restarts at the next cycle's start from the state it has, and
+ * cycling goes on (the contraction measured afresh).  summary.json says so
+ * (periodic.tightened, rtol_used, and the note).  The floor falls with the
+ * tolerances: the stiff chain at periodic_tol 1e-10 stalls below 2.7e-6,
+ * 5.6e-7 and 7.5e-8 at rtol 1e-7, 1e-8 and 1e-9 (its default atol is rtol
+ * times the smallest volume range, so both move; tests/test_periodic.c).
+ * Both are tightened because either may set the floor: the stiff chain's
+ * is atol's (at periodic_tol 1e-7, auto tightening rtol alone stays
+ * stalled through 40 cycles, atol alone converges),
+ * where plain cycling would run to max_cycles, or converge only by the luck
+ * of a wander (warning periodic-unsteady).
+ */
+#define MO_AUTO_TIGHTEN 0.1
+#define MO_AUTO_TIGHTEN_MAX 2
+/** The lab's reference tolerance (results/WORK-PRECISION.md): tighter, the cycle map meets its rounding. */
+#define MO_AUTO_RTOL_MIN 1e-12
 
 /** Find the periodic state from the initial state and record its cycle. */
 int mo_periodic_solve(mo_cycle *r);

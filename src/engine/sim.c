@@ -548,7 +548,7 @@ static int run_cycle(run *r, int first) {
   }
   /* a streamed cycle starts afresh, so that a replay repeats it exactly;
    * so does every evaluation of the cycle map when shooting */
-  int fresh = r->fresh || (r->record && m->set.keep == MO_KEEP_STREAM);
+  int fresh = r->fresh || r->retol || (r->record && m->set.keep == MO_KEEP_STREAM);
   if (m->ndyn > 0) r->cycle_steps0 = d->stepper->ops->steps(d->stepper);
   for (int j = 0; j < m->ncorner; ++j) {
     double ta = r->t0 + m->corner[j];

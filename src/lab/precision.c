@@ -183,6 +183,7 @@ static void configure(mo_spec *spec, const mo_spec_simulate *orig, int method, d
   }
   spec->sim.samples = NOUT;
   spec->sim.keep = MO_KEEP_TRACE; /* the errors are taken from the whole trace, however large */
+  spec->sim.periodic_tighten = 0; /* each run at its own tolerances (engine/periodic.h) */
   for (int a = 0; a < spec->nact; ++a) {
     spec->act[a].has_initial = at->has ? at->has[a] : 1;
     spec->act[a].initial_volume = at->v[a];

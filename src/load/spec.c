@@ -933,6 +933,7 @@ mo_spec_simulate mo_spec_simulate_default(void) {
   snprintf(s.linear_solver, sizeof s.linear_solver, "auto");
   s.corner_reinit = 1;
   s.corner_stop = 1;
+  s.periodic_tighten = 1;
   s.snap_path_points = 0;
   s.fixed_step = 0.0;
   s.max_steps = 5000000;
@@ -1096,6 +1097,7 @@ static int parse_keep(ctx *c, const json_t *sim) {
   X("snap_path_points", snap_path_points, INT, 0, 100000)                \
   X("max_steps", max_steps, INT, 1, INT_MAX)                             \
   X("corner_reinit", corner_reinit, BOOL, 0, 0)                          \
+  X("periodic_tighten", periodic_tighten, BOOL, 0, 0)                    \
   X("corner_stop", corner_stop, BOOL, 0, 0)                              \
   X("mass_balance", mass_balance, BOOL, 0, 0)                            \
   X("strict", strict, BOOL, 0, 0)                                        \

@@ -213,6 +213,7 @@ typedef struct mo_spec_simulate {
   char method[32];       /**< integration method name */
   char linear_solver[16];/**< "auto" or a name of MO_LINSOL_LIST */
   int corner_reinit;     /**< restart the integrator at waveform corners */
+  int periodic_tighten;  /**< "periodic": "auto" may tighten rtol and atol where cycling stalls (engine/periodic.h) */
   int corner_stop;       /**< stop exactly at waveform corners */
   double max_step;       /**< largest step, s (0: auto, see model.h) */
   int mass_balance;      /**< integrate the supplied volume (off by default) */

@@ -76,6 +76,11 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
   mo_json_set_int(p, "newton_iterations", d->stats.newton_iters);
   if (u == MO_USED_CYCLE || u == MO_USED_FALLBACK) mo_json_set_num(p, "distance_estimate", d->stats.periodic_distance);
   if (!d->stats.converged) json_object_set_new(p, "trend", trend_json(m, d));
+  if (d->stats.tightenings > 0) { /* auto's cycling at a floor (engine/periodic.h) */
+    mo_json_set_int(p, "tightened", d->stats.tightenings);
+    mo_json_set_num(p, "rtol_used", mo_data_rtol(d));
+    mo_json_set_num(p, "atol_used", mo_data_atol(d));
+  }
   mo_json_set_num(p, "cycle_equivalents", m->period > 0.0 ? d->stats.integrated_s / m->period : NAN);
   mo_json_set_int(p, "replays", d->stats.replays);
   mo_json_set_int(p, "threaded_analysis_passes", d->stats.threaded_passes);

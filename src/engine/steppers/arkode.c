@@ -108,8 +108,10 @@ static const mo_sun_pkg dirk_pkg = {
 static int set_tolerances(ark_stepper *s, mo_error *err) {
   mo_sun_stepper *ss = &s->sun;
   const mo_model *m = ss->base.d->model;
-  mo_sun_abstol(m, s->abstol, ss->n);
-  int f = s->erk ? ERKStepSVtolerances(ss->mem, m->set.rtol, s->abstol) : ARKStepSVtolerances(ss->mem, m->set.rtol, s->abstol);
+  const mo_data *d = ss->base.d;
+  mo_sun_abstol(d, s->abstol, ss->n);
+  double rtol = mo_data_rtol(d);
+  int f = s->erk ? ERKStepSVtolerances(ss->mem, rtol, s->abstol) : ARKStepSVtolerances(ss->mem, rtol, s->abstol);
   if (f != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "%s SVtolerances failed: %s", ss->pkg->name, ss->base.d->solver_msg);
   f = s->erk ? ERKStepSetMaxNumSteps(ss->mem, m->set.max_steps) : ARKStepSetMaxNumSteps(ss->mem, m->set.max_steps);
   if (f != ARK_SUCCESS) return mo_fail(err, MO_ESOLVER, "%s SetMaxNumSteps failed", ss->pkg->name);

@@ -145,10 +145,11 @@ static const mo_sun_pkg cvode_pkg = {
 static int set_tolerances(cv_stepper *s, mo_error *err) {
   mo_sun_stepper *ss = &s->sun;
   const mo_model *m = ss->base.d->model;
-  mo_sun_abstol(m, s->abstol, ss->n);
-  if (CVodeSVtolerances(ss->mem, m->set.rtol, s->abstol) != CV_SUCCESS)
+  const mo_data *d = ss->base.d;
+  mo_sun_abstol(d, s->abstol, ss->n);
+  if (CVodeSVtolerances(ss->mem, mo_data_rtol(d), s->abstol) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeSVtolerances failed: %s", ss->base.d->solver_msg);
-  if (s->quad && CVodeQuadSStolerances(ss->mem, m->set.rtol, m->set.atol * mo_system_scale(m, 0)) != CV_SUCCESS)
+  if (s->quad && CVodeQuadSStolerances(ss->mem, mo_data_rtol(d), mo_data_atol(d) * mo_system_scale(m, 0)) != CV_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "CVodeQuadSStolerances failed: %s", ss->base.d->solver_msg);
   if (CVodeSetMaxNumSteps(ss->mem, m->set.max_steps) != CV_SUCCESS) return mo_fail(err, MO_ESOLVER, "CVodeSetMaxNumSteps failed");
   if (CVodeSetMaxStep(ss->mem, isfinite(m->set.max_step) ? m->set.max_step : 0.0) != CV_SUCCESS)

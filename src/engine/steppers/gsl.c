@@ -216,7 +216,7 @@ static int gs_take_step(gs_stepper *s, double tstop, mo_error *err) {
     } else if (gs_rhs(t, s->sp.yb, s->sp.fb, s) != GSL_SUCCESS) {
       return gs_diverged(s, err, t);
     }
-    ratio = gs_dense_ratio(s, s->eps_abs, m->set.rtol);
+    ratio = gs_dense_ratio(s, s->eps_abs, mo_data_rtol(d));
     double h = s->sp.tb - s->sp.ta;
     double hnew = h * gs_dense_factor(ratio);
     /* accept, or give up refining (the step is then as good as GSL's) */
@@ -249,9 +249,9 @@ static int gs_start(mo_stepper *base, double t0, const double *y0, mo_error *err
       return mo_fail(err, MO_EINTERNAL, "method %s: the error scales of the model changed non-uniformly since the stepper was made",
                      gs_name(s));
   }
-  double eps_abs = m->set.atol * ratio;
+  double eps_abs = mo_data_atol(d) * ratio, rtol = mo_data_rtol(d);
   s->eps_abs = eps_abs;
-  int st = gsl_odeiv2_control_init(s->drv->c, eps_abs, m->set.rtol, 1.0, 0.0);
+  int st = gsl_odeiv2_control_init(s->drv->c, eps_abs, rtol, 1.0, 0.0);
   if (st != GSL_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "method %s: gsl_odeiv2_control_init failed: %s", gs_name(s), gsl_strerror(st));
   if ((st = gsl_odeiv2_evolve_reset(s->drv->e)) != GSL_SUCCESS)
@@ -271,7 +271,7 @@ static int gs_start(mo_stepper *base, double t0, const double *y0, mo_error *err
    * the control corrects it within a few steps */
   double d0 = 0.0, d1 = 0.0;
   for (int i = 0; i < n; ++i) {
-    double w = eps_abs * s->scale0[i] + m->set.rtol * fabs(y0[i]);
+    double w = eps_abs * s->scale0[i] + rtol * fabs(y0[i]);
     if (!(w > 0.0)) w = DBL_MIN;
     d0 = fmax(d0, fabs(y0[i]) / w);
     d1 = fmax(d1, fabs(s->sp.fb[i]) / w);

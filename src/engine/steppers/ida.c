@@ -236,11 +236,12 @@ static int level_ok(const mo_model *m, mo_error *err) {
 /* ---- set-up ------------------------------------------------------------------------ */
 
 static int set_tolerances(ida_stepper *s, mo_error *err) {
-  const mo_model *m = s->sun.base.d->model;
+  const mo_data *d = s->sun.base.d;
+  const mo_model *m = d->model;
   double *a = N_VGetArrayPointer(s->abstol);
-  for (int i = 0; i < s->sun.n; ++i) a[i] = m->set.atol * mo_system_scale(m, i);
-  for (int e = 0; e < s->ne; ++e) a[s->sun.n + e] = m->set.atol / IDA_FLOW_TIME;
-  if (IDASVtolerances(s->sun.mem, m->set.rtol, s->abstol) != IDA_SUCCESS)
+  for (int i = 0; i < s->sun.n; ++i) a[i] = mo_data_atol(d) * mo_system_scale(m, i);
+  for (int e = 0; e < s->ne; ++e) a[s->sun.n + e] = mo_data_atol(d) / IDA_FLOW_TIME;
+  if (IDASVtolerances(s->sun.mem, mo_data_rtol(d), s->abstol) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDASVtolerances failed: %s", s->sun.base.d->solver_msg);
   if (IDASetMaxNumSteps(s->sun.mem, m->set.max_steps) != IDA_SUCCESS)
     return mo_fail(err, MO_ESOLVER, "IDASetMaxNumSteps failed");

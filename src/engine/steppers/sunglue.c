@@ -161,9 +161,10 @@ int mo_sun_linear_solver(mo_data *d, N_Vector tmpl, int n, int kind, const mo_cs
   return MO_OK;
 }
 
-void mo_sun_abstol(const mo_model *m, N_Vector abstol, int n) {
+void mo_sun_abstol(const mo_data *d, N_Vector abstol, int n) {
+  const mo_model *m = d->model;
   double *a = N_VGetArrayPointer(abstol);
-  for (int i = 0; i < n; ++i) a[i] = m->set.atol * mo_system_scale(m, i);
+  for (int i = 0; i < n; ++i) a[i] = mo_data_atol(d) * mo_system_scale(m, i);
 }
 
 /* ---- the common stepper ---------------------------------------------------------- */

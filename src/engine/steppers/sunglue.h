@@ -108,8 +108,8 @@ int mo_sun_fail(const mo_data *d, int method, mo_error *err, int status, const c
 int mo_sun_linear_solver(mo_data *d, N_Vector tmpl, int n, int kind, const mo_csr *pattern, SUNMatrix *A,
                          SUNLinearSolver *LS, mo_error *err);
 
-/** abstol_i = atol * the error scale of component i (engine/system.h), for the first n. */
-void mo_sun_abstol(const mo_model *m, N_Vector abstol, int n);
+/** abstol_i = atol (the data's, mo_data_atol) * the error scale of component i (engine/system.h), for the first n. */
+void mo_sun_abstol(const mo_data *d, N_Vector abstol, int n);
 
 /* ---- the common stepper ---------------------------------------------------------- */
 
