@@ -394,6 +394,14 @@ static void trend_made_up(void) {
   CHECK(trend_of(geo, 3, 1e-6).kind == MO_TREND_NONE);
   double zero[5] = {1e-3, 1e-4, 0.0, 1e-5, 1e-6};
   CHECK(trend_of(zero, 5, 1e-9).kind == MO_TREND_NONE);
+  /* auto's floor (MO_AUTO_FLOOR_MARGIN), on measured windows: the stiff chain at rtol 1e-7 (periodic_tol 1e-7: tighten)
+   * and the chain-1000 at rtol 1e-8 where auto would first tighten (periodic_tol 1e-6: leave it to cycling) */
+  double stiff[8] = {1.355e-6, 6.496e-7, 2.564e-6, 7.462e-7, 1.120e-6, 6.356e-7, 1.477e-6, 2.661e-6};
+  double chain[8] = {2.998e-06, 1.633e-06, 1.769e-06, 2.519e-06, 2.379e-06, 3.107e-06, 2.985e-06, 2.080e-06};
+  t = trend_of(stiff, 8, 1e-7);
+  CHECK(t.kind == MO_TREND_STALLED && mo_trend_at_floor(&t, 1e-7));
+  t = trend_of(chain, 8, 1e-6);
+  CHECK(t.kind == MO_TREND_STALLED && !mo_trend_at_floor(&t, 1e-6) && t.level > 1e-6);
 }
 
 /* Run scene dir/name with simulate.KEY = VALUE pairs (NULL-terminated) set. */

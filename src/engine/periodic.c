@@ -150,15 +150,18 @@ static int rises_in(const double *w, int n) {
 }
 
 static void window_range(mo_trend *t, const double *w, int n) {
+  double logsum = 0.0;
   t->lo = t->hi = w[n - 1];
   for (int j = 0; j < n; ++j) {
     t->lo = fmin(t->lo, w[j]);
     t->hi = fmax(t->hi, w[j]);
+    logsum += log(w[j]);
   }
+  t->level = exp(logsum / n);
 }
 
 mo_trend mo_periodic_trend(const mo_stats *s, double tol) {
-  mo_trend t = {MO_TREND_NONE, 0, NAN, NAN, NAN, NAN, 0};
+  mo_trend t = {MO_TREND_NONE, 0, NAN, NAN, NAN, NAN, NAN, 0};
   double w[MO_RESIDUAL_HISTORY];
   int n = trend_window(s, w);
   t.n = n;
@@ -233,6 +236,10 @@ static int subharmonic_found(mo_cycle *r, subharm *h) {
   return found;
 }
 
+int mo_trend_at_floor(const mo_trend *t, double tol) {
+  return t->kind == MO_TREND_STALLED && t->hi < MO_AUTO_ASYMPTOTIC && t->level >= MO_AUTO_FLOOR_MARGIN * tol;
+}
+
 /* Auto's cycling at a floor (engine/periodic.h): tighten an adaptive
  * method's tolerances, restart at the next cycle with the state kept, and
  * measure the contraction afresh (into *k); 1 if it did. */
@@ -244,7 +251,7 @@ static int tighten_at_floor(mo_cycle *r, contraction *k) {
   if (d->stats.tightenings >= MO_AUTO_TIGHTEN_MAX || !(mo_data_rtol(d) * MO_AUTO_TIGHTEN >= MO_AUTO_RTOL_MIN)) return 0;
   if (d->stats.nresiduals < MO_RESIDUAL_HISTORY) return 0;
   mo_trend t = mo_periodic_trend(&d->stats, m->set.periodic_tol);
-  if (t.kind != MO_TREND_STALLED || !(t.hi < MO_AUTO_ASYMPTOTIC) || !(t.last >= m->set.periodic_tol)) return 0;
+  if (!mo_trend_at_floor(&t, m->set.periodic_tol)) return 0;
   char what[160];
   snprintf(what, sizeof what, "cycling stalled between %.3g and %.3g (periodic_tol %.3g) at rtol %g: went on at rtol %g", t.lo,
            t.hi, m->set.periodic_tol, mo_data_rtol(d), mo_data_rtol(d) * MO_AUTO_TIGHTEN);

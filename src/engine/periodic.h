@@ -222,6 +222,7 @@ typedef struct mo_trend {
   double rate;     /**< fitted contraction per cycle */
   double last;     /**< the last residual */
   double lo, hi;   /**< the smallest and largest of them */
+  double level;    /**< their geometric mean */
   int more_cycles; /**< shrinking: cycles still needed at the rate to reach tol */
 } mo_trend;
 
@@ -234,7 +235,8 @@ const char *mo_trend_name(int kind);
 /**
  * Auto's cycling at a floor.  When the last MO_RESIDUAL_HISTORY residuals
  * of a run of cycles under "periodic": "auto" are all below
- * MO_AUTO_ASYMPTOTIC and stalled above periodic_tol (mo_periodic_trend),
+ * MO_AUTO_ASYMPTOTIC and stalled (mo_periodic_trend) at a level
+ * (their geometric mean) of at least MO_AUTO_FLOOR_MARGIN x periodic_tol,
  * more cycles at these tolerances will not converge the run: an adaptive
  * method's rtol and atol are multiplied by MO_AUTO_TIGHTEN (d->tol_scale)
  * unless the scene says "periodic_tighten": false (the numerics lab does:
@@ -254,8 +256,23 @@ const char *mo_trend_name(int kind);
  */
 #define MO_AUTO_TIGHTEN 0.1
 #define MO_AUTO_TIGHTEN_MAX 2
+/**
+ * A floor nearer periodic_tol than this factor is left to cycling, whose
+ * wander can still meet the tolerance: the chain-1000 of problems/ (rtol
+ * 1e-8) stalls between 1.6e-6 and 3.1e-6 (level about 2 x periodic_tol);
+ * tightened there it converged in 220 cycles and 242 s against cycling's
+ * 199 cycles and 200 s (the two run side by side), because its slowest mode
+ * (0.93 a cycle) must again cover the distance between the two tolerances'
+ * periodic states; cycling converges by a lucky pair of residuals, which
+ * the periodic-unsteady warning reports.
+ */
+#define MO_AUTO_FLOOR_MARGIN 3.0
 /** The lab's reference tolerance (results/WORK-PRECISION.md): tighter, the cycle map meets its rounding. */
 #define MO_AUTO_RTOL_MIN 1e-12
+
+/** Whether a trend is auto's floor (above): stalled, every residual below MO_AUTO_ASYMPTOTIC, the level at least
+ * MO_AUTO_FLOOR_MARGIN x tol. */
+int mo_trend_at_floor(const mo_trend *t, double tol);
 
 /** Find the periodic state from the initial state and record its cycle. */
 int mo_periodic_solve(mo_cycle *r);
