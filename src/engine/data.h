@@ -200,7 +200,7 @@ typedef struct mo_data {
   char solver_msg[512];     /**< last message from the integrator */
   double tol_scale;         /**< factor on the model's rtol and atol that the adaptive steppers use (1; auto's cycling tightens it
                                  at a floor, engine/periodic.h), set to 1 when a run binds the data */
-  char periodic_note[256];  /**< why shooting gave up ("" if it did not) */
+  char periodic_note[256];  /**< what the periodic search had to do: why shooting gave up, where auto tightened the tolerances ("" if neither) */
   mo_hooks hooks;           /**< the caller's callbacks and interrupt flag (morpho/hooks.h) */
   int analysis_thread;      /**< the converged cycle's analysis may run on a thread of its own (analysis/pipe.h) */
   double sample_refine;     /**< state-change sampling is this many times finer than the model's (>= 1) */
