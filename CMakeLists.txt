@@ -35,7 +35,7 @@ option(MORPHO_MPI "Distribute sweeps and searches over MPI ranks" ${MPI_C_FOUND}
 option(MORPHO_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; with ASan and UBSan)" OFF)
 option(MORPHO_TOOL_STATIC_DEPS "Link the tool with the dependencies' static archives where they exist" ON)
 
-add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
+add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wfloat-conversion)
 if(MORPHO_WERROR)
   add_compile_options(-Werror)
 endif()
