@@ -53,7 +53,9 @@
  * snapping actuators its line search stalls at the integrator's noise
  * floor (a 128-actuator chain: KINSOL stopped after 2 iterations, and
  * the fallback took 8x the cycling's wall time), so it stays an explicit
- * choice.
+ * choice.  Where auto's cycling (also after a fallback from shooting)
+ * stalls at a floor well above periodic_tol, it tightens the tolerances
+ * and cycles on (MO_AUTO_TIGHTEN, below).
  *
  * Subharmonics.  While cycling (cycle and auto) the states at the start
  * of the last MO_SUBHARMONIC_MAX cycles are kept (engine/data.h).  When
