@@ -31,6 +31,9 @@
  *    take max_steps steps (engine/steppers/span.c): gsl-bsimp, named, on the
  *    fuzzed carpet (tests/fuzz/regressions/simulate/fallback-budget.json)
  *    stops within 0.25 s where it took 5e6 steps (some 500 s) in its first call.
+ * 9. And between the steps of a CVODE run, where the engine reads the clock
+ *    every MO_WALL_CHECK_STEPS steps (engine/sim.c): chain-64 by cvode-bdf
+ *    takes about 0.18 s, and under a 0.02 s limit it ends with too much work.
  */
 #include <jansson.h>
 #include <math.h>
@@ -181,6 +184,11 @@ static void test_wall_limit_in_one_call(void) {
   expect_too_much_work("tests/fuzz/regressions/simulate/fallback-budget.json", "gsl-bsimp", 0.25, want);
 }
 
+static void test_wall_limit_between_steps(void) {
+  const char *const want[] = {"wall-time limit", "cvode-bdf", NULL};
+  expect_too_much_work("problems/chain-64.json", "cvode-bdf", 0.02, want);
+}
+
 int main(void) {
   test_named_method_stands();
   test_auto_falls_back();
@@ -190,5 +198,6 @@ int main(void) {
   test_wall_limit_kept();
   test_fallback_budget();
   test_wall_limit_in_one_call();
+  test_wall_limit_between_steps();
   TEST_MAIN_END();
 }

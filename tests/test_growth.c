@@ -56,18 +56,10 @@ static outcome run_scene_with(const char *rel, const char *method, double rtol, 
   mo_run_opts opts = mo_run_opts_default();
   opts.method = method;
   opts.rtol = rtol;
+  opts.keep_tolerances = !tighten;
   mo_run r;
   mo_error err;
   int st = mo_run_load(&r, test_source("%s", rel), &opts, &err);
-  if (st == MO_OK && !tighten) {
-    mo_model_free(r.model);
-    mo_data_free(r.data);
-    r.model = NULL;
-    r.data = NULL;
-    r.spec->sim.periodic_tighten = 0;
-    st = mo_model_build(r.spec, MO_LEVEL_SCENE, &r.model, &err);
-    if (st == MO_OK) st = mo_data_make(r.model, &r.data, &err);
-  }
   if (st == MO_OK) st = mo_run_exec(&r, &err);
   if (st != MO_OK) {
     fprintf(stderr, "%s by %s at rtol %g: %s\n", rel, method, rtol, err.msg);

@@ -112,21 +112,28 @@ static int summary_start_is(const mo_run *r, const char *want) {
   return same;
 }
 
-/* Run a scene with "simulate.periodic" (and shoot_start) set. */
-static int run_with(mo_run *r, const char *file, const char *periodic, const char *start) {
+/* Run a scene file with KEY = VALUE pairs (NULL-terminated) set. */
+static int run_file(mo_run *r, const char *file, const char *const *kv) {
   mo_error err;
   memset(r, 0, sizeof *r);
   mo_scene *sc = NULL;
   int st = mo_scene_load(file, &sc, &err);
   if (st == MO_OK && !test_has_simulate(sc)) st = mo_scene_set(sc, "simulate", "{}", &err);
-  if (st == MO_OK) st = mo_scene_set(sc, "simulate.periodic", periodic, &err);
-  if (st == MO_OK && start) st = mo_scene_set(sc, "simulate.shoot_start", start, &err);
+  for (int k = 0; st == MO_OK && kv[k]; k += 2) st = mo_scene_set(sc, kv[k], kv[k + 1], &err);
   if (st == MO_OK) st = mo_run_load_scene(r, sc, NULL, &err);
   r->own_scene = 1;
   if (!r->scene) r->scene = sc;
   if (st == MO_OK) st = mo_run_exec(r, &err);
-  if (st != MO_OK) fprintf(stderr, "%s (%s): %s\n", file, periodic, err.msg);
+  if (st != MO_OK) fprintf(stderr, "%s: %s\n", file, err.msg);
   return st;
+}
+
+static int run_set(mo_run *r, const char *dir, const char *name, const char *const *kv) { return run_file(r, scene(dir, name), kv); }
+
+/* Run a scene with "simulate.periodic" (and shoot_start) set. */
+static int run_with(mo_run *r, const char *file, const char *periodic, const char *start) {
+  const char *kv[] = {"simulate.periodic", periodic, start ? "simulate.shoot_start" : NULL, start, NULL};
+  return run_file(r, file, kv);
 }
 
 static double cycle_equivalents(const mo_run *r) { return r->data->stats.integrated_s / r->model->period; }
@@ -402,22 +409,6 @@ static void trend_made_up(void) {
   CHECK(t.kind == MO_TREND_STALLED && mo_trend_at_floor(&t, 1e-7));
   t = trend_of(chain, 8, 1e-6);
   CHECK(t.kind == MO_TREND_STALLED && !mo_trend_at_floor(&t, 1e-6) && t.level > 1e-6);
-}
-
-/* Run scene dir/name with simulate.KEY = VALUE pairs (NULL-terminated) set. */
-static int run_set(mo_run *r, const char *dir, const char *name, const char *const *kv) {
-  mo_error err;
-  memset(r, 0, sizeof *r);
-  mo_scene *sc = NULL;
-  int st = mo_scene_load(scene(dir, name), &sc, &err);
-  if (st == MO_OK && !test_has_simulate(sc)) st = mo_scene_set(sc, "simulate", "{}", &err);
-  for (int k = 0; st == MO_OK && kv[k]; k += 2) st = mo_scene_set(sc, kv[k], kv[k + 1], &err);
-  if (st == MO_OK) st = mo_run_load_scene(r, sc, NULL, &err);
-  r->own_scene = 1;
-  if (!r->scene) r->scene = sc;
-  if (st == MO_OK) st = mo_run_exec(r, &err);
-  if (st != MO_OK) fprintf(stderr, "%s: %s\n", name, err.msg);
-  return st;
 }
 
 static int warned_with(const mo_run *r, const char *text) {

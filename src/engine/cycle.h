@@ -26,6 +26,7 @@ typedef struct mo_cycle {
   double t0, T, eps;   /**< cycle start, period, time tolerance (s) */
   double t_dyn;        /**< time the dynamic state d->y is at */
   long cycle_steps0;   /**< stepper steps at the cycle's start */
+  long wall_read_at;   /**< steps into the cycle at the last reading of the clock against the wall-time limit */
   int record;          /**< record the next cycle (trace and sink) */
   int fresh;           /**< restart the integrator at the next cycle's start */
   int retol;           /**< restart it there, the state kept: the tolerances changed (engine/periodic.c) */

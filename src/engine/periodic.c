@@ -161,10 +161,9 @@ static void window_range(mo_trend *t, const double *w, int n) {
 }
 
 mo_trend mo_periodic_trend(const mo_stats *s, double tol) {
-  mo_trend t = {MO_TREND_NONE, 0, NAN, NAN, NAN, NAN, NAN, 0};
-  double w[MO_RESIDUAL_HISTORY];
-  int n = trend_window(s, w);
-  t.n = n;
+  mo_trend t = {.kind = MO_TREND_NONE, .rate = NAN, .last = NAN, .lo = NAN, .hi = NAN, .level = NAN};
+  const double *w = t.window;
+  int n = t.n = trend_window(s, t.window);
   if (n < MO_TREND_MIN_RESIDUALS) return t;
   for (int j = 0; j < n; ++j)
     if (!(w[j] > 0.0) || !isfinite(w[j])) return t; /* a zero or failed residual: no trend to read */

@@ -221,6 +221,7 @@ enum mo_trend_kind { MO_TREND_LIST(MO_TREND_ENUM) MO_TREND_COUNT };
 typedef struct mo_trend {
   int kind;        /**< enum mo_trend_kind */
   int n;           /**< residuals read */
+  double window[MO_RESIDUAL_HISTORY]; /**< they, oldest first */
   double rate;     /**< fitted contraction per cycle */
   double last;     /**< the last residual */
   double lo, hi;   /**< the smallest and largest of them */

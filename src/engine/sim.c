@@ -217,7 +217,10 @@ static int check_work(run *r) {
     return mo_fail(r->err, MO_EWORK, "method %s: too much work at t = %.6g s (more than %d steps in one cycle)",
                    mo_method_name(r->m->set.method), r->t_dyn, r->m->set.max_steps);
   if (mo_stop_requested(&d->hooks)) return mo_fail(r->err, MO_EINTERRUPTED, "interrupted at t = %.6g s", r->t_dyn);
-  if (mo_data_past_wall_limit(d)) /* at every return: the limit is 0 (no reading) unless a caller set one */
+  if (used < r->wall_read_at) r->wall_read_at = 0; /* a new cycle */
+  if (used - r->wall_read_at < MO_WALL_CHECK_STEPS) return MO_OK;
+  r->wall_read_at = used; /* a call that takes many steps is read at its return */
+  if (mo_data_past_wall_limit(d))
     return mo_fail(r->err, MO_EWORK, "method %s: too much work at t = %.6g s (more than the %.3g s wall-time limit)",
                    mo_method_name(r->m->set.method), r->t_dyn, d->wall_limit);
   return MO_OK;

@@ -57,15 +57,15 @@ static int run_case(const char *path, const char *method, double rtol, double h,
   opts.method = method;
   opts.rtol = rtol;
   opts.fixed_step = h;
+  opts.keep_tolerances = 1; /* each case at its own tolerances (engine/periodic.h) */
   mo_error err;
   int st = mo_run_load(&r, path, &opts, &err);
-  if (st == MO_OK) { /* each case at its own tolerances (engine/periodic.h), and the case's tweak */
+  if (st == MO_OK && tweak) {
     mo_model_free(r.model);
     mo_data_free(r.data);
     r.model = NULL;
     r.data = NULL;
-    r.spec->sim.periodic_tighten = 0;
-    if (tweak) tweak(r.spec, arg);
+    tweak(r.spec, arg);
     st = mo_model_build(r.spec, MO_LEVEL_SCENE, &r.model, &err);
     if (st == MO_OK) st = mo_data_make(r.model, &r.data, &err);
   }

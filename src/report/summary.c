@@ -50,9 +50,7 @@ static json_t *trend_json(const mo_model *m, const mo_data *d) {
   mo_trend t = mo_periodic_trend(&d->stats, m->set.periodic_tol);
   json_t *o = json_object(), *w = json_array();
   mo_json_set_str(o, "kind", mo_trend_name(t.kind));
-  int n = d->stats.nresiduals < MO_RESIDUAL_HISTORY ? d->stats.nresiduals : MO_RESIDUAL_HISTORY;
-  for (int j = 0; j < n; ++j)
-    json_array_append_new(w, mo_json_num(d->stats.residuals[(d->stats.nresiduals - n + j) % MO_RESIDUAL_HISTORY]));
+  for (int j = 0; j < t.n; ++j) json_array_append_new(w, mo_json_num(t.window[j]));
   json_object_set_new(o, "last_residuals", w);
   if (t.kind != MO_TREND_NONE) mo_json_set_num(o, "rate_per_cycle", t.rate);
   if (t.kind == MO_TREND_SHRINKING) mo_json_set_int(o, "more_cycles", t.more_cycles);

@@ -25,6 +25,7 @@ void mo_run_apply(mo_spec *spec, const mo_run_opts *o) {
   if (o->analysis_samples > 0) spec->sim.analysis_samples = o->analysis_samples;
   if (o->fixed_step > 0.0) spec->sim.fixed_step = o->fixed_step;
   if (o->level != MO_LEVEL_SCENE) spec->sim.model_level = o->level;
+  if (o->keep_tolerances) spec->sim.periodic_tighten = 0;
 }
 
 int mo_run_load_scene(mo_run *r, mo_scene *scene, const mo_run_opts *o, mo_error *err) {

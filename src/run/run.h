@@ -27,6 +27,7 @@ typedef struct mo_run_opts {
   int analysis_samples; /**< analysis points */
   double fixed_step;    /**< step of fixed-step methods, s */
   int level;            /**< fidelity level override (MO_LEVEL_SCENE: keep the scene's) */
+  int keep_tolerances;  /**< "periodic_tighten": false, whatever the scene says (engine/periodic.h): each run at its own tolerances */
 } mo_run_opts;
 
 /** Defaults: no overrides. */
