@@ -26,6 +26,19 @@
  * 4. The scenes of problems/ that an implicit method runs with at most
  *    MO_GROWTH_MAX_N states (the stiff chain) grow less than
  *    MO_GROWTH_EFOLDS_MAX: no warning.
+ * 5. More states: the episodes.  tests/data/wide-tube-33.json (case 3's
+ *    array and 29 more actuators on the supply) gives case 3's answers:
+ *    about 14 e-foldings where the run is right, over 1e6 and the warning
+ *    where ida at rtol 1e-7 carries a1 and a2 over their peak together.
+ * 6. Twins.  tests/data/tree-63.json, a binary tree of 63 identical
+ *    actuators: siblings deflate at the same instant, in step through a
+ *    growth of some 53 e-foldings, so "unstable-synchrony" (once) names two
+ *    of them, and "unstable-growth" stays silent.  tests/data/
+ *    tree-63-graded.json differs in its tubes by parts in 1e6: the growth
+ *    splits t-32 and t-33 (deflations 0.08 s apart) and stays below 40, no
+ *    warning.  tests/data/tree-31.json, one level less, is measured by the
+ *    exact stretch: twins found, growth 35.6, no warning.
+ * 7. chain-64 of problems/ by the episodes: below the limit, no warning.
  */
 #include <math.h>
 #include <stdio.h>
@@ -43,11 +56,55 @@
 
 typedef struct outcome {
   int ok;
-  mo_growth g;   /* the growth's results (its scratch pointers cleared) */
+  mo_growth g;   /* the growth's results (its scratch pointers cleared: the run is freed) */
   int warned;    /* unstable-growth warnings */
+  int synced;    /* unstable-synchrony warnings */
+  char twin_a[32], twin_b[32]; /* the twins' ids, or "" */
   double delay;  /* delay_inflation_s */
   double snap_t, snap_end; /* the first actuator's first snap */
+  double deflate[2]; /* the deflation snaps of the actuators named by leaf[] (NAN: none) */
 } outcome;
+
+/* The actuators whose deflation snaps outcome.deflate records (NULL: none). */
+static const char *leaf[2];
+
+/* The results, without the scratch that mo_run_free frees. */
+static mo_growth growth_results(const mo_growth *g) {
+  mo_growth r;
+  memset(&r, 0, sizeof r);
+  r.n = g->n;
+  r.computed = g->computed;
+  r.local = g->local;
+  r.solves = g->solves;
+  r.eig_failures = g->eig_failures;
+  r.efolds = g->efolds;
+  r.from = g->from;
+  r.to = g->to;
+  r.rate_max = g->rate_max;
+  r.twin_a = g->twin_a;
+  r.twin_b = g->twin_b;
+  r.gershgorin = g->gershgorin;
+  return r;
+}
+
+static void keep_outputs(outcome *o, const mo_run *r) {
+  const mo_model *m = r->model;
+  o->g = growth_results(&r->data->growth);
+  if (o->g.twin_a >= 0) {
+    snprintf(o->twin_a, sizeof o->twin_a, "%s", m->act[m->dyn_act[o->g.twin_a]].id);
+    snprintf(o->twin_b, sizeof o->twin_b, "%s", m->act[m->dyn_act[o->g.twin_b]].id);
+  }
+  o->warned = mo_warnings_count(&r->metrics->warn, MO_CHECK_UNSTABLE_GROWTH);
+  o->synced = mo_warnings_count(&r->metrics->warn, MO_CHECK_UNSTABLE_SYNCHRONY);
+  o->delay = mo_metric_get(MO_METRIC_delay_inflation_s, m, r->data, r->metrics);
+  o->snap_t = r->data->nsnap > 0 ? r->data->snaps[0].t : NAN;
+  o->snap_end = r->data->nsnap > 0 ? r->data->snaps[0].t_end : NAN;
+  for (int k = 0; k < 2; ++k) {
+    o->deflate[k] = NAN;
+    for (int s = 0; leaf[k] && s < r->data->nsnap; ++s)
+      if (r->data->snaps[s].dir < 0 && !strcmp(m->act[r->data->snaps[s].act].id, leaf[k])) o->deflate[k] = r->data->snaps[s].t;
+  }
+}
 
 /* A scene by method at rtol (0: the scene's); tighten 0: without auto's tightening at a floor (engine/periodic.h). */
 static outcome run_scene_with(const char *rel, const char *method, double rtol, int tighten) {
@@ -67,13 +124,7 @@ static outcome run_scene_with(const char *rel, const char *method, double rtol, 
     return o;
   }
   o.ok = 1;
-  o.g = r.data->growth;
-  o.g.J = o.g.f = o.g.slopes = NULL;
-  o.g.eval = o.g.ws = NULL;
-  o.warned = mo_warnings_count(&r.metrics->warn, MO_CHECK_UNSTABLE_GROWTH);
-  o.delay = mo_metric_get(MO_METRIC_delay_inflation_s, r.model, r.data, r.metrics);
-  o.snap_t = r.data->nsnap > 0 ? r.data->snaps[0].t : NAN;
-  o.snap_end = r.data->nsnap > 0 ? r.data->snaps[0].t_end : NAN;
+  keep_outputs(&o, &r);
   mo_run_free(&r);
   return o;
 }
@@ -127,10 +178,67 @@ static void test_problems(void) {
   CHECK(o.warned == 0);
 }
 
+/* 5. Episodes: the wide tube among 33 states, right and wrong, as case 3 by the exact stretch. */
+static void test_episodes_wide_tube(void) {
+  outcome good = run_scene("tests/data/wide-tube-33.json", "ida", 1e-9);
+  outcome bsimp = run_scene("tests/data/wide-tube-33.json", "gsl-bsimp", 0.0);
+  outcome bad = run_scene_with("tests/data/wide-tube-33.json", "ida", 0.0, 0);
+  outcome exact = run_scene("tests/data/wide-tube.json", "ida", 1e-9);
+  CHECK(good.ok && bsimp.ok && bad.ok && exact.ok);
+  /* the 29 more actuators hang on an imposed pressure: the same dynamics, the same growth (to the steps' differences) */
+  CHECK_CLOSE(good.g.efolds, exact.g.efolds, 0.05, 0.0);
+  CHECK(good.g.computed && good.g.local && bsimp.g.local && bad.g.local);
+  printf("wide tube among 33 states: %.4g e-foldings by ida at 1e-9, %.4g by gsl-bsimp, %.3g by ida at 1e-7\n", good.g.efolds,
+         bsimp.g.efolds, bad.g.efolds);
+  CHECK_CLOSE(good.delay, WIDE_DELAY_S, 0.0, 1e-4);
+  CHECK(good.g.efolds > 1.0 && good.g.efolds < MO_GROWTH_EFOLDS_MAX);
+  CHECK(bsimp.g.efolds > 1.0 && bsimp.g.efolds < MO_GROWTH_EFOLDS_MAX);
+  CHECK(good.warned == 0 && bsimp.warned == 0 && good.synced == 0);
+  CHECK(fabs(bad.delay - WIDE_DELAY_S) > 0.1);
+  CHECK(bad.g.efolds > 1e6);
+  CHECK(bad.warned == 1 && bad.synced == 0);
+  CHECK(bad.g.twin_a < 0);
+}
+
+/* 6. Twins: the symmetric tree of 63 keeps siblings in step through a growth above the limit (synchrony, not the
+ *    integrator's growth warning); the graded one splits them, one deflating 0.08 s after the other. */
+static void test_twins(void) {
+  leaf[0] = "t-32";
+  leaf[1] = "t-33";
+  outcome sym = run_scene("tests/data/tree-63.json", "auto", 0.0);
+  outcome graded = run_scene("tests/data/tree-63-graded.json", "auto", 0.0);
+  leaf[0] = leaf[1] = NULL;
+  outcome small = run_scene("tests/data/tree-31.json", "auto", 0.0);
+  CHECK(sym.ok && graded.ok && small.ok);
+  CHECK(small.g.computed && !small.g.local && small.g.efolds < MO_GROWTH_EFOLDS_MAX);
+  CHECK(small.twin_a[0] && small.twin_b[0] && small.synced == 0 && small.warned == 0);
+  printf("tree of 63: %.4g e-foldings, twins %s and %s, deflating at %.6g and %.6g s; graded: %.4g, at %.6g and %.6g s\n",
+         sym.g.efolds, sym.twin_a, sym.twin_b, sym.deflate[0], sym.deflate[1], graded.g.efolds, graded.deflate[0],
+         graded.deflate[1]);
+  CHECK(sym.g.local && sym.g.efolds > MO_GROWTH_EFOLDS_MAX);
+  CHECK(sym.synced == 1 && sym.warned == 0);
+  CHECK(sym.twin_a[0] && sym.twin_b[0] && strcmp(sym.twin_a, sym.twin_b));
+  CHECK(sym.deflate[0] == sym.deflate[1]);
+  CHECK(graded.g.local && graded.g.efolds < MO_GROWTH_EFOLDS_MAX);
+  CHECK(graded.synced == 0 && graded.warned == 0 && graded.g.twin_a < 0);
+  CHECK(fabs(graded.deflate[1] - graded.deflate[0]) > 0.05);
+}
+
+/* 7. The larger scenes of problems/ that an implicit method runs: chain-64 grows little. */
+static void test_problems_episodes(void) {
+  outcome chain = run_scene("problems/chain-64.json", "auto", 0.0);
+  CHECK(chain.ok && chain.g.computed && chain.g.local);
+  CHECK(chain.g.efolds > 1.0 && chain.g.efolds < MO_GROWTH_EFOLDS_MAX);
+  CHECK(chain.warned == 0 && chain.synced == 0);
+}
+
 int main(void) {
   test_analytic();
   test_explicit();
   test_wide_tube();
   test_problems();
+  test_episodes_wide_tube();
+  test_twins();
+  test_problems_episodes();
   TEST_MAIN_END();
 }

@@ -63,9 +63,11 @@ struct mo_model;
  * the stroke after ln(1 / 1.1e-16) = 36.7 e-foldings, so a bound above it
  * means the trajectory may have stayed near a state the system would have
  * left.  Measured: the scenes of problems/ reach at most 9.2 (the stiff
- * chain); the Fig. 4 array with a 10 mm tube between a1 and a2 reaches 14
- * where the run is right (ida at rtol 1e-9, gsl-bsimp at 1e-7) and 1.4e7
- * where ida at rtol 1e-7 carries both over their peak together. */
+ * chain) by the exact stretch and 6.9 by the episodes (chain-64, chain-1000,
+ * the carpet), but for tree-1023, whose twins grow by 352 (the check
+ * unstable-synchrony); the Fig. 4 array with a 10 mm tube between a1 and a2
+ * reaches 14 where the run is right (ida at rtol 1e-9, gsl-bsimp at 1e-7)
+ * and 1.4e7 where ida at rtol 1e-7 carries both over their peak together. */
 #define MO_GROWTH_EFOLDS_MAX 40
 #define MO_CHECK_STR_(x) #x
 #define MO_CHECK_STR(x) MO_CHECK_STR_(x)
@@ -122,6 +124,9 @@ struct mo_model;
     MO_CHECK_STR(MO_GROWTH_EFOLDS_MAX) " (engine/growth.h)",                                                      \
     "tighten simulate.rtol until the warning goes, so that the steps follow the growth (two actuators joined "      \
     "through a wide tube are the usual cause)")                                                                    \
+  X(UNSTABLE_SYNCHRONY, "unstable-synchrony", "identical actuators that stay in step through a growing stretch (engine/growth.h)", \
+    "no tolerance changes it: make one of the twins differ a little (a tube 0.1 % longer) to see the order in "     \
+    "which a real network snaps; the metrics hold for exactly identical actuators only")                          \
   X(SNAPS_CAPPED, "snaps-capped", "branch-boundary crossings per cycle within the trace's capacity",               \
     "the snap paths are incomplete; shorten the period or use fewer actuators per snap")                          \
   X(METHOD_FALLBACK, "method-fallback", "the method that \"method\": \"auto\" chose ran without a solver failure", \

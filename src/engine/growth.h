@@ -34,11 +34,54 @@
  * tried for larger networks, read 361 on problems/tree-1023.json at rtol
  * 1e-7, 1e-8 and 1e-9 alike, a loose bound, and was not kept.
  *
+ * Larger networks (more than MO_GROWTH_MAX_N states): the growth of each
+ * actuator's falling episode.  A global stretch would not end on a long
+ * chain or a tree, where some actuator is always snapping, and would add
+ * up growths that happen far apart.  So each dynamic actuator f carries
+ * its own sum, E_f += lambda_C h, over the steps it stays on a falling
+ * part, and starts again from 0 when it leaves it.  Here lambda_C is the
+ * largest eigenvalue of J_KK, the Jacobian restricted to K, where
+ * K = the falling set F with its neighbours (one ring), split into its
+ * connected components C.  It bounds lambda_+ from above: in the quotient
+ * lambda_+ = max over x of x'(-D)x / x'L^(-1)x, dropping the terms of the
+ * actuators outside K (all rising, so -D_ii x_i^2 <= 0) and minimising the
+ * denominator over their x_i (which gives x_K' L_KK^(-1) x_K) can only raise
+ * it; J_KK = -L_KK D_K has the block of each component on its diagonal.
+ * Measured against the exact stretch, with the episodes forced on the
+ * scenes of up to 32 states (an experimental build that solved at every
+ * step): the stiff chain 9.38 (exact 9.23), configuration 4 with cvode-bdf
+ * 1.76 (1.73), the wide tube by ida at rtol 1e-9 13.95 (13.64) and by ida
+ * at rtol 1e-7 1.44e7 (the same), binary trees of 7, 15 and 31 actuators
+ * 14.6, 23.3 and 35.7 (14.3, 23.2 and 35.6); and by this code on
+ * tests/data/wide-tube-33.json (the wide tube and 29 actuators more on the
+ * supply) 13.58 by ida at 1e-9 and 14.71 by gsl-bsimp.  A step costs a
+ * branch lookup per actuator; a solve (when the falling set changes or a
+ * slope of K moves by MO_GROWTH_SLOPE_CHANGE) the pressures, restrictors
+ * and blocks of K alone.  Measured, in turn with the build before: 2-9 %
+ * more run time (chain of 10^4 and carpet-16x16 5 %, tree-1023 9 %).  A component larger than
+ * MO_GROWTH_BLOCK_MAX takes the Gershgorin bound of its block instead (a
+ * real eigenvalue lies below its largest row sum; counted in the summary).
+ *
+ * Twins.  Where a growing episode carries two actuators of one component
+ * that are on a falling part with volumes equal to MO_GROWTH_TWIN_RTOL, the
+ * scene's symmetry holds them together: the mode that would split them
+ * (one inflating, one deflating: two balloons on one supply) grows, but
+ * nothing in the computation excites it.  No tolerance changes that; in a
+ * real network the smallest difference between them decides which snaps
+ * first.  Measured: binary trees of identical NM-low actuators behind
+ * 0.8 mm x 0.1 m tubes grow by 14.3 (7 actuators), 23.2 (15) and 35.6
+ * (31); with one leaf's tube made 1e-6 longer, that leaf's deflation snap
+ * moves by 0.056 s (15) and 0.082 s (31) of the 18 s period, and the
+ * 1023-actuator tree of problems/ grows by 352, its 512 leaves falling in
+ * step (an experimental build read 361 at rtol 1e-7 and 1e-9 alike).  That is the check
+ * "unstable-synchrony" (engine/check.h), kept apart from "unstable-growth",
+ * whose remedy is a tighter rtol.
+ *
  * Computed for implicit methods only (engine/steppers/method.h): an
  * explicit method's steps stay within its stability limit, h lambda_+ of a
- * few at most, so it amplifies a growing mode rather than damping it.  And
- * for up to MO_GROWTH_MAX_N states at levels 1 and 2 (a dense eigenvalue
- * solve on a falling part, none elsewhere).
+ * few at most, so it amplifies a growing mode rather than damping it (twins
+ * stay twins under any method, but the check is the implicit methods').
+ * Levels 1 and 2 only (at level 3 the state is gas mass).
  */
 #ifndef MORPHO_ENGINE_GROWTH_H
 #define MORPHO_ENGINE_GROWTH_H
@@ -50,8 +93,20 @@
 
 struct mo_data;
 
-/** Largest ODE size for which the growth is computed (a dense eigenvalue solve, O(n^3); one bit per state in a word). */
+/** Largest ODE size of the exact stretch (a dense eigenvalue solve, O(n^3); one bit per state in a word); beyond it the episodes. */
 #define MO_GROWTH_MAX_N 32
+
+/** Largest component of K solved for its eigenvalues (beyond it the Gershgorin bound; the scratch is this squared). */
+#define MO_GROWTH_BLOCK_MAX 256
+
+/** Size classes of the eigenvalue workspaces: 1, 2, 4, ..., MO_GROWTH_BLOCK_MAX (a block is padded up to its class). */
+#define MO_GROWTH_CLASSES 9
+
+/** Largest component solved through its symmetric form (engine/growth.c). */
+#define MO_GROWTH_SMALL_MAX 8
+
+/** Two falling actuators whose volumes agree to this fraction are twins (a symmetry holds them; engine/growth.h). */
+#define MO_GROWTH_TWIN_RTOL 1e-9
 
 /**
  * When lambda_+ is solved for again within a stretch: at every change of
@@ -81,7 +136,7 @@ typedef struct mo_growth {
   double *f;           /**< n: the right-hand side at the step's end */
   double *slopes;      /**< n + 2 nedge: dp/dv and dq/dp at both ends of each restrictor, at the last solve */
   void *eval, *ws;     /**< gsl_vector_complex, gsl_eigen_nonsymm_workspace */
-  int computed;        /**< this cycle's growth was computed (levels 1-2, n <= MO_GROWTH_MAX_N) */
+  int computed;        /**< this cycle's growth was computed (levels 1-2, an implicit method) */
   int solves;          /**< eigenvalue solves (when due, MO_GROWTH_SOLVE_EFOLDS) */
   int eig_failures;    /**< of them, those that failed (not counted in the growth) */
   double run;          /**< the current stretch's e-foldings */
@@ -92,15 +147,39 @@ typedef struct mo_growth {
   double lambda;       /**< the last lambda_+ solved for, 1/s */
   double t_solved;     /**< and when, s */
   uint32_t falling;    /**< the actuators on a falling part at the last step, one bit per state */
+  int twin_a, twin_b;  /**< the largest growth's pair of twins (states), or -1 */
+  /* the episodes of larger networks (n > MO_GROWTH_MAX_N), in scratch made for n states */
+  int local;           /**< this cycle's growth is by episodes */
+  int nfall, nk, ncomp;/**< falling actuators, K's members and its components at the last solve */
+  int *fall;           /**< n: the actuators in an unstable region of their curves at the last step, ascending */
+  int *fall_old;       /**< n: the list before it changed (scratch) */
+  int *comp;           /**< n: K's component of each state at the last solve, -1 outside K */
+  int *kpos;           /**< n: the position of each member of K within its component */
+  int *klist;          /**< n: K's members, component by component */
+  int *kwork;          /**< n: K's members as they were found */
+  int *cstart;         /**< n + 1: where each component starts in klist */
+  double *kslope;      /**< n: dp/dv of K's members at the last solve (in klist's order) */
+  double *rate;        /**< n: lambda_C of each member's component at the last solve */
+  double *episode;     /**< n: e-foldings of each actuator's current falling episode */
+  double *episode_from;/**< n: and its start in the cycle, s */
+  int *inc_start;      /**< n + 1: where each state's restrictors start in inc_edge */
+  int *inc_edge;       /**< 2 nedge: the restrictors at each state (the model's incidence, built at each begin) */
+  int *estamp, stamp;  /**< nedge: the last component whose block took each restrictor, and the counter */
+  double *rowsum;      /**< n: Gershgorin row sums of an oversized component */
+  double *block;       /**< MO_GROWTH_BLOCK_MAX^2: one component's block, padded */
+  void *class_eval[MO_GROWTH_CLASSES], *class_ws[MO_GROWTH_CLASSES]; /**< eigenvalue workspaces by size class */
+  int gershgorin;      /**< solves that bounded an oversized component by Gershgorin */
+  int last_size;       /**< the last small block solved in this solve (0: none), its values, slopes and eigenvalue */
+  double last_block[MO_GROWTH_SMALL_MAX * MO_GROWTH_SMALL_MAX], last_slope[MO_GROWTH_SMALL_MAX], last_top;
 } mo_growth;
 
 #define MO_GROWTH_STR_(x) #x
 #define MO_GROWTH_STR(x) MO_GROWTH_STR_(x)
 
-/** Why the growth is not computed for a model (NULL: it is: levels 1-2, 1 to MO_GROWTH_MAX_N states, an implicit method). */
+/** Why the growth is not computed for a model (NULL: it is: levels 1-2, dynamic actuators, an implicit method). */
 const char *mo_growth_why_not(const mo_model *m);
 
-/** Scratch for an ODE of n states and nedge restrictors (nothing for n > MO_GROWTH_MAX_N or n == 0); MO_ENOMEM. */
+/** Scratch for an ODE of n states and nedge restrictors (the episodes' for n > MO_GROWTH_MAX_N; nothing for n == 0); MO_ENOMEM. */
 int mo_growth_make(mo_growth *g, int n, int nedge, mo_error *err);
 
 /** Free the scratch (the struct itself is the caller's). */

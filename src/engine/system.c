@@ -149,6 +149,25 @@ void mo_system_state(const mo_model *m, mo_data *d, const double *v_dyn, double 
   }
 }
 
+/* An incompressible restrictor's flow from pa to pb, and its slopes dq/dpa, dq/dpb into d (levels 1-2). */
+static double edge_flow(const mo_edge *ed, mo_data *d, int e, double pa, double pb) {
+  double g, q = mo_flow(&ed->law, pa - pb, &g);
+  d->ga_edge[e] = g;
+  d->gb_edge[e] = -g;
+  return q;
+}
+
+void mo_system_pressure_one(const mo_model *m, mo_data *d, int i, double yi) {
+  mo_curve_pressure(m->dyn_curve[i], &d->acc_p[m->dyn_act[i]], yi, &d->p_dyn[i], &d->dp_dyn[i]);
+}
+
+void mo_system_edge_slopes(const mo_model *m, mo_data *d, int e) {
+  const mo_edge *ed = &m->edge[e];
+  double pa = ed->a.dyn >= 0 ? d->p_dyn[ed->a.dyn] : d->p_src[ed->a.src];
+  double pb = ed->b.dyn >= 0 ? d->p_dyn[ed->b.dyn] : d->p_src[ed->b.src];
+  d->q_edge[e] = edge_flow(ed, d, e, pa, pb);
+}
+
 int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, double *ydot) {
   int compressible = m->set.model_level == 3;
   mo_system_sources(m, d, t);
@@ -189,9 +208,7 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
       d->gb_edge[e] = -rho * g + side;
       q *= rho;
     } else {
-      q = mo_flow(&ed->law, pa - pb, &g);
-      d->ga_edge[e] = g;
-      d->gb_edge[e] = -g;
+      q = edge_flow(ed, d, e, pa, pb);
     }
     d->q_edge[e] = q;
     if (ed->a.dyn >= 0) ydot[ed->a.dyn] -= q;
@@ -203,23 +220,30 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
 /* The add calls of df/dy, edge by edge; without slopes (ga NULL) every value
  * is 0 and only the sequence of (i, j) counts (the sparsity pattern).  The
  * sequence depends on the structure alone, as engine/sparse.h requires. */
+static void jacobian_edge(const mo_model *m, int e, const double *ga, const double *gb, const double *dp, mo_add_fn add,
+                          void *ctx) {
+  const mo_edge *ed = &m->edge[e];
+  int ia = ed->a.dyn, ib = ed->b.dyn;
+  /* dq/dy_a and dq/dy_b through the ends' pressures */
+  if (ia >= 0) {
+    double dq = ga ? ga[e] * dp[ia] : 0.0;
+    add(ctx, ia, ia, -dq);
+    if (ib >= 0) add(ctx, ib, ia, dq);
+  }
+  if (ib >= 0) {
+    double dq = ga ? gb[e] * dp[ib] : 0.0;
+    add(ctx, ib, ib, dq);
+    if (ia >= 0) add(ctx, ia, ib, -dq);
+  }
+}
+
 static void jacobian_edges(const mo_model *m, const double *ga, const double *gb, const double *dp, mo_add_fn add,
                            void *ctx) {
-  for (int e = 0; e < m->nedge; ++e) {
-    const mo_edge *ed = &m->edge[e];
-    int ia = ed->a.dyn, ib = ed->b.dyn;
-    /* dq/dy_a and dq/dy_b through the ends' pressures */
-    if (ia >= 0) {
-      double dq = ga ? ga[e] * dp[ia] : 0.0;
-      add(ctx, ia, ia, -dq);
-      if (ib >= 0) add(ctx, ib, ia, dq);
-    }
-    if (ib >= 0) {
-      double dq = ga ? gb[e] * dp[ib] : 0.0;
-      add(ctx, ib, ib, dq);
-      if (ia >= 0) add(ctx, ia, ib, -dq);
-    }
-  }
+  for (int e = 0; e < m->nedge; ++e) jacobian_edge(m, e, ga, gb, dp, add, ctx);
+}
+
+void mo_system_jacobian_edge(const mo_model *m, const mo_data *d, int e, mo_add_fn add, void *ctx) {
+  jacobian_edge(m, e, d->ga_edge, d->gb_edge, d->dp_dyn, add, ctx);
 }
 
 void mo_system_jacobian(const mo_model *m, mo_data *d, double t, const double *y, mo_add_fn add, void *ctx) {

@@ -59,6 +59,19 @@ int mo_system_source_jumps(const mo_model *m, double t0, double t1, double t2);
 int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, double *ydot);
 
 /**
+ * Parts of the right-hand side and its Jacobian, for a few states of a
+ * large network (engine/growth.c), levels 1-2, by the same code as
+ * mo_system_rhs and mo_system_jacobian: dynamic actuator i's pressure and
+ * slope at volume yi into d->p_dyn[i] and d->dp_dyn[i]; restrictor e's flow
+ * and slopes into d->q_edge[e], d->ga_edge[e] and d->gb_edge[e], from its
+ * ends' pressures in d->p_dyn and d->p_src (mo_system_sources); and the add
+ * calls of restrictor e's share of df/dy.
+ */
+void mo_system_pressure_one(const mo_model *m, mo_data *d, int i, double yi);
+void mo_system_edge_slopes(const mo_model *m, mo_data *d, int e);
+void mo_system_jacobian_edge(const mo_model *m, const mo_data *d, int e, mo_add_fn add, void *ctx);
+
+/**
  * Add the Jacobian df/dy at (t, y) through add(ctx, i, j, value) calls, after
  * mo_system_rhs at the same point.  The sequence of (i, j) is fixed by the
  * network's structure (engine/sparse.h relies on it).

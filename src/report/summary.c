@@ -110,13 +110,21 @@ static json_t *growth_json(const mo_model *m, const mo_growth *g) {
     mo_json_set_str(gj, "why_not", mo_growth_why_not(m));
     return gj;
   }
+  mo_json_set_str(gj, "kind", g->local ? "episodes" : "stretch");
   mo_json_set_num(gj, "efolds", g->efolds);
   mo_json_set_int(gj, "efolds_max", MO_GROWTH_EFOLDS_MAX);
+  if (g->twin_a >= 0) {
+    json_t *tw = json_array();
+    json_array_append_new(tw, json_string(m->act[m->dyn_act[g->twin_a]].id));
+    json_array_append_new(tw, json_string(m->act[m->dyn_act[g->twin_b]].id));
+    json_object_set_new(gj, "twins", tw);
+  }
   mo_json_set_num(gj, "from_s", g->from);
   mo_json_set_num(gj, "to_s", g->to);
   mo_json_set_num(gj, "rate_max_1_per_s", g->rate_max);
   mo_json_set_int(gj, "eigenvalue_solves", g->solves);
   if (g->eig_failures) mo_json_set_int(gj, "eigenvalue_failures", g->eig_failures);
+  if (g->gershgorin) mo_json_set_int(gj, "gershgorin_bounds", g->gershgorin);
   return gj;
 }
 
