@@ -63,7 +63,7 @@ struct mo_model;
  * the stroke after ln(1 / 1.1e-16) = 36.7 e-foldings, so a bound above it
  * means the trajectory may have stayed near a state the system would have
  * left.  Measured: the scenes of problems/ reach at most 9.2 (the stiff
- * chain) by the exact stretch and 6.9 by the episodes (chain-64, chain-1000,
+ * chain) by the exact stretch and 6.8 by the episodes (chain-64, chain-1000,
  * the carpet), but for tree-1023, whose twins grow by 352 (the check
  * unstable-synchrony); the Fig. 4 array with a 10 mm tube between a1 and a2
  * reaches 14 where the run is right (ida at rtol 1e-9, gsl-bsimp at 1e-7)
