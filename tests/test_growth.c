@@ -24,9 +24,9 @@
  *    "auto" tightens the tolerances (engine/periodic.h), and the run comes
  *    out right (the delay within 1e-4 s, no warning).
  * 4. The scenes of problems/ that an implicit method runs with at most
- *    MO_GROWTH_MAX_N states (the stiff chain) grow less than
+ *    MO_GROWTH_EXACT_MAX_N states (the stiff chain) grow less than
  *    MO_GROWTH_EFOLDS_MAX: no warning.
- * 5. More states: the episodes.  tests/data/wide-tube-33.json (case 3's
+ * 5. More states (above MO_GROWTH_EXACT_MAX_N): the episodes.  tests/data/wide-tube-33.json (case 3's
  *    array and 29 more actuators on the supply) gives case 3's answers:
  *    about 14 e-foldings where the run is right, over 1e6 and the warning
  *    where ida at rtol 1e-7 carries a1 and a2 over their peak together.
@@ -36,8 +36,8 @@
  *    of them, and "unstable-growth" stays silent.  tests/data/
  *    tree-63-graded.json differs in its tubes by parts in 1e6: the growth
  *    splits t-32 and t-33 (deflations 0.08 s apart) and stays below 40, no
- *    warning.  tests/data/tree-31.json, one level less, is measured by the
- *    exact stretch: twins found, growth 35.6, no warning.
+ *    warning.  tests/data/tree-3.json, the root and two leaves, is
+ *    measured by the exact stretch: twins found, growth 8.3, no warning.
  * 7. chain-64 of problems/ by the episodes: below the limit, no warning.
  */
 #include <math.h>
@@ -208,7 +208,7 @@ static void test_twins(void) {
   outcome sym = run_scene("tests/data/tree-63.json", "auto", 0.0);
   outcome graded = run_scene("tests/data/tree-63-graded.json", "auto", 0.0);
   leaf[0] = leaf[1] = NULL;
-  outcome small = run_scene("tests/data/tree-31.json", "auto", 0.0);
+  outcome small = run_scene("tests/data/tree-3.json", "cvode-bdf", 0.0);
   CHECK(sym.ok && graded.ok && small.ok);
   CHECK(small.g.computed && !small.g.local && small.g.efolds < MO_GROWTH_EFOLDS_MAX);
   CHECK(small.twin_a[0] && small.twin_b[0] && small.synced == 0 && small.warned == 0);

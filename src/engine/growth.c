@@ -78,7 +78,7 @@ int mo_growth_make(mo_growth *g, int n, int nedge, mo_error *err) {
   memset(g, 0, sizeof *g);
   if (n <= 0) return MO_OK;
   g->f = calloc((size_t)n, sizeof *g->f);
-  int st = !g->f ? MO_ENOMEM : n <= MO_GROWTH_MAX_N ? make_exact(g, n, nedge) : make_local(g, n, nedge);
+  int st = !g->f ? MO_ENOMEM : n <= MO_GROWTH_EXACT_MAX_N ? make_exact(g, n, nedge) : make_local(g, n, nedge);
   if (st != MO_OK) {
     mo_growth_free(g);
     return mo_fail(err, MO_ENOMEM, "out of memory");
@@ -137,7 +137,7 @@ static void local_begin(mo_growth *g, const mo_model *m) {
 
 void mo_growth_begin(mo_growth *g, const mo_model *m) {
   g->computed = g->n > 0 && g->n == m->ndyn && g->nedge == m->nedge && !mo_growth_why_not(m);
-  g->local = g->computed && g->n > MO_GROWTH_MAX_N;
+  g->local = g->computed && g->n > MO_GROWTH_EXACT_MAX_N;
   g->solves = g->eig_failures = g->gershgorin = 0;
   g->run = g->efolds = g->rate_max = g->lambda = 0.0;
   g->run_from = g->from = g->to = g->t_solved = 0.0;
@@ -185,7 +185,7 @@ static void note_twin_local(mo_growth *g, const mo_model *m, const double *y, in
   }
 }
 
-/* ---- the exact stretch (up to MO_GROWTH_MAX_N states) ------------------------------ */
+/* ---- the exact stretch (up to MO_GROWTH_EXACT_MAX_N states) ------------------------------ */
 
 /* The dynamic actuators on a falling part of their curves (the slopes of the last right-hand side), one bit each. */
 static uint32_t falling_set(const mo_model *m, const mo_data *d) {
@@ -267,7 +267,7 @@ static void exact_step(mo_growth *g, const mo_model *m, mo_data *d, double t0, d
   }
 }
 
-/* ---- the episodes (more than MO_GROWTH_MAX_N states) ------------------------------- */
+/* ---- the episodes (more than MO_GROWTH_EXACT_MAX_N states) ------------------------------- */
 
 /* The restrictors at each dynamic state (inc_start, inc_edge: a CSR of the model's incidence), for this model. */
 static void build_incidence(mo_growth *g, const mo_model *m) {

@@ -30,11 +30,12 @@
  * before it could grow, where the bound is loose.  Its metrics are
  * doubtful (the check "unstable-growth" and its limit
  * MO_GROWTH_EFOLDS_MAX, engine/check.h).  Measured: no right run exceeds
- * it (below, and engine/check.h); a per-actuator variant on neighbourhoods,
- * tried for larger networks, read 361 on problems/tree-1023.json at rtol
- * 1e-7, 1e-8 and 1e-9 alike, a loose bound, and was not kept.
+ * it (below, and engine/check.h) but where a symmetry holds twins together
+ * (below): the 361 that an earlier per-actuator variant read on
+ * problems/tree-1023.json at rtol 1e-7, 1e-8 and 1e-9 alike, once taken
+ * for a loose bound, is its leaves' synchrony.
  *
- * Larger networks (more than MO_GROWTH_MAX_N states): the growth of each
+ * Larger networks (more than MO_GROWTH_EXACT_MAX_N states): the growth of each
  * actuator's falling episode.  A global stretch would not end on a long
  * chain or a tree, where some actuator is always snapping, and would add
  * up growths that happen far apart.  So each dynamic actuator f carries
@@ -48,7 +49,7 @@
  * denominator over their x_i (which gives x_K' L_KK^(-1) x_K) can only raise
  * it; J_KK = -L_KK D_K has the block of each component on its diagonal.
  * Measured against the exact stretch, with the episodes forced on the
- * scenes of up to 32 states (an experimental build that solved at every
+ * scenes of up to 4 states (an experimental build that solved at every
  * step): the stiff chain 9.38 (exact 9.23), configuration 4 with cvode-bdf
  * 1.76 (1.73), the wide tube by ida at rtol 1e-9 13.95 (13.64) and by ida
  * at rtol 1e-7 1.44e7 (the same), binary trees of 7, 15 and 31 actuators
@@ -93,8 +94,14 @@
 
 struct mo_data;
 
-/** Largest ODE size of the exact stretch (a dense eigenvalue solve, O(n^3); one bit per state in a word); beyond it the episodes. */
-#define MO_GROWTH_MAX_N 32
+/**
+ * Largest ODE size of the exact stretch (a dense eigenvalue solve, O(n^3)); beyond it the episodes.  The paper's
+ * scenes (1 to 4 states) keep the whole Jacobian's bound; above, the dense solve costs more than it tells:
+ * measured with `morpho bench scale --point chain:N` in turn against a build with the episodes for every size,
+ * chain of 4 7.0 ms against 6.4 ms (2 cycles), of 8 16.8 against 12.5, of 12 30.4 against 16.1, of 16 55.4
+ * against 22.9.
+ */
+#define MO_GROWTH_EXACT_MAX_N 4
 
 /** Largest component of K solved for its eigenvalues (beyond it the Gershgorin bound; the scratch is this squared). */
 #define MO_GROWTH_BLOCK_MAX 256
@@ -148,7 +155,7 @@ typedef struct mo_growth {
   double t_solved;     /**< and when, s */
   uint32_t falling;    /**< the actuators on a falling part at the last step, one bit per state */
   int twin_a, twin_b;  /**< the largest growth's pair of twins (states), or -1 */
-  /* the episodes of larger networks (n > MO_GROWTH_MAX_N), in scratch made for n states */
+  /* the episodes of larger networks (n > MO_GROWTH_EXACT_MAX_N), in scratch made for n states */
   int local;           /**< this cycle's growth is by episodes */
   int nfall, nk, ncomp;/**< falling actuators, K's members and its components at the last solve */
   int *fall;           /**< n: the actuators in an unstable region of their curves at the last step, ascending */
@@ -179,7 +186,7 @@ typedef struct mo_growth {
 /** Why the growth is not computed for a model (NULL: it is: levels 1-2, dynamic actuators, an implicit method). */
 const char *mo_growth_why_not(const mo_model *m);
 
-/** Scratch for an ODE of n states and nedge restrictors (the episodes' for n > MO_GROWTH_MAX_N; nothing for n == 0); MO_ENOMEM. */
+/** Scratch for an ODE of n states and nedge restrictors (the episodes' for n > MO_GROWTH_EXACT_MAX_N; nothing for n == 0); MO_ENOMEM. */
 int mo_growth_make(mo_growth *g, int n, int nedge, mo_error *err);
 
 /** Free the scratch (the struct itself is the caller's). */

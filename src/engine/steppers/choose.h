@@ -31,7 +31,6 @@
 #define MORPHO_STEPPERS_CHOOSE_H
 
 #include "base/error.h"
-#include "engine/growth.h"
 #include "engine/model.h"
 
 /** Stability interval of ARKODE's default explicit 4th-order RK on the negative real axis (|h lambda|). */
@@ -65,8 +64,7 @@
 /**
  * The method "auto" runs a scene with after its choice failed with a solver
  * error (engine/fallback.h), on networks of up to MO_AUTO_FALLBACK_MAX_N
- * states, where the growth of the fallback's run is measured too
- * (engine/growth.h).  Measured on the Fig. 4 array with its tube t2 between
+ * states; the growth of the fallback's run is measured (engine/growth.h).  Measured on the Fig. 4 array with its tube t2 between
  * a1 and a2 widened to 5, 8, 10, 15, 20 and 30 mm, with the laminar and the
  * regime law (12 scenes), against ida at rtol 1e-10 (inflation delay
  * 1.77946 s on all 12, growth 7.9 to 17.8 e-foldings): cvode-bdf fails on
@@ -78,7 +76,7 @@
  * small networks.
  */
 #define MO_AUTO_FALLBACK_METHOD MO_METHOD_GSL_BSIMP
-#define MO_AUTO_FALLBACK_MAX_N MO_GROWTH_MAX_N
+#define MO_AUTO_FALLBACK_MAX_N 32
 
 /**
  * Steps per cycle the fallback may take (the scene's max_steps if lower):
