@@ -68,22 +68,17 @@ typedef struct outcome {
 /* The actuators whose deflation snaps outcome.deflate records (NULL: none). */
 static const char *leaf[2];
 
-/* The results, without the scratch that mo_run_free frees. */
+/* The results the cases read, without the scratch that mo_run_free frees. */
 static mo_growth growth_results(const mo_growth *g) {
   mo_growth r;
   memset(&r, 0, sizeof r);
-  r.n = g->n;
   r.computed = g->computed;
   r.local = g->local;
-  r.solves = g->solves;
   r.eig_failures = g->eig_failures;
   r.efolds = g->efolds;
   r.from = g->from;
   r.to = g->to;
-  r.rate_max = g->rate_max;
   r.twin_a = g->twin_a;
-  r.twin_b = g->twin_b;
-  r.gershgorin = g->gershgorin;
   return r;
 }
 

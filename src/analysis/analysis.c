@@ -250,6 +250,17 @@ static void warn_unsteady(const mo_model *m, const mo_data *d, mo_metrics *mt) {
        d->stats.rise_to);
 }
 
+/* A growth above the limit (engine/growth.h): twins held in step, or a state the run stayed near. */
+static void warn_growth(const mo_model *m, const mo_growth *g, mo_metrics *mt) {
+  if (g->twin_a >= 0)
+    warn(mt, UNSTABLE_SYNCHRONY, "", "actuators '%s' and '%s' stay in step (equal volumes) on a falling part of their curve while the mode that would split them grows by e^%.3g (from t = %.6g to %.6g s, largest growth rate %.3g 1/s), more than the e^%d that takes a rounding error to the stroke: the scene's symmetry holds them together, and in a real network the smallest difference between them would decide which snaps first; the metrics of such twins hold only if they are exactly identical",
+         m->act[m->dyn_act[g->twin_a]].id, m->act[m->dyn_act[g->twin_b]].id, g->efolds,
+         g->from, g->to, g->rate_max, MO_GROWTH_EFOLDS_MAX);
+  else
+    warn(mt, UNSTABLE_GROWTH, "", "the recorded cycle amplifies a perturbation by e^%.3g over %.3g s (from t = %.6g to %.6g s, largest growth rate %.3g 1/s), more than the e^%d that takes a rounding error to the stroke: the trajectory may have stayed near a state the system would have left (an implicit method damps a growing mode when its steps are far longer than 1/rate); a metric that depends on when it left is doubtful by up to that long",
+         g->efolds, g->to - g->from, g->from, g->to, g->rate_max, MO_GROWTH_EFOLDS_MAX);
+}
+
 static void warn_run(const mo_model *m, const mo_data *d, mo_metrics *mt) {
   if (mt->has_cilium && mt->area_error > m->set.analysis_tol)
     warn(mt, ANALYSIS_ERROR, "", "analysis: estimated error of the swept area %.2g (relative, from the tip path at half its sampling), above analysis_tol %.2g; refine with a smaller simulate.sample_dv",
@@ -266,13 +277,7 @@ static void warn_run(const mo_model *m, const mo_data *d, mo_metrics *mt) {
   if (d->stats.unstable_steps > 0)
     warn(mt, UNSTABLE_STEPS, "", "%ld of %ld explicit steps exceeded the linear stability limit (worst h|lambda| %.3g times the limit, at t = %.6g s): the result may be dominated by a numerical oscillation; use a smaller step or an implicit method",
          d->stats.unstable_steps, d->stats.steps, d->stats.worst_stability, fmod(d->stats.worst_stability_t, m->period));
-  if (d->growth.computed && d->growth.efolds > (double)MO_GROWTH_EFOLDS_MAX && d->growth.twin_a >= 0)
-    warn(mt, UNSTABLE_SYNCHRONY, "", "actuators '%s' and '%s' stay in step (equal volumes) on a falling part of their curve while the mode that would split them grows by e^%.3g (from t = %.6g to %.6g s, largest growth rate %.3g 1/s), more than the e^%d that takes a rounding error to the stroke: the scene's symmetry holds them together, and in a real network the smallest difference between them would decide which snaps first; the metrics of such twins hold only if they are exactly identical",
-         m->act[m->dyn_act[d->growth.twin_a]].id, m->act[m->dyn_act[d->growth.twin_b]].id, d->growth.efolds,
-         d->growth.from, d->growth.to, d->growth.rate_max, MO_GROWTH_EFOLDS_MAX);
-  else if (d->growth.computed && d->growth.efolds > (double)MO_GROWTH_EFOLDS_MAX)
-    warn(mt, UNSTABLE_GROWTH, "", "the recorded cycle amplifies a perturbation by e^%.3g over %.3g s (from t = %.6g to %.6g s, largest growth rate %.3g 1/s), more than the e^%d that takes a rounding error to the stroke: the trajectory may have stayed near a state the system would have left (an implicit method damps a growing mode when its steps are far longer than 1/rate); a metric that depends on when it left is doubtful by up to that long",
-         d->growth.efolds, d->growth.to - d->growth.from, d->growth.from, d->growth.to, d->growth.rate_max, MO_GROWTH_EFOLDS_MAX);
+  if (d->growth.computed && d->growth.efolds > (double)MO_GROWTH_EFOLDS_MAX) warn_growth(m, &d->growth, mt);
   if (d->ncross >= d->cross_cap) warn(mt, SNAPS_CAPPED, "", "too many branch-boundary crossings in one cycle; some dynamic snaps were not recorded");
 }
 

@@ -14,10 +14,10 @@
 #include "engine/system.h"
 #include "physics/curve.h"
 
-/* Components of K up to this size are solved through their symmetric form (symmetric_top): a Cholesky
- * factor and Jacobi rotations on the stack, quicker than the general solver on the 3-state blocks of a tree's
- * falling leaves; larger ones, or where the form fails, by gsl_eigen_nonsymm. */
-#define MO_GROWTH_SMALL MO_GROWTH_SMALL_MAX
+/* Components of K up to MO_GROWTH_SMALL_MAX states are solved through their symmetric form (symmetric_top): a
+ * Cholesky factor and Jacobi rotations on the stack, quicker than the general solver on the 3-state blocks of a
+ * tree's falling leaves; larger ones, or where the form fails, by gsl_eigen_nonsymm. */
+_Static_assert(1 << (MO_GROWTH_CLASSES - 1) == MO_GROWTH_BLOCK_MAX, "the size classes end at MO_GROWTH_BLOCK_MAX");
 #define MO_GROWTH_JACOBI_SWEEPS 30 /* cyclic sweeps at most (quadratic convergence: 6-10 suffice for n <= 8) */
 #define MO_GROWTH_JACOBI_TOL 1e-14 /* stop when the off-diagonal norm is this fraction of the diagonal's */
 #define MO_GROWTH_SYM_RTOL 1e-6    /* L_ab and L_ba from the Jacobian must agree to this (relative) */
@@ -148,6 +148,10 @@ void mo_growth_begin(mo_growth *g, const mo_model *m) {
 
 /* ---- twins --------------------------------------------------------------------- */
 
+/* Whether dynamic state i lies in an unstable region of its curve (between two rising branches: physics/curve.h):
+ * the episodes' "falling", decided by the branches' volume bounds, a few comparisons, without a curve evaluation. */
+static int unstable_at(const mo_model *m, const double *y, int i) { return mo_curve_branch_at(m->dyn_curve[i], y[i]) < 0; }
+
 /* Whether dynamic states i and j are actuators of one curve at volumes equal to MO_GROWTH_TWIN_RTOL. */
 static int twins(const mo_model *m, const double *y, int i, int j) {
   if (m->act[m->dyn_act[i]].curve != m->act[m->dyn_act[j]].curve) return 0;
@@ -177,7 +181,7 @@ static void note_twin_local(mo_growth *g, const mo_model *m, const double *y, in
   if (c < 0) return;
   for (int q = g->cstart[c]; q < g->cstart[c + 1]; ++q) {
     int v = g->klist[q];
-    if (v != f && mo_curve_branch_at(m->dyn_curve[v], y[v]) < 0 && twins(m, y, f, v)) {
+    if (v != f && unstable_at(m, y, v) && twins(m, y, f, v)) {
       g->twin_a = f;
       g->twin_b = v;
       return;
@@ -303,13 +307,12 @@ static void end_episodes(mo_growth *g, const int *old, int n_old) {
   }
 }
 
-/* The actuators in an unstable region of their curves (between two rising branches: physics/curve.h), ascending,
- * into g->fall; whether the set changed.  The branches' volume bounds decide it, so a step costs a few comparisons
- * per actuator, not a curve evaluation. */
+/* The actuators in an unstable region of their curves (unstable_at), ascending, into g->fall; whether the set
+ * changed. */
 static int collect_falling(mo_growth *g, const mo_model *m, const double *y) {
   int k = 0, changed = 0;
   for (int i = 0; i < g->n; ++i) {
-    if (mo_curve_branch_at(m->dyn_curve[i], y[i]) >= 0) continue;
+    if (!unstable_at(m, y, i)) continue;
     changed |= k >= g->nfall || g->fall[k] != i;
     g->kwork[k++] = i;
   }
@@ -331,9 +334,8 @@ static int local_solve_due(const mo_growth *g, const mo_model *m, mo_data *d, co
   if (m->set.model_level == 2 && g->lambda * (t - g->t_solved) > MO_GROWTH_SOLVE_EFOLDS) return 1;
   for (int q = 0; q < g->nk; ++q) {
     int v = g->klist[q];
-    double p, dp;
-    mo_curve_pressure(m->dyn_curve[v], &d->acc_p[m->dyn_act[v]], y[v], &p, &dp);
-    if (moved(dp, g->kslope[q])) return 1;
+    mo_system_pressure_one(m, d, v, y[v]);
+    if (moved(d->dp_dyn[v], g->kslope[q])) return 1;
   }
   return 0;
 }
@@ -397,9 +399,14 @@ static void evaluate_k(mo_growth *g, const mo_model *m, mo_data *d, double t, co
       if (j >= 0 && g->comp[j] < 0) mo_system_pressure_one(m, d, j, y[j]);
     }
   }
+  int stamp = ++g->stamp;
   for (int q = 0; q < g->nk; ++q) {
     int v = g->klist[q];
-    for (int k = g->inc_start[v]; k < g->inc_start[v + 1]; ++k) mo_system_edge_slopes(m, d, g->inc_edge[k]);
+    for (int k = g->inc_start[v]; k < g->inc_start[v + 1]; ++k)
+      if (g->estamp[g->inc_edge[k]] != stamp) {
+        g->estamp[g->inc_edge[k]] = stamp;
+        mo_system_edge_slopes(m, d, g->inc_edge[k]);
+      }
     g->kslope[q] = d->dp_dyn[v];
   }
 }
@@ -497,7 +504,8 @@ static double jacobi_top(double *A, int n) {
  * definite), its Cholesky factor L = R R', and S = R' (-D) R, similar to J.  0 where the form does not hold
  * (a zero slope, L not symmetric to MO_GROWTH_SYM_RTOL, or no Cholesky factor): the general solver decides. */
 static int symmetric_top(mo_growth *g, int c, int sz, double *top) {
-  double L[MO_GROWTH_SMALL * MO_GROWTH_SMALL], S[MO_GROWTH_SMALL * MO_GROWTH_SMALL], D[MO_GROWTH_SMALL];
+  enum { SMALL = MO_GROWTH_SMALL_MAX };
+  double L[SMALL * SMALL], S[SMALL * SMALL], D[SMALL];
   const double *B = g->block;
   for (int a = 0; a < sz; ++a) {
     D[a] = g->kslope[g->cstart[c] + a];
@@ -554,7 +562,7 @@ static double component_rate(mo_growth *g, const mo_model *m, const mo_data *d, 
     return gershgorin_top(g, m, d, c);
   }
   double top;
-  if (sz <= MO_GROWTH_SMALL) {
+  if (sz <= MO_GROWTH_SMALL_MAX) {
     fill_block(g, m, d, c, sz);
     if (same_as_last(g, c, sz)) return g->last_top;
     if (symmetric_top(g, c, sz, &top)) return keep_last(g, c, sz, top);

@@ -171,7 +171,7 @@ typedef struct mo_growth {
   double *episode_from;/**< n: and its start in the cycle, s */
   int *inc_start;      /**< n + 1: where each state's restrictors start in inc_edge */
   int *inc_edge;       /**< 2 nedge: the restrictors at each state (the model's incidence, built at each begin) */
-  int *estamp, stamp;  /**< nedge: the last component whose block took each restrictor, and the counter */
+  int *estamp, stamp;  /**< nedge: the last pass (an evaluation of K, a component's block) that took each restrictor, and the counter */
   double *rowsum;      /**< n: Gershgorin row sums of an oversized component */
   double *block;       /**< MO_GROWTH_BLOCK_MAX^2: one component's block, padded */
   void *class_eval[MO_GROWTH_CLASSES], *class_ws[MO_GROWTH_CLASSES]; /**< eigenvalue workspaces by size class */

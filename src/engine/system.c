@@ -157,15 +157,18 @@ static double edge_flow(const mo_edge *ed, mo_data *d, int e, double pa, double 
   return q;
 }
 
+/* The right-hand side's curve evaluation (mo_system_rhs makes the same call in its loop, where a call through
+ * this function would add a level on the hottest path). */
 void mo_system_pressure_one(const mo_model *m, mo_data *d, int i, double yi) {
   mo_curve_pressure(m->dyn_curve[i], &d->acc_p[m->dyn_act[i]], yi, &d->p_dyn[i], &d->dp_dyn[i]);
 }
 
+/* The pressure at one end of a restrictor: a dynamic actuator's (d->p_dyn) or a source's (d->p_src). */
+static double end_pressure(const mo_data *d, int dyn, int src) { return dyn >= 0 ? d->p_dyn[dyn] : d->p_src[src]; }
+
 void mo_system_edge_slopes(const mo_model *m, mo_data *d, int e) {
   const mo_edge *ed = &m->edge[e];
-  double pa = ed->a.dyn >= 0 ? d->p_dyn[ed->a.dyn] : d->p_src[ed->a.src];
-  double pb = ed->b.dyn >= 0 ? d->p_dyn[ed->b.dyn] : d->p_src[ed->b.src];
-  d->q_edge[e] = edge_flow(ed, d, e, pa, pb);
+  d->q_edge[e] = edge_flow(ed, d, e, end_pressure(d, ed->a.dyn, ed->a.src), end_pressure(d, ed->b.dyn, ed->b.src));
 }
 
 int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, double *ydot) {
@@ -187,8 +190,7 @@ int mo_system_rhs(const mo_model *m, mo_data *d, double t, const double *y, doub
   }
   for (int e = 0; e < m->nedge; ++e) {
     const mo_edge *ed = &m->edge[e];
-    double pa = ed->a.dyn >= 0 ? d->p_dyn[ed->a.dyn] : d->p_src[ed->a.src];
-    double pb = ed->b.dyn >= 0 ? d->p_dyn[ed->b.dyn] : d->p_src[ed->b.src];
+    double pa = end_pressure(d, ed->a.dyn, ed->a.src), pb = end_pressure(d, ed->b.dyn, ed->b.src);
     double g, q;
     if (compressible) {
       /* mass flow rho_mean q(dp; rho_mean), rho_mean = (pa + pb + 2 p_atm) / (2RT):
