@@ -39,6 +39,8 @@
  *    warning.  tests/data/tree-3.json, the root and two leaves, is
  *    measured by the exact stretch: twins found, growth 8.3, no warning.
  * 7. chain-64 of problems/ by the episodes: below the limit, no warning.
+ * 8. A solve of the episodes takes K's restrictors at the step's state,
+ *    not from whatever right-hand side ran last (test_solve_state).
  */
 #include <math.h>
 #include <stdio.h>
@@ -47,6 +49,8 @@
 #include "analysis/metric.h"
 #include "engine/check.h"
 #include "engine/growth.h"
+#include "engine/system.h"
+#include "physics/curve.h"
 #include "run/run.h"
 #include "testutil.h"
 
@@ -84,10 +88,11 @@ static mo_growth growth_results(const mo_growth *g) {
 
 static void keep_outputs(outcome *o, const mo_run *r) {
   const mo_model *m = r->model;
-  o->g = growth_results(&r->data->growth);
-  if (o->g.twin_a >= 0) {
-    snprintf(o->twin_a, sizeof o->twin_a, "%s", m->act[m->dyn_act[o->g.twin_a]].id);
-    snprintf(o->twin_b, sizeof o->twin_b, "%s", m->act[m->dyn_act[o->g.twin_b]].id);
+  const mo_growth *g = &r->data->growth;
+  o->g = growth_results(g);
+  if (g->twin_a >= 0) {
+    snprintf(o->twin_a, sizeof o->twin_a, "%s", m->act[m->dyn_act[g->twin_a]].id);
+    snprintf(o->twin_b, sizeof o->twin_b, "%s", m->act[m->dyn_act[g->twin_b]].id);
   }
   o->warned = mo_warnings_count(&r->metrics->warn, MO_CHECK_UNSTABLE_GROWTH);
   o->synced = mo_warnings_count(&r->metrics->warn, MO_CHECK_UNSTABLE_SYNCHRONY);
@@ -206,13 +211,13 @@ static void test_twins(void) {
   outcome small = run_scene("tests/data/tree-3.json", "cvode-bdf", 0.0);
   CHECK(sym.ok && graded.ok && small.ok);
   CHECK(small.g.computed && !small.g.local && small.g.efolds < MO_GROWTH_EFOLDS_MAX);
-  CHECK(small.twin_a[0] && small.twin_b[0] && small.synced == 0 && small.warned == 0);
+  CHECK(!strcmp(small.twin_a, "t-2") && !strcmp(small.twin_b, "t-3") && small.synced == 0 && small.warned == 0);
   printf("tree of 63: %.4g e-foldings, twins %s and %s, deflating at %.6g and %.6g s; graded: %.4g, at %.6g and %.6g s\n",
          sym.g.efolds, sym.twin_a, sym.twin_b, sym.deflate[0], sym.deflate[1], graded.g.efolds, graded.deflate[0],
          graded.deflate[1]);
   CHECK(sym.g.local && sym.g.efolds > MO_GROWTH_EFOLDS_MAX);
   CHECK(sym.synced == 1 && sym.warned == 0);
-  CHECK(sym.twin_a[0] && sym.twin_b[0] && strcmp(sym.twin_a, sym.twin_b));
+  CHECK(!strcmp(sym.twin_a, "t-32") && !strcmp(sym.twin_b, "t-33")); /* siblings: the first leaves in heap order */
   CHECK(sym.deflate[0] == sym.deflate[1]);
   CHECK(graded.g.local && graded.g.efolds < MO_GROWTH_EFOLDS_MAX);
   CHECK(graded.synced == 0 && graded.warned == 0 && graded.g.twin_a < 0);
@@ -227,6 +232,51 @@ static void test_problems_episodes(void) {
   CHECK(chain.warned == 0 && chain.synced == 0);
 }
 
+/* 8. An episode's solve evaluates K's restrictors at the step's own state: with every restrictor's dq/dp in d
+ *    zeroed (as if the last right-hand side had been elsewhere), a step with a1 put in its curve's unstable region
+ *    solves the same rate as with them fresh. */
+static double one_growing_step(mo_run *r, const double *y, int stale) {
+  const mo_model *m = r->model;
+  mo_data *d = r->data;
+  double f[64];
+  (void)mo_system_rhs(m, d, 1.0, y, f); /* checked by the caller */
+  if (stale)
+    for (int e = 0; e < m->nedge; ++e) d->ga_edge[e] = d->gb_edge[e] = 0.0;
+  mo_growth_begin(&d->growth, m);
+  mo_growth_step(&d->growth, m, d, 0.0, 1.0, 1.0 + 1e-6, y);
+  return d->growth.rate_max;
+}
+
+static void test_solve_state(void) {
+  mo_run_opts opts = mo_run_opts_default();
+  opts.method = "ida";
+  mo_run r;
+  mo_error err;
+  int st = mo_run_load(&r, test_source("tests/data/wide-tube-33.json"), &opts, &err);
+  CHECK(st == MO_OK);
+  if (st != MO_OK) return;
+  const mo_model *m = r.model;
+  CHECK(m->ndyn == 33 && m->ndyn <= 64);
+  double y[64];
+  int a1 = -1;
+  for (int i = 0; i < m->ndyn; ++i) {
+    const mo_curve *c = m->dyn_curve[i];
+    const mo_branch *b = &c->branch[0];
+    y[i] = 0.5 * (c->v[b->k_lo] + c->v[b->k_hi]); /* on the first rising branch, between its knots */
+    if (!strcmp(m->act[m->dyn_act[i]].id, "a1")) a1 = i;
+  }
+  CHECK(a1 >= 0 && m->dyn_curve[a1]->nbranch >= 2);
+  y[a1] = 0.5 * (m->dyn_curve[a1]->branch[0].v_hi + m->dyn_curve[a1]->branch[1].v_lo); /* between the branches */
+  double f[64];
+  CHECK(mo_system_rhs(m, r.data, 1.0, y, f) == 0); /* a state the right-hand side takes */
+  double fresh = one_growing_step(&r, y, 0), stale = one_growing_step(&r, y, 1);
+  printf("a solve's rate with the restrictors fresh %.6g 1/s, with them zeroed before the step %.6g 1/s\n", fresh,
+         stale);
+  CHECK(r.data->growth.local && fresh > 0.0);
+  CHECK_CLOSE(stale, fresh, 1e-12, 0.0);
+  mo_run_free(&r);
+}
+
 int main(void) {
   test_analytic();
   test_explicit();
@@ -235,5 +285,6 @@ int main(void) {
   test_episodes_wide_tube();
   test_twins();
   test_problems_episodes();
+  test_solve_state();
   TEST_MAIN_END();
 }
