@@ -20,9 +20,14 @@
  *    about 14 e-foldings: no warning.  ida at rtol 1e-7 carries a1 and a2
  *    over their peak together (delay 1.167 s, 0.6 s off) and grows by more
  *    than 1e6 e-foldings: the warning, once.  That run is made with
- *    "periodic_tighten": false: by default its cycling stalls, "periodic":
- *    "auto" tightens the tolerances (engine/periodic.h), and the run comes
- *    out right (the delay within 1e-4 s, no warning).
+ *    "periodic_tighten": false: by default "periodic": "auto" sees the
+ *    growth in the converged recorded cycle, tightens the tolerances and
+ *    cycles on (engine/periodic.h), and the run comes out right (the delay
+ *    within 1e-4 s, no warning).  a1 and a2 are not twins: their volumes
+ *    agree to 1e-9 where the tube is 25 mm wide (tests/data/wide-tube-25.json),
+ *    but one is fed from the supply and the other feeds a3, so that run
+ *    warns of unstable-growth (whose remedy, a tighter rtol, works) and not
+ *    of unstable-synchrony.
  * 4. The scenes of problems/ that an implicit method runs with at most
  *    MO_GROWTH_EXACT_MAX_N states (the stiff chain) grow less than
  *    MO_GROWTH_EFOLDS_MAX: no warning.
@@ -168,6 +173,11 @@ static void test_wide_tube(void) {
   CHECK(tightened.ok);
   CHECK_CLOSE(tightened.delay, WIDE_DELAY_S, 0.0, 1e-4);
   CHECK(tightened.warned == 0);
+  outcome wider = run_scene_with("tests/data/wide-tube-25.json", "ida", 0.0, 0);
+  printf("wide tube of 25 mm by ida at rtol 1e-7: delay %.6g s, %.3g e-foldings, twins '%s' '%s', %d unstable-growth, "
+         "%d unstable-synchrony\n", wider.delay, wider.g.efolds, wider.twin_a, wider.twin_b, wider.warned, wider.synced);
+  CHECK(wider.ok && fabs(wider.delay - WIDE_DELAY_S) > 0.1 && wider.g.efolds > 1e6);
+  CHECK(wider.g.twin_a < 0 && wider.warned == 1 && wider.synced == 0);
 }
 
 static void test_problems(void) {

@@ -17,7 +17,7 @@
  *    is the settled state on both (their slowest modes decay within the
  *    hold before the section), says so in summary.json, and takes at most
  *    4 cycle-equivalents on the array; the trajectory fewer than cycling's
- *    11.
+ *    10.
  * 3. A creeping scene (slow-array): cycling's answer is honest (converged
  *    only when the distance estimate is below periodic_tol too), auto
  *    shoots there, costs a fifth of cycling's cycle-equivalents, and
@@ -69,12 +69,22 @@
  * 9. Auto at a floor (engine/periodic.h, MO_AUTO_TIGHTEN): the stiff chain
  *    at periodic_tol 1e-7 stalls at rtol 1e-7 (plain cycling: 40 cycles,
  *    not converged, no tightening); auto tightens the tolerances (measured
- *    twice, to rtol 1e-9), converges (measured in 23 cycles), says so in
+ *    once, to rtol 1e-8), converges (measured in 14 cycles), says so in
  *    its note and summary.json, and its delay agrees with a plain run at
- *    rtol 1e-9 within 1e-6 T (measured 8e-9 T; the stalled run's is
- *    2e-7 T off).  So too without the restarts at the corners
+ *    rtol 1e-9 within 1e-6 T (measured 3.2e-8 T; the stalled run's is
+ *    1.9e-7 T off).  So too without the restarts at the corners
  *    ("corner_reinit": false), where only the restart that the tightening
  *    asks for (mo_cycle.retol) brings the new tolerances in.
+ * 10. Recording ahead (engine/periodic.h, MO_AHEAD_RHO_MAX).  The Fig. 4
+ *    array's residuals shrink by 0.113 a cycle, so the cycle after
+ *    8.6e-6 is recorded at once, converges (9.7e-7) and is the result:
+ *    10 cycles, where a converged cycle and then a recorded one took 11
+ *    (measured before the change).  It agrees with a run to periodic_tol
+ *    1e-8 as shooting does with cycling (case 2's bounds: the state is
+ *    within about 1.2e-7 of the volume range of the fixed point).  The
+ *    stiff chain (ratios 0.053, 0.067) likewise: 6 cycles for 7; the
+ *    carpet (one plunge, from 0.77 to 3.9e-6) 3 for 4.  The slow array
+ *    (0.93 a cycle) is not recorded ahead.
  */
 #include <math.h>
 #include <stdio.h>
@@ -514,8 +524,37 @@ static void tighten_at_floor(void) {
   }
 }
 
+/* ---- 10 ----------------------------------------------------------------------------- */
+
+static void record_ahead(void) {
+  const char *names[] = {"fig4-metachrony", "stiff-chain", "carpet-16x16"};
+  const int cycles[] = {10, 6, 3};
+  const char *tight[] = {"simulate.periodic_tol", "1e-8", NULL}, *none[] = {NULL};
+  for (int k = 0; k < 3; ++k) {
+    mo_run a, t;
+    memset(&t, 0, sizeof t);
+    int ok = run_set(&a, "problems", names[k], none) == MO_OK;
+    if (k == 0) ok &= run_set(&t, "problems", names[k], tight) == MO_OK;
+    CHECK(ok);
+    if (ok) {
+      printf("%s: %d cycles, recorded ahead %d (%d recorded), residual %.3g\n", names[k], a.data->stats.cycles,
+             a.data->stats.recorded_ahead, a.data->stats.recorded_cycles, a.data->stats.residual);
+      CHECK(a.data->stats.recorded_ahead && a.data->stats.recorded_cycles == 1 && a.data->stats.cycles == cycles[k]);
+      if (k == 0) agree(&t, &a);
+    }
+    mo_run_free(&a);
+    mo_run_free(&t);
+  }
+  const char *slow[] = {"simulate.periodic", "\"cycle\"", NULL};
+  mo_run c;
+  CHECK(run_set(&c, "tests/data", "slow-array", slow) == MO_OK);
+  CHECK(c.data->stats.converged && !c.data->stats.recorded_ahead);
+  mo_run_free(&c);
+}
+
 int main(void) {
   TEST_INIT();
+  record_ahead();
   tighten_at_floor();
   trend_made_up();
   trend_measured();

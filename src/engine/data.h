@@ -110,6 +110,8 @@ typedef struct mo_stats {
   double worst_stability_t; /**< and when, s */
   double integrated_s;   /**< time integrated over all passes (cycles, replays), s */
   int replays;           /**< replays of the recorded cycle (streamed analysis) */
+  int recorded_cycles;   /**< cycles integrated recorded, the result's and any a later one replaced */
+  int recorded_ahead;    /**< the last recorded cycle was recorded ahead of a converged one (engine/periodic.h) */
   int threaded_passes;   /**< analysis passes that ran on a thread of their own (analysis/pipe.h) */
   int periodic_used;     /**< mo_periodic_used (engine/periodic.h) */
   int newton_iters;      /**< Newton iterations of shooting */

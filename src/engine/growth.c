@@ -152,10 +152,59 @@ void mo_growth_begin(mo_growth *g, const mo_model *m) {
  * the episodes' "falling", decided by the branches' volume bounds, a few comparisons, without a curve evaluation. */
 static int unstable_at(const mo_model *m, const double *y, int i) { return mo_curve_branch_at(m->dyn_curve[i], y[i]) < 0; }
 
-/* Whether dynamic states i and j are actuators of one curve at volumes equal to MO_GROWTH_TWIN_RTOL. */
-static int twins(const mo_model *m, const double *y, int i, int j) {
+/* Whether two restrictors' laws and coefficients are the same. */
+static int same_law(const mo_flow_law *a, const mo_flow_law *b) {
+  return a->law == b->law && a->diameter == b->diameter && a->length == b->length && a->mu == b->mu && a->rho == b->rho &&
+         a->G == b->G && a->K == b->K && a->dp0 == b->dp0;
+}
+
+/* Whether restrictor e at state i and f at state j correspond when i and j swap places: the same law and
+ * coefficients (every law's flow is odd in the drop, so the direction does not matter) and the same far end, or
+ * each the other twin. */
+static int corresponds(const mo_model *m, int e, int i, int f, int j) {
+  const mo_edge *x = &m->edge[e], *z = &m->edge[f];
+  if (!same_law(&x->law, &z->law)) return 0;
+  const mo_end *xf = x->a.dyn == i ? &x->b : &x->a, *zf = z->a.dyn == j ? &z->b : &z->a;
+  if (xf->dyn == j && zf->dyn == i) return 1;
+  int xa = x->a.dyn == i ? x->act_b : x->act_a, za = z->a.dyn == j ? z->act_b : z->act_a;
+  return xf->dyn == zf->dyn && xf->src == zf->src && xa == za;
+}
+
+/* The restrictors at state v into out (at most cap), through the incidence where it is built; their number. */
+static int edges_at(const mo_growth *g, const mo_model *m, int v, int *out, int cap) {
+  int k = 0;
+  if (g->local) {
+    for (int q = g->inc_start[v]; q < g->inc_start[v + 1] && k < cap; ++q) out[k++] = g->inc_edge[q];
+    return k;
+  }
+  for (int e = 0; e < m->nedge && k < cap; ++e)
+    if (m->edge[e].a.dyn == v || m->edge[e].b.dyn == v) out[k++] = e;
+  return k;
+}
+
+/* Whether swapping states i and j maps the restrictors at i one to one onto those at j (corresponds), so that the
+ * two see the same network: siblings of a tree, not two neighbours joined by a wide tube.  Correspondence is an
+ * equivalence, so a greedy matching finds one where there is one. */
+static int mirror(const mo_growth *g, const mo_model *m, int i, int j) {
+  int ei[MO_GROWTH_MIRROR_DEGREE_MAX], ej[MO_GROWTH_MIRROR_DEGREE_MAX];
+  int ni = edges_at(g, m, i, ei, MO_GROWTH_MIRROR_DEGREE_MAX), nj = edges_at(g, m, j, ej, MO_GROWTH_MIRROR_DEGREE_MAX);
+  if (ni != nj || ni == MO_GROWTH_MIRROR_DEGREE_MAX) return 0; /* a full buffer may have left some out */
+  unsigned char used[MO_GROWTH_MIRROR_DEGREE_MAX] = {0};
+  for (int a = 0; a < ni; ++a) {
+    int b = 0;
+    while (b < nj && (used[b] || !corresponds(m, ei[a], i, ej[b], j))) ++b;
+    if (b == nj) return 0;
+    used[b] = 1;
+  }
+  return 1;
+}
+
+/* Whether dynamic states i and j are twins: actuators of one curve at volumes equal to MO_GROWTH_TWIN_RTOL whose
+ * restrictors mirror each other. */
+static int twins(const mo_growth *g, const mo_model *m, const double *y, int i, int j) {
   if (m->act[m->dyn_act[i]].curve != m->act[m->dyn_act[j]].curve) return 0;
-  return fabs(y[i] - y[j]) <= MO_GROWTH_TWIN_RTOL * fmax(fabs(y[i]), fabs(y[j]));
+  if (!(fabs(y[i] - y[j]) <= MO_GROWTH_TWIN_RTOL * fmax(fabs(y[i]), fabs(y[j])))) return 0;
+  return mirror(g, m, i, j);
 }
 
 /* A new largest growth: a twin pair among the falling set (bits), kept while the same stretch grows. */
@@ -165,7 +214,7 @@ static void note_twins_exact(mo_growth *g, const mo_model *m, const double *y, u
   for (int i = 0; i < g->n; ++i) {
     if (!(falling >> i & 1)) continue;
     for (int j = i + 1; j < g->n; ++j)
-      if ((falling >> j & 1) && twins(m, y, i, j)) {
+      if ((falling >> j & 1) && twins(g, m, y, i, j)) {
         g->twin_a = i;
         g->twin_b = j;
         return;
@@ -181,7 +230,7 @@ static void note_twin_local(mo_growth *g, const mo_model *m, const double *y, in
   if (c < 0) return;
   for (int q = g->cstart[c]; q < g->cstart[c + 1]; ++q) {
     int v = g->klist[q];
-    if (v != f && unstable_at(m, y, v) && twins(m, y, f, v)) {
+    if (v != f && unstable_at(m, y, v) && twins(g, m, y, f, v)) {
       g->twin_a = f;
       g->twin_b = v;
       return;

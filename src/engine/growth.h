@@ -64,7 +64,10 @@
  * real eigenvalue lies below its largest row sum; counted in the summary).
  *
  * Twins.  Where a growing episode carries two actuators of one component
- * that are on a falling part with volumes equal to MO_GROWTH_TWIN_RTOL, the
+ * that are on a falling part with volumes equal to MO_GROWTH_TWIN_RTOL,
+ * and swapping the two maps the restrictors at one onto those at the other
+ * (the same law and coefficients, the same far end or each other: siblings
+ * of a tree), the
  * scene's symmetry holds them together: the mode that would split them
  * (one inflating, one deflating: two balloons on one supply) grows, but
  * nothing in the computation excites it.  No tolerance changes that; in a
@@ -76,7 +79,12 @@
  * 1023-actuator tree of problems/ grows by 352, its 512 leaves falling in
  * step (an experimental build read 361 at rtol 1e-7 and 1e-9 alike).  That is the check
  * "unstable-synchrony" (engine/check.h), kept apart from "unstable-growth",
- * whose remedy is a tighter rtol.
+ * whose remedy is a tighter rtol.  Two neighbours joined by a wide tube (the
+ * Fig. 4 array with its tube a1-a2 25 mm wide) also fall with equal volumes,
+ * but they do not mirror each other (one is fed from the supply, the other
+ * feeds the rest of the chain): the computation's asymmetry excites the
+ * split, a tight enough rtol resolves it (ida at rtol 1e-10 splits them,
+ * 1e-7 does not: a delay 0.6 s off), and the check is unstable-growth.
  *
  * Computed for implicit methods only (engine/steppers/method.h): an
  * explicit method's steps stay within its stability limit, h lambda_+ of a
@@ -114,6 +122,9 @@ struct mo_data;
 
 /** Two falling actuators whose volumes agree to this fraction are twins (a symmetry holds them; engine/growth.h). */
 #define MO_GROWTH_TWIN_RTOL 1e-9
+
+/** Most restrictors at an actuator that the twins' mirror test compares (more: not twins). */
+#define MO_GROWTH_MIRROR_DEGREE_MAX 16
 
 /**
  * When lambda_+ is solved for again within a stretch: at every change of

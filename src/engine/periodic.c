@@ -66,6 +66,9 @@ const char *mo_periodic_used_name(int used) {
 typedef struct contraction {
   double prev; /* the last residual */
   double rho;  /* the last meaningful ratio (0: none yet) */
+  int rho_at;  /* the residual (1, 2, ...) that rho is the ratio of */
+  double rho_before; /* the ratio before rho, if it was the ratio of residual rho_at - 1 (else 0) */
+  int ahead;   /* the next cycle is recorded ahead of a converged one (converges_next) */
   int n;       /* residuals seen */
   int rise_at; /* the residual (1, 2, ...) that last rose within MO_RISE_BAND x tol (0: none) */
   double rise_from, rise_to;
@@ -73,7 +76,7 @@ typedef struct contraction {
 } contraction;
 
 static contraction contraction_start(void) {
-  contraction k = {INFINITY, 0.0, 0, 0, 0.0, 0.0, 0};
+  contraction k = {INFINITY, 0.0, 0, 0.0, 0, 0, 0, 0.0, 0.0, 0};
   return k;
 }
 
@@ -100,12 +103,30 @@ static void note_rise(mo_data *d, contraction *k, double r, double tol) {
  * state then creeps).  Sets d->stats.converged and the estimate. */
 static int cycling_converged(mo_data *d, contraction *k, double r, double tol) {
   note_rise(d, k, r, tol);
-  if (isfinite(k->prev) && k->prev > tol && k->prev > 0.0) k->rho = r / k->prev;
+  if (isfinite(k->prev) && k->prev > tol && k->prev > 0.0) {
+    k->rho_before = k->rho_at == k->n - 1 ? k->rho : 0.0;
+    k->rho = r / k->prev;
+    k->rho_at = k->n;
+  }
   k->prev = r;
   double dist = k->rho < 1.0 ? r * k->rho / (1.0 - k->rho) : INFINITY;
   d->stats.periodic_distance = dist;
   d->stats.converged = r < tol && dist < tol;
   return d->stats.converged;
+}
+
+/* Whether a ratio is at most max (0: none). */
+static int ratio_within(double rho, double max) { return rho > 0.0 && rho <= max; }
+
+/* Whether to record the next cycle ahead of a converged one (engine/periodic.h): the residual r of the last cycle
+ * and the one before are at or above tol, their ratio is at most MO_AHEAD_RHO_SINGLE or it and the ratio before are
+ * at most MO_AHEAD_RHO_MAX, and at the last ratio the next residual and its distance estimate are below tol. */
+static int converges_next(const contraction *k, double r, double tol) {
+  if (!(r >= tol) || k->rho_at != k->n) return 0;
+  int steady = ratio_within(k->rho, MO_AHEAD_RHO_MAX) && ratio_within(k->rho_before, MO_AHEAD_RHO_MAX);
+  if (!steady && !ratio_within(k->rho, MO_AHEAD_RHO_SINGLE)) return 0;
+  double next = k->rho * r;
+  return next < tol && next * k->rho / (1.0 - k->rho) < tol;
 }
 
 static void note(mo_data *d, const char *fmt, const char *what);
@@ -242,18 +263,21 @@ int mo_trend_at_floor(const mo_trend *t, double tol) {
 /* Auto's cycling at a floor (engine/periodic.h): tighten an adaptive
  * method's tolerances, restart at the next cycle with the state kept, and
  * measure the contraction afresh (into *k); 1 if it did. */
-static int tighten_at_floor(mo_cycle *r, contraction *k) {
+/* Whether auto may tighten the tolerances once more (engine/periodic.h). */
+static int may_tighten(const mo_cycle *r) {
   const mo_model *m = r->m;
-  mo_data *d = r->d;
+  const mo_data *d = r->d;
   if (m->set.periodic != MO_PERIODIC_AUTO || !m->set.periodic_tighten || m->ndyn == 0 || !mo_method_adaptive(m->set.method))
     return 0;
-  if (d->stats.tightenings >= MO_AUTO_TIGHTEN_MAX || !(mo_data_rtol(d) * MO_AUTO_TIGHTEN >= MO_AUTO_RTOL_MIN)) return 0;
-  if (d->stats.nresiduals < MO_RESIDUAL_HISTORY) return 0;
-  mo_trend t = mo_periodic_trend(&d->stats, m->set.periodic_tol);
-  if (!mo_trend_at_floor(&t, m->set.periodic_tol)) return 0;
-  char what[160];
-  snprintf(what, sizeof what, "cycling stalled between %.3g and %.3g (periodic_tol %.3g) at rtol %g: went on at rtol %g", t.lo,
-           t.hi, m->set.periodic_tol, mo_data_rtol(d), mo_data_rtol(d) * MO_AUTO_TIGHTEN);
+  return d->stats.tightenings < MO_AUTO_TIGHTEN_MAX && mo_data_rtol(d) * MO_AUTO_TIGHTEN >= MO_AUTO_RTOL_MIN;
+}
+
+/* Tighten an adaptive method's tolerances by MO_AUTO_TIGHTEN, noting why, and restart at the next cycle with the
+ * state kept; the contraction is measured afresh (into *k). */
+static void tighten(mo_cycle *r, contraction *k, const char *why) {
+  mo_data *d = r->d;
+  char what[224];
+  snprintf(what, sizeof what, "%s at rtol %g: went on at rtol %g", why, mo_data_rtol(d), mo_data_rtol(d) * MO_AUTO_TIGHTEN);
   note(d, "%s", what);
   d->tol_scale *= MO_AUTO_TIGHTEN;
   d->stats.tightenings++;
@@ -261,28 +285,67 @@ static int tighten_at_floor(mo_cycle *r, contraction *k) {
   *k = contraction_start();
   k->settle = 1;
   d->stats.nresiduals = 0;
+}
+
+/* Auto's cycling at a floor (engine/periodic.h): tighten; 1 if it did. */
+static int tighten_at_floor(mo_cycle *r, contraction *k) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  if (!may_tighten(r) || d->stats.nresiduals < MO_RESIDUAL_HISTORY) return 0;
+  mo_trend t = mo_periodic_trend(&d->stats, m->set.periodic_tol);
+  if (!mo_trend_at_floor(&t, m->set.periodic_tol)) return 0;
+  char why[160];
+  snprintf(why, sizeof why, "cycling stalled between %.3g and %.3g (periodic_tol %.3g)", t.lo, t.hi, m->set.periodic_tol);
+  tighten(r, k, why);
   return 1;
 }
 
-/* Cycles from the current state (cycle index *c on) until a converged
- * cycle is followed by a converged recorded one; the last allowed cycle is
- * recorded anyway.  converged: the cycle before was converged already.
- * r->fresh applies to the first of them (a state set by shooting). */
-static int cycle_from(mo_cycle *r, int *c, int converged, contraction *k) {
+/* Auto's answer to a converged recorded cycle that grew a perturbation past MO_GROWTH_EFOLDS_MAX without twins
+ * (engine/periodic.h): tighten and cycle on; 1 if it did. */
+static int tighten_for_growth(mo_cycle *r, contraction *k) {
+  const mo_growth *g = &r->d->growth;
+  if (!g->computed || !(g->efolds > (double)MO_GROWTH_EFOLDS_MAX) || g->twin_a >= 0 || !may_tighten(r)) return 0;
+  char why[160];
+  snprintf(why, sizeof why, "the recorded cycle grew a perturbation by e^%.3g (unstable-growth)", g->efolds);
+  tighten(r, k, why);
+  return 1;
+}
+
+/* Whether the next cycle is recorded after the last one, whose residual is r: it converged, or it is predicted to
+ * (converges_next, noted in k->ahead). */
+static int record_next(contraction *k, int converged, double r, double tol) {
+  k->ahead = !converged && converges_next(k, r, tol);
+  return converged || k->ahead;
+}
+
+/* Cycles from the current state (cycle index *c on) until a recorded cycle
+ * converges: one is recorded after a converged cycle, or ahead of one
+ * (engine/periodic.h); the last allowed cycle is recorded anyway.  record:
+ * record the first of them (the cycle before converged, or is predicted
+ * to).  r->fresh applies to the first of them (a state set by shooting). */
+static int cycle_from(mo_cycle *r, int *c, int record, contraction *k) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
   subharm h = {0, 0};
+  if (!record) k->ahead = 0;
   for (; *c < m->set.max_cycles; ++*c) {
     int last = *c == m->set.max_cycles - 1 || d->stats.subharmonic > 1;
-    r->record = converged || last;
+    r->record = record || last;
+    d->stats.recorded_cycles += r->record;
+    d->stats.recorded_ahead = r->record && k->ahead;
     int st = mo_cycle_run(r, *c);
     r->fresh = r->retol = 0;
     if (st != MO_OK) return st;
-    converged = cycling_converged(d, k, d->stats.residual, m->set.periodic_tol);
+    int converged = cycling_converged(d, k, d->stats.residual, m->set.periodic_tol);
+    if (r->record && converged && !last && tighten_for_growth(r, k)) {
+      record = 0;
+      continue;
+    }
     if (r->record && (converged || last)) {
       ++*c;
       return MO_OK;
     }
+    record = record_next(k, converged, d->stats.residual, m->set.periodic_tol);
     if (!converged && !subharmonic_found(r, &h)) tighten_at_floor(r, k);
   }
   return MO_OK;
@@ -775,7 +838,8 @@ static int auto_from(mo_cycle *r, int *c) {
     r->fresh = r->retol = 0;
     if (st != MO_OK) return st;
     double prev = k.prev, res = d->stats.residual, ratio = res / prev;
-    if (cycling_converged(d, &k, res, m->set.periodic_tol)) return cycle_from(r, c, 1, &k);
+    int converged = cycling_converged(d, &k, res, m->set.periodic_tol);
+    if (record_next(&k, converged, res, m->set.periodic_tol)) return cycle_from(r, c, 1, &k);
     if (subharmonic_found(r, &h)) return cycle_from(r, c, 0, &k);
     if (tighten_at_floor(r, &k)) {
       prev_ratio = 0.0;

@@ -3,7 +3,16 @@
  *
  * Cycling ("periodic": "cycle"): whole cycles from the current state until
  * one has a periodic residual below periodic_tol (engine/cycle.h), then
- * one more, recorded.
+ * one more, recorded.  Recording ahead: where the last cycle's residual is
+ * still at or above periodic_tol but the contraction just measured, rho =
+ * r_k / r_(k-1) with both above periodic_tol, is steady (it and the ratio
+ * before, r_(k-1) / r_(k-2), at most MO_AHEAD_RHO_MAX) or a plunge (at
+ * most MO_AHEAD_RHO_SINGLE) and predicts a next residual rho r_k (and its
+ * distance estimate) below periodic_tol, the next cycle is recorded at
+ * once.  If it converges it is
+ * the result, one cycle sooner; if not, it counts as an unrecorded one and
+ * cycling goes on (the next recorded cycle replaces its samples).  Either
+ * way the recorded cycle must pass the convergence test itself.
  *
  * Shooting ("shoot"): Newton's method on F(u) = Phi(u) - u, where Phi maps
  * the dynamic state u at the cycle start t0 to the state one period later
@@ -55,7 +64,17 @@
  * the fallback took 8x the cycling's wall time), so it stays an explicit
  * choice.  Where auto's cycling (also after a fallback from shooting)
  * stalls at a floor well above periodic_tol, it tightens the tolerances
- * and cycles on (MO_AUTO_TIGHTEN, below).
+ * and cycles on (MO_AUTO_TIGHTEN, below).  So it does where a converged
+ * recorded cycle grew a perturbation by more than e^MO_GROWTH_EFOLDS_MAX
+ * without twins (engine/growth.h: the check unstable-growth, whose remedy
+ * is a tighter rtol): that cycle is not the result, and cycling goes on at
+ * the tighter tolerances to a recorded cycle of its own.  Measured on the
+ * Fig. 4 array with its tube a1-a2 widened to 5-30 mm (laminar and regime
+ * laws, 12 scenes) by ida at rtol 1e-7: 9 reach the delay of ida at rtol
+ * 1e-10 within 1e-4 s (tightened up to twice), 2 come within 3e-4 s and
+ * keep the warning after two tightenings, the 30 mm regime tube runs out
+ * of cycles (not-periodic); the build before took 6 of them to a delay
+ * 0.6 s off or more, 3 of them called twins.
  *
  * Subharmonics.  While cycling (cycle and auto) the states at the start
  * of the last MO_SUBHARMONIC_MAX cycles are kept (engine/data.h).  When
@@ -112,6 +131,25 @@ const char *mo_periodic_used_name(int used);
 
 /** Auto shoots only when cycling is predicted to cost this many times more. */
 #define MO_AUTO_GAIN 3.0
+
+/**
+ * Recording ahead (above) trusts two ratios in a row of at most
+ * MO_AHEAD_RHO_MAX, or one of at most MO_AHEAD_RHO_SINGLE.  Measured
+ * residual ratios (cycle by cycle, the default rtol 1e-7): the Fig. 4
+ * array 0.118, 0.114, 0.113, 0.113 in its geometric phase; the stiff chain
+ * 0.032, 0.053, 0.067; the carpet-16x16 5e-6 (0.77 to 3.9e-6 in one
+ * cycle).  At a floor the residual wanders: by a factor 2-5 where the
+ * floor lies near periodic_tol (the stiff chain started from its rtol
+ * 1e-12 periodic state: ratios 0.49, 0.88, 1.03; the chain-1000 between
+ * 2.4e-7 and 2e-6), but the stiff chain at periodic_tol 1e-7, ten times
+ * below its floor, read 2.38e-6 then 1.68e-7 (0.070), and a single ratio
+ * of 0.3 recorded its next cycle ahead into a lucky convergence
+ * (tests/test_periodic.c case 9 caught it).  Two ratios of 0.3 or less
+ * need the residual to fall by 11 over three cycles, and one of 0.01 by
+ * 100 in one (MO_SUBHARMONIC_GAP's margin), more than any wander measured.
+ */
+#define MO_AHEAD_RHO_MAX 0.3
+#define MO_AHEAD_RHO_SINGLE 0.01
 
 /**
  * The distance estimate residual x rho / (1 - rho) assumes that the

@@ -2,8 +2,9 @@
  * sim.c: the periodic-steady-state simulator (method in engine/sim.h).
  *
  * Cycles are integrated without recording until the periodic residual is
- * below tolerance; then one more cycle is integrated and recorded (it
- * starts from the converged state, so it is the converged cycle).  The
+ * below tolerance, or is predicted to be at the next cycle (recording
+ * ahead, engine/periodic.h); then one more cycle is integrated and recorded,
+ * the result when its own residual is below tolerance.  The
  * recorded cycle's samples are the union of
  *   - a uniform analysis grid (analysis_samples per period),
  *   - the uniform output grid (samples per period),

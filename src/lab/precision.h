@@ -28,7 +28,9 @@
  * From rest.  A run from the reference's periodic state starts at a
  * distance from its own periodic state that grows with its error, so a
  * looser tolerance pays extra cycles for its error twice (the stiff chain:
- * 4 cycles at rtol 1e-7, 2 at 1e-8).  A user's run starts from the
+ * 2 cycles at rtol 1e-8; at 1e-7, whose cycle map is noisy at about
+ * periodic_tol, 4 cycles or 8 from one build to the next, the luck of the
+ * wander).  A user's run starts from the
  * scene's initial state, where every tolerance has the same transient to
  * cross.  So the default is also timed as `morpho simulate` runs it: from
  * the scene's initial state with its own cycle limit, in turn with every

@@ -80,6 +80,8 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
     mo_json_set_num(p, "atol_used", mo_data_atol(d));
   }
   mo_json_set_num(p, "cycle_equivalents", m->period > 0.0 ? d->stats.integrated_s / m->period : NAN);
+  mo_json_set_int(p, "recorded_cycles", d->stats.recorded_cycles);
+  json_object_set_new(p, "recorded_ahead", json_boolean(d->stats.recorded_ahead));
   mo_json_set_int(p, "replays", d->stats.replays);
   mo_json_set_int(p, "threaded_analysis_passes", d->stats.threaded_passes);
   return p;
