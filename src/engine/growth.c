@@ -186,10 +186,11 @@ static int edges_at(const mo_growth *g, const mo_model *m, int v, int *out, int 
  * two see the same network: siblings of a tree, not two neighbours joined by a wide tube.  Correspondence is an
  * equivalence, so a greedy matching finds one where there is one. */
 static int mirror(const mo_growth *g, const mo_model *m, int i, int j) {
-  int ei[MO_GROWTH_MIRROR_DEGREE_MAX], ej[MO_GROWTH_MIRROR_DEGREE_MAX];
-  int ni = edges_at(g, m, i, ei, MO_GROWTH_MIRROR_DEGREE_MAX), nj = edges_at(g, m, j, ej, MO_GROWTH_MIRROR_DEGREE_MAX);
-  if (ni != nj || ni == MO_GROWTH_MIRROR_DEGREE_MAX) return 0; /* a full buffer may have left some out */
-  unsigned char used[MO_GROWTH_MIRROR_DEGREE_MAX] = {0};
+  enum { CAP = MO_GROWTH_MIRROR_DEGREE_MAX + 1 }; /* one more, to see a degree beyond the limit */
+  int ei[CAP], ej[CAP];
+  int ni = edges_at(g, m, i, ei, CAP), nj = edges_at(g, m, j, ej, CAP);
+  if (ni != nj || ni > MO_GROWTH_MIRROR_DEGREE_MAX) return 0;
+  unsigned char used[CAP] = {0};
   for (int a = 0; a < ni; ++a) {
     int b = 0;
     while (b < nj && (used[b] || !corresponds(m, ei[a], i, ej[b], j))) ++b;

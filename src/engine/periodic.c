@@ -260,9 +260,6 @@ int mo_trend_at_floor(const mo_trend *t, double tol) {
   return t->kind == MO_TREND_STALLED && t->hi < MO_AUTO_ASYMPTOTIC && t->level >= MO_AUTO_FLOOR_MARGIN * tol;
 }
 
-/* Auto's cycling at a floor (engine/periodic.h): tighten an adaptive
- * method's tolerances, restart at the next cycle with the state kept, and
- * measure the contraction afresh (into *k); 1 if it did. */
 /* Whether auto may tighten the tolerances once more (engine/periodic.h). */
 static int may_tighten(const mo_cycle *r) {
   const mo_model *m = r->m;
@@ -346,7 +343,7 @@ static int cycle_from(mo_cycle *r, int *c, int record, contraction *k) {
       return MO_OK;
     }
     record = record_next(k, converged, d->stats.residual, m->set.periodic_tol);
-    if (!converged && !subharmonic_found(r, &h)) tighten_at_floor(r, k);
+    if (!converged && !subharmonic_found(r, &h) && tighten_at_floor(r, k)) record = 0; /* a prediction at the old tolerances */
   }
   return MO_OK;
 }
