@@ -84,7 +84,11 @@
  *    within about 1.2e-7 of the volume range of the fixed point).  The
  *    stiff chain (ratios 0.053, 0.067) likewise: 6 cycles for 7; the
  *    carpet (one plunge, from 0.77 to 3.9e-6) 3 for 4.  The slow array
- *    (0.93 a cycle) is not recorded ahead.
+ *    (0.93 a cycle) is not recorded ahead (its distance estimate alone
+ *    rules that out above a ratio of 0.5).  The threshold itself: a linear
+ *    RC (tests/data/rc-plateau.json, its tube's bore set for a contraction
+ *    of exactly 0.25 or 0.4 a cycle) is recorded ahead at 0.25 and not at
+ *    0.4, where the prediction and the distance estimate would allow it.
  */
 #include <math.h>
 #include <stdio.h>
@@ -550,6 +554,25 @@ static void record_ahead(void) {
   CHECK(run_set(&c, "tests/data", "slow-array", slow) == MO_OK);
   CHECK(c.data->stats.converged && !c.data->stats.recorded_ahead);
   mo_run_free(&c);
+  /* The RC of rc-plateau: its cycle map is affine, the residuals shrink by exactly rho = exp(-T / tau) a cycle,
+   * tau proportional to 1 / d^4 (1/398 s at 3 mm).  Bores for rho = 0.25 (recorded ahead) and 0.4 (above
+   * MO_AHEAD_RHO_MAX, though its prediction and distance estimate pass). */
+  const double rho[] = {0.25, 0.4};
+  const int ahead[] = {1, 0};
+  for (int k = 0; k < 2; ++k) {
+    double T = 20.0, tau = T / log(1.0 / rho[k]), d = 0.003 * pow(tau * 398.0, -0.25);
+    char bore[32];
+    snprintf(bore, sizeof bore, "%.6g", d);
+    const char *kv[] = {"simulate.periodic", "\"cycle\"", "restrictors[1].diameter", bore, NULL};
+    mo_run rc;
+    CHECK(run_set(&rc, "tests/data", "rc-plateau", kv) == MO_OK);
+    if (rc.data) {
+      printf("RC with rho %.2f (bore %s m): %d cycles, recorded ahead %d\n", rho[k], bore, rc.data->stats.cycles,
+             rc.data->stats.recorded_ahead);
+      CHECK(rc.data->stats.converged && rc.data->stats.recorded_ahead == ahead[k]);
+    }
+    mo_run_free(&rc);
+  }
 }
 
 int main(void) {

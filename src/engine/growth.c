@@ -166,8 +166,8 @@ static int corresponds(const mo_model *m, int e, int i, int f, int j) {
   if (!same_law(&x->law, &z->law)) return 0;
   const mo_end *xf = x->a.dyn == i ? &x->b : &x->a, *zf = z->a.dyn == j ? &z->b : &z->a;
   if (xf->dyn == j && zf->dyn == i) return 1;
-  int xa = x->a.dyn == i ? x->act_b : x->act_a, za = z->a.dyn == j ? z->act_b : z->act_a;
-  return xf->dyn == zf->dyn && xf->src == zf->src && xa == za;
+  int xa = x->a.dyn == i ? x->act_b : x->act_a, za = z->a.dyn == j ? z->act_b : z->act_a; /* the actuator, or -1 */
+  return xa == za && xf->src == zf->src;
 }
 
 /* The restrictors at state v into out (at most cap), through the incidence where it is built; their number. */

@@ -68,7 +68,6 @@ typedef struct contraction {
   double rho;  /* the last meaningful ratio (0: none yet) */
   int rho_at;  /* the residual (1, 2, ...) that rho is the ratio of */
   double rho_before; /* the ratio before rho, if it was the ratio of residual rho_at - 1 (else 0) */
-  int ahead;   /* the next cycle is recorded ahead of a converged one (converges_next) */
   int n;       /* residuals seen */
   int rise_at; /* the residual (1, 2, ...) that last rose within MO_RISE_BAND x tol (0: none) */
   double rise_from, rise_to;
@@ -76,7 +75,7 @@ typedef struct contraction {
 } contraction;
 
 static contraction contraction_start(void) {
-  contraction k = {INFINITY, 0.0, 0, 0.0, 0, 0, 0, 0.0, 0.0, 0};
+  contraction k = {INFINITY, 0.0, 0, 0.0, 0, 0, 0.0, 0.0, 0};
   return k;
 }
 
@@ -309,10 +308,9 @@ static int tighten_for_growth(mo_cycle *r, contraction *k) {
 }
 
 /* Whether the next cycle is recorded after the last one, whose residual is r: it converged, or it is predicted to
- * (converges_next, noted in k->ahead). */
-static int record_next(contraction *k, int converged, double r, double tol) {
-  k->ahead = !converged && converges_next(k, r, tol);
-  return converged || k->ahead;
+ * (converges_next). */
+static int record_next(const contraction *k, int converged, double r, double tol) {
+  return converged || converges_next(k, r, tol);
 }
 
 /* Cycles from the current state (cycle index *c on) until a recorded cycle
@@ -324,12 +322,11 @@ static int cycle_from(mo_cycle *r, int *c, int record, contraction *k) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
   subharm h = {0, 0};
-  if (!record) k->ahead = 0;
   for (; *c < m->set.max_cycles; ++*c) {
     int last = *c == m->set.max_cycles - 1 || d->stats.subharmonic > 1;
     r->record = record || last;
     d->stats.recorded_cycles += r->record;
-    d->stats.recorded_ahead = r->record && k->ahead;
+    d->stats.recorded_ahead = record && !d->stats.converged; /* recorded although the cycle before did not converge */
     int st = mo_cycle_run(r, *c);
     r->fresh = r->retol = 0;
     if (st != MO_OK) return st;

@@ -71,8 +71,8 @@
  * the tighter tolerances to a recorded cycle of its own.  Measured on the
  * Fig. 4 array with its tube a1-a2 widened to 5-30 mm (laminar and regime
  * laws, 12 scenes) by ida at rtol 1e-7: the 8 of 5-20 mm converge to the
- * delay of ida at rtol 1e-10 within 1e-6 s (tightened up to twice), with
- * no warning on the result; the 4 of 25 and 30 mm end flagged after two
+ * delay of ida at rtol 1e-10 within 1e-6 s (tightened up to twice),
+ * without a growth warning; the 4 of 25 and 30 mm end flagged after two
  * tightenings (unstable-growth, subharmonic or not-periodic), 8e-5 to
  * 3e-4 s off.  The build before converged 6 of the 12 to a delay 0.6 s
  * or more off (flagged unstable-growth, 3 of them as twins).
