@@ -89,6 +89,24 @@
  *    RC (tests/data/rc-plateau.json, its tube's bore set for a contraction
  *    of exactly 0.25 or 0.4 a cycle) is recorded ahead at 0.25 and not at
  *    0.4, where the prediction and the distance estimate would allow it.
+ * 11. Anderson mixing (engine/periodic.h, MO_ANDERSON_DEPTH), every run
+ *    by cvode-bdf so that all iterate one cycle map (auto's method choice
+ *    depends on whether it may shoot).  On the creeping chain of 24
+ *    (tests/data/slow-chain.json, too large to shoot densely) cycling takes
+ *    481 cycles; auto mixes (summary.json says "anderson" and counts the
+ *    mixed cycles), as "anderson" does, each in at most a fifth of
+ *    cycling's cycles (measured 61 and 61).  On the slow array "anderson"
+ *    takes at most 0.3 of cycling's 156 (22).  The convergence test claims
+ *    that the recorded cycle's start lies within periodic_tol (of each
+ *    curve's volume range) of the periodic state; so it does, against a run
+ *    mixed to periodic_tol 1e-10 (residual 4e-12 and 9e-13): measured
+ *    3.5e-7 and 7.8e-8, where the distance estimates read 2.9e-7 and
+ *    1.5e-7, and the estimate is at least half the distance measured.  It is
+ *    the larger of the mixing's own prediction (the length of its next
+ *    step) and residual x rho / (1 - rho) at the contraction that cycling
+ *    measured before it mixed: with the latter alone the slow chain's reads
+ *    1.5e-7, under half its distance, and the case fails; so it does when
+ *    the mixed state is never used (481 cycles).
  */
 #include <math.h>
 #include <stdio.h>
@@ -575,8 +593,68 @@ static void record_ahead(void) {
   }
 }
 
+/* ---- 11 ----------------------------------------------------------------------------- */
+
+/* Largest distance, in volume ranges, between the recorded cycles' starts of two runs of one scene. */
+static double start_distance(const mo_run *a, const mo_run *b) {
+  const mo_model *m = a->model;
+  const double *va = a->data->trace.v, *vb = b->data->trace.v;
+  double dist = 0.0;
+  for (int i = 0; i < m->nact; ++i) dist = fmax(dist, fabs(va[i] - vb[i]) / m->act[i].vscale);
+  return dist;
+}
+
+static int summary_int(const mo_run *r, const char *key) {
+  json_t *sum = mo_summary_json(r->model, r->data, r->metrics);
+  int v = (int)json_integer_value(json_object_get(json_object_get(sum, "periodic"), key));
+  json_decref(sum);
+  return v;
+}
+
+static void anderson_mixing(void) {
+  const char *names[] = {"slow-chain", "slow-array"};
+  const double share[] = {0.2, 0.3};
+  for (int k = 0; k < 2; ++k) {
+    /* one method for all (auto's choice depends on whether it may shoot), so that all iterate one cycle map */
+    const char *bdf = "\"cvode-bdf\"";
+    const char *cyc[] = {"simulate.periodic", "\"cycle\"", "simulate.method", bdf, NULL};
+    const char *mix[] = {"simulate.periodic", "\"anderson\"", "simulate.method", bdf, NULL};
+    const char *ref_kv[] = {"simulate.periodic", "\"anderson\"", "simulate.periodic_tol", "1e-10", "simulate.method", bdf, NULL};
+    const char *none[] = {"simulate.method", bdf, NULL};
+    mo_run c, x, a, ref;
+    memset(&a, 0, sizeof a);
+    int ok = run_set(&c, "tests/data", names[k], cyc) == MO_OK;
+    ok &= run_set(&x, "tests/data", names[k], mix) == MO_OK;
+    ok &= run_set(&ref, "tests/data", names[k], ref_kv) == MO_OK;
+    if (k == 0) ok &= run_set(&a, "tests/data", names[k], none) == MO_OK;
+    CHECK(ok);
+    if (ok) {
+      double tol = c.model->set.periodic_tol;
+      printf("%s: cycle %d cycles, anderson %d (%d mixed, distance %.2g, estimate %.2g)", names[k], c.data->stats.cycles,
+             x.data->stats.cycles, x.data->stats.anderson_iters, start_distance(&x, &ref), x.data->stats.periodic_distance);
+      if (k == 0) printf(", auto %d (%d mixed, distance %.2g)", a.data->stats.cycles, a.data->stats.anderson_iters, start_distance(&a, &ref));
+      printf("; reference %d cycles, residual %.2g\n", ref.data->stats.cycles, ref.data->stats.residual);
+      CHECK(ref.data->stats.converged && ref.data->stats.residual < 1e-10);
+      CHECK(x.data->stats.converged && x.data->stats.periodic_used == MO_USED_ANDERSON && summary_used_is(&x, "anderson"));
+      CHECK(x.data->stats.anderson_iters > 0 && summary_int(&x, "anderson_iterations") == x.data->stats.anderson_iters);
+      CHECK(x.data->stats.cycles <= share[k] * c.data->stats.cycles);
+      CHECK(start_distance(&x, &ref) < tol);
+      CHECK(x.data->stats.periodic_distance >= 0.5 * start_distance(&x, &ref)); /* the estimate is one */
+      if (k == 0) {
+        CHECK(a.data->stats.converged && a.data->stats.periodic_used == MO_USED_ANDERSON);
+        CHECK(a.data->stats.cycles <= share[k] * c.data->stats.cycles && start_distance(&a, &ref) < tol);
+      }
+    }
+    mo_run_free(&c);
+    mo_run_free(&x);
+    mo_run_free(&a);
+    mo_run_free(&ref);
+  }
+}
+
 int main(void) {
   TEST_INIT();
+  anderson_mixing();
   record_ahead();
   tighten_at_floor();
   trend_made_up();

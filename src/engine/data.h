@@ -123,6 +123,8 @@ typedef struct mo_stats {
   double residuals[MO_RESIDUAL_HISTORY]; /**< cycling: the last residuals of the current run of cycles, residual i (1, 2, ...) in slot (i - 1) % MO_RESIDUAL_HISTORY */
   int nresiduals;        /**< residuals that run of cycles has seen */
   int tightenings;       /**< times auto's cycling tightened the tolerances at a floor (engine/periodic.h) */
+  int anderson_iters;    /**< cycles started from a mixed state (Anderson mixing, engine/periodic.h) */
+  int anderson_resets;   /**< times the mixing forgot its differences after a residual rose */
 } mo_stats;
 
 /** to += k * from for the solver counters (steps to nl_fails and

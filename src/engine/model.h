@@ -170,7 +170,7 @@ typedef struct mo_settings {
   int max_steps;         /**< step limit per cycle */
   int model_level;       /**< fidelity level 0..3 (compiled level) */
   int keep;              /**< mo_keep: the recorded cycle kept whole, or streamed */
-  int periodic;          /**< mo_periodic (load/spec.h): cycle, shoot or auto (engine/periodic.h) */
+  int periodic;          /**< mo_periodic (load/spec.h): cycle, shoot, anderson or auto (engine/periodic.h) */
   int shoot_start;       /**< the "shoot_start" setting (mo_shoot_start, load/spec.h) */
   int shoot_settled;     /**< shooting starts from the settled state (else the trajectory); auto resolved */
   char shoot_why[256];   /**< auto: the reason */

@@ -8,7 +8,7 @@
  * pivoting, ndyn <= MO_SHOOT_DENSE_MAX); KINSOL's preconditioner uses the
  * stepper's linear-solver kind (engine/steppers/sunglue.h).  Every
  * SUNDIALS and GSL return value is checked.  Buffers are made once per
- * shooting run, never per step.
+ * shooting or mixing run (engine/periodic.h), never per step or cycle.
  */
 #include "engine/periodic.h"
 
@@ -129,6 +129,7 @@ static int converges_next(const contraction *k, double r, double tol) {
 }
 
 static void note(mo_data *d, const char *fmt, const char *what);
+static int recoverable(int st);
 
 /* ---- the trend of an unconverged run ------------------------------------------ */
 
@@ -343,6 +344,278 @@ static int cycle_from(mo_cycle *r, int *c, int record, contraction *k) {
     if (!converged && !subharmonic_found(r, &h) && tighten_at_floor(r, k)) record = 0; /* a prediction at the old tolerances */
   }
   return MO_OK;
+}
+
+/* ---- Anderson mixing (engine/periodic.h) ----------------------------------------- */
+
+/* The mixing's buffers: type, name, length (n states, na actuators, q = MO_ANDERSON_DEPTH). */
+#define ANDERSON_BUFFERS(X)                                                                          \
+  X(double, w, n)      /* weights of the least squares: 1 / each state's scale */                    \
+  X(double, u, n)      /* the start state of the cycle being run */                                  \
+  X(double, f, n)      /* its residual Phi(u) - u */                                                 \
+  X(double, g, n)      /* its end state Phi(u) */                                                    \
+  X(double, f_prev, n) /* the same of the cycle before */                                            \
+  X(double, g_prev, n)                                                                               \
+  X(double, next, n)   /* the mixed start of the next cycle */                                       \
+  X(int, b_end, na)    /* the branches at the last cycle's end (where a failed mixed cycle goes back to) */ \
+  X(double, dF, n * q) /* columns j = 0 .. k-1 of the differences of f (weighted) and of g, n apart */ \
+  X(double, dG, n * q)                                                                               \
+  X(double, Q, n * q)  /* their QR */                                                                \
+  X(double, R, q * q)                                                                                \
+  X(double, gamma, q)
+
+/* The mixing's state: the differences of the last cycle maps. */
+typedef struct anderson {
+  int n, depth;    /* states; columns kept at most */
+  int k;           /* columns held, the newest last */
+  int have_prev;   /* f_prev and g_prev hold a cycle */
+  int mixed;       /* the cycle being run started from a mixed state */
+  double rho;      /* cycling's contraction when mixing began: the distance estimate's */
+  double prev_res; /* residual of the last cycle */
+#define ANDERSON_FIELD(type, name, len) type *name;
+  ANDERSON_BUFFERS(ANDERSON_FIELD)
+#undef ANDERSON_FIELD
+} anderson;
+
+static void anderson_free(anderson *a) {
+#define ANDERSON_FREE(type, name, len) free(a->name);
+  ANDERSON_BUFFERS(ANDERSON_FREE)
+#undef ANDERSON_FREE
+}
+
+/* Each state's scale: its actuator's volume range (level 3, a gas mass: the mass at the start). */
+static void anderson_weights(anderson *a, const mo_model *m, const double *y) {
+  for (int i = 0; i < a->n; ++i) {
+    double scale = m->set.model_level >= 3 ? fabs(y[i]) : m->act[m->dyn_act[i]].vscale;
+    a->w[i] = scale > 0.0 ? 1.0 / scale : 1.0;
+  }
+}
+
+static int anderson_make(anderson *a, mo_cycle *r, double rho) {
+  memset(a, 0, sizeof *a);
+  const mo_model *m = r->m;
+  size_t n = (size_t)m->ndyn, na = (size_t)(m->nact > 0 ? m->nact : 1), q = MO_ANDERSON_DEPTH;
+  a->n = m->ndyn;
+  a->depth = MO_ANDERSON_DEPTH;
+  int bad = 0;
+#define ANDERSON_MAKE(type, name, len) bad |= !(a->name = malloc((len) * sizeof(type)));
+  ANDERSON_BUFFERS(ANDERSON_MAKE)
+#undef ANDERSON_MAKE
+  if (bad) {
+    anderson_free(a);
+    return mo_fail(r->err, MO_ENOMEM, "out of memory for Anderson mixing (%d states)", m->ndyn);
+  }
+  anderson_weights(a, m, r->d->y);
+  a->rho = rho;
+  a->prev_res = INFINITY;
+  return MO_OK;
+}
+
+/* Forget the differences: the map changed (a tightening), or the last mixed step did not help. */
+static void anderson_reset(anderson *a) {
+  a->k = 0;
+  a->have_prev = 0;
+}
+
+/* Keep the differences of the last two cycle maps (the oldest column dropped when full). */
+static void push_differences(anderson *a) {
+  size_t n = (size_t)a->n;
+  if (a->have_prev) {
+    if (a->k == a->depth) {
+      memmove(a->dF, a->dF + n, (size_t)(a->k - 1) * n * sizeof *a->dF);
+      memmove(a->dG, a->dG + n, (size_t)(a->k - 1) * n * sizeof *a->dG);
+      a->k--;
+    }
+    double *df = a->dF + (size_t)a->k * n, *dg = a->dG + (size_t)a->k * n;
+    for (size_t i = 0; i < n; ++i) {
+      df[i] = a->w[i] * (a->f[i] - a->f_prev[i]);
+      dg[i] = a->g[i] - a->g_prev[i];
+    }
+    a->k++;
+  }
+  memcpy(a->f_prev, a->f, n * sizeof *a->f);
+  memcpy(a->g_prev, a->g, n * sizeof *a->g);
+  a->have_prev = 1;
+}
+
+static double dot(const double *x, const double *y, int n) {
+  double s = 0.0;
+  for (int i = 0; i < n; ++i) s += x[i] * y[i];
+  return s;
+}
+
+/* Drop column j of the differences. */
+static void drop_column(anderson *a, int j) {
+  size_t n = (size_t)a->n;
+  memmove(a->dF + (size_t)j * n, a->dF + (size_t)(j + 1) * n, (size_t)(a->k - j - 1) * n * sizeof *a->dF);
+  memmove(a->dG + (size_t)j * n, a->dG + (size_t)(j + 1) * n, (size_t)(a->k - j - 1) * n * sizeof *a->dG);
+  a->k--;
+}
+
+/* QR of the weighted differences by modified Gram-Schmidt; a column that is
+ * within MO_ANDERSON_DEPENDENT of the span of the older ones is dropped (and
+ * the factorisation redone).  Returns the columns kept. */
+static int factor_differences(anderson *a) {
+  int n = a->n;
+  for (int j = 0; j < a->k; ++j) {
+    double *q = a->Q + (size_t)j * (size_t)n;
+    memcpy(q, a->dF + (size_t)j * (size_t)n, (size_t)n * sizeof *q);
+    double norm0 = sqrt(dot(q, q, n));
+    for (int i = 0; i < j; ++i) {
+      const double *qi = a->Q + (size_t)i * (size_t)n;
+      double rij = dot(qi, q, n);
+      a->R[i * a->depth + j] = rij;
+      for (int l = 0; l < n; ++l) q[l] -= rij * qi[l];
+    }
+    double rjj = sqrt(dot(q, q, n));
+    if (!(rjj > MO_ANDERSON_DEPENDENT * norm0)) {
+      drop_column(a, j);
+      return factor_differences(a);
+    }
+    a->R[j * a->depth + j] = rjj;
+    for (int l = 0; l < n; ++l) q[l] /= rjj;
+  }
+  return a->k;
+}
+
+/* The mixed start of the next cycle into y: g - dG gamma, gamma minimising |w f - dF gamma|. */
+static void mixed_state(anderson *a, double *y) {
+  int n = a->n, k = factor_differences(a);
+  for (int j = k - 1; j >= 0; --j) { /* R gamma = Q' (w f), back substitution */
+    const double *q = a->Q + (size_t)j * (size_t)n;
+    double s = 0.0;
+    for (int l = 0; l < n; ++l) s += q[l] * a->w[l] * a->f[l];
+    for (int i = j + 1; i < k; ++i) s -= a->R[j * a->depth + i] * a->gamma[i];
+    a->gamma[j] = s / a->R[j * a->depth + j];
+  }
+  memcpy(y, a->g, (size_t)n * sizeof *y);
+  for (int j = 0; j < k; ++j) {
+    const double *dg = a->dG + (size_t)j * (size_t)n;
+    for (int l = 0; l < n; ++l) y[l] -= a->gamma[j] * dg[l];
+  }
+}
+
+/* After a cycle from a->u, whose end state is d->y and residual res: its
+ * differences kept (all forgotten first when res rose by more than
+ * MO_ANDERSON_RISE: the mixed step did not help) and the mixed start of the
+ * next cycle computed into a->next.  Returns the distance that the mixing
+ * predicts from the cycle's end to the periodic state, max_i w_i |next_i -
+ * end_i| (0: no differences yet, the next start is the end). */
+static double mix(mo_data *d, anderson *a, double res) {
+  memcpy(a->g, d->y, (size_t)a->n * sizeof *a->g);
+  memcpy(a->b_end, d->branch, (size_t)d->nact * sizeof *a->b_end);
+  for (int i = 0; i < a->n; ++i) a->f[i] = a->g[i] - a->u[i];
+  if (res > MO_ANDERSON_RISE * a->prev_res) {
+    anderson_reset(a);
+    d->stats.anderson_resets++;
+  }
+  push_differences(a);
+  a->prev_res = res;
+  if (a->k == 0) {
+    memcpy(a->next, a->g, (size_t)a->n * sizeof *a->next);
+    return 0.0;
+  }
+  mixed_state(a, a->next);
+  double dist = 0.0;
+  for (int i = 0; i < a->n; ++i) dist = fmax(dist, a->w[i] * fabs(a->next[i] - a->g[i]));
+  return dist;
+}
+
+/* Whether a mixed cycle converged: its residual r below tol, and so the
+ * distance to the periodic state, the larger of the mixing's prediction
+ * (step) and r rho / (1 - rho) at cycling's contraction when mixing began
+ * (the mixing's own ratios say nothing of the slowest mode's share). */
+static int mixed_converged(mo_data *d, contraction *k, const anderson *a, double r, double step, double tol) {
+  note_rise(d, k, r, tol);
+  k->prev = r;
+  double dist = fmax(step, r * a->rho / (1.0 - a->rho));
+  d->stats.periodic_distance = dist;
+  d->stats.converged = r < tol && dist < tol;
+  return d->stats.converged;
+}
+
+/* Auto's mixing at a floor: tighten when the residuals stall at or above MO_AUTO_FLOOR_MARGIN times the residual
+ * that the distance test asks for, tol (1 - rho) / rho (periodic.h); 1 if it did. */
+static int mixed_floor(mo_cycle *r, contraction *k, const anderson *a) {
+  mo_data *d = r->d;
+  double tol = r->m->set.periodic_tol, need = tol * fmin(1.0, (1.0 - a->rho) / a->rho);
+  if (!may_tighten(r) || d->stats.nresiduals < MO_RESIDUAL_HISTORY) return 0;
+  mo_trend t = mo_periodic_trend(&d->stats, need);
+  if (!mo_trend_at_floor(&t, need) || !(t.hi < MO_ANDERSON_FLOOR_MAX * tol)) return 0;
+  char why[200];
+  snprintf(why, sizeof why, "mixed cycling stalled between %.3g and %.3g (its distance test needs %.3g)", t.lo, t.hi, need);
+  tighten(r, k, why);
+  return 1;
+}
+
+/* Start the next cycle from the mixed state. */
+static void start_mixed(mo_cycle *r, anderson *a) {
+  a->mixed = a->k > 0;
+  if (!a->mixed) return; /* a plain cycle: the state runs on */
+  memcpy(r->d->y, a->next, (size_t)a->n * sizeof *a->next);
+  r->fresh = 1; /* a state set from outside: the integrator restarts at the next cycle's start */
+  r->d->stats.anderson_iters++;
+}
+
+/* A cycle from a mixed state failed (the mix extrapolates, and may leave the
+ * states the method can integrate from): cycle on, unmixed, from the last
+ * cycle's end, and say so. */
+static int unmixed_from(mo_cycle *r, int *c, contraction *k, anderson *a) {
+  mo_data *d = r->d;
+  note(d, "Anderson mixing: %s; cycling on from the last cycle's end", r->err->msg);
+  memcpy(d->y, a->g, (size_t)a->n * sizeof *a->g);
+  memcpy(d->branch, a->b_end, (size_t)d->nact * sizeof *a->b_end);
+  anderson_free(a);
+  r->fresh = 1;
+  return cycle_from(r, c, 0, k);
+}
+
+/* Cycles from cycle *c on with Anderson mixing, until a recorded cycle converges (as cycle_from: one is recorded
+ * after a converged cycle, which runs on from its end unmixed; the last allowed cycle is recorded anyway). */
+static int anderson_from(mo_cycle *r, int *c, contraction *k) {
+  const mo_model *m = r->m;
+  mo_data *d = r->d;
+  anderson a;
+  double rho = fmax(k->rho, k->rho_before);
+  if (!(rho > 0.0 && rho < 1.0)) return cycle_from(r, c, 0, k); /* no contraction to estimate the distance by */
+  int st = anderson_make(&a, r, rho);
+  if (st != MO_OK) return st;
+  d->stats.periodic_used = MO_USED_ANDERSON;
+  double tol = m->set.periodic_tol;
+  int record = 0;
+  for (; *c < m->set.max_cycles; ++*c) {
+    int last = *c == m->set.max_cycles - 1;
+    r->record = record || last;
+    d->stats.recorded_cycles += r->record;
+    d->stats.recorded_ahead = 0;
+    memcpy(a.u, d->y, (size_t)a.n * sizeof *a.u);
+    st = mo_cycle_run(r, *c);
+    r->fresh = r->retol = 0;
+    if (st != MO_OK && a.mixed && recoverable(st)) return unmixed_from(r, c, k, &a);
+    if (st != MO_OK) break;
+    a.mixed = 0;
+    double res = d->stats.residual, step = mix(d, &a, res);
+    int converged = mixed_converged(d, k, &a, res, step, tol);
+    if (r->record && converged && !last && tighten_for_growth(r, k)) {
+      anderson_reset(&a);
+      record = 0;
+      continue;
+    }
+    if (r->record && (converged || last)) {
+      ++*c;
+      break;
+    }
+    record = converged;
+    if (converged) continue; /* the recorded cycle runs on from this one's end */
+    if (mixed_floor(r, k, &a)) {
+      anderson_reset(&a);
+      a.prev_res = INFINITY;
+      continue;
+    }
+    start_mixed(r, &a);
+  }
+  anderson_free(&a);
+  return st;
 }
 
 /* ---- shooting: the shared parts ---------------------------------------------------- */
@@ -823,6 +1096,7 @@ static int auto_from(mo_cycle *r, int *c) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
   int dense = m->ndyn <= MO_SHOOT_DENSE_MAX && d->stepper->ops->sens_seed != NULL;
+  int mix = m->set.periodic == MO_PERIODIC_ANDERSON;
   contraction k = contraction_start();
   subharm h = {0, 0};
   double prev_ratio = 0.0;
@@ -841,8 +1115,10 @@ static int auto_from(mo_cycle *r, int *c) {
     }
     int stalled = j >= MO_AUTO_PROBE_CYCLES - 1 && res < MO_AUTO_ASYMPTOTIC && ratio > MO_AUTO_STALL &&
                   prev_ratio > MO_AUTO_STALL;
-    if (dense && stalled && cycles_needed(prev, res, m->set.periodic_tol) > MO_AUTO_GAIN * shooting_cost(r))
-      return shoot_from(r, c, 0);
+    double needed = cycles_needed(prev, res, m->set.periodic_tol);
+    if (!mix && dense && stalled && needed > MO_AUTO_GAIN * shooting_cost(r)) return shoot_from(r, c, 0);
+    int steady = ratio < 1.0 && prev_ratio < 1.0 && fabs(ratio - prev_ratio) <= MO_ANDERSON_STEADY;
+    if (stalled && steady && (mix || (!dense && needed > MO_AUTO_MIX_CYCLES))) return anderson_from(r, c, &k);
     prev_ratio = ratio;
   }
   return cycle_from(r, c, 0, &k);
@@ -858,5 +1134,5 @@ int mo_periodic_solve(mo_cycle *r) {
   contraction k = contraction_start();
   if (m->ndyn == 0 || m->set.periodic == MO_PERIODIC_CYCLE) return cycle_from(r, &c, 0, &k);
   if (m->set.periodic == MO_PERIODIC_SHOOT) return shoot_from(r, &c, m->set.shoot_settled);
-  return auto_from(r, &c);
+  return auto_from(r, &c); /* auto, and anderson (which mixes where auto would shoot or mix) */
 }

@@ -50,13 +50,58 @@
  * the trajectory otherwise, also when |lambda|_min is not known (more
  * than MO_AUTO_EXPLICIT_MAX_N states).
  *
+ * Anderson mixing ("anderson"): cycle as auto does until cycling creeps
+ * (below), then start each cycle from a mix of the last cycles' ends
+ * instead of the last one's (Anderson acceleration of the fixed-point
+ * iteration u <- Phi(u), Walker and Ni's form): with f = Phi(u) - u, g =
+ * Phi(u) and the differences dF, dG of the last MO_ANDERSON_DEPTH cycles'
+ * f and g, the next start is g - dG gamma, gamma minimising |W (f - dF
+ * gamma)|_2 (W: one over each state's volume range; modified Gram-Schmidt,
+ * dropping a difference within MO_ANDERSON_DEPENDENT of the others' span).
+ * It costs no integration beyond the cycles (O(N MO_ANDERSON_DEPTH^2) a
+ * cycle, the buffers made once per run) and, on a linear map, is GMRES on
+ * (M - I) u = ...: it removes the slow modes cycling creeps along.  The
+ * map is only piecewise smooth: a cycle whose residual rises by more than
+ * MO_ANDERSON_RISE (a mixed step that met another snap pattern, or an
+ * actuator that starts to snap) forgets the differences, and the next
+ * cycle runs on from its end.  Mixing starts where cycling creeps steadily:
+ * the criteria of auto's shooting (below) and the last two ratios within
+ * MO_ANDERSON_STEADY of each other and below 1, so that the contraction
+ * measured there is the slowest mode's, which the distance test below
+ * rests on (starting at any two ratios above MO_AUTO_STALL was no faster:
+ * on the slow chain at 0.2, 0.15 and 0.1 mm and the slow array 32, 35, 80
+ * and 22 cycles against 32, 59, 52 and 31).  A mixed cycle has converged when
+ * its residual is below periodic_tol and so is the distance estimate: the
+ * larger of the mixing's own prediction, the length of the next mixed step
+ * from the cycle's end, and residual x rho / (1 - rho) at the contraction
+ * rho that cycling measured before it mixed (the mixed residuals' ratios say
+ * nothing of the slowest mode).  One more cycle, run on from its end
+ * unmixed, is recorded, and must converge by the same test.  Measured
+ * (test_periodic case 11): the slow chain 481 cycles by cycling, 61 mixed;
+ * the slow array 156 against 22; their recorded starts lie 3.5e-7 and
+ * 7.8e-8 (of the volume range) from a state mixed to periodic_tol 1e-10,
+ * where their estimates read 2.9e-7 and 1.5e-7.  The chain-1000 of
+ * problems/ (rtol 1e-8): cycling 199 cycles, 205 s; auto mixes from cycle
+ * 92 (a new actuator starts to snap every few cycles until then, each a
+ * residual of 0.73 that no mix survives) and converges in 130, 134 s, its
+ * delays within 1.5e-6 s of a run mixed at rtol 1e-10 (to periodic_tol
+ * 1e-8, within 4e-8 of it), where cycling's are 3.6e-5 s off and the
+ * largest stroke difference halves (morpho bench periodic, and runs by
+ * hand).  Where auto tightens at a
+ * floor, so does mixing, against the residual its distance test needs,
+ * tol (1 - rho) / rho, and only while the residuals stay below
+ * MO_ANDERSON_FLOOR_MAX x periodic_tol (above, a mix that overshoots
+ * wanders too, and no tolerance helps it).
+ *
  * Auto ("auto", the default): cycle, and keep cycling while the residual
  * shrinks; after at least MO_AUTO_PROBE_CYCLES cycles, once the residual is
  * below MO_AUTO_ASYMPTOTIC and has shrunk by less than a factor
  * MO_AUTO_STALL twice in a row and the cycles still
  * needed at that rate exceed MO_AUTO_GAIN times shooting's predicted cost
  * (plain-cycle equivalents of wall time), shoot (densely, from the
- * trajectory).  The early cycles from rest are often not monotone (the
+ * trajectory).  With more states than shooting densely takes
+ * (MO_SHOOT_DENSE_MAX), where the cycles still needed exceed
+ * MO_AUTO_MIX_CYCLES, mix (as "anderson").  The early cycles from rest are often not monotone (the
  * Fig. 4 array: 0.63, 0.43, 0.60, 0.26, 0.05, ...), so no prediction is
  * made from them alone.  Auto never uses Newton-Krylov: on chains of
  * snapping actuators its line search stalls at the integrator's noise
@@ -103,7 +148,8 @@
 #define MO_PERIODIC_USED_LIST(X)                                                        \
   X(MO_USED_CYCLE, "cycle")                /* cycling only */                          \
   X(MO_USED_SHOOT, "shoot")                /* shooting converged */                    \
-  X(MO_USED_FALLBACK, "shoot, then cycle") /* shooting failed; cycling from its best state */
+  X(MO_USED_FALLBACK, "shoot, then cycle") /* shooting failed; cycling from its best state */ \
+  X(MO_USED_ANDERSON, "anderson")          /* cycling, accelerated by Anderson mixing */
 typedef enum mo_periodic_used {
 #define MO_USED_ENUM(id, name) id,
   MO_PERIODIC_USED_LIST(MO_USED_ENUM)
@@ -132,6 +178,24 @@ const char *mo_periodic_used_name(int used);
 
 /** Auto shoots only when cycling is predicted to cost this many times more. */
 #define MO_AUTO_GAIN 3.0
+
+/**
+ * Anderson mixing (above).  Measured on the slow chain at diameters 0.2,
+ * 0.15 and 0.1 mm (cycling: 127, 481 and 1873 cycles), cycles of
+ * "anderson" and auto: depth 3 with a rise of 2 took 29/33, 90/57 and
+ * 162/72; depth 5 32/33, 60/76 and 54/59; depth 8 32/33, 59/61 and 52/50;
+ * forgetting at any rise (1) or only at a tenfold one (10) took up to 505
+ * and 940.  Keeping the older differences at a rise (skipping only the
+ * pair across it) took 400 cycles on the slow array without converging.
+ * Auto mixes when cycling at its last contraction would need more than
+ * MO_AUTO_MIX_CYCLES cycles.
+ */
+#define MO_ANDERSON_DEPTH 8
+#define MO_ANDERSON_DEPENDENT 1e-8
+#define MO_ANDERSON_RISE 2.0
+#define MO_ANDERSON_STEADY 0.05
+#define MO_ANDERSON_FLOOR_MAX 10.0
+#define MO_AUTO_MIX_CYCLES 30.0
 
 /**
  * Recording ahead (above) trusts two ratios in a row of at most

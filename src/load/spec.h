@@ -223,7 +223,7 @@ typedef struct mo_spec_simulate {
   int model_level;       /**< fidelity level 0..3, or -1 for "auto" */
   double auto_tol;       /**< metric tolerance of "model": "auto" (simulate.model_tol) */
   int keep;              /**< "analysis": MO_KEEP_AUTO, MO_KEEP_TRACE or MO_KEEP_STREAM */
-  int periodic;          /**< "periodic": 0 cycle, 1 shoot, 2 auto (engine/periodic.h) */
+  int periodic;          /**< "periodic": mo_periodic (cycle, shoot, anderson, auto; engine/periodic.h) */
   int shoot_start;       /**< "shoot_start": mo_shoot_start (default auto) */
   int strict;            /**< "strict": any warning fails the command line (exit 1) */
   int allow_unconverged; /**< "allow_unconverged": no periodic state is a warning, not a failure */
@@ -261,7 +261,8 @@ typedef struct mo_spec {
 #define MO_PERIODIC_LIST(X)                                                                   \
   X(MO_PERIODIC_CYCLE, "cycle") /* whole cycles until the cycle-start state stops changing */ \
   X(MO_PERIODIC_SHOOT, "shoot") /* Newton's method on y(T; y0) - y0 = 0 */                   \
-  X(MO_PERIODIC_AUTO, "auto")   /* cycle, and shoot densely where cycling stalls */
+  X(MO_PERIODIC_ANDERSON, "anderson") /* cycle, with Anderson mixing once cycling creeps */    \
+  X(MO_PERIODIC_AUTO, "auto")   /* cycle; shoot densely or mix where cycling creeps */
 
 typedef enum mo_periodic {
 #define MO_PERIODIC_ENUM(id, name) id,

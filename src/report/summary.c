@@ -72,7 +72,12 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
     json_object_set_new(p, "start", s);
   }
   mo_json_set_int(p, "newton_iterations", d->stats.newton_iters);
-  if (u == MO_USED_CYCLE || u == MO_USED_FALLBACK) mo_json_set_num(p, "distance_estimate", d->stats.periodic_distance);
+  if (u == MO_USED_CYCLE || u == MO_USED_FALLBACK || u == MO_USED_ANDERSON)
+    mo_json_set_num(p, "distance_estimate", d->stats.periodic_distance);
+  if (u == MO_USED_ANDERSON) { /* engine/periodic.h */
+    mo_json_set_int(p, "anderson_iterations", d->stats.anderson_iters);
+    mo_json_set_int(p, "anderson_resets", d->stats.anderson_resets);
+  }
   if (!d->stats.converged) json_object_set_new(p, "trend", trend_json(m, d));
   if (d->stats.tightenings > 0) { /* auto's cycling at a floor (engine/periodic.h) */
     mo_json_set_int(p, "tightened", d->stats.tightenings);

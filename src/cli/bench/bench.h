@@ -23,7 +23,7 @@
  *     search     search strategies at one budget of evaluations: best so far
  *                against evaluations over seeds, gap to the best known
  *                (cli/bench/search.c; not run by a bare `morpho bench`)
- *     periodic   cycle, shoot and auto on every scene of problems/: cycles,
+ *     periodic   cycle, shoot, anderson and auto on every scene of problems/: cycles,
  *                cycle-equivalents, wall time, the difference of the results
  *                (cli/bench/periodic.c; not in a bare `morpho bench`)
  *   morpho bench precision SCENE.json    work-precision chart (lab/precision.h)
@@ -76,7 +76,7 @@ int mo_bench_spawn(char *const *argv, const char *out_path, mo_spawn_cost *cost,
 /** Median of n values (sorts a copy; n >= 1). */
 double mo_median(const double *x, int n);
 
-/** `morpho bench periodic`: cycle, shoot and auto on every scene of B->problems, into B->out/periodic.csv and B->md. */
+/** `morpho bench periodic`: cycle, shoot, anderson and auto on every scene of B->problems, into B->out/periodic.csv and B->md. */
 int mo_bench_periodic(bench_ctx *B, mo_error *err);
 
 /** `morpho bench process`: the whole command against the solver, into B->out/process.csv and B->md. */

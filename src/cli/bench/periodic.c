@@ -3,8 +3,9 @@
  * on every scene of problems/ (issue 7, item 4).
  *
  * Each scene runs whole (mo_run_exec: simulate, analyse, result) with
- * "periodic" set to cycle, shoot and auto in turn, the order rotating from
- * round to round so that drift in the machine's speed falls on all three;
+ * "periodic" set to cycle, shoot, anderson and auto in turn, the order
+ * rotating from round to round so that drift in the machine's speed falls on
+ * all four;
  * rounds repeat (up to --runs, default PERIODIC_ROUNDS) while a round takes
  * under PERIODIC_REPEAT_BELOW_S, and the minimum wall time of each method
  * is kept.  Reported per run: what was used (engine/periodic.h), cycles,
@@ -30,12 +31,14 @@
 #include "load/scene.h"
 #include "run/run.h"
 
-#define PERIODIC_ROUNDS 5          /* rounds of the three methods by default */
+#define PERIODIC_ROUNDS 5          /* rounds of the methods by default */
 #define PERIODIC_REPEAT_BELOW_S 2.0 /* a round that takes longer is not repeated */
 #define PERIODIC_MAX_SCENES 64
 
-static const char *const methods[] = {"cycle", "shoot", "auto"};
-#define NMETHOD 3
+static const char *const methods[] = {"cycle", "shoot", "anderson", "auto"};
+#define NMETHOD 4
+#define M_CYCLE 0 /* the reference of the differences */
+#define M_AUTO 3  /* the goal's (the summary line) */
 
 /* What one method's runs of a scene gave. */
 typedef struct pres {
@@ -174,7 +177,7 @@ static void num_or_dash(mo_strbuf *b, const char *fmt, double x) {
 
 /* A scene's rows of the table and of the CSV; the worst auto / cycle ratio so far in *worst. */
 static void report(bench_ctx *B, mo_strbuf *csv, const char *scene, const pres *p, double *worst, int *auto_worse) {
-  const pres *c = &p[0];
+  const pres *c = &p[M_CYCLE];
   for (int i = 0; i < NMETHOD; ++i) {
     const pres *x = &p[i];
     if (!x->ok) {
@@ -200,7 +203,7 @@ static void report(bench_ctx *B, mo_strbuf *csv, const char *scene, const pres *
     mo_sb_printf(csv, "%s,%s,%s,%d,%d,%.6g,%.6g,%.6g,%d,%d,%.6g,%.6g,%.6g,%.6g\n", scene, methods[i],
                  mo_periodic_used_name(x->used), x->ndyn, x->cycles, x->ceq, x->wall_s, ratio, x->converged, x->unsteady,
                  x->residual, d.stroke, d.area, d.phase);
-    if (i == 2 && c->ok) {
+    if (i == M_AUTO && c->ok) {
       if (ratio > *worst) *worst = ratio;
       if (c->converged && !x->converged) (*auto_worse)++;
     }
@@ -214,8 +217,8 @@ int mo_bench_periodic(bench_ctx *B, mo_error *err) {
   mo_strbuf csv = {0};
   mo_sb_printf(&csv, "scene,periodic,used,ode_size,cycles,cycle_equivalents,wall_s,wall_over_cycle,converged,unsteady,residual,"
                      "stroke_diff,area_diff,phase_diff_rad\n");
-  mo_sb_printf(&B->md, "## The periodic state: cycle, shoot and auto on every scene of %s/\n\nWhole runs (simulate, analyse, "
-                       "result) at each scene's own settings, the three methods in turn, up to %d rounds while a round takes "
+  mo_sb_printf(&B->md, "## The periodic state: cycle, shoot, anderson and auto on every scene of %s/\n\nWhole runs (simulate, "
+                       "analyse, result) at each scene's own settings, the four methods in turn, up to %d rounds while a round takes "
                        "under %.0f s (minimum wall time of each). Cycle-equivalents: time integrated / T. Differences are from "
                        "cycling's result: the largest stroke difference over the curve's volume range, the swept area "
                        "(relative), the array's phases and the carpet's row phase. \"unsteady\": converged although the "
@@ -233,8 +236,9 @@ int mo_bench_periodic(bench_ctx *B, mo_error *err) {
     st = measure(path, rounds, p, err);
     if (st == MO_OK) {
       report(B, &csv, names[s], p, &worst, &auto_worse);
-      printf("%-32s cycle %.1f, shoot %.1f, auto %.1f cycle-equivalents; auto / cycle wall %.2f\n", names[s], p[0].ceq,
-             p[1].ceq, p[2].ceq, p[0].ok && p[2].ok ? p[2].wall_s / p[0].wall_s : NAN);
+      printf("%-32s cycle %.1f, shoot %.1f, anderson %.1f, auto %.1f cycle-equivalents; auto / cycle wall %.2f\n",
+             names[s], p[M_CYCLE].ceq, p[1].ceq, p[2].ceq, p[M_AUTO].ceq,
+             p[M_CYCLE].ok && p[M_AUTO].ok ? p[M_AUTO].wall_s / p[M_CYCLE].wall_s : NAN);
       fflush(stdout);
     }
     for (int i = 0; i < NMETHOD; ++i) pres_free(&p[i]);
