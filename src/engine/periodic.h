@@ -85,9 +85,10 @@
  * 92 (a new actuator starts to snap every few cycles until then, each a
  * residual of 0.73 that no mix survives) and converges in 130, 134 s, its
  * delays within 1.5e-6 s of a run mixed at rtol 1e-10 (to periodic_tol
- * 1e-8, within 4e-8 of it), where cycling's are 3.6e-5 s off and the
- * largest stroke difference halves (morpho bench periodic, and runs by
- * hand).  Where auto tightens at a
+ * 1e-8, within 4e-8 of it), where cycling's are 3.6e-5 s off, and its
+ * largest curvature-stroke difference from that run is half cycling's
+ * (1.8e-4 against 3.5e-4 1/m; morpho bench periodic, and runs by hand).
+ * Where auto tightens at a
  * floor, so does mixing, against the residual its distance test needs,
  * tol (1 - rho) / rho, and only while the residuals stay below
  * MO_ANDERSON_FLOOR_MAX x periodic_tol (above, a mix that overshoots
