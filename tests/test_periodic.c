@@ -113,6 +113,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <gsl/gsl_complex_math.h>
+#include <gsl/gsl_eigen.h>
+#include <gsl/gsl_errno.h>
+
 #include "engine/periodic.h"
 #include "engine/sim.h"
 #include "report/summary.h"
@@ -611,6 +615,39 @@ static int summary_int(const mo_run *r, const char *key) {
   return v;
 }
 
+/* The largest modulus among the eigenvalues of the monodromy at the state where run ref's recorded cycle starts
+ * (the cycle map's slowest mode there; the eigenvalues are the same at every phase of the orbit). */
+static double slowest_mode(const char *file, const mo_run *ref) {
+  mo_run r;
+  mo_error err;
+  memset(&r, 0, sizeof r);
+  CHECK_OK(mo_run_load(&r, file, NULL, &err), err);
+  if (!r.model) return NAN;
+  const mo_model *m = r.model;
+  int n = m->ndyn;
+  double *u = malloc((size_t)n * sizeof *u), *phi = malloc((size_t)n * sizeof *phi);
+  double *M = malloc((size_t)n * (size_t)n * sizeof *M);
+  int *b = calloc((size_t)m->nact, sizeof *b);
+  for (int i = 0; i < n; ++i) u[i] = ref->data->trace.v[m->dyn_act[i]];
+  CHECK_OK(mo_sim_monodromy(m, r.data, 0, u, b, phi, M, &err), err);
+  gsl_matrix_view mv = gsl_matrix_view_array(M, (size_t)n, (size_t)n); /* its transpose: the same eigenvalues */
+  gsl_vector_complex *ev = gsl_vector_complex_alloc((size_t)n);
+  gsl_eigen_nonsymm_workspace *ws = gsl_eigen_nonsymm_alloc((size_t)n);
+  double top = NAN;
+  if (gsl_eigen_nonsymm(&mv.matrix, ev, ws) == GSL_SUCCESS) {
+    top = 0.0;
+    for (int j = 0; j < n; ++j) top = fmax(top, gsl_complex_abs(gsl_vector_complex_get(ev, (size_t)j)));
+  }
+  gsl_eigen_nonsymm_free(ws);
+  gsl_vector_complex_free(ev);
+  free(u);
+  free(phi);
+  free(M);
+  free(b);
+  mo_run_free(&r);
+  return top;
+}
+
 static void anderson_mixing(void) {
   const char *names[] = {"slow-chain", "slow-array"};
   const double share[] = {0.2, 0.3};
@@ -640,6 +677,11 @@ static void anderson_mixing(void) {
       CHECK(x.data->stats.cycles <= share[k] * c.data->stats.cycles);
       CHECK(start_distance(&x, &ref) < tol);
       CHECK(x.data->stats.periodic_distance >= 0.5 * start_distance(&x, &ref)); /* the estimate is one */
+      if (k == 1) { /* the contraction it rests on is the slowest mode's (Ritz values of the mix) */
+        double top = slowest_mode(scene("tests/data", names[k]), &ref);
+        printf("  contraction of the estimate %.4f, slowest mode of the monodromy %.4f\n", x.data->stats.anderson_rho, top);
+        CHECK_CLOSE(x.data->stats.anderson_rho, top, 0.0, 0.01);
+      }
       if (k == 0) {
         CHECK(a.data->stats.converged && a.data->stats.periodic_used == MO_USED_ANDERSON);
         CHECK(a.data->stats.cycles <= share[k] * c.data->stats.cycles && start_distance(&a, &ref) < tol);

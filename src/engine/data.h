@@ -125,6 +125,7 @@ typedef struct mo_stats {
   int tightenings;       /**< times auto's cycling tightened the tolerances at a floor (engine/periodic.h) */
   int anderson_iters;    /**< cycles started from a mixed state (Anderson mixing, engine/periodic.h) */
   int anderson_resets;   /**< times the mixing forgot its differences after a residual rose */
+  double anderson_rho;   /**< the contraction of its distance estimate (engine/periodic.h) */
 } mo_stats;
 
 /** to += k * from for the solver counters (steps to nl_fails and

@@ -17,6 +17,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <gsl/gsl_complex_math.h>
+#include <gsl/gsl_eigen.h>
+#include <gsl/gsl_errno.h>
 #include <gsl/gsl_linalg.h>
 #include <kinsol/kinsol.h>
 #include <sunlinsol/sunlinsol_spgmr.h>
@@ -362,7 +365,10 @@ static int cycle_from(mo_cycle *r, int *c, int record, contraction *k) {
   X(double, dG, n * q)                                                                               \
   X(double, Q, n * q)  /* their QR */                                                                \
   X(double, R, q * q)                                                                                \
-  X(double, gamma, q)
+  X(double, gamma, q)                                                                                \
+  X(double, QU, n * q) /* the QR of the weighted differences of the starts, dU = W dG - dF */          \
+  X(double, RU, q * q)                                                                               \
+  X(double, B, q * q)  /* QU' dF */
 
 /* The mixing's state: the differences of the last cycle maps. */
 typedef struct anderson {
@@ -370,8 +376,11 @@ typedef struct anderson {
   int k;           /* columns held, the newest last */
   int have_prev;   /* f_prev and g_prev hold a cycle */
   int mixed;       /* the cycle being run started from a mixed state */
-  double rho;      /* cycling's contraction when mixing began: the distance estimate's */
+  double rho;      /* the distance estimate's contraction: cycling's when mixing began, or a larger Ritz value */
   double prev_res; /* residual of the last cycle */
+  gsl_matrix *H;   /* I + QU' dF RU^-1, of which the Ritz values (q x q, a k x k view used) */
+  gsl_vector_complex *eval;
+  gsl_eigen_nonsymm_workspace *ws[MO_ANDERSON_DEPTH]; /* for k = 1 .. q */
 #define ANDERSON_FIELD(type, name, len) type *name;
   ANDERSON_BUFFERS(ANDERSON_FIELD)
 #undef ANDERSON_FIELD
@@ -381,6 +390,10 @@ static void anderson_free(anderson *a) {
 #define ANDERSON_FREE(type, name, len) free(a->name);
   ANDERSON_BUFFERS(ANDERSON_FREE)
 #undef ANDERSON_FREE
+  if (a->H) gsl_matrix_free(a->H);
+  if (a->eval) gsl_vector_complex_free(a->eval);
+  for (int k = 0; k < MO_ANDERSON_DEPTH; ++k)
+    if (a->ws[k]) gsl_eigen_nonsymm_free(a->ws[k]);
 }
 
 /* Each state's scale: its actuator's volume range (level 3, a gas mass: the mass at the start). */
@@ -401,6 +414,8 @@ static int anderson_make(anderson *a, mo_cycle *r, double rho) {
 #define ANDERSON_MAKE(type, name, len) bad |= !(a->name = malloc((len) * sizeof(type)));
   ANDERSON_BUFFERS(ANDERSON_MAKE)
 #undef ANDERSON_MAKE
+  bad |= !(a->H = gsl_matrix_alloc(q, q)) || !(a->eval = gsl_vector_complex_alloc(q));
+  for (size_t k = 0; k < q; ++k) bad |= !(a->ws[k] = gsl_eigen_nonsymm_alloc(k + 1));
   if (bad) {
     anderson_free(a);
     return mo_fail(r->err, MO_ENOMEM, "out of memory for Anderson mixing (%d states)", m->ndyn);
@@ -495,13 +510,66 @@ static void mixed_state(anderson *a, double *y) {
   }
 }
 
+/* QR of the weighted differences of the starts, dU = W dG - dF (the k
+ * columns the mix kept), by modified Gram-Schmidt into QU, RU; 0 if one is
+ * dependent. */
+static int factor_starts(anderson *a) {
+  int n = a->n, k = a->k, q = a->depth;
+  for (int j = 0; j < k; ++j) {
+    double *u = a->QU + (size_t)j * (size_t)n;
+    const double *df = a->dF + (size_t)j * (size_t)n, *dg = a->dG + (size_t)j * (size_t)n;
+    for (int l = 0; l < n; ++l) u[l] = a->w[l] * dg[l] - df[l];
+    double norm0 = sqrt(dot(u, u, n));
+    for (int i = 0; i < j; ++i) {
+      const double *ui = a->QU + (size_t)i * (size_t)n;
+      double rij = dot(ui, u, n);
+      a->RU[i * q + j] = rij;
+      for (int l = 0; l < n; ++l) u[l] -= rij * ui[l];
+    }
+    double rjj = sqrt(dot(u, u, n));
+    if (!(rjj > MO_ANDERSON_DEPENDENT * norm0)) return 0;
+    a->RU[j * q + j] = rjj;
+    for (int l = 0; l < n; ++l) u[l] /= rjj;
+  }
+  return 1;
+}
+
+/* The largest modulus among the Ritz values of the cycle map on the span of
+ * the differences: the eigenvalues of H = I + QU' dF RU^-1 (dF ~ (M - I) dU,
+ * so H is M projected on that span).  0 if they cannot be had. */
+static double ritz_largest(anderson *a) {
+  int n = a->n, k = a->k, q = a->depth;
+  if (!factor_starts(a)) return 0.0;
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) a->B[i * q + j] = dot(a->QU + (size_t)i * (size_t)n, a->dF + (size_t)j * (size_t)n, n);
+  for (int i = 0; i < k; ++i) /* row i of B RU^-1: x RU = B_i, forward over the columns */
+    for (int j = 0; j < k; ++j) {
+      double x = a->B[i * q + j];
+      for (int l = 0; l < j; ++l) x -= gsl_matrix_get(a->H, (size_t)i, (size_t)l) * a->RU[l * q + j];
+      gsl_matrix_set(a->H, (size_t)i, (size_t)j, x / a->RU[j * q + j]);
+    }
+  gsl_matrix_view h = gsl_matrix_submatrix(a->H, 0, 0, (size_t)k, (size_t)k);
+  for (int i = 0; i < k; ++i) gsl_matrix_set(&h.matrix, (size_t)i, (size_t)i, gsl_matrix_get(&h.matrix, (size_t)i, (size_t)i) + 1.0);
+  gsl_vector_complex_view ev = gsl_vector_complex_subvector(a->eval, 0, (size_t)k);
+  if (gsl_eigen_nonsymm(&h.matrix, &ev.vector, a->ws[k - 1]) != GSL_SUCCESS) return 0.0;
+  double top = 0.0;
+  for (int j = 0; j < k; ++j) top = fmax(top, gsl_complex_abs(gsl_vector_complex_get(&ev.vector, (size_t)j)));
+  return top;
+}
+
+/* Raise the distance estimate's contraction to the largest Ritz value below 1 (engine/periodic.h). */
+static void note_slowest(anderson *a) {
+  double top = ritz_largest(a);
+  if (top < 1.0 && top > a->rho) a->rho = top;
+}
+
 /* After a cycle from a->u, whose end state is d->y and residual res: its
  * differences kept (all forgotten first when res rose by more than
  * MO_ANDERSON_RISE: the mixed step did not help) and the mixed start of the
  * next cycle computed into a->next.  Returns the distance that the mixing
  * predicts from the cycle's end to the periodic state, max_i w_i |next_i -
  * end_i| (0: no differences yet, the next start is the end). */
-static double mix(mo_data *d, anderson *a, double res) {
+static double mix(mo_data *d, anderson *a, double res, double tol) {
   memcpy(a->g, d->y, (size_t)a->n * sizeof *a->g);
   memcpy(a->b_end, d->branch, (size_t)d->nact * sizeof *a->b_end);
   for (int i = 0; i < a->n; ++i) a->f[i] = a->g[i] - a->u[i];
@@ -516,6 +584,7 @@ static double mix(mo_data *d, anderson *a, double res) {
     return 0.0;
   }
   mixed_state(a, a->next);
+  if (a->k >= MO_ANDERSON_RITZ_MIN_K && res >= MO_ANDERSON_RITZ_ABOVE * tol) note_slowest(a);
   double dist = 0.0;
   for (int i = 0; i < a->n; ++i) dist = fmax(dist, a->w[i] * fabs(a->next[i] - a->g[i]));
   return dist;
@@ -529,6 +598,7 @@ static int mixed_converged(mo_data *d, contraction *k, const anderson *a, double
   note_rise(d, k, r, tol);
   k->prev = r;
   double dist = fmax(step, r * a->rho / (1.0 - a->rho));
+  d->stats.anderson_rho = a->rho;
   d->stats.periodic_distance = dist;
   d->stats.converged = r < tol && dist < tol;
   return d->stats.converged;
@@ -594,7 +664,7 @@ static int anderson_from(mo_cycle *r, int *c, contraction *k) {
     if (st != MO_OK && a.mixed && recoverable(st)) return unmixed_from(r, c, k, &a);
     if (st != MO_OK) break;
     a.mixed = 0;
-    double res = d->stats.residual, step = mix(d, &a, res);
+    double res = d->stats.residual, step = mix(d, &a, res, tol);
     int converged = mixed_converged(d, k, &a, res, step, tol);
     if (r->record && converged && !last && tighten_for_growth(r, k)) {
       anderson_reset(&a);

@@ -59,28 +59,30 @@
  * gamma)|_2 (W: one over each state's volume range; modified Gram-Schmidt,
  * dropping a difference within MO_ANDERSON_DEPENDENT of the others' span).
  * It costs no integration beyond the cycles (O(N MO_ANDERSON_DEPTH^2) a
- * cycle, the buffers made once per run) and, on a linear map, is GMRES on
- * (M - I) u = ...: it removes the slow modes cycling creeps along.  The
+ * cycle, the buffers made once per run) and, on a linear map u <- M u + b,
+ * is equivalent to GMRES on (I - M) u = b (Walker and Ni): it removes the
+ * slow modes that cycling creeps along.  The
  * map is only piecewise smooth: a cycle whose residual rises by more than
  * MO_ANDERSON_RISE (a mixed step that met another snap pattern, or an
  * actuator that starts to snap) forgets the differences, and the next
  * cycle runs on from its end.  Mixing starts where cycling creeps steadily:
  * the criteria of auto's shooting (below) and the last two ratios within
- * MO_ANDERSON_STEADY of each other and below 1, so that the contraction
- * measured there is the slowest mode's, which the distance test below
- * rests on (starting at any two ratios above MO_AUTO_STALL was no faster:
+ * MO_ANDERSON_STEADY of each other and below 1, so that the ratios have
+ * settled (their contraction is the distance estimate's first value, which
+ * the Ritz values below raise; starting at any two ratios above
+ * MO_AUTO_STALL was no faster:
  * on the slow chain at 0.2, 0.15 and 0.1 mm and the slow array 32, 35, 80
  * and 22 cycles against 32, 59, 52 and 31).  A mixed cycle has converged when
  * its residual is below periodic_tol and so is the distance estimate: the
  * larger of the mixing's own prediction, the length of the next mixed step
- * from the cycle's end, and residual x rho / (1 - rho) at the contraction
- * rho that cycling measured before it mixed (the mixed residuals' ratios say
- * nothing of the slowest mode).  One more cycle, run on from its end
- * unmixed, is recorded, and must converge by the same test.  Measured
- * (test_periodic case 11): the slow chain 481 cycles by cycling, 61 mixed;
- * the slow array 156 against 22; their recorded starts lie 3.5e-7 and
- * 7.8e-8 (of the volume range) from a state mixed to periodic_tol 1e-10,
- * where their estimates read 2.9e-7 and 1.5e-7.  The chain-1000 of
+ * from the cycle's end, and residual x rho / (1 - rho) at the slowest
+ * mode's contraction rho (below; the mixed residuals' ratios say nothing of
+ * it).  One more cycle, run on from its end unmixed, is recorded, and must
+ * converge by the same test.  Measured (test_periodic case 11, cvode-bdf):
+ * the slow chain 481 cycles by cycling, 62 mixed; the slow array 156
+ * against 22; their recorded starts lie 2.7e-8 and 7.8e-8 (of the volume
+ * range) from a state mixed to periodic_tol 1e-10, where their estimates
+ * read 1.7e-7 and 2.4e-7.  The chain-1000 of
  * problems/ (rtol 1e-8): cycling 199 cycles, 205 s; auto mixes from cycle
  * 92 (a new actuator starts to snap every few cycles until then, each a
  * residual of 0.73 that no mix survives) and converges in 130, 134 s, its
@@ -88,6 +90,18 @@
  * 1e-8, within 4e-8 of it), where cycling's are 3.6e-5 s off, and its
  * largest curvature-stroke difference from that run is half cycling's
  * (1.8e-4 against 3.5e-4 1/m; morpho bench periodic, and runs by hand).
+ * The contraction of the estimate's second term.  The ratios cycling
+ * measured before mixing understate the slowest mode: 0.898 on the slow
+ * array, 0.914 on the slow chain and 0.851 on the chain-1000, where the
+ * Ritz values of the mix's differences (the eigenvalues of H = I + QU' dF
+ * RU^-1, dU = W dG - dF = QU RU: the cycle map projected on their span)
+ * read 0.935, 0.970 and 0.933, and the slow array's monodromy (CVODES
+ * sensitivities) has 0.9347.  So the estimate takes the largest Ritz value
+ * below 1 seen while the mix holds at least MO_ANDERSON_RITZ_MIN_K
+ * differences and the residual is at least MO_ANDERSON_RITZ_ABOVE x
+ * periodic_tol: nearer the integrator's floor the differences are noise
+ * and so are their Ritz values (the chain-1000 read up to 209 there).
+ * summary.json reports it (periodic.anderson_contraction).
  * Where auto tightens at a
  * floor, so does mixing, against the residual its distance test needs,
  * tol (1 - rho) / rho, and only while the residuals stay below
@@ -181,8 +195,9 @@ const char *mo_periodic_used_name(int used);
 #define MO_AUTO_GAIN 3.0
 
 /**
- * Anderson mixing (above).  Measured on the slow chain at diameters 0.2,
- * 0.15 and 0.1 mm (cycling: 127, 481 and 1873 cycles), cycles of
+ * Anderson mixing (above).  Measured (before the Ritz contraction) on the
+ * slow chain at diameters 0.2, 0.15 and 0.1 mm (cycling: 127, 481 and 1873
+ * cycles), cycles of
  * "anderson" and auto: depth 3 with a rise of 2 took 29/33, 90/57 and
  * 162/72; depth 5 32/33, 60/76 and 54/59; depth 8 32/33, 59/61 and 52/50;
  * forgetting at any rise (1) or only at a tenfold one (10) took up to 505
@@ -196,6 +211,8 @@ const char *mo_periodic_used_name(int used);
 #define MO_ANDERSON_RISE 2.0
 #define MO_ANDERSON_STEADY 0.05
 #define MO_ANDERSON_FLOOR_MAX 10.0
+#define MO_ANDERSON_RITZ_MIN_K 2
+#define MO_ANDERSON_RITZ_ABOVE 10.0
 #define MO_AUTO_MIX_CYCLES 30.0
 
 /**

@@ -77,6 +77,7 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
   if (u == MO_USED_ANDERSON) { /* engine/periodic.h */
     mo_json_set_int(p, "anderson_iterations", d->stats.anderson_iters);
     mo_json_set_int(p, "anderson_resets", d->stats.anderson_resets);
+    mo_json_set_num(p, "anderson_contraction", d->stats.anderson_rho);
   }
   if (!d->stats.converged) json_object_set_new(p, "trend", trend_json(m, d));
   if (d->stats.tightenings > 0) { /* auto's cycling at a floor (engine/periodic.h) */
