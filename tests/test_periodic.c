@@ -95,18 +95,19 @@
  *    (tests/data/slow-chain.json, too large to shoot densely) cycling takes
  *    481 cycles; auto mixes (summary.json says "anderson" and counts the
  *    mixed cycles), as "anderson" does, each in at most a fifth of
- *    cycling's cycles (measured 61 and 61).  On the slow array "anderson"
+ *    cycling's cycles (measured 62 and 62).  On the slow array "anderson"
  *    takes at most 0.3 of cycling's 156 (22).  The convergence test claims
  *    that the recorded cycle's start lies within periodic_tol (of each
  *    curve's volume range) of the periodic state; so it does, against a run
- *    mixed to periodic_tol 1e-10 (residual 4e-12 and 9e-13): measured
- *    3.5e-7 and 7.8e-8, where the distance estimates read 2.9e-7 and
- *    1.5e-7, and the estimate is at least half the distance measured.  It is
- *    the larger of the mixing's own prediction (the length of its next
- *    step) and residual x rho / (1 - rho) at the contraction that cycling
- *    measured before it mixed: with the latter alone the slow chain's reads
- *    1.5e-7, under half its distance, and the case fails; so it does when
- *    the mixed state is never used (481 cycles).
+ *    mixed to periodic_tol 1e-10 (residual 3e-14 and 9e-13): measured
+ *    2.7e-8 and 7.8e-8, where the distance estimates read 1.7e-7 and
+ *    2.4e-7, and the estimate is at least half the distance measured.  Its
+ *    contraction is the slowest mode's: on the slow array within 0.01 of
+ *    the largest eigenvalue of the monodromy (CVODES sensitivities at the
+ *    reference's start): measured 0.9335 against 0.9347, where cycling's
+ *    ratios before mixing read 0.8978, and the case fails without the Ritz
+ *    values.  It fails too when the mixed state is never used (481
+ *    cycles).
  */
 #include <math.h>
 #include <stdio.h>

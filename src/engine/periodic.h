@@ -83,13 +83,16 @@
  * against 22; their recorded starts lie 2.7e-8 and 7.8e-8 (of the volume
  * range) from a state mixed to periodic_tol 1e-10, where their estimates
  * read 1.7e-7 and 2.4e-7.  The chain-1000 of
- * problems/ (rtol 1e-8): cycling 199 cycles, 205 s; auto mixes from cycle
+ * problems/ (rtol 1e-8): cycling 199 cycles, 206 s; auto mixes from cycle
  * 92 (a new actuator starts to snap every few cycles until then, each a
- * residual of 0.73 that no mix survives) and converges in 130, 134 s, its
- * delays within 1.5e-6 s of a run mixed at rtol 1e-10 (to periodic_tol
- * 1e-8, within 4e-8 of it), where cycling's are 3.6e-5 s off, and its
- * largest curvature-stroke difference from that run is half cycling's
- * (1.8e-4 against 3.5e-4 1/m; morpho bench periodic, and runs by hand).
+ * residual of 0.73 that no mix survives), stalls at the floor (1.3e-7 to
+ * 9.3e-7, where its distance test needs 7.2e-8), tightens once and
+ * converges in 117, 121 s, its delays within 1.9e-6 s of a run mixed at
+ * rtol 1e-10 (to periodic_tol 1e-8, within 4e-8 of it), where cycling's
+ * are 3.6e-5 s off, and its largest curvature-stroke difference from that
+ * run under half cycling's (1.5e-4 against 3.5e-4 1/m; morpho bench
+ * periodic, and runs by hand).  "anderson" named does not tighten, and
+ * stalls there unconverged through its 300 cycles.
  * The contraction of the estimate's second term.  The ratios cycling
  * measured before mixing understate the slowest mode: 0.898 on the slow
  * array, 0.914 on the slow chain and 0.851 on the chain-1000, where the
