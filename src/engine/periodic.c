@@ -287,13 +287,19 @@ static void tighten(mo_cycle *r, contraction *k, const char *why) {
   d->stats.nresiduals = 0;
 }
 
+/* Whether auto may tighten and its last residuals (their trend into *t) stall at a floor against the residual need
+ * that its convergence test asks for (engine/periodic.h, mo_trend_at_floor). */
+static int stalled_at_floor(const mo_cycle *r, double need, mo_trend *t) {
+  if (!may_tighten(r) || r->d->stats.nresiduals < MO_RESIDUAL_HISTORY) return 0;
+  *t = mo_periodic_trend(&r->d->stats, need);
+  return mo_trend_at_floor(t, need);
+}
+
 /* Auto's cycling at a floor (engine/periodic.h): tighten; 1 if it did. */
 static int tighten_at_floor(mo_cycle *r, contraction *k) {
   const mo_model *m = r->m;
-  mo_data *d = r->d;
-  if (!may_tighten(r) || d->stats.nresiduals < MO_RESIDUAL_HISTORY) return 0;
-  mo_trend t = mo_periodic_trend(&d->stats, m->set.periodic_tol);
-  if (!mo_trend_at_floor(&t, m->set.periodic_tol)) return 0;
+  mo_trend t;
+  if (!stalled_at_floor(r, m->set.periodic_tol, &t)) return 0;
   char why[160];
   snprintf(why, sizeof why, "cycling stalled between %.3g and %.3g (periodic_tol %.3g)", t.lo, t.hi, m->set.periodic_tol);
   tighten(r, k, why);
@@ -377,7 +383,6 @@ typedef struct anderson {
   int have_prev;   /* f_prev and g_prev hold a cycle */
   int mixed;       /* the cycle being run started from a mixed state */
   double rho;      /* the distance estimate's contraction: cycling's when mixing began, or a larger Ritz value */
-  double prev_res; /* residual of the last cycle */
   gsl_matrix *H;   /* I + QU' dF RU^-1, of which the Ritz values (q x q, a k x k view used) */
   gsl_vector_complex *eval;
   gsl_eigen_nonsymm_workspace *ws[MO_ANDERSON_DEPTH]; /* for k = 1 .. q */
@@ -422,7 +427,6 @@ static int anderson_make(anderson *a, mo_cycle *r, double rho) {
   }
   anderson_weights(a, m, r->d->y);
   a->rho = rho;
-  a->prev_res = INFINITY;
   return MO_OK;
 }
 
@@ -467,30 +471,37 @@ static void drop_column(anderson *a, int j) {
   a->k--;
 }
 
-/* QR of the weighted differences by modified Gram-Schmidt; a column that is
- * within MO_ANDERSON_DEPENDENT of the span of the older ones is dropped (and
- * the factorisation redone).  Returns the columns kept. */
-static int factor_differences(anderson *a) {
-  int n = a->n;
-  for (int j = 0; j < a->k; ++j) {
-    double *q = a->Q + (size_t)j * (size_t)n;
-    memcpy(q, a->dF + (size_t)j * (size_t)n, (size_t)n * sizeof *q);
+/* Orthonormalise the k columns of Q (n apart) in place by modified
+ * Gram-Schmidt, their coefficients into R (row stride ldr).  Returns the
+ * first column within MO_ANDERSON_DEPENDENT (relative) of the span of those
+ * before it, or k. */
+static int gram_schmidt(double *Q, double *R, int ldr, int n, int k) {
+  for (int j = 0; j < k; ++j) {
+    double *q = Q + (size_t)j * (size_t)n;
     double norm0 = sqrt(dot(q, q, n));
     for (int i = 0; i < j; ++i) {
-      const double *qi = a->Q + (size_t)i * (size_t)n;
+      const double *qi = Q + (size_t)i * (size_t)n;
       double rij = dot(qi, q, n);
-      a->R[i * a->depth + j] = rij;
+      R[i * ldr + j] = rij;
       for (int l = 0; l < n; ++l) q[l] -= rij * qi[l];
     }
     double rjj = sqrt(dot(q, q, n));
-    if (!(rjj > MO_ANDERSON_DEPENDENT * norm0)) {
-      drop_column(a, j);
-      return factor_differences(a);
-    }
-    a->R[j * a->depth + j] = rjj;
+    if (!(rjj > MO_ANDERSON_DEPENDENT * norm0)) return j;
+    R[j * ldr + j] = rjj;
     for (int l = 0; l < n; ++l) q[l] /= rjj;
   }
-  return a->k;
+  return k;
+}
+
+/* QR of the weighted differences of f into Q, R, a dependent one dropped
+ * (and the factorisation redone).  Returns the columns kept. */
+static int factor_differences(anderson *a) {
+  for (;;) {
+    memcpy(a->Q, a->dF, (size_t)a->k * (size_t)a->n * sizeof *a->Q);
+    int j = gram_schmidt(a->Q, a->R, a->depth, a->n, a->k);
+    if (j == a->k) return a->k;
+    drop_column(a, j);
+  }
 }
 
 /* The mixed start of the next cycle into y: g - dG gamma, gamma minimising |w f - dF gamma|. */
@@ -511,27 +522,11 @@ static void mixed_state(anderson *a, double *y) {
 }
 
 /* QR of the weighted differences of the starts, dU = W dG - dF (the k
- * columns the mix kept), by modified Gram-Schmidt into QU, RU; 0 if one is
- * dependent. */
+ * columns the mix kept), into QU, RU; 0 if one is dependent. */
 static int factor_starts(anderson *a) {
-  int n = a->n, k = a->k, q = a->depth;
-  for (int j = 0; j < k; ++j) {
-    double *u = a->QU + (size_t)j * (size_t)n;
-    const double *df = a->dF + (size_t)j * (size_t)n, *dg = a->dG + (size_t)j * (size_t)n;
-    for (int l = 0; l < n; ++l) u[l] = a->w[l] * dg[l] - df[l];
-    double norm0 = sqrt(dot(u, u, n));
-    for (int i = 0; i < j; ++i) {
-      const double *ui = a->QU + (size_t)i * (size_t)n;
-      double rij = dot(ui, u, n);
-      a->RU[i * q + j] = rij;
-      for (int l = 0; l < n; ++l) u[l] -= rij * ui[l];
-    }
-    double rjj = sqrt(dot(u, u, n));
-    if (!(rjj > MO_ANDERSON_DEPENDENT * norm0)) return 0;
-    a->RU[j * q + j] = rjj;
-    for (int l = 0; l < n; ++l) u[l] /= rjj;
-  }
-  return 1;
+  size_t n = (size_t)a->n;
+  for (size_t l = 0; l < (size_t)a->k * n; ++l) a->QU[l] = a->w[l % n] * a->dG[l] - a->dF[l];
+  return gram_schmidt(a->QU, a->RU, a->depth, a->n, a->k) == a->k;
 }
 
 /* The largest modulus among the Ritz values of the cycle map on the span of
@@ -564,21 +559,20 @@ static void note_slowest(anderson *a) {
 }
 
 /* After a cycle from a->u, whose end state is d->y and residual res: its
- * differences kept (all forgotten first when res rose by more than
+ * differences kept (all forgotten first when the residual rose, by more than
  * MO_ANDERSON_RISE: the mixed step did not help) and the mixed start of the
  * next cycle computed into a->next.  Returns the distance that the mixing
  * predicts from the cycle's end to the periodic state, max_i w_i |next_i -
  * end_i| (0: no differences yet, the next start is the end). */
-static double mix(mo_data *d, anderson *a, double res, double tol) {
+static double mix(mo_data *d, anderson *a, double res, int rose, double tol) {
   memcpy(a->g, d->y, (size_t)a->n * sizeof *a->g);
   memcpy(a->b_end, d->branch, (size_t)d->nact * sizeof *a->b_end);
   for (int i = 0; i < a->n; ++i) a->f[i] = a->g[i] - a->u[i];
-  if (res > MO_ANDERSON_RISE * a->prev_res) {
+  if (rose) {
     anderson_reset(a);
     d->stats.anderson_resets++;
   }
   push_differences(a);
-  a->prev_res = res;
   if (a->k == 0) {
     memcpy(a->next, a->g, (size_t)a->n * sizeof *a->next);
     return 0.0;
@@ -607,11 +601,9 @@ static int mixed_converged(mo_data *d, contraction *k, const anderson *a, double
 /* Auto's mixing at a floor: tighten when the residuals stall at or above MO_AUTO_FLOOR_MARGIN times the residual
  * that the distance test asks for, tol (1 - rho) / rho (periodic.h); 1 if it did. */
 static int mixed_floor(mo_cycle *r, contraction *k, const anderson *a) {
-  mo_data *d = r->d;
   double tol = r->m->set.periodic_tol, need = tol * fmin(1.0, (1.0 - a->rho) / a->rho);
-  if (!may_tighten(r) || d->stats.nresiduals < MO_RESIDUAL_HISTORY) return 0;
-  mo_trend t = mo_periodic_trend(&d->stats, need);
-  if (!mo_trend_at_floor(&t, need) || !(t.hi < MO_ANDERSON_FLOOR_MAX * tol)) return 0;
+  mo_trend t;
+  if (!stalled_at_floor(r, need, &t) || !(t.hi < MO_ANDERSON_FLOOR_MAX * tol)) return 0;
   char why[200];
   snprintf(why, sizeof why, "mixed cycling stalled between %.3g and %.3g (its distance test needs %.3g)", t.lo, t.hi, need);
   tighten(r, k, why);
@@ -641,13 +633,12 @@ static int unmixed_from(mo_cycle *r, int *c, contraction *k, anderson *a) {
 }
 
 /* Cycles from cycle *c on with Anderson mixing, until a recorded cycle converges (as cycle_from: one is recorded
- * after a converged cycle, which runs on from its end unmixed; the last allowed cycle is recorded anyway). */
-static int anderson_from(mo_cycle *r, int *c, contraction *k) {
+ * after a converged cycle, which runs on from its end unmixed; the last allowed cycle is recorded anyway).  rho:
+ * cycling's contraction when mixing begins (below 1). */
+static int anderson_from(mo_cycle *r, int *c, contraction *k, double rho) {
   const mo_model *m = r->m;
   mo_data *d = r->d;
   anderson a;
-  double rho = fmax(k->rho, k->rho_before);
-  if (!(rho > 0.0 && rho < 1.0)) return cycle_from(r, c, 0, k); /* no contraction to estimate the distance by */
   int st = anderson_make(&a, r, rho);
   if (st != MO_OK) return st;
   d->stats.periodic_used = MO_USED_ANDERSON;
@@ -657,14 +648,13 @@ static int anderson_from(mo_cycle *r, int *c, contraction *k) {
     int last = *c == m->set.max_cycles - 1;
     r->record = record || last;
     d->stats.recorded_cycles += r->record;
-    d->stats.recorded_ahead = 0;
     memcpy(a.u, d->y, (size_t)a.n * sizeof *a.u);
     st = mo_cycle_run(r, *c);
     r->fresh = r->retol = 0;
     if (st != MO_OK && a.mixed && recoverable(st)) return unmixed_from(r, c, k, &a);
     if (st != MO_OK) break;
     a.mixed = 0;
-    double res = d->stats.residual, step = mix(d, &a, res, tol);
+    double res = d->stats.residual, step = mix(d, &a, res, res > MO_ANDERSON_RISE * k->prev, tol);
     int converged = mixed_converged(d, k, &a, res, step, tol);
     if (r->record && converged && !last && tighten_for_growth(r, k)) {
       anderson_reset(&a);
@@ -679,7 +669,6 @@ static int anderson_from(mo_cycle *r, int *c, contraction *k) {
     if (converged) continue; /* the recorded cycle runs on from this one's end */
     if (mixed_floor(r, k, &a)) {
       anderson_reset(&a);
-      a.prev_res = INFINITY;
       continue;
     }
     start_mixed(r, &a);
@@ -1188,7 +1177,8 @@ static int auto_from(mo_cycle *r, int *c) {
     double needed = cycles_needed(prev, res, m->set.periodic_tol);
     if (!mix && dense && stalled && needed > MO_AUTO_GAIN * shooting_cost(r)) return shoot_from(r, c, 0);
     int steady = ratio < 1.0 && prev_ratio < 1.0 && fabs(ratio - prev_ratio) <= MO_ANDERSON_STEADY;
-    if (stalled && steady && (mix || (!dense && needed > MO_AUTO_MIX_CYCLES))) return anderson_from(r, c, &k);
+    if (stalled && steady && (mix || (!dense && needed > MO_AUTO_MIX_CYCLES)))
+      return anderson_from(r, c, &k, fmax(ratio, prev_ratio));
     prev_ratio = ratio;
   }
   return cycle_from(r, c, 0, &k);

@@ -35,10 +35,9 @@
 #define PERIODIC_REPEAT_BELOW_S 2.0 /* a round that takes longer is not repeated */
 #define PERIODIC_MAX_SCENES 64
 
-static const char *const methods[] = {"cycle", "shoot", "anderson", "auto"};
-#define NMETHOD 4
-#define M_CYCLE 0 /* the reference of the differences */
-#define M_AUTO 3  /* the goal's (the summary line) */
+/* The methods, in the order of the table: cycling is the differences' reference, auto the goal's. */
+enum { M_CYCLE, M_SHOOT, M_ANDERSON, M_AUTO, NMETHOD };
+static const char *const methods[NMETHOD] = {"cycle", "shoot", "anderson", "auto"};
 
 /* What one method's runs of a scene gave. */
 typedef struct pres {
@@ -237,7 +236,7 @@ int mo_bench_periodic(bench_ctx *B, mo_error *err) {
     if (st == MO_OK) {
       report(B, &csv, names[s], p, &worst, &auto_worse);
       printf("%-32s cycle %.1f, shoot %.1f, anderson %.1f, auto %.1f cycle-equivalents; auto / cycle wall %.2f\n",
-             names[s], p[M_CYCLE].ceq, p[1].ceq, p[2].ceq, p[M_AUTO].ceq,
+             names[s], p[M_CYCLE].ceq, p[M_SHOOT].ceq, p[M_ANDERSON].ceq, p[M_AUTO].ceq,
              p[M_CYCLE].ok && p[M_AUTO].ok ? p[M_AUTO].wall_s / p[M_CYCLE].wall_s : NAN);
       fflush(stdout);
     }
