@@ -75,3 +75,6 @@ foreach(way pkgconfig cmake python tool)
   add_test(NAME test_install_${way} COMMAND bash ${MORPHO_INSTALL_SH} ${way} ${MORPHO_INSTALL_WORK} ${CMAKE_SOURCE_DIR})
   set_tests_properties(test_install_${way} PROPERTIES FIXTURES_REQUIRED morpho_install TIMEOUT 300)
 endforeach()
+
+# The allocation-failure test replaces the allocator, which the sanitizers own: it skips under them.
+set_tests_properties(test_oom PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)

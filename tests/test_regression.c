@@ -26,6 +26,7 @@
 #include <string.h>
 
 #include "base/fsutil.h"
+#include "base/jsonpath.h"
 #include "base/strbuf.h"
 #include "report/result.h"
 #include "report/series.h"
@@ -147,9 +148,10 @@ int main(void) {
       mo_run_free(&r);
       continue;
     }
+    long since = mo_json_failures();
     json_t *got = metrics_of(&r);
     if (update) {
-      CHECK_OK(mo_write_json(ans, got, &err), err);
+      CHECK_OK(mo_write_json(ans, got, since, &err), err);
       printf("wrote %s\n", ans);
     } else {
       json_error_t je;

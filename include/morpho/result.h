@@ -103,7 +103,8 @@ MO_API const double *mo_result_series_data(const mo_result *result);
 
 /**
  * The summary as JSON text into buf (cap bytes, NUL-terminated if cap > 0).
- * Returns the length of the whole text, so a call with cap 0 sizes buf.
+ * Returns the length of the whole text, so a call with cap 0 sizes buf;
+ * 0 (and "") when out of memory for it (the text is never empty).
  */
 MO_API size_t mo_result_summary_json(const mo_result *result, char *buf, size_t cap);
 

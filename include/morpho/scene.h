@@ -62,7 +62,8 @@ MO_API const char *mo_scene_name(const mo_scene *scene);
 
 /**
  * The scene as JSON text into buf (cap bytes, NUL-terminated if cap > 0).
- * Returns the length of the whole text, so a call with cap 0 sizes buf.
+ * Returns the length of the whole text, so a call with cap 0 sizes buf;
+ * 0 (and "") when out of memory for it (the text is never empty).
  */
 MO_API size_t mo_scene_json(const mo_scene *scene, char *buf, size_t cap);
 

@@ -78,7 +78,8 @@ MO_API int mo_sweep_point_count(const mo_sweep_result *result);
 
 /**
  * The table as CSV text (the contents of sweep.csv) into buf; returns the
- * length of the whole text (a call with cap 0 sizes buf).
+ * length of the whole text (a call with cap 0 sizes buf); 0 (and "") when
+ * out of memory for it (the text is never empty: it has a header).
  */
 MO_API size_t mo_sweep_csv(const mo_problem *problem, const mo_sweep_result *result, char *buf, size_t cap);
 
@@ -118,7 +119,8 @@ MO_API void mo_opt_result_free(mo_opt_result *result);
 
 /**
  * The search as JSON text (the contents of optimum.json) into buf; returns
- * the length of the whole text (a call with cap 0 sizes buf).
+ * the length of the whole text (a call with cap 0 sizes buf); 0 (and "")
+ * when out of memory for it (the text is never empty).
  */
 MO_API size_t mo_opt_json(const mo_problem *problem, const mo_opt_result *result, char *buf, size_t cap);
 

@@ -75,7 +75,7 @@ void mo_metrics_free(mo_metrics *mt) {
   free(mt);
 }
 
-/* A warning of the run (one that cannot be stored is lost: the metrics stand). */
+/* A warning of the run (one that cannot be stored is counted in mt->warn.lost, and no result is made: report/result.c). */
 #define warn(mt, check, element, ...) ((void)mo_warn(&(mt)->warn, MO_CHECK_##check, element, __VA_ARGS__))
 
 /* ---- the passes ------------------------------------------------------------------ */

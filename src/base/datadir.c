@@ -3,6 +3,7 @@
 #include "base/datadir.h"
 
 #include <dlfcn.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -17,12 +18,11 @@ static int has_actuators(const char *dir) {
 int mo_module_dir(const void *code, char *buf, size_t len) {
   Dl_info info;
   if (!dladdr(code, &info) || !info.dli_fname) return -1;
-  char *real = realpath(info.dli_fname, NULL);
-  if (!real) return -1;
+  char real[PATH_MAX]; /* the caller's buffer: realpath allocates nothing, so it cannot fail for want of memory */
+  if (!realpath(info.dli_fname, real)) return -1;
   char *slash = strrchr(real, '/');
   if (slash) *slash = '\0';
   snprintf(buf, len, "%s", real);
-  free(real);
   return 0;
 }
 
@@ -38,9 +38,8 @@ int mo_data_dir(char *buf, size_t len) {
     for (size_t i = 0; i < sizeof rel / sizeof rel[0]; ++i) {
       char cand[4200];
       if (mo_path_join(cand, sizeof cand, mod, rel[i]) == 0 && has_actuators(cand)) {
-        char *real = realpath(cand, NULL);
-        snprintf(buf, len, "%s", real ? real : cand);
-        free(real);
+        char real[PATH_MAX]; /* as above: the same path every call (the curve cache keys on it) */
+        snprintf(buf, len, "%s", realpath(cand, real) ? real : cand);
         return 0;
       }
     }

@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/strbuf.h"
+
 /* Walk to the parent of the last component; returns the parent and fills
  * the last component (key, or index when *is_index). */
 static json_t *walk(json_t *root, const char *path, char *key, size_t keylen, long *index, int *is_index,
@@ -110,10 +112,47 @@ int mo_jsonpath_set(json_t *root, const char *path, json_t *value, char *why, si
 
 json_t *mo_json_num(double x) { return isfinite(x) ? json_real(x) : json_null(); }
 
-void mo_json_set_num(json_t *o, const char *k, double x) { json_object_set_new(o, k, mo_json_num(x)); }
+/* Members and elements that could not be added, on this thread (jsonpath.h). */
+static _Thread_local long json_failures;
 
-void mo_json_set_int(json_t *o, const char *k, long x) { json_object_set_new(o, k, json_integer(x)); }
+long mo_json_failures(void) { return json_failures; }
+
+int mo_json_put(json_t *obj, const char *key, json_t *value) {
+  int rc = json_object_set_new(obj, key, value);
+  if (rc != 0) json_failures++;
+  return rc;
+}
+
+int mo_json_push(json_t *arr, json_t *value) {
+  int rc = json_array_append_new(arr, value);
+  if (rc != 0) json_failures++;
+  return rc;
+}
+
+/* json_dump_callback's sink: a sticky strbuf, since jansson 2.14 ignores a
+ * failed write of an object key and would go on to a text without it. */
+static int dump_into(const char *buffer, size_t size, void *data) {
+  mo_strbuf *b = data;
+  mo_sb_append(b, buffer, size);
+  return b->oom ? -1 : 0;
+}
+
+char *mo_json_dump(const json_t *v, size_t flags, int newline) {
+  mo_strbuf b = {0};
+  int rc = v ? json_dump_callback(v, dump_into, &b, flags) : -1;
+  if (rc == 0 && newline) mo_sb_append(&b, "\n", 1);
+  if (rc == 0 && !b.oom && !b.s) mo_sb_append(&b, "", 0);
+  if (rc != 0 || b.oom || !b.s) {
+    mo_sb_free(&b);
+    return NULL;
+  }
+  return b.s;
+}
+
+void mo_json_set_num(json_t *o, const char *k, double x) { mo_json_put(o, k, mo_json_num(x)); }
+
+void mo_json_set_int(json_t *o, const char *k, long x) { mo_json_put(o, k, json_integer(x)); }
 
 void mo_json_set_str(json_t *o, const char *k, const char *s) {
-  if (s) json_object_set_new(o, k, json_string(s));
+  if (s) mo_json_put(o, k, json_string(s));
 }

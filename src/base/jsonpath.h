@@ -21,10 +21,35 @@ json_t *mo_jsonpath_get(json_t *root, const char *path);
  */
 int mo_jsonpath_set(json_t *root, const char *path, json_t *value, char *why, size_t whylen);
 
+/**
+ * Output documents are built member by member, and any member may fail to
+ * be added (jansson out of memory: the value or the container is NULL, or
+ * the table cannot grow), which jansson reports only in the call's return.
+ * mo_json_put and mo_json_push add one (stealing the reference, as
+ * json_object_set_new and json_array_append_new do) and count a failure on
+ * the calling thread; a builder compares mo_json_failures() before and
+ * after, and hands out no document that lost a member.
+ */
+int mo_json_put(json_t *obj, const char *key, json_t *value);
+
+/** Append value to arr (stealing it); a failure is counted (above). */
+int mo_json_push(json_t *arr, json_t *value);
+
+/** Members and elements this thread has failed to add so far. */
+long mo_json_failures(void);
+
+/**
+ * v as text (json_dump_callback's flags; a newline after it if newline),
+ * malloc'd, or NULL when out of memory.  Every text of the library goes
+ * through it rather than json_dumps: jansson 2.14 ignores a failed write of
+ * an object's key and would hand out a text without the key.
+ */
+char *mo_json_dump(const json_t *v, size_t flags, int newline);
+
 /** A JSON number, or null for NaN and infinities (a new reference). */
 json_t *mo_json_num(double x);
 
-/** obj[key] = a number (null if not finite). */
+/** obj[key] = a number (null if not finite), by mo_json_put. */
 void mo_json_set_num(json_t *obj, const char *key, double x);
 
 /** obj[key] = an integer. */

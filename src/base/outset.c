@@ -12,6 +12,7 @@
 
 #include <jansson.h>
 
+#include "base/jsonpath.h"
 #include "base/xxh64.h"
 
 #define MANIFEST_FORMAT "morpho-outputs-2" /* 1 had FNV-1a checksums */
@@ -145,16 +146,46 @@ static int seal(mo_outset *o, long long *bytes, uint64_t *sum, mo_error *err) {
 
 static char *manifest_text(const mo_outset *o, const long long *bytes, const uint64_t *sum) {
   json_t *files = json_array();
-  for (int i = 0; i < o->n; ++i) {
+  int bad = !files;
+  for (int i = 0; !bad && i < o->n; ++i) {
     if (!o->file[i].tmp[0]) continue;
     char hex[17];
     snprintf(hex, sizeof hex, "%016" PRIx64, sum[i]);
-    json_array_append_new(files, json_pack("{s:s, s:I, s:s}", "name", o->name[i], "bytes", (json_int_t)bytes[i], "xxh64", hex));
+    bad = mo_json_push(files, json_pack("{s:s, s:I, s:s}", "name", o->name[i], "bytes", (json_int_t)bytes[i],
+                                                 "xxh64", hex)) != 0; /* a file missing from it would be vouched for */
+  }
+  if (bad) {
+    json_decref(files);
+    return NULL;
   }
   json_t *m = json_pack("{s:s, s:o}", "format", MANIFEST_FORMAT, "files", files);
-  char *text = m ? json_dumps(m, JSON_INDENT(2)) : NULL;
+  char *text = m ? mo_json_dump(m, JSON_INDENT(2), 0) : NULL;
   json_decref(m);
   return text;
+}
+
+/* The manifest's text and its temporary, written before anything is renamed
+ * (what may fail for want of memory or space fails while the old set still stands). */
+static int stage_manifest(mo_outset *o, const long long *bytes, const uint64_t *sum, mo_afile *man, char *path,
+                          size_t cap, mo_error *err) {
+  if (mo_path_join(path, cap, o->dir, MO_OUTSET_MANIFEST) != 0) return mo_fail(err, MO_EIO, "%s: path too long", o->dir);
+  char *text = manifest_text(o, bytes, sum);
+  if (!text) return mo_fail(err, MO_ENOMEM, "%s: out of memory for the manifest", o->dir);
+  int st = mo_afile_open(man, path, err);
+  size_t len = strlen(text);
+  if (st == MO_OK) {
+    man->unsynced = 1;
+    if (fwrite(text, 1, len, man->fp) != len) st = mo_fail(err, MO_EIO, "%s: write failed", path);
+  }
+  if (st == MO_OK) st = mo_afile_close(man, err);
+  free(text);
+  return st;
+}
+
+static int rename_step(mo_afile *f, const char *path, mo_error *err) {
+  if (mo_move_into_place(f->tmp, path) != 0) return mo_fail(err, MO_EIO, "%s: cannot rename into place (%s)", path, strerror(errno));
+  f->tmp[0] = '\0';
+  return MO_OK;
 }
 
 int mo_outset_commit(mo_outset *o, mo_error *err) {
@@ -164,13 +195,13 @@ int mo_outset_commit(mo_outset *o, mo_error *err) {
     mo_outset_abort(o);
     return mo_fail(err, MO_EINTERRUPTED, "%s: interrupted before the outputs were committed, nothing written", o->dir);
   }
-  int st = seal(o, bytes, sum, err);
-  char *text = st == MO_OK ? manifest_text(o, bytes, sum) : NULL;
-  if (st == MO_OK && !text) st = mo_fail(err, MO_ENOMEM, "out of memory");
+  mo_afile man;
+  mo_afile_clear(&man);
   char path[4200];
-  if (st == MO_OK && mo_path_join(path, sizeof path, o->dir, MO_OUTSET_MANIFEST) != 0) st = mo_fail(err, MO_EIO, "%s: path too long", o->dir);
+  int st = seal(o, bytes, sum, err);
+  if (st == MO_OK) st = stage_manifest(o, bytes, sum, &man, path, sizeof path, err);
   if (st != MO_OK) {
-    free(text);
+    mo_afile_abort(&man);
     mo_outset_abort(o);
     return st;
   }
@@ -181,14 +212,13 @@ int mo_outset_commit(mo_outset *o, mo_error *err) {
     mo_afile *f = &o->file[i];
     if (!f->tmp[0]) continue;
     step(o, &k, o->name[i]);
-    if (mo_move_into_place(f->tmp, f->path) != 0) st = mo_fail(err, MO_EIO, "%s: cannot rename into place (%s)", f->path, strerror(errno));
-    else f->tmp[0] = '\0';
+    st = rename_step(f, f->path, err);
   }
   if (st == MO_OK) {
     step(o, &k, "write manifest");
-    st = mo_write_file_unsynced(path, text, strlen(text), err);
+    st = rename_step(&man, path, err);
   }
-  free(text);
+  mo_afile_abort(&man);
   mo_outset_abort(o);
   return st;
 }

@@ -6,11 +6,13 @@
  *   1. flushes and closes every temporary and takes its size and XXH64
  *      checksum (base/xxh64.h; summed as it was written when every byte
  *      went through mo_outset_write, else read back),
- *   2. removes the folder's old manifest.json (the old set is no longer
+ *   2. writes the new manifest.json to a temporary, listing each file, its
+ *      size and its checksum (so that what can fail for want of memory or
+ *      space fails here, while the old set still stands: nothing renamed),
+ *   3. removes the folder's old manifest.json (the old set is no longer
  *      vouched for),
- *   3. renames each temporary onto its name,
- *   4. writes manifest.json (atomically) listing each file, its size and
- *      its checksum.
+ *   4. renames each temporary onto its name,
+ *   5. renames the manifest's temporary onto manifest.json.
  * So a folder whose manifest.json exists holds exactly the set it lists;
  * a run killed anywhere in between leaves no manifest (the files may then
  * be a mix of two runs, and mo_outset_check says so), never a manifest

@@ -2,6 +2,7 @@
 #include <stdio.h>
 
 #include "base/fsutil.h"
+#include "base/jsonpath.h"
 #include "cli/args.h"
 #include "cli/cli.h"
 #include "cli/console.h"
@@ -52,32 +53,32 @@ static void print_auto(const mo_fid_auto *A, const mo_fidelity *F) {
 static json_t *level_json(const mo_fidelity *F, int lv) {
   const mo_level_result *L = &F->lv[lv];
   json_t *j = json_object();
-  json_object_set_new(j, "level", json_integer(lv));
-  json_object_set_new(j, "name", json_string(mo_fidelity_level_name(lv)));
-  json_object_set_new(j, "ok", json_boolean(L->ok));
+  mo_json_put(j, "level", json_integer(lv));
+  mo_json_put(j, "name", json_string(mo_fidelity_level_name(lv)));
+  mo_json_put(j, "ok", json_boolean(L->ok));
   if (!L->ok) {
-    json_object_set_new(j, "reason", json_string(L->msg));
+    mo_json_put(j, "reason", json_string(L->msg));
     return j;
   }
   mo_level_json_add(L, j);
   if (lv > 0 && F->lv[lv - 1].ok)
-    json_object_set_new(j, "change_from_level_below", mo_json_num(mo_fidelity_diff(L, &F->lv[lv - 1])));
+    mo_json_put(j, "change_from_level_below", mo_json_num(mo_fidelity_diff(L, &F->lv[lv - 1])));
   json_t *re = json_object();
-  for (int e = 0; e < L->nedge; ++e) json_object_set_new(re, L->edge_id[e], mo_json_num(L->re_max[e]));
-  json_object_set_new(j, "reynolds_max", re);
+  for (int e = 0; e < L->nedge; ++e) mo_json_put(re, L->edge_id[e], mo_json_num(L->re_max[e]));
+  mo_json_put(j, "reynolds_max", re);
   return j;
 }
 
 static json_t *ladder_json(const mo_spec *spec, const mo_fidelity *F, const mo_fid_auto *A) {
   json_t *o = json_object();
-  json_object_set_new(o, "scene", json_string(spec->name));
-  json_object_set_new(o, "tolerance", json_real(F->tol));
-  json_object_set_new(o, "chosen_level", json_integer(F->chosen));
-  json_object_set_new(o, "reason", json_string(F->why));
+  mo_json_put(o, "scene", json_string(spec->name));
+  mo_json_put(o, "tolerance", json_real(F->tol));
+  mo_json_put(o, "chosen_level", json_integer(F->chosen));
+  mo_json_put(o, "reason", json_string(F->why));
   json_t *ls = json_array();
-  for (int lv = 0; lv < MO_LEVEL_COUNT; ++lv) json_array_append_new(ls, level_json(F, lv));
-  json_object_set_new(o, "levels", ls);
-  json_object_set_new(o, "auto", mo_fid_auto_json(A));
+  for (int lv = 0; lv < MO_LEVEL_COUNT; ++lv) mo_json_push(ls, level_json(F, lv));
+  mo_json_put(o, "levels", ls);
+  mo_json_put(o, "auto", mo_fid_auto_json(A));
   return o;
 }
 
@@ -117,10 +118,11 @@ int mo_cmd_fidelity(int argc, char **argv) {
   }
   print_ladder(spec, &F);
   print_auto(&A, &F);
+  long since = mo_json_failures();
   json_t *o = ladder_json(spec, &F, &A);
   st = mo_mkdirs(dir, &err);
   if (st == MO_OK && mo_path_join(path, sizeof path, dir, "fidelity.json") != 0) st = mo_fail(&err, MO_EIO, "%s: path too long", dir);
-  if (st == MO_OK) st = mo_write_json(path, o, &err);
+  if (st == MO_OK) st = mo_write_json(path, o, since, &err);
   json_decref(o);
   if (st == MO_OK) printf("  wrote %s\n", path);
   else fprintf(stderr, "morpho fidelity: %s\n", err.msg);

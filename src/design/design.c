@@ -181,7 +181,7 @@ static int parse_conductance(pctx *c, const json_t *o, const char *where, json_t
   static const char *const keys[] = {"conductance", "name", "keep", "aspect_ratio", "min", "max", "scale", "n", NULL};
   int st = check_keys(c, o, where, keys);
   if (st != MO_OK) return st;
-  v->where = strdup(where);
+  if (!(v->where = strdup(where))) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   json_t *rp = json_object_get(o, "conductance");
   char pc[600];
   snprintf(pc, sizeof pc, "%s.conductance", where);
@@ -199,11 +199,11 @@ static int parse_conductance(pctx *c, const json_t *o, const char *where, json_t
   if (!v->paths) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   char p[600];
   snprintf(p, sizeof p, "%s.diameter", rpath);
-  v->paths[v->npath++] = strdup(p);
+  if (!(v->paths[v->npath++] = strdup(p))) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   snprintf(p, sizeof p, "%s.length", rpath);
-  v->paths[v->npath++] = strdup(p);
+  if (!(v->paths[v->npath++] = strdup(p))) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   json_t *name = json_object_get(o, "name");
-  v->name = strdup(name && json_is_string(name) ? json_string_value(name) : rpath);
+  if (!(v->name = strdup(name && json_is_string(name) ? json_string_value(name) : rpath))) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   json_t *visc = mo_jsonpath_get(scene, "fluid.viscosity");
   v->mu = visc && json_is_number(visc) ? json_number_value(visc) : mo_fluid_default().viscosity;
   if ((st = parse_keep(c, o, where, r, rpath, v)) != MO_OK) return st;
@@ -238,16 +238,16 @@ static int var_paths(pctx *c, const json_t *o, const char *where, mo_var *v) {
   }
   v->paths = calloc(1 + ntie, sizeof *v->paths);
   if (!v->paths) return mo_fail(c->err, MO_ENOMEM, "out of memory");
-  v->paths[v->npath++] = strdup(json_string_value(path));
+  if (!(v->paths[v->npath++] = strdup(json_string_value(path)))) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   for (size_t k = 0; k < ntie; ++k) {
     json_t *t = json_array_get(tie, k);
     char pt[600];
     snprintf(pt, sizeof pt, "%s.tie[%zu]", where, k);
     if (!json_is_string(t)) return PFAIL(c, pt, 0, "is not a string, expected a scene path");
-    v->paths[v->npath++] = strdup(json_string_value(t));
+    if (!(v->paths[v->npath++] = strdup(json_string_value(t)))) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   }
   json_t *name = json_object_get(o, "name");
-  v->name = strdup(name && json_is_string(name) ? json_string_value(name) : v->paths[0]);
+  if (!(v->name = strdup(name && json_is_string(name) ? json_string_value(name) : v->paths[0]))) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   return MO_OK;
 }
 
@@ -316,7 +316,7 @@ static int parse_var(pctx *c, const json_t *o, const char *where, json_t *scene,
   if (json_object_get(o, "conductance")) return parse_conductance(c, o, where, scene, sweep, v);
   int st = check_keys(c, o, where, keys);
   if (st != MO_OK) return st;
-  v->where = strdup(where);
+  if (!(v->where = strdup(where))) return mo_fail(c->err, MO_ENOMEM, "out of memory");
   if ((st = var_paths(c, o, where, v)) != MO_OK) return st;
   if ((st = var_paths_reach(c, o, where, scene, v)) != MO_OK) return st;
   json_t *values = json_object_get(o, "values");
@@ -468,7 +468,7 @@ int mo_design_parse(const json_t *vars, const json_t *period, const char *where,
         out->period = json_number_value(T);
         char buf[64];
         snprintf(buf, sizeof buf, "sources[%ld].waveform", si);
-        out->period_src = strdup(buf);
+        if (!(out->period_src = strdup(buf))) st = mo_fail(c.err, MO_ENOMEM, "out of memory");
       }
     }
   }

@@ -18,6 +18,7 @@
 
 #include "base/clock.h"
 #include "base/fsutil.h"
+#include "base/jsonpath.h"
 #include "base/outset.h"
 #include "base/hooks.h"
 #include "base/strbuf.h"
@@ -760,9 +761,9 @@ static void geometry_json(const mo_var *v, double G, json_t *o) {
   mo_var_geometry(v, G, &d, &L);
   char key[300];
   snprintf(key, sizeof key, "%s.diameter_m", v->name);
-  json_object_set_new(o, key, mo_json_num(d));
+  mo_json_put(o, key, mo_json_num(d));
   snprintf(key, sizeof key, "%s.length_m", v->name);
-  json_object_set_new(o, key, mo_json_num(L));
+  mo_json_put(o, key, mo_json_num(L));
 }
 
 static json_t *design_json(const mo_problem *P, int comb, const double *x) {
@@ -774,10 +775,10 @@ static json_t *design_json(const mo_problem *P, int comb, const double *x) {
   for (int i = 0; i < D->nvar; ++i) {
     const mo_var *v = &D->var[i];
     if (v->categorical) {
-      json_object_set_new(o, v->name, json_deep_copy(v->val[idx[kk++]]));
+      mo_json_put(o, v->name, json_deep_copy(v->val[idx[kk++]]));
       continue;
     }
-    json_object_set_new(o, v->name, mo_json_num(x[kc]));
+    mo_json_put(o, v->name, mo_json_num(x[kc]));
     if (v->conductance) geometry_json(v, x[kc], o);
     kc++;
   }
@@ -813,8 +814,8 @@ static json_t *ranked_json(const mo_problem *P, const mo_task_result *T, int ran
   json_t *j = json_object();
   char lab[512];
   mo_opt_comb_label(P, T->comb, lab, sizeof lab);
-  json_object_set_new(j, "rank", json_integer(rank));
-  json_object_set_new(j, "combination", json_string(lab));
+  mo_json_put(j, "rank", json_integer(rank));
+  mo_json_put(j, "combination", json_string(lab));
   return j;
 }
 
@@ -841,35 +842,35 @@ static long max_evals_of(const mo_problem *P, const mo_opt_result *R) {
 /* The head of optimum.json: the search as configured and its totals. */
 static void head_json(const mo_problem *P, const mo_opt_result *R, int timings, json_t *o) {
   const mo_design *D = &P->design;
-  json_object_set_new(o, "scene", json_string(P->file));
+  mo_json_put(o, "scene", json_string(P->file));
   json_t *ob = json_object();
-  json_object_set_new(ob, "kind", json_string(mo_objective_name(P->obj.kind)));
-  json_object_set_new(ob, "minimised", json_string("f (see README: scaled, negative for maximised metrics)"));
-  json_object_set_new(ob, "display", json_string(mo_objective_label(&P->obj)));
-  json_object_set_new(o, "objective", ob);
-  json_object_set_new(o, "algorithm", json_string(R->algorithm));
-  json_object_set_new(o, "auglag", json_boolean(R->auglag));
+  mo_json_put(ob, "kind", json_string(mo_objective_name(P->obj.kind)));
+  mo_json_put(ob, "minimised", json_string("f (see README: scaled, negative for maximised metrics)"));
+  mo_json_put(ob, "display", json_string(mo_objective_label(&P->obj)));
+  mo_json_put(o, "objective", ob);
+  mo_json_put(o, "algorithm", json_string(R->algorithm));
+  mo_json_put(o, "auglag", json_boolean(R->auglag));
   if (R->auglag || !strcmp(R->algorithm, "GN_MLSL_LDS"))
-    json_object_set_new(o, "local_algorithm", json_string(R->auglag ? R->algorithm : mo_algorithm_get(P->set.local)->name));
-  json_object_set_new(o, "strategy", json_string(mo_strategy_name(R->strategy)));
-  if (R->strategy == MO_STRATEGY_FIXED) json_object_set_new(o, "starts_per_combination", json_integer(R->starts));
-  json_object_set_new(o, "max_evals_per_start", json_integer(max_evals_of(P, R)));
-  if (R->budget > 0) json_object_set_new(o, "max_total_evals", json_integer(R->budget));
-  json_object_set_new(o, "combinations", json_integer(D->ncomb));
-  json_object_set_new(o, "starts", json_integer(R->ntask));
-  json_object_set_new(o, "rounds", json_integer(R->rounds));
+    mo_json_put(o, "local_algorithm", json_string(R->auglag ? R->algorithm : mo_algorithm_get(P->set.local)->name));
+  mo_json_put(o, "strategy", json_string(mo_strategy_name(R->strategy)));
+  if (R->strategy == MO_STRATEGY_FIXED) mo_json_put(o, "starts_per_combination", json_integer(R->starts));
+  mo_json_put(o, "max_evals_per_start", json_integer(max_evals_of(P, R)));
+  if (R->budget > 0) mo_json_put(o, "max_total_evals", json_integer(R->budget));
+  mo_json_put(o, "combinations", json_integer(D->ncomb));
+  mo_json_put(o, "starts", json_integer(R->ntask));
+  mo_json_put(o, "rounds", json_integer(R->rounds));
   json_t *stop = json_object();
-  json_object_set_new(stop, "reason", json_string(mo_stop_name(R->stop)));
-  json_object_set_new(stop, "detail", json_string(stop_text(R->stop)));
-  json_object_set_new(o, "stop", stop);
-  json_object_set_new(o, "seed", json_integer(R->seed));
-  json_object_set_new(o, "evaluations", json_integer(R->evals));
-  json_object_set_new(o, "failures", json_integer(R->failures));
-  json_object_set_new(o, "interrupted", json_boolean(R->interrupted));
-  json_object_set_new(o, "timed_out", json_boolean(R->timed_out));
+  mo_json_put(stop, "reason", json_string(mo_stop_name(R->stop)));
+  mo_json_put(stop, "detail", json_string(stop_text(R->stop)));
+  mo_json_put(o, "stop", stop);
+  mo_json_put(o, "seed", json_integer(R->seed));
+  mo_json_put(o, "evaluations", json_integer(R->evals));
+  mo_json_put(o, "failures", json_integer(R->failures));
+  mo_json_put(o, "interrupted", json_boolean(R->interrupted));
+  mo_json_put(o, "timed_out", json_boolean(R->timed_out));
   if (timings) {
-    json_object_set_new(o, "threads", json_integer(R->threads));
-    json_object_set_new(o, "wall_s", json_real(R->wall_s));
+    mo_json_put(o, "threads", json_integer(R->threads));
+    mo_json_put(o, "wall_s", json_real(R->wall_s));
   }
 }
 
@@ -879,33 +880,33 @@ static json_t *variables_json(const mo_problem *P) {
   for (int i = 0; i < D->nvar; ++i) {
     const mo_var *v = &D->var[i];
     json_t *jv = json_object();
-    json_object_set_new(jv, "name", json_string(v->name));
+    mo_json_put(jv, "name", json_string(v->name));
     json_t *paths = json_array();
-    for (int p = 0; p < v->npath; ++p) json_array_append_new(paths, json_string(v->paths[p]));
-    json_object_set_new(jv, "paths", paths);
+    for (int p = 0; p < v->npath; ++p) mo_json_push(paths, json_string(v->paths[p]));
+    mo_json_put(jv, "paths", paths);
     if (v->categorical) {
       json_t *vals = json_array();
       for (int k = 0; k < v->nval; ++k) json_array_append(vals, v->val[k]);
-      json_object_set_new(jv, "values", vals);
+      mo_json_put(jv, "values", vals);
     } else {
       if (v->conductance) {
         char rp[600];
         snprintf(rp, sizeof rp, "%.*s", (int)(strlen(v->paths[0]) - strlen(".diameter")), v->paths[0]);
-        json_object_set_new(jv, "conductance", json_string(rp));
+        mo_json_put(jv, "conductance", json_string(rp));
         static const char *const keeps[] = {
 #define MO_COND_KEEP_KEY(id, key, what) key,
             MO_COND_KEEP_LIST(MO_COND_KEEP_KEY)
 #undef MO_COND_KEEP_KEY
         };
-        json_object_set_new(jv, v->keep == MO_COND_KEEP_ASPECT ? "aspect_ratio" : "keep",
+        mo_json_put(jv, v->keep == MO_COND_KEEP_ASPECT ? "aspect_ratio" : "keep",
                             v->keep == MO_COND_KEEP_ASPECT ? json_real(v->kept) : json_string(keeps[v->keep]));
-        if (v->keep != MO_COND_KEEP_ASPECT) json_object_set_new(jv, "kept_m", json_real(v->kept));
+        if (v->keep != MO_COND_KEEP_ASPECT) mo_json_put(jv, "kept_m", json_real(v->kept));
       }
-      json_object_set_new(jv, "min", json_real(v->lo));
-      json_object_set_new(jv, "max", json_real(v->hi));
-      json_object_set_new(jv, "scale", json_string(v->log ? "log" : "linear"));
+      mo_json_put(jv, "min", json_real(v->lo));
+      mo_json_put(jv, "max", json_real(v->hi));
+      mo_json_put(jv, "scale", json_string(v->log ? "log" : "linear"));
     }
-    json_array_append_new(vars, jv);
+    mo_json_push(vars, jv);
   }
   return vars;
 }
@@ -914,11 +915,11 @@ static json_t *variables_json(const mo_problem *P) {
 static json_t *best_json(const mo_problem *P, const mo_opt_result *R) {
   const mo_task_result *B = &R->task[R->best];
   json_t *b = json_object();
-  json_object_set_new(b, "combination", json_integer(B->comb));
-  json_object_set_new(b, "start", json_integer(B->start));
-  json_object_set_new(b, "design", design_json(P, B->comb, B->x_best));
-  json_object_set_new(b, "on_bounds", mo_bounds_json(P, B->x_best));
-  json_object_set_new(b, "evaluation", mo_eval_json(P, &B->best));
+  mo_json_put(b, "combination", json_integer(B->comb));
+  mo_json_put(b, "start", json_integer(B->start));
+  mo_json_put(b, "design", design_json(P, B->comb, B->x_best));
+  mo_json_put(b, "on_bounds", mo_bounds_json(P, B->x_best));
+  mo_json_put(b, "evaluation", mo_eval_json(P, &B->best));
   mo_evaluator *E = NULL;
   mo_eval e;
   mo_error err;
@@ -926,7 +927,7 @@ static json_t *best_json(const mo_problem *P, const mo_opt_result *R) {
     json_t *sum = mo_summary_json(E->model, E->data, E->metrics);
     json_t *sv = sum ? json_object_get(sum, "solver") : NULL;
     if (sv) json_object_del(sv, "wall_s"); /* the time of this re-simulation, not of the search */
-    json_object_set_new(b, "summary", sum);
+    mo_json_put(b, "summary", sum);
   }
   mo_evaluator_free(E);
   return b;
@@ -945,24 +946,24 @@ static json_t *local_optima_json(const mo_problem *P, const mo_opt_result *R, in
   for (int i = 0; order && i < nr; ++i) {
     const mo_task_result *T = &R->task[order[i]];
     json_t *j = ranked_json(P, T, i + 1);
-    json_object_set_new(j, "start", json_integer(T->start));
-    json_object_set_new(j, "round", json_integer(T->round));
+    mo_json_put(j, "start", json_integer(T->start));
+    mo_json_put(j, "round", json_integer(T->round));
     double *x0 = calloc((size_t)(n + 1), sizeof *x0);
     for (int k = 0; x0 && k < n; ++k) x0[k] = mo_var_unscale(&D->var[D->cont[k]], T->u0[k]);
-    if (x0) json_object_set_new(j, "start_point", design_json(P, T->comb, x0));
+    if (x0) mo_json_put(j, "start_point", design_json(P, T->comb, x0));
     free(x0);
-    json_object_set_new(j, "design", design_json(P, T->comb, T->x_best));
-    json_object_set_new(j, "objective", mo_json_num(T->f_best));
-    json_object_set_new(j, "objective_display", mo_json_num(mo_objective_display(&P->obj, T->f_best)));
-    json_object_set_new(j, "feasible", json_boolean(T->viol_best <= MO_FEASIBILITY_TOL));
-    json_object_set_new(j, "converged", json_boolean(T->best.ok && T->best.converged));
-    json_object_set_new(j, "warning_count", json_integer(T->best.nwarn));
-    json_object_set_new(j, "on_bounds", mo_bounds_json(P, T->x_best));
-    json_object_set_new(j, "evaluations", json_integer(T->evals));
-    json_object_set_new(j, "failures", json_integer(T->failures));
-    json_object_set_new(j, "nlopt_result", json_string(nlopt_code_name(T->nlopt_code)));
-    if (timings) json_object_set_new(j, "wall_s", json_real(T->wall_s));
-    json_array_append_new(lo, j);
+    mo_json_put(j, "design", design_json(P, T->comb, T->x_best));
+    mo_json_put(j, "objective", mo_json_num(T->f_best));
+    mo_json_put(j, "objective_display", mo_json_num(mo_objective_display(&P->obj, T->f_best)));
+    mo_json_put(j, "feasible", json_boolean(T->viol_best <= MO_FEASIBILITY_TOL));
+    mo_json_put(j, "converged", json_boolean(T->best.ok && T->best.converged));
+    mo_json_put(j, "warning_count", json_integer(T->best.nwarn));
+    mo_json_put(j, "on_bounds", mo_bounds_json(P, T->x_best));
+    mo_json_put(j, "evaluations", json_integer(T->evals));
+    mo_json_put(j, "failures", json_integer(T->failures));
+    mo_json_put(j, "nlopt_result", json_string(nlopt_code_name(T->nlopt_code)));
+    if (timings) mo_json_put(j, "wall_s", json_real(T->wall_s));
+    mo_json_push(lo, j);
   }
   free(order);
   return lo;
@@ -974,12 +975,12 @@ static void race_json(const mo_opt_result *R, int comb, json_t *j) {
   long ev = 0;
   for (int t = 0; t < R->ntask; ++t)
     if (R->task[t].comb == comb) ev += R->task[t].evals;
-  json_object_set_new(j, "evaluations", json_integer(ev));
-  json_object_set_new(j, "starts", json_integer(c->starts));
-  json_object_set_new(j, "distinct_local_optima", json_integer(c->nbasin));
-  json_object_set_new(j, "unfound_basin_volume", mo_json_num(mo_race_unfound_volume(c->starts, c->nbasin)));
-  json_object_set_new(j, "state", json_string(mo_race_state_name(c->state)));
-  if (c->round_out) json_object_set_new(j, "after_round", json_integer(c->round_out));
+  mo_json_put(j, "evaluations", json_integer(ev));
+  mo_json_put(j, "starts", json_integer(c->starts));
+  mo_json_put(j, "distinct_local_optima", json_integer(c->nbasin));
+  mo_json_put(j, "unfound_basin_volume", mo_json_num(mo_race_unfound_volume(c->starts, c->nbasin)));
+  mo_json_put(j, "state", json_string(mo_race_state_name(c->state)));
+  if (c->round_out) mo_json_put(j, "after_round", json_integer(c->round_out));
 }
 
 /* The best task of each categorical combination, ranked. */
@@ -996,10 +997,10 @@ static json_t *per_combination_json(const mo_problem *P, const mo_opt_result *R)
   for (int i = 0; cb && i < ncb; ++i) {
     const mo_task_result *T = &R->task[cb[i]];
     json_t *j = ranked_json(P, T, i + 1);
-    json_object_set_new(j, "design", design_json(P, T->comb, T->x_best));
-    json_object_set_new(j, "evaluation", mo_eval_json(P, &T->best));
+    mo_json_put(j, "design", design_json(P, T->comb, T->x_best));
+    mo_json_put(j, "evaluation", mo_eval_json(P, &T->best));
     race_json(R, T->comb, j);
-    json_array_append_new(ca, j);
+    mo_json_push(ca, j);
   }
   free(cb);
   return ca;
@@ -1010,11 +1011,11 @@ static json_t *optimum_json(const mo_problem *P, const mo_opt_result *R, int tim
   json_t *o = json_object();
   if (!o) return NULL;
   head_json(P, R, timings, o);
-  json_object_set_new(o, "variables", variables_json(P));
-  if (P->design.period_on) json_object_set_new(o, "fixed_period_s", json_real(P->design.period));
-  if (R->best >= 0) json_object_set_new(o, "best", best_json(P, R));
-  json_object_set_new(o, "local_optima", local_optima_json(P, R, timings));
-  if (P->design.ncat > 0) json_object_set_new(o, "per_combination", per_combination_json(P, R));
+  mo_json_put(o, "variables", variables_json(P));
+  if (P->design.period_on) mo_json_put(o, "fixed_period_s", json_real(P->design.period));
+  if (R->best >= 0) mo_json_put(o, "best", best_json(P, R));
+  mo_json_put(o, "local_optima", local_optima_json(P, R, timings));
+  if (P->design.ncat > 0) mo_json_put(o, "per_combination", per_combination_json(P, R));
   return o;
 }
 
@@ -1025,14 +1026,14 @@ static void absolute_curve(const mo_problem *P, json_t *act) {
   const char *slash = strrchr(P->file, '/');
   char rel[4096], abs[PATH_MAX];
   snprintf(rel, sizeof rel, "%.*s/%s", slash ? (int)(slash - P->file) : 1, slash ? P->file : ".", json_string_value(cv));
-  if (realpath(rel, abs)) json_object_set_new(act, "curve", json_string(abs));
+  if (realpath(rel, abs)) mo_json_put(act, "curve", json_string(abs));
 }
 
 /* best-scene.json: the scene with the optimum substituted, its curve files
  * made absolute (they were relative to the original scene). */
-/* A JSON document as file i of the set. */
-static int put_json(mo_outset *set, int i, const json_t *v, mo_error *err) {
-  char *text = mo_json_text(v);
+/* A JSON document, built since the failure count was since (base/jsonpath.h), as file i of the set. */
+static int put_json(mo_outset *set, int i, const json_t *v, long since, mo_error *err) {
+  char *text = mo_json_failures() == since ? mo_json_text(v) : NULL;
   if (!text) return mo_fail(err, MO_ENOMEM, "out of memory");
   int st = mo_outset_put(set, i, text, strlen(text), 0, err);
   free(text);
@@ -1042,6 +1043,7 @@ static int put_json(mo_outset *set, int i, const json_t *v, mo_error *err) {
 static int write_best_scene(const mo_problem *P, const mo_opt_result *R, mo_outset *set, int file, mo_error *err) {
   if (R->best < 0) return MO_OK;
   const mo_task_result *B = &R->task[R->best];
+  long since = mo_json_failures();
   json_t *scene = mo_problem_scene_of(P, B->comb, B->x_best);
   if (!scene) return MO_OK;
   json_t *acts = json_object_get(scene, "actuators"), *pats = json_object_get(scene, "patterns");
@@ -1054,8 +1056,8 @@ static int write_best_scene(const mo_problem *P, const mo_opt_result *R, mo_outs
   json_t *nm = json_object_get(scene, "name");
   char name[256];
   snprintf(name, sizeof name, "%s-best", nm && json_is_string(nm) ? json_string_value(nm) : "scene");
-  json_object_set_new(scene, "name", json_string(name));
-  int st = put_json(set, file, scene, err);
+  mo_json_put(scene, "name", json_string(name));
+  int st = put_json(set, file, scene, since, err);
   json_decref(scene);
   return st;
 }
@@ -1109,8 +1111,9 @@ static int write_convergence_plot(const mo_problem *P, const mo_opt_result *R, c
 }
 
 size_t mo_opt_json(const mo_problem *P, const mo_opt_result *R, char *buf, size_t cap) {
+  long since = mo_json_failures();
   json_t *o = P && R ? optimum_json(P, R, 1) : NULL;
-  char *text = o ? mo_json_text(o) : NULL;
+  char *text = o && mo_json_failures() == since ? mo_json_text(o) : NULL; /* "" rather than a document that lost a member */
   json_decref(o);
   size_t n = mo_text_out(text ? text : "", buf, cap);
   free(text);
@@ -1137,9 +1140,10 @@ static int opt_stage(const mo_problem *P, const mo_opt_result *R, int timings, m
   st = h.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_outset_put(set, OPT_HISTORY, mo_sb_str(&h), h.n, 0, err);
   mo_sb_free(&h);
   if (st != MO_OK) return st;
+  long since = mo_json_failures();
   json_t *o = optimum_json(P, R, timings);
   if (!o) return mo_fail(err, MO_ENOMEM, "out of memory");
-  st = put_json(set, OPT_OPTIMUM, o, err);
+  st = put_json(set, OPT_OPTIMUM, o, since, err);
   json_decref(o);
   return st;
 }

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/jsonpath.h"
 #include "base/suggest.h"
 #include "design/algorithm.h"
 #include "design/optimize.h"
@@ -639,6 +640,7 @@ int mo_evaluate(mo_evaluator *E, int comb, const double *x, mo_eval *out) {
     E->metrics = NULL;
     st = mo_metrics_compute(model, E->data, &E->metrics, &err);
   }
+  if (st == MO_OK && E->metrics->warn.lost) st = mo_fail(&err, MO_ENOMEM, "out of memory for the run's warnings");
   if (st != MO_OK) {
     E->failures++;
     fail_eval(P, out, err.msg);
@@ -667,46 +669,46 @@ json_t *mo_bounds_json(const mo_problem *P, const double *x) {
     if (!b) continue;
     const mo_var *v = &P->design.var[P->design.cont[k]];
     json_t *o = json_object();
-    json_object_set_new(o, "variable", json_string(v->name));
-    json_object_set_new(o, "bound", json_string(b < 0 ? "min" : "max"));
-    json_object_set_new(o, "limit", mo_json_num(b < 0 ? v->lo : v->hi));
-    json_object_set_new(o, "value", mo_json_num(x[k]));
-    json_array_append_new(a, o);
+    mo_json_put(o, "variable", json_string(v->name));
+    mo_json_put(o, "bound", json_string(b < 0 ? "min" : "max"));
+    mo_json_put(o, "limit", mo_json_num(b < 0 ? v->lo : v->hi));
+    mo_json_put(o, "value", mo_json_num(x[k]));
+    mo_json_push(a, o);
   }
   return a;
 }
 
 json_t *mo_eval_json(const mo_problem *P, const mo_eval *e) {
   json_t *o = json_object();
-  json_object_set_new(o, "ok", json_boolean(e->ok));
-  json_object_set_new(o, "objective", mo_json_num(e->f));
-  json_object_set_new(o, "objective_display", mo_json_num(mo_objective_display(&P->obj, e->f)));
+  mo_json_put(o, "ok", json_boolean(e->ok));
+  mo_json_put(o, "objective", mo_json_num(e->f));
+  mo_json_put(o, "objective_display", mo_json_num(mo_objective_display(&P->obj, e->f)));
   for (int k = 0; k < MO_METRIC_COUNT; ++k) {
     if (mo_metric_indexed(k) || k == MO_METRIC_cycles) continue;
-    json_object_set_new(o, mo_metric_name(k), mo_json_num(e->metric[k]));
+    mo_json_put(o, mo_metric_name(k), mo_json_num(e->metric[k]));
   }
-  json_object_set_new(o, "cycles", json_integer(e->cycles));
+  mo_json_put(o, "cycles", json_integer(e->cycles));
   if (e->ok) {
-    json_object_set_new(o, "converged", json_boolean(e->converged));
-    json_object_set_new(o, "periodic_residual", mo_json_num(e->residual));
-    if (e->invalid) json_object_set_new(o, "infeasible", json_string("no periodic steady state"));
-    json_object_set_new(o, "warning_count", json_integer(e->nwarn));
-    json_object_set_new(o, "warning_codes", json_string(e->warn_codes));
+    mo_json_put(o, "converged", json_boolean(e->converged));
+    mo_json_put(o, "periodic_residual", mo_json_num(e->residual));
+    if (e->invalid) mo_json_put(o, "infeasible", json_string("no periodic steady state"));
+    mo_json_put(o, "warning_count", json_integer(e->nwarn));
+    mo_json_put(o, "warning_codes", json_string(e->warn_codes));
   }
   if (P->obj.ncons) {
     json_t *c = json_array();
     for (int k = 0; k < P->obj.ncons; ++k) {
       json_t *ck = json_object();
-      json_object_set_new(ck, "metric", json_string(P->obj.cons[k].name));
-      json_object_set_new(ck, P->obj.cons[k].geq ? ">=" : "<=", mo_json_num(P->obj.cons[k].value));
+      mo_json_put(ck, "metric", json_string(P->obj.cons[k].name));
+      mo_json_put(ck, P->obj.cons[k].geq ? ">=" : "<=", mo_json_num(P->obj.cons[k].value));
       /* not the metric's value (that is the evaluation's metric field): (bound - value) / |bound| for ">=",
        * (value - bound) / |bound| for "<=" (objective.c), raised for a run without a periodic state */
-      json_object_set_new(ck, "violation", mo_json_num(e->c[k]));
-      json_object_set_new(ck, "satisfied", json_boolean(e->c[k] <= MO_FEASIBILITY_TOL));
-      json_array_append_new(c, ck);
+      mo_json_put(ck, "violation", mo_json_num(e->c[k]));
+      mo_json_put(ck, "satisfied", json_boolean(e->c[k] <= MO_FEASIBILITY_TOL));
+      mo_json_push(c, ck);
     }
-    json_object_set_new(o, "constraints", c);
+    mo_json_put(o, "constraints", c);
   }
-  if (!e->ok || e->invalid) json_object_set_new(o, "failure", json_string(e->msg));
+  if (!e->ok || e->invalid) mo_json_put(o, "failure", json_string(e->msg));
   return o;
 }

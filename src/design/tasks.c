@@ -16,6 +16,7 @@
 
 #include "base/clock.h"
 #include "base/fsutil.h"
+#include "base/jsonpath.h"
 #include "design/problem.h"
 
 /* Seconds between progress calls of the waiting thread. */
@@ -275,11 +276,15 @@ int mo_tasks_run(const mo_tasks *b, mo_error *err) {
 
 /* ---- the journal of a problem -------------------------------------------------------- */
 
-static uint64_t hash_json(uint64_t h, const json_t *j) {
-  char *text = j ? json_dumps(j, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
-  if (text) h = mo_fnv64(h, text, strlen(text));
+/* h extended by j's canonical text; -1 when out of memory for it (a journal
+ * keyed by a hash of less than the problem could be resumed by another). */
+static int hash_json(uint64_t *h, const json_t *j) {
+  char *text = j ? mo_json_dump(j, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17), 0) : NULL;
+  if (j && !text) return -1;
+  if (text) *h = mo_fnv64(*h, text, strlen(text));
   free(text);
-  return mo_fnv64(h, "\n", 1);
+  *h = mo_fnv64(*h, "\n", 1);
+  return 0;
 }
 
 int mo_tasks_journal_open(const mo_problem *P, const char *kind, const char *settings, const char *path, int resume,
@@ -287,12 +292,13 @@ int mo_tasks_journal_open(const mo_problem *P, const char *kind, const char *set
   *out = NULL;
   int st = MO_OK;
   if (path && mo_dist_rank() == 0) {
-    uint64_t h = hash_json(hash_json(MO_FNV64_INIT, P->scene), P->block);
+    uint64_t h = MO_FNV64_INIT;
+    if (hash_json(&h, P->scene) != 0 || hash_json(&h, P->block) != 0) st = mo_fail(err, MO_ENOMEM, "out of memory");
     h = mo_fnv64(h, settings, strlen(settings));
     char dir[4096];
     snprintf(dir, sizeof dir, "%s", path);
     char *slash = strrchr(dir, '/');
-    if (slash && slash != dir) {
+    if (st == MO_OK && slash && slash != dir) {
       *slash = '\0';
       st = mo_mkdirs(dir, err);
     }

@@ -50,7 +50,10 @@ const char *mo_check_hint(int k) { return k >= 0 && k < MO_CHECK_COUNT ? checks[
 
 static int push(mo_warnings *L, int check, const char *element, const char *msg) {
   mo_warning *nw = realloc(L->w, (size_t)(L->n + 1) * sizeof *nw);
-  if (!nw) return MO_ENOMEM;
+  if (!nw) {
+    L->lost++;
+    return MO_ENOMEM;
+  }
   L->w = nw;
   mo_warning *w = &L->w[L->n];
   w->check = check;
@@ -59,6 +62,7 @@ static int push(mo_warnings *L, int check, const char *element, const char *msg)
   if (!w->element || !w->msg) {
     free(w->element);
     free(w->msg);
+    L->lost++;
     return MO_ENOMEM;
   }
   L->n++;
@@ -75,6 +79,7 @@ int mo_warn(mo_warnings *L, int check, const char *element, const char *fmt, ...
 }
 
 int mo_warnings_append(mo_warnings *dst, const mo_warnings *src) {
+  dst->lost += src->lost;
   for (int i = 0; i < src->n; ++i)
     if (push(dst, src->w[i].check, src->w[i].element, src->w[i].msg) != MO_OK) return MO_ENOMEM;
   return MO_OK;
@@ -94,6 +99,7 @@ void mo_warnings_free(mo_warnings *L) {
   free(L->w);
   L->w = NULL;
   L->n = 0;
+  L->lost = 0;
 }
 
 void mo_warning_line(const mo_warning *w, char *buf, size_t len) {

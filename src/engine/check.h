@@ -154,6 +154,7 @@ typedef struct mo_warning {
 typedef struct mo_warnings {
   int n;
   mo_warning *w;
+  int lost; /**< warnings that could not be stored (out of memory): a result must not be handed out without them */
 } mo_warnings;
 
 /** The code of a check ("flow-regime"), what it checks, its hint ("?" / "" out of range). */
@@ -161,10 +162,10 @@ const char *mo_check_code(int check);
 const char *mo_check_what(int check);
 const char *mo_check_hint(int check);
 
-/** Add a warning; MO_ENOMEM if it could not be stored. */
+/** Add a warning; MO_ENOMEM if it could not be stored (counted in L->lost). */
 int mo_warn(mo_warnings *L, int check, const char *element, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
 
-/** Append copies of src's warnings to dst. */
+/** Append copies of src's warnings to dst (and its count of lost ones). */
 int mo_warnings_append(mo_warnings *dst, const mo_warnings *src);
 
 /** Warnings of one check in L. */

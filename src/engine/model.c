@@ -158,6 +158,7 @@ static int compile_waveforms(const mo_spec *s, mo_model *m, mo_error *err) {
     int st = w->shape == MO_SHAPE_TRAPEZOID
                  ? mo_waveform_trapezoid(&w->trap, &m->wf[i], &e2)
                  : mo_waveform_points(w->npoints, w->pt, w->pp, w->delay, &m->wf[i], &e2);
+    if (st == MO_ENOMEM) return mo_fail(err, st, "%s", e2.msg);
     if (st != MO_OK) return mo_spec_elem_fail(s, err, &s->src[i].at, "waveform", "%s", e2.msg);
     if (m->wf[i]->period > T) {
       T = m->wf[i]->period;
@@ -423,6 +424,7 @@ static int compile_linear_solver(const mo_spec *s, mo_model *m, mo_error *err) {
   int chosen = mo_linsol_parse(s->sim.linear_solver);
   int dq = st->method == MO_METHOD_CVODE_BDF_DQ;
   int forest = mo_csr_is_forest(&m->jac);
+  if (forest < 0) return mo_fail(err, MO_ENOMEM, "out of memory");
   if (dq && (chosen == MO_LINSOL_SPARSE || chosen == MO_LINSOL_TREE))
     return SFAIL("simulate.linear_solver", 0, "\"%s\" needs the analytic Jacobian, which method %s does not use, "
                  "expected \"auto\", \"dense\" or \"band\" (or method cvode-bdf)", mo_linsol_name(chosen),

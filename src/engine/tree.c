@@ -102,7 +102,7 @@ int mo_csr_is_forest(const mo_csr *p) {
   if (p->n <= 0) return 0;
   int *bfs = malloc((size_t)p->n * sizeof *bfs), *parent = malloc((size_t)p->n * sizeof *parent);
   int *stamp = malloc((size_t)p->n * sizeof *stamp);
-  int ok = bfs && parent && stamp && breadth_first(p, bfs, parent, stamp) == 0;
+  int ok = !bfs || !parent || !stamp ? -1 : breadth_first(p, bfs, parent, stamp) == 0;
   free(bfs);
   free(parent);
   free(stamp);

@@ -34,7 +34,7 @@
 /** KLU's default partial-pivoting tolerance (klu_defaults: Common->tol = 0.001). */
 #define MO_TREE_PIVOT_TOL 1e-3
 
-/** 1 if the pattern's off-diagonal entries form a forest (symmetric, no cycle), else 0. */
+/** 1 if the pattern's off-diagonal entries form a forest (symmetric, no cycle), else 0; -1 out of memory. */
 int mo_csr_is_forest(const mo_csr *p);
 
 /**

@@ -123,7 +123,7 @@ const char *mo_scene_name(const mo_scene *s) {
 }
 
 size_t mo_scene_json(const mo_scene *s, char *buf, size_t cap) {
-  char *text = s ? json_dumps(s->root, JSON_INDENT(2) | JSON_REAL_PRECISION(17)) : NULL;
+  char *text = s ? mo_json_dump(s->root, JSON_INDENT(2) | JSON_REAL_PRECISION(17), 0) : NULL;
   size_t n = mo_text_out(text, buf, cap);
   free(text);
   return n;
@@ -157,7 +157,7 @@ static int commit_tree(mo_scene *s, json_t *next, mo_error *err) {
  * which value was set, so that the file's own value is not taken for it. */
 static void note_set(mo_error *err, const char *path, const json_t *value) {
   if (!err) return;
-  char *text = json_dumps(value, JSON_ENCODE_ANY | JSON_COMPACT | JSON_REAL_PRECISION(10));
+  char *text = mo_json_dump(value, JSON_ENCODE_ANY | JSON_COMPACT | JSON_REAL_PRECISION(10), 0);
   size_t n = strlen(err->msg);
   if (text && n < sizeof err->msg)
     snprintf(err->msg + n, sizeof err->msg - n, " (after setting %s to %.200s)", path, text);
@@ -215,8 +215,15 @@ mo_scene_def mo_default_scene_def(void) {
 static json_t *string_list(int n, const char *const *items) {
   json_t *a = json_array();
   for (int i = 0; a && items && i < n; ++i)
-    json_array_append_new(a, items[i] ? json_string(items[i]) : json_null());
+    mo_json_push(a, items[i] ? json_string(items[i]) : json_null());
   return a;
+}
+
+/* Whether a block built since the failure count was since lost a member (base/jsonpath.h). */
+static int lost_member(json_t *item, long since) {
+  if (mo_json_failures() == since) return 0;
+  json_decref(item);
+  return 1;
 }
 
 int mo_scene_create(const mo_scene_def *def, mo_scene **out, mo_error *err) {
@@ -225,6 +232,7 @@ int mo_scene_create(const mo_scene_def *def, mo_scene **out, mo_error *err) {
   if (!def) return mo_fail(err, MO_EARG, "mo_scene_create: no definition given, expected one from mo_default_scene_def");
   char origin[512];
   snprintf(origin, sizeof origin, "<scene %s>", def->name ? def->name : "(unnamed)");
+  long since = mo_json_failures();
   mo_scene *s = scene_alloc(origin, def->base_dir ? def->base_dir : ".");
   json_t *root = json_object(), *fluid = json_object();
   if (!s || !root || !fluid) {
@@ -238,37 +246,48 @@ int mo_scene_create(const mo_scene_def *def, mo_scene **out, mo_error *err) {
   mo_json_set_num(fluid, "viscosity", def->viscosity);
   mo_json_set_num(fluid, "density", def->density);
   mo_json_set_num(fluid, "friction_factor", def->friction_factor);
-  json_object_set_new(root, "fluid", fluid);
+  mo_json_put(root, "fluid", fluid);
   mo_json_set_num(root, "unpressurised_volume", def->unpressurised_volume);
-  json_object_set_new(root, "sources", json_array());
-  json_object_set_new(root, "actuators", json_array());
-  json_object_set_new(root, "restrictors", json_array());
+  mo_json_put(root, "sources", json_array());
+  mo_json_put(root, "actuators", json_array());
+  mo_json_put(root, "restrictors", json_array());
+  if (lost_member(root, since)) {
+    mo_scene_free(s);
+    return mo_fail(err, MO_ENOMEM, "out of memory");
+  }
   s->root = root;
   *out = s;
   return MO_OK;
 }
 
-/* Append item to the scene's array key. */
-static int append(mo_scene *s, const char *key, json_t *item, mo_error *err) {
-  if (!item) return mo_fail(err, MO_ENOMEM, "out of memory");
+/* Append item, built since the failure count was since, to the scene's array key. */
+static int append(mo_scene *s, const char *key, json_t *item, long since, mo_error *err) {
+  if (!item || lost_member(item, since)) return mo_fail(err, MO_ENOMEM, "out of memory");
   json_t *next = json_deep_copy(s->root);
   json_t *arr = next ? json_object_get(next, key) : NULL;
+  if (arr && !json_is_array(arr)) {
+    json_decref(next);
+    json_decref(item);
+    return mo_fail(err, MO_EARG, "%s: %s is not an array (it was set so), expected an array to append to", s->origin, key);
+  }
   if (next && !arr) {
     arr = json_array();
-    json_object_set_new(next, key, arr);
+    if (mo_json_put(next, key, arr) != 0) arr = NULL;
   }
-  if (!next || !json_is_array(arr) || json_array_append_new(arr, item) != 0) {
+  if (!arr) json_decref(item);
+  if (!arr || mo_json_push(arr, item) != 0) { /* the push frees item even when it fails */
     json_decref(next);
-    return mo_fail(err, MO_EINTERNAL, "%s: cannot append to '%s'", s->origin, key);
+    return mo_fail(err, MO_ENOMEM, "%s: out of memory appending to '%s'", s->origin, key);
   }
   return commit_tree(s, next, err);
 }
 
-/* Set the scene's object key to item. */
-static int put_block(mo_scene *s, const char *key, json_t *item, mo_error *err) {
-  if (!item) return mo_fail(err, MO_ENOMEM, "out of memory");
+/* Set the scene's object key to item, built since the failure count was since. */
+static int put_block(mo_scene *s, const char *key, json_t *item, long since, mo_error *err) {
+  if (!item || lost_member(item, since)) return mo_fail(err, MO_ENOMEM, "out of memory");
   json_t *next = json_deep_copy(s->root);
-  if (!next || json_object_set_new(next, key, item) != 0) {
+  if (!next) json_decref(item);
+  if (!next || mo_json_put(next, key, item) != 0) {
     json_decref(next);
     return mo_fail(err, MO_ENOMEM, "out of memory");
   }
@@ -290,11 +309,11 @@ static json_t *waveform_json(const mo_source_def *d) {
     json_t *pts = json_array();
     for (int i = 0; pts && d->t && d->p && i < d->npoints; ++i) {
       json_t *pair = json_array();
-      json_array_append_new(pair, json_real(d->t[i]));
-      json_array_append_new(pair, json_real(d->p[i]));
-      json_array_append_new(pts, pair);
+      mo_json_push(pair, json_real(d->t[i]));
+      mo_json_push(pair, json_real(d->p[i]));
+      mo_json_push(pts, pair);
     }
-    json_object_set_new(w, "points", pts);
+    mo_json_put(w, "points", pts);
     mo_json_set_num(w, "delay", d->delay);
   } else {
     const mo_trapezoid_def *t = &d->trapezoid;
@@ -312,12 +331,13 @@ static json_t *waveform_json(const mo_source_def *d) {
 
 int mo_scene_add_source(mo_scene *s, const mo_source_def *d, mo_error *err) {
   if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_add_source: NULL argument");
+  long since = mo_json_failures();
   json_t *o = json_object();
   if (o) {
     mo_json_set_str(o, "id", d->id);
-    json_object_set_new(o, "waveform", waveform_json(d));
+    mo_json_put(o, "waveform", waveform_json(d));
   }
-  return append(s, "sources", o, err);
+  return append(s, "sources", o, since, err);
 }
 
 mo_actuator_def mo_default_actuator_def(void) {
@@ -328,6 +348,7 @@ mo_actuator_def mo_default_actuator_def(void) {
 
 int mo_scene_add_actuator(mo_scene *s, const mo_actuator_def *d, mo_error *err) {
   if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_add_actuator: NULL argument");
+  long since = mo_json_failures();
   json_t *o = json_object();
   if (o) {
     mo_json_set_str(o, "id", d->id);
@@ -336,7 +357,7 @@ int mo_scene_add_actuator(mo_scene *s, const mo_actuator_def *d, mo_error *err) 
     if (d->has_initial_volume) mo_json_set_num(o, "initial_volume", d->initial_volume);
     if (d->unpressurised_volume > 0.0) mo_json_set_num(o, "unpressurised_volume", d->unpressurised_volume);
   }
-  return append(s, "actuators", o, err);
+  return append(s, "actuators", o, since, err);
 }
 
 mo_restrictor_def mo_default_restrictor_def(void) {
@@ -350,6 +371,7 @@ mo_restrictor_def mo_default_restrictor_def(void) {
 
 int mo_scene_add_restrictor(mo_scene *s, const mo_restrictor_def *d, mo_error *err) {
   if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_add_restrictor: NULL argument");
+  long since = mo_json_failures();
   json_t *o = json_object();
   if (o) {
     mo_json_set_str(o, "id", d->id);
@@ -363,7 +385,7 @@ int mo_scene_add_restrictor(mo_scene *s, const mo_restrictor_def *d, mo_error *e
       if (d->regularization_dp > 0.0) mo_json_set_num(o, "regularization_dp", d->regularization_dp);
     }
   }
-  return append(s, "restrictors", o, err);
+  return append(s, "restrictors", o, since, err);
 }
 
 mo_cilium_def mo_default_cilium_def(void) {
@@ -376,20 +398,21 @@ mo_cilium_def mo_default_cilium_def(void) {
 
 int mo_scene_set_cilium(mo_scene *s, const mo_cilium_def *d, mo_error *err) {
   if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_set_cilium: NULL argument");
+  long since = mo_json_failures();
   json_t *o = json_object();
   if (o) {
-    json_object_set_new(o, "segments", string_list(d->nseg, d->segments));
+    mo_json_put(o, "segments", string_list(d->nseg, d->segments));
     if (d->segment_lengths) {
       json_t *l = json_array();
-      for (int i = 0; l && i < d->nseg; ++i) json_array_append_new(l, json_real(d->segment_lengths[i]));
-      json_object_set_new(o, "segment_length", l);
+      for (int i = 0; l && i < d->nseg; ++i) mo_json_push(l, json_real(d->segment_lengths[i]));
+      mo_json_put(o, "segment_length", l);
     } else {
       mo_json_set_num(o, "segment_length", d->segment_length);
     }
     mo_json_set_num(o, "gap", d->gap);
     mo_json_set_num(o, "channel_height", d->channel_height);
   }
-  return put_block(s, "cilium", o, err);
+  return put_block(s, "cilium", o, since, err);
 }
 
 mo_array_def mo_default_array_def(void) {
@@ -402,13 +425,14 @@ mo_array_def mo_default_array_def(void) {
 
 int mo_scene_set_array(mo_scene *s, const mo_array_def *d, mo_error *err) {
   if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_set_array: NULL argument");
+  long since = mo_json_failures();
   json_t *o = json_object();
   if (o) {
-    json_object_set_new(o, "actuators", string_list(d->n, d->actuators));
+    mo_json_put(o, "actuators", string_list(d->n, d->actuators));
     mo_json_set_num(o, "spacing", d->spacing);
     mo_json_set_num(o, "segment_length", d->segment_length);
   }
-  return put_block(s, "array", o, err);
+  return put_block(s, "array", o, since, err);
 }
 
 mo_simulate_def mo_default_simulate_def(void) {
@@ -428,17 +452,18 @@ mo_simulate_def mo_default_simulate_def(void) {
 
 int mo_scene_set_simulate(mo_scene *s, const mo_simulate_def *d, mo_error *err) {
   if (!s || !d) return mo_fail(err, MO_EARG, "mo_scene_set_simulate: NULL argument");
+  long since = mo_json_failures();
   json_t *o = json_object();
   if (!o) return mo_fail(err, MO_ENOMEM, "out of memory");
-  json_object_set_new(o, "max_cycles", json_integer(d->max_cycles));
+  mo_json_put(o, "max_cycles", json_integer(d->max_cycles));
   mo_json_set_num(o, "periodic_tol", d->periodic_tol);
   if (d->rtol > 0.0) mo_json_set_num(o, "rtol", d->rtol);
   if (d->atol > 0.0) mo_json_set_num(o, "atol", d->atol);
   mo_json_set_str(o, "method", d->method);
   mo_json_set_str(o, "linear_solver", d->linear_solver);
-  json_object_set_new(o, "samples", json_integer(d->samples));
-  int st = put_block(s, "simulate", o, err);
+  mo_json_put(o, "samples", json_integer(d->samples));
+  int st = put_block(s, "simulate", o, since, err);
   if (st != MO_OK) return st;
   json_t *level = d->model_level < 0 ? json_string("auto") : json_integer(d->model_level);
-  return put_block(s, "model", level, err);
+  return put_block(s, "model", level, since, err);
 }

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "base/fsutil.h"
+#include "base/jsonpath.h"
 #include "base/outset.h"
 #include "base/strbuf.h"
 #include "report/summary.h"
@@ -37,10 +38,11 @@ static int copy_metrics(const mo_model *m, const mo_data *d, const mo_metrics *m
 }
 
 static int make_summary(const mo_model *m, const mo_data *d, const mo_metrics *mt, const char *note, mo_result *r) {
+  long failures = mo_json_failures();
   json_t *sum = mo_summary_json(m, d, mt);
   if (!sum) return MO_ENOMEM;
-  if (note && note[0]) json_object_set_new(sum, "model_choice", json_string(note));
-  r->summary = mo_json_text(sum);
+  if (note && note[0]) mo_json_put(sum, "model_choice", json_string(note));
+  r->summary = mo_json_failures() == failures ? mo_json_text(sum) : NULL; /* no summary that lost a member */
   json_decref(sum);
   return r->summary ? MO_OK : MO_ENOMEM;
 }
@@ -51,6 +53,7 @@ int mo_result_make(const mo_model *m, mo_data *d, const mo_metrics *mt, const ch
   if (!r) return mo_fail(err, MO_ENOMEM, "out of memory");
   int st = copy_metrics(m, d, mt, r);
   if (st == MO_OK) st = mo_warnings_append(&r->warn, &mt->warn);
+  if (st == MO_OK && r->warn.lost) st = MO_ENOMEM; /* no result without its warnings */
   if (st == MO_OK) st = make_summary(m, d, mt, note, r);
   if (st != MO_OK) {
     mo_result_free(r);
@@ -67,10 +70,11 @@ int mo_result_make(const mo_model *m, mo_data *d, const mo_metrics *mt, const ch
 }
 
 int mo_result_add_json(mo_result *r, const char *key, const json_t *value, mo_error *err) {
-  json_t *sum = json_loads(r->summary, 0, NULL);
-  if (!sum) return mo_fail(err, MO_EINTERNAL, "the summary of the run is not JSON");
-  json_object_set_new(sum, key, json_deep_copy(value));
-  char *text = mo_json_text(sum);
+  long failures = mo_json_failures();
+  json_t *sum = json_loads(r->summary, 0, NULL); /* the summary this module wrote: NULL only for want of memory */
+  if (!sum) return mo_fail(err, MO_ENOMEM, "out of memory reading back the summary");
+  mo_json_put(sum, key, json_deep_copy(value));
+  char *text = mo_json_failures() == failures ? mo_json_text(sum) : NULL;
   json_decref(sum);
   if (!text) return mo_fail(err, MO_ENOMEM, "out of memory");
   free(r->summary);

@@ -19,8 +19,8 @@ static json_t *grid_json(const double *v, int rows, int cols, double scale) {
   json_t *g = json_array();
   for (int r = 0; r < rows; ++r) {
     json_t *row = json_array();
-    for (int c = 0; c < cols; ++c) json_array_append_new(row, mo_json_num(v[r * cols + c] * scale));
-    json_array_append_new(g, row);
+    for (int c = 0; c < cols; ++c) mo_json_push(row, mo_json_num(v[r * cols + c] * scale));
+    mo_json_push(g, row);
   }
   return g;
 }
@@ -39,9 +39,9 @@ static json_t *carpet_json(const mo_model *m, const mo_carpet_metrics *k) {
   mo_json_set_num(c, "area_mean_mm2", k->area_mean * 1e6);
   mo_json_set_num(c, "area_min_mm2", k->area_min * 1e6);
   mo_json_set_int(c, "cilia_without_stroke", k->nflat);
-  json_object_set_new(c, "phase_rad", grid_json(k->phase, k->rows, k->cols, 1.0));
-  json_object_set_new(c, "t_mid_rise_s", grid_json(k->t_rise, k->rows, k->cols, 1.0));
-  json_object_set_new(c, "swept_area_mm2", grid_json(k->area, k->rows, k->cols, 1e6));
+  mo_json_put(c, "phase_rad", grid_json(k->phase, k->rows, k->cols, 1.0));
+  mo_json_put(c, "t_mid_rise_s", grid_json(k->t_rise, k->rows, k->cols, 1.0));
+  mo_json_put(c, "swept_area_mm2", grid_json(k->area, k->rows, k->cols, 1e6));
   return c;
 }
 
@@ -50,8 +50,8 @@ static json_t *trend_json(const mo_model *m, const mo_data *d) {
   mo_trend t = mo_periodic_trend(&d->stats, m->set.periodic_tol);
   json_t *o = json_object(), *w = json_array();
   mo_json_set_str(o, "kind", mo_trend_name(t.kind));
-  for (int j = 0; j < t.n; ++j) json_array_append_new(w, mo_json_num(t.window[j]));
-  json_object_set_new(o, "last_residuals", w);
+  for (int j = 0; j < t.n; ++j) mo_json_push(w, mo_json_num(t.window[j]));
+  mo_json_put(o, "last_residuals", w);
   if (t.kind != MO_TREND_NONE) mo_json_set_num(o, "rate_per_cycle", t.rate);
   if (t.kind == MO_TREND_SHRINKING) mo_json_set_int(o, "more_cycles", t.more_cycles);
   return o;
@@ -69,7 +69,7 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
     mo_json_set_str(s, "setting", mo_shoot_start_name(m->set.shoot_start));
     mo_json_set_str(s, "used", mo_shoot_start_name(m->set.shoot_settled ? MO_SHOOT_START_SETTLED : MO_SHOOT_START_TRAJECTORY));
     if (m->set.shoot_start == MO_SHOOT_START_AUTO) mo_json_set_str(s, "reason", m->set.shoot_why);
-    json_object_set_new(p, "start", s);
+    mo_json_put(p, "start", s);
   }
   mo_json_set_int(p, "newton_iterations", d->stats.newton_iters);
   if (u == MO_USED_CYCLE || u == MO_USED_FALLBACK || u == MO_USED_ANDERSON)
@@ -79,7 +79,7 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
     mo_json_set_int(p, "anderson_resets", d->stats.anderson_resets);
     mo_json_set_num(p, "anderson_contraction", d->stats.anderson_rho);
   }
-  if (!d->stats.converged) json_object_set_new(p, "trend", trend_json(m, d));
+  if (!d->stats.converged) mo_json_put(p, "trend", trend_json(m, d));
   if (d->stats.tightenings > 0) { /* auto's cycling at a floor (engine/periodic.h) */
     mo_json_set_int(p, "tightened", d->stats.tightenings);
     mo_json_set_num(p, "rtol_used", mo_data_rtol(d));
@@ -87,7 +87,7 @@ static json_t *periodic_json(const mo_model *m, const mo_data *d) {
   }
   mo_json_set_num(p, "cycle_equivalents", m->period > 0.0 ? d->stats.integrated_s / m->period : NAN);
   mo_json_set_int(p, "recorded_cycles", d->stats.recorded_cycles);
-  json_object_set_new(p, "recorded_ahead", json_boolean(d->stats.recorded_ahead));
+  mo_json_put(p, "recorded_ahead", json_boolean(d->stats.recorded_ahead));
   mo_json_set_int(p, "replays", d->stats.replays);
   mo_json_set_int(p, "threaded_analysis_passes", d->stats.threaded_passes);
   return p;
@@ -113,7 +113,7 @@ static json_t *method_choice_json(const mo_model *m) {
 /* The recorded cycle's largest growing stretch (engine/growth.h). */
 static json_t *growth_json(const mo_model *m, const mo_growth *g) {
   json_t *gj = json_object();
-  json_object_set_new(gj, "computed", json_boolean(g->computed));
+  mo_json_put(gj, "computed", json_boolean(g->computed));
   if (!g->computed) {
     mo_json_set_str(gj, "why_not", mo_growth_why_not(m));
     return gj;
@@ -123,9 +123,9 @@ static json_t *growth_json(const mo_model *m, const mo_growth *g) {
   mo_json_set_int(gj, "efolds_max", MO_GROWTH_EFOLDS_MAX);
   if (g->twin_a >= 0) {
     json_t *tw = json_array();
-    json_array_append_new(tw, json_string(m->act[m->dyn_act[g->twin_a]].id));
-    json_array_append_new(tw, json_string(m->act[m->dyn_act[g->twin_b]].id));
-    json_object_set_new(gj, "twins", tw);
+    mo_json_push(tw, json_string(m->act[m->dyn_act[g->twin_a]].id));
+    mo_json_push(tw, json_string(m->act[m->dyn_act[g->twin_b]].id));
+    mo_json_put(gj, "twins", tw);
   }
   mo_json_set_num(gj, "from_s", g->from);
   mo_json_set_num(gj, "to_s", g->to);
@@ -147,7 +147,7 @@ static json_t *solver_json(const mo_model *m, const mo_data *d) {
     mo_json_set_str(sv, "linear_solver", mo_linsol_name(m->set.linsol));
   }
   mo_json_set_int(sv, "ode_size", m->ndyn);
-  if (m->set.method_auto) json_object_set_new(sv, "method_choice", method_choice_json(m));
+  if (m->set.method_auto) mo_json_put(sv, "method_choice", method_choice_json(m));
   mo_json_set_int(sv, "steps", d->stats.steps);
   mo_json_set_int(sv, "cycle_steps", d->stats.cycle_steps);
   mo_json_set_int(sv, "rhs_evals", d->stats.rhs_evals);
@@ -155,9 +155,9 @@ static json_t *solver_json(const mo_model *m, const mo_data *d) {
   mo_json_set_int(sv, "err_test_fails", d->stats.err_fails);
   mo_json_set_int(sv, "nonlinear_iters", d->stats.nl_iters);
   mo_json_set_int(sv, "restarts", d->stats.restarts);
-  json_object_set_new(sv, "corner_stop", json_boolean(m->set.corner_stop));
-  json_object_set_new(sv, "corner_reinit", json_boolean(m->set.corner_reinit));
-  if (m->ndyn > 0) json_object_set_new(sv, "unstable_growth", growth_json(m, &d->growth));
+  mo_json_put(sv, "corner_stop", json_boolean(m->set.corner_stop));
+  mo_json_put(sv, "corner_reinit", json_boolean(m->set.corner_reinit));
+  if (m->ndyn > 0) mo_json_put(sv, "unstable_growth", growth_json(m, &d->growth));
   mo_json_set_num(sv, "wall_s", d->stats.wall_s);
   return sv;
 }
@@ -196,7 +196,7 @@ static json_t *actuator_json(const mo_model *m, int a, const mo_act_metrics *am,
   mo_json_set_num(ja, "t_mid_rise_s", am->t_rise);
   mo_json_set_num(ja, "t_mid_fall_s", am->t_fall);
   *snaps = json_array();
-  json_object_set_new(ja, "snaps", *snaps);
+  mo_json_put(ja, "snaps", *snaps);
   return ja;
 }
 
@@ -210,10 +210,10 @@ static json_t *actuators_json(const mo_model *m, const mo_data *d, const mo_metr
     json_decref(acts);
     return NULL;
   }
-  for (int a = 0; a < m->nact; ++a) json_array_append_new(acts, actuator_json(m, a, &mt->act[a], &snaps[a]));
+  for (int a = 0; a < m->nact; ++a) mo_json_push(acts, actuator_json(m, a, &mt->act[a], &snaps[a]));
   for (int s = 0; s < d->nsnap; ++s) {
     const mo_snap *x = &d->snaps[s];
-    if (x->act >= 0 && x->act < m->nact) json_array_append_new(snaps[x->act], snap_json(x));
+    if (x->act >= 0 && x->act < m->nact) mo_json_push(snaps[x->act], snap_json(x));
   }
   free(snaps);
   return acts;
@@ -226,7 +226,7 @@ static json_t *restrictors_json(const mo_model *m, const mo_metrics *mt) {
     mo_json_set_str(jr, "id", m->edge[e].id);
     mo_json_set_str(jr, "law", mo_law_name(m->edge[e].law.law));
     mo_json_set_num(jr, "reynolds_max", mt->re_max[e]);
-    json_array_append_new(rs, jr);
+    mo_json_push(rs, jr);
   }
   return rs;
 }
@@ -258,17 +258,17 @@ static json_t *metachrony_json(const mo_model *m, const mo_metrics *mt) {
   json_t *st = json_array(), *ids = json_array(), *tr = json_array(), *tf = json_array(), *dr = json_array();
   for (int i = 0; i < m->array.n; ++i) {
     int a = m->array.act[i];
-    json_array_append_new(st, mo_json_num(mt->act[a].stroke));
-    json_array_append_new(ids, json_string(m->act[a].id));
-    json_array_append_new(tr, mo_json_num(mt->act[a].t_rise));
-    json_array_append_new(tf, mo_json_num(mt->act[a].t_fall));
-    json_array_append_new(dr, mo_json_num(mt->act[a].drop_max));
+    mo_json_push(st, mo_json_num(mt->act[a].stroke));
+    mo_json_push(ids, json_string(m->act[a].id));
+    mo_json_push(tr, mo_json_num(mt->act[a].t_rise));
+    mo_json_push(tf, mo_json_num(mt->act[a].t_fall));
+    mo_json_push(dr, mo_json_num(mt->act[a].drop_max));
   }
-  json_object_set_new(c, "actuators", ids);
-  json_object_set_new(c, "stroke", st);
-  json_object_set_new(c, "t_mid_rise_s", tr);
-  json_object_set_new(c, "t_mid_fall_s", tf);
-  json_object_set_new(c, "tip_drop_max_m", dr);
+  mo_json_put(c, "actuators", ids);
+  mo_json_put(c, "stroke", st);
+  mo_json_put(c, "t_mid_rise_s", tr);
+  mo_json_put(c, "t_mid_fall_s", tf);
+  mo_json_put(c, "tip_drop_max_m", dr);
   return c;
 }
 
@@ -290,7 +290,7 @@ static void run_fields(json_t *o, const mo_model *m, const mo_data *d) {
   mo_json_set_num(o, "drive_period_s", m->drive_period);
   mo_json_set_int(o, "subharmonic", m->period_multiple > 1 ? m->period_multiple : d->stats.subharmonic > 1 ? d->stats.subharmonic : 1);
   mo_json_set_int(o, "cycles_simulated", d->stats.cycles);
-  json_object_set_new(o, "converged", json_boolean(d->stats.converged));
+  mo_json_put(o, "converged", json_boolean(d->stats.converged));
   mo_json_set_num(o, "periodic_residual", d->stats.residual);
   mo_json_set_num(o, "periodic_tol", m->set.periodic_tol);
 }
@@ -299,15 +299,15 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
   json_t *o = json_object();
   if (!o) return NULL;
   run_fields(o, m, d);
-  json_object_set_new(o, "periodic", periodic_json(m, d));
-  json_object_set_new(o, "solver", solver_json(m, d));
-  json_object_set_new(o, "actuators", actuators_json(m, d, mt));
-  json_object_set_new(o, "restrictors", restrictors_json(m, mt));
-  if (mt->has_cilium) json_object_set_new(o, "cilium", cilium_json(m, mt));
-  if (mt->has_array) json_object_set_new(o, "metachrony", metachrony_json(m, mt));
-  if (mt->has_carpet) json_object_set_new(o, "carpet", carpet_json(m, &mt->carpet));
-  if (d->stats.mass_balance_ok) json_object_set_new(o, "mass_balance", mass_balance_json(m, d, mt));
-  json_object_set_new(o, "warnings", mo_warnings_json(&mt->warn));
+  mo_json_put(o, "periodic", periodic_json(m, d));
+  mo_json_put(o, "solver", solver_json(m, d));
+  mo_json_put(o, "actuators", actuators_json(m, d, mt));
+  mo_json_put(o, "restrictors", restrictors_json(m, mt));
+  if (mt->has_cilium) mo_json_put(o, "cilium", cilium_json(m, mt));
+  if (mt->has_array) mo_json_put(o, "metachrony", metachrony_json(m, mt));
+  if (mt->has_carpet) mo_json_put(o, "carpet", carpet_json(m, &mt->carpet));
+  if (d->stats.mass_balance_ok) mo_json_put(o, "mass_balance", mass_balance_json(m, d, mt));
+  mo_json_put(o, "warnings", mo_warnings_json(&mt->warn));
   return o;
 }
 
@@ -319,27 +319,15 @@ json_t *mo_warnings_json(const mo_warnings *L) {
     mo_json_set_str(o, "element", L->w[i].element);
     mo_json_set_str(o, "message", L->w[i].msg);
     mo_json_set_str(o, "hint", mo_check_hint(L->w[i].check));
-    json_array_append_new(w, o);
+    mo_json_push(w, o);
   }
   return w;
 }
 
-char *mo_json_text(const json_t *v) {
-  char *text = json_dumps(v, JSON_INDENT(2) | JSON_REAL_PRECISION(12));
-  if (!text) return NULL;
-  size_t len = strlen(text);
-  char *withnl = realloc(text, len + 2);
-  if (!withnl) {
-    free(text);
-    return NULL;
-  }
-  withnl[len] = '\n';
-  withnl[len + 1] = '\0';
-  return withnl;
-}
+char *mo_json_text(const json_t *v) { return mo_json_dump(v, JSON_INDENT(2) | JSON_REAL_PRECISION(12), 1); }
 
-int mo_write_json(const char *path, const json_t *v, mo_error *err) {
-  char *text = mo_json_text(v);
+int mo_write_json(const char *path, const json_t *v, long since, mo_error *err) {
+  char *text = mo_json_failures() == since ? mo_json_text(v) : NULL;
   if (!text) return mo_fail(err, MO_ENOMEM, "out of memory");
   int st = mo_write_file(path, text, strlen(text), err);
   free(text);

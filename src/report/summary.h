@@ -25,8 +25,9 @@ json_t *mo_summary_json(const mo_model *m, const mo_data *d, const mo_metrics *m
 /** Warnings as a JSON array of {code, element, message, hint} (engine/check.h). */
 json_t *mo_warnings_json(const mo_warnings *L);
 
-/** Write a JSON value to path atomically (2-space indent, sorted as built). */
-int mo_write_json(const char *path, const json_t *v, mo_error *err);
+/** Write a JSON value, built since the failure count was since (base/jsonpath.h), to path atomically (2-space
+ *  indent, sorted as built); MO_ENOMEM and nothing written if it lost a member. */
+int mo_write_json(const char *path, const json_t *v, long since, mo_error *err);
 
 /** A JSON value as text in morpho's format (a new string; NULL when out of memory). */
 char *mo_json_text(const json_t *v);

@@ -9,6 +9,7 @@
 
 #include "analysis/analysis.h"
 #include "analysis/metric.h"
+#include "base/jsonpath.h"
 #include "engine/fallback.h"
 #include "engine/model.h"
 #include "engine/sim.h"
@@ -380,12 +381,12 @@ int mo_fidelity_auto(const mo_spec *spec, const mo_model *m1, double tol, const 
 /* ---- the choice as JSON ------------------------------------------------------ */
 
 void mo_level_json_add(const mo_level_result *L, json_t *j) {
-  json_object_set_new(j, "cycles", json_integer(L->cycles));
-  json_object_set_new(j, "steps", json_integer(L->steps));
-  json_object_set_new(j, "wall_s", json_real(L->wall_s));
+  mo_json_put(j, "cycles", json_integer(L->cycles));
+  mo_json_put(j, "steps", json_integer(L->steps));
+  mo_json_put(j, "wall_s", json_real(L->wall_s));
   json_t *mm = json_object();
-  for (int k = 0; k < L->nmetric; ++k) json_object_set_new(mm, L->metric_name[k], mo_json_num(L->metric[k]));
-  json_object_set_new(j, "metrics", mm);
+  for (int k = 0; k < L->nmetric; ++k) mo_json_put(mm, L->metric_name[k], mo_json_num(L->metric[k]));
+  mo_json_put(j, "metrics", mm);
 }
 
 static json_t *auto_levels_json(const mo_fid_auto *A) {
@@ -394,66 +395,66 @@ static json_t *auto_levels_json(const mo_fid_auto *A) {
     if (!A->accuracy[lv]) continue;
     const mo_level_result *L = &A->lv[lv];
     json_t *j = json_object();
-    json_object_set_new(j, "level", json_integer(lv));
-    json_object_set_new(j, "accuracy", json_string(A->accuracy[lv] == 2 ? "full" : "screening"));
+    mo_json_put(j, "level", json_integer(lv));
+    mo_json_put(j, "accuracy", json_string(A->accuracy[lv] == 2 ? "full" : "screening"));
     mo_level_json_add(L, j);
-    json_array_append_new(ls, j);
+    mo_json_push(ls, j);
   }
   return ls;
 }
 
 static json_t *indicator_json(const mo_fid_auto *A, int i) {
   json_t *j = json_object();
-  json_object_set_new(j, "fires", json_boolean(A->fires[i]));
-  json_object_set_new(j, "predicted_change", mo_json_num(A->predicted[i]));
+  mo_json_put(j, "fires", json_boolean(A->fires[i]));
+  mo_json_put(j, "predicted_change", mo_json_num(A->predicted[i]));
   if (i == 1) {
     json_t *es = json_array();
     for (int e = 0; e < A->nedge; ++e) {
       const mo_fid_edge *x = &A->edge[e];
       json_t *o = json_object();
-      json_object_set_new(o, "id", json_string(x->id));
-      json_object_set_new(o, "law", json_string(x->law));
-      json_object_set_new(o, "reynolds_max", mo_json_num(x->re_max));
-      json_object_set_new(o, "law_valid_up_to_re", mo_json_num(x->re_valid));
-      json_object_set_new(o, "friction_ratio", mo_json_num(x->ratio));
-      json_object_set_new(o, "predicted_change", mo_json_num(x->predicted));
-      json_array_append_new(es, o);
+      mo_json_put(o, "id", json_string(x->id));
+      mo_json_put(o, "law", json_string(x->law));
+      mo_json_put(o, "reynolds_max", mo_json_num(x->re_max));
+      mo_json_put(o, "law_valid_up_to_re", mo_json_num(x->re_valid));
+      mo_json_put(o, "friction_ratio", mo_json_num(x->ratio));
+      mo_json_put(o, "predicted_change", mo_json_num(x->predicted));
+      mo_json_push(es, o);
     }
-    json_object_set_new(j, "restrictors", es);
+    mo_json_put(j, "restrictors", es);
   }
   if (i == 2) {
     json_t *gs = json_array();
     for (int g = 0; g < A->ngas; ++g) {
       const mo_fid_gas *x = &A->gas[g];
       json_t *o = json_object();
-      json_object_set_new(o, "id", json_string(x->id));
-      json_object_set_new(o, "gas_volume_m3", mo_json_num(x->gas_volume));
-      json_object_set_new(o, "pressure_swing_Pa", mo_json_num(x->swing));
-      json_object_set_new(o, "p_abs_min_Pa", mo_json_num(x->p_abs));
-      json_object_set_new(o, "stroke_volume_m3", mo_json_num(x->stroke));
-      json_object_set_new(o, "compliance_ratio", mo_json_num(x->ratio));
-      json_object_set_new(o, "predicted_change", mo_json_num(x->predicted));
-      json_array_append_new(gs, o);
+      mo_json_put(o, "id", json_string(x->id));
+      mo_json_put(o, "gas_volume_m3", mo_json_num(x->gas_volume));
+      mo_json_put(o, "pressure_swing_Pa", mo_json_num(x->swing));
+      mo_json_put(o, "p_abs_min_Pa", mo_json_num(x->p_abs));
+      mo_json_put(o, "stroke_volume_m3", mo_json_num(x->stroke));
+      mo_json_put(o, "compliance_ratio", mo_json_num(x->ratio));
+      mo_json_put(o, "predicted_change", mo_json_num(x->predicted));
+      mo_json_push(gs, o);
     }
-    json_object_set_new(j, "actuators", gs);
+    mo_json_put(j, "actuators", gs);
   }
   return j;
 }
 
 json_t *mo_fid_auto_json(const mo_fid_auto *A) {
   json_t *o = json_object();
-  json_object_set_new(o, "setting", json_string("auto"));
-  json_object_set_new(o, "chosen_level", json_integer(A->chosen));
-  json_object_set_new(o, "reason", json_string(A->why));
-  json_object_set_new(o, "tolerance", json_real(A->tol));
-  json_object_set_new(o, "dynamic_actuators", json_integer(A->ndyn));
-  json_object_set_new(o, "candidate_level", json_integer(A->candidate));
+  mo_json_put(o, "setting", json_string("auto"));
+  mo_json_put(o, "chosen_level", json_integer(A->chosen));
+  mo_json_put(o, "reason", json_string(A->why));
+  mo_json_put(o, "tolerance", json_real(A->tol));
+  mo_json_put(o, "dynamic_actuators", json_integer(A->ndyn));
+  mo_json_put(o, "candidate_level", json_integer(A->candidate));
   json_t *ind = json_object();
   if (A->ndyn > 0)
-    for (int i = 0; i < 3; ++i) json_object_set_new(ind, mo_fid_indicator_name(i), indicator_json(A, i));
-  json_object_set_new(o, "indicators", ind);
-  json_object_set_new(o, "levels_run", auto_levels_json(A));
-  json_object_set_new(o, "simulations", json_integer(A->runs));
-  json_object_set_new(o, "solver_wall_s", json_real(A->sim_wall_s));
+    for (int i = 0; i < 3; ++i) mo_json_put(ind, mo_fid_indicator_name(i), indicator_json(A, i));
+  mo_json_put(o, "indicators", ind);
+  mo_json_put(o, "levels_run", auto_levels_json(A));
+  mo_json_put(o, "simulations", json_integer(A->runs));
+  mo_json_put(o, "solver_wall_s", json_real(A->sim_wall_s));
   return o;
 }

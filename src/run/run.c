@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "base/jsonpath.h"
 #include "engine/sim.h"
 #include "engine/trueperiod.h"
 #include "run/fidelity.h"
@@ -81,8 +82,10 @@ static int exec_auto(mo_run *r, mo_error *err) {
   if (st == MO_OK) st = auto_true_period(r, err);
   if (st == MO_OK) st = mo_result_make(r->model, r->data, r->metrics, r->model_note, &r->result, err);
   if (st != MO_OK) return st;
+  long since = mo_json_failures();
   json_t *fj = mo_fid_auto_json(&A);
-  st = mo_result_add_json(r->result, "fidelity", fj, err);
+  st = mo_json_failures() == since ? mo_result_add_json(r->result, "fidelity", fj, err)
+                                   : mo_fail(err, MO_ENOMEM, "out of memory for the fidelity summary");
   json_decref(fj);
   return st;
 }

@@ -31,6 +31,7 @@
 #include <string.h>
 
 #include "base/fsutil.h"
+#include "base/jsonpath.h"
 #include "base/strbuf.h"
 #include "cli/bench/bench.h"
 #include "design/optimize.h"
@@ -135,6 +136,7 @@ static int run_one(const mo_problem *P, const strat *s, long budget, unsigned se
 /* The reference value of problem p: cached, else the long search (written to the cache). */
 static int reference(const bench_ctx *B, const char *name, const mo_problem *P, long budget, json_t *cache, double *ref,
                      mo_error *err) {
+  long since = mo_json_failures();
   json_t *e = json_object_get(cache, name);
   if (e && json_is_number(json_object_get(e, "value"))) {
     *ref = json_number_value(json_object_get(e, "value"));
@@ -156,10 +158,10 @@ static int reference(const bench_ctx *B, const char *name, const mo_problem *P, 
   snprintf(how, sizeof how, "race strategy, max_total_evals %ld, seed 1, %d starts", o.max_total_evals, R->ntask);
   *ref = mo_objective_display(&P->obj, T->f_best);
   e = json_object();
-  json_object_set_new(e, "value", json_real(*ref));
-  json_object_set_new(e, "combination", json_string(lab));
-  json_object_set_new(e, "evaluations", json_integer(R->evals));
-  json_object_set_new(e, "search", json_string(how));
+  mo_json_put(e, "value", json_real(*ref));
+  mo_json_put(e, "combination", json_string(lab));
+  mo_json_put(e, "evaluations", json_integer(R->evals));
+  mo_json_put(e, "search", json_string(how));
   json_object_set(cache, name, e);
   mo_opt_result_free(R);
   /* merge into the file as it is now (another bench run may have added a problem meanwhile) */
@@ -170,8 +172,8 @@ static int reference(const bench_ctx *B, const char *name, const mo_problem *P, 
     json_decref(now);
     now = json_object();
   }
-  json_object_set_new(now, name, e);
-  st = mo_write_json(path, now, err);
+  mo_json_put(now, name, e);
+  st = mo_write_json(path, now, since, err);
   json_decref(now);
   return st;
 }
@@ -298,13 +300,14 @@ static int write_section(const bench_ctx *B, const char *name, const mo_strbuf *
   char path[4096];
   snprintf(path, sizeof path, "%s/search-%s.md", B->out, name);
   int st = sec->oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, sec->s, sec->n, err);
+  long since = mo_json_failures();
   json_t *j = json_object(), *a = json_array(), *b = json_array();
-  for (int s = 0; s < NSTRAT; ++s) json_array_append_new(a, json_integer(reach[s]));
-  for (int s = 0; s < NSTRAT; ++s) json_array_append_new(b, json_integer(reach_mean[s]));
-  json_object_set_new(j, "reach_median_evaluations", a);
-  json_object_set_new(j, "reach_mean_evaluations", b);
+  for (int s = 0; s < NSTRAT; ++s) mo_json_push(a, json_integer(reach[s]));
+  for (int s = 0; s < NSTRAT; ++s) mo_json_push(b, json_integer(reach_mean[s]));
+  mo_json_put(j, "reach_median_evaluations", a);
+  mo_json_put(j, "reach_mean_evaluations", b);
   snprintf(path, sizeof path, "%s/search-%s.json", B->out, name);
-  if (st == MO_OK) st = mo_write_json(path, j, err);
+  if (st == MO_OK) st = mo_write_json(path, j, since, err);
   json_decref(j);
   return st;
 }

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "base/fsutil.h"
+#include "base/jsonpath.h"
 #include "design/optimize.h"
 #include "base/strbuf.h"
 #include "design/sweep.h"
@@ -116,7 +117,7 @@ static int s5_fine(mo_repro *R, mo_error *err) {
   const double rt[2] = {1e-6, 1e-9};
   for (int k = 0; st == MO_OK && k < 2; ++k) {
     json_t *sim = json_object_get(Pf->scene, "simulate");
-    if (sim) json_object_set_new(sim, "rtol", json_real(rt[k]));
+    if (sim) mo_json_put(sim, "rtol", json_real(rt[k]));
     mo_sweep_options o = mo_default_sweep_options();
     o.hooks = R->hooks;
     st = mo_sweep(Pf, &o, &F[k], err);
