@@ -387,8 +387,10 @@ static const char *stray_file(const char *dir) {
   while (d && !out && (e = readdir(d))) {
     if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..") || (man && !strcmp(e->d_name, "manifest.json"))) continue;
     int listed = 0;
-    for (size_t i = 0; i < json_array_size(files) && !listed; ++i)
-      listed = !strcmp(e->d_name, json_string_value(json_object_get(json_array_get(files, i), "name")) ?: "");
+    for (size_t i = 0; i < json_array_size(files) && !listed; ++i) {
+      const char *n = json_string_value(json_object_get(json_array_get(files, i), "name"));
+      listed = n && !strcmp(e->d_name, n);
+    }
     if (!listed) out = snprintf(name, sizeof name, "%s", e->d_name) >= 0 ? name : NULL;
   }
   if (d) closedir(d);

@@ -12,6 +12,13 @@
 /** Format a message into err (may be NULL) and return status. */
 int mo_fail(mo_error *err, int status, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 
+#ifdef __clang_analyzer__
+/* For the static analyser (scan-build) only: the status mo_fail returns is
+ * the one it was given, which it cannot see across files (without this,
+ * most of its reports follow a failure it takes for success). */
+#define mo_fail(err, status, ...) (mo_fail((err), (status), __VA_ARGS__), (status))
+#endif
+
 /**
  * Replace the control characters of a message by '?' in place: a JSON key or
  * string may hold any ("\n", "\r", an escape sequence), which would split

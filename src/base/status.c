@@ -33,7 +33,7 @@ int mo_status_is_input(int status) {
   return status == MO_ESCENE || status == MO_ECURVE || status == MO_EARG;
 }
 
-int mo_fail(mo_error *err, int status, const char *fmt, ...) {
+int(mo_fail)(mo_error *err, int status, const char *fmt, ...) { /* (mo_fail): not base/error.h's analyser macro */
   if (err) {
     va_list ap;
     va_start(ap, fmt);

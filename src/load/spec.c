@@ -54,7 +54,7 @@ int mo_loc_fail(const char *file, const mo_jsonloc *L, mo_error *err, int status
   return status;
 }
 
-int mo_spec_fail(const mo_spec *spec, mo_error *err, int status, const char *path, int key,
+int(mo_spec_fail)(const mo_spec *spec, mo_error *err, int status, const char *path, int key,
                  const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
@@ -63,7 +63,7 @@ int mo_spec_fail(const mo_spec *spec, mo_error *err, int status, const char *pat
   return status;
 }
 
-int mo_spec_elem_fail(const mo_spec *spec, mo_error *err, const mo_spec_origin *at, const char *field,
+int(mo_spec_elem_fail)(const mo_spec *spec, mo_error *err, const mo_spec_origin *at, const char *field,
                       const char *fmt, ...) {
   if (!err) return MO_ESCENE;
   va_list ap;
@@ -363,7 +363,7 @@ static int get_array(ctx *c, const json_t *parent, const char *path, const char 
 }
 
 /* The typed access above, for the pattern expander (load/spec.h). */
-int mo_read_fail(ctx *c, const char *path, int key, const char *fmt, ...) {
+int(mo_read_fail)(ctx *c, const char *path, int key, const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
   vloc_fail(c->spec->file, c->spec->locator, c->err, MO_ESCENE, path, key, fmt, ap);

@@ -429,6 +429,12 @@ int mo_read_in_range(mo_read_range r, double x);
 
 /** A located MO_ESCENE message at path (at its key when key is nonzero). */
 int mo_read_fail(mo_spec_reader *r, const char *path, int key, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+#ifdef __clang_analyzer__
+/* as base/error.h's mo_fail: what the three return, for the static analyser only */
+#define mo_read_fail(r, path, key, ...) (mo_read_fail((r), (path), (key), __VA_ARGS__), MO_ESCENE)
+#define mo_spec_fail(spec, err, status, path, key, ...) (mo_spec_fail((spec), (err), (status), (path), (key), __VA_ARGS__), (status))
+#define mo_spec_elem_fail(spec, err, at, field, ...) (mo_spec_elem_fail((spec), (err), (at), (field), __VA_ARGS__), MO_ESCENE)
+#endif
 
 /** Reject keys of obj (at path) not in the NULL-terminated list allowed. */
 int mo_read_keys(mo_spec_reader *r, const json_t *obj, const char *path, const char *const *allowed);
