@@ -14,8 +14,14 @@
  * mo_move_into_place (how each file goes onto its name): an existing file
  * is replaced and its old content leaves no temporary; a missing name is
  * made; a folder at the name is never swapped out (it fails as rename does).
+ * A full disk (a child whose files may not grow beyond L bytes,
+ * RLIMIT_FSIZE, for L from 0 to beyond the largest file): B's write fails
+ * with MO_EIO and the folder keeps A whole, without temporaries, until L
+ * lets every file of B through, when it holds B whole.
  */
 #include <dirent.h>
+#include <signal.h>
+#include <sys/resource.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -118,6 +124,42 @@ static void check_interrupt(const mo_run *a, const mo_run *b) {
   CHECK(temporaries() == 0);
 }
 
+/* Write B in a child whose files may not grow beyond limit bytes; its status. */
+static int limited_write(const mo_run *b, long limit) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    signal(SIGXFSZ, SIG_IGN); /* the write beyond the limit fails with EFBIG instead */
+    struct rlimit rl = {(rlim_t)limit, (rlim_t)limit};
+    if (setrlimit(RLIMIT_FSIZE, &rl) != 0) _exit(100);
+    mo_error err;
+    _exit(mo_result_write_set(b->result, DIR_OUT, NULL, NULL, NULL, &err));
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+static void check_disk_full(const mo_run *a, const mo_run *b) {
+  mo_error err;
+  int failed = 0, wrote = 0;
+  for (long limit = 0; limit <= (1L << 22) && !wrote; limit = limit ? 2 * limit : 64) {
+    CHECK_OK(mo_result_write_set(a->result, DIR_OUT, NULL, NULL, NULL, &err), err);
+    int st = limited_write(b, limit);
+    CHECK(st == MO_OK || st == MO_EIO);
+    CHECK(mo_outset_check(DIR_OUT, &err) == 1);
+    CHECK(temporaries() == 0);
+    if (st == MO_OK) {
+      CHECK(summary_is(b->result->summary));
+      wrote = 1;
+    } else {
+      CHECK(summary_is(a->result->summary));
+      ++failed;
+    }
+  }
+  printf("disk full: %d limits failed and kept the old set, then B was written whole\n", failed);
+  CHECK(failed >= 3 && wrote);
+}
+
 /* A file at path holding text. */
 static int put(const char *path, const char *text) {
   FILE *f = fopen(path, "w");
@@ -166,6 +208,7 @@ int main(void) {
     CHECK(strcmp(a.result->summary, b.result->summary) != 0);
     check_kills(&a, &b);
     check_interrupt(&a, &b);
+    check_disk_full(&a, &b);
   }
   check_move_into_place();
   mo_run_free(&a);
