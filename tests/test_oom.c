@@ -76,23 +76,40 @@ static atomic_long live;    /* blocks allocated and not freed */
 static atomic_int counting; /* calls are counted */
 static atomic_long failed;  /* allocations that were made to fail */
 
-/* Allocations inside SUNDIALS are not failed: SUNDIALS 6.4.1 uses some of
- * its own failed allocations (N_VClone, SUNLogger_Create in
- * SUNContext_Create, ARKodeButcherTable_LoadERK crash) and leaks what a
- * failed ERKStepCreate had allocated, none of which morpho can mend.  A
- * failure point that falls inside a SUNDIALS call moves to the next
- * allocation outside one (morpho's own, jansson's, GSL's, glibc's). */
+/* Allocations inside SUNDIALS are not failed, but for the creators' own
+ * (below): SUNDIALS 6.4.1 uses some of its own failed allocations
+ * (N_VClone, SUNLogger_Create in SUNContext_Create,
+ * ARKodeButcherTable_LoadERK crash) and leaks what a failed ERKStepCreate
+ * had allocated, none of which morpho can mend.  A failure point that falls
+ * inside a SUNDIALS call moves to the next allocation outside one
+ * (morpho's own, jansson's, GSL's, glibc's).  Allocations under the
+ * creators that check theirs and clean up (creators[], called by morpho)
+ * are failed: morpho's handling of a NULL integrator or vector is tested. */
 #define OOM_EXEMPT_LIBRARY "libsundials"
-static atomic_long moved; /* failure points so moved */
+static const char *const creators[] = {"CVodeCreate", "IDACreate", "KINCreate", "N_VNew_Serial", NULL};
+static atomic_long moved;    /* failure points so moved */
+static atomic_long creators_failed; /* failure points that fell on a creator's allocation */
 
 static int inside_exempt(void) {
   void *frames[64];
-  int n = backtrace(frames, 64);
+  int n = backtrace(frames, 64), depth = 0;
+  const char *outermost = NULL; /* the SUNDIALS function morpho called */
   for (int i = 1; i < n; ++i) {
     Dl_info info;
-    if (dladdr(frames[i], &info) && info.dli_fname && strstr(info.dli_fname, OOM_EXEMPT_LIBRARY)) return 1;
+    if (!dladdr(frames[i], &info) || !info.dli_fname || !strstr(info.dli_fname, OOM_EXEMPT_LIBRARY)) {
+      if (depth > 0) break; /* back in morpho (a SUNDIALS call below a callback counts as its own) */
+      continue;
+    }
+    depth++;
+    outermost = info.dli_sname;
   }
-  return 0;
+  if (depth == 0) return 0;
+  for (int j = 0; outermost && creators[j]; ++j)
+    if (!strcmp(outermost, creators[j])) {
+      atomic_fetch_add(&creators_failed, 1);
+      return 0;
+    }
+  return 1;
 }
 
 static int fails_now(void) {
@@ -519,8 +536,11 @@ static void run_scenario(const scenario *sc, const char *dir, int all) {
     check_run(sc, k, &ref, &o, leaked, dir, &nfail, &nok);
     free(o.summary);
   }
-  printf("%s: %ld allocations; %d failure points tried: %d runs failed with a status, %d worked around it\n", sc->name,
-         n, tried, nfail, nok);
+  printf("%s: %ld allocations; %d failure points tried: %d runs failed with a status, %d worked around it; %ld moved "
+         "out of SUNDIALS, %ld on an integrator's creator\n",
+         sc->name, n, tried, nfail, nok, atomic_load(&moved), atomic_load(&creators_failed));
+  atomic_store(&moved, 0);
+  atomic_store(&creators_failed, 0);
   free(ref.summary);
   remove_tree(dir);
 }
