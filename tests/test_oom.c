@@ -18,7 +18,8 @@
  *   - if it succeeded, give the reference's summary (timings aside): an
  *     allocation that failed and was worked around may not change a number;
  *   - free everything it allocated (the live-block count returns to where
- *     it was before the run).
+ *     it was before the run);
+ *   - print nothing (its stdout and stderr go to a file that must stay empty).
  * Which k: all of them when n <= OOM_ALL_BELOW or MORPHO_OOM_ALL=1 is set
  * (the thorough run, minutes), otherwise OOM_SAMPLES evenly spaced ones
  * (OOM_SAMPLES_SEARCH for the optimisation) plus the first OOM_HEAD (the
@@ -35,6 +36,7 @@
 #include <dlfcn.h>
 #include <execinfo.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <jansson.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -200,7 +202,10 @@ typedef struct outcome {
   int status;
   char msg[MO_ERROR_MAX];
   char *summary;
+  long printed; /* bytes the run wrote to stdout or stderr: the library never prints */
 } outcome;
+
+static char printed_path[300]; /* where a run's stdout and stderr go */
 
 typedef int (*scenario_fn)(const char *arg, const char *dir, char **summary, mo_error *err);
 
@@ -447,6 +452,15 @@ static void run_once(const scenario *sc, const char *path, const char *dir, long
   memset(&err, 0, sizeof err);
   char *summary = NULL;
   remove_tree(dir);
+  fflush(stdout);
+  fflush(stderr);
+  int saved = dup(1), saved_err = dup(2); /* what the run prints goes to printed_path, to be checked */
+  int sink = open(printed_path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (sink >= 0) {
+    dup2(sink, 1);
+    dup2(sink, 2);
+    close(sink);
+  }
   long before = atomic_load(&live);
   atomic_store(&calls, 0);
   atomic_store(&fail_at, fail_k);
@@ -454,6 +468,12 @@ static void run_once(const scenario *sc, const char *path, const char *dir, long
   o->status = sc->fn(path, dir, &summary, &err);
   atomic_store(&counting, 0);
   atomic_store(&fail_at, 0);
+  fflush(stdout);
+  fflush(stderr);
+  if (saved >= 0) dup2(saved, 1), close(saved);
+  if (saved_err >= 0) dup2(saved_err, 2), close(saved_err);
+  struct stat sb;
+  o->printed = stat(printed_path, &sb) == 0 ? (long)sb.st_size : 0;
   *ncalls = atomic_load(&calls);
   snprintf(o->msg, sizeof o->msg, "%s", err.msg);
   o->summary = summary; /* freed by the caller, outside the count */
@@ -470,6 +490,15 @@ static int chosen(long k, long n, int samples, int all) {
 
 static void check_run(const scenario *sc, long k, const outcome *ref, const outcome *o, long leaked, const char *dir,
                       int *nfail_status, int *nok) {
+  if (o->printed) {
+    char line[200] = "";
+    FILE *f = fopen(printed_path, "r");
+    while (f && fgets(line, sizeof line, f) && line[0] == '\n') line[0] = '\0'; /* the first line with text */
+    if (f) fclose(f);
+    fprintf(stderr, "%s: allocation %ld failing: the run printed %ld bytes (the library never prints): %s\n", sc->name, k,
+            o->printed, line);
+    test_failures++;
+  }
   if (leaked != 0) {
     fprintf(stderr, "%s: allocation %ld failing: %ld block(s) not freed (status %d: %s)\n", sc->name, k, leaked,
             o->status, o->msg);
@@ -561,8 +590,10 @@ int main(int argc, char **argv) {
   };
   char dir[256];
   snprintf(dir, sizeof dir, "oom-out-%d", (int)getpid());
+  snprintf(printed_path, sizeof printed_path, "oom-printed-%d.txt", (int)getpid());
   for (size_t i = 0; i < sizeof scenarios / sizeof scenarios[0]; ++i)
     if (!only || !strcmp(only, scenarios[i].name)) run_scenario(&scenarios[i], dir, all);
+  unlink(printed_path);
   TEST_MAIN_END();
 }
 
