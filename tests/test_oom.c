@@ -7,7 +7,8 @@
  * library's own allocations, those of its dependencies (jansson, SUNDIALS,
  * GSL, NLopt) and glibc's internal ones (fopen's buffers, strdup, thread
  * start-up) all pass through it.  Each scenario (a pipeline of public API
- * calls: load, simulate, summary, write; sweep; optimise) first runs
+ * calls: load a scene or a problem alone, which is tried at every
+ * allocation; load, simulate, summary, write; sweep; optimise) first runs
  * unarmed, which counts its allocations n and keeps its summary as the
  * reference.  It then runs again once per chosen k in 1 .. n with the k-th
  * allocation failing (once: the next ones succeed again, as under memory
@@ -235,6 +236,36 @@ static int run_simulate(const char *path, const char *dir, char **summary, mo_er
   return st;
 }
 
+static int mo_fail_test(mo_error *err) {
+  snprintf(err->msg, sizeof err->msg, "out of memory in the test");
+  return MO_ENOMEM;
+}
+
+/* Load a scene and no more (every allocation of the loader, whatever the scenario's size). */
+static int run_load_scene(const char *path, const char *dir, char **summary, mo_error *err) {
+  (void)dir;
+  mo_scene *scene = NULL;
+  int st = mo_scene_load(path, &scene, err);
+  size_t n = st == MO_OK ? mo_scene_json(scene, NULL, 0) : 0;
+  if (st == MO_OK && !(*summary = n ? malloc(n + 1) : NULL)) st = MO_ENOMEM;
+  if (st == MO_OK && mo_scene_json(scene, *summary, n + 1) != n) st = MO_ENOMEM;
+  if (st == MO_ENOMEM && !err->msg[0]) snprintf(err->msg, sizeof err->msg, "out of memory for the scene's text");
+  mo_scene_free(scene);
+  return st;
+}
+
+/* Load a problem of the kind its file's name says (sweep-*: a sweep) and no more. */
+static int run_load_problem(const char *path, const char *dir, char **summary, mo_error *err) {
+  (void)dir;
+  mo_problem *p = NULL;
+  const char *base = strrchr(path, '/');
+  int sweep = !strncmp(base ? base + 1 : path, "sweep-", 6);
+  int st = mo_problem_load(path, sweep ? MO_PROBLEM_SWEEP : MO_PROBLEM_OPTIMIZE, &p, err);
+  if (st == MO_OK && !(*summary = strdup(mo_problem_name(p)))) st = mo_fail_test(err);
+  mo_problem_free(p);
+  return st;
+}
+
 /* A sweep problem on two worker threads, its CSV as the result, written out. */
 static int run_sweep(const char *path, const char *dir, char **summary, mo_error *err) {
   mo_problem *p = NULL;
@@ -442,7 +473,7 @@ typedef struct scenario {
   const char *name;
   scenario_fn fn;
   const char *file; /* relative to the source tree */
-  int samples;      /* failure points beyond the first OOM_HEAD when it has more than OOM_ALL_BELOW */
+  int samples;      /* failure points beyond the first OOM_HEAD when it has more than OOM_ALL_BELOW (0: all) */
 } scenario;
 
 /* One run with the fail_k-th allocation failing (0: none); its allocations counted into *ncalls. */
@@ -483,7 +514,7 @@ static void run_once(const scenario *sc, const char *path, const char *dir, long
 
 /* The failure points to try out of n. */
 static int chosen(long k, long n, int samples, int all) {
-  if (all || n <= OOM_ALL_BELOW || k <= OOM_HEAD) return 1;
+  if (all || samples == 0 || n <= OOM_ALL_BELOW || k <= OOM_HEAD) return 1;
   long stride = (n - OOM_HEAD) / samples + 1;
   return (k - OOM_HEAD) % stride == 0;
 }
@@ -582,6 +613,11 @@ int main(int argc, char **argv) {
   const char *only = argc > 1 ? argv[1] : NULL;
   int all = getenv("MORPHO_OOM_ALL") && !strcmp(getenv("MORPHO_OOM_ALL"), "1");
   static const scenario scenarios[] = {
+      {"load-patterns", run_load_scene, "tests/data/patterns.json", 0},
+      {"load-problem", run_load_problem, "tests/data/opt-small.json", 0},
+      {"load-conductance", run_load_problem, "tests/data/opt-conductance.json", 0},
+      {"load-sweep", run_load_problem, "tests/data/sweep-grid.json", 0},
+      {"load-own-curves", run_load_scene, "tests/data/methods-chain.json", 0},
       {"simulate-config4", run_simulate, "problems/fig3-config4.json", OOM_SAMPLES},
       {"simulate-patterns", run_simulate, "tests/data/patterns.json", OOM_SAMPLES},
       {"simulate-own-curves", run_simulate, "tests/data/methods-chain.json", OOM_SAMPLES},

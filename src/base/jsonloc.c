@@ -227,8 +227,9 @@ static void path_reset(scanner *sc, size_t base) {
   if (sc->path) sc->path[base] = '\0';
 }
 
-/* Skip a separator or find the closing bracket; 1 at the end of the container (or the text). */
+/* Skip a separator or find the closing bracket; 1 at the end of the container (or the text, or out of memory). */
 static int container_step(scanner *sc, char close, int *sep) {
+  if (sc->oom) return 1; /* scan_value no longer advances: a container's loop would never end */
   skip_ws(sc);
   if (sc->s >= sc->end) return 1;
   if (*sc->s == close) {

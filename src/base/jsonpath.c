@@ -2,6 +2,7 @@
 #include "base/jsonpath.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -111,6 +112,33 @@ int mo_jsonpath_set(json_t *root, const char *path, json_t *value, char *why, si
 }
 
 json_t *mo_json_num(double x) { return isfinite(x) ? json_real(x) : json_null(); }
+
+/* jansson's allocations that failed, on this thread (jsonpath.h): its
+ * allocator is wrapped once, the wrapper calling the one installed before. */
+static _Thread_local long alloc_failures;
+static json_malloc_t inner_malloc = malloc;
+static json_free_t inner_free = free;
+static pthread_once_t watch_once = PTHREAD_ONCE_INIT;
+
+static void *watched_malloc(size_t n) {
+  void *p = inner_malloc(n);
+  if (!p) alloc_failures++;
+  return p;
+}
+
+static void watched_free(void *p) { inner_free(p); }
+
+static void install_watch(void) {
+  json_get_alloc_funcs(&inner_malloc, &inner_free);
+  if (!inner_malloc) inner_malloc = malloc;
+  if (!inner_free) inner_free = free;
+  json_set_alloc_funcs(watched_malloc, watched_free);
+}
+
+long mo_json_alloc_failures(void) {
+  pthread_once(&watch_once, install_watch);
+  return alloc_failures;
+}
 
 /* Members and elements that could not be added, on this thread (jsonpath.h). */
 static _Thread_local long json_failures;

@@ -39,6 +39,17 @@ int mo_json_push(json_t *arr, json_t *value);
 long mo_json_failures(void);
 
 /**
+ * Allocations of jansson's that have failed on this thread so far.  The
+ * parser needs it: jansson 2.14 drops a character of a token (a string or
+ * a number) when growing its buffer for it fails, and returns the tree
+ * (test_oom: a scene's description read with "a tree" as "a tre"), so a
+ * parse during which one failed is refused (MO_ENOMEM).  The first call wraps jansson's allocator, process-wide and
+ * once (json_set_alloc_funcs; the wrapper calls the functions installed
+ * before it, so an embedder's own stay in use).
+ */
+long mo_json_alloc_failures(void);
+
+/**
  * v as text (json_dump_callback's flags; a newline after it if newline),
  * malloc'd, or NULL when out of memory.  Every text of the library goes
  * through it rather than json_dumps: jansson 2.14 ignores a failed write of

@@ -287,9 +287,10 @@ static int var_values(pctx *c, const json_t *o, const char *where, const json_t 
   if (json_object_get(o, "min") || json_object_get(o, "max"))
     return PFAIL(c, where, 0, "has both 'values' and bounds, expected either a categorical list or min/max");
   v->categorical = 1;
-  v->nval = (int)json_array_size(values);
-  v->val = calloc((size_t)v->nval, sizeof *v->val);
+  int nval = (int)json_array_size(values);
+  v->val = calloc((size_t)nval, sizeof *v->val);
   if (!v->val) return mo_fail(c->err, MO_ENOMEM, "out of memory");
+  v->nval = nval; /* counted only once there is room: mo_design_free releases nval of them */
   for (int k = 0; k < v->nval; ++k) {
     json_t *e = json_array_get(values, (size_t)k);
     if (!json_is_string(e) && !json_is_number(e)) {

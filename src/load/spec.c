@@ -8,6 +8,7 @@
 #include "load/spec.h"
 #include "base/fsutil.h"
 #include "base/idmap.h"
+#include "base/jsonpath.h"
 #include "base/suggest.h"
 #include "load/pattern.h"
 
@@ -1369,8 +1370,13 @@ int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t 
   size_t bom = mo_bom_length(text, len);
   text += bom;
   len -= bom;
+  long failures = mo_json_alloc_failures();
   json_t *r = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
   mo_shown_path_buf ob;
+  if (mo_json_alloc_failures() != failures || (!r && json_error_code(&je) == json_error_out_of_memory)) {
+    json_decref(r); /* a tree read while an allocation failed may have lost characters (base/jsonpath.h) */
+    return mo_fail(err, MO_ENOMEM, "%s: out of memory reading it", mo_shown_path(origin, &ob));
+  }
   if (!r) {
     mo_loc at = syntax_error_at(text, len, &je);
     return mo_fail(err, MO_ESCENE, "%s:%d:%d: (scene): %s, expected valid JSON", mo_shown_path(origin, &ob), at.line,
