@@ -2,7 +2,6 @@
 #include "base/jsonpath.h"
 
 #include <math.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -113,12 +112,13 @@ int mo_jsonpath_set(json_t *root, const char *path, json_t *value, char *why, si
 
 json_t *mo_json_num(double x) { return isfinite(x) ? json_real(x) : json_null(); }
 
-/* jansson's allocations that failed, on this thread (jsonpath.h): its
- * allocator is wrapped once, the wrapper calling the one installed before. */
+/* jansson's allocations that failed, on this thread (jsonpath.h).  Its
+ * allocator is wrapped when the library is loaded, before any thread can be
+ * inside jansson (its function pointers are plain globals), and the wrapper
+ * calls the functions installed before it. */
 static _Thread_local long alloc_failures;
 static json_malloc_t inner_malloc = malloc;
 static json_free_t inner_free = free;
-static pthread_once_t watch_once = PTHREAD_ONCE_INIT;
 
 static void *watched_malloc(size_t n) {
   void *p = inner_malloc(n);
@@ -128,17 +128,14 @@ static void *watched_malloc(size_t n) {
 
 static void watched_free(void *p) { inner_free(p); }
 
-static void install_watch(void) {
+__attribute__((constructor)) static void install_watch(void) {
   json_get_alloc_funcs(&inner_malloc, &inner_free);
-  if (!inner_malloc) inner_malloc = malloc;
-  if (!inner_free) inner_free = free;
+  if (!inner_malloc || inner_malloc == watched_malloc) inner_malloc = malloc;
+  if (!inner_free || inner_free == watched_free) inner_free = free;
   json_set_alloc_funcs(watched_malloc, watched_free);
 }
 
-long mo_json_alloc_failures(void) {
-  pthread_once(&watch_once, install_watch);
-  return alloc_failures;
-}
+long mo_json_alloc_failures(void) { return alloc_failures; }
 
 /* Members and elements that could not be added, on this thread (jsonpath.h). */
 static _Thread_local long json_failures;

@@ -43,9 +43,10 @@ long mo_json_failures(void);
  * parser needs it: jansson 2.14 drops a character of a token (a string or
  * a number) when growing its buffer for it fails, and returns the tree
  * (test_oom: a scene's description read with "a tree" as "a tre"), so a
- * parse during which one failed is refused (MO_ENOMEM).  The first call wraps jansson's allocator, process-wide and
- * once (json_set_alloc_funcs; the wrapper calls the functions installed
- * before it, so an embedder's own stay in use).
+ * parse during which one failed is refused (MO_ENOMEM).  The library wraps
+ * jansson's allocator when it is loaded (json_set_alloc_funcs, process-wide;
+ * the wrapper calls the functions installed before it): a program that
+ * installs its own later turns the count, and the check, off.
  */
 long mo_json_alloc_failures(void);
 
