@@ -13,11 +13,14 @@
  * reference.  It then runs again once per chosen k in 1 .. n with the k-th
  * allocation failing (once: the next ones succeed again, as under memory
  * pressure that passes).  Every such run must
- *   - return without crashing;
- *   - if it failed, say why (a non-empty message) and leave no output
- *     files (result sets are written whole or not at all);
- *   - if it succeeded, give the reference's summary (timings aside): an
- *     allocation that failed and was worked around may not change a number;
+ *   - return, without crashing or hanging;
+ *   - if it failed, say why (a non-empty message) and leave no file outside
+ *     a committed set (its manifest and the files it lists: a sweep's table
+ *     is committed before its plot is drawn);
+ *   - if it succeeded, give the reference's result (timings aside), or
+ *     differ only with a warning code the reference lacks (another method
+ *     after the first could not start, method-fallback): an allocation that
+ *     failed and was worked around may not change a number silently;
  *   - free everything it allocated (the live-block count returns to where
  *     it was before the run);
  *   - print nothing (its stdout and stderr go to a file that must stay empty).
@@ -25,9 +28,10 @@
  * (the thorough run, minutes), otherwise OOM_SAMPLES evenly spaced ones
  * (OOM_SAMPLES_SEARCH for the optimisation) plus the first OOM_HEAD (the
  * loader's).  `test_oom NAME` runs one scenario; MORPHO_OOM_DUMP=k writes
- * the reference's and run k's results to oom-ref.txt and oom-k.txt.  Threads: the sweep and the
- * optimisation run worker threads, so their allocation order, and the
- * k-th allocation, differs between runs; each run's checks hold all the same.
+ * the reference's and run k's results to oom-ref.txt and oom-k.txt.
+ * Threads: the sweep and the optimisation run worker threads, so their
+ * allocation order, and the k-th allocation, differs between runs; each
+ * run's checks hold all the same.
  *
  * Under AddressSanitizer or ThreadSanitizer, which own the allocator, the
  * test skips (CTest SKIP_RETURN_CODE 77).
