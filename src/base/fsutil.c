@@ -104,24 +104,15 @@ void mo_afile_abort(mo_afile *f) {
   }
 }
 
-static int write_whole(const char *path, const char *data, size_t len, int unsynced, mo_error *err) {
+int mo_write_file(const char *path, const char *data, size_t len, mo_error *err) {
   mo_afile f;
   int st = mo_afile_open(&f, path, err);
   if (st != MO_OK) return st;
-  f.unsynced = unsynced;
   if (len && fwrite(data, 1, len, f.fp) != len) {
     mo_afile_abort(&f);
     return mo_fail(err, MO_EIO, "%s: write failed", path);
   }
   return mo_afile_commit(&f, err);
-}
-
-int mo_write_file(const char *path, const char *data, size_t len, mo_error *err) {
-  return write_whole(path, data, len, 0, err);
-}
-
-int mo_write_file_unsynced(const char *path, const char *data, size_t len, mo_error *err) {
-  return write_whole(path, data, len, 1, err);
 }
 
 int mo_path_join(char *buf, size_t len, const char *dir, const char *name) {

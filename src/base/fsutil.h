@@ -6,10 +6,10 @@
  * exchange or rename), so an interrupted run never leaves a half-written
  * result.  The data is
  * also forced to disk (fsync) before the rename, so that a power cut
- * cannot leave an empty file under the final name either; the _unsynced
- * writer skips that for results that are quick to compute again (a
- * simulation's: the fsync took longer than the solver on the paper's
- * scenes, see `morpho bench process`).
+ * cannot leave an empty file under the final name either; a file marked
+ * unsynced skips that, for results that are quick to compute again (a
+ * simulation's and its manifest: the fsync took longer than the solver on
+ * the paper's scenes, see `morpho bench process`).
  */
 #ifndef MORPHO_FSUTIL_H
 #define MORPHO_FSUTIL_H
@@ -55,9 +55,6 @@ void mo_afile_abort(mo_afile *f);
 
 /** Write a whole buffer to path atomically, forced to disk. */
 int mo_write_file(const char *path, const char *data, size_t len, mo_error *err);
-
-/** Write a whole buffer to path atomically, without the fsync (see above). */
-int mo_write_file_unsynced(const char *path, const char *data, size_t len, mo_error *err);
 
 /**
  * Read a whole regular file of at most max_bytes into a new NUL-terminated
