@@ -61,10 +61,10 @@
 #endif
 #endif
 
-#define OOM_ALL_BELOW 2000 /* scenarios with fewer allocations are tried at every one */
-#define OOM_SAMPLES 600    /* otherwise: this many evenly spaced failure points */
+#define OOM_ALL_BELOW 2000     /* scenarios with fewer allocations are tried at every one */
+#define OOM_SAMPLES 600        /* otherwise: this many evenly spaced failure points */
 #define OOM_SAMPLES_SEARCH 150 /* an optimisation: 0.3 s a run, 6e4 allocations */
-#define OOM_HEAD 200       /* and every one of the first (the loader's) */
+#define OOM_HEAD 200           /* and every one of the first (the loader's) */
 #define SKIP 77
 
 #ifndef OOM_SANITIZED
@@ -94,17 +94,19 @@ static atomic_long failed;  /* allocations that were made to fail */
  * are failed: morpho's handling of a NULL integrator or vector is tested. */
 #define OOM_EXEMPT_LIBRARY "libsundials"
 static const char *const creators[] = {"CVodeCreate", "IDACreate", "KINCreate", "N_VNew_Serial", NULL};
-static atomic_long moved;    /* failure points so moved */
+static atomic_long moved;           /* failure points so moved */
 static atomic_long creators_failed; /* failure points that fell on a creator's allocation */
 
 static int inside_exempt(void) {
   void *frames[64];
   int n = backtrace(frames, 64), depth = 0;
-  const char *outermost = NULL; /* the SUNDIALS function morpho called */
+  /* the innermost run of SUNDIALS frames decides, and its outermost function is the one morpho
+   * called; an allocation in morpho's code that SUNDIALS called (a vector's clone) counts as SUNDIALS' */
+  const char *outermost = NULL;
   for (int i = 1; i < n; ++i) {
     Dl_info info;
     if (!dladdr(frames[i], &info) || !info.dli_fname || !strstr(info.dli_fname, OOM_EXEMPT_LIBRARY)) {
-      if (depth > 0) break; /* back in morpho (a SUNDIALS call below a callback counts as its own) */
+      if (depth > 0) break;
       continue;
     }
     depth++;
@@ -132,24 +134,23 @@ static int fails_now(void) {
   return 1;
 }
 
+static void *refused(void) {
+  errno = ENOMEM;
+  return NULL;
+}
+
 static void *counted(void *p) {
   if (p) atomic_fetch_add_explicit(&live, 1, memory_order_relaxed);
   return p;
 }
 
 void *malloc(size_t n) {
-  if (fails_now()) {
-    errno = ENOMEM;
-    return NULL;
-  }
+  if (fails_now()) return refused();
   return counted(__libc_malloc(n));
 }
 
 void *calloc(size_t n, size_t size) {
-  if (fails_now()) {
-    errno = ENOMEM;
-    return NULL;
-  }
+  if (fails_now()) return refused();
   return counted(__libc_calloc(n, size));
 }
 
@@ -159,10 +160,7 @@ void *realloc(void *p, size_t n) {
     free(p);
     return NULL;
   }
-  if (fails_now()) {
-    errno = ENOMEM;
-    return NULL;
-  }
+  if (fails_now()) return refused();
   return __libc_realloc(p, n);
 }
 
@@ -176,10 +174,7 @@ void *memalign(size_t align, size_t n);
 void *pvalloc(size_t n);
 
 void *memalign(size_t align, size_t n) {
-  if (fails_now()) {
-    errno = ENOMEM;
-    return NULL;
-  }
+  if (fails_now()) return refused();
   return counted(__libc_memalign(align, n));
 }
 
@@ -201,8 +196,8 @@ void *pvalloc(size_t n) {
 
 /* ---- scenarios --------------------------------------------------------------------- */
 
-/* What one run of a scenario gave: its status, message, and the summary
- * text (malloc'd while not counting; NULL when it failed). */
+/* What one run of a scenario gave: its status, message, and its result's
+ * text (allocated by the scenario, so counted; NULL when it failed). */
 typedef struct outcome {
   int status;
   char msg[MO_ERROR_MAX];
