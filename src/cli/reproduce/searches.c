@@ -117,7 +117,8 @@ static int s5_fine(mo_repro *R, mo_error *err) {
   const double rt[2] = {1e-6, 1e-9};
   for (int k = 0; st == MO_OK && k < 2; ++k) {
     json_t *sim = json_object_get(Pf->scene, "simulate");
-    if (sim) mo_json_put(sim, "rtol", json_real(rt[k]));
+    if (sim && mo_json_put(sim, "rtol", json_real(rt[k])) != 0) st = mo_fail(err, MO_ENOMEM, "out of memory");
+    if (st != MO_OK) break;
     mo_sweep_options o = mo_default_sweep_options();
     o.hooks = R->hooks;
     st = mo_sweep(Pf, &o, &F[k], err);
