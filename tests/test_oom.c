@@ -23,12 +23,15 @@
  *     failed and was worked around may not change a number silently;
  *   - free everything it allocated (the live-block count returns to where
  *     it was before the run);
- *   - print nothing (its stdout and stderr go to a file that must stay empty).
+ *   - print nothing (its stdout and stderr go to a file that must stay
+ *     empty), but for SUNDIALS' own message when one of its creators'
+ *     allocation fails (it prints before an error handler can be set; counted).
  * Which k: all of them when n <= OOM_ALL_BELOW or MORPHO_OOM_ALL=1 is set
  * (the thorough run, minutes), otherwise OOM_SAMPLES evenly spaced ones
  * (OOM_SAMPLES_SEARCH for the optimisation) plus the first OOM_HEAD (the
- * loader's).  `test_oom NAME` runs one scenario; MORPHO_OOM_DUMP=k writes
- * the reference's and run k's results to oom-ref.txt and oom-k.txt.
+ * loader's).  `test_oom NAME` runs one scenario; MORPHO_OOM_DUMP=k tries
+ * failure point k alone and writes the reference's and its results to
+ * oom-ref.txt and oom-k.txt.
  * Threads: the sweep and the optimisation run worker threads, so their
  * allocation order, and the k-th allocation, differs between runs; each
  * run's checks hold all the same.
@@ -513,14 +516,37 @@ static void run_once(const scenario *sc, const char *path, const char *dir, long
 
 /* The failure points to try out of n. */
 static int chosen(long k, long n, int samples, int all) {
+  const char *only = getenv("MORPHO_OOM_DUMP"); /* k: that failure point alone */
+  if (only) return atol(only) == k;
   if (all || samples == 0 || n <= OOM_ALL_BELOW || k <= OOM_HEAD) return 1;
   long stride = (n - OOM_HEAD) / samples + 1;
   return (k - OOM_HEAD) % stride == 0;
 }
 
+/* Whether what a run printed is only SUNDIALS' messages ("[CVODES ERROR]  CVodeCreate" and its
+ * indented lines): a creator whose allocation failed prints before any error handler can be set. */
+static long sundials_printed;
+
+static int sundials_only(const char *path) {
+  static const char *const heads[] = {"[CVODE", "[IDA", "[KINSOL", "[ARKODE", NULL};
+  FILE *f = fopen(path, "r");
+  char line[512];
+  int only = f != NULL;
+  while (only && fgets(line, sizeof line, f)) {
+    if (line[0] == '\n' || !strncmp(line, "  ", 2)) continue;
+    int known = 0;
+    for (int i = 0; heads[i] && !known; ++i) known = !strncmp(line, heads[i], strlen(heads[i]));
+    only = known;
+  }
+  if (f) fclose(f);
+  return only;
+}
+
 static void check_run(const scenario *sc, long k, const outcome *ref, const outcome *o, long leaked, const char *dir,
                       int *nfail_status, int *nok) {
-  if (o->printed) {
+  if (o->printed && sundials_only(printed_path)) {
+    sundials_printed++; /* its creators' own message (see creators[]): counted, not morpho's */
+  } else if (o->printed) {
     char line[200] = "";
     FILE *f = fopen(printed_path, "r");
     while (f && fgets(line, sizeof line, f) && line[0] == '\n') line[0] = '\0'; /* the first line with text */
@@ -596,8 +622,9 @@ static void run_scenario(const scenario *sc, const char *dir, int all) {
     free(o.summary);
   }
   printf("%s: %ld allocations; %d failure points tried: %d runs failed with a status, %d worked around it; %ld moved "
-         "out of SUNDIALS, %ld on an integrator's creator\n",
-         sc->name, n, tried, nfail, nok, atomic_load(&moved), atomic_load(&creators_failed));
+         "out of SUNDIALS, %ld on an integrator's creator (%ld printed SUNDIALS' message)\n",
+         sc->name, n, tried, nfail, nok, atomic_load(&moved), atomic_load(&creators_failed), sundials_printed);
+  sundials_printed = 0;
   atomic_store(&moved, 0);
   atomic_store(&creators_failed, 0);
   free(ref.summary);

@@ -321,6 +321,7 @@ static int w_task(void *user, void *ctx, int task, mo_error *err) {
     double fmin = 0.0;
     t->nlopt_code = (int)nlopt_optimize(w->opt, u, &fmin);
     free(u);
+    if (t->nlopt_code == NLOPT_OUT_OF_MEMORY && w->stop_status == MO_OK) w->stop_status = MO_ENOMEM; /* not a finished start */
     if (w->stop_status == MO_EINTERRUPTED) {
       /* keep what it found: the best so far is still valid */
     } else if (w->stop_status != MO_OK) {
