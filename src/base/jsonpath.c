@@ -112,17 +112,17 @@ int mo_jsonpath_set(json_t *root, const char *path, json_t *value, char *why, si
 
 json_t *mo_json_num(double x) { return isfinite(x) ? json_real(x) : json_null(); }
 
-/* jansson's allocations that failed, on this thread (jsonpath.h).  Its
- * allocator is wrapped when the library is loaded, before any thread can be
- * inside jansson (its function pointers are plain globals), and the wrapper
- * calls the functions installed before it. */
-static _Thread_local long alloc_failures;
+/* What this thread has failed to add to or allocate in jansson's trees
+ * (jsonpath.h).  jansson's allocator is wrapped when the library is loaded,
+ * before any thread can be inside jansson (its function pointers are plain
+ * globals), and the wrapper calls the functions installed before it. */
+static _Thread_local long json_failures;
 static json_malloc_t inner_malloc = malloc;
 static json_free_t inner_free = free;
 
 static void *watched_malloc(size_t n) {
   void *p = inner_malloc(n);
-  if (!p) alloc_failures++;
+  if (!p) json_failures++;
   return p;
 }
 
@@ -134,11 +134,6 @@ __attribute__((constructor)) static void install_watch(void) {
   if (!inner_free || inner_free == watched_free) inner_free = free;
   json_set_alloc_funcs(watched_malloc, watched_free);
 }
-
-long mo_json_alloc_failures(void) { return alloc_failures; }
-
-/* Members and elements that could not be added, on this thread (jsonpath.h). */
-static _Thread_local long json_failures;
 
 long mo_json_failures(void) { return json_failures; }
 
@@ -166,8 +161,7 @@ char *mo_json_dump(const json_t *v, size_t flags, int newline) {
   mo_strbuf b = {0};
   int rc = v ? json_dump_callback(v, dump_into, &b, flags) : -1;
   if (rc == 0 && newline) mo_sb_append(&b, "\n", 1);
-  if (rc == 0 && !b.oom && !b.s) mo_sb_append(&b, "", 0);
-  if (rc != 0 || b.oom || !b.s) {
+  if (rc != 0 || b.oom || !b.s) { /* a value's text is never empty: no text is no memory */
     mo_sb_free(&b);
     return NULL;
   }

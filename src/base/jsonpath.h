@@ -22,33 +22,27 @@ json_t *mo_jsonpath_get(json_t *root, const char *path);
 int mo_jsonpath_set(json_t *root, const char *path, json_t *value, char *why, size_t whylen);
 
 /**
- * Output documents are built member by member, and any member may fail to
- * be added (jansson out of memory: the value or the container is NULL, or
- * the table cannot grow), which jansson reports only in the call's return.
- * mo_json_put and mo_json_push add one (stealing the reference, as
- * json_object_set_new and json_array_append_new do) and count a failure on
- * the calling thread; a builder compares mo_json_failures() before and
- * after, and hands out no document that lost a member.
+ * jansson reports a failed allocation only in the return of the call that
+ * made it, and sometimes not at all: it drops a member whose value or table
+ * could not be allocated when set_new's return is ignored, and 2.14's parser
+ * drops a character of a token whose buffer cannot grow and returns the tree
+ * (test_oom: a scene's description read with "a tree" as "a tre").  So the
+ * library counts, per thread, every allocation of jansson's that failed (its
+ * allocator is wrapped when the library is loaded: json_set_alloc_funcs,
+ * process-wide, the wrapper calling the functions installed before it; a
+ * program that installs its own later turns the count off) and every member
+ * that mo_json_put or mo_json_push could not add (a NULL value, say).  A
+ * builder or a parse compares mo_json_failures() before and after, and hands
+ * out no document that lost a member and no tree read with a loss
+ * (MO_ENOMEM).
  */
-int mo_json_put(json_t *obj, const char *key, json_t *value);
-
-/** Append value to arr (stealing it); a failure is counted (above). */
-int mo_json_push(json_t *arr, json_t *value);
-
-/** Members and elements this thread has failed to add so far. */
 long mo_json_failures(void);
 
-/**
- * Allocations of jansson's that have failed on this thread so far.  The
- * parser needs it: jansson 2.14 drops a character of a token (a string or
- * a number) when growing its buffer for it fails, and returns the tree
- * (test_oom: a scene's description read with "a tree" as "a tre"), so a
- * parse during which one failed is refused (MO_ENOMEM).  The library wraps
- * jansson's allocator when it is loaded (json_set_alloc_funcs, process-wide;
- * the wrapper calls the functions installed before it): a program that
- * installs its own later turns the count, and the check, off.
- */
-long mo_json_alloc_failures(void);
+/** json_object_set_new (stealing value), a failure counted (above). */
+int mo_json_put(json_t *obj, const char *key, json_t *value);
+
+/** json_array_append_new (stealing value), a failure counted (above). */
+int mo_json_push(json_t *arr, json_t *value);
 
 /**
  * v as text (json_dump_callback's flags; a newline after it if newline),

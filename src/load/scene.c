@@ -186,9 +186,9 @@ static int set_value(mo_scene *s, const char *path, json_t *value, mo_error *err
 int mo_scene_set(mo_scene *s, const char *path, const char *value, mo_error *err) {
   if (!s || !path || !value) return mo_fail(err, MO_EARG, "mo_scene_set: NULL argument");
   json_error_t je;
-  long failures = mo_json_alloc_failures();
+  long failures = mo_json_failures();
   json_t *v = json_loads(value, JSON_DECODE_ANY, &je);
-  if (mo_json_alloc_failures() != failures) {
+  if (mo_json_failures() != failures) {
     json_decref(v);
     return mo_fail(err, MO_ENOMEM, "%s: %s: out of memory reading the value", s->origin, path);
   }

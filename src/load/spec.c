@@ -1370,10 +1370,10 @@ int mo_json_parse_text(const char *text, size_t len, const char *origin, json_t 
   size_t bom = mo_bom_length(text, len);
   text += bom;
   len -= bom;
-  long failures = mo_json_alloc_failures();
+  long failures = mo_json_failures();
   json_t *r = json_loadb(text, len, JSON_REJECT_DUPLICATES, &je);
   mo_shown_path_buf ob;
-  if (mo_json_alloc_failures() != failures || (!r && json_error_code(&je) == json_error_out_of_memory)) {
+  if (mo_json_failures() != failures) { /* a parse that ran out of memory, or read on with a loss */
     json_decref(r); /* a tree read while an allocation failed may have lost characters (base/jsonpath.h) */
     return mo_fail(err, MO_ENOMEM, "%s: out of memory reading it", mo_shown_path(origin, &ob));
   }

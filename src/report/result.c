@@ -70,17 +70,12 @@ int mo_result_make(const mo_model *m, mo_data *d, const mo_metrics *mt, const ch
 }
 
 int mo_result_add_json(mo_result *r, const char *key, const json_t *value, mo_error *err) {
-  long failures = mo_json_failures(), read = mo_json_alloc_failures();
+  long failures = mo_json_failures();
   json_t *sum = json_loads(r->summary, 0, NULL); /* the summary this module wrote: NULL only for want of memory */
-  if (sum && mo_json_alloc_failures() != read) { /* read with a character lost (base/jsonpath.h) */
-    json_decref(sum);
-    sum = NULL;
-  }
-  if (!sum) return mo_fail(err, MO_ENOMEM, "out of memory reading back the summary");
-  mo_json_put(sum, key, json_deep_copy(value));
-  char *text = mo_json_failures() == failures ? mo_json_text(sum) : NULL;
+  if (sum) mo_json_put(sum, key, json_deep_copy(value));
+  char *text = sum && mo_json_failures() == failures ? mo_json_text(sum) : NULL; /* nothing read or built with a loss */
   json_decref(sum);
-  if (!text) return mo_fail(err, MO_ENOMEM, "out of memory");
+  if (!text) return mo_fail(err, MO_ENOMEM, "out of memory adding %s to the summary", key);
   free(r->summary);
   r->summary = text;
   return MO_OK;
