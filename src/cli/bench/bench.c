@@ -243,7 +243,7 @@ static int bench_optimizer(bench_ctx *B, mo_error *err) {
 
 /* Named benchmarks that a bare `morpho bench` leaves out (they take many minutes). */
 #define MO_BENCH_LONG_LIST(X)                                                                        \
-  X(scale, mo_bench_scale, "time and memory of chains, trees and carpets against N")                  \
+  X(scale, mo_bench_scale, "time and memory of chains, trees, carpets against N")                \
   X(periodic, mo_bench_periodic, "cycle, shoot, anderson and auto on every scene of problems/")
 
 typedef struct bench_entry {

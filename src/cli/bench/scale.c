@@ -9,7 +9,17 @@
  *   carpet  N / 2 two-segment cilia in rows x cols (rows = floor(sqrt(N/4)),
  *           cols = N / (2 rows)), each row a chain of bases from the supply
  *           and each tip behind its base's 0.17 mm x 10 mm needle (uniform
- *           bores, no row delay).
+ *           bores, no row delay);
+ *   staggered  the same carpet with each row fed from its own copy of the
+ *           supply delayed SCALE_ROW_DELAY_S per row, as problems/carpet-16x16's
+ *           rows are.  Not one of the issue's three families: it shows what
+ *           rows that snap at their own times cost one integrator, whose
+ *           steps every row then pays for (the uniform carpet's rows snap
+ *           together).  Its points stop at SCALE_STAGGERED_MAX_N.  Beside
+ *           each, one of its rows alone (`--point row:N`: the carpet of N
+ *           with one row, from the supply undelayed), timed on one thread:
+ *           rows x that time is what integrating the rows apart would cost
+ *           (they differ only by their delay), measured rather than assumed.
  * Each point (family, N) runs in its own child process (`morpho bench scale
  * --point FAMILY:N[:SOLVER][:thread]`), so that the peak resident memory
  * (getrusage ru_maxrss) is the point's own: default accuracy (cvode-bdf,
@@ -64,8 +74,24 @@
 enum { SCALE_SLOPE_LIST(SCALE_SLOPE_ID) NSLOPE };
 #undef SCALE_SLOPE_ID
 
-static const char *const families[] = {"chain", "tree", "carpet"};
-#define NFAMILY 3
+#define SCALE_ROW_DELAY_S 0.3       /* staggered: delay of each row's supply behind the previous row's, s */
+#define SCALE_STAGGERED_MAX_N 4096  /* staggered: largest N (measured: 10^4 would take about 400 s a cycle) */
+
+/* The families: name, and whether the issue's goals (issue 7) cover it. */
+#define SCALE_FAMILY_LIST(X) \
+  X(CHAIN, "chain", 1)       \
+  X(TREE, "tree", 1)         \
+  X(CARPET, "carpet", 1)     \
+  X(STAGGERED, "staggered", 0)
+#define SCALE_FAMILY_ID(id, name, goal) FAMILY_##id,
+enum { SCALE_FAMILY_LIST(SCALE_FAMILY_ID) NFAMILY };
+#undef SCALE_FAMILY_ID
+#define SCALE_FAMILY_NAME(id, name, goal) name,
+static const char *const families[] = {SCALE_FAMILY_LIST(SCALE_FAMILY_NAME)};
+#undef SCALE_FAMILY_NAME
+#define SCALE_FAMILY_GOAL(id, name, goal) goal,
+static const int family_in_goals[] = {SCALE_FAMILY_LIST(SCALE_FAMILY_GOAL)};
+#undef SCALE_FAMILY_GOAL
 static const int sizes[] = {16, 64, 256, 1024, 4096, 10000};
 #define NSIZE ((int)(sizeof sizes / sizeof sizes[0]))
 static const int cross_sizes[] = {4, 8, 16, 32, 64, 128, 256};
@@ -75,6 +101,14 @@ static const char *const solvers[] = {"dense", "band", "sparse", "tree"};
 
 #define SCALE_ACTUATOR "{\"type\": \"NM-low\", \"unpressurised_volume\": 3.217e-07}"
 #define SCALE_TUBE "{\"law\": \"laminar\", \"diameter\": 0.0008, \"length\": 0.1}"
+
+/* The carpet of N actuators: rows = floor(sqrt(N / 4)), cols = N / (2 rows). */
+static void carpet_shape(int n, int *rows, int *cols) {
+  *rows = (int)floor(sqrt(n / 4.0));
+  if (*rows < 1) *rows = 1;
+  *cols = n / (2 * *rows);
+  if (*cols < 1) *cols = 1;
+}
 
 /* The scene of a point as JSON text (malloc'd). */
 static char *scene_json(const char *family, int n, const char *solver, int cycles) {
@@ -88,15 +122,16 @@ static char *scene_json(const char *family, int n, const char *solver, int cycle
   } else if (!strcmp(family, "tree")) {
     mo_sb_printf(&s, "{\"pattern\": \"tree\", \"id\": \"f\", \"from\": \"supply\", \"arity\": 2, \"n\": %d, \"actuator\": %s, "
                      "\"tube\": %s}", n, SCALE_ACTUATOR, SCALE_TUBE);
-  } else {
-    int rows = (int)floor(sqrt(n / 4.0));
-    if (rows < 1) rows = 1;
-    int cols = n / (2 * rows);
-    if (cols < 1) cols = 1;
+  } else { /* carpet, staggered, row (one row of the carpet of n) */
+    int rows, cols;
+    carpet_shape(n, &rows, &cols);
+    if (!strcmp(family, "row")) rows = 1;
     mo_sb_printf(&s, "{\"pattern\": \"carpet\", \"id\": \"cp\", \"from\": \"supply\", \"rows\": %d, \"cols\": %d, "
                      "\"base\": %s, \"tip\": %s, \"feed\": %s, \"row_tube\": %s, "
-                     "\"needle\": {\"law\": \"laminar\", \"diameter\": 0.00017, \"length\": 0.01}}",
+                     "\"needle\": {\"law\": \"laminar\", \"diameter\": 0.00017, \"length\": 0.01}",
                  rows, cols, SCALE_ACTUATOR, SCALE_ACTUATOR, SCALE_TUBE, SCALE_TUBE);
+    if (!strcmp(family, "staggered")) mo_sb_printf(&s, ", \"row_delay\": %.17g", SCALE_ROW_DELAY_S);
+    mo_sb_printf(&s, "}");
   }
   mo_sb_printf(&s, "], \"simulate\": {\"max_cycles\": %d, \"periodic\": \"cycle\", \"record\": \"sources\", \"samples\": 200, "
                    "\"linear_solver\": \"%s\"}}", cycles, solver ? solver : "auto");
@@ -165,8 +200,9 @@ int mo_bench_scale_point(const char *spec) {
   if (k == 3 && thread) solver[0] = '\0';
   int known = 0;
   for (int i = 0; i < NFAMILY; ++i) known |= !strcmp(family, families[i]);
+  known |= !strcmp(family, "row");
   if (k < 2 || !known || n < 1 || (k == 4 && !thread)) {
-    fprintf(stderr, "morpho bench scale --point: '%s', expected FAMILY:N[:SOLVER][:thread] with FAMILY chain, tree or carpet\n",
+    fprintf(stderr, "morpho bench scale --point: '%s', expected FAMILY:N[:SOLVER][:thread] with FAMILY chain, tree, carpet or staggered\n",
             spec);
     return 2;
   }
@@ -232,13 +268,28 @@ static double loglog_slope(const double *x, const double *y, int n, double xmin)
 
 static double per_cycle(const point *p) { return p->cycles > 0 ? p->wall_s / p->cycles : NAN; }
 
+/* How many of the run's nsize sizes family f runs (the staggered carpet stops early). */
+static int family_nsize(int f, int nsize) {
+  int k = 0;
+  while (k < nsize && (f != FAMILY_STAGGERED || sizes[k] <= SCALE_STAGGERED_MAX_N)) k++;
+  return k;
+}
+
+/* What integrating the staggered carpet's rows apart would cost: rows x one row alone (row[i], at sizes[i]). */
+static double rows_apart_per_cycle(const point *row, int i) {
+  int rows, cols;
+  carpet_shape(sizes[i], &rows, &cols);
+  return rows * per_cycle(&row[i]);
+}
+
 /* One gnuplot datablock per family ($f0, $f1, ...): N, wall and CPU time
- * per cycle, peak RSS in MB.  Per-family blocks keep each family's points
- * joined (a filtered using-expression would break the lines). */
-static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], int nsize) {
+ * per cycle, peak RSS in MB, then $rows: N and rows x one row alone of the
+ * staggered carpet.  Per-family blocks keep each family's points joined (a
+ * filtered using-expression would break the lines). */
+static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], const point *row, int nsize) {
   for (int f = 0; f < NFAMILY; ++f) {
     mo_sb_printf(s, "$f%d << EOD\n", f);
-    for (int i = 0; i < nsize; ++i) {
+    for (int i = 0; i < family_nsize(f, nsize); ++i) {
       const point *p = &P[f][i];
       double c = p->cycles > 0 ? p->cycles : 1;
       mo_sb_printf(s, "%d %.6g %.6g %.6g %.6g %.6g\n", p->ndyn, p->wall_s / c, p->cpu_s / c, p->maxrss_kb / 1024.0,
@@ -246,13 +297,17 @@ static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], int nsize) {
     }
     mo_sb_printf(s, "EOD\n");
   }
+  mo_sb_printf(s, "$rows << EOD\n");
+  for (int i = 0; i < family_nsize(FAMILY_STAGGERED, nsize); ++i)
+    mo_sb_printf(s, "%d %.6g\n", P[FAMILY_STAGGERED][i].ndyn, rows_apart_per_cycle(row, i));
+  mo_sb_printf(s, "EOD\n");
 }
 
-static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const double slope[NFAMILY][NSLOPE],
-                       mo_error *err) {
+static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], const point *row, int nsize,
+                       const double slope[NFAMILY][NSLOPE], mo_error *err) {
   if (!mo_plot_available()) return MO_OK;
   mo_strbuf s = {0};
-  chart_data(&s, P, nsize);
+  chart_data(&s, P, row, nsize);
   mo_sb_printf(&s, "set logscale xy\nset grid\nset key top left\nset multiplot layout 1,3\n"
                    "set xlabel 'actuators N'\nset ylabel 'time per simulated cycle (s)'\n"
                    "set title 'time per cycle: CPU (solid), wall (dashed), wall with the analysis thread (dotted)'\nplot ");
@@ -261,6 +316,8 @@ static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], int ns
                  "$f%d using 1:2 with linespoints lw 1 dt 2 pt 6 lc %d notitle, "
                  "$f%d using 1:5 with linespoints lw 1 dt 3 pt 4 lc %d notitle",
                  f ? ", " : "", f, f + 1, families[f], slope[f][SLOPE_CPU], f, f + 1, f, f + 1);
+  mo_sb_printf(&s, ", $rows using 1:2 with linespoints lw 2 dt 4 pt 8 lc %d title 'staggered, rows x one row alone (wall)'",
+               FAMILY_STAGGERED + 1);
   mo_sb_printf(&s, "\nset ylabel 'integrator steps per cycle'\nset title 'steps per cycle'\nplot ");
   for (int f = 0; f < NFAMILY; ++f)
     mo_sb_printf(&s, "%s$f%d using 1:6 with linespoints lw 2 pt 7 lc %d title '%s (exponent %.2f)'", f ? ", " : "", f, f + 1,
@@ -286,33 +343,43 @@ static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const 
   double worst = 0.0;
   int fitted = 1; /* a fit needs two sizes of N >= SCALE_FIT_MIN_N (fmax would take a NaN for 0: "met") */
   for (int f = 0; f < NFAMILY; ++f) {
+    if (!family_in_goals[f]) continue;
     fitted = fitted && !isnan(slope[f][SLOPE_TIME]);
     worst = fmax(worst, slope[f][SLOPE_TIME]);
   }
   if (fitted)
-    mo_sb_printf(&B->md, "- time per cycle exponent <= 1.15 for every family: largest %.2f (%s)\n", worst,
+    mo_sb_printf(&B->md, "- time per cycle exponent <= 1.15 for the chain, tree and carpet: largest %.2f (%s)\n", worst,
                  worst <= 1.15 ? "met" : "not met");
   else
-    mo_sb_printf(&B->md, "- time per cycle exponent <= 1.15 for every family: not assessed (the fit needs two sizes of "
+    mo_sb_printf(&B->md, "- time per cycle exponent <= 1.15 for the chain, tree and carpet: not assessed (the fit needs two sizes of "
                          "N >= %d; this run's largest N is %d)\n", SCALE_FIT_MIN_N, sizes[nsize > 0 ? nsize - 1 : 0]);
   if (nsize >= 2) {
-    mo_sb_printf(&B->md, "  - between the two largest N (%d and %d), not the goal's fit:", sizes[nsize - 2], sizes[nsize - 1]);
-    for (int f = 0; f < NFAMILY; ++f)
-      mo_sb_printf(&B->md, "%s %s %.2f (steps per cycle %.0f to %.0f)", f ? "," : "", families[f], slope[f][SLOPE_LAST],
-                   fit_value(&P[f][nsize - 2], SLOPE_STEPS), fit_value(&P[f][nsize - 1], SLOPE_STEPS));
+    mo_sb_printf(&B->md, "  - between each family's two largest N, not the goal's fit:");
+    for (int f = 0; f < NFAMILY; ++f) {
+      int k = family_nsize(f, nsize);
+      if (k < 2) continue;
+      mo_sb_printf(&B->md, "%s %s %.2f (N %d to %d, steps per cycle %.0f to %.0f)", f ? "," : "", families[f],
+                   slope[f][SLOPE_LAST], sizes[k - 2], sizes[k - 1], fit_value(&P[f][k - 2], SLOPE_STEPS),
+                   fit_value(&P[f][k - 1], SLOPE_STEPS));
+    }
     mo_sb_printf(&B->md, "\n");
   }
+  if (family_nsize(FAMILY_STAGGERED, nsize) >= 2 && !isnan(slope[FAMILY_STAGGERED][SLOPE_TIME]))
+    mo_sb_printf(&B->md, "- not a goal: the staggered carpet (rows fed %.2g s apart, N <= %d) grows with exponent %.2f, "
+                         "its steps per cycle with %.2f: one integrator's steps serve every row's snaps\n",
+                 SCALE_ROW_DELAY_S, SCALE_STAGGERED_MAX_N, slope[FAMILY_STAGGERED][SLOPE_TIME],
+                 slope[FAMILY_STAGGERED][SLOPE_STEPS]);
   int i1024 = -1, i10k = -1;
   for (int i = 0; i < nsize; ++i) {
     if (sizes[i] == 1024) i1024 = i;
     if (sizes[i] == 10000) i10k = i;
   }
   if (i1024 >= 0) {
-    double r = per_cycle(&P[1][i1024]) / per_cycle(&P[0][i1024]);
+    double r = per_cycle(&P[FAMILY_TREE][i1024]) / per_cycle(&P[FAMILY_CHAIN][i1024]);
     mo_sb_printf(&B->md, "- tree of 1024 per cycle <= 2x chain of 1024: %.2fx (%s)\n", r, r <= 2.0 ? "met" : "not met");
   }
   if (i10k >= 0) {
-    double t = per_cycle(&P[0][i10k]), mb = P[0][i10k].maxrss_kb / 1024.0;
+    double t = per_cycle(&P[FAMILY_CHAIN][i10k]), mb = P[FAMILY_CHAIN][i10k].maxrss_kb / 1024.0;
     mo_sb_printf(&B->md, "- chain of 10^4 <= 15 s per cycle: %.1f s (%s); peak memory <= 200 MB: %.0f MB (%s)\n", t,
                  t <= 15.0 ? "met" : "not met", mb, mb <= 200.0 ? "met" : "not met");
   }
@@ -357,8 +424,8 @@ static void exponents_table(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsi
   for (int k = 0; k < NSLOPE; ++k) mo_sb_printf(&B->md, "---|");
   mo_sb_printf(&B->md, "\n");
   for (int f = 0; f < NFAMILY; ++f) {
-    fit_family(P[f], nsize, slope[f]);
-    printf("%-7s exponents:", families[f]);
+    fit_family(P[f], family_nsize(f, nsize), slope[f]);
+    printf("%-9s exponents:", families[f]);
     mo_sb_printf(&B->md, "| %s |", families[f]);
     for (int k = 0; k < NSLOPE; ++k) {
       printf("%s %s %.2f", k ? "," : "", title[k], slope[f][k]);
@@ -369,34 +436,57 @@ static void exponents_table(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsi
   }
 }
 
+/* The staggered carpet against its rows apart, to the markdown. */
+static void rows_apart_table(bench_ctx *B, const point *stag, const point *row, int nsize) {
+  int k = family_nsize(FAMILY_STAGGERED, nsize);
+  if (k == 0) return;
+  mo_sb_printf(&B->md, "\nThe staggered carpet's rows apart: one of its rows alone (the carpet of N with one row, fed "
+                       "undelayed), wall time on one thread; rows x that time is what integrating the rows apart would cost "
+                       "(morpho integrates the whole network with one integrator):\n\n| N | rows x cols | one integrator, "
+                       "wall / cycle | steps / cycle | one row alone, wall / cycle | its steps / cycle | rows x one row | "
+                       "one integrator / rows apart |\n|---|---|---|---|---|---|---|---|\n");
+  for (int i = 0; i < k; ++i) {
+    int rows, cols;
+    carpet_shape(sizes[i], &rows, &cols);
+    double apart = rows_apart_per_cycle(row, i), whole = per_cycle(&stag[i]);
+    mo_sb_printf(&B->md, "| %d | %d x %d | %.3f s | %.0f | %.4f s | %.0f | %.3f s | %.1f |\n", sizes[i], rows, cols, whole,
+                 fit_value(&stag[i], SLOPE_STEPS), per_cycle(&row[i]), fit_value(&row[i], SLOPE_STEPS), apart, whole / apart);
+  }
+}
+
 static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
   static point P[NFAMILY][NSIZE];
+  static point row[NSIZE]; /* one row of the staggered carpet alone, at the same sizes */
   int nsize = 0;
   while (nsize < NSIZE && sizes[nsize] <= max_n) nsize++;
   mo_strbuf csv = {0};
   mo_sb_printf(&csv, "family_index,family,n,ndyn,solver,cycles,wall_per_cycle_s,cpu_per_cycle_s,steps_per_cycle,"
                      "cpu_per_step_per_actuator_ns,maxrss_kb,wall_per_cycle_analysis_thread_s\n");
-  mo_sb_printf(&B->md, "## Scale: chains, trees and carpets of N actuators\n\nEach point in its own process: default "
+  mo_sb_printf(&B->md, "## Scale: chains, trees and carpets of N actuators\n\nThe chain, the binary tree and the carpet (N / 2 "
+                       "two-segment cilia, each row a chain of bases from the one supply, so the rows snap together) are the "
+                       "issue's families; the staggered carpet feeds each row from the supply delayed %.2g s behind the row "
+                       "before, as problems/carpet-16x16 does, and stops at N = %d. Each point in its own process: default "
                        "accuracy, linear_solver auto, record sources, %d cycles by cycling, simulation and analysis "
                        "timed; peak RSS from getrusage. Each point runs twice, in turn: on one thread (the columns that the fits "
                        "and the goals use) and with the analysis on a thread of its own, as `morpho simulate` runs a large "
                        "scene on two cores (its wall time in the last column).\n\n| family | N | solver | wall / cycle | CPU / "
                        "cycle | steps / cycle | CPU / step / actuator | peak RSS | wall / cycle, analysis thread |\n"
                        "|---|---|---|---|---|---|---|---|---|\n",
-               SCALE_CYCLES);
-  printf("%-7s %6s %-7s %12s %12s %10s %14s %10s %12s\n", "family", "N", "solver", "wall/cycle", "cpu/cycle", "steps/cyc",
+               SCALE_ROW_DELAY_S, SCALE_STAGGERED_MAX_N, SCALE_CYCLES);
+  printf("%-9s %6s %-7s %12s %12s %10s %14s %10s %12s\n", "family", "N", "solver", "wall/cycle", "cpu/cycle", "steps/cyc",
          "ns/step/act", "peak RSS", "thread wall");
   int st = MO_OK;
   /* sizes outer, families inner: the machine's drift spreads over the families alike */
   for (int i = 0; st == MO_OK && i < nsize; ++i)
     for (int f = 0; st == MO_OK && f < NFAMILY; ++f) {
+      if (i >= family_nsize(f, nsize)) continue;
       point *p = &P[f][i];
       st = spawn_both(families[f], sizes[i], (i + f) % 2, p, err);
       if (st != MO_OK) break;
       double c = p->cycles > 0 ? p->cycles : 1;
       double nsa = p->cpu_s / (double)(p->steps > 0 ? p->steps : 1) / (p->ndyn > 0 ? p->ndyn : 1) * 1e9;
       double tw = p->thread_wall_s / c;
-      printf("%-7s %6d %-7s %10.3f s %10.3f s %10.0f %14.1f %7.1f MB %10.3f s\n", families[f], p->n, p->solver, p->wall_s / c,
+      printf("%-9s %6d %-7s %10.3f s %10.3f s %10.0f %14.1f %7.1f MB %10.3f s\n", families[f], p->n, p->solver, p->wall_s / c,
              p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0, tw);
       fflush(stdout);
       mo_sb_printf(&csv, "%d,%s,%d,%d,%s,%d,%.6g,%.6g,%.6g,%.6g,%ld,%.6g\n", f, families[f], p->n, p->ndyn, p->solver,
@@ -404,17 +494,27 @@ static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
       mo_sb_printf(&B->md, "| %s | %d | %s | %.3f s | %.3f s | %.0f | %.1f ns | %.1f MB | %.3f s (%+.0f %%) |\n", families[f],
                    p->n, p->solver, p->wall_s / c, p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0, tw,
                    100.0 * (p->thread_wall_s / p->wall_s - 1.0));
+      if (f == FAMILY_STAGGERED && (st = spawn_point("row", sizes[i], 0, &row[i], err)) == MO_OK) {
+        const point *q = &row[i];
+        double cq = q->cycles > 0 ? q->cycles : 1;
+        printf("%-9s %6d %-7s %10.3f s %10.3f s %10.0f   (one row of the staggered carpet, %d actuators)\n", "row", sizes[i],
+               q->solver, q->wall_s / cq, q->cpu_s / cq, q->steps / cq, q->ndyn);
+        mo_sb_printf(&csv, "%d,row,%d,%d,%s,%d,%.6g,%.6g,%.6g,%.6g,%ld,\n", NFAMILY, sizes[i], q->ndyn, q->solver, q->cycles,
+                     q->wall_s / cq, q->cpu_s / cq, q->steps / cq,
+                     q->cpu_s / (double)(q->steps > 0 ? q->steps : 1) / (q->ndyn > 0 ? q->ndyn : 1) * 1e9, q->maxrss_kb);
+      }
     }
   double slope[NFAMILY][NSLOPE];
   if (st == MO_OK) {
     exponents_table(B, P, nsize, slope);
+    rows_apart_table(B, P[FAMILY_STAGGERED], row, nsize);
     goals(B, P, nsize, slope);
     char path[4200];
     snprintf(path, sizeof path, "%s/scale.csv", B->out);
     st = csv.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&csv), csv.n, err);
     if (st == MO_OK) printf("wrote %s\n", path);
   }
-  if (st == MO_OK) st = write_chart(B, P, nsize, slope, err);
+  if (st == MO_OK) st = write_chart(B, P, row, nsize, slope, err);
   mo_sb_free(&csv);
   return st;
 }
