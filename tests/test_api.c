@@ -367,6 +367,7 @@ static void test_simulate_with(void) {
   if (!s) return;
   CHECK_OK(mo_scene_set(s, "patterns[0].rows", "4", &err), err);
   CHECK_OK(mo_scene_set(s, "patterns[0].cols", "5", &err), err);
+  CHECK_OK(mo_scene_set(s, "simulate.split", "false", &err), err); /* whole: the rows apart are tests/test_parts.c's */
   mo_simulate_options def = mo_default_simulate_options();
   CHECK(def.analysis_thread == 0 && def.hooks.interrupt == NULL && def.hooks.log == NULL);
   for (int automatic = 0; automatic <= 1; ++automatic) {

@@ -330,6 +330,7 @@ static void unsteady(void) {
   mo_scene *sc = NULL;
   int st = mo_scene_load(scene("problems", "carpet-16x16"), &sc, &err);
   if (st == MO_OK) st = mo_scene_set(sc, "simulate.periodic_tol", "1e-6", &err);
+  if (st == MO_OK) st = mo_scene_set(sc, "simulate.split", "false", &err); /* the whole network's wander */
   if (st == MO_OK) st = mo_run_load_scene(&r, sc, NULL, &err);
   r.own_scene = 1;
   if (!r.scene) r.scene = sc;
@@ -556,11 +557,11 @@ static void tighten_at_floor(void) {
 static void record_ahead(void) {
   const char *names[] = {"fig4-metachrony", "stiff-chain", "carpet-16x16"};
   const int cycles[] = {10, 6, 3};
-  const char *tight[] = {"simulate.periodic_tol", "1e-8", NULL}, *none[] = {NULL};
+  const char *tight[] = {"simulate.periodic_tol", "1e-8", NULL}, *whole[] = {"simulate.split", "false", NULL};
   for (int k = 0; k < 3; ++k) {
     mo_run a, t;
     memset(&t, 0, sizeof t);
-    int ok = run_set(&a, "problems", names[k], none) == MO_OK;
+    int ok = run_set(&a, "problems", names[k], whole) == MO_OK; /* the carpet whole: one recording ahead of all rows */
     if (k == 0) ok &= run_set(&t, "problems", names[k], tight) == MO_OK;
     CHECK(ok);
     if (ok) {

@@ -523,6 +523,7 @@ static void interrupted_anywhere(const char *text) {
 
 static void analysis_thread(void) {
   const char *stream = "{\"analysis\": \"stream\", \"max_cycles\": 2, \"samples\": 200}";
+  const char *whole = "{\"analysis\": \"stream\", \"max_cycles\": 2, \"samples\": 200, \"split\": false}";
   char *chain = chain_json(48, stream);
   thread_same_as_inline(chain, 0, MO_KEEP_STREAM);
   free(chain);
@@ -537,8 +538,8 @@ static void analysis_thread(void) {
                    "\"feed\": {\"law\": \"laminar\", \"diameter\": 0.0008, \"length\": 0.1}, "
                    "\"row_tube\": {\"law\": \"laminar\", \"diameter\": 0.0008, \"length\": 0.1}, "
                    "\"needle\": {\"law\": \"laminar\", \"diameter\": 0.00017, \"length\": 0.01}, "
-                   "\"bore_ratio\": 0.9, \"row_delay\": 0.3}],\n\"simulate\": %s}\n", stream);
-  thread_same_as_inline(b.s, 1, MO_KEEP_STREAM);
+                   "\"bore_ratio\": 0.9, \"row_delay\": 0.3}],\n\"simulate\": %s}\n", whole);
+  thread_same_as_inline(b.s, 1, MO_KEEP_STREAM); /* whole: the rows apart are run/parts.h's, tests/test_parts.c */
   interrupted_anywhere(b.s);
   mo_sb_free(&b);
 }

@@ -373,6 +373,42 @@ int mo_metrics_compute_rows(const mo_model *m, mo_data *d, int rows, mo_metrics 
   return MO_OK;
 }
 
+/* One pass over every part's recorded cycle, a part at a time. */
+static int parts_pass(mo_analyzer *an, const mo_model *m, mo_data *d, int pass, int nparts, const mo_part_view *parts,
+                      long nout, mo_part_replay_fn replay, void *ctx, mo_error *err) {
+  int st = mo_analyzer_begin(an, d, pass, pass_resolution(m), err);
+  if (st == MO_OK) st = mo_analyzer_parts_begin(an, nout, err);
+  for (int p = 0; st == MO_OK && p < nparts; ++p) {
+    mo_sink sink = mo_analyzer_part_sink(an, &parts[p]);
+    st = replay(ctx, p, &sink, err);
+  }
+  an->part = NULL;
+  if (st == MO_OK && an->failed) st = mo_fail(err, MO_ENOMEM, "out of memory for the analysis of the parts");
+  if (st == MO_OK && pass == 2) st = mo_analyzer_parts_outputs(an, err);
+  mo_analyzer_end(an, d);
+  return st;
+}
+
+int mo_metrics_compute_parts(const mo_model *m, mo_data *d, int nparts, const mo_part_view *parts, long nout,
+                             mo_part_replay_fn replay, void *ctx, mo_metrics **out, mo_error *err) {
+  *out = NULL;
+  mo_analyzer *an;
+  int st = mo_analyzer_get(m, d, &an, err);
+  if (st != MO_OK) return st;
+  an->want_rows = 1;
+  if (an->failed) return mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
+  for (int pass = 1; st == MO_OK && pass <= 2; ++pass)
+    st = parts_pass(an, m, d, pass, nparts, parts, nout, replay, ctx, err);
+  if (st != MO_OK) return st;
+  an->rows_serial = d->run_serial;
+  mo_metrics *mt = mo_analyzer_take(an);
+  mt->refinements = 0; /* refinement is for a cilium's area, and parts are never made of a scene with one */
+  mt->sample_dv = m->set.sample_dv / d->sample_refine;
+  finish(m, d, mt);
+  *out = mt;
+  return MO_OK;
+}
+
 int mo_metrics_compute(const mo_model *m, mo_data *d, mo_metrics **out, mo_error *err) {
   return mo_metrics_compute_rows(m, d, 0, out, err);
 }

@@ -83,6 +83,26 @@ int mo_metrics_compute(const mo_model *m, mo_data *d, mo_metrics **out, mo_error
  */
 int mo_metrics_compute_rows(const mo_model *m, mo_data *d, int rows, mo_metrics **out, mo_error *err);
 
+/** A part of the model (run/parts.h): the model's indices of its actuators,
+ * active restrictors, sources and carpet cilia.  Value j of a part's sample
+ * of volumes is actuator act[j]'s, pressure s source src[s]'s. */
+typedef struct mo_part_view {
+  int nact, nedge, nsrc, ncil;
+  const int *act, *edge, *src, *cil;
+} mo_part_view;
+
+/** How a run made part by part takes a part's recorded cycle again: part p's samples, in time order, into sink. */
+typedef int (*mo_part_replay_fn)(void *ctx, int p, const mo_sink *sink, mo_error *err);
+
+/**
+ * The metrics and rows of a run made part by part (run/parts.h): d is the
+ * whole model's data, into which the parts' runs were merged (stats, snaps);
+ * each pass takes every part's samples through replay(ctx, p, sink), with
+ * room for nout output samples (analysis/stream.h, "Parts").
+ */
+int mo_metrics_compute_parts(const mo_model *m, mo_data *d, int nparts, const mo_part_view *parts, long nout,
+                             mo_part_replay_fn replay, void *ctx, mo_metrics **out, mo_error *err);
+
 /**
  * Start the first analysis pass of a run while it records its cycle (a
  * streamed one, or a kept one whose pass goes to the analysis thread):

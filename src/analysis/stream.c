@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "physics/kinematics.h"
+#include "physics/waveform.h"
 
 /* ---- make and free ------------------------------------------------------------ */
 
@@ -21,6 +22,11 @@ static void analyzer_free(mo_analyzer *an) {
   free(an->kbuf);
   free(an->ctip);
   free(an->ck);
+  free(an->part_v);
+  free(an->part_ps);
+  free(an->out_t);
+  free(an->out_v);
+  free(an->out_ps);
   mo_rows_free(&an->rows);
   mo_rows_free(&an->kymo);
   free(an);
@@ -185,6 +191,15 @@ static void note_outside(mo_act_metrics *am, const mo_curve *c, double v, double
   am->outside++;
 }
 
+/* What a sample updates: the current part's actuators, restrictors and
+ * carpet cilia (their model indices), or all of the model's. */
+static inline int acts_n(const mo_analyzer *an) { return an->part ? an->part->nact : an->m->nact; }
+static inline int act_of(const mo_analyzer *an, int j) { return an->part ? an->part->act[j] : j; }
+static inline int edges_n(const mo_analyzer *an) { return an->part ? an->part->nedge : an->m->nedge; }
+static inline int edge_of(const mo_analyzer *an, int j) { return an->part ? an->part->edge[j] : j; }
+static inline int cilia_n(const mo_analyzer *an) { return an->part ? an->part->ncil : an->ncil; }
+static inline int cilium_of(const mo_analyzer *an, int j) { return an->part ? an->part->cil[j] : j; }
+
 static void range_actuator(mo_analyzer *an, int a, double v) {
   const mo_model *m = an->m;
   const mo_curve *c = m->act[a].curve;
@@ -224,7 +239,8 @@ static int end_moved(const mo_analyzer *an, int act) {
 
 static void range_edges(mo_analyzer *an, const double *ps) {
   const mo_model *m = an->m;
-  for (int e = 0; e < m->nedge; ++e) {
+  for (int j = 0; j < edges_n(an); ++j) {
+    int e = edge_of(an, j);
     const mo_edge *ed = &m->edge[e];
     if (!end_moved(an, ed->act_a) && !end_moved(an, ed->act_b)) continue;
     double dp = end_pressure(an, ed->act_a, ed->a.src, ps) - end_pressure(an, ed->act_b, ed->b.src, ps);
@@ -277,8 +293,8 @@ static void range_tip(mo_analyzer *an) {
 static void range_carpet(mo_analyzer *an) {
   const mo_model_carpet *k = &an->m->carpet;
   int event = event_sample(an->flags);
-  for (int i = 0; i < an->ncil; ++i) {
-    int b = k->base[i], t = k->tip[i];
+  for (int j = 0; j < cilia_n(an); ++j) {
+    int i = cilium_of(an, j), b = k->base[i], t = k->tip[i];
     if (!an->moved[b] && !an->moved[t]) continue;
     double kap[2] = {an->acc[b].k_last, an->acc[t].k_last}, *last = &an->ck[2 * i];
     double moved = an->cw[0] * fabs(kap[0] - last[0]) + an->cw[1] * fabs(kap[1] - last[1]);
@@ -294,12 +310,13 @@ static void range_carpet(mo_analyzer *an) {
 static void pass1_sample(mo_analyzer *an, unsigned flags, const double *v, const double *ps) {
   const mo_model *m = an->m;
   an->flags = flags;
-  for (int a = 0; a < m->nact; ++a) {
+  for (int j = 0; j < acts_n(an); ++j) {
+    int a = act_of(an, j);
     an->moved[a] = (unsigned char)takes(an, a, v[a], flags);
     if (an->moved[a]) range_actuator(an, a, v[a]);
   }
   range_edges(an, ps);
-  if (m->cilium.nseg > 0) range_tip(an);
+  if (m->cilium.nseg > 0 && !an->part) range_tip(an); /* parts are never made of a scene with a cilium (run/parts.h) */
   if (an->ncil > 0) range_carpet(an);
   an->mt->nsamples++;
 }
@@ -373,14 +390,37 @@ static void pass2_outputs(mo_analyzer *an, double t, const double *v, const doub
   an->out_rows++;
 }
 
+/* A part's output sample: its actuators' volumes and its sources'
+ * pressures into the state of output sample part_out (the first part sets
+ * the times, the others must meet them). */
+static void keep_part_output(mo_analyzer *an, double t, const double *v, const double *ps) {
+  const mo_part_view *p = an->part;
+  long k = an->part_out++;
+  if (k >= an->out_cap) {
+    an->part_mismatch = 1;
+    return;
+  }
+  if (k >= an->out_n) {
+    an->out_t[k] = t;
+    an->out_n = k + 1;
+  } else if (fabs(t - an->out_t[k]) > MO_TIME_RESOLUTION * an->m->period) {
+    an->part_mismatch = 1;
+  }
+  double *ov = an->out_v + (size_t)k * (size_t)an->m->nact, *ops = an->out_ps + (size_t)k * (size_t)an->m->nsrc;
+  for (int j = 0; j < p->nact; ++j) ov[p->act[j]] = v[p->act[j]];
+  for (int j = 0; j < p->nsrc; ++j) ops[p->src[j]] = ps[p->src[j]];
+}
+
 static void pass2_sample(mo_analyzer *an, double t, unsigned flags, const double *v, const double *ps) {
-  const mo_model *m = an->m;
-  for (int a = 0; a < m->nact; ++a) {
+  for (int j = 0; j < acts_n(an); ++j) {
+    int a = act_of(an, j);
     if (takes(an, a, v[a], flags)) cross_actuator(an, a, t, v[a]);
     an->acc[a].v_prev = v[a];
     an->acc[a].t_prev = t;
   }
-  if (flags & MO_SAMPLE_OUTPUT) pass2_outputs(an, t, v, ps);
+  if (!(flags & MO_SAMPLE_OUTPUT)) return;
+  if (an->part) keep_part_output(an, t, v, ps);
+  else pass2_outputs(an, t, v, ps);
 }
 
 void mo_analyzer_sample(mo_analyzer *an, double t, unsigned flags, const double *v, const double *ps) {
@@ -406,6 +446,80 @@ static void sink_begin(void *ctx, mo_data *d) {
 mo_sink mo_analyzer_sink(mo_analyzer *an) {
   mo_sink s = {sink_sample, sink_begin, an};
   return s;
+}
+
+/* ---- parts (stream.h) --------------------------------------------------------------- */
+
+/* A part's sample: its values scattered into the whole model's sample, then taken as one. */
+static void part_sample(void *ctx, mo_data *d, double t, unsigned flags, const double *v, const double *ps) {
+  (void)d;
+  mo_analyzer *an = ctx;
+  const mo_part_view *p = an->part;
+  for (int j = 0; j < p->nact; ++j) an->part_v[p->act[j]] = v[j];
+  for (int j = 0; j < p->nsrc; ++j) an->part_ps[p->src[j]] = ps[j];
+  mo_analyzer_sample(an, t, flags, an->part_v, an->part_ps);
+}
+
+/* A part's replay begins its recorded cycle once; a second beginning would replace samples already taken. */
+static void part_begin(void *ctx, mo_data *d) {
+  (void)d;
+  mo_analyzer *an = ctx;
+  if (an->part_began++ > 0) an->part_mismatch = 1;
+}
+
+mo_sink mo_analyzer_part_sink(mo_analyzer *an, const mo_part_view *p) {
+  an->part = p;
+  an->part_out = 0;
+  an->part_began = 0;
+  mo_sink s = {part_sample, part_begin, an};
+  return s;
+}
+
+static int parts_room(mo_analyzer *an, long nout) {
+  const mo_model *m = an->m;
+  size_t na = (size_t)(m->nact > 0 ? m->nact : 1), ns = (size_t)(m->nsrc > 0 ? m->nsrc : 1), k = (size_t)nout;
+  free(an->out_t);
+  free(an->out_v);
+  free(an->out_ps);
+  an->out_t = malloc(k * sizeof *an->out_t);
+  an->out_v = malloc(k * na * sizeof *an->out_v);
+  an->out_ps = malloc(k * ns * sizeof *an->out_ps);
+  an->out_cap = an->out_t && an->out_v && an->out_ps ? nout : 0;
+  return an->out_cap == nout ? MO_OK : MO_ENOMEM;
+}
+
+int mo_analyzer_parts_begin(mo_analyzer *an, long nout, mo_error *err) {
+  const mo_model *m = an->m;
+  size_t na = (size_t)(m->nact > 0 ? m->nact : 1), ns = (size_t)(m->nsrc > 0 ? m->nsrc : 1);
+  an->part = NULL;
+  an->out_n = 0;
+  an->part_mismatch = 0;
+  if (!an->part_v) an->part_v = calloc(na, sizeof *an->part_v);
+  if (!an->part_ps) an->part_ps = calloc(ns, sizeof *an->part_ps);
+  if (!an->part_v || !an->part_ps) return mo_fail(err, MO_ENOMEM, "out of memory for the analysis of the parts");
+  if (an->pass != 2) return MO_OK;
+  if (nout < 1 || (double)nout * (double)na > (double)MO_PARTS_MAX_OUT_CELLS)
+    return mo_fail(err, MO_EINTERNAL, "the parts' output samples (%ld x %d actuators) exceed the analysis's room", nout,
+                   m->nact);
+  if (parts_room(an, nout) != MO_OK)
+    return mo_fail(err, MO_ENOMEM, "out of memory for the parts' output samples (%ld x %d actuators)", nout, m->nact);
+  for (size_t i = 0; i < (size_t)nout * ns; ++i) an->out_ps[i] = NAN; /* a source no part holds */
+  an->bytes += (size_t)nout * (1 + na + ns) * sizeof(double);
+  return MO_OK;
+}
+
+int mo_analyzer_parts_outputs(mo_analyzer *an, mo_error *err) {
+  const mo_model *m = an->m;
+  an->part = NULL;
+  if (an->part_mismatch)
+    return mo_fail(err, MO_EINTERNAL, "the parts of the network gave their output samples at different times");
+  for (long k = 0; k < an->out_n; ++k) {
+    double *ps = an->out_ps + (size_t)k * (size_t)m->nsrc;
+    for (int s = 0; s < m->nsrc; ++s)
+      if (isnan(ps[s])) ps[s] = mo_waveform_eval(m->wf[s], an->out_t[k]);
+    pass2_outputs(an, an->out_t[k], an->out_v + (size_t)k * (size_t)m->nact, ps);
+  }
+  return MO_OK;
 }
 
 /* ---- ends of the passes ------------------------------------------------------------ */

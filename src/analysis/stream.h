@@ -40,6 +40,16 @@
  * the time the actuator takes to move delta.  A kept trace uses delta = 0 (only repeats are skipped,
  * which changes nothing); a streamed cycle uses the periodic tolerance,
  * below which the cycle itself is not determined.
+ *
+ * Parts.  A network whose parts share no restrictor (run/parts.h) may be
+ * integrated part by part, each by a model of its own.  Every quantity the
+ * passes accumulate belongs to one actuator, one restrictor or one carpet
+ * cilium, and each of those to one part, so a pass may take the parts'
+ * samples one part after another (each in its own time order): a part's
+ * sample touches only its own accumulators.  The output rows need every
+ * actuator at one time, so pass 2 keeps each output sample's state
+ * (MO_PARTS_MAX_OUT_CELLS values at most) and makes the rows when every part
+ * has filled it in.
  */
 #ifndef MORPHO_ANALYSIS_STREAM_H
 #define MORPHO_ANALYSIS_STREAM_H
@@ -53,6 +63,9 @@
 
 /** A carpet cilium's tip-path vertex spacing, as a fraction of its length (see above). */
 #define MO_CARPET_VERTEX_DX 1e-4
+
+/** Most values (output samples x actuators) the output rows of parts keep, as MO_KYMO_MAX_CELLS. */
+#define MO_PARTS_MAX_OUT_CELLS (1L << 22)
 
 /** Per-actuator state of the two passes. */
 typedef struct mo_act_acc {
@@ -99,6 +112,14 @@ struct mo_analyzer {
   int kymo_stride;       /**< every how many output samples a kymograph row is taken (mo_kymo_stride) */
   int kymo_from;         /**< the timeseries column its drops are copied from, or -1: evaluated (mo_record_array_column) */
   size_t bytes;          /**< what it holds */
+  /* parts (see above) */
+  const mo_part_view *part; /**< the part whose samples the pass takes (NULL: the whole model's) */
+  double *part_v, *part_ps; /**< the whole model's sample that a part's values are scattered into */
+  double *out_t, *out_v, *out_ps; /**< pass 2: each output sample's time, volumes and source pressures */
+  long out_cap, out_n;      /**< output samples they hold room for, and have (the first part's count) */
+  long part_out;            /**< output samples of the current part so far */
+  int part_began;           /**< times the current part's recorded cycle began (its replay: once) */
+  int part_mismatch;        /**< a part's output samples did not fall at the first part's times */
 };
 
 /** The data's analyser, made or resized for m (d->analyzer). */
@@ -115,6 +136,23 @@ void mo_analyzer_sample(mo_analyzer *an, double t, unsigned flags, const double 
 
 /** End the current pass (pass 1: strokes, drops, area; pass 2: crossings). */
 void mo_analyzer_end(mo_analyzer *an, mo_data *d);
+
+/**
+ * Take parts' samples in the current pass (begun): room, in pass 2, for
+ * nout output samples of the whole model; MO_ENOMEM, or MO_EINTERNAL
+ * beyond MO_PARTS_MAX_OUT_CELLS (which run/parts.h's rule keeps to).
+ */
+int mo_analyzer_parts_begin(mo_analyzer *an, long nout, mo_error *err);
+
+/** The sink that feeds the current pass with part p's samples (p must outlive the pass). */
+mo_sink mo_analyzer_part_sink(mo_analyzer *an, const mo_part_view *p);
+
+/**
+ * After every part's samples of pass 2: the output rows (and kymograph rows)
+ * from the states they left, the sources that no part holds evaluated at
+ * each sample's time.  MO_EINTERNAL if the parts' output samples differ.
+ */
+int mo_analyzer_parts_outputs(mo_analyzer *an, mo_error *err);
 
 /** Hand the filled metrics to the caller (the analyser forgets them). */
 mo_metrics *mo_analyzer_take(mo_analyzer *an);

@@ -153,6 +153,12 @@ int mo_model_compile_record(const mo_spec *s, mo_model *m, mo_error *err) {
   return MO_OK;
 }
 
+void mo_model_mark_paths(mo_model *m, const unsigned char *on) {
+  m->npath = 0;
+  for (int i = 0; i < m->ndyn; ++i)
+    if (on[m->dyn_act[i]]) m->path_dyn[m->npath++] = i;
+}
+
 int mo_model_compile_paths(mo_model *m, mo_error *err) {
   m->npath = 0;
   m->path_dyn = index_list(m->ndyn);
@@ -163,8 +169,7 @@ int mo_model_compile_paths(mo_model *m, mo_error *err) {
   }
   for (int s = 0; s < m->cilium.nseg; ++s) on[m->cilium.act[s]] = 1;
   for (int i = 0; i < m->carpet.rows * m->carpet.cols; ++i) on[m->carpet.base[i]] = on[m->carpet.tip[i]] = 1;
-  for (int i = 0; i < m->ndyn; ++i)
-    if (on[m->dyn_act[i]]) m->path_dyn[m->npath++] = i;
+  mo_model_mark_paths(m, on);
   free(on);
   return MO_OK;
 }

@@ -25,6 +25,9 @@ int mo_model_compile_record(const mo_spec *s, mo_model *m, mo_error *err);
 /** The dynamic actuators whose state change samples the cycle (cilium and carpet segments). */
 int mo_model_compile_paths(mo_model *m, mo_error *err);
 
+/** Those actuators anew: the dynamic ones with on[a] set (a part's model, run/parts.h, takes its whole's). */
+void mo_model_mark_paths(mo_model *m, const unsigned char *on);
+
 /** Resolve keep and the streaming resolution into m->set (after the other settings and paths). */
 void mo_model_compile_keep(const mo_spec *s, mo_model *m);
 

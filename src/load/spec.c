@@ -946,6 +946,7 @@ mo_spec_simulate mo_spec_simulate_default(void) {
   s.record.mode = 0;
   s.record.every = 1;
   s.period_multiple = 1;
+  s.split = 1;
   return s;
 }
 
@@ -1103,6 +1104,7 @@ static int parse_keep(ctx *c, const json_t *sim) {
   X("mass_balance", mass_balance, BOOL, 0, 0)                            \
   X("strict", strict, BOOL, 0, 0)                                        \
   X("allow_unconverged", allow_unconverged, BOOL, 0, 0)                  \
+  X("split", split, BOOL, 0, 0)                                          \
   X("fixed_step", fixed_step, NUM, POSITIVE, 0)                          \
   X("model_tol", auto_tol, NUM, POSITIVE, 0)                             \
   X("max_step", max_step, NUM, POSITIVE, 0)

@@ -228,6 +228,7 @@ typedef struct mo_spec_simulate {
   int strict;            /**< "strict": any warning fails the command line (exit 1) */
   int allow_unconverged; /**< "allow_unconverged": no periodic state is a warning, not a failure */
   int period_multiple;   /**< simulate over this many periods of the drive (1; run/run.h sets k for a subharmonic) */
+  int split;             /**< "split": independent parts may be integrated apart (run/parts.h; default true) */
   mo_spec_record record; /**< "record" */
 } mo_spec_simulate;
 

@@ -8,6 +8,7 @@
 #include "engine/sim.h"
 #include "engine/trueperiod.h"
 #include "run/fidelity.h"
+#include "run/parts.h"
 #include "report/result.h"
 
 mo_run_opts mo_run_opts_default(void) {
@@ -90,17 +91,28 @@ static int exec_auto(mo_run *r, mo_error *err) {
   return st;
 }
 
-int mo_run_exec(mo_run *r, mo_error *err) {
+/* The network whole: one integrator over every actuator. */
+static int exec_whole(mo_run *r, mo_error *err) {
   int st;
-  r->model_note[0] = '\0';
-  mo_result_free(r->result);
-  r->result = NULL;
-  if (r->spec->sim.model_level == -1) return exec_auto(r, err);
   if ((st = mo_simulate_true_period(r->spec, &r->model, &r->data, err)) != MO_OK) return st;
   mo_metrics_free(r->metrics);
   r->metrics = NULL;
   if ((st = mo_metrics_compute_rows(r->model, r->data, 1, &r->metrics, err)) != MO_OK) return st;
   return mo_result_make(r->model, r->data, r->metrics, r->model_note, &r->result, err);
+}
+
+int mo_run_exec(mo_run *r, mo_error *err) {
+  r->model_note[0] = '\0';
+  mo_result_free(r->result);
+  r->result = NULL;
+  if (r->spec->sim.model_level == -1) return exec_auto(r, err);
+  int used = 0;
+  json_t *note = NULL;
+  int st = mo_parts_exec(r, &used, &note, err); /* its independent parts apart, where that pays (run/parts.h) */
+  if (st == MO_OK && !used) st = exec_whole(r, err);
+  if (st == MO_OK && note) st = mo_result_add_json(r->result, "parts", note, err);
+  json_decref(note);
+  return st;
 }
 
 int mo_run_write(const mo_run *r, const char *dir, mo_error *err) {

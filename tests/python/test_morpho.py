@@ -61,7 +61,8 @@ class Simulate(unittest.TestCase):
 
     def test_analysis_thread(self):
         carpet = os.path.join(SRC, "problems", "carpet-16x16.json")
-        small = {"patterns[0].rows": 4, "patterns[0].cols": 5}
+        # whole: its 4 rows apart (run/parts.h) are too small for the analysis thread
+        small = {"patterns[0].rows": 4, "patterns[0].cols": 5, "simulate.split": False}
         one = morpho.simulate(carpet, set=small, analysis_thread=False)
         two = morpho.simulate(carpet, set=small, analysis_thread=True)
         self.assertEqual(one.summary["periodic"]["threaded_analysis_passes"], 0)

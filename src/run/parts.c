@@ -1,0 +1,535 @@
+/* run/parts.c: a network's independent parts, integrated apart (method and rule in run/parts.h). */
+#include "run/parts.h"
+
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "base/clock.h"
+#include "base/hooks.h"
+#include "base/jsonpath.h"
+#include "engine/record.h"
+#include "engine/sim.h"
+#include "engine/steppers/method.h"
+#include "analysis/pipe.h"
+#include "analysis/stream.h"
+#include "report/result.h"
+
+/* One part: its view for the analysis, its scene, model and data. */
+typedef struct part {
+  int *act, *edge, *src, *cil; /* model indices (the view's lists) */
+  mo_part_view view;
+  mo_spec spec;      /* the part's scene: a shallow copy of the whole spec over its own element arrays */
+  mo_model *m;
+  mo_data *d;
+  mo_stats before;   /* its stats before the analysis's replays */
+} part;
+
+typedef struct parts {
+  int n;
+  part *p;
+  int *comp;         /* the part of each actuator */
+} parts;
+
+static void parts_free(parts *P);
+
+/* ---- the parts of a model ------------------------------------------------------------ */
+
+static int find_root(int *up, int a) {
+  while (up[a] != a) {
+    up[a] = up[up[a]];
+    a = up[a];
+  }
+  return a;
+}
+
+/* The connected components of the actuators through the restrictors between them (sources cut), numbered in
+ * the order of their first actuator: comp[a] (up: nact scratch), and their count. */
+static int components(const mo_model *m, int *comp, int *up) {
+  for (int a = 0; a < m->nact; ++a) up[a] = a;
+  for (int e = 0; e < m->nedge; ++e) {
+    int a = m->edge[e].act_a, b = m->edge[e].act_b;
+    if (a < 0 || b < 0) continue;
+    int ra = find_root(up, a), rb = find_root(up, b);
+    if (ra != rb) up[ra > rb ? ra : rb] = ra < rb ? ra : rb; /* the smaller index is the root */
+  }
+  int n = 0;
+  for (int a = 0; a < m->nact; ++a) {
+    int r = find_root(up, a); /* r <= a: its number is set */
+    comp[a] = r == a ? n++ : comp[r];
+  }
+  return n;
+}
+
+/* The part an edge belongs to: its actuator end's. */
+static int edge_part(const mo_model *m, const int *comp, int e) {
+  return comp[m->edge[e].act_a >= 0 ? m->edge[e].act_a : m->edge[e].act_b];
+}
+
+/* The sources that feed part p, ascending, into out (stamp: nsrc scratch, set to -1 beforehand); their count. */
+static int part_sources(const mo_model *m, const int *comp, int p, int *stamp, int *out) {
+  int n = 0;
+  for (int e = 0; e < m->nedge; ++e) {
+    if (edge_part(m, comp, e) != p) continue;
+    int ends[2] = {m->edge[e].a.src, m->edge[e].b.src};
+    for (int k = 0; k < 2; ++k)
+      if (ends[k] >= 0 && stamp[ends[k]] != p) {
+        stamp[ends[k]] = p;
+        out[n++] = ends[k];
+      }
+  }
+  for (int i = 1; i < n; ++i) /* insertion sort: a part has few sources */
+    for (int j = i; j > 0 && out[j - 1] > out[j]; --j) {
+      int t = out[j];
+      out[j] = out[j - 1];
+      out[j - 1] = t;
+    }
+  return n;
+}
+
+/* Whether every part is fed by the same sources as part 0 (-1: out of memory). */
+static int fed_alike(const mo_model *m, const int *comp, int n) {
+  size_t ns = (size_t)(m->nsrc > 0 ? m->nsrc : 1);
+  int *stamp = malloc(ns * sizeof *stamp), *first = malloc(ns * sizeof *first), *other = malloc(ns * sizeof *other);
+  int alike = stamp && first && other ? 1 : -1;
+  if (alike == 1) {
+    for (size_t s = 0; s < ns; ++s) stamp[s] = -1;
+    int n0 = part_sources(m, comp, 0, stamp, first);
+    for (int p = 1; alike == 1 && p < n; ++p) {
+      int np = part_sources(m, comp, p, stamp, other);
+      alike = np == n0 && memcmp(first, other, (size_t)np * sizeof *first) == 0;
+    }
+  }
+  free(stamp);
+  free(first);
+  free(other);
+  return alike;
+}
+
+/* Every carpet cilium's base and tip in one part (a needle joins them; a cilium across parts has no tip path). */
+static int cilia_whole(const mo_model *m, const int *comp) {
+  int nc = m->carpet.rows * m->carpet.cols;
+  for (int i = 0; i < nc; ++i)
+    if (comp[m->carpet.base[i]] != comp[m->carpet.tip[i]]) return 0;
+  return 1;
+}
+
+/* ---- the rule ------------------------------------------------------------------------- */
+
+/* The rule of run/parts.h on a model whose parts comp holds (n of them): 1 (apart), 0 with why, or -1 (out of memory). */
+static int rule(const mo_run *r, const int *comp, int n, char *why, size_t cap) {
+  const mo_model *m = r->model;
+  const char *no = NULL;
+  int alike = 0;
+  if (!r->spec->sim.split) no = "\"split\" is false";
+  else if (m->nact < MO_PARTS_MIN_ACTUATORS) no = "fewer actuators than it pays for (MO_PARTS_MIN_ACTUATORS)";
+  else if (m->npc > 0) no = "some actuators are pressure-controlled";
+  else if (m->cilium.nseg > 0) no = "the scene has a \"cilium\" block";
+  else if (!cilia_whole(m, comp)) no = "a carpet cilium's base and tip lie in different parts";
+  else if ((double)(m->set.samples + 2) * m->nact > (double)MO_PARTS_MAX_OUT_CELLS) no = "its output samples would not fit";
+  else if ((alike = fed_alike(m, comp, n)) != 0) no = alike < 0 ? "out of memory" : "every part is fed by the same sources (they snap together, and one integrator takes one part's steps for all)";
+  if (alike < 0) return -1;
+  if (why && cap) snprintf(why, cap, "%s", no ? no : "the parts are fed by different sources");
+  return no ? 0 : 1;
+}
+
+/* The parts of the run's model: P->comp and P->n (P->p not made); MO_ENOMEM. */
+static int find_parts(const mo_model *m, parts *P) {
+  size_t na = (size_t)(m->nact > 0 ? m->nact : 1);
+  P->comp = malloc(na * sizeof *P->comp);
+  int *up = malloc(na * sizeof *up);
+  int st = P->comp && up ? MO_OK : MO_ENOMEM;
+  if (st == MO_OK) P->n = m->nact > 0 ? components(m, P->comp, up) : 1;
+  free(up);
+  return st;
+}
+
+int mo_parts_count(const mo_run *r, char *why, size_t cap) {
+  if (why && cap) why[0] = '\0';
+  parts P = {0};
+  int apart = find_parts(r->model, &P) == MO_OK && P.n > 1 ? rule(r, P.comp, P.n, why, cap) : 0;
+  int n = apart == 1 ? P.n : 1;
+  parts_free(&P);
+  return n;
+}
+
+/* ---- making the parts ------------------------------------------------------------------ */
+
+static void part_free(part *pt) {
+  mo_data_free(pt->d);
+  mo_model_free(pt->m);
+  free(pt->spec.act);
+  free(pt->spec.res);
+  free(pt->spec.src);
+  free(pt->act);
+  free(pt->edge);
+  free(pt->src);
+  free(pt->cil);
+}
+
+static void parts_free(parts *P) {
+  for (int i = 0; P->p && i < P->n; ++i) part_free(&P->p[i]);
+  free(P->p);
+  free(P->comp);
+  memset(P, 0, sizeof *P);
+}
+
+/* Part p's lists of model indices (stamp: nsrc scratch, all -1 at the first part). */
+static int part_lists(const mo_model *m, const int *comp, int p, int *stamp, part *pt) {
+  size_t na = (size_t)m->nact, ne = (size_t)(m->nedge > 0 ? m->nedge : 1), ns = (size_t)(m->nsrc > 0 ? m->nsrc : 1);
+  int nc = m->carpet.rows * m->carpet.cols;
+  pt->act = malloc(na * sizeof *pt->act);
+  pt->edge = malloc(ne * sizeof *pt->edge);
+  pt->src = malloc(ns * sizeof *pt->src);
+  pt->cil = malloc((size_t)(nc > 0 ? nc : 1) * sizeof *pt->cil);
+  if (!pt->act || !pt->edge || !pt->src || !pt->cil) return MO_ENOMEM;
+  mo_part_view *v = &pt->view;
+  for (int a = 0; a < m->nact; ++a)
+    if (comp[a] == p) pt->act[v->nact++] = a;
+  for (int e = 0; e < m->nedge; ++e)
+    if (edge_part(m, comp, e) == p) pt->edge[v->nedge++] = e;
+  v->nsrc = part_sources(m, comp, p, stamp, pt->src);
+  for (int i = 0; i < nc; ++i)
+    if (comp[m->carpet.base[i]] == p) pt->cil[v->ncil++] = i;
+  v->act = pt->act;
+  v->edge = pt->edge;
+  v->src = pt->src;
+  v->cil = pt->cil;
+  return MO_OK;
+}
+
+/* The spec's source with this id, or -1. */
+static int spec_source(const mo_spec *s, const char *id) {
+  for (int i = 0; i < s->nsrc; ++i)
+    if (strcmp(s->src[i].id, id) == 0) return i;
+  return -1;
+}
+
+/* The part's scene: the whole spec's settings over its own actuators, restrictors and sources, with the whole
+ * model's method, linear solver and tolerances, streamed, recording nothing. */
+static int part_spec(const mo_spec *s, const mo_model *m, part *pt, mo_error *err) {
+  const mo_part_view *v = &pt->view;
+  mo_spec *ps = &pt->spec;
+  *ps = *s;
+  ps->act = malloc((size_t)v->nact * sizeof *ps->act);
+  ps->res = malloc((size_t)(v->nedge > 0 ? v->nedge : 1) * sizeof *ps->res);
+  ps->src = malloc((size_t)(v->nsrc > 0 ? v->nsrc : 1) * sizeof *ps->src);
+  if (!ps->act || !ps->res || !ps->src) return mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
+  ps->nact = v->nact;
+  ps->nres = v->nedge;
+  ps->nsrc = v->nsrc;
+  for (int j = 0; j < v->nact; ++j) ps->act[j] = s->act[v->act[j]];
+  for (int j = 0; j < v->nedge; ++j) ps->res[j] = s->res[m->edge[v->edge[j]].res];
+  for (int j = 0; j < v->nsrc; ++j) {
+    int i = spec_source(s, m->src_id[v->src[j]]);
+    if (i < 0) return mo_fail(err, MO_EINTERNAL, "parts: source '%s' is not in the scene", m->src_id[v->src[j]]);
+    ps->src[j] = s->src[i];
+  }
+  ps->npat = 0;
+  ps->pat = NULL;
+  ps->cilium.present = ps->array.present = ps->carpet.present = 0;
+  ps->pool = NULL;
+  ps->npool = ps->cappool = 0;
+  mo_spec_simulate *sim = &ps->sim;
+  snprintf(sim->method, sizeof sim->method, "%s", mo_method_name(m->set.method));
+  snprintf(sim->linear_solver, sizeof sim->linear_solver, "%s", mo_linsol_name(m->set.linsol));
+  sim->rtol = m->set.rtol;
+  sim->atol = m->set.atol;
+  sim->keep = MO_KEEP_STREAM;
+  memset(&sim->record, 0, sizeof sim->record);
+  sim->record.mode = MO_RECORD_NONE;
+  sim->split = 0;
+  return MO_OK;
+}
+
+/* The part's model was compiled as the whole's: the same actuators in order, method, solver and tolerances. */
+static int part_matches(const mo_model *m, const part *pt) {
+  const mo_model *q = pt->m;
+  if (q->nact != pt->view.nact || q->nsrc != pt->view.nsrc || q->nedge != pt->view.nedge || q->ndyn != q->nact) return 0;
+  for (int j = 0; j < q->nact; ++j)
+    if (strcmp(q->act[j].id, m->act[pt->act[j]].id) != 0) return 0;
+  for (int j = 0; j < q->nsrc; ++j)
+    if (strcmp(q->src_id[j], m->src_id[pt->src[j]]) != 0) return 0;
+  return q->set.method == m->set.method && q->set.linsol == m->set.linsol && q->set.rtol == m->set.rtol &&
+         q->set.atol == m->set.atol && q->set.max_step == m->set.max_step && q->period == m->period;
+}
+
+/* The part's model samples its cycle by the state change of the whole's tip-path actuators among its own
+ * (its scene has no carpet block to find them by; without them a fast snap is sampled only by time). */
+static int mark_paths(const mo_model *m, part *pt, mo_error *err) {
+  unsigned char *on = calloc((size_t)pt->view.nact, 1);
+  unsigned char *whole = calloc((size_t)m->nact, 1);
+  if (!on || !whole) {
+    free(on);
+    free(whole);
+    return mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
+  }
+  for (int k = 0; k < m->npath; ++k) whole[m->dyn_act[m->path_dyn[k]]] = 1;
+  for (int j = 0; j < pt->view.nact; ++j) on[j] = whole[pt->act[j]];
+  mo_model_mark_paths(pt->m, on);
+  free(on);
+  free(whole);
+  return MO_OK;
+}
+
+/* Part p: its lists, scene, model and data (the data with the run's hooks and limits). */
+static int make_part(const mo_run *r, const parts *P, int p, int *stamp, mo_error *err) {
+  const mo_model *m = r->model;
+  part *pt = &P->p[p];
+  if (part_lists(m, P->comp, p, stamp, pt) != MO_OK) return mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
+  int st = part_spec(r->spec, m, pt, err);
+  if (st == MO_OK) st = mo_model_build(&pt->spec, m->set.model_level, &pt->m, err);
+  if (st == MO_OK && !part_matches(m, pt))
+    st = mo_fail(err, MO_EINTERNAL, "parts: part %d did not compile as the whole network's part", p + 1);
+  if (st == MO_OK) st = mark_paths(m, pt, err);
+  if (st == MO_OK) st = mo_data_make(pt->m, &pt->d, err);
+  if (st == MO_OK) mo_data_take_settings(pt->d, r->data);
+  return st;
+}
+
+static int make_parts(const mo_run *r, parts *P, mo_error *err) {
+  const mo_model *m = r->model;
+  P->p = calloc((size_t)P->n, sizeof *P->p);
+  int *stamp = malloc((size_t)(m->nsrc > 0 ? m->nsrc : 1) * sizeof *stamp);
+  int st = P->p && stamp ? MO_OK : mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
+  for (int s = 0; st == MO_OK && s < m->nsrc; ++s) stamp[s] = -1;
+  for (int p = 0; st == MO_OK && p < P->n; ++p) st = make_part(r, P, p, stamp, err);
+  free(stamp);
+  return st;
+}
+
+/* ---- running them -------------------------------------------------------------------- */
+
+/* Whether a part's failure sends the run back whole (its integration failed: the whole run has the method
+ * fallbacks) rather than failing it (out of memory, an interrupt, an internal error). */
+static int retry_whole(int st) {
+  return st == MO_ESOLVER || st == MO_EWORK || st == MO_EDIVERGED || st == MO_ENOSTATE;
+}
+
+/* Simulate every part to its own periodic state: MO_OK with *whole set when the run must go back whole. */
+static int run_parts(const mo_run *r, parts *P, int *whole, char *why, size_t cap, mo_error *err) {
+  *whole = 0;
+  for (int p = 0; p < P->n; ++p) {
+    part *pt = &P->p[p];
+    mo_error perr;
+    int st = mo_sim_run(pt->m, pt->d, NULL, &perr);
+    if (st != MO_OK && retry_whole(st)) {
+      snprintf(why, cap, "part %d failed (%.150s), so the network ran whole", p + 1, perr.msg);
+      mo_log(&r->data->hooks, MO_LOG_INFO, "part %d of %d failed (%s); simulating the network whole", p + 1, P->n, perr.msg);
+      *whole = 1;
+      return MO_OK;
+    }
+    if (st != MO_OK) return mo_fail(err, st, "part %d of %d (from actuator '%s'): %s", p + 1, P->n, pt->m->act[0].id, perr.msg);
+    if (pt->d->stats.subharmonic > 1) {
+      snprintf(why, cap, "part %d repeats every %d periods, so the network ran whole", p + 1, pt->d->stats.subharmonic);
+      mo_log(&r->data->hooks, MO_LOG_INFO, "part %d of %d repeats every %d periods; simulating the network whole", p + 1, P->n,
+             pt->d->stats.subharmonic);
+      *whole = 1;
+      return MO_OK;
+    }
+  }
+  return MO_OK;
+}
+
+/* The part whose periodic state is the least settled: unconverged first, then the largest residual. */
+static int worst_part(const parts *P) {
+  int w = 0;
+  for (int p = 1; p < P->n; ++p) {
+    const mo_stats *a = &P->p[p].d->stats, *b = &P->p[w].d->stats;
+    if ((!a->converged && b->converged) || (a->converged == b->converged && a->residual > b->residual)) w = p;
+  }
+  return w;
+}
+
+/* Counters summed, cycles the most, the work weighted by each part's share of the actuators, the rest
+ * (periodic fields) the worst part's. */
+static void merge_stats(const mo_model *m, const parts *P, mo_stats *to) {
+  *to = P->p[worst_part(P)].d->stats;
+  memset(to, 0, offsetof(mo_stats, cycle_steps)); /* the counters, steps to restarts */
+  to->cycle_steps = 0;
+  to->unstable_steps = 0;
+  to->supplied = to->stored = 0.0;
+  to->integrated_s = 0.0;
+  to->wall_s = 0.0;
+  to->converged = 1;
+  to->mass_balance_ok = 1;
+  for (int p = 0; p < P->n; ++p) {
+    const mo_stats *s = &P->p[p].d->stats;
+    mo_stats_add_counters(to, s, 1);
+    to->restarts += s->restarts;
+    to->cycle_steps += s->cycle_steps;
+    to->wall_s += s->wall_s;
+    to->cycles = s->cycles > to->cycles ? s->cycles : to->cycles;
+    to->converged = to->converged && s->converged;
+    to->supplied += s->supplied;
+    to->stored += s->stored;
+    to->mass_balance_ok = to->mass_balance_ok && s->mass_balance_ok;
+    to->integrated_s += s->integrated_s * P->p[p].view.nact / m->nact;
+    to->recorded_cycles = s->recorded_cycles > to->recorded_cycles ? s->recorded_cycles : to->recorded_cycles;
+    to->newton_iters = s->newton_iters > to->newton_iters ? s->newton_iters : to->newton_iters;
+    if (s->worst_stability > to->worst_stability) {
+      to->worst_stability = s->worst_stability;
+      to->worst_stability_t = s->worst_stability_t;
+    }
+  }
+}
+
+/* The analysis's replays: their work added (the counters, and the time integrated weighted as above). */
+static void add_replays(const mo_model *m, const parts *P, mo_stats *to) {
+  for (int p = 0; p < P->n; ++p) {
+    const part *pt = &P->p[p];
+    const mo_stats *now = &pt->d->stats, *was = &pt->before;
+    mo_stats_add_counters(to, now, 1);
+    mo_stats_add_counters(to, was, -1);
+    to->restarts += now->restarts - was->restarts;
+    to->integrated_s += (now->integrated_s - was->integrated_s) * pt->view.nact / m->nact;
+    to->replays = now->replays > to->replays ? now->replays : to->replays;
+    int threaded = now->threaded_passes - was->threaded_passes;
+    to->threaded_passes = threaded > to->threaded_passes ? threaded : to->threaded_passes;
+  }
+}
+
+/* Every part's snaps, with the whole model's actuator indices. */
+static int merge_snaps(const parts *P, mo_data *d, mo_error *err) {
+  int n = 0;
+  for (int p = 0; p < P->n; ++p) n += P->p[p].d->nsnap;
+  if (n > d->snap_cap) {
+    mo_snap *s = realloc(d->snaps, (size_t)n * sizeof *s);
+    if (!s) return mo_fail(err, MO_ENOMEM, "out of memory for the snaps of %d parts", P->n);
+    d->snaps = s;
+    d->snap_cap = n;
+  }
+  d->nsnap = 0;
+  for (int p = 0; p < P->n; ++p)
+    for (int k = 0; k < P->p[p].d->nsnap; ++k) {
+      mo_snap x = P->p[p].d->snaps[k];
+      x.act = P->p[p].act[x.act];
+      d->snaps[d->nsnap++] = x;
+    }
+  return MO_OK;
+}
+
+/* The growth of perturbations: the part with the largest stretch, its twins in the whole model's states. */
+static void merge_growth(const mo_model *m, const parts *P, mo_growth *g) {
+  int best = -1;
+  int solves = 0, failures = 0, gersh = 0;
+  for (int p = 0; p < P->n; ++p) {
+    const mo_growth *q = &P->p[p].d->growth;
+    solves += q->solves;
+    failures += q->eig_failures;
+    gersh += q->gershgorin;
+    if (q->computed && (best < 0 || q->efolds > P->p[best].d->growth.efolds)) best = p;
+  }
+  g->computed = best >= 0;
+  g->solves = solves;
+  g->eig_failures = failures;
+  g->gershgorin = gersh;
+  g->twin_a = g->twin_b = -1;
+  if (best < 0) return;
+  const part *pt = &P->p[best];
+  const mo_growth *q = &pt->d->growth;
+  g->local = q->local;
+  g->efolds = q->efolds;
+  g->from = q->from;
+  g->to = q->to;
+  g->rate_max = q->rate_max;
+  if (q->twin_a >= 0) {
+    g->twin_a = m->act[pt->act[pt->m->dyn_act[q->twin_a]]].dyn;
+    g->twin_b = m->act[pt->act[pt->m->dyn_act[q->twin_b]]].dyn;
+  }
+}
+
+/* The parts' runs into the whole model's data, as if it had run them. */
+static int merge_runs(const mo_model *m, const parts *P, mo_data *d, mo_error *err) {
+  merge_stats(m, P, &d->stats);
+  merge_growth(m, P, &d->growth);
+  d->periodic_note[0] = '\0';
+  for (int p = 0; p < P->n && !d->periodic_note[0]; ++p)
+    if (P->p[p].d->periodic_note[0])
+      snprintf(d->periodic_note, sizeof d->periodic_note, "part %d of %d: %.200s", p + 1, P->n, P->p[p].d->periodic_note);
+  d->run_serial++;
+  return merge_snaps(P, d, err);
+}
+
+/* The analysis's replay of part p's recorded cycle (its samples taken on the analysis thread when the run has
+ * one and the part is large enough, analysis/pipe.h). */
+static int replay_part(void *ctx, int p, const mo_sink *sink, mo_error *err) {
+  parts *P = ctx;
+  return mo_pipe_run(P->p[p].m, P->p[p].d, sink, mo_sim_replay, err);
+}
+
+static int analyse_parts(mo_run *r, parts *P, mo_error *err) {
+  for (int p = 0; p < P->n; ++p) P->p[p].before = P->p[p].d->stats;
+  mo_part_view *views = malloc((size_t)P->n * sizeof *views);
+  if (!views) return mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
+  for (int p = 0; p < P->n; ++p) views[p] = P->p[p].view;
+  int st = mo_metrics_compute_parts(r->model, r->data, P->n, views, (long)r->model->set.samples + 2, replay_part, P,
+                                    &r->metrics, err);
+  free(views);
+  if (st == MO_OK) add_replays(r->model, P, &r->data->stats);
+  return st;
+}
+
+/* The summary's "parts" block of a network with two parts or more (NULL otherwise, or out of memory). */
+static json_t *parts_json(const parts *P, int used, const char *why) {
+  if (P->n < 2) return NULL;
+  json_t *o = json_object();
+  mo_json_set_int(o, "count", P->n);
+  mo_json_put(o, "apart", json_boolean(used));
+  mo_json_set_str(o, "why", why);
+  if (used) {
+    int lo = P->p[0].d->stats.cycles, hi = lo, unconverged = 0;
+    for (int p = 0; p < P->n; ++p) {
+      const mo_stats *s = &P->p[p].d->stats;
+      lo = s->cycles < lo ? s->cycles : lo;
+      hi = s->cycles > hi ? s->cycles : hi;
+      unconverged += !s->converged;
+    }
+    mo_json_set_int(o, "cycles_min", lo);
+    mo_json_set_int(o, "cycles_max", hi);
+    mo_json_set_int(o, "unconverged", unconverged);
+  }
+  return o;
+}
+
+/* The whole network's run from its parts' (the parts made and run). */
+static int run_apart(mo_run *r, parts *P, int *whole, char *why, size_t cap, mo_error *err) {
+  double t0 = mo_now_s();
+  int st = make_parts(r, P, err);
+  if (st == MO_OK) st = run_parts(r, P, whole, why, cap, err);
+  if (st != MO_OK || *whole) return st;
+  if ((st = merge_runs(r->model, P, r->data, err)) != MO_OK) return st;
+  r->data->stats.wall_s = mo_now_s() - t0;
+  mo_metrics_free(r->metrics);
+  r->metrics = NULL;
+  if ((st = analyse_parts(r, P, err)) != MO_OK) return st;
+  return mo_result_make(r->model, r->data, r->metrics, r->model_note, &r->result, err);
+}
+
+int mo_parts_exec(mo_run *r, int *used, json_t **note, mo_error *err) {
+  *used = 0;
+  *note = NULL;
+  if (r->model->nact < MO_PARTS_MIN_ACTUATORS) return MO_OK; /* whole, and too small for a "parts" block to matter */
+  parts P = {0};
+  char why[240] = "";
+  if (find_parts(r->model, &P) != MO_OK) {
+    parts_free(&P);
+    return mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
+  }
+  int apart = P.n > 1 ? rule(r, P.comp, P.n, why, sizeof why) : 0;
+  int st = apart < 0 ? mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network") : MO_OK;
+  int whole = 1;
+  if (st == MO_OK && apart == 1) st = run_apart(r, &P, &whole, why, sizeof why, err);
+  if (st == MO_OK && !whole) *used = 1;
+  long since = mo_json_failures();
+  if (st == MO_OK) *note = parts_json(&P, *used, why);
+  if (st == MO_OK && P.n > 1 && (!*note || mo_json_failures() != since)) {
+    json_decref(*note);
+    *note = NULL;
+    st = mo_fail(err, MO_ENOMEM, "out of memory for the parts summary");
+  }
+  parts_free(&P);
+  return st;
+}

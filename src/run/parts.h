@@ -1,0 +1,72 @@
+/*
+ * run/parts.h: a network's independent parts, integrated apart.
+ *
+ * Sources impose their pressures, so two groups of actuators that no
+ * restrictor joins (other than through a source) are independent ODE
+ * systems.  One integrator over all of them takes the union of every
+ * part's steps: each snap anywhere shortens the steps of every part.  When
+ * the parts snap at their own times (a carpet whose rows are fed from
+ * delayed copies of the supply), that union grows with the number of parts;
+ * integrated apart, each part takes only its own steps.  Measured with
+ * `morpho bench scale` (the staggered carpet, rows fed 0.3 s apart, against
+ * one of its rows alone x rows): 1.8x at 64 actuators, 2.8x at 256, 4.0x at
+ * 1024 and 7.6x at 4096.
+ *
+ * The rule ("simulate.split", default true): a run is made part by part
+ * when the network has at least MO_PARTS_MIN_ACTUATORS actuators, all of
+ * them dynamic (none pressure-controlled), no "cilium" block, two parts or
+ * more, and parts that are not all fed by the same sources.  Parts fed alike
+ * (a uniform carpet's rows, every one from the supply) snap together, and one
+ * integrator then takes one part's steps for them all: the uniform carpet of
+ * 1024 actuators took 1.9 s a cycle whole, its 16 rows apart 2.6 s.  The
+ * output samples of the whole (samples x actuators) must also fit
+ * MO_PARTS_MAX_OUT_CELLS (analysis/stream.h).
+ *
+ * Method.  Each part is a scene of its own (its actuators, the restrictors
+ * between them and the sources that feed them) compiled at the run's level
+ * with the whole model's method, linear solver and tolerances, and
+ * simulated to its own periodic state (its own cycles, its own periodic
+ * method's choices).  The parts' runs are merged into the whole model's
+ * data: counters summed, the cycles the largest, converged only if every
+ * part converged, and the periodic fields (residual, its history, the
+ * distance estimate) those of the part that converged worst (unconverged,
+ * else the largest residual), so that the warnings speak of it; the
+ * cycle-equivalents of work are the parts' weighted by their share of the
+ * actuators.  The analysis then takes every part's replayed cycle in two
+ * passes over the whole model (analysis/stream.h, "Parts"), so the metrics,
+ * warnings, timeseries and kymograph are the whole model's.  A part that
+ * fails to integrate, or is subharmonic, sends the run back whole (the whole
+ * run has the method fallbacks and the true-period rerun).  A part's scene
+ * has no carpet block, so its model takes the whole's tip-path actuators
+ * (engine/record.h) to sample its snaps by state change as the whole does.
+ * mo_run_exec (run/run.h) makes runs so, and with it mo_simulate_scene,
+ * `morpho simulate` and sweeps; "model": "auto", the public mo_simulate on
+ * a compiled model and the optimiser's evaluations integrate whole.
+ */
+#ifndef MORPHO_RUN_PARTS_H
+#define MORPHO_RUN_PARTS_H
+
+#include "run/run.h"
+
+/** Fewest actuators a network made part by part has (the staggered carpet of 16 gained 1.1x, of 64 1.8x). */
+#define MO_PARTS_MIN_ACTUATORS 32
+
+/**
+ * How many parts the run's model would be made in (1: it runs whole), and
+ * why or why not (why: cap bytes, may be NULL).
+ */
+int mo_parts_count(const mo_run *r, char *why, size_t cap);
+
+/**
+ * Make the run part by part when the rule above says so: *used is then 1
+ * and r->metrics and r->result are set as mo_run_exec sets them.  *used 0
+ * with MO_OK: run it whole (the rule said no, or a part failed or was
+ * subharmonic).  A network of two parts or more (and MO_PARTS_MIN_ACTUATORS
+ * actuators or more) gets *note, the summary's
+ * "parts" block (count, apart, why; with cycles_min, cycles_max and
+ * unconverged when apart), for the caller to add to the result.  A failure
+ * to make the parts (out of memory) or an interrupt returns its status.
+ */
+int mo_parts_exec(mo_run *r, int *used, json_t **note, mo_error *err);
+
+#endif

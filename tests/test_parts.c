@@ -1,0 +1,271 @@
+/*
+ * test_parts.c: a network's independent parts integrated apart (run/parts.h).
+ *
+ * 1. The rule: a carpet whose rows are fed from delayed copies of the supply
+ *    (4 x 8 cilia, 64 actuators) is made in its 4 rows; the same carpet
+ *    without the delay (every row fed by the supply) runs whole, as do the
+ *    staggered carpet with "split": false, one of 2 x 4 (16 actuators, below
+ *    MO_PARTS_MIN_ACTUATORS) and a chain (one part).  Each says why.
+ * 2. Accuracy against a reference: the staggered carpet apart and whole at
+ *    rtol 1e-7, against the whole at rtol 1e-9.  Apart, each row's error is
+ *    controlled by its own norm (not diluted by the other rows'), so no
+ *    error may exceed the whole run's by more than MAX_ERROR_RATIO, above a
+ *    floor of the periodic tolerance (1e-6 relative, below which the
+ *    recorded cycle is not determined): the actuators' mid-stroke rise
+ *    times (in T), the strokes, the swept areas (relative) and the
+ *    timeseries' volumes at every row (in volume ranges).  The swept areas
+ *    caught the parts' models sampling a snap by time only (their scenes have
+ *    no carpet block to find the tip-path actuators by): 1 % off on
+ *    problems/carpet-16x16, against 2e-5 whole.
+ * 3. Apart, the summary's "parts" block says so (4 parts, their cycles, none
+ *    unconverged), the timeseries has the whole run's columns in its order,
+ *    and a second run gives the same metrics and rows bit for bit.
+ * 4. The analysis thread: a 2 x 16 staggered carpet (parts of 32 actuators,
+ *    enough for the thread) gives the same result bit for bit with the
+ *    passes on the thread, which says it ran them there.
+ * 5. "split" that is not a boolean is a located scene error.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+#include "base/jsonpath.h"
+#include "base/strbuf.h"
+#include "report/result.h"
+#include "run/parts.h"
+#include "run/run.h"
+
+#define MAX_ERROR_RATIO 2.0 /* apart against whole, each error above the floor */
+#define ERROR_FLOOR 1e-6    /* the periodic tolerance, relative */
+
+/* A carpet scene: rows x cols cilia, rows fed delay s apart (0: all from the supply), "split" as given. */
+static char *carpet_text(int rows, int cols, double delay, int split, double rtol) {
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "{\"name\": \"carpet\", \"sources\": [{\"id\": \"supply\", \"waveform\": {\"shape\": \"trapezoid\", "
+                   "\"low\": 0, \"high\": 320000, \"rise\": 1, \"hold\": 9, \"fall\": 4, \"rest\": 4}}],\n"
+                   "\"patterns\": [{\"pattern\": \"carpet\", \"id\": \"cp\", \"from\": \"supply\", \"rows\": %d, \"cols\": %d, "
+                   "\"base\": {\"type\": \"NM-low\"}, \"tip\": {\"type\": \"NM-low\"}, "
+                   "\"feed\": {\"law\": \"laminar\", \"diameter\": 0.0008, \"length\": 0.1}, "
+                   "\"row_tube\": {\"law\": \"laminar\", \"diameter\": 0.0008, \"length\": 0.1}, "
+                   "\"needle\": {\"law\": \"laminar\", \"diameter\": 0.00017, \"length\": 0.01}, \"bore_ratio\": 0.9",
+               rows, cols);
+  if (delay > 0.0) mo_sb_printf(&b, ", \"row_delay\": %.17g", delay);
+  mo_sb_printf(&b, "}],\n\"simulate\": {\"samples\": 200, \"rtol\": %.17g, \"split\": %s}}\n", rtol, split ? "true" : "false");
+  return b.oom ? NULL : b.s;
+}
+
+static char *chain_text(int n) {
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "{\"name\": \"chain\", \"sources\": [{\"id\": \"supply\", \"waveform\": {\"shape\": \"trapezoid\", \"low\": 0, "
+                   "\"high\": 320000, \"rise\": 1, \"hold\": 9, \"fall\": 4, \"rest\": 4}}],\n"
+                   "\"patterns\": [{\"pattern\": \"chain\", \"id\": \"c\", \"from\": \"supply\", \"n\": %d, "
+                   "\"actuator\": {\"type\": \"NM-low\"}, \"tube\": {\"law\": \"laminar\", \"diameter\": 0.0008, "
+                   "\"length\": 0.1}}],\n\"simulate\": {\"max_cycles\": 2, \"samples\": 200}}\n",
+               n);
+  return b.oom ? NULL : b.s;
+}
+
+static int load_text(mo_run *r, const char *text, mo_error *err) {
+  memset(r, 0, sizeof *r);
+  if (!text) return mo_fail(err, MO_ENOMEM, "out of memory");
+  mo_scene *sc = NULL;
+  int st = mo_scene_parse(text, strlen(text), "carpet.json", &sc, err);
+  if (st == MO_OK) st = mo_run_load_scene(r, sc, NULL, err);
+  r->own_scene = 1;
+  if (!r->scene) r->scene = sc;
+  return st;
+}
+
+static int run_text(mo_run *r, char *text, int thread, mo_error *err) {
+  int st = load_text(r, text, err);
+  free(text);
+  if (st == MO_OK) mo_data_set_analysis_thread(r->data, thread);
+  if (st == MO_OK) st = mo_run_exec(r, err);
+  if (st != MO_OK) fprintf(stderr, "run: %s\n", err->msg);
+  return st;
+}
+
+/* ---- 1 ------------------------------------------------------------------------------ */
+
+static void expect_count(char *text, int count, const char *why_part) {
+  mo_run r;
+  mo_error err;
+  int st = load_text(&r, text, &err);
+  free(text);
+  CHECK_OK(st, err);
+  if (st == MO_OK) {
+    char why[240];
+    int n = mo_parts_count(&r, why, sizeof why);
+    printf("parts: %d (%s)\n", n, why);
+    CHECK(n == count);
+    CHECK(strstr(why, why_part) != NULL);
+  }
+  mo_run_free(&r);
+}
+
+static void the_rule(void) {
+  expect_count(carpet_text(4, 8, 0.3, 1, 1e-7), 4, "different sources");
+  expect_count(carpet_text(4, 8, 0.0, 1, 1e-7), 1, "same sources");
+  expect_count(carpet_text(4, 8, 0.3, 0, 1e-7), 1, "\"split\" is false");
+  expect_count(carpet_text(2, 4, 0.3, 1, 1e-7), 1, "fewer actuators");
+  expect_count(chain_text(48), 1, "");
+}
+
+/* ---- 2 ------------------------------------------------------------------------------ */
+
+/* The errors of run x against the reference: rise times (in T), strokes and areas (relative), the timeseries'
+ * volumes (in volume ranges). */
+typedef struct errors {
+  double rise, stroke, area, volume;
+} errors;
+
+static errors errors_of(const mo_run *x, const mo_run *ref) {
+  errors e = {0};
+  const mo_metrics *a = x->metrics, *b = ref->metrics;
+  const mo_model *m = ref->model;
+  for (int i = 0; i < m->nact; ++i) {
+    const mo_act_metrics *p = &a->act[i], *q = &b->act[i];
+    e.rise = fmax(e.rise, fabs(p->t_rise - q->t_rise) / m->period);
+    e.stroke = fmax(e.stroke, fabs(p->stroke - q->stroke) / q->stroke);
+  }
+  for (int i = 0; i < b->carpet.rows * b->carpet.cols; ++i)
+    e.area = fmax(e.area, fabs(a->carpet.area[i] - b->carpet.area[i]) / fabs(b->carpet.area[i]));
+  const mo_series *s = &x->result->series, *t = &ref->result->series;
+  for (int j = 0; j < s->ncol && s->nrow > 0 && t->nrow > 0; ++j) {
+    int a_id = -1;
+    for (int k = 0; k < m->nact; ++k) {
+      char name[96];
+      snprintf(name, sizeof name, "v_%s_m3", m->act[k].id);
+      if (strcmp(s->name[j], name) == 0) a_id = k;
+    }
+    for (int i = 0; a_id >= 0 && i < s->nrow && i < t->nrow; ++i) {
+      size_t k = (size_t)i * (size_t)s->ncol + (size_t)j;
+      e.volume = fmax(e.volume, fabs(s->v[k] - t->v[k]) / m->act[a_id].vscale);
+    }
+  }
+  return e;
+}
+
+static void print_errors(const char *what, errors e) {
+  printf("%s: rise %.3g T, stroke %.3g, area %.3g, volume %.3g of a range\n", what, e.rise, e.stroke, e.area,
+         e.volume);
+}
+
+static int no_worse(double apart, double whole) { return apart <= MAX_ERROR_RATIO * fmax(whole, ERROR_FLOOR); }
+
+static void accuracy(void) {
+  mo_run apart, whole, ref;
+  mo_error err;
+  int ok = run_text(&apart, carpet_text(4, 8, 0.3, 1, 1e-7), 0, &err) == MO_OK;
+  ok &= run_text(&whole, carpet_text(4, 8, 0.3, 0, 1e-7), 0, &err) == MO_OK;
+  ok &= run_text(&ref, carpet_text(4, 8, 0.3, 0, 1e-9), 0, &err) == MO_OK;
+  CHECK(ok);
+  if (ok) {
+    errors a = errors_of(&apart, &ref), w = errors_of(&whole, &ref);
+    print_errors("apart at rtol 1e-7", a);
+    print_errors("whole at rtol 1e-7", w);
+    CHECK(no_worse(a.rise, w.rise));
+    CHECK(no_worse(a.stroke, w.stroke));
+    CHECK(no_worse(a.area, w.area));
+    CHECK(no_worse(a.volume, w.volume));
+    CHECK(apart.result->series.ncol == whole.result->series.ncol && apart.result->series.nrow == whole.result->series.nrow);
+    int same_names = apart.result->series.ncol == whole.result->series.ncol;
+    for (int j = 0; same_names && j < apart.result->series.ncol; ++j)
+      same_names = strcmp(apart.result->series.name[j], whole.result->series.name[j]) == 0;
+    CHECK(same_names);
+  }
+  mo_run_free(&apart);
+  mo_run_free(&whole);
+  mo_run_free(&ref);
+}
+
+/* ---- 3 ------------------------------------------------------------------------------ */
+
+static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+
+static int same_results(const mo_run *a, const mo_run *b) {
+  const mo_metrics *x = a->metrics, *y = b->metrics;
+  int bad = 0;
+  for (int i = 0; i < x->nact; ++i)
+    bad += !same_bits(x->act[i].stroke, y->act[i].stroke) + !same_bits(x->act[i].t_rise, y->act[i].t_rise) +
+           !same_bits(x->act[i].t_fall, y->act[i].t_fall) + (x->act[i].nsnap != y->act[i].nsnap);
+  for (int i = 0; i < x->carpet.rows * x->carpet.cols; ++i) bad += !same_bits(x->carpet.area[i], y->carpet.area[i]);
+  const mo_series *s = &a->result->series, *t = &b->result->series;
+  if (s->ncol != t->ncol || s->nrow != t->nrow) return 0;
+  return bad == 0 && memcmp(s->v, t->v, (size_t)s->ncol * (size_t)s->nrow * sizeof *s->v) == 0;
+}
+
+static void summary_and_repeat(void) {
+  mo_run a, b;
+  mo_error err;
+  int ok = run_text(&a, carpet_text(4, 8, 0.3, 1, 1e-7), 0, &err) == MO_OK;
+  ok &= run_text(&b, carpet_text(4, 8, 0.3, 1, 1e-7), 0, &err) == MO_OK;
+  CHECK(ok);
+  if (ok) {
+    json_t *sum = json_loads(a.result->summary, 0, NULL);
+    const json_t *p = json_object_get(sum, "parts");
+    CHECK(p != NULL);
+    printf("parts block: count %lld, cycles %lld to %lld, %lld unconverged; run: %d cycles, %ld steps\n",
+           (long long)json_integer_value(json_object_get(p, "count")),
+           (long long)json_integer_value(json_object_get(p, "cycles_min")),
+           (long long)json_integer_value(json_object_get(p, "cycles_max")),
+           (long long)json_integer_value(json_object_get(p, "unconverged")), a.data->stats.cycles, a.data->stats.steps);
+    CHECK(json_integer_value(json_object_get(p, "count")) == 4);
+    CHECK(json_is_true(json_object_get(p, "apart")));
+    CHECK(json_integer_value(json_object_get(p, "cycles_max")) == a.data->stats.cycles);
+    CHECK(json_integer_value(json_object_get(p, "unconverged")) == 0 && a.data->stats.converged);
+    CHECK(same_results(&a, &b));
+    json_decref(sum);
+  }
+  mo_run_free(&a);
+  mo_run_free(&b);
+}
+
+/* ---- 4 ------------------------------------------------------------------------------ */
+
+static void analysis_thread(void) {
+  mo_run a, b;
+  mo_error err;
+  int ok = run_text(&a, carpet_text(2, 16, 0.3, 1, 1e-7), 0, &err) == MO_OK;
+  ok &= run_text(&b, carpet_text(2, 16, 0.3, 1, 1e-7), 1, &err) == MO_OK;
+  CHECK(ok);
+  if (ok) {
+    printf("2 x 16 apart: threaded passes %d inline, %d with the thread\n", a.data->stats.threaded_passes,
+           b.data->stats.threaded_passes);
+    json_t *sum = json_loads(a.result->summary, 0, NULL);
+    CHECK(json_is_true(json_object_get(json_object_get(sum, "parts"), "apart")));
+    json_decref(sum);
+    CHECK(a.data->stats.threaded_passes == 0 && b.data->stats.threaded_passes >= 1);
+    CHECK(same_results(&a, &b));
+  }
+  mo_run_free(&a);
+  mo_run_free(&b);
+}
+
+/* ---- 5 ------------------------------------------------------------------------------ */
+
+static void bad_split(void) {
+  const char *text = "{\"name\": \"bad\", \"sources\": [{\"id\": \"s\", \"waveform\": {\"shape\": \"trapezoid\", \"high\": 1e5, \"rise\": 1, \"hold\": 1, \"fall\": 1, \"rest\": 1}}],\n"
+                     "\"actuators\": [{\"id\": \"a\", \"type\": \"NM-low\"}],\n"
+                     "\"restrictors\": [{\"from\": \"s\", \"to\": \"a\", \"law\": \"laminar\", \"diameter\": 0.001, "
+                     "\"length\": 0.1}],\n\"simulate\": {\"split\": 1}}\n";
+  mo_scene *sc = NULL;
+  mo_error err;
+  int st = mo_scene_parse(text, strlen(text), "bad.json", &sc, &err);
+  printf("bad split: %s\n", st == MO_OK ? "(accepted)" : err.msg);
+  CHECK(st == MO_ESCENE && strstr(err.msg, "bad.json:4:") == err.msg && strstr(err.msg, "simulate.split") != NULL);
+  mo_scene_free(sc);
+}
+
+int main(void) {
+  TEST_INIT();
+  the_rule();
+  accuracy();
+  summary_and_repeat();
+  analysis_thread();
+  bad_split();
+  TEST_MAIN_END();
+}
