@@ -24,6 +24,13 @@
  *    enough for the thread) gives the same result bit for bit with the
  *    passes on the thread, which says it ran them there.
  * 5. "split" that is not a boolean is a located scene error.
+ * 6. A part's first analysis pass is taken live while the part is
+ *    integrated, and a later recorded cycle of its run (a recording ahead
+ *    that did not converge) replaces the one it took: fed one cycle's
+ *    samples, begun again and fed another's, the pass holds exactly what a
+ *    pass fed only the second holds (ranges, sample counts, tip paths), and
+ *    the other parts' accumulators are untouched.  (A 6 x 16 carpet-16x16 at
+ *    periodic_tol 1e-7 records a row's cycle four times.)
  */
 #include <math.h>
 #include <stdio.h>
@@ -32,6 +39,7 @@
 
 #include "testutil.h"
 
+#include "analysis/stream.h"
 #include "base/jsonpath.h"
 #include "base/strbuf.h"
 #include "report/result.h"
@@ -260,6 +268,96 @@ static void bad_split(void) {
   mo_scene_free(sc);
 }
 
+/* ---- 6 ------------------------------------------------------------------------------ */
+
+/* Row 1 of a carpet model as a part: its actuators ("cp-1-..."), their restrictors and sources, its cilia. */
+typedef struct row_part {
+  int act[64], edge[128], src[4], cil[32];
+  mo_part_view v;
+} row_part;
+
+static void first_row(const mo_model *m, row_part *p) {
+  memset(p, 0, sizeof *p);
+  for (int a = 0; a < m->nact && p->v.nact < 64; ++a)
+    if (strncmp(m->act[a].id, "cp-1-", 5) == 0) p->act[p->v.nact++] = a;
+  for (int e = 0; e < m->nedge && p->v.nedge < 128; ++e) {
+    int a = m->edge[e].act_a >= 0 ? m->edge[e].act_a : m->edge[e].act_b;
+    if (strncmp(m->act[a].id, "cp-1-", 5) != 0) continue;
+    p->edge[p->v.nedge++] = e;
+    int s = m->edge[e].a.src >= 0 ? m->edge[e].a.src : m->edge[e].b.src;
+    if (s >= 0 && p->v.nsrc == 0) p->src[p->v.nsrc++] = s;
+  }
+  for (int i = 0; i < m->carpet.cols && i < 32; ++i) p->cil[p->v.ncil++] = i;
+  p->v.act = p->act;
+  p->v.edge = p->edge;
+  p->v.src = p->src;
+  p->v.cil = p->cil;
+}
+
+/* One cycle of made-up samples of the part (phase shifts the volumes' oscillation). */
+static void feed_cycle(const mo_model *m, const row_part *p, mo_sink *s, mo_data *d, double phase) {
+  double v[64], ps[4] = {1e5, 1e5, 1e5, 1e5};
+  int n = 400;
+  for (int k = 0; k <= n; ++k) {
+    double t = m->period * k / n;
+    for (int j = 0; j < p->v.nact; ++j) {
+      const mo_curve *c = m->act[p->act[j]].curve;
+      double lo = c->v[0], hi = c->v[c->n - 1];
+      v[j] = lo + (hi - lo) * (0.5 + 0.45 * sin(2 * M_PI * t / m->period + phase + 0.1 * j));
+    }
+    unsigned flags = MO_SAMPLE_ANALYSIS | (k == 0 ? MO_SAMPLE_FIRST : 0) | (k == n ? MO_SAMPLE_LAST : 0);
+    s->sample(s->ctx, d, t, flags, v, ps);
+  }
+}
+
+/* Pass 1 of the part fed the cycles of the given phases, each begun anew; its metrics (taken). */
+static mo_metrics *pass1_of(const mo_run *r, const row_part *p, const double *phase, int n, double *tip_sum) {
+  mo_error err;
+  if (mo_metrics_parts_begin(r->model, r->data, &err) != MO_OK) return NULL;
+  mo_sink s = mo_metrics_part_sink(r->data, &p->v);
+  for (int k = 0; k < n; ++k) {
+    s.begin(s.ctx, r->data);
+    feed_cycle(r->model, p, &s, r->data, phase[k]);
+  }
+  mo_analyzer *an = r->data->analyzer;
+  *tip_sum = an->ctip[0].sum + an->ctip[p->v.ncil - 1].sum;
+  mo_analyzer_end(an, r->data);
+  return mo_analyzer_take(an);
+}
+
+static void restart(void) {
+  mo_run r;
+  mo_error err;
+  char *text = carpet_text(2, 16, 0.3, 1, 1e-7);
+  int st = load_text(&r, text, &err);
+  free(text);
+  CHECK_OK(st, err);
+  if (st == MO_OK) {
+    row_part p;
+    first_row(r.model, &p);
+    const double twice[] = {1.0, 0.0}, once[] = {0.0};
+    double tip2 = 0, tip1 = 0;
+    mo_metrics *a = pass1_of(&r, &p, twice, 2, &tip2), *b = pass1_of(&r, &p, once, 1, &tip1);
+    CHECK(a && b && p.v.nact == 32 && p.v.ncil == 16);
+    if (a && b) {
+      int bad = 0, other = 0;
+      for (int j = 0; j < p.v.nact; ++j) {
+        const mo_act_metrics *x = &a->act[p.act[j]], *y = &b->act[p.act[j]];
+        bad += memcmp(x, y, sizeof *x) != 0;
+      }
+      for (int k = 0; k < r.model->nact; ++k) /* the second row, never fed: as the pass began */
+        if (strncmp(r.model->act[k].id, "cp-2-", 5) == 0)
+          other += !(a->act[k].v_min == INFINITY && a->act[k].v_max == -INFINITY);
+      printf("restart: %d of %d actuators differ, samples %ld against %ld, tip sums %.17g against %.17g\n", bad, p.v.nact,
+             a->nsamples, b->nsamples, tip2, tip1);
+      CHECK(bad == 0 && a->nsamples == b->nsamples && tip2 == tip1 && other == 0);
+    }
+    mo_metrics_free(a);
+    mo_metrics_free(b);
+  }
+  mo_run_free(&r);
+}
+
 int main(void) {
   TEST_INIT();
   the_rule();
@@ -267,5 +365,6 @@ int main(void) {
   summary_and_repeat();
   analysis_thread();
   bad_split();
+  restart();
   TEST_MAIN_END();
 }

@@ -389,6 +389,15 @@ static int parts_pass(mo_analyzer *an, const mo_model *m, mo_data *d, int pass, 
   return st;
 }
 
+int mo_metrics_parts_begin(const mo_model *m, mo_data *d, mo_error *err) {
+  mo_analyzer *an;
+  int st = mo_analyzer_get(m, d, &an, err);
+  if (st == MO_OK) st = mo_analyzer_begin(an, d, 1, pass_resolution(m), err);
+  return st == MO_OK ? mo_analyzer_parts_begin(an, 0, err) : st;
+}
+
+mo_sink mo_metrics_part_sink(mo_data *d, const mo_part_view *p) { return mo_analyzer_part_sink(d->analyzer, p); }
+
 int mo_metrics_compute_parts(const mo_model *m, mo_data *d, int nparts, const mo_part_view *parts, long nout,
                              mo_part_replay_fn replay, void *ctx, mo_metrics **out, mo_error *err) {
   *out = NULL;
@@ -397,7 +406,11 @@ int mo_metrics_compute_parts(const mo_model *m, mo_data *d, int nparts, const mo
   if (st != MO_OK) return st;
   an->want_rows = 1;
   if (an->failed) return mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
-  for (int pass = 1; st == MO_OK && pass <= 2; ++pass)
+  int live = an->pass == 1 && an->mt; /* pass 1 taken while the parts recorded their cycles */
+  an->part = NULL;
+  if (live && an->part_mismatch) st = mo_fail(err, MO_EINTERNAL, "the parts' recorded cycles began out of turn");
+  if (live) mo_analyzer_end(an, d); /* after the parts' snaps were merged into d */
+  for (int pass = live ? 2 : 1; st == MO_OK && pass <= 2; ++pass)
     st = parts_pass(an, m, d, pass, nparts, parts, nout, replay, ctx, err);
   if (st != MO_OK) return st;
   an->rows_serial = d->run_serial;

@@ -95,10 +95,19 @@ typedef struct mo_part_view {
 typedef int (*mo_part_replay_fn)(void *ctx, int p, const mo_sink *sink, mo_error *err);
 
 /**
- * The metrics and rows of a run made part by part (run/parts.h): d is the
- * whole model's data, into which the parts' runs were merged (stats, snaps);
- * each pass takes every part's samples through replay(ctx, p, sink), with
- * room for nout output samples (analysis/stream.h, "Parts").
+ * Begin the first pass of a run made part by part (run/parts.h), to be
+ * taken while each part records its cycle, its samples through
+ * mo_metrics_part_sink(d, part) (d: the whole model's data).
+ */
+int mo_metrics_parts_begin(const mo_model *m, mo_data *d, mo_error *err);
+mo_sink mo_metrics_part_sink(mo_data *d, const mo_part_view *p);
+
+/**
+ * The metrics and rows of a run made part by part: d is the whole model's
+ * data, into which the parts' runs were merged (stats, snaps); the first
+ * pass, when mo_metrics_parts_begin began it, is closed, and the passes
+ * left take every part's samples through replay(ctx, p, sink), with room
+ * for nout output samples (analysis/stream.h, "Parts").
  */
 int mo_metrics_compute_parts(const mo_model *m, mo_data *d, int nparts, const mo_part_view *parts, long nout,
                              mo_part_replay_fn replay, void *ctx, mo_metrics **out, mo_error *err);

@@ -90,6 +90,13 @@ int mo_analyzer_get(const mo_model *m, mo_data *d, mo_analyzer **out, mo_error *
 
 /* ---- passes ------------------------------------------------------------------- */
 
+static void act_metrics_reset(mo_act_metrics *am) {
+  memset(am, 0, sizeof *am);
+  am->v_min = am->p_min = am->kappa_min = INFINITY;
+  am->v_max = am->p_max = am->kappa_max = -INFINITY;
+  am->t_rise = am->t_fall = NAN;
+}
+
 static mo_metrics *metrics_new(const mo_model *m) {
   mo_metrics *mt = calloc(1, sizeof *mt);
   if (!mt) return NULL;
@@ -106,12 +113,7 @@ static mo_metrics *metrics_new(const mo_model *m) {
     return NULL;
   }
   mt->has_carpet = mt->carpet.rows > 0;
-  for (int a = 0; a < m->nact; ++a) {
-    mo_act_metrics *am = &mt->act[a];
-    am->v_min = am->p_min = am->kappa_min = INFINITY;
-    am->v_max = am->p_max = am->kappa_max = -INFINITY;
-    am->t_rise = am->t_fall = NAN;
-  }
+  for (int a = 0; a < m->nact; ++a) act_metrics_reset(&mt->act[a]);
   return mt;
 }
 
@@ -140,6 +142,16 @@ static void carpet_begin(mo_analyzer *an) {
   }
 }
 
+/* Actuator a's accumulators at a pass's start (resolution fraction dv). */
+static void acc_reset(mo_analyzer *an, int a, double dv) {
+  mo_act_acc *ac = &an->acc[a];
+  ac->ord = 0;
+  an->mt->act[a].n_rise = an->mt->act[a].n_fall = 0;
+  ac->rise_at = ac->rise_before = ac->fall_at = ac->fall_before = NAN;
+  ac->t_prev = NAN;
+  an->delta[a] = dv * an->m->act[a].vscale;
+}
+
 int mo_analyzer_begin(mo_analyzer *an, mo_data *d, int pass, double dv, mo_error *err) {
   const mo_model *m = an->m;
   (void)d;
@@ -163,14 +175,8 @@ int mo_analyzer_begin(mo_analyzer *an, mo_data *d, int pass, double dv, mo_error
     return mo_fail(err, MO_ENOMEM, "out of memory for the timeseries (%d columns x %d rows)", mo_record_ncol(m),
                    m->set.samples);
   }
-  for (int a = 0; a < m->nact; ++a) {
-    mo_act_acc *ac = &an->acc[a];
-    ac->ord = 0;
-    an->mt->act[a].n_rise = an->mt->act[a].n_fall = 0;
-    ac->rise_at = ac->rise_before = ac->fall_at = ac->fall_before = NAN;
-    ac->t_prev = NAN;
-    an->delta[a] = dv * m->act[a].vscale;
-  }
+  for (int a = 0; a < m->nact; ++a) acc_reset(an, a, dv);
+  an->part = NULL; /* the whole model's samples, until a part's sink is made */
   an->pass = pass;
   an->dv = dv;
   an->failed = 0;
@@ -457,20 +463,45 @@ static void part_sample(void *ctx, mo_data *d, double t, unsigned flags, const d
   const mo_part_view *p = an->part;
   for (int j = 0; j < p->nact; ++j) an->part_v[p->act[j]] = v[j];
   for (int j = 0; j < p->nsrc; ++j) an->part_ps[p->src[j]] = ps[j];
+  if (an->pass) an->part_samples++;
   mo_analyzer_sample(an, t, flags, an->part_v, an->part_ps);
 }
 
-/* A part's replay begins its recorded cycle once; a second beginning would replace samples already taken. */
+/* Pass 1 of the current part from its start again: a later recorded cycle of its run replaces the one it took. */
+static void part_restart(mo_analyzer *an) {
+  const mo_part_view *p = an->part;
+  for (int j = 0; j < p->nact; ++j) {
+    act_metrics_reset(&an->mt->act[p->act[j]]);
+    acc_reset(an, p->act[j], an->dv);
+  }
+  for (int j = 0; j < p->nedge; ++j) {
+    an->dp_lo[p->edge[j]] = INFINITY;
+    an->dp_hi[p->edge[j]] = -INFINITY;
+  }
+  for (int j = 0; j < p->ncil; ++j) {
+    int i = p->cil[j];
+    mo_tip_reset(&an->ctip[i]);
+    an->ck[2 * i] = an->ck[2 * i + 1] = NAN;
+  }
+  an->mt->nsamples -= an->part_samples;
+  an->part_samples = 0;
+}
+
+/* A part's recorded cycle begins: once in a replay (pass 2 may not begin again: its output samples would be
+ * taken twice), and in pass 1 taken live again for every later recorded cycle of the part's run. */
 static void part_begin(void *ctx, mo_data *d) {
   (void)d;
   mo_analyzer *an = ctx;
-  if (an->part_began++ > 0) an->part_mismatch = 1;
+  if (an->part_began++ == 0 || !an->pass) return;
+  if (an->pass == 1) part_restart(an);
+  else an->part_mismatch = 1;
 }
 
 mo_sink mo_analyzer_part_sink(mo_analyzer *an, const mo_part_view *p) {
   an->part = p;
   an->part_out = 0;
   an->part_began = 0;
+  an->part_samples = 0;
   mo_sink s = {part_sample, part_begin, an};
   return s;
 }

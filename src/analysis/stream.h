@@ -119,6 +119,7 @@ struct mo_analyzer {
   long out_cap, out_n;      /**< output samples they hold room for, and have (the first part's count) */
   long part_out;            /**< output samples of the current part so far */
   int part_began;           /**< times the current part's recorded cycle began (its replay: once) */
+  long part_samples;        /**< samples of the current part taken in this pass (a restart takes them back) */
   int part_mismatch;        /**< a part's output samples did not fall at the first part's times */
 };
 

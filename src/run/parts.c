@@ -311,10 +311,13 @@ static int retry_whole(int st) {
 /* Simulate every part to its own periodic state: MO_OK with *whole set when the run must go back whole. */
 static int run_parts(const mo_run *r, parts *P, int *whole, char *why, size_t cap, mo_error *err) {
   *whole = 0;
+  int st = mo_metrics_parts_begin(r->model, r->data, err); /* the analysis's first pass, live */
+  if (st != MO_OK) return st;
   for (int p = 0; p < P->n; ++p) {
     part *pt = &P->p[p];
     mo_error perr;
-    int st = mo_sim_run(pt->m, pt->d, NULL, &perr);
+    mo_sink live = mo_metrics_part_sink(r->data, &pt->view);
+    st = mo_pipe_run(pt->m, pt->d, &live, mo_sim_run, &perr);
     if (st != MO_OK && retry_whole(st)) {
       snprintf(why, cap, "part %d failed (%.150s), so the network ran whole", p + 1, perr.msg);
       mo_log(&r->data->hooks, MO_LOG_INFO, "part %d of %d failed (%s); simulating the network whole", p + 1, P->n, perr.msg);

@@ -13,13 +13,11 @@
  *   staggered  the same carpet with each row fed from its own copy of the
  *           supply delayed SCALE_ROW_DELAY_S per row, as problems/carpet-16x16's
  *           rows are.  Not one of the issue's three families: it shows what
- *           rows that snap at their own times cost one integrator, whose
- *           steps every row then pays for (the uniform carpet's rows snap
- *           together).  Its points stop at SCALE_STAGGERED_MAX_N.  Beside
- *           each, one of its rows alone (`--point row:N`: the carpet of N
- *           with one row, from the supply undelayed), timed on one thread:
- *           rows x that time is what integrating the rows apart would cost
- *           (they differ only by their delay), measured rather than assumed.
+ *           rows that snap at their own times cost: morpho integrates its
+ *           rows apart (run/parts.h), and beside each point the same carpet
+ *           whole (`--point staggeredwhole:N`, "split": false, one integrator
+ *           whose steps every row pays for), timed on one thread.  Its
+ *           points stop at SCALE_STAGGERED_MAX_N.
  * Each point (family, N) runs in its own child process (`morpho bench scale
  * --point FAMILY:N[:SOLVER][:thread]`), so that the peak resident memory
  * (getrusage ru_maxrss) is the point's own: default accuracy (cvode-bdf,
@@ -75,7 +73,7 @@ enum { SCALE_SLOPE_LIST(SCALE_SLOPE_ID) NSLOPE };
 #undef SCALE_SLOPE_ID
 
 #define SCALE_ROW_DELAY_S 0.3       /* staggered: delay of each row's supply behind the previous row's, s */
-#define SCALE_STAGGERED_MAX_N 4096  /* staggered: largest N (measured: 10^4 would take about 400 s a cycle) */
+#define SCALE_STAGGERED_MAX_N 4096  /* staggered: largest N (measured whole: 112 s a cycle at 4096, so 10^4 would take minutes) */
 
 /* The families: name, and whether the issue's goals (issue 7) cover it. */
 #define SCALE_FAMILY_LIST(X) \
@@ -122,19 +120,19 @@ static char *scene_json(const char *family, int n, const char *solver, int cycle
   } else if (!strcmp(family, "tree")) {
     mo_sb_printf(&s, "{\"pattern\": \"tree\", \"id\": \"f\", \"from\": \"supply\", \"arity\": 2, \"n\": %d, \"actuator\": %s, "
                      "\"tube\": %s}", n, SCALE_ACTUATOR, SCALE_TUBE);
-  } else { /* carpet, staggered, row (one row of the carpet of n) */
+  } else { /* carpet, staggered, staggeredwhole */
     int rows, cols;
     carpet_shape(n, &rows, &cols);
-    if (!strcmp(family, "row")) rows = 1;
     mo_sb_printf(&s, "{\"pattern\": \"carpet\", \"id\": \"cp\", \"from\": \"supply\", \"rows\": %d, \"cols\": %d, "
                      "\"base\": %s, \"tip\": %s, \"feed\": %s, \"row_tube\": %s, "
                      "\"needle\": {\"law\": \"laminar\", \"diameter\": 0.00017, \"length\": 0.01}",
                  rows, cols, SCALE_ACTUATOR, SCALE_ACTUATOR, SCALE_TUBE, SCALE_TUBE);
-    if (!strcmp(family, "staggered")) mo_sb_printf(&s, ", \"row_delay\": %.17g", SCALE_ROW_DELAY_S);
+    if (strncmp(family, "staggered", 9) == 0) mo_sb_printf(&s, ", \"row_delay\": %.17g", SCALE_ROW_DELAY_S);
     mo_sb_printf(&s, "}");
   }
   mo_sb_printf(&s, "], \"simulate\": {\"max_cycles\": %d, \"periodic\": \"cycle\", \"record\": \"sources\", \"samples\": 200, "
-                   "\"linear_solver\": \"%s\"}}", cycles, solver ? solver : "auto");
+                   "\"linear_solver\": \"%s\", \"split\": %s}}", cycles, solver ? solver : "auto",
+               strcmp(family, "staggeredwhole") ? "true" : "false");
   if (s.oom) {
     mo_sb_free(&s);
     return NULL;
@@ -200,7 +198,7 @@ int mo_bench_scale_point(const char *spec) {
   if (k == 3 && thread) solver[0] = '\0';
   int known = 0;
   for (int i = 0; i < NFAMILY; ++i) known |= !strcmp(family, families[i]);
-  known |= !strcmp(family, "row");
+  known |= !strcmp(family, "staggeredwhole");
   if (k < 2 || !known || n < 1 || (k == 4 && !thread)) {
     fprintf(stderr, "morpho bench scale --point: '%s', expected FAMILY:N[:SOLVER][:thread] with FAMILY chain, tree, carpet or staggered\n",
             spec);
@@ -275,18 +273,11 @@ static int family_nsize(int f, int nsize) {
   return k;
 }
 
-/* What integrating the staggered carpet's rows apart would cost: rows x one row alone (row[i], at sizes[i]). */
-static double rows_apart_per_cycle(const point *row, int i) {
-  int rows, cols;
-  carpet_shape(sizes[i], &rows, &cols);
-  return rows * per_cycle(&row[i]);
-}
-
 /* One gnuplot datablock per family ($f0, $f1, ...): N, wall and CPU time
- * per cycle, peak RSS in MB, then $rows: N and rows x one row alone of the
- * staggered carpet.  Per-family blocks keep each family's points joined (a
+ * per cycle, peak RSS in MB, then $whole: N and the staggered carpet's wall
+ * time per cycle whole.  Per-family blocks keep each family's points joined (a
  * filtered using-expression would break the lines). */
-static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], const point *row, int nsize) {
+static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], const point *whole, int nsize) {
   for (int f = 0; f < NFAMILY; ++f) {
     mo_sb_printf(s, "$f%d << EOD\n", f);
     for (int i = 0; i < family_nsize(f, nsize); ++i) {
@@ -297,17 +288,17 @@ static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], const point 
     }
     mo_sb_printf(s, "EOD\n");
   }
-  mo_sb_printf(s, "$rows << EOD\n");
+  mo_sb_printf(s, "$whole << EOD\n");
   for (int i = 0; i < family_nsize(FAMILY_STAGGERED, nsize); ++i)
-    mo_sb_printf(s, "%d %.6g\n", P[FAMILY_STAGGERED][i].ndyn, rows_apart_per_cycle(row, i));
+    mo_sb_printf(s, "%d %.6g %.6g\n", whole[i].ndyn, per_cycle(&whole[i]), whole[i].steps / (double)(whole[i].cycles > 0 ? whole[i].cycles : 1));
   mo_sb_printf(s, "EOD\n");
 }
 
-static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], const point *row, int nsize,
+static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], const point *whole, int nsize,
                        const double slope[NFAMILY][NSLOPE], mo_error *err) {
   if (!mo_plot_available()) return MO_OK;
   mo_strbuf s = {0};
-  chart_data(&s, P, row, nsize);
+  chart_data(&s, P, whole, nsize);
   mo_sb_printf(&s, "set logscale xy\nset grid\nset key top left\nset multiplot layout 1,3\n"
                    "set xlabel 'actuators N'\nset ylabel 'time per simulated cycle (s)'\n"
                    "set title 'time per cycle: CPU (solid), wall (dashed), wall with the analysis thread (dotted)'\nplot ");
@@ -316,7 +307,7 @@ static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], const 
                  "$f%d using 1:2 with linespoints lw 1 dt 2 pt 6 lc %d notitle, "
                  "$f%d using 1:5 with linespoints lw 1 dt 3 pt 4 lc %d notitle",
                  f ? ", " : "", f, f + 1, families[f], slope[f][SLOPE_CPU], f, f + 1, f, f + 1);
-  mo_sb_printf(&s, ", $rows using 1:2 with linespoints lw 2 dt 4 pt 8 lc %d title 'staggered, rows x one row alone (wall)'",
+  mo_sb_printf(&s, ", $whole using 1:2 with linespoints lw 2 dt 4 pt 8 lc %d title 'staggered whole, one integrator (wall)'",
                FAMILY_STAGGERED + 1);
   mo_sb_printf(&s, "\nset ylabel 'integrator steps per cycle'\nset title 'steps per cycle'\nplot ");
   for (int f = 0; f < NFAMILY; ++f)
@@ -365,8 +356,8 @@ static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const 
     mo_sb_printf(&B->md, "\n");
   }
   if (family_nsize(FAMILY_STAGGERED, nsize) >= 2 && !isnan(slope[FAMILY_STAGGERED][SLOPE_TIME]))
-    mo_sb_printf(&B->md, "- not a goal: the staggered carpet (rows fed %.2g s apart, N <= %d) grows with exponent %.2f, "
-                         "its steps per cycle with %.2f: one integrator's steps serve every row's snaps\n",
+    mo_sb_printf(&B->md, "- not a goal: the staggered carpet (rows fed %.2g s apart, N <= %d, its rows apart) grows with "
+                         "exponent %.2f, its steps per cycle with %.2f\n",
                  SCALE_ROW_DELAY_S, SCALE_STAGGERED_MAX_N, slope[FAMILY_STAGGERED][SLOPE_TIME],
                  slope[FAMILY_STAGGERED][SLOPE_STEPS]);
   int i1024 = -1, i10k = -1;
@@ -436,27 +427,26 @@ static void exponents_table(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsi
   }
 }
 
-/* The staggered carpet against its rows apart, to the markdown. */
-static void rows_apart_table(bench_ctx *B, const point *stag, const point *row, int nsize) {
+/* The staggered carpet apart (the default) against whole, to the markdown. */
+static void whole_table(bench_ctx *B, const point *apart, const point *whole, int nsize) {
   int k = family_nsize(FAMILY_STAGGERED, nsize);
   if (k == 0) return;
-  mo_sb_printf(&B->md, "\nThe staggered carpet's rows apart: one of its rows alone (the carpet of N with one row, fed "
-                       "undelayed), wall time on one thread; rows x that time is what integrating the rows apart would cost "
-                       "(morpho integrates the whole network with one integrator):\n\n| N | rows x cols | one integrator, "
-                       "wall / cycle | steps / cycle | one row alone, wall / cycle | its steps / cycle | rows x one row | "
-                       "one integrator / rows apart |\n|---|---|---|---|---|---|---|---|\n");
+  mo_sb_printf(&B->md, "\nThe staggered carpet's rows integrated apart (the default, run/parts.h) against the same carpet "
+                       "whole (\"split\": false: one integrator), both on one thread; apart, the steps are the rows' summed, "
+                       "each over its own row's actuators:\n\n| N | rows x cols | whole, wall / cycle | its steps / cycle | "
+                       "apart, wall / cycle | steps / cycle | whole / apart |\n|---|---|---|---|---|---|---|\n");
   for (int i = 0; i < k; ++i) {
     int rows, cols;
     carpet_shape(sizes[i], &rows, &cols);
-    double apart = rows_apart_per_cycle(row, i), whole = per_cycle(&stag[i]);
-    mo_sb_printf(&B->md, "| %d | %d x %d | %.3f s | %.0f | %.4f s | %.0f | %.3f s | %.1f |\n", sizes[i], rows, cols, whole,
-                 fit_value(&stag[i], SLOPE_STEPS), per_cycle(&row[i]), fit_value(&row[i], SLOPE_STEPS), apart, whole / apart);
+    double w = per_cycle(&whole[i]), a = per_cycle(&apart[i]);
+    mo_sb_printf(&B->md, "| %d | %d x %d | %.3f s | %.0f | %.3f s | %.0f | %.1f |\n", sizes[i], rows, cols, w,
+                 fit_value(&whole[i], SLOPE_STEPS), a, fit_value(&apart[i], SLOPE_STEPS), w / a);
   }
 }
 
 static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
   static point P[NFAMILY][NSIZE];
-  static point row[NSIZE]; /* one row of the staggered carpet alone, at the same sizes */
+  static point whole[NSIZE]; /* the staggered carpet whole ("split": false), at the same sizes */
   int nsize = 0;
   while (nsize < NSIZE && sizes[nsize] <= max_n) nsize++;
   mo_strbuf csv = {0};
@@ -494,27 +484,27 @@ static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
       mo_sb_printf(&B->md, "| %s | %d | %s | %.3f s | %.3f s | %.0f | %.1f ns | %.1f MB | %.3f s (%+.0f %%) |\n", families[f],
                    p->n, p->solver, p->wall_s / c, p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0, tw,
                    100.0 * (p->thread_wall_s / p->wall_s - 1.0));
-      if (f == FAMILY_STAGGERED && (st = spawn_point("row", sizes[i], 0, &row[i], err)) == MO_OK) {
-        const point *q = &row[i];
+      if (f == FAMILY_STAGGERED && (st = spawn_point("staggeredwhole", sizes[i], 0, &whole[i], err)) == MO_OK) {
+        const point *q = &whole[i];
         double cq = q->cycles > 0 ? q->cycles : 1;
-        printf("%-9s %6d %-7s %10.3f s %10.3f s %10.0f   (one row of the staggered carpet, %d actuators)\n", "row", sizes[i],
-               q->solver, q->wall_s / cq, q->cpu_s / cq, q->steps / cq, q->ndyn);
-        mo_sb_printf(&csv, "%d,row,%d,%d,%s,%d,%.6g,%.6g,%.6g,%.6g,%ld,\n", NFAMILY, sizes[i], q->ndyn, q->solver, q->cycles,
-                     q->wall_s / cq, q->cpu_s / cq, q->steps / cq,
+        printf("%-9s %6d %-7s %10.3f s %10.3f s %10.0f   (the staggered carpet whole)\n", "whole", sizes[i], q->solver,
+               q->wall_s / cq, q->cpu_s / cq, q->steps / cq);
+        mo_sb_printf(&csv, "%d,staggeredwhole,%d,%d,%s,%d,%.6g,%.6g,%.6g,%.6g,%ld,\n", NFAMILY, sizes[i], q->ndyn, q->solver,
+                     q->cycles, q->wall_s / cq, q->cpu_s / cq, q->steps / cq,
                      q->cpu_s / (double)(q->steps > 0 ? q->steps : 1) / (q->ndyn > 0 ? q->ndyn : 1) * 1e9, q->maxrss_kb);
       }
     }
   double slope[NFAMILY][NSLOPE];
   if (st == MO_OK) {
     exponents_table(B, P, nsize, slope);
-    rows_apart_table(B, P[FAMILY_STAGGERED], row, nsize);
+    whole_table(B, P[FAMILY_STAGGERED], whole, nsize);
     goals(B, P, nsize, slope);
     char path[4200];
     snprintf(path, sizeof path, "%s/scale.csv", B->out);
     st = csv.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&csv), csv.n, err);
     if (st == MO_OK) printf("wrote %s\n", path);
   }
-  if (st == MO_OK) st = write_chart(B, P, row, nsize, slope, err);
+  if (st == MO_OK) st = write_chart(B, P, whole, nsize, slope, err);
   mo_sb_free(&csv);
   return st;
 }
