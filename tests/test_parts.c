@@ -31,6 +31,8 @@
  *    pass fed only the second holds (ranges, sample counts, tip paths), and
  *    the other parts' accumulators are untouched.  (A 6 x 16 carpet-16x16 at
  *    periodic_tol 1e-7 records a row's cycle four times.)
+ * 7. An interrupt raised before the run stops it in its first part with
+ *    MO_EINTERRUPTED, and the message says which part.
  */
 #include <math.h>
 #include <stdio.h>
@@ -358,6 +360,28 @@ static void restart(void) {
   mo_run_free(&r);
 }
 
+/* ---- 7 ------------------------------------------------------------------------------ */
+
+static void interrupted(void) {
+  mo_run r;
+  mo_error err;
+  char *text = carpet_text(4, 8, 0.3, 1, 1e-7);
+  int st = load_text(&r, text, &err);
+  free(text);
+  CHECK_OK(st, err);
+  if (st == MO_OK) {
+    mo_interrupt flag = {0};
+    mo_interrupt_raise(&flag);
+    mo_hooks h = mo_default_hooks();
+    h.interrupt = &flag;
+    mo_data_set_hooks(r.data, &h);
+    st = mo_run_exec(&r, &err);
+    printf("interrupted: %s\n", st == MO_OK ? "(finished)" : err.msg);
+    CHECK(st == MO_EINTERRUPTED && strstr(err.msg, "part 1 of 4") != NULL);
+  }
+  mo_run_free(&r);
+}
+
 int main(void) {
   TEST_INIT();
   the_rule();
@@ -366,5 +390,6 @@ int main(void) {
   analysis_thread();
   bad_split();
   restart();
+  interrupted();
   TEST_MAIN_END();
 }

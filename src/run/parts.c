@@ -127,6 +127,7 @@ static int rule(const mo_run *r, const int *comp, int n, char *why, size_t cap) 
   else if (m->nact < MO_PARTS_MIN_ACTUATORS) no = "fewer actuators than it pays for (MO_PARTS_MIN_ACTUATORS)";
   else if (m->npc > 0) no = "some actuators are pressure-controlled";
   else if (m->cilium.nseg > 0) no = "the scene has a \"cilium\" block";
+  else if (r->data->wall_limit > 0.0) no = "the run has a wall-time limit, which one integrator keeps";
   else if (!cilia_whole(m, comp)) no = "a carpet cilium's base and tip lie in different parts";
   else if ((double)(m->set.samples + 2) * m->nact > (double)MO_PARTS_MAX_OUT_CELLS) no = "its output samples would not fit";
   else if ((alike = fed_alike(m, comp, n)) != 0) no = alike < 0 ? "out of memory" : "every part is fed by the same sources (they snap together, and one integrator takes one part's steps for all)";
@@ -447,6 +448,7 @@ static void merge_growth(const mo_model *m, const parts *P, mo_growth *g) {
 /* The parts' runs into the whole model's data, as if it had run them. */
 static int merge_runs(const mo_model *m, const parts *P, mo_data *d, mo_error *err) {
   merge_stats(m, P, &d->stats);
+  d->tol_scale = P->p[worst_part(P)].d->tol_scale; /* with its tightenings: the summary's rtol_used and atol_used */
   merge_growth(m, P, &d->growth);
   d->periodic_note[0] = '\0';
   for (int p = 0; p < P->n && !d->periodic_note[0]; ++p)
@@ -483,16 +485,18 @@ static json_t *parts_json(const parts *P, int used, const char *why) {
   mo_json_put(o, "apart", json_boolean(used));
   mo_json_set_str(o, "why", why);
   if (used) {
-    int lo = P->p[0].d->stats.cycles, hi = lo, unconverged = 0;
+    int lo = P->p[0].d->stats.cycles, hi = lo, unconverged = 0, tightened = 0;
     for (int p = 0; p < P->n; ++p) {
       const mo_stats *s = &P->p[p].d->stats;
       lo = s->cycles < lo ? s->cycles : lo;
       hi = s->cycles > hi ? s->cycles : hi;
       unconverged += !s->converged;
+      tightened += s->tightenings > 0;
     }
     mo_json_set_int(o, "cycles_min", lo);
     mo_json_set_int(o, "cycles_max", hi);
     mo_json_set_int(o, "unconverged", unconverged);
+    mo_json_set_int(o, "tightened", tightened);
   }
   return o;
 }

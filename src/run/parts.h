@@ -14,8 +14,9 @@
  *
  * The rule ("simulate.split", default true): a run is made part by part
  * when the network has at least MO_PARTS_MIN_ACTUATORS actuators, all of
- * them dynamic (none pressure-controlled), no "cilium" block, two parts or
- * more, and parts that are not all fed by the same sources.  Parts fed alike
+ * them dynamic (none pressure-controlled), no "cilium" block, no wall-time
+ * limit on the run (one integrator keeps it), two parts or more, and parts
+ * that are not all fed by the same sources.  Parts fed alike
  * (a uniform carpet's rows, every one from the supply) snap together, and one
  * integrator then takes one part's steps for them all: the uniform carpet of
  * 1024 actuators took 1.9 s a cycle whole, its 16 rows apart 2.6 s.  The
@@ -29,8 +30,9 @@
  * method's choices).  The parts' runs are merged into the whole model's
  * data: counters summed, the cycles the largest, converged only if every
  * part converged, and the periodic fields (residual, its history, the
- * distance estimate) those of the part that converged worst (unconverged,
- * else the largest residual), so that the warnings speak of it; the
+ * distance estimate, the tolerances auto's cycling tightened to) those of
+ * the part that converged worst (unconverged, else the largest residual),
+ * so that the warnings speak of it; the
  * cycle-equivalents of work are the parts' weighted by their share of the
  * actuators.  The analysis then takes every part's replayed cycle in two
  * passes over the whole model (analysis/stream.h, "Parts"), so the metrics,
@@ -63,8 +65,9 @@ int mo_parts_count(const mo_run *r, char *why, size_t cap);
  * with MO_OK: run it whole (the rule said no, or a part failed or was
  * subharmonic).  A network of two parts or more (and MO_PARTS_MIN_ACTUATORS
  * actuators or more) gets *note, the summary's
- * "parts" block (count, apart, why; with cycles_min, cycles_max and
- * unconverged when apart), for the caller to add to the result.  A failure
+ * "parts" block (count, apart, why; with cycles_min, cycles_max,
+ * unconverged and tightened, the parts whose tolerances auto tightened, when
+ * apart), for the caller to add to the result.  A failure
  * to make the parts (out of memory) or an interrupt returns its status.
  */
 int mo_parts_exec(mo_run *r, int *used, json_t **note, mo_error *err);
