@@ -8,9 +8,10 @@
  * the parts snap at their own times (a carpet whose rows are fed from
  * delayed copies of the supply), that union grows with the number of parts;
  * integrated apart, each part takes only its own steps.  Measured with
- * `morpho bench scale` (the staggered carpet, rows fed 0.3 s apart, against
- * one of its rows alone x rows): 1.8x at 64 actuators, 2.8x at 256, 4.0x at
- * 1024 and 7.6x at 4096.
+ * `morpho bench scale` (the staggered carpet, rows fed 0.3 s apart, whole
+ * against apart, on one thread): 1.6x faster at 64 actuators, 2.6x at 256,
+ * 4.1x at 1024 and 7.5x at 4096 (15 s a cycle against 114 s); 3.9x on
+ * problems/carpet-16x16 (1.4 s against 5.5 s, `morpho simulate`).
  *
  * The rule ("simulate.split", default true): a run is made part by part
  * when the network has at least MO_PARTS_MIN_ACTUATORS actuators, all of
