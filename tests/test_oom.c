@@ -8,7 +8,8 @@
  * GSL, NLopt) and glibc's internal ones (fopen's buffers, strdup, thread
  * start-up) all pass through it.  Each scenario (a pipeline of public API
  * calls: load a scene or a problem alone, which is tried at every
- * allocation; load, simulate, summary, write; sweep; optimise) first runs
+ * allocation; load, simulate, summary, write, among them a carpet whose rows
+ * run apart, run/parts.h; sweep; optimise) first runs
  * unarmed, which counts its allocations n and keeps its summary as the
  * reference.  It then runs again once per chosen k in 1 .. n with the k-th
  * allocation failing (once: the next ones succeed again, as under memory
@@ -647,6 +648,7 @@ int main(int argc, char **argv) {
       {"simulate-config4", run_simulate, "problems/fig3-config4.json", OOM_SAMPLES},
       {"simulate-patterns", run_simulate, "tests/data/patterns.json", OOM_SAMPLES},
       {"simulate-own-curves", run_simulate, "tests/data/methods-chain.json", OOM_SAMPLES},
+      {"simulate-parts", run_simulate, "tests/data/staggered-carpet.json", OOM_SAMPLES},
       {"sweep", run_sweep, "tests/data/sweep-grid.json", OOM_SAMPLES},
       {"optimize", run_optimize, "tests/data/opt-small.json", OOM_SAMPLES_SEARCH},
   };
