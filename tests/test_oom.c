@@ -227,16 +227,32 @@ static int summary_of(const mo_result *r, char **out, mo_error *err) {
 }
 
 /* Load a scene, simulate it, take its summary, write its outputs. */
-static int run_simulate(const char *path, const char *dir, char **summary, mo_error *err) {
-  mo_scene *scene = NULL;
+/* Simulate a loaded scene, take its summary, write its outputs (the scene is freed). */
+static int simulate_loaded(mo_scene *scene, const char *dir, char **summary, mo_error *err) {
   mo_result *res = NULL;
-  int st = mo_scene_load(path, &scene, err);
-  if (st == MO_OK) st = mo_simulate_scene(scene, NULL, &res, err);
+  int st = mo_simulate_scene(scene, NULL, &res, err);
   if (st == MO_OK) st = summary_of(res, summary, err);
   if (st == MO_OK) st = mo_result_write(res, dir, err);
   mo_result_free(res);
   mo_scene_free(scene);
   return st;
+}
+
+static int run_simulate(const char *path, const char *dir, char **summary, mo_error *err) {
+  mo_scene *scene = NULL;
+  int st = mo_scene_load(path, &scene, err);
+  return st == MO_OK ? simulate_loaded(scene, dir, summary, err) : st;
+}
+
+/* The same with the scene loaded before the failure points begin: the pipeline after the loader, whose
+ * allocations the load scenarios try.  For the parts scenario: jansson 2.14 aborts on one allocation of that
+ * scene's load (base/jsonpath.h), which no failure point may reach. */
+static int run_simulate_loaded(const char *path, const char *dir, char **summary, mo_error *err) {
+  mo_scene *scene = NULL;
+  atomic_store(&counting, 0);
+  int st = mo_scene_load(path, &scene, err);
+  atomic_store(&counting, 1);
+  return st == MO_OK ? simulate_loaded(scene, dir, summary, err) : st;
 }
 
 static int mo_fail_test(mo_error *err) {
@@ -648,7 +664,7 @@ int main(int argc, char **argv) {
       {"simulate-config4", run_simulate, "problems/fig3-config4.json", OOM_SAMPLES},
       {"simulate-patterns", run_simulate, "tests/data/patterns.json", OOM_SAMPLES},
       {"simulate-own-curves", run_simulate, "tests/data/methods-chain.json", OOM_SAMPLES},
-      {"simulate-parts", run_simulate, "tests/data/staggered-carpet.json", OOM_SAMPLES},
+      {"simulate-parts", run_simulate_loaded, "tests/data/staggered-carpet.json", OOM_SAMPLES},
       {"sweep", run_sweep, "tests/data/sweep-grid.json", OOM_SAMPLES},
       {"optimize", run_optimize, "tests/data/opt-small.json", OOM_SAMPLES_SEARCH},
   };

@@ -34,7 +34,12 @@ int mo_jsonpath_set(json_t *root, const char *path, json_t *value, char *why, si
  * that mo_json_put or mo_json_push could not add (a NULL value, say).  A
  * builder or a parse compares mo_json_failures() before and after, and hands
  * out no document that lost a member and no tree read with a loss
- * (MO_ENOMEM).
+ * (MO_ENOMEM).  Not mended: when the failed allocation is the growth of the
+ * buffer that 2.14's lexer saves a string token in, it can lose the token's
+ * closing quote, read on past it and fail an assertion (load.c:442,
+ * lex_scan_string), which aborts the process (test_oom, the 16th allocation
+ * of loading tests/data/staggered-carpet.json, whose description is about
+ * 520 characters).  Only an allocation failure at that point reaches it.
  */
 long mo_json_failures(void);
 

@@ -30,7 +30,8 @@ typedef struct part {
 typedef struct parts {
   int n;
   part *p;
-  int *comp;         /* the part of each actuator */
+  int *comp;           /* the part of each actuator */
+  int *sstart, *slist; /* the sources feeding part q: slist[sstart[q] .. sstart[q + 1]), ascending */
 } parts;
 
 static void parts_free(parts *P);
@@ -68,44 +69,51 @@ static int edge_part(const mo_model *m, const int *comp, int e) {
   return comp[m->edge[e].act_a >= 0 ? m->edge[e].act_a : m->edge[e].act_b];
 }
 
-/* The sources that feed part p, ascending, into out (stamp: nsrc scratch, set to -1 beforehand); their count. */
-static int part_sources(const mo_model *m, const int *comp, int p, int *stamp, int *out) {
-  int n = 0;
-  for (int e = 0; e < m->nedge; ++e) {
-    if (edge_part(m, comp, e) != p) continue;
-    int ends[2] = {m->edge[e].a.src, m->edge[e].b.src};
-    for (int k = 0; k < 2; ++k)
-      if (ends[k] >= 0 && stamp[ends[k]] != p) {
-        stamp[ends[k]] = p;
-        out[n++] = ends[k];
-      }
-  }
-  for (int i = 1; i < n; ++i) /* insertion sort: a part has few sources */
-    for (int j = i; j > 0 && out[j - 1] > out[j]; --j) {
-      int t = out[j];
-      out[j] = out[j - 1];
-      out[j - 1] = t;
-    }
-  return n;
+static int cmp_pair(const void *x, const void *y) {
+  const int *a = x, *b = y;
+  return a[0] != b[0] ? (a[0] > b[0]) - (a[0] < b[0]) : (a[1] > b[1]) - (a[1] < b[1]);
 }
 
-/* Whether every part is fed by the same sources as part 0 (-1: out of memory). */
-static int fed_alike(const mo_model *m, const int *comp, int n) {
-  size_t ns = (size_t)(m->nsrc > 0 ? m->nsrc : 1);
-  int *stamp = malloc(ns * sizeof *stamp), *first = malloc(ns * sizeof *first), *other = malloc(ns * sizeof *other);
-  int alike = stamp && first && other ? 1 : -1;
-  if (alike == 1) {
-    for (size_t s = 0; s < ns; ++s) stamp[s] = -1;
-    int n0 = part_sources(m, comp, 0, stamp, first);
-    for (int p = 1; alike == 1 && p < n; ++p) {
-      int np = part_sources(m, comp, p, stamp, other);
-      alike = np == n0 && memcmp(first, other, (size_t)np * sizeof *first) == 0;
-    }
+/* Every part's sources (P->sstart, P->slist) from the (part, source) pairs of the restrictors' ends, sorted. */
+static int find_sources(const mo_model *m, parts *P) {
+  size_t cap = 2 * (size_t)(m->nedge > 0 ? m->nedge : 1);
+  int *pair = malloc(2 * cap * sizeof *pair);
+  P->sstart = calloc((size_t)P->n + 1, sizeof *P->sstart);
+  P->slist = malloc(cap * sizeof *P->slist);
+  if (!pair || !P->sstart || !P->slist) {
+    free(pair);
+    return MO_ENOMEM;
   }
-  free(stamp);
-  free(first);
-  free(other);
-  return alike;
+  int np = 0;
+  for (int e = 0; e < m->nedge; ++e) {
+    int ends[2] = {m->edge[e].a.src, m->edge[e].b.src};
+    for (int k = 0; k < 2; ++k)
+      if (ends[k] >= 0) {
+        pair[2 * np] = edge_part(m, P->comp, e);
+        pair[2 * np + 1] = ends[k];
+        np++;
+      }
+  }
+  qsort(pair, (size_t)np, 2 * sizeof *pair, cmp_pair);
+  int k = 0;
+  for (int i = 0; i < np; ++i) {
+    if (i > 0 && pair[2 * i] == pair[2 * i - 2] && pair[2 * i + 1] == pair[2 * i - 1]) continue;
+    P->slist[k++] = pair[2 * i + 1];
+    P->sstart[pair[2 * i] + 1]++;
+  }
+  for (int q = 0; q < P->n; ++q) P->sstart[q + 1] += P->sstart[q];
+  free(pair);
+  return MO_OK;
+}
+
+/* Whether every part is fed by the same sources as part 0. */
+static int fed_alike(const parts *P) {
+  int n0 = P->sstart[1];
+  for (int q = 1; q < P->n; ++q) {
+    int nq = P->sstart[q + 1] - P->sstart[q];
+    if (nq != n0 || memcmp(P->slist + P->sstart[q], P->slist, (size_t)n0 * sizeof *P->slist) != 0) return 0;
+  }
+  return 1;
 }
 
 /* Every carpet cilium's base and tip in one part (a needle joins them; a cilium across parts has no tip path). */
@@ -118,25 +126,24 @@ static int cilia_whole(const mo_model *m, const int *comp) {
 
 /* ---- the rule ------------------------------------------------------------------------- */
 
-/* The rule of run/parts.h on a model whose parts comp holds (n of them): 1 (apart), 0 with why, or -1 (out of memory). */
-static int rule(const mo_run *r, const int *comp, int n, char *why, size_t cap) {
+/* The rule of run/parts.h on a model whose parts P holds: 1 (apart) or 0, with why. */
+static int rule(const mo_run *r, const parts *P, char *why, size_t cap) {
   const mo_model *m = r->model;
   const char *no = NULL;
-  int alike = 0;
   if (!r->spec->sim.split) no = "\"split\" is false";
   else if (m->nact < MO_PARTS_MIN_ACTUATORS) no = "fewer actuators than it pays for (MO_PARTS_MIN_ACTUATORS)";
   else if (m->npc > 0) no = "some actuators are pressure-controlled";
   else if (m->cilium.nseg > 0) no = "the scene has a \"cilium\" block";
   else if (r->data->wall_limit > 0.0) no = "the run has a wall-time limit, which one integrator keeps";
-  else if (!cilia_whole(m, comp)) no = "a carpet cilium's base and tip lie in different parts";
+  else if (P->n > MO_PARTS_MAX_PARTS) no = "more parts than MO_PARTS_MAX_PARTS (each has an integrator and data of its own)";
+  else if (!cilia_whole(m, P->comp)) no = "a carpet cilium's base and tip lie in different parts";
   else if ((double)(m->set.samples + 2) * m->nact > (double)MO_PARTS_MAX_OUT_CELLS) no = "its output samples would not fit";
-  else if ((alike = fed_alike(m, comp, n)) != 0) no = alike < 0 ? "out of memory" : "every part is fed by the same sources (they snap together, and one integrator takes one part's steps for all)";
-  if (alike < 0) return -1;
+  else if (fed_alike(P)) no = "every part is fed by the same sources (they snap together, and one integrator takes one part's steps for all)";
   if (why && cap) snprintf(why, cap, "%s", no ? no : "the parts are fed by different sources");
   return no ? 0 : 1;
 }
 
-/* The parts of the run's model: P->comp and P->n (P->p not made); MO_ENOMEM. */
+/* The parts of the run's model: P->comp, P->n and their sources (P->p not made); MO_ENOMEM. */
 static int find_parts(const mo_model *m, parts *P) {
   size_t na = (size_t)(m->nact > 0 ? m->nact : 1);
   P->comp = malloc(na * sizeof *P->comp);
@@ -144,13 +151,13 @@ static int find_parts(const mo_model *m, parts *P) {
   int st = P->comp && up ? MO_OK : MO_ENOMEM;
   if (st == MO_OK) P->n = m->nact > 0 ? components(m, P->comp, up) : 1;
   free(up);
-  return st;
+  return st == MO_OK ? find_sources(m, P) : st;
 }
 
 int mo_parts_count(const mo_run *r, char *why, size_t cap) {
   if (why && cap) why[0] = '\0';
   parts P = {0};
-  int apart = find_parts(r->model, &P) == MO_OK && P.n > 1 ? rule(r, P.comp, P.n, why, cap) : 0;
+  int apart = find_parts(r->model, &P) == MO_OK && P.n > 1 ? rule(r, &P, why, cap) : 0;
   int n = apart == 1 ? P.n : 1;
   parts_free(&P);
   return n;
@@ -174,30 +181,48 @@ static void parts_free(parts *P) {
   for (int i = 0; P->p && i < P->n; ++i) part_free(&P->p[i]);
   free(P->p);
   free(P->comp);
+  free(P->sstart);
+  free(P->slist);
   memset(P, 0, sizeof *P);
 }
 
-/* Part p's lists of model indices (stamp: nsrc scratch, all -1 at the first part). */
-static int part_lists(const mo_model *m, const int *comp, int p, int *stamp, part *pt) {
-  size_t na = (size_t)m->nact, ne = (size_t)(m->nedge > 0 ? m->nedge : 1), ns = (size_t)(m->nsrc > 0 ? m->nsrc : 1);
+/* Every part's lists of model indices, each of its own size: one pass over the model to count, one to fill. */
+static int part_lists(const mo_model *m, parts *P) {
   int nc = m->carpet.rows * m->carpet.cols;
-  pt->act = malloc(na * sizeof *pt->act);
-  pt->edge = malloc(ne * sizeof *pt->edge);
-  pt->src = malloc(ns * sizeof *pt->src);
-  pt->cil = malloc((size_t)(nc > 0 ? nc : 1) * sizeof *pt->cil);
-  if (!pt->act || !pt->edge || !pt->src || !pt->cil) return MO_ENOMEM;
-  mo_part_view *v = &pt->view;
-  for (int a = 0; a < m->nact; ++a)
-    if (comp[a] == p) pt->act[v->nact++] = a;
-  for (int e = 0; e < m->nedge; ++e)
-    if (edge_part(m, comp, e) == p) pt->edge[v->nedge++] = e;
-  v->nsrc = part_sources(m, comp, p, stamp, pt->src);
-  for (int i = 0; i < nc; ++i)
-    if (comp[m->carpet.base[i]] == p) pt->cil[v->ncil++] = i;
-  v->act = pt->act;
-  v->edge = pt->edge;
-  v->src = pt->src;
-  v->cil = pt->cil;
+  for (int a = 0; a < m->nact; ++a) P->p[P->comp[a]].view.nact++;
+  for (int e = 0; e < m->nedge; ++e) P->p[edge_part(m, P->comp, e)].view.nedge++;
+  for (int i = 0; i < nc; ++i) P->p[P->comp[m->carpet.base[i]]].view.ncil++;
+  for (int q = 0; q < P->n; ++q) {
+    part *pt = &P->p[q];
+    mo_part_view *v = &pt->view;
+    v->nsrc = P->sstart[q + 1] - P->sstart[q];
+    pt->act = malloc((size_t)(v->nact > 0 ? v->nact : 1) * sizeof *pt->act);
+    pt->edge = malloc((size_t)(v->nedge > 0 ? v->nedge : 1) * sizeof *pt->edge);
+    pt->src = malloc((size_t)(v->nsrc > 0 ? v->nsrc : 1) * sizeof *pt->src);
+    pt->cil = malloc((size_t)(v->ncil > 0 ? v->ncil : 1) * sizeof *pt->cil);
+    if (!pt->act || !pt->edge || !pt->src || !pt->cil) return MO_ENOMEM;
+    memcpy(pt->src, P->slist + P->sstart[q], (size_t)v->nsrc * sizeof *pt->src);
+    v->nact = v->nedge = v->ncil = 0; /* counters again, for the fill */
+  }
+  for (int a = 0; a < m->nact; ++a) {
+    part *pt = &P->p[P->comp[a]];
+    pt->act[pt->view.nact++] = a;
+  }
+  for (int e = 0; e < m->nedge; ++e) {
+    part *pt = &P->p[edge_part(m, P->comp, e)];
+    pt->edge[pt->view.nedge++] = e;
+  }
+  for (int i = 0; i < nc; ++i) {
+    part *pt = &P->p[P->comp[m->carpet.base[i]]];
+    pt->cil[pt->view.ncil++] = i;
+  }
+  for (int q = 0; q < P->n; ++q) {
+    mo_part_view *v = &P->p[q].view;
+    v->act = P->p[q].act;
+    v->edge = P->p[q].edge;
+    v->src = P->p[q].src;
+    v->cil = P->p[q].cil;
+  }
   return MO_OK;
 }
 
@@ -275,11 +300,10 @@ static int mark_paths(const mo_model *m, part *pt, mo_error *err) {
   return MO_OK;
 }
 
-/* Part p: its lists, scene, model and data (the data with the run's hooks and limits). */
-static int make_part(const mo_run *r, const parts *P, int p, int *stamp, mo_error *err) {
+/* Part p: its scene, model and data (the data with the run's hooks and settings). */
+static int make_part(const mo_run *r, const parts *P, int p, mo_error *err) {
   const mo_model *m = r->model;
   part *pt = &P->p[p];
-  if (part_lists(m, P->comp, p, stamp, pt) != MO_OK) return mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
   int st = part_spec(r->spec, m, pt, err);
   if (st == MO_OK) st = mo_model_build(&pt->spec, m->set.model_level, &pt->m, err);
   if (st == MO_OK && !part_matches(m, pt))
@@ -291,13 +315,9 @@ static int make_part(const mo_run *r, const parts *P, int p, int *stamp, mo_erro
 }
 
 static int make_parts(const mo_run *r, parts *P, mo_error *err) {
-  const mo_model *m = r->model;
   P->p = calloc((size_t)P->n, sizeof *P->p);
-  int *stamp = malloc((size_t)(m->nsrc > 0 ? m->nsrc : 1) * sizeof *stamp);
-  int st = P->p && stamp ? MO_OK : mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
-  for (int s = 0; st == MO_OK && s < m->nsrc; ++s) stamp[s] = -1;
-  for (int p = 0; st == MO_OK && p < P->n; ++p) st = make_part(r, P, p, stamp, err);
-  free(stamp);
+  int st = P->p && part_lists(r->model, P) == MO_OK ? MO_OK : mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
+  for (int p = 0; st == MO_OK && p < P->n; ++p) st = make_part(r, P, p, err);
   return st;
 }
 
@@ -525,9 +545,8 @@ int mo_parts_exec(mo_run *r, int *used, json_t **note, mo_error *err) {
     parts_free(&P);
     return mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
   }
-  int apart = P.n > 1 ? rule(r, P.comp, P.n, why, sizeof why) : 0;
-  int st = apart < 0 ? mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network") : MO_OK;
-  int whole = 1;
+  int apart = P.n > 1 ? rule(r, &P, why, sizeof why) : 0;
+  int st = MO_OK, whole = 1;
   if (st == MO_OK && apart == 1) st = run_apart(r, &P, &whole, why, sizeof why, err);
   if (st == MO_OK && !whole) *used = 1;
   long since = mo_json_failures();

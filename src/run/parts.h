@@ -16,8 +16,8 @@
  * The rule ("simulate.split", default true): a run is made part by part
  * when the network has at least MO_PARTS_MIN_ACTUATORS actuators, all of
  * them dynamic (none pressure-controlled), no "cilium" block, no wall-time
- * limit on the run (one integrator keeps it), two parts or more, and parts
- * that are not all fed by the same sources.  Parts fed alike
+ * limit on the run (one integrator keeps it), two parts or more but at most
+ * MO_PARTS_MAX_PARTS, and parts that are not all fed by the same sources.  Parts fed alike
  * (a uniform carpet's rows, every one from the supply) snap together, and one
  * integrator then takes one part's steps for them all: the uniform carpet of
  * 1024 actuators took 1.9 s a cycle whole, its 16 rows apart 2.6 s.  The
@@ -53,6 +53,11 @@
 
 /** Fewest actuators a network made part by part has (the staggered carpet of 16 gained 1.1x, of 64 1.8x). */
 #define MO_PARTS_MIN_ACTUATORS 32
+
+/** Most parts a network is made in: each holds a model, an integrator and data of its own while the analysis
+ *  replays it (measured: the staggered carpet of 4096 in 32 parts peaked 12 MB above its whole run, about
+ *  0.4 MB a part, so 256 parts may take some 100 MB beyond the whole's). */
+#define MO_PARTS_MAX_PARTS 256
 
 /**
  * How many parts the run's model would be made in (1: it runs whole), and
