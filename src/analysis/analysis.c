@@ -373,22 +373,6 @@ int mo_metrics_compute_rows(const mo_model *m, mo_data *d, int rows, mo_metrics 
   return MO_OK;
 }
 
-/* One pass over every part's recorded cycle, a part at a time. */
-static int parts_pass(mo_analyzer *an, const mo_model *m, mo_data *d, int pass, int nparts, const mo_part_view *parts,
-                      long nout, mo_part_replay_fn replay, void *ctx, mo_error *err) {
-  int st = mo_analyzer_begin(an, d, pass, pass_resolution(m), err);
-  if (st == MO_OK) st = mo_analyzer_parts_begin(an, nout, err);
-  for (int p = 0; st == MO_OK && p < nparts; ++p) {
-    mo_sink sink = mo_analyzer_part_sink(an, &parts[p]);
-    st = replay(ctx, p, &sink, err);
-  }
-  an->part = NULL;
-  if (st == MO_OK && an->failed) st = mo_fail(err, MO_ENOMEM, "out of memory for the analysis of the parts");
-  if (st == MO_OK && pass == 2) st = mo_analyzer_parts_outputs(an, err);
-  mo_analyzer_end(an, d);
-  return st;
-}
-
 int mo_metrics_parts_begin(const mo_model *m, mo_data *d, mo_error *err) {
   mo_analyzer *an;
   int st = mo_analyzer_get(m, d, &an, err);
@@ -398,20 +382,30 @@ int mo_metrics_parts_begin(const mo_model *m, mo_data *d, mo_error *err) {
 
 mo_sink mo_metrics_part_sink(mo_data *d, const mo_part_view *p) { return mo_analyzer_part_sink(d->analyzer, p); }
 
-int mo_metrics_compute_parts(const mo_model *m, mo_data *d, int nparts, const mo_part_view *parts, long nout,
-                             mo_part_replay_fn replay, void *ctx, mo_metrics **out, mo_error *err) {
-  *out = NULL;
-  mo_analyzer *an;
-  int st = mo_analyzer_get(m, d, &an, err);
-  if (st != MO_OK) return st;
-  an->want_rows = 1;
-  if (an->failed) return mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
-  int live = an->pass == 1 && an->mt; /* pass 1 taken while the parts recorded their cycles */
+/* Pass 2 over every part's recorded cycle, a part at a time, and the output rows after the last. */
+static int parts_pass2(mo_analyzer *an, const mo_model *m, mo_data *d, int nparts, long nout, mo_part_replay_fn replay,
+                       void *ctx, mo_error *err) {
+  int st = mo_analyzer_begin(an, d, 2, pass_resolution(m), err);
+  if (st == MO_OK) st = mo_analyzer_parts_begin(an, nout, err);
+  for (int p = 0; st == MO_OK && p < nparts; ++p) st = replay(ctx, p, err);
   an->part = NULL;
-  if (live && an->part_mismatch) st = mo_fail(err, MO_EINTERNAL, "the parts' recorded cycles began out of turn");
-  if (live) mo_analyzer_end(an, d); /* after the parts' snaps were merged into d */
-  for (int pass = live ? 2 : 1; st == MO_OK && pass <= 2; ++pass)
-    st = parts_pass(an, m, d, pass, nparts, parts, nout, replay, ctx, err);
+  if (st == MO_OK && an->failed) st = mo_fail(err, MO_ENOMEM, "out of memory for the analysis of the parts");
+  if (st == MO_OK) st = mo_analyzer_parts_outputs(an, err);
+  mo_analyzer_end(an, d);
+  return st;
+}
+
+int mo_metrics_compute_parts(const mo_model *m, mo_data *d, int nparts, long nout, mo_part_replay_fn replay, void *ctx,
+                             mo_metrics **out, mo_error *err) {
+  *out = NULL;
+  mo_analyzer *an = d->analyzer;
+  if (!an || an->pass != 1 || !an->mt) return mo_fail(err, MO_EINTERNAL, "the parts' analysis without its first pass");
+  an->part = NULL;
+  an->want_rows = 1;
+  int st = an->part_mismatch ? mo_fail(err, MO_EINTERNAL, "the parts' recorded cycles began out of turn") : MO_OK;
+  if (st == MO_OK && an->failed) st = mo_fail(err, MO_ENOMEM, "out of memory for the analysis");
+  mo_analyzer_end(an, d); /* pass 1, taken live: after the parts' snaps were merged into d */
+  if (st == MO_OK) st = parts_pass2(an, m, d, nparts, nout, replay, ctx, err);
   if (st != MO_OK) return st;
   an->rows_serial = d->run_serial;
   mo_metrics *mt = mo_analyzer_take(an);

@@ -91,26 +91,26 @@ typedef struct mo_part_view {
   const int *act, *edge, *src, *cil;
 } mo_part_view;
 
-/** How a run made part by part takes a part's recorded cycle again: part p's samples, in time order, into sink. */
-typedef int (*mo_part_replay_fn)(void *ctx, int p, const mo_sink *sink, mo_error *err);
+/** How a run made part by part takes part p's recorded cycle again: its samples, in time order, into the sink
+ *  mo_metrics_part_sink(d, part) gives. */
+typedef int (*mo_part_replay_fn)(void *ctx, int p, mo_error *err);
 
 /**
- * Begin the first pass of a run made part by part (run/parts.h), to be
- * taken while each part records its cycle, its samples through
+ * Begin the first pass of a run made part by part (run/parts.h), taken
+ * while each part records its cycle, its samples through
  * mo_metrics_part_sink(d, part) (d: the whole model's data).
  */
 int mo_metrics_parts_begin(const mo_model *m, mo_data *d, mo_error *err);
 mo_sink mo_metrics_part_sink(mo_data *d, const mo_part_view *p);
 
 /**
- * The metrics and rows of a run made part by part: d is the whole model's
- * data, into which the parts' runs were merged (stats, snaps); the first
- * pass, when mo_metrics_parts_begin began it, is closed, and the passes
- * left take every part's samples through replay(ctx, p, sink), with room
- * for nout output samples (analysis/stream.h, "Parts").
+ * The metrics and rows of that run: d is the whole model's data, into
+ * which the parts' runs were merged (stats, snaps); the first pass is
+ * closed, and the second takes every part's samples through replay(ctx,
+ * p), with room for nout output samples (analysis/stream.h, "Parts").
  */
-int mo_metrics_compute_parts(const mo_model *m, mo_data *d, int nparts, const mo_part_view *parts, long nout,
-                             mo_part_replay_fn replay, void *ctx, mo_metrics **out, mo_error *err);
+int mo_metrics_compute_parts(const mo_model *m, mo_data *d, int nparts, long nout, mo_part_replay_fn replay, void *ctx,
+                             mo_metrics **out, mo_error *err);
 
 /**
  * Start the first analysis pass of a run while it records its cycle (a

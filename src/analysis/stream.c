@@ -197,16 +197,12 @@ static void note_outside(mo_act_metrics *am, const mo_curve *c, double v, double
   am->outside++;
 }
 
-/* What a sample updates: the current part's actuators, restrictors and
- * carpet cilia (their model indices), or all of the model's. */
-static inline int acts_n(const mo_analyzer *an) { return an->part ? an->part->nact : an->m->nact; }
-static inline int act_of(const mo_analyzer *an, int j) { return an->part ? an->part->act[j] : j; }
-static inline int edges_n(const mo_analyzer *an) { return an->part ? an->part->nedge : an->m->nedge; }
-static inline int edge_of(const mo_analyzer *an, int j) { return an->part ? an->part->edge[j] : j; }
-static inline int cilia_n(const mo_analyzer *an) { return an->part ? an->part->ncil : an->ncil; }
-static inline int cilium_of(const mo_analyzer *an, int j) { return an->part ? an->part->cil[j] : j; }
+/* The per-sample work of one element (actuator, restrictor, carpet cilium), inlined into both loops that
+ * take it, the whole model's and a part's (measured: left to the compiler, the second loop kept it from
+ * being inlined in the first, and a whole 1024-actuator carpet took 4-6 % longer). */
+#define MO_SAMPLE_INLINE static inline __attribute__((always_inline))
 
-static void range_actuator(mo_analyzer *an, int a, double v) {
+MO_SAMPLE_INLINE void range_actuator(mo_analyzer *an, int a, double v) {
   const mo_model *m = an->m;
   const mo_curve *c = m->act[a].curve;
   mo_act_acc *ac = &an->acc[a];
@@ -243,16 +239,23 @@ static int end_moved(const mo_analyzer *an, int act) {
   return act < 0 || an->m->act[act].kind != MO_ACT_DYNAMIC || an->moved[act];
 }
 
+MO_SAMPLE_INLINE void range_edge(mo_analyzer *an, int e, const double *ps) {
+  const mo_edge *ed = &an->m->edge[e];
+  if (!end_moved(an, ed->act_a) && !end_moved(an, ed->act_b)) return;
+  double dp = end_pressure(an, ed->act_a, ed->a.src, ps) - end_pressure(an, ed->act_b, ed->b.src, ps);
+  if (dp < an->dp_lo[e]) an->dp_lo[e] = dp;
+  if (dp > an->dp_hi[e]) an->dp_hi[e] = dp;
+}
+
+/* Each loop below takes the current part's elements (their model indices) or,
+ * without a part, all of the model's: two loops, so that the whole model's
+ * stays a plain loop over 0 .. n - 1. */
 static void range_edges(mo_analyzer *an, const double *ps) {
-  const mo_model *m = an->m;
-  for (int j = 0; j < edges_n(an); ++j) {
-    int e = edge_of(an, j);
-    const mo_edge *ed = &m->edge[e];
-    if (!end_moved(an, ed->act_a) && !end_moved(an, ed->act_b)) continue;
-    double dp = end_pressure(an, ed->act_a, ed->a.src, ps) - end_pressure(an, ed->act_b, ed->b.src, ps);
-    if (dp < an->dp_lo[e]) an->dp_lo[e] = dp;
-    if (dp > an->dp_hi[e]) an->dp_hi[e] = dp;
-  }
+  const mo_part_view *p = an->part;
+  if (p)
+    for (int j = 0; j < p->nedge; ++j) range_edge(an, p->edge[j], ps);
+  else
+    for (int e = 0; e < an->m->nedge; ++e) range_edge(an, e, ps);
 }
 
 /* Each restrictor's largest Reynolds number over the samples: at its least
@@ -296,31 +299,42 @@ static void range_tip(mo_analyzer *an) {
 
 /* Every carpet cilium's tip path: a vertex at an event sample, or where the
  * tip may have moved more than cvertex since the last one (stream.h). */
-static void range_carpet(mo_analyzer *an) {
+MO_SAMPLE_INLINE void range_cilium(mo_analyzer *an, int i, int event) {
   const mo_model_carpet *k = &an->m->carpet;
+  int b = k->base[i], t = k->tip[i];
+  if (!an->moved[b] && !an->moved[t]) return;
+  double kap[2] = {an->acc[b].k_last, an->acc[t].k_last}, *last = &an->ck[2 * i];
+  double moved = an->cw[0] * fabs(kap[0] - last[0]) + an->cw[1] * fabs(kap[1] - last[1]);
+  if (!event && moved <= an->cvertex) return; /* NAN (no vertex yet) fails the test */
+  double x, y;
+  mo_chain_tip(2, kap, k->seg_length, k->gap, &x, &y);
+  mo_tip_add(&an->ctip[i], x, y);
+  last[0] = kap[0];
+  last[1] = kap[1];
+}
+
+static void range_carpet(mo_analyzer *an) {
+  const mo_part_view *p = an->part;
   int event = event_sample(an->flags);
-  for (int j = 0; j < cilia_n(an); ++j) {
-    int i = cilium_of(an, j), b = k->base[i], t = k->tip[i];
-    if (!an->moved[b] && !an->moved[t]) continue;
-    double kap[2] = {an->acc[b].k_last, an->acc[t].k_last}, *last = &an->ck[2 * i];
-    double moved = an->cw[0] * fabs(kap[0] - last[0]) + an->cw[1] * fabs(kap[1] - last[1]);
-    if (!event && moved <= an->cvertex) continue; /* NAN (no vertex yet) fails the test */
-    double x, y;
-    mo_chain_tip(2, kap, k->seg_length, k->gap, &x, &y);
-    mo_tip_add(&an->ctip[i], x, y);
-    last[0] = kap[0];
-    last[1] = kap[1];
-  }
+  if (p)
+    for (int j = 0; j < p->ncil; ++j) range_cilium(an, p->cil[j], event);
+  else
+    for (int i = 0; i < an->ncil; ++i) range_cilium(an, i, event);
+}
+
+MO_SAMPLE_INLINE void pass1_actuator(mo_analyzer *an, int a, double v, unsigned flags) {
+  an->moved[a] = (unsigned char)takes(an, a, v, flags);
+  if (an->moved[a]) range_actuator(an, a, v);
 }
 
 static void pass1_sample(mo_analyzer *an, unsigned flags, const double *v, const double *ps) {
   const mo_model *m = an->m;
+  const mo_part_view *p = an->part;
   an->flags = flags;
-  for (int j = 0; j < acts_n(an); ++j) {
-    int a = act_of(an, j);
-    an->moved[a] = (unsigned char)takes(an, a, v[a], flags);
-    if (an->moved[a]) range_actuator(an, a, v[a]);
-  }
+  if (p)
+    for (int j = 0; j < p->nact; ++j) pass1_actuator(an, p->act[j], v[p->act[j]], flags);
+  else
+    for (int a = 0; a < m->nact; ++a) pass1_actuator(an, a, v[a], flags);
   range_edges(an, ps);
   if (m->cilium.nseg > 0 && !an->part) range_tip(an); /* parts are never made of a scene with a cilium (run/parts.h) */
   if (an->ncil > 0) range_carpet(an);
@@ -361,7 +375,7 @@ static void note_crossing(mo_act_acc *ac, mo_act_metrics *am, long i, int up, do
 
 /* A mid-stroke crossing between the previous analysed sample (pair index
  * i) and this one. */
-static void cross_actuator(mo_analyzer *an, int a, double t, double v) {
+MO_SAMPLE_INLINE void cross_actuator(mo_analyzer *an, int a, double t, double v) {
   const mo_model *m = an->m;
   mo_act_acc *ac = &an->acc[a];
   mo_act_metrics *am = &an->mt->act[a];
@@ -417,13 +431,18 @@ static void keep_part_output(mo_analyzer *an, double t, const double *v, const d
   for (int j = 0; j < p->nsrc; ++j) ops[p->src[j]] = ps[p->src[j]];
 }
 
+MO_SAMPLE_INLINE void pass2_actuator(mo_analyzer *an, int a, double t, double v, unsigned flags) {
+  if (takes(an, a, v, flags)) cross_actuator(an, a, t, v);
+  an->acc[a].v_prev = v;
+  an->acc[a].t_prev = t;
+}
+
 static void pass2_sample(mo_analyzer *an, double t, unsigned flags, const double *v, const double *ps) {
-  for (int j = 0; j < acts_n(an); ++j) {
-    int a = act_of(an, j);
-    if (takes(an, a, v[a], flags)) cross_actuator(an, a, t, v[a]);
-    an->acc[a].v_prev = v[a];
-    an->acc[a].t_prev = t;
-  }
+  const mo_part_view *p = an->part;
+  if (p)
+    for (int j = 0; j < p->nact; ++j) pass2_actuator(an, p->act[j], t, v[p->act[j]], flags);
+  else
+    for (int a = 0; a < an->m->nact; ++a) pass2_actuator(an, a, t, v[a], flags);
   if (!(flags & MO_SAMPLE_OUTPUT)) return;
   if (an->part) keep_part_output(an, t, v, ps);
   else pass2_outputs(an, t, v, ps);

@@ -2,7 +2,6 @@
 #include "run/parts.h"
 
 #include <math.h>
-#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -283,41 +282,37 @@ static int part_matches(const mo_model *m, const part *pt) {
 }
 
 /* The part's model samples its cycle by the state change of the whole's tip-path actuators among its own
- * (its scene has no carpet block to find them by; without them a fast snap is sampled only by time). */
-static int mark_paths(const mo_model *m, part *pt, mo_error *err) {
-  unsigned char *on = calloc((size_t)pt->view.nact, 1);
-  unsigned char *whole = calloc((size_t)m->nact, 1);
-  if (!on || !whole) {
-    free(on);
-    free(whole);
-    return mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
-  }
-  for (int k = 0; k < m->npath; ++k) whole[m->dyn_act[m->path_dyn[k]]] = 1;
-  for (int j = 0; j < pt->view.nact; ++j) on[j] = whole[pt->act[j]];
+ * (its scene has no carpet block to find them by; without them a fast snap is sampled only by time).
+ * path: the whole's, one flag per actuator; on: scratch of nact flags. */
+static void mark_paths(const part *pt, const unsigned char *path, unsigned char *on) {
+  for (int j = 0; j < pt->view.nact; ++j) on[j] = path[pt->act[j]];
   mo_model_mark_paths(pt->m, on);
-  free(on);
-  free(whole);
-  return MO_OK;
 }
 
 /* Part p: its scene, model and data (the data with the run's hooks and settings). */
-static int make_part(const mo_run *r, const parts *P, int p, mo_error *err) {
+static int make_part(const mo_run *r, const parts *P, int p, const unsigned char *path, unsigned char *on, mo_error *err) {
   const mo_model *m = r->model;
   part *pt = &P->p[p];
   int st = part_spec(r->spec, m, pt, err);
   if (st == MO_OK) st = mo_model_build(&pt->spec, m->set.model_level, &pt->m, err);
   if (st == MO_OK && !part_matches(m, pt))
     st = mo_fail(err, MO_EINTERNAL, "parts: part %d did not compile as the whole network's part", p + 1);
-  if (st == MO_OK) st = mark_paths(m, pt, err);
+  if (st == MO_OK) mark_paths(pt, path, on);
   if (st == MO_OK) st = mo_data_make(pt->m, &pt->d, err);
   if (st == MO_OK) mo_data_take_settings(pt->d, r->data);
   return st;
 }
 
 static int make_parts(const mo_run *r, parts *P, mo_error *err) {
+  const mo_model *m = r->model;
   P->p = calloc((size_t)P->n, sizeof *P->p);
-  int st = P->p && part_lists(r->model, P) == MO_OK ? MO_OK : mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
-  for (int p = 0; st == MO_OK && p < P->n; ++p) st = make_part(r, P, p, err);
+  unsigned char *path = calloc((size_t)m->nact, 1), *on = calloc((size_t)m->nact, 1);
+  int st = P->p && path && on && part_lists(m, P) == MO_OK ? MO_OK
+                                                           : mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
+  for (int k = 0; st == MO_OK && k < m->npath; ++k) path[m->dyn_act[m->path_dyn[k]]] = 1;
+  for (int p = 0; st == MO_OK && p < P->n; ++p) st = make_part(r, P, p, path, on, err);
+  free(path);
+  free(on);
   return st;
 }
 
@@ -370,10 +365,10 @@ static int worst_part(const parts *P) {
 /* Counters summed, cycles the most, the work weighted by each part's share of the actuators, the rest
  * (periodic fields) the worst part's. */
 static void merge_stats(const mo_model *m, const parts *P, mo_stats *to) {
-  *to = P->p[worst_part(P)].d->stats;
-  memset(to, 0, offsetof(mo_stats, cycle_steps)); /* the counters, steps to restarts */
-  to->cycle_steps = 0;
-  to->unstable_steps = 0;
+  const mo_stats *worst = &P->p[worst_part(P)].d->stats;
+  *to = *worst;
+  mo_stats_add_counters(to, worst, -1); /* the solver counters from zero */
+  to->restarts = to->cycle_steps = 0;
   to->supplied = to->stored = 0.0;
   to->integrated_s = 0.0;
   to->wall_s = 0.0;
@@ -478,21 +473,25 @@ static int merge_runs(const mo_model *m, const parts *P, mo_data *d, mo_error *e
   return merge_snaps(P, d, err);
 }
 
-/* The analysis's replay of part p's recorded cycle (its samples taken on the analysis thread when the run has
- * one and the part is large enough, analysis/pipe.h). */
-static int replay_part(void *ctx, int p, const mo_sink *sink, mo_error *err) {
-  parts *P = ctx;
-  return mo_pipe_run(P->p[p].m, P->p[p].d, sink, mo_sim_replay, err);
+/* Part p's recorded cycle, integrated again, into the whole's analysis (the samples on the analysis thread when
+ * the run has one and the part is large enough, analysis/pipe.h), as run_parts took it the first time. */
+typedef struct replay_ctx {
+  parts *P;
+  mo_data *whole;
+} replay_ctx;
+
+static int replay_part(void *ctx, int p, mo_error *err) {
+  const replay_ctx *c = ctx;
+  part *pt = &c->P->p[p];
+  mo_sink sink = mo_metrics_part_sink(c->whole, &pt->view);
+  return mo_pipe_run(pt->m, pt->d, &sink, mo_sim_replay, err);
 }
 
 static int analyse_parts(mo_run *r, parts *P, mo_error *err) {
   for (int p = 0; p < P->n; ++p) P->p[p].before = P->p[p].d->stats;
-  mo_part_view *views = malloc((size_t)P->n * sizeof *views);
-  if (!views) return mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
-  for (int p = 0; p < P->n; ++p) views[p] = P->p[p].view;
-  int st = mo_metrics_compute_parts(r->model, r->data, P->n, views, (long)r->model->set.samples + 2, replay_part, P,
-                                    &r->metrics, err);
-  free(views);
+  replay_ctx c = {P, r->data};
+  int st = mo_metrics_compute_parts(r->model, r->data, P->n, (long)r->model->set.samples + 2, replay_part, &c, &r->metrics,
+                                    err);
   if (st == MO_OK) add_replays(r->model, P, &r->data->stats);
   return st;
 }
@@ -547,7 +546,7 @@ int mo_parts_exec(mo_run *r, int *used, json_t **note, mo_error *err) {
   }
   int apart = P.n > 1 ? rule(r, &P, why, sizeof why) : 0;
   int st = MO_OK, whole = 1;
-  if (st == MO_OK && apart == 1) st = run_apart(r, &P, &whole, why, sizeof why, err);
+  if (apart) st = run_apart(r, &P, &whole, why, sizeof why, err);
   if (st == MO_OK && !whole) *used = 1;
   long since = mo_json_failures();
   if (st == MO_OK) *note = parts_json(&P, *used, why);

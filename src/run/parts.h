@@ -51,7 +51,8 @@
 
 #include "run/run.h"
 
-/** Fewest actuators a network made part by part has (the staggered carpet of 16 gained 1.1x, of 64 1.8x). */
+/** Fewest actuators a network made part by part has (estimated from one row alone x rows: the staggered carpet
+ *  of 16 would gain 1.1x, of 64 1.8x; measured apart at 64: 1.6x). */
 #define MO_PARTS_MIN_ACTUATORS 32
 
 /** Most parts a network is made in: each holds a model, an integrator and data of its own while the analysis
