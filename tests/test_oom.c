@@ -7,9 +7,9 @@
  * library's own allocations, those of its dependencies (jansson, SUNDIALS,
  * GSL, NLopt) and glibc's internal ones (fopen's buffers, strdup, thread
  * start-up) all pass through it.  Each scenario (a pipeline of public API
- * calls: load a scene or a problem alone, which is tried at every
- * allocation; load, simulate, summary, write, among them a carpet whose rows
- * run apart, run/parts.h; sweep; optimise) first runs
+ * calls: jansson's parse alone and the load of a scene or a problem alone,
+ * which are tried at every allocation; load, simulate, summary, write, among
+ * them a carpet whose rows run apart, run/parts.h; sweep; optimise) first runs
  * unarmed, which counts its allocations n and keeps its summary as the
  * reference.  It then runs again once per chosen k in 1 .. n with the k-th
  * allocation failing (once: the next ones succeed again, as under memory
@@ -244,19 +244,32 @@ static int run_simulate(const char *path, const char *dir, char **summary, mo_er
   return st == MO_OK ? simulate_loaded(scene, dir, summary, err) : st;
 }
 
-/* The same with the scene loaded before the failure points begin: the pipeline after the loader, whose
- * allocations the load scenarios try.  For the parts scenario: jansson 2.14 aborts on one allocation of that
- * scene's load (base/jsonpath.h), which no failure point may reach. */
-static int run_simulate_loaded(const char *path, const char *dir, char **summary, mo_error *err) {
-  mo_scene *scene = NULL;
-  atomic_store(&counting, 0);
-  int st = mo_scene_load(path, &scene, err);
-  atomic_store(&counting, 1);
-  return st == MO_OK ? simulate_loaded(scene, dir, summary, err) : st;
-}
-
 static int mo_fail_test(mo_error *err) {
   snprintf(err->msg, sizeof err->msg, "out of memory in the test");
+  return MO_ENOMEM;
+}
+
+/* jansson's parse alone, through the library's wrapper of its allocator (base/jsonpath.h): a failed
+ * allocation is served from the emergency reserve, so the tree comes out whole at every failure point (without
+ * the reserve, jansson 2.14 drops the character whose buffer could not grow, or loses a closing quote and reads
+ * on past it).  The summary is the tree's text. */
+static int run_parse(const char *path, const char *dir, char **summary, mo_error *err) {
+  (void)dir;
+  json_error_t jerr;
+  json_t *tree = json_load_file(path, 0, &jerr);
+  if (!tree) {
+    snprintf(err->msg, sizeof err->msg, "jansson read no tree: %s", jerr.text);
+    return MO_ENOMEM;
+  }
+  json_malloc_t jmalloc;
+  json_free_t jfree;
+  json_get_alloc_funcs(&jmalloc, &jfree);
+  char *text = json_dumps(tree, JSON_SORT_KEYS);
+  json_decref(tree);
+  *summary = text ? strdup(text) : NULL;
+  jfree(text);
+  if (*summary) return MO_OK;
+  snprintf(err->msg, sizeof err->msg, "out of memory for the tree's text");
   return MO_ENOMEM;
 }
 
@@ -656,6 +669,7 @@ int main(int argc, char **argv) {
   const char *only = argc > 1 ? argv[1] : NULL;
   int all = getenv("MORPHO_OOM_ALL") && !strcmp(getenv("MORPHO_OOM_ALL"), "1");
   static const scenario scenarios[] = {
+      {"parse", run_parse, "tests/data/json-strings.json", 0},
       {"load-patterns", run_load_scene, "tests/data/patterns.json", 0},
       {"load-problem", run_load_problem, "tests/data/opt-small.json", 0},
       {"load-conductance", run_load_problem, "tests/data/opt-conductance.json", 0},
@@ -664,7 +678,7 @@ int main(int argc, char **argv) {
       {"simulate-config4", run_simulate, "problems/fig3-config4.json", OOM_SAMPLES},
       {"simulate-patterns", run_simulate, "tests/data/patterns.json", OOM_SAMPLES},
       {"simulate-own-curves", run_simulate, "tests/data/methods-chain.json", OOM_SAMPLES},
-      {"simulate-parts", run_simulate_loaded, "tests/data/staggered-carpet.json", OOM_SAMPLES},
+      {"simulate-parts", run_simulate, "tests/data/staggered-carpet.json", OOM_SAMPLES},
       {"sweep", run_sweep, "tests/data/sweep-grid.json", OOM_SAMPLES},
       {"optimize", run_optimize, "tests/data/opt-small.json", OOM_SAMPLES_SEARCH},
   };

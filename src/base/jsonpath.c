@@ -2,6 +2,9 @@
 #include "base/jsonpath.h"
 
 #include <math.h>
+#include <pthread.h>
+#include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -120,13 +123,50 @@ static _Thread_local long json_failures;
 static json_malloc_t inner_malloc = malloc;
 static json_free_t inner_free = free;
 
-static void *watched_malloc(size_t n) {
-  void *p = inner_malloc(n);
-  if (!p) json_failures++;
+/* The emergency reserve (jsonpath.h): a bump arena that serves jansson's allocations that failed, shared by
+ * every thread under a lock (taken only on a failure and on freeing a block of it), and emptied when its last
+ * block is freed.  It lies in the zero-filled segment, so its pages cost nothing until a failure touches them. */
+#define RESERVE_ALIGN _Alignof(max_align_t)
+static _Alignas(max_align_t) unsigned char reserve[MO_JSON_RESERVE_BYTES];
+static size_t reserve_used;  /* bytes handed out since the reserve was last empty */
+static long reserve_blocks;  /* blocks handed out and not yet freed */
+static pthread_mutex_t reserve_lock = PTHREAD_MUTEX_INITIALIZER;
+
+static int in_reserve(const void *p) {
+  uintptr_t a = (uintptr_t)p, lo = (uintptr_t)reserve;
+  return a >= lo && a < lo + sizeof reserve;
+}
+
+static void *reserve_take(size_t n) {
+  size_t need = (n + RESERVE_ALIGN - 1) / RESERVE_ALIGN * RESERVE_ALIGN;
+  if (need < n || pthread_mutex_lock(&reserve_lock) != 0) return NULL;
+  void *p = NULL;
+  if (need <= sizeof reserve - reserve_used) {
+    p = reserve + reserve_used;
+    reserve_used += need;
+    reserve_blocks++;
+  }
+  pthread_mutex_unlock(&reserve_lock);
   return p;
 }
 
-static void watched_free(void *p) { inner_free(p); }
+static void reserve_give(void) {
+  if (pthread_mutex_lock(&reserve_lock) != 0) return; /* the block stays taken: the reserve only shrinks */
+  if (--reserve_blocks == 0) reserve_used = 0;
+  pthread_mutex_unlock(&reserve_lock);
+}
+
+static void *watched_malloc(size_t n) {
+  void *p = inner_malloc(n);
+  if (p) return p;
+  json_failures++;
+  return reserve_take(n);
+}
+
+static void watched_free(void *p) {
+  if (in_reserve(p)) reserve_give();
+  else inner_free(p);
+}
 
 __attribute__((constructor)) static void install_watch(void) {
   json_get_alloc_funcs(&inner_malloc, &inner_free);

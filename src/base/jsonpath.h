@@ -26,22 +26,32 @@ int mo_jsonpath_set(json_t *root, const char *path, json_t *value, char *why, si
  * made it, and sometimes not at all: it drops a member whose value or table
  * could not be allocated when set_new's return is ignored, and 2.14's parser
  * drops a character of a token whose buffer cannot grow and returns the tree
- * (test_oom: a scene's description read with "a tree" as "a tre").  So the
- * library counts, per thread, every allocation of jansson's that failed (its
- * allocator is wrapped when the library is loaded: json_set_alloc_funcs,
- * process-wide, the wrapper calling the functions installed before it; a
- * program that installs its own later turns the count off) and every member
- * that mo_json_put or mo_json_push could not add (a NULL value, say).  A
- * builder or a parse compares mo_json_failures() before and after, and hands
- * out no document that lost a member and no tree read with a loss
- * (MO_ENOMEM).  Not mended: when the failed allocation is the growth of the
- * buffer that 2.14's lexer saves a string token in, it can lose the token's
- * closing quote, read on past it and fail an assertion (load.c:442,
- * lex_scan_string), which aborts the process (test_oom, the 16th allocation
- * of loading tests/data/staggered-carpet.json, whose description is about
- * 520 characters).  Only an allocation failure at that point reaches it.
+ * (test_oom: a scene's description read with "a tree" as "a tre").  When the
+ * character it drops is a string's closing quote, its lexer reads on past
+ * the end of the token's buffer and can fail an assertion (load.c:442,
+ * lex_scan_string), which aborts the process.
+ *
+ * So jansson's allocator is wrapped when the library is loaded
+ * (json_set_alloc_funcs, process-wide; the wrapper calls the functions
+ * installed before it, and a program that installs its own later turns all
+ * of this off):
+ *   - every allocation of jansson's that fails is counted, per thread, and
+ *     so is every member that mo_json_put or mo_json_push could not add (a
+ *     NULL value, say).  A builder or a parse compares mo_json_failures()
+ *     before and after, and hands out no document built and no tree read
+ *     while an allocation failed (MO_ENOMEM);
+ *   - an allocation that fails is then served from an emergency reserve of
+ *     MO_JSON_RESERVE_BYTES, so that jansson itself never sees it fail: a
+ *     parse reads every character and ends in a whole tree, which the
+ *     caller frees for the count.  The reserve is shared by every thread
+ *     and is emptied when the last of its blocks is freed.  A memory
+ *     exhaustion that outlasts it (some 256 KiB of jansson's allocations
+ *     within one parse or build) reaches jansson as before.
  */
 long mo_json_failures(void);
+
+/** Bytes of the emergency reserve for jansson's failed allocations (above). */
+#define MO_JSON_RESERVE_BYTES (256 * 1024)
 
 /** json_object_set_new (stealing value), a failure counted (above). */
 int mo_json_put(json_t *obj, const char *key, json_t *value);
