@@ -38,22 +38,6 @@ static mo_scene *load_problem(const char *name) {
   return s;
 }
 
-static char *read_text(const char *path) {
-  FILE *fp = fopen(path, "rb");
-  if (!fp) return NULL;
-  fseek(fp, 0, SEEK_END);
-  long n = ftell(fp);
-  fseek(fp, 0, SEEK_SET);
-  char *b = malloc((size_t)n + 1);
-  if (b && fread(b, 1, (size_t)n, fp) != (size_t)n) {
-    free(b);
-    b = NULL;
-  }
-  if (b) b[n] = '\0';
-  fclose(fp);
-  return b;
-}
-
 static double area_of(mo_scene *s) {
   mo_error err;
   mo_result *r = NULL;
@@ -113,7 +97,7 @@ static mo_scene *build_config4(mo_error *err) {
 static double committed_area(void) {
   char path[4096];
   snprintf(path, sizeof path, "%s/tests/answers/fig3-config4.json", src_dir());
-  char *t = read_text(path);
+  char *t = test_read_text(path);
   const char *k = t ? strstr(t, "\"swept_area_m2\":") : NULL;
   double a = k ? atof(k + strlen("\"swept_area_m2\":")) : NAN;
   free(t);
@@ -126,7 +110,7 @@ static void test_three_ways(void) {
   snprintf(path, sizeof path, "%s/problems/fig3-config4.json", src_dir());
   mo_scene *loaded = NULL, *parsed = NULL, *built = NULL;
   CHECK_OK(mo_scene_load(path, &loaded, &err), err);
-  char *text = read_text(path);
+  char *text = test_read_text(path);
   CHECK(text != NULL);
   if (text) CHECK_OK(mo_scene_parse(text, strlen(text), path, &parsed, &err), err);
   built = build_config4(&err);

@@ -16,11 +16,23 @@
  *    (combination, start) task runs once.
  * 4. Sweep grids: endpoints exact, log spacing geometric, 2-D ordering with
  *    the first variable slowest, and the values really reach the scene.
+ * 5. Carpet objectives (tests/data/opt-carpet.json, a 4 x 8 carpet whose
+ *    rows run apart): carpet_phase with a target is ((phi - phi*) / pi)^2 of
+ *    the evaluated row phase, and carpet_area is -A_mean / MO_AREA_SCALE.
+ *    Known optimum: the row phase phi0 evaluated at a row bore of 0.6 mm is
+ *    made the target, and COBYLA from the range's middle must find a design
+ *    whose phase error is below 1e-8 (1e-4 of pi in phase) and whose bore is
+ *    within 1e-3 of 0.6 mm: the phase falls with the bore by about
+ *    4 x 10^-5 rad per micrometre there (0.047 rad at 0.6 mm, 0.017 at
+ *    0.8 mm), and the run's own error in it (rtol 1e-7, periodic tolerance
+ *    1e-6) is far below that.
  */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
+#include "design/objective.h"
 #include "design/optimize.h"
 #include "design/sweep.h"
 #include "testutil.h"
@@ -236,6 +248,81 @@ static void grids(void) {
   mo_problem_free(P);
 }
 
+/* ---- 5 ------------------------------------------------------------------------------ */
+
+static int evaluate_at(const mo_problem *P, double x, mo_eval *e) {
+  mo_evaluator *E = NULL;
+  mo_error err;
+  int st = mo_evaluator_make(P, &E, &err);
+  if (st == MO_OK) st = mo_evaluate(E, 0, &x, e);
+  mo_evaluator_free(E);
+  return st == MO_OK && e->ok ? MO_OK : MO_ESOLVER;
+}
+
+/* opt-carpet.json with the objective carpet_area (its target left out). */
+static mo_problem *carpet_area_problem(void) {
+  static const char from[] = "\"objective\": \"carpet_phase\",";
+  char *text = test_read_text(data("opt-carpet.json"));
+  char *at = text ? strstr(text, from) : NULL, *end = at ? strstr(at, "\"variables\"") : NULL;
+  mo_problem *A = NULL;
+  if (end) {
+    static const char to[] = "\"objective\": \"carpet_area\", ";
+    size_t head = (size_t)(at - text), tail = strlen(end);
+    char *edited = malloc(head + sizeof to + tail);
+    if (edited) {
+      memcpy(edited, text, head);
+      memcpy(edited + head, to, sizeof to - 1);
+      memcpy(edited + head + sizeof to - 1, end, tail + 1);
+      mo_error err;
+      CHECK_OK(mo_problem_parse(edited, strlen(edited), "opt-carpet-area.json", MO_PROBLEM_OPTIMIZE, &A, &err), err);
+    }
+    free(edited);
+  }
+  free(text);
+  return A;
+}
+
+static void carpet_objectives(void) {
+  const double d0 = 6e-4;
+  mo_error err;
+  mo_problem *P = NULL;
+  CHECK_OK(mo_problem_load(data("opt-carpet.json"), MO_PROBLEM_OPTIMIZE, &P, &err), err);
+  if (!P) return;
+  mo_eval e;
+  CHECK(evaluate_at(P, d0, &e) == MO_OK);
+  double phi0 = e.metric[MO_METRIC_carpet_row_phase_rad];
+  double want = pow((phi0 - P->obj.target_row) / M_PI, 2);
+  printf("carpet_phase at %.2g m: row phase %.9g rad, f %.6g (expected %.6g), %d parts\n", d0, phi0, e.f, want, e.parts);
+  CHECK(e.f == want && e.parts == 4);
+  mo_problem *A = carpet_area_problem();
+  mo_eval a;
+  if (A && evaluate_at(A, d0, &a) == MO_OK) {
+    printf("carpet_area at %.2g m: mean area %.9g m^2, f %.9g\n", d0, a.metric[MO_METRIC_carpet_area_mean_m2], a.f);
+    CHECK(a.f == -a.metric[MO_METRIC_carpet_area_mean_m2] / MO_AREA_SCALE && a.parts == 4);
+  } else {
+    CHECK(0);
+  }
+  mo_problem_free(A);
+  P->obj.target_row = phi0;
+  mo_optimize_options o = mo_default_optimize_options();
+  o.threads = 1;
+  o.strategy = "fixed";
+  o.starts = 1;
+  o.max_evals = 40;
+  mo_opt_result *R = NULL;
+  CHECK_OK(mo_optimize(P, &o, &R, &err), err);
+  if (R && R->best >= 0) {
+    const mo_task_result *B = &R->task[R->best];
+    printf("carpet_phase search: bore %.9g m (d0 %.2g), f %.3g, %ld evaluations\n", B->x_best[0], d0, B->f_best, B->evals);
+    CHECK(fabs(B->x_best[0] / d0 - 1.0) < 1e-3);
+    CHECK(B->f_best < 1e-8);
+  } else {
+    CHECK(0);
+  }
+  mo_opt_result_free(R);
+  mo_problem_free(P);
+}
+
 int main(void) {
   TEST_INIT();
   known_optimum();
@@ -243,5 +330,6 @@ int main(void) {
   seeded_starts();
   enumeration();
   grids();
+  carpet_objectives();
   TEST_MAIN_END();
 }

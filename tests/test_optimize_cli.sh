@@ -3,7 +3,8 @@
 #   bash test_optimize_cli.sh MORPHO_BINARY SOURCE_DIR
 #
 # 1. Bad optimize/sweep blocks (unknown path, a path that is not a numeric
-#    field, empty bounds, min > max, unknown objective, constraint metric,
+#    field, empty bounds, min > max, unknown objective, an objective whose
+#    block the scene lacks, a carpet target, constraint metric,
 #    algorithm, a sweep variable without n) exit 2 with one located line
 #    `file:line:col: path: ...` naming the block's element, and write nothing.
 # 2. Ctrl-C: SIGINT sent to a running search stops it cleanly: exit 130 and
@@ -20,6 +21,7 @@ trap 'rm -rf "$TMP"' EXIT
 cd "$TMP" || exit 1
 cp "$SRC/tests/data/opt-small.json" small.json
 cp "$SRC/tests/data/sweep-grid.json" grid.json
+cp "$SRC/tests/data/opt-carpet.json" carpet.json
 
 checks=0
 fails=0
@@ -61,6 +63,12 @@ expect_bad objective optimize small.json 's/"objective": "swept_area"/"objective
   'optimize.objective' 'unknown objective'
 expect_bad phase-on-cilium optimize small.json 's/"objective": "swept_area"/"objective": "phase"/' \
   'optimize.objective' 'array'
+expect_bad carpet-on-cilium optimize small.json 's/"objective": "swept_area"/"objective": "carpet_area"/' \
+  'optimize.objective' 'needs a "carpet" block in the scene (or a carpet pattern)'
+expect_bad carpet-target-key optimize carpet.json 's/"carpet_row_phase_rad"/"phase_inflation_rad"/' \
+  'optimize.targets' 'phase_inflation_rad'
+expect_bad carpet-target-text optimize carpet.json 's/"carpet_row_phase_rad": 0.04737/"carpet_row_phase_rad": "fast"/' \
+  'optimize.targets.carpet_row_phase_rad' 'not a number'
 expect_bad algorithm optimize small.json 's/"seed": 7/"seed": 7, "algorithm": "LN_FAST"/' \
   'optimize.algorithm' 'unknown algorithm'
 expect_bad constraint optimize small.json 's/"seed": 7/"seed": 7, "constraints": [{"metric": "beauty", ">=": 1}]/' \

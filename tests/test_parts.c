@@ -33,6 +33,14 @@
  *    periodic_tol 1e-7 records a row's cycle four times.)
  * 7. An interrupt raised before the run stops it in its first part with
  *    MO_EINTERRUPTED, and the message says which part.
+ * 8. The optimiser's evaluations run apart too: an evaluation of the
+ *    staggered carpet says it ran in 4 parts, its metrics are bit for bit
+ *    those of the design's scene simulated (mo_run_exec), and its eval
+ *    record says "parts": 4; with "split": false it runs whole (parts 0),
+ *    and the two agree within EVAL_AGREE (relative, on the mean and the
+ *    smallest swept area and the row delay): section 2 measures each
+ *    within 3e-5 of the rtol 1e-9 reference, while a row left out or
+ *    analysed twice moves the mean area by a quarter.
  */
 #include <math.h>
 #include <stdio.h>
@@ -41,7 +49,9 @@
 
 #include "testutil.h"
 
+#include "analysis/metric.h"
 #include "analysis/stream.h"
+#include "design/problem.h"
 #include "base/jsonpath.h"
 #include "base/strbuf.h"
 #include "report/result.h"
@@ -50,6 +60,7 @@
 
 #define MAX_ERROR_RATIO 2.0 /* apart against whole, each error above the floor */
 #define ERROR_FLOOR 1e-6    /* the periodic tolerance, relative */
+#define EVAL_AGREE 1e-3     /* an evaluation apart against one whole, relative (section 8) */
 
 /* A carpet scene: rows x cols cilia, rows fed delay s apart (0: all from the supply), "split" as given. */
 static char *carpet_text(int rows, int cols, double delay, int split, double rtol) {
@@ -382,6 +393,89 @@ static void interrupted(void) {
   mo_run_free(&r);
 }
 
+/* ---- 8 ------------------------------------------------------------------------------ */
+
+/* The staggered carpet as an optimisation problem over its needles' bore. */
+static mo_problem *carpet_problem(int split) {
+  char *scene = carpet_text(4, 8, 0.3, split, 1e-7);
+  if (!scene) return NULL;
+  size_t n = strlen(scene);
+  while (n > 0 && scene[n - 1] != '}') --n; /* the scene's closing brace */
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "%.*s, \"optimize\": {\"objective\": \"carpet_area\", \"variables\": [{\"name\": \"needle\", "
+                   "\"path\": \"patterns[0].needle.diameter\", \"min\": 1.2e-4, \"max\": 2.4e-4}], "
+                   "\"starts\": 1, \"max_evals\": 2}}\n",
+               (int)(n - 1), scene);
+  free(scene);
+  mo_problem *P = NULL;
+  mo_error err;
+  int st = b.oom ? MO_ENOMEM : mo_problem_parse(b.s, strlen(b.s), "opt-carpet.json", MO_PROBLEM_OPTIMIZE, &P, &err);
+  free(b.s);
+  CHECK_OK(st, err);
+  return st == MO_OK ? P : NULL;
+}
+
+static int evaluate(const mo_problem *P, double bore, mo_eval *e) {
+  mo_evaluator *E = NULL;
+  mo_error err;
+  int st = mo_evaluator_make(P, &E, &err);
+  CHECK_OK(st, err);
+  if (st == MO_OK) st = mo_evaluate(E, 0, &bore, e);
+  if (st == MO_OK && !e->ok) fprintf(stderr, "evaluation: %s\n", e->msg);
+  mo_evaluator_free(E);
+  return st == MO_OK && e->ok ? MO_OK : MO_ESOLVER;
+}
+
+/* The design's scene simulated as `morpho simulate` runs it. */
+static int simulate_design(const mo_problem *P, double bore, mo_run *r) {
+  json_t *scene = mo_problem_scene_of(P, 0, &bore);
+  char *text = scene ? mo_json_dump(scene, JSON_COMPACT, 1) : NULL;
+  json_decref(scene);
+  mo_error err;
+  return run_text(r, text, 0, &err);
+}
+
+static int same_metrics(const mo_run *r, const mo_eval *e) {
+  int same = 1;
+  for (int k = 0; k < MO_METRIC_COUNT; ++k) {
+    double v = mo_metric_get(k, r->model, r->data, r->metrics);
+    if (!(isnan(v) && isnan(e->metric[k])) && !same_bits(v, e->metric[k])) {
+      fprintf(stderr, "%s: %.17g simulated, %.17g evaluated\n", mo_metric_name(k), v, e->metric[k]);
+      same = 0;
+    }
+  }
+  return same;
+}
+
+static int agree(const mo_eval *a, const mo_eval *b, int k) {
+  double x = a->metric[k], y = b->metric[k], rel = fabs(x - y) / fmax(fabs(x), fabs(y));
+  printf("evaluation apart against whole, %s: %.9g against %.9g (relative %.2g)\n", mo_metric_name(k), x, y, rel);
+  return rel <= EVAL_AGREE;
+}
+
+static void evaluations(void) {
+  const double bore = 1.7e-4;
+  mo_problem *P = carpet_problem(1), *W = carpet_problem(0);
+  mo_eval e, w;
+  if (P && W && evaluate(P, bore, &e) == MO_OK && evaluate(W, bore, &w) == MO_OK) {
+    printf("evaluation: %d parts apart, %d with \"split\": false\n", e.parts, w.parts);
+    CHECK(e.parts == 4 && w.parts == 0);
+    json_t *rec = mo_eval_json(P, &e);
+    CHECK(json_integer_value(json_object_get(rec, "parts")) == 4);
+    json_decref(rec);
+    mo_run r;
+    if (simulate_design(P, bore, &r) == MO_OK) CHECK(same_metrics(&r, &e));
+    mo_run_free(&r);
+    CHECK(agree(&e, &w, MO_METRIC_carpet_area_mean_m2));
+    CHECK(agree(&e, &w, MO_METRIC_carpet_area_min_m2));
+    CHECK(agree(&e, &w, MO_METRIC_carpet_row_delay_s));
+  } else {
+    CHECK(0);
+  }
+  mo_problem_free(P);
+  mo_problem_free(W);
+}
+
 int main(void) {
   TEST_INIT();
   the_rule();
@@ -391,5 +485,6 @@ int main(void) {
   bad_split();
   restart();
   interrupted();
+  evaluations();
   TEST_MAIN_END();
 }

@@ -47,6 +47,22 @@ static int test_failures = 0;
     }                                                                              \
   } while (0)
 
+/* A file's whole text, malloc'd and NUL-terminated (NULL if it cannot be read). */
+static inline char *test_read_text(const char *path) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return NULL;
+  char *b = NULL;
+  long n = fseek(fp, 0, SEEK_END) == 0 ? ftell(fp) : -1;
+  if (n >= 0 && fseek(fp, 0, SEEK_SET) == 0) b = malloc((size_t)n + 1);
+  if (b && fread(b, 1, (size_t)n, fp) != (size_t)n) {
+    free(b);
+    b = NULL;
+  }
+  if (b) b[n] = '\0';
+  fclose(fp);
+  return b;
+}
+
 /* The path of a source-tree file, relative path formatted from fmt (one
  * buffer: valid until the next call). */
 static inline const char *test_source(const char *fmt, ...) {

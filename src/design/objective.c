@@ -6,7 +6,7 @@
 
 #include "design/problem.h"
 
-static int has_targets(const mo_objective *o) { return o->has_target_inf || o->has_target_def; }
+static int has_targets(const mo_objective *o) { return o->has_target_inf || o->has_target_def || o->has_target_row; }
 
 /* ---- the objectives: value f (minimised) and display ----------------------------- */
 
@@ -43,6 +43,19 @@ static double value_phase(const mo_objective *o, const mo_metrics *mt) {
 }
 static double display_phase(const mo_objective *o, double f) { return has_targets(o) ? f : -f; }
 
+static double value_carpet_area(const mo_objective *o, const mo_metrics *mt) {
+  (void)o;
+  return mt->has_carpet ? -mt->carpet.area_mean / MO_AREA_SCALE : NAN;
+}
+static double display_carpet_area(const mo_objective *o, double f) { return display_swept_area(o, f); }
+
+static double value_carpet_phase(const mo_objective *o, const mo_metrics *mt) {
+  if (!mt->has_carpet) return NAN;
+  double phi = mt->carpet.row_phase;
+  return o->has_target_row ? pow((phi - o->target_row) / M_PI, 2) : -phi / M_PI;
+}
+static double display_carpet_phase(const mo_objective *o, double f) { return display_phase(o, f); }
+
 /* ---- the registry ------------------------------------------------------------------- */
 
 typedef struct objective_info {
@@ -75,6 +88,8 @@ const char *mo_objective_needs(int kind) { return kind >= 0 && kind < MO_OBJ_COU
 
 const char *mo_objective_names(void) { return objective_names + 2; }
 
+int mo_objective_least_squares(const mo_objective *o) { return has_targets(o); }
+
 double mo_objective_value(const mo_objective *o, const mo_model *m, const mo_data *d, const mo_metrics *mt) {
   double f = objectives[o->kind].value(o, mt);
   if (o->uniformity_weight > 0.0) {
@@ -105,5 +120,6 @@ double mo_objective_display(const mo_objective *o, double f) { return objectives
 const char *mo_objective_label(const mo_objective *o) {
   if (o->uniformity_weight > 0.0) return "objective (scaled, with the stroke-uniformity term)";
   if (o->kind == MO_OBJ_PHASE && has_targets(o)) return "phase error sum ((phi - phi*)/pi)^2";
+  if (o->kind == MO_OBJ_CARPET_PHASE && has_targets(o)) return "row phase error ((phi - phi*)/pi)^2";
   return objectives[o->kind].label;
 }

@@ -10,6 +10,12 @@
  *                deflation or smaller phase shift ("phase": ...);
  *                with targets: f = sum ((phi - phi*) / pi)^2 over the given
  *                targets (least squares)
+ *   carpet_area  f = -A_mean / MO_AREA_SCALE, A_mean the mean swept area of
+ *                a carpet's cilia (maximise it)
+ *   carpet_phase without a target: f = -phi_row / pi, phi_row the mean
+ *                neighbour phase shift along the carpet's rows; with one
+ *                ("targets": {"carpet_row_phase_rad": phi*}):
+ *                f = ((phi_row - phi*) / pi)^2
  * plus, optionally, w (1 - U) with U = smallest / largest array stroke
  * ("stroke_uniformity": {"weight": w}).  Constraints are metric >= or <=
  * value (analysis/metric.h), as c = (value - metric) / s <= 0 (or the
@@ -27,10 +33,12 @@
 #include "engine/model.h"
 
 /* X(id, name, scene block it needs, display label) */
-#define MO_OBJECTIVE_LIST(X)                                   \
-  X(AREA, swept_area, "cilium", "swept area (mm^2)")           \
-  X(FLOW, flow_rate, "cilium", "net flow speed (mm/min)")      \
-  X(PHASE, phase, "array", "phase shift (pi rad)")
+#define MO_OBJECTIVE_LIST(X)                                                            \
+  X(AREA, swept_area, "cilium", "swept area (mm^2)")                                    \
+  X(FLOW, flow_rate, "cilium", "net flow speed (mm/min)")                               \
+  X(PHASE, phase, "array", "phase shift (pi rad)")                                     \
+  X(CARPET_AREA, carpet_area, "carpet", "mean swept area of the carpet's cilia (mm^2)")  \
+  X(CARPET_PHASE, carpet_phase, "carpet", "row phase shift of the carpet (pi rad)")
 
 /** Objective kinds. */
 typedef enum mo_obj_kind {
@@ -66,6 +74,8 @@ typedef struct mo_objective {
   mo_phase_which which;          /**< phase objectives without targets */
   int has_target_inf, has_target_def;
   double target_inf, target_def; /**< rad */
+  int has_target_row;            /**< carpet_phase with a target */
+  double target_row;             /**< rad */
   double uniformity_weight;      /**< weight of 1 - stroke uniformity */
   int ncons;
   mo_constraint cons[MO_MAX_CONS];
@@ -77,11 +87,14 @@ int mo_objective_parse(const char *name);
 /** Name of an objective kind. */
 const char *mo_objective_name(int kind);
 
-/** The scene block it needs ("cilium" or "array"). */
+/** The scene block it needs ("cilium", "array" or "carpet"; a carpet may also come from a pattern). */
 const char *mo_objective_needs(int kind);
 
 /** The names as text: "\"swept_area\", \"flow_rate\" or \"phase\"". */
 const char *mo_objective_names(void);
+
+/** Whether f is a least-squares error against targets (minimised as shown) rather than a quantity maximised. */
+int mo_objective_least_squares(const mo_objective *obj);
 
 /** Objective value f of a run's metrics (NaN if the run does not define it). */
 double mo_objective_value(const mo_objective *obj, const mo_model *m, const mo_data *d, const mo_metrics *mt);
@@ -93,8 +106,9 @@ void mo_constraint_values(const mo_objective *obj, const mo_model *m, const mo_d
 double mo_constraint_violation(const mo_objective *obj, const double *c);
 
 /**
- * The maximised quantity in report units, from f: mm^2 (swept_area), mm/min
- * (flow_rate), pi rad (phase without targets); f itself for least squares.
+ * The maximised quantity in report units, from f: mm^2 (swept_area,
+ * carpet_area), mm/min (flow_rate), pi rad (phase and carpet_phase without
+ * targets); f itself for least squares.
  */
 double mo_objective_display(const mo_objective *obj, double f);
 

@@ -1094,7 +1094,7 @@ static int write_convergence_plot(const mo_problem *P, const mo_opt_result *R, c
   if (!mo_plot_available() || R->evals == 0) return MO_OK;
   const mo_design *D = &P->design;
   mo_strbuf s = {0};
-  int lsq = P->obj.kind == MO_OBJ_PHASE && (P->obj.has_target_inf || P->obj.has_target_def);
+  int lsq = mo_objective_least_squares(&P->obj);
   mo_sb_printf(&s,
                "set datafile separator ','\nset grid\nset key bottom right\n"
                "set title 'Convergence: %s (%s, %d start%s over %d combination%s)' noenhanced\n"

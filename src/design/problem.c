@@ -17,6 +17,7 @@
 #include "morpho/init.h"
 #include "morpho/scene.h"
 #include "report/summary.h"
+#include "run/parts.h"
 
 #define PFAIL(P, path, key, ...) mo_loc_fail((P)->file, (P)->loc, err, MO_ESCENE, path, key, __VA_ARGS__)
 
@@ -80,6 +81,11 @@ static int parse_constraint(mo_problem *P, const json_t *o, const char *where, m
   return MO_OK;
 }
 
+/* Whether the scene has the analysis block an objective needs (mo_objective_needs). */
+static int scene_has(const mo_problem *P, const char *block) {
+  return !strcmp(block, "cilium") ? P->has_cilium : !strcmp(block, "array") ? P->has_array : !strcmp(block, "carpet") && P->has_carpet;
+}
+
 /* "objective", its scene requirement and "phase" */
 static int parse_objective(mo_problem *P, mo_error *err) {
   mo_objective *o = &P->obj;
@@ -97,8 +103,9 @@ static int parse_objective(mo_problem *P, mo_error *err) {
   }
   o->kind = (mo_obj_kind)kind;
   const char *needs = mo_objective_needs(kind);
-  if (!json_object_get(P->scene, needs))
-    return PFAIL(P, "optimize.objective", 0, "'%s' needs a \"%s\" block in the scene, expected a%s %s scene", on, needs,
+  if (!scene_has(P, needs))
+    return PFAIL(P, "optimize.objective", 0, "'%s' needs a%s \"%s\" block in the scene%s, expected a%s %s scene", on,
+                 needs[0] == 'a' ? "n" : "", needs, strcmp(needs, "carpet") ? "" : " (or a carpet pattern)",
                  needs[0] == 'a' ? "n" : "", needs);
   json_t *ph = json_object_get(P->block, "phase");
   if (ph) {
@@ -111,12 +118,28 @@ static int parse_objective(mo_problem *P, mo_error *err) {
   return MO_OK;
 }
 
+/* "targets" of a least-squares carpet_phase objective: {"carpet_row_phase_rad": phi*} */
+static int parse_row_target(mo_problem *P, json_t *tg, mo_error *err) {
+  static const char *const keys[] = {"carpet_row_phase_rad", NULL};
+  if (!json_is_object(tg)) return PFAIL(P, "optimize.targets", 0, "is not an object, expected {\"carpet_row_phase_rad\": ...}");
+  int st = check_keys(P, tg, "optimize.targets", keys, err);
+  if (st != MO_OK) return st;
+  json_t *t = json_object_get(tg, "carpet_row_phase_rad");
+  if (!t) return PFAIL(P, "optimize.targets", 0, "is empty, expected a target carpet_row_phase_rad");
+  if (!json_is_number(t) || !isfinite(json_number_value(t)))
+    return PFAIL(P, "optimize.targets.carpet_row_phase_rad", 0, "is not a number, expected a phase in rad");
+  P->obj.has_target_row = 1;
+  P->obj.target_row = json_number_value(t);
+  return MO_OK;
+}
+
 /* "targets" of a least-squares phase objective */
 static int parse_targets(mo_problem *P, mo_error *err) {
   static const char *const tkeys[] = {"phase_inflation_rad", "phase_deflation_rad", NULL};
   mo_objective *o = &P->obj;
   json_t *tg = json_object_get(P->block, "targets");
   if (!tg) return MO_OK;
+  if (o->kind == MO_OBJ_CARPET_PHASE) return parse_row_target(P, tg, err);
   if (!json_is_object(tg)) return PFAIL(P, "optimize.targets", 0, "is not an object, expected {\"phase_inflation_rad\": ..., \"phase_deflation_rad\": ...}");
   int st = check_keys(P, tg, "optimize.targets", tkeys, err);
   if (st != MO_OK) return st;
@@ -124,7 +147,7 @@ static int parse_targets(mo_problem *P, mo_error *err) {
   if (ti && !json_is_number(ti)) return PFAIL(P, "optimize.targets.phase_inflation_rad", 0, "is not a number, expected a phase in rad");
   if (td && !json_is_number(td)) return PFAIL(P, "optimize.targets.phase_deflation_rad", 0, "is not a number, expected a phase in rad");
   if (!ti && !td) return PFAIL(P, "optimize.targets", 0, "is empty, expected a target phase_inflation_rad and/or phase_deflation_rad");
-  if (o->kind != MO_OBJ_PHASE) return PFAIL(P, "optimize.targets", 1, "only applies to the phase objective");
+  if (o->kind != MO_OBJ_PHASE) return PFAIL(P, "optimize.targets", 1, "only applies to the phase and carpet_phase objectives");
   o->has_target_inf = ti != NULL;
   o->has_target_def = td != NULL;
   o->target_inf = ti ? json_number_value(ti) : 0.0;
@@ -162,7 +185,7 @@ static int parse_constraints(mo_problem *P, mo_error *err) {
     c->geq = 1;
     c->value = json_number_value(ge);
   }
-  if (!json_object_get(P->scene, "array")) return PFAIL(P, "optimize.stroke_uniformity", 1, "needs an \"array\" block in the scene");
+  if (!P->has_array) return PFAIL(P, "optimize.stroke_uniformity", 1, "needs an \"array\" block in the scene");
   return MO_OK;
 }
 
@@ -412,6 +435,11 @@ static int check_range_ends(mo_problem *P, mo_error *err) {
 static int problem_from_tree(mo_problem *P, json_t *root, mo_error *err) {
   mo_spec *spec = NULL;
   int st = mo_spec_from_json(root, P->file, P->loc, P->cache, &spec, err);
+  if (st == MO_OK) {
+    P->has_cilium = spec->cilium.present;
+    P->has_array = spec->array.present;
+    P->has_carpet = spec->carpet.present;
+  }
   mo_spec_free(spec);
   if (st != MO_OK) return st;
   const char *bname = P->is_sweep ? "sweep" : "optimize";
@@ -620,6 +648,30 @@ static void note_warnings(const mo_metrics *mt, mo_eval *out) {
   }
 }
 
+/* The design's run and metrics: its independent parts apart where that pays (run/parts.h), as `morpho
+ * simulate` runs it, else whole over its true period.  out->parts: the parts it ran in (0: whole). */
+static int simulate_design(mo_evaluator *E, mo_eval *out, mo_error *err) {
+  mo_metrics_free(E->metrics);
+  E->metrics = NULL;
+  mo_run r;
+  memset(&r, 0, sizeof r);
+  r.spec = E->spec;
+  r.model = E->model;
+  r.data = E->data;
+  r.metrics_only = 1;
+  int used = 0;
+  json_t *note = NULL;
+  int st = mo_parts_exec(&r, &used, &note, err);
+  if (st == MO_OK && used) out->parts = (int)json_integer_value(json_object_get(note, "count"));
+  json_decref(note);
+  if (st != MO_OK || used) {
+    E->metrics = r.metrics; /* NULL, or the parts' metrics */
+    return st;
+  }
+  st = mo_simulate_true_period(E->spec, &E->model, &E->data, err);
+  return st == MO_OK ? mo_metrics_compute(E->model, E->data, &E->metrics, err) : st;
+}
+
 int mo_evaluate(mo_evaluator *E, int comb, const double *x, mo_eval *out) {
   const mo_problem *P = E->P;
   memset(out, 0, sizeof *out);
@@ -631,15 +683,10 @@ int mo_evaluate(mo_evaluator *E, int comb, const double *x, mo_eval *out) {
   if (st != MO_OK || !model) return st;
   if ((st = adopt_model(E, spec, model)) != MO_OK) return st;
   mo_error err;
-  st = mo_simulate_true_period(E->spec, &E->model, &E->data, &err);
+  st = simulate_design(E, out, &err);
   if (st == MO_EINTERRUPTED) return st;
   if (!E->data) return MO_ENOMEM;
   model = E->model;
-  if (st == MO_OK) {
-    mo_metrics_free(E->metrics);
-    E->metrics = NULL;
-    st = mo_metrics_compute(model, E->data, &E->metrics, &err);
-  }
   if (st == MO_OK && E->metrics->warn.lost) st = mo_fail(&err, MO_ENOMEM, "out of memory for the run's warnings");
   if (st != MO_OK) {
     E->failures++;
@@ -688,6 +735,7 @@ json_t *mo_eval_json(const mo_problem *P, const mo_eval *e) {
     mo_json_put(o, mo_metric_name(k), mo_json_num(e->metric[k]));
   }
   mo_json_put(o, "cycles", json_integer(e->cycles));
+  if (e->parts > 0) mo_json_put(o, "parts", json_integer(e->parts));
   if (e->ok) {
     mo_json_put(o, "converged", json_boolean(e->converged));
     mo_json_put(o, "periodic_residual", mo_json_num(e->residual));

@@ -84,6 +84,7 @@ struct mo_problem {
   mo_objective obj;      /**< objective (optimize) */
   mo_opt_settings set;   /**< settings (optimize) */
   int is_sweep;          /**< loaded from a sweep block */
+  int has_cilium, has_array, has_carpet; /**< the scene's analysis blocks (a carpet: its block or pattern) */
   char ref_scene[4096];  /**< sweep: reference scene for a normalised column ("" none) */
   char ref_metric[64];   /**< its metric */
   mo_metric_ref ref_ref;
@@ -99,6 +100,7 @@ typedef struct mo_eval {
   double c[MO_MAX_CONS];          /**< constraint values (<= 0 feasible) */
   double metric[MO_METRIC_COUNT]; /**< every metric (indexed ones: element 0); NaN if undefined */
   int cycles;                     /**< cycles simulated (0 if it failed) */
+  int parts;                      /**< independent parts it was integrated in, apart (0: whole; run/parts.h) */
   int converged;                  /**< the run reached its periodic state */
   double residual;                /**< its periodic residual */
   int invalid;                    /**< not converged and not allowed to be: infeasible (MO_UNCONVERGED_*) */

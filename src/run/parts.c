@@ -530,7 +530,7 @@ static int run_apart(mo_run *r, parts *P, int *whole, char *why, size_t cap, mo_
   r->data->stats.wall_s = mo_now_s() - t0;
   mo_metrics_free(r->metrics);
   r->metrics = NULL;
-  if ((st = analyse_parts(r, P, err)) != MO_OK) return st;
+  if ((st = analyse_parts(r, P, err)) != MO_OK || r->metrics_only) return st;
   return mo_result_make(r->model, r->data, r->metrics, r->model_note, &r->result, err);
 }
 

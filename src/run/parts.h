@@ -43,8 +43,9 @@
  * has no carpet block, so its model takes the whole's tip-path actuators
  * (engine/record.h) to sample its snaps by state change as the whole does.
  * mo_run_exec (run/run.h) makes runs so, and with it mo_simulate_scene,
- * `morpho simulate` and sweeps; "model": "auto", the public mo_simulate on
- * a compiled model and the optimiser's evaluations integrate whole.
+ * `morpho simulate` and sweeps, and so do the optimiser's evaluations
+ * (design/problem.c, metrics only); "model": "auto" and the public
+ * mo_simulate on a compiled model integrate whole.
  */
 #ifndef MORPHO_RUN_PARTS_H
 #define MORPHO_RUN_PARTS_H
@@ -68,7 +69,8 @@ int mo_parts_count(const mo_run *r, char *why, size_t cap);
 
 /**
  * Make the run part by part when the rule above says so: *used is then 1
- * and r->metrics and r->result are set as mo_run_exec sets them.  *used 0
+ * and r->metrics and r->result are set as mo_run_exec sets them (r->metrics
+ * alone with r->metrics_only).  *used 0
  * with MO_OK: run it whole (the rule said no, or a part failed or was
  * subharmonic).  A network of two parts or more (and MO_PARTS_MIN_ACTUATORS
  * actuators or more) gets *note, the summary's

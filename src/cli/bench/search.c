@@ -83,7 +83,7 @@ typedef struct run_out {
   char comb[256];
 } run_out;
 
-static int lsq(const mo_problem *P) { return P->obj.kind == MO_OBJ_PHASE && (P->obj.has_target_inf || P->obj.has_target_def); }
+static int lsq(const mo_problem *P) { return mo_objective_least_squares(&P->obj); }
 
 /* Is display value a better than b (maximised, or least squares minimised)? */
 static int dbetter(const mo_problem *P, double a, double b) { return lsq(P) ? a < b : a > b; }
