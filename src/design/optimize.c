@@ -1071,7 +1071,7 @@ static void history_csv(const mo_problem *P, const mo_opt_result *R, mo_strbuf *
    * periodic state reached), as the optimum is chosen; nan until the first feasible one */
   mo_sb_printf(h, "evaluation,combination,start,objective,objective_display,best_so_far_display");
   for (int k = 0; k < n; ++k) mo_sb_printf(h, ",%s", D->var[D->cont[k]].name);
-  mo_sb_printf(h, "\n");
+  mo_sb_printf(h, ",violation\n"); /* mo_eval_violation: <= MO_FEASIBILITY_TOL feasible (design/problem.h) */
   long ev = 0;
   double bf = INFINITY;
   for (int t = 0; t < R->ntask; ++t) {
@@ -1084,9 +1084,18 @@ static void history_csv(const mo_problem *P, const mo_opt_result *R, mo_strbuf *
       mo_sb_printf(h, "%ld,%s,%d,%.10g,%.10g,%.10g", ++ev, lab, T->start, f, mo_objective_display(&P->obj, f),
                    isfinite(bf) ? mo_objective_display(&P->obj, bf) : NAN);
       for (int k = 0; k < n; ++k) mo_sb_printf(h, ",%.10g", T->hx[(size_t)i * n + k]);
-      mo_sb_printf(h, "\n");
+      mo_sb_printf(h, ",%.10g\n", T->hv[i]);
     }
   }
+}
+
+/* Evaluations the convergence chart leaves out: failed, or without a periodic state (their objective is
+ * MO_UNCONVERGED_F or more, design/problem.h), which would stretch its scale by an order of magnitude. */
+static long unplotted(const mo_opt_result *R) {
+  long n = 0;
+  for (int t = 0; t < R->ntask; ++t)
+    for (int i = 0; i < R->task[t].nhist; ++i) n += R->task[t].hf[i] >= MO_UNCONVERGED_F;
+  return n;
 }
 
 static int write_convergence_plot(const mo_problem *P, const mo_opt_result *R, const char *dir, const mo_hooks *hooks,
@@ -1094,15 +1103,24 @@ static int write_convergence_plot(const mo_problem *P, const mo_opt_result *R, c
   if (!mo_plot_available() || R->evals == 0) return MO_OK;
   const mo_design *D = &P->design;
   mo_strbuf s = {0};
-  int lsq = mo_objective_least_squares(&P->obj);
+  int lsq = mo_objective_least_squares(&P->obj), vcol = 7 + D->ncont; /* history.csv's violation column */
+  long hidden = unplotted(R);
+  char shown[96] = "";
+  if (hidden > 0) snprintf(shown, sizeof shown, "; %ld failed or without a periodic state, not shown", hidden);
   mo_sb_printf(&s,
                "set datafile separator ','\nset grid\nset key bottom right\n"
                "set title 'Convergence: %s (%s, %d start%s over %d combination%s)' noenhanced\n"
-               "set xlabel 'evaluation (in task order)'\nset ylabel '%s' noenhanced\n%s"
-               "plot 'history.csv' skip 1 u 1:($4 < %g ? $5 : 1/0) w p pt 7 ps 0.3 lc rgb '#9ecae1' t 'each evaluation', "
-               "'' skip 1 u 1:6 w l lw 2 lc rgb '#08519c' t 'best so far'\n",
+               "set xlabel 'evaluation (in task order%s)'\nset ylabel '%s' noenhanced\n%s"
+               "plot 'history.csv' skip 1 u 1:($4 < %g && $%d <= %g ? $5 : 1/0) w p pt 7 ps 0.3 lc rgb '#9ecae1' "
+               "t 'feasible evaluation', ",
                mo_objective_label(&P->obj), R->algorithm, R->ntask, R->ntask == 1 ? "" : "s", D->ncomb,
-               D->ncomb == 1 ? "" : "s", mo_objective_label(&P->obj), lsq ? "set logscale y\n" : "", 0.5 * MO_PENALTY);
+               D->ncomb == 1 ? "" : "s", shown, mo_objective_label(&P->obj), lsq ? "set logscale y\n" : "", MO_UNCONVERGED_F,
+               vcol, MO_FEASIBILITY_TOL);
+  if (P->obj.ncons > 0)
+    mo_sb_printf(&s, "'' skip 1 u 1:($4 < %g && $%d > %g ? $5 : 1/0) w p pt 7 ps 0.3 lc rgb '#fdae6b' "
+                     "t 'infeasible (a constraint violated)', ",
+                 MO_UNCONVERGED_F, vcol, MO_FEASIBILITY_TOL);
+  mo_sb_printf(&s, "'' skip 1 u 1:6 w l lw 2 lc rgb '#08519c' t 'best feasible so far'\n");
   char path[4096];
   int st = mo_path_join(path, sizeof path, dir, "convergence.png") != 0 ? mo_fail(err, MO_EIO, "%s: path too long", dir)
            : s.oom                                                      ? mo_fail(err, MO_ENOMEM, "out of memory")

@@ -437,6 +437,16 @@ static void probe_text(const mo_problem *P, const mo_task_result *B, mo_strbuf *
   if (nbad) mo_sb_printf(b, ", and %d of the runs reach no periodic state within the cycle limit.", nbad);
 }
 
+/* Whether the best design reached its periodic state, and its warnings: one sentence. */
+static void periodic_text(mo_strbuf *b, const mo_eval *e) {
+  if (e->ok && e->converged)
+    mo_sb_printf(b, "Periodic state: reached after %d cycles (residual %.2g); %d warning%s%s%s.", e->cycles, e->residual,
+                 e->nwarn, e->nwarn == 1 ? "" : "s", e->nwarn ? ": " : "", e->warn_codes);
+  else
+    mo_sb_printf(b, "Periodic state: NOT reached (residual %.2g after %d cycles): these metrics are from a transient.",
+                 e->residual, e->cycles);
+}
+
 static void phase_section(mo_strbuf *b, const char *scene, const mo_problem *P, const mo_opt_result *r) {
   const mo_task_result *B = &r->task[r->best];
   mo_sb_printf(b, "### `problems/%s.json` (%d variables)\n\n", scene, P->design.ncont);
@@ -450,13 +460,8 @@ static void phase_section(mo_strbuf *b, const char *scene, const mo_problem *P, 
                r->threads);
   strategy_text(P, r, b);
   mo_sb_printf(b, "%s.\n\n", r->auglag ? ", in AUGLAG" : "");
-  if (B->best.ok && B->best.converged)
-    mo_sb_printf(b, "Periodic state: reached after %d cycles (residual %.2g); %d warning%s%s%s. ", B->best.cycles,
-                 B->best.residual, B->best.nwarn, B->best.nwarn == 1 ? "" : "s", B->best.nwarn ? ": " : "",
-                 B->best.warn_codes);
-  else
-    mo_sb_printf(b, "Periodic state: NOT reached (residual %.2g after %d cycles): these metrics are from a transient. ",
-                 B->best.residual, B->best.cycles);
+  periodic_text(b, &B->best);
+  mo_sb_printf(b, " ");
   probe_text(P, B, b);
   mo_sb_printf(b, "\n\n![convergence](%s/convergence.png)\n\n", scene);
 }
@@ -511,6 +516,56 @@ static void phase_verdict(mo_strbuf *b, const mo_opt_result *p2, const mo_opt_re
     mo_sb_printf(b, "The search with the waveform free found no converged design.\n\n");
 }
 
+/* The problem's design at the scene's own values (the variables' baselines), evaluated. */
+static int evaluate_baseline(const mo_problem *P, mo_eval *e) {
+  const mo_design *D = &P->design;
+  double *x = malloc((size_t)(D->ncont > 0 ? D->ncont : 1) * sizeof *x);
+  mo_evaluator *E = NULL;
+  mo_error err;
+  int st = x ? mo_evaluator_make(P, &E, &err) : MO_ENOMEM;
+  for (int k = 0; st == MO_OK && k < D->ncont; ++k) x[k] = D->var[D->cont[k]].baseline;
+  if (st == MO_OK) st = mo_evaluate(E, 0, x, e);
+  mo_evaluator_free(E);
+  free(x);
+  return st == MO_OK && e->ok ? MO_OK : MO_ESOLVER;
+}
+
+/* A carpet evaluation's row phase, smallest and mean swept area. */
+static void carpet_text(mo_strbuf *b, const mo_eval *e) {
+  mo_sb_printf(b, "row phase %.4f rad (%.4fπ), smallest swept area %.1f mm², mean %.1f mm²",
+               e->metric[MO_METRIC_carpet_row_phase_rad], e->metric[MO_METRIC_carpet_row_phase_rad] / M_PI,
+               e->metric[MO_METRIC_carpet_area_min_m2] * 1e6, e->metric[MO_METRIC_carpet_area_mean_m2] * 1e6);
+}
+
+static void carpet_section(mo_strbuf *b, const char *scene, const mo_problem *P, const mo_opt_result *r) {
+  const mo_task_result *B = &r->task[r->best];
+  mo_eval base;
+  int have_base = evaluate_baseline(P, &base) == MO_OK;
+  mo_sb_printf(b, "## Carpet: metachrony under a stroke constraint\n\n`problems/%s.json` searches the row tubes of the "
+                  "16 × 16 carpet of `problems/carpet-16x16.json` (their bore into column 2 and the bore ratio from "
+                  "column to column) for the largest phase shift along the rows while every cilium still sweeps at "
+                  "least 40 mm² (`carpet_area_min_m2 >= 4e-5`).\n\n", scene);
+  if (have_base) {
+    mo_sb_printf(b, "The shipped design (its own values): ");
+    carpet_text(b, &base);
+    mo_sb_printf(b, ".\n\n");
+  }
+  mo_sb_printf(b, "Best found: ");
+  carpet_text(b, &B->best);
+  mo_sb_printf(b, " (constraint %s), ", B->best.c[0] <= 1e-6 ? "satisfied" : "VIOLATED");
+  if (have_base)
+    mo_sb_printf(b, "%.2f times the shipped design's phase; ",
+                 B->best.metric[MO_METRIC_carpet_row_phase_rad] / base.metric[MO_METRIC_carpet_row_phase_rad]);
+  mo_sb_printf(b, "design: ");
+  design_text(P, B, b);
+  mo_sb_printf(b, ". Cost: %ld evaluations (%ld failed), %.1f s on %d threads, each evaluation's 16 rows integrated "
+                  "apart (%d parts); ", r->evals, r->failures, r->wall_s, r->threads, B->best.parts);
+  strategy_text(P, r, b);
+  mo_sb_printf(b, "%s.\n\n", r->auglag ? ", in AUGLAG" : "");
+  periodic_text(b, &B->best);
+  mo_sb_printf(b, "\n\n![convergence](%s/convergence.png)\n\n", scene);
+}
+
 /* The strategies compared by `morpho bench search` (results/bench/search.md), when it has been run. */
 static void bench_section(const mo_repro *R, mo_strbuf *b) {
   char path[4096];
@@ -530,8 +585,8 @@ static void bench_section(const mo_repro *R, mo_strbuf *b) {
 }
 
 int mo_repro_optimise(mo_repro *R, mo_error *err) {
-  mo_problem *Pa = NULL, *Pf = NULL, *Pp = NULL, *Pw = NULL;
-  mo_opt_result *a1 = NULL, *a2 = NULL, *f1 = NULL, *f2 = NULL, *p2 = NULL, *w2 = NULL, *pw = NULL, *pg = NULL;
+  mo_problem *Pa = NULL, *Pf = NULL, *Pp = NULL, *Pw = NULL, *Pc = NULL;
+  mo_opt_result *a1 = NULL, *a2 = NULL, *f1 = NULL, *f2 = NULL, *p2 = NULL, *w2 = NULL, *pw = NULL, *pg = NULL, *c2 = NULL;
   int st = run_search(R, "opt-waveform-area", 1, 0, &Pa, &a1, err);
   if (st == MO_OK) st = run_search(R, "opt-waveform-area", 2, 1, &Pa, &a2, err);
   if (st == MO_OK) st = run_search(R, "opt-waveform-flow", 1, 0, &Pf, &f1, err);
@@ -540,6 +595,7 @@ int mo_repro_optimise(mo_repro *R, mo_error *err) {
   if (st == MO_OK) st = run_search(R, "opt-metachrony-phase-waveform", 2, 1, &Pw, &w2, err);
   if (st == MO_OK) st = run_wider(R, Pp, 0, &pw, err);
   if (st == MO_OK) st = run_wider(R, Pp, 1, &pg, err);
+  if (st == MO_OK) st = run_search(R, "opt-carpet-phase", 2, 1, &Pc, &c2, err);
   if (st == MO_OK) {
     mo_strbuf b = {0};
     mo_sb_printf(&b, "# Design optimisation\n\nRegenerated by `build/morpho reproduce`; do not edit by hand. Timings are "
@@ -554,6 +610,7 @@ int mo_repro_optimise(mo_repro *R, mo_error *err) {
     phase_section(&b, "opt-metachrony-phase-waveform", Pw, w2);
     phase_verdict(&b, p2, w2);
     wider_text(&b, p2, pw, pg);
+    carpet_section(&b, "opt-carpet-phase", Pc, c2);
     bench_section(R, &b);
     mo_sb_printf(&b, "## Caveats\n\n"
                      "- The flow-rate search drives the period down to the fastest ramps its bounds allow (0.5 s): the "
@@ -577,6 +634,8 @@ int mo_repro_optimise(mo_repro *R, mo_error *err) {
   mo_opt_result_free(w2);
   mo_opt_result_free(pw);
   mo_opt_result_free(pg);
+  mo_opt_result_free(c2);
+  mo_problem_free(Pc);
   mo_problem_free(Pa);
   mo_problem_free(Pf);
   mo_problem_free(Pp);
