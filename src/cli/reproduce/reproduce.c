@@ -456,7 +456,7 @@ static int part_report(mo_repro *R, mo_error *err) {
   X(fig4, part_fig4, "Figure 4: the metachronal array")                                    \
   X(s5, mo_repro_s5, "Figure S5: swept area against the restrictor bore")                 \
   X(carpet, mo_repro_carpet, "a 16 x 16 carpet of cilia: its waves and phase map")           \
-  X(optimize, mo_repro_optimise, "OPTIMISATION.md: the three searches")                   \
+  X(optimize, mo_repro_optimise, "OPTIMISATION.md: the searches")                   \
   X(fidelity, mo_repro_fidelity, "FIDELITY.md: the model-fidelity ladder")                \
   X(precision, mo_repro_precision, "WORK-PRECISION.md: speed against accuracy, stability")
 

@@ -343,7 +343,7 @@ static void strategy_text(const mo_problem *P, const mo_opt_result *r, mo_strbuf
   if (r->strategy == MO_STRATEGY_FIXED)
     mo_sb_printf(b, "fixed strategy, %d starts per combination", r->starts);
   else
-    mo_sb_printf(b, "race strategy, %d starts in %d rounds", r->ntask, r->rounds);
+    mo_sb_printf(b, "race strategy, %d starts in %d round%s", r->ntask, r->rounds, r->rounds == 1 ? "" : "s");
   mo_sb_printf(b, ", at most %d evaluations per start", P->set.max_evals);
   if (r->budget > 0) mo_sb_printf(b, " and %ld in all", r->budget);
   mo_sb_printf(b, ", stopped by %s (%s)", mo_stop_name(r->stop), r->algorithm);
