@@ -20,12 +20,13 @@
  *    rows run apart): carpet_phase with a target is ((phi - phi*) / pi)^2 of
  *    the evaluated row phase, and carpet_area is -A_mean / MO_AREA_SCALE.
  *    Known optimum: the row phase phi0 evaluated at a row bore of 0.6 mm is
- *    made the target, and COBYLA from the range's middle must find a design
- *    whose phase error is below 1e-8 (1e-4 of pi in phase) and whose bore is
- *    within 1e-3 of 0.6 mm: the phase falls with the bore by about
- *    4 x 10^-5 rad per micrometre there (0.047 rad at 0.6 mm, 0.017 at
- *    0.8 mm), and the run's own error in it (rtol 1e-7, periodic tolerance
- *    1e-6) is far below that.
+ *    made the target, and COBYLA from one start (fixed strategy) must find a
+ *    design whose phase error is below 1e-8 (1e-4 of pi in phase) and whose
+ *    bore is within 1e-3 of 0.6 mm: the phase falls with the bore by some
+ *    3 x 10^-4 rad per micrometre there (0.229 rad at 0.4 mm, 0.047 at
+ *    0.6 mm, 0.017 at 0.8 mm), so 1e-3 of the bore is about 2e-4 rad, and the
+ *    run's own error in the phase (rtol 1e-7, periodic tolerance 1e-6) is far
+ *    below that.
  */
 #include <math.h>
 #include <stdio.h>
