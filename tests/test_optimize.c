@@ -292,7 +292,8 @@ static void carpet_objectives(void) {
   mo_eval e;
   CHECK(evaluate_at(P, d0, &e) == MO_OK);
   double phi0 = e.metric[MO_METRIC_carpet_row_phase_rad];
-  double want = pow((phi0 - P->obj.target_row) / M_PI, 2);
+  CHECK(P->obj.ntarget == 1 && P->obj.target[0].metric == MO_METRIC_carpet_row_phase_rad);
+  double want = pow((phi0 - P->obj.target[0].value) / M_PI, 2);
   printf("carpet_phase at %.2g m: row phase %.9g rad, f %.6g (expected %.6g), %d parts\n", d0, phi0, e.f, want, e.parts);
   CHECK(e.f == want && e.parts == 4);
   mo_problem *A = carpet_area_problem();
@@ -304,7 +305,7 @@ static void carpet_objectives(void) {
     CHECK(0);
   }
   mo_problem_free(A);
-  P->obj.target_row = phi0;
+  P->obj.target[0].value = phi0;
   mo_optimize_options o = mo_default_optimize_options();
   o.threads = 1;
   o.strategy = "fixed";

@@ -6,8 +6,6 @@
 
 #include "design/problem.h"
 
-static int has_targets(const mo_objective *o) { return o->has_target_inf || o->has_target_def || o->has_target_row; }
-
 /* ---- the objectives: value f (minimised) and display ----------------------------- */
 
 static double value_swept_area(const mo_objective *o, const mo_metrics *mt) {
@@ -30,18 +28,15 @@ static double display_flow_rate(const mo_objective *o, double f) {
 
 static double value_phase(const mo_objective *o, const mo_metrics *mt) {
   if (!mt->has_array) return NAN;
-  if (has_targets(o)) {
-    double f = 0.0;
-    if (o->has_target_inf) f += pow((mt->phase_inflation - o->target_inf) / M_PI, 2);
-    if (o->has_target_def) f += pow((mt->phase_deflation - o->target_def) / M_PI, 2);
-    return f;
-  }
   double phi = o->which == MO_PHASE_INFLATION   ? mt->phase_inflation
                : o->which == MO_PHASE_DEFLATION ? mt->phase_deflation
                                                 : fmin(mt->phase_inflation, mt->phase_deflation);
   return -phi / M_PI;
 }
-static double display_phase(const mo_objective *o, double f) { return has_targets(o) ? f : -f; }
+static double display_phase(const mo_objective *o, double f) {
+  (void)o;
+  return -f;
+}
 
 static double value_carpet_area(const mo_objective *o, const mo_metrics *mt) {
   (void)o;
@@ -50,28 +45,35 @@ static double value_carpet_area(const mo_objective *o, const mo_metrics *mt) {
 static double display_carpet_area(const mo_objective *o, double f) { return display_swept_area(o, f); }
 
 static double value_carpet_phase(const mo_objective *o, const mo_metrics *mt) {
-  if (!mt->has_carpet) return NAN;
-  double phi = mt->carpet.row_phase;
-  return o->has_target_row ? pow((phi - o->target_row) / M_PI, 2) : -phi / M_PI;
+  (void)o;
+  return mt->has_carpet ? -mt->carpet.row_phase / M_PI : NAN;
 }
 static double display_carpet_phase(const mo_objective *o, double f) { return display_phase(o, f); }
+
+/* The least squares of an objective with targets: sum ((phi - phi*) / pi)^2, in the order they were read. */
+static double target_error(const mo_objective *o, const mo_model *m, const mo_data *d, const mo_metrics *mt) {
+  double f = 0.0;
+  for (int k = 0; k < o->ntarget; ++k) f += pow((mo_metric_get(o->target[k].metric, m, d, mt) - o->target[k].value) / M_PI, 2);
+  return f;
+}
 
 /* ---- the registry ------------------------------------------------------------------- */
 
 typedef struct objective_info {
-  const char *name, *needs, *label;
+  const char *name, *needs, *label, *lsq_label;
+  int targets[MO_MAX_TARGETS];
   double (*value)(const mo_objective *o, const mo_metrics *mt);
   double (*display)(const mo_objective *o, double f);
 } objective_info;
 
 static const objective_info objectives[MO_OBJ_COUNT] = {
-#define MO_OBJECTIVE_INFO(id, name, needs, label) {#name, needs, label, value_##name, display_##name},
+#define MO_OBJECTIVE_INFO(id, name, needs, label, lsq_label, t0, t1) {#name, needs, label, lsq_label, {t0, t1}, value_##name, display_##name},
     MO_OBJECTIVE_LIST(MO_OBJECTIVE_INFO)
 #undef MO_OBJECTIVE_INFO
 };
 
 static const char objective_names[] =
-#define MO_OBJECTIVE_TEXT(id, name, needs, label) ", \"" #name "\""
+#define MO_OBJECTIVE_TEXT(id, name, needs, label, lsq_label, t0, t1) ", \"" #name "\""
     MO_OBJECTIVE_LIST(MO_OBJECTIVE_TEXT)
 #undef MO_OBJECTIVE_TEXT
     ;
@@ -88,10 +90,14 @@ const char *mo_objective_needs(int kind) { return kind >= 0 && kind < MO_OBJ_COU
 
 const char *mo_objective_names(void) { return objective_names + 2; }
 
-int mo_objective_least_squares(const mo_objective *o) { return has_targets(o); }
+int mo_objective_target_metric(int kind, int k) {
+  return kind >= 0 && kind < MO_OBJ_COUNT && k >= 0 && k < MO_MAX_TARGETS ? objectives[kind].targets[k] : -1;
+}
+
+int mo_objective_least_squares(const mo_objective *o) { return o->ntarget > 0; }
 
 double mo_objective_value(const mo_objective *o, const mo_model *m, const mo_data *d, const mo_metrics *mt) {
-  double f = objectives[o->kind].value(o, mt);
+  double f = o->ntarget > 0 ? target_error(o, m, d, mt) : objectives[o->kind].value(o, mt);
   if (o->uniformity_weight > 0.0) {
     double U = mo_metric_get(MO_METRIC_stroke_uniformity, m, d, mt);
     f += o->uniformity_weight * (1.0 - (isfinite(U) ? U : 0.0));
@@ -115,11 +121,10 @@ double mo_constraint_violation(const mo_objective *o, const double *c) {
   return o->ncons ? v : 0.0;
 }
 
-double mo_objective_display(const mo_objective *o, double f) { return objectives[o->kind].display(o, f); }
+double mo_objective_display(const mo_objective *o, double f) { return o->ntarget > 0 ? f : objectives[o->kind].display(o, f); }
 
 const char *mo_objective_label(const mo_objective *o) {
   if (o->uniformity_weight > 0.0) return "objective (scaled, with the stroke-uniformity term)";
-  if (o->kind == MO_OBJ_PHASE && has_targets(o)) return "phase error sum ((phi - phi*)/pi)^2";
-  if (o->kind == MO_OBJ_CARPET_PHASE && has_targets(o)) return "row phase error ((phi - phi*)/pi)^2";
+  if (o->ntarget > 0) return objectives[o->kind].lsq_label;
   return objectives[o->kind].label;
 }

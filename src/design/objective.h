@@ -16,6 +16,8 @@
  *                neighbour phase shift along the carpet's rows; with one
  *                ("targets": {"carpet_row_phase_rad": phi*}):
  *                f = ((phi_row - phi*) / pi)^2
+ * An objective with targets is the same least squares whatever its kind
+ * (mo_objective_value); its kind only says which metrics they may name.
  * plus, optionally, w (1 - U) with U = smallest / largest array stroke
  * ("stroke_uniformity": {"weight": w}).  Constraints are metric >= or <=
  * value (analysis/metric.h), as c = (value - metric) / s <= 0 (or the
@@ -32,17 +34,29 @@
 #include "engine/data.h"
 #include "engine/model.h"
 
-/* X(id, name, scene block it needs, display label) */
-#define MO_OBJECTIVE_LIST(X)                                                            \
-  X(AREA, swept_area, "cilium", "swept area (mm^2)")                                    \
-  X(FLOW, flow_rate, "cilium", "net flow speed (mm/min)")                               \
-  X(PHASE, phase, "array", "phase shift (pi rad)")                                     \
-  X(CARPET_AREA, carpet_area, "carpet", "mean swept area of the carpet's cilia (mm^2)")  \
-  X(CARPET_PHASE, carpet_phase, "carpet", "row phase shift of the carpet (pi rad)")
+/* X(id, name, scene block it needs, display label, label with targets (NULL: it takes none), the metrics
+ *   "targets" may name (-1: none; every one a phase in rad, so its error is scaled by pi)) */
+#define MO_OBJECTIVE_LIST(X)                                                                                    \
+  X(AREA, swept_area, "cilium", "swept area (mm^2)", NULL, -1, -1)                                              \
+  X(FLOW, flow_rate, "cilium", "net flow speed (mm/min)", NULL, -1, -1)                                         \
+  X(PHASE, phase, "array", "phase shift (pi rad)", "phase error sum ((phi - phi*)/pi)^2",                      \
+    MO_METRIC_phase_inflation_rad, MO_METRIC_phase_deflation_rad)                                             \
+  X(CARPET_AREA, carpet_area, "carpet", "mean swept area of the carpet's cilia (mm^2)", NULL, -1, -1)          \
+  X(CARPET_PHASE, carpet_phase, "carpet", "row phase shift of the carpet (pi rad)",                           \
+    "row phase error ((phi - phi*)/pi)^2", MO_METRIC_carpet_row_phase_rad, -1)
+
+/** Most targets an objective takes (the metric columns of MO_OBJECTIVE_LIST). */
+#define MO_MAX_TARGETS 2
+
+/** A target of a least-squares objective: a metric (MO_METRIC_*, a phase in rad) and its value. */
+typedef struct mo_target {
+  int metric;
+  double value;
+} mo_target;
 
 /** Objective kinds. */
 typedef enum mo_obj_kind {
-#define MO_OBJECTIVE_ENUM(id, name, needs, label) MO_OBJ_##id,
+#define MO_OBJECTIVE_ENUM(id, name, needs, label, lsq_label, t0, t1) MO_OBJ_##id,
   MO_OBJECTIVE_LIST(MO_OBJECTIVE_ENUM)
 #undef MO_OBJECTIVE_ENUM
   MO_OBJ_COUNT
@@ -72,10 +86,8 @@ typedef struct mo_constraint {
 typedef struct mo_objective {
   mo_obj_kind kind;
   mo_phase_which which;          /**< phase objectives without targets */
-  int has_target_inf, has_target_def;
-  double target_inf, target_def; /**< rad */
-  int has_target_row;            /**< carpet_phase with a target */
-  double target_row;             /**< rad */
+  int ntarget;                   /**< targets (0: the quantity is maximised) */
+  mo_target target[MO_MAX_TARGETS];
   double uniformity_weight;      /**< weight of 1 - stroke uniformity */
   int ncons;
   mo_constraint cons[MO_MAX_CONS];
@@ -90,8 +102,11 @@ const char *mo_objective_name(int kind);
 /** The scene block it needs ("cilium", "array" or "carpet"; a carpet may also come from a pattern). */
 const char *mo_objective_needs(int kind);
 
-/** The names as text: "\"swept_area\", \"flow_rate\" or \"phase\"". */
+/** The names as text: "\"swept_area\", \"flow_rate\", ...". */
 const char *mo_objective_names(void);
+
+/** The metric that target k of an objective kind may name (MO_METRIC_*), or -1 (k < MO_MAX_TARGETS). */
+int mo_objective_target_metric(int kind, int k);
 
 /** Whether f is a least-squares error against targets (minimised as shown) rather than a quantity maximised. */
 int mo_objective_least_squares(const mo_objective *obj);

@@ -118,40 +118,49 @@ static int parse_objective(mo_problem *P, mo_error *err) {
   return MO_OK;
 }
 
-/* "targets" of a least-squares carpet_phase objective: {"carpet_row_phase_rad": phi*} */
-static int parse_row_target(mo_problem *P, json_t *tg, mo_error *err) {
-  static const char *const keys[] = {"carpet_row_phase_rad", NULL};
-  if (!json_is_object(tg)) return PFAIL(P, "optimize.targets", 0, "is not an object, expected {\"carpet_row_phase_rad\": ...}");
-  int st = check_keys(P, tg, "optimize.targets", keys, err);
-  if (st != MO_OK) return st;
-  json_t *t = json_object_get(tg, "carpet_row_phase_rad");
-  if (!t) return PFAIL(P, "optimize.targets", 0, "is empty, expected a target carpet_row_phase_rad");
-  if (!json_is_number(t) || !isfinite(json_number_value(t)))
-    return PFAIL(P, "optimize.targets.carpet_row_phase_rad", 0, "is not a number, expected a phase in rad");
-  P->obj.has_target_row = 1;
-  P->obj.target_row = json_number_value(t);
-  return MO_OK;
+/* The metrics the problem's objective takes targets of (ids, and their names as keys, NULL-terminated) and
+ * the names as text for a message ("a", "a and/or b"); how many. */
+static int target_keys(const mo_objective *o, int ids[MO_MAX_TARGETS], const char *keys[MO_MAX_TARGETS + 1], char *text,
+                       size_t cap) {
+  int n = 0;
+  text[0] = '\0';
+  for (int k = 0; k < MO_MAX_TARGETS; ++k) {
+    int id = mo_objective_target_metric(o->kind, k);
+    if (id < 0) continue;
+    ids[n] = id;
+    keys[n] = mo_metric_name(id);
+    size_t len = strlen(text);
+    snprintf(text + len, cap - len, "%s%s", n ? " and/or " : "", keys[n]);
+    n++;
+  }
+  keys[n] = NULL;
+  return n;
 }
 
-/* "targets" of a least-squares phase objective */
+/* "targets" of a least-squares objective: {METRIC: value} for the metrics its kind takes (objective.h). */
 static int parse_targets(mo_problem *P, mo_error *err) {
-  static const char *const tkeys[] = {"phase_inflation_rad", "phase_deflation_rad", NULL};
   mo_objective *o = &P->obj;
   json_t *tg = json_object_get(P->block, "targets");
   if (!tg) return MO_OK;
-  if (o->kind == MO_OBJ_CARPET_PHASE) return parse_row_target(P, tg, err);
-  if (!json_is_object(tg)) return PFAIL(P, "optimize.targets", 0, "is not an object, expected {\"phase_inflation_rad\": ..., \"phase_deflation_rad\": ...}");
-  int st = check_keys(P, tg, "optimize.targets", tkeys, err);
+  int ids[MO_MAX_TARGETS];
+  const char *keys[MO_MAX_TARGETS + 1];
+  char names[200];
+  if (target_keys(o, ids, keys, names, sizeof names) == 0)
+    return PFAIL(P, "optimize.targets", 1, "only applies to an objective with targets, expected the phase or carpet_phase objective");
+  if (!json_is_object(tg)) return PFAIL(P, "optimize.targets", 0, "is not an object, expected a target %s in rad", names);
+  int st = check_keys(P, tg, "optimize.targets", keys, err);
   if (st != MO_OK) return st;
-  json_t *ti = json_object_get(tg, "phase_inflation_rad"), *td = json_object_get(tg, "phase_deflation_rad");
-  if (ti && !json_is_number(ti)) return PFAIL(P, "optimize.targets.phase_inflation_rad", 0, "is not a number, expected a phase in rad");
-  if (td && !json_is_number(td)) return PFAIL(P, "optimize.targets.phase_deflation_rad", 0, "is not a number, expected a phase in rad");
-  if (!ti && !td) return PFAIL(P, "optimize.targets", 0, "is empty, expected a target phase_inflation_rad and/or phase_deflation_rad");
-  if (o->kind != MO_OBJ_PHASE) return PFAIL(P, "optimize.targets", 1, "only applies to the phase and carpet_phase objectives");
-  o->has_target_inf = ti != NULL;
-  o->has_target_def = td != NULL;
-  o->target_inf = ti ? json_number_value(ti) : 0.0;
-  o->target_def = td ? json_number_value(td) : 0.0;
+  o->ntarget = 0;
+  for (int k = 0; keys[k]; ++k) { /* in the objective's order, whatever the file's */
+    json_t *t = json_object_get(tg, keys[k]);
+    if (!t) continue;
+    char at[600];
+    snprintf(at, sizeof at, "optimize.targets.%s", keys[k]);
+    if (!json_is_number(t) || !isfinite(json_number_value(t))) return PFAIL(P, at, 0, "is not a number, expected a phase in rad");
+    o->target[o->ntarget].metric = ids[k];
+    o->target[o->ntarget++].value = json_number_value(t);
+  }
+  if (o->ntarget == 0) return PFAIL(P, "optimize.targets", 0, "is empty, expected a target %s", names);
   return MO_OK;
 }
 
@@ -660,10 +669,10 @@ static int simulate_design(mo_evaluator *E, mo_eval *out, mo_error *err) {
   r.data = E->data;
   r.metrics_only = 1;
   int used = 0;
-  json_t *note = NULL;
+  json_t *note = NULL; /* the summary's "parts" block: no summary here */
   int st = mo_parts_exec(&r, &used, &note, err);
-  if (st == MO_OK && used) out->parts = (int)json_integer_value(json_object_get(note, "count"));
   json_decref(note);
+  if (st == MO_OK) out->parts = used;
   if (st != MO_OK || used) {
     E->metrics = r.metrics; /* NULL, or the parts' metrics */
     return st;

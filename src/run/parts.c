@@ -201,6 +201,10 @@ static int part_lists(const mo_model *m, parts *P) {
     pt->cil = malloc((size_t)(v->ncil > 0 ? v->ncil : 1) * sizeof *pt->cil);
     if (!pt->act || !pt->edge || !pt->src || !pt->cil) return MO_ENOMEM;
     memcpy(pt->src, P->slist + P->sstart[q], (size_t)v->nsrc * sizeof *pt->src);
+    v->act = pt->act;
+    v->edge = pt->edge;
+    v->src = pt->src;
+    v->cil = pt->cil;
     v->nact = v->nedge = v->ncil = 0; /* counters again, for the fill */
   }
   for (int a = 0; a < m->nact; ++a) {
@@ -214,13 +218,6 @@ static int part_lists(const mo_model *m, parts *P) {
   for (int i = 0; i < nc; ++i) {
     part *pt = &P->p[P->comp[m->carpet.base[i]]];
     pt->cil[pt->view.ncil++] = i;
-  }
-  for (int q = 0; q < P->n; ++q) {
-    mo_part_view *v = &P->p[q].view;
-    v->act = P->p[q].act;
-    v->edge = P->p[q].edge;
-    v->src = P->p[q].src;
-    v->cil = P->p[q].cil;
   }
   return MO_OK;
 }
@@ -547,9 +544,9 @@ int mo_parts_exec(mo_run *r, int *used, json_t **note, mo_error *err) {
   int apart = P.n > 1 ? rule(r, &P, why, sizeof why) : 0;
   int st = MO_OK, whole = 1;
   if (apart) st = run_apart(r, &P, &whole, why, sizeof why, err);
-  if (st == MO_OK && !whole) *used = 1;
+  if (st == MO_OK && !whole) *used = P.n;
   long since = mo_json_failures();
-  if (st == MO_OK) *note = parts_json(&P, *used, why);
+  if (st == MO_OK) *note = parts_json(&P, *used > 0, why);
   if (st == MO_OK && P.n > 1 && (!*note || mo_json_failures() != since)) {
     json_decref(*note);
     *note = NULL;

@@ -68,8 +68,8 @@
 int mo_parts_count(const mo_run *r, char *why, size_t cap);
 
 /**
- * Make the run part by part when the rule above says so: *used is then 1
- * and r->metrics and r->result are set as mo_run_exec sets them (r->metrics
+ * Make the run part by part when the rule above says so: *used is then the
+ * number of parts it ran in, and r->metrics and r->result are set as mo_run_exec sets them (r->metrics
  * alone with r->metrics_only).  *used 0
  * with MO_OK: run it whole (the rule said no, or a part failed or was
  * subharmonic).  A network of two parts or more (and MO_PARTS_MIN_ACTUATORS

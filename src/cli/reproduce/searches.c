@@ -538,13 +538,19 @@ static void carpet_text(mo_strbuf *b, const mo_eval *e) {
 }
 
 static void carpet_section(mo_strbuf *b, const char *scene, const mo_problem *P, const mo_opt_result *r) {
+  if (P->obj.ncons < 1 || r->best < 0) {
+    mo_sb_printf(b, "## Carpet\n\n`problems/%s.json` has no constraint or found no design: nothing to report.\n\n", scene);
+    return;
+  }
   const mo_task_result *B = &r->task[r->best];
   mo_eval base;
   int have_base = evaluate_baseline(P, &base) == MO_OK;
+  const mo_constraint *c = &P->obj.cons[0];
   mo_sb_printf(b, "## Carpet: metachrony under a stroke constraint\n\n`problems/%s.json` searches the row tubes of the "
-                  "16 × 16 carpet of `problems/carpet-16x16.json` (their bore into column 2 and the bore ratio from "
-                  "column to column) for the largest phase shift along the rows while every cilium still sweeps at "
-                  "least 40 mm² (`carpet_area_min_m2 >= 4e-5`).\n\n", scene);
+                  "carpet of `problems/carpet-16x16.json` (their bore into column 2 and the bore ratio from column to "
+                  "column) for the largest phase shift along the rows under the constraint `%s %s %g`%s.\n\n",
+               scene, c->name, c->geq ? ">=" : "<=", c->value,
+               c->ref.id == MO_METRIC_carpet_area_min_m2 ? " (every cilium's swept area)" : "");
   if (have_base) {
     mo_sb_printf(b, "The shipped design (its own values): ");
     carpet_text(b, &base);
@@ -558,8 +564,9 @@ static void carpet_section(mo_strbuf *b, const char *scene, const mo_problem *P,
                  B->best.metric[MO_METRIC_carpet_row_phase_rad] / base.metric[MO_METRIC_carpet_row_phase_rad]);
   mo_sb_printf(b, "design: ");
   design_text(P, B, b);
-  mo_sb_printf(b, ". Cost: %ld evaluations (%ld failed), %.1f s on %d threads, each evaluation's 16 rows integrated "
-                  "apart (%d parts); ", r->evals, r->failures, r->wall_s, r->threads, B->best.parts);
+  mo_sb_printf(b, ". Cost: %ld evaluations (%ld failed), %.1f s on %d threads, each evaluation integrated in %d "
+                  "independent parts (its rows, src/run/parts.h); ", r->evals, r->failures, r->wall_s, r->threads,
+               B->best.parts);
   strategy_text(P, r, b);
   mo_sb_printf(b, "%s.\n\n", r->auglag ? ", in AUGLAG" : "");
   periodic_text(b, &B->best);
