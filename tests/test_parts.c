@@ -41,6 +41,14 @@
  *    smallest swept area and the row delay): section 2 measures each
  *    within 3e-5 of the rtol 1e-9 reference, while a row left out or
  *    analysed twice moves the mean area by a quarter.
+ * 9. Twins: the uniform carpet's 4 rows (every one fed by the supply, alike
+ *    but for their ids) are integrated once for all four.  Its result is
+ *    bit for bit that of the same run integrating every row (the metrics,
+ *    the snaps and the timeseries), with a quarter of its steps, and its
+ *    mean swept area agrees with the whole run's within EVAL_AGREE.  The
+ *    rule (section 1): the uniform carpet is made in 4 parts, 1 distinct;
+ *    two chains from the supply with different tubes (fed alike, no twins)
+ *    run whole; with the same tubes, in 2 parts, 1 distinct.
  */
 #include <math.h>
 #include <stdio.h>
@@ -89,6 +97,20 @@ static char *chain_text(int n) {
   return b.oom ? NULL : b.s;
 }
 
+/* Two chains of n from the supply, their tubes of bores d1 and d2. */
+static char *chains_text(int n, double d1, double d2) {
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "{\"name\": \"chains\", \"sources\": [{\"id\": \"supply\", \"waveform\": {\"shape\": \"trapezoid\", "
+                   "\"low\": 0, \"high\": 320000, \"rise\": 1, \"hold\": 9, \"fall\": 4, \"rest\": 4}}],\n\"patterns\": [");
+  for (int k = 0; k < 2; ++k)
+    mo_sb_printf(&b, "%s{\"pattern\": \"chain\", \"id\": \"c%d\", \"from\": \"supply\", \"n\": %d, "
+                     "\"actuator\": {\"type\": \"NM-low\"}, \"tube\": {\"law\": \"laminar\", \"diameter\": %.17g, "
+                     "\"length\": 0.1}}",
+                 k ? ", " : "", k + 1, n, k ? d2 : d1);
+  mo_sb_printf(&b, "],\n\"simulate\": {\"max_cycles\": 2, \"samples\": 200}}\n");
+  return b.oom ? NULL : b.s;
+}
+
 static int load_text(mo_run *r, const char *text, mo_error *err) {
   memset(r, 0, sizeof *r);
   if (!text) return mo_fail(err, MO_ENOMEM, "out of memory");
@@ -129,7 +151,9 @@ static void expect_count(char *text, int count, const char *why_part) {
 
 static void the_rule(void) {
   expect_count(carpet_text(4, 8, 0.3, 1, 1e-7), 4, "different sources");
-  expect_count(carpet_text(4, 8, 0.0, 1, 1e-7), 1, "same sources");
+  expect_count(carpet_text(4, 8, 0.0, 1, 1e-7), 4, "4 parts, 1 distinct");
+  expect_count(chains_text(16, 8e-4, 7e-4), 1, "no two are twins");
+  expect_count(chains_text(16, 8e-4, 8e-4), 2, "2 parts, 1 distinct");
   expect_count(carpet_text(4, 8, 0.3, 0, 1e-7), 1, "\"split\" is false");
   expect_count(carpet_text(2, 4, 0.3, 1, 1e-7), 1, "fewer actuators");
   expect_count(chain_text(48), 1, "");
@@ -327,7 +351,9 @@ static void feed_cycle(const mo_model *m, const row_part *p, mo_sink *s, mo_data
 static mo_metrics *pass1_of(const mo_run *r, const row_part *p, const double *phase, int n, double *tip_sum) {
   mo_error err;
   if (mo_metrics_parts_begin(r->model, r->data, &err) != MO_OK) return NULL;
-  mo_sink s = mo_metrics_part_sink(r->data, &p->v);
+  mo_part_cursor cur = {&p->v, 0, 0, 0};
+  mo_part_group g = {1, &cur, NULL};
+  mo_sink s = mo_metrics_group_sink(r->data, &g);
   for (int k = 0; k < n; ++k) {
     s.begin(s.ctx, r->data);
     feed_cycle(r->model, p, &s, r->data, phase[k]);
@@ -476,6 +502,56 @@ static void evaluations(void) {
   mo_problem_free(W);
 }
 
+/* ---- 9 ------------------------------------------------------------------------------ */
+
+static long parts_int(const mo_run *r, const char *key) {
+  json_t *sum = json_loads(r->result->summary, 0, NULL);
+  long v = (long)json_integer_value(json_object_get(json_object_get(sum, "parts"), key));
+  json_decref(sum);
+  return v;
+}
+
+/* The uniform carpet's mean swept area, relative difference between two runs. */
+static double area_difference(const mo_run *a, const mo_run *b) {
+  double x = mo_metric_get(MO_METRIC_carpet_area_mean_m2, a->model, a->data, a->metrics);
+  double y = mo_metric_get(MO_METRIC_carpet_area_mean_m2, b->model, b->data, b->metrics);
+  return fabs(x - y) / fmax(fabs(x), fabs(y));
+}
+
+static int run_twins(mo_run *r, int integrate_twins, int split) {
+  mo_error err;
+  char *text = carpet_text(4, 8, 0.0, split, 1e-7);
+  int st = load_text(r, text, &err);
+  free(text);
+  r->integrate_twins = integrate_twins;
+  if (st == MO_OK) st = mo_run_exec(r, &err);
+  if (st != MO_OK) fprintf(stderr, "run: %s\n", err.msg);
+  return st;
+}
+
+static void twins(void) {
+  mo_run a, b, w;
+  int ok = run_twins(&a, 0, 1) == MO_OK;
+  ok &= run_twins(&b, 1, 1) == MO_OK;
+  ok &= run_twins(&w, 0, 0) == MO_OK;
+  CHECK(ok);
+  if (ok) {
+    printf("twins: %ld parts, %ld integrated, %ld steps; every part integrated: %ld, %ld steps; whole: %ld steps\n",
+           parts_int(&a, "count"), parts_int(&a, "integrated"), a.data->stats.steps, parts_int(&b, "integrated"),
+           b.data->stats.steps, w.data->stats.steps);
+    CHECK(parts_int(&a, "count") == 4 && parts_int(&a, "integrated") == 1 && parts_int(&b, "integrated") == 4);
+    CHECK(4 * a.data->stats.steps == b.data->stats.steps);
+    CHECK(a.data->nsnap == b.data->nsnap && a.data->nsnap > 0);
+    CHECK(same_results(&a, &b));
+    double rel = area_difference(&a, &w);
+    printf("twins against whole: mean swept area differs by %.2g relative\n", rel);
+    CHECK(rel <= EVAL_AGREE);
+  }
+  mo_run_free(&a);
+  mo_run_free(&b);
+  mo_run_free(&w);
+}
+
 int main(void) {
   TEST_INIT();
   the_rule();
@@ -486,5 +562,6 @@ int main(void) {
   restart();
   interrupted();
   evaluations();
+  twins();
   TEST_MAIN_END();
 }

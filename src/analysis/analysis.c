@@ -380,7 +380,7 @@ int mo_metrics_parts_begin(const mo_model *m, mo_data *d, mo_error *err) {
   return st == MO_OK ? mo_analyzer_parts_begin(an, 0, err) : st;
 }
 
-mo_sink mo_metrics_part_sink(mo_data *d, const mo_part_view *p) { return mo_analyzer_part_sink(d->analyzer, p); }
+mo_sink mo_metrics_group_sink(mo_data *d, mo_part_group *g) { return mo_analyzer_group_sink(d->analyzer, g); }
 
 /* Pass 2 over every part's recorded cycle, a part at a time, and the output rows after the last. */
 static int parts_pass2(mo_analyzer *an, const mo_model *m, mo_data *d, int nparts, long nout, mo_part_replay_fn replay,

@@ -516,12 +516,43 @@ static void part_begin(void *ctx, mo_data *d) {
   else an->part_mismatch = 1;
 }
 
-mo_sink mo_analyzer_part_sink(mo_analyzer *an, const mo_part_view *p) {
-  an->part = p;
-  an->part_out = 0;
-  an->part_began = 0;
-  an->part_samples = 0;
-  mo_sink s = {part_sample, part_begin, an};
+/* The analyser at a part's cursor, and the cursor where the analyser left it. */
+static void cursor_load(mo_analyzer *an, const mo_part_cursor *c) {
+  an->part = c->view;
+  an->part_out = c->out;
+  an->part_began = c->began;
+  an->part_samples = c->samples;
+}
+
+static void cursor_save(const mo_analyzer *an, mo_part_cursor *c) {
+  c->out = an->part_out;
+  c->began = an->part_began;
+  c->samples = an->part_samples;
+}
+
+static void group_sample(void *ctx, mo_data *d, double t, unsigned flags, const double *v, const double *ps) {
+  mo_part_group *g = ctx;
+  for (int k = 0; k < g->n; ++k) {
+    cursor_load(g->an, &g->cur[k]);
+    part_sample(g->an, d, t, flags, v, ps);
+    cursor_save(g->an, &g->cur[k]);
+  }
+}
+
+static void group_begin(void *ctx, mo_data *d) {
+  mo_part_group *g = ctx;
+  for (int k = 0; k < g->n; ++k) {
+    cursor_load(g->an, &g->cur[k]);
+    part_begin(g->an, d);
+    cursor_save(g->an, &g->cur[k]);
+  }
+}
+
+mo_sink mo_analyzer_group_sink(mo_analyzer *an, mo_part_group *g) {
+  g->an = an;
+  for (int k = 0; k < g->n; ++k) g->cur[k].out = g->cur[k].samples = g->cur[k].began = 0;
+  cursor_load(an, &g->cur[0]);
+  mo_sink s = {group_sample, group_begin, g};
   return s;
 }
 

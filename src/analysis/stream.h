@@ -145,8 +145,9 @@ void mo_analyzer_end(mo_analyzer *an, mo_data *d);
  */
 int mo_analyzer_parts_begin(mo_analyzer *an, long nout, mo_error *err);
 
-/** The sink that feeds the current pass with part p's samples (p must outlive the pass). */
-mo_sink mo_analyzer_part_sink(mo_analyzer *an, const mo_part_view *p);
+/** The sink that feeds the current pass with the samples of a group of parts (analysis.h; g must outlive the
+ *  pass): each sample once for each part of g, through its cursor (zeroed here). */
+mo_sink mo_analyzer_group_sink(mo_analyzer *an, mo_part_group *g);
 
 /**
  * After every part's samples of pass 2: the output rows (and kymograph rows)

@@ -24,6 +24,7 @@ typedef struct part {
   mo_model *m;
   mo_data *d;
   mo_stats before;   /* its stats before the analysis's replays */
+  int rep;           /* the part integrated for it: itself, or the first part of which it is a twin (m, d NULL) */
 } part;
 
 typedef struct parts {
@@ -31,6 +32,10 @@ typedef struct parts {
   part *p;
   int *comp;           /* the part of each actuator */
   int *sstart, *slist; /* the sources feeding part q: slist[sstart[q] .. sstart[q + 1]), ascending */
+  int *local;          /* each actuator's index in its part */
+  unsigned char *path; /* each actuator's flag: the whole model samples its state change (a carpet tip path) */
+  int nrep;            /* the parts integrated (the rest are twins) */
+  mo_part_cursor *cur; /* scratch: the analysis's cursors of one part and its twins */
 } parts;
 
 static void parts_free(parts *P);
@@ -123,6 +128,55 @@ static int cilia_whole(const mo_model *m, const int *comp) {
   return 1;
 }
 
+/* ---- twins ---------------------------------------------------------------------------- */
+
+/* Two actuators compiled alike (ids aside). */
+static int same_actuator(const mo_actuator *a, const mo_actuator *b) {
+  return a->curve == b->curve && a->kind == b->kind && a->src == b->src && a->v0 == b->v0 && a->has_v0 == b->has_v0 &&
+         a->vscale == b->vscale && a->V0 == b->V0;
+}
+
+static int same_law(const mo_flow_law *a, const mo_flow_law *b) {
+  return a->law == b->law && a->diameter == b->diameter && a->length == b->length && a->mu == b->mu && a->rho == b->rho &&
+         a->G == b->G && a->K == b->K && a->dp0 == b->dp0 && a->s0 == b->s0;
+}
+
+/* Two ends alike: the same source, or actuators at the same index in their parts. */
+static int same_end(const parts *P, int act_a, mo_end ea, int act_b, mo_end eb) {
+  if (act_a < 0 || act_b < 0) return act_a < 0 && act_b < 0 && ea.src == eb.src;
+  return P->local[act_a] == P->local[act_b];
+}
+
+/* Parts p and q twins: fed by the same sources, their actuators, tip-path flags and restrictors alike in order,
+ * each restrictor between the same local ends.  Their scenes then compile to the same models but for the ids,
+ * and their runs are the same bit for bit (test_parts, section 9). */
+static int twins(const mo_model *m, const parts *P, const unsigned char *path, int p, int q) {
+  const mo_part_view *a = &P->p[p].view, *b = &P->p[q].view;
+  if (a->nact != b->nact || a->nedge != b->nedge || a->nsrc != b->nsrc || a->ncil != b->ncil) return 0;
+  if (memcmp(a->src, b->src, (size_t)a->nsrc * sizeof *a->src) != 0) return 0;
+  for (int j = 0; j < a->nact; ++j)
+    if (!same_actuator(&m->act[a->act[j]], &m->act[b->act[j]]) || path[a->act[j]] != path[b->act[j]]) return 0;
+  for (int j = 0; j < a->nedge; ++j) {
+    const mo_edge *x = &m->edge[a->edge[j]], *y = &m->edge[b->edge[j]];
+    if (!same_law(&x->law, &y->law) || !same_end(P, x->act_a, x->a, y->act_a, y->a) ||
+        !same_end(P, x->act_b, x->b, y->act_b, y->b))
+      return 0;
+  }
+  return 1;
+}
+
+/* Each part's rep: the first part it is a twin of (itself if none), and the count of reps. */
+static void find_twins(const mo_model *m, parts *P, const unsigned char *path) {
+  P->nrep = 0;
+  for (int p = 0; p < P->n; ++p) {
+    int r = p;
+    for (int q = 0; q < p && r == p; ++q)
+      if (P->p[q].rep == q && twins(m, P, path, q, p)) r = q;
+    P->p[p].rep = r;
+    P->nrep += r == p;
+  }
+}
+
 /* ---- the rule ------------------------------------------------------------------------- */
 
 /* The rule of run/parts.h on a model whose parts P holds: 1 (apart) or 0, with why. */
@@ -134,23 +188,36 @@ static int rule(const mo_run *r, const parts *P, char *why, size_t cap) {
   else if (m->npc > 0) no = "some actuators are pressure-controlled";
   else if (m->cilium.nseg > 0) no = "the scene has a \"cilium\" block";
   else if (r->data->wall_limit > 0.0) no = "the run has a wall-time limit, which one integrator keeps";
-  else if (P->n > MO_PARTS_MAX_PARTS) no = "more parts than MO_PARTS_MAX_PARTS (each has an integrator and data of its own)";
+  else if (P->nrep > MO_PARTS_MAX_PARTS) no = "more distinct parts than MO_PARTS_MAX_PARTS (each has an integrator and data of its own)";
   else if (!cilia_whole(m, P->comp)) no = "a carpet cilium's base and tip lie in different parts";
   else if ((double)(m->set.samples + 2) * m->nact > (double)MO_PARTS_MAX_OUT_CELLS) no = "its output samples would not fit";
-  else if (fed_alike(P)) no = "every part is fed by the same sources (they snap together, and one integrator takes one part's steps for all)";
-  if (why && cap) snprintf(why, cap, "%s", no ? no : "the parts are fed by different sources");
+  else if (P->nrep == P->n && fed_alike(P)) no = "every part is fed by the same sources and no two are twins (they snap together, and one integrator takes one part's steps for all)";
+  if (!why || !cap) return no ? 0 : 1;
+  if (no) snprintf(why, cap, "%s", no);
+  else if (P->nrep < P->n) snprintf(why, cap, "%d parts, %d distinct: each integrated once for its twins (parts alike but for their ids)", P->n, P->nrep);
+  else snprintf(why, cap, "the parts are fed by different sources");
   return no ? 0 : 1;
 }
 
-/* The parts of the run's model: P->comp, P->n and their sources (P->p not made); MO_ENOMEM. */
+static int part_lists(const mo_model *m, parts *P);
+
+/* The parts of the run's model: P->comp, P->n, their sources, lists and twins (their models not made); MO_ENOMEM. */
 static int find_parts(const mo_model *m, parts *P) {
   size_t na = (size_t)(m->nact > 0 ? m->nact : 1);
   P->comp = malloc(na * sizeof *P->comp);
+  P->local = malloc(na * sizeof *P->local);
+  P->path = calloc(na, 1);
   int *up = malloc(na * sizeof *up);
-  int st = P->comp && up ? MO_OK : MO_ENOMEM;
+  int st = P->comp && P->local && P->path && up ? MO_OK : MO_ENOMEM;
   if (st == MO_OK) P->n = m->nact > 0 ? components(m, P->comp, up) : 1;
   free(up);
-  return st == MO_OK ? find_sources(m, P) : st;
+  if (st == MO_OK) st = find_sources(m, P);
+  if (st == MO_OK && !(P->p = calloc((size_t)P->n, sizeof *P->p))) st = MO_ENOMEM;
+  if (st == MO_OK && !(P->cur = calloc((size_t)P->n, sizeof *P->cur))) st = MO_ENOMEM;
+  if (st == MO_OK) st = part_lists(m, P);
+  for (int k = 0; st == MO_OK && k < m->npath; ++k) P->path[m->dyn_act[m->path_dyn[k]]] = 1;
+  if (st == MO_OK) find_twins(m, P, P->path);
+  return st;
 }
 
 int mo_parts_count(const mo_run *r, char *why, size_t cap) {
@@ -182,6 +249,9 @@ static void parts_free(parts *P) {
   free(P->comp);
   free(P->sstart);
   free(P->slist);
+  free(P->local);
+  free(P->path);
+  free(P->cur);
   memset(P, 0, sizeof *P);
 }
 
@@ -209,6 +279,7 @@ static int part_lists(const mo_model *m, parts *P) {
   }
   for (int a = 0; a < m->nact; ++a) {
     part *pt = &P->p[P->comp[a]];
+    P->local[a] = pt->view.nact;
     pt->act[pt->view.nact++] = a;
   }
   for (int e = 0; e < m->nedge; ++e) {
@@ -287,28 +358,29 @@ static void mark_paths(const part *pt, const unsigned char *path, unsigned char 
 }
 
 /* Part p: its scene, model and data (the data with the run's hooks and settings). */
-static int make_part(const mo_run *r, const parts *P, int p, const unsigned char *path, unsigned char *on, mo_error *err) {
+static int make_part(const mo_run *r, const parts *P, int p, unsigned char *on, mo_error *err) {
   const mo_model *m = r->model;
   part *pt = &P->p[p];
   int st = part_spec(r->spec, m, pt, err);
   if (st == MO_OK) st = mo_model_build(&pt->spec, m->set.model_level, &pt->m, err);
   if (st == MO_OK && !part_matches(m, pt))
     st = mo_fail(err, MO_EINTERNAL, "parts: part %d did not compile as the whole network's part", p + 1);
-  if (st == MO_OK) mark_paths(pt, path, on);
+  if (st == MO_OK) mark_paths(pt, P->path, on);
   if (st == MO_OK) st = mo_data_make(pt->m, &pt->d, err);
   if (st == MO_OK) mo_data_take_settings(pt->d, r->data);
   return st;
 }
 
+/* The model and data of every part integrated (with r->integrate_twins, every part, each its own rep). */
 static int make_parts(const mo_run *r, parts *P, mo_error *err) {
-  const mo_model *m = r->model;
-  P->p = calloc((size_t)P->n, sizeof *P->p);
-  unsigned char *path = calloc((size_t)m->nact, 1), *on = calloc((size_t)m->nact, 1);
-  int st = P->p && path && on && part_lists(m, P) == MO_OK ? MO_OK
-                                                           : mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
-  for (int k = 0; st == MO_OK && k < m->npath; ++k) path[m->dyn_act[m->path_dyn[k]]] = 1;
-  for (int p = 0; st == MO_OK && p < P->n; ++p) st = make_part(r, P, p, path, on, err);
-  free(path);
+  unsigned char *on = calloc((size_t)r->model->nact, 1);
+  int st = on ? MO_OK : mo_fail(err, MO_ENOMEM, "out of memory for the parts of the network");
+  if (r->integrate_twins) {
+    for (int p = 0; p < P->n; ++p) P->p[p].rep = p;
+    P->nrep = P->n;
+  }
+  for (int p = 0; st == MO_OK && p < P->n; ++p)
+    if (P->p[p].rep == p) st = make_part(r, P, p, on, err);
   free(on);
   return st;
 }
@@ -321,15 +393,28 @@ static int retry_whole(int st) {
   return st == MO_ESOLVER || st == MO_EWORK || st == MO_EDIVERGED || st == MO_ENOSTATE;
 }
 
-/* Simulate every part to its own periodic state: MO_OK with *whole set when the run must go back whole. */
+/* Part p's group for the analysis: p and its twins, their cursors in P->cur. */
+static mo_part_group group_of(parts *P, int p) {
+  mo_part_group g = {0, P->cur, NULL};
+  for (int q = p; q < P->n; ++q)
+    if (P->p[q].rep == p) P->cur[g.n++].view = &P->p[q].view;
+  return g;
+}
+
+/* The data of the run that stands for part p (its rep's). */
+static const mo_data *data_of(const parts *P, int p) { return P->p[P->p[p].rep].d; }
+
+/* Simulate every part integrated to its own periodic state: MO_OK with *whole set when the run must go back whole. */
 static int run_parts(const mo_run *r, parts *P, int *whole, char *why, size_t cap, mo_error *err) {
   *whole = 0;
   int st = mo_metrics_parts_begin(r->model, r->data, err); /* the analysis's first pass, live */
   if (st != MO_OK) return st;
   for (int p = 0; p < P->n; ++p) {
     part *pt = &P->p[p];
+    if (pt->rep != p) continue;
     mo_error perr;
-    mo_sink live = mo_metrics_part_sink(r->data, &pt->view);
+    mo_part_group g = group_of(P, p);
+    mo_sink live = mo_metrics_group_sink(r->data, &g);
     st = mo_pipe_run(pt->m, pt->d, &live, mo_sim_run, &perr);
     if (st != MO_OK && retry_whole(st)) {
       snprintf(why, cap, "part %d failed (%.150s), so the network ran whole", p + 1, perr.msg);
@@ -353,16 +438,16 @@ static int run_parts(const mo_run *r, parts *P, int *whole, char *why, size_t ca
 static int worst_part(const parts *P) {
   int w = 0;
   for (int p = 1; p < P->n; ++p) {
-    const mo_stats *a = &P->p[p].d->stats, *b = &P->p[w].d->stats;
+    const mo_stats *a = &data_of(P, p)->stats, *b = &data_of(P, w)->stats;
     if ((!a->converged && b->converged) || (a->converged == b->converged && a->residual > b->residual)) w = p;
   }
   return w;
 }
 
 /* Counters summed, cycles the most, the work weighted by each part's share of the actuators, the rest
- * (periodic fields) the worst part's. */
+ * (periodic fields) the worst part's; a twin's run is its rep's, whose work is counted once. */
 static void merge_stats(const mo_model *m, const parts *P, mo_stats *to) {
-  const mo_stats *worst = &P->p[worst_part(P)].d->stats;
+  const mo_stats *worst = &data_of(P, worst_part(P))->stats;
   *to = *worst;
   mo_stats_add_counters(to, worst, -1); /* the solver counters from zero */
   to->restarts = to->cycle_steps = 0;
@@ -372,16 +457,17 @@ static void merge_stats(const mo_model *m, const parts *P, mo_stats *to) {
   to->converged = 1;
   to->mass_balance_ok = 1;
   for (int p = 0; p < P->n; ++p) {
-    const mo_stats *s = &P->p[p].d->stats;
+    const mo_stats *s = &data_of(P, p)->stats;
+    to->cycles = s->cycles > to->cycles ? s->cycles : to->cycles;
+    to->converged = to->converged && s->converged;
+    to->mass_balance_ok = to->mass_balance_ok && s->mass_balance_ok;
+    to->supplied += s->supplied;
+    to->stored += s->stored;
+    if (P->p[p].rep != p) continue;
     mo_stats_add_counters(to, s, 1);
     to->restarts += s->restarts;
     to->cycle_steps += s->cycle_steps;
     to->wall_s += s->wall_s;
-    to->cycles = s->cycles > to->cycles ? s->cycles : to->cycles;
-    to->converged = to->converged && s->converged;
-    to->supplied += s->supplied;
-    to->stored += s->stored;
-    to->mass_balance_ok = to->mass_balance_ok && s->mass_balance_ok;
     to->integrated_s += s->integrated_s * P->p[p].view.nact / m->nact;
     to->recorded_cycles = s->recorded_cycles > to->recorded_cycles ? s->recorded_cycles : to->recorded_cycles;
     to->newton_iters = s->newton_iters > to->newton_iters ? s->newton_iters : to->newton_iters;
@@ -396,6 +482,7 @@ static void merge_stats(const mo_model *m, const parts *P, mo_stats *to) {
 static void add_replays(const mo_model *m, const parts *P, mo_stats *to) {
   for (int p = 0; p < P->n; ++p) {
     const part *pt = &P->p[p];
+    if (pt->rep != p) continue;
     const mo_stats *now = &pt->d->stats, *was = &pt->before;
     mo_stats_add_counters(to, now, 1);
     mo_stats_add_counters(to, was, -1);
@@ -410,7 +497,7 @@ static void add_replays(const mo_model *m, const parts *P, mo_stats *to) {
 /* Every part's snaps, with the whole model's actuator indices. */
 static int merge_snaps(const parts *P, mo_data *d, mo_error *err) {
   int n = 0;
-  for (int p = 0; p < P->n; ++p) n += P->p[p].d->nsnap;
+  for (int p = 0; p < P->n; ++p) n += data_of(P, p)->nsnap;
   if (n > d->snap_cap) {
     mo_snap *s = realloc(d->snaps, (size_t)n * sizeof *s);
     if (!s) return mo_fail(err, MO_ENOMEM, "out of memory for the snaps of %d parts", P->n);
@@ -419,8 +506,8 @@ static int merge_snaps(const parts *P, mo_data *d, mo_error *err) {
   }
   d->nsnap = 0;
   for (int p = 0; p < P->n; ++p)
-    for (int k = 0; k < P->p[p].d->nsnap; ++k) {
-      mo_snap x = P->p[p].d->snaps[k];
+    for (int k = 0; k < data_of(P, p)->nsnap; ++k) {
+      mo_snap x = data_of(P, p)->snaps[k];
       x.act = P->p[p].act[x.act];
       d->snaps[d->nsnap++] = x;
     }
@@ -432,6 +519,7 @@ static void merge_growth(const mo_model *m, const parts *P, mo_growth *g) {
   int best = -1;
   int solves = 0, failures = 0, gersh = 0;
   for (int p = 0; p < P->n; ++p) {
+    if (P->p[p].rep != p) continue; /* a twin's is its rep's */
     const mo_growth *q = &P->p[p].d->growth;
     solves += q->solves;
     failures += q->eig_failures;
@@ -460,12 +548,12 @@ static void merge_growth(const mo_model *m, const parts *P, mo_growth *g) {
 /* The parts' runs into the whole model's data, as if it had run them. */
 static int merge_runs(const mo_model *m, const parts *P, mo_data *d, mo_error *err) {
   merge_stats(m, P, &d->stats);
-  d->tol_scale = P->p[worst_part(P)].d->tol_scale; /* with its tightenings: the summary's rtol_used and atol_used */
+  d->tol_scale = data_of(P, worst_part(P))->tol_scale; /* with its tightenings: the summary's rtol_used and atol_used */
   merge_growth(m, P, &d->growth);
   d->periodic_note[0] = '\0';
   for (int p = 0; p < P->n && !d->periodic_note[0]; ++p)
-    if (P->p[p].d->periodic_note[0])
-      snprintf(d->periodic_note, sizeof d->periodic_note, "part %d of %d: %.200s", p + 1, P->n, P->p[p].d->periodic_note);
+    if (data_of(P, p)->periodic_note[0])
+      snprintf(d->periodic_note, sizeof d->periodic_note, "part %d of %d: %.200s", p + 1, P->n, data_of(P, p)->periodic_note);
   d->run_serial++;
   return merge_snaps(P, d, err);
 }
@@ -480,12 +568,15 @@ typedef struct replay_ctx {
 static int replay_part(void *ctx, int p, mo_error *err) {
   const replay_ctx *c = ctx;
   part *pt = &c->P->p[p];
-  mo_sink sink = mo_metrics_part_sink(c->whole, &pt->view);
+  if (pt->rep != p) return MO_OK; /* its samples came with its rep's */
+  mo_part_group g = group_of(c->P, p);
+  mo_sink sink = mo_metrics_group_sink(c->whole, &g);
   return mo_pipe_run(pt->m, pt->d, &sink, mo_sim_replay, err);
 }
 
 static int analyse_parts(mo_run *r, parts *P, mo_error *err) {
-  for (int p = 0; p < P->n; ++p) P->p[p].before = P->p[p].d->stats;
+  for (int p = 0; p < P->n; ++p)
+    if (P->p[p].rep == p) P->p[p].before = P->p[p].d->stats;
   replay_ctx c = {P, r->data};
   int st = mo_metrics_compute_parts(r->model, r->data, P->n, (long)r->model->set.samples + 2, replay_part, &c, &r->metrics,
                                     err);
@@ -501,9 +592,10 @@ static json_t *parts_json(const parts *P, int used, const char *why) {
   mo_json_put(o, "apart", json_boolean(used));
   mo_json_set_str(o, "why", why);
   if (used) {
-    int lo = P->p[0].d->stats.cycles, hi = lo, unconverged = 0, tightened = 0;
+    int lo = data_of(P, 0)->stats.cycles, hi = lo, unconverged = 0, tightened = 0;
+    mo_json_set_int(o, "integrated", P->nrep);
     for (int p = 0; p < P->n; ++p) {
-      const mo_stats *s = &P->p[p].d->stats;
+      const mo_stats *s = &data_of(P, p)->stats;
       lo = s->cycles < lo ? s->cycles : lo;
       hi = s->cycles > hi ? s->cycles : hi;
       unconverged += !s->converged;

@@ -16,13 +16,25 @@
  * The rule ("simulate.split", default true): a run is made part by part
  * when the network has at least MO_PARTS_MIN_ACTUATORS actuators, all of
  * them dynamic (none pressure-controlled), no "cilium" block, no wall-time
- * limit on the run (one integrator keeps it), two parts or more but at most
- * MO_PARTS_MAX_PARTS, and parts that are not all fed by the same sources.  Parts fed alike
- * (a uniform carpet's rows, every one from the supply) snap together, and one
- * integrator then takes one part's steps for them all: the uniform carpet of
- * 1024 actuators took 1.9 s a cycle whole, its 16 rows apart 2.6 s.  The
- * output samples of the whole (samples x actuators) must also fit
+ * limit on the run (one integrator keeps it), two parts or more with at most
+ * MO_PARTS_MAX_PARTS distinct ones (below), and parts that are not all fed by
+ * the same sources, unless some are twins.  Parts fed alike but all distinct
+ * snap together, and one integrator then takes one part's steps for them all.
+ * The output samples of the whole (samples x actuators) must also fit
  * MO_PARTS_MAX_OUT_CELLS (analysis/stream.h).
+ *
+ * Twins.  Two parts fed by the same sources whose actuators (curve, initial
+ * volume, gas volume) and restrictors (law and coefficients, ends at the same
+ * places in their parts) are alike in order, and whose tip-path flags are
+ * the same, compile to the same model but for the ids: their runs are the same
+ * bit for bit.  A uniform carpet's rows are twins, as are identical actuators
+ * each hung on the supply.  Only the first of each kind is integrated (and
+ * replayed); its samples are taken by the analysis once for each twin, each
+ * at its own actuators (mo_part_group), and its snaps copied to theirs.  Its
+ * work is counted once: the counters and the cycle-equivalents are those of
+ * the parts integrated.  The uniform carpet of 1024 actuators took 1.9 s a
+ * cycle whole and 2.6 s with each of its 16 rows integrated; with one
+ * integrated for all, see `morpho bench scale` (results/bench/scale.md).
  *
  * Method.  Each part is a scene of its own (its actuators, the restrictors
  * between them and the sources that feed them) compiled at the run's level
@@ -56,7 +68,7 @@
  *  of 16 would gain 1.1x, of 64 1.8x; measured apart at 64: 1.6x). */
 #define MO_PARTS_MIN_ACTUATORS 32
 
-/** Most parts a network is made in: each holds a model, an integrator and data of its own while the analysis
+/** Most distinct parts a network is made in: each holds a model, an integrator and data of its own while the analysis
  *  replays it (measured: the staggered carpet of 4096 in 32 parts peaked 12 MB above its whole run, about
  *  0.4 MB a part, so 256 parts may take some 100 MB beyond the whole's). */
 #define MO_PARTS_MAX_PARTS 256
@@ -74,9 +86,9 @@ int mo_parts_count(const mo_run *r, char *why, size_t cap);
  * with MO_OK: run it whole (the rule said no, or a part failed or was
  * subharmonic).  A network of two parts or more (and MO_PARTS_MIN_ACTUATORS
  * actuators or more) gets *note, the summary's
- * "parts" block (count, apart, why; with cycles_min, cycles_max,
- * unconverged and tightened, the parts whose tolerances auto tightened, when
- * apart), for the caller to add to the result.  A failure
+ * "parts" block (count, apart, why; with integrated (the distinct parts),
+ * cycles_min, cycles_max, unconverged and tightened, the parts whose
+ * tolerances auto tightened, when apart), for the caller to add to the result.  A failure
  * to make the parts (out of memory) or an interrupt returns its status.
  */
 int mo_parts_exec(mo_run *r, int *used, json_t **note, mo_error *err);

@@ -43,6 +43,7 @@ typedef struct mo_run {
   mo_metrics *metrics;   /**< metrics after mo_run_exec */
   mo_result *result;     /**< the result after mo_run_exec */
   int metrics_only;      /**< the parts' run (run/parts.h) stops at the metrics, with no result (the optimiser's evaluations) */
+  int integrate_twins;   /**< the parts' run integrates every part, twins too (tests: twins must not change a bit) */
   char model_note[600];  /**< with "model": "auto": the level chosen and why ("" otherwise) */
 } mo_run;
 

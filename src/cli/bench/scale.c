@@ -9,7 +9,11 @@
  *   carpet  N / 2 two-segment cilia in rows x cols (rows = floor(sqrt(N/4)),
  *           cols = N / (2 rows)), each row a chain of bases from the supply
  *           and each tip behind its base's 0.17 mm x 10 mm needle (uniform
- *           bores, no row delay);
+ *           bores, no row delay).  Its rows are twins (alike but for their
+ *           ids), so morpho integrates one for all of them (run/parts.h);
+ *           beside each point the same carpet whole (`--point carpetwhole:N`,
+ *           "split": false), timed on one thread, shows the integrator's
+ *           cost of every row;
  *   staggered  the same carpet with each row fed from its own copy of the
  *           supply delayed SCALE_ROW_DELAY_S per row, as problems/carpet-16x16's
  *           rows are.  Not one of the issue's three families: it shows what
@@ -75,6 +79,11 @@ enum { SCALE_SLOPE_LIST(SCALE_SLOPE_ID) NSLOPE };
 #define SCALE_ROW_DELAY_S 0.3       /* staggered: delay of each row's supply behind the previous row's, s */
 #define SCALE_STAGGERED_MAX_N 4096  /* staggered: largest N (measured whole: 112 s a cycle at 4096, so 10^4 would take minutes) */
 
+/* The families run whole beside each point ("split": false): the family, and the point's name. */
+#define SCALE_WHOLE_LIST(X)        \
+  X(CARPET, "carpetwhole")         \
+  X(STAGGERED, "staggeredwhole")
+
 /* The families: name, and whether the issue's goals (issue 7) cover it. */
 #define SCALE_FAMILY_LIST(X) \
   X(CHAIN, "chain", 1)       \
@@ -90,6 +99,13 @@ static const char *const families[] = {SCALE_FAMILY_LIST(SCALE_FAMILY_NAME)};
 #define SCALE_FAMILY_GOAL(id, name, goal) goal,
 static const int family_in_goals[] = {SCALE_FAMILY_LIST(SCALE_FAMILY_GOAL)};
 #undef SCALE_FAMILY_GOAL
+#define SCALE_WHOLE_FAMILY(fam, name) FAMILY_##fam,
+static const int whole_family[] = {SCALE_WHOLE_LIST(SCALE_WHOLE_FAMILY)};
+#undef SCALE_WHOLE_FAMILY
+#define SCALE_WHOLE_NAME(fam, name) name,
+static const char *const whole_names[] = {SCALE_WHOLE_LIST(SCALE_WHOLE_NAME)};
+#undef SCALE_WHOLE_NAME
+#define NWHOLE ((int)(sizeof whole_family / sizeof whole_family[0]))
 static const int sizes[] = {16, 64, 256, 1024, 4096, 10000};
 #define NSIZE ((int)(sizeof sizes / sizeof sizes[0]))
 static const int cross_sizes[] = {4, 8, 16, 32, 64, 128, 256};
@@ -120,7 +136,7 @@ static char *scene_json(const char *family, int n, const char *solver, int cycle
   } else if (!strcmp(family, "tree")) {
     mo_sb_printf(&s, "{\"pattern\": \"tree\", \"id\": \"f\", \"from\": \"supply\", \"arity\": 2, \"n\": %d, \"actuator\": %s, "
                      "\"tube\": %s}", n, SCALE_ACTUATOR, SCALE_TUBE);
-  } else { /* carpet, staggered, staggeredwhole */
+  } else { /* carpet, staggered and their wholes */
     int rows, cols;
     carpet_shape(n, &rows, &cols);
     mo_sb_printf(&s, "{\"pattern\": \"carpet\", \"id\": \"cp\", \"from\": \"supply\", \"rows\": %d, \"cols\": %d, "
@@ -132,7 +148,7 @@ static char *scene_json(const char *family, int n, const char *solver, int cycle
   }
   mo_sb_printf(&s, "], \"simulate\": {\"max_cycles\": %d, \"periodic\": \"cycle\", \"record\": \"sources\", \"samples\": 200, "
                    "\"linear_solver\": \"%s\", \"split\": %s}}", cycles, solver ? solver : "auto",
-               strcmp(family, "staggeredwhole") ? "true" : "false");
+               strstr(family, "whole") ? "false" : "true");
   if (s.oom) {
     mo_sb_free(&s);
     return NULL;
@@ -198,10 +214,10 @@ int mo_bench_scale_point(const char *spec) {
   if (k == 3 && thread) solver[0] = '\0';
   int known = 0;
   for (int i = 0; i < NFAMILY; ++i) known |= !strcmp(family, families[i]);
-  known |= !strcmp(family, "staggeredwhole");
+  for (int i = 0; i < NWHOLE; ++i) known |= !strcmp(family, whole_names[i]);
   if (k < 2 || !known || n < 1 || (k == 4 && !thread)) {
-    fprintf(stderr, "morpho bench scale --point: '%s', expected FAMILY:N[:SOLVER][:thread] with FAMILY chain, tree, carpet or staggered\n",
-            spec);
+    fprintf(stderr, "morpho bench scale --point: '%s', expected FAMILY:N[:SOLVER][:thread] with FAMILY chain, tree, carpet, "
+                    "staggered, carpetwhole or staggeredwhole\n", spec);
     return 2;
   }
   point p;
@@ -274,10 +290,10 @@ static int family_nsize(int f, int nsize) {
 }
 
 /* One gnuplot datablock per family ($f0, $f1, ...): N, wall and CPU time
- * per cycle, peak RSS in MB, then $whole: N and the staggered carpet's wall
- * time per cycle whole.  Per-family blocks keep each family's points joined (a
+ * per cycle, peak RSS in MB, then one per whole run ($w0, $w1, ...): N and the
+ * carpet's wall time per cycle whole.  Per-family blocks keep each family's points joined (a
  * filtered using-expression would break the lines). */
-static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], const point *whole, int nsize) {
+static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], const point whole[NWHOLE][NSIZE], int nsize) {
   for (int f = 0; f < NFAMILY; ++f) {
     mo_sb_printf(s, "$f%d << EOD\n", f);
     for (int i = 0; i < family_nsize(f, nsize); ++i) {
@@ -288,13 +304,17 @@ static void chart_data(mo_strbuf *s, const point P[NFAMILY][NSIZE], const point 
     }
     mo_sb_printf(s, "EOD\n");
   }
-  mo_sb_printf(s, "$whole << EOD\n");
-  for (int i = 0; i < family_nsize(FAMILY_STAGGERED, nsize); ++i)
-    mo_sb_printf(s, "%d %.6g %.6g\n", whole[i].ndyn, per_cycle(&whole[i]), whole[i].steps / (double)(whole[i].cycles > 0 ? whole[i].cycles : 1));
-  mo_sb_printf(s, "EOD\n");
+  for (int w = 0; w < NWHOLE; ++w) {
+    mo_sb_printf(s, "$w%d << EOD\n", w);
+    for (int i = 0; i < family_nsize(whole_family[w], nsize); ++i) {
+      const point *q = &whole[w][i];
+      mo_sb_printf(s, "%d %.6g %.6g\n", q->ndyn, per_cycle(q), q->steps / (double)(q->cycles > 0 ? q->cycles : 1));
+    }
+    mo_sb_printf(s, "EOD\n");
+  }
 }
 
-static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], const point *whole, int nsize,
+static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], const point whole[NWHOLE][NSIZE], int nsize,
                        const double slope[NFAMILY][NSLOPE], mo_error *err) {
   if (!mo_plot_available()) return MO_OK;
   mo_strbuf s = {0};
@@ -307,8 +327,9 @@ static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], const 
                  "$f%d using 1:2 with linespoints lw 1 dt 2 pt 6 lc %d notitle, "
                  "$f%d using 1:5 with linespoints lw 1 dt 3 pt 4 lc %d notitle",
                  f ? ", " : "", f, f + 1, families[f], slope[f][SLOPE_CPU], f, f + 1, f, f + 1);
-  mo_sb_printf(&s, ", $whole using 1:2 with linespoints lw 2 dt 4 pt 8 lc %d title 'staggered whole, one integrator (wall)'",
-               FAMILY_STAGGERED + 1);
+  for (int w = 0; w < NWHOLE; ++w)
+    mo_sb_printf(&s, ", $w%d using 1:2 with linespoints lw 2 dt 4 pt 8 lc %d title '%s whole, one integrator (wall)'", w,
+                 whole_family[w] + 1, families[whole_family[w]]);
   mo_sb_printf(&s, "\nset ylabel 'integrator steps per cycle'\nset title 'steps per cycle'\nplot ");
   for (int f = 0; f < NFAMILY; ++f)
     mo_sb_printf(&s, "%s$f%d using 1:6 with linespoints lw 2 pt 7 lc %d title '%s (exponent %.2f)'", f ? ", " : "", f, f + 1,
@@ -327,9 +348,11 @@ static int write_chart(const bench_ctx *B, const point P[NFAMILY][NSIZE], const 
 }
 
 static double fit_value(const point *p, int which);
+static void fit_family(const point *P, int nsize, double *slope);
 
 /* The issue's goals against the measured points. */
-static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const double slope[NFAMILY][NSLOPE]) {
+static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], const point whole[NWHOLE][NSIZE], int nsize,
+                  const double slope[NFAMILY][NSLOPE]) {
   mo_sb_printf(&B->md, "\nGoals (issue 7):\n\n");
   double worst = 0.0;
   int fitted = 1; /* a fit needs two sizes of N >= SCALE_FIT_MIN_N (fmax would take a NaN for 0: "met") */
@@ -355,6 +378,12 @@ static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsize, const 
     }
     mo_sb_printf(&B->md, "\n");
   }
+  double ws[NSLOPE];
+  fit_family(whole[0], family_nsize(whole_family[0], nsize), ws);
+  if (fitted && !isnan(ws[SLOPE_TIME]))
+    mo_sb_printf(&B->md, "  - the carpet's rows are twins, one integrated for all; whole (one integrator over every row, the "
+                         "integrator's cost without the twins) its time per cycle grows with exponent %.2f, its steps with %.2f\n",
+                 ws[SLOPE_TIME], ws[SLOPE_STEPS]);
   if (family_nsize(FAMILY_STAGGERED, nsize) >= 2 && !isnan(slope[FAMILY_STAGGERED][SLOPE_TIME]))
     mo_sb_printf(&B->md, "- not a goal: the staggered carpet (rows fed %.2g s apart, N <= %d, its rows apart) grows with "
                          "exponent %.2f, its steps per cycle with %.2f\n",
@@ -427,34 +456,53 @@ static void exponents_table(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsi
   }
 }
 
-/* The staggered carpet apart (the default) against whole, to the markdown. */
-static void whole_table(bench_ctx *B, const point *apart, const point *whole, int nsize) {
-  int k = family_nsize(FAMILY_STAGGERED, nsize);
+/* What a whole run's table says of its family apart. */
+static const char *const whole_intro[] = {
+    "The carpet's rows are twins (alike but for their ids): one row is integrated for all of them (run/parts.h), and its "
+    "samples analysed once for each row. Against the same carpet whole (\"split\": false: one integrator over every row), "
+    "both on one thread; apart, the steps are the one row's",
+    "The staggered carpet's rows integrated apart (the default, run/parts.h) against the same carpet whole (\"split\": "
+    "false: one integrator), both on one thread; apart, the steps are the rows' summed, each over its own row's actuators"};
+
+/* A carpet apart (the default) against whole, to the markdown. */
+static void whole_table(bench_ctx *B, int w, const point *apart, const point *whole, int nsize) {
+  int k = family_nsize(whole_family[w], nsize);
   if (k == 0) return;
-  mo_sb_printf(&B->md, "\nThe staggered carpet's rows integrated apart (the default, run/parts.h) against the same carpet "
-                       "whole (\"split\": false: one integrator), both on one thread; apart, the steps are the rows' summed, "
-                       "each over its own row's actuators:\n\n| N | rows x cols | whole, wall / cycle | its steps / cycle | "
-                       "apart, wall / cycle | steps / cycle | whole / apart |\n|---|---|---|---|---|---|---|\n");
+  mo_sb_printf(&B->md, "\n%s:\n\n| N | rows x cols | whole, wall / cycle | its steps / cycle | "
+                       "apart, wall / cycle | steps / cycle | whole / apart |\n|---|---|---|---|---|---|---|\n", whole_intro[w]);
   for (int i = 0; i < k; ++i) {
     int rows, cols;
     carpet_shape(sizes[i], &rows, &cols);
-    double w = per_cycle(&whole[i]), a = per_cycle(&apart[i]);
-    mo_sb_printf(&B->md, "| %d | %d x %d | %.3f s | %.0f | %.3f s | %.0f | %.1f |\n", sizes[i], rows, cols, w,
-                 fit_value(&whole[i], SLOPE_STEPS), a, fit_value(&apart[i], SLOPE_STEPS), w / a);
+    double tw = per_cycle(&whole[i]), ta = per_cycle(&apart[i]);
+    mo_sb_printf(&B->md, "| %d | %d x %d | %.3f s | %.0f | %.3f s | %.0f | %.1f |\n", sizes[i], rows, cols, tw,
+                 fit_value(&whole[i], SLOPE_STEPS), ta, fit_value(&apart[i], SLOPE_STEPS), tw / ta);
   }
+}
+
+/* Whole run w at size i: spawned, to the console and the CSV (family index NFAMILY + w). */
+static int spawn_whole(int w, int i, point *q, mo_strbuf *csv, mo_error *err) {
+  int st = spawn_point(whole_names[w], sizes[i], 0, q, err);
+  if (st != MO_OK) return st;
+  double cq = q->cycles > 0 ? q->cycles : 1;
+  printf("%-9s %6d %-7s %10.3f s %10.3f s %10.0f   (the %s whole)\n", "whole", sizes[i], q->solver, q->wall_s / cq,
+         q->cpu_s / cq, q->steps / cq, families[whole_family[w]]);
+  mo_sb_printf(csv, "%d,%s,%d,%d,%s,%d,%.6g,%.6g,%.6g,%.6g,%ld,\n", NFAMILY + w, whole_names[w], sizes[i], q->ndyn, q->solver,
+               q->cycles, q->wall_s / cq, q->cpu_s / cq, q->steps / cq,
+               q->cpu_s / (double)(q->steps > 0 ? q->steps : 1) / (q->ndyn > 0 ? q->ndyn : 1) * 1e9, q->maxrss_kb);
+  return MO_OK;
 }
 
 static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
   static point P[NFAMILY][NSIZE];
-  static point whole[NSIZE]; /* the staggered carpet whole ("split": false), at the same sizes */
+  static point whole[NWHOLE][NSIZE]; /* the carpets whole ("split": false), at the same sizes */
   int nsize = 0;
   while (nsize < NSIZE && sizes[nsize] <= max_n) nsize++;
   mo_strbuf csv = {0};
   mo_sb_printf(&csv, "family_index,family,n,ndyn,solver,cycles,wall_per_cycle_s,cpu_per_cycle_s,steps_per_cycle,"
                      "cpu_per_step_per_actuator_ns,maxrss_kb,wall_per_cycle_analysis_thread_s\n");
   mo_sb_printf(&B->md, "## Scale: chains, trees and carpets of N actuators\n\nThe chain, the binary tree and the carpet (N / 2 "
-                       "two-segment cilia, each row a chain of bases from the one supply, so the rows snap together) are the "
-                       "issue's families; the staggered carpet feeds each row from the supply delayed %.2g s behind the row "
+                       "two-segment cilia, each row a chain of bases from the one supply: the rows are twins, and one is "
+                       "integrated for all) are the issue's families; the staggered carpet feeds each row from the supply delayed %.2g s behind the row "
                        "before, as problems/carpet-16x16 does, and stops at N = %d. Each point in its own process: default "
                        "accuracy, linear_solver auto, record sources, %d cycles by cycling, simulation and analysis "
                        "timed; peak RSS from getrusage. Each point runs twice, in turn: on one thread (the columns that the fits "
@@ -484,21 +532,14 @@ static int bench_points(bench_ctx *B, int max_n, mo_error *err) {
       mo_sb_printf(&B->md, "| %s | %d | %s | %.3f s | %.3f s | %.0f | %.1f ns | %.1f MB | %.3f s (%+.0f %%) |\n", families[f],
                    p->n, p->solver, p->wall_s / c, p->cpu_s / c, p->steps / c, nsa, p->maxrss_kb / 1024.0, tw,
                    100.0 * (p->thread_wall_s / p->wall_s - 1.0));
-      if (f == FAMILY_STAGGERED && (st = spawn_point("staggeredwhole", sizes[i], 0, &whole[i], err)) == MO_OK) {
-        const point *q = &whole[i];
-        double cq = q->cycles > 0 ? q->cycles : 1;
-        printf("%-9s %6d %-7s %10.3f s %10.3f s %10.0f   (the staggered carpet whole)\n", "whole", sizes[i], q->solver,
-               q->wall_s / cq, q->cpu_s / cq, q->steps / cq);
-        mo_sb_printf(&csv, "%d,staggeredwhole,%d,%d,%s,%d,%.6g,%.6g,%.6g,%.6g,%ld,\n", NFAMILY, sizes[i], q->ndyn, q->solver,
-                     q->cycles, q->wall_s / cq, q->cpu_s / cq, q->steps / cq,
-                     q->cpu_s / (double)(q->steps > 0 ? q->steps : 1) / (q->ndyn > 0 ? q->ndyn : 1) * 1e9, q->maxrss_kb);
-      }
+      for (int w = 0; st == MO_OK && w < NWHOLE; ++w)
+        if (whole_family[w] == f) st = spawn_whole(w, i, &whole[w][i], &csv, err);
     }
   double slope[NFAMILY][NSLOPE];
   if (st == MO_OK) {
     exponents_table(B, P, nsize, slope);
-    whole_table(B, P[FAMILY_STAGGERED], whole, nsize);
-    goals(B, P, nsize, slope);
+    for (int w = 0; w < NWHOLE; ++w) whole_table(B, w, P[whole_family[w]], whole[w], nsize);
+    goals(B, P, whole, nsize, slope);
     char path[4200];
     snprintf(path, sizeof path, "%s/scale.csv", B->out);
     st = csv.oom ? mo_fail(err, MO_ENOMEM, "out of memory") : mo_write_file(path, mo_sb_str(&csv), csv.n, err);
