@@ -43,8 +43,10 @@
  *    analysed twice moves the mean area by a quarter.
  * 9. Twins: the uniform carpet's 4 rows (every one fed by the supply, alike
  *    but for their ids) are integrated once for all four.  Its result is
- *    bit for bit that of the same run integrating every row (the metrics,
- *    the snaps and the timeseries), with a quarter of its steps, and its
+ *    bit for bit that of the same run integrating and analysing every row
+ *    (the metrics, the snaps, the samples analysed and the timeseries: the
+ *    analysis copies the one row's state to the others'), with a quarter of
+ *    its steps, and its
  *    mean swept area agrees with the whole run's within EVAL_AGREE.  The
  *    rule (section 1): the uniform carpet is made in 4 parts, 1 distinct;
  *    two chains from the supply with different tubes (fed alike, no twins)
@@ -351,8 +353,8 @@ static void feed_cycle(const mo_model *m, const row_part *p, mo_sink *s, mo_data
 static mo_metrics *pass1_of(const mo_run *r, const row_part *p, const double *phase, int n, double *tip_sum) {
   mo_error err;
   if (mo_metrics_parts_begin(r->model, r->data, &err) != MO_OK) return NULL;
-  mo_part_cursor cur = {&p->v, 0, 0, 0};
-  mo_part_group g = {1, &cur, NULL};
+  const mo_part_view *view = &p->v;
+  mo_part_group g = {1, &view};
   mo_sink s = mo_metrics_group_sink(r->data, &g);
   for (int k = 0; k < n; ++k) {
     s.begin(s.ctx, r->data);
@@ -543,6 +545,7 @@ static void twins(void) {
     CHECK(4 * a.data->stats.steps == b.data->stats.steps);
     CHECK(a.data->nsnap == b.data->nsnap && a.data->nsnap > 0);
     CHECK(same_results(&a, &b));
+    CHECK(a.metrics->nsamples == b.metrics->nsamples);
     double rel = area_difference(&a, &w);
     printf("twins against whole: mean swept area differs by %.2g relative\n", rel);
     CHECK(rel <= EVAL_AGREE);

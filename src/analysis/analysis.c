@@ -380,7 +380,11 @@ int mo_metrics_parts_begin(const mo_model *m, mo_data *d, mo_error *err) {
   return st == MO_OK ? mo_analyzer_parts_begin(an, 0, err) : st;
 }
 
-mo_sink mo_metrics_group_sink(mo_data *d, mo_part_group *g) { return mo_analyzer_group_sink(d->analyzer, g); }
+mo_sink mo_metrics_group_sink(mo_data *d, const mo_part_group *g) { return mo_analyzer_part_sink(d->analyzer, g->view[0]); }
+
+void mo_metrics_group_end(mo_data *d, const mo_part_group *g) {
+  for (int k = 1; k < g->n; ++k) mo_analyzer_copy_part(d->analyzer, g->view[0], g->view[k]);
+}
 
 /* Pass 2 over every part's recorded cycle, a part at a time, and the output rows after the last. */
 static int parts_pass2(mo_analyzer *an, const mo_model *m, mo_data *d, int nparts, long nout, mo_part_replay_fn replay,

@@ -91,38 +91,32 @@ typedef struct mo_part_view {
   const int *act, *edge, *src, *cil;
 } mo_part_view;
 
-/** Where one part's samples stand in the current pass. */
-typedef struct mo_part_cursor {
-  const mo_part_view *view; /**< the part */
-  long out;                 /**< its output samples so far */
-  long samples;             /**< its samples taken in this pass (a restart takes them back) */
-  int began;                /**< times its recorded cycle began */
-} mo_part_cursor;
-
 /**
- * Parts that take one integration's samples: a part, with its twins
- * (run/parts.h: parts identical but for their ids, whose runs would be the
- * same bit for bit), each sample taken once for each of them, through its
- * own cursor.  n >= 1; cur[0] is the part integrated.
+ * A part and its twins (run/parts.h: parts alike but for their ids, whose
+ * runs would be the same bit for bit): the analysis takes the samples of
+ * the first, view[0], and after its run mo_metrics_group_end copies what
+ * they left (each actuator's, restrictor's and carpet cilium's state of the
+ * pass, and its output samples) to the twins' own, view[1 .. n).  n >= 1.
  */
 typedef struct mo_part_group {
   int n;
-  mo_part_cursor *cur;
-  mo_analyzer *an; /**< set by mo_metrics_group_sink */
+  const mo_part_view *const *view;
 } mo_part_group;
 
 /** How a run made part by part takes part p's recorded cycle again: its samples, in time order, into the sink
- *  mo_metrics_group_sink(d, group) gives (p a part integrated; its twins' replays are in it). */
+ *  mo_metrics_group_sink(d, group) gives, then mo_metrics_group_end (p a part integrated; its twins take
+ *  the copy). */
 typedef int (*mo_part_replay_fn)(void *ctx, int p, mo_error *err);
 
 /**
  * Begin the first pass of a run made part by part (run/parts.h), taken
- * while each part records its cycle, its samples (and its twins') through
- * mo_metrics_group_sink(d, group) (d: the whole model's data; the group must
- * outlive the integration).
+ * while each part records its cycle, its samples through
+ * mo_metrics_group_sink(d, group), then mo_metrics_group_end(d, group) for
+ * its twins (d: the whole model's data; the group must outlive the pass).
  */
 int mo_metrics_parts_begin(const mo_model *m, mo_data *d, mo_error *err);
-mo_sink mo_metrics_group_sink(mo_data *d, mo_part_group *g);
+mo_sink mo_metrics_group_sink(mo_data *d, const mo_part_group *g);
+void mo_metrics_group_end(mo_data *d, const mo_part_group *g);
 
 /**
  * The metrics and rows of that run: d is the whole model's data, into

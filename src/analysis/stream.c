@@ -516,44 +516,43 @@ static void part_begin(void *ctx, mo_data *d) {
   else an->part_mismatch = 1;
 }
 
-/* The analyser at a part's cursor, and the cursor where the analyser left it. */
-static void cursor_load(mo_analyzer *an, const mo_part_cursor *c) {
-  an->part = c->view;
-  an->part_out = c->out;
-  an->part_began = c->began;
-  an->part_samples = c->samples;
-}
-
-static void cursor_save(const mo_analyzer *an, mo_part_cursor *c) {
-  c->out = an->part_out;
-  c->began = an->part_began;
-  c->samples = an->part_samples;
-}
-
-static void group_sample(void *ctx, mo_data *d, double t, unsigned flags, const double *v, const double *ps) {
-  mo_part_group *g = ctx;
-  for (int k = 0; k < g->n; ++k) {
-    cursor_load(g->an, &g->cur[k]);
-    part_sample(g->an, d, t, flags, v, ps);
-    cursor_save(g->an, &g->cur[k]);
-  }
-}
-
-static void group_begin(void *ctx, mo_data *d) {
-  mo_part_group *g = ctx;
-  for (int k = 0; k < g->n; ++k) {
-    cursor_load(g->an, &g->cur[k]);
-    part_begin(g->an, d);
-    cursor_save(g->an, &g->cur[k]);
-  }
-}
-
-mo_sink mo_analyzer_group_sink(mo_analyzer *an, mo_part_group *g) {
-  g->an = an;
-  for (int k = 0; k < g->n; ++k) g->cur[k].out = g->cur[k].samples = g->cur[k].began = 0;
-  cursor_load(an, &g->cur[0]);
-  mo_sink s = {group_sample, group_begin, g};
+mo_sink mo_analyzer_part_sink(mo_analyzer *an, const mo_part_view *p) {
+  an->part = p;
+  an->part_out = 0;
+  an->part_began = 0;
+  an->part_samples = 0;
+  mo_sink s = {part_sample, part_begin, an};
   return s;
+}
+
+/* Output samples 0 .. n of part from's actuators, copied to part to's. */
+static void copy_part_outputs(mo_analyzer *an, const mo_part_view *from, const mo_part_view *to, long n) {
+  size_t na = (size_t)an->m->nact;
+  for (long k = 0; k < n; ++k) {
+    double *ov = an->out_v + (size_t)k * na;
+    for (int j = 0; j < from->nact; ++j) ov[to->act[j]] = ov[from->act[j]];
+  }
+}
+
+void mo_analyzer_copy_part(mo_analyzer *an, const mo_part_view *from, const mo_part_view *to) {
+  for (int j = 0; j < from->nact; ++j) {
+    int a = from->act[j], b = to->act[j];
+    an->acc[b] = an->acc[a];
+    an->mt->act[b] = an->mt->act[a];
+    an->moved[b] = an->moved[a];
+  }
+  for (int j = 0; j < from->nedge; ++j) {
+    an->dp_lo[to->edge[j]] = an->dp_lo[from->edge[j]];
+    an->dp_hi[to->edge[j]] = an->dp_hi[from->edge[j]];
+  }
+  for (int j = 0; j < from->ncil; ++j) {
+    int c = from->cil[j], e = to->cil[j];
+    an->ctip[e] = an->ctip[c];
+    an->ck[2 * e] = an->ck[2 * c];
+    an->ck[2 * e + 1] = an->ck[2 * c + 1];
+  }
+  if (an->pass == 2 && an->part == from) copy_part_outputs(an, from, to, an->part_out < an->out_n ? an->part_out : an->out_n);
+  if (an->pass == 1 && an->part == from) an->mt->nsamples += an->part_samples; /* pass 1 counts them */
 }
 
 static int parts_room(mo_analyzer *an, long nout) {

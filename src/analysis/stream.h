@@ -145,9 +145,17 @@ void mo_analyzer_end(mo_analyzer *an, mo_data *d);
  */
 int mo_analyzer_parts_begin(mo_analyzer *an, long nout, mo_error *err);
 
-/** The sink that feeds the current pass with the samples of a group of parts (analysis.h; g must outlive the
- *  pass): each sample once for each part of g, through its cursor (zeroed here). */
-mo_sink mo_analyzer_group_sink(mo_analyzer *an, mo_part_group *g);
+/** The sink that feeds the current pass with part p's samples (p must outlive the pass). */
+mo_sink mo_analyzer_part_sink(mo_analyzer *an, const mo_part_view *p);
+
+/**
+ * What part from's samples left in the current pass, copied to the elements
+ * of part to, its twin (analysis.h, mo_part_group): its actuators',
+ * restrictors' and carpet cilia's accumulators and metrics, one by one in
+ * order, their output samples (pass 2), and its count of samples.  After
+ * from's samples; to's are then as if it had taken the same samples.
+ */
+void mo_analyzer_copy_part(mo_analyzer *an, const mo_part_view *from, const mo_part_view *to);
 
 /**
  * After every part's samples of pass 2: the output rows (and kymograph rows)

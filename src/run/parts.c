@@ -35,7 +35,7 @@ typedef struct parts {
   int *local;          /* each actuator's index in its part */
   unsigned char *path; /* each actuator's flag: the whole model samples its state change (a carpet tip path) */
   int nrep;            /* the parts integrated (the rest are twins) */
-  mo_part_cursor *cur; /* scratch: the analysis's cursors of one part and its twins */
+  const mo_part_view **group; /* scratch: the views of one part and its twins */
 } parts;
 
 static void parts_free(parts *P);
@@ -213,7 +213,7 @@ static int find_parts(const mo_model *m, parts *P) {
   free(up);
   if (st == MO_OK) st = find_sources(m, P);
   if (st == MO_OK && !(P->p = calloc((size_t)P->n, sizeof *P->p))) st = MO_ENOMEM;
-  if (st == MO_OK && !(P->cur = calloc((size_t)P->n, sizeof *P->cur))) st = MO_ENOMEM;
+  if (st == MO_OK && !(P->group = calloc((size_t)P->n, sizeof *P->group))) st = MO_ENOMEM;
   if (st == MO_OK) st = part_lists(m, P);
   for (int k = 0; st == MO_OK && k < m->npath; ++k) P->path[m->dyn_act[m->path_dyn[k]]] = 1;
   if (st == MO_OK) find_twins(m, P, P->path);
@@ -251,7 +251,7 @@ static void parts_free(parts *P) {
   free(P->slist);
   free(P->local);
   free(P->path);
-  free(P->cur);
+  free(P->group);
   memset(P, 0, sizeof *P);
 }
 
@@ -393,11 +393,12 @@ static int retry_whole(int st) {
   return st == MO_ESOLVER || st == MO_EWORK || st == MO_EDIVERGED || st == MO_ENOSTATE;
 }
 
-/* Part p's group for the analysis: p and its twins, their cursors in P->cur. */
+/* Part p's group for the analysis: p and its twins (their views in P->group). */
 static mo_part_group group_of(parts *P, int p) {
-  mo_part_group g = {0, P->cur, NULL};
+  int n = 0;
   for (int q = p; q < P->n; ++q)
-    if (P->p[q].rep == p) P->cur[g.n++].view = &P->p[q].view;
+    if (P->p[q].rep == p) P->group[n++] = &P->p[q].view;
+  mo_part_group g = {n, P->group};
   return g;
 }
 
@@ -416,6 +417,7 @@ static int run_parts(const mo_run *r, parts *P, int *whole, char *why, size_t ca
     mo_part_group g = group_of(P, p);
     mo_sink live = mo_metrics_group_sink(r->data, &g);
     st = mo_pipe_run(pt->m, pt->d, &live, mo_sim_run, &perr);
+    if (st == MO_OK) mo_metrics_group_end(r->data, &g);
     if (st != MO_OK && retry_whole(st)) {
       snprintf(why, cap, "part %d failed (%.150s), so the network ran whole", p + 1, perr.msg);
       mo_log(&r->data->hooks, MO_LOG_INFO, "part %d of %d failed (%s); simulating the network whole", p + 1, P->n, perr.msg);
@@ -571,7 +573,9 @@ static int replay_part(void *ctx, int p, mo_error *err) {
   if (pt->rep != p) return MO_OK; /* its samples came with its rep's */
   mo_part_group g = group_of(c->P, p);
   mo_sink sink = mo_metrics_group_sink(c->whole, &g);
-  return mo_pipe_run(pt->m, pt->d, &sink, mo_sim_replay, err);
+  int st = mo_pipe_run(pt->m, pt->d, &sink, mo_sim_replay, err);
+  if (st == MO_OK) mo_metrics_group_end(c->whole, &g);
+  return st;
 }
 
 static int analyse_parts(mo_run *r, parts *P, mo_error *err) {
