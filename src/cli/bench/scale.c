@@ -458,8 +458,8 @@ static void exponents_table(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsi
 
 /* What a whole run's table says of its family apart. */
 static const char *const whole_intro[] = {
-    "The carpet's rows are twins (alike but for their ids): one row is integrated for all of them (run/parts.h), and its "
-    "samples analysed once for each row. Against the same carpet whole (\"split\": false: one integrator over every row), "
+    "The carpet's rows are twins (alike but for their ids): one row is integrated for all of them (run/parts.h), and the "
+    "analysis copies what its samples left to the other rows. Against the same carpet whole (\"split\": false: one integrator over every row), "
     "both on one thread; apart, the steps are the one row's",
     "The staggered carpet's rows integrated apart (the default, run/parts.h) against the same carpet whole (\"split\": "
     "false: one integrator), both on one thread; apart, the steps are the rows' summed, each over its own row's actuators"};
