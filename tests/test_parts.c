@@ -2,9 +2,9 @@
  * test_parts.c: a network's independent parts integrated apart (run/parts.h).
  *
  * 1. The rule: a carpet whose rows are fed from delayed copies of the supply
- *    (4 x 8 cilia, 64 actuators) is made in its 4 rows; the same carpet
- *    without the delay (every row fed by the supply) runs whole, as do the
- *    staggered carpet with "split": false, one of 2 x 4 (16 actuators, below
+ *    (4 x 8 cilia, 64 actuators) is made in its 4 rows, as is the same carpet
+ *    without the delay (section 9); the staggered carpet with "split":
+ *    false runs whole, as do one of 2 x 4 (16 actuators, below
  *    MO_PARTS_MIN_ACTUATORS) and a chain (one part).  Each says why.
  * 2. Accuracy against a reference: the staggered carpet apart and whole at
  *    rtol 1e-7, against the whole at rtol 1e-9.  Apart, each row's error is
@@ -50,7 +50,7 @@
  *    mean swept area agrees with the whole run's within EVAL_AGREE.  The
  *    rule (section 1): the uniform carpet is made in 4 parts, 1 distinct;
  *    two chains from the supply with different tubes (fed alike, no twins)
- *    run whole; with the same tubes, in 2 parts, 1 distinct.
+ *    in 2 parts, both integrated; with the same tubes, in 2 parts, 1 distinct.
  */
 #include <math.h>
 #include <stdio.h>
@@ -152,9 +152,9 @@ static void expect_count(char *text, int count, const char *why_part) {
 }
 
 static void the_rule(void) {
-  expect_count(carpet_text(4, 8, 0.3, 1, 1e-7), 4, "different sources");
+  expect_count(carpet_text(4, 8, 0.3, 1, 1e-7), 4, "4 parts, integrated apart");
   expect_count(carpet_text(4, 8, 0.0, 1, 1e-7), 4, "4 parts, 1 distinct");
-  expect_count(chains_text(16, 8e-4, 7e-4), 1, "no two are twins");
+  expect_count(chains_text(16, 8e-4, 7e-4), 2, "2 parts, integrated apart");
   expect_count(chains_text(16, 8e-4, 8e-4), 2, "2 parts, 1 distinct");
   expect_count(carpet_text(4, 8, 0.3, 0, 1e-7), 1, "\"split\" is false");
   expect_count(carpet_text(2, 4, 0.3, 1, 1e-7), 1, "fewer actuators");

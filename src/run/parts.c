@@ -110,16 +110,6 @@ static int find_sources(const mo_model *m, parts *P) {
   return MO_OK;
 }
 
-/* Whether every part is fed by the same sources as part 0. */
-static int fed_alike(const parts *P) {
-  int n0 = P->sstart[1];
-  for (int q = 1; q < P->n; ++q) {
-    int nq = P->sstart[q + 1] - P->sstart[q];
-    if (nq != n0 || memcmp(P->slist + P->sstart[q], P->slist, (size_t)n0 * sizeof *P->slist) != 0) return 0;
-  }
-  return 1;
-}
-
 /* Every carpet cilium's base and tip in one part (a needle joins them; a cilium across parts has no tip path). */
 static int cilia_whole(const mo_model *m, const int *comp) {
   int nc = m->carpet.rows * m->carpet.cols;
@@ -191,11 +181,10 @@ static int rule(const mo_run *r, const parts *P, char *why, size_t cap) {
   else if (P->nrep > MO_PARTS_MAX_PARTS) no = "more distinct parts than MO_PARTS_MAX_PARTS (each has an integrator and data of its own)";
   else if (!cilia_whole(m, P->comp)) no = "a carpet cilium's base and tip lie in different parts";
   else if ((double)(m->set.samples + 2) * m->nact > (double)MO_PARTS_MAX_OUT_CELLS) no = "its output samples would not fit";
-  else if (P->nrep == P->n && fed_alike(P)) no = "every part is fed by the same sources and no two are twins (they snap together, and one integrator takes one part's steps for all)";
   if (!why || !cap) return no ? 0 : 1;
   if (no) snprintf(why, cap, "%s", no);
   else if (P->nrep < P->n) snprintf(why, cap, "%d parts, %d distinct: each integrated once for its twins (parts alike but for their ids)", P->n, P->nrep);
-  else snprintf(why, cap, "the parts are fed by different sources");
+  else snprintf(why, cap, "%d parts, integrated apart", P->n);
   return no ? 0 : 1;
 }
 

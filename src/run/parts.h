@@ -16,12 +16,16 @@
  * The rule ("simulate.split", default true): a run is made part by part
  * when the network has at least MO_PARTS_MIN_ACTUATORS actuators, all of
  * them dynamic (none pressure-controlled), no "cilium" block, no wall-time
- * limit on the run (one integrator keeps it), two parts or more with at most
- * MO_PARTS_MAX_PARTS distinct ones (below), and parts that are not all fed by
- * the same sources, unless some are twins.  Parts fed alike but all distinct
- * snap together, and one integrator then takes one part's steps for them all.
- * The output samples of the whole (samples x actuators) must also fit
- * MO_PARTS_MAX_OUT_CELLS (analysis/stream.h).
+ * limit on the run (one integrator keeps it), and two parts or more with at
+ * most MO_PARTS_MAX_PARTS distinct ones (below).  The output samples of the
+ * whole (samples x actuators) must also fit MO_PARTS_MAX_OUT_CELLS
+ * (analysis/stream.h).  Parts fed by the same sources are made apart too:
+ * the rule once ran them whole, on the uniform carpet (1.9 s a cycle whole
+ * at 1024 actuators, 2.6 s with its 16 rows apart), whose rows are twins now.
+ * Measured on 16 chains of 64 from one supply (`morpho simulate`, one thread,
+ * 2 cycles): tubes graded 0.70-0.85 mm, whole 12.8 s, apart 4.7 s; tubes
+ * alike to 1e-9, snapping together, whole 3.4 s, apart 4.6 s; alike, twins,
+ * 0.38 s.
  *
  * Twins.  Two parts fed by the same sources whose actuators (curve, initial
  * volume, gas volume) and restrictors (law and coefficients, ends at the same
