@@ -140,12 +140,12 @@ static int same_end(const parts *P, int act_a, mo_end ea, int act_b, mo_end eb) 
 /* Parts p and q twins: fed by the same sources, their actuators, tip-path flags and restrictors alike in order,
  * each restrictor between the same local ends.  Their scenes then compile to the same models but for the ids,
  * and their runs are the same bit for bit (test_parts, section 9). */
-static int twins(const mo_model *m, const parts *P, const unsigned char *path, int p, int q) {
+static int twins(const mo_model *m, const parts *P, int p, int q) {
   const mo_part_view *a = &P->p[p].view, *b = &P->p[q].view;
   if (a->nact != b->nact || a->nedge != b->nedge || a->nsrc != b->nsrc || a->ncil != b->ncil) return 0;
   if (memcmp(a->src, b->src, (size_t)a->nsrc * sizeof *a->src) != 0) return 0;
   for (int j = 0; j < a->nact; ++j)
-    if (!same_actuator(&m->act[a->act[j]], &m->act[b->act[j]]) || path[a->act[j]] != path[b->act[j]]) return 0;
+    if (!same_actuator(&m->act[a->act[j]], &m->act[b->act[j]]) || P->path[a->act[j]] != P->path[b->act[j]]) return 0;
   for (int j = 0; j < a->nedge; ++j) {
     const mo_edge *x = &m->edge[a->edge[j]], *y = &m->edge[b->edge[j]];
     if (!same_law(&x->law, &y->law) || !same_end(P, x->act_a, x->a, y->act_a, y->a) ||
@@ -155,13 +155,14 @@ static int twins(const mo_model *m, const parts *P, const unsigned char *path, i
   return 1;
 }
 
-/* Each part's rep: the first part it is a twin of (itself if none), and the count of reps. */
-static void find_twins(const mo_model *m, parts *P, const unsigned char *path) {
+/* Each part's rep: the first part it is a twin of (itself if none), and the count of reps.  Past
+ * MO_PARTS_MAX_PARTS reps the rule runs the network whole, so the search stops there (it is O(parts x reps)). */
+static void find_twins(const mo_model *m, parts *P) {
   P->nrep = 0;
   for (int p = 0; p < P->n; ++p) {
     int r = p;
-    for (int q = 0; q < p && r == p; ++q)
-      if (P->p[q].rep == q && twins(m, P, path, q, p)) r = q;
+    for (int q = 0; q < p && r == p && P->nrep <= MO_PARTS_MAX_PARTS; ++q)
+      if (P->p[q].rep == q && twins(m, P, q, p)) r = q;
     P->p[p].rep = r;
     P->nrep += r == p;
   }
@@ -205,7 +206,7 @@ static int find_parts(const mo_model *m, parts *P) {
   if (st == MO_OK && !(P->group = calloc((size_t)P->n, sizeof *P->group))) st = MO_ENOMEM;
   if (st == MO_OK) st = part_lists(m, P);
   for (int k = 0; st == MO_OK && k < m->npath; ++k) P->path[m->dyn_act[m->path_dyn[k]]] = 1;
-  if (st == MO_OK) find_twins(m, P, P->path);
+  if (st == MO_OK) find_twins(m, P);
   return st;
 }
 
