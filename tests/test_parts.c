@@ -46,8 +46,11 @@
  *    bit for bit that of the same run integrating and analysing every row
  *    (the metrics, the snaps, the samples analysed and the timeseries: the
  *    analysis copies the one row's state to the others'), with a quarter of
- *    its steps, and its
- *    mean swept area agrees with the whole run's within EVAL_AGREE.  The
+ *    its steps, and its mean swept area agrees with the whole run's within
+ *    EVAL_AGREE.  A
+ *    2 x 16 carpet (rows of 32, enough for the analysis thread) with its
+ *    passes on the thread gives bit for bit the result of every row
+ *    integrated inline: the copy follows the thread's last sample.  The
  *    rule (section 1): the uniform carpet is made in 4 parts, 1 distinct;
  *    two chains from the supply with different tubes (fed alike, no twins)
  *    in 2 parts, both integrated; with the same tubes, in 2 parts, 1 distinct.
@@ -520,22 +523,40 @@ static double area_difference(const mo_run *a, const mo_run *b) {
   return fabs(x - y) / fmax(fabs(x), fabs(y));
 }
 
-static int run_twins(mo_run *r, int integrate_twins, int split) {
+static int run_twins(mo_run *r, int rows, int cols, int integrate_twins, int split, int thread) {
   mo_error err;
-  char *text = carpet_text(4, 8, 0.0, split, 1e-7);
+  char *text = carpet_text(rows, cols, 0.0, split, 1e-7);
   int st = load_text(r, text, &err);
   free(text);
   r->integrate_twins = integrate_twins;
+  if (st == MO_OK) mo_data_set_analysis_thread(r->data, thread);
   if (st == MO_OK) st = mo_run_exec(r, &err);
   if (st != MO_OK) fprintf(stderr, "run: %s\n", err.msg);
   return st;
 }
 
+/* The copy after a pass taken on the analysis thread: 2 x 16 (rows of 32 actuators, enough for the thread). */
+static void twins_on_the_thread(void) {
+  mo_run a, b;
+  int ok = run_twins(&a, 2, 16, 0, 1, 1) == MO_OK;
+  ok &= run_twins(&b, 2, 16, 1, 1, 0) == MO_OK;
+  CHECK(ok);
+  if (ok) {
+    printf("twins on the analysis thread: %ld integrated, %d threaded passes; every part integrated inline: %ld\n",
+           parts_int(&a, "integrated"), a.data->stats.threaded_passes, parts_int(&b, "integrated"));
+    CHECK(parts_int(&a, "integrated") == 1 && parts_int(&b, "integrated") == 2);
+    CHECK(a.data->stats.threaded_passes >= 1 && b.data->stats.threaded_passes == 0);
+    CHECK(same_results(&a, &b) && a.metrics->nsamples == b.metrics->nsamples);
+  }
+  mo_run_free(&a);
+  mo_run_free(&b);
+}
+
 static void twins(void) {
   mo_run a, b, w;
-  int ok = run_twins(&a, 0, 1) == MO_OK;
-  ok &= run_twins(&b, 1, 1) == MO_OK;
-  ok &= run_twins(&w, 0, 0) == MO_OK;
+  int ok = run_twins(&a, 4, 8, 0, 1, 0) == MO_OK;
+  ok &= run_twins(&b, 4, 8, 1, 1, 0) == MO_OK;
+  ok &= run_twins(&w, 4, 8, 0, 0, 0) == MO_OK;
   CHECK(ok);
   if (ok) {
     printf("twins: %ld parts, %ld integrated, %ld steps; every part integrated: %ld, %ld steps; whole: %ld steps\n",
@@ -553,6 +574,7 @@ static void twins(void) {
   mo_run_free(&a);
   mo_run_free(&b);
   mo_run_free(&w);
+  twins_on_the_thread();
 }
 
 int main(void) {
