@@ -50,7 +50,11 @@
  *    EVAL_AGREE.  A
  *    2 x 16 carpet (rows of 32, enough for the analysis thread) with its
  *    passes on the thread gives bit for bit the result of every row
- *    integrated inline: the copy follows the thread's last sample.  The
+ *    integrated inline: the copy follows the thread's last sample.  A
+ *    hand-written 2 x 16 carpet whose block lists row 2's cilia from the
+ *    last column to the first has no twins (copying cilium j to cilium j
+ *    would swap the tip paths), and its result is that of every row
+ *    integrated; listed in order, its rows are twins.  The
  *    rule (section 1): the uniform carpet is made in 4 parts, 1 distinct;
  *    two chains from the supply with different tubes (fed alike, no twins)
  *    in 2 parts, both integrated; with the same tubes, in 2 parts, 1 distinct.
@@ -535,6 +539,67 @@ static int run_twins(mo_run *r, int rows, int cols, int integrate_twins, int spl
   return st;
 }
 
+/* A uniform carpet of 2 rows x cols written by hand, every row a chain of bases from the supply, its actuators
+ * listed row by row; the carpet block lists row 2's cilia from the last column to the first when reversed. */
+static char *hand_carpet_text(int cols, int reversed) {
+  mo_strbuf b = {0};
+  mo_sb_printf(&b, "{\"name\": \"hand\", \"sources\": [{\"id\": \"supply\", \"waveform\": {\"shape\": \"trapezoid\", "
+                   "\"low\": 0, \"high\": 320000, \"rise\": 1, \"hold\": 9, \"fall\": 4, \"rest\": 4}}],\n\"actuators\": [");
+  for (int r = 1; r <= 2; ++r)
+    for (int c = 1; c <= cols; ++c)
+      mo_sb_printf(&b, "%s{\"id\": \"b%d-%d\", \"type\": \"NM-low\"}, {\"id\": \"t%d-%d\", \"type\": \"NM-low\"}",
+                   r + c > 2 ? ", " : "", r, c, r, c);
+  mo_sb_printf(&b, "],\n\"restrictors\": [");
+  for (int r = 1; r <= 2; ++r)
+    for (int c = 1; c <= cols; ++c) {
+      if (c == 1) mo_sb_printf(&b, "%s{\"from\": \"supply\", \"to\": \"b%d-1\"", r > 1 ? ", " : "", r);
+      else mo_sb_printf(&b, ", {\"from\": \"b%d-%d\", \"to\": \"b%d-%d\"", r, c - 1, r, c);
+      mo_sb_printf(&b, ", \"law\": \"laminar\", \"diameter\": 0.0008, \"length\": 0.1}, {\"from\": \"b%d-%d\", "
+                       "\"to\": \"t%d-%d\", \"law\": \"laminar\", \"diameter\": 0.00017, \"length\": 0.01}", r, c, r, c);
+    }
+  mo_sb_printf(&b, "],\n\"carpet\": {\"rows\": 2, \"cols\": %d, \"cilia\": [", cols);
+  for (int r = 1; r <= 2; ++r)
+    for (int k = 1; k <= cols; ++k) {
+      int c = reversed && r == 2 ? cols + 1 - k : k;
+      mo_sb_printf(&b, "%s[\"b%d-%d\", \"t%d-%d\"]", r + k > 2 ? ", " : "", r, c, r, c);
+    }
+  mo_sb_printf(&b, "]},\n\"simulate\": {\"samples\": 200, \"max_cycles\": 2}}\n");
+  return b.oom ? NULL : b.s;
+}
+
+/* Twins are also alike in the order of their carpet cilia: with row 2's listed reversed, the rows are distinct. */
+static void twins_cilia_order(void) {
+  mo_run a, b;
+  mo_error err;
+  char *reversed = hand_carpet_text(16, 1), *in_order = hand_carpet_text(16, 0);
+  int ok = load_text(&a, reversed, &err) == MO_OK, okb = 0;
+  CHECK_OK(ok ? MO_OK : MO_ESCENE, err);
+  if (ok) {
+    char why[240];
+    int n = mo_parts_count(&a, why, sizeof why);
+    printf("hand-written carpet, row 2's cilia reversed: %d parts (%s)\n", n, why);
+    CHECK(n == 2 && strstr(why, "integrated apart") != NULL);
+    okb = mo_run_exec(&a, &err) == MO_OK;
+  }
+  int st = load_text(&b, reversed, &err);
+  b.integrate_twins = 1;
+  if (st == MO_OK) st = mo_run_exec(&b, &err);
+  CHECK(okb && st == MO_OK);
+  if (okb && st == MO_OK) CHECK(same_results(&a, &b));
+  mo_run_free(&a);
+  mo_run_free(&b);
+  ok = load_text(&a, in_order, &err) == MO_OK;
+  if (ok) {
+    char why[240];
+    int n = mo_parts_count(&a, why, sizeof why);
+    printf("hand-written carpet, in order: %d parts (%s)\n", n, why);
+    CHECK(n == 2 && strstr(why, "2 parts, 1 distinct") != NULL);
+  }
+  mo_run_free(&a);
+  free(reversed);
+  free(in_order);
+}
+
 /* The copy after a pass taken on the analysis thread: 2 x 16 (rows of 32 actuators, enough for the thread). */
 static void twins_on_the_thread(void) {
   mo_run a, b;
@@ -574,7 +639,6 @@ static void twins(void) {
   mo_run_free(&a);
   mo_run_free(&b);
   mo_run_free(&w);
-  twins_on_the_thread();
 }
 
 int main(void) {
@@ -588,5 +652,7 @@ int main(void) {
   interrupted();
   evaluations();
   twins();
+  twins_on_the_thread();
+  twins_cilia_order();
   TEST_MAIN_END();
 }

@@ -539,7 +539,6 @@ void mo_analyzer_copy_part(mo_analyzer *an, const mo_part_view *from, const mo_p
     int a = from->act[j], b = to->act[j];
     an->acc[b] = an->acc[a];
     an->mt->act[b] = an->mt->act[a];
-    an->moved[b] = an->moved[a];
   }
   for (int j = 0; j < from->nedge; ++j) {
     an->dp_lo[to->edge[j]] = an->dp_lo[from->edge[j]];

@@ -137,9 +137,17 @@ static int same_end(const parts *P, int act_a, mo_end ea, int act_b, mo_end eb) 
   return P->local[act_a] == P->local[act_b];
 }
 
+/* The j-th carpet cilia of parts p and q with their base and tip at the same places in their parts (a carpet
+ * block may list a row's cilia in another order than its actuators). */
+static int same_cilium(const mo_model *m, const parts *P, int cp, int cq) {
+  return P->local[m->carpet.base[cp]] == P->local[m->carpet.base[cq]] &&
+         P->local[m->carpet.tip[cp]] == P->local[m->carpet.tip[cq]];
+}
+
 /* Parts p and q twins: fed by the same sources, their actuators, tip-path flags and restrictors alike in order,
- * each restrictor between the same local ends.  Their scenes then compile to the same models but for the ids,
- * and their runs are the same bit for bit (test_parts, section 9). */
+ * each restrictor between the same local ends, and their carpet cilia at the same places.  Their scenes then
+ * compile to the same models but for the ids, their runs are the same bit for bit, and the analysis may copy
+ * each element's state from p to q in order (test_parts, section 9). */
 static int twins(const mo_model *m, const parts *P, int p, int q) {
   const mo_part_view *a = &P->p[p].view, *b = &P->p[q].view;
   if (a->nact != b->nact || a->nedge != b->nedge || a->nsrc != b->nsrc || a->ncil != b->ncil) return 0;
@@ -152,6 +160,8 @@ static int twins(const mo_model *m, const parts *P, int p, int q) {
         !same_end(P, x->act_b, x->b, y->act_b, y->b))
       return 0;
   }
+  for (int j = 0; j < a->ncil; ++j)
+    if (!same_cilium(m, P, a->cil[j], b->cil[j])) return 0;
   return 1;
 }
 

@@ -29,9 +29,11 @@
  *
  * Twins.  Two parts fed by the same sources whose actuators (curve, initial
  * volume, gas volume) and restrictors (law and coefficients, ends at the same
- * places in their parts) are alike in order, and whose tip-path flags are
- * the same, compile to the same model but for the ids: their runs are the same
- * bit for bit.  A uniform carpet's rows are twins, as are identical actuators
+ * places in their parts) are alike in order, whose tip-path flags are the
+ * same and whose carpet cilia (in the carpet's order) have their base and tip
+ * at the same places, compile to the same model but for the ids: their runs
+ * are the same bit for bit, and the analysis may copy element j of one to
+ * element j of the other.  A uniform carpet's rows are twins, as are identical actuators
  * each hung on the supply.  Only the first of each kind is integrated (and
  * replayed); its samples are taken by the analysis once for each twin, each
  * at its own actuators (mo_part_group), and its snaps copied to theirs.  Its

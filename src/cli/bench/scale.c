@@ -79,10 +79,17 @@ enum { SCALE_SLOPE_LIST(SCALE_SLOPE_ID) NSLOPE };
 #define SCALE_ROW_DELAY_S 0.3       /* staggered: delay of each row's supply behind the previous row's, s */
 #define SCALE_STAGGERED_MAX_N 4096  /* staggered: largest N (measured whole: 112 s a cycle at 4096, so 10^4 would take minutes) */
 
-/* The families run whole beside each point ("split": false): the family, and the point's name. */
-#define SCALE_WHOLE_LIST(X)        \
-  X(CARPET, "carpetwhole")         \
-  X(STAGGERED, "staggeredwhole")
+/* The families run whole beside each point ("split": false): the family, the point's name, and what its table
+ * says of the family apart. */
+#define SCALE_WHOLE_LIST(X)                                                                                              \
+  X(CARPET, "carpetwhole",                                                                                               \
+    "The carpet's rows are twins (alike but for their ids): one row is integrated for all of them (run/parts.h), and "   \
+    "the analysis copies what its samples left to the other rows. Against the same carpet whole (\"split\": false: one " \
+    "integrator over every row), both on one thread; apart, the steps are the one row's")                              \
+  X(STAGGERED, "staggeredwhole",                                                                                         \
+    "The staggered carpet's rows integrated apart (the default, run/parts.h) against the same carpet whole (\"split\": " \
+    "false: one integrator), both on one thread; apart, the steps are the rows' summed, each over its own row's "        \
+    "actuators")
 
 /* The families: name, and whether the issue's goals (issue 7) cover it. */
 #define SCALE_FAMILY_LIST(X) \
@@ -99,13 +106,18 @@ static const char *const families[] = {SCALE_FAMILY_LIST(SCALE_FAMILY_NAME)};
 #define SCALE_FAMILY_GOAL(id, name, goal) goal,
 static const int family_in_goals[] = {SCALE_FAMILY_LIST(SCALE_FAMILY_GOAL)};
 #undef SCALE_FAMILY_GOAL
-#define SCALE_WHOLE_FAMILY(fam, name) FAMILY_##fam,
+#define SCALE_WHOLE_ID(fam, name, intro) WHOLE_##fam,
+enum { SCALE_WHOLE_LIST(SCALE_WHOLE_ID) NWHOLE };
+#undef SCALE_WHOLE_ID
+#define SCALE_WHOLE_FAMILY(fam, name, intro) FAMILY_##fam,
 static const int whole_family[] = {SCALE_WHOLE_LIST(SCALE_WHOLE_FAMILY)};
 #undef SCALE_WHOLE_FAMILY
-#define SCALE_WHOLE_NAME(fam, name) name,
+#define SCALE_WHOLE_NAME(fam, name, intro) name,
 static const char *const whole_names[] = {SCALE_WHOLE_LIST(SCALE_WHOLE_NAME)};
 #undef SCALE_WHOLE_NAME
-#define NWHOLE ((int)(sizeof whole_family / sizeof whole_family[0]))
+#define SCALE_WHOLE_INTRO(fam, name, intro) intro,
+static const char *const whole_intro[] = {SCALE_WHOLE_LIST(SCALE_WHOLE_INTRO)};
+#undef SCALE_WHOLE_INTRO
 static const int sizes[] = {16, 64, 256, 1024, 4096, 10000};
 #define NSIZE ((int)(sizeof sizes / sizeof sizes[0]))
 static const int cross_sizes[] = {4, 8, 16, 32, 64, 128, 256};
@@ -379,7 +391,7 @@ static void goals(bench_ctx *B, const point P[NFAMILY][NSIZE], const point whole
     mo_sb_printf(&B->md, "\n");
   }
   double ws[NSLOPE];
-  fit_family(whole[0], family_nsize(whole_family[0], nsize), ws);
+  fit_family(whole[WHOLE_CARPET], family_nsize(FAMILY_CARPET, nsize), ws);
   if (fitted && !isnan(ws[SLOPE_TIME]))
     mo_sb_printf(&B->md, "  - the carpet's rows are twins, one integrated for all; whole (one integrator over every row, the "
                          "integrator's cost without the twins) its time per cycle grows with exponent %.2f, its steps with %.2f\n",
@@ -455,14 +467,6 @@ static void exponents_table(bench_ctx *B, const point P[NFAMILY][NSIZE], int nsi
     mo_sb_printf(&B->md, "\n");
   }
 }
-
-/* What a whole run's table says of its family apart. */
-static const char *const whole_intro[] = {
-    "The carpet's rows are twins (alike but for their ids): one row is integrated for all of them (run/parts.h), and the "
-    "analysis copies what its samples left to the other rows. Against the same carpet whole (\"split\": false: one integrator over every row), "
-    "both on one thread; apart, the steps are the one row's",
-    "The staggered carpet's rows integrated apart (the default, run/parts.h) against the same carpet whole (\"split\": "
-    "false: one integrator), both on one thread; apart, the steps are the rows' summed, each over its own row's actuators"};
 
 /* A carpet apart (the default) against whole, to the markdown. */
 static void whole_table(bench_ctx *B, int w, const point *apart, const point *whole, int nsize) {
